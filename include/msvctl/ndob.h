@@ -1,0 +1,61 @@
+/*
+ * msvctl -- discrete nonlinear disturbance observer (letter eq. 3, Lemma 1).
+ *
+ * The letter's gain L is parametrised by bandwidth, L = Lambda M, so that the
+ * error rate L G2 = Lambda (1/s, per axis). The exact discretisation over the
+ * sample h with phi_j = exp(-lambda_j h) is
+ *
+ *   W_hat_k = phi W_hat_{k-1} + (1 - phi) r_k,
+ *   r_k     = M (nu_k - nu_{k-1}) / h + n(eta_{k-1}, nu_{k-1}) - B T_{k-1},
+ *
+ * a first-order filter of the one-step model residual (n = C nu + D nu + g),
+ * stable for every lambda h > 0, with no differentiation of nu. T_{k-1} must be
+ * the thrust actually applied (after limits and faults).
+ */
+#ifndef MSVCTL_NDOB_H
+#define MSVCTL_NDOB_H
+
+#include "msvctl/model.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct msv_ndob {
+    msv_real phi[6];          /* exp(-lambda h) per axis */
+    msv_real h;               /* sample time, s */
+    msv_real w_hat[6];        /* current estimate */
+    msv_real nu_prev[6];      /* nu_{k-1} */
+    msv_real n_prev[6];       /* n(eta_{k-1}, nu_{k-1}) */
+    msv_real tau_prev[6];     /* B T_{k-1}, the wrench applied over the last sample */
+    int primed;               /* 0 until the first sample has been stored */
+    int initialised;
+} msv_ndob;
+
+/** bandwidth: 6 values (1/s, > 0); h > 0. Starts with W_hat = 0. */
+msv_status msv_ndob_init(msv_ndob *o, const msv_real bandwidth[6], msv_real h);
+
+/** Clears the estimate and the stored sample. */
+msv_status msv_ndob_reset(msv_ndob *o);
+
+/**
+ * Estimate at sample k from the stored sample k-1 and the new nu_k (M is the
+ * nominal mass matrix). Does not change the observer; the first call after
+ * init/reset gives the current estimate (0).
+ */
+msv_status msv_ndob_estimate(const msv_ndob *o, const msv_real M[6][6], const msv_real nu[6],
+                             msv_real w_hat[6]);
+
+/**
+ * Accepts sample k: stores w_hat_k (from msv_ndob_estimate), nu_k,
+ * n_k = n(eta_k, nu_k) (nominal) and tau_applied_k = B T_k for the thrust
+ * applied from now until the next sample.
+ */
+msv_status msv_ndob_commit(msv_ndob *o, const msv_real w_hat[6], const msv_real nu[6],
+                           const msv_real n_k[6], const msv_real tau_applied[6]);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* MSVCTL_NDOB_H */
