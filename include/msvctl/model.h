@@ -58,7 +58,7 @@ msv_status msv_model_J_dot(const msv_real eta[6], const msv_real nu[6], msv_real
 msv_status msv_model_mass_matrix(const msv_vehicle *veh, msv_real M[6][6]);
 
 /** C(nu) from a symmetric mass matrix M (skew-symmetric form: nu' C nu = 0). */
-msv_status msv_model_coriolis(const msv_real M[6][6], const msv_real nu[6], msv_real C[6][6]);
+msv_status msv_model_coriolis(msv_real M[6][6], const msv_real nu[6], msv_real C[6][6]);
 
 /** D(nu) = diag(d_lin + d_quad |nu|). */
 msv_status msv_model_damping(const msv_vehicle *veh, const msv_real nu[6], msv_real D[6][6]);
@@ -67,7 +67,7 @@ msv_status msv_model_damping(const msv_vehicle *veh, const msv_real nu[6], msv_r
 msv_status msv_model_restoring(const msv_vehicle *veh, const msv_real eta[6], msv_real g[6]);
 
 /** Model residual n(eta, nu) = C(nu) nu + D(nu) nu + g(eta), with M given. */
-msv_status msv_model_residual(const msv_vehicle *veh, const msv_real M[6][6],
+msv_status msv_model_residual(const msv_vehicle *veh, msv_real M[6][6],
                               const msv_real eta[6], const msv_real nu[6], msv_real n[6]);
 
 #ifdef __cplusplus

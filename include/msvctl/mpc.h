@@ -23,7 +23,7 @@ msv_status msv_mpc_gains(msv_real Tp, unsigned rc, msv_real *k0, msv_real *k1);
  * with a_cmd given (see msv_ctrl for how each controller kind forms it).
  * n_k = C nu + D nu + g (nominal).
  */
-msv_status msv_mpc_wrench(const msv_real M[6][6], const msv_real eta[6], const msv_real nu[6],
+msv_status msv_mpc_wrench(msv_real M[6][6], const msv_real eta[6], const msv_real nu[6],
                           const msv_real a_cmd[6], const msv_real n_k[6],
                           const msv_real w_hat[6], msv_real tau[6]);
 

@@ -43,7 +43,7 @@ msv_status msv_ndob_reset(msv_ndob *o);
  * nominal mass matrix). Does not change the observer; the first call after
  * init/reset gives the current estimate (0).
  */
-msv_status msv_ndob_estimate(const msv_ndob *o, const msv_real M[6][6], const msv_real nu[6],
+msv_status msv_ndob_estimate(const msv_ndob *o, msv_real M[6][6], const msv_real nu[6],
                              msv_real w_hat[6]);
 
 /**

@@ -21,6 +21,13 @@ typedef float msv_real;
 typedef double msv_real;
 #endif
 
+/*
+ * Matrix arguments are fixed-size arrays (row-major, msv_real A[6][6]). They
+ * are never written unless documented as outputs; they carry no const only
+ * because C99 does not convert msv_real (*)[6] to const msv_real (*)[6]
+ * implicitly (callers would need casts).
+ */
+
 /** Degrees of freedom: eta = [x y z phi theta psi], nu = [u v w p q r]. */
 #define MSV_NDOF 6
 

@@ -1,0 +1,267 @@
+/* msvctl -- controller object: DOB-MPC, I-MPC, DOB-SMC behind one interface. */
+#include <string.h>
+
+#include "msvctl/ctrl.h"
+#include "msv_internal.h"
+
+msv_status msv_ctrl_config_default(msv_ctrl_config *cfg)
+{
+    unsigned i;
+    if (cfg == NULL) {
+        return MSV_E_NULL;
+    }
+    memset(cfg, 0, sizeof(*cfg));
+    /* the letter's settings ("Simulation tests"); Lambda = 70/s is the letter's L = 70 read as a
+     * bandwidth (DESIGN.md 1) */
+    cfg->kind = MSV_CTRL_DOB_MPC;
+    cfg->dt = MSV_R(0.05);
+    cfg->Tp = MSV_R(2);
+    cfg->rc = 0u;
+    for (i = 0; i < 6; ++i) {
+        cfg->observer_bandwidth[i] = MSV_R(70);
+    }
+    for (i = 0; i < MSV_MAX_THRUSTERS; ++i) {
+        cfg->alloc_weight[i] = MSV_R(1);
+    }
+    cfg->k_i = MSV_R(50);
+    cfg->integral_limit = MSV_R(1000);
+    cfg->c_s = MSV_R(5);
+    cfg->k_s = MSV_R(0.5);
+    cfg->boundary_layer = MSV_R(0);
+    return MSV_OK;
+}
+
+static msv_status check_config(const msv_ctrl_config *cfg)
+{
+    msv_status st;
+    if (cfg->kind != MSV_CTRL_DOB_MPC && cfg->kind != MSV_CTRL_I_MPC &&
+        cfg->kind != MSV_CTRL_DOB_SMC) {
+        return MSV_E_KIND;
+    }
+    st = msv_vehicle_check(&cfg->vehicle);
+    if (st != MSV_OK) {
+        return st;
+    }
+    if (!MSV_ISFINITE(cfg->dt) || !MSV_ISFINITE(cfg->Tp) ||
+        !msv_all_finite(cfg->observer_bandwidth, 6) ||
+        !msv_all_finite(cfg->alloc_weight, cfg->vehicle.n_thrusters) ||
+        !MSV_ISFINITE(cfg->k_i) || !MSV_ISFINITE(cfg->integral_limit) ||
+        !MSV_ISFINITE(cfg->c_s) || !MSV_ISFINITE(cfg->k_s) ||
+        !MSV_ISFINITE(cfg->boundary_layer)) {
+        return MSV_E_NONFINITE;
+    }
+    if (!(cfg->dt > MSV_R(0))) {
+        return MSV_E_DT;
+    }
+    if (!(cfg->Tp > MSV_R(0))) {
+        return MSV_E_HORIZON;
+    }
+    if (cfg->rc != 0u || cfg->k_i < MSV_R(0) || !(cfg->integral_limit > MSV_R(0)) ||
+        !(cfg->c_s > MSV_R(0)) || cfg->k_s < MSV_R(0) || cfg->boundary_layer < MSV_R(0)) {
+        return MSV_E_PARAM;
+    }
+    return MSV_OK;
+}
+
+msv_status msv_ctrl_init(msv_ctrl *c, const msv_ctrl_config *cfg)
+{
+    msv_ctrl tmp;
+    msv_status st;
+    if (c == NULL || cfg == NULL) {
+        return MSV_E_NULL;
+    }
+    memset(&tmp, 0, sizeof(tmp));
+    st = check_config(cfg);
+    if (st != MSV_OK) {
+        return st;
+    }
+    st = msv_ndob_init(&tmp.ndob, cfg->observer_bandwidth, cfg->dt);
+    if (st != MSV_OK) {
+        return st;
+    }
+    st = msv_alloc_init(&tmp.alloc, &cfg->vehicle, cfg->alloc_weight);
+    if (st != MSV_OK) {
+        return st;
+    }
+    st = msv_mpc_gains(cfg->Tp, cfg->rc, &tmp.k0, &tmp.k1);
+    if (st != MSV_OK) {
+        return st;
+    }
+    tmp.kind = cfg->kind;
+    tmp.vehicle = cfg->vehicle;
+    (void)msv_model_mass_matrix(&cfg->vehicle, tmp.M);
+    tmp.dt = cfg->dt;
+    tmp.k_i = cfg->k_i;
+    tmp.integral_limit = cfg->integral_limit;
+    tmp.c_s = cfg->c_s;
+    tmp.k_s = cfg->k_s;
+    tmp.boundary_layer = cfg->boundary_layer;
+    tmp.initialised = 1;
+    *c = tmp;
+    return MSV_OK;
+}
+
+msv_status msv_ctrl_reset(msv_ctrl *c)
+{
+    if (c == NULL) {
+        return MSV_E_NULL;
+    }
+    if (!c->initialised) {
+        return MSV_E_NOT_INIT;
+    }
+    msv_zero(c->integral, 6);
+    c->last_sat_mask = 0u;
+    c->steps = 0ul;
+    return msv_ndob_reset(&c->ndob);
+}
+
+static int input_finite(const msv_ctrl_input *in)
+{
+    return msv_all_finite(in->eta, 6) && msv_all_finite(in->nu, 6) &&
+           msv_all_finite(in->eta_r, 6) && msv_all_finite(in->eta_dot_r, 6) &&
+           msv_all_finite(in->eta_ddot_r, 6);
+}
+
+static msv_real switching(msv_real eps, msv_real layer)
+{
+    if (layer > MSV_R(0)) {
+        msv_real s = eps / layer;
+        return s > MSV_R(1) ? MSV_R(1) : (s < MSV_R(-1) ? MSV_R(-1) : s);
+    }
+    return eps > MSV_R(0) ? MSV_R(1) : (eps < MSV_R(0) ? MSV_R(-1) : MSV_R(0));
+}
+
+static msv_status fail(msv_ctrl_output *out, msv_status st)
+{
+    out->status = st;
+    return st;
+}
+
+msv_status msv_ctrl_step(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_output *out)
+{
+    msv_real J[6][6], eta_dot[6], e[6], edot[6], n_k[6], a[6], w_hat[6], tau[6], integ[6];
+    msv_alloc_out ao;
+    msv_status st;
+    unsigned j;
+    if (out == NULL) {
+        return MSV_E_NULL;
+    }
+    memset(out, 0, sizeof(*out));
+    if (c == NULL || in == NULL) {
+        return fail(out, MSV_E_NULL);
+    }
+    if (!c->initialised) {
+        return fail(out, MSV_E_NOT_INIT);
+    }
+    if (!input_finite(in)) {
+        return fail(out, MSV_E_NONFINITE);
+    }
+    st = msv_model_J(in->eta, J);
+    if (st != MSV_OK) {
+        return fail(out, st);
+    }
+    msv_mat6_vec(&J[0][0], in->nu, eta_dot);
+    for (j = 0; j < 6; ++j) {
+        e[j] = in->eta[j] - in->eta_r[j];
+        if (j >= 3u) {
+            e[j] = msv_wrap_pi(e[j]); /* shortest way round for the angles */
+        }
+        edot[j] = eta_dot[j] - in->eta_dot_r[j];
+    }
+    st = msv_model_residual(&c->vehicle, c->M, in->eta, in->nu, n_k);
+    if (st != MSV_OK) {
+        return fail(out, st);
+    }
+    msv_zero(w_hat, 6);
+    msv_copy(integ, c->integral, 6);
+    if (c->kind != MSV_CTRL_I_MPC) {
+        st = msv_ndob_estimate(&c->ndob, c->M, in->nu, w_hat);
+        if (st != MSV_OK) {
+            return fail(out, st);
+        }
+    }
+    for (j = 0; j < 6; ++j) {
+        if (c->kind == MSV_CTRL_DOB_SMC) {
+            /* eps = e_dot + c_s e driven by eps_dot = -K_s sign(eps) */
+            const msv_real eps = edot[j] + c->c_s * e[j];
+            a[j] = in->eta_ddot_r[j] - c->c_s * edot[j] - c->k_s * switching(eps, c->boundary_layer);
+        } else {
+            /* law (13) with r_c = 0: e_ddot = -k0 e - k1 e_dot */
+            a[j] = in->eta_ddot_r[j] - c->k0 * e[j] - c->k1 * edot[j];
+        }
+    }
+    st = msv_mpc_wrench(c->M, in->eta, in->nu, a, n_k, w_hat, tau);
+    if (st != MSV_OK) {
+        return fail(out, st);
+    }
+    if (c->kind == MSV_CTRL_I_MPC) {
+        for (j = 0; j < 6; ++j) {
+            /* conditional integration: no wind-up while a thruster is at its limit */
+            if (c->last_sat_mask == 0u) {
+                integ[j] += e[j] * c->dt;
+            }
+            if (integ[j] > c->integral_limit) {
+                integ[j] = c->integral_limit;
+            } else if (integ[j] < -c->integral_limit) {
+                integ[j] = -c->integral_limit;
+            }
+            /* the letter prints "+": that is positive feedback; "-" is the stabilising sign */
+            tau[j] -= c->k_i * integ[j];
+        }
+    }
+    if (!msv_all_finite(tau, 6) || !msv_all_finite(w_hat, 6)) {
+        return fail(out, MSV_E_NONFINITE);
+    }
+    st = msv_alloc_run(&c->alloc, tau, &ao);
+    if (st != MSV_OK) {
+        return fail(out, st);
+    }
+    /* commit: nothing above changed *c */
+    if (c->kind != MSV_CTRL_I_MPC) {
+        st = msv_ndob_commit(&c->ndob, w_hat, in->nu, n_k, ao.tau_achieved);
+        if (st != MSV_OK) {
+            return fail(out, st);
+        }
+    }
+    msv_copy(c->integral, integ, 6);
+    c->last_sat_mask = ao.sat_mask;
+    c->steps += 1ul;
+    msv_copy(out->thrust, ao.thrust, MSV_MAX_THRUSTERS);
+    msv_copy(out->tau_cmd, tau, 6);
+    msv_copy(out->tau_achieved, ao.tau_achieved, 6);
+    msv_copy(out->w_hat, w_hat, 6);
+    out->sat_mask = ao.sat_mask;
+    out->axis_limited = ao.axis_limited;
+    out->status = MSV_OK;
+    return MSV_OK;
+}
+
+msv_status msv_ctrl_set_faults(msv_ctrl *c, unsigned fault_mask, unsigned *lost_dof)
+{
+    if (c == NULL) {
+        return MSV_E_NULL;
+    }
+    if (!c->initialised) {
+        return MSV_E_NOT_INIT;
+    }
+    return msv_alloc_set_faults(&c->alloc, fault_mask, lost_dof);
+}
+
+msv_status msv_ctrl_report_applied(msv_ctrl *c, const msv_real *thrust)
+{
+    msv_real tau[6];
+    msv_status st;
+    if (c == NULL || thrust == NULL) {
+        return MSV_E_NULL;
+    }
+    if (!c->initialised) {
+        return MSV_E_NOT_INIT;
+    }
+    st = msv_alloc_wrench(&c->alloc, thrust, tau);
+    if (st != MSV_OK) {
+        return st;
+    }
+    /* the observer's drive term over the last sample is the wrench really applied */
+    msv_copy(c->ndob.tau_prev, tau, 6);
+    return MSV_OK;
+}

@@ -1,0 +1,184 @@
+/* msvctl -- fixed-size linear algebra (private). */
+#include "msv_internal.h"
+
+int msv_all_finite(const msv_real *x, unsigned n)
+{
+    unsigned i;
+    for (i = 0; i < n; ++i) {
+        if (!MSV_ISFINITE(x[i])) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
+void msv_zero(msv_real *x, unsigned n)
+{
+    unsigned i;
+    for (i = 0; i < n; ++i) {
+        x[i] = MSV_R(0);
+    }
+}
+
+void msv_copy(msv_real *dst, const msv_real *src, unsigned n)
+{
+    unsigned i;
+    for (i = 0; i < n; ++i) {
+        dst[i] = src[i];
+    }
+}
+
+void msv_mat6_vec(const msv_real *A, const msv_real x[6], msv_real y[6])
+{
+    unsigned i, j;
+    for (i = 0; i < 6; ++i) {
+        msv_real s = MSV_R(0);
+        for (j = 0; j < 6; ++j) {
+            s += A[6u * i + j] * x[j];
+        }
+        y[i] = s;
+    }
+}
+
+void msv_matB_vec(const msv_real *B, unsigned n, const msv_real *T, msv_real y[6])
+{
+    unsigned i, j;
+    for (i = 0; i < 6; ++i) {
+        msv_real s = MSV_R(0);
+        for (j = 0; j < n; ++j) {
+            s += B[(unsigned)MSV_MAX_THRUSTERS * i + j] * T[j];
+        }
+        y[i] = s;
+    }
+}
+
+int msv_chol6(const msv_real *A, msv_real L[6][6])
+{
+    unsigned i, j, k;
+    msv_real dmax = MSV_R(0);
+    for (i = 0; i < 6; ++i) {
+        if (A[7u * i] > dmax) {
+            dmax = A[7u * i];
+        }
+    }
+    if (!(dmax > MSV_R(0))) {
+        return -1;
+    }
+    for (i = 0; i < 6; ++i) {
+        for (j = 0; j < 6; ++j) {
+            L[i][j] = MSV_R(0);
+        }
+    }
+    for (j = 0; j < 6; ++j) {
+        msv_real d = A[7u * j];
+        for (k = 0; k < j; ++k) {
+            d -= L[j][k] * L[j][k];
+        }
+        /* a pivot at rounding level of the largest diagonal means "not definite" */
+        if (!(d > MSV_R(64) * MSV_EPS * dmax)) {
+            return -1;
+        }
+        L[j][j] = MSV_SQRT(d);
+        for (i = j + 1; i < 6; ++i) {
+            msv_real s = A[6u * i + j];
+            for (k = 0; k < j; ++k) {
+                s -= L[i][k] * L[j][k];
+            }
+            L[i][j] = s / L[j][j];
+        }
+    }
+    return 0;
+}
+
+void msv_chol6_solve(const msv_real *L, const msv_real b[6], msv_real x[6])
+{
+    msv_real y[6];
+    int i, k;
+    for (i = 0; i < 6; ++i) {
+        msv_real s = b[i];
+        for (k = 0; k < i; ++k) {
+            s -= L[6 * i + k] * y[k];
+        }
+        y[i] = s / L[7 * i];
+    }
+    for (i = 5; i >= 0; --i) {
+        msv_real s = y[i];
+        for (k = i + 1; k < 6; ++k) {
+            s -= L[6 * k + i] * x[k];
+        }
+        x[i] = s / L[7 * i];
+    }
+}
+
+void msv_sym6_eig(const msv_real *A, msv_real w[6], msv_real V[6][6])
+{
+    msv_real a[6][6];
+    unsigned i, j, p, q, sweep;
+    msv_real norm = MSV_R(0);
+    for (i = 0; i < 6; ++i) {
+        for (j = 0; j < 6; ++j) {
+            a[i][j] = MSV_R(0.5) * (A[6u * i + j] + A[6u * j + i]);
+            V[i][j] = (i == j) ? MSV_R(1) : MSV_R(0);
+            norm += a[i][j] * a[i][j];
+        }
+    }
+    /* cyclic Jacobi: converges quadratically; 30 sweeps bound the run time */
+    for (sweep = 0; sweep < 30u; ++sweep) {
+        msv_real off = MSV_R(0);
+        for (p = 0; p < 6; ++p) {
+            for (q = p + 1; q < 6; ++q) {
+                off += a[p][q] * a[p][q];
+            }
+        }
+        if (!(off > MSV_EPS * MSV_EPS * norm)) {
+            break;
+        }
+        for (p = 0; p < 5; ++p) {
+            for (q = p + 1; q < 6; ++q) {
+                msv_real apq = a[p][q];
+                msv_real theta, t, c, s;
+                unsigned k;
+                if (apq == MSV_R(0)) {
+                    continue;
+                }
+                theta = (a[q][q] - a[p][p]) / (MSV_R(2) * apq);
+                t = MSV_R(1) / (MSV_FABS(theta) + MSV_SQRT(theta * theta + MSV_R(1)));
+                if (theta < MSV_R(0)) {
+                    t = -t;
+                }
+                c = MSV_R(1) / MSV_SQRT(t * t + MSV_R(1));
+                s = t * c;
+                for (k = 0; k < 6; ++k) {
+                    msv_real akp = a[k][p], akq = a[k][q];
+                    a[k][p] = c * akp - s * akq;
+                    a[k][q] = s * akp + c * akq;
+                }
+                for (k = 0; k < 6; ++k) {
+                    msv_real apk = a[p][k], aqk = a[q][k];
+                    a[p][k] = c * apk - s * aqk;
+                    a[q][k] = s * apk + c * aqk;
+                }
+                for (k = 0; k < 6; ++k) {
+                    msv_real vkp = V[k][p], vkq = V[k][q];
+                    V[k][p] = c * vkp - s * vkq;
+                    V[k][q] = s * vkp + c * vkq;
+                }
+            }
+        }
+    }
+    for (i = 0; i < 6; ++i) {
+        w[i] = a[i][i];
+    }
+}
+
+void msv_cross(const msv_real a[3], const msv_real b[3], msv_real c[3])
+{
+    c[0] = a[1] * b[2] - a[2] * b[1];
+    c[1] = a[2] * b[0] - a[0] * b[2];
+    c[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+msv_real msv_wrap_pi(msv_real a)
+{
+    return MSV_ATAN2(MSV_SIN(a), MSV_COS(a));
+}

@@ -1,0 +1,42 @@
+/* msvctl -- status strings and version. */
+#include "msvctl/types.h"
+
+#define MSV_STR2(x) #x
+#define MSV_STR(x) MSV_STR2(x)
+
+const char *msv_status_str(msv_status status)
+{
+    switch (status) {
+    case MSV_OK: return "ok";
+    case MSV_E_NULL: return "a required pointer argument is NULL";
+    case MSV_E_NONFINITE: return "NaN or Inf in an input or parameter";
+    case MSV_E_DIM: return "thruster count out of range (1 .. MSV_MAX_THRUSTERS)";
+    case MSV_E_NOT_SPD: return "mass matrix is not symmetric positive definite";
+    case MSV_E_RANK: return "thruster matrix is not of full row rank (some DOF cannot be actuated)";
+    case MSV_E_DT: return "sample time must be > 0";
+    case MSV_E_HORIZON: return "prediction horizon Tp must be > 0";
+    case MSV_E_BANDWIDTH: return "observer bandwidth must be > 0 on every axis";
+    case MSV_E_PARAM: return "a parameter is out of its valid range";
+    case MSV_E_KIND: return "unknown controller kind";
+    case MSV_E_GIMBAL: return "pitch at +-90 deg: Euler-angle kinematics J(eta) undefined";
+    case MSV_E_NOT_INIT: return "object used before a successful init";
+    case MSV_E_LIMITS: return "thrust limits invalid (need min <= 0 <= max, min < max)";
+    case MSV_E_DIRECTION: return "thruster direction has (near) zero length";
+    case MSV_STATUS_COUNT: break;
+    }
+    return "unknown status code";
+}
+
+const char *msv_version(void)
+{
+    return MSV_STR(MSV_VERSION_MAJOR) "." MSV_STR(MSV_VERSION_MINOR) "." MSV_STR(MSV_VERSION_PATCH);
+}
+
+int msv_real_is_float(void)
+{
+#ifdef MSV_USE_FLOAT
+    return 1;
+#else
+    return 0;
+#endif
+}
