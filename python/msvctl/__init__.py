@@ -1,0 +1,53 @@
+"""msvctl: robust 6-DOF control (NDOB + explicit nonlinear MPC) for underwater vehicles.
+
+The onboard controller is a fixed-size C99 library; this package binds the same C code
+(cffi) to simulate the vehicle in the loop, reproduce the letter's results and test the
+controller. See README.md for the equations and the fixes to the letter.
+"""
+
+from __future__ import annotations
+
+from importlib import import_module
+from typing import Any
+
+from msvctl import model
+from msvctl.controller import KINDS, Controller, StepOutput, mpc_gains
+from msvctl.errors import ConfigError, ControllerError, MsvError
+from msvctl.plant import Plant
+from msvctl.vehicle import Vehicle, list_vehicles, load_vehicle
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "KINDS",
+    "ConfigError",
+    "Controller",
+    "ControllerError",
+    "MsvError",
+    "Plant",
+    "StepOutput",
+    "Vehicle",
+    "__version__",
+    "list_vehicles",
+    "load_scenario",
+    "load_vehicle",
+    "model",
+    "mpc_gains",
+    "simulate",
+]
+
+# Ground-side modules load on first use, so that the core API imports fast.
+_LAZY = {
+    "load_scenario": ("msvctl.scenario", "load_scenario"),
+    "list_scenarios": ("msvctl.scenario", "list_scenarios"),
+    "Scenario": ("msvctl.scenario", "Scenario"),
+    "simulate": ("msvctl.sim", "simulate"),
+    "SimResult": ("msvctl.sim", "SimResult"),
+}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        mod, attr = _LAZY[name]
+        return getattr(import_module(mod), attr)
+    raise AttributeError(f"module 'msvctl' has no attribute {name!r}")

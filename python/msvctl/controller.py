@@ -1,0 +1,225 @@
+"""The controller object (DOB-MPC, I-MPC, DOB-SMC) and the explicit-MPC gains, over the C core.
+
+Parameters left as ``None`` take the C library's defaults (``msv_ctrl_config_default``: the
+letter's settings), so the values have one home; scenario files set them explicitly.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from msvctl._core import (
+    Backend,
+    FloatArray,
+    Precision,
+    backend,
+    check,
+    get,
+    put,
+    vector,
+    vehicle_struct,
+)
+from msvctl.errors import ControllerError
+from msvctl.vehicle import Vehicle, load_vehicle
+
+__all__ = ["KINDS", "Controller", "StepOutput", "mpc_gains"]
+
+#: Controller kinds by their names in files and on the command line.
+KINDS: dict[str, str] = {
+    "dob-mpc": "MSV_CTRL_DOB_MPC",
+    "i-mpc": "MSV_CTRL_I_MPC",
+    "dob-smc": "MSV_CTRL_DOB_SMC",
+}
+
+
+def mpc_gains(Tp: float, rc: int = 0, precision: Precision = "double") -> tuple[float, float]:
+    """Gains (k0, k1) of the explicit MPC law for horizon ``Tp`` (s) and control order ``rc``.
+
+    With relative degree 2 and r_c = 0: k0 = 10 / (3 Tp^2), k1 = 5 / (2 Tp). Only r_c = 0
+    is implemented (the letter's choice); other orders raise ControllerError (MSV_E_PARAM).
+    """
+    if rc < 0:
+        raise ValueError(f"rc must be >= 0, got {rc}")
+    be = backend(precision)
+    k0 = be.ffi.new("msv_real *")
+    k1 = be.ffi.new("msv_real *")
+    check(be, be.lib.msv_mpc_gains(float(Tp), int(rc), k0, k1), f"mpc_gains(Tp={Tp}, rc={rc})")
+    return float(k0[0]), float(k1[0])
+
+
+@dataclass(frozen=True)
+class StepOutput:
+    """Result of one controller step (arrays float64)."""
+
+    thrust: FloatArray  #: (n,) thrust per thruster, N
+    tau: FloatArray  #: (6,) commanded wrench
+    tau_achieved: FloatArray  #: (6,) B T
+    w_hat: FloatArray  #: (6,) lumped-disturbance estimate used in this step
+    sat_mask: int  #: bit i set: thruster i at a limit
+    axis_limited: int  #: bit j set: achieved wrench differs from the command on axis j
+    status: int  #: msv_status (0 = ok)
+
+
+class Controller:
+    """One controller instance (caller-owned C struct ``msv_ctrl``).
+
+    Args:
+        vehicle: nominal model (a :class:`Vehicle` or a name/path for :func:`load_vehicle`).
+        kind: "dob-mpc" (the letter), "i-mpc" or "dob-smc".
+        dt: sample time, s. Tp: prediction horizon, s. rc: control order (0).
+        observer_bandwidth: Lambda, 1/s, scalar or 6 values (L = Lambda M, see README).
+        k_i, integral_limit: I-MPC integral gain and clamp. c_s, k_s, boundary_layer: DOB-SMC
+            surface slope, switching gain, and boundary layer (0 = sign()).
+        thrust_limits: clip each thruster to the vehicle's thrust_min/thrust_max.
+        alloc_weights: per-thruster allocation weights (> 0), default all 1.
+        precision: "double" or "float" (the single-precision build of the same C code).
+
+    Raises:
+        ControllerError: the C init rejected the configuration (its status and message).
+    """
+
+    def __init__(
+        self,
+        vehicle: Vehicle | str,
+        kind: str = "dob-mpc",
+        *,
+        dt: float | None = None,
+        Tp: float | None = None,
+        rc: int | None = None,
+        observer_bandwidth: float | npt.ArrayLike | None = None,
+        k_i: float | None = None,
+        integral_limit: float | None = None,
+        c_s: float | None = None,
+        k_s: float | None = None,
+        boundary_layer: float | None = None,
+        thrust_limits: bool = False,
+        alloc_weights: npt.ArrayLike | None = None,
+        precision: Precision = "double",
+    ) -> None:
+        if kind not in KINDS:
+            raise ValueError(f"kind must be one of {sorted(KINDS)}, not {kind!r}")
+        self.vehicle = vehicle if isinstance(vehicle, Vehicle) else load_vehicle(vehicle)
+        self.kind = kind
+        self.precision: Precision = precision
+        be = self._be = backend(precision)
+        cfg = be.ffi.new("msv_ctrl_config *")
+        check(be, be.lib.msv_ctrl_config_default(cfg), "msv_ctrl_config_default")
+        cfg.kind = getattr(be.lib, KINDS[kind])
+        cfg.vehicle = vehicle_struct(be, self.vehicle, thrust_limits)[0]
+        for name, value in (
+            ("dt", dt),
+            ("Tp", Tp),
+            ("k_i", k_i),
+            ("integral_limit", integral_limit),
+            ("c_s", c_s),
+            ("k_s", k_s),
+            ("boundary_layer", boundary_layer),
+        ):
+            if value is not None:
+                setattr(cfg, name, float(value))
+        if rc is not None:
+            if rc < 0:
+                raise ValueError(f"rc must be >= 0, got {rc}")
+            cfg.rc = int(rc)
+        if observer_bandwidth is not None:
+            bw = np.broadcast_to(np.asarray(observer_bandwidth, dtype=np.float64), (6,))
+            put(be, cfg.observer_bandwidth, bw)
+        n = self.vehicle.n_thrusters
+        if alloc_weights is not None:
+            put(be, cfg.alloc_weight, vector(alloc_weights, n, "alloc_weights"))
+        self._cfg = cfg
+        self._c = be.ffi.new("msv_ctrl *")
+        check(be, be.lib.msv_ctrl_init(self._c, cfg), f"Controller({kind!r}) init")
+        self._in = be.ffi.new("msv_ctrl_input *")
+        self._out = be.ffi.new("msv_ctrl_output *")
+        self.n_thrusters = n
+        self.dt = float(cfg.dt)
+        self.gains = (float(self._c.k0), float(self._c.k1))
+
+    @property
+    def backend(self) -> Backend:
+        """The compiled module in use (for tests and tools)."""
+        return self._be
+
+    @property
+    def cdata(self) -> Any:
+        """The underlying ``msv_ctrl *`` (for tests that compare states)."""
+        return self._c
+
+    def step(
+        self,
+        eta: npt.ArrayLike,
+        nu: npt.ArrayLike,
+        eta_r: npt.ArrayLike,
+        eta_dot_r: npt.ArrayLike,
+        eta_ddot_r: npt.ArrayLike,
+    ) -> StepOutput:
+        """One control step from the measured state and the reference with its derivatives.
+
+        Raises:
+            ControllerError: on any error status (e.g. MSV_E_NONFINITE for NaN/Inf inputs,
+                MSV_E_GIMBAL at theta = +-90 deg). The C step then output zero thrust and left
+                the controller's state untouched; ``err.output`` holds that safe output.
+        """
+        be, inp = self._be, self._in
+        put(be, inp.eta, vector(eta, 6, "eta"))
+        put(be, inp.nu, vector(nu, 6, "nu"))
+        put(be, inp.eta_r, vector(eta_r, 6, "eta_r"))
+        put(be, inp.eta_dot_r, vector(eta_dot_r, 6, "eta_dot_r"))
+        put(be, inp.eta_ddot_r, vector(eta_ddot_r, 6, "eta_ddot_r"))
+        status = be.lib.msv_ctrl_step(self._c, inp, self._out)
+        out = self._output(status)
+        if status != 0:
+            try:
+                check(be, status, f"{self.kind} step")
+            except ControllerError as err:
+                err.output = out  # type: ignore[attr-defined]
+                raise
+        return out
+
+    def _output(self, status: int) -> StepOutput:
+        be, o, n = self._be, self._out, self.n_thrusters
+        return StepOutput(
+            thrust=get(be, o.thrust, (n,)),
+            tau=get(be, o.tau_cmd, (6,)),
+            tau_achieved=get(be, o.tau_achieved, (6,)),
+            w_hat=get(be, o.w_hat, (6,)),
+            sat_mask=int(o.sat_mask),
+            axis_limited=int(o.axis_limited),
+            status=int(status),
+        )
+
+    def reset(self) -> None:
+        """Clear observer, integral and counters (configuration kept)."""
+        check(self._be, self._be.lib.msv_ctrl_reset(self._c), "reset")
+
+    def set_faults(self, failed: npt.ArrayLike) -> int:
+        """Mark thrusters as failed (indices or a boolean mask); returns the DOF lost."""
+        idx = np.asarray(failed)
+        if idx.dtype == bool:
+            if idx.shape != (self.n_thrusters,):
+                raise ValueError(f"fault mask must have shape ({self.n_thrusters},)")
+            idx = np.flatnonzero(idx)
+        mask = 0
+        for i in idx.ravel():
+            if not 0 <= int(i) < self.n_thrusters:
+                raise ValueError(f"thruster index {int(i)} out of range 0..{self.n_thrusters - 1}")
+            mask |= 1 << int(i)
+        lost = self._be.ffi.new("unsigned *")
+        check(self._be, self._be.lib.msv_ctrl_set_faults(self._c, mask, lost), "set_faults")
+        return int(lost[0])
+
+    def report_applied(self, thrust: npt.ArrayLike) -> None:
+        """Tell the observer the thrust really applied over the last step."""
+        be = self._be
+        t = be.ffi.new(f"msv_real[{self.n_thrusters}]")
+        put(be, t, vector(thrust, self.n_thrusters, "thrust"))
+        check(be, be.lib.msv_ctrl_report_applied(self._c, t), "report_applied")
+
+    def state_bytes(self) -> bytes:
+        """A copy of the controller's whole C state (for determinism/untouched-state checks)."""
+        return bytes(self._be.ffi.buffer(self._c))

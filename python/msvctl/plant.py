@@ -1,0 +1,89 @@
+"""The software-in-the-loop plant: RK4 integration of the perturbed vehicle in C."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from msvctl._core import FloatArray, Precision, backend, check, get, put, vector, vehicle_struct
+from msvctl.vehicle import Vehicle
+
+__all__ = ["Plant"]
+
+
+class Plant:
+    """Perturbed ("true") vehicle dynamics with the nominal model for the lumped disturbance.
+
+    ``step`` integrates with fixed-step RK4 (``n_sub`` steps of ``h``) holding the thrust
+    constant and reading the disturbance at the RK4 stage times; it also returns the true
+    lumped disturbance W (letter eq. 2) such that M_n nu_dot = -n_n + B_n T + W.
+    """
+
+    def __init__(self, truth: Vehicle, nominal: Vehicle, precision: Precision = "double") -> None:
+        if truth.n_thrusters != nominal.n_thrusters:
+            raise ValueError("truth and nominal vehicles must have the same thruster count")
+        be = self._be = backend(precision)
+        self._p = be.ffi.new("msv_plant *")
+        check(
+            be,
+            be.lib.msv_plant_init(self._p, vehicle_struct(be, truth), vehicle_struct(be, nominal)),
+            "plant init",
+        )
+        self.n_thrusters = truth.n_thrusters
+        self._eta = be.ffi.new("msv_real[6]")
+        self._nu = be.ffi.new("msv_real[6]")
+        self._w = be.ffi.new("msv_real[6]")
+        self._acc = be.ffi.new("msv_real[6]")
+        self._t = be.ffi.new(f"msv_real[{self.n_thrusters}]")
+
+    def step(
+        self,
+        eta: npt.ArrayLike,
+        nu: npt.ArrayLike,
+        thrust: npt.ArrayLike,
+        d_stages: npt.ArrayLike,
+        h: float,
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """Advance by ``n_sub = (len(d_stages) - 1) // 2`` RK4 steps of ``h`` seconds.
+
+        Args:
+            d_stages: (2 n_sub + 1, 6) disturbance wrench at t0, t0 + h/2, t0 + h, ...
+
+        Returns:
+            (eta, nu, w_true, nu_dot) at the end of the interval.
+        """
+        be = self._be
+        d = np.ascontiguousarray(d_stages, dtype=be.dtype)
+        if d.ndim != 2 or d.shape[1] != 6 or d.shape[0] < 3 or d.shape[0] % 2 == 0:
+            raise ValueError(f"d_stages must have shape (2 n_sub + 1, 6), got {d.shape}")
+        n_sub = (d.shape[0] - 1) // 2
+        put(be, self._eta, vector(eta, 6, "eta"))
+        put(be, self._nu, vector(nu, 6, "nu"))
+        put(be, self._t, vector(thrust, self.n_thrusters, "thrust"))
+        dp = be.ffi.cast("msv_real *", be.ffi.from_buffer(d))
+        st = be.lib.msv_plant_step(
+            self._p, self._eta, self._nu, self._t, dp, n_sub, float(h), self._w, self._acc
+        )
+        check(be, st, "plant step")
+        return (
+            get(be, self._eta, (6,)),
+            get(be, self._nu, (6,)),
+            get(be, self._w, (6,)),
+            get(be, self._acc, (6,)),
+        )
+
+    def accel(
+        self, eta: npt.ArrayLike, nu: npt.ArrayLike, thrust: npt.ArrayLike, d: npt.ArrayLike
+    ) -> tuple[FloatArray, FloatArray]:
+        """True acceleration nu_dot and lumped disturbance W at one instant."""
+        be = self._be
+        put(be, self._eta, vector(eta, 6, "eta"))
+        put(be, self._nu, vector(nu, 6, "nu"))
+        put(be, self._t, vector(thrust, self.n_thrusters, "thrust"))
+        dd = be.ffi.new("msv_real[6]")
+        put(be, dd, vector(d, 6, "d"))
+        st = be.lib.msv_plant_accel(self._p, self._eta, self._nu, self._t, dd, self._acc, self._w)
+        check(be, st, "plant accel")
+        return get(be, self._acc, (6,)), get(be, self._w, (6,))
