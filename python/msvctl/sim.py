@@ -1,0 +1,234 @@
+"""Software-in-the-loop simulation: the C controller at dt, the C RK4 plant at dt / substeps.
+
+One run: load the scenario's nominal vehicle (what the controller knows) and its perturbed
+plant, build the reference and the disturbance, then for k = 0 .. N-1 call the controller
+with the measured state (no sensor noise) and the reference at t_k, and advance the plant
+over [t_k, t_k + dt] with the thrust held (zero-order hold) and the disturbance read at the
+RK4 stage times. Everything is logged at the controller's instants.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from msvctl import metrics
+from msvctl._core import Precision
+from msvctl.controller import KINDS, Controller
+from msvctl.errors import ControllerError, MsvError
+from msvctl.plant import Plant
+from msvctl.scenario import Scenario, load_scenario
+from msvctl.vehicle import Vehicle
+
+__all__ = ["SimResult", "SimulationError", "controller_for", "simulate"]
+
+FloatArray = npt.NDArray[np.float64]
+
+
+class SimulationError(MsvError):
+    """The plant could not be advanced (it diverged or reached the Euler-angle singularity)."""
+
+
+@dataclass
+class SimResult:
+    """Logged closed-loop run. Arrays have one row per controller instant t_k.
+
+    ``eta``/``nu`` (N + 1, 6) include the final state; the per-step logs ``thrust`` (N, n),
+    ``tau``/``tau_achieved``/``w_hat`` (N, 6), ``sat_mask``/``status`` (N,) are the
+    controller's outputs at t_k; ``w_true`` (N, 6) is the plant's lumped disturbance at t_k
+    (end of the previous interval; at t_0 with zero thrust).
+    """
+
+    scenario: str
+    controller: str
+    t: FloatArray
+    eta: FloatArray
+    nu: FloatArray
+    eta_r: FloatArray
+    eta_dot_r: FloatArray
+    thrust: FloatArray
+    tau: FloatArray
+    tau_achieved: FloatArray
+    w_hat: FloatArray
+    w_true: FloatArray
+    disturbance: FloatArray
+    sat_mask: npt.NDArray[np.int64]
+    status: npt.NDArray[np.int64]
+    dt: float
+    settle_time: float
+    wall_time: float = 0.0
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def t_steps(self) -> FloatArray:
+        """Controller instants t_0 .. t_{N-1} (the rows of the per-step logs)."""
+        return self.t[:-1]
+
+    def error(self) -> FloatArray:
+        """Tracking error eta - eta_r, angles wrapped to (-pi, pi], (N + 1, 6)."""
+        return metrics.tracking_error(self.eta, self.eta_r)
+
+    def rms(self) -> FloatArray:
+        """RMS tracking error per axis (m, m, m, rad, rad, rad) after ``settle_time``."""
+        return np.asarray(metrics.rms(self.error(), self.t, self.settle_time), dtype=np.float64)
+
+    def metrics(self) -> dict[str, Any]:
+        """All metrics of :func:`msvctl.metrics.summarize` for this run."""
+        return metrics.summarize(
+            self.t_steps,
+            self.eta[:-1],
+            self.eta_r[:-1],
+            self.thrust,
+            self.w_hat,
+            self.w_true,
+            self.sat_mask,
+            self.settle_time,
+        )
+
+    def save(self, path: str | Path) -> Path:
+        """Write every array to a compressed ``.npz`` (plus scenario/controller names)."""
+        p = Path(path)
+        arrays = {
+            k: getattr(self, k)
+            for k in (
+                "t", "eta", "nu", "eta_r", "eta_dot_r", "thrust", "tau", "tau_achieved",
+                "w_hat", "w_true", "disturbance", "sat_mask", "status",
+            )
+        }
+        np.savez_compressed(
+            p,
+            scenario=np.array(self.scenario),
+            controller=np.array(self.controller),
+            dt=np.array(self.dt),
+            settle_time=np.array(self.settle_time),
+            **arrays,
+        )
+        return p if p.suffix == ".npz" else p.with_name(p.name + ".npz")
+
+
+def controller_for(
+    sc: Scenario, kind: str, vehicle: Vehicle | None = None, precision: Precision = "double"
+) -> Controller:
+    """The controller of ``kind`` configured from the scenario's [controller] table."""
+    cs = sc.controller
+    return Controller(
+        vehicle if vehicle is not None else sc.nominal_vehicle(),
+        kind,
+        dt=sc.dt,
+        Tp=cs.Tp,
+        rc=cs.rc,
+        observer_bandwidth=np.asarray(cs.observer_bandwidth),
+        k_i=cs.k_i,
+        integral_limit=cs.integral_limit,
+        c_s=cs.c_s,
+        k_s=cs.k_s,
+        boundary_layer=cs.boundary_layer,
+        thrust_limits=sc.thrust_limits,
+        precision=precision,
+    )
+
+
+def simulate(
+    scenario: Scenario | str,
+    controller: str = "dob-mpc",
+    *,
+    seed: int | None = None,
+    precision: Precision = "double",
+    progress: Callable[[float], None] | None = None,
+) -> SimResult:
+    """Run one closed-loop simulation of ``scenario`` with ``controller``.
+
+    Args:
+        scenario: a :class:`Scenario` or a name/path for :func:`load_scenario`.
+        controller: "dob-mpc", "i-mpc" or "dob-smc".
+        seed: overrides the seeds of the disturbance and of random parameter uncertainty
+            (campaigns draw one per run); ``None`` keeps the scenario's.
+        precision: "double" or "float" build of the controller (the plant is always double).
+        progress: called with the fraction done (0..1) about every 2 % of the run.
+
+    A controller error at a step (e.g. MSV_E_GIMBAL) is logged in ``status`` and the plant
+    gets the controller's safe output, zero thrust, for that step.
+
+    Raises:
+        SimulationError: the plant diverged (non-finite state) or hit the Euler singularity.
+    """
+    sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    if controller not in KINDS:
+        raise ValueError(f"controller must be one of {sorted(KINDS)}, not {controller!r}")
+    t_start = time.perf_counter()
+    nominal = sc.nominal_vehicle()
+    truth = sc.plant_vehicle(nominal, seed)
+    ctrl = controller_for(sc, controller, nominal, precision)
+    plant = Plant(truth, nominal)
+    n_steps, n_sub, dt = sc.n_steps, sc.plant_substeps, sc.dt
+    h = dt / n_sub
+    t = np.arange(n_steps + 1) * dt
+    reference = sc.reference()
+    eta_r, eta_dot_r, eta_ddot_r = reference.evaluate(t)
+    # the disturbance at every RK4 stage time: t_k + j h / 2, j = 0 .. 2 n_sub
+    t_fine = np.arange(2 * n_sub * n_steps + 1) * (h / 2.0)
+    d_fine = np.ascontiguousarray(sc.disturbance(seed).evaluate(t_fine), dtype=np.float64)
+    eta, nu = sc.initial_state(reference)
+    n_thr = nominal.n_thrusters
+    log_eta = np.empty((n_steps + 1, 6))
+    log_nu = np.empty((n_steps + 1, 6))
+    thrust = np.zeros((n_steps, n_thr))
+    tau = np.zeros((n_steps, 6))
+    tau_ach = np.zeros((n_steps, 6))
+    w_hat = np.zeros((n_steps, 6))
+    w_true = np.zeros((n_steps, 6))
+    sat = np.zeros(n_steps, dtype=np.int64)
+    status = np.zeros(n_steps, dtype=np.int64)
+    _, w_now = plant.accel(eta, nu, np.zeros(n_thr), d_fine[0])
+    every = max(1, n_steps // 50)
+    stride = 2 * n_sub
+    for k in range(n_steps):
+        log_eta[k], log_nu[k], w_true[k] = eta, nu, w_now
+        try:
+            out = ctrl.step(eta, nu, eta_r[k], eta_dot_r[k], eta_ddot_r[k])
+            thrust[k], tau[k], tau_ach[k], w_hat[k] = (
+                out.thrust, out.tau, out.tau_achieved, out.w_hat
+            )
+            sat[k] = out.sat_mask
+        except ControllerError as err:
+            status[k] = err.status  # thrust[k] stays zero: the safe output
+        try:
+            eta, nu, w_now, _ = plant.step(
+                eta, nu, thrust[k], d_fine[stride * k : stride * (k + 1) + 1], h
+            )
+        except ControllerError as err:
+            raise SimulationError(
+                f"plant step at t = {t[k]:.3f} s failed with {controller}: {err}"
+            ) from err
+        if progress is not None and (k % every == 0):
+            progress(k / n_steps)
+    log_eta[n_steps], log_nu[n_steps] = eta, nu
+    if progress is not None:
+        progress(1.0)
+    return SimResult(
+        scenario=sc.name,
+        controller=controller,
+        t=t,
+        eta=log_eta,
+        nu=log_nu,
+        eta_r=eta_r,
+        eta_dot_r=eta_dot_r,
+        thrust=thrust,
+        tau=tau,
+        tau_achieved=tau_ach,
+        w_hat=w_hat,
+        w_true=w_true,
+        disturbance=d_fine[::stride][:n_steps],
+        sat_mask=sat,
+        status=status,
+        dt=dt,
+        settle_time=sc.settle_time,
+        wall_time=time.perf_counter() - t_start,
+        meta={"vehicle": nominal.name, "plant_substeps": n_sub, "precision": precision},
+    )
