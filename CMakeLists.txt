@@ -1,0 +1,85 @@
+# msvctl -- one C code base, two products:
+#  * the static library `msvctl` for flight firmware (installed with a CMake package,
+#    find_package(msvctl CONFIG) -> msvctl::msvctl), optionally cross-built for Cortex-M
+#    with -DCMAKE_TOOLCHAIN_FILE=cmake/arm-none-eabi.cmake;
+#  * under scikit-build-core (pip install .), the cffi extension modules
+#    msvctl._msvctl_d (double) and msvctl._msvctl_f (float) built from the same sources.
+cmake_minimum_required(VERSION 3.20)
+
+# The version has one source of truth: MSV_VERSION_* in include/msvctl/types.h
+# (pyproject.toml reads it from there too).
+file(STRINGS "${CMAKE_CURRENT_SOURCE_DIR}/include/msvctl/types.h" _msv_version_lines
+     REGEX "^#define MSV_VERSION_(MAJOR|MINOR|PATCH) +[0-9]+")
+foreach(_part MAJOR MINOR PATCH)
+    string(REGEX MATCH "MSV_VERSION_${_part} +([0-9]+)" _m "${_msv_version_lines}")
+    if(NOT _m)
+        message(FATAL_ERROR "MSV_VERSION_${_part} not found in include/msvctl/types.h")
+    endif()
+    set(_msv_version_${_part} "${CMAKE_MATCH_1}")
+endforeach()
+
+project(msvctl
+    VERSION "${_msv_version_MAJOR}.${_msv_version_MINOR}.${_msv_version_PATCH}"
+    DESCRIPTION "Robust 6-DOF control (NDOB + explicit nonlinear MPC) for underwater vehicles"
+    LANGUAGES C)
+
+if(CMAKE_SOURCE_DIR STREQUAL PROJECT_SOURCE_DIR)
+    set(_msv_top_level ON)
+else()
+    set(_msv_top_level OFF)
+endif()
+if(DEFINED SKBUILD)
+    set(_msv_skbuild ON)
+else()
+    set(_msv_skbuild OFF)
+endif()
+if(_msv_top_level AND NOT _msv_skbuild)
+    set(_msv_tests_default ON)
+else()
+    set(_msv_tests_default OFF)
+endif()
+
+option(MSVCTL_USE_FLOAT "msv_real = float (exported with the target as MSV_USE_FLOAT)" OFF)
+option(MSVCTL_WERROR "Treat compiler warnings as errors" ON)
+option(MSVCTL_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(MSVCTL_COVERAGE "Build with --coverage (gcov)" OFF)
+option(MSVCTL_BUILD_TESTS "Build the C unit tests (ctest)" ${_msv_tests_default})
+option(MSVCTL_PYTHON "Build the cffi extension modules (set by scikit-build-core)" ${_msv_skbuild})
+if(MSVCTL_PYTHON)
+    set(_msv_install_default OFF)
+else()
+    set(_msv_install_default ${_msv_top_level})
+endif()
+option(MSVCTL_INSTALL "Install the firmware library and its CMake package" ${_msv_install_default})
+
+include(GNUInstallDirs)
+include(cmake/sources.cmake)
+include(cmake/msvctl_target.cmake)
+
+# Instrumentation applies to everything built here (library and tests alike).
+if(MSVCTL_SANITIZE)
+    add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all
+                        -fno-omit-frame-pointer -g)
+    add_link_options(-fsanitize=address,undefined -fno-sanitize-recover=all)
+endif()
+if(MSVCTL_COVERAGE)
+    add_compile_options(--coverage -O0 -g)
+    add_link_options(--coverage)
+endif()
+
+# The firmware library.
+msvctl_add_library(msvctl FLOAT ${MSVCTL_USE_FLOAT})
+add_library(msvctl::msvctl ALIAS msvctl)
+
+if(MSVCTL_BUILD_TESTS)
+    enable_testing()
+    add_subdirectory(tests/c)
+endif()
+
+if(MSVCTL_PYTHON)
+    include(cmake/python.cmake)
+endif()
+
+if(MSVCTL_INSTALL)
+    include(cmake/install.cmake)
+endif()

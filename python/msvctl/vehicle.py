@@ -1,0 +1,565 @@
+"""Vehicle parameters: the :class:`Vehicle` dataclass, TOML loading and validation.
+
+A :class:`Vehicle` maps field by field onto the C struct ``msv_vehicle``
+(``include/msvctl/model.h``), except ``use_limits``, which belongs to the scenario. This module
+is pure Python + numpy: it does not import the C extension, so vehicles can be loaded and
+checked without a build.
+
+Vehicle files (``python/msvctl/vehicles/<name>.toml``) have this schema; every key is required
+unless marked optional, and unknown keys are errors::
+
+    name = "..."                 # str
+    description = "..."          # str, optional
+    [environment]
+    gravity = 9.81               # m/s^2 (> 0)
+    [rigid_body]
+    mass = ...                   # kg (> 0)
+    inertia_cg = [[3 x 3]]       # kg m^2 about the CG, symmetric positive definite
+    r_g = [3]                    # CG from the body origin CO, m
+    r_b = [3]                    # CB from CO, m
+    buoyancy_ratio = 1.0         # B / W (>= 0); W = mass * gravity
+    [hydrodynamics]
+    added_mass = [[6 x 6]]       # M_A, symmetric; M_RB + M_A positive definite
+    d_lin = [6]                  # >= 0
+    d_quad = [6]                 # >= 0; D(nu) = diag(d_lin + d_quad |nu|)
+    [[thrusters]]                # 1 .. MAX_THRUSTERS tables; B (6 x n) of rank 6
+    name = "..."                 # unique
+    position = [3]               # m
+    direction = [3]              # thrust axis, nonzero (normalised by the model)
+    thrust_min = ...             # N (<= 0)
+    thrust_max = ...             # N (>= 0)
+
+Errors are :class:`~msvctl.errors.ConfigError` with ``field`` set to the dotted path of the
+entry at fault, e.g. ``"thrusters[3].direction"`` (thruster indices 0-based, in file order).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import tomllib
+from collections.abc import Callable, Mapping
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from msvctl.errors import ConfigError
+
+__all__ = [
+    "MAX_THRUSTERS",
+    "PERTURBATION_GROUPS",
+    "Vehicle",
+    "list_vehicles",
+    "load_vehicle",
+]
+
+FloatArray = npt.NDArray[np.float64]
+
+#: Largest thruster count; mirrors MSV_MAX_THRUSTERS in include/msvctl/types.h (a build test
+#: compares the two).
+MAX_THRUSTERS = 8
+
+#: Parameter groups that :meth:`Vehicle.perturbed` scales.
+PERTURBATION_GROUPS = ("mass", "added_mass", "damping", "restoring")
+
+# A thrust axis shorter than this (in the file's units, any scale) is treated as zero: it
+# cannot be normalised to a meaningful direction. Mirrors the intent of MSV_E_DIRECTION.
+_DIRECTION_MIN_NORM = 1e-9
+
+# Relative asymmetry tolerated in inertia_cg and added_mass: a few ulps of the largest entry,
+# enough for values that went through one multiplication, far below any physical asymmetry.
+_SYMMETRY_RTOL = 8.0 * np.finfo(np.float64).eps
+
+_ARRAY_SHAPES: dict[str, tuple[int, ...]] = {
+    "inertia_cg": (3, 3),
+    "r_g": (3,),
+    "r_b": (3,),
+    "added_mass": (6, 6),
+    "d_lin": (6,),
+    "d_quad": (6,),
+}
+_THRUSTER_ARRAYS = ("thruster_pos", "thruster_dir", "thrust_min", "thrust_max")
+
+
+def _skew(a: FloatArray) -> FloatArray:
+    """S(a) with S(a) b = a x b."""
+    return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+
+
+# --------------------------------------------------------------------------------------------
+# Field naming: the same physical checks run on a Vehicle built in code (fields named by
+# attribute) and on a file being loaded (fields named by their TOML path).
+
+_Where = Callable[[str, "int | None"], str]
+
+
+def _attr_where(attr: str, index: int | None = None) -> str:
+    return attr if index is None else f"{attr}[{index}]"
+
+
+_TOML_PATHS = {
+    "name": "name",
+    "mass": "rigid_body.mass",
+    "inertia_cg": "rigid_body.inertia_cg",
+    "r_g": "rigid_body.r_g",
+    "r_b": "rigid_body.r_b",
+    "weight": "rigid_body.mass",
+    "buoyancy": "rigid_body.buoyancy_ratio",
+    "added_mass": "hydrodynamics.added_mass",
+    "d_lin": "hydrodynamics.d_lin",
+    "d_quad": "hydrodynamics.d_quad",
+    "thrusters": "thrusters",
+}
+_TOML_THRUSTER_KEYS = {
+    "thruster_names": "name",
+    "thruster_pos": "position",
+    "thruster_dir": "direction",
+    "thrust_min": "thrust_min",
+    "thrust_max": "thrust_max",
+}
+
+
+def _toml_where(attr: str, index: int | None = None) -> str:
+    if attr in _TOML_THRUSTER_KEYS:
+        if index is None:
+            return "thrusters"
+        return f"thrusters[{index}].{_TOML_THRUSTER_KEYS[attr]}"
+    path = _TOML_PATHS[attr]
+    return path if index is None else f"{path}[{index}]"
+
+
+# --------------------------------------------------------------------------------------------
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Vehicle:
+    """Nominal 6-DOF vehicle model (the Python side of ``msv_vehicle``).
+
+    Arrays are float64 copies, read-only. Construction validates everything and raises
+    :class:`~msvctl.errors.ConfigError` naming the field at fault.
+
+    Attributes:
+        name: vehicle name.
+        mass: m, kg.
+        inertia_cg: I_g (3, 3) about the CG in body axes, kg m^2.
+        r_g: CG relative to the body origin CO (3,), m.
+        r_b: CB relative to CO (3,), m.
+        weight: W = m g, N.
+        buoyancy: B = rho g V, N.
+        added_mass: M_A (6, 6).
+        d_lin: linear damping diagonal (6,).
+        d_quad: quadratic damping diagonal (6,): D(nu) = diag(d_lin + d_quad |nu|).
+        thruster_names: one name per thruster.
+        thruster_pos: thruster positions r_i (n, 3), m, body axes.
+        thruster_dir: thrust axes u_i (n, 3) as given (the model normalises them).
+        thrust_min: lower thrust limits (n,), N (<= 0).
+        thrust_max: upper thrust limits (n,), N (>= 0).
+        source: where the parameters came from (file path, or a note).
+    """
+
+    name: str
+    mass: float
+    inertia_cg: FloatArray
+    r_g: FloatArray
+    r_b: FloatArray
+    weight: float
+    buoyancy: float
+    added_mass: FloatArray
+    d_lin: FloatArray
+    d_quad: FloatArray
+    thruster_names: tuple[str, ...]
+    thruster_pos: FloatArray
+    thruster_dir: FloatArray
+    thrust_min: FloatArray
+    thrust_max: FloatArray
+    source: str = "<code>"
+
+    def __post_init__(self) -> None:
+        _coerce_and_check(self, _attr_where)
+
+    @property
+    def n_thrusters(self) -> int:
+        """Number of thrusters n."""
+        return len(self.thruster_names)
+
+    def __repr__(self) -> str:
+        return (
+            f"Vehicle(name={self.name!r}, mass={self.mass!r}, "
+            f"n_thrusters={self.n_thrusters}, source={self.source!r})"
+        )
+
+    def perturbed(self, scale: Mapping[str, float]) -> Vehicle:
+        """A copy with parameter groups scaled multiplicatively (robustness campaigns).
+
+        Groups (see :data:`PERTURBATION_GROUPS`):
+
+        - ``"mass"``: mass, inertia_cg and weight together (W = m g stays consistent);
+          buoyancy stays nominal, so a scale s != 1 leaves a net weight (s - 1) W: the
+          displaced volume is a property of the hull, and mass uncertainty is what makes a
+          real vehicle heavy or light.
+        - ``"added_mass"``: the whole M_A.
+        - ``"damping"``: d_lin and d_quad.
+        - ``"restoring"``: weight and buoyancy together, so g(eta) scales exactly by s and
+          the trim (W - B sign) is kept. r_g and r_b are deliberately left alone: r_g also
+          enters M_RB, and scaling it would mix the restoring and mass groups.
+
+        Groups combine: with both ``"mass"`` and ``"restoring"`` the weight is scaled by the
+        product. Scales must be finite and > 0; a missing group keeps its nominal value.
+
+        Raises:
+            ConfigError: unknown group (``field`` = ``"scale.<group>"``), a bad scale, or a
+                perturbed vehicle that fails validation.
+        """
+        s = {group: 1.0 for group in PERTURBATION_GROUPS}
+        for group, value in scale.items():
+            if group not in s:
+                raise ConfigError(
+                    f"scale.{group}",
+                    f"unknown parameter group {group!r}; known: {', '.join(PERTURBATION_GROUPS)}",
+                )
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)):
+                raise ConfigError(f"scale.{group}", f"must be a number, got {value!r}")
+            if not (math.isfinite(value) and value > 0.0):
+                raise ConfigError(f"scale.{group}", f"must be finite and > 0, got {value!r}")
+            s[group] = float(value)
+        return dataclasses.replace(
+            self,
+            mass=self.mass * s["mass"],
+            inertia_cg=self.inertia_cg * s["mass"],
+            weight=self.weight * s["mass"] * s["restoring"],
+            buoyancy=self.buoyancy * s["restoring"],
+            added_mass=self.added_mass * s["added_mass"],
+            d_lin=self.d_lin * s["damping"],
+            d_quad=self.d_quad * s["damping"],
+        )
+
+
+def _set(veh: Vehicle, attr: str, value: object) -> None:
+    object.__setattr__(veh, attr, value)
+
+
+def _readonly(value: Any, attr: str, shape: tuple[int, ...], where: _Where) -> FloatArray:
+    try:
+        arr = np.array(value, dtype=np.float64, copy=True)
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(where(attr, None), f"must be an array of numbers ({exc})") from None
+    if arr.shape != shape:
+        raise ConfigError(where(attr, None), f"must have shape {shape}, got {arr.shape}")
+    arr.setflags(write=False)
+    return arr
+
+
+def _coerce_and_check(veh: Vehicle, where: _Where) -> None:
+    """Converts the fields of veh in place (frozen: via object.__setattr__) and validates."""
+    if not isinstance(veh.name, str) or not veh.name:
+        raise ConfigError(where("name", None), "must be a non-empty string")
+    if not isinstance(veh.source, str):
+        raise ConfigError("source", "must be a string")
+    for attr in ("mass", "weight", "buoyancy"):
+        value = getattr(veh, attr)
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)):
+            raise ConfigError(where(attr, None), f"must be a number, got {value!r}")
+        _set(veh, attr, float(value))
+    for attr, shape in _ARRAY_SHAPES.items():
+        _set(veh, attr, _readonly(getattr(veh, attr), attr, shape, where))
+
+    names = veh.thruster_names
+    if isinstance(names, str) or not isinstance(names, (tuple, list)):
+        raise ConfigError(where("thrusters", None), "thruster_names must be a sequence of str")
+    n = len(names)
+    if not 1 <= n <= MAX_THRUSTERS:
+        raise ConfigError(
+            where("thrusters", None),
+            f"thruster count must be 1..{MAX_THRUSTERS} (MSV_MAX_THRUSTERS), got {n}",
+        )
+    _set(veh, "thruster_names", tuple(names))
+    for i, tname in enumerate(names):
+        if not isinstance(tname, str) or not tname:
+            raise ConfigError(where("thruster_names", i), "must be a non-empty string")
+        if tname in names[:i]:
+            raise ConfigError(where("thruster_names", i), f"duplicate thruster name {tname!r}")
+    for attr in _THRUSTER_ARRAYS:
+        shape = (n, 3) if attr in ("thruster_pos", "thruster_dir") else (n,)
+        _set(veh, attr, _readonly(getattr(veh, attr), attr, shape, where))
+
+    _check_physics(veh, where)
+
+
+def _check_physics(veh: Vehicle, where: _Where) -> None:
+    """Checks values that have the right types and shapes (see the module docstring)."""
+    for attr in ("mass", "weight", "buoyancy", *_ARRAY_SHAPES, *_THRUSTER_ARRAYS):
+        value = np.asarray(getattr(veh, attr))
+        if not np.all(np.isfinite(value)):
+            bad = np.argwhere(~np.isfinite(value))[0]
+            index = int(bad[0]) if attr in _THRUSTER_ARRAYS else None
+            raise ConfigError(where(attr, index), f"must be finite, got {value[tuple(bad)]}")
+
+    if veh.mass <= 0.0:
+        raise ConfigError(where("mass", None), f"must be > 0, got {veh.mass}")
+    for attr in ("weight", "buoyancy"):
+        if getattr(veh, attr) < 0.0:
+            raise ConfigError(where(attr, None), f"{attr} must be >= 0, got {getattr(veh, attr)}")
+
+    for attr in ("inertia_cg", "added_mass"):
+        mat = getattr(veh, attr)
+        tol = _SYMMETRY_RTOL * max(float(np.max(np.abs(mat))), np.finfo(np.float64).tiny)
+        if np.max(np.abs(mat - mat.T)) > tol:
+            raise ConfigError(where(attr, None), "must be symmetric")
+    if not _is_spd(veh.inertia_cg):
+        raise ConfigError(where("inertia_cg", None), "must be positive definite")
+    if not _is_spd(_mass_matrix(veh)):
+        # M_RB alone is SPD once m > 0 and I_g is SPD (its Schur complement is I_g), so an
+        # indefinite M = M_RB + M_A is the added mass's fault.
+        raise ConfigError(
+            where("added_mass", None), "M = M_RB + M_A must be symmetric positive definite"
+        )
+
+    for attr in ("d_lin", "d_quad"):
+        neg = np.flatnonzero(getattr(veh, attr) < 0.0)
+        if neg.size:
+            raise ConfigError(
+                f"{where(attr, None)}[{int(neg[0])}]",
+                f"damping must be >= 0, got {getattr(veh, attr)[neg[0]]}",
+            )
+
+    for i in range(veh.n_thrusters):
+        if float(np.linalg.norm(veh.thruster_dir[i])) < _DIRECTION_MIN_NORM:
+            raise ConfigError(where("thruster_dir", i), "direction must have nonzero length")
+        if veh.thrust_min[i] > 0.0:
+            raise ConfigError(where("thrust_min", i), f"must be <= 0, got {veh.thrust_min[i]}")
+        if veh.thrust_max[i] < 0.0:
+            raise ConfigError(where("thrust_max", i), f"must be >= 0, got {veh.thrust_max[i]}")
+
+    rank = int(np.linalg.matrix_rank(_thruster_matrix(veh)))
+    if rank < 6:
+        raise ConfigError(
+            where("thrusters", None),
+            f"thruster matrix B must have rank 6 (full row rank), got rank {rank}",
+        )
+
+
+def _is_spd(mat: FloatArray) -> bool:
+    try:
+        np.linalg.cholesky(0.5 * (mat + mat.T))
+    except np.linalg.LinAlgError:
+        return False
+    return True
+
+
+def _mass_matrix(veh: Vehicle) -> FloatArray:
+    """M = M_RB + M_A (for validation; the model module computes it in C)."""
+    s = _skew(veh.r_g)
+    m_rb = np.block(
+        [
+            [veh.mass * np.eye(3), -veh.mass * s],
+            [veh.mass * s, veh.inertia_cg - veh.mass * s @ s],
+        ]
+    )
+    return m_rb + veh.added_mass
+
+
+def _thruster_matrix(veh: Vehicle) -> FloatArray:
+    """B (6, n) with column i = [u_i; r_i x u_i], u_i normalised (for the rank check)."""
+    u = veh.thruster_dir / np.linalg.norm(veh.thruster_dir, axis=1, keepdims=True)
+    return np.vstack([u.T, np.cross(veh.thruster_pos, u).T])
+
+
+# --------------------------------------------------------------------------------------------
+# TOML parsing
+
+
+class _Parser:
+    """Type/shape/key checks on the raw TOML data, naming each field by its path."""
+
+    def __init__(self, source: str) -> None:
+        self.source = source
+
+    def error(self, field: str, message: str) -> ConfigError:
+        return ConfigError(field, message, self.source)
+
+    def table(self, data: Mapping[str, Any], key: str, path: str) -> Mapping[str, Any]:
+        value = self.get(data, key, path)
+        if not isinstance(value, dict):
+            raise self.error(path, f"must be a table, got {type(value).__name__}")
+        return value
+
+    def get(self, data: Mapping[str, Any], key: str, path: str) -> Any:
+        if key not in data:
+            raise self.error(path, "missing required key")
+        return data[key]
+
+    def keys(
+        self, data: Mapping[str, Any], path: str, required: set[str], optional: frozenset[str]
+    ) -> None:
+        prefix = f"{path}." if path else ""
+        for key in data:
+            if key not in required and key not in optional:
+                raise self.error(f"{prefix}{key}", "unknown key")
+        for key in sorted(required):
+            if key not in data:
+                raise self.error(f"{prefix}{key}", "missing required key")
+
+    def string(self, data: Mapping[str, Any], key: str, path: str) -> str:
+        value = self.get(data, key, path)
+        if not isinstance(value, str) or not value:
+            raise self.error(path, f"must be a non-empty string, got {value!r}")
+        return value
+
+    def number(self, data: Mapping[str, Any], key: str, path: str) -> float:
+        value = self.get(data, key, path)
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise self.error(path, f"must be a number, got {type(value).__name__} {value!r}")
+        if not math.isfinite(value):
+            raise self.error(path, f"must be finite, got {value}")
+        return float(value)
+
+    def array(
+        self, data: Mapping[str, Any], key: str, path: str, shape: tuple[int, ...]
+    ) -> FloatArray:
+        value = self.get(data, key, path)
+        return np.array(self._nested(value, path, shape), dtype=np.float64)
+
+    def _nested(self, value: Any, path: str, shape: tuple[int, ...]) -> Any:
+        if not shape:
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise self.error(path, f"must be a number, got {type(value).__name__} {value!r}")
+            if not math.isfinite(value):
+                raise self.error(path, f"must be finite, got {value}")
+            return float(value)
+        if not isinstance(value, list):
+            raise self.error(path, f"must be an array of length {shape[0]} (shape {shape})")
+        if len(value) != shape[0]:
+            raise self.error(
+                path, f"must have length {shape[0]} (shape {shape}), got {len(value)}"
+            )
+        return [self._nested(v, f"{path}[{i}]", shape[1:]) for i, v in enumerate(value)]
+
+
+def _vehicle_from_toml(data: Mapping[str, Any], source: str) -> Vehicle:
+    p = _Parser(source)
+    p.keys(data, "", {"name", "environment", "rigid_body", "hydrodynamics", "thrusters"},
+           frozenset({"description"}))
+    name = p.string(data, "name", "name")
+    if "description" in data:
+        p.string(data, "description", "description")
+
+    env = p.table(data, "environment", "environment")
+    p.keys(env, "environment", {"gravity"}, frozenset())
+    gravity = p.number(env, "gravity", "environment.gravity")
+    if gravity <= 0.0:
+        raise p.error("environment.gravity", f"must be > 0, got {gravity}")
+
+    rb = p.table(data, "rigid_body", "rigid_body")
+    p.keys(rb, "rigid_body", {"mass", "inertia_cg", "r_g", "r_b", "buoyancy_ratio"}, frozenset())
+    mass = p.number(rb, "mass", "rigid_body.mass")
+    ratio = p.number(rb, "buoyancy_ratio", "rigid_body.buoyancy_ratio")
+    if ratio < 0.0:
+        raise p.error("rigid_body.buoyancy_ratio", f"must be >= 0, got {ratio}")
+
+    hd = p.table(data, "hydrodynamics", "hydrodynamics")
+    p.keys(hd, "hydrodynamics", {"added_mass", "d_lin", "d_quad"}, frozenset())
+
+    thrusters = p.get(data, "thrusters", "thrusters")
+    if not isinstance(thrusters, list) or not all(isinstance(t, dict) for t in thrusters):
+        raise p.error("thrusters", "must be an array of tables ([[thrusters]])")
+    if not 1 <= len(thrusters) <= MAX_THRUSTERS:
+        raise p.error(
+            "thrusters",
+            f"thruster count must be 1..{MAX_THRUSTERS} (MSV_MAX_THRUSTERS), "
+            f"got {len(thrusters)}",
+        )
+    t_keys = {"name", "position", "direction", "thrust_min", "thrust_max"}
+    names, pos, direction, t_min, t_max = [], [], [], [], []
+    for i, t in enumerate(thrusters):
+        path = f"thrusters[{i}]"
+        p.keys(t, path, t_keys, frozenset())
+        names.append(p.string(t, "name", f"{path}.name"))
+        pos.append(p.array(t, "position", f"{path}.position", (3,)))
+        direction.append(p.array(t, "direction", f"{path}.direction", (3,)))
+        t_min.append(p.number(t, "thrust_min", f"{path}.thrust_min"))
+        t_max.append(p.number(t, "thrust_max", f"{path}.thrust_max"))
+
+    weight = mass * gravity
+    fields: dict[str, Any] = {
+        "name": name,
+        "mass": mass,
+        "inertia_cg": p.array(rb, "inertia_cg", "rigid_body.inertia_cg", (3, 3)),
+        "r_g": p.array(rb, "r_g", "rigid_body.r_g", (3,)),
+        "r_b": p.array(rb, "r_b", "rigid_body.r_b", (3,)),
+        "weight": weight,
+        "buoyancy": ratio * weight,
+        "added_mass": p.array(hd, "added_mass", "hydrodynamics.added_mass", (6, 6)),
+        "d_lin": p.array(hd, "d_lin", "hydrodynamics.d_lin", (6,)),
+        "d_quad": p.array(hd, "d_quad", "hydrodynamics.d_quad", (6,)),
+        "thruster_names": tuple(names),
+        "thruster_pos": np.array(pos),
+        "thruster_dir": np.array(direction),
+        "thrust_min": np.array(t_min),
+        "thrust_max": np.array(t_max),
+        "source": source,
+    }
+    # Physical checks first with the file's field names, then construct (which re-checks).
+    draft = object.__new__(Vehicle)
+    for key, value in fields.items():
+        object.__setattr__(draft, key, value)
+    try:
+        _coerce_and_check(draft, _toml_where)
+    except ConfigError as exc:
+        raise ConfigError(exc.field, exc.message, source) from None
+    return Vehicle(**fields)
+
+
+def _bundled_dir() -> Any:
+    return resources.files(__package__ or "msvctl").joinpath("vehicles")
+
+
+def list_vehicles() -> list[str]:
+    """Names of the vehicle files bundled with the package (for :func:`load_vehicle`)."""
+    return sorted(
+        entry.name.removesuffix(".toml")
+        for entry in _bundled_dir().iterdir()
+        if entry.name.endswith(".toml") and entry.is_file()
+    )
+
+
+def load_vehicle(name_or_path: str | os.PathLike[str]) -> Vehicle:
+    """Loads and validates a vehicle.
+
+    Args:
+        name_or_path: a bundled vehicle name such as ``"jiaolong"`` (see
+            :func:`list_vehicles`), or a path to a TOML file. Anything with a suffix or a
+            path separator (or a :class:`os.PathLike`) is a path.
+
+    Raises:
+        ConfigError: unknown bundled name, TOML syntax error, or an invalid entry (its
+            ``field`` names the entry).
+        FileNotFoundError: a path that does not exist.
+    """
+    text = os.fspath(name_or_path)
+    is_path = (
+        isinstance(name_or_path, os.PathLike)
+        or Path(text).suffix != ""
+        or os.sep in text
+        or (os.altsep is not None and os.altsep in text)
+    )
+    if is_path:
+        path = Path(text)
+        source = str(path)
+        raw = path.read_bytes()
+    else:
+        resource = _bundled_dir().joinpath(f"{text}.toml")
+        if not resource.is_file():
+            raise ConfigError(
+                "", f"unknown vehicle {text!r}; bundled: {', '.join(list_vehicles())}"
+            )
+        source = str(resource)
+        raw = resource.read_bytes()
+    try:
+        data = tomllib.loads(raw.decode("utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise ConfigError("", f"not a valid TOML file: {exc}", source) from None
+    return _vehicle_from_toml(data, source)

@@ -1,0 +1,290 @@
+"""The build itself: the C library under CMake (plain, sanitised, float), its ctest suite,
+the no-heap property of the object code, the installed CMake package as a consumer
+sees it, and the cffi modules' coverage of the public C API.
+
+These tests configure and build real CMake trees in temporary directories; each
+configuration is built once per session and shared by the tests that need it.
+"""
+
+from __future__ import annotations
+
+import importlib
+import importlib.metadata
+import importlib.util
+import os
+import re
+import shutil
+import subprocess
+import sys
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from types import ModuleType
+
+import pytest
+from conftest import require, require_c_compiler, require_tool
+
+ROOT = Path(__file__).resolve().parents[1]
+HEADER_DIR = ROOT / "include" / "msvctl"
+C_TESTS = sorted((ROOT / "tests" / "c").glob("test_*.c"))
+CONSUMER = ROOT / "examples" / "consumer"
+TIMEOUT_S = 900
+
+# Heap and process-control functions that onboard code must never reference.
+FORBIDDEN_SYMBOLS = {
+    "malloc", "calloc", "realloc", "free", "aligned_alloc", "posix_memalign", "memalign",
+    "valloc", "reallocarray", "exit", "_exit", "abort", "printf", "fprintf", "puts",
+    "putchar", "perror",
+}  # fmt: skip
+
+
+def _load_gen_cffi() -> ModuleType:
+    """Import cmake/gen_cffi.py (the cdef generator) as a module."""
+    spec = importlib.util.spec_from_file_location("gen_cffi", ROOT / "cmake" / "gen_cffi.py")
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _run(cmd: Sequence[str | os.PathLike[str]], **kw: object) -> subprocess.CompletedProcess[str]:
+    """Run a command; fail the test with its output when it exits non-zero."""
+    proc = subprocess.run(
+        [str(c) for c in cmd], capture_output=True, text=True, timeout=TIMEOUT_S, **kw
+    )
+    if proc.returncode != 0:
+        pytest.fail(
+            f"command failed ({proc.returncode}): {' '.join(map(str, cmd))}\n"
+            f"--- stdout ---\n{proc.stdout[-6000:]}\n--- stderr ---\n{proc.stderr[-6000:]}"
+        )
+    return proc
+
+
+def _configure_and_build(src: Path, build: Path, defs: Sequence[str]) -> Path:
+    cmake = require_tool("cmake")
+    require_c_compiler()
+    gen = ["-G", "Ninja"] if shutil.which("ninja") else []
+    _run([cmake, "-S", src, "-B", build, *gen, *defs])
+    _run([cmake, "--build", build, "--parallel", "2"])
+    return build
+
+
+BuildFactory = Callable[..., Path]
+
+
+@pytest.fixture(scope="session")
+def c_build(tmp_path_factory: pytest.TempPathFactory) -> BuildFactory:
+    """Factory: the library built with the given -D options (cached per option set)."""
+    cache: dict[tuple[str, ...], Path] = {}
+
+    def build(*defs: str) -> Path:
+        key = tuple(sorted(defs))
+        if key not in cache:
+            tmp = tmp_path_factory.mktemp("build")
+            cache[key] = _configure_and_build(ROOT, tmp, ["-DMSVCTL_BUILD_TESTS=ON", *defs])
+        return cache[key]
+
+    return build
+
+
+def _ctest(build: Path) -> str:
+    ctest = require_tool("ctest")
+    env = dict(os.environ)
+    env.setdefault("ASAN_OPTIONS", "abort_on_error=1:detect_stack_use_after_return=1")
+    env.setdefault("UBSAN_OPTIONS", "print_stacktrace=1:halt_on_error=1")
+    out = _run([ctest, "--test-dir", build, "--output-on-failure"], env=env).stdout
+    # a suite that found no test would pass vacuously: count them
+    m = re.search(r"(\d+)% tests passed, (\d+) tests failed out of (\d+)", out)
+    assert m is not None, out
+    assert (m.group(1), m.group(2), int(m.group(3))) == ("100", "0", len(C_TESTS)), out
+    return out
+
+
+def _static_lib(build: Path) -> Path:
+    libs = [p for p in build.rglob("*msvctl.a") if p.name in ("libmsvctl.a", "msvctl.a")]
+    assert len(libs) == 1, libs
+    return libs[0]
+
+
+def _nm(path: Path) -> list[tuple[str, str]]:
+    """(type letter, name) of every symbol in an object or archive."""
+    nm = require_tool("nm")
+    out = _run([nm, "-A", path]).stdout
+    syms = []
+    for line in out.splitlines():
+        parts = line.split()
+        if len(parts) >= 2 and len(parts[-2]) == 1:
+            syms.append((parts[-2], parts[-1]))
+    return syms
+
+
+def test_there_are_c_tests() -> None:
+    names = {p.stem for p in C_TESTS}
+    for module in ("types", "model", "alloc", "ndob", "mpc", "ctrl", "plant"):
+        assert f"test_{module}" in names
+
+
+def test_ctest_double(c_build: BuildFactory) -> None:
+    _ctest(c_build("-DCMAKE_BUILD_TYPE=Release"))
+
+
+def test_ctest_sanitized(c_build: BuildFactory) -> None:
+    build = c_build("-DMSVCTL_SANITIZE=ON", "-DCMAKE_BUILD_TYPE=Debug")
+    # the instrumentation really is in the test binaries (not just a flag name)
+    names = {n for _, n in _nm(build / "tests" / "c" / "test_ctrl")}
+    assert any(n.startswith("__asan_") for n in names), "ASan not linked in"
+    assert any(n.startswith("__ubsan_") for n in names), "UBSan not linked in"
+    _ctest(build)
+
+
+def test_ctest_float(c_build: BuildFactory) -> None:
+    build = c_build("-DMSVCTL_USE_FLOAT=ON", "-DCMAKE_BUILD_TYPE=Release")
+    _ctest(build)
+    out = _run([build / "tests" / "c" / "test_types"]).stdout
+    assert "msv_real = float" in out, out
+
+
+@pytest.mark.parametrize("flavour", ["double", "float"])
+def test_static_library_has_no_heap_no_io(c_build: BuildFactory, flavour: str) -> None:
+    defs = ["-DCMAKE_BUILD_TYPE=Release"]
+    if flavour == "float":
+        defs.append("-DMSVCTL_USE_FLOAT=ON")
+    syms = _nm(_static_lib(c_build(*defs)))
+    names = {n for _, n in syms}
+    defined_api = {n for t, n in syms if t == "T" and n.startswith("msv_")}
+    assert "msv_ctrl_step" in defined_api  # the archive really holds the library
+    assert not (names & FORBIDDEN_SYMBOLS), sorted(names & FORBIDDEN_SYMBOLS)
+    # no static mutable state: nothing in .data or .bss (two controllers are independent)
+    writable = sorted(n for t, n in syms if t in "BbDdGgSs")
+    assert not writable, writable
+
+
+def test_static_library_exports_every_header_function(c_build: BuildFactory) -> None:
+    gen = _load_gen_cffi()
+    declared = set()
+    for h in sorted(HEADER_DIR.glob("*.h")):
+        declared |= set(gen.public_functions(h.read_text(encoding="utf-8")))
+    defined = {n for t, n in _nm(_static_lib(c_build("-DCMAKE_BUILD_TYPE=Release"))) if t == "T"}
+    assert declared, "no msv_* prototypes found in the headers"
+    assert declared <= defined, sorted(declared - defined)
+
+
+def _consumer_expected() -> tuple[float, float]:
+    """(surge force, per-thruster thrust) of the consumer's first step, from its own numbers.
+
+    At rest on a level vehicle with the reference 1 m ahead and W_hat = 0 on the first
+    step, tau = M (k0 e) = (m + X_udot) k0 * 1 m in surge only, k0 = 10 / (3 Tp^2) with
+    the default Tp = 2 s, split equally over the two surge thrusters (minimum norm).
+    """
+    text = (CONSUMER / "main.c").read_text(encoding="utf-8")
+    mass = float(re.search(r"#define MASS ([0-9.eE+-]+)", text).group(1))  # type: ignore[union-attr]
+    added = float(re.search(r"#define ADDED_SURGE ([0-9.eE+-]+)", text).group(1))  # type: ignore[union-attr]
+    tp = 2.0
+    k0 = 10.0 / (3.0 * tp * tp)
+    force = (mass + added) * k0
+    return force, force / 2.0
+
+
+@pytest.mark.parametrize("flavour", ["double", "float"])
+def test_installed_package_consumer(tmp_path: Path, flavour: str) -> None:
+    cmake = require_tool("cmake")
+    prefix = tmp_path / "prefix"
+    defs = ["-DMSVCTL_BUILD_TESTS=OFF", "-DCMAKE_BUILD_TYPE=Release",
+            f"-DCMAKE_INSTALL_PREFIX={prefix}"]  # fmt: skip
+    if flavour == "float":
+        defs.append("-DMSVCTL_USE_FLOAT=ON")
+    build = _configure_and_build(ROOT, tmp_path / "lib", defs)
+    _run([cmake, "--install", build])
+    assert (prefix / "include" / "msvctl" / "msvctl.h").is_file()
+    assert not list(prefix.rglob("msv_internal.h")), "private header installed"
+    cfg = list(prefix.rglob("msvctlConfig.cmake"))
+    assert len(cfg) == 1 and (cfg[0].parent / "msvctlConfigVersion.cmake").is_file()
+
+    cbuild = _configure_and_build(
+        CONSUMER, tmp_path / "consumer", [f"-DCMAKE_PREFIX_PATH={prefix}"]
+    )
+    exe = cbuild / "msvctl_consumer"
+    out = _run([exe]).stdout
+    assert f"({flavour})" in out, out
+    assert "status: ok" in out, out
+    tau = [float(x) for x in re.search(r"^tau:(.*)$", out, re.M).group(1).split()]  # type: ignore[union-attr]
+    thrust = [float(x) for x in re.search(r"^thrust:(.*)$", out, re.M).group(1).split()]  # type: ignore[union-attr]
+    force, each = _consumer_expected()
+    # printed with 6 significant digits
+    rel = 1e-5
+    assert len(tau) == 6 and len(thrust) == 6
+    assert tau[0] == pytest.approx(force, rel=rel)
+    assert tau[1:] == pytest.approx([0.0] * 5, abs=rel * force)
+    assert thrust[:2] == pytest.approx([each, each], rel=rel)
+    assert thrust[2:] == pytest.approx([0.0] * 4, abs=rel * force)
+
+
+def test_cdef_is_generated_per_precision() -> None:
+    gen = _load_gen_cffi()
+    texts = [(p.name, p.read_text(encoding="utf-8")) for p in sorted(HEADER_DIR.glob("*.h"))]
+    dbl = gen.make_cdef(texts, {})
+    flt = gen.make_cdef(texts, {"MSV_USE_FLOAT": ""})
+    assert "typedef double msv_real;" in dbl and "typedef float" not in dbl
+    assert "typedef float msv_real;" in flt and "typedef double msv_real" not in flt
+    for cdef in (dbl, flt):
+        assert "extern" not in cdef and "/*" not in cdef and "#if" not in cdef
+        assert "MSV_MAX_THRUSTERS]" not in cdef  # sizes substituted for cffi
+        assert "#define MSV_MAX_THRUSTERS ..." in cdef  # and re-exported from C
+    with pytest.raises(gen.HeaderError):
+        gen.make_cdef([("bad.h", "#if MSV_X > 1\nint a;\n#endif\n")], {})
+
+
+def _import_ext(name: str) -> ModuleType:
+    try:
+        return importlib.import_module(name)
+    except ImportError as exc:
+        require(False, f"{name} not importable ({exc}); run: python -m pip install .")
+        raise
+
+
+@pytest.mark.parametrize(("module", "size", "is_float"),
+                         [("msvctl._msvctl_d", 8, 0), ("msvctl._msvctl_f", 4, 1)])  # fmt: skip
+def test_extension_exposes_every_public_function(module: str, size: int, is_float: int) -> None:
+    gen = _load_gen_cffi()
+    ext = _import_ext(module)
+    declared: set[str] = set()
+    for h in sorted(HEADER_DIR.glob("*.h")):
+        declared |= set(gen.public_functions(h.read_text(encoding="utf-8")))
+    assert "msv_ctrl_step" in declared and len(declared) >= 20, sorted(declared)
+    missing = sorted(n for n in declared if not hasattr(ext.lib, n))
+    assert not missing, missing
+    assert ext.ffi.sizeof("msv_real") == size
+    assert ext.lib.msv_real_is_float() == is_float
+    assert ext.lib.MSV_MAX_THRUSTERS >= 8 and ext.lib.MSV_NDOF == 6
+    # the cdef's struct layout is the compiler's (API mode checks it); spot-check a call
+    assert ext.ffi.string(ext.lib.msv_status_str(ext.lib.MSV_E_RANK)) != b""
+
+
+def test_versions_agree() -> None:
+    ext = _import_ext("msvctl._msvctl_d")
+    header = (HEADER_DIR / "types.h").read_text(encoding="utf-8")
+    parts = [
+        re.search(rf"#define MSV_VERSION_{p} (\d+)", header).group(1)  # type: ignore[union-attr]
+        for p in ("MAJOR", "MINOR", "PATCH")
+    ]
+    want = ".".join(parts)
+    assert ext.ffi.string(ext.lib.msv_version()).decode() == want
+    assert importlib.metadata.version("msvctl") == want
+
+
+def test_package_data_installed() -> None:
+    _import_ext("msvctl._msvctl_d")
+    import msvctl
+
+    pkg = Path(msvctl.__file__).parent
+    for sub in ("vehicles", "scenarios"):
+        src = sorted(p.name for p in (ROOT / "python" / "msvctl" / sub).glob("*.toml"))
+        assert src, f"no {sub}/*.toml in the source tree"
+        got = sorted(p.name for p in (pkg / sub).glob("*.toml"))
+        assert got == src, (sub, got, src)
+
+
+def test_python_runs_the_installed_package() -> None:
+    """The tests exercise the installed wheel, not a stale in-tree build."""
+    ext = _import_ext("msvctl._msvctl_d")
+    assert Path(ext.__file__).suffix in (".so", ".pyd")
+    assert sys.version_info >= (3, 11)
