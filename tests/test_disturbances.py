@@ -6,7 +6,6 @@ import math
 
 import numpy as np
 import pytest
-
 from msvctl.disturbances import (
     Constant,
     GaussMarkov,
@@ -41,7 +40,9 @@ def test_harmonic_against_hand_computed_value() -> None:
     # At t = 0: X = 100 cos 0.3 + 50 sin 0.3 - 20 cos(-1); N = 300 sin(-1).
     out0 = d.evaluate(np.array([0.0, 2.0]))
     assert out0.shape == (2, 6)
-    assert out0[0, 0] == pytest.approx(100 * math.cos(0.3) + 50 * math.sin(0.3) - 20 * math.cos(1.0))
+    assert out0[0, 0] == pytest.approx(
+        100 * math.cos(0.3) + 50 * math.sin(0.3) - 20 * math.cos(1.0)
+    )
     assert out0[0, 5] == pytest.approx(300 * math.sin(-1.0))
 
 
@@ -164,24 +165,38 @@ def test_factory_sum_seeds_and_empty() -> None:
         ({"type": "constant", "values": [1, 2, 3]}, "disturbance[0].values"),
         ({"type": "constant", "values": [0] * 6, "scale": 2}, "disturbance[0].scale"),
         (
-            {"type": "harmonic", "omegas": [0.1, 0.2], "phases": [0.0],
-             "cos_amplitudes": [[0] * 6] * 2, "sin_amplitudes": [[0] * 6] * 2},
+            {
+                "type": "harmonic",
+                "omegas": [0.1, 0.2],
+                "phases": [0.0],
+                "cos_amplitudes": [[0] * 6] * 2,
+                "sin_amplitudes": [[0] * 6] * 2,
+            },
             "disturbance[0].phases",
         ),
         (
-            {"type": "harmonic", "omegas": [0.1], "phases": [0.0],
-             "cos_amplitudes": [[0] * 5], "sin_amplitudes": [[0] * 6]},
+            {
+                "type": "harmonic",
+                "omegas": [0.1],
+                "phases": [0.0],
+                "cos_amplitudes": [[0] * 5],
+                "sin_amplitudes": [[0] * 6],
+            },
             "disturbance[0].cos_amplitudes",
         ),
         (
-            {"type": "harmonic", "omegas": [0.1, math.inf], "phases": [0.0, 0.0],
-             "cos_amplitudes": [[0] * 6] * 2, "sin_amplitudes": [[0] * 6] * 2},
+            {
+                "type": "harmonic",
+                "omegas": [0.1, math.inf],
+                "phases": [0.0, 0.0],
+                "cos_amplitudes": [[0] * 6] * 2,
+                "sin_amplitudes": [[0] * 6] * 2,
+            },
             "disturbance[0].omegas",
         ),
         ({"type": "harmonic", "n_harmonics": 0}, "disturbance[0].n_harmonics"),
         (
-            {"type": "harmonic", "n_harmonics": 2, "omega_range": [0.5, 0.1],
-             "amplitude_max": 1.0},
+            {"type": "harmonic", "n_harmonics": 2, "omega_range": [0.5, 0.1], "amplitude_max": 1.0},
             "disturbance[0].omega_range",
         ),
         (

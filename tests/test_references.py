@@ -7,7 +7,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from msvctl.errors import ConfigError
 from msvctl.references import (
     LawnMower,
@@ -120,7 +119,7 @@ def test_line_is_c2_at_its_ends() -> None:
     ref = StraightLine(np.zeros(6), np.ones(6) * 5, 20.0)
     for tj in (0.0, 20.0):
         d = 1e-6
-        p, v, a = ref.evaluate(np.array([tj - d, tj + d]))
+        _p, v, a = ref.evaluate(np.array([tj - d, tj + d]))
         # Jerk is bounded by S3 |d| / T^3, so the acceleration changes by at most 2 d S3 5 / T^3.
         assert np.max(np.abs(a[1] - a[0])) <= 2 * d * S3 * 5 / 20.0**3
         assert np.max(np.abs(v[1] - v[0])) <= 2 * d * S2 * 5 / 20.0**2
@@ -172,7 +171,7 @@ def test_lawnmower_geometry() -> None:
     for k in range(lm.n_legs):
         t_start = off + k * (t_leg + t_turn) if k else 0.0
         p0, v0, _ = lm.evaluate(t_start)
-        p1, v1, _ = lm.evaluate(off + k * (t_leg + t_turn) + t_leg)
+        p1, _v1, _ = lm.evaluate(off + k * (t_leg + t_turn) + t_leg)
         base = np.array([5.0, -3.0]) + k * 12.0 * cross
         np.testing.assert_allclose(p0[:2], base + (k % 2) * 40.0 * along, atol=1e-9)
         np.testing.assert_allclose(p1[:2], base + ((k + 1) % 2) * 40.0 * along, atol=1e-9)
@@ -198,7 +197,7 @@ def test_lawnmower_joins_are_c2() -> None:
         joins += [ts, ts + lm.t_turn]
     d = 1e-6
     for tj in joins:
-        p, v, a = lm.evaluate(np.array([tj - d, tj + d]))
+        _p, _v, a = lm.evaluate(np.array([tj - d, tj + d]))
         # Across a C2 join |a(t+d) - a(t-d)| <= 2 d max|a'| (plus round-off of a).
         assert np.all(np.abs(a[1] - a[0]) <= 2 * d * b3 + 1e-12), tj
 
@@ -314,7 +313,9 @@ def test_table_smoothing_follows_the_documented_cutoff() -> None:
     t = np.arange(0.0, 200.0 + h / 2, h)
     eta, _, _ = _signal(t)
     rng = np.random.default_rng(5)
-    ref = TableReference(t, eta + sigma * rng.standard_normal(eta.shape), smoothing=1.0 / (h * wc**4))
+    ref = TableReference(
+        t, eta + sigma * rng.standard_normal(eta.shape), smoothing=1.0 / (h * wc**4)
+    )
     tq = t[(t > 10.0) & (t < 190.0)]
     _, v, _ = ref.evaluate(tq)
     _, ve, _ = _signal(tq)
@@ -346,8 +347,7 @@ def test_table_outside_span_is_an_error() -> None:
         ("t,x,y,z,phi,theta,psi\n0,0,0,0,0,0,0\n1,0,0,nan,0,0,0\n", "line 3 column 'z'"),
         ("t,x,y,z,phi,theta,psi\n0,0,0,0,0,0,0\n1,0,0,0,0,0\n", "line 3: 6 values"),
         (
-            "t,x,y,z,phi,theta,psi\n"
-            + "".join(f"{ti},0,0,0,0,0,0\n" for ti in (0, 1, 2, 2, 3, 4)),
+            "t,x,y,z,phi,theta,psi\n" + "".join(f"{ti},0,0,0,0,0,0\n" for ti in (0, 1, 2, 2, 3, 4)),
             "column 't' row 4",
         ),
         ("t,x,y,z,phi,theta,psi\n0,0,0,0,0,0,0\n1,0,0,0,0,0,0\n", "at least 5"),
@@ -364,7 +364,9 @@ def test_table_columns_in_any_order_and_angles_unwrapped(tmp_path: Path) -> None
     t = np.linspace(0.0, 10.0, 41)
     psi = np.mod(0.8 * t + math.pi, 2 * math.pi) - math.pi  # wrapped, jumps by 2 pi
     f = tmp_path / "r.csv"
-    rows = ["psi,t,x,y,z,phi,theta"] + [f"{float(p)!r},{float(ti)!r},1,2,3,0,0" for p, ti in zip(psi, t, strict=True)]
+    rows = ["psi,t,x,y,z,phi,theta"] + [
+        f"{float(p)!r},{float(ti)!r},1,2,3,0,0" for p, ti in zip(psi, t, strict=True)
+    ]
     f.write_text("\n".join(rows) + "\n")
     ref = TableReference.from_csv(f, smoothing=0.0)
     _, v, _ = ref.evaluate(np.linspace(1.0, 9.0, 50))
@@ -379,21 +381,36 @@ def test_factory_builds_every_type(tmp_path: Path) -> None:
     _write_csv(tmp_path / "tab.csv", t, np.zeros((21, 6)))
     cfgs = {
         "spiral": {
-            "type": "spiral", "radius": 10.0, "omega": 0.1, "vz": 0.2, "a_phi": 0.1,
-            "a_theta": -0.05, "omega_att": 0.02, "r_psi": 0.01,
+            "type": "spiral",
+            "radius": 10.0,
+            "omega": 0.1,
+            "vz": 0.2,
+            "a_phi": 0.1,
+            "a_theta": -0.05,
+            "omega_att": 0.02,
+            "r_psi": 0.01,
         },
         "station": {"type": "station", "pose": [0, 0, 10, 0, 0, 0]},
         "line": {"type": "line", "start": [0] * 6, "end": [1] * 6, "duration": 10.0},
         "lawnmower": {
-            "type": "lawnmower", "start": [0, 0, 5], "heading": 0.0, "leg_length": 20.0,
-            "spacing": 5.0, "n_legs": 2, "speed": 0.5,
+            "type": "lawnmower",
+            "start": [0, 0, 5],
+            "heading": 0.0,
+            "leg_length": 20.0,
+            "spacing": 5.0,
+            "n_legs": 2,
+            "speed": 0.5,
         },
         "waypoints": {"type": "waypoints", "times": [0, 10], "points": [[0] * 6, [1] * 6]},
         "table": {"type": "table", "file": "tab.csv", "smoothing": 0.0},
     }
     classes = {
-        "spiral": Spiral, "station": StationKeeping, "line": StraightLine,
-        "lawnmower": LawnMower, "waypoints": WaypointPath, "table": TableReference,
+        "spiral": Spiral,
+        "station": StationKeeping,
+        "line": StraightLine,
+        "lawnmower": LawnMower,
+        "waypoints": WaypointPath,
+        "table": TableReference,
     }
     for kind, cfg in cfgs.items():
         ref = make_reference(cfg, tmp_path)
@@ -416,8 +433,14 @@ def test_factory_builds_every_type(tmp_path: Path) -> None:
         ({"type": "table", "file": "x.csv", "smoothing": "auto"}, "reference.smoothing"),
         (
             {
-                "type": "lawnmower", "start": [0, 0, 5], "heading": 0.0, "leg_length": 2.0,
-                "spacing": 5.0, "n_legs": 2, "speed": 0.5, "ramp_time": 20.0,
+                "type": "lawnmower",
+                "start": [0, 0, 5],
+                "heading": 0.0,
+                "leg_length": 2.0,
+                "spacing": 5.0,
+                "n_legs": 2,
+                "speed": 0.5,
+                "ramp_time": 20.0,
             },
             "reference.ramp_time",
         ),

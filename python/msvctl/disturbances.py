@@ -43,14 +43,14 @@ from .errors import ConfigError
 from .references import _ConfigTable
 
 __all__ = [
-    "Disturbance",
-    "Zero",
-    "Harmonic",
-    "Constant",
-    "GaussMarkov",
-    "Sum",
-    "make_disturbance",
     "DISTURBANCE_TYPES",
+    "Constant",
+    "Disturbance",
+    "GaussMarkov",
+    "Harmonic",
+    "Sum",
+    "Zero",
+    "make_disturbance",
 ]
 
 Array = NDArray[np.float64]
@@ -132,8 +132,12 @@ class Harmonic(Disturbance):
         ):
             if x.shape != shape:
                 raise ValueError(f"{name}: must have shape {shape}, got {x.shape}")
-        for name, x in (("omegas", w), ("phases", a), ("cos_amplitudes", A1),
-                        ("sin_amplitudes", A2)):
+        for name, x in (
+            ("omegas", w),
+            ("phases", a),
+            ("cos_amplitudes", A1),
+            ("sin_amplitudes", A2),
+        ):
             if not np.all(np.isfinite(x)):
                 raise ValueError(f"{name}: must be finite")
         self.omegas, self.phases = w.copy(), a.copy()
@@ -200,7 +204,7 @@ class GaussMarkov(Disturbance):
         self.time_constant, self.std = T, sig
         self.duration, self.step = float(duration), float(step)
         # One spare interval so that t = duration (and round-off past it) is inside the grid.
-        n = int(math.ceil(duration / step)) + 1
+        n = math.ceil(duration / step) + 1
         self.grid = np.arange(n + 1) * step
         rng = np.random.default_rng(seed)
         w = rng.standard_normal((n + 1, 6))

@@ -15,17 +15,17 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 __all__ = [
-    "wrap_angle",
-    "tracking_error",
-    "rms",
-    "max_abs",
-    "thrust_rms",
-    "thrust_peak",
-    "control_effort",
     "chattering_index",
-    "saturation_time",
+    "control_effort",
+    "max_abs",
     "observer_rms_error",
+    "rms",
+    "saturation_time",
     "summarize",
+    "thrust_peak",
+    "thrust_rms",
+    "tracking_error",
+    "wrap_angle",
 ]
 
 Array = NDArray[np.float64]

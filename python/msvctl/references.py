@@ -67,15 +67,15 @@ from scipy.interpolate import BSpline, make_interp_spline, make_smoothing_spline
 from .errors import ConfigError
 
 __all__ = [
+    "REFERENCE_TYPES",
+    "LawnMower",
     "Reference",
     "Spiral",
     "StationKeeping",
     "StraightLine",
-    "LawnMower",
-    "WaypointPath",
     "TableReference",
+    "WaypointPath",
     "make_reference",
-    "REFERENCE_TYPES",
 ]
 
 Array = NDArray[np.float64]
@@ -218,9 +218,9 @@ def _as_array(
         if any(n < 0 for n in shape):
             raise ConfigError(name, "internal: scalar broadcast needs a fixed shape")
         return np.full(shape, x, dtype=float)
-    if not isinstance(v, (list, tuple)) or (len(shape) > 1 and not all(
-        isinstance(row, (list, tuple)) for row in v
-    )):
+    if not isinstance(v, (list, tuple)) or (
+        len(shape) > 1 and not all(isinstance(row, (list, tuple)) for row in v)
+    ):
         raise ConfigError(name, f"must be an array of shape {_shape_text(shape)}, got {v!r}")
     flat: list[Any] = []
     _flatten(v, flat)
@@ -230,11 +230,14 @@ def _as_array(
     try:
         a = np.array(v, dtype=float)
     except ValueError as exc:  # ragged nested lists
-        raise ConfigError(name, f"must be a rectangular array of shape {_shape_text(shape)}") from exc
-    if a.ndim != len(shape) or any(n >= 0 and a.shape[i] != n for i, n in enumerate(shape)):
         raise ConfigError(
-            name, f"must have shape {_shape_text(shape)}, got {_shape_text(a.shape)}"
-        )
+            name, f"must be a rectangular array of shape {_shape_text(shape)}"
+        ) from exc
+    if a.ndim != len(shape) or any(n >= 0 and a.shape[i] != n for i, n in enumerate(shape)):
+        want = f"shape {_shape_text(shape)}"
+        if scalar_ok:
+            want = f"one number or {want}"
+        raise ConfigError(name, f"must have {want}, got {_shape_text(a.shape)}")
     if a.size == 0:
         raise ConfigError(name, "must not be empty")
     if not np.all(np.isfinite(a)):
@@ -255,7 +258,8 @@ def _flatten(v: Any, out: list[Any]) -> None:
 
 
 def _shape_text(shape: tuple[int, ...]) -> str:
-    return "(" + ", ".join("N" if n < 0 else str(n) for n in shape) + ")"
+    inner = ", ".join("N" if n < 0 else str(n) for n in shape)
+    return f"({inner},)" if len(shape) == 1 else f"({inner})"
 
 
 # ---------------------------------------------------------------------------------------
@@ -523,8 +527,9 @@ class LawnMower(Reference):
         chi, _, _ = self._turn_course(nodes, chi0_a, d_a)
         w = 0.5 * sig * _GL_WEIGHTS[None, :]
         U = self.speed
-        return np.stack([U * np.sum(w * np.cos(chi), axis=1), U * np.sum(w * np.sin(chi), axis=1)],
-                        axis=1)
+        return np.stack(
+            [U * np.sum(w * np.cos(chi), axis=1), U * np.sum(w * np.sin(chi), axis=1)], axis=1
+        )
 
     def _path_time(self, t: Array) -> RefValue:
         """g(t), g'(t), g''(t): path time with the smooth speed ramp from rest."""
@@ -786,9 +791,7 @@ def make_reference(cfg: Mapping[str, Any], base_dir: Path | None = None) -> Refe
             raise ConfigError(c.field("times"), "need at least 2 way-points")
         bad = np.flatnonzero(~(np.diff(times) > 0.0))
         if bad.size:
-            raise ConfigError(
-                c.field("times"), f"must be strictly increasing (entry {bad[0] + 1})"
-            )
+            raise ConfigError(c.field("times"), f"must be strictly increasing (entry {bad[0] + 1})")
         points = c.array("points", (times.size, 6))
         ref = WaypointPath(times, points)
     else:  # table

@@ -70,13 +70,13 @@ from .vehicle import PERTURBATION_GROUPS, Vehicle, list_vehicles, load_vehicle
 
 __all__ = [
     "ControllerSettings",
-    "Uncertainty",
     "InitialCondition",
     "Scenario",
-    "load_scenario",
+    "Uncertainty",
     "list_scenarios",
-    "scenario_replace",
+    "load_scenario",
     "parse_scenario",
+    "scenario_replace",
 ]
 
 Array = NDArray[np.float64]
@@ -129,7 +129,9 @@ class Uncertainty:
         s = self.seed if seed is None else seed
         rng = np.random.default_rng(s)
         u = rng.uniform(-1.0, 1.0, len(self.groups))
-        return {g: 1.0 + self.percent / 100.0 * float(x) for g, x in zip(self.groups, u, strict=True)}
+        return {
+            g: 1.0 + self.percent / 100.0 * float(x) for g, x in zip(self.groups, u, strict=True)
+        }
 
 
 @dataclasses.dataclass(frozen=True)
@@ -171,7 +173,7 @@ class Scenario:
     @property
     def n_steps(self) -> int:
         """Number of controller steps, duration / dt."""
-        return int(round(self.duration / self.dt))
+        return round(self.duration / self.dt)
 
     def reference(self) -> Reference:
         """Build the reference trajectory."""
@@ -229,7 +231,9 @@ def _j_inverse(eta: Array) -> Array:
 
 
 def _is_path(text: str) -> bool:
-    return Path(text).suffix != "" or os.sep in text or (os.altsep is not None and os.altsep in text)
+    return (
+        Path(text).suffix != "" or os.sep in text or (os.altsep is not None and os.altsep in text)
+    )
 
 
 def parse_scenario(
@@ -458,4 +462,5 @@ def scenario_replace(sc: Scenario, **changes: Any) -> Scenario:
             node = node[p]
         node[parts[-1]] = copy.deepcopy(value)
     data.setdefault("name", sc.name)
-    return parse_scenario(data, name=sc.name, base_dir=sc.base_dir, source=sc.source)
+    source = None if sc.source is None else f"{sc.source}, modified by scenario_replace"
+    return parse_scenario(data, name=sc.name, base_dir=sc.base_dir, source=source)
