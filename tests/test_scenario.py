@@ -154,11 +154,6 @@ def test_initial_state_on_the_reference() -> None:
     p, v, _ = sc.reference().evaluate(0.0)
     np.testing.assert_array_equal(eta0, p)
     np.testing.assert_allclose(_J(eta0) @ nu0, v, rtol=0, atol=1e-14)
-    # Also at an attitude where R and T are far from identity.
-    from msvctl.scenario import _j_inverse
-
-    eta = np.array([0, 0, 0, 0.7, -1.2, 2.5])
-    np.testing.assert_allclose(_j_inverse(eta) @ _J(eta), np.eye(6), atol=1e-13)
 
 
 def test_initial_modes_rest_and_given() -> None:

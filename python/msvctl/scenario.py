@@ -65,6 +65,7 @@ from numpy.typing import NDArray
 
 from .disturbances import Disturbance, make_disturbance
 from .errors import ConfigError
+from .model import J_inv
 from .references import Reference, _ConfigTable, make_reference
 from .vehicle import PERTURBATION_GROUPS, Vehicle, list_vehicles, load_vehicle
 
@@ -197,9 +198,8 @@ class Scenario:
     def initial_state(self, reference: Reference | None = None) -> tuple[Array, Array]:
         """Initial ``(eta, nu)`` at t = 0 per ``[initial]`` (builds the reference if not given).
 
-        Mode "reference" uses ``nu = J(eta)^-1 eta_dot_r(0)`` with
-        ``J^-1 = blockdiag(R', T^-1)``, ``T^-1 = [[1, 0, -s_th], [0, c_ph, c_th s_ph],
-        [0, -s_ph, c_th c_ph]]`` (regular for every attitude).
+        Mode "reference" uses ``nu = J(eta)^-1 eta_dot_r(0)`` (:func:`msvctl.model.J_inv`,
+        regular for every attitude).
         """
         if self.initial.mode == "given":
             assert self.initial.eta is not None and self.initial.nu is not None
@@ -208,26 +208,7 @@ class Scenario:
         eta, eta_dot, _ = ref.evaluate(0.0)
         if self.initial.mode == "rest":
             return eta, np.zeros(6)
-        return eta, _j_inverse(eta) @ eta_dot
-
-
-def _j_inverse(eta: Array) -> Array:
-    """J(eta)^-1 = blockdiag(R_zyx', T_zyx^-1)."""
-    sph, cph = math.sin(eta[3]), math.cos(eta[3])
-    sth, cth = math.sin(eta[4]), math.cos(eta[4])
-    sps, cps = math.sin(eta[5]), math.cos(eta[5])
-    R = np.array(
-        [
-            [cps * cth, -sps * cph + cps * sth * sph, sps * sph + cps * cph * sth],
-            [sps * cth, cps * cph + sph * sth * sps, -cps * sph + sth * sps * cph],
-            [-sth, cth * sph, cth * cph],
-        ]
-    )
-    Tinv = np.array([[1.0, 0.0, -sth], [0.0, cph, cth * sph], [0.0, -sph, cth * cph]])
-    out = np.zeros((6, 6))
-    out[:3, :3] = R.T
-    out[3:, 3:] = Tinv
-    return out
+        return eta, J_inv(eta) @ eta_dot
 
 
 def _is_path(text: str) -> bool:
