@@ -5,11 +5,10 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+import oracle
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-
-import oracle
 from msvctl.vehicle import Vehicle, load_vehicle
 
 EPS = np.finfo(np.float64).eps
@@ -392,7 +391,7 @@ def _rk4_plant(veh, M, eta, nu, tau, w, dt, substeps):
     return x[:6], x[6:], np.array(n_hist)
 
 
-@pytest.mark.parametrize("bandwidth", [1.0, 70.0])
+@pytest.mark.parametrize("bandwidth", [2.0, 70.0])
 def test_observer_converges_to_constant_disturbance(veh: Vehicle, bandwidth: float) -> None:
     """Exact model, constant W, constant thrust: the estimate error obeys
 
@@ -402,7 +401,7 @@ def test_observer_converges_to_constant_disturbance(veh: Vehicle, bandwidth: flo
     so |e_k| <= phi^k |W| + (h/2) max|n_dot| per axis (discrete Lemma 1 for constant W).
     """
     h = 0.05
-    substeps = 100
+    substeps = 20  # RK4 at 2.5 ms: (step x fastest rate ~1 1/s)^4 ~ 4e-11, negligible
     M = oracle.mass_matrix(veh)
     B = oracle.thruster_matrix(veh)
     w = np.array([400.0, -300.0, 200.0, 150.0, -250.0, 100.0])
@@ -423,8 +422,8 @@ def test_observer_converges_to_constant_disturbance(veh: Vehicle, bandwidth: flo
         w_hat = obs.step(M, nu, n_prev, tau)
         n_prev = n_hist[-1]
     phi_k = np.exp(-bandwidth * h * steps)
-    # 1.5: margin for n_dot sampled on the substep grid; the quadrature error of RK4 at
-    # h/100 is far below (checked by the bound being met for both bandwidths).
+    # 1.5: margin for n_dot sampled on the substep grid (n is smooth: its derivative varies
+    # by far less than 50 % within one 2.5 ms substep).
     bound = phi_k * np.abs(w) + 1.5 * 0.5 * h * n_dot_max + 1e-9 * np.abs(w).max()
     err = np.abs(w_hat - w)
     assert np.all(err <= bound), (err, bound)

@@ -12,9 +12,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pytest
-
 import oracle
+import pytest
 from msvctl.errors import ConfigError, MsvError
 from msvctl.vehicle import (
     MAX_THRUSTERS,

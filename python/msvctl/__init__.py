@@ -16,7 +16,16 @@ from msvctl.errors import ConfigError, ControllerError, MsvError
 from msvctl.plant import Plant
 from msvctl.vehicle import Vehicle, list_vehicles, load_vehicle
 
-__version__ = "0.1.0"
+
+def _version() -> str:
+    from msvctl._core import backend
+
+    be = backend("double")
+    return str(be.ffi.string(be.lib.msv_version()).decode())
+
+
+#: The C library's version (MSV_VERSION_* in include/msvctl/types.h, the one source of it).
+__version__ = _version()
 
 __all__ = [
     "KINDS",

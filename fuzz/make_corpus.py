@@ -1,0 +1,185 @@
+"""Write the seed corpus of fuzz/fuzz_ctrl.c (format: fuzz/README.md).
+
+Every number comes from the bundled vehicle and scenario TOML files (through the msvctl
+package), encoded as raw IEEE-754 doubles so that the seeds decode exactly:
+
+- ``paper_dob_mpc``: the letter's DOB-MPC on its spiral (paper.toml), limits off;
+- ``station_i_mpc_limits``: I-MPC holding a station with thrust limits (station_keeping.toml);
+- ``paper_dob_smc_layer``: DOB-SMC with a boundary layer K_s dt (the distance the sliding
+  variable moves in one sample under the switching gain, the classic chattering bound);
+- ``dive_faults``: realistic_dive.toml with one failed thruster, then both verticals failed
+  (heave and roll lost), report_applied and a reset in between.
+
+Usage: ``PYTHONPATH=python python fuzz/make_corpus.py [OUT_DIR]`` (default fuzz/corpus).
+"""
+
+from __future__ import annotations
+
+import struct
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from msvctl.scenario import Scenario, load_scenario
+from msvctl.vehicle import Vehicle
+
+# Controller kinds (msv_ctrl_kind) and operation codes of the harness (fuzz/README.md).
+KIND = {"dob-mpc": 0, "i-mpc": 1, "dob-smc": 2}
+OP_STEP, OP_EDIT, OP_REPEAT, OP_FAULTS, OP_APPLIED, OP_RESET, OP_PLANT, OP_MODEL = range(8)
+MAX_SUB = 4  # FZ_MAX_SUB in fuzz_ctrl.c
+
+
+class Writer:
+    """Byte encoder matching the harness's reader."""
+
+    def __init__(self) -> None:
+        self.buf = bytearray()
+
+    def u8(self, v: int) -> None:
+        """One byte."""
+        self.buf.append(v & 0xFF)
+
+    def real(self, v: float) -> None:
+        """A raw double: tag 0x00, then 8 bytes little endian."""
+        self.u8(0x00)
+        self.buf += struct.pack("<d", float(v))
+
+    def reals(self, xs: object) -> None:
+        """Several raw doubles."""
+        for x in np.asarray(xs, dtype=float).ravel():
+            self.real(float(x))
+
+
+def encode_config(
+    w: Writer, kind: str, veh: Vehicle, sc: Scenario, limits: bool, boundary_layer: float
+) -> None:
+    """Kind, flags, vehicle and controller settings in the harness's order."""
+    c = sc.controller
+    w.u8(KIND[kind])
+    w.u8(1 if limits else 0)
+    w.real(veh.mass)
+    w.reals(np.diag(veh.inertia_cg))
+    w.reals([veh.inertia_cg[0, 1], veh.inertia_cg[0, 2], veh.inertia_cg[1, 2]])
+    w.reals(veh.r_g)
+    w.reals(veh.r_b)
+    w.real(veh.weight)
+    w.real(veh.buoyancy)
+    w.reals(np.diag(veh.added_mass))
+    pairs = [(i, j) for i in range(6) for j in range(i + 1, 6)]
+    off = [(k, veh.added_mass[i, j]) for k, (i, j) in enumerate(pairs) if veh.added_mass[i, j]]
+    w.u8(len(off))
+    for k, val in off:
+        w.u8(k)
+        w.real(val)
+    w.reals(veh.d_lin)
+    w.reals(veh.d_quad)
+    w.u8(veh.n_thrusters - 1)
+    for i in range(veh.n_thrusters):
+        w.reals(veh.thruster_pos[i])
+        w.reals(veh.thruster_dir[i])
+        w.real(veh.thrust_min[i])
+        w.real(veh.thrust_max[i])
+    w.real(sc.dt)
+    w.real(c.Tp)
+    w.u8(c.rc)
+    w.reals(c.observer_bandwidth)
+    w.reals(np.ones(veh.n_thrusters))  # allocation weights: the library default
+    w.real(c.k_i)
+    w.real(c.integral_limit)
+    w.real(c.c_s)
+    w.real(c.k_s)
+    w.real(boundary_layer)
+
+
+def encode_steps(w: Writer, sc: Scenario, n_steps: int, repeat: int) -> None:
+    """Steps along the scenario's reference from its initial state, with repeats."""
+    ref = sc.reference()
+    eta, nu = sc.initial_state(ref)
+    for k in range(n_steps):
+        t = k * sc.dt
+        eta_r, eta_dot_r, eta_ddot_r = ref.evaluate(t)
+        w.u8(OP_STEP)
+        w.reals(eta if k == 0 else eta_r)
+        w.reals(nu)
+        w.reals(eta_r)
+        w.reals(eta_dot_r)
+        w.reals(eta_ddot_r)
+        w.u8(OP_REPEAT)
+        w.u8(repeat - 1)
+
+
+def encode_plant(w: Writer, sc: Scenario, veh: Vehicle) -> None:
+    """A plant step with the scenario's mass uncertainty and disturbance at t = 0."""
+    scales = sc.uncertainty.scales()
+    n_sub = min(sc.plant_substeps, MAX_SUB)
+    w.u8(OP_PLANT)
+    w.real(scales.get("mass", 1.0))
+    w.u8(n_sub - 1)
+    w.real(sc.dt / sc.plant_substeps)
+    w.reals(np.asarray(sc.disturbance().evaluate(0.0), dtype=float).reshape(-1)[:6])
+
+
+def seeds() -> dict[str, bytes]:
+    """All seed inputs by name."""
+    out: dict[str, bytes] = {}
+    paper = load_scenario("paper")
+    station = load_scenario("station_keeping")
+    dive = load_scenario("realistic_dive")
+
+    veh = paper.nominal_vehicle()
+    w = Writer()
+    encode_config(w, "dob-mpc", veh, paper, paper.thrust_limits, paper.controller.boundary_layer)
+    encode_steps(w, paper, 4, 4)
+    w.u8(OP_MODEL)
+    encode_plant(w, paper, veh)
+    out["paper_dob_mpc"] = bytes(w.buf)
+
+    veh = station.nominal_vehicle()
+    w = Writer()
+    encode_config(w, "i-mpc", veh, station, True, station.controller.boundary_layer)
+    encode_steps(w, station, 3, 8)
+    encode_plant(w, station, veh)
+    out["station_i_mpc_limits"] = bytes(w.buf)
+
+    veh = paper.nominal_vehicle()
+    w = Writer()
+    encode_config(w, "dob-smc", veh, paper, False, paper.controller.k_s * paper.dt)
+    encode_steps(w, paper, 3, 6)
+    out["paper_dob_smc_layer"] = bytes(w.buf)
+
+    veh = dive.nominal_vehicle()
+    names = list(veh.thruster_names)
+    verticals = [i for i in range(veh.n_thrusters) if abs(veh.thruster_dir[i][2]) > 0.99]
+    w = Writer()
+    encode_config(w, "dob-mpc", veh, dive, dive.thrust_limits, dive.controller.boundary_layer)
+    encode_steps(w, dive, 2, 3)
+    w.u8(OP_FAULTS)  # one thruster failed: rank kept
+    w.u8(1 << names.index(names[0]))
+    w.u8(0)
+    encode_steps(w, dive, 2, 3)
+    w.u8(OP_APPLIED)
+    w.u8(0)  # the last output, as applied
+    w.u8(OP_FAULTS)  # both verticals failed: DOF lost
+    mask = sum(1 << i for i in verticals)
+    w.u8(mask)
+    w.u8(0)
+    encode_steps(w, dive, 2, 3)
+    w.u8(OP_RESET)
+    encode_steps(w, dive, 1, 2)
+    out["dive_faults"] = bytes(w.buf)
+    return out
+
+
+def main(argv: list[str]) -> int:
+    """Write the seeds into argv[1] (default: fuzz/corpus next to this script)."""
+    out_dir = Path(argv[1]) if len(argv) > 1 else Path(__file__).resolve().parent / "corpus"
+    out_dir.mkdir(parents=True, exist_ok=True)
+    for name, data in seeds().items():
+        (out_dir / name).write_bytes(data)
+        print(f"{out_dir / name}: {len(data)} bytes")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))

@@ -1,0 +1,10 @@
+"""``python -m msvctl``: the command line (see :mod:`msvctl.cli`)."""
+
+from __future__ import annotations
+
+import sys
+
+from msvctl.cli import main
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,210 @@
+"""Command-line interface: ``msvctl paper | run | list`` (also ``python -m msvctl``).
+
+Exit codes: 0 success, 2 bad usage or a configuration/file/simulation error (reported on
+one line as ``msvctl: error: ...``, no traceback).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TextIO
+
+from msvctl import __version__
+from msvctl.controller import KINDS
+from msvctl.errors import MsvError
+
+__all__ = ["Progress", "build_parser", "main"]
+
+_PROG = "msvctl"
+_CONTROLLER_CHOICES = (*KINDS, "all")
+_LIST_CHOICES = ("vehicles", "scenarios", "controllers")
+
+
+class Progress:
+    """One-line progress on a text stream: ``\\r[dob-mpc]  45%``, redrawn in place.
+
+    Redraws only when the whole percentage changes; :meth:`close` ends the line. A
+    disabled instance does nothing.
+    """
+
+    def __init__(self, stream: TextIO | None = None, enabled: bool = True) -> None:
+        self.stream = sys.stderr if stream is None else stream
+        self.enabled = enabled
+        self._last: tuple[str, int] | None = None
+        self._open = False
+
+    def __call__(self, label: str, fraction: float) -> None:
+        """Show ``fraction`` (0..1) done for ``label``."""
+        if not self.enabled:
+            return
+        pct = round(100.0 * min(max(fraction, 0.0), 1.0))
+        if self._last == (label, pct):
+            return
+        self._last = (label, pct)
+        self.stream.write(f"\r[{label}] {pct:3d}%")
+        self.stream.flush()
+        self._open = True
+
+    def close(self) -> None:
+        """Finish the progress line (newline) if one was drawn."""
+        if self.enabled and self._open:
+            self.stream.write("\n")
+            self.stream.flush()
+        self._open = False
+        self._last = None
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``msvctl`` argument parser (subcommands ``paper``, ``run``, ``list``)."""
+    p = argparse.ArgumentParser(
+        prog=_PROG,
+        description=(
+            "Robust trajectory tracking of the JIAOLONG manned submersible: NDOB + explicit "
+            "nonlinear MPC, simulated in the loop against I-MPC and DOB-SMC."
+        ),
+    )
+    p.add_argument("--version", action="version", version=f"%(prog)s {__version__}",
+                   help="print the version and exit")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", required=True)
+
+    paper = sub.add_parser(
+        "paper",
+        help="reproduce the letter's Table 1 and Figs. 1-3",
+        description=(
+            "Run DOB-MPC, I-MPC and DOB-SMC on the letter's scenario and write table1.csv, "
+            "table1.md, summary.csv, the figures, one .npz per run and report.md."
+        ),
+    )
+    paper.add_argument("--scenario", default="paper", metavar="NAME|PATH",
+                       help="bundled scenario name (see 'msvctl list scenarios') or TOML file "
+                            "(default: %(default)s)")
+    paper.add_argument("--out", default="results/paper", type=Path, metavar="DIR",
+                       help="output directory, created if needed (default: %(default)s)")
+    paper.add_argument("--quiet", action="store_true",
+                       help="no progress line on stderr")
+
+    run = sub.add_parser(
+        "run",
+        help="simulate one scenario with one or all controllers",
+        description=(
+            "Simulate SCENARIO and write the run(s) (.npz), summary.csv, figures and "
+            "report.md into the output directory. With --controller all, the three "
+            "controllers are compared (rms.csv, rms.md)."
+        ),
+    )
+    run.add_argument("scenario", metavar="SCENARIO",
+                     help="bundled scenario name (see 'msvctl list scenarios') or TOML file")
+    run.add_argument("--controller", default="dob-mpc", choices=_CONTROLLER_CHOICES,
+                     help="controller to simulate, or all three (default: %(default)s)")
+    run.add_argument("--out", default=None, type=Path, metavar="DIR",
+                     help="output directory (default: results/<scenario name>)")
+    run.add_argument("--seed", default=None, type=int, metavar="N",
+                     help="seed for the disturbance and random parameter uncertainty "
+                          "(default: the scenario's own seeds)")
+    run.add_argument("--quiet", action="store_true", help="no progress line on stderr")
+
+    lst = sub.add_parser(
+        "list",
+        help="list bundled vehicles, scenarios and controllers",
+        description="List the bundled vehicles, scenarios and the controller kinds.",
+    )
+    lst.add_argument("what", nargs="?", choices=_LIST_CHOICES, default=None,
+                     help="what to list: %(choices)s (default: all three)")
+    return p
+
+
+def _cmd_list(what: str | None, out: TextIO) -> int:
+    from msvctl.scenario import list_scenarios
+    from msvctl.vehicle import list_vehicles
+
+    groups = {
+        "vehicles": list_vehicles(),
+        "scenarios": list_scenarios(),
+        "controllers": list(KINDS),
+    }
+    selected = _LIST_CHOICES if what is None else (what,)
+    for name in selected:
+        if what is None:
+            out.write(f"{name}:\n")
+            out.writelines(f"  {item}\n" for item in groups[name])
+        else:
+            out.writelines(f"{item}\n" for item in groups[name])
+    return 0
+
+
+def _cmd_paper(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
+    from msvctl.report import run_paper
+    from msvctl.scenario import load_scenario
+
+    sc = load_scenario(args.scenario)
+    progress = Progress(err, enabled=not args.quiet)
+    try:
+        res = run_paper(args.out, sc, progress=progress)
+    finally:
+        progress.close()
+    out.write(res["table_md"])
+    files = res["files"]
+    out.write(f"\nReport: {files['report_md']}\n")
+    out.write(f"Files in {Path(args.out)}: "
+              + ", ".join(sorted(p.name for p in files.values())) + "\n")
+    return 0
+
+
+def _cmd_run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
+    from msvctl import report
+    from msvctl.scenario import load_scenario
+
+    sc = load_scenario(args.scenario)
+    outdir = args.out if args.out is not None else Path("results") / sc.name
+    kinds = tuple(KINDS) if args.controller == "all" else (args.controller,)
+    progress = Progress(err, enabled=not args.quiet)
+    try:
+        results = report.run_controllers(sc, kinds, progress, seed=args.seed)
+    finally:
+        progress.close()
+    if len(results) == 1:
+        files = report.write_run(outdir, next(iter(results.values())), sc)
+    else:
+        files = report.write_comparison(outdir, results, sc)
+    for kind, r in results.items():
+        rms = ", ".join(f"{x:.4g}" for x in r.rms())
+        out.write(f"{kind}: RMS error [x y z (m), phi theta psi (rad)] = [{rms}]\n")
+    out.write(f"Report: {files['report_md']}\n")
+    return 0
+
+
+def _error_text(exc: BaseException) -> str:
+    if isinstance(exc, OSError) and exc.strerror:
+        name = exc.filename if exc.filename is not None else ""
+        return f"{exc.strerror}: {name}" if name else exc.strerror
+    return str(exc)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the ``msvctl`` command line; returns the exit code (0 ok, 2 error).
+
+    Args:
+        argv: arguments without the program name (default: ``sys.argv[1:]``).
+    """
+    parser = build_parser()
+    try:
+        args = parser.parse_args(None if argv is None else list(argv))
+    except SystemExit as exc:  # --help, --version (0) or a usage error (2)
+        return int(exc.code) if isinstance(exc.code, int) else 2
+    out, err = sys.stdout, sys.stderr
+    try:
+        if args.command == "list":
+            return _cmd_list(args.what, out)
+        if args.command == "paper":
+            return _cmd_paper(args, out, err)
+        return _cmd_run(args, out, err)
+    except (MsvError, OSError) as exc:
+        err.write(f"{_PROG}: error: {_error_text(exc)}\n")
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

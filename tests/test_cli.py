@@ -1,0 +1,418 @@
+"""End-to-end tests of the ``msvctl`` command line (python/msvctl/cli.py)."""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import io
+import math
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import msvctl
+import numpy as np
+import pytest
+from matplotlib import image as mpimg
+from msvctl import letter, metrics
+from msvctl.cli import build_parser, main
+from msvctl.scenario import list_scenarios
+from msvctl.vehicle import list_vehicles
+
+REPO = Path(__file__).resolve().parents[1]
+SCENARIOS = REPO / "python" / "msvctl" / "scenarios"
+PAPER_FILES = (
+    "table1.csv",
+    "table1.md",
+    "report.md",
+    "summary.csv",
+    "fig1_disturbance.png",
+    "fig2_trajectory3d.png",
+    "fig3_thrust.png",
+    "fig_errors.png",
+    "dob-mpc.npz",
+    "i-mpc.npz",
+    "dob-smc.npz",
+)
+PNGS = [f for f in PAPER_FILES if f.endswith(".png")]
+
+
+def run_cli(argv: list[str]) -> tuple[int, str, str]:
+    """main(argv) with stdout and stderr captured."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        rc = main(argv)
+    return rc, out.getvalue(), err.getvalue()
+
+
+@pytest.fixture(scope="module")
+def paper(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, int, str, str]:
+    """One full ``msvctl paper`` run (with the progress line on) shared by the tests."""
+    out = tmp_path_factory.mktemp("paper")
+    rc, stdout, stderr = run_cli(["paper", "--out", str(out)])
+    return out, rc, stdout, stderr
+
+
+def _table(path: Path) -> list[dict[str, str]]:
+    with path.open(newline="", encoding="utf-8") as fh:
+        return list(csv.DictReader(fh))
+
+
+def _summary(path: Path) -> dict[str, dict[str, str]]:
+    return {row["controller"]: row for row in _table(path)}
+
+
+# ---------------------------------------------------------------------------------- paper
+
+
+def test_paper_succeeds_and_writes_every_file(paper: tuple[Path, int, str, str]) -> None:
+    out, rc, stdout, _ = paper
+    assert rc == 0
+    for name in PAPER_FILES:
+        assert (out / name).is_file(), name
+        assert (out / name).stat().st_size > 0, name
+    # stdout: the Markdown table and where the files are
+    assert "| e_x | m |" in stdout and "| e_psi | rad |" in stdout
+    assert str(out / "report.md") in stdout
+
+
+def test_paper_shows_progress_on_stderr(paper: tuple[Path, int, str, str]) -> None:
+    _, _, _, stderr = paper
+    for kind in msvctl.KINDS:
+        assert f"\r[{kind}] 100%" in stderr
+    assert stderr.endswith("\n")  # the progress line is closed
+
+
+def test_quiet_suppresses_progress(tmp_path: Path) -> None:
+    rc, _, stderr = run_cli(
+        ["run", "paper", "--controller", "i-mpc", "--out", str(tmp_path), "--quiet"]
+    )
+    assert rc == 0
+    assert stderr == ""
+
+
+@pytest.mark.parametrize("name", PNGS)
+def test_paper_figures_decode_and_are_not_blank(
+    paper: tuple[Path, int, str, str], name: str
+) -> None:
+    img = mpimg.imread(paper[0] / name)
+    assert img.ndim == 3 and img.shape[2] in (3, 4)
+    assert img.shape[0] >= 600 and img.shape[1] >= 600  # figure inches x 120 dpi
+    rgb = img[..., :3].reshape(-1, 3)
+    assert len(np.unique(rgb, axis=0)) > 16  # text, grid, lines: not a flat image
+    # the data are drawn in colour (controllers, thrusters): some saturated pixels
+    chroma = rgb.max(axis=1) - rgb.min(axis=1)
+    assert np.count_nonzero(chroma > 0.3) > 1e-3 * rgb.shape[0]
+
+
+def test_table1_csv_parses_with_six_positive_finite_rows(
+    paper: tuple[Path, int, str, str],
+) -> None:
+    rows = _table(paper[0] / "table1.csv")
+    assert [r["axis"] for r in rows] == list(letter.AXES)
+    assert [r["unit"] for r in rows] == list(letter.UNITS)
+    numeric = [k for k in rows[0] if k not in ("axis", "unit")]
+    for kind in msvctl.KINDS:
+        col = kind.replace("-", "_")
+        assert {col, f"letter_{col}", f"whole_{col}"} <= set(numeric)
+    for r in rows:
+        for k in numeric:
+            x = float(r[k])
+            assert math.isfinite(x) and x > 0.0, (r["axis"], k, r[k])
+
+
+def test_table1_letter_columns_are_the_letters_table(paper: tuple[Path, int, str, str]) -> None:
+    rows = _table(paper[0] / "table1.csv")
+    for kind, values in letter.TABLE1.items():
+        col = f"letter_{kind.replace('-', '_')}"
+        assert [float(r[col]) for r in rows] == list(values)
+
+
+def test_table1_matches_the_simulation(paper: tuple[Path, int, str, str]) -> None:
+    """The CSV holds the RMS of the saved runs (the .npz files) to its printed precision."""
+    out = paper[0]
+    rows = _table(out / "table1.csv")
+    for kind in msvctl.KINDS:
+        with np.load(out / f"{kind}.npz") as z:
+            e = metrics.tracking_error(z["eta"], z["eta_r"])
+            keep = z["t"] >= float(z["settle_time"])
+            rms = np.sqrt(np.mean(e[keep] ** 2, axis=0))
+        got = np.array([float(r[kind.replace("-", "_")]) for r in rows])
+        np.testing.assert_allclose(got, rms, rtol=1e-9)  # CSV keeps 10 significant digits
+
+
+def test_letter_claim_dob_mpc_best_and_i_mpc_worst_in_every_row(
+    paper: tuple[Path, int, str, str],
+) -> None:
+    """The letter's Table 1 claim: DOB-MPC has the smallest RMS in all six rows, I-MPC the
+    largest. The product must reproduce the ordering (absolute values differ)."""
+    rows = _table(paper[0] / "table1.csv")
+    for r in rows:
+        ours = {k: float(r[k.replace("-", "_")]) for k in msvctl.KINDS}
+        assert min(ours, key=ours.__getitem__) == "dob-mpc", (r["axis"], ours)
+        assert max(ours, key=ours.__getitem__) == "i-mpc", (r["axis"], ours)
+
+
+def test_letter_claim_dob_smc_chatters(paper: tuple[Path, int, str, str]) -> None:
+    """Letter Fig. 3: DOB-MPC thrust is smooth, DOB-SMC's chatters (sign() at 20 Hz)."""
+    s = _summary(paper[0] / "summary.csv")
+    assert set(s) == set(msvctl.KINDS)
+    smc = float(s["dob-smc"]["chattering_index_N"])
+    mpc = float(s["dob-mpc"]["chattering_index_N"])
+    assert mpc > 0.0
+    assert smc >= 10.0 * mpc
+
+
+def test_summary_observer_estimates_the_disturbance(paper: tuple[Path, int, str, str]) -> None:
+    """Letter Fig. 1: the NDOB estimates W "quickly and accurately".
+
+    With phi = exp(-70 x 0.05) = 0.03 the filter settles within two samples; its lag on
+    harmonics up to 0.5 rad/s is about w h = 0.025 of |W|, and the first sample (W_hat = 0)
+    adds sqrt(1/2000) = 0.022 to the RMS ratio: 0.1 leaves margin, a broken observer
+    (ratio ~ 1, as I-MPC's W_hat = 0) fails.
+    """
+    s = _summary(paper[0] / "summary.csv")
+    for kind in ("dob-mpc", "dob-smc"):
+        for part in ("force", "moment"):
+            assert float(s[kind][f"observer_error_ratio_{part}"]) < 0.1, (kind, part)
+    for part in ("force", "moment"):  # no observer: the error is W itself
+        assert float(s["i-mpc"][f"observer_error_ratio_{part}"]) == pytest.approx(1.0, rel=1e-12)
+    for row in s.values():
+        assert int(row["controller_errors"]) == 0
+        assert float(row["saturation_time_s"]) == 0.0  # the paper scenario has no limits
+        assert float(row["wall_time_s"]) > 0.0
+
+
+def test_table1_md_has_both_columns_and_the_ordering_check(
+    paper: tuple[Path, int, str, str],
+) -> None:
+    text = (paper[0] / "table1.md").read_text(encoding="utf-8")
+    assert "DOB-MPC (ours)" in text and "DOB-MPC (letter)" in text
+    assert "0.7396" in text  # I-MPC e_x, letter
+    assert "Ordering check" in text
+    assert letter.CITATION in text
+
+
+def test_report_md_links_existing_files_and_explains_differences(
+    paper: tuple[Path, int, str, str],
+) -> None:
+    out = paper[0]
+    text = (out / "report.md").read_text(encoding="utf-8")
+    links = re.findall(r"\]\(([^)\s]+)\)", text)
+    assert {"fig1_disturbance.png", "fig2_trajectory3d.png", "fig3_thrust.png"} <= set(links)
+    for link in links:
+        assert not os.path.isabs(link), link
+        assert (out / link).is_file(), link
+    assert "## Differences from the letter and why" in text
+    for needle in ("L = Lambda M", "lambda h = 3.5", "positive feedback", "eta_ddot_d",
+                   "not public", "settle_time"):
+        assert needle in text, needle
+
+
+# ------------------------------------------------------------------------------------ run
+
+
+def _short_station_keeping(tmp_path: Path) -> Path:
+    """station_keeping cut to 5 s (its random uncertainty and Gauss-Markov use the seed)."""
+    text = (SCENARIOS / "station_keeping.toml").read_text(encoding="utf-8")
+    text, n1 = re.subn(r"(?m)^duration = .*$", "duration = 5.0", text)
+    text, n2 = re.subn(r"(?m)^settle_time = .*$", "settle_time = 0.0", text)
+    assert n1 == 1 and n2 == 1
+    path = tmp_path / "short.toml"
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def test_run_single_controller_writes_its_files(tmp_path: Path) -> None:
+    sc = _short_station_keeping(tmp_path)
+    out = tmp_path / "out"
+    rc, stdout, _ = run_cli(
+        ["run", str(sc), "--controller", "dob-smc", "--out", str(out), "--quiet"]
+    )
+    assert rc == 0
+    for name in ("dob-smc.npz", "summary.csv", "report.md", "fig1_disturbance.png",
+                 "fig2_trajectory3d.png", "fig3_thrust.png", "fig_errors.png"):
+        assert (out / name).is_file(), name
+    assert list(_summary(out / "summary.csv")) == ["dob-smc"]
+    assert "dob-smc: RMS error" in stdout
+
+
+def test_run_seed_changes_the_run_and_is_reproducible(tmp_path: Path) -> None:
+    sc = _short_station_keeping(tmp_path)
+    w = {}
+    for tag, seed in (("a", "1"), ("b", "1"), ("c", "2")):
+        out = tmp_path / tag
+        rc, _, _ = run_cli(["run", str(sc), "--out", str(out), "--seed", seed, "--quiet"])
+        assert rc == 0
+        with np.load(out / "dob-mpc.npz") as z:
+            w[tag] = z["disturbance"].copy()
+    np.testing.assert_array_equal(w["a"], w["b"])
+    assert not np.allclose(w["a"], w["c"])
+
+
+def test_run_all_compares_three_controllers(tmp_path: Path) -> None:
+    sc = _short_station_keeping(tmp_path)
+    out = tmp_path / "all"
+    rc, _, _ = run_cli(["run", str(sc), "--controller", "all", "--out", str(out), "--quiet"])
+    assert rc == 0
+    rows = _table(out / "rms.csv")
+    assert len(rows) == 6
+    assert not any(k.startswith("letter_") for k in rows[0])
+    assert set(_summary(out / "summary.csv")) == set(msvctl.KINDS)
+
+
+def _paper_text() -> str:
+    return (SCENARIOS / "paper.toml").read_text(encoding="utf-8")
+
+
+@pytest.mark.parametrize(
+    ("pattern", "replacement", "field"),
+    [
+        (r"(?m)^dt = .*$", "dt = -0.05", "dt"),
+        (r"(?m)^Tp = .*$", "Tp = 0.0", "controller.Tp"),
+        (r"(?m)^k_s = .*$", "k_s = 0.5\nk_sss = 1.0", "controller.k_sss"),
+        (r"(?m)^vehicle = .*$", 'vehicle = "no_such_vehicle"', "vehicle"),
+    ],
+)
+def test_run_bad_scenario_exits_2_naming_the_field(
+    tmp_path: Path, pattern: str, replacement: str, field: str
+) -> None:
+    text, n = re.subn(pattern, replacement, _paper_text(), count=1)
+    assert n == 1
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text, encoding="utf-8")
+    rc, _, stderr = run_cli(["run", str(bad), "--out", str(tmp_path / "o"), "--quiet"])
+    assert rc == 2
+    assert stderr.startswith("msvctl: error: ")
+    assert stderr.count("\n") == 1  # one line, no traceback
+    assert field in stderr
+    assert not (tmp_path / "o").exists()
+
+
+def test_missing_scenario_file_and_unknown_name_exit_2(tmp_path: Path) -> None:
+    missing = tmp_path / "nope.toml"
+    rc, _, stderr = run_cli(["run", str(missing), "--quiet"])
+    assert rc == 2 and stderr.startswith("msvctl: error: ") and str(missing) in stderr
+    rc, _, stderr = run_cli(["paper", "--scenario", "no_such_scenario", "--quiet"])
+    assert rc == 2 and "no_such_scenario" in stderr and "paper" in stderr
+
+
+def test_output_directory_that_is_a_file_exits_2(tmp_path: Path) -> None:
+    blocker = tmp_path / "file"
+    blocker.write_text("x", encoding="utf-8")
+    rc, _, stderr = run_cli(
+        ["run", "paper", "--controller", "i-mpc", "--out", str(blocker / "sub"), "--quiet"]
+    )
+    assert rc == 2
+    assert stderr.startswith("msvctl: error: ") and stderr.count("\n") == 1
+
+
+def test_subprocess_python_m_msvctl(tmp_path: Path) -> None:
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(
+        [str(REPO / "python"), *filter(None, [env.get("PYTHONPATH")])]
+    )
+    out = tmp_path / "sp"
+    ok = subprocess.run(
+        [sys.executable, "-m", "msvctl", "run", "paper", "--controller", "dob-mpc",
+         "--out", str(out), "--quiet"],
+        capture_output=True, text=True, env=env, cwd=tmp_path, timeout=300, check=False,
+    )
+    assert ok.returncode == 0, ok.stderr
+    assert (out / "dob-mpc.npz").is_file() and (out / "report.md").is_file()
+    bad = tmp_path / "bad.toml"
+    bad.write_text(re.sub(r"(?m)^dt = .*$", "dt = -1.0", _paper_text(), count=1),
+                   encoding="utf-8")
+    err = subprocess.run(
+        [sys.executable, "-m", "msvctl", "run", str(bad)],
+        capture_output=True, text=True, env=env, cwd=tmp_path, timeout=300, check=False,
+    )
+    assert err.returncode == 2
+    assert err.stderr.startswith("msvctl: error: dt")
+    assert "Traceback" not in err.stderr
+
+
+# ----------------------------------------------------------------------------------- list
+
+
+def test_list_everything() -> None:
+    rc, stdout, _ = run_cli(["list"])
+    assert rc == 0
+    lines = stdout.splitlines()
+    for header in ("vehicles:", "scenarios:", "controllers:"):
+        assert header in lines
+    for name in (*list_vehicles(), *list_scenarios(), *msvctl.KINDS):
+        assert f"  {name}" in lines
+    assert "jiaolong" in list_vehicles() and "paper" in list_scenarios()
+
+
+@pytest.mark.parametrize(
+    ("what", "expected"),
+    [("vehicles", list_vehicles()), ("scenarios", list_scenarios()),
+     ("controllers", list(msvctl.KINDS))],
+)
+def test_list_one_group(what: str, expected: list[str]) -> None:
+    rc, stdout, _ = run_cli(["list", what])
+    assert rc == 0
+    assert stdout.splitlines() == expected
+
+
+def test_list_unknown_group_is_a_usage_error() -> None:
+    rc, _, stderr = run_cli(["list", "thrusters"])
+    assert rc == 2
+    assert "invalid choice" in stderr
+
+
+# ----------------------------------------------------------------------------- help, version
+
+
+def test_version() -> None:
+    rc, stdout, _ = run_cli(["--version"])
+    assert rc == 0
+    assert stdout.strip() == f"msvctl {msvctl.__version__}"
+
+
+def _subparsers() -> dict[str, object]:
+    import argparse
+
+    parser = build_parser()
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            return dict(action.choices)
+    raise AssertionError("no subcommands")
+
+
+@pytest.mark.parametrize(
+    ("argv", "must_mention"),
+    [
+        (["--help"], ["--version", "paper", "run", "list"]),
+        (["paper", "--help"], ["--scenario", "--out", "--quiet", "default: paper",
+                               "default: results/paper"]),
+        (["run", "--help"], ["SCENARIO", "--controller", "--out", "--seed", "--quiet",
+                             "dob-mpc", "i-mpc", "dob-smc", "all", "default: dob-mpc"]),
+        (["list", "--help"], ["vehicles", "scenarios", "controllers", "default: all three"]),
+    ],
+)
+def test_help_exits_0_and_mentions_every_option(
+    argv: list[str], must_mention: list[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setenv("COLUMNS", "200")  # argparse wraps at hyphens: keep lines whole
+    rc, stdout, _ = run_cli(argv)
+    assert rc == 0
+    for word in must_mention:
+        assert word in stdout, word
+    # and every option the parser actually has is listed, with a help text
+    if len(argv) == 2:
+        sub = _subparsers()[argv[0]]
+        for action in sub._actions:  # type: ignore[attr-defined]
+            names = action.option_strings or [action.metavar or action.dest]
+            assert any(n in stdout for n in names), names
+            assert action.help, names
+
+
+def test_no_command_is_a_usage_error() -> None:
+    rc, _, stderr = run_cli([])
+    assert rc == 2
+    assert "usage:" in stderr
