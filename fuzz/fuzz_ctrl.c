@@ -10,11 +10,13 @@
  *   - a step that fails returns zero thrust and leaves the controller byte-identical;
  *   - any failing call (init, step, set_faults, report_applied, reset, plant step)
  *     leaves its object (and the plant state) unchanged;
- *   - msv_status_str never returns NULL; every status is a known code.
+ *   - msv_status_str never returns NULL; every status is a known code;
+ *   - calls that return MSV_OK leave no non-finite value behind (report_applied's stored
+ *     wrench, plant_accel's outputs, the controller state after a step).
  *
  * Build (clang), from the repository root:
  *   clang -std=c99 -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all
- *     -Iinclude -Ic_src fuzz/fuzz_ctrl.c c_src/[a-z]*.c -lm -o fuzz_ctrl
+ *     -Iinclude fuzz/fuzz_ctrl.c c_src/[a-z]*.c -lm -o fuzz_ctrl
  */
 #include <float.h>
 #include <math.h>
@@ -376,7 +378,11 @@ static void do_plant(fz_reader *r, const msv_vehicle *v, const msv_ctrl_input *i
         FZ_ASSERT(all_finite(eta, 6u) && all_finite(nu, 6u));
     }
     st = msv_plant_accel(&p, in->eta, in->nu, last->thrust, dd, nud, w);
+    FZ_LOG("plant_accel", st);
     check_status(st);
+    if (st == MSV_OK) {
+        FZ_ASSERT(all_finite(nud, 6u) && all_finite(w, 6u)); /* never a silent NaN */
+    }
 }
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
@@ -480,12 +486,16 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             }
             before = c;
             st = msv_ctrl_report_applied(&c, t);
+            FZ_LOG("report_applied", st);
             check_status(st);
             if (!inited) {
                 FZ_ASSERT(st == MSV_E_NOT_INIT);
             }
             if (st != MSV_OK) {
                 FZ_ASSERT(memcmp(&before, &c, sizeof c) == 0);
+            } else {
+                /* the wrench stored for the observer is finite (never a silent NaN) */
+                FZ_ASSERT(all_finite(c.ndob.tau_prev, 6u));
             }
             break;
         }

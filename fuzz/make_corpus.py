@@ -10,11 +10,16 @@ package), encoded as raw IEEE-754 doubles so that the seeds decode exactly:
 - ``dive_faults``: realistic_dive.toml with one failed thruster, then both verticals failed
   (heave and roll lost), report_applied and a reset in between.
 
-Usage: ``PYTHONPATH=python python fuzz/make_corpus.py [OUT_DIR]`` (default fuzz/corpus).
+It also writes fuzz/regressions/: inputs that reproduce defects found while writing the
+harness (see fuzz/README.md); each must run clean once the defect is fixed.
+
+Usage: ``PYTHONPATH=python python fuzz/make_corpus.py [CORPUS_DIR [REGRESSION_DIR]]``
+(defaults fuzz/corpus and fuzz/regressions).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import struct
 import sys
 from pathlib import Path
@@ -171,13 +176,90 @@ def seeds() -> dict[str, bytes]:
     return out
 
 
-def main(argv: list[str]) -> int:
-    """Write the seeds into argv[1] (default: fuzz/corpus next to this script)."""
-    out_dir = Path(argv[1]) if len(argv) > 1 else Path(__file__).resolve().parent / "corpus"
+def cross_vehicle(veh: Vehicle, arm: float) -> Vehicle:
+    """``veh`` with six thrusters in pairs along x, y, z at +-arm (full rank for any arm)."""
+    pos = np.array(
+        [[0, arm, 0], [0, -arm, 0], [0, 0, arm], [0, 0, -arm], [arm, 0, 0], [-arm, 0, 0]],
+        dtype=float,
+    )
+    axes = np.repeat(np.eye(3), 2, axis=0)
+    return dataclasses.replace(
+        veh,
+        thruster_names=tuple(f"c{i}" for i in range(6)),
+        thruster_pos=pos,
+        thruster_dir=axes,
+        thrust_min=np.full(6, -1.0),
+        thrust_max=np.full(6, 1.0),
+    )
+
+
+def encode_input(w: Writer, **fields: object) -> None:
+    """One OP_STEP record; missing fields are zero."""
+    w.u8(OP_STEP)
+    for key in ("eta", "nu", "eta_r", "eta_dot_r", "eta_ddot_r"):
+        w.reals(fields.get(key, np.zeros(6)))
+
+
+def regressions() -> dict[str, bytes]:
+    """Inputs that reproduce the defects reported in fuzz/README.md."""
+    out: dict[str, bytes] = {}
+    paper = load_scenario("paper")
+    veh = paper.nominal_vehicle()
+    big = sys.float_info.max
+
+    # 1. I-MPC returns MSV_OK with NaN in tau_achieved: with moment arms of 1e4 m (rank
+    #    still 6: eigenvalue ratio 1e-8 > MSV_RANK_RTOL) a surge command of DBL_MAX / 2
+    #    gives T0 = T1 = DBL_MAX / 4; B T then forms arm * T0 = inf on the yaw row, and
+    #    -inf + inf = NaN. The DOB kinds catch it in msv_ndob_commit, I-MPC does not.
+    arm = 1.0e4
+    cross = cross_vehicle(veh, arm)
+    m00 = cross.mass + cross.added_mass[0, 0]
+    w = Writer()
+    encode_config(w, "i-mpc", cross, paper, False, paper.controller.boundary_layer)
+    a = np.zeros(6)
+    a[0] = 0.5 * big / m00
+    encode_input(w, eta_ddot_r=a)
+    out["i_mpc_nan_tau_achieved"] = bytes(w.buf)
+
+    # 2. report_applied accepts finite thrusts whose wrench B T overflows (8 x 0.9 DBL_MAX
+    #    along x) and stores inf as the observer's applied wrench: MSV_OK, then every DOB
+    #    step fails with MSV_E_NONFINITE until a reset.
+    w = Writer()
+    encode_config(w, "dob-mpc", veh, paper, False, paper.controller.boundary_layer)
+    w.u8(OP_APPLIED)
+    w.u8(1)  # explicit thrust values follow
+    w.reals(np.full(veh.n_thrusters, 0.9 * big))
+    out["report_applied_inf_wrench"] = bytes(w.buf)
+
+    # 3. msv_plant_accel returns MSV_OK with NaN: a finite surge speed whose quadratic
+    #    damping d_quad u |u| overflows (u = sqrt(DBL_MAX), times d_quad > 1).
+    w = Writer()
+    encode_config(w, "dob-mpc", veh, paper, False, paper.controller.boundary_layer)
+    nu = np.zeros(6)
+    nu[0] = big**0.5
+    encode_input(w, nu=nu)
+    w.u8(OP_PLANT)
+    w.real(1.0)  # truth = nominal
+    w.u8(0)  # one sub-step
+    w.real(paper.dt)
+    w.reals(np.zeros(6))
+    out["plant_accel_nan"] = bytes(w.buf)
+    return out
+
+
+def write(out_dir: Path, inputs: dict[str, bytes]) -> None:
+    """Write each input as one file."""
     out_dir.mkdir(parents=True, exist_ok=True)
-    for name, data in seeds().items():
+    for name, data in inputs.items():
         (out_dir / name).write_bytes(data)
         print(f"{out_dir / name}: {len(data)} bytes")
+
+
+def main(argv: list[str]) -> int:
+    """Write the seeds and the regression inputs (directories from argv, see above)."""
+    here = Path(__file__).resolve().parent
+    write(Path(argv[1]) if len(argv) > 1 else here / "corpus", seeds())
+    write(Path(argv[2]) if len(argv) > 2 else here / "regressions", regressions())
     return 0
 
 

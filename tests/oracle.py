@@ -103,7 +103,7 @@ def J_dot(eta: npt.ArrayLike, nu: npt.ArrayLike) -> Array:
     )
     sp, cp, ct, tt = np.sin(phi), np.cos(phi), np.cos(theta), np.tan(theta)
     dt_dphi = np.array([[0.0, cp * tt, -sp * tt], [0.0, -sp, -cp], [0.0, cp / ct, -sp / ct]])
-    sec2 = 1.0 / ct
+    sec2 = 1.0 / ct**2
     dt_dtheta = np.array(
         [[0.0, sp * sec2, cp * sec2], [0.0, 0.0, 0.0], [0.0, sp * tt / ct, cp * tt / ct]]
     )

@@ -18,7 +18,8 @@ import pytest
 from matplotlib import image as mpimg
 from msvctl import letter, metrics
 from msvctl.cli import build_parser, main
-from msvctl.scenario import list_scenarios
+from msvctl.scenario import list_scenarios, load_scenario
+from msvctl.sim import simulate
 from msvctl.vehicle import list_vehicles
 
 REPO = Path(__file__).resolve().parents[1]
@@ -101,7 +102,8 @@ def test_paper_figures_decode_and_are_not_blank(
     assert img.ndim == 3 and img.shape[2] in (3, 4)
     assert img.shape[0] >= 600 and img.shape[1] >= 600  # figure inches x 120 dpi
     rgb = img[..., :3].reshape(-1, 3)
-    assert len(np.unique(rgb, axis=0)) > 16  # text, grid, lines: not a flat image
+    codes = np.round(rgb * 255.0).astype(np.uint32) @ np.array([1, 256, 65536], np.uint32)
+    assert len(np.unique(codes)) > 16  # text, grid, lines: not a flat image
     # the data are drawn in colour (controllers, thrusters): some saturated pixels
     chroma = rgb.max(axis=1) - rgb.min(axis=1)
     assert np.count_nonzero(chroma > 0.3) > 1e-3 * rgb.shape[0]
@@ -239,17 +241,23 @@ def test_run_single_controller_writes_its_files(tmp_path: Path) -> None:
     assert "dob-smc: RMS error" in stdout
 
 
-def test_run_seed_changes_the_run_and_is_reproducible(tmp_path: Path) -> None:
-    sc = _short_station_keeping(tmp_path)
+def test_run_seed_reaches_the_simulation(tmp_path: Path) -> None:
+    """--seed N gives the run simulate(..., seed=N) makes; another seed another run."""
+    sc_path = _short_station_keeping(tmp_path)
+    expected = simulate(load_scenario(sc_path), "i-mpc", seed=1)
     w = {}
-    for tag, seed in (("a", "1"), ("b", "1"), ("c", "2")):
-        out = tmp_path / tag
-        rc, _, _ = run_cli(["run", str(sc), "--out", str(out), "--seed", seed, "--quiet"])
+    for seed in ("1", "2"):
+        out = tmp_path / seed
+        rc, _, _ = run_cli(
+            ["run", str(sc_path), "--controller", "i-mpc", "--out", str(out), "--seed", seed,
+             "--quiet"]
+        )
         assert rc == 0
-        with np.load(out / "dob-mpc.npz") as z:
-            w[tag] = z["disturbance"].copy()
-    np.testing.assert_array_equal(w["a"], w["b"])
-    assert not np.allclose(w["a"], w["c"])
+        with np.load(out / "i-mpc.npz") as z:
+            w[seed] = (z["disturbance"].copy(), z["eta"].copy())
+    np.testing.assert_array_equal(w["1"][0], expected.disturbance)
+    np.testing.assert_array_equal(w["1"][1], expected.eta)
+    assert not np.allclose(w["1"][0], w["2"][0])
 
 
 def test_run_all_compares_three_controllers(tmp_path: Path) -> None:
@@ -316,12 +324,13 @@ def test_subprocess_python_m_msvctl(tmp_path: Path) -> None:
     )
     out = tmp_path / "sp"
     ok = subprocess.run(
-        [sys.executable, "-m", "msvctl", "run", "paper", "--controller", "dob-mpc",
-         "--out", str(out), "--quiet"],
+        [sys.executable, "-m", "msvctl", "run", str(_short_station_keeping(tmp_path)),
+         "--controller", "i-mpc", "--out", str(out), "--quiet"],
         capture_output=True, text=True, env=env, cwd=tmp_path, timeout=300, check=False,
     )
     assert ok.returncode == 0, ok.stderr
-    assert (out / "dob-mpc.npz").is_file() and (out / "report.md").is_file()
+    assert (out / "i-mpc.npz").is_file() and (out / "report.md").is_file()
+    assert "i-mpc: RMS error" in ok.stdout
     bad = tmp_path / "bad.toml"
     bad.write_text(re.sub(r"(?m)^dt = .*$", "dt = -1.0", _paper_text(), count=1),
                    encoding="utf-8")

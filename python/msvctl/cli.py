@@ -136,10 +136,10 @@ def _cmd_list(what: str | None, out: TextIO) -> int:
 
 
 def _cmd_paper(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
-    from msvctl.report import run_paper
     from msvctl.scenario import load_scenario
 
-    sc = load_scenario(args.scenario)
+    sc = load_scenario(args.scenario)  # first, so that a bad file fails fast
+    from msvctl.report import run_paper
     progress = Progress(err, enabled=not args.quiet)
     try:
         res = run_paper(args.out, sc, progress=progress)
@@ -154,10 +154,10 @@ def _cmd_paper(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
 
 
 def _cmd_run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
-    from msvctl import report
     from msvctl.scenario import load_scenario
 
-    sc = load_scenario(args.scenario)
+    sc = load_scenario(args.scenario)  # first, so that a bad file fails fast
+    from msvctl import report
     outdir = args.out if args.out is not None else Path("results") / sc.name
     kinds = tuple(KINDS) if args.controller == "all" else (args.controller,)
     progress = Progress(err, enabled=not args.quiet)

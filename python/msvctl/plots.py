@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.ticker import NullLocator
 
 from msvctl.letter import AXIS_LABELS, CONTROLLER_LABELS, UNITS
 from msvctl.sim import SimResult
@@ -137,9 +138,10 @@ def fig_errors(results: Mapping[str, SimResult], path: str | Path) -> Path:
             ax.plot(res.t, np.ma.masked_less_equal(err, 0.0), color=_color(kind, i), lw=1.0,
                     label=_label(kind))
         ax.set_yscale("log")
+        ax.yaxis.set_minor_locator(NullLocator())  # decades only: readable, and fast to lay out
         ax.set_title(f"e_{AXIS_LABELS[j]}", fontsize=10)
         ax.set_ylabel(f"|e_{AXIS_LABELS[j]}| [{UNITS[j]}]")
-        ax.grid(True, which="both", alpha=0.3)
+        ax.grid(True, which="major", alpha=0.3)
         if j % 3 == 2:
             ax.set_xlabel("time t [s]")
     axes[0, 0].legend(loc="best", fontsize=9)

@@ -67,8 +67,8 @@ MAX_THRUSTERS = 8
 PERTURBATION_GROUPS = ("mass", "added_mass", "damping", "restoring")
 
 # A thrust axis shorter than this (in the file's units, any scale) is treated as zero: it
-# cannot be normalised to a meaningful direction. Mirrors the intent of MSV_E_DIRECTION.
-_DIRECTION_MIN_NORM = 1e-9
+# cannot be normalised to a meaningful direction. Same threshold as MSV_E_DIRECTION in C.
+_DIRECTION_MIN_NORM = 1e-6
 
 # Relative asymmetry tolerated in inertia_cg and added_mass: a few ulps of the largest entry,
 # enough for values that went through one multiplication, far below any physical asymmetry.
