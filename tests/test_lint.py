@@ -1,0 +1,22 @@
+"""The Python sources are ruff clean (the project's standard, enforced in CI)."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+from conftest import require
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_ruff_clean() -> None:
+    probe = subprocess.run([sys.executable, "-m", "ruff", "--version"], capture_output=True)
+    require(probe.returncode == 0, "ruff is not installed (it comes with the test extra)")
+    res = subprocess.run(
+        [sys.executable, "-m", "ruff", "check", "--output-format", "concise",
+         "python", "tests", "bench", "tools"],
+        cwd=ROOT, capture_output=True, text=True,
+    )
+    assert res.returncode == 0, res.stdout + res.stderr
