@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 import numpy.typing as npt
+
 from msvctl.vehicle import Vehicle
 
 Array = npt.NDArray[np.float64]

@@ -20,6 +20,7 @@ from pathlib import Path
 from types import ModuleType
 
 import pytest
+
 from conftest import require, require_c_compiler, require_tool
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -10,10 +10,10 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-import oracle
 import pytest
 
 import msvctl
+import oracle
 from msvctl import model
 
 RTOL = {"double": 1e-12, "float": 1e-4}

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+
 from msvctl.metrics import (
     chattering_index,
     control_effort,

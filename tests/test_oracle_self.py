@@ -5,10 +5,11 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-import oracle
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+
+import oracle
 from msvctl.vehicle import Vehicle, load_vehicle
 
 EPS = np.finfo(np.float64).eps

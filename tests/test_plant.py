@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import numpy as np
-import oracle
 import pytest
 from scipy.integrate import solve_ivp
 
 import msvctl
+import oracle
 from msvctl.disturbances import Harmonic
 
 

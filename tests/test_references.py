@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from msvctl.errors import ConfigError
 from msvctl.references import (
     LawnMower,

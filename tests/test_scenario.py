@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+
 from msvctl.disturbances import Harmonic
 from msvctl.errors import ConfigError
 from msvctl.references import LawnMower, Spiral, StationKeeping

@@ -12,8 +12,9 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import oracle
 import pytest
+
+import oracle
 from msvctl.errors import ConfigError, MsvError
 from msvctl.vehicle import (
     MAX_THRUSTERS,

@@ -111,7 +111,7 @@ def residual(
 def thruster_matrix(veh: Vehicle, precision: Precision = "double") -> FloatArray:
     """Effectiveness matrix B (6 x n): column i = [u_i; r_i x u_i] with u_i normalised."""
     be = backend(precision)
-    out = be.ffi.new("msv_real[6][%d]" % int(be.lib.MSV_MAX_THRUSTERS))
+    out = be.ffi.new(f"msv_real[6][{int(be.lib.MSV_MAX_THRUSTERS)}]")
     check(be, be.lib.msv_thruster_matrix(vehicle_struct(be, veh), out), "thruster_matrix")
     full = get(be, out, (6, int(be.lib.MSV_MAX_THRUSTERS)))
     return np.ascontiguousarray(full[:, : veh.n_thrusters])
