@@ -12,10 +12,11 @@ import subprocess
 import sys
 from pathlib import Path
 
-import msvctl
 import numpy as np
 import pytest
 from matplotlib import image as mpimg
+
+import msvctl
 from msvctl import letter, metrics
 from msvctl.cli import build_parser, main
 from msvctl.scenario import list_scenarios, load_scenario

@@ -393,7 +393,7 @@ def _differences_markdown(scenario: Scenario) -> str:
    and r_k the one-step model residual (no differentiation of nu), stable for every
    lambda h > 0, fed with the thrust actually applied.
 3. **I-MPC integral sign.** The letter prints T = T_mpc + B^+ K_I integral(eta - eta_r) dt;
-   with "+" the integral action is positive feedback and the loop diverges. msvctl uses
+   with "+" the integral action is positive feedback (it pushes the error away). msvctl uses
    "-", freezes the integral while a thruster saturates and clamps it per axis.
 4. **DOB-SMC feed-forward.** The printed DOB-SMC law lacks the eta_ddot_d + c_s eta_dot_d
    feed-forward and then cannot track the spiral (errors of metres). msvctl implements
@@ -420,7 +420,9 @@ def _write_figures(
         files["fig_disturbance"] = plots.fig_disturbance(
             observer_run, outdir / _FIG_FILES["fig_disturbance"]
         )
-    files["fig_trajectory"] = plots.fig_trajectory_3d(results, outdir / _FIG_FILES["fig_trajectory"])
+    files["fig_trajectory"] = plots.fig_trajectory_3d(
+        results, outdir / _FIG_FILES["fig_trajectory"]
+    )
     files["fig_thrust"] = plots.fig_thrust(results, outdir / _FIG_FILES["fig_thrust"])
     files["fig_errors"] = plots.fig_errors(results, outdir / _FIG_FILES["fig_errors"])
     return files
@@ -468,7 +470,10 @@ def _summary_markdown(results: Mapping[str, SimResult]) -> str:
         cells = [_label(res.controller)]
         for _, key in cols:
             v = r[key]
-            cells.append("n/a" if v == "" else (str(v) if isinstance(v, int) else _fmt_md(float(v))))
+            if v == "":
+                cells.append("n/a")
+            else:
+                cells.append(str(v) if isinstance(v, int) else _fmt_md(float(v)))
         rows.append(cells)
     text = _md_table(["controller", *(c for c, _ in cols)], rows)
     if "i-mpc" in results:

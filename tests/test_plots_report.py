@@ -1,0 +1,239 @@
+"""Figures (python/msvctl/plots.py), reports (report.py) and the letter's data (letter.py)."""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+from matplotlib import image as mpimg
+
+import msvctl
+from msvctl import letter, metrics, plots, report
+from msvctl.scenario import Scenario, load_scenario, scenario_replace
+from msvctl.sim import SimResult, simulate
+
+SHORT_S = 4.0  # s of the paper scenario: enough for every figure, fast
+
+
+@pytest.fixture(scope="module")
+def short_scenario() -> Scenario:
+    return scenario_replace(load_scenario("paper"), duration=SHORT_S, settle_time=1.0)
+
+
+@pytest.fixture(scope="module")
+def runs(short_scenario: Scenario) -> dict[str, SimResult]:
+    return {kind: simulate(short_scenario, kind) for kind in msvctl.KINDS}
+
+
+@pytest.fixture(scope="module")
+def paper_files(
+    runs: dict[str, SimResult], short_scenario: Scenario, tmp_path_factory: pytest.TempPathFactory
+) -> dict[str, Path]:
+    return report.write_paper(tmp_path_factory.mktemp("paper"), runs, short_scenario)
+
+
+def _decode(path: Path) -> np.ndarray:
+    img = mpimg.imread(path)
+    assert img.ndim == 3 and img.shape[2] in (3, 4)
+    rgb = img[..., :3].reshape(-1, 3)
+    codes = np.round(rgb * 255.0).astype(np.uint32) @ np.array([1, 256, 65536], np.uint32)
+    assert len(np.unique(codes)) > 16, path  # not blank
+    return img
+
+
+def _pixels(figsize: tuple[float, float]) -> tuple[int, int]:
+    """(rows, columns) of a PNG of ``figsize`` inches at plots.DPI."""
+    return round(figsize[1] * plots.DPI), round(figsize[0] * plots.DPI)
+
+
+# ------------------------------------------------------------------------------- figures
+
+
+def test_fig_disturbance(runs: dict[str, SimResult], tmp_path: Path) -> None:
+    p = plots.fig_disturbance(runs["dob-mpc"], tmp_path / "sub" / "f1.png")
+    assert p == tmp_path / "sub" / "f1.png"  # parent directories are created
+    assert _decode(p).shape[:2] == _pixels((11, 8))
+
+
+def test_fig_trajectory_3d(runs: dict[str, SimResult], tmp_path: Path) -> None:
+    p = plots.fig_trajectory_3d(runs, tmp_path / "f2.png")
+    assert _decode(p).shape[:2] == _pixels((9, 7.5))
+
+
+@pytest.mark.parametrize("n", [1, 3])
+def test_fig_thrust_one_panel_per_controller(
+    runs: dict[str, SimResult], tmp_path: Path, n: int
+) -> None:
+    subset = dict(list(runs.items())[:n])
+    p = plots.fig_thrust(subset, tmp_path / "f3.png")
+    assert _decode(p).shape[:2] == _pixels((11, 2.9 * n + 0.6))
+
+
+def test_fig_errors(runs: dict[str, SimResult], tmp_path: Path) -> None:
+    p = plots.fig_errors(runs, tmp_path / "fe.png")
+    assert _decode(p).shape[:2] == _pixels((11, 8))
+
+
+@pytest.mark.parametrize("fn", [plots.fig_trajectory_3d, plots.fig_thrust, plots.fig_errors])
+def test_figures_need_a_run(fn, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+    with pytest.raises(ValueError, match="results"):
+        fn({}, tmp_path / "x.png")
+
+
+# ------------------------------------------------------------------------------- reports
+
+
+def _links(md: Path) -> list[str]:
+    return re.findall(r"\]\(([^)\s]+)\)", md.read_text(encoding="utf-8"))
+
+
+def _assert_links_exist(md: Path) -> list[str]:
+    links = _links(md)
+    assert links
+    for link in links:
+        assert not Path(link).is_absolute(), link
+        assert (md.parent / link).is_file(), link
+    return links
+
+
+def test_write_paper_files_and_links(paper_files: dict[str, Path]) -> None:
+    files = paper_files
+    for key in ("table1_csv", "table1_md", "summary_csv", "report_md", "fig_disturbance",
+                "fig_trajectory", "fig_thrust", "fig_errors",
+                *(f"npz_{k}" for k in msvctl.KINDS)):
+        assert files[key].is_file(), key
+    links = _assert_links_exist(files["report_md"])
+    assert {p.name for k, p in files.items() if k.startswith("fig_")} <= set(links)
+    text = files["report_md"].read_text(encoding="utf-8")
+    assert "## Differences from the letter and why" in text
+    # the scenario's numbers are reported
+    assert "dt = 0.05 s" in text and "Tp = 2 s" in text and "Lambda = 70 1/s" in text
+    assert "0.3703" in text  # a harmonic's frequency from the scenario file
+    assert "lambda h = 3.5" in text
+
+
+def test_table1_csv_numpy_readable_with_whole_run_column(
+    runs: dict[str, SimResult], paper_files: dict[str, Path]
+) -> None:
+    files = paper_files
+    t = np.genfromtxt(files["table1_csv"], delimiter=",", names=True, dtype=None,
+                      encoding="utf-8")
+    assert t.shape == (6,)
+    assert list(t["axis"]) == list(letter.AXES)
+    for kind, res in runs.items():
+        col = report.column_name(kind)
+        np.testing.assert_allclose(t[col], res.rms(), rtol=1e-9)
+        np.testing.assert_allclose(t[f"whole_{col}"], metrics.rms(res.error()), rtol=1e-9)
+        np.testing.assert_array_equal(t[f"letter_{col}"], letter.table1(kind))
+    # settle_time = 1 s of a 4 s run starting on the reference: the windows differ
+    assert not np.allclose(t["dob_mpc"], t["whole_dob_mpc"])
+
+
+def test_summary_row_agrees_with_metrics(runs: dict[str, SimResult]) -> None:
+    for kind, res in runs.items():
+        row = report.summary_row(res)
+        keep = res.t_steps >= res.settle_time
+        T = res.thrust[keep]
+        assert row["thrust_peak_N"] == pytest.approx(np.max(np.abs(T)), rel=1e-15)
+        assert row["chattering_index_N"] == pytest.approx(metrics.chattering_index(T), rel=1e-15)
+        assert row["thrust_rms_N"] == pytest.approx(np.sqrt(np.mean(T**2)), rel=1e-15)
+        np.testing.assert_allclose([row[f"rms_{a}_{u}"] for a, u in
+                                    zip(letter.AXES, letter.UNITS, strict=True)], res.rms())
+        err = res.w_hat[keep] - res.w_true[keep]
+        expected = np.sqrt(np.mean(np.sum(err[:, :3] ** 2, axis=1)))
+        assert row["observer_rms_error_force_N"] == pytest.approx(expected, rel=1e-12)
+        assert row["controller"] == kind
+    # I-MPC has no observer: W_hat = 0, the error is W itself
+    assert report.summary_row(runs["i-mpc"])["observer_error_ratio_force"] == pytest.approx(1.0)
+
+
+def test_summary_observer_ratio_empty_without_disturbance(runs: dict[str, SimResult]) -> None:
+    """RMS |W| = 0 leaves the ratio undefined: an empty field, not a NaN or inf."""
+    zero = np.zeros_like(runs["dob-mpc"].w_true)
+    calm = dataclasses.replace(runs["dob-mpc"], w_true=zero, w_hat=zero)
+    row = report.summary_row(calm)
+    assert row["w_rms_force_N"] == 0.0 and row["w_rms_moment_Nm"] == 0.0
+    assert row["observer_error_ratio_force"] == "" and row["observer_error_ratio_moment"] == ""
+
+
+def test_write_run_without_observer_has_no_disturbance_figure(
+    runs: dict[str, SimResult], short_scenario: Scenario, tmp_path: Path
+) -> None:
+    files = report.write_run(tmp_path, runs["i-mpc"], short_scenario)
+    assert "fig_disturbance" not in files
+    assert not (tmp_path / "fig1_disturbance.png").exists()
+    for key in ("npz", "summary_csv", "report_md", "fig_trajectory", "fig_thrust", "fig_errors"):
+        assert files[key].is_file(), key
+    _assert_links_exist(files["report_md"])
+    with files["summary_csv"].open(newline="", encoding="utf-8") as fh:
+        rows = list(csv.DictReader(fh))
+    assert [r["controller"] for r in rows] == ["i-mpc"]
+    assert list(rows[0]) == ["controller", *report.SUMMARY_COLUMNS]
+
+
+def test_write_run_with_observer_links_fig1(
+    runs: dict[str, SimResult], short_scenario: Scenario, tmp_path: Path
+) -> None:
+    files = report.write_run(tmp_path, runs["dob-smc"], short_scenario)
+    assert "fig1_disturbance.png" in _assert_links_exist(files["report_md"])
+
+
+def test_write_comparison_has_no_letter_columns(
+    runs: dict[str, SimResult], short_scenario: Scenario, tmp_path: Path
+) -> None:
+    files = report.write_comparison(tmp_path, runs, short_scenario)
+    header = files["rms_csv"].read_text(encoding="utf-8").splitlines()[0].split(",")
+    assert header[:2] == ["axis", "unit"]
+    assert not any(h.startswith("letter_") for h in header)
+    text = files["report_md"].read_text(encoding="utf-8")
+    assert "Differences from the letter" not in text
+    _assert_links_exist(files["report_md"])
+
+
+def test_npz_round_trip(runs: dict[str, SimResult], paper_files: dict[str, Path]) -> None:
+    files = paper_files
+    with np.load(files["npz_dob-mpc"]) as z:
+        np.testing.assert_array_equal(z["eta"], runs["dob-mpc"].eta)
+        np.testing.assert_array_equal(z["thrust"], runs["dob-mpc"].thrust)
+
+
+def test_write_needs_runs(short_scenario: Scenario, tmp_path: Path) -> None:
+    with pytest.raises(ValueError, match="results"):
+        report.write_paper(tmp_path, {}, short_scenario)
+
+
+def test_ordering() -> None:
+    values = {"a": [1, 5, 3, 2, 2, 9], "b": [2, 1, 3.5, 1, 3, 8], "c": [3, 2, 1, 0.5, 1, 7]}
+    assert report.ordering(values) == [
+        ("a", "c"), ("b", "a"), ("c", "b"), ("c", "a"), ("c", "b"), ("c", "a")
+    ]
+
+
+def test_table1_markdown_flags_rows_that_differ(
+    runs: dict[str, SimResult], short_scenario: Scenario
+) -> None:
+    md = report.table1_markdown(runs, short_scenario, with_letter=True)
+    ours = report.ordering({k: r.rms() for k, r in runs.items()})
+    theirs = report.ordering(letter.TABLE1)
+    n_diff = sum(1 for a, b in zip(ours, theirs, strict=True) if a != b)
+    assert md.count("**no**") == n_diff
+    assert md.count("| yes |") == 6 - n_diff
+
+
+# -------------------------------------------------------------------------------- letter
+
+
+def test_letter_table1_values() -> None:
+    # spot checks against the printed Table 1
+    assert letter.table1("dob-mpc")[0] == 0.0097
+    assert letter.table1("i-mpc")[2] == 0.5654
+    assert letter.table1("dob-smc")[5] == 0.0736
+    assert set(letter.TABLE1) == set(msvctl.KINDS)
+    # the letter's own claim: DOB-MPC best, I-MPC worst in every row
+    assert report.ordering(letter.TABLE1) == [("dob-mpc", "i-mpc")] * 6
+    with pytest.raises(KeyError, match="Table 1"):
+        letter.table1("pid")
