@@ -82,9 +82,29 @@ def test_paper_succeeds_and_writes_every_file(paper: tuple[Path, int, str, str])
 
 def test_paper_shows_progress_on_stderr(paper: tuple[Path, int, str, str]) -> None:
     _, _, _, stderr = paper
+    # captured stderr is not a terminal: one line at the start and one at the end per run
     for kind in msvctl.KINDS:
-        assert f"\r[{kind}] 100%" in stderr
-    assert stderr.endswith("\n")  # the progress line is closed
+        assert f"[{kind}]   0%\n" in stderr and f"[{kind}] 100%\n" in stderr
+    assert "\r" not in stderr
+    assert stderr.endswith("\n")
+
+
+def test_progress_redraws_in_place_on_a_terminal() -> None:
+    import io
+
+    from msvctl.cli import Progress
+
+    class Tty(io.StringIO):
+        def isatty(self) -> bool:
+            return True
+
+    stream = Tty()
+    bar = Progress(stream)
+    for k in range(101):
+        bar("dob-mpc", k / 100)
+    bar.close()
+    text = stream.getvalue()
+    assert text.count("\r[dob-mpc]") == 101 and text.endswith("100%\n")
 
 
 def test_quiet_suppresses_progress(tmp_path: Path) -> None:

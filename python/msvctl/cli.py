@@ -43,10 +43,22 @@ class Progress:
         pct = round(100.0 * min(max(fraction, 0.0), 1.0))
         if self._last == (label, pct):
             return
+        if not self._interactive():
+            # a log file gets one line per task (start and end), not hundreds of redraws
+            if pct not in (0, 100) and self._last is not None and self._last[0] == label:
+                return
+            self.stream.write(f"[{label}] {pct:3d}%\n")
+            self.stream.flush()
+            self._last = (label, pct)
+            return
         self._last = (label, pct)
         self.stream.write(f"\r[{label}] {pct:3d}%")
         self.stream.flush()
         self._open = True
+
+    def _interactive(self) -> bool:
+        isatty = getattr(self.stream, "isatty", None)
+        return bool(isatty and isatty())
 
     def close(self) -> None:
         """Finish the progress line (newline) if one was drawn."""
