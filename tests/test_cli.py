@@ -339,10 +339,7 @@ def test_output_directory_that_is_a_file_exits_2(tmp_path: Path) -> None:
 
 
 def test_subprocess_python_m_msvctl(tmp_path: Path) -> None:
-    env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join(
-        [str(REPO / "python"), *filter(None, [env.get("PYTHONPATH")])]
-    )
+    env = dict(os.environ)  # the installed package (or whatever PYTHONPATH the run has)
     out = tmp_path / "sp"
     ok = subprocess.run(
         [sys.executable, "-m", "msvctl", "run", str(_short_station_keeping(tmp_path)),
