@@ -253,13 +253,15 @@ msv_status msv_alloc_run(const msv_alloc *a, const msv_real tau[6], msv_alloc_ou
         for (i = 0; i < a->n; ++i) {
             if (T[i] > a->t_max[i]) {
                 T[i] = a->t_max[i];
+                fixed |= 1u << i;
             } else if (T[i] < a->t_min[i]) {
                 T[i] = a->t_min[i];
-            }
-            if (T[i] >= a->t_max[i] || T[i] <= a->t_min[i]) {
-                out->sat_mask |= 1u << i;
+                fixed |= 1u << i;
             }
         }
+        /* saturated = asked for more than its limit (a thruster merely resting at a
+         * limit of 0 is not) */
+        out->sat_mask = fixed & healthy;
     }
     for (i = 0; i < a->n; ++i) {
         if (!(healthy & (1u << i))) {
