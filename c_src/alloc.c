@@ -273,8 +273,14 @@ msv_status msv_alloc_run(const msv_alloc *a, const msv_real tau[6], msv_alloc_ou
         out->sat_mask = 0u;
         return MSV_E_NONFINITE;
     }
-    msv_copy(out->thrust, T, a->n);
     msv_matB_vec(&a->B[0][0], a->n, T, out->tau_achieved);
+    if (!msv_all_finite(out->tau_achieved, 6)) {
+        /* finite thrusts whose wrench overflows (huge lever arms): no usable output */
+        msv_zero(out->tau_achieved, 6);
+        out->sat_mask = 0u;
+        return MSV_E_NONFINITE;
+    }
+    msv_copy(out->thrust, T, a->n);
     for (j = 0; j < 6; ++j) {
         if (MSV_FABS(tau[j]) > tnorm) {
             tnorm = MSV_FABS(tau[j]);
@@ -301,5 +307,5 @@ msv_status msv_alloc_wrench(const msv_alloc *a, const msv_real *thrust, msv_real
         return MSV_E_NONFINITE;
     }
     msv_matB_vec(&a->B[0][0], a->n, thrust, tau);
-    return MSV_OK;
+    return msv_all_finite(tau, 6) ? MSV_OK : MSV_E_NONFINITE;
 }

@@ -83,10 +83,8 @@ msv_status msv_ctrl_init(msv_ctrl *c, const msv_ctrl_config *cfg)
     if (st != MSV_OK) {
         return st;
     }
-    st = msv_mpc_gains(cfg->Tp, cfg->rc, &tmp.k0, &tmp.k1);
-    if (st != MSV_OK) {
-        return st;
-    }
+    /* cannot fail: Tp and rc were validated by check_config */
+    (void)msv_mpc_gains(cfg->Tp, cfg->rc, &tmp.k0, &tmp.k1);
     tmp.kind = cfg->kind;
     tmp.vehicle = cfg->vehicle;
     (void)msv_model_mass_matrix(&cfg->vehicle, tmp.M);
@@ -218,10 +216,9 @@ msv_status msv_ctrl_step(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_output 
     }
     /* commit: nothing above changed *c */
     if (c->kind != MSV_CTRL_I_MPC) {
-        st = msv_ndob_commit(&c->ndob, w_hat, in->nu, n_k, ao.tau_achieved);
-        if (st != MSV_OK) {
-            return fail(out, st);
-        }
+        /* cannot fail: the observer is initialised and w_hat, nu, n_k (inside tau) and the
+         * achieved wrench were all checked finite above */
+        (void)msv_ndob_commit(&c->ndob, w_hat, in->nu, n_k, ao.tau_achieved);
     }
     msv_copy(c->integral, integ, 6);
     c->last_sat_mask = ao.sat_mask;

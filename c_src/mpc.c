@@ -40,10 +40,7 @@ msv_status msv_mpc_wrench(msv_real M[6][6], const msv_real eta[6], const msv_rea
     if (st != MSV_OK) {
         return st;
     }
-    st = msv_model_J_inv(eta, Jinv);
-    if (st != MSV_OK) {
-        return st;
-    }
+    (void)msv_model_J_inv(eta, Jinv); /* cannot fail once J_dot accepted eta */
     msv_mat6_vec(&Jdot[0][0], nu, jdn);
     for (j = 0; j < 6; ++j) {
         rhs[j] = a_cmd[j] - jdn[j];

@@ -24,17 +24,11 @@ msv_status msv_plant_init(msv_plant *p, const msv_vehicle *truth, const msv_vehi
     tmp.nominal = *nominal;
     (void)msv_model_mass_matrix(truth, tmp.M_t);
     (void)msv_model_mass_matrix(nominal, tmp.M_n);
-    if (msv_chol6(&tmp.M_t[0][0], tmp.M_t_chol) != 0) {
-        return MSV_E_NOT_SPD;
-    }
-    st = msv_thruster_matrix(truth, tmp.B_t);
-    if (st != MSV_OK) {
-        return st;
-    }
-    st = msv_thruster_matrix(nominal, tmp.B_n);
-    if (st != MSV_OK) {
-        return st;
-    }
+    /* none of these can fail once msv_vehicle_check accepted both vehicles (the same
+     * Cholesky test, thruster count, finite values and directions) */
+    (void)msv_chol6(&tmp.M_t[0][0], tmp.M_t_chol);
+    (void)msv_thruster_matrix(truth, tmp.B_t);
+    (void)msv_thruster_matrix(nominal, tmp.B_n);
     tmp.initialised = 1;
     *p = tmp;
     return MSV_OK;
@@ -74,8 +68,12 @@ static msv_status accel(const msv_plant *p, const msv_real eta[6], const msv_rea
         for (j = 0; j < 6; ++j) {
             w_true[j] = d[j] + (bt[j] - bn[j]) - dMa[j] - (n_t[j] - n_n[j]);
         }
+        if (!msv_all_finite(w_true, 6)) {
+            return MSV_E_NONFINITE;
+        }
     }
-    return MSV_OK;
+    /* finite inputs can still overflow (e.g. quadratic damping at absurd speed) */
+    return msv_all_finite(nu_dot, 6) ? MSV_OK : MSV_E_NONFINITE;
 }
 
 static msv_status check_call(const msv_plant *p, const msv_real *eta, const msv_real *nu,

@@ -409,6 +409,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     before = c;
     st = msv_ctrl_init(&c, &cfg);
     FZ_LOG("init", st);
+#ifdef FZ_VERBOSE
+    fprintf(stderr, "kind %d, %u thrusters, limits %d\n", (int)cfg.kind, cfg.vehicle.n_thrusters,
+            cfg.vehicle.use_limits);
+#endif
     check_status(st);
     vst = msv_vehicle_check(&cfg.vehicle);
     check_status(vst);
