@@ -3,9 +3,16 @@
 #define MSVCTL_INTERNAL_H
 
 #include <float.h>
+#include <limits.h>
 #include <math.h>
 
 #include "msvctl/types.h"
+
+/* thruster sets are bit masks in an unsigned int */
+#if MSV_MAX_THRUSTERS < 1 || MSV_MAX_THRUSTERS > 32 || \
+    (MSV_MAX_THRUSTERS > 16 && UINT_MAX <= 0xFFFFu)
+#error "MSV_MAX_THRUSTERS must be 1..32 (1..16 where unsigned int has 16 bits)"
+#endif
 
 #define MSV_R(x) ((msv_real)(x))
 

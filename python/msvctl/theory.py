@@ -199,7 +199,8 @@ class ObserverBound:
                 continue
             if self.ultimate[j] <= 0.0:
                 raise ValueError("settle_samples: zero ultimate bound, transient never decays")
-            need = max(need, math.ceil(math.log(f * self.ultimate[j] / e[j]) / math.log(self.phi[j])))
+            k = math.log(f * self.ultimate[j] / e[j]) / math.log(self.phi[j])
+            need = max(need, math.ceil(k))
         return int(need)
 
 
