@@ -232,7 +232,7 @@ def test_unknown_name_and_bad_toml(tmp_path: Path) -> None:
         load_scenario("no_such_scenario")
     f = tmp_path / "bad.toml"
     f.write_text("dt = = 1\n")
-    with pytest.raises(ConfigError, match="not valid TOML") as info:
+    with pytest.raises(ConfigError, match="not a valid TOML file") as info:
         load_scenario(f)
     assert info.value.source == str(f)
     with pytest.raises(FileNotFoundError):

@@ -39,8 +39,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.signal import lfilter
 
+from ._config import ConfigTable, as_times
 from .errors import ConfigError
-from .references import _ConfigTable
 
 __all__ = [
     "DISTURBANCE_TYPES",
@@ -66,13 +66,7 @@ class Disturbance(ABC):
 
         Raises ``ValueError`` naming ``t`` for non-finite or out-of-range times.
         """
-        ts = np.asarray(t, dtype=float)
-        scalar = ts.ndim == 0
-        ts = np.atleast_1d(ts)
-        if ts.ndim != 1:
-            raise ValueError(f"t: must be a scalar or 1-D, got shape {ts.shape}")
-        if not np.all(np.isfinite(ts)):
-            raise ValueError("t: must be finite")
+        ts, scalar = as_times(t)
         d = self._evaluate(ts)
         return d[0] if scalar else d
 
@@ -239,7 +233,7 @@ class Sum(Disturbance):
         return d
 
 
-def _entry_seed(c: _ConfigTable, index: int, seed: int | None) -> int | list[int]:
+def _entry_seed(c: ConfigTable, index: int, seed: int | None) -> int | list[int]:
     if c.has("seed"):
         return c.integer("seed", minimum=0)
     if seed is None:
@@ -248,7 +242,7 @@ def _entry_seed(c: _ConfigTable, index: int, seed: int | None) -> int | list[int
 
 
 def _make_one(cfg: Any, index: int, duration: float, seed: int | None) -> Disturbance:
-    c = _ConfigTable(cfg, f"disturbance[{index}]")
+    c = ConfigTable(cfg, f"disturbance[{index}]")
     kind = c.string("type", choices=DISTURBANCE_TYPES)
     d: Disturbance
     if kind == "constant":

@@ -56,7 +56,7 @@ from __future__ import annotations
 import csv
 import math
 from abc import ABC, abstractmethod
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -64,6 +64,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import BSpline, make_interp_spline, make_smoothing_spline
 
+from ._config import ConfigTable, as_number, as_times
 from .errors import ConfigError
 
 __all__ = [
@@ -84,184 +85,6 @@ RefValue = tuple[Array, Array, Array]
 REFERENCE_TYPES = ("spiral", "station", "line", "lawnmower", "waypoints", "table")
 TABLE_COLUMNS = ("t", "x", "y", "z", "phi", "theta", "psi")
 
-_MISSING: Any = object()
-
-
-# ---------------------------------------------------------------------------------------
-# Typed reading of one TOML table, shared by references, disturbances and scenarios.
-# ---------------------------------------------------------------------------------------
-
-
-class _ConfigTable:
-    """Reads typed values from one TOML table; every error names the full field path."""
-
-    def __init__(self, table: Any, prefix: str) -> None:
-        if not isinstance(table, Mapping):
-            raise ConfigError(prefix, f"must be a table, got {type(table).__name__}")
-        self._table = dict(table)
-        self._prefix = prefix
-        self._used: set[str] = set()
-
-    def field(self, key: str) -> str:
-        """Full dotted name of ``key``."""
-        return f"{self._prefix}.{key}" if self._prefix else key
-
-    def has(self, key: str) -> bool:
-        """Whether ``key`` is present."""
-        return key in self._table
-
-    def raw(self, key: str, default: Any = _MISSING) -> Any:
-        """The value as parsed by tomllib (marks the key as used)."""
-        self._used.add(key)
-        if key in self._table:
-            return self._table[key]
-        if default is _MISSING:
-            raise ConfigError(self.field(key), "missing (required)")
-        return default
-
-    def number(
-        self,
-        key: str,
-        default: Any = _MISSING,
-        *,
-        positive: bool = False,
-        nonnegative: bool = False,
-    ) -> float:
-        """A finite real number (TOML int or float, not bool)."""
-        v = self.raw(key, default)
-        return _as_number(v, self.field(key), positive=positive, nonnegative=nonnegative)
-
-    def integer(self, key: str, default: Any = _MISSING, *, minimum: int | None = None) -> int:
-        """A TOML integer (not bool), optionally bounded below."""
-        v = self.raw(key, default)
-        name = self.field(key)
-        if isinstance(v, bool) or not isinstance(v, int):
-            raise ConfigError(name, f"must be an integer, got {v!r}")
-        if minimum is not None and v < minimum:
-            raise ConfigError(name, f"must be >= {minimum}, got {v}")
-        return int(v)
-
-    def boolean(self, key: str, default: Any = _MISSING) -> bool:
-        """A TOML boolean."""
-        v = self.raw(key, default)
-        if not isinstance(v, bool):
-            raise ConfigError(self.field(key), f"must be true or false, got {v!r}")
-        return v
-
-    def string(
-        self, key: str, default: Any = _MISSING, *, choices: Sequence[str] | None = None
-    ) -> str:
-        """A TOML string, optionally one of ``choices``."""
-        v = self.raw(key, default)
-        name = self.field(key)
-        if not isinstance(v, str):
-            raise ConfigError(name, f"must be a string, got {v!r}")
-        if choices is not None and v not in choices:
-            raise ConfigError(name, f"must be one of {', '.join(choices)}; got {v!r}")
-        return v
-
-    def array(
-        self,
-        key: str,
-        shape: tuple[int, ...],
-        default: Any = _MISSING,
-        *,
-        positive: bool = False,
-        nonnegative: bool = False,
-        scalar_ok: bool = False,
-    ) -> Array:
-        """A finite float array of ``shape`` (-1 = any length >= 1).
-
-        With ``scalar_ok`` a single number is broadcast to ``shape``.
-        """
-        v = self.raw(key, default)
-        return _as_array(
-            v,
-            self.field(key),
-            shape,
-            positive=positive,
-            nonnegative=nonnegative,
-            scalar_ok=scalar_ok,
-        )
-
-    def finish(self) -> None:
-        """Raise for the first key that was never read (unknown key)."""
-        for key in self._table:
-            if key not in self._used:
-                raise ConfigError(self.field(key), "unknown key")
-
-
-def _as_number(v: Any, name: str, *, positive: bool = False, nonnegative: bool = False) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise ConfigError(name, f"must be a number, got {v!r}")
-    x = float(v)
-    if not math.isfinite(x):
-        raise ConfigError(name, f"must be finite, got {x}")
-    if positive and not x > 0.0:
-        raise ConfigError(name, f"must be > 0, got {x}")
-    if nonnegative and not x >= 0.0:
-        raise ConfigError(name, f"must be >= 0, got {x}")
-    return x
-
-
-def _as_array(
-    v: Any,
-    name: str,
-    shape: tuple[int, ...],
-    *,
-    positive: bool = False,
-    nonnegative: bool = False,
-    scalar_ok: bool = False,
-) -> Array:
-    if scalar_ok and not isinstance(v, (list, tuple)):
-        x = _as_number(v, name, positive=positive, nonnegative=nonnegative)
-        if any(n < 0 for n in shape):
-            raise ConfigError(name, "internal: scalar broadcast needs a fixed shape")
-        return np.full(shape, x, dtype=float)
-    if not isinstance(v, (list, tuple)) or (
-        len(shape) > 1 and not all(isinstance(row, (list, tuple)) for row in v)
-    ):
-        raise ConfigError(name, f"must be an array of shape {_shape_text(shape)}, got {v!r}")
-    flat: list[Any] = []
-    _flatten(v, flat)
-    for item in flat:
-        if isinstance(item, bool) or not isinstance(item, (int, float)):
-            raise ConfigError(name, f"must contain numbers only, got {item!r}")
-    try:
-        a = np.array(v, dtype=float)
-    except ValueError as exc:  # ragged nested lists
-        raise ConfigError(
-            name, f"must be a rectangular array of shape {_shape_text(shape)}"
-        ) from exc
-    if a.ndim != len(shape) or any(n >= 0 and a.shape[i] != n for i, n in enumerate(shape)):
-        want = f"shape {_shape_text(shape)}"
-        if scalar_ok:
-            want = f"one number or {want}"
-        raise ConfigError(name, f"must have {want}, got {_shape_text(a.shape)}")
-    if a.size == 0:
-        raise ConfigError(name, "must not be empty")
-    if not np.all(np.isfinite(a)):
-        raise ConfigError(name, "must contain finite numbers only")
-    if positive and not np.all(a > 0.0):
-        raise ConfigError(name, "every entry must be > 0")
-    if nonnegative and not np.all(a >= 0.0):
-        raise ConfigError(name, "every entry must be >= 0")
-    return a
-
-
-def _flatten(v: Any, out: list[Any]) -> None:
-    if isinstance(v, (list, tuple)):
-        for item in v:
-            _flatten(item, out)
-    else:
-        out.append(v)
-
-
-def _shape_text(shape: tuple[int, ...]) -> str:
-    inner = ", ".join("N" if n < 0 else str(n) for n in shape)
-    return f"({inner},)" if len(shape) == 1 else f"({inner})"
-
-
 # ---------------------------------------------------------------------------------------
 # References
 # ---------------------------------------------------------------------------------------
@@ -280,13 +103,7 @@ class Reference(ABC):
         Raises ``ValueError`` (naming ``t``) for non-finite times, times outside
         :attr:`time_span`, or more than one dimension.
         """
-        ts = np.asarray(t, dtype=float)
-        scalar = ts.ndim == 0
-        ts = np.atleast_1d(ts)
-        if ts.ndim != 1:
-            raise ValueError(f"t: must be a scalar or 1-D, got shape {ts.shape}")
-        if not np.all(np.isfinite(ts)):
-            raise ValueError("t: must be finite")
+        ts, scalar = as_times(t)
         if self.time_span is not None and ts.size:
             lo, hi = self.time_span
             if ts.min() < lo or ts.max() > hi:
@@ -740,7 +557,7 @@ def make_reference(cfg: Mapping[str, Any], base_dir: Path | None = None) -> Refe
     Raises :class:`~msvctl.errors.ConfigError` naming ``reference.<key>`` for a missing,
     unknown or invalid key.
     """
-    c = _ConfigTable(cfg, "reference")
+    c = ConfigTable(cfg, "reference")
     kind = c.string("type", choices=REFERENCE_TYPES)
     ref: Reference
     if kind == "spiral":
@@ -803,7 +620,7 @@ def make_reference(cfg: Mapping[str, Any], base_dir: Path | None = None) -> Refe
         elif isinstance(sm, str):
             raise ConfigError(c.field("smoothing"), f'must be a number >= 0 or "gcv", got {sm!r}')
         else:
-            lam = _as_number(sm, c.field("smoothing"), nonnegative=True)
+            lam = as_number(sm, c.field("smoothing"), nonnegative=True)
         path = Path(file)
         if not path.is_absolute() and base_dir is not None:
             path = Path(base_dir) / path

@@ -54,19 +54,18 @@ import copy
 import dataclasses
 import math
 import os
-import tomllib
 from collections.abc import Mapping
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from ._config import ConfigTable, bundled_names, is_path, read_toml
 from .disturbances import Disturbance, make_disturbance
 from .errors import ConfigError
 from .model import J_inv
-from .references import Reference, _ConfigTable, make_reference
+from .references import Reference, make_reference
 from .vehicle import PERTURBATION_GROUPS, Vehicle, list_vehicles, load_vehicle
 
 __all__ = [
@@ -211,12 +210,6 @@ class Scenario:
         return eta, J_inv(eta) @ eta_dot
 
 
-def _is_path(text: str) -> bool:
-    return (
-        Path(text).suffix != "" or os.sep in text or (os.altsep is not None and os.altsep in text)
-    )
-
-
 def parse_scenario(
     data: Mapping[str, Any],
     *,
@@ -241,11 +234,11 @@ def _parse(
     data: Mapping[str, Any], default_name: str, base_dir: Path | None, source: str | None
 ) -> Scenario:
     raw = copy.deepcopy(dict(data))
-    top = _ConfigTable(raw, "")
+    top = ConfigTable(raw, "")
     name = top.string("name", default_name)
     description = top.string("description", "")
     vehicle = top.string("vehicle")
-    if _is_path(vehicle):
+    if is_path(vehicle):
         vpath = Path(vehicle)
         if not vpath.is_absolute() and base_dir is not None:
             vpath = base_dir / vpath
@@ -310,7 +303,7 @@ def _parse(
 
 
 def _parse_controller(table: Any) -> ControllerSettings:
-    c = _ConfigTable(table, "controller")
+    c = ConfigTable(table, "controller")
     rc = c.integer("rc", 0, minimum=0)
     if rc != 0:
         raise ConfigError("controller.rc", f"only r_c = 0 is implemented, got {rc}")
@@ -331,7 +324,7 @@ def _parse_controller(table: Any) -> ControllerSettings:
 
 
 def _parse_uncertainty(table: Any) -> Uncertainty:
-    c = _ConfigTable(table, "uncertainty")
+    c = ConfigTable(table, "uncertainty")
     mode = c.string("mode", "none", choices=UNCERTAINTY_MODES)
     groups_raw = c.raw("groups", list(PERTURBATION_GROUPS))
     if not isinstance(groups_raw, list) or not all(isinstance(g, str) for g in groups_raw):
@@ -362,7 +355,7 @@ def _parse_uncertainty(table: Any) -> Uncertainty:
 
 
 def _parse_initial(table: Any) -> InitialCondition:
-    c = _ConfigTable(table, "initial")
+    c = ConfigTable(table, "initial")
     mode = c.string("mode", "reference", choices=INITIAL_MODES)
     if mode != "given":
         for key in ("eta", "nu"):
@@ -380,17 +373,9 @@ def _parse_initial(table: Any) -> InitialCondition:
     )
 
 
-def _bundled_dir() -> Any:
-    return resources.files(__package__ or "msvctl").joinpath("scenarios")
-
-
 def list_scenarios() -> list[str]:
     """Names of the scenario files bundled with the package (for :func:`load_scenario`)."""
-    return sorted(
-        entry.name.removesuffix(".toml")
-        for entry in _bundled_dir().iterdir()
-        if entry.name.endswith(".toml") and entry.is_file()
-    )
+    return bundled_names("scenarios")
 
 
 def load_scenario(name_or_path: str | os.PathLike[str]) -> Scenario:
@@ -405,23 +390,8 @@ def load_scenario(name_or_path: str | os.PathLike[str]) -> Scenario:
             ``field`` names the entry, its ``source`` the file).
         FileNotFoundError: a path that does not exist.
     """
-    text = os.fspath(name_or_path)
-    if isinstance(name_or_path, os.PathLike) or _is_path(text):
-        path = Path(text)
-        raw_bytes = path.read_bytes()
-        source, stem, base_dir = str(path), path.stem, path.resolve().parent
-    else:
-        res = _bundled_dir().joinpath(f"{text}.toml")
-        if not res.is_file():
-            raise ConfigError(
-                "", f"unknown scenario {text!r}; bundled: {', '.join(list_scenarios())}"
-            )
-        raw_bytes = res.read_bytes()
-        source, stem, base_dir = str(res), text, Path(str(res)).parent
-    try:
-        data = tomllib.loads(raw_bytes.decode("utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise ConfigError("", f"not valid TOML: {exc}", source) from None
+    data, source, path = read_toml(name_or_path, "scenarios", "scenario")
+    stem, base_dir = path.stem, path.resolve().parent
     return parse_scenario(data, name=stem, base_dir=base_dir, source=source)
 
 

@@ -38,15 +38,13 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
-import tomllib
 from collections.abc import Callable, Mapping
-from importlib import resources
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
+from msvctl._config import bundled_names, read_toml
 from msvctl.errors import ConfigError
 
 __all__ = [
@@ -513,17 +511,9 @@ def _vehicle_from_toml(data: Mapping[str, Any], source: str) -> Vehicle:
     return Vehicle(**fields)
 
 
-def _bundled_dir() -> Any:
-    return resources.files(__package__ or "msvctl").joinpath("vehicles")
-
-
 def list_vehicles() -> list[str]:
     """Names of the vehicle files bundled with the package (for :func:`load_vehicle`)."""
-    return sorted(
-        entry.name.removesuffix(".toml")
-        for entry in _bundled_dir().iterdir()
-        if entry.name.endswith(".toml") and entry.is_file()
-    )
+    return bundled_names("vehicles")
 
 
 def load_vehicle(name_or_path: str | os.PathLike[str]) -> Vehicle:
@@ -539,27 +529,5 @@ def load_vehicle(name_or_path: str | os.PathLike[str]) -> Vehicle:
             ``field`` names the entry).
         FileNotFoundError: a path that does not exist.
     """
-    text = os.fspath(name_or_path)
-    is_path = (
-        isinstance(name_or_path, os.PathLike)
-        or Path(text).suffix != ""
-        or os.sep in text
-        or (os.altsep is not None and os.altsep in text)
-    )
-    if is_path:
-        path = Path(text)
-        source = str(path)
-        raw = path.read_bytes()
-    else:
-        resource = _bundled_dir().joinpath(f"{text}.toml")
-        if not resource.is_file():
-            raise ConfigError(
-                "", f"unknown vehicle {text!r}; bundled: {', '.join(list_vehicles())}"
-            )
-        source = str(resource)
-        raw = resource.read_bytes()
-    try:
-        data = tomllib.loads(raw.decode("utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise ConfigError("", f"not a valid TOML file: {exc}", source) from None
+    data, source, _ = read_toml(name_or_path, "vehicles", "vehicle")
     return _vehicle_from_toml(data, source)
