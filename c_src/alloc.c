@@ -1,4 +1,6 @@
 /* msvctl -- thruster effectiveness matrix and weighted pseudo-inverse allocation. */
+#include <string.h>
+
 #include "msvctl/alloc.h"
 #include "msv_internal.h"
 
@@ -112,6 +114,7 @@ msv_status msv_alloc_init(msv_alloc *a, const msv_vehicle *veh, const msv_real *
     if (a == NULL || veh == NULL) {
         return MSV_E_NULL;
     }
+    memset(&tmp, 0, sizeof tmp); /* padding too: copies of the object compare bytewise */
     st = msv_thruster_matrix(veh, tmp.B);
     if (st != MSV_OK) {
         return st;

@@ -1,4 +1,6 @@
 /* msvctl -- RK4 plant of the perturbed vehicle for software-in-the-loop runs. */
+#include <string.h>
+
 #include "msvctl/plant.h"
 #include "msv_internal.h"
 
@@ -9,6 +11,7 @@ msv_status msv_plant_init(msv_plant *p, const msv_vehicle *truth, const msv_vehi
     if (p == NULL || truth == NULL || nominal == NULL) {
         return MSV_E_NULL;
     }
+    memset(&tmp, 0, sizeof tmp); /* padding too: deterministic bytes */
     st = msv_vehicle_check(truth);
     if (st != MSV_OK) {
         return st;

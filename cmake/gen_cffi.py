@@ -136,6 +136,7 @@ def main(argv: list[str] | None = None) -> int:
     texts = [(str(h), h.read_text(encoding="utf-8")) for h in args.headers]
     cdef = make_cdef(texts, defines)
     if args.cdef_output:
+        args.cdef_output.parent.mkdir(parents=True, exist_ok=True)
         args.cdef_output.write_text(cdef, encoding="utf-8")
 
     # The prelude refuses to compile if the build passed the wrong precision.
