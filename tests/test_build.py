@@ -21,7 +21,7 @@ from types import ModuleType
 
 import pytest
 
-from conftest import require, require_c_compiler, require_tool
+from toolcheck import require, require_c_compiler, require_tool
 
 ROOT = Path(__file__).resolve().parents[1]
 HEADER_DIR = ROOT / "include" / "msvctl"

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import require, require_tool
+from toolcheck import require, require_tool
 
 ROOT = Path(__file__).resolve().parents[1]
 TIMEOUT_S = 600

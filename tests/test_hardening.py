@@ -9,7 +9,7 @@ analysers (cppcheck, clang-tidy). See docs/hardening.md.
   re-checks that cannot fail, see docs/hardening.md); branches >= BRANCH_TARGET percent.
 - cppcheck and clang-tidy must report nothing, in the double and the float build.
 
-Every tool goes through the CI-aware requirement of tests/conftest.py: missing, the test
+Every tool goes through the CI-aware requirement of tests/toolcheck.py: missing, the test
 skips locally and fails under CI=true.
 """
 
@@ -25,7 +25,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import require_tool
+from toolcheck import require_tool
 
 ROOT = Path(__file__).resolve().parents[1]
 FUZZ_DIR = ROOT / "fuzz"

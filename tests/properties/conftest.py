@@ -14,12 +14,9 @@ are off for the same reason (an example's run time is the simulation's, not a re
 from __future__ import annotations
 
 import os
-import sys
 from pathlib import Path
 
 from hypothesis import HealthCheck, Phase, settings
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 _SLOW = [HealthCheck.too_slow]
 

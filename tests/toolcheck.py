@@ -1,4 +1,4 @@
-"""Shared pytest helpers.
+"""Shared test helpers for outside tools (imported by name: ``from toolcheck import ...``).
 
 A test that needs an outside tool (cmake, nm, a C compiler, the built extension)
 skips with a clear reason when it is missing -- except under CI (CI=true), where a
