@@ -21,7 +21,8 @@ from hypothesis import HealthCheck, Phase, settings
 _SLOW = [HealthCheck.too_slow]
 
 settings.register_profile(
-    "ci", max_examples=100, derandomize=True, deadline=None, suppress_health_check=_SLOW,
+    "ci", max_examples=100, derandomize=True, database=None, deadline=None,
+    suppress_health_check=_SLOW,
     print_blob=True,
 )
 settings.register_profile(
