@@ -10,7 +10,9 @@
  *
  * a first-order filter of the one-step model residual (n = C nu + D nu + g),
  * stable for every lambda h > 0, with no differentiation of nu. T_{k-1} must be
- * the thrust actually applied (after limits and faults).
+ * the thrust actually applied (after limits and faults). n is taken at the start
+ * of the sample on purpose: its h/2 n_dot lag predicts n over the coming held
+ * sample (docs/theory.md: the trapezoid estimates W better but tracks worse).
  */
 #ifndef MSVCTL_NDOB_H
 #define MSVCTL_NDOB_H
