@@ -62,6 +62,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ._config import ConfigTable, bundled_names, is_path, read_toml
+from ._core import backend
 from .disturbances import Disturbance, make_disturbance
 from .errors import ConfigError
 from .model import J_inv
@@ -365,7 +366,7 @@ def _parse_initial(table: Any) -> InitialCondition:
         return InitialCondition(mode=mode)
     eta = c.array("eta", (6,))
     nu = c.array("nu", (6,))
-    if abs(math.cos(eta[4])) < 1e-6:
+    if abs(math.cos(eta[4])) < backend().lib.MSV_GIMBAL_COS_MIN:  # the C library's threshold
         raise ConfigError("initial.eta", "theta = +-pi/2 is the Euler-angle singularity")
     c.finish()
     return InitialCondition(
