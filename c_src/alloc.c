@@ -1,8 +1,15 @@
-/* msvctl -- thruster effectiveness matrix and weighted pseudo-inverse allocation. */
+/*
+ * msvctl -- thruster effectiveness matrix and allocation: weighted pseudo-inverse,
+ * and under limits the box-constrained (lexicographic) least-squares optimum by a
+ * primal active-set method. Derivation and costs: docs/allocation.md.
+ */
 #include <string.h>
 
 #include "msvctl/alloc.h"
 #include "msv_internal.h"
+
+#define NM MSV_MAX_THRUSTERS
+#define ALL_AXES 0x3Fu
 
 msv_status msv_thruster_matrix(const msv_vehicle *veh, msv_real B[6][MSV_MAX_THRUSTERS])
 {
@@ -40,11 +47,68 @@ msv_status msv_thruster_matrix(const msv_vehicle *veh, msv_real B[6][MSV_MAX_THR
     return MSV_OK;
 }
 
+static unsigned all_mask(unsigned n)
+{
+    return (n >= 32u) ? 0xFFFFFFFFu : ((1u << n) - 1u);
+}
+
+/*
+ * Gp = (X X')^+ for the 6 x n matrix X (row stride NM), from the eigen-decomposition
+ * of the Gram matrix, eigenvalues below MSV_RANK_RTOL of the largest counted as zero.
+ * V and w (may be NULL) receive the eigenvectors and eigenvalues. Returns the rank.
+ */
+static unsigned gram_pinv(const msv_real *X, unsigned n, msv_real Gp[6][6], msv_real V[6][6],
+                          msv_real w[6])
+{
+    msv_real A[6][6], Vl[6][6], wl[6];
+    msv_real wmax = MSV_R(0);
+    unsigned i, j, k, rank = 0u;
+    for (i = 0; i < 6; ++i) {
+        for (j = i; j < 6; ++j) {
+            msv_real s = MSV_R(0);
+            for (k = 0; k < n; ++k) {
+                s += X[NM * i + k] * X[NM * j + k];
+            }
+            A[i][j] = s;
+            A[j][i] = s;
+        }
+    }
+    msv_sym6_eig(&A[0][0], wl, Vl);
+    for (i = 0; i < 6; ++i) {
+        if (wl[i] > wmax) {
+            wmax = wl[i];
+        }
+    }
+    if (w != NULL) {
+        msv_copy(w, wl, 6);
+    }
+    if (V != NULL) {
+        msv_copy(&V[0][0], &Vl[0][0], 36);
+    }
+    for (k = 0; k < 6; ++k) {
+        if (wmax > MSV_R(0) && wl[k] > MSV_RANK_RTOL * wmax) {
+            ++rank;
+            wl[k] = MSV_R(1) / wl[k];
+        } else {
+            wl[k] = MSV_R(0);
+        }
+    }
+    for (i = 0; i < 6; ++i) {
+        for (j = i; j < 6; ++j) {
+            msv_real s = MSV_R(0);
+            for (k = 0; k < 6; ++k) {
+                s += Vl[i][k] * wl[k] * Vl[j][k];
+            }
+            Gp[i][j] = s;
+            Gp[j][i] = s;
+        }
+    }
+    return rank;
+}
+
 /*
  * Weighted minimum-norm pseudo-inverse over the thrusters in `use`:
- * pinv = W^-1 B' (B W^-1 B')^+, the pseudo-inverse of the 6x6 Gram matrix
- * from its eigen-decomposition so that rank loss gives least squares instead
- * of a division by zero. Returns the rank.
+ * pinv = W^-1 B' (B W^-1 B')^+. Returns the rank.
  */
 static unsigned pinv_subset(const msv_real *B, const msv_real *weight,
                             unsigned n, unsigned use, msv_real pinv[MSV_MAX_THRUSTERS][6])
@@ -101,18 +165,424 @@ static unsigned pinv_subset(const msv_real *B, const msv_real *weight,
     return rank;
 }
 
-static unsigned all_mask(unsigned n)
+/* ---- the scaled problem --------------------------------------------------------------
+ * In the coordinates d_i = sqrt(w_i) T_i the thrust norm is Euclidean and the rows
+ * are Sb = S B W^-1/2; every pseudo-inverse below is then the plain Moore-Penrose one. */
+typedef struct lsq_prob {
+    unsigned n, healthy;
+    msv_real Sb[6][NM];           /* S B W^-1/2 (columns of failed thrusters zero) */
+    msv_real c[NM];               /* W^-1/2 */
+    msv_real lo[NM], hi[NM];      /* the box */
+    msv_real st[6];               /* S tau */
+    msv_real tol_x, tol_g;        /* step and multiplier tolerances */
+} lsq_prob;
+
+/*
+ * N = D_U - K' (K K')^+ K with K = rows `rmask` of Sb restricted to the columns in U:
+ * the orthogonal projector onto the directions that move only thrusters in U and keep
+ * the wrench on the axes of earlier levels. Kg (may be NULL) receives (K K')^+.
+ */
+static void free_projector(const lsq_prob *p, unsigned U, unsigned rmask, msv_real N[NM][NM],
+                           msv_real Kp[6][6])
 {
-    return (n >= 32u) ? 0xFFFFFFFFu : ((1u << n) - 1u);
+    msv_real K[6][NM];
+    unsigned i, j, k;
+    for (j = 0; j < 6; ++j) {
+        for (i = 0; i < NM; ++i) {
+            K[j][i] = ((rmask & (1u << j)) && (U & (1u << i))) ? p->Sb[j][i] : MSV_R(0);
+        }
+    }
+    if (rmask != 0u) {
+        (void)gram_pinv(&K[0][0], p->n, Kp, NULL, NULL);
+    } else {
+        msv_zero(&Kp[0][0], 36);
+    }
+    for (i = 0; i < NM; ++i) {
+        for (k = i; k < NM; ++k) {
+            msv_real s = MSV_R(0);
+            unsigned a, b;
+            if (rmask != 0u && i < p->n && k < p->n) {
+                for (a = 0; a < 6; ++a) {
+                    msv_real t = MSV_R(0);
+                    for (b = 0; b < 6; ++b) {
+                        t += Kp[a][b] * K[b][k];
+                    }
+                    s += K[a][i] * t;
+                }
+            }
+            s = ((i == k) && (U & (1u << i)) ? MSV_R(1) : MSV_R(0)) - s;
+            N[i][k] = s;
+            N[k][i] = s;
+        }
+    }
 }
 
-msv_status msv_alloc_init(msv_alloc *a, const msv_vehicle *veh, const msv_real *weights)
+/* res_j = (S (B T - tau))_j on the axes in lmask, 0 elsewhere */
+static void level_residual(const lsq_prob *p, const msv_real *x, unsigned lmask, msv_real res[6])
+{
+    unsigned i, j;
+    for (j = 0; j < 6; ++j) {
+        msv_real s = MSV_R(0);
+        if (lmask & (1u << j)) {
+            for (i = 0; i < p->n; ++i) {
+                s += p->Sb[j][i] * (x[i] / p->c[i]);
+            }
+            s -= p->st[j];
+        }
+        res[j] = s;
+    }
+}
+
+/*
+ * One level of the primal active-set method. lmask != 0: minimise ||res_lmask||^2;
+ * lmask == 0: minimise the thrust norm. Both keep the wrench on the axes in rmask (the
+ * earlier levels) and stay in the box. x must be feasible with the thrusters in *lo_set
+ * / *hi_set at their bounds. Returns the iterations used; *sat receives the bounds whose
+ * multiplier is positive at the end (they limit this level).
+ */
+static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, msv_real *x,
+                            unsigned *lo_set, unsigned *hi_set, unsigned *sat, int *capped)
+{
+    msv_real N[NM][NM], Kp[6][6], M[6][NM], Mp[6][6], res[6], dlt[NM], g[NM];
+    unsigned it, i, j, k, no_release = 0u, last_released = NM;
+    *sat = 0u;
+    for (it = 0; it < (unsigned)MSV_ALLOC_LEVEL_ITER; ++it) {
+        const unsigned F = *lo_set | *hi_set;
+        const unsigned U = p->healthy & ~F;
+        msv_real step = MSV_R(0), alpha = MSV_R(1);
+        unsigned block = NM;
+        free_projector(p, U, rmask, N, Kp);
+        if (lmask != 0u) {
+            /* delta = -M^+ res with M = Sb_l N (least-norm step of the level's LS) */
+            level_residual(p, x, lmask, res);
+            for (j = 0; j < 6; ++j) {
+                for (i = 0; i < NM; ++i) {
+                    msv_real s = MSV_R(0);
+                    if ((lmask & (1u << j)) && i < p->n) {
+                        for (k = 0; k < p->n; ++k) {
+                            s += p->Sb[j][k] * N[k][i];
+                        }
+                    }
+                    M[j][i] = s;
+                }
+            }
+            (void)gram_pinv(&M[0][0], p->n, Mp, NULL, NULL);
+            for (i = 0; i < p->n; ++i) {
+                msv_real s = MSV_R(0);
+                for (j = 0; j < 6; ++j) {
+                    msv_real t = MSV_R(0);
+                    for (k = 0; k < 6; ++k) {
+                        t += Mp[j][k] * res[k];
+                    }
+                    s += M[j][i] * t;
+                }
+                dlt[i] = -s;
+                g[i] = MSV_R(0);
+                for (j = 0; j < 6; ++j) {
+                    g[i] += p->Sb[j][i] * res[j];
+                }
+            }
+        } else {
+            /* least norm: delta = -N d, d = W^1/2 T */
+            for (i = 0; i < p->n; ++i) {
+                g[i] = x[i] / p->c[i];
+            }
+            for (i = 0; i < p->n; ++i) {
+                msv_real s = MSV_R(0);
+                for (k = 0; k < p->n; ++k) {
+                    s += N[i][k] * g[k];
+                }
+                dlt[i] = -s;
+            }
+        }
+        for (i = 0; i < p->n; ++i) {
+            msv_real d = MSV_FABS(p->c[i] * dlt[i]);
+            if ((U & (1u << i)) && d > step) {
+                step = d;
+            }
+        }
+        if (!(step > p->tol_x)) {
+            /* stationary on the working set: multipliers of the fixed bounds,
+             * lambda = g - Sb_r' (K K')^+ K g, and the most negative signed one */
+            msv_real Kg[6], y[6], best = MSV_R(0);
+            unsigned pick = NM;
+            for (j = 0; j < 6; ++j) {
+                msv_real s = MSV_R(0);
+                if (rmask & (1u << j)) {
+                    for (i = 0; i < p->n; ++i) {
+                        if (U & (1u << i)) {
+                            s += p->Sb[j][i] * g[i];
+                        }
+                    }
+                }
+                Kg[j] = s;
+            }
+            for (j = 0; j < 6; ++j) {
+                msv_real s = MSV_R(0);
+                for (k = 0; k < 6; ++k) {
+                    s += Kp[j][k] * Kg[k];
+                }
+                y[j] = s;
+            }
+            for (i = 0; i < p->n; ++i) {
+                msv_real s = g[i];
+                for (j = 0; j < 6; ++j) {
+                    if (rmask & (1u << j)) {
+                        s -= p->Sb[j][i] * y[j];
+                    }
+                }
+                g[i] = s;
+            }
+            for (i = 0; i < p->n; ++i) {
+                msv_real v;
+                if (!(F & p->healthy & (1u << i))) {
+                    continue;
+                }
+                v = (*lo_set & (1u << i)) ? g[i] : -g[i];
+                if (v > p->tol_g) {
+                    *sat |= 1u << i;
+                }
+                if (!(no_release & (1u << i)) && v < best) {
+                    best = v;
+                    pick = i;
+                }
+            }
+            if (pick == NM || !(best < -p->tol_g)) {
+                return it + 1u;
+            }
+            *lo_set &= ~(1u << pick);
+            *hi_set &= ~(1u << pick);
+            last_released = pick;
+            *sat = 0u;
+            continue;
+        }
+        /* ratio test: the longest feasible fraction of the step */
+        for (i = 0; i < p->n; ++i) {
+            msv_real d, a;
+            if (!(U & (1u << i))) {
+                continue;
+            }
+            d = p->c[i] * dlt[i];
+            if (d > MSV_R(0)) {
+                a = (p->hi[i] - x[i]) / d;
+            } else if (d < MSV_R(0)) {
+                a = (p->lo[i] - x[i]) / d;
+            } else {
+                continue;
+            }
+            if (a < MSV_R(0)) {
+                a = MSV_R(0);
+            }
+            if (a < alpha) {
+                alpha = a;
+                block = i;
+            }
+        }
+        for (i = 0; i < p->n; ++i) {
+            if (U & (1u << i)) {
+                x[i] += alpha * p->c[i] * dlt[i];
+                if (x[i] > p->hi[i]) {
+                    x[i] = p->hi[i];
+                } else if (x[i] < p->lo[i]) {
+                    x[i] = p->lo[i];
+                }
+            }
+        }
+        if (block != NM) {
+            if (p->c[block] * dlt[block] > MSV_R(0)) {
+                x[block] = p->hi[block];
+                *hi_set |= 1u << block;
+            } else {
+                x[block] = p->lo[block];
+                *lo_set |= 1u << block;
+            }
+            /* a bound released and at once blocked again without progress: degenerate,
+             * keep it fixed until a real step is taken */
+            if (block == last_released && alpha == MSV_R(0)) {
+                no_release |= 1u << block;
+            }
+        }
+        if (alpha > MSV_R(0)) {
+            no_release = 0u;
+        }
+        last_released = NM;
+    }
+    *capped = 1;
+    *sat = *lo_set | *hi_set;
+    return (unsigned)MSV_ALLOC_LEVEL_ITER;
+}
+
+/*
+ * The unconstrained lexicographic least-norm allocation H (T = H tau) over the healthy
+ * thrusters: level by level, d += M^+ (S_l tau - Sb_l d), M = Sb_l N, N -= M^+ M.
+ * With one level this is pinv_subset of S B times S (bit for bit today's B_W^+ for S = I).
+ */
+static unsigned lex_pinv(const msv_alloc *a, unsigned healthy, msv_real H[NM][6])
+{
+    msv_real Bs[6][NM];
+    unsigned i, j, k, l;
+    for (j = 0; j < 6; ++j) {
+        for (i = 0; i < NM; ++i) {
+            Bs[j][i] = a->wrench_weight[j] * a->B[j][i];
+        }
+    }
+    if (a->n_levels <= 1u) {
+        unsigned rank = pinv_subset(&Bs[0][0], a->weight, a->n, healthy, H);
+        for (i = 0; i < NM; ++i) {
+            for (j = 0; j < 6; ++j) {
+                H[i][j] *= a->wrench_weight[j];
+            }
+        }
+        return rank;
+    }
+    {
+        msv_real N[NM][NM], M[6][NM], Mp[6][6], Hs[NM][6], MpM[NM][NM], Sb[6][NM], R[6][6];
+        msv_real c[NM];
+        for (i = 0; i < NM; ++i) {
+            c[i] = (i < a->n) ? MSV_R(1) / MSV_SQRT(a->weight[i]) : MSV_R(0);
+            for (k = 0; k < NM; ++k) {
+                N[i][k] = (i == k && (healthy & (1u << i))) ? MSV_R(1) : MSV_R(0);
+            }
+            for (j = 0; j < 6; ++j) {
+                Hs[i][j] = MSV_R(0);
+            }
+        }
+        for (j = 0; j < 6; ++j) {
+            for (i = 0; i < NM; ++i) {
+                Sb[j][i] = (healthy & (1u << i)) ? Bs[j][i] * c[i] : MSV_R(0);
+            }
+        }
+        for (l = 0; l < a->n_levels; ++l) {
+            const unsigned lm = a->level_mask[l];
+            for (j = 0; j < 6; ++j) {
+                for (i = 0; i < NM; ++i) {
+                    msv_real s = MSV_R(0);
+                    if (lm & (1u << j)) {
+                        for (k = 0; k < NM; ++k) {
+                            s += Sb[j][k] * N[k][i];
+                        }
+                    }
+                    M[j][i] = s;
+                }
+            }
+            (void)gram_pinv(&M[0][0], a->n, Mp, NULL, NULL);
+            /* R = S_l - Sb_l Hs (6 x 6, rows of the level) */
+            for (j = 0; j < 6; ++j) {
+                for (k = 0; k < 6; ++k) {
+                    msv_real s = MSV_R(0);
+                    if (lm & (1u << j)) {
+                        s = (j == k) ? a->wrench_weight[j] : MSV_R(0);
+                        for (i = 0; i < NM; ++i) {
+                            s -= Sb[j][i] * Hs[i][k];
+                        }
+                    }
+                    R[j][k] = s;
+                }
+            }
+            /* Hs += M' Mp R ; N -= M' Mp M */
+            for (i = 0; i < NM; ++i) {
+                msv_real MtMp[6];
+                for (k = 0; k < 6; ++k) {
+                    msv_real s = MSV_R(0);
+                    for (j = 0; j < 6; ++j) {
+                        s += M[j][i] * Mp[j][k];
+                    }
+                    MtMp[k] = s;
+                }
+                for (k = 0; k < 6; ++k) {
+                    msv_real s = MSV_R(0);
+                    for (j = 0; j < 6; ++j) {
+                        s += MtMp[j] * R[j][k];
+                    }
+                    Hs[i][k] += s;
+                }
+                for (k = 0; k < NM; ++k) {
+                    msv_real s = MSV_R(0);
+                    for (j = 0; j < 6; ++j) {
+                        s += MtMp[j] * M[j][k];
+                    }
+                    MpM[i][k] = s;
+                }
+            }
+            for (i = 0; i < NM; ++i) {
+                for (k = 0; k < NM; ++k) {
+                    N[i][k] -= MpM[i][k];
+                }
+            }
+        }
+        for (i = 0; i < NM; ++i) {
+            for (j = 0; j < 6; ++j) {
+                H[i][j] = c[i] * Hs[i][j];
+            }
+        }
+    }
+    /* the rank is that of B over the healthy thrusters (computed by the caller) */
+    return 0u;
+}
+
+/* rank of B over `healthy` and the lost wrench directions (left null space of B_h) */
+static unsigned lost_directions(msv_alloc *a, unsigned healthy)
+{
+    msv_real X[6][NM], Gp[6][6], V[6][6], w[6], wmax = MSV_R(0);
+    unsigned i, j, rank, count = 0u;
+    for (j = 0; j < 6; ++j) {
+        for (i = 0; i < NM; ++i) {
+            X[j][i] = (healthy & (1u << i)) ? a->B[j][i] / MSV_SQRT(a->weight[i]) : MSV_R(0);
+        }
+    }
+    rank = gram_pinv(&X[0][0], a->n, Gp, V, w);
+    for (j = 0; j < 6; ++j) {
+        if (w[j] > wmax) {
+            wmax = w[j];
+        }
+    }
+    msv_zero(&a->lost_dirs[0][0], 36);
+    a->lost_axis_mask = 0u;
+    for (j = 0; j < 6; ++j) {
+        if (!(wmax > MSV_R(0) && w[j] > MSV_RANK_RTOL * wmax) && count < 6u) {
+            for (i = 0; i < 6; ++i) {
+                a->lost_dirs[count][i] = V[i][j];
+                /* an axis whose share of a lost direction is above rounding enters it */
+                if (MSV_FABS(V[i][j]) > MSV_R(1e3) * MSV_EPS) {
+                    a->lost_axis_mask |= 1u << i;
+                }
+            }
+            ++count;
+        }
+    }
+    return rank;
+}
+
+msv_status msv_alloc_config_default(msv_alloc_config *cfg)
+{
+    unsigned i;
+    if (cfg == NULL) {
+        return MSV_E_NULL;
+    }
+    memset(cfg, 0, sizeof *cfg);
+    for (i = 0; i < NM; ++i) {
+        cfg->weight[i] = MSV_R(1);
+        cfg->rate_limit[i] = MSV_R(0);
+    }
+    for (i = 0; i < 6; ++i) {
+        cfg->wrench_weight[i] = MSV_R(1);
+        cfg->priority[i] = 0u;
+    }
+    return MSV_OK;
+}
+
+msv_status msv_alloc_init(msv_alloc *a, const msv_vehicle *veh, const msv_alloc_config *cfg)
 {
     msv_alloc tmp;
+    msv_alloc_config def;
     msv_status st;
-    unsigned i;
+    unsigned i, l;
     if (a == NULL || veh == NULL) {
         return MSV_E_NULL;
+    }
+    if (cfg == NULL) {
+        (void)msv_alloc_config_default(&def);
+        cfg = &def;
     }
     memset(&tmp, 0, sizeof tmp); /* padding too: copies of the object compare bytewise */
     st = msv_thruster_matrix(veh, tmp.B);
@@ -121,18 +591,31 @@ msv_status msv_alloc_init(msv_alloc *a, const msv_vehicle *veh, const msv_real *
     }
     tmp.n = veh->n_thrusters;
     tmp.use_limits = veh->use_limits ? 1 : 0;
+    if (!msv_all_finite(cfg->weight, tmp.n) || !msv_all_finite(cfg->wrench_weight, 6) ||
+        !msv_all_finite(cfg->rate_limit, tmp.n)) {
+        return MSV_E_NONFINITE;
+    }
+    for (i = 0; i < 6; ++i) {
+        if (!(cfg->wrench_weight[i] > MSV_R(0)) || cfg->priority[i] > 5u) {
+            return MSV_E_PARAM;
+        }
+        tmp.wrench_weight[i] = cfg->wrench_weight[i];
+        tmp.priority[i] = cfg->priority[i];
+    }
     for (i = 0; i < MSV_MAX_THRUSTERS; ++i) {
-        msv_real wi = MSV_R(1);
-        if (weights != NULL && i < tmp.n) {
-            wi = weights[i];
-            if (!MSV_ISFINITE(wi)) {
-                return MSV_E_NONFINITE;
-            }
-            if (!(wi > MSV_R(0))) {
+        msv_real wi = MSV_R(1), ri = MSV_R(0);
+        if (i < tmp.n) {
+            wi = cfg->weight[i];
+            ri = cfg->rate_limit[i];
+            if (!(wi > MSV_R(0)) || ri < MSV_R(0)) {
                 return MSV_E_PARAM;
             }
         }
         tmp.weight[i] = wi;
+        tmp.rate_limit[i] = ri;
+        if (ri > MSV_R(0)) {
+            tmp.use_rate = 1;
+        }
         tmp.t_min[i] = (i < tmp.n) ? veh->thrust_min[i] : MSV_R(0);
         tmp.t_max[i] = (i < tmp.n) ? veh->thrust_max[i] : MSV_R(0);
         if (tmp.use_limits && i < tmp.n) {
@@ -145,11 +628,25 @@ msv_status msv_alloc_init(msv_alloc *a, const msv_vehicle *veh, const msv_real *
             }
         }
     }
+    /* the distinct priorities in ascending order, each with its axes */
+    tmp.n_levels = 0u;
+    for (l = 0; l < 6u; ++l) {
+        unsigned m = 0u;
+        for (i = 0; i < 6; ++i) {
+            if (tmp.priority[i] == l) {
+                m |= 1u << i;
+            }
+        }
+        if (m != 0u) {
+            tmp.level_mask[tmp.n_levels++] = m;
+        }
+    }
     tmp.fault_mask = 0u;
-    tmp.rank = pinv_subset(&tmp.B[0][0], tmp.weight, tmp.n, all_mask(tmp.n), tmp.pinv);
+    tmp.rank = lost_directions(&tmp, all_mask(tmp.n));
     if (tmp.rank < 6u) {
         return MSV_E_RANK;
     }
+    (void)lex_pinv(&tmp, all_mask(tmp.n), tmp.pinv);
     tmp.initialised = 1;
     *a = tmp;
     return MSV_OK;
@@ -157,6 +654,7 @@ msv_status msv_alloc_init(msv_alloc *a, const msv_vehicle *veh, const msv_real *
 
 msv_status msv_alloc_set_faults(msv_alloc *a, unsigned fault_mask, unsigned *lost_dof)
 {
+    unsigned healthy;
     if (a == NULL) {
         return MSV_E_NULL;
     }
@@ -166,8 +664,10 @@ msv_status msv_alloc_set_faults(msv_alloc *a, unsigned fault_mask, unsigned *los
     if ((fault_mask & ~all_mask(a->n)) != 0u) {
         return MSV_E_DIM;
     }
+    healthy = all_mask(a->n) & ~fault_mask;
     a->fault_mask = fault_mask;
-    a->rank = pinv_subset(&a->B[0][0], a->weight, a->n, all_mask(a->n) & ~fault_mask, a->pinv);
+    a->rank = lost_directions(a, healthy);
+    (void)lex_pinv(a, healthy, a->pinv);
     if (lost_dof != NULL) {
         *lost_dof = 6u - a->rank;
     }
@@ -187,84 +687,136 @@ static void apply_pinv(const msv_real *pinv, unsigned n, const msv_real tau[6],
     }
 }
 
-msv_status msv_alloc_run(const msv_alloc *a, const msv_real tau[6], msv_alloc_out *out)
+/* the box of thruster i: limits, intersected with the rate window around t_prev */
+static void thruster_box(const msv_alloc *a, unsigned i, const msv_real *t_prev, msv_real dt,
+                         int *bounded, msv_real *lo, msv_real *hi)
 {
-    msv_real T[MSV_MAX_THRUSTERS], pinv[MSV_MAX_THRUSTERS][6], rem[6], fixed_tau[6];
+    msv_real l = -MSV_R(1), h = MSV_R(1);
+    int b = 0;
+    if (a->use_limits) {
+        l = a->t_min[i];
+        h = a->t_max[i];
+        b = 1;
+    }
+    if (t_prev != NULL && a->rate_limit[i] > MSV_R(0)) {
+        const msv_real r = a->rate_limit[i] * dt;
+        msv_real rl = t_prev[i] - r, rh = t_prev[i] + r;
+        if (b) {
+            /* an empty intersection (t_prev outside the limits) keeps the limit nearest
+             * to the rate window: the thruster moves back as fast as it may */
+            if (rl > h) {
+                rl = h;
+            }
+            if (rh < l) {
+                rh = l;
+            }
+            l = (rl > l) ? rl : l;
+            h = (rh < h) ? rh : h;
+            if (l > h) {
+                l = h;
+            }
+        } else {
+            l = rl;
+            h = rh;
+            b = 1;
+        }
+    }
+    *bounded = b;
+    *lo = l;
+    *hi = h;
+}
+
+static msv_status alloc_core(const msv_alloc *a, const msv_real tau[6], const msv_real *t_prev,
+                             msv_real dt, msv_alloc_out *out)
+{
+    msv_real T[MSV_MAX_THRUSTERS];
     msv_real tnorm = MSV_R(0);
-    unsigned healthy, fixed = 0u, i, j, pass;
-    if (a == NULL || tau == NULL || out == NULL) {
-        return MSV_E_NULL;
-    }
-    msv_zero(out->thrust, MSV_MAX_THRUSTERS);
-    msv_zero(out->tau_achieved, 6);
-    out->sat_mask = 0u;
-    out->axis_limited = 0u;
-    if (!a->initialised) {
-        return MSV_E_NOT_INIT;
-    }
-    if (!msv_all_finite(tau, 6)) {
-        return MSV_E_NONFINITE;
-    }
+    unsigned healthy, i, j, lo_set = 0u, hi_set = 0u, outside = 0u;
+    int any_box = 0;
+    msv_real scale = MSV_R(0); /* largest finite bound: the thrust scale of the tolerances */
+    lsq_prob p;
     healthy = all_mask(a->n) & ~a->fault_mask;
     msv_zero(T, MSV_MAX_THRUSTERS);
-    for (i = 0; i < MSV_MAX_THRUSTERS; ++i) {
-        for (j = 0; j < 6; ++j) {
-            pinv[i][j] = a->pinv[i][j];
+    apply_pinv(&a->pinv[0][0], a->n, tau, T);
+    p.n = a->n;
+    p.healthy = healthy;
+    for (i = 0; i < NM; ++i) {
+        int b = 0;
+        p.lo[i] = MSV_R(0);
+        p.hi[i] = MSV_R(0);
+        if (i < a->n && (healthy & (1u << i))) {
+            thruster_box(a, i, t_prev, dt, &b, &p.lo[i], &p.hi[i]);
+            if (b) {
+                any_box = 1;
+                scale = (MSV_FABS(p.lo[i]) > scale) ? MSV_FABS(p.lo[i]) : scale;
+                scale = (MSV_FABS(p.hi[i]) > scale) ? MSV_FABS(p.hi[i]) : scale;
+                if (T[i] > p.hi[i]) {
+                    outside |= 1u << i;
+                    hi_set |= 1u << i;
+                } else if (T[i] < p.lo[i]) {
+                    outside |= 1u << i;
+                    lo_set |= 1u << i;
+                }
+            } else {
+                /* unbounded (a rate limit on others only): a box far beyond the thrust
+                 * the pseudo-inverse asks of it */
+                p.lo[i] = -MSV_R(1e6) * (MSV_FABS(T[i]) + MSV_R(1));
+                p.hi[i] = MSV_R(1e6) * (MSV_FABS(T[i]) + MSV_R(1));
+            }
         }
     }
-    apply_pinv(&pinv[0][0], a->n, tau, T);
-    if (a->use_limits) {
-        /* Redistributed pseudo-inverse: fix violators at their limit and spread the
-         * remaining wrench over the free thrusters; each pass fixes at least one. */
-        for (pass = 0; pass < a->n; ++pass) {
-            unsigned viol = 0u;
-            for (i = 0; i < a->n; ++i) {
-                if ((healthy & ~fixed & (1u << i)) &&
-                    (T[i] > a->t_max[i] || T[i] < a->t_min[i])) {
-                    viol |= 1u << i;
-                    T[i] = (T[i] > a->t_max[i]) ? a->t_max[i] : a->t_min[i];
-                }
+    if (any_box && outside != 0u) {
+        /* the active-set solve, from the clipped pseudo-inverse */
+        msv_real cmax = MSV_R(0), smax = MSV_R(0), sqwmax = MSV_R(0);
+        unsigned l, sat = 0u, r = 0u;
+        int capped = 0;
+        for (i = 0; i < NM; ++i) {
+            p.c[i] = (i < a->n) ? MSV_R(1) / MSV_SQRT(a->weight[i]) : MSV_R(1);
+            if (i < a->n && (healthy & (1u << i))) {
+                T[i] = (hi_set & (1u << i)) ? p.hi[i] : ((lo_set & (1u << i)) ? p.lo[i] : T[i]);
+            } else {
+                T[i] = MSV_R(0);
             }
-            if (viol == 0u) {
-                break;
+        }
+        for (j = 0; j < 6; ++j) {
+            p.st[j] = a->wrench_weight[j] * tau[j];
+            if (MSV_FABS(p.st[j]) > smax) {
+                smax = MSV_FABS(p.st[j]);
             }
-            fixed |= viol;
-            if ((healthy & ~fixed) == 0u) {
-                break;
-            }
-            for (i = 0; i < a->n; ++i) {
-                if (!(fixed & (1u << i))) {
-                    T[i] = MSV_R(0);
-                }
-            }
-            msv_matB_vec(&a->B[0][0], a->n, T, fixed_tau);
-            for (j = 0; j < 6; ++j) {
-                rem[j] = tau[j] - fixed_tau[j];
-            }
-            (void)pinv_subset(&a->B[0][0], a->weight, a->n, healthy & ~fixed, pinv);
-            {
-                msv_real Tf[MSV_MAX_THRUSTERS];
-                apply_pinv(&pinv[0][0], a->n, rem, Tf);
-                for (i = 0; i < a->n; ++i) {
-                    if ((healthy & ~fixed) & (1u << i)) {
-                        T[i] = Tf[i];
-                    }
+            for (i = 0; i < NM; ++i) {
+                p.Sb[j][i] = (i < a->n && (healthy & (1u << i)))
+                                 ? a->wrench_weight[j] * a->B[j][i] * p.c[i]
+                                 : MSV_R(0);
+                if (MSV_FABS(p.Sb[j][i]) > cmax) {
+                    cmax = MSV_FABS(p.Sb[j][i]);
                 }
             }
         }
-        /* a last clip in case the pass budget ran out */
         for (i = 0; i < a->n; ++i) {
-            if (T[i] > a->t_max[i]) {
-                T[i] = a->t_max[i];
-                fixed |= 1u << i;
-            } else if (T[i] < a->t_min[i]) {
-                T[i] = a->t_min[i];
-                fixed |= 1u << i;
+            if ((healthy & (1u << i)) && MSV_R(1) / p.c[i] > sqwmax) {
+                sqwmax = MSV_R(1) / p.c[i];
             }
         }
-        /* saturated = asked for more than its limit (a thruster merely resting at a
-         * limit of 0 is not) */
-        out->sat_mask = fixed & healthy;
+        /* rounding level of a step (thrust units) and of a multiplier (gradient units) */
+        p.tol_x = MSV_R(64) * MSV_EPS * (scale + MSV_R(1e-30));
+        p.tol_g = MSV_R(256) * MSV_EPS * cmax *
+                  (smax + MSV_R(6) * cmax * sqwmax * scale + MSV_R(1e-30));
+        out->iterations = 0u;
+        for (l = 0; l < a->n_levels; ++l) {
+            unsigned s = 0u;
+            out->iterations += solve_level(&p, a->level_mask[l], r, T, &lo_set, &hi_set, &s,
+                                           &capped);
+            sat |= s;
+            r |= a->level_mask[l];
+        }
+        {
+            /* the least-norm level: tolerance on the multipliers in thrust units */
+            unsigned s = 0u;
+            p.tol_g = MSV_R(256) * MSV_EPS * (sqwmax * scale + MSV_R(1e-30));
+            out->iterations += solve_level(&p, 0u, ALL_AXES, T, &lo_set, &hi_set, &s, &capped);
+        }
+        out->capped = capped;
+        out->sat_mask = sat & healthy;
     }
     for (i = 0; i < a->n; ++i) {
         if (!(healthy & (1u << i))) {
@@ -296,6 +848,44 @@ msv_status msv_alloc_run(const msv_alloc *a, const msv_real tau[6], msv_alloc_ou
         }
     }
     return MSV_OK;
+}
+
+static msv_status alloc_entry(const msv_alloc *a, const msv_real tau[6], const msv_real *t_prev,
+                              msv_real dt, msv_alloc_out *out)
+{
+    if (a == NULL || tau == NULL || out == NULL) {
+        return MSV_E_NULL;
+    }
+    memset(out, 0, sizeof *out);
+    if (!a->initialised) {
+        return MSV_E_NOT_INIT;
+    }
+    if (!msv_all_finite(tau, 6)) {
+        return MSV_E_NONFINITE;
+    }
+    if (t_prev != NULL) {
+        if (!msv_all_finite(t_prev, a->n) || !MSV_ISFINITE(dt)) {
+            return MSV_E_NONFINITE;
+        }
+        if (!(dt > MSV_R(0))) {
+            return MSV_E_DT;
+        }
+        if (!a->use_rate) {
+            t_prev = NULL;
+        }
+    }
+    return alloc_core(a, tau, t_prev, dt, out);
+}
+
+msv_status msv_alloc_run(const msv_alloc *a, const msv_real tau[6], msv_alloc_out *out)
+{
+    return alloc_entry(a, tau, NULL, MSV_R(0), out);
+}
+
+msv_status msv_alloc_run_rate(const msv_alloc *a, const msv_real tau[6], const msv_real *t_prev,
+                              msv_real dt, msv_alloc_out *out)
+{
+    return alloc_entry(a, tau, t_prev, dt, out);
 }
 
 msv_status msv_alloc_wrench(const msv_alloc *a, const msv_real *thrust, msv_real tau[6])

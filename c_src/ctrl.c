@@ -22,6 +22,11 @@ msv_status msv_ctrl_config_default(msv_ctrl_config *cfg)
     }
     for (i = 0; i < MSV_MAX_THRUSTERS; ++i) {
         cfg->alloc_weight[i] = MSV_R(1);
+        cfg->thrust_rate_limit[i] = MSV_R(0);
+    }
+    for (i = 0; i < 6; ++i) {
+        cfg->wrench_weight[i] = MSV_R(1);
+        cfg->axis_priority[i] = 0u;
     }
     cfg->k_i = MSV_R(50);
     cfg->integral_limit = MSV_R(1000);
@@ -79,9 +84,22 @@ msv_status msv_ctrl_init(msv_ctrl *c, const msv_ctrl_config *cfg)
     if (st != MSV_OK) {
         return st;
     }
-    st = msv_alloc_init(&tmp.alloc, &cfg->vehicle, cfg->alloc_weight);
-    if (st != MSV_OK) {
-        return st;
+    {
+        msv_alloc_config ac;
+        unsigned i;
+        (void)msv_alloc_config_default(&ac);
+        for (i = 0; i < MSV_MAX_THRUSTERS; ++i) {
+            ac.weight[i] = cfg->alloc_weight[i];
+            ac.rate_limit[i] = cfg->thrust_rate_limit[i];
+        }
+        for (i = 0; i < 6; ++i) {
+            ac.wrench_weight[i] = cfg->wrench_weight[i];
+            ac.priority[i] = cfg->axis_priority[i];
+        }
+        st = msv_alloc_init(&tmp.alloc, &cfg->vehicle, &ac);
+        if (st != MSV_OK) {
+            return st;
+        }
     }
     /* cannot fail: Tp and rc were validated by check_config */
     (void)msv_mpc_gains(cfg->Tp, cfg->rc, &tmp.k0, &tmp.k1);
@@ -108,6 +126,7 @@ msv_status msv_ctrl_reset(msv_ctrl *c)
         return MSV_E_NOT_INIT;
     }
     msv_zero(c->integral, 6);
+    msv_zero(c->thrust_prev, MSV_MAX_THRUSTERS);
     c->last_sat_mask = 0u;
     c->steps = 0ul;
     return msv_ndob_reset(&c->ndob);
@@ -210,7 +229,7 @@ msv_status msv_ctrl_step(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_output 
     if (!msv_all_finite(tau, 6) || !msv_all_finite(w_hat, 6)) {
         return fail(out, MSV_E_NONFINITE);
     }
-    st = msv_alloc_run(&c->alloc, tau, &ao);
+    st = msv_alloc_run_rate(&c->alloc, tau, c->thrust_prev, c->dt, &ao);
     if (st != MSV_OK) {
         return fail(out, st);
     }
@@ -222,6 +241,7 @@ msv_status msv_ctrl_step(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_output 
     }
     msv_copy(c->integral, integ, 6);
     c->last_sat_mask = ao.sat_mask;
+    msv_copy(c->thrust_prev, ao.thrust, MSV_MAX_THRUSTERS);
     c->steps += 1ul;
     msv_copy(out->thrust, ao.thrust, MSV_MAX_THRUSTERS);
     msv_copy(out->tau_cmd, tau, 6);
@@ -229,6 +249,7 @@ msv_status msv_ctrl_step(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_output 
     msv_copy(out->w_hat, w_hat, 6);
     out->sat_mask = ao.sat_mask;
     out->axis_limited = ao.axis_limited;
+    out->alloc_iterations = ao.iterations;
     out->status = MSV_OK;
     return MSV_OK;
 }
@@ -258,7 +279,9 @@ msv_status msv_ctrl_report_applied(msv_ctrl *c, const msv_real *thrust)
     if (st != MSV_OK) {
         return st;
     }
-    /* the observer's drive term over the last sample is the wrench really applied */
+    /* the observer's drive term over the last sample is the wrench really applied, and
+     * the rate limits count from the thrust really applied */
     msv_copy(c->ndob.tau_prev, tau, 6);
+    msv_copy(c->thrust_prev, thrust, c->alloc.n);
     return MSV_OK;
 }

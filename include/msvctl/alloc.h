@@ -2,11 +2,35 @@
  * msvctl -- thruster effectiveness and allocation.
  *
  * The effectiveness matrix B (6 x n) comes from geometry alone (column i =
- * [u_i; r_i x u_i]); allocation is kept apart from it (as PX4 does). The
- * weighted minimum-norm pseudo-inverse B_W^+ = W^-1 B' (B W^-1 B')^+ is
- * computed at init and again only when the fault mask changes.
- * With limits active, saturated thrusters are fixed at their limit and the
- * remaining wrench is redistributed over the free ones (at most n passes).
+ * [u_i; r_i x u_i]); allocation is kept apart from it (as PX4 does).
+ *
+ * Allocation solves, over the healthy thrusters,
+ *
+ *   minimise ||S (B T - tau)||^2   subject to  lo <= T <= hi,  T_failed = 0,
+ *
+ * and among its minimisers takes the one of least thrust norm T' W T. S is a
+ * diagonal wrench weighting (identity by default: SI units), W the thrust
+ * weights. The box is the thrust limits (when the vehicle's use_limits is set)
+ * intersected, when a rate limit is set, with |T - T_prev| <= rate dt.
+ * Optional axis priorities make it lexicographic: the axes of priority 0 are
+ * served first (as if the others did not exist), then those of priority 1
+ * among the minimisers of level 0, and so on; the least-norm thrust last.
+ *
+ * Without priorities, when B_W^+ tau (B_W^+ = W^-1 B' (B W^-1 B')^+, computed at
+ * init and again only when the fault mask changes) lies inside the box, it is
+ * the answer, bit for bit. Otherwise a primal active-set method (bounded-variable
+ * least squares over at most MSV_MAX_THRUSTERS variables) starts from the clipped
+ * pseudo-inverse, with the clipped thrusters as its first working set, and solves
+ * each priority level and then the least-norm level in turn. Every step keeps the
+ * thrust feasible and never increases the level's objective, so the result is
+ * never worse than clipping, even when the iteration budget runs out.
+ *
+ * Iteration bound: at most MSV_ALLOC_LEVEL_ITER iterations per level (levels =
+ * distinct priorities + 1), MSV_ALLOC_MAX_ITER in all. An iteration costs one
+ * 6 x 6 symmetric eigen-decomposition (two on levels after the first) and
+ * O(6 n^2) multiply-adds; docs/allocation.md gives the derivation and the
+ * measured counts. A solve that reaches the budget returns its last (feasible,
+ * no worse than clipped) iterate and sets out->capped.
  */
 #ifndef MSVCTL_ALLOC_H
 #define MSVCTL_ALLOC_H
@@ -17,46 +41,86 @@
 extern "C" {
 #endif
 
+/** Active-set iterations allowed per level (adds and releases together). */
+#ifndef MSV_ALLOC_LEVEL_ITER
+#define MSV_ALLOC_LEVEL_ITER (4 * MSV_MAX_THRUSTERS)
+#endif
+/** Iterations allowed in one allocation (7 levels at most: 6 priorities + least norm). */
+#define MSV_ALLOC_MAX_ITER (7 * MSV_ALLOC_LEVEL_ITER)
+
 /** Effectiveness matrix B (6 x n, columns beyond n are zeroed). */
 msv_status msv_thruster_matrix(const msv_vehicle *veh, msv_real B[6][MSV_MAX_THRUSTERS]);
+
+/** Allocation settings (user-filled; msv_alloc_config_default gives the defaults). */
+typedef struct msv_alloc_config {
+    msv_real weight[MSV_MAX_THRUSTERS];      /* thrust weights W (> 0); default 1 */
+    msv_real wrench_weight[6];               /* S, per axis (> 0); default 1 (SI units) */
+    unsigned priority[6];                    /* level per axis, 0 served first (0..5);
+                                              * default all 0: one level, no priorities */
+    msv_real rate_limit[MSV_MAX_THRUSTERS];  /* N/s (>= 0); 0 = no rate limit */
+} msv_alloc_config;
 
 /** Allocator state (caller-owned; fill with msv_alloc_init). */
 typedef struct msv_alloc {
     unsigned n;                                  /* thruster count */
     msv_real B[6][MSV_MAX_THRUSTERS];            /* effectiveness */
-    msv_real weight[MSV_MAX_THRUSTERS];          /* allocation weights (> 0) */
-    msv_real pinv[MSV_MAX_THRUSTERS][6];         /* weighted pseudo-inverse over healthy thrusters */
+    msv_real weight[MSV_MAX_THRUSTERS];          /* thrust weights W (> 0) */
+    msv_real wrench_weight[6];                   /* S */
+    unsigned priority[6];                        /* level per axis */
+    unsigned level_mask[6];                      /* axes of each level, in order */
+    unsigned n_levels;                           /* distinct priority levels (1..6) */
+    msv_real rate_limit[MSV_MAX_THRUSTERS];      /* N/s, 0 = none */
+    msv_real pinv[MSV_MAX_THRUSTERS][6];         /* unconstrained (lexicographic) least-norm
+                                                  * allocation over the healthy thrusters */
     int use_limits;
+    int use_rate;                                /* some rate_limit > 0 */
     msv_real t_min[MSV_MAX_THRUSTERS];
     msv_real t_max[MSV_MAX_THRUSTERS];
     unsigned fault_mask;                         /* bit i set: thruster i failed (held at 0) */
     unsigned rank;                               /* rank of B over healthy thrusters */
+    msv_real lost_dirs[6][6];                    /* rows 0..5-rank: unit wrench directions v
+                                                  * with v' B T = 0 for every healthy T */
+    unsigned lost_axis_mask;                     /* bit j: axis j enters a lost direction */
     int initialised;
 } msv_alloc;
 
 /** Allocation result of one call. */
 typedef struct msv_alloc_out {
-    msv_real thrust[MSV_MAX_THRUSTERS];          /* T, within limits, 0 for failed thrusters */
+    msv_real thrust[MSV_MAX_THRUSTERS];          /* T, within the box, 0 for failed thrusters */
     msv_real tau_achieved[6];                    /* B T */
-    unsigned sat_mask;                           /* bit i: thruster i at a limit */
+    unsigned sat_mask;                           /* bit i: a bound of thruster i limits the wrench */
     unsigned axis_limited;                       /* bit j: achieved wrench differs from command on axis j */
+    unsigned iterations;                         /* active-set iterations (0: the pseudo-inverse fitted) */
+    int capped;                                  /* 1 when the iteration budget ran out */
 } msv_alloc_out;
 
+/** Fills cfg with the defaults: W = 1, S = 1, no priorities, no rate limit. */
+msv_status msv_alloc_config_default(msv_alloc_config *cfg);
+
 /**
- * Builds B, checks full row rank (MSV_E_RANK otherwise) and precomputes the
- * pseudo-inverse. weights may be NULL (all ones).
+ * Builds B, checks full row rank (MSV_E_RANK otherwise), validates cfg (NULL =
+ * defaults; MSV_E_PARAM for a weight <= 0, a priority > 5 or a rate < 0) and
+ * precomputes the pseudo-inverse.
  */
-msv_status msv_alloc_init(msv_alloc *a, const msv_vehicle *veh, const msv_real *weights);
+msv_status msv_alloc_init(msv_alloc *a, const msv_vehicle *veh, const msv_alloc_config *cfg);
 
 /**
  * Sets the failed-thruster mask and recomputes the pseudo-inverse over the
- * healthy ones. A set that loses rank is accepted (minimum-norm least
- * squares); a->rank and *lost_dof (may be NULL) say how many DOF are lost.
+ * healthy ones. A set that loses rank is accepted (least squares); a->rank,
+ * a->lost_dirs, a->lost_axis_mask and *lost_dof (may be NULL) say what is lost.
  */
 msv_status msv_alloc_set_faults(msv_alloc *a, unsigned fault_mask, unsigned *lost_dof);
 
-/** Allocates a wrench: T = B_W^+ tau, then limits with redistribution. */
+/** Allocates a wrench within the thrust limits (no rate limit). */
 msv_status msv_alloc_run(const msv_alloc *a, const msv_real tau[6], msv_alloc_out *out);
+
+/**
+ * Allocates a wrench within the thrust limits and, for thrusters with a rate
+ * limit, within rate * dt of t_prev (the thrust of the last sample, a->n
+ * values, finite). dt > 0. With t_prev NULL it is msv_alloc_run.
+ */
+msv_status msv_alloc_run_rate(const msv_alloc *a, const msv_real tau[6], const msv_real *t_prev,
+                              msv_real dt, msv_alloc_out *out);
 
 /** Achieved wrench B T of a given thrust vector (length a->n). */
 msv_status msv_alloc_wrench(const msv_alloc *a, const msv_real *thrust, msv_real tau[6]);

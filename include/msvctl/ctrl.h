@@ -37,6 +37,10 @@ typedef struct msv_ctrl_config {
     msv_real c_s;                     /* SMC surface slope (> 0), 1/s */
     msv_real k_s;                     /* SMC switching gain (>= 0), m/s^2 */
     msv_real boundary_layer;          /* SMC: 0 = sign(), > 0 = sat(eps / boundary_layer) */
+    /* allocation (alloc.h): wrench weighting S, axis priorities, thrust rate limits */
+    msv_real wrench_weight[6];        /* S per axis (> 0), default 1 (SI units) */
+    unsigned axis_priority[6];        /* level per axis, 0 served first (0..5); all 0 = none */
+    msv_real thrust_rate_limit[MSV_MAX_THRUSTERS]; /* N/s (>= 0), 0 = no rate limit */
 } msv_ctrl_config;
 
 typedef struct msv_ctrl {
@@ -48,6 +52,7 @@ typedef struct msv_ctrl {
     msv_ndob ndob;
     msv_real integral[6];            /* I-MPC: integral of eta - eta_r */
     unsigned last_sat_mask;          /* saturation of the previous step (anti-windup) */
+    msv_real thrust_prev[MSV_MAX_THRUSTERS]; /* thrust of the last sample (rate limits) */
     unsigned long steps;
     int initialised;
 } msv_ctrl;
@@ -67,11 +72,13 @@ typedef struct msv_ctrl_output {
     msv_real w_hat[6];                  /* observer estimate used in this step (0 for I-MPC) */
     unsigned sat_mask;                  /* bit i: thruster i at a limit */
     unsigned axis_limited;              /* bit j: achieved != commanded on axis j */
+    unsigned alloc_iterations;          /* active-set iterations of the allocation (0: none) */
     msv_status status;                  /* same as the return value */
 } msv_ctrl_output;
 
 /** Fills cfg with the letter's settings (DOB-MPC, dt 0.05, Tp 2, Lambda 70,
- *  K_I 50, c_s 5, K_s 0.5, sign()), weights 1; the vehicle is zeroed and must be set. */
+ *  K_I 50, c_s 5, K_s 0.5, sign()), thrust and wrench weights 1, no axis priorities,
+ *  no rate limits; the vehicle is zeroed and must be set. */
 msv_status msv_ctrl_config_default(msv_ctrl_config *cfg);
 
 /** Validates everything in cfg and precomputes gains, M, B and B^+. */
@@ -83,7 +90,12 @@ msv_status msv_ctrl_reset(msv_ctrl *c);
 /** One control step. On error: zero thrust, status set, state untouched. */
 msv_status msv_ctrl_step(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_output *out);
 
-/** Marks failed thrusters (bit i). lost_dof may be NULL. */
+/**
+ * Marks failed thrusters (bit i). lost_dof may be NULL. The wrench directions
+ * lost are then in c->alloc.lost_dirs (rows 0 .. 5 - c->alloc.rank) and the axes
+ * they involve in c->alloc.lost_axis_mask. Rewrites the allocator's
+ * pseudo-inverse: never call it concurrently with msv_ctrl_step.
+ */
 msv_status msv_ctrl_set_faults(msv_ctrl *c, unsigned fault_mask, unsigned *lost_dof);
 
 /**

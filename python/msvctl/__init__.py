@@ -11,6 +11,7 @@ from importlib import import_module
 from typing import Any
 
 from msvctl import model
+from msvctl.allocation import Allocator
 from msvctl.controller import KINDS, Controller, StepOutput, mpc_gains
 from msvctl.errors import ConfigError, ControllerError, MsvError
 from msvctl.plant import Plant
@@ -29,6 +30,7 @@ __version__ = _version()
 
 __all__ = [
     "KINDS",
+    "Allocator",
     "ConfigError",
     "Controller",
     "ControllerError",

@@ -23,6 +23,7 @@ from msvctl._core import (
     vector,
     vehicle_struct,
 )
+from msvctl.allocation import AXES, LostDirections, PrioritySpec, fault_mask, priority_levels
 from msvctl.errors import ControllerError
 from msvctl.vehicle import Vehicle, load_vehicle
 
@@ -62,6 +63,7 @@ class StepOutput:
     sat_mask: int  #: bit i set: thruster i at a limit
     axis_limited: int  #: bit j set: achieved wrench differs from the command on axis j
     status: int  #: msv_status (0 = ok)
+    alloc_iterations: int = 0  #: active-set iterations of the allocation (0: none needed)
 
 
 class Controller:
@@ -75,7 +77,11 @@ class Controller:
         k_i, integral_limit: I-MPC integral gain and clamp. c_s, k_s, boundary_layer: DOB-SMC
             surface slope, switching gain, and boundary layer (0 = sign()).
         thrust_limits: clip each thruster to the vehicle's thrust_min/thrust_max.
-        alloc_weights: per-thruster allocation weights (> 0), default all 1.
+        alloc_weights: per-thruster allocation weights W (> 0), default all 1.
+        wrench_weights: allocation wrench weighting S per axis (> 0), default all 1.
+        priorities: allocation axis priorities (:func:`msvctl.allocation.priority_levels`:
+            groups of axis names, highest first, e.g. ``[["heave", "roll", "pitch"]]``).
+        thrust_rate_limits: N/s per thruster (>= 0, 0 = none): |T_k - T_(k-1)| <= rate dt.
         precision: "double" or "float" (the single-precision build of the same C code).
 
     Raises:
@@ -98,6 +104,9 @@ class Controller:
         boundary_layer: float | None = None,
         thrust_limits: bool = False,
         alloc_weights: npt.ArrayLike | None = None,
+        wrench_weights: npt.ArrayLike | None = None,
+        priorities: PrioritySpec = None,
+        thrust_rate_limits: npt.ArrayLike | None = None,
         precision: Precision = "double",
     ) -> None:
         if kind not in KINDS:
@@ -131,6 +140,12 @@ class Controller:
         n = self.vehicle.n_thrusters
         if alloc_weights is not None:
             put(be, cfg.alloc_weight, vector(alloc_weights, n, "alloc_weights"))
+        if wrench_weights is not None:
+            put(be, cfg.wrench_weight, vector(wrench_weights, 6, "wrench_weights"))
+        if thrust_rate_limits is not None:
+            put(be, cfg.thrust_rate_limit, vector(thrust_rate_limits, n, "thrust_rate_limits"))
+        for j, level in enumerate(priority_levels(priorities)):
+            cfg.axis_priority[j] = level
         self._cfg = cfg
         self._c = be.ffi.new("msv_ctrl *")
         check(be, be.lib.msv_ctrl_init(self._c, cfg), f"Controller({kind!r}) init")
@@ -191,6 +206,7 @@ class Controller:
             sat_mask=int(o.sat_mask),
             axis_limited=int(o.axis_limited),
             status=int(status),
+            alloc_iterations=int(o.alloc_iterations),
         )
 
     def reset(self) -> None:
@@ -198,20 +214,22 @@ class Controller:
         check(self._be, self._be.lib.msv_ctrl_reset(self._c), "reset")
 
     def set_faults(self, failed: npt.ArrayLike) -> int:
-        """Mark thrusters as failed (indices or a boolean mask); returns the DOF lost."""
-        idx = np.asarray(failed)
-        if idx.dtype == bool:
-            if idx.shape != (self.n_thrusters,):
-                raise ValueError(f"fault mask must have shape ({self.n_thrusters},)")
-            idx = np.flatnonzero(idx)
-        mask = 0
-        for i in idx.ravel():
-            if not 0 <= int(i) < self.n_thrusters:
-                raise ValueError(f"thruster index {int(i)} out of range 0..{self.n_thrusters - 1}")
-            mask |= 1 << int(i)
+        """Mark thrusters as failed (indices or a boolean mask); returns the DOF lost.
+
+        :meth:`lost` then says which wrench directions are lost.
+        """
+        mask = fault_mask(failed, self.n_thrusters)
         lost = self._be.ffi.new("unsigned *")
         check(self._be, self._be.lib.msv_ctrl_set_faults(self._c, mask, lost), "set_faults")
         return int(lost[0])
+
+    def lost(self) -> LostDirections:
+        """The wrench directions that the current fault set makes unreachable."""
+        a = self._c.alloc
+        rank = int(a.rank)
+        dirs = get(self._be, a.lost_dirs, (6, 6))[: 6 - rank].copy()
+        mask = int(a.lost_axis_mask)
+        return LostDirections(rank, dirs, tuple(x for j, x in enumerate(AXES) if mask >> j & 1))
 
     def report_applied(self, thrust: npt.ArrayLike) -> None:
         """Tell the observer the thrust really applied over the last step."""

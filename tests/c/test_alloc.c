@@ -119,7 +119,7 @@ static void test_feasible_min_norm(void)
         msv_real wts[8] = {R(1), R(1), R(1), R(1), R(1), R(1), R(10), R(1)};
         msv_alloc aw;
         msv_alloc_out ow;
-        CHECK_STATUS(msv_alloc_init(&aw, &v, wts), MSV_OK);
+        CHECK_STATUS(alloc_init_w(&aw, &v, wts), MSV_OK);
         CHECK_STATUS(msv_alloc_run(&aw, tau, &ow), MSV_OK);
         apply_B(aw.B, ow.thrust, 8, y);
         for (i = 0; i < 6; ++i) {
@@ -163,7 +163,7 @@ static void test_rank_and_errors(void)
     CHECK_STATUS(msv_alloc_init(&a, NULL, NULL), MSV_E_NULL);
     {
         msv_real wts[8] = {R(1), R(1), R(1), R(0), R(1), R(1), R(1), R(1)};
-        CHECK(msv_alloc_init(&a, &v, wts) != MSV_OK); /* weight 0 is invalid */
+        CHECK(alloc_init_w(&a, &v, wts) != MSV_OK); /* weight 0 is invalid */
     }
     v.n_thrusters = 0;
     CHECK_STATUS(msv_alloc_init(&a, &v, NULL), MSV_E_DIM);

@@ -74,49 +74,49 @@ static void test_init_errors_and_weights(void)
     }
     memset(&a, 0x3C, sizeof a);
     pristine = a;
-    CHECK_STATUS(msv_alloc_init(NULL, &v, w), MSV_E_NULL);
-    CHECK_STATUS(msv_alloc_init(&a, NULL, w), MSV_E_NULL);
+    CHECK_STATUS(alloc_init_w(NULL, &v, w), MSV_E_NULL);
+    CHECK_STATUS(alloc_init_w(&a, NULL, w), MSV_E_NULL);
     w[3] = R(NAN);
-    CHECK_STATUS(msv_alloc_init(&a, &v, w), MSV_E_NONFINITE);
+    CHECK_STATUS(alloc_init_w(&a, &v, w), MSV_E_NONFINITE);
     w[3] = R(0);
-    CHECK_STATUS(msv_alloc_init(&a, &v, w), MSV_E_PARAM);
+    CHECK_STATUS(alloc_init_w(&a, &v, w), MSV_E_PARAM);
     w[3] = R(-1);
-    CHECK_STATUS(msv_alloc_init(&a, &v, w), MSV_E_PARAM);
+    CHECK_STATUS(alloc_init_w(&a, &v, w), MSV_E_PARAM);
     w[3] = R(1);
     v.thruster_dir[1][0] = v.thruster_dir[1][1] = v.thruster_dir[1][2] = R(0);
-    CHECK_STATUS(msv_alloc_init(&a, &v, w), MSV_E_DIRECTION);
+    CHECK_STATUS(alloc_init_w(&a, &v, w), MSV_E_DIRECTION);
     /* limits are validated by the allocator itself (it does not call msv_vehicle_check) */
     test_vehicle(&v);
     v.use_limits = 1;
     v.thrust_min[4] = R(NAN);
-    CHECK_STATUS(msv_alloc_init(&a, &v, w), MSV_E_NONFINITE);
+    CHECK_STATUS(alloc_init_w(&a, &v, w), MSV_E_NONFINITE);
     test_vehicle(&v);
     v.use_limits = 1;
     v.thrust_max[4] = R(INFINITY);
-    CHECK_STATUS(msv_alloc_init(&a, &v, w), MSV_E_NONFINITE);
+    CHECK_STATUS(alloc_init_w(&a, &v, w), MSV_E_NONFINITE);
     test_vehicle(&v);
     v.use_limits = 1;
     v.thrust_min[0] = R(1);
-    CHECK_STATUS(msv_alloc_init(&a, &v, w), MSV_E_LIMITS);
+    CHECK_STATUS(alloc_init_w(&a, &v, w), MSV_E_LIMITS);
     test_vehicle(&v);
     v.use_limits = 1;
     v.thrust_max[0] = R(-1);
-    CHECK_STATUS(msv_alloc_init(&a, &v, w), MSV_E_LIMITS);
+    CHECK_STATUS(alloc_init_w(&a, &v, w), MSV_E_LIMITS);
     test_vehicle(&v);
     v.use_limits = 1;
     v.thrust_min[7] = v.thrust_max[7] = R(0);
-    CHECK_STATUS(msv_alloc_init(&a, &v, w), MSV_E_LIMITS);
+    CHECK_STATUS(alloc_init_w(&a, &v, w), MSV_E_LIMITS);
     /* five thrusters cannot span six DOF */
     test_vehicle(&v);
     v.n_thrusters = 5u;
-    CHECK_STATUS(msv_alloc_init(&a, &v, w), MSV_E_RANK);
+    CHECK_STATUS(alloc_init_w(&a, &v, w), MSV_E_RANK);
     /* nothing was written by any failed init */
     CHECK(memcmp(&a, &pristine, sizeof a) == 0);
 
     /* weights = NULL is the same as all ones */
     test_vehicle(&v);
     CHECK_STATUS(msv_alloc_init(&a, &v, NULL), MSV_OK);
-    CHECK_STATUS(msv_alloc_init(&b, &v, w), MSV_OK);
+    CHECK_STATUS(alloc_init_w(&b, &v, w), MSV_OK);
     for (i = 0; i < (unsigned)MSV_MAX_THRUSTERS; ++i) {
         CHECK(a.weight[i] == R(1));
         for (j = 0; j < 6; ++j) {
@@ -127,7 +127,7 @@ static void test_init_errors_and_weights(void)
     cross_vehicle(&v, 0.5, 100.0);
     v.n_thrusters = 6u;
     w[0] = R(4);
-    CHECK_STATUS(msv_alloc_init(&a, &v, w), MSV_OK);
+    CHECK_STATUS(alloc_init_w(&a, &v, w), MSV_OK);
     {
         msv_real tau[6] = {0};
         msv_alloc_out out;
@@ -149,9 +149,9 @@ static void test_init_errors_and_weights(void)
     for (i = 0; i < (unsigned)MSV_MAX_THRUSTERS; ++i) {
         w[i] = R(1);
     }
-    CHECK_STATUS(msv_alloc_init(&b, &v, w), MSV_OK);
+    CHECK_STATUS(alloc_init_w(&b, &v, w), MSV_OK);
     w[0] = R(100);
-    CHECK_STATUS(msv_alloc_init(&a, &v, w), MSV_OK);
+    CHECK_STATUS(alloc_init_w(&a, &v, w), MSV_OK);
     {
         msv_real tau[6] = {0};
         msv_alloc_out oa, ob;

@@ -49,6 +49,21 @@ static inline void tv_dir(unsigned i, double u[3])
     }
 }
 
+/* msv_alloc_init with thrust weights only (NULL: the defaults), as most tests need */
+static inline msv_status alloc_init_w(msv_alloc *a, const msv_vehicle *v, const msv_real *w)
+{
+    msv_alloc_config cfg;
+    unsigned i;
+    if (w == NULL) {
+        return msv_alloc_init(a, v, NULL);
+    }
+    (void)msv_alloc_config_default(&cfg);
+    for (i = 0; i < (unsigned)MSV_MAX_THRUSTERS; ++i) {
+        cfg.weight[i] = w[i];
+    }
+    return msv_alloc_init(a, v, &cfg);
+}
+
 static inline void test_vehicle(msv_vehicle *v)
 {
     unsigned i, j;

@@ -1,0 +1,224 @@
+"""Thrust allocation over the C core: box-constrained least squares with priorities.
+
+:class:`Allocator` wraps ``msv_alloc``: for a wrench ``tau`` it returns the thrust ``T``
+that minimises ``||S (B T - tau)||`` within the thrust limits (and, with a rate limit,
+within ``rate * dt`` of the previous thrust), with failed thrusters at zero, and among
+the minimisers the one of least weighted norm ``T' W T``. Optional axis priorities solve
+it lexicographically (see ``include/msvctl/alloc.h`` and ``docs/allocation.md``).
+
+Axis names (wrench order, forces first): ``surge, sway, heave, roll, pitch, yaw``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from msvctl._core import FloatArray, Precision, backend, check, get, put, vector, vehicle_struct
+from msvctl.vehicle import Vehicle, load_vehicle
+
+__all__ = [
+    "AXES",
+    "AllocationResult",
+    "Allocator",
+    "LostDirections",
+    "priority_levels",
+]
+
+#: Wrench axes in order (forces X Y Z, moments K M N).
+AXES: tuple[str, ...] = ("surge", "sway", "heave", "roll", "pitch", "yaw")
+
+PrioritySpec = Sequence[Sequence[str | int]] | Sequence[int] | None
+
+
+def priority_levels(spec: PrioritySpec, field: str = "priorities") -> tuple[int, ...]:
+    """The per-axis priority levels (0 served first) of a priority specification.
+
+    ``spec`` is either ``None`` (no priorities: every axis level 0), six integers (a level
+    per axis, 0..5), or a list of groups, each a list of axis names or indices, highest
+    priority first; axes in no group form one last group. Raises ValueError naming
+    ``field`` for unknown or repeated axes and out-of-range levels.
+    """
+    if spec is None:
+        return (0,) * 6
+    items = list(spec)
+    if len(items) == 6 and all(isinstance(v, int | np.integer) and not isinstance(v, bool)
+                               for v in items):
+        levels = tuple(int(v) for v in items)
+        if any(not 0 <= v <= 5 for v in levels):
+            raise ValueError(f"{field}: levels must be 0..5, got {list(levels)}")
+        return levels
+    if len(items) > 6:
+        raise ValueError(f"{field}: at most 6 groups, got {len(items)}")
+    level = [-1] * 6
+    for g, group in enumerate(items):
+        if isinstance(group, str | int) or not isinstance(group, Sequence) or not group:
+            raise ValueError(
+                f"{field}[{g}]: must be a non-empty list of axis names ({', '.join(AXES)}) "
+                f"or indices 0..5, got {group!r}"
+            )
+        for a in group:
+            if isinstance(a, str):
+                if a not in AXES:
+                    raise ValueError(f"{field}[{g}]: unknown axis {a!r}; axes: {', '.join(AXES)}")
+                j = AXES.index(a)
+            elif isinstance(a, int | np.integer) and not isinstance(a, bool) and 0 <= a <= 5:
+                j = int(a)
+            else:
+                raise ValueError(f"{field}[{g}]: axis must be a name or 0..5, got {a!r}")
+            if level[j] >= 0:
+                raise ValueError(f"{field}[{g}]: axis {AXES[j]!r} is already in group {level[j]}")
+            level[j] = g
+    last = len(items)
+    if any(v < 0 for v in level) and last > 5:
+        raise ValueError(f"{field}: axes left out of 6 groups")
+    return tuple(v if v >= 0 else last for v in level)
+
+
+@dataclass(frozen=True)
+class AllocationResult:
+    """One allocation (arrays float64)."""
+
+    thrust: FloatArray  #: (n,) N, within the box, 0 for failed thrusters
+    tau_achieved: FloatArray  #: (6,) B T
+    sat_mask: int  #: bit i: a bound of thruster i limits the wrench
+    axis_limited: int  #: bit j: achieved wrench differs from the command on axis j
+    iterations: int  #: active-set iterations (0: the pseudo-inverse fitted the box)
+    capped: bool  #: the iteration budget ran out (result feasible, no worse than clipping)
+
+
+@dataclass(frozen=True)
+class LostDirections:
+    """What a fault set costs: the wrench directions no healthy thrust can produce."""
+
+    rank: int  #: rank of B over the healthy thrusters
+    directions: FloatArray  #: (6 - rank, 6) unit rows v with v' B T = 0 for every healthy T
+    axes: tuple[str, ...]  #: the axes that enter a lost direction
+
+    @property
+    def lost_dof(self) -> int:
+        """Degrees of freedom lost (6 - rank)."""
+        return 6 - self.rank
+
+
+class Allocator:
+    """The C allocator (``msv_alloc``) for one vehicle.
+
+    Args:
+        vehicle: a :class:`Vehicle` or a name/path for :func:`load_vehicle`.
+        thrust_limits: apply the vehicle's thrust_min/thrust_max.
+        thrust_weights: W, per thruster (> 0), default 1.
+        wrench_weights: S, per axis (> 0), default 1 (SI units: N against N m).
+        priorities: see :func:`priority_levels`; default none.
+        rate_limits: N/s per thruster (>= 0, 0 = none), used by :meth:`run` with ``t_prev``.
+        precision: "double" or "float".
+
+    Raises:
+        ControllerError: the C init rejected the settings (its status and message).
+        ValueError: an argument of the wrong shape or an invalid priority specification.
+    """
+
+    def __init__(
+        self,
+        vehicle: Vehicle | str,
+        *,
+        thrust_limits: bool = True,
+        thrust_weights: npt.ArrayLike | None = None,
+        wrench_weights: npt.ArrayLike | None = None,
+        priorities: PrioritySpec = None,
+        rate_limits: npt.ArrayLike | None = None,
+        precision: Precision = "double",
+    ) -> None:
+        self.vehicle = vehicle if isinstance(vehicle, Vehicle) else load_vehicle(vehicle)
+        be = self._be = backend(precision)
+        n = self.n_thrusters = self.vehicle.n_thrusters
+        cfg = be.ffi.new("msv_alloc_config *")
+        check(be, be.lib.msv_alloc_config_default(cfg), "msv_alloc_config_default")
+        if thrust_weights is not None:
+            put(be, cfg.weight, vector(thrust_weights, n, "thrust_weights"))
+        if wrench_weights is not None:
+            put(be, cfg.wrench_weight, vector(wrench_weights, 6, "wrench_weights"))
+        if rate_limits is not None:
+            put(be, cfg.rate_limit, vector(rate_limits, n, "rate_limits"))
+        self.priority = priority_levels(priorities)
+        for j, v in enumerate(self.priority):
+            cfg.priority[j] = v
+        self._a = be.ffi.new("msv_alloc *")
+        veh = vehicle_struct(be, self.vehicle, thrust_limits)
+        check(be, be.lib.msv_alloc_init(self._a, veh, cfg), "Allocator init")
+        self._tau = be.ffi.new("msv_real[6]")
+        self._prev = be.ffi.new(f"msv_real[{n}]")
+        self._out = be.ffi.new("msv_alloc_out *")
+
+    @property
+    def B(self) -> FloatArray:
+        """The effectiveness matrix (6, n)."""
+        return get(self._be, self._a.B, (6, int(self._be.lib.MSV_MAX_THRUSTERS)))[
+            :, : self.n_thrusters
+        ].copy()
+
+    @property
+    def level_iteration_limit(self) -> int:
+        """Active-set iterations allowed per level (MSV_ALLOC_LEVEL_ITER)."""
+        return int(self._be.lib.MSV_ALLOC_LEVEL_ITER)
+
+    @property
+    def iteration_limit(self) -> int:
+        """Iterations allowed per allocation for this allocator's levels."""
+        return self.level_iteration_limit * (int(self._a.n_levels) + 1)
+
+    def set_faults(self, failed: npt.ArrayLike) -> LostDirections:
+        """Mark thrusters failed (indices or a boolean mask); returns what is lost."""
+        mask = fault_mask(failed, self.n_thrusters)
+        lost = self._be.ffi.new("unsigned *")
+        check(self._be, self._be.lib.msv_alloc_set_faults(self._a, mask, lost), "set_faults")
+        return self.lost()
+
+    def lost(self) -> LostDirections:
+        """The wrench directions lost to the current fault set."""
+        rank = int(self._a.rank)
+        dirs = get(self._be, self._a.lost_dirs, (6, 6))[: 6 - rank].copy()
+        mask = int(self._a.lost_axis_mask)
+        return LostDirections(rank, dirs, tuple(a for j, a in enumerate(AXES) if mask >> j & 1))
+
+    def run(
+        self, tau: npt.ArrayLike, t_prev: npt.ArrayLike | None = None, dt: float | None = None
+    ) -> AllocationResult:
+        """Allocate ``tau``; with ``t_prev`` and ``dt`` the rate limits apply too."""
+        be = self._be
+        put(be, self._tau, vector(tau, 6, "tau"))
+        if t_prev is None:
+            st = be.lib.msv_alloc_run(self._a, self._tau, self._out)
+        else:
+            if dt is None:
+                raise ValueError("dt is required with t_prev")
+            put(be, self._prev, vector(t_prev, self.n_thrusters, "t_prev"))
+            st = be.lib.msv_alloc_run_rate(self._a, self._tau, self._prev, float(dt), self._out)
+        check(be, st, "allocation")
+        o = self._out
+        return AllocationResult(
+            thrust=get(be, o.thrust, (self.n_thrusters,)),
+            tau_achieved=get(be, o.tau_achieved, (6,)),
+            sat_mask=int(o.sat_mask),
+            axis_limited=int(o.axis_limited),
+            iterations=int(o.iterations),
+            capped=bool(o.capped),
+        )
+
+
+def fault_mask(failed: npt.ArrayLike, n: int) -> int:
+    """The bit mask of failed thrusters given as indices or a boolean mask of length n."""
+    idx = np.asarray(failed)
+    if idx.dtype == bool:
+        if idx.shape != (n,):
+            raise ValueError(f"fault mask must have shape ({n},)")
+        idx = np.flatnonzero(idx)
+    mask = 0
+    for i in idx.ravel():
+        if not 0 <= int(i) < n:
+            raise ValueError(f"thruster index {int(i)} out of range 0..{n - 1}")
+        mask |= 1 << int(i)
+    return mask
