@@ -9,6 +9,10 @@
 #include "msv_internal.h"
 
 #define NM MSV_MAX_THRUSTERS
+
+#if MSV_ALLOC_LEVEL_ITER < 2 * MSV_MAX_THRUSTERS
+#error "MSV_ALLOC_LEVEL_ITER must be at least 2 x MSV_MAX_THRUSTERS"
+#endif
 #define ALL_AXES 0x3Fu
 
 msv_status msv_thruster_matrix(const msv_vehicle *veh, msv_real B[6][MSV_MAX_THRUSTERS])
@@ -54,11 +58,13 @@ static unsigned all_mask(unsigned n)
 
 /*
  * Gp = (X X')^+ for the 6 x n matrix X (row stride NM), from the eigen-decomposition
- * of the Gram matrix, eigenvalues below MSV_RANK_RTOL of the largest counted as zero.
+ * of the Gram matrix, eigenvalues below MSV_RANK_RTOL of the largest, or of `floor`
+ * when that is larger, counted as zero. X = A N for a projector N is rounding noise
+ * when N annihilates A: floor = ||A||_F^2 keeps that noise from being inverted.
  * V and w (may be NULL) receive the eigenvectors and eigenvalues. Returns the rank.
  */
-static unsigned gram_pinv(const msv_real *X, unsigned n, msv_real Gp[6][6], msv_real V[6][6],
-                          msv_real w[6])
+static unsigned gram_pinv(const msv_real *X, unsigned n, msv_real floor, msv_real Gp[6][6],
+                          msv_real V[6][6], msv_real w[6])
 {
     msv_real A[6][6], Vl[6][6], wl[6];
     msv_real wmax = MSV_R(0);
@@ -74,6 +80,7 @@ static unsigned gram_pinv(const msv_real *X, unsigned n, msv_real Gp[6][6], msv_
         }
     }
     msv_sym6_eig(&A[0][0], wl, Vl);
+    wmax = floor;
     for (i = 0; i < 6; ++i) {
         if (wl[i] > wmax) {
             wmax = wl[i];
@@ -183,7 +190,7 @@ typedef struct lsq_prob {
  * the wrench on the axes of earlier levels. Kg (may be NULL) receives (K K')^+.
  */
 static void free_projector(const lsq_prob *p, unsigned U, unsigned rmask, msv_real N[NM][NM],
-                           msv_real Kp[6][6])
+                           msv_real Kp[6][6], msv_real KKp[6][6])
 {
     msv_real K[6][NM];
     unsigned i, j, k;
@@ -193,9 +200,27 @@ static void free_projector(const lsq_prob *p, unsigned U, unsigned rmask, msv_re
         }
     }
     if (rmask != 0u) {
-        (void)gram_pinv(&K[0][0], p->n, Kp, NULL, NULL);
+        (void)gram_pinv(&K[0][0], p->n, MSV_R(0), Kp, NULL, NULL);
     } else {
         msv_zero(&Kp[0][0], 36);
+    }
+    /* KKp = K K^+ = (K K') (K K')^+: the projector onto range(K) in wrench space */
+    for (i = 0; i < 6; ++i) {
+        msv_real G[6];
+        for (j = 0; j < 6; ++j) {
+            msv_real s = MSV_R(0);
+            for (k = 0; k < p->n; ++k) {
+                s += K[i][k] * K[j][k];
+            }
+            G[j] = s;
+        }
+        for (j = 0; j < 6; ++j) {
+            msv_real s = MSV_R(0);
+            for (k = 0; k < 6; ++k) {
+                s += G[k] * Kp[k][j];
+            }
+            KKp[i][j] = s;
+        }
     }
     for (i = 0; i < NM; ++i) {
         for (k = i; k < NM; ++k) {
@@ -243,7 +268,7 @@ static void level_residual(const lsq_prob *p, const msv_real *x, unsigned lmask,
 static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, msv_real *x,
                             unsigned *lo_set, unsigned *hi_set, unsigned *sat, int *capped)
 {
-    msv_real N[NM][NM], Kp[6][6], M[6][NM], Mp[6][6], res[6], dlt[NM], g[NM];
+    msv_real N[NM][NM], Kp[6][6], KKp[6][6], M[6][NM], Mp[6][6], res[6], dlt[NM], g[NM];
     unsigned it, i, j, k, no_release = 0u, last_released = NM;
     *sat = 0u;
     for (it = 0; it < (unsigned)MSV_ALLOC_LEVEL_ITER; ++it) {
@@ -251,9 +276,10 @@ static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, m
         const unsigned U = p->healthy & ~F;
         msv_real step = MSV_R(0), alpha = MSV_R(1);
         unsigned block = NM;
-        free_projector(p, U, rmask, N, Kp);
+        free_projector(p, U, rmask, N, Kp, KKp);
         if (lmask != 0u) {
             /* delta = -M^+ res with M = Sb_l N (least-norm step of the level's LS) */
+            msv_real fro = MSV_R(0);
             level_residual(p, x, lmask, res);
             for (j = 0; j < 6; ++j) {
                 for (i = 0; i < NM; ++i) {
@@ -262,11 +288,14 @@ static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, m
                         for (k = 0; k < p->n; ++k) {
                             s += p->Sb[j][k] * N[k][i];
                         }
+                        if (U & (1u << i)) {
+                            fro += p->Sb[j][i] * p->Sb[j][i];
+                        }
                     }
                     M[j][i] = s;
                 }
             }
-            (void)gram_pinv(&M[0][0], p->n, Mp, NULL, NULL);
+            (void)gram_pinv(&M[0][0], p->n, fro, Mp, NULL, NULL);
             for (i = 0; i < p->n; ++i) {
                 msv_real s = MSV_R(0);
                 for (j = 0; j < 6; ++j) {
@@ -305,7 +334,7 @@ static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, m
             /* stationary on the working set: multipliers of the fixed bounds,
              * lambda = g - Sb_r' (K K')^+ K g, and the most negative signed one */
             msv_real Kg[6], y[6], best = MSV_R(0);
-            unsigned pick = NM;
+            unsigned pick = NM, pinned = 0u;
             for (j = 0; j < 6; ++j) {
                 msv_real s = MSV_R(0);
                 if (rmask & (1u << j)) {
@@ -334,7 +363,7 @@ static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, m
                 g[i] = s;
             }
             for (i = 0; i < p->n; ++i) {
-                msv_real v;
+                msv_real v, col2 = MSV_R(0), out2 = MSV_R(0);
                 if (!(F & p->healthy & (1u << i))) {
                     continue;
                 }
@@ -342,16 +371,39 @@ static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, m
                 if (v > p->tol_g) {
                     *sat |= 1u << i;
                 }
-                if (!(no_release & (1u << i)) && v < best) {
+                if ((no_release & (1u << i)) || !(v < -p->tol_g)) {
+                    continue;
+                }
+                /* a thruster whose wrench on the earlier levels' axes no free thruster can
+                 * compensate is pinned: alone it cannot move and its multiplier is not
+                 * unique; pinned candidates are released together, after the others */
+                for (j = 0; j < 6; ++j) {
+                    msv_real pj = (rmask & (1u << j)) ? p->Sb[j][i] : MSV_R(0);
+                    for (k = 0; k < 6; ++k) {
+                        if (rmask & (1u << k)) {
+                            pj -= KKp[j][k] * p->Sb[k][i];
+                        }
+                    }
+                    col2 += (rmask & (1u << j)) ? p->Sb[j][i] * p->Sb[j][i] : MSV_R(0);
+                    out2 += pj * pj;
+                }
+                if (out2 > MSV_R(1e4) * MSV_EPS * MSV_EPS * col2 + MSV_R(1e-300)) {
+                    pinned |= 1u << i;
+                } else if (v < best) {
                     best = v;
                     pick = i;
                 }
             }
-            if (pick == NM || !(best < -p->tol_g)) {
+            if (pick == NM && pinned == 0u) {
                 return it + 1u;
             }
-            *lo_set &= ~(1u << pick);
-            *hi_set &= ~(1u << pick);
+            if (pick != NM) {
+                *lo_set &= ~(1u << pick);
+                *hi_set &= ~(1u << pick);
+            } else {
+                *lo_set &= ~pinned;
+                *hi_set &= ~pinned;
+            }
             last_released = pick;
             *sat = 0u;
             continue;
@@ -454,6 +506,7 @@ static unsigned lex_pinv(const msv_alloc *a, unsigned healthy, msv_real H[NM][6]
         }
         for (l = 0; l < a->n_levels; ++l) {
             const unsigned lm = a->level_mask[l];
+            msv_real fro = MSV_R(0);
             for (j = 0; j < 6; ++j) {
                 for (i = 0; i < NM; ++i) {
                     msv_real s = MSV_R(0);
@@ -461,11 +514,12 @@ static unsigned lex_pinv(const msv_alloc *a, unsigned healthy, msv_real H[NM][6]
                         for (k = 0; k < NM; ++k) {
                             s += Sb[j][k] * N[k][i];
                         }
+                        fro += Sb[j][i] * Sb[j][i];
                     }
                     M[j][i] = s;
                 }
             }
-            (void)gram_pinv(&M[0][0], a->n, Mp, NULL, NULL);
+            (void)gram_pinv(&M[0][0], a->n, fro, Mp, NULL, NULL);
             /* R = S_l - Sb_l Hs (6 x 6, rows of the level) */
             for (j = 0; j < 6; ++j) {
                 for (k = 0; k < 6; ++k) {
@@ -530,7 +584,7 @@ static unsigned lost_directions(msv_alloc *a, unsigned healthy)
             X[j][i] = (healthy & (1u << i)) ? a->B[j][i] / MSV_SQRT(a->weight[i]) : MSV_R(0);
         }
     }
-    rank = gram_pinv(&X[0][0], a->n, Gp, V, w);
+    rank = gram_pinv(&X[0][0], a->n, MSV_R(0), Gp, V, w);
     for (j = 0; j < 6; ++j) {
         if (w[j] > wmax) {
             wmax = w[j];
@@ -767,7 +821,7 @@ static msv_status alloc_core(const msv_alloc *a, const msv_real tau[6], const ms
     }
     if (any_box && outside != 0u) {
         /* the active-set solve, from the clipped pseudo-inverse */
-        msv_real cmax = MSV_R(0), smax = MSV_R(0), sqwmax = MSV_R(0);
+        msv_real cmax = MSV_R(0), smax = MSV_R(0), sqwmax = MSV_R(0), sqwmin = MSV_R(1e30);
         unsigned l, sat = 0u, r = 0u;
         int capped = 0;
         for (i = 0; i < NM; ++i) {
@@ -796,9 +850,13 @@ static msv_status alloc_core(const msv_alloc *a, const msv_real tau[6], const ms
             if ((healthy & (1u << i)) && MSV_R(1) / p.c[i] > sqwmax) {
                 sqwmax = MSV_R(1) / p.c[i];
             }
+            if ((healthy & (1u << i)) && MSV_R(1) / p.c[i] < sqwmin) {
+                sqwmin = MSV_R(1) / p.c[i];
+            }
         }
-        /* rounding level of a step (thrust units) and of a multiplier (gradient units) */
-        p.tol_x = MSV_R(64) * MSV_EPS * (scale + MSV_R(1e-30));
+        /* rounding level of a step (thrust units: a projector's rounding times gradients
+         * scaled by the weights' spread) and of a multiplier (gradient units) */
+        p.tol_x = MSV_R(1024) * MSV_EPS * (scale + MSV_R(1e-30)) * (sqwmax / sqwmin);
         p.tol_g = MSV_R(256) * MSV_EPS * cmax *
                   (smax + MSV_R(6) * cmax * sqwmax * scale + MSV_R(1e-30));
         out->iterations = 0u;

@@ -26,7 +26,7 @@
  * never worse than clipping, even when the iteration budget runs out.
  *
  * Iteration bound: at most MSV_ALLOC_LEVEL_ITER iterations per level (levels =
- * distinct priorities + 1), MSV_ALLOC_MAX_ITER in all. An iteration costs one
+ * distinct priorities + 1, so at most 7 x MSV_ALLOC_LEVEL_ITER in all). An iteration costs one
  * 6 x 6 symmetric eigen-decomposition (two on levels after the first) and
  * O(6 n^2) multiply-adds; docs/allocation.md gives the derivation and the
  * measured counts. A solve that reaches the budget returns its last (feasible,
@@ -41,12 +41,11 @@
 extern "C" {
 #endif
 
-/** Active-set iterations allowed per level (adds and releases together). */
+/** Active-set iterations allowed per level (adds and releases together): four times the
+ *  default MSV_MAX_THRUSTERS; it must be at least twice MSV_MAX_THRUSTERS. */
 #ifndef MSV_ALLOC_LEVEL_ITER
-#define MSV_ALLOC_LEVEL_ITER (4 * MSV_MAX_THRUSTERS)
+#define MSV_ALLOC_LEVEL_ITER 32
 #endif
-/** Iterations allowed in one allocation (7 levels at most: 6 priorities + least norm). */
-#define MSV_ALLOC_MAX_ITER (7 * MSV_ALLOC_LEVEL_ITER)
 
 /** Effectiveness matrix B (6 x n, columns beyond n are zeroed). */
 msv_status msv_thruster_matrix(const msv_vehicle *veh, msv_real B[6][MSV_MAX_THRUSTERS]);

@@ -70,12 +70,14 @@ def test_limits_never_exceeded(err, w) -> None:  # type: ignore[no-untyped-def]
     tol = 1e-10 * _scale(out.tau) * np.linalg.cond(B)
     np.testing.assert_allclose(out.tau_achieved, B @ out.thrust, rtol=0, atol=tol)
     at_limit = (out.thrust >= T_MAX) | (out.thrust <= T_MIN)
-    assert out.sat_mask == sum(1 << i for i in np.flatnonzero(at_limit))
+    # saturated = at a limit that costs wrench: a subset of the thrusters at a limit
+    assert out.sat_mask & ~sum(1 << i for i in np.flatnonzero(at_limit)) == 0
     if np.all((ref.thrust < T_MAX) & (ref.thrust > T_MIN)):
         np.testing.assert_allclose(out.thrust, ref.thrust, rtol=0, atol=tol)
         np.testing.assert_allclose(B @ out.thrust, out.tau, rtol=0, atol=tol)
-    else:
-        assert out.sat_mask != 0
+    elif out.sat_mask == 0:
+        # the pseudo-inverse left the box, yet the wrench is reachable inside it
+        np.testing.assert_allclose(B @ out.thrust, out.tau, rtol=0, atol=1e-9 * _scale(out.tau))
 
 
 @settings(max_examples=n_examples(100))
