@@ -32,20 +32,69 @@ msv_status msv_plant_init(msv_plant *p, const msv_vehicle *truth, const msv_vehi
     (void)msv_chol6(&tmp.M_t[0][0], tmp.M_t_chol);
     (void)msv_thruster_matrix(truth, tmp.B_t);
     (void)msv_thruster_matrix(nominal, tmp.B_n);
+    {   /* M_RB of the truth: its mass matrix without added mass (M_RB + M_A = M_t) */
+        msv_vehicle rb = *truth;
+        memset(rb.added_mass, 0, sizeof rb.added_mass);
+        (void)msv_model_mass_matrix(&rb, tmp.M_RB_t);
+        memcpy(tmp.M_A_t, truth->added_mass, sizeof tmp.M_A_t);
+    }
     tmp.initialised = 1;
     *p = tmp;
     return MSV_OK;
 }
 
-/* nu_dot of the true plant, and optionally W (see plant.h) */
+/* The true plant's effective residual with a current row cur = [v_c, v_c_dot] (NED), see
+ * plant.h: n_t = C_RB(nu) nu + C_A(nu_r) nu_r + D(nu_r) nu_r + g(eta) - M_A nu_c_dot, with
+ * nu_c = [R' v_c; 0] and nu_c_dot = [-omega x (R' v_c) + R' v_c_dot; 0]
+ * (Fossen 2011, Sec. 10.3). eta is finite here (checked by the caller or by msv_model_J). */
+static msv_status sea_residual(const msv_plant *p, const msv_real eta[6], const msv_real nu[6],
+                               const msv_real cur[6], msv_real n_t[6])
+{
+    msv_real Ji[6][6], C[6][6], vcb[3], rvd[3], wxv[3], ncd[6], nu_r[6], a[6], b[6], g[6], m[6];
+    unsigned i, j;
+    (void)msv_model_J_inv(eta, Ji); /* regular for every finite eta; R' is its top-left block */
+    for (i = 0; i < 3; ++i) {
+        vcb[i] = MSV_R(0);
+        rvd[i] = MSV_R(0);
+        for (j = 0; j < 3; ++j) {
+            vcb[i] += Ji[i][j] * cur[j];
+            rvd[i] += Ji[i][j] * cur[3 + j];
+        }
+    }
+    msv_cross(&nu[3], vcb, wxv);
+    for (i = 0; i < 3; ++i) {
+        ncd[i] = rvd[i] - wxv[i];
+        ncd[3 + i] = MSV_R(0);
+        nu_r[i] = nu[i] - vcb[i];
+        nu_r[3 + i] = nu[3 + i];
+    }
+    /* a non-finite nu makes nu_r non-finite too */
+    if (!msv_all_finite(nu_r, 6)) {
+        return MSV_E_NONFINITE;
+    }
+    (void)msv_model_coriolis(MSV_UNCONST66(p->M_RB_t), nu, C); /* finite M and nu */
+    msv_mat6_vec(&C[0][0], nu, a);
+    (void)msv_model_coriolis(MSV_UNCONST66(p->M_A_t), nu_r, C);
+    msv_mat6_vec(&C[0][0], nu_r, b);
+    (void)msv_model_restoring(&p->truth, eta, g);
+    msv_mat6_vec(&p->M_A_t[0][0], ncd, m);
+    for (i = 0; i < 6; ++i) {
+        const msv_real dr = p->truth.d_lin[i] + p->truth.d_quad[i] * MSV_FABS(nu_r[i]);
+        n_t[i] = a[i] + b[i] + dr * nu_r[i] + g[i] - m[i];
+    }
+    return MSV_OK;
+}
+
+/* nu_dot of the true plant, and optionally W (see plant.h); cur: NULL or [v_c, v_c_dot] */
 static msv_status accel(const msv_plant *p, const msv_real eta[6], const msv_real nu[6],
-                        const msv_real *T, const msv_real d[6], msv_real nu_dot[6],
-                        msv_real *w_true)
+                        const msv_real *T, const msv_real d[6], const msv_real *cur,
+                        msv_real nu_dot[6], msv_real *w_true)
 {
     msv_real n_t[6], rhs[6], bt[6];
     msv_status st;
     unsigned j;
-    st = msv_model_residual(&p->truth, MSV_UNCONST66(p->M_t), eta, nu, n_t);
+    st = (cur == NULL) ? msv_model_residual(&p->truth, MSV_UNCONST66(p->M_t), eta, nu, n_t)
+                       : sea_residual(p, eta, nu, cur, n_t);
     if (st != MSV_OK) {
         return st;
     }
@@ -106,12 +155,12 @@ msv_status msv_plant_accel(const msv_plant *p, const msv_real eta[6], const msv_
     if (nu_dot == NULL) {
         return MSV_E_NULL;
     }
-    return accel(p, eta, nu, thrust, d, nu_dot, w_true);
+    return accel(p, eta, nu, thrust, d, NULL, nu_dot, w_true);
 }
 
 /* x_dot = [J(eta) nu ; nu_dot] */
 static msv_status deriv(const msv_plant *p, const msv_real x[12], const msv_real *T, const msv_real *d,
-                        msv_real dx[12], msv_real *w_true)
+                        const msv_real *cur, msv_real dx[12], msv_real *w_true)
 {
     msv_real J[6][6];
     msv_status st = msv_model_J(x, J);
@@ -119,7 +168,7 @@ static msv_status deriv(const msv_plant *p, const msv_real x[12], const msv_real
         return st;
     }
     msv_mat6_vec(&J[0][0], &x[6], dx);
-    return accel(p, x, &x[6], T, d, &dx[6], w_true);
+    return accel(p, x, &x[6], T, d, cur, &dx[6], w_true);
 }
 
 msv_status msv_plant_step(const msv_plant *p, msv_real eta[6], msv_real nu[6],
@@ -148,28 +197,28 @@ msv_status msv_plant_step(const msv_plant *p, msv_real eta[6], msv_real nu[6],
         const msv_real *d0 = &d[6u * (2u * s)];
         const msv_real *dm = &d[6u * (2u * s + 1u)];
         const msv_real *d1 = &d[6u * (2u * s + 2u)];
-        st = deriv(p, x, thrust, d0, k1, NULL);
+        st = deriv(p, x, thrust, d0, NULL, k1, NULL);
         if (st != MSV_OK) {
             return st;
         }
         for (j = 0; j < 12; ++j) {
             xt[j] = x[j] + MSV_R(0.5) * h * k1[j];
         }
-        st = deriv(p, xt, thrust, dm, k2, NULL);
+        st = deriv(p, xt, thrust, dm, NULL, k2, NULL);
         if (st != MSV_OK) {
             return st;
         }
         for (j = 0; j < 12; ++j) {
             xt[j] = x[j] + MSV_R(0.5) * h * k2[j];
         }
-        st = deriv(p, xt, thrust, dm, k3, NULL);
+        st = deriv(p, xt, thrust, dm, NULL, k3, NULL);
         if (st != MSV_OK) {
             return st;
         }
         for (j = 0; j < 12; ++j) {
             xt[j] = x[j] + h * k3[j];
         }
-        st = deriv(p, xt, thrust, d1, k4, NULL);
+        st = deriv(p, xt, thrust, d1, NULL, k4, NULL);
         if (st != MSV_OK) {
             return st;
         }
@@ -181,12 +230,204 @@ msv_status msv_plant_step(const msv_plant *p, msv_real eta[6], msv_real nu[6],
         return MSV_E_NONFINITE;
     }
     /* W and the acceleration at the end state */
-    st = deriv(p, x, thrust, &d[6u * (2u * n_sub)], k1, w);
+    st = deriv(p, x, thrust, &d[6u * (2u * n_sub)], NULL, k1, w);
     if (st != MSV_OK) {
         return st;
     }
     msv_copy(eta, x, 6);
     msv_copy(nu, &x[6], 6);
+    if (w_true != NULL) {
+        msv_copy(w_true, w, 6);
+    }
+    if (nu_dot != NULL) {
+        msv_copy(nu_dot, &k1[6], 6);
+    }
+    return MSV_OK;
+}
+
+/* ---- the sea: thruster dynamics and the current (plant.h) ---- */
+
+msv_status msv_plant_set_thrusters(msv_plant *p, const msv_real *time_constant,
+                                   const msv_real *rate_limit, const msv_real *dead_band)
+{
+    const msv_real *src[3];
+    msv_real *dst[3];
+    unsigned k, i, n;
+    if (p == NULL) {
+        return MSV_E_NULL;
+    }
+    if (!p->initialised) {
+        return MSV_E_NOT_INIT;
+    }
+    n = p->truth.n_thrusters;
+    src[0] = time_constant;
+    src[1] = rate_limit;
+    src[2] = dead_band;
+    dst[0] = p->thr_time_constant;
+    dst[1] = p->thr_rate_limit;
+    dst[2] = p->thr_dead_band;
+    for (k = 0; k < 3; ++k) {
+        if (src[k] != NULL) {
+            if (!msv_all_finite(src[k], n)) {
+                return MSV_E_NONFINITE;
+            }
+            for (i = 0; i < n; ++i) {
+                if (src[k][i] < MSV_R(0)) {
+                    return MSV_E_PARAM;
+                }
+            }
+        }
+    }
+    for (k = 0; k < 3; ++k) {
+        for (i = 0; i < n; ++i) {
+            dst[k][i] = (src[k] != NULL) ? src[k][i] : MSV_R(0);
+        }
+    }
+    return MSV_OK;
+}
+
+msv_status msv_plant_accel_sea(const msv_plant *p, const msv_real eta[6], const msv_real nu[6],
+                               const msv_real *thrust, const msv_real d[6],
+                               const msv_real current[6], msv_real nu_dot[6],
+                               msv_real w_true[6])
+{
+    msv_status st = check_call(p, eta, nu, thrust, d, 6u);
+    if (st != MSV_OK) {
+        return st;
+    }
+    if (nu_dot == NULL) {
+        return MSV_E_NULL;
+    }
+    if (current != NULL && !msv_all_finite(current, 6)) {
+        return MSV_E_NONFINITE;
+    }
+    return accel(p, eta, nu, thrust, d, current, nu_dot, w_true);
+}
+
+/* The thrust at the end of one sub-step of h: exact first-order lag towards the held
+ * command c, its change limited to rate_limit h (plant.h). */
+static msv_real thruster_next(const msv_plant *p, unsigned i, msv_real T0, msv_real c, msv_real h)
+{
+    const msv_real tc = p->thr_time_constant[i];
+    const msv_real lim = p->thr_rate_limit[i] * h;
+    msv_real step = c - T0;
+    if (tc > MSV_R(0)) {
+        step *= MSV_R(1) - MSV_EXP(-h / tc);
+    }
+    if (lim > MSV_R(0)) {
+        step = (step > lim) ? lim : ((step < -lim) ? -lim : step);
+    }
+    return T0 + step;
+}
+
+msv_status msv_plant_step_sea(const msv_plant *p, msv_real eta[6], msv_real nu[6],
+                              msv_real *thrust, const msv_real *cmd, unsigned failed_in,
+                              const msv_real *d, const msv_real *current, unsigned n_sub,
+                              msv_real h, msv_real *thrust_mean, msv_real w_true[6],
+                              msv_real nu_dot[6])
+{
+    unsigned failed = failed_in;
+    msv_real x[12], k1[12], k2[12], k3[12], k4[12], xt[12], w[6];
+    msv_real c[MSV_MAX_THRUSTERS], T0[MSV_MAX_THRUSTERS], T1[MSV_MAX_THRUSTERS];
+    msv_real Tm[MSV_MAX_THRUSTERS], sum[MSV_MAX_THRUSTERS];
+    const unsigned nrow = 2u * n_sub + 1u;
+    msv_status st;
+    unsigned s, j, i, n;
+    if (n_sub < 1u || n_sub > (unsigned)MSV_PLANT_MAX_SUBSTEPS) {
+        return (p == NULL) ? MSV_E_NULL : MSV_E_PARAM;
+    }
+    st = check_call(p, eta, nu, cmd, d, 6u * nrow);
+    if (st != MSV_OK) {
+        return st;
+    }
+    n = p->truth.n_thrusters;
+    if (thrust == NULL) {
+        return MSV_E_NULL;
+    }
+    if (!msv_all_finite(thrust, n) || (current != NULL && !msv_all_finite(current, 6u * nrow)) ||
+        !MSV_ISFINITE(h)) {
+        return MSV_E_NONFINITE;
+    }
+    if (!(h > MSV_R(0))) {
+        return MSV_E_DT;
+    }
+    for (i = 0; i < n; ++i) {
+        failed &= ~(1u << i); /* what is left names no thruster */
+    }
+    if (failed != 0u) {
+        return MSV_E_PARAM;
+    }
+    failed = failed_in;
+    for (i = 0; i < n; ++i) {
+        const int off = ((failed >> i) & 1u) != 0u;
+        const msv_real db = p->thr_dead_band[i];
+        c[i] = (off || (db > MSV_R(0) && MSV_FABS(cmd[i]) <= db)) ? MSV_R(0) : cmd[i];
+        /* no dynamics (or failed): the thrust jumps to its command at t0 */
+        T0[i] = (off || (p->thr_time_constant[i] <= MSV_R(0) && p->thr_rate_limit[i] <= MSV_R(0)))
+                    ? c[i]
+                    : thrust[i];
+        sum[i] = MSV_R(0);
+    }
+    msv_copy(x, eta, 6);
+    msv_copy(&x[6], nu, 6);
+    for (s = 0; s < n_sub; ++s) {
+        const msv_real *d0 = &d[6u * (2u * s)];
+        const msv_real *dm = &d[6u * (2u * s + 1u)];
+        const msv_real *d1 = &d[6u * (2u * s + 2u)];
+        const msv_real *c0 = (current != NULL) ? &current[6u * (2u * s)] : NULL;
+        const msv_real *cm = (current != NULL) ? &current[6u * (2u * s + 1u)] : NULL;
+        const msv_real *c1 = (current != NULL) ? &current[6u * (2u * s + 2u)] : NULL;
+        for (i = 0; i < n; ++i) {
+            T1[i] = thruster_next(p, i, T0[i], c[i], h);
+            Tm[i] = MSV_R(0.5) * (T0[i] + T1[i]);
+            sum[i] += Tm[i];
+        }
+        st = deriv(p, x, T0, d0, c0, k1, NULL);
+        if (st != MSV_OK) {
+            return st;
+        }
+        for (j = 0; j < 12; ++j) {
+            xt[j] = x[j] + MSV_R(0.5) * h * k1[j];
+        }
+        st = deriv(p, xt, Tm, dm, cm, k2, NULL);
+        if (st != MSV_OK) {
+            return st;
+        }
+        for (j = 0; j < 12; ++j) {
+            xt[j] = x[j] + MSV_R(0.5) * h * k2[j];
+        }
+        st = deriv(p, xt, Tm, dm, cm, k3, NULL);
+        if (st != MSV_OK) {
+            return st;
+        }
+        for (j = 0; j < 12; ++j) {
+            xt[j] = x[j] + h * k3[j];
+        }
+        st = deriv(p, xt, T1, d1, c1, k4, NULL);
+        if (st != MSV_OK) {
+            return st;
+        }
+        for (j = 0; j < 12; ++j) {
+            x[j] += h / MSV_R(6) * (k1[j] + MSV_R(2) * k2[j] + MSV_R(2) * k3[j] + k4[j]);
+        }
+        msv_copy(T0, T1, n);
+    }
+    if (!msv_all_finite(x, 12)) {
+        return MSV_E_NONFINITE;
+    }
+    st = deriv(p, x, T0, &d[6u * (2u * n_sub)],
+               (current != NULL) ? &current[6u * (2u * n_sub)] : NULL, k1, w);
+    if (st != MSV_OK) {
+        return st;
+    }
+    msv_copy(eta, x, 6);
+    msv_copy(&nu[0], &x[6], 6);
+    msv_copy(thrust, T0, n);
+    if (thrust_mean != NULL) {
+        for (i = 0; i < n; ++i) {
+            thrust_mean[i] = sum[i] / (msv_real)n_sub;
+        }
+    }
     if (w_true != NULL) {
         msv_copy(w_true, w, 6);
     }
