@@ -15,6 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 __all__ = [
+    "STAY_RADIUS",
     "chattering_index",
     "control_effort",
     "max_abs",
@@ -29,6 +30,9 @@ __all__ = [
 ]
 
 Array = NDArray[np.float64]
+
+#: Radius of the "stayed within" test of :func:`summarize` (issue 8: "within 1 m"), m.
+STAY_RADIUS = 1.0
 
 
 def _signal(x: ArrayLike, name: str) -> Array:
@@ -176,6 +180,11 @@ def summarize(
     Keys: ``rms_error`` (6,), ``max_error`` (6,), ``thrust_rms`` (n,), ``thrust_peak`` (n,),
     ``control_effort`` (N^2 s), ``chattering_index`` (N), and when given
     ``observer_rms_error`` (6,), ``saturation_time`` (s, each sample counts the mean step).
+    Also: ``position_error_rms`` and ``position_error_max`` (m, of the norm of the x y z
+    error), ``within_1m`` (bool: ``position_error_max < STAY_RADIUS``), ``thrust_rate``
+    (N/s: ``chattering_index / dt``, the mean of |T_k - T_(k-1)| / dt over thrusters and
+    samples, dt the mean step) and, with ``sat_mask``, ``saturation_fraction`` (0..1 of the
+    samples with a thruster at a limit).
     """
     tt = _signal(t, "t")
     if tt.ndim != 1 or tt.shape[0] < 2:
@@ -196,6 +205,12 @@ def summarize(
         "control_effort": control_effort(T[keep], tt[keep]),
         "chattering_index": chattering_index(T[keep]),
     }
+    pos = np.linalg.norm(e[keep, :3], axis=1)
+    dt_mean = float(np.mean(np.diff(tt[keep])))
+    out["position_error_rms"] = float(np.sqrt(np.mean(pos**2)))
+    out["position_error_max"] = float(np.max(pos))
+    out["within_1m"] = bool(out["position_error_max"] < STAY_RADIUS)
+    out["thrust_rate"] = float(out["chattering_index"]) / dt_mean
     if (w_hat is None) != (w_true is None):
         raise ValueError("w_hat, w_true: give both or neither")
     if w_hat is not None and w_true is not None:
@@ -206,4 +221,5 @@ def summarize(
             raise ValueError(f"sat_mask: has {s.shape[0]} samples, t has {tt.shape[0]}")
         dt = float(np.mean(np.diff(tt)))
         out["saturation_time"] = saturation_time(s[keep], dt)
+        out["saturation_fraction"] = out["saturation_time"] / (np.count_nonzero(keep) * dt)
     return out

@@ -45,6 +45,21 @@ any key not listed here is an error; errors name the field, e.g. ``controller.Tp
                                 # "rest": eta = eta_r(0), nu = 0
                                 # "given": eta = [...], nu = [...] (6 values each)
 
+    [current]                   # ocean current (NED), see msvctl.sea: velocity, step_time,
+    velocity = [0.2, 0.0, 0.0]  #   step_velocity, step_ramp, seed, [current.gauss_markov]
+                                #   (std, time_constant, step), [current.harmonic]
+                                #   (amplitude, period, phase)
+    [thruster_dynamics]         # plant thrusters, see msvctl.sea: time_constant, rate_limit,
+    time_constant = 0.3         #   dead_band (scalar or one per thruster, 0 = off), feedback
+    [[events]]                  # thruster failures, see msvctl.sea: time, thrusters (names
+    time = 280.0                #   or 0-based indices), detection_delay
+    thrusters = ["T1"]
+    [sensors]                   # what the controller measures, see msvctl.sensors: seed,
+    [sensors.velocity]          #   [sensors.position|attitude|velocity|angular_rate]
+    noise_std = 0.01            #   (noise_std, bias, bias_std, random_walk, quantisation,
+                                #   latency), [[sensors.dropouts]] (channels, kind, windows,
+                                #   rate, mean_duration)
+
 Scenarios are frozen; :func:`scenario_replace` changes fields and validates again.
 """
 
@@ -67,6 +82,15 @@ from .disturbances import Disturbance, make_disturbance
 from .errors import ConfigError
 from .model import J_inv
 from .references import Reference, make_reference
+from .sea import (
+    Current,
+    FaultEvent,
+    ThrusterDynamics,
+    parse_current,
+    parse_events,
+    parse_thruster_dynamics,
+)
+from .sensors import SensorConfig, parse_sensors
 from .vehicle import PERTURBATION_GROUPS, Vehicle, list_vehicles, load_vehicle
 
 __all__ = [
@@ -170,6 +194,11 @@ class Scenario:
     source: str | None = None
     base_dir: Path | None = None
     raw: Mapping[str, Any] = dataclasses.field(default_factory=dict, repr=False, compare=False)
+    # the sea (issue 8, msvctl.sea and msvctl.sensors): None / () = absent
+    current: Current | None = None
+    thruster_dynamics: ThrusterDynamics | None = None
+    events: tuple[FaultEvent, ...] = ()
+    sensors: SensorConfig | None = None
 
     @property
     def n_steps(self) -> int:
@@ -281,6 +310,7 @@ def _parse(
 
     uncertainty = _parse_uncertainty(top.raw("uncertainty", {}))
     initial = _parse_initial(top.raw("initial", {}))
+    sea = _parse_sea(top, vehicle, duration, dt, seed)
     top.finish()
     return Scenario(
         name=name,
@@ -300,7 +330,26 @@ def _parse(
         source=source,
         base_dir=base_dir,
         raw=raw,
+        **sea,
     )
+
+
+def _parse_sea(top: ConfigTable, vehicle: str, duration: float, dt: float, seed: int) -> Any:
+    """The optional tables of msvctl.sea and msvctl.sensors (absent: not in the result)."""
+    out: dict[str, Any] = {}
+    if top.has("current"):
+        out["current"] = parse_current(top.raw("current"), duration, seed)
+    if top.has("sensors"):
+        out["sensors"] = parse_sensors(top.raw("sensors"), dt)
+    if top.has("thruster_dynamics") or top.has("events"):
+        veh = load_vehicle(vehicle)
+        if top.has("thruster_dynamics"):
+            out["thruster_dynamics"] = parse_thruster_dynamics(
+                top.raw("thruster_dynamics"), veh.n_thrusters
+            )
+        if top.has("events"):
+            out["events"] = parse_events(top.raw("events"), veh.thruster_names, duration)
+    return out
 
 
 def _parse_controller(table: Any) -> ControllerSettings:

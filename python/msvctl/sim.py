@@ -2,13 +2,24 @@
 
 One run: load the scenario's nominal vehicle (what the controller knows) and its perturbed
 plant, build the reference and the disturbance, then for k = 0 .. N-1 call the controller
-with the measured state (no sensor noise) and the reference at t_k, and advance the plant
-over [t_k, t_k + dt] with the thrust held (zero-order hold) and the disturbance read at the
-RK4 stage times. Everything is logged at the controller's instants.
+with the measured state and the reference at t_k, and advance the plant over
+[t_k, t_k + dt] with the commanded thrust held (zero-order hold) and the disturbance read at
+the RK4 stage times. Everything is logged at the controller's instants.
+
+The sea (issue 8; scenario tables of :mod:`msvctl.sea` and :mod:`msvctl.sensors`): with
+``[sensors]`` the controller gets the sensor output (:class:`msvctl.sensors.SensorRun`)
+instead of the truth; with ``[current]``, ``[thruster_dynamics]`` or ``[[events]]`` the
+plant is advanced by ``msv_plant_step_sea`` (current at the RK4 stage times, thrusters as
+a plant state, failed thrusters giving zero from their event on), the controller is told of
+a failure after its ``detection_delay`` (``Controller.set_faults``), and with
+``feedback = true`` it gets the mean applied thrust of each sample
+(``Controller.report_applied``). Without these tables a run is bit-identical to one before
+them.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -24,6 +35,7 @@ from msvctl.controller import KINDS, Controller
 from msvctl.errors import ControllerError, MsvError
 from msvctl.plant import Plant
 from msvctl.scenario import Scenario, load_scenario
+from msvctl.sea import fault_schedule, has_sea
 from msvctl.vehicle import Vehicle
 
 __all__ = ["SimResult", "SimulationError", "controller_for", "simulate"]
@@ -43,6 +55,13 @@ class SimResult:
     ``tau``/``tau_achieved``/``w_hat`` (N, 6), ``sat_mask``/``status`` (N,) are the
     controller's outputs at t_k; ``w_true`` (N, 6) is the plant's lumped disturbance at t_k
     (end of the previous interval; at t_0 with zero thrust).
+
+    The sea (always filled): ``eta_meas``/``nu_meas`` (N, 6) what the controller was given
+    (NaN in a drop-out; the truth without ``[sensors]``), ``thrust_applied`` (N, n) the mean
+    thrust the plant applied over [t_k, t_k + dt] (= ``thrust`` for instant thrusters),
+    ``current`` (N, 3) the current at t_k (NED, m/s), ``fault_mask`` (N,) the plant's failed
+    thrusters, ``fault_known`` (N,) the controller's, ``lost_dof`` (N,) the DOF count
+    ``set_faults`` returned.
     """
 
     scenario: str
@@ -64,6 +83,13 @@ class SimResult:
     settle_time: float
     wall_time: float = 0.0
     meta: dict[str, Any] = field(default_factory=dict)
+    eta_meas: FloatArray | None = None
+    nu_meas: FloatArray | None = None
+    thrust_applied: FloatArray | None = None
+    current: FloatArray | None = None
+    fault_mask: npt.NDArray[np.int64] | None = None
+    fault_known: npt.NDArray[np.int64] | None = None
+    lost_dof: npt.NDArray[np.int64] | None = None
 
     @property
     def t_steps(self) -> FloatArray:
@@ -101,6 +127,7 @@ class SimResult:
                 "w_hat", "w_true", "disturbance", "sat_mask", "status",
             )
         }
+        arrays.update({k: v for k in _SEA_LOGS if (v := getattr(self, k)) is not None})
         np.savez_compressed(
             p,
             scenario=np.array(self.scenario),
@@ -110,6 +137,11 @@ class SimResult:
             **arrays,
         )
         return p if p.suffix == ".npz" else p.with_name(p.name + ".npz")
+
+
+_SEA_LOGS = (
+    "eta_meas", "nu_meas", "thrust_applied", "current", "fault_mask", "fault_known", "lost_dof",
+)
 
 
 def controller_for(
@@ -185,27 +217,61 @@ def simulate(
     w_true = np.zeros((n_steps, 6))
     sat = np.zeros(n_steps, dtype=np.int64)
     status = np.zeros(n_steps, dtype=np.int64)
-    _, w_now = plant.accel(eta, nu, np.zeros(n_thr), d_fine[0])
+    # the sea (issue 8): None / zeros when its tables are absent
+    sea = has_sea(sc.current, sc.thruster_dynamics, sc.events)
+    td = sc.thruster_dynamics
+    if td is not None:
+        plant.set_thrusters(td.time_constant, td.rate_limit, td.dead_band)
+    c_fine = None if sc.current is None else sc.current.evaluate(t_fine)
+    f_plant, f_ctrl = fault_schedule(sc.events, n_steps, dt)
+    sens = None
+    if sc.sensors is not None:
+        cfg = sc.sensors if seed is None else dataclasses.replace(sc.sensors, seed=seed)
+        sens = cfg.realise(n_steps, dt, sc.seed)
+    eta_meas, nu_meas = np.empty((n_steps, 6)), np.empty((n_steps, 6))
+    applied, thrust_applied = np.zeros(n_thr), np.zeros((n_steps, n_thr))
+    lost = np.zeros(n_steps, dtype=np.int64)
+    known, lost_now = 0, 0
+    if sea:
+        _, w_now = plant.accel_sea(
+            eta, nu, applied, d_fine[0], None if c_fine is None else c_fine[0]
+        )
+    else:
+        _, w_now = plant.accel(eta, nu, np.zeros(n_thr), d_fine[0])
     every = max(1, n_steps // 50)
     stride = 2 * n_sub
     for k in range(n_steps):
         log_eta[k], log_nu[k], w_true[k] = eta, nu, w_now
+        eta_m, nu_m = (eta, nu) if sens is None else sens.measure(k, eta, nu)
+        eta_meas[k], nu_meas[k] = eta_m, nu_m
+        if f_ctrl[k] != known:
+            known = int(f_ctrl[k])
+            lost_now = ctrl.set_faults(np.array([(known >> i) & 1 for i in range(n_thr)]) != 0)
+        lost[k] = lost_now
         try:
-            out = ctrl.step(eta, nu, eta_r[k], eta_dot_r[k], eta_ddot_r[k])
+            out = ctrl.step(eta_m, nu_m, eta_r[k], eta_dot_r[k], eta_ddot_r[k])
             thrust[k], tau[k], tau_ach[k], w_hat[k] = (
                 out.thrust, out.tau, out.tau_achieved, out.w_hat
             )
             sat[k] = out.sat_mask
         except ControllerError as err:
             status[k] = err.status  # thrust[k] stays zero: the safe output
+        sl = slice(stride * k, stride * (k + 1) + 1)
         try:
-            eta, nu, w_now, _ = plant.step(
-                eta, nu, thrust[k], d_fine[stride * k : stride * (k + 1) + 1], h
-            )
+            if sea:
+                eta, nu, applied, thrust_applied[k], w_now, _ = plant.step_sea(
+                    eta, nu, applied, thrust[k], d_fine[sl], h,
+                    None if c_fine is None else c_fine[sl], int(f_plant[k]),
+                )  # fmt: skip
+            else:
+                eta, nu, w_now, _ = plant.step(eta, nu, thrust[k], d_fine[sl], h)
+                thrust_applied[k] = thrust[k]
         except ControllerError as err:
             raise SimulationError(
                 f"plant step at t = {t[k]:.3f} s failed with {controller}: {err}"
             ) from err
+        if td is not None and td.feedback:
+            ctrl.report_applied(thrust_applied[k])
         if progress is not None and (k % every == 0):
             progress(k / n_steps)
     log_eta[n_steps], log_nu[n_steps] = eta, nu
@@ -231,4 +297,11 @@ def simulate(
         settle_time=sc.settle_time,
         wall_time=time.perf_counter() - t_start,
         meta={"vehicle": nominal.name, "plant_substeps": n_sub, "precision": precision},
+        eta_meas=eta_meas,
+        nu_meas=nu_meas,
+        thrust_applied=thrust_applied,
+        current=np.zeros((n_steps, 3)) if c_fine is None else c_fine[::stride][:n_steps, :3],
+        fault_mask=f_plant,
+        fault_known=f_ctrl,
+        lost_dof=lost,
     )
