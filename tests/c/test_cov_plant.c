@@ -42,6 +42,14 @@ static void check_plant_fails(const msv_plant *p, const msv_real eta0[6], const 
     memcpy(nu, nu0, sizeof nu);
     CHECK_STATUS(msv_plant_step(p, eta, nu, thrust, d, n_sub, h, w, nd), want);
     CHECK(memcmp(eta, eta0, sizeof eta) == 0 && memcmp(nu, nu0, sizeof nu) == 0);
+    {   /* the same failure through msv_plant_step_sea (no current, no dynamics) */
+        msv_real th[MSV_MAX_THRUSTERS] = {0}, th0[MSV_MAX_THRUSTERS] = {0};
+        CHECK_STATUS(msv_plant_step_sea(p, eta, nu, th, thrust, 0u, d, NULL, n_sub, h, NULL, w,
+                                        nd),
+                     want);
+        CHECK(memcmp(eta, eta0, sizeof eta) == 0 && memcmp(nu, nu0, sizeof nu) == 0);
+        CHECK(memcmp(th, th0, sizeof th) == 0);
+    }
     if (check_failures != failures) {
         fprintf(stderr, "  (from line %d)\n", line);
     }
