@@ -4,6 +4,8 @@
 #include "msvctl/ctrl.h"
 #include "msv_internal.h"
 
+#define MSV_CTRL_PI 3.14159265358979323846
+
 msv_status msv_ctrl_config_default(msv_ctrl_config *cfg)
 {
     unsigned i;
@@ -28,12 +30,18 @@ msv_status msv_ctrl_config_default(msv_ctrl_config *cfg)
     cfg->c_s = MSV_R(5);
     cfg->k_s = MSV_R(0.5);
     cfg->boundary_layer = MSV_R(0);
+    /* 80 deg: ||T(theta)|| and the J_dot terms of the law grow like 1/cos(theta), 5.8 here
+     * (57 at 89 deg, 573 at 89.9 deg); a manned submersible never dives this steep */
+    cfg->pitch_limit = MSV_R(80.0 * MSV_CTRL_PI / 180.0);
+    cfg->observer_order = 1u;
+    /* pose_filter_gain and velocity_filter_bandwidth stay 0 (off) from the memset */
     return MSV_OK;
 }
 
 static msv_status check_config(const msv_ctrl_config *cfg)
 {
     msv_status st;
+    unsigned i;
     if (cfg->kind != MSV_CTRL_DOB_MPC && cfg->kind != MSV_CTRL_I_MPC &&
         cfg->kind != MSV_CTRL_DOB_SMC) {
         return MSV_E_KIND;
@@ -47,7 +55,9 @@ static msv_status check_config(const msv_ctrl_config *cfg)
         !msv_all_finite(cfg->alloc_weight, cfg->vehicle.n_thrusters) ||
         !MSV_ISFINITE(cfg->k_i) || !MSV_ISFINITE(cfg->integral_limit) ||
         !MSV_ISFINITE(cfg->c_s) || !MSV_ISFINITE(cfg->k_s) ||
-        !MSV_ISFINITE(cfg->boundary_layer)) {
+        !MSV_ISFINITE(cfg->boundary_layer) || !MSV_ISFINITE(cfg->pitch_limit) ||
+        !msv_all_finite(cfg->pose_filter_gain, 6) ||
+        !msv_all_finite(cfg->velocity_filter_bandwidth, 6)) {
         return MSV_E_NONFINITE;
     }
     if (!(cfg->dt > MSV_R(0))) {
@@ -60,6 +70,14 @@ static msv_status check_config(const msv_ctrl_config *cfg)
         !(cfg->c_s > MSV_R(0)) || cfg->k_s < MSV_R(0) || cfg->boundary_layer < MSV_R(0)) {
         return MSV_E_PARAM;
     }
+    if (!(cfg->pitch_limit > MSV_R(0)) || cfg->pitch_limit > MSV_R(MSV_CTRL_PI / 2.0)) {
+        return MSV_E_PARAM;
+    }
+    for (i = 0; i < 6; ++i) {
+        if (cfg->pose_filter_gain[i] < MSV_R(0) || cfg->velocity_filter_bandwidth[i] < MSV_R(0)) {
+            return MSV_E_PARAM;
+        }
+    }
     return MSV_OK;
 }
 
@@ -67,6 +85,7 @@ msv_status msv_ctrl_init(msv_ctrl *c, const msv_ctrl_config *cfg)
 {
     msv_ctrl tmp;
     msv_status st;
+    unsigned j;
     if (c == NULL || cfg == NULL) {
         return MSV_E_NULL;
     }
@@ -75,7 +94,7 @@ msv_status msv_ctrl_init(msv_ctrl *c, const msv_ctrl_config *cfg)
     if (st != MSV_OK) {
         return st;
     }
-    st = msv_ndob_init(&tmp.ndob, cfg->observer_bandwidth, cfg->dt);
+    st = msv_ndob_init_order(&tmp.ndob, cfg->observer_bandwidth, cfg->dt, cfg->observer_order);
     if (st != MSV_OK) {
         return st;
     }
@@ -94,6 +113,18 @@ msv_status msv_ctrl_init(msv_ctrl *c, const msv_ctrl_config *cfg)
     tmp.c_s = cfg->c_s;
     tmp.k_s = cfg->k_s;
     tmp.boundary_layer = cfg->boundary_layer;
+    tmp.cos_pitch_limit = MSV_COS(cfg->pitch_limit);
+    for (j = 0; j < 6; ++j) {
+        if (cfg->pose_filter_gain[j] > MSV_R(0)) {
+            tmp.pose_on |= 1u << j;
+            tmp.pose_alpha[j] = MSV_R(1) - MSV_EXP(-cfg->pose_filter_gain[j] * cfg->dt);
+        }
+        if (cfg->velocity_filter_bandwidth[j] > MSV_R(0)) {
+            tmp.vel_on |= 1u << j;
+            tmp.vel_phi[j] = MSV_EXP(-cfg->velocity_filter_bandwidth[j] * cfg->dt);
+        }
+    }
+    tmp.reprime = 1;
     tmp.initialised = 1;
     *c = tmp;
     return MSV_OK;
@@ -108,8 +139,11 @@ msv_status msv_ctrl_reset(msv_ctrl *c)
         return MSV_E_NOT_INIT;
     }
     msv_zero(c->integral, 6);
+    msv_zero(c->eta_f, 6);
+    msv_zero(c->nu_f, 6);
     c->last_sat_mask = 0u;
     c->steps = 0ul;
+    c->reprime = 1;
     return msv_ndob_reset(&c->ndob);
 }
 
@@ -129,53 +163,94 @@ static msv_real switching(msv_real eps, msv_real layer)
     return eps > MSV_R(0) ? MSV_R(1) : (eps < MSV_R(0) ? MSV_R(-1) : MSV_R(0));
 }
 
-static msv_status fail(msv_ctrl_output *out, msv_status st)
+/* the pose and velocity the law uses: the measurement, or its pre-filtered value (ctrl.h) */
+static void prefilter(const msv_ctrl *c, const msv_ctrl_input *in, msv_real eta_m[6],
+                      msv_real nu_m[6])
 {
-    out->status = st;
-    return st;
+    msv_real J[6][6], rate[6];
+    unsigned j;
+    msv_copy(eta_m, in->eta, 6);
+    msv_copy(nu_m, in->nu, 6);
+    if (c->reprime) {
+        return; /* restart from this measurement */
+    }
+    if (c->pose_on != 0u) {
+        /* cannot fail: eta_f was accepted by a step that evaluated J(eta_f) successfully */
+        (void)msv_model_J(c->eta_f, J);
+        msv_mat6_vec(&J[0][0], in->nu, rate);
+        for (j = 0; j < 6; ++j) {
+            if ((c->pose_on >> j) & 1u) {
+                msv_real d = c->eta_f[j] + c->dt * rate[j] - in->eta[j];
+                if (j >= 3u) {
+                    d = msv_wrap_pi(d);
+                }
+                eta_m[j] = in->eta[j] + (MSV_R(1) - c->pose_alpha[j]) * d;
+            }
+        }
+    }
+    for (j = 0; j < 6; ++j) {
+        if ((c->vel_on >> j) & 1u) {
+            nu_m[j] = in->nu[j] + c->vel_phi[j] * (c->nu_f[j] - in->nu[j]);
+        }
+    }
 }
 
-msv_status msv_ctrl_step(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_output *out)
+static int pitch_ok(const msv_ctrl *c, const msv_real eta[6])
+{
+    return !(MSV_FABS(MSV_COS(eta[4])) < c->cos_pitch_limit);
+}
+
+/* everything of a step; on error returns the status and has not changed *c or *out */
+static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_output *out)
 {
     msv_real J[6][6], eta_dot[6], e[6], edot[6], n_k[6], a[6], w_hat[6], tau[6], integ[6];
+    msv_real eta_m[6], nu_m[6];
+    msv_ndob ob;
     msv_alloc_out ao;
     msv_status st;
-    unsigned j;
-    if (out == NULL) {
+    unsigned i, j;
+    if (in == NULL) {
         return MSV_E_NULL;
     }
-    memset(out, 0, sizeof(*out));
-    if (c == NULL || in == NULL) {
-        return fail(out, MSV_E_NULL);
-    }
-    if (!c->initialised) {
-        return fail(out, MSV_E_NOT_INIT);
-    }
     if (!input_finite(in)) {
-        return fail(out, MSV_E_NONFINITE);
+        return MSV_E_NONFINITE;
     }
-    st = msv_model_J(in->eta, J);
+    if (!pitch_ok(c, in->eta)) {
+        return MSV_E_PITCH;
+    }
+    prefilter(c, in, eta_m, nu_m);
+    if (!msv_all_finite(eta_m, 6) || !msv_all_finite(nu_m, 6)) {
+        return MSV_E_NONFINITE; /* overflow of the prediction */
+    }
+    if (!pitch_ok(c, eta_m)) {
+        return MSV_E_PITCH;
+    }
+    st = msv_model_J(eta_m, J);
     if (st != MSV_OK) {
-        return fail(out, st);
+        return st;
     }
-    msv_mat6_vec(&J[0][0], in->nu, eta_dot);
+    msv_mat6_vec(&J[0][0], nu_m, eta_dot);
     for (j = 0; j < 6; ++j) {
-        e[j] = in->eta[j] - in->eta_r[j];
+        e[j] = eta_m[j] - in->eta_r[j];
         if (j >= 3u) {
             e[j] = msv_wrap_pi(e[j]); /* shortest way round for the angles */
         }
         edot[j] = eta_dot[j] - in->eta_dot_r[j];
     }
-    st = msv_model_residual(&c->vehicle, c->M, in->eta, in->nu, n_k);
+    st = msv_model_residual(&c->vehicle, c->M, eta_m, nu_m, n_k);
     if (st != MSV_OK) {
-        return fail(out, st);
+        return st;
     }
     msv_zero(w_hat, 6);
     msv_copy(integ, c->integral, 6);
+    ob = c->ndob;
+    if (c->reprime) {
+        ob.primed = 0; /* hold W_hat, difference again from this sample */
+    }
     if (c->kind != MSV_CTRL_I_MPC) {
-        st = msv_ndob_estimate(&c->ndob, c->M, in->nu, w_hat);
+        st = msv_ndob_estimate(&ob, c->M, nu_m, w_hat);
         if (st != MSV_OK) {
-            return fail(out, st);
+            return st;
         }
     }
     for (j = 0; j < 6; ++j) {
@@ -188,9 +263,9 @@ msv_status msv_ctrl_step(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_output 
             a[j] = in->eta_ddot_r[j] - c->k0 * e[j] - c->k1 * edot[j];
         }
     }
-    st = msv_mpc_wrench(c->M, in->eta, in->nu, a, n_k, w_hat, tau);
+    st = msv_mpc_wrench(c->M, eta_m, nu_m, a, n_k, w_hat, tau);
     if (st != MSV_OK) {
-        return fail(out, st);
+        return st;
     }
     if (c->kind == MSV_CTRL_I_MPC) {
         for (j = 0; j < 6; ++j) {
@@ -203,33 +278,85 @@ msv_status msv_ctrl_step(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_output 
             } else if (integ[j] < -c->integral_limit) {
                 integ[j] = -c->integral_limit;
             }
-            /* the letter prints "+": that is positive feedback; "-" is the stabilising sign */
-            tau[j] -= c->k_i * integ[j];
+        }
+        for (i = 0; i < 6; ++i) {
+            /* Fossen's nonlinear PID: the NED / Euler-angle integral enters the body-frame
+             * wrench through J(eta)'; the letter prints "+", positive feedback, "-" is the
+             * stabilising sign */
+            msv_real s = MSV_R(0);
+            for (j = 0; j < 6; ++j) {
+                s += J[j][i] * integ[j];
+            }
+            tau[i] -= c->k_i * s;
         }
     }
     if (!msv_all_finite(tau, 6) || !msv_all_finite(w_hat, 6)) {
-        return fail(out, MSV_E_NONFINITE);
+        return MSV_E_NONFINITE;
     }
     st = msv_alloc_run(&c->alloc, tau, &ao);
     if (st != MSV_OK) {
-        return fail(out, st);
+        return st;
     }
     /* commit: nothing above changed *c */
     if (c->kind != MSV_CTRL_I_MPC) {
-        /* cannot fail: the observer is initialised and w_hat, nu, n_k (inside tau) and the
-         * achieved wrench were all checked finite above */
-        (void)msv_ndob_commit(&c->ndob, w_hat, in->nu, n_k, ao.tau_achieved);
+        /* cannot fail: the observer is initialised, nu_m and n_k (inside tau) and the achieved
+         * wrench were checked finite above, and the update computes the w_hat checked above */
+        c->ndob = ob;
+        (void)msv_ndob_commit(&c->ndob, c->M, nu_m, n_k, ao.tau_achieved);
     }
     msv_copy(c->integral, integ, 6);
+    msv_copy(c->eta_f, eta_m, 6);
+    msv_copy(c->nu_f, nu_m, 6);
+    c->reprime = 0;
     c->last_sat_mask = ao.sat_mask;
     c->steps += 1ul;
     msv_copy(out->thrust, ao.thrust, MSV_MAX_THRUSTERS);
     msv_copy(out->tau_cmd, tau, 6);
     msv_copy(out->tau_achieved, ao.tau_achieved, 6);
     msv_copy(out->w_hat, w_hat, 6);
+    msv_copy(out->eta_used, eta_m, 6);
+    msv_copy(out->nu_used, nu_m, 6);
     out->sat_mask = ao.sat_mask;
     out->axis_limited = ao.axis_limited;
     out->status = MSV_OK;
+    return MSV_OK;
+}
+
+msv_status msv_ctrl_step(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_output *out)
+{
+    msv_status st;
+    if (out == NULL) {
+        if (c != NULL && c->initialised) {
+            c->reprime = 1; /* no output reached the actuators: a failed step */
+        }
+        return MSV_E_NULL;
+    }
+    memset(out, 0, sizeof(*out));
+    if (c == NULL) {
+        st = MSV_E_NULL;
+    } else if (!c->initialised) {
+        st = MSV_E_NOT_INIT;
+    } else {
+        st = step_body(c, in, out);
+        if (st != MSV_OK) {
+            /* the safe output (zero thrust) was applied over this sample: difference again
+             * from the next good one */
+            c->reprime = 1;
+        }
+    }
+    out->status = st;
+    return st;
+}
+
+msv_status msv_ctrl_skip(msv_ctrl *c)
+{
+    if (c == NULL) {
+        return MSV_E_NULL;
+    }
+    if (!c->initialised) {
+        return MSV_E_NOT_INIT;
+    }
+    c->reprime = 1;
     return MSV_OK;
 }
 

@@ -22,6 +22,8 @@ const char *msv_status_str(msv_status status)
     case MSV_E_NOT_INIT: return "object used before a successful init";
     case MSV_E_LIMITS: return "thrust limits invalid (need min <= 0 <= max, min < max)";
     case MSV_E_DIRECTION: return "thruster direction has (near) zero length";
+    case MSV_E_PITCH:
+        return "pitch beyond the controller's pitch_limit: attitude too close to +-90 deg";
     case MSV_STATUS_COUNT: break;
     }
     return "unknown status code";

@@ -4,8 +4,25 @@
  * Usage: msv_ctrl_config_default(&cfg); fill cfg.vehicle and overrides;
  * msv_ctrl_init(&c, &cfg); then msv_ctrl_step(&c, &in, &out) every dt.
  * The object is caller-owned, fixed-size, and holds no pointers: two
- * controllers never share state. On any error step() writes zero thrust and
- * leaves the controller's state untouched.
+ * controllers never share state.
+ *
+ * Errors and missing samples: on any error of an initialised controller, step()
+ * writes zero thrust (the safe output), sets the status, and leaves the state
+ * untouched except the re-prime flag (msv_ctrl.reprime = 1). A sample that is
+ * not delivered at all is reported with msv_ctrl_skip(), which sets the same
+ * flag. The next good sample then only re-primes: the observer stores nu, n and
+ * the applied wrench and holds W_hat (the difference M (nu_k - nu_{k-1}) / h
+ * starts again from that sample; the wrench applied over the failed or skipped
+ * interval - zero, or whatever the driver did - never enters a residual), and
+ * the measurement pre-filters restart from that sample's measurement. The
+ * integral of I-MPC is held over the gap.
+ *
+ * Pitch margin: step() refuses with MSV_E_PITCH (zero thrust) when the
+ * measured pitch, or the pitch of the pose the law uses (the pre-filtered one
+ * if that filter is on), is beyond pitch_limit: |cos(theta)| < cos(pitch_limit).
+ * The law uses J^-1, J_dot and T(theta), whose norms grow like 1/cos(theta)
+ * (at 89.9 deg the wrench is ~1e5 N m); MSV_E_GIMBAL stays as the last guard
+ * of the kinematics functions.
  */
 #ifndef MSVCTL_CTRL_H
 #define MSVCTL_CTRL_H
@@ -37,6 +54,14 @@ typedef struct msv_ctrl_config {
     msv_real c_s;                     /* SMC surface slope (> 0), 1/s */
     msv_real k_s;                     /* SMC switching gain (>= 0), m/s^2 */
     msv_real boundary_layer;          /* SMC: 0 = sign(), > 0 = sat(eps / boundary_layer) */
+
+    /* ---- real sensors (issue 8); the defaults keep the letter's behaviour ---- */
+    msv_real pitch_limit;             /* rad, 0 < . <= pi/2: MSV_E_PITCH beyond it (default 80 deg) */
+    unsigned observer_order;          /* residual filter: 1 (the letter's, default) or 2 (ndob.h) */
+    msv_real pose_filter_gain[6];     /* complementary filter crossover K_c per axis, 1/s
+                                       * (>= 0; 0 = off: the measured pose is used, default) */
+    msv_real velocity_filter_bandwidth[6]; /* first-order low-pass of nu per axis, 1/s
+                                            * (>= 0; 0 = off, default) */
 } msv_ctrl_config;
 
 typedef struct msv_ctrl {
@@ -50,6 +75,16 @@ typedef struct msv_ctrl {
     unsigned last_sat_mask;          /* saturation of the previous step (anti-windup) */
     unsigned long steps;
     int initialised;
+
+    /* ---- real sensors (issue 8) ---- */
+    msv_real cos_pitch_limit;        /* cos(pitch_limit) */
+    msv_real pose_alpha[6];          /* 1 - exp(-K_c h): weight of the measured pose */
+    msv_real vel_phi[6];             /* exp(-bandwidth h) of the velocity low-pass */
+    unsigned pose_on, vel_on;        /* bit j: that filter is on for axis j */
+    msv_real eta_f[6];               /* pose used by the law at the last accepted sample */
+    msv_real nu_f[6];                /* velocity used by the law at the last accepted sample */
+    int reprime;                     /* 1: the next good sample re-primes observer and filters
+                                      * (after init, reset, a failed or a skipped sample) */
 } msv_ctrl;
 
 typedef struct msv_ctrl_input {
@@ -68,10 +103,24 @@ typedef struct msv_ctrl_output {
     unsigned sat_mask;                  /* bit i: thruster i at a limit */
     unsigned axis_limited;              /* bit j: achieved != commanded on axis j */
     msv_status status;                  /* same as the return value */
+
+    /* ---- real sensors (issue 8) ---- */
+    msv_real eta_used[6];               /* pose the law used: measured or pre-filtered */
+    msv_real nu_used[6];                /* velocity the law used: measured or pre-filtered */
 } msv_ctrl_output;
 
 /** Fills cfg with the letter's settings (DOB-MPC, dt 0.05, Tp 2, Lambda 70,
- *  K_I 50, c_s 5, K_s 0.5, sign()), weights 1; the vehicle is zeroed and must be set. */
+ *  K_I 50, c_s 5, K_s 0.5, sign()), weights 1; pitch_limit 80 deg, observer
+ *  order 1, pre-filters off; the vehicle is zeroed and must be set.
+ *
+ *  Pre-filters (opt-in, per axis, h = dt):
+ *   pose (complementary): eta_p = eta_f_{k-1} + h J(eta_f_{k-1}) nu_k (the
+ *     measured nu), eta_f_k = eta_k + (1 - alpha) (eta_p - eta_k), alpha =
+ *     1 - exp(-K_c h), angle differences wrapped to (-pi, pi] (eta_f stays
+ *     within pi of the measurement). Position noise passes the first-order
+ *     section with pole 1 - alpha; consistent eta and nu pass without lag.
+ *   velocity (low-pass): nu_f_k = nu_k + phi (nu_f_{k-1} - nu_k), phi =
+ *     exp(-bandwidth h). Observer, law and integral all use eta_f and nu_f. */
 msv_status msv_ctrl_config_default(msv_ctrl_config *cfg);
 
 /** Validates everything in cfg and precomputes gains, M, B and B^+. */
@@ -80,8 +129,14 @@ msv_status msv_ctrl_init(msv_ctrl *c, const msv_ctrl_config *cfg);
 /** Clears observer, integral and counters; keeps the configuration. */
 msv_status msv_ctrl_reset(msv_ctrl *c);
 
-/** One control step. On error: zero thrust, status set, state untouched. */
+/** One control step. On error: zero thrust, status set, state untouched except
+ *  the re-prime flag (see the top of this file). MSV_E_PITCH beyond pitch_limit. */
 msv_status msv_ctrl_step(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_output *out);
+
+/** A sample was not delivered (no step this period): marks the observer and the
+ *  pre-filters for re-prime, as a failed step does. Apply the safe output (zero
+ *  thrust) or whatever the actuators do; it is never used by the observer. */
+msv_status msv_ctrl_skip(msv_ctrl *c);
 
 /** Marks failed thrusters (bit i). lost_dof may be NULL. */
 msv_status msv_ctrl_set_faults(msv_ctrl *c, unsigned fault_mask, unsigned *lost_dof);

@@ -13,6 +13,23 @@
  * the thrust actually applied (after limits and faults). n is taken at the start
  * of the sample on purpose: its h/2 n_dot lag predicts n over the coming held
  * sample (docs/theory.md: the trapezoid estimates W better but tracks worse).
+ *
+ * Order 2 (opt-in, msv_ndob_init_order): the residual passes two identical exact
+ * first-order sections in cascade (a critically damped pair, both poles at phi),
+ *
+ *   S_k     = phi S_{k-1}     + (1 - phi) r_k,
+ *   W_hat_k = phi W_hat_{k-1} + (1 - phi) S_k,
+ *
+ * so white residual noise (e.g. velocity noise differenced by M/h) is attenuated
+ * by a second-order roll-off instead of the first-order one; the lag doubles
+ * (mean delay 2/Lambda instead of 1/Lambda). With a constant residual r the
+ * fixed point is S = W_hat = r for both orders: a constant disturbance is
+ * estimated without bias (the discrete Lemma 1).
+ *
+ * Re-prime: while `primed` is 0 the estimate is held (the stored W_hat and S)
+ * and commit only stores the new sample, so the difference starts again from
+ * the next sample. init/reset clear everything (W_hat = 0); a controller marks
+ * its observer unprimed after a failed or skipped sample (ctrl.h).
  */
 #ifndef MSVCTL_NDOB_H
 #define MSVCTL_NDOB_H
@@ -32,10 +49,16 @@ typedef struct msv_ndob {
     msv_real tau_prev[6];     /* B T_{k-1}, the wrench applied over the last sample */
     int primed;               /* 0 until the first sample has been stored */
     int initialised;
+    unsigned order;           /* 1 (the letter's) or 2 (two cascaded sections) */
+    msv_real stage[6];        /* order 2: the first section's output S_k (0 for order 1) */
 } msv_ndob;
 
-/** bandwidth: 6 values (1/s, > 0); h > 0. Starts with W_hat = 0. */
+/** bandwidth: 6 values (1/s, > 0); h > 0. Order 1. Starts with W_hat = 0. */
 msv_status msv_ndob_init(msv_ndob *o, const msv_real bandwidth[6], msv_real h);
+
+/** As msv_ndob_init with the residual filter order, 1 or 2 (else MSV_E_PARAM). */
+msv_status msv_ndob_init_order(msv_ndob *o, const msv_real bandwidth[6], msv_real h,
+                               unsigned order);
 
 /** Clears the estimate and the stored sample. */
 msv_status msv_ndob_reset(msv_ndob *o);
@@ -49,11 +72,13 @@ msv_status msv_ndob_estimate(const msv_ndob *o, msv_real M[6][6], const msv_real
                              msv_real w_hat[6]);
 
 /**
- * Accepts sample k: stores w_hat_k (from msv_ndob_estimate), nu_k,
+ * Accepts sample k: updates the estimate exactly as msv_ndob_estimate(o, M, nu)
+ * computes it (held if the observer is not primed), then stores nu_k,
  * n_k = n(eta_k, nu_k) (nominal) and tau_applied_k = B T_k for the thrust
- * applied from now until the next sample.
+ * applied from now until the next sample, and marks the observer primed.
+ * On error the observer is unchanged.
  */
-msv_status msv_ndob_commit(msv_ndob *o, const msv_real w_hat[6], const msv_real nu[6],
+msv_status msv_ndob_commit(msv_ndob *o, msv_real M[6][6], const msv_real nu[6],
                            const msv_real n_k[6], const msv_real tau_applied[6]);
 
 #ifdef __cplusplus

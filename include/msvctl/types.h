@@ -57,7 +57,8 @@ typedef enum msv_status {
     MSV_E_NOT_INIT = 12,   /* object used before a successful init */
     MSV_E_LIMITS = 13,     /* thrust limits invalid (min > max, or min > 0 or max < 0) */
     MSV_E_DIRECTION = 14,  /* thruster direction of (near) zero length */
-    MSV_STATUS_COUNT = 15
+    MSV_E_PITCH = 15,      /* |pitch| beyond the controller's pitch_limit (msv_ctrl_config) */
+    MSV_STATUS_COUNT = 16
 } msv_status;
 
 /** Human-readable text of a status; never NULL (unknown codes give a fixed text). */

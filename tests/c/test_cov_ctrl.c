@@ -35,13 +35,17 @@ static void cross_config(msv_ctrl_config *cfg, msv_ctrl_kind kind, double a, dou
 }
 
 /* A failing step: the status, zero thrust, status in out, controller byte-identical
- * (line: the caller's, printed on failure). */
+ * except the re-prime flag, which an initialised controller sets (line: the caller's,
+ * printed on failure). */
 static void check_step_fails(msv_ctrl *c, const msv_ctrl_input *in, msv_status want, int line)
 {
     msv_ctrl before = *c;
     msv_ctrl_output out;
     unsigned k;
     const int failures = check_failures;
+    if (before.initialised) {
+        before.reprime = 1;
+    }
     memset(&out, 0x55, sizeof out);
     CHECK_STATUS(msv_ctrl_step(c, in, &out), want);
     CHECK(out.status == want);

@@ -263,12 +263,14 @@ static void test_ndob_errors(void)
     CHECK_STATUS(msv_ndob_estimate(&z, M, NULL, w), MSV_E_NULL);
     CHECK_STATUS(msv_ndob_estimate(&z, M, nu, NULL), MSV_E_NULL);
     CHECK_STATUS(msv_ndob_estimate(&z, M, nu, w), MSV_E_NOT_INIT);
-    CHECK_STATUS(msv_ndob_commit(NULL, w, nu, nk, tp), MSV_E_NULL);
+    CHECK_STATUS(msv_ndob_commit(NULL, M, nu, nk, tp), MSV_E_NULL);
     CHECK_STATUS(msv_ndob_commit(&z, NULL, nu, nk, tp), MSV_E_NULL);
-    CHECK_STATUS(msv_ndob_commit(&z, nk, NULL, nk, tp), MSV_E_NULL);
-    CHECK_STATUS(msv_ndob_commit(&z, nk, nu, NULL, tp), MSV_E_NULL);
-    CHECK_STATUS(msv_ndob_commit(&z, nk, nu, nk, NULL), MSV_E_NULL);
-    CHECK_STATUS(msv_ndob_commit(&z, nk, nu, nk, tp), MSV_E_NOT_INIT);
+    CHECK_STATUS(msv_ndob_commit(&z, M, NULL, nk, tp), MSV_E_NULL);
+    CHECK_STATUS(msv_ndob_commit(&z, M, nu, NULL, tp), MSV_E_NULL);
+    CHECK_STATUS(msv_ndob_commit(&z, M, nu, nk, NULL), MSV_E_NULL);
+    CHECK_STATUS(msv_ndob_commit(&z, M, nu, nk, tp), MSV_E_NOT_INIT);
+    CHECK_STATUS(msv_ndob_init_order(&o, bw, R(0.1), 0u), MSV_E_PARAM);
+    CHECK_STATUS(msv_ndob_init_order(&o, bw, R(0.1), 3u), MSV_E_PARAM);
 
     CHECK_STATUS(msv_ndob_init(&o, bw, R(0.1)), MSV_OK);
     CHECK_STATUS(msv_ndob_estimate(&o, M, bad, w), MSV_E_NONFINITE);
@@ -277,10 +279,9 @@ static void test_ndob_errors(void)
     CHECK(test_maxabs(w, 6) == 0.0);
     {
         msv_ndob before = o;
-        CHECK_STATUS(msv_ndob_commit(&o, bad, nu, nk, tp), MSV_E_NONFINITE);
-        CHECK_STATUS(msv_ndob_commit(&o, nk, bad, nk, tp), MSV_E_NONFINITE);
-        CHECK_STATUS(msv_ndob_commit(&o, nk, nu, bad, tp), MSV_E_NONFINITE);
-        CHECK_STATUS(msv_ndob_commit(&o, nk, nu, nk, bad), MSV_E_NONFINITE);
+        CHECK_STATUS(msv_ndob_commit(&o, M, bad, nk, tp), MSV_E_NONFINITE);
+        CHECK_STATUS(msv_ndob_commit(&o, M, nu, bad, tp), MSV_E_NONFINITE);
+        CHECK_STATUS(msv_ndob_commit(&o, M, nu, nk, bad), MSV_E_NONFINITE);
         CHECK(memcmp(&before, &o, sizeof o) == 0);
     }
     /* one sample by hand: w = phi w0 + (1 - phi) (M (nu1 - nu0) / h + n0 - tau0) */
@@ -295,7 +296,10 @@ static void test_ndob_errors(void)
             t0[j] = R(50.0 - 2.0 * (double)j);
             nu1[j] = R(0.01 * (double)(j + 1));
         }
-        CHECK_STATUS(msv_ndob_commit(&o, w0, nu, n0, t0), MSV_OK);
+        /* a stored estimate w0: the unprimed commit holds it and stores the sample */
+        memcpy(o.w_hat, w0, sizeof w0);
+        CHECK_STATUS(msv_ndob_commit(&o, M, nu, n0, t0), MSV_OK);
+        CHECK(memcmp(o.w_hat, w0, sizeof w0) == 0);
         CHECK_STATUS(msv_ndob_estimate(&o, M, nu1, w), MSV_OK);
         for (j = 0; j < 6; ++j) {
             double r = (double)n0[j] - (double)t0[j], mag = fabs(r);

@@ -211,17 +211,30 @@ static void test_step_errors_leave_state(void)
             for (k = 0; k < MSV_MAX_THRUSTERS; ++k) {
                 CHECK(out.thrust[k] == R(0));
             }
+            before.reprime = 1; /* the only change: re-prime at the next good sample */
             CHECK(memcmp(&before, &c, sizeof c) == 0);
         }
-        /* gimbal attitude: an error, zero thrust, state untouched */
+        /* pitch at 90 deg: beyond the pitch limit, zero thrust, state untouched but re-prime */
         sample_input(&in, 5);
         in.eta[4] = R(TEST_PI / 2.0);
         memcpy(&before, &c, sizeof c);
-        CHECK_STATUS(msv_ctrl_step(&c, &in, &out), MSV_E_GIMBAL);
+        CHECK_STATUS(msv_ctrl_step(&c, &in, &out), MSV_E_PITCH);
         for (k = 0; k < MSV_MAX_THRUSTERS; ++k) {
             CHECK(out.thrust[k] == R(0));
         }
+        before.reprime = 1;
         CHECK(memcmp(&before, &c, sizeof c) == 0);
+        /* with the limit at 90 deg the kinematics' own guard still refuses (MSV_E_GIMBAL) */
+        {
+            msv_ctrl_config c90 = cfg;
+            msv_ctrl g;
+            c90.pitch_limit = R(TEST_PI / 2.0);
+            CHECK_STATUS(msv_ctrl_init(&g, &c90), MSV_OK);
+            memcpy(&before, &g, sizeof g);
+            CHECK_STATUS(msv_ctrl_step(&g, &in, &out), MSV_E_GIMBAL);
+            CHECK(test_maxabs(out.thrust, MSV_MAX_THRUSTERS) == 0.0);
+            CHECK(memcmp(&before, &g, sizeof g) == 0); /* a new controller is already re-priming */
+        }
     }
     CHECK_STATUS(msv_ctrl_step(NULL, &in, &out), MSV_E_NULL);
     CHECK_STATUS(msv_ctrl_step(&c, NULL, &out), MSV_E_NULL);

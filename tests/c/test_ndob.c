@@ -54,7 +54,7 @@ static void test_step_response(void)
             const double want = (1.0 - pow(phi, (double)(k - 1))) * (double)W[i];
             CHECK_NEAR(w_hat[i], want, 64.0 * TEST_EPS * fabs((double)W[i]));
         }
-        CHECK_STATUS(msv_ndob_commit(&o, w_hat, zero, zero, tau), MSV_OK);
+        CHECK_STATUS(msv_ndob_commit(&o, M, zero, zero, tau), MSV_OK);
     }
     /* reset clears the estimate: the next estimate is 0 again */
     CHECK_STATUS(msv_ndob_reset(&o), MSV_OK);
@@ -77,7 +77,7 @@ static void test_residual_terms(void)
     msv_real nu1[6] = {R(0.52), R(-0.19), R(0.08), R(0.012), R(-0.018), R(0.025)};
     msv_real n0[6] = {R(300), R(-120), R(80), R(15), R(-9), R(4)};
     msv_real tau0[6] = {R(250), R(-100), R(60), R(12), R(-7), R(5)};
-    msv_real w_hat[6], zero[6] = {0, 0, 0, 0, 0, 0};
+    msv_real w_hat[6];
     unsigned i, j;
     for (i = 0; i < 6; ++i) {
         bw[i] = R(lam);
@@ -87,7 +87,7 @@ static void test_residual_terms(void)
     CHECK_STATUS(msv_model_mass_matrix(&v, M), MSV_OK);
     CHECK_STATUS(msv_ndob_init(&o, bw, R(h)), MSV_OK);
     CHECK_STATUS(msv_ndob_estimate(&o, M, nu0, w_hat), MSV_OK);
-    CHECK_STATUS(msv_ndob_commit(&o, zero, nu0, n0, tau0), MSV_OK);
+    CHECK_STATUS(msv_ndob_commit(&o, M, nu0, n0, tau0), MSV_OK);
     CHECK_STATUS(msv_ndob_estimate(&o, M, nu1, w_hat), MSV_OK);
     for (i = 0; i < 6; ++i) {
         double r = (double)n0[i] - (double)tau0[i], scale = fabs(r);
