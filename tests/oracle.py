@@ -281,9 +281,13 @@ def impc_tau(
     k_i: float,
     integral: npt.ArrayLike,
 ) -> Array:
-    """I-MPC: the MPC law with W_hat = 0 minus K_I * integral(eta - eta_r) dt."""
+    """I-MPC: the MPC law with W_hat = 0 minus K_I J(eta)' integral(eta - eta_r) dt.
+
+    The integral is of the NED / Euler-angle error; J(eta)' takes it into the body frame
+    as Fossen's nonlinear PID does (tau = ... - J' K_i integral).
+    """
     tau = dob_mpc_tau(veh, M, eta, nu, eta_r, eta_dot_r, eta_ddot_r, k0, k1, np.zeros(6))
-    return tau - k_i * np.asarray(integral, dtype=float)
+    return tau - k_i * (J(eta).T @ np.asarray(integral, dtype=float))
 
 
 def smc_tau(

@@ -362,8 +362,24 @@ def test_impc_subtracts_integral_term(veh: Vehicle) -> None:
     integral = np.array([0.1, -0.2, 0.3, 0.01, -0.02, 0.03])
     tau = oracle.impc_tau(*args, 50.0, integral)
     np.testing.assert_allclose(
-        tau, oracle.dob_mpc_tau(*args, np.zeros(6)) - 50.0 * integral, rtol=1e-15
+        tau,
+        oracle.dob_mpc_tau(*args, np.zeros(6)) - 50.0 * oracle.J(c["eta"]).T @ integral,
+        rtol=1e-15,
     )
+
+
+def test_impc_integral_acts_in_the_body_frame(veh: Vehicle) -> None:
+    """Heading 90 deg, level: a north (x) integral is a body sway (y) wrench, not surge."""
+    M = oracle.mass_matrix(veh)
+    k0, k1 = oracle.mpc_gains(2.0)
+    eta = np.array([0.0, 0.0, 0.0, 0.0, 0.0, np.pi / 2.0])
+    z = np.zeros(6)
+    args = (veh, M, eta, z, eta, z, z, k0, k1)
+    d = oracle.impc_tau(*args, 50.0, np.array([1.0, 0, 0, 0, 0, 0])) - oracle.impc_tau(
+        *args, 50.0, z
+    )
+    # -K_I R(psi)' e_x = -K_I [cos psi, -sin psi, 0] = [0, +K_I, 0]
+    np.testing.assert_allclose(d, [0.0, 50.0, 0.0, 0.0, 0.0, 0.0], atol=1e-12)
 
 
 # ---------------------------------------------------------------- observer

@@ -26,7 +26,7 @@ from msvctl._core import (
 from msvctl.errors import ControllerError
 from msvctl.vehicle import Vehicle, load_vehicle
 
-__all__ = ["KINDS", "Controller", "StepOutput", "mpc_gains"]
+__all__ = ["KINDS", "Controller", "StepOutput", "controller_defaults", "mpc_gains"]
 
 #: Controller kinds by their names in files and on the command line.
 KINDS: dict[str, str] = {
@@ -51,6 +51,30 @@ def mpc_gains(Tp: float, rc: int = 0, precision: Precision = "double") -> tuple[
     return float(k0[0]), float(k1[0])
 
 
+def _six(value: float | npt.ArrayLike, name: str) -> FloatArray:
+    """A scalar or 6 values as a (6,) float array (ValueError naming ``name`` otherwise)."""
+    a = np.asarray(value, dtype=np.float64)
+    if a.shape not in ((), (6,)):
+        raise ValueError(f"{name} must be one number or 6 values, got shape {a.shape}")
+    return np.broadcast_to(a, (6,)).copy()
+
+
+def controller_defaults(precision: Precision = "double") -> dict[str, Any]:
+    """The C library's defaults (``msv_ctrl_config_default``) of the settings that scenario
+    files may leave out: pitch_limit (rad), observer_order, pose_filter_gain and
+    velocity_filter_bandwidth (6 values each, 0 = off), boundary_layer."""
+    be = backend(precision)
+    cfg = be.ffi.new("msv_ctrl_config *")
+    check(be, be.lib.msv_ctrl_config_default(cfg), "msv_ctrl_config_default")
+    return {
+        "pitch_limit": float(cfg.pitch_limit),
+        "observer_order": int(cfg.observer_order),
+        "pose_filter_gain": tuple(float(x) for x in cfg.pose_filter_gain),
+        "velocity_filter_bandwidth": tuple(float(x) for x in cfg.velocity_filter_bandwidth),
+        "boundary_layer": float(cfg.boundary_layer),
+    }
+
+
 @dataclass(frozen=True)
 class StepOutput:
     """Result of one controller step (arrays float64)."""
@@ -62,6 +86,8 @@ class StepOutput:
     sat_mask: int  #: bit i set: thruster i at a limit
     axis_limited: int  #: bit j set: achieved wrench differs from the command on axis j
     status: int  #: msv_status (0 = ok)
+    eta_used: FloatArray  #: (6,) pose the law used (the measurement, or its pre-filtered value)
+    nu_used: FloatArray  #: (6,) velocity the law used (the measurement, or its pre-filtered value)
 
 
 class Controller:
@@ -76,6 +102,14 @@ class Controller:
             surface slope, switching gain, and boundary layer (0 = sign()).
         thrust_limits: clip each thruster to the vehicle's thrust_min/thrust_max.
         alloc_weights: per-thruster allocation weights (> 0), default all 1.
+        pitch_limit: rad (0 < . <= pi/2); a step whose measured (or pre-filtered) pitch is
+            beyond it raises ControllerError MSV_E_PITCH with zero thrust. C default 80 deg.
+        observer_order: NDOB residual filter order, 1 (the letter's) or 2 (two cascaded
+            exact first-order sections at Lambda: second-order roll-off of sensor noise).
+        pose_filter_gain: complementary pose filter crossover K_c, 1/s, scalar or 6 values
+            (>= 0, 0 = off on that axis, the default).
+        velocity_filter_bandwidth: first-order low-pass of nu, 1/s, scalar or 6 values
+            (>= 0, 0 = off, the default). See ctrl.h for both pre-filters.
         precision: "double" or "float" (the single-precision build of the same C code).
 
     Raises:
@@ -98,6 +132,10 @@ class Controller:
         boundary_layer: float | None = None,
         thrust_limits: bool = False,
         alloc_weights: npt.ArrayLike | None = None,
+        pitch_limit: float | None = None,
+        observer_order: int | None = None,
+        pose_filter_gain: float | npt.ArrayLike | None = None,
+        velocity_filter_bandwidth: float | npt.ArrayLike | None = None,
         precision: Precision = "double",
     ) -> None:
         if kind not in KINDS:
@@ -118,6 +156,7 @@ class Controller:
             ("c_s", c_s),
             ("k_s", k_s),
             ("boundary_layer", boundary_layer),
+            ("pitch_limit", pitch_limit),
         ):
             if value is not None:
                 setattr(cfg, name, float(value))
@@ -125,9 +164,17 @@ class Controller:
             if rc < 0:
                 raise ValueError(f"rc must be >= 0, got {rc}")
             cfg.rc = int(rc)
-        if observer_bandwidth is not None:
-            bw = np.broadcast_to(np.asarray(observer_bandwidth, dtype=np.float64), (6,))
-            put(be, cfg.observer_bandwidth, bw)
+        if observer_order is not None:
+            if observer_order not in (1, 2):
+                raise ValueError(f"observer_order must be 1 or 2, got {observer_order}")
+            cfg.observer_order = int(observer_order)
+        for name, arr in (
+            ("observer_bandwidth", observer_bandwidth),
+            ("pose_filter_gain", pose_filter_gain),
+            ("velocity_filter_bandwidth", velocity_filter_bandwidth),
+        ):
+            if arr is not None:
+                put(be, getattr(cfg, name), _six(arr, name))
         n = self.vehicle.n_thrusters
         if alloc_weights is not None:
             put(be, cfg.alloc_weight, vector(alloc_weights, n, "alloc_weights"))
@@ -162,8 +209,10 @@ class Controller:
 
         Raises:
             ControllerError: on any error status (e.g. MSV_E_NONFINITE for NaN/Inf inputs,
-                MSV_E_GIMBAL at theta = +-90 deg). The C step then output zero thrust and left
-                the controller's state untouched; ``err.output`` holds that safe output.
+                MSV_E_PITCH beyond ``pitch_limit``). The C step then output zero thrust and
+                left the controller's state untouched except the re-prime flag: the next good
+                sample re-primes the observer (W_hat held, the difference starts again) and
+                the pre-filters. ``err.output`` holds that safe output.
         """
         be, inp = self._be, self._in
         put(be, inp.eta, vector(eta, 6, "eta"))
@@ -191,10 +240,18 @@ class Controller:
             sat_mask=int(o.sat_mask),
             axis_limited=int(o.axis_limited),
             status=int(status),
+            eta_used=get(be, o.eta_used, (6,)),
+            nu_used=get(be, o.nu_used, (6,)),
         )
 
+    def skip(self) -> None:
+        """No sample this period (e.g. the sensors dropped out and no step is run): the
+        observer and the pre-filters re-prime from the next good sample, as after a failed
+        step. Apply zero thrust (the safe output) or whatever the actuators do meanwhile."""
+        check(self._be, self._be.lib.msv_ctrl_skip(self._c), "skip")
+
     def reset(self) -> None:
-        """Clear observer, integral and counters (configuration kept)."""
+        """Clear observer, integral, pre-filters and counters (configuration kept)."""
         check(self._be, self._be.lib.msv_ctrl_reset(self._c), "reset")
 
     def set_faults(self, failed: npt.ArrayLike) -> int:

@@ -26,6 +26,12 @@ any key not listed here is an error; errors name the field, e.g. ``controller.Tp
     c_s = 5.0                   # * DOB-SMC surface slope, 1/s (> 0)
     k_s = 0.5                   # * DOB-SMC switching gain, m/s^2 (>= 0)
     boundary_layer = 0.0        # DOB-SMC: 0 = sign(eps), > 0 = sat(eps / boundary_layer)
+    # real sensors (issue 8); each default is the C library's (msv_ctrl_config_default)
+    pitch_limit = 1.3962634     # rad (0 < . <= pi/2; C default 80 deg): beyond it a step
+                                #   refuses with MSV_E_PITCH and zero thrust
+    observer_order = 1          # NDOB residual filter order: 1 (the letter's) or 2
+    pose_filter_gain = 0.0      # complementary pose filter K_c, 1/s (>= 0; 0 = off), 1 or 6
+    velocity_filter_bandwidth = 0.0  # low-pass of nu, 1/s (>= 0; 0 = off), 1 or 6 values
 
     [reference]                 # * see msvctl.references (type = spiral | station | line |
     type = "spiral"             #   lawnmower | waypoints | table)
@@ -63,6 +69,7 @@ from numpy.typing import NDArray
 
 from ._config import ConfigTable, bundled_names, is_path, read_toml
 from ._core import backend
+from .controller import controller_defaults
 from .disturbances import Disturbance, make_disturbance
 from .errors import ConfigError
 from .model import J_inv
@@ -102,6 +109,10 @@ class ControllerSettings:
     c_s: float
     k_s: float
     boundary_layer: float
+    pitch_limit: float
+    observer_order: int
+    pose_filter_gain: tuple[float, float, float, float, float, float]
+    velocity_filter_bandwidth: tuple[float, float, float, float, float, float]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -309,6 +320,23 @@ def _parse_controller(table: Any) -> ControllerSettings:
     if rc != 0:
         raise ConfigError("controller.rc", f"only r_c = 0 is implemented, got {rc}")
     bw = c.array("observer_bandwidth", (6,), positive=True, scalar_ok=True)
+    dflt = controller_defaults()  # the C library's defaults: one home for the numbers
+    pitch_limit = c.number("pitch_limit", dflt["pitch_limit"], positive=True)
+    if pitch_limit > math.pi / 2.0:
+        raise ConfigError("controller.pitch_limit", f"must be <= pi/2 rad, got {pitch_limit}")
+    order = c.integer("observer_order", dflt["observer_order"], minimum=1)
+    if order not in (1, 2):
+        raise ConfigError("controller.observer_order", f"must be 1 or 2, got {order}")
+    pose_gain = c.array(
+        "pose_filter_gain", (6,), list(dflt["pose_filter_gain"]), nonnegative=True, scalar_ok=True
+    )
+    vel_bw = c.array(
+        "velocity_filter_bandwidth",
+        (6,),
+        list(dflt["velocity_filter_bandwidth"]),
+        nonnegative=True,
+        scalar_ok=True,
+    )
     out = ControllerSettings(
         Tp=c.number("Tp", positive=True),
         rc=rc,
@@ -318,7 +346,11 @@ def _parse_controller(table: Any) -> ControllerSettings:
         integral_limit=c.number("integral_limit", positive=True),
         c_s=c.number("c_s", positive=True),
         k_s=c.number("k_s", nonnegative=True),
-        boundary_layer=c.number("boundary_layer", 0.0, nonnegative=True),
+        boundary_layer=c.number("boundary_layer", dflt["boundary_layer"], nonnegative=True),
+        pitch_limit=pitch_limit,
+        observer_order=order,
+        pose_filter_gain=tuple(float(x) for x in pose_gain),  # type: ignore[arg-type]
+        velocity_filter_bandwidth=tuple(float(x) for x in vel_bw),  # type: ignore[arg-type]
     )
     c.finish()
     return out
