@@ -267,9 +267,16 @@ static void do_step(msv_ctrl *c, const msv_ctrl_config *cfg, const msv_ctrl_inpu
         for (i = 0; i < (unsigned)MSV_MAX_THRUSTERS; ++i) {
             FZ_ASSERT(out->thrust[i] == (msv_real)0);
         }
+        /* the state is untouched except the re-prime flag, which a failed step of an
+         * initialised controller sets */
+        if (inited) {
+            FZ_ASSERT(c->reprime == 1);
+            before.reprime = 1;
+        }
         FZ_ASSERT(memcmp(&before, c, sizeof before) == 0);
         return;
     }
+    FZ_ASSERT(c->reprime == 0);
     FZ_ASSERT(c->steps == before.steps + 1ul);
     check_ok_output(c, cfg, out);
 }
@@ -504,6 +511,19 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             break;
         }
         case 5:
+            if (ops & 1u) { /* a sample that never came: only the re-prime flag changes */
+                before = c;
+                st = msv_ctrl_skip(&c);
+                FZ_LOG("skip", st);
+                check_status(st);
+                FZ_ASSERT(inited ? st == MSV_OK : st == MSV_E_NOT_INIT);
+                if (inited) {
+                    FZ_ASSERT(c.reprime == 1);
+                    before.reprime = 1;
+                }
+                FZ_ASSERT(memcmp(&before, &c, sizeof c) == 0);
+                break;
+            }
             st = msv_ctrl_reset(&c);
             check_status(st);
             FZ_ASSERT(inited ? st == MSV_OK : st == MSV_E_NOT_INIT);
@@ -511,7 +531,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
                 for (i = 0; i < 6u; ++i) {
                     FZ_ASSERT(c.integral[i] == (msv_real)0 && c.ndob.w_hat[i] == (msv_real)0);
                 }
-                FZ_ASSERT(c.steps == 0ul && c.ndob.primed == 0);
+                FZ_ASSERT(c.steps == 0ul && c.ndob.primed == 0 && c.reprime == 1);
             }
             break;
         case 6:
