@@ -65,7 +65,8 @@ def _paper_loop(
                 thrust, w_hat[k] = out.thrust, out.w_hat
             except msvctl.ControllerError as err:
                 assert k in gap and err.status_name == "MSV_E_NONFINITE"
-        eta, nu, w_now, _ = plant.step(eta, nu, thrust, d[2 * n_sub * k : 2 * n_sub * (k + 1) + 1], h)
+        stages = d[2 * n_sub * k : 2 * n_sub * (k + 1) + 1]
+        eta, nu, w_now, _ = plant.step(eta, nu, thrust, stages, h)
     return w_hat, w_true
 
 

@@ -383,6 +383,15 @@ def ratio_table() -> list[tuple[str, int, float, float]]:
     ]
 
 
+def state_except_reprime(ctrl: msvctl.Controller) -> bytes:
+    """The controller's whole C state with the re-prime flag (``msv_ctrl.reprime``) left
+    out: on an error the C step leaves everything else untouched (ctrl.h)."""
+    ffi = ctrl.backend.ffi
+    raw = ctrl.state_bytes()
+    off, size = ffi.offsetof("msv_ctrl", "reprime"), ffi.sizeof("int")
+    return raw[:off] + raw[off + size :]
+
+
 def state_fields_bytes(ctrl: msvctl.Controller) -> bytes:
     """The controller's C state field by field, leaving out struct padding.
 

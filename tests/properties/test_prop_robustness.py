@@ -11,6 +11,7 @@ from prop_harness import (
     harmonic_disturbances,
     n_examples,
     run_loop,
+    state_except_reprime,
     state_fields_bytes,
 )
 
@@ -39,13 +40,15 @@ def _warm(kind: str, steps: int = 3) -> tuple[msvctl.Controller, list[np.ndarray
        extra=st.lists(st.tuples(st.sampled_from(FIELDS), st.integers(0, 5), bad_values),
                       max_size=3))
 def test_nonfinite_input_rejected(kind, field, idx, bad, extra) -> None:  # type: ignore[no-untyped-def]
-    """NaN/Inf anywhere: MSV_E_NONFINITE, zero thrust, state bit-for-bit unchanged."""
+    """NaN/Inf anywhere: MSV_E_NONFINITE, zero thrust, state bit-for-bit unchanged except
+    the documented re-prime flag, which is set."""
     ctrl, inp = _warm(kind)
     args = [a.copy() for a in inp]
     args[FIELDS.index(field)][idx] = bad
     for f, i, v in extra:
         args[FIELDS.index(f)][i] = v
-    before = ctrl.state_bytes()
+    assert ctrl.cdata.reprime == 0
+    before = state_except_reprime(ctrl)
     try:
         ctrl.step(*args)
     except msvctl.ControllerError as err:
@@ -55,9 +58,13 @@ def test_nonfinite_input_rejected(kind, field, idx, bad, extra) -> None:  # type
         assert out.status == err.status
     else:
         raise AssertionError("non-finite input accepted")
-    assert ctrl.state_bytes() == before
-    # and the controller still works, identically to one that never saw the bad input
+    assert state_except_reprime(ctrl) == before
+    assert ctrl.cdata.reprime == 1
+    # and the controller still works, identically to one that never saw the bad input but
+    # was told the sample was missing (skip)
     twin, _ = _warm(kind)
+    twin.skip()
+    assert twin.state_bytes() == ctrl.state_bytes()
     a = ctrl.step(*inp)
     b = twin.step(*inp)
     assert a.thrust.tobytes() == b.thrust.tobytes()
@@ -85,15 +92,17 @@ def test_nonfinite_applied_thrust_rejected(kind: str, idx: int, bad: float) -> N
                                  max_size=5))
 def test_finite_input_finite_output_or_clean_error(kind: str, args: list[list[float]]) -> None:
     """Any finite input: finite output, or a ControllerError with zero thrust and the state
-    unchanged (e.g. MSV_E_GIMBAL at theta = 90 deg, MSV_E_NONFINITE on overflow)."""
+    unchanged but the re-prime flag (e.g. MSV_E_PITCH beyond 80 deg, MSV_E_NONFINITE on
+    overflow)."""
     ctrl, _ = _warm(kind)
-    before = ctrl.state_bytes()
+    before = state_except_reprime(ctrl)
     try:
         out = ctrl.step(*[np.array(a) for a in args])
     except msvctl.ControllerError as err:
         assert np.all(err.output.thrust == 0.0)  # type: ignore[attr-defined]
         assert err.status != 0
-        assert ctrl.state_bytes() == before
+        assert state_except_reprime(ctrl) == before
+        assert ctrl.cdata.reprime == 1
         return
     for name in ("thrust", "tau", "tau_achieved", "w_hat"):
         assert np.all(np.isfinite(getattr(out, name))), name
