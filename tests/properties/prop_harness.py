@@ -354,7 +354,7 @@ class _StandaloneNDOB:
         w = self._get(be, self._w, (6,))
         put(be, self._n, msvctl.model.residual(self._veh, eta, nu))
         put(be, self._tau, tau_applied)
-        check(be, be.lib.msv_ndob_commit(self._o, self._w, self._nu, self._n, self._tau), "commit")
+        check(be, be.lib.msv_ndob_commit(self._o, self._M, self._nu, self._n, self._tau), "commit")
         return w
 
 
