@@ -80,6 +80,61 @@ int main(int argc, char **argv)
         }
         report(names[kind], ns);
     }
+    {
+        /* allocation alone, limits on: wrenches drawn uniformly in +-4 x the largest thrust
+         * limit per axis (N, N m), most of which saturate, against the unsaturated case */
+        msv_alloc al;
+        msv_alloc_out ao;
+        msv_vehicle v = cfg.vehicle;
+        msv_real taus[64][6];
+        unsigned seed = 12345u, it_max = 0u, it_sum = 0u, n_sat = 0u, j;
+        double tmax = 0.0;
+        v.use_limits = 1;
+        for (k = 0; k < (int)v.n_thrusters; ++k) {
+            tmax = (double)v.thrust_max[k] > tmax ? (double)v.thrust_max[k] : tmax;
+        }
+        if (msv_alloc_init(&al, &v, NULL) != MSV_OK) {
+            return 1;
+        }
+        for (k = 0; k < 64; ++k) {
+            for (j = 0; j < 6; ++j) {
+                seed = seed * 1103515245u + 12345u;
+                taus[k][j] = (msv_real)(4.0 * tmax * ((double)(seed >> 8) / 8388608.0 - 1.0));
+            }
+            if (msv_alloc_run(&al, taus[k], &ao) != MSV_OK) {
+                return 1;
+            }
+            it_max = ao.iterations > it_max ? ao.iterations : it_max;
+            it_sum += ao.iterations;
+            n_sat += ao.iterations > 0u ? 1u : 0u;
+        }
+        for (r = 0; r < REPEATS; ++r) {
+            double t0 = now_ns();
+            for (k = 0; k < CALLS; ++k) {
+                if (msv_alloc_run(&al, taus[k % 64], &ao) != MSV_OK) {
+                    return 1;
+                }
+            }
+            ns[r] = (now_ns() - t0) / CALLS;
+        }
+        report("alloc, +-4 Tmax mix", ns);
+        printf("  of 64 wrenches %u saturate; active-set iterations mean %.1f, max %u\n", n_sat,
+               n_sat ? (double)it_sum / n_sat : 0.0, it_max);
+        for (r = 0; r < REPEATS; ++r) {
+            double t0 = now_ns();
+            for (k = 0; k < CALLS; ++k) {
+                msv_real small[6];
+                for (j = 0; j < 6; ++j) {
+                    small[j] = taus[k % 64][j] * (msv_real)0.02;
+                }
+                if (msv_alloc_run(&al, small, &ao) != MSV_OK) {
+                    return 1;
+                }
+            }
+            ns[r] = (now_ns() - t0) / CALLS;
+        }
+        report("alloc, unsaturated", ns);
+    }
     if (msv_plant_init(&plant, &cfg.vehicle, &cfg.vehicle) != MSV_OK) {
         return 1;
     }

@@ -645,12 +645,14 @@ msv_status msv_alloc_init(msv_alloc *a, const msv_vehicle *veh, const msv_alloc_
     }
     tmp.n = veh->n_thrusters;
     tmp.use_limits = veh->use_limits ? 1 : 0;
+    tmp.method = cfg->method;
     if (!msv_all_finite(cfg->weight, tmp.n) || !msv_all_finite(cfg->wrench_weight, 6) ||
         !msv_all_finite(cfg->rate_limit, tmp.n)) {
         return MSV_E_NONFINITE;
     }
     for (i = 0; i < 6; ++i) {
-        if (!(cfg->wrench_weight[i] > MSV_R(0)) || cfg->priority[i] > 5u) {
+        if (!(cfg->wrench_weight[i] > MSV_R(0)) || cfg->priority[i] > 5u ||
+            cfg->method > (unsigned)MSV_ALLOC_CLIP) {
             return MSV_E_PARAM;
         }
         tmp.wrench_weight[i] = cfg->wrench_weight[i];
@@ -819,7 +821,12 @@ static msv_status alloc_core(const msv_alloc *a, const msv_real tau[6], const ms
             }
         }
     }
-    if (any_box && outside != 0u) {
+    if (any_box && outside != 0u && a->method == (unsigned)MSV_ALLOC_CLIP) {
+        for (i = 0; i < a->n; ++i) {
+            T[i] = (hi_set & (1u << i)) ? p.hi[i] : ((lo_set & (1u << i)) ? p.lo[i] : T[i]);
+        }
+        out->sat_mask = outside;
+    } else if (any_box && outside != 0u) {
         /* the active-set solve, from the clipped pseudo-inverse */
         msv_real cmax = MSV_R(0), smax = MSV_R(0), sqwmax = MSV_R(0), sqwmin = MSV_R(1e30);
         unsigned l, sat = 0u, r = 0u;

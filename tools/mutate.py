@@ -79,8 +79,8 @@ MUTATIONS: tuple[Mutation, ...] = (
     Mutation(
         "alloc-limits-not-clipped",
         "c_src/alloc.c",
-        "if (any_box && outside != 0u) {",
-        "if (0) {",
+        "} else if (any_box && outside != 0u) {",
+        "} else if (0) {",
         1,
         "thrust limits never applied: the pseudo-inverse is returned as it is (alloc.c)",
     ),

@@ -47,6 +47,10 @@ extern "C" {
 #define MSV_ALLOC_LEVEL_ITER 32
 #endif
 
+/** Allocation methods (msv_alloc_config.method). */
+#define MSV_ALLOC_OPTIMAL 0
+#define MSV_ALLOC_CLIP 1
+
 /** Effectiveness matrix B (6 x n, columns beyond n are zeroed). */
 msv_status msv_thruster_matrix(const msv_vehicle *veh, msv_real B[6][MSV_MAX_THRUSTERS]);
 
@@ -57,6 +61,9 @@ typedef struct msv_alloc_config {
     unsigned priority[6];                    /* level per axis, 0 served first (0..5);
                                               * default all 0: one level, no priorities */
     msv_real rate_limit[MSV_MAX_THRUSTERS];  /* N/s (>= 0); 0 = no rate limit */
+    unsigned method;                         /* MSV_ALLOC_OPTIMAL (default) or MSV_ALLOC_CLIP:
+                                              * the pseudo-inverse clipped to the box (a
+                                              * baseline, and the cheapest bounded output) */
 } msv_alloc_config;
 
 /** Allocator state (caller-owned; fill with msv_alloc_init). */
@@ -73,6 +80,7 @@ typedef struct msv_alloc {
                                                   * allocation over the healthy thrusters */
     int use_limits;
     int use_rate;                                /* some rate_limit > 0 */
+    unsigned method;                             /* MSV_ALLOC_OPTIMAL or MSV_ALLOC_CLIP */
     msv_real t_min[MSV_MAX_THRUSTERS];
     msv_real t_max[MSV_MAX_THRUSTERS];
     unsigned fault_mask;                         /* bit i set: thruster i failed (held at 0) */

@@ -22,6 +22,7 @@ from msvctl.vehicle import Vehicle, load_vehicle
 
 __all__ = [
     "AXES",
+    "METHODS",
     "AllocationResult",
     "Allocator",
     "LostDirections",
@@ -30,6 +31,10 @@ __all__ = [
 
 #: Wrench axes in order (forces X Y Z, moments K M N).
 AXES: tuple[str, ...] = ("surge", "sway", "heave", "roll", "pitch", "yaw")
+
+#: Allocation methods by name: the bounded least-squares optimum, or the clipped
+#: pseudo-inverse (a baseline).
+METHODS: dict[str, str] = {"optimal": "MSV_ALLOC_OPTIMAL", "clip": "MSV_ALLOC_CLIP"}
 
 PrioritySpec = Sequence[Sequence[str | int]] | Sequence[int] | None
 
@@ -114,6 +119,7 @@ class Allocator:
         wrench_weights: S, per axis (> 0), default 1 (SI units: N against N m).
         priorities: see :func:`priority_levels`; default none.
         rate_limits: N/s per thruster (>= 0, 0 = none), used by :meth:`run` with ``t_prev``.
+        method: "optimal" (default) or "clip" (the pseudo-inverse clipped to the box).
         precision: "double" or "float".
 
     Raises:
@@ -128,10 +134,17 @@ class Allocator:
         thrust_limits: bool = True,
         thrust_weights: npt.ArrayLike | None = None,
         wrench_weights: npt.ArrayLike | None = None,
-        priorities: PrioritySpec = None,
+        priorities: #: Allocation methods by name: the bounded least-squares optimum, or the clipped
+#: pseudo-inverse (a baseline).
+METHODS: dict[str, str] = {"optimal": "MSV_ALLOC_OPTIMAL", "clip": "MSV_ALLOC_CLIP"}
+
+PrioritySpec = None,
         rate_limits: npt.ArrayLike | None = None,
+        method: str = "optimal",
         precision: Precision = "double",
     ) -> None:
+        if method not in METHODS:
+            raise ValueError(f"method must be one of {sorted(METHODS)}, not {method!r}")
         self.vehicle = vehicle if isinstance(vehicle, Vehicle) else load_vehicle(vehicle)
         be = self._be = backend(precision)
         n = self.n_thrusters = self.vehicle.n_thrusters
@@ -143,6 +156,7 @@ class Allocator:
             put(be, cfg.wrench_weight, vector(wrench_weights, 6, "wrench_weights"))
         if rate_limits is not None:
             put(be, cfg.rate_limit, vector(rate_limits, n, "rate_limits"))
+        cfg.method = getattr(be.lib, METHODS[method])
         self.priority = priority_levels(priorities)
         for j, v in enumerate(self.priority):
             cfg.priority[j] = v

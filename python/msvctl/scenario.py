@@ -26,6 +26,12 @@ any key not listed here is an error; errors name the field, e.g. ``controller.Tp
     c_s = 5.0                   # * DOB-SMC surface slope, 1/s (> 0)
     k_s = 0.5                   # * DOB-SMC switching gain, m/s^2 (>= 0)
     boundary_layer = 0.0        # DOB-SMC: 0 = sign(eps), > 0 = sat(eps / boundary_layer)
+    # real sensors (issue 8); each default is the C library's (msv_ctrl_config_default)
+    pitch_limit = 1.3962634     # rad (0 < . <= pi/2; C default 80 deg): beyond it a step
+                                #   refuses with MSV_E_PITCH and zero thrust
+    observer_order = 1          # NDOB residual filter order: 1 (the letter's) or 2
+    pose_filter_gain = 0.0      # complementary pose filter K_c, 1/s (>= 0; 0 = off), 1 or 6
+    velocity_filter_bandwidth = 0.0  # low-pass of nu, 1/s (>= 0; 0 = off), 1 or 6 values
 
     [reference]                 # * see msvctl.references (type = spiral | station | line |
     type = "spiral"             #   lawnmower | waypoints | table)
@@ -44,6 +50,15 @@ any key not listed here is an error; errors name the field, e.g. ``controller.Tp
     mode = "reference"          # "reference" (default): eta = eta_r(0), nu = J^-1 eta_dot_r(0)
                                 # "rest": eta = eta_r(0), nu = 0
                                 # "given": eta = [...], nu = [...] (6 values each)
+
+    [allocation]                # thrust allocation (msvctl.allocation); every key optional
+    wrench_weights = [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]   # S per axis (> 0), default 1 (SI)
+    thrust_weights = [1.0, ...] # W per thruster (> 0), default 1
+    priorities = [["heave", "roll", "pitch"]]   # groups of axes, highest first; axes left
+                                #   out form a last group; default none (one level)
+    rate_limit = 0.0            # N/s (>= 0; one number or one per thruster; 0 = none):
+                                #   |T_k - T_(k-1)| <= rate_limit dt
+    method = "optimal"          # "optimal" (bounded least squares) | "clip" (clipped B_W^+)
 
     [current]                   # ocean current (NED), see msvctl.sea: velocity, step_time,
     velocity = [0.2, 0.0, 0.0]  #   step_velocity, step_ramp, seed, [current.gauss_markov]
@@ -78,7 +93,9 @@ from numpy.typing import NDArray
 
 from ._config import ConfigTable, bundled_names, is_path, read_toml
 from ._core import backend
+from .controller import controller_defaults
 from .disturbances import Disturbance, make_disturbance
+from .allocation import priority_levels
 from .errors import ConfigError
 from .model import J_inv
 from .references import Reference, make_reference
@@ -94,6 +111,7 @@ from .sensors import SensorConfig, parse_sensors
 from .vehicle import PERTURBATION_GROUPS, Vehicle, list_vehicles, load_vehicle
 
 __all__ = [
+    "AllocationSettings",
     "ControllerSettings",
     "InitialCondition",
     "Scenario",
@@ -126,6 +144,21 @@ class ControllerSettings:
     c_s: float
     k_s: float
     boundary_layer: float
+    pitch_limit: float
+    observer_order: int
+    pose_filter_gain: tuple[float, float, float, float, float, float]
+    velocity_filter_bandwidth: tuple[float, float, float, float, float, float]
+
+
+@dataclasses.dataclass(frozen=True)
+class AllocationSettings:
+    """The ``[allocation]`` table (``None``: the C library's default)."""
+
+    wrench_weights: tuple[float, ...] | None = None
+    thrust_weights: tuple[float, ...] | None = None
+    priorities: tuple[int, ...] | None = None  #: level per axis (0 served first)
+    rate_limit: tuple[float, ...] | None = None  #: N/s per thruster
+    method: str | None = None  #: "optimal" or "clip"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -196,6 +229,7 @@ class Scenario:
     raw: Mapping[str, Any] = dataclasses.field(default_factory=dict, repr=False, compare=False)
     # the sea (issue 8, msvctl.sea and msvctl.sensors): None / () = absent
     current: Current | None = None
+    allocation: AllocationSettings = dataclasses.field(default_factory=AllocationSettings)
     thruster_dynamics: ThrusterDynamics | None = None
     events: tuple[FaultEvent, ...] = ()
     sensors: SensorConfig | None = None
@@ -311,6 +345,7 @@ def _parse(
     uncertainty = _parse_uncertainty(top.raw("uncertainty", {}))
     initial = _parse_initial(top.raw("initial", {}))
     sea = _parse_sea(top, vehicle, duration, dt, seed)
+    allocation = _parse_allocation(top.raw("allocation", {}), vehicle)
     top.finish()
     return Scenario(
         name=name,
@@ -330,8 +365,38 @@ def _parse(
         source=source,
         base_dir=base_dir,
         raw=raw,
+        allocation=allocation,
         **sea,
     )
+
+
+def _parse_allocation(table: Any, vehicle: str) -> AllocationSettings:
+    c = ConfigTable(table, "allocation")
+    n = load_vehicle(vehicle).n_thrusters
+    out = AllocationSettings()
+    if c.has("wrench_weights"):
+        ww = c.array("wrench_weights", (6,), positive=True, scalar_ok=True)
+        out = dataclasses.replace(out, wrench_weights=tuple(float(x) for x in ww))
+    if c.has("thrust_weights"):
+        tw = c.array("thrust_weights", (n,), positive=True, scalar_ok=True)
+        out = dataclasses.replace(out, thrust_weights=tuple(float(x) for x in tw))
+    if c.has("rate_limit"):
+        rl = c.array("rate_limit", (n,), nonnegative=True, scalar_ok=True)
+        out = dataclasses.replace(out, rate_limit=tuple(float(x) for x in rl))
+    if c.has("method"):
+        out = dataclasses.replace(out, method=c.string("method", choices=("optimal", "clip")))
+    if c.has("priorities"):
+        spec = c.raw("priorities")
+        if not isinstance(spec, list):
+            raise ConfigError("allocation.priorities", f"must be a list of groups, got {spec!r}")
+        try:
+            levels = priority_levels(spec, "allocation.priorities")
+        except ValueError as exc:
+            msg = str(exc).removeprefix("allocation.priorities").lstrip(": ")
+            raise ConfigError("allocation.priorities", msg) from None
+        out = dataclasses.replace(out, priorities=levels)
+    c.finish()
+    return out
 
 
 def _parse_sea(top: ConfigTable, vehicle: str, duration: float, dt: float, seed: int) -> Any:
@@ -358,6 +423,23 @@ def _parse_controller(table: Any) -> ControllerSettings:
     if rc != 0:
         raise ConfigError("controller.rc", f"only r_c = 0 is implemented, got {rc}")
     bw = c.array("observer_bandwidth", (6,), positive=True, scalar_ok=True)
+    dflt = controller_defaults()  # the C library's defaults: one home for the numbers
+    pitch_limit = c.number("pitch_limit", dflt["pitch_limit"], positive=True)
+    if pitch_limit > math.pi / 2.0:
+        raise ConfigError("controller.pitch_limit", f"must be <= pi/2 rad, got {pitch_limit}")
+    order = c.integer("observer_order", dflt["observer_order"], minimum=1)
+    if order not in (1, 2):
+        raise ConfigError("controller.observer_order", f"must be 1 or 2, got {order}")
+    pose_gain = c.array(
+        "pose_filter_gain", (6,), list(dflt["pose_filter_gain"]), nonnegative=True, scalar_ok=True
+    )
+    vel_bw = c.array(
+        "velocity_filter_bandwidth",
+        (6,),
+        list(dflt["velocity_filter_bandwidth"]),
+        nonnegative=True,
+        scalar_ok=True,
+    )
     out = ControllerSettings(
         Tp=c.number("Tp", positive=True),
         rc=rc,
@@ -367,7 +449,11 @@ def _parse_controller(table: Any) -> ControllerSettings:
         integral_limit=c.number("integral_limit", positive=True),
         c_s=c.number("c_s", positive=True),
         k_s=c.number("k_s", nonnegative=True),
-        boundary_layer=c.number("boundary_layer", 0.0, nonnegative=True),
+        boundary_layer=c.number("boundary_layer", dflt["boundary_layer"], nonnegative=True),
+        pitch_limit=pitch_limit,
+        observer_order=order,
+        pose_filter_gain=tuple(float(x) for x in pose_gain),  # type: ignore[arg-type]
+        velocity_filter_bandwidth=tuple(float(x) for x in vel_bw),  # type: ignore[arg-type]
     )
     c.finish()
     return out

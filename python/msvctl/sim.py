@@ -147,8 +147,9 @@ _SEA_LOGS = (
 def controller_for(
     sc: Scenario, kind: str, vehicle: Vehicle | None = None, precision: Precision = "double"
 ) -> Controller:
-    """The controller of ``kind`` configured from the scenario's [controller] table."""
-    cs = sc.controller
+    """The controller of ``kind`` configured from the scenario's [controller] and
+    [allocation] tables."""
+    cs, al = sc.controller, sc.allocation
     return Controller(
         vehicle if vehicle is not None else sc.nominal_vehicle(),
         kind,
@@ -161,7 +162,16 @@ def controller_for(
         c_s=cs.c_s,
         k_s=cs.k_s,
         boundary_layer=cs.boundary_layer,
+        pitch_limit=cs.pitch_limit,
+        observer_order=cs.observer_order,
+        pose_filter_gain=np.asarray(cs.pose_filter_gain),
+        velocity_filter_bandwidth=np.asarray(cs.velocity_filter_bandwidth),
         thrust_limits=sc.thrust_limits,
+        alloc_weights=al.thrust_weights,
+        wrench_weights=al.wrench_weights,
+        priorities=al.priorities,
+        thrust_rate_limits=al.rate_limit,
+        alloc_method=al.method,
         precision=precision,
     )
 

@@ -354,7 +354,7 @@ class _StandaloneNDOB:
         w = self._get(be, self._w, (6,))
         put(be, self._n, msvctl.model.residual(self._veh, eta, nu))
         put(be, self._tau, tau_applied)
-        check(be, be.lib.msv_ndob_commit(self._o, self._w, self._nu, self._n, self._tau), "commit")
+        check(be, be.lib.msv_ndob_commit(self._o, self._M, self._nu, self._n, self._tau), "commit")
         return w
 
 
@@ -381,6 +381,15 @@ def ratio_table() -> list[tuple[str, int, float, float]]:
     return [
         (k, len(v), float(np.max(v)), float(np.median(v))) for k, v in sorted(RATIOS.items())
     ]
+
+
+def state_except_reprime(ctrl: msvctl.Controller) -> bytes:
+    """The controller's whole C state with the re-prime flag (``msv_ctrl.reprime``) left
+    out: on an error the C step leaves everything else untouched (ctrl.h)."""
+    ffi = ctrl.backend.ffi
+    raw = ctrl.state_bytes()
+    off, size = ffi.offsetof("msv_ctrl", "reprime"), ffi.sizeof("int")
+    return raw[:off] + raw[off + size :]
 
 
 def state_fields_bytes(ctrl: msvctl.Controller) -> bytes:
