@@ -134,11 +134,7 @@ class Allocator:
         thrust_limits: bool = True,
         thrust_weights: npt.ArrayLike | None = None,
         wrench_weights: npt.ArrayLike | None = None,
-        priorities: #: Allocation methods by name: the bounded least-squares optimum, or the clipped
-#: pseudo-inverse (a baseline).
-METHODS: dict[str, str] = {"optimal": "MSV_ALLOC_OPTIMAL", "clip": "MSV_ALLOC_CLIP"}
-
-PrioritySpec = None,
+        priorities: PrioritySpec = None,
         rate_limits: npt.ArrayLike | None = None,
         method: str = "optimal",
         precision: Precision = "double",

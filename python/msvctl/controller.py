@@ -23,7 +23,14 @@ from msvctl._core import (
     vector,
     vehicle_struct,
 )
-from msvctl.allocation import AXES, METHODS, LostDirections, PrioritySpec, fault_mask, priority_levels
+from msvctl.allocation import (
+    AXES,
+    METHODS,
+    LostDirections,
+    PrioritySpec,
+    fault_mask,
+    priority_levels,
+)
 from msvctl.errors import ControllerError
 from msvctl.vehicle import Vehicle, load_vehicle
 

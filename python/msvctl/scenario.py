@@ -93,9 +93,9 @@ from numpy.typing import NDArray
 
 from ._config import ConfigTable, bundled_names, is_path, read_toml
 from ._core import backend
+from .allocation import priority_levels
 from .controller import controller_defaults
 from .disturbances import Disturbance, make_disturbance
-from .allocation import priority_levels
 from .errors import ConfigError
 from .model import J_inv
 from .references import Reference, make_reference

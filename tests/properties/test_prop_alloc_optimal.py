@@ -2,10 +2,11 @@
 ``scipy.optimize.lsq_linear`` (bounded-variable least squares) as the independent optimum.
 
 Tolerances: the achieved wrench error may exceed scipy's optimum by 1e-9 of |S tau| + 1 N
-(both solvers stop at rounding level: about 1e-13 of the wrench, or of the thrust scale when
-the wrench is tiny); "reachable" means scipy's residual is below that. The least-norm choice among the minimisers is certified by its KKT
-conditions (a convex problem: KKT is sufficient), solved for the multipliers with sign
-bounds by lsq_linear; the certificate's residual must be at rounding level of |W T|.
+(both solvers stop at rounding level: about 1e-13 of the wrench, or of the thrust scale
+when the wrench is tiny); "reachable" means scipy's residual is below that. The least-norm
+choice among the minimisers (and each priority level) is certified by its KKT conditions
+(a convex problem: KKT is sufficient), solved for the multipliers with sign bounds by
+lsq_linear; the certificate's residual must be at rounding level of the gradient.
 """
 
 from __future__ import annotations
@@ -137,7 +138,7 @@ def test_least_norm_among_the_minimisers(p) -> None:  # type: ignore[no-untyped-
 def test_unsaturated_is_the_pseudo_inverse_bit_for_bit(p) -> None:  # type: ignore[no-untyped-def]
     """Inside the box the answer is B_W^+ tau itself (no iteration), the same bits as the
     allocator without limits."""
-    tau, lo, hi, w, s, _ = p
+    tau, lo, hi, w, _s, _ = p
     tau = tau / (np.abs(tau).max() + 1.0) * 200.0  # mostly inside the +-100..1000 N box
     a = _allocator(lo, hi, w, None, [])
     free = msvctl.Allocator(VEHICLE, thrust_limits=False, thrust_weights=w)
