@@ -181,7 +181,11 @@ typedef struct lsq_prob {
     msv_real c[NM];               /* W^-1/2 */
     msv_real lo[NM], hi[NM];      /* the box */
     msv_real st[6];               /* S tau */
-    msv_real tol_x, tol_g;        /* step and multiplier tolerances */
+    msv_real tol_x, tol_g;        /* step (relative to the thrust scale) and multiplier
+                                   * tolerances */
+    msv_real scale;               /* thrust scale: the largest finite bound */
+    msv_real wscale;              /* wrench per unit thrust: 6 max|S B W^-1/2| max(W^1/2) */
+    unsigned max_iter;            /* iteration budget per level */
 } lsq_prob;
 
 /*
@@ -269,13 +273,16 @@ static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, m
                             unsigned *lo_set, unsigned *hi_set, unsigned *sat, int *capped)
 {
     msv_real N[NM][NM], Kp[6][6], KKp[6][6], M[6][NM], Mp[6][6], res[6], dlt[NM], g[NM];
-    unsigned it, i, j, k, no_release = 0u, last_released = NM;
+    msv_real x_old[NM];
+    unsigned it, i, j, k, no_release = 0u, released = 0u;
+    int free_step = 0; /* the last iteration took a full, unblocked step */
     *sat = 0u;
-    for (it = 0; it < (unsigned)MSV_ALLOC_LEVEL_ITER; ++it) {
+    for (it = 0; it < p->max_iter; ++it) {
         const unsigned F = *lo_set | *hi_set;
         const unsigned U = p->healthy & ~F;
-        msv_real step = MSV_R(0), alpha = MSV_R(1);
+        msv_real step = MSV_R(0), alpha = MSV_R(1), xs;
         unsigned block = NM;
+        int stalled;
         free_projector(p, U, rmask, N, Kp, KKp);
         if (lmask != 0u) {
             /* delta = -M^+ res with M = Sb_l N (least-norm step of the level's LS) */
@@ -324,13 +331,38 @@ static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, m
                 dlt[i] = -s;
             }
         }
-        for (i = 0; i < p->n; ++i) {
-            msv_real d = MSV_FABS(p->c[i] * dlt[i]);
-            if ((U & (1u << i)) && d > step) {
-                step = d;
+        /* after a full step (not blocked) x is the minimiser on this working set: any
+         * further step is the rounding of a projector known to working precision */
+        stalled = free_step;
+        free_step = 0;
+        {
+            int moves = 0;
+            for (i = 0; i < p->n; ++i) {
+                const msv_real d = p->c[i] * dlt[i];
+                if ((U & (1u << i)) && MSV_FABS(d) > step) {
+                    step = MSV_FABS(d);
+                }
+                /* a step below the rounding of x itself changes nothing */
+                if ((U & (1u << i)) && x[i] + d != x[i]) {
+                    moves = 1;
+                }
+            }
+            if (!moves) {
+                step = MSV_R(0);
             }
         }
-        if (!(step > p->tol_x)) {
+        if (stalled) {
+            step = MSV_R(0);
+        }
+        /* the step's rounding level grows with the thrusts themselves */
+        xs = p->scale;
+        for (i = 0; i < p->n; ++i) {
+            xs = (MSV_FABS(x[i]) > xs) ? MSV_FABS(x[i]) : xs;
+        }
+        if (!(step > p->tol_x * xs)) {
+            step = MSV_R(0);
+        }
+        if (!(step > MSV_R(0))) {
             /* stationary on the working set: multipliers of the fixed bounds,
              * lambda = g - Sb_r' (K K')^+ K g, and the most negative signed one */
             msv_real Kg[6], y[6], best = MSV_R(0);
@@ -397,14 +429,9 @@ static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, m
             if (pick == NM && pinned == 0u) {
                 return it + 1u;
             }
-            if (pick != NM) {
-                *lo_set &= ~(1u << pick);
-                *hi_set &= ~(1u << pick);
-            } else {
-                *lo_set &= ~pinned;
-                *hi_set &= ~pinned;
-            }
-            last_released = pick;
+            released = (pick != NM) ? (1u << pick) : pinned;
+            *lo_set &= ~released;
+            *hi_set &= ~released;
             *sat = 0u;
             continue;
         }
@@ -422,15 +449,14 @@ static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, m
             } else {
                 continue;
             }
-            if (a < MSV_R(0)) {
-                a = MSV_R(0);
-            }
+            a = (a > MSV_R(0)) ? a : MSV_R(0); /* x a rounding outside its bound: no move */
             if (a < alpha) {
                 alpha = a;
                 block = i;
             }
         }
         for (i = 0; i < p->n; ++i) {
+            x_old[i] = x[i];
             if (U & (1u << i)) {
                 x[i] += alpha * p->c[i] * dlt[i];
                 if (x[i] > p->hi[i]) {
@@ -438,6 +464,25 @@ static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, m
                 } else if (x[i] < p->lo[i]) {
                     x[i] = p->lo[i];
                 }
+            }
+        }
+        if (rmask != 0u) {
+            /* the earlier levels' wrench must hold: a step that loses it came from a rank
+             * decision at the edge of working precision (near-singular free columns), and
+             * is undone; the level ends at the last good point */
+            msv_real r0[6], r1[6], e0 = MSV_R(0), e1 = MSV_R(0), sc = MSV_R(0); /* sc: tolerance */
+            level_residual(p, x_old, rmask, r0);
+            level_residual(p, x, rmask, r1);
+            for (j = 0; j < 6; ++j) {
+                e0 += r0[j] * r0[j];
+                e1 += r1[j] * r1[j];
+                sc += (rmask & (1u << j)) ? p->st[j] * p->st[j] : MSV_R(0);
+            }
+            sc = MSV_R(1e3) * MSV_EPS * (e0 + sc) +
+                 (MSV_R(1e3) * MSV_EPS * p->wscale * xs) * (MSV_R(1e3) * MSV_EPS * p->wscale * xs);
+            if (e1 > e0 + sc) {
+                msv_copy(x, x_old, p->n);
+                return it + 1u;
             }
         }
         if (block != NM) {
@@ -448,20 +493,23 @@ static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, m
                 x[block] = p->lo[block];
                 *lo_set |= 1u << block;
             }
-            /* a bound released and at once blocked again without progress: degenerate,
+            /* a bound released and blocked again without progress (a degenerate vertex):
              * keep it fixed until a real step is taken */
-            if (block == last_released && alpha == MSV_R(0)) {
+            if ((released & (1u << block)) && alpha == MSV_R(0)) {
                 no_release |= 1u << block;
             }
         }
-        if (alpha > MSV_R(0)) {
+        if (alpha * step > MSV_R(64) * p->tol_x * xs) {
+            /* a real move (not the rounding drift of a degenerate vertex): released
+             * bounds may be tried again */
             no_release = 0u;
+            released = 0u;
         }
-        last_released = NM;
+        free_step = (block == NM);
     }
     *capped = 1;
     *sat = *lo_set | *hi_set;
-    return (unsigned)MSV_ALLOC_LEVEL_ITER;
+    return p->max_iter;
 }
 
 /*
@@ -646,13 +694,15 @@ msv_status msv_alloc_init(msv_alloc *a, const msv_vehicle *veh, const msv_alloc_
     tmp.n = veh->n_thrusters;
     tmp.use_limits = veh->use_limits ? 1 : 0;
     tmp.method = cfg->method;
+    tmp.max_iter = (cfg->max_iter == 0u) ? (unsigned)MSV_ALLOC_LEVEL_ITER : cfg->max_iter;
     if (!msv_all_finite(cfg->weight, tmp.n) || !msv_all_finite(cfg->wrench_weight, 6) ||
         !msv_all_finite(cfg->rate_limit, tmp.n)) {
         return MSV_E_NONFINITE;
     }
     for (i = 0; i < 6; ++i) {
         if (!(cfg->wrench_weight[i] > MSV_R(0)) || cfg->priority[i] > 5u ||
-            cfg->method > (unsigned)MSV_ALLOC_CLIP) {
+            cfg->method > (unsigned)MSV_ALLOC_CLIP ||
+            cfg->max_iter > (unsigned)MSV_ALLOC_LEVEL_ITER) {
             return MSV_E_PARAM;
         }
         tmp.wrench_weight[i] = cfg->wrench_weight[i];
@@ -766,11 +816,9 @@ static void thruster_box(const msv_alloc *a, unsigned i, const msv_real *t_prev,
             if (rh < l) {
                 rh = l;
             }
+            /* now rl <= h and rh >= l, so the intersection is not empty */
             l = (rl > l) ? rl : l;
             h = (rh < h) ? rh : h;
-            if (l > h) {
-                l = h;
-            }
         } else {
             l = rl;
             h = rh;
@@ -796,6 +844,7 @@ static msv_status alloc_core(const msv_alloc *a, const msv_real tau[6], const ms
     apply_pinv(&a->pinv[0][0], a->n, tau, T);
     p.n = a->n;
     p.healthy = healthy;
+    p.max_iter = a->max_iter;
     for (i = 0; i < NM; ++i) {
         int b = 0;
         p.lo[i] = MSV_R(0);
@@ -818,6 +867,7 @@ static msv_status alloc_core(const msv_alloc *a, const msv_real tau[6], const ms
                  * the pseudo-inverse asks of it */
                 p.lo[i] = -MSV_R(1e6) * (MSV_FABS(T[i]) + MSV_R(1));
                 p.hi[i] = MSV_R(1e6) * (MSV_FABS(T[i]) + MSV_R(1));
+                scale = (MSV_FABS(T[i]) > scale) ? MSV_FABS(T[i]) : scale;
             }
         }
     }
@@ -863,7 +913,9 @@ static msv_status alloc_core(const msv_alloc *a, const msv_real tau[6], const ms
         }
         /* rounding level of a step (thrust units: a projector's rounding times gradients
          * scaled by the weights' spread) and of a multiplier (gradient units) */
-        p.tol_x = MSV_R(1024) * MSV_EPS * (scale + MSV_R(1e-30)) * (sqwmax / sqwmin);
+        p.tol_x = MSV_R(1024) * MSV_EPS * (sqwmax / sqwmin);
+        p.scale = scale + MSV_R(1e-30);
+        p.wscale = MSV_R(6) * cmax * sqwmax;
         p.tol_g = MSV_R(256) * MSV_EPS * cmax *
                   (smax + MSV_R(6) * cmax * sqwmax * scale + MSV_R(1e-30));
         out->iterations = 0u;

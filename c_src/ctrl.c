@@ -116,6 +116,7 @@ msv_status msv_ctrl_init(msv_ctrl *c, const msv_ctrl_config *cfg)
             ac.priority[i] = cfg->axis_priority[i];
         }
         ac.method = cfg->alloc_method;
+        ac.max_iter = cfg->alloc_max_iter;
         st = msv_alloc_init(&tmp.alloc, &cfg->vehicle, &ac);
         if (st != MSV_OK) {
             return st;

@@ -25,8 +25,8 @@
  * thrust feasible and never increases the level's objective, so the result is
  * never worse than clipping, even when the iteration budget runs out.
  *
- * Iteration bound: at most MSV_ALLOC_LEVEL_ITER iterations per level (levels =
- * distinct priorities + 1, so at most 7 x MSV_ALLOC_LEVEL_ITER in all). An iteration costs one
+ * Iteration bound: at most max_iter (default MSV_ALLOC_LEVEL_ITER) iterations per
+ * level (levels = distinct priorities + 1, so at most 7 x MSV_ALLOC_LEVEL_ITER in all). An iteration costs one
  * 6 x 6 symmetric eigen-decomposition (two on levels after the first) and
  * O(6 n^2) multiply-adds; docs/allocation.md gives the derivation and the
  * measured counts. A solve that reaches the budget returns its last (feasible,
@@ -61,6 +61,9 @@ typedef struct msv_alloc_config {
     unsigned priority[6];                    /* level per axis, 0 served first (0..5);
                                               * default all 0: one level, no priorities */
     msv_real rate_limit[MSV_MAX_THRUSTERS];  /* N/s (>= 0); 0 = no rate limit */
+    unsigned max_iter;                       /* iteration budget per level (1 ..
+                                              * MSV_ALLOC_LEVEL_ITER; 0 = MSV_ALLOC_LEVEL_ITER):
+                                              * a tighter bound on the run time */
     unsigned method;                         /* MSV_ALLOC_OPTIMAL (default) or MSV_ALLOC_CLIP:
                                               * the pseudo-inverse clipped to the box (a
                                               * baseline, and the cheapest bounded output) */
@@ -81,6 +84,7 @@ typedef struct msv_alloc {
     int use_limits;
     int use_rate;                                /* some rate_limit > 0 */
     unsigned method;                             /* MSV_ALLOC_OPTIMAL or MSV_ALLOC_CLIP */
+    unsigned max_iter;                           /* iteration budget per level */
     msv_real t_min[MSV_MAX_THRUSTERS];
     msv_real t_max[MSV_MAX_THRUSTERS];
     unsigned fault_mask;                         /* bit i set: thruster i failed (held at 0) */

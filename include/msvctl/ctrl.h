@@ -59,6 +59,7 @@ typedef struct msv_ctrl_config {
     unsigned axis_priority[6];        /* level per axis, 0 served first (0..5); all 0 = none */
     msv_real thrust_rate_limit[MSV_MAX_THRUSTERS]; /* N/s (>= 0), 0 = no rate limit */
     unsigned alloc_method;            /* MSV_ALLOC_OPTIMAL (default) or MSV_ALLOC_CLIP */
+    unsigned alloc_max_iter;          /* allocation iterations per level, 0 = MSV_ALLOC_LEVEL_ITER */
 
     /* ---- real sensors (issue 8); the defaults keep the letter's behaviour ---- */
     msv_real pitch_limit;             /* rad, 0 < . <= pi/2: MSV_E_PITCH beyond it (default 80 deg) */

@@ -120,6 +120,8 @@ class Allocator:
         priorities: see :func:`priority_levels`; default none.
         rate_limits: N/s per thruster (>= 0, 0 = none), used by :meth:`run` with ``t_prev``.
         method: "optimal" (default) or "clip" (the pseudo-inverse clipped to the box).
+        max_iterations: active-set iterations per level (1 .. MSV_ALLOC_LEVEL_ITER);
+            default the library's bound.
         precision: "double" or "float".
 
     Raises:
@@ -137,6 +139,7 @@ class Allocator:
         priorities: PrioritySpec = None,
         rate_limits: npt.ArrayLike | None = None,
         method: str = "optimal",
+        max_iterations: int | None = None,
         precision: Precision = "double",
     ) -> None:
         if method not in METHODS:
@@ -153,6 +156,11 @@ class Allocator:
         if rate_limits is not None:
             put(be, cfg.rate_limit, vector(rate_limits, n, "rate_limits"))
         cfg.method = getattr(be.lib, METHODS[method])
+        if max_iterations is not None:
+            if not 1 <= int(max_iterations) <= int(be.lib.MSV_ALLOC_LEVEL_ITER):
+                raise ValueError(f"max_iterations must be 1..{int(be.lib.MSV_ALLOC_LEVEL_ITER)}, "
+                                 f"got {max_iterations}")
+            cfg.max_iter = int(max_iterations)
         self.priority = priority_levels(priorities)
         for j, v in enumerate(self.priority):
             cfg.priority[j] = v
@@ -177,8 +185,8 @@ class Allocator:
 
     @property
     def iteration_limit(self) -> int:
-        """Iterations allowed per allocation for this allocator's levels."""
-        return self.level_iteration_limit * (int(self._a.n_levels) + 1)
+        """Iterations allowed per allocation for this allocator's levels and budget."""
+        return int(self._a.max_iter) * (int(self._a.n_levels) + 1)
 
     def set_faults(self, failed: npt.ArrayLike) -> LostDirections:
         """Mark thrusters failed (indices or a boolean mask); returns what is lost."""
