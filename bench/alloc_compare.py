@@ -8,7 +8,9 @@ saturate (uniform in +-4 x the largest limit per axis), with 0, 1 or 2 failed th
 
 - ``new``: msvctl's allocator (C, box-constrained least squares, least-norm tie-break);
 - ``old``: the redistribution heuristic of msvctl 0.1 before this allocator (fix every
-  violator at its limit, never release; re-implemented here in numpy, see ``old_alloc``);
+  violator at its limit, never release; re-implemented here in numpy, see ``old_alloc``;
+  it agreed with the 0.1 C allocator, built from commit 1e166ea, to 1e-11 N over 500
+  random cases);
 - ``clip``: the pseudo-inverse clipped to the limits.
 
 The error is (||B T - tau|| - ||B T* - tau||) / ||tau|| with T* from scipy's lsq_linear.

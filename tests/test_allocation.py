@@ -1,0 +1,139 @@
+"""Allocation settings through the Python API and the scenario file ([allocation])."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import msvctl
+from msvctl.allocation import AXES, priority_levels
+from msvctl.errors import ConfigError, ControllerError
+from msvctl.scenario import scenario_replace
+
+VEH = msvctl.load_vehicle("jiaolong")
+
+
+def test_priority_levels_spec() -> None:
+    assert priority_levels(None) == (0,) * 6
+    assert priority_levels([["heave", "roll", "pitch"]]) == (1, 1, 0, 0, 0, 1)
+    assert priority_levels([["yaw"], [0, "sway"]]) == (1, 1, 2, 2, 2, 0)
+    assert priority_levels([0, 0, 1, 1, 0, 2]) == (0, 0, 1, 1, 0, 2)
+    with pytest.raises(ValueError, match="unknown axis 'depth'"):
+        priority_levels([["depth"]])
+    with pytest.raises(ValueError, match="already in group 0"):
+        priority_levels([["heave"], ["heave"]])
+    with pytest.raises(ValueError, match=r"priorities\[0\]: must be a non-empty list"):
+        priority_levels(["heave"])
+    with pytest.raises(ValueError, match="levels must be 0..5"):
+        priority_levels([0, 0, 0, 0, 0, 6])
+
+
+def test_controller_passes_allocation_settings_to_c() -> None:
+    ctrl = msvctl.Controller(
+        VEH, thrust_limits=True, wrench_weights=[1, 2, 3, 4, 5, 6],
+        priorities=[["heave", "roll", "pitch"]], thrust_rate_limits=np.full(8, 500.0),
+        alloc_method="clip",
+    )
+    a = ctrl.cdata.alloc
+    assert [a.priority[j] for j in range(6)] == [1, 1, 0, 0, 0, 1]
+    assert [a.wrench_weight[j] for j in range(6)] == [1, 2, 3, 4, 5, 6]
+    assert a.use_rate == 1 and a.rate_limit[7] == 500.0
+    assert a.method == ctrl.backend.lib.MSV_ALLOC_CLIP
+    with pytest.raises(ValueError, match="alloc_method"):
+        msvctl.Controller(VEH, alloc_method="best")
+
+
+def test_rate_limit_in_the_controller_counts_from_the_last_thrust() -> None:
+    """|T_k - T_(k-1)| <= rate dt between steps; the first step counts from zero."""
+    rate, dt = 400.0, 0.05
+    ctrl = msvctl.Controller(VEH, dt=dt, thrust_limits=True,
+                             thrust_rate_limits=np.full(8, rate))
+    eta_r = np.array([0, 0, 10.0, 0, 0, 0])
+    prev = np.zeros(8)
+    for k in range(5):
+        out = ctrl.step(eta_r + [2.0 * (k + 1), -1.0, 0.5, 0, 0, 0.1], np.zeros(6), eta_r,
+                        np.zeros(6), np.zeros(6))
+        assert np.all(np.abs(out.thrust - prev) <= rate * dt * (1 + 1e-12))
+        prev = out.thrust
+
+
+def test_allocator_errors_are_clear() -> None:
+    with pytest.raises(ControllerError, match="MSV_E_PARAM"):
+        msvctl.Allocator(VEH, wrench_weights=[1, 1, 0, 1, 1, 1])
+    with pytest.raises(ControllerError, match="MSV_E_PARAM"):
+        msvctl.Allocator(VEH, rate_limits=np.full(8, -1.0))
+    with pytest.raises(ValueError, match="max_iterations must be 1..32"):
+        msvctl.Allocator(VEH, max_iterations=0)
+    with pytest.raises(ValueError, match="method must be one of"):
+        msvctl.Allocator(VEH, method="fast")
+    with pytest.raises(ValueError, match="dt is required"):
+        msvctl.Allocator(VEH).run(np.zeros(6), t_prev=np.zeros(8))
+    with pytest.raises(ValueError, match=r"tau must have shape \(6,\)"):
+        msvctl.Allocator(VEH).run(np.zeros(5))
+
+
+def test_budget_of_one_iteration_is_flagged_and_feasible() -> None:
+    tau = np.array([3000.0, -2500, 1800, -900, 700, 1200])
+    one = msvctl.Allocator(VEH, max_iterations=1).run(tau)
+    full = msvctl.Allocator(VEH).run(tau)
+    clip = msvctl.Allocator(VEH, method="clip").run(tau)
+    B = msvctl.model.thruster_matrix(VEH)
+    assert one.capped and not full.capped and clip.iterations == 0
+    assert np.all(np.abs(one.thrust) <= VEH.thrust_max)
+    err = [np.linalg.norm(B @ r.thrust - tau) for r in (full, one, clip)]
+    assert err[0] <= err[1] + 1e-9 <= err[2] + 2e-9
+
+
+def test_lost_directions_of_the_lateral_pair() -> None:
+    """T7 + T8 (indices 6, 7) lost: one direction, involving sway and yaw, reported the same
+    by the allocator and the controller."""
+    lost = msvctl.Allocator(VEH).set_faults([6, 7])
+    assert lost.lost_dof == 1 and lost.rank == 5
+    assert set(lost.axes) >= {"sway", "yaw"}
+    ctrl = msvctl.Controller(VEH)
+    assert ctrl.set_faults([6, 7]) == 1
+    np.testing.assert_allclose(np.abs(ctrl.lost().directions), np.abs(lost.directions),
+                               atol=1e-12)
+    assert ctrl.lost().axes == lost.axes
+    assert all(a in AXES for a in lost.axes)
+
+
+def test_scenario_allocation_table() -> None:
+    sc = msvctl.load_scenario("realistic_dive")
+    table = {"priorities": [["heave", "roll", "pitch"]], "wrench_weights": 2.0,
+             "rate_limit": 1500.0, "method": "optimal"}
+    s2 = scenario_replace(sc, allocation=table)
+    assert s2.allocation.priorities == (1, 1, 0, 0, 0, 1)
+    assert s2.allocation.wrench_weights == (2.0,) * 6
+    assert s2.allocation.rate_limit == (1500.0,) * 8
+    from msvctl.sim import controller_for
+    a = controller_for(s2, "dob-mpc").cdata.alloc
+    assert [a.priority[j] for j in range(6)] == [1, 1, 0, 0, 0, 1] and a.rate_limit[0] == 1500.0
+    for bad, field, msg in (
+        ({"priorities": [["depth"]]}, "allocation.priorities", "unknown axis 'depth'"),
+        ({"priorities": "heave"}, "allocation.priorities", "list of groups"),
+        ({"wrench_weights": [1, 1, 1, 1, 1, -1]}, "allocation.wrench_weights", ""),
+        ({"method": "best"}, "allocation.method", "optimal, clip"),
+        ({"rate_limit": -5.0}, "allocation.rate_limit", ""),
+        ({"ratelimit": 5.0}, "allocation", "ratelimit"),
+    ):
+        with pytest.raises(ConfigError) as exc:
+            scenario_replace(sc, allocation=bad)
+        assert field in str(exc.value) and msg in str(exc.value)
+
+
+def test_optimal_allocation_beats_clipping_in_the_loop() -> None:
+    """current_step saturates after its current step (about 19 % of the samples): over the
+    run the optimal allocator achieves the commanded wrench better than clipping (it is the
+    least-squares optimum at every sample) and the vehicle tracks better."""
+    sc = msvctl.load_scenario("current_step")
+    res = {}
+    for method in ("optimal", "clip"):
+        s = scenario_replace(sc, allocation={"method": method})
+        res[method] = msvctl.simulate(s, controller="dob-mpc")
+    B = msvctl.model.thruster_matrix(VEH)
+    werr = {m: np.sqrt(np.mean(np.sum((r.thrust @ B.T - r.tau) ** 2, axis=1)))
+            for m, r in res.items()}
+    assert werr["optimal"] < werr["clip"]
+    assert res["optimal"].metrics()["position_error_rms"] < res["clip"].metrics()[
+        "position_error_rms"]
