@@ -24,7 +24,7 @@ def test_priority_levels_spec() -> None:
         priority_levels([["heave"], ["heave"]])
     with pytest.raises(ValueError, match=r"priorities\[0\]: must be a non-empty list"):
         priority_levels(["heave"])
-    with pytest.raises(ValueError, match="levels must be 0..5"):
+    with pytest.raises(ValueError, match=r"levels must be 0\.\.5"):
         priority_levels([0, 0, 0, 0, 0, 6])
 
 
@@ -51,7 +51,7 @@ def test_rate_limit_in_the_controller_counts_from_the_last_thrust() -> None:
     eta_r = np.array([0, 0, 10.0, 0, 0, 0])
     prev = np.zeros(8)
     for k in range(5):
-        out = ctrl.step(eta_r + [2.0 * (k + 1), -1.0, 0.5, 0, 0, 0.1], np.zeros(6), eta_r,
+        out = ctrl.step(eta_r + np.array([2.0 * (k + 1), -1.0, 0.5, 0, 0, 0.1]), np.zeros(6), eta_r,
                         np.zeros(6), np.zeros(6))
         assert np.all(np.abs(out.thrust - prev) <= rate * dt * (1 + 1e-12))
         prev = out.thrust
@@ -62,7 +62,7 @@ def test_allocator_errors_are_clear() -> None:
         msvctl.Allocator(VEH, wrench_weights=[1, 1, 0, 1, 1, 1])
     with pytest.raises(ControllerError, match="MSV_E_PARAM"):
         msvctl.Allocator(VEH, rate_limits=np.full(8, -1.0))
-    with pytest.raises(ValueError, match="max_iterations must be 1..32"):
+    with pytest.raises(ValueError, match=r"max_iterations must be 1\.\.32"):
         msvctl.Allocator(VEH, max_iterations=0)
     with pytest.raises(ValueError, match="method must be one of"):
         msvctl.Allocator(VEH, method="fast")
