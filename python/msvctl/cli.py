@@ -1,4 +1,4 @@
-"""Command-line interface: ``msvctl paper | run | list`` (also ``python -m msvctl``).
+"""Command-line interface: ``msvctl paper | run | sea | list`` (also ``python -m msvctl``).
 
 Exit codes: 0 success, 2 bad usage or a configuration/file/simulation error (reported on
 one line as ``msvctl: error: ...``, no traceback).
@@ -10,7 +10,7 @@ import argparse
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TextIO
+from typing import Any, TextIO
 
 from msvctl import __version__
 from msvctl.controller import KINDS
@@ -70,7 +70,7 @@ class Progress:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The ``msvctl`` argument parser (subcommands ``paper``, ``run``, ``list``)."""
+    """The ``msvctl`` argument parser (subcommands ``paper``, ``run``, ``sea``, ``list``)."""
     p = argparse.ArgumentParser(
         prog=_PROG,
         description=(
@@ -117,6 +117,32 @@ def build_parser() -> argparse.ArgumentParser:
                      help="seed for the disturbance and random parameter uncertainty "
                           "(default: the scenario's own seeds)")
     run.add_argument("--quiet", action="store_true", help="no progress line on stderr")
+
+    from msvctl.seatable import SEA_SCENARIOS
+
+    sea = sub.add_parser(
+        "sea",
+        help="the sea scenarios (current, noise, faults, drop-outs) for every controller",
+        description=(
+            "Simulate the sea scenarios with the controllers and write sea.md and sea.csv: "
+            "RMS and max position error, attitude RMS, saturation time, thrust rate, "
+            "whether the vehicle stayed within 1 m, controller error steps and the DOF and "
+            "axes lost to thruster faults. Every value is SimResult.metrics() of the run."
+        ),
+    )
+    sea.add_argument("--out", default="results/sea", type=Path, metavar="DIR",
+                     help="output directory, created if needed (default: %(default)s)")
+    sea.add_argument("--scenarios", nargs="+", default=list(SEA_SCENARIOS),
+                     metavar="NAME|PATH",
+                     help="bundled scenario names or TOML files (default: "
+                          + " ".join(SEA_SCENARIOS) + ")")
+    sea.add_argument("--controller", default="all", choices=_CONTROLLER_CHOICES,
+                     help="controller to simulate, or all three (default: %(default)s)")
+    sea.add_argument("--duration", default=None, type=float, metavar="S",
+                     help="cut every scenario to S seconds, its mid-run events (current "
+                          "step, failures, drop-out windows) moved to the same fraction of "
+                          "the run (default: the full scenarios)")
+    sea.add_argument("--quiet", action="store_true", help="no progress line on stderr")
 
     lst = sub.add_parser(
         "list",
@@ -184,8 +210,53 @@ def _cmd_run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     for kind, r in results.items():
         rms = ", ".join(f"{x:.4g}" for x in r.rms())
         out.write(f"{kind}: RMS error [x y z (m), phi theta psi (rad)] = [{rms}]\n")
+        out.write(f"{kind}: {_metrics_line(r)}\n")
     out.write(f"Report: {files['report_md']}\n")
     return 0
+
+
+def _metrics_line(res: Any) -> str:
+    """The sea metrics of one run on one line (the columns of ``msvctl sea``)."""
+    from msvctl.seatable import sea_row
+
+    r = sea_row(res)
+    lost = "none" if r["lost_dof"] == 0 else f"{r['lost_dof']} ({r['lost_axes']})"
+    errors = str(r["error_steps"]) + (f" ({r['error_kinds']})" if r["error_kinds"] else "")
+    return (
+        f"position RMS {r['position_rms_m']:.4g} m, max {r['position_max_m']:.4g} m, "
+        f"within 1 m: {'yes' if r['within_1m'] else 'no'}; attitude RMS "
+        f"{r['attitude_rms_deg']:.4g} deg; saturated {r['saturation_percent']:.1f} % of the "
+        f"time; thrust rate {r['thrust_rate_N_per_s']:.4g} N/s; error steps {errors}; "
+        f"lost DOF {lost}"
+    )
+
+
+def _cmd_sea(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
+    from msvctl.scenario import load_scenario
+    from msvctl.seatable import run_sea, sea_markdown, shorten, write_sea
+
+    scenarios = [load_scenario(s) for s in args.scenarios]  # first: a bad file fails fast
+    if args.duration is not None:
+        try:
+            scenarios = [shorten(s, args.duration) for s in scenarios]
+        except ValueError as exc:
+            if isinstance(exc, MsvError):
+                raise
+            raise _UsageError(f"--duration: {exc}") from None
+    kinds = tuple(KINDS) if args.controller == "all" else (args.controller,)
+    progress = Progress(err, enabled=not args.quiet)
+    try:
+        results = run_sea(scenarios, kinds, progress=progress)
+    finally:
+        progress.close()
+    files = write_sea(args.out, results)
+    out.write(sea_markdown(results))
+    out.write(f"\nFiles: {files['sea_md']}, {files['sea_csv']}\n")
+    return 0
+
+
+class _UsageError(MsvError):
+    """A command-line value that argparse cannot check (reported as msvctl: error)."""
 
 
 def _error_text(exc: BaseException) -> str:
@@ -212,6 +283,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _cmd_list(args.what, out)
         if args.command == "paper":
             return _cmd_paper(args, out, err)
+        if args.command == "sea":
+            return _cmd_sea(args, out, err)
         return _cmd_run(args, out, err)
     except (MsvError, OSError) as exc:
         err.write(f"{_PROG}: error: {_error_text(exc)}\n")

@@ -181,10 +181,11 @@ def summarize(
     ``control_effort`` (N^2 s), ``chattering_index`` (N), and when given
     ``observer_rms_error`` (6,), ``saturation_time`` (s, each sample counts the mean step).
     Also: ``position_error_rms`` and ``position_error_max`` (m, of the norm of the x y z
-    error), ``within_1m`` (bool: ``position_error_max < STAY_RADIUS``), ``thrust_rate``
-    (N/s: ``chattering_index / dt``, the mean of |T_k - T_(k-1)| / dt over thrusters and
-    samples, dt the mean step) and, with ``sat_mask``, ``saturation_fraction`` (0..1 of the
-    samples with a thruster at a limit).
+    error), ``attitude_error_rms`` and ``attitude_error_max`` (rad, of the norm of the
+    wrapped phi theta psi error), ``within_1m`` (bool: ``position_error_max < STAY_RADIUS``),
+    ``thrust_rate`` (N/s: ``chattering_index / dt``, the mean of |T_k - T_(k-1)| / dt over
+    thrusters and samples, dt the mean step) and, with ``sat_mask``,
+    ``saturation_fraction`` (0..1 of the samples with a thruster at a limit).
     """
     tt = _signal(t, "t")
     if tt.ndim != 1 or tt.shape[0] < 2:
@@ -209,6 +210,9 @@ def summarize(
     dt_mean = float(np.mean(np.diff(tt[keep])))
     out["position_error_rms"] = float(np.sqrt(np.mean(pos**2)))
     out["position_error_max"] = float(np.max(pos))
+    att = np.linalg.norm(e[keep, 3:6], axis=1)
+    out["attitude_error_rms"] = float(np.sqrt(np.mean(att**2)))
+    out["attitude_error_max"] = float(np.max(att))
     out["within_1m"] = bool(out["position_error_max"] < STAY_RADIUS)
     out["thrust_rate"] = float(out["chattering_index"]) / dt_mean
     if (w_hat is None) != (w_true is None):

@@ -31,6 +31,7 @@ import numpy.typing as npt
 
 from msvctl import metrics
 from msvctl._core import Precision
+from msvctl.allocation import AXES
 from msvctl.controller import KINDS, Controller
 from msvctl.errors import ControllerError, MsvError
 from msvctl.plant import Plant
@@ -61,7 +62,12 @@ class SimResult:
     thrust the plant applied over [t_k, t_k + dt] (= ``thrust`` for instant thrusters),
     ``current`` (N, 3) the current at t_k (NED, m/s), ``fault_mask`` (N,) the plant's failed
     thrusters, ``fault_known`` (N,) the controller's, ``lost_dof`` (N,) the DOF count
-    ``set_faults`` returned.
+    ``set_faults`` returned, ``lost_axes`` (N,) the bit mask of the axes (bit j =
+    :data:`msvctl.allocation.AXES` [j]) that enter a lost wrench direction
+    (``Controller.lost()``). ``meta["faults"]`` lists every change of the controller's
+    fault set: ``t`` (s), ``failed`` (thruster indices), ``lost_dof``, ``lost_axes``
+    (names) and ``lost_directions`` (rows of unit wrench directions, forces before
+    moments).
     """
 
     scenario: str
@@ -90,6 +96,7 @@ class SimResult:
     fault_mask: npt.NDArray[np.int64] | None = None
     fault_known: npt.NDArray[np.int64] | None = None
     lost_dof: npt.NDArray[np.int64] | None = None
+    lost_axes: npt.NDArray[np.int64] | None = None
 
     @property
     def t_steps(self) -> FloatArray:
@@ -104,9 +111,17 @@ class SimResult:
         """RMS tracking error per axis (m, m, m, rad, rad, rad) after ``settle_time``."""
         return np.asarray(metrics.rms(self.error(), self.t, self.settle_time), dtype=np.float64)
 
-    def metrics(self) -> dict[str, Any]:
-        """All metrics of :func:`msvctl.metrics.summarize` for this run."""
-        return metrics.summarize(
+    def metrics(self, settle_time: float | None = None) -> dict[str, Any]:
+        """All metrics of :func:`msvctl.metrics.summarize` for this run, and the sea's.
+
+        Over the samples with ``t >= settle_time`` (default: the scenario's). Added keys:
+        ``error_steps`` (steps at which the controller returned an error status and gave
+        the safe output), ``lost_dof`` (largest number of wrench DOF lost to thruster
+        faults) and ``lost_axes`` (names of the axes in a lost direction, in
+        :data:`msvctl.allocation.AXES` order), all over the same window.
+        """
+        st = self.settle_time if settle_time is None else settle_time
+        out: dict[str, Any] = metrics.summarize(
             self.t_steps,
             self.eta[:-1],
             self.eta_r[:-1],
@@ -114,8 +129,18 @@ class SimResult:
             self.w_hat,
             self.w_true,
             self.sat_mask,
-            self.settle_time,
+            st,
         )
+        keep = self.t_steps >= st
+        out["error_steps"] = int(np.count_nonzero(self.status[keep]))
+        lost = np.zeros(0, np.int64) if self.lost_dof is None else self.lost_dof[keep]
+        out["lost_dof"] = int(lost.max()) if lost.size else 0
+        mask = 0
+        if self.lost_axes is not None:
+            for v in np.unique(self.lost_axes[keep]):
+                mask |= int(v)
+        out["lost_axes"] = tuple(a for j, a in enumerate(AXES) if mask >> j & 1)
+        return out
 
     def save(self, path: str | Path) -> Path:
         """Write every array to a compressed ``.npz`` (plus scenario/controller names)."""
@@ -141,6 +166,7 @@ class SimResult:
 
 _SEA_LOGS = (
     "eta_meas", "nu_meas", "thrust_applied", "current", "fault_mask", "fault_known", "lost_dof",
+    "lost_axes",
 )
 
 
@@ -241,7 +267,9 @@ def simulate(
     eta_meas, nu_meas = np.empty((n_steps, 6)), np.empty((n_steps, 6))
     applied, thrust_applied = np.zeros(n_thr), np.zeros((n_steps, n_thr))
     lost = np.zeros(n_steps, dtype=np.int64)
-    known, lost_now = 0, 0
+    lost_axes = np.zeros(n_steps, dtype=np.int64)
+    faults: list[dict[str, Any]] = []
+    known, lost_now, axes_now = 0, 0, 0
     if sea:
         _, w_now = plant.accel_sea(
             eta, nu, applied, d_fine[0], None if c_fine is None else c_fine[0]
@@ -257,7 +285,16 @@ def simulate(
         if f_ctrl[k] != known:
             known = int(f_ctrl[k])
             lost_now = ctrl.set_faults(np.array([(known >> i) & 1 for i in range(n_thr)]) != 0)
-        lost[k] = lost_now
+            ld = ctrl.lost()
+            axes_now = sum(1 << AXES.index(a) for a in ld.axes)
+            faults.append({
+                "t": float(t[k]),
+                "failed": [i for i in range(n_thr) if (known >> i) & 1],
+                "lost_dof": lost_now,
+                "lost_axes": list(ld.axes),
+                "lost_directions": ld.directions.tolist(),
+            })
+        lost[k], lost_axes[k] = lost_now, axes_now
         try:
             out = ctrl.step(eta_m, nu_m, eta_r[k], eta_dot_r[k], eta_ddot_r[k])
             thrust[k], tau[k], tau_ach[k], w_hat[k] = (
@@ -306,7 +343,10 @@ def simulate(
         dt=dt,
         settle_time=sc.settle_time,
         wall_time=time.perf_counter() - t_start,
-        meta={"vehicle": nominal.name, "plant_substeps": n_sub, "precision": precision},
+        meta={
+            "vehicle": nominal.name, "plant_substeps": n_sub, "precision": precision,
+            "faults": faults,
+        },
         eta_meas=eta_meas,
         nu_meas=nu_meas,
         thrust_applied=thrust_applied,
@@ -314,4 +354,5 @@ def simulate(
         fault_mask=f_plant,
         fault_known=f_ctrl,
         lost_dof=lost,
+        lost_axes=lost_axes,
     )
