@@ -69,6 +69,9 @@ any key not listed here is an error; errors name the field, e.g. ``controller.Tp
     [[events]]                  # thruster failures, see msvctl.sea: time, thrusters (names
     time = 280.0                #   or 0-based indices), detection_delay
     thrusters = ["T1"]
+    [guidance]                  # see msvctl.sea: lost_dof = "track" (default) | "release"
+    lost_dof = "release"        #   (the reference of axes lost to faults follows the
+                                #   measurement)
     [sensors]                   # what the controller measures, see msvctl.sensors: seed,
     [sensors.velocity]          #   [sensors.position|attitude|velocity|angular_rate]
     noise_std = 0.01            #   (noise_std, bias, bias_std, random_walk, quantisation,
@@ -105,6 +108,7 @@ from .sea import (
     ThrusterDynamics,
     parse_current,
     parse_events,
+    parse_guidance,
     parse_thruster_dynamics,
 )
 from .sensors import SensorConfig, parse_sensors
@@ -233,6 +237,7 @@ class Scenario:
     thruster_dynamics: ThrusterDynamics | None = None
     events: tuple[FaultEvent, ...] = ()
     sensors: SensorConfig | None = None
+    guidance: str = "track"  #: [guidance] lost_dof: "track" or "release" (msvctl.sea)
 
     @property
     def n_steps(self) -> int:
@@ -414,6 +419,8 @@ def _parse_sea(top: ConfigTable, vehicle: str, duration: float, dt: float, seed:
             )
         if top.has("events"):
             out["events"] = parse_events(top.raw("events"), veh.thruster_names, duration)
+    if top.has("guidance"):
+        out["guidance"] = parse_guidance(top.raw("guidance"))
     return out
 
 

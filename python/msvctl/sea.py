@@ -31,6 +31,14 @@ module). Errors name the field (``current.step_velocity``, ``events[1].thrusters
     thrusters = ["T1"]          # vehicle thruster names or 0-based indices (may be mixed)
     detection_delay = 0.5       # s before the controller is told (Controller.set_faults)
 
+    [guidance]                  # what the reference does when faults remove wrench DOF
+    lost_dof = "track"          # "track" (default): the reference goes on as planned;
+                                # "release": once the controller reports lost DOF
+                                #   (Controller.lost()), the reference of the NED axes they
+                                #   make uncontrollable follows the measurement (see
+                                #   released_axes), so the law stops asking for what no
+                                #   thrust can give and holds the other axes
+
 Timing: the current is evaluated at every RK4 stage time. A failure acts on the plant from
 the first controller instant ``t_k >= time`` (the thrust of a failed thruster is zero from
 there on) and reaches the controller at the first ``t_k >= time + detection_delay``.
@@ -54,6 +62,7 @@ from .disturbances import GaussMarkov
 from .errors import ConfigError
 
 __all__ = [
+    "GUIDANCE_MODES",
     "Current",
     "FaultEvent",
     "ThrusterDynamics",
@@ -61,13 +70,24 @@ __all__ = [
     "has_sea",
     "parse_current",
     "parse_events",
+    "parse_guidance",
     "parse_thruster_dynamics",
+    "released_axes",
 ]
 
 Array = NDArray[np.float64]
 
 #: Seed-stream tag of the current's random part (see the module docstring).
 SEED_STREAM_CURRENT = (8, 1)
+
+#: ``[guidance] lost_dof`` values (see the module docstring).
+GUIDANCE_MODES = ("track", "release")
+
+# Body wrench axis -> the NED pose axes it controls (eta = x y z phi theta psi). Surge and
+# sway rotate with the heading into both x and y; heave is z at small roll and pitch.
+_RELEASE = {
+    "surge": (0, 1), "sway": (0, 1), "heave": (2,), "roll": (3,), "pitch": (4,), "yaw": (5,),
+}
 
 # Round-off allowance when an event time is compared with the controller grid, in dt.
 _GRID_RTOL = 1e-9
@@ -280,3 +300,23 @@ def has_sea(current: Current | None, dynamics: ThrusterDynamics | None,
             events: Sequence[FaultEvent]) -> bool:
     """Whether a run needs ``msv_plant_step_sea`` (any of the three present)."""
     return current is not None or dynamics is not None or len(events) > 0
+
+
+def parse_guidance(table: Any) -> str:
+    """Validate the ``[guidance]`` table; returns its ``lost_dof`` mode."""
+    c = ConfigTable(table, "guidance")
+    mode = c.string("lost_dof", "track", choices=GUIDANCE_MODES)
+    c.finish()
+    return mode
+
+
+def released_axes(lost_axes: Sequence[str]) -> tuple[int, ...]:
+    """NED pose axes (0..5 of eta) released by ``[guidance] lost_dof = "release"`` when the
+    body axes ``lost_axes`` (names of :data:`msvctl.allocation.AXES`) enter a lost direction:
+    surge or sway -> x and y, heave -> z, roll -> phi, pitch -> theta, yaw -> psi."""
+    out: set[int] = set()
+    for a in lost_axes:
+        if a not in _RELEASE:
+            raise ValueError(f"lost_axes: unknown axis {a!r}; axes: {', '.join(_RELEASE)}")
+        out.update(_RELEASE[a])
+    return tuple(sorted(out))

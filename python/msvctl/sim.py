@@ -36,7 +36,8 @@ from msvctl.controller import KINDS, Controller
 from msvctl.errors import ControllerError, MsvError
 from msvctl.plant import Plant
 from msvctl.scenario import Scenario, load_scenario
-from msvctl.sea import fault_schedule, has_sea
+from msvctl.model import J
+from msvctl.sea import fault_schedule, has_sea, released_axes
 from msvctl.vehicle import Vehicle
 
 __all__ = ["SimResult", "SimulationError", "controller_for", "simulate"]
@@ -66,8 +67,10 @@ class SimResult:
     :data:`msvctl.allocation.AXES` [j]) that enter a lost wrench direction
     (``Controller.lost()``). ``meta["faults"]`` lists every change of the controller's
     fault set: ``t`` (s), ``failed`` (thruster indices), ``lost_dof``, ``lost_axes``
-    (names) and ``lost_directions`` (rows of unit wrench directions, forces before
-    moments).
+    (names), ``lost_directions`` (rows of unit wrench directions, forces before
+    moments) and ``released`` (the NED axes whose reference follows the measurement with
+    ``[guidance] lost_dof = "release"``; ``eta_r`` stays the planned reference, so the
+    errors of released axes are against the plan).
     """
 
     scenario: str
@@ -170,6 +173,31 @@ _SEA_LOGS = (
 )
 
 
+_POSE_NAMES = ("x", "y", "z", "phi", "theta", "psi")
+
+
+def _released_reference(
+    ref: tuple[FloatArray, FloatArray, FloatArray],
+    axes: tuple[int, ...],
+    eta_m: FloatArray,
+    nu_m: FloatArray,
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """``[guidance] lost_dof = "release"``: the reference of ``axes`` is the measured pose,
+    its rate the measured ``J(eta) nu`` and its acceleration zero (no error, no demand)."""
+    r0, r1, r2 = (np.array(x, dtype=float) for x in ref)
+    idx = list(axes)
+    r0[idx] = eta_m[idx]
+    if np.all(np.isfinite(eta_m)) and np.all(np.isfinite(nu_m)):
+        try:
+            r1[idx] = (J(eta_m) @ nu_m)[idx]
+        except ControllerError:  # at the Euler singularity the step refuses anyway
+            r1[idx] = np.nan
+    else:
+        r1[idx] = np.nan  # a drop-out: the step refuses (MSV_E_NONFINITE) as it would anyway
+    r2[idx] = 0.0
+    return r0, r1, r2
+
+
 def controller_for(
     sc: Scenario, kind: str, vehicle: Vehicle | None = None, precision: Precision = "double"
 ) -> Controller:
@@ -270,6 +298,7 @@ def simulate(
     lost_axes = np.zeros(n_steps, dtype=np.int64)
     faults: list[dict[str, Any]] = []
     known, lost_now, axes_now = 0, 0, 0
+    release: tuple[int, ...] = ()  # NED axes whose reference follows the measurement
     if sea:
         _, w_now = plant.accel_sea(
             eta, nu, applied, d_fine[0], None if c_fine is None else c_fine[0]
@@ -287,16 +316,21 @@ def simulate(
             lost_now = ctrl.set_faults(np.array([(known >> i) & 1 for i in range(n_thr)]) != 0)
             ld = ctrl.lost()
             axes_now = sum(1 << AXES.index(a) for a in ld.axes)
+            release = released_axes(ld.axes) if sc.guidance == "release" else ()
             faults.append({
                 "t": float(t[k]),
                 "failed": [i for i in range(n_thr) if (known >> i) & 1],
                 "lost_dof": lost_now,
                 "lost_axes": list(ld.axes),
                 "lost_directions": ld.directions.tolist(),
+                "released": [_POSE_NAMES[j] for j in release],
             })
         lost[k], lost_axes[k] = lost_now, axes_now
+        ref = (eta_r[k], eta_dot_r[k], eta_ddot_r[k])
+        if release:
+            ref = _released_reference(ref, release, eta_m, nu_m)
         try:
-            out = ctrl.step(eta_m, nu_m, eta_r[k], eta_dot_r[k], eta_ddot_r[k])
+            out = ctrl.step(eta_m, nu_m, *ref)
             thrust[k], tau[k], tau_ach[k], w_hat[k] = (
                 out.thrust, out.tau, out.tau_achieved, out.w_hat
             )
