@@ -414,12 +414,15 @@ def _subparsers() -> dict[str, object]:
 @pytest.mark.parametrize(
     ("argv", "must_mention"),
     [
-        (["--help"], ["--version", "paper", "run", "list"]),
+        (["--help"], ["--version", "paper", "run", "sea", "list"]),
         (["paper", "--help"], ["--scenario", "--out", "--quiet", "default: paper",
                                "default: results/paper"]),
         (["run", "--help"], ["SCENARIO", "--controller", "--out", "--seed", "--quiet",
                              "dob-mpc", "i-mpc", "dob-smc", "all", "default: dob-mpc"]),
         (["list", "--help"], ["vehicles", "scenarios", "controllers", "default: all three"]),
+        (["sea", "--help"], ["--out", "--scenarios", "--controller", "--duration", "--quiet",
+                             "default: results/sea", "realistic_dive", "two_thruster_failure",
+                             "sea.md", "sea.csv"]),
     ],
 )
 def test_help_exits_0_and_mentions_every_option(
@@ -443,3 +446,100 @@ def test_no_command_is_a_usage_error() -> None:
     rc, _, stderr = run_cli([])
     assert rc == 2
     assert "usage:" in stderr
+
+
+# ---------------------------------------------------------------------------------------
+# msvctl sea (issue 8) and the metrics msvctl run prints
+
+
+def _csv_rows(path: Path) -> list[dict[str, str]]:
+    with path.open(newline="", encoding="utf-8") as fh:
+        return list(csv.DictReader(fh))
+
+
+def _expected_row(res: msvctl.SimResult) -> dict[str, object]:
+    m = res.metrics()
+    return {
+        "position_rms_m": m["position_error_rms"],
+        "position_max_m": m["position_error_max"],
+        "attitude_rms_deg": math.degrees(m["attitude_error_rms"]),
+        "saturation_percent": 100.0 * m["saturation_fraction"],
+        "thrust_rate_N_per_s": m["thrust_rate"],
+        "within_1m": "true" if m["within_1m"] else "false",
+        "error_steps": str(m["error_steps"]),
+        "lost_dof": str(m["lost_dof"]),
+        "lost_axes": " ".join(m["lost_axes"]),
+        **{f"rms_{a}_{u}": float(v) for a, u, v in zip(letter.AXES, letter.UNITS,
+                                                        m["rms_error"], strict=True)},
+    }
+
+
+def test_sea_writes_the_table_from_the_metrics(tmp_path: Path) -> None:
+    """A 30 s slice of two sea scenarios: the columns, and every value is SimResult.metrics()
+    of the same run (CSV numbers carry 10 significant digits)."""
+    from msvctl.seatable import SEA_COLUMNS, shorten
+
+    out = tmp_path / "sea"
+    names = ["two_thruster_failure", "dropouts"]
+    rc, stdout, _ = run_cli(["sea", "--out", str(out), "--scenarios", *names,
+                             "--controller", "dob-mpc", "--duration", "30", "--quiet"])
+    assert rc == 0
+    with (out / "sea.csv").open(newline="", encoding="utf-8") as fh:
+        assert next(csv.reader(fh)) == list(SEA_COLUMNS)
+    rows = _csv_rows(out / "sea.csv")
+    assert [(r["scenario"], r["controller"]) for r in rows] == [(n, "dob-mpc") for n in names]
+    for row, name in zip(rows, names, strict=True):
+        res = simulate(shorten(load_scenario(name), 30.0), "dob-mpc")
+        for key, want in _expected_row(res).items():
+            if isinstance(want, float):
+                assert float(row[key]) == pytest.approx(want, rel=1e-9, abs=1e-300), key
+            else:
+                assert row[key] == want, key
+    two, drop = rows
+    # the faults (T7 + T8 at 280 / 560 x 30 = 15 s) cost the sway/yaw direction, and say so
+    assert (two["lost_dof"], two["lost_axes"]) == ("1", "sway yaw")
+    # the first NaN burst (100-100.5 s of 560 -> 5.36 s, 10 samples) is refused step by step
+    assert int(drop["error_steps"]) >= 10
+    assert drop["error_kinds"] == f"MSV_E_NONFINITE x {drop['error_steps']}"
+    assert (drop["lost_dof"], drop["lost_axes"]) == ("0", "")
+    md = (out / "sea.md").read_text(encoding="utf-8")
+    assert "| two_thruster_failure | dob-mpc |" in md and "1 (sway yaw)" in md
+    assert "| dropouts | dob-mpc |" in md and "## RMS error per axis" in md
+    assert "| scenario | controller | pos RMS (m) |" in stdout
+    assert str(out / "sea.csv") in stdout
+
+
+@pytest.mark.parametrize("value", ["0", "-5", "1000", "nan"])
+def test_sea_bad_duration_exits_2(value: str, tmp_path: Path) -> None:
+    rc, _, stderr = run_cli(["sea", "--out", str(tmp_path), "--scenarios", "dropouts",
+                             "--duration", value, "--quiet"])
+    assert rc == 2
+    assert "msvctl: error: --duration" in stderr
+    assert not (tmp_path / "sea.csv").exists()
+
+
+def test_sea_bad_scenario_exits_2_before_simulating(tmp_path: Path) -> None:
+    rc, _, stderr = run_cli(["sea", "--out", str(tmp_path), "--scenarios", "no_such_sea",
+                             "--quiet"])
+    assert rc == 2 and "no_such_sea" in stderr
+
+
+def test_run_prints_the_sea_metrics(tmp_path: Path) -> None:
+    sc = _short_station_keeping(tmp_path)
+    rc, stdout, _ = run_cli(["run", str(sc), "--controller", "dob-mpc",
+                             "--out", str(tmp_path / "o"), "--quiet"])
+    assert rc == 0
+    m = simulate(load_scenario(sc), "dob-mpc").metrics()
+    line = next(x for x in stdout.splitlines() if x.startswith("dob-mpc: position RMS"))
+    got = re.match(
+        r"dob-mpc: position RMS (\S+) m, max (\S+) m, within 1 m: (yes|no); attitude RMS "
+        r"(\S+) deg; saturated (\S+) % of the time; thrust rate (\S+) N/s; error steps "
+        r"(\d+); lost DOF none$", line)
+    assert got is not None, line
+    assert float(got[1]) == pytest.approx(m["position_error_rms"], rel=1e-3)
+    assert float(got[2]) == pytest.approx(m["position_error_max"], rel=1e-3)
+    assert got[3] == ("yes" if m["within_1m"] else "no")
+    assert float(got[4]) == pytest.approx(math.degrees(m["attitude_error_rms"]), rel=1e-3)
+    assert float(got[5]) == pytest.approx(100 * m["saturation_fraction"], abs=0.051)
+    assert float(got[6]) == pytest.approx(m["thrust_rate"], rel=1e-3)
+    assert int(got[7]) == m["error_steps"]

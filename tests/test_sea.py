@@ -431,3 +431,103 @@ def test_summarize_new_keys() -> None:
     assert m["saturation_fraction"] == pytest.approx(25 / n)
     eta[50, 2] = 0.0
     assert metrics.summarize(t, eta, np.zeros((n, 6)), thrust)["within_1m"] is True
+
+
+# ---------------------------------------------------------------------------------------
+# lost DOF: the controller says which (logged per step and in meta), guidance "release"
+
+
+def _two_thruster(duration: float, **changes: object) -> msvctl.Scenario:
+    from msvctl.seatable import shorten
+
+    sc = shorten(load_scenario("two_thruster_failure"), duration)
+    return scenario_replace(sc, **changes) if changes else sc
+
+
+def test_lost_axes_are_logged_per_step_and_in_meta(jiaolong: msvctl.Vehicle) -> None:
+    sc = _two_thruster(40.0)  # T7 + T8 fail at 280 / 560 x 40 = 20 s, known 0.5 s later
+    assert sc.events[0].time == pytest.approx(20.0)
+    r = simulate(sc, "dob-mpc")
+    k_known = round(20.5 / sc.dt)
+    sway_yaw = (1 << 1) | (1 << 5)  # bits of msvctl.allocation.AXES
+    assert r.lost_axes is not None
+    assert np.all(r.lost_axes[:k_known] == 0) and np.all(r.lost_axes[k_known:] == sway_yaw)
+    assert np.all(r.lost_dof[k_known:] == 1) and np.all(r.lost_dof[:k_known] == 0)
+    (f,) = r.meta["faults"]
+    assert f["t"] == pytest.approx(20.5) and f["failed"] == [6, 7]
+    assert f["lost_dof"] == 1 and f["lost_axes"] == ["sway", "yaw"]
+    assert f["released"] == ["x", "y", "psi"]  # the shipped [guidance] lost_dof = "release"
+    # the reported direction is a unit wrench no healthy thrust can produce
+    v = np.asarray(f["lost_directions"])
+    B = model.thruster_matrix(jiaolong)[:, :6]  # T1..T6 healthy
+    assert v.shape == (1, 6) and np.linalg.norm(v) == pytest.approx(1.0, abs=1e-12)
+    np.testing.assert_allclose(v @ B, 0.0, atol=1e-12)
+    assert np.count_nonzero(np.abs(v[0]) > 1e-12) == 2 and v[0, 1] != 0 and v[0, 5] != 0
+    m = r.metrics()
+    assert m["lost_dof"] == 1 and m["lost_axes"] == ("sway", "yaw")
+    assert r.metrics(settle_time=10.0)["lost_axes"] == ("sway", "yaw")
+
+
+def test_lost_axes_saved_and_zero_without_loss(tmp_path: object) -> None:
+    from msvctl.seatable import shorten
+
+    r = simulate(shorten(load_scenario("thruster_failure"), 20.0), "dob-mpc")
+    (f,) = r.meta["faults"]  # T1 alone: B keeps rank 6
+    assert f["failed"] == [0] and f["lost_dof"] == 0 and f["lost_axes"] == []
+    assert r.lost_axes is not None and np.all(r.lost_axes == 0)
+    assert r.metrics()["lost_axes"] == () and r.metrics()["lost_dof"] == 0
+    path = r.save(f"{tmp_path}/run.npz")
+    with np.load(path) as z:
+        np.testing.assert_array_equal(z["lost_axes"], r.lost_axes)
+
+
+def test_release_guidance_holds_depth_and_attitude() -> None:
+    """After the sway/yaw loss, "release" stops the law asking for x, y and psi; depth and
+    attitude stay at the level of the healthy vehicle, while "track" lets the unreachable
+    horizontal demand leak into them (measured over the full scenario: depth RMS after the
+    failure 0.02 mm with release and priorities, 0.27 m with track)."""
+    after = {}
+    for mode in ("release", "track"):
+        r = simulate(_two_thruster(120.0, guidance={"lost_dof": mode}), "dob-mpc")
+        e = r.error()[:-1]
+        keep = r.t_steps >= 60.5
+        after[mode] = np.max(np.abs(e[keep, 2:5]), axis=0)  # z, phi, theta
+        assert r.meta["faults"][0]["released"] == (["x", "y", "psi"] if mode == "release"
+                                                   else [])
+    # held: depth within 1 mm, pitch 1 mrad; roll 5 mrad (0.3 deg: the sway drift couples
+    # into roll through M's sway-roll term, measured 2.2 mrad)
+    assert np.all(after["release"] < [1e-3, 5e-3, 1e-3]), after
+    assert np.all(after["track"] > 3 * after["release"]), after
+
+
+def test_guidance_table_is_validated() -> None:
+    sc = load_scenario("realistic_dive")
+    assert sc.guidance == "track"
+    with pytest.raises(ConfigError, match=r"guidance\.lost_dof"):
+        scenario_replace(sc, guidance={"lost_dof": "drop"})
+    with pytest.raises(ConfigError, match=r"guidance\.mode"):
+        scenario_replace(sc, guidance={"mode": "release"})
+
+
+def test_released_axes_map_body_axes_to_the_pose() -> None:
+    from msvctl.sea import released_axes
+
+    assert released_axes(["sway", "yaw"]) == (0, 1, 5)
+    assert released_axes(["heave", "pitch"]) == (2, 4)
+    assert released_axes(["surge"]) == (0, 1) and released_axes([]) == ()
+    with pytest.raises(ValueError, match="lost_axes"):
+        released_axes(["x"])
+
+
+def test_shorten_moves_the_mid_run_events() -> None:
+    from msvctl.seatable import shorten
+
+    cur = shorten(load_scenario("current_step"), 56.0)
+    assert cur.duration == 56.0 and cur.current is not None
+    assert cur.current.step_time == pytest.approx(28.0)
+    drop = shorten(load_scenario("dropouts"), 112.0)
+    assert drop.sensors is not None
+    windows = drop.sensors.dropouts[0].windows
+    assert windows[0] == pytest.approx((20.0, 20.5))  # 100 s of 560 -> 20 s, length kept
+    with pytest.raises(ValueError, match="duration"):
+        shorten(drop, 0.0)

@@ -34,9 +34,9 @@ from msvctl._core import Precision
 from msvctl.allocation import AXES
 from msvctl.controller import KINDS, Controller
 from msvctl.errors import ControllerError, MsvError
+from msvctl.model import J
 from msvctl.plant import Plant
 from msvctl.scenario import Scenario, load_scenario
-from msvctl.model import J
 from msvctl.sea import fault_schedule, has_sea, released_axes
 from msvctl.vehicle import Vehicle
 
