@@ -14,8 +14,10 @@ Design of experiments (not the full grid, 5 x 3 x 2 x 4 x 6 = 720 runs):
 4. the selection rule below on the settings of steps 2 and 3; the chosen setting again on
    other sensor-noise seeds (the scenario's noise is one realisation).
 
-Every run is the full scenario (560 s) unless ``--duration`` shortens it; everything is
-seeded (the scenario files' seeds), so the tables are deterministic for a given build.
+Every run is the full scenario (560 s) unless ``--duration`` shortens it (``shorten``:
+mid-run events keep their fraction of the run); everything is seeded (the scenario files'
+seeds), so the tables are deterministic for a given build. 154 runs, about 3 min.
+docs/noise.md quotes the tables of a full run.
 
 Beside the measured figures, a linear single-axis model of the sampled loop (plant
 ``m e_ddot = tau``, the pose and velocity pre-filters, the observer of order 1 or 2, the
@@ -38,11 +40,12 @@ import csv
 import dataclasses
 import math
 import time
+import warnings
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 
 import numpy as np
-from scipy.linalg import solve_discrete_lyapunov
+from scipy.linalg import LinAlgWarning, solve_discrete_lyapunov
 
 import msvctl
 from msvctl.scenario import Scenario, load_scenario, scenario_replace
@@ -91,7 +94,9 @@ def _lyap_std(A: np.ndarray, G: np.ndarray, sig: np.ndarray, C: np.ndarray, D: n
               ) -> np.ndarray:
     """Stationary std of y = C x + D w for x+ = A x + G w, w white with std sig."""
     S = np.diag(sig**2)
-    P = solve_discrete_lyapunov(A, G @ S @ G.T)
+    with warnings.catch_warnings():  # ill-conditioned only near the stability limit
+        warnings.simplefilter("ignore", LinAlgWarning)
+        P = solve_discrete_lyapunov(A, G @ S @ G.T)
     return np.sqrt(np.maximum(np.diag(C @ P @ C.T + D @ S @ D.T), 0.0))
 
 
