@@ -505,6 +505,8 @@ def test_sea_writes_the_table_from_the_metrics(tmp_path: Path) -> None:
     md = (out / "sea.md").read_text(encoding="utf-8")
     assert "| two_thruster_failure | dob-mpc |" in md and "1 (sway yaw)" in md
     assert "| dropouts | dob-mpc |" in md and "## RMS error per axis" in md
+    assert "## After the controller knows of the faults" in md
+    assert "| two_thruster_failure | dob-mpc | 15.5 | 1 (sway yaw) | x y psi |" in md
     assert "| scenario | controller | pos RMS (m) |" in stdout
     assert str(out / "sea.csv") in stdout
 

@@ -186,7 +186,8 @@ def _md(x: float) -> str:
 
 
 def sea_markdown(results: Mapping[tuple[str, str], SimResult]) -> str:
-    """The Markdown of ``sea.md``: the main table, then the RMS error per axis."""
+    """The Markdown of ``sea.md``: the main table, the RMS error per axis and, for runs
+    with thruster faults, the RMS and max error per axis after the first fault report."""
     rows = [sea_row(r) for r in results.values()]
     head = (
         "| scenario | controller | pos RMS (m) | pos max (m) | att RMS (deg) | sat (%) "
@@ -225,6 +226,30 @@ def sea_markdown(results: Mapping[tuple[str, str], SimResult]) -> str:
     for r in rows:
         vals = " | ".join(_md(r[c]) for c in _AXIS_COLUMNS)
         lines.append(f"| {r['scenario']} | {r['controller']} | {vals} |")
+    faulted = [res for res in results.values() if res.meta.get("faults")]
+    if faulted:
+        lines += [
+            "",
+            "## After the controller knows of the faults",
+            "",
+            "RMS / max error per axis over t >= the first fault report (`metrics(settle_time=t)`);",
+            "released: the axes whose reference then follows the measurement (`[guidance]`).",
+            "",
+            f"| scenario | controller | from (s) | lost (axes) | released | {axes} |",
+            "|" + "---|" * 11,
+        ]
+        for res in faulted:
+            f0 = res.meta["faults"][0]
+            m = res.metrics(settle_time=f0["t"])
+            vals = " | ".join(
+                f"{_md(a)} / {_md(b)}"
+                for a, b in zip(np.asarray(m["rms_error"]), np.asarray(m["max_error"]),
+                                strict=True)
+            )
+            lost = f"{m['lost_dof']} ({' '.join(m['lost_axes'])})" if m["lost_dof"] else "0"
+            rel = " ".join(f0.get("released", [])) or "-"
+            lines.append(f"| {res.scenario} | {res.controller} | {f0['t']:g} | {lost} | "
+                         f"{rel} | {vals} |")
     return "\n".join(lines) + "\n"
 
 
