@@ -10,17 +10,24 @@ import argparse
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, TextIO
+from typing import TYPE_CHECKING, TextIO
 
 from msvctl import __version__
 from msvctl.controller import KINDS
 from msvctl.errors import MsvError
+
+if TYPE_CHECKING:
+    from msvctl.sim import SimResult
 
 __all__ = ["Progress", "build_parser", "main"]
 
 _PROG = "msvctl"
 _CONTROLLER_CHOICES = (*KINDS, "all")
 _LIST_CHOICES = ("vehicles", "scenarios", "controllers")
+
+
+class _UsageError(MsvError):
+    """A command-line value that argparse cannot check (reported as msvctl: error)."""
 
 
 class Progress:
@@ -215,7 +222,7 @@ def _cmd_run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     return 0
 
 
-def _metrics_line(res: Any) -> str:
+def _metrics_line(res: SimResult) -> str:
     """The sea metrics of one run on one line (the columns of ``msvctl sea``)."""
     from msvctl.seatable import sea_row
 
@@ -242,7 +249,7 @@ def _cmd_sea(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
         except ValueError as exc:
             if isinstance(exc, MsvError):
                 raise
-            raise _UsageError(f"--duration: {exc}") from None
+            raise _UsageError(f"--duration: {str(exc).removeprefix('duration: ')}") from None
     kinds = tuple(KINDS) if args.controller == "all" else (args.controller,)
     progress = Progress(err, enabled=not args.quiet)
     try:
@@ -253,10 +260,6 @@ def _cmd_sea(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     out.write(sea_markdown(results))
     out.write(f"\nFiles: {files['sea_md']}, {files['sea_csv']}\n")
     return 0
-
-
-class _UsageError(MsvError):
-    """A command-line value that argparse cannot check (reported as msvctl: error)."""
 
 
 def _error_text(exc: BaseException) -> str:
