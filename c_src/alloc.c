@@ -114,6 +114,155 @@ static unsigned gram_pinv(const msv_real *X, unsigned n, msv_real floor, msv_rea
 }
 
 /*
+ * Cholesky of the m x m symmetric positive definite A (m <= 6) into L and
+ * its inverse into Ai; 0 on success, -1 when a pivot is below `rel` of the largest
+ * diagonal entry (or of `floor` when that is larger): then the caller falls back to the
+ * eigen-decomposition. Accepting only clearly regular matrices keeps the rank decision
+ * where the eigen-decomposition makes it, and a regular matrix's pseudo-inverse is its
+ * inverse.
+ */
+static int chol_inverse(msv_real A[6][6], unsigned m, msv_real rel, msv_real floor,
+                        msv_real Ai[6][6])
+{
+    msv_real L[6][6], Y[6][6], dmax = floor;
+    unsigned i, j, k;
+    for (i = 0; i < m; ++i) {
+        dmax = (A[i][i] > dmax) ? A[i][i] : dmax;
+    }
+    if (!(dmax > MSV_R(0))) {
+        return -1;
+    }
+    for (j = 0; j < m; ++j) {
+        msv_real d = A[j][j];
+        for (k = 0; k < j; ++k) {
+            d -= L[j][k] * L[j][k];
+        }
+        if (!(d > rel * dmax)) {
+            return -1;
+        }
+        L[j][j] = MSV_SQRT(d);
+        for (i = j + 1; i < m; ++i) {
+            msv_real t = A[i][j];
+            for (k = 0; k < j; ++k) {
+                t -= L[i][k] * L[j][k];
+            }
+            L[i][j] = t / L[j][j];
+        }
+    }
+    /* Y = L^-1 (lower triangular), then Ai = Y' Y */
+    for (j = 0; j < m; ++j) {
+        for (i = 0; i < m; ++i) {
+            msv_real t = (i == j) ? MSV_R(1) : MSV_R(0);
+            if (i < j) {
+                Y[i][j] = MSV_R(0);
+                continue;
+            }
+            for (k = j; k < i; ++k) {
+                t -= L[i][k] * Y[k][j];
+            }
+            Y[i][j] = t / L[i][i];
+        }
+    }
+    for (i = 0; i < m; ++i) {
+        for (j = i; j < m; ++j) {
+            msv_real t = MSV_R(0);
+            for (k = j; k < m; ++k) {
+                t += Y[k][i] * Y[k][j];
+            }
+            Ai[i][j] = t;
+            Ai[j][i] = t;
+        }
+    }
+    return 0;
+}
+
+/*
+ * Gp = (X X')^+ for a 6 x n matrix X (row stride NM) that is zero outside the rows in
+ * rmask and the columns in cmask. A regular row Gram (rank = rows) is inverted, else a
+ * regular column Gram (rank = columns) gives (X X')^+ = A A', A = X (X'X)^-1, both by
+ * Cholesky; only a matrix of lower rank takes the eigen-decomposition of gram_pinv.
+ * `floor` as in gram_pinv.
+ */
+static void gram_pinv_fast(const msv_real *X, unsigned n, unsigned rmask, unsigned cmask,
+                           msv_real floor, msv_real Gp[6][6])
+{
+    msv_real G[6][6], Gi[6][6];
+    unsigned ri[6], ci[NM], nr = 0u, nc = 0u, a, b, k;
+    /* a pivot above sqrt(MSV_RANK_RTOL) of the largest is clearly regular */
+    const msv_real rel = MSV_SQRT(MSV_RANK_RTOL);
+    for (a = 0; a < 6u; ++a) {
+        if (rmask & (1u << a)) {
+            ri[nr++] = a;
+        }
+    }
+    for (k = 0; k < n; ++k) {
+        if (cmask & (1u << k)) {
+            ci[nc++] = k;
+        }
+    }
+    msv_zero(&Gp[0][0], 36);
+    if (nr == 0u || nc == 0u) {
+        return;
+    }
+    if (nc >= nr) {
+        for (a = 0; a < nr; ++a) {
+            for (b = a; b < nr; ++b) {
+                msv_real t = MSV_R(0);
+                for (k = 0; k < nc; ++k) {
+                    t += X[NM * ri[a] + ci[k]] * X[NM * ri[b] + ci[k]];
+                }
+                G[a][b] = t;
+                G[b][a] = t;
+            }
+        }
+        if (chol_inverse(G, nr, rel, floor, Gi) == 0) {
+            for (a = 0; a < nr; ++a) {
+                for (b = 0; b < nr; ++b) {
+                    Gp[ri[a]][ri[b]] = Gi[a][b];
+                }
+            }
+            return;
+        }
+    }
+    if (nc <= 6u) {
+        msv_real A[6][NM];
+        for (a = 0; a < nc; ++a) {
+            for (b = a; b < nc; ++b) {
+                msv_real t = MSV_R(0);
+                for (k = 0; k < nr; ++k) {
+                    t += X[NM * ri[k] + ci[a]] * X[NM * ri[k] + ci[b]];
+                }
+                G[a][b] = t;
+                G[b][a] = t;
+            }
+        }
+        if (chol_inverse(G, nc, rel, floor, Gi) == 0) {
+            for (a = 0; a < nr; ++a) {
+                for (b = 0; b < nc; ++b) {
+                    msv_real t = MSV_R(0);
+                    for (k = 0; k < nc; ++k) {
+                        t += X[NM * ri[a] + ci[k]] * Gi[k][b];
+                    }
+                    A[a][b] = t;
+                }
+            }
+            for (a = 0; a < nr; ++a) {
+                for (b = a; b < nr; ++b) {
+                    msv_real t = MSV_R(0);
+                    for (k = 0; k < nc; ++k) {
+                        t += A[a][k] * A[b][k];
+                    }
+                    Gp[ri[a]][ri[b]] = t;
+                    Gp[ri[b]][ri[a]] = t;
+                }
+            }
+            return;
+        }
+    }
+    (void)gram_pinv(X, n, floor, Gp, NULL, NULL);
+}
+
+/*
  * Weighted minimum-norm pseudo-inverse over the thrusters in `use`:
  * pinv = W^-1 B' (B W^-1 B')^+. Returns the rank.
  */
@@ -204,7 +353,7 @@ static void free_projector(const lsq_prob *p, unsigned U, unsigned rmask, msv_re
         }
     }
     if (rmask != 0u) {
-        (void)gram_pinv(&K[0][0], p->n, MSV_R(0), Kp, NULL, NULL);
+        gram_pinv_fast(&K[0][0], p->n, rmask, U, MSV_R(0), Kp);
     } else {
         msv_zero(&Kp[0][0], 36);
     }
@@ -262,6 +411,164 @@ static void level_residual(const lsq_prob *p, const msv_real *x, unsigned lmask,
     }
 }
 
+/* Solves A z = b for the leading m x m block of the symmetric A (stride NM) by Cholesky;
+ * -1 when a pivot is below 1e3 EPS of the largest diagonal entry (not definite). */
+static int chol_solve_n(msv_real A[NM][NM], unsigned m, const msv_real *b, msv_real *z)
+{
+    msv_real L[NM][NM], dmax = MSV_R(0);
+    unsigned i, j, k;
+    for (i = 0; i < m; ++i) {
+        dmax = (A[i][i] > dmax) ? A[i][i] : dmax;
+    }
+    for (j = 0; j < m; ++j) {
+        msv_real d = A[j][j];
+        for (k = 0; k < j; ++k) {
+            d -= L[j][k] * L[j][k];
+        }
+        if (!(d > MSV_R(1e3) * MSV_EPS * dmax)) {
+            return -1;
+        }
+        L[j][j] = MSV_SQRT(d);
+        for (i = j + 1; i < m; ++i) {
+            msv_real t = A[i][j];
+            for (k = 0; k < j; ++k) {
+                t -= L[i][k] * L[j][k];
+            }
+            L[i][j] = t / L[j][j];
+        }
+    }
+    for (i = 0; i < m; ++i) {
+        msv_real t = b[i];
+        for (k = 0; k < i; ++k) {
+            t -= L[i][k] * z[k];
+        }
+        z[i] = t / L[i][i];
+    }
+    for (i = m; i-- > 0u;) {
+        msv_real t = z[i];
+        for (k = i + 1; k < m; ++k) {
+            t -= L[k][i] * z[k];
+        }
+        z[i] = t / L[i][i];
+    }
+    return 0;
+}
+
+/*
+ * KKT of a level that holds the earlier levels' wrench, where the multipliers of the
+ * fixed bounds need not be unique (degenerate vertices: more active constraints than
+ * freedom). With Nh the projector onto the directions that keep that wrench (over all
+ * healthy thrusters) and E the fixed bounds' inward unit vectors, it solves the
+ * non-negative least squares min |Nh (g - E nu)|, nu >= 0 (Lawson-Hanson on the normal
+ * equations, Q = E' Nh E), and returns r = Nh (g - E nu). r = 0 proves optimality;
+ * otherwise -r keeps the wrench, moves every fixed thruster inwards or not at all, and
+ * descends: g' (-r) = -|r|^2. nu_out (may be NULL) receives nu per thruster.
+ */
+static void kkt_residual(const lsq_prob *p, msv_real Nh[NM][NM], const msv_real *g,
+                         unsigned lo_set, unsigned hi_set, msv_real tol, msv_real *r,
+                         msv_real *nu_out)
+{
+    msv_real Q[NM][NM], Qp[NM][NM], q[NM], nu[NM], z[NM], sg[NM], Ng[NM], qp[NM];
+    unsigned id[NM], m = 0u, a, b, i, k, it, passive = 0u, excluded = 0u;
+    const unsigned F = (lo_set | hi_set) & p->healthy;
+    for (i = 0; i < p->n; ++i) {
+        msv_real t = MSV_R(0);
+        for (k = 0; k < p->n; ++k) {
+            t += Nh[i][k] * g[k];
+        }
+        Ng[i] = t;
+        if (F & (1u << i)) {
+            sg[m] = (lo_set & (1u << i)) ? MSV_R(1) : MSV_R(-1);
+            id[m++] = i;
+        }
+    }
+    for (a = 0; a < m; ++a) {
+        q[a] = sg[a] * Ng[id[a]];
+        nu[a] = MSV_R(0);
+        for (b = 0; b < m; ++b) {
+            Q[a][b] = sg[a] * sg[b] * Nh[id[a]][id[b]];
+        }
+    }
+    for (it = 0; it < 3u * NM; ++it) {
+        msv_real wbest = tol;
+        unsigned jb = NM, inner;
+        for (a = 0; a < m; ++a) {
+            msv_real w = q[a];
+            for (b = 0; b < m; ++b) {
+                w -= Q[a][b] * nu[b];
+            }
+            if (!((passive | excluded) & (1u << a)) && w > wbest) {
+                wbest = w;
+                jb = a;
+            }
+        }
+        if (jb == NM) {
+            break;
+        }
+        passive |= 1u << jb;
+        for (inner = 0; inner < NM; ++inner) {
+            unsigned pi[NM], np = 0u;
+            msv_real alpha = MSV_R(1);
+            int all_pos = 1;
+            for (a = 0; a < m; ++a) {
+                if (passive & (1u << a)) {
+                    pi[np++] = a;
+                }
+            }
+            for (a = 0; a < np; ++a) {
+                qp[a] = q[pi[a]];
+                for (b = 0; b < np; ++b) {
+                    Qp[a][b] = Q[pi[a]][pi[b]];
+                }
+            }
+            if (chol_solve_n(Qp, np, qp, z) != 0) {
+                /* the new bound depends on the passive ones: it cannot lower the residual */
+                passive &= ~(1u << jb);
+                excluded |= 1u << jb;
+                break;
+            }
+            for (a = 0; a < np; ++a) {
+                if (!(z[a] > MSV_R(0))) {
+                    msv_real den = nu[pi[a]] - z[a];
+                    all_pos = 0;
+                    if (den > MSV_R(0) && nu[pi[a]] / den < alpha) {
+                        alpha = nu[pi[a]] / den;
+                    }
+                }
+            }
+            if (all_pos) {
+                for (a = 0; a < np; ++a) {
+                    nu[pi[a]] = z[a];
+                }
+                break;
+            }
+            for (a = 0; a < np; ++a) {
+                nu[pi[a]] += alpha * (z[a] - nu[pi[a]]);
+                if (!(nu[pi[a]] > MSV_R(0))) {
+                    nu[pi[a]] = MSV_R(0);
+                    passive &= ~(1u << pi[a]);
+                }
+            }
+        }
+    }
+    /* r = Nh (g - E nu) = Ng - Nh E nu */
+    for (i = 0; i < p->n; ++i) {
+        msv_real t = Ng[i];
+        for (a = 0; a < m; ++a) {
+            t -= Nh[i][id[a]] * sg[a] * nu[a];
+        }
+        r[i] = (p->healthy & (1u << i)) ? t : MSV_R(0);
+        if (nu_out != NULL) {
+            nu_out[i] = MSV_R(0);
+        }
+    }
+    if (nu_out != NULL) {
+        for (a = 0; a < m; ++a) {
+            nu_out[id[a]] = nu[a];
+        }
+    }
+}
+
 /*
  * One level of the primal active-set method. lmask != 0: minimise ||res_lmask||^2;
  * lmask == 0: minimise the thrust norm. Both keep the wrench on the axes in rmask (the
@@ -272,17 +579,21 @@ static void level_residual(const lsq_prob *p, const msv_real *x, unsigned lmask,
 static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, msv_real *x,
                             unsigned *lo_set, unsigned *hi_set, unsigned *sat, int *capped)
 {
-    msv_real N[NM][NM], Kp[6][6], KKp[6][6], M[6][NM], Mp[6][6], res[6], dlt[NM], g[NM];
-    msv_real x_old[NM];
+    msv_real N[NM][NM], Nh[NM][NM], Kp[6][6], KKp[6][6], M[6][NM], Mp[6][6], res[6], dlt[NM];
+    msv_real g[NM], x_old[NM];
     unsigned it, i, j, k, no_release = 0u, released = 0u;
     int free_step = 0; /* the last iteration took a full, unblocked step */
     *sat = 0u;
+    if (rmask != 0u) {
+        /* the directions that keep the earlier levels' wrench, over every healthy thruster */
+        free_projector(p, p->healthy, rmask, Nh, Kp, KKp);
+    }
     for (it = 0; it < p->max_iter; ++it) {
         const unsigned F = *lo_set | *hi_set;
-        const unsigned U = p->healthy & ~F;
-        msv_real step = MSV_R(0), alpha = MSV_R(1), xs;
+        unsigned U = p->healthy & ~F;
+        msv_real step = MSV_R(0), alpha = MSV_R(1), tmax = MSV_R(1), xs;
         unsigned block = NM;
-        int stalled;
+        int stalled, kkt_step = 0;
         free_projector(p, U, rmask, N, Kp, KKp);
         if (lmask != 0u) {
             /* delta = -M^+ res with M = Sb_l N (least-norm step of the level's LS) */
@@ -302,7 +613,7 @@ static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, m
                     M[j][i] = s;
                 }
             }
-            (void)gram_pinv(&M[0][0], p->n, fro, Mp, NULL, NULL);
+            gram_pinv_fast(&M[0][0], p->n, lmask, U, fro, Mp);
             for (i = 0; i < p->n; ++i) {
                 msv_real s = MSV_R(0);
                 for (j = 0; j < 6; ++j) {
@@ -362,40 +673,85 @@ static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, m
         if (!(step > p->tol_x * xs)) {
             step = MSV_R(0);
         }
-        if (!(step > MSV_R(0))) {
-            /* stationary on the working set: multipliers of the fixed bounds,
-             * lambda = g - Sb_r' (K K')^+ K g, and the most negative signed one */
-            msv_real Kg[6], y[6], best = MSV_R(0);
-            unsigned pick = NM, pinned = 0u;
-            for (j = 0; j < 6; ++j) {
-                msv_real s = MSV_R(0);
-                if (rmask & (1u << j)) {
-                    for (i = 0; i < p->n; ++i) {
-                        if (U & (1u << i)) {
-                            s += p->Sb[j][i] * g[i];
+        if (!(step > MSV_R(0)) && rmask != 0u) {
+            /* stationary, with the earlier levels' wrench held: the multipliers may be
+             * degenerate, so the KKT test is the non-negative least squares of
+             * kkt_residual; its residual, if any, is a feasible descent direction */
+            msv_real r[NM], nu[NM], rmax = MSV_R(0), gmax = MSV_R(0), gd = MSV_R(0);
+            msv_real curv = MSV_R(0), f = MSV_R(0);
+            kkt_residual(p, Nh, g, *lo_set, *hi_set, p->tol_g, r, nu);
+            for (i = 0; i < p->n; ++i) {
+                rmax = (MSV_FABS(r[i]) > rmax) ? MSV_FABS(r[i]) : rmax;
+                gmax = (MSV_FABS(g[i]) > gmax) ? MSV_FABS(g[i]) : gmax;
+            }
+            /* a residual at the rounding level of the projected gradient proves nothing */
+            if (!(rmax > MSV_R(64) * MSV_EPS * (MSV_R(1) + (msv_real)p->n) * gmax)) {
+                for (i = 0; i < p->n; ++i) {
+                    if ((F & p->healthy & (1u << i)) && nu[i] > p->tol_g) {
+                        *sat |= 1u << i;
+                    }
+                }
+                return it + 1u;
+            }
+            released = 0u;
+            for (i = 0; i < p->n; ++i) {
+                dlt[i] = -r[i];
+                if ((F & p->healthy & (1u << i)) && p->c[i] * MSV_FABS(r[i]) > p->tol_x * xs) {
+                    released |= 1u << i; /* moves inwards (kkt_residual) */
+                } else if (F & (1u << i)) {
+                    dlt[i] = MSV_R(0);
+                }
+                gd += g[i] * dlt[i];
+            }
+            if (lmask != 0u) {
+                for (j = 0; j < 6; ++j) {
+                    msv_real t = MSV_R(0);
+                    if (lmask & (1u << j)) {
+                        for (i = 0; i < p->n; ++i) {
+                            t += p->Sb[j][i] * dlt[i];
                         }
                     }
+                    curv += t * t;
                 }
-                Kg[j] = s;
-            }
-            for (j = 0; j < 6; ++j) {
-                msv_real s = MSV_R(0);
-                for (k = 0; k < 6; ++k) {
-                    s += Kp[j][k] * Kg[k];
+            } else {
+                for (i = 0; i < p->n; ++i) {
+                    curv += dlt[i] * dlt[i];
                 }
-                y[j] = s;
             }
-            for (i = 0; i < p->n; ++i) {
-                msv_real s = g[i];
+            /* the level's objective, and the decrease the direction promises: below the
+             * objective's rounding it is noise, not a descent */
+            if (lmask != 0u) {
+                f = (p->wscale * xs) * (p->wscale * xs); /* the wrench's own scale */
                 for (j = 0; j < 6; ++j) {
-                    if (rmask & (1u << j)) {
-                        s -= p->Sb[j][i] * y[j];
+                    f += res[j] * res[j] + ((lmask & (1u << j)) ? p->st[j] * p->st[j] : MSV_R(0));
+                }
+            } else {
+                for (i = 0; i < p->n; ++i) {
+                    f += g[i] * g[i];
+                }
+            }
+            if (!(gd < MSV_R(0)) || !(curv > MSV_R(0)) ||
+                !(gd * gd > MSV_R(2e3) * MSV_EPS * f * curv)) {
+                for (i = 0; i < p->n; ++i) {
+                    if ((F & p->healthy & (1u << i)) && nu[i] > p->tol_g) {
+                        *sat |= 1u << i;
                     }
                 }
-                g[i] = s;
+                return it + 1u;
             }
+            *lo_set &= ~released;
+            *hi_set &= ~released;
+            U |= released;
+            tmax = -gd / curv; /* the exact minimiser along the direction */
+            kkt_step = 1;
+            step = rmax;
+        } else if (!(step > MSV_R(0))) {
+            /* stationary on the working set of the first level: the multipliers of the
+             * fixed bounds are the gradient itself; release the most negative (signed) */
+            msv_real best = MSV_R(0);
+            unsigned pick = NM;
             for (i = 0; i < p->n; ++i) {
-                msv_real v, col2 = MSV_R(0), out2 = MSV_R(0);
+                msv_real v;
                 if (!(F & p->healthy & (1u << i))) {
                     continue;
                 }
@@ -403,39 +759,22 @@ static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, m
                 if (v > p->tol_g) {
                     *sat |= 1u << i;
                 }
-                if ((no_release & (1u << i)) || !(v < -p->tol_g)) {
-                    continue;
-                }
-                /* a thruster whose wrench on the earlier levels' axes no free thruster can
-                 * compensate is pinned: alone it cannot move and its multiplier is not
-                 * unique; pinned candidates are released together, after the others */
-                for (j = 0; j < 6; ++j) {
-                    msv_real pj = (rmask & (1u << j)) ? p->Sb[j][i] : MSV_R(0);
-                    for (k = 0; k < 6; ++k) {
-                        if (rmask & (1u << k)) {
-                            pj -= KKp[j][k] * p->Sb[k][i];
-                        }
-                    }
-                    col2 += (rmask & (1u << j)) ? p->Sb[j][i] * p->Sb[j][i] : MSV_R(0);
-                    out2 += pj * pj;
-                }
-                if (out2 > MSV_R(1e4) * MSV_EPS * MSV_EPS * col2 + MSV_R(1e-300)) {
-                    pinned |= 1u << i;
-                } else if (v < best) {
+                if (!(no_release & (1u << i)) && v < -p->tol_g && v < best) {
                     best = v;
                     pick = i;
                 }
             }
-            if (pick == NM && pinned == 0u) {
+            if (pick == NM) {
                 return it + 1u;
             }
-            released = (pick != NM) ? (1u << pick) : pinned;
+            released = 1u << pick;
             *lo_set &= ~released;
             *hi_set &= ~released;
             *sat = 0u;
             continue;
         }
         /* ratio test: the longest feasible fraction of the step */
+        alpha = tmax;
         for (i = 0; i < p->n; ++i) {
             msv_real d, a;
             if (!(U & (1u << i))) {
@@ -470,16 +809,29 @@ static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, m
             /* the earlier levels' wrench must hold: a step that loses it came from a rank
              * decision at the edge of working precision (near-singular free columns), and
              * is undone; the level ends at the last good point */
-            msv_real r0[6], r1[6], e0 = MSV_R(0), e1 = MSV_R(0), sc = MSV_R(0); /* sc: tolerance */
+            msv_real r0[6], r1[6], e0 = MSV_R(0), e1 = MSV_R(0), sc;
             level_residual(p, x_old, rmask, r0);
             level_residual(p, x, rmask, r1);
             for (j = 0; j < 6; ++j) {
                 e0 += r0[j] * r0[j];
                 e1 += r1[j] * r1[j];
-                sc += (rmask & (1u << j)) ? p->st[j] * p->st[j] : MSV_R(0);
             }
-            sc = MSV_R(1e3) * MSV_EPS * (e0 + sc) +
-                 (MSV_R(1e3) * MSV_EPS * p->wscale * xs) * (MSV_R(1e3) * MSV_EPS * p->wscale * xs);
+            /* the wrench's rounding in a step along an exact null direction is about
+             * del = 256 EPS max_j sum_i |Sb_ji d_i|, which moves |r|^2 by
+             * 2 |r| del + del^2 */
+            {
+                msv_real wabs = MSV_R(0), del;
+                for (j = 0; j < 6; ++j) {
+                    msv_real t = MSV_R(0);
+                    for (i = 0; i < p->n; ++i) {
+                        t += MSV_FABS(p->Sb[j][i] * x_old[i] / p->c[i]) +
+                             MSV_FABS(p->Sb[j][i] * x[i] / p->c[i]);
+                    }
+                    wabs = (t > wabs) ? t : wabs;
+                }
+                del = MSV_R(256) * MSV_EPS * wabs;
+                sc = MSV_R(2) * MSV_SQRT(e0) * del + del * del + MSV_R(1e3) * MSV_EPS * e0;
+            }
             if (e1 > e0 + sc) {
                 msv_copy(x, x_old, p->n);
                 return it + 1u;
@@ -499,13 +851,16 @@ static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, m
                 no_release |= 1u << block;
             }
         }
+        if (kkt_step && !(alpha * step > MSV_R(64) * p->tol_x * xs)) {
+            return it + 1u; /* the descent direction is blocked at once: optimal to precision */
+        }
         if (alpha * step > MSV_R(64) * p->tol_x * xs) {
             /* a real move (not the rounding drift of a degenerate vertex): released
              * bounds may be tried again */
             no_release = 0u;
             released = 0u;
         }
-        free_step = (block == NM);
+        free_step = (block == NM) && !kkt_step;
     }
     *capped = 1;
     *sat = *lo_set | *hi_set;

@@ -52,14 +52,7 @@ GCOVR_OPTS = ["--exclude-unreachable-branches", "--exclude-throw-branches"]
 
 # Lines allowed to stay uncovered: (file, text on one of the 2 lines above, reason). None
 # now: the defensive re-checks that could never fail were turned into (void) calls.
-UNREACHABLE_LINES: tuple[tuple[str, str, str], ...] = (
-    (
-        "c_src/alloc.c",
-        "if (e1 > e0 + sc) {",
-        "rounding guard of single precision: the float build of tests/c/test_alloc_opt.c "
-        "takes it (its case 189); 200,000 random double cases never do",
-    ),
-)
+UNREACHABLE_LINES: tuple[tuple[str, str, str], ...] = ()
 
 # Both analysers run once per precision (see docs/hardening.md for why not both at once).
 PRECISIONS = [("double", "-UMSV_USE_FLOAT"), ("float", "-DMSV_USE_FLOAT")]
