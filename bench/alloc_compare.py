@@ -94,13 +94,19 @@ def wrench_errors(samples: int, seed: int) -> dict[str, np.ndarray]:
     return res
 
 
-def closed_loop(scenario: str, method: str, controller: str = "dob-mpc") -> dict[str, float]:
+def closed_loop(scenario: str, method: str, controller: str = "dob-mpc",
+                plain: bool = False) -> dict[str, float]:
     """``controller`` on ``scenario`` (the full SIL: currents, sensors, events as the file
-    says) with ``[allocation] method`` = "optimal" or "clip"."""
+    says) with ``[allocation] method`` = "optimal" or "clip"; ``plain``: without the file's
+    priorities and with ``[guidance] lost_dof = "track"``, so that only the allocation
+    method differs from a plain one-level allocator."""
     sc = msvctl.load_scenario(scenario)
-    table = dict(sc.raw.get("allocation", {}))
+    table = {} if plain else dict(sc.raw.get("allocation", {}))
     table["method"] = method
-    res = msvctl.simulate(scenario_replace(sc, allocation=table), controller=controller)
+    changes: dict[str, object] = {"allocation": table}
+    if plain and "guidance" in sc.raw:
+        changes["guidance"] = {"lost_dof": "track"}
+    res = msvctl.simulate(scenario_replace(sc, **changes), controller=controller)
     m = res.metrics()
     B = msvctl.model.thruster_matrix(sc.nominal_vehicle())
     werr = np.linalg.norm(res.thrust @ B.T - res.tau, axis=1)
@@ -130,12 +136,15 @@ def main() -> int:
     print(f"  active-set iterations: median {np.median(it):.0f}, p99 {np.percentile(it, 99):.0f},"
           f" max {it.max():.0f}")
     for name in args.scenario or ["current_step", "thruster_failure", "two_thruster_failure"]:
-        print(f"DOB-MPC on {name}:")
-        for method in ("optimal", "clip"):
-            r = closed_loop(name, method)
-            print(f"  {method:8s} position RMS {r['rms']:.3e} m, max {r['max']:.3e} m, "
-                  f"saturated {r['sat'] * 100:.1f} % of samples, RMS |B T - tau| "
-                  f"{r['wrench_err_rms']:.1f}")
+        for plain in (False, True):
+            if plain and name != "two_thruster_failure":
+                continue
+            print(f"DOB-MPC on {name}" + (" (one level, lost_dof track):" if plain else ":"))
+            for method in ("optimal", "clip"):
+                r = closed_loop(name, method, plain=plain)
+                print(f"  {method:8s} position RMS {r['rms']:.3e} m, max {r['max']:.3e} m, "
+                      f"saturated {r['sat'] * 100:.1f} % of samples, RMS |B T - tau| "
+                      f"{r['wrench_err_rms']:.1f}")
     return 0
 
 

@@ -95,8 +95,8 @@ MUTATIONS: tuple[Mutation, ...] = (
     Mutation(
         "alloc-never-release",
         "c_src/alloc.c",
-        "if (pick == NM && pinned == 0u) {",
-        "if (1) {",
+        "            if (pick == NM) {\n                return it + 1u;",
+        "            if (1) {\n                return it + 1u;",
         1,
         "a thruster clamped at a limit is never released (the old heuristic) (alloc.c)",
     ),
