@@ -26,11 +26,12 @@
  * never worse than clipping, even when the iteration budget runs out.
  *
  * Iteration bound: at most max_iter (default MSV_ALLOC_LEVEL_ITER) iterations per
- * level (levels = distinct priorities + 1, so at most 7 x MSV_ALLOC_LEVEL_ITER in all). An iteration costs one
- * 6 x 6 symmetric eigen-decomposition (two on levels after the first) and
- * O(6 n^2) multiply-adds; docs/allocation.md gives the derivation and the
- * measured counts. A solve that reaches the budget returns its last (feasible,
- * no worse than clipped) iterate and sets out->capped.
+ * level (levels = distinct priorities + 1, so at most 7 x MSV_ALLOC_LEVEL_ITER in
+ * all). An iteration costs one or two Cholesky factorisations of at most 6 x 6 (a
+ * Jacobi eigen-decomposition when the matrix is rank-deficient) and O(6 n^2)
+ * multiply-adds; docs/allocation.md gives the method and the measured counts. A
+ * solve that reaches the budget returns its last (feasible, no worse than clipped)
+ * iterate and sets out->capped.
  */
 #ifndef MSVCTL_ALLOC_H
 #define MSVCTL_ALLOC_H
