@@ -695,11 +695,18 @@ static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, m
             }
             released = 0u;
             for (i = 0; i < p->n; ++i) {
+                /* a fixed thruster moves with the direction when it points inwards by more
+                 * than sqrt(EPS) of the direction (exactly it never points out; below that
+                 * its share of the descent is nothing, and its rounding would only move the
+                 * earlier levels' wrench) */
+                const msv_real inward = (*lo_set & (1u << i)) ? -r[i] : r[i];
                 dlt[i] = -r[i];
-                if ((F & p->healthy & (1u << i)) && p->c[i] * MSV_FABS(r[i]) > p->tol_x * xs) {
-                    released |= 1u << i; /* moves inwards (kkt_residual) */
-                } else if (F & (1u << i)) {
-                    dlt[i] = MSV_R(0);
+                if (F & p->healthy & (1u << i)) {
+                    if (inward > MSV_SQRT(MSV_EPS) * rmax) {
+                        released |= 1u << i;
+                    } else {
+                        dlt[i] = MSV_R(0);
+                    }
                 }
                 gd += g[i] * dlt[i];
             }
@@ -849,6 +856,19 @@ static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, m
              * keep it fixed until a real step is taken */
             if ((released & (1u << block)) && alpha == MSV_R(0)) {
                 no_release |= 1u << block;
+            }
+            /* thrusters that reached a bound in the same step (ties) are fixed with it, so
+             * that no free thruster sits on a bound */
+            for (i = 0; i < p->n; ++i) {
+                if ((U & (1u << i)) && i != block) {
+                    if (x[i] >= p->hi[i] - p->tol_x * xs && p->c[i] * dlt[i] > MSV_R(0)) {
+                        x[i] = p->hi[i];
+                        *hi_set |= 1u << i;
+                    } else if (x[i] <= p->lo[i] + p->tol_x * xs && p->c[i] * dlt[i] < MSV_R(0)) {
+                        x[i] = p->lo[i];
+                        *lo_set |= 1u << i;
+                    }
+                }
             }
         }
         if (kkt_step && !(alpha * step > MSV_R(64) * p->tol_x * xs)) {
