@@ -43,3 +43,10 @@ foreach(_prec double float)
     target_link_libraries(${_mod} PRIVATE msvctl_py_${_sfx})
     install(TARGETS ${_mod} LIBRARY DESTINATION ${_msv_pkg_dir})
 endforeach()
+
+# The sources the PIL firmware is built from, shipped with the package: msvctl.pil
+# (msvctl run --pil) cross-builds firmware/pil on demand from msvctl/_src.
+install(FILES "${PROJECT_SOURCE_DIR}/CMakeLists.txt" DESTINATION ${_msv_pkg_dir}/_src)
+install(DIRECTORY "${PROJECT_SOURCE_DIR}/include" "${PROJECT_SOURCE_DIR}/c_src"
+                  "${PROJECT_SOURCE_DIR}/firmware" "${PROJECT_SOURCE_DIR}/cmake"
+        DESTINATION ${_msv_pkg_dir}/_src)

@@ -117,6 +117,10 @@ def build_parser() -> argparse.ArgumentParser:
                      help="seed for the disturbance and random parameter uncertainty "
                           "(default: the scenario's own seeds)")
     run.add_argument("--quiet", action="store_true", help="no progress line on stderr")
+    run.add_argument("--pil", action="store_true",
+                     help="processor-in-the-loop: run the controller (float) on an emulated "
+                          "Cortex-M4F (QEMU mps2-an386), the plant here; reports the "
+                          "target's instructions and stack per step (docs/firmware.md)")
 
     lst = sub.add_parser(
         "list",
@@ -174,7 +178,11 @@ def _cmd_run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     kinds = tuple(KINDS) if args.controller == "all" else (args.controller,)
     progress = Progress(err, enabled=not args.quiet)
     try:
-        results = report.run_controllers(sc, kinds, progress, seed=args.seed)
+        if args.pil:
+            from msvctl import pil
+            results = pil.run_controllers_pil(sc, kinds, progress, seed=args.seed)
+        else:
+            results = report.run_controllers(sc, kinds, progress, seed=args.seed)
     finally:
         progress.close()
     if len(results) == 1:
@@ -184,6 +192,8 @@ def _cmd_run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     for kind, r in results.items():
         rms = ", ".join(f"{x:.4g}" for x in r.rms())
         out.write(f"{kind}: RMS error [x y z (m), phi theta psi (rad)] = [{rms}]\n")
+        if args.pil:
+            out.write(pil.report_target(r, outdir) + "\n")
     out.write(f"Report: {files['report_md']}\n")
     return 0
 

@@ -183,6 +183,7 @@ def simulate(
     seed: int | None = None,
     precision: Precision = "double",
     progress: Callable[[float], None] | None = None,
+    make_controller: Callable[[Controller], Any] | None = None,
 ) -> SimResult:
     """Run one closed-loop simulation of ``scenario`` with ``controller``.
 
@@ -193,6 +194,9 @@ def simulate(
             (campaigns draw one per run); ``None`` keeps the scenario's.
         precision: "double" or "float" build of the controller (the plant is always double).
         progress: called with the fraction done (0..1) about every 2 % of the run.
+        make_controller: given the configured host controller, returns the object the loop
+            calls instead (same ``step``/``set_faults``/``report_applied`` interface), e.g.
+            :class:`msvctl.pil.PilController`, the controller on a target (PIL).
 
     A controller error at a step (e.g. MSV_E_GIMBAL) is logged in ``status`` and the plant
     gets the controller's safe output, zero thrust, for that step.
@@ -207,6 +211,8 @@ def simulate(
     nominal = sc.nominal_vehicle()
     truth = sc.plant_vehicle(nominal, seed)
     ctrl = controller_for(sc, controller, nominal, precision)
+    if make_controller is not None:
+        ctrl = make_controller(ctrl)
     plant = Plant(truth, nominal)
     n_steps, n_sub, dt = sc.n_steps, sc.plant_substeps, sc.dt
     h = dt / n_sub

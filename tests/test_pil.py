@@ -1,0 +1,278 @@
+"""Processor-in-the-loop: the C controller on an emulated Cortex-M4F (QEMU mps2-an386,
+float), the plant on the host (python/msvctl/pil.py, firmware/pil/).
+
+Tolerances (README, "Same numbers on host and target"): host and target build the same C
+with -ffp-contract=off and IEEE single precision (round to nearest, subnormals); what
+differs is libm (glibc on the host, newlib on the target: sinf, cosf, expf may differ by
+one unit in the last place). A one-ulp change of a trigonometric value moves the wrench by
+about FLT_EPSILON |tau| and the closed loop does not amplify it (the observer returns a
+thrust difference as the same force difference): the thrust sequences of DOB-MPC agree to
+THRUST_RTOL of the run's largest thrust (measured: 5e-6), and Table 1 to TABLE_RTOL (the
+issue's 1 %; measured: 2e-5).
+
+Needs gcc-arm-none-eabi, libnewlib-arm-none-eabi, qemu-system-arm and cmake; without them
+the tests skip (and fail under CI=true, tests/toolcheck.py).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import re
+import struct
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import msvctl
+from msvctl import pil
+from msvctl.cli import main
+from msvctl.errors import ControllerError
+from toolcheck import require
+
+ROOT = Path(__file__).resolve().parents[1]
+PROTO = ROOT / "firmware" / "pil" / "pil_proto.h"
+THRUST_RTOL = 1e-4
+TABLE_RTOL = 0.01
+
+
+# ---- no tools needed ---------------------------------------------------------------------
+
+
+def _defines(text: str) -> dict[str, str]:
+    return dict(re.findall(r"^#define (MSV_PIL_\w+) +(\S+)", text, re.M))
+
+
+def test_protocol_constants_match_the_firmware_header() -> None:
+    d = _defines(PROTO.read_text())
+    num = {
+        k: int(v.rstrip("u"), 0) for k, v in d.items() if re.fullmatch(r"0x[0-9A-Fa-f]+u?|\d+u?", v)
+    }
+    assert num["MSV_PIL_MAGIC_HOST"] == pil.MAGIC_HOST
+    assert num["MSV_PIL_MAGIC_TARGET"] == pil.MAGIC_TARGET
+    assert num["MSV_PIL_VERSION"] == pil.VERSION
+    assert num["MSV_PIL_HEADER_BYTES"] == pil.HEADER_BYTES
+    assert num["MSV_PIL_REPLY"] == pil.REPLY
+    for name in ("INIT", "STEP", "SKIP", "RESET", "SET_FAULTS", "REPORT_APPLIED", "ALLOC",
+                 "QUIT", "HELLO", "ERROR", "STACK_OVERFLOW", "STEP_TIME_ALLOC",
+                 "HELLO_WORDS"):  # fmt: skip
+        assert num[f"MSV_PIL_{name}"] == getattr(pil, name), name
+    assert num["MSV_PIL_N_OFFSETS"] == len(pil.OFFSETS)
+    assert d["MSV_PIL_IN_NAME"].strip('"') == pil.IN_NAME
+    assert d["MSV_PIL_OUT_NAME"].strip('"') == pil.OUT_NAME
+    body = PROTO.read_text().split("#define MSV_PIL_OFFSETS(X)", 1)[1].split("#endif")[0]
+    pairs = re.findall(r"X\((\w+), ([\w.]+)\)", body)
+    assert [(s, tuple(m.split("."))) for s, m in pairs] == list(pil.OFFSETS)
+
+
+def test_missing_tools_name_the_debian_package(monkeypatch: pytest.MonkeyPatch,
+                                               tmp_path: Path) -> None:  # fmt: skip
+    monkeypatch.setenv("PATH", str(tmp_path))
+    for env in ("MSVCTL_ARM_GCC", "MSVCTL_QEMU", "MSVCTL_CMAKE"):
+        monkeypatch.delenv(env, raising=False)
+    with pytest.raises(pil.ToolchainError, match="gcc-arm-none-eabi"):
+        pil.find_tools()
+
+
+def test_missing_qemu_names_its_package(monkeypatch: pytest.MonkeyPatch) -> None:
+    try:
+        pil.find_tools(need_qemu=False)
+    except pil.ToolchainError as exc:
+        pytest.skip(str(exc))
+    monkeypatch.setenv("MSVCTL_QEMU", "/nonexistent/qemu-system-arm")
+    with pytest.raises(pil.ToolchainError, match="Debian package qemu-system-arm"):
+        pil.find_tools()
+
+
+# ---- on the target -------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def tools() -> pil.Tools:
+    try:
+        return pil.find_tools()
+    except pil.ToolchainError as exc:
+        require(False, str(exc))
+        raise
+
+
+@pytest.fixture(scope="module")
+def elf(tools: pil.Tools, tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
+    """The firmware for 8 thrusters (the bundled vehicle), float, -O2, built once into a
+    fresh cache folder that every run of this module then uses ($MSVCTL_PIL_BUILD_DIR)."""
+    old = os.environ.get("MSVCTL_PIL_BUILD_DIR")
+    os.environ["MSVCTL_PIL_BUILD_DIR"] = str(tmp_path_factory.mktemp("pil-cache"))
+    try:
+        yield pil.build_firmware(8, "float", tools=tools)
+    finally:
+        if old is None:
+            os.environ.pop("MSVCTL_PIL_BUILD_DIR", None)
+        else:
+            os.environ["MSVCTL_PIL_BUILD_DIR"] = old
+
+
+@pytest.fixture(scope="module")
+def paper_short() -> msvctl.Scenario:
+    return dataclasses.replace(msvctl.load_scenario("paper"), duration=5.0)
+
+
+def test_short_pil_run_matches_the_host_float_build(
+    paper_short: msvctl.Scenario, elf: Path
+) -> None:
+    """A few seconds of the paper scenario on the target: every step succeeds, the thrust
+    sequence is the host float build's within THRUST_RTOL, and the target reports its
+    instructions and stack for every step."""
+    res = pil.simulate_pil(paper_short, "dob-mpc")
+    host = msvctl.simulate(paper_short, "dob-mpc", precision="float")
+    n = paper_short.n_steps
+    assert res.thrust.shape == host.thrust.shape == (n, 8)
+    assert not res.status.any()
+    scale = np.abs(host.thrust).max()
+    err = np.abs(res.thrust - host.thrust).max()
+    print(f"\nPIL vs host float, {n} steps: max |dT| = {err:.3g} N of max |T| {scale:.4g} N")
+    assert err <= THRUST_RTOL * scale
+    np.testing.assert_allclose(res.eta, host.eta, rtol=0, atol=1e-6 * (1 + np.abs(host.eta)).max())
+    m = res.meta
+    ins, stack = m["target_instructions"], m["target_stack"]
+    assert ins.shape == stack.shape == (n,)
+    # a step is thousands of instructions (two 6x6 products at least, ~100 multiply-adds
+    # each), far below the 50 ms budget's 8.4 million at 168 MHz; stack between a frame
+    # and the painted region
+    assert (ins > 500).all() and (ins < 1_000_000).all()
+    assert (stack > 64).all() and (stack < 16384).all()
+    assert m["target_init_instructions"] > 0 and m["target_init_stack"] > 64
+    assert 256 < m["target_sizeof_ctrl"] < 4096
+    alloc = m["target_alloc_instructions"]
+    assert (alloc > 0).all() and (alloc < ins).all()
+
+
+def test_paper_table1_on_the_target_within_1_percent_of_the_host(elf: Path) -> None:
+    """The whole paper scenario (DOB-MPC, 2000 steps) PIL: Table 1 (RMS over the settle
+    window) within 1 % of the host float build, thrust within THRUST_RTOL."""
+    sc = msvctl.load_scenario("paper")
+    res = pil.simulate_pil(sc, "dob-mpc")
+    host = msvctl.simulate(sc, "dob-mpc", precision="float")
+    rel = np.abs(res.rms() - host.rms()) / host.rms()
+    scale = np.abs(host.thrust).max()
+    err = np.abs(res.thrust - host.thrust).max()
+    s = pil.target_summary(res)
+    print(f"\nTable 1 PIL/host - 1: {np.array2string(rel, precision=2)}; max |dT| {err:.3g} N "
+          f"of {scale:.4g} N; instructions median {s['median']:.0f} max {s['max']:.0f}; "
+          f"stack step {s['stack_step']:.0f} B init {s['stack_init']:.0f} B")  # fmt: skip
+    assert (rel <= TABLE_RTOL).all(), rel
+    assert err <= THRUST_RTOL * scale
+
+
+def _host_and_target(elf: Path, kind: str = "dob-mpc"):  # type: ignore[no-untyped-def]
+    sc = msvctl.load_scenario("realistic_dive")
+    host = msvctl.sim.controller_for(sc, kind, precision="float")
+    twin = msvctl.sim.controller_for(sc, kind, precision="float")
+    target = pil.PilTarget(elf, 8)
+    return sc, host, pil.PilController(twin, target), target
+
+
+def test_every_call_agrees_with_the_host(elf: Path) -> None:
+    """step, set_faults (lost DOF), report_applied, skip, reset and an error (NaN input:
+    MSV_E_NONFINITE with zero thrust) give the host's results on the target."""
+    sc, host, tgt, target = _host_and_target(elf)
+    try:
+        ref = sc.reference()
+        t = np.arange(40) * sc.dt
+        eta_r, eta_dot_r, eta_ddot_r = ref.evaluate(t)
+        eta, nu = sc.initial_state(ref)
+        rng = np.random.default_rng(7)
+        for k in range(40):
+            e = eta + 0.01 * rng.standard_normal(6)
+            v = nu + 0.01 * rng.standard_normal(6)
+            args = (e, v, eta_r[k], eta_dot_r[k], eta_ddot_r[k])
+            if k == 10:
+                assert tgt.set_faults([0, 3]) == host.set_faults([0, 3])
+            if k == 15:
+                applied = 0.5 * np.ones(8) * 100.0
+                host.report_applied(applied)
+                tgt.report_applied(applied)
+            if k == 20:
+                host.skip()
+                tgt.skip()
+            if k == 25:
+                bad = (np.full(6, np.nan), *args[1:])
+                with pytest.raises(ControllerError, match="MSV_E_NONFINITE") as ei:
+                    tgt.step(*bad)
+                assert not ei.value.output.thrust.any()  # type: ignore[attr-defined]
+                with pytest.raises(ControllerError):
+                    host.step(*bad)
+                continue
+            if k == 30:
+                host.reset()
+                tgt.reset()
+            a, b = host.step(*args), tgt.step(*args)
+            scale = 1.0 + np.abs(a.thrust).max()
+            assert np.abs(a.thrust - b.thrust).max() <= THRUST_RTOL * scale, k
+            assert a.sat_mask == b.sat_mask
+        statuses = [s[0] for s in tgt.steps]
+        assert statuses.count(2) == 1  # MSV_E_NONFINITE, the one bad sample
+    finally:
+        target.close()
+
+
+def test_saturated_allocation_is_timed_on_the_target(elf: Path) -> None:
+    """ALLOC: msv_alloc_run of the controller's allocator on wrenches beyond the thrust
+    limits; the thrust is within the limits and equals the host allocator's."""
+    sc, _, tgt, target = _host_and_target(elf)
+    try:
+        veh = sc.nominal_vehicle()
+        alloc = msvctl.Allocator(veh, thrust_limits=True, precision="float")
+        # the same C, no contraction, and the solver uses + - * / and sqrt only (correctly
+        # rounded on both): the target's thrust is the host's, bit for bit
+        rng = np.random.default_rng(3)
+        for _ in range(5):
+            tau = rng.uniform(-4, 4, 6) * 872.8
+            m, thrust, iters = tgt.alloc(tau)
+            ref = alloc.run(tau)
+            assert m.status == 0 and m.instructions > 0 and iters == ref.iterations > 0
+            assert np.all(thrust <= np.asarray(veh.thrust_max, dtype=np.float32))
+            assert np.all(thrust >= np.asarray(veh.thrust_min, dtype=np.float32))
+            np.testing.assert_array_equal(thrust, ref.thrust)
+    finally:
+        target.close()
+
+
+def test_bad_records_get_a_clear_error(elf: Path) -> None:
+    """A record without the magic word, or with a payload of the wrong length, makes the
+    firmware answer with an ERROR record (PilError naming the fault) and exit 1."""
+    with pil.PilTarget(elf, 8) as target:
+        os.write(target._wfd, struct.pack("<IHHII", 0x12345678, pil.VERSION, pil.STEP, 1, 0))
+        with pytest.raises(pil.PilError, match="bad magic word"):
+            target._record()
+        assert target.close() == 1
+    with pil.PilTarget(elf, 8) as target:
+        with pytest.raises(pil.PilError, match="payload length differs"):
+            target.request(pil.STEP, b"\0" * 12)
+        assert target.close() == 1
+    with pil.PilTarget(elf, 8) as target:
+        with pytest.raises(pil.PilError, match="protocol version"):
+            os.write(target._wfd, struct.pack("<IHHII", pil.MAGIC_HOST, 99, pil.QUIT, 1, 0))
+            target._record()
+
+
+def test_firmware_for_another_thruster_count_is_refused(elf: Path) -> None:
+    with pytest.raises(pil.PilError, match="MSV_MAX_THRUSTERS = 8, expected 6"):
+        pil.PilTarget(elf, 6)
+
+
+def test_cli_run_pil(tmp_path: Path, elf: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """`msvctl run SCENARIO --pil` runs the scenario on the target and reports its
+    instructions per step; the per-step log is written."""
+    src = (ROOT / "python" / "msvctl" / "scenarios" / "paper.toml").read_text()
+    scen = tmp_path / "short.toml"
+    src = re.sub(r"(?m)^duration = .*$", "duration = 2.0", src)
+    src = re.sub(r"(?m)^settle_time = .*$", "settle_time = 0.0", src)
+    scen.write_text(src.replace('name = "paper"', 'name = "short"'))
+    out = tmp_path / "out"
+    assert main(["run", str(scen), "--pil", "--quiet", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "instructions per step median" in text and "Cortex-M4F" in text
+    rows = (out / "target_dob-mpc.csv").read_text().splitlines()
+    assert rows[0].startswith("t,status,instructions") and len(rows) == 1 + 40
