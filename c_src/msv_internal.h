@@ -8,6 +8,14 @@
 
 #include "msvctl/types.h"
 
+/* -ffast-math (and -ffinite-math-only, -Ofast) let the compiler assume that no value is
+ * NaN or Inf: every isfinite() check of the library would be deleted and a NaN input would
+ * reach the thrusters. Build the library without them (README, "Same numbers on host and
+ * target"); the CMake target adds -ffp-contract=off for the same reason of exactness. */
+#if (defined(__FINITE_MATH_ONLY__) && __FINITE_MATH_ONLY__) || defined(__FAST_MATH__)
+#error "msvctl must not be compiled with -ffast-math / -ffinite-math-only / -Ofast: its NaN and Inf checks would be removed"
+#endif
+
 /* thruster sets are bit masks in an unsigned int */
 #if MSV_MAX_THRUSTERS < 1 || MSV_MAX_THRUSTERS > 32 || \
     (MSV_MAX_THRUSTERS > 16 && UINT_MAX <= 0xFFFFu)

@@ -1,5 +1,6 @@
 /* msvctl -- status strings and version. */
 #include "msvctl/types.h"
+#include "msv_internal.h"
 
 #define MSV_STR2(x) #x
 #define MSV_STR(x) MSV_STR2(x)

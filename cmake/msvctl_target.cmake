@@ -2,6 +2,10 @@
 #   A static library from MSVCTL_SOURCES (cmake/sources.cmake) with the public include
 #   dir, libm, C99 and the project's warnings. FLOAT ON adds the PUBLIC definition
 #   MSV_USE_FLOAT, so that every consumer sees the same msv_real as the library.
+#   Floating-point policy (README "Same numbers on host and target"): no contraction
+#   (-ffp-contract=off, PUBLIC: exported with the target), so that a * b + c is rounded
+#   twice on every compiler and core, with or without an FMA unit (the Cortex-M4F has
+#   one, x86-64 without -march has none). -ffast-math is refused by c_src/msv_internal.h.
 #
 # msvctl_strict_warnings(<target>)
 #   -Wall -Wextra -Wpedantic -Wconversion -Wshadow (+ -Werror with MSVCTL_WERROR) on
@@ -33,6 +37,8 @@ function(msvctl_add_library name)
         PRIVATE
             ${PROJECT_SOURCE_DIR}/c_src)
     target_compile_features(${name} PUBLIC c_std_99)
+    target_compile_options(${name} PUBLIC
+        $<$<OR:$<C_COMPILER_ID:GNU>,$<C_COMPILER_ID:Clang>,$<C_COMPILER_ID:AppleClang>>:-ffp-contract=off>)
     if(ARG_FLOAT)
         target_compile_definitions(${name} PUBLIC MSV_USE_FLOAT)
     endif()
