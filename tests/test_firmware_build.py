@@ -1,5 +1,8 @@
 """The firmware half: the C library cross-built for Cortex-M4F (cmake/arm-none-eabi.cmake,
-single precision), with no heap, no writable data, and a bare-metal program that links.
+single precision), with no heap, no writable data, and a bare-metal program that links;
+the floating-point policy (no contraction, -ffast-math refused); the footprint report of
+tools/footprint.py (flash, RAM, sizeof, stack static and measured on the target) and the
+Cortex-M7 double build.
 
 Needs Debian's gcc-arm-none-eabi and libnewlib-arm-none-eabi (installed by .ci/run); without
 them the tests skip, except under CI=true where that is a failure.
@@ -7,15 +10,19 @@ them the tests skip, except under CI=true where that is a failure.
 
 from __future__ import annotations
 
+import os
 import re
 import subprocess
+import sys
 from pathlib import Path
+from typing import Any
 
 import pytest
 
-from toolcheck import require, require_tool
+from toolcheck import require, require_c_compiler, require_tool
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tools"))
 TIMEOUT_S = 600
 HEAP = {"malloc", "calloc", "realloc", "free", "_sbrk", "_malloc_r", "_free_r"}
 
@@ -73,3 +80,98 @@ def test_arm_bare_metal_program_links(arm_lib: Path, tmp_path: Path) -> None:
     print("\n" + out)
     text, _, bss = (int(x) for x in out.splitlines()[1].split()[:3])
     assert text > 0 and bss > 0  # the controller object is the program's, in its .bss
+
+
+# ---- the floating-point policy ---------------------------------------------------------------
+
+
+def test_fast_math_is_refused_at_compile_time(tmp_path: Path) -> None:
+    """-ffast-math (and -ffinite-math-only) would delete every NaN check: every library
+    source refuses to compile with it (c_src/msv_internal.h), naming the reason."""
+    cc = require_c_compiler()
+    for flag in ("-ffast-math", "-ffinite-math-only"):
+        for src in sorted((ROOT / "c_src").glob("*.c")):
+            proc = subprocess.run(
+                [cc, "-std=c99", flag, "-I", str(ROOT / "include"), "-c", str(src), "-o",
+                 str(tmp_path / "x.o")], capture_output=True, text=True, check=False,
+            )  # fmt: skip
+            assert proc.returncode != 0, f"{src.name} compiled with {flag}"
+            assert "must not be compiled with -ffast-math" in proc.stderr, proc.stderr
+
+
+def test_no_contraction_in_the_arm_library(arm_lib: Path) -> None:
+    """-ffp-contract=off comes with the library target: no fused multiply-add in the M4F
+    build (the same rounding as the host, which has no FMA without -march)."""
+    objdump = require_tool("arm-none-eabi-objdump")
+    out = _run([objdump, "-d", arm_lib])
+    fused = re.findall(r"\tv?f(n)?m[as]\.f(32|64)\b", out)
+    assert not fused, f"{len(fused)} fused multiply-adds"
+
+
+# ---- footprint report (tools/footprint.py) and the Cortex-M7 double build ------------------
+
+
+@pytest.fixture(scope="module")
+def footprint(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
+    """tools/footprint.py's figures: M4F float -O2 / -Os and M7 double builds, sizeof,
+    static and measured (PIL, QEMU) stack."""
+    require_tool("arm-none-eabi-gcc")
+    require_tool("cmake")
+    require_tool("qemu-system-arm")
+    import footprint as fp  # tools/footprint.py
+
+    build = tmp_path_factory.mktemp("footprint")
+    old = os.environ.get("MSVCTL_PIL_BUILD_DIR")
+    os.environ["MSVCTL_PIL_BUILD_DIR"] = str(build / "pil")
+    try:
+        rep = fp.collect(build, pil_run=True)
+    finally:
+        if old is None:
+            os.environ.pop("MSVCTL_PIL_BUILD_DIR", None)
+        else:
+            os.environ["MSVCTL_PIL_BUILD_DIR"] = old
+    print("\n" + fp.markdown(rep))
+    return rep
+
+
+def test_footprint_no_heap_no_stdio_no_data(footprint: dict[str, Any]) -> None:
+    """Every build: no heap or stdio symbol referenced, no .data/.bss in the library, no
+    soft-float double helper (float on the M4F, hardware double on the M7), no fused
+    multiply-add, and libm's functions are the only outside symbols besides memset/memcpy."""
+    for tag, b in footprint["builds"].items():
+        assert b["heap"] == [] and b["stdio"] == [], tag
+        assert b["archive"]["ram"] == 0, tag
+        assert b["linked_init_step"]["msvctl"]["ram"] == 0, tag
+        assert b["soft_double"] == [], (tag, b["soft_double"])
+        assert b["fused_ops"] == 0, tag
+        sfx = "f" if b["float"] else ""
+        libm = ("sin", "cos", "exp", "atan2", "sqrt")
+        allowed = {"memcpy", "memset", *(f"{f}{sfx}" for f in libm)}
+        assert set(b["undefined"]) <= allowed, (tag, b["undefined"])
+        assert 0 < b["linked_init_step"]["msvctl"]["flash"] <= b["archive"]["flash"], tag
+
+
+def test_cortex_m7_double_builds_and_links(footprint: dict[str, Any]) -> None:
+    """-mcpu=cortex-m7 -mfpu=fpv5-d16, double: the library builds (-Werror) and
+    firmware/link_check.c links against it, with double arithmetic in hardware."""
+    b = footprint["builds"]["m7_double_O2"]
+    assert "fpv5-d16" in b["cpu"] and not b["float"]
+    assert b["linked_init_step"]["msvctl"]["flash"] > 0
+    assert footprint["sizeof_double_m7"]["msv_ctrl"] > footprint["sizeof_float_m4f"]["msv_ctrl"]
+
+
+def test_footprint_stack_static_bounds_the_measured(footprint: dict[str, Any]) -> None:
+    """Worst stack from -fstack-usage along the call graph (every frame static: no VLA, no
+    alloca) bounds what painting measured on the target, up to the libm frames the graph
+    does not see (LIBM_FRAMES)."""
+    libm_frames = 256
+    st = footprint["builds"]["m4f_float_O2"]["stack_static"]
+    assert st["non_static_frames"] == []
+    assert set(st["external_callees"]) <= {"sinf", "cosf", "expf", "atan2f", "sqrtf", "memcpy",
+                                           "memset"}  # fmt: skip
+    m = footprint["measured"]
+    for kind in ("dob-mpc", "i-mpc", "dob-smc"):
+        assert 0 < m[kind]["init_stack"] <= st["msv_ctrl_init"]["bytes"] + libm_frames, kind
+        assert 0 < m[kind]["step_stack_max"] <= st["msv_ctrl_step"]["bytes"] + libm_frames, kind
+        assert m[kind]["saturated_steps"] > 0, kind  # the far-off steps saturate
+    assert 0 < m["paper_dob_mpc"]["step_stack_max"] <= m["dob-mpc"]["step_stack_max"]
