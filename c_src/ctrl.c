@@ -83,69 +83,79 @@ static msv_status check_config(const msv_ctrl_config *cfg)
             return MSV_E_PARAM;
         }
     }
+    /* the observer's own rules (msv_ndob_init_order), checked here so that init can fill
+     * the object in place once the allocator has accepted its part */
+    for (i = 0; i < 6; ++i) {
+        if (!(cfg->observer_bandwidth[i] > MSV_R(0))) {
+            return MSV_E_BANDWIDTH;
+        }
+    }
+    if (cfg->observer_order != 1u && cfg->observer_order != 2u) {
+        return MSV_E_PARAM;
+    }
     return MSV_OK;
 }
 
 msv_status msv_ctrl_init(msv_ctrl *c, const msv_ctrl_config *cfg)
 {
-    msv_ctrl tmp;
+    msv_alloc_config ac;
     msv_status st;
-    unsigned j;
+    unsigned i, j;
+    size_t a_begin, a_end;
     if (c == NULL || cfg == NULL) {
         return MSV_E_NULL;
     }
-    memset(&tmp, 0, sizeof(tmp));
     st = check_config(cfg);
     if (st != MSV_OK) {
         return st;
     }
-    st = msv_ndob_init_order(&tmp.ndob, cfg->observer_bandwidth, cfg->dt, cfg->observer_order);
+    (void)msv_alloc_config_default(&ac);
+    for (i = 0; i < MSV_MAX_THRUSTERS; ++i) {
+        ac.weight[i] = cfg->alloc_weight[i];
+        ac.rate_limit[i] = cfg->thrust_rate_limit[i];
+    }
+    for (i = 0; i < 6; ++i) {
+        ac.wrench_weight[i] = cfg->wrench_weight[i];
+        ac.priority[i] = cfg->axis_priority[i];
+    }
+    ac.method = cfg->alloc_method;
+    /* the allocator checks its part and writes c->alloc only when it succeeds */
+    st = msv_alloc_init(&c->alloc, &cfg->vehicle, &ac);
     if (st != MSV_OK) {
         return st;
     }
-    {
-        msv_alloc_config ac;
-        unsigned i;
-        (void)msv_alloc_config_default(&ac);
-        for (i = 0; i < MSV_MAX_THRUSTERS; ++i) {
-            ac.weight[i] = cfg->alloc_weight[i];
-            ac.rate_limit[i] = cfg->thrust_rate_limit[i];
-        }
-        for (i = 0; i < 6; ++i) {
-            ac.wrench_weight[i] = cfg->wrench_weight[i];
-            ac.priority[i] = cfg->axis_priority[i];
-        }
-        ac.method = cfg->alloc_method;
-        st = msv_alloc_init(&tmp.alloc, &cfg->vehicle, &ac);
-        if (st != MSV_OK) {
-            return st;
-        }
-    }
+    /* nothing below can fail: the rest of the object is filled in place (no temporary
+     * copy of the whole controller on the stack), padding included */
+    a_begin = offsetof(msv_ctrl, alloc);
+    a_end = a_begin + sizeof(c->alloc);
+    memset(c, 0, a_begin);
+    memset((char *)c + a_end, 0, sizeof(*c) - a_end);
+    /* cannot fail: bandwidth, dt and order were validated by check_config */
+    (void)msv_ndob_init_order(&c->ndob, cfg->observer_bandwidth, cfg->dt, cfg->observer_order);
     /* cannot fail: Tp and rc were validated by check_config */
-    (void)msv_mpc_gains(cfg->Tp, cfg->rc, &tmp.k0, &tmp.k1);
-    tmp.kind = cfg->kind;
-    tmp.vehicle = cfg->vehicle;
-    (void)msv_model_mass_matrix(&cfg->vehicle, tmp.M);
-    tmp.dt = cfg->dt;
-    tmp.k_i = cfg->k_i;
-    tmp.integral_limit = cfg->integral_limit;
-    tmp.c_s = cfg->c_s;
-    tmp.k_s = cfg->k_s;
-    tmp.boundary_layer = cfg->boundary_layer;
-    tmp.cos_pitch_limit = MSV_COS(cfg->pitch_limit);
+    (void)msv_mpc_gains(cfg->Tp, cfg->rc, &c->k0, &c->k1);
+    c->kind = cfg->kind;
+    msv_hydro_of(&cfg->vehicle, &c->hydro);
+    (void)msv_model_mass_matrix(&cfg->vehicle, c->M);
+    c->dt = cfg->dt;
+    c->k_i = cfg->k_i;
+    c->integral_limit = cfg->integral_limit;
+    c->c_s = cfg->c_s;
+    c->k_s = cfg->k_s;
+    c->boundary_layer = cfg->boundary_layer;
+    c->cos_pitch_limit = MSV_COS(cfg->pitch_limit);
     for (j = 0; j < 6; ++j) {
         if (cfg->pose_filter_gain[j] > MSV_R(0)) {
-            tmp.pose_on |= 1u << j;
-            tmp.pose_alpha[j] = MSV_R(1) - MSV_EXP(-cfg->pose_filter_gain[j] * cfg->dt);
+            c->pose_on |= 1u << j;
+            c->pose_alpha[j] = MSV_R(1) - MSV_EXP(-cfg->pose_filter_gain[j] * cfg->dt);
         }
         if (cfg->velocity_filter_bandwidth[j] > MSV_R(0)) {
-            tmp.vel_on |= 1u << j;
-            tmp.vel_phi[j] = MSV_EXP(-cfg->velocity_filter_bandwidth[j] * cfg->dt);
+            c->vel_on |= 1u << j;
+            c->vel_phi[j] = MSV_EXP(-cfg->velocity_filter_bandwidth[j] * cfg->dt);
         }
     }
-    tmp.reprime = 1;
-    tmp.initialised = 1;
-    *c = tmp;
+    c->reprime = 1;
+    c->initialised = 1;
     return MSV_OK;
 }
 
@@ -167,8 +177,20 @@ msv_status msv_ctrl_reset(msv_ctrl *c)
     return msv_ndob_reset(&c->ndob);
 }
 
+static msv_real sum6(const msv_real x[6])
+{
+    return ((x[0] + x[1]) + (x[2] + x[3])) + (x[4] + x[5]);
+}
+
+/* every input finite: a finite sum of all 30 has only finite terms (msv_all_finite); the
+ * arrays one by one only when the sum is not finite */
 static int input_finite(const msv_ctrl_input *in)
 {
+    const msv_real s = (sum6(in->eta) + sum6(in->nu)) + (sum6(in->eta_r) + sum6(in->eta_dot_r)) +
+                       sum6(in->eta_ddot_r);
+    if (MSV_ISFINITE(s)) {
+        return 1;
+    }
     return msv_all_finite(in->eta, 6) && msv_all_finite(in->nu, 6) &&
            msv_all_finite(in->eta_r, 6) && msv_all_finite(in->eta_dot_r, 6) &&
            msv_all_finite(in->eta_ddot_r, 6);
@@ -187,17 +209,18 @@ static msv_real switching(msv_real eps, msv_real layer)
 static void prefilter(const msv_ctrl *c, const msv_ctrl_input *in, msv_real eta_m[6],
                       msv_real nu_m[6])
 {
-    msv_real J[6][6], rate[6];
     unsigned j;
-    msv_copy(eta_m, in->eta, 6);
-    msv_copy(nu_m, in->nu, 6);
+    msv_copy6(eta_m, in->eta);
+    msv_copy6(nu_m, in->nu);
     if (c->reprime) {
         return; /* restart from this measurement */
     }
     if (c->pose_on != 0u) {
-        /* cannot fail: eta_f was accepted by a step that evaluated J(eta_f) successfully */
-        (void)msv_model_J(c->eta_f, J);
-        msv_mat6_vec(&J[0][0], in->nu, rate);
+        msv_att af;
+        msv_real rate[6];
+        /* eta_f was accepted by a step, which refused the gimbal pose: J(eta_f) exists */
+        msv_att_eval(c->eta_f, &af);
+        msv_att_J_mul(&af, in->nu, rate);
         for (j = 0; j < 6; ++j) {
             if ((c->pose_on >> j) & 1u) {
                 msv_real d = c->eta_f[j] + c->dt * rate[j] - in->eta[j];
@@ -208,87 +231,95 @@ static void prefilter(const msv_ctrl *c, const msv_ctrl_input *in, msv_real eta_
             }
         }
     }
-    for (j = 0; j < 6; ++j) {
-        if ((c->vel_on >> j) & 1u) {
-            nu_m[j] = in->nu[j] + c->vel_phi[j] * (c->nu_f[j] - in->nu[j]);
+    if (c->vel_on != 0u) {
+        for (j = 0; j < 6; ++j) {
+            if ((c->vel_on >> j) & 1u) {
+                nu_m[j] = in->nu[j] + c->vel_phi[j] * (c->nu_f[j] - in->nu[j]);
+            }
         }
     }
 }
 
-static int pitch_ok(const msv_ctrl *c, const msv_real eta[6])
+static int pitch_ok(const msv_ctrl *c, const msv_att *att)
 {
-    return !(MSV_FABS(MSV_COS(eta[4])) < c->cos_pitch_limit);
+    return !(MSV_FABS(att->cth) < c->cos_pitch_limit);
 }
 
-/* everything of a step; on error returns the status and has not changed *c or *out */
+/*
+ * Everything of a step. The input is checked once here; the inner layers (msv_internal.h)
+ * run on checked data, with the attitude's trigonometry computed once (att). The results
+ * go straight into *out; on error the caller clears *out, and *c has not been changed.
+ */
 static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_output *out)
 {
-    msv_real J[6][6], eta_dot[6], e[6], edot[6], n_k[6], a[6], w_hat[6], tau[6], integ[6];
-    msv_real eta_m[6], nu_m[6];
-    msv_ndob ob;
+    msv_att att;
+    msv_real eta_dot[6], jdn[6], e[6], edot[6], n_k[6], a[6], stage[6], integ[6];
+    msv_real *const eta_m = out->eta_used, *const nu_m = out->nu_used;
+    msv_real *const w_hat = out->w_hat, *const tau = out->tau_cmd;
+    const msv_real *prev;
     msv_alloc_out ao;
     msv_status st;
-    unsigned i, j;
+    unsigned j;
     if (in == NULL) {
         return MSV_E_NULL;
     }
     if (!input_finite(in)) {
         return MSV_E_NONFINITE;
     }
-    if (!pitch_ok(c, in->eta)) {
+    msv_att_eval(in->eta, &att);
+    if (!pitch_ok(c, &att)) {
         return MSV_E_PITCH;
     }
     prefilter(c, in, eta_m, nu_m);
-    if (!msv_all_finite(eta_m, 6) || !msv_all_finite(nu_m, 6)) {
-        return MSV_E_NONFINITE; /* overflow of the prediction */
+    if (!c->reprime && (c->pose_on | c->vel_on) != 0u) {
+        if (!msv_all_finite(eta_m, 6) || !msv_all_finite(nu_m, 6)) {
+            return MSV_E_NONFINITE; /* overflow of the prediction */
+        }
+        if (c->pose_on != 0u) {
+            msv_att_eval(eta_m, &att);
+            if (!pitch_ok(c, &att)) {
+                return MSV_E_PITCH;
+            }
+        }
     }
-    if (!pitch_ok(c, eta_m)) {
-        return MSV_E_PITCH;
+    if (att.gimbal) {
+        return MSV_E_GIMBAL; /* only with pitch_limit = 90 deg */
     }
-    st = msv_model_J(eta_m, J);
-    if (st != MSV_OK) {
-        return st;
-    }
-    msv_mat6_vec(&J[0][0], nu_m, eta_dot);
+    msv_att_rates(&att, nu_m, eta_dot, jdn);
     for (j = 0; j < 6; ++j) {
         e[j] = eta_m[j] - in->eta_r[j];
-        if (j >= 3u) {
-            e[j] = msv_wrap_pi(e[j]); /* shortest way round for the angles */
-        }
         edot[j] = eta_dot[j] - in->eta_dot_r[j];
     }
-    st = msv_model_residual(&c->vehicle, c->M, eta_m, nu_m, n_k);
-    if (st != MSV_OK) {
-        return st;
+    for (j = 3; j < 6; ++j) {
+        e[j] = msv_wrap_pi(e[j]); /* shortest way round for the angles */
     }
-    msv_zero(w_hat, 6);
-    msv_copy(integ, c->integral, 6);
-    ob = c->ndob;
-    if (c->reprime) {
-        ob.primed = 0; /* hold W_hat, difference again from this sample */
-    }
+    msv_residual_att(&c->hydro, &c->M[0][0], &att, nu_m, n_k);
     if (c->kind != MSV_CTRL_I_MPC) {
-        st = msv_ndob_estimate(&ob, c->M, nu_m, w_hat);
-        if (st != MSV_OK) {
-            return st;
+        if (!c->ndob.initialised) {
+            return MSV_E_NOT_INIT; /* a corrupted observer */
         }
+        /* after a failed or skipped sample: hold W_hat, difference again from this one */
+        msv_ndob_update(&c->ndob, c->reprime ? 0 : c->ndob.primed, &c->M[0][0], nu_m, stage,
+                        w_hat);
+    } else {
+        msv_zero(w_hat, 6);
     }
-    for (j = 0; j < 6; ++j) {
-        if (c->kind == MSV_CTRL_DOB_SMC) {
+    if (c->kind == MSV_CTRL_DOB_SMC) {
+        for (j = 0; j < 6; ++j) {
             /* eps = e_dot + c_s e driven by eps_dot = -K_s sign(eps) */
             const msv_real eps = edot[j] + c->c_s * e[j];
             a[j] = in->eta_ddot_r[j] - c->c_s * edot[j] - c->k_s * switching(eps, c->boundary_layer);
-        } else {
+        }
+    } else {
+        for (j = 0; j < 6; ++j) {
             /* law (13) with r_c = 0: e_ddot = -k0 e - k1 e_dot */
             a[j] = in->eta_ddot_r[j] - c->k0 * e[j] - c->k1 * edot[j];
         }
     }
-    st = msv_mpc_wrench(c->M, eta_m, nu_m, a, n_k, w_hat, tau);
-    if (st != MSV_OK) {
-        return st;
-    }
+    msv_mpc_wrench_att(&c->M[0][0], &att, jdn, a, n_k, w_hat, tau);
     if (c->kind == MSV_CTRL_I_MPC) {
         for (j = 0; j < 6; ++j) {
+            integ[j] = c->integral[j];
             /* conditional integration: no wind-up while a thruster is at its limit */
             if (c->last_sat_mask == 0u) {
                 integ[j] += e[j] * c->dt;
@@ -299,50 +330,48 @@ static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_outp
                 integ[j] = -c->integral_limit;
             }
         }
-        for (i = 0; i < 6; ++i) {
-            /* Fossen's nonlinear PID: the NED / Euler-angle integral enters the body-frame
-             * wrench through J(eta)'; the letter prints "+", positive feedback, "-" is the
-             * stabilising sign */
-            msv_real s = MSV_R(0);
-            for (j = 0; j < 6; ++j) {
-                s += J[j][i] * integ[j];
-            }
-            tau[i] -= c->k_i * s;
+        /* Fossen's nonlinear PID: the NED / Euler-angle integral enters the body-frame
+         * wrench through J(eta)'; the letter prints "+", positive feedback, "-" is the
+         * stabilising sign */
+        msv_att_Jt_mul(&att, integ, a);
+        for (j = 0; j < 6; ++j) {
+            tau[j] -= c->k_i * a[j];
         }
     }
-    if (!msv_all_finite(tau, 6) || !msv_all_finite(w_hat, 6)) {
+    if (!MSV_ISFINITE(sum6(tau) + sum6(w_hat)) &&
+        (!msv_all_finite(tau, 6) || !msv_all_finite(w_hat, 6))) {
         return MSV_E_NONFINITE;
     }
-    {
-        /* rate limits count from the thrust of the last sample; after a failed or skipped
-         * step (re-prime) that was the safe output, zero thrust */
-        msv_real zero[MSV_MAX_THRUSTERS];
-        msv_zero(zero, MSV_MAX_THRUSTERS);
-        st = msv_alloc_run_rate(&c->alloc, tau, c->reprime ? zero : c->thrust_prev, c->dt, &ao);
+    /* rate limits count from the thrust of the last sample; after a failed or skipped
+     * step (re-prime) that was the safe output, zero thrust (out->thrust, zeroed here) */
+    prev = c->thrust_prev;
+    if (c->reprime) {
+        msv_zero(out->thrust, MSV_MAX_THRUSTERS);
+        prev = out->thrust;
     }
+    st = msv_alloc_run_rate(&c->alloc, tau, prev, c->dt, &ao);
     if (st != MSV_OK) {
         return st;
     }
     /* commit: nothing above changed *c */
     if (c->kind != MSV_CTRL_I_MPC) {
-        /* cannot fail: the observer is initialised, nu_m and n_k (inside tau) and the achieved
-         * wrench were checked finite above, and the update computes the w_hat checked above */
-        c->ndob = ob;
-        (void)msv_ndob_commit(&c->ndob, c->M, nu_m, n_k, ao.tau_achieved);
+        /* nu_m and n_k (inside tau), W_hat and the achieved wrench were checked finite */
+        msv_ndob_store(&c->ndob, stage, w_hat, nu_m, n_k, ao.tau_achieved);
+    } else {
+        msv_copy6(c->integral, integ);
     }
-    msv_copy(c->integral, integ, 6);
-    msv_copy(c->eta_f, eta_m, 6);
-    msv_copy(c->nu_f, nu_m, 6);
+    if (c->pose_on != 0u) {
+        msv_copy6(c->eta_f, eta_m); /* what the pre-filters start from next time */
+    }
+    if (c->vel_on != 0u) {
+        msv_copy6(c->nu_f, nu_m);
+    }
     c->reprime = 0;
     c->last_sat_mask = ao.sat_mask;
-    msv_copy(c->thrust_prev, ao.thrust, MSV_MAX_THRUSTERS);
+    memcpy(c->thrust_prev, ao.thrust, sizeof c->thrust_prev);
     c->steps += 1ul;
-    msv_copy(out->thrust, ao.thrust, MSV_MAX_THRUSTERS);
-    msv_copy(out->tau_cmd, tau, 6);
-    msv_copy(out->tau_achieved, ao.tau_achieved, 6);
-    msv_copy(out->w_hat, w_hat, 6);
-    msv_copy(out->eta_used, eta_m, 6);
-    msv_copy(out->nu_used, nu_m, 6);
+    memcpy(out->thrust, ao.thrust, sizeof out->thrust);
+    msv_copy6(out->tau_achieved, ao.tau_achieved);
     out->sat_mask = ao.sat_mask;
     out->axis_limited = ao.axis_limited;
     out->alloc_iterations = ao.iterations;
@@ -359,19 +388,20 @@ msv_status msv_ctrl_step(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_output 
         }
         return MSV_E_NULL;
     }
-    memset(out, 0, sizeof(*out));
     if (c == NULL) {
         st = MSV_E_NULL;
     } else if (!c->initialised) {
         st = MSV_E_NOT_INIT;
     } else {
         st = step_body(c, in, out);
-        if (st != MSV_OK) {
-            /* the safe output (zero thrust) was applied over this sample: difference again
-             * from the next good one */
-            c->reprime = 1;
+        if (st == MSV_OK) {
+            return MSV_OK;
         }
+        /* the safe output (zero thrust) was applied over this sample: difference again
+         * from the next good one */
+        c->reprime = 1;
     }
+    memset(out, 0, sizeof(*out)); /* zero thrust, and nothing half-computed */
     out->status = st;
     return st;
 }

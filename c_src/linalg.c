@@ -3,13 +3,27 @@
 
 int msv_all_finite(const msv_real *x, unsigned n)
 {
-    unsigned i;
+    /* A finite sum has finite terms: NaN or Inf in a term makes the sum NaN or +-Inf (IEEE
+     * arithmetic; -ffast-math, which would break this, is refused in msv_internal.h). Only
+     * when the sum is not finite - a term is not, or finite terms overflow - is every term
+     * looked at. Five or six additions per six values instead of six tests. */
+    msv_real s = MSV_R(0);
+    unsigned i = 0;
+    for (; i + 6u <= n; i += 6u) {
+        s += ((x[i] + x[i + 1u]) + (x[i + 2u] + x[i + 3u])) + (x[i + 4u] + x[i + 5u]);
+    }
+    for (; i < n; ++i) {
+        s += x[i];
+    }
+    if (MSV_ISFINITE(s)) {
+        return 1;
+    }
     for (i = 0; i < n; ++i) {
         if (!MSV_ISFINITE(x[i])) {
             return 0;
         }
     }
-    return 1;
+    return 1; /* finite terms whose sum overflowed */
 }
 
 void msv_zero(msv_real *x, unsigned n)
@@ -28,28 +42,51 @@ void msv_copy(msv_real *dst, const msv_real *src, unsigned n)
     }
 }
 
+void msv_copy6(msv_real dst[6], const msv_real src[6])
+{
+    const msv_real a = src[0], b = src[1], c = src[2], d = src[3], e = src[4], f = src[5];
+    dst[0] = a;
+    dst[1] = b;
+    dst[2] = c;
+    dst[3] = d;
+    dst[4] = e;
+    dst[5] = f;
+}
+
 void msv_mat6_vec(const msv_real *A, const msv_real x[6], msv_real y[6])
 {
-    unsigned i, j;
+    /* x in locals (y may alias neither, but the compiler cannot know), each row summed
+     * left to right as the loop sum_j A_ij x_j would */
+    const msv_real x0 = x[0], x1 = x[1], x2 = x[2], x3 = x[3], x4 = x[4], x5 = x[5];
+    unsigned i;
     for (i = 0; i < 6; ++i) {
-        msv_real s = MSV_R(0);
-        for (j = 0; j < 6; ++j) {
-            s += A[6u * i + j] * x[j];
-        }
-        y[i] = s;
+        const msv_real *a = &A[6u * i];
+        y[i] = a[0] * x0 + a[1] * x1 + a[2] * x2 + a[3] * x3 + a[4] * x4 + a[5] * x5;
     }
 }
 
 void msv_matB_vec(const msv_real *B, unsigned n, const msv_real *T, msv_real y[6])
 {
-    unsigned i, j;
-    for (i = 0; i < 6; ++i) {
-        msv_real s = MSV_R(0);
-        for (j = 0; j < n; ++j) {
-            s += B[(unsigned)MSV_MAX_THRUSTERS * i + j] * T[j];
-        }
-        y[i] = s;
+    /* column by column, six running sums: each row still summed in thruster order */
+    const unsigned m = (unsigned)MSV_MAX_THRUSTERS;
+    msv_real s0 = MSV_R(0), s1 = MSV_R(0), s2 = MSV_R(0), s3 = MSV_R(0), s4 = MSV_R(0),
+             s5 = MSV_R(0);
+    unsigned j;
+    for (j = 0; j < n; ++j) {
+        const msv_real t = T[j];
+        s0 += B[j] * t;
+        s1 += B[m + j] * t;
+        s2 += B[2u * m + j] * t;
+        s3 += B[3u * m + j] * t;
+        s4 += B[4u * m + j] * t;
+        s5 += B[5u * m + j] * t;
     }
+    y[0] = s0;
+    y[1] = s1;
+    y[2] = s2;
+    y[3] = s3;
+    y[4] = s4;
+    y[5] = s5;
 }
 
 int msv_chol6(const msv_real *A, msv_real L[6][6])
@@ -180,5 +217,10 @@ void msv_cross(const msv_real a[3], const msv_real b[3], msv_real c[3])
 
 msv_real msv_wrap_pi(msv_real a)
 {
+    const msv_real pi = MSV_R(3.14159265358979323846);
+    if (a > -pi && a <= pi) {
+        return a; /* the usual case, exact */
+    }
+    /* several turns (or NaN, which stays NaN): libm's exact argument reduction */
     return MSV_ATAN2(MSV_SIN(a), MSV_COS(a));
 }

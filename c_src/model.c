@@ -26,31 +26,143 @@ static void put_skew(msv_real A[6][6], unsigned r, unsigned c, const msv_real a[
     A[r + 2][c + 2] = MSV_R(0);
 }
 
-static void rotation_zyx(const msv_real eta[6], msv_real R[3][3])
+/* ---- the attitude's trigonometry, once per pose (msv_internal.h) ------------------------ */
+
+void msv_att_eval(const msv_real eta[6], msv_att *a)
 {
     const msv_real cph = MSV_COS(eta[3]), sph = MSV_SIN(eta[3]);
     const msv_real cth = MSV_COS(eta[4]), sth = MSV_SIN(eta[4]);
     const msv_real cps = MSV_COS(eta[5]), sps = MSV_SIN(eta[5]);
-    R[0][0] = cps * cth;
-    R[0][1] = -sps * cph + cps * sth * sph;
-    R[0][2] = sps * sph + cps * cph * sth;
-    R[1][0] = sps * cth;
-    R[1][1] = cps * cph + sph * sth * sps;
-    R[1][2] = -cps * sph + sth * sps * cph;
-    R[2][0] = -sth;
-    R[2][1] = cth * sph;
-    R[2][2] = cth * cph;
+    a->cph = cph;
+    a->sph = sph;
+    a->cth = cth;
+    a->sth = sth;
+    a->R[0][0] = cps * cth;
+    a->R[0][1] = -sps * cph + cps * sth * sph;
+    a->R[0][2] = sps * sph + cps * cph * sth;
+    a->R[1][0] = sps * cth;
+    a->R[1][1] = cps * cph + sph * sth * sps;
+    a->R[1][2] = -cps * sph + sth * sps * cph;
+    a->R[2][0] = -sth;
+    a->R[2][1] = cth * sph;
+    a->R[2][2] = cth * cph;
+    a->gimbal = MSV_FABS(cth) < MSV_R(MSV_GIMBAL_COS_MIN);
+    if (a->gimbal) {
+        /* T(theta) undefined: the entries that divide by cos(theta) are not used */
+        a->tth = a->t34 = a->t35 = a->t54 = a->t55 = MSV_R(0);
+    } else {
+        const msv_real tth = sth / cth;
+        a->tth = tth;
+        a->t34 = sph * tth;
+        a->t35 = cph * tth;
+        a->t54 = sph / cth;
+        a->t55 = cph / cth;
+    }
 }
 
-static int gimbal(const msv_real eta[6])
+/* The products below skip the structural zeros of J = blockdiag(R, T), J^-1 =
+ * blockdiag(R', T^-1) and J_dot and keep the order of the remaining terms of the full
+ * row-by-column sums: the results are those of the 6 x 6 products, bit for bit. */
+
+void msv_att_J_mul(const msv_att *a, const msv_real x[6], msv_real y[6])
 {
-    return MSV_FABS(MSV_COS(eta[4])) < MSV_R(MSV_GIMBAL_COS_MIN);
+    unsigned i;
+    for (i = 0; i < 3; ++i) {
+        y[i] = a->R[i][0] * x[0] + a->R[i][1] * x[1] + a->R[i][2] * x[2];
+    }
+    /* T = [[1, s_ph t_th, c_ph t_th], [0, c_ph, -s_ph], [0, s_ph / c_th, c_ph / c_th]] */
+    y[3] = x[3] + a->t34 * x[4] + a->t35 * x[5];
+    y[4] = a->cph * x[4] + -a->sph * x[5];
+    y[5] = a->t54 * x[4] + a->t55 * x[5];
+}
+
+void msv_att_Jt_mul(const msv_att *a, const msv_real x[6], msv_real y[6])
+{
+    unsigned i;
+    for (i = 0; i < 3; ++i) {
+        y[i] = a->R[0][i] * x[0] + a->R[1][i] * x[1] + a->R[2][i] * x[2];
+    }
+    y[3] = x[3];
+    y[4] = a->t34 * x[3] + a->cph * x[4] + a->t54 * x[5];
+    y[5] = a->t35 * x[3] + -a->sph * x[4] + a->t55 * x[5];
+}
+
+void msv_att_Jinv_mul(const msv_att *a, const msv_real x[6], msv_real y[6])
+{
+    unsigned i;
+    for (i = 0; i < 3; ++i) {
+        y[i] = a->R[0][i] * x[0] + a->R[1][i] * x[1] + a->R[2][i] * x[2];
+    }
+    /* T^-1 = [[1, 0, -s_th], [0, c_ph, c_th s_ph], [0, -s_ph, c_th c_ph]] */
+    y[3] = x[3] + -a->sth * x[5];
+    y[4] = a->cph * x[4] + a->cth * a->sph * x[5];
+    y[5] = -a->sph * x[4] + a->cth * a->cph * x[5];
+}
+
+/* the non-zero entries of J_dot: rows 0..2 R S(omega) (3 x 3), rows 3..5 columns 4, 5 of
+ * T_dot (column 3 of T is constant) */
+static void jdot_entries(const msv_att *a, const msv_real nu[6], msv_real Rd[3][3],
+                         msv_real Td[3][2])
+{
+    const msv_real *w = &nu[3];
+    const msv_real cph = a->cph, sph = a->sph, cth = a->cth, sth = a->sth;
+    const msv_real c2 = cth * cth;
+    msv_real phid, thd;
+    unsigned i;
+    /* R_dot = R S(omega) */
+    for (i = 0; i < 3; ++i) {
+        const msv_real r0 = a->R[i][0], r1 = a->R[i][1], r2 = a->R[i][2];
+        Rd[i][0] = r1 * w[2] - r2 * w[1];
+        Rd[i][1] = -r0 * w[2] + r2 * w[0];
+        Rd[i][2] = r0 * w[1] - r1 * w[0];
+    }
+    /* Euler-angle rates [phi_dot, theta_dot] = first two rows of T omega */
+    phid = w[0] + a->t34 * w[1] + a->t35 * w[2];
+    thd = cph * w[1] - sph * w[2];
+    /* T_dot = dT/dphi phi_dot + dT/dtheta theta_dot */
+    Td[0][0] = a->t35 * phid + sph / c2 * thd;
+    Td[0][1] = -a->t34 * phid + cph / c2 * thd;
+    Td[1][0] = -sph * phid;
+    Td[1][1] = -cph * phid;
+    Td[2][0] = a->t55 * phid + sph * sth / c2 * thd;
+    Td[2][1] = -a->t54 * phid + cph * sth / c2 * thd;
+}
+
+/*
+ * eta_dot = J nu and J_dot nu together, without the matrices: R_dot v = R S(omega) v =
+ * R (omega x v), and with p = phi_dot, q = theta_dot (rows 3 and 4 of eta_dot) and
+ * u = s_ph q_w + c_ph r_w (omega = [p_w q_w r_w]) the entries of jdot_entries collapse to
+ *   T_dot omega = [q (t_th p + u / c_th^2), -p u, q (p + t_th u) / c_th].
+ */
+void msv_att_rates(const msv_att *a, const msv_real nu[6], msv_real eta_dot[6],
+                   msv_real jdn[6])
+{
+    const msv_real *v = &nu[0], *w = &nu[3];
+    const msv_real c0 = w[1] * v[2] - w[2] * v[1];
+    const msv_real c1 = w[2] * v[0] - w[0] * v[2];
+    const msv_real c2 = w[0] * v[1] - w[1] * v[0];
+    const msv_real tth = a->tth, cth = a->cth;
+    /* rows 3 and 4 of T omega, as msv_att_J_mul forms them */
+    const msv_real p = w[0] + a->t34 * w[1] + a->t35 * w[2];
+    const msv_real q = a->cph * w[1] + -a->sph * w[2];
+    const msv_real u = a->sph * w[1] + a->cph * w[2];
+    unsigned i;
+    for (i = 0; i < 3; ++i) {
+        const msv_real *r = a->R[i];
+        eta_dot[i] = r[0] * v[0] + r[1] * v[1] + r[2] * v[2];
+        jdn[i] = r[0] * c0 + r[1] * c1 + r[2] * c2;
+    }
+    eta_dot[3] = p;
+    eta_dot[4] = q;
+    eta_dot[5] = a->t54 * w[1] + a->t55 * w[2];
+    jdn[3] = q * (tth * p + u / (cth * cth));
+    jdn[4] = -p * u;
+    jdn[5] = q * (p + tth * u) / cth;
 }
 
 msv_status msv_model_J(const msv_real eta[6], msv_real J[6][6])
 {
-    msv_real R[3][3];
-    msv_real cph, sph, cth, tth;
+    msv_att a;
     unsigned i, j;
     if (eta == NULL || J == NULL) {
         return MSV_E_NULL;
@@ -58,34 +170,29 @@ msv_status msv_model_J(const msv_real eta[6], msv_real J[6][6])
     if (!msv_all_finite(eta, 6)) {
         return MSV_E_NONFINITE;
     }
-    if (gimbal(eta)) {
+    msv_att_eval(eta, &a);
+    if (a.gimbal) {
         return MSV_E_GIMBAL;
     }
-    rotation_zyx(eta, R);
     zero66(J);
     for (i = 0; i < 3; ++i) {
         for (j = 0; j < 3; ++j) {
-            J[i][j] = R[i][j];
+            J[i][j] = a.R[i][j];
         }
     }
-    cph = MSV_COS(eta[3]);
-    sph = MSV_SIN(eta[3]);
-    cth = MSV_COS(eta[4]);
-    tth = MSV_SIN(eta[4]) / cth;
     J[3][3] = MSV_R(1);
-    J[3][4] = sph * tth;
-    J[3][5] = cph * tth;
-    J[4][4] = cph;
-    J[4][5] = -sph;
-    J[5][4] = sph / cth;
-    J[5][5] = cph / cth;
+    J[3][4] = a.t34;
+    J[3][5] = a.t35;
+    J[4][4] = a.cph;
+    J[4][5] = -a.sph;
+    J[5][4] = a.t54;
+    J[5][5] = a.t55;
     return MSV_OK;
 }
 
 msv_status msv_model_J_inv(const msv_real eta[6], msv_real Jinv[6][6])
 {
-    msv_real R[3][3];
-    msv_real cph, sph, cth, sth;
+    msv_att a;
     unsigned i, j;
     if (eta == NULL || Jinv == NULL) {
         return MSV_E_NULL;
@@ -93,69 +200,47 @@ msv_status msv_model_J_inv(const msv_real eta[6], msv_real Jinv[6][6])
     if (!msv_all_finite(eta, 6)) {
         return MSV_E_NONFINITE;
     }
-    rotation_zyx(eta, R);
+    msv_att_eval(eta, &a);
     zero66(Jinv);
     for (i = 0; i < 3; ++i) {
         for (j = 0; j < 3; ++j) {
-            Jinv[i][j] = R[j][i];
+            Jinv[i][j] = a.R[j][i];
         }
     }
-    cph = MSV_COS(eta[3]);
-    sph = MSV_SIN(eta[3]);
-    cth = MSV_COS(eta[4]);
-    sth = MSV_SIN(eta[4]);
     /* T^-1 = [[1,0,-s_th],[0,c_ph,c_th s_ph],[0,-s_ph,c_th c_ph]]: regular everywhere */
     Jinv[3][3] = MSV_R(1);
-    Jinv[3][5] = -sth;
-    Jinv[4][4] = cph;
-    Jinv[4][5] = cth * sph;
-    Jinv[5][4] = -sph;
-    Jinv[5][5] = cth * cph;
+    Jinv[3][5] = -a.sth;
+    Jinv[4][4] = a.cph;
+    Jinv[4][5] = a.cth * a.sph;
+    Jinv[5][4] = -a.sph;
+    Jinv[5][5] = a.cth * a.cph;
     return MSV_OK;
 }
 
 msv_status msv_model_J_dot(const msv_real eta[6], const msv_real nu[6], msv_real Jdot[6][6])
 {
-    msv_real R[3][3];
-    const msv_real *w;
-    msv_real cph, sph, cth, sth, tth, c2, phid, thd;
-    unsigned i;
+    msv_att a;
+    msv_real Rd[3][3], Td[3][2];
+    unsigned i, j;
     if (eta == NULL || nu == NULL || Jdot == NULL) {
         return MSV_E_NULL;
     }
     if (!msv_all_finite(eta, 6) || !msv_all_finite(nu, 6)) {
         return MSV_E_NONFINITE;
     }
-    if (gimbal(eta)) {
+    msv_att_eval(eta, &a);
+    if (a.gimbal) {
         return MSV_E_GIMBAL;
     }
-    rotation_zyx(eta, R);
+    jdot_entries(&a, nu, Rd, Td);
     zero66(Jdot);
-    w = &nu[3];
-    /* R_dot = R S(omega) */
     for (i = 0; i < 3; ++i) {
-        msv_real r0 = R[i][0], r1 = R[i][1], r2 = R[i][2];
-        Jdot[i][0] = r1 * w[2] - r2 * w[1];
-        Jdot[i][1] = -r0 * w[2] + r2 * w[0];
-        Jdot[i][2] = r0 * w[1] - r1 * w[0];
+        for (j = 0; j < 3; ++j) {
+            Jdot[i][j] = Rd[i][j];
+        }
+        Jdot[3 + i][4] = Td[i][0];
+        Jdot[3 + i][5] = Td[i][1];
     }
-    cph = MSV_COS(eta[3]);
-    sph = MSV_SIN(eta[3]);
-    cth = MSV_COS(eta[4]);
-    sth = MSV_SIN(eta[4]);
-    tth = sth / cth;
-    c2 = cth * cth;
-    /* Euler-angle rates [phi_dot, theta_dot] = first two rows of T omega */
-    phid = w[0] + sph * tth * w[1] + cph * tth * w[2];
-    thd = cph * w[1] - sph * w[2];
-    /* T_dot = dT/dphi phi_dot + dT/dtheta theta_dot */
-    Jdot[3][4] = cph * tth * phid + sph / c2 * thd;
-    Jdot[3][5] = -sph * tth * phid + cph / c2 * thd;
-    Jdot[4][4] = -sph * phid;
-    Jdot[4][5] = -cph * phid;
-    Jdot[5][4] = cph / cth * phid + sph * sth / c2 * thd;
-    Jdot[5][5] = -sph / cth * phid + cph * sth / c2 * thd;
-    /* column 3 of T does not depend on the angles: its derivative stays 0 */
     return MSV_OK;
 }
 
@@ -267,29 +352,23 @@ msv_status msv_vehicle_check(const msv_vehicle *veh)
     return MSV_OK;
 }
 
+
 msv_status msv_model_coriolis(msv_real M[6][6], const msv_real nu[6], msv_real C[6][6])
 {
-    msv_real a[3], b[3];
-    unsigned i, k;
+    msv_real ab[6];
     if (M == NULL || nu == NULL || C == NULL) {
         return MSV_E_NULL;
     }
     if (!msv_all_finite(nu, 6) || !msv_all_finite(&M[0][0], 36)) {
         return MSV_E_NONFINITE;
     }
-    /* a = M11 nu1 + M12 nu2, b = M21 nu1 + M22 nu2; C = [[0, -S(a)], [-S(a), -S(b)]] */
-    for (i = 0; i < 3; ++i) {
-        a[i] = MSV_R(0);
-        b[i] = MSV_R(0);
-        for (k = 0; k < 6; ++k) {
-            a[i] += M[i][k] * nu[k];
-            b[i] += M[3 + i][k] * nu[k];
-        }
-    }
+    /* [a; b] = M nu (a = M11 nu1 + M12 nu2, b = M21 nu1 + M22 nu2):
+     * C(nu) = [[0, -S(a)], [-S(a), -S(b)]] */
+    msv_mat6_vec(&M[0][0], nu, ab);
     zero66(C);
-    put_skew(C, 0, 3, a, MSV_R(-1));
-    put_skew(C, 3, 0, a, MSV_R(-1));
-    put_skew(C, 3, 3, b, MSV_R(-1));
+    put_skew(C, 0, 3, &ab[0], MSV_R(-1));
+    put_skew(C, 3, 0, &ab[0], MSV_R(-1));
+    put_skew(C, 3, 3, &ab[3], MSV_R(-1));
     return MSV_OK;
 }
 
@@ -309,53 +388,91 @@ msv_status msv_model_damping(const msv_vehicle *veh, const msv_real nu[6], msv_r
     return MSV_OK;
 }
 
+/* g(eta) (Fossen eq. 4.6) from W - B, r_g W - r_b B and the roll and pitch trigonometry */
+static void restoring_terms(msv_real wmb, const msv_real m[3], msv_real sph, msv_real cph,
+                            msv_real sth, msv_real cth, msv_real g[6])
+{
+    const msv_real dx = m[0], dy = m[1], dz = m[2];
+    g[0] = wmb * sth;
+    g[1] = -wmb * cth * sph;
+    g[2] = -wmb * cth * cph;
+    g[3] = -dy * cth * cph + dz * cth * sph;
+    g[4] = dz * sth + dx * cth * cph;
+    g[5] = -dx * cth * sph - dy * sth;
+}
+
+void msv_hydro_of(const msv_vehicle *veh, msv_hydro *h)
+{
+    const msv_real W = veh->weight, B = veh->buoyancy;
+    unsigned i;
+    for (i = 0; i < 6; ++i) {
+        h->d_lin[i] = veh->d_lin[i];
+        h->d_quad[i] = veh->d_quad[i];
+    }
+    h->w_minus_b = W - B;
+    for (i = 0; i < 3; ++i) {
+        h->moment[i] = veh->r_g[i] * W - veh->r_b[i] * B;
+    }
+}
+
 msv_status msv_model_restoring(const msv_vehicle *veh, const msv_real eta[6], msv_real g[6])
 {
-    msv_real cph, sph, cth, sth, W, B, dx, dy, dz;
+    msv_hydro h;
     if (veh == NULL || eta == NULL || g == NULL) {
         return MSV_E_NULL;
     }
     if (!msv_all_finite(eta, 6)) {
         return MSV_E_NONFINITE;
     }
-    cph = MSV_COS(eta[3]);
-    sph = MSV_SIN(eta[3]);
-    cth = MSV_COS(eta[4]);
-    sth = MSV_SIN(eta[4]);
-    W = veh->weight;
-    B = veh->buoyancy;
-    dx = veh->r_g[0] * W - veh->r_b[0] * B;
-    dy = veh->r_g[1] * W - veh->r_b[1] * B;
-    dz = veh->r_g[2] * W - veh->r_b[2] * B;
-    g[0] = (W - B) * sth;
-    g[1] = -(W - B) * cth * sph;
-    g[2] = -(W - B) * cth * cph;
-    g[3] = -dy * cth * cph + dz * cth * sph;
-    g[4] = dz * sth + dx * cth * cph;
-    g[5] = -dx * cth * sph - dy * sth;
+    msv_hydro_of(veh, &h);
+    restoring_terms(h.w_minus_b, h.moment, MSV_SIN(eta[3]), MSV_COS(eta[3]), MSV_SIN(eta[4]),
+                    MSV_COS(eta[4]), g);
     return MSV_OK;
+}
+
+/* n = C(nu) nu + D(nu) nu + g: C nu from a and b by cross products, in the order of the
+ * terms of the full product C nu (so the same value as msv_model_residual's) */
+static void residual_terms(const msv_hydro *h, const msv_real *M, const msv_real g[6],
+                           const msv_real nu[6], msv_real n[6])
+{
+    msv_real ab[6], Cn[6];
+    const msv_real *v = &nu[0], *w = &nu[3], *a = &ab[0], *b = &ab[3];
+    unsigned i;
+    msv_mat6_vec(M, nu, ab); /* [a; b] = M nu, see msv_model_coriolis */
+    /* C nu = [-S(a) w; -S(a) v - S(b) w] */
+    Cn[0] = a[2] * w[1] + -a[1] * w[2];
+    Cn[1] = -a[2] * w[0] + a[0] * w[2];
+    Cn[2] = a[1] * w[0] + -a[0] * w[1];
+    Cn[3] = a[2] * v[1] + -a[1] * v[2] + b[2] * w[1] + -b[1] * w[2];
+    Cn[4] = -a[2] * v[0] + a[0] * v[2] + -b[2] * w[0] + b[0] * w[2];
+    Cn[5] = a[1] * v[0] + -a[0] * v[1] + b[1] * w[0] + -b[0] * w[1];
+    for (i = 0; i < 6; ++i) {
+        n[i] = Cn[i] + (h->d_lin[i] + h->d_quad[i] * MSV_FABS(nu[i])) * nu[i] + g[i];
+    }
+}
+
+void msv_residual_att(const msv_hydro *h, const msv_real *M, const msv_att *att,
+                      const msv_real nu[6], msv_real n[6])
+{
+    msv_real g[6];
+    restoring_terms(h->w_minus_b, h->moment, att->sph, att->cph, att->sth, att->cth, g);
+    residual_terms(h, M, g, nu, n);
 }
 
 msv_status msv_model_residual(const msv_vehicle *veh, msv_real M[6][6],
                               const msv_real eta[6], const msv_real nu[6], msv_real n[6])
 {
-    msv_real C[6][6], Cn[6], g[6];
-    msv_status st;
-    unsigned i;
+    msv_hydro h;
+    msv_real g[6];
     if (veh == NULL || M == NULL || eta == NULL || nu == NULL || n == NULL) {
         return MSV_E_NULL;
     }
-    st = msv_model_coriolis(M, nu, C);
-    if (st != MSV_OK) {
-        return st;
+    if (!msv_all_finite(nu, 6) || !msv_all_finite(&M[0][0], 36) || !msv_all_finite(eta, 6)) {
+        return MSV_E_NONFINITE;
     }
-    st = msv_model_restoring(veh, eta, g);
-    if (st != MSV_OK) {
-        return st;
-    }
-    msv_mat6_vec(&C[0][0], nu, Cn);
-    for (i = 0; i < 6; ++i) {
-        n[i] = Cn[i] + (veh->d_lin[i] + veh->d_quad[i] * MSV_FABS(nu[i])) * nu[i] + g[i];
-    }
+    msv_hydro_of(veh, &h);
+    restoring_terms(h.w_minus_b, h.moment, MSV_SIN(eta[3]), MSV_COS(eta[3]), MSV_SIN(eta[4]),
+                    MSV_COS(eta[4]), g);
+    residual_terms(&h, &M[0][0], g, nu, n);
     return MSV_OK;
 }

@@ -22,34 +22,42 @@ msv_status msv_mpc_gains(msv_real Tp, unsigned rc, msv_real *k0, msv_real *k1)
     return MSV_OK;
 }
 
+void msv_mpc_wrench_att(const msv_real *M, const msv_att *att, const msv_real jdn[6],
+                        const msv_real a_cmd[6], const msv_real n_k[6], const msv_real w_hat[6],
+                        msv_real tau[6])
+{
+    msv_real v[6], nud[6];
+    unsigned j;
+    /* nu_dot wanted = J^-1 (eta_ddot_cmd - J_dot nu); tau = M nu_dot + n - W_hat */
+    for (j = 0; j < 6; ++j) {
+        v[j] = a_cmd[j] - jdn[j];
+    }
+    msv_att_Jinv_mul(att, v, nud);
+    msv_mat6_vec(M, nud, v);
+    for (j = 0; j < 6; ++j) {
+        tau[j] = v[j] + n_k[j] - w_hat[j];
+    }
+}
+
 msv_status msv_mpc_wrench(msv_real M[6][6], const msv_real eta[6], const msv_real nu[6],
                           const msv_real a_cmd[6], const msv_real n_k[6],
                           const msv_real w_hat[6], msv_real tau[6])
 {
-    msv_real Jdot[6][6], Jinv[6][6], jdn[6], rhs[6], nud[6], Mnud[6];
-    msv_status st;
-    unsigned j;
+    msv_att att;
+    msv_real eta_dot[6], jdn[6];
     if (M == NULL || eta == NULL || nu == NULL || a_cmd == NULL || n_k == NULL ||
         w_hat == NULL || tau == NULL) {
         return MSV_E_NULL;
     }
-    if (!msv_all_finite(a_cmd, 6) || !msv_all_finite(n_k, 6) || !msv_all_finite(w_hat, 6)) {
+    if (!msv_all_finite(a_cmd, 6) || !msv_all_finite(n_k, 6) || !msv_all_finite(w_hat, 6) ||
+        !msv_all_finite(eta, 6) || !msv_all_finite(nu, 6)) {
         return MSV_E_NONFINITE;
     }
-    st = msv_model_J_dot(eta, nu, Jdot);
-    if (st != MSV_OK) {
-        return st;
+    msv_att_eval(eta, &att);
+    if (att.gimbal) {
+        return MSV_E_GIMBAL;
     }
-    (void)msv_model_J_inv(eta, Jinv); /* cannot fail once J_dot accepted eta */
-    msv_mat6_vec(&Jdot[0][0], nu, jdn);
-    for (j = 0; j < 6; ++j) {
-        rhs[j] = a_cmd[j] - jdn[j];
-    }
-    /* nu_dot wanted = J^-1 (eta_ddot_cmd - J_dot nu); tau = M nu_dot + n - W_hat */
-    msv_mat6_vec(&Jinv[0][0], rhs, nud);
-    msv_mat6_vec(&M[0][0], nud, Mnud);
-    for (j = 0; j < 6; ++j) {
-        tau[j] = Mnud[j] + n_k[j] - w_hat[j];
-    }
+    msv_att_rates(&att, nu, eta_dot, jdn);
+    msv_mpc_wrench_att(&M[0][0], &att, jdn, a_cmd, n_k, w_hat, tau);
     return MSV_OK;
 }

@@ -6,7 +6,8 @@
 #include <limits.h>
 #include <math.h>
 
-#include "msvctl/types.h"
+#include "msvctl/model.h"
+#include "msvctl/ndob.h"
 
 /* -ffast-math (and -ffinite-math-only, -Ofast) let the compiler assume that no value is
  * NaN or Inf: every isfinite() check of the library would be deleted and a NaN input would
@@ -59,6 +60,8 @@
 int msv_all_finite(const msv_real *x, unsigned n);
 void msv_zero(msv_real *x, unsigned n);
 void msv_copy(msv_real *dst, const msv_real *src, unsigned n);
+/* msv_copy of 6 values, unrolled (src and dst may overlap) */
+void msv_copy6(msv_real dst[6], const msv_real src[6]);
 /* y = A x for a 6x6 matrix */
 void msv_mat6_vec(const msv_real *A, const msv_real x[6], msv_real y[6]);
 /* y = B T for a 6 x n effectiveness matrix */
@@ -71,7 +74,47 @@ void msv_chol6_solve(const msv_real *L, const msv_real b[6], msv_real x[6]);
 void msv_sym6_eig(const msv_real *A, msv_real w[6], msv_real V[6][6]);
 /* cross product c = a x b */
 void msv_cross(const msv_real a[3], const msv_real b[3], msv_real c[3]);
-/* wraps an angle to (-pi, pi] */
+/* wraps an angle to (-pi, pi]: returns a itself when it is already there (no libm call) */
 msv_real msv_wrap_pi(msv_real a);
+
+/* ---- inner layers of a step, on checked data -------------------------------------------
+ * The public functions (msv_model_*, msv_mpc_wrench, msv_ndob_*) check their arguments and
+ * call these; msv_ctrl_step checks its input once and calls these directly. Arguments are
+ * never NULL and finite (what they compute from finite data may still overflow: the step
+ * checks its wrench and estimate before it commits). */
+
+/* the trigonometry of one attitude: sin and cos of phi, theta, psi computed once, R_zyx,
+ * and the entries of T(theta) that divide by cos(theta) (0 when gimbal is set) */
+typedef struct msv_att {
+    msv_real sph, cph, sth, cth;
+    msv_real R[3][3];
+    msv_real tth;                /* tan(theta) */
+    msv_real t34, t35, t54, t55; /* s_ph t_th, c_ph t_th, s_ph / c_th, c_ph / c_th */
+    int gimbal;                  /* |cos(theta)| < MSV_GIMBAL_COS_MIN: T, J_dot undefined */
+} msv_att;
+
+void msv_att_eval(const msv_real eta[6], msv_att *a);
+/* y = J x, y = J' x (not at the gimbal pose), y = J^-1 x (everywhere) */
+void msv_att_J_mul(const msv_att *a, const msv_real x[6], msv_real y[6]);
+void msv_att_Jt_mul(const msv_att *a, const msv_real x[6], msv_real y[6]);
+void msv_att_Jinv_mul(const msv_att *a, const msv_real x[6], msv_real y[6]);
+/* eta_dot = J nu and jdn = J_dot(eta, nu) nu (not at the gimbal pose) */
+void msv_att_rates(const msv_att *a, const msv_real nu[6], msv_real eta_dot[6],
+                   msv_real jdn[6]);
+/* the damping and restoring data of a vehicle as the controller keeps them */
+void msv_hydro_of(const msv_vehicle *veh, msv_hydro *h);
+/* n = C(nu) nu + D(nu) nu + g(eta) for the mass matrix M (flat 6 x 6) */
+void msv_residual_att(const msv_hydro *h, const msv_real *M, const msv_att *att,
+                      const msv_real nu[6], msv_real n[6]);
+/* law (13): tau = M J^-1 (a_cmd - J_dot nu) + n - w_hat, with jdn = J_dot nu */
+void msv_mpc_wrench_att(const msv_real *M, const msv_att *att, const msv_real jdn[6],
+                        const msv_real a_cmd[6], const msv_real n_k[6], const msv_real w_hat[6],
+                        msv_real tau[6]);
+/* the observer's update (ndob.h) with `primed` in place of o->primed: the new first
+ * section and estimate; msv_ndob_store then accepts the sample (primed = 1) */
+void msv_ndob_update(const msv_ndob *o, int primed, const msv_real *M, const msv_real nu[6],
+                     msv_real stage[6], msv_real w_hat[6]);
+void msv_ndob_store(msv_ndob *o, const msv_real stage[6], const msv_real w_hat[6],
+                    const msv_real nu[6], const msv_real n_k[6], const msv_real tau_applied[6]);
 
 #endif /* MSVCTL_INTERNAL_H */

@@ -55,33 +55,46 @@ msv_status msv_ndob_reset(msv_ndob *o)
     return MSV_OK;
 }
 
-/* the update of both sections; checks done by the callers */
-static void update(const msv_ndob *o, msv_real M[6][6], const msv_real nu[6],
-                   msv_real stage[6], msv_real w_hat[6])
+void msv_ndob_update(const msv_ndob *o, int primed, const msv_real *M, const msv_real nu[6],
+                     msv_real stage[6], msv_real w_hat[6])
 {
     msv_real dnu[6], Mdnu[6];
     unsigned j;
-    if (!o->primed) {
+    if (!primed) {
         /* held: nothing to difference against (init, reset or re-prime) */
-        msv_copy(stage, o->stage, 6);
-        msv_copy(w_hat, o->w_hat, 6);
+        msv_copy6(stage, o->stage);
+        msv_copy6(w_hat, o->w_hat);
         return;
     }
     for (j = 0; j < 6; ++j) {
         dnu[j] = (nu[j] - o->nu_prev[j]) / o->h;
     }
-    msv_mat6_vec(&M[0][0], dnu, Mdnu);
-    for (j = 0; j < 6; ++j) {
-        /* one-step model residual r_k = M dnu/h + n_{k-1} - B T_{k-1}, filtered */
-        const msv_real r = Mdnu[j] + o->n_prev[j] - o->tau_prev[j];
-        if (o->order == 2u) {
+    msv_mat6_vec(M, dnu, Mdnu);
+    /* one-step model residual r_k = M dnu/h + n_{k-1} - B T_{k-1}, filtered */
+    if (o->order == 2u) {
+        for (j = 0; j < 6; ++j) {
+            const msv_real r = Mdnu[j] + o->n_prev[j] - o->tau_prev[j];
             stage[j] = o->phi[j] * o->stage[j] + (MSV_R(1) - o->phi[j]) * r;
             w_hat[j] = o->phi[j] * o->w_hat[j] + (MSV_R(1) - o->phi[j]) * stage[j];
-        } else {
+        }
+    } else {
+        for (j = 0; j < 6; ++j) {
+            const msv_real r = Mdnu[j] + o->n_prev[j] - o->tau_prev[j];
             stage[j] = MSV_R(0);
             w_hat[j] = o->phi[j] * o->w_hat[j] + (MSV_R(1) - o->phi[j]) * r;
         }
     }
+}
+
+void msv_ndob_store(msv_ndob *o, const msv_real stage[6], const msv_real w_hat[6],
+                    const msv_real nu[6], const msv_real n_k[6], const msv_real tau_applied[6])
+{
+    msv_copy6(o->w_hat, w_hat);
+    msv_copy6(o->stage, stage);
+    msv_copy6(o->nu_prev, nu);
+    msv_copy6(o->n_prev, n_k);
+    msv_copy6(o->tau_prev, tau_applied);
+    o->primed = 1;
 }
 
 msv_status msv_ndob_estimate(const msv_ndob *o, msv_real M[6][6], const msv_real nu[6],
@@ -97,7 +110,7 @@ msv_status msv_ndob_estimate(const msv_ndob *o, msv_real M[6][6], const msv_real
     if (!msv_all_finite(nu, 6)) {
         return MSV_E_NONFINITE;
     }
-    update(o, M, nu, stage, w_hat);
+    msv_ndob_update(o, o->primed, &M[0][0], nu, stage, w_hat);
     return MSV_OK;
 }
 
@@ -114,17 +127,12 @@ msv_status msv_ndob_commit(msv_ndob *o, msv_real M[6][6], const msv_real nu[6],
     if (!msv_all_finite(nu, 6) || !msv_all_finite(n_k, 6) || !msv_all_finite(tau_applied, 6)) {
         return MSV_E_NONFINITE;
     }
-    update(o, M, nu, stage, w_hat);
+    msv_ndob_update(o, o->primed, &M[0][0], nu, stage, w_hat);
     /* overflow of M dnu / h; a finite W_hat implies a finite stage (1 - phi > 0 multiplies it,
      * and 0 * inf would be NaN) */
     if (!msv_all_finite(w_hat, 6)) {
         return MSV_E_NONFINITE;
     }
-    msv_copy(o->w_hat, w_hat, 6);
-    msv_copy(o->stage, stage, 6);
-    msv_copy(o->nu_prev, nu, 6);
-    msv_copy(o->n_prev, n_k, 6);
-    msv_copy(o->tau_prev, tau_applied, 6);
-    o->primed = 1;
+    msv_ndob_store(o, stage, w_hat, nu, n_k, tau_applied);
     return MSV_OK;
 }

@@ -47,8 +47,8 @@ MUTATIONS: tuple[Mutation, ...] = (
     Mutation(
         "law-w_hat-sign",
         "c_src/mpc.c",
-        "tau[j] = Mnud[j] + n_k[j] - w_hat[j];",
-        "tau[j] = Mnud[j] + n_k[j] + w_hat[j];",
+        "tau[j] = v[j] + n_k[j] - w_hat[j];",
+        "tau[j] = v[j] + n_k[j] + w_hat[j];",
         1,
         "sign of W_hat flipped in the law (mpc.c)",
     ),

@@ -71,8 +71,8 @@ typedef struct msv_ctrl_config {
 
 typedef struct msv_ctrl {
     msv_ctrl_kind kind;
-    msv_vehicle vehicle;
-    msv_real M[6][6];
+    msv_hydro hydro;                 /* damping and restoring of the nominal vehicle */
+    msv_real M[6][6];                /* nominal M = M_RB + M_A */
     msv_real dt, k0, k1, k_i, integral_limit, c_s, k_s, boundary_layer;
     msv_alloc alloc;
     msv_ndob ndob;
@@ -87,8 +87,10 @@ typedef struct msv_ctrl {
     msv_real pose_alpha[6];          /* 1 - exp(-K_c h): weight of the measured pose */
     msv_real vel_phi[6];             /* exp(-bandwidth h) of the velocity low-pass */
     unsigned pose_on, vel_on;        /* bit j: that filter is on for axis j */
-    msv_real eta_f[6];               /* pose used by the law at the last accepted sample */
-    msv_real nu_f[6];                /* velocity used by the law at the last accepted sample */
+    msv_real eta_f[6];               /* pose used by the law at the last accepted sample
+                                      * (kept while the pose filter is on) */
+    msv_real nu_f[6];                /* velocity used by the law at the last accepted sample
+                                      * (kept while the velocity filter is on) */
     int reprime;                     /* 1: the next good sample re-primes observer and filters
                                       * (after init, reset, a failed or a skipped sample) */
 } msv_ctrl;
@@ -131,7 +133,9 @@ typedef struct msv_ctrl_output {
  *     exp(-bandwidth h). Observer, law and integral all use eta_f and nu_f. */
 msv_status msv_ctrl_config_default(msv_ctrl_config *cfg);
 
-/** Validates everything in cfg and precomputes gains, M, B and B^+. */
+/** Validates everything in cfg and precomputes gains, M, B and B^+. On any error nothing
+ *  is written to *c. The vehicle is not kept: B, M and the damping and restoring data
+ *  are (msv_ctrl.alloc, .M, .hydro). */
 msv_status msv_ctrl_init(msv_ctrl *c, const msv_ctrl_config *cfg);
 
 /** Clears observer, integral and counters; keeps the configuration. */

@@ -42,6 +42,18 @@ typedef struct msv_vehicle {
     msv_real thrust_max[MSV_MAX_THRUSTERS];      /* N (>= 0) */
 } msv_vehicle;
 
+/**
+ * What the controller keeps of its nominal vehicle besides M (msv_ctrl.hydro, filled by
+ * msv_ctrl_init): the damping diagonals and the restoring data,
+ *   g(eta) from W - B and r_g W - r_b B (Fossen eq. 4.6).
+ */
+typedef struct msv_hydro {
+    msv_real d_lin[6];      /* linear damping diagonal */
+    msv_real d_quad[6];     /* quadratic damping diagonal */
+    msv_real w_minus_b;     /* W - B, N */
+    msv_real moment[3];     /* r_g W - r_b B, N m */
+} msv_hydro;
+
 /** Checks every field of a vehicle (finite, signs, sizes, M SPD, directions). */
 msv_status msv_vehicle_check(const msv_vehicle *veh);
 
