@@ -175,3 +175,20 @@ def test_footprint_stack_static_bounds_the_measured(footprint: dict[str, Any]) -
         assert 0 < m[kind]["step_stack_max"] <= st["msv_ctrl_step"]["bytes"] + libm_frames, kind
         assert m[kind]["saturated_steps"] > 0, kind  # the far-off steps saturate
     assert 0 < m["paper_dob_mpc"]["step_stack_max"] <= m["dob-mpc"]["step_stack_max"]
+
+
+def test_firmware_doc_main_loop_compiles(tmp_path: Path) -> None:
+    """docs/firmware.md's main loop compiles as written: host (double and float) and
+    Cortex-M4F (float), C99, warnings as errors."""
+    text = (ROOT / "docs" / "firmware.md").read_text()
+    blocks = re.findall(r"```c\n(.*?)```", text, re.S)
+    assert len(blocks) == 1, "expected one C example in docs/firmware.md"
+    src = tmp_path / "main_loop.c"
+    src.write_text(blocks[0])
+    warn = ["-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Wconversion", "-Werror"]
+    cc = require_c_compiler()
+    for define in ([], ["-DMSV_USE_FLOAT"]):
+        _run([cc, *warn, *define, "-I", ROOT / "include", "-c", src, "-o", tmp_path / "h.o"])
+    gcc = require_tool("arm-none-eabi-gcc")
+    _run([gcc, "-mcpu=cortex-m4", "-mthumb", "-mfpu=fpv4-sp-d16", "-mfloat-abi=hard", *warn,
+          "-DMSV_USE_FLOAT", "-I", ROOT / "include", "-c", src, "-o", tmp_path / "t.o"])  # fmt: skip
