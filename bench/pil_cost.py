@@ -46,10 +46,12 @@ def run_scenarios(scenarios: list[str], kinds: list[str]) -> list[dict[str, Any]
             s.update(scenario=name, controller=kind, wall_s=time.perf_counter() - t0,
                      errors=int(np.count_nonzero(res.status)))  # fmt: skip
             rows.append(s)
+            nan = float("nan")
             print(f"{name:16s} {kind:8s} median {s['median']:7.0f} max {s['max']:7.0f}  "
-                  f"free {s.get('free_median', float('nan')):7.0f}/{s.get('free_max', float('nan')):7.0f}  "
-                  f"sat {s.get('sat_median', float('nan')):7.0f}/{s.get('sat_max', float('nan')):7.0f} "
-                  f"({s['saturated_steps']:.0f} steps)  alloc {s['alloc_median']:6.0f}/{s['alloc_max']:6.0f}  "
+                  f"free {s.get('free_median', nan):7.0f}/{s.get('free_max', nan):7.0f}  "
+                  f"sat {s.get('sat_median', nan):7.0f}/{s.get('sat_max', nan):7.0f} "
+                  f"({s['saturated_steps']:.0f} steps)  "
+                  f"alloc {s['alloc_median']:6.0f}/{s['alloc_max']:6.0f}  "
                   f"stack {s['stack_step']:.0f}/{s['stack_init']:.0f} B  [{s['wall_s']:.0f} s]",
                   flush=True)  # fmt: skip
     return rows
@@ -86,22 +88,25 @@ def saturated_allocations(n: int, seed: int = 0) -> dict[str, Any]:
         d = out[str(n_failed)]
         print(f"msv_alloc_run, saturated, {n_failed} failed: {d['count']} wrenches, instructions "
               f"median {d['median']:.0f} p90 {d['p90']:.0f} max {d['max']:.0f}; iterations "
-              f"median {d['iterations_median']:.0f} max {d['iterations_max']}", flush=True)  # fmt: skip
+              f"median {d['iterations_median']:.0f} max {d['iterations_max']}",
+              flush=True)  # fmt: skip
     return out
 
 
 def markdown(rows: list[dict[str, Any]]) -> str:
-    lines = ["| scenario | controller | median | max | free: median / max | saturated: median / max "
-             "(steps) | allocator alone: median / max | stack step / init (B) | max share of 50 ms "
-             "at 168 MHz |", "|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    lines = ["| scenario | controller | median | max | free: median / max | saturated: median / "
+             "max (steps) | allocator alone: median / max | stack step / init (B) | max share of "
+             "50 ms at 168 MHz |", "|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+
+    def mm(r: dict[str, Any], a: str, b: str) -> str:
+        return f"{r[a]:.0f} / {r[b]:.0f}" if a in r else "-"
+
     for r in rows:
-        def mm(a: str, b: str) -> str:
-            return f"{r[a]:.0f} / {r[b]:.0f}" if a in r else "-"
         share = 100.0 * r["max"] / (PERIOD_S * CLOCK_HZ)
         lines.append(
             f"| {r['scenario']} | {r['controller']} | {r['median']:.0f} | {r['max']:.0f} | "
-            f"{mm('free_median', 'free_max')} | {mm('sat_median', 'sat_max')} "
-            f"({r['saturated_steps']:.0f}) | {mm('alloc_median', 'alloc_max')} | "
+            f"{mm(r, 'free_median', 'free_max')} | {mm(r, 'sat_median', 'sat_max')} "
+            f"({r['saturated_steps']:.0f}) | {mm(r, 'alloc_median', 'alloc_max')} | "
             f"{r['stack_step']:.0f} / {r['stack_init']:.0f} | {share:.3f} % |"
         )
     return "\n".join(lines) + "\n"

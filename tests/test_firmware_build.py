@@ -190,5 +190,6 @@ def test_firmware_doc_main_loop_compiles(tmp_path: Path) -> None:
     for define in ([], ["-DMSV_USE_FLOAT"]):
         _run([cc, *warn, *define, "-I", ROOT / "include", "-c", src, "-o", tmp_path / "h.o"])
     gcc = require_tool("arm-none-eabi-gcc")
-    _run([gcc, "-mcpu=cortex-m4", "-mthumb", "-mfpu=fpv4-sp-d16", "-mfloat-abi=hard", *warn,
-          "-DMSV_USE_FLOAT", "-I", ROOT / "include", "-c", src, "-o", tmp_path / "t.o"])  # fmt: skip
+    m4f = ["-mcpu=cortex-m4", "-mthumb", "-mfpu=fpv4-sp-d16", "-mfloat-abi=hard"]
+    _run([gcc, *m4f, *warn, "-DMSV_USE_FLOAT", "-I", ROOT / "include", "-c", src, "-o",
+          tmp_path / "t.o"])  # fmt: skip
