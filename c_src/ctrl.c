@@ -254,6 +254,8 @@ static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_outp
 {
     msv_att att;
     msv_real eta_dot[6], jdn[6], e[6], edot[6], n_k[6], a[6], stage[6], integ[6];
+    msv_real nud[6], dnu[6], Mnu[6], Mnud[6], Mdnu[6];
+    int primed = 0;
     msv_real *const eta_m = out->eta_used, *const nu_m = out->nu_used;
     msv_real *const w_hat = out->w_hat, *const tau = out->tau_cmd;
     const msv_real *prev;
@@ -293,17 +295,6 @@ static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_outp
     for (j = 3; j < 6; ++j) {
         e[j] = msv_wrap_pi(e[j]); /* shortest way round for the angles */
     }
-    msv_residual_att(&c->hydro, &c->M[0][0], &att, nu_m, n_k);
-    if (c->kind != MSV_CTRL_I_MPC) {
-        if (!c->ndob.initialised) {
-            return MSV_E_NOT_INIT; /* a corrupted observer */
-        }
-        /* after a failed or skipped sample: hold W_hat, difference again from this one */
-        msv_ndob_update(&c->ndob, c->reprime ? 0 : c->ndob.primed, &c->M[0][0], nu_m, stage,
-                        w_hat);
-    } else {
-        msv_zero(w_hat, 6);
-    }
     if (c->kind == MSV_CTRL_DOB_SMC) {
         for (j = 0; j < 6; ++j) {
             /* eps = e_dot + c_s e driven by eps_dot = -K_s sign(eps) */
@@ -316,7 +307,25 @@ static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_outp
             a[j] = in->eta_ddot_r[j] - c->k0 * e[j] - c->k1 * edot[j];
         }
     }
-    msv_mpc_wrench_att(&c->M[0][0], &att, jdn, a, n_k, w_hat, tau);
+    msv_mpc_nud(&att, jdn, a, nud);
+    if (c->kind != MSV_CTRL_I_MPC) {
+        if (!c->ndob.initialised) {
+            return MSV_E_NOT_INIT; /* a corrupted observer */
+        }
+        /* after a failed or skipped sample: hold W_hat, difference again from this one */
+        primed = c->reprime ? 0 : c->ndob.primed;
+    }
+    msv_ndob_dnu(&c->ndob, nu_m, dnu); /* unused unless primed */
+    /* the three products with M of a step: C(nu) from M nu, the law's M nu_dot, the
+     * observer's M (nu_k - nu_{k-1}) / h */
+    msv_mat6_vec3(&c->M[0][0], nu_m, nud, dnu, Mnu, Mnud, Mdnu);
+    msv_residual_ab(&c->hydro, &att, nu_m, Mnu, n_k);
+    if (c->kind != MSV_CTRL_I_MPC) {
+        msv_ndob_filter(&c->ndob, primed, Mdnu, stage, w_hat);
+    } else {
+        msv_zero(w_hat, 6);
+    }
+    msv_mpc_tau(Mnud, n_k, w_hat, tau);
     if (c->kind == MSV_CTRL_I_MPC) {
         for (j = 0; j < 6; ++j) {
             integ[j] = c->integral[j];

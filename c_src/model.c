@@ -87,18 +87,6 @@ void msv_att_Jt_mul(const msv_att *a, const msv_real x[6], msv_real y[6])
     y[5] = a->t35 * x[3] + -a->sph * x[4] + a->t55 * x[5];
 }
 
-void msv_att_Jinv_mul(const msv_att *a, const msv_real x[6], msv_real y[6])
-{
-    unsigned i;
-    for (i = 0; i < 3; ++i) {
-        y[i] = a->R[0][i] * x[0] + a->R[1][i] * x[1] + a->R[2][i] * x[2];
-    }
-    /* T^-1 = [[1, 0, -s_th], [0, c_ph, c_th s_ph], [0, -s_ph, c_th c_ph]] */
-    y[3] = x[3] + -a->sth * x[5];
-    y[4] = a->cph * x[4] + a->cth * a->sph * x[5];
-    y[5] = -a->sph * x[4] + a->cth * a->cph * x[5];
-}
-
 /* the non-zero entries of J_dot: rows 0..2 R S(omega) (3 x 3), rows 3..5 columns 4, 5 of
  * T_dot (column 3 of T is constant) */
 static void jdot_entries(const msv_att *a, const msv_real nu[6], msv_real Rd[3][3],
@@ -430,15 +418,14 @@ msv_status msv_model_restoring(const msv_vehicle *veh, const msv_real eta[6], ms
     return MSV_OK;
 }
 
-/* n = C(nu) nu + D(nu) nu + g: C nu from a and b by cross products, in the order of the
- * terms of the full product C nu (so the same value as msv_model_residual's) */
-static void residual_terms(const msv_hydro *h, const msv_real *M, const msv_real g[6],
+/* n = C(nu) nu + D(nu) nu + g: C nu from [a; b] = M nu (msv_model_coriolis) by cross
+ * products, in the order of the terms of the full product C nu */
+static void residual_terms(const msv_hydro *h, const msv_real ab[6], const msv_real g[6],
                            const msv_real nu[6], msv_real n[6])
 {
-    msv_real ab[6], Cn[6];
+    msv_real Cn[6];
     const msv_real *v = &nu[0], *w = &nu[3], *a = &ab[0], *b = &ab[3];
     unsigned i;
-    msv_mat6_vec(M, nu, ab); /* [a; b] = M nu, see msv_model_coriolis */
     /* C nu = [-S(a) w; -S(a) v - S(b) w] */
     Cn[0] = a[2] * w[1] + -a[1] * w[2];
     Cn[1] = -a[2] * w[0] + a[0] * w[2];
@@ -451,19 +438,19 @@ static void residual_terms(const msv_hydro *h, const msv_real *M, const msv_real
     }
 }
 
-void msv_residual_att(const msv_hydro *h, const msv_real *M, const msv_att *att,
-                      const msv_real nu[6], msv_real n[6])
+void msv_residual_ab(const msv_hydro *h, const msv_att *att, const msv_real nu[6],
+                     const msv_real Mnu[6], msv_real n[6])
 {
     msv_real g[6];
     restoring_terms(h->w_minus_b, h->moment, att->sph, att->cph, att->sth, att->cth, g);
-    residual_terms(h, M, g, nu, n);
+    residual_terms(h, Mnu, g, nu, n);
 }
 
 msv_status msv_model_residual(const msv_vehicle *veh, msv_real M[6][6],
                               const msv_real eta[6], const msv_real nu[6], msv_real n[6])
 {
     msv_hydro h;
-    msv_real g[6];
+    msv_real g[6], ab[6];
     if (veh == NULL || M == NULL || eta == NULL || nu == NULL || n == NULL) {
         return MSV_E_NULL;
     }
@@ -473,6 +460,7 @@ msv_status msv_model_residual(const msv_vehicle *veh, msv_real M[6][6],
     msv_hydro_of(veh, &h);
     restoring_terms(h.w_minus_b, h.moment, MSV_SIN(eta[3]), MSV_COS(eta[3]), MSV_SIN(eta[4]),
                     MSV_COS(eta[4]), g);
-    residual_terms(&h, &M[0][0], g, nu, n);
+    msv_mat6_vec(&M[0][0], nu, ab);
+    residual_terms(&h, ab, g, nu, n);
     return MSV_OK;
 }

@@ -64,6 +64,9 @@ void msv_copy(msv_real *dst, const msv_real *src, unsigned n);
 void msv_copy6(msv_real dst[6], const msv_real src[6]);
 /* y = A x for a 6x6 matrix */
 void msv_mat6_vec(const msv_real *A, const msv_real x[6], msv_real y[6]);
+/* A x, A y, A z in one pass (the outputs alias no input) */
+void msv_mat6_vec3(const msv_real *A, const msv_real x[6], const msv_real y[6],
+                   const msv_real z[6], msv_real ax[6], msv_real ay[6], msv_real az[6]);
 /* y = B T for a 6 x n effectiveness matrix */
 void msv_matB_vec(const msv_real *B, unsigned n, const msv_real *T, msv_real y[6]);
 /* Cholesky A = L L' of a symmetric 6x6; 0 on success, -1 when not positive definite */
@@ -94,26 +97,29 @@ typedef struct msv_att {
 } msv_att;
 
 void msv_att_eval(const msv_real eta[6], msv_att *a);
-/* y = J x, y = J' x (not at the gimbal pose), y = J^-1 x (everywhere) */
+/* y = J x, y = J' x (not at the gimbal pose) */
 void msv_att_J_mul(const msv_att *a, const msv_real x[6], msv_real y[6]);
 void msv_att_Jt_mul(const msv_att *a, const msv_real x[6], msv_real y[6]);
-void msv_att_Jinv_mul(const msv_att *a, const msv_real x[6], msv_real y[6]);
 /* eta_dot = J nu and jdn = J_dot(eta, nu) nu (not at the gimbal pose) */
 void msv_att_rates(const msv_att *a, const msv_real nu[6], msv_real eta_dot[6],
                    msv_real jdn[6]);
 /* the damping and restoring data of a vehicle as the controller keeps them */
 void msv_hydro_of(const msv_vehicle *veh, msv_hydro *h);
-/* n = C(nu) nu + D(nu) nu + g(eta) for the mass matrix M (flat 6 x 6) */
-void msv_residual_att(const msv_hydro *h, const msv_real *M, const msv_att *att,
-                      const msv_real nu[6], msv_real n[6]);
-/* law (13): tau = M J^-1 (a_cmd - J_dot nu) + n - w_hat, with jdn = J_dot nu */
-void msv_mpc_wrench_att(const msv_real *M, const msv_att *att, const msv_real jdn[6],
-                        const msv_real a_cmd[6], const msv_real n_k[6], const msv_real w_hat[6],
-                        msv_real tau[6]);
-/* the observer's update (ndob.h) with `primed` in place of o->primed: the new first
- * section and estimate; msv_ndob_store then accepts the sample (primed = 1) */
-void msv_ndob_update(const msv_ndob *o, int primed, const msv_real *M, const msv_real nu[6],
-                     msv_real stage[6], msv_real w_hat[6]);
+/* n = C(nu) nu + D(nu) nu + g(eta), given Mnu = M nu */
+void msv_residual_ab(const msv_hydro *h, const msv_att *att, const msv_real nu[6],
+                     const msv_real Mnu[6], msv_real n[6]);
+/* law (13), tau = M J^-1 (a_cmd - J_dot nu) + n - w_hat, in two parts around the product
+ * with M: nud = J^-1 (a_cmd - jdn) (jdn = J_dot nu), then tau = v + n_k - w_hat (v = M nud) */
+void msv_mpc_nud(const msv_att *att, const msv_real jdn[6], const msv_real a_cmd[6],
+                 msv_real nud[6]);
+void msv_mpc_tau(const msv_real v[6], const msv_real n_k[6], const msv_real w_hat[6],
+                 msv_real tau[6]);
+/* the observer's update (ndob.h) in two parts around the product with M: dnu =
+ * (nu - nu_{k-1}) / h, then, from Mdnu = M dnu, the new first section and estimate with
+ * `primed` in place of o->primed; msv_ndob_store then accepts the sample (primed = 1) */
+void msv_ndob_dnu(const msv_ndob *o, const msv_real nu[6], msv_real dnu[6]);
+void msv_ndob_filter(const msv_ndob *o, int primed, const msv_real Mdnu[6], msv_real stage[6],
+                     msv_real w_hat[6]);
 void msv_ndob_store(msv_ndob *o, const msv_real stage[6], const msv_real w_hat[6],
                     const msv_real nu[6], const msv_real n_k[6], const msv_real tau_applied[6]);
 

@@ -55,10 +55,17 @@ msv_status msv_ndob_reset(msv_ndob *o)
     return MSV_OK;
 }
 
-void msv_ndob_update(const msv_ndob *o, int primed, const msv_real *M, const msv_real nu[6],
-                     msv_real stage[6], msv_real w_hat[6])
+void msv_ndob_dnu(const msv_ndob *o, const msv_real nu[6], msv_real dnu[6])
 {
-    msv_real dnu[6], Mdnu[6];
+    unsigned j;
+    for (j = 0; j < 6; ++j) {
+        dnu[j] = (nu[j] - o->nu_prev[j]) / o->h;
+    }
+}
+
+void msv_ndob_filter(const msv_ndob *o, int primed, const msv_real Mdnu[6], msv_real stage[6],
+                     msv_real w_hat[6])
+{
     unsigned j;
     if (!primed) {
         /* held: nothing to difference against (init, reset or re-prime) */
@@ -66,10 +73,6 @@ void msv_ndob_update(const msv_ndob *o, int primed, const msv_real *M, const msv
         msv_copy6(w_hat, o->w_hat);
         return;
     }
-    for (j = 0; j < 6; ++j) {
-        dnu[j] = (nu[j] - o->nu_prev[j]) / o->h;
-    }
-    msv_mat6_vec(M, dnu, Mdnu);
     /* one-step model residual r_k = M dnu/h + n_{k-1} - B T_{k-1}, filtered */
     if (o->order == 2u) {
         for (j = 0; j < 6; ++j) {
@@ -84,6 +87,16 @@ void msv_ndob_update(const msv_ndob *o, int primed, const msv_real *M, const msv
             w_hat[j] = o->phi[j] * o->w_hat[j] + (MSV_R(1) - o->phi[j]) * r;
         }
     }
+}
+
+/* the update of both sections from the new nu (public estimate and commit) */
+static void update(const msv_ndob *o, msv_real M[6][6], const msv_real nu[6], msv_real stage[6],
+                   msv_real w_hat[6])
+{
+    msv_real dnu[6], Mdnu[6];
+    msv_ndob_dnu(o, nu, dnu);
+    msv_mat6_vec(&M[0][0], dnu, Mdnu);
+    msv_ndob_filter(o, o->primed, Mdnu, stage, w_hat);
 }
 
 void msv_ndob_store(msv_ndob *o, const msv_real stage[6], const msv_real w_hat[6],
@@ -110,7 +123,7 @@ msv_status msv_ndob_estimate(const msv_ndob *o, msv_real M[6][6], const msv_real
     if (!msv_all_finite(nu, 6)) {
         return MSV_E_NONFINITE;
     }
-    msv_ndob_update(o, o->primed, &M[0][0], nu, stage, w_hat);
+    update(o, M, nu, stage, w_hat);
     return MSV_OK;
 }
 
@@ -127,7 +140,7 @@ msv_status msv_ndob_commit(msv_ndob *o, msv_real M[6][6], const msv_real nu[6],
     if (!msv_all_finite(nu, 6) || !msv_all_finite(n_k, 6) || !msv_all_finite(tau_applied, 6)) {
         return MSV_E_NONFINITE;
     }
-    msv_ndob_update(o, o->primed, &M[0][0], nu, stage, w_hat);
+    update(o, M, nu, stage, w_hat);
     /* overflow of M dnu / h; a finite W_hat implies a finite stage (1 - phi > 0 multiplies it,
      * and 0 * inf would be NaN) */
     if (!msv_all_finite(w_hat, 6)) {
