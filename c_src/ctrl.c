@@ -254,14 +254,18 @@ static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_outp
 {
     msv_att att;
     msv_real eta_dot[6], jdn[6], e[6], edot[6], n_k[6], a[6], stage[6], integ[6];
-    msv_real nud[6], dnu[6], Mnu[6], Mnud[6], Mdnu[6];
-    int primed = 0;
+    /* buffers reused once their first contents are dead (the step's stack stays under
+     * 1 kB with the allocator's fast path): eta_dot and edot after a is formed, jdn and
+     * a after nu_dot is, integ until the I-MPC integral is formed */
+    msv_real *const nud = eta_dot, *const dnu = jdn, *const Mnu = edot, *const Mnud = a;
+    msv_real *const Mdnu = integ;
     msv_real *const eta_m = out->eta_used, *const nu_m = out->nu_used;
     msv_real *const w_hat = out->w_hat, *const tau = out->tau_cmd;
     const msv_real *prev;
     msv_alloc_out ao;
     msv_status st;
     unsigned j;
+    int primed;
     if (in == NULL) {
         return MSV_E_NULL;
     }
@@ -308,21 +312,21 @@ static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_outp
         }
     }
     msv_mpc_nud(&att, jdn, a, nud);
+    /* the products with M of a step in one pass: C(nu) from M nu, the law's M nu_dot and
+     * the observer's M (nu_k - nu_{k-1}) / h */
     if (c->kind != MSV_CTRL_I_MPC) {
         if (!c->ndob.initialised) {
             return MSV_E_NOT_INIT; /* a corrupted observer */
         }
         /* after a failed or skipped sample: hold W_hat, difference again from this one */
         primed = c->reprime ? 0 : c->ndob.primed;
-    }
-    msv_ndob_dnu(&c->ndob, nu_m, dnu); /* unused unless primed */
-    /* the three products with M of a step: C(nu) from M nu, the law's M nu_dot, the
-     * observer's M (nu_k - nu_{k-1}) / h */
-    msv_mat6_vec3(&c->M[0][0], nu_m, nud, dnu, Mnu, Mnud, Mdnu);
-    msv_residual_ab(&c->hydro, &att, nu_m, Mnu, n_k);
-    if (c->kind != MSV_CTRL_I_MPC) {
+        msv_ndob_dnu(&c->ndob, nu_m, dnu);
+        msv_mat6_vec3(&c->M[0][0], nu_m, nud, dnu, Mnu, Mnud, Mdnu);
+        msv_residual_ab(&c->hydro, &att, nu_m, Mnu, n_k);
         msv_ndob_filter(&c->ndob, primed, Mdnu, stage, w_hat);
     } else {
+        msv_mat6_vec2(&c->M[0][0], nu_m, nud, Mnu, Mnud);
+        msv_residual_ab(&c->hydro, &att, nu_m, Mnu, n_k);
         msv_zero(w_hat, 6);
     }
     msv_mpc_tau(Mnud, n_k, w_hat, tau);

@@ -64,7 +64,9 @@ void msv_copy(msv_real *dst, const msv_real *src, unsigned n);
 void msv_copy6(msv_real dst[6], const msv_real src[6]);
 /* y = A x for a 6x6 matrix */
 void msv_mat6_vec(const msv_real *A, const msv_real x[6], msv_real y[6]);
-/* A x, A y, A z in one pass (the outputs alias no input) */
+/* A x, A y (and A z) in one pass (the outputs alias no input) */
+void msv_mat6_vec2(const msv_real *A, const msv_real x[6], const msv_real y[6],
+                   msv_real ax[6], msv_real ay[6]);
 void msv_mat6_vec3(const msv_real *A, const msv_real x[6], const msv_real y[6],
                    const msv_real z[6], msv_real ax[6], msv_real ay[6], msv_real az[6]);
 /* y = B T for a 6 x n effectiveness matrix */
