@@ -691,12 +691,11 @@ class PilController:
 
     def report_applied(self, thrust: npt.ArrayLike) -> None:
         """Tell the target's observer the thrust really applied over the last step."""
+        given = np.asarray(thrust, dtype=np.float64)
+        if given.shape != (self.n_thrusters,):
+            raise ValueError(f"thrust must have shape ({self.n_thrusters},), got {given.shape}")
         t = np.zeros(self.target.info.max_thrusters)
-        t[: self.n_thrusters] = np.asarray(thrust, dtype=np.float64).reshape(-1)[
-            : self.n_thrusters
-        ]
-        if np.asarray(thrust).shape != (self.n_thrusters,):
-            raise ValueError(f"thrust must have shape ({self.n_thrusters},)")
+        t[: self.n_thrusters] = given
         reply = self.target.request(REPORT_APPLIED, t.astype(self._dtype).tobytes())
         self._check(self.target.measure(reply).status, "report_applied on the target")
 
