@@ -171,13 +171,80 @@ static msv_status deriv(const msv_plant *p, const msv_real x[12], const msv_real
     return accel(p, x, &x[6], T, d, cur, &dx[6], w_true);
 }
 
+/* One RK4 sub-step of x in place: thrust T0 / Tm / T1 and current c0 / cm / c1 (may be
+ * NULL) at the start, middle and end, disturbance d0 / dm / d1 likewise. */
+static msv_status rk4_substep(const msv_plant *p, msv_real x[12], const msv_real *T0,
+                              const msv_real *Tm, const msv_real *T1, const msv_real *d0,
+                              const msv_real *dm, const msv_real *d1, const msv_real *c0,
+                              const msv_real *cm, const msv_real *c1, msv_real h)
+{
+    msv_real k1[12], k2[12], k3[12], k4[12], xt[12];
+    msv_status st;
+    unsigned j;
+    st = deriv(p, x, T0, d0, c0, k1, NULL);
+    if (st != MSV_OK) {
+        return st;
+    }
+    for (j = 0; j < 12; ++j) {
+        xt[j] = x[j] + MSV_R(0.5) * h * k1[j];
+    }
+    st = deriv(p, xt, Tm, dm, cm, k2, NULL);
+    if (st != MSV_OK) {
+        return st;
+    }
+    for (j = 0; j < 12; ++j) {
+        xt[j] = x[j] + MSV_R(0.5) * h * k2[j];
+    }
+    st = deriv(p, xt, Tm, dm, cm, k3, NULL);
+    if (st != MSV_OK) {
+        return st;
+    }
+    for (j = 0; j < 12; ++j) {
+        xt[j] = x[j] + h * k3[j];
+    }
+    st = deriv(p, xt, T1, d1, c1, k4, NULL);
+    if (st != MSV_OK) {
+        return st;
+    }
+    for (j = 0; j < 12; ++j) {
+        x[j] += h / MSV_R(6) * (k1[j] + MSV_R(2) * k2[j] + MSV_R(2) * k3[j] + k4[j]);
+    }
+    return MSV_OK;
+}
+
+/* End of an interval: checks x, evaluates W and nu_dot there (thrust T, disturbance d,
+ * current c), and writes eta, nu, w_true and nu_dot (the last two may be NULL). */
+static msv_status finish_interval(const msv_plant *p, const msv_real x[12], const msv_real *T,
+                                  const msv_real *d, const msv_real *c, msv_real eta[6],
+                                  msv_real nu[6], msv_real w_true[6], msv_real nu_dot[6])
+{
+    msv_real dx[12], w[6];
+    msv_status st;
+    if (!msv_all_finite(x, 12)) {
+        return MSV_E_NONFINITE;
+    }
+    st = deriv(p, x, T, d, c, dx, w);
+    if (st != MSV_OK) {
+        return st;
+    }
+    msv_copy(eta, x, 6);
+    msv_copy(nu, &x[6], 6);
+    if (w_true != NULL) {
+        msv_copy(w_true, w, 6);
+    }
+    if (nu_dot != NULL) {
+        msv_copy(nu_dot, &dx[6], 6);
+    }
+    return MSV_OK;
+}
+
 msv_status msv_plant_step(const msv_plant *p, msv_real eta[6], msv_real nu[6],
                           const msv_real *thrust, const msv_real *d, unsigned n_sub,
                           msv_real h, msv_real w_true[6], msv_real nu_dot[6])
 {
-    msv_real x[12], k1[12], k2[12], k3[12], k4[12], xt[12], w[6];
+    msv_real x[12];
     msv_status st;
-    unsigned s, j;
+    unsigned s;
     if (n_sub < 1u || n_sub > (unsigned)MSV_PLANT_MAX_SUBSTEPS) {
         return (p == NULL) ? MSV_E_NULL : MSV_E_PARAM;
     }
@@ -197,52 +264,13 @@ msv_status msv_plant_step(const msv_plant *p, msv_real eta[6], msv_real nu[6],
         const msv_real *d0 = &d[6u * (2u * s)];
         const msv_real *dm = &d[6u * (2u * s + 1u)];
         const msv_real *d1 = &d[6u * (2u * s + 2u)];
-        st = deriv(p, x, thrust, d0, NULL, k1, NULL);
+        st = rk4_substep(p, x, thrust, thrust, thrust, d0, dm, d1, NULL, NULL, NULL, h);
         if (st != MSV_OK) {
             return st;
         }
-        for (j = 0; j < 12; ++j) {
-            xt[j] = x[j] + MSV_R(0.5) * h * k1[j];
-        }
-        st = deriv(p, xt, thrust, dm, NULL, k2, NULL);
-        if (st != MSV_OK) {
-            return st;
-        }
-        for (j = 0; j < 12; ++j) {
-            xt[j] = x[j] + MSV_R(0.5) * h * k2[j];
-        }
-        st = deriv(p, xt, thrust, dm, NULL, k3, NULL);
-        if (st != MSV_OK) {
-            return st;
-        }
-        for (j = 0; j < 12; ++j) {
-            xt[j] = x[j] + h * k3[j];
-        }
-        st = deriv(p, xt, thrust, d1, NULL, k4, NULL);
-        if (st != MSV_OK) {
-            return st;
-        }
-        for (j = 0; j < 12; ++j) {
-            x[j] += h / MSV_R(6) * (k1[j] + MSV_R(2) * k2[j] + MSV_R(2) * k3[j] + k4[j]);
-        }
-    }
-    if (!msv_all_finite(x, 12)) {
-        return MSV_E_NONFINITE;
     }
     /* W and the acceleration at the end state */
-    st = deriv(p, x, thrust, &d[6u * (2u * n_sub)], NULL, k1, w);
-    if (st != MSV_OK) {
-        return st;
-    }
-    msv_copy(eta, x, 6);
-    msv_copy(nu, &x[6], 6);
-    if (w_true != NULL) {
-        msv_copy(w_true, w, 6);
-    }
-    if (nu_dot != NULL) {
-        msv_copy(nu_dot, &k1[6], 6);
-    }
-    return MSV_OK;
+    return finish_interval(p, x, thrust, &d[6u * (2u * n_sub)], NULL, eta, nu, w_true, nu_dot);
 }
 
 /* ---- the sea: thruster dynamics and the current (plant.h) ---- */
@@ -327,12 +355,12 @@ msv_status msv_plant_step_sea(const msv_plant *p, msv_real eta[6], msv_real nu[6
                               msv_real nu_dot[6])
 {
     unsigned failed = failed_in;
-    msv_real x[12], k1[12], k2[12], k3[12], k4[12], xt[12], w[6];
+    msv_real x[12];
     msv_real c[MSV_MAX_THRUSTERS], T0[MSV_MAX_THRUSTERS], T1[MSV_MAX_THRUSTERS];
     msv_real Tm[MSV_MAX_THRUSTERS], sum[MSV_MAX_THRUSTERS];
     const unsigned nrow = 2u * n_sub + 1u;
     msv_status st;
-    unsigned s, j, i, n;
+    unsigned s, i, n;
     if (n_sub < 1u || n_sub > (unsigned)MSV_PLANT_MAX_SUBSTEPS) {
         return (p == NULL) ? MSV_E_NULL : MSV_E_PARAM;
     }
@@ -382,57 +410,23 @@ msv_status msv_plant_step_sea(const msv_plant *p, msv_real eta[6], msv_real nu[6
             Tm[i] = MSV_R(0.5) * (T0[i] + T1[i]);
             sum[i] += Tm[i];
         }
-        st = deriv(p, x, T0, d0, c0, k1, NULL);
+        st = rk4_substep(p, x, T0, Tm, T1, d0, dm, d1, c0, cm, c1, h);
         if (st != MSV_OK) {
             return st;
-        }
-        for (j = 0; j < 12; ++j) {
-            xt[j] = x[j] + MSV_R(0.5) * h * k1[j];
-        }
-        st = deriv(p, xt, Tm, dm, cm, k2, NULL);
-        if (st != MSV_OK) {
-            return st;
-        }
-        for (j = 0; j < 12; ++j) {
-            xt[j] = x[j] + MSV_R(0.5) * h * k2[j];
-        }
-        st = deriv(p, xt, Tm, dm, cm, k3, NULL);
-        if (st != MSV_OK) {
-            return st;
-        }
-        for (j = 0; j < 12; ++j) {
-            xt[j] = x[j] + h * k3[j];
-        }
-        st = deriv(p, xt, T1, d1, c1, k4, NULL);
-        if (st != MSV_OK) {
-            return st;
-        }
-        for (j = 0; j < 12; ++j) {
-            x[j] += h / MSV_R(6) * (k1[j] + MSV_R(2) * k2[j] + MSV_R(2) * k3[j] + k4[j]);
         }
         msv_copy(T0, T1, n);
     }
-    if (!msv_all_finite(x, 12)) {
-        return MSV_E_NONFINITE;
-    }
-    st = deriv(p, x, T0, &d[6u * (2u * n_sub)],
-               (current != NULL) ? &current[6u * (2u * n_sub)] : NULL, k1, w);
+    st = finish_interval(p, x, T0, &d[6u * (2u * n_sub)],
+                         (current != NULL) ? &current[6u * (2u * n_sub)] : NULL, eta, nu,
+                         w_true, nu_dot);
     if (st != MSV_OK) {
         return st;
     }
-    msv_copy(eta, x, 6);
-    msv_copy(&nu[0], &x[6], 6);
     msv_copy(thrust, T0, n);
     if (thrust_mean != NULL) {
         for (i = 0; i < n; ++i) {
             thrust_mean[i] = sum[i] / (msv_real)n_sub;
         }
-    }
-    if (w_true != NULL) {
-        msv_copy(w_true, w, 6);
-    }
-    if (nu_dot != NULL) {
-        msv_copy(nu_dot, &k1[6], 6);
     }
     return MSV_OK;
 }
