@@ -114,6 +114,42 @@ static unsigned gram_pinv(const msv_real *X, unsigned n, msv_real floor, msv_rea
 }
 
 /*
+ * Cholesky A = L L' of the leading m x m block of a symmetric matrix stored with row
+ * stride `stride` (L likewise, lower triangle written); 0 on success, -1 when a pivot is
+ * not above `rel` of the largest diagonal entry (or of `floor` when that is larger).
+ */
+static int chol_factor(const msv_real *A, unsigned stride, unsigned m, msv_real rel,
+                       msv_real floor, msv_real *L)
+{
+    msv_real dmax = floor;
+    unsigned i, j, k;
+    for (i = 0; i < m; ++i) {
+        dmax = (A[stride * i + i] > dmax) ? A[stride * i + i] : dmax;
+    }
+    if (!(dmax > MSV_R(0))) {
+        return -1;
+    }
+    for (j = 0; j < m; ++j) {
+        msv_real d = A[stride * j + j];
+        for (k = 0; k < j; ++k) {
+            d -= L[stride * j + k] * L[stride * j + k];
+        }
+        if (!(d > rel * dmax)) {
+            return -1;
+        }
+        L[stride * j + j] = MSV_SQRT(d);
+        for (i = j + 1; i < m; ++i) {
+            msv_real t = A[stride * i + j];
+            for (k = 0; k < j; ++k) {
+                t -= L[stride * i + k] * L[stride * j + k];
+            }
+            L[stride * i + j] = t / L[stride * j + j];
+        }
+    }
+    return 0;
+}
+
+/*
  * Cholesky of the m x m symmetric positive definite A (m <= 6) into L and
  * its inverse into Ai; 0 on success, -1 when a pivot is below `rel` of the largest
  * diagonal entry (or of `floor` when that is larger): then the caller falls back to the
@@ -124,30 +160,10 @@ static unsigned gram_pinv(const msv_real *X, unsigned n, msv_real floor, msv_rea
 static int chol_inverse(msv_real A[6][6], unsigned m, msv_real rel, msv_real floor,
                         msv_real Ai[6][6])
 {
-    msv_real L[6][6], Y[6][6], dmax = floor;
+    msv_real L[6][6], Y[6][6];
     unsigned i, j, k;
-    for (i = 0; i < m; ++i) {
-        dmax = (A[i][i] > dmax) ? A[i][i] : dmax;
-    }
-    if (!(dmax > MSV_R(0))) {
+    if (chol_factor(&A[0][0], 6u, m, rel, floor, &L[0][0]) != 0) {
         return -1;
-    }
-    for (j = 0; j < m; ++j) {
-        msv_real d = A[j][j];
-        for (k = 0; k < j; ++k) {
-            d -= L[j][k] * L[j][k];
-        }
-        if (!(d > rel * dmax)) {
-            return -1;
-        }
-        L[j][j] = MSV_SQRT(d);
-        for (i = j + 1; i < m; ++i) {
-            msv_real t = A[i][j];
-            for (k = 0; k < j; ++k) {
-                t -= L[i][k] * L[j][k];
-            }
-            L[i][j] = t / L[j][j];
-        }
     }
     /* Y = L^-1 (lower triangular), then Ai = Y' Y */
     for (j = 0; j < m; ++j) {
@@ -415,27 +431,10 @@ static void level_residual(const lsq_prob *p, const msv_real *x, unsigned lmask,
  * -1 when a pivot is below 1e3 EPS of the largest diagonal entry (not definite). */
 static int chol_solve_n(msv_real A[NM][NM], unsigned m, const msv_real *b, msv_real *z)
 {
-    msv_real L[NM][NM], dmax = MSV_R(0);
-    unsigned i, j, k;
-    for (i = 0; i < m; ++i) {
-        dmax = (A[i][i] > dmax) ? A[i][i] : dmax;
-    }
-    for (j = 0; j < m; ++j) {
-        msv_real d = A[j][j];
-        for (k = 0; k < j; ++k) {
-            d -= L[j][k] * L[j][k];
-        }
-        if (!(d > MSV_R(1e3) * MSV_EPS * dmax)) {
-            return -1;
-        }
-        L[j][j] = MSV_SQRT(d);
-        for (i = j + 1; i < m; ++i) {
-            msv_real t = A[i][j];
-            for (k = 0; k < j; ++k) {
-                t -= L[i][k] * L[j][k];
-            }
-            L[i][j] = t / L[j][j];
-        }
+    msv_real L[NM][NM];
+    unsigned i, k;
+    if (chol_factor(&A[0][0], NM, m, MSV_R(1e3) * MSV_EPS, MSV_R(0), &L[0][0]) != 0) {
+        return -1;
     }
     for (i = 0; i < m; ++i) {
         msv_real t = b[i];
