@@ -13,11 +13,22 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
-from msvctl._core import FloatArray, Precision, backend, check, get, put, vector, vehicle_struct
+from msvctl._core import (
+    Backend,
+    FloatArray,
+    Precision,
+    backend,
+    check,
+    get,
+    put,
+    vector,
+    vehicle_struct,
+)
 from msvctl.vehicle import Vehicle, load_vehicle
 
 __all__ = [
@@ -108,6 +119,14 @@ class LostDirections:
         """Degrees of freedom lost (6 - rank)."""
         return 6 - self.rank
 
+    @classmethod
+    def of(cls, be: Backend, alloc: Any) -> LostDirections:
+        """Read from a C ``msv_alloc`` (``alloc``, cffi) of the backend ``be``."""
+        rank = int(alloc.rank)
+        dirs = get(be, alloc.lost_dirs, (6, 6))[: 6 - rank].copy()
+        mask = int(alloc.lost_axis_mask)
+        return cls(rank, dirs, tuple(a for j, a in enumerate(AXES) if mask >> j & 1))
+
 
 class Allocator:
     """The C allocator (``msv_alloc``) for one vehicle.
@@ -197,10 +216,7 @@ class Allocator:
 
     def lost(self) -> LostDirections:
         """The wrench directions lost to the current fault set."""
-        rank = int(self._a.rank)
-        dirs = get(self._be, self._a.lost_dirs, (6, 6))[: 6 - rank].copy()
-        mask = int(self._a.lost_axis_mask)
-        return LostDirections(rank, dirs, tuple(a for j, a in enumerate(AXES) if mask >> j & 1))
+        return LostDirections.of(self._be, self._a)
 
     def run(
         self, tau: npt.ArrayLike, t_prev: npt.ArrayLike | None = None, dt: float | None = None

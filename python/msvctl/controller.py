@@ -24,7 +24,6 @@ from msvctl._core import (
     vehicle_struct,
 )
 from msvctl.allocation import (
-    AXES,
     METHODS,
     LostDirections,
     PrioritySpec,
@@ -296,11 +295,7 @@ class Controller:
 
     def lost(self) -> LostDirections:
         """The wrench directions that the current fault set makes unreachable."""
-        a = self._c.alloc
-        rank = int(a.rank)
-        dirs = get(self._be, a.lost_dirs, (6, 6))[: 6 - rank].copy()
-        mask = int(a.lost_axis_mask)
-        return LostDirections(rank, dirs, tuple(x for j, x in enumerate(AXES) if mask >> j & 1))
+        return LostDirections.of(self._be, self._c.alloc)
 
     def report_applied(self, thrust: npt.ArrayLike) -> None:
         """Tell the observer the thrust really applied over the last step."""
