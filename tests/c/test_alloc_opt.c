@@ -8,26 +8,6 @@
 #include "check.h"
 #include "test_vehicle.h"
 
-/* six thrusters in pairs: X = T0 + T1, N = a (T1 - T0); Y = T2 + T3, K = a (T3 - T2);
- * Z = T4 + T5, M = a (T5 - T4) (the same layout as test_cov_alloc.c) */
-static void cross_vehicle(msv_vehicle *v, double a, double limit)
-{
-    static const double pos[6][3] = {{0, 1, 0}, {0, -1, 0}, {0, 0, 1},
-                                     {0, 0, -1}, {1, 0, 0}, {-1, 0, 0}};
-    unsigned i, j;
-    test_vehicle(v);
-    v->n_thrusters = 6u;
-    v->use_limits = 1;
-    for (i = 0; i < (unsigned)MSV_MAX_THRUSTERS; ++i) {
-        for (j = 0; j < 3; ++j) {
-            v->thruster_pos[i][j] = R(i < 6u ? a * pos[i][j] : 0.0);
-            v->thruster_dir[i][j] = R(i < 6u && j == i / 2u ? 1.0 : 0.0);
-        }
-        v->thrust_min[i] = R(-limit);
-        v->thrust_max[i] = R(limit);
-    }
-}
-
 /*
  * Oracle for one pair: minimise (T0 + T1 - F)^2 + (c (T1 - T0) - G)^2 over the box
  * [lo, hi]^2 by enumerating the faces (each variable at lo, at hi or free): the optimum
@@ -77,7 +57,8 @@ static void test_cross_against_oracle(void)
     msv_alloc al;
     msv_alloc_out out;
     unsigned seed = 7u, k, p;
-    cross_vehicle(&v, a, L);
+    cross_vehicle(&v, a, L); /* test_vehicle.h: X = T0 + T1, N = a (T1 - T0), ... */
+    v.use_limits = 1;
     CHECK_STATUS(msv_alloc_init(&al, &v, NULL), MSV_OK);
     for (k = 0; k < 400u; ++k) {
         msv_real tau[6];

@@ -6,30 +6,6 @@
 /* Largest finite msv_real. */
 #define MAX_REAL (sizeof(msv_real) == sizeof(float) ? (double)FLT_MAX : DBL_MAX)
 
-/*
- * Six thrusters in pairs at +-a on the axes: 0, 1 along x at y = +-a; 2, 3 along y at
- * z = +-a; 4, 5 along z at x = +-a. Columns of B: [1 0 0 0 0 -a], [1 0 0 0 0 a],
- * [0 1 0 -a 0 0], [0 1 0 a 0 0], [0 0 1 0 -a 0], [0 0 1 0 a 0]. With unit weights the
- * minimum-norm allocation of (X, Y, Z, K, M, N) is T0,1 = X/2 -+ N/(2a), T2,3 = Y/2 -+ K/(2a),
- * T4,5 = Z/2 -+ M/(2a). Mass properties from the test vehicle.
- */
-static void cross_vehicle(msv_vehicle *v, double a, double limit)
-{
-    static const double pos[6][3] = {{0, 1, 0}, {0, -1, 0}, {0, 0, 1},
-                                     {0, 0, -1}, {1, 0, 0}, {-1, 0, 0}};
-    unsigned i, j;
-    test_vehicle(v);
-    v->n_thrusters = 6u;
-    for (i = 0; i < (unsigned)MSV_MAX_THRUSTERS; ++i) {
-        for (j = 0; j < 3; ++j) {
-            v->thruster_pos[i][j] = R(i < 6u ? a * pos[i][j] : 0.0);
-            v->thruster_dir[i][j] = R(i < 6u && j == i / 2u ? 1.0 : 0.0);
-        }
-        v->thrust_min[i] = R(-limit);
-        v->thrust_max[i] = R(limit);
-    }
-}
-
 static void test_thruster_matrix_errors(void)
 {
     msv_vehicle v;
