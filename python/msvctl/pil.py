@@ -40,7 +40,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from msvctl._core import Precision, backend
+from msvctl._core import Precision, backend, check, vector
 from msvctl.controller import KINDS, Controller, StepOutput
 from msvctl.errors import ControllerError, MsvError
 
@@ -620,17 +620,10 @@ class PilController:
         self._check(self.init.status, f"Controller({self.kind!r}) init on the target")
 
     def _check(self, status: int, context: str) -> None:
-        if status != 0:
-            be = self._be
-            name = be.status_names.get(int(status), f"status {int(status)}")
-            text = be.ffi.string(be.lib.msv_status_str(status)).decode()
-            raise ControllerError(int(status), name, f"{context}: {text}")
+        check(self._be, status, context)
 
     def _reals(self, values: npt.ArrayLike, n: int, name: str) -> bytes:
-        a = np.asarray(values, dtype=np.float64)
-        if a.shape != (n,):
-            raise ValueError(f"{name} must have shape ({n},), got {a.shape}")
-        return a.astype(self._dtype).tobytes()
+        return vector(values, n, name).astype(self._dtype).tobytes()
 
     def step(
         self,
