@@ -356,12 +356,11 @@ typedef struct lsq_prob {
 /*
  * N = D_U - K' (K K')^+ K with K = rows `rmask` of Sb restricted to the columns in U:
  * the orthogonal projector onto the directions that move only thrusters in U and keep
- * the wrench on the axes of earlier levels. Kg (may be NULL) receives (K K')^+.
+ * the wrench on the axes of earlier levels.
  */
-static void free_projector(const lsq_prob *p, unsigned U, unsigned rmask, msv_real N[NM][NM],
-                           msv_real Kp[6][6], msv_real KKp[6][6])
+static void free_projector(const lsq_prob *p, unsigned U, unsigned rmask, msv_real N[NM][NM])
 {
-    msv_real K[6][NM];
+    msv_real K[6][NM], Kp[6][6];
     unsigned i, j, k;
     for (j = 0; j < 6; ++j) {
         for (i = 0; i < NM; ++i) {
@@ -370,26 +369,6 @@ static void free_projector(const lsq_prob *p, unsigned U, unsigned rmask, msv_re
     }
     if (rmask != 0u) {
         gram_pinv_fast(&K[0][0], p->n, rmask, U, MSV_R(0), Kp);
-    } else {
-        msv_zero(&Kp[0][0], 36);
-    }
-    /* KKp = K K^+ = (K K') (K K')^+: the projector onto range(K) in wrench space */
-    for (i = 0; i < 6; ++i) {
-        msv_real G[6];
-        for (j = 0; j < 6; ++j) {
-            msv_real s = MSV_R(0);
-            for (k = 0; k < p->n; ++k) {
-                s += K[i][k] * K[j][k];
-            }
-            G[j] = s;
-        }
-        for (j = 0; j < 6; ++j) {
-            msv_real s = MSV_R(0);
-            for (k = 0; k < 6; ++k) {
-                s += G[k] * Kp[k][j];
-            }
-            KKp[i][j] = s;
-        }
     }
     for (i = 0; i < NM; ++i) {
         for (k = i; k < NM; ++k) {
@@ -578,14 +557,14 @@ static void kkt_residual(const lsq_prob *p, msv_real Nh[NM][NM], const msv_real 
 static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, msv_real *x,
                             unsigned *lo_set, unsigned *hi_set, unsigned *sat, int *capped)
 {
-    msv_real N[NM][NM], Nh[NM][NM], Kp[6][6], KKp[6][6], M[6][NM], Mp[6][6], res[6], dlt[NM];
+    msv_real N[NM][NM], Nh[NM][NM], M[6][NM], Mp[6][6], res[6], dlt[NM];
     msv_real g[NM], x_old[NM];
     unsigned it, i, j, k, no_release = 0u, released = 0u;
     int free_step = 0; /* the last iteration took a full, unblocked step */
     *sat = 0u;
     if (rmask != 0u) {
         /* the directions that keep the earlier levels' wrench, over every healthy thruster */
-        free_projector(p, p->healthy, rmask, Nh, Kp, KKp);
+        free_projector(p, p->healthy, rmask, Nh);
     }
     for (it = 0; it < p->max_iter; ++it) {
         const unsigned F = *lo_set | *hi_set;
@@ -593,7 +572,7 @@ static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, m
         msv_real step = MSV_R(0), alpha = MSV_R(1), tmax = MSV_R(1), xs;
         unsigned block = NM;
         int stalled, kkt_step = 0;
-        free_projector(p, U, rmask, N, Kp, KKp);
+        free_projector(p, U, rmask, N);
         if (lmask != 0u) {
             /* delta = -M^+ res with M = Sb_l N (least-norm step of the level's LS) */
             msv_real fro = MSV_R(0);
