@@ -377,7 +377,8 @@ def _parse(
 
 def _parse_allocation(table: Any, vehicle: str) -> AllocationSettings:
     c = ConfigTable(table, "allocation")
-    n = load_vehicle(vehicle).n_thrusters
+    # the thruster count only for the per-thruster keys (most files have no such table)
+    n = load_vehicle(vehicle).n_thrusters if c.has("thrust_weights") or c.has("rate_limit") else 0
     out = AllocationSettings()
     if c.has("wrench_weights"):
         ww = c.array("wrench_weights", (6,), positive=True, scalar_ok=True)
