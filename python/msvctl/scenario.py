@@ -77,6 +77,16 @@ any key not listed here is an error; errors name the field, e.g. ``controller.Tp
     noise_std = 0.01            #   (noise_std, bias, bias_std, random_walk, quantisation,
                                 #   latency), [[sensors.dropouts]] (channels, kind, windows,
                                 #   rate, mean_duration)
+    [campaign]                  # Monte-Carlo draws per run (msvctl.campaign); every key optional
+    uncertainty = "random"      # "random": each group times 1 + U(-1, 1) percent / 100, drawn
+                                #   per run (replaces [uncertainty]); "scenario": [uncertainty]
+    percent = 10.0              # mode "random": spread per group, % (0 <= . < 100)
+    groups = ["mass", "added_mass", "damping", "restoring"]   # mode "random"; default all four
+    disturbance = "redraw"      # "redraw": explicit harmonics get new phases U[0, 2 pi), drawn
+                                #   ones and Gauss-Markov a new seed; "fixed": as in the file
+    position_offset = 0.2       # m (>= 0): initial x y z offset, each U(-1, 1) times this
+    attitude_offset = 0.02      # rad (0 <= . < 0.5): initial phi theta psi offset, likewise
+    fault_time_jitter = 5.0     # s (>= 0): each [[events]] time moved by U(-1, 1) times this
 
 Scenarios are frozen; :func:`scenario_replace` changes fields and validates again.
 """
@@ -116,6 +126,7 @@ from .vehicle import PERTURBATION_GROUPS, Vehicle, list_vehicles, load_vehicle
 
 __all__ = [
     "AllocationSettings",
+    "CampaignSettings",
     "ControllerSettings",
     "InitialCondition",
     "Scenario",
@@ -129,6 +140,8 @@ __all__ = [
 Array = NDArray[np.float64]
 
 UNCERTAINTY_MODES = ("none", "scale", "random")
+CAMPAIGN_UNCERTAINTY = ("random", "scenario")
+CAMPAIGN_DISTURBANCE = ("redraw", "fixed")
 INITIAL_MODES = ("reference", "rest", "given")
 
 # Relative tolerance for "duration is a whole number of dt" (round-off of decimal inputs).
@@ -197,6 +210,23 @@ class Uncertainty:
 
 
 @dataclasses.dataclass(frozen=True)
+class CampaignSettings:
+    """The ``[campaign]`` table: what each Monte-Carlo run draws (see :mod:`msvctl.campaign`).
+
+    The defaults below are the schema's (the module docstring lists them); a scenario file
+    sets its own in ``[campaign]``, and :func:`msvctl.campaign.campaign` takes overrides.
+    """
+
+    uncertainty: str = "random"
+    percent: float = 10.0
+    groups: tuple[str, ...] = PERTURBATION_GROUPS
+    disturbance: str = "redraw"
+    position_offset: float = 0.2
+    attitude_offset: float = 0.02
+    fault_time_jitter: float = 5.0
+
+
+@dataclasses.dataclass(frozen=True)
 class InitialCondition:
     """The ``[initial]`` table; ``eta``/``nu`` are set only in mode "given"."""
 
@@ -238,6 +268,7 @@ class Scenario:
     events: tuple[FaultEvent, ...] = ()
     sensors: SensorConfig | None = None
     guidance: str = "track"  #: [guidance] lost_dof: "track" or "release" (msvctl.sea)
+    campaign: CampaignSettings = dataclasses.field(default_factory=CampaignSettings)
 
     @property
     def n_steps(self) -> int:
@@ -351,6 +382,7 @@ def _parse(
     initial = _parse_initial(top.raw("initial", {}))
     sea = _parse_sea(top, vehicle, duration, dt, seed)
     allocation = _parse_allocation(top.raw("allocation", {}), vehicle)
+    campaign = parse_campaign(top.raw("campaign", {}))
     top.finish()
     return Scenario(
         name=name,
@@ -371,6 +403,7 @@ def _parse(
         base_dir=base_dir,
         raw=raw,
         allocation=allocation,
+        campaign=campaign,
         **sea,
     )
 
@@ -496,6 +529,45 @@ def _parse_uncertainty(table: Any) -> Uncertainty:
         seed = c.integer("seed", minimum=0)
     c.finish()
     return Uncertainty(mode=mode, factor=factor, percent=percent, seed=seed, groups=groups)
+
+
+def parse_campaign(table: Any, base: CampaignSettings | None = None) -> CampaignSettings:
+    """Validate a ``[campaign]`` table; keys it lacks come from ``base`` (default: schema).
+
+    Raises :class:`ConfigError` naming the field (``campaign.percent``, ...).
+    """
+    b = CampaignSettings() if base is None else base
+    c = ConfigTable(table, "campaign")
+    unc = c.string("uncertainty", b.uncertainty, choices=CAMPAIGN_UNCERTAINTY)
+    percent = c.number("percent", b.percent, nonnegative=True)
+    if percent >= 100.0:
+        raise ConfigError("campaign.percent", f"must be < 100, got {percent}")
+    groups_raw = c.raw("groups", list(b.groups))
+    if not isinstance(groups_raw, list) or not all(isinstance(g, str) for g in groups_raw):
+        raise ConfigError("campaign.groups", f"must be a list of strings, got {groups_raw!r}")
+    for g in groups_raw:
+        if g not in PERTURBATION_GROUPS:
+            raise ConfigError(
+                "campaign.groups", f"unknown group {g!r}; known: {', '.join(PERTURBATION_GROUPS)}"
+            )
+    if len(set(groups_raw)) != len(groups_raw):
+        raise ConfigError("campaign.groups", "repeated group")
+    dist = c.string("disturbance", b.disturbance, choices=CAMPAIGN_DISTURBANCE)
+    pos = c.number("position_offset", b.position_offset, nonnegative=True)
+    att = c.number("attitude_offset", b.attitude_offset, nonnegative=True)
+    if att >= 0.5:  # keeps the start far from the Euler singularity whatever the reference
+        raise ConfigError("campaign.attitude_offset", f"must be < 0.5 rad, got {att}")
+    jitter = c.number("fault_time_jitter", b.fault_time_jitter, nonnegative=True)
+    c.finish()
+    return CampaignSettings(
+        uncertainty=unc,
+        percent=percent,
+        groups=tuple(g for g in PERTURBATION_GROUPS if g in groups_raw),
+        disturbance=dist,
+        position_offset=pos,
+        attitude_offset=att,
+        fault_time_jitter=jitter,
+    )
 
 
 def _parse_initial(table: Any) -> InitialCondition:

@@ -1,0 +1,836 @@
+"""Monte-Carlo campaigns: many runs of one scenario over drawn uncertainty, on all cores or Dask.
+
+Run ``i`` of a campaign with seed ``S`` gets its own seed, ``seed_i``: the first 64-bit word
+of ``numpy.random.SeedSequence(S).spawn(N)[i]`` (that child is
+``SeedSequence(S, spawn_key=(i,))``, so it does not depend on ``N``). From ``seed_i`` alone,
+and the scenario's ``[campaign]`` table (:class:`msvctl.scenario.CampaignSettings`), the
+run's scenario is drawn (:func:`run_scenario`):
+
+- **parameter uncertainty** (``uncertainty = "random"``, the default): every group of
+  ``groups`` of the plant scaled by ``1 + percent/100 * U(-1, 1)``, i.e. ``[uncertainty]``
+  mode "random" with seed ``seed_i``; ``uncertainty = "scenario"`` keeps the scenario's own
+  ``[uncertainty]`` (its seed replaced by ``seed_i`` in mode "random");
+- **the disturbance** (``disturbance = "redraw"``): explicit harmonics keep their
+  frequencies and amplitudes and get new phases, uniform in [0, 2 pi); harmonics drawn from
+  ranges and Gauss-Markov entries get a new seed; constants stay; ``"fixed"`` keeps every
+  entry as written;
+- **an initial offset**: ``x y z`` of the scenario's initial pose moved by
+  ``position_offset * U(-1, 1)`` each, ``phi theta psi`` by ``attitude_offset * U(-1, 1)``
+  (velocities as the scenario's ``[initial]``);
+- with ``[sensors]``: the **sensor noise** with a new seed; with ``[[events]]``: each
+  **fault time** moved by ``fault_time_jitter * U(-1, 1)`` (kept in [0, duration - dt]).
+
+The offsets, phases and fault times come from ``default_rng(SeedSequence(seed_i,
+spawn_key=(1,)))``, the parameter scales from ``default_rng(seed_i)`` (as
+:meth:`msvctl.scenario.Uncertainty.scales`), the seeds of disturbance entry ``j`` and of the
+sensors from ``SeedSequence(seed_i, spawn_key=(2, j))`` and ``(3,)``. Each run then goes
+through :func:`msvctl.simulate` once per controller. A run whose plant diverges
+(:class:`~msvctl.sim.SimulationError`), whose controller cannot be built
+(:class:`~msvctl.errors.ControllerError`) or whose metrics are not finite is a row with
+that status and the message; it never ends the campaign.
+
+Runs execute in local worker processes (:class:`concurrent.futures.ProcessPoolExecutor`,
+in chunks; the scenario is sent once per worker and only the metrics row comes back) or on
+a Dask ``distributed`` cluster (the optional extra ``msvctl[dask]``). The table,
+``runs.csv``, is sorted by run index with fixed number formats, so it is byte-identical for
+any number of workers and on Dask. See ``docs/campaign.md``.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import csv
+import dataclasses
+import hashlib
+import io
+import json
+import math
+import os
+import pickle
+import sys
+import time
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from typing import Any, TextIO
+
+import numpy as np
+
+from msvctl.cli import Progress
+from msvctl.controller import KINDS
+from msvctl.errors import ConfigError, ControllerError
+from msvctl.scenario import (
+    CampaignSettings,
+    InitialCondition,
+    Scenario,
+    Uncertainty,
+    load_scenario,
+    parse_campaign,
+)
+from msvctl.sim import SimResult, SimulationError, simulate
+
+__all__ = [
+    "METRICS",
+    "PERCENTILES",
+    "CampaignResult",
+    "EtaProgress",
+    "campaign",
+    "replay",
+    "run_row",
+    "run_scenario",
+    "run_seed",
+    "write_campaign",
+]
+
+_AXES = ("x", "y", "z", "phi", "theta", "psi")
+
+#: Metric columns per controller (``<controller>_<metric>`` in ``runs.csv``), with units:
+#: RMS error per axis and the overall RMS / max of the position and attitude error norms
+#: (as in :meth:`msvctl.sim.SimResult.metrics`), thrust rate, saturated fraction and the
+#: steps the controller refused.
+METRICS: dict[str, str] = {
+    **{f"rms_{a}": ("m" if j < 3 else "rad") for j, a in enumerate(_AXES)},
+    "position_rms": "m",
+    "position_max": "m",
+    "attitude_rms": "rad",
+    "attitude_max": "rad",
+    "thrust_rate": "N/s",
+    "saturation": "fraction",
+    "error_steps": "steps",
+}
+
+#: Percentiles in ``summary.md`` (and the maximum).
+PERCENTILES = (5.0, 50.0, 95.0)
+
+#: Statuses of a run of one controller.
+STATUSES = ("ok", "diverged", "nonfinite", "error")
+
+# Sub-streams of a run's seed (see the module docstring).
+_STREAM_DRAWS = 1
+_STREAM_DISTURBANCE = 2
+_STREAM_SENSORS = 3
+
+_FLOAT_FMT = ".12g"  # every float in runs.csv: deterministic, round-trips the value to 1e-12
+
+
+def run_seed(campaign_seed: int, index: int) -> int:
+    """Seed of run ``index`` of a campaign with ``campaign_seed`` (module docstring)."""
+    _check_seed(campaign_seed, "seed")
+    if isinstance(index, bool) or not isinstance(index, int) or index < 0:
+        raise ValueError(f"index: must be an integer >= 0, got {index!r}")
+    child = np.random.SeedSequence(campaign_seed, spawn_key=(index,))
+    return int(child.generate_state(1, np.uint64)[0])
+
+
+def _sub_seed(seed: int, *key: int) -> int:
+    return int(np.random.SeedSequence(seed, spawn_key=key).generate_state(1, np.uint64)[0])
+
+
+def _check_seed(seed: Any, name: str) -> None:
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ValueError(f"{name}: must be an integer >= 0, got {seed!r}")
+
+
+def _settings(sc: Scenario, overrides: CampaignSettings | Mapping[str, Any] | None):
+    if overrides is None:
+        return sc.campaign
+    if isinstance(overrides, CampaignSettings):
+        return overrides
+    return parse_campaign(dict(overrides), base=sc.campaign)
+
+
+# ---------------------------------------------------------------------------------------
+# One run: its scenario, its row
+# ---------------------------------------------------------------------------------------
+
+
+class _Plan:
+    """What every run of a campaign shares: built once per worker."""
+
+    def __init__(
+        self,
+        sc: Scenario,
+        settings: CampaignSettings,
+        controllers: tuple[str, ...],
+        campaign_seed: int,
+    ) -> None:
+        self.scenario = sc
+        self.settings = settings
+        self.controllers = controllers
+        self.campaign_seed = campaign_seed
+        eta0, nu0 = sc.initial_state()
+        self.eta0, self.nu0 = np.array(eta0, dtype=float), np.array(nu0, dtype=float)
+        if settings.uncertainty == "random":
+            self.uncertainty: Uncertainty | None = Uncertainty(
+                mode="random", percent=settings.percent, seed=0, groups=settings.groups
+            )
+        elif sc.uncertainty.mode == "random":
+            self.uncertainty = sc.uncertainty
+        else:
+            self.uncertainty = None  # the scenario's fixed uncertainty, the same in every run
+        self.scale_groups = self.uncertainty.groups if self.uncertainty is not None else ()
+        # explicit harmonic entries: (entry index, number of harmonics)
+        self.phased: list[tuple[int, int]] = []
+        self.reseeded: list[int] = []
+        if settings.disturbance == "redraw":
+            for j, d in enumerate(sc.disturbance_config):
+                kind = d.get("type")
+                if kind == "harmonic" and "omegas" in d:
+                    self.phased.append((j, len(d["omegas"])))
+                elif kind in ("harmonic", "gauss_markov"):
+                    self.reseeded.append(j)
+        self.columns = self._columns()
+
+    def _columns(self) -> list[str]:
+        cols = ["index", "seed", "status"]
+        cols += [f"scale_{g}" for g in self.scale_groups]
+        cols += [f"offset_{a}" for a in _AXES]
+        cols += [f"phase_d{j}_{i}" for j, n in self.phased for i in range(n)]
+        cols += [f"fault_time_{e}" for e in range(len(self.scenario.events))]
+        for kind in self.controllers:
+            cols.append(f"{kind}_status")
+            cols += [f"{kind}_{m}" for m in METRICS]
+            cols.append(f"{kind}_message")
+        return cols
+
+    def draw(self, seed: int) -> tuple[Scenario, dict[str, Any]]:
+        """The scenario of the run with ``seed`` and its draws (the table's columns)."""
+        sc, st = self.scenario, self.settings
+        draws: dict[str, Any] = {}
+        changes: dict[str, Any] = {}
+        if self.uncertainty is not None:
+            unc = dataclasses.replace(self.uncertainty, seed=seed)
+            changes["uncertainty"] = unc
+            for g, s in unc.scales().items():
+                draws[f"scale_{g}"] = s
+        rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(_STREAM_DRAWS,)))
+        u = rng.uniform(-1.0, 1.0, 6)
+        offset = np.concatenate([st.position_offset * u[:3], st.attitude_offset * u[3:]])
+        for a, x in zip(_AXES, offset, strict=True):
+            draws[f"offset_{a}"] = float(x)
+        changes["initial"] = InitialCondition(
+            mode="given",
+            eta=tuple(float(x) for x in self.eta0 + offset),
+            nu=tuple(float(x) for x in self.nu0),
+        )
+        if self.phased or self.reseeded:
+            cfgs = [dict(d) for d in sc.disturbance_config]
+            for j, n in self.phased:
+                phases = rng.uniform(0.0, 2.0 * math.pi, n)
+                cfgs[j]["phases"] = [float(p) for p in phases]
+                for i, p in enumerate(phases):
+                    draws[f"phase_d{j}_{i}"] = float(p)
+            for j in self.reseeded:
+                cfgs[j]["seed"] = _sub_seed(seed, _STREAM_DISTURBANCE, j)
+            changes["disturbance_config"] = tuple(cfgs)
+        if sc.events:
+            last = sc.duration - sc.dt
+            events = []
+            for e, ev in enumerate(sc.events):
+                t = ev.time + st.fault_time_jitter * float(rng.uniform(-1.0, 1.0))
+                t = min(max(t, 0.0), last)
+                draws[f"fault_time_{e}"] = t
+                events.append(dataclasses.replace(ev, time=t))
+            changes["events"] = tuple(events)
+        if sc.sensors is not None:
+            changes["sensors"] = dataclasses.replace(
+                sc.sensors, seed=_sub_seed(seed, _STREAM_SENSORS)
+            )
+        return dataclasses.replace(sc, **changes), draws
+
+    def row(self, index: int) -> dict[str, Any]:
+        """Run ``index`` with every controller: its row of the table."""
+        seed = run_seed(self.campaign_seed, index)
+        sc, draws = self.draw(seed)
+        row: dict[str, Any] = {"index": index, "seed": seed, **draws}
+        worst = "ok"
+        for kind in self.controllers:
+            status, message, values = _run_metrics(sc, kind)
+            row[f"{kind}_status"], row[f"{kind}_message"] = status, message
+            for m in METRICS:
+                row[f"{kind}_{m}"] = values.get(m)
+            if worst == "ok" and status != "ok":
+                worst = status
+        row["status"] = worst
+        return row
+
+
+def _run_metrics(sc: Scenario, kind: str) -> tuple[str, str, dict[str, float]]:
+    """(status, message, metric values) of one simulation; never raises for a bad run."""
+    try:
+        res = simulate(sc, kind)
+    except SimulationError as exc:
+        return "diverged", str(exc), {}
+    except ControllerError as exc:
+        return "error", str(exc), {}
+    try:
+        values = _metric_values(res)
+    except (ValueError, FloatingPointError) as exc:
+        return "nonfinite", str(exc), {}
+    bad = [m for m, v in values.items() if not math.isfinite(v)]
+    if bad:
+        return "nonfinite", "non-finite " + ", ".join(bad), values
+    return "ok", "", values
+
+
+def _metric_values(res: SimResult) -> dict[str, float]:
+    m = res.metrics()
+    out = {f"rms_{a}": float(x) for a, x in zip(_AXES, m["rms_error"], strict=True)}
+    out["position_rms"] = float(m["position_error_rms"])
+    out["position_max"] = float(m["position_error_max"])
+    out["attitude_rms"] = float(m["attitude_error_rms"])
+    out["attitude_max"] = float(m["attitude_error_max"])
+    out["thrust_rate"] = float(m["thrust_rate"])
+    out["saturation"] = float(m.get("saturation_fraction", 0.0))
+    out["error_steps"] = float(m["error_steps"])
+    return out
+
+
+def run_scenario(
+    scenario: Scenario | str,
+    seed: int,
+    settings: CampaignSettings | Mapping[str, Any] | None = None,
+) -> tuple[Scenario, dict[str, float]]:
+    """The scenario that a campaign run with run seed ``seed`` simulates, and its draws.
+
+    ``seed`` is the ``seed`` column of ``runs.csv`` (:func:`run_seed`); ``settings``
+    overrides the scenario's ``[campaign]`` table (a mapping of its keys, validated, or a
+    :class:`~msvctl.scenario.CampaignSettings`). ``msvctl.simulate(run_scenario(...)[0],
+    kind)`` replays the run.
+    """
+    sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    _check_seed(seed, "seed")
+    return _Plan(sc, _settings(sc, settings), (), 0).draw(seed)
+
+
+def run_row(
+    scenario: Scenario | str,
+    index: int,
+    *,
+    seed: int = 0,
+    controllers: Sequence[str] = ("dob-mpc",),
+    settings: CampaignSettings | Mapping[str, Any] | None = None,
+) -> dict[str, Any]:
+    """Row ``index`` of the campaign with ``seed``, computed alone (values, not text)."""
+    sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    _check_seed(seed, "seed")
+    plan = _Plan(sc, _settings(sc, settings), _check_controllers(controllers), seed)
+    return plan.row(index)
+
+
+def replay(
+    scenario: Scenario | str,
+    index: int,
+    *,
+    seed: int = 0,
+    controller: str = "dob-mpc",
+    settings: CampaignSettings | Mapping[str, Any] | None = None,
+) -> SimResult:
+    """Simulate run ``index`` of the campaign with ``seed`` again, with every log.
+
+    Raises :class:`~msvctl.sim.SimulationError` if that run diverges.
+    """
+    sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    (kind,) = _check_controllers([controller])
+    sc_i, _ = run_scenario(sc, run_seed(seed, index), settings)
+    return simulate(sc_i, kind)
+
+
+def _check_controllers(controllers: Sequence[str]) -> tuple[str, ...]:
+    if isinstance(controllers, str):
+        controllers = [controllers]
+    out = tuple(controllers)
+    if not out:
+        raise ValueError("controllers: need at least one")
+    for k in out:
+        if k not in KINDS:
+            raise ValueError(f"controllers: unknown kind {k!r}; known: {', '.join(KINDS)}")
+    if len(set(out)) != len(out):
+        raise ValueError("controllers: repeated kind")
+    return out
+
+
+# ---------------------------------------------------------------------------------------
+# Workers
+# ---------------------------------------------------------------------------------------
+
+# One plan per worker process: the payload arrives once (initializer, or a Dask scatter)
+# and is kept here, keyed by its digest, so that each chunk sends only run indices.
+_WORKER_PLANS: dict[str, _Plan] = {}
+
+
+def _plan_from(payload: bytes, token: str) -> _Plan:
+    plan = _WORKER_PLANS.get(token)
+    if plan is None:
+        sc, settings, controllers, seed = pickle.loads(payload)
+        plan = _Plan(sc, settings, controllers, seed)
+        _WORKER_PLANS.clear()
+        _WORKER_PLANS[token] = plan
+    return plan
+
+
+def _init_worker(payload: bytes, token: str) -> None:
+    _plan_from(payload, token)
+
+
+def _run_chunk(token: str, indices: Sequence[int]) -> list[dict[str, Any]]:
+    plan = _WORKER_PLANS[token]
+    return [plan.row(i) for i in indices]
+
+
+def _run_chunk_dask(payload: bytes, token: str, indices: Sequence[int]) -> list[dict[str, Any]]:
+    return [_plan_from(payload, token).row(i) for i in indices]
+
+
+def _chunks(n: int, workers: int, chunk_size: int | None) -> list[list[int]]:
+    if chunk_size is None:
+        # about 16 chunks per worker (load balance, progress), at most 50 runs each
+        chunk_size = max(1, min(50, math.ceil(n / (16 * workers))))
+    return [list(range(i, min(n, i + chunk_size))) for i in range(0, n, chunk_size)]
+
+
+def _dask_client(dask_local: int | None, scheduler: str | None) -> tuple[Any, Any]:
+    try:
+        import logging
+
+        from distributed import Client, LocalCluster
+    except ImportError:  # pragma: no cover - depends on the environment
+        raise ConfigError(
+            "--dask-local" if dask_local is not None else "--scheduler",
+            "needs Dask distributed: pip install 'msvctl[dask]'",
+        ) from None
+    if scheduler is not None:
+        return Client(scheduler), None
+    cluster = LocalCluster(
+        n_workers=dask_local,
+        threads_per_worker=1,
+        processes=True,
+        dashboard_address=None,
+        silence_logs=logging.ERROR,
+    )
+    return Client(cluster), cluster
+
+
+# ---------------------------------------------------------------------------------------
+# The campaign
+# ---------------------------------------------------------------------------------------
+
+
+@dataclasses.dataclass
+class CampaignResult:
+    """A finished campaign: ``rows`` (sorted by index) with ``columns``, and its settings."""
+
+    scenario: Scenario
+    settings: CampaignSettings
+    controllers: tuple[str, ...]
+    seed: int
+    runs: int
+    columns: list[str]
+    rows: list[dict[str, Any]]
+    backend: str
+    wall_time: float
+    files: dict[str, Path] = dataclasses.field(default_factory=dict)
+
+    def csv_text(self) -> str:
+        """``runs.csv``: header and one line per run, fixed formats (byte-identical)."""
+        buf = io.StringIO()
+        w = csv.writer(buf, lineterminator="\n")
+        w.writerow(self.columns)
+        for r in self.rows:
+            w.writerow([_fmt(r.get(c)) for c in self.columns])
+        return buf.getvalue()
+
+    def values(self, controller: str, metric: str) -> np.ndarray:
+        """``metric`` of ``controller`` over the runs with status "ok"."""
+        return np.array(
+            [r[f"{controller}_{metric}"] for r in self.rows if r[f"{controller}_status"] == "ok"],
+            dtype=float,
+        )
+
+    def status_counts(self, controller: str) -> dict[str, int]:
+        """Runs per status of ``controller``."""
+        out = dict.fromkeys(STATUSES, 0)
+        for r in self.rows:
+            out[r[f"{controller}_status"]] += 1
+        return out
+
+    def worst(self, controller: str, metric: str = "position_rms") -> dict[str, Any] | None:
+        """The row with the largest ``metric`` among the runs of ``controller`` that ran."""
+        ok = [r for r in self.rows if r[f"{controller}_status"] == "ok"]
+        return max(ok, key=lambda r: (r[f"{controller}_{metric}"], -r["index"])) if ok else None
+
+
+def _fmt(v: Any) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, np.integer)):
+        return str(int(v))
+    if isinstance(v, (float, np.floating)):
+        x = float(v)
+        if x.is_integer() and abs(x) < 1e15:
+            return str(int(x))
+        return format(x, _FLOAT_FMT)
+    return str(v)
+
+
+def campaign(
+    scenario: Scenario | str,
+    runs: int,
+    *,
+    seed: int = 0,
+    controllers: Sequence[str] = ("dob-mpc",),
+    workers: int | None = None,
+    dask_local: int | None = None,
+    scheduler: str | None = None,
+    settings: CampaignSettings | Mapping[str, Any] | None = None,
+    out: str | os.PathLike[str] | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    chunk_size: int | None = None,
+) -> CampaignResult:
+    """Run a Monte-Carlo campaign of ``runs`` runs of ``scenario`` (module docstring).
+
+    Args:
+        scenario: a :class:`~msvctl.scenario.Scenario` or a name / path for
+            :func:`~msvctl.scenario.load_scenario`.
+        runs: number of runs N (>= 1).
+        seed: the campaign seed (>= 0); it and N fix the whole table.
+        controllers: the kinds simulated in every run (same draws for each).
+        workers: local worker processes (default ``os.cpu_count()``; 1 = in this process).
+        dask_local: start a Dask ``LocalCluster`` with this many workers instead.
+        scheduler: connect to the Dask scheduler at this address instead.
+        settings: overrides of the scenario's ``[campaign]`` table (its keys, validated).
+        out: if given, write ``runs.csv``, ``summary.md``, plots and the worst runs there
+            (:func:`write_campaign`).
+        progress: called with (runs done, runs) as chunks finish.
+        chunk_size: runs per task (default: about 16 tasks per worker, at most 50 runs).
+
+    Raises:
+        ValueError, ConfigError: bad arguments (the message names the argument).
+    """
+    sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    if isinstance(runs, bool) or not isinstance(runs, int) or runs < 1:
+        raise ValueError(f"runs: must be an integer >= 1, got {runs!r}")
+    _check_seed(seed, "seed")
+    kinds = _check_controllers(controllers)
+    cfg = _settings(sc, settings)
+    if dask_local is not None and scheduler is not None:
+        raise ValueError("dask_local, scheduler: give one or neither")
+    if dask_local is not None and (
+        isinstance(dask_local, bool) or not isinstance(dask_local, int) or dask_local < 1
+    ):
+        raise ValueError(f"dask_local: must be an integer >= 1, got {dask_local!r}")
+    if workers is None:
+        workers = os.cpu_count() or 1
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ValueError(f"workers: must be an integer >= 1, got {workers!r}")
+    if chunk_size is not None and (not isinstance(chunk_size, int) or chunk_size < 1):
+        raise ValueError(f"chunk_size: must be an integer >= 1, got {chunk_size!r}")
+    payload = pickle.dumps((sc, cfg, kinds, seed))
+    token = hashlib.sha256(payload).hexdigest()
+    t0 = time.perf_counter()
+    rows: list[dict[str, Any]] = []
+    done = 0
+
+    def collect(chunk: list[dict[str, Any]]) -> None:
+        nonlocal done
+        rows.extend(chunk)
+        done += len(chunk)
+        if progress is not None:
+            progress(done, runs)
+
+    if progress is not None:
+        progress(0, runs)
+    if dask_local is not None or scheduler is not None:
+        n_workers = dask_local if dask_local is not None else 1
+        client, cluster = _dask_client(dask_local, scheduler)
+        try:
+            if scheduler is not None:
+                n_workers = max(1, len(client.scheduler_info().get("workers", {})))
+            from distributed import as_completed
+
+            data = client.scatter(payload, broadcast=True)
+            futures = [
+                client.submit(_run_chunk_dask, data, token, c, pure=False)
+                for c in _chunks(runs, n_workers, chunk_size)
+            ]
+            for fut in as_completed(futures):
+                collect(fut.result())
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+        backend = (
+            f"Dask LocalCluster, {dask_local} workers"
+            if dask_local is not None
+            else f"Dask scheduler {scheduler}"
+        )
+    elif workers == 1:
+        plan = _Plan(sc, cfg, kinds, seed)
+        for c in _chunks(runs, 1, chunk_size):
+            collect([plan.row(i) for i in c])
+        backend = "1 process (in the caller)"
+    else:
+        with cf.ProcessPoolExecutor(
+            max_workers=workers, initializer=_init_worker, initargs=(payload, token)
+        ) as pool:
+            futs = [pool.submit(_run_chunk, token, c) for c in _chunks(runs, workers, chunk_size)]
+            for fut in cf.as_completed(futs):
+                collect(fut.result())
+        backend = f"{workers} local worker processes"
+    rows.sort(key=lambda r: r["index"])
+    columns = _Plan(sc, cfg, kinds, seed).columns
+    result = CampaignResult(
+        scenario=sc,
+        settings=cfg,
+        controllers=kinds,
+        seed=seed,
+        runs=runs,
+        columns=columns,
+        rows=rows,
+        backend=backend,
+        wall_time=time.perf_counter() - t0,
+    )
+    if out is not None:
+        write_campaign(result, out)
+    return result
+
+
+# ---------------------------------------------------------------------------------------
+# Output
+# ---------------------------------------------------------------------------------------
+
+
+def write_campaign(result: CampaignResult, out: str | os.PathLike[str]) -> dict[str, Path]:
+    """Write ``runs.csv``, ``summary.md``, ``hist.png``, ``box.png`` and the worst runs.
+
+    The worst run of each controller (largest position RMS among the runs that ran) is
+    simulated again here and saved as ``worst_<controller>.npz``
+    (:meth:`~msvctl.sim.SimResult.save`); ``replay.json`` lists, per controller, its
+    index, run seed, campaign seed, scenario and the command that replays it.
+    """
+    d = Path(out)
+    d.mkdir(parents=True, exist_ok=True)
+    files: dict[str, Path] = {}
+    p = d / "runs.csv"
+    p.write_text(result.csv_text(), encoding="utf-8")
+    files["runs_csv"] = p
+    replays: dict[str, Any] = {}
+    for kind in result.controllers:
+        w = result.worst(kind)
+        if w is None:
+            continue
+        res = replay(
+            result.scenario, w["index"], seed=result.seed, controller=kind,
+            settings=result.settings,
+        )  # fmt: skip
+        files[f"worst_{kind}"] = res.save(d / f"worst_{kind}.npz")
+        replays[kind] = {
+            "index": w["index"],
+            "run_seed": w["seed"],
+            "campaign_seed": result.seed,
+            "position_rms": w[f"{kind}_position_rms"],
+            "replayed_position_rms": float(res.metrics()["position_error_rms"]),
+            "scenario": result.scenario.source or result.scenario.name,
+            "controller": kind,
+            "settings": dataclasses.asdict(result.settings),
+            "file": files[f"worst_{kind}"].name,
+            "command": _replay_command(result, kind, w["index"]),
+        }
+    p = d / "replay.json"
+    p.write_text(json.dumps(replays, indent=2, sort_keys=True) + "\n", encoding="utf-8")
+    files["replay_json"] = p
+    files.update(_plots(result, d))
+    p = d / "summary.md"
+    p.write_text(summary_markdown(result, replays), encoding="utf-8")
+    files["summary_md"] = p
+    result.files = files
+    return files
+
+
+def _scenario_arg(sc: Scenario) -> str:
+    if sc.source is not None and sc.base_dir is not None and Path(sc.source).is_file():
+        return str(Path(sc.source))
+    return sc.name
+
+
+def _replay_command(result: CampaignResult, kind: str, index: int) -> str:
+    return (
+        f"msvctl campaign {_scenario_arg(result.scenario)} --seed {result.seed} "
+        f"--replay {index} --controllers {kind} --out <DIR>"
+        + "".join(f" --set {k}={_toml_value(v)}" for k, v in _changed(result))
+    )
+
+
+def _changed(result: CampaignResult) -> list[tuple[str, Any]]:
+    """The settings that differ from the scenario's own [campaign] table."""
+    base = dataclasses.asdict(result.scenario.campaign)
+    return [(k, v) for k, v in dataclasses.asdict(result.settings).items() if base[k] != v]
+
+
+def _toml_value(v: Any) -> str:
+    return json.dumps(list(v) if isinstance(v, tuple) else v)
+
+
+def summary_markdown(result: CampaignResult, replays: Mapping[str, Any] | None = None) -> str:
+    """``summary.md``: settings, statuses, percentiles per metric and controller, worst runs."""
+    from msvctl import __version__
+
+    sc, cfg = result.scenario, result.settings
+    lines = [
+        f"# Campaign: {sc.name}, {result.runs} runs",
+        "",
+        f"- msvctl {__version__}, Python {sys.version.split()[0]}",
+        f"- scenario: `{sc.source or sc.name}`",
+        f"- campaign seed {result.seed}, runs {result.runs}, controllers "
+        + ", ".join(result.controllers),
+        f"- executed on {result.backend} in {result.wall_time:.1f} s "
+        f"({result.wall_time / result.runs * 1e3:.1f} ms per run)",
+        f"- uncertainty: {cfg.uncertainty}"
+        + (
+            f", each of {', '.join(cfg.groups)} times 1 + U(-1, 1) x {cfg.percent:g} %"
+            if cfg.uncertainty == "random"
+            else f" ([uncertainty] mode {sc.uncertainty.mode})"
+        ),
+        f"- disturbance: {cfg.disturbance}; initial offset: +-{cfg.position_offset:g} m per "
+        f"position axis, +-{cfg.attitude_offset:g} rad per angle"
+        + (f"; fault times +-{cfg.fault_time_jitter:g} s" if sc.events else "")
+        + ("; sensor noise redrawn" if sc.sensors is not None else ""),
+        f"- metrics over t >= {sc.settle_time:g} s (settle_time); percentiles over the runs "
+        "with status ok",
+        "",
+        "## Status",
+        "",
+        "| controller | " + " | ".join(STATUSES) + " |",
+        "|---|" + "---|" * len(STATUSES),
+    ]
+    for kind in result.controllers:
+        c = result.status_counts(kind)
+        lines.append(f"| {kind} | " + " | ".join(str(c[s]) for s in STATUSES) + " |")
+    head = " | ".join(f"p{p:g}" for p in PERCENTILES) + " | max"
+    lines += [
+        "",
+        "## Percentiles",
+        "",
+        f"| controller | metric | unit | {head} |",
+        "|---|---|---|" + "---|" * (len(PERCENTILES) + 1),
+    ]
+    for kind in result.controllers:
+        for m, unit in METRICS.items():
+            v = result.values(kind, m)
+            if v.size == 0:
+                cells = ["-"] * (len(PERCENTILES) + 1)
+            else:
+                q = np.percentile(v, PERCENTILES)
+                cells = [f"{x:.4g}" for x in (*q, v.max())]
+            lines.append(f"| {kind} | {m} | {unit} | " + " | ".join(cells) + " |")
+    lines += ["", "## Worst runs (largest position RMS)", ""]
+    for kind, r in (replays or {}).items():
+        lines.append(
+            f"- {kind}: run {r['index']} (run seed {r['run_seed']}), position RMS "
+            f"{r['position_rms']:.4g} m, saved as `{r['file']}`; replay: `{r['command']}`"
+        )
+    bad = [r for r in result.rows if r["status"] != "ok"]
+    if bad:
+        lines += ["", "## Runs that did not finish", ""]
+        for r in bad[:50]:
+            msgs = "; ".join(
+                f"{k}: {r[f'{k}_status']} ({r[f'{k}_message']})"
+                for k in result.controllers
+                if r[f"{k}_status"] != "ok"
+            )
+            lines.append(f"- run {r['index']} (run seed {r['seed']}): {msgs}")
+        if len(bad) > 50:
+            lines.append(f"- ... and {len(bad) - 50} more (runs.csv)")
+    lines += [
+        "",
+        "Files: `runs.csv` (one row per run), `hist.png`, `box.png`, `replay.json`, "
+        "`worst_<controller>.npz`.",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def _plots(result: CampaignResult, d: Path) -> dict[str, Path]:
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from msvctl.letter import CONTROLLER_LABELS
+    from msvctl.plots import DPI
+
+    files: dict[str, Path] = {}
+    hist_metrics = ("position_rms", "attitude_rms", "position_max")
+    fig = Figure(figsize=(4.0 * len(hist_metrics), 3.2), layout="constrained")
+    for j, m in enumerate(hist_metrics):
+        ax = fig.add_subplot(1, len(hist_metrics), j + 1)
+        for kind in result.controllers:
+            v = result.values(kind, m)
+            if v.size:
+                ax.hist(v, bins=min(40, max(5, v.size // 10)), alpha=0.6,
+                        label=CONTROLLER_LABELS.get(kind, kind))  # fmt: skip
+        ax.set_xlabel(f"{m} ({METRICS[m]})")
+        ax.set_ylabel("runs")
+        ax.legend(fontsize="small")
+    fig.suptitle(f"{result.scenario.name}: {result.runs} runs")
+    FigureCanvasAgg(fig)
+    files["hist_png"] = d / "hist.png"
+    fig.savefig(files["hist_png"], dpi=DPI, format="png")
+
+    fig = Figure(figsize=(10.0, 3.4 * len(result.controllers)), layout="constrained")
+    for j, kind in enumerate(result.controllers):
+        for half, names in enumerate((_AXES[:3], _AXES[3:])):
+            ax = fig.add_subplot(len(result.controllers), 2, 2 * j + half + 1)
+            data = [result.values(kind, f"rms_{a}") for a in names]
+            if all(x.size for x in data):
+                ax.boxplot(data, whis=(5.0, 95.0))
+                ax.set_xticks(range(1, 4), [f"e_{a}" for a in names])
+            ax.set_yscale("log")
+            ax.set_ylabel("RMS error (m)" if half == 0 else "RMS error (rad)")
+            ax.set_title(CONTROLLER_LABELS.get(kind, kind), fontsize="medium")
+    fig.suptitle(f"{result.scenario.name}: RMS error per axis (whiskers p5-p95)")
+    FigureCanvasAgg(fig)
+    files["box_png"] = d / "box.png"
+    fig.savefig(files["box_png"], dpi=DPI, format="png")
+    return files
+
+
+# ---------------------------------------------------------------------------------------
+# Progress with an ETA
+# ---------------------------------------------------------------------------------------
+
+
+class EtaProgress(Progress):
+    """:class:`msvctl.cli.Progress` for counted work: ``[label]  45% 450/1000, ETA 12 s``."""
+
+    def __init__(self, label: str, stream: TextIO | None = None, enabled: bool = True) -> None:
+        super().__init__(stream, enabled)
+        self.label = label
+        self._t0 = time.perf_counter()
+        self._shown = -1.0
+        self._decile = -1
+
+    def update(self, done: int, total: int) -> None:
+        """Show ``done`` of ``total``, with the time left estimated from the rate so far."""
+        if not self.enabled:
+            return
+        now = time.perf_counter()
+        if done == 0:
+            self._t0 = now
+        if done not in (0, total) and now - self._shown < 0.25:
+            return  # at most four redraws a second
+        self._shown = now
+        pct = round(100.0 * done / total)
+        elapsed = now - self._t0
+        eta = f"ETA {elapsed * (total - done) / done:.0f} s" if done else "ETA -"
+        if done == total:
+            eta = f"done in {elapsed:.1f} s"
+        text = f"[{self.label}] {pct:3d}% {done}/{total}, {eta}"
+        if not self._interactive():
+            if done not in (0, total) and 100 * done // total // 10 == self._decile:
+                return  # a log file gets a line per 10 %
+            self._decile = 100 * done // total // 10
+            self.stream.write(text + "\n")
+        else:
+            self.stream.write("\r" + text + "\x1b[K")
+            self._open = True
+        self.stream.flush()
