@@ -39,6 +39,7 @@ __all__ = [
     "StepOutput",
     "Vehicle",
     "__version__",
+    "campaign",
     "list_vehicles",
     "load_scenario",
     "load_vehicle",
@@ -48,17 +49,20 @@ __all__ = [
 ]
 
 # Ground-side modules load on first use, so that the core API imports fast.
-_LAZY = {
+_LAZY: dict[str, tuple[str, str | None]] = {
     "load_scenario": ("msvctl.scenario", "load_scenario"),
     "list_scenarios": ("msvctl.scenario", "list_scenarios"),
     "Scenario": ("msvctl.scenario", "Scenario"),
     "simulate": ("msvctl.sim", "simulate"),
     "SimResult": ("msvctl.sim", "SimResult"),
+    # the module, callable: msvctl.campaign(...) is msvctl.campaign.campaign(...)
+    "campaign": ("msvctl.campaign", None),
 }
 
 
 def __getattr__(name: str) -> Any:
     if name in _LAZY:
         mod, attr = _LAZY[name]
-        return getattr(import_module(mod), attr)
+        module = import_module(mod)
+        return module if attr is None else getattr(module, attr)
     raise AttributeError(f"module 'msvctl' has no attribute {name!r}")

@@ -49,6 +49,7 @@ import os
 import pickle
 import sys
 import time
+import types
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any, TextIO
@@ -74,6 +75,7 @@ __all__ = [
     "CampaignResult",
     "EtaProgress",
     "campaign",
+    "format_value",
     "replay",
     "run_row",
     "run_scenario",
@@ -436,7 +438,7 @@ class CampaignResult:
         w = csv.writer(buf, lineterminator="\n")
         w.writerow(self.columns)
         for r in self.rows:
-            w.writerow([_fmt(r.get(c)) for c in self.columns])
+            w.writerow([format_value(r.get(c)) for c in self.columns])
         return buf.getvalue()
 
     def values(self, controller: str, metric: str) -> np.ndarray:
@@ -459,7 +461,9 @@ class CampaignResult:
         return max(ok, key=lambda r: (r[f"{controller}_{metric}"], -r["index"])) if ok else None
 
 
-def _fmt(v: Any) -> str:
+def format_value(v: Any) -> str:
+    """A value as ``runs.csv`` writes it: floats with 12 significant digits, integers
+    exactly, ``None`` as an empty field."""
     if v is None:
         return ""
     if isinstance(v, bool):
@@ -763,14 +767,19 @@ def _plots(result: CampaignResult, d: Path) -> dict[str, Path]:
     fig = Figure(figsize=(4.0 * len(hist_metrics), 3.2), layout="constrained")
     for j, m in enumerate(hist_metrics):
         ax = fig.add_subplot(1, len(hist_metrics), j + 1)
-        for kind in result.controllers:
-            v = result.values(kind, m)
-            if v.size:
-                ax.hist(v, bins=min(40, max(5, v.size // 10)), alpha=0.6,
-                        label=CONTROLLER_LABELS.get(kind, kind))  # fmt: skip
+        data = {k: result.values(k, m) for k in result.controllers}
+        pos = np.concatenate([v[v > 0.0] for v in data.values()])
+        if pos.size:
+            # log-spaced bins shared by the controllers: their errors differ by decades
+            lo, hi = float(pos.min()), float(pos.max())
+            n_bins = min(40, max(5, pos.size // (10 * len(data))))
+            bins = np.geomspace(lo, hi * (1.0 + 1e-9) if hi > lo else lo * 2.0, n_bins + 1)
+            for kind, v in data.items():
+                ax.hist(v[v > 0.0], bins=bins, alpha=0.6, label=CONTROLLER_LABELS.get(kind, kind))
+            ax.set_xscale("log")
+            ax.legend(fontsize="small")
         ax.set_xlabel(f"{m} ({METRICS[m]})")
         ax.set_ylabel("runs")
-        ax.legend(fontsize="small")
     fig.suptitle(f"{result.scenario.name}: {result.runs} runs")
     FigureCanvasAgg(fig)
     files["hist_png"] = d / "hist.png"
@@ -834,3 +843,14 @@ class EtaProgress(Progress):
             self.stream.write("\r" + text + "\x1b[K")
             self._open = True
         self.stream.flush()
+
+
+class _CallableModule(types.ModuleType):
+    """This module's type: ``msvctl.campaign(...)`` calls :func:`campaign` (the name is
+    both the module and its main function)."""
+
+    def __call__(self, *args: Any, **kwargs: Any) -> CampaignResult:
+        return campaign(*args, **kwargs)
+
+
+sys.modules[__name__].__class__ = _CallableModule

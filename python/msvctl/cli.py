@@ -1,4 +1,5 @@
-"""Command-line interface: ``msvctl paper | run | sea | list`` (also ``python -m msvctl``).
+"""Command-line interface: ``msvctl paper | run | sea | campaign | list`` (also
+``python -m msvctl``).
 
 Exit codes: 0 success, 2 bad usage or a configuration/file/simulation error (reported on
 one line as ``msvctl: error: ...``, no traceback).
@@ -155,6 +156,8 @@ def build_parser() -> argparse.ArgumentParser:
                           "the run (default: the full scenarios)")
     sea.add_argument("--quiet", action="store_true", help="no progress line on stderr")
 
+    _add_campaign_parser(sub)
+
     lst = sub.add_parser(
         "list",
         help="list bundled vehicles, scenarios and controllers",
@@ -163,6 +166,150 @@ def build_parser() -> argparse.ArgumentParser:
     lst.add_argument("what", nargs="?", choices=_LIST_CHOICES, default=None,
                      help="what to list: %(choices)s (default: all three)")
     return p
+
+
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {v}")
+    return v
+
+
+def _nonnegative_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {v}")
+    return v
+
+
+def _add_campaign_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    camp = sub.add_parser(
+        "campaign",
+        help="Monte-Carlo campaign: many runs over drawn uncertainty, on all cores or Dask",
+        description=(
+            "Run SCENARIO N times, each run with its own seed drawn from the campaign seed "
+            "(parameter uncertainty, disturbance, initial offset, sensor noise and fault "
+            "times, per the scenario's [campaign] table), and write runs.csv (one row per "
+            "run, byte-identical for any --workers or Dask), summary.md (percentiles), "
+            "hist.png, box.png, the worst run of each controller (worst_<kind>.npz) and "
+            "replay.json. docs/campaign.md explains every column."
+        ),
+    )
+    camp.add_argument("scenario", metavar="SCENARIO",
+                      help="bundled scenario name (see 'msvctl list scenarios') or TOML file")
+    camp.add_argument("--runs", type=_positive_int, default=None, metavar="N",
+                      help="number of runs (required unless --replay)")
+    camp.add_argument("--workers", type=_positive_int, default=None, metavar="K",
+                      help="local worker processes (default: the number of CPUs; 1 = in "
+                           "this process)")
+    where = camp.add_mutually_exclusive_group()
+    where.add_argument("--dask-local", type=_positive_int, default=None, metavar="K",
+                       help="run on a Dask LocalCluster with K worker processes (needs "
+                            "the extra msvctl[dask])")
+    where.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                       help="run on the Dask cluster of this scheduler, e.g. "
+                            "tcp://host:8786 (needs msvctl[dask])")
+    camp.add_argument("--seed", type=_nonnegative_int, default=0, metavar="S",
+                      help="campaign seed: it and --runs fix the whole table (default: "
+                           "%(default)s)")
+    camp.add_argument("--controllers", nargs="+", default=["dob-mpc"],
+                      choices=_CONTROLLER_CHOICES, metavar="KIND",
+                      help="controllers simulated in every run, on the same draws: "
+                           + ", ".join(_CONTROLLER_CHOICES) + " (default: dob-mpc)")
+    camp.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                      dest="overrides",
+                      help="override a key of the scenario's [campaign] table, VALUE in "
+                           "TOML (e.g. --set percent=5, --set uncertainty=scenario, "
+                           "--set position_offset=0); repeatable")
+    camp.add_argument("--out", default=None, type=Path, metavar="DIR",
+                      help="output directory (default: results/campaign-<scenario name>)")
+    camp.add_argument("--replay", type=_nonnegative_int, default=None, metavar="INDEX",
+                      help="simulate run INDEX of the campaign with --seed alone, save it "
+                           "as DIR/replay_<INDEX>_<kind>.npz and print its row")
+    camp.add_argument("--quiet", action="store_true", help="no progress line on stderr")
+
+
+def _campaign_overrides(items: Sequence[str]) -> dict[str, object]:
+    import tomllib
+
+    out: dict[str, object] = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise _UsageError(f"--set: expected KEY=VALUE, got {item!r}")
+        try:
+            out[key] = tomllib.loads(f"v = {value}")["v"]
+        except tomllib.TOMLDecodeError:
+            out[key] = value.strip()  # a bare word: a string (uncertainty=scenario)
+    return out
+
+
+def _cmd_campaign(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
+    import numpy as np
+
+    from msvctl import campaign as cmp
+    from msvctl.errors import ConfigError
+    from msvctl.scenario import load_scenario, parse_campaign
+
+    sc = load_scenario(args.scenario)  # first, so that a bad file fails fast
+    overrides = _campaign_overrides(args.overrides)
+    try:
+        settings = parse_campaign(overrides, base=sc.campaign)
+    except ConfigError as exc:
+        key = exc.field.removeprefix("campaign.")
+        raise _UsageError(f"--set {key}: {exc.message}") from None
+    kinds = list(KINDS) if "all" in args.controllers else list(dict.fromkeys(args.controllers))
+    outdir = args.out if args.out is not None else Path("results") / f"campaign-{sc.name}"
+    if args.replay is not None:
+        rows = []
+        outdir.mkdir(parents=True, exist_ok=True)
+        for kind in kinds:
+            row = cmp.run_row(sc, args.replay, seed=args.seed, controllers=[kind],
+                              settings=settings)  # fmt: skip
+            rows.append(row)
+            if row["status"] == "ok":
+                res = cmp.replay(sc, args.replay, seed=args.seed, controller=kind,
+                                 settings=settings)  # fmt: skip
+                path = res.save(outdir / f"replay_{args.replay}_{kind}.npz")
+                out.write(f"{kind}: saved {path}\n")
+            out.write(f"{kind}: status {row[f'{kind}_status']}"
+                      + (f" ({row[f'{kind}_message']})" if row[f"{kind}_message"] else "")
+                      + f"; run seed {row['seed']}; " + ", ".join(
+                          f"{m} {cmp.format_value(row[f'{kind}_{m}'])}" for m in cmp.METRICS
+                          if row[f"{kind}_{m}"] is not None) + "\n")  # fmt: skip
+        return 0
+    if args.runs is None:
+        raise _UsageError("--runs: required (or --replay INDEX)")
+    if args.scheduler is not None and not args.scheduler.strip():
+        raise _UsageError("--scheduler: empty address")
+    progress = cmp.EtaProgress(f"campaign {sc.name}", err, enabled=not args.quiet)
+    try:
+        res = cmp.campaign(
+            sc, args.runs, seed=args.seed, controllers=kinds, workers=args.workers,
+            dask_local=args.dask_local, scheduler=args.scheduler, settings=settings,
+            out=outdir, progress=progress.update,
+        )  # fmt: skip
+    finally:
+        progress.close()
+    for kind in kinds:
+        counts = res.status_counts(kind)
+        v = res.values(kind, "position_rms")
+        line = ", ".join(f"{n} {s}" for s, n in counts.items() if n)
+        if v.size:
+            p50, p95 = (float(x) for x in np.percentile(v, (50.0, 95.0)))
+            line += f"; position RMS p50 {p50:.4g} m, p95 {p95:.4g} m, max {v.max():.4g} m"
+        out.write(f"{kind}: {line}\n")
+    out.write(f"{args.runs} runs in {res.wall_time:.1f} s on {res.backend}\n")
+    out.write(f"Files in {outdir}: " + ", ".join(sorted(p.name for p in res.files.values()))
+              + "\n")  # fmt: skip
+    return 0
 
 
 def _cmd_list(what: str | None, out: TextIO) -> int:
@@ -298,6 +445,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _cmd_paper(args, out, err)
         if args.command == "sea":
             return _cmd_sea(args, out, err)
+        if args.command == "campaign":
+            return _cmd_campaign(args, out, err)
         return _cmd_run(args, out, err)
     except (MsvError, OSError) as exc:
         err.write(f"{_PROG}: error: {_error_text(exc)}\n")
