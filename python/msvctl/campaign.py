@@ -68,6 +68,7 @@ from msvctl.scenario import (
     parse_campaign,
 )
 from msvctl.sim import SimResult, SimulationError, simulate
+from msvctl.vehicle import Vehicle
 
 __all__ = [
     "METRICS",
@@ -145,6 +146,18 @@ def _settings(sc: Scenario, overrides: CampaignSettings | Mapping[str, Any] | No
 # ---------------------------------------------------------------------------------------
 
 
+@dataclasses.dataclass(frozen=True)
+class _RunScenario(Scenario):
+    """A run's scenario: the same as a :class:`Scenario`, with the nominal vehicle loaded
+    once per worker instead of once per simulation."""
+
+    nominal: Vehicle | None = dataclasses.field(default=None, repr=False, compare=False)
+
+    def nominal_vehicle(self) -> Vehicle:
+        """The nominal vehicle (what the controller knows), loaded once."""
+        return self.nominal if self.nominal is not None else super().nominal_vehicle()
+
+
 class _Plan:
     """What every run of a campaign shares: built once per worker."""
 
@@ -155,7 +168,8 @@ class _Plan:
         controllers: tuple[str, ...],
         campaign_seed: int,
     ) -> None:
-        self.scenario = sc
+        fields = {f.name: getattr(sc, f.name) for f in dataclasses.fields(Scenario)}
+        self.scenario = _RunScenario(**fields, nominal=sc.nominal_vehicle())
         self.settings = settings
         self.controllers = controllers
         self.campaign_seed = campaign_seed
