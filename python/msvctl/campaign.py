@@ -302,7 +302,7 @@ def _metric_values(res: SimResult) -> dict[str, float]:
 
 
 def run_scenario(
-    scenario: Scenario | str,
+    scenario: Scenario | str | os.PathLike[str],
     seed: int,
     settings: CampaignSettings | Mapping[str, Any] | None = None,
 ) -> tuple[Scenario, dict[str, float]]:
@@ -319,7 +319,7 @@ def run_scenario(
 
 
 def run_row(
-    scenario: Scenario | str,
+    scenario: Scenario | str | os.PathLike[str],
     index: int,
     *,
     seed: int = 0,
@@ -334,7 +334,7 @@ def run_row(
 
 
 def replay(
-    scenario: Scenario | str,
+    scenario: Scenario | str | os.PathLike[str],
     index: int,
     *,
     seed: int = 0,
@@ -493,7 +493,7 @@ def format_value(v: Any) -> str:
 
 
 def campaign(
-    scenario: Scenario | str,
+    scenario: Scenario | str | os.PathLike[str],
     runs: int,
     *,
     seed: int = 0,
@@ -823,24 +823,39 @@ def _plots(result: CampaignResult, d: Path) -> dict[str, Path]:
 
 
 class EtaProgress(Progress):
-    """:class:`msvctl.cli.Progress` for counted work: ``[label]  45% 450/1000, ETA 12 s``."""
+    """:class:`msvctl.cli.Progress` for counted work: ``[label]  45% 450/1000, ETA 12 s``.
 
-    def __init__(self, label: str, stream: TextIO | None = None, enabled: bool = True) -> None:
+    The ETA is the time so far times (runs left / runs done). Redraws at most every
+    ``min_interval`` seconds of ``clock`` (and always at 0 and at the end); a stream that
+    is not a terminal gets one line per 10 %.
+    """
+
+    def __init__(
+        self,
+        label: str,
+        stream: TextIO | None = None,
+        enabled: bool = True,
+        *,
+        min_interval: float = 0.25,
+        clock: Callable[[], float] = time.perf_counter,
+    ) -> None:
         super().__init__(stream, enabled)
         self.label = label
-        self._t0 = time.perf_counter()
-        self._shown = -1.0
+        self._clock = clock
+        self._min_interval = min_interval
+        self._t0 = clock()
+        self._shown = -math.inf
         self._decile = -1
 
     def update(self, done: int, total: int) -> None:
         """Show ``done`` of ``total``, with the time left estimated from the rate so far."""
         if not self.enabled:
             return
-        now = time.perf_counter()
+        now = self._clock()
         if done == 0:
             self._t0 = now
-        if done not in (0, total) and now - self._shown < 0.25:
-            return  # at most four redraws a second
+        if done not in (0, total) and now - self._shown < self._min_interval:
+            return
         self._shown = now
         pct = round(100.0 * done / total)
         elapsed = now - self._t0
