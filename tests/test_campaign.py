@@ -395,3 +395,14 @@ def test_cli_bad_input_exits_2(short_file: Path, tmp_path: Path, args, message) 
 def test_cli_unknown_scenario_exits_2(tmp_path: Path) -> None:
     rc, _, err = run_cli(["campaign", "no_such_scenario", "--runs", "2", "--out", str(tmp_path)])
     assert rc == 2 and "msvctl: error:" in err and "no_such_scenario" in err
+
+
+def test_cli_help_lists_every_option(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("COLUMNS", "200")
+    rc, out, _ = run_cli(["campaign", "--help"])
+    assert rc == 0
+    for word in ("--runs", "--workers", "--dask-local", "--scheduler", "--seed",
+                 "--controllers", "--set", "--out", "--replay", "--quiet", "runs.csv"):
+        assert word in out, word
+    rc, out, _ = run_cli(["--help"])
+    assert rc == 0 and "campaign" in out

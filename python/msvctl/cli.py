@@ -78,7 +78,8 @@ class Progress:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The ``msvctl`` argument parser (subcommands ``paper``, ``run``, ``sea``, ``list``)."""
+    """The ``msvctl`` argument parser (subcommands ``paper``, ``run``, ``sea``, ``campaign``,
+    ``list``)."""
     p = argparse.ArgumentParser(
         prog=_PROG,
         description=(
