@@ -112,6 +112,7 @@ _STREAM_DRAWS = 1
 _STREAM_DISTURBANCE = 2
 _STREAM_SENSORS = 3
 
+_CONNECT_TIMEOUT = "10s"  # --scheduler: give up on an address that does not answer
 _FLOAT_FMT = ".12g"  # every float in runs.csv: deterministic, round-trips the value to 1e-12
 
 
@@ -276,7 +277,7 @@ def _run_metrics(sc: Scenario, kind: str) -> tuple[str, str, dict[str, float]]:
         res = simulate(sc, kind)
     except SimulationError as exc:
         return "diverged", str(exc), {}
-    except ControllerError as exc:
+    except (ControllerError, ConfigError) as exc:  # e.g. a drawn plant the C code refuses
         return "error", str(exc), {}
     try:
         values = _metric_values(res)
@@ -415,7 +416,7 @@ def _dask_client(dask_local: int | None, scheduler: str | None) -> tuple[Any, An
             "needs Dask distributed: pip install 'msvctl[dask]'",
         ) from None
     if scheduler is not None:
-        return Client(scheduler), None
+        return Client(scheduler, timeout=_CONNECT_TIMEOUT), None
     cluster = LocalCluster(
         n_workers=dask_local,
         threads_per_worker=1,
@@ -589,12 +590,17 @@ def campaign(
             collect([plan.row(i) for i in c])
         backend = "1 process (in the caller)"
     else:
-        with cf.ProcessPoolExecutor(
+        pool = cf.ProcessPoolExecutor(
             max_workers=workers, initializer=_init_worker, initargs=(payload, token)
-        ) as pool:
+        )
+        try:
             futs = [pool.submit(_run_chunk, token, c) for c in _chunks(runs, workers, chunk_size)]
             for fut in cf.as_completed(futs):
                 collect(fut.result())
+        except BaseException:
+            pool.shutdown(wait=False, cancel_futures=True)  # Ctrl-C or a bug: stop at once
+            raise
+        pool.shutdown()
         backend = f"{workers} local worker processes"
     rows.sort(key=lambda r: r["index"])
     columns = _Plan(sc, cfg, kinds, seed).columns
