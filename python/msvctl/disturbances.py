@@ -37,7 +37,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.signal import lfilter
 
 from ._config import ConfigTable, as_times
 from .errors import ConfigError
@@ -204,6 +203,8 @@ class GaussMarkov(Disturbance):
         w = rng.standard_normal((n + 1, 6))
         phi = np.exp(-step / T)
         gain = sig * np.sqrt(-np.expm1(-2.0 * step / T))  # sigma sqrt(1 - e^{-2h/T})
+        from scipy.signal import lfilter  # here: scipy.signal takes seconds to import
+
         x = np.empty((n + 1, 6))
         for j in range(6):
             u = gain[j] * w[:, j]

@@ -58,11 +58,13 @@ import math
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.interpolate import BSpline, make_interp_spline, make_smoothing_spline
+
+if TYPE_CHECKING:  # scipy.interpolate is imported where it is used: it is slow to import
+    from scipy.interpolate import BSpline
 
 from ._config import ConfigTable, as_number, as_times
 from .errors import ConfigError
@@ -422,6 +424,8 @@ class WaypointPath(Reference):
             raise ValueError(f"points: must be finite with shape ({tt.size}, 6), got {pp.shape}")
         self.times = tt.copy()
         self.points = pp.copy()
+        from scipy.interpolate import make_interp_spline
+
         zero = [(1, np.zeros(6)), (2, np.zeros(6))]
         self._spl: BSpline = make_interp_spline(tt, pp, k=5, bc_type=(zero, zero), axis=0)
         self._d1 = self._spl.derivative(1)
@@ -456,6 +460,8 @@ class TableReference(Reference):
         self.t = tt.copy()
         self.eta = ee
         self.smoothing = smoothing
+        from scipy.interpolate import make_smoothing_spline
+
         self._spl = [make_smoothing_spline(tt, ee[:, j], lam=smoothing) for j in range(6)]
         self._d1 = [s.derivative(1) for s in self._spl]
         self._d2 = [s.derivative(2) for s in self._spl]
