@@ -4,20 +4,33 @@ LocalCluster (msvctl.campaign), and what one run costs.
 Usage: python bench/campaign_speed.py [--runs 1000] [--scenario paper]
 [--controllers dob-mpc] [--no-dask]. Prints, in one run: the time of one simulation and of
 one campaign row (simulation, draws and metrics) in this process, then the wall time of
-the whole campaign per backend (without the output files), runs per second, and whether
-the three tables are byte-identical. The machine is shared: compare within one run.
+the whole campaign per backend (without the output files), runs per second, the CPU time
+of all its processes, and whether the three tables are byte-identical. The machine is
+shared: the load average is printed; compare within one run.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib.util
+import os
+import resource
 import statistics
 import time
 
 import msvctl
 from msvctl import campaign as cmp
 from msvctl.sim import simulate
+
+
+def cpu_seconds() -> float:
+    """User + system CPU time of this process and of its waited-for descendants (the
+    worker processes, once their pool or cluster is closed)."""
+    total = 0.0
+    for who in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN):
+        r = resource.getrusage(who)
+        total += r.ru_utime + r.ru_stime
+    return total
 
 
 def main() -> None:
@@ -60,17 +73,22 @@ def main() -> None:
         else:
             backends.append(("Dask LocalCluster, 2 workers", {"dask_local": 2}))
     tables = []
-    print(f"\n| backend | wall time for {args.runs} runs (s) | runs/s | ms per run |")
-    print("|---|---|---|---|")
+    print(f"load average before the campaigns: {os.getloadavg()[0]:.1f} on "
+          f"{os.cpu_count()} CPUs (the machine may be shared)")  # fmt: skip
+    print(f"\n| backend | wall time for {args.runs} runs (s) | runs/s | ms per run | "
+          "CPU s (all processes) |")  # fmt: skip
+    print("|---|---|---|---|---|")
     for label, kw in backends:
+        c = cpu_seconds()
         t = time.perf_counter()
         res = cmp.campaign(
             sc, args.runs, seed=args.seed, controllers=kinds, **kw  # type: ignore[arg-type]
         )
-        wall = time.perf_counter() - t  # includes pool / cluster start-up
+        wall = time.perf_counter() - t  # includes pool / cluster start-up and shut-down
+        cpu = cpu_seconds() - c
         tables.append(res.csv_text())
-        print(f"| {label} | {wall:.1f} | {args.runs / wall:.1f} | {wall / args.runs * 1e3:.1f} |",
-              flush=True)  # fmt: skip
+        print(f"| {label} | {wall:.1f} | {args.runs / wall:.1f} | {wall / args.runs * 1e3:.1f} "
+              f"| {cpu:.1f} |", flush=True)  # fmt: skip
     same = all(t == tables[0] for t in tables)
     print(f"\nruns.csv byte-identical across the {len(tables)} backends: {same}")
 
