@@ -134,7 +134,9 @@ def _check_seed(seed: Any, name: str) -> None:
         raise ValueError(f"{name}: must be an integer >= 0, got {seed!r}")
 
 
-def _settings(sc: Scenario, overrides: CampaignSettings | Mapping[str, Any] | None):
+def _settings(
+    sc: Scenario, overrides: CampaignSettings | Mapping[str, Any] | None
+) -> CampaignSettings:
     if overrides is None:
         return sc.campaign
     if isinstance(overrides, CampaignSettings):
@@ -749,6 +751,8 @@ def summary_markdown(result: CampaignResult, replays: Mapping[str, Any] | None =
                 cells = [f"{x:.4g}" for x in (*q, v.max())]
             lines.append(f"| {kind} | {m} | {unit} | " + " | ".join(cells) + " |")
     lines += ["", "## Worst runs (largest position RMS)", ""]
+    if not replays:
+        lines.append("- none: no run finished")
     for kind, r in (replays or {}).items():
         lines.append(
             f"- {kind}: run {r['index']} (run seed {r['run_seed']}), position RMS "
