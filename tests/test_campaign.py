@@ -139,7 +139,8 @@ def test_replay_reproduces_the_row(sc, table_1) -> None:
 
 def test_draws_respect_the_campaign_settings(sc, table_1) -> None:
     cfg = sc.campaign
-    assert cfg == CampaignSettings()  # paper.toml has no [campaign]: the schema's defaults
+    if "campaign" not in sc.raw:  # no [campaign] table: the schema's defaults
+        assert cfg == CampaignSettings()
     for r in table_1.rows:
         for g in cfg.groups:
             assert abs(r[f"scale_{g}"] - 1.0) <= cfg.percent / 100.0
