@@ -89,6 +89,19 @@ def test_table_identical_on_dask_local_cluster(sc, table_1) -> None:
     res = cmp.campaign(sc, 6, seed=3, controllers=["dob-mpc", "i-mpc"], dask_local=2)
     assert res.csv_text() == table_1.csv_text()
     assert "Dask LocalCluster" in res.backend
+    # an existing cluster, by its scheduler's address (one worker: chunks sized for it)
+    import logging
+
+    from distributed import LocalCluster
+
+    with LocalCluster(
+        n_workers=1, threads_per_worker=1, dashboard_address=None, silence_logs=logging.ERROR
+    ) as cluster:
+        res = cmp.campaign(
+            sc, 6, seed=3, controllers=["dob-mpc", "i-mpc"], scheduler=cluster.scheduler_address
+        )
+    assert res.csv_text() == table_1.csv_text()
+    assert cluster.scheduler_address in res.backend
 
 
 # ---------------------------------------------------------------------------------------
