@@ -73,6 +73,7 @@ from msvctl.vehicle import Vehicle
 __all__ = [
     "METRICS",
     "PERCENTILES",
+    "STATUSES",
     "CampaignResult",
     "EtaProgress",
     "campaign",
@@ -81,6 +82,7 @@ __all__ = [
     "run_row",
     "run_scenario",
     "run_seed",
+    "summary_markdown",
     "write_campaign",
 ]
 
