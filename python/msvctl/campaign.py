@@ -56,6 +56,7 @@ from typing import Any, TextIO
 
 import numpy as np
 
+from msvctl import sim as sim_module
 from msvctl.cli import Progress
 from msvctl.controller import KINDS
 from msvctl.errors import ConfigError, ControllerError
@@ -362,9 +363,10 @@ def _check_controllers(controllers: Sequence[str]) -> tuple[str, ...]:
     out = tuple(controllers)
     if not out:
         raise ValueError("controllers: need at least one")
+    known = (*KINDS, *getattr(sim_module, "PYTHON_KINDS", ()))  # whatever simulate() runs
     for k in out:
-        if k not in KINDS:
-            raise ValueError(f"controllers: unknown kind {k!r}; known: {', '.join(KINDS)}")
+        if k not in known:
+            raise ValueError(f"controllers: unknown kind {k!r}; known: {', '.join(known)}")
     if len(set(out)) != len(out):
         raise ValueError("controllers: repeated kind")
     return out

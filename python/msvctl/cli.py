@@ -1,5 +1,4 @@
-"""Command-line interface: ``msvctl paper | run | sea | campaign | list`` (also
-``python -m msvctl``).
+"""Command-line interface: ``msvctl paper | run | sea | list`` (also ``python -m msvctl``).
 
 Exit codes: 0 success, 2 bad usage or a configuration/file/simulation error (reported on
 one line as ``msvctl: error: ...``, no traceback).
@@ -78,8 +77,7 @@ class Progress:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The ``msvctl`` argument parser (subcommands ``paper``, ``run``, ``sea``, ``campaign``,
-    ``list``)."""
+    """The ``msvctl`` argument parser (subcommands ``paper``, ``run``, ``sea``, ``list``)."""
     p = argparse.ArgumentParser(
         prog=_PROG,
         description=(
@@ -131,6 +129,8 @@ def build_parser() -> argparse.ArgumentParser:
                           "Cortex-M4F (QEMU mps2-an386), the plant here; reports the "
                           "target's instructions and stack per step (docs/firmware.md)")
 
+    _add_campaign_parser(sub)  # msvctl campaign (msvctl.campaign)
+
     from msvctl.seatable import SEA_SCENARIOS
 
     sea = sub.add_parser(
@@ -157,8 +157,6 @@ def build_parser() -> argparse.ArgumentParser:
                           "the run (default: the full scenarios)")
     sea.add_argument("--quiet", action="store_true", help="no progress line on stderr")
 
-    _add_campaign_parser(sub)
-
     lst = sub.add_parser(
         "list",
         help="list bundled vehicles, scenarios and controllers",
@@ -167,6 +165,113 @@ def build_parser() -> argparse.ArgumentParser:
     lst.add_argument("what", nargs="?", choices=_LIST_CHOICES, default=None,
                      help="what to list: %(choices)s (default: all three)")
     return p
+
+
+def _cmd_list(what: str | None, out: TextIO) -> int:
+    from msvctl.scenario import list_scenarios
+    from msvctl.vehicle import list_vehicles
+
+    groups = {
+        "vehicles": list_vehicles(),
+        "scenarios": list_scenarios(),
+        "controllers": list(KINDS),
+    }
+    selected = _LIST_CHOICES if what is None else (what,)
+    for name in selected:
+        if what is None:
+            out.write(f"{name}:\n")
+            out.writelines(f"  {item}\n" for item in groups[name])
+        else:
+            out.writelines(f"{item}\n" for item in groups[name])
+    return 0
+
+
+def _cmd_paper(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
+    from msvctl.scenario import load_scenario
+
+    sc = load_scenario(args.scenario)  # first, so that a bad file fails fast
+    from msvctl.report import run_paper
+    progress = Progress(err, enabled=not args.quiet)
+    try:
+        res = run_paper(args.out, sc, progress=progress)
+    finally:
+        progress.close()
+    out.write(res["table_md"])
+    files = res["files"]
+    out.write(f"\nReport: {files['report_md']}\n")
+    out.write(f"Files in {Path(args.out)}: "
+              + ", ".join(sorted(p.name for p in files.values())) + "\n")
+    return 0
+
+
+def _cmd_run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
+    from msvctl.scenario import load_scenario
+
+    sc = load_scenario(args.scenario)  # first, so that a bad file fails fast
+    from msvctl import report
+    outdir = args.out if args.out is not None else Path("results") / sc.name
+    kinds = tuple(KINDS) if args.controller == "all" else (args.controller,)
+    progress = Progress(err, enabled=not args.quiet)
+    try:
+        if args.pil:
+            from msvctl import pil
+            results = pil.run_controllers_pil(sc, kinds, progress, seed=args.seed)
+        else:
+            results = report.run_controllers(sc, kinds, progress, seed=args.seed)
+    finally:
+        progress.close()
+    if len(results) == 1:
+        files = report.write_run(outdir, next(iter(results.values())), sc)
+    else:
+        files = report.write_comparison(outdir, results, sc)
+    for kind, r in results.items():
+        rms = ", ".join(f"{x:.4g}" for x in r.rms())
+        out.write(f"{kind}: RMS error [x y z (m), phi theta psi (rad)] = [{rms}]\n")
+        out.write(f"{kind}: {_metrics_line(r)}\n")
+        if args.pil:
+            out.write(pil.report_target(r, outdir) + "\n")
+    out.write(f"Report: {files['report_md']}\n")
+    return 0
+
+
+def _metrics_line(res: SimResult) -> str:
+    """The sea metrics of one run on one line (the columns of ``msvctl sea``)."""
+    from msvctl.seatable import sea_row
+
+    r = sea_row(res)
+    lost = "none" if r["lost_dof"] == 0 else f"{r['lost_dof']} ({r['lost_axes']})"
+    errors = str(r["error_steps"]) + (f" ({r['error_kinds']})" if r["error_kinds"] else "")
+    return (
+        f"position RMS {r['position_rms_m']:.4g} m, max {r['position_max_m']:.4g} m, "
+        f"within 1 m: {'yes' if r['within_1m'] else 'no'}; attitude RMS "
+        f"{r['attitude_rms_deg']:.4g} deg; saturated {r['saturation_percent']:.1f} % of the "
+        f"time; thrust rate {r['thrust_rate_N_per_s']:.4g} N/s; error steps {errors}; "
+        f"lost DOF {lost}"
+    )
+
+
+def _cmd_sea(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
+    from msvctl.scenario import load_scenario
+    from msvctl.seatable import run_sea, sea_markdown, shorten, write_sea
+
+    scenarios = [load_scenario(s) for s in args.scenarios]  # first: a bad file fails fast
+    if args.duration is not None:
+        try:
+            scenarios = [shorten(s, args.duration) for s in scenarios]
+        except ValueError as exc:
+            if isinstance(exc, MsvError):
+                raise
+            raise _UsageError(f"--duration: {str(exc).removeprefix('duration: ')}") from None
+    kinds = tuple(KINDS) if args.controller == "all" else (args.controller,)
+    progress = Progress(err, enabled=not args.quiet)
+    try:
+        results = run_sea(scenarios, kinds, progress=progress)
+    finally:
+        progress.close()
+    files = write_sea(args.out, results)
+    out.write(sea_markdown(results))
+    out.write(f"\nFiles: {files['sea_md']}, {files['sea_csv']}\n")
+    return 0
 
 
 def _positive_int(text: str) -> int:
@@ -297,6 +402,10 @@ def _cmd_campaign(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
             dask_local=args.dask_local, scheduler=args.scheduler, settings=settings,
             out=outdir, progress=progress.update,
         )  # fmt: skip
+    except ValueError as exc:  # an argument the API refuses (its message names it)
+        if isinstance(exc, MsvError):
+            raise
+        raise _UsageError(f"--{str(exc).replace('_', '-')}") from None
     finally:
         progress.close()
     for kind in kinds:
@@ -310,113 +419,6 @@ def _cmd_campaign(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     out.write(f"{args.runs} runs in {res.wall_time:.1f} s on {res.backend}\n")
     out.write(f"Files in {outdir}: " + ", ".join(sorted(p.name for p in res.files.values()))
               + "\n")  # fmt: skip
-    return 0
-
-
-def _cmd_list(what: str | None, out: TextIO) -> int:
-    from msvctl.scenario import list_scenarios
-    from msvctl.vehicle import list_vehicles
-
-    groups = {
-        "vehicles": list_vehicles(),
-        "scenarios": list_scenarios(),
-        "controllers": list(KINDS),
-    }
-    selected = _LIST_CHOICES if what is None else (what,)
-    for name in selected:
-        if what is None:
-            out.write(f"{name}:\n")
-            out.writelines(f"  {item}\n" for item in groups[name])
-        else:
-            out.writelines(f"{item}\n" for item in groups[name])
-    return 0
-
-
-def _cmd_paper(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
-    from msvctl.scenario import load_scenario
-
-    sc = load_scenario(args.scenario)  # first, so that a bad file fails fast
-    from msvctl.report import run_paper
-    progress = Progress(err, enabled=not args.quiet)
-    try:
-        res = run_paper(args.out, sc, progress=progress)
-    finally:
-        progress.close()
-    out.write(res["table_md"])
-    files = res["files"]
-    out.write(f"\nReport: {files['report_md']}\n")
-    out.write(f"Files in {Path(args.out)}: "
-              + ", ".join(sorted(p.name for p in files.values())) + "\n")
-    return 0
-
-
-def _cmd_run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
-    from msvctl.scenario import load_scenario
-
-    sc = load_scenario(args.scenario)  # first, so that a bad file fails fast
-    from msvctl import report
-    outdir = args.out if args.out is not None else Path("results") / sc.name
-    kinds = tuple(KINDS) if args.controller == "all" else (args.controller,)
-    progress = Progress(err, enabled=not args.quiet)
-    try:
-        if args.pil:
-            from msvctl import pil
-            results = pil.run_controllers_pil(sc, kinds, progress, seed=args.seed)
-        else:
-            results = report.run_controllers(sc, kinds, progress, seed=args.seed)
-    finally:
-        progress.close()
-    if len(results) == 1:
-        files = report.write_run(outdir, next(iter(results.values())), sc)
-    else:
-        files = report.write_comparison(outdir, results, sc)
-    for kind, r in results.items():
-        rms = ", ".join(f"{x:.4g}" for x in r.rms())
-        out.write(f"{kind}: RMS error [x y z (m), phi theta psi (rad)] = [{rms}]\n")
-        out.write(f"{kind}: {_metrics_line(r)}\n")
-        if args.pil:
-            out.write(pil.report_target(r, outdir) + "\n")
-    out.write(f"Report: {files['report_md']}\n")
-    return 0
-
-
-def _metrics_line(res: SimResult) -> str:
-    """The sea metrics of one run on one line (the columns of ``msvctl sea``)."""
-    from msvctl.seatable import sea_row
-
-    r = sea_row(res)
-    lost = "none" if r["lost_dof"] == 0 else f"{r['lost_dof']} ({r['lost_axes']})"
-    errors = str(r["error_steps"]) + (f" ({r['error_kinds']})" if r["error_kinds"] else "")
-    return (
-        f"position RMS {r['position_rms_m']:.4g} m, max {r['position_max_m']:.4g} m, "
-        f"within 1 m: {'yes' if r['within_1m'] else 'no'}; attitude RMS "
-        f"{r['attitude_rms_deg']:.4g} deg; saturated {r['saturation_percent']:.1f} % of the "
-        f"time; thrust rate {r['thrust_rate_N_per_s']:.4g} N/s; error steps {errors}; "
-        f"lost DOF {lost}"
-    )
-
-
-def _cmd_sea(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
-    from msvctl.scenario import load_scenario
-    from msvctl.seatable import run_sea, sea_markdown, shorten, write_sea
-
-    scenarios = [load_scenario(s) for s in args.scenarios]  # first: a bad file fails fast
-    if args.duration is not None:
-        try:
-            scenarios = [shorten(s, args.duration) for s in scenarios]
-        except ValueError as exc:
-            if isinstance(exc, MsvError):
-                raise
-            raise _UsageError(f"--duration: {str(exc).removeprefix('duration: ')}") from None
-    kinds = tuple(KINDS) if args.controller == "all" else (args.controller,)
-    progress = Progress(err, enabled=not args.quiet)
-    try:
-        results = run_sea(scenarios, kinds, progress=progress)
-    finally:
-        progress.close()
-    files = write_sea(args.out, results)
-    out.write(sea_markdown(results))
-    out.write(f"\nFiles: {files['sea_md']}, {files['sea_csv']}\n")
     return 0
 
 
