@@ -4,6 +4,7 @@ bundled-file lookup, and the time-argument check of references and disturbances 
 
 from __future__ import annotations
 
+import difflib
 import math
 import os
 import tomllib
@@ -21,6 +22,17 @@ Array = NDArray[np.float64]
 
 MISSING: Any = object()
 
+# difflib similarity from which a key in a file is taken for a misspelling of a known one
+# ("durration" / "duration" = 0.94, "k_sss" / "k_s" = 0.75; unrelated keys of the same
+# table such as "k_i" / "k_s" = 0.67 stay below it).
+_SIMILAR = 0.7
+
+
+def did_you_mean(word: str, candidates: Sequence[str] | set[str]) -> str:
+    """``"; did you mean 'x'?"`` for the candidate closest to ``word`` (difflib), else ``""``."""
+    close = difflib.get_close_matches(word, sorted(candidates), n=1, cutoff=_SIMILAR)
+    return f"; did you mean {close[0]!r}?" if close else ""
+
 
 # ---------------------------------------------------------------------------------------
 # Typed reading of one TOML table, shared by references, disturbances and scenarios.
@@ -36,6 +48,19 @@ class ConfigTable:
         self._table = dict(table)
         self._prefix = prefix
         self._used: set[str] = set()
+        self._known: set[str] = set()  # keys asked about (has/raw): the "did you mean" pool
+
+    def table(self, key: str, default: Any = MISSING) -> ConfigTable:
+        """The sub-table ``key`` as a :class:`ConfigTable` (its fields named ``prefix.key.*``)."""
+        return ConfigTable(self.raw(key, default), self.field(key))
+
+    def tables(self, key: str, default: Any = MISSING) -> list[ConfigTable]:
+        """An array of tables (``[[key]]``), one :class:`ConfigTable` per entry (``key[i]``)."""
+        v = self.raw(key, default)
+        name = self.field(key)
+        if not isinstance(v, list) or not all(isinstance(t, Mapping) for t in v):
+            raise ConfigError(name, f"must be an array of tables ([[{key}]]), got {v!r}")
+        return [ConfigTable(t, f"{name}[{i}]") for i, t in enumerate(v)]
 
     def field(self, key: str) -> str:
         """Full dotted name of ``key``."""
@@ -43,6 +68,7 @@ class ConfigTable:
 
     def has(self, key: str) -> bool:
         """Whether ``key`` is present."""
+        self._known.add(key)
         return key in self._table
 
     def raw(self, key: str, default: Any = MISSING) -> Any:
@@ -51,7 +77,15 @@ class ConfigTable:
         if key in self._table:
             return self._table[key]
         if default is MISSING:
-            raise ConfigError(self.field(key), "missing (required)")
+            # a misspelt required key: name the key the file has instead (not read so far)
+            unread = [k for k in self._table if k not in self._used]
+            close = difflib.get_close_matches(key, unread, n=1, cutoff=_SIMILAR)
+            hint = (
+                f"; the table has {self.field(close[0])!r} instead: did you mean {key!r}?"
+                if close
+                else ""
+            )
+            raise ConfigError(self.field(key), f"missing (required){hint}")
         return default
 
     def number(
@@ -84,13 +118,20 @@ class ConfigTable:
         return v
 
     def string(
-        self, key: str, default: Any = MISSING, *, choices: Sequence[str] | None = None
+        self,
+        key: str,
+        default: Any = MISSING,
+        *,
+        choices: Sequence[str] | None = None,
+        nonempty: bool = False,
     ) -> str:
-        """A TOML string, optionally one of ``choices``."""
+        """A TOML string, optionally one of ``choices`` or required to be non-empty."""
         v = self.raw(key, default)
         name = self.field(key)
         if not isinstance(v, str):
             raise ConfigError(name, f"must be a string, got {v!r}")
+        if nonempty and not v:
+            raise ConfigError(name, "must be a non-empty string")
         if choices is not None and v not in choices:
             raise ConfigError(name, f"must be one of {', '.join(choices)}; got {v!r}")
         return v
@@ -104,12 +145,16 @@ class ConfigTable:
         positive: bool = False,
         nonnegative: bool = False,
         scalar_ok: bool = False,
+        per_element: bool = False,
     ) -> Array:
         """A finite float array of ``shape`` (-1 = any length >= 1).
 
-        With ``scalar_ok`` a single number is broadcast to ``shape``.
+        With ``scalar_ok`` a single number is broadcast to ``shape``. With ``per_element``
+        (fixed shapes only) an error names the entry at fault, e.g. ``r_g[1]``.
         """
         v = self.raw(key, default)
+        if per_element:
+            return as_nested(v, self.field(key), shape)
         return as_array(
             v,
             self.field(key),
@@ -120,10 +165,30 @@ class ConfigTable:
         )
 
     def finish(self) -> None:
-        """Raise for the first key that was never read (unknown key)."""
+        """Raise for the first key that was never read (unknown key, with a "did you mean"
+        among the keys the table knows, i.e. every key read so far)."""
         for key in self._table:
             if key not in self._used:
-                raise ConfigError(self.field(key), "unknown key")
+                raise ConfigError(
+                    self.field(key), "unknown key" + did_you_mean(key, self._used | self._known)
+                )
+
+
+def as_nested(v: Any, name: str, shape: tuple[int, ...]) -> Array:
+    """A finite float array of the fixed ``shape``; errors name the entry, ``name[i][j]``."""
+    return np.array(_nested(v, name, shape), dtype=np.float64)
+
+
+def _nested(v: Any, name: str, shape: tuple[int, ...]) -> Any:
+    if not shape:
+        return as_number(v, name)
+    if not isinstance(v, (list, tuple)):
+        raise ConfigError(name, f"must be an array of shape {shape_text(shape)}, got {v!r}")
+    if len(v) != shape[0]:
+        raise ConfigError(
+            name, f"must have length {shape[0]} (shape {shape_text(shape)}), got {len(v)}"
+        )
+    return [_nested(x, f"{name}[{i}]", shape[1:]) for i, x in enumerate(v)]
 
 
 def as_number(v: Any, name: str, *, positive: bool = False, nonnegative: bool = False) -> float:

@@ -44,7 +44,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from msvctl._config import bundled_names, read_toml
+from msvctl._config import ConfigTable, bundled_names, read_toml
 from msvctl.errors import ConfigError
 
 __all__ = [
@@ -370,129 +370,73 @@ def _thruster_matrix(veh: Vehicle) -> FloatArray:
 # TOML parsing
 
 
-class _Parser:
-    """Type/shape/key checks on the raw TOML data, naming each field by its path."""
-
-    def __init__(self, source: str) -> None:
-        self.source = source
-
-    def error(self, field: str, message: str) -> ConfigError:
-        return ConfigError(field, message, self.source)
-
-    def table(self, data: Mapping[str, Any], key: str, path: str) -> Mapping[str, Any]:
-        value = self.get(data, key, path)
-        if not isinstance(value, dict):
-            raise self.error(path, f"must be a table, got {type(value).__name__}")
-        return value
-
-    def get(self, data: Mapping[str, Any], key: str, path: str) -> Any:
-        if key not in data:
-            raise self.error(path, "missing required key")
-        return data[key]
-
-    def keys(
-        self, data: Mapping[str, Any], path: str, required: set[str], optional: frozenset[str]
-    ) -> None:
-        prefix = f"{path}." if path else ""
-        for key in data:
-            if key not in required and key not in optional:
-                raise self.error(f"{prefix}{key}", "unknown key")
-        for key in sorted(required):
-            if key not in data:
-                raise self.error(f"{prefix}{key}", "missing required key")
-
-    def string(self, data: Mapping[str, Any], key: str, path: str) -> str:
-        value = self.get(data, key, path)
-        if not isinstance(value, str) or not value:
-            raise self.error(path, f"must be a non-empty string, got {value!r}")
-        return value
-
-    def number(self, data: Mapping[str, Any], key: str, path: str) -> float:
-        value = self.get(data, key, path)
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise self.error(path, f"must be a number, got {type(value).__name__} {value!r}")
-        if not math.isfinite(value):
-            raise self.error(path, f"must be finite, got {value}")
-        return float(value)
-
-    def array(
-        self, data: Mapping[str, Any], key: str, path: str, shape: tuple[int, ...]
-    ) -> FloatArray:
-        value = self.get(data, key, path)
-        return np.array(self._nested(value, path, shape), dtype=np.float64)
-
-    def _nested(self, value: Any, path: str, shape: tuple[int, ...]) -> Any:
-        if not shape:
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise self.error(path, f"must be a number, got {type(value).__name__} {value!r}")
-            if not math.isfinite(value):
-                raise self.error(path, f"must be finite, got {value}")
-            return float(value)
-        if not isinstance(value, list):
-            raise self.error(path, f"must be an array of length {shape[0]} (shape {shape})")
-        if len(value) != shape[0]:
-            raise self.error(
-                path, f"must have length {shape[0]} (shape {shape}), got {len(value)}"
-            )
-        return [self._nested(v, f"{path}[{i}]", shape[1:]) for i, v in enumerate(value)]
-
-
 def _vehicle_from_toml(data: Mapping[str, Any], source: str) -> Vehicle:
-    p = _Parser(source)
-    p.keys(data, "", {"name", "environment", "rigid_body", "hydrodynamics", "thrusters"},
-           frozenset({"description"}))
-    name = p.string(data, "name", "name")
-    if "description" in data:
-        p.string(data, "description", "description")
+    try:
+        fields = _read_fields(ConfigTable(data, ""), source)
+        # Physical checks first with the file's field names, then construct (which
+        # re-checks).
+        draft = object.__new__(Vehicle)
+        for key, value in fields.items():
+            object.__setattr__(draft, key, value)
+        _coerce_and_check(draft, _toml_where)
+    except ConfigError as exc:
+        raise ConfigError(exc.field, exc.message, source) from None
+    return Vehicle(**fields)
 
-    env = p.table(data, "environment", "environment")
-    p.keys(env, "environment", {"gravity"}, frozenset())
-    gravity = p.number(env, "gravity", "environment.gravity")
-    if gravity <= 0.0:
-        raise p.error("environment.gravity", f"must be > 0, got {gravity}")
 
-    rb = p.table(data, "rigid_body", "rigid_body")
-    p.keys(rb, "rigid_body", {"mass", "inertia_cg", "r_g", "r_b", "buoyancy_ratio"}, frozenset())
-    mass = p.number(rb, "mass", "rigid_body.mass")
-    ratio = p.number(rb, "buoyancy_ratio", "rigid_body.buoyancy_ratio")
-    if ratio < 0.0:
-        raise p.error("rigid_body.buoyancy_ratio", f"must be >= 0, got {ratio}")
+def _read_fields(top: ConfigTable, source: str) -> dict[str, Any]:
+    """Types, shapes and keys of a vehicle file (msvctl._config.ConfigTable, the one reader
+    of the package's TOML files), as the Vehicle's fields."""
+    name = top.string("name", nonempty=True)
+    top.string("description", "")
 
-    hd = p.table(data, "hydrodynamics", "hydrodynamics")
-    p.keys(hd, "hydrodynamics", {"added_mass", "d_lin", "d_quad"}, frozenset())
+    env = top.table("environment")
+    gravity = env.number("gravity", positive=True)
+    env.finish()
 
-    thrusters = p.get(data, "thrusters", "thrusters")
-    if not isinstance(thrusters, list) or not all(isinstance(t, dict) for t in thrusters):
-        raise p.error("thrusters", "must be an array of tables ([[thrusters]])")
+    rb = top.table("rigid_body")
+    mass = rb.number("mass")
+    ratio = rb.number("buoyancy_ratio", nonnegative=True)
+    inertia = rb.array("inertia_cg", (3, 3), per_element=True)
+    r_g = rb.array("r_g", (3,), per_element=True)
+    r_b = rb.array("r_b", (3,), per_element=True)
+    rb.finish()
+
+    hd = top.table("hydrodynamics")
+    added = hd.array("added_mass", (6, 6), per_element=True)
+    d_lin = hd.array("d_lin", (6,), per_element=True)
+    d_quad = hd.array("d_quad", (6,), per_element=True)
+    hd.finish()
+
+    thrusters = top.tables("thrusters")
     if not 1 <= len(thrusters) <= MAX_THRUSTERS:
-        raise p.error(
+        raise ConfigError(
             "thrusters",
             f"thruster count must be 1..{MAX_THRUSTERS} (MSV_MAX_THRUSTERS), "
             f"got {len(thrusters)}",
         )
-    t_keys = {"name", "position", "direction", "thrust_min", "thrust_max"}
     names, pos, direction, t_min, t_max = [], [], [], [], []
-    for i, t in enumerate(thrusters):
-        path = f"thrusters[{i}]"
-        p.keys(t, path, t_keys, frozenset())
-        names.append(p.string(t, "name", f"{path}.name"))
-        pos.append(p.array(t, "position", f"{path}.position", (3,)))
-        direction.append(p.array(t, "direction", f"{path}.direction", (3,)))
-        t_min.append(p.number(t, "thrust_min", f"{path}.thrust_min"))
-        t_max.append(p.number(t, "thrust_max", f"{path}.thrust_max"))
+    for t in thrusters:
+        names.append(t.string("name", nonempty=True))
+        pos.append(t.array("position", (3,), per_element=True))
+        direction.append(t.array("direction", (3,), per_element=True))
+        t_min.append(t.number("thrust_min"))
+        t_max.append(t.number("thrust_max"))
+        t.finish()
+    top.finish()
 
     weight = mass * gravity
-    fields: dict[str, Any] = {
+    return {
         "name": name,
         "mass": mass,
-        "inertia_cg": p.array(rb, "inertia_cg", "rigid_body.inertia_cg", (3, 3)),
-        "r_g": p.array(rb, "r_g", "rigid_body.r_g", (3,)),
-        "r_b": p.array(rb, "r_b", "rigid_body.r_b", (3,)),
+        "inertia_cg": inertia,
+        "r_g": r_g,
+        "r_b": r_b,
         "weight": weight,
         "buoyancy": ratio * weight,
-        "added_mass": p.array(hd, "added_mass", "hydrodynamics.added_mass", (6, 6)),
-        "d_lin": p.array(hd, "d_lin", "hydrodynamics.d_lin", (6,)),
-        "d_quad": p.array(hd, "d_quad", "hydrodynamics.d_quad", (6,)),
+        "added_mass": added,
+        "d_lin": d_lin,
+        "d_quad": d_quad,
         "thruster_names": tuple(names),
         "thruster_pos": np.array(pos),
         "thruster_dir": np.array(direction),
@@ -500,15 +444,6 @@ def _vehicle_from_toml(data: Mapping[str, Any], source: str) -> Vehicle:
         "thrust_max": np.array(t_max),
         "source": source,
     }
-    # Physical checks first with the file's field names, then construct (which re-checks).
-    draft = object.__new__(Vehicle)
-    for key, value in fields.items():
-        object.__setattr__(draft, key, value)
-    try:
-        _coerce_and_check(draft, _toml_where)
-    except ConfigError as exc:
-        raise ConfigError(exc.field, exc.message, source) from None
-    return Vehicle(**fields)
 
 
 def list_vehicles() -> list[str]:
