@@ -40,6 +40,7 @@ __all__ = [
     "Vehicle",
     "__version__",
     "list_vehicles",
+    "load_run",
     "load_scenario",
     "load_vehicle",
     "model",
@@ -54,6 +55,7 @@ _LAZY = {
     "Scenario": ("msvctl.scenario", "Scenario"),
     "simulate": ("msvctl.sim", "simulate"),
     "SimResult": ("msvctl.sim", "SimResult"),
+    "load_run": ("msvctl.sim", "load_run"),
 }
 
 

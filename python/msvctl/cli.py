@@ -1,22 +1,29 @@
-"""Command-line interface: ``msvctl paper | run | sea | list`` (also ``python -m msvctl``).
+"""Command-line interface: ``msvctl paper | run | sea | list | plot`` (also
+``python -m msvctl``).
 
 Exit codes: 0 success, 2 bad usage or a configuration/file/simulation error (reported on
-one line as ``msvctl: error: ...``, no traceback).
+one line as ``msvctl: error: ...``, no traceback), 130 interrupted (Ctrl-C: one line
+``msvctl: interrupted``). Output folders (``--out``) are checked before anything is
+simulated and written through :class:`msvctl._output.OutputDir`: a run that did not finish
+leaves no folder that looks finished (a finished one holds ``msvctl-run.json``); an earlier
+run's folder is replaced, a folder with other files refused without ``--force``.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, TextIO
+from typing import TYPE_CHECKING, NoReturn, TextIO
 
 from msvctl import __version__
+from msvctl._output import OutputDir
 from msvctl.controller import KINDS
 from msvctl.errors import MsvError
 
 if TYPE_CHECKING:
+    from msvctl.scenario import Checks
     from msvctl.sim import SimResult
 
 __all__ = ["Progress", "build_parser", "main"]
@@ -24,10 +31,35 @@ __all__ = ["Progress", "build_parser", "main"]
 _PROG = "msvctl"
 _CONTROLLER_CHOICES = (*KINDS, "all")
 _LIST_CHOICES = ("vehicles", "scenarios", "controllers")
+#: Exit status of an interrupted command (128 + SIGINT, as a shell reports it).
+EXIT_INTERRUPTED = 130
+_FORCE_HELP = (
+    "write into an --out folder that holds other files (they are kept; an earlier run's "
+    "files are replaced); without it such a folder is refused. The folder of an earlier "
+    "msvctl run is always replaced"
+)
 
 
 class _UsageError(MsvError):
     """A command-line value that argparse cannot check (reported as msvctl: error)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors: ``msvctl run: error: ... (see 'msvctl run --help')``."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
+
+
+def _seed(text: str) -> int:
+    """``--seed``: an integer >= 0 (numpy's seeds)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {text!r}")
+    return value
 
 
 class Progress:
@@ -77,8 +109,9 @@ class Progress:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The ``msvctl`` argument parser (subcommands ``paper``, ``run``, ``sea``, ``list``)."""
-    p = argparse.ArgumentParser(
+    """The ``msvctl`` argument parser (subcommands ``paper``, ``run``, ``sea``, ``list``,
+    ``plot``)."""
+    p = _Parser(
         prog=_PROG,
         description=(
             "Robust trajectory tracking of the JIAOLONG manned submersible: NDOB + explicit "
@@ -102,6 +135,7 @@ def build_parser() -> argparse.ArgumentParser:
                             "(default: %(default)s)")
     paper.add_argument("--out", default="results/paper", type=Path, metavar="DIR",
                        help="output directory, created if needed (default: %(default)s)")
+    paper.add_argument("--force", action="store_true", help=_FORCE_HELP)
     paper.add_argument("--quiet", action="store_true",
                        help="no progress line on stderr")
 
@@ -120,7 +154,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="controller to simulate, or all three (default: %(default)s)")
     run.add_argument("--out", default=None, type=Path, metavar="DIR",
                      help="output directory (default: results/<scenario name>)")
-    run.add_argument("--seed", default=None, type=int, metavar="N",
+    run.add_argument("--force", action="store_true", help=_FORCE_HELP)
+    run.add_argument("--seed", default=None, type=_seed, metavar="N",
                      help="seed for the disturbance and random parameter uncertainty "
                           "(default: the scenario's own seeds)")
     run.add_argument("--quiet", action="store_true", help="no progress line on stderr")
@@ -143,6 +178,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sea.add_argument("--out", default="results/sea", type=Path, metavar="DIR",
                      help="output directory, created if needed (default: %(default)s)")
+    sea.add_argument("--force", action="store_true", help=_FORCE_HELP)
     sea.add_argument("--scenarios", nargs="+", default=list(SEA_SCENARIOS),
                      metavar="NAME|PATH",
                      help="bundled scenario names or TOML files (default: "
@@ -158,44 +194,98 @@ def build_parser() -> argparse.ArgumentParser:
     lst = sub.add_parser(
         "list",
         help="list bundled vehicles, scenarios and controllers",
-        description="List the bundled vehicles, scenarios and the controller kinds.",
+        description="List the bundled vehicles, scenarios and the controller kinds, each "
+                    "with its description.",
     )
     lst.add_argument("what", nargs="?", choices=_LIST_CHOICES, default=None,
                      help="what to list: %(choices)s (default: all three)")
+
+    plot = sub.add_parser(
+        "plot",
+        help="draw the figures of a saved run (.npz)",
+        description="Load a run saved by 'msvctl run' or 'msvctl paper' (<controller>.npz; "
+                    "msvctl.load_run in Python) and draw its figures: the 3-D path, the "
+                    "thrust, the tracking error and, for a controller with an observer, "
+                    "the disturbance estimate.",
+    )
+    plot.add_argument("runs", nargs="+", metavar="RUN.npz",
+                      help="saved run(s); several runs share the figures")
+    plot.add_argument("--out", default=None, type=Path, metavar="DIR",
+                      help="output directory (default: <first run's name>_plots beside it)")
+    plot.add_argument("--force", action="store_true", help=_FORCE_HELP)
     return p
 
 
-def _cmd_list(what: str | None, out: TextIO) -> int:
+#: One line per controller kind for ``msvctl list``.
+_CONTROLLER_TEXT = {
+    "dob-mpc": "NDOB + explicit nonlinear MPC (the letter's controller)",
+    "i-mpc": "explicit nonlinear MPC with integral action (the letter's first baseline)",
+    "dob-smc": "NDOB + sliding mode (the letter's second baseline)",
+}
+
+
+def _descriptions(what: str) -> list[tuple[str, str]]:
+    """(name, description) of every bundled item of a ``msvctl list`` group."""
+    from msvctl._config import read_toml
     from msvctl.scenario import list_scenarios
     from msvctl.vehicle import list_vehicles
 
-    groups = {
-        "vehicles": list_vehicles(),
-        "scenarios": list_scenarios(),
-        "controllers": list(KINDS),
-    }
+    if what == "controllers":
+        return [(k, _CONTROLLER_TEXT.get(k, "")) for k in KINDS]
+    names = list_vehicles() if what == "vehicles" else list_scenarios()
+    folder = "vehicles" if what == "vehicles" else "scenarios"
+    out = []
+    for name in names:
+        data, _, _ = read_toml(name, folder, what[:-1])  # the text only, not validated
+        text = data.get("description", "")
+        out.append((name, text if isinstance(text, str) else ""))
+    return out
+
+
+def _cmd_list(what: str | None, out: TextIO) -> int:
     selected = _LIST_CHOICES if what is None else (what,)
-    for name in selected:
+    for group in selected:
+        items = _descriptions(group)
+        width = max(len(n) for n, _ in items)
+        indent = "  " if what is None else ""
         if what is None:
-            out.write(f"{name}:\n")
-            out.writelines(f"  {item}\n" for item in groups[name])
-        else:
-            out.writelines(f"{item}\n" for item in groups[name])
+            out.write(f"{group}:\n")
+        for name, text in items:
+            out.write(f"{indent}{name:<{width}}  {text}".rstrip() + "\n")
     return 0
+
+
+def _warn_lost(results: Iterable[SimResult], checks_of: Callable[[SimResult], Checks],
+               err: TextIO) -> None:
+    """``msvctl: warning: ...`` for every run that lost the vehicle (scenario [checks])."""
+    from msvctl.harness import lost_vehicle
+
+    for r in results:
+        why = lost_vehicle(r, checks_of(r))
+        if why:
+            err.write(f"{_PROG}: warning: {why}\n")
+
+
+def _manifest(command: str, sc_names: Sequence[str]) -> dict[str, object]:
+    return {"msvctl": __version__, "command": command, "scenarios": list(sc_names)}
 
 
 def _cmd_paper(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     from msvctl.scenario import load_scenario
 
     sc = load_scenario(args.scenario)  # first, so that a bad file fails fast
-    from msvctl.report import run_paper
-    progress = Progress(err, enabled=not args.quiet)
-    try:
-        res = run_paper(args.out, sc, progress=progress)
-    finally:
-        progress.close()
+    from msvctl.harness import run_paper
+
+    with OutputDir(args.out, force=args.force) as folder:  # checked before simulating
+        progress = Progress(err, enabled=not args.quiet)
+        try:
+            res = run_paper(folder.path, sc, progress=progress)
+        finally:
+            progress.close()
+        files = {k: folder.final(p) for k, p in res["files"].items()}
+        folder.commit(_manifest("paper", [sc.name]))
+    _warn_lost(res["results"].values(), lambda _: sc.checks, err)
     out.write(res["table_md"])
-    files = res["files"]
     out.write(f"\nReport: {files['report_md']}\n")
     out.write(f"Files in {Path(args.out)}: "
               + ", ".join(sorted(p.name for p in files.values())) + "\n")
@@ -206,29 +296,60 @@ def _cmd_run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     from msvctl.scenario import load_scenario
 
     sc = load_scenario(args.scenario)  # first, so that a bad file fails fast
-    from msvctl import report
+    from msvctl import harness, report
+
     outdir = args.out if args.out is not None else Path("results") / sc.name
     kinds = tuple(KINDS) if args.controller == "all" else (args.controller,)
-    progress = Progress(err, enabled=not args.quiet)
-    try:
-        if args.pil:
-            from msvctl import pil
-            results = pil.run_controllers_pil(sc, kinds, progress, seed=args.seed)
+    with OutputDir(outdir, force=args.force) as folder:  # checked before simulating
+        progress = Progress(err, enabled=not args.quiet)
+        try:
+            if args.pil:
+                from msvctl import pil
+                results = pil.run_controllers_pil(sc, kinds, progress, seed=args.seed)
+            else:
+                results = harness.run_controllers(sc, kinds, progress, seed=args.seed)
+        finally:
+            progress.close()
+        if len(results) == 1:
+            files = report.write_run(folder.path, next(iter(results.values())), sc)
         else:
-            results = report.run_controllers(sc, kinds, progress, seed=args.seed)
-    finally:
-        progress.close()
-    if len(results) == 1:
-        files = report.write_run(outdir, next(iter(results.values())), sc)
-    else:
-        files = report.write_comparison(outdir, results, sc)
-    for kind, r in results.items():
+            files = report.write_comparison(folder.path, results, sc)
+        targets = [pil.report_target(r, folder.path) for r in results.values()] if args.pil \
+            else []
+        folder.commit(_manifest("run", [sc.name]))
+    _warn_lost(results.values(), lambda _: sc.checks, err)
+    for i, (kind, r) in enumerate(results.items()):
         rms = ", ".join(f"{x:.4g}" for x in r.rms())
         out.write(f"{kind}: RMS error [x y z (m), phi theta psi (rad)] = [{rms}]\n")
         out.write(f"{kind}: {_metrics_line(r)}\n")
-        if args.pil:
-            out.write(pil.report_target(r, outdir) + "\n")
-    out.write(f"Report: {files['report_md']}\n")
+        if targets:
+            out.write(folder.final_text(targets[i]) + "\n")
+    out.write(f"Report: {folder.final(files['report_md'])}\n")
+    return 0
+
+
+def _cmd_plot(args: argparse.Namespace, out: TextIO) -> int:
+    from msvctl import plots
+    from msvctl.sim import load_run
+
+    runs = [load_run(p) for p in args.runs]  # first: a bad file fails before any output
+    results = {}
+    for path, r in zip(args.runs, runs, strict=True):
+        key = r.controller if r.controller not in results else f"{r.controller} ({path})"
+        results[key] = r
+    first = Path(args.runs[0])
+    outdir = args.out if args.out is not None else first.with_name(f"{first.stem}_plots")
+    with OutputDir(outdir, force=args.force) as folder:
+        files = [
+            plots.fig_trajectory_3d(results, folder.path / "fig2_trajectory3d.png"),
+            plots.fig_thrust(results, folder.path / "fig3_thrust.png"),
+            plots.fig_errors(results, folder.path / "fig_errors.png"),
+        ]
+        observer = next((r for r in runs if r.controller != "i-mpc"), None)
+        if observer is not None:
+            files.insert(0, plots.fig_disturbance(observer, folder.path / "fig1_disturbance.png"))
+        folder.commit(_manifest("plot", sorted({r.scenario for r in runs})))
+    out.writelines(f"{folder.final(p)}\n" for p in files)
     return 0
 
 
@@ -261,12 +382,16 @@ def _cmd_sea(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
                 raise
             raise _UsageError(f"--duration: {str(exc).removeprefix('duration: ')}") from None
     kinds = tuple(KINDS) if args.controller == "all" else (args.controller,)
-    progress = Progress(err, enabled=not args.quiet)
-    try:
-        results = run_sea(scenarios, kinds, progress=progress)
-    finally:
-        progress.close()
-    files = write_sea(args.out, results)
+    with OutputDir(args.out, force=args.force) as folder:  # checked before simulating
+        progress = Progress(err, enabled=not args.quiet)
+        try:
+            results = run_sea(scenarios, kinds, progress=progress)
+        finally:
+            progress.close()
+        files = {k: folder.final(p) for k, p in write_sea(folder.path, results).items()}
+        folder.commit(_manifest("sea", [s.name for s in scenarios]))
+    checks = {s.name: s.checks for s in scenarios}
+    _warn_lost(results.values(), lambda r: checks[r.scenario], err)
     out.write(sea_markdown(results))
     out.write(f"\nFiles: {files['sea_md']}, {files['sea_csv']}\n")
     return 0
@@ -280,7 +405,8 @@ def _error_text(exc: BaseException) -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the ``msvctl`` command line; returns the exit code (0 ok, 2 error).
+    """Run the ``msvctl`` command line; returns the exit code (0 ok, 2 error, 130
+    interrupted).
 
     Args:
         argv: arguments without the program name (default: ``sys.argv[1:]``).
@@ -298,10 +424,18 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _cmd_paper(args, out, err)
         if args.command == "sea":
             return _cmd_sea(args, out, err)
+        if args.command == "plot":
+            return _cmd_plot(args, out)
         return _cmd_run(args, out, err)
     except (MsvError, OSError) as exc:
         err.write(f"{_PROG}: error: {_error_text(exc)}\n")
         return 2
+    except MemoryError:
+        err.write(f"{_PROG}: error: out of memory (a shorter run, or [log] every = k)\n")
+        return 2
+    except KeyboardInterrupt:  # Ctrl-C: the output folders were removed on the way out
+        err.write(f"{_PROG}: interrupted\n")
+        return EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":  # pragma: no cover

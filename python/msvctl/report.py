@@ -1,9 +1,8 @@
 """Reports of simulated runs: the letter's Table 1 and Figs. 1-3, summaries, Markdown.
 
-Three entry points:
+This module only renders runs; :mod:`msvctl.harness` runs them (``run_paper`` there runs
+the three controllers and calls :func:`write_paper`). Entry points:
 
-- :func:`run_paper` runs the three controllers on a scenario (default: the bundled
-  "paper") and calls :func:`write_paper`;
 - :func:`write_paper` writes ``table1.csv``, ``table1.md``, ``summary.csv``, the figures,
   one ``<controller>.npz`` per run and ``report.md``;
 - :func:`write_run` writes one run (``.npz``, ``summary.csv``, its figures, ``report.md``);
@@ -28,35 +27,31 @@ from __future__ import annotations
 
 import csv
 import os
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from msvctl import letter, metrics, plots
-from msvctl.controller import KINDS, mpc_gains
+from msvctl import __version__, letter, metrics, plots
+from msvctl.controller import mpc_gains
+from msvctl.harness import lost_vehicle
 from msvctl.model import mass_matrix
 from msvctl.scenario import Scenario, load_scenario
-from msvctl.sim import SimResult, simulate
+from msvctl.sim import SimResult
 
 __all__ = [
     "SUMMARY_COLUMNS",
-    "ProgressFn",
     "column_name",
     "ordering",
-    "run_controllers",
-    "run_paper",
+    "source_text",
     "summary_row",
     "table1_markdown",
     "write_comparison",
     "write_paper",
     "write_run",
 ]
-
-#: Progress callback: ``(controller kind, fraction done 0..1)``.
-ProgressFn = Callable[[str, float], None]
 
 Array = NDArray[np.float64]
 
@@ -251,8 +246,9 @@ def table1_markdown(results: Mapping[str, SimResult], scenario: Scenario, with_l
         f"t >= {st:g} s (the scenario's settle_time)" if st > 0.0
         else "the whole run (the scenario's settle_time is 0)"
     )
+    title = "Table 1: RMS of tracking error" if with_letter else "RMS of tracking error"
     parts = [
-        f"# Table 1: RMS of tracking error, scenario `{scenario.name}`",
+        f"# {title}, scenario `{scenario.name}`",
         "",
         (
             f"RMS of eta - eta_r (angles wrapped) over {window_text}, {scenario.duration:g} s "
@@ -284,6 +280,57 @@ def table1_markdown(results: Mapping[str, SimResult], scenario: Scenario, with_l
     return "\n".join(parts) + "\n"
 
 
+def source_text(path: str | os.PathLike[str] | None) -> str:
+    """A file as a report names it: a bundled file relative to the package
+    (``msvctl/scenarios/paper.toml``), another file relative to the working directory
+    when inside it, else as given; never an install path such as site-packages."""
+    if path is None:
+        return ""
+    text, sep, note = os.fspath(path).partition(", ")  # "<file>, modified by ..."
+    tail = sep + note
+    p = Path(text)
+    package = Path(__file__).resolve().parent
+    try:
+        return (Path("msvctl") / p.resolve().relative_to(package)).as_posix() + tail
+    except (ValueError, OSError):
+        pass
+    try:
+        return p.resolve().relative_to(Path.cwd().resolve()).as_posix() + tail
+    except (ValueError, OSError):
+        return text + tail
+
+
+def _precision_text(results: Mapping[str, SimResult]) -> str:
+    found = sorted({str(r.meta.get("precision", "double")) for r in results.values()})
+    return ", ".join(found)
+
+
+def _build_markdown(results: Mapping[str, SimResult]) -> str:
+    every = sorted({int(r.meta.get("log_every", 1)) for r in results.values()})
+    log = "" if every == [1] else (
+        f"; logged every {', '.join(str(k) for k in every)} controller samples ([log] every)"
+    )
+    return (
+        f"- msvctl {__version__}, controller in {_precision_text(results)} precision "
+        f"(the plant in double){log}\n"
+    )
+
+
+def _warnings_markdown(results: Mapping[str, SimResult], scenario: Scenario) -> list[str]:
+    """Section "Warnings" as report lines (none when every run kept the vehicle)."""
+    lost = [w for r in results.values() if (w := lost_vehicle(r, scenario.checks))]
+    if not lost:
+        return []
+    lines = ["## Warnings", ""]
+    lines += [f"- **{w}**." for w in lost]
+    lines += [
+        "",
+        "A run counts as lost past the scenario's `[checks]` thresholds; its figures show a "
+        "controller that is no longer in control, not its tracking.",
+    ]
+    return lines
+
+
 def _scenario_markdown(scenario: Scenario) -> str:
     """The scenario section of a report: vehicle, timing, gains, uncertainty, disturbance."""
     sc = scenario
@@ -309,10 +356,10 @@ def _scenario_markdown(scenario: Scenario) -> str:
     )
     lines = [
         f"- Scenario: `{sc.name}`: {sc.description}"
-        + (f" (file `{sc.source}`)" if sc.source else ""),
+        + (f" (file `{source_text(sc.source)}`)" if sc.source else ""),
         (
             f"- Vehicle: `{veh.name}`, m = {veh.mass:g} kg, {veh.n_thrusters} thrusters "
-            f"(parameters from `{veh.source}`)"
+            f"(parameters from `{source_text(veh.source)}`)"
         ),
         (
             f"- Controller sample time dt = {sc.dt:g} s, duration {sc.duration:g} s "
@@ -519,9 +566,10 @@ def _write_set(
     body = [
         title,
         "",
+        *_warnings_markdown(results, scenario),
         "## Scenario",
         "",
-        _scenario_markdown(scenario),
+        _build_markdown(results) + _scenario_markdown(scenario),
         "## Tracking error",
         "",
         # the table file without its own title line
@@ -601,9 +649,10 @@ def write_run(outdir: str | Path, res: SimResult, scenario: Scenario | str) -> d
     body = [
         f"# Run: {_label(res.controller)} on scenario `{sc.name}`",
         "",
+        *_warnings_markdown(results, sc),
         "## Scenario",
         "",
-        _scenario_markdown(sc),
+        _build_markdown(results) + _scenario_markdown(sc),
         "## RMS tracking error",
         "",
         _md_table(
@@ -623,48 +672,3 @@ def write_run(outdir: str | Path, res: SimResult, scenario: Scenario | str) -> d
     files["report_md"] = out / "report.md"
     files["report_md"].write_text("\n".join(body), encoding="utf-8")
     return files
-
-
-def run_controllers(
-    scenario: Scenario | str,
-    controllers: Sequence[str] = tuple(KINDS),
-    progress: ProgressFn | None = None,
-    seed: int | None = None,
-) -> dict[str, SimResult]:
-    """Simulate ``scenario`` once per controller kind; ``progress(kind, fraction)``."""
-    sc = _as_scenario(scenario)
-    results: dict[str, SimResult] = {}
-    for kind in controllers:
-        cb = None if progress is None else _bind(progress, kind)
-        results[kind] = simulate(sc, kind, seed=seed, progress=cb)
-    return results
-
-
-def _bind(progress: ProgressFn, kind: str) -> Callable[[float], None]:
-    def cb(fraction: float) -> None:
-        progress(kind, fraction)
-
-    return cb
-
-
-def run_paper(
-    outdir: str | Path,
-    scenario: Scenario | str = "paper",
-    progress: ProgressFn | None = None,
-) -> dict[str, Any]:
-    """Run DOB-MPC, I-MPC and DOB-SMC on ``scenario`` and write the letter's reproduction.
-
-    Returns a dict with ``scenario`` (the :class:`Scenario`), ``results`` (kind ->
-    :class:`SimResult`), ``files`` (from :func:`write_paper`) and ``table_md`` (the
-    Markdown of Table 1).
-    """
-    sc = _as_scenario(scenario)
-    results = run_controllers(sc, tuple(KINDS), progress)
-    files = write_paper(outdir, results, sc)
-    return {
-        "scenario": sc,
-        "results": results,
-        "files": files,
-        "table_md": files["table1_md"].read_text(encoding="utf-8"),
-    }
-

@@ -78,6 +78,18 @@ any key not listed here is an error; errors name the field, e.g. ``controller.Tp
                                 #   latency), [[sensors.dropouts]] (channels, kind, windows,
                                 #   rate, mean_duration)
 
+    [log]                       # what a run keeps (every key optional)
+    every = 1                   # keep every k-th controller sample (>= 1, divides the
+                                #   number of steps duration / dt); long runs: 10, 100 ...
+    memory_limit = 8.0e9        # bytes; default half the machine's physical memory: a run
+                                #   whose arrays would need more is refused before it starts
+    [checks]                    # when a run counts as having lost the vehicle (a warning
+    position_rms = 1.0          #   on the console and in the report): position error RMS
+                                #   after settle_time above this (m; default
+                                #   msvctl.metrics.STAY_RADIUS, the sea table's 1 m)
+    saturation_fraction = 0.5   #   or a thruster at its limit in more than this fraction
+                                #   of the samples after settle_time (0 < . <= 1)
+
 Scenarios are frozen; :func:`scenario_replace` changes fields and validates again.
 """
 
@@ -100,6 +112,7 @@ from .allocation import priority_levels
 from .controller import controller_defaults
 from .disturbances import Disturbance, make_disturbance
 from .errors import ConfigError
+from .metrics import STAY_RADIUS
 from .model import J_inv
 from .references import Reference, make_reference
 from .sea import (
@@ -112,10 +125,12 @@ from .sea import (
     parse_thruster_dynamics,
 )
 from .sensors import SensorConfig, parse_sensors
-from .vehicle import PERTURBATION_GROUPS, Vehicle, list_vehicles, load_vehicle
+from .vehicle import MAX_THRUSTERS, PERTURBATION_GROUPS, Vehicle, list_vehicles, load_vehicle
 
 __all__ = [
     "AllocationSettings",
+    "Checks",
+    "LogSettings",
     "ControllerSettings",
     "InitialCondition",
     "Scenario",
@@ -123,6 +138,7 @@ __all__ = [
     "list_scenarios",
     "load_scenario",
     "parse_scenario",
+    "run_memory",
     "scenario_replace",
 ]
 
@@ -133,6 +149,29 @@ INITIAL_MODES = ("reference", "rest", "given")
 
 # Relative tolerance for "duration is a whole number of dt" (round-off of decimal inputs).
 _STEP_RTOL = 1e-9
+
+
+#: Default ``[checks] saturation_fraction``: a thruster at its limit in more than half of
+#: the samples means the commanded wrench is mostly not delivered, so the law's error
+#: dynamics (which assume B T = tau) no longer describe the loop: the controller is not in
+#: control any more, whatever the error is at that moment.
+SATURATION_LOST = 0.5
+
+
+@dataclasses.dataclass(frozen=True)
+class LogSettings:
+    """The ``[log]`` table: which samples a run keeps and how much memory it may take."""
+
+    every: int = 1  #: keep every k-th controller sample
+    memory_limit: float | None = None  #: bytes; None: half the physical memory (if known)
+
+
+@dataclasses.dataclass(frozen=True)
+class Checks:
+    """The ``[checks]`` table: when a run counts as having lost the vehicle."""
+
+    position_rms: float = STAY_RADIUS  #: m, position error RMS after settle_time
+    saturation_fraction: float = SATURATION_LOST  #: of the samples after settle_time
 
 
 @dataclasses.dataclass(frozen=True)
@@ -238,6 +277,8 @@ class Scenario:
     events: tuple[FaultEvent, ...] = ()
     sensors: SensorConfig | None = None
     guidance: str = "track"  #: [guidance] lost_dof: "track" or "release" (msvctl.sea)
+    log: LogSettings = dataclasses.field(default_factory=LogSettings)
+    checks: Checks = dataclasses.field(default_factory=Checks)
 
     @property
     def n_steps(self) -> int:
@@ -327,6 +368,8 @@ def _parse(
     if abs(n - round(n)) > _STEP_RTOL * n:
         raise ConfigError("duration", f"must be a whole number of dt = {dt} s, got {duration}")
     plant_substeps = top.integer("plant_substeps", 10, minimum=1)
+    # before anything is built over the run (a Gauss-Markov disturbance is sampled at parse)
+    log = _parse_log(top.raw("log", {}), duration, dt, plant_substeps)
     thrust_limits = top.boolean("thrust_limits")
     settle_time = top.number("settle_time", 0.0, nonnegative=True)
     if settle_time >= duration:
@@ -351,6 +394,7 @@ def _parse(
     initial = _parse_initial(top.raw("initial", {}))
     sea = _parse_sea(top, vehicle, duration, dt, seed)
     allocation = _parse_allocation(top.raw("allocation", {}), vehicle)
+    checks = _parse_checks(top.raw("checks", {}))
     top.finish()
     return Scenario(
         name=name,
@@ -371,8 +415,80 @@ def _parse(
         base_dir=base_dir,
         raw=raw,
         allocation=allocation,
+        log=log,
+        checks=checks,
         **sea,
     )
+
+
+# Memory of a run, per controller step, in 8-byte numbers (what msvctl.sim allocates): the
+# logs (eta, nu + the reference and its two derivatives, tau, tau_achieved, w_hat, w_true,
+# the measurements, the disturbance, the current, two thrust logs and six integer logs) and,
+# per plant half-step, the time, the disturbance and the current (6 each) at the RK4 stage
+# times, counted twice for the temporaries of their evaluation.
+_LOG_NUMBERS = 5 * 6 + 4 * 6 + 12 + 6 + 3 + 6
+_FINE_NUMBERS = 2 * (1 + 6 + 6)
+
+
+def run_memory(n_steps: int, plant_substeps: int, n_thrusters: int = MAX_THRUSTERS) -> int:
+    """Bytes a simulation of ``n_steps`` allocates (an upper estimate; see msvctl.sim)."""
+    per_step = _LOG_NUMBERS + 2 * n_thrusters + 2 * plant_substeps * _FINE_NUMBERS
+    return 8 * per_step * n_steps
+
+
+def _physical_memory() -> int | None:
+    try:
+        return int(os.sysconf("SC_PHYS_PAGES")) * int(os.sysconf("SC_PAGE_SIZE"))
+    except (AttributeError, ValueError, OSError):  # not POSIX
+        return None
+
+
+def _size_text(n: float) -> str:
+    for unit in ("B", "kB", "MB", "GB", "TB"):
+        if n < 1000.0 or unit == "TB":
+            return f"{n:.3g} {unit}"
+        n /= 1000.0
+    raise AssertionError  # pragma: no cover
+
+
+def _parse_log(table: Any, duration: float, dt: float, plant_substeps: int) -> LogSettings:
+    n_steps = round(duration / dt)
+    c = ConfigTable(table, "log")
+    every = c.integer("every", 1, minimum=1)
+    if n_steps % every:
+        raise ConfigError(
+            "log.every", f"must divide the number of steps duration / dt = {n_steps}, got {every}"
+        )
+    limit: float | None = None
+    if c.has("memory_limit"):
+        limit = c.number("memory_limit", positive=True)
+    c.finish()
+    physical = _physical_memory()
+    cap = limit if limit is not None else None if physical is None else 0.5 * physical
+    need = run_memory(n_steps, plant_substeps)
+    if cap is not None and need > cap:
+        where = "log.memory_limit" if limit is not None else "half the physical memory"
+        raise ConfigError(
+            "duration",
+            f"{duration:g} s at dt = {dt:g} s is {n_steps} steps, whose arrays need about "
+            f"{_size_text(need)}, more than the limit of {_size_text(cap)} ({where}): "
+            "shorten the run or raise dt",
+        )
+    return LogSettings(every=every, memory_limit=limit)
+
+
+def _parse_checks(table: Any) -> Checks:
+    c = ConfigTable(table, "checks")
+    out = Checks(
+        position_rms=c.number("position_rms", STAY_RADIUS, positive=True),
+        saturation_fraction=c.number("saturation_fraction", SATURATION_LOST, positive=True),
+    )
+    if out.saturation_fraction > 1.0:
+        raise ConfigError(
+            "checks.saturation_fraction", f"must be <= 1, got {out.saturation_fraction}"
+        )
+    c.finish()
+    return out
 
 
 def _parse_allocation(table: Any, vehicle: str) -> AllocationSettings:

@@ -20,6 +20,7 @@ them.
 from __future__ import annotations
 
 import dataclasses
+import json
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -40,7 +41,7 @@ from msvctl.scenario import Scenario, load_scenario
 from msvctl.sea import fault_schedule, has_sea, released_axes
 from msvctl.vehicle import Vehicle
 
-__all__ = ["SimResult", "SimulationError", "controller_for", "simulate"]
+__all__ = ["SimResult", "SimulationError", "controller_for", "load_run", "simulate"]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -53,7 +54,10 @@ class SimulationError(MsvError):
 class SimResult:
     """Logged closed-loop run. Arrays have one row per controller instant t_k.
 
-    ``eta``/``nu`` (N + 1, 6) include the final state; the per-step logs ``thrust`` (N, n),
+    ``t`` (N + 1,) holds t_0 .. t_N, the instants of the states: ``eta``/``nu`` (N + 1, 6)
+    include the final state (and ``eta_r``/``eta_dot_r`` the reference there), so ``t`` has
+    one sample more than the per-step logs; :attr:`t_steps` (``t[:-1]``, N samples) is the
+    time axis of those. The per-step logs ``thrust`` (N, n),
     ``tau``/``tau_achieved``/``w_hat`` (N, 6), ``sat_mask``/``status`` (N,) are the
     controller's outputs at t_k; ``w_true`` (N, 6) is the plant's lumped disturbance at t_k
     (end of the previous interval; at t_0 with zero thrust).
@@ -71,6 +75,11 @@ class SimResult:
     moments) and ``released`` (the NED axes whose reference follows the measurement with
     ``[guidance] lost_dof = "release"``; ``eta_r`` stays the planned reference, so the
     errors of released axes are against the plan).
+
+    With ``[log] every = k`` the run keeps every k-th controller instant (``meta["log_every"]
+    = k``, rows t_0, t_k, t_2k ...; ``dt`` stays the controller's sample time): metrics are
+    those of the kept samples (a thrust rate over k dt, not dt). :meth:`save` writes a run
+    and :func:`load_run` reads it back.
     """
 
     scenario: str
@@ -146,31 +155,112 @@ class SimResult:
         return out
 
     def save(self, path: str | Path) -> Path:
-        """Write every array to a compressed ``.npz`` (plus scenario/controller names)."""
+        """Write the run to a compressed ``.npz`` that :func:`load_run` reads back.
+
+        Entries: every array of the run under its attribute name, ``scenario``,
+        ``controller``, ``dt``, ``settle_time``, ``wall_time`` (0-d), ``meta_json`` (the
+        JSON of ``meta`` without its arrays) and ``meta.<key>`` for each array in ``meta``.
+        Returns the path written (numpy adds ``.npz`` when missing).
+        """
         p = Path(path)
-        arrays = {
-            k: getattr(self, k)
-            for k in (
-                "t", "eta", "nu", "eta_r", "eta_dot_r", "thrust", "tau", "tau_achieved",
-                "w_hat", "w_true", "disturbance", "sat_mask", "status",
-            )
-        }
+        arrays = {k: getattr(self, k) for k in _RUN_LOGS}
         arrays.update({k: v for k in _SEA_LOGS if (v := getattr(self, k)) is not None})
+        meta = {k: v for k, v in self.meta.items() if not isinstance(v, np.ndarray)}
+        arrays.update(
+            {f"meta.{k}": v for k, v in self.meta.items() if isinstance(v, np.ndarray)}
+        )
         np.savez_compressed(
             p,
             scenario=np.array(self.scenario),
             controller=np.array(self.controller),
             dt=np.array(self.dt),
             settle_time=np.array(self.settle_time),
+            wall_time=np.array(self.wall_time),
+            meta_json=np.array(json.dumps(meta, default=_json_default)),
             **arrays,
         )
         return p if p.suffix == ".npz" else p.with_name(p.name + ".npz")
+
+    def decimated(self, every: int) -> SimResult:
+        """The run with every ``every``-th controller instant (``[log] every``).
+
+        Keeps t_0, t_k, ... t_N of the states (N must be a multiple of ``every``) and the
+        per-step rows 0, k, 2k ...; ``meta["log_every"]`` records ``every``.
+        """
+        if isinstance(every, bool) or not isinstance(every, int) or every < 1:
+            raise ValueError(f"every: must be an integer >= 1, got {every!r}")
+        n = len(self.t) - 1
+        if n % every:
+            raise ValueError(f"every: must divide the number of steps {n}, got {every}")
+        if every == 1:
+            return self
+        changes: dict[str, Any] = {}
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, np.ndarray) and v.ndim >= 1:
+                changes[f.name] = np.ascontiguousarray(v[::every])
+        meta = dict(self.meta)
+        meta["log_every"] = every * int(meta.get("log_every", 1))
+        return dataclasses.replace(self, meta=meta, **changes)
+
+
+_RUN_LOGS = (
+    "t", "eta", "nu", "eta_r", "eta_dot_r", "thrust", "tau", "tau_achieved", "w_hat", "w_true",
+    "disturbance", "sat_mask", "status",
+)
 
 
 _SEA_LOGS = (
     "eta_meas", "nu_meas", "thrust_applied", "current", "fault_mask", "fault_known", "lost_dof",
     "lost_axes",
 )
+
+
+def _json_default(v: Any) -> Any:
+    if isinstance(v, np.generic):
+        return v.item()
+    if isinstance(v, np.ndarray):
+        return v.tolist()
+    raise TypeError(f"meta: {type(v).__name__} is not JSON serialisable")
+
+
+def load_run(path: str | Path) -> SimResult:
+    """Read a run written by :meth:`SimResult.save` (``msvctl run``/``paper`` write them).
+
+    Raises:
+        FileNotFoundError: no such file.
+        MsvError: the file is not a saved run (names the entry that is missing or bad).
+    """
+    p = Path(path)
+    try:
+        z = np.load(p, allow_pickle=False)
+    except FileNotFoundError:
+        raise
+    except (OSError, ValueError) as exc:
+        raise MsvError(f"{p}: not a saved run (.npz): {exc}") from None
+    with z:
+        missing = [k for k in (*_RUN_LOGS, "scenario", "controller", "dt", "settle_time")
+                   if k not in z.files]  # fmt: skip
+        if missing:
+            raise MsvError(f"{p}: not a saved run: missing {', '.join(missing)}")
+        meta: dict[str, Any] = {}
+        if "meta_json" in z.files:
+            try:
+                meta = json.loads(str(z["meta_json"]))
+            except ValueError as exc:
+                raise MsvError(f"{p}: meta_json: not valid JSON ({exc})") from None
+        meta.update({k[5:]: z[k] for k in z.files if k.startswith("meta.")})
+        optional = {k: z[k] for k in _SEA_LOGS if k in z.files}
+        return SimResult(
+            scenario=str(z["scenario"]),
+            controller=str(z["controller"]),
+            dt=float(z["dt"]),
+            settle_time=float(z["settle_time"]),
+            wall_time=float(z["wall_time"]) if "wall_time" in z.files else 0.0,
+            meta=meta,
+            **{k: z[k] for k in _RUN_LOGS},
+            **optional,
+        )
 
 
 _POSE_NAMES = ("x", "y", "z", "phi", "theta", "psi")
@@ -364,7 +454,7 @@ def simulate(
     log_eta[n_steps], log_nu[n_steps] = eta, nu
     if progress is not None:
         progress(1.0)
-    return SimResult(
+    res = SimResult(
         scenario=sc.name,
         controller=controller,
         t=t,
@@ -396,3 +486,4 @@ def simulate(
         lost_dof=lost,
         lost_axes=lost_axes,
     )
+    return res.decimated(sc.log.every)  # [log] every (a post-step on the whole-run logs)

@@ -1,0 +1,165 @@
+"""Output folders of the command line, written so that a run that did not finish never
+looks finished (private).
+
+:class:`OutputDir` checks ``--out`` before anything is simulated, gives the writers a
+temporary folder beside it (``.<name>.partial-XXXX``) and, at :meth:`OutputDir.commit`,
+writes the manifest :data:`MANIFEST` (the msvctl version, the command and every file of
+the run) and moves the folder into place in one rename. An interrupted or failed run
+leaves no ``--out`` folder (its temporary folder is removed; a killed process leaves only
+the ``.partial`` one). Only a folder with a manifest holds a finished run.
+
+An existing ``--out``:
+
+- a file: refused;
+- empty, or the folder of an earlier msvctl run (its manifest lists every file in it): it
+  is replaced by the new run, so no file of the old run is left beside the new report;
+- any other non-empty folder: refused, unless ``force``: the new files are then written
+  into it, the files of an earlier run (by its manifest) removed, other files kept.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import tempfile
+from pathlib import Path
+from types import TracebackType
+from typing import Any
+
+from msvctl.errors import MsvError
+
+__all__ = ["MANIFEST", "OutputDir", "OutputError"]
+
+#: Name of the manifest a finished run's folder holds (written last).
+MANIFEST = "msvctl-run.json"
+
+
+class OutputError(MsvError):
+    """``--out`` cannot receive the run (reported before anything is simulated)."""
+
+
+def _manifest_files(folder: Path) -> set[str] | None:
+    """Files the folder's manifest lists (None: no readable manifest)."""
+    try:
+        data = json.loads((folder / MANIFEST).read_text(encoding="utf-8"))
+        files = data["files"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+    if not isinstance(files, list) or not all(isinstance(f, str) for f in files):
+        return None
+    return set(files)
+
+
+def _entries(folder: Path) -> set[str]:
+    """Every entry below ``folder``, as POSIX paths relative to it (folders end in '/')."""
+    out = set()
+    for p in folder.rglob("*"):
+        rel = p.relative_to(folder).as_posix()
+        out.add(rel + "/" if p.is_dir() and not p.is_symlink() else rel)
+    return out
+
+
+class OutputDir:
+    """The output folder of one command (see the module docstring).
+
+    Args:
+        target: the ``--out`` folder.
+        force: write into a non-empty folder that is not an earlier run's.
+        option: the option's name in messages.
+
+    Raises:
+        OutputError: ``target`` is a file, or a folder with other files and not ``force``.
+        OSError: the temporary folder cannot be created (e.g. a parent is a file).
+    """
+
+    def __init__(self, target: str | os.PathLike[str], *, force: bool = False,
+                 option: str = "--out") -> None:
+        self.target = Path(target)
+        self._mode = "new"
+        if self.target.is_symlink() or self.target.exists():
+            if not self.target.is_dir():
+                raise OutputError(f"{option} {self.target}: is a file, not a folder")
+            present = _entries(self.target)
+            listed = _manifest_files(self.target)
+            if not present:
+                self._mode = "empty"
+            elif listed is not None and present <= listed | {MANIFEST}:
+                self._mode = "replace"
+            elif force:
+                self._mode = "merge"
+            else:
+                other = sorted(present - (listed or set()) - {MANIFEST})
+                shown = ", ".join(other[:3]) + (", ..." if len(other) > 3 else "")
+                raise OutputError(
+                    f"{option} {self.target}: the folder holds files that are not an earlier "
+                    f"msvctl run's ({shown}); choose another folder or add --force (keeps "
+                    "them, replaces an earlier run's files)"
+                )
+        parent = self.target.absolute().parent
+        parent.mkdir(parents=True, exist_ok=True)
+        self.path = Path(tempfile.mkdtemp(prefix=f".{self.target.name}.partial-", dir=parent))
+        self._done = False
+
+    def __enter__(self) -> OutputDir:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.discard()
+
+    def final(self, path: str | os.PathLike[str]) -> Path:
+        """Where a file written into :attr:`path` ends up after :meth:`commit`."""
+        p = Path(path)
+        try:
+            return self.target / p.relative_to(self.path)
+        except ValueError:
+            return p
+
+    def final_text(self, text: str) -> str:
+        """``text`` with the temporary folder's path replaced by the target's."""
+        return text.replace(str(self.path), str(self.target))
+
+    def commit(self, info: dict[str, Any] | None = None) -> Path:
+        """Write the manifest and move the run into place; returns the target folder."""
+        files = sorted(e for e in _entries(self.path) if not e.endswith("/"))
+        manifest = {**(info or {}), "files": files}
+        (self.path / MANIFEST).write_text(json.dumps(manifest, indent=2) + "\n",
+                                          encoding="utf-8")
+        if self._mode in ("new", "empty", "replace"):
+            old = None
+            if self._mode == "empty":
+                self.target.rmdir()
+            elif self._mode == "replace":
+                old = Path(tempfile.mkdtemp(prefix=f".{self.target.name}.old-",
+                                            dir=self.path.parent))
+                os.replace(self.target, old / "run")
+            os.replace(self.path, self.target)
+            if old is not None:
+                shutil.rmtree(old, ignore_errors=True)
+        else:  # merge into a folder with other files: the manifest goes first and last
+            earlier = _manifest_files(self.target) or set()
+            (self.target / MANIFEST).unlink(missing_ok=True)
+            for name in sorted(earlier):
+                victim = self.target / name
+                inside = not Path(name).is_absolute() and ".." not in Path(name).parts
+                if inside and (victim.is_file() or victim.is_symlink()):
+                    victim.unlink()
+            for name in files:
+                dest = self.target / name
+                dest.parent.mkdir(parents=True, exist_ok=True)
+                os.replace(self.path / name, dest)
+            os.replace(self.path / MANIFEST, self.target / MANIFEST)
+            shutil.rmtree(self.path, ignore_errors=True)
+        self._done = True
+        return self.target
+
+    def discard(self) -> None:
+        """Remove the temporary folder (nothing of an unfinished run stays)."""
+        if not self._done:
+            shutil.rmtree(self.path, ignore_errors=True)
+            self._done = True
