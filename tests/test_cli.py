@@ -364,14 +364,27 @@ def test_subprocess_python_m_msvctl(tmp_path: Path) -> None:
 # ----------------------------------------------------------------------------------- list
 
 
+def _description(folder: str, name: str) -> str:
+    import tomllib
+
+    text = (REPO / "python" / "msvctl" / folder / f"{name}.toml").read_text(encoding="utf-8")
+    return str(tomllib.loads(text)["description"])
+
+
 def test_list_everything() -> None:
+    """Every bundled item on its own indented line, with its description (issue 11)."""
     rc, stdout, _ = run_cli(["list"])
     assert rc == 0
     lines = stdout.splitlines()
     for header in ("vehicles:", "scenarios:", "controllers:"):
         assert header in lines
-    for name in (*list_vehicles(), *list_scenarios(), *msvctl.KINDS):
-        assert f"  {name}" in lines
+    for folder, names in (("vehicles", list_vehicles()), ("scenarios", list_scenarios())):
+        for name in names:
+            line = next(x for x in lines if x.split() and x.split()[0] == name)
+            assert line.startswith(f"  {name} ")
+            assert line.endswith(_description(folder, name)), line
+    for kind in msvctl.KINDS:
+        assert any(x.startswith(f"  {kind} ") for x in lines), kind
     assert "jiaolong" in list_vehicles() and "paper" in list_scenarios()
 
 
@@ -383,7 +396,12 @@ def test_list_everything() -> None:
 def test_list_one_group(what: str, expected: list[str]) -> None:
     rc, stdout, _ = run_cli(["list", what])
     assert rc == 0
-    assert stdout.splitlines() == expected
+    lines = stdout.splitlines()
+    assert [x.split()[0] for x in lines] == expected
+    assert all(len(x.split()) > 1 for x in lines)  # a description on every line
+    if what == "scenarios":
+        paper = lines[expected.index("paper")]
+        assert paper.endswith(_description("scenarios", "paper"))
 
 
 def test_list_unknown_group_is_a_usage_error() -> None:
@@ -445,7 +463,8 @@ def test_help_exits_0_and_mentions_every_option(
 def test_no_command_is_a_usage_error() -> None:
     rc, _, stderr = run_cli([])
     assert rc == 2
-    assert "usage:" in stderr
+    assert stderr.startswith("msvctl: error: ") and stderr.count("\n") == 1  # one line
+    assert "COMMAND" in stderr and "'msvctl --help'" in stderr
 
 
 # ---------------------------------------------------------------------------------------
