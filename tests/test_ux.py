@@ -485,7 +485,8 @@ def test_msvctl_plot_draws_a_saved_run(tmp_path: Path) -> None:
 
 
 def test_t_has_one_sample_more_than_the_step_logs_and_says_so() -> None:
-    res = simulate(scenario_replace(load_scenario("paper"), duration=1.0, settle_time=0.0), "dob-mpc")
+    sc = scenario_replace(load_scenario("paper"), duration=1.0, settle_time=0.0)
+    res = simulate(sc, "dob-mpc")
     assert len(res.t) == len(res.eta) == len(res.thrust) + 1
     np.testing.assert_array_equal(res.t_steps, res.t[:-1])
     assert "t_steps" in (SimResult.__doc__ or "") and "one sample more" in (SimResult.__doc__ or "")
@@ -510,7 +511,8 @@ def test_report_names_no_install_path_and_records_the_build(
     assert f"msvctl {msvctl.__version__}" in text and "double precision" in text
     rms = (out / "rms.md").read_text(encoding="utf-8")
     assert not rms.startswith("# Table 1") and "Table 1" not in rms.splitlines()[0]
-    assert report.source_text(SCENARIOS / "paper.toml") == "msvctl/scenarios/paper.toml"
+    bundled = load_scenario("paper").source  # where the installed package has it
+    assert report.source_text(bundled) == "msvctl/scenarios/paper.toml"
 
 
 def test_report_module_only_renders() -> None:
