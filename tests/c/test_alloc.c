@@ -33,11 +33,12 @@ static void test_thruster_matrix(void)
     CHECK_NEAR(B[3][6], -0.3, tol);
     CHECK_NEAR(B[4][6], 0.0, tol);
     CHECK_NEAR(B[5][6], 3.0, tol);
-    /* stern T1 at (-3.9, 0.9, 0.6), u = (c, -s, -s), c = cos 20deg, s = sin 20deg / sqrt 2:
-       r x u = (0.9 (-s) - 0.6 (-s), 0.6 c - (-3.9)(-s), (-3.9)(-s) - 0.9 c) */
+    /* stern T1 at (-3.9, 0.9, -0.6) (starboard, upper), u = (c, -s, s), c = cos 20deg,
+       s = sin 20deg / sqrt 2: r x u = (0.9 s - (-0.6)(-s), (-0.6) c - (-3.9) s,
+       (-3.9)(-s) - 0.9 c) */
     {
         const double t = 20.0 * TEST_PI / 180.0, c = cos(t), s = sin(t) / sqrt(2.0);
-        const double want[6] = {c, -s, -s, -0.3 * s, 0.6 * c - 3.9 * s, 3.9 * s - 0.9 * c};
+        const double want[6] = {c, -s, s, 0.3 * s, 3.9 * s - 0.6 * c, 3.9 * s - 0.9 * c};
         for (i = 0; i < 6; ++i) {
             CHECK_NEAR(B[i][0], want[i], tol);
         }
@@ -196,12 +197,13 @@ static void test_limits(void)
     for (i = 0; i < 8; ++i) {
         CHECK(out.thrust[i] <= v.thrust_max[i] && out.thrust[i] >= v.thrust_min[i]);
     }
-    /* 20 kN of surge is more than 4 x 900 N cos 20deg: the stern thrusters saturate */
+    /* 20 kN of surge is more than 4 x 872.8 N cos 20deg (the file's limit): the stern
+       thrusters saturate */
     CHECK((out.sat_mask & 0x0Fu) == 0x0Fu);
     CHECK((out.axis_limited & 1u) != 0u);
     CHECK((double)out.tau_achieved[0] < 20000.0);
-    CHECK_NEAR(out.tau_achieved[0], 4.0 * 900.0 * cos(20.0 * TEST_PI / 180.0),
-               1e-3 * 4.0 * 900.0);
+    CHECK_NEAR(out.tau_achieved[0], 4.0 * tv_thrust_max[0] * cos(20.0 * TEST_PI / 180.0),
+               1e-3 * 4.0 * tv_thrust_max[0]);
 }
 
 static void test_faults(void)

@@ -1,9 +1,9 @@
 /*
- * The 8-thruster JIAOLONG estimate of DESIGN.md section 3, built in C for the unit
- * tests (the Python package reads the same numbers from vehicles/jiaolong.toml).
- * Stern thrusters: at (-3.9, +-0.9, +-0.6) m, 20 deg out of the x axis, the tilt
- * split equally between -y sign(y) and -z sign(z); verticals at (0.8, +-1.4, 0)
- * along +z; laterals at (3.0, 0, 0.3) and (-2.6, 0, 0.3) along +y. Limits off.
+ * The vehicle of the C unit tests: python/msvctl/vehicles/jiaolong.toml, the file the
+ * Python package loads. tests/c/CMakeLists.txt generates test_vehicle_data.h from it at
+ * build time (tools/gen_test_vehicle.py): the same thrusters in the same order (T1..T4
+ * stern, T5, T6 vertical, T7, T8 lateral), the same inertias, the same limits, every
+ * number exact. Limits off (use_limits = 0) unless a test sets them.
  */
 #ifndef MSVCTL_TEST_VEHICLE_H
 #define MSVCTL_TEST_VEHICLE_H
@@ -12,40 +12,20 @@
 #include <string.h>
 
 #include "check.h"
+#include "test_vehicle_data.h"
 
-#define TV_MASS 22000.0
-#define TV_G 9.81
-#define TV_ZG 0.15
-#define TV_TILT_DEG 20.0
-#define TV_THRUST_LIMIT 900.0
+#if TV_N_THRUSTERS > MSV_MAX_THRUSTERS
+#error "the vehicle file has more thrusters than MSV_MAX_THRUSTERS"
+#endif
 
-static const double tv_inertia[3] = {2.26e4, 8.67e4, 8.39e4};
-static const double tv_added[6] = {2.2e3, 1.76e4, 2.2e4, 4.5e3, 4.3e4, 3.5e4};
-static const double tv_dlin[6] = {1.2e3, 3.0e3, 3.5e3, 8.0e3, 2.0e4, 1.5e4};
-static const double tv_dquad[6] = {1.5e3, 6.0e3, 1.0e4, 1.0e4, 6.0e4, 5.0e4};
-static const double tv_pos[8][3] = {
-    {-3.9, 0.9, 0.6}, {-3.9, -0.9, 0.6}, {-3.9, 0.9, -0.6}, {-3.9, -0.9, -0.6},
-    {0.8, 1.4, 0.0},  {0.8, -1.4, 0.0},  {3.0, 0.0, 0.3},   {-2.6, 0.0, 0.3},
-};
-
-/* Unit direction of thruster i, in double (the hand-computed reference). */
+/* Unit direction of thruster i, in double (the file's axis, normalised). */
 static inline void tv_dir(unsigned i, double u[3])
 {
-    if (i < 4) {
-        const double t = TV_TILT_DEG * TEST_PI / 180.0;
-        const double sy = tv_pos[i][1] > 0.0 ? 1.0 : -1.0;
-        const double sz = tv_pos[i][2] > 0.0 ? 1.0 : -1.0;
-        u[0] = cos(t);
-        u[1] = -sy * sin(t) / sqrt(2.0);
-        u[2] = -sz * sin(t) / sqrt(2.0);
-    } else if (i < 6) {
-        u[0] = 0.0;
-        u[1] = 0.0;
-        u[2] = 1.0;
-    } else {
-        u[0] = 0.0;
-        u[1] = 1.0;
-        u[2] = 0.0;
+    const double *d = tv_direction[i];
+    const double n = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    unsigned j;
+    for (j = 0; j < 3; ++j) {
+        u[j] = d[j] / n;
     }
 }
 
@@ -74,27 +54,28 @@ static inline void test_vehicle(msv_vehicle *v)
     }
     v->r_g[2] = R(TV_ZG);
     v->weight = R(TV_MASS * TV_G);
-    v->buoyancy = R(TV_MASS * TV_G);
+    v->buoyancy = R(TV_BUOYANCY_RATIO * TV_MASS * TV_G);
     for (i = 0; i < 6; ++i) {
         v->added_mass[i][i] = R(tv_added[i]);
         v->d_lin[i] = R(tv_dlin[i]);
         v->d_quad[i] = R(tv_dquad[i]);
     }
-    v->n_thrusters = 8;
-    for (i = 0; i < 8; ++i) {
+    v->n_thrusters = TV_N_THRUSTERS;
+    for (i = 0; i < TV_N_THRUSTERS; ++i) {
         double u[3];
         tv_dir(i, u);
         for (j = 0; j < 3; ++j) {
             v->thruster_pos[i][j] = R(tv_pos[i][j]);
             v->thruster_dir[i][j] = R(u[j]);
         }
-        v->thrust_min[i] = R(-TV_THRUST_LIMIT);
-        v->thrust_max[i] = R(TV_THRUST_LIMIT);
+        v->thrust_min[i] = R(tv_thrust_min[i]);
+        v->thrust_max[i] = R(tv_thrust_max[i]);
     }
     v->use_limits = 0;
 }
 
-/* Hand-built M = M_RB + M_A of the test vehicle (r_g = (0, 0, zg), diagonal I_g, M_A). */
+/* Hand-built M = M_RB + M_A of the test vehicle (r_g = (0, 0, zg), diagonal I_g, M_A: the
+ * generator refuses a vehicle file without this structure). */
 static inline void tv_mass_matrix(double M[6][6])
 {
     const double m = TV_MASS, zg = TV_ZG;
