@@ -15,6 +15,7 @@ import sys
 import time
 import tracemalloc
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -520,3 +521,57 @@ def test_report_module_only_renders() -> None:
     assert not hasattr(report, "simulate") and not hasattr(report, "run_paper")
     assert not hasattr(report, "run_controllers")
     assert callable(harness.run_paper) and callable(harness.run_controllers)
+
+
+# ------------------------------------------------------- the C tests' vehicle, generated
+
+
+def _gen_module() -> Any:  # the module tools/gen_test_vehicle.py
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("gen_test_vehicle",
+                                                  REPO / "tools" / "gen_test_vehicle.py")
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _c_array(text: str, name: str) -> np.ndarray:
+    m = re.search(rf"{name}\[[^=]*= (\{{.*?\}});", text, re.S)
+    assert m is not None, name
+    return np.array([float(x) for x in re.findall(r"-?[0-9.]+(?:e-?[0-9]+)?", m.group(1))])
+
+
+def test_c_test_vehicle_is_generated_from_the_vehicle_file(tmp_path: Path) -> None:
+    """tests/c/test_vehicle.h re-typed the vehicle (another thruster order, rounded
+    inertias, 900 N limits); now tests/c/CMakeLists.txt generates its data from
+    jiaolong.toml, so every number is the file's, in the file's order, exactly."""
+    out = tmp_path / "test_vehicle_data.h"
+    assert _gen_module().main([str(VEHICLES / "jiaolong.toml"), str(out)]) == 0
+    text = out.read_text(encoding="utf-8")
+    veh = load_vehicle(VEHICLES / "jiaolong.toml")
+    np.testing.assert_array_equal(_c_array(text, "tv_pos"), veh.thruster_pos.ravel())
+    np.testing.assert_array_equal(_c_array(text, "tv_direction"), veh.thruster_dir.ravel())
+    np.testing.assert_array_equal(_c_array(text, "tv_inertia"), np.diag(veh.inertia_cg))
+    np.testing.assert_array_equal(_c_array(text, "tv_added"), np.diag(veh.added_mass))
+    np.testing.assert_array_equal(_c_array(text, "tv_thrust_max"), veh.thrust_max)
+    np.testing.assert_array_equal(_c_array(text, "tv_thrust_min"), veh.thrust_min)
+    assert f"#define TV_MASS {veh.mass!r}" in text
+    header = (REPO / "tests" / "c" / "test_vehicle.h").read_text(encoding="utf-8")
+    assert '#include "test_vehicle_data.h"' in header and "2.26e4" not in header
+    cmake = (REPO / "tests" / "c" / "CMakeLists.txt").read_text(encoding="utf-8")
+    assert "gen_test_vehicle.py" in cmake and "jiaolong.toml" in cmake
+
+
+def test_generator_refuses_what_the_c_references_cannot_handle(tmp_path: Path) -> None:
+    text = (VEHICLES / "jiaolong.toml").read_text(encoding="utf-8")
+    bad = tmp_path / "v.toml"
+    bad.write_text(text.replace("[22616.0, 0.0, 0.0]", "[22616.0, 5.0, 0.0]", 1)
+                   .replace("[0.0, 86680.0, 0.0]", "[5.0, 86680.0, 0.0]", 1),
+                   encoding="utf-8")  # fmt: skip
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err):
+        rc = _gen_module().main([str(bad), str(tmp_path / "x.h")])
+    assert rc == 1 and "inertia_cg is not diagonal" in err.getvalue()
+    assert not (tmp_path / "x.h").exists()

@@ -204,6 +204,17 @@ static void test_limits(void)
     CHECK((double)out.tau_achieved[0] < 20000.0);
     CHECK_NEAR(out.tau_achieved[0], 4.0 * tv_thrust_max[0] * cos(20.0 * TEST_PI / 180.0),
                1e-3 * 4.0 * tv_thrust_max[0]);
+    /* and astern: the four stern thrusters at their lower limits, exactly */
+    {
+        const msv_real astern[6] = {R(-20000), 0, 0, 0, 0, 0};
+        CHECK_STATUS(msv_alloc_run(&a, astern, &out), MSV_OK);
+        CHECK((out.sat_mask & 0x0Fu) == 0x0Fu);
+        for (i = 0; i < 4; ++i) {
+            CHECK(out.thrust[i] == v.thrust_min[i]);
+        }
+        CHECK_NEAR(out.tau_achieved[0], 4.0 * tv_thrust_min[0] * cos(20.0 * TEST_PI / 180.0),
+                   1e-3 * 4.0 * tv_thrust_max[0]);
+    }
 }
 
 static void test_faults(void)
