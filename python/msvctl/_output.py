@@ -14,7 +14,8 @@ An existing ``--out``:
 - empty, or the folder of an earlier msvctl run (its manifest lists every file in it): it
   is replaced by the new run, so no file of the old run is left beside the new report;
 - any other non-empty folder: refused, unless ``force``: the new files are then written
-  into it, the files of an earlier run (by its manifest) removed, other files kept.
+  into it, the files of an earlier run (by its manifest) removed, other files kept (so is
+  the working directory or a folder holding it: it is never renamed away).
 """
 
 from __future__ import annotations
@@ -75,7 +76,8 @@ class OutputDir:
 
     def __init__(self, target: str | os.PathLike[str], *, force: bool = False,
                  option: str = "--out") -> None:
-        self.target = Path(target)
+        self.target = Path(target)  # as given, for messages and printed paths
+        self._abs = self.target.absolute()
         self._mode = "new"
         if self.target.is_symlink() or self.target.exists():
             if not self.target.is_dir():
@@ -88,6 +90,10 @@ class OutputDir:
                 self._mode = "replace"
             elif force:
                 self._mode = "merge"
+            cwd = Path.cwd().resolve()
+            if self._mode != "merge" and (cwd == self._abs.resolve()
+                                          or self._abs.resolve() in cwd.parents):
+                self._mode = "merge"  # never rename away the working directory
             else:
                 other = sorted(present - (listed or set()) - {MANIFEST})
                 shown = ", ".join(other[:3]) + (", ..." if len(other) > 3 else "")
@@ -96,9 +102,9 @@ class OutputDir:
                     f"msvctl run's ({shown}); choose another folder or add --force (keeps "
                     "them, replaces an earlier run's files)"
                 )
-        parent = self.target.absolute().parent
+        parent = self._abs.parent
         parent.mkdir(parents=True, exist_ok=True)
-        self.path = Path(tempfile.mkdtemp(prefix=f".{self.target.name}.partial-", dir=parent))
+        self.path = Path(tempfile.mkdtemp(prefix=f".{self._abs.name}.partial-", dir=parent))
         self._done = False
 
     def __enter__(self) -> OutputDir:
@@ -133,27 +139,28 @@ class OutputDir:
         if self._mode in ("new", "empty", "replace"):
             old = None
             if self._mode == "empty":
-                self.target.rmdir()
+                self._abs.rmdir()
             elif self._mode == "replace":
-                old = Path(tempfile.mkdtemp(prefix=f".{self.target.name}.old-",
+                old = Path(tempfile.mkdtemp(prefix=f".{self._abs.name}.old-",
                                             dir=self.path.parent))
-                os.replace(self.target, old / "run")
-            os.replace(self.path, self.target)
+                os.replace(self._abs, old / "run")
+            os.replace(self.path, self._abs)
             if old is not None:
                 shutil.rmtree(old, ignore_errors=True)
         else:  # merge into a folder with other files: the manifest goes first and last
-            earlier = _manifest_files(self.target) or set()
-            (self.target / MANIFEST).unlink(missing_ok=True)
+            earlier = _manifest_files(self._abs) or set()
+            (self._abs / MANIFEST).unlink(missing_ok=True)
             for name in sorted(earlier):
-                victim = self.target / name
+                victim = self._abs / name
                 inside = not Path(name).is_absolute() and ".." not in Path(name).parts
                 if inside and (victim.is_file() or victim.is_symlink()):
                     victim.unlink()
+            self._abs.mkdir(parents=True, exist_ok=True)
             for name in files:
-                dest = self.target / name
+                dest = self._abs / name
                 dest.parent.mkdir(parents=True, exist_ok=True)
                 os.replace(self.path / name, dest)
-            os.replace(self.path / MANIFEST, self.target / MANIFEST)
+            os.replace(self.path / MANIFEST, self._abs / MANIFEST)
             shutil.rmtree(self.path, ignore_errors=True)
         self._done = True
         return self.target
