@@ -323,6 +323,23 @@ def test_out_with_other_files_needs_force(tmp_path: Path) -> None:
     _no_partial_left(tmp_path)
 
 
+def test_out_dot_writes_into_the_working_directory(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """``--out .``: the working directory is written into, never renamed away; an earlier
+    run there is still replaced file by file."""
+    sc = _short(tmp_path)
+    work = tmp_path / "work"
+    work.mkdir()
+    monkeypatch.chdir(work)
+    for kind in ("dob-smc", "i-mpc"):
+        assert run_cli(["run", str(sc), "--controller", kind, "--out", ".", "--quiet"])[0] == 0
+        assert Path.cwd() == work and work.is_dir()
+    names = {p.name for p in work.iterdir()}
+    assert "i-mpc.npz" in names and "dob-smc.npz" not in names and MANIFEST in names
+    _no_partial_left(tmp_path)
+
+
 # ----------------------------------------------------------------- did you mean
 
 

@@ -90,10 +90,6 @@ class OutputDir:
                 self._mode = "replace"
             elif force:
                 self._mode = "merge"
-            cwd = Path.cwd().resolve()
-            if self._mode != "merge" and (cwd == self._abs.resolve()
-                                          or self._abs.resolve() in cwd.parents):
-                self._mode = "merge"  # never rename away the working directory
             else:
                 other = sorted(present - (listed or set()) - {MANIFEST})
                 shown = ", ".join(other[:3]) + (", ..." if len(other) > 3 else "")
@@ -102,6 +98,10 @@ class OutputDir:
                     f"msvctl run's ({shown}); choose another folder or add --force (keeps "
                     "them, replaces an earlier run's files)"
                 )
+            here = self._abs.resolve()
+            cwd = Path.cwd().resolve()
+            if cwd == here or here in cwd.parents:
+                self._mode = "merge"  # never rename away the working directory
         parent = self._abs.parent
         parent.mkdir(parents=True, exist_ok=True)
         self.path = Path(tempfile.mkdtemp(prefix=f".{self._abs.name}.partial-", dir=parent))
