@@ -41,6 +41,7 @@ __all__ = [
     "__version__",
     "campaign",
     "list_vehicles",
+    "load_run",
     "load_scenario",
     "load_vehicle",
     "model",
@@ -57,6 +58,7 @@ _LAZY: dict[str, tuple[str, str | None]] = {
     "SimResult": ("msvctl.sim", "SimResult"),
     # the module, callable: msvctl.campaign(...) is msvctl.campaign.campaign(...)
     "campaign": ("msvctl.campaign", None),
+    "load_run": ("msvctl.sim", "load_run"),
 }
 
 
