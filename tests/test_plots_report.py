@@ -10,6 +10,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 from matplotlib import image as mpimg
+from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.lines import Line2D
+from matplotlib.patches import Patch
 
 import msvctl
 from msvctl import letter, metrics, plots, report
@@ -56,12 +60,87 @@ def _pixels(figsize: tuple[float, float]) -> tuple[int, int]:
 def test_fig_disturbance(runs: dict[str, SimResult], tmp_path: Path) -> None:
     p = plots.fig_disturbance(runs["dob-mpc"], tmp_path / "sub" / "f1.png")
     assert p == tmp_path / "sub" / "f1.png"  # parent directories are created
-    assert _decode(p).shape[:2] == _pixels((11, 8))
+    assert _decode(p).shape[:2] == _pixels((12, 11))
 
 
-def test_fig_trajectory_3d(runs: dict[str, SimResult], tmp_path: Path) -> None:
+def _line(ax: Axes, label: str) -> Line2D:
+    found = [ln for ln in ax.get_lines() if ln.get_label() == label]
+    assert len(found) == 1, (label, [ln.get_label() for ln in ax.get_lines()])
+    return found[0]
+
+
+def _spans(ax: Axes) -> list[Patch]:
+    return [p for p in ax.patches if p.get_gid() == plots.SETTLE_GID]
+
+
+def _span_x(patch: Patch) -> tuple[float, float]:
+    x = patch.get_path().transformed(patch.get_patch_transform()).vertices[:, 0]
+    return float(x.min()), float(x.max())
+
+
+def test_fig1_shows_the_estimation_error_and_is_scaled_past_the_first_sample(
+    runs: dict[str, SimResult],
+) -> None:
+    res = runs["dob-mpc"]
+    fig = plots.disturbance_figure(res)
+    axes = fig.get_axes()
+    assert len(axes) == 12  # a W / W_hat panel and a W - W_hat panel per component
+    main = [ax for ax in axes if any(ln.get_label() == "true W" for ln in ax.get_lines())]
+    err = [ax for ax in axes if any(ln.get_label() == "W - W_hat" for ln in ax.get_lines())]
+    assert len(main) == len(err) == 6
+    k1 = slice(1, None)
+    settled = (res.t_steps >= res.settle_time) & (np.arange(res.t_steps.size) >= 1)
+    for j in range(6):
+        np.testing.assert_array_equal(_line(err[j], "W - W_hat").get_ydata(),
+                                      res.w_true[:, j] - res.w_hat[:, j])  # fmt: skip
+        # W panel: every sample from k = 1 inside, scaled to them (margin 6 % per side)
+        data = np.concatenate([res.w_true[k1, j], res.w_hat[k1, j]])
+        lo, hi = main[j].get_ylim()
+        assert lo <= data.min() and data.max() <= hi
+        assert hi - lo <= (1 + 2 * 0.06) * np.ptp(data) * (1 + 1e-9)
+        # error panel: scaled to the Table 1 window, the window marked
+        e = res.w_true[settled, j] - res.w_hat[settled, j]
+        elo, ehi = err[j].get_ylim()
+        assert elo <= e.min() and e.max() <= ehi <= elo + (1 + 2 * 0.06) * np.ptp(e) * (1 + 1e-9)
+        (span,) = _spans(err[j])
+        assert _span_x(span) == pytest.approx((0.0, res.settle_time))
+        assert f"over t >= {res.settle_time:g} s" in err[j].get_title(loc="left")
+    # heave: W_hat(0) = 0 against ~24 kN would stretch the panel; it is off scale and said so
+    heave = main[2]
+    assert res.w_hat[0, 2] == 0.0 and heave.get_ylim()[0] > 0.0
+    assert "W_hat(0) = 0 N" in heave.get_title() and "off scale" in heave.get_title()
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert "estimation error W - W_hat" in labels
+
+
+def test_fig2_has_errors_along_the_path_that_separate_the_two_best(
+    runs: dict[str, SimResult], tmp_path: Path
+) -> None:
     p = plots.fig_trajectory_3d(runs, tmp_path / "f2.png")
-    assert _decode(p).shape[:2] == _pixels((9, 7.5))
+    assert _decode(p).shape[:2] == _pixels((15, 7.5))
+    fig = plots.trajectory_figure(runs)
+    (ax3d,) = [ax for ax in fig.get_axes() if ax.name == "3d"]
+    (pos,) = [ax for ax in fig.get_axes() if ax.get_ylabel() == "|p - p_r| [m]"]
+    assert pos.get_yscale() == "log"
+    ref = runs["dob-mpc"].eta_r[:, :3]
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(ref, axis=0), axis=1))])
+    for kind, res in runs.items():
+        line = _line(pos, report._label(kind))
+        np.testing.assert_allclose(line.get_xdata(), s)
+        np.testing.assert_allclose(np.ma.filled(line.get_ydata(), 0.0),
+                                   np.linalg.norm(res.error()[:, :3], axis=1))  # fmt: skip
+    # DOB-MPC and DOB-SMC: within a few mm of each other, invisible at the 3-D path's scale
+    # (metres), apart on the log axis by a visible share of its height after the transient
+    a, b = runs["dob-mpc"], runs["dob-smc"]
+    gap = np.max(np.linalg.norm(a.eta[:, :3] - b.eta[:, :3], axis=1))
+    scale = max(np.ptp(ax3d.get_xlim()), np.ptp(ax3d.get_ylim()), np.ptp(ax3d.get_zlim()))
+    assert gap < 0.01 * scale
+    keep = a.t >= a.settle_time
+    ea = np.linalg.norm(a.error()[keep, :3], axis=1)
+    eb = np.linalg.norm(b.error()[keep, :3], axis=1)
+    decades = np.log10(pos.get_ylim()[1]) - np.log10(pos.get_ylim()[0])
+    assert np.median(np.abs(np.log10(ea) - np.log10(eb))) / decades > 0.05
+    assert len(_spans(pos)) == 1
 
 
 @pytest.mark.parametrize("n", [1, 3])
@@ -70,12 +149,86 @@ def test_fig_thrust_one_panel_per_controller(
 ) -> None:
     subset = dict(list(runs.items())[:n])
     p = plots.fig_thrust(subset, tmp_path / "f3.png")
-    assert _decode(p).shape[:2] == _pixels((11, 2.9 * n + 0.6))
+    assert _decode(p).shape[:2] == _pixels((11, 2.9 * n + 0.9))
+
+
+def _limit_levels(ax: Axes) -> list[float]:
+    return sorted({float(ln.get_ydata()[0]) for ln in ax.get_lines()
+                   if ln.get_gid() == "thrust_limit"})  # fmt: skip
+
+
+def _texts(ax: Axes) -> str:
+    return " | ".join(t.get_text() for t in ax.texts)
+
+
+def test_fig3_draws_the_limits_and_says_they_are_off(runs: dict[str, SimResult]) -> None:
+    """The paper scenario runs without limits: 12-60 kN against the 872.8 N rating."""
+    veh = msvctl.load_vehicle("jiaolong")
+    fig = plots.thrust_figure(runs)
+    for ax, res in zip(fig.get_axes(), runs.values(), strict=True):
+        assert _limit_levels(ax) == [veh.thrust_min.min(), veh.thrust_max.max()]
+        peak = np.max(np.abs(res.thrust))
+        assert peak > veh.thrust_max.max()
+        text = _texts(ax)
+        assert "thrust limits OFF" in text and "thrust_limits = false" in text
+        ratio = peak / veh.thrust_max.max()
+        assert f"{ratio:.3g} x" in text
+    assert "thrust limits off" in fig._suptitle.get_text()
+
+
+def test_fig3_with_limits_on(short_scenario: Scenario) -> None:
+    on = scenario_replace(short_scenario, thrust_limits=True, duration=1.0, settle_time=0.0)
+    res = simulate(on, "dob-mpc")
+    assert np.any(res.sat_mask)  # the spiral needs several kN: saturated
+    fig = plots.thrust_figure({"dob-mpc": res})
+    (ax,) = fig.get_axes()
+    assert _limit_levels(ax) == [-872.8, 872.8]
+    assert "thrust limits on" in _texts(ax) and "OFF" not in _texts(ax)
+    # explicit arguments win over what the run shows
+    fig = plots.thrust_figure({"dob-mpc": res}, thrust_limits=False, thrust_min=-500.0,
+                              thrust_max=[600.0] * res.thrust.shape[1])  # fmt: skip
+    (ax,) = fig.get_axes()
+    assert _limit_levels(ax) == [-500.0, 600.0] and "OFF" in _texts(ax)
+
+
+def test_fig3_unknown_vehicle_says_so(runs: dict[str, SimResult]) -> None:
+    res = dataclasses.replace(runs["i-mpc"], meta={"vehicle": "no-such-vehicle"})
+    (ax,) = plots.thrust_figure({"i-mpc": res}).get_axes()
+    assert _limit_levels(ax) == [] and "thrust limits unknown" in _texts(ax)
 
 
 def test_fig_errors(runs: dict[str, SimResult], tmp_path: Path) -> None:
     p = plots.fig_errors(runs, tmp_path / "fe.png")
-    assert _decode(p).shape[:2] == _pixels((11, 8))
+    assert _decode(p).shape[:2] == _pixels((11, 8.5))
+
+
+def test_error_figure_has_one_legend_off_the_data_and_the_table1_window(
+    runs: dict[str, SimResult],
+) -> None:
+    fig = plots.errors_figure(runs)
+    axes = fig.get_axes()
+    assert len(axes) == 6 and all(ax.get_legend() is None for ax in axes)
+    (legend,) = fig.legends
+    labels = [t.get_text() for t in legend.get_texts()]
+    settle = next(iter(runs.values())).settle_time
+    assert labels[:3] == [report._label(k) for k in runs]
+    assert f"settle_time = {settle:g} s" in labels[3]
+    FigureCanvasAgg(fig).draw()
+    box = legend.get_window_extent()
+    for ax in axes:
+        assert not box.overlaps(ax.get_window_extent()), "the legend covers an axes"
+        (span,) = _spans(ax)
+        assert _span_x(span) == pytest.approx((0.0, settle))
+    assert f"Table 1 window t >= {settle:g} s" in fig._suptitle.get_text()
+
+
+def test_no_window_marked_without_settle_time(runs: dict[str, SimResult]) -> None:
+    whole = {k: dataclasses.replace(r, settle_time=0.0) for k, r in runs.items()}
+    fig = plots.errors_figure(whole)
+    assert all(not _spans(ax) for ax in fig.get_axes())
+    assert len(fig.legends[0].get_texts()) == len(runs)
+    fig1 = plots.disturbance_figure(whole["dob-mpc"])
+    assert all(not _spans(ax) for ax in fig1.get_axes())
 
 
 @pytest.mark.parametrize("fn", [plots.fig_trajectory_3d, plots.fig_thrust, plots.fig_errors])
