@@ -31,6 +31,8 @@ import ast
 import copy
 import importlib
 import re
+import shlex
+import subprocess
 import sys
 import tomllib
 from collections.abc import Iterator, Mapping
@@ -337,3 +339,22 @@ def test_every_section_has_an_example(page: Page) -> None:
             shown.add("")
         walk(ex, "")
     assert not page.tables - shown, f"sections without a TOML example: {page.tables - shown}"
+
+
+def test_shell_examples_run_on_the_complete_examples(page: Page, tmp_path: Path) -> None:
+    """The page's ``msvctl`` commands run on its complete examples, saved as ``<name>.toml``."""
+    for _, ex in _examples(page):
+        if "dt" in ex:
+            (tmp_path / f"{ex['name']}.toml").write_text(
+                next(code for lang, code, _ in page.blocks if lang == "toml"
+                     and tomllib.loads(code) == ex), encoding="utf-8")  # fmt: skip
+    commands = [shlex.split(line, comments=True) for lang, code, _ in page.blocks
+                if lang == "sh" for line in code.splitlines() if line.strip()]  # fmt: skip
+    assert commands
+    for cmd in commands:
+        assert cmd[0] == "msvctl", cmd
+        proc = subprocess.run([sys.executable, "-m", "msvctl", *cmd[1:]], cwd=tmp_path,
+                              capture_output=True, text=True, check=False)  # fmt: skip
+        assert proc.returncode == 0, f"{' '.join(cmd)}:\n{proc.stderr[-2000:]}"
+        out = tmp_path / cmd[cmd.index("--out") + 1] if "--out" in cmd else None
+        assert out is None or any(out.iterdir())

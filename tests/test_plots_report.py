@@ -222,6 +222,27 @@ def test_error_figure_has_one_legend_off_the_data_and_the_table1_window(
     assert f"Table 1 window t >= {settle:g} s" in fig._suptitle.get_text()
 
 
+def test_fig2_of_a_station_is_against_time(short_scenario: Scenario) -> None:
+    station = scenario_replace(short_scenario, reference={"type": "station",
+                               "pose": [0.0, 0.0, 20.0, 0.0, 0.0, 0.0]})  # fmt: skip
+    res = simulate(station, "dob-mpc")
+    fig = plots.trajectory_figure({"dob-mpc": res})
+    (pos,) = [ax for ax in fig.get_axes() if ax.get_ylabel() == "|p - p_r| [m]"]
+    np.testing.assert_array_equal(_line(pos, "DOB-MPC").get_xdata(), res.t)
+    (att,) = [ax for ax in fig.get_axes() if ax.get_ylabel().startswith("attitude")]
+    assert att.get_xlabel() == "time t [s]"
+
+
+def test_a_run_without_error_draws_linear_axes_with_a_note(runs: dict[str, SimResult]) -> None:
+    """A run that never leaves its reference has exact zeros only: no log axis possible."""
+    exact = {k: dataclasses.replace(r, eta=r.eta_r.copy()) for k, r in runs.items()}
+    for fig in (plots.errors_figure(exact), plots.trajectory_figure(exact)):
+        flat = [ax for ax in fig.get_axes() if ax.name != "3d"]
+        assert flat and all(ax.get_yscale() == "linear" for ax in flat)
+        assert all("exactly zero" in _texts(ax) for ax in flat)
+        FigureCanvasAgg(fig).draw()  # lays out and renders
+
+
 def test_no_window_marked_without_settle_time(runs: dict[str, SimResult]) -> None:
     whole = {k: dataclasses.replace(r, settle_time=0.0) for k, r in runs.items()}
     fig = plots.errors_figure(whole)

@@ -111,6 +111,17 @@ def _shade_settle(ax: Axes, t0: float, settle_time: float) -> Artist | None:
     return span
 
 
+def _log_scale(ax: Axes, data: list[Array]) -> None:
+    """Log y axis, decades only; linear with a note when no value is > 0 (a log axis
+    needs one: a run that never leaves its reference has exact zeros only)."""
+    if any(np.any(np.isfinite(d) & (d > 0.0)) for d in data):
+        ax.set_yscale("log")
+        ax.yaxis.set_minor_locator(NullLocator())  # decades only: readable, fast to lay out
+    else:
+        ax.text(0.5, 0.5, "exactly zero", transform=ax.transAxes, ha="center", va="center",
+                bbox=_NOTE_BOX)  # fmt: skip
+
+
 def _settle_patch(settle_time: float) -> Patch:
     return Patch(color=_SPAN_COLOR, alpha=0.6,
                  label=f"t < settle_time = {settle_time:g} s (not in Table 1)")
@@ -218,9 +229,9 @@ def trajectory_figure(results: Mapping[str, SimResult]) -> Figure:
 
     Left: NED axes in m, the depth axis inverted so that down is down on the page. Right:
     position error norm ``|p - p_r|`` (m) and attitude error norm (deg) against the
-    distance along the reference path (m), log scale (exact zeros left out), the part
-    before ``settle_time`` shaded: where runs that lie on the reference at the 3-D scale
-    differ.
+    distance along the reference path (m; against time when the reference stands still at
+    some sample), log scale (exact zeros left out), the part before ``settle_time`` shaded:
+    where runs that lie on the reference at the 3-D scale differ.
     """
     _check_results(results)
     fig = Figure(figsize=(15, 7.5), layout="constrained")
@@ -240,26 +251,32 @@ def trajectory_figure(results: Mapping[str, SimResult]) -> Figure:
     ax.set_title("3-D path")
     ax_p = fig.add_subplot(grid[0, 1])
     ax_a = fig.add_subplot(grid[1, 1], sharex=ax_p)
+    drawn: dict[Axes, list[Array]] = {ax_p: [], ax_a: []}
+    s_first = _path_length(first.eta_r)
+    # distance along the path where the reference always moves; else (a station, a hold
+    # before or after a move) time, where a hold would collapse to one point
+    along = bool(np.all(np.diff(s_first) > 0.0))
     for i, (kind, res) in enumerate(results.items()):
-        s = _path_length(res.eta_r)
+        s = _path_length(res.eta_r) if along else res.t
         e = res.error()
         pos = np.linalg.norm(e[:, :3], axis=1)
         att = np.degrees(np.linalg.norm(e[:, 3:], axis=1))
         for a, y in ((ax_p, pos), (ax_a, att)):
             a.plot(s, np.ma.masked_less_equal(y, 0.0), color=_color(kind, i), lw=1.0,
                    label=_label(kind))  # fmt: skip
-    s_first = _path_length(first.eta_r)
-    s_settle = float(np.interp(first.settle_time, first.t, s_first))
+            drawn[a].append(y)
+    s_settle = float(np.interp(first.settle_time, first.t, s_first)) if along else (
+        first.settle_time
+    )
     for a in (ax_p, ax_a):
-        a.set_yscale("log")
-        a.yaxis.set_minor_locator(NullLocator())
+        _log_scale(a, drawn[a])
         a.grid(True, which="major", alpha=0.3)
         _shade_settle(a, 0.0, s_settle)
     ax_p.set_ylabel("|p - p_r| [m]")
-    ax_p.set_title("Errors along the path")
+    ax_p.set_title("Errors along the path" if along else "Errors")
     ax_p.tick_params(labelbottom=False)
     ax_a.set_ylabel("attitude error norm [deg]")
-    ax_a.set_xlabel("distance along the reference path [m]")
+    ax_a.set_xlabel("distance along the reference path [m]" if along else "time t [s]")
     handles, _ = ax.get_legend_handles_labels()
     if s_settle > 0.0:
         handles.append(_settle_patch(first.settle_time))
@@ -403,13 +420,14 @@ def errors_figure(results: Mapping[str, SimResult]) -> Figure:
     first = next(iter(results.values()))
     for j in range(6):
         ax = axes[j % 3, j // 3]
+        errs = []
         for i, (kind, res) in enumerate(results.items()):
             err = np.abs(res.error()[:, j])
             ax.plot(res.t, np.ma.masked_less_equal(err, 0.0), color=_color(kind, i), lw=1.0,
                     label=_label(kind))
+            errs.append(err)
         _shade_settle(ax, float(first.t[0]), first.settle_time)
-        ax.set_yscale("log")
-        ax.yaxis.set_minor_locator(NullLocator())  # decades only: readable, and fast to lay out
+        _log_scale(ax, errs)
         ax.set_title(f"e_{AXIS_LABELS[j]}", fontsize=10)
         ax.set_ylabel(f"|e_{AXIS_LABELS[j]}| [{UNITS[j]}]")
         ax.grid(True, which="major", alpha=0.3)
