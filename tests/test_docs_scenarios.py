@@ -154,10 +154,11 @@ def recording(monkeypatch: pytest.MonkeyPatch) -> Iterator[Reads]:
     cls = _config.ConfigTable
     init, raw, has = cls.__init__, cls.raw, cls.has
 
-    def rec_init(self: Any, table: Any, prefix: str, *args: Any, **kwargs: Any) -> None:
-        init(self, table, prefix, *args, **kwargs)
+    def rec_init(self: Any, table: Any, *args: Any, **kwargs: Any) -> None:
+        init(self, table, *args, **kwargs)
         if _in_vehicle_parse():
             return
+        prefix = str(args[0] if args else kwargs.get("prefix", ""))
         kind = table.get("type") if isinstance(table, Mapping) else None
         live[id(self)] = (self, re.sub(r"\[\d+\]", "", prefix),
                           kind if isinstance(kind, str) else None)  # fmt: skip
