@@ -383,6 +383,69 @@ def test_cli_campaign_and_replay(short_file: Path, tmp_path: Path) -> None:
     assert "--set percent=5.0" in rep["dob-mpc"]["command"]
 
 
+def _leftovers(parent: Path) -> list[str]:
+    return [p.name for p in parent.iterdir() if ".partial" in p.name or ".old-" in p.name]
+
+
+@pytest.mark.parametrize("where", ["runs", "outputs"])
+def test_cli_interrupted_campaign_leaves_no_folder(
+    short_file: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, where: str
+) -> None:
+    """Ctrl-C during the runs or while the outputs are written: exit 130, no DIR at all."""
+    if where == "runs":
+        def hook(self, done: int, total: int) -> None:
+            if done >= 1:
+                raise KeyboardInterrupt
+        monkeypatch.setattr(cmp.EtaProgress, "update", hook)
+    else:  # the worst run is simulated again after runs.csv is written
+        def boom(*args, **kwargs):
+            raise KeyboardInterrupt
+        monkeypatch.setattr(cmp, "replay", boom)
+    d = tmp_path / "c"
+    rc, out, err = run_cli(["campaign", str(short_file), "--runs", "3", "--workers", "1",
+                            "--out", str(d)])  # fmt: skip
+    assert rc == 130 and err.endswith("msvctl: interrupted\n"), err
+    assert "Traceback" not in err and out == ""
+    assert not d.exists()  # nothing under DIR that could pass for a finished campaign
+    assert not _leftovers(tmp_path)
+
+
+def test_cli_campaign_out_folder_convention(short_file: Path, tmp_path: Path) -> None:
+    """--out as msvctl run: checked first, --force for other files, replays join the run."""
+    base = ["campaign", str(short_file), "--runs", "2", "--workers", "1", "--quiet"]
+    d = tmp_path / "c"
+    d.mkdir()
+    (d / "notes.txt").write_text("mine")
+    rc, _, err = run_cli([*base, "--out", str(d)])
+    assert rc == 2 and "--force" in err and "notes.txt" in err
+    assert sorted(p.name for p in d.iterdir()) == ["notes.txt"]  # refused before running
+    rc, _, err = run_cli([*base, "--out", str(d), "--force"])
+    assert rc == 0, err
+    manifest = json.loads((d / "msvctl-run.json").read_text())
+    assert manifest["command"] == "campaign" and manifest["runs"] == 2
+    assert {"runs.csv", "summary.md", "replay.json", "worst_dob-mpc.npz"} <= set(
+        manifest["files"]
+    )
+    assert (d / "notes.txt").read_text() == "mine"
+    # a replay adds its file to the finished campaign (atomically) ...
+    rc, _, err = run_cli(["campaign", str(short_file), "--replay", "1", "--out", str(d)])
+    assert rc == 0, err
+    manifest = json.loads((d / "msvctl-run.json").read_text())
+    assert "replay_1_dob-mpc.npz" in manifest["files"] and (d / "replay_1_dob-mpc.npz").is_file()
+    assert not _leftovers(d)
+    # ... so that a new campaign into the folder replaces all of the old one
+    rc, _, err = run_cli([*base, "--seed", "1", "--out", str(d), "--force"])
+    assert rc == 0, err
+    assert not (d / "replay_1_dob-mpc.npz").exists() and (d / "notes.txt").is_file()
+    assert json.loads((d / "msvctl-run.json").read_text())["seed"] == 1
+    # a file as --out is refused, replay or not
+    f = tmp_path / "file"
+    f.write_text("x")
+    for args in (base, ["campaign", str(short_file), "--replay", "0"]):
+        rc, _, err = run_cli([*args, "--out", str(f)])
+        assert rc == 2 and "is a file" in err
+
+
 @pytest.mark.parametrize(
     ("args", "message"),
     [

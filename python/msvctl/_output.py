@@ -30,7 +30,7 @@ from typing import Any
 
 from msvctl.errors import MsvError
 
-__all__ = ["MANIFEST", "OutputDir", "OutputError"]
+__all__ = ["MANIFEST", "OutputDir", "OutputError", "add_to_run"]
 
 #: Name of the manifest a finished run's folder holds (written last).
 MANIFEST = "msvctl-run.json"
@@ -170,3 +170,36 @@ class OutputDir:
         if not self._done:
             shutil.rmtree(self.path, ignore_errors=True)
             self._done = True
+
+
+def add_to_run(folder: str | os.PathLike[str], name: str, write: Any) -> Path:
+    """Add one file to a folder, atomically, and to its manifest if it is a finished run's.
+
+    ``write(path)`` writes the file at a temporary path in ``folder`` and returns the path
+    it wrote (numpy may add a suffix); it is renamed to ``folder / name``, so that an
+    interruption leaves no partial file under that name. For files that belong to the
+    run already in the folder (``msvctl campaign --replay`` beside its campaign): a later
+    run into the folder replaces them with the rest.
+    """
+    d = Path(folder)
+    d.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{name}.partial-", suffix=Path(name).suffix, dir=d)
+    os.close(fd)
+    try:
+        written = Path(write(Path(tmp)))
+        if written != Path(tmp):
+            Path(tmp).unlink(missing_ok=True)
+        dest = d / name
+        os.replace(written, dest)
+    except BaseException:
+        for q in d.glob(f".{name}.partial-*"):
+            q.unlink(missing_ok=True)
+        raise
+    listed = _manifest_files(d)
+    if listed is not None and name not in listed:
+        data = json.loads((d / MANIFEST).read_text(encoding="utf-8"))
+        data["files"] = sorted(listed | {name})
+        tmp_manifest = d / f".{MANIFEST}.partial"
+        tmp_manifest.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
+        os.replace(tmp_manifest, d / MANIFEST)
+    return dest

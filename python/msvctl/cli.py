@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, NoReturn, TextIO
 
 from msvctl import __version__
-from msvctl._output import OutputDir
+from msvctl._output import OutputDir, add_to_run
 from msvctl.controller import KINDS
 from msvctl.errors import MsvError
 
@@ -463,6 +463,7 @@ def _add_campaign_parser(sub: argparse._SubParsersAction) -> None:  # type: igno
     camp.add_argument("--replay", type=_nonnegative_int, default=None, metavar="INDEX",
                       help="simulate run INDEX of the campaign with --seed alone, save it "
                            "as DIR/replay_<INDEX>_<kind>.npz and print its row")
+    camp.add_argument("--force", action="store_true", help=_FORCE_HELP)
     camp.add_argument("--quiet", action="store_true", help="no progress line on stderr")
 
 
@@ -498,17 +499,16 @@ def _cmd_campaign(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
         raise _UsageError(f"--set {key}: {exc.message}") from None
     kinds = list(KINDS) if "all" in args.controllers else list(dict.fromkeys(args.controllers))
     outdir = args.out if args.out is not None else Path("results") / f"campaign-{sc.name}"
-    if args.replay is not None:
-        rows = []
-        outdir.mkdir(parents=True, exist_ok=True)
+    if args.replay is not None:  # files added beside the campaign's, each atomically
+        if outdir.exists() and not outdir.is_dir():
+            raise _UsageError(f"--out {outdir}: is a file, not a folder")
         for kind in kinds:
             row = cmp.run_row(sc, args.replay, seed=args.seed, controllers=[kind],
                               settings=settings)  # fmt: skip
-            rows.append(row)
             if row["status"] == "ok":
                 res = cmp.replay(sc, args.replay, seed=args.seed, controller=kind,
                                  settings=settings)  # fmt: skip
-                path = res.save(outdir / f"replay_{args.replay}_{kind}.npz")
+                path = add_to_run(outdir, f"replay_{args.replay}_{kind}.npz", res.save)
                 out.write(f"{kind}: saved {path}\n")
             out.write(f"{kind}: status {row[f'{kind}_status']}"
                       + (f" ({row[f'{kind}_message']})" if row[f"{kind}_message"] else "")
@@ -520,19 +520,23 @@ def _cmd_campaign(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
         raise _UsageError("--runs: required (or --replay INDEX)")
     if args.scheduler is not None and not args.scheduler.strip():
         raise _UsageError("--scheduler: empty address")
-    progress = cmp.EtaProgress(f"campaign {sc.name}", err, enabled=not args.quiet)
-    try:
-        res = cmp.campaign(
-            sc, args.runs, seed=args.seed, controllers=kinds, workers=args.workers,
-            dask_local=args.dask_local, scheduler=args.scheduler, settings=settings,
-            out=outdir, progress=progress.update,
-        )  # fmt: skip
-    except ValueError as exc:  # an argument the API refuses (its message names it)
-        if isinstance(exc, MsvError):
-            raise
-        raise _UsageError(f"--{str(exc).replace('_', '-')}") from None
-    finally:
-        progress.close()
+    with OutputDir(outdir, force=args.force) as folder:  # checked before simulating
+        progress = cmp.EtaProgress(f"campaign {sc.name}", err, enabled=not args.quiet)
+        try:
+            res = cmp.campaign(
+                sc, args.runs, seed=args.seed, controllers=kinds, workers=args.workers,
+                dask_local=args.dask_local, scheduler=args.scheduler, settings=settings,
+                progress=progress.update,
+            )  # fmt: skip
+        except ValueError as exc:  # an argument the API refuses (its message names it)
+            if isinstance(exc, MsvError):
+                raise
+            raise _UsageError(f"--{str(exc).replace('_', '-')}") from None
+        finally:
+            progress.close()
+        cmp.write_campaign(res, folder.path)  # runs.csv ... appear in DIR at the commit
+        folder.commit({**_manifest("campaign", [sc.name]), "runs": args.runs,
+                       "seed": args.seed, "controllers": kinds})  # fmt: skip
     for kind in kinds:
         counts = res.status_counts(kind)
         v = res.values(kind, "position_rms")
