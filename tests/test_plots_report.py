@@ -191,6 +191,33 @@ def test_fig3_with_limits_on(short_scenario: Scenario) -> None:
     assert _limit_levels(ax) == [-500.0, 600.0] and "OFF" in _texts(ax)
 
 
+def test_fig3_draws_the_run_s_own_limits_for_a_custom_vehicle_with_a_bundled_name(
+    short_scenario: Scenario, tmp_path: Path
+) -> None:
+    """A vehicle file named "jiaolong" with other ratings: the run records its limits
+    (meta), and Fig. 3 draws those, not the bundled JIAOLONG's 872.8 N."""
+    text = (Path(msvctl.__file__).parent / "vehicles" / "jiaolong.toml").read_text()
+    text, n_lo = re.subn(r"(?m)^thrust_min = -872\.8", "thrust_min = -1200.0", text)
+    text, n_hi = re.subn(r"(?m)^thrust_max = 872\.8", "thrust_max = 1500.0", text)
+    assert n_lo == n_hi == 8 and re.search(r'(?m)^name = "jiaolong"', text)
+    (tmp_path / "jiaolong_uprated.toml").write_text(text)
+    sc = scenario_replace(short_scenario, vehicle=str(tmp_path / "jiaolong_uprated.toml"),
+                          thrust_limits=True, duration=1.0, settle_time=0.0)  # fmt: skip
+    res = simulate(sc, "dob-mpc")
+    assert res.meta["vehicle"] == "jiaolong" and res.meta["thrust_limits"] is True
+    assert res.meta["thrust_min"] == [-1200.0] * 8 and res.meta["thrust_max"] == [1500.0] * 8
+    assert np.any(res.sat_mask) and res.thrust.max() <= 1500.0 * (1 + 1e-12)
+    for run in (res, msvctl.load_run(res.save(tmp_path / "run.npz"))):
+        (ax,) = plots.thrust_figure({"dob-mpc": run}).get_axes()
+        assert _limit_levels(ax) == [-1200.0, 1500.0]
+        assert "thrust limits on: -1200 .. 1500 N" in _texts(ax)
+    # the scenario's thrust_limits = false is recorded too (not guessed from the thrust)
+    off = simulate(scenario_replace(sc, thrust_limits=False), "dob-mpc")
+    assert off.meta["thrust_limits"] is False
+    (ax,) = plots.thrust_figure({"dob-mpc": off}).get_axes()
+    assert _limit_levels(ax) == [-1200.0, 1500.0] and "OFF" in _texts(ax)
+
+
 def test_fig3_unknown_vehicle_says_so(runs: dict[str, SimResult]) -> None:
     res = dataclasses.replace(runs["i-mpc"], meta={"vehicle": "no-such-vehicle"})
     (ax,) = plots.thrust_figure({"i-mpc": res}).get_axes()

@@ -485,11 +485,15 @@ def _observer_run(results: Mapping[str, SimResult]) -> SimResult | None:
 
 def _figures_markdown(files: Mapping[str, Path], outdir: Path, observer: SimResult | None) -> str:
     captions = {
-        "fig_disturbance": "Fig. 1: true lumped disturbance W and the NDOB estimate W_hat"
+        "fig_disturbance": "Fig. 1: true lumped disturbance W, the NDOB estimate W_hat and "
+        "the estimation error W - W_hat"
         + (f" ({_label(observer.controller)} run)" if observer is not None else ""),
-        "fig_trajectory": "Fig. 2: 3-D path of the reference and of each controller",
-        "fig_thrust": "Fig. 3: thrust of each thruster, per controller",
-        "fig_errors": "Tracking error per axis (log scale)",
+        "fig_trajectory": "Fig. 2: 3-D path of the reference and of each controller, and the "
+        "position and attitude errors along the path (log scale)",
+        "fig_thrust": "Fig. 3: thrust of each thruster, per controller, with the vehicle's "
+        "thrust limits dashed (the panel notes say whether the run applied them)",
+        "fig_errors": "Tracking error per axis (log scale; shaded: before settle_time, outside "
+        "the Table 1 window)",
     }
     out = []
     for key, caption in captions.items():

@@ -475,7 +475,9 @@ def simulate(
         wall_time=time.perf_counter() - t_start,
         meta={
             "vehicle": nominal.name, "plant_substeps": n_sub, "precision": precision,
-            "faults": faults,
+            "faults": faults, "thrust_limits": bool(sc.thrust_limits),
+            "thrust_min": [float(x) for x in nominal.thrust_min],  # the allocator's box, N
+            "thrust_max": [float(x) for x in nominal.thrust_max],
         },
         eta_meas=eta_meas,
         nu_meas=nu_meas,
