@@ -1,5 +1,12 @@
-"""Command-line interface: ``msvctl paper | run | sea | list | plot`` (also
-``python -m msvctl``).
+"""Command-line interface (also ``python -m msvctl``). Subcommands:
+
+- ``paper``: the letter's scenario with the three controllers: Table 1, Figs. 1-3, report;
+- ``run SCENARIO``: one scenario with one controller or all, report and saved runs;
+- ``sea``: the sea scenarios (current, noise, faults, drop-outs), the sea table;
+- ``campaign SCENARIO --runs N``: a Monte-Carlo campaign on local processes or Dask
+  (:mod:`msvctl.campaign`, docs/campaign.md); ``--replay INDEX`` reruns one of its runs;
+- ``plot RUN.npz ...``: the figures of runs saved by ``run`` or ``paper``;
+- ``list``: the bundled vehicles and scenarios and the controller kinds.
 
 Exit codes: 0 success, 2 bad usage or a configuration/file/simulation error (reported on
 one line as ``msvctl: error: ...``, no traceback), 130 interrupted (Ctrl-C: one line

@@ -1,106 +1,15 @@
 """Simulation scenarios: vehicle, timing, controller settings, reference, disturbance, ...
 
 A scenario is a TOML file (bundled ones live in ``msvctl/scenarios/``; see
-:func:`list_scenarios`). Layout (``*`` = required; every other key has the default shown;
-any key not listed here is an error; errors name the field, e.g. ``controller.Tp``,
-``disturbance[0].omegas`` with 0-based indices in file order)::
-
-    name = "paper"              # default: the file name without .toml
-    description = "..."         # free text, default ""
-    vehicle = "jiaolong"        # * bundled vehicle name, or a TOML path relative to this file
-    seed = 0                    # integer seed for disturbance entries without their own seed
-    dt = 0.05                   # * controller sample time h, s (> 0, <= duration)
-    duration = 100.0            # * simulated time, s (a whole number of dt)
-    plant_substeps = 10         # RK4 sub-steps of the plant per controller step (>= 1)
-    thrust_limits = false       # * true: clip thrust to the vehicle's thrust_min/thrust_max
-    settle_time = 0.0           # metrics use samples with t >= settle_time (0 <= . < duration)
-
-    [controller]                # *
-    Tp = 2.0                    # * prediction horizon, s (> 0)
-    rc = 0                      # control order (only 0 is implemented)
-    Q = 2.0                     # * MPC weight q in Q = q I (> 0); it cancels in the gains:
-                                #   k0 = 10 / (3 Tp^2), k1 = 5 / (2 Tp) for any q
-    observer_bandwidth = 70.0   # * NDOB Lambda, 1/s (> 0): one number or 6, one per axis
-    k_i = 50.0                  # * I-MPC integral gain K_I (>= 0)
-    integral_limit = 1.0e3      # * I-MPC clamp on |integral(eta - eta_r) dt| per axis (> 0)
-    c_s = 5.0                   # * DOB-SMC surface slope, 1/s (> 0)
-    k_s = 0.5                   # * DOB-SMC switching gain, m/s^2 (>= 0)
-    boundary_layer = 0.0        # DOB-SMC: 0 = sign(eps), > 0 = sat(eps / boundary_layer)
-    # real sensors (issue 8); each default is the C library's (msv_ctrl_config_default)
-    pitch_limit = 1.3962634     # rad (0 < . <= pi/2; C default 80 deg): beyond it a step
-                                #   refuses with MSV_E_PITCH and zero thrust
-    observer_order = 1          # NDOB residual filter order: 1 (the letter's) or 2
-    pose_filter_gain = 0.0      # complementary pose filter K_c, 1/s (>= 0; 0 = off), 1 or 6
-    velocity_filter_bandwidth = 0.0  # low-pass of nu, 1/s (>= 0; 0 = off), 1 or 6 values
-
-    [reference]                 # * see msvctl.references (type = spiral | station | line |
-    type = "spiral"             #   lawnmower | waypoints | table)
-
-    [[disturbance]]             # zero or more, summed; see msvctl.disturbances
-    type = "harmonic"           #   (harmonic | constant | gauss_markov)
-
-    [uncertainty]               # plant parameters versus the controller's nominal model
-    mode = "scale"              # "none" (default) | "scale" | "random"
-    factor = 1.1                # mode "scale": every listed group times factor (> 0)
-    percent = 10.0              # mode "random": each group times 1 + U(-1, 1) percent / 100
-    seed = 1                    # mode "random": integer seed (campaigns pass their own)
-    groups = ["mass", "added_mass", "damping", "restoring"]   # default: all four
-
-    [initial]
-    mode = "reference"          # "reference" (default): eta = eta_r(0), nu = J^-1 eta_dot_r(0)
-                                # "rest": eta = eta_r(0), nu = 0
-                                # "given": eta = [...], nu = [...] (6 values each)
-
-    [allocation]                # thrust allocation (msvctl.allocation); every key optional
-    wrench_weights = [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]   # S per axis (> 0), default 1 (SI)
-    thrust_weights = [1.0, ...] # W per thruster (> 0), default 1
-    priorities = [["heave", "roll", "pitch"]]   # groups of axes, highest first; axes left
-                                #   out form a last group; default none (one level)
-    rate_limit = 0.0            # N/s (>= 0; one number or one per thruster; 0 = none):
-                                #   |T_k - T_(k-1)| <= rate_limit dt
-    method = "optimal"          # "optimal" (bounded least squares) | "clip" (clipped B_W^+)
-
-    [current]                   # ocean current (NED), see msvctl.sea: velocity, step_time,
-    velocity = [0.2, 0.0, 0.0]  #   step_velocity, step_ramp, seed, [current.gauss_markov]
-                                #   (std, time_constant, step), [current.harmonic]
-                                #   (amplitude, period, phase)
-    [thruster_dynamics]         # plant thrusters, see msvctl.sea: time_constant, rate_limit,
-    time_constant = 0.3         #   dead_band (scalar or one per thruster, 0 = off), feedback
-    [[events]]                  # thruster failures, see msvctl.sea: time, thrusters (names
-    time = 280.0                #   or 0-based indices), detection_delay
-    thrusters = ["T1"]
-    [guidance]                  # see msvctl.sea: lost_dof = "track" (default) | "release"
-    lost_dof = "release"        #   (the reference of axes lost to faults follows the
-                                #   measurement)
-    [sensors]                   # what the controller measures, see msvctl.sensors: seed,
-    [sensors.velocity]          #   [sensors.position|attitude|velocity|angular_rate]
-    noise_std = 0.01            #   (noise_std, bias, bias_std, random_walk, quantisation,
-                                #   latency), [[sensors.dropouts]] (channels, kind, windows,
-                                #   rate, mean_duration)
-    [campaign]                  # Monte-Carlo draws per run (msvctl.campaign); every key optional
-    uncertainty = "random"      # "random": each group times 1 + U(-1, 1) percent / 100, drawn
-                                #   per run (replaces [uncertainty]); "scenario": [uncertainty]
-    percent = 10.0              # mode "random": spread per group, % (0 <= . < 100)
-    groups = ["mass", "added_mass", "damping", "restoring"]   # mode "random"; default all four
-    disturbance = "redraw"      # "redraw": explicit harmonics get new phases U[0, 2 pi), drawn
-                                #   ones and Gauss-Markov a new seed; "fixed": as in the file
-    position_offset = 0.2       # m (>= 0): initial x y z offset, each U(-1, 1) times this
-    attitude_offset = 0.02      # rad (0 <= . < 0.5): initial phi theta psi offset, likewise
-    fault_time_jitter = 5.0     # s (>= 0): each [[events]] time moved by U(-1, 1) times this
-
-    [log]                       # what a run keeps (every key optional)
-    every = 1                   # keep every k-th controller sample (>= 1, divides the
-                                #   number of steps duration / dt); long runs: 10, 100 ...
-    memory_limit = 8.0e9        # bytes; default half the machine's physical memory: a run
-                                #   whose arrays would need more is refused before it starts
-    [checks]                    # when a run counts as having lost the vehicle (a warning
-    position_rms = 1.0          #   on the console and in the report): position error RMS
-                                #   after settle_time above this (m; default
-                                #   msvctl.metrics.STAY_RADIUS, the sea table's 1 m)
-    saturation_fraction = 0.5   #   or a thruster at its limit in more than this fraction
-                                #   of the samples after settle_time (0 < . <= 1)
-
-Scenarios are frozen; :func:`scenario_replace` changes fields and validates again.
+:func:`list_scenarios`); **docs/scenarios.md is its reference**: every key with its type,
+unit and default, and examples (``tests/test_docs_scenarios.py`` holds the page to this
+parser). The top level (``name``, ``vehicle``, ``dt``, ``duration``, ``thrust_limits``, ...)
+and the tables ``[controller]``, ``[reference]``, ``[[disturbance]]``, ``[uncertainty]``,
+``[initial]``, ``[allocation]``, ``[current]``, ``[thruster_dynamics]``, ``[[events]]``,
+``[guidance]``, ``[sensors]``, ``[campaign]``, ``[log]`` and ``[checks]``. Any other key is
+an error naming the field (``controller.Tp``, ``disturbance[0].omegas``, 0-based indices
+in file order). Scenarios are frozen; :func:`scenario_replace` changes fields and
+validates again.
 """
 
 from __future__ import annotations
@@ -252,7 +161,7 @@ class Uncertainty:
 class CampaignSettings:
     """The ``[campaign]`` table: what each Monte-Carlo run draws (see :mod:`msvctl.campaign`).
 
-    The defaults below are the schema's (the module docstring lists them); a scenario file
+    The defaults below are the schema's (docs/scenarios.md lists them); a scenario file
     sets its own in ``[campaign]``, and :func:`msvctl.campaign.campaign` takes overrides.
     """
 
@@ -276,7 +185,7 @@ class InitialCondition:
 
 @dataclasses.dataclass(frozen=True)
 class Scenario:
-    """A validated scenario (see the module docstring for the file layout).
+    """A validated scenario (docs/scenarios.md describes the file layout).
 
     ``vehicle`` is a bundled name or an absolute path. ``reference_config`` and
     ``disturbance_config`` are the validated TOML tables (treat as read-only);
