@@ -3,7 +3,8 @@
 #    find_package(msvctl CONFIG) -> msvctl::msvctl), optionally cross-built for Cortex-M
 #    with -DCMAKE_TOOLCHAIN_FILE=cmake/arm-none-eabi.cmake;
 #  * under scikit-build-core (pip install .), the cffi extension modules
-#    msvctl._msvctl_d (double) and msvctl._msvctl_f (float) built from the same sources.
+#    msvctl._msvctl_d (double) and msvctl._msvctl_f (float) built from the same sources,
+#    plus the ground-only SIL loop (cmake/ground.cmake), which firmware never links.
 cmake_minimum_required(VERSION 3.20)
 
 # The version has one source of truth: MSV_VERSION_* in include/msvctl/types.h
@@ -51,10 +52,20 @@ else()
     set(_msv_install_default ${_msv_top_level})
 endif()
 option(MSVCTL_INSTALL "Install the firmware library and its CMake package" ${_msv_install_default})
+# The ground-only library msvctl_ground (cmake/ground.cmake): the C tests need it; firmware
+# and cross builds (tests off, Python off) never build it.
+if(MSVCTL_BUILD_TESTS AND NOT CMAKE_CROSSCOMPILING)
+    set(_msv_ground_default ON)
+else()
+    set(_msv_ground_default OFF)
+endif()
+option(MSVCTL_GROUND "Build msvctl_ground, the SIL loop in C (never linked by firmware)"
+       ${_msv_ground_default})
 
 include(GNUInstallDirs)
 include(cmake/sources.cmake)
 include(cmake/msvctl_target.cmake)
+include(cmake/ground.cmake)
 
 # Instrumentation applies to everything built here (library and tests alike).
 if(MSVCTL_SANITIZE)
@@ -70,6 +81,10 @@ endif()
 # The firmware library.
 msvctl_add_library(msvctl FLOAT ${MSVCTL_USE_FLOAT})
 add_library(msvctl::msvctl ALIAS msvctl)
+if(MSVCTL_GROUND)
+    msvctl_add_ground_library(msvctl_ground msvctl)
+    add_library(msvctl::ground ALIAS msvctl_ground)
+endif()
 
 if(MSVCTL_BUILD_TESTS)
     enable_testing()

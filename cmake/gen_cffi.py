@@ -122,6 +122,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--output", required=True, type=Path, help="C source to write")
     p.add_argument("--cdef-output", type=Path, help="also write the cdef here (for inspection)")
     p.add_argument("-D", "--define", action="append", default=[], help="NAME or NAME=VALUE")
+    p.add_argument("--include", action="append", default=[],
+                   help="a header the module source includes besides msvctl/msvctl.h")
     p.add_argument("headers", nargs="+", type=Path)
     args = p.parse_args(argv)
 
@@ -146,7 +148,7 @@ def main(argv: list[str] | None = None) -> int:
         f'#error "{args.module}: MSV_USE_FLOAT must be {"set" if want == "ifndef" else "unset"}"\n'
         "#endif\n"
         '#include "msvctl/msvctl.h"\n'
-    )
+    ) + "".join(f'#include "{h}"\n' for h in args.include)
     ffi = cffi.FFI()
     ffi.cdef(cdef)
     ffi.set_source(args.module, prelude)

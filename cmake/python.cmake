@@ -7,8 +7,15 @@
 find_package(Python 3.11 REQUIRED COMPONENTS Interpreter Development.Module)
 
 set(_msv_headers "")
-foreach(_h IN LISTS MSVCTL_PUBLIC_HEADERS)
+foreach(_h IN LISTS MSVCTL_PUBLIC_HEADERS MSVCTL_GROUND_HEADERS)
     list(APPEND _msv_headers "${PROJECT_SOURCE_DIR}/${_h}")
+endforeach()
+# the ground headers are included by the module source (the library header includes
+# only the firmware API)
+set(_msv_ground_includes "")
+foreach(_h IN LISTS MSVCTL_GROUND_HEADERS)
+    string(REGEX REPLACE "^include/" "" _h "${_h}")
+    list(APPEND _msv_ground_includes --include "${_h}")
 endforeach()
 
 if(DEFINED SKBUILD_PROJECT_NAME)
@@ -32,15 +39,16 @@ foreach(_prec double float)
         COMMAND "${Python_EXECUTABLE}" "${PROJECT_SOURCE_DIR}/cmake/gen_cffi.py"
                 --module "msvctl.${_mod}" --precision ${_prec}
                 --output "${_gen}" --cdef-output "${PROJECT_BINARY_DIR}/cffi/${_mod}.cdef"
-                ${_msv_headers}
+                ${_msv_ground_includes} ${_msv_headers}
         DEPENDS "${PROJECT_SOURCE_DIR}/cmake/gen_cffi.py" ${_msv_headers}
         COMMENT "cffi: generating ${_mod}.c from the public headers"
         VERBATIM)
 
     msvctl_add_library(msvctl_py_${_sfx} FLOAT ${_is_float} PIC)
+    msvctl_add_ground_library(msvctl_ground_py_${_sfx} msvctl_py_${_sfx} PIC)
     # The generated glue is cffi's code, not ours: no -Werror on it.
     Python_add_library(${_mod} MODULE WITH_SOABI "${_gen}")
-    target_link_libraries(${_mod} PRIVATE msvctl_py_${_sfx})
+    target_link_libraries(${_mod} PRIVATE msvctl_ground_py_${_sfx} msvctl_py_${_sfx})
     install(TARGETS ${_mod} LIBRARY DESTINATION ${_msv_pkg_dir})
 endforeach()
 

@@ -24,13 +24,13 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import numpy.typing as npt
 
 from msvctl import metrics
-from msvctl._core import Precision
+from msvctl._core import Backend, Precision, backend, check
 from msvctl.allocation import AXES
 from msvctl.controller import KINDS, Controller
 from msvctl.errors import ControllerError, MsvError
@@ -38,11 +38,17 @@ from msvctl.model import J
 from msvctl.plant import Plant
 from msvctl.scenario import Scenario, load_scenario
 from msvctl.sea import fault_schedule, has_sea, released_axes
+from msvctl.sensors import SensorRun
 from msvctl.vehicle import Vehicle
 
-__all__ = ["SimResult", "SimulationError", "controller_for", "simulate"]
+__all__ = ["ENGINES", "SimResult", "SimulationError", "controller_for", "simulate"]
 
 FloatArray = npt.NDArray[np.float64]
+
+#: Loop engines of :func:`simulate`: "auto" (the C loop whenever it can run the
+#: controller), "c" (``msv_sil_run``, c_src/ground/sil.c) and "python" (the loop below).
+ENGINES = ("auto", "c", "python")
+Engine = Literal["auto", "c", "python"]
 
 
 class SimulationError(MsvError):
@@ -189,13 +195,33 @@ def _released_reference(
     r0[idx] = eta_m[idx]
     if np.all(np.isfinite(eta_m)) and np.all(np.isfinite(nu_m)):
         try:
-            r1[idx] = (J(eta_m) @ nu_m)[idx]
+            jm = J(eta_m)
+            for j in idx:  # (J nu)_j summed left to right, as the C loop does (sil.c)
+                acc = 0.0
+                for i in range(6):
+                    acc += float(jm[j, i]) * float(nu_m[i])
+                r1[j] = acc
         except ControllerError:  # at the Euler singularity the step refuses anyway
             r1[idx] = np.nan
     else:
         r1[idx] = np.nan  # a drop-out: the step refuses (MSV_E_NONFINITE) as it would anyway
     r2[idx] = 0.0
     return r0, r1, r2
+
+
+def _fault_entry(
+    t: float, known: int, n_thr: int, lost_dof: int, ld: Any, guidance: str
+) -> tuple[dict[str, Any], tuple[int, ...]]:
+    """One ``meta["faults"]`` entry, and the NED axes released with it."""
+    release = released_axes(ld.axes) if guidance == "release" else ()
+    return {
+        "t": t,
+        "failed": [i for i in range(n_thr) if (known >> i) & 1],
+        "lost_dof": lost_dof,
+        "lost_axes": list(ld.axes),
+        "lost_directions": ld.directions.tolist(),
+        "released": [_POSE_NAMES[j] for j in release],
+    }, release
 
 
 def controller_for(
@@ -230,41 +256,75 @@ def controller_for(
     )
 
 
-def simulate(
-    scenario: Scenario | str,
-    controller: str = "dob-mpc",
-    *,
-    seed: int | None = None,
-    precision: Precision = "double",
-    progress: Callable[[float], None] | None = None,
-    make_controller: Callable[[Controller], Any] | None = None,
-) -> SimResult:
-    """Run one closed-loop simulation of ``scenario`` with ``controller``.
 
-    Args:
-        scenario: a :class:`Scenario` or a name/path for :func:`load_scenario`.
-        controller: "dob-mpc", "i-mpc" or "dob-smc".
-        seed: overrides the seeds of the disturbance and of random parameter uncertainty
-            (campaigns draw one per run); ``None`` keeps the scenario's.
-        precision: "double" or "float" build of the controller (the plant is always double).
-        progress: called with the fraction done (0..1) about every 2 % of the run.
-        make_controller: given the configured host controller, returns the object the loop
-            calls instead (same ``step``/``set_faults``/``report_applied`` interface), e.g.
-            :class:`msvctl.pil.PilController`, the controller on a target (PIL).
+@dataclass
+class _Run:
+    """Everything one run needs, prepared the same way for both engines, and its logs."""
 
-    A controller error at a step (e.g. MSV_E_GIMBAL) is logged in ``status`` and the plant
-    gets the controller's safe output, zero thrust, for that step.
+    sc: Scenario
+    controller: str
+    ctrl: Any
+    plant: Plant
+    t: FloatArray
+    eta_r: FloatArray
+    eta_dot_r: FloatArray
+    eta_ddot_r: FloatArray
+    d_fine: FloatArray
+    c_fine: FloatArray | None
+    f_plant: npt.NDArray[np.int64]
+    f_ctrl: npt.NDArray[np.int64]
+    sens: SensorRun | None
+    eta0: FloatArray
+    nu0: FloatArray
+    sea: bool
+    feedback: bool
+    n_thr: int
+    vehicle: str
+    # the logs (filled by the engine)
+    log_eta: FloatArray = field(init=False)
+    log_nu: FloatArray = field(init=False)
+    thrust: FloatArray = field(init=False)
+    tau: FloatArray = field(init=False)
+    tau_ach: FloatArray = field(init=False)
+    w_hat: FloatArray = field(init=False)
+    w_true: FloatArray = field(init=False)
+    sat: npt.NDArray[np.int64] = field(init=False)
+    status: npt.NDArray[np.int64] = field(init=False)
+    eta_meas: FloatArray = field(init=False)
+    nu_meas: FloatArray = field(init=False)
+    thrust_applied: FloatArray = field(init=False)
+    lost: npt.NDArray[np.int64] = field(init=False)
+    lost_axes: npt.NDArray[np.int64] = field(init=False)
+    faults: list[dict[str, Any]] = field(default_factory=list)
 
-    Raises:
-        SimulationError: the plant diverged (non-finite state) or hit the Euler singularity.
-    """
-    sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
-    if controller not in KINDS:
-        raise ValueError(f"controller must be one of {sorted(KINDS)}, not {controller!r}")
-    t_start = time.perf_counter()
+    def __post_init__(self) -> None:
+        n, m = self.sc.n_steps, self.n_thr
+        self.log_eta, self.log_nu = np.empty((n + 1, 6)), np.empty((n + 1, 6))
+        self.thrust, self.thrust_applied = np.zeros((n, m)), np.zeros((n, m))
+        self.tau, self.tau_ach = np.zeros((n, 6)), np.zeros((n, 6))
+        self.w_hat, self.w_true = np.zeros((n, 6)), np.zeros((n, 6))
+        self.sat, self.status = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
+        self.eta_meas, self.nu_meas = np.empty((n, 6)), np.empty((n, 6))
+        self.lost, self.lost_axes = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
+
+    def plant_error(self, k: int, err: ControllerError) -> SimulationError:
+        """The error a plant failure at step ``k`` raises (the same for both engines)."""
+        return SimulationError(
+            f"plant step at t = {self.t[k]:.3f} s failed with {self.controller}: {err}"
+        )
+
+
+def _prepare(
+    sc: Scenario,
+    controller: str,
+    seed: int | None,
+    precision: Precision,
+    make_controller: Callable[[Controller], Any] | None,
+) -> _Run:
+    """Vehicles, controller, plant, and every pre-sampled input of one run."""
     nominal = sc.nominal_vehicle()
     truth = sc.plant_vehicle(nominal, seed)
-    ctrl = controller_for(sc, controller, nominal, precision)
+    ctrl: Any = controller_for(sc, controller, nominal, precision)
     if make_controller is not None:
         ctrl = make_controller(ctrl)
     plant = Plant(truth, nominal)
@@ -277,18 +337,6 @@ def simulate(
     t_fine = np.arange(2 * n_sub * n_steps + 1) * (h / 2.0)
     d_fine = np.ascontiguousarray(sc.disturbance(seed).evaluate(t_fine), dtype=np.float64)
     eta, nu = sc.initial_state(reference)
-    n_thr = nominal.n_thrusters
-    log_eta = np.empty((n_steps + 1, 6))
-    log_nu = np.empty((n_steps + 1, 6))
-    thrust = np.zeros((n_steps, n_thr))
-    tau = np.zeros((n_steps, 6))
-    tau_ach = np.zeros((n_steps, 6))
-    w_hat = np.zeros((n_steps, 6))
-    w_true = np.zeros((n_steps, 6))
-    sat = np.zeros(n_steps, dtype=np.int64)
-    status = np.zeros(n_steps, dtype=np.int64)
-    # the sea (issue 8): None / zeros when its tables are absent
-    sea = has_sea(sc.current, sc.thruster_dynamics, sc.events)
     td = sc.thruster_dynamics
     if td is not None:
         plant.set_thrusters(td.time_constant, td.rate_limit, td.dead_band)
@@ -298,11 +346,31 @@ def simulate(
     if sc.sensors is not None:
         cfg = sc.sensors if seed is None else dataclasses.replace(sc.sensors, seed=seed)
         sens = cfg.realise(n_steps, dt, sc.seed)
-    eta_meas, nu_meas = np.empty((n_steps, 6)), np.empty((n_steps, 6))
-    applied, thrust_applied = np.zeros(n_thr), np.zeros((n_steps, n_thr))
-    lost = np.zeros(n_steps, dtype=np.int64)
-    lost_axes = np.zeros(n_steps, dtype=np.int64)
-    faults: list[dict[str, Any]] = []
+    return _Run(
+        sc=sc, controller=controller, ctrl=ctrl, plant=plant, t=t, eta_r=eta_r,
+        eta_dot_r=eta_dot_r, eta_ddot_r=eta_ddot_r, d_fine=d_fine, c_fine=c_fine,
+        f_plant=f_plant, f_ctrl=f_ctrl, sens=sens, eta0=np.asarray(eta, dtype=np.float64),
+        nu0=np.asarray(nu, dtype=np.float64),
+        sea=has_sea(sc.current, sc.thruster_dynamics, sc.events),
+        feedback=td is not None and td.feedback, n_thr=nominal.n_thrusters,
+        vehicle=nominal.name,
+    )  # fmt: skip
+
+
+def _loop_python(run: _Run, progress: Callable[[float], None] | None) -> None:
+    """The closed loop in Python, one controller and plant call per step."""
+    sc, ctrl, plant, sens = run.sc, run.ctrl, run.plant, run.sens
+    n_steps, n_sub, dt = sc.n_steps, sc.plant_substeps, sc.dt
+    h = dt / n_sub
+    n_thr, sea, t = run.n_thr, run.sea, run.t
+    d_fine, c_fine, f_plant, f_ctrl = run.d_fine, run.c_fine, run.f_plant, run.f_ctrl
+    eta_r, eta_dot_r, eta_ddot_r = run.eta_r, run.eta_dot_r, run.eta_ddot_r
+    log_eta, log_nu, w_true = run.log_eta, run.log_nu, run.w_true
+    thrust, tau, tau_ach, w_hat = run.thrust, run.tau, run.tau_ach, run.w_hat
+    sat, status, thrust_applied = run.sat, run.status, run.thrust_applied
+    eta_meas, nu_meas, lost, lost_axes = run.eta_meas, run.nu_meas, run.lost, run.lost_axes
+    eta, nu = run.eta0, run.nu0
+    applied = np.zeros(n_thr)
     known, lost_now, axes_now = 0, 0, 0
     release: tuple[int, ...] = ()  # NED axes whose reference follows the measurement
     if sea:
@@ -322,15 +390,8 @@ def simulate(
             lost_now = ctrl.set_faults(np.array([(known >> i) & 1 for i in range(n_thr)]) != 0)
             ld = ctrl.lost()
             axes_now = sum(1 << AXES.index(a) for a in ld.axes)
-            release = released_axes(ld.axes) if sc.guidance == "release" else ()
-            faults.append({
-                "t": float(t[k]),
-                "failed": [i for i in range(n_thr) if (known >> i) & 1],
-                "lost_dof": lost_now,
-                "lost_axes": list(ld.axes),
-                "lost_directions": ld.directions.tolist(),
-                "released": [_POSE_NAMES[j] for j in release],
-            })
+            entry, release = _fault_entry(float(t[k]), known, n_thr, lost_now, ld, sc.guidance)
+            run.faults.append(entry)
         lost[k], lost_axes[k] = lost_now, axes_now
         ref = (eta_r[k], eta_dot_r[k], eta_ddot_r[k])
         if release:
@@ -354,45 +415,210 @@ def simulate(
                 eta, nu, w_now, _ = plant.step(eta, nu, thrust[k], d_fine[sl], h)
                 thrust_applied[k] = thrust[k]
         except ControllerError as err:
-            raise SimulationError(
-                f"plant step at t = {t[k]:.3f} s failed with {controller}: {err}"
-            ) from err
-        if td is not None and td.feedback:
+            raise run.plant_error(k, err) from err
+        if run.feedback:
             ctrl.report_applied(thrust_applied[k])
         if progress is not None and (k % every == 0):
             progress(k / n_steps)
     log_eta[n_steps], log_nu[n_steps] = eta, nu
+
+
+def _c_engine_ok(run: _Run, precision: Precision) -> bool:
+    """Whether the C loop can run this controller: the library's own double build."""
+    return precision == "double" and type(run.ctrl) is Controller
+
+
+def _loop_c(run: _Run, progress: Callable[[float], None] | None) -> None:
+    """The closed loop in C (``msv_sil_run``): same steps, same numbers as ``_loop_python``."""
+    sc, ctrl = run.sc, run.ctrl
+    be: Backend = backend("double")
+    ffi, lib = be.ffi, be.lib
+    n_steps = sc.n_steps
+    keep: list[Any] = []  # every buffer handed to C stays alive until the run ends
+
+    def buf(a: npt.NDArray[Any], ctype: str = "msv_real *") -> Any:
+        keep.append(a)
+        return ffi.cast(ctype, ffi.from_buffer(a))
+
+    def real(a: npt.ArrayLike) -> Any:
+        return buf(np.ascontiguousarray(a, dtype=np.float64))
+
+    su = ffi.new("msv_sil_setup *")
+    su.n_steps = n_steps
+    su.n_sub = sc.plant_substeps
+    su.h = sc.dt / sc.plant_substeps
+    su.eta_r, su.eta_dot_r, su.eta_ddot_r = real(run.eta_r), real(run.eta_dot_r), real(
+        run.eta_ddot_r
+    )
+    su.d = real(run.d_fine)
+    su.current = ffi.NULL if run.c_fine is None else real(run.c_fine)
+    su.f_plant = buf(np.ascontiguousarray(run.f_plant, dtype=np.int64), "int64_t *")
+    su.f_ctrl = buf(np.ascontiguousarray(run.f_ctrl, dtype=np.int64), "int64_t *")
+    su.sea, su.feedback = int(run.sea), int(run.feedback)
+    su.release = int(sc.guidance == "release")
+    sens = ffi.NULL
+    if run.sens is not None:
+        sr = run.sens
+        sens = ffi.new("msv_sil_sensors *")
+        sens.additive = real(sr.additive)
+        sens.dropout = buf(
+            np.ascontiguousarray(sr.dropout).view(np.uint8), "unsigned char *"
+        )
+        for j in range(12):
+            sens.latency[j] = int(sr.latency[j])
+            sens.quantisation[j] = float(sr.quantisation[j])
+    su.sensors = sens
+    log = ffi.new("msv_sil_log *")
+    for name, arr in (
+        ("eta", run.log_eta), ("nu", run.log_nu), ("eta_meas", run.eta_meas),
+        ("nu_meas", run.nu_meas), ("thrust", run.thrust), ("thrust_applied", run.thrust_applied),
+        ("tau", run.tau), ("tau_achieved", run.tau_ach), ("w_hat", run.w_hat),
+        ("w_true", run.w_true),
+    ):  # fmt: skip
+        setattr(log, name, buf(arr))
+    for name, arr in (
+        ("sat_mask", run.sat), ("status", run.status), ("lost_dof", run.lost),
+        ("lost_axes", run.lost_axes),
+    ):  # fmt: skip
+        setattr(log, name, buf(arr, "int64_t *"))
+    state = ffi.new("msv_sil_state *")
+    plant_p = run.plant._p
+    st = lib.msv_sil_start(state, plant_p, su, real(run.eta0), real(run.nu0))
+    if st != 0:
+        _raise_c(run, be, st, state)
+    c = ctrl.cdata
+    # with a progress callback, the run in pieces: the Python loop reports after the
+    # steps k = 0, every, 2 every, ... (the state carries over, the numbers are the same)
+    marks = [] if progress is None else list(range(0, n_steps, max(1, n_steps // 50)))
+    for k in [*marks, None]:
+        st = lib.msv_sil_run(state, c, plant_p, su, log, n_steps if k is None else k + 1)
+        if st != 0:
+            _raise_c(run, be, st, state)
+        if progress is not None and k is not None:
+            progress(k / n_steps)
+    run.faults = _fault_log(run)
+
+
+def _raise_c(run: _Run, be: Backend, status: int, state: Any) -> None:
+    """Raise what the Python loop raises for the failure the C loop reports."""
+    stage, k = int(state.fail_stage), int(state.fail_step)
+    lib = be.lib
+    sea = "_sea" if run.sea else ""
+    if stage == lib.MSV_SIL_STAGE_PLANT:
+        try:
+            check(be, status, f"plant step{sea}")
+        except ControllerError as err:
+            raise run.plant_error(k, err) from err
+    context = {
+        int(lib.MSV_SIL_STAGE_START): f"plant accel{sea}",
+        int(lib.MSV_SIL_STAGE_FAULTS): "set_faults",
+        int(lib.MSV_SIL_STAGE_FEEDBACK): "report_applied",
+    }.get(stage, "msv_sil_run")
+    check(be, status, context)
+    raise AssertionError("unreachable: a failed msv_sil call returned MSV_OK")  # pragma: no cover
+
+
+def _fault_log(run: _Run) -> list[dict[str, Any]]:
+    """``meta["faults"]`` of a C run: the controller's fault set at each change, replayed on
+    a controller of the same configuration (what is lost depends on the set only)."""
+    out: list[dict[str, Any]] = []
+    f_ctrl = run.f_ctrl
+    changes = np.flatnonzero(np.diff(f_ctrl, prepend=0) != 0)
+    if changes.size == 0:
+        return out
+    scratch = controller_for(run.sc, run.controller, run.ctrl.vehicle)
+    for k in changes:
+        known = int(f_ctrl[k])
+        lost_now = scratch.set_faults([i for i in range(run.n_thr) if (known >> i) & 1])
+        entry, _ = _fault_entry(float(run.t[k]), known, run.n_thr, lost_now, scratch.lost(),
+                                run.sc.guidance)  # fmt: skip
+        out.append(entry)
+    return out
+
+
+def simulate(
+    scenario: Scenario | str,
+    controller: str = "dob-mpc",
+    *,
+    seed: int | None = None,
+    precision: Precision = "double",
+    progress: Callable[[float], None] | None = None,
+    make_controller: Callable[[Controller], Any] | None = None,
+    engine: Engine = "auto",
+) -> SimResult:
+    """Run one closed-loop simulation of ``scenario`` with ``controller``.
+
+    Args:
+        scenario: a :class:`Scenario` or a name/path for :func:`load_scenario`.
+        controller: "dob-mpc", "i-mpc" or "dob-smc".
+        seed: overrides the seeds of the disturbance and of random parameter uncertainty
+            (campaigns draw one per run); ``None`` keeps the scenario's.
+        precision: "double" or "float" build of the controller (the plant is always double).
+        progress: called with the fraction done (0..1) about every 2 % of the run.
+        make_controller: given the configured host controller, returns the object the loop
+            calls instead (same ``step``/``set_faults``/``report_applied`` interface), e.g.
+            :class:`msvctl.pil.PilController`, the controller on a target (PIL).
+        engine: "c" runs the whole loop in C (``msv_sil_run``, c_src/ground/sil.c: about
+            10x faster, the same numbers); "python" the loop in Python, one cffi call per
+            controller and plant step; "auto" (default) is "c" whenever it can run the
+            controller: the library's own :class:`Controller` in double precision (not an
+            object from ``make_controller``, e.g. PIL). "c" otherwise raises ValueError
+            (the float controller and the double plant are two builds of the library).
+
+    A controller error at a step (e.g. MSV_E_GIMBAL) is logged in ``status`` and the plant
+    gets the controller's safe output, zero thrust, for that step.
+
+    Raises:
+        SimulationError: the plant diverged (non-finite state) or hit the Euler singularity.
+    """
+    sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    if controller not in KINDS:
+        raise ValueError(f"controller must be one of {sorted(KINDS)}, not {controller!r}")
+    if engine not in ENGINES:
+        raise ValueError(f"engine must be one of {list(ENGINES)}, not {engine!r}")
+    t_start = time.perf_counter()
+    run = _prepare(sc, controller, seed, precision, make_controller)
+    use_c = engine == "c" or (engine == "auto" and _c_engine_ok(run, precision))
+    if use_c and not _c_engine_ok(run, precision):
+        raise ValueError(
+            'engine="c" runs the library\'s double-precision controller only; use '
+            'engine="python" with make_controller or precision="float"'
+        )
+    (_loop_c if use_c else _loop_python)(run, progress)
     if progress is not None:
         progress(1.0)
+    n_steps, stride = sc.n_steps, 2 * sc.plant_substeps
+    c_fine = run.c_fine
     return SimResult(
         scenario=sc.name,
         controller=controller,
-        t=t,
-        eta=log_eta,
-        nu=log_nu,
-        eta_r=eta_r,
-        eta_dot_r=eta_dot_r,
-        thrust=thrust,
-        tau=tau,
-        tau_achieved=tau_ach,
-        w_hat=w_hat,
-        w_true=w_true,
-        disturbance=d_fine[::stride][:n_steps],
-        sat_mask=sat,
-        status=status,
-        dt=dt,
+        t=run.t,
+        eta=run.log_eta,
+        nu=run.log_nu,
+        eta_r=run.eta_r,
+        eta_dot_r=run.eta_dot_r,
+        thrust=run.thrust,
+        tau=run.tau,
+        tau_achieved=run.tau_ach,
+        w_hat=run.w_hat,
+        w_true=run.w_true,
+        disturbance=run.d_fine[::stride][:n_steps],
+        sat_mask=run.sat,
+        status=run.status,
+        dt=sc.dt,
         settle_time=sc.settle_time,
         wall_time=time.perf_counter() - t_start,
         meta={
-            "vehicle": nominal.name, "plant_substeps": n_sub, "precision": precision,
-            "faults": faults,
+            "vehicle": run.vehicle,
+            "plant_substeps": sc.plant_substeps, "precision": precision,
+            "faults": run.faults, "engine": "c" if use_c else "python",
         },
-        eta_meas=eta_meas,
-        nu_meas=nu_meas,
-        thrust_applied=thrust_applied,
+        eta_meas=run.eta_meas,
+        nu_meas=run.nu_meas,
+        thrust_applied=run.thrust_applied,
         current=np.zeros((n_steps, 3)) if c_fine is None else c_fine[::stride][:n_steps, :3],
-        fault_mask=f_plant,
-        fault_known=f_ctrl,
-        lost_dof=lost,
-        lost_axes=lost_axes,
+        fault_mask=run.f_plant,
+        fault_known=run.f_ctrl,
+        lost_dof=run.lost,
+        lost_axes=run.lost_axes,
     )
