@@ -438,6 +438,11 @@ static void residual_terms(const msv_hydro *h, const msv_real ab[6], const msv_r
     }
 }
 
+void msv_restoring_att(const msv_hydro *h, const msv_att *att, msv_real g[6])
+{
+    restoring_terms(h->w_minus_b, h->moment, att->sph, att->cph, att->sth, att->cth, g);
+}
+
 void msv_residual_ab(const msv_hydro *h, const msv_att *att, const msv_real nu[6],
                      const msv_real Mnu[6], msv_real n[6])
 {

@@ -107,6 +107,8 @@ void msv_att_rates(const msv_att *a, const msv_real nu[6], msv_real eta_dot[6],
                    msv_real jdn[6]);
 /* the damping and restoring data of a vehicle as the controller keeps them */
 void msv_hydro_of(const msv_vehicle *veh, msv_hydro *h);
+/* g(eta) from the attitude's trigonometry (as msv_model_restoring) */
+void msv_restoring_att(const msv_hydro *h, const msv_att *att, msv_real g[6]);
 /* n = C(nu) nu + D(nu) nu + g(eta), given Mnu = M nu */
 void msv_residual_ab(const msv_hydro *h, const msv_att *att, const msv_real nu[6],
                      const msv_real Mnu[6], msv_real n[6]);

@@ -30,14 +30,14 @@ msv_status msv_plant_init(msv_plant *p, const msv_vehicle *truth, const msv_vehi
     /* none of these can fail once msv_vehicle_check accepted both vehicles (the same
      * Cholesky test, thruster count, finite values and directions) */
     (void)msv_chol6(&tmp.M_t[0][0], tmp.M_t_chol);
-    (void)msv_thruster_matrix(truth, tmp.B_t);
-    (void)msv_thruster_matrix(nominal, tmp.B_n);
     {   /* M_RB of the truth: its mass matrix without added mass (M_RB + M_A = M_t) */
         msv_vehicle rb = *truth;
         memset(rb.added_mass, 0, sizeof rb.added_mass);
         (void)msv_model_mass_matrix(&rb, tmp.M_RB_t);
         memcpy(tmp.M_A_t, truth->added_mass, sizeof tmp.M_A_t);
     }
+    msv_hydro_of(truth, &tmp.hydro_t);
+    msv_hydro_of(nominal, &tmp.hydro_n);
     tmp.initialised = 1;
     *p = tmp;
     return MSV_OK;
@@ -46,19 +46,18 @@ msv_status msv_plant_init(msv_plant *p, const msv_vehicle *truth, const msv_vehi
 /* The true plant's effective residual with a current row cur = [v_c, v_c_dot] (NED), see
  * plant.h: n_t = C_RB(nu) nu + C_A(nu_r) nu_r + D(nu_r) nu_r + g(eta) - M_A nu_c_dot, with
  * nu_c = [R' v_c; 0] and nu_c_dot = [-omega x (R' v_c) + R' v_c_dot; 0]
- * (Fossen 2011, Sec. 10.3). eta is finite here (checked by the caller or by msv_model_J). */
-static msv_status sea_residual(const msv_plant *p, const msv_real eta[6], const msv_real nu[6],
+ * (Fossen 2011, Sec. 10.3). att: the trigonometry of a finite eta. */
+static msv_status sea_residual(const msv_plant *p, const msv_att *att, const msv_real nu[6],
                                const msv_real cur[6], msv_real n_t[6])
 {
-    msv_real Ji[6][6], C[6][6], vcb[3], rvd[3], wxv[3], ncd[6], nu_r[6], a[6], b[6], g[6], m[6];
+    msv_real C[6][6], vcb[3], rvd[3], wxv[3], ncd[6], nu_r[6], a[6], b[6], g[6], m[6];
     unsigned i, j;
-    (void)msv_model_J_inv(eta, Ji); /* regular for every finite eta; R' is its top-left block */
-    for (i = 0; i < 3; ++i) {
+    for (i = 0; i < 3; ++i) { /* R' v_c and R' v_c_dot, summed as J^-1 x would be */
         vcb[i] = MSV_R(0);
         rvd[i] = MSV_R(0);
         for (j = 0; j < 3; ++j) {
-            vcb[i] += Ji[i][j] * cur[j];
-            rvd[i] += Ji[i][j] * cur[3 + j];
+            vcb[i] += att->R[j][i] * cur[j];
+            rvd[i] += att->R[j][i] * cur[3 + j];
         }
     }
     msv_cross(&nu[3], vcb, wxv);
@@ -76,7 +75,7 @@ static msv_status sea_residual(const msv_plant *p, const msv_real eta[6], const 
     msv_mat6_vec(&C[0][0], nu, a);
     (void)msv_model_coriolis(MSV_UNCONST66(p->M_A_t), nu_r, C);
     msv_mat6_vec(&C[0][0], nu_r, b);
-    (void)msv_model_restoring(&p->truth, eta, g);
+    msv_restoring_att(&p->hydro_t, att, g);
     msv_mat6_vec(&p->M_A_t[0][0], ncd, m);
     for (i = 0; i < 6; ++i) {
         const msv_real dr = p->truth.d_lin[i] + p->truth.d_quad[i] * MSV_FABS(nu_r[i]);
@@ -85,16 +84,31 @@ static msv_status sea_residual(const msv_plant *p, const msv_real eta[6], const 
     return MSV_OK;
 }
 
-/* nu_dot of the true plant, and optionally W (see plant.h); cur: NULL or [v_c, v_c_dot] */
-static msv_status accel(const msv_plant *p, const msv_real eta[6], const msv_real nu[6],
+/* n = C(nu) nu + D(nu) nu + g(eta) of a vehicle (M, hydro) at the attitude att, as
+ * msv_model_residual computes it; MSV_E_NONFINITE for a non-finite nu */
+static msv_status residual(const msv_real *M, const msv_hydro *h, const msv_att *att,
+                           const msv_real nu[6], msv_real n[6])
+{
+    msv_real ab[6];
+    if (!msv_all_finite(nu, 6)) {
+        return MSV_E_NONFINITE;
+    }
+    msv_mat6_vec(M, nu, ab);
+    msv_residual_ab(h, att, nu, ab, n);
+    return MSV_OK;
+}
+
+/* nu_dot of the true plant, and optionally W (see plant.h); cur: NULL or [v_c, v_c_dot];
+ * att: the trigonometry of eta (finite) */
+static msv_status accel(const msv_plant *p, const msv_att *att, const msv_real nu[6],
                         const msv_real *T, const msv_real d[6], const msv_real *cur,
                         msv_real nu_dot[6], msv_real *w_true)
 {
     msv_real n_t[6], rhs[6], bt[6];
     msv_status st;
     unsigned j;
-    st = (cur == NULL) ? msv_model_residual(&p->truth, MSV_UNCONST66(p->M_t), eta, nu, n_t)
-                       : sea_residual(p, eta, nu, cur, n_t);
+    st = (cur == NULL) ? residual(&p->M_t[0][0], &p->hydro_t, att, nu, n_t)
+                       : sea_residual(p, att, nu, cur, n_t);
     if (st != MSV_OK) {
         return st;
     }
@@ -106,10 +120,7 @@ static msv_status accel(const msv_plant *p, const msv_real eta[6], const msv_rea
     if (w_true != NULL) {
         msv_real n_n[6], bn[6], dM[6][6], dMa[6];
         unsigned i;
-        st = msv_model_residual(&p->nominal, MSV_UNCONST66(p->M_n), eta, nu, n_n);
-        if (st != MSV_OK) {
-            return st;
-        }
+        (void)residual(&p->M_n[0][0], &p->hydro_n, att, nu, n_n); /* nu finite here */
         msv_matB_vec(&p->B_n[0][0], p->truth.n_thrusters, T, bn);
         for (i = 0; i < 6; ++i) {
             for (j = 0; j < 6; ++j) {
@@ -148,6 +159,7 @@ msv_status msv_plant_accel(const msv_plant *p, const msv_real eta[6], const msv_
                            const msv_real *thrust, const msv_real d[6], msv_real nu_dot[6],
                            msv_real w_true[6])
 {
+    msv_att att;
     msv_status st = check_call(p, eta, nu, thrust, d, 6u);
     if (st != MSV_OK) {
         return st;
@@ -155,20 +167,24 @@ msv_status msv_plant_accel(const msv_plant *p, const msv_real eta[6], const msv_
     if (nu_dot == NULL) {
         return MSV_E_NULL;
     }
-    return accel(p, eta, nu, thrust, d, NULL, nu_dot, w_true);
+    msv_att_eval(eta, &att);
+    return accel(p, &att, nu, thrust, d, NULL, nu_dot, w_true);
 }
 
-/* x_dot = [J(eta) nu ; nu_dot] */
+/* x_dot = [J(eta) nu ; nu_dot]: the attitude's trigonometry once for J and g */
 static msv_status deriv(const msv_plant *p, const msv_real x[12], const msv_real *T, const msv_real *d,
                         const msv_real *cur, msv_real dx[12], msv_real *w_true)
 {
-    msv_real J[6][6];
-    msv_status st = msv_model_J(x, J);
-    if (st != MSV_OK) {
-        return st;
+    msv_att att;
+    if (!msv_all_finite(x, 6)) {
+        return MSV_E_NONFINITE;
     }
-    msv_mat6_vec(&J[0][0], &x[6], dx);
-    return accel(p, x, &x[6], T, d, cur, &dx[6], w_true);
+    msv_att_eval(x, &att);
+    if (att.gimbal) {
+        return MSV_E_GIMBAL;
+    }
+    msv_att_J_mul(&att, &x[6], dx);
+    return accel(p, &att, &x[6], T, d, cur, &dx[6], w_true);
 }
 
 /* One RK4 sub-step of x in place: thrust T0 / Tm / T1 and current c0 / cm / c1 (may be
@@ -319,6 +335,7 @@ msv_status msv_plant_accel_sea(const msv_plant *p, const msv_real eta[6], const 
                                const msv_real current[6], msv_real nu_dot[6],
                                msv_real w_true[6])
 {
+    msv_att att;
     msv_status st = check_call(p, eta, nu, thrust, d, 6u);
     if (st != MSV_OK) {
         return st;
@@ -329,7 +346,8 @@ msv_status msv_plant_accel_sea(const msv_plant *p, const msv_real eta[6], const 
     if (current != NULL && !msv_all_finite(current, 6)) {
         return MSV_E_NONFINITE;
     }
-    return accel(p, eta, nu, thrust, d, current, nu_dot, w_true);
+    msv_att_eval(eta, &att);
+    return accel(p, &att, nu, thrust, d, current, nu_dot, w_true);
 }
 
 /* The thrust at the end of one sub-step of h: exact first-order lag towards the held

@@ -53,6 +53,7 @@ typedef struct msv_plant {
     msv_real thr_time_constant[MSV_MAX_THRUSTERS]; /* s, first-order lag; 0 = none */
     msv_real thr_rate_limit[MSV_MAX_THRUSTERS];    /* N/s, |dT/dt| bound; 0 = none */
     msv_real thr_dead_band[MSV_MAX_THRUSTERS];     /* N, |command| <= this gives 0; 0 = none */
+    msv_hydro hydro_t, hydro_n;          /* damping and restoring data of truth and nominal */
 } msv_plant;
 
 msv_status msv_plant_init(msv_plant *p, const msv_vehicle *truth, const msv_vehicle *nominal);
