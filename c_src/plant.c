@@ -30,6 +30,21 @@ msv_status msv_plant_init(msv_plant *p, const msv_vehicle *truth, const msv_vehi
     /* none of these can fail once msv_vehicle_check accepted both vehicles (the same
      * Cholesky test, thruster count, finite values and directions) */
     (void)msv_chol6(&tmp.M_t[0][0], tmp.M_t_chol);
+    {   /* M_t^-1, column by column: the RK4 stages multiply by it (a product of 36
+         * independent terms instead of the 12 chained divisions of a Cholesky solve) */
+        msv_real e[6], col[6];
+        unsigned i, j;
+        for (j = 0; j < 6; ++j) {
+            msv_zero(e, 6);
+            e[j] = MSV_R(1);
+            msv_chol6_solve(&tmp.M_t_chol[0][0], e, col);
+            for (i = 0; i < 6; ++i) {
+                tmp.M_t_inv[i][j] = col[i];
+            }
+        }
+    }
+    (void)msv_thruster_matrix(truth, tmp.B_t);
+    (void)msv_thruster_matrix(nominal, tmp.B_n);
     {   /* M_RB of the truth: its mass matrix without added mass (M_RB + M_A = M_t) */
         msv_vehicle rb = *truth;
         memset(rb.added_mass, 0, sizeof rb.added_mass);
@@ -116,7 +131,7 @@ static msv_status accel(const msv_plant *p, const msv_att *att, const msv_real n
     for (j = 0; j < 6; ++j) {
         rhs[j] = bt[j] + d[j] - n_t[j];
     }
-    msv_chol6_solve(&p->M_t_chol[0][0], rhs, nu_dot);
+    msv_mat6_vec(&p->M_t_inv[0][0], rhs, nu_dot); /* M_t nu_dot = rhs */
     if (w_true != NULL) {
         msv_real n_n[6], bn[6], dM[6][6], dMa[6];
         unsigned i;

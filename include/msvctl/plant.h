@@ -42,6 +42,7 @@ extern "C" {
 typedef struct msv_plant {
     msv_vehicle truth;                   /* perturbed ("true") parameters */
     msv_real M_t[6][6], M_t_chol[6][6];  /* true M and its Cholesky factor */
+    msv_real M_t_inv[6][6];              /* M_t^-1 (from the factor, at init) */
     msv_real B_t[6][MSV_MAX_THRUSTERS];
     msv_real M_n[6][6];                  /* nominal M */
     msv_real B_n[6][MSV_MAX_THRUSTERS];
