@@ -29,7 +29,8 @@ from toolcheck import require_tool
 
 ROOT = Path(__file__).resolve().parents[1]
 FUZZ_DIR = ROOT / "fuzz"
-C_SOURCES = sorted((ROOT / "c_src").glob("*.c"))
+# c_src/*.c (the firmware library) and c_src/ground/*.c (ground only, cmake/ground.cmake)
+C_SOURCES = sorted((ROOT / "c_src").rglob("*.c"))
 C_TESTS = sorted((ROOT / "tests" / "c").glob("test_*.c"))
 TIMEOUT_S = 900
 

@@ -183,6 +183,7 @@ msv_status msv_sil_run(msv_sil_state *s, msv_ctrl *c, const msv_plant *p,
     msv_real y[12];
     unsigned long k, rows;
     unsigned n;
+    int stage;
     msv_status st;
     if (s == NULL) {
         return MSV_E_NULL;
@@ -252,14 +253,14 @@ msv_status msv_sil_run(msv_sil_state *s, msv_ctrl *c, const msv_plant *p,
             st = msv_plant_step(p, s->eta, s->nu, thr, dk, su->n_sub, su->h, s->w_now, NULL);
             msv_copy(thr_app, thr, n);
         }
-        if (st != MSV_OK) {
-            return fail(s, MSV_SIL_STAGE_PLANT, k, st);
-        }
-        if (su->feedback) {
+        stage = MSV_SIL_STAGE_PLANT;
+        if (st == MSV_OK && su->feedback) {
+            /* finite thrust after a successful plant step: it only fails on an overflow */
             st = msv_ctrl_report_applied(c, thr_app);
-            if (st != MSV_OK) {
-                return fail(s, MSV_SIL_STAGE_FEEDBACK, k, st);
-            }
+            stage = MSV_SIL_STAGE_FEEDBACK;
+        }
+        if (st != MSV_OK) {
+            return fail(s, stage, k, st);
         }
         s->k = k + 1u;
     }

@@ -20,6 +20,7 @@ them.
 from __future__ import annotations
 
 import dataclasses
+import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -29,7 +30,10 @@ from typing import Any, Literal
 import numpy as np
 import numpy.typing as npt
 
+from importlib import resources
+
 from msvctl import metrics
+from msvctl._config import is_path
 from msvctl._core import Backend, Precision, backend, check
 from msvctl.allocation import AXES
 from msvctl.controller import KINDS, Controller
@@ -314,6 +318,32 @@ class _Run:
         )
 
 
+_VEHICLE_CACHE: dict[tuple[str, bytes], Vehicle] = {}
+_VEHICLE_CACHE_SIZE = 32
+
+
+def _nominal_vehicle(sc: Scenario) -> Vehicle:
+    """``sc.nominal_vehicle()``, parsed and checked once per file content: the vehicle is
+    a frozen value of its TOML bytes, and reading it again costs more than a C run's loop
+    (campaigns run the same scenario thousands of times)."""
+    spec = os.fspath(sc.vehicle)
+    try:
+        if is_path(spec):
+            raw = Path(spec).read_bytes()
+        else:
+            raw = resources.files("msvctl").joinpath("vehicles", f"{spec}.toml").read_bytes()
+    except OSError:
+        return sc.nominal_vehicle()  # its own error (ConfigError, FileNotFoundError)
+    key = (spec, raw)
+    veh = _VEHICLE_CACHE.get(key)
+    if veh is None:
+        veh = sc.nominal_vehicle()
+        if len(_VEHICLE_CACHE) >= _VEHICLE_CACHE_SIZE:
+            _VEHICLE_CACHE.pop(next(iter(_VEHICLE_CACHE)))
+        _VEHICLE_CACHE[key] = veh
+    return veh
+
+
 def _prepare(
     sc: Scenario,
     controller: str,
@@ -322,7 +352,7 @@ def _prepare(
     make_controller: Callable[[Controller], Any] | None,
 ) -> _Run:
     """Vehicles, controller, plant, and every pre-sampled input of one run."""
-    nominal = sc.nominal_vehicle()
+    nominal = _nominal_vehicle(sc)
     truth = sc.plant_vehicle(nominal, seed)
     ctrl: Any = controller_for(sc, controller, nominal, precision)
     if make_controller is not None:
