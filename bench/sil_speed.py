@@ -39,8 +39,10 @@ def main() -> int:
     args = ap.parse_args()
     sc = msvctl.load_scenario(args.scenario)
     duration = sc.n_steps * sc.dt
-    print(f"scenario {sc.name}: {duration:g} s simulated, {sc.n_steps} steps, "
-          f"{sc.plant_substeps} RK4 sub-steps each; median of {args.repeats} runs")
+    print(
+        f"scenario {sc.name}: {duration:g} s simulated, {sc.n_steps} steps, "
+        f"{sc.plant_substeps} RK4 sub-steps each; median of {args.repeats} runs"
+    )
     print(f"{'controller':<10} {'engine':<7} {'wall (ms)':>10} {'x real time':>12}")
     speed: dict[tuple[str, str], float] = {}
     for kind in msvctl.KINDS:
@@ -52,8 +54,7 @@ def main() -> int:
             speed[(kind, engine)] = duration / wall
             print(f"{kind:<10} {engine:<7} {1e3 * wall:>10.2f} {duration / wall:>12.0f}")
     for kind in msvctl.KINDS:
-        print(f"{kind}: C loop / Python loop = "
-              f"{speed[(kind, 'c')] / speed[(kind, 'python')]:.1f}x")
+        print(f"{kind}: C loop / Python loop = {speed[(kind, 'c')] / speed[(kind, 'python')]:.1f}x")
 
     # where the C engine's time goes (dob-mpc): each setup part alone
     nominal = sc.nominal_vehicle()

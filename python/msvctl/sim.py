@@ -24,13 +24,12 @@ import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from importlib import resources
 from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
 import numpy.typing as npt
-
-from importlib import resources
 
 from msvctl import metrics
 from msvctl._config import is_path
@@ -260,7 +259,6 @@ def controller_for(
     )
 
 
-
 @dataclass
 class _Run:
     """Everything one run needs, prepared the same way for both engines, and its logs."""
@@ -477,9 +475,9 @@ def _loop_c(run: _Run, progress: Callable[[float], None] | None) -> None:
     su.n_steps = n_steps
     su.n_sub = sc.plant_substeps
     su.h = sc.dt / sc.plant_substeps
-    su.eta_r, su.eta_dot_r, su.eta_ddot_r = real(run.eta_r), real(run.eta_dot_r), real(
-        run.eta_ddot_r
-    )
+    su.eta_r = real(run.eta_r)
+    su.eta_dot_r = real(run.eta_dot_r)
+    su.eta_ddot_r = real(run.eta_ddot_r)
     su.d = real(run.d_fine)
     su.current = ffi.NULL if run.c_fine is None else real(run.c_fine)
     su.f_plant = buf(np.ascontiguousarray(run.f_plant, dtype=np.int64), "int64_t *")
@@ -491,9 +489,7 @@ def _loop_c(run: _Run, progress: Callable[[float], None] | None) -> None:
         sr = run.sens
         sens = ffi.new("msv_sil_sensors *")
         sens.additive = real(sr.additive)
-        sens.dropout = buf(
-            np.ascontiguousarray(sr.dropout).view(np.uint8), "unsigned char *"
-        )
+        sens.dropout = buf(np.ascontiguousarray(sr.dropout).view(np.uint8), "unsigned char *")
         for j in range(12):
             sens.latency[j] = int(sr.latency[j])
             sens.quantisation[j] = float(sr.quantisation[j])
@@ -640,8 +636,10 @@ def simulate(
         wall_time=time.perf_counter() - t_start,
         meta={
             "vehicle": run.vehicle,
-            "plant_substeps": sc.plant_substeps, "precision": precision,
-            "faults": run.faults, "engine": "c" if use_c else "python",
+            "plant_substeps": sc.plant_substeps,
+            "precision": precision,
+            "faults": run.faults,
+            "engine": "c" if use_c else "python",
         },
         eta_meas=run.eta_meas,
         nu_meas=run.nu_meas,
