@@ -6,7 +6,7 @@
 #include <string.h>
 
 #include "msvctl/ground/sil.h"
-#include "msv_internal.h"
+#include "../msv_internal.h" /* the library's private helpers (c_src/) */
 
 #ifdef MSV_USE_FLOAT
 #define MSV_RINT rintf
