@@ -15,6 +15,15 @@ a failure after its ``detection_delay`` (``Controller.set_faults``), and with
 ``feedback = true`` it gets the mean applied thrust of each sample
 (``Controller.report_applied``). Without these tables a run is bit-identical to one before
 them.
+
+Two engines run this loop (``simulate(..., engine=...)``): "c", the whole loop in one C call
+(``msv_sil_run`` of c_src/ground/sil.c, ground-only code that firmware never links: about
+7000x real time on the paper scenario against about 850x), and "python", one cffi call per
+controller and plant step, kept for controllers that are not the library's (PIL through
+``make_controller``, controllers written in Python) and for the float build. Both prepare
+the same inputs (:func:`_prepare`: the reference at t_k, the disturbance and the current at
+the RK4 stage times, the fault schedules, the sensor errors drawn by numpy) and give
+bit-identical logs (tests/test_sil_c.py).
 """
 
 from __future__ import annotations
@@ -316,30 +325,40 @@ class _Run:
         )
 
 
-_VEHICLE_CACHE: dict[tuple[str, bytes], Vehicle] = {}
-_VEHICLE_CACHE_SIZE = 32
+_VEHICLE_CACHE: dict[Any, Vehicle] = {}
+_VEHICLE_CACHE_SIZE = 64
 
 
-def _nominal_vehicle(sc: Scenario) -> Vehicle:
-    """``sc.nominal_vehicle()``, parsed and checked once per file content: the vehicle is
-    a frozen value of its TOML bytes, and reading it again costs more than a C run's loop
-    (campaigns run the same scenario thousands of times)."""
+def _cached(key: Any, make: Callable[[], Vehicle]) -> Vehicle:
+    """``make()``, remembered under ``key`` (the oldest entry goes when the cache is full)."""
+    veh = _VEHICLE_CACHE.get(key)
+    if veh is None:
+        veh = make()
+        if len(_VEHICLE_CACHE) >= _VEHICLE_CACHE_SIZE:
+            _VEHICLE_CACHE.pop(next(iter(_VEHICLE_CACHE)))
+        _VEHICLE_CACHE[key] = veh
+    return veh
+
+
+def _vehicles(sc: Scenario, seed: int | None) -> tuple[Vehicle, Vehicle]:
+    """``(sc.nominal_vehicle(), sc.plant_vehicle(nominal, seed))``, each parsed, perturbed
+    and checked once per input: the nominal per content of its TOML file, the plant per
+    (nominal, ``[uncertainty]``, seed). Vehicles are frozen values, and building them costs
+    more than a run's loop in C (campaigns run one scenario thousands of times)."""
     spec = os.fspath(sc.vehicle)
     try:
         if is_path(spec):
             raw = Path(spec).read_bytes()
         else:
             raw = resources.files("msvctl").joinpath("vehicles", f"{spec}.toml").read_bytes()
-    except OSError:
-        return sc.nominal_vehicle()  # its own error (ConfigError, FileNotFoundError)
-    key = (spec, raw)
-    veh = _VEHICLE_CACHE.get(key)
-    if veh is None:
-        veh = sc.nominal_vehicle()
-        if len(_VEHICLE_CACHE) >= _VEHICLE_CACHE_SIZE:
-            _VEHICLE_CACHE.pop(next(iter(_VEHICLE_CACHE)))
-        _VEHICLE_CACHE[key] = veh
-    return veh
+        key: Any = ("nominal", spec, raw)
+        nominal = _cached(key, sc.nominal_vehicle)
+        tkey = ("plant", key, sc.uncertainty, seed)
+        hash(tkey)
+    except (OSError, TypeError):  # not cacheable: build as the scenario does
+        nominal = sc.nominal_vehicle()  # (its own error for a missing file)
+        return nominal, sc.plant_vehicle(nominal, seed)
+    return nominal, _cached(tkey, lambda: sc.plant_vehicle(nominal, seed))
 
 
 def _prepare(
@@ -350,8 +369,7 @@ def _prepare(
     make_controller: Callable[[Controller], Any] | None,
 ) -> _Run:
     """Vehicles, controller, plant, and every pre-sampled input of one run."""
-    nominal = _nominal_vehicle(sc)
-    truth = sc.plant_vehicle(nominal, seed)
+    nominal, truth = _vehicles(sc, seed)
     ctrl: Any = controller_for(sc, controller, nominal, precision)
     if make_controller is not None:
         ctrl = make_controller(ctrl)
