@@ -5,9 +5,10 @@ Usage: python bench/sil_speed.py [--scenario paper] [--repeats 7]
 One process, the scenario loaded once (as a campaign does); each figure is the median
 over ``--repeats`` runs of ``simulate(...).wall_time``, which includes all of simulate's
 Python setup (vehicles, controller, plant, pre-sampling the reference, the disturbance
-and the sensors) and the loop. Also prints where the C engine's time goes (median of
-each setup part, timed separately) so that the remaining Python share is visible.
-The machine is shared: compare figures of one run with each other.
+and the sensors) and the loop, and of the process CPU time of the same call (on a shared
+machine the wall time also counts the time other processes hold the cores; the CPU time
+is closer to what an idle machine gives). Then where the C engine's time goes: the loop
+(``msv_sil_run``) and each setup part, timed separately (CPU, median).
 """
 
 from __future__ import annotations
@@ -20,15 +21,16 @@ from collections.abc import Callable
 import numpy as np
 
 import msvctl
-from msvctl.sim import controller_for
+from msvctl.sim import _loop_c, _prepare, controller_for
 
 
 def _median_ms(fn: Callable[[], object], repeats: int) -> float:
+    """Median process CPU time of ``fn()``, ms."""
     times = []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         fn()
-        times.append(time.perf_counter() - t0)
+        times.append(time.process_time() - t0)
     return 1e3 * statistics.median(times)
 
 
@@ -43,20 +45,33 @@ def main() -> int:
         f"scenario {sc.name}: {duration:g} s simulated, {sc.n_steps} steps, "
         f"{sc.plant_substeps} RK4 sub-steps each; median of {args.repeats} runs"
     )
-    print(f"{'controller':<10} {'engine':<7} {'wall (ms)':>10} {'x real time':>12}")
+    print(
+        f"{'controller':<10} {'engine':<7} {'wall (ms)':>10} {'x real time':>12} "
+        f"{'CPU (ms)':>10} {'x real time':>12}"
+    )
     speed: dict[tuple[str, str], float] = {}
     for kind in msvctl.KINDS:
         for engine in ("python", "c"):
             msvctl.simulate(sc, kind, engine=engine)  # warm-up (imports, caches)
-            walls = [msvctl.simulate(sc, kind, engine=engine).wall_time
-                     for _ in range(args.repeats)]  # fmt: skip
-            wall = statistics.median(walls)
-            speed[(kind, engine)] = duration / wall
-            print(f"{kind:<10} {engine:<7} {1e3 * wall:>10.2f} {duration / wall:>12.0f}")
+            walls, cpus = [], []
+            for _ in range(args.repeats):
+                c0 = time.process_time()
+                walls.append(msvctl.simulate(sc, kind, engine=engine).wall_time)
+                cpus.append(time.process_time() - c0)
+            wall, cpu = statistics.median(walls), statistics.median(cpus)
+            speed[(kind, engine)] = duration / cpu
+            print(
+                f"{kind:<10} {engine:<7} {1e3 * wall:>10.2f} {duration / wall:>12.0f} "
+                f"{1e3 * cpu:>10.2f} {duration / cpu:>12.0f}"
+            )
     for kind in msvctl.KINDS:
-        print(f"{kind}: C loop / Python loop = {speed[(kind, 'c')] / speed[(kind, 'python')]:.1f}x")
+        ratio = speed[(kind, "c")] / speed[(kind, "python")]
+        print(f"{kind}: C loop / Python loop = {ratio:.1f}x (CPU)")
 
-    # where the C engine's time goes (dob-mpc): each setup part alone
+    # where the C engine's time goes (dob-mpc): the loop and each setup part alone
+    runs = [_prepare(sc, "dob-mpc", None, "double", None) for _ in range(args.repeats)]
+    it = iter(runs)
+    loop = _median_ms(lambda: _loop_c(next(it), None), args.repeats)
     nominal = sc.nominal_vehicle()
     n_sub = sc.plant_substeps
     t = np.arange(sc.n_steps + 1) * sc.dt
@@ -64,15 +79,18 @@ def main() -> int:
     ref = sc.reference()
     dist = sc.disturbance(None)
     parts = {
-        "nominal vehicle": lambda: sc.nominal_vehicle(),
-        "plant vehicle": lambda: sc.plant_vehicle(nominal, None),
+        "the loop in C (msv_sil_run)": lambda: None,
+        "all of the setup (_prepare)": lambda: _prepare(sc, "dob-mpc", None, "double", None),
+        "nominal vehicle, uncached": lambda: sc.nominal_vehicle(),
+        "plant vehicle, uncached": lambda: sc.plant_vehicle(nominal, None),
         "controller init": lambda: controller_for(sc, "dob-mpc", nominal),
         "reference (N+1 samples)": lambda: ref.evaluate(t),
         "disturbance (RK4 stage grid)": lambda: dist.evaluate(t_fine),
     }
-    print("C engine, dob-mpc: setup parts (median ms)")
+    print("C engine, dob-mpc: where the time goes (CPU, median ms)")
     for name, fn in parts.items():
-        print(f"  {name:<30} {_median_ms(fn, args.repeats):8.3f}")
+        ms = loop if name.startswith("the loop") else _median_ms(fn, args.repeats)
+        print(f"  {name:<30} {ms:8.3f}")
     return 0
 
 

@@ -162,8 +162,13 @@ class Harmonic(Disturbance):
         return cls(A1, A2, omegas, phases)
 
     def _evaluate(self, t: Array) -> Array:
-        arg = np.outer(t, self.omegas) + self.phases  # (N, N_h)
-        return np.cos(arg) @ self.cos_amplitudes + np.sin(arg) @ self.sin_amplitudes
+        # cos(arg) @ A1 + sin(arg) @ A2, the same operations (the same numbers) with two
+        # fewer (N, N_h) and (N, 6) temporaries: the SIL samples it on the RK4 stage grid
+        arg = np.multiply.outer(t, self.omegas)  # (N, N_h)
+        arg += self.phases
+        d = np.cos(arg) @ self.cos_amplitudes
+        d += np.sin(arg, out=arg) @ self.sin_amplitudes
+        return d
 
 
 class GaussMarkov(Disturbance):
