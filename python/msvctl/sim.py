@@ -606,8 +606,9 @@ def simulate(
             10x faster, the same numbers); "python" the loop in Python, one cffi call per
             controller and plant step; "auto" (default) is "c" whenever it can run the
             controller: the library's own :class:`Controller` in double precision (not an
-            object from ``make_controller``, e.g. PIL). "c" otherwise raises ValueError
-            (the float controller and the double plant are two builds of the library).
+            object from ``make_controller``, e.g. PIL). "c" with ``make_controller`` or
+            ``precision="float"`` raises ValueError before anything is built (the float
+            controller and the double plant are two builds of the library).
 
     A controller error at a step (e.g. MSV_E_GIMBAL) is logged in ``status`` and the plant
     gets the controller's safe output, zero thrust, for that step.
@@ -620,14 +621,14 @@ def simulate(
         raise ValueError(f"controller must be one of {sorted(KINDS)}, not {controller!r}")
     if engine not in ENGINES:
         raise ValueError(f"engine must be one of {list(ENGINES)}, not {engine!r}")
+    if engine == "c" and (make_controller is not None or precision != "double"):
+        raise ValueError(
+            'engine="c" runs the library\'s double-precision controller only; use '
+            'engine="python" (or "auto") with make_controller or precision="float"'
+        )
     t_start = time.perf_counter()
     run = _prepare(sc, controller, seed, precision, make_controller)
     use_c = engine == "c" or (engine == "auto" and _c_engine_ok(run, precision))
-    if use_c and not _c_engine_ok(run, precision):
-        raise ValueError(
-            'engine="c" runs the library\'s double-precision controller only; use '
-            'engine="python" with make_controller or precision="float"'
-        )
     (_loop_c if use_c else _loop_python)(run, progress)
     if progress is not None:
         progress(1.0)
