@@ -38,7 +38,8 @@ static int setup_ok(const msv_plant *p, const msv_sil_setup *su)
             return 0;
         }
         for (j = 0; j < 12u; ++j) {
-            if ((unsigned long)sn->latency[j] >= su->n_steps || !(sn->quantisation[j] >= MSV_R(0))) {
+            if ((unsigned long)sn->latency[j] >= su->n_steps || !(sn->quantisation[j] >= MSV_R(0)) ||
+                !MSV_ISFINITE(sn->quantisation[j])) {
                 return 0;
             }
         }

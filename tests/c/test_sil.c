@@ -377,6 +377,7 @@ static void test_errors(void)
     b->sens.latency[5] = 0u;
     SETUP_CASE(b->sens.quantisation[11] = R(-1));
     SETUP_CASE(b->sens.quantisation[11] = R(NAN));
+    SETUP_CASE(b->sens.quantisation[11] = R(INFINITY));
     b->sens.quantisation[11] = R(0);
     SETUP_CASE(b->sens.additive = NULL);
     b->sens.additive = b->additive;

@@ -61,7 +61,7 @@ typedef struct msv_sil_sensors {
     const msv_real *additive;        /* N rows of 12: bias + random walk + white noise */
     const unsigned char *dropout;    /* N rows of 12: MSV_SIL_OK, _NAN or _FREEZE */
     unsigned latency[12];            /* samples (< N) */
-    msv_real quantisation[12];       /* output step (>= 0, 0 = none) */
+    msv_real quantisation[12];       /* output step (finite, >= 0; 0 = none) */
 } msv_sil_sensors;
 
 /** The inputs of a run (see the top of this file for the layouts). */
