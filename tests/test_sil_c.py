@@ -178,3 +178,16 @@ def test_c_functions_reachable_and_checked() -> None:
         assert lib.msv_sil_start(ffi.NULL, ffi.NULL, ffi.NULL, ffi.NULL, ffi.NULL) == lib.MSV_E_NULL
         s = ffi.new("msv_sil_state *")
         assert lib.msv_sil_run(s, ffi.NULL, ffi.NULL, ffi.NULL, ffi.NULL, 0) == lib.MSV_E_NOT_INIT
+
+
+def test_seeded_runs_and_the_vehicle_cache() -> None:
+    """A campaign's seeds (random parameter uncertainty, the disturbance): each seed the
+    same in both engines, seeds differ from each other, and a seed run again after another
+    (vehicles cached per nominal, uncertainty and seed) gives its first result again."""
+    sc = _short(msvctl.load_scenario("station_keeping"), 10.0)
+    assert sc.uncertainty.mode == "random"
+    first = {s: simulate(sc, "dob-mpc", seed=s) for s in (1, 2)}
+    for s in (1, 2):
+        _assert_same(simulate(sc, "dob-mpc", seed=s, engine="python"), first[s])
+    assert not np.array_equal(first[1].eta, first[2].eta)
+    _assert_same(simulate(sc, "dob-mpc", seed=1), first[1])
