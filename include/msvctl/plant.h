@@ -42,6 +42,7 @@ extern "C" {
 typedef struct msv_plant {
     msv_vehicle truth;                   /* perturbed ("true") parameters */
     msv_real M_t[6][6], M_t_chol[6][6];  /* true M and its Cholesky factor */
+    msv_real M_t_inv[6][6];              /* M_t^-1 (from the factor, at init) */
     msv_real B_t[6][MSV_MAX_THRUSTERS];
     msv_real M_n[6][6];                  /* nominal M */
     msv_real B_n[6][MSV_MAX_THRUSTERS];
@@ -53,6 +54,7 @@ typedef struct msv_plant {
     msv_real thr_time_constant[MSV_MAX_THRUSTERS]; /* s, first-order lag; 0 = none */
     msv_real thr_rate_limit[MSV_MAX_THRUSTERS];    /* N/s, |dT/dt| bound; 0 = none */
     msv_real thr_dead_band[MSV_MAX_THRUSTERS];     /* N, |command| <= this gives 0; 0 = none */
+    msv_hydro hydro_t, hydro_n;          /* damping and restoring data of truth and nominal */
 } msv_plant;
 
 msv_status msv_plant_init(msv_plant *p, const msv_vehicle *truth, const msv_vehicle *nominal);
