@@ -137,8 +137,7 @@ msv_status msv_ctrl_init(msv_ctrl *c, const msv_ctrl_config *cfg)
     (void)msv_mpc_gains(cfg->Tp, cfg->rc, &c->k0, &c->k1);
     c->kind = cfg->kind;
     msv_hydro_of(&cfg->vehicle, &c->hydro);
-    (void)msv_model_mass_matrix(&cfg->vehicle, c->M);
-    c->dt = cfg->dt;
+    msv_mass_packed(&cfg->vehicle, c->M);
     c->k_i = cfg->k_i;
     c->integral_limit = cfg->integral_limit;
     c->c_s = cfg->c_s;
@@ -206,16 +205,13 @@ static msv_real switching(msv_real eps, msv_real layer)
     return eps > MSV_R(0) ? MSV_R(1) : (eps < MSV_R(0) ? MSV_R(-1) : MSV_R(0));
 }
 
-/* the pose and velocity the law uses: the measurement, or its pre-filtered value (ctrl.h) */
+/* the pose and velocity the law uses: the measurement, or its pre-filtered value (ctrl.h);
+ * only called while a filter is on and the controller is not re-priming */
 static void prefilter(const msv_ctrl *c, const msv_ctrl_input *in, msv_real eta_m[6],
                       msv_real nu_m[6])
 {
+    const msv_real h = c->ndob.h;
     unsigned j;
-    msv_copy6(eta_m, in->eta);
-    msv_copy6(nu_m, in->nu);
-    if (c->reprime) {
-        return; /* restart from this measurement */
-    }
     if (c->pose_on != 0u) {
         msv_att af;
         msv_real rate[6];
@@ -224,7 +220,7 @@ static void prefilter(const msv_ctrl *c, const msv_ctrl_input *in, msv_real eta_
         msv_att_J_mul(&af, in->nu, rate);
         for (j = 0; j < 6; ++j) {
             if ((c->pose_on >> j) & 1u) {
-                msv_real d = c->eta_f[j] + c->dt * rate[j] - in->eta[j];
+                msv_real d = c->eta_f[j] + h * rate[j] - in->eta[j];
                 if (j >= 3u) {
                     d = msv_wrap_pi(d);
                 }
@@ -232,11 +228,9 @@ static void prefilter(const msv_ctrl *c, const msv_ctrl_input *in, msv_real eta_
             }
         }
     }
-    if (c->vel_on != 0u) {
-        for (j = 0; j < 6; ++j) {
-            if ((c->vel_on >> j) & 1u) {
-                nu_m[j] = in->nu[j] + c->vel_phi[j] * (c->nu_f[j] - in->nu[j]);
-            }
+    for (j = 0; j < 6; ++j) {
+        if ((c->vel_on >> j) & 1u) {
+            nu_m[j] = in->nu[j] + c->vel_phi[j] * (c->nu_f[j] - in->nu[j]);
         }
     }
 }
@@ -244,6 +238,63 @@ static void prefilter(const msv_ctrl *c, const msv_ctrl_input *in, msv_real eta_
 static int pitch_ok(const msv_ctrl *c, const msv_att *att)
 {
     return !(MSV_FABS(att->cth) < c->cos_pitch_limit);
+}
+
+/* the commanded acceleration of the law (ctrl.h), less J_dot nu: v = a_cmd - jdn, in place */
+static void law(const msv_ctrl *c, const msv_ctrl_input *in, const msv_real eta_m[6],
+                const msv_real eta_dot[6], msv_real e[6], msv_real v[6])
+{
+    unsigned j;
+    for (j = 0; j < 6; ++j) {
+        e[j] = eta_m[j] - in->eta_r[j];
+    }
+    for (j = 3; j < 6; ++j) {
+        e[j] = msv_wrap_pi(e[j]); /* shortest way round for the angles */
+    }
+    if (c->kind == MSV_CTRL_DOB_SMC) {
+        const msv_real c_s = c->c_s, k_s = c->k_s, layer = c->boundary_layer;
+        for (j = 0; j < 6; ++j) {
+            /* eps = e_dot + c_s e driven by eps_dot = -K_s sign(eps) */
+            const msv_real edot = eta_dot[j] - in->eta_dot_r[j];
+            const msv_real eps = edot + c_s * e[j];
+            v[j] = in->eta_ddot_r[j] - c_s * edot - k_s * switching(eps, layer) - v[j];
+        }
+    } else {
+        const msv_real k0 = c->k0, k1 = c->k1;
+        for (j = 0; j < 6; ++j) {
+            /* law (13) with r_c = 0: e_ddot = -k0 e - k1 e_dot */
+            const msv_real edot = eta_dot[j] - in->eta_dot_r[j];
+            v[j] = in->eta_ddot_r[j] - k0 * e[j] - k1 * edot - v[j];
+        }
+    }
+}
+
+/* I-MPC: the clamped integral and its wrench (Fossen's nonlinear PID) taken from tau */
+static void integral_term(const msv_ctrl *c, const msv_att *att, const msv_real e[6],
+                          msv_real integ[6], msv_real tau[6])
+{
+    msv_real jt[6];
+    const msv_real h = c->ndob.h, lim = c->integral_limit;
+    unsigned j;
+    for (j = 0; j < 6; ++j) {
+        msv_real s = c->integral[j];
+        /* conditional integration: no wind-up while a thruster is at its limit */
+        if (c->last_sat_mask == 0u) {
+            s += e[j] * h;
+        }
+        if (s > lim) {
+            s = lim;
+        } else if (s < -lim) {
+            s = -lim;
+        }
+        integ[j] = s;
+    }
+    /* the NED / Euler-angle integral enters the body-frame wrench through J(eta)'; the
+     * letter prints "+", positive feedback, "-" is the stabilising sign */
+    msv_att_Jt_mul(att, integ, jt);
+    for (j = 0; j < 6; ++j) {
+        tau[j] -= c->k_i * jt[j];
+    }
 }
 
 /*
@@ -254,19 +305,15 @@ static int pitch_ok(const msv_ctrl *c, const msv_att *att)
 static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_output *out)
 {
     msv_att att;
-    msv_real eta_dot[6], jdn[6], e[6], edot[6], n_k[6], a[6], stage[6], integ[6];
-    /* buffers reused once their first contents are dead (the step's stack stays under
-     * 1 kB with the allocator's fast path): eta_dot and edot after a is formed, jdn and
-     * a after nu_dot is, integ until the I-MPC integral is formed */
-    msv_real *const nud = eta_dot, *const dnu = jdn, *const Mnu = edot, *const Mnud = a;
-    msv_real *const Mdnu = integ;
+    msv_real eta_dot[6], v[6], e[6], nud[6], Mnu[6], n_k[6], stage[6];
+    /* buffers reused once their first contents are dead: the law's v = a_cmd - J_dot nu
+     * holds M nu_dot after the product, e the I-MPC integral after it is formed */
+    msv_real *const Mnud = v, *const integ = e;
     msv_real *const eta_m = out->eta_used, *const nu_m = out->nu_used;
     msv_real *const w_hat = out->w_hat, *const tau = out->tau_cmd;
     const msv_real *prev;
     msv_alloc_out ao;
     msv_status st;
-    unsigned j;
-    int primed;
     if (in == NULL) {
         return MSV_E_NULL;
     }
@@ -277,8 +324,10 @@ static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_outp
     if (!pitch_ok(c, &att)) {
         return MSV_E_PITCH;
     }
-    prefilter(c, in, eta_m, nu_m);
+    msv_copy6(eta_m, in->eta);
+    msv_copy6(nu_m, in->nu);
     if (!c->reprime && (c->pose_on | c->vel_on) != 0u) {
+        prefilter(c, in, eta_m, nu_m);
         if (!msv_all_finite(eta_m, 6) || !msv_all_finite(nu_m, 6)) {
             return MSV_E_NONFINITE; /* overflow of the prediction */
         }
@@ -292,65 +341,24 @@ static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_outp
     if (att.gimbal) {
         return MSV_E_GIMBAL; /* only with pitch_limit = 90 deg */
     }
-    msv_att_rates(&att, nu_m, eta_dot, jdn);
-    for (j = 0; j < 6; ++j) {
-        e[j] = eta_m[j] - in->eta_r[j];
-        edot[j] = eta_dot[j] - in->eta_dot_r[j];
-    }
-    for (j = 3; j < 6; ++j) {
-        e[j] = msv_wrap_pi(e[j]); /* shortest way round for the angles */
-    }
-    if (c->kind == MSV_CTRL_DOB_SMC) {
-        for (j = 0; j < 6; ++j) {
-            /* eps = e_dot + c_s e driven by eps_dot = -K_s sign(eps) */
-            const msv_real eps = edot[j] + c->c_s * e[j];
-            a[j] = in->eta_ddot_r[j] - c->c_s * edot[j] - c->k_s * switching(eps, c->boundary_layer);
-        }
-    } else {
-        for (j = 0; j < 6; ++j) {
-            /* law (13) with r_c = 0: e_ddot = -k0 e - k1 e_dot */
-            a[j] = in->eta_ddot_r[j] - c->k0 * e[j] - c->k1 * edot[j];
-        }
-    }
-    msv_mpc_nud(&att, jdn, a, nud);
-    /* the products with M of a step in one pass: C(nu) from M nu, the law's M nu_dot and
-     * the observer's M (nu_k - nu_{k-1}) / h */
+    msv_att_rates(&att, nu_m, eta_dot, v);
+    law(c, in, eta_m, eta_dot, e, v);
+    msv_att_Jinv_mul(&att, v, nud);
+    /* the two products with M of a step in one pass: C(nu) and the observer from M nu, the
+     * law's M nu_dot */
+    msv_sym6_vec2(c->M, nu_m, nud, Mnu, Mnud);
+    msv_residual_ab(&c->hydro, &att, nu_m, Mnu, n_k);
     if (c->kind != MSV_CTRL_I_MPC) {
         if (!c->ndob.initialised) {
             return MSV_E_NOT_INIT; /* a corrupted observer */
         }
         /* after a failed or skipped sample: hold W_hat, difference again from this one */
-        primed = c->reprime ? 0 : c->ndob.primed;
-        msv_ndob_dnu(&c->ndob, nu_m, dnu);
-        msv_mat6_vec3(&c->M[0][0], nu_m, nud, dnu, Mnu, Mnud, Mdnu);
-        msv_residual_ab(&c->hydro, &att, nu_m, Mnu, n_k);
-        msv_ndob_filter(&c->ndob, primed, Mdnu, stage, w_hat);
+        msv_ndob_filter(&c->ndob, c->reprime ? 0 : c->ndob.primed, Mnu, stage, w_hat);
+        msv_mpc_tau(Mnud, n_k, w_hat, tau);
     } else {
-        msv_mat6_vec2(&c->M[0][0], nu_m, nud, Mnu, Mnud);
-        msv_residual_ab(&c->hydro, &att, nu_m, Mnu, n_k);
         msv_zero(w_hat, 6);
-    }
-    msv_mpc_tau(Mnud, n_k, w_hat, tau);
-    if (c->kind == MSV_CTRL_I_MPC) {
-        for (j = 0; j < 6; ++j) {
-            integ[j] = c->integral[j];
-            /* conditional integration: no wind-up while a thruster is at its limit */
-            if (c->last_sat_mask == 0u) {
-                integ[j] += e[j] * c->dt;
-            }
-            if (integ[j] > c->integral_limit) {
-                integ[j] = c->integral_limit;
-            } else if (integ[j] < -c->integral_limit) {
-                integ[j] = -c->integral_limit;
-            }
-        }
-        /* Fossen's nonlinear PID: the NED / Euler-angle integral enters the body-frame
-         * wrench through J(eta)'; the letter prints "+", positive feedback, "-" is the
-         * stabilising sign */
-        msv_att_Jt_mul(&att, integ, a);
-        for (j = 0; j < 6; ++j) {
-            tau[j] -= c->k_i * a[j];
-        }
+        msv_mpc_tau(Mnud, n_k, w_hat, tau);
+        integral_term(c, &att, e, integ, tau);
     }
     if (!MSV_ISFINITE(sum6(tau) + sum6(w_hat)) &&
         (!msv_all_finite(tau, 6) || !msv_all_finite(w_hat, 6))) {
@@ -363,14 +371,15 @@ static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_outp
         msv_zero(out->thrust, MSV_MAX_THRUSTERS);
         prev = out->thrust;
     }
-    st = msv_alloc_run_rate(&c->alloc, tau, prev, c->dt, &ao);
+    st = msv_alloc_run_rate(&c->alloc, tau, prev, c->ndob.h, &ao);
     if (st != MSV_OK) {
         return st;
     }
     /* commit: nothing above changed *c */
     if (c->kind != MSV_CTRL_I_MPC) {
-        /* nu_m and n_k (inside tau), W_hat and the achieved wrench were checked finite */
-        msv_ndob_store(&c->ndob, stage, w_hat, nu_m, n_k, ao.tau_achieved);
+        /* M nu and n_k (inside tau: a non-finite one makes tau non-finite), W_hat and the
+         * achieved wrench were checked finite */
+        msv_ndob_store(&c->ndob, stage, w_hat, Mnu, n_k, ao.tau_achieved);
     } else {
         msv_copy6(c->integral, integ);
     }

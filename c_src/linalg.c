@@ -42,17 +42,6 @@ void msv_copy(msv_real *dst, const msv_real *src, unsigned n)
     }
 }
 
-void msv_copy6(msv_real dst[6], const msv_real src[6])
-{
-    const msv_real a = src[0], b = src[1], c = src[2], d = src[3], e = src[4], f = src[5];
-    dst[0] = a;
-    dst[1] = b;
-    dst[2] = c;
-    dst[3] = d;
-    dst[4] = e;
-    dst[5] = f;
-}
-
 void msv_mat6_vec(const msv_real *A, const msv_real x[6], msv_real y[6])
 {
     /* x in locals (y may alias neither, but the compiler cannot know), each row summed
@@ -62,24 +51,6 @@ void msv_mat6_vec(const msv_real *A, const msv_real x[6], msv_real y[6])
     for (i = 0; i < 6; ++i) {
         const msv_real *a = &A[6u * i];
         y[i] = a[0] * x0 + a[1] * x1 + a[2] * x2 + a[3] * x3 + a[4] * x4 + a[5] * x5;
-    }
-}
-
-void msv_mat6_vec3(const msv_real *A, const msv_real x[6], const msv_real y[6],
-                   const msv_real z[6], msv_real ax[6], msv_real ay[6], msv_real az[6])
-{
-    /* three products in one pass over A (each element loaded once), each row summed left
-     * to right exactly as msv_mat6_vec sums it */
-    const msv_real x0 = x[0], x1 = x[1], x2 = x[2], x3 = x[3], x4 = x[4], x5 = x[5];
-    const msv_real y0 = y[0], y1 = y[1], y2 = y[2], y3 = y[3], y4 = y[4], y5 = y[5];
-    const msv_real z0 = z[0], z1 = z[1], z2 = z[2], z3 = z[3], z4 = z[4], z5 = z[5];
-    unsigned i;
-    for (i = 0; i < 6; ++i) {
-        const msv_real *a = &A[6u * i];
-        const msv_real a0 = a[0], a1 = a[1], a2 = a[2], a3 = a[3], a4 = a[4], a5 = a[5];
-        ax[i] = a0 * x0 + a1 * x1 + a2 * x2 + a3 * x3 + a4 * x4 + a5 * x5;
-        ay[i] = a0 * y0 + a1 * y1 + a2 * y2 + a3 * y3 + a4 * y4 + a5 * y5;
-        az[i] = a0 * z0 + a1 * z1 + a2 * z2 + a3 * z3 + a4 * z4 + a5 * z5;
     }
 }
 
@@ -247,12 +218,38 @@ void msv_cross(const msv_real a[3], const msv_real b[3], msv_real c[3])
     c[2] = a[0] * b[1] - a[1] * b[0];
 }
 
-msv_real msv_wrap_pi(msv_real a)
+msv_real msv_wrap_turns(msv_real a)
 {
-    const msv_real pi = MSV_R(3.14159265358979323846);
-    if (a > -pi && a <= pi) {
-        return a; /* the usual case, exact */
-    }
     /* several turns (or NaN, which stays NaN): libm's exact argument reduction */
     return MSV_ATAN2(MSV_SIN(a), MSV_COS(a));
+}
+
+/* index of M_ij (i <= j) in the packed upper triangle */
+#define MSV_SYM_AT(i, j) ((i) * 6 - ((i) * ((i) - 1)) / 2 + ((j) - (i)))
+#define MSV_SYM_IJ(i, j) ((i) <= (j) ? MSV_SYM_AT(i, j) : MSV_SYM_AT(j, i))
+
+void msv_sym6_pack(const msv_real *A, msv_real P[MSV_SYM6])
+{
+    unsigned i, j, k = 0;
+    for (i = 0; i < 6; ++i) {
+        for (j = i; j < 6; ++j) {
+            P[k++] = A[6u * i + j];
+        }
+    }
+}
+
+/* row i of P x and P y: the six entries of the row loaded once, summed left to right */
+#define MSV_SYM_ROW(i)                                                                           do {                                                                                             const msv_real a0 = P[MSV_SYM_IJ(i, 0)], a1 = P[MSV_SYM_IJ(i, 1)],                                          a2 = P[MSV_SYM_IJ(i, 2)], a3 = P[MSV_SYM_IJ(i, 3)],                                          a4 = P[MSV_SYM_IJ(i, 4)], a5 = P[MSV_SYM_IJ(i, 5)];                           ax[i] = a0 * x0 + a1 * x1 + a2 * x2 + a3 * x3 + a4 * x4 + a5 * x5;                           ay[i] = a0 * y0 + a1 * y1 + a2 * y2 + a3 * y3 + a4 * y4 + a5 * y5;                       } while (0)
+
+void msv_sym6_vec2(const msv_real P[MSV_SYM6], const msv_real x[6], const msv_real y[6],
+                   msv_real ax[6], msv_real ay[6])
+{
+    const msv_real x0 = x[0], x1 = x[1], x2 = x[2], x3 = x[3], x4 = x[4], x5 = x[5];
+    const msv_real y0 = y[0], y1 = y[1], y2 = y[2], y3 = y[3], y4 = y[4], y5 = y[5];
+    MSV_SYM_ROW(0);
+    MSV_SYM_ROW(1);
+    MSV_SYM_ROW(2);
+    MSV_SYM_ROW(3);
+    MSV_SYM_ROW(4);
+    MSV_SYM_ROW(5);
 }

@@ -116,38 +116,6 @@ static void jdot_entries(const msv_att *a, const msv_real nu[6], msv_real Rd[3][
     Td[2][1] = -a->t54 * phid + cph * sth / c2 * thd;
 }
 
-/*
- * eta_dot = J nu and J_dot nu together, without the matrices: R_dot v = R S(omega) v =
- * R (omega x v), and with p = phi_dot, q = theta_dot (rows 3 and 4 of eta_dot) and
- * u = s_ph q_w + c_ph r_w (omega = [p_w q_w r_w]) the entries of jdot_entries collapse to
- *   T_dot omega = [q (t_th p + u / c_th^2), -p u, q (p + t_th u) / c_th].
- */
-void msv_att_rates(const msv_att *a, const msv_real nu[6], msv_real eta_dot[6],
-                   msv_real jdn[6])
-{
-    const msv_real *v = &nu[0], *w = &nu[3];
-    const msv_real c0 = w[1] * v[2] - w[2] * v[1];
-    const msv_real c1 = w[2] * v[0] - w[0] * v[2];
-    const msv_real c2 = w[0] * v[1] - w[1] * v[0];
-    const msv_real tth = a->tth, cth = a->cth;
-    /* rows 3 and 4 of T omega, as msv_att_J_mul forms them */
-    const msv_real p = w[0] + a->t34 * w[1] + a->t35 * w[2];
-    const msv_real q = a->cph * w[1] + -a->sph * w[2];
-    const msv_real u = a->sph * w[1] + a->cph * w[2];
-    unsigned i;
-    for (i = 0; i < 3; ++i) {
-        const msv_real *r = a->R[i];
-        eta_dot[i] = r[0] * v[0] + r[1] * v[1] + r[2] * v[2];
-        jdn[i] = r[0] * c0 + r[1] * c1 + r[2] * c2;
-    }
-    eta_dot[3] = p;
-    eta_dot[4] = q;
-    eta_dot[5] = a->t54 * w[1] + a->t55 * w[2];
-    jdn[3] = q * (tth * p + u / (cth * cth));
-    jdn[4] = -p * u;
-    jdn[5] = q * (p + tth * u) / cth;
-}
-
 msv_status msv_model_J(const msv_real eta[6], msv_real J[6][6])
 {
     msv_att a;
@@ -287,6 +255,13 @@ msv_status msv_model_mass_matrix(const msv_vehicle *veh, msv_real M[6][6])
     return MSV_OK;
 }
 
+void msv_mass_packed(const msv_vehicle *veh, msv_real P[MSV_SYM6])
+{
+    msv_real M[6][6];
+    (void)msv_model_mass_matrix(veh, M); /* cannot fail: veh is not NULL */
+    msv_sym6_pack(&M[0][0], P);
+}
+
 msv_status msv_vehicle_check(const msv_vehicle *veh)
 {
     msv_real M[6][6], L[6][6];
@@ -376,19 +351,6 @@ msv_status msv_model_damping(const msv_vehicle *veh, const msv_real nu[6], msv_r
     return MSV_OK;
 }
 
-/* g(eta) (Fossen eq. 4.6) from W - B, r_g W - r_b B and the roll and pitch trigonometry */
-static void restoring_terms(msv_real wmb, const msv_real m[3], msv_real sph, msv_real cph,
-                            msv_real sth, msv_real cth, msv_real g[6])
-{
-    const msv_real dx = m[0], dy = m[1], dz = m[2];
-    g[0] = wmb * sth;
-    g[1] = -wmb * cth * sph;
-    g[2] = -wmb * cth * cph;
-    g[3] = -dy * cth * cph + dz * cth * sph;
-    g[4] = dz * sth + dx * cth * cph;
-    g[5] = -dx * cth * sph - dy * sth;
-}
-
 void msv_hydro_of(const msv_vehicle *veh, msv_hydro *h)
 {
     const msv_real W = veh->weight, B = veh->buoyancy;
@@ -413,37 +375,9 @@ msv_status msv_model_restoring(const msv_vehicle *veh, const msv_real eta[6], ms
         return MSV_E_NONFINITE;
     }
     msv_hydro_of(veh, &h);
-    restoring_terms(h.w_minus_b, h.moment, MSV_SIN(eta[3]), MSV_COS(eta[3]), MSV_SIN(eta[4]),
+    msv_restoring_terms(h.w_minus_b, h.moment, MSV_SIN(eta[3]), MSV_COS(eta[3]), MSV_SIN(eta[4]),
                     MSV_COS(eta[4]), g);
     return MSV_OK;
-}
-
-/* n = C(nu) nu + D(nu) nu + g: C nu from [a; b] = M nu (msv_model_coriolis) by cross
- * products, in the order of the terms of the full product C nu */
-static void residual_terms(const msv_hydro *h, const msv_real ab[6], const msv_real g[6],
-                           const msv_real nu[6], msv_real n[6])
-{
-    msv_real Cn[6];
-    const msv_real *v = &nu[0], *w = &nu[3], *a = &ab[0], *b = &ab[3];
-    unsigned i;
-    /* C nu = [-S(a) w; -S(a) v - S(b) w] */
-    Cn[0] = a[2] * w[1] + -a[1] * w[2];
-    Cn[1] = -a[2] * w[0] + a[0] * w[2];
-    Cn[2] = a[1] * w[0] + -a[0] * w[1];
-    Cn[3] = a[2] * v[1] + -a[1] * v[2] + b[2] * w[1] + -b[1] * w[2];
-    Cn[4] = -a[2] * v[0] + a[0] * v[2] + -b[2] * w[0] + b[0] * w[2];
-    Cn[5] = a[1] * v[0] + -a[0] * v[1] + b[1] * w[0] + -b[0] * w[1];
-    for (i = 0; i < 6; ++i) {
-        n[i] = Cn[i] + (h->d_lin[i] + h->d_quad[i] * MSV_FABS(nu[i])) * nu[i] + g[i];
-    }
-}
-
-void msv_residual_ab(const msv_hydro *h, const msv_att *att, const msv_real nu[6],
-                     const msv_real Mnu[6], msv_real n[6])
-{
-    msv_real g[6];
-    restoring_terms(h->w_minus_b, h->moment, att->sph, att->cph, att->sth, att->cth, g);
-    residual_terms(h, Mnu, g, nu, n);
 }
 
 msv_status msv_model_residual(const msv_vehicle *veh, msv_real M[6][6],
@@ -458,9 +392,9 @@ msv_status msv_model_residual(const msv_vehicle *veh, msv_real M[6][6],
         return MSV_E_NONFINITE;
     }
     msv_hydro_of(veh, &h);
-    restoring_terms(h.w_minus_b, h.moment, MSV_SIN(eta[3]), MSV_COS(eta[3]), MSV_SIN(eta[4]),
+    msv_restoring_terms(h.w_minus_b, h.moment, MSV_SIN(eta[3]), MSV_COS(eta[3]), MSV_SIN(eta[4]),
                     MSV_COS(eta[4]), g);
     msv_mat6_vec(&M[0][0], nu, ab);
-    residual_terms(&h, ab, g, nu, n);
+    msv_residual_terms(&h, ab, g, nu, n);
     return MSV_OK;
 }

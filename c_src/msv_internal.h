@@ -60,15 +60,11 @@
 int msv_all_finite(const msv_real *x, unsigned n);
 void msv_zero(msv_real *x, unsigned n);
 void msv_copy(msv_real *dst, const msv_real *src, unsigned n);
-/* msv_copy of 6 values, unrolled (src and dst may overlap) */
-void msv_copy6(msv_real dst[6], const msv_real src[6]);
 /* y = A x for a 6x6 matrix */
 void msv_mat6_vec(const msv_real *A, const msv_real x[6], msv_real y[6]);
-/* A x, A y (and A z) in one pass (the outputs alias no input) */
+/* A x, A y in one pass (the outputs alias no input) */
 void msv_mat6_vec2(const msv_real *A, const msv_real x[6], const msv_real y[6],
                    msv_real ax[6], msv_real ay[6]);
-void msv_mat6_vec3(const msv_real *A, const msv_real x[6], const msv_real y[6],
-                   const msv_real z[6], msv_real ax[6], msv_real ay[6], msv_real az[6]);
 /* y = B T for a 6 x n effectiveness matrix */
 void msv_matB_vec(const msv_real *B, unsigned n, const msv_real *T, msv_real y[6]);
 /* Cholesky A = L L' of a symmetric 6x6; 0 on success, -1 when not positive definite */
@@ -79,14 +75,45 @@ void msv_chol6_solve(const msv_real *L, const msv_real b[6], msv_real x[6]);
 void msv_sym6_eig(const msv_real *A, msv_real w[6], msv_real V[6][6]);
 /* cross product c = a x b */
 void msv_cross(const msv_real a[3], const msv_real b[3], msv_real c[3]);
-/* wraps an angle to (-pi, pi]: returns a itself when it is already there (no libm call) */
-msv_real msv_wrap_pi(msv_real a);
+/* a symmetric 6x6 held as its upper triangle, row by row (21 values: M00 M01 .. M05 M11 ..
+ * M15 .. M55), packed from a full matrix; and P x, P y in one pass, each row summed left to
+ * right as msv_mat6_vec sums the full matrix (the same results for a symmetric matrix) */
+#define MSV_SYM6 21
+void msv_sym6_pack(const msv_real *A, msv_real P[MSV_SYM6]);
+void msv_sym6_vec2(const msv_real P[MSV_SYM6], const msv_real x[6], const msv_real y[6],
+                   msv_real ax[6], msv_real ay[6]);
+/* an angle outside (-pi, pi] wrapped into it (libm's exact argument reduction) */
+msv_real msv_wrap_turns(msv_real a);
 
 /* ---- inner layers of a step, on checked data -------------------------------------------
  * The public functions (msv_model_*, msv_mpc_wrench, msv_ndob_*) check their arguments and
  * call these; msv_ctrl_step checks its input once and calls these directly. Arguments are
  * never NULL and finite (what they compute from finite data may still overflow: the step
- * checks its wrench and estimate before it commits). */
+ * checks its wrench and estimate before it commits). The short ones are static inline, so
+ * that the step is one function for the compiler (no calls, vectors kept in registers)
+ * while each formula keeps one definition. */
+
+/* msv_copy of 6 values, unrolled (src and dst may overlap) */
+static inline void msv_copy6(msv_real dst[6], const msv_real src[6])
+{
+    const msv_real a = src[0], b = src[1], c = src[2], d = src[3], e = src[4], f = src[5];
+    dst[0] = a;
+    dst[1] = b;
+    dst[2] = c;
+    dst[3] = d;
+    dst[4] = e;
+    dst[5] = f;
+}
+
+/* wraps an angle to (-pi, pi]: returns a itself when it is already there (no libm call) */
+static inline msv_real msv_wrap_pi(msv_real a)
+{
+    const msv_real pi = MSV_R(3.14159265358979323846);
+    if (a > -pi && a <= pi) {
+        return a; /* the usual case, exact */
+    }
+    return msv_wrap_turns(a); /* several turns, or NaN (stays NaN) */
+}
 
 /* the trigonometry of one attitude: sin and cos of phi, theta, psi computed once, R_zyx,
  * and the entries of T(theta) that divide by cos(theta) (0 when gimbal is set) */
@@ -102,27 +129,159 @@ void msv_att_eval(const msv_real eta[6], msv_att *a);
 /* y = J x, y = J' x (not at the gimbal pose) */
 void msv_att_J_mul(const msv_att *a, const msv_real x[6], msv_real y[6]);
 void msv_att_Jt_mul(const msv_att *a, const msv_real x[6], msv_real y[6]);
-/* eta_dot = J nu and jdn = J_dot(eta, nu) nu (not at the gimbal pose) */
-void msv_att_rates(const msv_att *a, const msv_real nu[6], msv_real eta_dot[6],
-                   msv_real jdn[6]);
+
+/*
+ * eta_dot = J nu and jdn = J_dot(eta, nu) nu together (not at the gimbal pose), without the
+ * matrices: R_dot v = R S(omega) v = R (omega x v), and with p = phi_dot, q = theta_dot
+ * (rows 3 and 4 of eta_dot) and u = s_ph q_w + c_ph r_w (omega = [p_w q_w r_w]) the entries
+ * of J_dot collapse to T_dot omega = [q (t_th p + u / c_th^2), -p u, q (p + t_th u) / c_th].
+ */
+static inline void msv_att_rates(const msv_att *a, const msv_real nu[6], msv_real eta_dot[6],
+                                 msv_real jdn[6])
+{
+    const msv_real v0 = nu[0], v1 = nu[1], v2 = nu[2], w0 = nu[3], w1 = nu[4], w2 = nu[5];
+    const msv_real c0 = w1 * v2 - w2 * v1;
+    const msv_real c1 = w2 * v0 - w0 * v2;
+    const msv_real c2 = w0 * v1 - w1 * v0;
+    const msv_real tth = a->tth, cth = a->cth;
+    /* rows 3 and 4 of T omega, as msv_att_J_mul forms them */
+    const msv_real p = w0 + a->t34 * w1 + a->t35 * w2;
+    const msv_real q = a->cph * w1 + -a->sph * w2;
+    const msv_real u = a->sph * w1 + a->cph * w2;
+    unsigned i;
+    for (i = 0; i < 3; ++i) {
+        const msv_real *r = a->R[i];
+        eta_dot[i] = r[0] * v0 + r[1] * v1 + r[2] * v2;
+        jdn[i] = r[0] * c0 + r[1] * c1 + r[2] * c2;
+    }
+    eta_dot[3] = p;
+    eta_dot[4] = q;
+    eta_dot[5] = a->t54 * w1 + a->t55 * w2;
+    jdn[3] = q * (tth * p + u / (cth * cth));
+    jdn[4] = -p * u;
+    jdn[5] = q * (p + tth * u) / cth;
+}
+
 /* the damping and restoring data of a vehicle as the controller keeps them */
 void msv_hydro_of(const msv_vehicle *veh, msv_hydro *h);
+/* the controller's M: the upper triangle of M_RB + M_A (in model.c, so that its 6 x 6
+ * temporary is a frame of its own, after the allocator's init, not part of init's frame) */
+void msv_mass_packed(const msv_vehicle *veh, msv_real P[MSV_SYM6]);
+
+/* g(eta) (Fossen eq. 4.6) from W - B, r_g W - r_b B and the roll and pitch trigonometry */
+static inline void msv_restoring_terms(msv_real wmb, const msv_real m[3], msv_real sph,
+                                       msv_real cph, msv_real sth, msv_real cth, msv_real g[6])
+{
+    const msv_real dx = m[0], dy = m[1], dz = m[2];
+    g[0] = wmb * sth;
+    g[1] = -wmb * cth * sph;
+    g[2] = -wmb * cth * cph;
+    g[3] = -dy * cth * cph + dz * cth * sph;
+    g[4] = dz * sth + dx * cth * cph;
+    g[5] = -dx * cth * sph - dy * sth;
+}
+
+/* n = C(nu) nu + D(nu) nu + g: C nu from [a; b] = M nu (msv_model_coriolis) by cross
+ * products, in the order of the terms of the full product C nu */
+static inline void msv_residual_terms(const msv_hydro *h, const msv_real ab[6],
+                                      const msv_real g[6], const msv_real nu[6], msv_real n[6])
+{
+    msv_real Cn[6];
+    const msv_real *v = &nu[0], *w = &nu[3], *a = &ab[0], *b = &ab[3];
+    unsigned i;
+    /* C nu = [-S(a) w; -S(a) v - S(b) w] */
+    Cn[0] = a[2] * w[1] + -a[1] * w[2];
+    Cn[1] = -a[2] * w[0] + a[0] * w[2];
+    Cn[2] = a[1] * w[0] + -a[0] * w[1];
+    Cn[3] = a[2] * v[1] + -a[1] * v[2] + b[2] * w[1] + -b[1] * w[2];
+    Cn[4] = -a[2] * v[0] + a[0] * v[2] + -b[2] * w[0] + b[0] * w[2];
+    Cn[5] = a[1] * v[0] + -a[0] * v[1] + b[1] * w[0] + -b[0] * w[1];
+    for (i = 0; i < 6; ++i) {
+        n[i] = Cn[i] + (h->d_lin[i] + h->d_quad[i] * MSV_FABS(nu[i])) * nu[i] + g[i];
+    }
+}
+
 /* n = C(nu) nu + D(nu) nu + g(eta), given Mnu = M nu */
-void msv_residual_ab(const msv_hydro *h, const msv_att *att, const msv_real nu[6],
-                     const msv_real Mnu[6], msv_real n[6]);
+static inline void msv_residual_ab(const msv_hydro *h, const msv_att *att, const msv_real nu[6],
+                                   const msv_real Mnu[6], msv_real n[6])
+{
+    msv_real g[6];
+    msv_restoring_terms(h->w_minus_b, h->moment, att->sph, att->cph, att->sth, att->cth, g);
+    msv_residual_terms(h, Mnu, g, nu, n);
+}
+
 /* law (13), tau = M J^-1 (a_cmd - J_dot nu) + n - w_hat, in two parts around the product
- * with M: nud = J^-1 (a_cmd - jdn) (jdn = J_dot nu), then tau = v + n_k - w_hat (v = M nud) */
-void msv_mpc_nud(const msv_att *att, const msv_real jdn[6], const msv_real a_cmd[6],
-                 msv_real nud[6]);
-void msv_mpc_tau(const msv_real v[6], const msv_real n_k[6], const msv_real w_hat[6],
-                 msv_real tau[6]);
-/* the observer's update (ndob.h) in two parts around the product with M: dnu =
- * (nu - nu_{k-1}) / h, then, from Mdnu = M dnu, the new first section and estimate with
- * `primed` in place of o->primed; msv_ndob_store then accepts the sample (primed = 1) */
-void msv_ndob_dnu(const msv_ndob *o, const msv_real nu[6], msv_real dnu[6]);
-void msv_ndob_filter(const msv_ndob *o, int primed, const msv_real Mdnu[6], msv_real stage[6],
-                     msv_real w_hat[6]);
-void msv_ndob_store(msv_ndob *o, const msv_real stage[6], const msv_real w_hat[6],
-                    const msv_real nu[6], const msv_real n_k[6], const msv_real tau_applied[6]);
+ * with M: nud = J^-1 v (v = a_cmd - J_dot nu), then tau = M nud + n_k - w_hat */
+static inline void msv_att_Jinv_mul(const msv_att *att, const msv_real v[6], msv_real nud[6])
+{
+    /* J^-1 = blockdiag(R', T^-1) with T^-1 = [[1, 0, -s_th], [0, c_ph, c_th s_ph],
+     * [0, -s_ph, c_th c_ph]] */
+    const msv_real v0 = v[0], v1 = v[1], v2 = v[2], v3 = v[3], v4 = v[4], v5 = v[5];
+    unsigned i;
+    for (i = 0; i < 3; ++i) {
+        nud[i] = att->R[0][i] * v0 + att->R[1][i] * v1 + att->R[2][i] * v2;
+    }
+    nud[3] = v3 + -att->sth * v5;
+    nud[4] = att->cph * v4 + att->cth * att->sph * v5;
+    nud[5] = -att->sph * v4 + att->cth * att->cph * v5;
+}
+
+static inline void msv_mpc_tau(const msv_real v[6], const msv_real n_k[6],
+                               const msv_real w_hat[6], msv_real tau[6])
+{
+    unsigned j;
+    /* tau = M nu_dot + n - W_hat, v = M nu_dot */
+    for (j = 0; j < 6; ++j) {
+        tau[j] = v[j] + n_k[j] - w_hat[j];
+    }
+}
+
+/* the observer's update (ndob.h) from Mnu = M nu_k: the new first section and estimate, with
+ * `primed` in place of o->primed (held when 0); msv_ndob_store then accepts the sample
+ * (primed = 1). The difference M (nu_k - nu_{k-1}) / h is formed as (M nu_k - M nu_{k-1}) / h
+ * from the stored M nu_{k-1}: the products with M of a step are then only M nu (which the
+ * Coriolis term needs anyway) and M nu_dot. */
+static inline void msv_ndob_filter(const msv_ndob *o, int primed, const msv_real Mnu[6],
+                                   msv_real stage[6], msv_real w_hat[6])
+{
+    const msv_real h = o->h;
+    unsigned j;
+    if (!primed) {
+        /* held: nothing to difference against (init, reset or re-prime) */
+        msv_copy6(stage, o->stage);
+        msv_copy6(w_hat, o->w_hat);
+        return;
+    }
+    /* one-step model residual r_k = M dnu/h + n_{k-1} - B T_{k-1}, filtered */
+    if (o->order == 2u) {
+        for (j = 0; j < 6; ++j) {
+            const msv_real r = (Mnu[j] - o->Mnu_prev[j]) / h + o->n_prev[j] - o->tau_prev[j];
+            const msv_real phi = o->phi[j];
+            stage[j] = phi * o->stage[j] + (MSV_R(1) - phi) * r;
+            w_hat[j] = phi * o->w_hat[j] + (MSV_R(1) - phi) * stage[j];
+        }
+    } else {
+        for (j = 0; j < 6; ++j) {
+            const msv_real r = (Mnu[j] - o->Mnu_prev[j]) / h + o->n_prev[j] - o->tau_prev[j];
+            const msv_real phi = o->phi[j];
+            stage[j] = MSV_R(0);
+            w_hat[j] = phi * o->w_hat[j] + (MSV_R(1) - phi) * r;
+        }
+    }
+}
+
+static inline void msv_ndob_store(msv_ndob *o, const msv_real stage[6], const msv_real w_hat[6],
+                                  const msv_real Mnu[6], const msv_real n_k[6],
+                                  const msv_real tau_applied[6])
+{
+    msv_copy6(o->w_hat, w_hat);
+    if (o->order == 2u) {
+        msv_copy6(o->stage, stage); /* always 0 for order 1 */
+    }
+    msv_copy6(o->Mnu_prev, Mnu);
+    msv_copy6(o->n_prev, n_k);
+    msv_copy6(o->tau_prev, tau_applied);
+    o->primed = 1;
+}
 
 #endif /* MSVCTL_INTERNAL_H */

@@ -259,7 +259,7 @@ static int serve(uint32_t type, uint32_t seq)
                 memset(prev, 0, sizeof prev);
             }
             MEASURE(tx.p.step.alloc, msv_alloc_run_rate(&ctrl.alloc, tx.p.step.out.tau_cmd,
-                                                        prev, ctrl.dt, &alloc_out));
+                                                        prev, ctrl.ndob.h, &alloc_out));
         }
         length = (uint32_t)sizeof tx.p.step;
         break;

@@ -73,8 +73,10 @@ typedef struct msv_ctrl_config {
 typedef struct msv_ctrl {
     msv_ctrl_kind kind;
     msv_hydro hydro;                 /* damping and restoring of the nominal vehicle */
-    msv_real M[6][6];                /* nominal M = M_RB + M_A */
-    msv_real dt, k0, k1, k_i, integral_limit, c_s, k_s, boundary_layer;
+    msv_real M[21];                  /* nominal M = M_RB + M_A, symmetric: its upper triangle
+                                      * row by row (M00 M01 .. M05 M11 .. M15 .. M55) */
+    msv_real k0, k1, k_i, integral_limit, c_s, k_s, boundary_layer; /* the sample time dt
+                                      * is ndob.h */
     msv_alloc alloc;
     msv_ndob ndob;
     msv_real integral[6];            /* I-MPC: integral of eta - eta_r */
@@ -135,8 +137,9 @@ typedef struct msv_ctrl_output {
 msv_status msv_ctrl_config_default(msv_ctrl_config *cfg);
 
 /** Validates everything in cfg and precomputes gains, M, B and B^+. On any error nothing
- *  is written to *c. The vehicle is not kept: B, M and the damping and restoring data
- *  are (msv_ctrl.alloc, .M, .hydro). */
+ *  is written to *c. The vehicle is not kept: B, M (its upper triangle: M is symmetric,
+ *  msv_vehicle_check) and the damping and restoring data are (msv_ctrl.alloc, .M,
+ *  .hydro). */
 msv_status msv_ctrl_init(msv_ctrl *c, const msv_ctrl_config *cfg);
 
 /** Clears observer, integral and counters; keeps the configuration. */
