@@ -356,8 +356,11 @@ static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_outp
         msv_ndob_filter(&c->ndob, c->reprime ? 0 : c->ndob.primed, Mnu, stage, w_hat);
         msv_mpc_tau(Mnud, n_k, w_hat, tau);
     } else {
-        msv_zero(w_hat, 6);
-        msv_mpc_tau(Mnud, n_k, w_hat, tau);
+        unsigned j;
+        msv_zero6(w_hat);
+        for (j = 0; j < 6; ++j) {
+            tau[j] = Mnud[j] + n_k[j]; /* msv_mpc_tau with W_hat = 0 */
+        }
         integral_term(c, &att, e, integ, tau);
     }
     if (!MSV_ISFINITE(sum6(tau) + sum6(w_hat)) &&

@@ -93,6 +93,12 @@ msv_real msv_wrap_turns(msv_real a);
  * that the step is one function for the compiler (no calls, vectors kept in registers)
  * while each formula keeps one definition. */
 
+/* 6 zeros (straight stores: a loop becomes a call of memset) */
+static inline void msv_zero6(msv_real x[6])
+{
+    x[0] = x[1] = x[2] = x[3] = x[4] = x[5] = MSV_R(0);
+}
+
 /* msv_copy of 6 values, unrolled (src and dst may overlap) */
 static inline void msv_copy6(msv_real dst[6], const msv_real src[6])
 {
@@ -125,10 +131,65 @@ typedef struct msv_att {
     int gimbal;                  /* |cos(theta)| < MSV_GIMBAL_COS_MIN: T, J_dot undefined */
 } msv_att;
 
-void msv_att_eval(const msv_real eta[6], msv_att *a);
+static inline void msv_att_eval(const msv_real eta[6], msv_att *a)
+{
+    const msv_real cph = MSV_COS(eta[3]), sph = MSV_SIN(eta[3]);
+    const msv_real cth = MSV_COS(eta[4]), sth = MSV_SIN(eta[4]);
+    const msv_real cps = MSV_COS(eta[5]), sps = MSV_SIN(eta[5]);
+    a->cph = cph;
+    a->sph = sph;
+    a->cth = cth;
+    a->sth = sth;
+    a->R[0][0] = cps * cth;
+    a->R[0][1] = -sps * cph + cps * sth * sph;
+    a->R[0][2] = sps * sph + cps * cph * sth;
+    a->R[1][0] = sps * cth;
+    a->R[1][1] = cps * cph + sph * sth * sps;
+    a->R[1][2] = -cps * sph + sth * sps * cph;
+    a->R[2][0] = -sth;
+    a->R[2][1] = cth * sph;
+    a->R[2][2] = cth * cph;
+    a->gimbal = MSV_FABS(cth) < MSV_R(MSV_GIMBAL_COS_MIN);
+    if (a->gimbal) {
+        /* T(theta) undefined: the entries that divide by cos(theta) are not used */
+        a->tth = a->t34 = a->t35 = a->t54 = a->t55 = MSV_R(0);
+    } else {
+        const msv_real tth = sth / cth;
+        a->tth = tth;
+        a->t34 = sph * tth;
+        a->t35 = cph * tth;
+        a->t54 = sph / cth;
+        a->t55 = cph / cth;
+    }
+}
+
+/* The products below skip the structural zeros of J = blockdiag(R, T), J^-1 =
+ * blockdiag(R', T^-1) and J_dot and keep the order of the remaining terms of the full
+ * row-by-column sums: the results are those of the 6 x 6 products, bit for bit. */
+
 /* y = J x, y = J' x (not at the gimbal pose) */
-void msv_att_J_mul(const msv_att *a, const msv_real x[6], msv_real y[6]);
-void msv_att_Jt_mul(const msv_att *a, const msv_real x[6], msv_real y[6]);
+static inline void msv_att_J_mul(const msv_att *a, const msv_real x[6], msv_real y[6])
+{
+    unsigned i;
+    for (i = 0; i < 3; ++i) {
+        y[i] = a->R[i][0] * x[0] + a->R[i][1] * x[1] + a->R[i][2] * x[2];
+    }
+    /* T = [[1, s_ph t_th, c_ph t_th], [0, c_ph, -s_ph], [0, s_ph / c_th, c_ph / c_th]] */
+    y[3] = x[3] + a->t34 * x[4] + a->t35 * x[5];
+    y[4] = a->cph * x[4] + -a->sph * x[5];
+    y[5] = a->t54 * x[4] + a->t55 * x[5];
+}
+
+static inline void msv_att_Jt_mul(const msv_att *a, const msv_real x[6], msv_real y[6])
+{
+    unsigned i;
+    for (i = 0; i < 3; ++i) {
+        y[i] = a->R[0][i] * x[0] + a->R[1][i] * x[1] + a->R[2][i] * x[2];
+    }
+    y[3] = x[3];
+    y[4] = a->t34 * x[3] + a->cph * x[4] + a->t54 * x[5];
+    y[5] = a->t35 * x[3] + -a->sph * x[4] + a->t55 * x[5];
+}
 
 /*
  * eta_dot = J nu and jdn = J_dot(eta, nu) nu together (not at the gimbal pose), without the

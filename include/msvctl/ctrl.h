@@ -71,31 +71,34 @@ typedef struct msv_ctrl_config {
 } msv_ctrl_config;
 
 typedef struct msv_ctrl {
+    /* (the fields a step reads first, the allocator last: the step reaches them with
+     * immediate offsets) */
     msv_ctrl_kind kind;
-    msv_hydro hydro;                 /* damping and restoring of the nominal vehicle */
-    msv_real M[21];                  /* nominal M = M_RB + M_A, symmetric: its upper triangle
-                                      * row by row (M00 M01 .. M05 M11 .. M15 .. M55) */
+    int initialised;
+    int reprime;                     /* 1: the next good sample re-primes observer and filters
+                                      * (after init, reset, a failed or a skipped sample) */
+    unsigned pose_on, vel_on;        /* bit j: that pre-filter is on for axis j (issue 8) */
+    unsigned last_sat_mask;          /* saturation of the previous step (anti-windup) */
+    unsigned long steps;
+    msv_real cos_pitch_limit;        /* cos(pitch_limit) */
     msv_real k0, k1, k_i, integral_limit, c_s, k_s, boundary_layer; /* the sample time dt
                                       * is ndob.h */
-    msv_alloc alloc;
     msv_ndob ndob;
-    msv_real integral[6];            /* I-MPC: integral of eta - eta_r */
-    unsigned last_sat_mask;          /* saturation of the previous step (anti-windup) */
+    msv_real M[21];                  /* nominal M = M_RB + M_A, symmetric: its upper triangle
+                                      * row by row (M00 M01 .. M05 M11 .. M15 .. M55) */
+    msv_hydro hydro;                 /* damping and restoring of the nominal vehicle */
     msv_real thrust_prev[MSV_MAX_THRUSTERS]; /* thrust of the last sample (rate limits) */
-    unsigned long steps;
-    int initialised;
+    msv_real integral[6];            /* I-MPC: integral of eta - eta_r */
 
     /* ---- real sensors (issue 8) ---- */
-    msv_real cos_pitch_limit;        /* cos(pitch_limit) */
     msv_real pose_alpha[6];          /* 1 - exp(-K_c h): weight of the measured pose */
     msv_real vel_phi[6];             /* exp(-bandwidth h) of the velocity low-pass */
-    unsigned pose_on, vel_on;        /* bit j: that filter is on for axis j */
     msv_real eta_f[6];               /* pose used by the law at the last accepted sample
                                       * (kept while the pose filter is on) */
     msv_real nu_f[6];                /* velocity used by the law at the last accepted sample
                                       * (kept while the velocity filter is on) */
-    int reprime;                     /* 1: the next good sample re-primes observer and filters
-                                      * (after init, reset, a failed or a skipped sample) */
+
+    msv_alloc alloc;                 /* B, B^+, limits, faults (alloc.h) */
 } msv_ctrl;
 
 typedef struct msv_ctrl_input {
