@@ -224,10 +224,6 @@ msv_real msv_wrap_turns(msv_real a)
     return MSV_ATAN2(MSV_SIN(a), MSV_COS(a));
 }
 
-/* index of M_ij (i <= j) in the packed upper triangle */
-#define MSV_SYM_AT(i, j) ((i) * 6 - ((i) * ((i) - 1)) / 2 + ((j) - (i)))
-#define MSV_SYM_IJ(i, j) ((i) <= (j) ? MSV_SYM_AT(i, j) : MSV_SYM_AT(j, i))
-
 void msv_sym6_pack(const msv_real *A, msv_real P[MSV_SYM6])
 {
     unsigned i, j, k = 0;
@@ -238,18 +234,3 @@ void msv_sym6_pack(const msv_real *A, msv_real P[MSV_SYM6])
     }
 }
 
-/* row i of P x and P y: the six entries of the row loaded once, summed left to right */
-#define MSV_SYM_ROW(i)                                                                           do {                                                                                             const msv_real a0 = P[MSV_SYM_IJ(i, 0)], a1 = P[MSV_SYM_IJ(i, 1)],                                          a2 = P[MSV_SYM_IJ(i, 2)], a3 = P[MSV_SYM_IJ(i, 3)],                                          a4 = P[MSV_SYM_IJ(i, 4)], a5 = P[MSV_SYM_IJ(i, 5)];                           ax[i] = a0 * x0 + a1 * x1 + a2 * x2 + a3 * x3 + a4 * x4 + a5 * x5;                           ay[i] = a0 * y0 + a1 * y1 + a2 * y2 + a3 * y3 + a4 * y4 + a5 * y5;                       } while (0)
-
-void msv_sym6_vec2(const msv_real P[MSV_SYM6], const msv_real x[6], const msv_real y[6],
-                   msv_real ax[6], msv_real ay[6])
-{
-    const msv_real x0 = x[0], x1 = x[1], x2 = x[2], x3 = x[3], x4 = x[4], x5 = x[5];
-    const msv_real y0 = y[0], y1 = y[1], y2 = y[2], y3 = y[3], y4 = y[4], y5 = y[5];
-    MSV_SYM_ROW(0);
-    MSV_SYM_ROW(1);
-    MSV_SYM_ROW(2);
-    MSV_SYM_ROW(3);
-    MSV_SYM_ROW(4);
-    MSV_SYM_ROW(5);
-}

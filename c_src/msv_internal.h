@@ -80,8 +80,6 @@ void msv_cross(const msv_real a[3], const msv_real b[3], msv_real c[3]);
  * right as msv_mat6_vec sums the full matrix (the same results for a symmetric matrix) */
 #define MSV_SYM6 21
 void msv_sym6_pack(const msv_real *A, msv_real P[MSV_SYM6]);
-void msv_sym6_vec2(const msv_real P[MSV_SYM6], const msv_real x[6], const msv_real y[6],
-                   msv_real ax[6], msv_real ay[6]);
 /* an angle outside (-pi, pi] wrapped into it (libm's exact argument reduction) */
 msv_real msv_wrap_turns(msv_real a);
 
@@ -221,6 +219,26 @@ static inline void msv_att_rates(const msv_att *a, const msv_real nu[6], msv_rea
     jdn[3] = q * (tth * p + u / (cth * cth));
     jdn[4] = -p * u;
     jdn[5] = q * (p + tth * u) / cth;
+}
+
+/* index of M_ij (i <= j) in the packed upper triangle */
+#define MSV_SYM_AT(i, j) ((i) * 6 - ((i) * ((i) - 1)) / 2 + ((j) - (i)))
+#define MSV_SYM_IJ(i, j) ((i) <= (j) ? MSV_SYM_AT(i, j) : MSV_SYM_AT(j, i))
+
+/* row i of P x and P y: the six entries of the row loaded once, summed left to right */
+#define MSV_SYM_ROW(i)                                                                           do {                                                                                             const msv_real a0 = P[MSV_SYM_IJ(i, 0)], a1 = P[MSV_SYM_IJ(i, 1)],                                          a2 = P[MSV_SYM_IJ(i, 2)], a3 = P[MSV_SYM_IJ(i, 3)],                                          a4 = P[MSV_SYM_IJ(i, 4)], a5 = P[MSV_SYM_IJ(i, 5)];                           ax[i] = a0 * x0 + a1 * x1 + a2 * x2 + a3 * x3 + a4 * x4 + a5 * x5;                           ay[i] = a0 * y0 + a1 * y1 + a2 * y2 + a3 * y3 + a4 * y4 + a5 * y5;                       } while (0)
+
+static inline void msv_sym6_vec2(const msv_real P[MSV_SYM6], const msv_real x[6], const msv_real y[6],
+                                 msv_real ax[6], msv_real ay[6])
+{
+    const msv_real x0 = x[0], x1 = x[1], x2 = x[2], x3 = x[3], x4 = x[4], x5 = x[5];
+    const msv_real y0 = y[0], y1 = y[1], y2 = y[2], y3 = y[3], y4 = y[4], y5 = y[5];
+    MSV_SYM_ROW(0);
+    MSV_SYM_ROW(1);
+    MSV_SYM_ROW(2);
+    MSV_SYM_ROW(3);
+    MSV_SYM_ROW(4);
+    MSV_SYM_ROW(5);
 }
 
 /* the damping and restoring data of a vehicle as the controller keeps them */
