@@ -281,7 +281,7 @@ static void test_step_error_paths(void)
         check_step_fails(&c, &in, MSV_E_NONFINITE, __LINE__);
         /* a corrupted nominal model (e.g. a bit flip in RAM): NaN in M is refused */
         memset(&in, 0, sizeof in);
-        c.M[2][2] = R(NAN);
+        c.M[11] = R(NAN); /* M_22 in the packed upper triangle */
         check_step_fails(&c, &in, MSV_E_NONFINITE, __LINE__);
     }
     /* a corrupted observer (initialised flag cleared) is refused by the DOB kinds */

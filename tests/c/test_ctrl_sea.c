@@ -143,7 +143,20 @@ static void test_reprime(void)
     CHECK_STATUS(msv_ctrl_step(&a, &in, &oa), MSV_OK);
     CHECK(memcmp(oa.w_hat, w_held, sizeof w_held) == 0);
     CHECK(a.reprime == 0 && a.ndob.primed == 1);
-    CHECK(memcmp(a.ndob.nu_prev, in.nu, sizeof in.nu) == 0);
+    {
+        /* the observer keeps M nu of the stored sample (ndob.h): M from the vehicle */
+        msv_real M[6][6];
+        unsigned i, j;
+        CHECK_STATUS(msv_model_mass_matrix(&cfg.vehicle, M), MSV_OK);
+        for (i = 0; i < 6; ++i) {
+            double s = 0.0, mag = 0.0;
+            for (j = 0; j < 6; ++j) {
+                s += (double)M[i][j] * (double)in.nu[j];
+                mag += fabs((double)M[i][j] * (double)in.nu[j]);
+            }
+            CHECK_NEAR(a.ndob.Mnu_prev[i], s, 8.0 * TEST_EPS * mag);
+        }
+    }
     CHECK(memcmp(a.ndob.tau_prev, oa.tau_achieved, sizeof oa.tau_achieved) == 0);
     /* the next sample differences from the re-primed one: same input, dnu = 0, so
      * r = n_prev - tau_prev and W_hat = phi w_held + (1 - phi) r */

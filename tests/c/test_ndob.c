@@ -109,9 +109,41 @@ static void test_residual_terms(void)
     }
 }
 
+/* commit of a sample whose M nu overflows: refused even when the estimate is held (the
+ * observer not primed: W_hat stays 0 and finite), because M nu is what the next
+ * difference starts from; the observer is unchanged */
+static void test_commit_overflow(void)
+{
+    const double big = sizeof(msv_real) == sizeof(float) ? (double)FLT_MAX : DBL_MAX;
+    msv_real M[6][6], bw[6], nu[6], z[6], w_hat[6];
+    msv_ndob o, before;
+    unsigned i, j;
+    for (i = 0; i < 6; ++i) {
+        bw[i] = R(2);
+        z[i] = R(0);
+        nu[i] = R(0.75 * big);
+        for (j = 0; j < 6; ++j) {
+            M[i][j] = (i == j) ? R(4) : R(0);
+        }
+    }
+    CHECK_STATUS(msv_ndob_init(&o, bw, R(0.05)), MSV_OK);
+    before = o;
+    CHECK_STATUS(msv_ndob_commit(&o, M, nu, z, z), MSV_E_NONFINITE); /* 4 * 0.75 MAX */
+    CHECK(memcmp(&before, &o, sizeof o) == 0);
+    CHECK_STATUS(msv_ndob_estimate(&o, M, nu, w_hat), MSV_OK);
+    CHECK(test_maxabs(w_hat, 6) == 0.0); /* held (not primed): finite */
+    /* a primed observer: the difference overflows as well */
+    CHECK_STATUS(msv_ndob_commit(&o, M, z, z, z), MSV_OK);
+    CHECK(o.primed == 1);
+    before = o;
+    CHECK_STATUS(msv_ndob_commit(&o, M, nu, z, z), MSV_E_NONFINITE);
+    CHECK(memcmp(&before, &o, sizeof o) == 0);
+}
+
 int main(void)
 {
     test_init_errors();
+    test_commit_overflow();
     test_step_response();
     test_residual_terms();
     return check_report("test_ndob");
