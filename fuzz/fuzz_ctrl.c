@@ -28,13 +28,17 @@
 
 #include "msvctl/msvctl.h"
 
-/* Largest number of operations decoded from one input (bounds the run time per input). */
+/* Largest number of operations decoded from one input, and of controller steps they may
+ * ask for (bound the run time per input: a saturated allocation is the costly call). */
 #define FZ_MAX_OPS 256u
+#define FZ_MAX_STEPS 96u
 /* Largest RK4 sub-step count the harness asks the plant for (keeps inputs fast). */
 #define FZ_MAX_SUB 4u
 /* Tolerance of tau_achieved = B T, in units of eps times sum_i |B_ji T_i| (n <= 8 terms,
  * each product and partial sum rounded once: 2 n eps is the bound, 4x margin). */
 #define FZ_WRENCH_TOL (8.0 * (double)MSV_MAX_THRUSTERS * DBL_EPSILON)
+/* machine epsilon of msv_real */
+#define FZ_EPS (sizeof(msv_real) == sizeof(float) ? (double)FLT_EPSILON : DBL_EPSILON)
 
 typedef struct fz_reader {
     const uint8_t *p;
@@ -185,6 +189,43 @@ static void decode_vehicle(fz_reader *r, msv_vehicle *v, int use_limits)
     }
 }
 
+/* The settings of the allocator and of the real-sensor layer (fuzz/README.md): a flags
+ * byte (0 past the end: the defaults), then the fields its bits select. Priorities, the
+ * method, the budget and the observer order sometimes decode out of range (MSV_E_PARAM). */
+static void decode_extension(fz_reader *r, msv_ctrl_config *cfg, unsigned nw)
+{
+    const unsigned ext = fz_u8(r);
+    unsigned j;
+    if (ext & 1u) {
+        fz_reals(r, cfg->wrench_weight, 6u, FZ_POS);
+    }
+    if (ext & 2u) {
+        for (j = 0; j < 6u; ++j) {
+            cfg->axis_priority[j] = fz_u8(r) % 7u; /* 6: out of range */
+        }
+    }
+    if (ext & 4u) {
+        fz_reals(r, cfg->thrust_rate_limit, nw, FZ_NONNEG);
+    }
+    if (ext & 8u) {
+        const unsigned m = fz_u8(r), it = fz_u8(r);
+        cfg->alloc_method = m % 3u; /* 2: unknown */
+        cfg->alloc_max_iter = it % (unsigned)(MSV_ALLOC_LEVEL_ITER + 4); /* beyond: refused */
+    }
+    if (ext & 16u) {
+        cfg->pitch_limit = (msv_real)fz_real(r, FZ_POS);
+    }
+    if (ext & 32u) {
+        cfg->observer_order = fz_u8(r) % 4u; /* 0 and 3: refused */
+    }
+    if (ext & 64u) {
+        fz_reals(r, cfg->pose_filter_gain, 6u, FZ_NONNEG);
+    }
+    if (ext & 128u) {
+        fz_reals(r, cfg->velocity_filter_bandwidth, 6u, FZ_NONNEG);
+    }
+}
+
 static void decode_config(fz_reader *r, msv_ctrl_config *cfg)
 {
     unsigned kb = fz_u8(r), flags = fz_u8(r), nw;
@@ -203,6 +244,7 @@ static void decode_config(fz_reader *r, msv_ctrl_config *cfg)
     cfg->c_s = (msv_real)fz_real(r, FZ_POS);
     cfg->k_s = (msv_real)fz_real(r, FZ_NONNEG);
     cfg->boundary_layer = (msv_real)fz_real(r, FZ_NONNEG);
+    decode_extension(r, cfg, nw);
 }
 
 /* Output properties of a step that returned MSV_OK. */
@@ -246,7 +288,7 @@ static void check_ok_output(const msv_ctrl *c, const msv_ctrl_config *cfg,
     /* the state carried to the next step is finite */
     FZ_ASSERT(all_finite(c->integral, 6u));
     FZ_ASSERT(all_finite(c->ndob.w_hat, 6u) && all_finite(c->ndob.tau_prev, 6u) &&
-              all_finite(c->ndob.n_prev, 6u) && all_finite(c->ndob.nu_prev, 6u));
+              all_finite(c->ndob.n_prev, 6u) && all_finite(c->ndob.Mnu_prev, 6u));
 }
 
 static void do_step(msv_ctrl *c, const msv_ctrl_config *cfg, const msv_ctrl_input *in,
@@ -279,6 +321,19 @@ static void do_step(msv_ctrl *c, const msv_ctrl_config *cfg, const msv_ctrl_inpu
     FZ_ASSERT(c->reprime == 0);
     FZ_ASSERT(c->steps == before.steps + 1ul);
     check_ok_output(c, cfg, out);
+    /* rate limits: within rate dt of the last thrust (0 after a re-prime) for a healthy
+     * thruster whose last thrust lies within its limits (else the two boxes may not meet) */
+    for (i = 0; i < cfg->vehicle.n_thrusters; ++i) {
+        const double rate = (double)cfg->thrust_rate_limit[i];
+        const double prev = before.reprime ? 0.0 : (double)before.thrust_prev[i];
+        const double lo = (double)cfg->vehicle.thrust_min[i], hi = (double)cfg->vehicle.thrust_max[i];
+        if (rate > 0.0 && !(c->alloc.fault_mask & (1u << i)) &&
+            (!cfg->vehicle.use_limits || (prev >= lo && prev <= hi))) {
+            const double step = rate * (double)cfg->dt;
+            FZ_ASSERT(fabs((double)out->thrust[i] - prev) <=
+                      step + 8.0 * (double)FZ_EPS * (fabs(prev) + step));
+        }
+    }
 }
 
 static void do_model(const msv_vehicle *v, const msv_ctrl_input *in)
@@ -402,7 +457,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     msv_ctrl_input in;
     msv_ctrl_output out;
     msv_status st, vst;
-    unsigned ops, i;
+    unsigned ops, i, n_steps = 0u;
     int inited;
 
     r.p = data;
@@ -441,8 +496,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 
     memset(&in, 0, sizeof in);
     memset(&out, 0, sizeof out);
-    for (ops = 0; ops < FZ_MAX_OPS && fz_more(&r); ++ops) {
+    for (ops = 0; ops < FZ_MAX_OPS && n_steps < FZ_MAX_STEPS && fz_more(&r); ++ops) {
         unsigned op = fz_u8(&r) % 8u;
+        n_steps += (op <= 1u) ? 1u : 0u;
         switch (op) {
         case 0: /* a new input */
             fz_reals(&r, in.eta, 6u, FZ_SIGNED);
@@ -461,6 +517,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         }
         case 2: { /* repeat the input a few times (observer and integrator dynamics) */
             unsigned k, rep = 1u + fz_u8(&r) % 8u;
+            n_steps += rep;
             for (k = 0; k < rep; ++k) {
                 do_step(&c, &cfg, &in, &out, inited);
             }
