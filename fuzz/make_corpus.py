@@ -22,6 +22,7 @@ from __future__ import annotations
 import dataclasses
 import struct
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -33,6 +34,10 @@ from msvctl.vehicle import Vehicle
 KIND = {"dob-mpc": 0, "i-mpc": 1, "dob-smc": 2}
 OP_STEP, OP_EDIT, OP_REPEAT, OP_FAULTS, OP_APPLIED, OP_RESET, OP_PLANT, OP_MODEL = range(8)
 MAX_SUB = 4  # FZ_MAX_SUB in fuzz_ctrl.c
+# bits of the extension block (decode_extension in fuzz_ctrl.c)
+EXT_WRENCH, EXT_PRIO, EXT_RATE, EXT_METHOD = 1, 2, 4, 8
+EXT_PITCH, EXT_ORDER, EXT_POSE, EXT_VEL = 16, 32, 64, 128
+RATE_SAMPLES = 10  # seed rate limits: thrust_max reached in this many samples
 
 
 class Writer:
@@ -57,9 +62,16 @@ class Writer:
 
 
 def encode_config(
-    w: Writer, kind: str, veh: Vehicle, sc: Scenario, limits: bool, boundary_layer: float
+    w: Writer,
+    kind: str,
+    veh: Vehicle,
+    sc: Scenario,
+    limits: bool,
+    boundary_layer: float,
+    ext: Callable[[Writer], None] | None = None,
 ) -> None:
-    """Kind, flags, vehicle and controller settings in the harness's order."""
+    """Kind, flags, vehicle and controller settings in the harness's order; ``ext`` writes
+    the extension block (flags byte and fields), else a 0 flags byte (defaults)."""
     c = sc.controller
     w.u8(KIND[kind])
     w.u8(1 if limits else 0)
@@ -95,6 +107,10 @@ def encode_config(
     w.real(c.c_s)
     w.real(c.k_s)
     w.real(boundary_layer)
+    if ext is None:
+        w.u8(0)  # no extension block: the library's defaults
+    else:
+        ext(w)
 
 
 def encode_steps(w: Writer, sc: Scenario, n_steps: int, repeat: int) -> None:
@@ -173,6 +189,79 @@ def seeds() -> dict[str, bytes]:
     w.u8(OP_RESET)
     encode_steps(w, dive, 1, 2)
     out["dive_faults"] = bytes(w.buf)
+
+    # the allocator's settings: two_thruster_failure.toml's axis priorities, wrench weights,
+    # rate limits (full thrust in RATE_SAMPLES samples) with thrust limits, far from the
+    # reference (saturated wrenches), then its fault set and an applied-thrust report
+    tf = load_scenario("two_thruster_failure")
+    veh = tf.nominal_vehicle()
+    al = tf.allocation
+    prio = al.priorities if al.priorities is not None else (0,) * 6
+    rate = np.asarray(veh.thrust_max, dtype=float) / (RATE_SAMPLES * tf.dt)
+
+    def alloc_ext(wr: Writer) -> None:
+        wr.u8(EXT_WRENCH | EXT_PRIO | EXT_RATE | EXT_METHOD)
+        wr.reals(al.wrench_weights if al.wrench_weights is not None else np.ones(6))
+        for level in prio:
+            wr.u8(int(level))
+        wr.reals(rate)
+        wr.u8(0)  # MSV_ALLOC_OPTIMAL
+        wr.u8(0)  # the default iteration budget
+
+    w = Writer()
+    encode_config(w, "dob-mpc", veh, tf, True, tf.controller.boundary_layer, alloc_ext)
+    ref = tf.reference()
+    eta, nu = tf.initial_state(ref)
+    far = ref.evaluate(tf.duration / 2.0)  # the reference half a run ahead: saturated
+    for _ in range(3):
+        encode_input(w, eta=eta, nu=nu, eta_r=far[0], eta_dot_r=far[1], eta_ddot_r=far[2])
+        w.u8(OP_REPEAT)
+        w.u8(3)
+    failed = [int(i) for i in tf.events[0].thrusters]  # thruster indices
+    w.u8(OP_FAULTS)
+    w.u8(sum(1 << i for i in failed) & 0xFF)
+    w.u8(0)
+    w.u8(OP_APPLIED)
+    w.u8(0)
+    encode_input(w, eta=eta, nu=nu, eta_r=far[0], eta_dot_r=far[1], eta_ddot_r=far[2])
+    w.u8(OP_REPEAT)
+    w.u8(3)
+    out["failure_alloc_priorities_rate"] = bytes(w.buf)
+
+    # the real-sensor layer: noisy_sensors.toml's observer order 2 and pre-filters, steps
+    # along the reference, a NaN sample (failed step), a skip, a report, re-primed steps
+    ns = load_scenario("noisy_sensors")
+    veh = ns.nominal_vehicle()
+    nc = ns.controller
+
+    def sensor_ext(wr: Writer) -> None:
+        wr.u8(EXT_PITCH | EXT_ORDER | EXT_POSE | EXT_VEL)
+        wr.real(nc.pitch_limit)
+        wr.u8(nc.observer_order)
+        wr.reals(nc.pose_filter_gain)
+        wr.reals(nc.velocity_filter_bandwidth)
+
+    w = Writer()
+    encode_config(w, "dob-mpc", veh, ns, ns.thrust_limits, nc.boundary_layer, sensor_ext)
+    encode_steps(w, ns, 3, 3)
+    w.u8(OP_EDIT)  # a NaN velocity sample: the step fails, the observer re-primes
+    w.u8(6)
+    w.real(float("nan"))
+    w.u8(OP_STEP)  # a good sample again (operation 7)
+    ref = ns.reference()
+    eta_r, eta_dot_r, eta_ddot_r = ref.evaluate(3 * ns.dt)
+    w.reals(eta_r)
+    w.reals(np.zeros(6))
+    w.reals(eta_r)
+    w.reals(eta_dot_r)
+    w.reals(eta_ddot_r)
+    w.u8(OP_MODEL)  # operation 8
+    w.u8(OP_RESET)  # operation 9, odd: a skip
+    w.u8(OP_APPLIED)
+    w.u8(0)
+    w.u8(OP_REPEAT)
+    w.u8(4)
+    out["sensors_reprime_skip"] = bytes(w.buf)
     return out
 
 
