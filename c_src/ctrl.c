@@ -269,31 +269,29 @@ static void law(const msv_ctrl *c, const msv_ctrl_input *in, const msv_real eta_
     }
 }
 
-/* I-MPC: the clamped integral and its wrench (Fossen's nonlinear PID) taken from tau */
-static void integral_term(const msv_ctrl *c, const msv_att *att, const msv_real e[6],
-                          msv_real integ[6], msv_real tau[6])
+/* I-MPC: tau = M nu_dot + n - K_I J(eta)' integral (W_hat = 0), with the clamped integral */
+static void impc_tau(const msv_ctrl *c, const msv_att *att, const msv_real e[6],
+                     const msv_real Mnud[6], const msv_real n_k[6], msv_real integ[6],
+                     msv_real tau[6])
 {
     msv_real jt[6];
-    const msv_real h = c->ndob.h, lim = c->integral_limit;
+    const msv_real h = c->ndob.h, lim = c->integral_limit, k_i = c->k_i;
+    const int hold = c->last_sat_mask != 0u;
     unsigned j;
     for (j = 0; j < 6; ++j) {
         msv_real s = c->integral[j];
         /* conditional integration: no wind-up while a thruster is at its limit */
-        if (c->last_sat_mask == 0u) {
+        if (!hold) {
             s += e[j] * h;
         }
-        if (s > lim) {
-            s = lim;
-        } else if (s < -lim) {
-            s = -lim;
-        }
-        integ[j] = s;
+        s = s > lim ? lim : s;
+        integ[j] = s < -lim ? -lim : s;
     }
-    /* the NED / Euler-angle integral enters the body-frame wrench through J(eta)'; the
-     * letter prints "+", positive feedback, "-" is the stabilising sign */
+    /* Fossen's nonlinear PID: the NED / Euler-angle integral enters the body-frame wrench
+     * through J(eta)'; the letter prints "+", positive feedback, "-" is the stabilising sign */
     msv_att_Jt_mul(att, integ, jt);
     for (j = 0; j < 6; ++j) {
-        tau[j] -= c->k_i * jt[j];
+        tau[j] = Mnud[j] + n_k[j] - k_i * jt[j];
     }
 }
 
@@ -356,12 +354,8 @@ static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_outp
         msv_ndob_filter(&c->ndob, c->reprime ? 0 : c->ndob.primed, Mnu, stage, w_hat);
         msv_mpc_tau(Mnud, n_k, w_hat, tau);
     } else {
-        unsigned j;
         msv_zero6(w_hat);
-        for (j = 0; j < 6; ++j) {
-            tau[j] = Mnud[j] + n_k[j]; /* msv_mpc_tau with W_hat = 0 */
-        }
-        integral_term(c, &att, e, integ, tau);
+        impc_tau(c, &att, e, Mnud, n_k, integ, tau);
     }
     if (!MSV_ISFINITE(sum6(tau) + sum6(w_hat)) &&
         (!msv_all_finite(tau, 6) || !msv_all_finite(w_hat, 6))) {
