@@ -206,18 +206,18 @@ static msv_real switching(msv_real eps, msv_real layer)
 }
 
 /* the pose and velocity the law uses: the measurement, or its pre-filtered value (ctrl.h);
- * only called while a filter is on and the controller is not re-priming */
+ * only called while a filter is on and the controller is not re-priming. af and rate are
+ * scratch space of the caller's (its attitude, recomputed from eta_m when the pose filter
+ * is on, and a vector not yet in use): the step's frame stays small */
 static void prefilter(const msv_ctrl *c, const msv_ctrl_input *in, msv_real eta_m[6],
-                      msv_real nu_m[6])
+                      msv_real nu_m[6], msv_att *af, msv_real rate[6])
 {
     const msv_real h = c->ndob.h;
     unsigned j;
     if (c->pose_on != 0u) {
-        msv_att af;
-        msv_real rate[6];
         /* eta_f was accepted by a step, which refused the gimbal pose: J(eta_f) exists */
-        msv_att_eval(c->eta_f, &af);
-        msv_att_J_mul(&af, in->nu, rate);
+        msv_att_eval(c->eta_f, af);
+        msv_att_J_mul(af, in->nu, rate);
         for (j = 0; j < 6; ++j) {
             if ((c->pose_on >> j) & 1u) {
                 msv_real d = c->eta_f[j] + h * rate[j] - in->eta[j];
@@ -325,7 +325,7 @@ static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_outp
     msv_copy6(eta_m, in->eta);
     msv_copy6(nu_m, in->nu);
     if (!c->reprime && (c->pose_on | c->vel_on) != 0u) {
-        prefilter(c, in, eta_m, nu_m);
+        prefilter(c, in, eta_m, nu_m, &att, eta_dot);
         if (!msv_all_finite(eta_m, 6) || !msv_all_finite(nu_m, 6)) {
             return MSV_E_NONFINITE; /* overflow of the prediction */
         }

@@ -315,7 +315,7 @@ msv_status msv_model_restoring(const msv_vehicle *veh, const msv_real eta[6], ms
     }
     msv_hydro_of(veh, &h);
     msv_restoring_terms(h.w_minus_b, h.moment, MSV_SIN(eta[3]), MSV_COS(eta[3]), MSV_SIN(eta[4]),
-                    MSV_COS(eta[4]), g);
+                        MSV_COS(eta[4]), g);
     return MSV_OK;
 }
 
@@ -323,7 +323,7 @@ msv_status msv_model_residual(const msv_vehicle *veh, msv_real M[6][6],
                               const msv_real eta[6], const msv_real nu[6], msv_real n[6])
 {
     msv_hydro h;
-    msv_real g[6], ab[6];
+    msv_real res[6], ab[6];
     if (veh == NULL || M == NULL || eta == NULL || nu == NULL || n == NULL) {
         return MSV_E_NULL;
     }
@@ -332,8 +332,9 @@ msv_status msv_model_residual(const msv_vehicle *veh, msv_real M[6][6],
     }
     msv_hydro_of(veh, &h);
     msv_restoring_terms(h.w_minus_b, h.moment, MSV_SIN(eta[3]), MSV_COS(eta[3]), MSV_SIN(eta[4]),
-                    MSV_COS(eta[4]), g);
+                        MSV_COS(eta[4]), res);
     msv_mat6_vec(&M[0][0], nu, ab);
-    msv_residual_terms(&h, ab, g, nu, n);
+    msv_residual_terms(&h, ab, nu, res); /* res: g in, n out (n may be one of the inputs) */
+    msv_copy6(n, res);
     return MSV_OK;
 }

@@ -261,22 +261,24 @@ static inline void msv_restoring_terms(msv_real wmb, const msv_real m[3], msv_re
 }
 
 /* n = C(nu) nu + D(nu) nu + g: C nu from [a; b] = M nu (msv_model_coriolis) by cross
- * products, in the order of the terms of the full product C nu */
+ * products, in the order of the terms of the full product C nu; n holds g on entry
+ * (n and the other arguments do not overlap) */
 static inline void msv_residual_terms(const msv_hydro *h, const msv_real ab[6],
-                                      const msv_real g[6], const msv_real nu[6], msv_real n[6])
+                                      const msv_real nu[6], msv_real n[6])
 {
-    msv_real Cn[6];
-    const msv_real *v = &nu[0], *w = &nu[3], *a = &ab[0], *b = &ab[3];
+    const msv_real v0 = nu[0], v1 = nu[1], v2 = nu[2], w0 = nu[3], w1 = nu[4], w2 = nu[5];
+    const msv_real a0 = ab[0], a1 = ab[1], a2 = ab[2], b0 = ab[3], b1 = ab[4], b2 = ab[5];
+    msv_real cn[6];
     unsigned i;
     /* C nu = [-S(a) w; -S(a) v - S(b) w] */
-    Cn[0] = a[2] * w[1] + -a[1] * w[2];
-    Cn[1] = -a[2] * w[0] + a[0] * w[2];
-    Cn[2] = a[1] * w[0] + -a[0] * w[1];
-    Cn[3] = a[2] * v[1] + -a[1] * v[2] + b[2] * w[1] + -b[1] * w[2];
-    Cn[4] = -a[2] * v[0] + a[0] * v[2] + -b[2] * w[0] + b[0] * w[2];
-    Cn[5] = a[1] * v[0] + -a[0] * v[1] + b[1] * w[0] + -b[0] * w[1];
+    cn[0] = a2 * w1 + -a1 * w2;
+    cn[1] = -a2 * w0 + a0 * w2;
+    cn[2] = a1 * w0 + -a0 * w1;
+    cn[3] = a2 * v1 + -a1 * v2 + b2 * w1 + -b1 * w2;
+    cn[4] = -a2 * v0 + a0 * v2 + -b2 * w0 + b0 * w2;
+    cn[5] = a1 * v0 + -a0 * v1 + b1 * w0 + -b0 * w1;
     for (i = 0; i < 6; ++i) {
-        n[i] = Cn[i] + (h->d_lin[i] + h->d_quad[i] * MSV_FABS(nu[i])) * nu[i] + g[i];
+        n[i] = cn[i] + (h->d_lin[i] + h->d_quad[i] * MSV_FABS(nu[i])) * nu[i] + n[i];
     }
 }
 
@@ -284,9 +286,8 @@ static inline void msv_residual_terms(const msv_hydro *h, const msv_real ab[6],
 static inline void msv_residual_ab(const msv_hydro *h, const msv_att *att, const msv_real nu[6],
                                    const msv_real Mnu[6], msv_real n[6])
 {
-    msv_real g[6];
-    msv_restoring_terms(h->w_minus_b, h->moment, att->sph, att->cph, att->sth, att->cth, g);
-    msv_residual_terms(h, Mnu, g, nu, n);
+    msv_restoring_terms(h->w_minus_b, h->moment, att->sph, att->cph, att->sth, att->cth, n);
+    msv_residual_terms(h, Mnu, nu, n);
 }
 
 /* law (13), tau = M J^-1 (a_cmd - J_dot nu) + n - w_hat, in two parts around the product
