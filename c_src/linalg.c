@@ -54,20 +54,6 @@ void msv_mat6_vec(const msv_real *A, const msv_real x[6], msv_real y[6])
     }
 }
 
-void msv_mat6_vec2(const msv_real *A, const msv_real x[6], const msv_real y[6],
-                   msv_real ax[6], msv_real ay[6])
-{
-    const msv_real x0 = x[0], x1 = x[1], x2 = x[2], x3 = x[3], x4 = x[4], x5 = x[5];
-    const msv_real y0 = y[0], y1 = y[1], y2 = y[2], y3 = y[3], y4 = y[4], y5 = y[5];
-    unsigned i;
-    for (i = 0; i < 6; ++i) {
-        const msv_real *a = &A[6u * i];
-        const msv_real a0 = a[0], a1 = a[1], a2 = a[2], a3 = a[3], a4 = a[4], a5 = a[5];
-        ax[i] = a0 * x0 + a1 * x1 + a2 * x2 + a3 * x3 + a4 * x4 + a5 * x5;
-        ay[i] = a0 * y0 + a1 * y1 + a2 * y2 + a3 * y3 + a4 * y4 + a5 * y5;
-    }
-}
-
 void msv_matB_vec(const msv_real *B, unsigned n, const msv_real *T, msv_real y[6])
 {
     /* column by column, six running sums: each row still summed in thruster order */

@@ -62,9 +62,6 @@ void msv_zero(msv_real *x, unsigned n);
 void msv_copy(msv_real *dst, const msv_real *src, unsigned n);
 /* y = A x for a 6x6 matrix */
 void msv_mat6_vec(const msv_real *A, const msv_real x[6], msv_real y[6]);
-/* A x, A y in one pass (the outputs alias no input) */
-void msv_mat6_vec2(const msv_real *A, const msv_real x[6], const msv_real y[6],
-                   msv_real ax[6], msv_real ay[6]);
 /* y = B T for a 6 x n effectiveness matrix */
 void msv_matB_vec(const msv_real *B, unsigned n, const msv_real *T, msv_real y[6]);
 /* Cholesky A = L L' of a symmetric 6x6; 0 on success, -1 when not positive definite */
@@ -221,24 +218,33 @@ static inline void msv_att_rates(const msv_att *a, const msv_real nu[6], msv_rea
     jdn[5] = q * (p + tth * u) / cth;
 }
 
-/* index of M_ij (i <= j) in the packed upper triangle */
-#define MSV_SYM_AT(i, j) ((i) * 6 - ((i) * ((i) - 1)) / 2 + ((j) - (i)))
-#define MSV_SYM_IJ(i, j) ((i) <= (j) ? MSV_SYM_AT(i, j) : MSV_SYM_AT(j, i))
-
-/* row i of P x and P y: the six entries of the row loaded once, summed left to right */
-#define MSV_SYM_ROW(i)                                                                           do {                                                                                             const msv_real a0 = P[MSV_SYM_IJ(i, 0)], a1 = P[MSV_SYM_IJ(i, 1)],                                          a2 = P[MSV_SYM_IJ(i, 2)], a3 = P[MSV_SYM_IJ(i, 3)],                                          a4 = P[MSV_SYM_IJ(i, 4)], a5 = P[MSV_SYM_IJ(i, 5)];                           ax[i] = a0 * x0 + a1 * x1 + a2 * x2 + a3 * x3 + a4 * x4 + a5 * x5;                           ay[i] = a0 * y0 + a1 * y1 + a2 * y2 + a3 * y3 + a4 * y4 + a5 * y5;                       } while (0)
-
-static inline void msv_sym6_vec2(const msv_real P[MSV_SYM6], const msv_real x[6], const msv_real y[6],
-                                 msv_real ax[6], msv_real ay[6])
+/* P x and P y: row i of the symmetric matrix is P[k(i, 0)] .. P[k(i, 5)] with k(i, j) =
+ * i 6 - i (i - 1) / 2 + j - i for i <= j and k(j, i) below the diagonal; each entry of a row
+ * loaded once, each row summed left to right */
+static inline void msv_sym6_vec2(const msv_real P[MSV_SYM6], const msv_real x[6],
+                                 const msv_real y[6], msv_real ax[6], msv_real ay[6])
 {
     const msv_real x0 = x[0], x1 = x[1], x2 = x[2], x3 = x[3], x4 = x[4], x5 = x[5];
     const msv_real y0 = y[0], y1 = y[1], y2 = y[2], y3 = y[3], y4 = y[4], y5 = y[5];
-    MSV_SYM_ROW(0);
-    MSV_SYM_ROW(1);
-    MSV_SYM_ROW(2);
-    MSV_SYM_ROW(3);
-    MSV_SYM_ROW(4);
-    MSV_SYM_ROW(5);
+    msv_real a0, a1, a2, a3, a4, a5;
+    a0 = P[0], a1 = P[1], a2 = P[2], a3 = P[3], a4 = P[4], a5 = P[5];
+    ax[0] = a0 * x0 + a1 * x1 + a2 * x2 + a3 * x3 + a4 * x4 + a5 * x5;
+    ay[0] = a0 * y0 + a1 * y1 + a2 * y2 + a3 * y3 + a4 * y4 + a5 * y5;
+    a0 = P[1], a1 = P[6], a2 = P[7], a3 = P[8], a4 = P[9], a5 = P[10];
+    ax[1] = a0 * x0 + a1 * x1 + a2 * x2 + a3 * x3 + a4 * x4 + a5 * x5;
+    ay[1] = a0 * y0 + a1 * y1 + a2 * y2 + a3 * y3 + a4 * y4 + a5 * y5;
+    a0 = P[2], a1 = P[7], a2 = P[11], a3 = P[12], a4 = P[13], a5 = P[14];
+    ax[2] = a0 * x0 + a1 * x1 + a2 * x2 + a3 * x3 + a4 * x4 + a5 * x5;
+    ay[2] = a0 * y0 + a1 * y1 + a2 * y2 + a3 * y3 + a4 * y4 + a5 * y5;
+    a0 = P[3], a1 = P[8], a2 = P[12], a3 = P[15], a4 = P[16], a5 = P[17];
+    ax[3] = a0 * x0 + a1 * x1 + a2 * x2 + a3 * x3 + a4 * x4 + a5 * x5;
+    ay[3] = a0 * y0 + a1 * y1 + a2 * y2 + a3 * y3 + a4 * y4 + a5 * y5;
+    a0 = P[4], a1 = P[9], a2 = P[13], a3 = P[16], a4 = P[18], a5 = P[19];
+    ax[4] = a0 * x0 + a1 * x1 + a2 * x2 + a3 * x3 + a4 * x4 + a5 * x5;
+    ay[4] = a0 * y0 + a1 * y1 + a2 * y2 + a3 * y3 + a4 * y4 + a5 * y5;
+    a0 = P[5], a1 = P[10], a2 = P[14], a3 = P[17], a4 = P[19], a5 = P[20];
+    ax[5] = a0 * x0 + a1 * x1 + a2 * x2 + a3 * x3 + a4 * x4 + a5 * x5;
+    ay[5] = a0 * y0 + a1 * y1 + a2 * y2 + a3 * y3 + a4 * y4 + a5 * y5;
 }
 
 /* the damping and restoring data of a vehicle as the controller keeps them */

@@ -186,7 +186,11 @@ def test_coverage_of_c_src(tmp_path: Path) -> None:
     print("\n" + text.read_text())
     s = json.loads(summary.read_text())
     files = json.loads(details.read_text())["files"]
-    assert sorted(f["file"] for f in files) == [p.relative_to(ROOT).as_posix() for p in C_SOURCES]
+    # every c_src/*.c, and the private header whose static inline layers hold code
+    want = sorted(
+        p.relative_to(ROOT).as_posix() for p in [*C_SOURCES, ROOT / "c_src" / "msv_internal.h"]
+    )
+    assert sorted(f["file"] for f in files) == want
 
     missing_lines: list[str] = []
     excused: list[str] = []
