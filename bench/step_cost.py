@@ -5,7 +5,8 @@ For each controller kind, runs a scenario processor-in-the-loop (msvctl.pil.simu
 the allocator timed alone on each step's wrench) and prints, over the steps with every
 thruster free: the median and max instructions of msv_ctrl_step, of msv_alloc_run_rate
 alone, and of their difference per step (law, observer, kinematics, pre-filters, checks
-and copies: everything of the step but the allocator); the worst stack of step and init,
+and copies: everything of the step but the allocator; its mean too, which the 40-instruction
+SysTick tick blurs less than the median); the worst stack of step and init,
 and sizeof(msv_ctrl). bench/pil_cost.py gives the whole table; this is the quick view of
 the non-allocator part.
 
@@ -41,6 +42,7 @@ def measure(scenario: str, kind: str) -> dict[str, float]:
         "alloc_median": float(np.median(alloc[free])),
         "alloc_max": float(alloc[free].max()),
         "own_median": float(np.median(own)),
+        "own_mean": float(np.mean(own)),
         "own_max": float(own.max()),
         "stack_step": float(np.max(np.asarray(m["target_stack"])[free])),
         "stack_init": float(m["target_init_stack"]),
@@ -63,7 +65,8 @@ def main() -> None:
         print(f"{args.scenario} {kind:8s} free steps {s['free_steps']:.0f}: step median "
               f"{s['step_median']:.0f} max {s['step_max']:.0f}; allocator alone "
               f"{s['alloc_median']:.0f}/{s['alloc_max']:.0f}; the rest (step - allocator) "
-              f"median {s['own_median']:.0f} max {s['own_max']:.0f}; stack step "
+              f"median {s['own_median']:.0f} mean {s['own_mean']:.0f} max {s['own_max']:.0f}; "
+              f"stack step "
               f"{s['stack_step']:.0f} B, init {s['stack_init']:.0f} B "
               f"({s['init_instructions']:.0f} instructions); sizeof(msv_ctrl) "
               f"{s['sizeof_ctrl']:.0f} B", flush=True)  # fmt: skip

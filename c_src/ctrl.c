@@ -303,10 +303,11 @@ static void impc_tau(const msv_ctrl *c, const msv_att *att, const msv_real e[6],
 static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_output *out)
 {
     msv_att att;
-    msv_real eta_dot[6], v[6], e[6], nud[6], Mnu[6], n_k[6], stage[6];
-    /* buffers reused once their first contents are dead: the law's v = a_cmd - J_dot nu
-     * holds M nu_dot after the product, e the I-MPC integral after it is formed */
-    msv_real *const Mnud = v, *const integ = e;
+    msv_real eta_dot[6], v[6], e[6], nud[6], Mnu[6];
+    /* buffers reused once their first contents are dead (a smaller frame): the law's
+     * v = a_cmd - J_dot nu holds M nu_dot after the product, eta_dot the residual n after
+     * the law, nud the observer's first section after the product, e the I-MPC integral */
+    msv_real *const Mnud = v, *const n_k = eta_dot, *const stage = nud, *const integ = e;
     msv_real *const eta_m = out->eta_used, *const nu_m = out->nu_used;
     msv_real *const w_hat = out->w_hat, *const tau = out->tau_cmd;
     const msv_real *prev;
@@ -353,13 +354,16 @@ static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_outp
         /* after a failed or skipped sample: hold W_hat, difference again from this one */
         msv_ndob_filter(&c->ndob, c->reprime ? 0 : c->ndob.primed, Mnu, stage, w_hat);
         msv_mpc_tau(Mnud, n_k, w_hat, tau);
+        if (!MSV_ISFINITE(sum6(tau) + sum6(w_hat)) &&
+            (!msv_all_finite(tau, 6) || !msv_all_finite(w_hat, 6))) {
+            return MSV_E_NONFINITE;
+        }
     } else {
         msv_zero6(w_hat);
         impc_tau(c, &att, e, Mnud, n_k, integ, tau);
-    }
-    if (!MSV_ISFINITE(sum6(tau) + sum6(w_hat)) &&
-        (!msv_all_finite(tau, 6) || !msv_all_finite(w_hat, 6))) {
-        return MSV_E_NONFINITE;
+        if (!MSV_ISFINITE(sum6(tau)) && !msv_all_finite(tau, 6)) {
+            return MSV_E_NONFINITE;
+        }
     }
     /* rate limits count from the thrust of the last sample; after a failed or skipped
      * step (re-prime) that was the safe output, zero thrust (out->thrust, zeroed here) */
