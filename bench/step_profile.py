@@ -30,12 +30,18 @@ from pathlib import Path
 import msvctl
 from msvctl import pil
 
-# functions of c_src/alloc.c and what it calls on the allocation path (its own share);
-# memset, msv_all_finite and msv_copy are the allocator's on a step's good path (the step
-# calls them only with a pre-filter on, or on an error)
-ALLOC_FUNCS = ("alloc_", "msv_alloc", "msv_matB_vec", "msv_all_finite", "msv_copy", "memset",
-               "lsq_", "solve_level", "free_projector", "gram_pinv", "msv_sym6_eig",
-               "msv_chol6")  # fmt: skip
+# functions of c_src/alloc.c (by prefix) and the helpers it calls on the allocation path:
+# its own share. memset, msv_all_finite and msv_copy are the allocator's on a step's good
+# path (the step calls them only with a pre-filter on, or on an error)
+ALLOC_PREFIXES = ("alloc_", "msv_alloc", "lsq_", "solve_level", "free_projector", "gram_pinv",
+                  "lex_pinv", "msv_sym6_eig", "msv_chol6")  # fmt: skip
+ALLOC_HELPERS = frozenset(("msv_matB_vec", "msv_all_finite", "msv_copy", "memset"))
+
+
+def is_alloc(fn: str) -> bool:
+    """Whether a function's instructions count as the allocator's."""
+    return fn.startswith(ALLOC_PREFIXES) or fn in ALLOC_HELPERS
+
 
 RE_PC = re.compile(r"^0x([0-9a-f]+):")
 RE_TRACE = re.compile(r"^Trace \d+: (0x[0-9a-f]+) \[")
@@ -127,11 +133,11 @@ def main() -> None:
                 os.environ["MSVCTL_QEMU"] = old
         counts, steps = profile(trace, elf)
     total = sum(counts.values()) / steps
-    alloc = sum(v for k, v in counts.items() if k.startswith(ALLOC_FUNCS)) / steps
+    alloc = sum(v for k, v in counts.items() if is_alloc(k)) / steps
     print(f"{args.scenario} {args.kind}: {steps} steps, instructions per msv_ctrl_step "
           f"{total:.0f}: allocator {alloc:.0f}, the rest {total - alloc:.0f}")  # fmt: skip
     for fn, v in counts.most_common(args.top):
-        tag = "  (allocator)" if fn.startswith(ALLOC_FUNCS) else ""
+        tag = "  (allocator)" if is_alloc(fn) else ""
         print(f"{v / steps:9.1f}  {fn}{tag}")
 
 
