@@ -216,7 +216,7 @@ static void prefilter(const msv_ctrl *c, const msv_ctrl_input *in, msv_real eta_
     unsigned j;
     if (c->pose_on != 0u) {
         /* eta_f was accepted by a step, which refused the gimbal pose: J(eta_f) exists */
-        msv_att_eval(c->eta_f, af);
+        msv_att_eval_ext(c->eta_f, af);
         msv_att_J_mul(af, in->nu, rate);
         for (j = 0; j < 6; ++j) {
             if ((c->pose_on >> j) & 1u) {
@@ -331,7 +331,7 @@ static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_outp
             return MSV_E_NONFINITE; /* overflow of the prediction */
         }
         if (c->pose_on != 0u) {
-            msv_att_eval(eta_m, &att);
+            msv_att_eval_ext(eta_m, &att);
             if (!pitch_ok(c, &att)) {
                 return MSV_E_PITCH;
             }

@@ -26,6 +26,11 @@ static void put_skew(msv_real A[6][6], unsigned r, unsigned c, const msv_real a[
     A[r + 2][c + 2] = MSV_R(0);
 }
 
+void msv_att_eval_ext(const msv_real eta[6], msv_att *a)
+{
+    msv_att_eval(eta, a);
+}
+
 /* the non-zero entries of J_dot: rows 0..2 R S(omega) (3 x 3), rows 3..5 columns 4, 5 of
  * T_dot (column 3 of T is constant) */
 static void jdot_entries(const msv_att *a, const msv_real nu[6], msv_real Rd[3][3],

@@ -162,6 +162,10 @@ static inline void msv_att_eval(const msv_real eta[6], msv_att *a)
  * blockdiag(R', T^-1) and J_dot and keep the order of the remaining terms of the full
  * row-by-column sums: the results are those of the 6 x 6 products, bit for bit. */
 
+/* msv_att_eval as a function of its own (model.c): for the calls off the step's main path,
+ * which need not carry another inlined copy of it */
+void msv_att_eval_ext(const msv_real eta[6], msv_att *a);
+
 /* y = J x, y = J' x (not at the gimbal pose) */
 static inline void msv_att_J_mul(const msv_att *a, const msv_real x[6], msv_real y[6])
 {
