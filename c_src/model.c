@@ -26,65 +26,9 @@ static void put_skew(msv_real A[6][6], unsigned r, unsigned c, const msv_real a[
     A[r + 2][c + 2] = MSV_R(0);
 }
 
-/* ---- the attitude's trigonometry, once per pose (msv_internal.h) ------------------------ */
-
-void msv_att_eval(const msv_real eta[6], msv_att *a)
+void msv_att_eval_ext(const msv_real eta[6], msv_att *a)
 {
-    const msv_real cph = MSV_COS(eta[3]), sph = MSV_SIN(eta[3]);
-    const msv_real cth = MSV_COS(eta[4]), sth = MSV_SIN(eta[4]);
-    const msv_real cps = MSV_COS(eta[5]), sps = MSV_SIN(eta[5]);
-    a->cph = cph;
-    a->sph = sph;
-    a->cth = cth;
-    a->sth = sth;
-    a->R[0][0] = cps * cth;
-    a->R[0][1] = -sps * cph + cps * sth * sph;
-    a->R[0][2] = sps * sph + cps * cph * sth;
-    a->R[1][0] = sps * cth;
-    a->R[1][1] = cps * cph + sph * sth * sps;
-    a->R[1][2] = -cps * sph + sth * sps * cph;
-    a->R[2][0] = -sth;
-    a->R[2][1] = cth * sph;
-    a->R[2][2] = cth * cph;
-    a->gimbal = MSV_FABS(cth) < MSV_R(MSV_GIMBAL_COS_MIN);
-    if (a->gimbal) {
-        /* T(theta) undefined: the entries that divide by cos(theta) are not used */
-        a->tth = a->t34 = a->t35 = a->t54 = a->t55 = MSV_R(0);
-    } else {
-        const msv_real tth = sth / cth;
-        a->tth = tth;
-        a->t34 = sph * tth;
-        a->t35 = cph * tth;
-        a->t54 = sph / cth;
-        a->t55 = cph / cth;
-    }
-}
-
-/* The products below skip the structural zeros of J = blockdiag(R, T), J^-1 =
- * blockdiag(R', T^-1) and J_dot and keep the order of the remaining terms of the full
- * row-by-column sums: the results are those of the 6 x 6 products, bit for bit. */
-
-void msv_att_J_mul(const msv_att *a, const msv_real x[6], msv_real y[6])
-{
-    unsigned i;
-    for (i = 0; i < 3; ++i) {
-        y[i] = a->R[i][0] * x[0] + a->R[i][1] * x[1] + a->R[i][2] * x[2];
-    }
-    /* T = [[1, s_ph t_th, c_ph t_th], [0, c_ph, -s_ph], [0, s_ph / c_th, c_ph / c_th]] */
-    y[3] = x[3] + a->t34 * x[4] + a->t35 * x[5];
-    y[4] = a->cph * x[4] + -a->sph * x[5];
-    y[5] = a->t54 * x[4] + a->t55 * x[5];
-}
-
-void msv_att_Jt_mul(const msv_att *a, const msv_real x[6], msv_real y[6])
-{
-    unsigned i;
-    for (i = 0; i < 3; ++i) {
-        y[i] = a->R[0][i] * x[0] + a->R[1][i] * x[1] + a->R[2][i] * x[2];
-    }
-    y[3] = x[3];
-    y[4] = a->t34 * x[3] + a->cph * x[4] + a->t54 * x[5];
-    y[5] = a->t35 * x[3] + -a->sph * x[4] + a->t55 * x[5];
+    msv_att_eval(eta, a);
 }
 
 /* the non-zero entries of J_dot: rows 0..2 R S(omega) (3 x 3), rows 3..5 columns 4, 5 of
@@ -114,38 +58,6 @@ static void jdot_entries(const msv_att *a, const msv_real nu[6], msv_real Rd[3][
     Td[1][1] = -cph * phid;
     Td[2][0] = a->t55 * phid + sph * sth / c2 * thd;
     Td[2][1] = -a->t54 * phid + cph * sth / c2 * thd;
-}
-
-/*
- * eta_dot = J nu and J_dot nu together, without the matrices: R_dot v = R S(omega) v =
- * R (omega x v), and with p = phi_dot, q = theta_dot (rows 3 and 4 of eta_dot) and
- * u = s_ph q_w + c_ph r_w (omega = [p_w q_w r_w]) the entries of jdot_entries collapse to
- *   T_dot omega = [q (t_th p + u / c_th^2), -p u, q (p + t_th u) / c_th].
- */
-void msv_att_rates(const msv_att *a, const msv_real nu[6], msv_real eta_dot[6],
-                   msv_real jdn[6])
-{
-    const msv_real *v = &nu[0], *w = &nu[3];
-    const msv_real c0 = w[1] * v[2] - w[2] * v[1];
-    const msv_real c1 = w[2] * v[0] - w[0] * v[2];
-    const msv_real c2 = w[0] * v[1] - w[1] * v[0];
-    const msv_real tth = a->tth, cth = a->cth;
-    /* rows 3 and 4 of T omega, as msv_att_J_mul forms them */
-    const msv_real p = w[0] + a->t34 * w[1] + a->t35 * w[2];
-    const msv_real q = a->cph * w[1] + -a->sph * w[2];
-    const msv_real u = a->sph * w[1] + a->cph * w[2];
-    unsigned i;
-    for (i = 0; i < 3; ++i) {
-        const msv_real *r = a->R[i];
-        eta_dot[i] = r[0] * v[0] + r[1] * v[1] + r[2] * v[2];
-        jdn[i] = r[0] * c0 + r[1] * c1 + r[2] * c2;
-    }
-    eta_dot[3] = p;
-    eta_dot[4] = q;
-    eta_dot[5] = a->t54 * w[1] + a->t55 * w[2];
-    jdn[3] = q * (tth * p + u / (cth * cth));
-    jdn[4] = -p * u;
-    jdn[5] = q * (p + tth * u) / cth;
 }
 
 msv_status msv_model_J(const msv_real eta[6], msv_real J[6][6])
@@ -287,6 +199,13 @@ msv_status msv_model_mass_matrix(const msv_vehicle *veh, msv_real M[6][6])
     return MSV_OK;
 }
 
+void msv_mass_packed(const msv_vehicle *veh, msv_real P[MSV_SYM6])
+{
+    msv_real M[6][6];
+    (void)msv_model_mass_matrix(veh, M); /* cannot fail: veh is not NULL */
+    msv_sym6_pack(&M[0][0], P);
+}
+
 msv_status msv_vehicle_check(const msv_vehicle *veh)
 {
     msv_real M[6][6], L[6][6];
@@ -376,19 +295,6 @@ msv_status msv_model_damping(const msv_vehicle *veh, const msv_real nu[6], msv_r
     return MSV_OK;
 }
 
-/* g(eta) (Fossen eq. 4.6) from W - B, r_g W - r_b B and the roll and pitch trigonometry */
-static void restoring_terms(msv_real wmb, const msv_real m[3], msv_real sph, msv_real cph,
-                            msv_real sth, msv_real cth, msv_real g[6])
-{
-    const msv_real dx = m[0], dy = m[1], dz = m[2];
-    g[0] = wmb * sth;
-    g[1] = -wmb * cth * sph;
-    g[2] = -wmb * cth * cph;
-    g[3] = -dy * cth * cph + dz * cth * sph;
-    g[4] = dz * sth + dx * cth * cph;
-    g[5] = -dx * cth * sph - dy * sth;
-}
-
 void msv_hydro_of(const msv_vehicle *veh, msv_hydro *h)
 {
     const msv_real W = veh->weight, B = veh->buoyancy;
@@ -413,49 +319,16 @@ msv_status msv_model_restoring(const msv_vehicle *veh, const msv_real eta[6], ms
         return MSV_E_NONFINITE;
     }
     msv_hydro_of(veh, &h);
-    restoring_terms(h.w_minus_b, h.moment, MSV_SIN(eta[3]), MSV_COS(eta[3]), MSV_SIN(eta[4]),
-                    MSV_COS(eta[4]), g);
+    msv_restoring_terms(h.w_minus_b, h.moment, MSV_SIN(eta[3]), MSV_COS(eta[3]), MSV_SIN(eta[4]),
+                        MSV_COS(eta[4]), g);
     return MSV_OK;
-}
-
-/* n = C(nu) nu + D(nu) nu + g: C nu from [a; b] = M nu (msv_model_coriolis) by cross
- * products, in the order of the terms of the full product C nu */
-static void residual_terms(const msv_hydro *h, const msv_real ab[6], const msv_real g[6],
-                           const msv_real nu[6], msv_real n[6])
-{
-    msv_real Cn[6];
-    const msv_real *v = &nu[0], *w = &nu[3], *a = &ab[0], *b = &ab[3];
-    unsigned i;
-    /* C nu = [-S(a) w; -S(a) v - S(b) w] */
-    Cn[0] = a[2] * w[1] + -a[1] * w[2];
-    Cn[1] = -a[2] * w[0] + a[0] * w[2];
-    Cn[2] = a[1] * w[0] + -a[0] * w[1];
-    Cn[3] = a[2] * v[1] + -a[1] * v[2] + b[2] * w[1] + -b[1] * w[2];
-    Cn[4] = -a[2] * v[0] + a[0] * v[2] + -b[2] * w[0] + b[0] * w[2];
-    Cn[5] = a[1] * v[0] + -a[0] * v[1] + b[1] * w[0] + -b[0] * w[1];
-    for (i = 0; i < 6; ++i) {
-        n[i] = Cn[i] + (h->d_lin[i] + h->d_quad[i] * MSV_FABS(nu[i])) * nu[i] + g[i];
-    }
-}
-
-void msv_restoring_att(const msv_hydro *h, const msv_att *att, msv_real g[6])
-{
-    restoring_terms(h->w_minus_b, h->moment, att->sph, att->cph, att->sth, att->cth, g);
-}
-
-void msv_residual_ab(const msv_hydro *h, const msv_att *att, const msv_real nu[6],
-                     const msv_real Mnu[6], msv_real n[6])
-{
-    msv_real g[6];
-    restoring_terms(h->w_minus_b, h->moment, att->sph, att->cph, att->sth, att->cth, g);
-    residual_terms(h, Mnu, g, nu, n);
 }
 
 msv_status msv_model_residual(const msv_vehicle *veh, msv_real M[6][6],
                               const msv_real eta[6], const msv_real nu[6], msv_real n[6])
 {
     msv_hydro h;
-    msv_real g[6], ab[6];
+    msv_real res[6], ab[6];
     if (veh == NULL || M == NULL || eta == NULL || nu == NULL || n == NULL) {
         return MSV_E_NULL;
     }
@@ -463,9 +336,10 @@ msv_status msv_model_residual(const msv_vehicle *veh, msv_real M[6][6],
         return MSV_E_NONFINITE;
     }
     msv_hydro_of(veh, &h);
-    restoring_terms(h.w_minus_b, h.moment, MSV_SIN(eta[3]), MSV_COS(eta[3]), MSV_SIN(eta[4]),
-                    MSV_COS(eta[4]), g);
+    msv_restoring_terms(h.w_minus_b, h.moment, MSV_SIN(eta[3]), MSV_COS(eta[3]), MSV_SIN(eta[4]),
+                        MSV_COS(eta[4]), res);
     msv_mat6_vec(&M[0][0], nu, ab);
-    residual_terms(&h, ab, g, nu, n);
+    msv_residual_terms(&h, ab, nu, res); /* res: g in, n out (n may be one of the inputs) */
+    msv_copy6(n, res);
     return MSV_OK;
 }
