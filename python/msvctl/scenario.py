@@ -72,6 +72,10 @@ any key not listed here is an error; errors name the field, e.g. ``controller.Tp
     [guidance]                  # see msvctl.sea: lost_dof = "track" (default) | "release"
     lost_dof = "release"        #   (the reference of axes lost to faults follows the
                                 #   measurement)
+    [nmpc]                      # online NMPC kinds "nmpc", "dob-nmpc" (msvctl.nmpc): q,
+                                #   thrust_weight, thrust_scale, rk4_substeps, max_iter,
+                                #   tol, hessian, codegen, warm_start_duals; defaults in
+                                #   msvctl/nmpc_defaults.toml
     [sensors]                   # what the controller measures, see msvctl.sensors: seed,
     [sensors.velocity]          #   [sensors.position|attitude|velocity|angular_rate]
     noise_std = 0.01            #   (noise_std, bias, bias_std, random_walk, quantisation,
@@ -101,6 +105,7 @@ from .controller import controller_defaults
 from .disturbances import Disturbance, make_disturbance
 from .errors import ConfigError
 from .model import J_inv
+from .nmpc import NmpcSettings, parse_nmpc
 from .references import Reference, make_reference
 from .sea import (
     Current,
@@ -238,6 +243,8 @@ class Scenario:
     events: tuple[FaultEvent, ...] = ()
     sensors: SensorConfig | None = None
     guidance: str = "track"  #: [guidance] lost_dof: "track" or "release" (msvctl.sea)
+    #: [nmpc]: settings of the online NMPC kinds (msvctl.nmpc), defaults merged in
+    nmpc: NmpcSettings = dataclasses.field(default_factory=parse_nmpc)
 
     @property
     def n_steps(self) -> int:
@@ -351,6 +358,7 @@ def _parse(
     initial = _parse_initial(top.raw("initial", {}))
     sea = _parse_sea(top, vehicle, duration, dt, seed)
     allocation = _parse_allocation(top.raw("allocation", {}), vehicle)
+    nmpc = parse_nmpc(top.raw("nmpc", None))
     top.finish()
     return Scenario(
         name=name,
@@ -371,6 +379,7 @@ def _parse(
         base_dir=base_dir,
         raw=raw,
         allocation=allocation,
+        nmpc=nmpc,
         **sea,
     )
 

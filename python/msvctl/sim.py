@@ -40,7 +40,7 @@ from msvctl.scenario import Scenario, load_scenario
 from msvctl.sea import fault_schedule, has_sea, released_axes
 from msvctl.vehicle import Vehicle
 
-__all__ = ["SimResult", "SimulationError", "controller_for", "simulate"]
+__all__ = ["PYTHON_KINDS", "SimResult", "SimulationError", "controller_for", "simulate"]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -198,11 +198,27 @@ def _released_reference(
     return r0, r1, r2
 
 
+#: Controllers written in Python (run by the Python loop), by kind: "module:factory", the
+#: factory called as ``factory(scenario, kind, vehicle, precision)`` and returning an object
+#: with the interface of :class:`Controller` that the loop uses (``step``, ``set_faults``,
+#: ``lost``, ``report_applied``). Imported on first use (optional dependencies).
+PYTHON_KINDS: dict[str, str] = {
+    "nmpc": "msvctl.nmpc:make_nmpc",
+    "dob-nmpc": "msvctl.nmpc:make_nmpc",
+}
+
+
 def controller_for(
     sc: Scenario, kind: str, vehicle: Vehicle | None = None, precision: Precision = "double"
 ) -> Controller:
     """The controller of ``kind`` configured from the scenario's [controller] and
-    [allocation] tables."""
+    [allocation] tables (a kind of :data:`PYTHON_KINDS`: built by its factory)."""
+    if kind in PYTHON_KINDS:
+        import importlib
+
+        module, name = PYTHON_KINDS[kind].split(":")
+        factory: Any = getattr(importlib.import_module(module), name)
+        return factory(sc, kind, vehicle, precision)  # type: ignore[no-any-return]
     cs, al = sc.controller, sc.allocation
     return Controller(
         vehicle if vehicle is not None else sc.nominal_vehicle(),
@@ -243,7 +259,8 @@ def simulate(
 
     Args:
         scenario: a :class:`Scenario` or a name/path for :func:`load_scenario`.
-        controller: "dob-mpc", "i-mpc" or "dob-smc".
+        controller: "dob-mpc", "i-mpc", "dob-smc", or a kind of :data:`PYTHON_KINDS`
+            ("nmpc", "dob-nmpc": :mod:`msvctl.nmpc`).
         seed: overrides the seeds of the disturbance and of random parameter uncertainty
             (campaigns draw one per run); ``None`` keeps the scenario's.
         precision: "double" or "float" build of the controller (the plant is always double).
@@ -259,8 +276,10 @@ def simulate(
         SimulationError: the plant diverged (non-finite state) or hit the Euler singularity.
     """
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
-    if controller not in KINDS:
-        raise ValueError(f"controller must be one of {sorted(KINDS)}, not {controller!r}")
+    if controller not in KINDS and controller not in PYTHON_KINDS:
+        raise ValueError(
+            f"controller must be one of {sorted([*KINDS, *PYTHON_KINDS])}, not {controller!r}"
+        )
     t_start = time.perf_counter()
     nominal = sc.nominal_vehicle()
     truth = sc.plant_vehicle(nominal, seed)
