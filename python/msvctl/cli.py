@@ -22,7 +22,7 @@ if TYPE_CHECKING:
 __all__ = ["Progress", "build_parser", "main"]
 
 _PROG = "msvctl"
-_CONTROLLER_CHOICES = (*KINDS, "all")
+_CONTROLLER_CHOICES = (*KINDS, "nmpc", "dob-nmpc", "all")  # nmpc kinds: msvctl.sim.PYTHON_KINDS
 _LIST_CHOICES = ("vehicles", "scenarios", "controllers")
 
 
@@ -155,6 +155,8 @@ def build_parser() -> argparse.ArgumentParser:
                           "the run (default: the full scenarios)")
     sea.add_argument("--quiet", action="store_true", help="no progress line on stderr")
 
+    _add_bench_parser(sub)
+
     lst = sub.add_parser(
         "list",
         help="list bundled vehicles, scenarios and controllers",
@@ -163,6 +165,67 @@ def build_parser() -> argparse.ArgumentParser:
     lst.add_argument("what", nargs="?", choices=_LIST_CHOICES, default=None,
                      help="what to list: %(choices)s (default: all three)")
     return p
+
+
+def _add_bench_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """``msvctl bench``: explicit against online MPC (msvctl.bench)."""
+    bench = sub.add_parser(
+        "bench",
+        help="explicit DOB-MPC and MPC against online NMPC: step time, RMS, ratio",
+        description=(
+            "Run explicit DOB-MPC (C step), explicit MPC without the observer, the online "
+            "NMPC and DOB-NMPC (CasADi + IPOPT, extra [nmpc]) on SCENARIO and on a "
+            "saturating cut of current_step; print step time (median, p99, max), RMS per "
+            "axis and the online/explicit time ratio as markdown (docs/nmpc.md)."
+        ),
+    )
+    bench.add_argument("scenario", nargs="?", default="paper", metavar="SCENARIO",
+                       help="bundled scenario name or TOML file (default: %(default)s)")
+    bench.add_argument("--duration", default=None, type=float, metavar="S",
+                       help="cut the scenario to S seconds (default: the whole scenario)")
+    bench.add_argument("--sat-duration", default=30.0, type=float, metavar="S",
+                       help="length of the saturated-step run, s; 0 = none (default: "
+                            "%(default)s)")
+    bench.add_argument("--controllers", nargs="+", default=None, metavar="KIND",
+                       help="subset of: dob-mpc mpc nmpc dob-nmpc (default: all four)")
+    bench.add_argument("--no-codegen", action="store_true",
+                       help="NMPC in CasADi's virtual machine instead of generated C")
+    bench.add_argument("--json", default=None, type=Path, metavar="FILE",
+                       help="also write the figures as JSON to FILE ('-': stdout only)")
+    bench.add_argument("--quiet", action="store_true", help="no progress line on stderr")
+
+
+def _cmd_bench(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
+    from msvctl.bench import BENCH_KINDS, bench_json, bench_markdown, run_bench
+    from msvctl.scenario import load_scenario
+
+    sc = load_scenario(args.scenario)  # first, so that a bad file fails fast
+    kinds = tuple(args.controllers) if args.controllers else BENCH_KINDS
+    bad = [k for k in kinds if k not in BENCH_KINDS]
+    if bad:
+        raise _UsageError(f"--controllers: {', '.join(bad)} not in {' '.join(BENCH_KINDS)}")
+    if args.duration is not None and not 0.0 < args.duration <= sc.duration:
+        raise _UsageError(f"--duration: must be in (0, {sc.duration:g}] s, got {args.duration}")
+    if args.sat_duration < 0.0:
+        raise _UsageError(f"--sat-duration: must be >= 0, got {args.sat_duration}")
+    progress = Progress(err, enabled=not args.quiet)
+    try:
+        res = run_bench(
+            sc, duration=args.duration, sat_duration=args.sat_duration or None, kinds=kinds,
+            nmpc={"codegen": False} if args.no_codegen else None,
+            progress=progress,
+        )
+    finally:
+        progress.close()
+    if args.json is not None and str(args.json) == "-":
+        out.write(bench_json(res) + "\n")
+        return 0
+    out.write(bench_markdown(res))
+    if args.json is not None:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(bench_json(res) + "\n", encoding="utf-8")
+        out.write(f"\nJSON: {args.json}\n")
+    return 0
 
 
 def _cmd_list(what: str | None, out: TextIO) -> int:
@@ -298,6 +361,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _cmd_paper(args, out, err)
         if args.command == "sea":
             return _cmd_sea(args, out, err)
+        if args.command == "bench":
+            return _cmd_bench(args, out, err)
         return _cmd_run(args, out, err)
     except (MsvError, OSError) as exc:
         err.write(f"{_PROG}: error: {_error_text(exc)}\n")

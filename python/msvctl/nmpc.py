@@ -75,6 +75,9 @@ NMPC_KINDS = ("nmpc", "dob-nmpc")
 
 _HESSIANS = ("exact", "limited-memory")
 
+#: Length of the NLP's parameter vector: x_k, eta_r, eta_dot_r, eta_ddot_r, W, q, r.
+N_PARAMS = 43
+
 
 class NmpcUnavailable(MsvError):
     """CasADi (the optional extra ``[nmpc]``) is not installed."""
@@ -280,9 +283,8 @@ class _Problem:
     build_time: float
 
 
-def _build_problem(
-    veh: Vehicle, dt: float, N: int, q: FloatArray, settings: NmpcSettings, scale: float
-) -> _Problem:
+def _build_problem(veh: Vehicle, dt: float, N: int, settings: NmpcSettings, scale: float
+                   ) -> _Problem:
     ca = _casadi()
     t0 = time.perf_counter()
     n = veh.n_thrusters
@@ -312,14 +314,16 @@ def _build_problem(
     Z = ca.reshape(wv[: N * blk], blk, N)
     X = ca.horzcat(Z[:12, :], wv[N * blk :])
     U = Z[12:, :]
-    # parameters: x_k (12), eta_r, eta_dot_r, eta_ddot_r (18), W (6)
-    P = sym.sym("p", 36)
+    # parameters: x_k (12), eta_r, eta_dot_r, eta_ddot_r (18), W (6), the weights q (6) and
+    # r (1): one compiled NLP serves every weight
+    P = sym.sym("p", N_PARAMS)
     x0, r0, r1, r2, Wp = P[:12], P[12:18], P[18:24], P[24:30], P[30:36]
+    qp, rp = P[36:42], P[42]
     taus = (np.arange(1, N + 1) * dt).reshape(1, N)
     ref = ca.repmat(r0, 1, N) + ca.mtimes(r1, ca.DM(taus)) + ca.mtimes(r2, ca.DM(taus**2 / 2))
     e = X[:6, 1:] - ref
-    J = dt / 2 * ca.sum1(ca.sum2(ca.repmat(ca.DM(q), 1, N) * e**2))
-    J = J + dt / 2 * settings.thrust_weight * ca.sumsqr(U)
+    J = dt / 2 * ca.sum1(ca.sum2(ca.repmat(qp, 1, N) * e**2))
+    J = J + dt / 2 * rp * ca.sumsqr(U)
     Xn = F.map(N)(X[:, :N], U, ca.repmat(Wp, 1, N))
     g = [X[:, 0] - x0, ca.vec(Xn - X[:, 1:])]
     nlp = {"x": wv, "p": P, "f": J, "g": ca.vertcat(*g)}
@@ -409,13 +413,14 @@ def _vehicle_key(veh: Vehicle) -> str:
 _PROBLEMS: dict[tuple[Any, ...], _Problem] = {}
 
 
-def _problem(
-    veh: Vehicle, dt: float, N: int, q: FloatArray, settings: NmpcSettings, scale: float
-) -> _Problem:
-    """One built solver per (vehicle model, dt, N, weights, settings) in this process."""
-    key = (_vehicle_key(veh), dt, N, tuple(q), settings, scale)
+def _problem(veh: Vehicle, dt: float, N: int, settings: NmpcSettings, scale: float
+             ) -> _Problem:
+    """One built solver per (vehicle model, dt, N, scale, solver settings) in this process
+    (the weights are parameters of the NLP)."""
+    solver_keys = dataclasses.replace(settings, q=None, thrust_weight=1.0)
+    key = (_vehicle_key(veh), dt, N, solver_keys, scale)
     if key not in _PROBLEMS:
-        _PROBLEMS[key] = _build_problem(veh, dt, N, q, settings, scale)
+        _PROBLEMS[key] = _build_problem(veh, dt, N, settings, scale)
     return _PROBLEMS[key]
 
 
@@ -468,7 +473,7 @@ class NmpcController:
             raise ConfigError("nmpc.thrust_scale", "the vehicle has no thrust limits to scale "
                               "by; give thrust_scale in N")
         self.use_limits = use_limits
-        self._prob = _problem(veh, self.dt, self.N, self.q, settings, self.scale)
+        self._prob = _problem(veh, self.dt, self.N, settings, self.scale)
         self._M, self._B = nominal_matrices(veh)
         self._failed = np.zeros(n, dtype=bool)
         self._set_bounds()
@@ -534,7 +539,7 @@ class NmpcController:
         r0[3:] -= 2.0 * np.pi * np.round((r0[3:] - e[3:]) / (2.0 * np.pi))
         w_hat = ref.w_hat if self.kind == "dob-nmpc" else np.zeros(6)
         p = np.concatenate([e, v, r0, np.asarray(eta_dot_r, float), np.asarray(eta_ddot_r, float),
-                            w_hat])
+                            w_hat, self.q, [self.settings.thrust_weight]])
         n, N = self.n_thrusters, self.N
         blk = 12 + n
         if self._w is None:
