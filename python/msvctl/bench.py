@@ -115,8 +115,11 @@ def saturation_scenario(duration: float = 30.0) -> Scenario:
     return scenario_replace(
         load_scenario("current_step"),
         duration=d,
-        **{"current.step_time": start, "current.step_velocity": [-0.3, 0.0, 0.0],
-           "current.step_ramp": start},
+        **{
+            "current.step_time": start,
+            "current.step_velocity": [-0.3, 0.0, 0.0],
+            "current.step_ramp": start,
+        },
     )
 
 
@@ -139,8 +142,11 @@ def _stats(times: Sequence[float]) -> dict[str, float]:
     a = np.asarray(times, dtype=float) * 1e6
     if a.size == 0:
         return {"median_us": float("nan"), "p99_us": float("nan"), "max_us": float("nan")}
-    return {"median_us": float(np.median(a)), "p99_us": float(np.percentile(a, 99)),
-            "max_us": float(a.max())}
+    return {
+        "median_us": float(np.median(a)),
+        "p99_us": float(np.percentile(a, 99)),
+        "max_us": float(a.max()),
+    }
 
 
 def _entry(res: SimResult, tm: _Timed) -> dict[str, Any]:
@@ -199,15 +205,22 @@ def run_bench(
             raise ValueError(f"kinds: {k!r} is not one of {', '.join(BENCH_KINDS)}")
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     if duration is not None:
-        sc = scenario_replace(sc, duration=float(duration),
-                              settle_time=min(sc.settle_time, 0.5 * float(duration)))
+        sc = scenario_replace(
+            sc, duration=float(duration), settle_time=min(sc.settle_time, 0.5 * float(duration))
+        )
     if nmpc:
         sc = scenario_replace(sc, nmpc={**dict(sc.raw.get("nmpc", {})), **nmpc})
     out: dict[str, Any] = {
-        "scenario": sc.name, "duration_s": sc.duration, "settle_time_s": sc.settle_time,
-        "dt_s": sc.dt, "host": platform.node(), "cpu_count": os.cpu_count(),
+        "scenario": sc.name,
+        "duration_s": sc.duration,
+        "settle_time_s": sc.settle_time,
+        "dt_s": sc.dt,
+        "host": platform.node(),
+        "cpu_count": os.cpu_count(),
         "load": os.getloadavg()[0] if hasattr(os, "getloadavg") else None,
-        "controllers": {}, "ratios": {}, "saturated": None,
+        "controllers": {},
+        "ratios": {},
+        "saturated": None,
     }
     for kind in kinds:
         res, tm = _kind_run(sc, kind, progress)
@@ -222,8 +235,11 @@ def run_bench(
         ssc = saturation_scenario(sat_duration)
         if nmpc:
             ssc = scenario_replace(ssc, nmpc=dict(nmpc))
-        sat: dict[str, Any] = {"scenario": f"{ssc.name} (cut, current against)",
-                               "duration_s": ssc.duration, "controllers": {}}
+        sat: dict[str, Any] = {
+            "scenario": f"{ssc.name} (cut, current against)",
+            "duration_s": ssc.duration,
+            "controllers": {},
+        }
         for kind in kinds:
             res, tm = _kind_run(ssc, kind, progress)
             sat["controllers"][kind] = _saturated_entry(res, tm)
@@ -256,15 +272,26 @@ def bench_markdown(b: dict[str, Any]) -> str:
         "| | " + " | ".join(_LABELS.get(k, k) for k in kinds) + " |",
         "|---" * (len(kinds) + 1) + "|",
     ]
-    for name, key in (("step median (us)", "median_us"), ("step p99 (us)", "p99_us"),
-                      ("step max (us)", "max_us")):
+    for name, key in (
+        ("step median (us)", "median_us"),
+        ("step p99 (us)", "p99_us"),
+        ("step max (us)", "max_us"),
+    ):
         lines.append(f"| {name} | " + " | ".join(_us(ctrl[k][key]) for k in kinds) + " |")
     for j, ax in enumerate(_AXES):
-        lines.append(f"| RMS e_{ax} | " + " | ".join(f"{ctrl[k]['rms'][j]:.3g}" for k in kinds)
-                     + " |")
-    lines.append("| IPOPT iterations (median / max) | " + " | ".join(
-        f"{ctrl[k]['ipopt_iterations_median']:g} / {ctrl[k]['ipopt_iterations_max']}"
-        if "ipopt_iterations_median" in ctrl[k] else "-" for k in kinds) + " |")
+        lines.append(
+            f"| RMS e_{ax} | " + " | ".join(f"{ctrl[k]['rms'][j]:.3g}" for k in kinds) + " |"
+        )
+    lines.append(
+        "| IPOPT iterations (median / max) | "
+        + " | ".join(
+            f"{ctrl[k]['ipopt_iterations_median']:g} / {ctrl[k]['ipopt_iterations_max']}"
+            if "ipopt_iterations_median" in ctrl[k]
+            else "-"
+            for k in kinds
+        )
+        + " |"
+    )
     lines.append("")
     for name, r in b["ratios"].items():
         lines.append(f"- time ratio {name} (medians): {r:,.0f}")
@@ -278,15 +305,22 @@ def bench_markdown(b: dict[str, Any]) -> str:
             "",
             "| | " + " | ".join(_LABELS.get(k, k) for k in sk) + " |",
             "|---" * (len(sk) + 1) + "|",
-            "| saturated steps | " + " | ".join(
-                str(sat["controllers"][k]["saturated_steps"]) for k in sk) + " |",
+            "| saturated steps | "
+            + " | ".join(str(sat["controllers"][k]["saturated_steps"]) for k in sk)
+            + " |",
         ]
         for part in ("saturated", "unsaturated"):
             for name, key in (("median", "median_us"), ("p99", "p99_us"), ("max", "max_us")):
-                lines.append(f"| {part} step {name} (us) | " + " | ".join(
-                    _us(sat["controllers"][k][part][key]) for k in sk) + " |")
-        lines.append("| position RMS (m) | " + " | ".join(
-            f"{sat['controllers'][k]['position_rms_m']:.3g}" for k in sk) + " |")
+                lines.append(
+                    f"| {part} step {name} (us) | "
+                    + " | ".join(_us(sat["controllers"][k][part][key]) for k in sk)
+                    + " |"
+                )
+        lines.append(
+            "| position RMS (m) | "
+            + " | ".join(f"{sat['controllers'][k]['position_rms_m']:.3g}" for k in sk)
+            + " |"
+        )
     return "\n".join(lines) + "\n"
 
 

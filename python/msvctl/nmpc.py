@@ -97,7 +97,7 @@ def _casadi() -> Any:
         import casadi
     except ImportError as exc:
         raise NmpcUnavailable(
-            "the nmpc controllers need CasADi: pip install \"msvctl[nmpc]\" (casadi>=3.6)"
+            'the nmpc controllers need CasADi: pip install "msvctl[nmpc]" (casadi>=3.6)'
         ) from exc
     return casadi
 
@@ -223,7 +223,8 @@ def casadi_model(veh: Vehicle) -> Any:
     W = ca.SX.sym("W", 6)
     eta, nu = x[:6], x[6:]
     ph, th, ps = eta[3], eta[4], eta[5]
-    cph, sph, cth, sth, cps, sps = ca.cos(ph), ca.sin(ph), ca.cos(th), ca.sin(th), ca.cos(ps), ca.sin(ps)
+    cph, sph, cth, sth = ca.cos(ph), ca.sin(ph), ca.cos(th), ca.sin(th)
+    cps, sps = ca.cos(ps), ca.sin(ps)
     R = ca.vertcat(
         ca.horzcat(cps * cth, -sps * cph + cps * sth * sph, sps * sph + cps * cph * sth),
         ca.horzcat(sps * cth, cps * cph + sph * sth * sps, -cps * sph + sth * sps * cph),
@@ -283,8 +284,9 @@ class _Problem:
     build_time: float
 
 
-def _build_problem(veh: Vehicle, dt: float, N: int, settings: NmpcSettings, scale: float
-                   ) -> _Problem:
+def _build_problem(
+    veh: Vehicle, dt: float, N: int, settings: NmpcSettings, scale: float
+) -> _Problem:
     ca = _casadi()
     t0 = time.perf_counter()
     n = veh.n_thrusters
@@ -341,12 +343,14 @@ def _build_problem(veh: Vehicle, dt: float, N: int, settings: NmpcSettings, scal
         },
     }
     if settings.warm_start_duals:
-        opts["ipopt"].update({
-            "warm_start_init_point": "yes",
-            "warm_start_bound_push": 1e-9,
-            "warm_start_mult_bound_push": 1e-9,
-            "mu_init": 1e-4,
-        })
+        opts["ipopt"].update(
+            {
+                "warm_start_init_point": "yes",
+                "warm_start_bound_push": 1e-9,
+                "warm_start_mult_bound_push": 1e-9,
+                "mu_init": 1e-4,
+            }
+        )
     used_codegen = False
     solver = None
     if settings.codegen:
@@ -355,11 +359,13 @@ def _build_problem(veh: Vehicle, dt: float, N: int, settings: NmpcSettings, scal
             solver = ca.nlpsol("msv_nmpc", "ipopt", str(lib), opts)
             used_codegen = True
     if solver is None:  # CasADi's virtual machine on the expanded (SX) graph
-        solver = ca.nlpsol("msv_nmpc", "ipopt", nlp if not settings.codegen else _expanded(nlp),
-                           opts)
+        solver = ca.nlpsol(
+            "msv_nmpc", "ipopt", nlp if not settings.codegen else _expanded(nlp), opts
+        )
     n_w = int(nlp["x"].numel())
-    return _Problem(solver, 12, n_w, int(nlp["g"].numel()), N, n, used_codegen,
-                    time.perf_counter() - t0)
+    return _Problem(
+        solver, 12, n_w, int(nlp["g"].numel()), N, n, used_codegen, time.perf_counter() - t0
+    )
 
 
 def _expanded(nlp: dict[str, Any]) -> dict[str, Any]:
@@ -393,10 +399,12 @@ def _compiled(solver: Any) -> Path | None:
             return out
         out.parent.mkdir(parents=True, exist_ok=True)
         part = Path(tmp) / out.name
-        subprocess.run([cc, "-O3", "-fPIC", "-shared", str(src), "-o", str(part), "-lm"],
-                       check=True, capture_output=True)
-        os.replace(part, out) if part.stat().st_dev == out.parent.stat().st_dev else \
-            shutil.move(str(part), str(out))
+        subprocess.run(
+            [cc, "-O3", "-fPIC", "-shared", str(src), "-o", str(part), "-lm"],
+            check=True,
+            capture_output=True,
+        )
+        shutil.move(str(part), str(out))  # a rename when on the same file system
     return out
 
 
@@ -404,8 +412,16 @@ def _vehicle_key(veh: Vehicle) -> str:
     h = hashlib.sha256()
     for name in ("mass", "weight", "buoyancy"):
         h.update(np.float64(getattr(veh, name)).tobytes())
-    for name in ("inertia_cg", "r_g", "r_b", "added_mass", "d_lin", "d_quad", "thruster_pos",
-                 "thruster_dir"):
+    for name in (
+        "inertia_cg",
+        "r_g",
+        "r_b",
+        "added_mass",
+        "d_lin",
+        "d_quad",
+        "thruster_pos",
+        "thruster_dir",
+    ):
         h.update(np.ascontiguousarray(getattr(veh, name), dtype=np.float64).tobytes())
     return h.hexdigest()
 
@@ -413,8 +429,7 @@ def _vehicle_key(veh: Vehicle) -> str:
 _PROBLEMS: dict[tuple[Any, ...], _Problem] = {}
 
 
-def _problem(veh: Vehicle, dt: float, N: int, settings: NmpcSettings, scale: float
-             ) -> _Problem:
+def _problem(veh: Vehicle, dt: float, N: int, settings: NmpcSettings, scale: float) -> _Problem:
     """One built solver per (vehicle model, dt, N, scale, solver settings) in this process
     (the weights are parameters of the NLP)."""
     solver_keys = dataclasses.replace(settings, q=None, thrust_weight=1.0)
@@ -467,11 +482,14 @@ class NmpcController:
         self.N = max(1, round(Tp / self.dt))
         self.q = np.asarray(settings.q if settings.q is not None else (Q,) * 6, dtype=float)
         lim = np.maximum(np.abs(veh.thrust_min), np.abs(veh.thrust_max))
-        self.scale = float(settings.thrust_scale if settings.thrust_scale is not None
-                           else np.max(lim))
+        self.scale = float(
+            settings.thrust_scale if settings.thrust_scale is not None else np.max(lim)
+        )
         if not self.scale > 0.0:
-            raise ConfigError("nmpc.thrust_scale", "the vehicle has no thrust limits to scale "
-                              "by; give thrust_scale in N")
+            raise ConfigError(
+                "nmpc.thrust_scale",
+                "the vehicle has no thrust limits to scale by; give thrust_scale in N",
+            )
         self.use_limits = use_limits
         self._prob = _problem(veh, self.dt, self.N, settings, self.scale)
         self._M, self._B = nominal_matrices(veh)
@@ -538,8 +556,18 @@ class NmpcController:
         # angles: the reference branch nearest the measurement (errors wrapped as metrics do)
         r0[3:] -= 2.0 * np.pi * np.round((r0[3:] - e[3:]) / (2.0 * np.pi))
         w_hat = ref.w_hat if self.kind == "dob-nmpc" else np.zeros(6)
-        p = np.concatenate([e, v, r0, np.asarray(eta_dot_r, float), np.asarray(eta_ddot_r, float),
-                            w_hat, self.q, [self.settings.thrust_weight]])
+        p = np.concatenate(
+            [
+                e,
+                v,
+                r0,
+                np.asarray(eta_dot_r, float),
+                np.asarray(eta_ddot_r, float),
+                w_hat,
+                self.q,
+                [self.settings.thrust_weight],
+            ]
+        )
         n, N = self.n_thrusters, self.N
         blk = 12 + n
         if self._w is None:
@@ -556,12 +584,13 @@ class NmpcController:
             w0 = self._shift(self._w, blk, 12)
             args = {}
             if self.settings.warm_start_duals and self._lam_x is not None:
-                args = {"lam_x0": self._shift(self._lam_x, blk, 12),
-                        "lam_g0": np.concatenate([self._lam_g[12:], self._lam_g[-12:]])}
+                args = {
+                    "lam_x0": self._shift(self._lam_x, blk, 12),
+                    "lam_g0": np.concatenate([self._lam_g[12:], self._lam_g[-12:]]),
+                }
         w0[:12] = p[:12]
         t0 = time.perf_counter()
-        sol = self._prob.solver(x0=w0, p=p, lbx=self._lbx, ubx=self._ubx, lbg=0.0, ubg=0.0,
-                                **args)
+        sol = self._prob.solver(x0=w0, p=p, lbx=self._lbx, ubx=self._ubx, lbg=0.0, ubg=0.0, **args)
         dt_solve = time.perf_counter() - t0
         stats = self._prob.solver.stats()
         w = np.asarray(sol["x"], dtype=float).ravel()
@@ -576,7 +605,6 @@ class NmpcController:
             self._lam_g = np.asarray(sol["lam_g"], dtype=float).ravel()
             thrust = np.clip(w[12 : 12 + n] * self.scale, self._ulo, self._uhi)
         else:  # keep the last good plan (shifted), or the explicit law's thrust
-            self.failures += 0 if stats.get("success", False) else 0
             thrust = np.clip(w0[12 : 12 + n] * self.scale, self._ulo, self._uhi)
             self._w = None
         self.inner.report_applied(thrust)
@@ -587,8 +615,15 @@ class NmpcController:
             at = (thrust >= self._uhi - tol) | (thrust <= self._ulo + tol)
             sat = int(sum(1 << i for i in range(n) if at[i] and not self._failed[i]))
         return StepOutput(
-            thrust=thrust, tau=tau, tau_achieved=tau, w_hat=np.asarray(w_hat, dtype=float),
-            sat_mask=sat, axis_limited=0, status=0, eta_used=ref.eta_used, nu_used=ref.nu_used,
+            thrust=thrust,
+            tau=tau,
+            tau_achieved=tau,
+            w_hat=np.asarray(w_hat, dtype=float),
+            sat_mask=sat,
+            axis_limited=0,
+            status=0,
+            eta_used=ref.eta_used,
+            nu_used=ref.nu_used,
         )
 
     def set_faults(self, failed: npt.ArrayLike) -> int:
@@ -625,5 +660,11 @@ def make_nmpc(
     _casadi()
     inner = controller_for(sc, "dob-mpc", vehicle, precision)
     settings = sc.nmpc
-    return NmpcController(inner, kind, settings=settings, Tp=sc.controller.Tp,
-                          Q=sc.controller.Q, use_limits=sc.thrust_limits)
+    return NmpcController(
+        inner,
+        kind,
+        settings=settings,
+        Tp=sc.controller.Tp,
+        Q=sc.controller.Q,
+        use_limits=sc.thrust_limits,
+    )

@@ -1,0 +1,181 @@
+"""The online NMPC peers (msvctl.nmpc: kinds "nmpc", "dob-nmpc") and ``msvctl bench``.
+
+CasADi is an optional extra ([nmpc], also in [test]): without it these tests skip, and
+fail under CI=true (toolcheck). The closed-loop tests use CasADi's virtual machine
+(``codegen = false``): compiling the generated C takes minutes on this machine, once per
+cache; bench/ and docs/nmpc.md measure the compiled solver.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import msvctl
+from msvctl import model
+from msvctl.errors import ConfigError
+from msvctl.nmpc import casadi_available, casadi_model, nominal_matrices, parse_nmpc
+from msvctl.scenario import load_scenario, scenario_replace
+from msvctl.sim import simulate
+from toolcheck import require
+
+SLICE = 5.0  # s of the paper spiral per closed-loop test (100 NMPC steps)
+
+
+@pytest.fixture(autouse=True)
+def _casadi() -> None:
+    require(casadi_available(), "casadi is not installed (pip install '.[nmpc]')")
+
+
+def _paper(**changes: object) -> msvctl.Scenario:
+    sc = load_scenario("paper")
+    return scenario_replace(sc, duration=SLICE, settle_time=0.0, nmpc={"codegen": False}, **changes)
+
+
+def test_casadi_model_matches_c_model() -> None:
+    """f(x, T, W) = [J(eta) nu; M^-1 (B T + W - n(eta, nu))] with J, M, B, n from C."""
+    veh = msvctl.load_vehicle("jiaolong")
+    M, B = nominal_matrices(veh)
+    Mc, Bc = model.mass_matrix(veh), model.thruster_matrix(veh)
+    eps = np.finfo(float).eps
+    assert np.abs(M - Mc).max() <= 8 * eps * np.abs(Mc).max()
+    assert np.abs(B - Bc).max() <= 8 * eps
+    f = casadi_model(veh)
+    rng = np.random.default_rng(7)
+    for _ in range(50):
+        eta = np.concatenate([rng.normal(0, 10, 3), rng.uniform(-1.2, 1.2, 3)])
+        nu = np.concatenate([rng.normal(0, 1.5, 3), rng.normal(0, 0.3, 3)])
+        T = rng.normal(0, 900, veh.n_thrusters)
+        W = rng.normal(0, 500, 6)
+        xd = np.asarray(f(np.concatenate([eta, nu]), T, W)).ravel()
+        eta_dot = model.J(eta) @ nu
+        nu_dot = np.linalg.solve(Mc, Bc @ T + W - model.residual(veh, eta, nu))
+        # the same formulas in a different order: a few ulps of the largest term
+        scale_e = np.abs(model.J(eta)).max() * np.abs(nu).max()
+        assert np.abs(xd[:6] - eta_dot).max() <= 64 * eps * scale_e
+        terms = np.abs(Bc @ T).max() + np.abs(W).max() + np.abs(model.residual(veh, eta, nu)).max()
+        assert np.abs(xd[6:] - nu_dot).max() <= 1e3 * eps * terms / np.linalg.eigvalsh(Mc).min()
+
+
+def test_nmpc_tracks_the_spiral_on_the_nominal_plant() -> None:
+    """On the exact model (no uncertainty, no disturbance) the NMPC tracks the spiral.
+
+    Bound: the NMPC is given the letter's Taylor prediction (15) of the reference, whose
+    distance from the true spiral at tau is at most tau^3/6 R w^3 per horizontal axis; its
+    RMS over the horizon is R w^3 Tp^3 / (6 sqrt 7). Tracking the predicted reference
+    closer than the prediction is worth cannot be asked; tracking it worse than that
+    means the optimisation failed (metres for a wrong model or sign). And on the exact
+    model the NMPC, which optimises objective (9) that the explicit law approximates
+    with r_c = 0, must not track worse than the explicit DOB-MPC.
+    """
+    sc = _paper(uncertainty={"mode": "none"}, disturbance=[])
+    ref = sc.reference_config
+    jerk = float(ref["radius"]) * float(ref["omega"]) ** 3
+    bound = jerk * sc.controller.Tp**3 / (6.0 * math.sqrt(7.0))
+    res = simulate(sc, "nmpc")
+    explicit = simulate(sc, "dob-mpc")
+    rms = res.rms()
+    assert np.all(res.status == 0)
+    assert rms[0] < bound and rms[1] < bound
+    pos = float(np.linalg.norm(rms[:3]))
+    assert pos < float(np.linalg.norm(explicit.rms()[:3]))
+
+
+def test_dob_nmpc_beats_nmpc_under_the_paper_disturbance() -> None:
+    """With the paper's 10 % heavier plant and harmonic disturbance, W_hat from the NDOB
+    removes most of the NMPC's model error: position RMS at least halved, and every
+    thrust finite."""
+    sc = _paper()
+    plain = simulate(sc, "nmpc")
+    dob = simulate(sc, "dob-nmpc")
+    for r in (plain, dob):
+        assert np.all(np.isfinite(r.thrust)) and np.all(r.status == 0)
+    p_plain = float(np.linalg.norm(plain.rms()[:3]))
+    p_dob = float(np.linalg.norm(dob.rms()[:3]))
+    assert p_dob < 0.5 * p_plain
+    assert np.any(dob.w_hat != 0.0) and np.all(plain.w_hat == 0.0)
+
+
+def test_nmpc_settings_are_validated() -> None:
+    s = parse_nmpc({"thrust_weight": 2e-6, "q": 3.0})
+    assert s.thrust_weight == 2e-6 and s.q == (3.0,) * 6
+    with pytest.raises(ConfigError, match=r"nmpc\.thrust_weigth"):
+        parse_nmpc({"thrust_weigth": 1.0})
+    with pytest.raises(ConfigError, match=r"nmpc\.thrust_weight"):
+        parse_nmpc({"thrust_weight": -1.0})
+    with pytest.raises(ConfigError, match=r"nmpc\.hessian"):
+        parse_nmpc({"hessian": "bfgs"})
+    with pytest.raises(ConfigError, match=r"nmpc\.q"):
+        parse_nmpc({"q": [1.0, 2.0]})
+    with pytest.raises(ConfigError, match=r"nmpc\.rk4_substeps"):
+        scenario_replace(load_scenario("paper"), nmpc={"rk4_substeps": 0})
+
+
+def test_nmpc_rejects_bad_input_like_the_c_step() -> None:
+    """A non-finite measurement: ControllerError from the input check, zero thrust logged
+    by the SIL (the same contract as the C controllers)."""
+    from msvctl.errors import ControllerError
+    from msvctl.sim import controller_for
+
+    sc = _paper()
+    ctrl = controller_for(sc, "nmpc")
+    z = np.zeros(6)
+    with pytest.raises(ControllerError):
+        ctrl.step(np.full(6, np.nan), z, z, z, z)
+
+
+def test_bench_cli_runs_briefly(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from msvctl.cli import main
+
+    out = tmp_path / "bench.json"
+    rc = main(
+        [
+            "bench",
+            "--duration",
+            "0.5",
+            "--sat-duration",
+            "0.5",
+            "--no-codegen",
+            "--quiet",
+            "--json",
+            str(out),
+        ]
+    )
+    text = capsys.readouterr().out
+    assert rc == 0
+    for label in (
+        "explicit DOB-MPC",
+        "explicit MPC, no observer",
+        "online NMPC",
+        "online DOB-NMPC",
+        "time ratio",
+        "Saturated steps",
+    ):
+        assert label in text
+    data = json.loads(out.read_text())
+    ctrl = data["controllers"]
+    assert set(ctrl) == {"dob-mpc", "mpc", "nmpc", "dob-nmpc"}
+    for k, v in ctrl.items():
+        assert v["steps"] == 10, k
+        assert 0.0 < v["median_us"] <= v["p99_us"] <= v["max_us"]
+    # one IPOPT solve is many C steps (each ratio of medians > 1)
+    assert all(r > 1.0 for r in data["ratios"].values())
+
+
+def test_run_cli_accepts_nmpc(tmp_path: Path) -> None:
+    from msvctl.cli import main
+
+    text = Path(load_scenario("paper").source or "").read_text()
+    text = text.replace("duration = 100.0", "duration = 0.5")
+    text = text.replace("settle_time = 10.0", "settle_time = 0.0")
+    scen = tmp_path / "short.toml"
+    scen.write_text(text + "\n[nmpc]\ncodegen = false\n")
+    rc = main(
+        ["run", str(scen), "--controller", "dob-nmpc", "--out", str(tmp_path / "o"), "--quiet"]
+    )
+    assert rc == 0
+    assert (tmp_path / "o" / "report.md").is_file()
