@@ -54,13 +54,15 @@ class _Timed:
     """Proxy that times every ``step`` of the controller it wraps (same interface).
 
     ``c_times``: the C call ``msv_ctrl_step`` alone (C controllers); ``step_times``: the
-    whole step as the SIL calls it.
+    whole step as the SIL calls it; ``cpu_times``: the process CPU time of what is timed
+    (the C call, or the whole step), which a loaded machine inflates less than wall time.
     """
 
     def __init__(self, ctrl: Any) -> None:
         self.ctrl = ctrl
         self.step_times: list[float] = []
         self.c_times: list[float] = []
+        self.cpu_times: list[float] = []
         self._c = isinstance(ctrl, Controller)
 
     def step(
@@ -73,7 +75,9 @@ class _Timed:
     ) -> StepOutput:
         t0 = time.perf_counter()
         if not self._c:
+            p0 = time.process_time()
             out: StepOutput = self.ctrl.step(eta, nu, eta_r, eta_dot_r, eta_ddot_r)
+            self.cpu_times.append(time.process_time() - p0)
             self.step_times.append(time.perf_counter() - t0)
             return out
         from msvctl._core import check, put, vector
@@ -86,9 +90,11 @@ class _Timed:
         put(be, inp.eta_dot_r, vector(eta_dot_r, 6, "eta_dot_r"))
         put(be, inp.eta_ddot_r, vector(eta_ddot_r, 6, "eta_ddot_r"))
         lib, cs, co = be.lib, c.cdata, c._out
+        p1 = time.process_time()
         t1 = time.perf_counter()
         status = lib.msv_ctrl_step(cs, inp, co)
         t2 = time.perf_counter()
+        self.cpu_times.append(time.process_time() - p1)
         out = c._output(status)
         self.c_times.append(t2 - t1)
         self.step_times.append(time.perf_counter() - t0)
@@ -154,6 +160,7 @@ def _entry(res: SimResult, tm: _Timed) -> dict[str, Any]:
     out: dict[str, Any] = {
         "timed": "C msv_ctrl_step" if tm.c_times else "whole step (IPOPT)",
         **_stats(times),
+        "cpu": _stats(tm.cpu_times),
         "rms": [float(x) for x in res.rms()],
         "steps": len(times),
         "saturated_steps": int(np.count_nonzero(res.sat_mask)),
@@ -220,6 +227,7 @@ def run_bench(
         "load": os.getloadavg()[0] if hasattr(os, "getloadavg") else None,
         "controllers": {},
         "ratios": {},
+        "cpu_ratios": {},
         "saturated": None,
     }
     for kind in kinds:
@@ -230,6 +238,9 @@ def run_bench(
         if online in ctrl and explicit in ctrl:
             out["ratios"][f"{online}/{explicit}"] = (
                 ctrl[online]["median_us"] / ctrl[explicit]["median_us"]
+            )
+            out["cpu_ratios"][f"{online}/{explicit}"] = (
+                ctrl[online]["cpu"]["median_us"] / ctrl[explicit]["cpu"]["median_us"]
             )
     if sat_duration is not None:
         ssc = saturation_scenario(sat_duration)
@@ -278,6 +289,8 @@ def bench_markdown(b: dict[str, Any]) -> str:
         ("step max (us)", "max_us"),
     ):
         lines.append(f"| {name} | " + " | ".join(_us(ctrl[k][key]) for k in kinds) + " |")
+    for name, key in (("CPU median (us)", "median_us"), ("CPU p99 (us)", "p99_us")):
+        lines.append(f"| {name} | " + " | ".join(_us(ctrl[k]["cpu"][key]) for k in kinds) + " |")
     for j, ax in enumerate(_AXES):
         lines.append(
             f"| RMS e_{ax} | " + " | ".join(f"{ctrl[k]['rms'][j]:.3g}" for k in kinds) + " |"
@@ -294,7 +307,9 @@ def bench_markdown(b: dict[str, Any]) -> str:
     )
     lines.append("")
     for name, r in b["ratios"].items():
-        lines.append(f"- time ratio {name} (medians): {r:,.0f}")
+        lines.append(f"- time ratio {name} (medians, wall): {r:,.0f}")
+    for name, r in b.get("cpu_ratios", {}).items():
+        lines.append(f"- time ratio {name} (medians, CPU): {r:,.0f}")
     lines.append("- timed: explicit = the C call msv_ctrl_step; online = the whole step")
     sat = b.get("saturated")
     if sat:
