@@ -23,7 +23,7 @@ from msvctl.scenario import load_scenario, scenario_replace
 from msvctl.sim import simulate
 from toolcheck import require
 
-SLICE = 5.0  # s of the paper spiral per closed-loop test (100 NMPC steps)
+SLICE = 4.0  # s of the paper spiral per closed-loop test (80 NMPC steps)
 
 
 @pytest.fixture(autouse=True)

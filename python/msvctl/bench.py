@@ -179,12 +179,21 @@ def _saturated_entry(res: SimResult, tm: _Timed) -> dict[str, Any]:
     times = np.asarray(tm.c_times if tm.c_times else tm.step_times)
     sat = np.asarray(res.sat_mask != 0)[: times.size]
     pos = np.linalg.norm(res.error()[:, :3], axis=1)
-    return {
+    out: dict[str, Any] = {
         "saturated_steps": int(sat.sum()),
         "saturated": _stats(times[sat]),
         "unsaturated": _stats(times[~sat]),
         "position_rms_m": float(np.sqrt(np.mean(pos**2))),
     }
+    inner = tm.ctrl
+    if hasattr(inner, "iterations"):
+        it = np.asarray(inner.iterations)[: sat.size]
+        out["ipopt_iterations_median"] = {
+            "saturated": float(np.median(it[sat])) if sat.any() else float("nan"),
+            "unsaturated": float(np.median(it[~sat])) if (~sat).any() else float("nan"),
+        }
+        out["solver_failures"] = int(inner.failures)
+    return out
 
 
 def run_bench(
@@ -331,6 +340,16 @@ def bench_markdown(b: dict[str, Any]) -> str:
                     + " | ".join(_us(sat["controllers"][k][part][key]) for k in sk)
                     + " |"
                 )
+        lines.append(
+            "| IPOPT iterations, median (saturated / not) | "
+            + " | ".join(
+                "{:g} / {:g}".format(*sat["controllers"][k]["ipopt_iterations_median"].values())
+                if "ipopt_iterations_median" in sat["controllers"][k]
+                else "-"
+                for k in sk
+            )
+            + " |"
+        )
         lines.append(
             "| position RMS (m) | "
             + " | ".join(f"{sat['controllers'][k]['position_rms_m']:.3g}" for k in sk)

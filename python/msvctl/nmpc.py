@@ -74,6 +74,7 @@ FloatArray = npt.NDArray[np.float64]
 NMPC_KINDS = ("nmpc", "dob-nmpc")
 
 _HESSIANS = ("exact", "limited-memory")
+_MU_STRATEGIES = ("adaptive", "monotone")
 
 #: Length of the NLP's parameter vector: x_k, eta_r, eta_dot_r, eta_ddot_r, W, q, r.
 N_PARAMS = 43
@@ -126,6 +127,7 @@ class NmpcSettings:
             virtual machine.
         warm_start_duals: also warm-start IPOPT's multipliers from the shifted solution
             (``warm_start_init_point``).
+        mu_strategy: IPOPT's barrier update, "adaptive" or "monotone" (IPOPT's default).
     """
 
     q: tuple[float, ...] | None
@@ -137,6 +139,7 @@ class NmpcSettings:
     hessian: str
     codegen: bool
     warm_start_duals: bool
+    mu_strategy: str
 
 
 @functools.lru_cache(maxsize=1)
@@ -174,6 +177,7 @@ def parse_nmpc(table: Any = None) -> NmpcSettings:
         hessian=c.string("hessian", choices=_HESSIANS),
         codegen=c.boolean("codegen"),
         warm_start_duals=c.boolean("warm_start_duals"),
+        mu_strategy=c.string("mu_strategy", choices=_MU_STRATEGIES),
     )
     c.finish()
     return out
@@ -340,6 +344,7 @@ def _build_problem(
             # no gradient-based NLP scaling: saves its evaluations at every solve and does
             # not change the solution (the problem is scaled by the thrust scale s)
             "nlp_scaling_method": "none",
+            "mu_strategy": settings.mu_strategy,
         },
     }
     if settings.warm_start_duals:

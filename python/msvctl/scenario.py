@@ -74,8 +74,8 @@ any key not listed here is an error; errors name the field, e.g. ``controller.Tp
                                 #   measurement)
     [nmpc]                      # online NMPC kinds "nmpc", "dob-nmpc" (msvctl.nmpc): q,
                                 #   thrust_weight, thrust_scale, rk4_substeps, max_iter,
-                                #   tol, hessian, codegen, warm_start_duals; defaults in
-                                #   msvctl/nmpc_defaults.toml
+                                #   tol, hessian, codegen, warm_start_duals, mu_strategy;
+                                #   defaults in msvctl/nmpc_defaults.toml
     [sensors]                   # what the controller measures, see msvctl.sensors: seed,
     [sensors.velocity]          #   [sensors.position|attitude|velocity|angular_rate]
     noise_std = 0.01            #   (noise_std, bias, bias_std, random_walk, quantisation,
