@@ -26,8 +26,9 @@ from toolcheck import require
 SLICE = 4.0  # s of the paper spiral per closed-loop test (80 NMPC steps)
 
 
-@pytest.fixture(autouse=True)
-def _casadi() -> None:
+@pytest.fixture
+def casadi() -> None:
+    """Skip (fail under CI=true) without CasADi."""
     require(casadi_available(), "casadi is not installed (pip install '.[nmpc]')")
 
 
@@ -36,7 +37,7 @@ def _paper(**changes: object) -> msvctl.Scenario:
     return scenario_replace(sc, duration=SLICE, settle_time=0.0, nmpc={"codegen": False}, **changes)
 
 
-def test_casadi_model_matches_c_model() -> None:
+def test_casadi_model_matches_c_model(casadi: None) -> None:
     """f(x, T, W) = [J(eta) nu; M^-1 (B T + W - n(eta, nu))] with J, M, B, n from C."""
     veh = msvctl.load_vehicle("jiaolong")
     M, B = nominal_matrices(veh)
@@ -61,7 +62,7 @@ def test_casadi_model_matches_c_model() -> None:
         assert np.abs(xd[6:] - nu_dot).max() <= 1e3 * eps * terms / np.linalg.eigvalsh(Mc).min()
 
 
-def test_nmpc_tracks_the_spiral_on_the_nominal_plant() -> None:
+def test_nmpc_tracks_the_spiral_on_the_nominal_plant(casadi: None) -> None:
     """On the exact model (no uncertainty, no disturbance) the NMPC tracks the spiral.
 
     Bound: the NMPC is given the letter's Taylor prediction (15) of the reference, whose
@@ -85,7 +86,7 @@ def test_nmpc_tracks_the_spiral_on_the_nominal_plant() -> None:
     assert pos < float(np.linalg.norm(explicit.rms()[:3]))
 
 
-def test_dob_nmpc_beats_nmpc_under_the_paper_disturbance() -> None:
+def test_dob_nmpc_beats_nmpc_under_the_paper_disturbance(casadi: None) -> None:
     """With the paper's 10 % heavier plant and harmonic disturbance, W_hat from the NDOB
     removes most of the NMPC's model error: position RMS at least halved, and every
     thrust finite."""
@@ -115,7 +116,7 @@ def test_nmpc_settings_are_validated() -> None:
         scenario_replace(load_scenario("paper"), nmpc={"rk4_substeps": 0})
 
 
-def test_nmpc_rejects_bad_input_like_the_c_step() -> None:
+def test_nmpc_rejects_bad_input_like_the_c_step(casadi: None) -> None:
     """A non-finite measurement: ControllerError from the input check, zero thrust logged
     by the SIL (the same contract as the C controllers)."""
     from msvctl.errors import ControllerError
@@ -128,7 +129,9 @@ def test_nmpc_rejects_bad_input_like_the_c_step() -> None:
         ctrl.step(np.full(6, np.nan), z, z, z, z)
 
 
-def test_bench_cli_runs_briefly(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_bench_cli_runs_briefly(
+    casadi: None, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     from msvctl.cli import main
 
     out = tmp_path / "bench.json"
@@ -166,7 +169,7 @@ def test_bench_cli_runs_briefly(tmp_path: Path, capsys: pytest.CaptureFixture[st
     assert all(r > 1.0 for r in data["ratios"].values())
 
 
-def test_run_cli_accepts_nmpc(tmp_path: Path) -> None:
+def test_run_cli_accepts_nmpc(casadi: None, tmp_path: Path) -> None:
     from msvctl.cli import main
 
     text = Path(load_scenario("paper").source or "").read_text()

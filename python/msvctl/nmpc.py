@@ -37,8 +37,10 @@ import hashlib
 import os
 import shutil
 import subprocess
+import sys
 import tempfile
 import time
+import warnings
 from collections.abc import Mapping
 from importlib import resources
 from pathlib import Path
@@ -61,6 +63,8 @@ __all__ = [
     "NMPC_KINDS",
     "NmpcController",
     "NmpcSettings",
+    "NmpcUnavailable",
+    "cache_dir",
     "casadi_available",
     "casadi_model",
     "make_nmpc",
@@ -385,9 +389,11 @@ def _expanded(nlp: dict[str, Any]) -> dict[str, Any]:
 
 def _compiled(solver: Any) -> Path | None:
     """The NLP's generated C compiled to a shared library in :func:`cache_dir` (once per
-    distinct source), or None when no C compiler is found."""
+    distinct source), or None (with a warning) when no C compiler is found or the build
+    fails: the caller then falls back to CasADi's virtual machine."""
     cc = os.environ.get("CC", "gcc")
     if shutil.which(cc) is None:
+        warnings.warn(f"msvctl.nmpc: no C compiler {cc!r}; using CasADi's VM", stacklevel=3)
         return None
     with tempfile.TemporaryDirectory() as tmp:
         src = Path(tmp) / "msv_nmpc.c"
@@ -397,19 +403,34 @@ def _compiled(solver: Any) -> Path | None:
             solver.generate_dependencies("msv_nmpc.c")
         finally:
             os.chdir(cwd)
-        text = src.read_bytes()
-        key = hashlib.sha256(text + cc.encode() + b"-O3").hexdigest()[:20]
+        key = hashlib.sha256(src.read_bytes() + cc.encode() + b" -O3").hexdigest()[:20]
         out = cache_dir() / f"msv_nmpc_{key}.so"
         if out.is_file():
             return out
-        out.parent.mkdir(parents=True, exist_ok=True)
-        part = Path(tmp) / out.name
-        subprocess.run(
-            [cc, "-O3", "-fPIC", "-shared", str(src), "-o", str(part), "-lm"],
-            check=True,
-            capture_output=True,
+        sys.stderr.write(
+            f"msvctl.nmpc: compiling the NLP with {cc} -O3 (once; minutes), cached as {out}\n"
         )
-        shutil.move(str(part), str(out))  # a rename when on the same file system
+        part = Path(tmp) / out.name
+        try:
+            subprocess.run(
+                [cc, "-O3", "-fPIC", "-shared", str(src), "-o", str(part), "-lm"],
+                check=True,
+                capture_output=True,
+            )
+            out.parent.mkdir(parents=True, exist_ok=True)
+            # copy next to the target, then an atomic rename: concurrent builders (campaign
+            # workers) never load a half-written library
+            staged = out.with_name(f"{out.name}.{os.getpid()}.tmp")
+            shutil.copyfile(part, staged)
+            os.replace(staged, out)
+        except (OSError, subprocess.CalledProcessError) as exc:
+            detail = getattr(exc, "stderr", b"") or b""
+            warnings.warn(
+                f"msvctl.nmpc: compiling the generated NLP failed ({exc}; "
+                f"{detail.decode(errors='replace')[:200]}); using CasADi's VM",
+                stacklevel=3,
+            )
+            return None
     return out
 
 
