@@ -182,3 +182,24 @@ def test_run_cli_accepts_nmpc(casadi: None, tmp_path: Path) -> None:
     )
     assert rc == 0
     assert (tmp_path / "o" / "report.md").is_file()
+
+
+def test_nmpc_keeps_thrust_limits_and_faults(casadi: None) -> None:
+    """With thrust limits the limits are constraints of the NLP: a 5 m position error asks
+    for far more than the limits, the thrust stays inside them and the saturated ones are
+    flagged; a failed thruster gives exactly zero."""
+    from msvctl.sim import controller_for
+
+    sc = scenario_replace(load_scenario("current_step"), nmpc={"codegen": False})
+    assert sc.thrust_limits
+    veh = sc.nominal_vehicle()
+    ctrl = controller_for(sc, "nmpc")
+    eta_r, eta_dot_r, eta_ddot_r = sc.reference().evaluate(0.0)
+    eta = eta_r + np.array([5.0, -5.0, 5.0, 0.0, 0.0, 0.0])
+    out = ctrl.step(eta, np.zeros(6), eta_r, eta_dot_r, eta_ddot_r)
+    assert np.all(out.thrust <= veh.thrust_max) and np.all(out.thrust >= veh.thrust_min)
+    assert out.sat_mask != 0
+    assert ctrl.set_faults([0]) == 0  # 7 thrusters still span the 6 DOF
+    out = ctrl.step(eta, np.zeros(6), eta_r, eta_dot_r, eta_ddot_r)
+    assert out.thrust[0] == 0.0 and not out.sat_mask & 1
+    assert np.all(out.thrust <= veh.thrust_max) and np.all(out.thrust >= veh.thrust_min)
