@@ -576,8 +576,9 @@ class NmpcController:
                 (e.g. MSV_E_NONFINITE, MSV_E_PITCH); the safe output is zero thrust.
         """
         ref = self.inner.step(eta, nu, eta_r, eta_dot_r, eta_ddot_r)  # raises on bad input
-        e = np.asarray(eta, dtype=float)
-        v = np.asarray(nu, dtype=float)
+        # the state the explicit law used: the measurement, or its pre-filtered value when
+        # the scenario sets [controller] pose_filter_gain / velocity_filter_bandwidth
+        e, v = ref.eta_used, ref.nu_used
         r0 = np.array(eta_r, dtype=float)
         # angles: the reference branch nearest the measurement (errors wrapped as metrics do)
         r0[3:] -= 2.0 * np.pi * np.round((r0[3:] - e[3:]) / (2.0 * np.pi))
