@@ -36,7 +36,7 @@ if TYPE_CHECKING:
 __all__ = ["Progress", "build_parser", "main"]
 
 _PROG = "msvctl"
-_CONTROLLER_CHOICES = (*KINDS, "all")
+_CONTROLLER_CHOICES = (*KINDS, "nmpc", "dob-nmpc", "all")  # nmpc kinds: msvctl.sim.PYTHON_KINDS
 _LIST_CHOICES = ("vehicles", "scenarios", "controllers")
 #: Exit status of an interrupted command (128 + SIGINT, as a shell reports it).
 EXIT_INTERRUPTED = 130
@@ -200,6 +200,8 @@ def build_parser() -> argparse.ArgumentParser:
                           "the run (default: the full scenarios)")
     sea.add_argument("--quiet", action="store_true", help="no progress line on stderr")
 
+    _add_bench_parser(sub)
+
     lst = sub.add_parser(
         "list",
         help="list bundled vehicles, scenarios and controllers",
@@ -225,11 +227,74 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _add_bench_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """``msvctl bench``: explicit against online MPC (msvctl.bench)."""
+    bench = sub.add_parser(
+        "bench",
+        help="explicit DOB-MPC and MPC against online NMPC: step time, RMS, ratio",
+        description=(
+            "Run explicit DOB-MPC (C step), explicit MPC without the observer, the online "
+            "NMPC and DOB-NMPC (CasADi + IPOPT, extra [nmpc]) on SCENARIO and on a "
+            "saturating cut of current_step; print step time (median, p99, max), RMS per "
+            "axis and the online/explicit time ratio as markdown (docs/nmpc.md)."
+        ),
+    )
+    bench.add_argument("scenario", nargs="?", default="paper", metavar="SCENARIO",
+                       help="bundled scenario name or TOML file (default: %(default)s)")
+    bench.add_argument("--duration", default=None, type=float, metavar="S",
+                       help="cut the scenario to S seconds (default: the whole scenario)")
+    bench.add_argument("--sat-duration", default=30.0, type=float, metavar="S",
+                       help="length of the saturated-step run, s; 0 = none (default: "
+                            "%(default)s)")
+    bench.add_argument("--controllers", nargs="+", default=None, metavar="KIND",
+                       help="subset of: dob-mpc mpc nmpc dob-nmpc (default: all four)")
+    bench.add_argument("--no-codegen", action="store_true",
+                       help="NMPC in CasADi's virtual machine instead of generated C")
+    bench.add_argument("--json", default=None, type=Path, metavar="FILE",
+                       help="also write the figures as JSON to FILE ('-': stdout only)")
+    bench.add_argument("--quiet", action="store_true", help="no progress line on stderr")
+
+
+def _cmd_bench(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
+    from msvctl.bench import BENCH_KINDS, bench_json, bench_markdown, run_bench
+    from msvctl.scenario import load_scenario
+
+    sc = load_scenario(args.scenario)  # first, so that a bad file fails fast
+    kinds = tuple(args.controllers) if args.controllers else BENCH_KINDS
+    bad = [k for k in kinds if k not in BENCH_KINDS]
+    if bad:
+        raise _UsageError(f"--controllers: {', '.join(bad)} not in {' '.join(BENCH_KINDS)}")
+    if args.duration is not None and not 0.0 < args.duration <= sc.duration:
+        raise _UsageError(f"--duration: must be in (0, {sc.duration:g}] s, got {args.duration}")
+    if args.sat_duration < 0.0:
+        raise _UsageError(f"--sat-duration: must be >= 0, got {args.sat_duration}")
+    progress = Progress(err, enabled=not args.quiet)
+    try:
+        res = run_bench(
+            sc, duration=args.duration, sat_duration=args.sat_duration or None, kinds=kinds,
+            nmpc={"codegen": False} if args.no_codegen else None,
+            progress=progress,
+        )
+    finally:
+        progress.close()
+    if args.json is not None and str(args.json) == "-":
+        out.write(bench_json(res) + "\n")
+        return 0
+    out.write(bench_markdown(res))
+    if args.json is not None:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(bench_json(res) + "\n", encoding="utf-8")
+        out.write(f"\nJSON: {args.json}\n")
+    return 0
+
+
 #: One line per controller kind for ``msvctl list``.
 _CONTROLLER_TEXT = {
     "dob-mpc": "NDOB + explicit nonlinear MPC (the letter's controller)",
     "i-mpc": "explicit nonlinear MPC with integral action (the letter's first baseline)",
     "dob-smc": "NDOB + sliding mode (the letter's second baseline)",
+    "nmpc": "online NMPC, CasADi + IPOPT (extra [nmpc]; the peer the letter claims to beat)",
+    "dob-nmpc": "online NMPC given the NDOB's W_hat over the horizon (extra [nmpc])",
 }
 
 
@@ -240,7 +305,7 @@ def _descriptions(what: str) -> list[tuple[str, str]]:
     from msvctl.vehicle import list_vehicles
 
     if what == "controllers":
-        return [(k, _CONTROLLER_TEXT.get(k, "")) for k in KINDS]
+        return [(k, _CONTROLLER_TEXT.get(k, "")) for k in _CONTROLLER_CHOICES if k != "all"]
     names = list_vehicles() if what == "vehicles" else list_scenarios()
     folder = "vehicles" if what == "vehicles" else "scenarios"
     out = []
@@ -589,6 +654,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _cmd_campaign(args, out, err)
         if args.command == "plot":
             return _cmd_plot(args, out)
+        if args.command == "bench":
+            return _cmd_bench(args, out, err)
         return _cmd_run(args, out, err)
     except (MsvError, OSError) as exc:
         err.write(f"{_PROG}: error: {_error_text(exc)}\n")

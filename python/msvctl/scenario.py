@@ -6,9 +6,9 @@ unit and default, and examples (``tests/test_docs_scenarios.py`` holds the page 
 parser). The top level (``name``, ``vehicle``, ``dt``, ``duration``, ``thrust_limits``, ...)
 and the tables ``[controller]``, ``[reference]``, ``[[disturbance]]``, ``[uncertainty]``,
 ``[initial]``, ``[allocation]``, ``[current]``, ``[thruster_dynamics]``, ``[[events]]``,
-``[guidance]``, ``[sensors]``, ``[campaign]``, ``[log]`` and ``[checks]``. Any other key is
-an error naming the field (``controller.Tp``, ``disturbance[0].omegas``, 0-based indices
-in file order). Scenarios are frozen; :func:`scenario_replace` changes fields and
+``[guidance]``, ``[sensors]``, ``[campaign]``, ``[log]``, ``[checks]`` and ``[nmpc]``. Any
+other key is an error naming the field (``controller.Tp``, ``disturbance[0].omegas``,
+0-based indices in file order). Scenarios are frozen; :func:`scenario_replace` changes fields and
 validates again.
 """
 
@@ -33,6 +33,7 @@ from .disturbances import Disturbance, make_disturbance
 from .errors import ConfigError
 from .metrics import STAY_RADIUS
 from .model import J_inv
+from .nmpc import NmpcSettings, parse_nmpc
 from .references import Reference, make_reference
 from .sea import (
     Current,
@@ -219,6 +220,8 @@ class Scenario:
     campaign: CampaignSettings = dataclasses.field(default_factory=CampaignSettings)
     log: LogSettings = dataclasses.field(default_factory=LogSettings)
     checks: Checks = dataclasses.field(default_factory=Checks)
+    #: [nmpc]: settings of the online NMPC kinds (msvctl.nmpc), defaults merged in
+    nmpc: NmpcSettings = dataclasses.field(default_factory=parse_nmpc)
 
     @property
     def n_steps(self) -> int:
@@ -336,6 +339,7 @@ def _parse(
     allocation = _parse_allocation(top.raw("allocation", {}), vehicle)
     campaign = parse_campaign(top.raw("campaign", {}))
     checks = _parse_checks(top.raw("checks", {}))
+    nmpc = parse_nmpc(top.raw("nmpc", None))
     top.finish()
     return Scenario(
         name=name,
@@ -359,6 +363,7 @@ def _parse(
         campaign=campaign,
         log=log,
         checks=checks,
+        nmpc=nmpc,
         **sea,
     )
 
