@@ -20,7 +20,7 @@ import msvctl
 from msvctl import letter, metrics
 from msvctl.cli import build_parser, main
 from msvctl.scenario import list_scenarios, load_scenario
-from msvctl.sim import simulate
+from msvctl.sim import PYTHON_KINDS, simulate
 from msvctl.vehicle import list_vehicles
 
 REPO = Path(__file__).resolve().parents[1]
@@ -391,7 +391,7 @@ def test_list_everything() -> None:
 @pytest.mark.parametrize(
     ("what", "expected"),
     [("vehicles", list_vehicles()), ("scenarios", list_scenarios()),
-     ("controllers", list(msvctl.KINDS))],
+     ("controllers", [*msvctl.KINDS, *PYTHON_KINDS])],
 )
 def test_list_one_group(what: str, expected: list[str]) -> None:
     rc, stdout, _ = run_cli(["list", what])
