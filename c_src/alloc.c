@@ -14,6 +14,12 @@
 #error "MSV_ALLOC_LEVEL_ITER must be at least 2 x MSV_MAX_THRUSTERS"
 #endif
 #define ALL_AXES 0x3Fu
+#ifdef MSV_ALLOC_TRACE
+extern unsigned msv_trace[8];
+#define TRACE(k) (++msv_trace[k])
+#else
+#define TRACE(k) ((void)0)
+#endif
 
 msv_status msv_thruster_matrix(const msv_vehicle *veh, msv_real B[6][MSV_MAX_THRUSTERS])
 {
@@ -1183,123 +1189,650 @@ static void thruster_box(const msv_alloc *a, unsigned i, const msv_real *t_prev,
     *hi = h;
 }
 
+/* ---- the solve under the box ------------------------------------------------------------
+ * Tolerances shared by the lean path and the general one (rounding levels): tol_x of a step
+ * relative to the thrust scale, tol_g of a level's multipliers (gradient units, scaled
+ * coordinates), tol_n of the least-norm level's multipliers. */
+typedef struct solve_tols {
+    msv_real tol_x, tol_g, tol_n, scale, wscale;
+} solve_tols;
+
+static void solve_tolerances(const msv_alloc *a, unsigned healthy, const msv_real tau[6],
+                             msv_real scale, const msv_real *c, solve_tols *t)
+{
+    msv_real cmax = MSV_R(0), smax = MSV_R(0), sqwmax = MSV_R(0), sqwmin = MSV_R(1e30);
+    unsigned i, j;
+    for (j = 0; j < 6; ++j) {
+        const msv_real st = MSV_FABS(a->wrench_weight[j] * tau[j]);
+        smax = (st > smax) ? st : smax;
+        for (i = 0; i < a->n; ++i) {
+            if (healthy & (1u << i)) {
+                const msv_real v = MSV_FABS(a->wrench_weight[j] * a->B[j][i] * c[i]);
+                cmax = (v > cmax) ? v : cmax;
+            }
+        }
+    }
+    for (i = 0; i < a->n; ++i) {
+        if (healthy & (1u << i)) {
+            const msv_real sw = MSV_R(1) / c[i];
+            sqwmax = (sw > sqwmax) ? sw : sqwmax;
+            sqwmin = (sw < sqwmin) ? sw : sqwmin;
+        }
+    }
+    /* rounding level of a step (thrust units: a projector's rounding times gradients
+     * scaled by the weights' spread) and of a multiplier (gradient units) */
+    t->tol_x = MSV_R(1024) * MSV_EPS * (sqwmax / sqwmin);
+    t->scale = scale + MSV_R(1e-30);
+    t->wscale = MSV_R(6) * cmax * sqwmax;
+    t->tol_g = MSV_R(256) * MSV_EPS * cmax *
+               (smax + MSV_R(6) * cmax * sqwmax * scale + MSV_R(1e-30));
+    /* the least-norm level: multipliers in thrust units */
+    t->tol_n = MSV_R(256) * MSV_EPS * (sqwmax * scale + MSV_R(1e-30));
+}
+
+/* which levels the general solve runs */
+#define GEN_ALL 0u   /* every priority level, then the least norm */
+#define GEN_FIRST 1u /* the one level (budget given), then the least norm */
+#define GEN_NORM 2u  /* the least norm only (budget given) */
+
+/*
+ * The general solve (priorities, and the degenerate cases of the lean path): the scaled
+ * problem and solve_level for each level. Adds to out->iterations and out->capped; *sat
+ * receives the bounds that limit the priority levels.
+ */
+static void general_solve(const msv_alloc *a, const msv_real tau[6], const msv_real *lo,
+                          const msv_real *hi, msv_real scale, unsigned mode, unsigned budget,
+                          msv_real *T, unsigned *lo_set, unsigned *hi_set, unsigned *sat,
+                          msv_alloc_out *out)
+{
+    lsq_prob p;
+    solve_tols t;
+    const unsigned healthy = all_mask(a->n) & ~a->fault_mask;
+    unsigned i, j, l, r = 0u;
+    int capped = 0;
+    p.n = a->n;
+    p.healthy = healthy;
+    for (i = 0; i < NM; ++i) {
+        p.c[i] = (i < a->n) ? MSV_R(1) / MSV_SQRT(a->weight[i]) : MSV_R(1);
+        p.lo[i] = (i < a->n) ? lo[i] : MSV_R(0);
+        p.hi[i] = (i < a->n) ? hi[i] : MSV_R(0);
+    }
+    for (j = 0; j < 6; ++j) {
+        p.st[j] = a->wrench_weight[j] * tau[j];
+        for (i = 0; i < NM; ++i) {
+            p.Sb[j][i] = (i < a->n && (healthy & (1u << i)))
+                             ? a->wrench_weight[j] * a->B[j][i] * p.c[i]
+                             : MSV_R(0);
+        }
+    }
+    solve_tolerances(a, healthy, tau, scale, p.c, &t);
+    p.tol_x = t.tol_x;
+    p.scale = t.scale;
+    p.wscale = t.wscale;
+    p.tol_g = t.tol_g;
+    p.max_iter = (mode == GEN_ALL) ? a->max_iter : budget;
+    if (mode != GEN_NORM) {
+        const unsigned levels = (mode == GEN_ALL) ? a->n_levels : 1u;
+        for (l = 0; l < levels; ++l) {
+            unsigned s = 0u;
+            out->iterations += solve_level(&p, a->level_mask[l], r, T, lo_set, hi_set, &s,
+                                           &capped);
+            *sat |= s;
+            r |= a->level_mask[l];
+            p.max_iter = a->max_iter;
+        }
+    }
+    {
+        unsigned s = 0u;
+        p.tol_g = t.tol_n;
+        out->iterations += solve_level(&p, 0u, ALL_AXES, T, lo_set, hi_set, &s, &capped);
+    }
+    out->capped |= capped;
+}
+
+/* ---- the lean path: one level (no priorities) ---------------------------------------------
+ * Thrust units throughout (T, steps, the box); the rows are S B over the free thrusters and
+ * the thrust norm is T' W T. A step needs one Cholesky of at most 6 x 6 (packed, in place):
+ * the row Gram S B_U W_U^-1 B_U' S when at least six thrusters are free, else the column
+ * Gram of the scaled columns. Nothing n x n is formed. A rank-deficient Gram, or a least-norm
+ * level whose multipliers are not unique (fewer than six free thrusters), hands the point
+ * and the working set over to general_solve. */
+typedef struct lean_prob {
+    const msv_alloc *a;
+    unsigned n, healthy;
+    const msv_real *lo, *hi;
+    msv_real iw[NM], c[NM]; /* W^-1 and W^-1/2 */
+    msv_real b[6];          /* S tau */
+    solve_tols t;
+} lean_prob;
+
+#define LEAN_DONE 0
+#define LEAN_CAPPED 1
+#define LEAN_GENERAL 2
+
+/* packed lower triangle: row i starts at TRI(i) */
+#define TRI(i) ((i) * ((i) + 1u) / 2u)
+
+/* in-place Cholesky of the packed symmetric m x m P; -1 when a pivot is not above `rel` of
+ * the largest diagonal entry (or of `floor` when that is larger), as chol_factor */
+static int pchol(msv_real *P, unsigned m, msv_real rel, msv_real floor)
+{
+    msv_real dmax = floor;
+    unsigned i, j, k;
+    for (i = 0; i < m; ++i) {
+        dmax = (P[TRI(i) + i] > dmax) ? P[TRI(i) + i] : dmax;
+    }
+    if (!(dmax > MSV_R(0))) {
+        return -1;
+    }
+    for (j = 0; j < m; ++j) {
+        msv_real *Lj = P + TRI(j);
+        msv_real d = Lj[j];
+        for (k = 0; k < j; ++k) {
+            d -= Lj[k] * Lj[k];
+        }
+        if (!(d > rel * dmax)) {
+            return -1;
+        }
+        d = MSV_SQRT(d);
+        Lj[j] = d;
+        for (i = j + 1u; i < m; ++i) {
+            msv_real *Li = P + TRI(i);
+            msv_real s = Li[j];
+            for (k = 0; k < j; ++k) {
+                s -= Li[k] * Lj[k];
+            }
+            Li[j] = s / d;
+        }
+    }
+    return 0;
+}
+
+/* z = (L L')^-1 z for the packed factor of pchol */
+static void pchol_solve(const msv_real *L, unsigned m, msv_real *z)
+{
+    unsigned i, k;
+    for (i = 0; i < m; ++i) {
+        const msv_real *Li = L + TRI(i);
+        msv_real s = z[i];
+        for (k = 0; k < i; ++k) {
+            s -= Li[k] * z[k];
+        }
+        z[i] = s / Li[i];
+    }
+    for (i = m; i-- > 0u;) {
+        msv_real s = z[i];
+        for (k = i + 1u; k < m; ++k) {
+            s -= L[TRI(k) + i] * z[k];
+        }
+        z[i] = s / L[TRI(i) + i];
+    }
+}
+
+/* G = S B_U W_U^-1 B_U' S (packed) and its Cholesky; -1 when not clearly regular */
+static int row_gram(const lean_prob *q, unsigned U, msv_real G[21])
+{
+    const msv_alloc *a = q->a;
+    msv_real tr = MSV_R(0);
+    unsigned i, j, k;
+    for (j = 0; j < 6; ++j) {
+        for (k = 0; k <= j; ++k) {
+            msv_real s = MSV_R(0);
+            for (i = 0; i < q->n; ++i) {
+                if (U & (1u << i)) {
+                    s += a->B[j][i] * q->iw[i] * a->B[k][i];
+                }
+            }
+            G[TRI(j) + k] = a->wrench_weight[j] * a->wrench_weight[k] * s;
+        }
+        tr += G[TRI(j) + j];
+    }
+    return pchol(G, 6u, MSV_SQRT(MSV_RANK_RTOL), tr);
+}
+
+/* y = S B_U T_U (the wrench of the free thrusters) when U != 0, else S B T - S tau */
+static void lean_wrench(const lean_prob *q, const msv_real *T, unsigned U, msv_real y[6])
+{
+    const msv_alloc *a = q->a;
+    unsigned i, j;
+    for (j = 0; j < 6; ++j) {
+        msv_real s = MSV_R(0);
+        for (i = 0; i < q->n; ++i) {
+            if (U & (1u << i)) {
+                s += a->B[j][i] * T[i];
+            }
+        }
+        y[j] = a->wrench_weight[j] * s;
+    }
+}
+
+/* dlt_i = W_i^-1 (B' S z)_i for i in U */
+static void lean_back(const lean_prob *q, const msv_real z[6], unsigned U, msv_real *dlt)
+{
+    const msv_alloc *a = q->a;
+    msv_real sz[6];
+    unsigned i, j;
+    for (j = 0; j < 6; ++j) {
+        sz[j] = a->wrench_weight[j] * z[j];
+    }
+    for (i = 0; i < q->n; ++i) {
+        msv_real s = MSV_R(0);
+        if (U & (1u << i)) {
+            for (j = 0; j < 6; ++j) {
+                s += a->B[j][i] * sz[j];
+            }
+            s *= q->iw[i];
+        }
+        dlt[i] = s;
+    }
+}
+
+/*
+ * The step's size (largest thrust change over U), 0 when it is rounding: below the
+ * rounding of T itself, or of the thrust scale (tol_x); *xs receives the scale used.
+ */
+static msv_real step_size(const lean_prob *q, const msv_real *T, const msv_real *dlt,
+                          unsigned U, msv_real *xs)
+{
+    msv_real step = MSV_R(0), x = q->t.scale;
+    unsigned i;
+    int moves = 0;
+    for (i = 0; i < q->n; ++i) {
+        x = (MSV_FABS(T[i]) > x) ? MSV_FABS(T[i]) : x;
+        if (U & (1u << i)) {
+            step = (MSV_FABS(dlt[i]) > step) ? MSV_FABS(dlt[i]) : step;
+            moves |= (T[i] + dlt[i] != T[i]);
+        }
+    }
+    *xs = x;
+    return (moves && step > q->t.tol_x * x) ? step : MSV_R(0);
+}
+
+/*
+ * Ratio test and move T += alpha dlt (alpha <= 1) over U; the blocking thruster, and those
+ * that reach a bound in the same step (ties), join the working set. Returns the blocking
+ * thruster (NM: none) and *alpha.
+ */
+static unsigned lean_move(const lean_prob *q, msv_real *T, const msv_real *dlt, unsigned U,
+                          msv_real xs, unsigned *lo_set, unsigned *hi_set, msv_real *alpha)
+{
+    msv_real al = MSV_R(1);
+    unsigned i, block = NM;
+    for (i = 0; i < q->n; ++i) {
+        msv_real r;
+        if (!(U & (1u << i)) || dlt[i] == MSV_R(0)) {
+            continue;
+        }
+        r = ((dlt[i] > MSV_R(0)) ? q->hi[i] - T[i] : q->lo[i] - T[i]) / dlt[i];
+        r = (r > MSV_R(0)) ? r : MSV_R(0); /* T a rounding outside its bound: no move */
+        if (r < al) {
+            al = r;
+            block = i;
+        }
+    }
+    for (i = 0; i < q->n; ++i) {
+        if (U & (1u << i)) {
+            msv_real x = T[i] + al * dlt[i];
+            x = (x > q->hi[i]) ? q->hi[i] : ((x < q->lo[i]) ? q->lo[i] : x);
+            T[i] = x;
+        }
+    }
+    if (block != NM) {
+        for (i = 0; i < q->n; ++i) {
+            if (!(U & (1u << i))) {
+                continue;
+            }
+            if (i == block ? dlt[i] > MSV_R(0)
+                           : (T[i] >= q->hi[i] - q->t.tol_x * xs && dlt[i] > MSV_R(0))) {
+                T[i] = q->hi[i];
+                *hi_set |= 1u << i;
+            } else if (i == block || (T[i] <= q->lo[i] + q->t.tol_x * xs && dlt[i] < MSV_R(0))) {
+                T[i] = q->lo[i];
+                *lo_set |= 1u << i;
+            }
+        }
+    }
+    *alpha = al;
+    return block;
+}
+
+/*
+ * The one level: minimise ||S (B T - tau)||^2 over the box from the feasible T with the
+ * working set lo_set / hi_set. *its receives the iterations, *sat the bounds whose
+ * multiplier is positive at the end, *unique 1 when the minimiser is proved unique (the
+ * free columns independent and every fixed bound's multiplier positive): then it is
+ * also the least-norm one.
+ */
+static int lean_level(const lean_prob *q, msv_real *T, unsigned *lo_set, unsigned *hi_set,
+                      unsigned *its, unsigned *sat, int *unique)
+{
+    const msv_alloc *a = q->a;
+    msv_real r[6], dlt[NM], P[21];
+    unsigned it, i, j, no_release = 0u, released = 0u;
+    int free_step = 0, colrank = 0;
+    *unique = 0;
+    for (it = 0; it < a->max_iter; ++it) {
+        const unsigned F = *lo_set | *hi_set;
+        const unsigned U = q->healthy & ~F;
+        unsigned nU = 0u, idx[6], block;
+        msv_real step = MSV_R(0), xs = q->t.scale, alpha;
+        lean_wrench(q, T, q->healthy, r);
+        for (j = 0; j < 6; ++j) {
+            r[j] -= q->b[j];
+        }
+        for (i = 0; i < q->n; ++i) {
+            if (U & (1u << i)) {
+                if (nU < 6u) {
+                    idx[nU] = i;
+                }
+                ++nU;
+            }
+        }
+        if (!free_step && nU > 0u) {
+            /* the least-norm minimiser of ||r + S B_U dlt|| */
+            if (nU >= 6u && row_gram(q, U, P) == 0) {
+                msv_real z[6];
+                msv_copy6(z, r);
+                pchol_solve(P, 6u, z);
+                lean_back(q, z, U, dlt);
+                for (i = 0; i < q->n; ++i) {
+                    dlt[i] = -dlt[i];
+                }
+                colrank = (nU == 6u);
+            } else if (nU <= 6u) {
+                /* the column Gram of the scaled columns c_i S b_i */
+                msv_real z[6], tr = MSV_R(0);
+                unsigned u, v;
+                for (u = 0; u < nU; ++u) {
+                    for (v = 0; v <= u; ++v) {
+                        msv_real s = MSV_R(0);
+                        for (j = 0; j < 6; ++j) {
+                            const msv_real sj = a->wrench_weight[j];
+                            s += (sj * a->B[j][idx[u]]) * (sj * a->B[j][idx[v]]);
+                        }
+                        P[TRI(u) + v] = q->c[idx[u]] * q->c[idx[v]] * s;
+                    }
+                    tr += P[TRI(u) + u];
+                    z[u] = MSV_R(0);
+                    for (j = 0; j < 6; ++j) {
+                        z[u] += a->wrench_weight[j] * a->B[j][idx[u]] * r[j];
+                    }
+                    z[u] *= q->c[idx[u]];
+                }
+                if (pchol(P, nU, MSV_SQRT(MSV_RANK_RTOL), tr) != 0) {
+                    TRACE(0);
+                    *its = it;
+                    return LEAN_GENERAL;
+                }
+                pchol_solve(P, nU, z);
+                for (i = 0; i < q->n; ++i) {
+                    dlt[i] = MSV_R(0);
+                }
+                for (u = 0; u < nU; ++u) {
+                    dlt[idx[u]] = -q->c[idx[u]] * z[u];
+                }
+                colrank = 1;
+            } else {
+                TRACE(1);
+                *its = it;
+                return LEAN_GENERAL;
+            }
+            step = step_size(q, T, dlt, U, &xs);
+        } else if (nU == 0u) {
+            colrank = 1;
+        }
+        free_step = 0;
+        if (!(step > MSV_R(0))) {
+            /* stationary on the working set: the multipliers of the fixed bounds are the
+             * gradient c_i (B' S r)_i itself; release the most negative (signed) */
+            msv_real best = MSV_R(0);
+            unsigned pick = NM, strict = 1u;
+            *sat = 0u;
+            for (j = 0; j < 6; ++j) {
+                r[j] *= a->wrench_weight[j];
+            }
+            for (i = 0; i < q->n; ++i) {
+                msv_real v = MSV_R(0);
+                if (!(F & q->healthy & (1u << i))) {
+                    continue;
+                }
+                for (j = 0; j < 6; ++j) {
+                    v += a->B[j][i] * r[j];
+                }
+                v *= q->c[i];
+                v = (*lo_set & (1u << i)) ? v : -v;
+                if (v > q->t.tol_g) {
+                    *sat |= 1u << i;
+                } else {
+                    strict = 0u;
+                }
+                if (!(no_release & (1u << i)) && v < -q->t.tol_g && v < best) {
+                    best = v;
+                    pick = i;
+                }
+            }
+            if (pick == NM) {
+                *its = it + 1u;
+                *unique = colrank && strict;
+                return LEAN_DONE;
+            }
+            released = 1u << pick;
+            *lo_set &= ~released;
+            *hi_set &= ~released;
+            continue;
+        }
+        block = lean_move(q, T, dlt, U, xs, lo_set, hi_set, &alpha);
+        /* a bound released and blocked again without progress (a degenerate vertex): keep
+         * it fixed until a real step is taken */
+        if (block != NM && (released & (1u << block)) && alpha == MSV_R(0)) {
+            no_release |= 1u << block;
+        }
+        if (alpha * step > MSV_R(64) * q->t.tol_x * xs) {
+            no_release = 0u;
+            released = 0u;
+        }
+        free_step = (block == NM);
+    }
+    *its = a->max_iter;
+    *sat = *lo_set | *hi_set;
+    return LEAN_CAPPED;
+}
+
+/*
+ * The least-norm level: minimise T' W T keeping S B T and the box, from the feasible T.
+ * With at least six free thrusters of full rank the multipliers are unique: the step is
+ * dlt = -(T_U - W^-1 B_U' S G^-1 S B_U T_U) (G the row Gram), the multipliers of the fixed
+ * bounds (T_i - W_i^-1 (B' S G^-1 S B_U T_U)_i) / c_i. Otherwise LEAN_GENERAL.
+ */
+static int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_set, unsigned *hi_set,
+                     unsigned *its)
+{
+    msv_real z[6], dlt[NM], P[21];
+    unsigned it, i, no_release = 0u, released = 0u;
+    int free_step = 0;
+    for (it = 0; it < q->a->max_iter; ++it) {
+        const unsigned F = *lo_set | *hi_set;
+        const unsigned U = q->healthy & ~F;
+        msv_real step = MSV_R(0), xs = q->t.scale, alpha;
+        unsigned block;
+        if (row_gram(q, U, P) != 0) {
+            TRACE(2 + (it > 0));
+            *its = it;
+            return LEAN_GENERAL;
+        }
+        lean_wrench(q, T, U, z);
+        pchol_solve(P, 6u, z);
+        lean_back(q, z, q->healthy, dlt);
+        for (i = 0; i < q->n; ++i) {
+            dlt[i] -= T[i]; /* over F: -c_i times the bound's multiplier */
+        }
+        if (!free_step) {
+            step = step_size(q, T, dlt, U, &xs);
+        }
+        free_step = 0;
+        if (!(step > MSV_R(0))) {
+            msv_real best = MSV_R(0);
+            unsigned pick = NM;
+            for (i = 0; i < q->n; ++i) {
+                msv_real v;
+                if (!(F & q->healthy & (1u << i))) {
+                    continue;
+                }
+                v = -dlt[i] / q->c[i];
+                v = (*lo_set & (1u << i)) ? v : -v;
+                if (!(no_release & (1u << i)) && v < -q->t.tol_n && v < best) {
+                    best = v;
+                    pick = i;
+                }
+            }
+            if (pick == NM) {
+                *its = it + 1u;
+                return LEAN_DONE;
+            }
+            released = 1u << pick;
+            *lo_set &= ~released;
+            *hi_set &= ~released;
+            continue;
+        }
+        block = lean_move(q, T, dlt, U, xs, lo_set, hi_set, &alpha);
+        if (block != NM && (released & (1u << block)) && alpha == MSV_R(0)) {
+            no_release |= 1u << block;
+        }
+        if (alpha * step > MSV_R(64) * q->t.tol_x * xs) {
+            no_release = 0u;
+            released = 0u;
+        }
+        free_step = (block == NM);
+    }
+    *its = q->a->max_iter;
+    return LEAN_CAPPED;
+}
+
+/* the one-level solve: the lean path, handing over to general_solve where it cannot go on */
+static void lean_solve(const msv_alloc *a, const msv_real tau[6], const msv_real *lo,
+                       const msv_real *hi, msv_real scale, msv_real *T, unsigned *lo_set,
+                       unsigned *hi_set, unsigned *sat, msv_alloc_out *out)
+{
+    lean_prob q;
+    unsigned i, its = 0u;
+    int st, unique = 0;
+    q.a = a;
+    q.n = a->n;
+    q.healthy = all_mask(a->n) & ~a->fault_mask;
+    q.lo = lo;
+    q.hi = hi;
+    for (i = 0; i < NM; ++i) {
+        q.iw[i] = (i < a->n) ? MSV_R(1) / a->weight[i] : MSV_R(1);
+        q.c[i] = (i < a->n) ? MSV_R(1) / MSV_SQRT(a->weight[i]) : MSV_R(1);
+    }
+    for (i = 0; i < 6u; ++i) {
+        q.b[i] = a->wrench_weight[i] * tau[i];
+    }
+    solve_tolerances(a, q.healthy, tau, scale, q.c, &q.t);
+    st = lean_level(&q, T, lo_set, hi_set, &its, sat, &unique);
+    out->iterations += its;
+    if (st == LEAN_GENERAL) {
+        general_solve(a, tau, lo, hi, scale, GEN_FIRST, a->max_iter - its, T, lo_set, hi_set,
+                      sat, out);
+        return;
+    }
+    if (st == LEAN_CAPPED) {
+        out->capped = 1;
+    }
+    if (unique) {
+        TRACE(4);
+        out->iterations += 1u; /* the least-norm level: optimal at once */
+        return;
+    }
+    TRACE(5);
+    its = 0u;
+    st = lean_norm(&q, T, lo_set, hi_set, &its);
+    out->iterations += its;
+    if (st == LEAN_GENERAL) {
+        general_solve(a, tau, lo, hi, scale, GEN_NORM, a->max_iter - its, T, lo_set, hi_set,
+                      sat, out);
+    } else if (st == LEAN_CAPPED) {
+        out->capped = 1;
+    }
+}
+
 static msv_status alloc_core(const msv_alloc *a, const msv_real tau[6], const msv_real *t_prev,
                              msv_real dt, msv_alloc_out *out)
 {
-    msv_real T[MSV_MAX_THRUSTERS];
-    msv_real tnorm = MSV_R(0);
-    unsigned healthy, i, j, lo_set = 0u, hi_set = 0u, outside = 0u;
-    int any_box = 0;
-    msv_real scale = MSV_R(0); /* largest finite bound: the thrust scale of the tolerances */
-    lsq_prob p;
-    healthy = all_mask(a->n) & ~a->fault_mask;
-    msv_zero(T, MSV_MAX_THRUSTERS);
+    msv_real T[NM], lo[NM], hi[NM];
+    msv_real tnorm = MSV_R(0), scale = MSV_R(0), fin = MSV_R(0);
+    const unsigned healthy = all_mask(a->n) & ~a->fault_mask;
+    unsigned i, j, lo_set = 0u, hi_set = 0u, bounded = 0u;
     apply_pinv(&a->pinv[0][0], a->n, tau, T);
-    p.n = a->n;
-    p.healthy = healthy;
-    p.max_iter = a->max_iter;
-    for (i = 0; i < NM; ++i) {
+    for (i = 0; i < a->n; ++i) {
         int b = 0;
-        p.lo[i] = MSV_R(0);
-        p.hi[i] = MSV_R(0);
-        if (i < a->n && (healthy & (1u << i))) {
-            thruster_box(a, i, t_prev, dt, &b, &p.lo[i], &p.hi[i]);
+        lo[i] = MSV_R(0);
+        hi[i] = MSV_R(0);
+        if (healthy & (1u << i)) {
+            thruster_box(a, i, t_prev, dt, &b, &lo[i], &hi[i]);
             if (b) {
-                any_box = 1;
-                scale = (MSV_FABS(p.lo[i]) > scale) ? MSV_FABS(p.lo[i]) : scale;
-                scale = (MSV_FABS(p.hi[i]) > scale) ? MSV_FABS(p.hi[i]) : scale;
-                if (T[i] > p.hi[i]) {
-                    outside |= 1u << i;
+                bounded |= 1u << i;
+                if (T[i] > hi[i]) {
                     hi_set |= 1u << i;
-                } else if (T[i] < p.lo[i]) {
-                    outside |= 1u << i;
+                } else if (T[i] < lo[i]) {
                     lo_set |= 1u << i;
                 }
             } else {
                 /* unbounded (a rate limit on others only): a box far beyond the thrust
                  * the pseudo-inverse asks of it */
-                p.lo[i] = -MSV_R(1e6) * (MSV_FABS(T[i]) + MSV_R(1));
-                p.hi[i] = MSV_R(1e6) * (MSV_FABS(T[i]) + MSV_R(1));
-                scale = (MSV_FABS(T[i]) > scale) ? MSV_FABS(T[i]) : scale;
+                lo[i] = -MSV_R(1e6) * (MSV_FABS(T[i]) + MSV_R(1));
+                hi[i] = MSV_R(1e6) * (MSV_FABS(T[i]) + MSV_R(1));
             }
-        }
-    }
-    if (any_box && outside != 0u && a->method == (unsigned)MSV_ALLOC_CLIP) {
-        for (i = 0; i < a->n; ++i) {
-            T[i] = (hi_set & (1u << i)) ? p.hi[i] : ((lo_set & (1u << i)) ? p.lo[i] : T[i]);
-        }
-        out->sat_mask = outside;
-    } else if (any_box && outside != 0u) {
-        /* the active-set solve, from the clipped pseudo-inverse */
-        msv_real cmax = MSV_R(0), smax = MSV_R(0), sqwmax = MSV_R(0), sqwmin = MSV_R(1e30);
-        unsigned l, sat = 0u, r = 0u;
-        int capped = 0;
-        for (i = 0; i < NM; ++i) {
-            p.c[i] = (i < a->n) ? MSV_R(1) / MSV_SQRT(a->weight[i]) : MSV_R(1);
-            if (i < a->n && (healthy & (1u << i))) {
-                T[i] = (hi_set & (1u << i)) ? p.hi[i] : ((lo_set & (1u << i)) ? p.lo[i] : T[i]);
-            } else {
-                T[i] = MSV_R(0);
-            }
-        }
-        for (j = 0; j < 6; ++j) {
-            p.st[j] = a->wrench_weight[j] * tau[j];
-            if (MSV_FABS(p.st[j]) > smax) {
-                smax = MSV_FABS(p.st[j]);
-            }
-            for (i = 0; i < NM; ++i) {
-                p.Sb[j][i] = (i < a->n && (healthy & (1u << i)))
-                                 ? a->wrench_weight[j] * a->B[j][i] * p.c[i]
-                                 : MSV_R(0);
-                if (MSV_FABS(p.Sb[j][i]) > cmax) {
-                    cmax = MSV_FABS(p.Sb[j][i]);
-                }
-            }
-        }
-        for (i = 0; i < a->n; ++i) {
-            if ((healthy & (1u << i)) && MSV_R(1) / p.c[i] > sqwmax) {
-                sqwmax = MSV_R(1) / p.c[i];
-            }
-            if ((healthy & (1u << i)) && MSV_R(1) / p.c[i] < sqwmin) {
-                sqwmin = MSV_R(1) / p.c[i];
-            }
-        }
-        /* rounding level of a step (thrust units: a projector's rounding times gradients
-         * scaled by the weights' spread) and of a multiplier (gradient units) */
-        p.tol_x = MSV_R(1024) * MSV_EPS * (sqwmax / sqwmin);
-        p.scale = scale + MSV_R(1e-30);
-        p.wscale = MSV_R(6) * cmax * sqwmax;
-        p.tol_g = MSV_R(256) * MSV_EPS * cmax *
-                  (smax + MSV_R(6) * cmax * sqwmax * scale + MSV_R(1e-30));
-        out->iterations = 0u;
-        for (l = 0; l < a->n_levels; ++l) {
-            unsigned s = 0u;
-            out->iterations += solve_level(&p, a->level_mask[l], r, T, &lo_set, &hi_set, &s,
-                                           &capped);
-            sat |= s;
-            r |= a->level_mask[l];
-        }
-        {
-            /* the least-norm level: tolerance on the multipliers in thrust units */
-            unsigned s = 0u;
-            p.tol_g = MSV_R(256) * MSV_EPS * (sqwmax * scale + MSV_R(1e-30));
-            out->iterations += solve_level(&p, 0u, ALL_AXES, T, &lo_set, &hi_set, &s, &capped);
-        }
-        out->capped = capped;
-        out->sat_mask = sat & healthy;
-    }
-    for (i = 0; i < a->n; ++i) {
-        if (!(healthy & (1u << i))) {
+        } else {
             T[i] = MSV_R(0);
         }
     }
-    if (!msv_all_finite(T, a->n)) {
+    if ((lo_set | hi_set) != 0u) {
+        /* clip: the first working set (and the answer of MSV_ALLOC_CLIP) */
+        for (i = 0; i < a->n; ++i) {
+            T[i] = (hi_set & (1u << i)) ? hi[i] : ((lo_set & (1u << i)) ? lo[i] : T[i]);
+        }
+        out->sat_mask = lo_set | hi_set;
+        if (a->method != (unsigned)MSV_ALLOC_CLIP) {
+            unsigned sat = 0u;
+            /* the thrust scale of the tolerances: the largest finite bound (or, for an
+             * unbounded thruster, its pseudo-inverse thrust) */
+            for (i = 0; i < a->n; ++i) {
+                if (bounded & (1u << i)) {
+                    scale = (MSV_FABS(lo[i]) > scale) ? MSV_FABS(lo[i]) : scale;
+                    scale = (MSV_FABS(hi[i]) > scale) ? MSV_FABS(hi[i]) : scale;
+                } else if (healthy & (1u << i)) {
+                    scale = (MSV_FABS(T[i]) > scale) ? MSV_FABS(T[i]) : scale;
+                }
+            }
+            if (a->n_levels <= 1u) {
+                lean_solve(a, tau, lo, hi, scale, T, &lo_set, &hi_set, &sat, out);
+            } else {
+                general_solve(a, tau, lo, hi, scale, GEN_ALL, 0u, T, &lo_set, &hi_set, &sat,
+                              out);
+            }
+            out->sat_mask = sat & healthy;
+            for (i = 0; i < a->n; ++i) {
+                if (!(healthy & (1u << i))) {
+                    T[i] = MSV_R(0);
+                }
+            }
+        }
+    }
+    /* T - T is 0 for every finite T and NaN otherwise */
+    for (i = 0; i < a->n; ++i) {
+        fin += T[i] - T[i];
+    }
+    if (!(fin == MSV_R(0))) {
         msv_zero(out->thrust, MSV_MAX_THRUSTERS);
         out->sat_mask = 0u;
         return MSV_E_NONFINITE;
     }
     msv_matB_vec(&a->B[0][0], a->n, T, out->tau_achieved);
-    if (!msv_all_finite(out->tau_achieved, 6)) {
+    for (j = 0; j < 6; ++j) {
+        fin += out->tau_achieved[j] - out->tau_achieved[j];
+    }
+    if (!(fin == MSV_R(0))) {
         /* finite thrusts whose wrench overflows (huge lever arms): no usable output */
         msv_zero(out->tau_achieved, 6);
         out->sat_mask = 0u;
@@ -1311,9 +1844,9 @@ static msv_status alloc_core(const msv_alloc *a, const msv_real tau[6], const ms
             tnorm = MSV_FABS(tau[j]);
         }
     }
+    tnorm = MSV_SQRT(MSV_EPS) * (tnorm + MSV_R(1));
     for (j = 0; j < 6; ++j) {
-        if (MSV_FABS(out->tau_achieved[j] - tau[j]) >
-            MSV_SQRT(MSV_EPS) * (tnorm + MSV_R(1))) {
+        if (MSV_FABS(out->tau_achieved[j] - tau[j]) > tnorm) {
             out->axis_limited |= 1u << j;
         }
     }
