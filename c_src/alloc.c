@@ -14,12 +14,6 @@
 #error "MSV_ALLOC_LEVEL_ITER must be at least 2 x MSV_MAX_THRUSTERS"
 #endif
 #define ALL_AXES 0x3Fu
-#ifdef MSV_ALLOC_TRACE
-extern unsigned msv_trace[8];
-#define TRACE(k) (++msv_trace[k])
-#else
-#define TRACE(k) ((void)0)
-#endif
 
 msv_status msv_thruster_matrix(const msv_vehicle *veh, msv_real B[6][MSV_MAX_THRUSTERS])
 {
@@ -1230,20 +1224,14 @@ static void solve_tolerances(const msv_alloc *a, unsigned healthy, const msv_rea
     t->tol_n = MSV_R(256) * MSV_EPS * (sqwmax * scale + MSV_R(1e-30));
 }
 
-/* which levels the general solve runs */
-#define GEN_ALL 0u   /* every priority level, then the least norm */
-#define GEN_FIRST 1u /* the one level (budget given), then the least norm */
-#define GEN_NORM 2u  /* the least norm only (budget given) */
-
 /*
- * The general solve (priorities, and the degenerate cases of the lean path): the scaled
- * problem and solve_level for each level. Adds to out->iterations and out->capped; *sat
- * receives the bounds that limit the priority levels.
+ * The general solve (priorities): the scaled problem and solve_level for each level, then
+ * the least norm. Adds to out->iterations and out->capped; *sat receives the bounds that
+ * limit the priority levels.
  */
 static void general_solve(const msv_alloc *a, const msv_real tau[6], const msv_real *lo,
-                          const msv_real *hi, msv_real scale, unsigned mode, unsigned budget,
-                          msv_real *T, unsigned *lo_set, unsigned *hi_set, unsigned *sat,
-                          msv_alloc_out *out)
+                          const msv_real *hi, msv_real scale, msv_real *T, unsigned *lo_set,
+                          unsigned *hi_set, unsigned *sat, msv_alloc_out *out)
 {
     lsq_prob p;
     solve_tols t;
@@ -1270,17 +1258,12 @@ static void general_solve(const msv_alloc *a, const msv_real tau[6], const msv_r
     p.scale = t.scale;
     p.wscale = t.wscale;
     p.tol_g = t.tol_g;
-    p.max_iter = (mode == GEN_ALL) ? a->max_iter : budget;
-    if (mode != GEN_NORM) {
-        const unsigned levels = (mode == GEN_ALL) ? a->n_levels : 1u;
-        for (l = 0; l < levels; ++l) {
-            unsigned s = 0u;
-            out->iterations += solve_level(&p, a->level_mask[l], r, T, lo_set, hi_set, &s,
-                                           &capped);
-            *sat |= s;
-            r |= a->level_mask[l];
-            p.max_iter = a->max_iter;
-        }
+    p.max_iter = a->max_iter;
+    for (l = 0; l < a->n_levels; ++l) {
+        unsigned s = 0u;
+        out->iterations += solve_level(&p, a->level_mask[l], r, T, lo_set, hi_set, &s, &capped);
+        *sat |= s;
+        r |= a->level_mask[l];
     }
     {
         unsigned s = 0u;
@@ -1308,31 +1291,44 @@ typedef struct lean_prob {
 
 #define LEAN_DONE 0
 #define LEAN_CAPPED 1
-#define LEAN_GENERAL 2
+
+/* the rank decisions of the Gram matrices: a row (column) is independent of the earlier
+ * ones when the squared sine of its angle to them is above MSV_RANK_RTOL, and it is not
+ * rounding noise (a norm below EPS of the largest) */
+#define GRAM_OWN MSV_RANK_RTOL
+#define GRAM_MAX (MSV_EPS * MSV_EPS)
 
 /* packed lower triangle: row i starts at TRI(i) */
 #define TRI(i) ((i) * ((i) + 1u) / 2u)
 
-/* in-place Cholesky of the packed symmetric m x m P; -1 when a pivot is not above `rel` of
- * the largest diagonal entry (or of `floor` when that is larger), as chol_factor */
-static int pchol(msv_real *P, unsigned m, msv_real rel, msv_real floor)
+/*
+ * In-place Cholesky of the packed symmetric m x m P (m <= NM) with rank detection: a
+ * column whose pivot is not above `rel_own` of its own diagonal entry (the squared sine of
+ * its angle to the earlier columns: a test independent of the columns' scaling) and above
+ * `rel_max` of the largest diagonal entry depends on the earlier ones; it is dropped (its
+ * row and column of L set to 0) and the factor is that of the other columns. Returns the
+ * dropped columns (bits).
+ */
+static unsigned pchol(msv_real *P, unsigned m, msv_real rel_own, msv_real rel_max)
 {
-    msv_real dmax = floor;
-    unsigned i, j, k;
+    msv_real dmax = MSV_R(0);
+    unsigned i, j, k, dropped = 0u;
     for (i = 0; i < m; ++i) {
         dmax = (P[TRI(i) + i] > dmax) ? P[TRI(i) + i] : dmax;
-    }
-    if (!(dmax > MSV_R(0))) {
-        return -1;
     }
     for (j = 0; j < m; ++j) {
         msv_real *Lj = P + TRI(j);
         msv_real d = Lj[j];
+        const msv_real own = Lj[j];
         for (k = 0; k < j; ++k) {
             d -= Lj[k] * Lj[k];
         }
-        if (!(d > rel * dmax)) {
-            return -1;
+        if (!(d > rel_own * own) || !(d > rel_max * dmax)) {
+            dropped |= 1u << j;
+            for (i = j; i < m; ++i) {
+                P[TRI(i) + j] = MSV_R(0);
+            }
+            continue;
         }
         d = MSV_SQRT(d);
         Lj[j] = d;
@@ -1345,11 +1341,11 @@ static int pchol(msv_real *P, unsigned m, msv_real rel, msv_real floor)
             Li[j] = s / d;
         }
     }
-    return 0;
+    return dropped;
 }
 
-/* z = (L L')^-1 z for the packed factor of pchol */
-static void pchol_solve(const msv_real *L, unsigned m, msv_real *z)
+/* z = (L L')^-1 z for the packed factor of pchol, 0 on the dropped columns */
+static void pchol_solve(const msv_real *L, unsigned m, unsigned dropped, msv_real *z)
 {
     unsigned i, k;
     for (i = 0; i < m; ++i) {
@@ -1358,22 +1354,21 @@ static void pchol_solve(const msv_real *L, unsigned m, msv_real *z)
         for (k = 0; k < i; ++k) {
             s -= Li[k] * z[k];
         }
-        z[i] = s / Li[i];
+        z[i] = (dropped & (1u << i)) ? MSV_R(0) : s / Li[i];
     }
     for (i = m; i-- > 0u;) {
         msv_real s = z[i];
         for (k = i + 1u; k < m; ++k) {
             s -= L[TRI(k) + i] * z[k];
         }
-        z[i] = s / L[TRI(i) + i];
+        z[i] = (dropped & (1u << i)) ? MSV_R(0) : s / L[TRI(i) + i];
     }
 }
 
-/* G = S B_U W_U^-1 B_U' S (packed) and its Cholesky; -1 when not clearly regular */
-static int row_gram(const lean_prob *q, unsigned U, msv_real G[21])
+/* G = S B_U W_U^-1 B_U' S (packed) and its Cholesky; returns the dependent rows */
+static unsigned row_gram(const lean_prob *q, unsigned U, msv_real G[21])
 {
     const msv_alloc *a = q->a;
-    msv_real tr = MSV_R(0);
     unsigned i, j, k;
     for (j = 0; j < 6; ++j) {
         for (k = 0; k <= j; ++k) {
@@ -1385,12 +1380,11 @@ static int row_gram(const lean_prob *q, unsigned U, msv_real G[21])
             }
             G[TRI(j) + k] = a->wrench_weight[j] * a->wrench_weight[k] * s;
         }
-        tr += G[TRI(j) + j];
     }
-    return pchol(G, 6u, MSV_SQRT(MSV_RANK_RTOL), tr);
+    return pchol(G, 6u, GRAM_OWN, GRAM_MAX);
 }
 
-/* y = S B_U T_U (the wrench of the free thrusters) when U != 0, else S B T - S tau */
+/* y = S B_U T_U (the wrench of the thrusters in U) */
 static void lean_wrench(const lean_prob *q, const msv_real *T, unsigned U, msv_real y[6])
 {
     const msv_alloc *a = q->a;
@@ -1406,7 +1400,7 @@ static void lean_wrench(const lean_prob *q, const msv_real *T, unsigned U, msv_r
     }
 }
 
-/* dlt_i = W_i^-1 (B' S z)_i for i in U */
+/* dlt_i = W_i^-1 (B' S z)_i for i in U, 0 elsewhere */
 static void lean_back(const lean_prob *q, const msv_real z[6], unsigned U, msv_real *dlt)
 {
     const msv_alloc *a = q->a;
@@ -1449,14 +1443,15 @@ static msv_real step_size(const lean_prob *q, const msv_real *T, const msv_real 
 }
 
 /*
- * Ratio test and move T += alpha dlt (alpha <= 1) over U; the blocking thruster, and those
- * that reach a bound in the same step (ties), join the working set. Returns the blocking
- * thruster (NM: none) and *alpha.
+ * Ratio test and move T += alpha dlt (alpha <= tmax) over U; the blocking thruster, and
+ * those that reach a bound in the same step (ties), join the working set. Returns the
+ * blocking thruster (NM: none) and *alpha.
  */
 static unsigned lean_move(const lean_prob *q, msv_real *T, const msv_real *dlt, unsigned U,
-                          msv_real xs, unsigned *lo_set, unsigned *hi_set, msv_real *alpha)
+                          msv_real tmax, msv_real xs, unsigned *lo_set, unsigned *hi_set,
+                          msv_real *alpha)
 {
-    msv_real al = MSV_R(1);
+    msv_real al = tmax;
     unsigned i, block = NM;
     for (i = 0; i < q->n; ++i) {
         msv_real r;
@@ -1496,25 +1491,41 @@ static unsigned lean_move(const lean_prob *q, msv_real *T, const msv_real *dlt, 
     return block;
 }
 
+/* the bookkeeping of a move: a bound released and blocked again without progress (a
+ * degenerate vertex) stays fixed until a real step is taken */
+static void lean_after_move(const lean_prob *q, unsigned block, msv_real alpha, msv_real step,
+                            msv_real xs, unsigned *released, unsigned *no_release)
+{
+    if (block != NM && (*released & (1u << block)) && alpha == MSV_R(0)) {
+        *no_release |= 1u << block;
+    }
+    if (alpha * step > MSV_R(64) * q->t.tol_x * xs) {
+        *no_release = 0u;
+        *released = 0u;
+    }
+}
+
 /*
  * The one level: minimise ||S (B T - tau)||^2 over the box from the feasible T with the
- * working set lo_set / hi_set. *its receives the iterations, *sat the bounds whose
- * multiplier is positive at the end, *unique 1 when the minimiser is proved unique (the
- * free columns independent and every fixed bound's multiplier positive): then it is
+ * working set lo_set / hi_set. The step is the least-norm minimiser on the free set (row
+ * Gram, at least six free thrusters of full rank), else a minimiser over its independent
+ * columns (column Gram with rank detection). *its receives the iterations, *sat the bounds
+ * whose multiplier is positive at the end, *unique 1 when the minimiser is proved unique
+ * (the free columns independent and every fixed bound's multiplier positive): it is then
  * also the least-norm one.
  */
 static int lean_level(const lean_prob *q, msv_real *T, unsigned *lo_set, unsigned *hi_set,
                       unsigned *its, unsigned *sat, int *unique)
 {
     const msv_alloc *a = q->a;
-    msv_real r[6], dlt[NM], P[21];
+    msv_real r[6], dlt[NM], P[TRI(NM)];
     unsigned it, i, j, no_release = 0u, released = 0u;
     int free_step = 0, colrank = 0;
     *unique = 0;
     for (it = 0; it < a->max_iter; ++it) {
         const unsigned F = *lo_set | *hi_set;
         const unsigned U = q->healthy & ~F;
-        unsigned nU = 0u, idx[6], block;
+        unsigned nU = 0u, idx[NM], block;
         msv_real step = MSV_R(0), xs = q->t.scale, alpha;
         lean_wrench(q, T, q->healthy, r);
         for (j = 0; j < 6; ++j) {
@@ -1522,27 +1533,23 @@ static int lean_level(const lean_prob *q, msv_real *T, unsigned *lo_set, unsigne
         }
         for (i = 0; i < q->n; ++i) {
             if (U & (1u << i)) {
-                if (nU < 6u) {
-                    idx[nU] = i;
-                }
-                ++nU;
+                idx[nU++] = i;
             }
         }
         if (!free_step && nU > 0u) {
-            /* the least-norm minimiser of ||r + S B_U dlt|| */
-            if (nU >= 6u && row_gram(q, U, P) == 0) {
-                msv_real z[6];
+            msv_real z[NM];
+            if (nU >= 6u && row_gram(q, U, P) == 0u) {
+                /* the least-norm minimiser of ||r + S B_U dlt|| */
                 msv_copy6(z, r);
-                pchol_solve(P, 6u, z);
+                pchol_solve(P, 6u, 0u, z);
                 lean_back(q, z, U, dlt);
                 for (i = 0; i < q->n; ++i) {
                     dlt[i] = -dlt[i];
                 }
                 colrank = (nU == 6u);
-            } else if (nU <= 6u) {
-                /* the column Gram of the scaled columns c_i S b_i */
-                msv_real z[6], tr = MSV_R(0);
-                unsigned u, v;
+            } else {
+                /* the column Gram of the scaled columns c_i S b_i, dependent ones dropped */
+                unsigned u, v, dropped;
                 for (u = 0; u < nU; ++u) {
                     for (v = 0; v <= u; ++v) {
                         msv_real s = MSV_R(0);
@@ -1552,30 +1559,21 @@ static int lean_level(const lean_prob *q, msv_real *T, unsigned *lo_set, unsigne
                         }
                         P[TRI(u) + v] = q->c[idx[u]] * q->c[idx[v]] * s;
                     }
-                    tr += P[TRI(u) + u];
                     z[u] = MSV_R(0);
                     for (j = 0; j < 6; ++j) {
                         z[u] += a->wrench_weight[j] * a->B[j][idx[u]] * r[j];
                     }
                     z[u] *= q->c[idx[u]];
                 }
-                if (pchol(P, nU, MSV_SQRT(MSV_RANK_RTOL), tr) != 0) {
-                    TRACE(0);
-                    *its = it;
-                    return LEAN_GENERAL;
-                }
-                pchol_solve(P, nU, z);
+                dropped = pchol(P, nU, GRAM_OWN, GRAM_MAX);
+                pchol_solve(P, nU, dropped, z);
                 for (i = 0; i < q->n; ++i) {
                     dlt[i] = MSV_R(0);
                 }
                 for (u = 0; u < nU; ++u) {
                     dlt[idx[u]] = -q->c[idx[u]] * z[u];
                 }
-                colrank = 1;
-            } else {
-                TRACE(1);
-                *its = it;
-                return LEAN_GENERAL;
+                colrank = (nU <= 6u && dropped == 0u);
             }
             step = step_size(q, T, dlt, U, &xs);
         } else if (nU == 0u) {
@@ -1621,16 +1619,8 @@ static int lean_level(const lean_prob *q, msv_real *T, unsigned *lo_set, unsigne
             *hi_set &= ~released;
             continue;
         }
-        block = lean_move(q, T, dlt, U, xs, lo_set, hi_set, &alpha);
-        /* a bound released and blocked again without progress (a degenerate vertex): keep
-         * it fixed until a real step is taken */
-        if (block != NM && (released & (1u << block)) && alpha == MSV_R(0)) {
-            no_release |= 1u << block;
-        }
-        if (alpha * step > MSV_R(64) * q->t.tol_x * xs) {
-            no_release = 0u;
-            released = 0u;
-        }
+        block = lean_move(q, T, dlt, U, MSV_R(1), xs, lo_set, hi_set, &alpha);
+        lean_after_move(q, block, alpha, step, xs, &released, &no_release);
         free_step = (block == NM);
     }
     *its = a->max_iter;
@@ -1638,30 +1628,202 @@ static int lean_level(const lean_prob *q, msv_real *T, unsigned *lo_set, unsigne
     return LEAN_CAPPED;
 }
 
+/* x - M' (M M')^+ M x over the healthy thrusters, M = S B W^-1/2 (scaled coordinates):
+ * the part of x that keeps the wrench. L, dropped: pchol of the healthy row Gram. */
+static void lean_null(const lean_prob *q, const msv_real *L, unsigned dropped,
+                      const msv_real *x, msv_real *out)
+{
+    msv_real y[6], t[NM];
+    unsigned i;
+    for (i = 0; i < q->n; ++i) {
+        t[i] = q->c[i] * x[i];
+    }
+    lean_wrench(q, t, q->healthy, y);
+    pchol_solve(L, 6u, dropped, y);
+    lean_back(q, y, q->healthy, t);
+    for (i = 0; i < q->n; ++i) {
+        out[i] = (q->healthy & (1u << i)) ? x[i] - t[i] / q->c[i] : MSV_R(0);
+    }
+}
+
+/*
+ * The least-norm level's KKT test at a degenerate vertex (the free thrusters' rows of less
+ * than full rank: the multipliers of the fixed bounds need not be unique). With Nh the
+ * projector onto the directions that keep the wrench (over every healthy thruster) and E
+ * the fixed bounds' inward unit vectors, the non-negative least squares
+ * min |Nh (g - E nu)|, nu >= 0 (Lawson-Hanson on the normal equations Q = E' Nh E), and
+ * r = Nh (g - E nu) (scaled coordinates). r = 0 proves optimality; otherwise -r keeps the
+ * wrench, moves every fixed thruster inwards or not at all, and descends: g' (-r) = -|r|^2.
+ */
+static void lean_kkt(const lean_prob *q, const msv_real *g, unsigned lo_set, unsigned hi_set,
+                     msv_real *r)
+{
+    msv_real L[21], Q[TRI(NM)], Qp[TRI(NM)], qv[NM], nu[NM], z[NM];
+    unsigned id[NM], m = 0u, a, b, i, it, passive = 0u, excluded = 0u, dropped;
+    const unsigned F = (lo_set | hi_set) & q->healthy;
+    dropped = row_gram(q, q->healthy, L);
+    lean_null(q, L, dropped, g, r); /* Nh g */
+    for (i = 0; i < q->n; ++i) {
+        if (F & (1u << i)) {
+            id[m++] = i;
+        }
+    }
+    /* Q_ab = s_a s_b (delta_ab - m_a' G^+ m_b), m_a = c_a S b_a; q_a = s_a (Nh g)_a */
+    for (a = 0; a < m; ++a) {
+        msv_real v[6];
+        const unsigned ia = id[a];
+        const msv_real sa = (lo_set & (1u << ia)) ? MSV_R(1) : MSV_R(-1);
+        for (i = 0; i < 6u; ++i) {
+            v[i] = q->a->wrench_weight[i] * q->a->B[i][ia] * q->c[ia];
+        }
+        pchol_solve(L, 6u, dropped, v);
+        for (b = 0; b <= a; ++b) {
+            const unsigned ib = id[b];
+            const msv_real sb = (lo_set & (1u << ib)) ? MSV_R(1) : MSV_R(-1);
+            msv_real s = MSV_R(0);
+            for (i = 0; i < 6u; ++i) {
+                s += q->a->wrench_weight[i] * q->a->B[i][ib] * q->c[ib] * v[i];
+            }
+            Q[TRI(a) + b] = sa * sb * (((a == b) ? MSV_R(1) : MSV_R(0)) - s);
+        }
+        qv[a] = sa * r[ia];
+        nu[a] = MSV_R(0);
+    }
+    for (it = 0; it < 3u * NM; ++it) {
+        msv_real wbest = q->t.tol_n;
+        unsigned jb = NM, inner;
+        for (a = 0; a < m; ++a) {
+            msv_real w = qv[a];
+            for (b = 0; b < m; ++b) {
+                w -= Q[(a >= b) ? TRI(a) + b : TRI(b) + a] * nu[b];
+            }
+            if (!((passive | excluded) & (1u << a)) && w > wbest) {
+                wbest = w;
+                jb = a;
+            }
+        }
+        if (jb == NM) {
+            break;
+        }
+        passive |= 1u << jb;
+        for (inner = 0; inner < NM; ++inner) {
+            unsigned pi[NM], np = 0u, c, d;
+            msv_real alpha = MSV_R(1);
+            int all_pos = 1;
+            for (a = 0; a < m; ++a) {
+                if (passive & (1u << a)) {
+                    pi[np++] = a;
+                }
+            }
+            for (c = 0; c < np; ++c) {
+                z[c] = qv[pi[c]];
+                for (d = 0; d <= c; ++d) {
+                    Qp[TRI(c) + d] = Q[TRI(pi[c]) + pi[d]];
+                }
+            }
+            if (pchol(Qp, np, MSV_R(0), MSV_R(1e3) * MSV_EPS) != 0u) {
+                /* the new bound depends on the passive ones: it cannot lower the residual */
+                passive &= ~(1u << jb);
+                excluded |= 1u << jb;
+                break;
+            }
+            pchol_solve(Qp, np, 0u, z);
+            for (c = 0; c < np; ++c) {
+                if (!(z[c] > MSV_R(0))) {
+                    const msv_real den = nu[pi[c]] - z[c];
+                    all_pos = 0;
+                    if (den > MSV_R(0) && nu[pi[c]] / den < alpha) {
+                        alpha = nu[pi[c]] / den;
+                    }
+                }
+            }
+            if (all_pos) {
+                for (c = 0; c < np; ++c) {
+                    nu[pi[c]] = z[c];
+                }
+                break;
+            }
+            for (c = 0; c < np; ++c) {
+                nu[pi[c]] += alpha * (z[c] - nu[pi[c]]);
+                if (!(nu[pi[c]] > MSV_R(0))) {
+                    nu[pi[c]] = MSV_R(0);
+                    passive &= ~(1u << pi[c]);
+                }
+            }
+        }
+    }
+    /* r = Nh (g - E nu) */
+    for (i = 0; i < q->n; ++i) {
+        z[i] = g[i];
+    }
+    for (a = 0; a < m; ++a) {
+        z[id[a]] -= ((lo_set & (1u << id[a])) ? nu[a] : -nu[a]);
+    }
+    lean_null(q, L, dropped, z, r);
+}
+
 /*
  * The least-norm level: minimise T' W T keeping S B T and the box, from the feasible T.
- * With at least six free thrusters of full rank the multipliers are unique: the step is
- * dlt = -(T_U - W^-1 B_U' S G^-1 S B_U T_U) (G the row Gram), the multipliers of the fixed
- * bounds (T_i - W_i^-1 (B' S G^-1 S B_U T_U)_i) / c_i. Otherwise LEAN_GENERAL.
+ * The step is dlt = -(T_U - W^-1 B_U' S G^+ S B_U T_U) (G the row Gram over U, dependent
+ * rows dropped): the projection onto the directions that keep the wrench; the multipliers
+ * of the fixed bounds for that G^+ are (T_i - W_i^-1 (B' S G^+ S B_U T_U)_i) / c_i. When they
+ * are not all of the right sign and G is singular (not unique: a degenerate vertex), the
+ * KKT test is lean_kkt, whose residual gives the descent direction.
  */
+/* ||S (B T - tau)||^2 and *wabs = max_j sum_i |S_j B_ji T_i| (the wrench's rounding scale) */
+static msv_real lean_err(const lean_prob *q, const msv_real *T, msv_real *wabs)
+{
+    const msv_alloc *a = q->a;
+    msv_real e = MSV_R(0), w = MSV_R(0);
+    unsigned i, j;
+    for (j = 0; j < 6; ++j) {
+        msv_real s = MSV_R(0), t = MSV_R(0);
+        for (i = 0; i < q->n; ++i) {
+            s += a->B[j][i] * T[i];
+            t += MSV_FABS(a->B[j][i] * T[i]);
+        }
+        s = a->wrench_weight[j] * s - q->b[j];
+        t *= a->wrench_weight[j];
+        e += s * s;
+        w = (t > w) ? t : w;
+    }
+    *wabs = w;
+    return e;
+}
+
+/*
+ * A least-norm step must keep the wrench: one that loses it beyond its rounding came from
+ * a rank decision at the edge of working precision, and is undone (1: the level ends at
+ * the last good point). e0, w0: lean_err before the step.
+ */
+static int lean_lost(const lean_prob *q, msv_real *T, const msv_real *T_old, msv_real e0,
+                     msv_real w0)
+{
+    msv_real w1, e1 = lean_err(q, T, &w1), del;
+    /* the wrench's rounding in a step along an exact null direction is about
+     * del = 256 EPS max_j sum_i |S_j B_ji T_i|, which moves |r|^2 by 2 |r| del + del^2 */
+    del = MSV_R(256) * MSV_EPS * (w0 + w1);
+    if (e1 > e0 + MSV_R(2) * MSV_SQRT(e0) * del + del * del + MSV_R(1e3) * MSV_EPS * e0) {
+        msv_copy(T, T_old, q->n);
+        return 1;
+    }
+    return 0;
+}
+
 static int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_set, unsigned *hi_set,
                      unsigned *its)
 {
+    msv_real T_old[NM], e0, w0;
     msv_real z[6], dlt[NM], P[21];
     unsigned it, i, no_release = 0u, released = 0u;
     int free_step = 0;
     for (it = 0; it < q->a->max_iter; ++it) {
         const unsigned F = *lo_set | *hi_set;
-        const unsigned U = q->healthy & ~F;
-        msv_real step = MSV_R(0), xs = q->t.scale, alpha;
-        unsigned block;
-        if (row_gram(q, U, P) != 0) {
-            TRACE(2 + (it > 0));
-            *its = it;
-            return LEAN_GENERAL;
-        }
+        unsigned U = q->healthy & ~F, block, dropped;
+        msv_real step = MSV_R(0), xs = q->t.scale, alpha, tmax = MSV_R(1);
+        dropped = row_gram(q, U, P);
         lean_wrench(q, T, U, z);
-        pchol_solve(P, 6u, z);
+        pchol_solve(P, 6u, dropped, z);
         lean_back(q, z, q->healthy, dlt);
         for (i = 0; i < q->n; ++i) {
             dlt[i] -= T[i]; /* over F: -c_i times the bound's multiplier */
@@ -1689,33 +1851,95 @@ static int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_set, unsigned
                 *its = it + 1u;
                 return LEAN_DONE;
             }
-            released = 1u << pick;
-            *lo_set &= ~released;
-            *hi_set &= ~released;
-            continue;
+            if (dropped == 0u) {
+                released = 1u << pick;
+                *lo_set &= ~released;
+                *hi_set &= ~released;
+                continue;
+            }
+            {
+                /* a degenerate vertex: the non-negative least squares of lean_kkt */
+                msv_real g[NM], r[NM], rmax = MSV_R(0), gmax = MSV_R(0), gd = MSV_R(0);
+                msv_real curv = MSV_R(0), f = MSV_R(0);
+                for (i = 0; i < q->n; ++i) {
+                    g[i] = T[i] / q->c[i];
+                }
+                lean_kkt(q, g, *lo_set, *hi_set, r);
+                for (i = 0; i < q->n; ++i) {
+                    rmax = (MSV_FABS(r[i]) > rmax) ? MSV_FABS(r[i]) : rmax;
+                    gmax = (MSV_FABS(g[i]) > gmax) ? MSV_FABS(g[i]) : gmax;
+                }
+                /* a residual at the rounding level of the projected gradient proves nothing */
+                if (!(rmax > MSV_R(64) * MSV_EPS * (MSV_R(1) + (msv_real)q->n) * gmax)) {
+                    *its = it + 1u;
+                    return LEAN_DONE;
+                }
+                released = 0u;
+                for (i = 0; i < q->n; ++i) {
+                    /* a fixed thruster moves with the direction when it points inwards by
+                     * more than sqrt(EPS) of the direction */
+                    const msv_real inward = (*lo_set & (1u << i)) ? -r[i] : r[i];
+                    msv_real d = -r[i];
+                    if (F & q->healthy & (1u << i)) {
+                        if (inward > MSV_SQRT(MSV_EPS) * rmax) {
+                            released |= 1u << i;
+                        } else {
+                            d = MSV_R(0);
+                        }
+                    }
+                    gd += g[i] * d;
+                    curv += d * d;
+                    f += g[i] * g[i];
+                    dlt[i] = q->c[i] * d; /* thrust units */
+                }
+                if (!(gd < MSV_R(0)) || !(curv > MSV_R(0)) ||
+                    !(gd * gd > MSV_R(2e3) * MSV_EPS * f * curv)) {
+                    *its = it + 1u;
+                    return LEAN_DONE;
+                }
+                *lo_set &= ~released;
+                *hi_set &= ~released;
+                U |= released;
+                tmax = -gd / curv; /* the exact minimiser along the direction */
+                step = MSV_R(0);
+                for (i = 0; i < q->n; ++i) {
+                    xs = (MSV_FABS(T[i]) > xs) ? MSV_FABS(T[i]) : xs;
+                    step = (MSV_FABS(dlt[i]) > step) ? MSV_FABS(dlt[i]) : step;
+                }
+                e0 = lean_err(q, T, &w0);
+                msv_copy(T_old, T, q->n);
+                block = lean_move(q, T, dlt, U, tmax, xs, lo_set, hi_set, &alpha);
+                if (lean_lost(q, T, T_old, e0, w0) ||
+                    !(alpha * step > MSV_R(64) * q->t.tol_x * xs)) {
+                    *its = it + 1u; /* blocked at once: optimal to precision */
+                    return LEAN_DONE;
+                }
+                lean_after_move(q, block, alpha, step, xs, &released, &no_release);
+                continue;
+            }
         }
-        block = lean_move(q, T, dlt, U, xs, lo_set, hi_set, &alpha);
-        if (block != NM && (released & (1u << block)) && alpha == MSV_R(0)) {
-            no_release |= 1u << block;
+        e0 = lean_err(q, T, &w0);
+        msv_copy(T_old, T, q->n);
+        block = lean_move(q, T, dlt, U, tmax, xs, lo_set, hi_set, &alpha);
+        if (lean_lost(q, T, T_old, e0, w0)) {
+            *its = it + 1u;
+            return LEAN_DONE;
         }
-        if (alpha * step > MSV_R(64) * q->t.tol_x * xs) {
-            no_release = 0u;
-            released = 0u;
-        }
+        lean_after_move(q, block, alpha, step, xs, &released, &no_release);
         free_step = (block == NM);
     }
     *its = q->a->max_iter;
     return LEAN_CAPPED;
 }
 
-/* the one-level solve: the lean path, handing over to general_solve where it cannot go on */
+/* the one-level solve (no priorities) */
 static void lean_solve(const msv_alloc *a, const msv_real tau[6], const msv_real *lo,
                        const msv_real *hi, msv_real scale, msv_real *T, unsigned *lo_set,
                        unsigned *hi_set, unsigned *sat, msv_alloc_out *out)
 {
     lean_prob q;
     unsigned i, its = 0u;
-    int st, unique = 0;
+    int unique = 0;
     q.a = a;
     q.n = a->n;
     q.healthy = all_mask(a->n) & ~a->fault_mask;
@@ -1729,31 +1953,18 @@ static void lean_solve(const msv_alloc *a, const msv_real tau[6], const msv_real
         q.b[i] = a->wrench_weight[i] * tau[i];
     }
     solve_tolerances(a, q.healthy, tau, scale, q.c, &q.t);
-    st = lean_level(&q, T, lo_set, hi_set, &its, sat, &unique);
-    out->iterations += its;
-    if (st == LEAN_GENERAL) {
-        general_solve(a, tau, lo, hi, scale, GEN_FIRST, a->max_iter - its, T, lo_set, hi_set,
-                      sat, out);
-        return;
-    }
-    if (st == LEAN_CAPPED) {
+    if (lean_level(&q, T, lo_set, hi_set, &its, sat, &unique) == LEAN_CAPPED) {
         out->capped = 1;
     }
+    out->iterations += its;
     if (unique) {
-        TRACE(4);
         out->iterations += 1u; /* the least-norm level: optimal at once */
         return;
     }
-    TRACE(5);
-    its = 0u;
-    st = lean_norm(&q, T, lo_set, hi_set, &its);
-    out->iterations += its;
-    if (st == LEAN_GENERAL) {
-        general_solve(a, tau, lo, hi, scale, GEN_NORM, a->max_iter - its, T, lo_set, hi_set,
-                      sat, out);
-    } else if (st == LEAN_CAPPED) {
+    if (lean_norm(&q, T, lo_set, hi_set, &its) == LEAN_CAPPED) {
         out->capped = 1;
     }
+    out->iterations += its;
 }
 
 static msv_status alloc_core(const msv_alloc *a, const msv_real tau[6], const msv_real *t_prev,
@@ -1808,8 +2019,7 @@ static msv_status alloc_core(const msv_alloc *a, const msv_real tau[6], const ms
             if (a->n_levels <= 1u) {
                 lean_solve(a, tau, lo, hi, scale, T, &lo_set, &hi_set, &sat, out);
             } else {
-                general_solve(a, tau, lo, hi, scale, GEN_ALL, 0u, T, &lo_set, &hi_set, &sat,
-                              out);
+                general_solve(a, tau, lo, hi, scale, T, &lo_set, &hi_set, &sat, out);
             }
             out->sat_mask = sat & healthy;
             for (i = 0; i < a->n; ++i) {
