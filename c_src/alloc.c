@@ -15,6 +15,13 @@
 #endif
 #define ALL_AXES 0x3Fu
 
+/* the solves under the box run in their own frames, never in the fast path's */
+#if defined(__GNUC__)
+#define MSV_NOINLINE __attribute__((noinline))
+#else
+#define MSV_NOINLINE
+#endif
+
 msv_status msv_thruster_matrix(const msv_vehicle *veh, msv_real B[6][MSV_MAX_THRUSTERS])
 {
     unsigned i, j;
@@ -1199,16 +1206,14 @@ static void solve_tolerances(const msv_alloc *a, unsigned healthy, const msv_rea
     for (j = 0; j < 6; ++j) {
         const msv_real st = MSV_FABS(a->wrench_weight[j] * tau[j]);
         smax = (st > smax) ? st : smax;
-        for (i = 0; i < a->n; ++i) {
-            if (healthy & (1u << i)) {
-                const msv_real v = MSV_FABS(a->wrench_weight[j] * a->B[j][i] * c[i]);
-                cmax = (v > cmax) ? v : cmax;
-            }
-        }
     }
     for (i = 0; i < a->n; ++i) {
         if (healthy & (1u << i)) {
             const msv_real sw = MSV_R(1) / c[i];
+            for (j = 0; j < 6; ++j) {
+                const msv_real v = MSV_FABS(a->wrench_weight[j] * a->B[j][i] * c[i]);
+                cmax = (v > cmax) ? v : cmax;
+            }
             sqwmax = (sw > sqwmax) ? sw : sqwmax;
             sqwmin = (sw < sqwmin) ? sw : sqwmin;
         }
@@ -1229,7 +1234,7 @@ static void solve_tolerances(const msv_alloc *a, unsigned healthy, const msv_rea
  * the least norm. Adds to out->iterations and out->capped; *sat receives the bounds that
  * limit the priority levels.
  */
-static void general_solve(const msv_alloc *a, const msv_real tau[6], const msv_real *lo,
+static MSV_NOINLINE void general_solve(const msv_alloc *a, const msv_real tau[6], const msv_real *lo,
                           const msv_real *hi, msv_real scale, msv_real *T, unsigned *lo_set,
                           unsigned *hi_set, unsigned *sat, msv_alloc_out *out)
 {
@@ -1284,6 +1289,7 @@ typedef struct lean_prob {
     const msv_alloc *a;
     unsigned n, healthy;
     const msv_real *lo, *hi;
+    msv_real A[6][NM];      /* S B over the healthy thrusters (0 for failed ones) */
     msv_real iw[NM], c[NM]; /* W^-1 and W^-1/2 */
     msv_real b[6];          /* S tau */
     solve_tols t;
@@ -1368,17 +1374,21 @@ static void pchol_solve(const msv_real *L, unsigned m, unsigned dropped, msv_rea
 /* G = S B_U W_U^-1 B_U' S (packed) and its Cholesky; returns the dependent rows */
 static unsigned row_gram(const lean_prob *q, unsigned U, msv_real G[21])
 {
-    const msv_alloc *a = q->a;
     unsigned i, j, k;
-    for (j = 0; j < 6; ++j) {
-        for (k = 0; k <= j; ++k) {
-            msv_real s = MSV_R(0);
-            for (i = 0; i < q->n; ++i) {
-                if (U & (1u << i)) {
-                    s += a->B[j][i] * q->iw[i] * a->B[k][i];
+    for (j = 0; j < 21u; ++j) {
+        G[j] = MSV_R(0);
+    }
+    for (i = 0; i < q->n; ++i) {
+        if (U & (1u << i)) {
+            msv_real w[6];
+            for (j = 0; j < 6; ++j) {
+                w[j] = q->iw[i] * q->A[j][i];
+            }
+            for (j = 0; j < 6; ++j) {
+                for (k = 0; k <= j; ++k) {
+                    G[TRI(j) + k] += w[j] * q->A[k][i];
                 }
             }
-            G[TRI(j) + k] = a->wrench_weight[j] * a->wrench_weight[k] * s;
         }
     }
     return pchol(G, 6u, GRAM_OWN, GRAM_MAX);
@@ -1387,33 +1397,29 @@ static unsigned row_gram(const lean_prob *q, unsigned U, msv_real G[21])
 /* y = S B_U T_U (the wrench of the thrusters in U) */
 static void lean_wrench(const lean_prob *q, const msv_real *T, unsigned U, msv_real y[6])
 {
-    const msv_alloc *a = q->a;
+    msv_real t[NM];
     unsigned i, j;
+    for (i = 0; i < NM; ++i) {
+        t[i] = (i < q->n && (U & (1u << i))) ? T[i] : MSV_R(0);
+    }
     for (j = 0; j < 6; ++j) {
         msv_real s = MSV_R(0);
-        for (i = 0; i < q->n; ++i) {
-            if (U & (1u << i)) {
-                s += a->B[j][i] * T[i];
-            }
+        for (i = 0; i < NM; ++i) {
+            s += q->A[j][i] * t[i];
         }
-        y[j] = a->wrench_weight[j] * s;
+        y[j] = s;
     }
 }
 
 /* dlt_i = W_i^-1 (B' S z)_i for i in U, 0 elsewhere */
 static void lean_back(const lean_prob *q, const msv_real z[6], unsigned U, msv_real *dlt)
 {
-    const msv_alloc *a = q->a;
-    msv_real sz[6];
     unsigned i, j;
-    for (j = 0; j < 6; ++j) {
-        sz[j] = a->wrench_weight[j] * z[j];
-    }
     for (i = 0; i < q->n; ++i) {
         msv_real s = MSV_R(0);
         if (U & (1u << i)) {
             for (j = 0; j < 6; ++j) {
-                s += a->B[j][i] * sz[j];
+                s += q->A[j][i] * z[j];
             }
             s *= q->iw[i];
         }
@@ -1554,14 +1560,13 @@ static int lean_level(const lean_prob *q, msv_real *T, unsigned *lo_set, unsigne
                     for (v = 0; v <= u; ++v) {
                         msv_real s = MSV_R(0);
                         for (j = 0; j < 6; ++j) {
-                            const msv_real sj = a->wrench_weight[j];
-                            s += (sj * a->B[j][idx[u]]) * (sj * a->B[j][idx[v]]);
+                            s += q->A[j][idx[u]] * q->A[j][idx[v]];
                         }
                         P[TRI(u) + v] = q->c[idx[u]] * q->c[idx[v]] * s;
                     }
                     z[u] = MSV_R(0);
                     for (j = 0; j < 6; ++j) {
-                        z[u] += a->wrench_weight[j] * a->B[j][idx[u]] * r[j];
+                        z[u] += q->A[j][idx[u]] * r[j];
                     }
                     z[u] *= q->c[idx[u]];
                 }
@@ -1586,16 +1591,13 @@ static int lean_level(const lean_prob *q, msv_real *T, unsigned *lo_set, unsigne
             msv_real best = MSV_R(0);
             unsigned pick = NM, strict = 1u;
             *sat = 0u;
-            for (j = 0; j < 6; ++j) {
-                r[j] *= a->wrench_weight[j];
-            }
             for (i = 0; i < q->n; ++i) {
                 msv_real v = MSV_R(0);
                 if (!(F & q->healthy & (1u << i))) {
                     continue;
                 }
                 for (j = 0; j < 6; ++j) {
-                    v += a->B[j][i] * r[j];
+                    v += q->A[j][i] * r[j];
                 }
                 v *= q->c[i];
                 v = (*lo_set & (1u << i)) ? v : -v;
@@ -1635,8 +1637,8 @@ static void lean_null(const lean_prob *q, const msv_real *L, unsigned dropped,
 {
     msv_real y[6], t[NM];
     unsigned i;
-    for (i = 0; i < q->n; ++i) {
-        t[i] = q->c[i] * x[i];
+    for (i = 0; i < NM; ++i) {
+        t[i] = (i < q->n) ? q->c[i] * x[i] : MSV_R(0);
     }
     lean_wrench(q, t, q->healthy, y);
     pchol_solve(L, 6u, dropped, y);
@@ -1674,7 +1676,7 @@ static void lean_kkt(const lean_prob *q, const msv_real *g, unsigned lo_set, uns
         const unsigned ia = id[a];
         const msv_real sa = (lo_set & (1u << ia)) ? MSV_R(1) : MSV_R(-1);
         for (i = 0; i < 6u; ++i) {
-            v[i] = q->a->wrench_weight[i] * q->a->B[i][ia] * q->c[ia];
+            v[i] = q->A[i][ia] * q->c[ia];
         }
         pchol_solve(L, 6u, dropped, v);
         for (b = 0; b <= a; ++b) {
@@ -1682,9 +1684,9 @@ static void lean_kkt(const lean_prob *q, const msv_real *g, unsigned lo_set, uns
             const msv_real sb = (lo_set & (1u << ib)) ? MSV_R(1) : MSV_R(-1);
             msv_real s = MSV_R(0);
             for (i = 0; i < 6u; ++i) {
-                s += q->a->wrench_weight[i] * q->a->B[i][ib] * q->c[ib] * v[i];
+                s += q->A[i][ib] * v[i];
             }
-            Q[TRI(a) + b] = sa * sb * (((a == b) ? MSV_R(1) : MSV_R(0)) - s);
+            Q[TRI(a) + b] = sa * sb * (((a == b) ? MSV_R(1) : MSV_R(0)) - q->c[ib] * s);
         }
         qv[a] = sa * r[ia];
         nu[a] = MSV_R(0);
@@ -1773,17 +1775,16 @@ static void lean_kkt(const lean_prob *q, const msv_real *g, unsigned lo_set, uns
 /* ||S (B T - tau)||^2 and *wabs = max_j sum_i |S_j B_ji T_i| (the wrench's rounding scale) */
 static msv_real lean_err(const lean_prob *q, const msv_real *T, msv_real *wabs)
 {
-    const msv_alloc *a = q->a;
     msv_real e = MSV_R(0), w = MSV_R(0);
     unsigned i, j;
     for (j = 0; j < 6; ++j) {
         msv_real s = MSV_R(0), t = MSV_R(0);
         for (i = 0; i < q->n; ++i) {
-            s += a->B[j][i] * T[i];
-            t += MSV_FABS(a->B[j][i] * T[i]);
+            const msv_real v = q->A[j][i] * T[i];
+            s += v;
+            t += MSV_FABS(v);
         }
-        s = a->wrench_weight[j] * s - q->b[j];
-        t *= a->wrench_weight[j];
+        s -= q->b[j];
         e += s * s;
         w = (t > w) ? t : w;
     }
@@ -1794,12 +1795,13 @@ static msv_real lean_err(const lean_prob *q, const msv_real *T, msv_real *wabs)
 /*
  * A least-norm step must keep the wrench: one that loses it beyond its rounding came from
  * a rank decision at the edge of working precision, and is undone (1: the level ends at
- * the last good point). e0, w0: lean_err before the step.
+ * the last good point). *e, *w: lean_err before the step, and after it on return.
  */
-static int lean_lost(const lean_prob *q, msv_real *T, const msv_real *T_old, msv_real e0,
-                     msv_real w0)
+static int lean_lost(const lean_prob *q, msv_real *T, const msv_real *T_old, msv_real *e,
+                     msv_real *w)
 {
     msv_real w1, e1 = lean_err(q, T, &w1), del;
+    const msv_real e0 = *e, w0 = *w;
     /* the wrench's rounding in a step along an exact null direction is about
      * del = 256 EPS max_j sum_i |S_j B_ji T_i|, which moves |r|^2 by 2 |r| del + del^2 */
     del = MSV_R(256) * MSV_EPS * (w0 + w1);
@@ -1807,6 +1809,8 @@ static int lean_lost(const lean_prob *q, msv_real *T, const msv_real *T_old, msv
         msv_copy(T, T_old, q->n);
         return 1;
     }
+    *e = e1;
+    *w = w1;
     return 0;
 }
 
@@ -1817,6 +1821,7 @@ static int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_set, unsigned
     msv_real z[6], dlt[NM], P[21];
     unsigned it, i, no_release = 0u, released = 0u;
     int free_step = 0;
+    e0 = lean_err(q, T, &w0);
     for (it = 0; it < q->a->max_iter; ++it) {
         const unsigned F = *lo_set | *hi_set;
         unsigned U = q->healthy & ~F, block, dropped;
@@ -1906,10 +1911,9 @@ static int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_set, unsigned
                     xs = (MSV_FABS(T[i]) > xs) ? MSV_FABS(T[i]) : xs;
                     step = (MSV_FABS(dlt[i]) > step) ? MSV_FABS(dlt[i]) : step;
                 }
-                e0 = lean_err(q, T, &w0);
                 msv_copy(T_old, T, q->n);
                 block = lean_move(q, T, dlt, U, tmax, xs, lo_set, hi_set, &alpha);
-                if (lean_lost(q, T, T_old, e0, w0) ||
+                if (lean_lost(q, T, T_old, &e0, &w0) ||
                     !(alpha * step > MSV_R(64) * q->t.tol_x * xs)) {
                     *its = it + 1u; /* blocked at once: optimal to precision */
                     return LEAN_DONE;
@@ -1918,10 +1922,9 @@ static int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_set, unsigned
                 continue;
             }
         }
-        e0 = lean_err(q, T, &w0);
         msv_copy(T_old, T, q->n);
         block = lean_move(q, T, dlt, U, tmax, xs, lo_set, hi_set, &alpha);
-        if (lean_lost(q, T, T_old, e0, w0)) {
+        if (lean_lost(q, T, T_old, &e0, &w0)) {
             *its = it + 1u;
             return LEAN_DONE;
         }
@@ -1933,12 +1936,12 @@ static int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_set, unsigned
 }
 
 /* the one-level solve (no priorities) */
-static void lean_solve(const msv_alloc *a, const msv_real tau[6], const msv_real *lo,
+static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], const msv_real *lo,
                        const msv_real *hi, msv_real scale, msv_real *T, unsigned *lo_set,
                        unsigned *hi_set, unsigned *sat, msv_alloc_out *out)
 {
     lean_prob q;
-    unsigned i, its = 0u;
+    unsigned i, j, its = 0u;
     int unique = 0;
     q.a = a;
     q.n = a->n;
@@ -1949,8 +1952,11 @@ static void lean_solve(const msv_alloc *a, const msv_real tau[6], const msv_real
         q.iw[i] = (i < a->n) ? MSV_R(1) / a->weight[i] : MSV_R(1);
         q.c[i] = (i < a->n) ? MSV_R(1) / MSV_SQRT(a->weight[i]) : MSV_R(1);
     }
-    for (i = 0; i < 6u; ++i) {
-        q.b[i] = a->wrench_weight[i] * tau[i];
+    for (j = 0; j < 6u; ++j) {
+        q.b[j] = a->wrench_weight[j] * tau[j];
+        for (i = 0; i < NM; ++i) {
+            q.A[j][i] = (q.healthy & (1u << i)) ? a->wrench_weight[j] * a->B[j][i] : MSV_R(0);
+        }
     }
     solve_tolerances(a, q.healthy, tau, scale, q.c, &q.t);
     if (lean_level(&q, T, lo_set, hi_set, &its, sat, &unique) == LEAN_CAPPED) {
