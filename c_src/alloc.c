@@ -14,6 +14,9 @@
 #error "MSV_ALLOC_LEVEL_ITER must be at least 2 x MSV_MAX_THRUSTERS"
 #endif
 #define ALL_AXES 0x3Fu
+#if MSV_ALLOC_LEVEL_ITER > 255
+#error "MSV_ALLOC_LEVEL_ITER must fit msv_alloc.max_iter (unsigned char)"
+#endif
 
 /* the solves under the box run in their own frames, never in the fast path's */
 #if defined(__GNUC__)
@@ -286,13 +289,13 @@ static void gram_pinv_fast(const msv_real *X, unsigned n, unsigned rmask, unsign
 }
 
 /*
- * Weighted minimum-norm pseudo-inverse over the thrusters in `use`:
- * pinv = W^-1 B' (B W^-1 B')^+. Returns the rank.
+ * Weighted minimum-norm pseudo-inverse of S B over the thrusters in `use`, times S:
+ * pinv = W^-1 B' S (S B W^-1 B' S)^+ S (B_W^+ itself for S = I). Returns the rank.
  */
-static unsigned pinv_subset(const msv_real *B, const msv_real *weight,
+static unsigned pinv_subset(const msv_real *B, const msv_real *sc, const msv_real *weight,
                             unsigned n, unsigned use, msv_real pinv[MSV_MAX_THRUSTERS][6])
 {
-    msv_real A[6][6], V[6][6], w[6], Ap[6][6];
+    msv_real A[6][6], V[6][6], w[6];
     msv_real wmax = MSV_R(0);
     unsigned i, j, k, rank = 0;
     for (i = 0; i < 6; ++i) {
@@ -300,7 +303,8 @@ static unsigned pinv_subset(const msv_real *B, const msv_real *weight,
             msv_real s = MSV_R(0);
             for (k = 0; k < n; ++k) {
                 if (use & (1u << k)) {
-                    s += B[MSV_MAX_THRUSTERS * i + k] * B[MSV_MAX_THRUSTERS * j + k] / weight[k];
+                    s += (sc[i] * B[MSV_MAX_THRUSTERS * i + k]) *
+                         (sc[j] * B[MSV_MAX_THRUSTERS * j + k]) / weight[k];
                 }
             }
             A[i][j] = s;
@@ -320,13 +324,14 @@ static unsigned pinv_subset(const msv_real *B, const msv_real *weight,
             w[k] = MSV_R(0);
         }
     }
+    /* A = V w V' (the Gram's pseudo-inverse), in place */
     for (i = 0; i < 6; ++i) {
         for (j = 0; j < 6; ++j) {
             msv_real s = MSV_R(0);
             for (k = 0; k < 6; ++k) {
                 s += V[i][k] * w[k] * V[j][k];
             }
-            Ap[i][j] = s;
+            A[i][j] = s;
         }
     }
     for (k = 0; k < MSV_MAX_THRUSTERS; ++k) {
@@ -334,11 +339,11 @@ static unsigned pinv_subset(const msv_real *B, const msv_real *weight,
             msv_real s = MSV_R(0);
             if (k < n && (use & (1u << k))) {
                 for (i = 0; i < 6; ++i) {
-                    s += B[MSV_MAX_THRUSTERS * i + k] * Ap[i][j];
+                    s += (sc[i] * B[MSV_MAX_THRUSTERS * i + k]) * A[i][j];
                 }
                 s /= weight[k];
             }
-            pinv[k][j] = s;
+            pinv[k][j] = s * sc[j];
         }
     }
     return rank;
@@ -875,28 +880,17 @@ static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, m
 /*
  * The unconstrained lexicographic least-norm allocation H (T = H tau) over the healthy
  * thrusters: level by level, d += M^+ (S_l tau - Sb_l d), M = Sb_l N, N -= M^+ M.
- * With one level this is pinv_subset of S B times S (bit for bit today's B_W^+ for S = I).
+ * With one level this is pinv_subset (bit for bit today's B_W^+ for S = I).
  */
-static unsigned lex_pinv(const msv_alloc *a, unsigned healthy, msv_real H[NM][6])
+static void lex_pinv(const msv_alloc *a, unsigned healthy, msv_real H[NM][6])
 {
-    msv_real Bs[6][NM];
     unsigned i, j, k, l;
-    for (j = 0; j < 6; ++j) {
-        for (i = 0; i < NM; ++i) {
-            Bs[j][i] = a->wrench_weight[j] * a->B[j][i];
-        }
-    }
     if (a->n_levels <= 1u) {
-        unsigned rank = pinv_subset(&Bs[0][0], a->weight, a->n, healthy, H);
-        for (i = 0; i < NM; ++i) {
-            for (j = 0; j < 6; ++j) {
-                H[i][j] *= a->wrench_weight[j];
-            }
-        }
-        return rank;
+        (void)pinv_subset(&a->B[0][0], a->wrench_weight, a->weight, a->n, healthy, H);
+        return;
     }
     {
-        msv_real N[NM][NM], M[6][NM], Mp[6][6], Hs[NM][6], MpM[NM][NM], Sb[6][NM], R[6][6];
+        msv_real N[NM][NM], M[6][NM], Mp[6][6], Hs[NM][6], Sb[6][NM], R[6][6];
         msv_real c[NM];
         for (i = 0; i < NM; ++i) {
             c[i] = (i < a->n) ? MSV_R(1) / MSV_SQRT(a->weight[i]) : MSV_R(0);
@@ -909,7 +903,8 @@ static unsigned lex_pinv(const msv_alloc *a, unsigned healthy, msv_real H[NM][6]
         }
         for (j = 0; j < 6; ++j) {
             for (i = 0; i < NM; ++i) {
-                Sb[j][i] = (healthy & (1u << i)) ? Bs[j][i] * c[i] : MSV_R(0);
+                Sb[j][i] = (healthy & (1u << i)) ? a->wrench_weight[j] * a->B[j][i] * c[i]
+                                                 : MSV_R(0);
             }
         }
         for (l = 0; l < a->n_levels; ++l) {
@@ -941,7 +936,7 @@ static unsigned lex_pinv(const msv_alloc *a, unsigned healthy, msv_real H[NM][6]
                     R[j][k] = s;
                 }
             }
-            /* Hs += M' Mp R ; N -= M' Mp M */
+            /* Hs += M' Mp R ; N -= M' Mp M (row by row: M is not changed by it) */
             for (i = 0; i < NM; ++i) {
                 msv_real MtMp[6];
                 for (k = 0; k < 6; ++k) {
@@ -963,12 +958,7 @@ static unsigned lex_pinv(const msv_alloc *a, unsigned healthy, msv_real H[NM][6]
                     for (j = 0; j < 6; ++j) {
                         s += MtMp[j] * M[j][k];
                     }
-                    MpM[i][k] = s;
-                }
-            }
-            for (i = 0; i < NM; ++i) {
-                for (k = 0; k < NM; ++k) {
-                    N[i][k] -= MpM[i][k];
+                    N[i][k] -= s;
                 }
             }
         }
@@ -978,39 +968,49 @@ static unsigned lex_pinv(const msv_alloc *a, unsigned healthy, msv_real H[NM][6]
             }
         }
     }
-    /* the rank is that of B over the healthy thrusters (computed by the caller) */
-    return 0u;
 }
 
-/* rank of B over `healthy` and the lost wrench directions (left null space of B_h) */
-static unsigned lost_directions(msv_alloc *a, unsigned healthy)
+/*
+ * Rank of B (6 x NM, columns beyond n zero) over `healthy` with weights W, and the lost
+ * wrench directions (left null space of B_h W^-1/2): rows 0 .. 5 - rank of dirs (may be
+ * NULL), the axes that enter them in *axes (may be NULL).
+ */
+static unsigned lost_directions(const msv_real *B, const msv_real *weight, unsigned n,
+                                unsigned healthy, msv_real dirs[6][6], unsigned *axes)
 {
     msv_real X[6][NM], Gp[6][6], V[6][6], w[6], wmax = MSV_R(0);
-    unsigned i, j, rank, count = 0u;
+    unsigned i, j, rank, count = 0u, mask = 0u;
     for (j = 0; j < 6; ++j) {
         for (i = 0; i < NM; ++i) {
-            X[j][i] = (healthy & (1u << i)) ? a->B[j][i] / MSV_SQRT(a->weight[i]) : MSV_R(0);
+            X[j][i] = (i < n && (healthy & (1u << i))) ? B[NM * j + i] / MSV_SQRT(weight[i])
+                                                      : MSV_R(0);
         }
     }
-    rank = gram_pinv(&X[0][0], a->n, MSV_R(0), Gp, V, w);
+    rank = gram_pinv(&X[0][0], n, MSV_R(0), Gp, V, w);
     for (j = 0; j < 6; ++j) {
         if (w[j] > wmax) {
             wmax = w[j];
         }
     }
-    msv_zero(&a->lost_dirs[0][0], 36);
-    a->lost_axis_mask = 0u;
+    if (dirs != NULL) {
+        msv_zero(&dirs[0][0], 36);
+    }
     for (j = 0; j < 6; ++j) {
         if (!(wmax > MSV_R(0) && w[j] > MSV_RANK_RTOL * wmax) && count < 6u) {
             for (i = 0; i < 6; ++i) {
-                a->lost_dirs[count][i] = V[i][j];
+                if (dirs != NULL) {
+                    dirs[count][i] = V[i][j];
+                }
                 /* an axis whose share of a lost direction is above rounding enters it */
                 if (MSV_FABS(V[i][j]) > MSV_R(1e3) * MSV_EPS) {
-                    a->lost_axis_mask |= 1u << i;
+                    mask |= 1u << i;
                 }
             }
             ++count;
         }
+    }
+    if (axes != NULL) {
+        *axes = mask;
     }
     return rank;
 }
@@ -1033,12 +1033,29 @@ msv_status msv_alloc_config_default(msv_alloc_config *cfg)
     return MSV_OK;
 }
 
+/* init's geometry check (in its own frame, nothing written): B from the vehicle, and with
+ * weights (may be NULL: not yet) MSV_E_RANK unless B W^-1/2 has full row rank */
+static MSV_NOINLINE msv_status init_geometry(const msv_vehicle *veh, const msv_real *weight)
+{
+    msv_real B[6][NM];
+    const msv_status st = msv_thruster_matrix(veh, B);
+    if (st != MSV_OK || weight == NULL) {
+        return st;
+    }
+    return (lost_directions(&B[0][0], weight, veh->n_thrusters, all_mask(veh->n_thrusters), NULL,
+                            NULL) < 6u)
+               ? MSV_E_RANK
+               : MSV_OK;
+}
+
 msv_status msv_alloc_init(msv_alloc *a, const msv_vehicle *veh, const msv_alloc_config *cfg)
 {
-    msv_alloc tmp;
     msv_alloc_config def;
+    msv_real weight[NM];
+    unsigned char masks[6];
     msv_status st;
-    unsigned i, l;
+    unsigned i, l, n, n_levels = 0u;
+    int use_rate = 0;
     if (a == NULL || veh == NULL) {
         return MSV_E_NULL;
     }
@@ -1046,17 +1063,14 @@ msv_status msv_alloc_init(msv_alloc *a, const msv_vehicle *veh, const msv_alloc_
         (void)msv_alloc_config_default(&def);
         cfg = &def;
     }
-    memset(&tmp, 0, sizeof tmp); /* padding too: copies of the object compare bytewise */
-    st = msv_thruster_matrix(veh, tmp.B);
+    /* everything is validated before *a is written */
+    st = init_geometry(veh, NULL);
     if (st != MSV_OK) {
         return st;
     }
-    tmp.n = veh->n_thrusters;
-    tmp.use_limits = veh->use_limits ? 1 : 0;
-    tmp.method = cfg->method;
-    tmp.max_iter = (cfg->max_iter == 0u) ? (unsigned)MSV_ALLOC_LEVEL_ITER : cfg->max_iter;
-    if (!msv_all_finite(cfg->weight, tmp.n) || !msv_all_finite(cfg->wrench_weight, 6) ||
-        !msv_all_finite(cfg->rate_limit, tmp.n)) {
+    n = veh->n_thrusters;
+    if (!msv_all_finite(cfg->weight, n) || !msv_all_finite(cfg->wrench_weight, 6) ||
+        !msv_all_finite(cfg->rate_limit, n)) {
         return MSV_E_NONFINITE;
     }
     for (i = 0; i < 6; ++i) {
@@ -1065,62 +1079,71 @@ msv_status msv_alloc_init(msv_alloc *a, const msv_vehicle *veh, const msv_alloc_
             cfg->max_iter > (unsigned)MSV_ALLOC_LEVEL_ITER) {
             return MSV_E_PARAM;
         }
-        tmp.wrench_weight[i] = cfg->wrench_weight[i];
-        tmp.priority[i] = cfg->priority[i];
     }
-    for (i = 0; i < MSV_MAX_THRUSTERS; ++i) {
-        msv_real wi = MSV_R(1), ri = MSV_R(0);
-        if (i < tmp.n) {
-            wi = cfg->weight[i];
-            ri = cfg->rate_limit[i];
-            if (!(wi > MSV_R(0)) || ri < MSV_R(0)) {
+    for (i = 0; i < NM; ++i) {
+        weight[i] = (i < n) ? cfg->weight[i] : MSV_R(1);
+        if (i < n) {
+            if (!(cfg->weight[i] > MSV_R(0)) || cfg->rate_limit[i] < MSV_R(0)) {
                 return MSV_E_PARAM;
             }
-        }
-        tmp.weight[i] = wi;
-        tmp.rate_limit[i] = ri;
-        if (ri > MSV_R(0)) {
-            tmp.use_rate = 1;
-        }
-        tmp.t_min[i] = (i < tmp.n) ? veh->thrust_min[i] : MSV_R(0);
-        tmp.t_max[i] = (i < tmp.n) ? veh->thrust_max[i] : MSV_R(0);
-        if (tmp.use_limits && i < tmp.n) {
-            if (!MSV_ISFINITE(tmp.t_min[i]) || !MSV_ISFINITE(tmp.t_max[i])) {
-                return MSV_E_NONFINITE;
-            }
-            if (tmp.t_min[i] > MSV_R(0) || tmp.t_max[i] < MSV_R(0) ||
-                !(tmp.t_min[i] < tmp.t_max[i])) {
-                return MSV_E_LIMITS;
+            use_rate |= cfg->rate_limit[i] > MSV_R(0);
+            if (veh->use_limits) {
+                if (!MSV_ISFINITE(veh->thrust_min[i]) || !MSV_ISFINITE(veh->thrust_max[i])) {
+                    return MSV_E_NONFINITE;
+                }
+                if (veh->thrust_min[i] > MSV_R(0) || veh->thrust_max[i] < MSV_R(0) ||
+                    !(veh->thrust_min[i] < veh->thrust_max[i])) {
+                    return MSV_E_LIMITS;
+                }
             }
         }
     }
+    st = init_geometry(veh, weight);
+    if (st != MSV_OK) {
+        return st;
+    }
     /* the distinct priorities in ascending order, each with its axes */
-    tmp.n_levels = 0u;
     for (l = 0; l < 6u; ++l) {
         unsigned m = 0u;
         for (i = 0; i < 6; ++i) {
-            if (tmp.priority[i] == l) {
+            if (cfg->priority[i] == l) {
                 m |= 1u << i;
             }
         }
         if (m != 0u) {
-            tmp.level_mask[tmp.n_levels++] = m;
+            masks[n_levels++] = (unsigned char)m;
         }
     }
-    tmp.fault_mask = 0u;
-    tmp.rank = lost_directions(&tmp, all_mask(tmp.n));
-    if (tmp.rank < 6u) {
-        return MSV_E_RANK;
+    /* valid: written in place */
+    memset(a, 0, sizeof *a); /* padding too: copies of the object compare bytewise */
+    (void)msv_thruster_matrix(veh, a->B);
+    a->n = (unsigned char)n;
+    a->use_limits = veh->use_limits ? 1u : 0u;
+    a->use_rate = use_rate ? 1u : 0u;
+    a->method = (unsigned char)cfg->method;
+    a->max_iter = (unsigned char)((cfg->max_iter == 0u) ? (unsigned)MSV_ALLOC_LEVEL_ITER
+                                                        : cfg->max_iter);
+    for (i = 0; i < 6; ++i) {
+        a->wrench_weight[i] = cfg->wrench_weight[i];
+        a->priority[i] = (unsigned char)cfg->priority[i];
+        a->level_mask[i] = (i < n_levels) ? masks[i] : 0u;
     }
-    (void)lex_pinv(&tmp, all_mask(tmp.n), tmp.pinv);
-    tmp.initialised = 1;
-    *a = tmp;
+    a->n_levels = (unsigned char)n_levels;
+    for (i = 0; i < NM; ++i) {
+        a->weight[i] = weight[i];
+        a->rate_limit[i] = (i < n) ? cfg->rate_limit[i] : MSV_R(0);
+        a->t_min[i] = (i < n) ? veh->thrust_min[i] : MSV_R(0);
+        a->t_max[i] = (i < n) ? veh->thrust_max[i] : MSV_R(0);
+    }
+    a->rank = 6u;
+    lex_pinv(a, all_mask(n), a->pinv);
+    a->initialised = 1u;
     return MSV_OK;
 }
 
 msv_status msv_alloc_set_faults(msv_alloc *a, unsigned fault_mask, unsigned *lost_dof)
 {
-    unsigned healthy;
+    unsigned healthy, axes = 0u;
     if (a == NULL) {
         return MSV_E_NULL;
     }
@@ -1132,11 +1155,25 @@ msv_status msv_alloc_set_faults(msv_alloc *a, unsigned fault_mask, unsigned *los
     }
     healthy = all_mask(a->n) & ~fault_mask;
     a->fault_mask = fault_mask;
-    a->rank = lost_directions(a, healthy);
-    (void)lex_pinv(a, healthy, a->pinv);
+    a->rank = (unsigned char)lost_directions(&a->B[0][0], a->weight, a->n, healthy, NULL, &axes);
+    a->lost_axis_mask = (unsigned char)axes;
+    lex_pinv(a, healthy, a->pinv);
     if (lost_dof != NULL) {
         *lost_dof = 6u - a->rank;
     }
+    return MSV_OK;
+}
+
+msv_status msv_alloc_lost_dirs(const msv_alloc *a, msv_real dirs[6][6], unsigned *count)
+{
+    if (a == NULL || dirs == NULL || count == NULL) {
+        return MSV_E_NULL;
+    }
+    if (!a->initialised) {
+        return MSV_E_NOT_INIT;
+    }
+    *count = 6u - lost_directions(&a->B[0][0], a->weight, a->n, all_mask(a->n) & ~a->fault_mask, dirs,
+                                  NULL);
     return MSV_OK;
 }
 

@@ -70,30 +70,29 @@ typedef struct msv_alloc_config {
                                               * baseline, and the cheapest bounded output) */
 } msv_alloc_config;
 
-/** Allocator state (caller-owned; fill with msv_alloc_init). */
+/** Allocator state (caller-owned; fill with msv_alloc_init). Only what the run needs is
+ *  kept: the lost wrench directions are computed on demand (msv_alloc_lost_dirs). */
 typedef struct msv_alloc {
-    unsigned n;                                  /* thruster count */
     msv_real B[6][MSV_MAX_THRUSTERS];            /* effectiveness */
-    msv_real weight[MSV_MAX_THRUSTERS];          /* thrust weights W (> 0) */
-    msv_real wrench_weight[6];                   /* S */
-    unsigned priority[6];                        /* level per axis */
-    unsigned level_mask[6];                      /* axes of each level, in order */
-    unsigned n_levels;                           /* distinct priority levels (1..6) */
-    msv_real rate_limit[MSV_MAX_THRUSTERS];      /* N/s, 0 = none */
     msv_real pinv[MSV_MAX_THRUSTERS][6];         /* unconstrained (lexicographic) least-norm
                                                   * allocation over the healthy thrusters */
-    int use_limits;
-    int use_rate;                                /* some rate_limit > 0 */
-    unsigned method;                             /* MSV_ALLOC_OPTIMAL or MSV_ALLOC_CLIP */
-    unsigned max_iter;                           /* iteration budget per level */
+    msv_real weight[MSV_MAX_THRUSTERS];          /* thrust weights W (> 0) */
+    msv_real wrench_weight[6];                   /* S */
+    msv_real rate_limit[MSV_MAX_THRUSTERS];      /* N/s, 0 = none */
     msv_real t_min[MSV_MAX_THRUSTERS];
     msv_real t_max[MSV_MAX_THRUSTERS];
     unsigned fault_mask;                         /* bit i set: thruster i failed (held at 0) */
-    unsigned rank;                               /* rank of B over healthy thrusters */
-    msv_real lost_dirs[6][6];                    /* rows 0..5-rank: unit wrench directions v
-                                                  * with v' B T = 0 for every healthy T */
-    unsigned lost_axis_mask;                     /* bit j: axis j enters a lost direction */
-    int initialised;
+    unsigned char n;                             /* thruster count */
+    unsigned char priority[6];                   /* level per axis */
+    unsigned char n_levels;                      /* distinct priority levels (1..6) */
+    unsigned char level_mask[6];                 /* axes of each level, in order */
+    unsigned char rank;                          /* rank of B over healthy thrusters */
+    unsigned char lost_axis_mask;                /* bit j: axis j enters a lost direction */
+    unsigned char max_iter;                      /* iteration budget per level */
+    unsigned char method;                        /* MSV_ALLOC_OPTIMAL or MSV_ALLOC_CLIP */
+    unsigned char use_limits;
+    unsigned char use_rate;                      /* some rate_limit > 0 */
+    unsigned char initialised;
 } msv_alloc;
 
 /** Allocation result of one call. */
@@ -112,16 +111,25 @@ msv_status msv_alloc_config_default(msv_alloc_config *cfg);
 /**
  * Builds B, checks full row rank (MSV_E_RANK otherwise), validates cfg (NULL =
  * defaults; MSV_E_PARAM for a weight <= 0, a priority > 5 or a rate < 0) and
- * precomputes the pseudo-inverse.
+ * precomputes the pseudo-inverse. Everything is validated before *a is written: on
+ * error nothing is written.
  */
 msv_status msv_alloc_init(msv_alloc *a, const msv_vehicle *veh, const msv_alloc_config *cfg);
 
 /**
  * Sets the failed-thruster mask and recomputes the pseudo-inverse over the
  * healthy ones. A set that loses rank is accepted (least squares); a->rank,
- * a->lost_dirs, a->lost_axis_mask and *lost_dof (may be NULL) say what is lost.
+ * a->lost_axis_mask and *lost_dof (may be NULL) say what is lost, and
+ * msv_alloc_lost_dirs which wrench directions.
  */
 msv_status msv_alloc_set_faults(msv_alloc *a, unsigned fault_mask, unsigned *lost_dof);
+
+/**
+ * The lost wrench directions of the current fault set (computed on demand, not stored):
+ * rows 0 .. *count - 1 of dirs (count = 6 - a->rank) are an orthonormal basis of unit
+ * wrench directions v with v' B T = 0 for every healthy T; the other rows are zero.
+ */
+msv_status msv_alloc_lost_dirs(const msv_alloc *a, msv_real dirs[6][6], unsigned *count);
 
 /** Allocates a wrench within the thrust limits (no rate limit). */
 msv_status msv_alloc_run(const msv_alloc *a, const msv_real tau[6], msv_alloc_out *out);

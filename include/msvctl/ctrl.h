@@ -153,8 +153,8 @@ msv_status msv_ctrl_skip(msv_ctrl *c);
 
 /**
  * Marks failed thrusters (bit i). lost_dof may be NULL. The wrench directions
- * lost are then in c->alloc.lost_dirs (rows 0 .. 5 - c->alloc.rank) and the axes
- * they involve in c->alloc.lost_axis_mask. Rewrites the allocator's
+ * lost are then msv_alloc_lost_dirs(&c->alloc, ...) (6 - c->alloc.rank of them) and
+ * the axes they involve c->alloc.lost_axis_mask. Rewrites the allocator's
  * pseudo-inverse: never call it concurrently with msv_ctrl_step.
  */
 msv_status msv_ctrl_set_faults(msv_ctrl *c, unsigned fault_mask, unsigned *lost_dof);

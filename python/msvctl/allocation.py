@@ -121,9 +121,13 @@ class LostDirections:
 
     @classmethod
     def of(cls, be: Backend, alloc: Any) -> LostDirections:
-        """Read from a C ``msv_alloc`` (``alloc``, cffi) of the backend ``be``."""
+        """Computed by ``msv_alloc_lost_dirs`` from a C ``msv_alloc *`` (``alloc``, cffi)
+        of the backend ``be``."""
+        dirs_c = be.ffi.new("msv_real[6][6]")
+        count = be.ffi.new("unsigned *")
+        check(be, be.lib.msv_alloc_lost_dirs(alloc, dirs_c, count), "msv_alloc_lost_dirs")
         rank = int(alloc.rank)
-        dirs = get(be, alloc.lost_dirs, (6, 6))[: 6 - rank].copy()
+        dirs = get(be, dirs_c, (6, 6))[: int(count[0])].copy()
         mask = int(alloc.lost_axis_mask)
         return cls(rank, dirs, tuple(a for j, a in enumerate(AXES) if mask >> j & 1))
 

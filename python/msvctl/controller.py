@@ -295,7 +295,7 @@ class Controller:
 
     def lost(self) -> LostDirections:
         """The wrench directions that the current fault set makes unreachable."""
-        return LostDirections.of(self._be, self._c.alloc)
+        return LostDirections.of(self._be, self._be.ffi.addressof(self._c, "alloc"))
 
     def report_applied(self, thrust: npt.ArrayLike) -> None:
         """Tell the observer the thrust really applied over the last step."""
