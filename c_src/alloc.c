@@ -882,13 +882,23 @@ static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, m
  * thrusters: level by level, d += M^+ (S_l tau - Sb_l d), M = Sb_l N, N -= M^+ M.
  * With one level this is pinv_subset (bit for bit today's B_W^+ for S = I).
  */
+static MSV_NOINLINE void lex_pinv_levels(const msv_alloc *a, unsigned healthy,
+                                         msv_real H[NM][6]);
+
 static void lex_pinv(const msv_alloc *a, unsigned healthy, msv_real H[NM][6])
 {
-    unsigned i, j, k, l;
     if (a->n_levels <= 1u) {
         (void)pinv_subset(&a->B[0][0], a->wrench_weight, a->weight, a->n, healthy, H);
-        return;
+    } else {
+        lex_pinv_levels(a, healthy, H);
     }
+}
+
+/* lex_pinv with priorities (in its own frame: the one level never pays for it) */
+static MSV_NOINLINE void lex_pinv_levels(const msv_alloc *a, unsigned healthy,
+                                         msv_real H[NM][6])
+{
+    unsigned i, j, k, l;
     {
         msv_real N[NM][NM], M[6][NM], Mp[6][6], Hs[NM][6], Sb[6][NM], R[6][6];
         msv_real c[NM];
@@ -1317,16 +1327,16 @@ static MSV_NOINLINE void general_solve(const msv_alloc *a, const msv_real tau[6]
 
 /* ---- the lean path: one level (no priorities) ---------------------------------------------
  * Thrust units throughout (T, steps, the box); the rows are S B over the free thrusters and
- * the thrust norm is T' W T. A step needs one Cholesky of at most 6 x 6 (packed, in place):
- * the row Gram S B_U W_U^-1 B_U' S when at least six thrusters are free, else the column
- * Gram of the scaled columns. Nothing n x n is formed. A rank-deficient Gram, or a least-norm
- * level whose multipliers are not unique (fewer than six free thrusters), hands the point
- * and the working set over to general_solve. */
+ * the thrust norm is T' W T. A step needs one packed Cholesky (in place, with rank
+ * detection) of the row Gram S B_U W_U^-1 B_U' S (6 x 6) or of the column Gram of the scaled
+ * free columns (at most n x n, when fewer than six are free or the rows are dependent).
+ * Nothing n x n is formed otherwise, and no projector: the least-norm step projects T_U
+ * through the row Gram; the KKT test of a degenerate vertex (lean_kkt) uses the Gram of
+ * every healthy thruster. */
 typedef struct lean_prob {
     const msv_alloc *a;
     unsigned n, healthy;
     const msv_real *lo, *hi;
-    msv_real A[6][NM];      /* S B over the healthy thrusters (0 for failed ones) */
     msv_real iw[NM], c[NM]; /* W^-1 and W^-1/2 */
     msv_real b[6];          /* S tau */
     solve_tols t;
@@ -1417,13 +1427,14 @@ static unsigned row_gram(const lean_prob *q, unsigned U, msv_real G[21])
     }
     for (i = 0; i < q->n; ++i) {
         if (U & (1u << i)) {
-            msv_real w[6];
+            msv_real col[6], w[6];
             for (j = 0; j < 6; ++j) {
-                w[j] = q->iw[i] * q->A[j][i];
+                col[j] = q->a->wrench_weight[j] * q->a->B[j][i];
+                w[j] = q->iw[i] * col[j];
             }
             for (j = 0; j < 6; ++j) {
                 for (k = 0; k <= j; ++k) {
-                    G[TRI(j) + k] += w[j] * q->A[k][i];
+                    G[TRI(j) + k] += w[j] * col[k];
                 }
             }
         }
@@ -1442,21 +1453,25 @@ static void lean_wrench(const lean_prob *q, const msv_real *T, unsigned U, msv_r
     for (j = 0; j < 6; ++j) {
         msv_real s = MSV_R(0);
         for (i = 0; i < NM; ++i) {
-            s += q->A[j][i] * t[i];
+            s += q->a->B[j][i] * t[i];
         }
-        y[j] = s;
+        y[j] = q->a->wrench_weight[j] * s;
     }
 }
 
 /* dlt_i = W_i^-1 (B' S z)_i for i in U, 0 elsewhere */
 static void lean_back(const lean_prob *q, const msv_real z[6], unsigned U, msv_real *dlt)
 {
+    msv_real sz[6];
     unsigned i, j;
+    for (j = 0; j < 6; ++j) {
+        sz[j] = q->a->wrench_weight[j] * z[j];
+    }
     for (i = 0; i < q->n; ++i) {
         msv_real s = MSV_R(0);
         if (U & (1u << i)) {
             for (j = 0; j < 6; ++j) {
-                s += q->A[j][i] * z[j];
+                s += q->a->B[j][i] * sz[j];
             }
             s *= q->iw[i];
         }
@@ -1557,7 +1572,7 @@ static void lean_after_move(const lean_prob *q, unsigned block, msv_real alpha, 
  * (the free columns independent and every fixed bound's multiplier positive): it is then
  * also the least-norm one.
  */
-static int lean_level(const lean_prob *q, msv_real *T, unsigned *lo_set, unsigned *hi_set,
+static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo_set, unsigned *hi_set,
                       unsigned *its, unsigned *sat, int *unique)
 {
     const msv_alloc *a = q->a;
@@ -1592,18 +1607,23 @@ static int lean_level(const lean_prob *q, msv_real *T, unsigned *lo_set, unsigne
                 colrank = (nU == 6u);
             } else {
                 /* the column Gram of the scaled columns c_i S b_i, dependent ones dropped */
+                msv_real s2[6], sr[6];
                 unsigned u, v, dropped;
+                for (j = 0; j < 6; ++j) {
+                    s2[j] = a->wrench_weight[j] * a->wrench_weight[j];
+                    sr[j] = a->wrench_weight[j] * r[j];
+                }
                 for (u = 0; u < nU; ++u) {
                     for (v = 0; v <= u; ++v) {
                         msv_real s = MSV_R(0);
                         for (j = 0; j < 6; ++j) {
-                            s += q->A[j][idx[u]] * q->A[j][idx[v]];
+                            s += s2[j] * a->B[j][idx[u]] * a->B[j][idx[v]];
                         }
                         P[TRI(u) + v] = q->c[idx[u]] * q->c[idx[v]] * s;
                     }
                     z[u] = MSV_R(0);
                     for (j = 0; j < 6; ++j) {
-                        z[u] += q->A[j][idx[u]] * r[j];
+                        z[u] += a->B[j][idx[u]] * sr[j];
                     }
                     z[u] *= q->c[idx[u]];
                 }
@@ -1628,13 +1648,16 @@ static int lean_level(const lean_prob *q, msv_real *T, unsigned *lo_set, unsigne
             msv_real best = MSV_R(0);
             unsigned pick = NM, strict = 1u;
             *sat = 0u;
+            for (j = 0; j < 6; ++j) {
+                r[j] *= a->wrench_weight[j];
+            }
             for (i = 0; i < q->n; ++i) {
                 msv_real v = MSV_R(0);
                 if (!(F & q->healthy & (1u << i))) {
                     continue;
                 }
                 for (j = 0; j < 6; ++j) {
-                    v += q->A[j][i] * r[j];
+                    v += a->B[j][i] * r[j];
                 }
                 v *= q->c[i];
                 v = (*lo_set & (1u << i)) ? v : -v;
@@ -1693,11 +1716,12 @@ static void lean_null(const lean_prob *q, const msv_real *L, unsigned dropped,
  * min |Nh (g - E nu)|, nu >= 0 (Lawson-Hanson on the normal equations Q = E' Nh E), and
  * r = Nh (g - E nu) (scaled coordinates). r = 0 proves optimality; otherwise -r keeps the
  * wrench, moves every fixed thruster inwards or not at all, and descends: g' (-r) = -|r|^2.
+ * L: scratch for the factor of the healthy Gram.
  */
-static void lean_kkt(const lean_prob *q, const msv_real *g, unsigned lo_set, unsigned hi_set,
-                     msv_real *r)
+static MSV_NOINLINE void lean_kkt(const lean_prob *q, const msv_real *g, unsigned lo_set,
+                                  unsigned hi_set, msv_real L[21], msv_real *r)
 {
-    msv_real L[21], Q[TRI(NM)], Qp[TRI(NM)], qv[NM], nu[NM], z[NM];
+    msv_real Q[TRI(NM)], Qp[TRI(NM)], qv[NM], nu[NM], z[NM];
     unsigned id[NM], m = 0u, a, b, i, it, passive = 0u, excluded = 0u, dropped;
     const unsigned F = (lo_set | hi_set) & q->healthy;
     dropped = row_gram(q, q->healthy, L);
@@ -1713,15 +1737,18 @@ static void lean_kkt(const lean_prob *q, const msv_real *g, unsigned lo_set, uns
         const unsigned ia = id[a];
         const msv_real sa = (lo_set & (1u << ia)) ? MSV_R(1) : MSV_R(-1);
         for (i = 0; i < 6u; ++i) {
-            v[i] = q->A[i][ia] * q->c[ia];
+            v[i] = q->a->wrench_weight[i] * q->a->B[i][ia] * q->c[ia];
         }
         pchol_solve(L, 6u, dropped, v);
+        for (i = 0; i < 6u; ++i) {
+            v[i] *= q->a->wrench_weight[i];
+        }
         for (b = 0; b <= a; ++b) {
             const unsigned ib = id[b];
             const msv_real sb = (lo_set & (1u << ib)) ? MSV_R(1) : MSV_R(-1);
             msv_real s = MSV_R(0);
             for (i = 0; i < 6u; ++i) {
-                s += q->A[i][ib] * v[i];
+                s += q->a->B[i][ib] * v[i];
             }
             Q[TRI(a) + b] = sa * sb * (((a == b) ? MSV_R(1) : MSV_R(0)) - q->c[ib] * s);
         }
@@ -1817,11 +1844,12 @@ static msv_real lean_err(const lean_prob *q, const msv_real *T, msv_real *wabs)
     for (j = 0; j < 6; ++j) {
         msv_real s = MSV_R(0), t = MSV_R(0);
         for (i = 0; i < q->n; ++i) {
-            const msv_real v = q->A[j][i] * T[i];
+            const msv_real v = q->a->B[j][i] * T[i];
             s += v;
             t += MSV_FABS(v);
         }
-        s -= q->b[j];
+        s = q->a->wrench_weight[j] * s - q->b[j];
+        t *= q->a->wrench_weight[j];
         e += s * s;
         w = (t > w) ? t : w;
     }
@@ -1851,7 +1879,7 @@ static int lean_lost(const lean_prob *q, msv_real *T, const msv_real *T_old, msv
     return 0;
 }
 
-static int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_set, unsigned *hi_set,
+static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_set, unsigned *hi_set,
                      unsigned *its)
 {
     msv_real T_old[NM], e0, w0;
@@ -1906,7 +1934,7 @@ static int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_set, unsigned
                 for (i = 0; i < q->n; ++i) {
                     g[i] = T[i] / q->c[i];
                 }
-                lean_kkt(q, g, *lo_set, *hi_set, r);
+                lean_kkt(q, g, *lo_set, *hi_set, P, r); /* P: scratch (recomputed) */
                 for (i = 0; i < q->n; ++i) {
                     rmax = (MSV_FABS(r[i]) > rmax) ? MSV_FABS(r[i]) : rmax;
                     gmax = (MSV_FABS(g[i]) > gmax) ? MSV_FABS(g[i]) : gmax;
@@ -1991,9 +2019,6 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], c
     }
     for (j = 0; j < 6u; ++j) {
         q.b[j] = a->wrench_weight[j] * tau[j];
-        for (i = 0; i < NM; ++i) {
-            q.A[j][i] = (q.healthy & (1u << i)) ? a->wrench_weight[j] * a->B[j][i] : MSV_R(0);
-        }
     }
     solve_tolerances(a, q.healthy, tau, scale, q.c, &q.t);
     if (lean_level(&q, T, lo_set, hi_set, &its, sat, &unique) == LEAN_CAPPED) {
