@@ -1,0 +1,240 @@
+/*
+ * The one-level allocator (the lean path of alloc.c) against the priority-level one (the
+ * general path, an independent implementation), and msv_alloc_lost_dirs.
+ *
+ * Cross-check: when the box can give the whole wrench, every priority split has the same
+ * minimisers {T in box : B T = tau}, so the lexicographic least-norm thrust of a two-level
+ * allocator is the least-norm thrust of the one-level one: the two paths must agree. The
+ * cases (the 8-thruster vehicle, limits of about one thruster's thrust, weights, wrench
+ * weights, 0-2 failed thrusters) take the lean path's least-norm steps, its column Gram with
+ * dependent columns and its degenerate-vertex KKT test (the vertical and the horizontal
+ * thrusters span three axes each). Unattainable cases check feasibility and that the
+ * result is no worse than clipping.
+ */
+#include "check.h"
+#include "test_vehicle.h"
+
+static double urand(unsigned *seed)
+{
+    *seed = *seed * 1103515245u + 12345u;
+    return (double)(*seed >> 8) / 16777216.0;
+}
+
+/* ||S (B T - tau)||^2 in double */
+static double werr2(const msv_alloc *a, const msv_real *T, const msv_real tau[6])
+{
+    double s = 0.0;
+    unsigned i, j;
+    for (j = 0; j < 6; ++j) {
+        double y = 0.0;
+        for (i = 0; i < a->n; ++i) {
+            y += (double)a->B[j][i] * (double)T[i];
+        }
+        y = (double)a->wrench_weight[j] * (y - (double)tau[j]);
+        s += y * y;
+    }
+    return s;
+}
+
+/* sum W T^2 */
+static double tnorm2(const msv_alloc *a, const msv_real *T)
+{
+    double s = 0.0;
+    unsigned i;
+    for (i = 0; i < a->n; ++i) {
+        s += (double)a->weight[i] * (double)T[i] * (double)T[i];
+    }
+    return s;
+}
+
+typedef struct sweep_stats {
+    unsigned attained, unattained, saturated, max_iter_seen;
+} sweep_stats;
+
+static void lean_case(unsigned k, double amp, sweep_stats *st)
+{
+    unsigned seed = 4711u + 104729u * k, i, j, faults = 0u, n_fail;
+    msv_vehicle v;
+    msv_alloc one, two, fr;
+    msv_alloc_config cfg;
+    msv_alloc_out o1, o2, of;
+    msv_real tau[6];
+    double lim = 300.0 + 700.0 * urand(&seed), tmax = 0.0, wmax = 0.0;
+    test_vehicle(&v);
+    v.use_limits = 1;
+    (void)msv_alloc_config_default(&cfg);
+    for (i = 0; i < v.n_thrusters; ++i) {
+        v.thrust_max[i] = R(lim * (0.8 + 0.4 * urand(&seed)));
+        v.thrust_min[i] = urand(&seed) < 0.1 ? R(0) : R(-lim * (0.8 + 0.4 * urand(&seed)));
+        if (urand(&seed) < 0.3) {
+            cfg.weight[i] = R(0.3 + 3.0 * urand(&seed));
+        }
+        tmax = (double)v.thrust_max[i] > tmax ? (double)v.thrust_max[i] : tmax;
+    }
+    for (j = 0; j < 6; ++j) {
+        if (urand(&seed) < 0.3) {
+            cfg.wrench_weight[j] = R(0.2 + 5.0 * urand(&seed));
+        }
+        tau[j] = R(amp * lim * (2.0 * urand(&seed) - 1.0));
+        wmax = fabs((double)tau[j]) > wmax ? fabs((double)tau[j]) : wmax;
+    }
+    n_fail = (unsigned)(urand(&seed) * 3.0);
+    for (j = 0; j < n_fail; ++j) {
+        faults |= 1u << (unsigned)(urand(&seed) * 8.0);
+    }
+    CHECK_STATUS(msv_alloc_init(&one, &v, &cfg), MSV_OK);
+    for (j = 0; j < 6; ++j) {
+        cfg.priority[j] = (urand(&seed) < 0.5) ? 1u : 0u;
+    }
+    cfg.priority[(unsigned)(urand(&seed) * 6.0)] = 0u; /* level 0 is never empty */
+    CHECK_STATUS(msv_alloc_init(&two, &v, &cfg), MSV_OK);
+    CHECK_STATUS(msv_alloc_set_faults(&one, faults, NULL), MSV_OK);
+    CHECK_STATUS(msv_alloc_set_faults(&two, faults, NULL), MSV_OK);
+    CHECK_STATUS(msv_alloc_run(&one, tau, &o1), MSV_OK);
+    CHECK_STATUS(msv_alloc_run(&two, tau, &o2), MSV_OK);
+    CHECK(!o1.capped && !o2.capped);
+    st->max_iter_seen = o1.iterations > st->max_iter_seen ? o1.iterations : st->max_iter_seen;
+    if (o1.iterations > 0u) {
+        ++st->saturated;
+    }
+    for (i = 0; i < v.n_thrusters; ++i) {
+        const double lo = (faults & (1u << i)) ? 0.0 : (double)v.thrust_min[i];
+        const double hi = (faults & (1u << i)) ? 0.0 : (double)v.thrust_max[i];
+        CHECK((double)o1.thrust[i] >= lo && (double)o1.thrust[i] <= hi);
+    }
+    {
+        /* the wrench scale and the rounding of a solve in this precision (the Grams'
+         * condition: weights and wrench weights spread the columns and rows) */
+        const double e1 = werr2(&one, o1.thrust, tau), e2 = werr2(&one, o2.thrust, tau);
+        const double scale = wmax + tmax, tol = 1e4 * TEST_EPS * scale;
+        if (e2 <= tol * tol) {
+            /* attainable: both reach it, and the least-norm thrusts agree */
+            ++st->attained;
+            CHECK(e1 <= 4.0 * tol * tol);
+            CHECK(tnorm2(&one, o1.thrust) <= tnorm2(&one, o2.thrust) + 2.0 * tol * tmax * 8.0);
+            for (i = 0; i < v.n_thrusters; ++i) {
+                CHECK_NEAR(o1.thrust[i], o2.thrust[i], 1e2 * tol);
+            }
+        } else {
+            /* not attainable: no worse than the pseudo-inverse clipped to the box */
+            msv_vehicle vf = v;
+            msv_alloc_config cf;
+            ++st->unattained;
+            (void)msv_alloc_config_default(&cf);
+            for (i = 0; i < 6; ++i) {
+                cf.wrench_weight[i] = one.wrench_weight[i];
+            }
+            for (i = 0; i < v.n_thrusters; ++i) {
+                cf.weight[i] = one.weight[i];
+            }
+            vf.use_limits = 0;
+            CHECK_STATUS(msv_alloc_init(&fr, &vf, &cf), MSV_OK);
+            CHECK_STATUS(msv_alloc_set_faults(&fr, faults, NULL), MSV_OK);
+            CHECK_STATUS(msv_alloc_run(&fr, tau, &of), MSV_OK);
+            for (i = 0; i < v.n_thrusters; ++i) {
+                const double lo = (faults & (1u << i)) ? 0.0 : (double)v.thrust_min[i];
+                const double hi = (faults & (1u << i)) ? 0.0 : (double)v.thrust_max[i];
+                const double t = (double)of.thrust[i];
+                of.thrust[i] = R(t > hi ? hi : (t < lo ? lo : t));
+            }
+            CHECK(e1 <= werr2(&one, of.thrust, tau) * (1.0 + 1e4 * TEST_EPS) + tol * tol);
+        }
+    }
+}
+
+static void test_lean_against_levels(void)
+{
+    sweep_stats st = {0u, 0u, 0u, 0u};
+    unsigned k;
+    for (k = 0; k < 400u; ++k) {
+        lean_case(k, 1.5, &st);
+    }
+    for (k = 400u; k < 600u; ++k) {
+        lean_case(k, 5.0, &st);
+    }
+    /* the sweep took both kinds of case */
+    CHECK(st.attained > 50u && st.unattained > 50u && st.saturated > 300u);
+    CHECK(st.max_iter_seen > 3u);
+}
+
+/* a budget of one or two iterations per level on saturated, attainable wrenches: capped,
+ * feasible, and the least-norm level's budget counted */
+static void test_lean_budget(void)
+{
+    msv_vehicle v;
+    msv_alloc a;
+    msv_alloc_config cfg;
+    msv_alloc_out out;
+    unsigned seed = 99u, k, i, j, capped = 0u;
+    test_vehicle(&v);
+    v.use_limits = 1;
+    for (i = 0; i < v.n_thrusters; ++i) {
+        v.thrust_min[i] = R(-800);
+        v.thrust_max[i] = R(800);
+    }
+    for (k = 0; k < 60u; ++k) {
+        msv_real tau[6];
+        (void)msv_alloc_config_default(&cfg);
+        cfg.max_iter = 1u + (k % 2u);
+        if (k >= 40u) {
+            cfg.priority[5] = 1u; /* the general path's budget */
+        }
+        CHECK_STATUS(msv_alloc_init(&a, &v, &cfg), MSV_OK);
+        for (j = 0; j < 6; ++j) {
+            tau[j] = R(1400.0 * (2.0 * urand(&seed) - 1.0));
+        }
+        CHECK_STATUS(msv_alloc_run(&a, tau, &out), MSV_OK);
+        CHECK(out.iterations <= cfg.max_iter * (a.n_levels + 1u));
+        for (i = 0; i < v.n_thrusters; ++i) {
+            CHECK(out.thrust[i] >= R(-800) && out.thrust[i] <= R(800));
+        }
+        capped += out.capped ? 1u : 0u;
+    }
+    CHECK(capped > 10u);
+}
+
+static void test_lost_dirs(void)
+{
+    msv_vehicle v;
+    msv_alloc a;
+    msv_real dirs[6][6];
+    unsigned count = 99u, i, j, lost = 0u;
+    test_vehicle(&v);
+    memset(&a, 0, sizeof a);
+    CHECK_STATUS(msv_alloc_lost_dirs(NULL, dirs, &count), MSV_E_NULL);
+    CHECK_STATUS(msv_alloc_lost_dirs(&a, NULL, &count), MSV_E_NULL);
+    CHECK_STATUS(msv_alloc_lost_dirs(&a, dirs, NULL), MSV_E_NULL);
+    CHECK_STATUS(msv_alloc_lost_dirs(&a, dirs, &count), MSV_E_NOT_INIT);
+    CHECK_STATUS(msv_alloc_init(&a, &v, NULL), MSV_OK);
+    CHECK_STATUS(msv_alloc_lost_dirs(&a, dirs, &count), MSV_OK);
+    CHECK(count == 0u && test_maxabs(&dirs[0][0], 36) == 0.0);
+    /* without the two lateral thrusters (T7, T8) one sway-yaw direction is lost: a unit
+     * wrench v with v' B_i = 0 for every healthy column */
+    CHECK_STATUS(msv_alloc_set_faults(&a, (1u << 6) | (1u << 7), &lost), MSV_OK);
+    CHECK_STATUS(msv_alloc_lost_dirs(&a, dirs, &count), MSV_OK);
+    CHECK(count == 1u && lost == 1u && count == 6u - a.rank);
+    {
+        double nrm = 0.0;
+        for (j = 0; j < 6; ++j) {
+            nrm += (double)dirs[0][j] * (double)dirs[0][j];
+        }
+        CHECK_NEAR(nrm, 1.0, 1e3 * TEST_EPS);
+        for (i = 0; i < 6u; ++i) {
+            double s = 0.0;
+            for (j = 0; j < 6; ++j) {
+                s += (double)dirs[0][j] * (double)a.B[j][i];
+            }
+            CHECK_NEAR(s, 0.0, 1e4 * TEST_EPS);
+        }
+        CHECK(test_maxabs(&dirs[1][0], 30) == 0.0);
+        CHECK(fabs((double)dirs[0][1]) > 1e-3 && fabs((double)dirs[0][5]) > 1e-3);
+    }
+}
+
+int main(void)
+{
+    test_lean_against_levels();
+    test_lean_budget();
+    test_lost_dirs();
+    return check_report("test_alloc_lean");
+}
