@@ -1891,6 +1891,7 @@ static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_
         const unsigned F = *lo_set | *hi_set;
         unsigned U = q->healthy & ~F, block, dropped;
         msv_real step = MSV_R(0), xs = q->t.scale, alpha, tmax = MSV_R(1);
+        int kkt = 0;
         dropped = row_gram(q, U, P);
         lean_wrench(q, T, U, z);
         pchol_solve(P, 6u, dropped, z);
@@ -1976,25 +1977,20 @@ static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_
                     xs = (MSV_FABS(T[i]) > xs) ? MSV_FABS(T[i]) : xs;
                     step = (MSV_FABS(dlt[i]) > step) ? MSV_FABS(dlt[i]) : step;
                 }
-                msv_copy(T_old, T, q->n);
-                block = lean_move(q, T, dlt, U, tmax, xs, lo_set, hi_set, &alpha);
-                if (lean_lost(q, T, T_old, &e0, &w0) ||
-                    !(alpha * step > MSV_R(64) * q->t.tol_x * xs)) {
-                    *its = it + 1u; /* blocked at once: optimal to precision */
-                    return LEAN_DONE;
-                }
-                lean_after_move(q, block, alpha, step, xs, &released, &no_release);
-                continue;
+                kkt = 1;
             }
         }
         msv_copy(T_old, T, q->n);
         block = lean_move(q, T, dlt, U, tmax, xs, lo_set, hi_set, &alpha);
-        if (lean_lost(q, T, T_old, &e0, &w0)) {
+        /* a step that loses the wrench ends the level at the last good point; a descent
+         * direction blocked at once is optimal to precision */
+        if (lean_lost(q, T, T_old, &e0, &w0) ||
+            (kkt && !(alpha * step > MSV_R(64) * q->t.tol_x * xs))) {
             *its = it + 1u;
             return LEAN_DONE;
         }
         lean_after_move(q, block, alpha, step, xs, &released, &no_release);
-        free_step = (block == NM);
+        free_step = (block == NM) && !kkt;
     }
     *its = q->a->max_iter;
     return LEAN_CAPPED;
