@@ -1187,15 +1187,23 @@ msv_status msv_alloc_lost_dirs(const msv_alloc *a, msv_real dirs[6][6], unsigned
     return MSV_OK;
 }
 
+/* T = pinv tau (tau held in registers: the fast path's product, in the order of the
+ * summation of every earlier version) */
 static void apply_pinv(const msv_real *pinv, unsigned n, const msv_real tau[6],
                        msv_real *T)
 {
-    unsigned i, j;
+    const msv_real t0 = tau[0], t1 = tau[1], t2 = tau[2], t3 = tau[3], t4 = tau[4],
+                   t5 = tau[5];
+    unsigned i;
     for (i = 0; i < n; ++i) {
+        const msv_real *p = pinv + 6u * i;
         msv_real s = MSV_R(0);
-        for (j = 0; j < 6; ++j) {
-            s += pinv[6u * i + j] * tau[j];
-        }
+        s += p[0] * t0;
+        s += p[1] * t1;
+        s += p[2] * t2;
+        s += p[3] * t3;
+        s += p[4] * t4;
+        s += p[5] * t5;
         T[i] = s;
     }
 }
@@ -2034,15 +2042,32 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], c
 static msv_status alloc_core(const msv_alloc *a, const msv_real tau[6], const msv_real *t_prev,
                              msv_real dt, msv_alloc_out *out)
 {
-    msv_real T[NM], lo[NM], hi[NM];
+    msv_real *T = out->thrust; /* worked on in place (zero on error) */
+    msv_real lo[NM], hi[NM];
     msv_real tnorm = MSV_R(0), scale = MSV_R(0), fin = MSV_R(0);
     const unsigned healthy = all_mask(a->n) & ~a->fault_mask;
     unsigned i, j, lo_set = 0u, hi_set = 0u, bounded = 0u;
     apply_pinv(&a->pinv[0][0], a->n, tau, T);
-    for (i = 0; i < a->n; ++i) {
+    if (t_prev == NULL && a->use_limits) {
+        /* the common case: the thrust limits are the box */
+        for (i = 0; i < a->n; ++i) {
+            const unsigned bit = 1u << i;
+            if (healthy & bit) {
+                const msv_real t = T[i], l = a->t_min[i], h = a->t_max[i];
+                lo[i] = l;
+                hi[i] = h;
+                hi_set |= (t > h) ? bit : 0u;
+                lo_set |= (t < l) ? bit : 0u;
+            } else {
+                T[i] = MSV_R(0);
+                lo[i] = MSV_R(0);
+                hi[i] = MSV_R(0);
+            }
+        }
+        bounded = healthy;
+    }
+    for (i = 0; i < a->n && !(t_prev == NULL && a->use_limits); ++i) {
         int b = 0;
-        lo[i] = MSV_R(0);
-        hi[i] = MSV_R(0);
         if (healthy & (1u << i)) {
             thruster_box(a, i, t_prev, dt, &b, &lo[i], &hi[i]);
             if (b) {
@@ -2060,6 +2085,8 @@ static msv_status alloc_core(const msv_alloc *a, const msv_real tau[6], const ms
             }
         } else {
             T[i] = MSV_R(0);
+            lo[i] = MSV_R(0);
+            hi[i] = MSV_R(0);
         }
     }
     if ((lo_set | hi_set) != 0u) {
@@ -2108,11 +2135,11 @@ static msv_status alloc_core(const msv_alloc *a, const msv_real tau[6], const ms
     }
     if (!(fin == MSV_R(0))) {
         /* finite thrusts whose wrench overflows (huge lever arms): no usable output */
+        msv_zero(out->thrust, MSV_MAX_THRUSTERS);
         msv_zero(out->tau_achieved, 6);
         out->sat_mask = 0u;
         return MSV_E_NONFINITE;
     }
-    msv_copy(out->thrust, T, a->n);
     for (j = 0; j < 6; ++j) {
         if (MSV_FABS(tau[j]) > tnorm) {
             tnorm = MSV_FABS(tau[j]);
@@ -2137,13 +2164,24 @@ static msv_status alloc_entry(const msv_alloc *a, const msv_real tau[6], const m
     if (!a->initialised) {
         return MSV_E_NOT_INIT;
     }
-    if (!msv_all_finite(tau, 6)) {
-        return MSV_E_NONFINITE;
-    }
-    if (t_prev != NULL) {
-        if (!msv_all_finite(t_prev, a->n) || !MSV_ISFINITE(dt)) {
+    {
+        /* x - x is 0 for every finite x and NaN otherwise */
+        msv_real z = MSV_R(0);
+        unsigned i;
+        for (i = 0; i < 6u; ++i) {
+            z += tau[i] - tau[i];
+        }
+        if (t_prev != NULL) {
+            for (i = 0; i < a->n; ++i) {
+                z += t_prev[i] - t_prev[i];
+            }
+            z += dt - dt;
+        }
+        if (!(z == MSV_R(0))) {
             return MSV_E_NONFINITE;
         }
+    }
+    if (t_prev != NULL) {
         if (!(dt > MSV_R(0))) {
             return MSV_E_DT;
         }
