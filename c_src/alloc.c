@@ -1265,10 +1265,13 @@ static void solve_tolerances(const msv_alloc *a, unsigned healthy, const msv_rea
     for (i = 0; i < a->n; ++i) {
         if (healthy & (1u << i)) {
             const msv_real sw = MSV_R(1) / c[i];
+            msv_real m = MSV_R(0);
             for (j = 0; j < 6; ++j) {
-                const msv_real v = MSV_FABS(a->wrench_weight[j] * a->B[j][i] * c[i]);
-                cmax = (v > cmax) ? v : cmax;
+                const msv_real v = MSV_FABS(a->wrench_weight[j] * a->B[j][i]);
+                m = (v > m) ? v : m;
             }
+            m *= c[i];
+            cmax = (m > cmax) ? m : cmax;
             sqwmax = (sw > sqwmax) ? sw : sqwmax;
             sqwmin = (sw < sqwmin) ? sw : sqwmin;
         }
@@ -1409,8 +1412,8 @@ static unsigned pchol(msv_real *P, unsigned m, msv_real rel_own, msv_real rel_ma
 static void pchol_solve(const msv_real *L, unsigned m, unsigned dropped, msv_real *z)
 {
     unsigned i, k;
-    for (i = 0; i < m; ++i) {
-        const msv_real *Li = L + TRI(i);
+    const msv_real *Li = L;
+    for (i = 0; i < m; ++i, Li += i) {
         msv_real s = z[i];
         for (k = 0; k < i; ++k) {
             s -= Li[k] * z[k];
@@ -1418,9 +1421,12 @@ static void pchol_solve(const msv_real *L, unsigned m, unsigned dropped, msv_rea
         z[i] = (dropped & (1u << i)) ? MSV_R(0) : s / Li[i];
     }
     for (i = m; i-- > 0u;) {
+        /* column i of L below the diagonal: L[TRI(k) + i], TRI(k + 1) = TRI(k) + k + 1 */
+        const msv_real *Lk = L + TRI(i + 1u);
         msv_real s = z[i];
         for (k = i + 1u; k < m; ++k) {
-            s -= L[TRI(k) + i] * z[k];
+            s -= Lk[i] * z[k];
+            Lk += k + 1u;
         }
         z[i] = (dropped & (1u << i)) ? MSV_R(0) : s / L[TRI(i) + i];
     }
@@ -1435,14 +1441,14 @@ static unsigned row_gram(const lean_prob *q, unsigned U, msv_real G[21])
     }
     for (i = 0; i < q->n; ++i) {
         if (U & (1u << i)) {
-            msv_real col[6], w[6];
+            msv_real col[6], *g = G;
             for (j = 0; j < 6; ++j) {
                 col[j] = q->a->wrench_weight[j] * q->a->B[j][i];
-                w[j] = q->iw[i] * col[j];
             }
             for (j = 0; j < 6; ++j) {
+                const msv_real w = q->iw[i] * col[j];
                 for (k = 0; k <= j; ++k) {
-                    G[TRI(j) + k] += w[j] * col[k];
+                    *g++ += w * col[k];
                 }
             }
         }
@@ -1615,25 +1621,23 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
                 colrank = (nU == 6u);
             } else {
                 /* the column Gram of the scaled columns c_i S b_i, dependent ones dropped */
-                msv_real s2[6], sr[6];
+                msv_real cols[NM][6], *p = P;
                 unsigned u, v, dropped;
-                for (j = 0; j < 6; ++j) {
-                    s2[j] = a->wrench_weight[j] * a->wrench_weight[j];
-                    sr[j] = a->wrench_weight[j] * r[j];
-                }
                 for (u = 0; u < nU; ++u) {
-                    for (v = 0; v <= u; ++v) {
-                        msv_real s = MSV_R(0);
-                        for (j = 0; j < 6; ++j) {
-                            s += s2[j] * a->B[j][idx[u]] * a->B[j][idx[v]];
-                        }
-                        P[TRI(u) + v] = q->c[idx[u]] * q->c[idx[v]] * s;
-                    }
-                    z[u] = MSV_R(0);
+                    const unsigned iu = idx[u];
+                    msv_real t = MSV_R(0);
                     for (j = 0; j < 6; ++j) {
-                        z[u] += a->B[j][idx[u]] * sr[j];
+                        cols[u][j] = q->c[iu] * (a->wrench_weight[j] * a->B[j][iu]);
+                        t += cols[u][j] * r[j];
                     }
-                    z[u] *= q->c[idx[u]];
+                    z[u] = t;
+                    for (v = 0; v <= u; ++v) {
+                        msv_real g = MSV_R(0);
+                        for (j = 0; j < 6; ++j) {
+                            g += cols[u][j] * cols[v][j];
+                        }
+                        *p++ = g;
+                    }
                 }
                 dropped = pchol(P, nU, GRAM_OWN, GRAM_MAX);
                 pchol_solve(P, nU, dropped, z);
