@@ -71,10 +71,9 @@ static unsigned all_mask(unsigned n)
  * of the Gram matrix, eigenvalues below MSV_RANK_RTOL of the largest, or of `floor`
  * when that is larger, counted as zero. X = A N for a projector N is rounding noise
  * when N annihilates A: floor = ||A||_F^2 keeps that noise from being inverted.
- * V and w (may be NULL) receive the eigenvectors and eigenvalues. Returns the rank.
+ * Returns the rank.
  */
-static unsigned gram_pinv(const msv_real *X, unsigned n, msv_real floor, msv_real Gp[6][6],
-                          msv_real V[6][6], msv_real w[6])
+static unsigned gram_pinv(const msv_real *X, unsigned n, msv_real floor, msv_real Gp[6][6])
 {
     msv_real A[6][6], Vl[6][6], wl[6];
     msv_real wmax = MSV_R(0);
@@ -95,12 +94,6 @@ static unsigned gram_pinv(const msv_real *X, unsigned n, msv_real floor, msv_rea
         if (wl[i] > wmax) {
             wmax = wl[i];
         }
-    }
-    if (w != NULL) {
-        msv_copy(w, wl, 6);
-    }
-    if (V != NULL) {
-        msv_copy(&V[0][0], &Vl[0][0], 36);
     }
     for (k = 0; k < 6; ++k) {
         if (wmax > MSV_R(0) && wl[k] > MSV_RANK_RTOL * wmax) {
@@ -285,7 +278,7 @@ static void gram_pinv_fast(const msv_real *X, unsigned n, unsigned rmask, unsign
             return;
         }
     }
-    (void)gram_pinv(X, n, floor, Gp, NULL, NULL);
+    (void)gram_pinv(X, n, floor, Gp);
 }
 
 /*
@@ -932,7 +925,7 @@ static MSV_NOINLINE void lex_pinv_levels(const msv_alloc *a, unsigned healthy,
                     M[j][i] = s;
                 }
             }
-            (void)gram_pinv(&M[0][0], a->n, fro, Mp, NULL, NULL);
+            (void)gram_pinv(&M[0][0], a->n, fro, Mp);
             /* R = S_l - Sb_l Hs (6 x 6, rows of the level) */
             for (j = 0; j < 6; ++j) {
                 for (k = 0; k < 6; ++k) {
@@ -988,36 +981,44 @@ static MSV_NOINLINE void lex_pinv_levels(const msv_alloc *a, unsigned healthy,
 static unsigned lost_directions(const msv_real *B, const msv_real *weight, unsigned n,
                                 unsigned healthy, msv_real dirs[6][6], unsigned *axes)
 {
-    msv_real X[6][NM], Gp[6][6], V[6][6], w[6], wmax = MSV_R(0);
-    unsigned i, j, rank, count = 0u, mask = 0u;
+    msv_real A[6][6], V[6][6], w[6], wmax = MSV_R(0);
+    unsigned i, j, k, rank = 0u, count = 0u, mask = 0u;
+    /* the Gram of X = B_h W^-1/2 (as gram_pinv forms it), then its eigen-decomposition */
     for (j = 0; j < 6; ++j) {
-        for (i = 0; i < NM; ++i) {
-            X[j][i] = (i < n && (healthy & (1u << i))) ? B[NM * j + i] / MSV_SQRT(weight[i])
-                                                      : MSV_R(0);
+        for (k = j; k < 6; ++k) {
+            msv_real s = MSV_R(0);
+            for (i = 0; i < n; ++i) {
+                if (healthy & (1u << i)) {
+                    const msv_real r = MSV_SQRT(weight[i]);
+                    s += (B[NM * j + i] / r) * (B[NM * k + i] / r);
+                }
+            }
+            A[j][k] = s;
+            A[k][j] = s;
         }
     }
-    rank = gram_pinv(&X[0][0], n, MSV_R(0), Gp, V, w);
+    msv_sym6_eig(&A[0][0], w, V);
     for (j = 0; j < 6; ++j) {
-        if (w[j] > wmax) {
-            wmax = w[j];
-        }
+        wmax = (w[j] > wmax) ? w[j] : wmax;
     }
     if (dirs != NULL) {
         msv_zero(&dirs[0][0], 36);
     }
     for (j = 0; j < 6; ++j) {
-        if (!(wmax > MSV_R(0) && w[j] > MSV_RANK_RTOL * wmax) && count < 6u) {
-            for (i = 0; i < 6; ++i) {
-                if (dirs != NULL) {
-                    dirs[count][i] = V[i][j];
-                }
-                /* an axis whose share of a lost direction is above rounding enters it */
-                if (MSV_FABS(V[i][j]) > MSV_R(1e3) * MSV_EPS) {
-                    mask |= 1u << i;
-                }
-            }
-            ++count;
+        if (wmax > MSV_R(0) && w[j] > MSV_RANK_RTOL * wmax) {
+            ++rank;
+            continue;
         }
+        for (i = 0; i < 6; ++i) {
+            if (dirs != NULL) {
+                dirs[count][i] = V[i][j];
+            }
+            /* an axis whose share of a lost direction is above rounding enters it */
+            if (MSV_FABS(V[i][j]) > MSV_R(1e3) * MSV_EPS) {
+                mask |= 1u << i;
+            }
+        }
+        ++count;
     }
     if (axes != NULL) {
         *axes = mask;

@@ -27,9 +27,11 @@
  *
  * Iteration bound: at most max_iter (default MSV_ALLOC_LEVEL_ITER) iterations per
  * level (levels = distinct priorities + 1, so at most 7 x MSV_ALLOC_LEVEL_ITER in
- * all). An iteration costs one or two Cholesky factorisations of at most 6 x 6 (a
- * Jacobi eigen-decomposition when the matrix is rank-deficient) and O(6 n^2)
- * multiply-adds; docs/allocation.md gives the method and the measured counts. A
+ * all). Without priorities an iteration costs one packed Cholesky (with rank detection)
+ * of a 6 x 6 or |free| x |free| Gram and O(21 n) multiply-adds, and nothing n x n is
+ * formed; with priorities one or two Cholesky factorisations of at most 6 x 6 (a Jacobi
+ * eigen-decomposition when the matrix is rank-deficient) and O(6 n^2) multiply-adds;
+ * docs/allocation.md gives the method and the measured counts. A
  * solve that reaches the budget returns its last (feasible, no worse than clipped)
  * iterate and sets out->capped.
  */
