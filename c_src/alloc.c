@@ -25,6 +25,26 @@
 #define MSV_NOINLINE
 #endif
 
+/* column i of B: the unit direction u and the moment r x u */
+static msv_status thruster_column(const msv_vehicle *veh, unsigned i, msv_real col[6])
+{
+    const msv_real *d = veh->thruster_dir[i];
+    msv_real len;
+    unsigned j;
+    if (!msv_all_finite(d, 3) || !msv_all_finite(veh->thruster_pos[i], 3)) {
+        return MSV_E_NONFINITE;
+    }
+    len = MSV_SQRT(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    if (!(len > MSV_R(1e-6))) {
+        return MSV_E_DIRECTION;
+    }
+    for (j = 0; j < 3; ++j) {
+        col[j] = d[j] / len;
+    }
+    msv_cross(veh->thruster_pos[i], col, &col[3]);
+    return MSV_OK;
+}
+
 msv_status msv_thruster_matrix(const msv_vehicle *veh, msv_real B[6][MSV_MAX_THRUSTERS])
 {
     unsigned i, j;
@@ -40,22 +60,13 @@ msv_status msv_thruster_matrix(const msv_vehicle *veh, msv_real B[6][MSV_MAX_THR
         }
     }
     for (i = 0; i < veh->n_thrusters; ++i) {
-        const msv_real *d = veh->thruster_dir[i];
-        msv_real u[3], m[3], len;
-        if (!msv_all_finite(d, 3) || !msv_all_finite(veh->thruster_pos[i], 3)) {
-            return MSV_E_NONFINITE;
+        msv_real col[6];
+        const msv_status st = thruster_column(veh, i, col);
+        if (st != MSV_OK) {
+            return st;
         }
-        len = MSV_SQRT(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-        if (!(len > MSV_R(1e-6))) {
-            return MSV_E_DIRECTION;
-        }
-        for (j = 0; j < 3; ++j) {
-            u[j] = d[j] / len;
-        }
-        msv_cross(veh->thruster_pos[i], u, m);
-        for (j = 0; j < 3; ++j) {
-            B[j][i] = u[j];
-            B[3 + j][i] = m[j];
+        for (j = 0; j < 6; ++j) {
+            B[j][i] = col[j];
         }
     }
     return MSV_OK;
@@ -978,25 +989,12 @@ static MSV_NOINLINE void lex_pinv_levels(const msv_alloc *a, unsigned healthy,
  * wrench directions (left null space of B_h W^-1/2): rows 0 .. 5 - rank of dirs (may be
  * NULL), the axes that enter them in *axes (may be NULL).
  */
-static unsigned lost_directions(const msv_real *B, const msv_real *weight, unsigned n,
-                                unsigned healthy, msv_real dirs[6][6], unsigned *axes)
+/* the rank of the Gram A (6 x 6) of B_h W^-1/2 and its null space: rows 0 .. 5 - rank of
+ * dirs (may be NULL), the axes that enter them in *axes (may be NULL) */
+static unsigned gram_rank(msv_real A[6][6], msv_real dirs[6][6], unsigned *axes)
 {
-    msv_real A[6][6], V[6][6], w[6], wmax = MSV_R(0);
-    unsigned i, j, k, rank = 0u, count = 0u, mask = 0u;
-    /* the Gram of X = B_h W^-1/2 (as gram_pinv forms it), then its eigen-decomposition */
-    for (j = 0; j < 6; ++j) {
-        for (k = j; k < 6; ++k) {
-            msv_real s = MSV_R(0);
-            for (i = 0; i < n; ++i) {
-                if (healthy & (1u << i)) {
-                    const msv_real r = MSV_SQRT(weight[i]);
-                    s += (B[NM * j + i] / r) * (B[NM * k + i] / r);
-                }
-            }
-            A[j][k] = s;
-            A[k][j] = s;
-        }
-    }
+    msv_real V[6][6], w[6], wmax = MSV_R(0);
+    unsigned i, j, rank = 0u, count = 0u, mask = 0u;
     msv_sym6_eig(&A[0][0], w, V);
     for (j = 0; j < 6; ++j) {
         wmax = (w[j] > wmax) ? w[j] : wmax;
@@ -1026,6 +1024,38 @@ static unsigned lost_directions(const msv_real *B, const msv_real *weight, unsig
     return rank;
 }
 
+/* A += x x' for the column x = b / sqrt(w) (the Gram of B_h W^-1/2, as gram_pinv forms it) */
+static void gram_add(msv_real A[6][6], const msv_real b[6], msv_real weight)
+{
+    const msv_real r = MSV_SQRT(weight);
+    unsigned j, k;
+    for (j = 0; j < 6; ++j) {
+        for (k = j; k < 6; ++k) {
+            A[j][k] += (b[j] / r) * (b[k] / r);
+            A[k][j] = A[j][k];
+        }
+    }
+}
+
+/* rank of B (row stride NM) over `healthy` with weights W, and the lost directions */
+static unsigned lost_directions(const msv_real *B, const msv_real *weight, unsigned n,
+                                unsigned healthy, msv_real dirs[6][6], unsigned *axes)
+{
+    msv_real A[6][6];
+    unsigned i, j;
+    msv_zero(&A[0][0], 36);
+    for (i = 0; i < n; ++i) {
+        if (healthy & (1u << i)) {
+            msv_real b[6];
+            for (j = 0; j < 6; ++j) {
+                b[j] = B[NM * j + i];
+            }
+            gram_add(A, b, weight[i]);
+        }
+    }
+    return gram_rank(A, dirs, axes);
+}
+
 msv_status msv_alloc_config_default(msv_alloc_config *cfg)
 {
     unsigned i;
@@ -1048,32 +1078,36 @@ msv_status msv_alloc_config_default(msv_alloc_config *cfg)
  * weights (may be NULL: not yet) MSV_E_RANK unless B W^-1/2 has full row rank */
 static MSV_NOINLINE msv_status init_geometry(const msv_vehicle *veh, const msv_real *weight)
 {
-    msv_real B[6][NM];
-    const msv_status st = msv_thruster_matrix(veh, B);
-    if (st != MSV_OK || weight == NULL) {
-        return st;
+    msv_real A[6][6];
+    unsigned i;
+    if (veh->n_thrusters < 1u || veh->n_thrusters > (unsigned)MSV_MAX_THRUSTERS) {
+        return MSV_E_DIM;
     }
-    return (lost_directions(&B[0][0], weight, veh->n_thrusters, all_mask(veh->n_thrusters), NULL,
-                            NULL) < 6u)
-               ? MSV_E_RANK
-               : MSV_OK;
+    msv_zero(&A[0][0], 36);
+    for (i = 0; i < veh->n_thrusters; ++i) {
+        msv_real col[6];
+        const msv_status st = thruster_column(veh, i, col);
+        if (st != MSV_OK) {
+            return st;
+        }
+        if (weight != NULL) {
+            gram_add(A, col, weight[i]);
+        }
+    }
+    if (weight == NULL) {
+        return MSV_OK;
+    }
+    return (gram_rank(A, NULL, NULL) < 6u) ? MSV_E_RANK : MSV_OK;
 }
 
-msv_status msv_alloc_init(msv_alloc *a, const msv_vehicle *veh, const msv_alloc_config *cfg)
+static msv_status alloc_init_cfg(msv_alloc *a, const msv_vehicle *veh,
+                                 const msv_alloc_config *cfg)
 {
-    msv_alloc_config def;
     msv_real weight[NM];
     unsigned char masks[6];
     msv_status st;
     unsigned i, l, n, n_levels = 0u;
     int use_rate = 0;
-    if (a == NULL || veh == NULL) {
-        return MSV_E_NULL;
-    }
-    if (cfg == NULL) {
-        (void)msv_alloc_config_default(&def);
-        cfg = &def;
-    }
     /* everything is validated before *a is written */
     st = init_geometry(veh, NULL);
     if (st != MSV_OK) {
@@ -1150,6 +1184,22 @@ msv_status msv_alloc_init(msv_alloc *a, const msv_vehicle *veh, const msv_alloc_
     lex_pinv(a, all_mask(n), a->pinv);
     a->initialised = 1u;
     return MSV_OK;
+}
+
+/* init with the defaults (their copy in this frame only) */
+static MSV_NOINLINE msv_status alloc_init_default(msv_alloc *a, const msv_vehicle *veh)
+{
+    msv_alloc_config def;
+    (void)msv_alloc_config_default(&def);
+    return alloc_init_cfg(a, veh, &def);
+}
+
+msv_status msv_alloc_init(msv_alloc *a, const msv_vehicle *veh, const msv_alloc_config *cfg)
+{
+    if (a == NULL || veh == NULL) {
+        return MSV_E_NULL;
+    }
+    return (cfg == NULL) ? alloc_init_default(a, veh) : alloc_init_cfg(a, veh, cfg);
 }
 
 msv_status msv_alloc_set_faults(msv_alloc *a, unsigned fault_mask, unsigned *lost_dof)
