@@ -1643,7 +1643,7 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
     const msv_alloc *a = q->a;
     msv_real r[6], dlt[NM], P[TRI(NM)];
     unsigned it, i, j, no_release = 0u, released = 0u;
-    int free_step = 0, colrank = 0;
+    int free_step = 0, colrank = 0, first = 1;
     *unique = 0;
     for (it = 0; it < a->max_iter; ++it) {
         const unsigned F = *lo_set | *hi_set;
@@ -1709,7 +1709,7 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
             /* stationary on the working set: the multipliers of the fixed bounds are the
              * gradient c_i (B' S r)_i itself; release the most negative (signed) */
             msv_real best = MSV_R(0);
-            unsigned pick = NM, strict = 1u;
+            unsigned pick = NM, strict = 1u, wrong = 0u;
             *sat = 0u;
             for (j = 0; j < 6; ++j) {
                 r[j] *= a->wrench_weight[j];
@@ -1729,9 +1729,12 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
                 } else {
                     strict = 0u;
                 }
-                if (!(no_release & (1u << i)) && v < -q->t.tol_g && v < best) {
-                    best = v;
-                    pick = i;
+                if (!(no_release & (1u << i)) && v < -q->t.tol_g) {
+                    wrong |= 1u << i;
+                    if (v < best) {
+                        best = v;
+                        pick = i;
+                    }
                 }
             }
             if (pick == NM) {
@@ -1739,7 +1742,11 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
                 *unique = colrank && strict;
                 return LEAN_DONE;
             }
-            released = 1u << pick;
+            /* the first time, every bound of the clipped start whose multiplier has the wrong
+             * sign is released at once (the clipped pseudo-inverse fixes too many); then
+             * the most negative only */
+            released = first ? wrong : (1u << pick);
+            first = 0;
             *lo_set &= ~released;
             *hi_set &= ~released;
             continue;
