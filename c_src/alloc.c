@@ -1233,8 +1233,8 @@ msv_status msv_alloc_lost_dirs(const msv_alloc *a, msv_real dirs[6][6], unsigned
     if (!a->initialised) {
         return MSV_E_NOT_INIT;
     }
-    *count = 6u - lost_directions(&a->B[0][0], a->weight, a->n, all_mask(a->n) & ~a->fault_mask, dirs,
-                                  NULL);
+    *count = 6u - lost_directions(&a->B[0][0], a->weight, a->n,
+                                  all_mask(a->n) & ~a->fault_mask, dirs, NULL);
     return MSV_OK;
 }
 
@@ -1343,9 +1343,10 @@ static void solve_tolerances(const msv_alloc *a, unsigned healthy, const msv_rea
  * the least norm. Adds to out->iterations and out->capped; *sat receives the bounds that
  * limit the priority levels.
  */
-static MSV_NOINLINE void general_solve(const msv_alloc *a, const msv_real tau[6], const msv_real *lo,
-                          const msv_real *hi, msv_real scale, msv_real *T, unsigned *lo_set,
-                          unsigned *hi_set, unsigned *sat, msv_alloc_out *out)
+static MSV_NOINLINE void general_solve(const msv_alloc *a, const msv_real tau[6],
+                                       const msv_real *lo, const msv_real *hi, msv_real scale,
+                                       msv_real *T, unsigned *lo_set, unsigned *hi_set,
+                                       unsigned *sat, msv_alloc_out *out)
 {
     lsq_prob p;
     solve_tols t;
@@ -1637,8 +1638,8 @@ static void lean_after_move(const lean_prob *q, unsigned block, msv_real alpha, 
  * (the free columns independent and every fixed bound's multiplier positive): it is then
  * also the least-norm one.
  */
-static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo_set, unsigned *hi_set,
-                      unsigned *its, unsigned *sat, int *unique)
+static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo_set,
+                                   unsigned *hi_set, unsigned *its, unsigned *sat, int *unique)
 {
     const msv_alloc *a = q->a;
     msv_real r[6], dlt[NM], P[TRI(NM)];
@@ -1898,14 +1899,6 @@ static MSV_NOINLINE void lean_kkt(const lean_prob *q, const msv_real *g, unsigne
     lean_null(q, L, dropped, z, r);
 }
 
-/*
- * The least-norm level: minimise T' W T keeping S B T and the box, from the feasible T.
- * The step is dlt = -(T_U - W^-1 B_U' S G^+ S B_U T_U) (G the row Gram over U, dependent
- * rows dropped): the projection onto the directions that keep the wrench; the multipliers
- * of the fixed bounds for that G^+ are (T_i - W_i^-1 (B' S G^+ S B_U T_U)_i) / c_i. When they
- * are not all of the right sign and G is singular (not unique: a degenerate vertex), the
- * KKT test is lean_kkt, whose residual gives the descent direction.
- */
 /* ||S (B T - tau)||^2 and *wabs = max_j sum_i |S_j B_ji T_i| (the wrench's rounding scale) */
 static msv_real lean_err(const lean_prob *q, const msv_real *T, msv_real *wabs)
 {
@@ -1949,8 +1942,16 @@ static int lean_lost(const lean_prob *q, msv_real *T, const msv_real *T_old, msv
     return 0;
 }
 
-static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_set, unsigned *hi_set,
-                     unsigned *its)
+/*
+ * The least-norm level: minimise T' W T keeping S B T and the box, from the feasible T.
+ * The step is dlt = -(T_U - W^-1 B_U' S G^+ S B_U T_U) (G the row Gram over U, dependent
+ * rows dropped): the projection onto the directions that keep the wrench; the multipliers
+ * of the fixed bounds for that G^+ are (T_i - W_i^-1 (B' S G^+ S B_U T_U)_i) / c_i. When they
+ * are not all of the right sign and G is singular (not unique: a degenerate vertex), the
+ * KKT test is lean_kkt, whose residual gives the descent direction.
+ */
+static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_set,
+                                  unsigned *hi_set, unsigned *its)
 {
     msv_real T_old[NM], e0, w0;
     msv_real z[6], dlt[NM], P[21];
