@@ -14,6 +14,36 @@
 #error "MSV_ALLOC_LEVEL_ITER must be at least 2 x MSV_MAX_THRUSTERS"
 #endif
 #define ALL_AXES 0x3Fu
+#if MSV_ALLOC_LEVEL_ITER > 255
+#error "MSV_ALLOC_LEVEL_ITER must fit msv_alloc.max_iter (unsigned char)"
+#endif
+
+/* the solves under the box run in their own frames, never in the fast path's */
+#if defined(__GNUC__)
+#define MSV_NOINLINE __attribute__((noinline))
+#else
+#define MSV_NOINLINE
+#endif
+
+/* column i of B: the unit direction u and the moment r x u */
+static msv_status thruster_column(const msv_vehicle *veh, unsigned i, msv_real col[6])
+{
+    const msv_real *d = veh->thruster_dir[i];
+    msv_real len;
+    unsigned j;
+    if (!msv_all_finite(d, 3) || !msv_all_finite(veh->thruster_pos[i], 3)) {
+        return MSV_E_NONFINITE;
+    }
+    len = MSV_SQRT(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    if (!(len > MSV_R(1e-6))) {
+        return MSV_E_DIRECTION;
+    }
+    for (j = 0; j < 3; ++j) {
+        col[j] = d[j] / len;
+    }
+    msv_cross(veh->thruster_pos[i], col, &col[3]);
+    return MSV_OK;
+}
 
 msv_status msv_thruster_matrix(const msv_vehicle *veh, msv_real B[6][MSV_MAX_THRUSTERS])
 {
@@ -30,22 +60,13 @@ msv_status msv_thruster_matrix(const msv_vehicle *veh, msv_real B[6][MSV_MAX_THR
         }
     }
     for (i = 0; i < veh->n_thrusters; ++i) {
-        const msv_real *d = veh->thruster_dir[i];
-        msv_real u[3], m[3], len;
-        if (!msv_all_finite(d, 3) || !msv_all_finite(veh->thruster_pos[i], 3)) {
-            return MSV_E_NONFINITE;
+        msv_real col[6];
+        const msv_status st = thruster_column(veh, i, col);
+        if (st != MSV_OK) {
+            return st;
         }
-        len = MSV_SQRT(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-        if (!(len > MSV_R(1e-6))) {
-            return MSV_E_DIRECTION;
-        }
-        for (j = 0; j < 3; ++j) {
-            u[j] = d[j] / len;
-        }
-        msv_cross(veh->thruster_pos[i], u, m);
-        for (j = 0; j < 3; ++j) {
-            B[j][i] = u[j];
-            B[3 + j][i] = m[j];
+        for (j = 0; j < 6; ++j) {
+            B[j][i] = col[j];
         }
     }
     return MSV_OK;
@@ -61,10 +82,9 @@ static unsigned all_mask(unsigned n)
  * of the Gram matrix, eigenvalues below MSV_RANK_RTOL of the largest, or of `floor`
  * when that is larger, counted as zero. X = A N for a projector N is rounding noise
  * when N annihilates A: floor = ||A||_F^2 keeps that noise from being inverted.
- * V and w (may be NULL) receive the eigenvectors and eigenvalues. Returns the rank.
+ * Returns the rank.
  */
-static unsigned gram_pinv(const msv_real *X, unsigned n, msv_real floor, msv_real Gp[6][6],
-                          msv_real V[6][6], msv_real w[6])
+static unsigned gram_pinv(const msv_real *X, unsigned n, msv_real floor, msv_real Gp[6][6])
 {
     msv_real A[6][6], Vl[6][6], wl[6];
     msv_real wmax = MSV_R(0);
@@ -85,12 +105,6 @@ static unsigned gram_pinv(const msv_real *X, unsigned n, msv_real floor, msv_rea
         if (wl[i] > wmax) {
             wmax = wl[i];
         }
-    }
-    if (w != NULL) {
-        msv_copy(w, wl, 6);
-    }
-    if (V != NULL) {
-        msv_copy(&V[0][0], &Vl[0][0], 36);
     }
     for (k = 0; k < 6; ++k) {
         if (wmax > MSV_R(0) && wl[k] > MSV_RANK_RTOL * wmax) {
@@ -275,17 +289,17 @@ static void gram_pinv_fast(const msv_real *X, unsigned n, unsigned rmask, unsign
             return;
         }
     }
-    (void)gram_pinv(X, n, floor, Gp, NULL, NULL);
+    (void)gram_pinv(X, n, floor, Gp);
 }
 
 /*
- * Weighted minimum-norm pseudo-inverse over the thrusters in `use`:
- * pinv = W^-1 B' (B W^-1 B')^+. Returns the rank.
+ * Weighted minimum-norm pseudo-inverse of S B over the thrusters in `use`, times S:
+ * pinv = W^-1 B' S (S B W^-1 B' S)^+ S (B_W^+ itself for S = I). Returns the rank.
  */
-static unsigned pinv_subset(const msv_real *B, const msv_real *weight,
+static unsigned pinv_subset(const msv_real *B, const msv_real *sc, const msv_real *weight,
                             unsigned n, unsigned use, msv_real pinv[MSV_MAX_THRUSTERS][6])
 {
-    msv_real A[6][6], V[6][6], w[6], Ap[6][6];
+    msv_real A[6][6], V[6][6], w[6];
     msv_real wmax = MSV_R(0);
     unsigned i, j, k, rank = 0;
     for (i = 0; i < 6; ++i) {
@@ -293,7 +307,8 @@ static unsigned pinv_subset(const msv_real *B, const msv_real *weight,
             msv_real s = MSV_R(0);
             for (k = 0; k < n; ++k) {
                 if (use & (1u << k)) {
-                    s += B[MSV_MAX_THRUSTERS * i + k] * B[MSV_MAX_THRUSTERS * j + k] / weight[k];
+                    s += (sc[i] * B[MSV_MAX_THRUSTERS * i + k]) *
+                         (sc[j] * B[MSV_MAX_THRUSTERS * j + k]) / weight[k];
                 }
             }
             A[i][j] = s;
@@ -313,13 +328,14 @@ static unsigned pinv_subset(const msv_real *B, const msv_real *weight,
             w[k] = MSV_R(0);
         }
     }
+    /* A = V w V' (the Gram's pseudo-inverse), in place */
     for (i = 0; i < 6; ++i) {
         for (j = 0; j < 6; ++j) {
             msv_real s = MSV_R(0);
             for (k = 0; k < 6; ++k) {
                 s += V[i][k] * w[k] * V[j][k];
             }
-            Ap[i][j] = s;
+            A[i][j] = s;
         }
     }
     for (k = 0; k < MSV_MAX_THRUSTERS; ++k) {
@@ -327,11 +343,11 @@ static unsigned pinv_subset(const msv_real *B, const msv_real *weight,
             msv_real s = MSV_R(0);
             if (k < n && (use & (1u << k))) {
                 for (i = 0; i < 6; ++i) {
-                    s += B[MSV_MAX_THRUSTERS * i + k] * Ap[i][j];
+                    s += (sc[i] * B[MSV_MAX_THRUSTERS * i + k]) * A[i][j];
                 }
                 s /= weight[k];
             }
-            pinv[k][j] = s;
+            pinv[k][j] = s * sc[j];
         }
     }
     return rank;
@@ -868,28 +884,27 @@ static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, m
 /*
  * The unconstrained lexicographic least-norm allocation H (T = H tau) over the healthy
  * thrusters: level by level, d += M^+ (S_l tau - Sb_l d), M = Sb_l N, N -= M^+ M.
- * With one level this is pinv_subset of S B times S (bit for bit today's B_W^+ for S = I).
+ * With one level this is pinv_subset (bit for bit today's B_W^+ for S = I).
  */
-static unsigned lex_pinv(const msv_alloc *a, unsigned healthy, msv_real H[NM][6])
+static MSV_NOINLINE void lex_pinv_levels(const msv_alloc *a, unsigned healthy,
+                                         msv_real H[NM][6]);
+
+static void lex_pinv(const msv_alloc *a, unsigned healthy, msv_real H[NM][6])
 {
-    msv_real Bs[6][NM];
-    unsigned i, j, k, l;
-    for (j = 0; j < 6; ++j) {
-        for (i = 0; i < NM; ++i) {
-            Bs[j][i] = a->wrench_weight[j] * a->B[j][i];
-        }
-    }
     if (a->n_levels <= 1u) {
-        unsigned rank = pinv_subset(&Bs[0][0], a->weight, a->n, healthy, H);
-        for (i = 0; i < NM; ++i) {
-            for (j = 0; j < 6; ++j) {
-                H[i][j] *= a->wrench_weight[j];
-            }
-        }
-        return rank;
+        (void)pinv_subset(&a->B[0][0], a->wrench_weight, a->weight, a->n, healthy, H);
+    } else {
+        lex_pinv_levels(a, healthy, H);
     }
+}
+
+/* lex_pinv with priorities (in its own frame: the one level never pays for it) */
+static MSV_NOINLINE void lex_pinv_levels(const msv_alloc *a, unsigned healthy,
+                                         msv_real H[NM][6])
+{
+    unsigned i, j, k, l;
     {
-        msv_real N[NM][NM], M[6][NM], Mp[6][6], Hs[NM][6], MpM[NM][NM], Sb[6][NM], R[6][6];
+        msv_real N[NM][NM], M[6][NM], Mp[6][6], Hs[NM][6], Sb[6][NM], R[6][6];
         msv_real c[NM];
         for (i = 0; i < NM; ++i) {
             c[i] = (i < a->n) ? MSV_R(1) / MSV_SQRT(a->weight[i]) : MSV_R(0);
@@ -902,7 +917,8 @@ static unsigned lex_pinv(const msv_alloc *a, unsigned healthy, msv_real H[NM][6]
         }
         for (j = 0; j < 6; ++j) {
             for (i = 0; i < NM; ++i) {
-                Sb[j][i] = (healthy & (1u << i)) ? Bs[j][i] * c[i] : MSV_R(0);
+                Sb[j][i] = (healthy & (1u << i)) ? a->wrench_weight[j] * a->B[j][i] * c[i]
+                                                 : MSV_R(0);
             }
         }
         for (l = 0; l < a->n_levels; ++l) {
@@ -920,7 +936,7 @@ static unsigned lex_pinv(const msv_alloc *a, unsigned healthy, msv_real H[NM][6]
                     M[j][i] = s;
                 }
             }
-            (void)gram_pinv(&M[0][0], a->n, fro, Mp, NULL, NULL);
+            (void)gram_pinv(&M[0][0], a->n, fro, Mp);
             /* R = S_l - Sb_l Hs (6 x 6, rows of the level) */
             for (j = 0; j < 6; ++j) {
                 for (k = 0; k < 6; ++k) {
@@ -934,7 +950,7 @@ static unsigned lex_pinv(const msv_alloc *a, unsigned healthy, msv_real H[NM][6]
                     R[j][k] = s;
                 }
             }
-            /* Hs += M' Mp R ; N -= M' Mp M */
+            /* Hs += M' Mp R ; N -= M' Mp M (row by row: M is not changed by it) */
             for (i = 0; i < NM; ++i) {
                 msv_real MtMp[6];
                 for (k = 0; k < 6; ++k) {
@@ -956,12 +972,7 @@ static unsigned lex_pinv(const msv_alloc *a, unsigned healthy, msv_real H[NM][6]
                     for (j = 0; j < 6; ++j) {
                         s += MtMp[j] * M[j][k];
                     }
-                    MpM[i][k] = s;
-                }
-            }
-            for (i = 0; i < NM; ++i) {
-                for (k = 0; k < NM; ++k) {
-                    N[i][k] -= MpM[i][k];
+                    N[i][k] -= s;
                 }
             }
         }
@@ -971,41 +982,78 @@ static unsigned lex_pinv(const msv_alloc *a, unsigned healthy, msv_real H[NM][6]
             }
         }
     }
-    /* the rank is that of B over the healthy thrusters (computed by the caller) */
-    return 0u;
 }
 
-/* rank of B over `healthy` and the lost wrench directions (left null space of B_h) */
-static unsigned lost_directions(msv_alloc *a, unsigned healthy)
+/*
+ * Rank of B (6 x NM, columns beyond n zero) over `healthy` with weights W, and the lost
+ * wrench directions (left null space of B_h W^-1/2): rows 0 .. 5 - rank of dirs (may be
+ * NULL), the axes that enter them in *axes (may be NULL).
+ */
+/* the rank of the Gram A (6 x 6) of B_h W^-1/2 and its null space: rows 0 .. 5 - rank of
+ * dirs (may be NULL), the axes that enter them in *axes (may be NULL) */
+static unsigned gram_rank(msv_real A[6][6], msv_real dirs[6][6], unsigned *axes)
 {
-    msv_real X[6][NM], Gp[6][6], V[6][6], w[6], wmax = MSV_R(0);
-    unsigned i, j, rank, count = 0u;
+    msv_real V[6][6], w[6], wmax = MSV_R(0);
+    unsigned i, j, rank = 0u, count = 0u, mask = 0u;
+    msv_sym6_eig(&A[0][0], w, V);
     for (j = 0; j < 6; ++j) {
-        for (i = 0; i < NM; ++i) {
-            X[j][i] = (healthy & (1u << i)) ? a->B[j][i] / MSV_SQRT(a->weight[i]) : MSV_R(0);
-        }
+        wmax = (w[j] > wmax) ? w[j] : wmax;
     }
-    rank = gram_pinv(&X[0][0], a->n, MSV_R(0), Gp, V, w);
-    for (j = 0; j < 6; ++j) {
-        if (w[j] > wmax) {
-            wmax = w[j];
-        }
+    if (dirs != NULL) {
+        msv_zero(&dirs[0][0], 36);
     }
-    msv_zero(&a->lost_dirs[0][0], 36);
-    a->lost_axis_mask = 0u;
     for (j = 0; j < 6; ++j) {
-        if (!(wmax > MSV_R(0) && w[j] > MSV_RANK_RTOL * wmax) && count < 6u) {
-            for (i = 0; i < 6; ++i) {
-                a->lost_dirs[count][i] = V[i][j];
-                /* an axis whose share of a lost direction is above rounding enters it */
-                if (MSV_FABS(V[i][j]) > MSV_R(1e3) * MSV_EPS) {
-                    a->lost_axis_mask |= 1u << i;
-                }
+        if (wmax > MSV_R(0) && w[j] > MSV_RANK_RTOL * wmax) {
+            ++rank;
+            continue;
+        }
+        for (i = 0; i < 6; ++i) {
+            if (dirs != NULL) {
+                dirs[count][i] = V[i][j];
             }
-            ++count;
+            /* an axis whose share of a lost direction is above rounding enters it */
+            if (MSV_FABS(V[i][j]) > MSV_R(1e3) * MSV_EPS) {
+                mask |= 1u << i;
+            }
         }
+        ++count;
+    }
+    if (axes != NULL) {
+        *axes = mask;
     }
     return rank;
+}
+
+/* A += x x' for the column x = b / sqrt(w) (the Gram of B_h W^-1/2, as gram_pinv forms it) */
+static void gram_add(msv_real A[6][6], const msv_real b[6], msv_real weight)
+{
+    const msv_real r = MSV_SQRT(weight);
+    unsigned j, k;
+    for (j = 0; j < 6; ++j) {
+        for (k = j; k < 6; ++k) {
+            A[j][k] += (b[j] / r) * (b[k] / r);
+            A[k][j] = A[j][k];
+        }
+    }
+}
+
+/* rank of B (row stride NM) over `healthy` with weights W, and the lost directions */
+static unsigned lost_directions(const msv_real *B, const msv_real *weight, unsigned n,
+                                unsigned healthy, msv_real dirs[6][6], unsigned *axes)
+{
+    msv_real A[6][6];
+    unsigned i, j;
+    msv_zero(&A[0][0], 36);
+    for (i = 0; i < n; ++i) {
+        if (healthy & (1u << i)) {
+            msv_real b[6];
+            for (j = 0; j < 6; ++j) {
+                b[j] = B[NM * j + i];
+            }
+            gram_add(A, b, weight[i]);
+        }
+    }
+    return gram_rank(A, dirs, axes);
 }
 
 msv_status msv_alloc_config_default(msv_alloc_config *cfg)
@@ -1026,30 +1074,48 @@ msv_status msv_alloc_config_default(msv_alloc_config *cfg)
     return MSV_OK;
 }
 
-msv_status msv_alloc_init(msv_alloc *a, const msv_vehicle *veh, const msv_alloc_config *cfg)
+/* init's geometry check (in its own frame, nothing written): B from the vehicle, and with
+ * weights (may be NULL: not yet) MSV_E_RANK unless B W^-1/2 has full row rank */
+static MSV_NOINLINE msv_status init_geometry(const msv_vehicle *veh, const msv_real *weight)
 {
-    msv_alloc tmp;
-    msv_alloc_config def;
+    msv_real A[6][6];
+    unsigned i;
+    if (veh->n_thrusters < 1u || veh->n_thrusters > (unsigned)MSV_MAX_THRUSTERS) {
+        return MSV_E_DIM;
+    }
+    msv_zero(&A[0][0], 36);
+    for (i = 0; i < veh->n_thrusters; ++i) {
+        msv_real col[6];
+        const msv_status st = thruster_column(veh, i, col);
+        if (st != MSV_OK) {
+            return st;
+        }
+        if (weight != NULL) {
+            gram_add(A, col, weight[i]);
+        }
+    }
+    if (weight == NULL) {
+        return MSV_OK;
+    }
+    return (gram_rank(A, NULL, NULL) < 6u) ? MSV_E_RANK : MSV_OK;
+}
+
+static msv_status alloc_init_cfg(msv_alloc *a, const msv_vehicle *veh,
+                                 const msv_alloc_config *cfg)
+{
+    msv_real weight[NM];
+    unsigned char masks[6];
     msv_status st;
-    unsigned i, l;
-    if (a == NULL || veh == NULL) {
-        return MSV_E_NULL;
-    }
-    if (cfg == NULL) {
-        (void)msv_alloc_config_default(&def);
-        cfg = &def;
-    }
-    memset(&tmp, 0, sizeof tmp); /* padding too: copies of the object compare bytewise */
-    st = msv_thruster_matrix(veh, tmp.B);
+    unsigned i, l, n, n_levels = 0u;
+    int use_rate = 0;
+    /* everything is validated before *a is written */
+    st = init_geometry(veh, NULL);
     if (st != MSV_OK) {
         return st;
     }
-    tmp.n = veh->n_thrusters;
-    tmp.use_limits = veh->use_limits ? 1 : 0;
-    tmp.method = cfg->method;
-    tmp.max_iter = (cfg->max_iter == 0u) ? (unsigned)MSV_ALLOC_LEVEL_ITER : cfg->max_iter;
-    if (!msv_all_finite(cfg->weight, tmp.n) || !msv_all_finite(cfg->wrench_weight, 6) ||
-        !msv_all_finite(cfg->rate_limit, tmp.n)) {
+    n = veh->n_thrusters;
+    if (!msv_all_finite(cfg->weight, n) || !msv_all_finite(cfg->wrench_weight, 6) ||
+        !msv_all_finite(cfg->rate_limit, n)) {
         return MSV_E_NONFINITE;
     }
     for (i = 0; i < 6; ++i) {
@@ -1058,62 +1124,87 @@ msv_status msv_alloc_init(msv_alloc *a, const msv_vehicle *veh, const msv_alloc_
             cfg->max_iter > (unsigned)MSV_ALLOC_LEVEL_ITER) {
             return MSV_E_PARAM;
         }
-        tmp.wrench_weight[i] = cfg->wrench_weight[i];
-        tmp.priority[i] = cfg->priority[i];
     }
-    for (i = 0; i < MSV_MAX_THRUSTERS; ++i) {
-        msv_real wi = MSV_R(1), ri = MSV_R(0);
-        if (i < tmp.n) {
-            wi = cfg->weight[i];
-            ri = cfg->rate_limit[i];
-            if (!(wi > MSV_R(0)) || ri < MSV_R(0)) {
+    for (i = 0; i < NM; ++i) {
+        weight[i] = (i < n) ? cfg->weight[i] : MSV_R(1);
+        if (i < n) {
+            if (!(cfg->weight[i] > MSV_R(0)) || cfg->rate_limit[i] < MSV_R(0)) {
                 return MSV_E_PARAM;
             }
-        }
-        tmp.weight[i] = wi;
-        tmp.rate_limit[i] = ri;
-        if (ri > MSV_R(0)) {
-            tmp.use_rate = 1;
-        }
-        tmp.t_min[i] = (i < tmp.n) ? veh->thrust_min[i] : MSV_R(0);
-        tmp.t_max[i] = (i < tmp.n) ? veh->thrust_max[i] : MSV_R(0);
-        if (tmp.use_limits && i < tmp.n) {
-            if (!MSV_ISFINITE(tmp.t_min[i]) || !MSV_ISFINITE(tmp.t_max[i])) {
-                return MSV_E_NONFINITE;
-            }
-            if (tmp.t_min[i] > MSV_R(0) || tmp.t_max[i] < MSV_R(0) ||
-                !(tmp.t_min[i] < tmp.t_max[i])) {
-                return MSV_E_LIMITS;
+            use_rate |= cfg->rate_limit[i] > MSV_R(0);
+            if (veh->use_limits) {
+                if (!MSV_ISFINITE(veh->thrust_min[i]) || !MSV_ISFINITE(veh->thrust_max[i])) {
+                    return MSV_E_NONFINITE;
+                }
+                if (veh->thrust_min[i] > MSV_R(0) || veh->thrust_max[i] < MSV_R(0) ||
+                    !(veh->thrust_min[i] < veh->thrust_max[i])) {
+                    return MSV_E_LIMITS;
+                }
             }
         }
     }
+    st = init_geometry(veh, weight);
+    if (st != MSV_OK) {
+        return st;
+    }
     /* the distinct priorities in ascending order, each with its axes */
-    tmp.n_levels = 0u;
     for (l = 0; l < 6u; ++l) {
         unsigned m = 0u;
         for (i = 0; i < 6; ++i) {
-            if (tmp.priority[i] == l) {
+            if (cfg->priority[i] == l) {
                 m |= 1u << i;
             }
         }
         if (m != 0u) {
-            tmp.level_mask[tmp.n_levels++] = m;
+            masks[n_levels++] = (unsigned char)m;
         }
     }
-    tmp.fault_mask = 0u;
-    tmp.rank = lost_directions(&tmp, all_mask(tmp.n));
-    if (tmp.rank < 6u) {
-        return MSV_E_RANK;
+    /* valid: written in place */
+    memset(a, 0, sizeof *a); /* padding too: copies of the object compare bytewise */
+    (void)msv_thruster_matrix(veh, a->B);
+    a->n = (unsigned char)n;
+    a->use_limits = veh->use_limits ? 1u : 0u;
+    a->use_rate = use_rate ? 1u : 0u;
+    a->method = (unsigned char)cfg->method;
+    a->max_iter = (unsigned char)((cfg->max_iter == 0u) ? (unsigned)MSV_ALLOC_LEVEL_ITER
+                                                        : cfg->max_iter);
+    for (i = 0; i < 6; ++i) {
+        a->wrench_weight[i] = cfg->wrench_weight[i];
+        a->priority[i] = (unsigned char)cfg->priority[i];
+        a->level_mask[i] = (i < n_levels) ? masks[i] : 0u;
     }
-    (void)lex_pinv(&tmp, all_mask(tmp.n), tmp.pinv);
-    tmp.initialised = 1;
-    *a = tmp;
+    a->n_levels = (unsigned char)n_levels;
+    for (i = 0; i < NM; ++i) {
+        a->weight[i] = weight[i];
+        a->rate_limit[i] = (i < n) ? cfg->rate_limit[i] : MSV_R(0);
+        a->t_min[i] = (i < n) ? veh->thrust_min[i] : MSV_R(0);
+        a->t_max[i] = (i < n) ? veh->thrust_max[i] : MSV_R(0);
+    }
+    a->rank = 6u;
+    lex_pinv(a, all_mask(n), a->pinv);
+    a->initialised = 1u;
     return MSV_OK;
+}
+
+/* init with the defaults (their copy in this frame only) */
+static MSV_NOINLINE msv_status alloc_init_default(msv_alloc *a, const msv_vehicle *veh)
+{
+    msv_alloc_config def;
+    (void)msv_alloc_config_default(&def);
+    return alloc_init_cfg(a, veh, &def);
+}
+
+msv_status msv_alloc_init(msv_alloc *a, const msv_vehicle *veh, const msv_alloc_config *cfg)
+{
+    if (a == NULL || veh == NULL) {
+        return MSV_E_NULL;
+    }
+    return (cfg == NULL) ? alloc_init_default(a, veh) : alloc_init_cfg(a, veh, cfg);
 }
 
 msv_status msv_alloc_set_faults(msv_alloc *a, unsigned fault_mask, unsigned *lost_dof)
 {
-    unsigned healthy;
+    unsigned healthy, axes = 0u;
     if (a == NULL) {
         return MSV_E_NULL;
     }
@@ -1125,23 +1216,45 @@ msv_status msv_alloc_set_faults(msv_alloc *a, unsigned fault_mask, unsigned *los
     }
     healthy = all_mask(a->n) & ~fault_mask;
     a->fault_mask = fault_mask;
-    a->rank = lost_directions(a, healthy);
-    (void)lex_pinv(a, healthy, a->pinv);
+    a->rank = (unsigned char)lost_directions(&a->B[0][0], a->weight, a->n, healthy, NULL, &axes);
+    a->lost_axis_mask = (unsigned char)axes;
+    lex_pinv(a, healthy, a->pinv);
     if (lost_dof != NULL) {
         *lost_dof = 6u - a->rank;
     }
     return MSV_OK;
 }
 
+msv_status msv_alloc_lost_dirs(const msv_alloc *a, msv_real dirs[6][6], unsigned *count)
+{
+    if (a == NULL || dirs == NULL || count == NULL) {
+        return MSV_E_NULL;
+    }
+    if (!a->initialised) {
+        return MSV_E_NOT_INIT;
+    }
+    *count = 6u - lost_directions(&a->B[0][0], a->weight, a->n,
+                                  all_mask(a->n) & ~a->fault_mask, dirs, NULL);
+    return MSV_OK;
+}
+
+/* T = pinv tau (tau held in registers: the fast path's product, in the order of the
+ * summation of every earlier version) */
 static void apply_pinv(const msv_real *pinv, unsigned n, const msv_real tau[6],
                        msv_real *T)
 {
-    unsigned i, j;
+    const msv_real t0 = tau[0], t1 = tau[1], t2 = tau[2], t3 = tau[3], t4 = tau[4],
+                   t5 = tau[5];
+    unsigned i;
     for (i = 0; i < n; ++i) {
+        const msv_real *p = pinv + 6u * i;
         msv_real s = MSV_R(0);
-        for (j = 0; j < 6; ++j) {
-            s += pinv[6u * i + j] * tau[j];
-        }
+        s += p[0] * t0;
+        s += p[1] * t1;
+        s += p[2] * t2;
+        s += p[3] * t3;
+        s += p[4] * t4;
+        s += p[5] * t5;
         T[i] = s;
     }
 }
@@ -1183,137 +1296,921 @@ static void thruster_box(const msv_alloc *a, unsigned i, const msv_real *t_prev,
     *hi = h;
 }
 
+/* ---- the solve under the box ------------------------------------------------------------
+ * Tolerances shared by the lean path and the general one (rounding levels): tol_x of a step
+ * relative to the thrust scale, tol_g of a level's multipliers (gradient units, scaled
+ * coordinates), tol_n of the least-norm level's multipliers. */
+typedef struct solve_tols {
+    msv_real tol_x, tol_g, tol_n, scale, wscale;
+} solve_tols;
+
+static void solve_tolerances(const msv_alloc *a, unsigned healthy, const msv_real tau[6],
+                             msv_real scale, const msv_real *c, solve_tols *t)
+{
+    msv_real cmax = MSV_R(0), smax = MSV_R(0), sqwmax = MSV_R(0), sqwmin = MSV_R(1e30);
+    unsigned i, j;
+    for (j = 0; j < 6; ++j) {
+        const msv_real st = MSV_FABS(a->wrench_weight[j] * tau[j]);
+        smax = (st > smax) ? st : smax;
+    }
+    for (i = 0; i < a->n; ++i) {
+        if (healthy & (1u << i)) {
+            const msv_real sw = MSV_R(1) / c[i];
+            msv_real m = MSV_R(0);
+            for (j = 0; j < 6; ++j) {
+                const msv_real v = MSV_FABS(a->wrench_weight[j] * a->B[j][i]);
+                m = (v > m) ? v : m;
+            }
+            m *= c[i];
+            cmax = (m > cmax) ? m : cmax;
+            sqwmax = (sw > sqwmax) ? sw : sqwmax;
+            sqwmin = (sw < sqwmin) ? sw : sqwmin;
+        }
+    }
+    /* rounding level of a step (thrust units: a projector's rounding times gradients
+     * scaled by the weights' spread) and of a multiplier (gradient units) */
+    t->tol_x = MSV_R(1024) * MSV_EPS * (sqwmax / sqwmin);
+    t->scale = scale + MSV_R(1e-30);
+    t->wscale = MSV_R(6) * cmax * sqwmax;
+    t->tol_g = MSV_R(256) * MSV_EPS * cmax *
+               (smax + MSV_R(6) * cmax * sqwmax * scale + MSV_R(1e-30));
+    /* the least-norm level: multipliers in thrust units */
+    t->tol_n = MSV_R(256) * MSV_EPS * (sqwmax * scale + MSV_R(1e-30));
+}
+
+/*
+ * The general solve (priorities): the scaled problem and solve_level for each level, then
+ * the least norm. Adds to out->iterations and out->capped; *sat receives the bounds that
+ * limit the priority levels.
+ */
+static MSV_NOINLINE void general_solve(const msv_alloc *a, const msv_real tau[6],
+                                       const msv_real *lo, const msv_real *hi, msv_real scale,
+                                       msv_real *T, unsigned *lo_set, unsigned *hi_set,
+                                       unsigned *sat, msv_alloc_out *out)
+{
+    lsq_prob p;
+    solve_tols t;
+    const unsigned healthy = all_mask(a->n) & ~a->fault_mask;
+    unsigned i, j, l, r = 0u;
+    int capped = 0;
+    p.n = a->n;
+    p.healthy = healthy;
+    for (i = 0; i < NM; ++i) {
+        p.c[i] = (i < a->n) ? MSV_R(1) / MSV_SQRT(a->weight[i]) : MSV_R(1);
+        p.lo[i] = (i < a->n) ? lo[i] : MSV_R(0);
+        p.hi[i] = (i < a->n) ? hi[i] : MSV_R(0);
+    }
+    for (j = 0; j < 6; ++j) {
+        p.st[j] = a->wrench_weight[j] * tau[j];
+        for (i = 0; i < NM; ++i) {
+            p.Sb[j][i] = (i < a->n && (healthy & (1u << i)))
+                             ? a->wrench_weight[j] * a->B[j][i] * p.c[i]
+                             : MSV_R(0);
+        }
+    }
+    solve_tolerances(a, healthy, tau, scale, p.c, &t);
+    p.tol_x = t.tol_x;
+    p.scale = t.scale;
+    p.wscale = t.wscale;
+    p.tol_g = t.tol_g;
+    p.max_iter = a->max_iter;
+    for (l = 0; l < a->n_levels; ++l) {
+        unsigned s = 0u;
+        out->iterations += solve_level(&p, a->level_mask[l], r, T, lo_set, hi_set, &s, &capped);
+        *sat |= s;
+        r |= a->level_mask[l];
+    }
+    {
+        unsigned s = 0u;
+        p.tol_g = t.tol_n;
+        out->iterations += solve_level(&p, 0u, ALL_AXES, T, lo_set, hi_set, &s, &capped);
+    }
+    out->capped |= capped;
+}
+
+/* ---- the lean path: one level (no priorities) ---------------------------------------------
+ * Thrust units throughout (T, steps, the box); the rows are S B over the free thrusters and
+ * the thrust norm is T' W T. A step needs one packed Cholesky (in place, with rank
+ * detection) of the row Gram S B_U W_U^-1 B_U' S (6 x 6) or of the column Gram of the scaled
+ * free columns (at most n x n, when fewer than six are free or the rows are dependent).
+ * Nothing n x n is formed otherwise, and no projector: the least-norm step projects T_U
+ * through the row Gram; the KKT test of a degenerate vertex (lean_kkt) uses the Gram of
+ * every healthy thruster. */
+typedef struct lean_prob {
+    const msv_alloc *a;
+    unsigned n, healthy;
+    const msv_real *lo, *hi;
+    msv_real iw[NM], c[NM]; /* W^-1 and W^-1/2 */
+    msv_real b[6];          /* S tau */
+    solve_tols t;
+} lean_prob;
+
+#define LEAN_DONE 0
+#define LEAN_CAPPED 1
+
+/* the rank decisions of the Gram matrices: a row (column) is independent of the earlier
+ * ones when the squared sine of its angle to them is above MSV_RANK_RTOL, and it is not
+ * rounding noise (a norm below EPS of the largest) */
+#define GRAM_OWN MSV_RANK_RTOL
+#define GRAM_MAX (MSV_EPS * MSV_EPS)
+
+/* packed lower triangle: row i starts at TRI(i) */
+#define TRI(i) ((i) * ((i) + 1u) / 2u)
+
+/*
+ * In-place Cholesky of the packed symmetric m x m P (m <= NM) with rank detection: a
+ * column whose pivot is not above `rel_own` of its own diagonal entry (the squared sine of
+ * its angle to the earlier columns: a test independent of the columns' scaling) and above
+ * `rel_max` of the largest diagonal entry depends on the earlier ones; it is dropped (its
+ * row and column of L set to 0) and the factor is that of the other columns. Returns the
+ * dropped columns (bits).
+ */
+static unsigned pchol(msv_real *P, unsigned m, msv_real rel_own, msv_real rel_max)
+{
+    msv_real dmax = MSV_R(0);
+    unsigned i, j, k, dropped = 0u;
+    for (i = 0; i < m; ++i) {
+        dmax = (P[TRI(i) + i] > dmax) ? P[TRI(i) + i] : dmax;
+    }
+    for (j = 0; j < m; ++j) {
+        msv_real *Lj = P + TRI(j);
+        msv_real d = Lj[j];
+        const msv_real own = Lj[j];
+        for (k = 0; k < j; ++k) {
+            d -= Lj[k] * Lj[k];
+        }
+        if (!(d > rel_own * own) || !(d > rel_max * dmax)) {
+            dropped |= 1u << j;
+            for (i = j; i < m; ++i) {
+                P[TRI(i) + j] = MSV_R(0);
+            }
+            continue;
+        }
+        d = MSV_SQRT(d);
+        Lj[j] = d;
+        for (i = j + 1u; i < m; ++i) {
+            msv_real *Li = P + TRI(i);
+            msv_real s = Li[j];
+            for (k = 0; k < j; ++k) {
+                s -= Li[k] * Lj[k];
+            }
+            Li[j] = s / d;
+        }
+    }
+    return dropped;
+}
+
+/* z = (L L')^-1 z for the packed factor of pchol, 0 on the dropped columns */
+static void pchol_solve(const msv_real *L, unsigned m, unsigned dropped, msv_real *z)
+{
+    unsigned i, k;
+    const msv_real *Li = L;
+    for (i = 0; i < m; ++i, Li += i) {
+        msv_real s = z[i];
+        for (k = 0; k < i; ++k) {
+            s -= Li[k] * z[k];
+        }
+        z[i] = (dropped & (1u << i)) ? MSV_R(0) : s / Li[i];
+    }
+    for (i = m; i-- > 0u;) {
+        /* column i of L below the diagonal: L[TRI(k) + i], TRI(k + 1) = TRI(k) + k + 1 */
+        const msv_real *Lk = L + TRI(i + 1u);
+        msv_real s = z[i];
+        for (k = i + 1u; k < m; ++k) {
+            s -= Lk[i] * z[k];
+            Lk += k + 1u;
+        }
+        z[i] = (dropped & (1u << i)) ? MSV_R(0) : s / L[TRI(i) + i];
+    }
+}
+
+/* G = S B_U W_U^-1 B_U' S (packed) and its Cholesky; returns the dependent rows */
+static unsigned row_gram(const lean_prob *q, unsigned U, msv_real G[21])
+{
+    unsigned i, j, k;
+    for (j = 0; j < 21u; ++j) {
+        G[j] = MSV_R(0);
+    }
+    for (i = 0; i < q->n; ++i) {
+        if (U & (1u << i)) {
+            msv_real col[6], *g = G;
+            for (j = 0; j < 6; ++j) {
+                col[j] = q->a->wrench_weight[j] * q->a->B[j][i];
+            }
+            for (j = 0; j < 6; ++j) {
+                const msv_real w = q->iw[i] * col[j];
+                for (k = 0; k <= j; ++k) {
+                    *g++ += w * col[k];
+                }
+            }
+        }
+    }
+    return pchol(G, 6u, GRAM_OWN, GRAM_MAX);
+}
+
+/* y = S B_U T_U (the wrench of the thrusters in U) */
+static void lean_wrench(const lean_prob *q, const msv_real *T, unsigned U, msv_real y[6])
+{
+    msv_real t[NM];
+    unsigned i, j;
+    for (i = 0; i < NM; ++i) {
+        t[i] = (i < q->n && (U & (1u << i))) ? T[i] : MSV_R(0);
+    }
+    for (j = 0; j < 6; ++j) {
+        msv_real s = MSV_R(0);
+        for (i = 0; i < NM; ++i) {
+            s += q->a->B[j][i] * t[i];
+        }
+        y[j] = q->a->wrench_weight[j] * s;
+    }
+}
+
+/* dlt_i = W_i^-1 (B' S z)_i for i in U, 0 elsewhere */
+static void lean_back(const lean_prob *q, const msv_real z[6], unsigned U, msv_real *dlt)
+{
+    msv_real sz[6];
+    unsigned i, j;
+    for (j = 0; j < 6; ++j) {
+        sz[j] = q->a->wrench_weight[j] * z[j];
+    }
+    for (i = 0; i < q->n; ++i) {
+        msv_real s = MSV_R(0);
+        if (U & (1u << i)) {
+            for (j = 0; j < 6; ++j) {
+                s += q->a->B[j][i] * sz[j];
+            }
+            s *= q->iw[i];
+        }
+        dlt[i] = s;
+    }
+}
+
+/*
+ * The step's size (largest thrust change over U), 0 when it is rounding: below the
+ * rounding of T itself, or of the thrust scale (tol_x); *xs receives the scale used.
+ */
+static msv_real step_size(const lean_prob *q, const msv_real *T, const msv_real *dlt,
+                          unsigned U, msv_real *xs)
+{
+    msv_real step = MSV_R(0), x = q->t.scale;
+    unsigned i;
+    int moves = 0;
+    for (i = 0; i < q->n; ++i) {
+        x = (MSV_FABS(T[i]) > x) ? MSV_FABS(T[i]) : x;
+        if (U & (1u << i)) {
+            step = (MSV_FABS(dlt[i]) > step) ? MSV_FABS(dlt[i]) : step;
+            moves |= (T[i] + dlt[i] != T[i]);
+        }
+    }
+    *xs = x;
+    return (moves && step > q->t.tol_x * x) ? step : MSV_R(0);
+}
+
+/*
+ * Ratio test and move T += alpha dlt (alpha <= tmax) over U; the blocking thruster, and
+ * those that reach a bound in the same step (ties), join the working set. Returns the
+ * blocking thruster (NM: none) and *alpha.
+ */
+static unsigned lean_move(const lean_prob *q, msv_real *T, const msv_real *dlt, unsigned U,
+                          msv_real tmax, msv_real xs, unsigned *lo_set, unsigned *hi_set,
+                          msv_real *alpha)
+{
+    msv_real al = tmax;
+    unsigned i, block = NM;
+    for (i = 0; i < q->n; ++i) {
+        msv_real r;
+        if (!(U & (1u << i)) || dlt[i] == MSV_R(0)) {
+            continue;
+        }
+        r = ((dlt[i] > MSV_R(0)) ? q->hi[i] - T[i] : q->lo[i] - T[i]) / dlt[i];
+        r = (r > MSV_R(0)) ? r : MSV_R(0); /* T a rounding outside its bound: no move */
+        if (r < al) {
+            al = r;
+            block = i;
+        }
+    }
+    for (i = 0; i < q->n; ++i) {
+        if (U & (1u << i)) {
+            msv_real x = T[i] + al * dlt[i];
+            x = (x > q->hi[i]) ? q->hi[i] : ((x < q->lo[i]) ? q->lo[i] : x);
+            T[i] = x;
+        }
+    }
+    if (block != NM) {
+        for (i = 0; i < q->n; ++i) {
+            if (!(U & (1u << i))) {
+                continue;
+            }
+            if (i == block ? dlt[i] > MSV_R(0)
+                           : (T[i] >= q->hi[i] - q->t.tol_x * xs && dlt[i] > MSV_R(0))) {
+                T[i] = q->hi[i];
+                *hi_set |= 1u << i;
+            } else if (i == block || (T[i] <= q->lo[i] + q->t.tol_x * xs && dlt[i] < MSV_R(0))) {
+                T[i] = q->lo[i];
+                *lo_set |= 1u << i;
+            }
+        }
+    }
+    *alpha = al;
+    return block;
+}
+
+/* the bookkeeping of a move: a bound released and blocked again without progress (a
+ * degenerate vertex) stays fixed until a real step is taken */
+static void lean_after_move(const lean_prob *q, unsigned block, msv_real alpha, msv_real step,
+                            msv_real xs, unsigned *released, unsigned *no_release)
+{
+    if (block != NM && (*released & (1u << block)) && alpha == MSV_R(0)) {
+        *no_release |= 1u << block;
+    }
+    if (alpha * step > MSV_R(64) * q->t.tol_x * xs) {
+        *no_release = 0u;
+        *released = 0u;
+    }
+}
+
+/*
+ * The one level: minimise ||S (B T - tau)||^2 over the box from the feasible T with the
+ * working set lo_set / hi_set. The step is the least-norm minimiser on the free set (row
+ * Gram, at least six free thrusters of full rank), else a minimiser over its independent
+ * columns (column Gram with rank detection). *its receives the iterations, *sat the bounds
+ * whose multiplier is positive at the end, *unique 1 when the minimiser is proved unique
+ * (the free columns independent and every fixed bound's multiplier positive): it is then
+ * also the least-norm one.
+ */
+static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo_set,
+                                   unsigned *hi_set, unsigned *its, unsigned *sat, int *unique)
+{
+    const msv_alloc *a = q->a;
+    msv_real r[6], dlt[NM], P[TRI(NM)];
+    unsigned it, i, j, no_release = 0u, released = 0u;
+    int free_step = 0, colrank = 0, first = 1;
+    *unique = 0;
+    for (it = 0; it < a->max_iter; ++it) {
+        const unsigned F = *lo_set | *hi_set;
+        const unsigned U = q->healthy & ~F;
+        unsigned nU = 0u, idx[NM], block;
+        msv_real step = MSV_R(0), xs = q->t.scale, alpha;
+        lean_wrench(q, T, q->healthy, r);
+        for (j = 0; j < 6; ++j) {
+            r[j] -= q->b[j];
+        }
+        for (i = 0; i < q->n; ++i) {
+            if (U & (1u << i)) {
+                idx[nU++] = i;
+            }
+        }
+        if (!free_step && nU > 0u) {
+            msv_real z[NM];
+            if (nU >= 6u && row_gram(q, U, P) == 0u) {
+                /* the least-norm minimiser of ||r + S B_U dlt|| */
+                msv_copy6(z, r);
+                pchol_solve(P, 6u, 0u, z);
+                lean_back(q, z, U, dlt);
+                for (i = 0; i < q->n; ++i) {
+                    dlt[i] = -dlt[i];
+                }
+                colrank = (nU == 6u);
+            } else {
+                /* the column Gram of the scaled columns c_i S b_i, dependent ones dropped */
+                msv_real cols[NM][6], *p = P;
+                unsigned u, v, dropped;
+                for (u = 0; u < nU; ++u) {
+                    const unsigned iu = idx[u];
+                    msv_real t = MSV_R(0);
+                    for (j = 0; j < 6; ++j) {
+                        cols[u][j] = q->c[iu] * (a->wrench_weight[j] * a->B[j][iu]);
+                        t += cols[u][j] * r[j];
+                    }
+                    z[u] = t;
+                    for (v = 0; v <= u; ++v) {
+                        msv_real g = MSV_R(0);
+                        for (j = 0; j < 6; ++j) {
+                            g += cols[u][j] * cols[v][j];
+                        }
+                        *p++ = g;
+                    }
+                }
+                dropped = pchol(P, nU, GRAM_OWN, GRAM_MAX);
+                pchol_solve(P, nU, dropped, z);
+                for (i = 0; i < q->n; ++i) {
+                    dlt[i] = MSV_R(0);
+                }
+                for (u = 0; u < nU; ++u) {
+                    dlt[idx[u]] = -q->c[idx[u]] * z[u];
+                }
+                colrank = (nU <= 6u && dropped == 0u);
+            }
+            step = step_size(q, T, dlt, U, &xs);
+        } else if (nU == 0u) {
+            colrank = 1;
+        }
+        free_step = 0;
+        if (!(step > MSV_R(0))) {
+            /* stationary on the working set: the multipliers of the fixed bounds are the
+             * gradient c_i (B' S r)_i itself; release the most negative (signed) */
+            msv_real best = MSV_R(0);
+            unsigned pick = NM, strict = 1u, wrong = 0u;
+            *sat = 0u;
+            for (j = 0; j < 6; ++j) {
+                r[j] *= a->wrench_weight[j];
+            }
+            for (i = 0; i < q->n; ++i) {
+                msv_real v = MSV_R(0);
+                if (!(F & q->healthy & (1u << i))) {
+                    continue;
+                }
+                for (j = 0; j < 6; ++j) {
+                    v += a->B[j][i] * r[j];
+                }
+                v *= q->c[i];
+                v = (*lo_set & (1u << i)) ? v : -v;
+                if (v > q->t.tol_g) {
+                    *sat |= 1u << i;
+                } else {
+                    strict = 0u;
+                }
+                if (!(no_release & (1u << i)) && v < -q->t.tol_g) {
+                    wrong |= 1u << i;
+                    if (v < best) {
+                        best = v;
+                        pick = i;
+                    }
+                }
+            }
+            if (pick == NM) {
+                *its = it + 1u;
+                *unique = colrank && strict;
+                return LEAN_DONE;
+            }
+            /* the first time, every bound of the clipped start whose multiplier has the wrong
+             * sign is released at once (the clipped pseudo-inverse fixes too many); then
+             * the most negative only */
+            released = first ? wrong : (1u << pick);
+            first = 0;
+            *lo_set &= ~released;
+            *hi_set &= ~released;
+            continue;
+        }
+        block = lean_move(q, T, dlt, U, MSV_R(1), xs, lo_set, hi_set, &alpha);
+        lean_after_move(q, block, alpha, step, xs, &released, &no_release);
+        free_step = (block == NM);
+    }
+    *its = a->max_iter;
+    *sat = *lo_set | *hi_set;
+    return LEAN_CAPPED;
+}
+
+/* x - M' (M M')^+ M x over the healthy thrusters, M = S B W^-1/2 (scaled coordinates):
+ * the part of x that keeps the wrench. L, dropped: pchol of the healthy row Gram. */
+static void lean_null(const lean_prob *q, const msv_real *L, unsigned dropped,
+                      const msv_real *x, msv_real *out)
+{
+    msv_real y[6], t[NM];
+    unsigned i;
+    for (i = 0; i < NM; ++i) {
+        t[i] = (i < q->n) ? q->c[i] * x[i] : MSV_R(0);
+    }
+    lean_wrench(q, t, q->healthy, y);
+    pchol_solve(L, 6u, dropped, y);
+    lean_back(q, y, q->healthy, t);
+    for (i = 0; i < q->n; ++i) {
+        out[i] = (q->healthy & (1u << i)) ? x[i] - t[i] / q->c[i] : MSV_R(0);
+    }
+}
+
+/*
+ * The least-norm level's KKT test at a degenerate vertex (the free thrusters' rows of less
+ * than full rank: the multipliers of the fixed bounds need not be unique). With Nh the
+ * projector onto the directions that keep the wrench (over every healthy thruster) and E
+ * the fixed bounds' inward unit vectors, the non-negative least squares
+ * min |Nh (g - E nu)|, nu >= 0 (Lawson-Hanson on the normal equations Q = E' Nh E), and
+ * r = Nh (g - E nu) (scaled coordinates). r = 0 proves optimality; otherwise -r keeps the
+ * wrench, moves every fixed thruster inwards or not at all, and descends: g' (-r) = -|r|^2.
+ * L: scratch for the factor of the healthy Gram.
+ */
+static MSV_NOINLINE void lean_kkt(const lean_prob *q, const msv_real *g, unsigned lo_set,
+                                  unsigned hi_set, msv_real L[21], msv_real *r)
+{
+    msv_real Q[TRI(NM)], Qp[TRI(NM)], qv[NM], nu[NM], z[NM];
+    unsigned id[NM], m = 0u, a, b, i, it, passive = 0u, excluded = 0u, dropped;
+    const unsigned F = (lo_set | hi_set) & q->healthy;
+    dropped = row_gram(q, q->healthy, L);
+    lean_null(q, L, dropped, g, r); /* Nh g */
+    for (i = 0; i < q->n; ++i) {
+        if (F & (1u << i)) {
+            id[m++] = i;
+        }
+    }
+    /* Q_ab = s_a s_b (delta_ab - m_a' G^+ m_b), m_a = c_a S b_a; q_a = s_a (Nh g)_a */
+    for (a = 0; a < m; ++a) {
+        msv_real v[6];
+        const unsigned ia = id[a];
+        const msv_real sa = (lo_set & (1u << ia)) ? MSV_R(1) : MSV_R(-1);
+        for (i = 0; i < 6u; ++i) {
+            v[i] = q->a->wrench_weight[i] * q->a->B[i][ia] * q->c[ia];
+        }
+        pchol_solve(L, 6u, dropped, v);
+        for (i = 0; i < 6u; ++i) {
+            v[i] *= q->a->wrench_weight[i];
+        }
+        for (b = 0; b <= a; ++b) {
+            const unsigned ib = id[b];
+            const msv_real sb = (lo_set & (1u << ib)) ? MSV_R(1) : MSV_R(-1);
+            msv_real s = MSV_R(0);
+            for (i = 0; i < 6u; ++i) {
+                s += q->a->B[i][ib] * v[i];
+            }
+            Q[TRI(a) + b] = sa * sb * (((a == b) ? MSV_R(1) : MSV_R(0)) - q->c[ib] * s);
+        }
+        qv[a] = sa * r[ia];
+        nu[a] = MSV_R(0);
+    }
+    for (it = 0; it < 3u * NM; ++it) {
+        msv_real wbest = q->t.tol_n;
+        unsigned jb = NM, inner;
+        for (a = 0; a < m; ++a) {
+            msv_real w = qv[a];
+            for (b = 0; b < m; ++b) {
+                w -= Q[(a >= b) ? TRI(a) + b : TRI(b) + a] * nu[b];
+            }
+            if (!((passive | excluded) & (1u << a)) && w > wbest) {
+                wbest = w;
+                jb = a;
+            }
+        }
+        if (jb == NM) {
+            break;
+        }
+        passive |= 1u << jb;
+        for (inner = 0; inner < NM; ++inner) {
+            unsigned pi[NM], np = 0u, c, d;
+            msv_real alpha = MSV_R(1);
+            int all_pos = 1;
+            for (a = 0; a < m; ++a) {
+                if (passive & (1u << a)) {
+                    pi[np++] = a;
+                }
+            }
+            for (c = 0; c < np; ++c) {
+                z[c] = qv[pi[c]];
+                for (d = 0; d <= c; ++d) {
+                    Qp[TRI(c) + d] = Q[TRI(pi[c]) + pi[d]];
+                }
+            }
+            if (pchol(Qp, np, MSV_R(0), MSV_R(1e3) * MSV_EPS) != 0u) {
+                /* the new bound depends on the passive ones: it cannot lower the residual */
+                passive &= ~(1u << jb);
+                excluded |= 1u << jb;
+                break;
+            }
+            pchol_solve(Qp, np, 0u, z);
+            for (c = 0; c < np; ++c) {
+                if (!(z[c] > MSV_R(0))) {
+                    const msv_real den = nu[pi[c]] - z[c];
+                    all_pos = 0;
+                    if (den > MSV_R(0) && nu[pi[c]] / den < alpha) {
+                        alpha = nu[pi[c]] / den;
+                    }
+                }
+            }
+            if (all_pos) {
+                for (c = 0; c < np; ++c) {
+                    nu[pi[c]] = z[c];
+                }
+                break;
+            }
+            for (c = 0; c < np; ++c) {
+                nu[pi[c]] += alpha * (z[c] - nu[pi[c]]);
+                if (!(nu[pi[c]] > MSV_R(0))) {
+                    nu[pi[c]] = MSV_R(0);
+                    passive &= ~(1u << pi[c]);
+                }
+            }
+        }
+    }
+    /* r = Nh (g - E nu) */
+    for (i = 0; i < q->n; ++i) {
+        z[i] = g[i];
+    }
+    for (a = 0; a < m; ++a) {
+        z[id[a]] -= ((lo_set & (1u << id[a])) ? nu[a] : -nu[a]);
+    }
+    lean_null(q, L, dropped, z, r);
+}
+
+/* ||S (B T - tau)||^2 and *wabs = max_j sum_i |S_j B_ji T_i| (the wrench's rounding scale) */
+static msv_real lean_err(const lean_prob *q, const msv_real *T, msv_real *wabs)
+{
+    msv_real e = MSV_R(0), w = MSV_R(0);
+    unsigned i, j;
+    for (j = 0; j < 6; ++j) {
+        msv_real s = MSV_R(0), t = MSV_R(0);
+        for (i = 0; i < q->n; ++i) {
+            const msv_real v = q->a->B[j][i] * T[i];
+            s += v;
+            t += MSV_FABS(v);
+        }
+        s = q->a->wrench_weight[j] * s - q->b[j];
+        t *= q->a->wrench_weight[j];
+        e += s * s;
+        w = (t > w) ? t : w;
+    }
+    *wabs = w;
+    return e;
+}
+
+/*
+ * A least-norm step must keep the wrench: one that loses it beyond its rounding came from
+ * a rank decision at the edge of working precision, and is undone (1: the level ends at
+ * the last good point). *e, *w: lean_err before the step, and after it on return.
+ */
+static int lean_lost(const lean_prob *q, msv_real *T, const msv_real *T_old, msv_real *e,
+                     msv_real *w)
+{
+    msv_real w1, e1 = lean_err(q, T, &w1), del;
+    const msv_real e0 = *e, w0 = *w;
+    /* the wrench's rounding in a step along an exact null direction is about
+     * del = 256 EPS max_j sum_i |S_j B_ji T_i|, which moves |r|^2 by 2 |r| del + del^2 */
+    del = MSV_R(256) * MSV_EPS * (w0 + w1);
+    if (e1 > e0 + MSV_R(2) * MSV_SQRT(e0) * del + del * del + MSV_R(1e3) * MSV_EPS * e0) {
+        msv_copy(T, T_old, q->n);
+        return 1;
+    }
+    *e = e1;
+    *w = w1;
+    return 0;
+}
+
+/*
+ * The least-norm level: minimise T' W T keeping S B T and the box, from the feasible T.
+ * The step is dlt = -(T_U - W^-1 B_U' S G^+ S B_U T_U) (G the row Gram over U, dependent
+ * rows dropped): the projection onto the directions that keep the wrench; the multipliers
+ * of the fixed bounds for that G^+ are (T_i - W_i^-1 (B' S G^+ S B_U T_U)_i) / c_i. When they
+ * are not all of the right sign and G is singular (not unique: a degenerate vertex), the
+ * KKT test is lean_kkt, whose residual gives the descent direction.
+ */
+static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_set,
+                                  unsigned *hi_set, unsigned *its)
+{
+    msv_real T_old[NM], e0, w0;
+    msv_real z[6], dlt[NM], P[21];
+    unsigned it, i, no_release = 0u, released = 0u;
+    int free_step = 0;
+    e0 = lean_err(q, T, &w0);
+    for (it = 0; it < q->a->max_iter; ++it) {
+        const unsigned F = *lo_set | *hi_set;
+        unsigned U = q->healthy & ~F, block, dropped;
+        msv_real step = MSV_R(0), xs = q->t.scale, alpha, tmax = MSV_R(1);
+        int kkt = 0;
+        dropped = row_gram(q, U, P);
+        lean_wrench(q, T, U, z);
+        pchol_solve(P, 6u, dropped, z);
+        lean_back(q, z, q->healthy, dlt);
+        for (i = 0; i < q->n; ++i) {
+            dlt[i] -= T[i]; /* over F: -c_i times the bound's multiplier */
+        }
+        if (!free_step) {
+            step = step_size(q, T, dlt, U, &xs);
+        }
+        free_step = 0;
+        if (!(step > MSV_R(0))) {
+            msv_real best = MSV_R(0);
+            unsigned pick = NM;
+            for (i = 0; i < q->n; ++i) {
+                msv_real v;
+                if (!(F & q->healthy & (1u << i))) {
+                    continue;
+                }
+                v = -dlt[i] / q->c[i];
+                v = (*lo_set & (1u << i)) ? v : -v;
+                if (!(no_release & (1u << i)) && v < -q->t.tol_n && v < best) {
+                    best = v;
+                    pick = i;
+                }
+            }
+            if (pick == NM) {
+                *its = it + 1u;
+                return LEAN_DONE;
+            }
+            if (dropped == 0u) {
+                released = 1u << pick;
+                *lo_set &= ~released;
+                *hi_set &= ~released;
+                continue;
+            }
+            {
+                /* a degenerate vertex: the non-negative least squares of lean_kkt */
+                msv_real g[NM], r[NM], rmax = MSV_R(0), gmax = MSV_R(0), gd = MSV_R(0);
+                msv_real curv = MSV_R(0), f = MSV_R(0);
+                for (i = 0; i < q->n; ++i) {
+                    g[i] = T[i] / q->c[i];
+                }
+                lean_kkt(q, g, *lo_set, *hi_set, P, r); /* P: scratch (recomputed) */
+                for (i = 0; i < q->n; ++i) {
+                    rmax = (MSV_FABS(r[i]) > rmax) ? MSV_FABS(r[i]) : rmax;
+                    gmax = (MSV_FABS(g[i]) > gmax) ? MSV_FABS(g[i]) : gmax;
+                }
+                /* a residual at the rounding level of the projected gradient proves nothing */
+                if (!(rmax > MSV_R(64) * MSV_EPS * (MSV_R(1) + (msv_real)q->n) * gmax)) {
+                    *its = it + 1u;
+                    return LEAN_DONE;
+                }
+                released = 0u;
+                for (i = 0; i < q->n; ++i) {
+                    /* a fixed thruster moves with the direction when it points inwards by
+                     * more than sqrt(EPS) of the direction */
+                    const msv_real inward = (*lo_set & (1u << i)) ? -r[i] : r[i];
+                    msv_real d = -r[i];
+                    if (F & q->healthy & (1u << i)) {
+                        if (inward > MSV_SQRT(MSV_EPS) * rmax) {
+                            released |= 1u << i;
+                        } else {
+                            d = MSV_R(0);
+                        }
+                    }
+                    gd += g[i] * d;
+                    curv += d * d;
+                    f += g[i] * g[i];
+                    dlt[i] = q->c[i] * d; /* thrust units */
+                }
+                if (!(gd < MSV_R(0)) || !(curv > MSV_R(0)) ||
+                    !(gd * gd > MSV_R(2e3) * MSV_EPS * f * curv)) {
+                    *its = it + 1u;
+                    return LEAN_DONE;
+                }
+                *lo_set &= ~released;
+                *hi_set &= ~released;
+                U |= released;
+                tmax = -gd / curv; /* the exact minimiser along the direction */
+                step = MSV_R(0);
+                for (i = 0; i < q->n; ++i) {
+                    xs = (MSV_FABS(T[i]) > xs) ? MSV_FABS(T[i]) : xs;
+                    step = (MSV_FABS(dlt[i]) > step) ? MSV_FABS(dlt[i]) : step;
+                }
+                kkt = 1;
+            }
+        }
+        msv_copy(T_old, T, q->n);
+        block = lean_move(q, T, dlt, U, tmax, xs, lo_set, hi_set, &alpha);
+        /* a step that loses the wrench ends the level at the last good point; a descent
+         * direction blocked at once is optimal to precision */
+        if (lean_lost(q, T, T_old, &e0, &w0) ||
+            (kkt && !(alpha * step > MSV_R(64) * q->t.tol_x * xs))) {
+            *its = it + 1u;
+            return LEAN_DONE;
+        }
+        lean_after_move(q, block, alpha, step, xs, &released, &no_release);
+        free_step = (block == NM) && !kkt;
+    }
+    *its = q->a->max_iter;
+    return LEAN_CAPPED;
+}
+
+/* the one-level solve (no priorities) */
+static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], const msv_real *lo,
+                       const msv_real *hi, msv_real scale, msv_real *T, unsigned *lo_set,
+                       unsigned *hi_set, unsigned *sat, msv_alloc_out *out)
+{
+    lean_prob q;
+    unsigned i, j, its = 0u;
+    int unique = 0;
+    q.a = a;
+    q.n = a->n;
+    q.healthy = all_mask(a->n) & ~a->fault_mask;
+    q.lo = lo;
+    q.hi = hi;
+    for (i = 0; i < NM; ++i) {
+        q.iw[i] = (i < a->n) ? MSV_R(1) / a->weight[i] : MSV_R(1);
+        q.c[i] = (i < a->n) ? MSV_R(1) / MSV_SQRT(a->weight[i]) : MSV_R(1);
+    }
+    for (j = 0; j < 6u; ++j) {
+        q.b[j] = a->wrench_weight[j] * tau[j];
+    }
+    solve_tolerances(a, q.healthy, tau, scale, q.c, &q.t);
+    if (lean_level(&q, T, lo_set, hi_set, &its, sat, &unique) == LEAN_CAPPED) {
+        out->capped = 1;
+    }
+    out->iterations += its;
+    if (unique) {
+        out->iterations += 1u; /* the least-norm level: optimal at once */
+        return;
+    }
+    if (lean_norm(&q, T, lo_set, hi_set, &its) == LEAN_CAPPED) {
+        out->capped = 1;
+    }
+    out->iterations += its;
+}
+
 static msv_status alloc_core(const msv_alloc *a, const msv_real tau[6], const msv_real *t_prev,
                              msv_real dt, msv_alloc_out *out)
 {
-    msv_real T[MSV_MAX_THRUSTERS];
-    msv_real tnorm = MSV_R(0);
-    unsigned healthy, i, j, lo_set = 0u, hi_set = 0u, outside = 0u;
-    int any_box = 0;
-    msv_real scale = MSV_R(0); /* largest finite bound: the thrust scale of the tolerances */
-    lsq_prob p;
-    healthy = all_mask(a->n) & ~a->fault_mask;
-    msv_zero(T, MSV_MAX_THRUSTERS);
+    msv_real *T = out->thrust; /* worked on in place (zero on error) */
+    msv_real lo[NM], hi[NM];
+    msv_real tnorm = MSV_R(0), scale = MSV_R(0), fin = MSV_R(0);
+    const unsigned healthy = all_mask(a->n) & ~a->fault_mask;
+    unsigned i, j, lo_set = 0u, hi_set = 0u, bounded = 0u;
     apply_pinv(&a->pinv[0][0], a->n, tau, T);
-    p.n = a->n;
-    p.healthy = healthy;
-    p.max_iter = a->max_iter;
-    for (i = 0; i < NM; ++i) {
+    if (t_prev == NULL && a->use_limits) {
+        /* the common case: the thrust limits are the box */
+        for (i = 0; i < a->n; ++i) {
+            const unsigned bit = 1u << i;
+            if (healthy & bit) {
+                const msv_real t = T[i], l = a->t_min[i], h = a->t_max[i];
+                lo[i] = l;
+                hi[i] = h;
+                hi_set |= (t > h) ? bit : 0u;
+                lo_set |= (t < l) ? bit : 0u;
+            } else {
+                T[i] = MSV_R(0);
+                lo[i] = MSV_R(0);
+                hi[i] = MSV_R(0);
+            }
+        }
+        bounded = healthy;
+    }
+    for (i = 0; i < a->n && !(t_prev == NULL && a->use_limits); ++i) {
         int b = 0;
-        p.lo[i] = MSV_R(0);
-        p.hi[i] = MSV_R(0);
-        if (i < a->n && (healthy & (1u << i))) {
-            thruster_box(a, i, t_prev, dt, &b, &p.lo[i], &p.hi[i]);
+        if (healthy & (1u << i)) {
+            thruster_box(a, i, t_prev, dt, &b, &lo[i], &hi[i]);
             if (b) {
-                any_box = 1;
-                scale = (MSV_FABS(p.lo[i]) > scale) ? MSV_FABS(p.lo[i]) : scale;
-                scale = (MSV_FABS(p.hi[i]) > scale) ? MSV_FABS(p.hi[i]) : scale;
-                if (T[i] > p.hi[i]) {
-                    outside |= 1u << i;
+                bounded |= 1u << i;
+                if (T[i] > hi[i]) {
                     hi_set |= 1u << i;
-                } else if (T[i] < p.lo[i]) {
-                    outside |= 1u << i;
+                } else if (T[i] < lo[i]) {
                     lo_set |= 1u << i;
                 }
             } else {
                 /* unbounded (a rate limit on others only): a box far beyond the thrust
                  * the pseudo-inverse asks of it */
-                p.lo[i] = -MSV_R(1e6) * (MSV_FABS(T[i]) + MSV_R(1));
-                p.hi[i] = MSV_R(1e6) * (MSV_FABS(T[i]) + MSV_R(1));
-                scale = (MSV_FABS(T[i]) > scale) ? MSV_FABS(T[i]) : scale;
+                lo[i] = -MSV_R(1e6) * (MSV_FABS(T[i]) + MSV_R(1));
+                hi[i] = MSV_R(1e6) * (MSV_FABS(T[i]) + MSV_R(1));
             }
+        } else {
+            T[i] = MSV_R(0);
+            lo[i] = MSV_R(0);
+            hi[i] = MSV_R(0);
         }
     }
-    if (any_box && outside != 0u && a->method == (unsigned)MSV_ALLOC_CLIP) {
+    if ((lo_set | hi_set) != 0u) {
+        /* clip: the first working set (and the answer of MSV_ALLOC_CLIP) */
         for (i = 0; i < a->n; ++i) {
-            T[i] = (hi_set & (1u << i)) ? p.hi[i] : ((lo_set & (1u << i)) ? p.lo[i] : T[i]);
+            T[i] = (hi_set & (1u << i)) ? hi[i] : ((lo_set & (1u << i)) ? lo[i] : T[i]);
         }
-        out->sat_mask = outside;
-    } else if (any_box && outside != 0u) {
-        /* the active-set solve, from the clipped pseudo-inverse */
-        msv_real cmax = MSV_R(0), smax = MSV_R(0), sqwmax = MSV_R(0), sqwmin = MSV_R(1e30);
-        unsigned l, sat = 0u, r = 0u;
-        int capped = 0;
-        for (i = 0; i < NM; ++i) {
-            p.c[i] = (i < a->n) ? MSV_R(1) / MSV_SQRT(a->weight[i]) : MSV_R(1);
-            if (i < a->n && (healthy & (1u << i))) {
-                T[i] = (hi_set & (1u << i)) ? p.hi[i] : ((lo_set & (1u << i)) ? p.lo[i] : T[i]);
+        out->sat_mask = lo_set | hi_set;
+        if (a->method != (unsigned)MSV_ALLOC_CLIP) {
+            unsigned sat = 0u;
+            /* the thrust scale of the tolerances: the largest finite bound (or, for an
+             * unbounded thruster, its pseudo-inverse thrust) */
+            for (i = 0; i < a->n; ++i) {
+                if (bounded & (1u << i)) {
+                    scale = (MSV_FABS(lo[i]) > scale) ? MSV_FABS(lo[i]) : scale;
+                    scale = (MSV_FABS(hi[i]) > scale) ? MSV_FABS(hi[i]) : scale;
+                } else if (healthy & (1u << i)) {
+                    scale = (MSV_FABS(T[i]) > scale) ? MSV_FABS(T[i]) : scale;
+                }
+            }
+            if (a->n_levels <= 1u) {
+                lean_solve(a, tau, lo, hi, scale, T, &lo_set, &hi_set, &sat, out);
             } else {
-                T[i] = MSV_R(0);
+                general_solve(a, tau, lo, hi, scale, T, &lo_set, &hi_set, &sat, out);
             }
-        }
-        for (j = 0; j < 6; ++j) {
-            p.st[j] = a->wrench_weight[j] * tau[j];
-            if (MSV_FABS(p.st[j]) > smax) {
-                smax = MSV_FABS(p.st[j]);
-            }
-            for (i = 0; i < NM; ++i) {
-                p.Sb[j][i] = (i < a->n && (healthy & (1u << i)))
-                                 ? a->wrench_weight[j] * a->B[j][i] * p.c[i]
-                                 : MSV_R(0);
-                if (MSV_FABS(p.Sb[j][i]) > cmax) {
-                    cmax = MSV_FABS(p.Sb[j][i]);
+            out->sat_mask = sat & healthy;
+            for (i = 0; i < a->n; ++i) {
+                if (!(healthy & (1u << i))) {
+                    T[i] = MSV_R(0);
                 }
             }
         }
-        for (i = 0; i < a->n; ++i) {
-            if ((healthy & (1u << i)) && MSV_R(1) / p.c[i] > sqwmax) {
-                sqwmax = MSV_R(1) / p.c[i];
-            }
-            if ((healthy & (1u << i)) && MSV_R(1) / p.c[i] < sqwmin) {
-                sqwmin = MSV_R(1) / p.c[i];
-            }
-        }
-        /* rounding level of a step (thrust units: a projector's rounding times gradients
-         * scaled by the weights' spread) and of a multiplier (gradient units) */
-        p.tol_x = MSV_R(1024) * MSV_EPS * (sqwmax / sqwmin);
-        p.scale = scale + MSV_R(1e-30);
-        p.wscale = MSV_R(6) * cmax * sqwmax;
-        p.tol_g = MSV_R(256) * MSV_EPS * cmax *
-                  (smax + MSV_R(6) * cmax * sqwmax * scale + MSV_R(1e-30));
-        out->iterations = 0u;
-        for (l = 0; l < a->n_levels; ++l) {
-            unsigned s = 0u;
-            out->iterations += solve_level(&p, a->level_mask[l], r, T, &lo_set, &hi_set, &s,
-                                           &capped);
-            sat |= s;
-            r |= a->level_mask[l];
-        }
-        {
-            /* the least-norm level: tolerance on the multipliers in thrust units */
-            unsigned s = 0u;
-            p.tol_g = MSV_R(256) * MSV_EPS * (sqwmax * scale + MSV_R(1e-30));
-            out->iterations += solve_level(&p, 0u, ALL_AXES, T, &lo_set, &hi_set, &s, &capped);
-        }
-        out->capped = capped;
-        out->sat_mask = sat & healthy;
     }
+    /* T - T is 0 for every finite T and NaN otherwise */
     for (i = 0; i < a->n; ++i) {
-        if (!(healthy & (1u << i))) {
-            T[i] = MSV_R(0);
-        }
+        fin += T[i] - T[i];
     }
-    if (!msv_all_finite(T, a->n)) {
+    if (!(fin == MSV_R(0))) {
         msv_zero(out->thrust, MSV_MAX_THRUSTERS);
         out->sat_mask = 0u;
         return MSV_E_NONFINITE;
     }
     msv_matB_vec(&a->B[0][0], a->n, T, out->tau_achieved);
-    if (!msv_all_finite(out->tau_achieved, 6)) {
+    for (j = 0; j < 6; ++j) {
+        fin += out->tau_achieved[j] - out->tau_achieved[j];
+    }
+    if (!(fin == MSV_R(0))) {
         /* finite thrusts whose wrench overflows (huge lever arms): no usable output */
+        msv_zero(out->thrust, MSV_MAX_THRUSTERS);
         msv_zero(out->tau_achieved, 6);
         out->sat_mask = 0u;
         return MSV_E_NONFINITE;
     }
-    msv_copy(out->thrust, T, a->n);
     for (j = 0; j < 6; ++j) {
         if (MSV_FABS(tau[j]) > tnorm) {
             tnorm = MSV_FABS(tau[j]);
         }
     }
+    tnorm = MSV_SQRT(MSV_EPS) * (tnorm + MSV_R(1));
     for (j = 0; j < 6; ++j) {
-        if (MSV_FABS(out->tau_achieved[j] - tau[j]) >
-            MSV_SQRT(MSV_EPS) * (tnorm + MSV_R(1))) {
+        if (MSV_FABS(out->tau_achieved[j] - tau[j]) > tnorm) {
             out->axis_limited |= 1u << j;
         }
     }
@@ -1330,13 +2227,24 @@ static msv_status alloc_entry(const msv_alloc *a, const msv_real tau[6], const m
     if (!a->initialised) {
         return MSV_E_NOT_INIT;
     }
-    if (!msv_all_finite(tau, 6)) {
-        return MSV_E_NONFINITE;
-    }
-    if (t_prev != NULL) {
-        if (!msv_all_finite(t_prev, a->n) || !MSV_ISFINITE(dt)) {
+    {
+        /* x - x is 0 for every finite x and NaN otherwise */
+        msv_real z = MSV_R(0);
+        unsigned i;
+        for (i = 0; i < 6u; ++i) {
+            z += tau[i] - tau[i];
+        }
+        if (t_prev != NULL) {
+            for (i = 0; i < a->n; ++i) {
+                z += t_prev[i] - t_prev[i];
+            }
+            z += dt - dt;
+        }
+        if (!(z == MSV_R(0))) {
             return MSV_E_NONFINITE;
         }
+    }
+    if (t_prev != NULL) {
         if (!(dt > MSV_R(0))) {
             return MSV_E_DT;
         }
