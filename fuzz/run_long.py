@@ -98,7 +98,9 @@ def main() -> int:
         proc = subprocess.run(cmd, cwd=work, env=env, stdout=f, stderr=subprocess.STDOUT,
                               check=False)  # fmt: skip
     wall = time.monotonic() - t0
-    logs = [log, *sorted(work.glob("fuzz-*.log"))]
+    # with -jobs, libFuzzer copies each job's log (fuzz-N.log) into its own output
+    # (fuzz.log): count the jobs' logs only, or every execution is counted twice
+    logs = sorted(work.glob("fuzz-*.log")) or [log]
     text = "\n".join(p.read_text(errors="replace") for p in logs)
     execs = sum(int(m) for m in re.findall(r"stat::number_of_executed_units:\s*(\d+)", text))
     crashes = sorted(p.name for p in artifacts.iterdir())
