@@ -18,9 +18,10 @@ them.
 
 Two engines run this loop (``simulate(..., engine=...)``): "c", the whole loop in one C call
 (``msv_sil_run`` of c_src/ground/sil.c, ground-only code that firmware never links: about
-7000x real time on the paper scenario against about 850x), and "python", one cffi call per
-controller and plant step, kept for controllers that are not the library's (PIL through
-``make_controller``, controllers written in Python) and for the float build. Both prepare
+8,600x real time on the paper scenario against about 740x, bench/sil_speed.py), and
+"python", one cffi call per controller and plant step, kept for controllers that are not
+the library's (PIL through ``make_controller``, controllers written in Python) and for the
+float build. Both prepare
 the same inputs (:func:`_prepare`: the reference at t_k, the disturbance and the current at
 the RK4 stage times, the fault schedules, the sensor errors drawn by numpy) and give
 bit-identical logs (tests/test_sil_c.py).
