@@ -58,15 +58,25 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
 
 
-def _seed(text: str) -> int:
-    """``--seed``: an integer >= 0 (numpy's seeds)."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {text!r}")
-    return value
+def _int_at_least(minimum: int) -> Callable[[str], int]:
+    """An argparse ``type``: an integer >= ``minimum``, with a one-line error otherwise."""
+
+    def parse(text: str) -> int:
+        error = argparse.ArgumentTypeError(f"must be an integer >= {minimum}, got {text!r}")
+        try:
+            value = int(text)
+        except ValueError:
+            raise error from None
+        if value < minimum:
+            raise error
+        return value
+
+    return parse
+
+
+_seed = _int_at_least(0)  # --seed: numpy's seeds
+_positive_int = _int_at_least(1)
+_nonnegative_int = _int_at_least(0)
 
 
 class Progress:
@@ -469,26 +479,6 @@ def _cmd_sea(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     out.write(sea_markdown(results))
     out.write(f"\nFiles: {files['sea_md']}, {files['sea_csv']}\n")
     return 0
-
-
-def _positive_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {v}")
-    return v
-
-
-def _nonnegative_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {v}")
-    return v
 
 
 def _add_campaign_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
