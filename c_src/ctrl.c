@@ -135,27 +135,30 @@ msv_status msv_ctrl_init(msv_ctrl *c, const msv_ctrl_config *cfg)
     (void)msv_ndob_init_order(&c->ndob, cfg->observer_bandwidth, cfg->dt, cfg->observer_order);
     /* cannot fail: Tp and rc were validated by check_config */
     (void)msv_mpc_gains(cfg->Tp, cfg->rc, &c->k0, &c->k1);
-    c->kind = cfg->kind;
+    c->kind = (unsigned char)cfg->kind;
     msv_hydro_of(&cfg->vehicle, &c->hydro);
     msv_mass_packed(&cfg->vehicle, c->M);
-    c->k_i = cfg->k_i;
-    c->integral_limit = cfg->integral_limit;
-    c->c_s = cfg->c_s;
-    c->k_s = cfg->k_s;
-    c->boundary_layer = cfg->boundary_layer;
+    if (cfg->kind == MSV_CTRL_I_MPC) {
+        c->law.impc.k_i = cfg->k_i;
+        c->law.impc.integral_limit = cfg->integral_limit;
+    } else if (cfg->kind == MSV_CTRL_DOB_SMC) {
+        c->law.smc.c_s = cfg->c_s;
+        c->law.smc.k_s = cfg->k_s;
+        c->law.smc.boundary_layer = cfg->boundary_layer;
+    }
     c->cos_pitch_limit = MSV_COS(cfg->pitch_limit);
     for (j = 0; j < 6; ++j) {
         if (cfg->pose_filter_gain[j] > MSV_R(0)) {
-            c->pose_on |= 1u << j;
+            c->pose_on = (unsigned char)(c->pose_on | 1u << j);
             c->pose_alpha[j] = MSV_R(1) - MSV_EXP(-cfg->pose_filter_gain[j] * cfg->dt);
         }
         if (cfg->velocity_filter_bandwidth[j] > MSV_R(0)) {
-            c->vel_on |= 1u << j;
+            c->vel_on = (unsigned char)(c->vel_on | 1u << j);
             c->vel_phi[j] = MSV_EXP(-cfg->velocity_filter_bandwidth[j] * cfg->dt);
         }
     }
-    c->reprime = 1;
-    c->initialised = 1;
+    c->reprime = 1u;
+    c->initialised = 1u;
     return MSV_OK;
 }
 
@@ -170,11 +173,10 @@ msv_status msv_ctrl_reset(msv_ctrl *c)
     msv_zero(c->integral, 6);
     msv_zero(c->thrust_prev, MSV_MAX_THRUSTERS);
     msv_zero(c->eta_f, 6);
-    msv_zero(c->nu_f, 6);
     c->last_sat_mask = 0u;
     c->steps = 0ul;
-    c->reprime = 1;
-    return msv_ndob_reset(&c->ndob);
+    c->reprime = 1u;
+    return msv_ndob_reset(&c->ndob); /* and the velocity pre-filter's state, ndob.nu_prev */
 }
 
 static msv_real sum6(const msv_real x[6])
@@ -230,7 +232,7 @@ static void prefilter(const msv_ctrl *c, const msv_ctrl_input *in, msv_real eta_
     }
     for (j = 0; j < 6; ++j) {
         if ((c->vel_on >> j) & 1u) {
-            nu_m[j] = in->nu[j] + c->vel_phi[j] * (c->nu_f[j] - in->nu[j]);
+            nu_m[j] = in->nu[j] + c->vel_phi[j] * (c->ndob.nu_prev[j] - in->nu[j]);
         }
     }
 }
@@ -252,7 +254,8 @@ static void law(const msv_ctrl *c, const msv_ctrl_input *in, const msv_real eta_
         e[j] = msv_wrap_pi(e[j]); /* shortest way round for the angles */
     }
     if (c->kind == MSV_CTRL_DOB_SMC) {
-        const msv_real c_s = c->c_s, k_s = c->k_s, layer = c->boundary_layer;
+        const msv_real c_s = c->law.smc.c_s, k_s = c->law.smc.k_s;
+        const msv_real layer = c->law.smc.boundary_layer;
         for (j = 0; j < 6; ++j) {
             /* eps = e_dot + c_s e driven by eps_dot = -K_s sign(eps) */
             const msv_real edot = eta_dot[j] - in->eta_dot_r[j];
@@ -275,7 +278,7 @@ static void impc_tau(const msv_ctrl *c, const msv_att *att, const msv_real e[6],
                      msv_real tau[6])
 {
     msv_real jt[6];
-    const msv_real h = c->ndob.h, lim = c->integral_limit, k_i = c->k_i;
+    const msv_real h = c->ndob.h, lim = c->law.impc.integral_limit, k_i = c->law.impc.k_i;
     const int hold = c->last_sat_mask != 0u;
     unsigned j;
     for (j = 0; j < 6; ++j) {
@@ -295,27 +298,37 @@ static void impc_tau(const msv_ctrl *c, const msv_att *att, const msv_real e[6],
     }
 }
 
+#if defined(__GNUC__)
+#define MSV_STEP_NOINLINE __attribute__((noinline))
+#else
+#define MSV_STEP_NOINLINE
+#endif
+
+/* what the law leaves to the allocation and the commit, in step_body's frame */
+typedef struct step_keep {
+    msv_real n_k[6]; /* DOB kinds: n(eta_k, nu_k); less the achieved wrench, the observer's
+                      * n_tau_prev */
+    msv_real s[6];   /* DOB kinds: the observer's first section; I-MPC: the new integral */
+} step_keep;
+
 /*
- * Everything of a step. The input is checked once here; the inner layers (msv_internal.h)
- * run on checked data, with the attitude's trigonometry computed once (att). The results
- * go straight into *out; on error the caller clears *out, and *c has not been changed.
+ * The law of a step: everything up to the commanded wrench. The input is checked once here;
+ * the inner layers (msv_internal.h) run on checked data, with the attitude's trigonometry
+ * computed once (att). Its results go into *out (pose and velocity used, W_hat, tau_cmd)
+ * and *k; *c is not changed. A function of its own (not inlined), so that its frame (the
+ * attitude and the 6-vectors of the law) is popped before the allocation runs.
  */
-static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_output *out)
+static MSV_STEP_NOINLINE msv_status step_law(const msv_ctrl *c, const msv_ctrl_input *in,
+                                             msv_ctrl_output *out, step_keep *k)
 {
     msv_att att;
     msv_real eta_dot[6], v[6], e[6], nud[6], Mnu[6];
     /* buffers reused once their first contents are dead (a smaller frame): the law's
-     * v = a_cmd - J_dot nu holds M nu_dot after the product, eta_dot the residual n after
-     * the law, nud the observer's first section after the product, e the I-MPC integral */
-    msv_real *const Mnud = v, *const n_k = eta_dot, *const stage = nud, *const integ = e;
+     * v = a_cmd - J_dot nu holds M nu_dot after the product, eta_dot M nu_{k-1} after the
+     * law */
+    msv_real *const Mnud = v, *const Mnu_prev = eta_dot;
     msv_real *const eta_m = out->eta_used, *const nu_m = out->nu_used;
     msv_real *const w_hat = out->w_hat, *const tau = out->tau_cmd;
-    const msv_real *prev;
-    msv_alloc_out ao;
-    msv_status st;
-    if (in == NULL) {
-        return MSV_E_NULL;
-    }
     if (!input_finite(in)) {
         return MSV_E_NONFINITE;
     }
@@ -346,24 +359,49 @@ static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_outp
     /* the two products with M of a step in one pass: C(nu) and the observer from M nu, the
      * law's M nu_dot */
     msv_sym6_vec2(c->M, nu_m, nud, Mnu, Mnud);
-    msv_residual_ab(&c->hydro, &att, nu_m, Mnu, n_k);
+    msv_residual_ab(&c->hydro, &att, nu_m, Mnu, k->n_k);
     if (c->kind != MSV_CTRL_I_MPC) {
+        /* after a failed or skipped sample: hold W_hat, difference again from this one */
+        const int primed = c->reprime ? 0 : c->ndob.primed;
         if (!c->ndob.initialised) {
             return MSV_E_NOT_INIT; /* a corrupted observer */
         }
-        /* after a failed or skipped sample: hold W_hat, difference again from this one */
-        msv_ndob_filter(&c->ndob, c->reprime ? 0 : c->ndob.primed, Mnu, stage, w_hat);
-        msv_mpc_tau(Mnud, n_k, w_hat, tau);
+        if (primed) {
+            msv_sym6_vec(c->M, c->ndob.nu_prev, Mnu_prev); /* the last sample's M nu */
+        }
+        msv_ndob_filter(&c->ndob, primed, Mnu, Mnu_prev, k->s, w_hat);
+        msv_mpc_tau(Mnud, k->n_k, w_hat, tau);
         if (!MSV_ISFINITE(sum6(tau) + sum6(w_hat)) &&
             (!msv_all_finite(tau, 6) || !msv_all_finite(w_hat, 6))) {
             return MSV_E_NONFINITE;
         }
     } else {
         msv_zero6(w_hat);
-        impc_tau(c, &att, e, Mnud, n_k, integ, tau);
+        impc_tau(c, &att, e, Mnud, k->n_k, k->s, tau);
         if (!MSV_ISFINITE(sum6(tau)) && !msv_all_finite(tau, 6)) {
             return MSV_E_NONFINITE;
         }
+    }
+    return MSV_OK;
+}
+
+/*
+ * Everything of a step: the law, the allocation, the commit. The results go straight into
+ * *out; on error the caller clears *out, and *c has not been changed.
+ */
+static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_output *out)
+{
+    step_keep k;
+    msv_alloc_out ao;
+    const msv_real *prev;
+    msv_status st;
+    unsigned j;
+    if (in == NULL) {
+        return MSV_E_NULL;
+    }
+    st = step_law(c, in, out, &k);
+    if (st != MSV_OK) {
+        return st;
     }
     /* rate limits count from the thrust of the last sample; after a failed or skipped
      * step (re-prime) that was the safe output, zero thrust (out->thrust, zeroed here) */
@@ -372,25 +410,32 @@ static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_outp
         msv_zero(out->thrust, MSV_MAX_THRUSTERS);
         prev = out->thrust;
     }
-    st = msv_alloc_run_rate(&c->alloc, tau, prev, c->ndob.h, &ao);
+    st = msv_alloc_run_rate(&c->alloc, out->tau_cmd, prev, c->ndob.h, &ao);
+    if (st == MSV_OK && c->kind != MSV_CTRL_I_MPC) {
+        /* the observer's drive term: n_k less the wrench applied from now on (finite n_k and
+         * achieved wrench may still differ by more than the largest value) */
+        for (j = 0; j < 6; ++j) {
+            k.n_k[j] -= ao.tau_achieved[j];
+        }
+        if (!MSV_ISFINITE(sum6(k.n_k)) && !msv_all_finite(k.n_k, 6)) {
+            st = MSV_E_NONFINITE;
+        }
+    }
     if (st != MSV_OK) {
         return st;
     }
     /* commit: nothing above changed *c */
     if (c->kind != MSV_CTRL_I_MPC) {
-        /* M nu and n_k (inside tau: a non-finite one makes tau non-finite), W_hat and the
-         * achieved wrench were checked finite */
-        msv_ndob_store(&c->ndob, stage, w_hat, Mnu, n_k, ao.tau_achieved);
+        /* W_hat and n_k - tau_achieved were checked finite, nu_k and (inside tau) n_k too */
+        msv_ndob_store(&c->ndob, k.s, out->w_hat, out->nu_used, k.n_k);
     } else {
-        msv_copy6(c->integral, integ);
+        msv_copy6(c->integral, k.s);
+        msv_copy6(c->ndob.nu_prev, out->nu_used); /* the velocity pre-filter's state */
     }
     if (c->pose_on != 0u) {
-        msv_copy6(c->eta_f, eta_m); /* what the pre-filters start from next time */
+        msv_copy6(c->eta_f, out->eta_used); /* what the pose pre-filter starts from */
     }
-    if (c->vel_on != 0u) {
-        msv_copy6(c->nu_f, nu_m);
-    }
-    c->reprime = 0;
+    c->reprime = 0u;
     c->last_sat_mask = ao.sat_mask;
     memcpy(c->thrust_prev, ao.thrust, sizeof c->thrust_prev);
     c->steps += 1ul;
@@ -408,7 +453,7 @@ msv_status msv_ctrl_step(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_output 
     msv_status st;
     if (out == NULL) {
         if (c != NULL && c->initialised) {
-            c->reprime = 1; /* no output reached the actuators: a failed step */
+            c->reprime = 1u; /* no output reached the actuators: a failed step */
         }
         return MSV_E_NULL;
     }
@@ -423,7 +468,7 @@ msv_status msv_ctrl_step(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_output 
         }
         /* the safe output (zero thrust) was applied over this sample: difference again
          * from the next good one */
-        c->reprime = 1;
+        c->reprime = 1u;
     }
     memset(out, 0, sizeof(*out)); /* zero thrust, and nothing half-computed */
     out->status = st;
@@ -438,7 +483,7 @@ msv_status msv_ctrl_skip(msv_ctrl *c)
     if (!c->initialised) {
         return MSV_E_NOT_INIT;
     }
-    c->reprime = 1;
+    c->reprime = 1u;
     return MSV_OK;
 }
 
@@ -455,21 +500,36 @@ msv_status msv_ctrl_set_faults(msv_ctrl *c, unsigned fault_mask, unsigned *lost_
 
 msv_status msv_ctrl_report_applied(msv_ctrl *c, const msv_real *thrust)
 {
-    msv_real tau[6];
+    msv_real d[MSV_MAX_THRUSTERS], tau[6];
     msv_status st;
+    unsigned i, n;
     if (c == NULL || thrust == NULL) {
         return MSV_E_NULL;
     }
     if (!c->initialised) {
         return MSV_E_NOT_INIT;
     }
-    st = msv_alloc_wrench(&c->alloc, thrust, tau);
+    /* the observer keeps n_{k-1} - B T_{k-1} (ndob.h) with T_{k-1} = thrust_prev: it becomes
+     * n_{k-1} - B T by adding B (T_{k-1} - T), which is 0 exactly where T is the thrust the
+     * step returned (a non-finite T makes the difference non-finite: msv_alloc_wrench
+     * refuses it) */
+    n = c->alloc.n;
+    for (i = 0; i < n; ++i) {
+        d[i] = c->thrust_prev[i] - thrust[i];
+    }
+    st = msv_alloc_wrench(&c->alloc, d, tau);
     if (st != MSV_OK) {
         return st;
     }
+    for (i = 0; i < 6; ++i) {
+        tau[i] += c->ndob.n_tau_prev[i];
+    }
+    if (!msv_all_finite(tau, 6)) {
+        return MSV_E_NONFINITE;
+    }
     /* the observer's drive term over the last sample is the wrench really applied, and
      * the rate limits count from the thrust really applied */
-    msv_copy(c->ndob.tau_prev, tau, 6);
-    msv_copy(c->thrust_prev, thrust, c->alloc.n);
+    msv_copy(c->ndob.n_tau_prev, tau, 6);
+    msv_copy(c->thrust_prev, thrust, n);
     return MSV_OK;
 }

@@ -251,6 +251,18 @@ static inline void msv_sym6_vec2(const msv_real P[MSV_SYM6], const msv_real x[6]
     ay[5] = a0 * y0 + a1 * y1 + a2 * y2 + a3 * y3 + a4 * y4 + a5 * y5;
 }
 
+/* P x alone, each row as msv_sym6_vec2 forms its P x (the same bits) */
+static inline void msv_sym6_vec(const msv_real P[MSV_SYM6], const msv_real x[6], msv_real ax[6])
+{
+    const msv_real x0 = x[0], x1 = x[1], x2 = x[2], x3 = x[3], x4 = x[4], x5 = x[5];
+    ax[0] = P[0] * x0 + P[1] * x1 + P[2] * x2 + P[3] * x3 + P[4] * x4 + P[5] * x5;
+    ax[1] = P[1] * x0 + P[6] * x1 + P[7] * x2 + P[8] * x3 + P[9] * x4 + P[10] * x5;
+    ax[2] = P[2] * x0 + P[7] * x1 + P[11] * x2 + P[12] * x3 + P[13] * x4 + P[14] * x5;
+    ax[3] = P[3] * x0 + P[8] * x1 + P[12] * x2 + P[15] * x3 + P[16] * x4 + P[17] * x5;
+    ax[4] = P[4] * x0 + P[9] * x1 + P[13] * x2 + P[16] * x3 + P[18] * x4 + P[19] * x5;
+    ax[5] = P[5] * x0 + P[10] * x1 + P[14] * x2 + P[17] * x3 + P[19] * x4 + P[20] * x5;
+}
+
 /* the damping and restoring data of a vehicle as the controller keeps them */
 void msv_hydro_of(const msv_vehicle *veh, msv_hydro *h);
 /* the controller's M: the upper triangle of M_RB + M_A (in model.c, so that its 6 x 6
@@ -332,13 +344,14 @@ static inline void msv_mpc_tau(const msv_real v[6], const msv_real n_k[6],
     }
 }
 
-/* the observer's update (ndob.h) from Mnu = M nu_k: the new first section and estimate, with
- * `primed` in place of o->primed (held when 0); msv_ndob_store then accepts the sample
- * (primed = 1). The difference M (nu_k - nu_{k-1}) / h is formed as (M nu_k - M nu_{k-1}) / h
- * from the stored M nu_{k-1}: the products with M of a step are then only M nu (which the
- * Coriolis term needs anyway) and M nu_dot. */
+/* the observer's update (ndob.h) from Mnu = M nu_k and Mnu_prev = M nu_{k-1} (computed from
+ * o->nu_prev in the same way as Mnu, so that it is bit for bit the M nu of the sample before;
+ * not read when primed is 0): the new first section and estimate, with `primed` in place of
+ * o->primed (held when 0); msv_ndob_store then accepts the sample (primed = 1). The residual
+ * is (M nu_k - M nu_{k-1}) / h + (n_{k-1} - B T_{k-1}), the last difference stored. */
 static inline void msv_ndob_filter(const msv_ndob *o, int primed, const msv_real Mnu[6],
-                                   msv_real stage[6], msv_real w_hat[6])
+                                   const msv_real Mnu_prev[6], msv_real stage[6],
+                                   msv_real w_hat[6])
 {
     const msv_real h = o->h;
     unsigned j;
@@ -351,14 +364,14 @@ static inline void msv_ndob_filter(const msv_ndob *o, int primed, const msv_real
     /* one-step model residual r_k = M dnu/h + n_{k-1} - B T_{k-1}, filtered */
     if (o->order == 2u) {
         for (j = 0; j < 6; ++j) {
-            const msv_real r = (Mnu[j] - o->Mnu_prev[j]) / h + o->n_prev[j] - o->tau_prev[j];
+            const msv_real r = (Mnu[j] - Mnu_prev[j]) / h + o->n_tau_prev[j];
             const msv_real phi = o->phi[j];
             stage[j] = phi * o->stage[j] + (MSV_R(1) - phi) * r;
             w_hat[j] = phi * o->w_hat[j] + (MSV_R(1) - phi) * stage[j];
         }
     } else {
         for (j = 0; j < 6; ++j) {
-            const msv_real r = (Mnu[j] - o->Mnu_prev[j]) / h + o->n_prev[j] - o->tau_prev[j];
+            const msv_real r = (Mnu[j] - Mnu_prev[j]) / h + o->n_tau_prev[j];
             const msv_real phi = o->phi[j];
             stage[j] = MSV_R(0);
             w_hat[j] = phi * o->w_hat[j] + (MSV_R(1) - phi) * r;
@@ -366,18 +379,18 @@ static inline void msv_ndob_filter(const msv_ndob *o, int primed, const msv_real
     }
 }
 
+/* accepts the sample: n_tau = n_k - tau_applied (formed by the caller, who checks it
+ * finite), nu = nu_k */
 static inline void msv_ndob_store(msv_ndob *o, const msv_real stage[6], const msv_real w_hat[6],
-                                  const msv_real Mnu[6], const msv_real n_k[6],
-                                  const msv_real tau_applied[6])
+                                  const msv_real nu[6], const msv_real n_tau[6])
 {
     msv_copy6(o->w_hat, w_hat);
     if (o->order == 2u) {
         msv_copy6(o->stage, stage); /* always 0 for order 1 */
     }
-    msv_copy6(o->Mnu_prev, Mnu);
-    msv_copy6(o->n_prev, n_k);
-    msv_copy6(o->tau_prev, tau_applied);
-    o->primed = 1;
+    msv_copy6(o->nu_prev, nu);
+    msv_copy6(o->n_tau_prev, n_tau);
+    o->primed = 1u;
 }
 
 #endif /* MSVCTL_INTERNAL_H */

@@ -287,8 +287,8 @@ static void check_ok_output(const msv_ctrl *c, const msv_ctrl_config *cfg,
     }
     /* the state carried to the next step is finite */
     FZ_ASSERT(all_finite(c->integral, 6u));
-    FZ_ASSERT(all_finite(c->ndob.w_hat, 6u) && all_finite(c->ndob.tau_prev, 6u) &&
-              all_finite(c->ndob.n_prev, 6u) && all_finite(c->ndob.Mnu_prev, 6u));
+    FZ_ASSERT(all_finite(c->ndob.w_hat, 6u) && all_finite(c->ndob.n_tau_prev, 6u) &&
+              all_finite(c->ndob.nu_prev, 6u));
 }
 
 static void do_step(msv_ctrl *c, const msv_ctrl_config *cfg, const msv_ctrl_input *in,
@@ -563,7 +563,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
                 FZ_ASSERT(memcmp(&before, &c, sizeof c) == 0);
             } else {
                 /* the wrench stored for the observer is finite (never a silent NaN) */
-                FZ_ASSERT(all_finite(c.ndob.tau_prev, 6u));
+                FZ_ASSERT(all_finite(c.ndob.n_tau_prev, 6u));
             }
             break;
         }

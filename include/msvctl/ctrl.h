@@ -70,20 +70,33 @@ typedef struct msv_ctrl_config {
                                             * (>= 0; 0 = off, default) */
 } msv_ctrl_config;
 
+/* the gains of the law that only one kind reads */
+typedef union msv_ctrl_law {
+    struct {
+        msv_real k_i, integral_limit;       /* I-MPC: K_I, |integral| clamp per axis */
+    } impc;
+    struct {
+        msv_real c_s, k_s, boundary_layer;  /* DOB-SMC: slope, switching gain, layer */
+    } smc;
+} msv_ctrl_law;
+
 typedef struct msv_ctrl {
     /* (the fields a step reads first, the allocator last: the step reaches them with
      * immediate offsets) */
-    msv_ctrl_kind kind;
-    int initialised;
-    int reprime;                     /* 1: the next good sample re-primes observer and filters
+    unsigned char kind;              /* msv_ctrl_kind */
+    unsigned char initialised;
+    unsigned char reprime;           /* 1: the next good sample re-primes observer and filters
                                       * (after init, reset, a failed or a skipped sample) */
-    unsigned pose_on, vel_on;        /* bit j: that pre-filter is on for axis j (issue 8) */
+    unsigned char pose_on, vel_on;   /* bit j: that pre-filter is on for axis j (issue 8) */
     unsigned last_sat_mask;          /* saturation of the previous step (anti-windup) */
     unsigned long steps;
     msv_real cos_pitch_limit;        /* cos(pitch_limit) */
-    msv_real k0, k1, k_i, integral_limit, c_s, k_s, boundary_layer; /* the sample time dt
-                                      * is ndob.h */
-    msv_ndob ndob;
+    msv_real k0, k1;                 /* MPC gains (DOB-MPC, I-MPC); the sample time dt is
+                                      * ndob.h */
+    msv_ctrl_law law;                /* .impc (I-MPC) or .smc (DOB-SMC): by kind */
+    msv_ndob ndob;                   /* the observer (DOB kinds); for every kind its h is dt and
+                                      * its nu_prev the velocity the law used at the last
+                                      * accepted sample (the velocity pre-filter's state) */
     msv_real M[21];                  /* nominal M = M_RB + M_A, symmetric: its upper triangle
                                       * row by row (M00 M01 .. M05 M11 .. M15 .. M55) */
     msv_hydro hydro;                 /* damping and restoring of the nominal vehicle */
@@ -95,8 +108,6 @@ typedef struct msv_ctrl {
     msv_real vel_phi[6];             /* exp(-bandwidth h) of the velocity low-pass */
     msv_real eta_f[6];               /* pose used by the law at the last accepted sample
                                       * (kept while the pose filter is on) */
-    msv_real nu_f[6];                /* velocity used by the law at the last accepted sample
-                                      * (kept while the velocity filter is on) */
 
     msv_alloc alloc;                 /* B, B^+, limits, faults (alloc.h) */
 } msv_ctrl;

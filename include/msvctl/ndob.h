@@ -29,8 +29,11 @@
  * Rounding: M (nu_k - nu_{k-1}) is formed as M nu_k - M nu_{k-1}, which differ by the rounding
  * of the two products, about eps |M| |nu| (eps |M| |nu| / h in the residual): the size of the
  * quantisation of nu itself in that precision times M / h (float: 0.02 N for |M| = 3e4 kg,
- * |nu| = 0.5 m/s, h = 0.05 s), filtered by the observer. The same M must be passed to every
- * call (the controller always passes its own).
+ * |nu| = 0.5 m/s, h = 0.05 s), filtered by the observer. Both products are computed at sample
+ * k in the same way, so M nu_{k-1} is bit for bit the M nu_k of the sample before; the same M
+ * must be passed to every call (the controller always passes its own). The residual is
+ * (M nu_k - M nu_{k-1}) / h + (n_{k-1} - B T_{k-1}), the last difference formed when the
+ * sample is stored (one stored vector instead of two).
  *
  * Re-prime: while `primed` is 0 the estimate is held (the stored W_hat and S)
  * and commit only stores the new sample, so the difference starts again from
@@ -50,15 +53,17 @@ typedef struct msv_ndob {
     msv_real phi[6];          /* exp(-lambda h) per axis */
     msv_real h;               /* sample time, s */
     msv_real w_hat[6];        /* current estimate */
-    msv_real Mnu_prev[6];     /* M nu_{k-1}: the difference M (nu_k - nu_{k-1}) / h is
-                               * formed as (M nu_k - M nu_{k-1}) / h (M nu_k is needed for
-                               * the Coriolis term anyway; see below) */
-    msv_real n_prev[6];       /* n(eta_{k-1}, nu_{k-1}) */
-    msv_real tau_prev[6];     /* B T_{k-1}, the wrench applied over the last sample */
-    int primed;               /* 0 until the first sample has been stored */
-    int initialised;
-    unsigned order;           /* 1 (the letter's) or 2 (two cascaded sections) */
+    msv_real nu_prev[6];      /* nu_{k-1}: the difference M (nu_k - nu_{k-1}) / h is formed as
+                               * (M nu_k - M nu_{k-1}) / h, both products computed in the
+                               * same way at sample k (M nu_k is needed for the Coriolis term
+                               * anyway; see below) */
+    msv_real n_tau_prev[6];   /* n(eta_{k-1}, nu_{k-1}) - B T_{k-1}: the model's forces at the
+                               * last sample less the wrench applied over it (the two enter
+                               * the residual only as this difference) */
     msv_real stage[6];        /* order 2: the first section's output S_k (0 for order 1) */
+    unsigned char primed;     /* 0 until the first sample has been stored */
+    unsigned char initialised;
+    unsigned char order;      /* 1 (the letter's) or 2 (two cascaded sections) */
 } msv_ndob;
 
 /** bandwidth: 6 values (1/s, > 0); h > 0. Order 1. Starts with W_hat = 0. */
@@ -81,9 +86,10 @@ msv_status msv_ndob_estimate(const msv_ndob *o, msv_real M[6][6], const msv_real
 
 /**
  * Accepts sample k: updates the estimate exactly as msv_ndob_estimate(o, M, nu)
- * computes it (held if the observer is not primed), then stores M nu_k,
- * n_k = n(eta_k, nu_k) (nominal) and tau_applied_k = B T_k for the thrust
- * applied from now until the next sample, and marks the observer primed.
+ * computes it (held if the observer is not primed), then stores nu_k and
+ * n_k - tau_applied_k, with n_k = n(eta_k, nu_k) (nominal) and tau_applied_k = B T_k
+ * for the thrust applied from now until the next sample, and marks the observer
+ * primed.
  * On error the observer is unchanged.
  */
 msv_status msv_ndob_commit(msv_ndob *o, msv_real M[6][6], const msv_real nu[6],

@@ -124,14 +124,15 @@ static void test_faults_applied_values(void)
     CHECK(memcmp(&before, &c, sizeof c) == 0);
     CHECK_STATUS(msv_ctrl_set_faults(&c, 0x3u, &lost), MSV_OK); /* the surge pair */
     CHECK(lost == 2u); /* surge and yaw */
-    /* report_applied stores B T for the observer: X = T0 + T1, N = a (T1 - T0) */
+    /* report_applied stores n - B T for the observer (n = 0 before a step): X = T0 + T1,
+     * N = a (T1 - T0) */
     for (i = 0; i < 6u; ++i) {
         t[i] = R(i + 1);
     }
     CHECK_STATUS(msv_ctrl_report_applied(&c, t), MSV_OK);
-    CHECK_NEAR(c.ndob.tau_prev[0], 3.0, 4.0 * TEST_EPS * 3.0);
-    CHECK_NEAR(c.ndob.tau_prev[5], 0.5, 4.0 * TEST_EPS * 2.0);
-    CHECK_NEAR(c.ndob.tau_prev[2], 11.0, 4.0 * TEST_EPS * 11.0);
+    CHECK_NEAR(c.ndob.n_tau_prev[0], -3.0, 4.0 * TEST_EPS * 3.0);
+    CHECK_NEAR(c.ndob.n_tau_prev[5], -0.5, 4.0 * TEST_EPS * 2.0);
+    CHECK_NEAR(c.ndob.n_tau_prev[2], -11.0, 4.0 * TEST_EPS * 11.0);
     t[4] = R(NAN);
     before = c;
     CHECK_STATUS(msv_ctrl_report_applied(&c, t), MSV_E_NONFINITE);

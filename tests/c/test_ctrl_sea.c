@@ -143,27 +143,25 @@ static void test_reprime(void)
     CHECK_STATUS(msv_ctrl_step(&a, &in, &oa), MSV_OK);
     CHECK(memcmp(oa.w_hat, w_held, sizeof w_held) == 0);
     CHECK(a.reprime == 0 && a.ndob.primed == 1);
+    /* the observer keeps nu of the stored sample (its M nu is recomputed, ndob.h) and
+     * n_k - B T_k; the next sample differences from the re-primed one: same input,
+     * dnu = 0, so r = n_prev - tau_prev and W_hat = phi w_held + (1 - phi) r */
+    CHECK(memcmp(a.ndob.nu_prev, in.nu, sizeof in.nu) == 0);
     {
-        /* the observer keeps M nu of the stored sample (ndob.h): M from the vehicle */
-        msv_real M[6][6];
-        unsigned i, j;
+        msv_real M[6][6], n[6];
+        unsigned i;
         CHECK_STATUS(msv_model_mass_matrix(&cfg.vehicle, M), MSV_OK);
+        CHECK_STATUS(msv_model_residual(&cfg.vehicle, M, in.eta, in.nu, n), MSV_OK);
         for (i = 0; i < 6; ++i) {
-            double s = 0.0, mag = 0.0;
-            for (j = 0; j < 6; ++j) {
-                s += (double)M[i][j] * (double)in.nu[j];
-                mag += fabs((double)M[i][j] * (double)in.nu[j]);
-            }
-            CHECK_NEAR(a.ndob.Mnu_prev[i], s, 8.0 * TEST_EPS * mag);
+            const double want = (double)n[i] - (double)oa.tau_achieved[i];
+            CHECK_NEAR(a.ndob.n_tau_prev[i], want,
+                       16.0 * TEST_EPS * (fabs((double)n[i]) + fabs((double)oa.tau_achieved[i])));
         }
     }
-    CHECK(memcmp(a.ndob.tau_prev, oa.tau_achieved, sizeof oa.tau_achieved) == 0);
-    /* the next sample differences from the re-primed one: same input, dnu = 0, so
-     * r = n_prev - tau_prev and W_hat = phi w_held + (1 - phi) r */
-    CHECK_STATUS(msv_ctrl_step(&a, &in, &ob), MSV_OK);
     {
         const double phi = exp(-2.0 * 0.05);
-        const double r = (double)a.ndob.n_prev[0] - (double)oa.tau_achieved[0];
+        const double r = (double)a.ndob.n_tau_prev[0];
+        CHECK_STATUS(msv_ctrl_step(&a, &in, &ob), MSV_OK);
         CHECK_NEAR(ob.w_hat[0], phi * (double)w_held[0] + (1.0 - phi) * r,
                    64.0 * TEST_EPS * (fabs(r) + fabs((double)w_held[0]) + 1.0));
     }
