@@ -356,20 +356,20 @@ static MSV_STEP_NOINLINE msv_status step_law(const msv_ctrl *c, const msv_ctrl_i
     msv_att_rates(&att, nu_m, eta_dot, v);
     law(c, in, eta_m, eta_dot, e, v);
     msv_att_Jinv_mul(&att, v, nud);
-    /* the two products with M of a step in one pass: C(nu) and the observer from M nu, the
-     * law's M nu_dot */
-    msv_sym6_vec2(c->M, nu_m, nud, Mnu, Mnud);
-    msv_residual_ab(&c->hydro, &att, nu_m, Mnu, k->n_k);
     if (c->kind != MSV_CTRL_I_MPC) {
-        /* after a failed or skipped sample: hold W_hat, difference again from this one */
-        const int primed = c->reprime ? 0 : c->ndob.primed;
         if (!c->ndob.initialised) {
             return MSV_E_NOT_INIT; /* a corrupted observer */
         }
-        if (primed) {
-            msv_sym6_vec(c->M, c->ndob.nu_prev, Mnu_prev); /* the last sample's M nu */
-        }
-        msv_ndob_filter(&c->ndob, primed, Mnu, Mnu_prev, k->s, w_hat);
+        /* the products with M of a step in one pass: C(nu) and the observer from M nu, the
+         * law's M nu_dot, and the last sample's M nu (not read when not primed) */
+        msv_sym6_vec3(c->M, nu_m, nud, c->ndob.nu_prev, Mnu, Mnud, Mnu_prev);
+    } else {
+        msv_sym6_vec2(c->M, nu_m, nud, Mnu, Mnud);
+    }
+    msv_residual_ab(&c->hydro, &att, nu_m, Mnu, k->n_k);
+    if (c->kind != MSV_CTRL_I_MPC) {
+        /* after a failed or skipped sample: hold W_hat, difference again from this one */
+        msv_ndob_filter(&c->ndob, c->reprime ? 0 : c->ndob.primed, Mnu, Mnu_prev, k->s, w_hat);
         msv_mpc_tau(Mnud, k->n_k, w_hat, tau);
         if (!MSV_ISFINITE(sum6(tau) + sum6(w_hat)) &&
             (!msv_all_finite(tau, 6) || !msv_all_finite(w_hat, 6))) {

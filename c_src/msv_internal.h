@@ -251,16 +251,40 @@ static inline void msv_sym6_vec2(const msv_real P[MSV_SYM6], const msv_real x[6]
     ay[5] = a0 * y0 + a1 * y1 + a2 * y2 + a3 * y3 + a4 * y4 + a5 * y5;
 }
 
-/* P x alone, each row as msv_sym6_vec2 forms its P x (the same bits) */
-static inline void msv_sym6_vec(const msv_real P[MSV_SYM6], const msv_real x[6], msv_real ax[6])
+/* msv_sym6_vec2 and P z in the same pass (each entry of a row loaded once for the three);
+ * every row of each product is summed as msv_sym6_vec2 sums it (the same bits) */
+static inline void msv_sym6_vec3(const msv_real P[MSV_SYM6], const msv_real x[6],
+                                 const msv_real y[6], const msv_real z[6], msv_real ax[6],
+                                 msv_real ay[6], msv_real az[6])
 {
     const msv_real x0 = x[0], x1 = x[1], x2 = x[2], x3 = x[3], x4 = x[4], x5 = x[5];
-    ax[0] = P[0] * x0 + P[1] * x1 + P[2] * x2 + P[3] * x3 + P[4] * x4 + P[5] * x5;
-    ax[1] = P[1] * x0 + P[6] * x1 + P[7] * x2 + P[8] * x3 + P[9] * x4 + P[10] * x5;
-    ax[2] = P[2] * x0 + P[7] * x1 + P[11] * x2 + P[12] * x3 + P[13] * x4 + P[14] * x5;
-    ax[3] = P[3] * x0 + P[8] * x1 + P[12] * x2 + P[15] * x3 + P[16] * x4 + P[17] * x5;
-    ax[4] = P[4] * x0 + P[9] * x1 + P[13] * x2 + P[16] * x3 + P[18] * x4 + P[19] * x5;
-    ax[5] = P[5] * x0 + P[10] * x1 + P[14] * x2 + P[17] * x3 + P[19] * x4 + P[20] * x5;
+    const msv_real y0 = y[0], y1 = y[1], y2 = y[2], y3 = y[3], y4 = y[4], y5 = y[5];
+    const msv_real z0 = z[0], z1 = z[1], z2 = z[2], z3 = z[3], z4 = z[4], z5 = z[5];
+    msv_real a0, a1, a2, a3, a4, a5;
+    a0 = P[0], a1 = P[1], a2 = P[2], a3 = P[3], a4 = P[4], a5 = P[5];
+    ax[0] = a0 * x0 + a1 * x1 + a2 * x2 + a3 * x3 + a4 * x4 + a5 * x5;
+    ay[0] = a0 * y0 + a1 * y1 + a2 * y2 + a3 * y3 + a4 * y4 + a5 * y5;
+    az[0] = a0 * z0 + a1 * z1 + a2 * z2 + a3 * z3 + a4 * z4 + a5 * z5;
+    a0 = P[1], a1 = P[6], a2 = P[7], a3 = P[8], a4 = P[9], a5 = P[10];
+    ax[1] = a0 * x0 + a1 * x1 + a2 * x2 + a3 * x3 + a4 * x4 + a5 * x5;
+    ay[1] = a0 * y0 + a1 * y1 + a2 * y2 + a3 * y3 + a4 * y4 + a5 * y5;
+    az[1] = a0 * z0 + a1 * z1 + a2 * z2 + a3 * z3 + a4 * z4 + a5 * z5;
+    a0 = P[2], a1 = P[7], a2 = P[11], a3 = P[12], a4 = P[13], a5 = P[14];
+    ax[2] = a0 * x0 + a1 * x1 + a2 * x2 + a3 * x3 + a4 * x4 + a5 * x5;
+    ay[2] = a0 * y0 + a1 * y1 + a2 * y2 + a3 * y3 + a4 * y4 + a5 * y5;
+    az[2] = a0 * z0 + a1 * z1 + a2 * z2 + a3 * z3 + a4 * z4 + a5 * z5;
+    a0 = P[3], a1 = P[8], a2 = P[12], a3 = P[15], a4 = P[16], a5 = P[17];
+    ax[3] = a0 * x0 + a1 * x1 + a2 * x2 + a3 * x3 + a4 * x4 + a5 * x5;
+    ay[3] = a0 * y0 + a1 * y1 + a2 * y2 + a3 * y3 + a4 * y4 + a5 * y5;
+    az[3] = a0 * z0 + a1 * z1 + a2 * z2 + a3 * z3 + a4 * z4 + a5 * z5;
+    a0 = P[4], a1 = P[9], a2 = P[13], a3 = P[16], a4 = P[18], a5 = P[19];
+    ax[4] = a0 * x0 + a1 * x1 + a2 * x2 + a3 * x3 + a4 * x4 + a5 * x5;
+    ay[4] = a0 * y0 + a1 * y1 + a2 * y2 + a3 * y3 + a4 * y4 + a5 * y5;
+    az[4] = a0 * z0 + a1 * z1 + a2 * z2 + a3 * z3 + a4 * z4 + a5 * z5;
+    a0 = P[5], a1 = P[10], a2 = P[14], a3 = P[17], a4 = P[19], a5 = P[20];
+    ax[5] = a0 * x0 + a1 * x1 + a2 * x2 + a3 * x3 + a4 * x4 + a5 * x5;
+    ay[5] = a0 * y0 + a1 * y1 + a2 * y2 + a3 * y3 + a4 * y4 + a5 * y5;
+    az[5] = a0 * z0 + a1 * z1 + a2 * z2 + a3 * z3 + a4 * z4 + a5 * z5;
 }
 
 /* the damping and restoring data of a vehicle as the controller keeps them */
