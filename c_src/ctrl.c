@@ -356,16 +356,13 @@ static MSV_STEP_NOINLINE msv_status step_law(const msv_ctrl *c, const msv_ctrl_i
     msv_att_rates(&att, nu_m, eta_dot, v);
     law(c, in, eta_m, eta_dot, e, v);
     msv_att_Jinv_mul(&att, v, nud);
-    if (c->kind != MSV_CTRL_I_MPC) {
-        if (!c->ndob.initialised) {
-            return MSV_E_NOT_INIT; /* a corrupted observer */
-        }
-        /* the products with M of a step in one pass: C(nu) and the observer from M nu, the
-         * law's M nu_dot, and the last sample's M nu (not read when not primed) */
-        msv_sym6_vec3(c->M, nu_m, nud, c->ndob.nu_prev, Mnu, Mnud, Mnu_prev);
-    } else {
-        msv_sym6_vec2(c->M, nu_m, nud, Mnu, Mnud);
+    if (c->kind != MSV_CTRL_I_MPC && !c->ndob.initialised) {
+        return MSV_E_NOT_INIT; /* a corrupted observer */
     }
+    /* the products with M of a step in one pass: C(nu) and the observer from M nu, the
+     * law's M nu_dot, and the observer's M nu of the last sample (not read when the
+     * observer is not primed, nor by I-MPC: one copy of the code for every kind) */
+    msv_sym6_vec3(c->M, nu_m, nud, c->ndob.nu_prev, Mnu, Mnud, Mnu_prev);
     msv_residual_ab(&c->hydro, &att, nu_m, Mnu, k->n_k);
     if (c->kind != MSV_CTRL_I_MPC) {
         /* after a failed or skipped sample: hold W_hat, difference again from this one */
@@ -385,6 +382,21 @@ static MSV_STEP_NOINLINE msv_status step_law(const msv_ctrl *c, const msv_ctrl_i
     return MSV_OK;
 }
 
+/* the observer's drive term n_k - tau_achieved, in place of n_k (unrolled); 0 when it is not
+ * finite (finite n_k and achieved wrench may differ by more than the largest value) */
+static int drive_term(msv_real n[6], const msv_real ta[6])
+{
+    const msv_real d0 = n[0] - ta[0], d1 = n[1] - ta[1], d2 = n[2] - ta[2];
+    const msv_real d3 = n[3] - ta[3], d4 = n[4] - ta[4], d5 = n[5] - ta[5];
+    n[0] = d0;
+    n[1] = d1;
+    n[2] = d2;
+    n[3] = d3;
+    n[4] = d4;
+    n[5] = d5;
+    return MSV_ISFINITE(((d0 + d1) + (d2 + d3)) + (d4 + d5)) || msv_all_finite(n, 6);
+}
+
 /*
  * Everything of a step: the law, the allocation, the commit. The results go straight into
  * *out; on error the caller clears *out, and *c has not been changed.
@@ -395,7 +407,6 @@ static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_outp
     msv_alloc_out ao;
     const msv_real *prev;
     msv_status st;
-    unsigned j;
     if (in == NULL) {
         return MSV_E_NULL;
     }
@@ -411,15 +422,8 @@ static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_outp
         prev = out->thrust;
     }
     st = msv_alloc_run_rate(&c->alloc, out->tau_cmd, prev, c->ndob.h, &ao);
-    if (st == MSV_OK && c->kind != MSV_CTRL_I_MPC) {
-        /* the observer's drive term: n_k less the wrench applied from now on (finite n_k and
-         * achieved wrench may still differ by more than the largest value) */
-        for (j = 0; j < 6; ++j) {
-            k.n_k[j] -= ao.tau_achieved[j];
-        }
-        if (!MSV_ISFINITE(sum6(k.n_k)) && !msv_all_finite(k.n_k, 6)) {
-            st = MSV_E_NONFINITE;
-        }
+    if (st == MSV_OK && c->kind != MSV_CTRL_I_MPC && !drive_term(k.n_k, ao.tau_achieved)) {
+        st = MSV_E_NONFINITE;
     }
     if (st != MSV_OK) {
         return st;
