@@ -73,8 +73,9 @@ void msv_sym6_eig(const msv_real *A, msv_real w[6], msv_real V[6][6]);
 /* cross product c = a x b */
 void msv_cross(const msv_real a[3], const msv_real b[3], msv_real c[3]);
 /* a symmetric 6x6 held as its upper triangle, row by row (21 values: M00 M01 .. M05 M11 ..
- * M15 .. M55), packed from a full matrix; and P x, P y in one pass, each row summed left to
- * right as msv_mat6_vec sums the full matrix (the same results for a symmetric matrix) */
+ * M15 .. M55), packed from a full matrix; and P x, P y, P z in one pass (msv_sym6_vec3), each
+ * row summed left to right as msv_mat6_vec sums the full matrix (the same results for a
+ * symmetric matrix) */
 #define MSV_SYM6 21
 void msv_sym6_pack(const msv_real *A, msv_real P[MSV_SYM6]);
 /* an angle outside (-pi, pi] wrapped into it (libm's exact argument reduction) */
@@ -222,37 +223,10 @@ static inline void msv_att_rates(const msv_att *a, const msv_real nu[6], msv_rea
     jdn[5] = q * (p + tth * u) / cth;
 }
 
-/* P x and P y: row i of the symmetric matrix is P[k(i, 0)] .. P[k(i, 5)] with k(i, j) =
- * i 6 - i (i - 1) / 2 + j - i for i <= j and k(j, i) below the diagonal; each entry of a row
- * loaded once, each row summed left to right */
-static inline void msv_sym6_vec2(const msv_real P[MSV_SYM6], const msv_real x[6],
-                                 const msv_real y[6], msv_real ax[6], msv_real ay[6])
-{
-    const msv_real x0 = x[0], x1 = x[1], x2 = x[2], x3 = x[3], x4 = x[4], x5 = x[5];
-    const msv_real y0 = y[0], y1 = y[1], y2 = y[2], y3 = y[3], y4 = y[4], y5 = y[5];
-    msv_real a0, a1, a2, a3, a4, a5;
-    a0 = P[0], a1 = P[1], a2 = P[2], a3 = P[3], a4 = P[4], a5 = P[5];
-    ax[0] = a0 * x0 + a1 * x1 + a2 * x2 + a3 * x3 + a4 * x4 + a5 * x5;
-    ay[0] = a0 * y0 + a1 * y1 + a2 * y2 + a3 * y3 + a4 * y4 + a5 * y5;
-    a0 = P[1], a1 = P[6], a2 = P[7], a3 = P[8], a4 = P[9], a5 = P[10];
-    ax[1] = a0 * x0 + a1 * x1 + a2 * x2 + a3 * x3 + a4 * x4 + a5 * x5;
-    ay[1] = a0 * y0 + a1 * y1 + a2 * y2 + a3 * y3 + a4 * y4 + a5 * y5;
-    a0 = P[2], a1 = P[7], a2 = P[11], a3 = P[12], a4 = P[13], a5 = P[14];
-    ax[2] = a0 * x0 + a1 * x1 + a2 * x2 + a3 * x3 + a4 * x4 + a5 * x5;
-    ay[2] = a0 * y0 + a1 * y1 + a2 * y2 + a3 * y3 + a4 * y4 + a5 * y5;
-    a0 = P[3], a1 = P[8], a2 = P[12], a3 = P[15], a4 = P[16], a5 = P[17];
-    ax[3] = a0 * x0 + a1 * x1 + a2 * x2 + a3 * x3 + a4 * x4 + a5 * x5;
-    ay[3] = a0 * y0 + a1 * y1 + a2 * y2 + a3 * y3 + a4 * y4 + a5 * y5;
-    a0 = P[4], a1 = P[9], a2 = P[13], a3 = P[16], a4 = P[18], a5 = P[19];
-    ax[4] = a0 * x0 + a1 * x1 + a2 * x2 + a3 * x3 + a4 * x4 + a5 * x5;
-    ay[4] = a0 * y0 + a1 * y1 + a2 * y2 + a3 * y3 + a4 * y4 + a5 * y5;
-    a0 = P[5], a1 = P[10], a2 = P[14], a3 = P[17], a4 = P[19], a5 = P[20];
-    ax[5] = a0 * x0 + a1 * x1 + a2 * x2 + a3 * x3 + a4 * x4 + a5 * x5;
-    ay[5] = a0 * y0 + a1 * y1 + a2 * y2 + a3 * y3 + a4 * y4 + a5 * y5;
-}
-
-/* msv_sym6_vec2 and P z in the same pass (each entry of a row loaded once for the three);
- * every row of each product is summed as msv_sym6_vec2 sums it (the same bits) */
+/* P x, P y and P z in one pass: row i of the symmetric matrix is P[k(i, 0)] .. P[k(i, 5)]
+ * with k(i, j) = i 6 - i (i - 1) / 2 + j - i for i <= j and k(j, i) below the diagonal; each
+ * entry of a row loaded once for the three products, each row summed left to right (so
+ * that P z is bit for bit the P x of the same vector) */
 static inline void msv_sym6_vec3(const msv_real P[MSV_SYM6], const msv_real x[6],
                                  const msv_real y[6], const msv_real z[6], msv_real ax[6],
                                  msv_real ay[6], msv_real az[6])
