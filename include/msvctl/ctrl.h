@@ -10,7 +10,7 @@
  * writes zero thrust (the safe output), sets the status, and leaves the state
  * untouched except the re-prime flag (msv_ctrl.reprime = 1). A sample that is
  * not delivered at all is reported with msv_ctrl_skip(), which sets the same
- * flag. The next good sample then only re-primes: the observer stores nu, n and
+ * flag. The next good sample then only re-primes: the observer stores nu and n less
  * the applied wrench and holds W_hat (the difference M (nu_k - nu_{k-1}) / h
  * starts again from that sample; the wrench applied over the failed or skipped
  * interval - zero, or whatever the driver did - never enters a residual), and
@@ -178,7 +178,11 @@ msv_status msv_ctrl_set_faults(msv_ctrl *c, unsigned fault_mask, unsigned *lost_
 
 /**
  * Tells the observer the thrust really applied during the last step, when it
- * differs from what step() returned (e.g. an actuator driver clipped it).
+ * differs from what step() returned (e.g. an actuator driver clipped it): the
+ * observer's n - B T becomes n - B thrust (by adding B (T - thrust), exactly nothing
+ * for the thrust step() returned), and the rate limits count from thrust.
+ * MSV_E_NONFINITE (nothing written) for a non-finite thrust or a result beyond the
+ * largest value.
  */
 msv_status msv_ctrl_report_applied(msv_ctrl *c, const msv_real *thrust);
 
