@@ -73,8 +73,9 @@ void msv_sym6_eig(const msv_real *A, msv_real w[6], msv_real V[6][6]);
 /* cross product c = a x b */
 void msv_cross(const msv_real a[3], const msv_real b[3], msv_real c[3]);
 /* a symmetric 6x6 held as its upper triangle, row by row (21 values: M00 M01 .. M05 M11 ..
- * M15 .. M55), packed from a full matrix; and P x, P y in one pass, each row summed left to
- * right as msv_mat6_vec sums the full matrix (the same results for a symmetric matrix) */
+ * M15 .. M55), packed from a full matrix; and P x, P y, P z in one pass (msv_sym6_vec3), each
+ * row summed left to right as msv_mat6_vec sums the full matrix (the same results for a
+ * symmetric matrix) */
 #define MSV_SYM6 21
 void msv_sym6_pack(const msv_real *A, msv_real P[MSV_SYM6]);
 /* an angle outside (-pi, pi] wrapped into it (libm's exact argument reduction) */
@@ -222,33 +223,42 @@ static inline void msv_att_rates(const msv_att *a, const msv_real nu[6], msv_rea
     jdn[5] = q * (p + tth * u) / cth;
 }
 
-/* P x and P y: row i of the symmetric matrix is P[k(i, 0)] .. P[k(i, 5)] with k(i, j) =
- * i 6 - i (i - 1) / 2 + j - i for i <= j and k(j, i) below the diagonal; each entry of a row
- * loaded once, each row summed left to right */
-static inline void msv_sym6_vec2(const msv_real P[MSV_SYM6], const msv_real x[6],
-                                 const msv_real y[6], msv_real ax[6], msv_real ay[6])
+/* P x, P y and P z in one pass: row i of the symmetric matrix is P[k(i, 0)] .. P[k(i, 5)]
+ * with k(i, j) = i 6 - i (i - 1) / 2 + j - i for i <= j and k(j, i) below the diagonal; each
+ * entry of a row loaded once for the three products, each row summed left to right (so
+ * that P z is bit for bit the P x of the same vector) */
+static inline void msv_sym6_vec3(const msv_real P[MSV_SYM6], const msv_real x[6],
+                                 const msv_real y[6], const msv_real z[6], msv_real ax[6],
+                                 msv_real ay[6], msv_real az[6])
 {
     const msv_real x0 = x[0], x1 = x[1], x2 = x[2], x3 = x[3], x4 = x[4], x5 = x[5];
     const msv_real y0 = y[0], y1 = y[1], y2 = y[2], y3 = y[3], y4 = y[4], y5 = y[5];
+    const msv_real z0 = z[0], z1 = z[1], z2 = z[2], z3 = z[3], z4 = z[4], z5 = z[5];
     msv_real a0, a1, a2, a3, a4, a5;
     a0 = P[0], a1 = P[1], a2 = P[2], a3 = P[3], a4 = P[4], a5 = P[5];
     ax[0] = a0 * x0 + a1 * x1 + a2 * x2 + a3 * x3 + a4 * x4 + a5 * x5;
     ay[0] = a0 * y0 + a1 * y1 + a2 * y2 + a3 * y3 + a4 * y4 + a5 * y5;
+    az[0] = a0 * z0 + a1 * z1 + a2 * z2 + a3 * z3 + a4 * z4 + a5 * z5;
     a0 = P[1], a1 = P[6], a2 = P[7], a3 = P[8], a4 = P[9], a5 = P[10];
     ax[1] = a0 * x0 + a1 * x1 + a2 * x2 + a3 * x3 + a4 * x4 + a5 * x5;
     ay[1] = a0 * y0 + a1 * y1 + a2 * y2 + a3 * y3 + a4 * y4 + a5 * y5;
+    az[1] = a0 * z0 + a1 * z1 + a2 * z2 + a3 * z3 + a4 * z4 + a5 * z5;
     a0 = P[2], a1 = P[7], a2 = P[11], a3 = P[12], a4 = P[13], a5 = P[14];
     ax[2] = a0 * x0 + a1 * x1 + a2 * x2 + a3 * x3 + a4 * x4 + a5 * x5;
     ay[2] = a0 * y0 + a1 * y1 + a2 * y2 + a3 * y3 + a4 * y4 + a5 * y5;
+    az[2] = a0 * z0 + a1 * z1 + a2 * z2 + a3 * z3 + a4 * z4 + a5 * z5;
     a0 = P[3], a1 = P[8], a2 = P[12], a3 = P[15], a4 = P[16], a5 = P[17];
     ax[3] = a0 * x0 + a1 * x1 + a2 * x2 + a3 * x3 + a4 * x4 + a5 * x5;
     ay[3] = a0 * y0 + a1 * y1 + a2 * y2 + a3 * y3 + a4 * y4 + a5 * y5;
+    az[3] = a0 * z0 + a1 * z1 + a2 * z2 + a3 * z3 + a4 * z4 + a5 * z5;
     a0 = P[4], a1 = P[9], a2 = P[13], a3 = P[16], a4 = P[18], a5 = P[19];
     ax[4] = a0 * x0 + a1 * x1 + a2 * x2 + a3 * x3 + a4 * x4 + a5 * x5;
     ay[4] = a0 * y0 + a1 * y1 + a2 * y2 + a3 * y3 + a4 * y4 + a5 * y5;
+    az[4] = a0 * z0 + a1 * z1 + a2 * z2 + a3 * z3 + a4 * z4 + a5 * z5;
     a0 = P[5], a1 = P[10], a2 = P[14], a3 = P[17], a4 = P[19], a5 = P[20];
     ax[5] = a0 * x0 + a1 * x1 + a2 * x2 + a3 * x3 + a4 * x4 + a5 * x5;
     ay[5] = a0 * y0 + a1 * y1 + a2 * y2 + a3 * y3 + a4 * y4 + a5 * y5;
+    az[5] = a0 * z0 + a1 * z1 + a2 * z2 + a3 * z3 + a4 * z4 + a5 * z5;
 }
 
 /* the damping and restoring data of a vehicle as the controller keeps them */
@@ -332,13 +342,14 @@ static inline void msv_mpc_tau(const msv_real v[6], const msv_real n_k[6],
     }
 }
 
-/* the observer's update (ndob.h) from Mnu = M nu_k: the new first section and estimate, with
- * `primed` in place of o->primed (held when 0); msv_ndob_store then accepts the sample
- * (primed = 1). The difference M (nu_k - nu_{k-1}) / h is formed as (M nu_k - M nu_{k-1}) / h
- * from the stored M nu_{k-1}: the products with M of a step are then only M nu (which the
- * Coriolis term needs anyway) and M nu_dot. */
+/* the observer's update (ndob.h) from Mnu = M nu_k and Mnu_prev = M nu_{k-1} (computed from
+ * o->nu_prev in the same way as Mnu, so that it is bit for bit the M nu of the sample before;
+ * not read when primed is 0): the new first section and estimate, with `primed` in place of
+ * o->primed (held when 0); msv_ndob_store then accepts the sample (primed = 1). The residual
+ * is (M nu_k - M nu_{k-1}) / h + (n_{k-1} - B T_{k-1}), the last difference stored. */
 static inline void msv_ndob_filter(const msv_ndob *o, int primed, const msv_real Mnu[6],
-                                   msv_real stage[6], msv_real w_hat[6])
+                                   const msv_real Mnu_prev[6], msv_real stage[6],
+                                   msv_real w_hat[6])
 {
     const msv_real h = o->h;
     unsigned j;
@@ -351,14 +362,14 @@ static inline void msv_ndob_filter(const msv_ndob *o, int primed, const msv_real
     /* one-step model residual r_k = M dnu/h + n_{k-1} - B T_{k-1}, filtered */
     if (o->order == 2u) {
         for (j = 0; j < 6; ++j) {
-            const msv_real r = (Mnu[j] - o->Mnu_prev[j]) / h + o->n_prev[j] - o->tau_prev[j];
+            const msv_real r = (Mnu[j] - Mnu_prev[j]) / h + o->n_tau_prev[j];
             const msv_real phi = o->phi[j];
             stage[j] = phi * o->stage[j] + (MSV_R(1) - phi) * r;
             w_hat[j] = phi * o->w_hat[j] + (MSV_R(1) - phi) * stage[j];
         }
     } else {
         for (j = 0; j < 6; ++j) {
-            const msv_real r = (Mnu[j] - o->Mnu_prev[j]) / h + o->n_prev[j] - o->tau_prev[j];
+            const msv_real r = (Mnu[j] - Mnu_prev[j]) / h + o->n_tau_prev[j];
             const msv_real phi = o->phi[j];
             stage[j] = MSV_R(0);
             w_hat[j] = phi * o->w_hat[j] + (MSV_R(1) - phi) * r;
@@ -366,18 +377,18 @@ static inline void msv_ndob_filter(const msv_ndob *o, int primed, const msv_real
     }
 }
 
+/* accepts the sample: n_tau = n_k - tau_applied (formed by the caller, who checks it
+ * finite), nu = nu_k */
 static inline void msv_ndob_store(msv_ndob *o, const msv_real stage[6], const msv_real w_hat[6],
-                                  const msv_real Mnu[6], const msv_real n_k[6],
-                                  const msv_real tau_applied[6])
+                                  const msv_real nu[6], const msv_real n_tau[6])
 {
     msv_copy6(o->w_hat, w_hat);
     if (o->order == 2u) {
         msv_copy6(o->stage, stage); /* always 0 for order 1 */
     }
-    msv_copy6(o->Mnu_prev, Mnu);
-    msv_copy6(o->n_prev, n_k);
-    msv_copy6(o->tau_prev, tau_applied);
-    o->primed = 1;
+    msv_copy6(o->nu_prev, nu);
+    msv_copy6(o->n_tau_prev, n_tau);
+    o->primed = 1u;
 }
 
 #endif /* MSVCTL_INTERNAL_H */
