@@ -1403,6 +1403,7 @@ typedef struct lean_prob {
     msv_real iw[NM], c[NM]; /* W^-1 and W^-1/2 */
     msv_real b[6];          /* S tau */
     solve_tols t;
+    unsigned lim;           /* iterations allowed to the level being solved */
 } lean_prob;
 
 #define LEAN_DONE 0
@@ -1646,7 +1647,7 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
     unsigned it, i, j, no_release = 0u, released = 0u;
     int free_step = 0, colrank = 0, first = 1;
     *unique = 0;
-    for (it = 0; it < a->max_iter; ++it) {
+    for (it = 0; it < q->lim; ++it) {
         const unsigned F = *lo_set | *hi_set;
         const unsigned U = q->healthy & ~F;
         unsigned nU = 0u, idx[NM], block;
@@ -1756,7 +1757,7 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
         lean_after_move(q, block, alpha, step, xs, &released, &no_release);
         free_step = (block == NM);
     }
-    *its = a->max_iter;
+    *its = q->lim;
     *sat = *lo_set | *hi_set;
     return LEAN_CAPPED;
 }
@@ -1958,7 +1959,7 @@ static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_
     unsigned it, i, no_release = 0u, released = 0u;
     int free_step = 0;
     e0 = lean_err(q, T, &w0);
-    for (it = 0; it < q->a->max_iter; ++it) {
+    for (it = 0; it < q->lim; ++it) {
         const unsigned F = *lo_set | *hi_set;
         unsigned U = q->healthy & ~F, block, dropped;
         msv_real step = MSV_R(0), xs = q->t.scale, alpha, tmax = MSV_R(1);
@@ -2063,17 +2064,34 @@ static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_
         lean_after_move(q, block, alpha, step, xs, &released, &no_release);
         free_step = (block == NM) && !kkt;
     }
-    *its = q->a->max_iter;
+    *its = q->lim;
     return LEAN_CAPPED;
 }
 
-/* the one-level solve (no priorities) */
+/* the warm start and its guarantee: what the solve starts from, and with which working set */
+typedef struct lean_start {
+    const msv_real *t_start;  /* NULL: cold */
+    unsigned lo_set, hi_set;  /* the warm working set (sanitised by lean_solve) */
+    unsigned bounded;         /* thrusters with a finite box in this sample */
+    unsigned budget;          /* iterations of this call (0: the allocator's own bound) */
+} lean_start;
+
+/* ||S (B T - tau)||^2 */
+static msv_real lean_obj(const lean_prob *q, const msv_real *T)
+{
+    msv_real w;
+    return lean_err(q, T, &w);
+}
+
+/* the one-level solve (no priorities), from the clipped pseudo-inverse T with its working
+ * set, or from the warm start when that is not worse */
 static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], const msv_real *lo,
                        const msv_real *hi, msv_real scale, msv_real *T, unsigned *lo_set,
-                       unsigned *hi_set, unsigned *sat, msv_alloc_out *out)
+                       unsigned *hi_set, unsigned *sat, const lean_start *ws,
+                       msv_alloc_out *out)
 {
     lean_prob q;
-    unsigned i, j, its = 0u;
+    unsigned i, j, its = 0u, budget = (ws != NULL && ws->budget != 0u) ? ws->budget : 0xFFFFu;
     int unique = 0;
     q.a = a;
     q.n = a->n;
@@ -2088,14 +2106,41 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], c
         q.b[j] = a->wrench_weight[j] * tau[j];
     }
     solve_tolerances(a, q.healthy, tau, scale, q.c, &q.t);
+    if (ws != NULL && ws->t_start != NULL) {
+        /* the warm set, made safe: healthy thrusters with a bound, on one side only */
+        const unsigned both = ws->lo_set & ws->hi_set;
+        const unsigned wl = ws->lo_set & ws->bounded & q.healthy & ~both;
+        const unsigned wh = ws->hi_set & ws->bounded & q.healthy & ~both;
+        if ((wl | wh) != 0u) {
+            msv_real Tw[NM];
+            for (i = 0; i < a->n; ++i) {
+                msv_real x = ws->t_start[i];
+                x = (x > hi[i]) ? hi[i] : ((x < lo[i]) ? lo[i] : x);
+                x = (wl & (1u << i)) ? lo[i] : ((wh & (1u << i)) ? hi[i] : x);
+                Tw[i] = (q.healthy & (1u << i)) ? x : MSV_R(0);
+            }
+            if (lean_obj(&q, Tw) <= lean_obj(&q, T)) {
+                msv_copy(T, Tw, a->n);
+                *lo_set = wl;
+                *hi_set = wh;
+            }
+        }
+    }
+    q.lim = (a->max_iter < budget) ? a->max_iter : budget;
     if (lean_level(&q, T, lo_set, hi_set, &its, sat, &unique) == LEAN_CAPPED) {
         out->capped = 1;
     }
     out->iterations += its;
+    budget -= its;
     if (unique) {
         out->iterations += 1u; /* the least-norm level: optimal at once */
         return;
     }
+    if (budget == 0u) {
+        out->capped = 1; /* the least-norm level is left to the next sample */
+        return;
+    }
+    q.lim = (a->max_iter < budget) ? a->max_iter : budget;
     if (lean_norm(&q, T, lo_set, hi_set, &its) == LEAN_CAPPED) {
         out->capped = 1;
     }
@@ -2103,7 +2148,7 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], c
 }
 
 static msv_status alloc_core(const msv_alloc *a, const msv_real tau[6], const msv_real *t_prev,
-                             msv_real dt, msv_alloc_out *out)
+                             msv_real dt, lean_start *ws, msv_alloc_out *out)
 {
     msv_real *T = out->thrust; /* worked on in place (zero on error) */
     msv_real lo[NM], hi[NM];
@@ -2171,11 +2216,18 @@ static msv_status alloc_core(const msv_alloc *a, const msv_real tau[6], const ms
                 }
             }
             if (a->n_levels <= 1u) {
-                lean_solve(a, tau, lo, hi, scale, T, &lo_set, &hi_set, &sat, out);
+                if (ws != NULL) {
+                    ws->bounded = bounded;
+                }
+                lean_solve(a, tau, lo, hi, scale, T, &lo_set, &hi_set, &sat, ws, out);
             } else {
                 general_solve(a, tau, lo, hi, scale, T, &lo_set, &hi_set, &sat, out);
             }
             out->sat_mask = sat & healthy;
+            if (ws != NULL) {
+                ws->lo_set = lo_set & healthy; /* the working set this solve ends with */
+                ws->hi_set = hi_set & healthy;
+            }
             for (i = 0; i < a->n; ++i) {
                 if (!(healthy & (1u << i))) {
                     T[i] = MSV_R(0);
@@ -2218,7 +2270,7 @@ static msv_status alloc_core(const msv_alloc *a, const msv_real tau[6], const ms
 }
 
 static msv_status alloc_entry(const msv_alloc *a, const msv_real tau[6], const msv_real *t_prev,
-                              msv_real dt, msv_alloc_out *out)
+                              msv_real dt, lean_start *ws, msv_alloc_out *out)
 {
     if (a == NULL || tau == NULL || out == NULL) {
         return MSV_E_NULL;
@@ -2240,6 +2292,11 @@ static msv_status alloc_entry(const msv_alloc *a, const msv_real tau[6], const m
             }
             z += dt - dt;
         }
+        if (ws != NULL && ws->t_start != NULL) {
+            for (i = 0; i < a->n; ++i) {
+                z += ws->t_start[i] - ws->t_start[i];
+            }
+        }
         if (!(z == MSV_R(0))) {
             return MSV_E_NONFINITE;
         }
@@ -2252,18 +2309,55 @@ static msv_status alloc_entry(const msv_alloc *a, const msv_real tau[6], const m
             t_prev = NULL;
         }
     }
-    return alloc_core(a, tau, t_prev, dt, out);
+    return alloc_core(a, tau, t_prev, dt, ws, out);
 }
 
 msv_status msv_alloc_run(const msv_alloc *a, const msv_real tau[6], msv_alloc_out *out)
 {
-    return alloc_entry(a, tau, NULL, MSV_R(0), out);
+    return alloc_entry(a, tau, NULL, MSV_R(0), NULL, out);
 }
 
 msv_status msv_alloc_run_rate(const msv_alloc *a, const msv_real tau[6], const msv_real *t_prev,
                               msv_real dt, msv_alloc_out *out)
 {
-    return alloc_entry(a, tau, t_prev, dt, out);
+    return alloc_entry(a, tau, t_prev, dt, NULL, out);
+}
+
+msv_status msv_alloc_run_warm(const msv_alloc *a, const msv_real tau[6], const msv_real *t_prev,
+                              msv_real dt, const msv_real *t_start, unsigned max_iter,
+                              msv_alloc_warm *warm, msv_alloc_out *out)
+{
+    lean_start ws;
+    msv_status st;
+    if (warm == NULL) {
+        if (out != NULL) {
+            memset(out, 0, sizeof *out);
+        }
+        return MSV_E_NULL;
+    }
+    ws.t_start = t_start;
+    ws.lo_set = warm->lo_set;
+    ws.hi_set = warm->hi_set;
+    ws.bounded = 0u;
+    ws.budget = max_iter;
+    warm->lo_set = 0u; /* the set this call ends with (none: the pseudo-inverse, an error) */
+    warm->hi_set = 0u;
+    st = alloc_entry(a, tau, t_prev, dt, &ws, out);
+    if (st == MSV_OK && ws.bounded != 0u) {
+        warm->lo_set = ws.lo_set;
+        warm->hi_set = ws.hi_set;
+    }
+    return st;
+}
+
+msv_status msv_alloc_warm_clear(msv_alloc_warm *warm)
+{
+    if (warm == NULL) {
+        return MSV_E_NULL;
+    }
+    warm->lo_set = 0u;
+    warm->hi_set = 0u;
+    return MSV_OK;
 }
 
 msv_status msv_alloc_wrench(const msv_alloc *a, const msv_real *thrust, msv_real tau[6])

@@ -172,6 +172,7 @@ msv_status msv_ctrl_reset(msv_ctrl *c)
     msv_zero(c->eta_f, 6);
     msv_zero(c->nu_f, 6);
     c->last_sat_mask = 0u;
+    (void)msv_alloc_warm_clear(&c->alloc_warm);
     c->steps = 0ul;
     c->reprime = 1;
     return msv_ndob_reset(&c->ndob);
@@ -311,6 +312,7 @@ static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_outp
     msv_real *const eta_m = out->eta_used, *const nu_m = out->nu_used;
     msv_real *const w_hat = out->w_hat, *const tau = out->tau_cmd;
     const msv_real *prev;
+    msv_alloc_warm warm = c->alloc_warm;
     msv_alloc_out ao;
     msv_status st;
     if (in == NULL) {
@@ -372,7 +374,10 @@ static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_outp
         msv_zero(out->thrust, MSV_MAX_THRUSTERS);
         prev = out->thrust;
     }
-    st = msv_alloc_run_rate(&c->alloc, tau, prev, c->ndob.h, &ao);
+    /* warm start from the last sample's thrust and working set; cold after a failed or
+     * skipped step (the working set belongs to a thrust that was not applied) */
+    st = msv_alloc_run_warm(&c->alloc, tau, prev, c->ndob.h, c->reprime ? NULL : c->thrust_prev,
+                            0u, &warm, &ao);
     if (st != MSV_OK) {
         return st;
     }
@@ -392,6 +397,7 @@ static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_outp
     }
     c->reprime = 0;
     c->last_sat_mask = ao.sat_mask;
+    c->alloc_warm = warm;
     memcpy(c->thrust_prev, ao.thrust, sizeof c->thrust_prev);
     c->steps += 1ul;
     memcpy(out->thrust, ao.thrust, sizeof out->thrust);
@@ -450,6 +456,8 @@ msv_status msv_ctrl_set_faults(msv_ctrl *c, unsigned fault_mask, unsigned *lost_
     if (!c->initialised) {
         return MSV_E_NOT_INIT;
     }
+    /* the working set of the old fault set is dropped (the next step starts cold) */
+    (void)msv_alloc_warm_clear(&c->alloc_warm);
     return msv_alloc_set_faults(&c->alloc, fault_mask, lost_dof);
 }
 

@@ -133,6 +133,16 @@ msv_status msv_alloc_set_faults(msv_alloc *a, unsigned fault_mask, unsigned *los
  */
 msv_status msv_alloc_lost_dirs(const msv_alloc *a, msv_real dirs[6][6], unsigned *count);
 
+/**
+ * Warm start of msv_alloc_run_warm (caller-owned, a few bytes): the working set that the
+ * last solve ended with, bit i of lo_set (hi_set) set when thruster i was held at its lower
+ * (upper) bound. Zero it to start cold (msv_alloc_warm_clear); msv_alloc_run_warm writes
+ * the set it ends with (zero when the pseudo-inverse fitted the box, or on error).
+ */
+typedef struct msv_alloc_warm {
+    unsigned lo_set, hi_set;
+} msv_alloc_warm;
+
 /** Allocates a wrench within the thrust limits (no rate limit). */
 msv_status msv_alloc_run(const msv_alloc *a, const msv_real tau[6], msv_alloc_out *out);
 
@@ -143,6 +153,31 @@ msv_status msv_alloc_run(const msv_alloc *a, const msv_real tau[6], msv_alloc_ou
  */
 msv_status msv_alloc_run_rate(const msv_alloc *a, const msv_real tau[6], const msv_real *t_prev,
                               msv_real dt, msv_alloc_out *out);
+
+/**
+ * msv_alloc_run_rate with a warm start across samples (the real-time practice for active-set
+ * allocation): when the pseudo-inverse does not fit the box and there are no axis
+ * priorities, the solve starts from t_start (a->n finite values, typically the thrust of
+ * the last sample) clipped into this sample's box, with warm's working set (its thrusters
+ * moved onto their bounds), instead of the clipped pseudo-inverse, when that point's
+ * objective ||S (B T - tau)||^2 is not larger (so the result is never worse than clipping).
+ * The answer is the same optimum as msv_alloc_run_rate's (to the solver's tolerances); it
+ * is usually found in one or two iterations instead of five or more.
+ *
+ * The warm set is only a hint and is made safe here: bits of failed thrusters, of
+ * thrusters without a bound in this sample and of thrusters in both sets are dropped. With
+ * t_start NULL (or an empty warm set) the start is cold. *warm (not NULL) is read and then
+ * overwritten with the working set at the end. max_iter (0: none) bounds the iterations of
+ * this call below the allocator's own budget (out->capped when it is reached): the last
+ * feasible iterate, no worse than clipping, is returned, and the warm set carries the
+ * unfinished solve to the next sample.
+ */
+msv_status msv_alloc_run_warm(const msv_alloc *a, const msv_real tau[6], const msv_real *t_prev,
+                              msv_real dt, const msv_real *t_start, unsigned max_iter,
+                              msv_alloc_warm *warm, msv_alloc_out *out);
+
+/** Empties a warm start (the next msv_alloc_run_warm starts cold). */
+msv_status msv_alloc_warm_clear(msv_alloc_warm *warm);
 
 /** Achieved wrench B T of a given thrust vector (length a->n). */
 msv_status msv_alloc_wrench(const msv_alloc *a, const msv_real *thrust, msv_real tau[6]);

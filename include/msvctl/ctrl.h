@@ -79,6 +79,8 @@ typedef struct msv_ctrl {
                                       * (after init, reset, a failed or a skipped sample) */
     unsigned pose_on, vel_on;        /* bit j: that pre-filter is on for axis j (issue 8) */
     unsigned last_sat_mask;          /* saturation of the previous step (anti-windup) */
+    msv_alloc_warm alloc_warm;       /* the allocator's working set at the previous step
+                                      * (its warm start, msv_alloc_run_warm) */
     unsigned long steps;
     msv_real cos_pitch_limit;        /* cos(pitch_limit) */
     msv_real k0, k1, k_i, integral_limit, c_s, k_s, boundary_layer; /* the sample time dt
