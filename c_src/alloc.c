@@ -1485,27 +1485,72 @@ static void pchol_solve(const msv_real *L, unsigned m, unsigned dropped, msv_rea
     }
 }
 
-/* G = S B_U W_U^-1 B_U' S (packed) and its Cholesky; returns the dependent rows */
+/* G = S B_U W_U^-1 B_U' S (packed) and its Cholesky; returns the dependent rows. The 21
+ * sums are kept in registers over the columns (each in the order of the columns, as a loop
+ * over the packed entries would add them) */
 static unsigned row_gram(const lean_prob *q, unsigned U, msv_real G[21])
 {
-    unsigned i, j, k;
-    for (j = 0; j < 21u; ++j) {
-        G[j] = MSV_R(0);
-    }
+    const msv_real *B = &q->a->B[0][0], *S = q->a->wrench_weight;
+    const msv_real s0 = S[0], s1 = S[1], s2 = S[2], s3 = S[3], s4 = S[4], s5 = S[5];
+    msv_real g00 = 0, g10 = 0, g11 = 0, g20 = 0, g21 = 0, g22 = 0, g30 = 0, g31 = 0, g32 = 0,
+             g33 = 0, g40 = 0, g41 = 0, g42 = 0, g43 = 0, g44 = 0, g50 = 0, g51 = 0, g52 = 0,
+             g53 = 0, g54 = 0, g55 = 0;
+    unsigned i;
     for (i = 0; i < q->n; ++i) {
         if (U & (1u << i)) {
-            msv_real col[6], *g = G;
-            for (j = 0; j < 6; ++j) {
-                col[j] = q->a->wrench_weight[j] * q->a->B[j][i];
-            }
-            for (j = 0; j < 6; ++j) {
-                const msv_real w = q->iw[i] * col[j];
-                for (k = 0; k <= j; ++k) {
-                    *g++ += w * col[k];
-                }
-            }
+            const msv_real c0 = s0 * B[i], c1 = s1 * B[NM + i], c2 = s2 * B[2u * NM + i],
+                           c3 = s3 * B[3u * NM + i], c4 = s4 * B[4u * NM + i],
+                           c5 = s5 * B[5u * NM + i], w = q->iw[i];
+            msv_real t = w * c0;
+            g00 += t * c0;
+            t = w * c1;
+            g10 += t * c0;
+            g11 += t * c1;
+            t = w * c2;
+            g20 += t * c0;
+            g21 += t * c1;
+            g22 += t * c2;
+            t = w * c3;
+            g30 += t * c0;
+            g31 += t * c1;
+            g32 += t * c2;
+            g33 += t * c3;
+            t = w * c4;
+            g40 += t * c0;
+            g41 += t * c1;
+            g42 += t * c2;
+            g43 += t * c3;
+            g44 += t * c4;
+            t = w * c5;
+            g50 += t * c0;
+            g51 += t * c1;
+            g52 += t * c2;
+            g53 += t * c3;
+            g54 += t * c4;
+            g55 += t * c5;
         }
     }
+    G[0] = g00;
+    G[1] = g10;
+    G[2] = g11;
+    G[3] = g20;
+    G[4] = g21;
+    G[5] = g22;
+    G[6] = g30;
+    G[7] = g31;
+    G[8] = g32;
+    G[9] = g33;
+    G[10] = g40;
+    G[11] = g41;
+    G[12] = g42;
+    G[13] = g43;
+    G[14] = g44;
+    G[15] = g50;
+    G[16] = g51;
+    G[17] = g52;
+    G[18] = g53;
+    G[19] = g54;
+    G[20] = g55;
     return pchol(G, 6u, GRAM_OWN, GRAM_MAX);
 }
 
@@ -1900,6 +1945,71 @@ static MSV_NOINLINE void lean_kkt(const lean_prob *q, const msv_real *g, unsigne
     lean_null(q, L, dropped, z, r);
 }
 
+/*
+ * The least-norm level's KKT test at a degenerate vertex with one dependent row (the usual
+ * case), before the non-negative least squares of lean_kkt. The wrench multiplier is then
+ * z + t v for any t, v the null vector of the free rows' Gram (from its factor: the dropped
+ * row j depends on the rows before it, v = [-L11'^-1 l_j; 1; 0]), and the fixed bounds'
+ * multipliers m_i - t h_i, h_i = c_i (B' S v)_i, are affine in t (the free thrusters'
+ * stationarity does not depend on t: S B_U' v = 0). Optimal when one t gives every one the
+ * right sign (to tol_n): an interval test. Returns 1 when proved optimal, 0 otherwise
+ * (then lean_kkt decides, and finds the descent direction).
+ */
+static int lean_vertex_ok(const lean_prob *q, const msv_real *L, unsigned dropped,
+                          const msv_real *dlt, unsigned F, unsigned lo_set)
+{
+    msv_real v[6], tlo = -MSV_R(1e30), thi = MSV_R(1e30), hmax = MSV_R(0);
+    unsigned i, j = 0u, k, m;
+    if ((dropped & (dropped - 1u)) != 0u) {
+        return 0; /* more than one null direction: the non-negative least squares */
+    }
+    while (!(dropped & (1u << j))) {
+        ++j;
+    }
+    for (k = 0; k < 6u; ++k) {
+        v[k] = (k == j) ? MSV_R(1) : MSV_R(0);
+    }
+    for (k = j; k-- > 0u;) {
+        msv_real s = -L[TRI(j) + k];
+        for (m = k + 1u; m < j; ++m) {
+            s -= L[TRI(m) + k] * v[m];
+        }
+        v[k] = s / L[TRI(k) + k];
+    }
+    for (k = 0; k < 6u; ++k) {
+        v[k] *= q->a->wrench_weight[k];
+    }
+    for (i = 0; i < q->n; ++i) {
+        msv_real h = MSV_R(0);
+        for (k = 0; k < 6u; ++k) {
+            h += q->a->B[k][i] * v[k];
+        }
+        h = (F & (1u << i)) ? q->c[i] * h : MSV_R(0);
+        hmax = (MSV_FABS(h) > hmax) ? MSV_FABS(h) : hmax;
+    }
+    for (i = 0; i < q->n; ++i) {
+        msv_real h = MSV_R(0), a, b;
+        if (!(F & (1u << i))) {
+            continue;
+        }
+        for (k = 0; k < 6u; ++k) {
+            h += q->a->B[k][i] * v[k];
+        }
+        h *= q->c[i];
+        /* signed multiplier b - t a >= 0 (its bound's side) */
+        a = (lo_set & (1u << i)) ? h : -h;
+        b = ((lo_set & (1u << i)) ? -dlt[i] : dlt[i]) / q->c[i] + q->t.tol_n;
+        if (a > MSV_R(64) * MSV_EPS * hmax) {
+            thi = (b / a < thi) ? b / a : thi;
+        } else if (a < -MSV_R(64) * MSV_EPS * hmax) {
+            tlo = (b / a > tlo) ? b / a : tlo;
+        } else if (!(b >= MSV_R(0))) {
+            return 0;
+        }
+    }
+    return tlo <= thi;
+}
+
 /* ||S (B T - tau)||^2 and *wabs = max_j sum_i |S_j B_ji T_i| (the wrench's rounding scale) */
 static msv_real lean_err(const lean_prob *q, const msv_real *T, msv_real *wabs)
 {
@@ -1999,6 +2109,10 @@ static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_
                 *lo_set &= ~released;
                 *hi_set &= ~released;
                 continue;
+            }
+            if (lean_vertex_ok(q, P, dropped, dlt, F & q->healthy, *lo_set)) {
+                *its = it + 1u;
+                return LEAN_DONE;
             }
             {
                 /* a degenerate vertex: the non-negative least squares of lean_kkt */
