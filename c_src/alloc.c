@@ -1554,37 +1554,48 @@ static unsigned row_gram(const lean_prob *q, unsigned U, msv_real G[21])
     return pchol(G, 6u, GRAM_OWN, GRAM_MAX);
 }
 
-/* y = S B_U T_U (the wrench of the thrusters in U) */
+/* y = S B_U T_U (the wrench of the thrusters in U); the six sums in registers, over the
+ * thrusters in order */
 static void lean_wrench(const lean_prob *q, const msv_real *T, unsigned U, msv_real y[6])
 {
-    msv_real t[NM];
-    unsigned i, j;
-    for (i = 0; i < NM; ++i) {
-        t[i] = (i < q->n && (U & (1u << i))) ? T[i] : MSV_R(0);
-    }
-    for (j = 0; j < 6; ++j) {
-        msv_real s = MSV_R(0);
-        for (i = 0; i < NM; ++i) {
-            s += q->a->B[j][i] * t[i];
+    const msv_real *B = &q->a->B[0][0], *S = q->a->wrench_weight;
+    msv_real y0 = 0, y1 = 0, y2 = 0, y3 = 0, y4 = 0, y5 = 0;
+    unsigned i;
+    for (i = 0; i < q->n; ++i) {
+        if (U & (1u << i)) {
+            const msv_real t = T[i];
+            y0 += B[i] * t;
+            y1 += B[NM + i] * t;
+            y2 += B[2u * NM + i] * t;
+            y3 += B[3u * NM + i] * t;
+            y4 += B[4u * NM + i] * t;
+            y5 += B[5u * NM + i] * t;
         }
-        y[j] = q->a->wrench_weight[j] * s;
     }
+    y[0] = S[0] * y0;
+    y[1] = S[1] * y1;
+    y[2] = S[2] * y2;
+    y[3] = S[3] * y3;
+    y[4] = S[4] * y4;
+    y[5] = S[5] * y5;
 }
 
 /* dlt_i = W_i^-1 (B' S z)_i for i in U, 0 elsewhere */
 static void lean_back(const lean_prob *q, const msv_real z[6], unsigned U, msv_real *dlt)
 {
-    msv_real sz[6];
-    unsigned i, j;
-    for (j = 0; j < 6; ++j) {
-        sz[j] = q->a->wrench_weight[j] * z[j];
-    }
+    const msv_real *B = &q->a->B[0][0], *S = q->a->wrench_weight;
+    const msv_real z0 = S[0] * z[0], z1 = S[1] * z[1], z2 = S[2] * z[2], z3 = S[3] * z[3],
+                   z4 = S[4] * z[4], z5 = S[5] * z[5];
+    unsigned i;
     for (i = 0; i < q->n; ++i) {
         msv_real s = MSV_R(0);
         if (U & (1u << i)) {
-            for (j = 0; j < 6; ++j) {
-                s += q->a->B[j][i] * sz[j];
-            }
+            s += B[i] * z0;
+            s += B[NM + i] * z1;
+            s += B[2u * NM + i] * z2;
+            s += B[3u * NM + i] * z3;
+            s += B[4u * NM + i] * z4;
+            s += B[5u * NM + i] * z5;
             s *= q->iw[i];
         }
         dlt[i] = s;
@@ -1708,7 +1719,9 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
         }
         if (!free_step && nU > 0u) {
             msv_real z[NM];
-            if (nU >= 6u && row_gram(q, U, P) == 0u) {
+            /* six free columns: the column Gram decides as well (one minimiser when it is
+             * regular) and a singular row Gram is not factored in vain */
+            if (nU > 6u && row_gram(q, U, P) == 0u) {
                 /* the least-norm minimiser of ||r + S B_U dlt|| */
                 msv_copy6(z, r);
                 pchol_solve(P, 6u, 0u, z);
@@ -1716,25 +1729,34 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
                 for (i = 0; i < q->n; ++i) {
                     dlt[i] = -dlt[i];
                 }
-                colrank = (nU == 6u);
+                colrank = 0;
             } else {
                 /* the column Gram of the scaled columns c_i S b_i, dependent ones dropped */
                 msv_real cols[NM][6], *p = P;
                 unsigned u, v, dropped;
                 for (u = 0; u < nU; ++u) {
                     const unsigned iu = idx[u];
-                    msv_real t = MSV_R(0);
+                    msv_real *cu = cols[u], t = MSV_R(0);
                     for (j = 0; j < 6; ++j) {
-                        cols[u][j] = q->c[iu] * (a->wrench_weight[j] * a->B[j][iu]);
-                        t += cols[u][j] * r[j];
+                        cu[j] = q->c[iu] * (a->wrench_weight[j] * a->B[j][iu]);
+                        t += cu[j] * r[j];
                     }
                     z[u] = t;
-                    for (v = 0; v <= u; ++v) {
-                        msv_real g = MSV_R(0);
-                        for (j = 0; j < 6; ++j) {
-                            g += cols[u][j] * cols[v][j];
+                    {
+                        /* the six products of each entry in order, column u in registers */
+                        const msv_real u0 = cu[0], u1 = cu[1], u2 = cu[2], u3 = cu[3],
+                                       u4 = cu[4], u5 = cu[5];
+                        for (v = 0; v <= u; ++v) {
+                            const msv_real *cv = cols[v];
+                            msv_real g = MSV_R(0);
+                            g += u0 * cv[0];
+                            g += u1 * cv[1];
+                            g += u2 * cv[2];
+                            g += u3 * cv[3];
+                            g += u4 * cv[4];
+                            g += u5 * cv[5];
+                            *p++ = g;
                         }
-                        *p++ = g;
                     }
                 }
                 dropped = pchol(P, nU, GRAM_OWN, GRAM_MAX);
@@ -2010,21 +2032,48 @@ static int lean_vertex_ok(const lean_prob *q, const msv_real *L, unsigned droppe
     return tlo <= thi;
 }
 
-/* ||S (B T - tau)||^2 and *wabs = max_j sum_i |S_j B_ji T_i| (the wrench's rounding scale) */
+/* ||S (B T - tau)||^2 and *wabs = max_j sum_i |S_j B_ji T_i| (the wrench's rounding scale);
+ * the twelve sums in registers, over the thrusters in order */
 static msv_real lean_err(const lean_prob *q, const msv_real *T, msv_real *wabs)
 {
-    msv_real e = MSV_R(0), w = MSV_R(0);
+    const msv_real *B = &q->a->B[0][0], *S = q->a->wrench_weight;
+    msv_real s[6], a[6], e = MSV_R(0), w = MSV_R(0);
+    msv_real s0 = 0, s1 = 0, s2 = 0, s3 = 0, s4 = 0, s5 = 0;
+    msv_real a0 = 0, a1 = 0, a2 = 0, a3 = 0, a4 = 0, a5 = 0;
     unsigned i, j;
+    for (i = 0; i < q->n; ++i) {
+        const msv_real t = T[i];
+        const msv_real v0 = B[i] * t, v1 = B[NM + i] * t, v2 = B[2u * NM + i] * t,
+                       v3 = B[3u * NM + i] * t, v4 = B[4u * NM + i] * t,
+                       v5 = B[5u * NM + i] * t;
+        s0 += v0;
+        a0 += MSV_FABS(v0);
+        s1 += v1;
+        a1 += MSV_FABS(v1);
+        s2 += v2;
+        a2 += MSV_FABS(v2);
+        s3 += v3;
+        a3 += MSV_FABS(v3);
+        s4 += v4;
+        a4 += MSV_FABS(v4);
+        s5 += v5;
+        a5 += MSV_FABS(v5);
+    }
+    s[0] = s0;
+    s[1] = s1;
+    s[2] = s2;
+    s[3] = s3;
+    s[4] = s4;
+    s[5] = s5;
+    a[0] = a0;
+    a[1] = a1;
+    a[2] = a2;
+    a[3] = a3;
+    a[4] = a4;
+    a[5] = a5;
     for (j = 0; j < 6; ++j) {
-        msv_real s = MSV_R(0), t = MSV_R(0);
-        for (i = 0; i < q->n; ++i) {
-            const msv_real v = q->a->B[j][i] * T[i];
-            s += v;
-            t += MSV_FABS(v);
-        }
-        s = q->a->wrench_weight[j] * s - q->b[j];
-        t *= q->a->wrench_weight[j];
-        e += s * s;
+        const msv_real r = S[j] * s[j] - q->b[j], t = S[j] * a[j];
+        e += r * r;
         w = (t > w) ? t : w;
     }
     *wabs = w;
@@ -2066,15 +2115,20 @@ static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_
 {
     msv_real T_old[NM], e0, w0;
     msv_real z[6], dlt[NM], P[21];
-    unsigned it, i, no_release = 0u, released = 0u;
-    int free_step = 0;
+    unsigned it, i, no_release = 0u, released = 0u, U_f = 0u, dropped = 0u;
+    int free_step = 0, have_f = 0;
     e0 = lean_err(q, T, &w0);
     for (it = 0; it < q->lim; ++it) {
         const unsigned F = *lo_set | *hi_set;
-        unsigned U = q->healthy & ~F, block, dropped;
+        unsigned U = q->healthy & ~F, block;
         msv_real step = MSV_R(0), xs = q->t.scale, alpha, tmax = MSV_R(1);
         int kkt = 0;
-        dropped = row_gram(q, U, P);
+        if (!have_f || U != U_f) {
+            /* the factor of the last iteration serves while the free set is the same */
+            dropped = row_gram(q, U, P);
+            U_f = U;
+            have_f = 1;
+        }
         lean_wrench(q, T, U, z);
         pchol_solve(P, 6u, dropped, z);
         lean_back(q, z, q->healthy, dlt);
@@ -2122,6 +2176,7 @@ static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_
                     g[i] = T[i] / q->c[i];
                 }
                 lean_kkt(q, g, *lo_set, *hi_set, P, r); /* P: scratch (recomputed) */
+                have_f = 0;
                 for (i = 0; i < q->n; ++i) {
                     rmax = (MSV_FABS(r[i]) > rmax) ? MSV_FABS(r[i]) : rmax;
                     gmax = (MSV_FABS(g[i]) > gmax) ? MSV_FABS(g[i]) : gmax;
