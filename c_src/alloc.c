@@ -1485,6 +1485,64 @@ static void pchol_solve(const msv_real *L, unsigned m, unsigned dropped, msv_rea
     }
 }
 
+/* pchol_solve for m = 6 with the loops written out (the same operations in the same
+ * order): the solve of every row Gram and of six free columns */
+static void pchol_solve6(const msv_real *L, unsigned dropped, msv_real *z)
+{
+#define PCS_PIV(i, s) ((dropped & (1u << (i))) ? MSV_R(0) : (s) / L[TRI(i) + (i)])
+    msv_real z0 = z[0], z1 = z[1], z2 = z[2], z3 = z[3], z4 = z[4], z5 = z[5];
+    z0 = PCS_PIV(0u, z0);
+    z1 -= L[1] * z0;
+    z1 = PCS_PIV(1u, z1);
+    z2 -= L[3] * z0;
+    z2 -= L[4] * z1;
+    z2 = PCS_PIV(2u, z2);
+    z3 -= L[6] * z0;
+    z3 -= L[7] * z1;
+    z3 -= L[8] * z2;
+    z3 = PCS_PIV(3u, z3);
+    z4 -= L[10] * z0;
+    z4 -= L[11] * z1;
+    z4 -= L[12] * z2;
+    z4 -= L[13] * z3;
+    z4 = PCS_PIV(4u, z4);
+    z5 -= L[15] * z0;
+    z5 -= L[16] * z1;
+    z5 -= L[17] * z2;
+    z5 -= L[18] * z3;
+    z5 -= L[19] * z4;
+    z5 = PCS_PIV(5u, z5);
+    /* back: column i of L below the diagonal */
+    z5 = PCS_PIV(5u, z5);
+    z4 -= L[19] * z5;
+    z4 = PCS_PIV(4u, z4);
+    z3 -= L[13] * z4;
+    z3 -= L[18] * z5;
+    z3 = PCS_PIV(3u, z3);
+    z2 -= L[8] * z3;
+    z2 -= L[12] * z4;
+    z2 -= L[17] * z5;
+    z2 = PCS_PIV(2u, z2);
+    z1 -= L[4] * z2;
+    z1 -= L[7] * z3;
+    z1 -= L[11] * z4;
+    z1 -= L[16] * z5;
+    z1 = PCS_PIV(1u, z1);
+    z0 -= L[1] * z1;
+    z0 -= L[3] * z2;
+    z0 -= L[6] * z3;
+    z0 -= L[10] * z4;
+    z0 -= L[15] * z5;
+    z0 = PCS_PIV(0u, z0);
+#undef PCS_PIV
+    z[0] = z0;
+    z[1] = z1;
+    z[2] = z2;
+    z[3] = z3;
+    z[4] = z4;
+    z[5] = z5;
+}
+
 /* G = S B_U W_U^-1 B_U' S (packed) and its Cholesky; returns the dependent rows. The 21
  * sums are kept in registers over the columns (each in the order of the columns, as a loop
  * over the packed entries would add them) */
@@ -1724,7 +1782,7 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
             if (nU > 6u && row_gram(q, U, P) == 0u) {
                 /* the least-norm minimiser of ||r + S B_U dlt|| */
                 msv_copy6(z, r);
-                pchol_solve(P, 6u, 0u, z);
+                pchol_solve6(P, 0u, z);
                 lean_back(q, z, U, dlt);
                 for (i = 0; i < q->n; ++i) {
                     dlt[i] = -dlt[i];
@@ -1760,7 +1818,11 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
                     }
                 }
                 dropped = pchol(P, nU, GRAM_OWN, GRAM_MAX);
-                pchol_solve(P, nU, dropped, z);
+                if (nU == 6u) {
+                    pchol_solve6(P, dropped, z);
+                } else {
+                    pchol_solve(P, nU, dropped, z);
+                }
                 for (i = 0; i < q->n; ++i) {
                     dlt[i] = MSV_R(0);
                 }
@@ -1840,7 +1902,7 @@ static void lean_null(const lean_prob *q, const msv_real *L, unsigned dropped,
         t[i] = (i < q->n) ? q->c[i] * x[i] : MSV_R(0);
     }
     lean_wrench(q, t, q->healthy, y);
-    pchol_solve(L, 6u, dropped, y);
+    pchol_solve6(L, dropped, y);
     lean_back(q, y, q->healthy, t);
     for (i = 0; i < q->n; ++i) {
         out[i] = (q->healthy & (1u << i)) ? x[i] - t[i] / q->c[i] : MSV_R(0);
@@ -1878,7 +1940,7 @@ static MSV_NOINLINE void lean_kkt(const lean_prob *q, const msv_real *g, unsigne
         for (i = 0; i < 6u; ++i) {
             v[i] = q->a->wrench_weight[i] * q->a->B[i][ia] * q->c[ia];
         }
-        pchol_solve(L, 6u, dropped, v);
+        pchol_solve6(L, dropped, v);
         for (i = 0; i < 6u; ++i) {
             v[i] *= q->a->wrench_weight[i];
         }
@@ -2130,7 +2192,7 @@ static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_
             have_f = 1;
         }
         lean_wrench(q, T, U, z);
-        pchol_solve(P, 6u, dropped, z);
+        pchol_solve6(P, dropped, z);
         lean_back(q, z, q->healthy, dlt);
         for (i = 0; i < q->n; ++i) {
             dlt[i] -= T[i]; /* over F: -c_i times the bound's multiplier */
