@@ -506,7 +506,7 @@ static void kkt_residual(const lsq_prob *p, msv_real Nh[NM][NM], const msv_real 
             int all_pos = 1;
             for (a = 0; a < m; ++a) {
                 if (passive & (1u << a)) {
-                    pi[np++] = a;
+                    pi[np++] = (unsigned char)a;
                 }
             }
             for (a = 0; a < np; ++a) {
@@ -1400,7 +1400,7 @@ typedef struct lean_prob {
     const msv_alloc *a;
     unsigned n, healthy;
     const msv_real *lo, *hi;
-    msv_real iw[NM], c[NM]; /* W^-1 and W^-1/2 */
+    msv_real c[NM];         /* W^-1/2 (W^-1 is c^2) */
     msv_real b[6];          /* S tau */
     solve_tols t;
     unsigned lim;           /* iterations allowed to the level being solved */
@@ -1558,7 +1558,7 @@ static unsigned row_gram(const lean_prob *q, unsigned U, msv_real G[21])
         if (U & (1u << i)) {
             const msv_real c0 = s0 * B[i], c1 = s1 * B[NM + i], c2 = s2 * B[2u * NM + i],
                            c3 = s3 * B[3u * NM + i], c4 = s4 * B[4u * NM + i],
-                           c5 = s5 * B[5u * NM + i], w = q->iw[i];
+                           c5 = s5 * B[5u * NM + i], w = q->c[i] * q->c[i];
             msv_real t = w * c0;
             g00 += t * c0;
             t = w * c1;
@@ -1654,7 +1654,7 @@ static void lean_back(const lean_prob *q, const msv_real z[6], unsigned U, msv_r
             s += B[3u * NM + i] * z3;
             s += B[4u * NM + i] * z4;
             s += B[5u * NM + i] * z5;
-            s *= q->iw[i];
+            s *= q->c[i] * q->c[i];
         }
         dlt[i] = s;
     }
@@ -1920,16 +1920,17 @@ static void lean_null(const lean_prob *q, const msv_real *L, unsigned dropped,
  * L: scratch for the factor of the healthy Gram.
  */
 static MSV_NOINLINE void lean_kkt(const lean_prob *q, const msv_real *g, unsigned lo_set,
-                                  unsigned hi_set, msv_real L[21], msv_real *r)
+                                  unsigned hi_set, msv_real L[21], msv_real *r, msv_real *wk)
 {
-    msv_real Q[TRI(NM)], Qp[TRI(NM)], qv[NM], nu[NM], z[NM];
-    unsigned id[NM], m = 0u, a, b, i, it, passive = 0u, excluded = 0u, dropped;
+    msv_real Q[TRI(NM)], Qp[TRI(NM)], *const qv = wk, *const nu = wk + NM, *const z = wk + 2 * NM;
+    unsigned char id[NM];
+    unsigned m = 0u, a, b, i, it, passive = 0u, excluded = 0u, dropped;
     const unsigned F = (lo_set | hi_set) & q->healthy;
     dropped = row_gram(q, q->healthy, L);
     lean_null(q, L, dropped, g, r); /* Nh g */
     for (i = 0; i < q->n; ++i) {
         if (F & (1u << i)) {
-            id[m++] = i;
+            id[m++] = (unsigned char)i;
         }
     }
     /* Q_ab = s_a s_b (delta_ab - m_a' G^+ m_b), m_a = c_a S b_a; q_a = s_a (Nh g)_a */
@@ -1974,12 +1975,13 @@ static MSV_NOINLINE void lean_kkt(const lean_prob *q, const msv_real *g, unsigne
         }
         passive |= 1u << jb;
         for (inner = 0; inner < NM; ++inner) {
-            unsigned pi[NM], np = 0u, c, d;
+            unsigned char pi[NM];
+            unsigned np = 0u, c, d;
             msv_real alpha = MSV_R(1);
             int all_pos = 1;
             for (a = 0; a < m; ++a) {
                 if (passive & (1u << a)) {
-                    pi[np++] = a;
+                    pi[np++] = (unsigned char)a;
                 }
             }
             for (c = 0; c < np; ++c) {
@@ -2175,8 +2177,9 @@ static int lean_lost(const lean_prob *q, msv_real *T, const msv_real *T_old, msv
 static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_set,
                                   unsigned *hi_set, unsigned *its)
 {
-    msv_real T_old[NM], e0, w0;
-    msv_real z[6], dlt[NM], P[21];
+    msv_real buf[3 * NM], e0, w0, P[21];
+    /* T_old, dlt and z are dead while lean_kkt runs: its scratch */
+    msv_real *const T_old = buf, *const dlt = buf + NM, *const z = buf + 2 * NM;
     unsigned it, i, no_release = 0u, released = 0u, U_f = 0u, dropped = 0u;
     int free_step = 0, have_f = 0;
     e0 = lean_err(q, T, &w0);
@@ -2237,7 +2240,7 @@ static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_
                 for (i = 0; i < q->n; ++i) {
                     g[i] = T[i] / q->c[i];
                 }
-                lean_kkt(q, g, *lo_set, *hi_set, P, r); /* P: scratch (recomputed) */
+                lean_kkt(q, g, *lo_set, *hi_set, P, r, buf); /* P: scratch (recomputed) */
                 have_f = 0;
                 for (i = 0; i < q->n; ++i) {
                     rmax = (MSV_FABS(r[i]) > rmax) ? MSV_FABS(r[i]) : rmax;
@@ -2330,7 +2333,6 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], c
     q.lo = lo;
     q.hi = hi;
     for (i = 0; i < NM; ++i) {
-        q.iw[i] = (i < a->n) ? MSV_R(1) / a->weight[i] : MSV_R(1);
         q.c[i] = (i < a->n) ? MSV_R(1) / MSV_SQRT(a->weight[i]) : MSV_R(1);
     }
     for (j = 0; j < 6u; ++j) {
