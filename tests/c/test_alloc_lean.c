@@ -146,14 +146,18 @@ static void test_lean_against_levels(void)
 {
     /* the rarer paths (found by a 40,000-case run of this sweep in both precisions, all
      * clean; the last four found again for the test vehicle generated from jiaolong.toml,
-     * whose thruster order and exact data moved the earlier ones off these paths): a fixed bound that depends on the passive ones in the KKT test, a step of its
+     * whose thruster order and exact data moved the earlier ones off these paths, and the
+     * last three again after the interval test of a degenerate vertex with one dependent
+     * row took most cases off the non-negative least squares; a marker harness over
+     * 4 x 20,000 cases of this sweep): a fixed bound that depends on the passive ones in
+     * the KKT test, a step of its
      * non-negative least squares, a release of the least-norm level with the free rows of
      * full rank, a degenerate-vertex direction that does not descend, and one blocked at
      * once */
-    static const unsigned extra[] = {196u,  3876u, 2332u, 890u,  486u, 554u,
-                                     274u,  214u,  1013u, 447u,  1399u, 3055u};
-    static const double extra_amp[] = {1.0, 1.0, 1.0, 2.5, 2.5, 2.5,
-                                       2.5, 2.5, 1.0, 1.5, 1.5, 1.0};
+    static const unsigned extra[] = {196u,  3876u, 2332u, 890u,  486u,  554u, 274u, 214u,
+                                     1013u, 447u,  1399u, 3055u, 1416u, 867u, 8946u};
+    static const double extra_amp[] = {1.0, 1.0, 1.0, 2.5, 2.5, 2.5, 2.5, 2.5,
+                                       1.0, 1.5, 1.5, 1.0, 1.5, 2.5, 2.5};
     sweep_stats st = {0u, 0u, 0u, 0u};
     unsigned k;
     for (k = 0; k < 400u; ++k) {
