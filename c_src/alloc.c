@@ -1307,6 +1307,9 @@ typedef struct solve_tols {
 static void solve_tolerances(const msv_alloc *a, unsigned healthy, const msv_real tau[6],
                              msv_real scale, const msv_real *c, solve_tols *t)
 {
+    const msv_real *B = &a->B[0][0], *S = a->wrench_weight;
+    const msv_real w0 = MSV_FABS(S[0]), w1 = MSV_FABS(S[1]), w2 = MSV_FABS(S[2]),
+                   w3 = MSV_FABS(S[3]), w4 = MSV_FABS(S[4]), w5 = MSV_FABS(S[5]);
     msv_real cmax = MSV_R(0), smax = MSV_R(0), sqwmax = MSV_R(0), sqwmin = MSV_R(1e30);
     unsigned i, j;
     for (j = 0; j < 6; ++j) {
@@ -1315,12 +1318,14 @@ static void solve_tolerances(const msv_alloc *a, unsigned healthy, const msv_rea
     }
     for (i = 0; i < a->n; ++i) {
         if (healthy & (1u << i)) {
+            /* max_j |S_j B_ji| (|S_j B_ji| = |S_j| |B_ji| exactly) */
             const msv_real sw = MSV_R(1) / c[i];
-            msv_real m = MSV_R(0);
-            for (j = 0; j < 6; ++j) {
-                const msv_real v = MSV_FABS(a->wrench_weight[j] * a->B[j][i]);
-                m = (v > m) ? v : m;
-            }
+            const msv_real v0 = w0 * MSV_FABS(B[i]), v1 = w1 * MSV_FABS(B[NM + i]),
+                           v2 = w2 * MSV_FABS(B[2u * NM + i]), v3 = w3 * MSV_FABS(B[3u * NM + i]),
+                           v4 = w4 * MSV_FABS(B[4u * NM + i]), v5 = w5 * MSV_FABS(B[5u * NM + i]);
+            const msv_real m01 = (v1 > v0) ? v1 : v0, m23 = (v3 > v2) ? v3 : v2,
+                           m45 = (v5 > v4) ? v5 : v4, m03 = (m23 > m01) ? m23 : m01;
+            msv_real m = (m45 > m03) ? m45 : m03;
             m *= c[i];
             cmax = (m > cmax) ? m : cmax;
             sqwmax = (sw > sqwmax) ? sw : sqwmax;
@@ -2310,11 +2315,17 @@ typedef struct lean_start {
     unsigned budget;          /* iterations of this call (0: the allocator's own bound) */
 } lean_start;
 
-/* ||S (B T - tau)||^2 */
+/* ||S (B T - tau)||^2 (the wrench over the healthy thrusters, failed ones are at 0) */
 static msv_real lean_obj(const lean_prob *q, const msv_real *T)
 {
-    msv_real w;
-    return lean_err(q, T, &w);
+    msv_real y[6], e = MSV_R(0);
+    unsigned j;
+    lean_wrench(q, T, q->healthy, y);
+    for (j = 0; j < 6u; ++j) {
+        const msv_real r = y[j] - q->b[j];
+        e += r * r;
+    }
+    return e;
 }
 
 /* the one-level solve (no priorities), from the clipped pseudo-inverse T with its working
