@@ -1897,20 +1897,22 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
 }
 
 /* x - M' (M M')^+ M x over the healthy thrusters, M = S B W^-1/2 (scaled coordinates):
- * the part of x that keeps the wrench. L, dropped: pchol of the healthy row Gram. */
+ * the part of x that keeps the wrench. L, dropped: pchol of the healthy row Gram; out must
+ * not be x. */
 static void lean_null(const lean_prob *q, const msv_real *L, unsigned dropped,
                       const msv_real *x, msv_real *out)
 {
-    msv_real y[6], t[NM];
+    msv_real y[6];
     unsigned i;
-    for (i = 0; i < NM; ++i) {
-        t[i] = (i < q->n) ? q->c[i] * x[i] : MSV_R(0);
-    }
-    lean_wrench(q, t, q->healthy, y);
-    pchol_solve6(L, dropped, y);
-    lean_back(q, y, q->healthy, t);
+    /* out (not x) holds the intermediate vectors */
     for (i = 0; i < q->n; ++i) {
-        out[i] = (q->healthy & (1u << i)) ? x[i] - t[i] / q->c[i] : MSV_R(0);
+        out[i] = q->c[i] * x[i];
+    }
+    lean_wrench(q, out, q->healthy, y);
+    pchol_solve6(L, dropped, y);
+    lean_back(q, y, q->healthy, out);
+    for (i = 0; i < q->n; ++i) {
+        out[i] = (q->healthy & (1u << i)) ? x[i] - out[i] / q->c[i] : MSV_R(0);
     }
 }
 
@@ -2328,6 +2330,34 @@ static msv_real lean_obj(const lean_prob *q, const msv_real *T)
     return e;
 }
 
+/* the warm start (in its own frame, gone before the solve): the warm set made safe
+ * (healthy thrusters with a bound, on one side only), its thrusters on their bounds and
+ * the others at t_start clipped; it replaces the clipped pseudo-inverse T when its
+ * objective is not larger */
+static MSV_NOINLINE void lean_warm_pick(const lean_prob *q, const lean_start *ws, msv_real *T,
+                                        unsigned *lo_set, unsigned *hi_set)
+{
+    const unsigned both = ws->lo_set & ws->hi_set;
+    const unsigned wl = ws->lo_set & ws->bounded & q->healthy & ~both;
+    const unsigned wh = ws->hi_set & ws->bounded & q->healthy & ~both;
+    msv_real Tw[NM];
+    unsigned i;
+    if ((wl | wh) == 0u) {
+        return;
+    }
+    for (i = 0; i < q->n; ++i) {
+        msv_real x = ws->t_start[i];
+        x = (x > q->hi[i]) ? q->hi[i] : ((x < q->lo[i]) ? q->lo[i] : x);
+        x = (wl & (1u << i)) ? q->lo[i] : ((wh & (1u << i)) ? q->hi[i] : x);
+        Tw[i] = (q->healthy & (1u << i)) ? x : MSV_R(0);
+    }
+    if (lean_obj(q, Tw) <= lean_obj(q, T)) {
+        msv_copy(T, Tw, q->n);
+        *lo_set = wl;
+        *hi_set = wh;
+    }
+}
+
 /* the one-level solve (no priorities), from the clipped pseudo-inverse T with its working
  * set, or from the warm start when that is not worse */
 static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], const msv_real *lo,
@@ -2351,24 +2381,7 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], c
     }
     solve_tolerances(a, q.healthy, tau, scale, q.c, &q.t);
     if (ws != NULL && ws->t_start != NULL) {
-        /* the warm set, made safe: healthy thrusters with a bound, on one side only */
-        const unsigned both = ws->lo_set & ws->hi_set;
-        const unsigned wl = ws->lo_set & ws->bounded & q.healthy & ~both;
-        const unsigned wh = ws->hi_set & ws->bounded & q.healthy & ~both;
-        if ((wl | wh) != 0u) {
-            msv_real Tw[NM];
-            for (i = 0; i < a->n; ++i) {
-                msv_real x = ws->t_start[i];
-                x = (x > hi[i]) ? hi[i] : ((x < lo[i]) ? lo[i] : x);
-                x = (wl & (1u << i)) ? lo[i] : ((wh & (1u << i)) ? hi[i] : x);
-                Tw[i] = (q.healthy & (1u << i)) ? x : MSV_R(0);
-            }
-            if (lean_obj(&q, Tw) <= lean_obj(&q, T)) {
-                msv_copy(T, Tw, a->n);
-                *lo_set = wl;
-                *hi_set = wh;
-            }
-        }
+        lean_warm_pick(&q, ws, T, lo_set, hi_set);
     }
     q.lim = (a->max_iter < budget) ? a->max_iter : budget;
     if (lean_level(&q, T, lo_set, hi_set, &its, sat, &unique) == LEAN_CAPPED) {
@@ -2513,8 +2526,16 @@ static msv_status alloc_core(const msv_alloc *a, const msv_real tau[6], const ms
     return MSV_OK;
 }
 
-static msv_status alloc_entry(const msv_alloc *a, const msv_real tau[6], const msv_real *t_prev,
-                              msv_real dt, lean_start *ws, msv_alloc_out *out)
+#if defined(__GNUC__)
+#define MSV_INLINE_ENTRY __attribute__((always_inline)) inline
+#else
+#define MSV_INLINE_ENTRY inline
+#endif
+
+/* the checks of every entry point (inlined into each: no extra call on the fast path) */
+static MSV_INLINE_ENTRY msv_status alloc_entry(const msv_alloc *a, const msv_real tau[6],
+                                               const msv_real *t_prev, msv_real dt,
+                                               lean_start *ws, msv_alloc_out *out)
 {
     if (a == NULL || tau == NULL || out == NULL) {
         return MSV_E_NULL;
@@ -2530,16 +2551,18 @@ static msv_status alloc_entry(const msv_alloc *a, const msv_real tau[6], const m
         for (i = 0; i < 6u; ++i) {
             z += tau[i] - tau[i];
         }
-        if (t_prev != NULL) {
+        if (ws != NULL && ws->t_start != NULL) {
+            const msv_real *p = (t_prev != NULL) ? t_prev : ws->t_start;
+            for (i = 0; i < a->n; ++i) {
+                z += (p[i] - p[i]) + (ws->t_start[i] - ws->t_start[i]);
+            }
+        } else if (t_prev != NULL) {
             for (i = 0; i < a->n; ++i) {
                 z += t_prev[i] - t_prev[i];
             }
-            z += dt - dt;
         }
-        if (ws != NULL && ws->t_start != NULL) {
-            for (i = 0; i < a->n; ++i) {
-                z += ws->t_start[i] - ws->t_start[i];
-            }
+        if (t_prev != NULL) {
+            z += dt - dt;
         }
         if (!(z == MSV_R(0))) {
             return MSV_E_NONFINITE;
