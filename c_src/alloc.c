@@ -2607,12 +2607,11 @@ msv_status msv_alloc_run_warm(const msv_alloc *a, const msv_real tau[6], const m
     ws.hi_set = warm->hi_set;
     ws.bounded = 0u;
     ws.budget = max_iter;
-    warm->lo_set = 0u; /* the set this call ends with (none: the pseudo-inverse, an error) */
-    warm->hi_set = 0u;
     st = alloc_entry(a, tau, t_prev, dt, &ws, out);
-    if (st == MSV_OK && ws.bounded != 0u) {
-        warm->lo_set = ws.lo_set;
-        warm->hi_set = ws.hi_set;
+    if (st == MSV_OK) {
+        /* the set this call ends with (none: the pseudo-inverse fitted, or priorities) */
+        warm->lo_set = (ws.bounded != 0u) ? ws.lo_set : 0u;
+        warm->hi_set = (ws.bounded != 0u) ? ws.hi_set : 0u;
     }
     return st;
 }

@@ -312,7 +312,6 @@ static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_outp
     msv_real *const eta_m = out->eta_used, *const nu_m = out->nu_used;
     msv_real *const w_hat = out->w_hat, *const tau = out->tau_cmd;
     const msv_real *prev;
-    msv_alloc_warm warm = c->alloc_warm;
     msv_alloc_out ao;
     msv_status st;
     if (in == NULL) {
@@ -375,9 +374,10 @@ static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_outp
         prev = out->thrust;
     }
     /* warm start from the last sample's thrust and working set; cold after a failed or
-     * skipped step (the working set belongs to a thrust that was not applied) */
+     * skipped step (the working set belongs to a thrust that was not applied). The set is
+     * written only when the allocation succeeds, and nothing fails after it */
     st = msv_alloc_run_warm(&c->alloc, tau, prev, c->ndob.h, c->reprime ? NULL : c->thrust_prev,
-                            0u, &warm, &ao);
+                            0u, &c->alloc_warm, &ao);
     if (st != MSV_OK) {
         return st;
     }
@@ -397,7 +397,6 @@ static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_outp
     }
     c->reprime = 0;
     c->last_sat_mask = ao.sat_mask;
-    c->alloc_warm = warm;
     memcpy(c->thrust_prev, ao.thrust, sizeof c->thrust_prev);
     c->steps += 1ul;
     memcpy(out->thrust, ao.thrust, sizeof out->thrust);

@@ -137,7 +137,8 @@ msv_status msv_alloc_lost_dirs(const msv_alloc *a, msv_real dirs[6][6], unsigned
  * Warm start of msv_alloc_run_warm (caller-owned, a few bytes): the working set that the
  * last solve ended with, bit i of lo_set (hi_set) set when thruster i was held at its lower
  * (upper) bound. Zero it to start cold (msv_alloc_warm_clear); msv_alloc_run_warm writes
- * the set it ends with (zero when the pseudo-inverse fitted the box, or on error).
+ * the set it ends with (zero when the pseudo-inverse fitted the box), and leaves it
+ * unchanged when it fails.
  */
 typedef struct msv_alloc_warm {
     unsigned lo_set, hi_set;
@@ -166,8 +167,9 @@ msv_status msv_alloc_run_rate(const msv_alloc *a, const msv_real tau[6], const m
  *
  * The warm set is only a hint and is made safe here: bits of failed thrusters, of
  * thrusters without a bound in this sample and of thrusters in both sets are dropped. With
- * t_start NULL (or an empty warm set) the start is cold. *warm (not NULL) is read and then
- * overwritten with the working set at the end. max_iter (0: none) bounds the iterations of
+ * t_start NULL (or an empty warm set) the start is cold. *warm (not NULL) is read and, when
+ * the call succeeds, overwritten with the working set at the end. max_iter (0: none) bounds
+ * the iterations of
  * this call below the allocator's own budget (out->capped when it is reached): the last
  * feasible iterate, no worse than clipping, is returned, and the warm set carries the
  * unfinished solve to the next sample.

@@ -251,12 +251,13 @@ static void test_warm_api(void)
     CHECK(o1.iterations == 0u && o1.thrust[0] == R(0));
     CHECK_STATUS(msv_alloc_run_warm(&a, tau, NULL, R(0.05), start, 0u, NULL, NULL), MSV_E_NULL);
     CHECK_STATUS(msv_alloc_run_warm(NULL, tau, NULL, R(0.05), start, 0u, &warm, &o1), MSV_E_NULL);
-    /* a non-finite start is refused, and the warm set is emptied */
+    /* a non-finite start is refused, and the warm set is left as it was */
+    warm.lo_set = 0u;
     warm.hi_set = 12u;
     start[2] = (msv_real)NAN;
     CHECK_STATUS(msv_alloc_run_warm(&a, tau, NULL, R(0.05), start, 0u, &warm, &o1),
                  MSV_E_NONFINITE);
-    CHECK(warm.lo_set == 0u && warm.hi_set == 0u && o1.thrust[0] == R(0));
+    CHECK(warm.lo_set == 0u && warm.hi_set == 12u && o1.thrust[0] == R(0));
     start[2] = R(0);
     /* no start: the cold solve, bit for bit */
     warm.hi_set = 12u;
