@@ -1466,6 +1466,160 @@ static unsigned pchol(msv_real *P, unsigned m, msv_real rel_own, msv_real rel_ma
     return dropped;
 }
 
+/* pchol for m = 6 with the loops written out (the same operations in the same order) */
+static unsigned pchol6(msv_real *P, msv_real rel_own, msv_real rel_max)
+{
+    msv_real dmax = MSV_R(0), d, own, s;
+    unsigned dropped = 0u;
+    dmax = (P[0] > dmax) ? P[0] : dmax;
+    dmax = (P[2] > dmax) ? P[2] : dmax;
+    dmax = (P[5] > dmax) ? P[5] : dmax;
+    dmax = (P[9] > dmax) ? P[9] : dmax;
+    dmax = (P[14] > dmax) ? P[14] : dmax;
+    dmax = (P[20] > dmax) ? P[20] : dmax;
+    /* column 0 */
+    own = P[0];
+    d = own;
+    if (!(d > rel_own * own) || !(d > rel_max * dmax)) {
+        dropped |= 1u;
+        P[0] = MSV_R(0);
+        P[1] = MSV_R(0);
+        P[3] = MSV_R(0);
+        P[6] = MSV_R(0);
+        P[10] = MSV_R(0);
+        P[15] = MSV_R(0);
+    } else {
+        d = MSV_SQRT(d);
+        P[0] = d;
+        s = P[1];
+        P[1] = s / d;
+        s = P[3];
+        P[3] = s / d;
+        s = P[6];
+        P[6] = s / d;
+        s = P[10];
+        P[10] = s / d;
+        s = P[15];
+        P[15] = s / d;
+    }
+    /* column 1 */
+    own = P[2];
+    d = own;
+    d -= P[1] * P[1];
+    if (!(d > rel_own * own) || !(d > rel_max * dmax)) {
+        dropped |= 2u;
+        P[2] = MSV_R(0);
+        P[4] = MSV_R(0);
+        P[7] = MSV_R(0);
+        P[11] = MSV_R(0);
+        P[16] = MSV_R(0);
+    } else {
+        d = MSV_SQRT(d);
+        P[2] = d;
+        s = P[4];
+        s -= P[3] * P[1];
+        P[4] = s / d;
+        s = P[7];
+        s -= P[6] * P[1];
+        P[7] = s / d;
+        s = P[11];
+        s -= P[10] * P[1];
+        P[11] = s / d;
+        s = P[16];
+        s -= P[15] * P[1];
+        P[16] = s / d;
+    }
+    /* column 2 */
+    own = P[5];
+    d = own;
+    d -= P[3] * P[3];
+    d -= P[4] * P[4];
+    if (!(d > rel_own * own) || !(d > rel_max * dmax)) {
+        dropped |= 4u;
+        P[5] = MSV_R(0);
+        P[8] = MSV_R(0);
+        P[12] = MSV_R(0);
+        P[17] = MSV_R(0);
+    } else {
+        d = MSV_SQRT(d);
+        P[5] = d;
+        s = P[8];
+        s -= P[6] * P[3];
+        s -= P[7] * P[4];
+        P[8] = s / d;
+        s = P[12];
+        s -= P[10] * P[3];
+        s -= P[11] * P[4];
+        P[12] = s / d;
+        s = P[17];
+        s -= P[15] * P[3];
+        s -= P[16] * P[4];
+        P[17] = s / d;
+    }
+    /* column 3 */
+    own = P[9];
+    d = own;
+    d -= P[6] * P[6];
+    d -= P[7] * P[7];
+    d -= P[8] * P[8];
+    if (!(d > rel_own * own) || !(d > rel_max * dmax)) {
+        dropped |= 8u;
+        P[9] = MSV_R(0);
+        P[13] = MSV_R(0);
+        P[18] = MSV_R(0);
+    } else {
+        d = MSV_SQRT(d);
+        P[9] = d;
+        s = P[13];
+        s -= P[10] * P[6];
+        s -= P[11] * P[7];
+        s -= P[12] * P[8];
+        P[13] = s / d;
+        s = P[18];
+        s -= P[15] * P[6];
+        s -= P[16] * P[7];
+        s -= P[17] * P[8];
+        P[18] = s / d;
+    }
+    /* column 4 */
+    own = P[14];
+    d = own;
+    d -= P[10] * P[10];
+    d -= P[11] * P[11];
+    d -= P[12] * P[12];
+    d -= P[13] * P[13];
+    if (!(d > rel_own * own) || !(d > rel_max * dmax)) {
+        dropped |= 16u;
+        P[14] = MSV_R(0);
+        P[19] = MSV_R(0);
+    } else {
+        d = MSV_SQRT(d);
+        P[14] = d;
+        s = P[19];
+        s -= P[15] * P[10];
+        s -= P[16] * P[11];
+        s -= P[17] * P[12];
+        s -= P[18] * P[13];
+        P[19] = s / d;
+    }
+    /* column 5 */
+    own = P[20];
+    d = own;
+    d -= P[15] * P[15];
+    d -= P[16] * P[16];
+    d -= P[17] * P[17];
+    d -= P[18] * P[18];
+    d -= P[19] * P[19];
+    if (!(d > rel_own * own) || !(d > rel_max * dmax)) {
+        dropped |= 32u;
+        P[20] = MSV_R(0);
+    } else {
+        d = MSV_SQRT(d);
+        P[20] = d;
+    }
+    return dropped;
+}
+
 /* z = (L L')^-1 z for the packed factor of pchol, 0 on the dropped columns */
 static void pchol_solve(const msv_real *L, unsigned m, unsigned dropped, msv_real *z)
 {
@@ -1614,7 +1768,7 @@ static unsigned row_gram(const lean_prob *q, unsigned U, msv_real G[21])
     G[18] = g53;
     G[19] = g54;
     G[20] = g55;
-    return pchol(G, 6u, GRAM_OWN, GRAM_MAX);
+    return pchol6(G, GRAM_OWN, GRAM_MAX);
 }
 
 /* y = S B_U T_U (the wrench of the thrusters in U); the six sums in registers, over the
@@ -1822,10 +1976,11 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
                         }
                     }
                 }
-                dropped = pchol(P, nU, GRAM_OWN, GRAM_MAX);
                 if (nU == 6u) {
+                    dropped = pchol6(P, GRAM_OWN, GRAM_MAX);
                     pchol_solve6(P, dropped, z);
                 } else {
+                    dropped = pchol(P, nU, GRAM_OWN, GRAM_MAX);
                     pchol_solve(P, nU, dropped, z);
                 }
                 for (i = 0; i < q->n; ++i) {
