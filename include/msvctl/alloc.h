@@ -34,6 +34,11 @@
  * docs/allocation.md gives the method and the measured counts. A
  * solve that reaches the budget returns its last (feasible, no worse than clipped)
  * iterate and sets out->capped.
+ *
+ * Warm start (msv_alloc_run_warm): a caller that allocates once per sample keeps the
+ * working set of the last solve (msv_alloc_warm, two masks) and starts from its last
+ * thrust instead of the clipped pseudo-inverse when that is not worse; the same optimum in
+ * fewer iterations (the controller does this at every step).
  */
 #ifndef MSVCTL_ALLOC_H
 #define MSVCTL_ALLOC_H
