@@ -2350,21 +2350,24 @@ static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_
         unsigned U = q->healthy & ~F, block;
         msv_real step = MSV_R(0), xs = q->t.scale, alpha, tmax = MSV_R(1);
         int kkt = 0;
-        if (!have_f || U != U_f) {
-            /* the factor of the last iteration serves while the free set is the same */
-            dropped = row_gram(q, U, P);
-            U_f = U;
-            have_f = 1;
-        }
-        lean_wrench(q, T, U, z);
-        pchol_solve6(P, dropped, z);
-        lean_back(q, z, q->healthy, dlt);
-        for (i = 0; i < q->n; ++i) {
-            dlt[i] -= T[i]; /* over F: -c_i times the bound's multiplier */
-        }
         if (!free_step) {
+            if (!have_f || U != U_f) {
+                /* the factor of the last iteration serves while the free set is the same */
+                dropped = row_gram(q, U, P);
+                U_f = U;
+                have_f = 1;
+            }
+            lean_wrench(q, T, U, z);
+            pchol_solve6(P, dropped, z);
+            lean_back(q, z, q->healthy, dlt);
+            for (i = 0; i < q->n; ++i) {
+                dlt[i] -= T[i]; /* over F: -c_i times the bound's multiplier */
+            }
             step = step_size(q, T, dlt, U, &xs);
         }
+        /* after a full step (no bound reached) the multipliers of the fixed bounds are those
+         * of the step: it lands in the range of W^-1 B_U' S and keeps the wrench, so its
+         * G^+ S B_U T_U is the same z; dlt over F is still theirs */
         free_step = 0;
         if (!(step > MSV_R(0))) {
             msv_real best = MSV_R(0);
