@@ -250,21 +250,21 @@ static int serve(uint32_t type, uint32_t seq)
         break;
     case MSV_PIL_STEP: {
         /* the allocator's inputs as the step will see them (it copies nothing else) */
-        static msv_real prev[MSV_MAX_THRUSTERS], start[MSV_MAX_THRUSTERS];
+        static msv_real prev[MSV_MAX_THRUSTERS];
         static msv_alloc_warm warm;
         const int reprime = ctrl.reprime;
         memcpy(prev, ctrl.thrust_prev, sizeof prev);
-        memcpy(start, ctrl.thrust_prev, sizeof start);
         warm = ctrl.alloc_warm;
         MEASURE(tx.p.step.m, msv_ctrl_step(&ctrl, &rx.step.in, &tx.p.step.out));
         if (rx.step.flags & MSV_PIL_STEP_TIME_ALLOC) {
             if (reprime) {
                 memset(prev, 0, sizeof prev);
             }
-            /* the call the step made, with its warm start */
+            /* the call the step made, with its warm start (the last thrust and working
+             * set; none after a re-prime) */
             MEASURE(tx.p.step.alloc,
                     msv_alloc_run_warm(&ctrl.alloc, tx.p.step.out.tau_cmd, prev, ctrl.ndob.h,
-                                       reprime ? NULL : start, 0u, &warm, &alloc_out));
+                                       reprime ? NULL : prev, 0u, &warm, &alloc_out));
         }
         length = (uint32_t)sizeof tx.p.step;
         break;
