@@ -2538,10 +2538,10 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], c
         q.b[j] = a->wrench_weight[j] * tau[j];
     }
     solve_tolerances(a, q.healthy, tau, scale, q.c, &q.t);
+    q.lim = (a->max_iter < budget) ? a->max_iter : budget;
     if (ws != NULL && ws->t_start != NULL) {
         lean_warm_pick(&q, ws, T, lo_set, hi_set);
     }
-    q.lim = (a->max_iter < budget) ? a->max_iter : budget;
     if (lean_level(&q, T, lo_set, hi_set, &its, sat, &unique) == LEAN_CAPPED) {
         out->capped = 1;
     }

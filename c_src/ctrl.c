@@ -449,15 +449,20 @@ msv_status msv_ctrl_skip(msv_ctrl *c)
 
 msv_status msv_ctrl_set_faults(msv_ctrl *c, unsigned fault_mask, unsigned *lost_dof)
 {
+    msv_status st;
     if (c == NULL) {
         return MSV_E_NULL;
     }
     if (!c->initialised) {
         return MSV_E_NOT_INIT;
     }
-    /* the working set of the old fault set is dropped (the next step starts cold) */
-    (void)msv_alloc_warm_clear(&c->alloc_warm);
-    return msv_alloc_set_faults(&c->alloc, fault_mask, lost_dof);
+    st = msv_alloc_set_faults(&c->alloc, fault_mask, lost_dof);
+    if (st == MSV_OK) {
+        /* the working set of the old fault set is dropped (the next step starts cold); a
+         * refused mask changes nothing */
+        (void)msv_alloc_warm_clear(&c->alloc_warm);
+    }
+    return st;
 }
 
 msv_status msv_ctrl_report_applied(msv_ctrl *c, const msv_real *thrust)

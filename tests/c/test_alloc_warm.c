@@ -307,6 +307,12 @@ static void test_ctrl_warm(void)
         CHECK(out.sat_mask != 0u);
         CHECK((c.alloc_warm.lo_set | c.alloc_warm.hi_set) != 0u);
     }
+    {
+        /* a refused fault mask (a thruster beyond n) changes nothing, the set included */
+        const msv_alloc_warm kept = c.alloc_warm;
+        CHECK(msv_ctrl_set_faults(&c, 1u << TV_N_THRUSTERS, NULL) != MSV_OK);
+        CHECK(c.alloc_warm.lo_set == kept.lo_set && c.alloc_warm.hi_set == kept.hi_set);
+    }
     CHECK_STATUS(msv_ctrl_set_faults(&c, 1u, NULL), MSV_OK);
     CHECK(c.alloc_warm.lo_set == 0u && c.alloc_warm.hi_set == 0u);
     CHECK_STATUS(msv_ctrl_step(&c, &in, &out), MSV_OK);
