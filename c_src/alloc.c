@@ -506,7 +506,7 @@ static void kkt_residual(const lsq_prob *p, msv_real Nh[NM][NM], const msv_real 
             int all_pos = 1;
             for (a = 0; a < m; ++a) {
                 if (passive & (1u << a)) {
-                    pi[np++] = a;
+                    pi[np++] = (unsigned char)a;
                 }
             }
             for (a = 0; a < np; ++a) {
@@ -1307,6 +1307,9 @@ typedef struct solve_tols {
 static void solve_tolerances(const msv_alloc *a, unsigned healthy, const msv_real tau[6],
                              msv_real scale, const msv_real *c, solve_tols *t)
 {
+    const msv_real *B = &a->B[0][0], *S = a->wrench_weight;
+    const msv_real w0 = MSV_FABS(S[0]), w1 = MSV_FABS(S[1]), w2 = MSV_FABS(S[2]),
+                   w3 = MSV_FABS(S[3]), w4 = MSV_FABS(S[4]), w5 = MSV_FABS(S[5]);
     msv_real cmax = MSV_R(0), smax = MSV_R(0), sqwmax = MSV_R(0), sqwmin = MSV_R(1e30);
     unsigned i, j;
     for (j = 0; j < 6; ++j) {
@@ -1315,12 +1318,14 @@ static void solve_tolerances(const msv_alloc *a, unsigned healthy, const msv_rea
     }
     for (i = 0; i < a->n; ++i) {
         if (healthy & (1u << i)) {
+            /* max_j |S_j B_ji| (|S_j B_ji| = |S_j| |B_ji| exactly) */
             const msv_real sw = MSV_R(1) / c[i];
-            msv_real m = MSV_R(0);
-            for (j = 0; j < 6; ++j) {
-                const msv_real v = MSV_FABS(a->wrench_weight[j] * a->B[j][i]);
-                m = (v > m) ? v : m;
-            }
+            const msv_real v0 = w0 * MSV_FABS(B[i]), v1 = w1 * MSV_FABS(B[NM + i]),
+                           v2 = w2 * MSV_FABS(B[2u * NM + i]), v3 = w3 * MSV_FABS(B[3u * NM + i]),
+                           v4 = w4 * MSV_FABS(B[4u * NM + i]), v5 = w5 * MSV_FABS(B[5u * NM + i]);
+            const msv_real m01 = (v1 > v0) ? v1 : v0, m23 = (v3 > v2) ? v3 : v2,
+                           m45 = (v5 > v4) ? v5 : v4, m03 = (m23 > m01) ? m23 : m01;
+            msv_real m = (m45 > m03) ? m45 : m03;
             m *= c[i];
             cmax = (m > cmax) ? m : cmax;
             sqwmax = (sw > sqwmax) ? sw : sqwmax;
@@ -1400,9 +1405,10 @@ typedef struct lean_prob {
     const msv_alloc *a;
     unsigned n, healthy;
     const msv_real *lo, *hi;
-    msv_real iw[NM], c[NM]; /* W^-1 and W^-1/2 */
+    msv_real c[NM];         /* W^-1/2 (W^-1 is c^2) */
     msv_real b[6];          /* S tau */
     solve_tols t;
+    unsigned lim;           /* iterations allowed to the level being solved */
 } lean_prob;
 
 #define LEAN_DONE 0
@@ -1460,6 +1466,160 @@ static unsigned pchol(msv_real *P, unsigned m, msv_real rel_own, msv_real rel_ma
     return dropped;
 }
 
+/* pchol for m = 6 with the loops written out (the same operations in the same order) */
+static unsigned pchol6(msv_real *P, msv_real rel_own, msv_real rel_max)
+{
+    msv_real dmax = MSV_R(0), d, own, s;
+    unsigned dropped = 0u;
+    dmax = (P[0] > dmax) ? P[0] : dmax;
+    dmax = (P[2] > dmax) ? P[2] : dmax;
+    dmax = (P[5] > dmax) ? P[5] : dmax;
+    dmax = (P[9] > dmax) ? P[9] : dmax;
+    dmax = (P[14] > dmax) ? P[14] : dmax;
+    dmax = (P[20] > dmax) ? P[20] : dmax;
+    /* column 0 */
+    own = P[0];
+    d = own;
+    if (!(d > rel_own * own) || !(d > rel_max * dmax)) {
+        dropped |= 1u;
+        P[0] = MSV_R(0);
+        P[1] = MSV_R(0);
+        P[3] = MSV_R(0);
+        P[6] = MSV_R(0);
+        P[10] = MSV_R(0);
+        P[15] = MSV_R(0);
+    } else {
+        d = MSV_SQRT(d);
+        P[0] = d;
+        s = P[1];
+        P[1] = s / d;
+        s = P[3];
+        P[3] = s / d;
+        s = P[6];
+        P[6] = s / d;
+        s = P[10];
+        P[10] = s / d;
+        s = P[15];
+        P[15] = s / d;
+    }
+    /* column 1 */
+    own = P[2];
+    d = own;
+    d -= P[1] * P[1];
+    if (!(d > rel_own * own) || !(d > rel_max * dmax)) {
+        dropped |= 2u;
+        P[2] = MSV_R(0);
+        P[4] = MSV_R(0);
+        P[7] = MSV_R(0);
+        P[11] = MSV_R(0);
+        P[16] = MSV_R(0);
+    } else {
+        d = MSV_SQRT(d);
+        P[2] = d;
+        s = P[4];
+        s -= P[3] * P[1];
+        P[4] = s / d;
+        s = P[7];
+        s -= P[6] * P[1];
+        P[7] = s / d;
+        s = P[11];
+        s -= P[10] * P[1];
+        P[11] = s / d;
+        s = P[16];
+        s -= P[15] * P[1];
+        P[16] = s / d;
+    }
+    /* column 2 */
+    own = P[5];
+    d = own;
+    d -= P[3] * P[3];
+    d -= P[4] * P[4];
+    if (!(d > rel_own * own) || !(d > rel_max * dmax)) {
+        dropped |= 4u;
+        P[5] = MSV_R(0);
+        P[8] = MSV_R(0);
+        P[12] = MSV_R(0);
+        P[17] = MSV_R(0);
+    } else {
+        d = MSV_SQRT(d);
+        P[5] = d;
+        s = P[8];
+        s -= P[6] * P[3];
+        s -= P[7] * P[4];
+        P[8] = s / d;
+        s = P[12];
+        s -= P[10] * P[3];
+        s -= P[11] * P[4];
+        P[12] = s / d;
+        s = P[17];
+        s -= P[15] * P[3];
+        s -= P[16] * P[4];
+        P[17] = s / d;
+    }
+    /* column 3 */
+    own = P[9];
+    d = own;
+    d -= P[6] * P[6];
+    d -= P[7] * P[7];
+    d -= P[8] * P[8];
+    if (!(d > rel_own * own) || !(d > rel_max * dmax)) {
+        dropped |= 8u;
+        P[9] = MSV_R(0);
+        P[13] = MSV_R(0);
+        P[18] = MSV_R(0);
+    } else {
+        d = MSV_SQRT(d);
+        P[9] = d;
+        s = P[13];
+        s -= P[10] * P[6];
+        s -= P[11] * P[7];
+        s -= P[12] * P[8];
+        P[13] = s / d;
+        s = P[18];
+        s -= P[15] * P[6];
+        s -= P[16] * P[7];
+        s -= P[17] * P[8];
+        P[18] = s / d;
+    }
+    /* column 4 */
+    own = P[14];
+    d = own;
+    d -= P[10] * P[10];
+    d -= P[11] * P[11];
+    d -= P[12] * P[12];
+    d -= P[13] * P[13];
+    if (!(d > rel_own * own) || !(d > rel_max * dmax)) {
+        dropped |= 16u;
+        P[14] = MSV_R(0);
+        P[19] = MSV_R(0);
+    } else {
+        d = MSV_SQRT(d);
+        P[14] = d;
+        s = P[19];
+        s -= P[15] * P[10];
+        s -= P[16] * P[11];
+        s -= P[17] * P[12];
+        s -= P[18] * P[13];
+        P[19] = s / d;
+    }
+    /* column 5 */
+    own = P[20];
+    d = own;
+    d -= P[15] * P[15];
+    d -= P[16] * P[16];
+    d -= P[17] * P[17];
+    d -= P[18] * P[18];
+    d -= P[19] * P[19];
+    if (!(d > rel_own * own) || !(d > rel_max * dmax)) {
+        dropped |= 32u;
+        P[20] = MSV_R(0);
+    } else {
+        d = MSV_SQRT(d);
+        P[20] = d;
+    }
+    return dropped;
+}
+
 /* z = (L L')^-1 z for the packed factor of pchol, 0 on the dropped columns */
 static void pchol_solve(const msv_real *L, unsigned m, unsigned dropped, msv_real *z)
 {
@@ -1484,62 +1644,176 @@ static void pchol_solve(const msv_real *L, unsigned m, unsigned dropped, msv_rea
     }
 }
 
-/* G = S B_U W_U^-1 B_U' S (packed) and its Cholesky; returns the dependent rows */
-static unsigned row_gram(const lean_prob *q, unsigned U, msv_real G[21])
+/* pchol_solve for m = 6 with the loops written out (the same operations in the same
+ * order): the solve of every row Gram and of six free columns */
+static void pchol_solve6(const msv_real *L, unsigned dropped, msv_real *z)
 {
-    unsigned i, j, k;
-    for (j = 0; j < 21u; ++j) {
-        G[j] = MSV_R(0);
-    }
-    for (i = 0; i < q->n; ++i) {
-        if (U & (1u << i)) {
-            msv_real col[6], *g = G;
-            for (j = 0; j < 6; ++j) {
-                col[j] = q->a->wrench_weight[j] * q->a->B[j][i];
-            }
-            for (j = 0; j < 6; ++j) {
-                const msv_real w = q->iw[i] * col[j];
-                for (k = 0; k <= j; ++k) {
-                    *g++ += w * col[k];
-                }
-            }
-        }
-    }
-    return pchol(G, 6u, GRAM_OWN, GRAM_MAX);
+#define PCS_PIV(i, s) ((dropped & (1u << (i))) ? MSV_R(0) : (s) / L[TRI(i) + (i)])
+    msv_real z0 = z[0], z1 = z[1], z2 = z[2], z3 = z[3], z4 = z[4], z5 = z[5];
+    z0 = PCS_PIV(0u, z0);
+    z1 -= L[1] * z0;
+    z1 = PCS_PIV(1u, z1);
+    z2 -= L[3] * z0;
+    z2 -= L[4] * z1;
+    z2 = PCS_PIV(2u, z2);
+    z3 -= L[6] * z0;
+    z3 -= L[7] * z1;
+    z3 -= L[8] * z2;
+    z3 = PCS_PIV(3u, z3);
+    z4 -= L[10] * z0;
+    z4 -= L[11] * z1;
+    z4 -= L[12] * z2;
+    z4 -= L[13] * z3;
+    z4 = PCS_PIV(4u, z4);
+    z5 -= L[15] * z0;
+    z5 -= L[16] * z1;
+    z5 -= L[17] * z2;
+    z5 -= L[18] * z3;
+    z5 -= L[19] * z4;
+    z5 = PCS_PIV(5u, z5);
+    /* back: column i of L below the diagonal */
+    z5 = PCS_PIV(5u, z5);
+    z4 -= L[19] * z5;
+    z4 = PCS_PIV(4u, z4);
+    z3 -= L[13] * z4;
+    z3 -= L[18] * z5;
+    z3 = PCS_PIV(3u, z3);
+    z2 -= L[8] * z3;
+    z2 -= L[12] * z4;
+    z2 -= L[17] * z5;
+    z2 = PCS_PIV(2u, z2);
+    z1 -= L[4] * z2;
+    z1 -= L[7] * z3;
+    z1 -= L[11] * z4;
+    z1 -= L[16] * z5;
+    z1 = PCS_PIV(1u, z1);
+    z0 -= L[1] * z1;
+    z0 -= L[3] * z2;
+    z0 -= L[6] * z3;
+    z0 -= L[10] * z4;
+    z0 -= L[15] * z5;
+    z0 = PCS_PIV(0u, z0);
+#undef PCS_PIV
+    z[0] = z0;
+    z[1] = z1;
+    z[2] = z2;
+    z[3] = z3;
+    z[4] = z4;
+    z[5] = z5;
 }
 
-/* y = S B_U T_U (the wrench of the thrusters in U) */
+/* G = S B_U W_U^-1 B_U' S (packed) and its Cholesky; returns the dependent rows. The 21
+ * sums are kept in registers over the columns (each in the order of the columns, as a loop
+ * over the packed entries would add them) */
+static unsigned row_gram(const lean_prob *q, unsigned U, msv_real G[21])
+{
+    const msv_real *B = &q->a->B[0][0], *S = q->a->wrench_weight;
+    const msv_real s0 = S[0], s1 = S[1], s2 = S[2], s3 = S[3], s4 = S[4], s5 = S[5];
+    msv_real g00 = 0, g10 = 0, g11 = 0, g20 = 0, g21 = 0, g22 = 0, g30 = 0, g31 = 0, g32 = 0,
+             g33 = 0, g40 = 0, g41 = 0, g42 = 0, g43 = 0, g44 = 0, g50 = 0, g51 = 0, g52 = 0,
+             g53 = 0, g54 = 0, g55 = 0;
+    unsigned i;
+    for (i = 0; i < q->n; ++i) {
+        if (U & (1u << i)) {
+            const msv_real c0 = s0 * B[i], c1 = s1 * B[NM + i], c2 = s2 * B[2u * NM + i],
+                           c3 = s3 * B[3u * NM + i], c4 = s4 * B[4u * NM + i],
+                           c5 = s5 * B[5u * NM + i], w = q->c[i] * q->c[i];
+            msv_real t = w * c0;
+            g00 += t * c0;
+            t = w * c1;
+            g10 += t * c0;
+            g11 += t * c1;
+            t = w * c2;
+            g20 += t * c0;
+            g21 += t * c1;
+            g22 += t * c2;
+            t = w * c3;
+            g30 += t * c0;
+            g31 += t * c1;
+            g32 += t * c2;
+            g33 += t * c3;
+            t = w * c4;
+            g40 += t * c0;
+            g41 += t * c1;
+            g42 += t * c2;
+            g43 += t * c3;
+            g44 += t * c4;
+            t = w * c5;
+            g50 += t * c0;
+            g51 += t * c1;
+            g52 += t * c2;
+            g53 += t * c3;
+            g54 += t * c4;
+            g55 += t * c5;
+        }
+    }
+    G[0] = g00;
+    G[1] = g10;
+    G[2] = g11;
+    G[3] = g20;
+    G[4] = g21;
+    G[5] = g22;
+    G[6] = g30;
+    G[7] = g31;
+    G[8] = g32;
+    G[9] = g33;
+    G[10] = g40;
+    G[11] = g41;
+    G[12] = g42;
+    G[13] = g43;
+    G[14] = g44;
+    G[15] = g50;
+    G[16] = g51;
+    G[17] = g52;
+    G[18] = g53;
+    G[19] = g54;
+    G[20] = g55;
+    return pchol6(G, GRAM_OWN, GRAM_MAX);
+}
+
+/* y = S B_U T_U (the wrench of the thrusters in U); the six sums in registers, over the
+ * thrusters in order */
 static void lean_wrench(const lean_prob *q, const msv_real *T, unsigned U, msv_real y[6])
 {
-    msv_real t[NM];
-    unsigned i, j;
-    for (i = 0; i < NM; ++i) {
-        t[i] = (i < q->n && (U & (1u << i))) ? T[i] : MSV_R(0);
-    }
-    for (j = 0; j < 6; ++j) {
-        msv_real s = MSV_R(0);
-        for (i = 0; i < NM; ++i) {
-            s += q->a->B[j][i] * t[i];
+    const msv_real *B = &q->a->B[0][0], *S = q->a->wrench_weight;
+    msv_real y0 = 0, y1 = 0, y2 = 0, y3 = 0, y4 = 0, y5 = 0;
+    unsigned i;
+    for (i = 0; i < q->n; ++i) {
+        if (U & (1u << i)) {
+            const msv_real t = T[i];
+            y0 += B[i] * t;
+            y1 += B[NM + i] * t;
+            y2 += B[2u * NM + i] * t;
+            y3 += B[3u * NM + i] * t;
+            y4 += B[4u * NM + i] * t;
+            y5 += B[5u * NM + i] * t;
         }
-        y[j] = q->a->wrench_weight[j] * s;
     }
+    y[0] = S[0] * y0;
+    y[1] = S[1] * y1;
+    y[2] = S[2] * y2;
+    y[3] = S[3] * y3;
+    y[4] = S[4] * y4;
+    y[5] = S[5] * y5;
 }
 
 /* dlt_i = W_i^-1 (B' S z)_i for i in U, 0 elsewhere */
 static void lean_back(const lean_prob *q, const msv_real z[6], unsigned U, msv_real *dlt)
 {
-    msv_real sz[6];
-    unsigned i, j;
-    for (j = 0; j < 6; ++j) {
-        sz[j] = q->a->wrench_weight[j] * z[j];
-    }
+    const msv_real *B = &q->a->B[0][0], *S = q->a->wrench_weight;
+    const msv_real z0 = S[0] * z[0], z1 = S[1] * z[1], z2 = S[2] * z[2], z3 = S[3] * z[3],
+                   z4 = S[4] * z[4], z5 = S[5] * z[5];
+    unsigned i;
     for (i = 0; i < q->n; ++i) {
         msv_real s = MSV_R(0);
         if (U & (1u << i)) {
-            for (j = 0; j < 6; ++j) {
-                s += q->a->B[j][i] * sz[j];
-            }
-            s *= q->iw[i];
+            s += B[i] * z0;
+            s += B[NM + i] * z1;
+            s += B[2u * NM + i] * z2;
+            s += B[3u * NM + i] * z3;
+            s += B[4u * NM + i] * z4;
+            s += B[5u * NM + i] * z5;
+            s *= q->c[i] * q->c[i];
         }
         dlt[i] = s;
     }
@@ -1646,7 +1920,7 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
     unsigned it, i, j, no_release = 0u, released = 0u;
     int free_step = 0, colrank = 0, first = 1;
     *unique = 0;
-    for (it = 0; it < a->max_iter; ++it) {
+    for (it = 0; it < q->lim; ++it) {
         const unsigned F = *lo_set | *hi_set;
         const unsigned U = q->healthy & ~F;
         unsigned nU = 0u, idx[NM], block;
@@ -1662,37 +1936,53 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
         }
         if (!free_step && nU > 0u) {
             msv_real z[NM];
-            if (nU >= 6u && row_gram(q, U, P) == 0u) {
+            /* six free columns: the column Gram decides as well (one minimiser when it is
+             * regular) and a singular row Gram is not factored in vain */
+            if (nU > 6u && row_gram(q, U, P) == 0u) {
                 /* the least-norm minimiser of ||r + S B_U dlt|| */
                 msv_copy6(z, r);
-                pchol_solve(P, 6u, 0u, z);
+                pchol_solve6(P, 0u, z);
                 lean_back(q, z, U, dlt);
                 for (i = 0; i < q->n; ++i) {
                     dlt[i] = -dlt[i];
                 }
-                colrank = (nU == 6u);
+                colrank = 0;
             } else {
                 /* the column Gram of the scaled columns c_i S b_i, dependent ones dropped */
                 msv_real cols[NM][6], *p = P;
                 unsigned u, v, dropped;
                 for (u = 0; u < nU; ++u) {
                     const unsigned iu = idx[u];
-                    msv_real t = MSV_R(0);
+                    msv_real *cu = cols[u], t = MSV_R(0);
                     for (j = 0; j < 6; ++j) {
-                        cols[u][j] = q->c[iu] * (a->wrench_weight[j] * a->B[j][iu]);
-                        t += cols[u][j] * r[j];
+                        cu[j] = q->c[iu] * (a->wrench_weight[j] * a->B[j][iu]);
+                        t += cu[j] * r[j];
                     }
                     z[u] = t;
-                    for (v = 0; v <= u; ++v) {
-                        msv_real g = MSV_R(0);
-                        for (j = 0; j < 6; ++j) {
-                            g += cols[u][j] * cols[v][j];
+                    {
+                        /* the six products of each entry in order, column u in registers */
+                        const msv_real u0 = cu[0], u1 = cu[1], u2 = cu[2], u3 = cu[3],
+                                       u4 = cu[4], u5 = cu[5];
+                        for (v = 0; v <= u; ++v) {
+                            const msv_real *cv = cols[v];
+                            msv_real g = MSV_R(0);
+                            g += u0 * cv[0];
+                            g += u1 * cv[1];
+                            g += u2 * cv[2];
+                            g += u3 * cv[3];
+                            g += u4 * cv[4];
+                            g += u5 * cv[5];
+                            *p++ = g;
                         }
-                        *p++ = g;
                     }
                 }
-                dropped = pchol(P, nU, GRAM_OWN, GRAM_MAX);
-                pchol_solve(P, nU, dropped, z);
+                if (nU == 6u) {
+                    dropped = pchol6(P, GRAM_OWN, GRAM_MAX);
+                    pchol_solve6(P, dropped, z);
+                } else {
+                    dropped = pchol(P, nU, GRAM_OWN, GRAM_MAX);
+                    pchol_solve(P, nU, dropped, z);
+                }
                 for (i = 0; i < q->n; ++i) {
                     dlt[i] = MSV_R(0);
                 }
@@ -1756,26 +2046,28 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
         lean_after_move(q, block, alpha, step, xs, &released, &no_release);
         free_step = (block == NM);
     }
-    *its = a->max_iter;
+    *its = q->lim;
     *sat = *lo_set | *hi_set;
     return LEAN_CAPPED;
 }
 
 /* x - M' (M M')^+ M x over the healthy thrusters, M = S B W^-1/2 (scaled coordinates):
- * the part of x that keeps the wrench. L, dropped: pchol of the healthy row Gram. */
+ * the part of x that keeps the wrench. L, dropped: pchol of the healthy row Gram; out must
+ * not be x. */
 static void lean_null(const lean_prob *q, const msv_real *L, unsigned dropped,
                       const msv_real *x, msv_real *out)
 {
-    msv_real y[6], t[NM];
+    msv_real y[6];
     unsigned i;
-    for (i = 0; i < NM; ++i) {
-        t[i] = (i < q->n) ? q->c[i] * x[i] : MSV_R(0);
-    }
-    lean_wrench(q, t, q->healthy, y);
-    pchol_solve(L, 6u, dropped, y);
-    lean_back(q, y, q->healthy, t);
+    /* out (not x) holds the intermediate vectors */
     for (i = 0; i < q->n; ++i) {
-        out[i] = (q->healthy & (1u << i)) ? x[i] - t[i] / q->c[i] : MSV_R(0);
+        out[i] = q->c[i] * x[i];
+    }
+    lean_wrench(q, out, q->healthy, y);
+    pchol_solve6(L, dropped, y);
+    lean_back(q, y, q->healthy, out);
+    for (i = 0; i < q->n; ++i) {
+        out[i] = (q->healthy & (1u << i)) ? x[i] - out[i] / q->c[i] : MSV_R(0);
     }
 }
 
@@ -1790,16 +2082,17 @@ static void lean_null(const lean_prob *q, const msv_real *L, unsigned dropped,
  * L: scratch for the factor of the healthy Gram.
  */
 static MSV_NOINLINE void lean_kkt(const lean_prob *q, const msv_real *g, unsigned lo_set,
-                                  unsigned hi_set, msv_real L[21], msv_real *r)
+                                  unsigned hi_set, msv_real L[21], msv_real *r, msv_real *wk)
 {
-    msv_real Q[TRI(NM)], Qp[TRI(NM)], qv[NM], nu[NM], z[NM];
-    unsigned id[NM], m = 0u, a, b, i, it, passive = 0u, excluded = 0u, dropped;
+    msv_real Q[TRI(NM)], Qp[TRI(NM)], *const qv = wk, *const nu = wk + NM, *const z = wk + 2 * NM;
+    unsigned char id[NM];
+    unsigned m = 0u, a, b, i, it, passive = 0u, excluded = 0u, dropped;
     const unsigned F = (lo_set | hi_set) & q->healthy;
     dropped = row_gram(q, q->healthy, L);
     lean_null(q, L, dropped, g, r); /* Nh g */
     for (i = 0; i < q->n; ++i) {
         if (F & (1u << i)) {
-            id[m++] = i;
+            id[m++] = (unsigned char)i;
         }
     }
     /* Q_ab = s_a s_b (delta_ab - m_a' G^+ m_b), m_a = c_a S b_a; q_a = s_a (Nh g)_a */
@@ -1810,7 +2103,7 @@ static MSV_NOINLINE void lean_kkt(const lean_prob *q, const msv_real *g, unsigne
         for (i = 0; i < 6u; ++i) {
             v[i] = q->a->wrench_weight[i] * q->a->B[i][ia] * q->c[ia];
         }
-        pchol_solve(L, 6u, dropped, v);
+        pchol_solve6(L, dropped, v);
         for (i = 0; i < 6u; ++i) {
             v[i] *= q->a->wrench_weight[i];
         }
@@ -1844,12 +2137,13 @@ static MSV_NOINLINE void lean_kkt(const lean_prob *q, const msv_real *g, unsigne
         }
         passive |= 1u << jb;
         for (inner = 0; inner < NM; ++inner) {
-            unsigned pi[NM], np = 0u, c, d;
+            unsigned char pi[NM];
+            unsigned np = 0u, c, d;
             msv_real alpha = MSV_R(1);
             int all_pos = 1;
             for (a = 0; a < m; ++a) {
                 if (passive & (1u << a)) {
-                    pi[np++] = a;
+                    pi[np++] = (unsigned char)a;
                 }
             }
             for (c = 0; c < np; ++c) {
@@ -1899,21 +2193,113 @@ static MSV_NOINLINE void lean_kkt(const lean_prob *q, const msv_real *g, unsigne
     lean_null(q, L, dropped, z, r);
 }
 
-/* ||S (B T - tau)||^2 and *wabs = max_j sum_i |S_j B_ji T_i| (the wrench's rounding scale) */
+/*
+ * The least-norm level's KKT test at a degenerate vertex with one dependent row (the usual
+ * case), before the non-negative least squares of lean_kkt. The wrench multiplier is then
+ * z + t v for any t, v the null vector of the free rows' Gram (from its factor: the dropped
+ * row j depends on the rows before it, v = [-L11'^-1 l_j; 1; 0]), and the fixed bounds'
+ * multipliers m_i - t h_i, h_i = c_i (B' S v)_i, are affine in t (the free thrusters'
+ * stationarity does not depend on t: S B_U' v = 0). Optimal when one t gives every one the
+ * right sign (to tol_n): an interval test. Returns 1 when proved optimal, 0 otherwise
+ * (then lean_kkt decides, and finds the descent direction).
+ */
+static int lean_vertex_ok(const lean_prob *q, const msv_real *L, unsigned dropped,
+                          const msv_real *dlt, unsigned F, unsigned lo_set)
+{
+    msv_real v[6], tlo = -MSV_R(1e30), thi = MSV_R(1e30), hmax = MSV_R(0);
+    unsigned i, j = 0u, k, m;
+    if ((dropped & (dropped - 1u)) != 0u) {
+        return 0; /* more than one null direction: the non-negative least squares */
+    }
+    while (!(dropped & (1u << j))) {
+        ++j;
+    }
+    for (k = 0; k < 6u; ++k) {
+        v[k] = (k == j) ? MSV_R(1) : MSV_R(0);
+    }
+    for (k = j; k-- > 0u;) {
+        msv_real s = -L[TRI(j) + k];
+        for (m = k + 1u; m < j; ++m) {
+            s -= L[TRI(m) + k] * v[m];
+        }
+        v[k] = s / L[TRI(k) + k];
+    }
+    for (k = 0; k < 6u; ++k) {
+        v[k] *= q->a->wrench_weight[k];
+    }
+    for (i = 0; i < q->n; ++i) {
+        msv_real h = MSV_R(0);
+        for (k = 0; k < 6u; ++k) {
+            h += q->a->B[k][i] * v[k];
+        }
+        h = (F & (1u << i)) ? q->c[i] * h : MSV_R(0);
+        hmax = (MSV_FABS(h) > hmax) ? MSV_FABS(h) : hmax;
+    }
+    for (i = 0; i < q->n; ++i) {
+        msv_real h = MSV_R(0), a, b;
+        if (!(F & (1u << i))) {
+            continue;
+        }
+        for (k = 0; k < 6u; ++k) {
+            h += q->a->B[k][i] * v[k];
+        }
+        h *= q->c[i];
+        /* signed multiplier b - t a >= 0 (its bound's side) */
+        a = (lo_set & (1u << i)) ? h : -h;
+        b = ((lo_set & (1u << i)) ? -dlt[i] : dlt[i]) / q->c[i] + q->t.tol_n;
+        if (a > MSV_R(64) * MSV_EPS * hmax) {
+            thi = (b / a < thi) ? b / a : thi;
+        } else if (a < -MSV_R(64) * MSV_EPS * hmax) {
+            tlo = (b / a > tlo) ? b / a : tlo;
+        } else if (!(b >= MSV_R(0))) {
+            return 0;
+        }
+    }
+    return tlo <= thi;
+}
+
+/* ||S (B T - tau)||^2 and *wabs = max_j sum_i |S_j B_ji T_i| (the wrench's rounding scale);
+ * the twelve sums in registers, over the thrusters in order */
 static msv_real lean_err(const lean_prob *q, const msv_real *T, msv_real *wabs)
 {
-    msv_real e = MSV_R(0), w = MSV_R(0);
+    const msv_real *B = &q->a->B[0][0], *S = q->a->wrench_weight;
+    msv_real s[6], a[6], e = MSV_R(0), w = MSV_R(0);
+    msv_real s0 = 0, s1 = 0, s2 = 0, s3 = 0, s4 = 0, s5 = 0;
+    msv_real a0 = 0, a1 = 0, a2 = 0, a3 = 0, a4 = 0, a5 = 0;
     unsigned i, j;
+    for (i = 0; i < q->n; ++i) {
+        const msv_real t = T[i];
+        const msv_real v0 = B[i] * t, v1 = B[NM + i] * t, v2 = B[2u * NM + i] * t,
+                       v3 = B[3u * NM + i] * t, v4 = B[4u * NM + i] * t,
+                       v5 = B[5u * NM + i] * t;
+        s0 += v0;
+        a0 += MSV_FABS(v0);
+        s1 += v1;
+        a1 += MSV_FABS(v1);
+        s2 += v2;
+        a2 += MSV_FABS(v2);
+        s3 += v3;
+        a3 += MSV_FABS(v3);
+        s4 += v4;
+        a4 += MSV_FABS(v4);
+        s5 += v5;
+        a5 += MSV_FABS(v5);
+    }
+    s[0] = s0;
+    s[1] = s1;
+    s[2] = s2;
+    s[3] = s3;
+    s[4] = s4;
+    s[5] = s5;
+    a[0] = a0;
+    a[1] = a1;
+    a[2] = a2;
+    a[3] = a3;
+    a[4] = a4;
+    a[5] = a5;
     for (j = 0; j < 6; ++j) {
-        msv_real s = MSV_R(0), t = MSV_R(0);
-        for (i = 0; i < q->n; ++i) {
-            const msv_real v = q->a->B[j][i] * T[i];
-            s += v;
-            t += MSV_FABS(v);
-        }
-        s = q->a->wrench_weight[j] * s - q->b[j];
-        t *= q->a->wrench_weight[j];
-        e += s * s;
+        const msv_real r = S[j] * s[j] - q->b[j], t = S[j] * a[j];
+        e += r * r;
         w = (t > w) ? t : w;
     }
     *wabs = w;
@@ -1953,26 +2339,35 @@ static int lean_lost(const lean_prob *q, msv_real *T, const msv_real *T_old, msv
 static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_set,
                                   unsigned *hi_set, unsigned *its)
 {
-    msv_real T_old[NM], e0, w0;
-    msv_real z[6], dlt[NM], P[21];
-    unsigned it, i, no_release = 0u, released = 0u;
-    int free_step = 0;
+    msv_real buf[3 * NM], e0, w0, P[21];
+    /* T_old, dlt and z are dead while lean_kkt runs: its scratch */
+    msv_real *const T_old = buf, *const dlt = buf + NM, *const z = buf + 2 * NM;
+    unsigned it, i, no_release = 0u, released = 0u, U_f = 0u, dropped = 0u;
+    int free_step = 0, have_f = 0;
     e0 = lean_err(q, T, &w0);
-    for (it = 0; it < q->a->max_iter; ++it) {
+    for (it = 0; it < q->lim; ++it) {
         const unsigned F = *lo_set | *hi_set;
-        unsigned U = q->healthy & ~F, block, dropped;
+        unsigned U = q->healthy & ~F, block;
         msv_real step = MSV_R(0), xs = q->t.scale, alpha, tmax = MSV_R(1);
         int kkt = 0;
-        dropped = row_gram(q, U, P);
-        lean_wrench(q, T, U, z);
-        pchol_solve(P, 6u, dropped, z);
-        lean_back(q, z, q->healthy, dlt);
-        for (i = 0; i < q->n; ++i) {
-            dlt[i] -= T[i]; /* over F: -c_i times the bound's multiplier */
-        }
         if (!free_step) {
+            if (!have_f || U != U_f) {
+                /* the factor of the last iteration serves while the free set is the same */
+                dropped = row_gram(q, U, P);
+                U_f = U;
+                have_f = 1;
+            }
+            lean_wrench(q, T, U, z);
+            pchol_solve6(P, dropped, z);
+            lean_back(q, z, q->healthy, dlt);
+            for (i = 0; i < q->n; ++i) {
+                dlt[i] -= T[i]; /* over F: -c_i times the bound's multiplier */
+            }
             step = step_size(q, T, dlt, U, &xs);
         }
+        /* after a full step (no bound reached) the multipliers of the fixed bounds are those
+         * of the step: it lands in the range of W^-1 B_U' S and keeps the wrench, so its
+         * G^+ S B_U T_U is the same z; dlt over F is still theirs */
         free_step = 0;
         if (!(step > MSV_R(0))) {
             msv_real best = MSV_R(0);
@@ -1999,6 +2394,10 @@ static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_
                 *hi_set &= ~released;
                 continue;
             }
+            if (lean_vertex_ok(q, P, dropped, dlt, F & q->healthy, *lo_set)) {
+                *its = it + 1u;
+                return LEAN_DONE;
+            }
             {
                 /* a degenerate vertex: the non-negative least squares of lean_kkt */
                 msv_real g[NM], r[NM], rmax = MSV_R(0), gmax = MSV_R(0), gd = MSV_R(0);
@@ -2006,7 +2405,8 @@ static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_
                 for (i = 0; i < q->n; ++i) {
                     g[i] = T[i] / q->c[i];
                 }
-                lean_kkt(q, g, *lo_set, *hi_set, P, r); /* P: scratch (recomputed) */
+                lean_kkt(q, g, *lo_set, *hi_set, P, r, buf); /* P: scratch (recomputed) */
+                have_f = 0;
                 for (i = 0; i < q->n; ++i) {
                     rmax = (MSV_FABS(r[i]) > rmax) ? MSV_FABS(r[i]) : rmax;
                     gmax = (MSV_FABS(g[i]) > gmax) ? MSV_FABS(g[i]) : gmax;
@@ -2063,17 +2463,68 @@ static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_
         lean_after_move(q, block, alpha, step, xs, &released, &no_release);
         free_step = (block == NM) && !kkt;
     }
-    *its = q->a->max_iter;
+    *its = q->lim;
     return LEAN_CAPPED;
 }
 
-/* the one-level solve (no priorities) */
+/* the warm start and its guarantee: what the solve starts from, and with which working set */
+typedef struct lean_start {
+    const msv_real *t_start;  /* NULL: cold */
+    unsigned lo_set, hi_set;  /* the warm working set (sanitised by lean_solve) */
+    unsigned bounded;         /* thrusters with a finite box in this sample */
+    unsigned budget;          /* iterations of this call (0: the allocator's own bound) */
+} lean_start;
+
+/* ||S (B T - tau)||^2 (the wrench over the healthy thrusters, failed ones are at 0) */
+static msv_real lean_obj(const lean_prob *q, const msv_real *T)
+{
+    msv_real y[6], e = MSV_R(0);
+    unsigned j;
+    lean_wrench(q, T, q->healthy, y);
+    for (j = 0; j < 6u; ++j) {
+        const msv_real r = y[j] - q->b[j];
+        e += r * r;
+    }
+    return e;
+}
+
+/* the warm start (in its own frame, gone before the solve): the warm set made safe
+ * (healthy thrusters with a bound, on one side only), its thrusters on their bounds and
+ * the others at t_start clipped; it replaces the clipped pseudo-inverse T when its
+ * objective is not larger */
+static MSV_NOINLINE void lean_warm_pick(const lean_prob *q, const lean_start *ws, msv_real *T,
+                                        unsigned *lo_set, unsigned *hi_set)
+{
+    const unsigned both = ws->lo_set & ws->hi_set;
+    const unsigned wl = ws->lo_set & ws->bounded & q->healthy & ~both;
+    const unsigned wh = ws->hi_set & ws->bounded & q->healthy & ~both;
+    msv_real Tw[NM];
+    unsigned i;
+    if ((wl | wh) == 0u) {
+        return;
+    }
+    for (i = 0; i < q->n; ++i) {
+        msv_real x = ws->t_start[i];
+        x = (x > q->hi[i]) ? q->hi[i] : ((x < q->lo[i]) ? q->lo[i] : x);
+        x = (wl & (1u << i)) ? q->lo[i] : ((wh & (1u << i)) ? q->hi[i] : x);
+        Tw[i] = (q->healthy & (1u << i)) ? x : MSV_R(0);
+    }
+    if (lean_obj(q, Tw) <= lean_obj(q, T)) {
+        msv_copy(T, Tw, q->n);
+        *lo_set = wl;
+        *hi_set = wh;
+    }
+}
+
+/* the one-level solve (no priorities), from the clipped pseudo-inverse T with its working
+ * set, or from the warm start when that is not worse */
 static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], const msv_real *lo,
                        const msv_real *hi, msv_real scale, msv_real *T, unsigned *lo_set,
-                       unsigned *hi_set, unsigned *sat, msv_alloc_out *out)
+                       unsigned *hi_set, unsigned *sat, const lean_start *ws,
+                       msv_alloc_out *out)
 {
     lean_prob q;
-    unsigned i, j, its = 0u;
+    unsigned i, j, its = 0u, budget = (ws != NULL && ws->budget != 0u) ? ws->budget : 0xFFFFu;
     int unique = 0;
     q.a = a;
     q.n = a->n;
@@ -2081,21 +2532,30 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], c
     q.lo = lo;
     q.hi = hi;
     for (i = 0; i < NM; ++i) {
-        q.iw[i] = (i < a->n) ? MSV_R(1) / a->weight[i] : MSV_R(1);
         q.c[i] = (i < a->n) ? MSV_R(1) / MSV_SQRT(a->weight[i]) : MSV_R(1);
     }
     for (j = 0; j < 6u; ++j) {
         q.b[j] = a->wrench_weight[j] * tau[j];
     }
     solve_tolerances(a, q.healthy, tau, scale, q.c, &q.t);
+    q.lim = (a->max_iter < budget) ? a->max_iter : budget;
+    if (ws != NULL && ws->t_start != NULL) {
+        lean_warm_pick(&q, ws, T, lo_set, hi_set);
+    }
     if (lean_level(&q, T, lo_set, hi_set, &its, sat, &unique) == LEAN_CAPPED) {
         out->capped = 1;
     }
     out->iterations += its;
+    budget -= its;
     if (unique) {
         out->iterations += 1u; /* the least-norm level: optimal at once */
         return;
     }
+    if (budget == 0u) {
+        out->capped = 1; /* the least-norm level is left to the next sample */
+        return;
+    }
+    q.lim = (a->max_iter < budget) ? a->max_iter : budget;
     if (lean_norm(&q, T, lo_set, hi_set, &its) == LEAN_CAPPED) {
         out->capped = 1;
     }
@@ -2103,7 +2563,7 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], c
 }
 
 static msv_status alloc_core(const msv_alloc *a, const msv_real tau[6], const msv_real *t_prev,
-                             msv_real dt, msv_alloc_out *out)
+                             msv_real dt, lean_start *ws, msv_alloc_out *out)
 {
     msv_real *T = out->thrust; /* worked on in place (zero on error) */
     msv_real lo[NM], hi[NM];
@@ -2171,11 +2631,18 @@ static msv_status alloc_core(const msv_alloc *a, const msv_real tau[6], const ms
                 }
             }
             if (a->n_levels <= 1u) {
-                lean_solve(a, tau, lo, hi, scale, T, &lo_set, &hi_set, &sat, out);
+                if (ws != NULL) {
+                    ws->bounded = bounded;
+                }
+                lean_solve(a, tau, lo, hi, scale, T, &lo_set, &hi_set, &sat, ws, out);
             } else {
                 general_solve(a, tau, lo, hi, scale, T, &lo_set, &hi_set, &sat, out);
             }
             out->sat_mask = sat & healthy;
+            if (ws != NULL) {
+                ws->lo_set = lo_set & healthy; /* the working set this solve ends with */
+                ws->hi_set = hi_set & healthy;
+            }
             for (i = 0; i < a->n; ++i) {
                 if (!(healthy & (1u << i))) {
                     T[i] = MSV_R(0);
@@ -2217,8 +2684,16 @@ static msv_status alloc_core(const msv_alloc *a, const msv_real tau[6], const ms
     return MSV_OK;
 }
 
-static msv_status alloc_entry(const msv_alloc *a, const msv_real tau[6], const msv_real *t_prev,
-                              msv_real dt, msv_alloc_out *out)
+#if defined(__GNUC__)
+#define MSV_INLINE_ENTRY __attribute__((always_inline)) inline
+#else
+#define MSV_INLINE_ENTRY inline
+#endif
+
+/* the checks of every entry point (inlined into each: no extra call on the fast path) */
+static MSV_INLINE_ENTRY msv_status alloc_entry(const msv_alloc *a, const msv_real tau[6],
+                                               const msv_real *t_prev, msv_real dt,
+                                               lean_start *ws, msv_alloc_out *out)
 {
     if (a == NULL || tau == NULL || out == NULL) {
         return MSV_E_NULL;
@@ -2234,10 +2709,17 @@ static msv_status alloc_entry(const msv_alloc *a, const msv_real tau[6], const m
         for (i = 0; i < 6u; ++i) {
             z += tau[i] - tau[i];
         }
-        if (t_prev != NULL) {
+        if (ws != NULL && ws->t_start != NULL) {
+            const msv_real *p = (t_prev != NULL) ? t_prev : ws->t_start;
+            for (i = 0; i < a->n; ++i) {
+                z += (p[i] - p[i]) + (ws->t_start[i] - ws->t_start[i]);
+            }
+        } else if (t_prev != NULL) {
             for (i = 0; i < a->n; ++i) {
                 z += t_prev[i] - t_prev[i];
             }
+        }
+        if (t_prev != NULL) {
             z += dt - dt;
         }
         if (!(z == MSV_R(0))) {
@@ -2252,18 +2734,54 @@ static msv_status alloc_entry(const msv_alloc *a, const msv_real tau[6], const m
             t_prev = NULL;
         }
     }
-    return alloc_core(a, tau, t_prev, dt, out);
+    return alloc_core(a, tau, t_prev, dt, ws, out);
 }
 
 msv_status msv_alloc_run(const msv_alloc *a, const msv_real tau[6], msv_alloc_out *out)
 {
-    return alloc_entry(a, tau, NULL, MSV_R(0), out);
+    return alloc_entry(a, tau, NULL, MSV_R(0), NULL, out);
 }
 
 msv_status msv_alloc_run_rate(const msv_alloc *a, const msv_real tau[6], const msv_real *t_prev,
                               msv_real dt, msv_alloc_out *out)
 {
-    return alloc_entry(a, tau, t_prev, dt, out);
+    return alloc_entry(a, tau, t_prev, dt, NULL, out);
+}
+
+msv_status msv_alloc_run_warm(const msv_alloc *a, const msv_real tau[6], const msv_real *t_prev,
+                              msv_real dt, const msv_real *t_start, unsigned max_iter,
+                              msv_alloc_warm *warm, msv_alloc_out *out)
+{
+    lean_start ws;
+    msv_status st;
+    if (warm == NULL) {
+        if (out != NULL) {
+            memset(out, 0, sizeof *out);
+        }
+        return MSV_E_NULL;
+    }
+    ws.t_start = t_start;
+    ws.lo_set = warm->lo_set;
+    ws.hi_set = warm->hi_set;
+    ws.bounded = 0u;
+    ws.budget = max_iter;
+    st = alloc_entry(a, tau, t_prev, dt, &ws, out);
+    if (st == MSV_OK) {
+        /* the set this call ends with (none: the pseudo-inverse fitted, or priorities) */
+        warm->lo_set = (ws.bounded != 0u) ? ws.lo_set : 0u;
+        warm->hi_set = (ws.bounded != 0u) ? ws.hi_set : 0u;
+    }
+    return st;
+}
+
+msv_status msv_alloc_warm_clear(msv_alloc_warm *warm)
+{
+    if (warm == NULL) {
+        return MSV_E_NULL;
+    }
+    warm->lo_set = 0u;
+    warm->hi_set = 0u;
+    return MSV_OK;
 }
 
 msv_status msv_alloc_wrench(const msv_alloc *a, const msv_real *thrust, msv_real tau[6])

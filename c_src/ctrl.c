@@ -174,6 +174,7 @@ msv_status msv_ctrl_reset(msv_ctrl *c)
     msv_zero(c->thrust_prev, MSV_MAX_THRUSTERS);
     msv_zero(c->eta_f, 6);
     c->last_sat_mask = 0u;
+    (void)msv_alloc_warm_clear(&c->alloc_warm);
     c->steps = 0ul;
     c->reprime = 1u;
     return msv_ndob_reset(&c->ndob); /* and the velocity pre-filter's state, ndob.nu_prev */
@@ -405,6 +406,7 @@ static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_outp
 {
     step_keep k;
     msv_alloc_out ao;
+    msv_alloc_warm warm;
     const msv_real *prev;
     msv_status st;
     if (in == NULL) {
@@ -421,7 +423,13 @@ static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_outp
         msv_zero(out->thrust, MSV_MAX_THRUSTERS);
         prev = out->thrust;
     }
-    st = msv_alloc_run_rate(&c->alloc, out->tau_cmd, prev, c->ndob.h, &ao);
+    /* warm start from the last sample's thrust and working set; cold after a failed or
+     * skipped step (the working set belongs to a thrust that was not applied). The new set
+     * is committed with the rest: a step that fails after the allocation (an overflowing
+     * drive term) changes nothing */
+    warm = c->alloc_warm;
+    st = msv_alloc_run_warm(&c->alloc, out->tau_cmd, prev, c->ndob.h,
+                            c->reprime ? NULL : c->thrust_prev, 0u, &warm, &ao);
     if (st == MSV_OK && c->kind != MSV_CTRL_I_MPC && !drive_term(k.n_k, ao.tau_achieved)) {
         st = MSV_E_NONFINITE;
     }
@@ -440,6 +448,7 @@ static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_outp
         msv_copy6(c->eta_f, out->eta_used); /* what the pose pre-filter starts from */
     }
     c->reprime = 0u;
+    c->alloc_warm = warm;
     c->last_sat_mask = ao.sat_mask;
     memcpy(c->thrust_prev, ao.thrust, sizeof c->thrust_prev);
     c->steps += 1ul;
@@ -493,13 +502,20 @@ msv_status msv_ctrl_skip(msv_ctrl *c)
 
 msv_status msv_ctrl_set_faults(msv_ctrl *c, unsigned fault_mask, unsigned *lost_dof)
 {
+    msv_status st;
     if (c == NULL) {
         return MSV_E_NULL;
     }
     if (!c->initialised) {
         return MSV_E_NOT_INIT;
     }
-    return msv_alloc_set_faults(&c->alloc, fault_mask, lost_dof);
+    st = msv_alloc_set_faults(&c->alloc, fault_mask, lost_dof);
+    if (st == MSV_OK) {
+        /* the working set of the old fault set is dropped (the next step starts cold); a
+         * refused mask changes nothing */
+        (void)msv_alloc_warm_clear(&c->alloc_warm);
+    }
+    return st;
 }
 
 msv_status msv_ctrl_report_applied(msv_ctrl *c, const msv_real *thrust)
