@@ -78,221 +78,6 @@ static unsigned all_mask(unsigned n)
 }
 
 /*
- * Gp = (X X')^+ for the 6 x n matrix X (row stride NM), from the eigen-decomposition
- * of the Gram matrix, eigenvalues below MSV_RANK_RTOL of the largest, or of `floor`
- * when that is larger, counted as zero. X = A N for a projector N is rounding noise
- * when N annihilates A: floor = ||A||_F^2 keeps that noise from being inverted.
- * Returns the rank.
- */
-static unsigned gram_pinv(const msv_real *X, unsigned n, msv_real floor, msv_real Gp[6][6])
-{
-    msv_real A[6][6], Vl[6][6], wl[6];
-    msv_real wmax = MSV_R(0);
-    unsigned i, j, k, rank = 0u;
-    for (i = 0; i < 6; ++i) {
-        for (j = i; j < 6; ++j) {
-            msv_real s = MSV_R(0);
-            for (k = 0; k < n; ++k) {
-                s += X[NM * i + k] * X[NM * j + k];
-            }
-            A[i][j] = s;
-            A[j][i] = s;
-        }
-    }
-    msv_sym6_eig(&A[0][0], wl, Vl);
-    wmax = floor;
-    for (i = 0; i < 6; ++i) {
-        if (wl[i] > wmax) {
-            wmax = wl[i];
-        }
-    }
-    for (k = 0; k < 6; ++k) {
-        if (wmax > MSV_R(0) && wl[k] > MSV_RANK_RTOL * wmax) {
-            ++rank;
-            wl[k] = MSV_R(1) / wl[k];
-        } else {
-            wl[k] = MSV_R(0);
-        }
-    }
-    for (i = 0; i < 6; ++i) {
-        for (j = i; j < 6; ++j) {
-            msv_real s = MSV_R(0);
-            for (k = 0; k < 6; ++k) {
-                s += Vl[i][k] * wl[k] * Vl[j][k];
-            }
-            Gp[i][j] = s;
-            Gp[j][i] = s;
-        }
-    }
-    return rank;
-}
-
-/*
- * Cholesky A = L L' of the leading m x m block of a symmetric matrix stored with row
- * stride `stride` (L likewise, lower triangle written); 0 on success, -1 when a pivot is
- * not above `rel` of the largest diagonal entry (or of `floor` when that is larger).
- */
-static int chol_factor(const msv_real *A, unsigned stride, unsigned m, msv_real rel,
-                       msv_real floor, msv_real *L)
-{
-    msv_real dmax = floor;
-    unsigned i, j, k;
-    for (i = 0; i < m; ++i) {
-        dmax = (A[stride * i + i] > dmax) ? A[stride * i + i] : dmax;
-    }
-    if (!(dmax > MSV_R(0))) {
-        return -1;
-    }
-    for (j = 0; j < m; ++j) {
-        msv_real d = A[stride * j + j];
-        for (k = 0; k < j; ++k) {
-            d -= L[stride * j + k] * L[stride * j + k];
-        }
-        if (!(d > rel * dmax)) {
-            return -1;
-        }
-        L[stride * j + j] = MSV_SQRT(d);
-        for (i = j + 1; i < m; ++i) {
-            msv_real t = A[stride * i + j];
-            for (k = 0; k < j; ++k) {
-                t -= L[stride * i + k] * L[stride * j + k];
-            }
-            L[stride * i + j] = t / L[stride * j + j];
-        }
-    }
-    return 0;
-}
-
-/*
- * Cholesky of the m x m symmetric positive definite A (m <= 6) into L and
- * its inverse into Ai; 0 on success, -1 when a pivot is below `rel` of the largest
- * diagonal entry (or of `floor` when that is larger): then the caller falls back to the
- * eigen-decomposition. Accepting only clearly regular matrices keeps the rank decision
- * where the eigen-decomposition makes it, and a regular matrix's pseudo-inverse is its
- * inverse.
- */
-static int chol_inverse(msv_real A[6][6], unsigned m, msv_real rel, msv_real floor,
-                        msv_real Ai[6][6])
-{
-    msv_real L[6][6], Y[6][6];
-    unsigned i, j, k;
-    if (chol_factor(&A[0][0], 6u, m, rel, floor, &L[0][0]) != 0) {
-        return -1;
-    }
-    /* Y = L^-1 (lower triangular), then Ai = Y' Y */
-    for (j = 0; j < m; ++j) {
-        for (i = 0; i < m; ++i) {
-            msv_real t = (i == j) ? MSV_R(1) : MSV_R(0);
-            if (i < j) {
-                Y[i][j] = MSV_R(0);
-                continue;
-            }
-            for (k = j; k < i; ++k) {
-                t -= L[i][k] * Y[k][j];
-            }
-            Y[i][j] = t / L[i][i];
-        }
-    }
-    for (i = 0; i < m; ++i) {
-        for (j = i; j < m; ++j) {
-            msv_real t = MSV_R(0);
-            for (k = j; k < m; ++k) {
-                t += Y[k][i] * Y[k][j];
-            }
-            Ai[i][j] = t;
-            Ai[j][i] = t;
-        }
-    }
-    return 0;
-}
-
-/*
- * Gp = (X X')^+ for a 6 x n matrix X (row stride NM) that is zero outside the rows in
- * rmask and the columns in cmask. A regular row Gram (rank = rows) is inverted, else a
- * regular column Gram (rank = columns) gives (X X')^+ = A A', A = X (X'X)^-1, both by
- * Cholesky; only a matrix of lower rank takes the eigen-decomposition of gram_pinv.
- * `floor` as in gram_pinv.
- */
-static void gram_pinv_fast(const msv_real *X, unsigned n, unsigned rmask, unsigned cmask,
-                           msv_real floor, msv_real Gp[6][6])
-{
-    msv_real G[6][6], Gi[6][6];
-    unsigned ri[6], ci[NM], nr = 0u, nc = 0u, a, b, k;
-    /* a pivot above sqrt(MSV_RANK_RTOL) of the largest is clearly regular */
-    const msv_real rel = MSV_SQRT(MSV_RANK_RTOL);
-    for (a = 0; a < 6u; ++a) {
-        if (rmask & (1u << a)) {
-            ri[nr++] = a;
-        }
-    }
-    for (k = 0; k < n; ++k) {
-        if (cmask & (1u << k)) {
-            ci[nc++] = k;
-        }
-    }
-    msv_zero(&Gp[0][0], 36);
-    if (nr == 0u || nc == 0u) {
-        return;
-    }
-    if (nc >= nr) {
-        for (a = 0; a < nr; ++a) {
-            for (b = a; b < nr; ++b) {
-                msv_real t = MSV_R(0);
-                for (k = 0; k < nc; ++k) {
-                    t += X[NM * ri[a] + ci[k]] * X[NM * ri[b] + ci[k]];
-                }
-                G[a][b] = t;
-                G[b][a] = t;
-            }
-        }
-        if (chol_inverse(G, nr, rel, floor, Gi) == 0) {
-            for (a = 0; a < nr; ++a) {
-                for (b = 0; b < nr; ++b) {
-                    Gp[ri[a]][ri[b]] = Gi[a][b];
-                }
-            }
-            return;
-        }
-    }
-    if (nc <= 6u) {
-        msv_real A[6][NM];
-        for (a = 0; a < nc; ++a) {
-            for (b = a; b < nc; ++b) {
-                msv_real t = MSV_R(0);
-                for (k = 0; k < nr; ++k) {
-                    t += X[NM * ri[k] + ci[a]] * X[NM * ri[k] + ci[b]];
-                }
-                G[a][b] = t;
-                G[b][a] = t;
-            }
-        }
-        if (chol_inverse(G, nc, rel, floor, Gi) == 0) {
-            for (a = 0; a < nr; ++a) {
-                for (b = 0; b < nc; ++b) {
-                    msv_real t = MSV_R(0);
-                    for (k = 0; k < nc; ++k) {
-                        t += X[NM * ri[a] + ci[k]] * Gi[k][b];
-                    }
-                    A[a][b] = t;
-                }
-            }
-            for (a = 0; a < nr; ++a) {
-                for (b = a; b < nr; ++b) {
-                    msv_real t = MSV_R(0);
-                    for (k = 0; k < nc; ++k) {
-                        t += A[a][k] * A[b][k];
-                    }
-                    Gp[ri[a]][ri[b]] = t;
-                    Gp[ri[b]][ri[a]] = t;
-                }
-            }
-            return;
-        }
-    }
-    (void)gram_pinv(X, n, floor, Gp);
-}
-
-/*
  * Weighted minimum-norm pseudo-inverse of S B over the thrusters in `use`, times S:
  * pinv = W^-1 B' S (S B W^-1 B' S)^+ S (B_W^+ itself for S = I). Returns the rank.
  */
@@ -314,7 +99,7 @@ static unsigned pinv_subset(const msv_real *B, const msv_real *sc, const msv_rea
             A[i][j] = s;
         }
     }
-    msv_sym6_eig(&A[0][0], w, V);
+    msv_sym6_eig(A, w, V);
     for (i = 0; i < 6; ++i) {
         if (w[i] > wmax) {
             wmax = w[i];
@@ -353,14 +138,17 @@ static unsigned pinv_subset(const msv_real *B, const msv_real *sc, const msv_rea
     return rank;
 }
 
-/* ---- the scaled problem --------------------------------------------------------------
- * In the coordinates d_i = sqrt(w_i) T_i the thrust norm is Euclidean and the rows
- * are Sb = S B W^-1/2; every pseudo-inverse below is then the plain Moore-Penrose one. */
+/* ---- the scaled problem (priorities) -------------------------------------------------
+ * In the coordinates d_i = sqrt(w_i) T_i the thrust norm is Euclidean and the rows are
+ * Sb = S B W^-1/2; every pseudo-inverse below is then the plain Moore-Penrose one. Nothing
+ * n x n and no projector is formed: a level's rows over the free thrusters are handled
+ * through the packed Cholesky (pchol, with rank detection) of their 6 x 6 Gram, rows of
+ * the earlier levels first; Sb is read from the allocator, not copied. */
 typedef struct lsq_prob {
+    const msv_alloc *a;
+    const msv_real *lo, *hi;      /* the box (a->n values; NULL in init) */
     unsigned n, healthy;
-    msv_real Sb[6][NM];           /* S B W^-1/2 (columns of failed thrusters zero) */
     msv_real c[NM];               /* W^-1/2 */
-    msv_real lo[NM], hi[NM];      /* the box */
     msv_real st[6];               /* S tau */
     msv_real tol_x, tol_g;        /* step (relative to the thrust scale) and multiplier
                                    * tolerances */
@@ -369,41 +157,176 @@ typedef struct lsq_prob {
     unsigned max_iter;            /* iteration budget per level */
 } lsq_prob;
 
-/*
- * N = D_U - K' (K K')^+ K with K = rows `rmask` of Sb restricted to the columns in U:
- * the orthogonal projector onto the directions that move only thrusters in U and keep
- * the wrench on the axes of earlier levels.
- */
-static void free_projector(const lsq_prob *p, unsigned U, unsigned rmask, msv_real N[NM][NM])
+/* the lean path's packed Cholesky (defined with it, below) */
+static unsigned pchol(msv_real *P, unsigned m, msv_real rel_own, msv_real rel_max);
+static void pchol_solve(const msv_real *L, unsigned m, unsigned dropped, msv_real *z);
+
+/* packed lower triangle of the level solves: row i starts at PK(i) */
+#define PK(i) ((i) * ((i) + 1u) / 2u)
+/* rank decisions of a level's row Gram: a row depends on the earlier ones when the squared
+ * sine of its angle to them is below MSV_RANK_RTOL, or its norm is below EPS of the
+ * largest (as the lean path decides) */
+#define LVL_OWN MSV_RANK_RTOL
+#define LVL_MAX (MSV_EPS * MSV_EPS)
+
+/* Sb_ji = (S B W^-1/2)_ji, 0 for a failed thruster (the product in the order it was
+ * always formed) */
+static msv_real sb(const lsq_prob *p, unsigned j, unsigned i)
 {
-    msv_real K[6][NM], Kp[6][6];
-    unsigned i, j, k;
-    for (j = 0; j < 6; ++j) {
-        for (i = 0; i < NM; ++i) {
-            K[j][i] = ((rmask & (1u << j)) && (U & (1u << i))) ? p->Sb[j][i] : MSV_R(0);
+    return (p->healthy & (1u << i)) ? p->a->wrench_weight[j] * p->a->B[j][i] * p->c[i]
+                                    : MSV_R(0);
+}
+
+/* the axes of rmask then those of lmask, in ascending order: positions -> axes; returns
+ * the count, *nh (may be NULL) that of rmask */
+static unsigned level_rows(unsigned rmask, unsigned lmask, unsigned char ax[6], unsigned *nh)
+{
+    unsigned j, m = 0u;
+    for (j = 0; j < 6u; ++j) {
+        if (rmask & (1u << j)) {
+            ax[m++] = (unsigned char)j;
         }
     }
-    if (rmask != 0u) {
-        gram_pinv_fast(&K[0][0], p->n, rmask, U, MSV_R(0), Kp);
+    if (nh != NULL) {
+        *nh = m;
     }
-    for (i = 0; i < NM; ++i) {
-        for (k = i; k < NM; ++k) {
-            msv_real s = MSV_R(0);
-            unsigned a, b;
-            if (rmask != 0u && i < p->n && k < p->n) {
-                for (a = 0; a < 6; ++a) {
-                    msv_real t = MSV_R(0);
-                    for (b = 0; b < 6; ++b) {
-                        t += Kp[a][b] * K[b][k];
-                    }
-                    s += K[a][i] * t;
+    for (j = 0; j < 6u; ++j) {
+        if ((lmask & ~rmask) & (1u << j)) {
+            ax[m++] = (unsigned char)j;
+        }
+    }
+    return m;
+}
+
+/* the packed Gram of the rows ax[0 .. m-1] of Sb over the columns U, factored in place by
+ * pchol; returns the dependent rows (positions) */
+static unsigned rows_factor(const lsq_prob *p, const unsigned char *ax, unsigned m, unsigned U,
+                            msv_real G[21])
+{
+    unsigned r, s, i;
+    for (r = 0; r < m; ++r) {
+        for (s = 0; s <= r; ++s) {
+            msv_real t = MSV_R(0);
+            for (i = 0; i < p->n; ++i) {
+                if (U & (1u << i)) {
+                    t += sb(p, ax[r], i) * sb(p, ax[s], i);
                 }
             }
-            s = ((i == k) && (U & (1u << i)) ? MSV_R(1) : MSV_R(0)) - s;
-            N[i][k] = s;
-            N[k][i] = s;
+            G[PK(r) + s] = t;
         }
     }
+    return pchol(G, m, LVL_OWN, LVL_MAX);
+}
+
+/* y_r = sum over U of Sb_(ax r) i v_i */
+static void rows_mul(const lsq_prob *p, const unsigned char *ax, unsigned m, unsigned U,
+                     const msv_real *v, msv_real y[6])
+{
+    unsigned r, i;
+    for (r = 0; r < m; ++r) {
+        msv_real t = MSV_R(0);
+        for (i = 0; i < p->n; ++i) {
+            if (U & (1u << i)) {
+                t += sb(p, ax[r], i) * v[i];
+            }
+        }
+        y[r] = t;
+    }
+}
+
+/* out_i = v_i - sum_r Sb_(ax r) i z_r on U (sign +1) or sum_r Sb_(ax r) i z_r (sign 0),
+ * 0 outside U */
+static void rows_back(const lsq_prob *p, const unsigned char *ax, unsigned m, unsigned U,
+                      const msv_real *v, const msv_real z[6], msv_real *out)
+{
+    unsigned r, i;
+    for (i = 0; i < p->n; ++i) {
+        msv_real t = MSV_R(0);
+        for (r = 0; r < m; ++r) {
+            t += sb(p, ax[r], i) * z[r];
+        }
+        out[i] = (U & (1u << i)) ? ((v != NULL) ? v[i] - t : t) : MSV_R(0);
+    }
+}
+
+/*
+ * out = N v, N = D_U - K' (K K')^+ K with K the rows rmask of Sb over the columns U: the
+ * projection onto the directions that move only thrusters in U and keep the wrench on the
+ * axes of earlier levels (dependent rows of K dropped). out may be v.
+ */
+static void null_apply(const lsq_prob *p, unsigned U, unsigned rmask, const msv_real *v,
+                       msv_real *out)
+{
+    msv_real G[21], z[6];
+    unsigned char ax[6];
+    const unsigned m = level_rows(rmask, 0u, ax, NULL);
+    const unsigned dropped = rows_factor(p, ax, m, U, G);
+    rows_mul(p, ax, m, U, v, z);
+    pchol_solve(G, m, dropped, z);
+    rows_back(p, ax, m, U, v, z, out);
+}
+
+/*
+ * The least-norm step of a level on the free set U: delta = -(Sb_l N)^+ res, N as in
+ * null_apply (the least-norm delta that moves only U, keeps the earlier levels' wrench and
+ * minimises |res + Sb_l delta|). With the rows A (earlier levels first, then the level) of
+ * Sb over U and the independent ones I (pchol), delta = A_I' (A_I A_I')^-1 [0; w], w the
+ * change of the level's independent rows: -res_I, or, when some of the level's rows depend
+ * on the others (beta_j: their coefficients on the level's independent rows), the least
+ * squares min |res_I + w|^2 + sum_j (res_j + beta_j' w)^2. res is indexed by axis.
+ */
+static void level_step(const lsq_prob *p, unsigned U, unsigned rmask, unsigned lmask,
+                       const msv_real res[6], msv_real *dlt)
+{
+    msv_real G[21], Q[21], z[6], col[6];
+    unsigned char ax[6];
+    unsigned nh, r, s, j, i;
+    const unsigned m = level_rows(rmask, lmask, ax, &nh);
+    const unsigned dropped = rows_factor(p, ax, m, U, G);
+    const unsigned dep = dropped & ~((1u << nh) - 1u); /* the level's dependent rows */
+    for (r = 0; r < m; ++r) {
+        z[r] = (r < nh || (dropped & (1u << r))) ? MSV_R(0) : -res[ax[r]];
+    }
+    if (dep != 0u) {
+        /* normal equations (I + sum_j beta_j beta_j') w = -(res_I + sum_j beta_j res_j) */
+        for (r = 0; r < m; ++r) {
+            for (s = 0; s <= r; ++s) {
+                Q[PK(r) + s] = (r == s) ? MSV_R(1) : MSV_R(0);
+            }
+        }
+        for (j = nh; j < m; ++j) {
+            if (!(dep & (1u << j))) {
+                continue;
+            }
+            /* the coefficients of row j on the independent rows: (A_I A_I')^-1 A_I a_j */
+            for (r = 0; r < m; ++r) {
+                msv_real t = MSV_R(0);
+                for (i = 0; i < p->n; ++i) {
+                    if (U & (1u << i)) {
+                        t += sb(p, ax[r], i) * sb(p, ax[j], i);
+                    }
+                }
+                col[r] = t;
+            }
+            pchol_solve(G, m, dropped, col);
+            for (r = 0; r < nh; ++r) {
+                col[r] = MSV_R(0); /* the earlier levels' rows do not move */
+            }
+            for (r = nh; r < m; ++r) {
+                for (s = nh; s <= r; ++s) {
+                    Q[PK(r) + s] += col[r] * col[s];
+                }
+                z[r] -= col[r] * res[ax[j]];
+            }
+        }
+        (void)pchol(Q, m, MSV_R(0), MSV_R(0)); /* Q >= I: nothing is dropped */
+        pchol_solve(Q, m, 0u, z);
+        for (r = 0; r < m; ++r) {
+            z[r] = (r < nh || (dropped & (1u << r))) ? MSV_R(0) : z[r];
+        }
+    }
+    pchol_solve(G, m, dropped, z);
+    rows_back(p, ax, m, U, NULL, z, dlt);
 }
 
 /* res_j = (S (B T - tau))_j on the axes in lmask, 0 elsewhere */
@@ -414,7 +337,7 @@ static void level_residual(const lsq_prob *p, const msv_real *x, unsigned lmask,
         msv_real s = MSV_R(0);
         if (lmask & (1u << j)) {
             for (i = 0; i < p->n; ++i) {
-                s += p->Sb[j][i] * (x[i] / p->c[i]);
+                s += sb(p, j, i) * (x[i] / p->c[i]);
             }
             s -= p->st[j];
         }
@@ -422,75 +345,53 @@ static void level_residual(const lsq_prob *p, const msv_real *x, unsigned lmask,
     }
 }
 
-/* Solves A z = b for the leading m x m block of the symmetric A (stride NM) by Cholesky;
- * -1 when a pivot is below 1e3 EPS of the largest diagonal entry (not definite). */
-static int chol_solve_n(msv_real A[NM][NM], unsigned m, const msv_real *b, msv_real *z)
-{
-    msv_real L[NM][NM];
-    unsigned i, k;
-    if (chol_factor(&A[0][0], NM, m, MSV_R(1e3) * MSV_EPS, MSV_R(0), &L[0][0]) != 0) {
-        return -1;
-    }
-    for (i = 0; i < m; ++i) {
-        msv_real t = b[i];
-        for (k = 0; k < i; ++k) {
-            t -= L[i][k] * z[k];
-        }
-        z[i] = t / L[i][i];
-    }
-    for (i = m; i-- > 0u;) {
-        msv_real t = z[i];
-        for (k = i + 1; k < m; ++k) {
-            t -= L[k][i] * z[k];
-        }
-        z[i] = t / L[i][i];
-    }
-    return 0;
-}
-
 /*
- * KKT of a level that holds the earlier levels' wrench, where the multipliers of the
- * fixed bounds need not be unique (degenerate vertices: more active constraints than
- * freedom). With Nh the projector onto the directions that keep that wrench (over all
- * healthy thrusters) and E the fixed bounds' inward unit vectors, it solves the
- * non-negative least squares min |Nh (g - E nu)|, nu >= 0 (Lawson-Hanson on the normal
- * equations, Q = E' Nh E), and returns r = Nh (g - E nu). r = 0 proves optimality;
- * otherwise -r keeps the wrench, moves every fixed thruster inwards or not at all, and
- * descends: g' (-r) = -|r|^2. nu_out (may be NULL) receives nu per thruster.
+ * KKT of a level that holds the earlier levels' wrench (rows rmask), where the multipliers
+ * of the fixed bounds need not be unique (degenerate vertices: more active constraints
+ * than freedom). With Nh the projector onto the directions that keep that wrench (over all
+ * healthy thrusters, null_apply) and E the fixed bounds' inward unit vectors, it solves
+ * the non-negative least squares min |Nh (g - E nu)|, nu >= 0 (Lawson-Hanson on the normal
+ * equations, Q = E' Nh E: only its passive block is formed, packed), and returns
+ * r = Nh (g - E nu). r = 0 proves optimality; otherwise -r keeps the wrench, moves every
+ * fixed thruster inwards or not at all, and descends: g' (-r) = -|r|^2. nu receives nu per
+ * thruster. (The lean path's lean_kkt is the same loop with Nh through its own Gram.)
  */
-static void kkt_residual(const lsq_prob *p, msv_real Nh[NM][NM], const msv_real *g,
-                         unsigned lo_set, unsigned hi_set, msv_real tol, msv_real *r,
-                         msv_real *nu_out)
+static void kkt_residual(const lsq_prob *p, unsigned rmask, const msv_real *g, unsigned lo_set,
+                         unsigned hi_set, msv_real tol, msv_real *r, msv_real *nu)
 {
-    msv_real Q[NM][NM], Qp[NM][NM], q[NM], nu[NM], z[NM], sg[NM], Ng[NM], qp[NM];
-    unsigned id[NM], m = 0u, a, b, i, k, it, passive = 0u, excluded = 0u;
+    msv_real L[21], Qp[PK(NM)], q[NM], z[NM], u[6];
+    unsigned char ax[6], id[NM], pi[NM];
+    unsigned m = 0u, a, b, i, it, passive = 0u, excluded = 0u;
     const unsigned F = (lo_set | hi_set) & p->healthy;
+    const unsigned nr = level_rows(rmask, 0u, ax, NULL);
+    const unsigned dropped = rows_factor(p, ax, nr, p->healthy, L);
+    /* Nh g = Nh (g - E nu) at nu = 0, in r */
+    rows_mul(p, ax, nr, p->healthy, g, u);
+    pchol_solve(L, nr, dropped, u);
+    rows_back(p, ax, nr, p->healthy, g, u, r);
     for (i = 0; i < p->n; ++i) {
-        msv_real t = MSV_R(0);
-        for (k = 0; k < p->n; ++k) {
-            t += Nh[i][k] * g[k];
-        }
-        Ng[i] = t;
+        nu[i] = MSV_R(0);
         if (F & (1u << i)) {
-            sg[m] = (lo_set & (1u << i)) ? MSV_R(1) : MSV_R(-1);
-            id[m++] = i;
-        }
-    }
-    for (a = 0; a < m; ++a) {
-        q[a] = sg[a] * Ng[id[a]];
-        nu[a] = MSV_R(0);
-        for (b = 0; b < m; ++b) {
-            Q[a][b] = sg[a] * sg[b] * Nh[id[a]][id[b]];
+            q[m] = (lo_set & (1u << i)) ? r[i] : -r[i];
+            id[m++] = (unsigned char)i;
         }
     }
     for (it = 0; it < 3u * NM; ++it) {
         msv_real wbest = tol;
         unsigned jb = NM, inner;
-        for (a = 0; a < m; ++a) {
-            msv_real w = q[a];
-            for (b = 0; b < m; ++b) {
-                w -= Q[a][b] * nu[b];
+        /* w = E' Nh (g - E nu) */
+        if (it > 0u) {
+            for (i = 0; i < p->n; ++i) {
+                const msv_real e = (F & (1u << i)) ? ((lo_set & (1u << i)) ? nu[i] : -nu[i])
+                                                   : MSV_R(0);
+                r[i] = g[i] - e;
             }
+            rows_mul(p, ax, nr, p->healthy, r, u);
+            pchol_solve(L, nr, dropped, u);
+            rows_back(p, ax, nr, p->healthy, r, u, r);
+        }
+        for (a = 0; a < m; ++a) {
+            const msv_real w = (lo_set & (1u << id[a])) ? r[id[a]] : -r[id[a]];
             if (!((passive | excluded) & (1u << a)) && w > wbest) {
                 wbest = w;
                 jb = a;
@@ -501,66 +402,76 @@ static void kkt_residual(const lsq_prob *p, msv_real Nh[NM][NM], const msv_real 
         }
         passive |= 1u << jb;
         for (inner = 0; inner < NM; ++inner) {
-            unsigned pi[NM], np = 0u;
+            unsigned np = 0u;
             msv_real alpha = MSV_R(1);
             int all_pos = 1;
             for (a = 0; a < m; ++a) {
                 if (passive & (1u << a)) {
-                    pi[np++] = a;
+                    pi[np++] = (unsigned char)a;
                 }
             }
-            for (a = 0; a < np; ++a) {
-                qp[a] = q[pi[a]];
-                for (b = 0; b < np; ++b) {
-                    Qp[a][b] = Q[pi[a]][pi[b]];
+            /* Qp = E_p' Nh E_p: column b is E_p' Nh e_b signed, Nh e_b = e_b - K' G^+ k_b */
+            for (b = 0; b < np; ++b) {
+                const unsigned ib = id[pi[b]];
+                const msv_real sgb = (lo_set & (1u << ib)) ? MSV_R(1) : MSV_R(-1);
+                unsigned k;
+                for (k = 0; k < nr; ++k) {
+                    u[k] = sb(p, ax[k], ib);
                 }
+                pchol_solve(L, nr, dropped, u);
+                for (a = b; a < np; ++a) {
+                    const unsigned ia = id[pi[a]];
+                    const msv_real sga = (lo_set & (1u << ia)) ? MSV_R(1) : MSV_R(-1);
+                    msv_real t = MSV_R(0);
+                    for (k = 0; k < nr; ++k) {
+                        t += sb(p, ax[k], ia) * u[k];
+                    }
+                    Qp[PK(a) + b] = sga * sgb * (((a == b) ? MSV_R(1) : MSV_R(0)) - t);
+                }
+                z[b] = q[pi[b]];
             }
-            if (chol_solve_n(Qp, np, qp, z) != 0) {
+            if (pchol(Qp, np, MSV_R(0), MSV_R(1e3) * MSV_EPS) != 0u) {
                 /* the new bound depends on the passive ones: it cannot lower the residual */
                 passive &= ~(1u << jb);
                 excluded |= 1u << jb;
                 break;
             }
+            pchol_solve(Qp, np, 0u, z);
             for (a = 0; a < np; ++a) {
+                const msv_real nua = nu[id[pi[a]]];
                 if (!(z[a] > MSV_R(0))) {
-                    msv_real den = nu[pi[a]] - z[a];
+                    msv_real den = nua - z[a];
                     all_pos = 0;
-                    if (den > MSV_R(0) && nu[pi[a]] / den < alpha) {
-                        alpha = nu[pi[a]] / den;
+                    if (den > MSV_R(0) && nua / den < alpha) {
+                        alpha = nua / den;
                     }
                 }
             }
             if (all_pos) {
                 for (a = 0; a < np; ++a) {
-                    nu[pi[a]] = z[a];
+                    nu[id[pi[a]]] = z[a];
                 }
                 break;
             }
             for (a = 0; a < np; ++a) {
-                nu[pi[a]] += alpha * (z[a] - nu[pi[a]]);
-                if (!(nu[pi[a]] > MSV_R(0))) {
-                    nu[pi[a]] = MSV_R(0);
+                msv_real *nua = &nu[id[pi[a]]];
+                *nua += alpha * (z[a] - *nua);
+                if (!(*nua > MSV_R(0))) {
+                    *nua = MSV_R(0);
                     passive &= ~(1u << pi[a]);
                 }
             }
         }
     }
-    /* r = Nh (g - E nu) = Ng - Nh E nu */
+    /* r = Nh (g - E nu) */
     for (i = 0; i < p->n; ++i) {
-        msv_real t = Ng[i];
-        for (a = 0; a < m; ++a) {
-            t -= Nh[i][id[a]] * sg[a] * nu[a];
-        }
-        r[i] = (p->healthy & (1u << i)) ? t : MSV_R(0);
-        if (nu_out != NULL) {
-            nu_out[i] = MSV_R(0);
-        }
+        const msv_real e = (F & (1u << i)) ? ((lo_set & (1u << i)) ? nu[i] : -nu[i])
+                                           : MSV_R(0);
+        r[i] = g[i] - e;
     }
-    if (nu_out != NULL) {
-        for (a = 0; a < m; ++a) {
-            nu_out[id[a]] = nu[a];
-        }
-    }
+    rows_mul(p, ax, nr, p->healthy, r, u);
+    pchol_solve(L, nr, dropped, u);
+    rows_back(p, ax, nr, p->healthy, r, u, r);
 }
 
 /*
@@ -573,54 +484,24 @@ static void kkt_residual(const lsq_prob *p, msv_real Nh[NM][NM], const msv_real 
 static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, msv_real *x,
                             unsigned *lo_set, unsigned *hi_set, unsigned *sat, int *capped)
 {
-    msv_real N[NM][NM], Nh[NM][NM], M[6][NM], Mp[6][6], res[6], dlt[NM];
-    msv_real g[NM], x_old[NM];
-    unsigned it, i, j, k, no_release = 0u, released = 0u;
+    msv_real res[6], dlt[NM], g[NM], x_old[NM], nu[NM];
+    unsigned it, i, j, no_release = 0u, released = 0u;
     int free_step = 0; /* the last iteration took a full, unblocked step */
     *sat = 0u;
-    if (rmask != 0u) {
-        /* the directions that keep the earlier levels' wrench, over every healthy thruster */
-        free_projector(p, p->healthy, rmask, Nh);
-    }
     for (it = 0; it < p->max_iter; ++it) {
         const unsigned F = *lo_set | *hi_set;
         unsigned U = p->healthy & ~F;
         msv_real step = MSV_R(0), alpha = MSV_R(1), tmax = MSV_R(1), xs;
         unsigned block = NM;
         int stalled, kkt_step = 0;
-        free_projector(p, U, rmask, N);
         if (lmask != 0u) {
-            /* delta = -M^+ res with M = Sb_l N (least-norm step of the level's LS) */
-            msv_real fro = MSV_R(0);
+            /* delta = -(Sb_l N)^+ res (least-norm step of the level's LS) */
             level_residual(p, x, lmask, res);
-            for (j = 0; j < 6; ++j) {
-                for (i = 0; i < NM; ++i) {
-                    msv_real s = MSV_R(0);
-                    if ((lmask & (1u << j)) && i < p->n) {
-                        for (k = 0; k < p->n; ++k) {
-                            s += p->Sb[j][k] * N[k][i];
-                        }
-                        if (U & (1u << i)) {
-                            fro += p->Sb[j][i] * p->Sb[j][i];
-                        }
-                    }
-                    M[j][i] = s;
-                }
-            }
-            gram_pinv_fast(&M[0][0], p->n, lmask, U, fro, Mp);
+            level_step(p, U, rmask, lmask, res, dlt);
             for (i = 0; i < p->n; ++i) {
-                msv_real s = MSV_R(0);
-                for (j = 0; j < 6; ++j) {
-                    msv_real t = MSV_R(0);
-                    for (k = 0; k < 6; ++k) {
-                        t += Mp[j][k] * res[k];
-                    }
-                    s += M[j][i] * t;
-                }
-                dlt[i] = -s;
                 g[i] = MSV_R(0);
                 for (j = 0; j < 6; ++j) {
-                    g[i] += p->Sb[j][i] * res[j];
+                    g[i] += sb(p, j, i) * res[j];
                 }
             }
         } else {
@@ -628,12 +509,9 @@ static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, m
             for (i = 0; i < p->n; ++i) {
                 g[i] = x[i] / p->c[i];
             }
+            null_apply(p, U, rmask, g, dlt);
             for (i = 0; i < p->n; ++i) {
-                msv_real s = MSV_R(0);
-                for (k = 0; k < p->n; ++k) {
-                    s += N[i][k] * g[k];
-                }
-                dlt[i] = -s;
+                dlt[i] = -dlt[i];
             }
         }
         /* after a full step (not blocked) x is the minimiser on this working set: any
@@ -671,9 +549,10 @@ static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, m
             /* stationary, with the earlier levels' wrench held: the multipliers may be
              * degenerate, so the KKT test is the non-negative least squares of
              * kkt_residual; its residual, if any, is a feasible descent direction */
-            msv_real r[NM], nu[NM], rmax = MSV_R(0), gmax = MSV_R(0), gd = MSV_R(0);
+            msv_real *r = dlt; /* the residual r, replaced by the direction -r below */
+            msv_real rmax = MSV_R(0), gmax = MSV_R(0), gd = MSV_R(0);
             msv_real curv = MSV_R(0), f = MSV_R(0);
-            kkt_residual(p, Nh, g, *lo_set, *hi_set, p->tol_g, r, nu);
+            kkt_residual(p, rmask, g, *lo_set, *hi_set, p->tol_g, r, nu);
             for (i = 0; i < p->n; ++i) {
                 rmax = (MSV_FABS(r[i]) > rmax) ? MSV_FABS(r[i]) : rmax;
                 gmax = (MSV_FABS(g[i]) > gmax) ? MSV_FABS(g[i]) : gmax;
@@ -693,8 +572,9 @@ static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, m
                  * than sqrt(EPS) of the direction (exactly it never points out; below that
                  * its share of the descent is nothing, and its rounding would only move the
                  * earlier levels' wrench) */
-                const msv_real inward = (*lo_set & (1u << i)) ? -r[i] : r[i];
-                dlt[i] = -r[i];
+                const msv_real ri = r[i];
+                const msv_real inward = (*lo_set & (1u << i)) ? -ri : ri;
+                dlt[i] = -ri;
                 if (F & p->healthy & (1u << i)) {
                     if (inward > MSV_SQRT(MSV_EPS) * rmax) {
                         released |= 1u << i;
@@ -709,7 +589,7 @@ static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, m
                     msv_real t = MSV_R(0);
                     if (lmask & (1u << j)) {
                         for (i = 0; i < p->n; ++i) {
-                            t += p->Sb[j][i] * dlt[i];
+                            t += sb(p, j, i) * dlt[i];
                         }
                     }
                     curv += t * t;
@@ -810,12 +690,14 @@ static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, m
             /* the earlier levels' wrench must hold: a step that loses it came from a rank
              * decision at the edge of working precision (near-singular free columns), and
              * is undone; the level ends at the last good point */
-            msv_real r0[6], r1[6], e0 = MSV_R(0), e1 = MSV_R(0), sc;
-            level_residual(p, x_old, rmask, r0);
-            level_residual(p, x, rmask, r1);
+            msv_real e0 = MSV_R(0), e1 = MSV_R(0), sc;
+            level_residual(p, x_old, rmask, res);
             for (j = 0; j < 6; ++j) {
-                e0 += r0[j] * r0[j];
-                e1 += r1[j] * r1[j];
+                e0 += res[j] * res[j];
+            }
+            level_residual(p, x, rmask, res);
+            for (j = 0; j < 6; ++j) {
+                e1 += res[j] * res[j];
             }
             /* the wrench's rounding in a step along an exact null direction is about
              * del = 256 EPS max_j sum_i |Sb_ji d_i|, which moves |r|^2 by
@@ -825,8 +707,8 @@ static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, m
                 for (j = 0; j < 6; ++j) {
                     msv_real t = MSV_R(0);
                     for (i = 0; i < p->n; ++i) {
-                        t += MSV_FABS(p->Sb[j][i] * x_old[i] / p->c[i]) +
-                             MSV_FABS(p->Sb[j][i] * x[i] / p->c[i]);
+                        const msv_real sji = sb(p, j, i);
+                        t += MSV_FABS(sji * x_old[i] / p->c[i]) + MSV_FABS(sji * x[i] / p->c[i]);
                     }
                     wabs = (t > wabs) ? t : wabs;
                 }
@@ -881,9 +763,11 @@ static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, m
     return p->max_iter;
 }
 
+
 /*
  * The unconstrained lexicographic least-norm allocation H (T = H tau) over the healthy
- * thrusters: level by level, d += M^+ (S_l tau - Sb_l d), M = Sb_l N, N -= M^+ M.
+ * thrusters: level by level, d += M^+ (S_l tau - Sb_l d), M = Sb_l N, N the projector onto
+ * the freedom the earlier levels leave (level_step, one column of H per axis of tau).
  * With one level this is pinv_subset (bit for bit today's B_W^+ for S = I).
  */
 static MSV_NOINLINE void lex_pinv_levels(const msv_alloc *a, unsigned healthy,
@@ -902,84 +786,40 @@ static void lex_pinv(const msv_alloc *a, unsigned healthy, msv_real H[NM][6])
 static MSV_NOINLINE void lex_pinv_levels(const msv_alloc *a, unsigned healthy,
                                          msv_real H[NM][6])
 {
+    lsq_prob p;
+    msv_real d[NM], dlt[NM], res[6];
     unsigned i, j, k, l;
-    {
-        msv_real N[NM][NM], M[6][NM], Mp[6][6], Hs[NM][6], Sb[6][NM], R[6][6];
-        msv_real c[NM];
-        for (i = 0; i < NM; ++i) {
-            c[i] = (i < a->n) ? MSV_R(1) / MSV_SQRT(a->weight[i]) : MSV_R(0);
-            for (k = 0; k < NM; ++k) {
-                N[i][k] = (i == k && (healthy & (1u << i))) ? MSV_R(1) : MSV_R(0);
-            }
-            for (j = 0; j < 6; ++j) {
-                Hs[i][j] = MSV_R(0);
-            }
-        }
-        for (j = 0; j < 6; ++j) {
-            for (i = 0; i < NM; ++i) {
-                Sb[j][i] = (healthy & (1u << i)) ? a->wrench_weight[j] * a->B[j][i] * c[i]
-                                                 : MSV_R(0);
-            }
-        }
+    memset(&p, 0, sizeof p);
+    p.a = a;
+    p.n = a->n;
+    p.healthy = healthy;
+    for (i = 0; i < NM; ++i) {
+        p.c[i] = (i < a->n) ? MSV_R(1) / MSV_SQRT(a->weight[i]) : MSV_R(0);
+    }
+    for (k = 0; k < 6u; ++k) {
+        /* column k: tau = e_k */
+        unsigned rmask = 0u;
+        msv_zero(d, NM);
         for (l = 0; l < a->n_levels; ++l) {
             const unsigned lm = a->level_mask[l];
-            msv_real fro = MSV_R(0);
-            for (j = 0; j < 6; ++j) {
-                for (i = 0; i < NM; ++i) {
-                    msv_real s = MSV_R(0);
-                    if (lm & (1u << j)) {
-                        for (k = 0; k < NM; ++k) {
-                            s += Sb[j][k] * N[k][i];
-                        }
-                        fro += Sb[j][i] * Sb[j][i];
+            for (j = 0; j < 6u; ++j) {
+                msv_real s = MSV_R(0);
+                if (lm & (1u << j)) {
+                    for (i = 0; i < p.n; ++i) {
+                        s += sb(&p, j, i) * d[i];
                     }
-                    M[j][i] = s;
+                    s -= (j == k) ? a->wrench_weight[j] : MSV_R(0);
                 }
+                res[j] = s;
             }
-            (void)gram_pinv(&M[0][0], a->n, fro, Mp);
-            /* R = S_l - Sb_l Hs (6 x 6, rows of the level) */
-            for (j = 0; j < 6; ++j) {
-                for (k = 0; k < 6; ++k) {
-                    msv_real s = MSV_R(0);
-                    if (lm & (1u << j)) {
-                        s = (j == k) ? a->wrench_weight[j] : MSV_R(0);
-                        for (i = 0; i < NM; ++i) {
-                            s -= Sb[j][i] * Hs[i][k];
-                        }
-                    }
-                    R[j][k] = s;
-                }
+            level_step(&p, healthy, rmask, lm, res, dlt);
+            for (i = 0; i < p.n; ++i) {
+                d[i] += dlt[i];
             }
-            /* Hs += M' Mp R ; N -= M' Mp M (row by row: M is not changed by it) */
-            for (i = 0; i < NM; ++i) {
-                msv_real MtMp[6];
-                for (k = 0; k < 6; ++k) {
-                    msv_real s = MSV_R(0);
-                    for (j = 0; j < 6; ++j) {
-                        s += M[j][i] * Mp[j][k];
-                    }
-                    MtMp[k] = s;
-                }
-                for (k = 0; k < 6; ++k) {
-                    msv_real s = MSV_R(0);
-                    for (j = 0; j < 6; ++j) {
-                        s += MtMp[j] * R[j][k];
-                    }
-                    Hs[i][k] += s;
-                }
-                for (k = 0; k < NM; ++k) {
-                    msv_real s = MSV_R(0);
-                    for (j = 0; j < 6; ++j) {
-                        s += MtMp[j] * M[j][k];
-                    }
-                    N[i][k] -= s;
-                }
-            }
+            rmask |= lm;
         }
         for (i = 0; i < NM; ++i) {
-            for (j = 0; j < 6; ++j) {
-                H[i][j] = c[i] * Hs[i][j];
-            }
+            H[i][k] = (i < a->n) ? p.c[i] * d[i] : MSV_R(0);
         }
     }
 }
@@ -995,7 +835,7 @@ static unsigned gram_rank(msv_real A[6][6], msv_real dirs[6][6], unsigned *axes)
 {
     msv_real V[6][6], w[6], wmax = MSV_R(0);
     unsigned i, j, rank = 0u, count = 0u, mask = 0u;
-    msv_sym6_eig(&A[0][0], w, V);
+    msv_sym6_eig(A, w, V);
     for (j = 0; j < 6; ++j) {
         wmax = (w[j] > wmax) ? w[j] : wmax;
     }
@@ -1353,20 +1193,16 @@ static MSV_NOINLINE void general_solve(const msv_alloc *a, const msv_real tau[6]
     const unsigned healthy = all_mask(a->n) & ~a->fault_mask;
     unsigned i, j, l, r = 0u;
     int capped = 0;
+    p.a = a;
+    p.lo = lo;
+    p.hi = hi;
     p.n = a->n;
     p.healthy = healthy;
     for (i = 0; i < NM; ++i) {
         p.c[i] = (i < a->n) ? MSV_R(1) / MSV_SQRT(a->weight[i]) : MSV_R(1);
-        p.lo[i] = (i < a->n) ? lo[i] : MSV_R(0);
-        p.hi[i] = (i < a->n) ? hi[i] : MSV_R(0);
     }
     for (j = 0; j < 6; ++j) {
         p.st[j] = a->wrench_weight[j] * tau[j];
-        for (i = 0; i < NM; ++i) {
-            p.Sb[j][i] = (i < a->n && (healthy & (1u << i)))
-                             ? a->wrench_weight[j] * a->B[j][i] * p.c[i]
-                             : MSV_R(0);
-        }
     }
     solve_tolerances(a, healthy, tau, scale, p.c, &t);
     p.tol_x = t.tol_x;

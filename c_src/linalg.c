@@ -136,14 +136,21 @@ void msv_chol6_solve(const msv_real *L, const msv_real b[6], msv_real x[6])
     }
 }
 
-void msv_sym6_eig(const msv_real *A, msv_real w[6], msv_real V[6][6])
+void msv_sym6_eig(msv_real A[6][6], msv_real w[6], msv_real V[6][6])
 {
-    msv_real a[6][6];
+    /* in place: A is symmetrised, then rotated to (nearly) diagonal */
+    msv_real (*a)[6] = A;
     unsigned i, j, p, q, sweep;
     msv_real norm = MSV_R(0);
     for (i = 0; i < 6; ++i) {
+        for (j = i; j < 6; ++j) {
+            const msv_real s = MSV_R(0.5) * (a[i][j] + a[j][i]);
+            a[i][j] = s;
+            a[j][i] = s;
+        }
+    }
+    for (i = 0; i < 6; ++i) {
         for (j = 0; j < 6; ++j) {
-            a[i][j] = MSV_R(0.5) * (A[6u * i + j] + A[6u * j + i]);
             V[i][j] = (i == j) ? MSV_R(1) : MSV_R(0);
             norm += a[i][j] * a[i][j];
         }

@@ -68,8 +68,9 @@ void msv_matB_vec(const msv_real *B, unsigned n, const msv_real *T, msv_real y[6
 int msv_chol6(const msv_real *A, msv_real L[6][6]);
 /* solves L L' x = b */
 void msv_chol6_solve(const msv_real *L, const msv_real b[6], msv_real x[6]);
-/* eigen-decomposition A = V diag(w) V' of a symmetric 6x6 (cyclic Jacobi, bounded sweeps) */
-void msv_sym6_eig(const msv_real *A, msv_real w[6], msv_real V[6][6]);
+/* eigen-decomposition A = V diag(w) V' of a symmetric 6x6 (cyclic Jacobi, bounded sweeps),
+ * in place: A is overwritten */
+void msv_sym6_eig(msv_real A[6][6], msv_real w[6], msv_real V[6][6]);
 /* cross product c = a x b */
 void msv_cross(const msv_real a[3], const msv_real b[3], msv_real c[3]);
 /* a symmetric 6x6 held as its upper triangle, row by row (21 values: M00 M01 .. M05 M11 ..
