@@ -254,7 +254,7 @@ static void rows_back(const lsq_prob *p, const unsigned char *ax, unsigned m, un
  * projection onto the directions that move only thrusters in U and keep the wrench on the
  * axes of earlier levels (dependent rows of K dropped). out may be v.
  */
-static void null_apply(const lsq_prob *p, unsigned U, unsigned rmask, const msv_real *v,
+static MSV_NOINLINE void null_apply(const lsq_prob *p, unsigned U, unsigned rmask, const msv_real *v,
                        msv_real *out)
 {
     msv_real G[21], z[6];
@@ -275,7 +275,7 @@ static void null_apply(const lsq_prob *p, unsigned U, unsigned rmask, const msv_
  * on the others (beta_j: their coefficients on the level's independent rows), the least
  * squares min |res_I + w|^2 + sum_j (res_j + beta_j' w)^2. res is indexed by axis.
  */
-static void level_step(const lsq_prob *p, unsigned U, unsigned rmask, unsigned lmask,
+static MSV_NOINLINE void level_step(const lsq_prob *p, unsigned U, unsigned rmask, unsigned lmask,
                        const msv_real res[6], msv_real *dlt)
 {
     msv_real G[21], Q[21], z[6], col[6];
@@ -353,13 +353,16 @@ static void level_residual(const lsq_prob *p, const msv_real *x, unsigned lmask,
  * the non-negative least squares min |Nh (g - E nu)|, nu >= 0 (Lawson-Hanson on the normal
  * equations, Q = E' Nh E: only its passive block is formed, packed), and returns
  * r = Nh (g - E nu). r = 0 proves optimality; otherwise -r keeps the wrench, moves every
- * fixed thruster inwards or not at all, and descends: g' (-r) = -|r|^2. nu receives nu per
- * thruster. (The lean path's lean_kkt is the same loop with Nh through its own Gram.)
+ * fixed thruster inwards or not at all, and descends: g' (-r) = -|r|^2. nu (n values) is
+ * the caller's scratch; returns the fixed bounds whose multiplier is above tol. (The lean
+ * path's lean_kkt is the same loop with Nh through its own Gram.)
  */
-static void kkt_residual(const lsq_prob *p, unsigned rmask, const msv_real *g, unsigned lo_set,
-                         unsigned hi_set, msv_real tol, msv_real *r, msv_real *nu)
+static MSV_NOINLINE unsigned kkt_residual(const lsq_prob *p, unsigned rmask, const msv_real *g,
+                                          unsigned lo_set, unsigned hi_set, msv_real tol,
+                                          msv_real *r, msv_real *nu)
 {
-    msv_real L[21], Qp[PK(NM)], q[NM], z[NM], u[6];
+    msv_real L[21], Qp[PK(NM)], q[NM], z[NM];
+    msv_real *const u = z; /* the solves with L never overlap the use of z */
     unsigned char ax[6], id[NM], pi[NM];
     unsigned m = 0u, a, b, i, it, passive = 0u, excluded = 0u;
     const unsigned F = (lo_set | hi_set) & p->healthy;
@@ -428,6 +431,8 @@ static void kkt_residual(const lsq_prob *p, unsigned rmask, const msv_real *g, u
                     }
                     Qp[PK(a) + b] = sga * sgb * (((a == b) ? MSV_R(1) : MSV_R(0)) - t);
                 }
+            }
+            for (b = 0; b < np; ++b) {
                 z[b] = q[pi[b]];
             }
             if (pchol(Qp, np, MSV_R(0), MSV_R(1e3) * MSV_EPS) != 0u) {
@@ -472,6 +477,13 @@ static void kkt_residual(const lsq_prob *p, unsigned rmask, const msv_real *g, u
     rows_mul(p, ax, nr, p->healthy, r, u);
     pchol_solve(L, nr, dropped, u);
     rows_back(p, ax, nr, p->healthy, r, u, r);
+    excluded = 0u; /* now: the bounds of positive multiplier */
+    for (i = 0; i < p->n; ++i) {
+        if ((F & (1u << i)) && nu[i] > tol) {
+            excluded |= 1u << i;
+        }
+    }
+    return excluded;
 }
 
 /*
@@ -484,7 +496,7 @@ static void kkt_residual(const lsq_prob *p, unsigned rmask, const msv_real *g, u
 static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, msv_real *x,
                             unsigned *lo_set, unsigned *hi_set, unsigned *sat, int *capped)
 {
-    msv_real res[6], dlt[NM], g[NM], x_old[NM], nu[NM];
+    msv_real res[6], dlt[NM], g[NM], x_old[NM]; /* x_old: the KKT test's scratch too */
     unsigned it, i, j, no_release = 0u, released = 0u;
     int free_step = 0; /* the last iteration took a full, unblocked step */
     *sat = 0u;
@@ -552,18 +564,14 @@ static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, m
             msv_real *r = dlt; /* the residual r, replaced by the direction -r below */
             msv_real rmax = MSV_R(0), gmax = MSV_R(0), gd = MSV_R(0);
             msv_real curv = MSV_R(0), f = MSV_R(0);
-            kkt_residual(p, rmask, g, *lo_set, *hi_set, p->tol_g, r, nu);
+            const unsigned pos = kkt_residual(p, rmask, g, *lo_set, *hi_set, p->tol_g, r, x_old);
             for (i = 0; i < p->n; ++i) {
                 rmax = (MSV_FABS(r[i]) > rmax) ? MSV_FABS(r[i]) : rmax;
                 gmax = (MSV_FABS(g[i]) > gmax) ? MSV_FABS(g[i]) : gmax;
             }
             /* a residual at the rounding level of the projected gradient proves nothing */
             if (!(rmax > MSV_R(64) * MSV_EPS * (MSV_R(1) + (msv_real)p->n) * gmax)) {
-                for (i = 0; i < p->n; ++i) {
-                    if ((F & p->healthy & (1u << i)) && nu[i] > p->tol_g) {
-                        *sat |= 1u << i;
-                    }
-                }
+                *sat |= pos;
                 return it + 1u;
             }
             released = 0u;
@@ -613,11 +621,7 @@ static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, m
             }
             if (!(gd < MSV_R(0)) || !(curv > MSV_R(0)) ||
                 !(gd * gd > MSV_R(2e3) * MSV_EPS * f * curv)) {
-                for (i = 0; i < p->n; ++i) {
-                    if ((F & p->healthy & (1u << i)) && nu[i] > p->tol_g) {
-                        *sat |= 1u << i;
-                    }
-                }
+                *sat |= pos;
                 return it + 1u;
             }
             *lo_set &= ~released;
