@@ -152,6 +152,7 @@ typedef struct lsq_prob {
     msv_real st[6];               /* S tau */
     msv_real tol_x, tol_g;        /* step (relative to the thrust scale) and multiplier
                                    * tolerances */
+    msv_real tol_n;               /* the least-norm level's tol_g */
     msv_real scale;               /* thrust scale: the largest finite bound */
     msv_real wscale;              /* wrench per unit thrust: 6 max|S B W^-1/2| max(W^1/2) */
     unsigned max_iter;            /* iteration budget per level */
@@ -275,58 +276,72 @@ static MSV_NOINLINE void null_apply(const lsq_prob *p, unsigned U, unsigned rmas
  * on the others (beta_j: their coefficients on the level's independent rows), the least
  * squares min |res_I + w|^2 + sum_j (res_j + beta_j' w)^2. res is indexed by axis.
  */
-static MSV_NOINLINE void level_step(const lsq_prob *p, unsigned U, unsigned rmask, unsigned lmask,
-                       const msv_real res[6], msv_real *dlt)
+static MSV_NOINLINE void level_dep(const lsq_prob *p, const unsigned char *ax, unsigned m,
+                                   unsigned nh, unsigned U, const msv_real G[21],
+                                   unsigned dropped, const msv_real res[6], msv_real z[6]);
+
+static MSV_NOINLINE void level_step(const lsq_prob *p, unsigned U, unsigned rmask,
+                                    unsigned lmask, const msv_real res[6], msv_real *dlt)
 {
-    msv_real G[21], Q[21], z[6], col[6];
+    msv_real G[21], z[6];
     unsigned char ax[6];
-    unsigned nh, r, s, j, i;
+    unsigned nh, r;
     const unsigned m = level_rows(rmask, lmask, ax, &nh);
     const unsigned dropped = rows_factor(p, ax, m, U, G);
-    const unsigned dep = dropped & ~((1u << nh) - 1u); /* the level's dependent rows */
     for (r = 0; r < m; ++r) {
         z[r] = (r < nh || (dropped & (1u << r))) ? MSV_R(0) : -res[ax[r]];
     }
-    if (dep != 0u) {
-        /* normal equations (I + sum_j beta_j beta_j') w = -(res_I + sum_j beta_j res_j) */
-        for (r = 0; r < m; ++r) {
-            for (s = 0; s <= r; ++s) {
-                Q[PK(r) + s] = (r == s) ? MSV_R(1) : MSV_R(0);
-            }
-        }
-        for (j = nh; j < m; ++j) {
-            if (!(dep & (1u << j))) {
-                continue;
-            }
-            /* the coefficients of row j on the independent rows: (A_I A_I')^-1 A_I a_j */
-            for (r = 0; r < m; ++r) {
-                msv_real t = MSV_R(0);
-                for (i = 0; i < p->n; ++i) {
-                    if (U & (1u << i)) {
-                        t += sb(p, ax[r], i) * sb(p, ax[j], i);
-                    }
-                }
-                col[r] = t;
-            }
-            pchol_solve(G, m, dropped, col);
-            for (r = 0; r < nh; ++r) {
-                col[r] = MSV_R(0); /* the earlier levels' rows do not move */
-            }
-            for (r = nh; r < m; ++r) {
-                for (s = nh; s <= r; ++s) {
-                    Q[PK(r) + s] += col[r] * col[s];
-                }
-                z[r] -= col[r] * res[ax[j]];
-            }
-        }
-        (void)pchol(Q, m, MSV_R(0), MSV_R(0)); /* Q >= I: nothing is dropped */
-        pchol_solve(Q, m, 0u, z);
-        for (r = 0; r < m; ++r) {
-            z[r] = (r < nh || (dropped & (1u << r))) ? MSV_R(0) : z[r];
-        }
+    if ((dropped & ~((1u << nh) - 1u)) != 0u) {
+        level_dep(p, ax, m, nh, U, G, dropped, res, z);
     }
     pchol_solve(G, m, dropped, z);
     rows_back(p, ax, m, U, NULL, z, dlt);
+}
+
+/* level_step when some of the level's rows (positions above nh in dropped) depend on the
+ * others: w (in z, on the level's independent rows) from the normal equations
+ * (I + sum_j beta_j beta_j') w = -(res_I + sum_j beta_j res_j) */
+static MSV_NOINLINE void level_dep(const lsq_prob *p, const unsigned char *ax, unsigned m,
+                                   unsigned nh, unsigned U, const msv_real G[21],
+                                   unsigned dropped, const msv_real res[6], msv_real z[6])
+{
+    msv_real Q[21], col[6];
+    unsigned r, s, j, i;
+    for (r = 0; r < m; ++r) {
+        for (s = 0; s <= r; ++s) {
+            Q[PK(r) + s] = (r == s) ? MSV_R(1) : MSV_R(0);
+        }
+    }
+    for (j = nh; j < m; ++j) {
+        if (!(dropped & (1u << j))) {
+            continue;
+        }
+        /* the coefficients of row j on the independent rows: (A_I A_I')^-1 A_I a_j */
+        for (r = 0; r < m; ++r) {
+            msv_real t = MSV_R(0);
+            for (i = 0; i < p->n; ++i) {
+                if (U & (1u << i)) {
+                    t += sb(p, ax[r], i) * sb(p, ax[j], i);
+                }
+            }
+            col[r] = t;
+        }
+        pchol_solve(G, m, dropped, col);
+        for (r = 0; r < nh; ++r) {
+            col[r] = MSV_R(0); /* the earlier levels' rows do not move */
+        }
+        for (r = nh; r < m; ++r) {
+            for (s = nh; s <= r; ++s) {
+                Q[PK(r) + s] += col[r] * col[s];
+            }
+            z[r] -= col[r] * res[ax[j]];
+        }
+    }
+    (void)pchol(Q, m, MSV_R(0), MSV_R(0)); /* Q >= I: nothing is dropped */
+    pchol_solve(Q, m, 0u, z);
+    for (r = 0; r < m; ++r) {
+        z[r] = (r < nh || (dropped & (1u << r))) ? MSV_R(0) : z[r];
+    }
 }
 
 /* res_j = (S (B T - tau))_j on the axes in lmask, 0 elsewhere */
@@ -791,7 +806,7 @@ static MSV_NOINLINE void lex_pinv_levels(const msv_alloc *a, unsigned healthy,
                                          msv_real H[NM][6])
 {
     lsq_prob p;
-    msv_real d[NM], dlt[NM], res[6];
+    msv_real dlt[NM], res[6];
     unsigned i, j, k, l;
     memset(&p, 0, sizeof p);
     p.a = a;
@@ -802,15 +817,17 @@ static MSV_NOINLINE void lex_pinv_levels(const msv_alloc *a, unsigned healthy,
     }
     for (k = 0; k < 6u; ++k) {
         /* column k: tau = e_k */
-        unsigned rmask = 0u;
-        msv_zero(d, NM);
+        unsigned rmask = 0u; /* d (scaled thrust) is built in column k of H */
+        for (i = 0; i < NM; ++i) {
+            H[i][k] = MSV_R(0);
+        }
         for (l = 0; l < a->n_levels; ++l) {
             const unsigned lm = a->level_mask[l];
             for (j = 0; j < 6u; ++j) {
                 msv_real s = MSV_R(0);
                 if (lm & (1u << j)) {
                     for (i = 0; i < p.n; ++i) {
-                        s += sb(&p, j, i) * d[i];
+                        s += sb(&p, j, i) * H[i][k];
                     }
                     s -= (j == k) ? a->wrench_weight[j] : MSV_R(0);
                 }
@@ -818,12 +835,12 @@ static MSV_NOINLINE void lex_pinv_levels(const msv_alloc *a, unsigned healthy,
             }
             level_step(&p, healthy, rmask, lm, res, dlt);
             for (i = 0; i < p.n; ++i) {
-                d[i] += dlt[i];
+                H[i][k] += dlt[i];
             }
             rmask |= lm;
         }
         for (i = 0; i < NM; ++i) {
-            H[i][k] = (i < a->n) ? p.c[i] * d[i] : MSV_R(0);
+            H[i][k] = (i < a->n) ? p.c[i] * H[i][k] : MSV_R(0);
         }
     }
 }
@@ -1187,33 +1204,43 @@ static void solve_tolerances(const msv_alloc *a, unsigned healthy, const msv_rea
  * the least norm. Adds to out->iterations and out->capped; *sat receives the bounds that
  * limit the priority levels.
  */
+/* the scaled problem of the general solve (its tolerances in this frame only) */
+static MSV_NOINLINE void general_prob(const msv_alloc *a, const msv_real tau[6],
+                                      const msv_real *lo, const msv_real *hi, msv_real scale,
+                                      lsq_prob *p)
+{
+    solve_tols t;
+    const unsigned healthy = all_mask(a->n) & ~a->fault_mask;
+    unsigned i, j;
+    p->a = a;
+    p->lo = lo;
+    p->hi = hi;
+    p->n = a->n;
+    p->healthy = healthy;
+    for (i = 0; i < NM; ++i) {
+        p->c[i] = (i < a->n) ? MSV_R(1) / MSV_SQRT(a->weight[i]) : MSV_R(1);
+    }
+    for (j = 0; j < 6; ++j) {
+        p->st[j] = a->wrench_weight[j] * tau[j];
+    }
+    solve_tolerances(a, healthy, tau, scale, p->c, &t);
+    p->tol_x = t.tol_x;
+    p->scale = t.scale;
+    p->wscale = t.wscale;
+    p->tol_g = t.tol_g;
+    p->tol_n = t.tol_n;
+    p->max_iter = a->max_iter;
+}
+
 static MSV_NOINLINE void general_solve(const msv_alloc *a, const msv_real tau[6],
                                        const msv_real *lo, const msv_real *hi, msv_real scale,
                                        msv_real *T, unsigned *lo_set, unsigned *hi_set,
                                        unsigned *sat, msv_alloc_out *out)
 {
     lsq_prob p;
-    solve_tols t;
-    const unsigned healthy = all_mask(a->n) & ~a->fault_mask;
-    unsigned i, j, l, r = 0u;
+    unsigned l, r = 0u;
     int capped = 0;
-    p.a = a;
-    p.lo = lo;
-    p.hi = hi;
-    p.n = a->n;
-    p.healthy = healthy;
-    for (i = 0; i < NM; ++i) {
-        p.c[i] = (i < a->n) ? MSV_R(1) / MSV_SQRT(a->weight[i]) : MSV_R(1);
-    }
-    for (j = 0; j < 6; ++j) {
-        p.st[j] = a->wrench_weight[j] * tau[j];
-    }
-    solve_tolerances(a, healthy, tau, scale, p.c, &t);
-    p.tol_x = t.tol_x;
-    p.scale = t.scale;
-    p.wscale = t.wscale;
-    p.tol_g = t.tol_g;
-    p.max_iter = a->max_iter;
+    general_prob(a, tau, lo, hi, scale, &p);
     for (l = 0; l < a->n_levels; ++l) {
         unsigned s = 0u;
         out->iterations += solve_level(&p, a->level_mask[l], r, T, lo_set, hi_set, &s, &capped);
@@ -1222,7 +1249,7 @@ static MSV_NOINLINE void general_solve(const msv_alloc *a, const msv_real tau[6]
     }
     {
         unsigned s = 0u;
-        p.tol_g = t.tol_n;
+        p.tol_g = p.tol_n;
         out->iterations += solve_level(&p, 0u, ALL_AXES, T, lo_set, hi_set, &s, &capped);
     }
     out->capped |= capped;
