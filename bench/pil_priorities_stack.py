@@ -1,0 +1,49 @@
+"""Painted stack of init, set_faults, steps and msv_alloc_run with axis priorities on the PIL
+firmware (QEMU mps2-an386, float): two_thruster_failure (priorities heave/roll/pitch first),
+DOB-MPC, states far from the reference (saturated), healthy then T7+T8 failed; then 200
+random wrenches through msv_alloc_run. Prints the figures (docs/allocation.md quotes them).
+
+Usage: python bench/pil_priorities_stack.py (needs qemu-system-arm and arm-none-eabi-gcc;
+MSVCTL_SOURCE_DIR selects the source tree the firmware is built from).
+"""
+
+import numpy as np
+
+import msvctl
+from msvctl import pil
+from msvctl.sim import controller_for
+
+tools = pil.find_tools()
+elf = pil.build_firmware(8, "float", tools=tools)
+sc = msvctl.load_scenario("two_thruster_failure")
+res = {}
+with pil.PilTarget(elf, 8, qemu=tools.qemu) as target:
+    c = pil.PilController(controller_for(sc, "dob-mpc", precision="float"), target)
+    res["init"] = (c.init.stack, c.init.instructions)
+    ref = sc.reference()
+    t = np.arange(300) * sc.dt
+    eta_r, eta_dot_r, eta_ddot_r = ref.evaluate(t)
+    _, nu = sc.initial_state(ref)
+    rng = np.random.default_rng(1)
+    for k in range(300):
+        if k == 150:
+            c.set_faults([6, 7])
+        e = eta_r[k] + rng.uniform(-5, 5, 6) * np.array([4, 4, 4, 0.2, 0.2, 0.5])
+        v = nu + rng.uniform(-0.5, 0.5, 6)
+        try:
+            c.step(e, v, eta_r[k], eta_dot_r[k], eta_ddot_r[k])
+        except msvctl.ControllerError:
+            pass
+    st = np.asarray(c.steps)
+    res["steps"] = len(st)
+    res["saturated"] = int((st[:, 6] != 0).sum())
+    res["step_stack_max"] = int(st[:, 2].max())
+    res["step_instr_max"] = int(st[:, 1].max())
+    res["alloc_stack_max"] = int(st[:, 4].max())
+    amax = 0
+    for _ in range(200):
+        tau = rng.uniform(-4, 4, 6) * 872.8 * np.array([1, 1, 1, 2, 2, 2])
+        m, _, _ = c.alloc(tau)
+        amax = max(amax, m.stack)
+    res["alloc_run_stack_max_200_wrenches"] = amax
+print(res)
