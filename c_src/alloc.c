@@ -172,7 +172,7 @@ static void pchol_solve(const msv_real *L, unsigned m, unsigned dropped, msv_rea
 
 /* Sb_ji = (S B W^-1/2)_ji, 0 for a failed thruster (the product in the order it was
  * always formed) */
-static msv_real sb(const lsq_prob *p, unsigned j, unsigned i)
+static msv_real sb_at(const lsq_prob *p, unsigned j, unsigned i)
 {
     return (p->healthy & (1u << i)) ? p->a->wrench_weight[j] * p->a->B[j][i] * p->c[i]
                                     : MSV_R(0);
@@ -210,7 +210,7 @@ static unsigned rows_factor(const lsq_prob *p, const unsigned char *ax, unsigned
             msv_real t = MSV_R(0);
             for (i = 0; i < p->n; ++i) {
                 if (U & (1u << i)) {
-                    t += sb(p, ax[r], i) * sb(p, ax[s], i);
+                    t += sb_at(p, ax[r], i) * sb_at(p, ax[s], i);
                 }
             }
             G[PK(r) + s] = t;
@@ -228,15 +228,15 @@ static void rows_mul(const lsq_prob *p, const unsigned char *ax, unsigned m, uns
         msv_real t = MSV_R(0);
         for (i = 0; i < p->n; ++i) {
             if (U & (1u << i)) {
-                t += sb(p, ax[r], i) * v[i];
+                t += sb_at(p, ax[r], i) * v[i];
             }
         }
         y[r] = t;
     }
 }
 
-/* out_i = v_i - sum_r Sb_(ax r) i z_r on U (sign +1) or sum_r Sb_(ax r) i z_r (sign 0),
- * 0 outside U */
+/* out_i = v_i - sum_r Sb_(ax r) i z_r on U (sum_r Sb_(ax r) i z_r when v is NULL), 0
+ * outside U; out may be v */
 static void rows_back(const lsq_prob *p, const unsigned char *ax, unsigned m, unsigned U,
                       const msv_real *v, const msv_real z[6], msv_real *out)
 {
@@ -244,7 +244,7 @@ static void rows_back(const lsq_prob *p, const unsigned char *ax, unsigned m, un
     for (i = 0; i < p->n; ++i) {
         msv_real t = MSV_R(0);
         for (r = 0; r < m; ++r) {
-            t += sb(p, ax[r], i) * z[r];
+            t += sb_at(p, ax[r], i) * z[r];
         }
         out[i] = (U & (1u << i)) ? ((v != NULL) ? v[i] - t : t) : MSV_R(0);
     }
@@ -255,8 +255,8 @@ static void rows_back(const lsq_prob *p, const unsigned char *ax, unsigned m, un
  * projection onto the directions that move only thrusters in U and keep the wrench on the
  * axes of earlier levels (dependent rows of K dropped). out may be v.
  */
-static MSV_NOINLINE void null_apply(const lsq_prob *p, unsigned U, unsigned rmask, const msv_real *v,
-                       msv_real *out)
+static MSV_NOINLINE void null_apply(const lsq_prob *p, unsigned U, unsigned rmask,
+                                    const msv_real *v, msv_real *out)
 {
     msv_real G[21], z[6];
     unsigned char ax[6];
@@ -321,7 +321,7 @@ static MSV_NOINLINE void level_dep(const lsq_prob *p, const unsigned char *ax, u
             msv_real t = MSV_R(0);
             for (i = 0; i < p->n; ++i) {
                 if (U & (1u << i)) {
-                    t += sb(p, ax[r], i) * sb(p, ax[j], i);
+                    t += sb_at(p, ax[r], i) * sb_at(p, ax[j], i);
                 }
             }
             col[r] = t;
@@ -352,7 +352,7 @@ static void level_residual(const lsq_prob *p, const msv_real *x, unsigned lmask,
         msv_real s = MSV_R(0);
         if (lmask & (1u << j)) {
             for (i = 0; i < p->n; ++i) {
-                s += sb(p, j, i) * (x[i] / p->c[i]);
+                s += sb_at(p, j, i) * (x[i] / p->c[i]);
             }
             s -= p->st[j];
         }
@@ -434,7 +434,7 @@ static MSV_NOINLINE unsigned kkt_residual(const lsq_prob *p, unsigned rmask, con
                 const msv_real sgb = (lo_set & (1u << ib)) ? MSV_R(1) : MSV_R(-1);
                 unsigned k;
                 for (k = 0; k < nr; ++k) {
-                    u[k] = sb(p, ax[k], ib);
+                    u[k] = sb_at(p, ax[k], ib);
                 }
                 pchol_solve(L, nr, dropped, u);
                 for (a = b; a < np; ++a) {
@@ -442,7 +442,7 @@ static MSV_NOINLINE unsigned kkt_residual(const lsq_prob *p, unsigned rmask, con
                     const msv_real sga = (lo_set & (1u << ia)) ? MSV_R(1) : MSV_R(-1);
                     msv_real t = MSV_R(0);
                     for (k = 0; k < nr; ++k) {
-                        t += sb(p, ax[k], ia) * u[k];
+                        t += sb_at(p, ax[k], ia) * u[k];
                     }
                     Qp[PK(a) + b] = sga * sgb * (((a == b) ? MSV_R(1) : MSV_R(0)) - t);
                 }
@@ -528,7 +528,7 @@ static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, m
             for (i = 0; i < p->n; ++i) {
                 g[i] = MSV_R(0);
                 for (j = 0; j < 6; ++j) {
-                    g[i] += sb(p, j, i) * res[j];
+                    g[i] += sb_at(p, j, i) * res[j];
                 }
             }
         } else {
@@ -612,7 +612,7 @@ static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, m
                     msv_real t = MSV_R(0);
                     if (lmask & (1u << j)) {
                         for (i = 0; i < p->n; ++i) {
-                            t += sb(p, j, i) * dlt[i];
+                            t += sb_at(p, j, i) * dlt[i];
                         }
                     }
                     curv += t * t;
@@ -726,7 +726,7 @@ static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, m
                 for (j = 0; j < 6; ++j) {
                     msv_real t = MSV_R(0);
                     for (i = 0; i < p->n; ++i) {
-                        const msv_real sji = sb(p, j, i);
+                        const msv_real sji = sb_at(p, j, i);
                         t += MSV_FABS(sji * x_old[i] / p->c[i]) + MSV_FABS(sji * x[i] / p->c[i]);
                     }
                     wabs = (t > wabs) ? t : wabs;
@@ -827,7 +827,7 @@ static MSV_NOINLINE void lex_pinv_levels(const msv_alloc *a, unsigned healthy,
                 msv_real s = MSV_R(0);
                 if (lm & (1u << j)) {
                     for (i = 0; i < p.n; ++i) {
-                        s += sb(&p, j, i) * H[i][k];
+                        s += sb_at(&p, j, i) * H[i][k];
                     }
                     s -= (j == k) ? a->wrench_weight[j] : MSV_R(0);
                 }
