@@ -360,37 +360,66 @@ static void level_residual(const lsq_prob *p, const msv_real *x, unsigned lmask,
     }
 }
 
+/* the number of set bits */
+static unsigned bit_count(unsigned m)
+{
+    unsigned c = 0u;
+    for (; m != 0u; m &= m - 1u) {
+        ++c;
+    }
+    return c;
+}
+
+/* r = Nh (g - E nu) (kkt_residual's E, F the fixed bounds; G and y scratch) */
+static void kkt_project(const lsq_prob *p, const unsigned char *ax, unsigned nr,
+                        const msv_real *g, unsigned lo_set, unsigned F, const msv_real *nu,
+                        msv_real G[21], msv_real y[6], msv_real *r)
+{
+    const unsigned dropped = rows_factor(p, ax, nr, p->healthy, G);
+    unsigned i;
+    for (i = 0; i < p->n; ++i) {
+        const msv_real e = (F & (1u << i)) ? ((lo_set & (1u << i)) ? nu[i] : -nu[i])
+                                           : MSV_R(0);
+        r[i] = g[i] - e;
+    }
+    rows_mul(p, ax, nr, p->healthy, r, y);
+    pchol_solve(G, nr, dropped, y);
+    rows_back(p, ax, nr, p->healthy, r, y, r);
+}
+
 /*
  * KKT of a level that holds the earlier levels' wrench (rows rmask), where the multipliers
  * of the fixed bounds need not be unique (degenerate vertices: more active constraints
  * than freedom). With Nh the projector onto the directions that keep that wrench (over all
- * healthy thrusters, null_apply) and E the fixed bounds' inward unit vectors, it solves
- * the non-negative least squares min |Nh (g - E nu)|, nu >= 0 (Lawson-Hanson on the normal
- * equations, Q = E' Nh E: only its passive block is formed, packed), and returns
+ * healthy thrusters) and E the fixed bounds' inward unit vectors, it solves the
+ * non-negative least squares min |Nh (g - E nu)|, nu >= 0 (Lawson-Hanson), and returns
  * r = Nh (g - E nu). r = 0 proves optimality; otherwise -r keeps the wrench, moves every
  * fixed thruster inwards or not at all, and descends: g' (-r) = -|r|^2. nu (n values) is
- * the caller's scratch; returns the fixed bounds whose multiplier is above tol. (The lean
- * path's lean_kkt is the same loop with Nh through its own Gram.)
+ * the caller's scratch; returns the fixed bounds whose multiplier is above tol.
+ *
+ * Nothing |F| x |F| is formed: Nh v = v - K' (K K')^+ K v through the Cholesky of the 6 x 6
+ * row Gram of K (the rows rmask over the healthy thrusters), and the passive set's least
+ * squares min |Nh (g - E_P z)| is min over z, y of |g - E_P z - K' y| (|Nh v| = min_y
+ * |v - K' y|): the coordinates of P are matched by z, so y is the least squares of the
+ * other healthy coordinates C, y = (K_C K_C')^+ K_C g_C (again a 6 x 6 Gram), and
+ * z_i = sg_i (g - K' y)_i. It is unique unless K_C has lower rank than K (a combination of
+ * the passive bounds lies in the earlier levels' rows): then the new bound depends on the
+ * passive ones and is excluded. (The lean path's lean_kkt is the same loop with Nh
+ * through its own Gram, and the passive block of Q = E' Nh E.)
  */
 static MSV_NOINLINE unsigned kkt_residual(const lsq_prob *p, unsigned rmask, const msv_real *g,
                                           unsigned lo_set, unsigned hi_set, msv_real tol,
                                           msv_real *r, msv_real *nu)
 {
-    msv_real L[21], Qp[PK(NM)], q[NM], z[NM];
-    msv_real *const u = z; /* the solves with L never overlap the use of z */
-    unsigned char ax[6], id[NM], pi[NM];
-    unsigned m = 0u, a, b, i, it, passive = 0u, excluded = 0u;
+    msv_real G[21], z[NM], y[6];
+    unsigned char ax[6], id[NM];
+    unsigned m = 0u, a, i, it, passive = 0u, excluded = 0u;
     const unsigned F = (lo_set | hi_set) & p->healthy;
     const unsigned nr = level_rows(rmask, 0u, ax, NULL);
-    const unsigned dropped = rows_factor(p, ax, nr, p->healthy, L);
-    /* Nh g = Nh (g - E nu) at nu = 0, in r */
-    rows_mul(p, ax, nr, p->healthy, g, u);
-    pchol_solve(L, nr, dropped, u);
-    rows_back(p, ax, nr, p->healthy, g, u, r);
+    const unsigned rank_drop = bit_count(rows_factor(p, ax, nr, p->healthy, G));
     for (i = 0; i < p->n; ++i) {
         nu[i] = MSV_R(0);
         if (F & (1u << i)) {
-            q[m] = (lo_set & (1u << i)) ? r[i] : -r[i];
             id[m++] = (unsigned char)i;
         }
     }
@@ -398,16 +427,7 @@ static MSV_NOINLINE unsigned kkt_residual(const lsq_prob *p, unsigned rmask, con
         msv_real wbest = tol;
         unsigned jb = NM, inner;
         /* w = E' Nh (g - E nu) */
-        if (it > 0u) {
-            for (i = 0; i < p->n; ++i) {
-                const msv_real e = (F & (1u << i)) ? ((lo_set & (1u << i)) ? nu[i] : -nu[i])
-                                                   : MSV_R(0);
-                r[i] = g[i] - e;
-            }
-            rows_mul(p, ax, nr, p->healthy, r, u);
-            pchol_solve(L, nr, dropped, u);
-            rows_back(p, ax, nr, p->healthy, r, u, r);
-        }
+        kkt_project(p, ax, nr, g, lo_set, F, nu, G, y, r);
         for (a = 0; a < m; ++a) {
             const msv_real w = (lo_set & (1u << id[a])) ? r[id[a]] : -r[id[a]];
             if (!((passive | excluded) & (1u << a)) && w > wbest) {
@@ -420,78 +440,62 @@ static MSV_NOINLINE unsigned kkt_residual(const lsq_prob *p, unsigned rmask, con
         }
         passive |= 1u << jb;
         for (inner = 0; inner < NM; ++inner) {
-            unsigned np = 0u;
             msv_real alpha = MSV_R(1);
+            unsigned P = 0u, C, dropped, k;
             int all_pos = 1;
             for (a = 0; a < m; ++a) {
-                if (passive & (1u << a)) {
-                    pi[np++] = (unsigned char)a;
-                }
+                P |= (passive & (1u << a)) ? (1u << id[a]) : 0u;
             }
-            /* Qp = E_p' Nh E_p: column b is E_p' Nh e_b signed, Nh e_b = e_b - K' G^+ k_b */
-            for (b = 0; b < np; ++b) {
-                const unsigned ib = id[pi[b]];
-                const msv_real sgb = (lo_set & (1u << ib)) ? MSV_R(1) : MSV_R(-1);
-                unsigned k;
-                for (k = 0; k < nr; ++k) {
-                    u[k] = sb_at(p, ax[k], ib);
-                }
-                pchol_solve(L, nr, dropped, u);
-                for (a = b; a < np; ++a) {
-                    const unsigned ia = id[pi[a]];
-                    const msv_real sga = (lo_set & (1u << ia)) ? MSV_R(1) : MSV_R(-1);
-                    msv_real t = MSV_R(0);
-                    for (k = 0; k < nr; ++k) {
-                        t += sb_at(p, ax[k], ia) * u[k];
-                    }
-                    Qp[PK(a) + b] = sga * sgb * (((a == b) ? MSV_R(1) : MSV_R(0)) - t);
-                }
-            }
-            for (b = 0; b < np; ++b) {
-                z[b] = q[pi[b]];
-            }
-            if (pchol(Qp, np, MSV_R(0), MSV_R(1e3) * MSV_EPS) != 0u) {
+            C = p->healthy & ~P;
+            dropped = rows_factor(p, ax, nr, C, G);
+            if (bit_count(dropped) > rank_drop) {
                 /* the new bound depends on the passive ones: it cannot lower the residual */
                 passive &= ~(1u << jb);
                 excluded |= 1u << jb;
                 break;
             }
-            pchol_solve(Qp, np, 0u, z);
-            for (a = 0; a < np; ++a) {
-                const msv_real nua = nu[id[pi[a]]];
+            rows_mul(p, ax, nr, C, g, y);
+            pchol_solve(G, nr, dropped, y);
+            for (a = 0; a < m; ++a) {
+                const unsigned ia = id[a];
+                msv_real t = g[ia];
+                if (!(passive & (1u << a))) {
+                    continue;
+                }
+                for (k = 0; k < nr; ++k) {
+                    t -= sb_at(p, ax[k], ia) * y[k];
+                }
+                z[a] = (lo_set & (1u << ia)) ? t : -t;
                 if (!(z[a] > MSV_R(0))) {
-                    msv_real den = nua - z[a];
+                    const msv_real den = nu[ia] - z[a];
                     all_pos = 0;
-                    if (den > MSV_R(0) && nua / den < alpha) {
-                        alpha = nua / den;
+                    if (den > MSV_R(0) && nu[ia] / den < alpha) {
+                        alpha = nu[ia] / den;
                     }
                 }
             }
             if (all_pos) {
-                for (a = 0; a < np; ++a) {
-                    nu[id[pi[a]]] = z[a];
+                for (a = 0; a < m; ++a) {
+                    if (passive & (1u << a)) {
+                        nu[id[a]] = z[a];
+                    }
                 }
                 break;
             }
-            for (a = 0; a < np; ++a) {
-                msv_real *nua = &nu[id[pi[a]]];
-                *nua += alpha * (z[a] - *nua);
-                if (!(*nua > MSV_R(0))) {
-                    *nua = MSV_R(0);
-                    passive &= ~(1u << pi[a]);
+            for (a = 0; a < m; ++a) {
+                if (passive & (1u << a)) {
+                    msv_real *nua = &nu[id[a]];
+                    *nua += alpha * (z[a] - *nua);
+                    if (!(*nua > MSV_R(0))) {
+                        *nua = MSV_R(0);
+                        passive &= ~(1u << a);
+                    }
                 }
             }
         }
     }
     /* r = Nh (g - E nu) */
-    for (i = 0; i < p->n; ++i) {
-        const msv_real e = (F & (1u << i)) ? ((lo_set & (1u << i)) ? nu[i] : -nu[i])
-                                           : MSV_R(0);
-        r[i] = g[i] - e;
-    }
-    rows_mul(p, ax, nr, p->healthy, r, u);
-    pchol_solve(L, nr, dropped, u);
-    rows_back(p, ax, nr, p->healthy, r, u, r);
+    kkt_project(p, ax, nr, g, lo_set, F, nu, G, y, r);
     excluded = 0u; /* now: the bounds of positive multiplier */
     for (i = 0; i < p->n; ++i) {
         if ((F & (1u << i)) && nu[i] > tol) {
@@ -499,6 +503,49 @@ static MSV_NOINLINE unsigned kkt_residual(const lsq_prob *p, unsigned rmask, con
         }
     }
     return excluded;
+}
+
+/*
+ * 1 when the step from x_old to x loses the wrench of an earlier level (one of the levels
+ * whose axes are in rmask) beyond its rounding. Each level is tested on its own (a level
+ * may not pay for a later one). The wrench's rounding in a step along an exact null
+ * direction is about del = 256 EPS max_j sum_i |Sb_ji d_i|, which moves |r|^2 by
+ * 2 |r| del + del^2.
+ */
+static MSV_NOINLINE int held_lost(const lsq_prob *p, unsigned rmask,
+                                  const msv_real *x_old, const msv_real *x)
+{
+    msv_real res[6], wabs = MSV_R(0), del;
+    unsigned i, j, q;
+    for (j = 0; j < 6; ++j) {
+        msv_real t = MSV_R(0);
+        for (i = 0; i < p->n; ++i) {
+            const msv_real sji = sb_at(p, j, i);
+            t += MSV_FABS(sji * x_old[i] / p->c[i]) + MSV_FABS(sji * x[i] / p->c[i]);
+        }
+        wabs = (t > wabs) ? t : wabs;
+    }
+    del = MSV_R(256) * MSV_EPS * wabs;
+    for (q = 0; q < p->a->n_levels; ++q) {
+        const unsigned qm = p->a->level_mask[q];
+        msv_real e0 = MSV_R(0), e1 = MSV_R(0), sc;
+        if ((qm & rmask) != qm) {
+            continue; /* not an earlier level */
+        }
+        level_residual(p, x_old, qm, res);
+        for (j = 0; j < 6; ++j) {
+            e0 += res[j] * res[j];
+        }
+        level_residual(p, x, qm, res);
+        for (j = 0; j < 6; ++j) {
+            e1 += res[j] * res[j];
+        }
+        sc = MSV_R(2) * MSV_SQRT(e0) * del + del * del + MSV_R(1e3) * MSV_EPS * e0;
+        if (e1 > e0 + sc) {
+            return 1;
+        }
+    }
+    return 0;
 }
 
 /*
@@ -705,39 +752,12 @@ static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, m
                 }
             }
         }
-        if (rmask != 0u) {
+        if (rmask != 0u && held_lost(p, rmask, x_old, x)) {
             /* the earlier levels' wrench must hold: a step that loses it came from a rank
              * decision at the edge of working precision (near-singular free columns), and
              * is undone; the level ends at the last good point */
-            msv_real e0 = MSV_R(0), e1 = MSV_R(0), sc;
-            level_residual(p, x_old, rmask, res);
-            for (j = 0; j < 6; ++j) {
-                e0 += res[j] * res[j];
-            }
-            level_residual(p, x, rmask, res);
-            for (j = 0; j < 6; ++j) {
-                e1 += res[j] * res[j];
-            }
-            /* the wrench's rounding in a step along an exact null direction is about
-             * del = 256 EPS max_j sum_i |Sb_ji d_i|, which moves |r|^2 by
-             * 2 |r| del + del^2 */
-            {
-                msv_real wabs = MSV_R(0), del;
-                for (j = 0; j < 6; ++j) {
-                    msv_real t = MSV_R(0);
-                    for (i = 0; i < p->n; ++i) {
-                        const msv_real sji = sb_at(p, j, i);
-                        t += MSV_FABS(sji * x_old[i] / p->c[i]) + MSV_FABS(sji * x[i] / p->c[i]);
-                    }
-                    wabs = (t > wabs) ? t : wabs;
-                }
-                del = MSV_R(256) * MSV_EPS * wabs;
-                sc = MSV_R(2) * MSV_SQRT(e0) * del + del * del + MSV_R(1e3) * MSV_EPS * e0;
-            }
-            if (e1 > e0 + sc) {
-                msv_copy(x, x_old, p->n);
-                return it + 1u;
-            }
+            msv_copy(x, x_old, p->n);
+            return it + 1u;
         }
         if (block != NM) {
             if (p->c[block] * dlt[block] > MSV_R(0)) {
