@@ -411,7 +411,8 @@ static MSV_NOINLINE unsigned kkt_residual(const lsq_prob *p, unsigned rmask, con
                                           unsigned lo_set, unsigned hi_set, msv_real tol,
                                           msv_real *r, msv_real *nu)
 {
-    msv_real G[21], z[NM], y[6];
+    msv_real G[21], y[6];
+    msv_real *const z = r; /* the passive values: r is not needed in the inner loop */
     unsigned char ax[6], id[NM];
     unsigned m = 0u, a, i, it, passive = 0u, excluded = 0u;
     const unsigned F = (lo_set | hi_set) & p->healthy;
@@ -507,12 +508,14 @@ static MSV_NOINLINE unsigned kkt_residual(const lsq_prob *p, unsigned rmask, con
 
 /*
  * 1 when the step from x_old to x loses the wrench of an earlier level (one of the levels
- * whose axes are in rmask) beyond its rounding. Each level is tested on its own (a level
- * may not pay for a later one). The wrench's rounding in a step along an exact null
+ * whose axes are in rmask) beyond its rounding, or increases the objective of the level
+ * being solved (lmask; a rank decision at the edge of working precision can make a step
+ * that does not descend). Each level is tested on its own (a level may not pay for a
+ * later one). The wrench's rounding in a step along an exact null
  * direction is about del = 256 EPS max_j sum_i |Sb_ji d_i|, which moves |r|^2 by
  * 2 |r| del + del^2.
  */
-static MSV_NOINLINE int held_lost(const lsq_prob *p, unsigned rmask,
+static MSV_NOINLINE int held_lost(const lsq_prob *p, unsigned lmask, unsigned rmask,
                                   const msv_real *x_old, const msv_real *x)
 {
     msv_real res[6], wabs = MSV_R(0), del;
@@ -529,8 +532,8 @@ static MSV_NOINLINE int held_lost(const lsq_prob *p, unsigned rmask,
     for (q = 0; q < p->a->n_levels; ++q) {
         const unsigned qm = p->a->level_mask[q];
         msv_real e0 = MSV_R(0), e1 = MSV_R(0), sc;
-        if ((qm & rmask) != qm) {
-            continue; /* not an earlier level */
+        if ((qm & rmask) != qm && qm != lmask) {
+            continue; /* neither an earlier level nor this one */
         }
         level_residual(p, x_old, qm, res);
         for (j = 0; j < 6; ++j) {
@@ -752,10 +755,11 @@ static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, m
                 }
             }
         }
-        if (rmask != 0u && held_lost(p, rmask, x_old, x)) {
-            /* the earlier levels' wrench must hold: a step that loses it came from a rank
-             * decision at the edge of working precision (near-singular free columns), and
-             * is undone; the level ends at the last good point */
+        if (held_lost(p, lmask, rmask, x_old, x)) {
+            /* the earlier levels' wrench must hold and this level's objective may not
+             * grow: a step that fails came from a rank decision at the edge of working
+             * precision (near-singular free columns), and is undone; the level ends at
+             * the last good point */
             msv_copy(x, x_old, p->n);
             return it + 1u;
         }
