@@ -21,8 +21,10 @@
 /* the solves under the box run in their own frames, never in the fast path's */
 #if defined(__GNUC__)
 #define MSV_NOINLINE __attribute__((noinline))
+#define MSV_INLINE __inline__ __attribute__((always_inline))
 #else
 #define MSV_NOINLINE
+#define MSV_INLINE
 #endif
 
 /* column i of B: the unit direction u and the moment r x u */
@@ -144,11 +146,15 @@ static unsigned pinv_subset(const msv_real *B, const msv_real *sc, const msv_rea
  * n x n and no projector is formed: a level's rows over the free thrusters are handled
  * through the packed Cholesky (pchol, with rank detection) of their 6 x 6 Gram, rows of
  * the earlier levels first; Sb is read from the allocator, not copied. */
-typedef struct lsq_prob {
+typedef struct lsq_rows {
     const msv_alloc *a;
-    const msv_real *lo, *hi;      /* the box (a->n values; NULL in init) */
     unsigned n, healthy;
     msv_real c[NM];               /* W^-1/2 */
+} lsq_rows;                       /* what the rows Sb need (init's pseudo-inverse: only this) */
+
+typedef struct lsq_prob {
+    lsq_rows r;
+    const msv_real *lo, *hi;      /* the box (a->n values) */
     msv_real st[6];               /* S tau */
     msv_real tol_x, tol_g;        /* step (relative to the thrust scale) and multiplier
                                    * tolerances */
@@ -172,7 +178,7 @@ static void pchol_solve(const msv_real *L, unsigned m, unsigned dropped, msv_rea
 
 /* Sb_ji = (S B W^-1/2)_ji, 0 for a failed thruster (the product in the order it was
  * always formed) */
-static msv_real sb_at(const lsq_prob *p, unsigned j, unsigned i)
+static msv_real sb_at(const lsq_rows *p, unsigned j, unsigned i)
 {
     return (p->healthy & (1u << i)) ? p->a->wrench_weight[j] * p->a->B[j][i] * p->c[i]
                                     : MSV_R(0);
@@ -201,7 +207,7 @@ static unsigned level_rows(unsigned rmask, unsigned lmask, unsigned char ax[6], 
 
 /* the packed Gram of the rows ax[0 .. m-1] of Sb over the columns U, factored in place by
  * pchol; returns the dependent rows (positions) */
-static unsigned rows_factor(const lsq_prob *p, const unsigned char *ax, unsigned m, unsigned U,
+static unsigned rows_factor(const lsq_rows *p, const unsigned char *ax, unsigned m, unsigned U,
                             msv_real G[21])
 {
     unsigned r, s, i;
@@ -220,7 +226,7 @@ static unsigned rows_factor(const lsq_prob *p, const unsigned char *ax, unsigned
 }
 
 /* y_r = sum over U of Sb_(ax r) i v_i */
-static void rows_mul(const lsq_prob *p, const unsigned char *ax, unsigned m, unsigned U,
+static void rows_mul(const lsq_rows *p, const unsigned char *ax, unsigned m, unsigned U,
                      const msv_real *v, msv_real y[6])
 {
     unsigned r, i;
@@ -237,7 +243,7 @@ static void rows_mul(const lsq_prob *p, const unsigned char *ax, unsigned m, uns
 
 /* out_i = v_i - sum_r Sb_(ax r) i z_r on U (sum_r Sb_(ax r) i z_r when v is NULL), 0
  * outside U; out may be v */
-static void rows_back(const lsq_prob *p, const unsigned char *ax, unsigned m, unsigned U,
+static void rows_back(const lsq_rows *p, const unsigned char *ax, unsigned m, unsigned U,
                       const msv_real *v, const msv_real z[6], msv_real *out)
 {
     unsigned r, i;
@@ -255,7 +261,7 @@ static void rows_back(const lsq_prob *p, const unsigned char *ax, unsigned m, un
  * projection onto the directions that move only thrusters in U and keep the wrench on the
  * axes of earlier levels (dependent rows of K dropped). out may be v.
  */
-static MSV_NOINLINE void null_apply(const lsq_prob *p, unsigned U, unsigned rmask,
+static MSV_NOINLINE void null_apply(const lsq_rows *p, unsigned U, unsigned rmask,
                                     const msv_real *v, msv_real *out)
 {
     msv_real G[21], z[6];
@@ -274,38 +280,50 @@ static MSV_NOINLINE void null_apply(const lsq_prob *p, unsigned U, unsigned rmas
  * Sb over U and the independent ones I (pchol), delta = A_I' (A_I A_I')^-1 [0; w], w the
  * change of the level's independent rows: -res_I, or, when some of the level's rows depend
  * on the others (beta_j: their coefficients on the level's independent rows), the least
- * squares min |res_I + w|^2 + sum_j (res_j + beta_j' w)^2. res is indexed by axis.
+ * squares min |res_I + w|^2 + sum_j (res_j + beta_j' w)^2. res is indexed by axis. ws: 12
+ * values of the caller's scratch. delta goes to dlt[stride i] (added to it when add).
  */
-static MSV_NOINLINE void level_dep(const lsq_prob *p, const unsigned char *ax, unsigned m,
+static MSV_NOINLINE void level_dep(const lsq_rows *p, const unsigned char *ax, unsigned m,
                                    unsigned nh, unsigned U, const msv_real G[21],
-                                   unsigned dropped, const msv_real res[6], msv_real z[6]);
+                                   unsigned dropped, const msv_real res[6], msv_real z[6],
+                                   msv_real col[6]);
 
-static MSV_NOINLINE void level_step(const lsq_prob *p, unsigned U, unsigned rmask,
-                                    unsigned lmask, const msv_real res[6], msv_real *dlt)
+static MSV_NOINLINE void level_step(const lsq_rows *p, unsigned U, unsigned rmask,
+                                    unsigned lmask, const msv_real res[6], msv_real *ws,
+                                    msv_real *dlt, unsigned stride, int add)
 {
-    msv_real G[21], z[6];
+    msv_real G[21];
+    msv_real *const z = ws;
     unsigned char ax[6];
-    unsigned nh, r;
+    unsigned nh, r, i;
     const unsigned m = level_rows(rmask, lmask, ax, &nh);
     const unsigned dropped = rows_factor(p, ax, m, U, G);
     for (r = 0; r < m; ++r) {
         z[r] = (r < nh || (dropped & (1u << r))) ? MSV_R(0) : -res[ax[r]];
     }
     if ((dropped & ~((1u << nh) - 1u)) != 0u) {
-        level_dep(p, ax, m, nh, U, G, dropped, res, z);
+        level_dep(p, ax, m, nh, U, G, dropped, res, z, ws + 6);
     }
     pchol_solve(G, m, dropped, z);
-    rows_back(p, ax, m, U, NULL, z, dlt);
+    for (i = 0; i < p->n; ++i) {
+        msv_real t = MSV_R(0);
+        for (r = 0; r < m; ++r) {
+            t += sb_at(p, ax[r], i) * z[r];
+        }
+        t = (U & (1u << i)) ? t : MSV_R(0);
+        dlt[stride * i] = add ? dlt[stride * i] + t : t;
+    }
 }
 
 /* level_step when some of the level's rows (positions above nh in dropped) depend on the
  * others: w (in z, on the level's independent rows) from the normal equations
  * (I + sum_j beta_j beta_j') w = -(res_I + sum_j beta_j res_j) */
-static MSV_NOINLINE void level_dep(const lsq_prob *p, const unsigned char *ax, unsigned m,
+static MSV_NOINLINE void level_dep(const lsq_rows *p, const unsigned char *ax, unsigned m,
                                    unsigned nh, unsigned U, const msv_real G[21],
-                                   unsigned dropped, const msv_real res[6], msv_real z[6])
+                                   unsigned dropped, const msv_real res[6], msv_real z[6],
+                                   msv_real col[6])
 {
-    msv_real Q[21], col[6];
+    msv_real Q[21];
     unsigned r, s, j, i;
     for (r = 0; r < m; ++r) {
         for (s = 0; s <= r; ++s) {
@@ -351,8 +369,8 @@ static void level_residual(const lsq_prob *p, const msv_real *x, unsigned lmask,
     for (j = 0; j < 6; ++j) {
         msv_real s = MSV_R(0);
         if (lmask & (1u << j)) {
-            for (i = 0; i < p->n; ++i) {
-                s += sb_at(p, j, i) * (x[i] / p->c[i]);
+            for (i = 0; i < p->r.n; ++i) {
+                s += sb_at(&p->r, j, i) * (x[i] / p->r.c[i]);
             }
             s -= p->st[j];
         }
@@ -371,7 +389,7 @@ static unsigned bit_count(unsigned m)
 }
 
 /* r = Nh (g - E nu) (kkt_residual's E, F the fixed bounds; G and y scratch) */
-static void kkt_project(const lsq_prob *p, const unsigned char *ax, unsigned nr,
+static MSV_INLINE void kkt_project(const lsq_rows *p, const unsigned char *ax, unsigned nr,
                         const msv_real *g, unsigned lo_set, unsigned F, const msv_real *nu,
                         msv_real G[21], msv_real y[6], msv_real *r)
 {
@@ -407,7 +425,7 @@ static void kkt_project(const lsq_prob *p, const unsigned char *ax, unsigned nr,
  * passive ones and is excluded. (The lean path's lean_kkt is the same loop with Nh
  * through its own Gram, and the passive block of Q = E' Nh E.)
  */
-static MSV_NOINLINE unsigned kkt_residual(const lsq_prob *p, unsigned rmask, const msv_real *g,
+static MSV_NOINLINE unsigned kkt_residual(const lsq_rows *p, unsigned rmask, const msv_real *g,
                                           unsigned lo_set, unsigned hi_set, msv_real tol,
                                           msv_real *r, msv_real *nu)
 {
@@ -522,15 +540,15 @@ static MSV_NOINLINE int held_lost(const lsq_prob *p, unsigned lmask, unsigned rm
     unsigned i, j, q;
     for (j = 0; j < 6; ++j) {
         msv_real t = MSV_R(0);
-        for (i = 0; i < p->n; ++i) {
-            const msv_real sji = sb_at(p, j, i);
-            t += MSV_FABS(sji * x_old[i] / p->c[i]) + MSV_FABS(sji * x[i] / p->c[i]);
+        for (i = 0; i < p->r.n; ++i) {
+            const msv_real sji = sb_at(&p->r, j, i);
+            t += MSV_FABS(sji * x_old[i] / p->r.c[i]) + MSV_FABS(sji * x[i] / p->r.c[i]);
         }
         wabs = (t > wabs) ? t : wabs;
     }
     del = MSV_R(256) * MSV_EPS * wabs;
-    for (q = 0; q < p->a->n_levels; ++q) {
-        const unsigned qm = p->a->level_mask[q];
+    for (q = 0; q < p->r.a->n_levels; ++q) {
+        const unsigned qm = p->r.a->level_mask[q];
         msv_real e0 = MSV_R(0), e1 = MSV_R(0), sc;
         if ((qm & rmask) != qm && qm != lmask) {
             continue; /* neither an earlier level nor this one */
@@ -558,36 +576,40 @@ static MSV_NOINLINE int held_lost(const lsq_prob *p, unsigned lmask, unsigned rm
  * / *hi_set at their bounds. Returns the iterations used; *sat receives the bounds whose
  * multiplier is positive at the end (they limit this level).
  */
-static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, msv_real *x,
-                            unsigned *lo_set, unsigned *hi_set, unsigned *sat, int *capped)
+static MSV_INLINE unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask,
+                                       msv_real *x, unsigned *lo_set, unsigned *hi_set,
+                                       unsigned *sat, int *capped)
 {
-    msv_real res[6], dlt[NM], g[NM], x_old[NM]; /* x_old: the KKT test's scratch too */
+    msv_real res[6], dlt[NM], buf[2u * NM];
+    /* g and x_old, free while a step is computed: level_step's scratch; x_old is the KKT
+     * test's too */
+    msv_real *const g = buf, *const x_old = buf + NM;
     unsigned it, i, j, no_release = 0u, released = 0u;
     int free_step = 0; /* the last iteration took a full, unblocked step */
     *sat = 0u;
     for (it = 0; it < p->max_iter; ++it) {
         const unsigned F = *lo_set | *hi_set;
-        unsigned U = p->healthy & ~F;
+        unsigned U = p->r.healthy & ~F;
         msv_real step = MSV_R(0), alpha = MSV_R(1), tmax = MSV_R(1), xs;
         unsigned block = NM;
         int stalled, kkt_step = 0;
         if (lmask != 0u) {
             /* delta = -(Sb_l N)^+ res (least-norm step of the level's LS) */
             level_residual(p, x, lmask, res);
-            level_step(p, U, rmask, lmask, res, dlt);
-            for (i = 0; i < p->n; ++i) {
+            level_step(&p->r, U, rmask, lmask, res, buf, dlt, 1u, 0);
+            for (i = 0; i < p->r.n; ++i) {
                 g[i] = MSV_R(0);
                 for (j = 0; j < 6; ++j) {
-                    g[i] += sb_at(p, j, i) * res[j];
+                    g[i] += sb_at(&p->r, j, i) * res[j];
                 }
             }
         } else {
             /* least norm: delta = -N d, d = W^1/2 T */
-            for (i = 0; i < p->n; ++i) {
-                g[i] = x[i] / p->c[i];
+            for (i = 0; i < p->r.n; ++i) {
+                g[i] = x[i] / p->r.c[i];
             }
-            null_apply(p, U, rmask, g, dlt);
-            for (i = 0; i < p->n; ++i) {
+            null_apply(&p->r, U, rmask, g, dlt);
+            for (i = 0; i < p->r.n; ++i) {
                 dlt[i] = -dlt[i];
             }
         }
@@ -597,8 +619,8 @@ static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, m
         free_step = 0;
         {
             int moves = 0;
-            for (i = 0; i < p->n; ++i) {
-                const msv_real d = p->c[i] * dlt[i];
+            for (i = 0; i < p->r.n; ++i) {
+                const msv_real d = p->r.c[i] * dlt[i];
                 if ((U & (1u << i)) && MSV_FABS(d) > step) {
                     step = MSV_FABS(d);
                 }
@@ -616,7 +638,7 @@ static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, m
         }
         /* the step's rounding level grows with the thrusts themselves */
         xs = p->scale;
-        for (i = 0; i < p->n; ++i) {
+        for (i = 0; i < p->r.n; ++i) {
             xs = (MSV_FABS(x[i]) > xs) ? MSV_FABS(x[i]) : xs;
         }
         if (!(step > p->tol_x * xs)) {
@@ -629,18 +651,19 @@ static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, m
             msv_real *r = dlt; /* the residual r, replaced by the direction -r below */
             msv_real rmax = MSV_R(0), gmax = MSV_R(0), gd = MSV_R(0);
             msv_real curv = MSV_R(0), f = MSV_R(0);
-            const unsigned pos = kkt_residual(p, rmask, g, *lo_set, *hi_set, p->tol_g, r, x_old);
-            for (i = 0; i < p->n; ++i) {
+            const unsigned pos =
+                kkt_residual(&p->r, rmask, g, *lo_set, *hi_set, p->tol_g, r, x_old);
+            for (i = 0; i < p->r.n; ++i) {
                 rmax = (MSV_FABS(r[i]) > rmax) ? MSV_FABS(r[i]) : rmax;
                 gmax = (MSV_FABS(g[i]) > gmax) ? MSV_FABS(g[i]) : gmax;
             }
             /* a residual at the rounding level of the projected gradient proves nothing */
-            if (!(rmax > MSV_R(64) * MSV_EPS * (MSV_R(1) + (msv_real)p->n) * gmax)) {
+            if (!(rmax > MSV_R(64) * MSV_EPS * (MSV_R(1) + (msv_real)p->r.n) * gmax)) {
                 *sat |= pos;
                 return it + 1u;
             }
             released = 0u;
-            for (i = 0; i < p->n; ++i) {
+            for (i = 0; i < p->r.n; ++i) {
                 /* a fixed thruster moves with the direction when it points inwards by more
                  * than sqrt(EPS) of the direction (exactly it never points out; below that
                  * its share of the descent is nothing, and its rounding would only move the
@@ -648,7 +671,7 @@ static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, m
                 const msv_real ri = r[i];
                 const msv_real inward = (*lo_set & (1u << i)) ? -ri : ri;
                 dlt[i] = -ri;
-                if (F & p->healthy & (1u << i)) {
+                if (F & p->r.healthy & (1u << i)) {
                     if (inward > MSV_SQRT(MSV_EPS) * rmax) {
                         released |= 1u << i;
                     } else {
@@ -661,14 +684,14 @@ static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, m
                 for (j = 0; j < 6; ++j) {
                     msv_real t = MSV_R(0);
                     if (lmask & (1u << j)) {
-                        for (i = 0; i < p->n; ++i) {
-                            t += sb_at(p, j, i) * dlt[i];
+                        for (i = 0; i < p->r.n; ++i) {
+                            t += sb_at(&p->r, j, i) * dlt[i];
                         }
                     }
                     curv += t * t;
                 }
             } else {
-                for (i = 0; i < p->n; ++i) {
+                for (i = 0; i < p->r.n; ++i) {
                     curv += dlt[i] * dlt[i];
                 }
             }
@@ -680,7 +703,7 @@ static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, m
                     f += res[j] * res[j] + ((lmask & (1u << j)) ? p->st[j] * p->st[j] : MSV_R(0));
                 }
             } else {
-                for (i = 0; i < p->n; ++i) {
+                for (i = 0; i < p->r.n; ++i) {
                     f += g[i] * g[i];
                 }
             }
@@ -700,9 +723,9 @@ static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, m
              * fixed bounds are the gradient itself; release the most negative (signed) */
             msv_real best = MSV_R(0);
             unsigned pick = NM;
-            for (i = 0; i < p->n; ++i) {
+            for (i = 0; i < p->r.n; ++i) {
                 msv_real v;
-                if (!(F & p->healthy & (1u << i))) {
+                if (!(F & p->r.healthy & (1u << i))) {
                     continue;
                 }
                 v = (*lo_set & (1u << i)) ? g[i] : -g[i];
@@ -725,12 +748,12 @@ static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, m
         }
         /* ratio test: the longest feasible fraction of the step */
         alpha = tmax;
-        for (i = 0; i < p->n; ++i) {
+        for (i = 0; i < p->r.n; ++i) {
             msv_real d, a;
             if (!(U & (1u << i))) {
                 continue;
             }
-            d = p->c[i] * dlt[i];
+            d = p->r.c[i] * dlt[i];
             if (d > MSV_R(0)) {
                 a = (p->hi[i] - x[i]) / d;
             } else if (d < MSV_R(0)) {
@@ -744,10 +767,10 @@ static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, m
                 block = i;
             }
         }
-        for (i = 0; i < p->n; ++i) {
+        for (i = 0; i < p->r.n; ++i) {
             x_old[i] = x[i];
             if (U & (1u << i)) {
-                x[i] += alpha * p->c[i] * dlt[i];
+                x[i] += alpha * p->r.c[i] * dlt[i];
                 if (x[i] > p->hi[i]) {
                     x[i] = p->hi[i];
                 } else if (x[i] < p->lo[i]) {
@@ -760,11 +783,11 @@ static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, m
              * grow: a step that fails came from a rank decision at the edge of working
              * precision (near-singular free columns), and is undone; the level ends at
              * the last good point */
-            msv_copy(x, x_old, p->n);
+            msv_copy(x, x_old, p->r.n);
             return it + 1u;
         }
         if (block != NM) {
-            if (p->c[block] * dlt[block] > MSV_R(0)) {
+            if (p->r.c[block] * dlt[block] > MSV_R(0)) {
                 x[block] = p->hi[block];
                 *hi_set |= 1u << block;
             } else {
@@ -778,12 +801,12 @@ static unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask, m
             }
             /* thrusters that reached a bound in the same step (ties) are fixed with it, so
              * that no free thruster sits on a bound */
-            for (i = 0; i < p->n; ++i) {
+            for (i = 0; i < p->r.n; ++i) {
                 if ((U & (1u << i)) && i != block) {
-                    if (x[i] >= p->hi[i] - p->tol_x * xs && p->c[i] * dlt[i] > MSV_R(0)) {
+                    if (x[i] >= p->hi[i] - p->tol_x * xs && p->r.c[i] * dlt[i] > MSV_R(0)) {
                         x[i] = p->hi[i];
                         *hi_set |= 1u << i;
-                    } else if (x[i] <= p->lo[i] + p->tol_x * xs && p->c[i] * dlt[i] < MSV_R(0)) {
+                    } else if (x[i] <= p->lo[i] + p->tol_x * xs && p->r.c[i] * dlt[i] < MSV_R(0)) {
                         x[i] = p->lo[i];
                         *lo_set |= 1u << i;
                     }
@@ -829,8 +852,8 @@ static void lex_pinv(const msv_alloc *a, unsigned healthy, msv_real H[NM][6])
 static MSV_NOINLINE void lex_pinv_levels(const msv_alloc *a, unsigned healthy,
                                          msv_real H[NM][6])
 {
-    lsq_prob p;
-    msv_real dlt[NM], res[6];
+    lsq_rows p;
+    msv_real ws[12], res[6];
     unsigned i, j, k, l;
     memset(&p, 0, sizeof p);
     p.a = a;
@@ -857,10 +880,7 @@ static MSV_NOINLINE void lex_pinv_levels(const msv_alloc *a, unsigned healthy,
                 }
                 res[j] = s;
             }
-            level_step(&p, healthy, rmask, lm, res, dlt);
-            for (i = 0; i < p.n; ++i) {
-                H[i][k] += dlt[i];
-            }
+            level_step(&p, healthy, rmask, lm, res, ws, &H[0][k], 6u, 1);
             rmask |= lm;
         }
         for (i = 0; i < NM; ++i) {
@@ -1236,18 +1256,18 @@ static MSV_NOINLINE void general_prob(const msv_alloc *a, const msv_real tau[6],
     solve_tols t;
     const unsigned healthy = all_mask(a->n) & ~a->fault_mask;
     unsigned i, j;
-    p->a = a;
+    p->r.a = a;
     p->lo = lo;
     p->hi = hi;
-    p->n = a->n;
-    p->healthy = healthy;
+    p->r.n = a->n;
+    p->r.healthy = healthy;
     for (i = 0; i < NM; ++i) {
-        p->c[i] = (i < a->n) ? MSV_R(1) / MSV_SQRT(a->weight[i]) : MSV_R(1);
+        p->r.c[i] = (i < a->n) ? MSV_R(1) / MSV_SQRT(a->weight[i]) : MSV_R(1);
     }
     for (j = 0; j < 6; ++j) {
         p->st[j] = a->wrench_weight[j] * tau[j];
     }
-    solve_tolerances(a, healthy, tau, scale, p->c, &t);
+    solve_tolerances(a, healthy, tau, scale, p->r.c, &t);
     p->tol_x = t.tol_x;
     p->scale = t.scale;
     p->wscale = t.wscale;
@@ -1265,16 +1285,18 @@ static MSV_NOINLINE void general_solve(const msv_alloc *a, const msv_real tau[6]
     unsigned l, r = 0u;
     int capped = 0;
     general_prob(a, tau, lo, hi, scale, &p);
-    for (l = 0; l < a->n_levels; ++l) {
+    /* the priority levels, then the least norm (one call: solve_level is inlined here) */
+    for (l = 0; l <= a->n_levels; ++l) {
+        const int norm = l == a->n_levels;
+        const unsigned lm = norm ? 0u : a->level_mask[l];
         unsigned s = 0u;
-        out->iterations += solve_level(&p, a->level_mask[l], r, T, lo_set, hi_set, &s, &capped);
-        *sat |= s;
-        r |= a->level_mask[l];
-    }
-    {
-        unsigned s = 0u;
-        p.tol_g = p.tol_n;
-        out->iterations += solve_level(&p, 0u, ALL_AXES, T, lo_set, hi_set, &s, &capped);
+        if (norm) {
+            p.tol_g = p.tol_n;
+        }
+        out->iterations += solve_level(&p, lm, norm ? ALL_AXES : r, T, lo_set, hi_set, &s,
+                                       &capped);
+        *sat |= norm ? 0u : s;
+        r |= lm;
     }
     out->capped |= capped;
 }
