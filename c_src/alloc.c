@@ -536,7 +536,7 @@ static MSV_NOINLINE unsigned kkt_residual(const lsq_rows *p, unsigned rmask, con
 static MSV_NOINLINE int held_lost(const lsq_prob *p, unsigned lmask, unsigned rmask,
                                   const msv_real *x_old, const msv_real *x)
 {
-    msv_real res[6], wabs = MSV_R(0), del;
+    msv_real r0[6], r1[6], wabs = MSV_R(0), del;
     unsigned i, j, q;
     for (j = 0; j < 6; ++j) {
         msv_real t = MSV_R(0);
@@ -547,19 +547,19 @@ static MSV_NOINLINE int held_lost(const lsq_prob *p, unsigned lmask, unsigned rm
         wabs = (t > wabs) ? t : wabs;
     }
     del = MSV_R(256) * MSV_EPS * wabs;
+    level_residual(p, x_old, ALL_AXES, r0);
+    level_residual(p, x, ALL_AXES, r1);
     for (q = 0; q < p->r.a->n_levels; ++q) {
         const unsigned qm = p->r.a->level_mask[q];
         msv_real e0 = MSV_R(0), e1 = MSV_R(0), sc;
         if ((qm & rmask) != qm && qm != lmask) {
             continue; /* neither an earlier level nor this one */
         }
-        level_residual(p, x_old, qm, res);
         for (j = 0; j < 6; ++j) {
-            e0 += res[j] * res[j];
-        }
-        level_residual(p, x, qm, res);
-        for (j = 0; j < 6; ++j) {
-            e1 += res[j] * res[j];
+            if (qm & (1u << j)) {
+                e0 += r0[j] * r0[j];
+                e1 += r1[j] * r1[j];
+            }
         }
         sc = MSV_R(2) * MSV_SQRT(e0) * del + del * del + MSV_R(1e3) * MSV_EPS * e0;
         if (e1 > e0 + sc) {
