@@ -38,7 +38,10 @@ with pil.PilTarget(elf, 8, qemu=tools.qemu) as target:
     res["steps"] = len(st)
     res["saturated"] = int((st[:, 6] != 0).sum())
     res["step_stack_max"] = int(st[:, 2].max())
+    res["step_instr_p50"] = int(np.median(st[:, 1]))
     res["step_instr_max"] = int(st[:, 1].max())
+    res["alloc_instr_p50"] = int(np.median(st[:, 3]))
+    res["alloc_iter_p50_max"] = (int(np.median(st[:, 5])), int(st[:, 5].max()))
     res["alloc_stack_max"] = int(st[:, 4].max())
     amax = 0
     for _ in range(200):

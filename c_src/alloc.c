@@ -210,16 +210,23 @@ static unsigned level_rows(unsigned rmask, unsigned lmask, unsigned char ax[6], 
 static unsigned rows_factor(const lsq_rows *p, const unsigned char *ax, unsigned m, unsigned U,
                             msv_real G[21])
 {
+    msv_real v[6];
     unsigned r, s, i;
-    for (r = 0; r < m; ++r) {
-        for (s = 0; s <= r; ++s) {
-            msv_real t = MSV_R(0);
-            for (i = 0; i < p->n; ++i) {
-                if (U & (1u << i)) {
-                    t += sb_at(p, ax[r], i) * sb_at(p, ax[s], i);
-                }
+    for (r = 0; r < PK(m); ++r) {
+        G[r] = MSV_R(0);
+    }
+    /* column by column (each entry still sums over i in ascending order) */
+    for (i = 0; i < p->n; ++i) {
+        if (!(U & (1u << i))) {
+            continue;
+        }
+        for (r = 0; r < m; ++r) {
+            v[r] = sb_at(p, ax[r], i);
+        }
+        for (r = 0; r < m; ++r) {
+            for (s = 0; s <= r; ++s) {
+                G[PK(r) + s] += v[r] * v[s];
             }
-            G[PK(r) + s] = t;
         }
     }
     return pchol(G, m, LVL_OWN, LVL_MAX);
