@@ -212,7 +212,7 @@ static unsigned rows_factor(const lsq_rows *p, const unsigned char *ax, unsigned
 {
     msv_real v[6];
     unsigned r, s, i;
-    for (r = 0; r < PK(m); ++r) {
+    for (r = 0; r < 21u; ++r) {
         G[r] = MSV_R(0);
     }
     /* column by column (each entry still sums over i in ascending order) */
@@ -1012,9 +1012,33 @@ static MSV_NOINLINE msv_status init_geometry(const msv_vehicle *veh, const msv_r
     return (gram_rank(A, NULL, NULL) < 6u) ? MSV_E_RANK : MSV_OK;
 }
 
+/* the settings of cfg, or with cfg NULL those of msv_alloc_config_default (read in place:
+ * init never copies a whole config onto the stack) */
+static msv_real cfg_weight(const msv_alloc_config *cfg, unsigned i)
+{
+    return (cfg != NULL) ? cfg->weight[i] : MSV_R(1);
+}
+
+static msv_real cfg_wrench(const msv_alloc_config *cfg, unsigned j)
+{
+    return (cfg != NULL) ? cfg->wrench_weight[j] : MSV_R(1);
+}
+
+static msv_real cfg_rate(const msv_alloc_config *cfg, unsigned i)
+{
+    return (cfg != NULL) ? cfg->rate_limit[i] : MSV_R(0);
+}
+
+static unsigned cfg_priority(const msv_alloc_config *cfg, unsigned j)
+{
+    return (cfg != NULL) ? cfg->priority[j] : 0u;
+}
+
 static msv_status alloc_init_cfg(msv_alloc *a, const msv_vehicle *veh,
                                  const msv_alloc_config *cfg)
 {
+    const unsigned method = (cfg != NULL) ? cfg->method : (unsigned)MSV_ALLOC_OPTIMAL;
+    const unsigned max_iter = (cfg != NULL) ? cfg->max_iter : 0u;
     msv_real weight[NM];
     unsigned char masks[6];
     msv_status st;
@@ -1026,24 +1050,24 @@ static msv_status alloc_init_cfg(msv_alloc *a, const msv_vehicle *veh,
         return st;
     }
     n = veh->n_thrusters;
-    if (!msv_all_finite(cfg->weight, n) || !msv_all_finite(cfg->wrench_weight, 6) ||
-        !msv_all_finite(cfg->rate_limit, n)) {
+    if (cfg != NULL && (!msv_all_finite(cfg->weight, n) ||
+                        !msv_all_finite(cfg->wrench_weight, 6) ||
+                        !msv_all_finite(cfg->rate_limit, n))) {
         return MSV_E_NONFINITE;
     }
     for (i = 0; i < 6; ++i) {
-        if (!(cfg->wrench_weight[i] > MSV_R(0)) || cfg->priority[i] > 5u ||
-            cfg->method > (unsigned)MSV_ALLOC_CLIP ||
-            cfg->max_iter > (unsigned)MSV_ALLOC_LEVEL_ITER) {
+        if (!(cfg_wrench(cfg, i) > MSV_R(0)) || cfg_priority(cfg, i) > 5u ||
+            method > (unsigned)MSV_ALLOC_CLIP || max_iter > (unsigned)MSV_ALLOC_LEVEL_ITER) {
             return MSV_E_PARAM;
         }
     }
     for (i = 0; i < NM; ++i) {
-        weight[i] = (i < n) ? cfg->weight[i] : MSV_R(1);
+        weight[i] = (i < n) ? cfg_weight(cfg, i) : MSV_R(1);
         if (i < n) {
-            if (!(cfg->weight[i] > MSV_R(0)) || cfg->rate_limit[i] < MSV_R(0)) {
+            if (!(weight[i] > MSV_R(0)) || cfg_rate(cfg, i) < MSV_R(0)) {
                 return MSV_E_PARAM;
             }
-            use_rate |= cfg->rate_limit[i] > MSV_R(0);
+            use_rate |= cfg_rate(cfg, i) > MSV_R(0);
             if (veh->use_limits) {
                 if (!MSV_ISFINITE(veh->thrust_min[i]) || !MSV_ISFINITE(veh->thrust_max[i])) {
                     return MSV_E_NONFINITE;
@@ -1063,7 +1087,7 @@ static msv_status alloc_init_cfg(msv_alloc *a, const msv_vehicle *veh,
     for (l = 0; l < 6u; ++l) {
         unsigned m = 0u;
         for (i = 0; i < 6; ++i) {
-            if (cfg->priority[i] == l) {
+            if (cfg_priority(cfg, i) == l) {
                 m |= 1u << i;
             }
         }
@@ -1077,18 +1101,17 @@ static msv_status alloc_init_cfg(msv_alloc *a, const msv_vehicle *veh,
     a->n = (unsigned char)n;
     a->use_limits = veh->use_limits ? 1u : 0u;
     a->use_rate = use_rate ? 1u : 0u;
-    a->method = (unsigned char)cfg->method;
-    a->max_iter = (unsigned char)((cfg->max_iter == 0u) ? (unsigned)MSV_ALLOC_LEVEL_ITER
-                                                        : cfg->max_iter);
+    a->method = (unsigned char)method;
+    a->max_iter = (unsigned char)((max_iter == 0u) ? (unsigned)MSV_ALLOC_LEVEL_ITER : max_iter);
     for (i = 0; i < 6; ++i) {
-        a->wrench_weight[i] = cfg->wrench_weight[i];
-        a->priority[i] = (unsigned char)cfg->priority[i];
+        a->wrench_weight[i] = cfg_wrench(cfg, i);
+        a->priority[i] = (unsigned char)cfg_priority(cfg, i);
         a->level_mask[i] = (i < n_levels) ? masks[i] : 0u;
     }
     a->n_levels = (unsigned char)n_levels;
     for (i = 0; i < NM; ++i) {
         a->weight[i] = weight[i];
-        a->rate_limit[i] = (i < n) ? cfg->rate_limit[i] : MSV_R(0);
+        a->rate_limit[i] = (i < n) ? cfg_rate(cfg, i) : MSV_R(0);
         a->t_min[i] = (i < n) ? veh->thrust_min[i] : MSV_R(0);
         a->t_max[i] = (i < n) ? veh->thrust_max[i] : MSV_R(0);
     }
@@ -1098,20 +1121,12 @@ static msv_status alloc_init_cfg(msv_alloc *a, const msv_vehicle *veh,
     return MSV_OK;
 }
 
-/* init with the defaults (their copy in this frame only) */
-static MSV_NOINLINE msv_status alloc_init_default(msv_alloc *a, const msv_vehicle *veh)
-{
-    msv_alloc_config def;
-    (void)msv_alloc_config_default(&def);
-    return alloc_init_cfg(a, veh, &def);
-}
-
 msv_status msv_alloc_init(msv_alloc *a, const msv_vehicle *veh, const msv_alloc_config *cfg)
 {
     if (a == NULL || veh == NULL) {
         return MSV_E_NULL;
     }
-    return (cfg == NULL) ? alloc_init_default(a, veh) : alloc_init_cfg(a, veh, cfg);
+    return alloc_init_cfg(a, veh, cfg); /* cfg NULL: the defaults */
 }
 
 msv_status msv_alloc_set_faults(msv_alloc *a, unsigned fault_mask, unsigned *lost_dof)
