@@ -12,7 +12,11 @@
  *     leaves its object (and the plant state) unchanged;
  *   - msv_status_str never returns NULL; every status is a known code;
  *   - calls that return MSV_OK leave no non-finite value behind (report_applied's stored
- *     wrench, plant_accel's outputs, the controller state after a step).
+ *     wrench, plant_accel's outputs, the controller state after a step);
+ *   - msv_alloc_run_warm called directly (any start, warm set and budget) returns thrust
+ *     in the box, zero on failed thrusters, never worse than the clipped pseudo-inverse on
+ *     the first priority level;
+ *     a failing call writes zero thrust and leaves the warm set unchanged.
  *
  * Build (clang), from the repository root:
  *   clang -std=c99 -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all
@@ -447,6 +451,105 @@ static void do_plant(fz_reader *r, const msv_vehicle *v, const msv_ctrl_input *i
     }
 }
 
+/* ||S (B T - tau)||^2 over the axes of the first priority level, in double (the first
+ * level's objective; all six axes without priorities) */
+static double level_err(const msv_alloc *a, const msv_real *T, const msv_real tau[6])
+{
+    double e = 0.0;
+    unsigned i, j;
+    for (j = 0; j < 6u; ++j) {
+        double s = 0.0;
+        if (!(a->level_mask[0] & (1u << j))) {
+            continue;
+        }
+        for (i = 0; i < a->n; ++i) {
+            s += (double)a->B[j][i] * (double)T[i];
+        }
+        s = (double)a->wrench_weight[j] * (s - (double)tau[j]);
+        e += s * s;
+    }
+    return e;
+}
+
+/*
+ * msv_alloc_run_warm called directly with a decoded wrench, start thrust (or NULL), warm
+ * set (any bits, both sides, failed thrusters) and per-call budget, on the controller's own
+ * allocator (without rate limits: the box is the thrust limits): an OK result lies in the
+ * box, is zero on failed thrusters and is never worse than the clipped pseudo-inverse (the
+ * first priority level's objective, to rounding); a failure writes zero thrust and leaves the warm
+ * set as it was.
+ */
+static void do_warm(fz_reader *r, const msv_ctrl *c, const msv_ctrl_config *cfg, int inited)
+{
+    const msv_alloc *a = &c->alloc;
+    msv_real tau[6], t0[MSV_MAX_THRUSTERS], clip[MSV_MAX_THRUSTERS];
+    msv_alloc_warm w, w_before;
+    msv_alloc_out ao;
+    msv_status st;
+    unsigned i, j, max_iter;
+    int use_start;
+    double e_warm, e_clip, scale = 0.0;
+    memset(t0, 0, sizeof t0);
+    fz_reals(r, tau, 6u, FZ_SIGNED);
+    w.lo_set = fz_u8(r);
+    w.hi_set = fz_u8(r);
+    max_iter = fz_u8(r) % 8u;
+    use_start = (int)(fz_u8(r) & 1u);
+    if (use_start && inited) {
+        fz_reals(r, t0, a->n, FZ_SIGNED);
+    }
+    w_before = w;
+    st = msv_alloc_run_warm(a, tau, NULL, (msv_real)0, use_start ? t0 : NULL, max_iter, &w, &ao);
+    FZ_LOG("alloc_run_warm", st);
+    check_status(st);
+    if (!inited) {
+        FZ_ASSERT(st == MSV_E_NOT_INIT);
+    }
+    if (st != MSV_OK) {
+        FZ_ASSERT(w.lo_set == w_before.lo_set && w.hi_set == w_before.hi_set);
+        FZ_ASSERT(all_finite(ao.thrust, MSV_MAX_THRUSTERS));
+        for (i = 0; i < (unsigned)MSV_MAX_THRUSTERS; ++i) {
+            FZ_ASSERT(ao.thrust[i] == (msv_real)0);
+        }
+        return;
+    }
+    FZ_ASSERT(all_finite(ao.thrust, MSV_MAX_THRUSTERS) && all_finite(ao.tau_achieved, 6u));
+    FZ_ASSERT((w.lo_set & w.hi_set) == 0u && ((w.lo_set | w.hi_set) >> a->n) == 0u);
+    for (i = 0; i < a->n; ++i) {
+        msv_real t = (msv_real)0;
+        if (!(a->fault_mask & (1u << i))) {
+            for (j = 0; j < 6u; ++j) {
+                t += a->pinv[i][j] * tau[j];
+            }
+            if (cfg->vehicle.use_limits) {
+                t = (t > a->t_max[i]) ? a->t_max[i] : ((t < a->t_min[i]) ? a->t_min[i] : t);
+            }
+        } else {
+            FZ_ASSERT(ao.thrust[i] == (msv_real)0);
+        }
+        clip[i] = t;
+        if (cfg->vehicle.use_limits) {
+            FZ_ASSERT(ao.thrust[i] >= a->t_min[i] && ao.thrust[i] <= a->t_max[i]);
+        }
+    }
+    /* never worse than clipping: to the rounding of the wrench, n products per axis */
+    e_warm = level_err(a, ao.thrust, tau);
+    e_clip = level_err(a, clip, tau);
+    for (j = 0; j < 6u; ++j) {
+        double m = fabs((double)tau[j]);
+        for (i = 0; i < a->n; ++i) {
+            m += fabs((double)a->B[j][i] * (double)clip[i]) +
+                 fabs((double)a->B[j][i] * (double)ao.thrust[i]);
+        }
+        m *= (double)a->wrench_weight[j];
+        scale = (m > scale) ? m : scale;
+    }
+#ifdef FZ_VERBOSE
+    fprintf(stderr, "warm: e %.9g clip %.9g scale %.3g max_iter %u start %d set %x/%x -> %x/%x capped %d its %u faults %x levels %u\n", e_warm, e_clip, scale, max_iter, use_start, w_before.lo_set, w_before.hi_set, w.lo_set, w.hi_set, ao.capped, ao.iterations, a->fault_mask, (unsigned)a->n_levels);
+#endif
+    FZ_ASSERT(e_warm <= e_clip + 1e3 * FZ_EPS * scale * (sqrt(e_clip) + scale));
+}
+
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
@@ -595,6 +698,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             do_plant(&r, &cfg.vehicle, &in, &out);
             break;
         default:
+            if (ops & 1u) { /* the warm-started allocation, called directly */
+                do_warm(&r, &c, &cfg, inited);
+                break;
+            }
             do_model(&cfg.vehicle, &in);
             break;
         }
