@@ -8,8 +8,12 @@ msv_ctrl_step call, per function of the firmware (``arm-none-eabi-nm``): exact c
 not SysTick ticks of 40 instructions. The allocator's functions are summed apart, so the
 rest is the controller's own share (law, observer, kinematics, checks, copies).
 
-Usage: python bench/step_profile.py [--scenario paper] [--kind dob-mpc] [--steps 100]
-       [--top 25]
+Usage: python bench/step_profile.py [--scenario paper|FILE.toml] [--kind dob-mpc]
+       [--steps 100] [--from-step 0] [--top 25]
+--from-step K counts only the steps from K on (0-based; the earlier ones still run, and are
+traced). A saturated profile: a copy of current_step with the first leg due south (heading
+= pi, stemming the current) and the current at t = 1 s saturates T3 and T4 from step 265 on
+(``--scenario FILE --steps 400 --from-step 300``).
 Set MSVCTL_SOURCE_DIR to profile a source tree. The trace of 100 steps is about 90 MB
 (in a temporary directory, removed afterwards).
 """
@@ -34,7 +38,9 @@ from msvctl import pil
 # its own share. memset, msv_all_finite and msv_copy are the allocator's on a step's good
 # path (the step calls them only with a pre-filter on, or on an error)
 ALLOC_PREFIXES = ("alloc_", "msv_alloc", "lsq_", "solve_level", "free_projector", "gram_pinv",
-                  "lex_pinv", "msv_sym6_eig", "msv_chol6")  # fmt: skip
+                  "lex_pinv", "msv_sym6_eig", "msv_chol6", "lean_", "pchol", "row_gram",
+                  "step_size", "solve_tolerances", "general_", "kkt_", "level_", "rows_",
+                  "null_apply", "held_lost", "thruster_box", "apply_pinv")  # fmt: skip
 ALLOC_HELPERS = frozenset(("msv_matB_vec", "msv_all_finite", "msv_copy", "memset"))
 
 
@@ -60,8 +66,9 @@ def symbols(elf: Path) -> list[tuple[int, int, str]]:
     return sorted(syms)
 
 
-def profile(trace: Path, elf: Path) -> tuple[collections.Counter[str], int]:
-    """Instructions per function inside msv_ctrl_step, and the number of steps."""
+def profile(trace: Path, elf: Path, first: int = 0) -> tuple[collections.Counter[str], int]:
+    """Instructions per function inside msv_ctrl_step from step ``first`` (0-based) on, and
+    the number of steps counted."""
     syms = symbols(elf)
     starts = [s[0] for s in syms]
 
@@ -101,9 +108,9 @@ def profile(trace: Path, elf: Path) -> tuple[collections.Counter[str], int]:
                 steps += 1
             elif inside and fn in callers:
                 inside = False
-            if inside:
+            if inside and steps > first:
                 counts[fn] += len(pcs)
-    return counts, steps
+    return counts, max(steps - first, 0)
 
 
 def main() -> None:
@@ -112,6 +119,7 @@ def main() -> None:
     ap.add_argument("--scenario", default="paper")
     ap.add_argument("--kind", default="dob-mpc")
     ap.add_argument("--steps", type=int, default=100)
+    ap.add_argument("--from-step", type=int, default=0)
     ap.add_argument("--top", type=int, default=25)
     args = ap.parse_args()
     sc = msvctl.load_scenario(args.scenario)
@@ -131,7 +139,9 @@ def main() -> None:
                 os.environ.pop("MSVCTL_QEMU", None)
             else:
                 os.environ["MSVCTL_QEMU"] = old
-        counts, steps = profile(trace, elf)
+        counts, steps = profile(trace, elf, args.from_step)
+    if steps == 0:
+        raise SystemExit("no step counted (--from-step beyond --steps)")
     total = sum(counts.values()) / steps
     alloc = sum(v for k, v in counts.items() if is_alloc(k)) / steps
     print(f"{args.scenario} {args.kind}: {steps} steps, instructions per msv_ctrl_step "

@@ -1848,7 +1848,8 @@ static void lean_after_move(const lean_prob *q, unsigned block, msv_real alpha, 
  * also the least-norm one.
  */
 static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo_set,
-                                   unsigned *hi_set, unsigned *its, unsigned *sat, int *unique)
+                                   unsigned *hi_set, unsigned *its, unsigned *sat, int *unique,
+                                   const msv_real *r0)
 {
     const msv_alloc *a = q->a;
     msv_real r[6], dlt[NM], P[TRI(NM)];
@@ -1860,9 +1861,13 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
         const unsigned U = q->healthy & ~F;
         unsigned nU = 0u, idx[NM], block;
         msv_real step = MSV_R(0), xs = q->t.scale, alpha;
-        lean_wrench(q, T, q->healthy, r);
-        for (j = 0; j < 6; ++j) {
-            r[j] -= q->b[j];
+        if (it == 0u && r0 != NULL) {
+            msv_copy6(r, r0); /* the residual of the warm start's choice (the same sums) */
+        } else {
+            lean_wrench(q, T, q->healthy, r);
+            for (j = 0; j < 6; ++j) {
+                r[j] -= q->b[j];
+            }
         }
         for (i = 0; i < q->n; ++i) {
             if (U & (1u << i)) {
@@ -2410,15 +2415,16 @@ typedef struct lean_start {
     unsigned budget;          /* iterations of this call (0: the allocator's own bound) */
 } lean_start;
 
-/* ||S (B T - tau)||^2 (the wrench over the healthy thrusters, failed ones are at 0) */
-static msv_real lean_obj(const lean_prob *q, const msv_real *T)
+/* ||S (B T - tau)||^2 (the wrench over the healthy thrusters, failed ones are at 0) and the
+ * residual y = S B T - S tau */
+static msv_real lean_obj(const lean_prob *q, const msv_real *T, msv_real y[6])
 {
-    msv_real y[6], e = MSV_R(0);
+    msv_real e = MSV_R(0);
     unsigned j;
     lean_wrench(q, T, q->healthy, y);
     for (j = 0; j < 6u; ++j) {
-        const msv_real r = y[j] - q->b[j];
-        e += r * r;
+        y[j] -= q->b[j];
+        e += y[j] * y[j];
     }
     return e;
 }
@@ -2427,16 +2433,16 @@ static msv_real lean_obj(const lean_prob *q, const msv_real *T)
  * (healthy thrusters with a bound, on one side only), its thrusters on their bounds and
  * the others at t_start clipped; it replaces the clipped pseudo-inverse T when its
  * objective is not larger */
-static MSV_NOINLINE void lean_warm_pick(const lean_prob *q, const lean_start *ws, msv_real *T,
-                                        unsigned *lo_set, unsigned *hi_set)
+static MSV_NOINLINE int lean_warm_pick(const lean_prob *q, const lean_start *ws, msv_real *T,
+                                       unsigned *lo_set, unsigned *hi_set, msv_real r0[6])
 {
     const unsigned both = ws->lo_set & ws->hi_set;
     const unsigned wl = ws->lo_set & ws->bounded & q->healthy & ~both;
     const unsigned wh = ws->hi_set & ws->bounded & q->healthy & ~both;
-    msv_real Tw[NM];
+    msv_real Tw[NM], rw[6];
     unsigned i;
     if ((wl | wh) == 0u) {
-        return;
+        return 0;
     }
     for (i = 0; i < q->n; ++i) {
         msv_real x = ws->t_start[i];
@@ -2444,11 +2450,14 @@ static MSV_NOINLINE void lean_warm_pick(const lean_prob *q, const lean_start *ws
         x = (wl & (1u << i)) ? q->lo[i] : ((wh & (1u << i)) ? q->hi[i] : x);
         Tw[i] = (q->healthy & (1u << i)) ? x : MSV_R(0);
     }
-    if (lean_obj(q, Tw) <= lean_obj(q, T)) {
+    /* the residual of the one chosen is the first of lean_level (r0) */
+    if (lean_obj(q, Tw, rw) <= lean_obj(q, T, r0)) {
         msv_copy(T, Tw, q->n);
+        msv_copy6(r0, rw);
         *lo_set = wl;
         *hi_set = wh;
     }
+    return 1;
 }
 
 /* the one-level solve (no priorities), from the clipped pseudo-inverse T with its working
@@ -2459,8 +2468,9 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], c
                        msv_alloc_out *out)
 {
     lean_prob q;
+    msv_real r0[6]; /* the first residual of lean_level, from the warm start's choice */
     unsigned i, j, its = 0u, budget = (ws != NULL && ws->budget != 0u) ? ws->budget : 0xFFFFu;
-    int unique = 0;
+    int unique = 0, has_r0 = 0;
     q.a = a;
     q.n = a->n;
     q.healthy = all_mask(a->n) & ~a->fault_mask;
@@ -2475,9 +2485,10 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], c
     solve_tolerances(a, q.healthy, tau, scale, q.c, &q.t);
     q.lim = (a->max_iter < budget) ? a->max_iter : budget;
     if (ws != NULL && ws->t_start != NULL) {
-        lean_warm_pick(&q, ws, T, lo_set, hi_set);
+        has_r0 = lean_warm_pick(&q, ws, T, lo_set, hi_set, r0);
     }
-    if (lean_level(&q, T, lo_set, hi_set, &its, sat, &unique) == LEAN_CAPPED) {
+    if (lean_level(&q, T, lo_set, hi_set, &its, sat, &unique, has_r0 ? r0 : NULL) ==
+        LEAN_CAPPED) {
         out->capped = 1;
     }
     out->iterations += its;
