@@ -1349,6 +1349,8 @@ typedef struct lean_prob {
 #define LEAN_DONE 0
 #define LEAN_CAPPED 1
 
+static msv_real lean_resid(const lean_prob *q, const msv_real *T, msv_real r[6]);
+
 /* the rank decisions of the Gram matrices: a row (column) is independent of the earlier
  * ones when the squared sine of its angle to them is above MSV_RANK_RTOL, and it is not
  * rounding noise (a norm below EPS of the largest) */
@@ -1849,20 +1851,31 @@ static void lean_after_move(const lean_prob *q, unsigned block, msv_real alpha, 
  */
 static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo_set,
                                    unsigned *hi_set, unsigned *its, unsigned *sat, int *unique,
-                                   const msv_real *r0)
+                                   const msv_real *r0, msv_real ew[2], int *has_ew)
 {
     const msv_alloc *a = q->a;
     msv_real r[6], dlt[NM], P[TRI(NM)];
     unsigned it, i, j, no_release = 0u, released = 0u;
     int free_step = 0, colrank = 0, first = 1;
     *unique = 0;
+    *has_ew = 0;
     for (it = 0; it < q->lim; ++it) {
         const unsigned F = *lo_set | *hi_set;
         const unsigned U = q->healthy & ~F;
         unsigned nU = 0u, idx[NM], block;
         msv_real step = MSV_R(0), xs = q->t.scale, alpha;
+        *has_ew = 0;
         if (it == 0u && r0 != NULL) {
             msv_copy6(r, r0); /* the residual of the warm start's choice (the same sums) */
+        } else if (free_step) {
+            /* a stationarity test after a full step, often the last iteration: the residual
+             * with its rounding scale, lean_norm's start (lean_err) when the level ends here */
+            ew[1] = lean_resid(q, T, r);
+            ew[0] = MSV_R(0);
+            for (j = 0; j < 6; ++j) {
+                ew[0] += r[j] * r[j];
+            }
+            *has_ew = 1;
         } else {
             lean_wrench(q, T, q->healthy, r);
             for (j = 0; j < 6; ++j) {
@@ -2198,12 +2211,12 @@ static int lean_vertex_ok(const lean_prob *q, const msv_real *L, unsigned droppe
     return tlo <= thi;
 }
 
-/* ||S (B T - tau)||^2 and *wabs = max_j sum_i |S_j B_ji T_i| (the wrench's rounding scale);
- * the twelve sums in registers, over the thrusters in order */
-static msv_real lean_err(const lean_prob *q, const msv_real *T, msv_real *wabs)
+/* r = S (B T - tau); returns max_j sum_i |S_j B_ji T_i| (the wrench's rounding scale); the
+ * twelve sums in registers, over the thrusters in order */
+static msv_real lean_resid(const lean_prob *q, const msv_real *T, msv_real r[6])
 {
     const msv_real *B = &q->a->B[0][0], *S = q->a->wrench_weight;
-    msv_real s[6], a[6], e = MSV_R(0), w = MSV_R(0);
+    msv_real s[6], a[6], w = MSV_R(0);
     msv_real s0 = 0, s1 = 0, s2 = 0, s3 = 0, s4 = 0, s5 = 0;
     msv_real a0 = 0, a1 = 0, a2 = 0, a3 = 0, a4 = 0, a5 = 0;
     unsigned i, j;
@@ -2238,11 +2251,22 @@ static msv_real lean_err(const lean_prob *q, const msv_real *T, msv_real *wabs)
     a[4] = a4;
     a[5] = a5;
     for (j = 0; j < 6; ++j) {
-        const msv_real r = S[j] * s[j] - q->b[j], t = S[j] * a[j];
-        e += r * r;
+        const msv_real t = S[j] * a[j];
+        r[j] = S[j] * s[j] - q->b[j];
         w = (t > w) ? t : w;
     }
-    *wabs = w;
+    return w;
+}
+
+/* ||S (B T - tau)||^2 and *wabs (lean_resid) */
+static msv_real lean_err(const lean_prob *q, const msv_real *T, msv_real *wabs)
+{
+    msv_real r[6], e = MSV_R(0);
+    unsigned j;
+    *wabs = lean_resid(q, T, r);
+    for (j = 0; j < 6; ++j) {
+        e += r[j] * r[j];
+    }
     return e;
 }
 
@@ -2277,14 +2301,19 @@ static int lean_lost(const lean_prob *q, msv_real *T, const msv_real *T_old, msv
  * KKT test is lean_kkt, whose residual gives the descent direction.
  */
 static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_set,
-                                  unsigned *hi_set, unsigned *its)
+                                  unsigned *hi_set, unsigned *its, const msv_real *ew)
 {
     msv_real buf[3 * NM], e0, w0, P[21];
     /* T_old, dlt and z are dead while lean_kkt runs: its scratch */
     msv_real *const T_old = buf, *const dlt = buf + NM, *const z = buf + 2 * NM;
     unsigned it, i, no_release = 0u, released = 0u, U_f = 0u, dropped = 0u;
     int free_step = 0, have_f = 0;
-    e0 = lean_err(q, T, &w0);
+    if (ew != NULL) {
+        e0 = ew[0]; /* lean_err of this T, from lean_level's last iteration */
+        w0 = ew[1];
+    } else {
+        e0 = lean_err(q, T, &w0);
+    }
     for (it = 0; it < q->lim; ++it) {
         const unsigned F = *lo_set | *hi_set;
         unsigned U = q->healthy & ~F, block;
@@ -2469,8 +2498,9 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], c
 {
     lean_prob q;
     msv_real r0[6]; /* the first residual of lean_level, from the warm start's choice */
+    msv_real ew[2]; /* lean_err of lean_level's end, when its last iteration had it */
     unsigned i, j, its = 0u, budget = (ws != NULL && ws->budget != 0u) ? ws->budget : 0xFFFFu;
-    int unique = 0, has_r0 = 0;
+    int unique = 0, has_r0 = 0, has_ew = 0;
     q.a = a;
     q.n = a->n;
     q.healthy = all_mask(a->n) & ~a->fault_mask;
@@ -2487,8 +2517,8 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], c
     if (ws != NULL && ws->t_start != NULL) {
         has_r0 = lean_warm_pick(&q, ws, T, lo_set, hi_set, r0);
     }
-    if (lean_level(&q, T, lo_set, hi_set, &its, sat, &unique, has_r0 ? r0 : NULL) ==
-        LEAN_CAPPED) {
+    if (lean_level(&q, T, lo_set, hi_set, &its, sat, &unique, has_r0 ? r0 : NULL, ew,
+                   &has_ew) == LEAN_CAPPED) {
         out->capped = 1;
     }
     out->iterations += its;
@@ -2502,7 +2532,7 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], c
         return;
     }
     q.lim = (a->max_iter < budget) ? a->max_iter : budget;
-    if (lean_norm(&q, T, lo_set, hi_set, &its) == LEAN_CAPPED) {
+    if (lean_norm(&q, T, lo_set, hi_set, &its, has_ew ? ew : NULL) == LEAN_CAPPED) {
         out->capped = 1;
     }
     out->iterations += its;
