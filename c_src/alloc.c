@@ -1851,7 +1851,7 @@ static void lean_after_move(const lean_prob *q, unsigned block, msv_real alpha, 
  */
 static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo_set,
                                    unsigned *hi_set, unsigned *its, unsigned *sat, int *unique,
-                                   const msv_real *r0, msv_real ew[2], int *has_ew)
+                                   msv_real hand[6], int has_r0, int *has_ew)
 {
     const msv_alloc *a = q->a;
     msv_real r[6], dlt[NM], P[TRI(NM)];
@@ -1865,15 +1865,15 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
         unsigned nU = 0u, idx[NM], block;
         msv_real step = MSV_R(0), xs = q->t.scale, alpha;
         *has_ew = 0;
-        if (it == 0u && r0 != NULL) {
-            msv_copy6(r, r0); /* the residual of the warm start's choice (the same sums) */
+        if (it == 0u && has_r0) {
+            msv_copy6(r, hand); /* the residual of the warm start's choice (the same sums) */
         } else if (free_step) {
             /* a stationarity test after a full step, often the last iteration: the residual
              * with its rounding scale, lean_norm's start (lean_err) when the level ends here */
-            ew[1] = lean_resid(q, T, r);
-            ew[0] = MSV_R(0);
+            hand[1] = lean_resid(q, T, r); /* (hand, read at iteration 0 only, is free) */
+            hand[0] = MSV_R(0);
             for (j = 0; j < 6; ++j) {
-                ew[0] += r[j] * r[j];
+                hand[0] += r[j] * r[j];
             }
             *has_ew = 1;
         } else {
@@ -2497,8 +2497,9 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], c
                        msv_alloc_out *out)
 {
     lean_prob q;
-    msv_real r0[6]; /* the first residual of lean_level, from the warm start's choice */
-    msv_real ew[2]; /* lean_err of lean_level's end, when its last iteration had it */
+    /* in: lean_level's first residual, from the warm start's choice; out: lean_err of its
+     * end (e, wabs), when its last iteration had them */
+    msv_real hand[6];
     unsigned i, j, its = 0u, budget = (ws != NULL && ws->budget != 0u) ? ws->budget : 0xFFFFu;
     int unique = 0, has_r0 = 0, has_ew = 0;
     q.a = a;
@@ -2515,10 +2516,10 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], c
     solve_tolerances(a, q.healthy, tau, scale, q.c, &q.t);
     q.lim = (a->max_iter < budget) ? a->max_iter : budget;
     if (ws != NULL && ws->t_start != NULL) {
-        has_r0 = lean_warm_pick(&q, ws, T, lo_set, hi_set, r0);
+        has_r0 = lean_warm_pick(&q, ws, T, lo_set, hi_set, hand);
     }
-    if (lean_level(&q, T, lo_set, hi_set, &its, sat, &unique, has_r0 ? r0 : NULL, ew,
-                   &has_ew) == LEAN_CAPPED) {
+    if (lean_level(&q, T, lo_set, hi_set, &its, sat, &unique, hand, has_r0, &has_ew) ==
+        LEAN_CAPPED) {
         out->capped = 1;
     }
     out->iterations += its;
@@ -2532,7 +2533,7 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], c
         return;
     }
     q.lim = (a->max_iter < budget) ? a->max_iter : budget;
-    if (lean_norm(&q, T, lo_set, hi_set, &its, has_ew ? ew : NULL) == LEAN_CAPPED) {
+    if (lean_norm(&q, T, lo_set, hi_set, &its, has_ew ? hand : NULL) == LEAN_CAPPED) {
         out->capped = 1;
     }
     out->iterations += its;
