@@ -1840,6 +1840,34 @@ static void lean_after_move(const lean_prob *q, unsigned block, msv_real alpha, 
     }
 }
 
+/* the null vector of a 6 x 6 Gram from its packed factor when exactly one row (j, the one
+ * dropped) depends on the ones before it: v = [-L11'^-1 l_j; 1; 0] (G v = 0) */
+static void gram_null(const msv_real *L, unsigned dropped, msv_real v[6])
+{
+    unsigned j = 0u, k, m;
+    while (!(dropped & (1u << j))) {
+        ++j;
+    }
+    for (k = 0; k < 6u; ++k) {
+        v[k] = (k == j) ? MSV_R(1) : MSV_R(0);
+    }
+    for (k = j; k-- > 0u;) {
+        msv_real s = -L[TRI(j) + k];
+        for (m = k + 1u; m < j; ++m) {
+            s -= L[TRI(m) + k] * v[m];
+        }
+        v[k] = s / L[TRI(k) + k];
+    }
+}
+
+/* the row Gram's factor over a free set (it depends on the set only): lean_level and
+ * lean_norm share it while the free set is the same */
+typedef struct lean_fac {
+    msv_real G[21];
+    unsigned U, dropped;
+    int have;
+} lean_fac;
+
 /*
  * The one level: minimise ||S (B T - tau)||^2 over the box from the feasible T with the
  * working set lo_set / hi_set. The step is the least-norm minimiser on the free set (row
@@ -1851,7 +1879,7 @@ static void lean_after_move(const lean_prob *q, unsigned block, msv_real alpha, 
  */
 static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo_set,
                                    unsigned *hi_set, unsigned *its, unsigned *sat, int *unique,
-                                   msv_real hand[6], int has_r0, int *has_ew)
+                                   msv_real hand[6], int has_r0, int *has_ew, lean_fac *fac)
 {
     const msv_alloc *a = q->a;
     msv_real r[6], dlt[NM], P[TRI(NM)];
@@ -1889,17 +1917,40 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
         }
         if (!free_step && nU > 0u) {
             msv_real z[NM];
-            /* six free columns: the column Gram decides as well (one minimiser when it is
-             * regular) and a singular row Gram is not factored in vain */
-            if (nU > 6u && row_gram(q, U, P) == 0u) {
-                /* the least-norm minimiser of ||r + S B_U dlt|| */
+            unsigned rd = 3u; /* (two dependent rows or fewer than six free: the columns) */
+            if (nU >= 6u) {
+                if (!fac->have || fac->U != U) {
+                    fac->dropped = row_gram(q, U, fac->G);
+                    fac->U = U;
+                    fac->have = 1;
+                }
+                rd = fac->dropped;
+            }
+            if ((rd & (rd - 1u)) == 0u) {
+                /* the least-norm minimiser of ||r + S B_U dlt||: -W^-1 B_U' S G^+ r; with one
+                 * dependent row, r is first projected onto the range of G (orthogonal to its
+                 * null vector v), where the factor of the other rows solves G y = r. The
+                 * factor serves lean_norm as well (six free columns of rank 5: the usual
+                 * saturated case) */
                 msv_copy6(z, r);
-                pchol_solve6(P, 0u, z);
+                if (rd != 0u) {
+                    msv_real v[6], vr = MSV_R(0), vv = MSV_R(0);
+                    gram_null(fac->G, rd, v);
+                    for (j = 0; j < 6u; ++j) {
+                        vr += v[j] * z[j];
+                        vv += v[j] * v[j];
+                    }
+                    vr /= vv;
+                    for (j = 0; j < 6u; ++j) {
+                        z[j] -= vr * v[j];
+                    }
+                }
+                pchol_solve6(fac->G, rd, z);
                 lean_back(q, z, U, dlt);
                 for (i = 0; i < q->n; ++i) {
                     dlt[i] = -dlt[i];
                 }
-                colrank = 0;
+                colrank = (nU == 6u && rd == 0u); /* six independent columns */
             } else {
                 /* the column Gram of the scaled columns c_i S b_i, dependent ones dropped */
                 msv_real cols[NM][6], *p = P;
@@ -2160,23 +2211,11 @@ static int lean_vertex_ok(const lean_prob *q, const msv_real *L, unsigned droppe
                           const msv_real *dlt, unsigned F, unsigned lo_set)
 {
     msv_real v[6], tlo = -MSV_R(1e30), thi = MSV_R(1e30), hmax = MSV_R(0);
-    unsigned i, j = 0u, k, m;
+    unsigned i, k;
     if ((dropped & (dropped - 1u)) != 0u) {
         return 0; /* more than one null direction: the non-negative least squares */
     }
-    while (!(dropped & (1u << j))) {
-        ++j;
-    }
-    for (k = 0; k < 6u; ++k) {
-        v[k] = (k == j) ? MSV_R(1) : MSV_R(0);
-    }
-    for (k = j; k-- > 0u;) {
-        msv_real s = -L[TRI(j) + k];
-        for (m = k + 1u; m < j; ++m) {
-            s -= L[TRI(m) + k] * v[m];
-        }
-        v[k] = s / L[TRI(k) + k];
-    }
+    gram_null(L, dropped, v);
     for (k = 0; k < 6u; ++k) {
         v[k] *= q->a->wrench_weight[k];
     }
@@ -2301,13 +2340,14 @@ static int lean_lost(const lean_prob *q, msv_real *T, const msv_real *T_old, msv
  * KKT test is lean_kkt, whose residual gives the descent direction.
  */
 static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_set,
-                                  unsigned *hi_set, unsigned *its, const msv_real *ew)
+                                  unsigned *hi_set, unsigned *its, const msv_real *ew,
+                                  lean_fac *fac)
 {
-    msv_real buf[3 * NM], e0, w0, P[21];
+    msv_real buf[3 * NM], e0, w0, *const P = fac->G;
     /* T_old, dlt and z are dead while lean_kkt runs: its scratch */
     msv_real *const T_old = buf, *const dlt = buf + NM, *const z = buf + 2 * NM;
-    unsigned it, i, no_release = 0u, released = 0u, U_f = 0u, dropped = 0u;
-    int free_step = 0, have_f = 0;
+    unsigned it, i, no_release = 0u, released = 0u;
+    int free_step = 0;
     if (ew != NULL) {
         e0 = ew[0]; /* lean_err of this T, from lean_level's last iteration */
         w0 = ew[1];
@@ -2320,14 +2360,15 @@ static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_
         msv_real step = MSV_R(0), xs = q->t.scale, alpha, tmax = MSV_R(1);
         int kkt = 0;
         if (!free_step) {
-            if (!have_f || U != U_f) {
-                /* the factor of the last iteration serves while the free set is the same */
-                dropped = row_gram(q, U, P);
-                U_f = U;
-                have_f = 1;
+            if (!fac->have || U != fac->U) {
+                /* the factor of the last iteration (or of lean_level) serves while the free
+                 * set is the same */
+                fac->dropped = row_gram(q, U, P);
+                fac->U = U;
+                fac->have = 1;
             }
             lean_wrench(q, T, U, z);
-            pchol_solve6(P, dropped, z);
+            pchol_solve6(P, fac->dropped, z);
             lean_back(q, z, q->healthy, dlt);
             for (i = 0; i < q->n; ++i) {
                 dlt[i] -= T[i]; /* over F: -c_i times the bound's multiplier */
@@ -2357,13 +2398,13 @@ static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_
                 *its = it + 1u;
                 return LEAN_DONE;
             }
-            if (dropped == 0u) {
+            if (fac->dropped == 0u) {
                 released = 1u << pick;
                 *lo_set &= ~released;
                 *hi_set &= ~released;
                 continue;
             }
-            if (lean_vertex_ok(q, P, dropped, dlt, F & q->healthy, *lo_set)) {
+            if (lean_vertex_ok(q, P, fac->dropped, dlt, F & q->healthy, *lo_set)) {
                 *its = it + 1u;
                 return LEAN_DONE;
             }
@@ -2375,7 +2416,7 @@ static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_
                     g[i] = T[i] / q->c[i];
                 }
                 lean_kkt(q, g, *lo_set, *hi_set, P, r, buf); /* P: scratch (recomputed) */
-                have_f = 0;
+                fac->have = 0;
                 for (i = 0; i < q->n; ++i) {
                     rmax = (MSV_FABS(r[i]) > rmax) ? MSV_FABS(r[i]) : rmax;
                     gmax = (MSV_FABS(g[i]) > gmax) ? MSV_FABS(g[i]) : gmax;
@@ -2500,8 +2541,10 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], c
     /* in: lean_level's first residual, from the warm start's choice; out: lean_err of its
      * end (e, wabs), when its last iteration had them */
     msv_real hand[6];
+    lean_fac fac; /* the row Gram's factor, shared by the two levels */
     unsigned i, j, its = 0u, budget = (ws != NULL && ws->budget != 0u) ? ws->budget : 0xFFFFu;
     int unique = 0, has_r0 = 0, has_ew = 0;
+    fac.have = 0;
     q.a = a;
     q.n = a->n;
     q.healthy = all_mask(a->n) & ~a->fault_mask;
@@ -2518,7 +2561,7 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], c
     if (ws != NULL && ws->t_start != NULL) {
         has_r0 = lean_warm_pick(&q, ws, T, lo_set, hi_set, hand);
     }
-    if (lean_level(&q, T, lo_set, hi_set, &its, sat, &unique, hand, has_r0, &has_ew) ==
+    if (lean_level(&q, T, lo_set, hi_set, &its, sat, &unique, hand, has_r0, &has_ew, &fac) ==
         LEAN_CAPPED) {
         out->capped = 1;
     }
@@ -2533,7 +2576,7 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], c
         return;
     }
     q.lim = (a->max_iter < budget) ? a->max_iter : budget;
-    if (lean_norm(&q, T, lo_set, hi_set, &its, has_ew ? hand : NULL) == LEAN_CAPPED) {
+    if (lean_norm(&q, T, lo_set, hi_set, &its, has_ew ? hand : NULL, &fac) == LEAN_CAPPED) {
         out->capped = 1;
     }
     out->iterations += its;
