@@ -1864,9 +1864,20 @@ static void gram_null(const msv_real *L, unsigned dropped, msv_real v[6])
  * lean_norm share it while the free set is the same */
 typedef struct lean_fac {
     msv_real G[21];
+    msv_real v[6];      /* gram_null of G when have_v (one dependent row) */
     unsigned U, dropped;
-    int have;
+    int have, have_v;
 } lean_fac;
+
+/* the row Gram's null vector (one dependent row), formed once per factor */
+static const msv_real *fac_null(lean_fac *fac)
+{
+    if (!fac->have_v) {
+        gram_null(fac->G, fac->dropped, fac->v);
+        fac->have_v = 1;
+    }
+    return fac->v;
+}
 
 /*
  * The one level: minimise ||S (B T - tau)||^2 over the box from the feasible T with the
@@ -1923,6 +1934,7 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
                     fac->dropped = row_gram(q, U, fac->G);
                     fac->U = U;
                     fac->have = 1;
+                    fac->have_v = 0;
                 }
                 rd = fac->dropped;
             }
@@ -1934,8 +1946,8 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
                  * saturated case) */
                 msv_copy6(z, r);
                 if (rd != 0u) {
-                    msv_real v[6], vr = MSV_R(0), vv = MSV_R(0);
-                    gram_null(fac->G, rd, v);
+                    const msv_real *v = fac_null(fac);
+                    msv_real vr = MSV_R(0), vv = MSV_R(0);
                     for (j = 0; j < 6u; ++j) {
                         vr += v[j] * z[j];
                         vv += v[j] * v[j];
@@ -2207,15 +2219,15 @@ static MSV_NOINLINE void lean_kkt(const lean_prob *q, const msv_real *g, unsigne
  * right sign (to tol_n): an interval test. Returns 1 when proved optimal, 0 otherwise
  * (then lean_kkt decides, and finds the descent direction).
  */
-static int lean_vertex_ok(const lean_prob *q, const msv_real *L, unsigned dropped,
-                          const msv_real *dlt, unsigned F, unsigned lo_set)
+static int lean_vertex_ok(const lean_prob *q, lean_fac *fac, const msv_real *dlt, unsigned F,
+                          unsigned lo_set)
 {
     msv_real v[6], tlo = -MSV_R(1e30), thi = MSV_R(1e30), hmax = MSV_R(0);
     unsigned i, k;
-    if ((dropped & (dropped - 1u)) != 0u) {
+    if ((fac->dropped & (fac->dropped - 1u)) != 0u) {
         return 0; /* more than one null direction: the non-negative least squares */
     }
-    gram_null(L, dropped, v);
+    msv_copy6(v, fac_null(fac));
     for (k = 0; k < 6u; ++k) {
         v[k] *= q->a->wrench_weight[k];
     }
@@ -2366,6 +2378,7 @@ static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_
                 fac->dropped = row_gram(q, U, P);
                 fac->U = U;
                 fac->have = 1;
+                fac->have_v = 0;
             }
             lean_wrench(q, T, U, z);
             pchol_solve6(P, fac->dropped, z);
@@ -2404,7 +2417,7 @@ static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_
                 *hi_set &= ~released;
                 continue;
             }
-            if (lean_vertex_ok(q, P, fac->dropped, dlt, F & q->healthy, *lo_set)) {
+            if (lean_vertex_ok(q, fac, dlt, F & q->healthy, *lo_set)) {
                 *its = it + 1u;
                 return LEAN_DONE;
             }
