@@ -1992,13 +1992,9 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
                         }
                     }
                 }
-                if (nU == 6u) {
-                    dropped = pchol6(P, GRAM_OWN, GRAM_MAX);
-                    pchol_solve6(P, dropped, z);
-                } else {
-                    dropped = pchol(P, nU, GRAM_OWN, GRAM_MAX);
-                    pchol_solve(P, nU, dropped, z);
-                }
+                /* (six free columns come here only with two dependent rows or more) */
+                dropped = pchol(P, nU, GRAM_OWN, GRAM_MAX);
+                pchol_solve(P, nU, dropped, z);
                 for (i = 0; i < q->n; ++i) {
                     dlt[i] = MSV_R(0);
                 }

@@ -153,11 +153,15 @@ static void test_lean_against_levels(void)
      * the KKT test, a step of its
      * non-negative least squares, a release of the least-norm level with the free rows of
      * full rank, a degenerate-vertex direction that does not descend, and one blocked at
-     * once */
-    static const unsigned extra[] = {196u,  3876u, 2332u, 890u,  486u,  554u, 274u, 214u,
-                                     1013u, 447u,  1399u, 3055u, 1416u, 867u, 8946u};
-    static const double extra_amp[] = {1.0, 1.0, 1.0, 2.5, 2.5, 2.5, 2.5, 2.5,
-                                       1.0, 1.5, 1.5, 1.0, 1.5, 2.5, 2.5};
+     * once; the last two found again (the same harness, 7 x 40,000 cases in double, 4 x
+     * 20,000 in float) after the first level's step of six free columns went through the
+     * row Gram: a least-norm step that loses the wrench and is undone (2922 at 2.5), and a
+     * descent direction blocked at once (3548 at 1.0; found in float only) */
+    static const unsigned extra[] = {196u,  3876u, 2332u, 890u,  486u,  554u,  274u, 214u,
+                                     1013u, 447u,  1399u, 3055u, 1416u, 867u,  8946u, 2922u,
+                                     3548u};
+    static const double extra_amp[] = {1.0, 1.0, 1.0, 2.5, 2.5, 2.5, 2.5, 2.5, 1.0,
+                                       1.5, 1.5, 1.0, 1.5, 2.5, 2.5, 2.5, 1.0};
     sweep_stats st = {0u, 0u, 0u, 0u};
     unsigned k;
     for (k = 0; k < 400u; ++k) {
