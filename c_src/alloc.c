@@ -1879,6 +1879,22 @@ static const msv_real *fac_null(lean_fac *fac)
     return fac->v;
 }
 
+/* whether the first level's step takes the row Gram over U: at least six free and at most
+ * one dependent row (its factor is formed, or kept from an earlier iteration) */
+static int lean_rows(const lean_prob *q, unsigned U, unsigned nU, lean_fac *fac)
+{
+    if (nU < 6u) {
+        return 0;
+    }
+    if (!fac->have || fac->U != U) {
+        fac->dropped = row_gram(q, U, fac->G);
+        fac->U = U;
+        fac->have = 1;
+        fac->have_v = 0;
+    }
+    return (fac->dropped & (fac->dropped - 1u)) == 0u;
+}
+
 /*
  * The one level: minimise ||S (B T - tau)||^2 over the box from the feasible T with the
  * working set lo_set / hi_set. The step is the least-norm minimiser on the free set (row
@@ -1928,17 +1944,8 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
         }
         if (!free_step && nU > 0u) {
             msv_real z[NM];
-            unsigned rd = 3u; /* (two dependent rows or fewer than six free: the columns) */
-            if (nU >= 6u) {
-                if (!fac->have || fac->U != U) {
-                    fac->dropped = row_gram(q, U, fac->G);
-                    fac->U = U;
-                    fac->have = 1;
-                    fac->have_v = 0;
-                }
-                rd = fac->dropped;
-            }
-            if ((rd & (rd - 1u)) == 0u) {
+            if (lean_rows(q, U, nU, fac)) {
+                const unsigned rd = fac->dropped;
                 /* the least-norm minimiser of ||r + S B_U dlt||: -W^-1 B_U' S G^+ r; with one
                  * dependent row, r is first projected onto the range of G (orthogonal to its
                  * null vector v), where the factor of the other rows solves G y = r. The
