@@ -1349,6 +1349,8 @@ typedef struct lean_prob {
 #define LEAN_DONE 0
 #define LEAN_CAPPED 1
 
+static msv_real lean_resid(const lean_prob *q, const msv_real *T, msv_real r[6]);
+
 /* the rank decisions of the Gram matrices: a row (column) is independent of the earlier
  * ones when the squared sine of its angle to them is above MSV_RANK_RTOL, and it is not
  * rounding noise (a norm below EPS of the largest) */
@@ -1838,6 +1840,61 @@ static void lean_after_move(const lean_prob *q, unsigned block, msv_real alpha, 
     }
 }
 
+/* the null vector of a 6 x 6 Gram from its packed factor when exactly one row (j, the one
+ * dropped) depends on the ones before it: v = [-L11'^-1 l_j; 1; 0] (G v = 0) */
+static void gram_null(const msv_real *L, unsigned dropped, msv_real v[6])
+{
+    unsigned j = 0u, k, m;
+    while (!(dropped & (1u << j))) {
+        ++j;
+    }
+    for (k = 0; k < 6u; ++k) {
+        v[k] = (k == j) ? MSV_R(1) : MSV_R(0);
+    }
+    for (k = j; k-- > 0u;) {
+        msv_real s = -L[TRI(j) + k];
+        for (m = k + 1u; m < j; ++m) {
+            s -= L[TRI(m) + k] * v[m];
+        }
+        v[k] = s / L[TRI(k) + k];
+    }
+}
+
+/* the row Gram's factor over a free set (it depends on the set only): lean_level and
+ * lean_norm share it while the free set is the same */
+typedef struct lean_fac {
+    msv_real G[21];
+    msv_real v[6];      /* gram_null of G when have_v (one dependent row) */
+    unsigned U, dropped;
+    int have, have_v;
+} lean_fac;
+
+/* the row Gram's null vector (one dependent row), formed once per factor */
+static const msv_real *fac_null(lean_fac *fac)
+{
+    if (!fac->have_v) {
+        gram_null(fac->G, fac->dropped, fac->v);
+        fac->have_v = 1;
+    }
+    return fac->v;
+}
+
+/* whether the first level's step takes the row Gram over U: at least six free and at most
+ * one dependent row (its factor is formed, or kept from an earlier iteration) */
+static int lean_rows(const lean_prob *q, unsigned U, unsigned nU, lean_fac *fac)
+{
+    if (nU < 6u) {
+        return 0;
+    }
+    if (!fac->have || fac->U != U) {
+        fac->dropped = row_gram(q, U, fac->G);
+        fac->U = U;
+        fac->have = 1;
+        fac->have_v = 0;
+    }
+    return (fac->dropped & (fac->dropped - 1u)) == 0u;
+}
+
 /*
  * The one level: minimise ||S (B T - tau)||^2 over the box from the feasible T with the
  * working set lo_set / hi_set. The step is the least-norm minimiser on the free set (row
@@ -1848,21 +1905,37 @@ static void lean_after_move(const lean_prob *q, unsigned block, msv_real alpha, 
  * also the least-norm one.
  */
 static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo_set,
-                                   unsigned *hi_set, unsigned *its, unsigned *sat, int *unique)
+                                   unsigned *hi_set, unsigned *its, unsigned *sat, int *unique,
+                                   msv_real hand[6], int has_r0, int *has_ew, lean_fac *fac)
 {
     const msv_alloc *a = q->a;
     msv_real r[6], dlt[NM], P[TRI(NM)];
     unsigned it, i, j, no_release = 0u, released = 0u;
     int free_step = 0, colrank = 0, first = 1;
     *unique = 0;
+    *has_ew = 0;
     for (it = 0; it < q->lim; ++it) {
         const unsigned F = *lo_set | *hi_set;
         const unsigned U = q->healthy & ~F;
         unsigned nU = 0u, idx[NM], block;
         msv_real step = MSV_R(0), xs = q->t.scale, alpha;
-        lean_wrench(q, T, q->healthy, r);
-        for (j = 0; j < 6; ++j) {
-            r[j] -= q->b[j];
+        *has_ew = 0;
+        if (it == 0u && has_r0) {
+            msv_copy6(r, hand); /* the residual of the warm start's choice (the same sums) */
+        } else if (free_step) {
+            /* a stationarity test after a full step, often the last iteration: the residual
+             * with its rounding scale, lean_norm's start (lean_err) when the level ends here */
+            hand[1] = lean_resid(q, T, r); /* (hand, read at iteration 0 only, is free) */
+            hand[0] = MSV_R(0);
+            for (j = 0; j < 6; ++j) {
+                hand[0] += r[j] * r[j];
+            }
+            *has_ew = 1;
+        } else {
+            lean_wrench(q, T, q->healthy, r);
+            for (j = 0; j < 6; ++j) {
+                r[j] -= q->b[j];
+            }
         }
         for (i = 0; i < q->n; ++i) {
             if (U & (1u << i)) {
@@ -1871,17 +1944,32 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
         }
         if (!free_step && nU > 0u) {
             msv_real z[NM];
-            /* six free columns: the column Gram decides as well (one minimiser when it is
-             * regular) and a singular row Gram is not factored in vain */
-            if (nU > 6u && row_gram(q, U, P) == 0u) {
-                /* the least-norm minimiser of ||r + S B_U dlt|| */
+            if (lean_rows(q, U, nU, fac)) {
+                const unsigned rd = fac->dropped;
+                /* the least-norm minimiser of ||r + S B_U dlt||: -W^-1 B_U' S G^+ r; with one
+                 * dependent row, r is first projected onto the range of G (orthogonal to its
+                 * null vector v), where the factor of the other rows solves G y = r. The
+                 * factor serves lean_norm as well (six free columns of rank 5: the usual
+                 * saturated case) */
                 msv_copy6(z, r);
-                pchol_solve6(P, 0u, z);
+                if (rd != 0u) {
+                    const msv_real *v = fac_null(fac);
+                    msv_real vr = MSV_R(0), vv = MSV_R(0);
+                    for (j = 0; j < 6u; ++j) {
+                        vr += v[j] * z[j];
+                        vv += v[j] * v[j];
+                    }
+                    vr /= vv;
+                    for (j = 0; j < 6u; ++j) {
+                        z[j] -= vr * v[j];
+                    }
+                }
+                pchol_solve6(fac->G, rd, z);
                 lean_back(q, z, U, dlt);
                 for (i = 0; i < q->n; ++i) {
                     dlt[i] = -dlt[i];
                 }
-                colrank = 0;
+                colrank = (nU == 6u && rd == 0u); /* six independent columns */
             } else {
                 /* the column Gram of the scaled columns c_i S b_i, dependent ones dropped */
                 msv_real cols[NM][6], *p = P;
@@ -1911,13 +1999,9 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
                         }
                     }
                 }
-                if (nU == 6u) {
-                    dropped = pchol6(P, GRAM_OWN, GRAM_MAX);
-                    pchol_solve6(P, dropped, z);
-                } else {
-                    dropped = pchol(P, nU, GRAM_OWN, GRAM_MAX);
-                    pchol_solve(P, nU, dropped, z);
-                }
+                /* (six free columns come here only with two dependent rows or more) */
+                dropped = pchol(P, nU, GRAM_OWN, GRAM_MAX);
+                pchol_solve(P, nU, dropped, z);
                 for (i = 0; i < q->n; ++i) {
                     dlt[i] = MSV_R(0);
                 }
@@ -2138,27 +2222,15 @@ static MSV_NOINLINE void lean_kkt(const lean_prob *q, const msv_real *g, unsigne
  * right sign (to tol_n): an interval test. Returns 1 when proved optimal, 0 otherwise
  * (then lean_kkt decides, and finds the descent direction).
  */
-static int lean_vertex_ok(const lean_prob *q, const msv_real *L, unsigned dropped,
-                          const msv_real *dlt, unsigned F, unsigned lo_set)
+static int lean_vertex_ok(const lean_prob *q, lean_fac *fac, const msv_real *dlt, unsigned F,
+                          unsigned lo_set)
 {
     msv_real v[6], tlo = -MSV_R(1e30), thi = MSV_R(1e30), hmax = MSV_R(0);
-    unsigned i, j = 0u, k, m;
-    if ((dropped & (dropped - 1u)) != 0u) {
+    unsigned i, k;
+    if ((fac->dropped & (fac->dropped - 1u)) != 0u) {
         return 0; /* more than one null direction: the non-negative least squares */
     }
-    while (!(dropped & (1u << j))) {
-        ++j;
-    }
-    for (k = 0; k < 6u; ++k) {
-        v[k] = (k == j) ? MSV_R(1) : MSV_R(0);
-    }
-    for (k = j; k-- > 0u;) {
-        msv_real s = -L[TRI(j) + k];
-        for (m = k + 1u; m < j; ++m) {
-            s -= L[TRI(m) + k] * v[m];
-        }
-        v[k] = s / L[TRI(k) + k];
-    }
+    msv_copy6(v, fac_null(fac));
     for (k = 0; k < 6u; ++k) {
         v[k] *= q->a->wrench_weight[k];
     }
@@ -2193,12 +2265,12 @@ static int lean_vertex_ok(const lean_prob *q, const msv_real *L, unsigned droppe
     return tlo <= thi;
 }
 
-/* ||S (B T - tau)||^2 and *wabs = max_j sum_i |S_j B_ji T_i| (the wrench's rounding scale);
- * the twelve sums in registers, over the thrusters in order */
-static msv_real lean_err(const lean_prob *q, const msv_real *T, msv_real *wabs)
+/* r = S (B T - tau); returns max_j sum_i |S_j B_ji T_i| (the wrench's rounding scale); the
+ * twelve sums in registers, over the thrusters in order */
+static msv_real lean_resid(const lean_prob *q, const msv_real *T, msv_real r[6])
 {
     const msv_real *B = &q->a->B[0][0], *S = q->a->wrench_weight;
-    msv_real s[6], a[6], e = MSV_R(0), w = MSV_R(0);
+    msv_real s[6], a[6], w = MSV_R(0);
     msv_real s0 = 0, s1 = 0, s2 = 0, s3 = 0, s4 = 0, s5 = 0;
     msv_real a0 = 0, a1 = 0, a2 = 0, a3 = 0, a4 = 0, a5 = 0;
     unsigned i, j;
@@ -2233,11 +2305,22 @@ static msv_real lean_err(const lean_prob *q, const msv_real *T, msv_real *wabs)
     a[4] = a4;
     a[5] = a5;
     for (j = 0; j < 6; ++j) {
-        const msv_real r = S[j] * s[j] - q->b[j], t = S[j] * a[j];
-        e += r * r;
+        const msv_real t = S[j] * a[j];
+        r[j] = S[j] * s[j] - q->b[j];
         w = (t > w) ? t : w;
     }
-    *wabs = w;
+    return w;
+}
+
+/* ||S (B T - tau)||^2 and *wabs (lean_resid) */
+static msv_real lean_err(const lean_prob *q, const msv_real *T, msv_real *wabs)
+{
+    msv_real r[6], e = MSV_R(0);
+    unsigned j;
+    *wabs = lean_resid(q, T, r);
+    for (j = 0; j < 6; ++j) {
+        e += r[j] * r[j];
+    }
     return e;
 }
 
@@ -2272,28 +2355,36 @@ static int lean_lost(const lean_prob *q, msv_real *T, const msv_real *T_old, msv
  * KKT test is lean_kkt, whose residual gives the descent direction.
  */
 static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_set,
-                                  unsigned *hi_set, unsigned *its)
+                                  unsigned *hi_set, unsigned *its, const msv_real *ew,
+                                  lean_fac *fac)
 {
-    msv_real buf[3 * NM], e0, w0, P[21];
+    msv_real buf[3 * NM], e0, w0, *const P = fac->G;
     /* T_old, dlt and z are dead while lean_kkt runs: its scratch */
     msv_real *const T_old = buf, *const dlt = buf + NM, *const z = buf + 2 * NM;
-    unsigned it, i, no_release = 0u, released = 0u, U_f = 0u, dropped = 0u;
-    int free_step = 0, have_f = 0;
-    e0 = lean_err(q, T, &w0);
+    unsigned it, i, no_release = 0u, released = 0u;
+    int free_step = 0;
+    if (ew != NULL) {
+        e0 = ew[0]; /* lean_err of this T, from lean_level's last iteration */
+        w0 = ew[1];
+    } else {
+        e0 = lean_err(q, T, &w0);
+    }
     for (it = 0; it < q->lim; ++it) {
         const unsigned F = *lo_set | *hi_set;
         unsigned U = q->healthy & ~F, block;
         msv_real step = MSV_R(0), xs = q->t.scale, alpha, tmax = MSV_R(1);
         int kkt = 0;
         if (!free_step) {
-            if (!have_f || U != U_f) {
-                /* the factor of the last iteration serves while the free set is the same */
-                dropped = row_gram(q, U, P);
-                U_f = U;
-                have_f = 1;
+            if (!fac->have || U != fac->U) {
+                /* the factor of the last iteration (or of lean_level) serves while the free
+                 * set is the same */
+                fac->dropped = row_gram(q, U, P);
+                fac->U = U;
+                fac->have = 1;
+                fac->have_v = 0;
             }
             lean_wrench(q, T, U, z);
-            pchol_solve6(P, dropped, z);
+            pchol_solve6(P, fac->dropped, z);
             lean_back(q, z, q->healthy, dlt);
             for (i = 0; i < q->n; ++i) {
                 dlt[i] -= T[i]; /* over F: -c_i times the bound's multiplier */
@@ -2323,13 +2414,13 @@ static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_
                 *its = it + 1u;
                 return LEAN_DONE;
             }
-            if (dropped == 0u) {
+            if (fac->dropped == 0u) {
                 released = 1u << pick;
                 *lo_set &= ~released;
                 *hi_set &= ~released;
                 continue;
             }
-            if (lean_vertex_ok(q, P, dropped, dlt, F & q->healthy, *lo_set)) {
+            if (lean_vertex_ok(q, fac, dlt, F & q->healthy, *lo_set)) {
                 *its = it + 1u;
                 return LEAN_DONE;
             }
@@ -2341,7 +2432,7 @@ static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_
                     g[i] = T[i] / q->c[i];
                 }
                 lean_kkt(q, g, *lo_set, *hi_set, P, r, buf); /* P: scratch (recomputed) */
-                have_f = 0;
+                fac->have = 0;
                 for (i = 0; i < q->n; ++i) {
                     rmax = (MSV_FABS(r[i]) > rmax) ? MSV_FABS(r[i]) : rmax;
                     gmax = (MSV_FABS(g[i]) > gmax) ? MSV_FABS(g[i]) : gmax;
@@ -2410,15 +2501,16 @@ typedef struct lean_start {
     unsigned budget;          /* iterations of this call (0: the allocator's own bound) */
 } lean_start;
 
-/* ||S (B T - tau)||^2 (the wrench over the healthy thrusters, failed ones are at 0) */
-static msv_real lean_obj(const lean_prob *q, const msv_real *T)
+/* ||S (B T - tau)||^2 (the wrench over the healthy thrusters, failed ones are at 0) and the
+ * residual y = S B T - S tau */
+static msv_real lean_obj(const lean_prob *q, const msv_real *T, msv_real y[6])
 {
-    msv_real y[6], e = MSV_R(0);
+    msv_real e = MSV_R(0);
     unsigned j;
     lean_wrench(q, T, q->healthy, y);
     for (j = 0; j < 6u; ++j) {
-        const msv_real r = y[j] - q->b[j];
-        e += r * r;
+        y[j] -= q->b[j];
+        e += y[j] * y[j];
     }
     return e;
 }
@@ -2427,16 +2519,16 @@ static msv_real lean_obj(const lean_prob *q, const msv_real *T)
  * (healthy thrusters with a bound, on one side only), its thrusters on their bounds and
  * the others at t_start clipped; it replaces the clipped pseudo-inverse T when its
  * objective is not larger */
-static MSV_NOINLINE void lean_warm_pick(const lean_prob *q, const lean_start *ws, msv_real *T,
-                                        unsigned *lo_set, unsigned *hi_set)
+static MSV_NOINLINE int lean_warm_pick(const lean_prob *q, const lean_start *ws, msv_real *T,
+                                       unsigned *lo_set, unsigned *hi_set, msv_real r0[6])
 {
     const unsigned both = ws->lo_set & ws->hi_set;
     const unsigned wl = ws->lo_set & ws->bounded & q->healthy & ~both;
     const unsigned wh = ws->hi_set & ws->bounded & q->healthy & ~both;
-    msv_real Tw[NM];
+    msv_real Tw[NM], rw[6];
     unsigned i;
     if ((wl | wh) == 0u) {
-        return;
+        return 0;
     }
     for (i = 0; i < q->n; ++i) {
         msv_real x = ws->t_start[i];
@@ -2444,11 +2536,14 @@ static MSV_NOINLINE void lean_warm_pick(const lean_prob *q, const lean_start *ws
         x = (wl & (1u << i)) ? q->lo[i] : ((wh & (1u << i)) ? q->hi[i] : x);
         Tw[i] = (q->healthy & (1u << i)) ? x : MSV_R(0);
     }
-    if (lean_obj(q, Tw) <= lean_obj(q, T)) {
+    /* the residual of the one chosen is the first of lean_level (r0) */
+    if (lean_obj(q, Tw, rw) <= lean_obj(q, T, r0)) {
         msv_copy(T, Tw, q->n);
+        msv_copy6(r0, rw);
         *lo_set = wl;
         *hi_set = wh;
     }
+    return 1;
 }
 
 /* the one-level solve (no priorities), from the clipped pseudo-inverse T with its working
@@ -2459,8 +2554,13 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], c
                        msv_alloc_out *out)
 {
     lean_prob q;
+    /* in: lean_level's first residual, from the warm start's choice; out: lean_err of its
+     * end (e, wabs), when its last iteration had them */
+    msv_real hand[6];
+    lean_fac fac; /* the row Gram's factor, shared by the two levels */
     unsigned i, j, its = 0u, budget = (ws != NULL && ws->budget != 0u) ? ws->budget : 0xFFFFu;
-    int unique = 0;
+    int unique = 0, has_r0 = 0, has_ew = 0;
+    fac.have = 0;
     q.a = a;
     q.n = a->n;
     q.healthy = all_mask(a->n) & ~a->fault_mask;
@@ -2475,9 +2575,10 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], c
     solve_tolerances(a, q.healthy, tau, scale, q.c, &q.t);
     q.lim = (a->max_iter < budget) ? a->max_iter : budget;
     if (ws != NULL && ws->t_start != NULL) {
-        lean_warm_pick(&q, ws, T, lo_set, hi_set);
+        has_r0 = lean_warm_pick(&q, ws, T, lo_set, hi_set, hand);
     }
-    if (lean_level(&q, T, lo_set, hi_set, &its, sat, &unique) == LEAN_CAPPED) {
+    if (lean_level(&q, T, lo_set, hi_set, &its, sat, &unique, hand, has_r0, &has_ew, &fac) ==
+        LEAN_CAPPED) {
         out->capped = 1;
     }
     out->iterations += its;
@@ -2491,7 +2592,7 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], c
         return;
     }
     q.lim = (a->max_iter < budget) ? a->max_iter : budget;
-    if (lean_norm(&q, T, lo_set, hi_set, &its) == LEAN_CAPPED) {
+    if (lean_norm(&q, T, lo_set, hi_set, &its, has_ew ? hand : NULL, &fac) == LEAN_CAPPED) {
         out->capped = 1;
     }
     out->iterations += its;
