@@ -149,11 +149,12 @@ static unsigned pinv_subset(const msv_real *B, const msv_real *sc, const msv_rea
 typedef struct lsq_rows {
     const msv_alloc *a;
     unsigned n, healthy;
-    msv_real c[NM];               /* W^-1/2 */
+    const msv_real *c;            /* W^-1/2 (NM values, the caller's) */
 } lsq_rows;                       /* what the rows Sb need (init's pseudo-inverse: only this) */
 
 typedef struct lsq_prob {
     lsq_rows r;
+    msv_real c[NM];               /* r.c */
     const msv_real *lo, *hi;      /* the box (a->n values) */
     msv_real st[6];               /* S tau */
     msv_real tol_x, tol_g;        /* step (relative to the thrust scale) and multiplier
@@ -420,7 +421,8 @@ static MSV_INLINE void kkt_project(const lsq_rows *p, const unsigned char *ax, u
  * non-negative least squares min |Nh (g - E nu)|, nu >= 0 (Lawson-Hanson), and returns
  * r = Nh (g - E nu). r = 0 proves optimality; otherwise -r keeps the wrench, moves every
  * fixed thruster inwards or not at all, and descends: g' (-r) = -|r|^2. nu (n values) is
- * the caller's scratch; returns the fixed bounds whose multiplier is above tol.
+ * the caller's scratch; returns the fixed bounds whose multiplier is above tol. G: scratch
+ * for the packed 6 x 6 Gram factors.
  *
  * Nothing |F| x |F| is formed: Nh v = v - K' (K K')^+ K v through the Cholesky of the 6 x 6
  * row Gram of K (the rows rmask over the healthy thrusters), and the passive set's least
@@ -429,14 +431,16 @@ static MSV_INLINE void kkt_project(const lsq_rows *p, const unsigned char *ax, u
  * other healthy coordinates C, y = (K_C K_C')^+ K_C g_C (again a 6 x 6 Gram), and
  * z_i = sg_i (g - K' y)_i. It is unique unless K_C has lower rank than K (a combination of
  * the passive bounds lies in the earlier levels' rows): then the new bound depends on the
- * passive ones and is excluded. (The lean path's lean_kkt is the same loop with Nh
- * through its own Gram, and the passive block of Q = E' Nh E.)
+ * passive ones and is excluded. Both solvers call it: the general one on its later levels
+ * (through kkt_general), the lean one at a degenerate vertex of its least-norm level
+ * (rmask all six axes, g and r in the scaled coordinates d = W^1/2 T; G is its own row
+ * factor's storage, dead while this runs).
  */
 static MSV_NOINLINE unsigned kkt_residual(const lsq_rows *p, unsigned rmask, const msv_real *g,
                                           unsigned lo_set, unsigned hi_set, msv_real tol,
-                                          msv_real *r, msv_real *nu)
+                                          msv_real *r, msv_real *nu, msv_real G[21])
 {
-    msv_real G[21], y[6];
+    msv_real y[6];
     msv_real *const z = r; /* the passive values: r is not needed in the inner loop */
     unsigned char ax[6], id[NM];
     unsigned m = 0u, a, i, it, passive = 0u, excluded = 0u;
@@ -529,6 +533,15 @@ static MSV_NOINLINE unsigned kkt_residual(const lsq_rows *p, unsigned rmask, con
         }
     }
     return excluded;
+}
+
+/* kkt_residual with its Gram scratch in its own frame (the general solver has none free) */
+static MSV_NOINLINE unsigned kkt_general(const lsq_rows *p, unsigned rmask, const msv_real *g,
+                                         unsigned lo_set, unsigned hi_set, msv_real tol,
+                                         msv_real *r, msv_real *nu)
+{
+    msv_real G[21];
+    return kkt_residual(p, rmask, g, lo_set, hi_set, tol, r, nu, G);
 }
 
 /*
@@ -659,7 +672,7 @@ static MSV_INLINE unsigned solve_level(const lsq_prob *p, unsigned lmask, unsign
             msv_real rmax = MSV_R(0), gmax = MSV_R(0), gd = MSV_R(0);
             msv_real curv = MSV_R(0), f = MSV_R(0);
             const unsigned pos =
-                kkt_residual(&p->r, rmask, g, *lo_set, *hi_set, p->tol_g, r, x_old);
+                kkt_general(&p->r, rmask, g, *lo_set, *hi_set, p->tol_g, r, x_old);
             for (i = 0; i < p->r.n; ++i) {
                 rmax = (MSV_FABS(r[i]) > rmax) ? MSV_FABS(r[i]) : rmax;
                 gmax = (MSV_FABS(g[i]) > gmax) ? MSV_FABS(g[i]) : gmax;
@@ -860,15 +873,16 @@ static MSV_NOINLINE void lex_pinv_levels(const msv_alloc *a, unsigned healthy,
                                          msv_real H[NM][6])
 {
     lsq_rows p;
-    msv_real ws[12], res[6];
+    msv_real ws[12], res[6], c[NM];
     unsigned i, j, k, l;
     memset(&p, 0, sizeof p);
     p.a = a;
     p.n = a->n;
     p.healthy = healthy;
     for (i = 0; i < NM; ++i) {
-        p.c[i] = (i < a->n) ? MSV_R(1) / MSV_SQRT(a->weight[i]) : MSV_R(0);
+        c[i] = (i < a->n) ? MSV_R(1) / MSV_SQRT(a->weight[i]) : MSV_R(0);
     }
+    p.c = c;
     for (k = 0; k < 6u; ++k) {
         /* column k: tau = e_k */
         unsigned rmask = 0u; /* d (scaled thrust) is built in column k of H */
@@ -1289,8 +1303,9 @@ static MSV_NOINLINE void general_prob(const msv_alloc *a, const msv_real tau[6],
     p->r.n = a->n;
     p->r.healthy = healthy;
     for (i = 0; i < NM; ++i) {
-        p->r.c[i] = (i < a->n) ? MSV_R(1) / MSV_SQRT(a->weight[i]) : MSV_R(1);
+        p->c[i] = (i < a->n) ? MSV_R(1) / MSV_SQRT(a->weight[i]) : MSV_R(1);
     }
+    p->r.c = p->c;
     for (j = 0; j < 6; ++j) {
         p->st[j] = a->wrench_weight[j] * tau[j];
     }
@@ -1986,146 +2001,14 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
     return LEAN_CAPPED;
 }
 
-/* x - M' (M M')^+ M x over the healthy thrusters, M = S B W^-1/2 (scaled coordinates):
- * the part of x that keeps the wrench. L, dropped: pchol of the healthy row Gram; out must
- * not be x. */
-static void lean_null(const lean_prob *q, const msv_real *L, unsigned dropped,
-                      const msv_real *x, msv_real *out)
+/* the rows of kkt_residual for the lean problem: S B W^-1/2 over the healthy thrusters
+ * (sb_at forms the same products as the lean path's Gram) */
+static void lean_rows(const lean_prob *q, lsq_rows *p)
 {
-    msv_real y[6];
-    unsigned i;
-    /* out (not x) holds the intermediate vectors */
-    for (i = 0; i < q->n; ++i) {
-        out[i] = q->c[i] * x[i];
-    }
-    lean_wrench(q, out, q->healthy, y);
-    pchol_solve6(L, dropped, y);
-    lean_back(q, y, q->healthy, out);
-    for (i = 0; i < q->n; ++i) {
-        out[i] = (q->healthy & (1u << i)) ? x[i] - out[i] / q->c[i] : MSV_R(0);
-    }
-}
-
-/*
- * The least-norm level's KKT test at a degenerate vertex (the free thrusters' rows of less
- * than full rank: the multipliers of the fixed bounds need not be unique). With Nh the
- * projector onto the directions that keep the wrench (over every healthy thruster) and E
- * the fixed bounds' inward unit vectors, the non-negative least squares
- * min |Nh (g - E nu)|, nu >= 0 (Lawson-Hanson on the normal equations Q = E' Nh E), and
- * r = Nh (g - E nu) (scaled coordinates). r = 0 proves optimality; otherwise -r keeps the
- * wrench, moves every fixed thruster inwards or not at all, and descends: g' (-r) = -|r|^2.
- * L: scratch for the factor of the healthy Gram.
- */
-static MSV_NOINLINE void lean_kkt(const lean_prob *q, const msv_real *g, unsigned lo_set,
-                                  unsigned hi_set, msv_real L[21], msv_real *r, msv_real *wk)
-{
-    msv_real Q[TRI(NM)], Qp[TRI(NM)], *const qv = wk, *const nu = wk + NM, *const z = wk + 2 * NM;
-    unsigned char id[NM];
-    unsigned m = 0u, a, b, i, it, passive = 0u, excluded = 0u, dropped;
-    const unsigned F = (lo_set | hi_set) & q->healthy;
-    dropped = row_gram(q, q->healthy, L);
-    lean_null(q, L, dropped, g, r); /* Nh g */
-    for (i = 0; i < q->n; ++i) {
-        if (F & (1u << i)) {
-            id[m++] = (unsigned char)i;
-        }
-    }
-    /* Q_ab = s_a s_b (delta_ab - m_a' G^+ m_b), m_a = c_a S b_a; q_a = s_a (Nh g)_a */
-    for (a = 0; a < m; ++a) {
-        msv_real v[6];
-        const unsigned ia = id[a];
-        const msv_real sa = (lo_set & (1u << ia)) ? MSV_R(1) : MSV_R(-1);
-        for (i = 0; i < 6u; ++i) {
-            v[i] = q->a->wrench_weight[i] * q->a->B[i][ia] * q->c[ia];
-        }
-        pchol_solve6(L, dropped, v);
-        for (i = 0; i < 6u; ++i) {
-            v[i] *= q->a->wrench_weight[i];
-        }
-        for (b = 0; b <= a; ++b) {
-            const unsigned ib = id[b];
-            const msv_real sb = (lo_set & (1u << ib)) ? MSV_R(1) : MSV_R(-1);
-            msv_real s = MSV_R(0);
-            for (i = 0; i < 6u; ++i) {
-                s += q->a->B[i][ib] * v[i];
-            }
-            Q[TRI(a) + b] = sa * sb * (((a == b) ? MSV_R(1) : MSV_R(0)) - q->c[ib] * s);
-        }
-        qv[a] = sa * r[ia];
-        nu[a] = MSV_R(0);
-    }
-    for (it = 0; it < 3u * NM; ++it) {
-        msv_real wbest = q->t.tol_n;
-        unsigned jb = NM, inner;
-        for (a = 0; a < m; ++a) {
-            msv_real w = qv[a];
-            for (b = 0; b < m; ++b) {
-                w -= Q[(a >= b) ? TRI(a) + b : TRI(b) + a] * nu[b];
-            }
-            if (!((passive | excluded) & (1u << a)) && w > wbest) {
-                wbest = w;
-                jb = a;
-            }
-        }
-        if (jb == NM) {
-            break;
-        }
-        passive |= 1u << jb;
-        for (inner = 0; inner < NM; ++inner) {
-            unsigned char pi[NM];
-            unsigned np = 0u, c, d;
-            msv_real alpha = MSV_R(1);
-            int all_pos = 1;
-            for (a = 0; a < m; ++a) {
-                if (passive & (1u << a)) {
-                    pi[np++] = (unsigned char)a;
-                }
-            }
-            for (c = 0; c < np; ++c) {
-                z[c] = qv[pi[c]];
-                for (d = 0; d <= c; ++d) {
-                    Qp[TRI(c) + d] = Q[TRI(pi[c]) + pi[d]];
-                }
-            }
-            if (pchol(Qp, np, MSV_R(0), MSV_R(1e3) * MSV_EPS) != 0u) {
-                /* the new bound depends on the passive ones: it cannot lower the residual */
-                passive &= ~(1u << jb);
-                excluded |= 1u << jb;
-                break;
-            }
-            pchol_solve(Qp, np, 0u, z);
-            for (c = 0; c < np; ++c) {
-                if (!(z[c] > MSV_R(0))) {
-                    const msv_real den = nu[pi[c]] - z[c];
-                    all_pos = 0;
-                    if (den > MSV_R(0) && nu[pi[c]] / den < alpha) {
-                        alpha = nu[pi[c]] / den;
-                    }
-                }
-            }
-            if (all_pos) {
-                for (c = 0; c < np; ++c) {
-                    nu[pi[c]] = z[c];
-                }
-                break;
-            }
-            for (c = 0; c < np; ++c) {
-                nu[pi[c]] += alpha * (z[c] - nu[pi[c]]);
-                if (!(nu[pi[c]] > MSV_R(0))) {
-                    nu[pi[c]] = MSV_R(0);
-                    passive &= ~(1u << pi[c]);
-                }
-            }
-        }
-    }
-    /* r = Nh (g - E nu) */
-    for (i = 0; i < q->n; ++i) {
-        z[i] = g[i];
-    }
-    for (a = 0; a < m; ++a) {
-        z[id[a]] -= ((lo_set & (1u << id[a])) ? nu[a] : -nu[a]);
-    }
-    lean_null(q, L, dropped, z, r);
+    p->a = q->a;
+    p->n = q->n;
+    p->healthy = q->healthy;
+    p->c = q->c;
 }
 
 /*
@@ -2275,7 +2158,8 @@ static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_
                                   unsigned *hi_set, unsigned *its)
 {
     msv_real buf[3 * NM], e0, w0, P[21];
-    /* T_old, dlt and z are dead while lean_kkt runs: its scratch */
+    /* T_old, dlt and z are dead while kkt_residual runs: its multipliers (T_old), its
+     * residual (dlt: each dlt_i is formed from r_i alone) and the gradient (z) */
     msv_real *const T_old = buf, *const dlt = buf + NM, *const z = buf + 2 * NM;
     unsigned it, i, no_release = 0u, released = 0u, U_f = 0u, dropped = 0u;
     int free_step = 0, have_f = 0;
@@ -2334,13 +2218,17 @@ static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_
                 return LEAN_DONE;
             }
             {
-                /* a degenerate vertex: the non-negative least squares of lean_kkt */
-                msv_real g[NM], r[NM], rmax = MSV_R(0), gmax = MSV_R(0), gd = MSV_R(0);
+                /* a degenerate vertex: the non-negative least squares of kkt_residual */
+                msv_real *const g = z, *const r = dlt;
+                msv_real rmax = MSV_R(0), gmax = MSV_R(0), gd = MSV_R(0);
                 msv_real curv = MSV_R(0), f = MSV_R(0);
+                lsq_rows rows;
                 for (i = 0; i < q->n; ++i) {
                     g[i] = T[i] / q->c[i];
                 }
-                lean_kkt(q, g, *lo_set, *hi_set, P, r, buf); /* P: scratch (recomputed) */
+                lean_rows(q, &rows);
+                /* P: scratch (its factor is recomputed) */
+                (void)kkt_residual(&rows, ALL_AXES, g, *lo_set, *hi_set, q->t.tol_n, r, buf, P);
                 have_f = 0;
                 for (i = 0; i < q->n; ++i) {
                     rmax = (MSV_FABS(r[i]) > rmax) ? MSV_FABS(r[i]) : rmax;
