@@ -1349,7 +1349,7 @@ static MSV_NOINLINE void general_solve(const msv_alloc *a, const msv_real tau[6]
  * detection) of the row Gram S B_U W_U^-1 B_U' S (6 x 6) or of the column Gram of the scaled
  * free columns (at most n x n, when fewer than six are free or the rows are dependent).
  * Nothing n x n is formed otherwise, and no projector: the least-norm step projects T_U
- * through the row Gram; the KKT test of a degenerate vertex (lean_kkt) uses the Gram of
+ * through the row Gram; the KKT test of a degenerate vertex (kkt_residual) uses the Gram of
  * every healthy thruster. */
 typedef struct lean_prob {
     const msv_alloc *a;
@@ -2013,13 +2013,13 @@ static void lean_rows(const lean_prob *q, lsq_rows *p)
 
 /*
  * The least-norm level's KKT test at a degenerate vertex with one dependent row (the usual
- * case), before the non-negative least squares of lean_kkt. The wrench multiplier is then
+ * case), before the non-negative least squares of kkt_residual. The wrench multiplier is then
  * z + t v for any t, v the null vector of the free rows' Gram (from its factor: the dropped
  * row j depends on the rows before it, v = [-L11'^-1 l_j; 1; 0]), and the fixed bounds'
  * multipliers m_i - t h_i, h_i = c_i (B' S v)_i, are affine in t (the free thrusters'
  * stationarity does not depend on t: S B_U' v = 0). Optimal when one t gives every one the
  * right sign (to tol_n): an interval test. Returns 1 when proved optimal, 0 otherwise
- * (then lean_kkt decides, and finds the descent direction).
+ * (then kkt_residual decides, and finds the descent direction).
  */
 static int lean_vertex_ok(const lean_prob *q, const msv_real *L, unsigned dropped,
                           const msv_real *dlt, unsigned F, unsigned lo_set)
@@ -2152,7 +2152,7 @@ static int lean_lost(const lean_prob *q, msv_real *T, const msv_real *T_old, msv
  * rows dropped): the projection onto the directions that keep the wrench; the multipliers
  * of the fixed bounds for that G^+ are (T_i - W_i^-1 (B' S G^+ S B_U T_U)_i) / c_i. When they
  * are not all of the right sign and G is singular (not unique: a degenerate vertex), the
- * KKT test is lean_kkt, whose residual gives the descent direction.
+ * KKT test is kkt_residual's, whose residual gives the descent direction.
  */
 static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_set,
                                   unsigned *hi_set, unsigned *its)
