@@ -167,6 +167,7 @@ typedef struct lsq_prob {
 
 /* the lean path's packed Cholesky (defined with it, below) */
 static unsigned pchol(msv_real *P, unsigned m, msv_real rel_own, msv_real rel_max);
+static unsigned pchol6(msv_real *P, msv_real rel_own, msv_real rel_max);
 static void pchol_solve(const msv_real *L, unsigned m, unsigned dropped, msv_real *z);
 
 /* packed lower triangle of the level solves: row i starts at PK(i) */
@@ -206,10 +207,73 @@ static unsigned level_rows(unsigned rmask, unsigned lmask, unsigned char ax[6], 
     return m;
 }
 
+/* rows_factor for all six rows in axis order, the 21 sums in registers and pchol written
+ * out: the same operations in the same order (a failed thruster's column, 0, only adds
+ * zeros there), for the rows of the least-norm levels and of the lean path's KKT test */
+static MSV_NOINLINE unsigned rows_factor6(const lsq_rows *p, unsigned U, msv_real G[21])
+{
+    const msv_real *B = &p->a->B[0][0], *S = p->a->wrench_weight;
+    msv_real g00 = 0, g10 = 0, g11 = 0, g20 = 0, g21 = 0, g22 = 0, g30 = 0, g31 = 0, g32 = 0,
+             g33 = 0, g40 = 0, g41 = 0, g42 = 0, g43 = 0, g44 = 0, g50 = 0, g51 = 0, g52 = 0,
+             g53 = 0, g54 = 0, g55 = 0;
+    unsigned i;
+    for (i = 0; i < p->n; ++i) {
+        if (U & p->healthy & (1u << i)) {
+            const msv_real c = p->c[i];
+            const msv_real v0 = S[0] * B[i] * c, v1 = S[1] * B[NM + i] * c,
+                           v2 = S[2] * B[2u * NM + i] * c, v3 = S[3] * B[3u * NM + i] * c,
+                           v4 = S[4] * B[4u * NM + i] * c, v5 = S[5] * B[5u * NM + i] * c;
+            g00 += v0 * v0;
+            g10 += v1 * v0;
+            g11 += v1 * v1;
+            g20 += v2 * v0;
+            g21 += v2 * v1;
+            g22 += v2 * v2;
+            g30 += v3 * v0;
+            g31 += v3 * v1;
+            g32 += v3 * v2;
+            g33 += v3 * v3;
+            g40 += v4 * v0;
+            g41 += v4 * v1;
+            g42 += v4 * v2;
+            g43 += v4 * v3;
+            g44 += v4 * v4;
+            g50 += v5 * v0;
+            g51 += v5 * v1;
+            g52 += v5 * v2;
+            g53 += v5 * v3;
+            g54 += v5 * v4;
+            g55 += v5 * v5;
+        }
+    }
+    G[0] = g00;
+    G[1] = g10;
+    G[2] = g11;
+    G[3] = g20;
+    G[4] = g21;
+    G[5] = g22;
+    G[6] = g30;
+    G[7] = g31;
+    G[8] = g32;
+    G[9] = g33;
+    G[10] = g40;
+    G[11] = g41;
+    G[12] = g42;
+    G[13] = g43;
+    G[14] = g44;
+    G[15] = g50;
+    G[16] = g51;
+    G[17] = g52;
+    G[18] = g53;
+    G[19] = g54;
+    G[20] = g55;
+    return pchol6(G, LVL_OWN, LVL_MAX);
+}
+
 /* the packed Gram of the rows ax[0 .. m-1] of Sb over the columns U, factored in place by
  * pchol; returns the dependent rows (positions) */
-static unsigned rows_factor(const lsq_rows *p, const unsigned char *ax, unsigned m, unsigned U,
-                            msv_real G[21])
+static MSV_NOINLINE unsigned rows_factor(const lsq_rows *p, const unsigned char *ax,
+                                         unsigned m, unsigned U, msv_real G[21])
 {
     msv_real v[6];
     unsigned r, s, i;
@@ -396,12 +460,20 @@ static unsigned bit_count(unsigned m)
     return c;
 }
 
-/* r = Nh (g - E nu) (kkt_residual's E, F the fixed bounds; G and y scratch) */
+/* rows_factor for kkt_residual: with all six rows (ax is then 0 .. 5) the written-out
+ * kernel, the same result */
+static MSV_INLINE unsigned kkt_factor(const lsq_rows *p, const unsigned char *ax, unsigned nr,
+                                      unsigned U, msv_real G[21])
+{
+    return (nr == 6u) ? rows_factor6(p, U, G) : rows_factor(p, ax, nr, U, G);
+}
+
+/* r = Nh (g - E nu) (kkt_residual's E, F the fixed bounds; G, dropped: the factor of the
+ * healthy rows' Gram; y scratch) */
 static MSV_INLINE void kkt_project(const lsq_rows *p, const unsigned char *ax, unsigned nr,
                         const msv_real *g, unsigned lo_set, unsigned F, const msv_real *nu,
-                        msv_real G[21], msv_real y[6], msv_real *r)
+                        const msv_real G[21], unsigned dropped, msv_real y[6], msv_real *r)
 {
-    const unsigned dropped = rows_factor(p, ax, nr, p->healthy, G);
     unsigned i;
     for (i = 0; i < p->n; ++i) {
         const msv_real e = (F & (1u << i)) ? ((lo_set & (1u << i)) ? nu[i] : -nu[i])
@@ -440,13 +512,14 @@ static MSV_NOINLINE unsigned kkt_residual(const lsq_rows *p, unsigned rmask, con
                                           unsigned lo_set, unsigned hi_set, msv_real tol,
                                           msv_real *r, msv_real *nu, msv_real G[21])
 {
-    msv_real y[6];
+    msv_real y[6], Gh[21];
     msv_real *const z = r; /* the passive values: r is not needed in the inner loop */
     unsigned char ax[6], id[NM];
     unsigned m = 0u, a, i, it, passive = 0u, excluded = 0u;
     const unsigned F = (lo_set | hi_set) & p->healthy;
     const unsigned nr = level_rows(rmask, 0u, ax, NULL);
-    const unsigned rank_drop = bit_count(rows_factor(p, ax, nr, p->healthy, G));
+    const unsigned hdrop = kkt_factor(p, ax, nr, p->healthy, Gh);
+    const unsigned rank_drop = bit_count(hdrop);
     for (i = 0; i < p->n; ++i) {
         nu[i] = MSV_R(0);
         if (F & (1u << i)) {
@@ -457,7 +530,7 @@ static MSV_NOINLINE unsigned kkt_residual(const lsq_rows *p, unsigned rmask, con
         msv_real wbest = tol;
         unsigned jb = NM, inner;
         /* w = E' Nh (g - E nu) */
-        kkt_project(p, ax, nr, g, lo_set, F, nu, G, y, r);
+        kkt_project(p, ax, nr, g, lo_set, F, nu, Gh, hdrop, y, r);
         for (a = 0; a < m; ++a) {
             const msv_real w = (lo_set & (1u << id[a])) ? r[id[a]] : -r[id[a]];
             if (!((passive | excluded) & (1u << a)) && w > wbest) {
@@ -477,7 +550,7 @@ static MSV_NOINLINE unsigned kkt_residual(const lsq_rows *p, unsigned rmask, con
                 P |= (passive & (1u << a)) ? (1u << id[a]) : 0u;
             }
             C = p->healthy & ~P;
-            dropped = rows_factor(p, ax, nr, C, G);
+            dropped = kkt_factor(p, ax, nr, C, G);
             if (bit_count(dropped) > rank_drop) {
                 /* the new bound depends on the passive ones: it cannot lower the residual */
                 passive &= ~(1u << jb);
@@ -525,7 +598,7 @@ static MSV_NOINLINE unsigned kkt_residual(const lsq_rows *p, unsigned rmask, con
         }
     }
     /* r = Nh (g - E nu) */
-    kkt_project(p, ax, nr, g, lo_set, F, nu, G, y, r);
+    kkt_project(p, ax, nr, g, lo_set, F, nu, Gh, hdrop, y, r);
     excluded = 0u; /* now: the bounds of positive multiplier */
     for (i = 0; i < p->n; ++i) {
         if ((F & (1u << i)) && nu[i] > tol) {
