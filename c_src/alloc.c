@@ -303,13 +303,16 @@ static void rows_mul(const lsq_rows *p, const unsigned char *ax, unsigned m, uns
 {
     unsigned r, i;
     for (r = 0; r < m; ++r) {
-        msv_real t = MSV_R(0);
-        for (i = 0; i < p->n; ++i) {
-            if (U & (1u << i)) {
-                t += sb_at(p, ax[r], i) * v[i];
+        y[r] = MSV_R(0);
+    }
+    /* column by column (each y_r still sums over i in ascending order) */
+    for (i = 0; i < p->n; ++i) {
+        if (U & (1u << i)) {
+            const msv_real vi = v[i];
+            for (r = 0; r < m; ++r) {
+                y[r] += sb_at(p, ax[r], i) * vi;
             }
         }
-        y[r] = t;
     }
 }
 
@@ -321,10 +324,14 @@ static void rows_back(const lsq_rows *p, const unsigned char *ax, unsigned m, un
     unsigned r, i;
     for (i = 0; i < p->n; ++i) {
         msv_real t = MSV_R(0);
+        if (!(U & (1u << i))) {
+            out[i] = MSV_R(0);
+            continue;
+        }
         for (r = 0; r < m; ++r) {
             t += sb_at(p, ax[r], i) * z[r];
         }
-        out[i] = (U & (1u << i)) ? ((v != NULL) ? v[i] - t : t) : MSV_R(0);
+        out[i] = (v != NULL) ? v[i] - t : t;
     }
 }
 
