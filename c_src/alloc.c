@@ -169,6 +169,7 @@ typedef struct lsq_prob {
 static unsigned pchol(msv_real *P, unsigned m, msv_real rel_own, msv_real rel_max);
 static unsigned pchol6(msv_real *P, msv_real rel_own, msv_real rel_max);
 static void pchol_solve(const msv_real *L, unsigned m, unsigned dropped, msv_real *z);
+static void pchol_solve6(const msv_real *L, unsigned dropped, msv_real *z);
 
 /* packed lower triangle of the level solves: row i starts at PK(i) */
 #define PK(i) ((i) * ((i) + 1u) / 2u)
@@ -475,6 +476,17 @@ static MSV_INLINE unsigned kkt_factor(const lsq_rows *p, const unsigned char *ax
     return (nr == 6u) ? rows_factor6(p, U, G) : rows_factor(p, ax, nr, U, G);
 }
 
+/* pchol_solve for kkt_residual (six rows: the written-out solve, the same result) */
+static MSV_INLINE void kkt_solve(const msv_real G[21], unsigned nr, unsigned dropped,
+                                 msv_real y[6])
+{
+    if (nr == 6u) {
+        pchol_solve6(G, dropped, y);
+    } else {
+        pchol_solve(G, nr, dropped, y);
+    }
+}
+
 /* r = Nh (g - E nu) (kkt_residual's E, F the fixed bounds; G, dropped: the factor of the
  * healthy rows' Gram; y scratch) */
 static MSV_INLINE void kkt_project(const lsq_rows *p, const unsigned char *ax, unsigned nr,
@@ -488,7 +500,7 @@ static MSV_INLINE void kkt_project(const lsq_rows *p, const unsigned char *ax, u
         r[i] = g[i] - e;
     }
     rows_mul(p, ax, nr, p->healthy, r, y);
-    pchol_solve(G, nr, dropped, y);
+    kkt_solve(G, nr, dropped, y);
     rows_back(p, ax, nr, p->healthy, r, y, r);
 }
 
@@ -565,7 +577,7 @@ static MSV_NOINLINE unsigned kkt_residual(const lsq_rows *p, unsigned rmask, con
                 break;
             }
             rows_mul(p, ax, nr, C, g, y);
-            pchol_solve(G, nr, dropped, y);
+            kkt_solve(G, nr, dropped, y);
             for (a = 0; a < m; ++a) {
                 const unsigned ia = id[a];
                 msv_real t = g[ia];
