@@ -533,28 +533,25 @@ static MSV_NOINLINE unsigned kkt_residual(const lsq_rows *p, unsigned rmask, con
 {
     msv_real y[6], Gh[21];
     msv_real *const z = r; /* the passive values: r is not needed in the inner loop */
-    unsigned char ax[6], id[NM];
-    unsigned m = 0u, a, i, it, passive = 0u, excluded = 0u;
+    unsigned char ax[6];
+    unsigned i, it, passive = 0u, excluded = 0u; /* thrusters (bits) */
     const unsigned F = (lo_set | hi_set) & p->healthy;
     const unsigned nr = level_rows(rmask, 0u, ax, NULL);
     const unsigned hdrop = kkt_factor(p, ax, nr, p->healthy, Gh);
     const unsigned rank_drop = bit_count(hdrop);
     for (i = 0; i < p->n; ++i) {
         nu[i] = MSV_R(0);
-        if (F & (1u << i)) {
-            id[m++] = (unsigned char)i;
-        }
     }
     for (it = 0; it < 3u * NM; ++it) {
         msv_real wbest = tol;
         unsigned jb = NM, inner;
         /* w = E' Nh (g - E nu) */
         kkt_project(p, ax, nr, g, lo_set, F, nu, Gh, hdrop, y, r);
-        for (a = 0; a < m; ++a) {
-            const msv_real w = (lo_set & (1u << id[a])) ? r[id[a]] : -r[id[a]];
-            if (!((passive | excluded) & (1u << a)) && w > wbest) {
+        for (i = 0; i < p->n; ++i) {
+            const msv_real w = (lo_set & (1u << i)) ? r[i] : -r[i];
+            if ((F & ~(passive | excluded) & (1u << i)) && w > wbest) {
                 wbest = w;
-                jb = a;
+                jb = i;
             }
         }
         if (jb == NM) {
@@ -563,12 +560,9 @@ static MSV_NOINLINE unsigned kkt_residual(const lsq_rows *p, unsigned rmask, con
         passive |= 1u << jb;
         for (inner = 0; inner < NM; ++inner) {
             msv_real alpha = MSV_R(1);
-            unsigned P = 0u, C, dropped, k;
+            const unsigned C = p->healthy & ~passive;
+            unsigned dropped, k;
             int all_pos = 1;
-            for (a = 0; a < m; ++a) {
-                P |= (passive & (1u << a)) ? (1u << id[a]) : 0u;
-            }
-            C = p->healthy & ~P;
             dropped = kkt_factor(p, ax, nr, C, G);
             if (bit_count(dropped) > rank_drop) {
                 /* the new bound depends on the passive ones: it cannot lower the residual */
@@ -578,39 +572,35 @@ static MSV_NOINLINE unsigned kkt_residual(const lsq_rows *p, unsigned rmask, con
             }
             rows_mul(p, ax, nr, C, g, y);
             kkt_solve(G, nr, dropped, y);
-            for (a = 0; a < m; ++a) {
-                const unsigned ia = id[a];
-                msv_real t = g[ia];
-                if (!(passive & (1u << a))) {
+            for (i = 0; i < p->n; ++i) {
+                msv_real t = g[i];
+                if (!(passive & (1u << i))) {
                     continue;
                 }
                 for (k = 0; k < nr; ++k) {
-                    t -= sb_at(p, ax[k], ia) * y[k];
+                    t -= sb_at(p, ax[k], i) * y[k];
                 }
-                z[a] = (lo_set & (1u << ia)) ? t : -t;
-                if (!(z[a] > MSV_R(0))) {
-                    const msv_real den = nu[ia] - z[a];
+                z[i] = (lo_set & (1u << i)) ? t : -t;
+                if (!(z[i] > MSV_R(0))) {
+                    const msv_real den = nu[i] - z[i];
                     all_pos = 0;
-                    if (den > MSV_R(0) && nu[ia] / den < alpha) {
-                        alpha = nu[ia] / den;
+                    if (den > MSV_R(0) && nu[i] / den < alpha) {
+                        alpha = nu[i] / den;
                     }
                 }
             }
             if (all_pos) {
-                for (a = 0; a < m; ++a) {
-                    if (passive & (1u << a)) {
-                        nu[id[a]] = z[a];
-                    }
+                for (i = 0; i < p->n; ++i) {
+                    nu[i] = (passive & (1u << i)) ? z[i] : nu[i];
                 }
                 break;
             }
-            for (a = 0; a < m; ++a) {
-                if (passive & (1u << a)) {
-                    msv_real *nua = &nu[id[a]];
-                    *nua += alpha * (z[a] - *nua);
-                    if (!(*nua > MSV_R(0))) {
-                        *nua = MSV_R(0);
-                        passive &= ~(1u << a);
+            for (i = 0; i < p->n; ++i) {
+                if (passive & (1u << i)) {
+                    nu[i] += alpha * (z[i] - nu[i]);
+                    if (!(nu[i] > MSV_R(0))) {
+                        nu[i] = MSV_R(0);
+                        passive &= ~(1u << i);
                     }
                 }
             }
