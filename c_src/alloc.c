@@ -149,11 +149,12 @@ static unsigned pinv_subset(const msv_real *B, const msv_real *sc, const msv_rea
 typedef struct lsq_rows {
     const msv_alloc *a;
     unsigned n, healthy;
-    msv_real c[NM];               /* W^-1/2 */
+    const msv_real *c;            /* W^-1/2 (NM values, the caller's) */
 } lsq_rows;                       /* what the rows Sb need (init's pseudo-inverse: only this) */
 
 typedef struct lsq_prob {
     lsq_rows r;
+    msv_real c[NM];               /* r.c */
     const msv_real *lo, *hi;      /* the box (a->n values) */
     msv_real st[6];               /* S tau */
     msv_real tol_x, tol_g;        /* step (relative to the thrust scale) and multiplier
@@ -166,7 +167,9 @@ typedef struct lsq_prob {
 
 /* the lean path's packed Cholesky (defined with it, below) */
 static unsigned pchol(msv_real *P, unsigned m, msv_real rel_own, msv_real rel_max);
+static unsigned pchol6(msv_real *P, msv_real rel_own, msv_real rel_max);
 static void pchol_solve(const msv_real *L, unsigned m, unsigned dropped, msv_real *z);
+static void pchol_solve6(const msv_real *L, unsigned dropped, msv_real *z);
 
 /* packed lower triangle of the level solves: row i starts at PK(i) */
 #define PK(i) ((i) * ((i) + 1u) / 2u)
@@ -205,10 +208,73 @@ static unsigned level_rows(unsigned rmask, unsigned lmask, unsigned char ax[6], 
     return m;
 }
 
+/* rows_factor for all six rows in axis order, the 21 sums in registers and pchol written
+ * out: the same operations in the same order (a failed thruster's column, 0, only adds
+ * zeros there), for the rows of the least-norm levels and of the lean path's KKT test */
+static MSV_NOINLINE unsigned rows_factor6(const lsq_rows *p, unsigned U, msv_real G[21])
+{
+    const msv_real *B = &p->a->B[0][0], *S = p->a->wrench_weight;
+    msv_real g00 = 0, g10 = 0, g11 = 0, g20 = 0, g21 = 0, g22 = 0, g30 = 0, g31 = 0, g32 = 0,
+             g33 = 0, g40 = 0, g41 = 0, g42 = 0, g43 = 0, g44 = 0, g50 = 0, g51 = 0, g52 = 0,
+             g53 = 0, g54 = 0, g55 = 0;
+    unsigned i;
+    for (i = 0; i < p->n; ++i) {
+        if (U & p->healthy & (1u << i)) {
+            const msv_real c = p->c[i];
+            const msv_real v0 = S[0] * B[i] * c, v1 = S[1] * B[NM + i] * c,
+                           v2 = S[2] * B[2u * NM + i] * c, v3 = S[3] * B[3u * NM + i] * c,
+                           v4 = S[4] * B[4u * NM + i] * c, v5 = S[5] * B[5u * NM + i] * c;
+            g00 += v0 * v0;
+            g10 += v1 * v0;
+            g11 += v1 * v1;
+            g20 += v2 * v0;
+            g21 += v2 * v1;
+            g22 += v2 * v2;
+            g30 += v3 * v0;
+            g31 += v3 * v1;
+            g32 += v3 * v2;
+            g33 += v3 * v3;
+            g40 += v4 * v0;
+            g41 += v4 * v1;
+            g42 += v4 * v2;
+            g43 += v4 * v3;
+            g44 += v4 * v4;
+            g50 += v5 * v0;
+            g51 += v5 * v1;
+            g52 += v5 * v2;
+            g53 += v5 * v3;
+            g54 += v5 * v4;
+            g55 += v5 * v5;
+        }
+    }
+    G[0] = g00;
+    G[1] = g10;
+    G[2] = g11;
+    G[3] = g20;
+    G[4] = g21;
+    G[5] = g22;
+    G[6] = g30;
+    G[7] = g31;
+    G[8] = g32;
+    G[9] = g33;
+    G[10] = g40;
+    G[11] = g41;
+    G[12] = g42;
+    G[13] = g43;
+    G[14] = g44;
+    G[15] = g50;
+    G[16] = g51;
+    G[17] = g52;
+    G[18] = g53;
+    G[19] = g54;
+    G[20] = g55;
+    return pchol6(G, LVL_OWN, LVL_MAX);
+}
+
 /* the packed Gram of the rows ax[0 .. m-1] of Sb over the columns U, factored in place by
  * pchol; returns the dependent rows (positions) */
-static unsigned rows_factor(const lsq_rows *p, const unsigned char *ax, unsigned m, unsigned U,
-                            msv_real G[21])
+static MSV_NOINLINE unsigned rows_factor(const lsq_rows *p, const unsigned char *ax,
+                                         unsigned m, unsigned U, msv_real G[21])
 {
     msv_real v[6];
     unsigned r, s, i;
@@ -238,13 +304,16 @@ static void rows_mul(const lsq_rows *p, const unsigned char *ax, unsigned m, uns
 {
     unsigned r, i;
     for (r = 0; r < m; ++r) {
-        msv_real t = MSV_R(0);
-        for (i = 0; i < p->n; ++i) {
-            if (U & (1u << i)) {
-                t += sb_at(p, ax[r], i) * v[i];
+        y[r] = MSV_R(0);
+    }
+    /* column by column (each y_r still sums over i in ascending order) */
+    for (i = 0; i < p->n; ++i) {
+        if (U & (1u << i)) {
+            const msv_real vi = v[i];
+            for (r = 0; r < m; ++r) {
+                y[r] += sb_at(p, ax[r], i) * vi;
             }
         }
-        y[r] = t;
     }
 }
 
@@ -256,10 +325,14 @@ static void rows_back(const lsq_rows *p, const unsigned char *ax, unsigned m, un
     unsigned r, i;
     for (i = 0; i < p->n; ++i) {
         msv_real t = MSV_R(0);
+        if (!(U & (1u << i))) {
+            out[i] = MSV_R(0);
+            continue;
+        }
         for (r = 0; r < m; ++r) {
             t += sb_at(p, ax[r], i) * z[r];
         }
-        out[i] = (U & (1u << i)) ? ((v != NULL) ? v[i] - t : t) : MSV_R(0);
+        out[i] = (v != NULL) ? v[i] - t : t;
     }
 }
 
@@ -395,12 +468,31 @@ static unsigned bit_count(unsigned m)
     return c;
 }
 
-/* r = Nh (g - E nu) (kkt_residual's E, F the fixed bounds; G and y scratch) */
+/* rows_factor for kkt_residual: with all six rows (ax is then 0 .. 5) the written-out
+ * kernel, the same result */
+static MSV_INLINE unsigned kkt_factor(const lsq_rows *p, const unsigned char *ax, unsigned nr,
+                                      unsigned U, msv_real G[21])
+{
+    return (nr == 6u) ? rows_factor6(p, U, G) : rows_factor(p, ax, nr, U, G);
+}
+
+/* pchol_solve for kkt_residual (six rows: the written-out solve, the same result) */
+static MSV_INLINE void kkt_solve(const msv_real G[21], unsigned nr, unsigned dropped,
+                                 msv_real y[6])
+{
+    if (nr == 6u) {
+        pchol_solve6(G, dropped, y);
+    } else {
+        pchol_solve(G, nr, dropped, y);
+    }
+}
+
+/* r = Nh (g - E nu) (kkt_residual's E, F the fixed bounds; G, dropped: the factor of the
+ * healthy rows' Gram; y scratch) */
 static MSV_INLINE void kkt_project(const lsq_rows *p, const unsigned char *ax, unsigned nr,
                         const msv_real *g, unsigned lo_set, unsigned F, const msv_real *nu,
-                        msv_real G[21], msv_real y[6], msv_real *r)
+                        const msv_real G[21], unsigned dropped, msv_real y[6], msv_real *r)
 {
-    const unsigned dropped = rows_factor(p, ax, nr, p->healthy, G);
     unsigned i;
     for (i = 0; i < p->n; ++i) {
         const msv_real e = (F & (1u << i)) ? ((lo_set & (1u << i)) ? nu[i] : -nu[i])
@@ -408,7 +500,7 @@ static MSV_INLINE void kkt_project(const lsq_rows *p, const unsigned char *ax, u
         r[i] = g[i] - e;
     }
     rows_mul(p, ax, nr, p->healthy, r, y);
-    pchol_solve(G, nr, dropped, y);
+    kkt_solve(G, nr, dropped, y);
     rows_back(p, ax, nr, p->healthy, r, y, r);
 }
 
@@ -420,7 +512,8 @@ static MSV_INLINE void kkt_project(const lsq_rows *p, const unsigned char *ax, u
  * non-negative least squares min |Nh (g - E nu)|, nu >= 0 (Lawson-Hanson), and returns
  * r = Nh (g - E nu). r = 0 proves optimality; otherwise -r keeps the wrench, moves every
  * fixed thruster inwards or not at all, and descends: g' (-r) = -|r|^2. nu (n values) is
- * the caller's scratch; returns the fixed bounds whose multiplier is above tol.
+ * the caller's scratch; returns the fixed bounds whose multiplier is above tol. G: scratch
+ * for the packed 6 x 6 Gram factors.
  *
  * Nothing |F| x |F| is formed: Nh v = v - K' (K K')^+ K v through the Cholesky of the 6 x 6
  * row Gram of K (the rows rmask over the healthy thrusters), and the passive set's least
@@ -429,36 +522,36 @@ static MSV_INLINE void kkt_project(const lsq_rows *p, const unsigned char *ax, u
  * other healthy coordinates C, y = (K_C K_C')^+ K_C g_C (again a 6 x 6 Gram), and
  * z_i = sg_i (g - K' y)_i. It is unique unless K_C has lower rank than K (a combination of
  * the passive bounds lies in the earlier levels' rows): then the new bound depends on the
- * passive ones and is excluded. (The lean path's lean_kkt is the same loop with Nh
- * through its own Gram, and the passive block of Q = E' Nh E.)
+ * passive ones and is excluded. Both solvers call it: the general one on its later levels
+ * (through kkt_general), the lean one at a degenerate vertex of its least-norm level
+ * (rmask all six axes, g and r in the scaled coordinates d = W^1/2 T; G is its own row
+ * factor's storage, dead while this runs).
  */
 static MSV_NOINLINE unsigned kkt_residual(const lsq_rows *p, unsigned rmask, const msv_real *g,
                                           unsigned lo_set, unsigned hi_set, msv_real tol,
-                                          msv_real *r, msv_real *nu)
+                                          msv_real *r, msv_real *nu, msv_real G[21])
 {
-    msv_real G[21], y[6];
+    msv_real y[6], Gh[21];
     msv_real *const z = r; /* the passive values: r is not needed in the inner loop */
-    unsigned char ax[6], id[NM];
-    unsigned m = 0u, a, i, it, passive = 0u, excluded = 0u;
+    unsigned char ax[6];
+    unsigned i, it, passive = 0u, excluded = 0u; /* thrusters (bits) */
     const unsigned F = (lo_set | hi_set) & p->healthy;
     const unsigned nr = level_rows(rmask, 0u, ax, NULL);
-    const unsigned rank_drop = bit_count(rows_factor(p, ax, nr, p->healthy, G));
+    const unsigned hdrop = kkt_factor(p, ax, nr, p->healthy, Gh);
+    const unsigned rank_drop = bit_count(hdrop);
     for (i = 0; i < p->n; ++i) {
         nu[i] = MSV_R(0);
-        if (F & (1u << i)) {
-            id[m++] = (unsigned char)i;
-        }
     }
     for (it = 0; it < 3u * NM; ++it) {
         msv_real wbest = tol;
         unsigned jb = NM, inner;
         /* w = E' Nh (g - E nu) */
-        kkt_project(p, ax, nr, g, lo_set, F, nu, G, y, r);
-        for (a = 0; a < m; ++a) {
-            const msv_real w = (lo_set & (1u << id[a])) ? r[id[a]] : -r[id[a]];
-            if (!((passive | excluded) & (1u << a)) && w > wbest) {
+        kkt_project(p, ax, nr, g, lo_set, F, nu, Gh, hdrop, y, r);
+        for (i = 0; i < p->n; ++i) {
+            const msv_real w = (lo_set & (1u << i)) ? r[i] : -r[i];
+            if ((F & ~(passive | excluded) & (1u << i)) && w > wbest) {
                 wbest = w;
-                jb = a;
+                jb = i;
             }
         }
         if (jb == NM) {
@@ -467,13 +560,10 @@ static MSV_NOINLINE unsigned kkt_residual(const lsq_rows *p, unsigned rmask, con
         passive |= 1u << jb;
         for (inner = 0; inner < NM; ++inner) {
             msv_real alpha = MSV_R(1);
-            unsigned P = 0u, C, dropped, k;
+            const unsigned C = p->healthy & ~passive;
+            unsigned dropped, k;
             int all_pos = 1;
-            for (a = 0; a < m; ++a) {
-                P |= (passive & (1u << a)) ? (1u << id[a]) : 0u;
-            }
-            C = p->healthy & ~P;
-            dropped = rows_factor(p, ax, nr, C, G);
+            dropped = kkt_factor(p, ax, nr, C, G);
             if (bit_count(dropped) > rank_drop) {
                 /* the new bound depends on the passive ones: it cannot lower the residual */
                 passive &= ~(1u << jb);
@@ -481,47 +571,43 @@ static MSV_NOINLINE unsigned kkt_residual(const lsq_rows *p, unsigned rmask, con
                 break;
             }
             rows_mul(p, ax, nr, C, g, y);
-            pchol_solve(G, nr, dropped, y);
-            for (a = 0; a < m; ++a) {
-                const unsigned ia = id[a];
-                msv_real t = g[ia];
-                if (!(passive & (1u << a))) {
+            kkt_solve(G, nr, dropped, y);
+            for (i = 0; i < p->n; ++i) {
+                msv_real t = g[i];
+                if (!(passive & (1u << i))) {
                     continue;
                 }
                 for (k = 0; k < nr; ++k) {
-                    t -= sb_at(p, ax[k], ia) * y[k];
+                    t -= sb_at(p, ax[k], i) * y[k];
                 }
-                z[a] = (lo_set & (1u << ia)) ? t : -t;
-                if (!(z[a] > MSV_R(0))) {
-                    const msv_real den = nu[ia] - z[a];
+                z[i] = (lo_set & (1u << i)) ? t : -t;
+                if (!(z[i] > MSV_R(0))) {
+                    const msv_real den = nu[i] - z[i];
                     all_pos = 0;
-                    if (den > MSV_R(0) && nu[ia] / den < alpha) {
-                        alpha = nu[ia] / den;
+                    if (den > MSV_R(0) && nu[i] / den < alpha) {
+                        alpha = nu[i] / den;
                     }
                 }
             }
             if (all_pos) {
-                for (a = 0; a < m; ++a) {
-                    if (passive & (1u << a)) {
-                        nu[id[a]] = z[a];
-                    }
+                for (i = 0; i < p->n; ++i) {
+                    nu[i] = (passive & (1u << i)) ? z[i] : nu[i];
                 }
                 break;
             }
-            for (a = 0; a < m; ++a) {
-                if (passive & (1u << a)) {
-                    msv_real *nua = &nu[id[a]];
-                    *nua += alpha * (z[a] - *nua);
-                    if (!(*nua > MSV_R(0))) {
-                        *nua = MSV_R(0);
-                        passive &= ~(1u << a);
+            for (i = 0; i < p->n; ++i) {
+                if (passive & (1u << i)) {
+                    nu[i] += alpha * (z[i] - nu[i]);
+                    if (!(nu[i] > MSV_R(0))) {
+                        nu[i] = MSV_R(0);
+                        passive &= ~(1u << i);
                     }
                 }
             }
         }
     }
     /* r = Nh (g - E nu) */
-    kkt_project(p, ax, nr, g, lo_set, F, nu, G, y, r);
+    kkt_project(p, ax, nr, g, lo_set, F, nu, Gh, hdrop, y, r);
     excluded = 0u; /* now: the bounds of positive multiplier */
     for (i = 0; i < p->n; ++i) {
         if ((F & (1u << i)) && nu[i] > tol) {
@@ -529,6 +615,15 @@ static MSV_NOINLINE unsigned kkt_residual(const lsq_rows *p, unsigned rmask, con
         }
     }
     return excluded;
+}
+
+/* kkt_residual with its Gram scratch in its own frame (the general solver has none free) */
+static MSV_NOINLINE unsigned kkt_general(const lsq_rows *p, unsigned rmask, const msv_real *g,
+                                         unsigned lo_set, unsigned hi_set, msv_real tol,
+                                         msv_real *r, msv_real *nu)
+{
+    msv_real G[21];
+    return kkt_residual(p, rmask, g, lo_set, hi_set, tol, r, nu, G);
 }
 
 /*
@@ -659,7 +754,7 @@ static MSV_INLINE unsigned solve_level(const lsq_prob *p, unsigned lmask, unsign
             msv_real rmax = MSV_R(0), gmax = MSV_R(0), gd = MSV_R(0);
             msv_real curv = MSV_R(0), f = MSV_R(0);
             const unsigned pos =
-                kkt_residual(&p->r, rmask, g, *lo_set, *hi_set, p->tol_g, r, x_old);
+                kkt_general(&p->r, rmask, g, *lo_set, *hi_set, p->tol_g, r, x_old);
             for (i = 0; i < p->r.n; ++i) {
                 rmax = (MSV_FABS(r[i]) > rmax) ? MSV_FABS(r[i]) : rmax;
                 gmax = (MSV_FABS(g[i]) > gmax) ? MSV_FABS(g[i]) : gmax;
@@ -860,15 +955,16 @@ static MSV_NOINLINE void lex_pinv_levels(const msv_alloc *a, unsigned healthy,
                                          msv_real H[NM][6])
 {
     lsq_rows p;
-    msv_real ws[12], res[6];
+    msv_real ws[12], res[6], c[NM];
     unsigned i, j, k, l;
     memset(&p, 0, sizeof p);
     p.a = a;
     p.n = a->n;
     p.healthy = healthy;
     for (i = 0; i < NM; ++i) {
-        p.c[i] = (i < a->n) ? MSV_R(1) / MSV_SQRT(a->weight[i]) : MSV_R(0);
+        c[i] = (i < a->n) ? MSV_R(1) / MSV_SQRT(a->weight[i]) : MSV_R(0);
     }
+    p.c = c;
     for (k = 0; k < 6u; ++k) {
         /* column k: tau = e_k */
         unsigned rmask = 0u; /* d (scaled thrust) is built in column k of H */
@@ -1289,8 +1385,9 @@ static MSV_NOINLINE void general_prob(const msv_alloc *a, const msv_real tau[6],
     p->r.n = a->n;
     p->r.healthy = healthy;
     for (i = 0; i < NM; ++i) {
-        p->r.c[i] = (i < a->n) ? MSV_R(1) / MSV_SQRT(a->weight[i]) : MSV_R(1);
+        p->c[i] = (i < a->n) ? MSV_R(1) / MSV_SQRT(a->weight[i]) : MSV_R(1);
     }
+    p->r.c = p->c;
     for (j = 0; j < 6; ++j) {
         p->st[j] = a->wrench_weight[j] * tau[j];
     }
@@ -1334,7 +1431,7 @@ static MSV_NOINLINE void general_solve(const msv_alloc *a, const msv_real tau[6]
  * detection) of the row Gram S B_U W_U^-1 B_U' S (6 x 6) or of the column Gram of the scaled
  * free columns (at most n x n, when fewer than six are free or the rows are dependent).
  * Nothing n x n is formed otherwise, and no projector: the least-norm step projects T_U
- * through the row Gram; the KKT test of a degenerate vertex (lean_kkt) uses the Gram of
+ * through the row Gram; the KKT test of a degenerate vertex (kkt_residual) uses the Gram of
  * every healthy thruster. */
 typedef struct lean_prob {
     const msv_alloc *a;
@@ -2070,157 +2167,25 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
     return LEAN_CAPPED;
 }
 
-/* x - M' (M M')^+ M x over the healthy thrusters, M = S B W^-1/2 (scaled coordinates):
- * the part of x that keeps the wrench. L, dropped: pchol of the healthy row Gram; out must
- * not be x. */
-static void lean_null(const lean_prob *q, const msv_real *L, unsigned dropped,
-                      const msv_real *x, msv_real *out)
+/* the rows of kkt_residual for the lean problem: S B W^-1/2 over the healthy thrusters
+ * (sb_at forms the same products as the lean path's Gram) */
+static void lean_rows(const lean_prob *q, lsq_rows *p)
 {
-    msv_real y[6];
-    unsigned i;
-    /* out (not x) holds the intermediate vectors */
-    for (i = 0; i < q->n; ++i) {
-        out[i] = q->c[i] * x[i];
-    }
-    lean_wrench(q, out, q->healthy, y);
-    pchol_solve6(L, dropped, y);
-    lean_back(q, y, q->healthy, out);
-    for (i = 0; i < q->n; ++i) {
-        out[i] = (q->healthy & (1u << i)) ? x[i] - out[i] / q->c[i] : MSV_R(0);
-    }
-}
-
-/*
- * The least-norm level's KKT test at a degenerate vertex (the free thrusters' rows of less
- * than full rank: the multipliers of the fixed bounds need not be unique). With Nh the
- * projector onto the directions that keep the wrench (over every healthy thruster) and E
- * the fixed bounds' inward unit vectors, the non-negative least squares
- * min |Nh (g - E nu)|, nu >= 0 (Lawson-Hanson on the normal equations Q = E' Nh E), and
- * r = Nh (g - E nu) (scaled coordinates). r = 0 proves optimality; otherwise -r keeps the
- * wrench, moves every fixed thruster inwards or not at all, and descends: g' (-r) = -|r|^2.
- * L: scratch for the factor of the healthy Gram.
- */
-static MSV_NOINLINE void lean_kkt(const lean_prob *q, const msv_real *g, unsigned lo_set,
-                                  unsigned hi_set, msv_real L[21], msv_real *r, msv_real *wk)
-{
-    msv_real Q[TRI(NM)], Qp[TRI(NM)], *const qv = wk, *const nu = wk + NM, *const z = wk + 2 * NM;
-    unsigned char id[NM];
-    unsigned m = 0u, a, b, i, it, passive = 0u, excluded = 0u, dropped;
-    const unsigned F = (lo_set | hi_set) & q->healthy;
-    dropped = row_gram(q, q->healthy, L);
-    lean_null(q, L, dropped, g, r); /* Nh g */
-    for (i = 0; i < q->n; ++i) {
-        if (F & (1u << i)) {
-            id[m++] = (unsigned char)i;
-        }
-    }
-    /* Q_ab = s_a s_b (delta_ab - m_a' G^+ m_b), m_a = c_a S b_a; q_a = s_a (Nh g)_a */
-    for (a = 0; a < m; ++a) {
-        msv_real v[6];
-        const unsigned ia = id[a];
-        const msv_real sa = (lo_set & (1u << ia)) ? MSV_R(1) : MSV_R(-1);
-        for (i = 0; i < 6u; ++i) {
-            v[i] = q->a->wrench_weight[i] * q->a->B[i][ia] * q->c[ia];
-        }
-        pchol_solve6(L, dropped, v);
-        for (i = 0; i < 6u; ++i) {
-            v[i] *= q->a->wrench_weight[i];
-        }
-        for (b = 0; b <= a; ++b) {
-            const unsigned ib = id[b];
-            const msv_real sb = (lo_set & (1u << ib)) ? MSV_R(1) : MSV_R(-1);
-            msv_real s = MSV_R(0);
-            for (i = 0; i < 6u; ++i) {
-                s += q->a->B[i][ib] * v[i];
-            }
-            Q[TRI(a) + b] = sa * sb * (((a == b) ? MSV_R(1) : MSV_R(0)) - q->c[ib] * s);
-        }
-        qv[a] = sa * r[ia];
-        nu[a] = MSV_R(0);
-    }
-    for (it = 0; it < 3u * NM; ++it) {
-        msv_real wbest = q->t.tol_n;
-        unsigned jb = NM, inner;
-        for (a = 0; a < m; ++a) {
-            msv_real w = qv[a];
-            for (b = 0; b < m; ++b) {
-                w -= Q[(a >= b) ? TRI(a) + b : TRI(b) + a] * nu[b];
-            }
-            if (!((passive | excluded) & (1u << a)) && w > wbest) {
-                wbest = w;
-                jb = a;
-            }
-        }
-        if (jb == NM) {
-            break;
-        }
-        passive |= 1u << jb;
-        for (inner = 0; inner < NM; ++inner) {
-            unsigned char pi[NM];
-            unsigned np = 0u, c, d;
-            msv_real alpha = MSV_R(1);
-            int all_pos = 1;
-            for (a = 0; a < m; ++a) {
-                if (passive & (1u << a)) {
-                    pi[np++] = (unsigned char)a;
-                }
-            }
-            for (c = 0; c < np; ++c) {
-                z[c] = qv[pi[c]];
-                for (d = 0; d <= c; ++d) {
-                    Qp[TRI(c) + d] = Q[TRI(pi[c]) + pi[d]];
-                }
-            }
-            if (pchol(Qp, np, MSV_R(0), MSV_R(1e3) * MSV_EPS) != 0u) {
-                /* the new bound depends on the passive ones: it cannot lower the residual */
-                passive &= ~(1u << jb);
-                excluded |= 1u << jb;
-                break;
-            }
-            pchol_solve(Qp, np, 0u, z);
-            for (c = 0; c < np; ++c) {
-                if (!(z[c] > MSV_R(0))) {
-                    const msv_real den = nu[pi[c]] - z[c];
-                    all_pos = 0;
-                    if (den > MSV_R(0) && nu[pi[c]] / den < alpha) {
-                        alpha = nu[pi[c]] / den;
-                    }
-                }
-            }
-            if (all_pos) {
-                for (c = 0; c < np; ++c) {
-                    nu[pi[c]] = z[c];
-                }
-                break;
-            }
-            for (c = 0; c < np; ++c) {
-                nu[pi[c]] += alpha * (z[c] - nu[pi[c]]);
-                if (!(nu[pi[c]] > MSV_R(0))) {
-                    nu[pi[c]] = MSV_R(0);
-                    passive &= ~(1u << pi[c]);
-                }
-            }
-        }
-    }
-    /* r = Nh (g - E nu) */
-    for (i = 0; i < q->n; ++i) {
-        z[i] = g[i];
-    }
-    for (a = 0; a < m; ++a) {
-        z[id[a]] -= ((lo_set & (1u << id[a])) ? nu[a] : -nu[a]);
-    }
-    lean_null(q, L, dropped, z, r);
+    p->a = q->a;
+    p->n = q->n;
+    p->healthy = q->healthy;
+    p->c = q->c;
 }
 
 /*
  * The least-norm level's KKT test at a degenerate vertex with one dependent row (the usual
- * case), before the non-negative least squares of lean_kkt. The wrench multiplier is then
+ * case), before the non-negative least squares of kkt_residual. The wrench multiplier is then
  * z + t v for any t, v the null vector of the free rows' Gram (from its factor: the dropped
  * row j depends on the rows before it, v = [-L11'^-1 l_j; 1; 0]), and the fixed bounds'
  * multipliers m_i - t h_i, h_i = c_i (B' S v)_i, are affine in t (the free thrusters'
  * stationarity does not depend on t: S B_U' v = 0). Optimal when one t gives every one the
  * right sign (to tol_n): an interval test. Returns 1 when proved optimal, 0 otherwise
- * (then lean_kkt decides, and finds the descent direction).
+ * (then kkt_residual decides, and finds the descent direction).
  */
 static int lean_vertex_ok(const lean_prob *q, lean_fac *fac, const msv_real *dlt, unsigned F,
                           unsigned lo_set)
@@ -2352,14 +2317,15 @@ static int lean_lost(const lean_prob *q, msv_real *T, const msv_real *T_old, msv
  * rows dropped): the projection onto the directions that keep the wrench; the multipliers
  * of the fixed bounds for that G^+ are (T_i - W_i^-1 (B' S G^+ S B_U T_U)_i) / c_i. When they
  * are not all of the right sign and G is singular (not unique: a degenerate vertex), the
- * KKT test is lean_kkt, whose residual gives the descent direction.
+ * KKT test is kkt_residual's, whose residual gives the descent direction.
  */
 static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_set,
                                   unsigned *hi_set, unsigned *its, const msv_real *ew,
                                   lean_fac *fac)
 {
     msv_real buf[3 * NM], e0, w0, *const P = fac->G;
-    /* T_old, dlt and z are dead while lean_kkt runs: its scratch */
+    /* T_old, dlt and z are dead while kkt_residual runs: its multipliers (T_old), its
+     * residual (dlt: each dlt_i is formed from r_i alone) and the gradient (z) */
     msv_real *const T_old = buf, *const dlt = buf + NM, *const z = buf + 2 * NM;
     unsigned it, i, no_release = 0u, released = 0u;
     int free_step = 0;
@@ -2425,13 +2391,17 @@ static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_
                 return LEAN_DONE;
             }
             {
-                /* a degenerate vertex: the non-negative least squares of lean_kkt */
-                msv_real g[NM], r[NM], rmax = MSV_R(0), gmax = MSV_R(0), gd = MSV_R(0);
+                /* a degenerate vertex: the non-negative least squares of kkt_residual */
+                msv_real *const g = z, *const r = dlt;
+                msv_real rmax = MSV_R(0), gmax = MSV_R(0), gd = MSV_R(0);
                 msv_real curv = MSV_R(0), f = MSV_R(0);
+                lsq_rows rows;
                 for (i = 0; i < q->n; ++i) {
                     g[i] = T[i] / q->c[i];
                 }
-                lean_kkt(q, g, *lo_set, *hi_set, P, r, buf); /* P: scratch (recomputed) */
+                lean_rows(q, &rows);
+                /* P: scratch (its factor is recomputed) */
+                (void)kkt_residual(&rows, ALL_AXES, g, *lo_set, *hi_set, q->t.tol_n, r, buf, P);
                 fac->have = 0;
                 for (i = 0; i < q->n; ++i) {
                     rmax = (MSV_FABS(r[i]) > rmax) ? MSV_FABS(r[i]) : rmax;
