@@ -2169,7 +2169,7 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
 
 /* the rows of kkt_residual for the lean problem: S B W^-1/2 over the healthy thrusters
  * (sb_at forms the same products as the lean path's Gram) */
-static void lean_rows(const lean_prob *q, lsq_rows *p)
+static void lean_lsq_rows(const lean_prob *q, lsq_rows *p)
 {
     p->a = q->a;
     p->n = q->n;
@@ -2399,7 +2399,7 @@ static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_
                 for (i = 0; i < q->n; ++i) {
                     g[i] = T[i] / q->c[i];
                 }
-                lean_rows(q, &rows);
+                lean_lsq_rows(q, &rows);
                 /* P: scratch (its factor is recomputed) */
                 (void)kkt_residual(&rows, ALL_AXES, g, *lo_set, *hi_set, q->t.tol_n, r, buf, P);
                 fac->have = 0;
