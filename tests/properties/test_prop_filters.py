@@ -35,14 +35,15 @@ def _ctrl(kind: str, kc: list[float], bw: list[float], order: int) -> msvctl.Con
        steps=st.integers(1, 20))
 def test_constant_input_passes_unchanged(kind, kc, bw, order, eta, steps) -> None:  # type: ignore[no-untyped-def]
     """At rest (nu = 0) at a constant pose, the pose and velocity the law uses are the
-    measurement bit for bit, whatever the filter gains (the filters are written
-    x_k = u_k + p (x_{k-1} - u_k), exact for a constant u)."""
+    measurement exactly, whatever the filter gains (the filters are written
+    x_k = u_k + p (x_{k-1} - u_k), exact for a constant u). Exactly as values: a measured
+    -0.0 comes back as +0.0 (-0.0 + p * 0.0 rounds to +0.0), the same number."""
     ctrl = _ctrl(kind, kc, bw, order)
     e, z = np.array(eta), np.zeros(6)
     for _ in range(steps):
         out = ctrl.step(e, z, e, z, z)
-        assert out.eta_used.tobytes() == e.tobytes()
-        assert out.nu_used.tobytes() == z.tobytes()
+        assert np.array_equal(out.eta_used, e), (out.eta_used, e)
+        assert np.array_equal(out.nu_used, z), (out.nu_used, z)
 
 
 @settings(max_examples=n_examples(40))
