@@ -7,8 +7,8 @@ differs is libm (glibc on the host, newlib on the target: sinf, cosf, expf may d
 one unit in the last place). A one-ulp change of a trigonometric value moves the wrench by
 about FLT_EPSILON |tau| and the closed loop does not amplify it (the observer returns a
 thrust difference as the same force difference): the thrust sequences of DOB-MPC agree to
-THRUST_RTOL of the run's largest thrust (measured: 8e-6), and Table 1 to TABLE_RTOL (the
-issue's 1 %; measured: 1.1e-5).
+THRUST_RTOL of the run's largest thrust (measured: 6.4e-6), and Table 1 to TABLE_RTOL (the
+issue's 1 %; measured: 1.9e-5).
 
 Needs gcc-arm-none-eabi, libnewlib-arm-none-eabi, qemu-system-arm and cmake; without them
 the tests skip (and fail under CI=true, tests/toolcheck.py).

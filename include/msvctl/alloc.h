@@ -29,9 +29,12 @@
  * level (levels = distinct priorities + 1, so at most 7 x MSV_ALLOC_LEVEL_ITER in
  * all). Without priorities an iteration costs one packed Cholesky (with rank detection)
  * of a 6 x 6 or |free| x |free| Gram and O(21 n) multiply-adds, and nothing n x n is
- * formed; with priorities one or two Cholesky factorisations of at most 6 x 6 (a Jacobi
- * eigen-decomposition when the matrix is rank-deficient) and O(6 n^2) multiply-adds;
- * docs/allocation.md gives the method and the measured counts. A
+ * formed; with priorities one packed Cholesky (with rank detection) of at most 6 x 6,
+ * the row Gram of the earlier levels' and the level's rows over the free thrusters, one
+ * more per dependent row of the level, and O(21 n) multiply-adds, nothing n x n either.
+ * At a degenerate vertex both take one non-negative least squares over the fixed bounds
+ * (at most 3 x MSV_MAX_THRUSTERS passes of a 6 x 6 packed Cholesky). docs/allocation.md
+ * gives the method and the measured counts. A
  * solve that reaches the budget returns its last (feasible, no worse than clipped)
  * iterate and sets out->capped.
  *
