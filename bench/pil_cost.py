@@ -5,8 +5,8 @@ For each controller kind and scenario, runs the whole scenario PIL (msvctl.pil.s
 and prints the target's instructions per step: median and max over all steps, over the
 steps with every thruster free and over the steps with a thruster at a limit (sat_mask),
 the allocator's share (msv_alloc_run_warm timed alone on each step's wrench and warm
-start), the worst stack of step and init, and the share of a 50 ms period on a 168 MHz part (an STM32F4:
-about one instruction per cycle for this code). Then times msv_alloc_run alone on
+start), the worst stack of step and init, and the share of a 50 ms period on a 168 MHz
+part (an STM32F4: about one instruction per cycle for this code). Then times msv_alloc_run alone on
 saturated wrenches (uniform in +-4 x 872.8 per axis, 0-2 failed thrusters; the wrench set
 of bench/alloc_compare.py).
 
