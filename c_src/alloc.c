@@ -1406,9 +1406,12 @@ static MSV_NOINLINE void general_solve(const msv_alloc *a, const msv_real tau[6]
                                        unsigned *sat, msv_alloc_out *out)
 {
     lsq_prob p;
+    msv_real T0[NM];
     unsigned l, r = 0u;
+    const unsigned lo0 = *lo_set, hi0 = *hi_set;
     int capped = 0;
     general_prob(a, tau, lo, hi, scale, &p);
+    msv_copy(T0, T, a->n); /* the clipped start */
     /* the priority levels, then the least norm (one call: solve_level is inlined here) */
     for (l = 0; l <= a->n_levels; ++l) {
         const int norm = l == a->n_levels;
@@ -1423,6 +1426,16 @@ static MSV_NOINLINE void general_solve(const msv_alloc *a, const msv_real tau[6]
         r |= lm;
     }
     out->capped |= capped;
+    /* the exit guard of "never worse than clipping": every step is checked against the
+     * earlier levels' wrench and its own level's objective, but rounding tests scaled by
+     * an absurd bound (a thrust limit of 1e157 N: its steps look like rounding) can still
+     * let the first level end worse than it started; then the clipped start is the answer */
+    if (held_lost(&p, a->level_mask[0], 0u, T0, T)) {
+        msv_copy(T, T0, a->n);
+        *lo_set = lo0;
+        *hi_set = hi0;
+        *sat = lo0 | hi0;
+    }
 }
 
 /* ---- the lean path: one level (no priorities) ---------------------------------------------
