@@ -11,41 +11,8 @@
  *   stern thrusters at their limit): every warm solve is the cold optimum, and most end
  *   the first level with a stationarity test after a full step (the shortcut's case).
  */
-#include "check.h"
+#include "alloc_check.h"
 #include "test_vehicle.h"
-
-static double urand(unsigned *seed)
-{
-    *seed = *seed * 1103515245u + 12345u;
-    return (double)(*seed >> 8) / 16777216.0;
-}
-
-/* ||S (B T - tau)||^2 in double */
-static double werr2(const msv_alloc *a, const msv_real *T, const msv_real tau[6])
-{
-    double s = 0.0;
-    unsigned i, j;
-    for (j = 0; j < 6; ++j) {
-        double y = 0.0;
-        for (i = 0; i < a->n; ++i) {
-            y += (double)a->B[j][i] * (double)T[i];
-        }
-        y = (double)a->wrench_weight[j] * (y - (double)tau[j]);
-        s += y * y;
-    }
-    return s;
-}
-
-/* sum W T^2 */
-static double tnorm2(const msv_alloc *a, const msv_real *T)
-{
-    double s = 0.0;
-    unsigned i;
-    for (i = 0; i < a->n; ++i) {
-        s += (double)a->weight[i] * (double)T[i] * (double)T[i];
-    }
-    return s;
-}
 
 /* the cold and the warm result are the same optimum: the wrench error (unique) to the
  * rounding of a solve (1e3 EPS of the largest wrench the box gives), and the thrust norm

@@ -9,34 +9,8 @@
  * against this solver in test_alloc_lean.c; the oracle comparison (scipy) is in
  * tests/properties/test_prop_alloc_optimal.py.
  */
-#include "check.h"
+#include "alloc_check.h"
 #include "test_vehicle.h"
-
-static double urand(unsigned *seed)
-{
-    *seed = *seed * 1103515245u + 12345u;
-    return (double)(*seed >> 8) / 16777216.0;
-}
-
-/* |S_l (B T - tau)|^2 over the axes in mask */
-static double level_err2(const msv_alloc *a, const msv_real *T, const msv_real tau[6],
-                         unsigned mask)
-{
-    double s = 0.0;
-    unsigned i, j;
-    for (j = 0; j < 6; ++j) {
-        double y = 0.0;
-        if (!(mask & (1u << j))) {
-            continue;
-        }
-        for (i = 0; i < a->n; ++i) {
-            y += (double)a->B[j][i] * (double)T[i];
-        }
-        y = (double)a->wrench_weight[j] * (y - (double)tau[j]);
-        s += y * y;
-    }
-    return s;
-}
 
 /* one seeded case; returns the iterations used */
 static unsigned general_case(unsigned k)

@@ -8,28 +8,8 @@
  * level's wrench; the guard returns the clipped start instead. In float the bound and the
  * wrench are scaled into float's range.
  */
-#include "check.h"
+#include "alloc_check.h"
 #include "test_vehicle.h"
-
-/* |S (B T - tau)|^2 over the axes in mask, in double */
-static double level_err2(const msv_alloc *a, const msv_real *T, const msv_real tau[6],
-                         unsigned mask)
-{
-    double s = 0.0;
-    unsigned i, j;
-    for (j = 0; j < 6; ++j) {
-        double y = 0.0;
-        if (!(mask & (1u << j))) {
-            continue;
-        }
-        for (i = 0; i < a->n; ++i) {
-            y += (double)a->B[j][i] * (double)T[i];
-        }
-        y = (double)a->wrench_weight[j] * (y - (double)tau[j]);
-        s += y * y;
-    }
-    return s;
-}
 
 static const double POS[8][3] = {
     {-3.9019588694852918, 0.9, -0.6}, {-3.9014705882352918, -0.9, -0.6},

@@ -11,41 +11,8 @@
  * thrusters span three axes each). Unattainable cases check feasibility and that the
  * result is no worse than clipping.
  */
-#include "check.h"
+#include "alloc_check.h"
 #include "test_vehicle.h"
-
-static double urand(unsigned *seed)
-{
-    *seed = *seed * 1103515245u + 12345u;
-    return (double)(*seed >> 8) / 16777216.0;
-}
-
-/* ||S (B T - tau)||^2 in double */
-static double werr2(const msv_alloc *a, const msv_real *T, const msv_real tau[6])
-{
-    double s = 0.0;
-    unsigned i, j;
-    for (j = 0; j < 6; ++j) {
-        double y = 0.0;
-        for (i = 0; i < a->n; ++i) {
-            y += (double)a->B[j][i] * (double)T[i];
-        }
-        y = (double)a->wrench_weight[j] * (y - (double)tau[j]);
-        s += y * y;
-    }
-    return s;
-}
-
-/* sum W T^2 */
-static double tnorm2(const msv_alloc *a, const msv_real *T)
-{
-    double s = 0.0;
-    unsigned i;
-    for (i = 0; i < a->n; ++i) {
-        s += (double)a->weight[i] * (double)T[i] * (double)T[i];
-    }
-    return s;
-}
 
 typedef struct sweep_stats {
     unsigned attained, unattained, saturated, max_iter_seen;
@@ -178,6 +145,28 @@ static void test_lean_against_levels(void)
     CHECK(st.max_iter_seen > 3u);
 }
 
+/*
+ * The least-norm level at degenerate vertices, where its KKT test is the non-negative
+ * least squares the general solver uses too (kkt_residual in alloc.c): cases of this sweep
+ * where a step along the NNLS residual's descent direction loses the wrench beyond its
+ * rounding and is undone (the level ends at the last good point). Found with a marker
+ * harness over 4 x 20,000 cases of the generator (amplitudes 1, 1.5, 2.5, 5; double build)
+ * after the lean path moved to kkt_residual: 4 cases take that path, none a descent
+ * direction blocked at once. The sweep above takes the NNLS itself (about one case in ten).
+ */
+static void test_kkt_step_undone(void)
+{
+    static const unsigned ks[] = {993u, 2922u, 13278u, 16259u};
+    static const double amps[] = {1.0, 2.5, 2.5, 2.5};
+    sweep_stats st = {0u, 0u, 0u, 0u};
+    unsigned k;
+    for (k = 0; k < sizeof ks / sizeof ks[0]; ++k) {
+        lean_case(ks[k], amps[k], &st);
+    }
+    /* the cases are saturated and take more than the first level's iterations */
+    CHECK(st.saturated == 4u && st.max_iter_seen > 2u);
+}
+
 /* a budget of one or two iterations per level on saturated, attainable wrenches: capped,
  * feasible, and the least-norm level's budget counted */
 static void test_lean_budget(void)
@@ -255,6 +244,7 @@ static void test_lost_dirs(void)
 int main(void)
 {
     test_lean_against_levels();
+    test_kkt_step_undone();
     test_lean_budget();
     test_lost_dirs();
     return check_report("test_alloc_lean");

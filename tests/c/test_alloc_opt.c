@@ -5,7 +5,7 @@
  * edge cases and every argument error. The exhaustive comparison with scipy's
  * lsq_linear is in tests/properties/test_prop_alloc_optimal.py.
  */
-#include "check.h"
+#include "alloc_check.h"
 #include "test_vehicle.h"
 
 /*
@@ -79,28 +79,6 @@ static void test_cross_against_oracle(void)
             CHECK_NEAR(out.thrust[2u * p + 1u], T[1], 1e3 * TEST_EPS * L);
         }
     }
-}
-
-/* ||S (B T - tau)||^2 */
-static double werr2(const msv_alloc *a, const msv_real *T, const msv_real tau[6])
-{
-    double s = 0.0, y;
-    unsigned i, j;
-    for (j = 0; j < 6; ++j) {
-        y = 0.0;
-        for (i = 0; i < a->n; ++i) {
-            y += (double)a->B[j][i] * (double)T[i];
-        }
-        y = (double)a->wrench_weight[j] * (y - (double)tau[j]);
-        s += y * y;
-    }
-    return s;
-}
-
-static double urand(unsigned *seed)
-{
-    *seed = *seed * 1103515245u + 12345u;
-    return (double)(*seed >> 8) / 16777216.0;
 }
 
 /* One seeded case of the sweep: feasibility, failed at zero, no worse than clipping,
