@@ -2567,7 +2567,8 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], c
     out->iterations += its;
     budget -= its;
     if (unique) {
-        out->iterations += 1u; /* the least-norm level: optimal at once */
+        /* the least-norm level: optimal at once, one iteration when the budget has one */
+        out->iterations += (budget != 0u) ? 1u : 0u;
         return;
     }
     if (budget == 0u) {

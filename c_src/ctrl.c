@@ -93,6 +93,15 @@ static msv_status check_config(const msv_ctrl_config *cfg)
     if (cfg->observer_order != 1u && cfg->observer_order != 2u) {
         return MSV_E_PARAM;
     }
+    /* a step budget bounds the one-level solve only: with axis priorities it is refused */
+    if (cfg->alloc_step_iter > 255u) {
+        return MSV_E_PARAM;
+    }
+    for (i = 1; i < 6 && cfg->alloc_step_iter != 0u; ++i) {
+        if (cfg->axis_priority[i] != cfg->axis_priority[0]) {
+            return MSV_E_PARAM;
+        }
+    }
     return MSV_OK;
 }
 
@@ -136,6 +145,7 @@ msv_status msv_ctrl_init(msv_ctrl *c, const msv_ctrl_config *cfg)
     /* cannot fail: Tp and rc were validated by check_config */
     (void)msv_mpc_gains(cfg->Tp, cfg->rc, &c->k0, &c->k1);
     c->kind = (unsigned char)cfg->kind;
+    c->alloc_step_iter = (unsigned char)cfg->alloc_step_iter;
     msv_hydro_of(&cfg->vehicle, &c->hydro);
     msv_mass_packed(&cfg->vehicle, c->M);
     if (cfg->kind == MSV_CTRL_I_MPC) {
@@ -429,7 +439,8 @@ static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_outp
      * drive term) changes nothing */
     warm = c->alloc_warm;
     st = msv_alloc_run_warm(&c->alloc, out->tau_cmd, prev, c->ndob.h,
-                            c->reprime ? NULL : c->thrust_prev, 0u, &warm, &ao);
+                            c->reprime ? NULL : c->thrust_prev, c->alloc_step_iter, &warm,
+                            &ao);
     if (st == MSV_OK && c->kind != MSV_CTRL_I_MPC && !drive_term(k.n_k, ao.tau_achieved)) {
         st = MSV_E_NONFINITE;
     }
@@ -457,6 +468,7 @@ static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_outp
     out->sat_mask = ao.sat_mask;
     out->axis_limited = ao.axis_limited;
     out->alloc_iterations = ao.iterations;
+    out->alloc_capped = (unsigned)(ao.capped != 0);
     out->status = MSV_OK;
     return MSV_OK;
 }

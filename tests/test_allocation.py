@@ -116,6 +116,11 @@ def test_scenario_allocation_table() -> None:
         ({"method": "best"}, "allocation.method", "optimal, clip"),
         ({"rate_limit": -5.0}, "allocation.rate_limit", ""),
         ({"ratelimit": 5.0}, "allocation", "ratelimit"),
+        ({"step_iterations": -1}, "allocation.step_iterations", ">= 0"),
+        ({"step_iterations": 256}, "allocation.step_iterations", "<= 255"),
+        ({"step_iterations": 2.5}, "allocation.step_iterations", "integer"),
+        ({"step_iterations": 3, "priorities": [["heave"]]}, "allocation.step_iterations",
+         "priorities"),
     ):
         with pytest.raises(ConfigError) as exc:
             scenario_replace(sc, allocation=bad)
@@ -137,3 +142,69 @@ def test_optimal_allocation_beats_clipping_in_the_loop() -> None:
     assert werr["optimal"] < werr["clip"]
     assert res["optimal"].metrics()["position_error_rms"] < res["clip"].metrics()[
         "position_error_rms"]
+
+
+def test_step_budget_settings() -> None:
+    """alloc_step_iterations reaches the C struct; out of range, or with priorities (the
+    budget bounds the one-level solve only), it is refused in Python and in C."""
+    assert msvctl.Controller(VEH, alloc_step_iterations=3).cdata.alloc_step_iter == 3
+    for bad in (-1, 256):
+        with pytest.raises(ValueError, match=r"alloc_step_iterations must be 0\.\.255"):
+            msvctl.Controller(VEH, alloc_step_iterations=bad)
+    with pytest.raises(ValueError, match="cannot be combined with priorities"):
+        msvctl.Controller(VEH, alloc_step_iterations=3, priorities=[["heave"]])
+    be = msvctl.Controller(VEH)._be
+    cfg = be.ffi.new("msv_ctrl_config *")
+    c = be.ffi.new("msv_ctrl *")
+    for step_iter, prio, status in ((255, 0, 0), (256, 0, be.lib.MSV_E_PARAM),
+                                    (3, 1, be.lib.MSV_E_PARAM), (0, 1, 0)):
+        assert be.lib.msv_ctrl_config_default(cfg) == 0
+        cfg.vehicle = msvctl.Controller(VEH)._cfg.vehicle
+        cfg.alloc_step_iter = step_iter
+        cfg.axis_priority[2] = prio
+        assert be.lib.msv_ctrl_init(c, cfg) == status, (step_iter, prio)
+
+
+def test_step_budget_catches_up_from_the_warm_start() -> None:
+    """current_step with a budget of 3 iterations per step (the scenario's setting) against
+    no budget, on the same inputs (the run's measurements and references replayed into two
+    controllers, so that both see the same samples): the budget binds only on the samples
+    where the current sets in (a steady saturated sample needs 3), each capped thrust is in
+    the box and its wrench error no larger than clipping's, and the next samples, warm
+    started from the unfinished working set, return to the unbudgeted thrust."""
+    from msvctl.sim import controller_for
+
+    sc = msvctl.load_scenario("current_step")
+    assert sc.allocation.step_iterations == 3
+    res = msvctl.simulate(sc, controller="dob-mpc")
+    _, _, eta_ddot_r = sc.reference().evaluate(res.t_steps)
+    free = scenario_replace(sc, **{"allocation.step_iterations": 0})
+    ctrls = {"budget": controller_for(sc, "dob-mpc"), "none": controller_for(free, "dob-mpc")}
+    clip = msvctl.Allocator(VEH, method="clip")
+    B = msvctl.model.thruster_matrix(VEH)
+    lo, hi = VEH.thrust_min, VEH.thrust_max
+    thrust = {k: np.zeros_like(res.thrust) for k in ctrls}
+    capped = []
+    for k in range(res.t_steps.size):
+        args = (res.eta_meas[k], res.nu_meas[k], res.eta_r[k], res.eta_dot_r[k],
+                eta_ddot_r[k])  # fmt: skip
+        out = {name: c.step(*args) for name, c in ctrls.items()}
+        for name, o in out.items():
+            thrust[name][k] = o.thrust
+        ob = out["budget"]
+        assert ob.alloc_iterations <= 3
+        if ob.alloc_capped:
+            capped.append(k)
+            assert np.all(ob.thrust >= lo) and np.all(ob.thrust <= hi)
+            tc = clip.run(ob.tau).thrust
+            err_b = np.linalg.norm(B @ ob.thrust - ob.tau)
+            # the allocator's guarantee, to float-free rounding of a ~10 kN wrench
+            assert err_b <= np.linalg.norm(B @ tc - ob.tau) * (1 + 1e-9) + 1e-9
+    # the replay of the scenario's own setting reproduces the run
+    np.testing.assert_array_equal(thrust["budget"], res.thrust)
+    diff = np.abs(thrust["budget"] - thrust["none"]).max(axis=1)
+    scale = float(np.max(hi))
+    assert 1 <= len(capped) <= 10, capped
+    late = [k for k in np.flatnonzero(diff > 1e-9 * scale)
+            if not any(0 <= k - c <= 2 for c in capped)]
+    assert late == [], late  # back on the unbudgeted thrust within two samples of a cap

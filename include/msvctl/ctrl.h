@@ -60,6 +60,12 @@ typedef struct msv_ctrl_config {
     msv_real thrust_rate_limit[MSV_MAX_THRUSTERS]; /* N/s (>= 0), 0 = no rate limit */
     unsigned alloc_method;            /* MSV_ALLOC_OPTIMAL (default) or MSV_ALLOC_CLIP */
     unsigned alloc_max_iter;          /* allocation iterations per level, 0 = MSV_ALLOC_LEVEL_ITER */
+    unsigned alloc_step_iter;         /* allocation iterations per step, over all its levels
+                                       * (0, the default: no bound but alloc_max_iter per
+                                       * level; at most 255; MSV_E_PARAM with axis
+                                       * priorities): a capped allocation (feasible, never
+                                       * worse than clipping) goes on from its warm start at
+                                       * the next sample */
 
     /* ---- real sensors (issue 8); the defaults keep the letter's behaviour ---- */
     msv_real pitch_limit;             /* rad, 0 < . <= pi/2: MSV_E_PITCH beyond it (default 80 deg) */
@@ -88,6 +94,7 @@ typedef struct msv_ctrl {
     unsigned char reprime;           /* 1: the next good sample re-primes observer and filters
                                       * (after init, reset, a failed or a skipped sample) */
     unsigned char pose_on, vel_on;   /* bit j: that pre-filter is on for axis j (issue 8) */
+    unsigned char alloc_step_iter;   /* msv_ctrl_config.alloc_step_iter */
     unsigned last_sat_mask;          /* saturation of the previous step (anti-windup) */
     msv_alloc_warm alloc_warm;       /* the allocator's working set at the previous step
                                       * (its warm start, msv_alloc_run_warm) */
@@ -130,6 +137,9 @@ typedef struct msv_ctrl_output {
     unsigned sat_mask;                  /* bit i: thruster i at a limit */
     unsigned axis_limited;              /* bit j: achieved != commanded on axis j */
     unsigned alloc_iterations;          /* active-set iterations of the allocation (0: none) */
+    unsigned alloc_capped;              /* 1: an iteration budget ended the allocation early
+                                         * (alloc_step_iter or alloc_max_iter; the thrust is
+                                         * feasible and no worse than clipping) */
     msv_status status;                  /* same as the return value */
 
     /* ---- real sensors (issue 8) ---- */

@@ -100,14 +100,23 @@ class ConfigTable:
         v = self.raw(key, default)
         return as_number(v, self.field(key), positive=positive, nonnegative=nonnegative)
 
-    def integer(self, key: str, default: Any = MISSING, *, minimum: int | None = None) -> int:
-        """A TOML integer (not bool), optionally bounded below."""
+    def integer(
+        self,
+        key: str,
+        default: Any = MISSING,
+        *,
+        minimum: int | None = None,
+        maximum: int | None = None,
+    ) -> int:
+        """A TOML integer (not bool), optionally bounded below and above."""
         v = self.raw(key, default)
         name = self.field(key)
         if isinstance(v, bool) or not isinstance(v, int):
             raise ConfigError(name, f"must be an integer, got {v!r}")
         if minimum is not None and v < minimum:
             raise ConfigError(name, f"must be >= {minimum}, got {v}")
+        if maximum is not None and v > maximum:
+            raise ConfigError(name, f"must be <= {maximum}, got {v}")
         return int(v)
 
     def boolean(self, key: str, default: Any = MISSING) -> bool:

@@ -96,6 +96,7 @@ class StepOutput:
     eta_used: FloatArray  #: (6,) pose the law used (the measurement, or its pre-filtered value)
     nu_used: FloatArray  #: (6,) velocity the law used (the measurement, or its pre-filtered value)
     alloc_iterations: int = 0  #: active-set iterations of the allocation (0: none needed)
+    alloc_capped: bool = False  #: an iteration budget ended the allocation early (feasible)
 
 
 class Controller:
@@ -115,6 +116,10 @@ class Controller:
             groups of axis names, highest first, e.g. ``[["heave", "roll", "pitch"]]``).
         thrust_rate_limits: N/s per thruster (>= 0, 0 = none): |T_k - T_(k-1)| <= rate dt.
         alloc_method: "optimal" (default) or "clip" (the pseudo-inverse clipped to the box).
+        alloc_step_iterations: active-set iterations per step over all allocation levels
+            (0 .. 255; None or 0: no bound but the per-level one; not with priorities). A
+            capped allocation (:attr:`StepOutput.alloc_capped`) is feasible, no worse than
+            clipping, and goes on from its warm start at the next sample.
         pitch_limit: rad (0 < . <= pi/2); a step whose measured (or pre-filtered) pitch is
             beyond it raises ControllerError MSV_E_PITCH with zero thrust. C default 80 deg.
         observer_order: NDOB residual filter order, 1 (the letter's) or 2 (two cascaded
@@ -149,6 +154,7 @@ class Controller:
         priorities: PrioritySpec = None,
         thrust_rate_limits: npt.ArrayLike | None = None,
         alloc_method: str | None = None,
+        alloc_step_iterations: int | None = None,
         pitch_limit: float | None = None,
         observer_order: int | None = None,
         pose_filter_gain: float | npt.ArrayLike | None = None,
@@ -206,6 +212,15 @@ class Controller:
                 raise ValueError(f"alloc_method must be one of {sorted(METHODS)}, "
                                  f"not {alloc_method!r}")
             cfg.alloc_method = getattr(be.lib, METHODS[alloc_method])
+        if alloc_step_iterations is not None:
+            if not 0 <= int(alloc_step_iterations) <= 255:
+                raise ValueError(
+                    f"alloc_step_iterations must be 0..255, got {alloc_step_iterations}"
+                )
+            if alloc_step_iterations and len(set(priority_levels(priorities))) > 1:
+                raise ValueError("alloc_step_iterations bounds the one-level allocation only: "
+                                 "it cannot be combined with priorities")
+            cfg.alloc_step_iter = int(alloc_step_iterations)
         self._cfg = cfg
         self._c = be.ffi.new("msv_ctrl *")
         check(be, be.lib.msv_ctrl_init(self._c, cfg), f"Controller({kind!r}) init")
@@ -271,6 +286,7 @@ class Controller:
             eta_used=get(be, o.eta_used, (6,)),
             nu_used=get(be, o.nu_used, (6,)),
             alloc_iterations=int(o.alloc_iterations),
+            alloc_capped=bool(o.alloc_capped),
         )
 
     def skip(self) -> None:

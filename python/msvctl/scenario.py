@@ -125,6 +125,7 @@ class AllocationSettings:
     priorities: tuple[int, ...] | None = None  #: level per axis (0 served first)
     rate_limit: tuple[float, ...] | None = None  #: N/s per thruster
     method: str | None = None  #: "optimal" or "clip"
+    step_iterations: int | None = None  #: active-set iterations per step (0: unbounded)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -454,6 +455,9 @@ def _parse_allocation(table: Any, vehicle: str) -> AllocationSettings:
         out = dataclasses.replace(out, rate_limit=tuple(float(x) for x in rl))
     if c.has("method"):
         out = dataclasses.replace(out, method=c.string("method", choices=("optimal", "clip")))
+    if c.has("step_iterations"):
+        si = c.integer("step_iterations", minimum=0, maximum=255)
+        out = dataclasses.replace(out, step_iterations=si)
     if c.has("priorities"):
         spec = c.raw("priorities")
         if not isinstance(spec, list):
@@ -464,6 +468,11 @@ def _parse_allocation(table: Any, vehicle: str) -> AllocationSettings:
             msg = str(exc).removeprefix("allocation.priorities").lstrip(": ")
             raise ConfigError("allocation.priorities", msg) from None
         out = dataclasses.replace(out, priorities=levels)
+    if out.step_iterations and out.priorities is not None and len(set(out.priorities)) > 1:
+        raise ConfigError(
+            "allocation.step_iterations",
+            "bounds the one-level allocation only: it cannot be combined with priorities",
+        )
     c.finish()
     return out
 

@@ -379,6 +379,7 @@ def controller_for(
         priorities=al.priorities,
         thrust_rate_limits=al.rate_limit,
         alloc_method=al.method,
+        alloc_step_iterations=al.step_iterations,
         precision=precision,
     )
 

@@ -48,6 +48,16 @@ static void test_defaults_and_checks(void)
     CFG_CASE(cfg.pitch_limit = R(TEST_PI / 2.0), MSV_OK);
     CFG_CASE(cfg.observer_order = 2u, MSV_OK);
     CHECK(c.ndob.order == 2u);
+    /* the step budget: at most 255, and not with axis priorities (one level only) */
+    CFG_CASE(cfg.alloc_step_iter = 256u, MSV_E_PARAM);
+    CFG_CASE((cfg.alloc_step_iter = 3u, cfg.axis_priority[4] = 1u), MSV_E_PARAM);
+    CFG_CASE((cfg.alloc_step_iter = 0u, cfg.axis_priority[4] = 1u), MSV_OK);
+    CFG_CASE((cfg.alloc_step_iter = 3u, memset(cfg.axis_priority, 0, sizeof cfg.axis_priority),
+              cfg.axis_priority[0] = 2u, cfg.axis_priority[1] = 2u, cfg.axis_priority[2] = 2u,
+              cfg.axis_priority[3] = 2u, cfg.axis_priority[4] = 2u, cfg.axis_priority[5] = 2u),
+             MSV_OK); /* all axes on one level: no priorities */
+    CFG_CASE(cfg.alloc_step_iter = 255u, MSV_OK);
+    CHECK(c.alloc_step_iter == 255u);
 #undef CFG_CASE
     /* a new controller is waiting for its first sample */
     CHECK(c.reprime == 1);
@@ -367,6 +377,59 @@ static void test_prefilters(void)
     }
 }
 
+/* A step budget (alloc_step_iter) caps the allocation of a saturated step; the capped
+ * thrust is in the box and its wrench no further from the command than clipping's, and the
+ * same samples without the budget need more iterations. */
+static void test_step_budget(void)
+{
+    msv_ctrl_config cfg;
+    msv_ctrl a, b;
+    msv_ctrl_input in;
+    msv_ctrl_output oa, ob;
+    msv_alloc_out clip;
+    unsigned k, i, capped = 0u, more = 0u;
+    base_config(&cfg, MSV_CTRL_DOB_MPC);
+    cfg.vehicle.use_limits = 1;
+    CHECK_STATUS(msv_ctrl_init(&b, &cfg), MSV_OK);
+    cfg.alloc_step_iter = 1u;
+    CHECK_STATUS(msv_ctrl_init(&a, &cfg), MSV_OK);
+    level_input(&in);
+    for (k = 0; k < 20u; ++k) {
+        double ea = 0.0, ec = 0.0;
+        unsigned j;
+        /* a pose error that grows past what the thrusters can give, on every axis */
+        for (j = 0; j < 6u; ++j) {
+            in.eta_r[j] = R((j < 3u ? 20.0 : 0.5) * (double)(k + 1u) * (j % 2u ? -1.0 : 1.0));
+        }
+        CHECK_STATUS(msv_ctrl_step(&a, &in, &oa), MSV_OK);
+        CHECK_STATUS(msv_ctrl_step(&b, &in, &ob), MSV_OK);
+        CHECK(oa.alloc_iterations <= 1u);
+        more += (ob.alloc_iterations > 1u);
+        if (!oa.alloc_capped) {
+            continue;
+        }
+        ++capped;
+        for (i = 0; i < (unsigned)TV_N_THRUSTERS; ++i) {
+            CHECK(oa.thrust[i] >= a.alloc.t_min[i] && oa.thrust[i] <= a.alloc.t_max[i]);
+        }
+        /* clipping of the same command (the allocator's clip method) */
+        {
+            msv_alloc ac = a.alloc;
+            ac.method = (unsigned char)MSV_ALLOC_CLIP;
+            CHECK_STATUS(msv_alloc_run(&ac, oa.tau_cmd, &clip), MSV_OK);
+        }
+        for (j = 0; j < 6u; ++j) {
+            ea += ((double)oa.tau_achieved[j] - (double)oa.tau_cmd[j]) *
+                  ((double)oa.tau_achieved[j] - (double)oa.tau_cmd[j]);
+            ec += ((double)clip.tau_achieved[j] - (double)oa.tau_cmd[j]) *
+                  ((double)clip.tau_achieved[j] - (double)oa.tau_cmd[j]);
+        }
+        CHECK(ea <= ec * (1.0 + 64.0 * TEST_EPS));
+    }
+    CHECK(capped > 0u && more > 0u);
+    CHECK(b.alloc_step_iter == 0u);
+}
+
 int main(void)
 {
     test_defaults_and_checks();
@@ -375,5 +438,6 @@ int main(void)
     test_impc_body_frame();
     test_order2_exact();
     test_prefilters();
+    test_step_budget();
     return check_report("test_ctrl_sea");
 }
