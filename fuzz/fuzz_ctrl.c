@@ -214,6 +214,8 @@ static void decode_extension(fz_reader *r, msv_ctrl_config *cfg, unsigned nw)
     if (ext & 8u) {
         const unsigned m = fz_u8(r), it = fz_u8(r);
         cfg->alloc_method = m % 3u; /* 2: unknown */
+        /* one in four: a step budget of 1..4 iterations (refused with priorities) */
+        cfg->alloc_step_iter = ((m / 3u) % 4u == 1u) ? 1u + (m / 12u) % 4u : 0u;
         cfg->alloc_max_iter = it % (unsigned)(MSV_ALLOC_LEVEL_ITER + 4); /* beyond: refused */
     }
     if (ext & 16u) {
