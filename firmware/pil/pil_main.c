@@ -261,10 +261,11 @@ static int serve(uint32_t type, uint32_t seq)
                 memset(prev, 0, sizeof prev);
             }
             /* the call the step made, with its warm start (the last thrust and working
-             * set; none after a re-prime) */
+             * set; none after a re-prime) and its budget */
             MEASURE(tx.p.step.alloc,
                     msv_alloc_run_warm(&ctrl.alloc, tx.p.step.out.tau_cmd, prev, ctrl.ndob.h,
-                                       reprime ? NULL : prev, 0u, &warm, &alloc_out));
+                                       reprime ? NULL : prev, ctrl.alloc_step_iter, &warm,
+                                       &alloc_out));
         }
         length = (uint32_t)sizeof tx.p.step;
         break;
