@@ -41,6 +41,7 @@ import numpy as np
 import numpy.typing as npt
 
 from msvctl._core import Precision, backend, check, vector
+from msvctl.allocation import LostDirections
 from msvctl.controller import KINDS, Controller, StepOutput
 from msvctl.errors import ControllerError, MsvError
 
@@ -585,7 +586,7 @@ class PilTarget:
 class PilController:
     """A controller whose calls run on the target: the interface of
     :class:`msvctl.Controller` that :func:`msvctl.sim.simulate` uses (``step``,
-    ``set_faults``, ``report_applied``, ``skip``, ``reset``).
+    ``set_faults``, ``lost``, ``report_applied``, ``skip``, ``reset``).
 
     It is configured from a host :class:`Controller` (its ``msv_ctrl_config``, copied
     into the target's layout) so that both validate and use the same settings. Every
@@ -604,6 +605,9 @@ class PilController:
         self.dt = host.dt
         self.target = target
         self.time_alloc = bool(time_alloc)
+        # the host twin follows the fault set (lost() reads its directions; set_faults
+        # checks that both count the same lost DOF)
+        self._host = host
         self._be = host.backend
         ffi = target.ffi
         self._ffi = ffi
@@ -671,16 +675,31 @@ class PilController:
             eta_used=self._get(o.eta_used, 6),
             nu_used=self._get(o.nu_used, 6),
             alloc_iterations=int(o.alloc_iterations),
+            alloc_capped=bool(o.alloc_capped),
         )
 
     def set_faults(self, failed: npt.ArrayLike) -> int:
-        """Mark thrusters as failed on the target; returns the DOF lost."""
+        """Mark thrusters as failed on the target (and on the host twin that
+        :meth:`lost` reads); returns the DOF lost.
+
+        Raises:
+            PilError: target and host disagree on the DOF lost.
+        """
         from msvctl.allocation import fault_mask
 
         mask = fault_mask(failed, self.n_thrusters)
         reply = self.target.request(SET_FAULTS, struct.pack("<I", mask))
         self._check(self.target.measure(reply).status, "set_faults on the target")
-        return int(struct.unpack_from("<I", reply, MEASURE_BYTES)[0])
+        lost = int(struct.unpack_from("<I", reply, MEASURE_BYTES)[0])
+        host = self._host.set_faults(failed)
+        if host != lost:
+            raise PilError(f"set_faults: the target lost {lost} DOF, the host build {host}")
+        return lost
+
+    def lost(self) -> LostDirections:
+        """The wrench directions lost to the fault set (from the host twin, whose lost DOF
+        :meth:`set_faults` checked against the target's)."""
+        return self._host.lost()
 
     def report_applied(self, thrust: npt.ArrayLike) -> None:
         """Tell the target's observer the thrust really applied over the last step."""
@@ -719,6 +738,7 @@ class PilController:
             "target_stack": s[:, 2].copy(),
             "target_alloc_instructions": s[:, 3].copy() if self.time_alloc else None,
             "target_alloc_stack": s[:, 4].copy() if self.time_alloc else None,
+            "target_alloc_iterations": s[:, 5].copy(),
             "target_init_instructions": self.init.instructions,
             "target_init_stack": self.init.stack,
             "target_sizeof_ctrl": int(self.sizeof_ctrl),
@@ -743,7 +763,8 @@ def simulate_pil(
     length of the simulation. The result is a :class:`msvctl.sim.SimResult` whose
     ``meta`` holds, besides the usual entries, per step: ``target_instructions`` (N,),
     ``target_stack`` (N,) bytes, ``target_alloc_instructions`` / ``target_alloc_stack``
-    (N,) the allocator alone on the same wrench (with ``time_alloc``), and
+    (N,) the allocator alone on the same wrench (with ``time_alloc``),
+    ``target_alloc_iterations`` (N,) the step's active-set iterations, and
     ``target_status``; and ``target_init_instructions``, ``target_init_stack``,
     ``target_sizeof_ctrl``, ``target``.
 
