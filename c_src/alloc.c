@@ -1130,6 +1130,8 @@ static unsigned cfg_priority(const msv_alloc_config *cfg, unsigned j)
     return (cfg != NULL) ? cfg->priority[j] : 0u;
 }
 
+static void fault_tols(msv_alloc *a, unsigned healthy);
+
 static msv_status alloc_init_cfg(msv_alloc *a, const msv_vehicle *veh,
                                  const msv_alloc_config *cfg)
 {
@@ -1212,6 +1214,7 @@ static msv_status alloc_init_cfg(msv_alloc *a, const msv_vehicle *veh,
         a->t_max[i] = (i < n) ? veh->thrust_max[i] : MSV_R(0);
     }
     a->rank = 6u;
+    fault_tols(a, all_mask(n));
     lex_pinv(a, all_mask(n), a->pinv);
     a->initialised = 1u;
     return MSV_OK;
@@ -1241,6 +1244,7 @@ msv_status msv_alloc_set_faults(msv_alloc *a, unsigned fault_mask, unsigned *los
     a->fault_mask = fault_mask;
     a->rank = (unsigned char)lost_directions(&a->B[0][0], a->weight, a->n, healthy, NULL, &axes);
     a->lost_axis_mask = (unsigned char)axes;
+    fault_tols(a, healthy);
     lex_pinv(a, healthy, a->pinv);
     if (lost_dof != NULL) {
         *lost_dof = 6u - a->rank;
@@ -1327,37 +1331,53 @@ typedef struct solve_tols {
     msv_real tol_x, tol_g, tol_n, scale, wscale;
 } solve_tols;
 
-static void solve_tolerances(const msv_alloc *a, unsigned healthy, const msv_real tau[6],
-                             msv_real scale, const msv_real *c, solve_tols *t)
+/* the part of the tolerances that depends on the fault set and the weights only (init and
+ * set_faults; the same operations a solve did): a->tol_cmax = max over the healthy thrusters
+ * of c_i max_j |S_j B_ji| (c = W^-1/2) and a->tol_x = 1024 EPS (max / min of 1 / c_i) */
+static void fault_tols(msv_alloc *a, unsigned healthy)
 {
     const msv_real *B = &a->B[0][0], *S = a->wrench_weight;
     const msv_real w0 = MSV_FABS(S[0]), w1 = MSV_FABS(S[1]), w2 = MSV_FABS(S[2]),
                    w3 = MSV_FABS(S[3]), w4 = MSV_FABS(S[4]), w5 = MSV_FABS(S[5]);
-    msv_real cmax = MSV_R(0), smax = MSV_R(0), sqwmax = MSV_R(0), sqwmin = MSV_R(1e30);
-    unsigned i, j;
-    for (j = 0; j < 6; ++j) {
-        const msv_real st = MSV_FABS(a->wrench_weight[j] * tau[j]);
-        smax = (st > smax) ? st : smax;
-    }
+    msv_real cmax = MSV_R(0), sqwmax = MSV_R(0), sqwmin = MSV_R(1e30);
+    unsigned i;
     for (i = 0; i < a->n; ++i) {
         if (healthy & (1u << i)) {
             /* max_j |S_j B_ji| (|S_j B_ji| = |S_j| |B_ji| exactly) */
-            const msv_real sw = MSV_R(1) / c[i];
+            const msv_real c = MSV_R(1) / MSV_SQRT(a->weight[i]);
+            const msv_real sw = MSV_R(1) / c;
             const msv_real v0 = w0 * MSV_FABS(B[i]), v1 = w1 * MSV_FABS(B[NM + i]),
                            v2 = w2 * MSV_FABS(B[2u * NM + i]), v3 = w3 * MSV_FABS(B[3u * NM + i]),
                            v4 = w4 * MSV_FABS(B[4u * NM + i]), v5 = w5 * MSV_FABS(B[5u * NM + i]);
             const msv_real m01 = (v1 > v0) ? v1 : v0, m23 = (v3 > v2) ? v3 : v2,
                            m45 = (v5 > v4) ? v5 : v4, m03 = (m23 > m01) ? m23 : m01;
             msv_real m = (m45 > m03) ? m45 : m03;
-            m *= c[i];
+            m *= c;
             cmax = (m > cmax) ? m : cmax;
             sqwmax = (sw > sqwmax) ? sw : sqwmax;
             sqwmin = (sw < sqwmin) ? sw : sqwmin;
         }
     }
+    a->tol_cmax = cmax;
     /* rounding level of a step (thrust units: a projector's rounding times gradients
-     * scaled by the weights' spread) and of a multiplier (gradient units) */
-    t->tol_x = MSV_R(1024) * MSV_EPS * (sqwmax / sqwmin);
+     * scaled by the weights' spread) */
+    a->tol_x = MSV_R(1024) * MSV_EPS * (sqwmax / sqwmin);
+}
+
+/* the tolerances of one solve: a->tol_x and a->tol_cmax of the fault set, sqwmax = max over
+ * the healthy thrusters of 1 / c_i (c = W^-1/2) */
+static void solve_tolerances(const msv_alloc *a, const msv_real tau[6], msv_real scale,
+                             msv_real sqwmax, solve_tols *t)
+{
+    const msv_real cmax = a->tol_cmax;
+    msv_real smax = MSV_R(0);
+    unsigned j;
+    for (j = 0; j < 6; ++j) {
+        const msv_real st = MSV_FABS(a->wrench_weight[j] * tau[j]);
+        smax = (st > smax) ? st : smax;
+    }
+    /* the rounding level of a multiplier (gradient units) */
+    t->tol_x = a->tol_x;
     t->scale = scale + MSV_R(1e-30);
     t->wscale = MSV_R(6) * cmax * sqwmax;
     t->tol_g = MSV_R(256) * MSV_EPS * cmax *
@@ -1378,6 +1398,7 @@ static MSV_NOINLINE void general_prob(const msv_alloc *a, const msv_real tau[6],
 {
     solve_tols t;
     const unsigned healthy = all_mask(a->n) & ~a->fault_mask;
+    msv_real sqwmax = MSV_R(0);
     unsigned i, j;
     p->r.a = a;
     p->lo = lo;
@@ -1386,12 +1407,16 @@ static MSV_NOINLINE void general_prob(const msv_alloc *a, const msv_real tau[6],
     p->r.healthy = healthy;
     for (i = 0; i < NM; ++i) {
         p->c[i] = (i < a->n) ? MSV_R(1) / MSV_SQRT(a->weight[i]) : MSV_R(1);
+        if (healthy & (1u << i)) {
+            const msv_real sw = MSV_R(1) / p->c[i];
+            sqwmax = (sw > sqwmax) ? sw : sqwmax;
+        }
     }
     p->r.c = p->c;
     for (j = 0; j < 6; ++j) {
         p->st[j] = a->wrench_weight[j] * tau[j];
     }
-    solve_tolerances(a, healthy, tau, scale, p->r.c, &t);
+    solve_tolerances(a, tau, scale, sqwmax, &t);
     p->tol_x = t.tol_x;
     p->scale = t.scale;
     p->wscale = t.wscale;
@@ -2541,6 +2566,7 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], c
      * end (e, wabs), when its last iteration had them */
     msv_real hand[6];
     lean_fac fac; /* the row Gram's factor, shared by the two levels */
+    msv_real sqwmax = MSV_R(0);
     unsigned i, j, its = 0u, budget = (ws != NULL && ws->budget != 0u) ? ws->budget : 0xFFFFu;
     int unique = 0, has_r0 = 0, has_ew = 0;
     fac.have = 0;
@@ -2551,11 +2577,15 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], c
     q.hi = hi;
     for (i = 0; i < NM; ++i) {
         q.c[i] = (i < a->n) ? MSV_R(1) / MSV_SQRT(a->weight[i]) : MSV_R(1);
+        if (q.healthy & (1u << i)) {
+            const msv_real sw = MSV_R(1) / q.c[i];
+            sqwmax = (sw > sqwmax) ? sw : sqwmax;
+        }
     }
     for (j = 0; j < 6u; ++j) {
         q.b[j] = a->wrench_weight[j] * tau[j];
     }
-    solve_tolerances(a, q.healthy, tau, scale, q.c, &q.t);
+    solve_tolerances(a, tau, scale, sqwmax, &q.t);
     q.lim = (a->max_iter < budget) ? a->max_iter : budget;
     if (ws != NULL && ws->t_start != NULL) {
         has_r0 = lean_warm_pick(&q, ws, T, lo_set, hi_set, hand);

@@ -91,6 +91,11 @@ typedef struct msv_alloc {
     msv_real rate_limit[MSV_MAX_THRUSTERS];      /* N/s, 0 = none */
     msv_real t_min[MSV_MAX_THRUSTERS];
     msv_real t_max[MSV_MAX_THRUSTERS];
+    msv_real tol_cmax;                           /* of the fault set (set_faults): the largest
+                                                  * W_i^-1/2 max_j |S_j B_ji| over the healthy
+                                                  * thrusters, and the step tolerance 1024 EPS
+                                                  * max / min W_i^1/2 (the solve's tolerances) */
+    msv_real tol_x;
     unsigned fault_mask;                         /* bit i set: thruster i failed (held at 0) */
     unsigned char n;                             /* thruster count */
     unsigned char priority[6];                   /* level per axis */
