@@ -2225,6 +2225,19 @@ static void lean_lsq_rows(const lean_prob *q, lsq_rows *p)
  * right sign (to tol_n): an interval test. Returns 1 when proved optimal, 0 otherwise
  * (then kkt_residual decides, and finds the descent direction).
  */
+/* (B' v)_i from column i of B (row stride NM), summed over the rows in order */
+static MSV_INLINE msv_real vertex_h(const msv_real *b, const msv_real v[6])
+{
+    msv_real h = MSV_R(0);
+    h += b[0] * v[0];
+    h += b[NM] * v[1];
+    h += b[2u * NM] * v[2];
+    h += b[3u * NM] * v[3];
+    h += b[4u * NM] * v[4];
+    h += b[5u * NM] * v[5];
+    return h;
+}
+
 static int lean_vertex_ok(const lean_prob *q, lean_fac *fac, const msv_real *dlt, unsigned F,
                           unsigned lo_set)
 {
@@ -2237,23 +2250,19 @@ static int lean_vertex_ok(const lean_prob *q, lean_fac *fac, const msv_real *dlt
     for (k = 0; k < 6u; ++k) {
         v[k] *= q->a->wrench_weight[k];
     }
+    /* h_i over the fixed bounds only (the others are 0) */
     for (i = 0; i < q->n; ++i) {
-        msv_real h = MSV_R(0);
-        for (k = 0; k < 6u; ++k) {
-            h += q->a->B[k][i] * v[k];
+        if (F & (1u << i)) {
+            const msv_real h = q->c[i] * vertex_h(&q->a->B[0][i], v);
+            hmax = (MSV_FABS(h) > hmax) ? MSV_FABS(h) : hmax;
         }
-        h = (F & (1u << i)) ? q->c[i] * h : MSV_R(0);
-        hmax = (MSV_FABS(h) > hmax) ? MSV_FABS(h) : hmax;
     }
     for (i = 0; i < q->n; ++i) {
-        msv_real h = MSV_R(0), a, b;
+        msv_real h, a, b;
         if (!(F & (1u << i))) {
             continue;
         }
-        for (k = 0; k < 6u; ++k) {
-            h += q->a->B[k][i] * v[k];
-        }
-        h *= q->c[i];
+        h = vertex_h(&q->a->B[0][i], v) * q->c[i];
         /* signed multiplier b - t a >= 0 (its bound's side) */
         a = (lo_set & (1u << i)) ? h : -h;
         b = ((lo_set & (1u << i)) ? -dlt[i] : dlt[i]) / q->c[i] + q->t.tol_n;
@@ -2533,7 +2542,8 @@ static MSV_NOINLINE int lean_warm_pick(const lean_prob *q, const lean_start *ws,
     const unsigned both = ws->lo_set & ws->hi_set;
     const unsigned wl = ws->lo_set & ws->bounded & q->healthy & ~both;
     const unsigned wh = ws->hi_set & ws->bounded & q->healthy & ~both;
-    msv_real Tw[NM], rw[6];
+    const msv_real *B = &q->a->B[0][0], *S = q->a->wrench_weight;
+    msv_real Tw[NM], rw[6], y0 = 0, y1 = 0, y2 = 0, y3 = 0, y4 = 0, y5 = 0, e = MSV_R(0);
     unsigned i;
     if ((wl | wh) == 0u) {
         return 0;
@@ -2542,10 +2552,31 @@ static MSV_NOINLINE int lean_warm_pick(const lean_prob *q, const lean_start *ws,
         msv_real x = ws->t_start[i];
         x = (x > q->hi[i]) ? q->hi[i] : ((x < q->lo[i]) ? q->lo[i] : x);
         x = (wl & (1u << i)) ? q->lo[i] : ((wh & (1u << i)) ? q->hi[i] : x);
-        Tw[i] = (q->healthy & (1u << i)) ? x : MSV_R(0);
+        if (q->healthy & (1u << i)) {
+            /* its wrench in the same pass (lean_obj's sums) */
+            Tw[i] = x;
+            y0 += B[i] * x;
+            y1 += B[NM + i] * x;
+            y2 += B[2u * NM + i] * x;
+            y3 += B[3u * NM + i] * x;
+            y4 += B[4u * NM + i] * x;
+            y5 += B[5u * NM + i] * x;
+        } else {
+            Tw[i] = MSV_R(0);
+        }
+    }
+    rw[0] = S[0] * y0;
+    rw[1] = S[1] * y1;
+    rw[2] = S[2] * y2;
+    rw[3] = S[3] * y3;
+    rw[4] = S[4] * y4;
+    rw[5] = S[5] * y5;
+    for (i = 0; i < 6u; ++i) {
+        rw[i] -= q->b[i];
+        e += rw[i] * rw[i];
     }
     /* the residual of the one chosen is the first of lean_level (r0) */
-    if (lean_obj(q, Tw, rw) <= lean_obj(q, T, r0)) {
+    if (e <= lean_obj(q, T, r0)) {
         msv_copy(T, Tw, q->n);
         msv_copy6(r0, rw);
         *lo_set = wl;
@@ -2662,23 +2693,22 @@ static msv_status alloc_core(const msv_alloc *a, const msv_real tau[6], const ms
         }
     }
     if ((lo_set | hi_set) != 0u) {
-        /* clip: the first working set (and the answer of MSV_ALLOC_CLIP) */
+        /* clip: the first working set (and the answer of MSV_ALLOC_CLIP), and in the same
+         * pass the thrust scale of the tolerances: the largest finite bound (or, for an
+         * unbounded thruster, its pseudo-inverse thrust) */
         for (i = 0; i < a->n; ++i) {
-            T[i] = (hi_set & (1u << i)) ? hi[i] : ((lo_set & (1u << i)) ? lo[i] : T[i]);
+            const unsigned bit = 1u << i;
+            T[i] = (hi_set & bit) ? hi[i] : ((lo_set & bit) ? lo[i] : T[i]);
+            if (bounded & bit) {
+                scale = (MSV_FABS(lo[i]) > scale) ? MSV_FABS(lo[i]) : scale;
+                scale = (MSV_FABS(hi[i]) > scale) ? MSV_FABS(hi[i]) : scale;
+            } else if (healthy & bit) {
+                scale = (MSV_FABS(T[i]) > scale) ? MSV_FABS(T[i]) : scale;
+            }
         }
         out->sat_mask = lo_set | hi_set;
         if (a->method != (unsigned)MSV_ALLOC_CLIP) {
             unsigned sat = 0u;
-            /* the thrust scale of the tolerances: the largest finite bound (or, for an
-             * unbounded thruster, its pseudo-inverse thrust) */
-            for (i = 0; i < a->n; ++i) {
-                if (bounded & (1u << i)) {
-                    scale = (MSV_FABS(lo[i]) > scale) ? MSV_FABS(lo[i]) : scale;
-                    scale = (MSV_FABS(hi[i]) > scale) ? MSV_FABS(hi[i]) : scale;
-                } else if (healthy & (1u << i)) {
-                    scale = (MSV_FABS(T[i]) > scale) ? MSV_FABS(T[i]) : scale;
-                }
-            }
             if (a->n_levels <= 1u) {
                 if (ws != NULL) {
                     ws->bounded = bounded;
@@ -2692,25 +2722,41 @@ static msv_status alloc_core(const msv_alloc *a, const msv_real tau[6], const ms
                 ws->lo_set = lo_set & healthy; /* the working set this solve ends with */
                 ws->hi_set = hi_set & healthy;
             }
-            for (i = 0; i < a->n; ++i) {
+            for (i = 0; i < a->n && a->fault_mask != 0u; ++i) {
                 if (!(healthy & (1u << i))) {
                     T[i] = MSV_R(0);
                 }
             }
         }
     }
-    /* T - T is 0 for every finite T and NaN otherwise */
-    for (i = 0; i < a->n; ++i) {
-        fin += T[i] - T[i];
-    }
-    if (!(fin == MSV_R(0))) {
-        msv_zero(out->thrust, MSV_MAX_THRUSTERS);
-        out->sat_mask = 0u;
-        return MSV_E_NONFINITE;
-    }
-    msv_matB_vec(&a->B[0][0], a->n, T, out->tau_achieved);
-    for (j = 0; j < 6; ++j) {
-        fin += out->tau_achieved[j] - out->tau_achieved[j];
+    {
+        /* B T (msv_matB_vec's sums: each row in thruster order) with the finiteness of T in
+         * the same pass: T - T is 0 for every finite T and NaN otherwise */
+        const msv_real *B = &a->B[0][0];
+        msv_real s0 = MSV_R(0), s1 = MSV_R(0), s2 = MSV_R(0), s3 = MSV_R(0), s4 = MSV_R(0),
+                 s5 = MSV_R(0);
+        for (i = 0; i < a->n; ++i) {
+            const msv_real t = T[i];
+            fin += t - t;
+            s0 += B[i] * t;
+            s1 += B[NM + i] * t;
+            s2 += B[2u * NM + i] * t;
+            s3 += B[3u * NM + i] * t;
+            s4 += B[4u * NM + i] * t;
+            s5 += B[5u * NM + i] * t;
+        }
+        if (!(fin == MSV_R(0))) {
+            msv_zero(out->thrust, MSV_MAX_THRUSTERS);
+            out->sat_mask = 0u;
+            return MSV_E_NONFINITE; /* (tau_achieved stays zero) */
+        }
+        out->tau_achieved[0] = s0;
+        out->tau_achieved[1] = s1;
+        out->tau_achieved[2] = s2;
+        out->tau_achieved[3] = s3;
+        out->tau_achieved[4] = s4;
+        out->tau_achieved[5] = s5;
+        fin = (s0 - s0) + (s1 - s1) + (s2 - s2) + (s3 - s3) + (s4 - s4) + (s5 - s5);
     }
     if (!(fin == MSV_R(0))) {
         /* finite thrusts whose wrench overflows (huge lever arms): no usable output */
@@ -2758,10 +2804,16 @@ static MSV_INLINE_ENTRY msv_status alloc_entry(const msv_alloc *a, const msv_rea
         for (i = 0; i < 6u; ++i) {
             z += tau[i] - tau[i];
         }
-        if (ws != NULL && ws->t_start != NULL) {
-            const msv_real *p = (t_prev != NULL) ? t_prev : ws->t_start;
+        if (ws != NULL && ws->t_start != NULL && t_prev != NULL && t_prev != ws->t_start) {
+            const msv_real *p = ws->t_start;
             for (i = 0; i < a->n; ++i) {
-                z += (p[i] - p[i]) + (ws->t_start[i] - ws->t_start[i]);
+                z += (t_prev[i] - t_prev[i]) + (p[i] - p[i]);
+            }
+        } else if (ws != NULL && ws->t_start != NULL) {
+            /* (the controller passes its last thrust as both) */
+            const msv_real *p = ws->t_start;
+            for (i = 0; i < a->n; ++i) {
+                z += p[i] - p[i];
             }
         } else if (t_prev != NULL) {
             for (i = 0; i < a->n; ++i) {
