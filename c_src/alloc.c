@@ -1364,14 +1364,19 @@ static void fault_tols(msv_alloc *a, unsigned healthy)
     a->tol_x = MSV_R(1024) * MSV_EPS * (sqwmax / sqwmin);
 }
 
-/* the tolerances of one solve: a->tol_x and a->tol_cmax of the fault set, sqwmax = max over
- * the healthy thrusters of 1 / c_i (c = W^-1/2) */
-static void solve_tolerances(const msv_alloc *a, const msv_real tau[6], msv_real scale,
-                             msv_real sqwmax, solve_tols *t)
+/* the tolerances of one solve (c = W^-1/2): a->tol_x and a->tol_cmax of the fault set */
+static void solve_tolerances(const msv_alloc *a, unsigned healthy, const msv_real tau[6],
+                             msv_real scale, const msv_real *c, solve_tols *t)
 {
     const msv_real cmax = a->tol_cmax;
-    msv_real smax = MSV_R(0);
-    unsigned j;
+    msv_real smax = MSV_R(0), sqwmax = MSV_R(0);
+    unsigned i, j;
+    for (i = 0; i < a->n; ++i) {
+        if (healthy & (1u << i)) {
+            const msv_real sw = MSV_R(1) / c[i];
+            sqwmax = (sw > sqwmax) ? sw : sqwmax;
+        }
+    }
     for (j = 0; j < 6; ++j) {
         const msv_real st = MSV_FABS(a->wrench_weight[j] * tau[j]);
         smax = (st > smax) ? st : smax;
@@ -1398,7 +1403,6 @@ static MSV_NOINLINE void general_prob(const msv_alloc *a, const msv_real tau[6],
 {
     solve_tols t;
     const unsigned healthy = all_mask(a->n) & ~a->fault_mask;
-    msv_real sqwmax = MSV_R(0);
     unsigned i, j;
     p->r.a = a;
     p->lo = lo;
@@ -1407,16 +1411,12 @@ static MSV_NOINLINE void general_prob(const msv_alloc *a, const msv_real tau[6],
     p->r.healthy = healthy;
     for (i = 0; i < NM; ++i) {
         p->c[i] = (i < a->n) ? MSV_R(1) / MSV_SQRT(a->weight[i]) : MSV_R(1);
-        if (healthy & (1u << i)) {
-            const msv_real sw = MSV_R(1) / p->c[i];
-            sqwmax = (sw > sqwmax) ? sw : sqwmax;
-        }
     }
     p->r.c = p->c;
     for (j = 0; j < 6; ++j) {
         p->st[j] = a->wrench_weight[j] * tau[j];
     }
-    solve_tolerances(a, tau, scale, sqwmax, &t);
+    solve_tolerances(a, healthy, tau, scale, p->r.c, &t);
     p->tol_x = t.tol_x;
     p->scale = t.scale;
     p->wscale = t.wscale;
@@ -1869,28 +1869,6 @@ static void lean_wrench(const lean_prob *q, const msv_real *T, unsigned U, msv_r
     y[5] = S[5] * y5;
 }
 
-/* dlt_i = W_i^-1 (B' S z)_i for i in U, 0 elsewhere */
-static void lean_back(const lean_prob *q, const msv_real z[6], unsigned U, msv_real *dlt)
-{
-    const msv_real *B = &q->a->B[0][0], *S = q->a->wrench_weight;
-    const msv_real z0 = S[0] * z[0], z1 = S[1] * z[1], z2 = S[2] * z[2], z3 = S[3] * z[3],
-                   z4 = S[4] * z[4], z5 = S[5] * z[5];
-    unsigned i;
-    for (i = 0; i < q->n; ++i) {
-        msv_real s = MSV_R(0);
-        if (U & (1u << i)) {
-            s += B[i] * z0;
-            s += B[NM + i] * z1;
-            s += B[2u * NM + i] * z2;
-            s += B[3u * NM + i] * z3;
-            s += B[4u * NM + i] * z4;
-            s += B[5u * NM + i] * z5;
-            s *= q->c[i] * q->c[i];
-        }
-        dlt[i] = s;
-    }
-}
-
 /*
  * The step's size (largest thrust change over U), 0 when it is rounding: below the
  * rounding of T itself, or of the thrust scale (tol_x); *xs receives the scale used.
@@ -1910,6 +1888,58 @@ static msv_real step_size(const lean_prob *q, const msv_real *T, const msv_real 
     }
     *xs = x;
     return (moves && step > q->t.tol_x * x) ? step : MSV_R(0);
+}
+
+/*
+ * lean_back over V followed, in the same pass, by the step's sign (norm 0: dlt = -dlt, the
+ * first level's step; norm 1: dlt -= T, the least-norm level's) and step_size over U: the
+ * same operations in the same order as those three, one loop over the thrusters.
+ */
+static MSV_INLINE msv_real back_step(const lean_prob *q, const msv_real z[6], unsigned V,
+                                     const msv_real *T, unsigned U, int norm, msv_real *dlt,
+                                     msv_real *xs)
+{
+    const msv_real *B = &q->a->B[0][0], *S = q->a->wrench_weight;
+    const msv_real z0 = S[0] * z[0], z1 = S[1] * z[1], z2 = S[2] * z[2], z3 = S[3] * z[3],
+                   z4 = S[4] * z[4], z5 = S[5] * z[5];
+    msv_real step = MSV_R(0), x = q->t.scale;
+    unsigned i;
+    int moves = 0;
+    for (i = 0; i < q->n; ++i) {
+        const msv_real t = T[i];
+        msv_real s = MSV_R(0);
+        if (V & (1u << i)) {
+            s += B[i] * z0;
+            s += B[NM + i] * z1;
+            s += B[2u * NM + i] * z2;
+            s += B[3u * NM + i] * z3;
+            s += B[4u * NM + i] * z4;
+            s += B[5u * NM + i] * z5;
+            s *= q->c[i] * q->c[i];
+        }
+        s = norm ? s - t : -s;
+        dlt[i] = s;
+        x = (MSV_FABS(t) > x) ? MSV_FABS(t) : x;
+        if (U & (1u << i)) {
+            step = (MSV_FABS(s) > step) ? MSV_FABS(s) : step;
+            moves |= (t + s != t);
+        }
+    }
+    *xs = x;
+    return (moves && step > q->t.tol_x * x) ? step : MSV_R(0);
+}
+
+/* back_step of the first level (V = U) and of the least-norm level (V = the healthy) */
+static MSV_NOINLINE msv_real lean_back_level(const lean_prob *q, const msv_real z[6], const msv_real *T,
+                                unsigned U, msv_real *dlt, msv_real *xs)
+{
+    return back_step(q, z, U, T, U, 0, dlt, xs);
+}
+
+static MSV_NOINLINE msv_real lean_back_norm(const lean_prob *q, const msv_real z[6], const msv_real *T,
+                               unsigned U, msv_real *dlt, msv_real *xs)
+{
+    return back_step(q, z, q->healthy, T, U, 1, dlt, xs);
 }
 
 /*
@@ -2100,10 +2130,7 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
                     }
                 }
                 pchol_solve6(fac->G, rd, z);
-                lean_back(q, z, U, dlt);
-                for (i = 0; i < q->n; ++i) {
-                    dlt[i] = -dlt[i];
-                }
+                step = lean_back_level(q, z, T, U, dlt, &xs);
                 colrank = (nU == 6u && rd == 0u); /* six independent columns */
             } else {
                 /* the column Gram of the scaled columns c_i S b_i, dependent ones dropped */
@@ -2144,8 +2171,8 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
                     dlt[idx[u]] = -q->c[idx[u]] * z[u];
                 }
                 colrank = (nU <= 6u && dropped == 0u);
+                step = step_size(q, T, dlt, U, &xs);
             }
-            step = step_size(q, T, dlt, U, &xs);
         } else if (nU == 0u) {
             colrank = 1;
         }
@@ -2398,11 +2425,8 @@ static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_
             }
             lean_wrench(q, T, U, z);
             pchol_solve6(P, fac->dropped, z);
-            lean_back(q, z, q->healthy, dlt);
-            for (i = 0; i < q->n; ++i) {
-                dlt[i] -= T[i]; /* over F: -c_i times the bound's multiplier */
-            }
-            step = step_size(q, T, dlt, U, &xs);
+            /* dlt = W^-1 B' S z - T; over F: -c_i times the bound's multiplier */
+            step = lean_back_norm(q, z, T, U, dlt, &xs);
         }
         /* after a full step (no bound reached) the multipliers of the fixed bounds are those
          * of the step: it lands in the range of W^-1 B_U' S and keeps the wrench, so its
@@ -2597,7 +2621,6 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], c
      * end (e, wabs), when its last iteration had them */
     msv_real hand[6];
     lean_fac fac; /* the row Gram's factor, shared by the two levels */
-    msv_real sqwmax = MSV_R(0);
     unsigned i, j, its = 0u, budget = (ws != NULL && ws->budget != 0u) ? ws->budget : 0xFFFFu;
     int unique = 0, has_r0 = 0, has_ew = 0;
     fac.have = 0;
@@ -2608,15 +2631,11 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], c
     q.hi = hi;
     for (i = 0; i < NM; ++i) {
         q.c[i] = (i < a->n) ? MSV_R(1) / MSV_SQRT(a->weight[i]) : MSV_R(1);
-        if (q.healthy & (1u << i)) {
-            const msv_real sw = MSV_R(1) / q.c[i];
-            sqwmax = (sw > sqwmax) ? sw : sqwmax;
-        }
     }
     for (j = 0; j < 6u; ++j) {
         q.b[j] = a->wrench_weight[j] * tau[j];
     }
-    solve_tolerances(a, tau, scale, sqwmax, &q.t);
+    solve_tolerances(a, q.healthy, tau, scale, q.c, &q.t);
     q.lim = (a->max_iter < budget) ? a->max_iter : budget;
     if (ws != NULL && ws->t_start != NULL) {
         has_r0 = lean_warm_pick(&q, ws, T, lo_set, hi_set, hand);
