@@ -1216,7 +1216,6 @@ static msv_status alloc_init_cfg(msv_alloc *a, const msv_vehicle *veh,
     a->rank = 6u;
     fault_tols(a, all_mask(n));
     lex_pinv(a, all_mask(n), a->pinv);
-    a->initialised = 1u;
     return MSV_OK;
 }
 
@@ -1234,7 +1233,7 @@ msv_status msv_alloc_set_faults(msv_alloc *a, unsigned fault_mask, unsigned *los
     if (a == NULL) {
         return MSV_E_NULL;
     }
-    if (!a->initialised) {
+    if (a->n == 0u) { /* not initialised */
         return MSV_E_NOT_INIT;
     }
     if ((fault_mask & ~all_mask(a->n)) != 0u) {
@@ -1257,7 +1256,7 @@ msv_status msv_alloc_lost_dirs(const msv_alloc *a, msv_real dirs[6][6], unsigned
     if (a == NULL || dirs == NULL || count == NULL) {
         return MSV_E_NULL;
     }
-    if (!a->initialised) {
+    if (a->n == 0u) { /* not initialised */
         return MSV_E_NOT_INIT;
     }
     *count = 6u - lost_directions(&a->B[0][0], a->weight, a->n,
@@ -1359,6 +1358,15 @@ static void fault_tols(msv_alloc *a, unsigned healthy)
         }
     }
     a->tol_cmax = cmax;
+    /* the thrust scale of a solve whose box is the limits (alloc_core) */
+    a->lim_scale = MSV_R(0);
+    for (i = 0; i < a->n; ++i) {
+        if ((healthy & (1u << i)) && a->use_limits) {
+            const msv_real l = MSV_FABS(a->t_min[i]), h = MSV_FABS(a->t_max[i]);
+            a->lim_scale = (l > a->lim_scale) ? l : a->lim_scale;
+            a->lim_scale = (h > a->lim_scale) ? h : a->lim_scale;
+        }
+    }
     /* rounding level of a step (thrust units: a projector's rounding times gradients
      * scaled by the weights' spread) */
     a->tol_x = MSV_R(1024) * MSV_EPS * (sqwmax / sqwmin);
@@ -2712,17 +2720,25 @@ static msv_status alloc_core(const msv_alloc *a, const msv_real tau[6], const ms
         }
     }
     if ((lo_set | hi_set) != 0u) {
-        /* clip: the first working set (and the answer of MSV_ALLOC_CLIP), and in the same
-         * pass the thrust scale of the tolerances: the largest finite bound (or, for an
-         * unbounded thruster, its pseudo-inverse thrust) */
-        for (i = 0; i < a->n; ++i) {
-            const unsigned bit = 1u << i;
-            T[i] = (hi_set & bit) ? hi[i] : ((lo_set & bit) ? lo[i] : T[i]);
-            if (bounded & bit) {
-                scale = (MSV_FABS(lo[i]) > scale) ? MSV_FABS(lo[i]) : scale;
-                scale = (MSV_FABS(hi[i]) > scale) ? MSV_FABS(hi[i]) : scale;
-            } else if (healthy & bit) {
-                scale = (MSV_FABS(T[i]) > scale) ? MSV_FABS(T[i]) : scale;
+        /* clip: the first working set (and the answer of MSV_ALLOC_CLIP), and the thrust
+         * scale of the tolerances: the largest finite bound (or, for an unbounded thruster,
+         * its pseudo-inverse thrust); the fault set's when the limits are the box (bounded =
+         * healthy), else formed in the same pass */
+        if (t_prev == NULL && a->use_limits) {
+            scale = a->lim_scale;
+            for (i = 0; i < a->n; ++i) {
+                T[i] = (hi_set & (1u << i)) ? hi[i] : ((lo_set & (1u << i)) ? lo[i] : T[i]);
+            }
+        } else {
+            for (i = 0; i < a->n; ++i) {
+                const unsigned bit = 1u << i;
+                T[i] = (hi_set & bit) ? hi[i] : ((lo_set & bit) ? lo[i] : T[i]);
+                if (bounded & bit) {
+                    scale = (MSV_FABS(lo[i]) > scale) ? MSV_FABS(lo[i]) : scale;
+                    scale = (MSV_FABS(hi[i]) > scale) ? MSV_FABS(hi[i]) : scale;
+                } else if (healthy & bit) {
+                    scale = (MSV_FABS(T[i]) > scale) ? MSV_FABS(T[i]) : scale;
+                }
             }
         }
         out->sat_mask = lo_set | hi_set;
@@ -2813,7 +2829,7 @@ static MSV_INLINE_ENTRY msv_status alloc_entry(const msv_alloc *a, const msv_rea
         return MSV_E_NULL;
     }
     memset(out, 0, sizeof *out);
-    if (!a->initialised) {
+    if (a->n == 0u) { /* not initialised */
         return MSV_E_NOT_INIT;
     }
     {
@@ -2909,7 +2925,7 @@ msv_status msv_alloc_wrench(const msv_alloc *a, const msv_real *thrust, msv_real
     if (a == NULL || thrust == NULL || tau == NULL) {
         return MSV_E_NULL;
     }
-    if (!a->initialised) {
+    if (a->n == 0u) { /* not initialised */
         return MSV_E_NOT_INIT;
     }
     if (!msv_all_finite(thrust, a->n)) {

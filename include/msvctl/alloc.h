@@ -96,6 +96,9 @@ typedef struct msv_alloc {
                                                   * thrusters, and the step tolerance 1024 EPS
                                                   * max / min W_i^1/2 (the solve's tolerances) */
     msv_real tol_x;
+    msv_real lim_scale;                          /* of the fault set: the largest |t_min_i|,
+                                                  * |t_max_i| over the healthy thrusters (the
+                                                  * thrust scale of a solve within the limits) */
     unsigned fault_mask;                         /* bit i set: thruster i failed (held at 0) */
     unsigned char n;                             /* thruster count */
     unsigned char priority[6];                   /* level per axis */
@@ -107,8 +110,7 @@ typedef struct msv_alloc {
     unsigned char method;                        /* MSV_ALLOC_OPTIMAL or MSV_ALLOC_CLIP */
     unsigned char use_limits;
     unsigned char use_rate;                      /* some rate_limit > 0 */
-    unsigned char initialised;
-} msv_alloc;
+} msv_alloc;                                     /* (initialised: n > 0; a zeroed one is not) */
 
 /** Allocation result of one call. */
 typedef struct msv_alloc_out {
