@@ -2782,8 +2782,9 @@ static msv_status alloc_core(const msv_alloc *a, const msv_real tau[6], const ms
         }
         if (!(fin == MSV_R(0))) {
             msv_zero(out->thrust, MSV_MAX_THRUSTERS);
+            msv_zero(out->tau_achieved, 6);
             out->sat_mask = 0u;
-            return MSV_E_NONFINITE; /* (tau_achieved stays zero) */
+            return MSV_E_NONFINITE;
         }
         out->tau_achieved[0] = s0;
         out->tau_achieved[1] = s1;
@@ -2820,6 +2821,13 @@ static msv_status alloc_core(const msv_alloc *a, const msv_real tau[6], const ms
 #define MSV_INLINE_ENTRY inline
 #endif
 
+/* a refused call: out zeroed whole */
+static msv_status entry_fail(msv_alloc_out *out, msv_status st)
+{
+    memset(out, 0, sizeof *out);
+    return st;
+}
+
 /* the checks of every entry point (inlined into each: no extra call on the fast path) */
 static MSV_INLINE_ENTRY msv_status alloc_entry(const msv_alloc *a, const msv_real tau[6],
                                                const msv_real *t_prev, msv_real dt,
@@ -2828,9 +2836,8 @@ static MSV_INLINE_ENTRY msv_status alloc_entry(const msv_alloc *a, const msv_rea
     if (a == NULL || tau == NULL || out == NULL) {
         return MSV_E_NULL;
     }
-    memset(out, 0, sizeof *out);
     if (a->n == 0u) { /* not initialised */
-        return MSV_E_NOT_INIT;
+        return entry_fail(out, MSV_E_NOT_INIT);
     }
     {
         /* x - x is 0 for every finite x and NaN otherwise */
@@ -2859,17 +2866,29 @@ static MSV_INLINE_ENTRY msv_status alloc_entry(const msv_alloc *a, const msv_rea
             z += dt - dt;
         }
         if (!(z == MSV_R(0))) {
-            return MSV_E_NONFINITE;
+            return entry_fail(out, MSV_E_NONFINITE);
         }
     }
     if (t_prev != NULL) {
         if (!(dt > MSV_R(0))) {
-            return MSV_E_DT;
+            return entry_fail(out, MSV_E_DT);
         }
         if (!a->use_rate) {
             t_prev = NULL;
         }
     }
+    /* what alloc_core does not always write (it writes thrust[0 .. n-1], and tau_achieved
+     * or zeroes it): out as if zeroed whole, without a memset on every call */
+    {
+        unsigned i;
+        for (i = a->n; i < (unsigned)NM; ++i) {
+            out->thrust[i] = MSV_R(0);
+        }
+    }
+    out->sat_mask = 0u;
+    out->axis_limited = 0u;
+    out->iterations = 0u;
+    out->capped = 0;
     return alloc_core(a, tau, t_prev, dt, ws, out);
 }
 
