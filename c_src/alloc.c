@@ -298,11 +298,58 @@ static MSV_NOINLINE unsigned rows_factor(const lsq_rows *p, const unsigned char 
     return pchol(G, m, LVL_OWN, LVL_MAX);
 }
 
+/* whether ax[0 .. m-1] is all six axes in order (the rows of the KKT tests) */
+static int rows_all(const unsigned char *ax, unsigned m)
+{
+    unsigned r;
+    for (r = 0; r < m; ++r) {
+        if (ax[r] != r) {
+            return 0;
+        }
+    }
+    return m == 6u;
+}
+
+/* rows_mul over all six rows: the same products (sb_at's, ((S_j B_ji) c_i) v_i: U is
+ * within the healthy thrusters at every call) summed in the same order, the six sums in
+ * registers */
+static MSV_NOINLINE void rows_mul6(const lsq_rows *p, unsigned U, const msv_real *v,
+                                   msv_real y[6])
+{
+    const msv_real *B = &p->a->B[0][0], *S = p->a->wrench_weight;
+    msv_real y0 = 0, y1 = 0, y2 = 0, y3 = 0, y4 = 0, y5 = 0;
+    unsigned i;
+    for (i = 0; i < p->n; ++i) {
+        msv_real vi, c;
+        if (!(U & (1u << i))) {
+            continue;
+        }
+        vi = v[i];
+        c = p->c[i];
+        y0 += S[0] * B[i] * c * vi;
+        y1 += S[1] * B[NM + i] * c * vi;
+        y2 += S[2] * B[2u * NM + i] * c * vi;
+        y3 += S[3] * B[3u * NM + i] * c * vi;
+        y4 += S[4] * B[4u * NM + i] * c * vi;
+        y5 += S[5] * B[5u * NM + i] * c * vi;
+    }
+    y[0] = y0;
+    y[1] = y1;
+    y[2] = y2;
+    y[3] = y3;
+    y[4] = y4;
+    y[5] = y5;
+}
+
 /* y_r = sum over U of Sb_(ax r) i v_i */
 static void rows_mul(const lsq_rows *p, const unsigned char *ax, unsigned m, unsigned U,
                      const msv_real *v, msv_real y[6])
 {
     unsigned r, i;
+    if (rows_all(ax, m)) {
+        rows_mul6(p, U, v, y);
+        return;
+    }
     for (r = 0; r < m; ++r) {
         y[r] = MSV_R(0);
     }
@@ -317,12 +364,41 @@ static void rows_mul(const lsq_rows *p, const unsigned char *ax, unsigned m, uns
     }
 }
 
+/* rows_back over all six rows: the same products (sb_at's; U within the healthy) summed in
+ * the same order */
+static MSV_NOINLINE void rows_back6(const lsq_rows *p, unsigned U, const msv_real *v,
+                                    const msv_real z[6], msv_real *out)
+{
+    const msv_real *B = &p->a->B[0][0], *S = p->a->wrench_weight;
+    const msv_real z0 = z[0], z1 = z[1], z2 = z[2], z3 = z[3], z4 = z[4], z5 = z[5];
+    unsigned i;
+    for (i = 0; i < p->n; ++i) {
+        msv_real t = MSV_R(0), c;
+        if (!(U & (1u << i))) {
+            out[i] = MSV_R(0);
+            continue;
+        }
+        c = p->c[i];
+        t += S[0] * B[i] * c * z0;
+        t += S[1] * B[NM + i] * c * z1;
+        t += S[2] * B[2u * NM + i] * c * z2;
+        t += S[3] * B[3u * NM + i] * c * z3;
+        t += S[4] * B[4u * NM + i] * c * z4;
+        t += S[5] * B[5u * NM + i] * c * z5;
+        out[i] = (v != NULL) ? v[i] - t : t;
+    }
+}
+
 /* out_i = v_i - sum_r Sb_(ax r) i z_r on U (sum_r Sb_(ax r) i z_r when v is NULL), 0
  * outside U; out may be v */
 static void rows_back(const lsq_rows *p, const unsigned char *ax, unsigned m, unsigned U,
                       const msv_real *v, const msv_real z[6], msv_real *out)
 {
     unsigned r, i;
+    if (rows_all(ax, m)) {
+        rows_back6(p, U, v, z, out);
+        return;
+    }
     for (i = 0; i < p->n; ++i) {
         msv_real t = MSV_R(0);
         if (!(U & (1u << i))) {
