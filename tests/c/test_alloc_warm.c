@@ -252,6 +252,59 @@ static void test_warm_api(void)
     CHECK(warm.lo_set == 0u && warm.hi_set == 0u);
 }
 
+/* t_prev and t_start apart (the controller passes one array as both): each is checked, a
+ * non-finite value in either is refused with the output zeroed and the warm set kept, and
+ * finite copies give the result of the shared array bit for bit; an accepted call leaves
+ * nothing of a garbage-filled output but what it wrote */
+static void test_warm_two_arrays(void)
+{
+    msv_alloc a;
+    msv_alloc_out o1, o2, zero;
+    msv_alloc_warm w1 = {0u, 0u}, w2 = {0u, 0u};
+    msv_real tau[6] = {R(4000), R(-300), R(-1800), R(0), R(-4000), R(-200)};
+    msv_real small[6] = {R(10), R(0), R(0), R(0), R(0), R(0)};
+    msv_real prev[MSV_MAX_THRUSTERS] = {0}, start[MSV_MAX_THRUSTERS] = {0};
+    unsigned k, i, seed = 5u;
+    make_alloc(&a, 4000.0, 0u);
+    memset(&zero, 0, sizeof zero);
+    for (k = 0; k < 40u; ++k) {
+        walk(tau, &seed, 4000.0);
+        memcpy(start, prev, sizeof start);
+        memset(&o1, 0xA5, sizeof o1);
+        memset(&o2, 0xA5, sizeof o2);
+        CHECK_STATUS(msv_alloc_run_warm(&a, tau, prev, R(0.05), prev, 0u, &w1, &o1), MSV_OK);
+        CHECK_STATUS(msv_alloc_run_warm(&a, tau, prev, R(0.05), start, 0u, &w2, &o2), MSV_OK);
+        CHECK(memcmp(&o1, &o2, sizeof o1) == 0);
+        CHECK(w1.lo_set == w2.lo_set && w1.hi_set == w2.hi_set);
+        CHECK(o1.capped == 0 && o1.capped == o2.capped);
+        memcpy(prev, o1.thrust, sizeof prev);
+    }
+    CHECK((w1.lo_set | w1.hi_set) != 0u);
+    for (i = 0; i < 2u; ++i) {
+        const msv_alloc_warm keep = w1;
+        memcpy(start, prev, sizeof start);
+        (i == 0u ? prev : start)[3] = (msv_real)NAN;
+        memset(&o1, 0xA5, sizeof o1);
+        CHECK_STATUS(msv_alloc_run_warm(&a, tau, prev, R(0.05), start, 0u, &w1, &o1),
+                     MSV_E_NONFINITE);
+        CHECK(memcmp(&o1, &zero, sizeof o1) == 0);
+        CHECK(w1.lo_set == keep.lo_set && w1.hi_set == keep.hi_set);
+        prev[3] = start[3] = R(0);
+    }
+    /* the fast path writes thrust and wrench; the masks and counts come back zero */
+    memset(&o1, 0xA5, sizeof o1);
+    CHECK_STATUS(msv_alloc_run(&a, small, &o1), MSV_OK);
+    CHECK(o1.sat_mask == 0u && o1.axis_limited == 0u && o1.iterations == 0u && o1.capped == 0);
+    for (i = a.n; i < MSV_MAX_THRUSTERS; ++i) {
+        CHECK(o1.thrust[i] == R(0));
+    }
+    CHECK(fabs((double)o1.tau_achieved[0] - 10.0) < 1e-3);
+    /* a refused call: all of it zero */
+    memset(&o1, 0xA5, sizeof o1);
+    CHECK_STATUS(msv_alloc_run_rate(&a, small, prev, R(0), &o1), MSV_E_DT);
+    CHECK(memcmp(&o1, &zero, sizeof o1) == 0);
+}
+
 /* the controller keeps its working set, and drops it where it no longer applies */
 static void test_ctrl_warm(void)
 {
@@ -297,6 +350,7 @@ int main(void)
     test_warm_bad_hints();
     test_warm_budget();
     test_warm_api();
+    test_warm_two_arrays();
     test_ctrl_warm();
     return check_report("test_alloc_warm");
 }
