@@ -2035,6 +2035,8 @@ static unsigned lean_move(const lean_prob *q, msv_real *T, const msv_real *dlt, 
                           msv_real tmax, msv_real xs, unsigned *lo_set, unsigned *hi_set,
                           msv_real *alpha)
 {
+    const msv_real *const lo = q->lo, *const hi = q->hi; /* (not reloaded after stores to T) */
+    const msv_real tol = q->t.tol_x * xs;
     msv_real al = tmax;
     unsigned i, block = NM;
     for (i = 0; i < q->n; ++i) {
@@ -2042,7 +2044,7 @@ static unsigned lean_move(const lean_prob *q, msv_real *T, const msv_real *dlt, 
         if (!(U & (1u << i)) || dlt[i] == MSV_R(0)) {
             continue;
         }
-        r = ((dlt[i] > MSV_R(0)) ? q->hi[i] - T[i] : q->lo[i] - T[i]) / dlt[i];
+        r = ((dlt[i] > MSV_R(0)) ? hi[i] - T[i] : lo[i] - T[i]) / dlt[i];
         r = (r > MSV_R(0)) ? r : MSV_R(0); /* T a rounding outside its bound: no move */
         if (r < al) {
             al = r;
@@ -2052,7 +2054,7 @@ static unsigned lean_move(const lean_prob *q, msv_real *T, const msv_real *dlt, 
     for (i = 0; i < q->n; ++i) {
         if (U & (1u << i)) {
             msv_real x = T[i] + al * dlt[i];
-            x = (x > q->hi[i]) ? q->hi[i] : ((x < q->lo[i]) ? q->lo[i] : x);
+            x = (x > hi[i]) ? hi[i] : ((x < lo[i]) ? lo[i] : x);
             T[i] = x;
         }
     }
@@ -2062,11 +2064,11 @@ static unsigned lean_move(const lean_prob *q, msv_real *T, const msv_real *dlt, 
                 continue;
             }
             if (i == block ? dlt[i] > MSV_R(0)
-                           : (T[i] >= q->hi[i] - q->t.tol_x * xs && dlt[i] > MSV_R(0))) {
-                T[i] = q->hi[i];
+                           : (T[i] >= hi[i] - tol && dlt[i] > MSV_R(0))) {
+                T[i] = hi[i];
                 *hi_set |= 1u << i;
-            } else if (i == block || (T[i] <= q->lo[i] + q->t.tol_x * xs && dlt[i] < MSV_R(0))) {
-                T[i] = q->lo[i];
+            } else if (i == block || (T[i] <= lo[i] + tol && dlt[i] < MSV_R(0))) {
+                T[i] = lo[i];
                 *lo_set |= 1u << i;
             }
         }
