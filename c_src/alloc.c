@@ -1448,14 +1448,16 @@ static void fault_tols(msv_alloc *a, unsigned healthy)
     a->tol_x = MSV_R(1024) * MSV_EPS * (sqwmax / sqwmin);
 }
 
-/* the tolerances of one solve (c = W^-1/2): a->tol_x and a->tol_cmax of the fault set */
+/* the tolerances of one solve, and c = W^-1/2 (NM values: 1 beyond n) in the same pass;
+ * a->tol_x and a->tol_cmax are the fault set's */
 static void solve_tolerances(const msv_alloc *a, unsigned healthy, const msv_real tau[6],
-                             msv_real scale, const msv_real *c, solve_tols *t)
+                             msv_real scale, msv_real *c, solve_tols *t)
 {
     const msv_real cmax = a->tol_cmax;
     msv_real smax = MSV_R(0), sqwmax = MSV_R(0);
     unsigned i, j;
-    for (i = 0; i < a->n; ++i) {
+    for (i = 0; i < NM; ++i) {
+        c[i] = (i < a->n) ? MSV_R(1) / MSV_SQRT(a->weight[i]) : MSV_R(1);
         if (healthy & (1u << i)) {
             const msv_real sw = MSV_R(1) / c[i];
             sqwmax = (sw > sqwmax) ? sw : sqwmax;
@@ -1487,20 +1489,17 @@ static MSV_NOINLINE void general_prob(const msv_alloc *a, const msv_real tau[6],
 {
     solve_tols t;
     const unsigned healthy = all_mask(a->n) & ~a->fault_mask;
-    unsigned i, j;
+    unsigned j;
     p->r.a = a;
     p->lo = lo;
     p->hi = hi;
     p->r.n = a->n;
     p->r.healthy = healthy;
-    for (i = 0; i < NM; ++i) {
-        p->c[i] = (i < a->n) ? MSV_R(1) / MSV_SQRT(a->weight[i]) : MSV_R(1);
-    }
     p->r.c = p->c;
     for (j = 0; j < 6; ++j) {
         p->st[j] = a->wrench_weight[j] * tau[j];
     }
-    solve_tolerances(a, healthy, tau, scale, p->r.c, &t);
+    solve_tolerances(a, healthy, tau, scale, p->c, &t);
     p->tol_x = t.tol_x;
     p->scale = t.scale;
     p->wscale = t.wscale;
@@ -2707,7 +2706,7 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], c
      * end (e, wabs), when its last iteration had them */
     msv_real hand[6];
     lean_fac fac; /* the row Gram's factor, shared by the two levels */
-    unsigned i, j, its = 0u, budget = (ws != NULL && ws->budget != 0u) ? ws->budget : 0xFFFFu;
+    unsigned j, its = 0u, budget = (ws != NULL && ws->budget != 0u) ? ws->budget : 0xFFFFu;
     int unique = 0, has_r0 = 0, has_ew = 0;
     fac.have = 0;
     q.a = a;
@@ -2715,9 +2714,6 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], c
     q.healthy = all_mask(a->n) & ~a->fault_mask;
     q.lo = lo;
     q.hi = hi;
-    for (i = 0; i < NM; ++i) {
-        q.c[i] = (i < a->n) ? MSV_R(1) / MSV_SQRT(a->weight[i]) : MSV_R(1);
-    }
     for (j = 0; j < 6u; ++j) {
         q.b[j] = a->wrench_weight[j] * tau[j];
     }
