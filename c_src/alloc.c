@@ -2651,16 +2651,18 @@ static MSV_NOINLINE int lean_warm_pick(const lean_prob *q, const lean_start *ws,
     const unsigned both = ws->lo_set & ws->hi_set;
     const unsigned wl = ws->lo_set & ws->bounded & q->healthy & ~both;
     const unsigned wh = ws->hi_set & ws->bounded & q->healthy & ~both;
-    const msv_real *B = &q->a->B[0][0], *S = q->a->wrench_weight;
+    const msv_real *B = &q->a->B[0][0], *S = q->a->wrench_weight, *ts = ws->t_start;
+    const msv_real *const lo = q->lo, *const hi = q->hi;
     msv_real Tw[NM], rw[6], y0 = 0, y1 = 0, y2 = 0, y3 = 0, y4 = 0, y5 = 0, e = MSV_R(0);
     unsigned i;
     if ((wl | wh) == 0u) {
         return 0;
     }
     for (i = 0; i < q->n; ++i) {
-        msv_real x = ws->t_start[i];
-        x = (x > q->hi[i]) ? q->hi[i] : ((x < q->lo[i]) ? q->lo[i] : x);
-        x = (wl & (1u << i)) ? q->lo[i] : ((wh & (1u << i)) ? q->hi[i] : x);
+        const msv_real l = lo[i], h = hi[i];
+        msv_real x = ts[i];
+        x = (x > h) ? h : ((x < l) ? l : x);
+        x = (wl & (1u << i)) ? l : ((wh & (1u << i)) ? h : x);
         if (q->healthy & (1u << i)) {
             /* its wrench in the same pass (lean_obj's sums) */
             Tw[i] = x;
