@@ -298,11 +298,58 @@ static MSV_NOINLINE unsigned rows_factor(const lsq_rows *p, const unsigned char 
     return pchol(G, m, LVL_OWN, LVL_MAX);
 }
 
+/* whether ax[0 .. m-1] is all six axes in order (the rows of the KKT tests) */
+static int rows_all(const unsigned char *ax, unsigned m)
+{
+    unsigned r;
+    for (r = 0; r < m; ++r) {
+        if (ax[r] != r) {
+            return 0;
+        }
+    }
+    return m == 6u;
+}
+
+/* rows_mul over all six rows: the same products (sb_at's, ((S_j B_ji) c_i) v_i: U is
+ * within the healthy thrusters at every call) summed in the same order, the six sums in
+ * registers */
+static MSV_NOINLINE void rows_mul6(const lsq_rows *p, unsigned U, const msv_real *v,
+                                   msv_real y[6])
+{
+    const msv_real *B = &p->a->B[0][0], *S = p->a->wrench_weight;
+    msv_real y0 = 0, y1 = 0, y2 = 0, y3 = 0, y4 = 0, y5 = 0;
+    unsigned i;
+    for (i = 0; i < p->n; ++i) {
+        msv_real vi, c;
+        if (!(U & (1u << i))) {
+            continue;
+        }
+        vi = v[i];
+        c = p->c[i];
+        y0 += S[0] * B[i] * c * vi;
+        y1 += S[1] * B[NM + i] * c * vi;
+        y2 += S[2] * B[2u * NM + i] * c * vi;
+        y3 += S[3] * B[3u * NM + i] * c * vi;
+        y4 += S[4] * B[4u * NM + i] * c * vi;
+        y5 += S[5] * B[5u * NM + i] * c * vi;
+    }
+    y[0] = y0;
+    y[1] = y1;
+    y[2] = y2;
+    y[3] = y3;
+    y[4] = y4;
+    y[5] = y5;
+}
+
 /* y_r = sum over U of Sb_(ax r) i v_i */
 static void rows_mul(const lsq_rows *p, const unsigned char *ax, unsigned m, unsigned U,
                      const msv_real *v, msv_real y[6])
 {
     unsigned r, i;
+    if (rows_all(ax, m)) {
+        rows_mul6(p, U, v, y);
+        return;
+    }
     for (r = 0; r < m; ++r) {
         y[r] = MSV_R(0);
     }
@@ -317,12 +364,41 @@ static void rows_mul(const lsq_rows *p, const unsigned char *ax, unsigned m, uns
     }
 }
 
+/* rows_back over all six rows: the same products (sb_at's; U within the healthy) summed in
+ * the same order */
+static MSV_NOINLINE void rows_back6(const lsq_rows *p, unsigned U, const msv_real *v,
+                                    const msv_real z[6], msv_real *out)
+{
+    const msv_real *B = &p->a->B[0][0], *S = p->a->wrench_weight;
+    const msv_real z0 = z[0], z1 = z[1], z2 = z[2], z3 = z[3], z4 = z[4], z5 = z[5];
+    unsigned i;
+    for (i = 0; i < p->n; ++i) {
+        msv_real t = MSV_R(0), c;
+        if (!(U & (1u << i))) {
+            out[i] = MSV_R(0);
+            continue;
+        }
+        c = p->c[i];
+        t += S[0] * B[i] * c * z0;
+        t += S[1] * B[NM + i] * c * z1;
+        t += S[2] * B[2u * NM + i] * c * z2;
+        t += S[3] * B[3u * NM + i] * c * z3;
+        t += S[4] * B[4u * NM + i] * c * z4;
+        t += S[5] * B[5u * NM + i] * c * z5;
+        out[i] = (v != NULL) ? v[i] - t : t;
+    }
+}
+
 /* out_i = v_i - sum_r Sb_(ax r) i z_r on U (sum_r Sb_(ax r) i z_r when v is NULL), 0
  * outside U; out may be v */
 static void rows_back(const lsq_rows *p, const unsigned char *ax, unsigned m, unsigned U,
                       const msv_real *v, const msv_real z[6], msv_real *out)
 {
     unsigned r, i;
+    if (rows_all(ax, m)) {
+        rows_back6(p, U, v, z, out);
+        return;
+    }
     for (i = 0; i < p->n; ++i) {
         msv_real t = MSV_R(0);
         if (!(U & (1u << i))) {
@@ -1130,6 +1206,8 @@ static unsigned cfg_priority(const msv_alloc_config *cfg, unsigned j)
     return (cfg != NULL) ? cfg->priority[j] : 0u;
 }
 
+static void fault_tols(msv_alloc *a, unsigned healthy);
+
 static msv_status alloc_init_cfg(msv_alloc *a, const msv_vehicle *veh,
                                  const msv_alloc_config *cfg)
 {
@@ -1212,8 +1290,8 @@ static msv_status alloc_init_cfg(msv_alloc *a, const msv_vehicle *veh,
         a->t_max[i] = (i < n) ? veh->thrust_max[i] : MSV_R(0);
     }
     a->rank = 6u;
+    fault_tols(a, all_mask(n));
     lex_pinv(a, all_mask(n), a->pinv);
-    a->initialised = 1u;
     return MSV_OK;
 }
 
@@ -1231,7 +1309,7 @@ msv_status msv_alloc_set_faults(msv_alloc *a, unsigned fault_mask, unsigned *los
     if (a == NULL) {
         return MSV_E_NULL;
     }
-    if (!a->initialised) {
+    if (a->n == 0u) { /* not initialised */
         return MSV_E_NOT_INIT;
     }
     if ((fault_mask & ~all_mask(a->n)) != 0u) {
@@ -1241,6 +1319,7 @@ msv_status msv_alloc_set_faults(msv_alloc *a, unsigned fault_mask, unsigned *los
     a->fault_mask = fault_mask;
     a->rank = (unsigned char)lost_directions(&a->B[0][0], a->weight, a->n, healthy, NULL, &axes);
     a->lost_axis_mask = (unsigned char)axes;
+    fault_tols(a, healthy);
     lex_pinv(a, healthy, a->pinv);
     if (lost_dof != NULL) {
         *lost_dof = 6u - a->rank;
@@ -1253,7 +1332,7 @@ msv_status msv_alloc_lost_dirs(const msv_alloc *a, msv_real dirs[6][6], unsigned
     if (a == NULL || dirs == NULL || count == NULL) {
         return MSV_E_NULL;
     }
-    if (!a->initialised) {
+    if (a->n == 0u) { /* not initialised */
         return MSV_E_NOT_INIT;
     }
     *count = 6u - lost_directions(&a->B[0][0], a->weight, a->n,
@@ -1327,37 +1406,69 @@ typedef struct solve_tols {
     msv_real tol_x, tol_g, tol_n, scale, wscale;
 } solve_tols;
 
-static void solve_tolerances(const msv_alloc *a, unsigned healthy, const msv_real tau[6],
-                             msv_real scale, const msv_real *c, solve_tols *t)
+/* the part of the tolerances that depends on the fault set and the weights only (init and
+ * set_faults; the same operations a solve did): a->tol_cmax = max over the healthy thrusters
+ * of c_i max_j |S_j B_ji| (c = W^-1/2) and a->tol_x = 1024 EPS (max / min of 1 / c_i) */
+static void fault_tols(msv_alloc *a, unsigned healthy)
 {
     const msv_real *B = &a->B[0][0], *S = a->wrench_weight;
     const msv_real w0 = MSV_FABS(S[0]), w1 = MSV_FABS(S[1]), w2 = MSV_FABS(S[2]),
                    w3 = MSV_FABS(S[3]), w4 = MSV_FABS(S[4]), w5 = MSV_FABS(S[5]);
-    msv_real cmax = MSV_R(0), smax = MSV_R(0), sqwmax = MSV_R(0), sqwmin = MSV_R(1e30);
-    unsigned i, j;
-    for (j = 0; j < 6; ++j) {
-        const msv_real st = MSV_FABS(a->wrench_weight[j] * tau[j]);
-        smax = (st > smax) ? st : smax;
-    }
+    msv_real cmax = MSV_R(0), sqwmax = MSV_R(0), sqwmin = MSV_R(1e30);
+    unsigned i;
     for (i = 0; i < a->n; ++i) {
         if (healthy & (1u << i)) {
             /* max_j |S_j B_ji| (|S_j B_ji| = |S_j| |B_ji| exactly) */
-            const msv_real sw = MSV_R(1) / c[i];
+            const msv_real c = MSV_R(1) / MSV_SQRT(a->weight[i]);
+            const msv_real sw = MSV_R(1) / c;
             const msv_real v0 = w0 * MSV_FABS(B[i]), v1 = w1 * MSV_FABS(B[NM + i]),
                            v2 = w2 * MSV_FABS(B[2u * NM + i]), v3 = w3 * MSV_FABS(B[3u * NM + i]),
                            v4 = w4 * MSV_FABS(B[4u * NM + i]), v5 = w5 * MSV_FABS(B[5u * NM + i]);
             const msv_real m01 = (v1 > v0) ? v1 : v0, m23 = (v3 > v2) ? v3 : v2,
                            m45 = (v5 > v4) ? v5 : v4, m03 = (m23 > m01) ? m23 : m01;
             msv_real m = (m45 > m03) ? m45 : m03;
-            m *= c[i];
+            m *= c;
             cmax = (m > cmax) ? m : cmax;
             sqwmax = (sw > sqwmax) ? sw : sqwmax;
             sqwmin = (sw < sqwmin) ? sw : sqwmin;
         }
     }
+    a->tol_cmax = cmax;
+    /* the thrust scale of a solve whose box is the limits (alloc_core) */
+    a->lim_scale = MSV_R(0);
+    for (i = 0; i < a->n; ++i) {
+        if ((healthy & (1u << i)) && a->use_limits) {
+            const msv_real l = MSV_FABS(a->t_min[i]), h = MSV_FABS(a->t_max[i]);
+            a->lim_scale = (l > a->lim_scale) ? l : a->lim_scale;
+            a->lim_scale = (h > a->lim_scale) ? h : a->lim_scale;
+        }
+    }
     /* rounding level of a step (thrust units: a projector's rounding times gradients
-     * scaled by the weights' spread) and of a multiplier (gradient units) */
-    t->tol_x = MSV_R(1024) * MSV_EPS * (sqwmax / sqwmin);
+     * scaled by the weights' spread) */
+    a->tol_x = MSV_R(1024) * MSV_EPS * (sqwmax / sqwmin);
+}
+
+/* the tolerances of one solve, and c = W^-1/2 (NM values: 1 beyond n) in the same pass;
+ * a->tol_x and a->tol_cmax are the fault set's */
+static void solve_tolerances(const msv_alloc *a, unsigned healthy, const msv_real tau[6],
+                             msv_real scale, msv_real *c, solve_tols *t)
+{
+    const msv_real cmax = a->tol_cmax;
+    msv_real smax = MSV_R(0), sqwmax = MSV_R(0);
+    unsigned i, j;
+    for (i = 0; i < NM; ++i) {
+        c[i] = (i < a->n) ? MSV_R(1) / MSV_SQRT(a->weight[i]) : MSV_R(1);
+        if (healthy & (1u << i)) {
+            const msv_real sw = MSV_R(1) / c[i];
+            sqwmax = (sw > sqwmax) ? sw : sqwmax;
+        }
+    }
+    for (j = 0; j < 6; ++j) {
+        const msv_real st = MSV_FABS(a->wrench_weight[j] * tau[j]);
+        smax = (st > smax) ? st : smax;
+    }
+    /* the rounding level of a multiplier (gradient units) */
+    t->tol_x = a->tol_x;
     t->scale = scale + MSV_R(1e-30);
     t->wscale = MSV_R(6) * cmax * sqwmax;
     t->tol_g = MSV_R(256) * MSV_EPS * cmax *
@@ -1378,20 +1489,17 @@ static MSV_NOINLINE void general_prob(const msv_alloc *a, const msv_real tau[6],
 {
     solve_tols t;
     const unsigned healthy = all_mask(a->n) & ~a->fault_mask;
-    unsigned i, j;
+    unsigned j;
     p->r.a = a;
     p->lo = lo;
     p->hi = hi;
     p->r.n = a->n;
     p->r.healthy = healthy;
-    for (i = 0; i < NM; ++i) {
-        p->c[i] = (i < a->n) ? MSV_R(1) / MSV_SQRT(a->weight[i]) : MSV_R(1);
-    }
     p->r.c = p->c;
     for (j = 0; j < 6; ++j) {
         p->st[j] = a->wrench_weight[j] * tau[j];
     }
-    solve_tolerances(a, healthy, tau, scale, p->r.c, &t);
+    solve_tolerances(a, healthy, tau, scale, p->c, &t);
     p->tol_x = t.tol_x;
     p->scale = t.scale;
     p->wscale = t.wscale;
@@ -1844,28 +1952,6 @@ static void lean_wrench(const lean_prob *q, const msv_real *T, unsigned U, msv_r
     y[5] = S[5] * y5;
 }
 
-/* dlt_i = W_i^-1 (B' S z)_i for i in U, 0 elsewhere */
-static void lean_back(const lean_prob *q, const msv_real z[6], unsigned U, msv_real *dlt)
-{
-    const msv_real *B = &q->a->B[0][0], *S = q->a->wrench_weight;
-    const msv_real z0 = S[0] * z[0], z1 = S[1] * z[1], z2 = S[2] * z[2], z3 = S[3] * z[3],
-                   z4 = S[4] * z[4], z5 = S[5] * z[5];
-    unsigned i;
-    for (i = 0; i < q->n; ++i) {
-        msv_real s = MSV_R(0);
-        if (U & (1u << i)) {
-            s += B[i] * z0;
-            s += B[NM + i] * z1;
-            s += B[2u * NM + i] * z2;
-            s += B[3u * NM + i] * z3;
-            s += B[4u * NM + i] * z4;
-            s += B[5u * NM + i] * z5;
-            s *= q->c[i] * q->c[i];
-        }
-        dlt[i] = s;
-    }
-}
-
 /*
  * The step's size (largest thrust change over U), 0 when it is rounding: below the
  * rounding of T itself, or of the thrust scale (tol_x); *xs receives the scale used.
@@ -1888,6 +1974,58 @@ static msv_real step_size(const lean_prob *q, const msv_real *T, const msv_real 
 }
 
 /*
+ * lean_back over V followed, in the same pass, by the step's sign (norm 0: dlt = -dlt, the
+ * first level's step; norm 1: dlt -= T, the least-norm level's) and step_size over U: the
+ * same operations in the same order as those three, one loop over the thrusters.
+ */
+static MSV_INLINE msv_real back_step(const lean_prob *q, const msv_real z[6], unsigned V,
+                                     const msv_real *T, unsigned U, int norm, msv_real *dlt,
+                                     msv_real *xs)
+{
+    const msv_real *B = &q->a->B[0][0], *S = q->a->wrench_weight;
+    const msv_real z0 = S[0] * z[0], z1 = S[1] * z[1], z2 = S[2] * z[2], z3 = S[3] * z[3],
+                   z4 = S[4] * z[4], z5 = S[5] * z[5];
+    msv_real step = MSV_R(0), x = q->t.scale;
+    unsigned i;
+    int moves = 0;
+    for (i = 0; i < q->n; ++i) {
+        const msv_real t = T[i];
+        msv_real s = MSV_R(0);
+        if (V & (1u << i)) {
+            s += B[i] * z0;
+            s += B[NM + i] * z1;
+            s += B[2u * NM + i] * z2;
+            s += B[3u * NM + i] * z3;
+            s += B[4u * NM + i] * z4;
+            s += B[5u * NM + i] * z5;
+            s *= q->c[i] * q->c[i];
+        }
+        s = norm ? s - t : -s;
+        dlt[i] = s;
+        x = (MSV_FABS(t) > x) ? MSV_FABS(t) : x;
+        if (U & (1u << i)) {
+            step = (MSV_FABS(s) > step) ? MSV_FABS(s) : step;
+            moves |= (t + s != t);
+        }
+    }
+    *xs = x;
+    return (moves && step > q->t.tol_x * x) ? step : MSV_R(0);
+}
+
+/* back_step of the first level (V = U) and of the least-norm level (V = the healthy) */
+static MSV_NOINLINE msv_real lean_back_level(const lean_prob *q, const msv_real z[6], const msv_real *T,
+                                unsigned U, msv_real *dlt, msv_real *xs)
+{
+    return back_step(q, z, U, T, U, 0, dlt, xs);
+}
+
+static MSV_NOINLINE msv_real lean_back_norm(const lean_prob *q, const msv_real z[6], const msv_real *T,
+                               unsigned U, msv_real *dlt, msv_real *xs)
+{
+    return back_step(q, z, q->healthy, T, U, 1, dlt, xs);
+}
+
+/*
  * Ratio test and move T += alpha dlt (alpha <= tmax) over U; the blocking thruster, and
  * those that reach a bound in the same step (ties), join the working set. Returns the
  * blocking thruster (NM: none) and *alpha.
@@ -1896,6 +2034,8 @@ static unsigned lean_move(const lean_prob *q, msv_real *T, const msv_real *dlt, 
                           msv_real tmax, msv_real xs, unsigned *lo_set, unsigned *hi_set,
                           msv_real *alpha)
 {
+    const msv_real *const lo = q->lo, *const hi = q->hi; /* (not reloaded after stores to T) */
+    const msv_real tol = q->t.tol_x * xs;
     msv_real al = tmax;
     unsigned i, block = NM;
     for (i = 0; i < q->n; ++i) {
@@ -1903,7 +2043,7 @@ static unsigned lean_move(const lean_prob *q, msv_real *T, const msv_real *dlt, 
         if (!(U & (1u << i)) || dlt[i] == MSV_R(0)) {
             continue;
         }
-        r = ((dlt[i] > MSV_R(0)) ? q->hi[i] - T[i] : q->lo[i] - T[i]) / dlt[i];
+        r = ((dlt[i] > MSV_R(0)) ? hi[i] - T[i] : lo[i] - T[i]) / dlt[i];
         r = (r > MSV_R(0)) ? r : MSV_R(0); /* T a rounding outside its bound: no move */
         if (r < al) {
             al = r;
@@ -1913,7 +2053,7 @@ static unsigned lean_move(const lean_prob *q, msv_real *T, const msv_real *dlt, 
     for (i = 0; i < q->n; ++i) {
         if (U & (1u << i)) {
             msv_real x = T[i] + al * dlt[i];
-            x = (x > q->hi[i]) ? q->hi[i] : ((x < q->lo[i]) ? q->lo[i] : x);
+            x = (x > hi[i]) ? hi[i] : ((x < lo[i]) ? lo[i] : x);
             T[i] = x;
         }
     }
@@ -1923,11 +2063,11 @@ static unsigned lean_move(const lean_prob *q, msv_real *T, const msv_real *dlt, 
                 continue;
             }
             if (i == block ? dlt[i] > MSV_R(0)
-                           : (T[i] >= q->hi[i] - q->t.tol_x * xs && dlt[i] > MSV_R(0))) {
-                T[i] = q->hi[i];
+                           : (T[i] >= hi[i] - tol && dlt[i] > MSV_R(0))) {
+                T[i] = hi[i];
                 *hi_set |= 1u << i;
-            } else if (i == block || (T[i] <= q->lo[i] + q->t.tol_x * xs && dlt[i] < MSV_R(0))) {
-                T[i] = q->lo[i];
+            } else if (i == block || (T[i] <= lo[i] + tol && dlt[i] < MSV_R(0))) {
+                T[i] = lo[i];
                 *lo_set |= 1u << i;
             }
         }
@@ -2075,10 +2215,7 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
                     }
                 }
                 pchol_solve6(fac->G, rd, z);
-                lean_back(q, z, U, dlt);
-                for (i = 0; i < q->n; ++i) {
-                    dlt[i] = -dlt[i];
-                }
+                step = lean_back_level(q, z, T, U, dlt, &xs);
                 colrank = (nU == 6u && rd == 0u); /* six independent columns */
             } else {
                 /* the column Gram of the scaled columns c_i S b_i, dependent ones dropped */
@@ -2119,8 +2256,8 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
                     dlt[idx[u]] = -q->c[idx[u]] * z[u];
                 }
                 colrank = (nU <= 6u && dropped == 0u);
+                step = step_size(q, T, dlt, U, &xs);
             }
-            step = step_size(q, T, dlt, U, &xs);
         } else if (nU == 0u) {
             colrank = 1;
         }
@@ -2200,6 +2337,19 @@ static void lean_lsq_rows(const lean_prob *q, lsq_rows *p)
  * right sign (to tol_n): an interval test. Returns 1 when proved optimal, 0 otherwise
  * (then kkt_residual decides, and finds the descent direction).
  */
+/* (B' v)_i from column i of B (row stride NM), summed over the rows in order */
+static MSV_INLINE msv_real vertex_h(const msv_real *b, const msv_real v[6])
+{
+    msv_real h = MSV_R(0);
+    h += b[0] * v[0];
+    h += b[NM] * v[1];
+    h += b[2u * NM] * v[2];
+    h += b[3u * NM] * v[3];
+    h += b[4u * NM] * v[4];
+    h += b[5u * NM] * v[5];
+    return h;
+}
+
 static int lean_vertex_ok(const lean_prob *q, lean_fac *fac, const msv_real *dlt, unsigned F,
                           unsigned lo_set)
 {
@@ -2212,23 +2362,19 @@ static int lean_vertex_ok(const lean_prob *q, lean_fac *fac, const msv_real *dlt
     for (k = 0; k < 6u; ++k) {
         v[k] *= q->a->wrench_weight[k];
     }
+    /* h_i over the fixed bounds only (the others are 0) */
     for (i = 0; i < q->n; ++i) {
-        msv_real h = MSV_R(0);
-        for (k = 0; k < 6u; ++k) {
-            h += q->a->B[k][i] * v[k];
+        if (F & (1u << i)) {
+            const msv_real h = q->c[i] * vertex_h(&q->a->B[0][i], v);
+            hmax = (MSV_FABS(h) > hmax) ? MSV_FABS(h) : hmax;
         }
-        h = (F & (1u << i)) ? q->c[i] * h : MSV_R(0);
-        hmax = (MSV_FABS(h) > hmax) ? MSV_FABS(h) : hmax;
     }
     for (i = 0; i < q->n; ++i) {
-        msv_real h = MSV_R(0), a, b;
+        msv_real h, a, b;
         if (!(F & (1u << i))) {
             continue;
         }
-        for (k = 0; k < 6u; ++k) {
-            h += q->a->B[k][i] * v[k];
-        }
-        h *= q->c[i];
+        h = vertex_h(&q->a->B[0][i], v) * q->c[i];
         /* signed multiplier b - t a >= 0 (its bound's side) */
         a = (lo_set & (1u << i)) ? h : -h;
         b = ((lo_set & (1u << i)) ? -dlt[i] : dlt[i]) / q->c[i] + q->t.tol_n;
@@ -2364,11 +2510,8 @@ static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_
             }
             lean_wrench(q, T, U, z);
             pchol_solve6(P, fac->dropped, z);
-            lean_back(q, z, q->healthy, dlt);
-            for (i = 0; i < q->n; ++i) {
-                dlt[i] -= T[i]; /* over F: -c_i times the bound's multiplier */
-            }
-            step = step_size(q, T, dlt, U, &xs);
+            /* dlt = W^-1 B' S z - T; over F: -c_i times the bound's multiplier */
+            step = lean_back_norm(q, z, T, U, dlt, &xs);
         }
         /* after a full step (no bound reached) the multipliers of the fixed bounds are those
          * of the step: it lands in the range of W^-1 B_U' S and keeps the wrench, so its
@@ -2508,19 +2651,43 @@ static MSV_NOINLINE int lean_warm_pick(const lean_prob *q, const lean_start *ws,
     const unsigned both = ws->lo_set & ws->hi_set;
     const unsigned wl = ws->lo_set & ws->bounded & q->healthy & ~both;
     const unsigned wh = ws->hi_set & ws->bounded & q->healthy & ~both;
-    msv_real Tw[NM], rw[6];
+    const msv_real *B = &q->a->B[0][0], *S = q->a->wrench_weight, *ts = ws->t_start;
+    const msv_real *const lo = q->lo, *const hi = q->hi;
+    msv_real Tw[NM], rw[6], y0 = 0, y1 = 0, y2 = 0, y3 = 0, y4 = 0, y5 = 0, e = MSV_R(0);
     unsigned i;
     if ((wl | wh) == 0u) {
         return 0;
     }
     for (i = 0; i < q->n; ++i) {
-        msv_real x = ws->t_start[i];
-        x = (x > q->hi[i]) ? q->hi[i] : ((x < q->lo[i]) ? q->lo[i] : x);
-        x = (wl & (1u << i)) ? q->lo[i] : ((wh & (1u << i)) ? q->hi[i] : x);
-        Tw[i] = (q->healthy & (1u << i)) ? x : MSV_R(0);
+        const msv_real l = lo[i], h = hi[i];
+        msv_real x = ts[i];
+        x = (x > h) ? h : ((x < l) ? l : x);
+        x = (wl & (1u << i)) ? l : ((wh & (1u << i)) ? h : x);
+        if (q->healthy & (1u << i)) {
+            /* its wrench in the same pass (lean_obj's sums) */
+            Tw[i] = x;
+            y0 += B[i] * x;
+            y1 += B[NM + i] * x;
+            y2 += B[2u * NM + i] * x;
+            y3 += B[3u * NM + i] * x;
+            y4 += B[4u * NM + i] * x;
+            y5 += B[5u * NM + i] * x;
+        } else {
+            Tw[i] = MSV_R(0);
+        }
+    }
+    rw[0] = S[0] * y0;
+    rw[1] = S[1] * y1;
+    rw[2] = S[2] * y2;
+    rw[3] = S[3] * y3;
+    rw[4] = S[4] * y4;
+    rw[5] = S[5] * y5;
+    for (i = 0; i < 6u; ++i) {
+        rw[i] -= q->b[i];
+        e += rw[i] * rw[i];
     }
     /* the residual of the one chosen is the first of lean_level (r0) */
-    if (lean_obj(q, Tw, rw) <= lean_obj(q, T, r0)) {
+    if (e <= lean_obj(q, T, r0)) {
         msv_copy(T, Tw, q->n);
         msv_copy6(r0, rw);
         *lo_set = wl;
@@ -2541,7 +2708,7 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], c
      * end (e, wabs), when its last iteration had them */
     msv_real hand[6];
     lean_fac fac; /* the row Gram's factor, shared by the two levels */
-    unsigned i, j, its = 0u, budget = (ws != NULL && ws->budget != 0u) ? ws->budget : 0xFFFFu;
+    unsigned j, its = 0u, budget = (ws != NULL && ws->budget != 0u) ? ws->budget : 0xFFFFu;
     int unique = 0, has_r0 = 0, has_ew = 0;
     fac.have = 0;
     q.a = a;
@@ -2549,9 +2716,6 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], c
     q.healthy = all_mask(a->n) & ~a->fault_mask;
     q.lo = lo;
     q.hi = hi;
-    for (i = 0; i < NM; ++i) {
-        q.c[i] = (i < a->n) ? MSV_R(1) / MSV_SQRT(a->weight[i]) : MSV_R(1);
-    }
     for (j = 0; j < 6u; ++j) {
         q.b[j] = a->wrench_weight[j] * tau[j];
     }
@@ -2633,23 +2797,30 @@ static msv_status alloc_core(const msv_alloc *a, const msv_real tau[6], const ms
         }
     }
     if ((lo_set | hi_set) != 0u) {
-        /* clip: the first working set (and the answer of MSV_ALLOC_CLIP) */
-        for (i = 0; i < a->n; ++i) {
-            T[i] = (hi_set & (1u << i)) ? hi[i] : ((lo_set & (1u << i)) ? lo[i] : T[i]);
+        /* clip: the first working set (and the answer of MSV_ALLOC_CLIP), and the thrust
+         * scale of the tolerances: the largest finite bound (or, for an unbounded thruster,
+         * its pseudo-inverse thrust); the fault set's when the limits are the box (bounded =
+         * healthy), else formed in the same pass */
+        if (t_prev == NULL && a->use_limits) {
+            scale = a->lim_scale;
+            for (i = 0; i < a->n; ++i) {
+                T[i] = (hi_set & (1u << i)) ? hi[i] : ((lo_set & (1u << i)) ? lo[i] : T[i]);
+            }
+        } else {
+            for (i = 0; i < a->n; ++i) {
+                const unsigned bit = 1u << i;
+                T[i] = (hi_set & bit) ? hi[i] : ((lo_set & bit) ? lo[i] : T[i]);
+                if (bounded & bit) {
+                    scale = (MSV_FABS(lo[i]) > scale) ? MSV_FABS(lo[i]) : scale;
+                    scale = (MSV_FABS(hi[i]) > scale) ? MSV_FABS(hi[i]) : scale;
+                } else if (healthy & bit) {
+                    scale = (MSV_FABS(T[i]) > scale) ? MSV_FABS(T[i]) : scale;
+                }
+            }
         }
         out->sat_mask = lo_set | hi_set;
         if (a->method != (unsigned)MSV_ALLOC_CLIP) {
             unsigned sat = 0u;
-            /* the thrust scale of the tolerances: the largest finite bound (or, for an
-             * unbounded thruster, its pseudo-inverse thrust) */
-            for (i = 0; i < a->n; ++i) {
-                if (bounded & (1u << i)) {
-                    scale = (MSV_FABS(lo[i]) > scale) ? MSV_FABS(lo[i]) : scale;
-                    scale = (MSV_FABS(hi[i]) > scale) ? MSV_FABS(hi[i]) : scale;
-                } else if (healthy & (1u << i)) {
-                    scale = (MSV_FABS(T[i]) > scale) ? MSV_FABS(T[i]) : scale;
-                }
-            }
             if (a->n_levels <= 1u) {
                 if (ws != NULL) {
                     ws->bounded = bounded;
@@ -2663,25 +2834,42 @@ static msv_status alloc_core(const msv_alloc *a, const msv_real tau[6], const ms
                 ws->lo_set = lo_set & healthy; /* the working set this solve ends with */
                 ws->hi_set = hi_set & healthy;
             }
-            for (i = 0; i < a->n; ++i) {
+            for (i = 0; i < a->n && a->fault_mask != 0u; ++i) {
                 if (!(healthy & (1u << i))) {
                     T[i] = MSV_R(0);
                 }
             }
         }
     }
-    /* T - T is 0 for every finite T and NaN otherwise */
-    for (i = 0; i < a->n; ++i) {
-        fin += T[i] - T[i];
-    }
-    if (!(fin == MSV_R(0))) {
-        msv_zero(out->thrust, MSV_MAX_THRUSTERS);
-        out->sat_mask = 0u;
-        return MSV_E_NONFINITE;
-    }
-    msv_matB_vec(&a->B[0][0], a->n, T, out->tau_achieved);
-    for (j = 0; j < 6; ++j) {
-        fin += out->tau_achieved[j] - out->tau_achieved[j];
+    {
+        /* B T (msv_matB_vec's sums: each row in thruster order) with the finiteness of T in
+         * the same pass: T - T is 0 for every finite T and NaN otherwise */
+        const msv_real *B = &a->B[0][0];
+        msv_real s0 = MSV_R(0), s1 = MSV_R(0), s2 = MSV_R(0), s3 = MSV_R(0), s4 = MSV_R(0),
+                 s5 = MSV_R(0);
+        for (i = 0; i < a->n; ++i) {
+            const msv_real t = T[i];
+            fin += t - t;
+            s0 += B[i] * t;
+            s1 += B[NM + i] * t;
+            s2 += B[2u * NM + i] * t;
+            s3 += B[3u * NM + i] * t;
+            s4 += B[4u * NM + i] * t;
+            s5 += B[5u * NM + i] * t;
+        }
+        if (!(fin == MSV_R(0))) {
+            msv_zero(out->thrust, MSV_MAX_THRUSTERS);
+            msv_zero(out->tau_achieved, 6);
+            out->sat_mask = 0u;
+            return MSV_E_NONFINITE;
+        }
+        out->tau_achieved[0] = s0;
+        out->tau_achieved[1] = s1;
+        out->tau_achieved[2] = s2;
+        out->tau_achieved[3] = s3;
+        out->tau_achieved[4] = s4;
+        out->tau_achieved[5] = s5;
+        fin = (s0 - s0) + (s1 - s1) + (s2 - s2) + (s3 - s3) + (s4 - s4) + (s5 - s5);
     }
     if (!(fin == MSV_R(0))) {
         /* finite thrusts whose wrench overflows (huge lever arms): no usable output */
@@ -2710,6 +2898,13 @@ static msv_status alloc_core(const msv_alloc *a, const msv_real tau[6], const ms
 #define MSV_INLINE_ENTRY inline
 #endif
 
+/* a refused call: out zeroed whole */
+static msv_status entry_fail(msv_alloc_out *out, msv_status st)
+{
+    memset(out, 0, sizeof *out);
+    return st;
+}
+
 /* the checks of every entry point (inlined into each: no extra call on the fast path) */
 static MSV_INLINE_ENTRY msv_status alloc_entry(const msv_alloc *a, const msv_real tau[6],
                                                const msv_real *t_prev, msv_real dt,
@@ -2718,9 +2913,8 @@ static MSV_INLINE_ENTRY msv_status alloc_entry(const msv_alloc *a, const msv_rea
     if (a == NULL || tau == NULL || out == NULL) {
         return MSV_E_NULL;
     }
-    memset(out, 0, sizeof *out);
-    if (!a->initialised) {
-        return MSV_E_NOT_INIT;
+    if (a->n == 0u) { /* not initialised */
+        return entry_fail(out, MSV_E_NOT_INIT);
     }
     {
         /* x - x is 0 for every finite x and NaN otherwise */
@@ -2729,10 +2923,16 @@ static MSV_INLINE_ENTRY msv_status alloc_entry(const msv_alloc *a, const msv_rea
         for (i = 0; i < 6u; ++i) {
             z += tau[i] - tau[i];
         }
-        if (ws != NULL && ws->t_start != NULL) {
-            const msv_real *p = (t_prev != NULL) ? t_prev : ws->t_start;
+        if (ws != NULL && ws->t_start != NULL && t_prev != NULL && t_prev != ws->t_start) {
+            const msv_real *p = ws->t_start;
             for (i = 0; i < a->n; ++i) {
-                z += (p[i] - p[i]) + (ws->t_start[i] - ws->t_start[i]);
+                z += (t_prev[i] - t_prev[i]) + (p[i] - p[i]);
+            }
+        } else if (ws != NULL && ws->t_start != NULL) {
+            /* (the controller passes its last thrust as both) */
+            const msv_real *p = ws->t_start;
+            for (i = 0; i < a->n; ++i) {
+                z += p[i] - p[i];
             }
         } else if (t_prev != NULL) {
             for (i = 0; i < a->n; ++i) {
@@ -2743,17 +2943,29 @@ static MSV_INLINE_ENTRY msv_status alloc_entry(const msv_alloc *a, const msv_rea
             z += dt - dt;
         }
         if (!(z == MSV_R(0))) {
-            return MSV_E_NONFINITE;
+            return entry_fail(out, MSV_E_NONFINITE);
         }
     }
     if (t_prev != NULL) {
         if (!(dt > MSV_R(0))) {
-            return MSV_E_DT;
+            return entry_fail(out, MSV_E_DT);
         }
         if (!a->use_rate) {
             t_prev = NULL;
         }
     }
+    /* what alloc_core does not always write (it writes thrust[0 .. n-1], and tau_achieved
+     * or zeroes it): out as if zeroed whole, without a memset on every call */
+    {
+        unsigned i;
+        for (i = a->n; i < (unsigned)NM; ++i) {
+            out->thrust[i] = MSV_R(0);
+        }
+    }
+    out->sat_mask = 0u;
+    out->axis_limited = 0u;
+    out->iterations = 0u;
+    out->capped = 0;
     return alloc_core(a, tau, t_prev, dt, ws, out);
 }
 
@@ -2809,7 +3021,7 @@ msv_status msv_alloc_wrench(const msv_alloc *a, const msv_real *thrust, msv_real
     if (a == NULL || thrust == NULL || tau == NULL) {
         return MSV_E_NULL;
     }
-    if (!a->initialised) {
+    if (a->n == 0u) { /* not initialised */
         return MSV_E_NOT_INIT;
     }
     if (!msv_all_finite(thrust, a->n)) {
