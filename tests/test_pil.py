@@ -166,9 +166,11 @@ def test_paper_table1_on_the_target_within_1_percent_of_the_host(elf: Path) -> N
 
 
 def _host_and_target(elf: Path, kind: str = "dob-mpc"):  # type: ignore[no-untyped-def]
+    from msvctl.sim import controller_for  # (msvctl.sim is not imported by msvctl itself)
+
     sc = msvctl.load_scenario("realistic_dive")
-    host = msvctl.sim.controller_for(sc, kind, precision="float")
-    twin = msvctl.sim.controller_for(sc, kind, precision="float")
+    host = controller_for(sc, kind, precision="float")
+    twin = controller_for(sc, kind, precision="float")
     target = pil.PilTarget(elf, 8)
     return sc, host, pil.PilController(twin, target), target
 
@@ -189,6 +191,8 @@ def test_every_call_agrees_with_the_host(elf: Path) -> None:
             args = (e, v, eta_r[k], eta_dot_r[k], eta_ddot_r[k])
             if k == 10:
                 assert tgt.set_faults([0, 3]) == host.set_faults([0, 3])
+                assert tgt.lost().rank == host.lost().rank
+                assert tgt.lost().axes == host.lost().axes
             if k == 15:
                 applied = 0.5 * np.ones(8) * 100.0
                 host.report_applied(applied)
@@ -215,6 +219,25 @@ def test_every_call_agrees_with_the_host(elf: Path) -> None:
         assert statuses.count(2) == 1  # MSV_E_NONFINITE, the one bad sample
     finally:
         target.close()
+
+
+def test_fault_scenario_runs_on_the_target(elf: Path) -> None:
+    """A scenario with a thruster fault (thruster_failure, the fault 1 s into a 3 s run and
+    reported 0.5 s later) runs PIL: the simulation loop asks the controller for its lost
+    directions after set_faults, and the thrust agrees with the host float build."""
+    from msvctl.scenario import scenario_replace
+
+    sc = msvctl.load_scenario("thruster_failure")
+    ev = dict(sc.raw["events"][0], time=1.0)
+    short = scenario_replace(sc, duration=3.0, events=[ev])
+    res = pil.simulate_pil(short, "dob-mpc")
+    host = msvctl.simulate(short, "dob-mpc", precision="float")
+    assert not res.status.any()
+    assert res.fault_known.any() and (res.fault_known == host.fault_known).all()
+    scale = np.abs(host.thrust).max()
+    assert np.abs(res.thrust - host.thrust).max() <= THRUST_RTOL * scale
+    failed = res.fault_known != 0
+    assert not res.thrust[failed, 0].any()  # T1 (index 0) at zero once the fault is known
 
 
 def test_saturated_allocation_is_timed_on_the_target(elf: Path) -> None:
