@@ -343,7 +343,13 @@ static MSV_STEP_NOINLINE msv_status step_law(const msv_ctrl *c, const msv_ctrl_i
     if (!input_finite(in)) {
         return MSV_E_NONFINITE;
     }
-    msv_att_eval(in->eta, &att);
+    if (c->pose_on != 0u && !c->reprime) {
+        /* the law runs on the filtered pose's attitude (below): of the measured one only
+         * the pitch is checked, and only its cosine is needed */
+        att.cth = MSV_COS(in->eta[4]);
+    } else {
+        msv_att_eval(in->eta, &att);
+    }
     if (!pitch_ok(c, &att)) {
         return MSV_E_PITCH;
     }
