@@ -248,9 +248,9 @@ static void prefilter(const msv_ctrl *c, const msv_ctrl_input *in, msv_real eta_
     }
 }
 
-static int pitch_ok(const msv_ctrl *c, const msv_att *att)
+static int pitch_ok(const msv_ctrl *c, msv_real cth)
 {
-    return !(MSV_FABS(att->cth) < c->cos_pitch_limit);
+    return !(MSV_FABS(cth) < c->cos_pitch_limit);
 }
 
 /* the commanded acceleration of the law (ctrl.h), less J_dot nu: v = a_cmd - jdn, in place */
@@ -346,12 +346,14 @@ static MSV_STEP_NOINLINE msv_status step_law(const msv_ctrl *c, const msv_ctrl_i
     if (c->pose_on != 0u && !c->reprime) {
         /* the law runs on the filtered pose's attitude (below): of the measured one only
          * the pitch is checked, and only its cosine is needed */
-        att.cth = MSV_COS(in->eta[4]);
+        if (!pitch_ok(c, MSV_COS(in->eta[4]))) {
+            return MSV_E_PITCH;
+        }
     } else {
         msv_att_eval(in->eta, &att);
-    }
-    if (!pitch_ok(c, &att)) {
-        return MSV_E_PITCH;
+        if (!pitch_ok(c, att.cth)) {
+            return MSV_E_PITCH;
+        }
     }
     msv_copy6(eta_m, in->eta);
     msv_copy6(nu_m, in->nu);
@@ -362,7 +364,7 @@ static MSV_STEP_NOINLINE msv_status step_law(const msv_ctrl *c, const msv_ctrl_i
         }
         if (c->pose_on != 0u) {
             msv_att_eval_ext(eta_m, &att);
-            if (!pitch_ok(c, &att)) {
+            if (!pitch_ok(c, att.cth)) {
                 return MSV_E_PITCH;
             }
         }

@@ -106,6 +106,20 @@ static void test_pitch_limit(void)
     in.nu[5] = R(0.05);
     CHECK_STATUS(msv_ctrl_step(&c, &in, &out), MSV_OK);
     CHECK(test_maxabs(out.tau_cmd, 6) > 1e5);
+    /* with the pose pre-filter on (primed), the measured pitch is checked as well as the
+     * filtered one: a measured 60 deg against a 50 deg limit is refused even though the
+     * filtered pitch (from the level pose of the last sample) is inside */
+    cfg.pitch_limit = R(50.0 * DEG);
+    cfg.pose_filter_gain[4] = R(0.2);
+    CHECK_STATUS(msv_ctrl_init(&c, &cfg), MSV_OK);
+    level_input(&in);
+    CHECK_STATUS(msv_ctrl_step(&c, &in, &out), MSV_OK);
+    CHECK(c.reprime == 0);
+    in.eta[4] = R(60.0 * DEG);
+    CHECK_STATUS(msv_ctrl_step(&c, &in, &out), MSV_E_PITCH);
+    CHECK(test_maxabs(out.thrust, MSV_MAX_THRUSTERS) == 0.0);
+    in.eta[4] = R(49.0 * DEG); /* inside: the filter's pitch, nearer the last one, too */
+    CHECK_STATUS(msv_ctrl_step(&c, &in, &out), MSV_OK);
 }
 
 /* Re-prime: after a failed step the next good sample holds W_hat and stores the sample;
