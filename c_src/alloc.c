@@ -166,8 +166,8 @@ typedef struct lsq_prob {
 } lsq_prob;
 
 /* the lean path's packed Cholesky (defined with it, below) */
-static unsigned pchol(msv_real *P, unsigned m, msv_real rel_own, msv_real rel_max);
-static unsigned pchol6(msv_real *P, msv_real rel_own, msv_real rel_max);
+static MSV_NOINLINE unsigned pchol(msv_real *P, unsigned m, msv_real rel_own, msv_real rel_max);
+static MSV_NOINLINE unsigned pchol6(msv_real *P, msv_real rel_own, msv_real rel_max);
 static void pchol_solve(const msv_real *L, unsigned m, unsigned dropped, msv_real *z);
 static void pchol_solve6(const msv_real *L, unsigned dropped, msv_real *z);
 
@@ -211,7 +211,7 @@ static unsigned level_rows(unsigned rmask, unsigned lmask, unsigned char ax[6], 
 /* rows_factor for all six rows in axis order, the 21 sums in registers and pchol written
  * out: the same operations in the same order (a failed thruster's column, 0, only adds
  * zeros there), for the rows of the least-norm levels and of the lean path's KKT test */
-static MSV_NOINLINE unsigned rows_factor6(const lsq_rows *p, unsigned U, msv_real G[21])
+static MSV_NOINLINE void rows_gram6(const lsq_rows *p, unsigned U, msv_real G[21])
 {
     const msv_real *B = &p->a->B[0][0], *S = p->a->wrench_weight;
     msv_real g00 = 0, g10 = 0, g11 = 0, g20 = 0, g21 = 0, g22 = 0, g30 = 0, g31 = 0, g32 = 0,
@@ -268,13 +268,20 @@ static MSV_NOINLINE unsigned rows_factor6(const lsq_rows *p, unsigned U, msv_rea
     G[18] = g53;
     G[19] = g54;
     G[20] = g55;
+}
+
+/* the Gram and its factor in two calls from the caller's frame: the stack holds one of the
+ * two frames at a time, not both */
+static MSV_INLINE unsigned rows_factor6(const lsq_rows *p, unsigned U, msv_real G[21])
+{
+    rows_gram6(p, U, G);
     return pchol6(G, LVL_OWN, LVL_MAX);
 }
 
 /* the packed Gram of the rows ax[0 .. m-1] of Sb over the columns U, factored in place by
  * pchol; returns the dependent rows (positions) */
-static MSV_NOINLINE unsigned rows_factor(const lsq_rows *p, const unsigned char *ax,
-                                         unsigned m, unsigned U, msv_real G[21])
+static MSV_NOINLINE void rows_gram(const lsq_rows *p, const unsigned char *ax, unsigned m,
+                                   unsigned U, msv_real G[21])
 {
     msv_real v[6];
     unsigned r, s, i;
@@ -295,6 +302,13 @@ static MSV_NOINLINE unsigned rows_factor(const lsq_rows *p, const unsigned char 
             }
         }
     }
+}
+
+/* rows_gram and its factor (two calls from the caller's frame, as rows_factor6) */
+static MSV_INLINE unsigned rows_factor(const lsq_rows *p, const unsigned char *ax, unsigned m,
+                                       unsigned U, msv_real G[21])
+{
+    rows_gram(p, ax, m, U, G);
     return pchol(G, m, LVL_OWN, LVL_MAX);
 }
 
@@ -1752,7 +1766,7 @@ static void pchol_solve6(const msv_real *L, unsigned dropped, msv_real *z)
 /* G = S B_U W_U^-1 B_U' S (packed) and its Cholesky; returns the dependent rows. The 21
  * sums are kept in registers over the columns (each in the order of the columns, as a loop
  * over the packed entries would add them) */
-static unsigned row_gram(const lean_prob *q, unsigned U, msv_real G[21])
+static MSV_NOINLINE void row_gram(const lean_prob *q, unsigned U, msv_real G[21])
 {
     const msv_real *B = &q->a->B[0][0], *S = q->a->wrench_weight;
     const msv_real s0 = S[0], s1 = S[1], s2 = S[2], s3 = S[3], s4 = S[4], s5 = S[5];
@@ -1815,6 +1829,12 @@ static unsigned row_gram(const lean_prob *q, unsigned U, msv_real G[21])
     G[18] = g53;
     G[19] = g54;
     G[20] = g55;
+}
+
+/* row_gram and its factor (two calls from the caller's frame) */
+static MSV_INLINE unsigned row_factor(const lean_prob *q, unsigned U, msv_real G[21])
+{
+    row_gram(q, U, G);
     return pchol6(G, GRAM_OWN, GRAM_MAX);
 }
 
@@ -1997,7 +2017,7 @@ static int lean_rows(const lean_prob *q, unsigned U, unsigned nU, lean_fac *fac)
         return 0;
     }
     if (!fac->have || fac->U != U) {
-        fac->dropped = row_gram(q, U, fac->G);
+        fac->dropped = row_factor(q, U, fac->G);
         fac->U = U;
         fac->have = 1;
         fac->have_v = 0;
@@ -2357,7 +2377,7 @@ static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_
             if (!fac->have || U != fac->U) {
                 /* the factor of the last iteration (or of lean_level) serves while the free
                  * set is the same */
-                fac->dropped = row_gram(q, U, P);
+                fac->dropped = row_factor(q, U, P);
                 fac->U = U;
                 fac->have = 1;
                 fac->have_v = 0;
