@@ -2025,6 +2025,12 @@ static int lean_rows(const lean_prob *q, unsigned U, unsigned nU, lean_fac *fac)
     return (fac->dropped & (fac->dropped - 1u)) == 0u;
 }
 
+/* the column Gram's buffer: 6 m columns and the packed m x m Gram (m <= NM free thrusters)
+ * at its end, offset o = COLW - TRI(m) >= 15. Row u of the Gram, formed after rows above
+ * it, starts at o + TRI(u) >= 6 u (6 u - TRI(u) = 15 - (u - 5)(u - 6) / 2 <= 15): above the
+ * columns 0 .. u - 1 it still reads; and 6 m <= COLW ((m - 5)(m - 6) >= 0) */
+#define COLW (TRI(NM) + 15u)
+
 /*
  * The one level: minimise ||S (B T - tau)||^2 over the box from the feasible T with the
  * working set lo_set / hi_set. The step is the least-norm minimiser on the free set (row
@@ -2039,7 +2045,7 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
                                    msv_real hand[6], int has_r0, int *has_ew, lean_fac *fac)
 {
     const msv_alloc *a = q->a;
-    msv_real r[6], dlt[NM], P[TRI(NM)];
+    msv_real r[6], dlt[NM];
     unsigned it, i, j, no_release = 0u, released = 0u;
     int free_step = 0, colrank = 0, first = 1;
     *unique = 0;
@@ -2047,7 +2053,8 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
     for (it = 0; it < q->lim; ++it) {
         const unsigned F = *lo_set | *hi_set;
         const unsigned U = q->healthy & ~F;
-        unsigned nU = 0u, idx[NM], block;
+        unsigned nU = 0u, block;
+        unsigned char idx[NM];
         msv_real step = MSV_R(0), xs = q->t.scale, alpha;
         *has_ew = 0;
         if (it == 0u && has_r0) {
@@ -2069,7 +2076,7 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
         }
         for (i = 0; i < q->n; ++i) {
             if (U & (1u << i)) {
-                idx[nU++] = i;
+                idx[nU++] = (unsigned char)i;
             }
         }
         if (!free_step && nU > 0u) {
@@ -2101,37 +2108,50 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
                 }
                 colrank = (nU == 6u && rd == 0u); /* six independent columns */
             } else {
-                /* the column Gram of the scaled columns c_i S b_i, dependent ones dropped */
-                msv_real cols[NM][6], *p = P;
+                /* the column Gram of the scaled columns c_i S b_i, dependent ones dropped,
+                 * in one buffer (COLW): the columns at its start, the packed Gram at its end,
+                 * its rows formed last to first; row u overwrites only columns above u (dead
+                 * by then), each entry the six products in order, column u in registers */
+                msv_real W[COLW], *const Pc = W + (COLW - TRI(nU));
                 unsigned u, v, dropped;
                 for (u = 0; u < nU; ++u) {
                     const unsigned iu = idx[u];
-                    msv_real *cu = cols[u], t = MSV_R(0);
+                    msv_real *cu = W + 6u * u, t = MSV_R(0);
                     for (j = 0; j < 6; ++j) {
                         cu[j] = q->c[iu] * (a->wrench_weight[j] * a->B[j][iu]);
                         t += cu[j] * r[j];
                     }
                     z[u] = t;
-                    {
-                        /* the six products of each entry in order, column u in registers */
-                        const msv_real u0 = cu[0], u1 = cu[1], u2 = cu[2], u3 = cu[3],
-                                       u4 = cu[4], u5 = cu[5];
-                        for (v = 0; v <= u; ++v) {
-                            const msv_real *cv = cols[v];
-                            msv_real g = MSV_R(0);
-                            g += u0 * cv[0];
-                            g += u1 * cv[1];
-                            g += u2 * cv[2];
-                            g += u3 * cv[3];
-                            g += u4 * cv[4];
-                            g += u5 * cv[5];
-                            *p++ = g;
-                        }
+                }
+                for (u = nU; u-- > 0u;) {
+                    const msv_real *cu = W + 6u * u;
+                    const msv_real u0 = cu[0], u1 = cu[1], u2 = cu[2], u3 = cu[3], u4 = cu[4],
+                                   u5 = cu[5];
+                    msv_real *const p = Pc + TRI(u), g;
+                    for (v = 0; v < u; ++v) {
+                        const msv_real *cv = W + 6u * v;
+                        g = MSV_R(0);
+                        g += u0 * cv[0];
+                        g += u1 * cv[1];
+                        g += u2 * cv[2];
+                        g += u3 * cv[3];
+                        g += u4 * cv[4];
+                        g += u5 * cv[5];
+                        p[v] = g;
                     }
+                    /* the diagonal from the registers (p may cover column u's own place) */
+                    g = MSV_R(0);
+                    g += u0 * u0;
+                    g += u1 * u1;
+                    g += u2 * u2;
+                    g += u3 * u3;
+                    g += u4 * u4;
+                    g += u5 * u5;
+                    p[u] = g;
                 }
                 /* (six free columns come here only with two dependent rows or more) */
-                dropped = pchol(P, nU, GRAM_OWN, GRAM_MAX);
-                pchol_solve(P, nU, dropped, z);
+                dropped = pchol(Pc, nU, GRAM_OWN, GRAM_MAX);
+                pchol_solve(Pc, nU, dropped, z);
                 for (i = 0; i < q->n; ++i) {
                     dlt[i] = MSV_R(0);
                 }
