@@ -1864,7 +1864,7 @@ static void lean_wrench(const lean_prob *q, const msv_real *T, unsigned U, msv_r
     y[5] = S[5] * y5;
 }
 
-/* dlt_i = W_i^-1 (B' S z)_i for i in U, 0 elsewhere */
+/* dlt_i = W_i^-1 (B' S z)_i for i in U, 0 elsewhere (z may be dlt: it is read first) */
 static void lean_back(const lean_prob *q, const msv_real z[6], unsigned U, msv_real *dlt)
 {
     const msv_real *B = &q->a->B[0][0], *S = q->a->wrench_weight;
@@ -2080,7 +2080,8 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
             }
         }
         if (!free_step && nU > 0u) {
-            msv_real z[NM];
+            /* the solves' right-hand side and solution, in dlt (written from it last) */
+            msv_real *const z = dlt;
             if (lean_rows(q, U, nU, fac)) {
                 const unsigned rd = fac->dropped;
                 /* the least-norm minimiser of ||r + S B_U dlt||: -W^-1 B_U' S G^+ r; with one
@@ -2102,7 +2103,7 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
                     }
                 }
                 pchol_solve6(fac->G, rd, z);
-                lean_back(q, z, U, dlt);
+                lean_back(q, z, U, dlt); /* (z is read before dlt is written) */
                 for (i = 0; i < q->n; ++i) {
                     dlt[i] = -dlt[i];
                 }
@@ -2152,11 +2153,15 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
                 /* (six free columns come here only with two dependent rows or more) */
                 dropped = pchol(Pc, nU, GRAM_OWN, GRAM_MAX);
                 pchol_solve(Pc, nU, dropped, z);
-                for (i = 0; i < q->n; ++i) {
-                    dlt[i] = MSV_R(0);
-                }
-                for (u = 0; u < nU; ++u) {
-                    dlt[idx[u]] = -q->c[idx[u]] * z[u];
+                /* dlt_(idx u) = -c z_u in place, last to first (idx[u] >= u: z_u is read
+                 * before its place is written) */
+                for (i = q->n, u = nU; i-- > 0u;) {
+                    if (u > 0u && idx[u - 1u] == i) {
+                        --u;
+                        dlt[i] = -q->c[i] * z[u];
+                    } else {
+                        dlt[i] = MSV_R(0);
+                    }
                 }
                 colrank = (nU <= 6u && dropped == 0u);
             }
