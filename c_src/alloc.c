@@ -2154,12 +2154,12 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
                 dropped = pchol(Pc, nU, GRAM_OWN, GRAM_MAX);
                 pchol_solve(Pc, nU, dropped, z);
                 /* dlt_(idx u) = -c z_u in place, last to first (idx[u] >= u: z_u is read
-                 * before its place is written) */
-                for (i = q->n, u = nU; i-- > 0u;) {
-                    if (u > 0u && idx[u - 1u] == i) {
-                        --u;
-                        dlt[i] = -q->c[i] * z[u];
-                    } else {
+                 * before its place is written), then 0 outside U */
+                for (u = nU; u-- > 0u;) {
+                    dlt[idx[u]] = -q->c[idx[u]] * z[u];
+                }
+                for (i = 0; i < q->n; ++i) {
+                    if (!(U & (1u << i))) {
                         dlt[i] = MSV_R(0);
                     }
                 }
