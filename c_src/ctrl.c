@@ -315,11 +315,12 @@ static void impc_tau(const msv_ctrl *c, const msv_att *att, const msv_real e[6],
 #define MSV_STEP_NOINLINE
 #endif
 
-/* what the law leaves to the allocation and the commit, in step_body's frame */
+/* what the law leaves to the allocation and the commit, in step_body's frame; the other
+ * 6-vector it leaves, s (DOB kinds: the observer's first section; I-MPC: the new
+ * integral), waits in out->tau_achieved, which the step writes last (a smaller frame) */
 typedef struct step_keep {
     msv_real n_k[6]; /* DOB kinds: n(eta_k, nu_k); less the achieved wrench, the observer's
                       * n_tau_prev */
-    msv_real s[6];   /* DOB kinds: the observer's first section; I-MPC: the new integral */
 } step_keep;
 
 /*
@@ -340,6 +341,7 @@ static MSV_STEP_NOINLINE msv_status step_law(const msv_ctrl *c, const msv_ctrl_i
     msv_real *const Mnud = v, *const Mnu_prev = eta_dot;
     msv_real *const eta_m = out->eta_used, *const nu_m = out->nu_used;
     msv_real *const w_hat = out->w_hat, *const tau = out->tau_cmd;
+    msv_real *const s = out->tau_achieved;
     if (!input_finite(in)) {
         return MSV_E_NONFINITE;
     }
@@ -377,7 +379,7 @@ static MSV_STEP_NOINLINE msv_status step_law(const msv_ctrl *c, const msv_ctrl_i
     msv_residual_ab(&c->hydro, &att, nu_m, Mnu, k->n_k);
     if (c->kind != MSV_CTRL_I_MPC) {
         /* after a failed or skipped sample: hold W_hat, difference again from this one */
-        msv_ndob_filter(&c->ndob, c->reprime ? 0 : c->ndob.primed, Mnu, Mnu_prev, k->s, w_hat);
+        msv_ndob_filter(&c->ndob, c->reprime ? 0 : c->ndob.primed, Mnu, Mnu_prev, s, w_hat);
         msv_mpc_tau(Mnud, k->n_k, w_hat, tau);
         if (!MSV_ISFINITE(sum6(tau) + sum6(w_hat)) &&
             (!msv_all_finite(tau, 6) || !msv_all_finite(w_hat, 6))) {
@@ -385,7 +387,7 @@ static MSV_STEP_NOINLINE msv_status step_law(const msv_ctrl *c, const msv_ctrl_i
         }
     } else {
         msv_zero6(w_hat);
-        impc_tau(c, &att, e, Mnud, k->n_k, k->s, tau);
+        impc_tau(c, &att, e, Mnud, k->n_k, s, tau);
         if (!MSV_ISFINITE(sum6(tau)) && !msv_all_finite(tau, 6)) {
             return MSV_E_NONFINITE;
         }
@@ -450,9 +452,9 @@ static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_outp
     /* commit: nothing above changed *c */
     if (c->kind != MSV_CTRL_I_MPC) {
         /* W_hat and n_k - tau_achieved were checked finite, nu_k and (inside tau) n_k too */
-        msv_ndob_store(&c->ndob, k.s, out->w_hat, out->nu_used, k.n_k);
+        msv_ndob_store(&c->ndob, out->tau_achieved, out->w_hat, out->nu_used, k.n_k);
     } else {
-        msv_copy6(c->integral, k.s);
+        msv_copy6(c->integral, out->tau_achieved);
         msv_copy6(c->ndob.nu_prev, out->nu_used); /* the velocity pre-filter's state */
     }
     if (c->pose_on != 0u) {
