@@ -539,13 +539,15 @@ static MSV_INLINE void kkt_project(const lsq_rows *p, const unsigned char *ax, u
  * passive ones and is excluded. Both solvers call it: the general one on its later levels
  * (through kkt_general), the lean one at a degenerate vertex of its least-norm level
  * (rmask all six axes, g and r in the scaled coordinates d = W^1/2 T; G is its own row
- * factor's storage, dead while this runs).
+ * factor's storage, dead while this runs, Gh storage of lean_solve's dead then too). Gh:
+ * the caller's scratch for the factor of the healthy rows (G: of the passive sets').
  */
 static MSV_NOINLINE unsigned kkt_residual(const lsq_rows *p, unsigned rmask, const msv_real *g,
                                           unsigned lo_set, unsigned hi_set, msv_real tol,
-                                          msv_real *r, msv_real *nu, msv_real G[21])
+                                          msv_real *r, msv_real *nu, msv_real G[21],
+                                          msv_real Gh[21])
 {
-    msv_real y[6], Gh[21];
+    msv_real y[6];
     msv_real *const z = r; /* the passive values: r is not needed in the inner loop */
     unsigned char ax[6];
     unsigned i, it, passive = 0u, excluded = 0u; /* thrusters (bits) */
@@ -636,8 +638,8 @@ static MSV_NOINLINE unsigned kkt_general(const lsq_rows *p, unsigned rmask, cons
                                          unsigned lo_set, unsigned hi_set, msv_real tol,
                                          msv_real *r, msv_real *nu)
 {
-    msv_real G[21];
-    return kkt_residual(p, rmask, g, lo_set, hi_set, tol, r, nu, G);
+    msv_real G[21], Gh[21];
+    return kkt_residual(p, rmask, g, lo_set, hi_set, tol, r, nu, G, Gh);
 }
 
 /*
@@ -1991,22 +1993,31 @@ static void gram_null(const msv_real *L, unsigned dropped, msv_real v[6])
 }
 
 /* the row Gram's factor over a free set (it depends on the set only): lean_level and
- * lean_norm share it while the free set is the same */
+ * lean_norm share it while the free set is the same. With it, in lean_solve's frame, the
+ * six values of lean_solve's hand-over between the two levels (lean_solve); both share
+ * their storage with the scratch of kkt_residual's healthy factor, which runs in lean_norm
+ * while they are dead (the hand-over read, the factor and its null vector dropped) */
 typedef struct lean_fac {
     msv_real G[21];
-    msv_real v[6];      /* gram_null of G when have_v (one dependent row) */
-    unsigned U, dropped;
-    int have, have_v;
+    union {
+        struct {
+            msv_real v[6];      /* gram_null of G when have_v (one dependent row) */
+            msv_real hand[6];   /* lean_solve's hand */
+        } k;
+        msv_real gh[21];        /* kkt_residual's Gh */
+    } u;
+    unsigned U;
+    unsigned char dropped, have, have_v;
 } lean_fac;
 
 /* the row Gram's null vector (one dependent row), formed once per factor */
 static const msv_real *fac_null(lean_fac *fac)
 {
     if (!fac->have_v) {
-        gram_null(fac->G, fac->dropped, fac->v);
+        gram_null(fac->G, fac->dropped, fac->u.k.v);
         fac->have_v = 1;
     }
-    return fac->v;
+    return fac->u.k.v;
 }
 
 /* whether the first level's step takes the row Gram over U: at least six free and at most
@@ -2017,7 +2028,7 @@ static int lean_rows(const lean_prob *q, unsigned U, unsigned nU, lean_fac *fac)
         return 0;
     }
     if (!fac->have || fac->U != U) {
-        fac->dropped = row_factor(q, U, fac->G);
+        fac->dropped = (unsigned char)row_factor(q, U, fac->G);
         fac->U = U;
         fac->have = 1;
         fac->have_v = 0;
@@ -2402,7 +2413,7 @@ static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_
             if (!fac->have || U != fac->U) {
                 /* the factor of the last iteration (or of lean_level) serves while the free
                  * set is the same */
-                fac->dropped = row_factor(q, U, P);
+                fac->dropped = (unsigned char)row_factor(q, U, P);
                 fac->U = U;
                 fac->have = 1;
                 fac->have_v = 0;
@@ -2459,8 +2470,10 @@ static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_
                 }
                 lean_lsq_rows(q, &rows);
                 /* P: scratch (its factor is recomputed) */
-                (void)kkt_residual(&rows, ALL_AXES, g, *lo_set, *hi_set, q->t.tol_n, r, buf, P);
+                (void)kkt_residual(&rows, ALL_AXES, g, *lo_set, *hi_set, q->t.tol_n, r, buf, P,
+                                   fac->u.gh);
                 fac->have = 0;
+                fac->have_v = 0;
                 for (i = 0; i < q->n; ++i) {
                     rmax = (MSV_FABS(r[i]) > rmax) ? MSV_FABS(r[i]) : rmax;
                     gmax = (MSV_FABS(g[i]) > gmax) ? MSV_FABS(g[i]) : gmax;
@@ -2584,8 +2597,8 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], c
     lean_prob q;
     /* in: lean_level's first residual, from the warm start's choice; out: lean_err of its
      * end (e, wabs), when its last iteration had them */
-    msv_real hand[6];
     lean_fac fac; /* the row Gram's factor, shared by the two levels */
+    msv_real *const hand = fac.u.k.hand;
     unsigned i, j, its = 0u, budget = (ws != NULL && ws->budget != 0u) ? ws->budget : 0xFFFFu;
     int unique = 0, has_r0 = 0, has_ew = 0;
     fac.have = 0;
