@@ -2256,8 +2256,8 @@ static void lean_lsq_rows(const lean_prob *q, lsq_rows *p)
  * right sign (to tol_n): an interval test. Returns 1 when proved optimal, 0 otherwise
  * (then kkt_residual decides, and finds the descent direction).
  */
-static int lean_vertex_ok(const lean_prob *q, lean_fac *fac, const msv_real *dlt, unsigned F,
-                          unsigned lo_set)
+static MSV_NOINLINE int lean_vertex_ok(const lean_prob *q, lean_fac *fac, const msv_real *dlt,
+                                       unsigned F, unsigned lo_set)
 {
     msv_real v[6], tlo = -MSV_R(1e30), thi = MSV_R(1e30), hmax = MSV_R(0);
     unsigned i, k;
