@@ -1474,6 +1474,8 @@ typedef struct lean_prob {
 
 #define LEAN_DONE 0
 #define LEAN_CAPPED 1
+#define LEAN_UNIQUE 2 /* lean_level: the minimiser proved unique */
+#define LEAN_EW 4     /* lean_level: lean_err of its end in the hand-over */
 
 static msv_real lean_resid(const lean_prob *q, const msv_real *T, msv_real r[6]);
 
@@ -2047,27 +2049,27 @@ static int lean_rows(const lean_prob *q, unsigned U, unsigned nU, lean_fac *fac)
  * working set lo_set / hi_set. The step is the least-norm minimiser on the free set (row
  * Gram, at least six free thrusters of full rank), else a minimiser over its independent
  * columns (column Gram with rank detection). *its receives the iterations, *sat the bounds
- * whose multiplier is positive at the end, *unique 1 when the minimiser is proved unique
- * (the free columns independent and every fixed bound's multiplier positive): it is then
- * also the least-norm one.
+ * whose multiplier is positive at the end. Returns LEAN_DONE or LEAN_CAPPED, plus
+ * LEAN_UNIQUE when the minimiser is proved unique (the free columns independent and every
+ * fixed bound's multiplier positive: it is then also the least-norm one) and LEAN_EW when
+ * fac->u.k.hand holds lean_err of the end (e, wabs). The hand-over fac->u.k.hand holds the
+ * first residual on entry when has_r0.
  */
 static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo_set,
-                                   unsigned *hi_set, unsigned *its, unsigned *sat, int *unique,
-                                   msv_real hand[6], int has_r0, int *has_ew, lean_fac *fac)
+                                   unsigned *hi_set, unsigned *its, unsigned *sat, int has_r0,
+                                   lean_fac *fac)
 {
     const msv_alloc *a = q->a;
-    msv_real r[6], dlt[NM];
+    msv_real r[6], dlt[NM], *const hand = fac->u.k.hand;
     unsigned it, i, j, no_release = 0u, released = 0u;
-    int free_step = 0, colrank = 0, first = 1;
-    *unique = 0;
-    *has_ew = 0;
+    int free_step = 0, colrank = 0, first = 1, has_ew = 0;
     for (it = 0; it < q->lim; ++it) {
         const unsigned F = *lo_set | *hi_set;
         const unsigned U = q->healthy & ~F;
         unsigned nU = 0u, block;
         unsigned char idx[NM];
         msv_real step = MSV_R(0), xs = q->t.scale, alpha;
-        *has_ew = 0;
+        has_ew = 0;
         if (it == 0u && has_r0) {
             msv_copy6(r, hand); /* the residual of the warm start's choice (the same sums) */
         } else if (free_step) {
@@ -2078,7 +2080,7 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
             for (j = 0; j < 6; ++j) {
                 hand[0] += r[j] * r[j];
             }
-            *has_ew = 1;
+            has_ew = 1;
         } else {
             lean_wrench(q, T, q->healthy, r);
             for (j = 0; j < 6; ++j) {
@@ -2215,8 +2217,8 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
             }
             if (pick == NM) {
                 *its = it + 1u;
-                *unique = colrank && strict;
-                return LEAN_DONE;
+                return LEAN_DONE | ((colrank && strict) ? LEAN_UNIQUE : 0) |
+                       (has_ew ? LEAN_EW : 0);
             }
             /* the first time, every bound of the clipped start whose multiplier has the wrong
              * sign is released at once (the clipped pseudo-inverse fixes too many); then
@@ -2233,7 +2235,7 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
     }
     *its = q->lim;
     *sat = *lo_set | *hi_set;
-    return LEAN_CAPPED;
+    return LEAN_CAPPED | (has_ew ? LEAN_EW : 0);
 }
 
 /* the rows of kkt_residual for the lean problem: S B W^-1/2 over the healthy thrusters
@@ -2600,7 +2602,7 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], c
     lean_fac fac; /* the row Gram's factor, shared by the two levels */
     msv_real *const hand = fac.u.k.hand;
     unsigned i, j, its = 0u, budget = (ws != NULL && ws->budget != 0u) ? ws->budget : 0xFFFFu;
-    int unique = 0, has_r0 = 0, has_ew = 0;
+    int lv, has_r0 = 0;
     fac.have = 0;
     q.a = a;
     q.n = a->n;
@@ -2618,13 +2620,13 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], c
     if (ws != NULL && ws->t_start != NULL) {
         has_r0 = lean_warm_pick(&q, ws, T, lo_set, hi_set, hand);
     }
-    if (lean_level(&q, T, lo_set, hi_set, &its, sat, &unique, hand, has_r0, &has_ew, &fac) ==
-        LEAN_CAPPED) {
+    lv = lean_level(&q, T, lo_set, hi_set, &its, sat, has_r0, &fac);
+    if (lv & LEAN_CAPPED) {
         out->capped = 1;
     }
     out->iterations += its;
     budget -= its;
-    if (unique) {
+    if (lv & LEAN_UNIQUE) {
         /* the least-norm level: optimal at once, one iteration when the budget has one */
         out->iterations += (budget != 0u) ? 1u : 0u;
         return;
@@ -2634,7 +2636,8 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], c
         return;
     }
     q.lim = (a->max_iter < budget) ? a->max_iter : budget;
-    if (lean_norm(&q, T, lo_set, hi_set, &its, has_ew ? hand : NULL, &fac) == LEAN_CAPPED) {
+    if (lean_norm(&q, T, lo_set, hi_set, &its, (lv & LEAN_EW) ? hand : NULL, &fac) ==
+        LEAN_CAPPED) {
         out->capped = 1;
     }
     out->iterations += its;
