@@ -1422,12 +1422,10 @@ static MSV_NOINLINE void general_solve(const msv_alloc *a, const msv_real tau[6]
                                        unsigned *sat, msv_alloc_out *out)
 {
     lsq_prob p;
-    msv_real T0[NM];
     unsigned l, r = 0u;
     const unsigned lo0 = *lo_set, hi0 = *hi_set;
     int capped = 0;
     general_prob(a, tau, lo, hi, scale, &p);
-    msv_copy(T0, T, a->n); /* the clipped start */
     /* the priority levels, then the least norm (one call: solve_level is inlined here) */
     for (l = 0; l <= a->n_levels; ++l) {
         const int norm = l == a->n_levels;
@@ -1445,12 +1443,23 @@ static MSV_NOINLINE void general_solve(const msv_alloc *a, const msv_real tau[6]
     /* the exit guard of "never worse than clipping": every step is checked against the
      * earlier levels' wrench and its own level's objective, but rounding tests scaled by
      * an absurd bound (a thrust limit of 1e157 N: its steps look like rounding) can still
-     * let the first level end worse than it started; then the clipped start is the answer */
-    if (held_lost(&p, a->level_mask[0], 0u, T0, T)) {
-        msv_copy(T, T0, a->n);
-        *lo_set = lo0;
-        *hi_set = hi0;
-        *sat = lo0 | hi0;
+     * let the first level end worse than it started; then the clipped start is the answer.
+     * That start (the pseudo-inverse thrust clipped to the box, failed thrusters at 0: the
+     * T this solve began from) is formed again here, not kept in the solve's frame */
+    {
+        msv_real T0[NM];
+        apply_pinv(&a->pinv[0][0], a->n, tau, T0);
+        for (l = 0; l < a->n; ++l) {
+            const unsigned bit = 1u << l;
+            T0[l] = !(p.r.healthy & bit) ? MSV_R(0)
+                                         : ((hi0 & bit) ? hi[l] : ((lo0 & bit) ? lo[l] : T0[l]));
+        }
+        if (held_lost(&p, a->level_mask[0], 0u, T0, T)) {
+            msv_copy(T, T0, a->n);
+            *lo_set = lo0;
+            *hi_set = hi0;
+            *sat = lo0 | hi0;
+        }
     }
 }
 
