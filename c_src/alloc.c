@@ -2816,8 +2816,9 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], c
     out->iterations += its;
 }
 
-static msv_status alloc_core(const msv_alloc *a, const msv_real tau[6], const msv_real *t_prev,
-                             msv_real dt, lean_start *ws, msv_alloc_out *out)
+static MSV_INLINE msv_status alloc_core(const msv_alloc *a, const msv_real tau[6],
+                                        const msv_real *t_prev, msv_real dt, lean_start *ws,
+                                        msv_alloc_out *out)
 {
     msv_real *T = out->thrust; /* worked on in place (zero on error) */
     msv_real lo[NM], hi[NM];
@@ -3039,41 +3040,58 @@ static MSV_INLINE_ENTRY msv_status alloc_entry(const msv_alloc *a, const msv_rea
     return alloc_core(a, tau, t_prev, dt, ws, out);
 }
 
+/*
+ * Every entry point's call: the checks, the fast path and the solve's set-up in one frame
+ * (alloc_entry and alloc_core inlined here only: one copy of their code), with the warm
+ * start when warm is not NULL. msv_alloc_run_warm jumps here (a tail call: no frame of its
+ * own on the step's stack).
+ */
+static MSV_NOINLINE msv_status alloc_call(const msv_alloc *a, const msv_real tau[6],
+                                          const msv_real *t_prev, msv_real dt,
+                                          const msv_real *t_start, unsigned max_iter,
+                                          msv_alloc_warm *warm, msv_alloc_out *out)
+{
+    lean_start ws, *wsp = NULL;
+    msv_status st;
+    if (warm != NULL) {
+        ws.t_start = t_start;
+        ws.lo_set = warm->lo_set;
+        ws.hi_set = warm->hi_set;
+        ws.bounded = 0u;
+        ws.budget = max_iter;
+        wsp = &ws;
+    }
+    st = alloc_entry(a, tau, t_prev, dt, wsp, out);
+    if (st == MSV_OK && warm != NULL) {
+        /* the set this call ends with (none: the pseudo-inverse fitted, or priorities) */
+        warm->lo_set = (ws.bounded != 0u) ? ws.lo_set : 0u;
+        warm->hi_set = (ws.bounded != 0u) ? ws.hi_set : 0u;
+    }
+    return st;
+}
+
 msv_status msv_alloc_run(const msv_alloc *a, const msv_real tau[6], msv_alloc_out *out)
 {
-    return alloc_entry(a, tau, NULL, MSV_R(0), NULL, out);
+    return alloc_call(a, tau, NULL, MSV_R(0), NULL, 0u, NULL, out);
 }
 
 msv_status msv_alloc_run_rate(const msv_alloc *a, const msv_real tau[6], const msv_real *t_prev,
                               msv_real dt, msv_alloc_out *out)
 {
-    return alloc_entry(a, tau, t_prev, dt, NULL, out);
+    return alloc_call(a, tau, t_prev, dt, NULL, 0u, NULL, out);
 }
 
 msv_status msv_alloc_run_warm(const msv_alloc *a, const msv_real tau[6], const msv_real *t_prev,
                               msv_real dt, const msv_real *t_start, unsigned max_iter,
                               msv_alloc_warm *warm, msv_alloc_out *out)
 {
-    lean_start ws;
-    msv_status st;
     if (warm == NULL) {
         if (out != NULL) {
             memset(out, 0, sizeof *out);
         }
         return MSV_E_NULL;
     }
-    ws.t_start = t_start;
-    ws.lo_set = warm->lo_set;
-    ws.hi_set = warm->hi_set;
-    ws.bounded = 0u;
-    ws.budget = max_iter;
-    st = alloc_entry(a, tau, t_prev, dt, &ws, out);
-    if (st == MSV_OK) {
-        /* the set this call ends with (none: the pseudo-inverse fitted, or priorities) */
-        warm->lo_set = (ws.bounded != 0u) ? ws.lo_set : 0u;
-        warm->hi_set = (ws.bounded != 0u) ? ws.hi_set : 0u;
-    }
-    return st;
+    return alloc_call(a, tau, t_prev, dt, t_start, max_iter, warm, out);
 }
 
 msv_status msv_alloc_warm_clear(msv_alloc_warm *warm)
