@@ -3053,11 +3053,11 @@ static MSV_NOINLINE msv_status alloc_call(const msv_alloc *a, const msv_real tau
 {
     lean_start ws, *wsp = NULL;
     msv_status st;
+    ws.bounded = 0u;
     if (warm != NULL) {
         ws.t_start = t_start;
         ws.lo_set = warm->lo_set;
         ws.hi_set = warm->hi_set;
-        ws.bounded = 0u;
         ws.budget = max_iter;
         wsp = &ws;
     }
