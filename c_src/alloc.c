@@ -166,8 +166,8 @@ typedef struct lsq_prob {
 } lsq_prob;
 
 /* the lean path's packed Cholesky (defined with it, below) */
-static unsigned pchol(msv_real *P, unsigned m, msv_real rel_own, msv_real rel_max);
-static unsigned pchol6(msv_real *P, msv_real rel_own, msv_real rel_max);
+static MSV_NOINLINE unsigned pchol(msv_real *P, unsigned m, msv_real rel_own, msv_real rel_max);
+static MSV_NOINLINE unsigned pchol6(msv_real *P, msv_real rel_own, msv_real rel_max);
 static void pchol_solve(const msv_real *L, unsigned m, unsigned dropped, msv_real *z);
 static void pchol_solve6(const msv_real *L, unsigned dropped, msv_real *z);
 
@@ -211,7 +211,7 @@ static unsigned level_rows(unsigned rmask, unsigned lmask, unsigned char ax[6], 
 /* rows_factor for all six rows in axis order, the 21 sums in registers and pchol written
  * out: the same operations in the same order (a failed thruster's column, 0, only adds
  * zeros there), for the rows of the least-norm levels and of the lean path's KKT test */
-static MSV_NOINLINE unsigned rows_factor6(const lsq_rows *p, unsigned U, msv_real G[21])
+static MSV_NOINLINE void rows_gram6(const lsq_rows *p, unsigned U, msv_real G[21])
 {
     const msv_real *B = &p->a->B[0][0], *S = p->a->wrench_weight;
     msv_real g00 = 0, g10 = 0, g11 = 0, g20 = 0, g21 = 0, g22 = 0, g30 = 0, g31 = 0, g32 = 0,
@@ -268,13 +268,20 @@ static MSV_NOINLINE unsigned rows_factor6(const lsq_rows *p, unsigned U, msv_rea
     G[18] = g53;
     G[19] = g54;
     G[20] = g55;
+}
+
+/* the Gram and its factor in two calls from the caller's frame: the stack holds one of the
+ * two frames at a time, not both */
+static MSV_INLINE unsigned rows_factor6(const lsq_rows *p, unsigned U, msv_real G[21])
+{
+    rows_gram6(p, U, G);
     return pchol6(G, LVL_OWN, LVL_MAX);
 }
 
 /* the packed Gram of the rows ax[0 .. m-1] of Sb over the columns U, factored in place by
  * pchol; returns the dependent rows (positions) */
-static MSV_NOINLINE unsigned rows_factor(const lsq_rows *p, const unsigned char *ax,
-                                         unsigned m, unsigned U, msv_real G[21])
+static MSV_NOINLINE void rows_gram(const lsq_rows *p, const unsigned char *ax, unsigned m,
+                                   unsigned U, msv_real G[21])
 {
     msv_real v[6];
     unsigned r, s, i;
@@ -295,6 +302,13 @@ static MSV_NOINLINE unsigned rows_factor(const lsq_rows *p, const unsigned char 
             }
         }
     }
+}
+
+/* rows_gram and its factor (two calls from the caller's frame, as rows_factor6) */
+static MSV_INLINE unsigned rows_factor(const lsq_rows *p, const unsigned char *ax, unsigned m,
+                                       unsigned U, msv_real G[21])
+{
+    rows_gram(p, ax, m, U, G);
     return pchol(G, m, LVL_OWN, LVL_MAX);
 }
 
@@ -601,13 +615,15 @@ static MSV_INLINE void kkt_project(const lsq_rows *p, const unsigned char *ax, u
  * passive ones and is excluded. Both solvers call it: the general one on its later levels
  * (through kkt_general), the lean one at a degenerate vertex of its least-norm level
  * (rmask all six axes, g and r in the scaled coordinates d = W^1/2 T; G is its own row
- * factor's storage, dead while this runs).
+ * factor's storage, dead while this runs, Gh storage of lean_solve's dead then too). Gh:
+ * the caller's scratch for the factor of the healthy rows (G: of the passive sets').
  */
 static MSV_NOINLINE unsigned kkt_residual(const lsq_rows *p, unsigned rmask, const msv_real *g,
                                           unsigned lo_set, unsigned hi_set, msv_real tol,
-                                          msv_real *r, msv_real *nu, msv_real G[21])
+                                          msv_real *r, msv_real *nu, msv_real G[21],
+                                          msv_real Gh[21])
 {
-    msv_real y[6], Gh[21];
+    msv_real y[6];
     msv_real *const z = r; /* the passive values: r is not needed in the inner loop */
     unsigned char ax[6];
     unsigned i, it, passive = 0u, excluded = 0u; /* thrusters (bits) */
@@ -698,8 +714,8 @@ static MSV_NOINLINE unsigned kkt_general(const lsq_rows *p, unsigned rmask, cons
                                          unsigned lo_set, unsigned hi_set, msv_real tol,
                                          msv_real *r, msv_real *nu)
 {
-    msv_real G[21];
-    return kkt_residual(p, rmask, g, lo_set, hi_set, tol, r, nu, G);
+    msv_real G[21], Gh[21];
+    return kkt_residual(p, rmask, g, lo_set, hi_set, tol, r, nu, G, Gh);
 }
 
 /*
@@ -1514,12 +1530,10 @@ static MSV_NOINLINE void general_solve(const msv_alloc *a, const msv_real tau[6]
                                        unsigned *sat, msv_alloc_out *out)
 {
     lsq_prob p;
-    msv_real T0[NM];
     unsigned l, r = 0u;
     const unsigned lo0 = *lo_set, hi0 = *hi_set;
     int capped = 0;
     general_prob(a, tau, lo, hi, scale, &p);
-    msv_copy(T0, T, a->n); /* the clipped start */
     /* the priority levels, then the least norm (one call: solve_level is inlined here) */
     for (l = 0; l <= a->n_levels; ++l) {
         const int norm = l == a->n_levels;
@@ -1537,12 +1551,23 @@ static MSV_NOINLINE void general_solve(const msv_alloc *a, const msv_real tau[6]
     /* the exit guard of "never worse than clipping": every step is checked against the
      * earlier levels' wrench and its own level's objective, but rounding tests scaled by
      * an absurd bound (a thrust limit of 1e157 N: its steps look like rounding) can still
-     * let the first level end worse than it started; then the clipped start is the answer */
-    if (held_lost(&p, a->level_mask[0], 0u, T0, T)) {
-        msv_copy(T, T0, a->n);
-        *lo_set = lo0;
-        *hi_set = hi0;
-        *sat = lo0 | hi0;
+     * let the first level end worse than it started; then the clipped start is the answer.
+     * That start (the pseudo-inverse thrust clipped to the box, failed thrusters at 0: the
+     * T this solve began from) is formed again here, not kept in the solve's frame */
+    {
+        msv_real T0[NM];
+        apply_pinv(&a->pinv[0][0], a->n, tau, T0);
+        for (l = 0; l < a->n; ++l) {
+            const unsigned bit = 1u << l;
+            T0[l] = !(p.r.healthy & bit) ? MSV_R(0)
+                                         : ((hi0 & bit) ? hi[l] : ((lo0 & bit) ? lo[l] : T0[l]));
+        }
+        if (held_lost(&p, a->level_mask[0], 0u, T0, T)) {
+            msv_copy(T, T0, a->n);
+            *lo_set = lo0;
+            *hi_set = hi0;
+            *sat = lo0 | hi0;
+        }
     }
 }
 
@@ -1566,6 +1591,8 @@ typedef struct lean_prob {
 
 #define LEAN_DONE 0
 #define LEAN_CAPPED 1
+#define LEAN_UNIQUE 2 /* lean_level: the minimiser proved unique */
+#define LEAN_EW 4     /* lean_level: lean_err of its end in the hand-over */
 
 static msv_real lean_resid(const lean_prob *q, const msv_real *T, msv_real r[6]);
 
@@ -1860,7 +1887,7 @@ static void pchol_solve6(const msv_real *L, unsigned dropped, msv_real *z)
 /* G = S B_U W_U^-1 B_U' S (packed) and its Cholesky; returns the dependent rows. The 21
  * sums are kept in registers over the columns (each in the order of the columns, as a loop
  * over the packed entries would add them) */
-static unsigned row_gram(const lean_prob *q, unsigned U, msv_real G[21])
+static MSV_NOINLINE void row_gram(const lean_prob *q, unsigned U, msv_real G[21])
 {
     const msv_real *B = &q->a->B[0][0], *S = q->a->wrench_weight;
     const msv_real s0 = S[0], s1 = S[1], s2 = S[2], s3 = S[3], s4 = S[4], s5 = S[5];
@@ -1923,6 +1950,12 @@ static unsigned row_gram(const lean_prob *q, unsigned U, msv_real G[21])
     G[18] = g53;
     G[19] = g54;
     G[20] = g55;
+}
+
+/* row_gram and its factor (two calls from the caller's frame) */
+static MSV_INLINE unsigned row_factor(const lean_prob *q, unsigned U, msv_real G[21])
+{
+    row_gram(q, U, G);
     return pchol6(G, GRAM_OWN, GRAM_MAX);
 }
 
@@ -2111,22 +2144,31 @@ static void gram_null(const msv_real *L, unsigned dropped, msv_real v[6])
 }
 
 /* the row Gram's factor over a free set (it depends on the set only): lean_level and
- * lean_norm share it while the free set is the same */
+ * lean_norm share it while the free set is the same. With it, in lean_solve's frame, the
+ * six values of lean_solve's hand-over between the two levels (lean_solve); both share
+ * their storage with the scratch of kkt_residual's healthy factor, which runs in lean_norm
+ * while they are dead (the hand-over read, the factor and its null vector dropped) */
 typedef struct lean_fac {
     msv_real G[21];
-    msv_real v[6];      /* gram_null of G when have_v (one dependent row) */
-    unsigned U, dropped;
-    int have, have_v;
+    union {
+        struct {
+            msv_real v[6];      /* gram_null of G when have_v (one dependent row) */
+            msv_real hand[6];   /* lean_solve's hand */
+        } k;
+        msv_real gh[21];        /* kkt_residual's Gh */
+    } u;
+    unsigned U;
+    unsigned char dropped, have, have_v;
 } lean_fac;
 
 /* the row Gram's null vector (one dependent row), formed once per factor */
 static const msv_real *fac_null(lean_fac *fac)
 {
     if (!fac->have_v) {
-        gram_null(fac->G, fac->dropped, fac->v);
+        gram_null(fac->G, fac->dropped, fac->u.k.v);
         fac->have_v = 1;
     }
-    return fac->v;
+    return fac->u.k.v;
 }
 
 /* whether the first level's step takes the row Gram over U: at least six free and at most
@@ -2137,7 +2179,7 @@ static int lean_rows(const lean_prob *q, unsigned U, unsigned nU, lean_fac *fac)
         return 0;
     }
     if (!fac->have || fac->U != U) {
-        fac->dropped = row_gram(q, U, fac->G);
+        fac->dropped = (unsigned char)row_factor(q, U, fac->G);
         fac->U = U;
         fac->have = 1;
         fac->have_v = 0;
@@ -2145,31 +2187,38 @@ static int lean_rows(const lean_prob *q, unsigned U, unsigned nU, lean_fac *fac)
     return (fac->dropped & (fac->dropped - 1u)) == 0u;
 }
 
+/* the column Gram's buffer: 6 m columns and the packed m x m Gram (m <= NM free thrusters)
+ * at its end, offset o = COLW - TRI(m) >= 15. Row u of the Gram, formed after rows above
+ * it, starts at o + TRI(u) >= 6 u (6 u - TRI(u) = 15 - (u - 5)(u - 6) / 2 <= 15): above the
+ * columns 0 .. u - 1 it still reads; and 6 m <= COLW ((m - 5)(m - 6) >= 0) */
+#define COLW (TRI(NM) + 15u)
+
 /*
  * The one level: minimise ||S (B T - tau)||^2 over the box from the feasible T with the
  * working set lo_set / hi_set. The step is the least-norm minimiser on the free set (row
  * Gram, at least six free thrusters of full rank), else a minimiser over its independent
  * columns (column Gram with rank detection). *its receives the iterations, *sat the bounds
- * whose multiplier is positive at the end, *unique 1 when the minimiser is proved unique
- * (the free columns independent and every fixed bound's multiplier positive): it is then
- * also the least-norm one.
+ * whose multiplier is positive at the end. Returns LEAN_DONE or LEAN_CAPPED, plus
+ * LEAN_UNIQUE when the minimiser is proved unique (the free columns independent and every
+ * fixed bound's multiplier positive: it is then also the least-norm one) and LEAN_EW when
+ * fac->u.k.hand holds lean_err of the end (e, wabs). The hand-over fac->u.k.hand holds the
+ * first residual on entry when has_r0.
  */
 static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo_set,
-                                   unsigned *hi_set, unsigned *its, unsigned *sat, int *unique,
-                                   msv_real hand[6], int has_r0, int *has_ew, lean_fac *fac)
+                                   unsigned *hi_set, unsigned *its, unsigned *sat, int has_r0,
+                                   lean_fac *fac)
 {
     const msv_alloc *a = q->a;
-    msv_real r[6], dlt[NM], P[TRI(NM)];
+    msv_real r[6], dlt[NM], *const hand = fac->u.k.hand;
     unsigned it, i, j, no_release = 0u, released = 0u;
-    int free_step = 0, colrank = 0, first = 1;
-    *unique = 0;
-    *has_ew = 0;
+    int free_step = 0, colrank = 0, first = 1, has_ew = 0;
     for (it = 0; it < q->lim; ++it) {
         const unsigned F = *lo_set | *hi_set;
         const unsigned U = q->healthy & ~F;
-        unsigned nU = 0u, idx[NM], block;
+        unsigned nU = 0u, block;
+        unsigned char idx[NM];
         msv_real step = MSV_R(0), xs = q->t.scale, alpha;
-        *has_ew = 0;
+        has_ew = 0;
         if (it == 0u && has_r0) {
             msv_copy6(r, hand); /* the residual of the warm start's choice (the same sums) */
         } else if (free_step) {
@@ -2180,7 +2229,7 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
             for (j = 0; j < 6; ++j) {
                 hand[0] += r[j] * r[j];
             }
-            *has_ew = 1;
+            has_ew = 1;
         } else {
             lean_wrench(q, T, q->healthy, r);
             for (j = 0; j < 6; ++j) {
@@ -2189,11 +2238,12 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
         }
         for (i = 0; i < q->n; ++i) {
             if (U & (1u << i)) {
-                idx[nU++] = i;
+                idx[nU++] = (unsigned char)i;
             }
         }
         if (!free_step && nU > 0u) {
-            msv_real z[NM];
+            /* the solves' right-hand side and solution, in dlt (written from it last) */
+            msv_real *const z = dlt;
             if (lean_rows(q, U, nU, fac)) {
                 const unsigned rd = fac->dropped;
                 /* the least-norm minimiser of ||r + S B_U dlt||: -W^-1 B_U' S G^+ r; with one
@@ -2215,45 +2265,62 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
                     }
                 }
                 pchol_solve6(fac->G, rd, z);
-                step = lean_back_level(q, z, T, U, dlt, &xs);
+                step = lean_back_level(q, z, T, U, dlt, &xs); /* (z is read before dlt) */
                 colrank = (nU == 6u && rd == 0u); /* six independent columns */
             } else {
-                /* the column Gram of the scaled columns c_i S b_i, dependent ones dropped */
-                msv_real cols[NM][6], *p = P;
+                /* the column Gram of the scaled columns c_i S b_i, dependent ones dropped,
+                 * in one buffer (COLW): the columns at its start, the packed Gram at its end,
+                 * its rows formed last to first; row u overwrites only columns above u (dead
+                 * by then), each entry the six products in order, column u in registers */
+                msv_real W[COLW], *const Pc = W + (COLW - TRI(nU));
                 unsigned u, v, dropped;
                 for (u = 0; u < nU; ++u) {
                     const unsigned iu = idx[u];
-                    msv_real *cu = cols[u], t = MSV_R(0);
+                    msv_real *cu = W + 6u * u, t = MSV_R(0);
                     for (j = 0; j < 6; ++j) {
                         cu[j] = q->c[iu] * (a->wrench_weight[j] * a->B[j][iu]);
                         t += cu[j] * r[j];
                     }
                     z[u] = t;
-                    {
-                        /* the six products of each entry in order, column u in registers */
-                        const msv_real u0 = cu[0], u1 = cu[1], u2 = cu[2], u3 = cu[3],
-                                       u4 = cu[4], u5 = cu[5];
-                        for (v = 0; v <= u; ++v) {
-                            const msv_real *cv = cols[v];
-                            msv_real g = MSV_R(0);
-                            g += u0 * cv[0];
-                            g += u1 * cv[1];
-                            g += u2 * cv[2];
-                            g += u3 * cv[3];
-                            g += u4 * cv[4];
-                            g += u5 * cv[5];
-                            *p++ = g;
-                        }
+                }
+                for (u = nU; u-- > 0u;) {
+                    const msv_real *cu = W + 6u * u;
+                    const msv_real u0 = cu[0], u1 = cu[1], u2 = cu[2], u3 = cu[3], u4 = cu[4],
+                                   u5 = cu[5];
+                    msv_real *const p = Pc + TRI(u), g;
+                    for (v = 0; v < u; ++v) {
+                        const msv_real *cv = W + 6u * v;
+                        g = MSV_R(0);
+                        g += u0 * cv[0];
+                        g += u1 * cv[1];
+                        g += u2 * cv[2];
+                        g += u3 * cv[3];
+                        g += u4 * cv[4];
+                        g += u5 * cv[5];
+                        p[v] = g;
                     }
+                    /* the diagonal from the registers (p may cover column u's own place) */
+                    g = MSV_R(0);
+                    g += u0 * u0;
+                    g += u1 * u1;
+                    g += u2 * u2;
+                    g += u3 * u3;
+                    g += u4 * u4;
+                    g += u5 * u5;
+                    p[u] = g;
                 }
                 /* (six free columns come here only with two dependent rows or more) */
-                dropped = pchol(P, nU, GRAM_OWN, GRAM_MAX);
-                pchol_solve(P, nU, dropped, z);
-                for (i = 0; i < q->n; ++i) {
-                    dlt[i] = MSV_R(0);
-                }
-                for (u = 0; u < nU; ++u) {
+                dropped = pchol(Pc, nU, GRAM_OWN, GRAM_MAX);
+                pchol_solve(Pc, nU, dropped, z);
+                /* dlt_(idx u) = -c z_u in place, last to first (idx[u] >= u: z_u is read
+                 * before its place is written), then 0 outside U */
+                for (u = nU; u-- > 0u;) {
                     dlt[idx[u]] = -q->c[idx[u]] * z[u];
+                }
+                for (i = 0; i < q->n; ++i) {
+                    if (!(U & (1u << i))) {
+                        dlt[i] = MSV_R(0);
+                    }
                 }
                 colrank = (nU <= 6u && dropped == 0u);
                 step = step_size(q, T, dlt, U, &xs);
@@ -2296,8 +2363,8 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
             }
             if (pick == NM) {
                 *its = it + 1u;
-                *unique = colrank && strict;
-                return LEAN_DONE;
+                return LEAN_DONE | ((colrank && strict) ? LEAN_UNIQUE : 0) |
+                       (has_ew ? LEAN_EW : 0);
             }
             /* the first time, every bound of the clipped start whose multiplier has the wrong
              * sign is released at once (the clipped pseudo-inverse fixes too many); then
@@ -2314,7 +2381,7 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
     }
     *its = q->lim;
     *sat = *lo_set | *hi_set;
-    return LEAN_CAPPED;
+    return LEAN_CAPPED | (has_ew ? LEAN_EW : 0);
 }
 
 /* the rows of kkt_residual for the lean problem: S B W^-1/2 over the healthy thrusters
@@ -2350,8 +2417,8 @@ static MSV_INLINE msv_real vertex_h(const msv_real *b, const msv_real v[6])
     return h;
 }
 
-static int lean_vertex_ok(const lean_prob *q, lean_fac *fac, const msv_real *dlt, unsigned F,
-                          unsigned lo_set)
+static MSV_NOINLINE int lean_vertex_ok(const lean_prob *q, lean_fac *fac, const msv_real *dlt,
+                                       unsigned F, unsigned lo_set)
 {
     msv_real v[6], tlo = -MSV_R(1e30), thi = MSV_R(1e30), hmax = MSV_R(0);
     unsigned i, k;
@@ -2503,7 +2570,7 @@ static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_
             if (!fac->have || U != fac->U) {
                 /* the factor of the last iteration (or of lean_level) serves while the free
                  * set is the same */
-                fac->dropped = row_gram(q, U, P);
+                fac->dropped = (unsigned char)row_factor(q, U, P);
                 fac->U = U;
                 fac->have = 1;
                 fac->have_v = 0;
@@ -2557,8 +2624,10 @@ static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_
                 }
                 lean_lsq_rows(q, &rows);
                 /* P: scratch (its factor is recomputed) */
-                (void)kkt_residual(&rows, ALL_AXES, g, *lo_set, *hi_set, q->t.tol_n, r, buf, P);
+                (void)kkt_residual(&rows, ALL_AXES, g, *lo_set, *hi_set, q->t.tol_n, r, buf, P,
+                                   fac->u.gh);
                 fac->have = 0;
+                fac->have_v = 0;
                 for (i = 0; i < q->n; ++i) {
                     rmax = (MSV_FABS(r[i]) > rmax) ? MSV_FABS(r[i]) : rmax;
                     gmax = (MSV_FABS(g[i]) > gmax) ? MSV_FABS(g[i]) : gmax;
@@ -2706,10 +2775,10 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], c
     lean_prob q;
     /* in: lean_level's first residual, from the warm start's choice; out: lean_err of its
      * end (e, wabs), when its last iteration had them */
-    msv_real hand[6];
     lean_fac fac; /* the row Gram's factor, shared by the two levels */
+    msv_real *const hand = fac.u.k.hand;
     unsigned j, its = 0u, budget = (ws != NULL && ws->budget != 0u) ? ws->budget : 0xFFFFu;
-    int unique = 0, has_r0 = 0, has_ew = 0;
+    int lv, has_r0 = 0;
     fac.have = 0;
     q.a = a;
     q.n = a->n;
@@ -2724,13 +2793,13 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], c
     if (ws != NULL && ws->t_start != NULL) {
         has_r0 = lean_warm_pick(&q, ws, T, lo_set, hi_set, hand);
     }
-    if (lean_level(&q, T, lo_set, hi_set, &its, sat, &unique, hand, has_r0, &has_ew, &fac) ==
-        LEAN_CAPPED) {
+    lv = lean_level(&q, T, lo_set, hi_set, &its, sat, has_r0, &fac);
+    if (lv & LEAN_CAPPED) {
         out->capped = 1;
     }
     out->iterations += its;
     budget -= its;
-    if (unique) {
+    if (lv & LEAN_UNIQUE) {
         /* the least-norm level: optimal at once, one iteration when the budget has one */
         out->iterations += (budget != 0u) ? 1u : 0u;
         return;
@@ -2740,14 +2809,16 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], c
         return;
     }
     q.lim = (a->max_iter < budget) ? a->max_iter : budget;
-    if (lean_norm(&q, T, lo_set, hi_set, &its, has_ew ? hand : NULL, &fac) == LEAN_CAPPED) {
+    if (lean_norm(&q, T, lo_set, hi_set, &its, (lv & LEAN_EW) ? hand : NULL, &fac) ==
+        LEAN_CAPPED) {
         out->capped = 1;
     }
     out->iterations += its;
 }
 
-static msv_status alloc_core(const msv_alloc *a, const msv_real tau[6], const msv_real *t_prev,
-                             msv_real dt, lean_start *ws, msv_alloc_out *out)
+static MSV_INLINE msv_status alloc_core(const msv_alloc *a, const msv_real tau[6],
+                                        const msv_real *t_prev, msv_real dt, lean_start *ws,
+                                        msv_alloc_out *out)
 {
     msv_real *T = out->thrust; /* worked on in place (zero on error) */
     msv_real lo[NM], hi[NM];
@@ -2969,41 +3040,58 @@ static MSV_INLINE_ENTRY msv_status alloc_entry(const msv_alloc *a, const msv_rea
     return alloc_core(a, tau, t_prev, dt, ws, out);
 }
 
+/*
+ * Every entry point's call: the checks, the fast path and the solve's set-up in one frame
+ * (alloc_entry and alloc_core inlined here only: one copy of their code), with the warm
+ * start when warm is not NULL. msv_alloc_run_warm jumps here (a tail call: no frame of its
+ * own on the step's stack).
+ */
+static MSV_NOINLINE msv_status alloc_call(const msv_alloc *a, const msv_real tau[6],
+                                          const msv_real *t_prev, msv_real dt,
+                                          const msv_real *t_start, unsigned max_iter,
+                                          msv_alloc_warm *warm, msv_alloc_out *out)
+{
+    lean_start ws, *wsp = NULL;
+    msv_status st;
+    ws.bounded = 0u;
+    if (warm != NULL) {
+        ws.t_start = t_start;
+        ws.lo_set = warm->lo_set;
+        ws.hi_set = warm->hi_set;
+        ws.budget = max_iter;
+        wsp = &ws;
+    }
+    st = alloc_entry(a, tau, t_prev, dt, wsp, out);
+    if (st == MSV_OK && warm != NULL) {
+        /* the set this call ends with (none: the pseudo-inverse fitted, or priorities) */
+        warm->lo_set = (ws.bounded != 0u) ? ws.lo_set : 0u;
+        warm->hi_set = (ws.bounded != 0u) ? ws.hi_set : 0u;
+    }
+    return st;
+}
+
 msv_status msv_alloc_run(const msv_alloc *a, const msv_real tau[6], msv_alloc_out *out)
 {
-    return alloc_entry(a, tau, NULL, MSV_R(0), NULL, out);
+    return alloc_call(a, tau, NULL, MSV_R(0), NULL, 0u, NULL, out);
 }
 
 msv_status msv_alloc_run_rate(const msv_alloc *a, const msv_real tau[6], const msv_real *t_prev,
                               msv_real dt, msv_alloc_out *out)
 {
-    return alloc_entry(a, tau, t_prev, dt, NULL, out);
+    return alloc_call(a, tau, t_prev, dt, NULL, 0u, NULL, out);
 }
 
 msv_status msv_alloc_run_warm(const msv_alloc *a, const msv_real tau[6], const msv_real *t_prev,
                               msv_real dt, const msv_real *t_start, unsigned max_iter,
                               msv_alloc_warm *warm, msv_alloc_out *out)
 {
-    lean_start ws;
-    msv_status st;
     if (warm == NULL) {
         if (out != NULL) {
             memset(out, 0, sizeof *out);
         }
         return MSV_E_NULL;
     }
-    ws.t_start = t_start;
-    ws.lo_set = warm->lo_set;
-    ws.hi_set = warm->hi_set;
-    ws.bounded = 0u;
-    ws.budget = max_iter;
-    st = alloc_entry(a, tau, t_prev, dt, &ws, out);
-    if (st == MSV_OK) {
-        /* the set this call ends with (none: the pseudo-inverse fitted, or priorities) */
-        warm->lo_set = (ws.bounded != 0u) ? ws.lo_set : 0u;
-        warm->hi_set = (ws.bounded != 0u) ? ws.hi_set : 0u;
-    }
-    return st;
+    return alloc_call(a, tau, t_prev, dt, t_start, max_iter, warm, out);
 }
 
 msv_status msv_alloc_warm_clear(msv_alloc_warm *warm)
