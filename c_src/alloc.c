@@ -2157,6 +2157,7 @@ typedef struct lean_fac {
         } k;
         msv_real gh[21];        /* kkt_residual's Gh */
     } u;
+    msv_real e0;                /* lean_level: the objective at its start */
     unsigned U;
     unsigned char dropped, have, have_v;
 } lean_fac;
@@ -2225,16 +2226,21 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
             /* a stationarity test after a full step, often the last iteration: the residual
              * with its rounding scale, lean_norm's start (lean_err) when the level ends here */
             hand[1] = lean_resid(q, T, r); /* (hand, read at iteration 0 only, is free) */
-            hand[0] = MSV_R(0);
-            for (j = 0; j < 6; ++j) {
-                hand[0] += r[j] * r[j];
-            }
             has_ew = 1;
         } else {
             lean_wrench(q, T, q->healthy, r);
             for (j = 0; j < 6; ++j) {
                 r[j] -= q->b[j];
             }
+        }
+        if (it == 0u || has_ew) {
+            /* the start's objective (lean_solve's exit guard), or lean_err's e */
+            msv_real e = MSV_R(0);
+            for (j = 0; j < 6; ++j) {
+                e += r[j] * r[j];
+            }
+            hand[0] = has_ew ? e : hand[0];
+            fac->e0 = (it == 0u) ? e : fac->e0;
         }
         for (i = 0; i < q->n; ++i) {
             if (U & (1u << i)) {
@@ -2765,12 +2771,40 @@ static MSV_NOINLINE int lean_warm_pick(const lean_prob *q, const lean_start *ws,
     return 1;
 }
 
+/*
+ * The guarantee of a capped solve: its first level never ends above its start (the
+ * clipped pseudo-inverse, or the warm start when that was not worse). The level's steps
+ * lower the objective, but one at the edge of working precision (an ill-conditioned free
+ * set: found by the fuzzer) may raise it and leave a later one to make up for it; a
+ * budget may stop the solve in between. alloc_core checks a capped end against the limit
+ * lean_solve returns, and replaces one above it by the clipped pseudo-inverse and its
+ * working set (lean_clip_again).
+ */
+static MSV_NOINLINE void lean_clip_again(const msv_alloc *a, const msv_real tau[6],
+                                         const msv_real *lo, const msv_real *hi, msv_real *T,
+                                         unsigned *lo_set, unsigned *hi_set)
+{
+    const unsigned healthy = all_mask(a->n) & ~a->fault_mask;
+    unsigned i;
+    apply_pinv(&a->pinv[0][0], a->n, tau, T);
+    *lo_set = 0u;
+    *hi_set = 0u;
+    for (i = 0; i < a->n; ++i) {
+        const unsigned bit = 1u << i;
+        const msv_real t = (healthy & bit) ? T[i] : MSV_R(0);
+        *hi_set |= (t > hi[i]) ? bit : 0u;
+        *lo_set |= (t < lo[i]) ? bit : 0u;
+        T[i] = (t > hi[i]) ? hi[i] : ((t < lo[i]) ? lo[i] : t);
+    }
+}
+
 /* the one-level solve (no priorities), from the clipped pseudo-inverse T with its working
  * set, or from the warm start when that is not worse */
-static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], const msv_real *lo,
-                       const msv_real *hi, msv_real scale, msv_real *T, unsigned *lo_set,
-                       unsigned *hi_set, unsigned *sat, const lean_start *ws,
-                       msv_alloc_out *out)
+static MSV_NOINLINE msv_real lean_solve(const msv_alloc *a, const msv_real tau[6],
+                                        const msv_real *lo, const msv_real *hi,
+                                        msv_real scale, msv_real *T, unsigned *lo_set,
+                                        unsigned *hi_set, unsigned *sat,
+                                        const lean_start *ws, msv_alloc_out *out)
 {
     lean_prob q;
     /* in: lean_level's first residual, from the warm start's choice; out: lean_err of its
@@ -2802,18 +2836,27 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], c
     if (lv & LEAN_UNIQUE) {
         /* the least-norm level: optimal at once, one iteration when the budget has one */
         out->iterations += (budget != 0u) ? 1u : 0u;
-        return;
-    }
-    if (budget == 0u) {
+    } else if (budget == 0u) {
         out->capped = 1; /* the least-norm level is left to the next sample */
-        return;
+    } else {
+        q.lim = (a->max_iter < budget) ? a->max_iter : budget;
+        if (lean_norm(&q, T, lo_set, hi_set, &its, (lv & LEAN_EW) ? hand : NULL, &fac) ==
+            LEAN_CAPPED) {
+            out->capped = 1;
+        }
+        out->iterations += its;
     }
-    q.lim = (a->max_iter < budget) ? a->max_iter : budget;
-    if (lean_norm(&q, T, lo_set, hi_set, &its, (lv & LEAN_EW) ? hand : NULL, &fac) ==
-        LEAN_CAPPED) {
-        out->capped = 1;
+    if (!out->capped) {
+        return MSV_R(-1);
     }
-    out->iterations += its;
+    {
+        /* the most a capped end may be above the start: the wrench's rounding (as
+         * lean_lost: del per axis, 256 EPS max_j sum_i |S_j B_ji T_i| <= 256 EPS n wscale
+         * scale / 6, taken with a margin of six), 2 sqrt(e0) del + del^2, and 1e3 EPS e0 */
+        const msv_real e0 = fac.e0;
+        const msv_real del = MSV_R(256) * MSV_EPS * q.t.wscale * q.t.scale * (msv_real)q.n;
+        return e0 + MSV_R(2) * MSV_SQRT(e0) * del + del * del + MSV_R(1e3) * MSV_EPS * e0;
+    }
 }
 
 static MSV_INLINE msv_status alloc_core(const msv_alloc *a, const msv_real tau[6],
@@ -2822,7 +2865,7 @@ static MSV_INLINE msv_status alloc_core(const msv_alloc *a, const msv_real tau[6
 {
     msv_real *T = out->thrust; /* worked on in place (zero on error) */
     msv_real lo[NM], hi[NM];
-    msv_real tnorm = MSV_R(0), scale = MSV_R(0), fin = MSV_R(0);
+    msv_real tnorm = MSV_R(0), scale = MSV_R(0), fin = MSV_R(0), e_lim = MSV_R(-1);
     const unsigned healthy = all_mask(a->n) & ~a->fault_mask;
     unsigned i, j, lo_set = 0u, hi_set = 0u, bounded = 0u;
     apply_pinv(&a->pinv[0][0], a->n, tau, T);
@@ -2896,7 +2939,7 @@ static MSV_INLINE msv_status alloc_core(const msv_alloc *a, const msv_real tau[6
                 if (ws != NULL) {
                     ws->bounded = bounded;
                 }
-                lean_solve(a, tau, lo, hi, scale, T, &lo_set, &hi_set, &sat, ws, out);
+                e_lim = lean_solve(a, tau, lo, hi, scale, T, &lo_set, &hi_set, &sat, ws, out);
             } else {
                 general_solve(a, tau, lo, hi, scale, T, &lo_set, &hi_set, &sat, out);
             }
@@ -2941,6 +2984,28 @@ static MSV_INLINE msv_status alloc_core(const msv_alloc *a, const msv_real tau[6
         out->tau_achieved[4] = s4;
         out->tau_achieved[5] = s5;
         fin = (s0 - s0) + (s1 - s1) + (s2 - s2) + (s3 - s3) + (s4 - s4) + (s5 - s5);
+        if (e_lim >= MSV_R(0) && fin == MSV_R(0)) {
+            /* a capped lean solve: its first level's objective against its limit */
+            const msv_real *S = a->wrench_weight;
+            msv_real e = MSV_R(0);
+            for (j = 0; j < 6; ++j) {
+                const msv_real d = S[j] * out->tau_achieved[j] - S[j] * tau[j];
+                e += d * d;
+            }
+            if (e > e_lim) {
+                lean_clip_again(a, tau, lo, hi, T, &lo_set, &hi_set);
+                out->sat_mask = lo_set | hi_set;
+                if (ws != NULL) {
+                    ws->lo_set = lo_set;
+                    ws->hi_set = hi_set;
+                }
+                msv_matB_vec(B, a->n, T, out->tau_achieved);
+                fin = MSV_R(0);
+                for (j = 0; j < 6; ++j) {
+                    fin += out->tau_achieved[j] - out->tau_achieved[j];
+                }
+            }
+        }
     }
     if (!(fin == MSV_R(0))) {
         /* finite thrusts whose wrench overflows (huge lever arms): no usable output */

@@ -7,6 +7,13 @@
  * the first level (heave, roll) look like rounding and the levels after it undo that
  * level's wrench; the guard returns the clipped start instead. In float the bound and the
  * wrench are scaled into float's range.
+ *
+ * The lean path's guard of a capped solve (capped_case): a later fuzz run found a budget
+ * stopping the one-level solve after a step that raised its objective (thruster 3's
+ * direction 1e262 long before normalisation, thruster 2's upper limit 2^-943: a free set at
+ * the edge of double precision), so that the capped answer was worse than clipping (and
+ * without a budget the level cycles into its own iteration bound); the allocator now
+ * returns the clipped pseudo-inverse then (alloc_core, lean_clip_again).
  */
 #include "alloc_check.h"
 #include "test_vehicle.h"
@@ -80,8 +87,85 @@ static void guard_case(double big, double heave)
 #endif
 }
 
+/* the fuzz case, in double (its direction does not fit in float) */
+static void capped_case(void)
+{
+    static const double pos[8][3] = {
+        {-0x1.f32323838303p+1, 0x1.ccccccccccccdp-1, -0x1.3333333333333p-1},
+        {-0x1.f333333333333p+1, -0x1.ccccccccccccdp-1, -0x1.3333333333333p-1},
+        {-0x1.f333333333333p+1, 0x1.ccccccccccccdp-1, 0x1.3333333333333p-1},
+        {-0x1.f333333333333p+1, -0x1.ccccccccccccdp-1, 0x1.3333333333333p-1},
+        {0x1.999999999999ap-1, 0x1.6666666666666p+0, 0.0},
+        {0x1.999999999999ap-1, -0x1.6666666666666p+0, 0.0},
+        {0x1.800001p+1, 0.0, 0x1.3333333333333p-2},
+        {-0x1.4cccccccccccdp+1, 0.0, 0x1.3333333333333p-2}};
+    static const double dir[8][3] = {
+        {0x1.e11f642522d1cp-1, -0x1.ef4c4e924167ap-3, 0x1.ef4c4e924167ap-3},
+        {0x1.e11f642522d1cp-1, 0x1.ef4c4e924167ap-3, 0x1.ef4c4e924167ap-3},
+        {0x1.e11f642522d1cp-1, -0x1.ef4c4e924167ap-3, -0x1.ef4c4e924167ap-3},
+        {-0x1.2112d3f42ee1cp+870, 0x1.ef4c4e924167ap-3, -0x1.ef4c4e924167ap-3},
+        {0, 0, 1}, {0, 0, 1}, {0, 1, 0}, {0, 1, 0}};
+    static const double tau_d[6] = {-0x1.0624dd2f1a9fcp-10, -0x1.0624dd2f1a9fcp-10,
+                                    -0x1.0624dd2f1a9fcp-10, -0x1.205b3d0745387p-12,
+                                    -0x1.d4c1d4c1d4c1dp+4, 0x1.f4p+11};
+    static const double t0_d[8] = {0x1.77fb77fb77fb7p+12, -0x1.eb851eb851eb8p-5,
+                                   -0x1.75c30f5ca8f64p-4, -0x1.8e718e718e719p+8,
+                                   0x1.f4p+11, 0x1.2cc8afc8afc8bp+13, 0.0, 0.0};
+    msv_vehicle v;
+    msv_alloc a, c;
+    msv_alloc_config cfg;
+    msv_alloc_out out, clip, full;
+    msv_alloc_warm warm;
+    msv_real tau[6], t0[8];
+    unsigned i, j;
+    double e_out, e_clip, e_full;
+    test_vehicle(&v);
+    v.use_limits = 1;
+    for (i = 0; i < 8u; ++i) {
+        for (j = 0; j < 3u; ++j) {
+            v.thruster_pos[i][j] = R(pos[i][j]);
+            v.thruster_dir[i][j] = R(dir[i][j]);
+        }
+        v.thrust_min[i] = R(-0x1.b466666666666p+9);
+        v.thrust_max[i] = R(0x1.b466666666666p+9);
+        t0[i] = R(t0_d[i]);
+    }
+    v.thrust_max[1] = R(0x1.b126666666666p+9);
+    v.thrust_max[2] = R(0x1p-943);
+    for (j = 0; j < 6u; ++j) {
+        tau[j] = R(tau_d[j]);
+    }
+    (void)msv_alloc_config_default(&cfg);
+    CHECK_STATUS(msv_alloc_init(&a, &v, &cfg), MSV_OK);
+    cfg.method = MSV_ALLOC_CLIP;
+    CHECK_STATUS(msv_alloc_init(&c, &v, &cfg), MSV_OK);
+    CHECK_STATUS(msv_alloc_run(&c, tau, &clip), MSV_OK);
+    /* the warm set names every thruster in both masks: dropped, the start is cold */
+    warm.lo_set = 0x66u;
+    warm.hi_set = 0x66u;
+    CHECK_STATUS(msv_alloc_run_warm(&a, tau, NULL, R(0), t0, 6u, &warm, &out), MSV_OK);
+    CHECK(out.capped == 1);
+    e_out = level_err2(&a, out.thrust, tau, 0x3Fu);
+    e_clip = level_err2(&a, clip.thrust, tau, 0x3Fu);
+    /* without the guard the capped end was 1727 against clipping's 757.5 */
+    CHECK(e_out <= e_clip * (1.0 + 1e3 * TEST_EPS));
+    for (i = 0; i < 8u; ++i) {
+        CHECK(out.thrust[i] == clip.thrust[i]); /* the clipped pseudo-inverse itself */
+    }
+    CHECK(warm.lo_set == 0u && warm.hi_set == 0x04u && out.sat_mask == 0x04u);
+    /* without a budget the level cycles at the edge of precision into its own bound of
+     * MSV_ALLOC_LEVEL_ITER iterations: capped too, and no worse than clipping either */
+    CHECK_STATUS(msv_alloc_run(&a, tau, &full), MSV_OK);
+    e_full = level_err2(&a, full.thrust, tau, 0x3Fu);
+    CHECK(full.capped == 1 && full.iterations > (unsigned)MSV_ALLOC_LEVEL_ITER);
+    CHECK(e_full <= e_clip * (1.0 + 1e3 * TEST_EPS));
+}
+
 int main(void)
 {
+    if (sizeof(msv_real) == sizeof(double)) {
+        capped_case();
+    }
     if (sizeof(msv_real) == sizeof(double)) {
         guard_case(1.1702334761253898e+157, 1.4197686712037329e+31);
     }
