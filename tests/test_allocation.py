@@ -148,8 +148,8 @@ def test_step_budget_settings() -> None:
     """alloc_step_iterations reaches the C struct; out of range, or with priorities (the
     budget bounds the one-level solve only), it is refused in Python and in C."""
     assert msvctl.Controller(VEH, alloc_step_iterations=3).cdata.alloc_step_iter == 3
-    for bad in (-1, 256):
-        with pytest.raises(ValueError, match=r"alloc_step_iterations must be 0\.\.255"):
+    for bad in (-1, 256, 2.5, True):
+        with pytest.raises(ValueError, match=r"alloc_step_iterations must be an integer 0\.\.255"):
             msvctl.Controller(VEH, alloc_step_iterations=bad)
     with pytest.raises(ValueError, match="cannot be combined with priorities"):
         msvctl.Controller(VEH, alloc_step_iterations=3, priorities=[["heave"]])

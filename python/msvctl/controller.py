@@ -213,10 +213,9 @@ class Controller:
                                  f"not {alloc_method!r}")
             cfg.alloc_method = getattr(be.lib, METHODS[alloc_method])
         if alloc_step_iterations is not None:
-            if not 0 <= int(alloc_step_iterations) <= 255:
-                raise ValueError(
-                    f"alloc_step_iterations must be 0..255, got {alloc_step_iterations}"
-                )
+            n_it = alloc_step_iterations
+            if isinstance(n_it, bool) or int(n_it) != n_it or not 0 <= int(n_it) <= 255:
+                raise ValueError(f"alloc_step_iterations must be an integer 0..255, got {n_it!r}")
             if alloc_step_iterations and len(set(priority_levels(priorities))) > 1:
                 raise ValueError("alloc_step_iterations bounds the one-level allocation only: "
                                  "it cannot be combined with priorities")
