@@ -1493,6 +1493,22 @@ static void solve_tolerances(const msv_alloc *a, unsigned healthy, const msv_rea
     t->tol_n = MSV_R(256) * MSV_EPS * (sqwmax * scale + MSV_R(1e-30));
 }
 
+/* the start of every solve, formed again where a guard needs it (not kept over the solve):
+ * the pseudo-inverse thrust clipped to the box with its working set lo0 / hi0, failed
+ * thrusters at 0 */
+static MSV_NOINLINE void clipped_start(const msv_alloc *a, const msv_real tau[6],
+                                       const msv_real *lo, const msv_real *hi, unsigned lo0,
+                                       unsigned hi0, msv_real *T)
+{
+    const unsigned healthy = all_mask(a->n) & ~a->fault_mask;
+    unsigned i;
+    apply_pinv(&a->pinv[0][0], a->n, tau, T);
+    for (i = 0; i < a->n; ++i) {
+        const unsigned bit = 1u << i;
+        T[i] = !(healthy & bit) ? MSV_R(0) : ((hi0 & bit) ? hi[i] : ((lo0 & bit) ? lo[i] : T[i]));
+    }
+}
+
 /*
  * The general solve (priorities): the scaled problem and solve_level for each level, then
  * the least norm. Adds to out->iterations and out->capped; *sat receives the bounds that
@@ -1552,16 +1568,10 @@ static MSV_NOINLINE void general_solve(const msv_alloc *a, const msv_real tau[6]
      * earlier levels' wrench and its own level's objective, but rounding tests scaled by
      * an absurd bound (a thrust limit of 1e157 N: its steps look like rounding) can still
      * let the first level end worse than it started; then the clipped start is the answer.
-     * That start (the pseudo-inverse thrust clipped to the box, failed thrusters at 0: the
-     * T this solve began from) is formed again here, not kept in the solve's frame */
+     * That start (the T this solve began from) is formed again here */
     {
         msv_real T0[NM];
-        apply_pinv(&a->pinv[0][0], a->n, tau, T0);
-        for (l = 0; l < a->n; ++l) {
-            const unsigned bit = 1u << l;
-            T0[l] = !(p.r.healthy & bit) ? MSV_R(0)
-                                         : ((hi0 & bit) ? hi[l] : ((lo0 & bit) ? lo[l] : T0[l]));
-        }
+        clipped_start(a, tau, lo, hi, lo0, hi0, T0);
         if (held_lost(&p, a->level_mask[0], 0u, T0, T)) {
             msv_copy(T, T0, a->n);
             *lo_set = lo0;
@@ -2526,6 +2536,13 @@ static msv_real lean_err(const lean_prob *q, const msv_real *T, msv_real *wabs)
  * a rank decision at the edge of working precision, and is undone (1: the level ends at
  * the last good point). *e, *w: lean_err before the step, and after it on return.
  */
+/* the most an objective e0 = ||r||^2 may become by the wrench's rounding alone, del per
+ * axis: it moves |r|^2 by 2 |r| del + del^2, and 1e3 EPS e0 of its own */
+static msv_real rounding_limit(msv_real e0, msv_real del)
+{
+    return e0 + MSV_R(2) * MSV_SQRT(e0) * del + del * del + MSV_R(1e3) * MSV_EPS * e0;
+}
+
 static int lean_lost(const lean_prob *q, msv_real *T, const msv_real *T_old, msv_real *e,
                      msv_real *w)
 {
@@ -2534,7 +2551,7 @@ static int lean_lost(const lean_prob *q, msv_real *T, const msv_real *T_old, msv
     /* the wrench's rounding in a step along an exact null direction is about
      * del = 256 EPS max_j sum_i |S_j B_ji T_i|, which moves |r|^2 by 2 |r| del + del^2 */
     del = MSV_R(256) * MSV_EPS * (w0 + w1);
-    if (e1 > e0 + MSV_R(2) * MSV_SQRT(e0) * del + del * del + MSV_R(1e3) * MSV_EPS * e0) {
+    if (e1 > rounding_limit(e0, del)) {
         msv_copy(T, T_old, q->n);
         return 1;
     }
@@ -2777,27 +2794,8 @@ static MSV_NOINLINE int lean_warm_pick(const lean_prob *q, const lean_start *ws,
  * lower the objective, but one at the edge of working precision (an ill-conditioned free
  * set: found by the fuzzer) may raise it and leave a later one to make up for it; a
  * budget may stop the solve in between. alloc_core checks a capped end against the limit
- * lean_solve returns, and replaces one above it by the clipped pseudo-inverse and its
- * working set (lean_clip_again).
+ * lean_solve returns, and replaces one above it by the clipped start (clipped_start).
  */
-static MSV_NOINLINE void lean_clip_again(const msv_alloc *a, const msv_real tau[6],
-                                         const msv_real *lo, const msv_real *hi, msv_real *T,
-                                         unsigned *lo_set, unsigned *hi_set)
-{
-    const unsigned healthy = all_mask(a->n) & ~a->fault_mask;
-    unsigned i;
-    apply_pinv(&a->pinv[0][0], a->n, tau, T);
-    *lo_set = 0u;
-    *hi_set = 0u;
-    for (i = 0; i < a->n; ++i) {
-        const unsigned bit = 1u << i;
-        const msv_real t = (healthy & bit) ? T[i] : MSV_R(0);
-        *hi_set |= (t > hi[i]) ? bit : 0u;
-        *lo_set |= (t < lo[i]) ? bit : 0u;
-        T[i] = (t > hi[i]) ? hi[i] : ((t < lo[i]) ? lo[i] : t);
-    }
-}
-
 /* the one-level solve (no priorities), from the clipped pseudo-inverse T with its working
  * set, or from the warm start when that is not worse */
 static MSV_NOINLINE msv_real lean_solve(const msv_alloc *a, const msv_real tau[6],
@@ -2850,12 +2848,11 @@ static MSV_NOINLINE msv_real lean_solve(const msv_alloc *a, const msv_real tau[6
         return MSV_R(-1);
     }
     {
-        /* the most a capped end may be above the start: the wrench's rounding (as
-         * lean_lost: del per axis, 256 EPS max_j sum_i |S_j B_ji T_i| <= 256 EPS n wscale
-         * scale / 6, taken with a margin of six), 2 sqrt(e0) del + del^2, and 1e3 EPS e0 */
-        const msv_real e0 = fac.e0;
+        /* the most a capped end may be above the start: the wrench's rounding, del per
+         * axis (as lean_lost: 256 EPS max_j sum_i |S_j B_ji T_i| <= 256 EPS n wscale scale /
+         * 6, taken with a margin of six) */
         const msv_real del = MSV_R(256) * MSV_EPS * q.t.wscale * q.t.scale * (msv_real)q.n;
-        return e0 + MSV_R(2) * MSV_SQRT(e0) * del + del * del + MSV_R(1e3) * MSV_EPS * e0;
+        return rounding_limit(fac.e0, del);
     }
 }
 
@@ -2867,7 +2864,7 @@ static MSV_INLINE msv_status alloc_core(const msv_alloc *a, const msv_real tau[6
     msv_real lo[NM], hi[NM];
     msv_real tnorm = MSV_R(0), scale = MSV_R(0), fin = MSV_R(0), e_lim = MSV_R(-1);
     const unsigned healthy = all_mask(a->n) & ~a->fault_mask;
-    unsigned i, j, lo_set = 0u, hi_set = 0u, bounded = 0u;
+    unsigned i, j, lo_set = 0u, hi_set = 0u, bounded = 0u, lo0 = 0u, hi0 = 0u;
     apply_pinv(&a->pinv[0][0], a->n, tau, T);
     if (t_prev == NULL && a->use_limits) {
         /* the common case: the thrust limits are the box */
@@ -2939,6 +2936,8 @@ static MSV_INLINE msv_status alloc_core(const msv_alloc *a, const msv_real tau[6
                 if (ws != NULL) {
                     ws->bounded = bounded;
                 }
+                lo0 = lo_set;
+                hi0 = hi_set;
                 e_lim = lean_solve(a, tau, lo, hi, scale, T, &lo_set, &hi_set, &sat, ws, out);
             } else {
                 general_solve(a, tau, lo, hi, scale, T, &lo_set, &hi_set, &sat, out);
@@ -2993,7 +2992,9 @@ static MSV_INLINE msv_status alloc_core(const msv_alloc *a, const msv_real tau[6
                 e += d * d;
             }
             if (e > e_lim) {
-                lean_clip_again(a, tau, lo, hi, T, &lo_set, &hi_set);
+                clipped_start(a, tau, lo, hi, lo0, hi0, T);
+                lo_set = lo0;
+                hi_set = hi0;
                 out->sat_mask = lo_set | hi_set;
                 if (ws != NULL) {
                     ws->lo_set = lo_set;

@@ -13,7 +13,7 @@
  * direction 1e262 long before normalisation, thruster 2's upper limit 2^-943: a free set at
  * the edge of double precision), so that the capped answer was worse than clipping (and
  * without a budget the level cycles into its own iteration bound); the allocator now
- * returns the clipped pseudo-inverse then (alloc_core, lean_clip_again).
+ * returns the clipped pseudo-inverse then (alloc_core, clipped_start).
  */
 #include "alloc_check.h"
 #include "test_vehicle.h"
@@ -30,6 +30,22 @@ static const double DIR[8][3] = {
     {0.93969262078590843, 0.24184476264797522, -0.24184476264797522},
     {0, 0, 1}, {0, 0, 1}, {0, 1, 0}, {0, 1, 0}};
 
+/* the test vehicle with the eight thrusters at pos along dir, limits +-872.8 N */
+static void layout(msv_vehicle *v, const double pos[8][3], const double dir[8][3])
+{
+    unsigned i, j;
+    test_vehicle(v);
+    v->use_limits = 1;
+    for (i = 0; i < 8u; ++i) {
+        for (j = 0; j < 3u; ++j) {
+            v->thruster_pos[i][j] = R(pos[i][j]);
+            v->thruster_dir[i][j] = R(dir[i][j]);
+        }
+        v->thrust_min[i] = R(-872.8);
+        v->thrust_max[i] = R(872.8);
+    }
+}
+
 static void guard_case(double big, double heave)
 {
     msv_vehicle v;
@@ -40,16 +56,7 @@ static void guard_case(double big, double heave)
     msv_real tau[6];
     unsigned i, j;
     double e_out, e_clip, w = 0.0;
-    test_vehicle(&v);
-    v.use_limits = 1;
-    for (i = 0; i < 8u; ++i) {
-        for (j = 0; j < 3u; ++j) {
-            v.thruster_pos[i][j] = R(POS[i][j]);
-            v.thruster_dir[i][j] = R(DIR[i][j]);
-        }
-        v.thrust_min[i] = R(-872.8);
-        v.thrust_max[i] = R(872.8);
-    }
+    layout(&v, POS, DIR);
     v.thrust_max[1] = R(big);
     (void)msv_alloc_config_default(&cfg);
     for (j = 0; j < 6u; ++j) {
@@ -119,15 +126,8 @@ static void capped_case(void)
     msv_real tau[6], t0[8];
     unsigned i, j;
     double e_out, e_clip, e_full;
-    test_vehicle(&v);
-    v.use_limits = 1;
+    layout(&v, pos, dir); /* its limits: +-0x1.b466666666666p+9 = 872.8 */
     for (i = 0; i < 8u; ++i) {
-        for (j = 0; j < 3u; ++j) {
-            v.thruster_pos[i][j] = R(pos[i][j]);
-            v.thruster_dir[i][j] = R(dir[i][j]);
-        }
-        v.thrust_min[i] = R(-0x1.b466666666666p+9);
-        v.thrust_max[i] = R(0x1.b466666666666p+9);
         t0[i] = R(t0_d[i]);
     }
     v.thrust_max[1] = R(0x1.b126666666666p+9);
