@@ -20,21 +20,8 @@ res = {}
 with pil.PilTarget(elf, 8, qemu=tools.qemu) as target:
     c = pil.PilController(controller_for(sc, "dob-mpc", precision="float"), target)
     res["init"] = (c.init.stack, c.init.instructions)
-    ref = sc.reference()
-    t = np.arange(300) * sc.dt
-    eta_r, eta_dot_r, eta_ddot_r = ref.evaluate(t)
-    _, nu = sc.initial_state(ref)
     rng = np.random.default_rng(1)
-    for k in range(300):
-        if k == 150:
-            c.set_faults([6, 7])
-        e = eta_r[k] + rng.uniform(-5, 5, 6) * np.array([4, 4, 4, 0.2, 0.2, 0.5])
-        v = nu + rng.uniform(-0.5, 0.5, 6)
-        try:
-            c.step(e, v, eta_r[k], eta_dot_r[k], eta_ddot_r[k])
-        except msvctl.ControllerError:
-            pass
-    st = np.asarray(c.steps)
+    st = pil.drive_far_from_reference(c, sc, 300, rng, faults=(150, [6, 7]))
     res["steps"] = len(st)
     res["saturated"] = int((st[:, 6] != 0).sum())
     res["step_stack_max"] = int(st[:, 2].max())

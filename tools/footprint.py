@@ -310,20 +310,8 @@ def measured_on_target() -> dict[str, Any]:
         sc = msvctl.load_scenario("realistic_dive")
         with pil.PilTarget(elf, 8, qemu=tools.qemu) as target:
             c = pil.PilController(controller_for(sc, kind, precision="float"), target)
-            ref = sc.reference()
-            t = np.arange(200) * sc.dt
-            eta_r, eta_dot_r, eta_ddot_r = ref.evaluate(t)
-            _, nu = sc.initial_state(ref)
-            rng = np.random.default_rng(1)
-            for k in range(200):
-                # far from the reference on every axis: a wrench beyond the thrusters
-                e = eta_r[k] + rng.uniform(-5, 5, 6) * np.array([4, 4, 4, 0.2, 0.2, 0.5])
-                v = nu + rng.uniform(-0.5, 0.5, 6)
-                try:
-                    c.step(e, v, eta_r[k], eta_dot_r[k], eta_ddot_r[k])
-                except msvctl.ControllerError:
-                    pass
-            st = np.asarray(c.steps)
+            # far from the reference on every axis: a wrench beyond the thrusters
+            st = pil.drive_far_from_reference(c, sc, 200, np.random.default_rng(1))
             sat = st[:, 6] != 0
             out[kind] = {
                 "init_stack": c.init.stack, "init_instructions": c.init.instructions,

@@ -746,6 +746,36 @@ class PilController:
         }
 
 
+def drive_far_from_reference(
+    c: PilController,
+    scenario: Any,
+    n_steps: int,
+    rng: np.random.Generator,
+    faults: tuple[int, Sequence[int]] | None = None,
+) -> npt.NDArray[np.int64]:
+    """Step ``c`` ``n_steps`` times at states far from ``scenario``'s reference on every axis
+    (pose off by up to 20 m in position, 1 rad in roll and pitch, 2.5 rad in yaw, velocity
+    by 0.5 m/s: a wrench beyond the thrusters, so allocations saturate), drawn from
+    ``rng``; with ``faults = (k,
+    thrusters)`` those thrusters are marked failed before step k. A step the controller
+    refuses is logged like the others. Returns :attr:`PilController.steps` as an array.
+    """
+    ref = scenario.reference()
+    t = np.arange(n_steps) * scenario.dt
+    eta_r, eta_dot_r, eta_ddot_r = ref.evaluate(t)
+    _, nu = scenario.initial_state(ref)
+    for k in range(n_steps):
+        if faults is not None and k == faults[0]:
+            c.set_faults(list(faults[1]))
+        e = eta_r[k] + rng.uniform(-5, 5, 6) * np.array([4, 4, 4, 0.2, 0.2, 0.5])
+        v = nu + rng.uniform(-0.5, 0.5, 6)
+        try:
+            c.step(e, v, eta_r[k], eta_dot_r[k], eta_ddot_r[k])
+        except ControllerError:
+            pass
+    return np.asarray(c.steps, dtype=np.int64)
+
+
 def simulate_pil(
     scenario: Any,
     controller: str = "dob-mpc",
