@@ -1543,7 +1543,7 @@ static MSV_NOINLINE void general_prob(const msv_alloc *a, const msv_real tau[6],
 static MSV_NOINLINE void general_solve(const msv_alloc *a, const msv_real tau[6],
                                        const msv_real *lo, const msv_real *hi, msv_real scale,
                                        msv_real *T, unsigned *lo_set, unsigned *hi_set,
-                                       unsigned *sat, msv_alloc_out *out)
+                                       unsigned *sat, msv_alloc_res *out)
 {
     lsq_prob p;
     unsigned l, r = 0u;
@@ -2802,7 +2802,7 @@ static MSV_NOINLINE msv_real lean_solve(const msv_alloc *a, const msv_real tau[6
                                         const msv_real *lo, const msv_real *hi,
                                         msv_real scale, msv_real *T, unsigned *lo_set,
                                         unsigned *hi_set, unsigned *sat,
-                                        const lean_start *ws, msv_alloc_out *out)
+                                        const lean_start *ws, msv_alloc_res *out)
 {
     lean_prob q;
     /* in: lean_level's first residual, from the warm start's choice; out: lean_err of its
@@ -2858,7 +2858,7 @@ static MSV_NOINLINE msv_real lean_solve(const msv_alloc *a, const msv_real tau[6
 
 static MSV_INLINE msv_status alloc_core(const msv_alloc *a, const msv_real tau[6],
                                         const msv_real *t_prev, msv_real dt, lean_start *ws,
-                                        msv_alloc_out *out)
+                                        msv_alloc_res *out)
 {
     msv_real *T = out->thrust; /* worked on in place (zero on error) */
     msv_real lo[NM], hi[NM];
@@ -3035,21 +3035,23 @@ static MSV_INLINE msv_status alloc_core(const msv_alloc *a, const msv_real tau[6
 #define MSV_INLINE_ENTRY inline
 #endif
 
-/* a refused call: out zeroed whole */
-static msv_status entry_fail(msv_alloc_out *out, msv_status st)
+/* a refused call: every result zero */
+static msv_status entry_fail(msv_alloc_res *out, msv_status st)
 {
-    memset(out, 0, sizeof *out);
+    msv_zero(out->thrust, MSV_MAX_THRUSTERS);
+    msv_zero(out->tau_achieved, 6);
+    out->sat_mask = 0u;
+    out->axis_limited = 0u;
+    out->iterations = 0u;
+    out->capped = 0;
     return st;
 }
 
 /* the checks of every entry point (inlined into each: no extra call on the fast path) */
 static MSV_INLINE_ENTRY msv_status alloc_entry(const msv_alloc *a, const msv_real tau[6],
                                                const msv_real *t_prev, msv_real dt,
-                                               lean_start *ws, msv_alloc_out *out)
+                                               lean_start *ws, msv_alloc_res *out)
 {
-    if (a == NULL || tau == NULL || out == NULL) {
-        return MSV_E_NULL;
-    }
     if (a->n == 0u) { /* not initialised */
         return entry_fail(out, MSV_E_NOT_INIT);
     }
@@ -3109,13 +3111,12 @@ static MSV_INLINE_ENTRY msv_status alloc_entry(const msv_alloc *a, const msv_rea
 /*
  * Every entry point's call: the checks, the fast path and the solve's set-up in one frame
  * (alloc_entry and alloc_core inlined here only: one copy of their code), with the warm
- * start when warm is not NULL. msv_alloc_run_warm jumps here (a tail call: no frame of its
- * own on the step's stack).
+ * start when warm is not NULL. The controller's step calls it directly (msv_internal.h);
+ * the public entry points through alloc_public.
  */
-static MSV_NOINLINE msv_status alloc_call(const msv_alloc *a, const msv_real tau[6],
-                                          const msv_real *t_prev, msv_real dt,
-                                          const msv_real *t_start, unsigned max_iter,
-                                          msv_alloc_warm *warm, msv_alloc_out *out)
+msv_status msv_alloc_call(const msv_alloc *a, const msv_real tau[6], const msv_real *t_prev,
+                          msv_real dt, const msv_real *t_start, unsigned max_iter,
+                          msv_alloc_warm *warm, msv_alloc_res *out)
 {
     lean_start ws, *wsp = NULL;
     msv_status st;
@@ -3136,15 +3137,37 @@ static MSV_NOINLINE msv_status alloc_call(const msv_alloc *a, const msv_real tau
     return st;
 }
 
+/* the public entry points: msv_alloc_call with its results copied into *out (a NULL a,
+ * tau or out: nothing written) */
+static MSV_NOINLINE msv_status alloc_public(const msv_alloc *a, const msv_real tau[6],
+                                            const msv_real *t_prev, msv_real dt,
+                                            const msv_real *t_start, unsigned max_iter,
+                                            msv_alloc_warm *warm, msv_alloc_out *out)
+{
+    msv_alloc_res r;
+    msv_status st;
+    if (a == NULL || tau == NULL || out == NULL) {
+        return MSV_E_NULL;
+    }
+    r.thrust = out->thrust;
+    r.tau_achieved = out->tau_achieved;
+    st = msv_alloc_call(a, tau, t_prev, dt, t_start, max_iter, warm, &r);
+    out->sat_mask = r.sat_mask;
+    out->axis_limited = r.axis_limited;
+    out->iterations = r.iterations;
+    out->capped = r.capped;
+    return st;
+}
+
 msv_status msv_alloc_run(const msv_alloc *a, const msv_real tau[6], msv_alloc_out *out)
 {
-    return alloc_call(a, tau, NULL, MSV_R(0), NULL, 0u, NULL, out);
+    return alloc_public(a, tau, NULL, MSV_R(0), NULL, 0u, NULL, out);
 }
 
 msv_status msv_alloc_run_rate(const msv_alloc *a, const msv_real tau[6], const msv_real *t_prev,
                               msv_real dt, msv_alloc_out *out)
 {
-    return alloc_call(a, tau, t_prev, dt, NULL, 0u, NULL, out);
+    return alloc_public(a, tau, t_prev, dt, NULL, 0u, NULL, out);
 }
 
 msv_status msv_alloc_run_warm(const msv_alloc *a, const msv_real tau[6], const msv_real *t_prev,
@@ -3157,7 +3180,7 @@ msv_status msv_alloc_run_warm(const msv_alloc *a, const msv_real tau[6], const m
         }
         return MSV_E_NULL;
     }
-    return alloc_call(a, tau, t_prev, dt, t_start, max_iter, warm, out);
+    return alloc_public(a, tau, t_prev, dt, t_start, max_iter, warm, out);
 }
 
 msv_status msv_alloc_warm_clear(msv_alloc_warm *warm)

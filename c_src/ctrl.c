@@ -315,12 +315,12 @@ static void impc_tau(const msv_ctrl *c, const msv_att *att, const msv_real e[6],
 #define MSV_STEP_NOINLINE
 #endif
 
-/* what the law leaves to the allocation and the commit, in step_body's frame; the other
- * 6-vector it leaves, s (DOB kinds: the observer's first section; I-MPC: the new
- * integral), waits in out->tau_achieved, which the step writes last (a smaller frame) */
+/* what the law leaves to the allocation and the commit, in step_body's frame (the
+ * allocation writes its thrust and wrench straight into the step's output) */
 typedef struct step_keep {
     msv_real n_k[6]; /* DOB kinds: n(eta_k, nu_k); less the achieved wrench, the observer's
                       * n_tau_prev */
+    msv_real s[6];   /* DOB kinds: the observer's first section; I-MPC: the new integral */
 } step_keep;
 
 /*
@@ -341,7 +341,7 @@ static MSV_STEP_NOINLINE msv_status step_law(const msv_ctrl *c, const msv_ctrl_i
     msv_real *const Mnud = v, *const Mnu_prev = eta_dot;
     msv_real *const eta_m = out->eta_used, *const nu_m = out->nu_used;
     msv_real *const w_hat = out->w_hat, *const tau = out->tau_cmd;
-    msv_real *const s = out->tau_achieved;
+    msv_real *const s = k->s;
     if (!input_finite(in)) {
         return MSV_E_NONFINITE;
     }
@@ -424,10 +424,12 @@ static int drive_term(msv_real n[6], const msv_real ta[6])
  */
 static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_output *out)
 {
+    /* rate limits count from the thrust of the last sample; after a failed or skipped step
+     * (re-prime) that was the safe output, zero thrust */
+    static const msv_real zero_thrust[MSV_MAX_THRUSTERS] = {MSV_R(0)};
     step_keep k;
-    msv_alloc_out ao;
+    msv_alloc_res ar;
     msv_alloc_warm warm;
-    const msv_real *prev;
     msv_status st;
     if (in == NULL) {
         return MSV_E_NULL;
@@ -436,22 +438,17 @@ static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_outp
     if (st != MSV_OK) {
         return st;
     }
-    /* rate limits count from the thrust of the last sample; after a failed or skipped
-     * step (re-prime) that was the safe output, zero thrust (out->thrust, zeroed here) */
-    prev = c->thrust_prev;
-    if (c->reprime) {
-        msv_zero(out->thrust, MSV_MAX_THRUSTERS);
-        prev = out->thrust;
-    }
     /* warm start from the last sample's thrust and working set; cold after a failed or
      * skipped step (the working set belongs to a thrust that was not applied). The new set
      * is committed with the rest: a step that fails after the allocation (an overflowing
      * drive term) changes nothing */
     warm = c->alloc_warm;
-    st = msv_alloc_run_warm(&c->alloc, out->tau_cmd, prev, c->ndob.h,
-                            c->reprime ? NULL : c->thrust_prev, c->alloc_step_iter, &warm,
-                            &ao);
-    if (st == MSV_OK && c->kind != MSV_CTRL_I_MPC && !drive_term(k.n_k, ao.tau_achieved)) {
+    ar.thrust = out->thrust;
+    ar.tau_achieved = out->tau_achieved;
+    st = msv_alloc_call(&c->alloc, out->tau_cmd, c->reprime ? zero_thrust : c->thrust_prev,
+                        c->ndob.h, c->reprime ? NULL : c->thrust_prev, c->alloc_step_iter,
+                        &warm, &ar);
+    if (st == MSV_OK && c->kind != MSV_CTRL_I_MPC && !drive_term(k.n_k, out->tau_achieved)) {
         st = MSV_E_NONFINITE;
     }
     if (st != MSV_OK) {
@@ -460,9 +457,9 @@ static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_outp
     /* commit: nothing above changed *c */
     if (c->kind != MSV_CTRL_I_MPC) {
         /* W_hat and n_k - tau_achieved were checked finite, nu_k and (inside tau) n_k too */
-        msv_ndob_store(&c->ndob, out->tau_achieved, out->w_hat, out->nu_used, k.n_k);
+        msv_ndob_store(&c->ndob, k.s, out->w_hat, out->nu_used, k.n_k);
     } else {
-        msv_copy6(c->integral, out->tau_achieved);
+        msv_copy6(c->integral, k.s);
         msv_copy6(c->ndob.nu_prev, out->nu_used); /* the velocity pre-filter's state */
     }
     if (c->pose_on != 0u) {
@@ -470,15 +467,13 @@ static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_outp
     }
     c->reprime = 0u;
     c->alloc_warm = warm;
-    c->last_sat_mask = ao.sat_mask;
-    memcpy(c->thrust_prev, ao.thrust, sizeof c->thrust_prev);
+    c->last_sat_mask = ar.sat_mask;
+    memcpy(c->thrust_prev, out->thrust, sizeof c->thrust_prev);
     c->steps += 1ul;
-    memcpy(out->thrust, ao.thrust, sizeof out->thrust);
-    msv_copy6(out->tau_achieved, ao.tau_achieved);
-    out->sat_mask = ao.sat_mask;
-    out->axis_limited = ao.axis_limited;
-    out->alloc_iterations = ao.iterations;
-    out->alloc_capped = (unsigned)(ao.capped != 0);
+    out->sat_mask = ar.sat_mask;
+    out->axis_limited = ar.axis_limited;
+    out->alloc_iterations = ar.iterations;
+    out->alloc_capped = (unsigned)(ar.capped != 0);
     out->status = MSV_OK;
     return MSV_OK;
 }
