@@ -1496,6 +1496,16 @@ static void solve_tolerances(const msv_alloc *a, unsigned healthy, const msv_rea
 /* the start of every solve, formed again where a guard needs it (not kept over the solve):
  * the pseudo-inverse thrust clipped to the box with its working set lo0 / hi0, failed
  * thrusters at 0 */
+/* the box of a call and its working set (alloc_core's frame; the solvers take it whole):
+ * lo, hi over the thrusters (0 for failed ones), scale the thrust scale of the
+ * tolerances, lo_set / hi_set the bounds held (in: the clipped start's, out: the solve's
+ * end), sat (out) the bounds that limit the wrench */
+typedef struct alloc_box {
+    msv_real lo[NM], hi[NM];
+    msv_real scale;
+    unsigned lo_set, hi_set, sat;
+} alloc_box;
+
 static MSV_NOINLINE void clipped_start(const msv_alloc *a, const msv_real tau[6],
                                        const msv_real *lo, const msv_real *hi, unsigned lo0,
                                        unsigned hi0, msv_real *T)
@@ -1541,10 +1551,12 @@ static MSV_NOINLINE void general_prob(const msv_alloc *a, const msv_real tau[6],
 }
 
 static MSV_NOINLINE void general_solve(const msv_alloc *a, const msv_real tau[6],
-                                       const msv_real *lo, const msv_real *hi, msv_real scale,
-                                       msv_real *T, unsigned *lo_set, unsigned *hi_set,
-                                       unsigned *sat, msv_alloc_res *out)
+                                       alloc_box *bx, msv_alloc_res *out)
 {
+    const msv_real *const lo = bx->lo, *const hi = bx->hi;
+    msv_real *const T = out->thrust;
+    unsigned *const lo_set = &bx->lo_set, *const hi_set = &bx->hi_set, *const sat = &bx->sat;
+    const msv_real scale = bx->scale;
     lsq_prob p;
     unsigned l, r = 0u;
     const unsigned lo0 = *lo_set, hi0 = *hi_set;
@@ -2799,11 +2811,13 @@ static MSV_NOINLINE int lean_warm_pick(const lean_prob *q, const lean_start *ws,
 /* the one-level solve (no priorities), from the clipped pseudo-inverse T with its working
  * set, or from the warm start when that is not worse */
 static MSV_NOINLINE msv_real lean_solve(const msv_alloc *a, const msv_real tau[6],
-                                        const msv_real *lo, const msv_real *hi,
-                                        msv_real scale, msv_real *T, unsigned *lo_set,
-                                        unsigned *hi_set, unsigned *sat,
-                                        const lean_start *ws, msv_alloc_res *out)
+                                        alloc_box *bx, const lean_start *ws,
+                                        msv_alloc_res *out)
 {
+    const msv_real *const lo = bx->lo, *const hi = bx->hi;
+    msv_real *const T = out->thrust;
+    unsigned *const lo_set = &bx->lo_set, *const hi_set = &bx->hi_set, *const sat = &bx->sat;
+    const msv_real scale = bx->scale;
     lean_prob q;
     /* in: lean_level's first residual, from the warm start's choice; out: lean_err of its
      * end (e, wabs), when its last iteration had them */
@@ -2861,7 +2875,8 @@ static MSV_INLINE msv_status alloc_core(const msv_alloc *a, const msv_real tau[6
                                         msv_alloc_res *out)
 {
     msv_real *T = out->thrust; /* worked on in place (zero on error) */
-    msv_real lo[NM], hi[NM];
+    alloc_box bx;
+    msv_real *const lo = bx.lo, *const hi = bx.hi;
     msv_real tnorm = MSV_R(0), scale = MSV_R(0), fin = MSV_R(0), e_lim = MSV_R(-1);
     const unsigned healthy = all_mask(a->n) & ~a->fault_mask;
     unsigned i, j, lo_set = 0u, hi_set = 0u, bounded = 0u, lo0 = 0u, hi0 = 0u;
@@ -2931,18 +2946,23 @@ static MSV_INLINE msv_status alloc_core(const msv_alloc *a, const msv_real tau[6
         }
         out->sat_mask = lo_set | hi_set;
         if (a->method != (unsigned)MSV_ALLOC_CLIP) {
-            unsigned sat = 0u;
+            bx.scale = scale;
+            bx.lo_set = lo_set;
+            bx.hi_set = hi_set;
+            bx.sat = 0u;
             if (a->n_levels <= 1u) {
                 if (ws != NULL) {
                     ws->bounded = bounded;
                 }
                 lo0 = lo_set;
                 hi0 = hi_set;
-                e_lim = lean_solve(a, tau, lo, hi, scale, T, &lo_set, &hi_set, &sat, ws, out);
+                e_lim = lean_solve(a, tau, &bx, ws, out);
             } else {
-                general_solve(a, tau, lo, hi, scale, T, &lo_set, &hi_set, &sat, out);
+                general_solve(a, tau, &bx, out);
             }
-            out->sat_mask = sat & healthy;
+            lo_set = bx.lo_set;
+            hi_set = bx.hi_set;
+            out->sat_mask = bx.sat & healthy;
             if (ws != NULL) {
                 ws->lo_set = lo_set & healthy; /* the working set this solve ends with */
                 ws->hi_set = hi_set & healthy;
