@@ -1602,8 +1602,7 @@ static MSV_NOINLINE void general_solve(const msv_alloc *a, const msv_real tau[6]
  * through the row Gram; the KKT test of a degenerate vertex (kkt_residual) uses the Gram of
  * every healthy thruster. */
 typedef struct lean_prob {
-    const msv_alloc *a;
-    unsigned n, healthy;
+    lsq_rows r;             /* a, n, healthy and c (this c): the rows of kkt_residual */
     const msv_real *lo, *hi;
     msv_real c[NM];         /* W^-1/2 (W^-1 is c^2) */
     msv_real b[6];          /* S tau */
@@ -1911,13 +1910,13 @@ static void pchol_solve6(const msv_real *L, unsigned dropped, msv_real *z)
  * over the packed entries would add them) */
 static MSV_NOINLINE void row_gram(const lean_prob *q, unsigned U, msv_real G[21])
 {
-    const msv_real *B = &q->a->B[0][0], *S = q->a->wrench_weight;
+    const msv_real *B = &q->r.a->B[0][0], *S = q->r.a->wrench_weight;
     const msv_real s0 = S[0], s1 = S[1], s2 = S[2], s3 = S[3], s4 = S[4], s5 = S[5];
     msv_real g00 = 0, g10 = 0, g11 = 0, g20 = 0, g21 = 0, g22 = 0, g30 = 0, g31 = 0, g32 = 0,
              g33 = 0, g40 = 0, g41 = 0, g42 = 0, g43 = 0, g44 = 0, g50 = 0, g51 = 0, g52 = 0,
              g53 = 0, g54 = 0, g55 = 0;
     unsigned i;
-    for (i = 0; i < q->n; ++i) {
+    for (i = 0; i < q->r.n; ++i) {
         if (U & (1u << i)) {
             const msv_real c0 = s0 * B[i], c1 = s1 * B[NM + i], c2 = s2 * B[2u * NM + i],
                            c3 = s3 * B[3u * NM + i], c4 = s4 * B[4u * NM + i],
@@ -1985,10 +1984,10 @@ static MSV_INLINE unsigned row_factor(const lean_prob *q, unsigned U, msv_real G
  * thrusters in order */
 static void lean_wrench(const lean_prob *q, const msv_real *T, unsigned U, msv_real y[6])
 {
-    const msv_real *B = &q->a->B[0][0], *S = q->a->wrench_weight;
+    const msv_real *B = &q->r.a->B[0][0], *S = q->r.a->wrench_weight;
     msv_real y0 = 0, y1 = 0, y2 = 0, y3 = 0, y4 = 0, y5 = 0;
     unsigned i;
-    for (i = 0; i < q->n; ++i) {
+    for (i = 0; i < q->r.n; ++i) {
         if (U & (1u << i)) {
             const msv_real t = T[i];
             y0 += B[i] * t;
@@ -2017,7 +2016,7 @@ static msv_real step_size(const lean_prob *q, const msv_real *T, const msv_real 
     msv_real step = MSV_R(0), x = q->t.scale;
     unsigned i;
     int moves = 0;
-    for (i = 0; i < q->n; ++i) {
+    for (i = 0; i < q->r.n; ++i) {
         x = (MSV_FABS(T[i]) > x) ? MSV_FABS(T[i]) : x;
         if (U & (1u << i)) {
             step = (MSV_FABS(dlt[i]) > step) ? MSV_FABS(dlt[i]) : step;
@@ -2037,13 +2036,13 @@ static MSV_INLINE msv_real back_step(const lean_prob *q, const msv_real z[6], un
                                      const msv_real *T, unsigned U, int norm, msv_real *dlt,
                                      msv_real *xs)
 {
-    const msv_real *B = &q->a->B[0][0], *S = q->a->wrench_weight;
+    const msv_real *B = &q->r.a->B[0][0], *S = q->r.a->wrench_weight;
     const msv_real z0 = S[0] * z[0], z1 = S[1] * z[1], z2 = S[2] * z[2], z3 = S[3] * z[3],
                    z4 = S[4] * z[4], z5 = S[5] * z[5];
     msv_real step = MSV_R(0), x = q->t.scale;
     unsigned i;
     int moves = 0;
-    for (i = 0; i < q->n; ++i) {
+    for (i = 0; i < q->r.n; ++i) {
         const msv_real t = T[i];
         msv_real s = MSV_R(0);
         if (V & (1u << i)) {
@@ -2077,7 +2076,7 @@ static MSV_NOINLINE msv_real lean_back_level(const lean_prob *q, const msv_real 
 static MSV_NOINLINE msv_real lean_back_norm(const lean_prob *q, const msv_real z[6], const msv_real *T,
                                unsigned U, msv_real *dlt, msv_real *xs)
 {
-    return back_step(q, z, q->healthy, T, U, 1, dlt, xs);
+    return back_step(q, z, q->r.healthy, T, U, 1, dlt, xs);
 }
 
 /*
@@ -2093,7 +2092,7 @@ static unsigned lean_move(const lean_prob *q, msv_real *T, const msv_real *dlt, 
     const msv_real tol = q->t.tol_x * xs;
     msv_real al = tmax;
     unsigned i, block = NM;
-    for (i = 0; i < q->n; ++i) {
+    for (i = 0; i < q->r.n; ++i) {
         msv_real r;
         if (!(U & (1u << i)) || dlt[i] == MSV_R(0)) {
             continue;
@@ -2105,7 +2104,7 @@ static unsigned lean_move(const lean_prob *q, msv_real *T, const msv_real *dlt, 
             block = i;
         }
     }
-    for (i = 0; i < q->n; ++i) {
+    for (i = 0; i < q->r.n; ++i) {
         if (U & (1u << i)) {
             msv_real x = T[i] + al * dlt[i];
             x = (x > hi[i]) ? hi[i] : ((x < lo[i]) ? lo[i] : x);
@@ -2113,7 +2112,7 @@ static unsigned lean_move(const lean_prob *q, msv_real *T, const msv_real *dlt, 
         }
     }
     if (block != NM) {
-        for (i = 0; i < q->n; ++i) {
+        for (i = 0; i < q->r.n; ++i) {
             if (!(U & (1u << i))) {
                 continue;
             }
@@ -2231,13 +2230,13 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
                                    unsigned *hi_set, unsigned *its, unsigned *sat, int has_r0,
                                    lean_fac *fac)
 {
-    const msv_alloc *a = q->a;
+    const msv_alloc *a = q->r.a;
     msv_real r[6], dlt[NM], *const hand = fac->u.k.hand;
     unsigned it, i, j, no_release = 0u, released = 0u;
     int free_step = 0, colrank = 0, first = 1, has_ew = 0;
     for (it = 0; it < q->lim; ++it) {
         const unsigned F = *lo_set | *hi_set;
-        const unsigned U = q->healthy & ~F;
+        const unsigned U = q->r.healthy & ~F;
         unsigned nU = 0u, block;
         unsigned char idx[NM];
         msv_real step = MSV_R(0), xs = q->t.scale, alpha;
@@ -2250,7 +2249,7 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
             hand[1] = lean_resid(q, T, r); /* (hand, read at iteration 0 only, is free) */
             has_ew = 1;
         } else {
-            lean_wrench(q, T, q->healthy, r);
+            lean_wrench(q, T, q->r.healthy, r);
             for (j = 0; j < 6; ++j) {
                 r[j] -= q->b[j];
             }
@@ -2264,7 +2263,7 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
             hand[0] = has_ew ? e : hand[0];
             fac->e0 = (it == 0u) ? e : fac->e0;
         }
-        for (i = 0; i < q->n; ++i) {
+        for (i = 0; i < q->r.n; ++i) {
             if (U & (1u << i)) {
                 idx[nU++] = (unsigned char)i;
             }
@@ -2345,7 +2344,7 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
                 for (u = nU; u-- > 0u;) {
                     dlt[idx[u]] = -q->c[idx[u]] * z[u];
                 }
-                for (i = 0; i < q->n; ++i) {
+                for (i = 0; i < q->r.n; ++i) {
                     if (!(U & (1u << i))) {
                         dlt[i] = MSV_R(0);
                     }
@@ -2366,9 +2365,9 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
             for (j = 0; j < 6; ++j) {
                 r[j] *= a->wrench_weight[j];
             }
-            for (i = 0; i < q->n; ++i) {
+            for (i = 0; i < q->r.n; ++i) {
                 msv_real v = MSV_R(0);
-                if (!(F & q->healthy & (1u << i))) {
+                if (!(F & q->r.healthy & (1u << i))) {
                     continue;
                 }
                 for (j = 0; j < 6; ++j) {
@@ -2412,16 +2411,6 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
     return LEAN_CAPPED | (has_ew ? LEAN_EW : 0);
 }
 
-/* the rows of kkt_residual for the lean problem: S B W^-1/2 over the healthy thrusters
- * (sb_at forms the same products as the lean path's Gram) */
-static void lean_lsq_rows(const lean_prob *q, lsq_rows *p)
-{
-    p->a = q->a;
-    p->n = q->n;
-    p->healthy = q->healthy;
-    p->c = q->c;
-}
-
 /*
  * The least-norm level's KKT test at a degenerate vertex with one dependent row (the usual
  * case), before the non-negative least squares of kkt_residual. The wrench multiplier is then
@@ -2455,21 +2444,21 @@ static MSV_NOINLINE int lean_vertex_ok(const lean_prob *q, lean_fac *fac, const 
     }
     msv_copy6(v, fac_null(fac));
     for (k = 0; k < 6u; ++k) {
-        v[k] *= q->a->wrench_weight[k];
+        v[k] *= q->r.a->wrench_weight[k];
     }
     /* h_i over the fixed bounds only (the others are 0) */
-    for (i = 0; i < q->n; ++i) {
+    for (i = 0; i < q->r.n; ++i) {
         if (F & (1u << i)) {
-            const msv_real h = q->c[i] * vertex_h(&q->a->B[0][i], v);
+            const msv_real h = q->c[i] * vertex_h(&q->r.a->B[0][i], v);
             hmax = (MSV_FABS(h) > hmax) ? MSV_FABS(h) : hmax;
         }
     }
-    for (i = 0; i < q->n; ++i) {
+    for (i = 0; i < q->r.n; ++i) {
         msv_real h, a, b;
         if (!(F & (1u << i))) {
             continue;
         }
-        h = vertex_h(&q->a->B[0][i], v) * q->c[i];
+        h = vertex_h(&q->r.a->B[0][i], v) * q->c[i];
         /* signed multiplier b - t a >= 0 (its bound's side) */
         a = (lo_set & (1u << i)) ? h : -h;
         b = ((lo_set & (1u << i)) ? -dlt[i] : dlt[i]) / q->c[i] + q->t.tol_n;
@@ -2488,12 +2477,12 @@ static MSV_NOINLINE int lean_vertex_ok(const lean_prob *q, lean_fac *fac, const 
  * twelve sums in registers, over the thrusters in order */
 static msv_real lean_resid(const lean_prob *q, const msv_real *T, msv_real r[6])
 {
-    const msv_real *B = &q->a->B[0][0], *S = q->a->wrench_weight;
+    const msv_real *B = &q->r.a->B[0][0], *S = q->r.a->wrench_weight;
     msv_real s[6], a[6], w = MSV_R(0);
     msv_real s0 = 0, s1 = 0, s2 = 0, s3 = 0, s4 = 0, s5 = 0;
     msv_real a0 = 0, a1 = 0, a2 = 0, a3 = 0, a4 = 0, a5 = 0;
     unsigned i, j;
-    for (i = 0; i < q->n; ++i) {
+    for (i = 0; i < q->r.n; ++i) {
         const msv_real t = T[i];
         const msv_real v0 = B[i] * t, v1 = B[NM + i] * t, v2 = B[2u * NM + i] * t,
                        v3 = B[3u * NM + i] * t, v4 = B[4u * NM + i] * t,
@@ -2564,7 +2553,7 @@ static int lean_lost(const lean_prob *q, msv_real *T, const msv_real *T_old, msv
      * del = 256 EPS max_j sum_i |S_j B_ji T_i|, which moves |r|^2 by 2 |r| del + del^2 */
     del = MSV_R(256) * MSV_EPS * (w0 + w1);
     if (e1 > rounding_limit(e0, del)) {
-        msv_copy(T, T_old, q->n);
+        msv_copy(T, T_old, q->r.n);
         return 1;
     }
     *e = e1;
@@ -2598,7 +2587,7 @@ static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_
     }
     for (it = 0; it < q->lim; ++it) {
         const unsigned F = *lo_set | *hi_set;
-        unsigned U = q->healthy & ~F, block;
+        unsigned U = q->r.healthy & ~F, block;
         msv_real step = MSV_R(0), xs = q->t.scale, alpha, tmax = MSV_R(1);
         int kkt = 0;
         if (!free_step) {
@@ -2622,9 +2611,9 @@ static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_
         if (!(step > MSV_R(0))) {
             msv_real best = MSV_R(0);
             unsigned pick = NM;
-            for (i = 0; i < q->n; ++i) {
+            for (i = 0; i < q->r.n; ++i) {
                 msv_real v;
-                if (!(F & q->healthy & (1u << i))) {
+                if (!(F & q->r.healthy & (1u << i))) {
                     continue;
                 }
                 v = -dlt[i] / q->c[i];
@@ -2644,7 +2633,7 @@ static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_
                 *hi_set &= ~released;
                 continue;
             }
-            if (lean_vertex_ok(q, fac, dlt, F & q->healthy, *lo_set)) {
+            if (lean_vertex_ok(q, fac, dlt, F & q->r.healthy, *lo_set)) {
                 *its = it + 1u;
                 return LEAN_DONE;
             }
@@ -2653,32 +2642,30 @@ static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_
                 msv_real *const g = z, *const r = dlt;
                 msv_real rmax = MSV_R(0), gmax = MSV_R(0), gd = MSV_R(0);
                 msv_real curv = MSV_R(0), f = MSV_R(0);
-                lsq_rows rows;
-                for (i = 0; i < q->n; ++i) {
+                for (i = 0; i < q->r.n; ++i) {
                     g[i] = T[i] / q->c[i];
                 }
-                lean_lsq_rows(q, &rows);
                 /* P: scratch (its factor is recomputed) */
-                (void)kkt_residual(&rows, ALL_AXES, g, *lo_set, *hi_set, q->t.tol_n, r, buf, P,
+                (void)kkt_residual(&q->r, ALL_AXES, g, *lo_set, *hi_set, q->t.tol_n, r, buf, P,
                                    fac->u.gh);
                 fac->have = 0;
                 fac->have_v = 0;
-                for (i = 0; i < q->n; ++i) {
+                for (i = 0; i < q->r.n; ++i) {
                     rmax = (MSV_FABS(r[i]) > rmax) ? MSV_FABS(r[i]) : rmax;
                     gmax = (MSV_FABS(g[i]) > gmax) ? MSV_FABS(g[i]) : gmax;
                 }
                 /* a residual at the rounding level of the projected gradient proves nothing */
-                if (!(rmax > MSV_R(64) * MSV_EPS * (MSV_R(1) + (msv_real)q->n) * gmax)) {
+                if (!(rmax > MSV_R(64) * MSV_EPS * (MSV_R(1) + (msv_real)q->r.n) * gmax)) {
                     *its = it + 1u;
                     return LEAN_DONE;
                 }
                 released = 0u;
-                for (i = 0; i < q->n; ++i) {
+                for (i = 0; i < q->r.n; ++i) {
                     /* a fixed thruster moves with the direction when it points inwards by
                      * more than sqrt(EPS) of the direction */
                     const msv_real inward = (*lo_set & (1u << i)) ? -r[i] : r[i];
                     msv_real d = -r[i];
-                    if (F & q->healthy & (1u << i)) {
+                    if (F & q->r.healthy & (1u << i)) {
                         if (inward > MSV_SQRT(MSV_EPS) * rmax) {
                             released |= 1u << i;
                         } else {
@@ -2700,14 +2687,14 @@ static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_
                 U |= released;
                 tmax = -gd / curv; /* the exact minimiser along the direction */
                 step = MSV_R(0);
-                for (i = 0; i < q->n; ++i) {
+                for (i = 0; i < q->r.n; ++i) {
                     xs = (MSV_FABS(T[i]) > xs) ? MSV_FABS(T[i]) : xs;
                     step = (MSV_FABS(dlt[i]) > step) ? MSV_FABS(dlt[i]) : step;
                 }
                 kkt = 1;
             }
         }
-        msv_copy(T_old, T, q->n);
+        msv_copy(T_old, T, q->r.n);
         block = lean_move(q, T, dlt, U, tmax, xs, lo_set, hi_set, &alpha);
         /* a step that loses the wrench ends the level at the last good point; a descent
          * direction blocked at once is optimal to precision */
@@ -2737,7 +2724,7 @@ static msv_real lean_obj(const lean_prob *q, const msv_real *T, msv_real y[6])
 {
     msv_real e = MSV_R(0);
     unsigned j;
-    lean_wrench(q, T, q->healthy, y);
+    lean_wrench(q, T, q->r.healthy, y);
     for (j = 0; j < 6u; ++j) {
         y[j] -= q->b[j];
         e += y[j] * y[j];
@@ -2753,21 +2740,21 @@ static MSV_NOINLINE int lean_warm_pick(const lean_prob *q, const lean_start *ws,
                                        unsigned *lo_set, unsigned *hi_set, msv_real r0[6])
 {
     const unsigned both = ws->lo_set & ws->hi_set;
-    const unsigned wl = ws->lo_set & ws->bounded & q->healthy & ~both;
-    const unsigned wh = ws->hi_set & ws->bounded & q->healthy & ~both;
-    const msv_real *B = &q->a->B[0][0], *S = q->a->wrench_weight, *ts = ws->t_start;
+    const unsigned wl = ws->lo_set & ws->bounded & q->r.healthy & ~both;
+    const unsigned wh = ws->hi_set & ws->bounded & q->r.healthy & ~both;
+    const msv_real *B = &q->r.a->B[0][0], *S = q->r.a->wrench_weight, *ts = ws->t_start;
     const msv_real *const lo = q->lo, *const hi = q->hi;
     msv_real Tw[NM], rw[6], y0 = 0, y1 = 0, y2 = 0, y3 = 0, y4 = 0, y5 = 0, e = MSV_R(0);
     unsigned i;
     if ((wl | wh) == 0u) {
         return 0;
     }
-    for (i = 0; i < q->n; ++i) {
+    for (i = 0; i < q->r.n; ++i) {
         const msv_real l = lo[i], h = hi[i];
         msv_real x = ts[i];
         x = (x > h) ? h : ((x < l) ? l : x);
         x = (wl & (1u << i)) ? l : ((wh & (1u << i)) ? h : x);
-        if (q->healthy & (1u << i)) {
+        if (q->r.healthy & (1u << i)) {
             /* its wrench in the same pass (lean_obj's sums) */
             Tw[i] = x;
             y0 += B[i] * x;
@@ -2792,7 +2779,7 @@ static MSV_NOINLINE int lean_warm_pick(const lean_prob *q, const lean_start *ws,
     }
     /* the residual of the one chosen is the first of lean_level (r0) */
     if (e <= lean_obj(q, T, r0)) {
-        msv_copy(T, Tw, q->n);
+        msv_copy(T, Tw, q->r.n);
         msv_copy6(r0, rw);
         *lo_set = wl;
         *hi_set = wh;
@@ -2826,15 +2813,16 @@ static MSV_NOINLINE msv_real lean_solve(const msv_alloc *a, const msv_real tau[6
     unsigned j, its = 0u, budget = (ws != NULL && ws->budget != 0u) ? ws->budget : 0xFFFFu;
     int lv, has_r0 = 0;
     fac.have = 0;
-    q.a = a;
-    q.n = a->n;
-    q.healthy = all_mask(a->n) & ~a->fault_mask;
+    q.r.a = a;
+    q.r.c = q.c;
+    q.r.n = a->n;
+    q.r.healthy = all_mask(a->n) & ~a->fault_mask;
     q.lo = lo;
     q.hi = hi;
     for (j = 0; j < 6u; ++j) {
         q.b[j] = a->wrench_weight[j] * tau[j];
     }
-    solve_tolerances(a, q.healthy, tau, scale, q.c, &q.t);
+    solve_tolerances(a, q.r.healthy, tau, scale, q.c, &q.t);
     q.lim = (a->max_iter < budget) ? a->max_iter : budget;
     if (ws != NULL && ws->t_start != NULL) {
         has_r0 = lean_warm_pick(&q, ws, T, lo_set, hi_set, hand);
@@ -2865,7 +2853,7 @@ static MSV_NOINLINE msv_real lean_solve(const msv_alloc *a, const msv_real tau[6
         /* the most a capped end may be above the start: the wrench's rounding, del per
          * axis (as lean_lost: 256 EPS max_j sum_i |S_j B_ji T_i| <= 256 EPS n wscale scale /
          * 6, taken with a margin of six) */
-        const msv_real del = MSV_R(256) * MSV_EPS * q.t.wscale * q.t.scale * (msv_real)q.n;
+        const msv_real del = MSV_R(256) * MSV_EPS * q.t.wscale * q.t.scale * (msv_real)q.r.n;
         return rounding_limit(fac.e0, del);
     }
 }
