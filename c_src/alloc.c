@@ -1499,11 +1499,14 @@ static void solve_tolerances(const msv_alloc *a, unsigned healthy, const msv_rea
 /* the box of a call and its working set (alloc_core's frame; the solvers take it whole):
  * lo, hi over the thrusters (0 for failed ones), scale the thrust scale of the
  * tolerances, lo_set / hi_set the bounds held (in: the clipped start's, out: the solve's
- * end), sat (out) the bounds that limit the wrench */
+ * end), sat (out) the bounds that limit the wrench; e_lim, lo0 and hi0 for the exit guard
+ * of alloc_finish */
 typedef struct alloc_box {
     msv_real lo[NM], hi[NM];
     msv_real scale;
+    msv_real e_lim;            /* a capped lean solve's limit (lean_solve), else -1 */
     unsigned lo_set, hi_set, sat;
+    unsigned lo0, hi0;         /* the clipped start's working set */
 } alloc_box;
 
 static MSV_NOINLINE void clipped_start(const msv_alloc *a, const msv_real tau[6],
@@ -2797,7 +2800,7 @@ static MSV_NOINLINE int lean_warm_pick(const lean_prob *q, const lean_start *ws,
  */
 /* the one-level solve (no priorities), from the clipped pseudo-inverse T with its working
  * set, or from the warm start when that is not worse */
-static MSV_NOINLINE msv_real lean_solve(const msv_alloc *a, const msv_real tau[6],
+static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6],
                                         alloc_box *bx, const lean_start *ws,
                                         msv_alloc_res *out)
 {
@@ -2847,27 +2850,32 @@ static MSV_NOINLINE msv_real lean_solve(const msv_alloc *a, const msv_real tau[6
         out->iterations += its;
     }
     if (!out->capped) {
-        return MSV_R(-1);
+        return;
     }
     {
         /* the most a capped end may be above the start: the wrench's rounding, del per
          * axis (as lean_lost: 256 EPS max_j sum_i |S_j B_ji T_i| <= 256 EPS n wscale scale /
          * 6, taken with a margin of six) */
         const msv_real del = MSV_R(256) * MSV_EPS * q.t.wscale * q.t.scale * (msv_real)q.r.n;
-        return rounding_limit(fac.e0, del);
+        bx->e_lim = rounding_limit(fac.e0, del);
     }
 }
 
-static MSV_INLINE msv_status alloc_core(const msv_alloc *a, const msv_real tau[6],
-                                        const msv_real *t_prev, msv_real dt, lean_start *ws,
-                                        msv_alloc_res *out)
+/*
+ * The start of every call, in a frame of its own (gone while the solve runs): the
+ * pseudo-inverse thrust T, the box (bx->lo, bx->hi) and the bounds T violates
+ * (bx->lo_set, bx->hi_set); when there are any, T clipped to them (the first working set,
+ * and the answer of MSV_ALLOC_CLIP) and the thrust scale of the tolerances (bx->scale).
+ * Returns the thrusters with a finite box.
+ */
+static MSV_NOINLINE unsigned alloc_start(const msv_alloc *a, const msv_real tau[6],
+                                         const msv_real *t_prev, msv_real dt, alloc_box *bx,
+                                         msv_real *T)
 {
-    msv_real *T = out->thrust; /* worked on in place (zero on error) */
-    alloc_box bx;
-    msv_real *const lo = bx.lo, *const hi = bx.hi;
-    msv_real tnorm = MSV_R(0), scale = MSV_R(0), fin = MSV_R(0), e_lim = MSV_R(-1);
+    msv_real *const lo = bx->lo, *const hi = bx->hi;
+    msv_real scale = MSV_R(0);
     const unsigned healthy = all_mask(a->n) & ~a->fault_mask;
-    unsigned i, j, lo_set = 0u, hi_set = 0u, bounded = 0u, lo0 = 0u, hi0 = 0u;
+    unsigned i, lo_set = 0u, hi_set = 0u, bounded = 0u;
     apply_pinv(&a->pinv[0][0], a->n, tau, T);
     if (t_prev == NULL && a->use_limits) {
         /* the common case: the thrust limits are the box */
@@ -2932,36 +2940,31 @@ static MSV_INLINE msv_status alloc_core(const msv_alloc *a, const msv_real tau[6
                 }
             }
         }
-        out->sat_mask = lo_set | hi_set;
-        if (a->method != (unsigned)MSV_ALLOC_CLIP) {
-            bx.scale = scale;
-            bx.lo_set = lo_set;
-            bx.hi_set = hi_set;
-            bx.sat = 0u;
-            if (a->n_levels <= 1u) {
-                if (ws != NULL) {
-                    ws->bounded = bounded;
-                }
-                lo0 = lo_set;
-                hi0 = hi_set;
-                e_lim = lean_solve(a, tau, &bx, ws, out);
-            } else {
-                general_solve(a, tau, &bx, out);
-            }
-            lo_set = bx.lo_set;
-            hi_set = bx.hi_set;
-            out->sat_mask = bx.sat & healthy;
-            if (ws != NULL) {
-                ws->lo_set = lo_set & healthy; /* the working set this solve ends with */
-                ws->hi_set = hi_set & healthy;
-            }
-            for (i = 0; i < a->n && a->fault_mask != 0u; ++i) {
-                if (!(healthy & (1u << i))) {
-                    T[i] = MSV_R(0);
-                }
-            }
-        }
     }
+    bx->scale = scale;
+    bx->e_lim = MSV_R(-1);
+    bx->lo_set = lo_set;
+    bx->hi_set = hi_set;
+    bx->lo0 = lo_set;
+    bx->hi0 = hi_set;
+    bx->sat = 0u;
+    return bounded;
+}
+
+/*
+ * The end of every call, in a frame of its own: B T with the finiteness of T, the exit
+ * guard of a capped lean solve (e_lim >= 0: its first level's objective against its
+ * limit; above it, the clipped start lo0 / hi0 is the answer) and the limited axes.
+ */
+static MSV_NOINLINE msv_status alloc_finish(const msv_alloc *a, const msv_real tau[6],
+                                            const alloc_box *bx, lean_start *ws,
+                                            msv_alloc_res *out)
+{
+    msv_real *const T = out->thrust;
+    const msv_real *const lo = bx->lo, *const hi = bx->hi, e_lim = bx->e_lim;
+    const unsigned lo0 = bx->lo0, hi0 = bx->hi0;
+    msv_real tnorm = MSV_R(0), fin = MSV_R(0);
+    unsigned i, j, lo_set, hi_set;
     {
         /* B T (msv_matB_vec's sums: each row in thruster order) with the finiteness of T in
          * the same pass: T - T is 0 for every finite T and NaN otherwise */
@@ -3035,6 +3038,45 @@ static MSV_INLINE msv_status alloc_core(const msv_alloc *a, const msv_real tau[6
         }
     }
     return MSV_OK;
+}
+
+static MSV_INLINE msv_status alloc_core(const msv_alloc *a, const msv_real tau[6],
+                                        const msv_real *t_prev, msv_real dt, lean_start *ws,
+                                        msv_alloc_res *out)
+{
+    msv_real *T = out->thrust; /* worked on in place (zero on error) */
+    alloc_box bx;
+    const unsigned healthy = all_mask(a->n) & ~a->fault_mask;
+    unsigned i, lo_set, hi_set;
+    const unsigned bounded = alloc_start(a, tau, t_prev, dt, &bx, T);
+    lo_set = bx.lo_set;
+    hi_set = bx.hi_set;
+    if ((lo_set | hi_set) != 0u) {
+        out->sat_mask = lo_set | hi_set;
+        if (a->method != (unsigned)MSV_ALLOC_CLIP) {
+            if (a->n_levels <= 1u) {
+                if (ws != NULL) {
+                    ws->bounded = bounded;
+                }
+                lean_solve(a, tau, &bx, ws, out);
+            } else {
+                general_solve(a, tau, &bx, out);
+            }
+            lo_set = bx.lo_set;
+            hi_set = bx.hi_set;
+            out->sat_mask = bx.sat & healthy;
+            if (ws != NULL) {
+                ws->lo_set = lo_set & healthy; /* the working set this solve ends with */
+                ws->hi_set = hi_set & healthy;
+            }
+            for (i = 0; i < a->n && a->fault_mask != 0u; ++i) {
+                if (!(healthy & (1u << i))) {
+                    T[i] = MSV_R(0);
+                }
+            }
+        }
+    }
+    return alloc_finish(a, tau, &bx, ws, out);
 }
 
 #if defined(__GNUC__)
