@@ -3,6 +3,7 @@
  * and under limits the box-constrained (lexicographic) least-squares optimum by a
  * primal active-set method. Derivation and costs: docs/allocation.md.
  */
+#include <stddef.h>
 #include <string.h>
 
 #include "msvctl/alloc.h"
@@ -2167,33 +2168,55 @@ static void gram_null(const msv_real *L, unsigned dropped, msv_real v[6])
     }
 }
 
-/* the row Gram's factor over a free set (it depends on the set only): lean_level and
- * lean_norm share it while the free set is the same. With it, in lean_solve's frame, the
- * six values of lean_solve's hand-over between the two levels (lean_solve); both share
- * their storage with the scratch of kkt_residual's healthy factor, which runs in lean_norm
- * while they are dead (the hand-over read, the factor and its null vector dropped) */
+/* the column Gram's buffer: 6 m columns and the packed m x m Gram (m <= NM free thrusters)
+ * at its end, offset o = COLW - TRI(m) >= 15. Row u of the Gram, formed after rows above
+ * it, starts at o + TRI(u) >= 6 u (6 u - TRI(u) = 15 - (u - 5)(u - 6) / 2 <= 15): above the
+ * columns 0 .. u - 1 it still reads; and 6 m <= COLW ((m - 5)(m - 6) >= 0) */
+#define COLW (TRI(NM) + 15u)
+/* the level's share of lean_fac before its r: the column Gram, and at least the row
+ * factor and its null vector (which it must not overwrite while they are kept) */
+#define LEAN_LW ((COLW > 27u) ? COLW : 27u)
+
+/*
+ * lean_solve's work storage (in its frame), for its two levels and the KKT test of a
+ * degenerate vertex, which run one after the other:
+ *  - n: the row Gram's factor G over a free set (it depends on the set only) and its null
+ *    vector v, shared by the two levels while the free set is the same; for the least-norm
+ *    level (lean_norm) its T_old, dlt and z, which are kkt_residual's nu, r and g, and gh,
+ *    kkt_residual's second Gram (G is its first: the factor is dropped then);
+ *  - l: the first level's (lean_level) r and dlt, the six values of the hand-over between
+ *    the levels, and the column Gram's buffer W over G and v (the factor is dropped when
+ *    the column Gram is used).
+ * lean_norm reads the hand-over (over its z) before it writes z. One buffer instead of the
+ * levels' own: the stack holds the larger of the two, not both.
+ */
 typedef struct lean_fac {
-    msv_real G[21];
     union {
         struct {
-            msv_real v[6];      /* gram_null of G when have_v (one dependent row) */
-            msv_real hand[6];   /* lean_solve's hand */
-        } k;
-        msv_real gh[21];        /* kkt_residual's Gh */
+            msv_real G[21], v[6], gh[21];
+            msv_real T_old[NM], dlt[NM], z[NM];
+        } n;
+        struct {
+            msv_real W[LEAN_LW];
+            msv_real r[6], dlt[NM], hand[6];
+        } l;
     } u;
-    msv_real e0;                /* lean_level: the objective at its start */
+    msv_real e0; /* lean_level: the objective at its start */
     unsigned U;
     unsigned char dropped, have, have_v;
 } lean_fac;
+
+/* l's r, dlt and hand lie beyond n's G and v (C99: a negative array size otherwise) */
+typedef char lean_fac_layout[(offsetof(lean_fac, u.l.r) >= offsetof(lean_fac, u.n.gh)) ? 1 : -1];
 
 /* the row Gram's null vector (one dependent row), formed once per factor */
 static const msv_real *fac_null(lean_fac *fac)
 {
     if (!fac->have_v) {
-        gram_null(fac->G, fac->dropped, fac->u.k.v);
+        gram_null(fac->u.n.G, fac->dropped, fac->u.n.v);
         fac->have_v = 1;
     }
-    return fac->u.k.v;
+    return fac->u.n.v;
 }
 
 /* whether the first level's step takes the row Gram over U: at least six free and at most
@@ -2204,19 +2227,13 @@ static int lean_rows(const lean_prob *q, unsigned U, unsigned nU, lean_fac *fac)
         return 0;
     }
     if (!fac->have || fac->U != U) {
-        fac->dropped = (unsigned char)row_factor(q, U, fac->G);
+        fac->dropped = (unsigned char)row_factor(q, U, fac->u.n.G);
         fac->U = U;
         fac->have = 1;
         fac->have_v = 0;
     }
     return (fac->dropped & (fac->dropped - 1u)) == 0u;
 }
-
-/* the column Gram's buffer: 6 m columns and the packed m x m Gram (m <= NM free thrusters)
- * at its end, offset o = COLW - TRI(m) >= 15. Row u of the Gram, formed after rows above
- * it, starts at o + TRI(u) >= 6 u (6 u - TRI(u) = 15 - (u - 5)(u - 6) / 2 <= 15): above the
- * columns 0 .. u - 1 it still reads; and 6 m <= COLW ((m - 5)(m - 6) >= 0) */
-#define COLW (TRI(NM) + 15u)
 
 /*
  * The one level: minimise ||S (B T - tau)||^2 over the box from the feasible T with the
@@ -2226,7 +2243,7 @@ static int lean_rows(const lean_prob *q, unsigned U, unsigned nU, lean_fac *fac)
  * whose multiplier is positive at the end. Returns LEAN_DONE or LEAN_CAPPED, plus
  * LEAN_UNIQUE when the minimiser is proved unique (the free columns independent and every
  * fixed bound's multiplier positive: it is then also the least-norm one) and LEAN_EW when
- * fac->u.k.hand holds lean_err of the end (e, wabs). The hand-over fac->u.k.hand holds the
+ * fac->u.l.hand holds lean_err of the end (e, wabs). The hand-over fac->u.l.hand holds the
  * first residual on entry when has_r0.
  */
 static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo_set,
@@ -2234,7 +2251,7 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
                                    lean_fac *fac)
 {
     const msv_alloc *a = q->r.a;
-    msv_real r[6], dlt[NM], *const hand = fac->u.k.hand;
+    msv_real *const r = fac->u.l.r, *const dlt = fac->u.l.dlt, *const hand = fac->u.l.hand;
     unsigned it, i, j, no_release = 0u, released = 0u;
     int free_step = 0, colrank = 0, first = 1, has_ew = 0;
     for (it = 0; it < q->lim; ++it) {
@@ -2294,7 +2311,7 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
                         z[j] -= vr * v[j];
                     }
                 }
-                pchol_solve6(fac->G, rd, z);
+                pchol_solve6(fac->u.n.G, rd, z);
                 step = lean_back_level(q, z, T, U, dlt, &xs); /* (z is read before dlt) */
                 colrank = (nU == 6u && rd == 0u); /* six independent columns */
             } else {
@@ -2302,8 +2319,10 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
                  * in one buffer (COLW): the columns at its start, the packed Gram at its end,
                  * its rows formed last to first; row u overwrites only columns above u (dead
                  * by then), each entry the six products in order, column u in registers */
-                msv_real W[COLW], *const Pc = W + (COLW - TRI(nU));
+                msv_real *const W = fac->u.l.W, *const Pc = W + (COLW - TRI(nU));
                 unsigned u, v, dropped;
+                fac->have = 0; /* W is over the row factor and its null vector */
+                fac->have_v = 0;
                 for (u = 0; u < nU; ++u) {
                     const unsigned iu = idx[u];
                     msv_real *cu = W + 6u * u, t = MSV_R(0);
@@ -2576,10 +2595,10 @@ static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_
                                   unsigned *hi_set, unsigned *its, const msv_real *ew,
                                   lean_fac *fac)
 {
-    msv_real buf[3 * NM], e0, w0, *const P = fac->G;
+    msv_real e0, w0, *const P = fac->u.n.G;
     /* T_old, dlt and z are dead while kkt_residual runs: its multipliers (T_old), its
      * residual (dlt: each dlt_i is formed from r_i alone) and the gradient (z) */
-    msv_real *const T_old = buf, *const dlt = buf + NM, *const z = buf + 2 * NM;
+    msv_real *const T_old = fac->u.n.T_old, *const dlt = fac->u.n.dlt, *const z = fac->u.n.z;
     unsigned it, i, no_release = 0u, released = 0u;
     int free_step = 0;
     if (ew != NULL) {
@@ -2649,8 +2668,8 @@ static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_
                     g[i] = T[i] / q->c[i];
                 }
                 /* P: scratch (its factor is recomputed) */
-                (void)kkt_residual(&q->r, ALL_AXES, g, *lo_set, *hi_set, q->t.tol_n, r, buf, P,
-                                   fac->u.gh);
+                (void)kkt_residual(&q->r, ALL_AXES, g, *lo_set, *hi_set, q->t.tol_n, r, T_old, P,
+                                   fac->u.n.gh);
                 fac->have = 0;
                 fac->have_v = 0;
                 for (i = 0; i < q->r.n; ++i) {
@@ -2812,7 +2831,7 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6],
     /* in: lean_level's first residual, from the warm start's choice; out: lean_err of its
      * end (e, wabs), when its last iteration had them */
     lean_fac fac; /* the row Gram's factor, shared by the two levels */
-    msv_real *const hand = fac.u.k.hand;
+    msv_real *const hand = fac.u.l.hand;
     unsigned j, its = 0u, budget = (ws != NULL && ws->budget != 0u) ? ws->budget : 0xFFFFu;
     int lv, has_r0 = 0;
     fac.have = 0;
