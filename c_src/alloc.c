@@ -2583,35 +2583,42 @@ static int lean_lost(const lean_prob *q, msv_real *T, const msv_real *T_old, msv
     return 0;
 }
 
+/* lean_norm's loop state between its calls: lean_solve runs it, and kkt_residual at a
+ * degenerate vertex from its own frame (lean_norm returns LEAN_KKT; lean_norm_kkt goes on
+ * with the residual): the deepest call is then not below lean_norm's frame */
+typedef struct lean_nstate {
+    msv_real e0, w0;                    /* lean_err of T */
+    unsigned it;                        /* the iteration (the count when the level ends) */
+    unsigned no_release, released;      /* lean_after_move's */
+} lean_nstate;
+
 /*
  * The least-norm level: minimise T' W T keeping S B T and the box, from the feasible T.
  * The step is dlt = -(T_U - W^-1 B_U' S G^+ S B_U T_U) (G the row Gram over U, dependent
  * rows dropped): the projection onto the directions that keep the wrench; the multipliers
  * of the fixed bounds for that G^+ are (T_i - W_i^-1 (B' S G^+ S B_U T_U)_i) / c_i. When they
  * are not all of the right sign and G is singular (not unique: a degenerate vertex), the
- * KKT test is kkt_residual's, whose residual gives the descent direction.
+ * KKT test is kkt_residual's, whose residual gives the descent direction: lean_norm
+ * returns LEAN_KKT with the gradient g = W^1/2 T in fac->u.n.z, lean_solve runs
+ * kkt_residual and lean_norm_kkt the step along the direction (LEAN_MORE: lean_norm goes
+ * on). Iterations from ns->it on; ns->it is their count when the level ends (LEAN_DONE)
+ * and q->lim when the budget ends it (LEAN_CAPPED).
  */
+#define LEAN_KKT 8
+#define LEAN_MORE 16
+
 static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_set,
-                                  unsigned *hi_set, unsigned *its, const msv_real *ew,
-                                  lean_fac *fac)
+                                  unsigned *hi_set, lean_nstate *ns, lean_fac *fac)
 {
-    msv_real e0, w0, *const P = fac->u.n.G;
-    /* T_old, dlt and z are dead while kkt_residual runs: its multipliers (T_old), its
-     * residual (dlt: each dlt_i is formed from r_i alone) and the gradient (z) */
+    msv_real *const P = fac->u.n.G;
     msv_real *const T_old = fac->u.n.T_old, *const dlt = fac->u.n.dlt, *const z = fac->u.n.z;
-    unsigned it, i, no_release = 0u, released = 0u;
-    int free_step = 0;
-    if (ew != NULL) {
-        e0 = ew[0]; /* lean_err of this T, from lean_level's last iteration */
-        w0 = ew[1];
-    } else {
-        e0 = lean_err(q, T, &w0);
-    }
-    for (it = 0; it < q->lim; ++it) {
+    unsigned it, i;
+    int free_step = 0; /* (the iteration after a KKT step takes its step in full) */
+    for (it = ns->it; it < q->lim; ++it) {
         const unsigned F = *lo_set | *hi_set;
-        unsigned U = q->r.healthy & ~F, block;
-        msv_real step = MSV_R(0), xs = q->t.scale, alpha, tmax = MSV_R(1);
-        int kkt = 0;
+        const unsigned U = q->r.healthy & ~F;
+        unsigned block;
+        msv_real step = MSV_R(0), xs = q->t.scale, alpha;
         if (!free_step) {
             if (!fac->have || U != fac->U) {
                 /* the factor of the last iteration (or of lean_level) serves while the free
@@ -2640,98 +2647,109 @@ static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_
                 }
                 v = -dlt[i] / q->c[i];
                 v = (*lo_set & (1u << i)) ? v : -v;
-                if (!(no_release & (1u << i)) && v < -q->t.tol_n && v < best) {
+                if (!(ns->no_release & (1u << i)) && v < -q->t.tol_n && v < best) {
                     best = v;
                     pick = i;
                 }
             }
             if (pick == NM) {
-                *its = it + 1u;
+                ns->it = it + 1u;
                 return LEAN_DONE;
             }
             if (fac->dropped == 0u) {
-                released = 1u << pick;
-                *lo_set &= ~released;
-                *hi_set &= ~released;
+                ns->released = 1u << pick;
+                *lo_set &= ~ns->released;
+                *hi_set &= ~ns->released;
                 continue;
             }
             if (lean_vertex_ok(q, fac, dlt, F & q->r.healthy, *lo_set)) {
-                *its = it + 1u;
+                ns->it = it + 1u;
                 return LEAN_DONE;
             }
-            {
-                /* a degenerate vertex: the non-negative least squares of kkt_residual */
-                msv_real *const g = z, *const r = dlt;
-                msv_real rmax = MSV_R(0), gmax = MSV_R(0), gd = MSV_R(0);
-                msv_real curv = MSV_R(0), f = MSV_R(0);
-                for (i = 0; i < q->r.n; ++i) {
-                    g[i] = T[i] / q->c[i];
-                }
-                /* P: scratch (its factor is recomputed) */
-                (void)kkt_residual(&q->r, ALL_AXES, g, *lo_set, *hi_set, q->t.tol_n, r, T_old, P,
-                                   fac->u.n.gh);
-                fac->have = 0;
-                fac->have_v = 0;
-                for (i = 0; i < q->r.n; ++i) {
-                    rmax = (MSV_FABS(r[i]) > rmax) ? MSV_FABS(r[i]) : rmax;
-                    gmax = (MSV_FABS(g[i]) > gmax) ? MSV_FABS(g[i]) : gmax;
-                }
-                /* a residual at the rounding level of the projected gradient proves nothing */
-                if (!(rmax > MSV_R(64) * MSV_EPS * (MSV_R(1) + (msv_real)q->r.n) * gmax)) {
-                    *its = it + 1u;
-                    return LEAN_DONE;
-                }
-                released = 0u;
-                for (i = 0; i < q->r.n; ++i) {
-                    /* a fixed thruster moves with the direction when it points inwards by
-                     * more than sqrt(EPS) of the direction */
-                    const msv_real inward = (*lo_set & (1u << i)) ? -r[i] : r[i];
-                    msv_real d = -r[i];
-                    if (F & q->r.healthy & (1u << i)) {
-                        if (inward > MSV_SQRT(MSV_EPS) * rmax) {
-                            released |= 1u << i;
-                        } else {
-                            d = MSV_R(0);
-                        }
-                    }
-                    gd += g[i] * d;
-                    curv += d * d;
-                    f += g[i] * g[i];
-                    dlt[i] = q->c[i] * d; /* thrust units */
-                }
-                if (!(gd < MSV_R(0)) || !(curv > MSV_R(0)) ||
-                    !(gd * gd > MSV_R(2e3) * MSV_EPS * f * curv)) {
-                    *its = it + 1u;
-                    return LEAN_DONE;
-                }
-                *lo_set &= ~released;
-                *hi_set &= ~released;
-                U |= released;
-                tmax = -gd / curv; /* the exact minimiser along the direction */
-                step = MSV_R(0);
-                for (i = 0; i < q->r.n; ++i) {
-                    xs = (MSV_FABS(T[i]) > xs) ? MSV_FABS(T[i]) : xs;
-                    step = (MSV_FABS(dlt[i]) > step) ? MSV_FABS(dlt[i]) : step;
-                }
-                kkt = 1;
+            /* a degenerate vertex: the non-negative least squares of kkt_residual, on the
+             * gradient g = W^1/2 T (in z) */
+            for (i = 0; i < q->r.n; ++i) {
+                z[i] = T[i] / q->c[i];
             }
+            ns->it = it;
+            return LEAN_KKT;
         }
         msv_copy(T_old, T, q->r.n);
-        block = lean_move(q, T, dlt, U, tmax, xs, lo_set, hi_set, &alpha);
-        /* a step that loses the wrench ends the level at the last good point; a descent
-         * direction blocked at once is optimal to precision */
-        if (lean_lost(q, T, T_old, &e0, &w0) ||
-            (kkt && !(alpha * step > MSV_R(64) * q->t.tol_x * xs))) {
-            *its = it + 1u;
+        block = lean_move(q, T, dlt, U, MSV_R(1), xs, lo_set, hi_set, &alpha);
+        /* a step that loses the wrench ends the level at the last good point */
+        if (lean_lost(q, T, T_old, &ns->e0, &ns->w0)) {
+            ns->it = it + 1u;
             return LEAN_DONE;
         }
-        lean_after_move(q, block, alpha, step, xs, &released, &no_release);
-        free_step = (block == NM) && !kkt;
+        lean_after_move(q, block, alpha, step, xs, &ns->released, &ns->no_release);
+        free_step = (block == NM);
     }
-    *its = q->lim;
+    ns->it = q->lim;
     return LEAN_CAPPED;
 }
 
+/* the step of lean_norm's iteration ns->it along kkt_residual's residual r (in
+ * fac->u.n.dlt; g in fac->u.n.z): LEAN_DONE when it proves the vertex optimal (or its
+ * direction is blocked at once, or loses the wrench), else LEAN_MORE */
+static MSV_NOINLINE int lean_norm_kkt(const lean_prob *q, msv_real *T, unsigned *lo_set,
+                                      unsigned *hi_set, lean_nstate *ns, lean_fac *fac)
+{
+    msv_real *const T_old = fac->u.n.T_old, *const dlt = fac->u.n.dlt;
+    const msv_real *const g = fac->u.n.z, *const r = dlt;
+    const unsigned F = *lo_set | *hi_set;
+    unsigned U = q->r.healthy & ~F, block, i, released = 0u;
+    msv_real rmax = MSV_R(0), gmax = MSV_R(0), gd = MSV_R(0), curv = MSV_R(0), f = MSV_R(0);
+    msv_real step = MSV_R(0), xs = q->t.scale, alpha, tmax;
+    ns->it += 1u; /* this iteration counts, whatever its end */
+    for (i = 0; i < q->r.n; ++i) {
+        rmax = (MSV_FABS(r[i]) > rmax) ? MSV_FABS(r[i]) : rmax;
+        gmax = (MSV_FABS(g[i]) > gmax) ? MSV_FABS(g[i]) : gmax;
+    }
+    /* a residual at the rounding level of the projected gradient proves nothing */
+    if (!(rmax > MSV_R(64) * MSV_EPS * (MSV_R(1) + (msv_real)q->r.n) * gmax)) {
+        return LEAN_DONE;
+    }
+    for (i = 0; i < q->r.n; ++i) {
+        /* a fixed thruster moves with the direction when it points inwards by more than
+         * sqrt(EPS) of the direction */
+        const msv_real inward = (*lo_set & (1u << i)) ? -r[i] : r[i];
+        msv_real d = -r[i];
+        if (F & q->r.healthy & (1u << i)) {
+            if (inward > MSV_SQRT(MSV_EPS) * rmax) {
+                released |= 1u << i;
+            } else {
+                d = MSV_R(0);
+            }
+        }
+        gd += g[i] * d;
+        curv += d * d;
+        f += g[i] * g[i];
+        dlt[i] = q->c[i] * d; /* thrust units */
+    }
+    if (!(gd < MSV_R(0)) || !(curv > MSV_R(0)) ||
+        !(gd * gd > MSV_R(2e3) * MSV_EPS * f * curv)) {
+        return LEAN_DONE;
+    }
+    *lo_set &= ~released;
+    *hi_set &= ~released;
+    U |= released;
+    tmax = -gd / curv; /* the exact minimiser along the direction */
+    for (i = 0; i < q->r.n; ++i) {
+        xs = (MSV_FABS(T[i]) > xs) ? MSV_FABS(T[i]) : xs;
+        step = (MSV_FABS(dlt[i]) > step) ? MSV_FABS(dlt[i]) : step;
+    }
+    msv_copy(T_old, T, q->r.n);
+    block = lean_move(q, T, dlt, U, tmax, xs, lo_set, hi_set, &alpha);
+    /* a step that loses the wrench ends the level at the last good point; a descent
+     * direction blocked at once is optimal to precision */
+    if (lean_lost(q, T, T_old, &ns->e0, &ns->w0) ||
+        !(alpha * step > MSV_R(64) * q->t.tol_x * xs)) {
+        return LEAN_DONE;
+    }
+    ns->released = released;
+    lean_after_move(q, block, alpha, step, xs, &ns->released, &ns->no_release);
+    return LEAN_MORE;
+}
 /* the warm start and its guarantee: what the solve starts from, and with which working set */
 typedef struct lean_start {
     const msv_real *t_start;  /* NULL: cold */
@@ -2861,12 +2879,33 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6],
     } else if (budget == 0u) {
         out->capped = 1; /* the least-norm level is left to the next sample */
     } else {
+        lean_nstate ns;
+        int k;
         q.lim = (a->max_iter < budget) ? a->max_iter : budget;
-        if (lean_norm(&q, T, lo_set, hi_set, &its, (lv & LEAN_EW) ? hand : NULL, &fac) ==
-            LEAN_CAPPED) {
+        ns.it = 0u;
+        ns.no_release = 0u;
+        ns.released = 0u;
+        if (lv & LEAN_EW) {
+            ns.e0 = hand[0]; /* lean_err of this T, from lean_level's last iteration */
+            ns.w0 = hand[1];
+        } else {
+            ns.e0 = lean_err(&q, T, &ns.w0);
+        }
+        do {
+            k = lean_norm(&q, T, lo_set, hi_set, &ns, &fac);
+            if (k == LEAN_KKT) {
+                /* fac.u.n.G: kkt_residual's scratch (the factor is formed again) */
+                (void)kkt_residual(&q.r, ALL_AXES, fac.u.n.z, *lo_set, *hi_set, q.t.tol_n,
+                                   fac.u.n.dlt, fac.u.n.T_old, fac.u.n.G, fac.u.n.gh);
+                fac.have = 0;
+                fac.have_v = 0;
+                k = lean_norm_kkt(&q, T, lo_set, hi_set, &ns, &fac);
+            }
+        } while (k == LEAN_MORE);
+        if (k == LEAN_CAPPED) {
             out->capped = 1;
         }
-        out->iterations += its;
+        out->iterations += ns.it;
     }
     if (!out->capped) {
         return;
