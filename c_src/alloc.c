@@ -1554,6 +1554,27 @@ static MSV_NOINLINE void general_prob(const msv_alloc *a, const msv_real tau[6],
     p->max_iter = a->max_iter;
 }
 
+/*
+ * The exit guard of "never worse than clipping" (general_solve's end, in a frame of its
+ * own): every step is checked against the earlier levels' wrench and its own level's
+ * objective, but rounding tests scaled by an absurd bound (a thrust limit of 1e157 N: its
+ * steps look like rounding) can still let the first level end worse than it started; then
+ * the clipped start is the answer. That start (the T this solve began from) is formed
+ * again here.
+ */
+static MSV_NOINLINE void general_guard(const msv_alloc *a, const msv_real tau[6],
+                                       const lsq_prob *p, alloc_box *bx, msv_real *T)
+{
+    msv_real T0[NM];
+    clipped_start(a, tau, bx->lo, bx->hi, bx->lo0, bx->hi0, T0);
+    if (held_lost(p, a->level_mask[0], 0u, T0, T)) {
+        msv_copy(T, T0, a->n);
+        bx->lo_set = bx->lo0;
+        bx->hi_set = bx->hi0;
+        bx->sat = bx->lo0 | bx->hi0;
+    }
+}
+
 static MSV_NOINLINE void general_solve(const msv_alloc *a, const msv_real tau[6],
                                        alloc_box *bx, msv_alloc_res *out)
 {
@@ -1563,7 +1584,6 @@ static MSV_NOINLINE void general_solve(const msv_alloc *a, const msv_real tau[6]
     const msv_real scale = bx->scale;
     lsq_prob p;
     unsigned l, r = 0u;
-    const unsigned lo0 = *lo_set, hi0 = *hi_set;
     int capped = 0;
     general_prob(a, tau, lo, hi, scale, &p);
     /* the priority levels, then the least norm (one call: solve_level is inlined here) */
@@ -1580,21 +1600,7 @@ static MSV_NOINLINE void general_solve(const msv_alloc *a, const msv_real tau[6]
         r |= lm;
     }
     out->capped |= capped;
-    /* the exit guard of "never worse than clipping": every step is checked against the
-     * earlier levels' wrench and its own level's objective, but rounding tests scaled by
-     * an absurd bound (a thrust limit of 1e157 N: its steps look like rounding) can still
-     * let the first level end worse than it started; then the clipped start is the answer.
-     * That start (the T this solve began from) is formed again here */
-    {
-        msv_real T0[NM];
-        clipped_start(a, tau, lo, hi, lo0, hi0, T0);
-        if (held_lost(&p, a->level_mask[0], 0u, T0, T)) {
-            msv_copy(T, T0, a->n);
-            *lo_set = lo0;
-            *hi_set = hi0;
-            *sat = lo0 | hi0;
-        }
-    }
+    general_guard(a, tau, &p, bx, T);
 }
 
 /* ---- the lean path: one level (no priorities) ---------------------------------------------
