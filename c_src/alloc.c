@@ -1615,7 +1615,7 @@ typedef struct lean_prob {
     lsq_rows r;             /* a, n, healthy and c (this c): the rows of kkt_residual */
     const msv_real *lo, *hi;
     msv_real c[NM];         /* W^-1/2 (W^-1 is c^2) */
-    msv_real b[6];          /* S tau */
+    const msv_real *tau;    /* the wrench (S tau is formed where it is needed) */
     solve_tols t;
     unsigned lim;           /* iterations allowed to the level being solved */
 } lean_prob;
@@ -2277,7 +2277,7 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
         } else {
             lean_wrench(q, T, q->r.healthy, r);
             for (j = 0; j < 6; ++j) {
-                r[j] -= q->b[j];
+                r[j] -= a->wrench_weight[j] * q->tau[j];
             }
         }
         if (it == 0u || has_ew) {
@@ -2505,11 +2505,11 @@ static MSV_NOINLINE int lean_vertex_ok(const lean_prob *q, lean_fac *fac, const 
  * twelve sums in registers, over the thrusters in order */
 static msv_real lean_resid(const lean_prob *q, const msv_real *T, msv_real r[6])
 {
-    const msv_real *B = &q->r.a->B[0][0], *S = q->r.a->wrench_weight;
-    msv_real s[6], a[6], w = MSV_R(0);
+    const msv_real *B = &q->r.a->B[0][0], *S = q->r.a->wrench_weight, *tau = q->tau;
+    msv_real w = MSV_R(0);
     msv_real s0 = 0, s1 = 0, s2 = 0, s3 = 0, s4 = 0, s5 = 0;
     msv_real a0 = 0, a1 = 0, a2 = 0, a3 = 0, a4 = 0, a5 = 0;
-    unsigned i, j;
+    unsigned i;
     for (i = 0; i < q->r.n; ++i) {
         const msv_real t = T[i];
         const msv_real v0 = B[i] * t, v1 = B[NM + i] * t, v2 = B[2u * NM + i] * t,
@@ -2528,23 +2528,26 @@ static msv_real lean_resid(const lean_prob *q, const msv_real *T, msv_real r[6])
         s5 += v5;
         a5 += MSV_FABS(v5);
     }
-    s[0] = s0;
-    s[1] = s1;
-    s[2] = s2;
-    s[3] = s3;
-    s[4] = s4;
-    s[5] = s5;
-    a[0] = a0;
-    a[1] = a1;
-    a[2] = a2;
-    a[3] = a3;
-    a[4] = a4;
-    a[5] = a5;
-    for (j = 0; j < 6; ++j) {
-        const msv_real t = S[j] * a[j];
-        r[j] = S[j] * s[j] - q->b[j];
-        w = (t > w) ? t : w;
-    }
+    /* r_j = S_j s_j - S_j tau_j and w = max_j S_j a_j, written out (no arrays: a leaf of
+     * the deepest calls) */
+    r[0] = S[0] * s0 - S[0] * tau[0];
+    r[1] = S[1] * s1 - S[1] * tau[1];
+    r[2] = S[2] * s2 - S[2] * tau[2];
+    r[3] = S[3] * s3 - S[3] * tau[3];
+    r[4] = S[4] * s4 - S[4] * tau[4];
+    r[5] = S[5] * s5 - S[5] * tau[5];
+    a0 *= S[0];
+    a1 *= S[1];
+    a2 *= S[2];
+    a3 *= S[3];
+    a4 *= S[4];
+    a5 *= S[5];
+    w = (a0 > w) ? a0 : w;
+    w = (a1 > w) ? a1 : w;
+    w = (a2 > w) ? a2 : w;
+    w = (a3 > w) ? a3 : w;
+    w = (a4 > w) ? a4 : w;
+    w = (a5 > w) ? a5 : w;
     return w;
 }
 
@@ -2772,7 +2775,7 @@ static msv_real lean_obj(const lean_prob *q, const msv_real *T, msv_real y[6])
     unsigned j;
     lean_wrench(q, T, q->r.healthy, y);
     for (j = 0; j < 6u; ++j) {
-        y[j] -= q->b[j];
+        y[j] -= q->r.a->wrench_weight[j] * q->tau[j];
         e += y[j] * y[j];
     }
     return e;
@@ -2820,7 +2823,7 @@ static MSV_NOINLINE int lean_warm_pick(const lean_prob *q, const lean_start *ws,
     rw[4] = S[4] * y4;
     rw[5] = S[5] * y5;
     for (i = 0; i < 6u; ++i) {
-        rw[i] -= q->b[i];
+        rw[i] -= S[i] * q->tau[i];
         e += rw[i] * rw[i];
     }
     /* the residual of the one chosen is the first of lean_level (r0) */
@@ -2856,7 +2859,7 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6],
      * end (e, wabs), when its last iteration had them */
     lean_fac fac; /* the row Gram's factor, shared by the two levels */
     msv_real *const hand = fac.u.l.hand;
-    unsigned j, its = 0u, budget = (ws != NULL && ws->budget != 0u) ? ws->budget : 0xFFFFu;
+    unsigned its = 0u, budget = (ws != NULL && ws->budget != 0u) ? ws->budget : 0xFFFFu;
     int lv, has_r0 = 0;
     fac.have = 0;
     q.r.a = a;
@@ -2865,9 +2868,7 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6],
     q.r.healthy = all_mask(a->n) & ~a->fault_mask;
     q.lo = lo;
     q.hi = hi;
-    for (j = 0; j < 6u; ++j) {
-        q.b[j] = a->wrench_weight[j] * tau[j];
-    }
+    q.tau = tau;
     solve_tolerances(a, q.r.healthy, tau, scale, q.c, &q.t);
     q.lim = (a->max_iter < budget) ? a->max_iter : budget;
     if (ws != NULL && ws->t_start != NULL) {
