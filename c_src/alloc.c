@@ -615,15 +615,18 @@ static MSV_INLINE void kkt_project(const lsq_rows *p, const unsigned char *ax, u
  * the passive bounds lies in the earlier levels' rows): then the new bound depends on the
  * passive ones and is excluded. Both solvers call it: the general one on its later levels
  * (through kkt_general), the lean one at a degenerate vertex of its least-norm level
- * (rmask all six axes, g and r in the scaled coordinates d = W^1/2 T; G is its own row
- * factor's storage, dead while this runs, Gh storage of lean_solve's dead then too). Gh:
- * the caller's scratch for the factor of the healthy rows (G: of the passive sets').
+ * (rmask all six axes, g and r in the scaled coordinates d = W^1/2 T; its vectors and
+ * Grams in lean_fac, dead while this runs). V: the caller's g, then nu and r (NM values
+ * each); GG: the caller's scratch for the two Grams G (the passive sets' factors) and Gh
+ * (the healthy rows' factor), 21 values each. Few arguments: none on the caller's stack
+ * beyond two.
  */
-static MSV_NOINLINE unsigned kkt_residual(const lsq_rows *p, unsigned rmask, const msv_real *g,
-                                          unsigned lo_set, unsigned hi_set, msv_real tol,
-                                          msv_real *r, msv_real *nu, msv_real G[21],
-                                          msv_real Gh[21])
+static MSV_NOINLINE unsigned kkt_residual(const lsq_rows *p, unsigned rmask, unsigned lo_set,
+                                          unsigned hi_set, msv_real tol, msv_real *V,
+                                          msv_real *GG)
 {
+    const msv_real *const g = V;
+    msv_real *const nu = V + NM, *const r = V + 2u * NM, *const G = GG, *const Gh = GG + 21;
     msv_real y[6];
     msv_real *const z = r; /* the passive values: r is not needed in the inner loop */
     unsigned char ax[6];
@@ -710,13 +713,13 @@ static MSV_NOINLINE unsigned kkt_residual(const lsq_rows *p, unsigned rmask, con
     return excluded;
 }
 
-/* kkt_residual with its Gram scratch in its own frame (the general solver has none free) */
-static MSV_NOINLINE unsigned kkt_general(const lsq_rows *p, unsigned rmask, const msv_real *g,
-                                         unsigned lo_set, unsigned hi_set, msv_real tol,
-                                         msv_real *r, msv_real *nu)
+/* kkt_residual with its Gram scratch in its own frame (the general solver has none free);
+ * V as kkt_residual's */
+static MSV_NOINLINE unsigned kkt_general(const lsq_rows *p, unsigned rmask, unsigned lo_set,
+                                         unsigned hi_set, msv_real tol, msv_real *V)
 {
-    msv_real G[21], Gh[21];
-    return kkt_residual(p, rmask, g, lo_set, hi_set, tol, r, nu, G, Gh);
+    msv_real GG[42];
+    return kkt_residual(p, rmask, lo_set, hi_set, tol, V, GG);
 }
 
 /*
@@ -775,10 +778,10 @@ static MSV_INLINE unsigned solve_level(const lsq_prob *p, unsigned lmask, unsign
                                        msv_real *x, unsigned *lo_set, unsigned *hi_set,
                                        unsigned *sat, int *capped)
 {
-    msv_real res[6], dlt[NM], buf[2u * NM];
-    /* g and x_old, free while a step is computed: level_step's scratch; x_old is the KKT
-     * test's too */
-    msv_real *const g = buf, *const x_old = buf + NM;
+    msv_real res[6], buf[3u * NM];
+    /* g and x_old, free while a step is computed: level_step's scratch; g, x_old and dlt
+     * are the KKT test's g, nu and r (kkt_residual's V) */
+    msv_real *const g = buf, *const x_old = buf + NM, *const dlt = buf + 2u * NM;
     unsigned it, i, j, no_release = 0u, released = 0u;
     int free_step = 0; /* the last iteration took a full, unblocked step */
     *sat = 0u;
@@ -847,7 +850,7 @@ static MSV_INLINE unsigned solve_level(const lsq_prob *p, unsigned lmask, unsign
             msv_real rmax = MSV_R(0), gmax = MSV_R(0), gd = MSV_R(0);
             msv_real curv = MSV_R(0), f = MSV_R(0);
             const unsigned pos =
-                kkt_general(&p->r, rmask, g, *lo_set, *hi_set, p->tol_g, r, x_old);
+                kkt_general(&p->r, rmask, *lo_set, *hi_set, p->tol_g, buf);
             for (i = 0; i < p->r.n; ++i) {
                 rmax = (MSV_FABS(r[i]) > rmax) ? MSV_FABS(r[i]) : rmax;
                 gmax = (MSV_FABS(g[i]) > gmax) ? MSV_FABS(g[i]) : gmax;
@@ -2199,8 +2202,8 @@ static void gram_null(const msv_real *L, unsigned dropped, msv_real v[6])
 typedef struct lean_fac {
     union {
         struct {
-            msv_real G[21], v[6], gh[21];
-            msv_real T_old[NM], dlt[NM], z[NM];
+            msv_real v[6], G[21], gh[21]; /* G and gh: kkt_residual's GG */
+            msv_real z[NM], T_old[NM], dlt[NM]; /* kkt_residual's V: g, nu, r */
         } n;
         struct {
             msv_real W[LEAN_LW];
@@ -2212,8 +2215,17 @@ typedef struct lean_fac {
     unsigned char dropped, have, have_v;
 } lean_fac;
 
-/* l's r, dlt and hand lie beyond n's G and v (C99: a negative array size otherwise) */
-typedef char lean_fac_layout[(offsetof(lean_fac, u.l.r) >= offsetof(lean_fac, u.n.gh)) ? 1 : -1];
+/* l's r, dlt and hand lie beyond n's v and G; gh follows G, and z, T_old, dlt are in that
+ * order (kkt_residual's GG and V) (C99: a negative array size otherwise) */
+typedef char lean_fac_layout[(offsetof(lean_fac, u.l.r) >= offsetof(lean_fac, u.n.gh) &&
+                              offsetof(lean_fac, u.n.gh) == offsetof(lean_fac, u.n.G) +
+                                                               21u * sizeof(msv_real) &&
+                              offsetof(lean_fac, u.n.T_old) == offsetof(lean_fac, u.n.z) +
+                                                                NM * sizeof(msv_real) &&
+                              offsetof(lean_fac, u.n.dlt) == offsetof(lean_fac, u.n.T_old) +
+                                                               NM * sizeof(msv_real))
+                                 ? 1
+                                 : -1];
 
 /* the row Gram's null vector (one dependent row), formed once per factor */
 static const msv_real *fac_null(lean_fac *fac)
@@ -2902,8 +2914,8 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6],
             k = lean_norm(&q, T, lo_set, hi_set, &ns, &fac);
             if (k == LEAN_KKT) {
                 /* fac.u.n.G: kkt_residual's scratch (the factor is formed again) */
-                (void)kkt_residual(&q.r, ALL_AXES, fac.u.n.z, *lo_set, *hi_set, q.t.tol_n,
-                                   fac.u.n.dlt, fac.u.n.T_old, fac.u.n.G, fac.u.n.gh);
+                (void)kkt_residual(&q.r, ALL_AXES, *lo_set, *hi_set, q.t.tol_n, fac.u.n.z,
+                                   fac.u.n.G);
                 fac.have = 0;
                 fac.have_v = 0;
                 k = lean_norm_kkt(&q, T, lo_set, hi_set, &ns, &fac);
