@@ -2253,6 +2253,62 @@ static int lean_rows(const lean_prob *q, unsigned U, unsigned nU, lean_fac *fac)
     return (fac->dropped & (fac->dropped - 1u)) == 0u;
 }
 
+/* lean_level's column Gram of the free set (idx[0 .. nU - 1]: fewer than six free
+ * thrusters, or dependent rows), in a frame of its own: the packed Gram (returned, in fac's
+ * W) and the right-hand side z_u = (c S b)_u' r in fac's dlt, from the residual r (in fac) */
+static MSV_NOINLINE msv_real *lean_colgram(const lean_prob *q, lean_fac *fac,
+                                           const unsigned char *idx, unsigned nU)
+{
+    const msv_alloc *a = q->r.a;
+    const msv_real *const r = fac->u.l.r;
+    msv_real *const z = fac->u.l.dlt;
+    unsigned j;
+    /* the column Gram of the scaled columns c_i S b_i, dependent ones dropped,
+     * in one buffer (COLW): the columns at its start, the packed Gram at its end,
+     * its rows formed last to first; row u overwrites only columns above u (dead
+     * by then), each entry the six products in order, column u in registers */
+    msv_real *const W = fac->u.l.W, *const Pc = W + (COLW - TRI(nU));
+    unsigned u, v;
+    fac->have = 0; /* W is over the row factor and its null vector */
+    fac->have_v = 0;
+    for (u = 0; u < nU; ++u) {
+        const unsigned iu = idx[u];
+        msv_real *cu = W + 6u * u, t = MSV_R(0);
+        for (j = 0; j < 6; ++j) {
+            cu[j] = q->c[iu] * (a->wrench_weight[j] * a->B[j][iu]);
+            t += cu[j] * r[j];
+        }
+        z[u] = t;
+    }
+    for (u = nU; u-- > 0u;) {
+        const msv_real *cu = W + 6u * u;
+        const msv_real u0 = cu[0], u1 = cu[1], u2 = cu[2], u3 = cu[3], u4 = cu[4],
+                       u5 = cu[5];
+        msv_real *const p = Pc + TRI(u), g;
+        for (v = 0; v < u; ++v) {
+            const msv_real *cv = W + 6u * v;
+            g = MSV_R(0);
+            g += u0 * cv[0];
+            g += u1 * cv[1];
+            g += u2 * cv[2];
+            g += u3 * cv[3];
+            g += u4 * cv[4];
+            g += u5 * cv[5];
+            p[v] = g;
+        }
+        /* the diagonal from the registers (p may cover column u's own place) */
+        g = MSV_R(0);
+        g += u0 * u0;
+        g += u1 * u1;
+        g += u2 * u2;
+        g += u3 * u3;
+        g += u4 * u4;
+        g += u5 * u5;
+        p[u] = g;
+    }
+    return Pc;
+}
+
 /*
  * The one level: minimise ||S (B T - tau)||^2 over the box from the feasible T with the
  * working set lo_set / hi_set. The step is the least-norm minimiser on the free set (row
@@ -2333,51 +2389,11 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
                 step = lean_back_level(q, z, T, U, dlt, &xs); /* (z is read before dlt) */
                 colrank = (nU == 6u && rd == 0u); /* six independent columns */
             } else {
-                /* the column Gram of the scaled columns c_i S b_i, dependent ones dropped,
-                 * in one buffer (COLW): the columns at its start, the packed Gram at its end,
-                 * its rows formed last to first; row u overwrites only columns above u (dead
-                 * by then), each entry the six products in order, column u in registers */
-                msv_real *const W = fac->u.l.W, *const Pc = W + (COLW - TRI(nU));
-                unsigned u, v, dropped;
-                fac->have = 0; /* W is over the row factor and its null vector */
-                fac->have_v = 0;
-                for (u = 0; u < nU; ++u) {
-                    const unsigned iu = idx[u];
-                    msv_real *cu = W + 6u * u, t = MSV_R(0);
-                    for (j = 0; j < 6; ++j) {
-                        cu[j] = q->c[iu] * (a->wrench_weight[j] * a->B[j][iu]);
-                        t += cu[j] * r[j];
-                    }
-                    z[u] = t;
-                }
-                for (u = nU; u-- > 0u;) {
-                    const msv_real *cu = W + 6u * u;
-                    const msv_real u0 = cu[0], u1 = cu[1], u2 = cu[2], u3 = cu[3], u4 = cu[4],
-                                   u5 = cu[5];
-                    msv_real *const p = Pc + TRI(u), g;
-                    for (v = 0; v < u; ++v) {
-                        const msv_real *cv = W + 6u * v;
-                        g = MSV_R(0);
-                        g += u0 * cv[0];
-                        g += u1 * cv[1];
-                        g += u2 * cv[2];
-                        g += u3 * cv[3];
-                        g += u4 * cv[4];
-                        g += u5 * cv[5];
-                        p[v] = g;
-                    }
-                    /* the diagonal from the registers (p may cover column u's own place) */
-                    g = MSV_R(0);
-                    g += u0 * u0;
-                    g += u1 * u1;
-                    g += u2 * u2;
-                    g += u3 * u3;
-                    g += u4 * u4;
-                    g += u5 * u5;
-                    p[u] = g;
-                }
+                /* the column Gram (lean_colgram), dependent columns dropped */
+                msv_real *const Pc = lean_colgram(q, fac, idx, nU);
+                unsigned u;
                 /* (six free columns come here only with two dependent rows or more) */
-                dropped = pchol(Pc, nU, GRAM_OWN, GRAM_MAX);
+                const unsigned dropped = pchol(Pc, nU, GRAM_OWN, GRAM_MAX);
                 pchol_solve(Pc, nU, dropped, z);
                 /* dlt_(idx u) = -c z_u in place, last to first (idx[u] >= u: z_u is read
                  * before its place is written), then 0 outside U */
