@@ -2189,20 +2189,23 @@ static void gram_null(const msv_real *L, unsigned dropped, msv_real v[6])
 /*
  * lean_solve's work storage (in its frame), for its two levels and the KKT test of a
  * degenerate vertex, which run one after the other:
- *  - n: the row Gram's factor G over a free set (it depends on the set only) and its null
- *    vector v, shared by the two levels while the free set is the same; for the least-norm
- *    level (lean_norm) its T_old, dlt and z, which are kkt_residual's nu, r and g, and gh,
- *    kkt_residual's second Gram (G is its first: the factor is dropped then);
+ *  - n: the row Gram's factor over a free set (it depends on the set only: G's first 21
+ *    values) and its null vector v, shared by the two levels while the free set is the
+ *    same; for the least-norm level (lean_norm) its z, T_old and dlt, which are
+ *    kkt_residual's g, nu and r (V), and G whole is kkt_residual's two Grams (GG: the
+ *    factor is dropped then);
  *  - l: the first level's (lean_level) r and dlt, the six values of the hand-over between
- *    the levels, and the column Gram's buffer W over G and v (the factor is dropped when
+ *    the levels, and the column Gram's buffer W over v and G (the factor is dropped when
  *    the column Gram is used).
- * lean_norm reads the hand-over (over its z) before it writes z. One buffer instead of the
- * levels' own: the stack holds the larger of the two, not both.
+ * lean_norm reads the hand-over (over its dlt) before it writes dlt. One buffer instead of
+ * the levels' own: the stack holds the larger of the two, not both.
  */
 typedef struct lean_fac {
     union {
         struct {
-            msv_real v[6], G[21], gh[21]; /* G and gh: kkt_residual's GG */
+            msv_real v[6];
+            msv_real G[42]; /* the row factor (21 values); with kkt_residual's second Gram
+                             * after it, kkt_residual's GG */
             msv_real z[NM], T_old[NM], dlt[NM]; /* kkt_residual's V: g, nu, r */
         } n;
         struct {
@@ -2215,11 +2218,10 @@ typedef struct lean_fac {
     unsigned char dropped, have, have_v;
 } lean_fac;
 
-/* l's r, dlt and hand lie beyond n's v and G; gh follows G, and z, T_old, dlt are in that
- * order (kkt_residual's GG and V) (C99: a negative array size otherwise) */
-typedef char lean_fac_layout[(offsetof(lean_fac, u.l.r) >= offsetof(lean_fac, u.n.gh) &&
-                              offsetof(lean_fac, u.n.gh) == offsetof(lean_fac, u.n.G) +
-                                                               21u * sizeof(msv_real) &&
+/* l's r, dlt and hand lie beyond n's v and the row factor (G's first 21 values), and z,
+ * T_old, dlt are in that order (kkt_residual's V) (C99: a negative array size otherwise) */
+typedef char lean_fac_layout[(offsetof(lean_fac, u.l.r) >= offsetof(lean_fac, u.n.G) +
+                                                             21u * sizeof(msv_real) &&
                               offsetof(lean_fac, u.n.T_old) == offsetof(lean_fac, u.n.z) +
                                                                 NM * sizeof(msv_real) &&
                               offsetof(lean_fac, u.n.dlt) == offsetof(lean_fac, u.n.T_old) +
@@ -2965,7 +2967,7 @@ static MSV_NOINLINE unsigned alloc_start(const msv_alloc *a, const msv_real tau[
                                          const msv_real *t_prev, msv_real dt, alloc_box *bx,
                                          msv_real *T)
 {
-    msv_real *const lo = bx->lo, *const hi = bx->hi;
+    msv_real *const lo = &bx->lo[0], *const hi = &bx->hi[0];
     msv_real scale = MSV_R(0);
     const unsigned healthy = all_mask(a->n) & ~a->fault_mask;
     unsigned i, lo_set = 0u, hi_set = 0u, bounded = 0u;
@@ -3035,7 +3037,6 @@ static MSV_NOINLINE unsigned alloc_start(const msv_alloc *a, const msv_real tau[
         }
     }
     bx->scale = scale;
-    bx->e_lim = MSV_R(-1);
     bx->lo_set = lo_set;
     bx->hi_set = hi_set;
     bx->lo0 = lo_set;
@@ -3141,7 +3142,9 @@ static MSV_INLINE msv_status alloc_core(const msv_alloc *a, const msv_real tau[6
     alloc_box bx;
     const unsigned healthy = all_mask(a->n) & ~a->fault_mask;
     unsigned i, lo_set, hi_set;
-    const unsigned bounded = alloc_start(a, tau, t_prev, dt, &bx, T);
+    unsigned bounded;
+    bx.e_lim = MSV_R(-1); /* (set by a capped lean solve) */
+    bounded = alloc_start(a, tau, t_prev, dt, &bx, T);
     lo_set = bx.lo_set;
     hi_set = bx.hi_set;
     if ((lo_set | hi_set) != 0u) {

@@ -341,7 +341,7 @@ static MSV_STEP_NOINLINE msv_status step_law(const msv_ctrl *c, const msv_ctrl_i
     msv_real *const Mnud = v, *const Mnu_prev = eta_dot;
     msv_real *const eta_m = out->eta_used, *const nu_m = out->nu_used;
     msv_real *const w_hat = out->w_hat, *const tau = out->tau_cmd;
-    msv_real *const s = k->s;
+    msv_real *const s = &k->s[0];
     if (!input_finite(in)) {
         return MSV_E_NONFINITE;
     }
