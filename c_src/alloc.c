@@ -616,17 +616,16 @@ static MSV_INLINE void kkt_project(const lsq_rows *p, const unsigned char *ax, u
  * passive ones and is excluded. Both solvers call it: the general one on its later levels
  * (through kkt_general), the lean one at a degenerate vertex of its least-norm level
  * (rmask all six axes, g and r in the scaled coordinates d = W^1/2 T; its vectors and
- * Grams in lean_fac, dead while this runs). V: the caller's g, then nu and r (NM values
- * each); GG: the caller's scratch for the two Grams G (the passive sets' factors) and Gh
- * (the healthy rows' factor), 21 values each. Few arguments: none on the caller's stack
- * beyond two.
+ * Grams in lean_fac, dead while this runs). V: the caller's g, then nu (NM values each);
+ * GG: the caller's scratch for the two Grams G (the passive sets' factors) and Gh (the
+ * healthy rows' factor), 21 values each. Few arguments: three on the caller's stack.
  */
 static MSV_NOINLINE unsigned kkt_residual(const lsq_rows *p, unsigned rmask, unsigned lo_set,
                                           unsigned hi_set, msv_real tol, msv_real *V,
-                                          msv_real *GG)
+                                          msv_real *r, msv_real *GG)
 {
     const msv_real *const g = V;
-    msv_real *const nu = V + NM, *const r = V + 2u * NM, *const G = GG, *const Gh = GG + 21;
+    msv_real *const nu = V + NM, *const G = GG, *const Gh = GG + 21;
     msv_real y[6];
     msv_real *const z = r; /* the passive values: r is not needed in the inner loop */
     unsigned char ax[6];
@@ -716,10 +715,11 @@ static MSV_NOINLINE unsigned kkt_residual(const lsq_rows *p, unsigned rmask, uns
 /* kkt_residual with its Gram scratch in its own frame (the general solver has none free);
  * V as kkt_residual's */
 static MSV_NOINLINE unsigned kkt_general(const lsq_rows *p, unsigned rmask, unsigned lo_set,
-                                         unsigned hi_set, msv_real tol, msv_real *V)
+                                         unsigned hi_set, msv_real tol, msv_real *V,
+                                         msv_real *r)
 {
     msv_real GG[42];
-    return kkt_residual(p, rmask, lo_set, hi_set, tol, V, GG);
+    return kkt_residual(p, rmask, lo_set, hi_set, tol, V, r, GG);
 }
 
 /*
@@ -778,10 +778,10 @@ static MSV_INLINE unsigned solve_level(const lsq_prob *p, unsigned lmask, unsign
                                        msv_real *x, unsigned *lo_set, unsigned *hi_set,
                                        unsigned *sat, int *capped)
 {
-    msv_real res[6], buf[3u * NM];
-    /* g and x_old, free while a step is computed: level_step's scratch; g, x_old and dlt
-     * are the KKT test's g, nu and r (kkt_residual's V) */
-    msv_real *const g = buf, *const x_old = buf + NM, *const dlt = buf + 2u * NM;
+    msv_real res[6], dlt[NM], buf[2u * NM];
+    /* g and x_old, free while a step is computed: level_step's scratch; g and x_old are the
+     * KKT test's g and nu (kkt_residual's V), dlt its r */
+    msv_real *const g = buf, *const x_old = buf + NM;
     unsigned it, i, j, no_release = 0u, released = 0u;
     int free_step = 0; /* the last iteration took a full, unblocked step */
     *sat = 0u;
@@ -850,7 +850,7 @@ static MSV_INLINE unsigned solve_level(const lsq_prob *p, unsigned lmask, unsign
             msv_real rmax = MSV_R(0), gmax = MSV_R(0), gd = MSV_R(0);
             msv_real curv = MSV_R(0), f = MSV_R(0);
             const unsigned pos =
-                kkt_general(&p->r, rmask, *lo_set, *hi_set, p->tol_g, buf);
+                kkt_general(&p->r, rmask, *lo_set, *hi_set, p->tol_g, buf, r);
             for (i = 0; i < p->r.n; ++i) {
                 rmax = (MSV_FABS(r[i]) > rmax) ? MSV_FABS(r[i]) : rmax;
                 gmax = (MSV_FABS(g[i]) > gmax) ? MSV_FABS(g[i]) : gmax;
@@ -2192,7 +2192,7 @@ static void gram_null(const msv_real *L, unsigned dropped, msv_real v[6])
  *  - n: the row Gram's factor over a free set (it depends on the set only: G's first 21
  *    values) and its null vector v, shared by the two levels while the free set is the
  *    same; for the least-norm level (lean_norm) its z, T_old and dlt, which are
- *    kkt_residual's g, nu and r (V), and G whole is kkt_residual's two Grams (GG: the
+ *    kkt_residual's g and nu (V) and r, and G whole is kkt_residual's two Grams (GG: the
  *    factor is dropped then);
  *  - l: the first level's (lean_level) r and dlt, the six values of the hand-over between
  *    the levels, and the column Gram's buffer W over v and G (the factor is dropped when
@@ -2218,14 +2218,12 @@ typedef struct lean_fac {
     unsigned char dropped, have, have_v;
 } lean_fac;
 
-/* l's r, dlt and hand lie beyond n's v and the row factor (G's first 21 values), and z,
- * T_old, dlt are in that order (kkt_residual's V) (C99: a negative array size otherwise) */
+/* l's r, dlt and hand lie beyond n's v and the row factor (G's first 21 values), and T_old
+ * follows z (kkt_residual's V) (C99: a negative array size otherwise) */
 typedef char lean_fac_layout[(offsetof(lean_fac, u.l.r) >= offsetof(lean_fac, u.n.G) +
                                                              21u * sizeof(msv_real) &&
                               offsetof(lean_fac, u.n.T_old) == offsetof(lean_fac, u.n.z) +
-                                                                NM * sizeof(msv_real) &&
-                              offsetof(lean_fac, u.n.dlt) == offsetof(lean_fac, u.n.T_old) +
-                                                               NM * sizeof(msv_real))
+                                                                NM * sizeof(msv_real))
                                  ? 1
                                  : -1];
 
@@ -2933,7 +2931,7 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6],
             if (k == LEAN_KKT) {
                 /* fac.u.n.G: kkt_residual's scratch (the factor is formed again) */
                 (void)kkt_residual(&q.r, ALL_AXES, *lo_set, *hi_set, q.t.tol_n, fac.u.n.z,
-                                   fac.u.n.G);
+                                   fac.u.n.dlt, fac.u.n.G);
                 fac.have = 0;
                 fac.have_v = 0;
                 k = lean_norm_kkt(&q, T, lo_set, hi_set, &ns, &fac);
