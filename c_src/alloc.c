@@ -279,12 +279,11 @@ static MSV_INLINE unsigned rows_factor6(const lsq_rows *p, unsigned U, msv_real 
     return pchol6(G, LVL_OWN, LVL_MAX);
 }
 
-/* the packed Gram of the rows ax[0 .. m-1] of Sb over the columns U, factored in place by
- * pchol; returns the dependent rows (positions) */
+/* the packed Gram of the rows ax[0 .. m-1] of Sb over the columns U (v: 6 values of the
+ * caller's scratch, for a column; rows_factor factors it in place by pchol) */
 static MSV_NOINLINE void rows_gram(const lsq_rows *p, const unsigned char *ax, unsigned m,
-                                   unsigned U, msv_real G[21])
+                                   unsigned U, msv_real G[21], msv_real v[6])
 {
-    msv_real v[6];
     unsigned r, s, i;
     for (r = 0; r < 21u; ++r) {
         G[r] = MSV_R(0);
@@ -305,11 +304,12 @@ static MSV_NOINLINE void rows_gram(const lsq_rows *p, const unsigned char *ax, u
     }
 }
 
-/* rows_gram and its factor (two calls from the caller's frame, as rows_factor6) */
+/* rows_gram and its factor (two calls from the caller's frame, as rows_factor6); v: 6 values
+ * of scratch; returns the dependent rows (positions) */
 static MSV_INLINE unsigned rows_factor(const lsq_rows *p, const unsigned char *ax, unsigned m,
-                                       unsigned U, msv_real G[21])
+                                       unsigned U, msv_real G[21], msv_real v[6])
 {
-    rows_gram(p, ax, m, U, G);
+    rows_gram(p, ax, m, U, G, v);
     return pchol(G, m, LVL_OWN, LVL_MAX);
 }
 
@@ -438,7 +438,7 @@ static MSV_NOINLINE void null_apply(const lsq_rows *p, unsigned U, unsigned rmas
     msv_real G[21], z[6];
     unsigned char ax[6];
     const unsigned m = level_rows(rmask, 0u, ax, NULL);
-    const unsigned dropped = rows_factor(p, ax, m, U, G);
+    const unsigned dropped = rows_factor(p, ax, m, U, G, z); /* (z: its scratch first) */
     rows_mul(p, ax, m, U, v, z);
     pchol_solve(G, m, dropped, z);
     rows_back(p, ax, m, U, v, z, out);
@@ -468,7 +468,7 @@ static MSV_NOINLINE void level_step(const lsq_rows *p, unsigned U, unsigned rmas
     unsigned char ax[6];
     unsigned nh, r, i;
     const unsigned m = level_rows(rmask, lmask, ax, &nh);
-    const unsigned dropped = rows_factor(p, ax, m, U, G);
+    const unsigned dropped = rows_factor(p, ax, m, U, G, z); /* (z: its scratch first) */
     for (r = 0; r < m; ++r) {
         z[r] = (r < nh || (dropped & (1u << r))) ? MSV_R(0) : -res[ax[r]];
     }
@@ -562,9 +562,9 @@ static unsigned bit_count(unsigned m)
 /* rows_factor for kkt_residual: with all six rows (ax is then 0 .. 5) the written-out
  * kernel, the same result */
 static MSV_INLINE unsigned kkt_factor(const lsq_rows *p, const unsigned char *ax, unsigned nr,
-                                      unsigned U, msv_real G[21])
+                                      unsigned U, msv_real G[21], msv_real y[6])
 {
-    return (nr == 6u) ? rows_factor6(p, U, G) : rows_factor(p, ax, nr, U, G);
+    return (nr == 6u) ? rows_factor6(p, U, G) : rows_factor(p, ax, nr, U, G, y);
 }
 
 /* pchol_solve for kkt_residual (six rows: the written-out solve, the same result) */
@@ -632,7 +632,7 @@ static MSV_NOINLINE unsigned kkt_residual(const lsq_rows *p, unsigned rmask, uns
     unsigned i, it, passive = 0u, excluded = 0u; /* thrusters (bits) */
     const unsigned F = (lo_set | hi_set) & p->healthy;
     const unsigned nr = level_rows(rmask, 0u, ax, NULL);
-    const unsigned hdrop = kkt_factor(p, ax, nr, p->healthy, Gh);
+    const unsigned hdrop = kkt_factor(p, ax, nr, p->healthy, Gh, y); /* (y: scratch) */
     const unsigned rank_drop = bit_count(hdrop);
     for (i = 0; i < p->n; ++i) {
         nu[i] = MSV_R(0);
@@ -658,7 +658,7 @@ static MSV_NOINLINE unsigned kkt_residual(const lsq_rows *p, unsigned rmask, uns
             const unsigned C = p->healthy & ~passive;
             unsigned dropped, k;
             int all_pos = 1;
-            dropped = kkt_factor(p, ax, nr, C, G);
+            dropped = kkt_factor(p, ax, nr, C, G, y); /* (y: scratch) */
             if (bit_count(dropped) > rank_drop) {
                 /* the new bound depends on the passive ones: it cannot lower the residual */
                 passive &= ~(1u << jb);
@@ -1497,33 +1497,43 @@ static void solve_tolerances(const msv_alloc *a, unsigned healthy, const msv_rea
     t->tol_n = MSV_R(256) * MSV_EPS * (sqwmax * scale + MSV_R(1e-30));
 }
 
-/* the start of every solve, formed again where a guard needs it (not kept over the solve):
- * the pseudo-inverse thrust clipped to the box with its working set lo0 / hi0, failed
- * thrusters at 0 */
 /* the box of a call and its working set (alloc_core's frame; the solvers take it whole):
  * lo, hi over the thrusters (0 for failed ones), scale the thrust scale of the
  * tolerances, lo_set / hi_set the bounds held (in: the clipped start's, out: the solve's
- * end), sat (out) the bounds that limit the wrench; e_lim, lo0 and hi0 for the exit guard
- * of alloc_finish */
+ * end), sat (out) the bounds that limit the wrench; e_lim for the exit guard of
+ * alloc_finish */
 typedef struct alloc_box {
     msv_real lo[NM], hi[NM];
     msv_real scale;
     msv_real e_lim;            /* a capped lean solve's limit (lean_solve), else -1 */
     unsigned lo_set, hi_set, sat;
-    unsigned lo0, hi0;         /* the clipped start's working set */
 } alloc_box;
 
+/* the start of every solve, formed again where a guard needs it (not kept over the solve):
+ * the pseudo-inverse thrust clipped to the box, failed thrusters at 0, and its working set
+ * (*lo0, *hi0: the bounds the pseudo-inverse thrust is beyond, as alloc_start finds them) */
 static MSV_NOINLINE void clipped_start(const msv_alloc *a, const msv_real tau[6],
-                                       const msv_real *lo, const msv_real *hi, unsigned lo0,
-                                       unsigned hi0, msv_real *T)
+                                       const alloc_box *bx, msv_real *T, unsigned *lo0,
+                                       unsigned *hi0)
 {
     const unsigned healthy = all_mask(a->n) & ~a->fault_mask;
-    unsigned i;
+    unsigned i, l0 = 0u, h0 = 0u;
     apply_pinv(&a->pinv[0][0], a->n, tau, T);
     for (i = 0; i < a->n; ++i) {
         const unsigned bit = 1u << i;
-        T[i] = !(healthy & bit) ? MSV_R(0) : ((hi0 & bit) ? hi[i] : ((lo0 & bit) ? lo[i] : T[i]));
+        const msv_real t = T[i], l = bx->lo[i], h = bx->hi[i];
+        if (!(healthy & bit)) {
+            T[i] = MSV_R(0);
+        } else if (t > h) {
+            T[i] = h;
+            h0 |= bit;
+        } else if (t < l) {
+            T[i] = l;
+            l0 |= bit;
+        }
     }
+    *lo0 = l0;
+    *hi0 = h0;
 }
 
 /*
@@ -1569,12 +1579,13 @@ static MSV_NOINLINE void general_guard(const msv_alloc *a, const msv_real tau[6]
                                        const lsq_prob *p, alloc_box *bx, msv_real *T)
 {
     msv_real T0[NM];
-    clipped_start(a, tau, bx->lo, bx->hi, bx->lo0, bx->hi0, T0);
+    unsigned lo0, hi0;
+    clipped_start(a, tau, bx, T0, &lo0, &hi0);
     if (held_lost(p, a->level_mask[0], 0u, T0, T)) {
         msv_copy(T, T0, a->n);
-        bx->lo_set = bx->lo0;
-        bx->hi_set = bx->hi0;
-        bx->sat = bx->lo0 | bx->hi0;
+        bx->lo_set = lo0;
+        bx->hi_set = hi0;
+        bx->sat = lo0 | hi0;
     }
 }
 
@@ -2216,6 +2227,7 @@ typedef struct lean_fac {
     msv_real e0; /* lean_level: the objective at its start */
     unsigned U;
     unsigned char dropped, have, have_v;
+    unsigned char has_r0; /* the hand-over holds lean_level's first residual */
 } lean_fac;
 
 /* l's r, dlt and hand lie beyond n's v and the row factor (G's first 21 values), and T_old
@@ -2318,10 +2330,10 @@ static MSV_NOINLINE msv_real *lean_colgram(const lean_prob *q, lean_fac *fac,
  * LEAN_UNIQUE when the minimiser is proved unique (the free columns independent and every
  * fixed bound's multiplier positive: it is then also the least-norm one) and LEAN_EW when
  * fac->u.l.hand holds lean_err of the end (e, wabs). The hand-over fac->u.l.hand holds the
- * first residual on entry when has_r0.
+ * first residual on entry when fac->has_r0.
  */
 static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo_set,
-                                   unsigned *hi_set, unsigned *its, unsigned *sat, int has_r0,
+                                   unsigned *hi_set, unsigned *its, unsigned *sat,
                                    lean_fac *fac)
 {
     const msv_alloc *a = q->r.a;
@@ -2335,7 +2347,7 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
         unsigned char idx[NM];
         msv_real step = MSV_R(0), xs = q->t.scale, alpha;
         has_ew = 0;
-        if (it == 0u && has_r0) {
+        if (it == 0u && fac->has_r0) {
             msv_copy6(r, hand); /* the residual of the warm start's choice (the same sums) */
         } else if (free_step) {
             /* a stationarity test after a full step, often the last iteration: the residual
@@ -2887,9 +2899,10 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6],
      * end (e, wabs), when its last iteration had them */
     lean_fac fac; /* the row Gram's factor, shared by the two levels */
     msv_real *const hand = fac.u.l.hand;
-    unsigned its = 0u, budget = (ws != NULL && ws->budget != 0u) ? ws->budget : 0xFFFFu;
-    int lv, has_r0 = 0;
+    unsigned its = 0u, budget = (ws->budget != 0u) ? ws->budget : 0xFFFFu;
+    int lv;
     fac.have = 0;
+    fac.has_r0 = 0;
     q.r.a = a;
     q.r.c = q.c;
     q.r.n = a->n;
@@ -2899,10 +2912,10 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6],
     q.tau = tau;
     solve_tolerances(a, q.r.healthy, tau, scale, q.c, &q.t);
     q.lim = (a->max_iter < budget) ? a->max_iter : budget;
-    if (ws != NULL && ws->t_start != NULL) {
-        has_r0 = lean_warm_pick(&q, ws, T, lo_set, hi_set, hand);
+    if (ws->t_start != NULL) {
+        fac.has_r0 = (unsigned char)lean_warm_pick(&q, ws, T, lo_set, hi_set, hand);
     }
-    lv = lean_level(&q, T, lo_set, hi_set, &its, sat, has_r0, &fac);
+    lv = lean_level(&q, T, lo_set, hi_set, &its, sat, &fac);
     if (lv & LEAN_CAPPED) {
         out->capped = 1;
     }
@@ -3037,8 +3050,6 @@ static MSV_NOINLINE unsigned alloc_start(const msv_alloc *a, const msv_real tau[
     bx->scale = scale;
     bx->lo_set = lo_set;
     bx->hi_set = hi_set;
-    bx->lo0 = lo_set;
-    bx->hi0 = hi_set;
     bx->sat = 0u;
     return bounded;
 }
@@ -3046,15 +3057,14 @@ static MSV_NOINLINE unsigned alloc_start(const msv_alloc *a, const msv_real tau[
 /*
  * The end of every call, in a frame of its own: B T with the finiteness of T, the exit
  * guard of a capped lean solve (e_lim >= 0: its first level's objective against its
- * limit; above it, the clipped start lo0 / hi0 is the answer) and the limited axes.
+ * limit; above it, the clipped start is the answer) and the limited axes.
  */
 static MSV_NOINLINE msv_status alloc_finish(const msv_alloc *a, const msv_real tau[6],
                                             const alloc_box *bx, lean_start *ws,
                                             msv_alloc_res *out)
 {
     msv_real *const T = out->thrust;
-    const msv_real *const lo = bx->lo, *const hi = bx->hi, e_lim = bx->e_lim;
-    const unsigned lo0 = bx->lo0, hi0 = bx->hi0;
+    const msv_real e_lim = bx->e_lim;
     msv_real tnorm = MSV_R(0), fin = MSV_R(0);
     unsigned i, j, lo_set, hi_set;
     {
@@ -3095,14 +3105,10 @@ static MSV_NOINLINE msv_status alloc_finish(const msv_alloc *a, const msv_real t
                 e += d * d;
             }
             if (e > e_lim) {
-                clipped_start(a, tau, lo, hi, lo0, hi0, T);
-                lo_set = lo0;
-                hi_set = hi0;
+                clipped_start(a, tau, bx, T, &lo_set, &hi_set);
                 out->sat_mask = lo_set | hi_set;
-                if (ws != NULL) {
-                    ws->lo_set = lo_set;
-                    ws->hi_set = hi_set;
-                }
+                ws->lo_set = lo_set;
+                ws->hi_set = hi_set;
                 msv_matB_vec(B, a->n, T, out->tau_achieved);
                 fin = MSV_R(0);
                 for (j = 0; j < 6; ++j) {
@@ -3149,9 +3155,7 @@ static MSV_INLINE msv_status alloc_core(const msv_alloc *a, const msv_real tau[6
         out->sat_mask = lo_set | hi_set;
         if (a->method != (unsigned)MSV_ALLOC_CLIP) {
             if (a->n_levels <= 1u) {
-                if (ws != NULL) {
-                    ws->bounded = bounded;
-                }
+                ws->bounded = bounded;
                 lean_solve(a, tau, &bx, ws, out);
             } else {
                 general_solve(a, tau, &bx, out);
@@ -3159,10 +3163,8 @@ static MSV_INLINE msv_status alloc_core(const msv_alloc *a, const msv_real tau[6
             lo_set = bx.lo_set;
             hi_set = bx.hi_set;
             out->sat_mask = bx.sat & healthy;
-            if (ws != NULL) {
-                ws->lo_set = lo_set & healthy; /* the working set this solve ends with */
-                ws->hi_set = hi_set & healthy;
-            }
+            ws->lo_set = lo_set & healthy; /* the working set this solve ends with */
+            ws->hi_set = hi_set & healthy;
             for (i = 0; i < a->n && a->fault_mask != 0u; ++i) {
                 if (!(healthy & (1u << i))) {
                     T[i] = MSV_R(0);
@@ -3206,12 +3208,12 @@ static MSV_INLINE_ENTRY msv_status alloc_entry(const msv_alloc *a, const msv_rea
         for (i = 0; i < 6u; ++i) {
             z += tau[i] - tau[i];
         }
-        if (ws != NULL && ws->t_start != NULL && t_prev != NULL && t_prev != ws->t_start) {
+        if (ws->t_start != NULL && t_prev != NULL && t_prev != ws->t_start) {
             const msv_real *p = ws->t_start;
             for (i = 0; i < a->n; ++i) {
                 z += (t_prev[i] - t_prev[i]) + (p[i] - p[i]);
             }
-        } else if (ws != NULL && ws->t_start != NULL) {
+        } else if (ws->t_start != NULL) {
             /* (the controller passes its last thrust as both) */
             const msv_real *p = ws->t_start;
             for (i = 0; i < a->n; ++i) {
@@ -3255,28 +3257,26 @@ static MSV_INLINE_ENTRY msv_status alloc_entry(const msv_alloc *a, const msv_rea
 /*
  * Every entry point's call: the checks, the fast path and the solve's set-up in one frame
  * (alloc_entry and alloc_core inlined here only: one copy of their code), with the warm
- * start when warm is not NULL. The controller's step calls it directly (msv_internal.h);
- * the public entry points through alloc_public.
+ * start of out->warm and t_start (cold when t_start is NULL; max_iter 0: no budget). The
+ * controller's step calls it directly (msv_internal.h); the public entry points through
+ * alloc_public.
  */
 msv_status msv_alloc_call(const msv_alloc *a, const msv_real tau[6], const msv_real *t_prev,
                           msv_real dt, const msv_real *t_start, unsigned max_iter,
-                          msv_alloc_warm *warm, msv_alloc_res *out)
+                          msv_alloc_res *out)
 {
-    lean_start ws, *wsp = NULL;
+    lean_start ws;
     msv_status st;
     ws.bounded = 0u;
-    if (warm != NULL) {
-        ws.t_start = t_start;
-        ws.lo_set = warm->lo_set;
-        ws.hi_set = warm->hi_set;
-        ws.budget = max_iter;
-        wsp = &ws;
-    }
-    st = alloc_entry(a, tau, t_prev, dt, wsp, out);
-    if (st == MSV_OK && warm != NULL) {
+    ws.t_start = t_start;
+    ws.lo_set = out->warm.lo_set;
+    ws.hi_set = out->warm.hi_set;
+    ws.budget = max_iter;
+    st = alloc_entry(a, tau, t_prev, dt, &ws, out);
+    if (st == MSV_OK) {
         /* the set this call ends with (none: the pseudo-inverse fitted, or priorities) */
-        warm->lo_set = (ws.bounded != 0u) ? ws.lo_set : 0u;
-        warm->hi_set = (ws.bounded != 0u) ? ws.hi_set : 0u;
+        out->warm.lo_set = (ws.bounded != 0u) ? ws.lo_set : 0u;
+        out->warm.hi_set = (ws.bounded != 0u) ? ws.hi_set : 0u;
     }
     return st;
 }
@@ -3295,7 +3295,13 @@ static MSV_NOINLINE msv_status alloc_public(const msv_alloc *a, const msv_real t
     }
     r.thrust = out->thrust;
     r.tau_achieved = out->tau_achieved;
-    st = msv_alloc_call(a, tau, t_prev, dt, t_start, max_iter, warm, &r);
+    /* without a warm start (warm NULL): a cold start with no budget, its set not kept */
+    r.warm.lo_set = (warm != NULL) ? warm->lo_set : 0u;
+    r.warm.hi_set = (warm != NULL) ? warm->hi_set : 0u;
+    st = msv_alloc_call(a, tau, t_prev, dt, t_start, max_iter, &r);
+    if (st == MSV_OK && warm != NULL) {
+        *warm = r.warm;
+    }
     out->sat_mask = r.sat_mask;
     out->axis_limited = r.axis_limited;
     out->iterations = r.iterations;

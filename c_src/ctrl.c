@@ -429,7 +429,6 @@ static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_outp
     static const msv_real zero_thrust[MSV_MAX_THRUSTERS] = {MSV_R(0)};
     step_keep k;
     msv_alloc_res ar;
-    msv_alloc_warm warm;
     msv_status st;
     if (in == NULL) {
         return MSV_E_NULL;
@@ -442,12 +441,12 @@ static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_outp
      * skipped step (the working set belongs to a thrust that was not applied). The new set
      * is committed with the rest: a step that fails after the allocation (an overflowing
      * drive term) changes nothing */
-    warm = c->alloc_warm;
+    ar.warm = c->alloc_warm;
     ar.thrust = out->thrust;
     ar.tau_achieved = out->tau_achieved;
     st = msv_alloc_call(&c->alloc, out->tau_cmd, c->reprime ? zero_thrust : c->thrust_prev,
                         c->ndob.h, c->reprime ? NULL : c->thrust_prev, c->alloc_step_iter,
-                        &warm, &ar);
+                        &ar);
     if (st == MSV_OK && c->kind != MSV_CTRL_I_MPC && !drive_term(k.n_k, out->tau_achieved)) {
         st = MSV_E_NONFINITE;
     }
@@ -466,7 +465,7 @@ static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_outp
         msv_copy6(c->eta_f, out->eta_used); /* what the pose pre-filter starts from */
     }
     c->reprime = 0u;
-    c->alloc_warm = warm;
+    c->alloc_warm = ar.warm;
     c->last_sat_mask = ar.sat_mask;
     memcpy(c->thrust_prev, out->thrust, sizeof c->thrust_prev);
     c->steps += 1ul;

@@ -395,19 +395,21 @@ static inline void msv_ndob_store(msv_ndob *o, const msv_real stage[6], const ms
 
 /* ---- alloc.c: the controller's allocation call ----
  * msv_alloc_run_warm with the thrust (NM values, zero beyond n) and the achieved wrench
- * written where the caller keeps them, the other results in *out: the step's output takes
- * them directly (no msv_alloc_out in its frame, and no entry frame between). thrust may
- * not be t_prev or t_start; a, tau and out are not NULL. On error thrust, tau_achieved and
- * the results are zero. */
+ * written where the caller keeps them, the warm start's working set in and out of *out
+ * (out->warm: updated on success only) and the other results in *out: the step's output
+ * takes them directly (no msv_alloc_out in its frame, and no entry frame between). thrust
+ * may not be t_prev or t_start; a, tau and out are not NULL. On error thrust, tau_achieved
+ * and the results are zero. */
 typedef struct msv_alloc_res {
     msv_real *thrust;       /* out: NM values */
     msv_real *tau_achieved; /* out: B T */
+    msv_alloc_warm warm;    /* in and out: the working set of the warm start */
     unsigned sat_mask, axis_limited, iterations;
     int capped;
 } msv_alloc_res;
 
 msv_status msv_alloc_call(const msv_alloc *a, const msv_real tau[6], const msv_real *t_prev,
                           msv_real dt, const msv_real *t_start, unsigned max_iter,
-                          msv_alloc_warm *warm, msv_alloc_res *out);
+                          msv_alloc_res *out);
 
 #endif /* MSVCTL_INTERNAL_H */
