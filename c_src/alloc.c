@@ -3298,6 +3298,10 @@ static MSV_NOINLINE msv_status alloc_public(const msv_alloc *a, const msv_real t
     /* without a warm start (warm NULL): a cold start with no budget, its set not kept */
     r.warm.lo_set = (warm != NULL) ? warm->lo_set : 0u;
     r.warm.hi_set = (warm != NULL) ? warm->hi_set : 0u;
+    r.sat_mask = 0u; /* (msv_alloc_call sets them: cppcheck wants r whole) */
+    r.axis_limited = 0u;
+    r.iterations = 0u;
+    r.capped = 0;
     st = msv_alloc_call(a, tau, t_prev, dt, t_start, max_iter, &r);
     if (st == MSV_OK && warm != NULL) {
         *warm = r.warm;
