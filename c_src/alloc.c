@@ -634,11 +634,12 @@ static MSV_NOINLINE unsigned kkt_residual(const lsq_rows *p, unsigned rmask, con
     for (i = 0; i < p->n; ++i) {
         nu[i] = MSV_R(0);
     }
+    /* r = Nh (g - E nu), kept for the current nu through the passes */
+    kkt_project(p, ax, nr, g, lo_set, F, nu, Gh, hdrop, y, r);
     for (it = 0; it < 3u * NM; ++it) {
         msv_real wbest = tol;
         unsigned jb = NM, inner;
         /* w = E' Nh (g - E nu) */
-        kkt_project(p, ax, nr, g, lo_set, F, nu, Gh, hdrop, y, r);
         for (i = 0; i < p->n; ++i) {
             const msv_real w = (lo_set & (1u << i)) ? r[i] : -r[i];
             if ((F & ~(passive | excluded) & (1u << i)) && w > wbest) {
@@ -660,6 +661,7 @@ static MSV_NOINLINE unsigned kkt_residual(const lsq_rows *p, unsigned rmask, con
                 /* the new bound depends on the passive ones: it cannot lower the residual */
                 passive &= ~(1u << jb);
                 excluded |= 1u << jb;
+                inner = NM; /* r again below (nu may have moved) */
                 break;
             }
             rows_mul(p, ax, nr, C, g, y);
@@ -685,6 +687,10 @@ static MSV_NOINLINE unsigned kkt_residual(const lsq_rows *p, unsigned rmask, con
                 for (i = 0; i < p->n; ++i) {
                     nu[i] = (passive & (1u << i)) ? z[i] : nu[i];
                 }
+                /* the residual of this least squares is Nh (g - E nu): g_C - K_C' y on C
+                 * (K_C (g_C - K_C' y) = 0, and K_C has the rank of K), 0 on the passive
+                 * coordinates (matched by nu); no projection through Gh */
+                rows_back(p, ax, nr, C, g, y, r);
                 break;
             }
             for (i = 0; i < p->n; ++i) {
@@ -697,9 +703,10 @@ static MSV_NOINLINE unsigned kkt_residual(const lsq_rows *p, unsigned rmask, con
                 }
             }
         }
+        if (inner == NM) {
+            kkt_project(p, ax, nr, g, lo_set, F, nu, Gh, hdrop, y, r);
+        }
     }
-    /* r = Nh (g - E nu) */
-    kkt_project(p, ax, nr, g, lo_set, F, nu, Gh, hdrop, y, r);
     excluded = 0u; /* now: the bounds of positive multiplier */
     for (i = 0; i < p->n; ++i) {
         if ((F & (1u << i)) && nu[i] > tol) {
