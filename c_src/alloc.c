@@ -2206,10 +2206,39 @@ static int lean_rows(const lean_prob *q, unsigned U, unsigned nU, lean_fac *fac)
 }
 
 /* the column Gram's buffer: 6 m columns and the packed m x m Gram (m <= NM free thrusters)
- * at its end, offset o = COLW - TRI(m) >= 15. Row u of the Gram, formed after rows above
- * it, starts at o + TRI(u) >= 6 u (6 u - TRI(u) = 15 - (u - 5)(u - 6) / 2 <= 15): above the
- * columns 0 .. u - 1 it still reads; and 6 m <= COLW ((m - 5)(m - 6) >= 0) */
+ * at offset o = COLW - TRI(NM) = 15 (room for TRI(NM), and for col_solve's 6 x 6 padding
+ * when NM >= 6). Row u of the Gram, formed after rows above it, starts at o + TRI(u) >= 6 u
+ * (6 u - TRI(u) = 15 - (u - 5)(u - 6) / 2 <= 15): above the columns 0 .. u - 1 it still
+ * reads; and 6 m <= COLW ((m - 5)(m - 6) >= 0) */
 #define COLW (TRI(NM) + 15u)
+
+/* whether m free columns take the padded 6 x 6 kernels in col_solve (the buffer holds 21
+ * values from the Gram's offset when NM >= 6) */
+#define COL_PAD(m) (NM >= 6u && (m) >= 3u && (m) <= 6u)
+
+/* the column Gram's factor (in place, GRAM_OWN / GRAM_MAX) and the solve of z (m values);
+ * returns the dropped columns. Three to six columns: the Gram is the leading block of a
+ * 6 x 6 packed one padded with zeros (P holds 21 values), factored and solved by the
+ * written-out kernels, the same operations in the same order on the leading block (the
+ * padding's columns are dropped, its values 0; z then holds 6 values) */
+static MSV_NOINLINE unsigned col_solve(msv_real *P, unsigned m, msv_real *z)
+{
+    unsigned u, dropped;
+    if (!COL_PAD(m)) {
+        dropped = pchol(P, m, GRAM_OWN, GRAM_MAX);
+        pchol_solve(P, m, dropped, z);
+        return dropped;
+    }
+    for (u = TRI(m); u < TRI(6u); ++u) {
+        P[u] = MSV_R(0);
+    }
+    for (u = m; u < 6u; ++u) {
+        z[u] = MSV_R(0);
+    }
+    dropped = pchol6(P, GRAM_OWN, GRAM_MAX);
+    pchol_solve6(P, dropped, z);
+    return dropped & ((1u << m) - 1u);
+}
 
 /*
  * The one level: minimise ||S (B T - tau)||^2 over the box from the feasible T with the
@@ -2292,10 +2321,10 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
                 colrank = (nU == 6u && rd == 0u); /* six independent columns */
             } else {
                 /* the column Gram of the scaled columns c_i S b_i, dependent ones dropped,
-                 * in one buffer (COLW): the columns at its start, the packed Gram at its end,
+                 * in one buffer (COLW): the columns at its start, the packed Gram at offset 15,
                  * its rows formed last to first; row u overwrites only columns above u (dead
                  * by then), each entry the six products in order, column u in registers */
-                msv_real W[COLW], *const Pc = W + (COLW - TRI(nU));
+                msv_real W[COLW], *const Pc = W + (COLW - TRI(NM));
                 unsigned u, v, dropped;
                 for (u = 0; u < nU; ++u) {
                     const unsigned iu = idx[u];
@@ -2333,8 +2362,7 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
                     p[u] = g;
                 }
                 /* (six free columns come here only with two dependent rows or more) */
-                dropped = pchol(Pc, nU, GRAM_OWN, GRAM_MAX);
-                pchol_solve(Pc, nU, dropped, z);
+                dropped = col_solve(Pc, nU, z);
                 /* dlt_(idx u) = -c z_u in place, last to first (idx[u] >= u: z_u is read
                  * before its place is written), then 0 outside U */
                 for (u = nU; u-- > 0u;) {
