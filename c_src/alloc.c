@@ -2206,13 +2206,13 @@ static int lean_rows(const lean_prob *q, unsigned U, unsigned nU, lean_fac *fac)
 }
 
 /* the column Gram's buffer: 6 m columns and the packed m x m Gram (m <= NM free thrusters)
- * at offset o = COLW - TRI(NM) = 15 (room for TRI(NM), and for col_solve's 6 x 6 padding
+ * at offset o = COLW - TRI(NM) = 15 (room for TRI(NM), and for lean_col_solve's 6 x 6 padding
  * when NM >= 6). Row u of the Gram, formed after rows above it, starts at o + TRI(u) >= 6 u
  * (6 u - TRI(u) = 15 - (u - 5)(u - 6) / 2 <= 15): above the columns 0 .. u - 1 it still
  * reads; and 6 m <= COLW ((m - 5)(m - 6) >= 0) */
 #define COLW (TRI(NM) + 15u)
 
-/* whether m free columns take the padded 6 x 6 kernels in col_solve (the buffer holds 21
+/* whether m free columns take the padded 6 x 6 kernels in lean_col_solve (the buffer holds 21
  * values from the Gram's offset when NM >= 6) */
 #define COL_PAD(m) (NM >= 6u && (m) >= 3u && (m) <= 6u)
 
@@ -2221,7 +2221,7 @@ static int lean_rows(const lean_prob *q, unsigned U, unsigned nU, lean_fac *fac)
  * 6 x 6 packed one padded with zeros (P holds 21 values), factored and solved by the
  * written-out kernels, the same operations in the same order on the leading block (the
  * padding's columns are dropped, its values 0; z then holds 6 values) */
-static MSV_NOINLINE unsigned col_solve(msv_real *P, unsigned m, msv_real *z)
+static MSV_NOINLINE unsigned lean_col_solve(msv_real *P, unsigned m, msv_real *z)
 {
     unsigned u, dropped;
     if (!COL_PAD(m)) {
@@ -2362,7 +2362,7 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
                     p[u] = g;
                 }
                 /* (six free columns come here only with two dependent rows or more) */
-                dropped = col_solve(Pc, nU, z);
+                dropped = lean_col_solve(Pc, nU, z);
                 /* dlt_(idx u) = -c z_u in place, last to first (idx[u] >= u: z_u is read
                  * before its place is written), then 0 outside U */
                 for (u = nU; u-- > 0u;) {
