@@ -2144,20 +2144,41 @@ static void lean_after_move(const lean_prob *q, unsigned block, msv_real alpha, 
  * dropped) depends on the ones before it: v = [-L11'^-1 l_j; 1; 0] (G v = 0) */
 static void gram_null(const msv_real *L, unsigned dropped, msv_real v[6])
 {
-    unsigned j = 0u, k, m;
+    /* written out: the same operations in the same order as the substitution
+     * v_k = (-l_jk - sum_(k < m < j) L_mk v_m) / L_kk, k = j - 1 .. 0 (a term of m >= j
+     * subtracts +0: no change) */
+    const msv_real *Lj;
+    msv_real s, v0, v1, v2, v3, v4;
+    unsigned j = 0u;
     while (!(dropped & (1u << j))) {
         ++j;
     }
-    for (k = 0; k < 6u; ++k) {
-        v[k] = (k == j) ? MSV_R(1) : MSV_R(0);
-    }
-    for (k = j; k-- > 0u;) {
-        msv_real s = -L[TRI(j) + k];
-        for (m = k + 1u; m < j; ++m) {
-            s -= L[TRI(m) + k] * v[m];
-        }
-        v[k] = s / L[TRI(k) + k];
-    }
+    Lj = L + TRI(j);
+    v4 = (j > 4u) ? -Lj[4] / L[14] : ((j == 4u) ? MSV_R(1) : MSV_R(0));
+    s = -Lj[3];
+    s -= (j > 4u) ? L[13] * v4 : MSV_R(0);
+    v3 = (j > 3u) ? s / L[9] : ((j == 3u) ? MSV_R(1) : MSV_R(0));
+    s = -Lj[2];
+    s -= (j > 3u) ? L[8] * v3 : MSV_R(0);
+    s -= (j > 4u) ? L[12] * v4 : MSV_R(0);
+    v2 = (j > 2u) ? s / L[5] : ((j == 2u) ? MSV_R(1) : MSV_R(0));
+    s = -Lj[1];
+    s -= (j > 2u) ? L[4] * v2 : MSV_R(0);
+    s -= (j > 3u) ? L[7] * v3 : MSV_R(0);
+    s -= (j > 4u) ? L[11] * v4 : MSV_R(0);
+    v1 = (j > 1u) ? s / L[2] : ((j == 1u) ? MSV_R(1) : MSV_R(0));
+    s = -Lj[0];
+    s -= (j > 1u) ? L[1] * v1 : MSV_R(0);
+    s -= (j > 2u) ? L[3] * v2 : MSV_R(0);
+    s -= (j > 3u) ? L[6] * v3 : MSV_R(0);
+    s -= (j > 4u) ? L[10] * v4 : MSV_R(0);
+    v0 = (j > 0u) ? s / L[0] : MSV_R(1);
+    v[0] = v0;
+    v[1] = v1;
+    v[2] = v2;
+    v[3] = v3;
+    v[4] = v4;
+    v[5] = (j == 5u) ? MSV_R(1) : MSV_R(0);
 }
 
 /* the row Gram's factor over a free set (it depends on the set only): lean_level and
