@@ -2309,7 +2309,7 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
             hand[0] = has_ew ? e : hand[0];
             fac->e0 = (it == 0u) ? e : fac->e0;
         }
-        for (i = 0; i < q->n; ++i) {
+        for (i = 0; i < q->n && !free_step; ++i) {
             if (U & (1u << i)) {
                 idx[nU++] = (unsigned char)i;
             }
@@ -2397,8 +2397,8 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
                 colrank = (nU <= 6u && dropped == 0u);
                 step = step_size(q, T, dlt, U, &xs);
             }
-        } else if (nU == 0u) {
-            colrank = 1;
+        } else if (U == 0u) {
+            colrank = 1; /* (nU is counted only for a step) */
         }
         free_step = 0;
         if (!(step > MSV_R(0))) {
@@ -2415,9 +2415,12 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
                 if (!(F & q->healthy & (1u << i))) {
                     continue;
                 }
-                for (j = 0; j < 6; ++j) {
-                    v += a->B[j][i] * r[j];
-                }
+                v += a->B[0][i] * r[0];
+                v += a->B[1][i] * r[1];
+                v += a->B[2][i] * r[2];
+                v += a->B[3][i] * r[3];
+                v += a->B[4][i] * r[4];
+                v += a->B[5][i] * r[5];
                 v *= q->c[i];
                 v = (*lo_set & (1u << i)) ? v : -v;
                 if (v > q->t.tol_g) {
