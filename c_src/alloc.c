@@ -27,6 +27,23 @@
 #define MSV_INLINE
 #endif
 
+/* the index of the lowest set bit of m != 0 (loops over the thrusters of a set visit them in
+ * ascending order, as a loop over all with a bit test would) */
+#if defined(__GNUC__)
+#define LOW_BIT(m) ((unsigned)__builtin_ctz(m))
+#else
+static unsigned low_bit(unsigned m)
+{
+    unsigned i = 0u;
+    while (!(m & 1u)) {
+        m >>= 1;
+        ++i;
+    }
+    return i;
+}
+#define LOW_BIT(m) low_bit(m)
+#endif
+
 /* column i of B: the unit direction u and the moment r x u */
 static msv_status thruster_column(const msv_vehicle *veh, unsigned i, msv_real col[6])
 {
@@ -1911,40 +1928,39 @@ static MSV_NOINLINE void row_gram(const lean_prob *q, unsigned U, msv_real G[21]
     msv_real g00 = 0, g10 = 0, g11 = 0, g20 = 0, g21 = 0, g22 = 0, g30 = 0, g31 = 0, g32 = 0,
              g33 = 0, g40 = 0, g41 = 0, g42 = 0, g43 = 0, g44 = 0, g50 = 0, g51 = 0, g52 = 0,
              g53 = 0, g54 = 0, g55 = 0;
-    unsigned i;
-    for (i = 0; i < q->n; ++i) {
-        if (U & (1u << i)) {
-            const msv_real c0 = s0 * B[i], c1 = s1 * B[NM + i], c2 = s2 * B[2u * NM + i],
-                           c3 = s3 * B[3u * NM + i], c4 = s4 * B[4u * NM + i],
-                           c5 = s5 * B[5u * NM + i], w = q->c[i] * q->c[i];
-            msv_real t = w * c0;
-            g00 += t * c0;
-            t = w * c1;
-            g10 += t * c0;
-            g11 += t * c1;
-            t = w * c2;
-            g20 += t * c0;
-            g21 += t * c1;
-            g22 += t * c2;
-            t = w * c3;
-            g30 += t * c0;
-            g31 += t * c1;
-            g32 += t * c2;
-            g33 += t * c3;
-            t = w * c4;
-            g40 += t * c0;
-            g41 += t * c1;
-            g42 += t * c2;
-            g43 += t * c3;
-            g44 += t * c4;
-            t = w * c5;
-            g50 += t * c0;
-            g51 += t * c1;
-            g52 += t * c2;
-            g53 += t * c3;
-            g54 += t * c4;
-            g55 += t * c5;
-        }
+    unsigned m;
+    for (m = U; m != 0u; m &= m - 1u) {
+        const unsigned i = LOW_BIT(m);
+        const msv_real c0 = s0 * B[i], c1 = s1 * B[NM + i], c2 = s2 * B[2u * NM + i],
+                       c3 = s3 * B[3u * NM + i], c4 = s4 * B[4u * NM + i],
+                       c5 = s5 * B[5u * NM + i], w = q->c[i] * q->c[i];
+        msv_real t = w * c0;
+        g00 += t * c0;
+        t = w * c1;
+        g10 += t * c0;
+        g11 += t * c1;
+        t = w * c2;
+        g20 += t * c0;
+        g21 += t * c1;
+        g22 += t * c2;
+        t = w * c3;
+        g30 += t * c0;
+        g31 += t * c1;
+        g32 += t * c2;
+        g33 += t * c3;
+        t = w * c4;
+        g40 += t * c0;
+        g41 += t * c1;
+        g42 += t * c2;
+        g43 += t * c3;
+        g44 += t * c4;
+        t = w * c5;
+        g50 += t * c0;
+        g51 += t * c1;
+        g52 += t * c2;
+        g53 += t * c3;
+        g54 += t * c4;
+        g55 += t * c5;
     }
     G[0] = g00;
     G[1] = g10;
@@ -1982,17 +1998,16 @@ static void lean_wrench(const lean_prob *q, const msv_real *T, unsigned U, msv_r
 {
     const msv_real *B = &q->a->B[0][0], *S = q->a->wrench_weight;
     msv_real y0 = 0, y1 = 0, y2 = 0, y3 = 0, y4 = 0, y5 = 0;
-    unsigned i;
-    for (i = 0; i < q->n; ++i) {
-        if (U & (1u << i)) {
-            const msv_real t = T[i];
-            y0 += B[i] * t;
-            y1 += B[NM + i] * t;
-            y2 += B[2u * NM + i] * t;
-            y3 += B[3u * NM + i] * t;
-            y4 += B[4u * NM + i] * t;
-            y5 += B[5u * NM + i] * t;
-        }
+    unsigned m;
+    for (m = U; m != 0u; m &= m - 1u) {
+        const unsigned i = LOW_BIT(m);
+        const msv_real t = T[i];
+        y0 += B[i] * t;
+        y1 += B[NM + i] * t;
+        y2 += B[2u * NM + i] * t;
+        y3 += B[3u * NM + i] * t;
+        y4 += B[4u * NM + i] * t;
+        y5 += B[5u * NM + i] * t;
     }
     y[0] = S[0] * y0;
     y[1] = S[1] * y1;
@@ -2087,10 +2102,11 @@ static unsigned lean_move(const lean_prob *q, msv_real *T, const msv_real *dlt, 
     const msv_real *const lo = q->lo, *const hi = q->hi; /* (not reloaded after stores to T) */
     const msv_real tol = q->t.tol_x * xs;
     msv_real al = tmax;
-    unsigned i, block = NM;
-    for (i = 0; i < q->n; ++i) {
+    unsigned i, m, block = NM;
+    for (m = U; m != 0u; m &= m - 1u) {
         msv_real r;
-        if (!(U & (1u << i)) || dlt[i] == MSV_R(0)) {
+        i = LOW_BIT(m);
+        if (dlt[i] == MSV_R(0)) {
             continue;
         }
         r = ((dlt[i] > MSV_R(0)) ? hi[i] - T[i] : lo[i] - T[i]) / dlt[i];
@@ -2100,18 +2116,16 @@ static unsigned lean_move(const lean_prob *q, msv_real *T, const msv_real *dlt, 
             block = i;
         }
     }
-    for (i = 0; i < q->n; ++i) {
-        if (U & (1u << i)) {
-            msv_real x = T[i] + al * dlt[i];
-            x = (x > hi[i]) ? hi[i] : ((x < lo[i]) ? lo[i] : x);
-            T[i] = x;
-        }
+    for (m = U; m != 0u; m &= m - 1u) {
+        msv_real x;
+        i = LOW_BIT(m);
+        x = T[i] + al * dlt[i];
+        x = (x > hi[i]) ? hi[i] : ((x < lo[i]) ? lo[i] : x);
+        T[i] = x;
     }
     if (block != NM) {
-        for (i = 0; i < q->n; ++i) {
-            if (!(U & (1u << i))) {
-                continue;
-            }
+        for (m = U; m != 0u; m &= m - 1u) {
+            i = LOW_BIT(m);
             if (i == block ? dlt[i] > MSV_R(0)
                            : (T[i] >= hi[i] - tol && dlt[i] > MSV_R(0))) {
                 T[i] = hi[i];
