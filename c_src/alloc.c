@@ -2292,7 +2292,7 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
 {
     const msv_alloc *a = q->a;
     msv_real r[6], dlt[NM], *const hand = fac->u.k.hand;
-    unsigned it, i, j, no_release = 0u, released = 0u;
+    unsigned it, i, j, m, no_release = 0u, released = 0u;
     int free_step = 0, colrank = 0, first = 1, has_ew = 0;
     for (it = 0; it < q->lim; ++it) {
         const unsigned F = *lo_set | *hi_set;
@@ -2424,11 +2424,9 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
             for (j = 0; j < 6; ++j) {
                 r[j] *= a->wrench_weight[j];
             }
-            for (i = 0; i < q->n; ++i) {
+            for (m = F & q->healthy; m != 0u; m &= m - 1u) {
                 msv_real v = MSV_R(0);
-                if (!(F & q->healthy & (1u << i))) {
-                    continue;
-                }
+                i = LOW_BIT(m);
                 v += a->B[0][i] * r[0];
                 v += a->B[1][i] * r[1];
                 v += a->B[2][i] * r[2];
@@ -2510,7 +2508,7 @@ static MSV_NOINLINE int lean_vertex_ok(const lean_prob *q, lean_fac *fac, const 
                                        unsigned F, unsigned lo_set)
 {
     msv_real v[6], tlo = -MSV_R(1e30), thi = MSV_R(1e30), hmax = MSV_R(0);
-    unsigned i, k;
+    unsigned k, m;
     if ((fac->dropped & (fac->dropped - 1u)) != 0u) {
         return 0; /* more than one null direction: the non-negative least squares */
     }
@@ -2519,17 +2517,14 @@ static MSV_NOINLINE int lean_vertex_ok(const lean_prob *q, lean_fac *fac, const 
         v[k] *= q->a->wrench_weight[k];
     }
     /* h_i over the fixed bounds only (the others are 0) */
-    for (i = 0; i < q->n; ++i) {
-        if (F & (1u << i)) {
-            const msv_real h = q->c[i] * vertex_h(&q->a->B[0][i], v);
-            hmax = (MSV_FABS(h) > hmax) ? MSV_FABS(h) : hmax;
-        }
+    for (m = F; m != 0u; m &= m - 1u) {
+        const unsigned i = LOW_BIT(m);
+        const msv_real h = q->c[i] * vertex_h(&q->a->B[0][i], v);
+        hmax = (MSV_FABS(h) > hmax) ? MSV_FABS(h) : hmax;
     }
-    for (i = 0; i < q->n; ++i) {
+    for (m = F; m != 0u; m &= m - 1u) {
         msv_real h, a, b;
-        if (!(F & (1u << i))) {
-            continue;
-        }
+        const unsigned i = LOW_BIT(m);
         h = vertex_h(&q->a->B[0][i], v) * q->c[i];
         /* signed multiplier b - t a >= 0 (its bound's side) */
         a = (lo_set & (1u << i)) ? h : -h;
@@ -2649,7 +2644,7 @@ static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_
     /* T_old, dlt and z are dead while kkt_residual runs: its multipliers (T_old), its
      * residual (dlt: each dlt_i is formed from r_i alone) and the gradient (z) */
     msv_real *const T_old = buf, *const dlt = buf + NM, *const z = buf + 2 * NM;
-    unsigned it, i, no_release = 0u, released = 0u;
+    unsigned it, i, m, no_release = 0u, released = 0u;
     int free_step = 0;
     if (ew != NULL) {
         e0 = ew[0]; /* lean_err of this T, from lean_level's last iteration */
@@ -2683,11 +2678,9 @@ static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_
         if (!(step > MSV_R(0))) {
             msv_real best = MSV_R(0);
             unsigned pick = NM;
-            for (i = 0; i < q->n; ++i) {
+            for (m = F & q->healthy; m != 0u; m &= m - 1u) {
                 msv_real v;
-                if (!(F & q->healthy & (1u << i))) {
-                    continue;
-                }
+                i = LOW_BIT(m);
                 v = -dlt[i] / q->c[i];
                 v = (*lo_set & (1u << i)) ? v : -v;
                 if (!(no_release & (1u << i)) && v < -q->t.tol_n && v < best) {
