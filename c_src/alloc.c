@@ -28,6 +28,23 @@
 #define MSV_INLINE
 #endif
 
+/* the index of the lowest set bit of m != 0 (loops over the thrusters of a set visit them in
+ * ascending order, as a loop over all with a bit test would) */
+#if defined(__GNUC__)
+#define LOW_BIT(m) ((unsigned)__builtin_ctz(m))
+#else
+static unsigned low_bit(unsigned m)
+{
+    unsigned i = 0u;
+    while (!(m & 1u)) {
+        m >>= 1;
+        ++i;
+    }
+    return i;
+}
+#define LOW_BIT(m) low_bit(m)
+#endif
+
 /* column i of B: the unit direction u and the moment r x u */
 static msv_status thruster_column(const msv_vehicle *veh, unsigned i, msv_real col[6])
 {
@@ -637,11 +654,12 @@ static MSV_NOINLINE unsigned kkt_residual(const lsq_rows *p, unsigned rmask, uns
     for (i = 0; i < p->n; ++i) {
         nu[i] = MSV_R(0);
     }
+    /* r = Nh (g - E nu), kept for the current nu through the passes */
+    kkt_project(p, ax, nr, g, lo_set, F, nu, Gh, hdrop, y, r);
     for (it = 0; it < 3u * NM; ++it) {
         msv_real wbest = tol;
         unsigned jb = NM, inner;
         /* w = E' Nh (g - E nu) */
-        kkt_project(p, ax, nr, g, lo_set, F, nu, Gh, hdrop, y, r);
         for (i = 0; i < p->n; ++i) {
             const msv_real w = (lo_set & (1u << i)) ? r[i] : -r[i];
             if ((F & ~(passive | excluded) & (1u << i)) && w > wbest) {
@@ -663,6 +681,7 @@ static MSV_NOINLINE unsigned kkt_residual(const lsq_rows *p, unsigned rmask, uns
                 /* the new bound depends on the passive ones: it cannot lower the residual */
                 passive &= ~(1u << jb);
                 excluded |= 1u << jb;
+                inner = NM; /* r again below (nu may have moved) */
                 break;
             }
             rows_mul(p, ax, nr, C, g, y);
@@ -688,6 +707,10 @@ static MSV_NOINLINE unsigned kkt_residual(const lsq_rows *p, unsigned rmask, uns
                 for (i = 0; i < p->n; ++i) {
                     nu[i] = (passive & (1u << i)) ? z[i] : nu[i];
                 }
+                /* the residual of this least squares is Nh (g - E nu): g_C - K_C' y on C
+                 * (K_C (g_C - K_C' y) = 0, and K_C has the rank of K), 0 on the passive
+                 * coordinates (matched by nu); no projection through Gh */
+                rows_back(p, ax, nr, C, g, y, r);
                 break;
             }
             for (i = 0; i < p->n; ++i) {
@@ -700,9 +723,10 @@ static MSV_NOINLINE unsigned kkt_residual(const lsq_rows *p, unsigned rmask, uns
                 }
             }
         }
+        if (inner == NM) {
+            kkt_project(p, ax, nr, g, lo_set, F, nu, Gh, hdrop, y, r);
+        }
     }
-    /* r = Nh (g - E nu) */
-    kkt_project(p, ax, nr, g, lo_set, F, nu, Gh, hdrop, y, r);
     excluded = 0u; /* now: the bounds of positive multiplier */
     for (i = 0; i < p->n; ++i) {
         if ((F & (1u << i)) && nu[i] > tol) {
@@ -1939,40 +1963,39 @@ static MSV_NOINLINE void row_gram(const lean_prob *q, unsigned U, msv_real G[21]
     msv_real g00 = 0, g10 = 0, g11 = 0, g20 = 0, g21 = 0, g22 = 0, g30 = 0, g31 = 0, g32 = 0,
              g33 = 0, g40 = 0, g41 = 0, g42 = 0, g43 = 0, g44 = 0, g50 = 0, g51 = 0, g52 = 0,
              g53 = 0, g54 = 0, g55 = 0;
-    unsigned i;
-    for (i = 0; i < q->r.n; ++i) {
-        if (U & (1u << i)) {
-            const msv_real c0 = s0 * B[i], c1 = s1 * B[NM + i], c2 = s2 * B[2u * NM + i],
-                           c3 = s3 * B[3u * NM + i], c4 = s4 * B[4u * NM + i],
-                           c5 = s5 * B[5u * NM + i], w = q->c[i] * q->c[i];
-            msv_real t = w * c0;
-            g00 += t * c0;
-            t = w * c1;
-            g10 += t * c0;
-            g11 += t * c1;
-            t = w * c2;
-            g20 += t * c0;
-            g21 += t * c1;
-            g22 += t * c2;
-            t = w * c3;
-            g30 += t * c0;
-            g31 += t * c1;
-            g32 += t * c2;
-            g33 += t * c3;
-            t = w * c4;
-            g40 += t * c0;
-            g41 += t * c1;
-            g42 += t * c2;
-            g43 += t * c3;
-            g44 += t * c4;
-            t = w * c5;
-            g50 += t * c0;
-            g51 += t * c1;
-            g52 += t * c2;
-            g53 += t * c3;
-            g54 += t * c4;
-            g55 += t * c5;
-        }
+    unsigned m;
+    for (m = U; m != 0u; m &= m - 1u) {
+        const unsigned i = LOW_BIT(m);
+        const msv_real c0 = s0 * B[i], c1 = s1 * B[NM + i], c2 = s2 * B[2u * NM + i],
+                       c3 = s3 * B[3u * NM + i], c4 = s4 * B[4u * NM + i],
+                       c5 = s5 * B[5u * NM + i], w = q->c[i] * q->c[i];
+        msv_real t = w * c0;
+        g00 += t * c0;
+        t = w * c1;
+        g10 += t * c0;
+        g11 += t * c1;
+        t = w * c2;
+        g20 += t * c0;
+        g21 += t * c1;
+        g22 += t * c2;
+        t = w * c3;
+        g30 += t * c0;
+        g31 += t * c1;
+        g32 += t * c2;
+        g33 += t * c3;
+        t = w * c4;
+        g40 += t * c0;
+        g41 += t * c1;
+        g42 += t * c2;
+        g43 += t * c3;
+        g44 += t * c4;
+        t = w * c5;
+        g50 += t * c0;
+        g51 += t * c1;
+        g52 += t * c2;
+        g53 += t * c3;
+        g54 += t * c4;
+        g55 += t * c5;
     }
     G[0] = g00;
     G[1] = g10;
@@ -2010,17 +2033,16 @@ static void lean_wrench(const lean_prob *q, const msv_real *T, unsigned U, msv_r
 {
     const msv_real *B = &q->r.a->B[0][0], *S = q->r.a->wrench_weight;
     msv_real y0 = 0, y1 = 0, y2 = 0, y3 = 0, y4 = 0, y5 = 0;
-    unsigned i;
-    for (i = 0; i < q->r.n; ++i) {
-        if (U & (1u << i)) {
-            const msv_real t = T[i];
-            y0 += B[i] * t;
-            y1 += B[NM + i] * t;
-            y2 += B[2u * NM + i] * t;
-            y3 += B[3u * NM + i] * t;
-            y4 += B[4u * NM + i] * t;
-            y5 += B[5u * NM + i] * t;
-        }
+    unsigned m;
+    for (m = U; m != 0u; m &= m - 1u) {
+        const unsigned i = LOW_BIT(m);
+        const msv_real t = T[i];
+        y0 += B[i] * t;
+        y1 += B[NM + i] * t;
+        y2 += B[2u * NM + i] * t;
+        y3 += B[3u * NM + i] * t;
+        y4 += B[4u * NM + i] * t;
+        y5 += B[5u * NM + i] * t;
     }
     y[0] = S[0] * y0;
     y[1] = S[1] * y1;
@@ -2115,10 +2137,11 @@ static unsigned lean_move(const lean_prob *q, msv_real *T, const msv_real *dlt, 
     const msv_real *const lo = q->lo, *const hi = q->hi; /* (not reloaded after stores to T) */
     const msv_real tol = q->t.tol_x * xs;
     msv_real al = tmax;
-    unsigned i, block = NM;
-    for (i = 0; i < q->r.n; ++i) {
+    unsigned i, m, block = NM;
+    for (m = U; m != 0u; m &= m - 1u) {
         msv_real r;
-        if (!(U & (1u << i)) || dlt[i] == MSV_R(0)) {
+        i = LOW_BIT(m);
+        if (dlt[i] == MSV_R(0)) {
             continue;
         }
         r = ((dlt[i] > MSV_R(0)) ? hi[i] - T[i] : lo[i] - T[i]) / dlt[i];
@@ -2128,18 +2151,16 @@ static unsigned lean_move(const lean_prob *q, msv_real *T, const msv_real *dlt, 
             block = i;
         }
     }
-    for (i = 0; i < q->r.n; ++i) {
-        if (U & (1u << i)) {
-            msv_real x = T[i] + al * dlt[i];
-            x = (x > hi[i]) ? hi[i] : ((x < lo[i]) ? lo[i] : x);
-            T[i] = x;
-        }
+    for (m = U; m != 0u; m &= m - 1u) {
+        msv_real x;
+        i = LOW_BIT(m);
+        x = T[i] + al * dlt[i];
+        x = (x > hi[i]) ? hi[i] : ((x < lo[i]) ? lo[i] : x);
+        T[i] = x;
     }
     if (block != NM) {
-        for (i = 0; i < q->r.n; ++i) {
-            if (!(U & (1u << i))) {
-                continue;
-            }
+        for (m = U; m != 0u; m &= m - 1u) {
+            i = LOW_BIT(m);
             if (i == block ? dlt[i] > MSV_R(0)
                            : (T[i] >= hi[i] - tol && dlt[i] > MSV_R(0))) {
                 T[i] = hi[i];
@@ -2172,26 +2193,48 @@ static void lean_after_move(const lean_prob *q, unsigned block, msv_real alpha, 
  * dropped) depends on the ones before it: v = [-L11'^-1 l_j; 1; 0] (G v = 0) */
 static void gram_null(const msv_real *L, unsigned dropped, msv_real v[6])
 {
-    unsigned j = 0u, k, m;
+    /* written out: the same operations in the same order as the substitution
+     * v_k = (-l_jk - sum_(k < m < j) L_mk v_m) / L_kk, k = j - 1 .. 0 (a term of m >= j
+     * subtracts +0: no change) */
+    const msv_real *Lj;
+    msv_real s, v0, v1, v2, v3, v4;
+    unsigned j = 0u;
     while (!(dropped & (1u << j))) {
         ++j;
     }
-    for (k = 0; k < 6u; ++k) {
-        v[k] = (k == j) ? MSV_R(1) : MSV_R(0);
-    }
-    for (k = j; k-- > 0u;) {
-        msv_real s = -L[TRI(j) + k];
-        for (m = k + 1u; m < j; ++m) {
-            s -= L[TRI(m) + k] * v[m];
-        }
-        v[k] = s / L[TRI(k) + k];
-    }
+    Lj = L + TRI(j);
+    v4 = (j > 4u) ? -Lj[4] / L[14] : ((j == 4u) ? MSV_R(1) : MSV_R(0));
+    s = -Lj[3];
+    s -= (j > 4u) ? L[13] * v4 : MSV_R(0);
+    v3 = (j > 3u) ? s / L[9] : ((j == 3u) ? MSV_R(1) : MSV_R(0));
+    s = -Lj[2];
+    s -= (j > 3u) ? L[8] * v3 : MSV_R(0);
+    s -= (j > 4u) ? L[12] * v4 : MSV_R(0);
+    v2 = (j > 2u) ? s / L[5] : ((j == 2u) ? MSV_R(1) : MSV_R(0));
+    s = -Lj[1];
+    s -= (j > 2u) ? L[4] * v2 : MSV_R(0);
+    s -= (j > 3u) ? L[7] * v3 : MSV_R(0);
+    s -= (j > 4u) ? L[11] * v4 : MSV_R(0);
+    v1 = (j > 1u) ? s / L[2] : ((j == 1u) ? MSV_R(1) : MSV_R(0));
+    s = -Lj[0];
+    s -= (j > 1u) ? L[1] * v1 : MSV_R(0);
+    s -= (j > 2u) ? L[3] * v2 : MSV_R(0);
+    s -= (j > 3u) ? L[6] * v3 : MSV_R(0);
+    s -= (j > 4u) ? L[10] * v4 : MSV_R(0);
+    v0 = (j > 0u) ? s / L[0] : MSV_R(1);
+    v[0] = v0;
+    v[1] = v1;
+    v[2] = v2;
+    v[3] = v3;
+    v[4] = v4;
+    v[5] = (j == 5u) ? MSV_R(1) : MSV_R(0);
 }
 
 /* the column Gram's buffer: 6 m columns and the packed m x m Gram (m <= NM free thrusters)
- * at its end, offset o = COLW - TRI(m) >= 15. Row u of the Gram, formed after rows above
- * it, starts at o + TRI(u) >= 6 u (6 u - TRI(u) = 15 - (u - 5)(u - 6) / 2 <= 15): above the
- * columns 0 .. u - 1 it still reads; and 6 m <= COLW ((m - 5)(m - 6) >= 0) */
+ * at offset o = COLW - TRI(NM) = 15 (room for TRI(NM), and for lean_col_solve's 6 x 6
+ * padding when NM >= 6). Row u of the Gram, formed after rows above it, starts at
+ * o + TRI(u) >= 6 u (6 u - TRI(u) = 15 - (u - 5)(u - 6) / 2 <= 15): above the columns
+ * 0 .. u - 1 it still reads; and 6 m <= COLW ((m - 5)(m - 6) >= 0) */
 #define COLW (TRI(NM) + 15u)
 /* the level's share of lean_fac before its r: the column Gram, and at least the row
  * factor and its null vector (which it must not overwrite while they are kept) */
@@ -2276,10 +2319,10 @@ static MSV_NOINLINE msv_real *lean_colgram(const lean_prob *q, lean_fac *fac,
     msv_real *const z = fac->u.l.dlt;
     unsigned j;
     /* the column Gram of the scaled columns c_i S b_i, dependent ones dropped,
-     * in one buffer (COLW): the columns at its start, the packed Gram at its end,
+     * in one buffer (COLW): the columns at its start, the packed Gram at offset 15,
      * its rows formed last to first; row u overwrites only columns above u (dead
      * by then), each entry the six products in order, column u in registers */
-    msv_real *const W = fac->u.l.W, *const Pc = W + (COLW - TRI(nU));
+    msv_real *const W = fac->u.l.W, *const Pc = W + (COLW - TRI(NM));
     unsigned u, v;
     fac->have = 0; /* W is over the row factor and its null vector */
     fac->have_v = 0;
@@ -2321,6 +2364,34 @@ static MSV_NOINLINE msv_real *lean_colgram(const lean_prob *q, lean_fac *fac,
     return Pc;
 }
 
+/* whether m free columns take the padded 6 x 6 kernels in lean_col_solve (the buffer holds 21
+ * values from the Gram's offset when NM >= 6) */
+#define COL_PAD(m) (NM >= 6u && (m) >= 3u && (m) <= 6u)
+
+/* the column Gram's factor (in place, GRAM_OWN / GRAM_MAX) and the solve of z (m values);
+ * returns the dropped columns. Three to six columns: the Gram is the leading block of a
+ * 6 x 6 packed one padded with zeros (P holds 21 values), factored and solved by the
+ * written-out kernels, the same operations in the same order on the leading block (the
+ * padding's columns are dropped, its values 0; z then holds 6 values) */
+static MSV_NOINLINE unsigned lean_col_solve(msv_real *P, unsigned m, msv_real *z)
+{
+    unsigned u, dropped;
+    if (!COL_PAD(m)) {
+        dropped = pchol(P, m, GRAM_OWN, GRAM_MAX);
+        pchol_solve(P, m, dropped, z);
+        return dropped;
+    }
+    for (u = TRI(m); u < TRI(6u); ++u) {
+        P[u] = MSV_R(0);
+    }
+    for (u = m; u < 6u; ++u) {
+        z[u] = MSV_R(0);
+    }
+    dropped = pchol6(P, GRAM_OWN, GRAM_MAX);
+    pchol_solve6(P, dropped, z);
+    return dropped & ((1u << m) - 1u);
+}
+
 /*
  * The one level: minimise ||S (B T - tau)||^2 over the box from the feasible T with the
  * working set lo_set / hi_set. The step is the least-norm minimiser on the free set (row
@@ -2338,7 +2409,7 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
 {
     const msv_alloc *a = q->r.a;
     msv_real *const r = fac->u.l.r, *const dlt = fac->u.l.dlt, *const hand = fac->u.l.hand;
-    unsigned it, i, j, no_release = 0u, released = 0u;
+    unsigned it, i, j, m, no_release = 0u, released = 0u;
     int free_step = 0, colrank = 0, first = 1, has_ew = 0;
     for (it = 0; it < q->lim; ++it) {
         const unsigned F = *lo_set | *hi_set;
@@ -2369,7 +2440,7 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
             hand[0] = has_ew ? e : hand[0];
             fac->e0 = (it == 0u) ? e : fac->e0;
         }
-        for (i = 0; i < q->r.n; ++i) {
+        for (i = 0; i < q->r.n && !free_step; ++i) {
             if (U & (1u << i)) {
                 idx[nU++] = (unsigned char)i;
             }
@@ -2405,8 +2476,7 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
                 msv_real *const Pc = lean_colgram(q, fac, idx, nU);
                 unsigned u;
                 /* (six free columns come here only with two dependent rows or more) */
-                const unsigned dropped = pchol(Pc, nU, GRAM_OWN, GRAM_MAX);
-                pchol_solve(Pc, nU, dropped, z);
+                const unsigned dropped = lean_col_solve(Pc, nU, z);
                 /* dlt_(idx u) = -c z_u in place, last to first (idx[u] >= u: z_u is read
                  * before its place is written), then 0 outside U */
                 for (u = nU; u-- > 0u;) {
@@ -2420,8 +2490,8 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
                 colrank = (nU <= 6u && dropped == 0u);
                 step = step_size(q, T, dlt, U, &xs);
             }
-        } else if (nU == 0u) {
-            colrank = 1;
+        } else if (U == 0u) {
+            colrank = 1; /* (nU is counted only for a step) */
         }
         free_step = 0;
         if (!(step > MSV_R(0))) {
@@ -2433,14 +2503,15 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
             for (j = 0; j < 6; ++j) {
                 r[j] *= a->wrench_weight[j];
             }
-            for (i = 0; i < q->r.n; ++i) {
+            for (m = F & q->r.healthy; m != 0u; m &= m - 1u) {
                 msv_real v = MSV_R(0);
-                if (!(F & q->r.healthy & (1u << i))) {
-                    continue;
-                }
-                for (j = 0; j < 6; ++j) {
-                    v += a->B[j][i] * r[j];
-                }
+                i = LOW_BIT(m);
+                v += a->B[0][i] * r[0];
+                v += a->B[1][i] * r[1];
+                v += a->B[2][i] * r[2];
+                v += a->B[3][i] * r[3];
+                v += a->B[4][i] * r[4];
+                v += a->B[5][i] * r[5];
                 v *= q->c[i];
                 v = (*lo_set & (1u << i)) ? v : -v;
                 if (v > q->t.tol_g) {
@@ -2506,7 +2577,7 @@ static MSV_NOINLINE int lean_vertex_ok(const lean_prob *q, lean_fac *fac, const 
                                        unsigned F, unsigned lo_set)
 {
     msv_real v[6], tlo = -MSV_R(1e30), thi = MSV_R(1e30), hmax = MSV_R(0);
-    unsigned i, k;
+    unsigned k, m;
     if ((fac->dropped & (fac->dropped - 1u)) != 0u) {
         return 0; /* more than one null direction: the non-negative least squares */
     }
@@ -2515,17 +2586,14 @@ static MSV_NOINLINE int lean_vertex_ok(const lean_prob *q, lean_fac *fac, const 
         v[k] *= q->r.a->wrench_weight[k];
     }
     /* h_i over the fixed bounds only (the others are 0) */
-    for (i = 0; i < q->r.n; ++i) {
-        if (F & (1u << i)) {
-            const msv_real h = q->c[i] * vertex_h(&q->r.a->B[0][i], v);
-            hmax = (MSV_FABS(h) > hmax) ? MSV_FABS(h) : hmax;
-        }
+    for (m = F; m != 0u; m &= m - 1u) {
+        const unsigned i = LOW_BIT(m);
+        const msv_real h = q->c[i] * vertex_h(&q->r.a->B[0][i], v);
+        hmax = (MSV_FABS(h) > hmax) ? MSV_FABS(h) : hmax;
     }
-    for (i = 0; i < q->r.n; ++i) {
+    for (m = F; m != 0u; m &= m - 1u) {
         msv_real h, a, b;
-        if (!(F & (1u << i))) {
-            continue;
-        }
+        const unsigned i = LOW_BIT(m);
         h = vertex_h(&q->r.a->B[0][i], v) * q->c[i];
         /* signed multiplier b - t a >= 0 (its bound's side) */
         a = (lo_set & (1u << i)) ? h : -h;
@@ -2661,7 +2729,7 @@ static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_
 {
     msv_real *const P = fac->u.n.G;
     msv_real *const T_old = fac->u.n.T_old, *const dlt = fac->u.n.dlt, *const z = fac->u.n.z;
-    unsigned it, i;
+    unsigned it, i, m;
     int free_step = 0; /* (the iteration after a KKT step takes its step in full) */
     for (it = ns->it; it < q->lim; ++it) {
         const unsigned F = *lo_set | *hi_set;
@@ -2689,11 +2757,9 @@ static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_
         if (!(step > MSV_R(0))) {
             msv_real best = MSV_R(0);
             unsigned pick = NM;
-            for (i = 0; i < q->r.n; ++i) {
+            for (m = F & q->r.healthy; m != 0u; m &= m - 1u) {
                 msv_real v;
-                if (!(F & q->r.healthy & (1u << i))) {
-                    continue;
-                }
+                i = LOW_BIT(m);
                 v = -dlt[i] / q->c[i];
                 v = (*lo_set & (1u << i)) ? v : -v;
                 if (!(ns->no_release & (1u << i)) && v < -q->t.tol_n && v < best) {
