@@ -3007,7 +3007,14 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6],
         }
         do {
             k = lean_norm(&q, T, lo_set, hi_set, &ns, &fac);
-            if (k == LEAN_KKT) {
+            if (k == LEAN_KKT && ws->budget != 0u) {
+                /* a step budget bounds the work of a sample, and this test's passes are
+                 * not bounded by an iteration count: a budgeted sample leaves the
+                 * degenerate vertex as it is (its wrench is the first level's optimum;
+                 * only the thrust norm may not be the least), capped */
+                ns.it += 1u;
+                k = LEAN_CAPPED;
+            } else if (k == LEAN_KKT) {
                 /* fac.u.n.G: kkt_residual's scratch (the factor is formed again) */
                 (void)kkt_residual(&q.r, ALL_AXES, *lo_set, *hi_set, q.t.tol_n, fac.u.n.z,
                                    fac.u.n.dlt, fac.u.n.G);
