@@ -1656,6 +1656,7 @@ typedef struct lean_prob {
     const msv_real *tau;    /* the wrench (S tau is formed where it is needed) */
     solve_tols t;
     unsigned lim;           /* iterations allowed to the level being solved */
+    unsigned budgeted;      /* a step budget (lean_norm: no non-negative least squares) */
 } lean_prob;
 
 #define LEAN_DONE 0
@@ -2771,15 +2772,19 @@ static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_
                 ns->it = it + 1u;
                 return LEAN_DONE;
             }
-            if (fac->dropped == 0u) {
+            if (fac->dropped != 0u && lean_vertex_ok(q, fac, dlt, F & q->r.healthy, *lo_set)) {
+                ns->it = it + 1u;
+                return LEAN_DONE;
+            }
+            if (fac->dropped == 0u || q->budgeted) {
+                /* release the most negative multiplier; at a degenerate vertex (the
+                 * multipliers not unique) only in a budgeted call, whose work the
+                 * non-negative least squares below would not bound (docs/allocation.md,
+                 * "A step budget") */
                 ns->released = 1u << pick;
                 *lo_set &= ~ns->released;
                 *hi_set &= ~ns->released;
                 continue;
-            }
-            if (lean_vertex_ok(q, fac, dlt, F & q->r.healthy, *lo_set)) {
-                ns->it = it + 1u;
-                return LEAN_DONE;
             }
             /* a degenerate vertex: the non-negative least squares of kkt_residual, on the
              * gradient g = W^1/2 T (in z) */
@@ -2978,6 +2983,7 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6],
     q.tau = tau;
     solve_tolerances(a, q.r.healthy, tau, scale, q.c, &q.t);
     q.lim = (a->max_iter < budget) ? a->max_iter : budget;
+    q.budgeted = (ws->budget != 0u);
     if (ws->t_start != NULL) {
         fac.has_r0 = (unsigned char)lean_warm_pick(&q, ws, T, lo_set, hi_set, hand);
     }
@@ -3007,14 +3013,7 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6],
         }
         do {
             k = lean_norm(&q, T, lo_set, hi_set, &ns, &fac);
-            if (k == LEAN_KKT && ws->budget != 0u) {
-                /* a step budget bounds the work of a sample, and this test's passes are
-                 * not bounded by an iteration count: a budgeted sample leaves the
-                 * degenerate vertex as it is (its wrench is the first level's optimum;
-                 * only the thrust norm may not be the least), capped */
-                ns.it += 1u;
-                k = LEAN_CAPPED;
-            } else if (k == LEAN_KKT) {
+            if (k == LEAN_KKT) {
                 /* fac.u.n.G: kkt_residual's scratch (the factor is formed again) */
                 (void)kkt_residual(&q.r, ALL_AXES, *lo_set, *hi_set, q.t.tol_n, fac.u.n.z,
                                    fac.u.n.dlt, fac.u.n.G);

@@ -160,7 +160,7 @@ static void test_warm_bad_hints(void)
  * least-norm level once the first level needs its check): capped, feasible, no worse than
  * its start;
  * the warm set carries the work to the next call on the same wrench, to the cold optimum;
- * or, where the least-norm level stops at a degenerate vertex (a budgeted call leaves its
+ * or, where the least-norm level stays at a degenerate vertex (a budgeted call leaves its
  * non-negative least squares out), to the cold optimum's wrench with a thrust norm no less
  * than the least */
 static void test_warm_budget(void)
@@ -197,9 +197,9 @@ static void test_warm_budget(void)
             ++finished;
             check_same_optimum(&a, &ow, &oc, tau);
         } else {
-            /* still capped after 40 calls: the wrench is the optimum's (the first level
-             * ended), the thrust norm not below the least (the same rounding as
-             * check_same_optimum's) */
+            /* still capped after 40 calls (3 of the 40): the wrench is the optimum's (the
+             * first level ended), the thrust norm not below the least (the same rounding
+             * as check_same_optimum's) */
             const double scale = 8.0 * 872.8 + 6.0 * 4000.0, tol = 1e3 * TEST_EPS * scale;
             ++vertex;
             CHECK(fabs(sqrt(werr2(&a, ow.thrust, tau)) - sqrt(werr2(&a, oc.thrust, tau))) <=
