@@ -2323,10 +2323,8 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
             hand[0] = has_ew ? e : hand[0];
             fac->e0 = (it == 0u) ? e : fac->e0;
         }
-        for (i = 0; i < q->n && !free_step; ++i) {
-            if (U & (1u << i)) {
-                idx[nU++] = (unsigned char)i;
-            }
+        for (m = U; m != 0u && !free_step; m &= m - 1u) {
+            idx[nU++] = (unsigned char)LOW_BIT(m);
         }
         if (!free_step && nU > 0u) {
             /* the solves' right-hand side and solution, in dlt (written from it last) */
