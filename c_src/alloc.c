@@ -2977,9 +2977,11 @@ static MSV_INLINE msv_status alloc_core(const msv_alloc *a, const msv_real tau[6
          * its pseudo-inverse thrust); the fault set's when the limits are the box (bounded =
          * healthy), else formed in the same pass */
         if (t_prev == NULL && a->use_limits) {
+            unsigned m;
             scale = a->lim_scale;
-            for (i = 0; i < a->n; ++i) {
-                T[i] = (hi_set & (1u << i)) ? hi[i] : ((lo_set & (1u << i)) ? lo[i] : T[i]);
+            for (m = lo_set | hi_set; m != 0u; m &= m - 1u) {
+                i = LOW_BIT(m);
+                T[i] = (hi_set & (1u << i)) ? hi[i] : lo[i];
             }
         } else {
             for (i = 0; i < a->n; ++i) {
