@@ -2441,10 +2441,8 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
             hand[0] = has_ew ? e : hand[0];
             fac->e0 = (it == 0u) ? e : fac->e0;
         }
-        for (i = 0; i < q->r.n && !free_step; ++i) {
-            if (U & (1u << i)) {
-                idx[nU++] = (unsigned char)i;
-            }
+        for (m = U; m != 0u && !free_step; m &= m - 1u) {
+            idx[nU++] = (unsigned char)LOW_BIT(m);
         }
         if (!free_step && nU > 0u) {
             /* the solves' right-hand side and solution, in dlt (written from it last) */
@@ -3102,9 +3100,11 @@ static MSV_NOINLINE unsigned alloc_start(const msv_alloc *a, const msv_real tau[
          * its pseudo-inverse thrust); the fault set's when the limits are the box (bounded =
          * healthy), else formed in the same pass */
         if (t_prev == NULL && a->use_limits) {
+            unsigned m;
             scale = a->lim_scale;
-            for (i = 0; i < a->n; ++i) {
-                T[i] = (hi_set & (1u << i)) ? hi[i] : ((lo_set & (1u << i)) ? lo[i] : T[i]);
+            for (m = lo_set | hi_set; m != 0u; m &= m - 1u) {
+                i = LOW_BIT(m);
+                T[i] = (hi_set & (1u << i)) ? hi[i] : lo[i];
             }
         } else {
             for (i = 0; i < a->n; ++i) {
