@@ -1656,7 +1656,6 @@ typedef struct lean_prob {
     const msv_real *tau;    /* the wrench (S tau is formed where it is needed) */
     solve_tols t;
     unsigned lim;           /* iterations allowed to the level being solved */
-    unsigned budgeted;      /* a step budget (lean_norm: no non-negative least squares) */
 } lean_prob;
 
 #define LEAN_DONE 0
@@ -2255,6 +2254,9 @@ static void gram_null(const msv_real *L, unsigned dropped, msv_real v[6])
  * lean_norm reads the hand-over (over its dlt) before it writes dlt. One buffer instead of
  * the levels' own: the stack holds the larger of the two, not both.
  */
+#define LEAN_R0 1u     /* lean_fac.mode: the hand-over holds lean_level's first residual */
+#define LEAN_BUDGET 2u /* a step budget: no non-negative least squares (lean_norm) */
+
 typedef struct lean_fac {
     union {
         struct {
@@ -2271,7 +2273,7 @@ typedef struct lean_fac {
     msv_real e0; /* lean_level: the objective at its start */
     unsigned U;
     unsigned char dropped, have, have_v;
-    unsigned char has_r0; /* the hand-over holds lean_level's first residual */
+    unsigned char mode;   /* LEAN_R0, LEAN_BUDGET */
 } lean_fac;
 
 /* l's r, dlt and hand lie beyond n's v and the row factor (G's first 21 values), and T_old
@@ -2402,7 +2404,7 @@ static MSV_NOINLINE unsigned lean_col_solve(msv_real *P, unsigned m, msv_real *z
  * LEAN_UNIQUE when the minimiser is proved unique (the free columns independent and every
  * fixed bound's multiplier positive: it is then also the least-norm one) and LEAN_EW when
  * fac->u.l.hand holds lean_err of the end (e, wabs). The hand-over fac->u.l.hand holds the
- * first residual on entry when fac->has_r0.
+ * first residual on entry when fac->mode has LEAN_R0.
  */
 static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo_set,
                                    unsigned *hi_set, unsigned *its, unsigned *sat,
@@ -2419,7 +2421,7 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
         unsigned char idx[NM];
         msv_real step = MSV_R(0), xs = q->t.scale, alpha;
         has_ew = 0;
-        if (it == 0u && fac->has_r0) {
+        if (it == 0u && (fac->mode & LEAN_R0)) {
             msv_copy6(r, hand); /* the residual of the warm start's choice (the same sums) */
         } else if (free_step) {
             /* a stationarity test after a full step, often the last iteration: the residual
@@ -2774,7 +2776,7 @@ static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_
                 ns->it = it + 1u;
                 return LEAN_DONE;
             }
-            if (fac->dropped == 0u || q->budgeted) {
+            if (fac->dropped == 0u || (fac->mode & LEAN_BUDGET)) {
                 /* release the most negative multiplier; at a degenerate vertex (the
                  * multipliers not unique) only in a budgeted call, whose work the
                  * non-negative least squares below would not bound (docs/allocation.md,
@@ -2971,7 +2973,7 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6],
     unsigned its = 0u, budget = (ws->budget != 0u) ? ws->budget : 0xFFFFu;
     int lv;
     fac.have = 0;
-    fac.has_r0 = 0;
+    fac.mode = (ws->budget != 0u) ? LEAN_BUDGET : 0u;
     q.r.a = a;
     q.r.c = q.c;
     q.r.n = a->n;
@@ -2981,9 +2983,8 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6],
     q.tau = tau;
     solve_tolerances(a, q.r.healthy, tau, scale, q.c, &q.t);
     q.lim = (a->max_iter < budget) ? a->max_iter : budget;
-    q.budgeted = (ws->budget != 0u);
     if (ws->t_start != NULL) {
-        fac.has_r0 = (unsigned char)lean_warm_pick(&q, ws, T, lo_set, hi_set, hand);
+        fac.mode |= lean_warm_pick(&q, ws, T, lo_set, hi_set, hand) ? LEAN_R0 : 0u;
     }
     lv = lean_level(&q, T, lo_set, hi_set, &its, sat, &fac);
     if (lv & LEAN_CAPPED) {
