@@ -2973,6 +2973,7 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6],
     unsigned its = 0u, budget = (ws->budget != 0u) ? ws->budget : 0xFFFFu;
     int lv;
     fac.have = 0;
+    fac.e0 = MSV_R(0); /* (lean_level sets it at its first iteration: lim >= 1) */
     fac.mode = (ws->budget != 0u) ? LEAN_BUDGET : 0u;
     q.r.a = a;
     q.r.c = q.c;
