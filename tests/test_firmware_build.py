@@ -163,16 +163,22 @@ def test_cortex_m7_double_builds_and_links(footprint: dict[str, Any]) -> None:
 def test_footprint_stack_static_bounds_the_measured(footprint: dict[str, Any]) -> None:
     """Worst stack from -fstack-usage along the call graph (every frame static: no VLA, no
     alloca) bounds what painting measured on the target, up to the libm frames the graph
-    does not see (LIBM_FRAMES)."""
+    does not see (LIBM_FRAMES); the far-off steps run the one-level allocation (no
+    priorities), so the worst path without the priority solver bounds them too, and it is
+    a path of the whole graph (no larger than its worst)."""
     libm_frames = 256
     st = footprint["builds"]["m4f_float_O2"]["stack_static"]
     assert st["non_static_frames"] == []
     assert set(st["external_callees"]) <= {"sinf", "cosf", "expf", "atan2f", "sqrtf", "memcpy",
                                            "memset"}  # fmt: skip
+    one = st["msv_ctrl_step_one_level"]
+    assert one["bytes"] <= st["msv_ctrl_step"]["bytes"]
+    assert not any(f.startswith("general_") for f in one["path"]), one["path"]
     m = footprint["measured"]
     for kind in ("dob-mpc", "i-mpc", "dob-smc"):
         assert 0 < m[kind]["init_stack"] <= st["msv_ctrl_init"]["bytes"] + libm_frames, kind
         assert 0 < m[kind]["step_stack_max"] <= st["msv_ctrl_step"]["bytes"] + libm_frames, kind
+        assert m[kind]["step_stack_max"] <= one["bytes"] + libm_frames, kind
         assert m[kind]["saturated_steps"] > 0, kind  # the far-off steps saturate
     assert 0 < m["paper_dob_mpc"]["step_stack_max"] <= m["dob-mpc"]["step_stack_max"]
 

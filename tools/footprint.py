@@ -46,6 +46,8 @@ STDIO_RE = re.compile(r"^_?_?(v?s?n?f?printf|puts|putchar|fputs|fputc|fopen|fclo
                       r"_fstat|_isatty|__sfp|__swbuf_r|__swsetup_r|_impure_ptr)(_r)?$")  # fmt: skip
 SOFT_DOUBLE_RE = re.compile(r"^__aeabi_(d\w+|f2d|l2d|ul2d|i2d|ui2d)$")
 ENTRY_POINTS = ("msv_ctrl_step", "msv_ctrl_init", "msv_alloc_run", "msv_ctrl_set_faults")
+#: the general (priority) solver's entry in c_src/alloc.c: left out of the one-level path
+PRIORITY_SOLVER = "general_solve"
 
 
 def _run(cmd: list[Any], cwd: Path | None = None) -> str:
@@ -258,26 +260,33 @@ def static_stack(build: Path) -> dict[str, Any]:
         cands = by_name.get(name, [])
         return cands[0] if len(cands) == 1 else None
 
-    memo: dict[tuple[str, str], tuple[int, list[str]]] = {}
+    def worst_of(skip: str | None) -> Any:
+        """The worst path function, leaving out the callees whose name starts with skip."""
+        memo: dict[tuple[str, str], tuple[int, list[str]]] = {}
 
-    def worst(key: tuple[str, str], stack: tuple[tuple[str, str], ...]) -> tuple[int, list[str]]:
-        if key in memo:
+        def worst(key: Key, stack: tuple[Key, ...]) -> tuple[int, list[str]]:
+            if key in memo:
+                return memo[key]
+            if key in stack:
+                raise RuntimeError(f"recursion through {key[1]}: no static bound")
+            best, path = 0, []
+            for callee in sorted(edges.get(key, ())):
+                if skip is not None and callee.rsplit(":", 1)[-1].startswith(skip):
+                    continue
+                ck = resolve(key[0], callee)
+                if ck is None:
+                    external.add(callee)
+                    continue
+                d, p = worst(ck, (*stack, key))
+                if d > best:
+                    best, path = d, p
+            label = f"{key[1].rsplit(':', 1)[-1]} ({frames[key]} B)"
+            memo[key] = (frames[key] + best, [label, *path])
             return memo[key]
-        if key in stack:
-            raise RuntimeError(f"recursion through {key[1]}: no static bound")
-        best, path = 0, []
-        for callee in sorted(edges.get(key, ())):
-            ck = resolve(key[0], callee)
-            if ck is None:
-                external.add(callee)
-                continue
-            d, p = worst(ck, (*stack, key))
-            if d > best:
-                best, path = d, p
-        label = f"{key[1].rsplit(':', 1)[-1]} ({frames[key]} B)"
-        memo[key] = (frames[key] + best, [label, *path])
-        return memo[key]
 
+        return worst
+
+    worst = worst_of(None)
     out: dict[str, Any] = {}
     for fn in ENTRY_POINTS:
         key = resolve("", fn)
@@ -285,6 +294,12 @@ def static_stack(build: Path) -> dict[str, Any]:
             continue
         total, path = worst(key, ())
         out[fn] = {"bytes": total, "path": path}
+    # the step without axis priorities (one level: the letter's allocation, every scenario
+    # but two_thruster_failure): the priority solver's subtree left out
+    key = resolve("", "msv_ctrl_step")
+    if key is not None:
+        total, path = worst_of(PRIORITY_SOLVER)(key, ())
+        out["msv_ctrl_step_one_level"] = {"bytes": total, "path": path}
     out["external_callees"] = sorted(external)
     out["non_static_frames"] = sorted(k for k, v in qualifiers.items() if v != "static")
     return out
@@ -372,8 +387,9 @@ def markdown(rep: dict[str, Any]) -> str:
     b = rep["builds"]
     lines = [
         "| build | archive flash / RAM (B) | without plant.c | linked (init + step): msvctl"
-        " / libm / libc flash (B) | worst stack, -fstack-usage: step / init (B) |",
-        "|---|---|---|---|---|",
+        " / libm / libc flash (B) | worst stack, -fstack-usage: step / init (B) |"
+        " step without priorities (B) |",
+        "|---|---|---|---|---|---|",
     ]
     for tag, d in b.items():
         ln, st = d["linked_init_step"], d["stack_static"]
@@ -382,7 +398,8 @@ def markdown(rep: dict[str, Any]) -> str:
         lines.append(
             f"| {tag} | {a['flash']} / {a['ram']} | {w['flash']} / {w['ram']} | "
             f"{flash[0]} / {flash[1]} / {flash[2]} | "
-            f"{st['msv_ctrl_step']['bytes']} / {st['msv_ctrl_init']['bytes']} |"
+            f"{st['msv_ctrl_step']['bytes']} / {st['msv_ctrl_init']['bytes']} | "
+            f"{st['msv_ctrl_step_one_level']['bytes']} |"
         )
     lines.append("")
     for key, label in (("sizeof_float_m4f", "float (M4F)"), ("sizeof_double_m7", "double (M7)")):
@@ -397,8 +414,12 @@ def markdown(rep: dict[str, Any]) -> str:
         )
     lines.append("")
     st = b["m4f_float_O2"]["stack_static"]
-    for fn in ("msv_ctrl_step", "msv_ctrl_init"):
-        lines.append(f"deepest static path of {fn} (M4F -O2): " + " -> ".join(st[fn]["path"]))
+    for fn, what in (
+        ("msv_ctrl_step", "msv_ctrl_step"),
+        ("msv_ctrl_step_one_level", "msv_ctrl_step without priorities"),
+        ("msv_ctrl_init", "msv_ctrl_init"),
+    ):
+        lines.append(f"deepest static path of {what} (M4F -O2): " + " -> ".join(st[fn]["path"]))
     lines.append("not in the call graph (libm, libc; 0 B counted): "
                  + ", ".join(st["external_callees"]))  # fmt: skip
     for tag, d in b.items():
