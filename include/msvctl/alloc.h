@@ -187,7 +187,10 @@ msv_status msv_alloc_run_rate(const msv_alloc *a, const msv_real tau[6], const m
  * the iterations of
  * this call below the allocator's own budget (out->capped when it is reached): the last
  * feasible iterate, no worse than clipping, is returned, and the warm set carries the
- * unfinished solve to the next sample.
+ * unfinished solve to the next sample. With max_iter > 0 the least-norm level runs no
+ * non-negative least squares at a degenerate vertex (work the iteration count does not
+ * bound): it releases the most negative multiplier as at an ordinary vertex, so the thrust
+ * norm may stay above the least there (the wrench is the optimum's).
  */
 msv_status msv_alloc_run_warm(const msv_alloc *a, const msv_real tau[6], const msv_real *t_prev,
                               msv_real dt, const msv_real *t_start, unsigned max_iter,

@@ -65,7 +65,9 @@ typedef struct msv_ctrl_config {
                                        * level; at most 255; MSV_E_PARAM with axis
                                        * priorities): a capped allocation (feasible, never
                                        * worse than clipping) goes on from its warm start at
-                                       * the next sample */
+                                       * the next sample; a budgeted step runs no
+                                       * non-negative least squares at a degenerate vertex
+                                       * (docs/allocation.md, "A step budget") */
 
     /* ---- real sensors (issue 8); the defaults keep the letter's behaviour ---- */
     msv_real pitch_limit;             /* rad, 0 < . <= pi/2: MSV_E_PITCH beyond it (default 80 deg) */

@@ -119,7 +119,9 @@ class Controller:
         alloc_step_iterations: active-set iterations per step over all allocation levels
             (0 .. 255; None or 0: no bound but the per-level one; not with priorities). A
             capped allocation (:attr:`StepOutput.alloc_capped`) is feasible, no worse than
-            clipping, and goes on from its warm start at the next sample.
+            clipping, and goes on from its warm start at the next sample. A budgeted step
+            leaves out the non-negative least squares of a degenerate vertex (its wrench is
+            the optimum's; the thrust norm may stay above the least while the vertex lasts).
         pitch_limit: rad (0 < . <= pi/2); a step whose measured (or pre-filtered) pitch is
             beyond it raises ControllerError MSV_E_PITCH with zero thrust. C default 80 deg.
         observer_order: NDOB residual filter order, 1 (the letter's) or 2 (two cascaded
