@@ -1478,7 +1478,7 @@ static void fault_tols(msv_alloc *a, unsigned healthy)
         }
     }
     a->tol_cmax = cmax;
-    /* the thrust scale of a solve whose box is the limits (alloc_core) */
+    /* the thrust scale of a solve whose box is the limits (alloc_start) */
     a->lim_scale = MSV_R(0);
     for (i = 0; i < a->n; ++i) {
         if ((healthy & (1u << i)) && a->use_limits) {
@@ -2251,7 +2251,7 @@ static void gram_null(const msv_real *L, unsigned dropped, msv_real v[6])
  *  - l: the first level's (lean_level) r and dlt, the six values of the hand-over between
  *    the levels, and the column Gram's buffer W over v and G (the factor is dropped when
  *    the column Gram is used).
- * lean_norm reads the hand-over (over its dlt) before it writes dlt. One buffer instead of
+ * lean_solve reads the hand-over (under n's dlt) before lean_norm runs. One buffer instead of
  * the levels' own: the stack holds the larger of the two, not both.
  */
 #define LEAN_R0 1u     /* lean_fac.mode: the hand-over holds lean_level's first residual */
@@ -2952,14 +2952,14 @@ static MSV_NOINLINE int lean_warm_pick(const lean_prob *q, const lean_start *ws,
  * clipped pseudo-inverse, or the warm start when that was not worse). The level's steps
  * lower the objective, but one at the edge of working precision (an ill-conditioned free
  * set: found by the fuzzer) may raise it and leave a later one to make up for it; a
- * budget may stop the solve in between. alloc_core checks a capped end against the limit
- * lean_solve returns, and replaces one above it by the clipped start (clipped_start).
+ * budget may stop the solve in between. alloc_finish checks a capped end against the limit
+ * lean_solve leaves in bx->e_lim, and replaces one above it by the clipped start
+ * (clipped_start).
  */
 /* the one-level solve (no priorities), from the clipped pseudo-inverse T with its working
  * set, or from the warm start when that is not worse */
-static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6],
-                                        alloc_box *bx, const lean_start *ws,
-                                        msv_alloc_res *out)
+static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], alloc_box *bx,
+                                    const lean_start *ws, msv_alloc_res *out)
 {
     const msv_real *const lo = bx->lo, *const hi = bx->hi;
     msv_real *const T = out->thrust;
