@@ -1529,7 +1529,7 @@ static void solve_tolerances(const msv_alloc *a, unsigned healthy, const msv_rea
 typedef struct alloc_box {
     msv_real lo[NM], hi[NM];
     msv_real scale;
-    msv_real e_lim;            /* a capped lean solve's limit (lean_solve), else -1 */
+    msv_real e_lim;            /* a lean solve's limit (lean_solve), else -1 */
     unsigned lo_set, hi_set, sat;
 } alloc_box;
 
@@ -2948,12 +2948,13 @@ static MSV_NOINLINE int lean_warm_pick(const lean_prob *q, const lean_start *ws,
 }
 
 /*
- * The guarantee of a capped solve: its first level never ends above its start (the
- * clipped pseudo-inverse, or the warm start when that was not worse). The level's steps
- * lower the objective, but one at the edge of working precision (an ill-conditioned free
- * set: found by the fuzzer) may raise it and leave a later one to make up for it; a
- * budget may stop the solve in between. alloc_finish checks a capped end against the limit
- * lean_solve leaves in bx->e_lim, and replaces one above it by the clipped start
+ * The guarantee of every solve: its first level never ends above its start (the clipped
+ * pseudo-inverse, or the warm start when that was not worse). The level's steps lower the
+ * objective, but one at the edge of working precision (an ill-conditioned free set: found
+ * by the fuzzer) may raise it, and leave a later one to make up for it, which a budget may
+ * stop first (fuzz/README.md, defect 5), or which may not come at all (defect 6: a vehicle
+ * of extreme scales, the end 9 times the start). alloc_finish checks the end against the
+ * limit lean_solve leaves in bx->e_lim, and replaces one above it by the clipped start
  * (clipped_start).
  */
 /* the one-level solve (no priorities), from the clipped pseudo-inverse T with its working
@@ -3027,13 +3028,10 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], a
         }
         out->iterations += ns.it;
     }
-    if (!out->capped) {
-        return;
-    }
     {
-        /* the most a capped end may be above the start: the wrench's rounding, del per
-         * axis (as lean_lost: 256 EPS max_j sum_i |S_j B_ji T_i| <= 256 EPS n wscale scale /
-         * 6, taken with a margin of six) */
+        /* the most the end may be above the start: the wrench's rounding, del per axis (as
+         * lean_lost: 256 EPS max_j sum_i |S_j B_ji T_i| <= 256 EPS n wscale scale / 6, taken
+         * with a margin of six) */
         const msv_real del = MSV_R(256) * MSV_EPS * q.t.wscale * q.t.scale * (msv_real)q.r.n;
         bx->e_lim = rounding_limit(fac.e0, del);
     }
@@ -3130,7 +3128,7 @@ static MSV_NOINLINE unsigned alloc_start(const msv_alloc *a, const msv_real tau[
 
 /*
  * The end of every call, in a frame of its own: B T with the finiteness of T, the exit
- * guard of a capped lean solve (e_lim >= 0: its first level's objective against its
+ * guard of a lean solve (e_lim >= 0: its first level's objective against its
  * limit; above it, the clipped start is the answer) and the limited axes.
  */
 static MSV_NOINLINE msv_status alloc_finish(const msv_alloc *a, const msv_real tau[6],
@@ -3171,7 +3169,7 @@ static MSV_NOINLINE msv_status alloc_finish(const msv_alloc *a, const msv_real t
         out->tau_achieved[5] = s5;
         fin = (s0 - s0) + (s1 - s1) + (s2 - s2) + (s3 - s3) + (s4 - s4) + (s5 - s5);
         if (e_lim >= MSV_R(0) && fin == MSV_R(0)) {
-            /* a capped lean solve: its first level's objective against its limit */
+            /* a lean solve: its first level's objective against its limit */
             const msv_real *S = a->wrench_weight;
             msv_real e = MSV_R(0);
             for (j = 0; j < 6; ++j) {
@@ -3221,7 +3219,7 @@ static MSV_INLINE msv_status alloc_core(const msv_alloc *a, const msv_real tau[6
     const unsigned healthy = all_mask(a->n) & ~a->fault_mask;
     unsigned i, lo_set, hi_set;
     unsigned bounded;
-    bx.e_lim = MSV_R(-1); /* (set by a capped lean solve) */
+    bx.e_lim = MSV_R(-1); /* (set by a lean solve) */
     bounded = alloc_start(a, tau, t_prev, dt, &bx, T);
     lo_set = bx.lo_set;
     hi_set = bx.hi_set;
