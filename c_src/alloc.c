@@ -1524,12 +1524,12 @@ static void solve_tolerances(const msv_alloc *a, unsigned healthy, const msv_rea
 /* the box of a call and its working set (alloc_core's frame; the solvers take it whole):
  * lo, hi over the thrusters (0 for failed ones), scale the thrust scale of the
  * tolerances, lo_set / hi_set the bounds held (in: the clipped start's, out: the solve's
- * end), sat (out) the bounds that limit the wrench; e_lim for the exit guard of
+ * end), sat (out) the bounds that limit the wrench; e_start for the exit guard of
  * alloc_finish */
 typedef struct alloc_box {
     msv_real lo[NM], hi[NM];
     msv_real scale;
-    msv_real e_lim;            /* a lean solve's limit (lean_solve), else -1 */
+    msv_real e_start;          /* a lean solve's first-level objective at its start, else -1 */
     unsigned lo_set, hi_set, sat;
 } alloc_box;
 
@@ -2954,7 +2954,8 @@ static MSV_NOINLINE int lean_warm_pick(const lean_prob *q, const lean_start *ws,
  * by the fuzzer) may raise it, and leave a later one to make up for it, which a budget may
  * stop first (fuzz/README.md, defect 5), or which may not come at all (defect 6: a vehicle
  * of extreme scales, the end 9 times the start). alloc_finish checks the end against the
- * limit lean_solve leaves in bx->e_lim, and replaces one above it by the clipped start
+ * start's objective lean_solve leaves in bx->e_start plus the rounding of the end's
+ * wrench, and replaces one above it by the clipped start
  * (clipped_start).
  */
 /* the one-level solve (no priorities), from the clipped pseudo-inverse T with its working
@@ -3028,13 +3029,7 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], a
         }
         out->iterations += ns.it;
     }
-    {
-        /* the most the end may be above the start: the wrench's rounding, del per axis (as
-         * lean_lost: 256 EPS max_j sum_i |S_j B_ji T_i| <= 256 EPS n wscale scale / 6, taken
-         * with a margin of six) */
-        const msv_real del = MSV_R(256) * MSV_EPS * q.t.wscale * q.t.scale * (msv_real)q.r.n;
-        bx->e_lim = rounding_limit(fac.e0, del);
-    }
+    bx->e_start = fac.e0; /* (alloc_finish's exit guard) */
 }
 
 /*
@@ -3126,9 +3121,26 @@ static MSV_NOINLINE unsigned alloc_start(const msv_alloc *a, const msv_real tau[
     return bounded;
 }
 
+/* the rounding of the wrench of T, per axis (as lean_lost's: 256 EPS max_j sum_i
+ * |S_j B_ji T_i|), for the exit guard; its terms formed only when the guard has a case */
+static MSV_NOINLINE msv_real guard_del(const msv_alloc *a, const msv_real *T)
+{
+    msv_real m = MSV_R(0);
+    unsigned i, j;
+    for (j = 0; j < 6u; ++j) {
+        msv_real t = MSV_R(0);
+        for (i = 0; i < a->n; ++i) {
+            t += MSV_FABS(a->B[j][i] * T[i]);
+        }
+        t *= MSV_FABS(a->wrench_weight[j]);
+        m = (t > m) ? t : m;
+    }
+    return MSV_R(256) * MSV_EPS * m;
+}
+
 /*
  * The end of every call, in a frame of its own: B T with the finiteness of T, the exit
- * guard of a lean solve (e_lim >= 0: its first level's objective against its
+ * guard of a lean solve (e_start >= 0: its first level's objective against its
  * limit; above it, the clipped start is the answer) and the limited axes.
  */
 static MSV_NOINLINE msv_status alloc_finish(const msv_alloc *a, const msv_real tau[6],
@@ -3136,7 +3148,7 @@ static MSV_NOINLINE msv_status alloc_finish(const msv_alloc *a, const msv_real t
                                             msv_alloc_res *out)
 {
     msv_real *const T = out->thrust;
-    const msv_real e_lim = bx->e_lim;
+    const msv_real e0 = bx->e_start;
     msv_real tnorm = MSV_R(0), fin = MSV_R(0);
     unsigned i, j, lo_set, hi_set;
     {
@@ -3168,7 +3180,7 @@ static MSV_NOINLINE msv_status alloc_finish(const msv_alloc *a, const msv_real t
         out->tau_achieved[4] = s4;
         out->tau_achieved[5] = s5;
         fin = (s0 - s0) + (s1 - s1) + (s2 - s2) + (s3 - s3) + (s4 - s4) + (s5 - s5);
-        if (e_lim >= MSV_R(0) && fin == MSV_R(0)) {
+        if (e0 >= MSV_R(0) && fin == MSV_R(0)) {
             /* a lean solve: its first level's objective against its limit */
             const msv_real *S = a->wrench_weight;
             msv_real e = MSV_R(0);
@@ -3176,7 +3188,11 @@ static MSV_NOINLINE msv_status alloc_finish(const msv_alloc *a, const msv_real t
                 const msv_real d = S[j] * out->tau_achieved[j] - S[j] * tau[j];
                 e += d * d;
             }
-            if (e > e_lim) {
+            /* above the start beyond its relative rounding, then beyond the rounding of the
+             * end's wrench (guard_del: the wrench's own terms, not a bound of the box,
+             * which may be far beyond them: fuzz/README.md, defect 7) */
+            if (e > e0 + MSV_R(1e3) * MSV_EPS * e0 &&
+                e > rounding_limit(e0, guard_del(a, T))) {
                 clipped_start(a, tau, bx, T, &lo_set, &hi_set);
                 out->sat_mask = lo_set | hi_set;
                 ws->lo_set = lo_set;
@@ -3219,7 +3235,7 @@ static MSV_INLINE msv_status alloc_core(const msv_alloc *a, const msv_real tau[6
     const unsigned healthy = all_mask(a->n) & ~a->fault_mask;
     unsigned i, lo_set, hi_set;
     unsigned bounded;
-    bx.e_lim = MSV_R(-1); /* (set by a lean solve) */
+    bx.e_start = MSV_R(-1); /* (set by a lean solve) */
     bounded = alloc_start(a, tau, t_prev, dt, &bx, T);
     lo_set = bx.lo_set;
     hi_set = bx.hi_set;
