@@ -2968,9 +2968,9 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], a
     unsigned *const lo_set = &bx->lo_set, *const hi_set = &bx->hi_set, *const sat = &bx->sat;
     const msv_real scale = bx->scale;
     lean_prob q;
-    /* in: lean_level's first residual, from the warm start's choice; out: lean_err of its
-     * end (e, wabs), when its last iteration had them */
-    lean_fac fac; /* the row Gram's factor, shared by the two levels */
+    lean_fac fac; /* the work buffer of both levels and the KKT test (lean_fac) */
+    /* the hand-over: in, lean_level's first residual, from the warm start's choice; out,
+     * lean_err of its end (e, wabs), when its last iteration had them */
     msv_real *const hand = fac.u.l.hand;
     unsigned its = 0u, budget = (ws->budget != 0u) ? ws->budget : 0xFFFFu;
     int lv;
