@@ -226,9 +226,10 @@ static unsigned level_rows(unsigned rmask, unsigned lmask, unsigned char ax[6], 
     return m;
 }
 
-/* rows_factor for all six rows in axis order, the 21 sums in registers and pchol written
- * out: the same operations in the same order (a failed thruster's column, 0, only adds
- * zeros there), for the rows of the least-norm levels and of the lean path's KKT test */
+/* rows_gram for all six rows in axis order, the 21 sums in registers (rows_factor6 factors
+ * it by the written-out pchol6): the same operations in the same order (a failed
+ * thruster's column, 0, only adds zeros there), for the rows of the least-norm levels and
+ * of the lean path's KKT test */
 static MSV_NOINLINE void rows_gram6(const lsq_rows *p, unsigned U, msv_real G[21])
 {
     const msv_real *B = &p->a->B[0][0], *S = p->a->wrench_weight;
@@ -1953,9 +1954,9 @@ static void pchol_solve6(const msv_real *L, unsigned dropped, msv_real *z)
     z[5] = z5;
 }
 
-/* G = S B_U W_U^-1 B_U' S (packed) and its Cholesky; returns the dependent rows. The 21
- * sums are kept in registers over the columns (each in the order of the columns, as a loop
- * over the packed entries would add them) */
+/* G = S B_U W_U^-1 B_U' S (packed; row_factor factors it). The 21 sums are kept in
+ * registers over the columns (each in the order of the columns, as a loop over the packed
+ * entries would add them) */
 static MSV_NOINLINE void row_gram(const lean_prob *q, unsigned U, msv_real G[21])
 {
     const msv_real *B = &q->r.a->B[0][0], *S = q->r.a->wrench_weight;
