@@ -2,7 +2,7 @@
 #   A static library from MSVCTL_SOURCES (cmake/sources.cmake) with the public include
 #   dir, libm, C99 and the project's warnings. FLOAT ON adds the PUBLIC definition
 #   MSV_USE_FLOAT, so that every consumer sees the same msv_real as the library.
-#   Floating-point policy (README "Same numbers on host and target"): no contraction
+#   Floating-point policy (docs/firmware.md, "Same numbers on host and target"): no contraction
 #   (-ffp-contract=off, PUBLIC: exported with the target), so that a * b + c is rounded
 #   twice on every compiler and core, with or without an FMA unit (the Cortex-M4F has
 #   one, x86-64 without -march has none). -ffast-math is refused by c_src/msv_internal.h.

@@ -1,6 +1,6 @@
 """The recommended setting for real sensors (issue 8, docs/noise.md) does what is claimed.
 
-The claims (README "The sea as it is", the comment in noisy_sensors.toml) are for the full
+The claims (docs/sea.md, the comment in noisy_sensors.toml) are for the full
 560 s scenarios, which take about 1.5 s each: the tests run them whole. Bounds have a factor
 of about 2 on the measured figures (position RMS 1.03 cm, max 3.3 cm, saturated 1.0 %,
 659 N/s; over five sensor-noise seeds RMS 0.93-1.15 cm, saturation 0.8-1.6 %).

@@ -259,7 +259,7 @@ def test_shell_blocks_run(shell_dir: Path) -> None:
 def test_slow_shell_blocks_run(tmp_path: Path) -> None:
     blocks = _shell_blocks(("slow",))
     if not blocks:
-        pytest.skip("no slow blocks in README.md")
+        return  # the README has no slow block now; the mark stays for the next one
     if not (in_ci() or os.environ.get("MSVCTL_README_SLOW") == "1"):
         pytest.skip("slow README blocks run with CI=true or MSVCTL_README_SLOW=1")
     for b in blocks:
@@ -273,7 +273,7 @@ def test_slow_shell_blocks_run(tmp_path: Path) -> None:
 def readme_table1(text: str | None = None) -> dict[str, np.ndarray]:
     """The "(ours)" columns of the README's Table 1, by controller kind, rows e_x .. e_psi."""
     text = README.read_text(encoding="utf-8") if text is None else text
-    section = text[text.index("## Results: Table 1") :]
+    section = text[text.index("### Table 1 beside the letter's") :]
     rows = [ln for ln in section.splitlines() if ln.startswith("|")]
     header = [c.strip() for c in rows[0].strip("|").split("|")]
     body = {c[0]: c for c in ([x.strip() for x in r.strip("|").split("|")] for r in rows[2:8])}
@@ -297,3 +297,50 @@ def test_readme_table1_is_what_msvctl_paper_gives(shell_dir: Path) -> None:
         measured = np.array([float(r[col]) for r in rows])
         rtol = 0.02 if kind == "dob-smc" else 0.005
         np.testing.assert_allclose(printed, measured, rtol=rtol, err_msg=f"README Table 1 {kind}")
+
+
+# ------------------------------------------------------------------ the sea table reproduces
+
+
+def readme_sea_table(text: str | None = None) -> dict[tuple[str, str], dict[str, str]]:
+    """The README's sea table, by (scenario, controller): each row's cells by column name."""
+    text = README.read_text(encoding="utf-8") if text is None else text
+    section = text[text.index("### The sea as it is") :]
+    rows = [ln for ln in section.splitlines() if ln.startswith("|")]
+    header = [c.strip() for c in rows[0].strip("|").split("|")]
+    out = {}
+    for r in rows[2:]:
+        cells = [c.strip() for c in r.strip("|").split("|")]
+        if len(cells) != len(header):
+            break
+        out[(cells[0], cells[1])] = dict(zip(header, cells, strict=True))
+    return out
+
+
+#: README column -> sea.csv column (the numeric ones)
+_SEA_NUMERIC = {
+    "pos RMS (m)": "position_rms_m", "pos max (m)": "position_max_m",
+    "att RMS (deg)": "attitude_rms_deg", "sat (%)": "saturation_percent",
+    "thrust rate (N/s)": "thrust_rate_N_per_s", "error steps": "error_steps",
+    "lost DOF (axes)": "lost_dof",
+}  # fmt: skip
+
+
+def test_readme_sea_table_is_what_msvctl_sea_gives(shell_dir: Path) -> None:
+    """Every row of ``sea.csv`` is in the README and nothing else is. The README prints 3
+    significant digits (0.5 %) and the saturation to 0.1 %: half a unit of the last digit,
+    so rtol 0.5 % and atol 0.05 % of the samples; DOB-SMC's sign() chattering moves its last
+    digits between builds by up to about 1 %: 2 % then. within 1 m is compared exactly."""
+    with (shell_dir / "results" / "sea" / "sea.csv").open(encoding="utf-8") as fh:
+        measured = {(r["scenario"], r["controller"]): r for r in csv.DictReader(fh)}
+    printed = readme_sea_table()
+    assert set(printed) == set(measured), "the README's sea rows are not msvctl sea's"
+    for key, row in printed.items():
+        m = measured[key]
+        rtol = 0.02 if key[1] == "dob-smc" else 0.005
+        for col, mcol in _SEA_NUMERIC.items():
+            value = float(row[col].split(" ")[0])
+            atol = 0.05 if col == "sat (%)" else 0.0
+            np.testing.assert_allclose(value, float(m[mcol]), rtol=rtol, atol=atol,
+                                       err_msg=f"README sea table {key} {col}")  # fmt: skip
+        assert (row["within 1 m"] == "yes") == (m["within_1m"] == "true"), key
