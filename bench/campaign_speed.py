@@ -13,10 +13,12 @@ from __future__ import annotations
 
 import argparse
 import importlib.util
+import json
 import os
 import resource
 import statistics
 import time
+from pathlib import Path
 
 import msvctl
 from msvctl import campaign as cmp
@@ -41,6 +43,8 @@ def main() -> None:
     ap.add_argument("--controllers", nargs="+", default=["dob-mpc"], help="controller kinds")
     ap.add_argument("--seed", type=int, default=0, help="campaign seed (default 0)")
     ap.add_argument("--no-dask", action="store_true", help="skip the Dask LocalCluster")
+    ap.add_argument("--json", type=Path, help="also write the figures to this JSON file "
+                    "(bench/results/campaign_speed.json feeds docs/performance.md)")
     args = ap.parse_args()
     sc = msvctl.load_scenario(args.scenario)
     kinds = args.controllers
@@ -73,6 +77,8 @@ def main() -> None:
         else:
             backends.append(("Dask LocalCluster, 2 workers", {"dask_local": 2}))
     tables = []
+    rows: list[dict[str, object]] = []
+    load = os.getloadavg()[0]
     print(f"load average before the campaigns: {os.getloadavg()[0]:.1f} on "
           f"{os.cpu_count()} CPUs (the machine may be shared)")  # fmt: skip
     print(f"\n| backend | wall time for {args.runs} runs (s) | runs/s | ms per run | "
@@ -87,10 +93,17 @@ def main() -> None:
         wall = time.perf_counter() - t  # includes pool / cluster start-up and shut-down
         cpu = cpu_seconds() - c
         tables.append(res.csv_text())
+        rows.append({"backend": label, "wall_s": wall, "cpu_s": cpu})
         print(f"| {label} | {wall:.1f} | {args.runs / wall:.1f} | {wall / args.runs * 1e3:.1f} "
               f"| {cpu:.1f} |", flush=True)  # fmt: skip
     same = all(t == tables[0] for t in tables)
     print(f"\nruns.csv byte-identical across the {len(tables)} backends: {same}")
+    if args.json:
+        args.json.write_text(json.dumps({
+            "scenario": sc.name, "runs": args.runs, "controllers": kinds, "load": load,
+            "cpu_count": os.cpu_count(), "identical": same, "backends": rows,
+        }, indent=2) + "\n", encoding="utf-8")  # fmt: skip
+        print(f"wrote {args.json}")
 
 
 if __name__ == "__main__":

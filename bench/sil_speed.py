@@ -14,9 +14,12 @@ is closer to what an idle machine gives). Then where the C engine's time goes: t
 from __future__ import annotations
 
 import argparse
+import json
+import os
 import statistics
 import time
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 
@@ -38,6 +41,8 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--scenario", default="paper", help="scenario name or path (default paper)")
     ap.add_argument("--repeats", type=int, default=7, help="runs per figure (median)")
+    ap.add_argument("--json", type=Path, help="also write the figures to this JSON file "
+                    "(bench/results/sil_speed.json feeds docs/performance.md)")
     args = ap.parse_args()
     sc = msvctl.load_scenario(args.scenario)
     duration = sc.n_steps * sc.dt
@@ -50,6 +55,7 @@ def main() -> int:
         f"{'CPU (ms)':>10} {'x real time':>12}"
     )
     speed: dict[tuple[str, str], float] = {}
+    figures: dict[str, dict[str, dict[str, float]]] = {}
     for kind in msvctl.KINDS:
         for engine in ("python", "c"):
             msvctl.simulate(sc, kind, engine=engine)  # warm-up (imports, caches)
@@ -60,6 +66,7 @@ def main() -> int:
                 cpus.append(time.process_time() - c0)
             wall, cpu = statistics.median(walls), statistics.median(cpus)
             speed[(kind, engine)] = duration / cpu
+            figures.setdefault(kind, {})[engine] = {"wall_ms": 1e3 * wall, "cpu_ms": 1e3 * cpu}
             print(
                 f"{kind:<10} {engine:<7} {1e3 * wall:>10.2f} {duration / wall:>12.0f} "
                 f"{1e3 * cpu:>10.2f} {duration / cpu:>12.0f}"
@@ -88,9 +95,18 @@ def main() -> int:
         "disturbance (RK4 stage grid)": lambda: dist.evaluate(t_fine),
     }
     print("C engine, dob-mpc: where the time goes (CPU, median ms)")
+    where: dict[str, float] = {}
     for name, fn in parts.items():
         ms = loop if name.startswith("the loop") else _median_ms(fn, args.repeats)
+        where[name] = ms
         print(f"  {name:<30} {ms:8.3f}")
+    if args.json:
+        args.json.write_text(json.dumps({
+            "scenario": sc.name, "duration_s": duration, "repeats": args.repeats,
+            "load": os.getloadavg()[0], "cpu_count": os.cpu_count(), "controllers": figures,
+            "c_engine_dob_mpc_cpu_ms": where,
+        }, indent=2) + "\n", encoding="utf-8")  # fmt: skip
+        print(f"wrote {args.json}")
     return 0
 
 

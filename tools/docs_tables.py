@@ -1,0 +1,163 @@
+#!/usr/bin/env python3
+"""The tables of README.md and docs/ that a command measures, generated from its results file.
+
+A generated block in a Markdown file sits between two HTML comments (invisible when the
+page is rendered)::
+
+    <!-- generated: NAME (python tools/docs_tables.py) -->
+    ...
+    <!-- end generated: NAME -->
+
+and NAME is one of the renderers below; each reads the results file that its command wrote
+under ``bench/results/`` (the command is named in the block's first line) and returns the
+block's Markdown. ``python tools/docs_tables.py`` rewrites every block of README.md and
+docs/*.md from the results files; ``--check`` changes nothing and exits 1 listing the blocks
+that differ from what their results file gives (``tests/test_docs_tables.py`` runs it), so a
+figure typed by hand, or a results file measured again without regenerating the docs, fails
+CI. A renderer whose results file is missing is an error, not a skip.
+
+Usage::
+
+    python tools/docs_tables.py [--check] [--root .]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parents[1]
+RESULTS = Path("bench") / "results"
+
+_BLOCK = re.compile(
+    r"(<!-- generated: (?P<name>[\w-]+)[^\n]*-->\n)(?P<body>.*?)"
+    r"(<!-- end generated: (?P=name) -->)",
+    re.S,
+)
+
+
+def _load_json(root: Path, name: str) -> Any:
+    path = root / RESULTS / name
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: results file missing (run the command it names)")
+    return json.loads(path.read_text(encoding="utf-8"))
+
+
+def _num(x: float, digits: int = 3) -> str:
+    """A figure to ``digits`` significant digits, thousands separated when >= 1000."""
+    if x == 0:
+        return "0"
+    if abs(x) >= 1000:
+        return f"{round(x):,}"
+    return f"{x:.{digits}g}"
+
+
+def nmpc_bench(root: Path) -> str:
+    """``msvctl bench --json bench/results/nmpc_bench.json`` writes nmpc_bench.md beside it."""
+    path = root / RESULTS / "nmpc_bench.md"
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: results file missing (msvctl bench --json ...)")
+    return path.read_text(encoding="utf-8").strip() + "\n"
+
+
+def sil_speed(root: Path) -> str:
+    """``python bench/sil_speed.py --json bench/results/sil_speed.json``."""
+    d = _load_json(root, "sil_speed.json")
+    lines = [
+        f"Scenario `{d['scenario']}`, {d['duration_s']:g} s simulated, median of "
+        f"{d['repeats']} runs; load average {d['load']:.1f} on {d['cpu_count']} CPUs.",
+        "",
+        "| controller | Python loop: wall (ms), x real time | C loop: wall (ms), x real time |",
+        "|---|---|---|",
+    ]
+    for kind, row in d["controllers"].items():
+        py, c = row["python"], row["c"]
+        lines.append(
+            f"| {kind} | {py['wall_ms']:.1f}, {_num(d['duration_s'] * 1e3 / py['wall_ms'])}x "
+            f"| {c['wall_ms']:.1f}, {_num(d['duration_s'] * 1e3 / c['wall_ms'])}x |"
+        )
+    lines += ["", "Where the C engine's time goes (DOB-MPC, CPU, median ms):", "",
+              "| part | ms |", "|---|---|"]  # fmt: skip
+    lines += [f"| {k} | {v:.2f} |" for k, v in d["c_engine_dob_mpc_cpu_ms"].items()]
+    return "\n".join(lines) + "\n"
+
+
+def campaign_speed(root: Path) -> str:
+    """``python bench/campaign_speed.py --json bench/results/campaign_speed.json``."""
+    d = _load_json(root, "campaign_speed.json")
+    lines = [
+        f"Scenario `{d['scenario']}`, {d['runs']} runs of {' '.join(d['controllers'])}; load "
+        f"average {d['load']:.1f} on {d['cpu_count']} CPUs; `runs.csv` byte-identical across "
+        f"the backends: {'yes' if d['identical'] else 'NO'}.",
+        "",
+        f"| backend | wall time, {d['runs']} runs (s) | runs/s |",
+        "|---|---|---|",
+    ]
+    for b in d["backends"]:
+        lines.append(f"| {b['backend']} | {b['wall_s']:.1f} | {d['runs'] / b['wall_s']:.0f} |")
+    return "\n".join(lines) + "\n"
+
+
+#: block name -> renderer (root -> Markdown)
+RENDERERS: dict[str, Callable[[Path], str]] = {
+    "nmpc-bench": nmpc_bench,
+    "sil-speed": sil_speed,
+    "campaign-speed": campaign_speed,
+}
+
+
+def markdown_files(root: Path) -> list[Path]:
+    """README.md and every docs/*.md."""
+    return [root / "README.md", *sorted((root / "docs").glob("*.md"))]
+
+
+def render_file(root: Path, text: str, where: str) -> str:
+    """``text`` with every generated block rendered again from its results file."""
+
+    def sub(m: re.Match[str]) -> str:
+        name = m.group("name")
+        if name not in RENDERERS:
+            raise KeyError(f"{where}: unknown generated block {name!r} (known: "
+                           f"{', '.join(sorted(RENDERERS))})")  # fmt: skip
+        return m.group(1) + RENDERERS[name](root) + m.group(4)
+
+    return _BLOCK.sub(sub, text)
+
+
+def blocks_in(text: str) -> list[str]:
+    """The names of the generated blocks of a Markdown text, in order."""
+    return [m.group("name") for m in _BLOCK.finditer(text)]
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Rewrite (or ``--check``) every generated block; exit 1 when a check finds a stale one."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--check", action="store_true", help="change nothing; exit 1 if stale")
+    ap.add_argument("--root", type=Path, default=ROOT, help="repository root")
+    args = ap.parse_args(argv)
+    stale = []
+    for path in markdown_files(args.root):
+        text = path.read_text(encoding="utf-8")
+        new = render_file(args.root, text, str(path))
+        if new != text:
+            stale.append(path)
+            if not args.check:
+                path.write_text(new, encoding="utf-8")
+    rel = [str(p.relative_to(args.root)) for p in stale]
+    if args.check:
+        if rel:
+            print("generated blocks differ from their results files: " + ", ".join(rel)
+                  + " (python tools/docs_tables.py rewrites them)", file=sys.stderr)  # fmt: skip
+            return 1
+        return 0
+    print("rewritten: " + (", ".join(rel) if rel else "nothing (all up to date)"))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
