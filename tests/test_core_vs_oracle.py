@@ -97,42 +97,208 @@ def test_first_step_is_the_law_with_zero_estimate(precision: str, veh: msvctl.Ve
         assert np.all(out.w_hat == 0.0)
 
 
+# --------------------------------------------------------------------------------------------
+# step-by-step sequences against OracleController, with the a-priori rounding bounds of
+# tests/oracle.py ("rounding bounds"): |C - oracle| <= gamma_m |f|_abs per component, m the
+# roundings of the longest path in either implementation (OracleController.ROUNDINGS), with
+# u = 2^-53 (double build) or 2^-24 (float build) for the C and 2^-53 for numpy. The float
+# build gets its inputs and vehicle rounded to float first (the oracle computes the exact
+# result of what the C received). The recursive states add up their one-step bounds: the
+# observer's sections are contractions (dX_k <= phi dX_{k-1} + new rounding), the integral
+# is non-expansive (the clamp is 1-Lipschitz), so over K compared steps its bound grows by
+# K one-step bounds and no more.
+
+
+def in_precision(x: np.ndarray, precision: str) -> np.ndarray:
+    """x as the build stores it (float: rounded to the nearest float32)."""
+    x = np.asarray(x, dtype=float)
+    return x.astype(np.float32).astype(float) if precision == "float" else x.copy()
+
+
+def vehicle_in(veh: msvctl.Vehicle, precision: str) -> msvctl.Vehicle:
+    """The vehicle with every number as the build stores it."""
+    if precision == "double":
+        return veh
+    f = {k: in_precision(getattr(veh, k), precision) for k in (
+        "inertia_cg", "r_g", "r_b", "added_mass", "d_lin", "d_quad", "thruster_pos",
+        "thruster_dir", "thrust_min", "thrust_max")}
+    for k in ("mass", "weight", "buoyancy"):
+        f[k] = float(in_precision(getattr(veh, k), precision))
+    return dataclasses.replace(veh, **f)
+
+
+@dataclasses.dataclass
+class Counts:
+    """What a driven sequence exercised, and the worst |C - oracle| / bound per quantity."""
+
+    accepted: int = 0
+    refused: int = 0
+    wrapped: int = 0
+    clamped: int = 0
+    held: int = 0
+    integrated: int = 0
+    primed: int = 0
+    reprimed: int = 0
+    pose: int = 0
+    vel: int = 0
+    worst: dict[str, float] = dataclasses.field(default_factory=dict)
+
+    def check(self, name: str, got: np.ndarray, want: np.ndarray, bound: np.ndarray) -> None:
+        err = np.abs(np.asarray(got, dtype=float) - want)
+        ratio = float(np.max(err / np.maximum(bound, np.finfo(float).tiny)))
+        self.worst[name] = max(self.worst.get(name, 0.0), ratio)
+        assert np.all(err <= bound), (
+            f"{name}: |C - oracle| {err} above the rounding bound {bound} "
+            f"(step {self.accepted + self.refused})")
+
+
+def drive(ctrl: msvctl.Controller, orc: oracle.OracleController, veh: msvctl.Vehicle,
+          inputs: list[tuple[np.ndarray, ...]], limits: bool) -> Counts:
+    """Steps the C controller and the oracle on the same inputs and compares every step:
+    refusals (MSV_E_PITCH, zero thrust), the pose and velocity used, the observer (W_hat and
+    the order-2 section), the integral and the commanded wrench. The oracle gets what it
+    does not model from the C's last accepted step: the applied wrench B T and whether a
+    thruster was at a limit (read from the thrust itself, and checked against sat_mask)."""
+    c = Counts()
+    B = oracle.thruster_matrix(veh)
+    last_t = np.zeros(veh.n_thrusters)
+    saturated, eta_f_prev = False, None
+    for inp in inputs:
+        try:
+            out, err = ctrl.step(*inp), None
+        except msvctl.ControllerError as e:
+            out, err = None, e
+        o = orc.step(*inp, tau_applied=B @ last_t, tau_applied_abs=np.abs(B) @ np.abs(last_t),
+                     saturated=saturated, eta_f_prev=eta_f_prev,
+                     at=None if out is None else (out.eta_used, out.nu_used))
+        if o is None:
+            assert err is not None and err.status_name == "MSV_E_PITCH", err
+            assert np.all(err.output.thrust == 0.0)  # type: ignore[attr-defined]
+            c.refused += 1
+            continue
+        assert out is not None, f"the C refused a step the oracle accepts: {err}"
+        c.check("eta_used", out.eta_used, o.eta_used, o.eta_used_bound)
+        c.check("nu_used", out.nu_used, o.nu_used, o.nu_used_bound)
+        c.check("w_hat", out.w_hat, o.w_hat, o.w_hat_bound)
+        c.check("stage", list(ctrl.cdata.ndob.stage), o.stage, o.stage_bound)
+        c.check("integral", list(ctrl.cdata.integral), o.integral, o.integral_bound)
+        c.check("tau", out.tau, o.tau, o.tau_bound)
+        at_limit = (out.thrust >= veh.thrust_max) | (out.thrust <= veh.thrust_min)
+        saturated = bool(limits and at_limit.any())
+        assert saturated == (out.sat_mask != 0), (out.thrust, out.sat_mask)
+        last_t, eta_f_prev = out.thrust, out.eta_used
+        c.accepted += 1
+        c.wrapped += o.wrapped
+        c.clamped += o.clamped
+        c.held += o.held
+        c.integrated += orc.kind == "i-mpc" and not o.held
+        c.primed += o.primed
+        c.reprimed += orc.kind != "i-mpc" and not o.primed
+        c.pose += o.pose_filtered
+        c.vel += o.vel_filtered
+    return c
+
+
+PITCH_LIMIT = 0.7  # rad: the draws keep |theta| <= 0.55 or >= 0.85, away from the margin
+
+
+def walk(rng: np.random.Generator, n: int, precision: str, *, p_refuse: float = 0.1,
+         err_scale: float = 0.2, err_bias: float = 0.0,
+         nu_scale: float = 1.0) -> list[tuple[np.ndarray, ...]]:
+    """A random walk of the state with references around it (tracking errors
+    N(err_bias, err_scale), halved for the angles): angle references shifted by whole turns
+    (so that the wrap is needed) and, with probability p_refuse, a pitch beyond PITCH_LIMIT
+    (the step is refused)."""
+    eta = np.concatenate([rng.uniform(-50, 50, 3), rng.uniform(-np.pi, np.pi, 3)])
+    eta[4] = 0.0
+    nu = rng.uniform(-0.5, 0.5, 6) * nu_scale
+    out = []
+    for _ in range(n):
+        eta = eta + rng.normal(0, 0.05, 6)
+        eta[4] = np.clip(eta[4], -0.55, 0.55)
+        nu = np.clip(nu + rng.normal(0, 0.05, 6) * nu_scale, -2.0, 2.0)
+        e = rng.normal(err_bias, err_scale, 6) * np.array([1, 1, 1, 0.5, 0.5, 0.5])
+        eta_r = eta - e
+        eta_r[3:] += 2.0 * np.pi * rng.integers(-1, 2, 3)
+        m = eta.copy()
+        if rng.random() < p_refuse:
+            m[4] = rng.choice([-1.0, 1.0]) * rng.uniform(0.85, 1.4)
+        deta_r, dd_r = rng.normal(0, 0.5, 6), rng.normal(0, 0.1, 6)
+        out.append(tuple(in_precision(x, precision) for x in (m, nu, eta_r, deta_r, dd_r)))
+    return out
+
+
+def pair(veh: msvctl.Vehicle, kind: str, precision: str, limits: bool = False,
+         **kw: object) -> tuple[msvctl.Controller, oracle.OracleController]:
+    """The C controller and its oracle with the same settings (h as the build stores it)."""
+    ctrl = msvctl.Controller(veh, kind, dt=0.05, Tp=2.0, pitch_limit=PITCH_LIMIT,
+                             thrust_limits=limits, precision=precision, **kw)  # type: ignore[arg-type]
+    names = {"observer_bandwidth": "bandwidth", "observer_order": "order"}
+    okw = {names.get(k, k): v for k, v in kw.items()}
+    orc = oracle.OracleController(vehicle_in(veh, precision), kind, ctrl.dt, precision=precision,
+                                  pitch_limit=PITCH_LIMIT, **okw)  # type: ignore[arg-type]
+    return ctrl, orc
+
+
 @pytest.mark.parametrize("precision", PRECISIONS)
 @pytest.mark.parametrize("kind", ["dob-mpc", "dob-smc", "i-mpc"])
 def test_sequence_against_oracle(precision: str, kind: str, odd_vehicle: msvctl.Vehicle) -> None:
-    """A run of random samples: observer update, laws and integral agree step by step."""
-    veh = odd_vehicle
+    """A random walk with wrapped angle references and refused samples (pitch beyond the
+    limit): refusals, re-prime, observer, integral (with a clamp it reaches) and laws agree
+    step by step within the rounding bounds."""
     rng = np.random.default_rng({"dob-mpc": 1, "dob-smc": 2, "i-mpc": 3}[kind])
-    h, bw = 0.05, np.array([70.0, 50.0, 30.0, 20.0, 10.0, 5.0])
-    c_s, k_s, layer, k_i = 5.0, 0.5, (0.2 if kind == "dob-smc" else 0.0), 50.0
-    ctrl = msvctl.Controller(
-        veh, kind, dt=h, Tp=2.0, observer_bandwidth=bw, c_s=c_s, k_s=k_s,
-        boundary_layer=layer, k_i=k_i, integral_limit=1e6, precision=precision,
-    )
-    M, B = oracle.mass_matrix(veh), oracle.thruster_matrix(veh)
-    Bp = oracle.weighted_pinv(B)
-    k0, k1 = oracle.mpc_gains(2.0)
-    ndob = oracle.OracleNDOB(bw, h)
-    integral = np.zeros(6)
-    n_prev = tau_prev = np.zeros(6)
-    eta, nu = random_state(rng)
-    for _ in range(40):
-        eta = eta + rng.normal(0, 0.05, 6)
-        nu = nu + rng.normal(0, 0.05, 6)
-        eta_r = eta + rng.normal(0, 0.2, 6) * np.array([1, 1, 1, 0.3, 0.3, 0.3])
-        deta_r, dd_r = rng.normal(0, 0.5, 6), rng.normal(0, 0.1, 6)
-        out = ctrl.step(eta, nu, eta_r, deta_r, dd_r)
-        if kind == "i-mpc":
-            integral = integral + (eta - eta_r) * h
-            tau = oracle.impc_tau(veh, M, eta, nu, eta_r, deta_r, dd_r, k0, k1, k_i, integral)
-        else:
-            w_hat = ndob.step(M, nu, n_prev, tau_prev)
-            close(out.w_hat, w_hat, precision)
-            if kind == "dob-mpc":
-                tau = oracle.dob_mpc_tau(veh, M, eta, nu, eta_r, deta_r, dd_r, k0, k1, w_hat)
-            else:
-                tau = oracle.smc_tau(veh, M, eta, nu, eta_r, deta_r, dd_r, c_s, k_s, w_hat, layer)
-        close(out.tau, tau, precision)
-        close(out.thrust, Bp @ tau, precision)
-        # the observer is driven with the thrust the controller applied (here: its output)
-        n_prev, tau_prev = oracle.residual(veh, M, eta, nu), B @ out.thrust
+    bw = np.array([70.0, 50.0, 30.0, 20.0, 10.0, 5.0])
+    layer = 0.25 if kind == "dob-smc" else 0.0
+    ctrl, orc = pair(odd_vehicle, kind, precision, observer_bandwidth=bw, c_s=5.0, k_s=0.5,
+                     boundary_layer=layer, k_i=50.0, integral_limit=0.125)
+    # I-MPC: a persistent error (0.3 m, 0.15 rad) fills the 0.125 clamp in about 8 steps
+    bias = 0.3 if kind == "i-mpc" else 0.0
+    c = drive(ctrl, orc, vehicle_in(odd_vehicle, precision),
+              walk(rng, 60, precision, err_bias=bias), False)
+    print(kind, precision, c)
+    assert c.refused >= 3 and c.accepted >= 45, c
+    assert c.wrapped >= 40, c
+    if kind == "i-mpc":
+        assert c.clamped >= 10, c  # the clamp is reached and held
+    else:
+        # re-primes: the first step and one after each refused run; the rest difference
+        assert c.reprimed >= 3 and c.primed >= 40, c
+
+
+def calm_and_hard(rng: np.random.Generator, n: int, precision: str) -> list[tuple[np.ndarray, ...]]:
+    """Steps that alternate at random between calm (millimetre errors, level, slow: far
+    inside the thrust limits) and hard (half-metre errors, fast, 0.3 rad attitudes: beyond
+    them; one in five of these with a pitch beyond PITCH_LIMIT). Calm errors have a bias,
+    so that the integral grows towards its clamp; every heading reference is a whole turn
+    away from the measurement's branch (the wrap)."""
+    out = []
+    for _ in range(n):
+        hard = rng.random() < 0.5
+        s = 1.0 if hard else 0.0
+        eta = np.concatenate([rng.uniform(-50, 50, 3),
+                              rng.uniform(-0.01, 0.01, 2) + s * rng.uniform(-0.3, 0.3, 2),
+                              rng.uniform(-np.pi, np.pi, 1)])
+        nu = rng.normal(0, 0.01 + s, 6) * np.array([1, 1, 1, 0.2, 0.2, 0.2])
+        e = (rng.normal(0.5, 0.3, 6) if hard else rng.normal(0.004, 0.002, 6)) * np.array(
+            [1, 1, 1, 0.2, 0.2, 1])
+        eta_r = eta - e
+        eta_r[5] += 2.0 * np.pi * rng.choice([-1, 1])
+        if hard and rng.random() < 0.2:
+            eta[4] = rng.choice([-1.0, 1.0]) * rng.uniform(0.85, 1.4)
+        z = np.zeros(6)
+        out.append(tuple(in_precision(x, precision) for x in (eta, nu, eta_r, z, z)))
+    return out
+
+
+@pytest.mark.parametrize("precision", PRECISIONS)
+def test_impc_anti_windup_and_clamp_against_oracle(precision: str, veh: msvctl.Vehicle) -> None:
+    """I-MPC with the thrust limits on: the integral is held exactly at the steps that
+    follow a saturated one and grows otherwise, up to its clamp; refusals hold it too."""
+    rng = np.random.default_rng(5)
+    ctrl, orc = pair(veh, "i-mpc", precision, limits=True, k_i=50.0, integral_limit=0.001)
+    c = drive(ctrl, orc, vehicle_in(veh, precision), calm_and_hard(rng, 120, precision), True)
+    print(precision, c)
+    assert c.refused >= 5, c
+    assert c.held >= 20 and c.integrated >= 20, c  # the anti-windup both ways
+    assert c.clamped >= 20, c
+    assert c.wrapped == c.accepted, c
