@@ -485,6 +485,7 @@ class OracleStep:
     held: bool  #: anti-windup: the integral was held (the last accepted step saturated)
     primed: bool  #: the observer differenced against a stored sample (not a re-prime step)
     pose_filtered: bool  #: the pose pre-filter ran
+    pose_wrapped: bool  #: an angle difference of the pose filter was outside (-pi, pi]
     vel_filtered: bool  #: the velocity pre-filter ran
 
 
@@ -592,6 +593,7 @@ class OracleController:
     def _filters(self, eta: Array, nu: Array, eta_f_prev: Array | None) -> tuple[
             Array, Array, Array, Array, bool, bool]:
         """(eta_used, nu_used, their bounds, pose filtered, velocity filtered)."""
+        self._pose_wrapped = False
         eta_u, nu_u = eta.copy(), nu.copy()
         eta_b, nu_b = np.zeros(6), np.zeros(6)
         pose = bool(not self.reprime and self.pose_on.any())
@@ -604,6 +606,8 @@ class OracleController:
             d[3:] = wrap_angle(d[3:])
             d_abs[3:] += 2.0 * np.pi  # the wrap's multiple of 2 pi
             on = self.pose_on
+            self._pose_wrapped = bool(np.any((np.abs(d[3:] - (eta_f_prev + self.h * rate
+                                                             - eta)[3:]) > 0.0) & on[3:]))
             eta_u[on] = eta[on] + self.keep[on] * d[on]
             eta_b[on] = self._u["pose"] * (np.abs(eta[on]) + d_abs[on])
         if vel:
@@ -652,6 +656,7 @@ class OracleController:
         o = OracleStep()
         o.eta_used, o.nu_used, o.eta_used_bound, o.nu_used_bound = eta_u, nu_u, eta_b, nu_b
         o.pose_filtered, o.vel_filtered = pose, vel
+        o.pose_wrapped = self._pose_wrapped
         ev, nv = (eta_u, nu_u) if at is None else (np.asarray(at[0], float),
                                                    np.asarray(at[1], float))
         u = self._u

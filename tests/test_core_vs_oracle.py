@@ -140,6 +140,7 @@ class Counts:
     primed: int = 0
     reprimed: int = 0
     pose: int = 0
+    pose_wrapped: int = 0
     vel: int = 0
     worst: dict[str, float] = dataclasses.field(default_factory=dict)
 
@@ -195,6 +196,7 @@ def drive(ctrl: msvctl.Controller, orc: oracle.OracleController, veh: msvctl.Veh
         c.primed += o.primed
         c.reprimed += orc.kind != "i-mpc" and not o.primed
         c.pose += o.pose_filtered
+        c.pose_wrapped += o.pose_wrapped
         c.vel += o.vel_filtered
     return c
 
@@ -202,18 +204,20 @@ def drive(ctrl: msvctl.Controller, orc: oracle.OracleController, veh: msvctl.Veh
 PITCH_LIMIT = 0.7  # rad: the draws keep |theta| <= 0.55 or >= 0.85, away from the margin
 
 
-def walk(rng: np.random.Generator, n: int, precision: str, *, p_refuse: float = 0.1,
+def walk(rng: np.random.Generator, n: int, precision: str, *, refuse: bool = True,
          err_scale: float = 0.2, err_bias: float = 0.0,
          nu_scale: float = 1.0) -> list[tuple[np.ndarray, ...]]:
     """A random walk of the state with references around it (tracking errors
     N(err_bias, err_scale), halved for the angles): angle references shifted by whole turns
-    (so that the wrap is needed) and, with probability p_refuse, a pitch beyond PITCH_LIMIT
-    (the step is refused)."""
+    (so that the wrap is needed), measured roll and heading reported a whole turn off with
+    probability 0.2 (the same attitude: the pose filter's prediction must wrap) and, if
+    ``refuse``, a pitch beyond PITCH_LIMIT at steps 9, 19, ... and 8, 28, ... (refused
+    samples, alone and in pairs)."""
     eta = np.concatenate([rng.uniform(-50, 50, 3), rng.uniform(-np.pi, np.pi, 3)])
     eta[4] = 0.0
     nu = rng.uniform(-0.5, 0.5, 6) * nu_scale
     out = []
-    for _ in range(n):
+    for k in range(n):
         eta = eta + rng.normal(0, 0.05, 6)
         eta[4] = np.clip(eta[4], -0.55, 0.55)
         nu = np.clip(nu + rng.normal(0, 0.05, 6) * nu_scale, -2.0, 2.0)
@@ -221,7 +225,9 @@ def walk(rng: np.random.Generator, n: int, precision: str, *, p_refuse: float = 
         eta_r = eta - e
         eta_r[3:] += 2.0 * np.pi * rng.integers(-1, 2, 3)
         m = eta.copy()
-        if rng.random() < p_refuse:
+        if rng.random() < 0.2:
+            m[[3, 5]] += 2.0 * np.pi * rng.choice([-1.0, 1.0], 2)
+        if refuse and (k % 10 == 9 or k % 20 == 8):
             m[4] = rng.choice([-1.0, 1.0]) * rng.uniform(0.85, 1.4)
         deta_r, dd_r = rng.normal(0, 0.5, 6), rng.normal(0, 0.1, 6)
         out.append(tuple(in_precision(x, precision) for x in (m, nu, eta_r, deta_r, dd_r)))
@@ -256,13 +262,13 @@ def test_sequence_against_oracle(precision: str, kind: str, odd_vehicle: msvctl.
     c = drive(ctrl, orc, vehicle_in(odd_vehicle, precision),
               walk(rng, 60, precision, err_bias=bias), False)
     print(kind, precision, c)
-    assert c.refused >= 3 and c.accepted >= 45, c
+    assert c.refused == 9 and c.accepted == 51, c
     assert c.wrapped >= 40, c
     if kind == "i-mpc":
         assert c.clamped >= 10, c  # the clamp is reached and held
     else:
         # re-primes: the first step and one after each refused run; the rest difference
-        assert c.reprimed >= 3 and c.primed >= 40, c
+        assert c.reprimed >= 6 and c.primed >= 40, c
 
 
 def calm_and_hard(rng: np.random.Generator, n: int, precision: str) -> list[tuple[np.ndarray, ...]]:
