@@ -359,7 +359,14 @@ class _StandaloneNDOB:
 
 
 def n_examples(ci_count: int) -> int:
-    """Examples for a property: ``ci_count`` under the ci profile, scaled with the profile."""
+    """Examples for a property: ``ci_count`` x max_examples / 25 of the loaded profile.
+
+    ``ci_count`` is a weight, not the ci count: the ci profile (100 examples) runs
+    4 x ci_count examples, nightly (400) 16 x, dev (5) ci_count / 5 (at least 1). The
+    callers' weights were chosen with this factor (e.g. the closed-loop properties pass 25:
+    100 examples under ci, the figure docs/theory.md's ratio table reports), so the
+    docstring, not the code, was wrong.
+    """
     from hypothesis import settings
 
     return max(1, round(ci_count * settings.default.max_examples / 25))

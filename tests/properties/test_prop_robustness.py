@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
-from hypothesis import given, settings
+from hypothesis import event, example, given, settings
 from hypothesis import strategies as st
 from prop_harness import (
     PAPER,
@@ -87,26 +87,72 @@ def test_nonfinite_applied_thrust_rejected(kind: str, idx: int, bad: float) -> N
     assert ctrl.state_bytes() == before
 
 
+def _six(lo: float, hi: float) -> st.SearchStrategy[list[float]]:
+    return st.lists(st.floats(lo, hi), min_size=6, max_size=6)
+
+
+#: the valid range: every input a vehicle can see (positions and references up to 10 km,
+#: angles over several turns, pitch inside the 80 deg limit with a margin, speeds up to
+#: 5 m/s and 1 rad/s, reference rates likewise); the step must succeed on all of it
+valid_inputs = st.tuples(
+    st.tuples(*[st.floats(-1e4, 1e4)] * 3, st.floats(-20.0, 20.0), st.floats(-1.3, 1.3),
+              st.floats(-20.0, 20.0)).map(list),
+    st.tuples(*[st.floats(-5.0, 5.0)] * 3, *[st.floats(-1.0, 1.0)] * 3).map(list),
+    st.tuples(*[st.floats(-1e4, 1e4)] * 3, *[st.floats(-20.0, 20.0)] * 3).map(list),
+    _six(-5.0, 5.0),
+    _six(-2.0, 2.0),
+).map(list)
+#: beyond it: any finite double (up to 1e308), the pitch anywhere
+wild_inputs = st.lists(st.lists(finite, min_size=6, max_size=6), min_size=5, max_size=5)
+
+VALID_EXAMPLE = [[1.0, 2.0, 3.0, 0.1, 0.2, 0.3], [0.5] * 6, [0.0] * 6, [0.1] * 6, [0.0] * 6]
+WILD_EXAMPLE = [[1e308] * 6, [0.0] * 6, [0.0] * 6, [0.0] * 6, [0.0] * 6]
+BRANCHES: dict[str, int] = {}
+
+
 @settings(max_examples=n_examples(150))
-@given(kind=kinds, args=st.lists(st.lists(finite, min_size=6, max_size=6), min_size=5,
-                                 max_size=5))
-def test_finite_input_finite_output_or_clean_error(kind: str, args: list[list[float]]) -> None:
+@given(kind=kinds, case=st.one_of(valid_inputs.map(lambda a: ("valid", a)),
+                                  wild_inputs.map(lambda a: ("wild", a))))
+@example(kind="dob-mpc", case=("valid", VALID_EXAMPLE))
+@example(kind="i-mpc", case=("wild", WILD_EXAMPLE))
+def finite_input_property(kind: str, case: tuple[str, list[list[float]]]) -> None:
     """Any finite input: finite output, or a ControllerError with zero thrust and the state
     unchanged but the re-prime flag (e.g. MSV_E_PITCH beyond 80 deg, MSV_E_NONFINITE on
-    overflow)."""
+    overflow). Inside the valid range only the first: the step succeeds."""
+    where, args = case
     ctrl, _ = _warm(kind)
     before = state_except_reprime(ctrl)
     try:
         out = ctrl.step(*[np.array(a) for a in args])
     except msvctl.ControllerError as err:
+        assert where == "wild", f"valid input refused: {err}"
         assert np.all(err.output.thrust == 0.0)  # type: ignore[attr-defined]
         assert err.status != 0
         assert state_except_reprime(ctrl) == before
         assert ctrl.cdata.reprime == 1
+        BRANCHES[f"{where} error"] = BRANCHES.get(f"{where} error", 0) + 1
+        event(f"{where}: {err.status_name}")
         return
     for name in ("thrust", "tau", "tau_achieved", "w_hat"):
         assert np.all(np.isfinite(getattr(out, name))), name
     assert np.all(out.thrust <= VEHICLE.thrust_max) and np.all(out.thrust >= VEHICLE.thrust_min)
+    BRANCHES[f"{where} ok"] = BRANCHES.get(f"{where} ok", 0) + 1
+    event(f"{where}: ok")
+
+
+def test_finite_input_finite_output_or_clean_error() -> None:
+    """The property above over both ranges, with its branches counted: the success branch
+    runs in every valid example, and valid examples are a good share of all (one_of draws
+    both alternatives; at least a quarter once there are 20 examples or more); the wild
+    range reaches the error branch."""
+    BRANCHES.clear()
+    finite_input_property()
+    total = sum(BRANCHES.values())
+    valid = BRANCHES.get("valid ok", 0)
+    assert BRANCHES.get("valid error", 0) == 0  # (the property asserts it already)
+    assert valid >= 1 and BRANCHES.get("wild error", 0) >= 1, BRANCHES
+    if total >= 20:
+        assert valid >= total / 4, BRANCHES
 
 
 @settings(max_examples=n_examples(10))
