@@ -117,16 +117,35 @@ def test_nmpc_settings_are_validated() -> None:
 
 
 def test_nmpc_rejects_bad_input_like_the_c_step(casadi: None) -> None:
-    """A non-finite measurement: ControllerError from the input check, zero thrust logged
-    by the SIL (the same contract as the C controllers)."""
+    """A non-finite measurement: ControllerError (MSV_E_NONFINITE) from the input check with
+    the zero-thrust safe output, no solve, and in the SIL zero thrust logged at exactly the
+    refused samples (the same contract as the C controllers)."""
     from msvctl.errors import ControllerError
     from msvctl.sim import controller_for
 
     sc = _paper()
     ctrl = controller_for(sc, "nmpc")
     z = np.zeros(6)
-    with pytest.raises(ControllerError):
+    with pytest.raises(ControllerError) as exc:
         ctrl.step(np.full(6, np.nan), z, z, z, z)
+    assert exc.value.status_name == "MSV_E_NONFINITE"
+    safe = exc.value.output  # type: ignore[attr-defined]
+    assert safe.thrust.shape == (ctrl.n_thrusters,) and np.all(safe.thrust == 0.0)
+    assert ctrl.solve_times == []  # refused before any optimisation
+
+    # the SIL: the velocity sensor drops out (NaN) over [0.5, 0.65) s = samples 10, 11, 12
+    sc = scenario_replace(
+        _paper(), duration=1.0,
+        sensors={"dropouts": [{"channels": ["velocity"], "kind": "nan",
+                               "windows": [[0.5, 0.65]]}]},
+    )
+    res = simulate(sc, "nmpc")
+    bad = np.flatnonzero(res.status != 0)
+    assert bad.tolist() == [10, 11, 12], res.status
+    assert np.all(res.thrust[bad] == 0.0)  # the safe output, logged
+    good = np.setdiff1d(np.arange(res.status.size), bad)
+    # every accepted sample solved and applied a thrust (the spiral needs several kN)
+    assert np.all(np.abs(res.thrust[good]).max(axis=1) > 0.0)
 
 
 def test_bench_cli_runs_briefly(
