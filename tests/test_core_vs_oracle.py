@@ -1,8 +1,13 @@
 """The C core against the independent numpy oracle (tests/oracle.py), double and float builds.
 
-Agreement is norm-wise relative: max|C - oracle| <= rtol * max(|oracle|, floor). The double
-build must agree to 1e-12 (a few hundred ulps of the 6x6 products involved); the float build
-to 1e-4 (float epsilon 1.2e-7 times the condition of the computations, ~1e2 at most here).
+The model terms and the first step: agreement norm-wise relative, max|C - oracle| <= rtol *
+max(|oracle|, floor). The double build must agree to 1e-12 (a few hundred ulps of the 6x6
+products involved); the float build to 1e-4 (float epsilon 1.2e-7 times the condition of the
+computations, ~1e2 at most here).
+
+The step sequences (below ``in_precision``): componentwise a-priori rounding bounds, with
+the pitch refusals, re-primes, wrapped angle errors, the I-MPC clamp and anti-windup each
+engaged and counted (the worst |C - oracle| / bound seen is 0.01-0.11: ``pytest -s``).
 """
 
 from __future__ import annotations
