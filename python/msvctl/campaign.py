@@ -8,8 +8,13 @@ run's scenario is drawn (:func:`run_scenario`):
 
 - **parameter uncertainty** (``uncertainty = "random"``, the default): every group of
   ``groups`` of the plant scaled by ``1 + percent/100 * U(-1, 1)``, i.e. ``[uncertainty]``
-  mode "random" with seed ``seed_i``; ``uncertainty = "scenario"`` keeps the scenario's own
-  ``[uncertainty]`` (its seed replaced by ``seed_i`` in mode "random");
+  mode "random" with seed ``seed_i``; ``uncertainty = "coefficients"``: each coefficient
+  on its own (:class:`CoefficientDraw`: every diagonal added-mass and every damping
+  coefficient, the mass, a gain and a tilt per thruster, a CG offset), the controller
+  keeping the nominal model; ``uncertainty = "scenario"`` keeps the scenario's own
+  ``[uncertainty]`` (its seed replaced by ``seed_i`` in mode "random"). With ``trim =
+  true`` the buoyancy is drawn with the mass (B / W stays nominal); a campaign that draws
+  the mass with ``thrust_limits = true`` and no trim is refused (:func:`check_settings`);
 - **the disturbance** (``disturbance = "redraw"``): explicit harmonics keep their
   frequencies and amplitudes and get new phases, uniform in [0, 2 pi); harmonics drawn from
   ranges and Gauss-Markov entries get a new seed; constants stay; ``"fixed"`` keeps every
@@ -27,7 +32,12 @@ sensors from ``SeedSequence(seed_i, spawn_key=(2, j))`` and ``(3,)``. Each run t
 through :func:`msvctl.simulate` once per controller. A run whose plant diverges
 (:class:`~msvctl.sim.SimulationError`), whose controller cannot be built
 (:class:`~msvctl.errors.ControllerError`) or whose metrics are not finite is a row with
-that status and the message; it never ends the campaign.
+that status and the message; it never ends the campaign. A run that finished but lost the
+vehicle by the scenario's ``[checks]`` (:func:`msvctl.harness.lost_vehicle`) has the status
+``lost``: counted apart, kept out of the percentiles of the ``ok`` runs, listed first in
+``summary.md``. ``summary.md`` and ``summary.json`` give, per axis, the share of draws in
+which each controller is best and in which the letter's ordering (Table 1) holds, with
+Wilson score intervals (:func:`ordering_stats`).
 
 Runs execute in local worker processes (:class:`concurrent.futures.ProcessPoolExecutor`,
 in chunks; the scenario is sent once per worker and only the metrics row comes back) or on
@@ -41,12 +51,15 @@ from __future__ import annotations
 import concurrent.futures as cf
 import csv
 import dataclasses
+import functools
 import hashlib
 import io
+import itertools
 import json
 import math
 import os
 import pickle
+import statistics
 import sys
 import time
 import types
@@ -60,6 +73,7 @@ from msvctl import sim as sim_module
 from msvctl.cli import Progress
 from msvctl.controller import KINDS
 from msvctl.errors import ConfigError, ControllerError
+from msvctl.harness import lost_vehicle
 from msvctl.scenario import (
     CampaignSettings,
     InitialCondition,
@@ -76,14 +90,20 @@ __all__ = [
     "PERCENTILES",
     "STATUSES",
     "CampaignResult",
+    "CoefficientDraw",
     "EtaProgress",
     "campaign",
+    "check_settings",
     "format_value",
+    "ordering_markdown",
+    "ordering_stats",
     "replay",
     "run_row",
     "run_scenario",
     "run_seed",
+    "summary_json",
     "summary_markdown",
+    "wilson_interval",
     "write_campaign",
 ]
 
@@ -107,13 +127,17 @@ METRICS: dict[str, str] = {
 #: Percentiles in ``summary.md`` (and the maximum).
 PERCENTILES = (5.0, 50.0, 95.0)
 
-#: Statuses of a run of one controller.
-STATUSES = ("ok", "diverged", "nonfinite", "error")
+#: Statuses of a run of one controller, the lost runs first (as summary.md shows them).
+STATUSES = ("lost", "ok", "diverged", "nonfinite", "error")
+
+#: Statuses of a run that finished (its metrics are finite; worst runs are chosen there).
+_RAN = ("ok", "lost")
 
 # Sub-streams of a run's seed (see the module docstring).
 _STREAM_DRAWS = 1
 _STREAM_DISTURBANCE = 2
 _STREAM_SENSORS = 3
+_STREAM_COEFFICIENTS = 4
 
 _CONNECT_TIMEOUT = "10s"  # --scheduler: give up on an address that does not answer
 _FLOAT_FMT = ".12g"  # every float in runs.csv: deterministic, round-trips the value to 1e-12
@@ -147,6 +171,340 @@ def _settings(
     return parse_campaign(dict(overrides), base=sc.campaign)
 
 
+@functools.lru_cache(maxsize=1)
+def _statistics_defaults() -> dict[str, Any]:
+    """The ``[statistics]`` table of ``msvctl/campaign_defaults.toml``."""
+    import tomllib
+    from importlib import resources
+
+    text = resources.files("msvctl").joinpath("campaign_defaults.toml").read_text("utf-8")
+    return dict(tomllib.loads(text)["statistics"])
+
+
+# ---------------------------------------------------------------------------------------
+# The plant of a run: per-coefficient draws, trim, and the refusal of a net weight
+# ---------------------------------------------------------------------------------------
+
+
+def _tilted(u: np.ndarray, angle: float, azimuth: float) -> np.ndarray:
+    """``u`` rotated by ``angle`` (rad) about the axis ``cos(az) e1 + sin(az) e2``,
+    perpendicular to ``u`` (:meth:`CoefficientDraw.apply` defines e1, e2)."""
+    n = u / np.linalg.norm(u)
+    k = int(np.argmin(np.abs(n)))  # the body axis least aligned with u
+    e1 = np.cross(n, np.eye(3)[k])
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(n, e1)
+    a = math.cos(azimuth) * e1 + math.sin(azimuth) * e2
+    # Rodrigues with a perpendicular to u: u cos + (a x u) sin (the a (a.u) term is 0)
+    return np.asarray(u * math.cos(angle) + np.cross(a, u) * math.sin(angle), dtype=float)
+
+
+@dataclasses.dataclass(frozen=True)
+class CoefficientDraw:
+    """One run's plant in ``uncertainty = "coefficients"``: each factor drawn on its own.
+
+    Attributes (factors multiply the nominal value; thrusters in vehicle order):
+        mass: m and I_g (the inertia of the same mass distribution).
+        added_mass: (6,) factor s_j of each diagonal coefficient of M_A; the whole matrix
+            becomes S M_A S with S = diag(sqrt(s)), so M_A[j, j] times s_j exactly and
+            symmetry and definiteness kept.
+        d_lin, d_quad: (6,) factors of each linear and quadratic damping coefficient.
+        thruster_gain: (n,) delivered / commanded thrust (:attr:`Vehicle.thruster_gain`).
+        tilt: (n,) deg, the angle between thruster i's nominal and true thrust axis.
+        tilt_azimuth: (n,) rad, the direction of the tilt: the axis is rotated about
+            ``cos(az) e1 + sin(az) e2``, with ``e1 = u x e_k / |u x e_k|`` (``e_k`` the
+            body axis least aligned with the unit axis u) and ``e2 = u x e1``.
+        cg_offset: (3,) m, added to r_g (body axes).
+    """
+
+    mass: float
+    added_mass: tuple[float, ...]
+    d_lin: tuple[float, ...]
+    d_quad: tuple[float, ...]
+    thruster_gain: tuple[float, ...]
+    tilt: tuple[float, ...]
+    tilt_azimuth: tuple[float, ...]
+    cg_offset: tuple[float, float, float]
+
+    def apply(self, veh: Vehicle) -> Vehicle:
+        """``veh`` with this draw (the buoyancy is the caller's: see ``trim``)."""
+        root = np.sqrt(np.asarray(self.added_mass))
+        dirs = np.array(
+            [
+                _tilted(u, math.radians(a), az)
+                for u, a, az in zip(veh.thruster_dir, self.tilt, self.tilt_azimuth, strict=True)
+            ]
+        )
+        return dataclasses.replace(
+            veh,
+            mass=veh.mass * self.mass,
+            inertia_cg=veh.inertia_cg * self.mass,
+            weight=veh.weight * self.mass,
+            added_mass=veh.added_mass * np.outer(root, root),
+            d_lin=veh.d_lin * np.asarray(self.d_lin),
+            d_quad=veh.d_quad * np.asarray(self.d_quad),
+            thruster_dir=dirs,
+            thruster_gain=veh.thruster_gain * np.asarray(self.thruster_gain),
+            r_g=veh.r_g + np.asarray(self.cg_offset),
+        )
+
+    def columns(self, names: Sequence[str]) -> dict[str, float]:
+        """The draw as ``runs.csv`` columns (``names``: the thrusters')."""
+        out = {"scale_mass": self.mass}
+        for key in ("added_mass", "d_lin", "d_quad"):
+            for a, x in zip(_AXES, getattr(self, key), strict=True):
+                out[f"scale_{key}_{a}"] = x
+        for key, col in (("thruster_gain", "gain"), ("tilt", "tilt"),
+                         ("tilt_azimuth", "tilt_azimuth")):  # fmt: skip
+            for name, x in zip(names, getattr(self, key), strict=True):
+                out[f"{col}_{name}"] = x
+        for a, x in zip("xyz", self.cg_offset, strict=True):
+            out[f"cg_offset_{a}"] = x
+        return out
+
+
+def _coefficient_columns(names: Sequence[str]) -> list[str]:
+    n = len(names)
+    zero = CoefficientDraw(1.0, (1.0,) * 6, (1.0,) * 6, (1.0,) * 6, (1.0,) * n, (0.0,) * n,
+                           (0.0,) * n, (0.0, 0.0, 0.0))  # fmt: skip
+    return list(zero.columns(names))
+
+
+def _draw_coefficients(seed: int, st: CampaignSettings, n: int) -> CoefficientDraw:
+    """The per-coefficient draw of the run with ``seed``: every factor is drawn whatever
+    its spread (a spread of 0 gives 1), so the streams do not shift with the settings."""
+    rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(_STREAM_COEFFICIENTS,)))
+    u = rng.uniform(-1.0, 1.0, 1 + 18 + n + 3)
+    tilt = rng.uniform(0.0, 1.0, n)
+    az = rng.uniform(0.0, 2.0 * math.pi, n)
+
+    def factors(x: np.ndarray, percent: float) -> tuple[float, ...]:
+        return tuple(float(1.0 + percent / 100.0 * v) for v in x)
+
+    return CoefficientDraw(
+        mass=factors(u[:1], st.mass_percent)[0],
+        added_mass=factors(u[1:7], st.added_mass_percent),
+        d_lin=factors(u[7:13], st.damping_percent),
+        d_quad=factors(u[13:19], st.damping_percent),
+        thruster_gain=factors(u[19 : 19 + n], st.thruster_gain_percent),
+        tilt=tuple(float(st.misalignment * t) for t in tilt),
+        tilt_azimuth=tuple(float(a) for a in az),
+        cg_offset=tuple(float(c * v) for c, v in zip(st.cg_offset, u[19 + n :], strict=True)),  # type: ignore[arg-type]
+    )
+
+
+@dataclasses.dataclass(frozen=True)
+class _RunUncertainty(Uncertainty):
+    """A run's ``[uncertainty]`` with what the campaign adds: the trim and the
+    per-coefficient draw. It is the plant's cache key in :mod:`msvctl.sim` (hashable,
+    equal only to itself), so a run's plant is never another run's."""
+
+    trim: bool = False
+    draw: CoefficientDraw | None = None
+
+    def apply(self, nominal: Vehicle, veh: Vehicle) -> Vehicle:
+        """The plant ``veh`` (groups applied) with the draw and the trim."""
+        if self.draw is not None:
+            veh = self.draw.apply(veh)
+        if self.trim:  # the ballast set for the vehicle as it is: B / W as nominal
+            veh = dataclasses.replace(veh, buoyancy=veh.weight * nominal.buoyancy / nominal.weight)
+        return veh
+
+
+def _vertical_capacity(veh: Vehicle) -> float:
+    """N: the largest upward force (-z) the thrusters can give within their limits."""
+    u = veh.thruster_dir / np.linalg.norm(veh.thruster_dir, axis=1, keepdims=True)
+    bz = u[:, 2]
+    return float(np.sum(np.maximum(-bz * veh.thrust_max, -bz * veh.thrust_min)))
+
+
+def check_settings(sc: Scenario, settings: CampaignSettings) -> None:
+    """Refuse a campaign that draws the mass with thrust limits on and no trim.
+
+    A mass drawn with the buoyancy left nominal is a net weight of up to
+    ``percent/100 x W``; against thrust limits that can be more than every thruster
+    together lifts, and the vehicle is lost whatever the controller does (the campaign
+    would measure the ballast, not the controller). ``trim = true`` draws the buoyancy
+    with the mass (the vehicle trimmed neutral, B / W as nominal).
+
+    Raises:
+        ConfigError: naming the field that draws the mass (``campaign.groups``,
+            ``campaign.mass_percent`` or ``uncertainty.groups``) and the reason.
+    """
+    if not sc.thrust_limits or settings.trim:
+        return
+    if settings.uncertainty == "random" and "mass" in settings.groups:
+        field, percent = "campaign.groups", settings.percent
+    elif settings.uncertainty == "coefficients":
+        field, percent = "campaign.mass_percent", settings.mass_percent
+    elif (
+        settings.uncertainty == "scenario"
+        and sc.uncertainty.mode == "random"
+        and "mass" in sc.uncertainty.groups
+    ):
+        field, percent = "uncertainty.groups", float(sc.uncertainty.percent or 0.0)
+    else:
+        return
+    if percent <= 0.0:
+        return
+    veh = sc.nominal_vehicle()
+    raise ConfigError(
+        field,
+        f"draws the mass (+-{percent:g} %) while thrust_limits = true and trim = false: "
+        f"with the buoyancy nominal that is a net weight of up to "
+        f"{percent / 100.0 * veh.weight / 1e3:.1f} kN against {_vertical_capacity(veh) / 1e3:.1f}"
+        " kN of vertical thrust, and the vehicle is lost whatever the controller does. "
+        "Set trim = true (the buoyancy drawn with the mass: the vehicle trimmed neutral, "
+        "as before a dive), or do not draw the mass"
+        + (' (groups without "mass")' if field == "campaign.groups" else " (0 %)"),
+    )
+
+
+# ---------------------------------------------------------------------------------------
+# Statistics: best controller, the letter's ordering, Wilson intervals
+# ---------------------------------------------------------------------------------------
+
+
+def wilson_interval(k: int, n: int, confidence: float | None = None) -> tuple[float, float]:
+    """Wilson score interval of a share ``k / n`` at two-sided ``confidence``.
+
+    With z the normal quantile of ``1 - (1 - confidence) / 2`` and p = k / n:
+    ``(p + z^2 / 2n  -+  z sqrt(p (1 - p) / n + z^2 / 4n^2)) / (1 + z^2 / n)``
+    (Wilson 1927). ``confidence`` defaults to ``[statistics] confidence`` of
+    ``msvctl/campaign_defaults.toml``. ``n = 0`` gives (0, 1): nothing is known.
+    """
+    if confidence is None:
+        confidence = float(_statistics_defaults()["confidence"])
+    if not 0.0 < confidence < 1.0:
+        raise ValueError(f"confidence: must be in (0, 1), got {confidence!r}")
+    if isinstance(n, bool) or not isinstance(n, int) or n < 0:
+        raise ValueError(f"n: must be an integer >= 0, got {n!r}")
+    if isinstance(k, bool) or not isinstance(k, int) or not 0 <= k <= n:
+        raise ValueError(f"k: must be an integer in [0, n = {n}], got {k!r}")
+    if n == 0:
+        return 0.0, 1.0
+    z = statistics.NormalDist().inv_cdf(1.0 - (1.0 - confidence) / 2.0)
+    p = k / n
+    den = 1.0 + z * z / n
+    mid = (p + z * z / (2.0 * n)) / den
+    half = z * math.sqrt(p * (1.0 - p) / n + z * z / (4.0 * n * n)) / den
+    # the ends at k = 0 and k = n are exactly 0 and 1 (mid = half there); no rounding
+    return (0.0 if k == 0 else mid - half), (1.0 if k == n else mid + half)
+
+
+def letter_order(controllers: Sequence[str]) -> dict[str, tuple[str, ...]]:
+    """Per axis (x ... psi), the letter's Table 1 order of ``controllers`` (best first),
+    read from :data:`msvctl.letter.TABLE1`; only the kinds the letter has."""
+    from msvctl.letter import TABLE1
+
+    kinds = [k for k in controllers if k in TABLE1]
+    return {a: tuple(sorted(kinds, key=lambda k: TABLE1[k][j])) for j, a in enumerate(_AXES)}
+
+
+def _rank_key(row: Mapping[str, Any], kind: str, axis: str) -> tuple[int, float]:
+    """Sort key of ``kind`` on ``axis`` in ``row``: a run that kept the vehicle before one
+    that lost it, both before one that did not finish; then the RMS error."""
+    status = row[f"{kind}_status"]
+    if status not in _RAN:
+        return 2, math.inf
+    return (0 if status == "ok" else 1), float(row[f"{kind}_rms_{axis}"])
+
+
+def _share(k: int, n: int, confidence: float) -> dict[str, Any]:
+    lo, hi = wilson_interval(k, n, confidence)
+    return {"count": k, "runs": n, "share": k / n if n else 0.0, "low": lo, "high": hi}
+
+
+def ordering_stats(
+    rows: Sequence[Mapping[str, Any]],
+    controllers: Sequence[str],
+    confidence: float | None = None,
+) -> dict[str, Any]:
+    """Per axis: the share of draws in which each controller is best, and in which the
+    letter's order of the controllers holds, each with its Wilson interval.
+
+    In each draw the controllers are ranked by :func:`_rank_key` (a run that kept the
+    vehicle ranks before a lost one, a lost one before one that did not finish; then the
+    RMS error of the axis). "Best" is a strict first (a tie: no one); the order "holds"
+    when the ranks follow the letter's Table 1 strictly. ``"all"``: on every axis at once.
+    """
+    stats = _statistics_defaults()
+    conf = float(stats["confidence"]) if confidence is None else confidence
+    n = len(rows)
+    order = letter_order(controllers)
+    best: dict[str, dict[str, Any]] = {}
+    holds: dict[str, dict[str, Any]] = {}
+    every = [True] * n
+    for a in _AXES:
+        wins = dict.fromkeys(controllers, 0)
+        ok = 0
+        for i, r in enumerate(rows):
+            keys = {k: _rank_key(r, k, a) for k in controllers}
+            low = min(keys.values())
+            first = [k for k, v in keys.items() if v == low]
+            if len(first) == 1:
+                wins[first[0]] += 1
+            seq = [keys[k] for k in order[a]]
+            good = all(x < y for x, y in itertools.pairwise(seq))
+            ok += good
+            every[i] = every[i] and good
+        best[a] = {k: _share(c, n, conf) for k, c in wins.items()}
+        holds[a] = {**_share(ok, n, conf), "order": list(order[a])}
+    holds["all"] = {**_share(sum(every), n, conf), "order": list(order[_AXES[0]])}
+    majority = float(stats["majority"])
+    for h in holds.values():
+        h["verdict"] = (
+            "holds" if h["low"] > majority else "fails" if h["high"] < majority else "undecided"
+        )
+    return {
+        "confidence": conf,
+        "majority": majority,
+        "runs": n,
+        "best": best,
+        "ordering": holds if len(order[_AXES[0]]) >= 2 else {},
+    }
+
+
+def _pct(x: float) -> str:
+    return f"{100.0 * x:.1f}"
+
+
+def ordering_markdown(stats: Mapping[str, Any]) -> str:
+    """The two tables of :func:`ordering_stats` in Markdown (summary.md, docs/campaign.md)."""
+    from msvctl.letter import CONTROLLER_LABELS
+
+    conf = f"{100.0 * stats['confidence']:g} %"
+    kinds = list(next(iter(stats["best"].values())))
+    label = [CONTROLLER_LABELS.get(k, k) for k in kinds]
+    lines = [
+        f"Best controller per axis: share of the {stats['runs']} draws, % [{conf} Wilson interval]",
+        "",
+        "| axis | " + " | ".join(label) + " |",
+        "|---|" + "---|" * len(kinds),
+    ]
+    for a, per in stats["best"].items():
+        cells = [f"{_pct(v['share'])} [{_pct(v['low'])}, {_pct(v['high'])}]" for v in per.values()]
+        lines.append(f"| {a} | " + " | ".join(cells) + " |")
+    if stats["ordering"]:
+        order = " < ".join(CONTROLLER_LABELS.get(k, k) for k in stats["ordering"]["all"]["order"])
+        lines += [
+            "",
+            f"The letter's ordering (Table 1: {order}, RMS error): share of the draws in which "
+            f"it holds, % [{conf} Wilson interval]; it holds on an axis when the interval is "
+            f"above {_pct(stats['majority'])} %, fails when below",
+            "",
+            "| axis | holds in | verdict |",
+            "|---|---|---|",
+        ]
+        for a, h in stats["ordering"].items():
+            name = "all six at once" if a == "all" else a
+            lines.append(
+                f"| {name} | {h['count']} of {h['runs']}: {_pct(h['share'])} "
+                f"[{_pct(h['low'])}, {_pct(h['high'])}] | {h['verdict']} |"
+            )
+    return "\n".join(lines) + "\n"
+
+
 # ---------------------------------------------------------------------------------------
 # One run: its scenario, its row
 # ---------------------------------------------------------------------------------------
@@ -163,6 +521,14 @@ class _RunScenario(Scenario):
         """The nominal vehicle (what the controller knows), loaded once."""
         return self.nominal if self.nominal is not None else super().nominal_vehicle()
 
+    def plant_vehicle(self, nominal: Vehicle, seed: int | None = None) -> Vehicle:
+        """The run's plant: the groups of ``[uncertainty]``, then the campaign's
+        per-coefficient draw and trim (:class:`_RunUncertainty`)."""
+        veh = super().plant_vehicle(nominal, seed)
+        if isinstance(self.uncertainty, _RunUncertainty):
+            veh = self.uncertainty.apply(nominal, veh)
+        return veh
+
 
 class _Plan:
     """What every run of a campaign shares: built once per worker."""
@@ -174,17 +540,22 @@ class _Plan:
         controllers: tuple[str, ...],
         campaign_seed: int,
     ) -> None:
+        check_settings(sc, settings)
         fields = {f.name: getattr(sc, f.name) for f in dataclasses.fields(Scenario)}
         self.scenario = _RunScenario(**fields, nominal=sc.nominal_vehicle())
         self.settings = settings
+        self.thrusters = self.scenario.nominal_vehicle().thruster_names
         self.controllers = controllers
         self.campaign_seed = campaign_seed
         eta0, nu0 = sc.initial_state()
         self.eta0, self.nu0 = np.array(eta0, dtype=float), np.array(nu0, dtype=float)
+        self.coefficients = settings.uncertainty == "coefficients"
         if settings.uncertainty == "random":
             self.uncertainty: Uncertainty | None = Uncertainty(
                 mode="random", percent=settings.percent, seed=0, groups=settings.groups
             )
+        elif self.coefficients:
+            self.uncertainty = None  # no groups: the coefficients are drawn (draw())
         elif sc.uncertainty.mode == "random":
             self.uncertainty = sc.uncertainty
         else:
@@ -205,6 +576,8 @@ class _Plan:
     def _columns(self) -> list[str]:
         cols = ["index", "seed", "status"]
         cols += [f"scale_{g}" for g in self.scale_groups]
+        if self.coefficients:
+            cols += _coefficient_columns(self.thrusters)
         cols += [f"offset_{a}" for a in _AXES]
         cols += [f"phase_d{j}_{i}" for j, n in self.phased for i in range(n)]
         cols += [f"fault_time_{e}" for e in range(len(self.scenario.events))]
@@ -224,6 +597,15 @@ class _Plan:
             changes["uncertainty"] = unc
             for g, s in unc.scales().items():
                 draws[f"scale_{g}"] = s
+        coef = None
+        if self.coefficients:
+            coef = _draw_coefficients(seed, st, len(self.thrusters))
+            draws.update(coef.columns(self.thrusters))
+            changes["uncertainty"] = Uncertainty(mode="none")
+        if coef is not None or st.trim:
+            base = changes.get("uncertainty", sc.uncertainty)
+            fields = {f.name: getattr(base, f.name) for f in dataclasses.fields(Uncertainty)}
+            changes["uncertainty"] = _RunUncertainty(**fields, trim=st.trim, draw=coef)
         rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(_STREAM_DRAWS,)))
         u = rng.uniform(-1.0, 1.0, 6)
         offset = np.concatenate([st.position_offset * u[:3], st.attitude_offset * u[3:]])
@@ -285,17 +667,20 @@ def _run_metrics(sc: Scenario, kind: str) -> tuple[str, str, dict[str, float]]:
     except (ControllerError, ConfigError) as exc:  # e.g. a drawn plant the C code refuses
         return "error", str(exc), {}
     try:
-        values = _metric_values(res)
+        m = res.metrics()
+        values = _metric_values(m)
     except (ValueError, FloatingPointError) as exc:
         return "nonfinite", str(exc), {}
     bad = [m for m, v in values.items() if not math.isfinite(v)]
     if bad:
         return "nonfinite", "non-finite " + ", ".join(bad), values
+    why = lost_vehicle(res, sc.checks, m)  # [checks] of the scenario
+    if why is not None:
+        return "lost", why, values
     return "ok", "", values
 
 
-def _metric_values(res: SimResult) -> dict[str, float]:
-    m = res.metrics()
+def _metric_values(m: Mapping[str, Any]) -> dict[str, float]:
     out = {f"rms_{a}": float(x) for a, x in zip(_AXES, m["rms_error"], strict=True)}
     out["position_rms"] = float(m["position_error_rms"])
     out["position_max"] = float(m["position_error_max"])
@@ -477,9 +862,18 @@ class CampaignResult:
         return out
 
     def worst(self, controller: str, metric: str = "position_rms") -> dict[str, Any] | None:
-        """The row with the largest ``metric`` among the runs of ``controller`` that ran."""
-        ok = [r for r in self.rows if r[f"{controller}_status"] == "ok"]
-        return max(ok, key=lambda r: (r[f"{controller}_{metric}"], -r["index"])) if ok else None
+        """The row with the largest ``metric`` among the runs of ``controller`` that ran
+        (status ``ok`` or ``lost``: a lost run is the one to replay)."""
+        ran = [r for r in self.rows if r[f"{controller}_status"] in _RAN]
+        return max(ran, key=lambda r: (r[f"{controller}_{metric}"], -r["index"])) if ran else None
+
+    def lost(self) -> list[dict[str, Any]]:
+        """The rows in which some controller lost the vehicle, by index."""
+        return [r for r in self.rows if any(r[f"{k}_status"] == "lost" for k in self.controllers)]
+
+    def ordering(self) -> dict[str, Any]:
+        """:func:`ordering_stats` of this campaign's rows and controllers."""
+        return ordering_stats(self.rows, self.controllers)
 
 
 def format_value(v: Any) -> str:
@@ -632,7 +1026,7 @@ def campaign(
 
 
 def write_campaign(result: CampaignResult, out: str | os.PathLike[str]) -> dict[str, Path]:
-    """Write ``runs.csv``, ``summary.md``, ``hist.png``, ``box.png`` and the worst runs.
+    """Write ``runs.csv``, ``summary.md``, ``summary.json``, the plots and the worst runs.
 
     The worst run of each controller (largest position RMS among the runs that ran) is
     simulated again here and saved as ``worst_<controller>.npz``
@@ -659,6 +1053,7 @@ def write_campaign(result: CampaignResult, out: str | os.PathLike[str]) -> dict[
             "index": w["index"],
             "run_seed": w["seed"],
             "campaign_seed": result.seed,
+            "status": w[f"{kind}_status"],
             "position_rms": w[f"{kind}_position_rms"],
             "replayed_position_rms": float(res.metrics()["position_error_rms"]),
             "scenario": result.scenario.source or result.scenario.name,
@@ -671,6 +1066,9 @@ def write_campaign(result: CampaignResult, out: str | os.PathLike[str]) -> dict[
     p.write_text(json.dumps(replays, indent=2, sort_keys=True) + "\n", encoding="utf-8")
     files["replay_json"] = p
     files.update(_plots(result, d))
+    p = d / "summary.json"
+    p.write_text(json.dumps(summary_json(result), indent=2) + "\n", encoding="utf-8")
+    files["summary_json"] = p
     p = d / "summary.md"
     p.write_text(summary_markdown(result, replays), encoding="utf-8")
     files["summary_md"] = p
@@ -702,13 +1100,81 @@ def _toml_value(v: Any) -> str:
     return json.dumps(list(v) if isinstance(v, tuple) else v)
 
 
+def _checks_text(sc: Scenario) -> str:
+    c = sc.checks
+    return (
+        f"position error RMS > {c.position_rms:g} m, or a thruster at its limit in more than "
+        f"{100.0 * c.saturation_fraction:g} % of the samples, after t = {sc.settle_time:g} s"
+    )
+
+
+def _uncertainty_text(result: CampaignResult) -> str:
+    sc, cfg = result.scenario, result.settings
+    if cfg.uncertainty == "random":
+        text = f"random, each of {', '.join(cfg.groups)} times 1 + U(-1, 1) x {cfg.percent:g} %"
+    elif cfg.uncertainty == "coefficients":
+        cg = ", ".join(f"{x:g}" for x in cfg.cg_offset)
+        text = (
+            "coefficients, each factor 1 + U(-1, 1) x spread: mass "
+            f"{cfg.mass_percent:g} %, each added mass {cfg.added_mass_percent:g} %, each "
+            f"linear and quadratic damping {cfg.damping_percent:g} %, each thruster's gain "
+            f"{cfg.thruster_gain_percent:g} %; each thrust axis tilted U(0, 1) x "
+            f"{cfg.misalignment:g} deg; CG moved U(-1, 1) x ({cg}) m; the controller keeps "
+            "the nominal model"
+        )
+    else:
+        text = f"scenario ([uncertainty] mode {sc.uncertainty.mode})"
+    return text + ("; trimmed (buoyancy drawn with the mass)" if cfg.trim else "")
+
+
+def summary_json(result: CampaignResult) -> dict[str, Any]:
+    """``summary.json``: the lost runs first, the statuses, the ordering statistics
+    (:func:`ordering_stats`); no timings, so the same campaign gives the same file."""
+    return {
+        "lost": [
+            {
+                "index": r["index"],
+                "seed": r["seed"],
+                "controller": k,
+                "message": r[f"{k}_message"],
+            }
+            for r in result.lost()
+            for k in result.controllers
+            if r[f"{k}_status"] == "lost"
+        ],
+        "scenario": result.scenario.source or result.scenario.name,
+        "seed": result.seed,
+        "runs": result.runs,
+        "controllers": list(result.controllers),
+        "settings": dataclasses.asdict(result.settings),
+        "statuses": {k: result.status_counts(k) for k in result.controllers},
+        "statistics": result.ordering(),
+    }
+
+
 def summary_markdown(result: CampaignResult, replays: Mapping[str, Any] | None = None) -> str:
-    """``summary.md``: settings, statuses, percentiles per metric and controller, worst runs."""
+    """``summary.md``: the lost runs first, then settings, statuses, the best controller
+    and the letter's ordering per axis, percentiles of the ``ok`` runs, worst runs."""
     from msvctl import __version__
 
     sc, cfg = result.scenario, result.settings
-    lines = [
-        f"# Campaign: {sc.name}, {result.runs} runs",
+    lost = result.lost()
+    lines = [f"# Campaign: {sc.name}, {result.runs} runs", "", "## Lost runs", ""]
+    lines.append(f"A run is lost by the scenario's `[checks]`: {_checks_text(sc)}.")
+    lines.append("")
+    for kind in result.controllers:
+        n = result.status_counts(kind)["lost"]
+        lines.append(f"- {kind}: {n} of {result.runs} runs lost the vehicle")
+    for r in lost[:50]:
+        msgs = "; ".join(
+            f"{k}: {r[f'{k}_message']}" for k in result.controllers if r[f"{k}_status"] == "lost"
+        )
+        lines.append(f"- run {r['index']} (run seed {r['seed']}): {msgs}")
+    if len(lost) > 50:
+        lines.append(f"- ... and {len(lost) - 50} more (runs.csv, summary.json)")
+    lines += [
+        "",
+        "## Settings",
         "",
         f"- msvctl {__version__}, Python {sys.version.split()[0]}",
         f"- scenario: `{sc.source or sc.name}`",
@@ -716,18 +1182,13 @@ def summary_markdown(result: CampaignResult, replays: Mapping[str, Any] | None =
         + ", ".join(result.controllers),
         f"- executed on {result.backend} in {result.wall_time:.1f} s "
         f"({result.wall_time / result.runs * 1e3:.1f} ms per run)",
-        f"- uncertainty: {cfg.uncertainty}"
-        + (
-            f", each of {', '.join(cfg.groups)} times 1 + U(-1, 1) x {cfg.percent:g} %"
-            if cfg.uncertainty == "random"
-            else f" ([uncertainty] mode {sc.uncertainty.mode})"
-        ),
+        f"- uncertainty: {_uncertainty_text(result)}",
         f"- disturbance: {cfg.disturbance}; initial offset: +-{cfg.position_offset:g} m per "
         f"position axis, +-{cfg.attitude_offset:g} rad per angle"
         + (f"; fault times +-{cfg.fault_time_jitter:g} s" if sc.events else "")
         + ("; sensor noise redrawn" if sc.sensors is not None else ""),
         f"- metrics over t >= {sc.settle_time:g} s (settle_time); percentiles over the runs "
-        "with status ok",
+        "with status ok (lost runs apart)",
         "",
         "## Status",
         "",
@@ -737,10 +1198,18 @@ def summary_markdown(result: CampaignResult, replays: Mapping[str, Any] | None =
     for kind in result.controllers:
         c = result.status_counts(kind)
         lines.append(f"| {kind} | " + " | ".join(str(c[s]) for s in STATUSES) + " |")
+    if len(result.controllers) >= 2:
+        lines += ["", "## Best controller and the letter's ordering", ""]
+        lines.append(ordering_markdown(result.ordering()).rstrip("\n"))
+        lines += [
+            "",
+            "In each draw the controllers are ranked per axis by RMS error, a run that kept "
+            "the vehicle before a lost one, a lost one before one that did not finish.",
+        ]
     head = " | ".join(f"p{p:g}" for p in PERCENTILES) + " | max"
     lines += [
         "",
-        "## Percentiles",
+        "## Percentiles (runs with status ok)",
         "",
         f"| controller | metric | unit | {head} |",
         "|---|---|---|" + "---|" * (len(PERCENTILES) + 1),
@@ -754,29 +1223,34 @@ def summary_markdown(result: CampaignResult, replays: Mapping[str, Any] | None =
                 q = np.percentile(v, PERCENTILES)
                 cells = [f"{x:.4g}" for x in (*q, v.max())]
             lines.append(f"| {kind} | {m} | {unit} | " + " | ".join(cells) + " |")
-    lines += ["", "## Worst runs (largest position RMS)", ""]
+    lines += ["", "## Worst runs (largest position RMS, lost runs included)", ""]
     if not replays:
         lines.append("- none: no run finished")
     for kind, r in (replays or {}).items():
         lines.append(
-            f"- {kind}: run {r['index']} (run seed {r['run_seed']}), position RMS "
-            f"{r['position_rms']:.4g} m, saved as `{r['file']}`; replay: `{r['command']}`"
+            f"- {kind}: run {r['index']} (run seed {r['run_seed']}), status {r['status']}, "
+            f"position RMS {r['position_rms']:.4g} m, saved as `{r['file']}`; replay: "
+            f"`{r['command']}`"
         )
-    bad = [r for r in result.rows if r["status"] != "ok"]
+    bad = [
+        r for r in result.rows
+        if any(r[f"{k}_status"] not in _RAN for k in result.controllers)
+    ]  # fmt: skip
     if bad:
         lines += ["", "## Runs that did not finish", ""]
         for r in bad[:50]:
             msgs = "; ".join(
                 f"{k}: {r[f'{k}_status']} ({r[f'{k}_message']})"
                 for k in result.controllers
-                if r[f"{k}_status"] != "ok"
+                if r[f"{k}_status"] not in _RAN
             )
             lines.append(f"- run {r['index']} (run seed {r['seed']}): {msgs}")
         if len(bad) > 50:
             lines.append(f"- ... and {len(bad) - 50} more (runs.csv)")
     lines += [
         "",
-        "Files: `runs.csv` (one row per run), `hist.png`, `box.png`, `replay.json`, "
+        "Files: `runs.csv` (one row per run), `summary.json` (lost runs, statuses, the "
+        "ordering statistics), `hist.png`, `box.png`, `replay.json`, "
         "`worst_<controller>.npz`.",
         "",
     ]

@@ -9,7 +9,7 @@
 from __future__ import annotations
 
 import os
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -73,15 +73,18 @@ def run_paper(
     }
 
 
-def lost_vehicle(res: SimResult, checks: Checks) -> str | None:
+def lost_vehicle(
+    res: SimResult, checks: Checks, metrics: Mapping[str, Any] | None = None
+) -> str | None:
     """Why ``res`` lost the vehicle by ``checks`` (``[checks]`` of its scenario), else None.
 
     Over the samples after ``res.settle_time``: the position error RMS (norm of x y z)
     above ``checks.position_rms``, or a thruster at its limit in more than
     ``checks.saturation_fraction`` of the samples (the commanded wrench mostly not
     delivered). The text names both figures and the keys that set the thresholds.
+    ``metrics``: ``res.metrics()`` if the caller has it already (campaigns), else computed.
     """
-    m = res.metrics()
+    m = res.metrics() if metrics is None else metrics
     why = []
     pos = float(m["position_error_rms"])
     if pos > checks.position_rms:

@@ -17,6 +17,10 @@ class Plant:
     ``step`` integrates with fixed-step RK4 (``n_sub`` steps of ``h``) holding the thrust
     constant and reading the disturbance at the RK4 stage times; it also returns the true
     lumped disturbance W (letter eq. 2) such that M_n nu_dot = -n_n + B_n T + W.
+
+    ``truth.thruster_gain`` (ones unless set) scales column i of the true thrust matrix
+    B_t: thruster i delivers ``thruster_gain[i]`` times the thrust it is given, and W
+    includes the difference (B_t G - B_n) T, as every other model error.
     """
 
     def __init__(self, truth: Vehicle, nominal: Vehicle, precision: Precision = "double") -> None:
@@ -29,6 +33,11 @@ class Plant:
             be.lib.msv_plant_init(self._p, vehicle_struct(be, truth), vehicle_struct(be, nominal)),
             "plant init",
         )
+        gain = truth.thruster_gain
+        if gain is not None and np.any(gain != 1.0):  # B_t column i times the gain
+            for i, g in enumerate(gain):
+                for r in range(6):
+                    self._p.B_t[r][i] = self._p.B_t[r][i] * float(g)
         self.n_thrusters = truth.n_thrusters
         self._eta = be.ffi.new("msv_real[6]")
         self._nu = be.ffi.new("msv_real[6]")

@@ -66,7 +66,7 @@ __all__ = [
 Array = NDArray[np.float64]
 
 UNCERTAINTY_MODES = ("none", "scale", "random")
-CAMPAIGN_UNCERTAINTY = ("random", "scenario")
+CAMPAIGN_UNCERTAINTY = ("random", "coefficients", "scenario")
 CAMPAIGN_DISTURBANCE = ("redraw", "fixed")
 INITIAL_MODES = ("reference", "rest", "given")
 
@@ -159,21 +159,45 @@ class Uncertainty:
         }
 
 
+def _campaign_defaults() -> dict[str, Any]:
+    """The ``[campaign]`` table of the bundled ``campaign_defaults.toml`` (the defaults'
+    home, with their sources in docs/campaign.md)."""
+    import tomllib
+    from importlib import resources
+
+    text = resources.files("msvctl").joinpath("campaign_defaults.toml").read_text("utf-8")
+    return dict(tomllib.loads(text)["campaign"])
+
+
+_CAMPAIGN = _campaign_defaults()
+
+
 @dataclasses.dataclass(frozen=True)
 class CampaignSettings:
     """The ``[campaign]`` table: what each Monte-Carlo run draws (see :mod:`msvctl.campaign`).
 
-    The defaults below are the schema's (docs/scenarios.md lists them); a scenario file
+    The defaults below are the schema's, read from ``msvctl/campaign_defaults.toml``
+    (docs/scenarios.md lists them, docs/campaign.md gives their sources); a scenario file
     sets its own in ``[campaign]``, and :func:`msvctl.campaign.campaign` takes overrides.
     """
 
-    uncertainty: str = "random"
-    percent: float = 10.0
-    groups: tuple[str, ...] = PERTURBATION_GROUPS
-    disturbance: str = "redraw"
-    position_offset: float = 0.2
-    attitude_offset: float = 0.02
-    fault_time_jitter: float = 5.0
+    uncertainty: str = _CAMPAIGN["uncertainty"]
+    percent: float = float(_CAMPAIGN["percent"])
+    groups: tuple[str, ...] = tuple(_CAMPAIGN["groups"])
+    disturbance: str = _CAMPAIGN["disturbance"]
+    position_offset: float = float(_CAMPAIGN["position_offset"])
+    attitude_offset: float = float(_CAMPAIGN["attitude_offset"])
+    fault_time_jitter: float = float(_CAMPAIGN["fault_time_jitter"])
+    #: draw the buoyancy with the mass (B / W stays nominal): the vehicle trimmed neutral
+    trim: bool = bool(_CAMPAIGN["trim"])
+    #: uncertainty = "coefficients": the spread of each factor, %, and the tilt (deg) and
+    #: CG offset (m, per body axis) of the plant
+    mass_percent: float = float(_CAMPAIGN["mass_percent"])
+    added_mass_percent: float = float(_CAMPAIGN["added_mass_percent"])
+    damping_percent: float = float(_CAMPAIGN["damping_percent"])
+    thruster_gain_percent: float = float(_CAMPAIGN["thruster_gain_percent"])
+    misalignment: float = float(_CAMPAIGN["misalignment"])
+    cg_offset: tuple[float, float, float] = tuple(float(x) for x in _CAMPAIGN["cg_offset"])  # type: ignore[assignment]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -597,6 +621,16 @@ def parse_campaign(table: Any, base: CampaignSettings | None = None) -> Campaign
     if att >= 0.5:  # keeps the start far from the Euler singularity whatever the reference
         raise ConfigError("campaign.attitude_offset", f"must be < 0.5 rad, got {att}")
     jitter = c.number("fault_time_jitter", b.fault_time_jitter, nonnegative=True)
+    trim = c.boolean("trim", b.trim)
+    spreads = {}
+    for key in ("mass_percent", "added_mass_percent", "damping_percent", "thruster_gain_percent"):
+        spreads[key] = c.number(key, getattr(b, key), nonnegative=True)
+        if spreads[key] >= 100.0:  # a factor 1 + p/100 U(-1, 1) must stay > 0
+            raise ConfigError(f"campaign.{key}", f"must be < 100, got {spreads[key]}")
+    tilt = c.number("misalignment", b.misalignment, nonnegative=True)
+    if tilt >= 90.0:
+        raise ConfigError("campaign.misalignment", f"must be < 90 deg, got {tilt}")
+    cg = c.array("cg_offset", (3,), list(b.cg_offset), nonnegative=True)
     c.finish()
     return CampaignSettings(
         uncertainty=unc,
@@ -606,6 +640,10 @@ def parse_campaign(table: Any, base: CampaignSettings | None = None) -> Campaign
         position_offset=pos,
         attitude_offset=att,
         fault_time_jitter=jitter,
+        trim=trim,
+        misalignment=tilt,
+        cg_offset=(float(cg[0]), float(cg[1]), float(cg[2])),
+        **spreads,
     )
 
 

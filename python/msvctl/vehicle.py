@@ -157,6 +157,10 @@ class Vehicle:
         thrust_min: lower thrust limits (n,), N (<= 0).
         thrust_max: upper thrust limits (n,), N (>= 0).
         source: where the parameters came from (file path, or a note).
+        thruster_gain: delivered / commanded thrust per thruster (n,), > 0, of a *plant*
+            (:class:`msvctl.plant.Plant` scales column i of the true B by it; campaigns
+            draw it). ``None`` = ones. The controller's model (``msv_vehicle``) has no
+            gain: a Vehicle given to a controller is used with its nominal B.
     """
 
     name: str
@@ -175,6 +179,7 @@ class Vehicle:
     thrust_min: FloatArray
     thrust_max: FloatArray
     source: str = "<code>"
+    thruster_gain: FloatArray | None = None
 
     def __post_init__(self) -> None:
         _coerce_and_check(self, _attr_where)
@@ -283,6 +288,8 @@ def _coerce_and_check(veh: Vehicle, where: _Where) -> None:
     for attr in _THRUSTER_ARRAYS:
         shape = (n, 3) if attr in ("thruster_pos", "thruster_dir") else (n,)
         _set(veh, attr, _readonly(getattr(veh, attr), attr, shape, where))
+    gain = np.ones(n) if veh.thruster_gain is None else veh.thruster_gain
+    _set(veh, "thruster_gain", _readonly(gain, "thruster_gain", (n,), _attr_where))
 
     _check_physics(veh, where)
 
@@ -331,6 +338,10 @@ def _check_physics(veh: Vehicle, where: _Where) -> None:
             raise ConfigError(where("thrust_min", i), f"must be <= 0, got {veh.thrust_min[i]}")
         if veh.thrust_max[i] < 0.0:
             raise ConfigError(where("thrust_max", i), f"must be >= 0, got {veh.thrust_max[i]}")
+        if not (np.isfinite(veh.thruster_gain[i]) and veh.thruster_gain[i] > 0.0):
+            raise ConfigError(
+                f"thruster_gain[{i}]", f"must be finite and > 0, got {veh.thruster_gain[i]}"
+            )
 
     rank = int(np.linalg.matrix_rank(_thruster_matrix(veh)))
     if rank < 6:
