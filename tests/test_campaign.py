@@ -205,7 +205,7 @@ def test_sensor_noise_and_fault_times_are_drawn() -> None:
         load_scenario("thruster_failure"), duration=6.0, settle_time=1.0,
         events=[{"time": 3.0, "thrusters": ["T1"], "detection_delay": 0.5}],
         sensors={"seed": 1, "velocity": {"noise_std": 0.01}},
-        campaign={"fault_time_jitter": 1.0},
+        campaign={"fault_time_jitter": 1.0, "groups": ["added_mass", "damping"]},
     )  # fmt: skip
     res = cmp.campaign(sc, 3, workers=1)
     times = [r["fault_time_0"] for r in res.rows]
@@ -231,6 +231,7 @@ def diverging_scenario():
     quadratic damping makes the integration unstable where |cos(phase)| is large."""
     return scenario_replace(
         load_scenario("station_keeping"), duration=3.0, settle_time=0.5, plant_substeps=1,
+        campaign={"groups": ["added_mass", "damping", "restoring"]},  # thrust limits: no mass
         disturbance=[{
             "type": "harmonic", "omegas": [1e-3], "phases": [0.0],
             "cos_amplitudes": [[1e8, 0, 0, 0, 0, 0]], "sin_amplitudes": [[0, 0, 0, 0, 0, 0]],
@@ -242,7 +243,8 @@ def test_diverging_run_is_recorded_not_raised(tmp_path: Path) -> None:
     sc = diverging_scenario()
     res = cmp.campaign(sc, 8, seed=1, workers=2, out=tmp_path)
     statuses = [r["status"] for r in res.rows]
-    assert "diverged" in statuses and "ok" in statuses, statuses
+    # the runs that finish are pushed far off by up to 1e8 N: lost, by [checks]
+    assert "diverged" in statuses and "lost" in statuses, statuses
     for r in res.rows:
         sc_i, _ = cmp.run_scenario(sc, r["seed"])
         if r["status"] == "diverged":
@@ -251,14 +253,15 @@ def test_diverging_run_is_recorded_not_raised(tmp_path: Path) -> None:
             with pytest.raises(SimulationError):
                 simulate(sc_i, "dob-mpc")
         else:
-            assert r["status"] == "ok" and r["dob-mpc_message"] == ""
+            assert r["status"] == "lost" and "lost the vehicle" in r["dob-mpc_message"]
             assert math.isfinite(r["dob-mpc_position_rms"])
     rows = csv_rows((tmp_path / "runs.csv").read_text())
     bad = [r for r in rows if r["status"] == "diverged"]
     assert bad and all(r["dob-mpc_position_rms"] == "" for r in bad)
     summary = (tmp_path / "summary.md").read_text()
     counts = res.status_counts("dob-mpc")
-    assert f"| dob-mpc | {counts['ok']} | {counts['diverged']} | 0 | 0 |" in summary
+    c = counts
+    assert f"| dob-mpc | {c['lost']} | {c['ok']} | {c['diverged']} | 0 | 0 |" in summary
     assert "Runs that did not finish" in summary
 
 
@@ -483,3 +486,317 @@ def test_cli_help_lists_every_option(monkeypatch: pytest.MonkeyPatch) -> None:
         assert word in out, word
     rc, out, _ = run_cli(["--help"])
     assert rc == 0 and "campaign" in out
+
+
+# ---------------------------------------------------------------------------------------
+# Lost runs (issue 18): the scenario's [checks], counted apart
+# ---------------------------------------------------------------------------------------
+
+
+def _lossy(sc, table_1):
+    """``sc`` with [checks] position_rms between the 3rd and 4th smallest DOB-MPC position
+    RMS of table_1 (six distinct values: test_table_identical_across_worker_counts), so
+    that three of its six runs lose the vehicle; the checks do not change a simulation."""
+    v = sorted(r["dob-mpc_position_rms"] for r in table_1.rows)
+    threshold = 0.5 * (v[2] + v[3])
+    return scenario_replace(sc, checks={"position_rms": threshold}), threshold
+
+
+def test_lost_runs_are_counted_apart_and_kept_out_of_the_percentiles(
+    sc, table_1, tmp_path: Path
+) -> None:
+    lossy, threshold = _lossy(sc, table_1)
+    res = cmp.campaign(lossy, 6, seed=3, controllers=["dob-mpc", "i-mpc"], workers=1,
+                       out=tmp_path)  # fmt: skip
+    lost_idx = []
+    for r, r0 in zip(res.rows, table_1.rows, strict=True):
+        for kind in ("dob-mpc", "i-mpc"):
+            pos = r0[f"{kind}_position_rms"]
+            assert r[f"{kind}_position_rms"] == pos  # the same simulation
+            assert r[f"{kind}_status"] == ("lost" if pos > threshold else "ok")
+            if r[f"{kind}_status"] == "lost":
+                assert "checks.position_rms" in r[f"{kind}_message"]
+        first = next((r[f"{k}_status"] for k in res.controllers if r[f"{k}_status"] != "ok"),
+                     "ok")  # fmt: skip
+        assert r["status"] == first
+        if r["dob-mpc_status"] == "lost":
+            lost_idx.append(r["index"])
+    assert len(lost_idx) == 3
+    counts = res.status_counts("dob-mpc")
+    assert counts["lost"] == 3 and counts["ok"] == 3
+    # the percentiles are over the ok runs only: the three below the threshold
+    ok = sorted(x for x in (r["dob-mpc_position_rms"] for r in res.rows) if x <= threshold)
+    assert sorted(res.values("dob-mpc", "position_rms")) == ok
+    summary = (tmp_path / "summary.md").read_text()
+    cells = [f"{x:.4g}" for x in (*np.percentile(ok, cmp.PERCENTILES), max(ok))]
+    assert "| dob-mpc | position_rms | m | " + " | ".join(cells) + " |" in summary
+    # lost runs first: their section opens the summary, each run listed with its reason
+    assert summary.index("## Lost runs") < summary.index("## Settings") < summary.index(
+        "## Status") < summary.index("## Percentiles")  # fmt: skip
+    assert "- dob-mpc: 3 of 6 runs lost the vehicle" in summary
+    for i in lost_idx:
+        assert f"- run {i} (run seed {res.rows[i]['seed']}): dob-mpc: dob-mpc lost" in summary
+    assert "| dob-mpc | 3 | 3 | 0 | 0 | 0 |" in summary
+    data = json.loads((tmp_path / "summary.json").read_text())
+    assert next(iter(data)) == "lost"
+    assert [e["index"] for e in data["lost"] if e["controller"] == "dob-mpc"] == lost_idx
+    assert data["statuses"]["dob-mpc"]["lost"] == 3
+    # the worst run to replay is a lost one (the largest position RMS of the runs that ran)
+    rep = json.loads((tmp_path / "replay.json").read_text())
+    assert rep["dob-mpc"]["status"] == "lost"
+    assert rep["dob-mpc"]["position_rms"] == max(r["dob-mpc_position_rms"] for r in res.rows)
+
+
+def test_cli_prints_the_lost_runs_first(sc, table_1, short_file: Path, tmp_path: Path) -> None:
+    _, threshold = _lossy(sc, table_1)
+    f = tmp_path / "lossy.toml"
+    f.write_text(short_file.read_text() + f"\n[checks]\nposition_rms = {threshold!r}\n")
+    rc, out, err = run_cli(["campaign", str(f), "--runs", "6", "--seed", "3", "--workers", "1",
+                            "--quiet", "--out", str(tmp_path / "c")])  # fmt: skip
+    assert rc == 0, err
+    lines = out.splitlines()
+    assert lines[0].startswith("LOST: dob-mpc lost the vehicle in 3 of 6 runs"), out
+    assert lines[1].startswith("dob-mpc: 3 lost, 3 ok; position RMS of the ok runs"), out
+
+
+# ---------------------------------------------------------------------------------------
+# A mass drawn against thrust limits: refused unless trimmed
+# ---------------------------------------------------------------------------------------
+
+
+def _upward_capacity(veh) -> float:
+    """The thrusters' largest upward force: sum over thrusters of |u_z| x limit (the
+    jiaolong: 2 x 872.8 N vertical + 4 x 872.8 N x sin 20 deg / sqrt 2 stern = 2.59 kN)."""
+    u = veh.thruster_dir / np.linalg.norm(veh.thruster_dir, axis=1, keepdims=True)
+    return float(np.sum(np.abs(u[:, 2]) * np.maximum(veh.thrust_max, -veh.thrust_min)))
+
+
+@pytest.mark.parametrize(
+    ("settings", "field", "percent"),
+    [
+        ({}, "campaign.groups", 10.0),  # the defaults draw "mass" at 10 %
+        ({"percent": 5.0}, "campaign.groups", 5.0),  # the example docs/campaign.md had
+        ({"uncertainty": "coefficients", "mass_percent": 2.0}, "campaign.mass_percent", 2.0),
+    ],
+)
+def test_mass_drawn_against_thrust_limits_is_refused(settings, field, percent) -> None:
+    sc = load_scenario("current_step")  # thrust_limits = true
+    veh = sc.nominal_vehicle()
+    for call in (lambda: cmp.campaign(sc, 1, workers=1, settings=settings),
+                 lambda: cmp.run_scenario(sc, 1, settings),
+                 lambda: cmp.check_settings(sc, cmp._settings(sc, settings))):  # fmt: skip
+        with pytest.raises(ConfigError) as exc:
+            call()
+        assert exc.value.field == field
+        msg = exc.value.message
+        assert f"{percent / 100.0 * veh.weight / 1e3:.1f} kN" in msg  # 5 %: 10.8 kN
+        assert f"{_upward_capacity(veh) / 1e3:.1f} kN of vertical thrust" in msg  # 2.6 kN
+        assert "thrust_limits = true" in msg and "trim = true" in msg
+    # the scenario's own random [uncertainty] with "mass" is refused the same way
+    own = scenario_replace(
+        sc, uncertainty={"mode": "random", "percent": 3.0, "seed": 1, "groups": ["mass"]}
+    )
+    with pytest.raises(ConfigError) as exc:
+        cmp.run_scenario(own, 1, {"uncertainty": "scenario"})
+    assert exc.value.field == "uncertainty.groups"
+
+
+def test_cli_refuses_the_mass_draw_before_writing(tmp_path: Path) -> None:
+    d = tmp_path / "c"
+    # the example docs/campaign.md had (current_step has thrust limits)
+    argv = ["campaign", "current_step", "--runs", "200", "--controllers", "all", "--seed", "7",
+            "--set", "percent=5", "--out", str(d)]  # fmt: skip
+    rc, out, err = run_cli(argv)
+    assert rc == 2 and out == "" and "Traceback" not in err
+    assert "msvctl: error: campaign.groups: draws the mass (+-5 %)" in err
+    assert "10.8 kN" in err and "trim = true" in err
+    assert not d.exists()
+
+
+def test_trim_draws_the_buoyancy_with_the_mass() -> None:
+    sc = load_scenario("current_step")
+    nominal = sc.nominal_vehicle()
+    ratio = nominal.buoyancy / nominal.weight  # 1: neutrally buoyant (vehicle file)
+    for settings in (
+        {"percent": 5.0, "trim": True},
+        {"uncertainty": "coefficients", "mass_percent": 5.0, "trim": True},
+    ):
+        sc_i, draws = cmp.run_scenario(sc, 11, settings)
+        plant = sc_i.plant_vehicle(nominal)
+        s = draws["scale_mass"]
+        assert s != 1.0 and abs(s - 1.0) <= 0.05
+        assert plant.mass == pytest.approx(nominal.mass * s, rel=1e-15)
+        w = nominal.weight * s * draws.get("scale_restoring", 1.0)
+        assert plant.weight == pytest.approx(w, rel=1e-15)
+        assert plant.buoyancy == pytest.approx(plant.weight * ratio, rel=1e-15)  # W = B
+    # groups without "mass", or the mass not drawn (0 %): nothing to trim, accepted
+    cmp.run_scenario(sc, 11, {"groups": ["added_mass", "damping"]})
+    cmp.run_scenario(sc, 11, {"percent": 0.0})
+    # without thrust limits (the letter's scenario) the untrimmed mass draw stays allowed
+    paper = load_scenario("paper")
+    sc_i, draws = cmp.run_scenario(paper, 11)
+    plant = sc_i.plant_vehicle(paper.nominal_vehicle())
+    b = paper.nominal_vehicle().buoyancy * draws["scale_restoring"]  # "restoring": W and B
+    assert plant.buoyancy == pytest.approx(b, rel=1e-15)
+    assert plant.weight == pytest.approx(b * draws["scale_mass"], rel=1e-15)  # a net weight
+
+
+# ---------------------------------------------------------------------------------------
+# Per-coefficient draws: the plant perturbed as drawn, the controller nominal
+# ---------------------------------------------------------------------------------------
+
+COEF = {"uncertainty": "coefficients", "mass_percent": 3.0, "trim": True}
+
+
+def test_each_coefficient_is_drawn_on_its_own_in_the_plant(sc) -> None:
+    cfg = cmp._settings(sc, COEF)
+    sc_i, d = cmp.run_scenario(sc, 5, COEF)
+    nominal = sc.nominal_vehicle()
+    truth = sc_i.plant_vehicle(nominal)
+    # the controller's model is the nominal vehicle, untouched
+    np.testing.assert_array_equal(sc_i.nominal_vehicle().added_mass, nominal.added_mass)
+    np.testing.assert_array_equal(sc_i.nominal_vehicle().thruster_dir, nominal.thruster_dir)
+    axes = cmp._AXES
+    # added mass: each diagonal coefficient times its own factor, the rest zero as nominal
+    am = [d[f"scale_added_mass_{a}"] for a in axes]
+    np.testing.assert_allclose(np.diag(truth.added_mass), np.diag(nominal.added_mass) * am,
+                               rtol=1e-15)  # fmt: skip
+    off = ~np.eye(6, dtype=bool)
+    np.testing.assert_array_equal(truth.added_mass[off], nominal.added_mass[off])
+    for key in ("d_lin", "d_quad"):
+        f = np.array([d[f"scale_{key}_{a}"] for a in axes])
+        np.testing.assert_allclose(getattr(truth, key), getattr(nominal, key) * f, rtol=1e-15)
+    factors = {
+        "added_mass": (am, cfg.added_mass_percent),
+        "d_lin": ([d[f"scale_d_lin_{a}"] for a in axes], cfg.damping_percent),
+        "d_quad": ([d[f"scale_d_quad_{a}"] for a in axes], cfg.damping_percent),
+        "gain": ([d[f"gain_{t}"] for t in nominal.thruster_names], cfg.thruster_gain_percent),
+    }
+    for name, (f, percent) in factors.items():
+        f = np.asarray(f)
+        assert np.all(np.abs(f - 1.0) <= percent / 100.0), name
+        assert len(set(f.tolist())) == len(f), name  # each drawn on its own
+    assert truth.mass == pytest.approx(nominal.mass * d["scale_mass"], rel=1e-15)
+    np.testing.assert_allclose(truth.inertia_cg, nominal.inertia_cg * d["scale_mass"],
+                               rtol=1e-15)  # fmt: skip
+    # CG offset in the plant
+    off_cg = np.array([d[f"cg_offset_{a}"] for a in "xyz"])
+    np.testing.assert_allclose(truth.r_g - nominal.r_g, off_cg, atol=1e-15)
+    assert np.all(np.abs(off_cg) <= np.array(cfg.cg_offset)) and np.all(off_cg != 0.0)
+    # misalignment: the angle between nominal and true thrust axis is the drawn tilt
+    for i, t in enumerate(nominal.thruster_names):
+        u, v = nominal.thruster_dir[i], truth.thruster_dir[i]
+        # atan2(|u x v|, u . v) is accurate at small angles (arccos is not)
+        angle = math.degrees(math.atan2(np.linalg.norm(np.cross(u, v)), float(u @ v)))
+        assert angle == pytest.approx(d[f"tilt_{t}"], abs=1e-9)  # float64 rounding, << 1e-9
+        assert 0.0 <= d[f"tilt_{t}"] <= cfg.misalignment
+        assert np.linalg.norm(v) == pytest.approx(np.linalg.norm(u), rel=1e-15)  # a rotation
+    np.testing.assert_allclose(truth.thruster_gain, factors["gain"][0], rtol=0)
+
+
+def test_the_plant_applies_gain_and_tilt_in_its_thrust_matrix(sc) -> None:
+    from msvctl.plant import Plant
+    from msvctl.vehicle import _mass_matrix
+
+    sc_i, _ = cmp.run_scenario(sc, 5, COEF)
+    nominal = sc.nominal_vehicle()
+    truth = sc_i.plant_vehicle(nominal)
+    assert np.all(truth.thruster_gain != 1.0)
+    plant = Plant(truth, nominal)
+    for i in range(nominal.n_thrusters):
+        u = truth.thruster_dir[i] / np.linalg.norm(truth.thruster_dir[i])
+        col = truth.thruster_gain[i] * np.concatenate([u, np.cross(truth.thruster_pos[i], u)])
+        got = np.array([plant._p.B_t[r][i] for r in range(6)])
+        np.testing.assert_allclose(got, col, rtol=1e-14, atol=1e-14)
+        # and in the dynamics: 1 kN on thruster i moves nu_dot by M_t^-1 B_t[:, i] x 1 kN
+        eta, nu = np.zeros(6), np.zeros(6)
+        e = np.zeros(nominal.n_thrusters)
+        e[i] = 1000.0
+        a1, _ = plant.accel(eta, nu, e, np.zeros(6))
+        a0, _ = plant.accel(eta, nu, np.zeros_like(e), np.zeros(6))
+        np.testing.assert_allclose(a1 - a0, np.linalg.solve(_mass_matrix(truth), col) * 1e3,
+                                   rtol=1e-10, atol=1e-12)  # fmt: skip
+
+
+def test_zero_spreads_give_the_nominal_plant_and_a_gain_alone_changes_the_run(sc) -> None:
+    still = {"position_offset": 0.0, "attitude_offset": 0.0, "disturbance": "fixed"}
+    zero = {**still, "uncertainty": "coefficients", "added_mass_percent": 0.0,
+            "damping_percent": 0.0, "thruster_gain_percent": 0.0, "misalignment": 0.0,
+            "cg_offset": [0.0, 0.0, 0.0]}  # fmt: skip
+    row = cmp.run_row(sc, 0, settings=zero)
+    nominal = simulate(scenario_replace(sc, uncertainty={"mode": "none"}), "dob-mpc")
+    assert row["dob-mpc_position_rms"] == nominal.metrics()["position_error_rms"]
+    gain = cmp.run_row(sc, 0, settings={**zero, "thruster_gain_percent": 10.0})
+    assert gain["dob-mpc_position_rms"] != row["dob-mpc_position_rms"]
+    # the streams do not shift with the spreads: the same added-mass draw either way
+    a = cmp.run_scenario(sc, 9, {"uncertainty": "coefficients"})[1]
+    b = cmp.run_scenario(sc, 9, {"uncertainty": "coefficients", "damping_percent": 0.0})[1]
+    assert all(a[f"scale_added_mass_{x}"] == b[f"scale_added_mass_{x}"] for x in cmp._AXES)
+    assert all(b[f"scale_d_lin_{x}"] == 1.0 for x in cmp._AXES)
+
+
+# ---------------------------------------------------------------------------------------
+# Statistics: Wilson intervals, best controller, the letter's ordering
+# ---------------------------------------------------------------------------------------
+
+
+def test_wilson_interval_against_hand_derived_values() -> None:
+    # z = 1.959964 (95 %), z^2 = 3.841459. k = 5, n = 10: p = 0.5, the centre is 0.5 and
+    # the half width z sqrt(p (1 - p) / n + z^2 / 4 n^2) / (1 + z^2 / n)
+    # = 1.959964 x sqrt(0.025 + 0.0096036) / 1.3841459 = 1.959964 x 0.1860205 / 1.3841459
+    # = 0.2634069: [0.2365931, 0.7634069] (the tabulated Wilson interval of 5 / 10).
+    lo, hi = cmp.wilson_interval(5, 10, 0.95)
+    assert lo == pytest.approx(0.2365931, abs=1e-7) and hi == pytest.approx(0.7634069, abs=1e-7)
+    # k = 0: p = 0, the interval is [0, z^2 / (n + z^2)] = [0, 3.841459 / 13.841459]
+    # = [0, 0.2775328]; k = n mirrors it: [n / (n + z^2), 1] = [0.7224672, 1]
+    assert cmp.wilson_interval(0, 10, 0.95) == (0.0, pytest.approx(0.2775328, abs=1e-7))
+    assert cmp.wilson_interval(10, 10, 0.95) == (pytest.approx(0.7224672, abs=1e-7), 1.0)
+    # k = 1, n = 4: p = 1/4, centre (0.25 + 0.4801824) / 1.9603647 = 0.3724727, half width
+    # 1.959964 sqrt(0.046875 + 0.0600228) / 1.9603647 = 1.959964 x 0.3269523 / 1.9603647
+    # = 0.3268854: [0.0455873, 0.6993582]
+    lo, hi = cmp.wilson_interval(1, 4, 0.95)
+    assert lo == pytest.approx(0.0455873, abs=1e-6) and hi == pytest.approx(0.6993582, abs=1e-6)
+    assert cmp.wilson_interval(0, 0) == (0.0, 1.0)
+    for bad in ((3, 2), (-1, 2), (1, -1)):
+        with pytest.raises(ValueError):
+            cmp.wilson_interval(*bad)
+    with pytest.raises(ValueError, match="confidence"):
+        cmp.wilson_interval(1, 2, 1.0)
+
+
+def _row(values: dict[str, tuple[str, float | None]]) -> dict[str, object]:
+    r: dict[str, object] = {}
+    for k, (status, v) in values.items():
+        r[f"{k}_status"] = status
+        for a in cmp._AXES:
+            r[f"{k}_rms_{a}"] = v
+    return r
+
+
+def test_ordering_stats_rank_kept_before_lost_before_failed() -> None:
+    kinds = ("dob-mpc", "i-mpc", "dob-smc")
+    rows = [
+        _row({"dob-mpc": ("ok", 1.0), "dob-smc": ("ok", 2.0), "i-mpc": ("ok", 3.0)}),  # holds
+        _row({"dob-mpc": ("ok", 2.0), "dob-smc": ("ok", 1.0), "i-mpc": ("ok", 3.0)}),
+        # a lost DOB-MPC ranks after the runs that kept the vehicle, whatever its error
+        _row({"dob-mpc": ("lost", 0.5), "dob-smc": ("ok", 2.0), "i-mpc": ("ok", 3.0)}),
+        # a DOB-SMC that did not finish ranks after a lost I-MPC
+        _row({"dob-mpc": ("ok", 1.0), "dob-smc": ("diverged", None), "i-mpc": ("lost", 5.0)}),
+    ]
+    st = cmp.ordering_stats(rows, kinds, confidence=0.95)
+    lo, hi = cmp.wilson_interval(1, 4, 0.95)
+    for a in cmp._AXES:
+        assert {k: v["count"] for k, v in st["best"][a].items()} == {
+            "dob-mpc": 2, "i-mpc": 0, "dob-smc": 2}  # fmt: skip
+        h = st["ordering"][a]
+        assert (h["count"], h["runs"], h["low"], h["high"]) == (1, 4, lo, hi)
+        assert h["order"] == ["dob-mpc", "dob-smc", "i-mpc"]  # the letter's Table 1
+        assert h["verdict"] == "undecided"  # [4.6 %, 69.9 %] straddles 50 %
+    assert st["ordering"]["all"]["count"] == 1
+    # a tie is no one's win
+    tie = [_row({"dob-mpc": ("ok", 1.0), "dob-smc": ("ok", 1.0), "i-mpc": ("ok", 3.0)})]
+    st = cmp.ordering_stats(tie * 20, kinds)
+    assert st["best"]["x"]["dob-mpc"]["count"] == st["best"]["x"]["dob-smc"]["count"] == 0
+    assert st["ordering"]["x"]["count"] == 0 and st["ordering"]["x"]["verdict"] == "fails"
+    md = cmp.ordering_markdown(st)
+    assert "| x | 0 of 20: 0.0 [0.0, 16.1] | fails |" in md  # 3.841 / 23.841 = 16.1 %

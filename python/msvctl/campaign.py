@@ -1142,7 +1142,7 @@ def summary_json(result: CampaignResult) -> dict[str, Any]:
             for k in result.controllers
             if r[f"{k}_status"] == "lost"
         ],
-        "scenario": result.scenario.source or result.scenario.name,
+        "scenario": result.scenario.name,
         "seed": result.seed,
         "runs": result.runs,
         "controllers": list(result.controllers),

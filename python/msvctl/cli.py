@@ -518,8 +518,8 @@ def _add_campaign_parser(sub: argparse._SubParsersAction) -> None:  # type: igno
     camp.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                       dest="overrides",
                       help="override a key of the scenario's [campaign] table, VALUE in "
-                           "TOML (e.g. --set percent=5, --set uncertainty=scenario, "
-                           "--set position_offset=0); repeatable")
+                           "TOML (e.g. --set percent=5, --set uncertainty=coefficients, "
+                           "--set trim=true, --set position_offset=0); repeatable")
     camp.add_argument("--out", default=None, type=Path, metavar="DIR",
                       help="output directory (default: results/campaign-<scenario name>)")
     camp.add_argument("--replay", type=_nonnegative_int, default=None, metavar="INDEX",
@@ -559,6 +559,7 @@ def _cmd_campaign(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     except ConfigError as exc:
         key = exc.field.removeprefix("campaign.")
         raise _UsageError(f"--set {key}: {exc.message}") from None
+    cmp.check_settings(sc, settings)  # a refused draw fails before anything is written
     kinds = list(KINDS) if "all" in args.controllers else list(dict.fromkeys(args.controllers))
     outdir = args.out if args.out is not None else Path("results") / f"campaign-{sc.name}"
     if args.replay is not None:  # files added beside the campaign's, each atomically
@@ -599,14 +600,27 @@ def _cmd_campaign(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
         cmp.write_campaign(res, folder.path)  # runs.csv ... appear in DIR at the commit
         folder.commit({**_manifest("campaign", [sc.name]), "runs": args.runs,
                        "seed": args.seed, "controllers": kinds})  # fmt: skip
+    for kind in kinds:  # the lost runs first
+        n_lost = res.status_counts(kind)["lost"]
+        if n_lost:
+            out.write(f"LOST: {kind} lost the vehicle in {n_lost} of {args.runs} runs "
+                      f"(scenario [checks]; summary.md lists them)\n")  # fmt: skip
     for kind in kinds:
         counts = res.status_counts(kind)
         v = res.values(kind, "position_rms")
         line = ", ".join(f"{n} {s}" for s, n in counts.items() if n)
         if v.size:
             p50, p95 = (float(x) for x in np.percentile(v, (50.0, 95.0)))
-            line += f"; position RMS p50 {p50:.4g} m, p95 {p95:.4g} m, max {v.max():.4g} m"
+            line += (f"; position RMS of the ok runs p50 {p50:.4g} m, p95 {p95:.4g} m, "
+                     f"max {v.max():.4g} m")  # fmt: skip
         out.write(f"{kind}: {line}\n")
+    stats = res.ordering()
+    if stats["ordering"]:
+        order = " < ".join(stats["ordering"]["all"]["order"])
+        level = f"{100.0 * stats['confidence']:g} % Wilson"
+        out.write(f"letter's ordering ({order}) holds in: " + ", ".join(
+            f"{a} {100.0 * h['share']:.0f} % [{100.0 * h['low']:.0f}, {100.0 * h['high']:.0f}]"
+            for a, h in stats["ordering"].items()) + f" of the draws ({level})\n")  # fmt: skip
     out.write(f"{args.runs} runs in {res.wall_time:.1f} s on {res.backend}\n")
     out.write(f"Files in {outdir}: " + ", ".join(sorted(p.name for p in res.files.values()))
               + "\n")  # fmt: skip
