@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import dataclasses
 import importlib.util
 import io
 import json
@@ -17,7 +18,7 @@ import pytest
 import msvctl
 from msvctl import campaign as cmp
 from msvctl import metrics
-from msvctl.cli import main
+from msvctl.cli import _campaign_overrides, main
 from msvctl.errors import ConfigError
 from msvctl.scenario import CampaignSettings, load_scenario, scenario_replace
 from msvctl.sim import SimulationError, simulate
@@ -800,3 +801,54 @@ def test_ordering_stats_rank_kept_before_lost_before_failed() -> None:
     assert st["ordering"]["x"]["count"] == 0 and st["ordering"]["x"]["verdict"] == "fails"
     md = cmp.ordering_markdown(st)
     assert "| x | 0 of 20: 0.0 [0.0, 16.1] | fails |" in md  # 3.841 / 23.841 = 16.1 %
+
+
+# ---------------------------------------------------------------------------------------
+# docs/campaign.md's tables are the results files' (bench/campaign_ordering.py)
+# ---------------------------------------------------------------------------------------
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _bench_ordering():
+    spec = importlib.util.spec_from_file_location(
+        "campaign_ordering", ROOT / "bench" / "campaign_ordering.py"
+    )
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.mark.parametrize("name", ["example_trim", "coefficients"])
+def test_docs_tables_are_generated_from_the_results_file(name: str) -> None:
+    bench = _bench_ordering()
+    summary = json.loads((ROOT / "bench" / "results" / f"campaign_{name}" / "summary.json")
+                         .read_text())  # fmt: skip
+    docs = (ROOT / "docs" / "campaign.md").read_text()
+    start, end = bench.marker(name)
+    assert docs.count(start) == 1 and docs.count(end) == 1
+    shown = docs[docs.index(start) + len(start) + 1 : docs.index(end)]
+    assert shown == bench.block(name, summary)
+    # the file is what that command gives: its settings, and numbers that agree
+    argv = bench.CAMPAIGNS[name]
+    sc = load_scenario(argv[0])
+    sets = [argv[i + 1] for i, a in enumerate(argv) if a == "--set"]
+    cfg = cmp._settings(sc, _campaign_overrides(sets))  # as the command line reads them
+    assert summary["settings"] == json.loads(json.dumps(dataclasses.asdict(cfg)))
+    assert summary["seed"] == int(argv[argv.index("--seed") + 1]) and summary["runs"] >= 100
+    n = summary["runs"]
+    for kind, counts in summary["statuses"].items():
+        assert sum(counts.values()) == n
+        assert counts["lost"] == sum(e["controller"] == kind for e in summary["lost"])
+    st = summary["statistics"]
+    shares = [*(v for per in st["best"].values() for v in per.values()),
+              *st["ordering"].values()]  # fmt: skip
+    for v in shares:
+        assert v["runs"] == n and v["share"] == v["count"] / n
+        assert (v["low"], v["high"]) == cmp.wilson_interval(v["count"], n, st["confidence"])
+    for per in st["best"].values():
+        assert sum(v["count"] for v in per.values()) <= n  # one best per draw at most
+    if name == "example_trim":  # the page's words: DOB-SMC loses the vehicle in every run
+        assert "it loses the vehicle in every run" in docs
+        assert summary["statuses"]["dob-smc"]["lost"] == n
+        assert st["ordering"]["all"]["verdict"] == "fails"

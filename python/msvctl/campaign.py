@@ -95,12 +95,14 @@ __all__ = [
     "campaign",
     "check_settings",
     "format_value",
+    "letter_order",
     "ordering_markdown",
     "ordering_stats",
     "replay",
     "run_row",
     "run_scenario",
     "run_seed",
+    "status_markdown",
     "summary_json",
     "summary_markdown",
     "wilson_interval",
@@ -1127,6 +1129,15 @@ def _uncertainty_text(result: CampaignResult) -> str:
     return text + ("; trimmed (buoyancy drawn with the mass)" if cfg.trim else "")
 
 
+def status_markdown(statuses: Mapping[str, Mapping[str, int]]) -> list[str]:
+    """The status table (runs per status and controller, :data:`STATUSES` order, lost
+    first) as Markdown lines; ``statuses`` as ``summary.json`` has it."""
+    lines = ["| controller | " + " | ".join(STATUSES) + " |", "|---|" + "---|" * len(STATUSES)]
+    for kind, c in statuses.items():
+        lines.append(f"| {kind} | " + " | ".join(str(c[s]) for s in STATUSES) + " |")
+    return lines
+
+
 def summary_json(result: CampaignResult) -> dict[str, Any]:
     """``summary.json``: the lost runs first, the statuses, the ordering statistics
     (:func:`ordering_stats`); no timings, so the same campaign gives the same file."""
@@ -1192,12 +1203,8 @@ def summary_markdown(result: CampaignResult, replays: Mapping[str, Any] | None =
         "",
         "## Status",
         "",
-        "| controller | " + " | ".join(STATUSES) + " |",
-        "|---|" + "---|" * len(STATUSES),
     ]
-    for kind in result.controllers:
-        c = result.status_counts(kind)
-        lines.append(f"| {kind} | " + " | ".join(str(c[s]) for s in STATUSES) + " |")
+    lines += status_markdown({k: result.status_counts(k) for k in result.controllers})
     if len(result.controllers) >= 2:
         lines += ["", "## Best controller and the letter's ordering", ""]
         lines.append(ordering_markdown(result.ordering()).rstrip("\n"))
