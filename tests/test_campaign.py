@@ -848,7 +848,13 @@ def test_docs_tables_are_generated_from_the_results_file(name: str) -> None:
         assert (v["low"], v["high"]) == cmp.wilson_interval(v["count"], n, st["confidence"])
     for per in st["best"].values():
         assert sum(v["count"] for v in per.values()) <= n  # one best per draw at most
-    if name == "example_trim":  # the page's words: DOB-SMC loses the vehicle in every run
+    # the page's words about the tables
+    assert summary["statuses"]["dob-smc"]["lost"] == n  # "loses the vehicle in every run"
+    assert st["ordering"]["all"]["verdict"] == "fails"
+    if name == "example_trim":
         assert "it loses the vehicle in every run" in docs
-        assert summary["statuses"]["dob-smc"]["lost"] == n
-        assert st["ordering"]["all"]["verdict"] == "fails"
+    else:
+        assert "DOB-SMC loses the vehicle again in every run" in docs
+        assert "on z I-MPC is best in most draws" in docs
+        assert st["best"]["z"]["i-mpc"]["low"] > 0.5  # most draws, at the Wilson level
+        assert any(v["dob-mpc"]["count"] < n for v in st["best"].values())  # "not in every"
