@@ -34,7 +34,7 @@ from pathlib import Path
 import msvctl
 from msvctl import pil
 
-# functions of c_src/alloc.c (by prefix) and the helpers it calls on the allocation path:
+# functions of c_src/alloc.c and its parts c_src/alloc/*.inc (by prefix) and the helpers it calls on the allocation path:
 # its own share. memset, msv_all_finite and msv_copy are the allocator's on a step's good
 # path (the step calls them only with a pre-filter on, or on an error)
 ALLOC_PREFIXES = ("alloc_", "msv_alloc", "lsq_", "solve_level", "free_projector", "gram_pinv",

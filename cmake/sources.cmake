@@ -5,7 +5,7 @@ set(MSVCTL_SOURCES
     c_src/types.c
     c_src/linalg.c
     c_src/model.c
-    c_src/alloc.c
+    c_src/alloc.c       # one unit: includes c_src/alloc/*.inc (see its header)
     c_src/ndob.c
     c_src/mpc.c
     c_src/ctrl.c

@@ -31,6 +31,8 @@ ROOT = Path(__file__).resolve().parents[1]
 FUZZ_DIR = ROOT / "fuzz"
 # c_src/*.c (the firmware library) and c_src/ground/*.c (ground only, cmake/ground.cmake)
 C_SOURCES = sorted((ROOT / "c_src").rglob("*.c"))
+# the parts of the allocator's one translation unit (c_src/alloc.c includes them)
+C_PARTS = sorted((ROOT / "c_src").rglob("*.inc"))
 C_TESTS = sorted((ROOT / "tests" / "c").glob("test_*.c"))
 TIMEOUT_S = 900
 
@@ -187,9 +189,11 @@ def test_coverage_of_c_src(tmp_path: Path) -> None:
     print("\n" + text.read_text())
     s = json.loads(summary.read_text())
     files = json.loads(details.read_text())["files"]
-    # every c_src/*.c, and the private header whose static inline layers hold code
+    # every c_src/*.c and c_src/alloc/*.inc, and the private header whose static inline
+    # layers hold code
     want = sorted(
-        p.relative_to(ROOT).as_posix() for p in [*C_SOURCES, ROOT / "c_src" / "msv_internal.h"]
+        p.relative_to(ROOT).as_posix()
+        for p in [*C_SOURCES, *C_PARTS, ROOT / "c_src" / "msv_internal.h"]
     )
     assert sorted(f["file"] for f in files) == want
 

@@ -46,7 +46,7 @@ STDIO_RE = re.compile(r"^_?_?(v?s?n?f?printf|puts|putchar|fputs|fputc|fopen|fclo
                       r"_fstat|_isatty|__sfp|__swbuf_r|__swsetup_r|_impure_ptr)(_r)?$")  # fmt: skip
 SOFT_DOUBLE_RE = re.compile(r"^__aeabi_(d\w+|f2d|l2d|ul2d|i2d|ui2d)$")
 ENTRY_POINTS = ("msv_ctrl_step", "msv_ctrl_init", "msv_alloc_run", "msv_ctrl_set_faults")
-#: the general (priority) solver's entry in c_src/alloc.c: left out of the one-level path
+#: the general (priority) solver's entry (c_src/alloc/general.inc): left out of the one-level path
 PRIORITY_SOLVER = "general_solve"
 
 

@@ -70,7 +70,7 @@ MUTATIONS: tuple[Mutation, ...] = (
     ),
     Mutation(
         "alloc-weights-ignored",
-        "c_src/alloc.c",
+        "c_src/alloc/geometry.inc",
         "(sc[j] * B[MSV_MAX_THRUSTERS * j + k]) / weight[k];",
         "(sc[j] * B[MSV_MAX_THRUSTERS * j + k]) / (MSV_R(0) * weight[k] + MSV_R(1));",
         1,
@@ -78,7 +78,7 @@ MUTATIONS: tuple[Mutation, ...] = (
     ),
     Mutation(
         "alloc-limits-not-clipped",
-        "c_src/alloc.c",
+        "c_src/alloc/box.inc",
         "    if ((lo_set | hi_set) != 0u) {",
         "    if (0) {",
         1,
@@ -86,7 +86,7 @@ MUTATIONS: tuple[Mutation, ...] = (
     ),
     Mutation(
         "alloc-faults-not-redistributed",
-        "c_src/alloc.c",
+        "c_src/alloc/geometry.inc",
         "lex_pinv(a, healthy, a->pinv);",
         "lex_pinv(a, all_mask(a->n), a->pinv);",
         1,
@@ -94,7 +94,7 @@ MUTATIONS: tuple[Mutation, ...] = (
     ),
     Mutation(
         "alloc-never-release",
-        "c_src/alloc.c",
+        "c_src/alloc/lean.inc",
         "            if (pick == NM) {\n                *its = it + 1u;\n                *unique",
         "            if (1) {\n                *its = it + 1u;\n                *unique",
         1,

@@ -1,0 +1,538 @@
+/*
+ * msvctl allocator -- the box, entry and exit of every call (included by c_src/alloc.c):
+ * the pseudo-inverse thrust, the box of limits and rate window, the clipped start, the
+ * tolerances of a solve, the exit guard and B T of the result, the checks of the entry
+ * points and the public entry points.
+ */
+
+/* T = pinv tau (tau held in registers: the fast path's product, in the order of the
+ * summation of every earlier version) */
+static void apply_pinv(const msv_real *pinv, unsigned n, const msv_real tau[6],
+                       msv_real *T)
+{
+    const msv_real t0 = tau[0], t1 = tau[1], t2 = tau[2], t3 = tau[3], t4 = tau[4],
+                   t5 = tau[5];
+    unsigned i;
+    for (i = 0; i < n; ++i) {
+        const msv_real *p = pinv + 6u * i;
+        msv_real s = MSV_R(0);
+        s += p[0] * t0;
+        s += p[1] * t1;
+        s += p[2] * t2;
+        s += p[3] * t3;
+        s += p[4] * t4;
+        s += p[5] * t5;
+        T[i] = s;
+    }
+}
+
+/* the box of thruster i: limits, intersected with the rate window around t_prev */
+static void thruster_box(const msv_alloc *a, unsigned i, const msv_real *t_prev, msv_real dt,
+                         int *bounded, msv_real *lo, msv_real *hi)
+{
+    msv_real l = -MSV_R(1), h = MSV_R(1);
+    int b = 0;
+    if (a->use_limits) {
+        l = a->t_min[i];
+        h = a->t_max[i];
+        b = 1;
+    }
+    if (t_prev != NULL && a->rate_limit[i] > MSV_R(0)) {
+        const msv_real r = a->rate_limit[i] * dt;
+        msv_real rl = t_prev[i] - r, rh = t_prev[i] + r;
+        if (b) {
+            /* an empty intersection (t_prev outside the limits) keeps the limit nearest
+             * to the rate window: the thruster moves back as fast as it may */
+            if (rl > h) {
+                rl = h;
+            }
+            if (rh < l) {
+                rh = l;
+            }
+            /* now rl <= h and rh >= l, so the intersection is not empty */
+            l = (rl > l) ? rl : l;
+            h = (rh < h) ? rh : h;
+        } else {
+            l = rl;
+            h = rh;
+            b = 1;
+        }
+    }
+    *bounded = b;
+    *lo = l;
+    *hi = h;
+}
+
+/* the tolerances of one solve, and c = W^-1/2 (NM values: 1 beyond n) in the same pass;
+ * a->tol_x and a->tol_cmax are the fault set's */
+static void solve_tolerances(const msv_alloc *a, unsigned healthy, const msv_real tau[6],
+                             msv_real scale, msv_real *c, solve_tols *t)
+{
+    const msv_real cmax = a->tol_cmax;
+    msv_real smax = MSV_R(0), sqwmax = MSV_R(0);
+    unsigned i, j;
+    for (i = 0; i < NM; ++i) {
+        c[i] = (i < a->n) ? MSV_R(1) / MSV_SQRT(a->weight[i]) : MSV_R(1);
+        if (healthy & (1u << i)) {
+            const msv_real sw = MSV_R(1) / c[i];
+            sqwmax = (sw > sqwmax) ? sw : sqwmax;
+        }
+    }
+    for (j = 0; j < 6; ++j) {
+        const msv_real st = MSV_FABS(a->wrench_weight[j] * tau[j]);
+        smax = (st > smax) ? st : smax;
+    }
+    /* the rounding level of a multiplier (gradient units) */
+    t->tol_x = a->tol_x;
+    t->scale = scale + MSV_R(1e-30);
+    t->wscale = MSV_R(6) * cmax * sqwmax;
+    t->tol_g = MSV_R(256) * MSV_EPS * cmax *
+               (smax + MSV_R(6) * cmax * sqwmax * scale + MSV_R(1e-30));
+    /* the least-norm level: multipliers in thrust units */
+    t->tol_n = MSV_R(256) * MSV_EPS * (sqwmax * scale + MSV_R(1e-30));
+}
+
+/* the start of every solve, formed again where a guard needs it (not kept over the solve):
+ * the pseudo-inverse thrust clipped to the box, failed thrusters at 0, and its working set
+ * (*lo0, *hi0: the bounds the pseudo-inverse thrust is beyond, as alloc_start finds them) */
+static MSV_NOINLINE void clipped_start(const msv_alloc *a, const msv_real tau[6],
+                                       const alloc_box *bx, msv_real *T, unsigned *lo0,
+                                       unsigned *hi0)
+{
+    const unsigned healthy = all_mask(a->n) & ~a->fault_mask;
+    unsigned i, l0 = 0u, h0 = 0u;
+    apply_pinv(&a->pinv[0][0], a->n, tau, T);
+    for (i = 0; i < a->n; ++i) {
+        const unsigned bit = 1u << i;
+        const msv_real t = T[i], l = bx->lo[i], h = bx->hi[i];
+        if (!(healthy & bit)) {
+            T[i] = MSV_R(0);
+        } else if (t > h) {
+            T[i] = h;
+            h0 |= bit;
+        } else if (t < l) {
+            T[i] = l;
+            l0 |= bit;
+        }
+    }
+    *lo0 = l0;
+    *hi0 = h0;
+}
+
+/*
+ * The start of every call, in a frame of its own (gone while the solve runs): the
+ * pseudo-inverse thrust T, the box (bx->lo, bx->hi) and the bounds T violates
+ * (bx->lo_set, bx->hi_set); when there are any, T clipped to them (the first working set,
+ * and the answer of MSV_ALLOC_CLIP) and the thrust scale of the tolerances (bx->scale).
+ * Returns the thrusters with a finite box.
+ */
+static MSV_NOINLINE unsigned alloc_start(const msv_alloc *a, const msv_real tau[6],
+                                         const msv_real *t_prev, msv_real dt, alloc_box *bx,
+                                         msv_real *T)
+{
+    msv_real *const lo = &bx->lo[0], *const hi = &bx->hi[0];
+    msv_real scale = MSV_R(0);
+    const unsigned healthy = all_mask(a->n) & ~a->fault_mask;
+    unsigned i, lo_set = 0u, hi_set = 0u, bounded = 0u;
+    apply_pinv(&a->pinv[0][0], a->n, tau, T);
+    if (t_prev == NULL && a->use_limits) {
+        /* the common case: the thrust limits are the box */
+        for (i = 0; i < a->n; ++i) {
+            const unsigned bit = 1u << i;
+            if (healthy & bit) {
+                const msv_real t = T[i], l = a->t_min[i], h = a->t_max[i];
+                lo[i] = l;
+                hi[i] = h;
+                hi_set |= (t > h) ? bit : 0u;
+                lo_set |= (t < l) ? bit : 0u;
+            } else {
+                T[i] = MSV_R(0);
+                lo[i] = MSV_R(0);
+                hi[i] = MSV_R(0);
+            }
+        }
+        bounded = healthy;
+    }
+    for (i = 0; i < a->n && !(t_prev == NULL && a->use_limits); ++i) {
+        int b = 0;
+        if (healthy & (1u << i)) {
+            thruster_box(a, i, t_prev, dt, &b, &lo[i], &hi[i]);
+            if (b) {
+                bounded |= 1u << i;
+                if (T[i] > hi[i]) {
+                    hi_set |= 1u << i;
+                } else if (T[i] < lo[i]) {
+                    lo_set |= 1u << i;
+                }
+            } else {
+                /* unbounded (a rate limit on others only): a box far beyond the thrust
+                 * the pseudo-inverse asks of it */
+                lo[i] = -MSV_R(1e6) * (MSV_FABS(T[i]) + MSV_R(1));
+                hi[i] = MSV_R(1e6) * (MSV_FABS(T[i]) + MSV_R(1));
+            }
+        } else {
+            T[i] = MSV_R(0);
+            lo[i] = MSV_R(0);
+            hi[i] = MSV_R(0);
+        }
+    }
+    if ((lo_set | hi_set) != 0u) {
+        /* clip: the first working set (and the answer of MSV_ALLOC_CLIP), and the thrust
+         * scale of the tolerances: the largest finite bound (or, for an unbounded thruster,
+         * its pseudo-inverse thrust); the fault set's when the limits are the box (bounded =
+         * healthy), else formed in the same pass */
+        if (t_prev == NULL && a->use_limits) {
+            unsigned m;
+            scale = a->lim_scale;
+            for (m = lo_set | hi_set; m != 0u; m &= m - 1u) {
+                i = LOW_BIT(m);
+                T[i] = (hi_set & (1u << i)) ? hi[i] : lo[i];
+            }
+        } else {
+            for (i = 0; i < a->n; ++i) {
+                const unsigned bit = 1u << i;
+                T[i] = (hi_set & bit) ? hi[i] : ((lo_set & bit) ? lo[i] : T[i]);
+                if (bounded & bit) {
+                    scale = (MSV_FABS(lo[i]) > scale) ? MSV_FABS(lo[i]) : scale;
+                    scale = (MSV_FABS(hi[i]) > scale) ? MSV_FABS(hi[i]) : scale;
+                } else if (healthy & bit) {
+                    scale = (MSV_FABS(T[i]) > scale) ? MSV_FABS(T[i]) : scale;
+                }
+            }
+        }
+    }
+    bx->scale = scale;
+    bx->lo_set = lo_set;
+    bx->hi_set = hi_set;
+    bx->sat = 0u;
+    return bounded;
+}
+
+/* the rounding of the wrench of T, per axis (as lean_lost's: 256 EPS max_j sum_i
+ * |S_j B_ji T_i|), for the exit guard; its terms formed only when the guard has a case */
+static MSV_NOINLINE msv_real guard_del(const msv_alloc *a, const msv_real *T)
+{
+    msv_real m = MSV_R(0);
+    unsigned i, j;
+    for (j = 0; j < 6u; ++j) {
+        msv_real t = MSV_R(0);
+        for (i = 0; i < a->n; ++i) {
+            t += MSV_FABS(a->B[j][i] * T[i]);
+        }
+        t *= MSV_FABS(a->wrench_weight[j]);
+        m = (t > m) ? t : m;
+    }
+    return MSV_R(256) * MSV_EPS * m;
+}
+
+/*
+ * The end of every call, in a frame of its own: B T with the finiteness of T, the exit
+ * guard of a lean solve (e_start >= 0: its first level's objective against its
+ * limit; above it, the clipped start is the answer) and the limited axes.
+ */
+static MSV_NOINLINE msv_status alloc_finish(const msv_alloc *a, const msv_real tau[6],
+                                            const alloc_box *bx, lean_start *ws,
+                                            msv_alloc_res *out)
+{
+    msv_real *const T = out->thrust;
+    const msv_real e0 = bx->e_start;
+    msv_real tnorm = MSV_R(0), fin = MSV_R(0);
+    unsigned i, j, lo_set, hi_set;
+    {
+        /* B T (msv_matB_vec's sums: each row in thruster order) with the finiteness of T in
+         * the same pass: T - T is 0 for every finite T and NaN otherwise */
+        const msv_real *B = &a->B[0][0];
+        msv_real s0 = MSV_R(0), s1 = MSV_R(0), s2 = MSV_R(0), s3 = MSV_R(0), s4 = MSV_R(0),
+                 s5 = MSV_R(0);
+        for (i = 0; i < a->n; ++i) {
+            const msv_real t = T[i];
+            fin += t - t;
+            s0 += B[i] * t;
+            s1 += B[NM + i] * t;
+            s2 += B[2u * NM + i] * t;
+            s3 += B[3u * NM + i] * t;
+            s4 += B[4u * NM + i] * t;
+            s5 += B[5u * NM + i] * t;
+        }
+        if (!(fin == MSV_R(0))) {
+            msv_zero(out->thrust, MSV_MAX_THRUSTERS);
+            msv_zero(out->tau_achieved, 6);
+            out->sat_mask = 0u;
+            return MSV_E_NONFINITE;
+        }
+        out->tau_achieved[0] = s0;
+        out->tau_achieved[1] = s1;
+        out->tau_achieved[2] = s2;
+        out->tau_achieved[3] = s3;
+        out->tau_achieved[4] = s4;
+        out->tau_achieved[5] = s5;
+        fin = (s0 - s0) + (s1 - s1) + (s2 - s2) + (s3 - s3) + (s4 - s4) + (s5 - s5);
+        if (e0 >= MSV_R(0) && fin == MSV_R(0)) {
+            /* a lean solve: its first level's objective against its limit */
+            const msv_real *S = a->wrench_weight;
+            msv_real e = MSV_R(0);
+            for (j = 0; j < 6; ++j) {
+                const msv_real d = S[j] * out->tau_achieved[j] - S[j] * tau[j];
+                e += d * d;
+            }
+            /* above the start beyond its relative rounding, then beyond the rounding of the
+             * end's wrench (guard_del: the wrench's own terms, not a bound of the box,
+             * which may be far beyond them: fuzz/README.md, defect 7) */
+            if (e > e0 + MSV_R(1e3) * MSV_EPS * e0 &&
+                e > rounding_limit(e0, guard_del(a, T))) {
+                clipped_start(a, tau, bx, T, &lo_set, &hi_set);
+                out->sat_mask = lo_set | hi_set;
+                ws->lo_set = lo_set;
+                ws->hi_set = hi_set;
+                msv_matB_vec(B, a->n, T, out->tau_achieved);
+                fin = MSV_R(0);
+                for (j = 0; j < 6; ++j) {
+                    fin += out->tau_achieved[j] - out->tau_achieved[j];
+                }
+            }
+        }
+    }
+    if (!(fin == MSV_R(0))) {
+        /* finite thrusts whose wrench overflows (huge lever arms): no usable output */
+        msv_zero(out->thrust, MSV_MAX_THRUSTERS);
+        msv_zero(out->tau_achieved, 6);
+        out->sat_mask = 0u;
+        return MSV_E_NONFINITE;
+    }
+    for (j = 0; j < 6; ++j) {
+        if (MSV_FABS(tau[j]) > tnorm) {
+            tnorm = MSV_FABS(tau[j]);
+        }
+    }
+    tnorm = MSV_SQRT(MSV_EPS) * (tnorm + MSV_R(1));
+    for (j = 0; j < 6; ++j) {
+        if (MSV_FABS(out->tau_achieved[j] - tau[j]) > tnorm) {
+            out->axis_limited |= 1u << j;
+        }
+    }
+    return MSV_OK;
+}
+
+static MSV_INLINE msv_status alloc_core(const msv_alloc *a, const msv_real tau[6],
+                                        const msv_real *t_prev, msv_real dt, lean_start *ws,
+                                        msv_alloc_res *out)
+{
+    msv_real *T = out->thrust; /* worked on in place (zero on error) */
+    alloc_box bx;
+    const unsigned healthy = all_mask(a->n) & ~a->fault_mask;
+    unsigned i, lo_set, hi_set;
+    unsigned bounded;
+    bx.e_start = MSV_R(-1); /* (set by a lean solve) */
+    bounded = alloc_start(a, tau, t_prev, dt, &bx, T);
+    lo_set = bx.lo_set;
+    hi_set = bx.hi_set;
+    if ((lo_set | hi_set) != 0u) {
+        out->sat_mask = lo_set | hi_set;
+        if (a->method != (unsigned)MSV_ALLOC_CLIP) {
+            if (a->n_levels <= 1u) {
+                ws->bounded = bounded;
+                lean_solve(a, tau, &bx, ws, out);
+            } else {
+                general_solve(a, tau, &bx, out);
+            }
+            lo_set = bx.lo_set;
+            hi_set = bx.hi_set;
+            out->sat_mask = bx.sat & healthy;
+            ws->lo_set = lo_set & healthy; /* the working set this solve ends with */
+            ws->hi_set = hi_set & healthy;
+            for (i = 0; i < a->n && a->fault_mask != 0u; ++i) {
+                if (!(healthy & (1u << i))) {
+                    T[i] = MSV_R(0);
+                }
+            }
+        }
+    }
+    return alloc_finish(a, tau, &bx, ws, out);
+}
+
+#if defined(__GNUC__)
+#define MSV_INLINE_ENTRY __attribute__((always_inline)) inline
+#else
+#define MSV_INLINE_ENTRY inline
+#endif
+
+/* a refused call: every result zero */
+static msv_status entry_fail(msv_alloc_res *out, msv_status st)
+{
+    msv_zero(out->thrust, MSV_MAX_THRUSTERS);
+    msv_zero(out->tau_achieved, 6);
+    out->sat_mask = 0u;
+    out->axis_limited = 0u;
+    out->iterations = 0u;
+    out->capped = 0;
+    return st;
+}
+
+/* the checks of every entry point (inlined into each: no extra call on the fast path) */
+static MSV_INLINE_ENTRY msv_status alloc_entry(const msv_alloc *a, const msv_real tau[6],
+                                               const msv_real *t_prev, msv_real dt,
+                                               lean_start *ws, msv_alloc_res *out)
+{
+    if (a->n == 0u) { /* not initialised */
+        return entry_fail(out, MSV_E_NOT_INIT);
+    }
+    {
+        /* x - x is 0 for every finite x and NaN otherwise */
+        msv_real z = MSV_R(0);
+        unsigned i;
+        for (i = 0; i < 6u; ++i) {
+            z += tau[i] - tau[i];
+        }
+        if (ws->t_start != NULL && t_prev != NULL && t_prev != ws->t_start) {
+            const msv_real *p = ws->t_start;
+            for (i = 0; i < a->n; ++i) {
+                z += (t_prev[i] - t_prev[i]) + (p[i] - p[i]);
+            }
+        } else if (ws->t_start != NULL) {
+            /* (the controller passes its last thrust as both) */
+            const msv_real *p = ws->t_start;
+            for (i = 0; i < a->n; ++i) {
+                z += p[i] - p[i];
+            }
+        } else if (t_prev != NULL) {
+            for (i = 0; i < a->n; ++i) {
+                z += t_prev[i] - t_prev[i];
+            }
+        }
+        if (t_prev != NULL) {
+            z += dt - dt;
+        }
+        if (!(z == MSV_R(0))) {
+            return entry_fail(out, MSV_E_NONFINITE);
+        }
+    }
+    if (t_prev != NULL) {
+        if (!(dt > MSV_R(0))) {
+            return entry_fail(out, MSV_E_DT);
+        }
+        if (!a->use_rate) {
+            t_prev = NULL;
+        }
+    }
+    /* what alloc_core does not always write (it writes thrust[0 .. n-1], and tau_achieved
+     * or zeroes it): out as if zeroed whole, without a memset on every call */
+    {
+        unsigned i;
+        for (i = a->n; i < (unsigned)NM; ++i) {
+            out->thrust[i] = MSV_R(0);
+        }
+    }
+    out->sat_mask = 0u;
+    out->axis_limited = 0u;
+    out->iterations = 0u;
+    out->capped = 0;
+    return alloc_core(a, tau, t_prev, dt, ws, out);
+}
+
+/*
+ * Every entry point's call: the checks, the fast path and the solve's set-up in one frame
+ * (alloc_entry and alloc_core inlined here only: one copy of their code), with the warm
+ * start of out->warm and t_start (cold when t_start is NULL; max_iter 0: no budget). The
+ * controller's step calls it directly (msv_internal.h); the public entry points through
+ * alloc_public.
+ */
+msv_status msv_alloc_call(const msv_alloc *a, const msv_real tau[6], const msv_real *t_prev,
+                          msv_real dt, const msv_real *t_start, unsigned max_iter,
+                          msv_alloc_res *out)
+{
+    lean_start ws;
+    msv_status st;
+    ws.bounded = 0u;
+    ws.t_start = t_start;
+    ws.lo_set = out->warm.lo_set;
+    ws.hi_set = out->warm.hi_set;
+    ws.budget = max_iter;
+    st = alloc_entry(a, tau, t_prev, dt, &ws, out);
+    if (st == MSV_OK) {
+        /* the set this call ends with (none: the pseudo-inverse fitted, or priorities) */
+        out->warm.lo_set = (ws.bounded != 0u) ? ws.lo_set : 0u;
+        out->warm.hi_set = (ws.bounded != 0u) ? ws.hi_set : 0u;
+    }
+    return st;
+}
+
+/* the public entry points: msv_alloc_call with its results copied into *out (a NULL a,
+ * tau or out: nothing written) */
+static MSV_NOINLINE msv_status alloc_public(const msv_alloc *a, const msv_real tau[6],
+                                            const msv_real *t_prev, msv_real dt,
+                                            const msv_real *t_start, unsigned max_iter,
+                                            msv_alloc_warm *warm, msv_alloc_out *out)
+{
+    msv_alloc_res r;
+    msv_status st;
+    if (a == NULL || tau == NULL || out == NULL) {
+        return MSV_E_NULL;
+    }
+    r.thrust = out->thrust;
+    r.tau_achieved = out->tau_achieved;
+    /* without a warm start (warm NULL): a cold start with no budget, its set not kept */
+    r.warm.lo_set = (warm != NULL) ? warm->lo_set : 0u;
+    r.warm.hi_set = (warm != NULL) ? warm->hi_set : 0u;
+    r.sat_mask = 0u; /* (msv_alloc_call sets them: cppcheck wants r whole) */
+    r.axis_limited = 0u;
+    r.iterations = 0u;
+    r.capped = 0;
+    st = msv_alloc_call(a, tau, t_prev, dt, t_start, max_iter, &r);
+    if (st == MSV_OK && warm != NULL) {
+        *warm = r.warm;
+    }
+    out->sat_mask = r.sat_mask;
+    out->axis_limited = r.axis_limited;
+    out->iterations = r.iterations;
+    out->capped = r.capped;
+    return st;
+}
+
+msv_status msv_alloc_run(const msv_alloc *a, const msv_real tau[6], msv_alloc_out *out)
+{
+    return alloc_public(a, tau, NULL, MSV_R(0), NULL, 0u, NULL, out);
+}
+
+msv_status msv_alloc_run_rate(const msv_alloc *a, const msv_real tau[6], const msv_real *t_prev,
+                              msv_real dt, msv_alloc_out *out)
+{
+    return alloc_public(a, tau, t_prev, dt, NULL, 0u, NULL, out);
+}
+
+msv_status msv_alloc_run_warm(const msv_alloc *a, const msv_real tau[6], const msv_real *t_prev,
+                              msv_real dt, const msv_real *t_start, unsigned max_iter,
+                              msv_alloc_warm *warm, msv_alloc_out *out)
+{
+    if (warm == NULL) {
+        if (out != NULL) {
+            memset(out, 0, sizeof *out);
+        }
+        return MSV_E_NULL;
+    }
+    return alloc_public(a, tau, t_prev, dt, t_start, max_iter, warm, out);
+}
+
+msv_status msv_alloc_warm_clear(msv_alloc_warm *warm)
+{
+    if (warm == NULL) {
+        return MSV_E_NULL;
+    }
+    warm->lo_set = 0u;
+    warm->hi_set = 0u;
+    return MSV_OK;
+}
+
+msv_status msv_alloc_wrench(const msv_alloc *a, const msv_real *thrust, msv_real tau[6])
+{
+    if (a == NULL || thrust == NULL || tau == NULL) {
+        return MSV_E_NULL;
+    }
+    if (a->n == 0u) { /* not initialised */
+        return MSV_E_NOT_INIT;
+    }
+    if (!msv_all_finite(thrust, a->n)) {
+        return MSV_E_NONFINITE;
+    }
+    msv_matB_vec(&a->B[0][0], a->n, thrust, tau);
+    return msv_all_finite(tau, 6) ? MSV_OK : MSV_E_NONFINITE;
+}

@@ -1,0 +1,537 @@
+/*
+ * msvctl allocator -- the priority (general) solver (included by c_src/alloc.c): the
+ * lexicographic box-constrained least squares, one primal active-set level per priority and
+ * then the least norm, in the scaled coordinates d = W^1/2 T; its exit guard.
+ */
+
+typedef struct lsq_prob {
+    lsq_rows r;
+    msv_real c[NM];               /* r.c */
+    const msv_real *lo, *hi;      /* the box (a->n values) */
+    msv_real st[6];               /* S tau */
+    msv_real tol_x, tol_g;        /* step (relative to the thrust scale) and multiplier
+                                   * tolerances */
+    msv_real tol_n;               /* the least-norm level's tol_g */
+    msv_real scale;               /* thrust scale: the largest finite bound */
+    msv_real wscale;              /* wrench per unit thrust: 6 max|S B W^-1/2| max(W^1/2) */
+    unsigned max_iter;            /* iteration budget per level */
+} lsq_prob;
+
+/*
+ * out = N v, N = D_U - K' (K K')^+ K with K the rows rmask of Sb over the columns U: the
+ * projection onto the directions that move only thrusters in U and keep the wrench on the
+ * axes of earlier levels (dependent rows of K dropped). out may be v.
+ */
+static MSV_NOINLINE void null_apply(const lsq_rows *p, unsigned U, unsigned rmask,
+                                    const msv_real *v, msv_real *out)
+{
+    msv_real G[21], z[6];
+    unsigned char ax[6];
+    const unsigned m = level_rows(rmask, 0u, ax, NULL);
+    const unsigned dropped = rows_factor(p, ax, m, U, G, z); /* (z: its scratch first) */
+    rows_mul(p, ax, m, U, v, z);
+    pchol_solve(G, m, dropped, z);
+    rows_back(p, ax, m, U, v, z, out);
+}
+
+/*
+ * The least-norm step of a level on the free set U: delta = -(Sb_l N)^+ res, N as in
+ * null_apply (the least-norm delta that moves only U, keeps the earlier levels' wrench and
+ * minimises |res + Sb_l delta|). With the rows A (earlier levels first, then the level) of
+ * Sb over U and the independent ones I (pchol), delta = A_I' (A_I A_I')^-1 [0; w], w the
+ * change of the level's independent rows: -res_I, or, when some of the level's rows depend
+ * on the others (beta_j: their coefficients on the level's independent rows), the least
+ * squares min |res_I + w|^2 + sum_j (res_j + beta_j' w)^2. res is indexed by axis. ws: 12
+ * values of the caller's scratch. delta goes to dlt[stride i] (added to it when add).
+ */
+static MSV_NOINLINE void level_dep(const lsq_rows *p, const unsigned char *ax, unsigned m,
+                                   unsigned nh, unsigned U, const msv_real G[21],
+                                   unsigned dropped, const msv_real res[6], msv_real z[6],
+                                   msv_real col[6]);
+
+static MSV_NOINLINE void level_step(const lsq_rows *p, unsigned U, unsigned rmask,
+                                    unsigned lmask, const msv_real res[6], msv_real *ws,
+                                    msv_real *dlt, unsigned stride, int add)
+{
+    msv_real G[21];
+    msv_real *const z = ws;
+    unsigned char ax[6];
+    unsigned nh, r, i;
+    const unsigned m = level_rows(rmask, lmask, ax, &nh);
+    const unsigned dropped = rows_factor(p, ax, m, U, G, z); /* (z: its scratch first) */
+    for (r = 0; r < m; ++r) {
+        z[r] = (r < nh || (dropped & (1u << r))) ? MSV_R(0) : -res[ax[r]];
+    }
+    if ((dropped & ~((1u << nh) - 1u)) != 0u) {
+        level_dep(p, ax, m, nh, U, G, dropped, res, z, ws + 6);
+    }
+    pchol_solve(G, m, dropped, z);
+    for (i = 0; i < p->n; ++i) {
+        msv_real t = MSV_R(0);
+        for (r = 0; r < m; ++r) {
+            t += sb_at(p, ax[r], i) * z[r];
+        }
+        t = (U & (1u << i)) ? t : MSV_R(0);
+        dlt[stride * i] = add ? dlt[stride * i] + t : t;
+    }
+}
+
+/* level_step when some of the level's rows (positions above nh in dropped) depend on the
+ * others: w (in z, on the level's independent rows) from the normal equations
+ * (I + sum_j beta_j beta_j') w = -(res_I + sum_j beta_j res_j) */
+static MSV_NOINLINE void level_dep(const lsq_rows *p, const unsigned char *ax, unsigned m,
+                                   unsigned nh, unsigned U, const msv_real G[21],
+                                   unsigned dropped, const msv_real res[6], msv_real z[6],
+                                   msv_real col[6])
+{
+    msv_real Q[21];
+    unsigned r, s, j, i;
+    for (r = 0; r < m; ++r) {
+        for (s = 0; s <= r; ++s) {
+            Q[PK(r) + s] = (r == s) ? MSV_R(1) : MSV_R(0);
+        }
+    }
+    for (j = nh; j < m; ++j) {
+        if (!(dropped & (1u << j))) {
+            continue;
+        }
+        /* the coefficients of row j on the independent rows: (A_I A_I')^-1 A_I a_j */
+        for (r = 0; r < m; ++r) {
+            msv_real t = MSV_R(0);
+            for (i = 0; i < p->n; ++i) {
+                if (U & (1u << i)) {
+                    t += sb_at(p, ax[r], i) * sb_at(p, ax[j], i);
+                }
+            }
+            col[r] = t;
+        }
+        pchol_solve(G, m, dropped, col);
+        for (r = 0; r < nh; ++r) {
+            col[r] = MSV_R(0); /* the earlier levels' rows do not move */
+        }
+        for (r = nh; r < m; ++r) {
+            for (s = nh; s <= r; ++s) {
+                Q[PK(r) + s] += col[r] * col[s];
+            }
+            z[r] -= col[r] * res[ax[j]];
+        }
+    }
+    (void)pchol(Q, m, MSV_R(0), MSV_R(0)); /* Q >= I: nothing is dropped */
+    pchol_solve(Q, m, 0u, z);
+    for (r = 0; r < m; ++r) {
+        z[r] = (r < nh || (dropped & (1u << r))) ? MSV_R(0) : z[r];
+    }
+}
+
+/* res_j = (S (B T - tau))_j on the axes in lmask, 0 elsewhere */
+static void level_residual(const lsq_prob *p, const msv_real *x, unsigned lmask, msv_real res[6])
+{
+    unsigned i, j;
+    for (j = 0; j < 6; ++j) {
+        msv_real s = MSV_R(0);
+        if (lmask & (1u << j)) {
+            for (i = 0; i < p->r.n; ++i) {
+                s += sb_at(&p->r, j, i) * (x[i] / p->r.c[i]);
+            }
+            s -= p->st[j];
+        }
+        res[j] = s;
+    }
+}
+
+/* kkt_residual with its Gram scratch in its own frame (the general solver has none free);
+ * V as kkt_residual's */
+static MSV_NOINLINE unsigned kkt_general(const lsq_rows *p, unsigned rmask, unsigned lo_set,
+                                         unsigned hi_set, msv_real tol, msv_real *V,
+                                         msv_real *r)
+{
+    msv_real GG[42];
+    return kkt_residual(p, rmask, lo_set, hi_set, tol, V, r, GG);
+}
+
+/*
+ * 1 when the step from x_old to x loses the wrench of an earlier level (one of the levels
+ * whose axes are in rmask) beyond its rounding, or increases the objective of the level
+ * being solved (lmask; a rank decision at the edge of working precision can make a step
+ * that does not descend). Each level is tested on its own (a level may not pay for a
+ * later one). The wrench's rounding in a step along an exact null
+ * direction is about del = 256 EPS max_j sum_i |Sb_ji d_i|, which moves |r|^2 by
+ * 2 |r| del + del^2.
+ */
+static MSV_NOINLINE int held_lost(const lsq_prob *p, unsigned lmask, unsigned rmask,
+                                  const msv_real *x_old, const msv_real *x)
+{
+    msv_real r0[6], r1[6], wabs = MSV_R(0), del;
+    unsigned i, j, q;
+    for (j = 0; j < 6; ++j) {
+        msv_real t = MSV_R(0);
+        for (i = 0; i < p->r.n; ++i) {
+            const msv_real sji = sb_at(&p->r, j, i);
+            t += MSV_FABS(sji * x_old[i] / p->r.c[i]) + MSV_FABS(sji * x[i] / p->r.c[i]);
+        }
+        wabs = (t > wabs) ? t : wabs;
+    }
+    del = MSV_R(256) * MSV_EPS * wabs;
+    level_residual(p, x_old, ALL_AXES, r0);
+    level_residual(p, x, ALL_AXES, r1);
+    for (q = 0; q < p->r.a->n_levels; ++q) {
+        const unsigned qm = p->r.a->level_mask[q];
+        msv_real e0 = MSV_R(0), e1 = MSV_R(0), sc;
+        if ((qm & rmask) != qm && qm != lmask) {
+            continue; /* neither an earlier level nor this one */
+        }
+        for (j = 0; j < 6; ++j) {
+            if (qm & (1u << j)) {
+                e0 += r0[j] * r0[j];
+                e1 += r1[j] * r1[j];
+            }
+        }
+        sc = MSV_R(2) * MSV_SQRT(e0) * del + del * del + MSV_R(1e3) * MSV_EPS * e0;
+        if (e1 > e0 + sc) {
+            return 1;
+        }
+    }
+    return 0;
+}
+
+/*
+ * One level of the primal active-set method. lmask != 0: minimise ||res_lmask||^2;
+ * lmask == 0: minimise the thrust norm. Both keep the wrench on the axes in rmask (the
+ * earlier levels) and stay in the box. x must be feasible with the thrusters in *lo_set
+ * / *hi_set at their bounds. Returns the iterations used; *sat receives the bounds whose
+ * multiplier is positive at the end (they limit this level).
+ */
+static MSV_INLINE unsigned solve_level(const lsq_prob *p, unsigned lmask, unsigned rmask,
+                                       msv_real *x, unsigned *lo_set, unsigned *hi_set,
+                                       unsigned *sat, int *capped)
+{
+    msv_real res[6], dlt[NM], buf[2u * NM];
+    /* g and x_old, free while a step is computed: level_step's scratch; g and x_old are the
+     * KKT test's g and nu (kkt_residual's V), dlt its r */
+    msv_real *const g = buf, *const x_old = buf + NM;
+    unsigned it, i, j, no_release = 0u, released = 0u;
+    int free_step = 0; /* the last iteration took a full, unblocked step */
+    *sat = 0u;
+    for (it = 0; it < p->max_iter; ++it) {
+        const unsigned F = *lo_set | *hi_set;
+        unsigned U = p->r.healthy & ~F;
+        msv_real step = MSV_R(0), alpha = MSV_R(1), tmax = MSV_R(1), xs;
+        unsigned block = NM;
+        int stalled, kkt_step = 0;
+        if (lmask != 0u) {
+            /* delta = -(Sb_l N)^+ res (least-norm step of the level's LS) */
+            level_residual(p, x, lmask, res);
+            level_step(&p->r, U, rmask, lmask, res, buf, dlt, 1u, 0);
+            for (i = 0; i < p->r.n; ++i) {
+                g[i] = MSV_R(0);
+                for (j = 0; j < 6; ++j) {
+                    g[i] += sb_at(&p->r, j, i) * res[j];
+                }
+            }
+        } else {
+            /* least norm: delta = -N d, d = W^1/2 T */
+            for (i = 0; i < p->r.n; ++i) {
+                g[i] = x[i] / p->r.c[i];
+            }
+            null_apply(&p->r, U, rmask, g, dlt);
+            for (i = 0; i < p->r.n; ++i) {
+                dlt[i] = -dlt[i];
+            }
+        }
+        /* after a full step (not blocked) x is the minimiser on this working set: any
+         * further step is the rounding of a projector known to working precision */
+        stalled = free_step;
+        free_step = 0;
+        {
+            int moves = 0;
+            for (i = 0; i < p->r.n; ++i) {
+                const msv_real d = p->r.c[i] * dlt[i];
+                if ((U & (1u << i)) && MSV_FABS(d) > step) {
+                    step = MSV_FABS(d);
+                }
+                /* a step below the rounding of x itself changes nothing */
+                if ((U & (1u << i)) && x[i] + d != x[i]) {
+                    moves = 1;
+                }
+            }
+            if (!moves) {
+                step = MSV_R(0);
+            }
+        }
+        if (stalled) {
+            step = MSV_R(0);
+        }
+        /* the step's rounding level grows with the thrusts themselves */
+        xs = p->scale;
+        for (i = 0; i < p->r.n; ++i) {
+            xs = (MSV_FABS(x[i]) > xs) ? MSV_FABS(x[i]) : xs;
+        }
+        if (!(step > p->tol_x * xs)) {
+            step = MSV_R(0);
+        }
+        if (!(step > MSV_R(0)) && rmask != 0u) {
+            /* stationary, with the earlier levels' wrench held: the multipliers may be
+             * degenerate, so the KKT test is the non-negative least squares of
+             * kkt_residual; its residual, if any, is a feasible descent direction */
+            msv_real *r = dlt; /* the residual r, replaced by the direction -r below */
+            msv_real rmax = MSV_R(0), gmax = MSV_R(0), gd = MSV_R(0);
+            msv_real curv = MSV_R(0), f = MSV_R(0);
+            const unsigned pos =
+                kkt_general(&p->r, rmask, *lo_set, *hi_set, p->tol_g, buf, r);
+            for (i = 0; i < p->r.n; ++i) {
+                rmax = (MSV_FABS(r[i]) > rmax) ? MSV_FABS(r[i]) : rmax;
+                gmax = (MSV_FABS(g[i]) > gmax) ? MSV_FABS(g[i]) : gmax;
+            }
+            /* a residual at the rounding level of the projected gradient proves nothing */
+            if (!(rmax > MSV_R(64) * MSV_EPS * (MSV_R(1) + (msv_real)p->r.n) * gmax)) {
+                *sat |= pos;
+                return it + 1u;
+            }
+            released = 0u;
+            for (i = 0; i < p->r.n; ++i) {
+                /* a fixed thruster moves with the direction when it points inwards by more
+                 * than sqrt(EPS) of the direction (exactly it never points out; below that
+                 * its share of the descent is nothing, and its rounding would only move the
+                 * earlier levels' wrench) */
+                const msv_real ri = r[i];
+                const msv_real inward = (*lo_set & (1u << i)) ? -ri : ri;
+                dlt[i] = -ri;
+                if (F & p->r.healthy & (1u << i)) {
+                    if (inward > MSV_SQRT(MSV_EPS) * rmax) {
+                        released |= 1u << i;
+                    } else {
+                        dlt[i] = MSV_R(0);
+                    }
+                }
+                gd += g[i] * dlt[i];
+            }
+            if (lmask != 0u) {
+                for (j = 0; j < 6; ++j) {
+                    msv_real t = MSV_R(0);
+                    if (lmask & (1u << j)) {
+                        for (i = 0; i < p->r.n; ++i) {
+                            t += sb_at(&p->r, j, i) * dlt[i];
+                        }
+                    }
+                    curv += t * t;
+                }
+            } else {
+                for (i = 0; i < p->r.n; ++i) {
+                    curv += dlt[i] * dlt[i];
+                }
+            }
+            /* the level's objective, and the decrease the direction promises: below the
+             * objective's rounding it is noise, not a descent */
+            if (lmask != 0u) {
+                f = (p->wscale * xs) * (p->wscale * xs); /* the wrench's own scale */
+                for (j = 0; j < 6; ++j) {
+                    f += res[j] * res[j] + ((lmask & (1u << j)) ? p->st[j] * p->st[j] : MSV_R(0));
+                }
+            } else {
+                for (i = 0; i < p->r.n; ++i) {
+                    f += g[i] * g[i];
+                }
+            }
+            if (!(gd < MSV_R(0)) || !(curv > MSV_R(0)) ||
+                !(gd * gd > MSV_R(2e3) * MSV_EPS * f * curv)) {
+                *sat |= pos;
+                return it + 1u;
+            }
+            *lo_set &= ~released;
+            *hi_set &= ~released;
+            U |= released;
+            tmax = -gd / curv; /* the exact minimiser along the direction */
+            kkt_step = 1;
+            step = rmax;
+        } else if (!(step > MSV_R(0))) {
+            /* stationary on the working set of the first level: the multipliers of the
+             * fixed bounds are the gradient itself; release the most negative (signed) */
+            msv_real best = MSV_R(0);
+            unsigned pick = NM;
+            for (i = 0; i < p->r.n; ++i) {
+                msv_real v;
+                if (!(F & p->r.healthy & (1u << i))) {
+                    continue;
+                }
+                v = (*lo_set & (1u << i)) ? g[i] : -g[i];
+                if (v > p->tol_g) {
+                    *sat |= 1u << i;
+                }
+                if (!(no_release & (1u << i)) && v < -p->tol_g && v < best) {
+                    best = v;
+                    pick = i;
+                }
+            }
+            if (pick == NM) {
+                return it + 1u;
+            }
+            released = 1u << pick;
+            *lo_set &= ~released;
+            *hi_set &= ~released;
+            *sat = 0u;
+            continue;
+        }
+        /* ratio test: the longest feasible fraction of the step */
+        alpha = tmax;
+        for (i = 0; i < p->r.n; ++i) {
+            msv_real d, a;
+            if (!(U & (1u << i))) {
+                continue;
+            }
+            d = p->r.c[i] * dlt[i];
+            if (d > MSV_R(0)) {
+                a = (p->hi[i] - x[i]) / d;
+            } else if (d < MSV_R(0)) {
+                a = (p->lo[i] - x[i]) / d;
+            } else {
+                continue;
+            }
+            a = (a > MSV_R(0)) ? a : MSV_R(0); /* x a rounding outside its bound: no move */
+            if (a < alpha) {
+                alpha = a;
+                block = i;
+            }
+        }
+        for (i = 0; i < p->r.n; ++i) {
+            x_old[i] = x[i];
+            if (U & (1u << i)) {
+                x[i] += alpha * p->r.c[i] * dlt[i];
+                if (x[i] > p->hi[i]) {
+                    x[i] = p->hi[i];
+                } else if (x[i] < p->lo[i]) {
+                    x[i] = p->lo[i];
+                }
+            }
+        }
+        if (held_lost(p, lmask, rmask, x_old, x)) {
+            /* the earlier levels' wrench must hold and this level's objective may not
+             * grow: a step that fails came from a rank decision at the edge of working
+             * precision (near-singular free columns), and is undone; the level ends at
+             * the last good point */
+            msv_copy(x, x_old, p->r.n);
+            return it + 1u;
+        }
+        if (block != NM) {
+            if (p->r.c[block] * dlt[block] > MSV_R(0)) {
+                x[block] = p->hi[block];
+                *hi_set |= 1u << block;
+            } else {
+                x[block] = p->lo[block];
+                *lo_set |= 1u << block;
+            }
+            /* a bound released and blocked again without progress (a degenerate vertex):
+             * keep it fixed until a real step is taken */
+            if ((released & (1u << block)) && alpha == MSV_R(0)) {
+                no_release |= 1u << block;
+            }
+            /* thrusters that reached a bound in the same step (ties) are fixed with it, so
+             * that no free thruster sits on a bound */
+            for (i = 0; i < p->r.n; ++i) {
+                if ((U & (1u << i)) && i != block) {
+                    if (x[i] >= p->hi[i] - p->tol_x * xs && p->r.c[i] * dlt[i] > MSV_R(0)) {
+                        x[i] = p->hi[i];
+                        *hi_set |= 1u << i;
+                    } else if (x[i] <= p->lo[i] + p->tol_x * xs && p->r.c[i] * dlt[i] < MSV_R(0)) {
+                        x[i] = p->lo[i];
+                        *lo_set |= 1u << i;
+                    }
+                }
+            }
+        }
+        if (kkt_step && !(alpha * step > MSV_R(64) * p->tol_x * xs)) {
+            return it + 1u; /* the descent direction is blocked at once: optimal to precision */
+        }
+        if (alpha * step > MSV_R(64) * p->tol_x * xs) {
+            /* a real move (not the rounding drift of a degenerate vertex): released
+             * bounds may be tried again */
+            no_release = 0u;
+            released = 0u;
+        }
+        free_step = (block == NM) && !kkt_step;
+    }
+    *capped = 1;
+    *sat = *lo_set | *hi_set;
+    return p->max_iter;
+}
+
+
+/*
+ * The general solve (priorities): the scaled problem and solve_level for each level, then
+ * the least norm. Adds to out->iterations and out->capped; *sat receives the bounds that
+ * limit the priority levels.
+ */
+/* the scaled problem of the general solve (its tolerances in this frame only) */
+static MSV_NOINLINE void general_prob(const msv_alloc *a, const msv_real tau[6],
+                                      const msv_real *lo, const msv_real *hi, msv_real scale,
+                                      lsq_prob *p)
+{
+    solve_tols t;
+    const unsigned healthy = all_mask(a->n) & ~a->fault_mask;
+    unsigned j;
+    p->r.a = a;
+    p->lo = lo;
+    p->hi = hi;
+    p->r.n = a->n;
+    p->r.healthy = healthy;
+    p->r.c = p->c;
+    for (j = 0; j < 6; ++j) {
+        p->st[j] = a->wrench_weight[j] * tau[j];
+    }
+    solve_tolerances(a, healthy, tau, scale, p->c, &t);
+    p->tol_x = t.tol_x;
+    p->scale = t.scale;
+    p->wscale = t.wscale;
+    p->tol_g = t.tol_g;
+    p->tol_n = t.tol_n;
+    p->max_iter = a->max_iter;
+}
+
+/*
+ * The exit guard of "never worse than clipping" (general_solve's end, in a frame of its
+ * own): every step is checked against the earlier levels' wrench and its own level's
+ * objective, but rounding tests scaled by an absurd bound (a thrust limit of 1e157 N: its
+ * steps look like rounding) can still let the first level end worse than it started; then
+ * the clipped start is the answer. That start (the T this solve began from) is formed
+ * again here.
+ */
+static MSV_NOINLINE void general_guard(const msv_alloc *a, const msv_real tau[6],
+                                       const lsq_prob *p, alloc_box *bx, msv_real *T)
+{
+    msv_real T0[NM];
+    unsigned lo0, hi0;
+    clipped_start(a, tau, bx, T0, &lo0, &hi0);
+    if (held_lost(p, a->level_mask[0], 0u, T0, T)) {
+        msv_copy(T, T0, a->n);
+        bx->lo_set = lo0;
+        bx->hi_set = hi0;
+        bx->sat = lo0 | hi0;
+    }
+}
+
+static MSV_NOINLINE void general_solve(const msv_alloc *a, const msv_real tau[6],
+                                       alloc_box *bx, msv_alloc_res *out)
+{
+    const msv_real *const lo = bx->lo, *const hi = bx->hi;
+    msv_real *const T = out->thrust;
+    unsigned *const lo_set = &bx->lo_set, *const hi_set = &bx->hi_set, *const sat = &bx->sat;
+    const msv_real scale = bx->scale;
+    lsq_prob p;
+    unsigned l, r = 0u;
+    int capped = 0;
+    general_prob(a, tau, lo, hi, scale, &p);
+    /* the priority levels, then the least norm (one call: solve_level is inlined here) */
+    for (l = 0; l <= a->n_levels; ++l) {
+        const int norm = l == a->n_levels;
+        const unsigned lm = norm ? 0u : a->level_mask[l];
+        unsigned s = 0u;
+        if (norm) {
+            p.tol_g = p.tol_n;
+        }
+        out->iterations += solve_level(&p, lm, norm ? ALL_AXES : r, T, lo_set, hi_set, &s,
+                                       &capped);
+        *sat |= norm ? 0u : s;
+        r |= lm;
+    }
+    out->capped |= capped;
+    general_guard(a, tau, &p, bx, T);
+}

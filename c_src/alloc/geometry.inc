@@ -1,0 +1,488 @@
+/*
+ * msvctl allocator -- geometry, init and faults (included by c_src/alloc.c): the
+ * effectiveness matrix B from the vehicle, the (lexicographic) weighted pseudo-inverse of
+ * the healthy thrusters, the rank and lost wrench directions of a fault set, the
+ * configuration checks of init, and the tolerances that depend on the fault set only.
+ */
+
+/* column i of B: the unit direction u and the moment r x u */
+static msv_status thruster_column(const msv_vehicle *veh, unsigned i, msv_real col[6])
+{
+    const msv_real *d = veh->thruster_dir[i];
+    msv_real len;
+    unsigned j;
+    if (!msv_all_finite(d, 3) || !msv_all_finite(veh->thruster_pos[i], 3)) {
+        return MSV_E_NONFINITE;
+    }
+    len = MSV_SQRT(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    if (!(len > MSV_R(1e-6))) {
+        return MSV_E_DIRECTION;
+    }
+    for (j = 0; j < 3; ++j) {
+        col[j] = d[j] / len;
+    }
+    msv_cross(veh->thruster_pos[i], col, &col[3]);
+    return MSV_OK;
+}
+
+msv_status msv_thruster_matrix(const msv_vehicle *veh, msv_real B[6][MSV_MAX_THRUSTERS])
+{
+    unsigned i, j;
+    if (veh == NULL || B == NULL) {
+        return MSV_E_NULL;
+    }
+    if (veh->n_thrusters < 1u || veh->n_thrusters > (unsigned)MSV_MAX_THRUSTERS) {
+        return MSV_E_DIM;
+    }
+    for (j = 0; j < 6; ++j) {
+        for (i = 0; i < MSV_MAX_THRUSTERS; ++i) {
+            B[j][i] = MSV_R(0);
+        }
+    }
+    for (i = 0; i < veh->n_thrusters; ++i) {
+        msv_real col[6];
+        const msv_status st = thruster_column(veh, i, col);
+        if (st != MSV_OK) {
+            return st;
+        }
+        for (j = 0; j < 6; ++j) {
+            B[j][i] = col[j];
+        }
+    }
+    return MSV_OK;
+}
+
+/*
+ * Weighted minimum-norm pseudo-inverse of S B over the thrusters in `use`, times S:
+ * pinv = W^-1 B' S (S B W^-1 B' S)^+ S (B_W^+ itself for S = I). Returns the rank.
+ */
+static unsigned pinv_subset(const msv_real *B, const msv_real *sc, const msv_real *weight,
+                            unsigned n, unsigned use, msv_real pinv[MSV_MAX_THRUSTERS][6])
+{
+    msv_real A[6][6], V[6][6], w[6];
+    msv_real wmax = MSV_R(0);
+    unsigned i, j, k, rank = 0;
+    for (i = 0; i < 6; ++i) {
+        for (j = 0; j < 6; ++j) {
+            msv_real s = MSV_R(0);
+            for (k = 0; k < n; ++k) {
+                if (use & (1u << k)) {
+                    s += (sc[i] * B[MSV_MAX_THRUSTERS * i + k]) *
+                         (sc[j] * B[MSV_MAX_THRUSTERS * j + k]) / weight[k];
+                }
+            }
+            A[i][j] = s;
+        }
+    }
+    msv_sym6_eig(A, w, V);
+    for (i = 0; i < 6; ++i) {
+        if (w[i] > wmax) {
+            wmax = w[i];
+        }
+    }
+    for (k = 0; k < 6; ++k) {
+        if (wmax > MSV_R(0) && w[k] > MSV_RANK_RTOL * wmax) {
+            ++rank;
+            w[k] = MSV_R(1) / w[k];
+        } else {
+            w[k] = MSV_R(0);
+        }
+    }
+    /* A = V w V' (the Gram's pseudo-inverse), in place */
+    for (i = 0; i < 6; ++i) {
+        for (j = 0; j < 6; ++j) {
+            msv_real s = MSV_R(0);
+            for (k = 0; k < 6; ++k) {
+                s += V[i][k] * w[k] * V[j][k];
+            }
+            A[i][j] = s;
+        }
+    }
+    for (k = 0; k < MSV_MAX_THRUSTERS; ++k) {
+        for (j = 0; j < 6; ++j) {
+            msv_real s = MSV_R(0);
+            if (k < n && (use & (1u << k))) {
+                for (i = 0; i < 6; ++i) {
+                    s += (sc[i] * B[MSV_MAX_THRUSTERS * i + k]) * A[i][j];
+                }
+                s /= weight[k];
+            }
+            pinv[k][j] = s * sc[j];
+        }
+    }
+    return rank;
+}
+
+/*
+ * The unconstrained lexicographic least-norm allocation H (T = H tau) over the healthy
+ * thrusters: level by level, d += M^+ (S_l tau - Sb_l d), M = Sb_l N, N the projector onto
+ * the freedom the earlier levels leave (level_step, one column of H per axis of tau).
+ * With one level this is pinv_subset (bit for bit today's B_W^+ for S = I).
+ */
+static MSV_NOINLINE void lex_pinv_levels(const msv_alloc *a, unsigned healthy,
+                                         msv_real H[NM][6]);
+
+static void lex_pinv(const msv_alloc *a, unsigned healthy, msv_real H[NM][6])
+{
+    if (a->n_levels <= 1u) {
+        (void)pinv_subset(&a->B[0][0], a->wrench_weight, a->weight, a->n, healthy, H);
+    } else {
+        lex_pinv_levels(a, healthy, H);
+    }
+}
+
+/* lex_pinv with priorities (in its own frame: the one level never pays for it) */
+static MSV_NOINLINE void lex_pinv_levels(const msv_alloc *a, unsigned healthy,
+                                         msv_real H[NM][6])
+{
+    lsq_rows p;
+    msv_real ws[12], res[6], c[NM];
+    unsigned i, j, k, l;
+    memset(&p, 0, sizeof p);
+    p.a = a;
+    p.n = a->n;
+    p.healthy = healthy;
+    for (i = 0; i < NM; ++i) {
+        c[i] = (i < a->n) ? MSV_R(1) / MSV_SQRT(a->weight[i]) : MSV_R(0);
+    }
+    p.c = c;
+    for (k = 0; k < 6u; ++k) {
+        /* column k: tau = e_k */
+        unsigned rmask = 0u; /* d (scaled thrust) is built in column k of H */
+        for (i = 0; i < NM; ++i) {
+            H[i][k] = MSV_R(0);
+        }
+        for (l = 0; l < a->n_levels; ++l) {
+            const unsigned lm = a->level_mask[l];
+            for (j = 0; j < 6u; ++j) {
+                msv_real s = MSV_R(0);
+                if (lm & (1u << j)) {
+                    for (i = 0; i < p.n; ++i) {
+                        s += sb_at(&p, j, i) * H[i][k];
+                    }
+                    s -= (j == k) ? a->wrench_weight[j] : MSV_R(0);
+                }
+                res[j] = s;
+            }
+            level_step(&p, healthy, rmask, lm, res, ws, &H[0][k], 6u, 1);
+            rmask |= lm;
+        }
+        for (i = 0; i < NM; ++i) {
+            H[i][k] = (i < a->n) ? p.c[i] * H[i][k] : MSV_R(0);
+        }
+    }
+}
+
+/*
+ * Rank of B (6 x NM, columns beyond n zero) over `healthy` with weights W, and the lost
+ * wrench directions (left null space of B_h W^-1/2): rows 0 .. 5 - rank of dirs (may be
+ * NULL), the axes that enter them in *axes (may be NULL).
+ */
+/* the rank of the Gram A (6 x 6) of B_h W^-1/2 and its null space: rows 0 .. 5 - rank of
+ * dirs (may be NULL), the axes that enter them in *axes (may be NULL) */
+static unsigned gram_rank(msv_real A[6][6], msv_real dirs[6][6], unsigned *axes)
+{
+    msv_real V[6][6], w[6], wmax = MSV_R(0);
+    unsigned i, j, rank = 0u, count = 0u, mask = 0u;
+    msv_sym6_eig(A, w, V);
+    for (j = 0; j < 6; ++j) {
+        wmax = (w[j] > wmax) ? w[j] : wmax;
+    }
+    if (dirs != NULL) {
+        msv_zero(&dirs[0][0], 36);
+    }
+    for (j = 0; j < 6; ++j) {
+        if (wmax > MSV_R(0) && w[j] > MSV_RANK_RTOL * wmax) {
+            ++rank;
+            continue;
+        }
+        for (i = 0; i < 6; ++i) {
+            if (dirs != NULL) {
+                dirs[count][i] = V[i][j];
+            }
+            /* an axis whose share of a lost direction is above rounding enters it */
+            if (MSV_FABS(V[i][j]) > MSV_R(1e3) * MSV_EPS) {
+                mask |= 1u << i;
+            }
+        }
+        ++count;
+    }
+    if (axes != NULL) {
+        *axes = mask;
+    }
+    return rank;
+}
+
+/* A += x x' for the column x = b / sqrt(w) (the Gram of B_h W^-1/2, as gram_pinv forms it) */
+static void gram_add(msv_real A[6][6], const msv_real b[6], msv_real weight)
+{
+    const msv_real r = MSV_SQRT(weight);
+    unsigned j, k;
+    for (j = 0; j < 6; ++j) {
+        for (k = j; k < 6; ++k) {
+            A[j][k] += (b[j] / r) * (b[k] / r);
+            A[k][j] = A[j][k];
+        }
+    }
+}
+
+/* rank of B (row stride NM) over `healthy` with weights W, and the lost directions */
+static unsigned lost_directions(const msv_real *B, const msv_real *weight, unsigned n,
+                                unsigned healthy, msv_real dirs[6][6], unsigned *axes)
+{
+    msv_real A[6][6];
+    unsigned i, j;
+    msv_zero(&A[0][0], 36);
+    for (i = 0; i < n; ++i) {
+        if (healthy & (1u << i)) {
+            msv_real b[6];
+            for (j = 0; j < 6; ++j) {
+                b[j] = B[NM * j + i];
+            }
+            gram_add(A, b, weight[i]);
+        }
+    }
+    return gram_rank(A, dirs, axes);
+}
+
+msv_status msv_alloc_config_default(msv_alloc_config *cfg)
+{
+    unsigned i;
+    if (cfg == NULL) {
+        return MSV_E_NULL;
+    }
+    memset(cfg, 0, sizeof *cfg);
+    for (i = 0; i < NM; ++i) {
+        cfg->weight[i] = MSV_R(1);
+        cfg->rate_limit[i] = MSV_R(0);
+    }
+    for (i = 0; i < 6; ++i) {
+        cfg->wrench_weight[i] = MSV_R(1);
+        cfg->priority[i] = 0u;
+    }
+    return MSV_OK;
+}
+
+/* init's geometry check (in its own frame, nothing written): B from the vehicle, and with
+ * weights (may be NULL: not yet) MSV_E_RANK unless B W^-1/2 has full row rank */
+static MSV_NOINLINE msv_status init_geometry(const msv_vehicle *veh, const msv_real *weight)
+{
+    msv_real A[6][6];
+    unsigned i;
+    if (veh->n_thrusters < 1u || veh->n_thrusters > (unsigned)MSV_MAX_THRUSTERS) {
+        return MSV_E_DIM;
+    }
+    msv_zero(&A[0][0], 36);
+    for (i = 0; i < veh->n_thrusters; ++i) {
+        msv_real col[6];
+        const msv_status st = thruster_column(veh, i, col);
+        if (st != MSV_OK) {
+            return st;
+        }
+        if (weight != NULL) {
+            gram_add(A, col, weight[i]);
+        }
+    }
+    if (weight == NULL) {
+        return MSV_OK;
+    }
+    return (gram_rank(A, NULL, NULL) < 6u) ? MSV_E_RANK : MSV_OK;
+}
+
+/* the settings of cfg, or with cfg NULL those of msv_alloc_config_default (read in place:
+ * init never copies a whole config onto the stack) */
+static msv_real cfg_weight(const msv_alloc_config *cfg, unsigned i)
+{
+    return (cfg != NULL) ? cfg->weight[i] : MSV_R(1);
+}
+
+static msv_real cfg_wrench(const msv_alloc_config *cfg, unsigned j)
+{
+    return (cfg != NULL) ? cfg->wrench_weight[j] : MSV_R(1);
+}
+
+static msv_real cfg_rate(const msv_alloc_config *cfg, unsigned i)
+{
+    return (cfg != NULL) ? cfg->rate_limit[i] : MSV_R(0);
+}
+
+static unsigned cfg_priority(const msv_alloc_config *cfg, unsigned j)
+{
+    return (cfg != NULL) ? cfg->priority[j] : 0u;
+}
+
+static void fault_tols(msv_alloc *a, unsigned healthy);
+
+static msv_status alloc_init_cfg(msv_alloc *a, const msv_vehicle *veh,
+                                 const msv_alloc_config *cfg)
+{
+    const unsigned method = (cfg != NULL) ? cfg->method : (unsigned)MSV_ALLOC_OPTIMAL;
+    const unsigned max_iter = (cfg != NULL) ? cfg->max_iter : 0u;
+    msv_real weight[NM];
+    unsigned char masks[6];
+    msv_status st;
+    unsigned i, l, n, n_levels = 0u;
+    int use_rate = 0;
+    /* everything is validated before *a is written */
+    st = init_geometry(veh, NULL);
+    if (st != MSV_OK) {
+        return st;
+    }
+    n = veh->n_thrusters;
+    if (cfg != NULL && (!msv_all_finite(cfg->weight, n) ||
+                        !msv_all_finite(cfg->wrench_weight, 6) ||
+                        !msv_all_finite(cfg->rate_limit, n))) {
+        return MSV_E_NONFINITE;
+    }
+    for (i = 0; i < 6; ++i) {
+        if (!(cfg_wrench(cfg, i) > MSV_R(0)) || cfg_priority(cfg, i) > 5u ||
+            method > (unsigned)MSV_ALLOC_CLIP || max_iter > (unsigned)MSV_ALLOC_LEVEL_ITER) {
+            return MSV_E_PARAM;
+        }
+    }
+    for (i = 0; i < NM; ++i) {
+        weight[i] = (i < n) ? cfg_weight(cfg, i) : MSV_R(1);
+        if (i < n) {
+            if (!(weight[i] > MSV_R(0)) || cfg_rate(cfg, i) < MSV_R(0)) {
+                return MSV_E_PARAM;
+            }
+            use_rate |= cfg_rate(cfg, i) > MSV_R(0);
+            if (veh->use_limits) {
+                if (!MSV_ISFINITE(veh->thrust_min[i]) || !MSV_ISFINITE(veh->thrust_max[i])) {
+                    return MSV_E_NONFINITE;
+                }
+                if (veh->thrust_min[i] > MSV_R(0) || veh->thrust_max[i] < MSV_R(0) ||
+                    !(veh->thrust_min[i] < veh->thrust_max[i])) {
+                    return MSV_E_LIMITS;
+                }
+            }
+        }
+    }
+    st = init_geometry(veh, weight);
+    if (st != MSV_OK) {
+        return st;
+    }
+    /* the distinct priorities in ascending order, each with its axes */
+    for (l = 0; l < 6u; ++l) {
+        unsigned m = 0u;
+        for (i = 0; i < 6; ++i) {
+            if (cfg_priority(cfg, i) == l) {
+                m |= 1u << i;
+            }
+        }
+        if (m != 0u) {
+            masks[n_levels++] = (unsigned char)m;
+        }
+    }
+    /* valid: written in place */
+    memset(a, 0, sizeof *a); /* padding too: copies of the object compare bytewise */
+    (void)msv_thruster_matrix(veh, a->B);
+    a->n = (unsigned char)n;
+    a->use_limits = veh->use_limits ? 1u : 0u;
+    a->use_rate = use_rate ? 1u : 0u;
+    a->method = (unsigned char)method;
+    a->max_iter = (unsigned char)((max_iter == 0u) ? (unsigned)MSV_ALLOC_LEVEL_ITER : max_iter);
+    for (i = 0; i < 6; ++i) {
+        a->wrench_weight[i] = cfg_wrench(cfg, i);
+        a->priority[i] = (unsigned char)cfg_priority(cfg, i);
+        a->level_mask[i] = (i < n_levels) ? masks[i] : 0u;
+    }
+    a->n_levels = (unsigned char)n_levels;
+    for (i = 0; i < NM; ++i) {
+        a->weight[i] = weight[i];
+        a->rate_limit[i] = (i < n) ? cfg_rate(cfg, i) : MSV_R(0);
+        a->t_min[i] = (i < n) ? veh->thrust_min[i] : MSV_R(0);
+        a->t_max[i] = (i < n) ? veh->thrust_max[i] : MSV_R(0);
+    }
+    a->rank = 6u;
+    fault_tols(a, all_mask(n));
+    lex_pinv(a, all_mask(n), a->pinv);
+    return MSV_OK;
+}
+
+msv_status msv_alloc_init(msv_alloc *a, const msv_vehicle *veh, const msv_alloc_config *cfg)
+{
+    if (a == NULL || veh == NULL) {
+        return MSV_E_NULL;
+    }
+    return alloc_init_cfg(a, veh, cfg); /* cfg NULL: the defaults */
+}
+
+msv_status msv_alloc_set_faults(msv_alloc *a, unsigned fault_mask, unsigned *lost_dof)
+{
+    unsigned healthy, axes = 0u;
+    if (a == NULL) {
+        return MSV_E_NULL;
+    }
+    if (a->n == 0u) { /* not initialised */
+        return MSV_E_NOT_INIT;
+    }
+    if ((fault_mask & ~all_mask(a->n)) != 0u) {
+        return MSV_E_DIM;
+    }
+    healthy = all_mask(a->n) & ~fault_mask;
+    a->fault_mask = fault_mask;
+    a->rank = (unsigned char)lost_directions(&a->B[0][0], a->weight, a->n, healthy, NULL, &axes);
+    a->lost_axis_mask = (unsigned char)axes;
+    fault_tols(a, healthy);
+    lex_pinv(a, healthy, a->pinv);
+    if (lost_dof != NULL) {
+        *lost_dof = 6u - a->rank;
+    }
+    return MSV_OK;
+}
+
+msv_status msv_alloc_lost_dirs(const msv_alloc *a, msv_real dirs[6][6], unsigned *count)
+{
+    if (a == NULL || dirs == NULL || count == NULL) {
+        return MSV_E_NULL;
+    }
+    if (a->n == 0u) { /* not initialised */
+        return MSV_E_NOT_INIT;
+    }
+    *count = 6u - lost_directions(&a->B[0][0], a->weight, a->n,
+                                  all_mask(a->n) & ~a->fault_mask, dirs, NULL);
+    return MSV_OK;
+}
+
+/* the part of the tolerances that depends on the fault set and the weights only (init and
+ * set_faults; the same operations a solve did): a->tol_cmax = max over the healthy thrusters
+ * of c_i max_j |S_j B_ji| (c = W^-1/2) and a->tol_x = 1024 EPS (max / min of 1 / c_i) */
+static void fault_tols(msv_alloc *a, unsigned healthy)
+{
+    const msv_real *B = &a->B[0][0], *S = a->wrench_weight;
+    const msv_real w0 = MSV_FABS(S[0]), w1 = MSV_FABS(S[1]), w2 = MSV_FABS(S[2]),
+                   w3 = MSV_FABS(S[3]), w4 = MSV_FABS(S[4]), w5 = MSV_FABS(S[5]);
+    msv_real cmax = MSV_R(0), sqwmax = MSV_R(0), sqwmin = MSV_R(1e30);
+    unsigned i;
+    for (i = 0; i < a->n; ++i) {
+        if (healthy & (1u << i)) {
+            /* max_j |S_j B_ji| (|S_j B_ji| = |S_j| |B_ji| exactly) */
+            const msv_real c = MSV_R(1) / MSV_SQRT(a->weight[i]);
+            const msv_real sw = MSV_R(1) / c;
+            const msv_real v0 = w0 * MSV_FABS(B[i]), v1 = w1 * MSV_FABS(B[NM + i]),
+                           v2 = w2 * MSV_FABS(B[2u * NM + i]), v3 = w3 * MSV_FABS(B[3u * NM + i]),
+                           v4 = w4 * MSV_FABS(B[4u * NM + i]), v5 = w5 * MSV_FABS(B[5u * NM + i]);
+            const msv_real m01 = (v1 > v0) ? v1 : v0, m23 = (v3 > v2) ? v3 : v2,
+                           m45 = (v5 > v4) ? v5 : v4, m03 = (m23 > m01) ? m23 : m01;
+            msv_real m = (m45 > m03) ? m45 : m03;
+            m *= c;
+            cmax = (m > cmax) ? m : cmax;
+            sqwmax = (sw > sqwmax) ? sw : sqwmax;
+            sqwmin = (sw < sqwmin) ? sw : sqwmin;
+        }
+    }
+    a->tol_cmax = cmax;
+    /* the thrust scale of a solve whose box is the limits (alloc_start) */
+    a->lim_scale = MSV_R(0);
+    for (i = 0; i < a->n; ++i) {
+        if ((healthy & (1u << i)) && a->use_limits) {
+            const msv_real l = MSV_FABS(a->t_min[i]), h = MSV_FABS(a->t_max[i]);
+            a->lim_scale = (l > a->lim_scale) ? l : a->lim_scale;
+            a->lim_scale = (h > a->lim_scale) ? h : a->lim_scale;
+        }
+    }
+    /* rounding level of a step (thrust units: a projector's rounding times gradients
+     * scaled by the weights' spread) */
+    a->tol_x = MSV_R(1024) * MSV_EPS * (sqwmax / sqwmin);
+}

@@ -1,0 +1,1060 @@
+/*
+ * msvctl allocator -- the one-level (lean) solver (included by c_src/alloc.c): without
+ * priorities, the box-constrained least squares ||S (B T - tau)||^2 and then the least norm
+ * T' W T among its minimisers, in thrust units, from the clipped start or a warm start.
+ */
+
+/* ---- the lean path: one level (no priorities) ---------------------------------------------
+ * Thrust units throughout (T, steps, the box); the rows are S B over the free thrusters and
+ * the thrust norm is T' W T. A step needs one packed Cholesky (in place, with rank
+ * detection) of the row Gram S B_U W_U^-1 B_U' S (6 x 6) or of the column Gram of the scaled
+ * free columns (at most n x n, when fewer than six are free or the rows are dependent).
+ * Nothing n x n is formed otherwise, and no projector: the least-norm step projects T_U
+ * through the row Gram; the KKT test of a degenerate vertex (kkt_residual) uses the Gram of
+ * every healthy thruster. */
+typedef struct lean_prob {
+    lsq_rows r;             /* a, n, healthy and c (this c): the rows of kkt_residual */
+    const msv_real *lo, *hi;
+    msv_real c[NM];         /* W^-1/2 (W^-1 is c^2) */
+    const msv_real *tau;    /* the wrench (S tau is formed where it is needed) */
+    solve_tols t;
+    unsigned lim;           /* iterations allowed to the level being solved */
+} lean_prob;
+
+#define LEAN_DONE 0
+#define LEAN_CAPPED 1
+#define LEAN_UNIQUE 2 /* lean_level: the minimiser proved unique */
+#define LEAN_EW 4     /* lean_level: lean_err of its end in the hand-over */
+
+static msv_real lean_resid(const lean_prob *q, const msv_real *T, msv_real r[6]);
+
+/* G = S B_U W_U^-1 B_U' S (packed; row_factor factors it). The 21 sums are kept in
+ * registers over the columns (each in the order of the columns, as a loop over the packed
+ * entries would add them) */
+static MSV_NOINLINE void row_gram(const lean_prob *q, unsigned U, msv_real G[21])
+{
+    const msv_real *B = &q->r.a->B[0][0], *S = q->r.a->wrench_weight;
+    const msv_real s0 = S[0], s1 = S[1], s2 = S[2], s3 = S[3], s4 = S[4], s5 = S[5];
+    msv_real g00 = 0, g10 = 0, g11 = 0, g20 = 0, g21 = 0, g22 = 0, g30 = 0, g31 = 0, g32 = 0,
+             g33 = 0, g40 = 0, g41 = 0, g42 = 0, g43 = 0, g44 = 0, g50 = 0, g51 = 0, g52 = 0,
+             g53 = 0, g54 = 0, g55 = 0;
+    unsigned m;
+    for (m = U; m != 0u; m &= m - 1u) {
+        const unsigned i = LOW_BIT(m);
+        const msv_real c0 = s0 * B[i], c1 = s1 * B[NM + i], c2 = s2 * B[2u * NM + i],
+                       c3 = s3 * B[3u * NM + i], c4 = s4 * B[4u * NM + i],
+                       c5 = s5 * B[5u * NM + i], w = q->c[i] * q->c[i];
+        msv_real t = w * c0;
+        g00 += t * c0;
+        t = w * c1;
+        g10 += t * c0;
+        g11 += t * c1;
+        t = w * c2;
+        g20 += t * c0;
+        g21 += t * c1;
+        g22 += t * c2;
+        t = w * c3;
+        g30 += t * c0;
+        g31 += t * c1;
+        g32 += t * c2;
+        g33 += t * c3;
+        t = w * c4;
+        g40 += t * c0;
+        g41 += t * c1;
+        g42 += t * c2;
+        g43 += t * c3;
+        g44 += t * c4;
+        t = w * c5;
+        g50 += t * c0;
+        g51 += t * c1;
+        g52 += t * c2;
+        g53 += t * c3;
+        g54 += t * c4;
+        g55 += t * c5;
+    }
+    G[0] = g00;
+    G[1] = g10;
+    G[2] = g11;
+    G[3] = g20;
+    G[4] = g21;
+    G[5] = g22;
+    G[6] = g30;
+    G[7] = g31;
+    G[8] = g32;
+    G[9] = g33;
+    G[10] = g40;
+    G[11] = g41;
+    G[12] = g42;
+    G[13] = g43;
+    G[14] = g44;
+    G[15] = g50;
+    G[16] = g51;
+    G[17] = g52;
+    G[18] = g53;
+    G[19] = g54;
+    G[20] = g55;
+}
+
+/* row_gram and its factor (two calls from the caller's frame) */
+static MSV_INLINE unsigned row_factor(const lean_prob *q, unsigned U, msv_real G[21])
+{
+    row_gram(q, U, G);
+    return pchol6(G, GRAM_OWN, GRAM_MAX);
+}
+
+/* y = S B_U T_U (the wrench of the thrusters in U); the six sums in registers, over the
+ * thrusters in order */
+static void lean_wrench(const lean_prob *q, const msv_real *T, unsigned U, msv_real y[6])
+{
+    const msv_real *B = &q->r.a->B[0][0], *S = q->r.a->wrench_weight;
+    msv_real y0 = 0, y1 = 0, y2 = 0, y3 = 0, y4 = 0, y5 = 0;
+    unsigned m;
+    for (m = U; m != 0u; m &= m - 1u) {
+        const unsigned i = LOW_BIT(m);
+        const msv_real t = T[i];
+        y0 += B[i] * t;
+        y1 += B[NM + i] * t;
+        y2 += B[2u * NM + i] * t;
+        y3 += B[3u * NM + i] * t;
+        y4 += B[4u * NM + i] * t;
+        y5 += B[5u * NM + i] * t;
+    }
+    y[0] = S[0] * y0;
+    y[1] = S[1] * y1;
+    y[2] = S[2] * y2;
+    y[3] = S[3] * y3;
+    y[4] = S[4] * y4;
+    y[5] = S[5] * y5;
+}
+
+/*
+ * The step's size (largest thrust change over U), 0 when it is rounding: below the
+ * rounding of T itself, or of the thrust scale (tol_x); *xs receives the scale used.
+ */
+static msv_real step_size(const lean_prob *q, const msv_real *T, const msv_real *dlt,
+                          unsigned U, msv_real *xs)
+{
+    msv_real step = MSV_R(0), x = q->t.scale;
+    unsigned i;
+    int moves = 0;
+    for (i = 0; i < q->r.n; ++i) {
+        x = (MSV_FABS(T[i]) > x) ? MSV_FABS(T[i]) : x;
+        if (U & (1u << i)) {
+            step = (MSV_FABS(dlt[i]) > step) ? MSV_FABS(dlt[i]) : step;
+            moves |= (T[i] + dlt[i] != T[i]);
+        }
+    }
+    *xs = x;
+    return (moves && step > q->t.tol_x * x) ? step : MSV_R(0);
+}
+
+/*
+ * lean_back over V followed, in the same pass, by the step's sign (norm 0: dlt = -dlt, the
+ * first level's step; norm 1: dlt -= T, the least-norm level's) and step_size over U: the
+ * same operations in the same order as those three, one loop over the thrusters.
+ */
+static MSV_INLINE msv_real back_step(const lean_prob *q, const msv_real z[6], unsigned V,
+                                     const msv_real *T, unsigned U, int norm, msv_real *dlt,
+                                     msv_real *xs)
+{
+    const msv_real *B = &q->r.a->B[0][0], *S = q->r.a->wrench_weight;
+    const msv_real z0 = S[0] * z[0], z1 = S[1] * z[1], z2 = S[2] * z[2], z3 = S[3] * z[3],
+                   z4 = S[4] * z[4], z5 = S[5] * z[5];
+    msv_real step = MSV_R(0), x = q->t.scale;
+    unsigned i;
+    int moves = 0;
+    for (i = 0; i < q->r.n; ++i) {
+        const msv_real t = T[i];
+        msv_real s = MSV_R(0);
+        if (V & (1u << i)) {
+            s += B[i] * z0;
+            s += B[NM + i] * z1;
+            s += B[2u * NM + i] * z2;
+            s += B[3u * NM + i] * z3;
+            s += B[4u * NM + i] * z4;
+            s += B[5u * NM + i] * z5;
+            s *= q->c[i] * q->c[i];
+        }
+        s = norm ? s - t : -s;
+        dlt[i] = s;
+        x = (MSV_FABS(t) > x) ? MSV_FABS(t) : x;
+        if (U & (1u << i)) {
+            step = (MSV_FABS(s) > step) ? MSV_FABS(s) : step;
+            moves |= (t + s != t);
+        }
+    }
+    *xs = x;
+    return (moves && step > q->t.tol_x * x) ? step : MSV_R(0);
+}
+
+/* back_step of the first level (V = U) and of the least-norm level (V = the healthy) */
+static MSV_NOINLINE msv_real lean_back_level(const lean_prob *q, const msv_real z[6], const msv_real *T,
+                                unsigned U, msv_real *dlt, msv_real *xs)
+{
+    return back_step(q, z, U, T, U, 0, dlt, xs);
+}
+
+static MSV_NOINLINE msv_real lean_back_norm(const lean_prob *q, const msv_real z[6], const msv_real *T,
+                               unsigned U, msv_real *dlt, msv_real *xs)
+{
+    return back_step(q, z, q->r.healthy, T, U, 1, dlt, xs);
+}
+
+/*
+ * Ratio test and move T += alpha dlt (alpha <= tmax) over U; the blocking thruster, and
+ * those that reach a bound in the same step (ties), join the working set. Returns the
+ * blocking thruster (NM: none) and *alpha.
+ */
+static unsigned lean_move(const lean_prob *q, msv_real *T, const msv_real *dlt, unsigned U,
+                          msv_real tmax, msv_real xs, unsigned *lo_set, unsigned *hi_set,
+                          msv_real *alpha)
+{
+    const msv_real *const lo = q->lo, *const hi = q->hi; /* (not reloaded after stores to T) */
+    const msv_real tol = q->t.tol_x * xs;
+    msv_real al = tmax;
+    unsigned i, m, block = NM;
+    for (m = U; m != 0u; m &= m - 1u) {
+        msv_real r;
+        i = LOW_BIT(m);
+        if (dlt[i] == MSV_R(0)) {
+            continue;
+        }
+        r = ((dlt[i] > MSV_R(0)) ? hi[i] - T[i] : lo[i] - T[i]) / dlt[i];
+        r = (r > MSV_R(0)) ? r : MSV_R(0); /* T a rounding outside its bound: no move */
+        if (r < al) {
+            al = r;
+            block = i;
+        }
+    }
+    for (m = U; m != 0u; m &= m - 1u) {
+        msv_real x;
+        i = LOW_BIT(m);
+        x = T[i] + al * dlt[i];
+        x = (x > hi[i]) ? hi[i] : ((x < lo[i]) ? lo[i] : x);
+        T[i] = x;
+    }
+    if (block != NM) {
+        for (m = U; m != 0u; m &= m - 1u) {
+            i = LOW_BIT(m);
+            if (i == block ? dlt[i] > MSV_R(0)
+                           : (T[i] >= hi[i] - tol && dlt[i] > MSV_R(0))) {
+                T[i] = hi[i];
+                *hi_set |= 1u << i;
+            } else if (i == block || (T[i] <= lo[i] + tol && dlt[i] < MSV_R(0))) {
+                T[i] = lo[i];
+                *lo_set |= 1u << i;
+            }
+        }
+    }
+    *alpha = al;
+    return block;
+}
+
+/* the bookkeeping of a move: a bound released and blocked again without progress (a
+ * degenerate vertex) stays fixed until a real step is taken */
+static void lean_after_move(const lean_prob *q, unsigned block, msv_real alpha, msv_real step,
+                            msv_real xs, unsigned *released, unsigned *no_release)
+{
+    if (block != NM && (*released & (1u << block)) && alpha == MSV_R(0)) {
+        *no_release |= 1u << block;
+    }
+    if (alpha * step > MSV_R(64) * q->t.tol_x * xs) {
+        *no_release = 0u;
+        *released = 0u;
+    }
+}
+
+/* the column Gram's buffer: 6 m columns and the packed m x m Gram (m <= NM free thrusters)
+ * at offset o = COLW - TRI(NM) = 15 (room for TRI(NM), and for lean_col_solve's 6 x 6
+ * padding when NM >= 6). Row u of the Gram, formed after rows above it, starts at
+ * o + TRI(u) >= 6 u (6 u - TRI(u) = 15 - (u - 5)(u - 6) / 2 <= 15): above the columns
+ * 0 .. u - 1 it still reads; and 6 m <= COLW ((m - 5)(m - 6) >= 0) */
+#define COLW (TRI(NM) + 15u)
+/* the level's share of lean_fac before its r: the column Gram, and at least the row
+ * factor and its null vector (which it must not overwrite while they are kept) */
+#define LEAN_LW ((COLW > 27u) ? COLW : 27u)
+
+/*
+ * lean_solve's work storage (in its frame), for its two levels and the KKT test of a
+ * degenerate vertex, which run one after the other:
+ *  - n: the row Gram's factor over a free set (it depends on the set only: G's first 21
+ *    values) and its null vector v, shared by the two levels while the free set is the
+ *    same; for the least-norm level (lean_norm) its z, T_old and dlt, which are
+ *    kkt_residual's g and nu (V) and r, and G whole is kkt_residual's two Grams (GG: the
+ *    factor is dropped then);
+ *  - l: the first level's (lean_level) r and dlt, the six values of the hand-over between
+ *    the levels, and the column Gram's buffer W over v and G (the factor is dropped when
+ *    the column Gram is used).
+ * lean_solve reads the hand-over (under n's dlt) before lean_norm runs. One buffer instead of
+ * the levels' own: the stack holds the larger of the two, not both.
+ */
+#define LEAN_R0 1u     /* lean_fac.mode: the hand-over holds lean_level's first residual */
+#define LEAN_BUDGET 2u /* a step budget: no non-negative least squares (lean_norm) */
+
+typedef struct lean_fac {
+    union {
+        struct {
+            msv_real v[6];
+            msv_real G[42]; /* the row factor (21 values); with kkt_residual's second Gram
+                             * after it, kkt_residual's GG */
+            msv_real z[NM], T_old[NM], dlt[NM]; /* kkt_residual's V: g, nu, r */
+        } n;
+        struct {
+            msv_real W[LEAN_LW];
+            msv_real r[6], dlt[NM], hand[6];
+        } l;
+    } u;
+    msv_real e0; /* lean_level: the objective at its start */
+    unsigned U;
+    unsigned char dropped, have, have_v;
+    unsigned char mode;   /* LEAN_R0, LEAN_BUDGET */
+} lean_fac;
+
+/* l's r, dlt and hand lie beyond n's v and the row factor (G's first 21 values), and T_old
+ * follows z (kkt_residual's V) (C99: a negative array size otherwise) */
+typedef char lean_fac_layout[(offsetof(lean_fac, u.l.r) >= offsetof(lean_fac, u.n.G) +
+                                                             21u * sizeof(msv_real) &&
+                              offsetof(lean_fac, u.n.T_old) == offsetof(lean_fac, u.n.z) +
+                                                                NM * sizeof(msv_real))
+                                 ? 1
+                                 : -1];
+
+/* the row Gram's null vector (one dependent row), formed once per factor */
+static const msv_real *fac_null(lean_fac *fac)
+{
+    if (!fac->have_v) {
+        gram_null(fac->u.n.G, fac->dropped, fac->u.n.v);
+        fac->have_v = 1;
+    }
+    return fac->u.n.v;
+}
+
+/* whether the first level's step takes the row Gram over U: at least six free and at most
+ * one dependent row (its factor is formed, or kept from an earlier iteration) */
+static int lean_rows(const lean_prob *q, unsigned U, unsigned nU, lean_fac *fac)
+{
+    if (nU < 6u) {
+        return 0;
+    }
+    if (!fac->have || fac->U != U) {
+        fac->dropped = (unsigned char)row_factor(q, U, fac->u.n.G);
+        fac->U = U;
+        fac->have = 1;
+        fac->have_v = 0;
+    }
+    return (fac->dropped & (fac->dropped - 1u)) == 0u;
+}
+
+/* lean_level's column Gram of the free set (idx[0 .. nU - 1]: fewer than six free
+ * thrusters, or dependent rows), in a frame of its own: the packed Gram (returned, in fac's
+ * W) and the right-hand side z_u = (c S b)_u' r in fac's dlt, from the residual r (in fac) */
+static MSV_NOINLINE msv_real *lean_colgram(const lean_prob *q, lean_fac *fac,
+                                           const unsigned char *idx, unsigned nU)
+{
+    const msv_alloc *a = q->r.a;
+    const msv_real *const r = fac->u.l.r;
+    msv_real *const z = fac->u.l.dlt;
+    unsigned j;
+    /* the column Gram of the scaled columns c_i S b_i, dependent ones dropped,
+     * in one buffer (COLW): the columns at its start, the packed Gram at offset 15,
+     * its rows formed last to first; row u overwrites only columns above u (dead
+     * by then), each entry the six products in order, column u in registers */
+    msv_real *const W = fac->u.l.W, *const Pc = W + (COLW - TRI(NM));
+    unsigned u, v;
+    fac->have = 0; /* W is over the row factor and its null vector */
+    fac->have_v = 0;
+    for (u = 0; u < nU; ++u) {
+        const unsigned iu = idx[u];
+        msv_real *cu = W + 6u * u, t = MSV_R(0);
+        for (j = 0; j < 6; ++j) {
+            cu[j] = q->c[iu] * (a->wrench_weight[j] * a->B[j][iu]);
+            t += cu[j] * r[j];
+        }
+        z[u] = t;
+    }
+    for (u = nU; u-- > 0u;) {
+        const msv_real *cu = W + 6u * u;
+        const msv_real u0 = cu[0], u1 = cu[1], u2 = cu[2], u3 = cu[3], u4 = cu[4],
+                       u5 = cu[5];
+        msv_real *const p = Pc + TRI(u), g;
+        for (v = 0; v < u; ++v) {
+            const msv_real *cv = W + 6u * v;
+            g = MSV_R(0);
+            g += u0 * cv[0];
+            g += u1 * cv[1];
+            g += u2 * cv[2];
+            g += u3 * cv[3];
+            g += u4 * cv[4];
+            g += u5 * cv[5];
+            p[v] = g;
+        }
+        /* the diagonal from the registers (p may cover column u's own place) */
+        g = MSV_R(0);
+        g += u0 * u0;
+        g += u1 * u1;
+        g += u2 * u2;
+        g += u3 * u3;
+        g += u4 * u4;
+        g += u5 * u5;
+        p[u] = g;
+    }
+    return Pc;
+}
+
+/* whether m free columns take the padded 6 x 6 kernels in lean_col_solve (the buffer holds 21
+ * values from the Gram's offset when NM >= 6) */
+#define COL_PAD(m) (NM >= 6u && (m) >= 3u && (m) <= 6u)
+
+/* the column Gram's factor (in place, GRAM_OWN / GRAM_MAX) and the solve of z (m values);
+ * returns the dropped columns. Three to six columns: the Gram is the leading block of a
+ * 6 x 6 packed one padded with zeros (P holds 21 values), factored and solved by the
+ * written-out kernels, the same operations in the same order on the leading block (the
+ * padding's columns are dropped, its values 0; z then holds 6 values) */
+static MSV_NOINLINE unsigned lean_col_solve(msv_real *P, unsigned m, msv_real *z)
+{
+    unsigned u, dropped;
+    if (!COL_PAD(m)) {
+        dropped = pchol(P, m, GRAM_OWN, GRAM_MAX);
+        pchol_solve(P, m, dropped, z);
+        return dropped;
+    }
+    for (u = TRI(m); u < TRI(6u); ++u) {
+        P[u] = MSV_R(0);
+    }
+    for (u = m; u < 6u; ++u) {
+        z[u] = MSV_R(0);
+    }
+    dropped = pchol6(P, GRAM_OWN, GRAM_MAX);
+    pchol_solve6(P, dropped, z);
+    return dropped & ((1u << m) - 1u);
+}
+
+/*
+ * The one level: minimise ||S (B T - tau)||^2 over the box from the feasible T with the
+ * working set lo_set / hi_set. The step is the least-norm minimiser on the free set (row
+ * Gram, at least six free thrusters of full rank), else a minimiser over its independent
+ * columns (column Gram with rank detection). *its receives the iterations, *sat the bounds
+ * whose multiplier is positive at the end. Returns LEAN_DONE or LEAN_CAPPED, plus
+ * LEAN_UNIQUE when the minimiser is proved unique (the free columns independent and every
+ * fixed bound's multiplier positive: it is then also the least-norm one) and LEAN_EW when
+ * fac->u.l.hand holds lean_err of the end (e, wabs). The hand-over fac->u.l.hand holds the
+ * first residual on entry when fac->mode has LEAN_R0.
+ */
+static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo_set,
+                                   unsigned *hi_set, unsigned *its, unsigned *sat,
+                                   lean_fac *fac)
+{
+    const msv_alloc *a = q->r.a;
+    msv_real *const r = fac->u.l.r, *const dlt = fac->u.l.dlt, *const hand = fac->u.l.hand;
+    unsigned it, i, j, m, no_release = 0u, released = 0u;
+    int free_step = 0, colrank = 0, first = 1, has_ew = 0;
+    for (it = 0; it < q->lim; ++it) {
+        const unsigned F = *lo_set | *hi_set;
+        const unsigned U = q->r.healthy & ~F;
+        unsigned nU = 0u, block;
+        unsigned char idx[NM];
+        msv_real step = MSV_R(0), xs = q->t.scale, alpha;
+        has_ew = 0;
+        if (it == 0u && (fac->mode & LEAN_R0)) {
+            msv_copy6(r, hand); /* the residual of the warm start's choice (the same sums) */
+        } else if (free_step) {
+            /* a stationarity test after a full step, often the last iteration: the residual
+             * with its rounding scale, lean_norm's start (lean_err) when the level ends here */
+            hand[1] = lean_resid(q, T, r); /* (hand, read at iteration 0 only, is free) */
+            has_ew = 1;
+        } else {
+            lean_wrench(q, T, q->r.healthy, r);
+            for (j = 0; j < 6; ++j) {
+                r[j] -= a->wrench_weight[j] * q->tau[j];
+            }
+        }
+        if (it == 0u || has_ew) {
+            /* the start's objective (lean_solve's exit guard), or lean_err's e */
+            msv_real e = MSV_R(0);
+            for (j = 0; j < 6; ++j) {
+                e += r[j] * r[j];
+            }
+            hand[0] = has_ew ? e : hand[0];
+            fac->e0 = (it == 0u) ? e : fac->e0;
+        }
+        for (m = U; m != 0u && !free_step; m &= m - 1u) {
+            idx[nU++] = (unsigned char)LOW_BIT(m);
+        }
+        if (!free_step && nU > 0u) {
+            /* the solves' right-hand side and solution, in dlt (written from it last) */
+            msv_real *const z = dlt;
+            if (lean_rows(q, U, nU, fac)) {
+                const unsigned rd = fac->dropped;
+                /* the least-norm minimiser of ||r + S B_U dlt||: -W^-1 B_U' S G^+ r; with one
+                 * dependent row, r is first projected onto the range of G (orthogonal to its
+                 * null vector v), where the factor of the other rows solves G y = r. The
+                 * factor serves lean_norm as well (six free columns of rank 5: the usual
+                 * saturated case) */
+                msv_copy6(z, r);
+                if (rd != 0u) {
+                    const msv_real *v = fac_null(fac);
+                    msv_real vr = MSV_R(0), vv = MSV_R(0);
+                    for (j = 0; j < 6u; ++j) {
+                        vr += v[j] * z[j];
+                        vv += v[j] * v[j];
+                    }
+                    vr /= vv;
+                    for (j = 0; j < 6u; ++j) {
+                        z[j] -= vr * v[j];
+                    }
+                }
+                pchol_solve6(fac->u.n.G, rd, z);
+                step = lean_back_level(q, z, T, U, dlt, &xs); /* (z is read before dlt) */
+                colrank = (nU == 6u && rd == 0u); /* six independent columns */
+            } else {
+                /* the column Gram (lean_colgram), dependent columns dropped */
+                msv_real *const Pc = lean_colgram(q, fac, idx, nU);
+                unsigned u;
+                /* (six free columns come here only with two dependent rows or more) */
+                const unsigned dropped = lean_col_solve(Pc, nU, z);
+                /* dlt_(idx u) = -c z_u in place, last to first (idx[u] >= u: z_u is read
+                 * before its place is written), then 0 outside U */
+                for (u = nU; u-- > 0u;) {
+                    dlt[idx[u]] = -q->c[idx[u]] * z[u];
+                }
+                for (i = 0; i < q->r.n; ++i) {
+                    if (!(U & (1u << i))) {
+                        dlt[i] = MSV_R(0);
+                    }
+                }
+                colrank = (nU <= 6u && dropped == 0u);
+                step = step_size(q, T, dlt, U, &xs);
+            }
+        } else if (U == 0u) {
+            colrank = 1; /* (nU is counted only for a step) */
+        }
+        free_step = 0;
+        if (!(step > MSV_R(0))) {
+            /* stationary on the working set: the multipliers of the fixed bounds are the
+             * gradient c_i (B' S r)_i itself; release the most negative (signed) */
+            msv_real best = MSV_R(0);
+            unsigned pick = NM, strict = 1u, wrong = 0u;
+            *sat = 0u;
+            for (j = 0; j < 6; ++j) {
+                r[j] *= a->wrench_weight[j];
+            }
+            for (m = F & q->r.healthy; m != 0u; m &= m - 1u) {
+                msv_real v = MSV_R(0);
+                i = LOW_BIT(m);
+                v += a->B[0][i] * r[0];
+                v += a->B[1][i] * r[1];
+                v += a->B[2][i] * r[2];
+                v += a->B[3][i] * r[3];
+                v += a->B[4][i] * r[4];
+                v += a->B[5][i] * r[5];
+                v *= q->c[i];
+                v = (*lo_set & (1u << i)) ? v : -v;
+                if (v > q->t.tol_g) {
+                    *sat |= 1u << i;
+                } else {
+                    strict = 0u;
+                }
+                if (!(no_release & (1u << i)) && v < -q->t.tol_g) {
+                    wrong |= 1u << i;
+                    if (v < best) {
+                        best = v;
+                        pick = i;
+                    }
+                }
+            }
+            if (pick == NM) {
+                *its = it + 1u;
+                return LEAN_DONE | ((colrank && strict) ? LEAN_UNIQUE : 0) |
+                       (has_ew ? LEAN_EW : 0);
+            }
+            /* the first time, every bound of the clipped start whose multiplier has the wrong
+             * sign is released at once (the clipped pseudo-inverse fixes too many); then
+             * the most negative only */
+            released = first ? wrong : (1u << pick);
+            first = 0;
+            *lo_set &= ~released;
+            *hi_set &= ~released;
+            continue;
+        }
+        block = lean_move(q, T, dlt, U, MSV_R(1), xs, lo_set, hi_set, &alpha);
+        lean_after_move(q, block, alpha, step, xs, &released, &no_release);
+        free_step = (block == NM);
+    }
+    *its = q->lim;
+    *sat = *lo_set | *hi_set;
+    return LEAN_CAPPED | (has_ew ? LEAN_EW : 0);
+}
+
+/*
+ * The least-norm level's KKT test at a degenerate vertex with one dependent row (the usual
+ * case), before the non-negative least squares of kkt_residual. The wrench multiplier is then
+ * z + t v for any t, v the null vector of the free rows' Gram (from its factor: the dropped
+ * row j depends on the rows before it, v = [-L11'^-1 l_j; 1; 0]), and the fixed bounds'
+ * multipliers m_i - t h_i, h_i = c_i (B' S v)_i, are affine in t (the free thrusters'
+ * stationarity does not depend on t: S B_U' v = 0). Optimal when one t gives every one the
+ * right sign (to tol_n): an interval test. Returns 1 when proved optimal, 0 otherwise
+ * (then kkt_residual decides, and finds the descent direction).
+ */
+/* (B' v)_i from column i of B (row stride NM), summed over the rows in order */
+static MSV_INLINE msv_real vertex_h(const msv_real *b, const msv_real v[6])
+{
+    msv_real h = MSV_R(0);
+    h += b[0] * v[0];
+    h += b[NM] * v[1];
+    h += b[2u * NM] * v[2];
+    h += b[3u * NM] * v[3];
+    h += b[4u * NM] * v[4];
+    h += b[5u * NM] * v[5];
+    return h;
+}
+
+static MSV_NOINLINE int lean_vertex_ok(const lean_prob *q, lean_fac *fac, const msv_real *dlt,
+                                       unsigned F, unsigned lo_set)
+{
+    msv_real v[6], tlo = -MSV_R(1e30), thi = MSV_R(1e30), hmax = MSV_R(0);
+    unsigned k, m;
+    if ((fac->dropped & (fac->dropped - 1u)) != 0u) {
+        return 0; /* more than one null direction: the non-negative least squares */
+    }
+    msv_copy6(v, fac_null(fac));
+    for (k = 0; k < 6u; ++k) {
+        v[k] *= q->r.a->wrench_weight[k];
+    }
+    /* h_i over the fixed bounds only (the others are 0) */
+    for (m = F; m != 0u; m &= m - 1u) {
+        const unsigned i = LOW_BIT(m);
+        const msv_real h = q->c[i] * vertex_h(&q->r.a->B[0][i], v);
+        hmax = (MSV_FABS(h) > hmax) ? MSV_FABS(h) : hmax;
+    }
+    for (m = F; m != 0u; m &= m - 1u) {
+        msv_real h, a, b;
+        const unsigned i = LOW_BIT(m);
+        h = vertex_h(&q->r.a->B[0][i], v) * q->c[i];
+        /* signed multiplier b - t a >= 0 (its bound's side) */
+        a = (lo_set & (1u << i)) ? h : -h;
+        b = ((lo_set & (1u << i)) ? -dlt[i] : dlt[i]) / q->c[i] + q->t.tol_n;
+        if (a > MSV_R(64) * MSV_EPS * hmax) {
+            thi = (b / a < thi) ? b / a : thi;
+        } else if (a < -MSV_R(64) * MSV_EPS * hmax) {
+            tlo = (b / a > tlo) ? b / a : tlo;
+        } else if (!(b >= MSV_R(0))) {
+            return 0;
+        }
+    }
+    return tlo <= thi;
+}
+
+/* r = S (B T - tau); returns max_j sum_i |S_j B_ji T_i| (the wrench's rounding scale); the
+ * twelve sums in registers, over the thrusters in order */
+static msv_real lean_resid(const lean_prob *q, const msv_real *T, msv_real r[6])
+{
+    const msv_real *B = &q->r.a->B[0][0], *S = q->r.a->wrench_weight, *tau = q->tau;
+    msv_real w = MSV_R(0);
+    msv_real s0 = 0, s1 = 0, s2 = 0, s3 = 0, s4 = 0, s5 = 0;
+    msv_real a0 = 0, a1 = 0, a2 = 0, a3 = 0, a4 = 0, a5 = 0;
+    unsigned i;
+    for (i = 0; i < q->r.n; ++i) {
+        const msv_real t = T[i];
+        const msv_real v0 = B[i] * t, v1 = B[NM + i] * t, v2 = B[2u * NM + i] * t,
+                       v3 = B[3u * NM + i] * t, v4 = B[4u * NM + i] * t,
+                       v5 = B[5u * NM + i] * t;
+        s0 += v0;
+        a0 += MSV_FABS(v0);
+        s1 += v1;
+        a1 += MSV_FABS(v1);
+        s2 += v2;
+        a2 += MSV_FABS(v2);
+        s3 += v3;
+        a3 += MSV_FABS(v3);
+        s4 += v4;
+        a4 += MSV_FABS(v4);
+        s5 += v5;
+        a5 += MSV_FABS(v5);
+    }
+    /* r_j = S_j s_j - S_j tau_j and w = max_j S_j a_j, written out (no arrays: a leaf of
+     * the deepest calls) */
+    r[0] = S[0] * s0 - S[0] * tau[0];
+    r[1] = S[1] * s1 - S[1] * tau[1];
+    r[2] = S[2] * s2 - S[2] * tau[2];
+    r[3] = S[3] * s3 - S[3] * tau[3];
+    r[4] = S[4] * s4 - S[4] * tau[4];
+    r[5] = S[5] * s5 - S[5] * tau[5];
+    a0 *= S[0];
+    a1 *= S[1];
+    a2 *= S[2];
+    a3 *= S[3];
+    a4 *= S[4];
+    a5 *= S[5];
+    w = (a0 > w) ? a0 : w;
+    w = (a1 > w) ? a1 : w;
+    w = (a2 > w) ? a2 : w;
+    w = (a3 > w) ? a3 : w;
+    w = (a4 > w) ? a4 : w;
+    w = (a5 > w) ? a5 : w;
+    return w;
+}
+
+/* ||S (B T - tau)||^2 and *wabs (lean_resid) */
+static msv_real lean_err(const lean_prob *q, const msv_real *T, msv_real *wabs)
+{
+    msv_real r[6], e = MSV_R(0);
+    unsigned j;
+    *wabs = lean_resid(q, T, r);
+    for (j = 0; j < 6; ++j) {
+        e += r[j] * r[j];
+    }
+    return e;
+}
+
+/*
+ * A least-norm step must keep the wrench: one that loses it beyond its rounding came from
+ * a rank decision at the edge of working precision, and is undone (1: the level ends at
+ * the last good point). *e, *w: lean_err before the step, and after it on return.
+ */
+/* the most an objective e0 = ||r||^2 may become by the wrench's rounding alone, del per
+ * axis: it moves |r|^2 by 2 |r| del + del^2, and 1e3 EPS e0 of its own */
+static msv_real rounding_limit(msv_real e0, msv_real del)
+{
+    return e0 + MSV_R(2) * MSV_SQRT(e0) * del + del * del + MSV_R(1e3) * MSV_EPS * e0;
+}
+
+static int lean_lost(const lean_prob *q, msv_real *T, const msv_real *T_old, msv_real *e,
+                     msv_real *w)
+{
+    msv_real w1, e1 = lean_err(q, T, &w1), del;
+    const msv_real e0 = *e, w0 = *w;
+    /* the wrench's rounding in a step along an exact null direction is about
+     * del = 256 EPS max_j sum_i |S_j B_ji T_i|, which moves |r|^2 by 2 |r| del + del^2 */
+    del = MSV_R(256) * MSV_EPS * (w0 + w1);
+    if (e1 > rounding_limit(e0, del)) {
+        msv_copy(T, T_old, q->r.n);
+        return 1;
+    }
+    *e = e1;
+    *w = w1;
+    return 0;
+}
+
+/* lean_norm's loop state between its calls: lean_solve runs it, and kkt_residual at a
+ * degenerate vertex from its own frame (lean_norm returns LEAN_KKT; lean_norm_kkt goes on
+ * with the residual): the deepest call is then not below lean_norm's frame */
+typedef struct lean_nstate {
+    msv_real e0, w0;                    /* lean_err of T */
+    unsigned it;                        /* the iteration (the count when the level ends) */
+    unsigned no_release, released;      /* lean_after_move's */
+} lean_nstate;
+
+/*
+ * The least-norm level: minimise T' W T keeping S B T and the box, from the feasible T.
+ * The step is dlt = -(T_U - W^-1 B_U' S G^+ S B_U T_U) (G the row Gram over U, dependent
+ * rows dropped): the projection onto the directions that keep the wrench; the multipliers
+ * of the fixed bounds for that G^+ are (T_i - W_i^-1 (B' S G^+ S B_U T_U)_i) / c_i. When they
+ * are not all of the right sign and G is singular (not unique: a degenerate vertex), the
+ * KKT test is kkt_residual's, whose residual gives the descent direction: lean_norm
+ * returns LEAN_KKT with the gradient g = W^1/2 T in fac->u.n.z, lean_solve runs
+ * kkt_residual and lean_norm_kkt the step along the direction (LEAN_MORE: lean_norm goes
+ * on). Iterations from ns->it on; ns->it is their count when the level ends (LEAN_DONE)
+ * and q->lim when the budget ends it (LEAN_CAPPED).
+ */
+#define LEAN_KKT 8
+#define LEAN_MORE 16
+
+static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_set,
+                                  unsigned *hi_set, lean_nstate *ns, lean_fac *fac)
+{
+    msv_real *const P = fac->u.n.G;
+    msv_real *const T_old = fac->u.n.T_old, *const dlt = fac->u.n.dlt, *const z = fac->u.n.z;
+    unsigned it, i, m;
+    int free_step = 0; /* (the iteration after a KKT step takes its step in full) */
+    for (it = ns->it; it < q->lim; ++it) {
+        const unsigned F = *lo_set | *hi_set;
+        const unsigned U = q->r.healthy & ~F;
+        unsigned block;
+        msv_real step = MSV_R(0), xs = q->t.scale, alpha;
+        if (!free_step) {
+            if (!fac->have || U != fac->U) {
+                /* the factor of the last iteration (or of lean_level) serves while the free
+                 * set is the same */
+                fac->dropped = (unsigned char)row_factor(q, U, P);
+                fac->U = U;
+                fac->have = 1;
+                fac->have_v = 0;
+            }
+            lean_wrench(q, T, U, z);
+            pchol_solve6(P, fac->dropped, z);
+            /* dlt = W^-1 B' S z - T; over F: -c_i times the bound's multiplier */
+            step = lean_back_norm(q, z, T, U, dlt, &xs);
+        }
+        /* after a full step (no bound reached) the multipliers of the fixed bounds are those
+         * of the step: it lands in the range of W^-1 B_U' S and keeps the wrench, so its
+         * G^+ S B_U T_U is the same z; dlt over F is still theirs */
+        free_step = 0;
+        if (!(step > MSV_R(0))) {
+            msv_real best = MSV_R(0);
+            unsigned pick = NM;
+            for (m = F & q->r.healthy; m != 0u; m &= m - 1u) {
+                msv_real v;
+                i = LOW_BIT(m);
+                v = -dlt[i] / q->c[i];
+                v = (*lo_set & (1u << i)) ? v : -v;
+                if (!(ns->no_release & (1u << i)) && v < -q->t.tol_n && v < best) {
+                    best = v;
+                    pick = i;
+                }
+            }
+            if (pick == NM) {
+                ns->it = it + 1u;
+                return LEAN_DONE;
+            }
+            if (fac->dropped != 0u && lean_vertex_ok(q, fac, dlt, F & q->r.healthy, *lo_set)) {
+                ns->it = it + 1u;
+                return LEAN_DONE;
+            }
+            if (fac->dropped == 0u || (fac->mode & LEAN_BUDGET)) {
+                /* release the most negative multiplier; at a degenerate vertex (the
+                 * multipliers not unique) only in a budgeted call, whose work the
+                 * non-negative least squares below would not bound (docs/allocation.md,
+                 * "A step budget") */
+                ns->released = 1u << pick;
+                *lo_set &= ~ns->released;
+                *hi_set &= ~ns->released;
+                continue;
+            }
+            /* a degenerate vertex: the non-negative least squares of kkt_residual, on the
+             * gradient g = W^1/2 T (in z) */
+            for (i = 0; i < q->r.n; ++i) {
+                z[i] = T[i] / q->c[i];
+            }
+            ns->it = it;
+            return LEAN_KKT;
+        }
+        msv_copy(T_old, T, q->r.n);
+        block = lean_move(q, T, dlt, U, MSV_R(1), xs, lo_set, hi_set, &alpha);
+        /* a step that loses the wrench ends the level at the last good point */
+        if (lean_lost(q, T, T_old, &ns->e0, &ns->w0)) {
+            ns->it = it + 1u;
+            return LEAN_DONE;
+        }
+        lean_after_move(q, block, alpha, step, xs, &ns->released, &ns->no_release);
+        free_step = (block == NM);
+    }
+    ns->it = q->lim;
+    return LEAN_CAPPED;
+}
+
+/* the step of lean_norm's iteration ns->it along kkt_residual's residual r (in
+ * fac->u.n.dlt; g in fac->u.n.z): LEAN_DONE when it proves the vertex optimal (or its
+ * direction is blocked at once, or loses the wrench), else LEAN_MORE */
+static MSV_NOINLINE int lean_norm_kkt(const lean_prob *q, msv_real *T, unsigned *lo_set,
+                                      unsigned *hi_set, lean_nstate *ns, lean_fac *fac)
+{
+    msv_real *const T_old = fac->u.n.T_old, *const dlt = fac->u.n.dlt;
+    const msv_real *const g = fac->u.n.z, *const r = dlt;
+    const unsigned F = *lo_set | *hi_set;
+    unsigned U = q->r.healthy & ~F, block, i, released = 0u;
+    msv_real rmax = MSV_R(0), gmax = MSV_R(0), gd = MSV_R(0), curv = MSV_R(0), f = MSV_R(0);
+    msv_real step = MSV_R(0), xs = q->t.scale, alpha, tmax;
+    ns->it += 1u; /* this iteration counts, whatever its end */
+    for (i = 0; i < q->r.n; ++i) {
+        rmax = (MSV_FABS(r[i]) > rmax) ? MSV_FABS(r[i]) : rmax;
+        gmax = (MSV_FABS(g[i]) > gmax) ? MSV_FABS(g[i]) : gmax;
+    }
+    /* a residual at the rounding level of the projected gradient proves nothing */
+    if (!(rmax > MSV_R(64) * MSV_EPS * (MSV_R(1) + (msv_real)q->r.n) * gmax)) {
+        return LEAN_DONE;
+    }
+    for (i = 0; i < q->r.n; ++i) {
+        /* a fixed thruster moves with the direction when it points inwards by more than
+         * sqrt(EPS) of the direction */
+        const msv_real inward = (*lo_set & (1u << i)) ? -r[i] : r[i];
+        msv_real d = -r[i];
+        if (F & q->r.healthy & (1u << i)) {
+            if (inward > MSV_SQRT(MSV_EPS) * rmax) {
+                released |= 1u << i;
+            } else {
+                d = MSV_R(0);
+            }
+        }
+        gd += g[i] * d;
+        curv += d * d;
+        f += g[i] * g[i];
+        dlt[i] = q->c[i] * d; /* thrust units */
+    }
+    if (!(gd < MSV_R(0)) || !(curv > MSV_R(0)) ||
+        !(gd * gd > MSV_R(2e3) * MSV_EPS * f * curv)) {
+        return LEAN_DONE;
+    }
+    *lo_set &= ~released;
+    *hi_set &= ~released;
+    U |= released;
+    tmax = -gd / curv; /* the exact minimiser along the direction */
+    for (i = 0; i < q->r.n; ++i) {
+        xs = (MSV_FABS(T[i]) > xs) ? MSV_FABS(T[i]) : xs;
+        step = (MSV_FABS(dlt[i]) > step) ? MSV_FABS(dlt[i]) : step;
+    }
+    msv_copy(T_old, T, q->r.n);
+    block = lean_move(q, T, dlt, U, tmax, xs, lo_set, hi_set, &alpha);
+    /* a step that loses the wrench ends the level at the last good point; a descent
+     * direction blocked at once is optimal to precision */
+    if (lean_lost(q, T, T_old, &ns->e0, &ns->w0) ||
+        !(alpha * step > MSV_R(64) * q->t.tol_x * xs)) {
+        return LEAN_DONE;
+    }
+    ns->released = released;
+    lean_after_move(q, block, alpha, step, xs, &ns->released, &ns->no_release);
+    return LEAN_MORE;
+}
+
+/* ||S (B T - tau)||^2 (the wrench over the healthy thrusters, failed ones are at 0) and the
+ * residual y = S B T - S tau */
+static msv_real lean_obj(const lean_prob *q, const msv_real *T, msv_real y[6])
+{
+    msv_real e = MSV_R(0);
+    unsigned j;
+    lean_wrench(q, T, q->r.healthy, y);
+    for (j = 0; j < 6u; ++j) {
+        y[j] -= q->r.a->wrench_weight[j] * q->tau[j];
+        e += y[j] * y[j];
+    }
+    return e;
+}
+
+/* the warm start (in its own frame, gone before the solve): the warm set made safe
+ * (healthy thrusters with a bound, on one side only), its thrusters on their bounds and
+ * the others at t_start clipped; it replaces the clipped pseudo-inverse T when its
+ * objective is not larger */
+static MSV_NOINLINE int lean_warm_pick(const lean_prob *q, const lean_start *ws, msv_real *T,
+                                       unsigned *lo_set, unsigned *hi_set, msv_real r0[6])
+{
+    const unsigned both = ws->lo_set & ws->hi_set;
+    const unsigned wl = ws->lo_set & ws->bounded & q->r.healthy & ~both;
+    const unsigned wh = ws->hi_set & ws->bounded & q->r.healthy & ~both;
+    const msv_real *B = &q->r.a->B[0][0], *S = q->r.a->wrench_weight, *ts = ws->t_start;
+    const msv_real *const lo = q->lo, *const hi = q->hi;
+    msv_real Tw[NM], rw[6], y0 = 0, y1 = 0, y2 = 0, y3 = 0, y4 = 0, y5 = 0, e = MSV_R(0);
+    unsigned i;
+    if ((wl | wh) == 0u) {
+        return 0;
+    }
+    for (i = 0; i < q->r.n; ++i) {
+        const msv_real l = lo[i], h = hi[i];
+        msv_real x = ts[i];
+        x = (x > h) ? h : ((x < l) ? l : x);
+        x = (wl & (1u << i)) ? l : ((wh & (1u << i)) ? h : x);
+        if (q->r.healthy & (1u << i)) {
+            /* its wrench in the same pass (lean_obj's sums) */
+            Tw[i] = x;
+            y0 += B[i] * x;
+            y1 += B[NM + i] * x;
+            y2 += B[2u * NM + i] * x;
+            y3 += B[3u * NM + i] * x;
+            y4 += B[4u * NM + i] * x;
+            y5 += B[5u * NM + i] * x;
+        } else {
+            Tw[i] = MSV_R(0);
+        }
+    }
+    rw[0] = S[0] * y0;
+    rw[1] = S[1] * y1;
+    rw[2] = S[2] * y2;
+    rw[3] = S[3] * y3;
+    rw[4] = S[4] * y4;
+    rw[5] = S[5] * y5;
+    for (i = 0; i < 6u; ++i) {
+        rw[i] -= S[i] * q->tau[i];
+        e += rw[i] * rw[i];
+    }
+    /* the residual of the one chosen is the first of lean_level (r0) */
+    if (e <= lean_obj(q, T, r0)) {
+        msv_copy(T, Tw, q->r.n);
+        msv_copy6(r0, rw);
+        *lo_set = wl;
+        *hi_set = wh;
+    }
+    return 1;
+}
+
+/*
+ * The guarantee of every solve: its first level never ends above its start (the clipped
+ * pseudo-inverse, or the warm start when that was not worse). The level's steps lower the
+ * objective, but one at the edge of working precision (an ill-conditioned free set: found
+ * by the fuzzer) may raise it, and leave a later one to make up for it, which a budget may
+ * stop first (fuzz/README.md, defect 5), or which may not come at all (defect 6: a vehicle
+ * of extreme scales, the end 9 times the start). alloc_finish checks the end against the
+ * start's objective lean_solve leaves in bx->e_start plus the rounding of the end's
+ * wrench, and replaces one above it by the clipped start
+ * (clipped_start).
+ */
+/* the one-level solve (no priorities), from the clipped pseudo-inverse T with its working
+ * set, or from the warm start when that is not worse */
+static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], alloc_box *bx,
+                                    const lean_start *ws, msv_alloc_res *out)
+{
+    const msv_real *const lo = bx->lo, *const hi = bx->hi;
+    msv_real *const T = out->thrust;
+    unsigned *const lo_set = &bx->lo_set, *const hi_set = &bx->hi_set, *const sat = &bx->sat;
+    const msv_real scale = bx->scale;
+    lean_prob q;
+    lean_fac fac; /* the work buffer of both levels and the KKT test (lean_fac) */
+    /* the hand-over: in, lean_level's first residual, from the warm start's choice; out,
+     * lean_err of its end (e, wabs), when its last iteration had them */
+    msv_real *const hand = fac.u.l.hand;
+    unsigned its = 0u, budget = (ws->budget != 0u) ? ws->budget : 0xFFFFu;
+    int lv;
+    fac.have = 0;
+    fac.e0 = MSV_R(0); /* (lean_level sets it at its first iteration: lim >= 1) */
+    fac.mode = (ws->budget != 0u) ? LEAN_BUDGET : 0u;
+    q.r.a = a;
+    q.r.c = q.c;
+    q.r.n = a->n;
+    q.r.healthy = all_mask(a->n) & ~a->fault_mask;
+    q.lo = lo;
+    q.hi = hi;
+    q.tau = tau;
+    solve_tolerances(a, q.r.healthy, tau, scale, q.c, &q.t);
+    q.lim = (a->max_iter < budget) ? a->max_iter : budget;
+    if (ws->t_start != NULL) {
+        fac.mode |= lean_warm_pick(&q, ws, T, lo_set, hi_set, hand) ? LEAN_R0 : 0u;
+    }
+    lv = lean_level(&q, T, lo_set, hi_set, &its, sat, &fac);
+    if (lv & LEAN_CAPPED) {
+        out->capped = 1;
+    }
+    out->iterations += its;
+    budget -= its;
+    if (lv & LEAN_UNIQUE) {
+        /* the least-norm level: optimal at once, one iteration when the budget has one */
+        out->iterations += (budget != 0u) ? 1u : 0u;
+    } else if (budget == 0u) {
+        out->capped = 1; /* the least-norm level is left to the next sample */
+    } else {
+        lean_nstate ns;
+        int k;
+        q.lim = (a->max_iter < budget) ? a->max_iter : budget;
+        ns.it = 0u;
+        ns.no_release = 0u;
+        ns.released = 0u;
+        if (lv & LEAN_EW) {
+            ns.e0 = hand[0]; /* lean_err of this T, from lean_level's last iteration */
+            ns.w0 = hand[1];
+        } else {
+            ns.e0 = lean_err(&q, T, &ns.w0);
+        }
+        do {
+            k = lean_norm(&q, T, lo_set, hi_set, &ns, &fac);
+            if (k == LEAN_KKT) {
+                /* fac.u.n.G: kkt_residual's scratch (the factor is formed again) */
+                (void)kkt_residual(&q.r, ALL_AXES, *lo_set, *hi_set, q.t.tol_n, fac.u.n.z,
+                                   fac.u.n.dlt, fac.u.n.G);
+                fac.have = 0;
+                fac.have_v = 0;
+                k = lean_norm_kkt(&q, T, lo_set, hi_set, &ns, &fac);
+            }
+        } while (k == LEAN_MORE);
+        if (k == LEAN_CAPPED) {
+            out->capped = 1;
+        }
+        out->iterations += ns.it;
+    }
+    bx->e_start = fac.e0; /* (alloc_finish's exit guard) */
+}
