@@ -57,18 +57,12 @@ void msv_mat6_vec(const msv_real *A, const msv_real x[6], msv_real y[6])
 void msv_matB_vec(const msv_real *B, unsigned n, const msv_real *T, msv_real y[6])
 {
     /* column by column, six running sums: each row still summed in thruster order */
-    const unsigned m = (unsigned)MSV_MAX_THRUSTERS;
     msv_real s0 = MSV_R(0), s1 = MSV_R(0), s2 = MSV_R(0), s3 = MSV_R(0), s4 = MSV_R(0),
              s5 = MSV_R(0);
     unsigned j;
     for (j = 0; j < n; ++j) {
         const msv_real t = T[j];
-        s0 += B[j] * t;
-        s1 += B[m + j] * t;
-        s2 += B[2u * m + j] * t;
-        s3 += B[3u * m + j] * t;
-        s4 += B[4u * m + j] * t;
-        s5 += B[5u * m + j] * t;
+        MSV_BT_ADD(B, j, t);
     }
     y[0] = s0;
     y[1] = s1;

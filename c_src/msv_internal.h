@@ -65,6 +65,18 @@ void msv_copy(msv_real *dst, const msv_real *src, unsigned n);
 void msv_mat6_vec(const msv_real *A, const msv_real x[6], msv_real y[6]);
 /* y = B T for a 6 x n effectiveness matrix */
 void msv_matB_vec(const msv_real *B, unsigned n, const msv_real *T, msv_real y[6]);
+/* adds column i of B (row stride MSV_MAX_THRUSTERS) times t to the six running sums
+ * s0 .. s5 of B T: the one definition of msv_matB_vec's sums, which the allocator's
+ * written-out products over a set of thrusters (alloc.c) share, each row in thruster order */
+#define MSV_BT_ADD(B, i, t)                                                                \
+    do {                                                                                   \
+        s0 += (B)[(i)] * (t);                                                              \
+        s1 += (B)[MSV_MAX_THRUSTERS + (i)] * (t);                                          \
+        s2 += (B)[2u * MSV_MAX_THRUSTERS + (i)] * (t);                                     \
+        s3 += (B)[3u * MSV_MAX_THRUSTERS + (i)] * (t);                                     \
+        s4 += (B)[4u * MSV_MAX_THRUSTERS + (i)] * (t);                                     \
+        s5 += (B)[5u * MSV_MAX_THRUSTERS + (i)] * (t);                                     \
+    } while (0)
 /* Cholesky A = L L' of a symmetric 6x6; 0 on success, -1 when not positive definite */
 int msv_chol6(const msv_real *A, msv_real L[6][6]);
 /* solves L L' x = b */

@@ -78,6 +78,24 @@ typedef struct alloc_box {
     unsigned lo_set, hi_set, sat;
 } alloc_box;
 
+/* ---- the one-level (lean) problem ----------------------------------------------------------
+ * Thrust units throughout (T, steps, the box); the rows are S B over the free thrusters and
+ * the thrust norm is T' W T. A step needs one packed Cholesky (in place, with rank
+ * detection) of the row Gram S B_U W_U^-1 B_U' S (6 x 6) or of the column Gram of the scaled
+ * free columns (at most n x n, when fewer than six are free or the rows are dependent).
+ * Nothing n x n is formed otherwise, and no projector: the least-norm step projects T_U
+ * through the row Gram; the KKT test of a degenerate vertex (kkt_residual) uses the Gram of
+ * every healthy thruster. */
+typedef struct lean_prob {
+    lsq_rows r;             /* a, n, healthy and c (this c): the rows of kkt_residual */
+    const msv_real *lo, *hi;
+    msv_real c[NM];         /* W^-1/2 (W^-1 is c^2) */
+    const msv_real *tau;    /* the wrench (S tau is formed where it is needed) */
+    solve_tols t;
+    unsigned lim;           /* iterations allowed to the level being solved */
+} lean_prob;
+
+
 /* the warm start and its guarantee: what the solve starts from, and with which working set */
 typedef struct lean_start {
     const msv_real *t_start;  /* NULL: cold */

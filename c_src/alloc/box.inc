@@ -247,12 +247,7 @@ static MSV_NOINLINE msv_status alloc_finish(const msv_alloc *a, const msv_real t
         for (i = 0; i < a->n; ++i) {
             const msv_real t = T[i];
             fin += t - t;
-            s0 += B[i] * t;
-            s1 += B[NM + i] * t;
-            s2 += B[2u * NM + i] * t;
-            s3 += B[3u * NM + i] * t;
-            s4 += B[4u * NM + i] * t;
-            s5 += B[5u * NM + i] * t;
+            MSV_BT_ADD(B, i, t);
         }
         if (!(fin == MSV_R(0))) {
             msv_zero(out->thrust, MSV_MAX_THRUSTERS);

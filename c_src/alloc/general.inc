@@ -88,7 +88,7 @@ static MSV_NOINLINE void level_dep(const lsq_rows *p, const unsigned char *ax, u
     unsigned r, s, j, i;
     for (r = 0; r < m; ++r) {
         for (s = 0; s <= r; ++s) {
-            Q[PK(r) + s] = (r == s) ? MSV_R(1) : MSV_R(0);
+            Q[TRI(r) + s] = (r == s) ? MSV_R(1) : MSV_R(0);
         }
     }
     for (j = nh; j < m; ++j) {
@@ -111,7 +111,7 @@ static MSV_NOINLINE void level_dep(const lsq_rows *p, const unsigned char *ax, u
         }
         for (r = nh; r < m; ++r) {
             for (s = nh; s <= r; ++s) {
-                Q[PK(r) + s] += col[r] * col[s];
+                Q[TRI(r) + s] += col[r] * col[s];
             }
             z[r] -= col[r] * res[ax[j]];
         }

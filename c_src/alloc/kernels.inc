@@ -6,22 +6,14 @@
  * Sb = S B W^-1/2 (Gram, Sb v, Sb' z) over a set of thrusters.
  */
 
-/* packed lower triangle of the level solves: row i starts at PK(i) */
-#define PK(i) ((i) * ((i) + 1u) / 2u)
-/* rank decisions of a level's row Gram: a row depends on the earlier ones when the squared
- * sine of its angle to them is below MSV_RANK_RTOL, or its norm is below EPS of the
- * largest (as the lean path decides) */
-#define LVL_OWN MSV_RANK_RTOL
-#define LVL_MAX (MSV_EPS * MSV_EPS)
-
-/* the rank decisions of the Gram matrices: a row (column) is independent of the earlier
- * ones when the squared sine of its angle to them is above MSV_RANK_RTOL, and it is not
- * rounding noise (a norm below EPS of the largest) */
-#define GRAM_OWN MSV_RANK_RTOL
-#define GRAM_MAX (MSV_EPS * MSV_EPS)
-
 /* packed lower triangle: row i starts at TRI(i) */
 #define TRI(i) ((i) * ((i) + 1u) / 2u)
+
+/* the rank decisions of every Gram (pchol's rel_own and rel_max): a row (column) is
+ * independent of the earlier ones when the squared sine of its angle to them is above
+ * MSV_RANK_RTOL and it is not rounding noise (a norm below EPS of the largest) */
+#define RANK_OWN MSV_RANK_RTOL
+#define RANK_MAX (MSV_EPS * MSV_EPS)
 
 /*
  * In-place Cholesky of the packed symmetric m x m P (m <= NM) with rank detection: a
@@ -372,16 +364,71 @@ static unsigned level_rows(unsigned rmask, unsigned lmask, unsigned char ax[6], 
     return m;
 }
 
-/* rows_gram for all six rows in axis order, the 21 sums in registers (rows_factor6 factors
- * it by the written-out pchol6): the same operations in the same order (a failed
- * thruster's column, 0, only adds zeros there), for the rows of the least-norm levels and
- * of the lean path's KKT test */
+/* the 21 running sums of a packed 6 x 6 Gram, written out once for its two kernels
+ * (rows_gram6, row_gram): GRAM6_SUMS(X, Y) adds X(r) Y(s) to g_rs (s <= r) row by row, the
+ * order of the generic rows_gram's sums over six rows; GRAM6_STORE writes them packed */
+#define GRAM6_DECL                                                                         \
+    msv_real g00 = 0, g10 = 0, g11 = 0, g20 = 0, g21 = 0, g22 = 0, g30 = 0, g31 = 0,       \
+             g32 = 0, g33 = 0, g40 = 0, g41 = 0, g42 = 0, g43 = 0, g44 = 0, g50 = 0,       \
+             g51 = 0, g52 = 0, g53 = 0, g54 = 0, g55 = 0
+#define GRAM6_SUMS(X, Y)                                                                   \
+    do {                                                                                   \
+        g00 += X(0) * Y(0);                                                                \
+        g10 += X(1) * Y(0);                                                                \
+        g11 += X(1) * Y(1);                                                                \
+        g20 += X(2) * Y(0);                                                                \
+        g21 += X(2) * Y(1);                                                                \
+        g22 += X(2) * Y(2);                                                                \
+        g30 += X(3) * Y(0);                                                                \
+        g31 += X(3) * Y(1);                                                                \
+        g32 += X(3) * Y(2);                                                                \
+        g33 += X(3) * Y(3);                                                                \
+        g40 += X(4) * Y(0);                                                                \
+        g41 += X(4) * Y(1);                                                                \
+        g42 += X(4) * Y(2);                                                                \
+        g43 += X(4) * Y(3);                                                                \
+        g44 += X(4) * Y(4);                                                                \
+        g50 += X(5) * Y(0);                                                                \
+        g51 += X(5) * Y(1);                                                                \
+        g52 += X(5) * Y(2);                                                                \
+        g53 += X(5) * Y(3);                                                                \
+        g54 += X(5) * Y(4);                                                                \
+        g55 += X(5) * Y(5);                                                                \
+    } while (0)
+#define GRAM6_STORE(G)                                                                     \
+    do {                                                                                   \
+        (G)[0] = g00;                                                                      \
+        (G)[1] = g10;                                                                      \
+        (G)[2] = g11;                                                                      \
+        (G)[3] = g20;                                                                      \
+        (G)[4] = g21;                                                                      \
+        (G)[5] = g22;                                                                      \
+        (G)[6] = g30;                                                                      \
+        (G)[7] = g31;                                                                      \
+        (G)[8] = g32;                                                                      \
+        (G)[9] = g33;                                                                      \
+        (G)[10] = g40;                                                                     \
+        (G)[11] = g41;                                                                     \
+        (G)[12] = g42;                                                                     \
+        (G)[13] = g43;                                                                     \
+        (G)[14] = g44;                                                                     \
+        (G)[15] = g50;                                                                     \
+        (G)[16] = g51;                                                                     \
+        (G)[17] = g52;                                                                     \
+        (G)[18] = g53;                                                                     \
+        (G)[19] = g54;                                                                     \
+        (G)[20] = g55;                                                                     \
+    } while (0)
+
+/* rows_gram for all six rows in axis order, the sums in registers (rows_factor6 factors it
+ * by the written-out pchol6): the same operations in the same order (a failed thruster's
+ * column, 0, only adds zeros there), for the rows of the least-norm levels and of the
+ * lean path's KKT test */
+#define SB_COL(r) v##r
 static MSV_NOINLINE void rows_gram6(const lsq_rows *p, unsigned U, msv_real G[21])
 {
     const msv_real *B = &p->a->B[0][0], *S = p->a->wrench_weight;
-    msv_real g00 = 0, g10 = 0, g11 = 0, g20 = 0, g21 = 0, g22 = 0, g30 = 0, g31 = 0, g32 = 0,
-             g33 = 0, g40 = 0, g41 = 0, g42 = 0, g43 = 0, g44 = 0, g50 = 0, g51 = 0, g52 = 0,
-             g53 = 0, g54 = 0, g55 = 0;
+    GRAM6_DECL;
     unsigned i;
     for (i = 0; i < p->n; ++i) {
         if (U & p->healthy & (1u << i)) {
@@ -389,58 +436,19 @@ static MSV_NOINLINE void rows_gram6(const lsq_rows *p, unsigned U, msv_real G[21
             const msv_real v0 = S[0] * B[i] * c, v1 = S[1] * B[NM + i] * c,
                            v2 = S[2] * B[2u * NM + i] * c, v3 = S[3] * B[3u * NM + i] * c,
                            v4 = S[4] * B[4u * NM + i] * c, v5 = S[5] * B[5u * NM + i] * c;
-            g00 += v0 * v0;
-            g10 += v1 * v0;
-            g11 += v1 * v1;
-            g20 += v2 * v0;
-            g21 += v2 * v1;
-            g22 += v2 * v2;
-            g30 += v3 * v0;
-            g31 += v3 * v1;
-            g32 += v3 * v2;
-            g33 += v3 * v3;
-            g40 += v4 * v0;
-            g41 += v4 * v1;
-            g42 += v4 * v2;
-            g43 += v4 * v3;
-            g44 += v4 * v4;
-            g50 += v5 * v0;
-            g51 += v5 * v1;
-            g52 += v5 * v2;
-            g53 += v5 * v3;
-            g54 += v5 * v4;
-            g55 += v5 * v5;
+            GRAM6_SUMS(SB_COL, SB_COL);
         }
     }
-    G[0] = g00;
-    G[1] = g10;
-    G[2] = g11;
-    G[3] = g20;
-    G[4] = g21;
-    G[5] = g22;
-    G[6] = g30;
-    G[7] = g31;
-    G[8] = g32;
-    G[9] = g33;
-    G[10] = g40;
-    G[11] = g41;
-    G[12] = g42;
-    G[13] = g43;
-    G[14] = g44;
-    G[15] = g50;
-    G[16] = g51;
-    G[17] = g52;
-    G[18] = g53;
-    G[19] = g54;
-    G[20] = g55;
+    GRAM6_STORE(G);
 }
+#undef SB_COL
 
 /* the Gram and its factor in two calls from the caller's frame: the stack holds one of the
  * two frames at a time, not both */
 static MSV_INLINE unsigned rows_factor6(const lsq_rows *p, unsigned U, msv_real G[21])
 {
     rows_gram6(p, U, G);
-    return pchol6(G, LVL_OWN, LVL_MAX);
+    return pchol6(G, RANK_OWN, RANK_MAX);
 }
 
 /* the packed Gram of the rows ax[0 .. m-1] of Sb over the columns U (v: 6 values of the
@@ -462,7 +470,7 @@ static MSV_NOINLINE void rows_gram(const lsq_rows *p, const unsigned char *ax, u
         }
         for (r = 0; r < m; ++r) {
             for (s = 0; s <= r; ++s) {
-                G[PK(r) + s] += v[r] * v[s];
+                G[TRI(r) + s] += v[r] * v[s];
             }
         }
     }
@@ -474,7 +482,7 @@ static MSV_INLINE unsigned rows_factor(const lsq_rows *p, const unsigned char *a
                                        unsigned U, msv_real G[21], msv_real v[6])
 {
     rows_gram(p, ax, m, U, G, v);
-    return pchol(G, m, LVL_OWN, LVL_MAX);
+    return pchol(G, m, RANK_OWN, RANK_MAX);
 }
 
 /* whether ax[0 .. m-1] is all six axes in order (the rows of the KKT tests) */
@@ -520,15 +528,11 @@ static MSV_NOINLINE void rows_mul6(const lsq_rows *p, unsigned U, const msv_real
     y[5] = y5;
 }
 
-/* y_r = sum over U of Sb_(ax r) i v_i */
-static void rows_mul(const lsq_rows *p, const unsigned char *ax, unsigned m, unsigned U,
-                     const msv_real *v, msv_real y[6])
+/* y_r = sum over U of Sb_(ax r) i v_i, the generic form (any rows ax[0 .. m-1]) */
+static MSV_INLINE void rows_mul_any(const lsq_rows *p, const unsigned char *ax, unsigned m,
+                                    unsigned U, const msv_real *v, msv_real y[6])
 {
     unsigned r, i;
-    if (rows_all(ax, m)) {
-        rows_mul6(p, U, v, y);
-        return;
-    }
     for (r = 0; r < m; ++r) {
         y[r] = MSV_R(0);
     }
@@ -541,6 +545,17 @@ static void rows_mul(const lsq_rows *p, const unsigned char *ax, unsigned m, uns
             }
         }
     }
+}
+
+/* y_r = sum over U of Sb_(ax r) i v_i (all six rows: rows_mul6) */
+static void rows_mul(const lsq_rows *p, const unsigned char *ax, unsigned m, unsigned U,
+                     const msv_real *v, msv_real y[6])
+{
+    if (rows_all(ax, m)) {
+        rows_mul6(p, U, v, y);
+        return;
+    }
+    rows_mul_any(p, ax, m, U, v, y);
 }
 
 /* rows_back over all six rows: the same products (sb_at's; U within the healthy) summed in
@@ -569,15 +584,12 @@ static MSV_NOINLINE void rows_back6(const lsq_rows *p, unsigned U, const msv_rea
 }
 
 /* out_i = v_i - sum_r Sb_(ax r) i z_r on U (sum_r Sb_(ax r) i z_r when v is NULL), 0
- * outside U; out may be v */
-static void rows_back(const lsq_rows *p, const unsigned char *ax, unsigned m, unsigned U,
-                      const msv_real *v, const msv_real z[6], msv_real *out)
+ * outside U; out may be v. The generic form (any rows ax[0 .. m-1]) */
+static MSV_INLINE void rows_back_any(const lsq_rows *p, const unsigned char *ax, unsigned m,
+                                     unsigned U, const msv_real *v, const msv_real z[6],
+                                     msv_real *out)
 {
     unsigned r, i;
-    if (rows_all(ax, m)) {
-        rows_back6(p, U, v, z, out);
-        return;
-    }
     for (i = 0; i < p->n; ++i) {
         msv_real t = MSV_R(0);
         if (!(U & (1u << i))) {
@@ -589,4 +601,73 @@ static void rows_back(const lsq_rows *p, const unsigned char *ax, unsigned m, un
         }
         out[i] = (v != NULL) ? v[i] - t : t;
     }
+}
+
+/* rows_back_any (all six rows: rows_back6) */
+static void rows_back(const lsq_rows *p, const unsigned char *ax, unsigned m, unsigned U,
+                      const msv_real *v, const msv_real z[6], msv_real *out)
+{
+    if (rows_all(ax, m)) {
+        rows_back6(p, U, v, z, out);
+        return;
+    }
+    rows_back_any(p, ax, m, U, v, z, out);
+}
+
+/* G = S B_U W_U^-1 B_U' S (packed; row_factor factors it): G_rs = sum_i (w_i b_ri) b_si,
+ * b_i = S B_i and w_i = c_i^2, the sums in registers over the columns (each in the order of
+ * the columns, as a loop over the packed entries would add them) */
+#define WB_COL(r) (w * c##r)
+#define B_COL(r) c##r
+static MSV_NOINLINE void row_gram(const lean_prob *q, unsigned U, msv_real G[21])
+{
+    const msv_real *B = &q->r.a->B[0][0], *S = q->r.a->wrench_weight;
+    const msv_real s0 = S[0], s1 = S[1], s2 = S[2], s3 = S[3], s4 = S[4], s5 = S[5];
+    GRAM6_DECL;
+    unsigned m;
+    for (m = U; m != 0u; m &= m - 1u) {
+        const unsigned i = LOW_BIT(m);
+        const msv_real c0 = s0 * B[i], c1 = s1 * B[NM + i], c2 = s2 * B[2u * NM + i],
+                       c3 = s3 * B[3u * NM + i], c4 = s4 * B[4u * NM + i],
+                       c5 = s5 * B[5u * NM + i], w = q->c[i] * q->c[i];
+        GRAM6_SUMS(WB_COL, B_COL);
+    }
+    GRAM6_STORE(G);
+}
+#undef WB_COL
+#undef B_COL
+
+/* row_gram and its factor (two calls from the caller's frame) */
+static MSV_INLINE unsigned row_factor(const lean_prob *q, unsigned U, msv_real G[21])
+{
+    row_gram(q, U, G);
+    return pchol6(G, RANK_OWN, RANK_MAX);
+}
+
+/* whether m free columns take the padded 6 x 6 kernels in lean_col_solve (the buffer holds 21
+ * values from the Gram's offset when NM >= 6) */
+#define COL_PAD(m) (NM >= 6u && (m) >= 3u && (m) <= 6u)
+
+/* the column Gram's factor (in place, RANK_OWN / RANK_MAX) and the solve of z (m values);
+ * returns the dropped columns. Three to six columns: the Gram is the leading block of a
+ * 6 x 6 packed one padded with zeros (P holds 21 values), factored and solved by the
+ * written-out kernels, the same operations in the same order on the leading block (the
+ * padding's columns are dropped, its values 0; z then holds 6 values) */
+static MSV_NOINLINE unsigned lean_col_solve(msv_real *P, unsigned m, msv_real *z)
+{
+    unsigned u, dropped;
+    if (!COL_PAD(m)) {
+        dropped = pchol(P, m, RANK_OWN, RANK_MAX);
+        pchol_solve(P, m, dropped, z);
+        return dropped;
+    }
+    for (u = TRI(m); u < TRI(6u); ++u) {
+        P[u] = MSV_R(0);
+    }
+    for (u = m; u < 6u; ++u) {
+        z[u] = MSV_R(0);
+    }
+    dropped = pchol6(P, RANK_OWN, RANK_MAX);
+    pchol_solve6(P, dropped, z);
+    return dropped & ((1u << m) - 1u);
 }

@@ -4,23 +4,6 @@
  * T' W T among its minimisers, in thrust units, from the clipped start or a warm start.
  */
 
-/* ---- the lean path: one level (no priorities) ---------------------------------------------
- * Thrust units throughout (T, steps, the box); the rows are S B over the free thrusters and
- * the thrust norm is T' W T. A step needs one packed Cholesky (in place, with rank
- * detection) of the row Gram S B_U W_U^-1 B_U' S (6 x 6) or of the column Gram of the scaled
- * free columns (at most n x n, when fewer than six are free or the rows are dependent).
- * Nothing n x n is formed otherwise, and no projector: the least-norm step projects T_U
- * through the row Gram; the KKT test of a degenerate vertex (kkt_residual) uses the Gram of
- * every healthy thruster. */
-typedef struct lean_prob {
-    lsq_rows r;             /* a, n, healthy and c (this c): the rows of kkt_residual */
-    const msv_real *lo, *hi;
-    msv_real c[NM];         /* W^-1/2 (W^-1 is c^2) */
-    const msv_real *tau;    /* the wrench (S tau is formed where it is needed) */
-    solve_tols t;
-    unsigned lim;           /* iterations allowed to the level being solved */
-} lean_prob;
-
 #define LEAN_DONE 0
 #define LEAN_CAPPED 1
 #define LEAN_UNIQUE 2 /* lean_level: the minimiser proved unique */
@@ -28,103 +11,24 @@ typedef struct lean_prob {
 
 static msv_real lean_resid(const lean_prob *q, const msv_real *T, msv_real r[6]);
 
-/* G = S B_U W_U^-1 B_U' S (packed; row_factor factors it). The 21 sums are kept in
- * registers over the columns (each in the order of the columns, as a loop over the packed
- * entries would add them) */
-static MSV_NOINLINE void row_gram(const lean_prob *q, unsigned U, msv_real G[21])
-{
-    const msv_real *B = &q->r.a->B[0][0], *S = q->r.a->wrench_weight;
-    const msv_real s0 = S[0], s1 = S[1], s2 = S[2], s3 = S[3], s4 = S[4], s5 = S[5];
-    msv_real g00 = 0, g10 = 0, g11 = 0, g20 = 0, g21 = 0, g22 = 0, g30 = 0, g31 = 0, g32 = 0,
-             g33 = 0, g40 = 0, g41 = 0, g42 = 0, g43 = 0, g44 = 0, g50 = 0, g51 = 0, g52 = 0,
-             g53 = 0, g54 = 0, g55 = 0;
-    unsigned m;
-    for (m = U; m != 0u; m &= m - 1u) {
-        const unsigned i = LOW_BIT(m);
-        const msv_real c0 = s0 * B[i], c1 = s1 * B[NM + i], c2 = s2 * B[2u * NM + i],
-                       c3 = s3 * B[3u * NM + i], c4 = s4 * B[4u * NM + i],
-                       c5 = s5 * B[5u * NM + i], w = q->c[i] * q->c[i];
-        msv_real t = w * c0;
-        g00 += t * c0;
-        t = w * c1;
-        g10 += t * c0;
-        g11 += t * c1;
-        t = w * c2;
-        g20 += t * c0;
-        g21 += t * c1;
-        g22 += t * c2;
-        t = w * c3;
-        g30 += t * c0;
-        g31 += t * c1;
-        g32 += t * c2;
-        g33 += t * c3;
-        t = w * c4;
-        g40 += t * c0;
-        g41 += t * c1;
-        g42 += t * c2;
-        g43 += t * c3;
-        g44 += t * c4;
-        t = w * c5;
-        g50 += t * c0;
-        g51 += t * c1;
-        g52 += t * c2;
-        g53 += t * c3;
-        g54 += t * c4;
-        g55 += t * c5;
-    }
-    G[0] = g00;
-    G[1] = g10;
-    G[2] = g11;
-    G[3] = g20;
-    G[4] = g21;
-    G[5] = g22;
-    G[6] = g30;
-    G[7] = g31;
-    G[8] = g32;
-    G[9] = g33;
-    G[10] = g40;
-    G[11] = g41;
-    G[12] = g42;
-    G[13] = g43;
-    G[14] = g44;
-    G[15] = g50;
-    G[16] = g51;
-    G[17] = g52;
-    G[18] = g53;
-    G[19] = g54;
-    G[20] = g55;
-}
-
-/* row_gram and its factor (two calls from the caller's frame) */
-static MSV_INLINE unsigned row_factor(const lean_prob *q, unsigned U, msv_real G[21])
-{
-    row_gram(q, U, G);
-    return pchol6(G, GRAM_OWN, GRAM_MAX);
-}
-
-/* y = S B_U T_U (the wrench of the thrusters in U); the six sums in registers, over the
- * thrusters in order */
+/* y = S B_U T_U (the wrench of the thrusters in U): msv_matB_vec's sums (MSV_BT_ADD) over
+ * the thrusters of U in order, in registers, then scaled by S */
 static void lean_wrench(const lean_prob *q, const msv_real *T, unsigned U, msv_real y[6])
 {
     const msv_real *B = &q->r.a->B[0][0], *S = q->r.a->wrench_weight;
-    msv_real y0 = 0, y1 = 0, y2 = 0, y3 = 0, y4 = 0, y5 = 0;
+    msv_real s0 = 0, s1 = 0, s2 = 0, s3 = 0, s4 = 0, s5 = 0;
     unsigned m;
     for (m = U; m != 0u; m &= m - 1u) {
         const unsigned i = LOW_BIT(m);
         const msv_real t = T[i];
-        y0 += B[i] * t;
-        y1 += B[NM + i] * t;
-        y2 += B[2u * NM + i] * t;
-        y3 += B[3u * NM + i] * t;
-        y4 += B[4u * NM + i] * t;
-        y5 += B[5u * NM + i] * t;
+        MSV_BT_ADD(B, i, t);
     }
-    y[0] = S[0] * y0;
-    y[1] = S[1] * y1;
-    y[2] = S[2] * y2;
-    y[3] = S[3] * y3;
-    y[4] = S[4] * y4;
-    y[5] = S[5] * y5;
+    y[0] = S[0] * s0;
+    y[1] = S[1] * s1;
+    y[2] = S[2] * s2;
+    y[3] = S[3] * s3;
+    y[4] = S[4] * s4;
+    y[5] = S[5] * s5;
 }
 
 /*
@@ -399,34 +303,6 @@ static MSV_NOINLINE msv_real *lean_colgram(const lean_prob *q, lean_fac *fac,
         p[u] = g;
     }
     return Pc;
-}
-
-/* whether m free columns take the padded 6 x 6 kernels in lean_col_solve (the buffer holds 21
- * values from the Gram's offset when NM >= 6) */
-#define COL_PAD(m) (NM >= 6u && (m) >= 3u && (m) <= 6u)
-
-/* the column Gram's factor (in place, GRAM_OWN / GRAM_MAX) and the solve of z (m values);
- * returns the dropped columns. Three to six columns: the Gram is the leading block of a
- * 6 x 6 packed one padded with zeros (P holds 21 values), factored and solved by the
- * written-out kernels, the same operations in the same order on the leading block (the
- * padding's columns are dropped, its values 0; z then holds 6 values) */
-static MSV_NOINLINE unsigned lean_col_solve(msv_real *P, unsigned m, msv_real *z)
-{
-    unsigned u, dropped;
-    if (!COL_PAD(m)) {
-        dropped = pchol(P, m, GRAM_OWN, GRAM_MAX);
-        pchol_solve(P, m, dropped, z);
-        return dropped;
-    }
-    for (u = TRI(m); u < TRI(6u); ++u) {
-        P[u] = MSV_R(0);
-    }
-    for (u = m; u < 6u; ++u) {
-        z[u] = MSV_R(0);
-    }
-    dropped = pchol6(P, GRAM_OWN, GRAM_MAX);
-    pchol_solve6(P, dropped, z);
-    return dropped & ((1u << m) - 1u);
 }
 
 /*
@@ -931,7 +807,7 @@ static MSV_NOINLINE int lean_warm_pick(const lean_prob *q, const lean_start *ws,
     const unsigned wh = ws->hi_set & ws->bounded & q->r.healthy & ~both;
     const msv_real *B = &q->r.a->B[0][0], *S = q->r.a->wrench_weight, *ts = ws->t_start;
     const msv_real *const lo = q->lo, *const hi = q->hi;
-    msv_real Tw[NM], rw[6], y0 = 0, y1 = 0, y2 = 0, y3 = 0, y4 = 0, y5 = 0, e = MSV_R(0);
+    msv_real Tw[NM], rw[6], s0 = 0, s1 = 0, s2 = 0, s3 = 0, s4 = 0, s5 = 0, e = MSV_R(0);
     unsigned i;
     if ((wl | wh) == 0u) {
         return 0;
@@ -944,22 +820,17 @@ static MSV_NOINLINE int lean_warm_pick(const lean_prob *q, const lean_start *ws,
         if (q->r.healthy & (1u << i)) {
             /* its wrench in the same pass (lean_obj's sums) */
             Tw[i] = x;
-            y0 += B[i] * x;
-            y1 += B[NM + i] * x;
-            y2 += B[2u * NM + i] * x;
-            y3 += B[3u * NM + i] * x;
-            y4 += B[4u * NM + i] * x;
-            y5 += B[5u * NM + i] * x;
+            MSV_BT_ADD(B, i, x);
         } else {
             Tw[i] = MSV_R(0);
         }
     }
-    rw[0] = S[0] * y0;
-    rw[1] = S[1] * y1;
-    rw[2] = S[2] * y2;
-    rw[3] = S[3] * y3;
-    rw[4] = S[4] * y4;
-    rw[5] = S[5] * y5;
+    rw[0] = S[0] * s0;
+    rw[1] = S[1] * s1;
+    rw[2] = S[2] * s2;
+    rw[3] = S[3] * s3;
+    rw[4] = S[4] * s4;
+    rw[5] = S[5] * s5;
     for (i = 0; i < 6u; ++i) {
         rw[i] -= S[i] * q->tau[i];
         e += rw[i] * rw[i];
