@@ -40,7 +40,7 @@ from msvctl import pil
 ALLOC_PREFIXES = ("alloc_", "msv_alloc", "lsq_", "solve_level", "free_projector", "gram_pinv",
                   "lex_pinv", "msv_sym6_eig", "msv_chol6", "lean_", "pchol", "row_gram",
                   "step_size", "solve_tolerances", "general_", "kkt_", "level_", "rows_",
-                  "null_apply", "held_lost", "thruster_box", "apply_pinv", "gram_")  # fmt: skip
+                  "null_apply", "step_worsens", "thruster_box", "apply_pinv", "gram_")  # fmt: skip
 ALLOC_HELPERS = frozenset(("msv_matB_vec", "msv_all_finite", "msv_copy", "memset"))
 
 

@@ -5,8 +5,8 @@
  * points and the public entry points.
  */
 
-/* T = pinv tau (tau held in registers: the fast path's product, in the order of the
- * summation of every earlier version) */
+/* T = pinv tau (tau held in registers: the fast path's product, each T_i summed over the
+ * axes in order) */
 static void apply_pinv(const msv_real *pinv, unsigned n, const msv_real tau[6],
                        msv_real *T)
 {
@@ -96,7 +96,7 @@ static void solve_tolerances(const msv_alloc *a, unsigned healthy, const msv_rea
  * the pseudo-inverse thrust clipped to the box, failed thrusters at 0, and its working set
  * (*lo0, *hi0: the bounds the pseudo-inverse thrust is beyond, as alloc_start finds them) */
 static MSV_NOINLINE void clipped_start(const msv_alloc *a, const msv_real tau[6],
-                                       const alloc_box *bx, msv_real *T, unsigned *lo0,
+                                       const alloc_box *box, msv_real *T, unsigned *lo0,
                                        unsigned *hi0)
 {
     const unsigned healthy = all_mask(a->n) & ~a->fault_mask;
@@ -104,7 +104,7 @@ static MSV_NOINLINE void clipped_start(const msv_alloc *a, const msv_real tau[6]
     apply_pinv(&a->pinv[0][0], a->n, tau, T);
     for (i = 0; i < a->n; ++i) {
         const unsigned bit = 1u << i;
-        const msv_real t = T[i], l = bx->lo[i], h = bx->hi[i];
+        const msv_real t = T[i], l = box->lo[i], h = box->hi[i];
         if (!(healthy & bit)) {
             T[i] = MSV_R(0);
         } else if (t > h) {
@@ -121,16 +121,16 @@ static MSV_NOINLINE void clipped_start(const msv_alloc *a, const msv_real tau[6]
 
 /*
  * The start of every call, in a frame of its own (gone while the solve runs): the
- * pseudo-inverse thrust T, the box (bx->lo, bx->hi) and the bounds T violates
- * (bx->lo_set, bx->hi_set); when there are any, T clipped to them (the first working set,
- * and the answer of MSV_ALLOC_CLIP) and the thrust scale of the tolerances (bx->scale).
+ * pseudo-inverse thrust T, the box (box->lo, box->hi) and the bounds T violates
+ * (box->lo_set, box->hi_set); when there are any, T clipped to them (the first working set,
+ * and the answer of MSV_ALLOC_CLIP) and the thrust scale of the tolerances (box->scale).
  * Returns the thrusters with a finite box.
  */
 static MSV_NOINLINE unsigned alloc_start(const msv_alloc *a, const msv_real tau[6],
-                                         const msv_real *t_prev, msv_real dt, alloc_box *bx,
+                                         const msv_real *t_prev, msv_real dt, alloc_box *box,
                                          msv_real *T)
 {
-    msv_real *const lo = &bx->lo[0], *const hi = &bx->hi[0];
+    msv_real *const lo = &box->lo[0], *const hi = &box->hi[0];
     msv_real scale = MSV_R(0);
     const unsigned healthy = all_mask(a->n) & ~a->fault_mask;
     unsigned i, lo_set = 0u, hi_set = 0u, bounded = 0u;
@@ -201,16 +201,16 @@ static MSV_NOINLINE unsigned alloc_start(const msv_alloc *a, const msv_real tau[
             }
         }
     }
-    bx->scale = scale;
-    bx->lo_set = lo_set;
-    bx->hi_set = hi_set;
-    bx->sat = 0u;
+    box->scale = scale;
+    box->lo_set = lo_set;
+    box->hi_set = hi_set;
+    box->sat = 0u;
     return bounded;
 }
 
 /* the rounding of the wrench of T, per axis (as lean_lost's: 256 EPS max_j sum_i
  * |S_j B_ji T_i|), for the exit guard; its terms formed only when the guard has a case */
-static MSV_NOINLINE msv_real guard_del(const msv_alloc *a, const msv_real *T)
+static MSV_NOINLINE msv_real wrench_rounding(const msv_alloc *a, const msv_real *T)
 {
     msv_real m = MSV_R(0);
     unsigned i, j;
@@ -231,11 +231,11 @@ static MSV_NOINLINE msv_real guard_del(const msv_alloc *a, const msv_real *T)
  * limit; above it, the clipped start is the answer) and the limited axes.
  */
 static MSV_NOINLINE msv_status alloc_finish(const msv_alloc *a, const msv_real tau[6],
-                                            const alloc_box *bx, lean_start *ws,
+                                            const alloc_box *box, lean_start *start,
                                             msv_alloc_res *out)
 {
     msv_real *const T = out->thrust;
-    const msv_real e0 = bx->e_start;
+    const msv_real e0 = box->e_start;
     msv_real tnorm = MSV_R(0), fin = MSV_R(0);
     unsigned i, j, lo_set, hi_set;
     {
@@ -271,14 +271,14 @@ static MSV_NOINLINE msv_status alloc_finish(const msv_alloc *a, const msv_real t
                 e += d * d;
             }
             /* above the start beyond its relative rounding, then beyond the rounding of the
-             * end's wrench (guard_del: the wrench's own terms, not a bound of the box,
-             * which may be far beyond them: fuzz/README.md, defect 7) */
+             * end's wrench (wrench_rounding: the wrench's own terms, not a bound of the box,
+             * which may be far beyond them and would pass a worse end) */
             if (e > e0 + MSV_R(1e3) * MSV_EPS * e0 &&
-                e > rounding_limit(e0, guard_del(a, T))) {
-                clipped_start(a, tau, bx, T, &lo_set, &hi_set);
+                e > rounding_limit(e0, wrench_rounding(a, T))) {
+                clipped_start(a, tau, box, T, &lo_set, &hi_set);
                 out->sat_mask = lo_set | hi_set;
-                ws->lo_set = lo_set;
-                ws->hi_set = hi_set;
+                start->lo_set = lo_set;
+                start->hi_set = hi_set;
                 msv_matB_vec(B, a->n, T, out->tau_achieved);
                 fin = MSV_R(0);
                 for (j = 0; j < 6; ++j) {
@@ -309,32 +309,32 @@ static MSV_NOINLINE msv_status alloc_finish(const msv_alloc *a, const msv_real t
 }
 
 static MSV_INLINE msv_status alloc_core(const msv_alloc *a, const msv_real tau[6],
-                                        const msv_real *t_prev, msv_real dt, lean_start *ws,
+                                        const msv_real *t_prev, msv_real dt, lean_start *start,
                                         msv_alloc_res *out)
 {
     msv_real *T = out->thrust; /* worked on in place (zero on error) */
-    alloc_box bx;
+    alloc_box box;
     const unsigned healthy = all_mask(a->n) & ~a->fault_mask;
     unsigned i, lo_set, hi_set;
     unsigned bounded;
-    bx.e_start = MSV_R(-1); /* (set by a lean solve) */
-    bounded = alloc_start(a, tau, t_prev, dt, &bx, T);
-    lo_set = bx.lo_set;
-    hi_set = bx.hi_set;
+    box.e_start = MSV_R(-1); /* (set by a lean solve) */
+    bounded = alloc_start(a, tau, t_prev, dt, &box, T);
+    lo_set = box.lo_set;
+    hi_set = box.hi_set;
     if ((lo_set | hi_set) != 0u) {
         out->sat_mask = lo_set | hi_set;
         if (a->method != (unsigned)MSV_ALLOC_CLIP) {
             if (a->n_levels <= 1u) {
-                ws->bounded = bounded;
-                lean_solve(a, tau, &bx, ws, out);
+                start->bounded = bounded;
+                lean_solve(a, tau, &box, start, out);
             } else {
-                general_solve(a, tau, &bx, out);
+                general_solve(a, tau, &box, out);
             }
-            lo_set = bx.lo_set;
-            hi_set = bx.hi_set;
-            out->sat_mask = bx.sat & healthy;
-            ws->lo_set = lo_set & healthy; /* the working set this solve ends with */
-            ws->hi_set = hi_set & healthy;
+            lo_set = box.lo_set;
+            hi_set = box.hi_set;
+            out->sat_mask = box.sat & healthy;
+            start->lo_set = lo_set & healthy; /* the working set this solve ends with */
+            start->hi_set = hi_set & healthy;
             for (i = 0; i < a->n && a->fault_mask != 0u; ++i) {
                 if (!(healthy & (1u << i))) {
                     T[i] = MSV_R(0);
@@ -342,7 +342,7 @@ static MSV_INLINE msv_status alloc_core(const msv_alloc *a, const msv_real tau[6
             }
         }
     }
-    return alloc_finish(a, tau, &bx, ws, out);
+    return alloc_finish(a, tau, &box, start, out);
 }
 
 #if defined(__GNUC__)
@@ -366,7 +366,7 @@ static msv_status entry_fail(msv_alloc_res *out, msv_status st)
 /* the checks of every entry point (inlined into each: no extra call on the fast path) */
 static MSV_INLINE_ENTRY msv_status alloc_entry(const msv_alloc *a, const msv_real tau[6],
                                                const msv_real *t_prev, msv_real dt,
-                                               lean_start *ws, msv_alloc_res *out)
+                                               lean_start *start, msv_alloc_res *out)
 {
     if (a->n == 0u) { /* not initialised */
         return entry_fail(out, MSV_E_NOT_INIT);
@@ -378,14 +378,14 @@ static MSV_INLINE_ENTRY msv_status alloc_entry(const msv_alloc *a, const msv_rea
         for (i = 0; i < 6u; ++i) {
             z += tau[i] - tau[i];
         }
-        if (ws->t_start != NULL && t_prev != NULL && t_prev != ws->t_start) {
-            const msv_real *p = ws->t_start;
+        if (start->t_start != NULL && t_prev != NULL && t_prev != start->t_start) {
+            const msv_real *p = start->t_start;
             for (i = 0; i < a->n; ++i) {
                 z += (t_prev[i] - t_prev[i]) + (p[i] - p[i]);
             }
-        } else if (ws->t_start != NULL) {
+        } else if (start->t_start != NULL) {
             /* (the controller passes its last thrust as both) */
-            const msv_real *p = ws->t_start;
+            const msv_real *p = start->t_start;
             for (i = 0; i < a->n; ++i) {
                 z += p[i] - p[i];
             }
@@ -421,7 +421,7 @@ static MSV_INLINE_ENTRY msv_status alloc_entry(const msv_alloc *a, const msv_rea
     out->axis_limited = 0u;
     out->iterations = 0u;
     out->capped = 0;
-    return alloc_core(a, tau, t_prev, dt, ws, out);
+    return alloc_core(a, tau, t_prev, dt, start, out);
 }
 
 /*
@@ -435,18 +435,18 @@ msv_status msv_alloc_call(const msv_alloc *a, const msv_real tau[6], const msv_r
                           msv_real dt, const msv_real *t_start, unsigned max_iter,
                           msv_alloc_res *out)
 {
-    lean_start ws;
+    lean_start start;
     msv_status st;
-    ws.bounded = 0u;
-    ws.t_start = t_start;
-    ws.lo_set = out->warm.lo_set;
-    ws.hi_set = out->warm.hi_set;
-    ws.budget = max_iter;
-    st = alloc_entry(a, tau, t_prev, dt, &ws, out);
+    start.bounded = 0u;
+    start.t_start = t_start;
+    start.lo_set = out->warm.lo_set;
+    start.hi_set = out->warm.hi_set;
+    start.budget = max_iter;
+    st = alloc_entry(a, tau, t_prev, dt, &start, out);
     if (st == MSV_OK) {
         /* the set this call ends with (none: the pseudo-inverse fitted, or priorities) */
-        out->warm.lo_set = (ws.bounded != 0u) ? ws.lo_set : 0u;
-        out->warm.hi_set = (ws.bounded != 0u) ? ws.hi_set : 0u;
+        out->warm.lo_set = (start.bounded != 0u) ? start.lo_set : 0u;
+        out->warm.hi_set = (start.bounded != 0u) ? start.hi_set : 0u;
     }
     return st;
 }
@@ -468,7 +468,7 @@ static MSV_NOINLINE msv_status alloc_public(const msv_alloc *a, const msv_real t
     /* without a warm start (warm NULL): a cold start with no budget, its set not kept */
     r.warm.lo_set = (warm != NULL) ? warm->lo_set : 0u;
     r.warm.hi_set = (warm != NULL) ? warm->hi_set : 0u;
-    r.sat_mask = 0u; /* (msv_alloc_call sets them: cppcheck wants r whole) */
+    r.sat_mask = 0u; /* (msv_alloc_call sets these four; r is passed whole) */
     r.axis_limited = 0u;
     r.iterations = 0u;
     r.capped = 0;

@@ -41,7 +41,7 @@ static MSV_NOINLINE void null_apply(const lsq_rows *p, unsigned U, unsigned rmas
  * Sb over U and the independent ones I (pchol), delta = A_I' (A_I A_I')^-1 [0; w], w the
  * change of the level's independent rows: -res_I, or, when some of the level's rows depend
  * on the others (beta_j: their coefficients on the level's independent rows), the least
- * squares min |res_I + w|^2 + sum_j (res_j + beta_j' w)^2. res is indexed by axis. ws: 12
+ * squares min |res_I + w|^2 + sum_j (res_j + beta_j' w)^2. res is indexed by axis. scratch: 12
  * values of the caller's scratch. delta goes to dlt[stride i] (added to it when add).
  */
 static MSV_NOINLINE void level_dep(const lsq_rows *p, const unsigned char *ax, unsigned m,
@@ -50,11 +50,11 @@ static MSV_NOINLINE void level_dep(const lsq_rows *p, const unsigned char *ax, u
                                    msv_real col[6]);
 
 static MSV_NOINLINE void level_step(const lsq_rows *p, unsigned U, unsigned rmask,
-                                    unsigned lmask, const msv_real res[6], msv_real *ws,
+                                    unsigned lmask, const msv_real res[6], msv_real *scratch,
                                     msv_real *dlt, unsigned stride, int add)
 {
     msv_real G[21];
-    msv_real *const z = ws;
+    msv_real *const z = scratch;
     unsigned char ax[6];
     unsigned nh, r, i;
     const unsigned m = level_rows(rmask, lmask, ax, &nh);
@@ -63,7 +63,7 @@ static MSV_NOINLINE void level_step(const lsq_rows *p, unsigned U, unsigned rmas
         z[r] = (r < nh || (dropped & (1u << r))) ? MSV_R(0) : -res[ax[r]];
     }
     if ((dropped & ~((1u << nh) - 1u)) != 0u) {
-        level_dep(p, ax, m, nh, U, G, dropped, res, z, ws + 6);
+        level_dep(p, ax, m, nh, U, G, dropped, res, z, scratch + 6);
     }
     pchol_solve(G, m, dropped, z);
     for (i = 0; i < p->n; ++i) {
@@ -158,11 +158,11 @@ static MSV_NOINLINE unsigned kkt_general(const lsq_rows *p, unsigned rmask, unsi
  * direction is about del = 256 EPS max_j sum_i |Sb_ji d_i|, which moves |r|^2 by
  * 2 |r| del + del^2.
  */
-static MSV_NOINLINE int held_lost(const lsq_prob *p, unsigned lmask, unsigned rmask,
+static MSV_NOINLINE int step_worsens(const lsq_prob *p, unsigned lmask, unsigned rmask,
                                   const msv_real *x_old, const msv_real *x)
 {
     msv_real r0[6], r1[6], wabs = MSV_R(0), del;
-    unsigned i, j, q;
+    unsigned i, j, lev;
     for (j = 0; j < 6; ++j) {
         msv_real t = MSV_R(0);
         for (i = 0; i < p->r.n; ++i) {
@@ -174,14 +174,14 @@ static MSV_NOINLINE int held_lost(const lsq_prob *p, unsigned lmask, unsigned rm
     del = MSV_R(256) * MSV_EPS * wabs;
     level_residual(p, x_old, ALL_AXES, r0);
     level_residual(p, x, ALL_AXES, r1);
-    for (q = 0; q < p->r.a->n_levels; ++q) {
-        const unsigned qm = p->r.a->level_mask[q];
+    for (lev = 0; lev < p->r.a->n_levels; ++lev) {
+        const unsigned lev_mask = p->r.a->level_mask[lev];
         msv_real e0 = MSV_R(0), e1 = MSV_R(0), sc;
-        if ((qm & rmask) != qm && qm != lmask) {
+        if ((lev_mask & rmask) != lev_mask && lev_mask != lmask) {
             continue; /* neither an earlier level nor this one */
         }
         for (j = 0; j < 6; ++j) {
-            if (qm & (1u << j)) {
+            if (lev_mask & (1u << j)) {
                 e0 += r0[j] * r0[j];
                 e1 += r1[j] * r1[j];
             }
@@ -403,7 +403,7 @@ static MSV_INLINE unsigned solve_level(const lsq_prob *p, unsigned lmask, unsign
                 }
             }
         }
-        if (held_lost(p, lmask, rmask, x_old, x)) {
+        if (step_worsens(p, lmask, rmask, x_old, x)) {
             /* the earlier levels' wrench must hold and this level's objective may not
              * grow: a step that fails came from a rank decision at the edge of working
              * precision (near-singular free columns), and is undone; the level ends at
@@ -495,26 +495,26 @@ static MSV_NOINLINE void general_prob(const msv_alloc *a, const msv_real tau[6],
  * again here.
  */
 static MSV_NOINLINE void general_guard(const msv_alloc *a, const msv_real tau[6],
-                                       const lsq_prob *p, alloc_box *bx, msv_real *T)
+                                       const lsq_prob *p, alloc_box *box, msv_real *T)
 {
     msv_real T0[NM];
     unsigned lo0, hi0;
-    clipped_start(a, tau, bx, T0, &lo0, &hi0);
-    if (held_lost(p, a->level_mask[0], 0u, T0, T)) {
+    clipped_start(a, tau, box, T0, &lo0, &hi0);
+    if (step_worsens(p, a->level_mask[0], 0u, T0, T)) {
         msv_copy(T, T0, a->n);
-        bx->lo_set = lo0;
-        bx->hi_set = hi0;
-        bx->sat = lo0 | hi0;
+        box->lo_set = lo0;
+        box->hi_set = hi0;
+        box->sat = lo0 | hi0;
     }
 }
 
 static MSV_NOINLINE void general_solve(const msv_alloc *a, const msv_real tau[6],
-                                       alloc_box *bx, msv_alloc_res *out)
+                                       alloc_box *box, msv_alloc_res *out)
 {
-    const msv_real *const lo = bx->lo, *const hi = bx->hi;
+    const msv_real *const lo = box->lo, *const hi = box->hi;
     msv_real *const T = out->thrust;
-    unsigned *const lo_set = &bx->lo_set, *const hi_set = &bx->hi_set, *const sat = &bx->sat;
-    const msv_real scale = bx->scale;
+    unsigned *const lo_set = &box->lo_set, *const hi_set = &box->hi_set, *const sat = &box->sat;
+    const msv_real scale = box->scale;
     lsq_prob p;
     unsigned l, r = 0u;
     int capped = 0;
@@ -533,5 +533,5 @@ static MSV_NOINLINE void general_solve(const msv_alloc *a, const msv_real tau[6]
         r |= lm;
     }
     out->capped |= capped;
-    general_guard(a, tau, &p, bx, T);
+    general_guard(a, tau, &p, box, T);
 }

@@ -117,7 +117,7 @@ static unsigned pinv_subset(const msv_real *B, const msv_real *sc, const msv_rea
  * The unconstrained lexicographic least-norm allocation H (T = H tau) over the healthy
  * thrusters: level by level, d += M^+ (S_l tau - Sb_l d), M = Sb_l N, N the projector onto
  * the freedom the earlier levels leave (level_step, one column of H per axis of tau).
- * With one level this is pinv_subset (bit for bit today's B_W^+ for S = I).
+ * With one level this is pinv_subset (B_W^+ itself for S = I).
  */
 static MSV_NOINLINE void lex_pinv_levels(const msv_alloc *a, unsigned healthy,
                                          msv_real H[NM][6]);
@@ -136,7 +136,7 @@ static MSV_NOINLINE void lex_pinv_levels(const msv_alloc *a, unsigned healthy,
                                          msv_real H[NM][6])
 {
     lsq_rows p;
-    msv_real ws[12], res[6], c[NM];
+    msv_real scratch[12], res[6], c[NM];
     unsigned i, j, k, l;
     memset(&p, 0, sizeof p);
     p.a = a;
@@ -164,7 +164,7 @@ static MSV_NOINLINE void lex_pinv_levels(const msv_alloc *a, unsigned healthy,
                 }
                 res[j] = s;
             }
-            level_step(&p, healthy, rmask, lm, res, ws, &H[0][k], 6u, 1);
+            level_step(&p, healthy, rmask, lm, res, scratch, &H[0][k], 6u, 1);
             rmask |= lm;
         }
         for (i = 0; i < NM; ++i) {

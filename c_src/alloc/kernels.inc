@@ -335,8 +335,8 @@ static void gram_null(const msv_real *L, unsigned dropped, msv_real v[6])
     v[5] = (j == 5u) ? MSV_R(1) : MSV_R(0);
 }
 
-/* Sb_ji = (S B W^-1/2)_ji, 0 for a failed thruster (the product in the order it was
- * always formed) */
+/* Sb_ji = (S B W^-1/2)_ji, 0 for a failed thruster: the product (S_j B_ji) c_i, in the
+ * order every kernel of the scaled rows forms it */
 static msv_real sb_at(const lsq_rows *p, unsigned j, unsigned i)
 {
     return (p->healthy & (1u << i)) ? p->a->wrench_weight[j] * p->a->B[j][i] * p->c[i]
@@ -619,9 +619,9 @@ static void rows_back(const lsq_rows *p, const unsigned char *ax, unsigned m, un
  * the columns, as a loop over the packed entries would add them) */
 #define WB_COL(r) (w * c##r)
 #define B_COL(r) c##r
-static MSV_NOINLINE void row_gram(const lean_prob *q, unsigned U, msv_real G[21])
+static MSV_NOINLINE void row_gram(const lean_prob *prob, unsigned U, msv_real G[21])
 {
-    const msv_real *B = &q->r.a->B[0][0], *S = q->r.a->wrench_weight;
+    const msv_real *B = &prob->r.a->B[0][0], *S = prob->r.a->wrench_weight;
     const msv_real s0 = S[0], s1 = S[1], s2 = S[2], s3 = S[3], s4 = S[4], s5 = S[5];
     GRAM6_DECL;
     unsigned m;
@@ -629,7 +629,7 @@ static MSV_NOINLINE void row_gram(const lean_prob *q, unsigned U, msv_real G[21]
         const unsigned i = LOW_BIT(m);
         const msv_real c0 = s0 * B[i], c1 = s1 * B[NM + i], c2 = s2 * B[2u * NM + i],
                        c3 = s3 * B[3u * NM + i], c4 = s4 * B[4u * NM + i],
-                       c5 = s5 * B[5u * NM + i], w = q->c[i] * q->c[i];
+                       c5 = s5 * B[5u * NM + i], w = prob->c[i] * prob->c[i];
         GRAM6_SUMS(WB_COL, B_COL);
     }
     GRAM6_STORE(G);
@@ -638,9 +638,9 @@ static MSV_NOINLINE void row_gram(const lean_prob *q, unsigned U, msv_real G[21]
 #undef B_COL
 
 /* row_gram and its factor (two calls from the caller's frame) */
-static MSV_INLINE unsigned row_factor(const lean_prob *q, unsigned U, msv_real G[21])
+static MSV_INLINE unsigned row_factor(const lean_prob *prob, unsigned U, msv_real G[21])
 {
-    row_gram(q, U, G);
+    row_gram(prob, U, G);
     return pchol6(G, RANK_OWN, RANK_MAX);
 }
 

@@ -72,7 +72,7 @@ static MSV_INLINE void kkt_project(const lsq_rows *p, const unsigned char *ax, u
  * passive ones and is excluded. Both solvers call it: the general one on its later levels
  * (through kkt_general), the lean one at a degenerate vertex of its least-norm level
  * (rmask all six axes, g and r in the scaled coordinates d = W^1/2 T; its vectors and
- * Grams in lean_fac, dead while this runs). V: the caller's g, then nu (NM values each);
+ * Grams in lean_work, dead while this runs). V: the caller's g, then nu (NM values each);
  * GG: the caller's scratch for the two Grams G (the passive sets' factors) and Gh (the
  * healthy rows' factor), 21 values each. Few arguments: three on the caller's stack.
  */
@@ -166,7 +166,7 @@ static MSV_NOINLINE unsigned kkt_residual(const lsq_rows *p, unsigned rmask, uns
             kkt_project(p, ax, nr, g, lo_set, F, nu, Gh, hdrop, y, r);
         }
     }
-    excluded = 0u; /* now: the bounds of positive multiplier */
+    excluded = 0u; /* from here on: the bounds of positive multiplier */
     for (i = 0; i < p->n; ++i) {
         if ((F & (1u << i)) && nu[i] > tol) {
             excluded |= 1u << i;

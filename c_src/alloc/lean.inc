@@ -7,15 +7,15 @@
 #define LEAN_DONE 0
 #define LEAN_CAPPED 1
 #define LEAN_UNIQUE 2 /* lean_level: the minimiser proved unique */
-#define LEAN_EW 4     /* lean_level: lean_err of its end in the hand-over */
+#define LEAN_END_ERR 4     /* lean_level: lean_err of its end in the hand-over */
 
-static msv_real lean_resid(const lean_prob *q, const msv_real *T, msv_real r[6]);
+static msv_real lean_resid(const lean_prob *prob, const msv_real *T, msv_real r[6]);
 
 /* y = S B_U T_U (the wrench of the thrusters in U): msv_matB_vec's sums (MSV_BT_ADD) over
  * the thrusters of U in order, in registers, then scaled by S */
-static void lean_wrench(const lean_prob *q, const msv_real *T, unsigned U, msv_real y[6])
+static void lean_wrench(const lean_prob *prob, const msv_real *T, unsigned U, msv_real y[6])
 {
-    const msv_real *B = &q->r.a->B[0][0], *S = q->r.a->wrench_weight;
+    const msv_real *B = &prob->r.a->B[0][0], *S = prob->r.a->wrench_weight;
     msv_real s0 = 0, s1 = 0, s2 = 0, s3 = 0, s4 = 0, s5 = 0;
     unsigned m;
     for (m = U; m != 0u; m &= m - 1u) {
@@ -35,13 +35,13 @@ static void lean_wrench(const lean_prob *q, const msv_real *T, unsigned U, msv_r
  * The step's size (largest thrust change over U), 0 when it is rounding: below the
  * rounding of T itself, or of the thrust scale (tol_x); *xs receives the scale used.
  */
-static msv_real step_size(const lean_prob *q, const msv_real *T, const msv_real *dlt,
+static msv_real step_size(const lean_prob *prob, const msv_real *T, const msv_real *dlt,
                           unsigned U, msv_real *xs)
 {
-    msv_real step = MSV_R(0), x = q->t.scale;
+    msv_real step = MSV_R(0), x = prob->t.scale;
     unsigned i;
     int moves = 0;
-    for (i = 0; i < q->r.n; ++i) {
+    for (i = 0; i < prob->r.n; ++i) {
         x = (MSV_FABS(T[i]) > x) ? MSV_FABS(T[i]) : x;
         if (U & (1u << i)) {
             step = (MSV_FABS(dlt[i]) > step) ? MSV_FABS(dlt[i]) : step;
@@ -49,7 +49,7 @@ static msv_real step_size(const lean_prob *q, const msv_real *T, const msv_real 
         }
     }
     *xs = x;
-    return (moves && step > q->t.tol_x * x) ? step : MSV_R(0);
+    return (moves && step > prob->t.tol_x * x) ? step : MSV_R(0);
 }
 
 /*
@@ -57,17 +57,17 @@ static msv_real step_size(const lean_prob *q, const msv_real *T, const msv_real 
  * first level's step; norm 1: dlt -= T, the least-norm level's) and step_size over U: the
  * same operations in the same order as those three, one loop over the thrusters.
  */
-static MSV_INLINE msv_real back_step(const lean_prob *q, const msv_real z[6], unsigned V,
+static MSV_INLINE msv_real back_step(const lean_prob *prob, const msv_real z[6], unsigned V,
                                      const msv_real *T, unsigned U, int norm, msv_real *dlt,
                                      msv_real *xs)
 {
-    const msv_real *B = &q->r.a->B[0][0], *S = q->r.a->wrench_weight;
+    const msv_real *B = &prob->r.a->B[0][0], *S = prob->r.a->wrench_weight;
     const msv_real z0 = S[0] * z[0], z1 = S[1] * z[1], z2 = S[2] * z[2], z3 = S[3] * z[3],
                    z4 = S[4] * z[4], z5 = S[5] * z[5];
-    msv_real step = MSV_R(0), x = q->t.scale;
+    msv_real step = MSV_R(0), x = prob->t.scale;
     unsigned i;
     int moves = 0;
-    for (i = 0; i < q->r.n; ++i) {
+    for (i = 0; i < prob->r.n; ++i) {
         const msv_real t = T[i];
         msv_real s = MSV_R(0);
         if (V & (1u << i)) {
@@ -77,7 +77,7 @@ static MSV_INLINE msv_real back_step(const lean_prob *q, const msv_real z[6], un
             s += B[3u * NM + i] * z3;
             s += B[4u * NM + i] * z4;
             s += B[5u * NM + i] * z5;
-            s *= q->c[i] * q->c[i];
+            s *= prob->c[i] * prob->c[i];
         }
         s = norm ? s - t : -s;
         dlt[i] = s;
@@ -88,20 +88,22 @@ static MSV_INLINE msv_real back_step(const lean_prob *q, const msv_real z[6], un
         }
     }
     *xs = x;
-    return (moves && step > q->t.tol_x * x) ? step : MSV_R(0);
+    return (moves && step > prob->t.tol_x * x) ? step : MSV_R(0);
 }
 
 /* back_step of the first level (V = U) and of the least-norm level (V = the healthy) */
-static MSV_NOINLINE msv_real lean_back_level(const lean_prob *q, const msv_real z[6], const msv_real *T,
-                                unsigned U, msv_real *dlt, msv_real *xs)
+static MSV_NOINLINE msv_real lean_back_level(const lean_prob *prob, const msv_real z[6],
+                                              const msv_real *T, unsigned U, msv_real *dlt,
+                                              msv_real *xs)
 {
-    return back_step(q, z, U, T, U, 0, dlt, xs);
+    return back_step(prob, z, U, T, U, 0, dlt, xs);
 }
 
-static MSV_NOINLINE msv_real lean_back_norm(const lean_prob *q, const msv_real z[6], const msv_real *T,
-                               unsigned U, msv_real *dlt, msv_real *xs)
+static MSV_NOINLINE msv_real lean_back_norm(const lean_prob *prob, const msv_real z[6],
+                                             const msv_real *T, unsigned U, msv_real *dlt,
+                                             msv_real *xs)
 {
-    return back_step(q, z, q->r.healthy, T, U, 1, dlt, xs);
+    return back_step(prob, z, prob->r.healthy, T, U, 1, dlt, xs);
 }
 
 /*
@@ -109,12 +111,13 @@ static MSV_NOINLINE msv_real lean_back_norm(const lean_prob *q, const msv_real z
  * those that reach a bound in the same step (ties), join the working set. Returns the
  * blocking thruster (NM: none) and *alpha.
  */
-static unsigned lean_move(const lean_prob *q, msv_real *T, const msv_real *dlt, unsigned U,
+static unsigned lean_move(const lean_prob *prob, msv_real *T, const msv_real *dlt, unsigned U,
                           msv_real tmax, msv_real xs, unsigned *lo_set, unsigned *hi_set,
                           msv_real *alpha)
 {
-    const msv_real *const lo = q->lo, *const hi = q->hi; /* (not reloaded after stores to T) */
-    const msv_real tol = q->t.tol_x * xs;
+    /* (not reloaded after stores to T) */
+    const msv_real *const lo = prob->lo, *const hi = prob->hi;
+    const msv_real tol = prob->t.tol_x * xs;
     msv_real al = tmax;
     unsigned i, m, block = NM;
     for (m = U; m != 0u; m &= m - 1u) {
@@ -156,13 +159,13 @@ static unsigned lean_move(const lean_prob *q, msv_real *T, const msv_real *dlt, 
 
 /* the bookkeeping of a move: a bound released and blocked again without progress (a
  * degenerate vertex) stays fixed until a real step is taken */
-static void lean_after_move(const lean_prob *q, unsigned block, msv_real alpha, msv_real step,
+static void lean_after_move(const lean_prob *prob, unsigned block, msv_real alpha, msv_real step,
                             msv_real xs, unsigned *released, unsigned *no_release)
 {
     if (block != NM && (*released & (1u << block)) && alpha == MSV_R(0)) {
         *no_release |= 1u << block;
     }
-    if (alpha * step > MSV_R(64) * q->t.tol_x * xs) {
+    if (alpha * step > MSV_R(64) * prob->t.tol_x * xs) {
         *no_release = 0u;
         *released = 0u;
     }
@@ -174,7 +177,7 @@ static void lean_after_move(const lean_prob *q, unsigned block, msv_real alpha, 
  * o + TRI(u) >= 6 u (6 u - TRI(u) = 15 - (u - 5)(u - 6) / 2 <= 15): above the columns
  * 0 .. u - 1 it still reads; and 6 m <= COLW ((m - 5)(m - 6) >= 0) */
 #define COLW (TRI(NM) + 15u)
-/* the level's share of lean_fac before its r: the column Gram, and at least the row
+/* the level's share of lean_work before its r: the column Gram, and at least the row
  * factor and its null vector (which it must not overwrite while they are kept) */
 #define LEAN_LW ((COLW > 27u) ? COLW : 27u)
 
@@ -192,10 +195,10 @@ static void lean_after_move(const lean_prob *q, unsigned block, msv_real alpha, 
  * lean_solve reads the hand-over (under n's dlt) before lean_norm runs. One buffer instead of
  * the levels' own: the stack holds the larger of the two, not both.
  */
-#define LEAN_R0 1u     /* lean_fac.mode: the hand-over holds lean_level's first residual */
+#define LEAN_R0 1u     /* lean_work.mode: the hand-over holds lean_level's first residual */
 #define LEAN_BUDGET 2u /* a step budget: no non-negative least squares (lean_norm) */
 
-typedef struct lean_fac {
+typedef struct lean_work {
     union {
         struct {
             msv_real v[6];
@@ -212,66 +215,66 @@ typedef struct lean_fac {
     unsigned U;
     unsigned char dropped, have, have_v;
     unsigned char mode;   /* LEAN_R0, LEAN_BUDGET */
-} lean_fac;
+} lean_work;
 
 /* l's r, dlt and hand lie beyond n's v and the row factor (G's first 21 values), and T_old
  * follows z (kkt_residual's V) (C99: a negative array size otherwise) */
-typedef char lean_fac_layout[(offsetof(lean_fac, u.l.r) >= offsetof(lean_fac, u.n.G) +
+typedef char lean_work_layout[(offsetof(lean_work, u.l.r) >= offsetof(lean_work, u.n.G) +
                                                              21u * sizeof(msv_real) &&
-                              offsetof(lean_fac, u.n.T_old) == offsetof(lean_fac, u.n.z) +
+                              offsetof(lean_work, u.n.T_old) == offsetof(lean_work, u.n.z) +
                                                                 NM * sizeof(msv_real))
                                  ? 1
                                  : -1];
 
 /* the row Gram's null vector (one dependent row), formed once per factor */
-static const msv_real *fac_null(lean_fac *fac)
+static const msv_real *row_null_vector(lean_work *work)
 {
-    if (!fac->have_v) {
-        gram_null(fac->u.n.G, fac->dropped, fac->u.n.v);
-        fac->have_v = 1;
+    if (!work->have_v) {
+        gram_null(work->u.n.G, work->dropped, work->u.n.v);
+        work->have_v = 1;
     }
-    return fac->u.n.v;
+    return work->u.n.v;
 }
 
 /* whether the first level's step takes the row Gram over U: at least six free and at most
  * one dependent row (its factor is formed, or kept from an earlier iteration) */
-static int lean_rows(const lean_prob *q, unsigned U, unsigned nU, lean_fac *fac)
+static int lean_rows(const lean_prob *prob, unsigned U, unsigned nU, lean_work *work)
 {
     if (nU < 6u) {
         return 0;
     }
-    if (!fac->have || fac->U != U) {
-        fac->dropped = (unsigned char)row_factor(q, U, fac->u.n.G);
-        fac->U = U;
-        fac->have = 1;
-        fac->have_v = 0;
+    if (!work->have || work->U != U) {
+        work->dropped = (unsigned char)row_factor(prob, U, work->u.n.G);
+        work->U = U;
+        work->have = 1;
+        work->have_v = 0;
     }
-    return (fac->dropped & (fac->dropped - 1u)) == 0u;
+    return (work->dropped & (work->dropped - 1u)) == 0u;
 }
 
 /* lean_level's column Gram of the free set (idx[0 .. nU - 1]: fewer than six free
- * thrusters, or dependent rows), in a frame of its own: the packed Gram (returned, in fac's
- * W) and the right-hand side z_u = (c S b)_u' r in fac's dlt, from the residual r (in fac) */
-static MSV_NOINLINE msv_real *lean_colgram(const lean_prob *q, lean_fac *fac,
+ * thrusters, or dependent rows), in a frame of its own: the packed Gram (returned, in work's
+ * W) and the right-hand side z_u = (c S b)_u' r in work's dlt, from the residual r (in work) */
+static MSV_NOINLINE msv_real *lean_colgram(const lean_prob *prob, lean_work *work,
                                            const unsigned char *idx, unsigned nU)
 {
-    const msv_alloc *a = q->r.a;
-    const msv_real *const r = fac->u.l.r;
-    msv_real *const z = fac->u.l.dlt;
+    const msv_alloc *a = prob->r.a;
+    const msv_real *const r = work->u.l.r;
+    msv_real *const z = work->u.l.dlt;
     unsigned j;
     /* the column Gram of the scaled columns c_i S b_i, dependent ones dropped,
      * in one buffer (COLW): the columns at its start, the packed Gram at offset 15,
      * its rows formed last to first; row u overwrites only columns above u (dead
      * by then), each entry the six products in order, column u in registers */
-    msv_real *const W = fac->u.l.W, *const Pc = W + (COLW - TRI(NM));
+    msv_real *const W = work->u.l.W, *const Pc = W + (COLW - TRI(NM));
     unsigned u, v;
-    fac->have = 0; /* W is over the row factor and its null vector */
-    fac->have_v = 0;
+    work->have = 0; /* W is over the row factor and its null vector */
+    work->have_v = 0;
     for (u = 0; u < nU; ++u) {
         const unsigned iu = idx[u];
         msv_real *cu = W + 6u * u, t = MSV_R(0);
         for (j = 0; j < 6; ++j) {
-            cu[j] = q->c[iu] * (a->wrench_weight[j] * a->B[j][iu]);
+            cu[j] = prob->c[iu] * (a->wrench_weight[j] * a->B[j][iu]);
             t += cu[j] * r[j];
         }
         z[u] = t;
@@ -312,36 +315,36 @@ static MSV_NOINLINE msv_real *lean_colgram(const lean_prob *q, lean_fac *fac,
  * columns (column Gram with rank detection). *its receives the iterations, *sat the bounds
  * whose multiplier is positive at the end. Returns LEAN_DONE or LEAN_CAPPED, plus
  * LEAN_UNIQUE when the minimiser is proved unique (the free columns independent and every
- * fixed bound's multiplier positive: it is then also the least-norm one) and LEAN_EW when
- * fac->u.l.hand holds lean_err of the end (e, wabs). The hand-over fac->u.l.hand holds the
- * first residual on entry when fac->mode has LEAN_R0.
+ * fixed bound's multiplier positive: it is then also the least-norm one) and LEAN_END_ERR when
+ * work->u.l.hand holds lean_err of the end (e, wabs). The hand-over work->u.l.hand holds the
+ * first residual on entry when work->mode has LEAN_R0.
  */
-static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo_set,
+static MSV_NOINLINE int lean_level(const lean_prob *prob, msv_real *T, unsigned *lo_set,
                                    unsigned *hi_set, unsigned *its, unsigned *sat,
-                                   lean_fac *fac)
+                                   lean_work *work)
 {
-    const msv_alloc *a = q->r.a;
-    msv_real *const r = fac->u.l.r, *const dlt = fac->u.l.dlt, *const hand = fac->u.l.hand;
+    const msv_alloc *a = prob->r.a;
+    msv_real *const r = work->u.l.r, *const dlt = work->u.l.dlt, *const hand = work->u.l.hand;
     unsigned it, i, j, m, no_release = 0u, released = 0u;
     int free_step = 0, colrank = 0, first = 1, has_ew = 0;
-    for (it = 0; it < q->lim; ++it) {
+    for (it = 0; it < prob->lim; ++it) {
         const unsigned F = *lo_set | *hi_set;
-        const unsigned U = q->r.healthy & ~F;
+        const unsigned U = prob->r.healthy & ~F;
         unsigned nU = 0u, block;
         unsigned char idx[NM];
-        msv_real step = MSV_R(0), xs = q->t.scale, alpha;
+        msv_real step = MSV_R(0), xs = prob->t.scale, alpha;
         has_ew = 0;
-        if (it == 0u && (fac->mode & LEAN_R0)) {
+        if (it == 0u && (work->mode & LEAN_R0)) {
             msv_copy6(r, hand); /* the residual of the warm start's choice (the same sums) */
         } else if (free_step) {
             /* a stationarity test after a full step, often the last iteration: the residual
              * with its rounding scale, lean_norm's start (lean_err) when the level ends here */
-            hand[1] = lean_resid(q, T, r); /* (hand, read at iteration 0 only, is free) */
+            hand[1] = lean_resid(prob, T, r); /* (hand, read at iteration 0 only, is free) */
             has_ew = 1;
         } else {
-            lean_wrench(q, T, q->r.healthy, r);
+            lean_wrench(prob, T, prob->r.healthy, r);
             for (j = 0; j < 6; ++j) {
-                r[j] -= a->wrench_weight[j] * q->tau[j];
+                r[j] -= a->wrench_weight[j] * prob->tau[j];
             }
         }
         if (it == 0u || has_ew) {
@@ -351,7 +354,7 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
                 e += r[j] * r[j];
             }
             hand[0] = has_ew ? e : hand[0];
-            fac->e0 = (it == 0u) ? e : fac->e0;
+            work->e0 = (it == 0u) ? e : work->e0;
         }
         for (m = U; m != 0u && !free_step; m &= m - 1u) {
             idx[nU++] = (unsigned char)LOW_BIT(m);
@@ -359,8 +362,8 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
         if (!free_step && nU > 0u) {
             /* the solves' right-hand side and solution, in dlt (written from it last) */
             msv_real *const z = dlt;
-            if (lean_rows(q, U, nU, fac)) {
-                const unsigned rd = fac->dropped;
+            if (lean_rows(prob, U, nU, work)) {
+                const unsigned rd = work->dropped;
                 /* the least-norm minimiser of ||r + S B_U dlt||: -W^-1 B_U' S G^+ r; with one
                  * dependent row, r is first projected onto the range of G (orthogonal to its
                  * null vector v), where the factor of the other rows solves G y = r. The
@@ -368,7 +371,7 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
                  * saturated case) */
                 msv_copy6(z, r);
                 if (rd != 0u) {
-                    const msv_real *v = fac_null(fac);
+                    const msv_real *v = row_null_vector(work);
                     msv_real vr = MSV_R(0), vv = MSV_R(0);
                     for (j = 0; j < 6u; ++j) {
                         vr += v[j] * z[j];
@@ -379,27 +382,27 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
                         z[j] -= vr * v[j];
                     }
                 }
-                pchol_solve6(fac->u.n.G, rd, z);
-                step = lean_back_level(q, z, T, U, dlt, &xs); /* (z is read before dlt) */
+                pchol_solve6(work->u.n.G, rd, z);
+                step = lean_back_level(prob, z, T, U, dlt, &xs); /* (z is read before dlt) */
                 colrank = (nU == 6u && rd == 0u); /* six independent columns */
             } else {
                 /* the column Gram (lean_colgram), dependent columns dropped */
-                msv_real *const Pc = lean_colgram(q, fac, idx, nU);
+                msv_real *const Pc = lean_colgram(prob, work, idx, nU);
                 unsigned u;
                 /* (six free columns come here only with two dependent rows or more) */
                 const unsigned dropped = lean_col_solve(Pc, nU, z);
                 /* dlt_(idx u) = -c z_u in place, last to first (idx[u] >= u: z_u is read
                  * before its place is written), then 0 outside U */
                 for (u = nU; u-- > 0u;) {
-                    dlt[idx[u]] = -q->c[idx[u]] * z[u];
+                    dlt[idx[u]] = -prob->c[idx[u]] * z[u];
                 }
-                for (i = 0; i < q->r.n; ++i) {
+                for (i = 0; i < prob->r.n; ++i) {
                     if (!(U & (1u << i))) {
                         dlt[i] = MSV_R(0);
                     }
                 }
                 colrank = (nU <= 6u && dropped == 0u);
-                step = step_size(q, T, dlt, U, &xs);
+                step = step_size(prob, T, dlt, U, &xs);
             }
         } else if (U == 0u) {
             colrank = 1; /* (nU is counted only for a step) */
@@ -414,7 +417,7 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
             for (j = 0; j < 6; ++j) {
                 r[j] *= a->wrench_weight[j];
             }
-            for (m = F & q->r.healthy; m != 0u; m &= m - 1u) {
+            for (m = F & prob->r.healthy; m != 0u; m &= m - 1u) {
                 msv_real v = MSV_R(0);
                 i = LOW_BIT(m);
                 v += a->B[0][i] * r[0];
@@ -423,14 +426,14 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
                 v += a->B[3][i] * r[3];
                 v += a->B[4][i] * r[4];
                 v += a->B[5][i] * r[5];
-                v *= q->c[i];
+                v *= prob->c[i];
                 v = (*lo_set & (1u << i)) ? v : -v;
-                if (v > q->t.tol_g) {
+                if (v > prob->t.tol_g) {
                     *sat |= 1u << i;
                 } else {
                     strict = 0u;
                 }
-                if (!(no_release & (1u << i)) && v < -q->t.tol_g) {
+                if (!(no_release & (1u << i)) && v < -prob->t.tol_g) {
                     wrong |= 1u << i;
                     if (v < best) {
                         best = v;
@@ -441,7 +444,7 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
             if (pick == NM) {
                 *its = it + 1u;
                 return LEAN_DONE | ((colrank && strict) ? LEAN_UNIQUE : 0) |
-                       (has_ew ? LEAN_EW : 0);
+                       (has_ew ? LEAN_END_ERR : 0);
             }
             /* the first time, every bound of the clipped start whose multiplier has the wrong
              * sign is released at once (the clipped pseudo-inverse fixes too many); then
@@ -452,13 +455,13 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
             *hi_set &= ~released;
             continue;
         }
-        block = lean_move(q, T, dlt, U, MSV_R(1), xs, lo_set, hi_set, &alpha);
-        lean_after_move(q, block, alpha, step, xs, &released, &no_release);
+        block = lean_move(prob, T, dlt, U, MSV_R(1), xs, lo_set, hi_set, &alpha);
+        lean_after_move(prob, block, alpha, step, xs, &released, &no_release);
         free_step = (block == NM);
     }
-    *its = q->lim;
+    *its = prob->lim;
     *sat = *lo_set | *hi_set;
-    return LEAN_CAPPED | (has_ew ? LEAN_EW : 0);
+    return LEAN_CAPPED | (has_ew ? LEAN_END_ERR : 0);
 }
 
 /*
@@ -484,31 +487,31 @@ static MSV_INLINE msv_real vertex_h(const msv_real *b, const msv_real v[6])
     return h;
 }
 
-static MSV_NOINLINE int lean_vertex_ok(const lean_prob *q, lean_fac *fac, const msv_real *dlt,
+static MSV_NOINLINE int lean_vertex_ok(const lean_prob *prob, lean_work *work, const msv_real *dlt,
                                        unsigned F, unsigned lo_set)
 {
     msv_real v[6], tlo = -MSV_R(1e30), thi = MSV_R(1e30), hmax = MSV_R(0);
     unsigned k, m;
-    if ((fac->dropped & (fac->dropped - 1u)) != 0u) {
+    if ((work->dropped & (work->dropped - 1u)) != 0u) {
         return 0; /* more than one null direction: the non-negative least squares */
     }
-    msv_copy6(v, fac_null(fac));
+    msv_copy6(v, row_null_vector(work));
     for (k = 0; k < 6u; ++k) {
-        v[k] *= q->r.a->wrench_weight[k];
+        v[k] *= prob->r.a->wrench_weight[k];
     }
     /* h_i over the fixed bounds only (the others are 0) */
     for (m = F; m != 0u; m &= m - 1u) {
         const unsigned i = LOW_BIT(m);
-        const msv_real h = q->c[i] * vertex_h(&q->r.a->B[0][i], v);
+        const msv_real h = prob->c[i] * vertex_h(&prob->r.a->B[0][i], v);
         hmax = (MSV_FABS(h) > hmax) ? MSV_FABS(h) : hmax;
     }
     for (m = F; m != 0u; m &= m - 1u) {
         msv_real h, a, b;
         const unsigned i = LOW_BIT(m);
-        h = vertex_h(&q->r.a->B[0][i], v) * q->c[i];
+        h = vertex_h(&prob->r.a->B[0][i], v) * prob->c[i];
         /* signed multiplier b - t a >= 0 (its bound's side) */
         a = (lo_set & (1u << i)) ? h : -h;
-        b = ((lo_set & (1u << i)) ? -dlt[i] : dlt[i]) / q->c[i] + q->t.tol_n;
+        b = ((lo_set & (1u << i)) ? -dlt[i] : dlt[i]) / prob->c[i] + prob->t.tol_n;
         if (a > MSV_R(64) * MSV_EPS * hmax) {
             thi = (b / a < thi) ? b / a : thi;
         } else if (a < -MSV_R(64) * MSV_EPS * hmax) {
@@ -522,14 +525,14 @@ static MSV_NOINLINE int lean_vertex_ok(const lean_prob *q, lean_fac *fac, const 
 
 /* r = S (B T - tau); returns max_j sum_i |S_j B_ji T_i| (the wrench's rounding scale); the
  * twelve sums in registers, over the thrusters in order */
-static msv_real lean_resid(const lean_prob *q, const msv_real *T, msv_real r[6])
+static msv_real lean_resid(const lean_prob *prob, const msv_real *T, msv_real r[6])
 {
-    const msv_real *B = &q->r.a->B[0][0], *S = q->r.a->wrench_weight, *tau = q->tau;
+    const msv_real *B = &prob->r.a->B[0][0], *S = prob->r.a->wrench_weight, *tau = prob->tau;
     msv_real w = MSV_R(0);
     msv_real s0 = 0, s1 = 0, s2 = 0, s3 = 0, s4 = 0, s5 = 0;
     msv_real a0 = 0, a1 = 0, a2 = 0, a3 = 0, a4 = 0, a5 = 0;
     unsigned i;
-    for (i = 0; i < q->r.n; ++i) {
+    for (i = 0; i < prob->r.n; ++i) {
         const msv_real t = T[i];
         const msv_real v0 = B[i] * t, v1 = B[NM + i] * t, v2 = B[2u * NM + i] * t,
                        v3 = B[3u * NM + i] * t, v4 = B[4u * NM + i] * t,
@@ -571,11 +574,11 @@ static msv_real lean_resid(const lean_prob *q, const msv_real *T, msv_real r[6])
 }
 
 /* ||S (B T - tau)||^2 and *wabs (lean_resid) */
-static msv_real lean_err(const lean_prob *q, const msv_real *T, msv_real *wabs)
+static msv_real lean_err(const lean_prob *prob, const msv_real *T, msv_real *wabs)
 {
     msv_real r[6], e = MSV_R(0);
     unsigned j;
-    *wabs = lean_resid(q, T, r);
+    *wabs = lean_resid(prob, T, r);
     for (j = 0; j < 6; ++j) {
         e += r[j] * r[j];
     }
@@ -594,16 +597,16 @@ static msv_real rounding_limit(msv_real e0, msv_real del)
     return e0 + MSV_R(2) * MSV_SQRT(e0) * del + del * del + MSV_R(1e3) * MSV_EPS * e0;
 }
 
-static int lean_lost(const lean_prob *q, msv_real *T, const msv_real *T_old, msv_real *e,
+static int lean_lost(const lean_prob *prob, msv_real *T, const msv_real *T_old, msv_real *e,
                      msv_real *w)
 {
-    msv_real w1, e1 = lean_err(q, T, &w1), del;
+    msv_real w1, e1 = lean_err(prob, T, &w1), del;
     const msv_real e0 = *e, w0 = *w;
     /* the wrench's rounding in a step along an exact null direction is about
      * del = 256 EPS max_j sum_i |S_j B_ji T_i|, which moves |r|^2 by 2 |r| del + del^2 */
     del = MSV_R(256) * MSV_EPS * (w0 + w1);
     if (e1 > rounding_limit(e0, del)) {
-        msv_copy(T, T_old, q->r.n);
+        msv_copy(T, T_old, prob->r.n);
         return 1;
     }
     *e = e1;
@@ -612,7 +615,7 @@ static int lean_lost(const lean_prob *q, msv_real *T, const msv_real *T_old, msv
 }
 
 /* lean_norm's loop state between its calls: lean_solve runs it, and kkt_residual at a
- * degenerate vertex from its own frame (lean_norm returns LEAN_KKT; lean_norm_kkt goes on
+ * degenerate vertex from its own frame (lean_norm returns LEAN_KKT; lean_norm_descent goes on
  * with the residual): the deepest call is then not below lean_norm's frame */
 typedef struct lean_nstate {
     msv_real e0, w0;                    /* lean_err of T */
@@ -627,39 +630,39 @@ typedef struct lean_nstate {
  * of the fixed bounds for that G^+ are (T_i - W_i^-1 (B' S G^+ S B_U T_U)_i) / c_i. When they
  * are not all of the right sign and G is singular (not unique: a degenerate vertex), the
  * KKT test is kkt_residual's, whose residual gives the descent direction: lean_norm
- * returns LEAN_KKT with the gradient g = W^1/2 T in fac->u.n.z, lean_solve runs
- * kkt_residual and lean_norm_kkt the step along the direction (LEAN_MORE: lean_norm goes
+ * returns LEAN_KKT with the gradient g = W^1/2 T in work->u.n.z, lean_solve runs
+ * kkt_residual and lean_norm_descent the step along the direction (LEAN_MORE: lean_norm goes
  * on). Iterations from ns->it on; ns->it is their count when the level ends (LEAN_DONE)
- * and q->lim when the budget ends it (LEAN_CAPPED).
+ * and prob->lim when the budget ends it (LEAN_CAPPED).
  */
 #define LEAN_KKT 8
 #define LEAN_MORE 16
 
-static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_set,
-                                  unsigned *hi_set, lean_nstate *ns, lean_fac *fac)
+static MSV_NOINLINE int lean_norm(const lean_prob *prob, msv_real *T, unsigned *lo_set,
+                                  unsigned *hi_set, lean_nstate *ns, lean_work *work)
 {
-    msv_real *const P = fac->u.n.G;
-    msv_real *const T_old = fac->u.n.T_old, *const dlt = fac->u.n.dlt, *const z = fac->u.n.z;
+    msv_real *const P = work->u.n.G;
+    msv_real *const T_old = work->u.n.T_old, *const dlt = work->u.n.dlt, *const z = work->u.n.z;
     unsigned it, i, m;
     int free_step = 0; /* (the iteration after a KKT step takes its step in full) */
-    for (it = ns->it; it < q->lim; ++it) {
+    for (it = ns->it; it < prob->lim; ++it) {
         const unsigned F = *lo_set | *hi_set;
-        const unsigned U = q->r.healthy & ~F;
+        const unsigned U = prob->r.healthy & ~F;
         unsigned block;
-        msv_real step = MSV_R(0), xs = q->t.scale, alpha;
+        msv_real step = MSV_R(0), xs = prob->t.scale, alpha;
         if (!free_step) {
-            if (!fac->have || U != fac->U) {
+            if (!work->have || U != work->U) {
                 /* the factor of the last iteration (or of lean_level) serves while the free
                  * set is the same */
-                fac->dropped = (unsigned char)row_factor(q, U, P);
-                fac->U = U;
-                fac->have = 1;
-                fac->have_v = 0;
+                work->dropped = (unsigned char)row_factor(prob, U, P);
+                work->U = U;
+                work->have = 1;
+                work->have_v = 0;
             }
-            lean_wrench(q, T, U, z);
-            pchol_solve6(P, fac->dropped, z);
+            lean_wrench(prob, T, U, z);
+            pchol_solve6(P, work->dropped, z);
             /* dlt = W^-1 B' S z - T; over F: -c_i times the bound's multiplier */
-            step = lean_back_norm(q, z, T, U, dlt, &xs);
+            step = lean_back_norm(prob, z, T, U, dlt, &xs);
         }
         /* after a full step (no bound reached) the multipliers of the fixed bounds are those
          * of the step: it lands in the range of W^-1 B_U' S and keeps the wrench, so its
@@ -668,12 +671,12 @@ static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_
         if (!(step > MSV_R(0))) {
             msv_real best = MSV_R(0);
             unsigned pick = NM;
-            for (m = F & q->r.healthy; m != 0u; m &= m - 1u) {
+            for (m = F & prob->r.healthy; m != 0u; m &= m - 1u) {
                 msv_real v;
                 i = LOW_BIT(m);
-                v = -dlt[i] / q->c[i];
+                v = -dlt[i] / prob->c[i];
                 v = (*lo_set & (1u << i)) ? v : -v;
-                if (!(ns->no_release & (1u << i)) && v < -q->t.tol_n && v < best) {
+                if (!(ns->no_release & (1u << i)) && v < -prob->t.tol_n && v < best) {
                     best = v;
                     pick = i;
                 }
@@ -682,11 +685,12 @@ static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_
                 ns->it = it + 1u;
                 return LEAN_DONE;
             }
-            if (fac->dropped != 0u && lean_vertex_ok(q, fac, dlt, F & q->r.healthy, *lo_set)) {
+            if (work->dropped != 0u &&
+                lean_vertex_ok(prob, work, dlt, F & prob->r.healthy, *lo_set)) {
                 ns->it = it + 1u;
                 return LEAN_DONE;
             }
-            if (fac->dropped == 0u || (fac->mode & LEAN_BUDGET)) {
+            if (work->dropped == 0u || (work->mode & LEAN_BUDGET)) {
                 /* release the most negative multiplier; at a degenerate vertex (the
                  * multipliers not unique) only in a budgeted call, whose work the
                  * non-negative least squares below would not bound (docs/allocation.md,
@@ -698,53 +702,53 @@ static MSV_NOINLINE int lean_norm(const lean_prob *q, msv_real *T, unsigned *lo_
             }
             /* a degenerate vertex: the non-negative least squares of kkt_residual, on the
              * gradient g = W^1/2 T (in z) */
-            for (i = 0; i < q->r.n; ++i) {
-                z[i] = T[i] / q->c[i];
+            for (i = 0; i < prob->r.n; ++i) {
+                z[i] = T[i] / prob->c[i];
             }
             ns->it = it;
             return LEAN_KKT;
         }
-        msv_copy(T_old, T, q->r.n);
-        block = lean_move(q, T, dlt, U, MSV_R(1), xs, lo_set, hi_set, &alpha);
+        msv_copy(T_old, T, prob->r.n);
+        block = lean_move(prob, T, dlt, U, MSV_R(1), xs, lo_set, hi_set, &alpha);
         /* a step that loses the wrench ends the level at the last good point */
-        if (lean_lost(q, T, T_old, &ns->e0, &ns->w0)) {
+        if (lean_lost(prob, T, T_old, &ns->e0, &ns->w0)) {
             ns->it = it + 1u;
             return LEAN_DONE;
         }
-        lean_after_move(q, block, alpha, step, xs, &ns->released, &ns->no_release);
+        lean_after_move(prob, block, alpha, step, xs, &ns->released, &ns->no_release);
         free_step = (block == NM);
     }
-    ns->it = q->lim;
+    ns->it = prob->lim;
     return LEAN_CAPPED;
 }
 
 /* the step of lean_norm's iteration ns->it along kkt_residual's residual r (in
- * fac->u.n.dlt; g in fac->u.n.z): LEAN_DONE when it proves the vertex optimal (or its
+ * work->u.n.dlt; g in work->u.n.z): LEAN_DONE when it proves the vertex optimal (or its
  * direction is blocked at once, or loses the wrench), else LEAN_MORE */
-static MSV_NOINLINE int lean_norm_kkt(const lean_prob *q, msv_real *T, unsigned *lo_set,
-                                      unsigned *hi_set, lean_nstate *ns, lean_fac *fac)
+static MSV_NOINLINE int lean_norm_descent(const lean_prob *prob, msv_real *T, unsigned *lo_set,
+                                      unsigned *hi_set, lean_nstate *ns, lean_work *work)
 {
-    msv_real *const T_old = fac->u.n.T_old, *const dlt = fac->u.n.dlt;
-    const msv_real *const g = fac->u.n.z, *const r = dlt;
+    msv_real *const T_old = work->u.n.T_old, *const dlt = work->u.n.dlt;
+    const msv_real *const g = work->u.n.z, *const r = dlt;
     const unsigned F = *lo_set | *hi_set;
-    unsigned U = q->r.healthy & ~F, block, i, released = 0u;
+    unsigned U = prob->r.healthy & ~F, block, i, released = 0u;
     msv_real rmax = MSV_R(0), gmax = MSV_R(0), gd = MSV_R(0), curv = MSV_R(0), f = MSV_R(0);
-    msv_real step = MSV_R(0), xs = q->t.scale, alpha, tmax;
+    msv_real step = MSV_R(0), xs = prob->t.scale, alpha, tmax;
     ns->it += 1u; /* this iteration counts, whatever its end */
-    for (i = 0; i < q->r.n; ++i) {
+    for (i = 0; i < prob->r.n; ++i) {
         rmax = (MSV_FABS(r[i]) > rmax) ? MSV_FABS(r[i]) : rmax;
         gmax = (MSV_FABS(g[i]) > gmax) ? MSV_FABS(g[i]) : gmax;
     }
     /* a residual at the rounding level of the projected gradient proves nothing */
-    if (!(rmax > MSV_R(64) * MSV_EPS * (MSV_R(1) + (msv_real)q->r.n) * gmax)) {
+    if (!(rmax > MSV_R(64) * MSV_EPS * (MSV_R(1) + (msv_real)prob->r.n) * gmax)) {
         return LEAN_DONE;
     }
-    for (i = 0; i < q->r.n; ++i) {
+    for (i = 0; i < prob->r.n; ++i) {
         /* a fixed thruster moves with the direction when it points inwards by more than
          * sqrt(EPS) of the direction */
         const msv_real inward = (*lo_set & (1u << i)) ? -r[i] : r[i];
         msv_real d = -r[i];
-        if (F & q->r.healthy & (1u << i)) {
+        if (F & prob->r.healthy & (1u << i)) {
             if (inward > MSV_SQRT(MSV_EPS) * rmax) {
                 released |= 1u << i;
             } else {
@@ -754,7 +758,7 @@ static MSV_NOINLINE int lean_norm_kkt(const lean_prob *q, msv_real *T, unsigned 
         gd += g[i] * d;
         curv += d * d;
         f += g[i] * g[i];
-        dlt[i] = q->c[i] * d; /* thrust units */
+        dlt[i] = prob->c[i] * d; /* thrust units */
     }
     if (!(gd < MSV_R(0)) || !(curv > MSV_R(0)) ||
         !(gd * gd > MSV_R(2e3) * MSV_EPS * f * curv)) {
@@ -764,32 +768,32 @@ static MSV_NOINLINE int lean_norm_kkt(const lean_prob *q, msv_real *T, unsigned 
     *hi_set &= ~released;
     U |= released;
     tmax = -gd / curv; /* the exact minimiser along the direction */
-    for (i = 0; i < q->r.n; ++i) {
+    for (i = 0; i < prob->r.n; ++i) {
         xs = (MSV_FABS(T[i]) > xs) ? MSV_FABS(T[i]) : xs;
         step = (MSV_FABS(dlt[i]) > step) ? MSV_FABS(dlt[i]) : step;
     }
-    msv_copy(T_old, T, q->r.n);
-    block = lean_move(q, T, dlt, U, tmax, xs, lo_set, hi_set, &alpha);
+    msv_copy(T_old, T, prob->r.n);
+    block = lean_move(prob, T, dlt, U, tmax, xs, lo_set, hi_set, &alpha);
     /* a step that loses the wrench ends the level at the last good point; a descent
      * direction blocked at once is optimal to precision */
-    if (lean_lost(q, T, T_old, &ns->e0, &ns->w0) ||
-        !(alpha * step > MSV_R(64) * q->t.tol_x * xs)) {
+    if (lean_lost(prob, T, T_old, &ns->e0, &ns->w0) ||
+        !(alpha * step > MSV_R(64) * prob->t.tol_x * xs)) {
         return LEAN_DONE;
     }
     ns->released = released;
-    lean_after_move(q, block, alpha, step, xs, &ns->released, &ns->no_release);
+    lean_after_move(prob, block, alpha, step, xs, &ns->released, &ns->no_release);
     return LEAN_MORE;
 }
 
 /* ||S (B T - tau)||^2 (the wrench over the healthy thrusters, failed ones are at 0) and the
  * residual y = S B T - S tau */
-static msv_real lean_obj(const lean_prob *q, const msv_real *T, msv_real y[6])
+static msv_real lean_obj(const lean_prob *prob, const msv_real *T, msv_real y[6])
 {
     msv_real e = MSV_R(0);
     unsigned j;
-    lean_wrench(q, T, q->r.healthy, y);
+    lean_wrench(prob, T, prob->r.healthy, y);
     for (j = 0; j < 6u; ++j) {
-        y[j] -= q->r.a->wrench_weight[j] * q->tau[j];
+        y[j] -= prob->r.a->wrench_weight[j] * prob->tau[j];
         e += y[j] * y[j];
     }
     return e;
@@ -799,25 +803,25 @@ static msv_real lean_obj(const lean_prob *q, const msv_real *T, msv_real y[6])
  * (healthy thrusters with a bound, on one side only), its thrusters on their bounds and
  * the others at t_start clipped; it replaces the clipped pseudo-inverse T when its
  * objective is not larger */
-static MSV_NOINLINE int lean_warm_pick(const lean_prob *q, const lean_start *ws, msv_real *T,
+static MSV_NOINLINE int lean_warm_pick(const lean_prob *prob, const lean_start *start, msv_real *T,
                                        unsigned *lo_set, unsigned *hi_set, msv_real r0[6])
 {
-    const unsigned both = ws->lo_set & ws->hi_set;
-    const unsigned wl = ws->lo_set & ws->bounded & q->r.healthy & ~both;
-    const unsigned wh = ws->hi_set & ws->bounded & q->r.healthy & ~both;
-    const msv_real *B = &q->r.a->B[0][0], *S = q->r.a->wrench_weight, *ts = ws->t_start;
-    const msv_real *const lo = q->lo, *const hi = q->hi;
+    const unsigned both = start->lo_set & start->hi_set;
+    const unsigned wl = start->lo_set & start->bounded & prob->r.healthy & ~both;
+    const unsigned wh = start->hi_set & start->bounded & prob->r.healthy & ~both;
+    const msv_real *B = &prob->r.a->B[0][0], *S = prob->r.a->wrench_weight, *ts = start->t_start;
+    const msv_real *const lo = prob->lo, *const hi = prob->hi;
     msv_real Tw[NM], rw[6], s0 = 0, s1 = 0, s2 = 0, s3 = 0, s4 = 0, s5 = 0, e = MSV_R(0);
     unsigned i;
     if ((wl | wh) == 0u) {
         return 0;
     }
-    for (i = 0; i < q->r.n; ++i) {
+    for (i = 0; i < prob->r.n; ++i) {
         const msv_real l = lo[i], h = hi[i];
         msv_real x = ts[i];
         x = (x > h) ? h : ((x < l) ? l : x);
         x = (wl & (1u << i)) ? l : ((wh & (1u << i)) ? h : x);
-        if (q->r.healthy & (1u << i)) {
+        if (prob->r.healthy & (1u << i)) {
             /* its wrench in the same pass (lean_obj's sums) */
             Tw[i] = x;
             MSV_BT_ADD(B, i, x);
@@ -832,12 +836,12 @@ static MSV_NOINLINE int lean_warm_pick(const lean_prob *q, const lean_start *ws,
     rw[4] = S[4] * s4;
     rw[5] = S[5] * s5;
     for (i = 0; i < 6u; ++i) {
-        rw[i] -= S[i] * q->tau[i];
+        rw[i] -= S[i] * prob->tau[i];
         e += rw[i] * rw[i];
     }
     /* the residual of the one chosen is the first of lean_level (r0) */
-    if (e <= lean_obj(q, T, r0)) {
-        msv_copy(T, Tw, q->r.n);
+    if (e <= lean_obj(prob, T, r0)) {
+        msv_copy(T, Tw, prob->r.n);
         msv_copy6(r0, rw);
         *lo_set = wl;
         *hi_set = wh;
@@ -846,48 +850,46 @@ static MSV_NOINLINE int lean_warm_pick(const lean_prob *q, const lean_start *ws,
 }
 
 /*
- * The guarantee of every solve: its first level never ends above its start (the clipped
- * pseudo-inverse, or the warm start when that was not worse). The level's steps lower the
- * objective, but one at the edge of working precision (an ill-conditioned free set: found
- * by the fuzzer) may raise it, and leave a later one to make up for it, which a budget may
- * stop first (fuzz/README.md, defect 5), or which may not come at all (defect 6: a vehicle
- * of extreme scales, the end 9 times the start). alloc_finish checks the end against the
- * start's objective lean_solve leaves in bx->e_start plus the rounding of the end's
- * wrench, and replaces one above it by the clipped start
- * (clipped_start).
+ * The one-level solve (no priorities), from the clipped pseudo-inverse T with its working
+ * set, or from the warm start when that is not worse.
+ *
+ * Its guarantee: the first level never ends above its start. The level's steps lower the
+ * objective, but one at the edge of working precision (an ill-conditioned free set, a
+ * vehicle of extreme scales) may raise it and leave a later step to make up for it, which
+ * a budget may stop first or which may not come at all. So alloc_finish checks the end
+ * against the start's objective, which lean_solve leaves in box->e_start, plus the rounding
+ * of the end's wrench, and replaces an end above it by the clipped start (clipped_start).
  */
-/* the one-level solve (no priorities), from the clipped pseudo-inverse T with its working
- * set, or from the warm start when that is not worse */
-static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], alloc_box *bx,
-                                    const lean_start *ws, msv_alloc_res *out)
+static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], alloc_box *box,
+                                    const lean_start *start, msv_alloc_res *out)
 {
-    const msv_real *const lo = bx->lo, *const hi = bx->hi;
+    const msv_real *const lo = box->lo, *const hi = box->hi;
     msv_real *const T = out->thrust;
-    unsigned *const lo_set = &bx->lo_set, *const hi_set = &bx->hi_set, *const sat = &bx->sat;
-    const msv_real scale = bx->scale;
-    lean_prob q;
-    lean_fac fac; /* the work buffer of both levels and the KKT test (lean_fac) */
+    unsigned *const lo_set = &box->lo_set, *const hi_set = &box->hi_set, *const sat = &box->sat;
+    const msv_real scale = box->scale;
+    lean_prob prob;
+    lean_work work; /* the work buffer of both levels and the KKT test (lean_work) */
     /* the hand-over: in, lean_level's first residual, from the warm start's choice; out,
      * lean_err of its end (e, wabs), when its last iteration had them */
-    msv_real *const hand = fac.u.l.hand;
-    unsigned its = 0u, budget = (ws->budget != 0u) ? ws->budget : 0xFFFFu;
+    msv_real *const hand = work.u.l.hand;
+    unsigned its = 0u, budget = (start->budget != 0u) ? start->budget : 0xFFFFu;
     int lv;
-    fac.have = 0;
-    fac.e0 = MSV_R(0); /* (lean_level sets it at its first iteration: lim >= 1) */
-    fac.mode = (ws->budget != 0u) ? LEAN_BUDGET : 0u;
-    q.r.a = a;
-    q.r.c = q.c;
-    q.r.n = a->n;
-    q.r.healthy = all_mask(a->n) & ~a->fault_mask;
-    q.lo = lo;
-    q.hi = hi;
-    q.tau = tau;
-    solve_tolerances(a, q.r.healthy, tau, scale, q.c, &q.t);
-    q.lim = (a->max_iter < budget) ? a->max_iter : budget;
-    if (ws->t_start != NULL) {
-        fac.mode |= lean_warm_pick(&q, ws, T, lo_set, hi_set, hand) ? LEAN_R0 : 0u;
+    work.have = 0;
+    work.e0 = MSV_R(0); /* (lean_level sets it at its first iteration: lim >= 1) */
+    work.mode = (start->budget != 0u) ? LEAN_BUDGET : 0u;
+    prob.r.a = a;
+    prob.r.c = prob.c;
+    prob.r.n = a->n;
+    prob.r.healthy = all_mask(a->n) & ~a->fault_mask;
+    prob.lo = lo;
+    prob.hi = hi;
+    prob.tau = tau;
+    solve_tolerances(a, prob.r.healthy, tau, scale, prob.c, &prob.t);
+    prob.lim = (a->max_iter < budget) ? a->max_iter : budget;
+    if (start->t_start != NULL) {
+        work.mode |= lean_warm_pick(&prob, start, T, lo_set, hi_set, hand) ? LEAN_R0 : 0u;
     }
-    lv = lean_level(&q, T, lo_set, hi_set, &its, sat, &fac);
+    lv = lean_level(&prob, T, lo_set, hi_set, &its, sat, &work);
     if (lv & LEAN_CAPPED) {
         out->capped = 1;
     }
@@ -901,25 +903,25 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], a
     } else {
         lean_nstate ns;
         int k;
-        q.lim = (a->max_iter < budget) ? a->max_iter : budget;
+        prob.lim = (a->max_iter < budget) ? a->max_iter : budget;
         ns.it = 0u;
         ns.no_release = 0u;
         ns.released = 0u;
-        if (lv & LEAN_EW) {
+        if (lv & LEAN_END_ERR) {
             ns.e0 = hand[0]; /* lean_err of this T, from lean_level's last iteration */
             ns.w0 = hand[1];
         } else {
-            ns.e0 = lean_err(&q, T, &ns.w0);
+            ns.e0 = lean_err(&prob, T, &ns.w0);
         }
         do {
-            k = lean_norm(&q, T, lo_set, hi_set, &ns, &fac);
+            k = lean_norm(&prob, T, lo_set, hi_set, &ns, &work);
             if (k == LEAN_KKT) {
-                /* fac.u.n.G: kkt_residual's scratch (the factor is formed again) */
-                (void)kkt_residual(&q.r, ALL_AXES, *lo_set, *hi_set, q.t.tol_n, fac.u.n.z,
-                                   fac.u.n.dlt, fac.u.n.G);
-                fac.have = 0;
-                fac.have_v = 0;
-                k = lean_norm_kkt(&q, T, lo_set, hi_set, &ns, &fac);
+                /* work.u.n.G: kkt_residual's scratch (the factor is formed again) */
+                (void)kkt_residual(&prob.r, ALL_AXES, *lo_set, *hi_set, prob.t.tol_n, work.u.n.z,
+                                   work.u.n.dlt, work.u.n.G);
+                work.have = 0;
+                work.have_v = 0;
+                k = lean_norm_descent(&prob, T, lo_set, hi_set, &ns, &work);
             }
         } while (k == LEAN_MORE);
         if (k == LEAN_CAPPED) {
@@ -927,5 +929,5 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], a
         }
         out->iterations += ns.it;
     }
-    bx->e_start = fac.e0; /* (alloc_finish's exit guard) */
+    box->e_start = work.e0; /* (alloc_finish's exit guard) */
 }

@@ -115,9 +115,8 @@ static unsigned general_case(unsigned k)
 
 static void test_general_sweep(void)
 {
-    /* 400 cases (20,000 ran clean in both precisions when this was written), and the seeds
-     * that take the rarer paths of the later levels, found by a search over them: 558
-     * (double: thrusters reaching their upper and lower bounds in the same step, and a
+    /* 400 cases, and the seeds that take the rarer paths of the later levels: 558 (double:
+     * thrusters reaching their upper and lower bounds in the same step, and a
      * degenerate-vertex descent blocked at once), 919 and 1086 (the same in float) */
     static const unsigned extra[] = {558u, 919u, 1086u};
     unsigned k, it, n_iter_max = 0u;

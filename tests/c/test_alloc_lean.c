@@ -1,5 +1,5 @@
 /*
- * The one-level allocator (the lean path of alloc.c) against the priority-level one (the
+ * The one-level allocator (the lean path, c_src/alloc/lean.inc) against the priority-level one (the
  * general path, an independent implementation), and msv_alloc_lost_dirs.
  *
  * Cross-check: when the box can give the whole wrench, every priority split has the same
@@ -111,19 +111,12 @@ static void lean_case(unsigned k, double amp, sweep_stats *st)
 
 static void test_lean_against_levels(void)
 {
-    /* the rarer paths (found by a 40,000-case run of this sweep in both precisions, all
-     * clean; the last four found again for the test vehicle generated from jiaolong.toml,
-     * whose thruster order and exact data moved the earlier ones off these paths, and the
-     * last three again after the interval test of a degenerate vertex with one dependent
-     * row took most cases off the non-negative least squares; a marker harness over
-     * 4 x 20,000 cases of this sweep): a fixed bound that depends on the passive ones in
-     * the KKT test, a step of its
-     * non-negative least squares, a release of the least-norm level with the free rows of
-     * full rank, a degenerate-vertex direction that does not descend, and one blocked at
-     * once; the last two found again (the same harness, 7 x 40,000 cases in double, 4 x
-     * 20,000 in float) after the first level's step of six free columns went through the
-     * row Gram: a least-norm step that loses the wrench and is undone (2922 at 2.5), and a
-     * descent direction blocked at once (3548 at 1.0; found in float only) */
+    /* cases of this sweep (seed, amplitude) that take the rarer paths: a fixed bound that
+     * depends on the passive ones in the KKT test, a step of its non-negative least
+     * squares, a release of the least-norm level with the free rows of full rank, a
+     * degenerate-vertex direction that does not descend, and one blocked at once; a
+     * least-norm step that loses the wrench and is undone (2922 at 2.5), and a descent
+     * direction blocked at once (3548 at 1.0, in the float build) */
     static const unsigned extra[] = {196u,  3876u, 2332u, 890u,  486u,  554u,  274u, 214u,
                                      1013u, 447u,  1399u, 3055u, 1416u, 867u,  8946u, 2922u,
                                      3548u};
@@ -147,12 +140,11 @@ static void test_lean_against_levels(void)
 
 /*
  * The least-norm level at degenerate vertices, where its KKT test is the non-negative
- * least squares the general solver uses too (kkt_residual in alloc.c): cases of this sweep
+ * least squares the general solver uses too (kkt_residual, c_src/alloc/kkt.inc): cases of this sweep
  * where a step along the NNLS residual's descent direction loses the wrench beyond its
- * rounding and is undone (the level ends at the last good point). Found with a marker
- * harness over 4 x 20,000 cases of the generator (amplitudes 1, 1.5, 2.5, 5; double build)
- * after the lean path moved to kkt_residual: 4 cases take that path, none a descent
- * direction blocked at once. The sweep above takes the NNLS itself (about one case in ten).
+ * rounding and is undone (the level ends at the last good point): these 4 cases of the
+ * generator take that path in the double build. The sweep above takes the NNLS itself
+ * (about one case in ten).
  */
 static void test_kkt_step_undone(void)
 {

@@ -196,11 +196,9 @@ static unsigned sweep_case(unsigned k)
 
 static void test_sweep_invariants(void)
 {
-    /* 600 cases; 200,000 of them ran clean in both precisions when this was written. The
-     * extra cases take the rarer paths of the later levels (thrusters reaching a bound in
-     * the same step, a degenerate-vertex descent blocked at once), found by a 20,000-case
-     * run of the double build; 6234 and 7425 (two thrusters reaching their lower bounds in
-     * the same step) by a 40,000-case run once the test vehicle became jiaolong.toml's */
+    /* 600 cases, and extra ones that take the rarer paths of the later levels (thrusters
+     * reaching a bound in the same step, a degenerate-vertex descent blocked at once; 6234
+     * and 7425: two thrusters reaching their lower bounds in the same step) */
     static const unsigned extra[] = {1114u, 1149u, 1162u, 1195u, 1742u, 2927u, 2929u,
                                      6234u, 7425u};
     unsigned k, n_iter_max = 0u, it;
