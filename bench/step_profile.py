@@ -34,9 +34,10 @@ from pathlib import Path
 import msvctl
 from msvctl import pil
 
-# functions of c_src/alloc.c and its parts c_src/alloc/*.inc (by prefix) and the helpers it calls on the allocation path:
-# its own share. memset, msv_all_finite and msv_copy are the allocator's on a step's good
-# path (the step calls them only with a pre-filter on, or on an error)
+# functions of c_src/alloc.c and its parts c_src/alloc/*.inc (by prefix) and the helpers it
+# calls on the allocation path: its own share. memset, msv_all_finite and msv_copy are the
+# allocator's on a step's good path (the step calls them only with a pre-filter on, or on an
+# error)
 ALLOC_PREFIXES = ("alloc_", "msv_alloc", "lsq_", "solve_level", "free_projector", "gram_pinv",
                   "lex_pinv", "msv_sym6_eig", "msv_chol6", "lean_", "pchol", "row_gram",
                   "step_size", "solve_tolerances", "general_", "kkt_", "level_", "rows_",

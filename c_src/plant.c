@@ -171,8 +171,8 @@ static msv_status check_call(const msv_plant *p, const msv_real *eta, const msv_
 }
 
 msv_status msv_plant_accel(const msv_plant *p, const msv_real eta[6], const msv_real nu[6],
-                           const msv_real *thrust, const msv_real d[6], msv_real nu_dot[6],
-                           msv_real w_true[6])
+                           const msv_real *thrust, const msv_real d[6],
+                           const msv_real current[6], msv_real nu_dot[6], msv_real w_true[6])
 {
     msv_att att;
     msv_status st = check_call(p, eta, nu, thrust, d, 6u);
@@ -182,8 +182,11 @@ msv_status msv_plant_accel(const msv_plant *p, const msv_real eta[6], const msv_
     if (nu_dot == NULL) {
         return MSV_E_NULL;
     }
+    if (current != NULL && !msv_all_finite(current, 6)) {
+        return MSV_E_NONFINITE;
+    }
     msv_att_eval(eta, &att);
-    return accel(p, &att, nu, thrust, d, NULL, nu_dot, w_true);
+    return accel(p, &att, nu, thrust, d, current, nu_dot, w_true);
 }
 
 /* x_dot = [J(eta) nu ; nu_dot]: the attitude's trigonometry once for J and g */
@@ -343,26 +346,6 @@ msv_status msv_plant_set_thrusters(msv_plant *p, const msv_real *time_constant,
         }
     }
     return MSV_OK;
-}
-
-msv_status msv_plant_accel_sea(const msv_plant *p, const msv_real eta[6], const msv_real nu[6],
-                               const msv_real *thrust, const msv_real d[6],
-                               const msv_real current[6], msv_real nu_dot[6],
-                               msv_real w_true[6])
-{
-    msv_att att;
-    msv_status st = check_call(p, eta, nu, thrust, d, 6u);
-    if (st != MSV_OK) {
-        return st;
-    }
-    if (nu_dot == NULL) {
-        return MSV_E_NULL;
-    }
-    if (current != NULL && !msv_all_finite(current, 6)) {
-        return MSV_E_NONFINITE;
-    }
-    msv_att_eval(eta, &att);
-    return accel(p, &att, nu, thrust, d, current, nu_dot, w_true);
 }
 
 /* The thrust at the end of one sub-step of h: exact first-order lag towards the held

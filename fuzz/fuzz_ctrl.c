@@ -445,7 +445,7 @@ static void do_plant(fz_reader *r, const msv_vehicle *v, const msv_ctrl_input *i
     } else {
         FZ_ASSERT(all_finite(eta, 6u) && all_finite(nu, 6u));
     }
-    st = msv_plant_accel(&p, in->eta, in->nu, last->thrust, dd, nud, w);
+    st = msv_plant_accel(&p, in->eta, in->nu, last->thrust, dd, NULL, nud, w);
     FZ_LOG("plant_accel", st);
     check_status(st);
     if (st == MSV_OK) {

@@ -117,14 +117,14 @@ def test_current_accel_matches_numpy_and_w_identity(jiaolong: msvctl.Vehicle) ->
         T = rng.uniform(-800, 800, 8)
         d = rng.uniform(-300, 300, 6)
         row = np.concatenate([rng.uniform(-0.5, 0.5, 3), rng.uniform(-0.01, 0.01, 3)])
-        acc, w = plant.accel_sea(eta, nu, T, d, row)
+        acc, w = plant.accel(eta, nu, T, d, row)
         want = _numpy_sea_accel(truth, eta, nu, T, d, row)
         np.testing.assert_allclose(acc, want, rtol=1e-10, atol=1e-12)
         lhs = Mn @ acc
         rhs = -model.residual(jiaolong, eta, nu) + Bn @ T + w
         np.testing.assert_allclose(lhs, rhs, rtol=0, atol=1e-9 * (1 + np.abs(lhs).max()))
         # a zero current is the current-free model (to rounding)
-        a0, _ = plant.accel_sea(eta, nu, T, d, np.zeros(6))
+        a0, _ = plant.accel(eta, nu, T, d, np.zeros(6))
         a1, _ = plant.accel(eta, nu, T, d)
         np.testing.assert_allclose(a0, a1, rtol=1e-12, atol=1e-15)
 

@@ -66,8 +66,8 @@ msv_status msv_sil_start(msv_sil_state *s, const msv_plant *p, const msv_sil_set
     msv_zero(zero, MSV_MAX_THRUSTERS);
     msv_copy6(s->eta, eta0);
     msv_copy6(s->nu, nu0);
-    st = su->sea ? msv_plant_accel_sea(p, s->eta, s->nu, zero, su->d, su->current, acc, s->w_now)
-                 : msv_plant_accel(p, s->eta, s->nu, zero, su->d, acc, s->w_now);
+    st = msv_plant_accel(p, s->eta, s->nu, zero, su->d, su->sea ? su->current : NULL, acc,
+                         s->w_now);
     if (st != MSV_OK) {
         s->fail_stage = MSV_SIL_STAGE_START;
         return st;

@@ -71,10 +71,15 @@ msv_status msv_plant_step(const msv_plant *p, msv_real eta[6], msv_real nu[6],
                           const msv_real *thrust, const msv_real *d, unsigned n_sub,
                           msv_real h, msv_real w_true[6], msv_real nu_dot[6]);
 
-/** Right-hand side: true acceleration and W at one instant (for checks and solvers). */
+/**
+ * Right-hand side: true acceleration nu_dot and W (may be NULL) at one instant (for checks
+ * and solvers), with the current row [v_c, v_c_dot] (NED; NULL = no current: the model
+ * without a current, as msv_plant_step integrates it; a row of zeros is the current model
+ * of msv_plant_step_sea, the same to rounding).
+ */
 msv_status msv_plant_accel(const msv_plant *p, const msv_real eta[6], const msv_real nu[6],
-                           const msv_real *thrust, const msv_real d[6], msv_real nu_dot[6],
-                           msv_real w_true[6]);
+                           const msv_real *thrust, const msv_real d[6],
+                           const msv_real current[6], msv_real nu_dot[6], msv_real w_true[6]);
 
 /**
  * Sets the thruster dynamics of msv_plant_step_sea: per thruster (truth.n_thrusters
@@ -112,12 +117,6 @@ msv_status msv_plant_step_sea(const msv_plant *p, msv_real eta[6], msv_real nu[6
                               const msv_real *d, const msv_real *current, unsigned n_sub,
                               msv_real h, msv_real *thrust_mean, msv_real w_true[6],
                               msv_real nu_dot[6]);
-
-/** msv_plant_accel with a current row [v_c, v_c_dot] (NED; NULL = no current). */
-msv_status msv_plant_accel_sea(const msv_plant *p, const msv_real eta[6], const msv_real nu[6],
-                               const msv_real *thrust, const msv_real d[6],
-                               const msv_real current[6], msv_real nu_dot[6],
-                               msv_real w_true[6]);
 
 #ifdef __cplusplus
 }

@@ -75,16 +75,30 @@ class Plant:
         )
 
     def accel(
-        self, eta: npt.ArrayLike, nu: npt.ArrayLike, thrust: npt.ArrayLike, d: npt.ArrayLike
+        self,
+        eta: npt.ArrayLike,
+        nu: npt.ArrayLike,
+        thrust: npt.ArrayLike,
+        d: npt.ArrayLike,
+        current: npt.ArrayLike | None = None,
     ) -> tuple[FloatArray, FloatArray]:
-        """True acceleration nu_dot and lumped disturbance W at one instant."""
+        """True acceleration nu_dot and lumped disturbance W at one instant, with the current
+        row ``[v_c, v_c_dot]`` (NED; ``None``: no current, the model :meth:`step`
+        integrates; a row of zeros is :meth:`step_sea`'s current model, the same to
+        rounding)."""
         be = self._be
         put(be, self._eta, vector(eta, 6, "eta"))
         put(be, self._nu, vector(nu, 6, "nu"))
         put(be, self._t, vector(thrust, self.n_thrusters, "thrust"))
         dd = be.ffi.new("msv_real[6]")
         put(be, dd, vector(d, 6, "d"))
-        st = be.lib.msv_plant_accel(self._p, self._eta, self._nu, self._t, dd, self._acc, self._w)
+        cc = be.ffi.NULL
+        if current is not None:
+            cc = be.ffi.new("msv_real[6]")
+            put(be, cc, vector(current, 6, "current"))
+        st = be.lib.msv_plant_accel(
+            self._p, self._eta, self._nu, self._t, dd, cc, self._acc, self._w
+        )
         check(be, st, "plant accel")
         return get(be, self._acc, (6,)), get(be, self._w, (6,))
 
@@ -171,28 +185,3 @@ class Plant:
             get(be, self._w, (6,)),
             get(be, self._acc, (6,)),
         )
-
-    def accel_sea(
-        self,
-        eta: npt.ArrayLike,
-        nu: npt.ArrayLike,
-        thrust: npt.ArrayLike,
-        d: npt.ArrayLike,
-        current: npt.ArrayLike | None = None,
-    ) -> tuple[FloatArray, FloatArray]:
-        """:meth:`accel` with a current row ``[v_c, v_c_dot]`` (NED; ``None`` = none)."""
-        be = self._be
-        put(be, self._eta, vector(eta, 6, "eta"))
-        put(be, self._nu, vector(nu, 6, "nu"))
-        put(be, self._t, vector(thrust, self.n_thrusters, "thrust"))
-        dd = be.ffi.new("msv_real[6]")
-        put(be, dd, vector(d, 6, "d"))
-        cc = be.ffi.NULL
-        if current is not None:
-            cc = be.ffi.new("msv_real[6]")
-            put(be, cc, vector(current, 6, "current"))
-        st = be.lib.msv_plant_accel_sea(
-            self._p, self._eta, self._nu, self._t, dd, cc, self._acc, self._w
-        )
-        check(be, st, "plant accel_sea")
-        return get(be, self._acc, (6,)), get(be, self._w, (6,))

@@ -535,12 +535,8 @@ def _loop_python(run: _Run, progress: Callable[[float], None] | None) -> None:
     applied = np.zeros(n_thr)
     known, lost_now, axes_now = 0, 0, 0
     release: tuple[int, ...] = ()  # NED axes whose reference follows the measurement
-    if sea:
-        _, w_now = plant.accel_sea(
-            eta, nu, applied, d_fine[0], None if c_fine is None else c_fine[0]
-        )
-    else:
-        _, w_now = plant.accel(eta, nu, np.zeros(n_thr), d_fine[0])
+    row0 = c_fine[0] if sea and c_fine is not None else None  # the current row at t_0
+    _, w_now = plant.accel(eta, nu, applied, d_fine[0], row0)
     every = max(1, n_steps // 50)
     stride = 2 * n_sub
     for k in range(n_steps):

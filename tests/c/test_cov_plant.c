@@ -81,33 +81,33 @@ static void test_init_and_argument_checks(void)
     CHECK_STATUS(msv_plant_init(&p, &t, &n), MSV_OK);
 
     /* msv_plant_accel */
-    CHECK_STATUS(msv_plant_accel(NULL, eta, nu, T, d, nd, w), MSV_E_NULL);
-    CHECK_STATUS(msv_plant_accel(&p, NULL, nu, T, d, nd, w), MSV_E_NULL);
-    CHECK_STATUS(msv_plant_accel(&p, eta, NULL, T, d, nd, w), MSV_E_NULL);
-    CHECK_STATUS(msv_plant_accel(&p, eta, nu, NULL, d, nd, w), MSV_E_NULL);
-    CHECK_STATUS(msv_plant_accel(&p, eta, nu, T, NULL, nd, w), MSV_E_NULL);
-    CHECK_STATUS(msv_plant_accel(&p, eta, nu, T, d, NULL, w), MSV_E_NULL);
-    CHECK_STATUS(msv_plant_accel(&z, eta, nu, T, d, nd, w), MSV_E_NOT_INIT);
+    CHECK_STATUS(msv_plant_accel(NULL, eta, nu, T, d, NULL, nd, w), MSV_E_NULL);
+    CHECK_STATUS(msv_plant_accel(&p, NULL, nu, T, d, NULL, nd, w), MSV_E_NULL);
+    CHECK_STATUS(msv_plant_accel(&p, eta, NULL, T, d, NULL, nd, w), MSV_E_NULL);
+    CHECK_STATUS(msv_plant_accel(&p, eta, nu, NULL, d, NULL, nd, w), MSV_E_NULL);
+    CHECK_STATUS(msv_plant_accel(&p, eta, nu, T, NULL, NULL, nd, w), MSV_E_NULL);
+    CHECK_STATUS(msv_plant_accel(&p, eta, nu, T, d, NULL, NULL, w), MSV_E_NULL);
+    CHECK_STATUS(msv_plant_accel(&z, eta, nu, T, d, NULL, nd, w), MSV_E_NOT_INIT);
     eta[1] = R(NAN);
-    CHECK_STATUS(msv_plant_accel(&p, eta, nu, T, d, nd, w), MSV_E_NONFINITE);
+    CHECK_STATUS(msv_plant_accel(&p, eta, nu, T, d, NULL, nd, w), MSV_E_NONFINITE);
     eta[1] = R(0);
     nu[1] = R(INFINITY);
-    CHECK_STATUS(msv_plant_accel(&p, eta, nu, T, d, nd, w), MSV_E_NONFINITE);
+    CHECK_STATUS(msv_plant_accel(&p, eta, nu, T, d, NULL, nd, w), MSV_E_NONFINITE);
     nu[1] = R(0);
     T[7] = R(NAN);
-    CHECK_STATUS(msv_plant_accel(&p, eta, nu, T, d, nd, w), MSV_E_NONFINITE);
+    CHECK_STATUS(msv_plant_accel(&p, eta, nu, T, d, NULL, nd, w), MSV_E_NONFINITE);
     T[7] = R(0);
     d[5] = R(NAN);
-    CHECK_STATUS(msv_plant_accel(&p, eta, nu, T, d, nd, w), MSV_E_NONFINITE);
+    CHECK_STATUS(msv_plant_accel(&p, eta, nu, T, d, NULL, nd, w), MSV_E_NONFINITE);
     d[5] = R(0);
     /* at rest, level, neutral, no thrust: no acceleration; w_true may be NULL */
-    CHECK_STATUS(msv_plant_accel(&p, eta, nu, T, d, nd, NULL), MSV_OK);
+    CHECK_STATUS(msv_plant_accel(&p, eta, nu, T, d, NULL, nd, NULL), MSV_OK);
     CHECK(test_maxabs(nd, 6) == 0.0);
     /* a corrupted nominal model inside the (caller-owned) plant is refused */
     {
         msv_plant bad = p;
         bad.M_n[1][1] = R(NAN);
-        CHECK_STATUS(msv_plant_accel(&bad, eta, nu, T, d, nd, w), MSV_E_NONFINITE);
+        CHECK_STATUS(msv_plant_accel(&bad, eta, nu, T, d, NULL, nd, w), MSV_E_NONFINITE);
     }
 
     /* msv_plant_step */
@@ -206,9 +206,9 @@ static void test_accel_w_overflow(void)
     nominal.d_quad[0] = R(1e4); /* n_n = 100 MAX: overflows */
     CHECK_STATUS(msv_plant_init(&p, &truth, &nominal), MSV_OK);
     nu[0] = R(u);
-    CHECK_STATUS(msv_plant_accel(&p, eta, nu, T, d, nd, NULL), MSV_OK); /* nu_dot alone is fine */
+    CHECK_STATUS(msv_plant_accel(&p, eta, nu, T, d, NULL, nd, NULL), MSV_OK); /* nu_dot alone is fine */
     CHECK(isfinite(nd[0]) && nd[0] < 0.0);
-    CHECK_STATUS(msv_plant_accel(&p, eta, nu, T, d, nd, w), MSV_E_NONFINITE);
+    CHECK_STATUS(msv_plant_accel(&p, eta, nu, T, d, NULL, nd, w), MSV_E_NONFINITE);
 }
 
 int main(void)

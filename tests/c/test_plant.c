@@ -17,7 +17,7 @@ static void test_rest_and_pure_disturbance(void)
     test_vehicle(&v);
     CHECK_STATUS(msv_plant_init(&p, &v, &v), MSV_OK);
     /* neutral and level at rest with no input: no acceleration, no disturbance */
-    CHECK_STATUS(msv_plant_accel(&p, eta, nu, T, d, nu_dot, w), MSV_OK);
+    CHECK_STATUS(msv_plant_accel(&p, eta, nu, T, d, NULL, nu_dot, w), MSV_OK);
     for (i = 0; i < 6; ++i) {
         CHECK(nu_dot[i] == R(0));
         CHECK(w[i] == R(0));
@@ -25,7 +25,7 @@ static void test_rest_and_pure_disturbance(void)
     /* truth == nominal: W is the external disturbance itself and M nu_dot = d */
     d[0] = R(400);
     d[4] = R(-250);
-    CHECK_STATUS(msv_plant_accel(&p, eta, nu, T, d, nu_dot, w), MSV_OK);
+    CHECK_STATUS(msv_plant_accel(&p, eta, nu, T, d, NULL, nu_dot, w), MSV_OK);
     CHECK_STATUS(msv_model_mass_matrix(&v, M), MSV_OK);
     for (i = 0; i < 6; ++i) {
         double Ma = 0.0;
@@ -98,7 +98,7 @@ static void test_true_disturbance_identity(void)
     }
     tru.thruster_pos[0][0] = R(-4.0);
     CHECK_STATUS(msv_plant_init(&p, &tru, &nom), MSV_OK);
-    CHECK_STATUS(msv_plant_accel(&p, eta, nu, T, d, nu_dot, w), MSV_OK);
+    CHECK_STATUS(msv_plant_accel(&p, eta, nu, T, d, NULL, nu_dot, w), MSV_OK);
     CHECK_STATUS(msv_model_mass_matrix(&nom, Mn), MSV_OK);
     CHECK_STATUS(msv_model_residual(&nom, Mn, eta, nu, n_n), MSV_OK);
     CHECK_STATUS(msv_thruster_matrix(&nom, Bn), MSV_OK);

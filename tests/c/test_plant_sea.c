@@ -1,6 +1,6 @@
 /* The sea in the SIL plant (plant.h, issue 8): thruster dynamics against their exact
  * responses, the ocean current against the closed-form surge drift and the W identity,
- * and every argument check of msv_plant_set_thrusters / _step_sea / _accel_sea. */
+ * and every argument check of msv_plant_set_thrusters / _step_sea and msv_plant_accel with a current. */
 #include "test_vehicle.h"
 
 #define NSUB 10u
@@ -48,18 +48,18 @@ static void test_argument_checks(void)
     CHECK_STATUS(msv_plant_set_thrusters(&p, NULL, NULL, NULL), MSV_OK);
     CHECK(test_maxabs(p.thr_time_constant, NT) == 0.0);
 
-    /* msv_plant_accel_sea */
-    CHECK_STATUS(msv_plant_accel_sea(NULL, eta, nu, th, d, cur, nd, w), MSV_E_NULL);
-    CHECK_STATUS(msv_plant_accel_sea(&p, eta, nu, th, d, cur, NULL, w), MSV_E_NULL);
+    /* msv_plant_accel */
+    CHECK_STATUS(msv_plant_accel(NULL, eta, nu, th, d, cur, nd, w), MSV_E_NULL);
+    CHECK_STATUS(msv_plant_accel(&p, eta, nu, th, d, cur, NULL, w), MSV_E_NULL);
     cur[4] = R(INFINITY);
-    CHECK_STATUS(msv_plant_accel_sea(&p, eta, nu, th, d, cur, nd, w), MSV_E_NONFINITE);
+    CHECK_STATUS(msv_plant_accel(&p, eta, nu, th, d, cur, nd, w), MSV_E_NONFINITE);
     cur[4] = R(0);
-    CHECK_STATUS(msv_plant_accel_sea(&p, eta, nu, th, d, NULL, nd, NULL), MSV_OK);
+    CHECK_STATUS(msv_plant_accel(&p, eta, nu, th, d, NULL, nd, NULL), MSV_OK);
     CHECK(test_maxabs(nd, 6) == 0.0);
     /* finite nu and current whose difference overflows: nu_r is refused */
     nu[0] = R(MAX_REAL);
     cur[0] = R(-MAX_REAL);
-    CHECK_STATUS(msv_plant_accel_sea(&p, eta, nu, th, d, cur, nd, w), MSV_E_NONFINITE);
+    CHECK_STATUS(msv_plant_accel(&p, eta, nu, th, d, cur, nd, w), MSV_E_NONFINITE);
     nu[0] = R(0);
     cur[0] = R(0.1);
 

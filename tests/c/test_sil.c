@@ -174,7 +174,7 @@ static void test_plain_run_is_the_loop_by_hand(void)
     memset(zero, 0, sizeof zero);
     memcpy(eta, B.eta0, sizeof eta);
     memcpy(nu, B.nu0, sizeof nu);
-    CHECK_STATUS(msv_plant_accel(&B.plant, eta, nu, zero, B.d, acc, w), MSV_OK);
+    CHECK_STATUS(msv_plant_accel(&B.plant, eta, nu, zero, B.d, NULL, acc, w), MSV_OK);
     for (k = 0; k < N; ++k) {
         for (j = 0; j < 6; ++j) {
             CHECK(A.eta[6 * k + j] == eta[j] && A.nu[6 * k + j] == nu[j]);

@@ -115,7 +115,7 @@ unsigned msv_sil_release_mask(unsigned lost_axes);
 
 /**
  * Starts a run at (eta0, nu0): W at t_0 with zero thrust (msv_plant_accel, or
- * msv_plant_accel_sea with the current row 0 when sea = 1), no faults known. On error
+ * msv_plant_accel with the current row 0 when sea = 1), no faults known. On error
  * the state says where (fail_stage START for the plant's status, ARGS for a bad setup).
  */
 msv_status msv_sil_start(msv_sil_state *s, const msv_plant *p, const msv_sil_setup *su,
