@@ -159,7 +159,7 @@ static MSV_NOINLINE unsigned kkt_general(const lsq_rows *p, unsigned rmask, unsi
  * 2 |r| del + del^2.
  */
 static MSV_NOINLINE int step_worsens(const lsq_prob *p, unsigned lmask, unsigned rmask,
-                                  const msv_real *x_old, const msv_real *x)
+                                     const msv_real *x_old, const msv_real *x)
 {
     msv_real r0[6], r1[6], wabs = MSV_R(0), del;
     unsigned i, j, lev;

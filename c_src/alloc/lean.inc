@@ -7,7 +7,7 @@
 #define LEAN_DONE 0
 #define LEAN_CAPPED 1
 #define LEAN_UNIQUE 2 /* lean_level: the minimiser proved unique */
-#define LEAN_END_ERR 4     /* lean_level: lean_err of its end in the hand-over */
+#define LEAN_END_ERR 4 /* lean_level: lean_err of its end in the hand-over */
 
 static msv_real lean_resid(const lean_prob *prob, const msv_real *T, msv_real r[6]);
 
@@ -220,9 +220,9 @@ typedef struct lean_work {
 /* l's r, dlt and hand lie beyond n's v and the row factor (G's first 21 values), and T_old
  * follows z (kkt_residual's V) (C99: a negative array size otherwise) */
 typedef char lean_work_layout[(offsetof(lean_work, u.l.r) >= offsetof(lean_work, u.n.G) +
-                                                             21u * sizeof(msv_real) &&
-                              offsetof(lean_work, u.n.T_old) == offsetof(lean_work, u.n.z) +
-                                                                NM * sizeof(msv_real))
+                                                               21u * sizeof(msv_real) &&
+                               offsetof(lean_work, u.n.T_old) == offsetof(lean_work, u.n.z) +
+                                                                 NM * sizeof(msv_real))
                                  ? 1
                                  : -1];
 
@@ -725,8 +725,9 @@ static MSV_NOINLINE int lean_norm(const lean_prob *prob, msv_real *T, unsigned *
 /* the step of lean_norm's iteration ns->it along kkt_residual's residual r (in
  * work->u.n.dlt; g in work->u.n.z): LEAN_DONE when it proves the vertex optimal (or its
  * direction is blocked at once, or loses the wrench), else LEAN_MORE */
-static MSV_NOINLINE int lean_norm_descent(const lean_prob *prob, msv_real *T, unsigned *lo_set,
-                                      unsigned *hi_set, lean_nstate *ns, lean_work *work)
+static MSV_NOINLINE int lean_norm_descent(const lean_prob *prob, msv_real *T,
+                                          unsigned *lo_set, unsigned *hi_set, lean_nstate *ns,
+                                          lean_work *work)
 {
     msv_real *const T_old = work->u.n.T_old, *const dlt = work->u.n.dlt;
     const msv_real *const g = work->u.n.z, *const r = dlt;

@@ -152,11 +152,43 @@ static void test_errors_leave_state(void)
     CHECK(memcmp(eta, eta0, sizeof eta) != 0);
 }
 
+/* Without a current (NULL) msv_plant_accel is the model msv_plant_step integrates: at the
+ * end of a step, the nu_dot and W the step returns (its own right-hand side there) are
+ * msv_plant_accel's at that state, thrust and disturbance, bit for bit; a current row of
+ * zeros is the current model, the same to rounding only (its Coriolis terms are formed per
+ * mass matrix, not from their sum: 256 EPS of the terms' scale) */
+static void test_accel_is_the_step_model(void)
+{
+    msv_vehicle v, tru;
+    msv_plant p;
+    msv_real eta[6] = {R(1), R(-2), R(30), R(0.1), R(-0.05), R(0.7)};
+    msv_real nu[6] = {R(0.4), R(-0.1), R(0.05), R(0.01), R(-0.02), R(0.03)};
+    msv_real T[8] = {R(300), R(-200), R(150), R(100), R(-400), R(250), R(80), R(-60)};
+    msv_real d[6 * (2u * 3u + 1u)], zero[6] = {0, 0, 0, 0, 0, 0};
+    msv_real w_end[6], a_end[6], a[6], w[6], a0[6], w0[6];
+    unsigned i;
+    test_vehicle(&v);
+    tru = v;
+    tru.d_quad[0] = R(1.3 * tv_dquad[0]);
+    CHECK_STATUS(msv_plant_init(&p, &tru, &v), MSV_OK);
+    for (i = 0; i < 6u * (2u * 3u + 1u); ++i) {
+        d[i] = R(40.0 * sin(0.7 * (double)i));
+    }
+    CHECK_STATUS(msv_plant_step(&p, eta, nu, T, d, 3u, R(0.02), w_end, a_end), MSV_OK);
+    CHECK_STATUS(msv_plant_accel(&p, eta, nu, T, &d[6u * 6u], NULL, a, w), MSV_OK);
+    CHECK(memcmp(a, a_end, sizeof a) == 0 && memcmp(w, w_end, sizeof w) == 0);
+    CHECK_STATUS(msv_plant_accel(&p, eta, nu, T, &d[6u * 6u], zero, a0, w0), MSV_OK);
+    for (i = 0; i < 6u; ++i) {
+        CHECK_NEAR(a0[i], a[i], 256.0 * TEST_EPS * (fabs((double)a[i]) + 1.0));
+    }
+}
+
 int main(void)
 {
     test_rest_and_pure_disturbance();
     test_free_sinking();
     test_true_disturbance_identity();
     test_errors_leave_state();
+    test_accel_is_the_step_model();
     return check_report("test_plant");
 }
