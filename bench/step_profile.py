@@ -34,13 +34,14 @@ from pathlib import Path
 import msvctl
 from msvctl import pil
 
-# functions of c_src/alloc.c (by prefix) and the helpers it calls on the allocation path:
-# its own share. memset, msv_all_finite and msv_copy are the allocator's on a step's good
-# path (the step calls them only with a pre-filter on, or on an error)
+# functions of c_src/alloc.c and its parts c_src/alloc/*.inc (by prefix) and the helpers it
+# calls on the allocation path: its own share. memset, msv_all_finite and msv_copy are the
+# allocator's on a step's good path (the step calls them only with a pre-filter on, or on an
+# error)
 ALLOC_PREFIXES = ("alloc_", "msv_alloc", "lsq_", "solve_level", "free_projector", "gram_pinv",
                   "lex_pinv", "msv_sym6_eig", "msv_chol6", "lean_", "pchol", "row_gram",
                   "step_size", "solve_tolerances", "general_", "kkt_", "level_", "rows_",
-                  "null_apply", "held_lost", "thruster_box", "apply_pinv", "gram_")  # fmt: skip
+                  "null_apply", "step_worsens", "thruster_box", "apply_pinv", "gram_")  # fmt: skip
 ALLOC_HELPERS = frozenset(("msv_matB_vec", "msv_all_finite", "msv_copy", "memset"))
 
 
