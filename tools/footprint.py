@@ -17,10 +17,14 @@ Cross-builds the library with cmake/arm-none-eabi.cmake and reports:
 - the same measured on the target by stack painting (PIL firmware in QEMU, python/
   msvctl/pil.py): init, and steps with thrusters free and saturated;
 - the undefined symbols of the archive: no heap (malloc & co.), no stdio, and, in the
-  float build, no soft-float double helper (__aeabi_d*: a double operation by mistake).
+  float build, no soft-float double helper (__aeabi_d*: a double operation by mistake);
+- every figure above against its budget in firmware/budgets.toml (flash, stack static and
+  painted, sizeof(msv_ctrl) in float): a table of budget, limit and figure, and exit
+  status 1 when one is exceeded (``--budgets FILE`` reads another file).
 
 Usage: python tools/footprint.py [--json OUT.json] [--markdown OUT.md] [--no-pil]
-       [--build-dir DIR]. tests/test_firmware_build.py runs it in CI.
+       [--build-dir DIR] [--budgets FILE]. tests/test_firmware_build.py runs it in CI and
+       asserts the budgets (check_budgets).
 """
 
 from __future__ import annotations
@@ -343,6 +347,64 @@ def measured_on_target() -> dict[str, Any]:
     return out
 
 
+# ---- the budgets (firmware/budgets.toml) ---------------------------------------------------
+
+BUDGETS = ROOT / "firmware" / "budgets.toml"
+
+
+def budget_figures(rep: dict[str, Any]) -> dict[str, tuple[float, str]]:
+    """The report's figure for each budget it measures: name -> (figure, where measured)."""
+    o2, os_ = rep["builds"]["m4f_float_O2"], rep["builds"]["m4f_float_Os"]
+    st = o2["stack_static"]
+    out: dict[str, tuple[float, str]] = {
+        "flash.init_step_O2": (o2["linked_init_step"]["msvctl"]["flash"],
+                               "link_check.c, M4F float -O2, --gc-sections"),
+        "flash.init_step_Os": (os_["linked_init_step"]["msvctl"]["flash"],
+                               "link_check.c, M4F float -Os, --gc-sections"),
+        "stack.step_static": (st["msv_ctrl_step_one_level"]["bytes"],
+                              "msv_ctrl_step without priorities, -fstack-usage, M4F -O2"),
+        "stack.step_static_priorities": (st["msv_ctrl_step"]["bytes"],
+                                         "msv_ctrl_step, -fstack-usage, M4F -O2"),
+        "stack.init_static": (st["msv_ctrl_init"]["bytes"], "msv_ctrl_init, -fstack-usage, M4F -O2"),
+        "ram.sizeof_ctrl_float": (rep["sizeof_float_m4f"]["msv_ctrl"], "probe object, M4F float"),
+    }  # fmt: skip
+    m = rep.get("measured")
+    if m:
+        kinds = [k for k in m if k != "paper_dob_mpc"]
+        out["stack.step_painted"] = (
+            max([float(m[k]["step_stack_max"]) for k in kinds] + [m["paper_dob_mpc"]["step_stack_max"]]),
+            "painted, far-off saturated steps of every kind and the paper scenario (PIL)",
+        )  # fmt: skip
+        out["stack.init_painted"] = (max(float(m[k]["init_stack"]) for k in kinds),
+                                     "painted, msv_ctrl_init of every kind (PIL)")  # fmt: skip
+    return out
+
+
+def check_budgets(rep: dict[str, Any], path: Path = BUDGETS) -> tuple[list[str], list[str]]:
+    """Every figure of the report that has a budget in ``path``, against it.
+
+    Returns (rows, exceeded): a Markdown row per budget (name, limit, figure, verdict) and
+    the message of each budget exceeded (its name, limit and figure; empty: all met).
+    """
+    _msvctl()
+    from msvctl import pil
+
+    budgets = pil.load_budgets(path)
+    rows, exceeded = [], []
+    for name, (value, what) in budget_figures(rep).items():
+        b = budgets.get(name)
+        if b is None:
+            raise RuntimeError(f"{path} has no budget {name}")
+        try:
+            b.check(value, what)
+            verdict = "met"
+        except pil.BudgetExceeded as exc:
+            exceeded.append(str(exc))
+            verdict = "**EXCEEDED**"
+        rows.append(f"| {name} | {b.limit:,} {b.unit} | {value:,.0f} {b.unit} | {verdict} |")
+    return rows, exceeded
+
+
 # ---- the report ------------------------------------------------------------------------------
 
 
@@ -456,6 +518,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--markdown", type=Path, help="write the tables as Markdown")
     ap.add_argument("--no-pil", action="store_true", help="skip the measurement on the target")
     ap.add_argument("--build-dir", type=Path, help="build folder (default: a temporary one)")
+    ap.add_argument("--budgets", type=Path, default=BUDGETS, help="the budgets file")
     args = ap.parse_args(argv)
     tmp = None
     build_root = args.build_dir
@@ -467,13 +530,18 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         if tmp is not None and os.environ.get("MSVCTL_KEEP_BUILD") is None:
             shutil.rmtree(tmp, ignore_errors=True)
-    text = markdown(rep)
+    rows, exceeded = check_budgets(rep, args.budgets)
+    text = markdown(rep) + "\n".join(
+        ["", f"| budget ({args.budgets.name}) | limit | measured | |", "|---|---|---|---|", *rows]
+    ) + "\n"
     print(text)
+    for msg in exceeded:
+        print(f"footprint: {msg}", file=sys.stderr)
     if args.json:
         args.json.write_text(json.dumps(rep, indent=1))
     if args.markdown:
         args.markdown.write_text(text)
-    return 0
+    return 1 if exceeded else 0
 
 
 if __name__ == "__main__":

@@ -32,6 +32,7 @@ import struct
 import subprocess
 import tempfile
 import time
+import tomllib
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -46,6 +47,8 @@ from msvctl.controller import KINDS, Controller, StepOutput
 from msvctl.errors import ControllerError, MsvError
 
 __all__ = [
+    "Budget",
+    "BudgetExceeded",
     "PilController",
     "PilError",
     "PilTarget",
@@ -53,7 +56,9 @@ __all__ = [
     "ToolchainError",
     "Tools",
     "build_firmware",
+    "check_budget",
     "find_tools",
+    "load_budgets",
     "report_target",
     "run_controllers_pil",
     "simulate_pil",
@@ -114,6 +119,84 @@ class PilError(MsvError):
 
 class ToolchainError(PilError):
     """A tool the PIL run needs is missing; the message names the Debian package."""
+
+
+class BudgetExceeded(PilError):
+    """A measured figure is above its budget of ``firmware/budgets.toml`` (the message
+    names the budget, its limit and the figure)."""
+
+
+# ---- the budgets (firmware/budgets.toml) -----------------------------------------------
+
+#: the unit of each table of firmware/budgets.toml
+BUDGET_UNITS = {"instructions": "instructions", "stack": "B", "ram": "B", "flash": "B"}
+
+
+@dataclass(frozen=True)
+class Budget:
+    """One limit of ``firmware/budgets.toml``."""
+
+    name: str  #: "table.key", e.g. "instructions.step_free"
+    limit: int  #: the largest figure allowed
+    unit: str  #: "instructions" or "B"
+    path: str  #: the file it was read from
+
+    def check(self, measured: float, what: str = "") -> None:
+        """Raise :class:`BudgetExceeded` when ``measured`` is above the limit.
+
+        Args:
+            measured: the figure (instructions or bytes).
+            what: where it was measured, for the message.
+        """
+        if not measured <= self.limit:
+            where = f" ({what})" if what else ""
+            raise BudgetExceeded(
+                f"budget {self.name} exceeded{where}: measured {measured:,.0f} {self.unit}, "
+                f"limit {self.limit:,} {self.unit} ({self.path})"
+            )
+
+
+def load_budgets(path: str | Path | None = None) -> dict[str, Budget]:
+    """The budgets of ``path`` (default: ``firmware/budgets.toml`` of :func:`source_dir`),
+    keyed ``"table.key"``.
+
+    Raises:
+        PilError: the file is missing, or an entry is not a non-negative integer of a known
+            table.
+    """
+    file = Path(path) if path is not None else source_dir() / "firmware" / "budgets.toml"
+    try:
+        data = tomllib.loads(file.read_text(encoding="utf-8"))
+    except (OSError, tomllib.TOMLDecodeError) as exc:
+        raise PilError(f"cannot read the budgets {file}: {exc}") from None
+    out: dict[str, Budget] = {}
+    for table, entries in data.items():
+        if table not in BUDGET_UNITS or not isinstance(entries, dict):
+            raise PilError(f"{file}: unknown budget table [{table}] (known: "
+                           f"{', '.join(BUDGET_UNITS)})")  # fmt: skip
+        for key, value in entries.items():
+            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+                raise PilError(f"{file}: {table}.{key} must be a non-negative integer, "
+                               f"got {value!r}")  # fmt: skip
+            out[f"{table}.{key}"] = Budget(f"{table}.{key}", value, BUDGET_UNITS[table], str(file))
+    return out
+
+
+def check_budget(
+    name: str,
+    measured: float,
+    what: str = "",
+    budgets: dict[str, Budget] | None = None,
+) -> None:
+    """Check one figure against its budget (``name`` as ``"table.key"``).
+
+    Raises:
+        BudgetExceeded: the figure is above the limit. PilError: no such budget.
+    """
+    table = budgets if budgets is not None else load_budgets()
+    if name not in table:
+        raise PilError(f"no budget {name!r} (known: {', '.join(sorted(table))})")
+    table[name].check(measured, what)
 
 
 @dataclass(frozen=True)
