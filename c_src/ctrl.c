@@ -39,6 +39,8 @@ msv_status msv_ctrl_config_default(msv_ctrl_config *cfg)
      * (57 at 89 deg, 573 at 89.9 deg); a manned submersible never dives this steep */
     cfg->pitch_limit = MSV_R(80.0 * MSV_CTRL_PI / 180.0);
     cfg->observer_order = 1u;
+    /* the bounded worst-case step (ctrl.h, docs/firmware.md) */
+    cfg->alloc_step_iter = MSV_CTRL_STEP_ITER_DEFAULT;
     /* pose_filter_gain and velocity_filter_bandwidth stay 0 (off) from the memset */
     return MSV_OK;
 }

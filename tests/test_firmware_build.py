@@ -1,8 +1,8 @@
 """The firmware half: the C library cross-built for Cortex-M4F (cmake/arm-none-eabi.cmake,
 single precision), with no heap, no writable data, and a bare-metal program that links;
 the floating-point policy (no contraction, -ffast-math refused); the footprint report of
-tools/footprint.py (flash, RAM, sizeof, stack static and measured on the target) and the
-Cortex-M7 double build.
+tools/footprint.py (flash, RAM, sizeof, stack static and measured on the target), asserted
+against firmware/budgets.toml, and the Cortex-M7 double build.
 
 Needs Debian's gcc-arm-none-eabi and libnewlib-arm-none-eabi (installed by .ci/run); without
 them the tests skip, except under CI=true where that is a failure.
@@ -181,6 +181,18 @@ def test_footprint_stack_static_bounds_the_measured(footprint: dict[str, Any]) -
         assert m[kind]["step_stack_max"] <= one["bytes"] + libm_frames, kind
         assert m[kind]["saturated_steps"] > 0, kind  # the far-off steps saturate
     assert 0 < m["paper_dob_mpc"]["step_stack_max"] <= m["dob-mpc"]["step_stack_max"]
+
+
+def test_footprint_within_budgets(footprint: dict[str, Any]) -> None:
+    """Flash (init + step at -O2 and -Os), stack (static and painted, init and step),
+    sizeof(msv_ctrl) in float: each figure of the report against firmware/budgets.toml; a
+    figure above its limit fails naming the budget, its limit and the figure."""
+    import footprint as fp  # tools/footprint.py
+
+    assert set(fp.budget_figures(footprint)) == fp.FOOTPRINT_BUDGETS  # every one measured
+    rows, exceeded = fp.check_budgets(footprint)
+    print("\n" + "\n".join(rows))
+    assert not exceeded, "\n".join(exceeded)
 
 
 def test_firmware_doc_main_loop_compiles(tmp_path: Path) -> None:

@@ -10,6 +10,11 @@ thrust difference as the same force difference): the thrust sequences of DOB-MPC
 THRUST_RTOL of the run's largest thrust (measured: 6.4e-6), and Table 1 to TABLE_RTOL (the
 issue's 1 %; measured: 1.9e-5).
 
+Budgets: instructions, stack and sizeof measured on the target are asserted against
+firmware/budgets.toml (msvctl.pil.check_budget: a figure above its limit fails naming the
+budget, the limit and the figure). Instruction counts are exact to one SysTick tick (40
+instructions) and deterministic, so they may be asserted.
+
 Needs gcc-arm-none-eabi, libnewlib-arm-none-eabi, qemu-system-arm and cmake; without them
 the tests skip (and fail under CI=true, tests/toolcheck.py).
 """
@@ -17,9 +22,12 @@ the tests skip (and fail under CI=true, tests/toolcheck.py).
 from __future__ import annotations
 
 import dataclasses
+import importlib.util
+import json
 import os
 import re
 import struct
+import sys
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -34,8 +42,28 @@ from toolcheck import require
 
 ROOT = Path(__file__).resolve().parents[1]
 PROTO = ROOT / "firmware" / "pil" / "pil_proto.h"
+BUDGETS = ROOT / "firmware" / "budgets.toml"
+ADVERSARIAL = ROOT / "bench" / "results" / "pil_adversarial.json"
 THRUST_RTOL = 1e-4
 TABLE_RTOL = 0.01
+#: the budgets these tests assert (the others: tests/test_firmware_build.py via footprint)
+PIL_BUDGETS = {"instructions.step_free", "instructions.step_saturated_default",
+               "instructions.step_saturated_budget3"}  # fmt: skip
+
+
+def _budgets() -> dict[str, pil.Budget]:
+    return pil.load_budgets(BUDGETS)
+
+
+def _bench_adversarial():  # type: ignore[no-untyped-def]
+    """bench/pil_adversarial.py as a module (its generators drive the CI sample)."""
+    spec = importlib.util.spec_from_file_location("pil_adversarial",
+                                                  ROOT / "bench" / "pil_adversarial.py")
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules.setdefault("pil_adversarial", mod)
+    spec.loader.exec_module(mod)
+    return mod
 
 
 # ---- no tools needed ---------------------------------------------------------------------
@@ -80,10 +108,40 @@ def test_missing_qemu_names_its_package(monkeypatch: pytest.MonkeyPatch) -> None
     try:
         pil.find_tools(need_qemu=False)
     except pil.ToolchainError as exc:
-        pytest.skip(str(exc))
+        require(False, str(exc))  # a skip, but a failure under CI=true
     monkeypatch.setenv("MSVCTL_QEMU", "/nonexistent/qemu-system-arm")
     with pytest.raises(pil.ToolchainError, match="Debian package qemu-system-arm"):
         pil.find_tools()
+
+
+def test_every_budget_has_a_check() -> None:
+    """Every entry of firmware/budgets.toml is asserted somewhere: the instruction budgets
+    here, the others by tools/footprint.py (tests/test_firmware_build.py)."""
+    sys.path.insert(0, str(ROOT / "tools"))
+    import footprint
+
+    names = set(_budgets())
+    assert names == PIL_BUDGETS | footprint.FOOTPRINT_BUDGETS, names ^ (
+        PIL_BUDGETS | footprint.FOOTPRINT_BUDGETS)
+
+
+def test_a_figure_above_its_budget_fails_naming_budget_limit_and_figure(tmp_path: Path) -> None:
+    b = _budgets()["instructions.step_free"]
+    b.check(b.limit)  # at the limit: met
+    with pytest.raises(pil.BudgetExceeded) as ei:
+        pil.check_budget("instructions.step_free", b.limit + 40, "a planted step", _budgets())
+    msg = str(ei.value)
+    assert "instructions.step_free" in msg and f"limit {b.limit:,}" in msg, msg
+    assert f"measured {b.limit + 40:,}" in msg and "a planted step" in msg, msg
+    with pytest.raises(pil.PilError, match="no budget"):
+        pil.check_budget("instructions.nothing", 1, budgets=_budgets())
+    bad = tmp_path / "budgets.toml"
+    bad.write_text("[instructions]\nstep_free = 2.5\n")
+    with pytest.raises(pil.PilError, match="step_free must be a non-negative integer"):
+        pil.load_budgets(bad)
+    bad.write_text("[speed]\nstep = 1\n")
+    with pytest.raises(pil.PilError, match=r"unknown budget table \[speed\]"):
+        pil.load_budgets(bad)
 
 
 # ---- on the target -------------------------------------------------------------------------
@@ -137,13 +195,16 @@ def test_short_pil_run_matches_the_host_float_build(
     m = res.meta
     ins, stack = m["target_instructions"], m["target_stack"]
     assert ins.shape == stack.shape == (n,)
-    # a step is thousands of instructions (two 6x6 products at least, ~100 multiply-adds
-    # each), far below the 50 ms budget's 8.4 million at 168 MHz; stack between a frame
-    # and the painted region
-    assert (ins > 500).all() and (ins < 1_000_000).all()
-    assert (stack > 64).all() and (stack < 16384).all()
+    # the counters run (a step is two 6x6 products at least, ~100 multiply-adds each; a
+    # frame at least): lower bounds of sanity; the upper ones are the budgets
+    assert (ins > 500).all() and (stack > 64).all()
     assert m["target_init_instructions"] > 0 and m["target_init_stack"] > 64
-    assert 256 < m["target_sizeof_ctrl"] < 4096
+    assert not res.sat_mask.any()  # the paper scenario has no thrust limits: free steps
+    budgets = _budgets()
+    pil.check_budget("instructions.step_free", ins.max(), "paper, first 5 s", budgets)
+    pil.check_budget("stack.step_painted", stack.max(), "paper, first 5 s", budgets)
+    pil.check_budget("stack.init_painted", m["target_init_stack"], "paper init", budgets)
+    pil.check_budget("ram.sizeof_ctrl_float", m["target_sizeof_ctrl"], "HELLO record", budgets)
     alloc = m["target_alloc_instructions"]
     assert (alloc > 0).all() and (alloc < ins).all()
 
@@ -163,6 +224,8 @@ def test_paper_table1_on_the_target_within_1_percent_of_the_host(elf: Path) -> N
           f"stack step {s['stack_step']:.0f} B init {s['stack_init']:.0f} B")  # fmt: skip
     assert (rel <= TABLE_RTOL).all(), rel
     assert err <= THRUST_RTOL * scale
+    assert not res.sat_mask.any()
+    pil.check_budget("instructions.step_free", s["max"], "paper, every step", _budgets())
 
 
 def _host_and_target(elf: Path, kind: str = "dob-mpc"):  # type: ignore[no-untyped-def]
@@ -260,6 +323,52 @@ def test_saturated_allocation_is_timed_on_the_target(elf: Path) -> None:
             np.testing.assert_array_equal(thrust, ref.thrust)
     finally:
         target.close()
+
+
+@pytest.mark.parametrize(
+    ("budget", "step_iter"),
+    [("instructions.step_saturated_default", None), ("instructions.step_saturated_budget3", 3)],
+)
+def test_worst_saturated_step_on_adversarial_inputs_is_within_its_budget(
+    elf: Path, tools: pil.Tools, budget: str, step_iter: int | None
+) -> None:
+    """The worst-case step (docs/firmware.md, "A bounded worst-case step"): DOB-MPC with
+    thrust limits, in the default configuration (alloc_step_iter not set: the C default)
+    and with the sea scenarios' budget of 3, on adversarial inputs: the worst ones
+    bench/pil_adversarial.py's search found (bench/results/pil_adversarial.json, replayed
+    from a reset with their fault sets) and a fresh seeded sample of each of its generators
+    (far-off random states, cold starts, reversals, sweeps, 1 and 2 failed thrusters). The
+    counts are exact to 40 instructions: the worst saturated step is held to its budget,
+    the stack of every step to the painted-stack budget."""
+    adv = _bench_adversarial()
+    budgets = _budgets()
+    rig = adv.Rig(elf, tools.qemu, "dob-mpc", step_iter)
+    runs = json.loads(ADVERSARIAL.read_text())["runs"]
+    run = [r for r in runs if r["kind"] == "dob-mpc" and r["alloc_step_iter"] == rig.step_iter]
+    try:
+        assert run, (f"{ADVERSARIAL} has no run with alloc_step_iter = {rig.step_iter}: rerun "
+                     "python bench/pil_adversarial.py (its docstring has the command)")  # fmt: skip
+        steps = []
+        for case in run[0]["worst_cases"]:
+            got = rig.case(case["faults"], [np.asarray(x) for x in case["inputs"]])
+            assert got.status == 0 and got.sat_mask != 0, case
+            steps.append(got)
+        replayed = max(s.instructions for s in steps)
+        rng = np.random.default_rng(2718)
+        for gen in adv.GENERATORS.values():
+            steps += [s for _, _, s in gen(rig, rng, 40)]
+    finally:
+        rig.close()
+    sat = [s for s in steps if s.sat_mask != 0 and s.status == 0]
+    worst = max(s.instructions for s in sat)
+    print(f"\nalloc_step_iter {rig.step_iter}: {len(sat)} saturated steps, worst {worst} "
+          f"(the search's worst replayed: {replayed}, in the results file "
+          f"{run[0]['worst']}); stack {max(s.stack for s in steps)} B")  # fmt: skip
+    assert len(sat) >= 200  # the sample saturates (it is meant to)
+    assert all(s.iterations <= rig.step_iter for s in sat) or rig.step_iter == 0
+    what = f"DOB-MPC, alloc_step_iter {rig.step_iter}, adversarial sample"
+    pil.check_budget(budget, worst, what, budgets)
+    pil.check_budget("stack.step_painted", max(s.stack for s in steps), what, budgets)
 
 
 def test_bad_records_get_a_clear_error(elf: Path) -> None:

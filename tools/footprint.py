@@ -350,6 +350,12 @@ def measured_on_target() -> dict[str, Any]:
 # ---- the budgets (firmware/budgets.toml) ---------------------------------------------------
 
 BUDGETS = ROOT / "firmware" / "budgets.toml"
+#: the budgets this report measures (the instruction budgets: tests/test_pil.py)
+FOOTPRINT_BUDGETS = frozenset({
+    "flash.init_step_O2", "flash.init_step_Os", "stack.step_static",
+    "stack.step_static_priorities", "stack.init_static", "ram.sizeof_ctrl_float",
+    "stack.step_painted", "stack.init_painted",
+})  # fmt: skip
 
 
 def budget_figures(rep: dict[str, Any]) -> dict[str, tuple[float, str]]:

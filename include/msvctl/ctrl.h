@@ -35,6 +35,14 @@
 extern "C" {
 #endif
 
+/* The default step budget (msv_ctrl_config_default's alloc_step_iter): 3 active-set
+ * iterations of the allocation per step, what a steady saturated sample needs from its warm
+ * start. It bounds the worst DOB-MPC step of the default configuration on the Cortex-M4F
+ * (float, -O2) to 10,000 instructions on adversarial saturated wrenches (9,840 the worst
+ * found; 18,480 and more without it): docs/firmware.md, "A bounded worst-case step", and
+ * firmware/budgets.toml. Axis priorities refuse a step budget: with them set 0. */
+#define MSV_CTRL_STEP_ITER_DEFAULT 3u
+
 typedef enum msv_ctrl_kind {
     MSV_CTRL_DOB_MPC = 0,  /* NDOB + explicit MPC (letter eq. 13) */
     MSV_CTRL_I_MPC = 1,    /* explicit MPC + integral of the error, with anti-windup */
@@ -61,12 +69,13 @@ typedef struct msv_ctrl_config {
     unsigned alloc_method;            /* MSV_ALLOC_OPTIMAL (default) or MSV_ALLOC_CLIP */
     unsigned alloc_max_iter;          /* allocation iterations per level, 0 = MSV_ALLOC_LEVEL_ITER */
     unsigned alloc_step_iter;         /* allocation iterations per step, over all its levels
-                                       * (0, the default: no bound but alloc_max_iter per
-                                       * level; at most 255; MSV_E_PARAM with axis
-                                       * priorities): a capped allocation (feasible, never
-                                       * worse than clipping) goes on from its warm start at
-                                       * the next sample; a budgeted step runs no
-                                       * non-negative least squares at a degenerate vertex
+                                       * (default MSV_CTRL_STEP_ITER_DEFAULT; 0: no bound
+                                       * but alloc_max_iter per level; at most 255;
+                                       * MSV_E_PARAM with axis priorities, which must set
+                                       * 0): a capped allocation (feasible, never worse
+                                       * than clipping) goes on from its warm start at the
+                                       * next sample; a budgeted step runs no non-negative
+                                       * least squares at a degenerate vertex
                                        * (docs/allocation.md, "A step budget") */
 
     /* ---- real sensors (issue 8); the defaults keep the letter's behaviour ---- */
@@ -151,7 +160,8 @@ typedef struct msv_ctrl_output {
 
 /** Fills cfg with the letter's settings (DOB-MPC, dt 0.05, Tp 2, Lambda 70,
  *  K_I 50, c_s 5, K_s 0.5, sign()), thrust and wrench weights 1, no axis priorities,
- *  no rate limits; pitch_limit 80 deg, observer order 1, pre-filters off; the
+ *  no rate limits, the step budget MSV_CTRL_STEP_ITER_DEFAULT (set alloc_step_iter = 0
+ *  with axis priorities); pitch_limit 80 deg, observer order 1, pre-filters off; the
  *  vehicle is zeroed and must be set.
  *
  *  Pre-filters (opt-in, per axis, h = dt):

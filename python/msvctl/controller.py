@@ -69,7 +69,9 @@ def _six(value: float | npt.ArrayLike, name: str) -> FloatArray:
 def controller_defaults(precision: Precision = "double") -> dict[str, Any]:
     """The C library's defaults (``msv_ctrl_config_default``) of the settings that scenario
     files may leave out: pitch_limit (rad), observer_order, pose_filter_gain and
-    velocity_filter_bandwidth (6 values each, 0 = off), boundary_layer."""
+    velocity_filter_bandwidth (6 values each, 0 = off), boundary_layer, and
+    step_iterations (``alloc_step_iter``, ``MSV_CTRL_STEP_ITER_DEFAULT``: the step budget
+    of a configuration without axis priorities; with them it is 0)."""
     be = backend(precision)
     cfg = be.ffi.new("msv_ctrl_config *")
     check(be, be.lib.msv_ctrl_config_default(cfg), "msv_ctrl_config_default")
@@ -79,6 +81,7 @@ def controller_defaults(precision: Precision = "double") -> dict[str, Any]:
         "pose_filter_gain": tuple(float(x) for x in cfg.pose_filter_gain),
         "velocity_filter_bandwidth": tuple(float(x) for x in cfg.velocity_filter_bandwidth),
         "boundary_layer": float(cfg.boundary_layer),
+        "step_iterations": int(cfg.alloc_step_iter),
     }
 
 
@@ -117,8 +120,10 @@ class Controller:
         thrust_rate_limits: N/s per thruster (>= 0, 0 = none): |T_k - T_(k-1)| <= rate dt.
         alloc_method: "optimal" (default) or "clip" (the pseudo-inverse clipped to the box).
         alloc_step_iterations: active-set iterations per step over all allocation levels
-            (0 .. 255; None or 0: no bound but the per-level one; not with priorities). A
-            capped allocation (:attr:`StepOutput.alloc_capped`) is feasible, no worse than
+            (0 .. 255; 0: no bound but the per-level one; not with priorities). None: the C
+            default, ``MSV_CTRL_STEP_ITER_DEFAULT`` (3: the bounded worst-case step of
+            docs/firmware.md), or 0 with priorities (they refuse a budget). A capped
+            allocation (:attr:`StepOutput.alloc_capped`) is feasible, no worse than
             clipping, and goes on from its warm start at the next sample. A budgeted step
             leaves out the non-negative least squares of a degenerate vertex (its wrench is
             the optimum's; the thrust norm may stay above the least while the vertex lasts).
@@ -207,8 +212,11 @@ class Controller:
             put(be, cfg.wrench_weight, vector(wrench_weights, 6, "wrench_weights"))
         if thrust_rate_limits is not None:
             put(be, cfg.thrust_rate_limit, vector(thrust_rate_limits, n, "thrust_rate_limits"))
-        for j, level in enumerate(priority_levels(priorities)):
+        levels = priority_levels(priorities)
+        for j, level in enumerate(levels):
             cfg.axis_priority[j] = level
+        if alloc_step_iterations is None and len(set(levels)) > 1:
+            cfg.alloc_step_iter = 0  # the priority solver refuses a budget: none by default
         if alloc_method is not None:
             if alloc_method not in METHODS:
                 raise ValueError(f"alloc_method must be one of {sorted(METHODS)}, "
@@ -218,7 +226,7 @@ class Controller:
             n_it = alloc_step_iterations
             if isinstance(n_it, bool) or int(n_it) != n_it or not 0 <= int(n_it) <= 255:
                 raise ValueError(f"alloc_step_iterations must be an integer 0..255, got {n_it!r}")
-            if alloc_step_iterations and len(set(priority_levels(priorities))) > 1:
+            if alloc_step_iterations and len(set(levels)) > 1:
                 raise ValueError("alloc_step_iterations bounds the one-level allocation only: "
                                  "it cannot be combined with priorities")
             cfg.alloc_step_iter = int(alloc_step_iterations)

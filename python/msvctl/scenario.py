@@ -125,7 +125,9 @@ class AllocationSettings:
     priorities: tuple[int, ...] | None = None  #: level per axis (0 served first)
     rate_limit: tuple[float, ...] | None = None  #: N/s per thruster
     method: str | None = None  #: "optimal" or "clip"
-    step_iterations: int | None = None  #: active-set iterations per step (0: unbounded)
+    #: active-set iterations per step (0: unbounded); a scenario file without it gets the C
+    #: default (MSV_CTRL_STEP_ITER_DEFAULT), or 0 with priorities
+    step_iterations: int | None = None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -468,11 +470,17 @@ def _parse_allocation(table: Any, vehicle: str) -> AllocationSettings:
             msg = str(exc).removeprefix("allocation.priorities").lstrip(": ")
             raise ConfigError("allocation.priorities", msg) from None
         out = dataclasses.replace(out, priorities=levels)
-    if out.step_iterations and out.priorities is not None and len(set(out.priorities)) > 1:
+    levels = out.priorities is not None and len(set(out.priorities)) > 1
+    if out.step_iterations and levels:
         raise ConfigError(
             "allocation.step_iterations",
             "bounds the one-level allocation only: it cannot be combined with priorities",
         )
+    if out.step_iterations is None:
+        # the C library's default step budget (MSV_CTRL_STEP_ITER_DEFAULT, the bounded
+        # worst-case step of docs/firmware.md); none with priorities, which refuse one
+        si = 0 if levels else int(controller_defaults()["step_iterations"])
+        out = dataclasses.replace(out, step_iterations=si)
     c.finish()
     return out
 

@@ -52,6 +52,7 @@ static void test_defaults_and_checks(void)
     CFG_CASE(cfg.alloc_step_iter = 256u, MSV_E_PARAM);
     CFG_CASE((cfg.alloc_step_iter = 3u, cfg.axis_priority[4] = 1u), MSV_E_PARAM);
     CFG_CASE((cfg.alloc_step_iter = 0u, cfg.axis_priority[4] = 1u), MSV_OK);
+    CFG_CASE(cfg.axis_priority[4] = 1u, MSV_E_PARAM); /* the default budget: set 0 with them */
     CFG_CASE((cfg.alloc_step_iter = 3u, memset(cfg.axis_priority, 0, sizeof cfg.axis_priority),
               cfg.axis_priority[0] = 2u, cfg.axis_priority[1] = 2u, cfg.axis_priority[2] = 2u,
               cfg.axis_priority[3] = 2u, cfg.axis_priority[4] = 2u, cfg.axis_priority[5] = 2u),
@@ -404,6 +405,8 @@ static void test_step_budget(void)
     unsigned k, i, capped = 0u, more = 0u;
     base_config(&cfg, MSV_CTRL_DOB_MPC);
     cfg.vehicle.use_limits = 1;
+    CHECK(cfg.alloc_step_iter == MSV_CTRL_STEP_ITER_DEFAULT); /* a budget by default */
+    cfg.alloc_step_iter = 0u;                                 /* none, asked for */
     CHECK_STATUS(msv_ctrl_init(&b, &cfg), MSV_OK);
     cfg.alloc_step_iter = 1u;
     CHECK_STATUS(msv_ctrl_init(&a, &cfg), MSV_OK);
