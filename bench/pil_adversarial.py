@@ -313,8 +313,8 @@ def run(elf: Path, qemu: str, kind: str, budget: int | None, steps: int, evals: 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", type=Path, help="write the figures and the worst inputs")
-    ap.add_argument("--steps", type=int, default=2000, help="steps per generator")
-    ap.add_argument("--search", type=int, default=4000, help="steps of the worst-case search")
+    ap.add_argument("--steps", type=int, default=3000, help="steps per generator")
+    ap.add_argument("--search", type=int, default=20000, help="cases of the worst-case search")
     ap.add_argument("--budgets", nargs="+", default=["default"],
                     help="alloc_step_iter values ('default': the C default)")
     ap.add_argument("--kinds", nargs="+", default=["dob-mpc"])
