@@ -48,7 +48,8 @@ def main(argv: list[str] | None = None) -> int:
                 "scenario": name, "alloc_step_iter": b, "steps": int(d.size),
                 "saturated_steps_unbudgeted": int((base.sat_mask != 0).sum()),
                 "samples_differ": int((d > 1e-6).sum()), "thrust_diff_max": float(d.max()),
-                "wrench_error_mean": float(e.mean()), "wrench_error_mean_unbudgeted": float(e0.mean()),
+                "wrench_error_mean": float(e.mean()),
+                "wrench_error_mean_unbudgeted": float(e0.mean()),
                 "wrench_error_max": float(e.max()), "wrench_error_max_unbudgeted": float(e0.max()),
                 "position_rms": [float(x) for x in r.rms()[:3]],
                 "position_rms_unbudgeted": [float(x) for x in base.rms()[:3]],
@@ -57,8 +58,9 @@ def main(argv: list[str] | None = None) -> int:
             rel = row["wrench_error_mean"] / max(row["wrench_error_mean_unbudgeted"], 1e-300) - 1
             print(f"{name:16s} alloc_step_iter {b}: {row['samples_differ']:5d} of {d.size} samples "
                   f"differ (saturated unbudgeted: {row['saturated_steps_unbudgeted']}; max "
-                  f"{row['thrust_diff_max']:.1f} N); wrench error mean {row['wrench_error_mean']:.2f} "
-                  f"N vs {row['wrench_error_mean_unbudgeted']:.2f} ({100 * rel:+.2f} %)",
+                  f"{row['thrust_diff_max']:.1f} N); wrench error mean "
+                  f"{row['wrench_error_mean']:.2f} N vs "
+                  f"{row['wrench_error_mean_unbudgeted']:.2f} ({100 * rel:+.2f} %)",
                   flush=True)  # fmt: skip
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)

@@ -371,16 +371,18 @@ def budget_figures(rep: dict[str, Any]) -> dict[str, tuple[float, str]]:
                               "msv_ctrl_step without priorities, -fstack-usage, M4F -O2"),
         "stack.step_static_priorities": (st["msv_ctrl_step"]["bytes"],
                                          "msv_ctrl_step, -fstack-usage, M4F -O2"),
-        "stack.init_static": (st["msv_ctrl_init"]["bytes"], "msv_ctrl_init, -fstack-usage, M4F -O2"),
+        "stack.init_static": (st["msv_ctrl_init"]["bytes"],
+                              "msv_ctrl_init, -fstack-usage, M4F -O2"),
         "ram.sizeof_ctrl_float": (rep["sizeof_float_m4f"]["msv_ctrl"], "probe object, M4F float"),
     }  # fmt: skip
     m = rep.get("measured")
     if m:
         kinds = [k for k in m if k != "paper_dob_mpc"]
+        painted = [float(m[k]["step_stack_max"]) for k in kinds]
         out["stack.step_painted"] = (
-            max([float(m[k]["step_stack_max"]) for k in kinds] + [m["paper_dob_mpc"]["step_stack_max"]]),
+            max([*painted, float(m["paper_dob_mpc"]["step_stack_max"])]),
             "painted, far-off saturated steps of every kind and the paper scenario (PIL)",
-        )  # fmt: skip
+        )
         out["stack.init_painted"] = (max(float(m[k]["init_stack"]) for k in kinds),
                                      "painted, msv_ctrl_init of every kind (PIL)")  # fmt: skip
     return out
