@@ -16,6 +16,10 @@ SysTick under ``-icount shift=0`` (one instruction = 1 ns of virtual time, one t
 instructions at the machine's 25 MHz): exact to one tick. Protocol and transport (two
 FIFOs opened through semihosting): ``firmware/pil/pil_proto.h``.
 
+The limits of the target (instructions of a step, stack, sizeof, flash) are in
+``firmware/budgets.toml``: :func:`load_budgets` reads them, :func:`check_budget` raises
+:class:`BudgetExceeded` naming the budget, its limit and the figure.
+
 Needs the Debian packages ``gcc-arm-none-eabi``, ``libnewlib-arm-none-eabi`` and
 ``qemu-system-arm``, and cmake; :class:`ToolchainError` names what is missing.
 """
