@@ -14,7 +14,7 @@ msv_status msv_ctrl_config_default(msv_ctrl_config *cfg)
     }
     memset(cfg, 0, sizeof(*cfg));
     /* the letter's settings ("Simulation tests"); Lambda = 70/s is the letter's L = 70 read as a
-     * bandwidth (DESIGN.md 1) */
+     * bandwidth (docs/design.md section 1) */
     cfg->kind = MSV_CTRL_DOB_MPC;
     cfg->dt = MSV_R(0.05);
     cfg->Tp = MSV_R(2);

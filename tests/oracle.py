@@ -1,6 +1,6 @@
 """Independent pure-numpy reference ("oracle") for the msvctl C code.
 
-Written from the maths in DESIGN.md section 1 and not from the C sources; where a natural
+Written from the maths in docs/design.md section 1 and not from the C sources; where a natural
 alternative derivation exists it is used on purpose, so that the oracle and the C code do
 not share a mistake:
 

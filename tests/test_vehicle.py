@@ -108,7 +108,7 @@ def test_jiaolong_loads(veh: Vehicle) -> None:
     np.testing.assert_array_equal(veh.r_g, [0.0, 0.0, 0.15])
     B = oracle.thruster_matrix(veh)
     assert np.linalg.matrix_rank(B) == 6
-    # DESIGN.md section 3: condition number about 4.5 (4.452 for this geometry).
+    # docs/design.md section 3: condition number about 4.5 (4.452 for this geometry).
     assert np.linalg.cond(B) == pytest.approx(4.452, abs=1e-3)
     assert Path(veh.source).name == "jiaolong.toml"
 
