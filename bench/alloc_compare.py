@@ -24,7 +24,7 @@ import numpy as np
 from scipy.optimize import lsq_linear
 
 import msvctl
-from msvctl.scenario import scenario_replace
+from msvctl.scenario.scenario import scenario_replace
 
 
 def _pinv(B: np.ndarray, use: np.ndarray) -> np.ndarray:

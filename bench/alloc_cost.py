@@ -30,8 +30,8 @@ from typing import Any
 import numpy as np
 
 import msvctl
-from msvctl import pil
-from msvctl.sim import controller_for
+from msvctl.control.factory import controller_for
+from msvctl.target import pil
 
 WRENCH_SCALE = 872.8  # N: about one thruster's limit (jiaolong.toml)
 SETS = {"free": 0.3, "attainable": 1.2, "saturated": 4.0}

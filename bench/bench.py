@@ -18,7 +18,8 @@ from pathlib import Path
 import numpy as np
 
 import msvctl
-from msvctl.sim import controller_for, simulate
+from msvctl.control.factory import controller_for
+from msvctl.sim.loop import simulate
 
 HERE = Path(__file__).resolve().parent
 

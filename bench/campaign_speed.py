@@ -1,5 +1,5 @@
 """Campaign wall time: N runs of a scenario on 1 and 2 local workers and a 2-worker Dask
-LocalCluster (msvctl.campaign), and what one run costs.
+LocalCluster (msvctl.studies.campaign), and what one run costs.
 
 Usage: python bench/campaign_speed.py [--runs 1000] [--scenario paper]
 [--controllers dob-mpc] [--no-dask]. Prints, in one run: the time of one simulation and of
@@ -19,8 +19,8 @@ import statistics
 import time
 
 import msvctl
-from msvctl import campaign as cmp
-from msvctl.sim import simulate
+from msvctl.sim.loop import simulate
+from msvctl.studies import campaign as cmp
 
 
 def cpu_seconds() -> float:

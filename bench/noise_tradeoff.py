@@ -48,9 +48,10 @@ import numpy as np
 from scipy.linalg import LinAlgWarning, solve_discrete_lyapunov
 
 import msvctl
-from msvctl.scenario import Scenario, load_scenario, scenario_replace
-from msvctl.seatable import shorten
-from msvctl.sim import controller_for, simulate
+from msvctl.control.factory import controller_for
+from msvctl.scenario.scenario import Scenario, load_scenario, scenario_replace
+from msvctl.sim.loop import simulate
+from msvctl.studies.seatable import shorten
 
 NOISY, CLEAN, CURRENT = "noisy_sensors", "realistic_dive", "current_step"
 

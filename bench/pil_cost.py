@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Cost of the controller on the emulated Cortex-M4F (float, -O2), processor in the loop.
 
-For each controller kind and scenario, runs the whole scenario PIL (msvctl.pil.simulate_pil)
+For each controller kind and scenario, runs the whole scenario PIL (msvctl.target.pil.simulate_pil)
 and prints the target's instructions per step: median and max over all steps, over the
 steps with every thruster free and over the steps with a thruster at a limit (sat_mask),
 the allocator's share (msv_alloc_run_warm timed alone on each step's wrench and warm
@@ -27,8 +27,8 @@ from typing import Any
 import numpy as np
 
 import msvctl
-from msvctl import pil
-from msvctl.sim import controller_for
+from msvctl.control.factory import controller_for
+from msvctl.target import pil
 
 PERIOD_S = 0.05
 CLOCK_HZ = 168e6

@@ -10,8 +10,8 @@ MSVCTL_SOURCE_DIR selects the source tree the firmware is built from).
 import numpy as np
 
 import msvctl
-from msvctl import pil
-from msvctl.sim import controller_for
+from msvctl.control.factory import controller_for
+from msvctl.target import pil
 
 tools = pil.find_tools()
 elf = pil.build_firmware(8, "float", tools=tools)

@@ -21,7 +21,8 @@ from collections.abc import Callable
 import numpy as np
 
 import msvctl
-from msvctl.sim import _loop_c, _prepare, controller_for
+from msvctl.control.factory import controller_for
+from msvctl.sim.loop import _loop_c, _prepare
 
 
 def _median_ms(fn: Callable[[], object], repeats: int) -> float:

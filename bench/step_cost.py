@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """The controller's own share of a step on the emulated Cortex-M4F (float, -O2), PIL.
 
-For each controller kind, runs a scenario processor-in-the-loop (msvctl.pil.simulate_pil,
+For each controller kind, runs a scenario processor-in-the-loop (msvctl.target.pil.simulate_pil,
 the allocator timed alone on each step's wrench) and prints, over the steps with every
 thruster free: the median and max instructions of msv_ctrl_step, of msv_alloc_run_rate
 alone, and of their difference per step (law, observer, kinematics, pre-filters, checks
@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from msvctl import pil
+from msvctl.target import pil
 
 
 def measure(scenario: str, kind: str) -> dict[str, float]:

@@ -32,7 +32,7 @@ import tempfile
 from pathlib import Path
 
 import msvctl
-from msvctl import pil
+from msvctl.target import pil
 
 # functions of c_src/alloc.c (by prefix) and the helpers it calls on the allocation path:
 # its own share. memset, msv_all_finite and msv_copy are the allocator's on a step's good

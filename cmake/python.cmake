@@ -52,7 +52,7 @@ foreach(_prec double float)
     install(TARGETS ${_mod} LIBRARY DESTINATION ${_msv_pkg_dir})
 endforeach()
 
-# The sources the PIL firmware is built from, shipped with the package: msvctl.pil
+# The sources the PIL firmware is built from, shipped with the package: msvctl.target.pil
 # (msvctl run --pil) cross-builds firmware/pil on demand from msvctl/_src.
 install(FILES "${PROJECT_SOURCE_DIR}/CMakeLists.txt" DESTINATION ${_msv_pkg_dir}/_src)
 install(DIRECTORY "${PROJECT_SOURCE_DIR}/include" "${PROJECT_SOURCE_DIR}/c_src"

@@ -13,7 +13,7 @@ not share a mistake:
 - the MPC gains come from the normal equations of the horizon cost evaluated with
   Gauss-Legendre quadrature, not from the closed form.
 
-Never imports the C binding; msvctl.vehicle provides only the Vehicle dataclass.
+Never imports the C binding; msvctl.model.vehicle provides only the Vehicle dataclass.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from msvctl.vehicle import Vehicle
+from msvctl.model.vehicle import Vehicle
 
 Array = npt.NDArray[np.float64]
 

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 import msvctl
-from msvctl.allocation import AXES, priority_levels
+from msvctl.control.allocation import AXES, priority_levels
 from msvctl.errors import ConfigError, ControllerError
-from msvctl.scenario import scenario_replace
+from msvctl.scenario.scenario import scenario_replace
 
 VEH = msvctl.load_vehicle("jiaolong")
 
@@ -106,7 +106,7 @@ def test_scenario_allocation_table() -> None:
     assert s2.allocation.priorities == (1, 1, 0, 0, 0, 1)
     assert s2.allocation.wrench_weights == (2.0,) * 6
     assert s2.allocation.rate_limit == (1500.0,) * 8
-    from msvctl.sim import controller_for
+    from msvctl.control.factory import controller_for
     a = controller_for(s2, "dob-mpc").cdata.alloc
     assert [a.priority[j] for j in range(6)] == [1, 1, 0, 0, 0, 1] and a.rate_limit[0] == 1500.0
     for bad, field, msg in (
@@ -172,7 +172,7 @@ def test_step_budget_catches_up_from_the_warm_start() -> None:
     where the current sets in (a steady saturated sample needs 3), each capped thrust is in
     the box and its wrench error no larger than clipping's, and the next samples, warm
     started from the unfinished working set, return to the unbudgeted thrust."""
-    from msvctl.sim import controller_for
+    from msvctl.control.factory import controller_for
 
     sc = msvctl.load_scenario("current_step")
     assert sc.allocation.step_iterations == 3

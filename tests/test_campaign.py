@@ -1,4 +1,5 @@
-"""Monte-Carlo campaigns (python/msvctl/campaign.py, ``msvctl campaign``): small N, short runs."""
+"""Monte-Carlo campaigns (python/msvctl/studies/campaign.py, ``msvctl campaign``): small N,
+short runs."""
 
 from __future__ import annotations
 
@@ -15,12 +16,12 @@ import numpy as np
 import pytest
 
 import msvctl
-from msvctl import campaign as cmp
-from msvctl import metrics
-from msvctl.cli import main
+from msvctl.cli.main import main
 from msvctl.errors import ConfigError
-from msvctl.scenario import CampaignSettings, load_scenario, scenario_replace
-from msvctl.sim import SimulationError, simulate
+from msvctl.scenario.scenario import CampaignSettings, load_scenario, scenario_replace
+from msvctl.sim import metrics
+from msvctl.sim.loop import SimulationError, simulate
+from msvctl.studies import campaign as cmp
 from toolcheck import require
 
 PAPER = Path(msvctl.__file__).parent / "scenarios" / "paper.toml"

@@ -1,4 +1,4 @@
-"""End-to-end tests of the ``msvctl`` command line (python/msvctl/cli.py)."""
+"""End-to-end tests of the ``msvctl`` command line (python/msvctl/cli/main.py)."""
 
 from __future__ import annotations
 
@@ -17,11 +17,13 @@ import pytest
 from matplotlib import image as mpimg
 
 import msvctl
-from msvctl import letter, metrics
-from msvctl.cli import build_parser, main
-from msvctl.scenario import list_scenarios, load_scenario
-from msvctl.sim import PYTHON_KINDS, simulate
-from msvctl.vehicle import list_vehicles
+from msvctl.cli.main import build_parser, main
+from msvctl.control.factory import PYTHON_KINDS
+from msvctl.model.vehicle import list_vehicles
+from msvctl.scenario.scenario import list_scenarios, load_scenario
+from msvctl.sim import metrics
+from msvctl.sim.loop import simulate
+from msvctl.studies import letter
 
 REPO = Path(__file__).resolve().parents[1]
 SCENARIOS = REPO / "python" / "msvctl" / "scenarios"
@@ -92,7 +94,7 @@ def test_paper_shows_progress_on_stderr(paper: tuple[Path, int, str, str]) -> No
 def test_progress_redraws_in_place_on_a_terminal() -> None:
     import io
 
-    from msvctl.cli import Progress
+    from msvctl.cli.main import Progress
 
     class Tty(io.StringIO):
         def isatty(self) -> bool:
@@ -496,7 +498,7 @@ def _expected_row(res: msvctl.SimResult) -> dict[str, object]:
 def test_sea_writes_the_table_from_the_metrics(tmp_path: Path) -> None:
     """A 30 s slice of two sea scenarios: the columns, and every value is SimResult.metrics()
     of the same run (CSV numbers carry 10 significant digits)."""
-    from msvctl.seatable import SEA_COLUMNS, shorten
+    from msvctl.studies.seatable import SEA_COLUMNS, shorten
 
     out = tmp_path / "sea"
     names = ["two_thruster_failure", "dropouts"]

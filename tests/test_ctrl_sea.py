@@ -15,10 +15,10 @@ import numpy as np
 import pytest
 
 import msvctl
-from msvctl.controller import controller_defaults
+from msvctl.control.controller import controller_defaults
 from msvctl.errors import ConfigError
-from msvctl.plant import Plant
-from msvctl.scenario import load_scenario, scenario_replace
+from msvctl.model.plant import Plant
+from msvctl.scenario.scenario import load_scenario, scenario_replace
 
 PAPER = load_scenario("paper")
 VEHICLE = PAPER.nominal_vehicle()

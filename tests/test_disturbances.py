@@ -7,7 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from msvctl.disturbances import (
+from msvctl.errors import ConfigError
+from msvctl.scenario.disturbances import (
     Constant,
     GaussMarkov,
     Harmonic,
@@ -15,7 +16,6 @@ from msvctl.disturbances import (
     Zero,
     make_disturbance,
 )
-from msvctl.errors import ConfigError
 
 
 def _two_harmonics() -> Harmonic:
@@ -63,7 +63,7 @@ def test_harmonic_draw_is_seeded_and_in_range() -> None:
 def test_paper_harmonic_matches_its_documented_draw() -> None:
     # paper.toml says its numbers are Harmonic.draw(3, (0.1, 0.5), 300, default_rng(2024))
     # rounded to 1e-4 (omegas, phases) and 0.1 (amplitudes).
-    from msvctl.scenario import load_scenario
+    from msvctl.scenario.scenario import load_scenario
 
     cfg = load_scenario("paper").disturbance_config[0]
     h = Harmonic.draw(3, (0.1, 0.5), 300.0, np.random.default_rng(2024))

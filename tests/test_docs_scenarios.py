@@ -45,9 +45,9 @@ import numpy as np
 import pytest
 
 from msvctl import _config
-from msvctl.disturbances import DISTURBANCE_TYPES
-from msvctl.references import REFERENCE_TYPES
-from msvctl.scenario import list_scenarios, load_scenario, parse_scenario
+from msvctl.scenario.disturbances import DISTURBANCE_TYPES
+from msvctl.scenario.references import REFERENCE_TYPES
+from msvctl.scenario.scenario import list_scenarios, load_scenario, parse_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 PAGE = ROOT / "docs" / "scenarios.md"
@@ -141,7 +141,7 @@ class Reads:
 def _in_vehicle_parse() -> bool:
     f = sys._getframe(2)
     while f is not None:
-        if f.f_globals.get("__name__") == "msvctl.vehicle":
+        if f.f_globals.get("__name__") == "msvctl.model.vehicle":
             return True
         f = f.f_back
     return False
@@ -294,7 +294,9 @@ def _literal_keys(module: str) -> set[str]:
 
 def test_every_key_in_the_parser_source_is_documented(page: Page, reads: Reads) -> None:
     modules = sorted(m for m in reads.modules if m.startswith("msvctl."))
-    assert {"msvctl.scenario", "msvctl.references", "msvctl.disturbances"} <= set(modules)
+    assert {
+        "msvctl.scenario.scenario", "msvctl.scenario.references", "msvctl.scenario.disturbances"
+    } <= set(modules)
     documented = page.all_keys()
     missing = {m: sorted(_literal_keys(m) - documented) for m in modules}
     missing = {m: k for m, k in missing.items() if k}

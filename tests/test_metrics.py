@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from msvctl.metrics import (
+from msvctl.sim.metrics import (
     chattering_index,
     control_effort,
     max_abs,

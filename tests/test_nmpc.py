@@ -1,4 +1,4 @@
-"""The online NMPC peers (msvctl.nmpc: kinds "nmpc", "dob-nmpc") and ``msvctl bench``.
+"""The online NMPC peers (msvctl.control.nmpc: kinds "nmpc", "dob-nmpc") and ``msvctl bench``.
 
 CasADi is an optional extra ([nmpc], also in [test]): without it these tests skip, and
 fail under CI=true (toolcheck). The closed-loop tests use CasADi's virtual machine
@@ -17,10 +17,11 @@ import pytest
 
 import msvctl
 from msvctl import model
+from msvctl.control.nmpc import casadi_available, casadi_model, nominal_matrices
 from msvctl.errors import ConfigError
-from msvctl.nmpc import casadi_available, casadi_model, nominal_matrices, parse_nmpc
-from msvctl.scenario import load_scenario, scenario_replace
-from msvctl.sim import simulate
+from msvctl.scenario.nmpc_settings import parse_nmpc
+from msvctl.scenario.scenario import load_scenario, scenario_replace
+from msvctl.sim.loop import simulate
 from toolcheck import require
 
 SLICE = 4.0  # s of the paper spiral per closed-loop test (80 NMPC steps)
@@ -119,8 +120,8 @@ def test_nmpc_settings_are_validated() -> None:
 def test_nmpc_rejects_bad_input_like_the_c_step(casadi: None) -> None:
     """A non-finite measurement: ControllerError from the input check, zero thrust logged
     by the SIL (the same contract as the C controllers)."""
+    from msvctl.control.factory import controller_for
     from msvctl.errors import ControllerError
-    from msvctl.sim import controller_for
 
     sc = _paper()
     ctrl = controller_for(sc, "nmpc")
@@ -132,7 +133,7 @@ def test_nmpc_rejects_bad_input_like_the_c_step(casadi: None) -> None:
 def test_bench_cli_runs_briefly(
     casadi: None, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    from msvctl.cli import main
+    from msvctl.cli.main import main
 
     out = tmp_path / "bench.json"
     rc = main(
@@ -170,7 +171,7 @@ def test_bench_cli_runs_briefly(
 
 
 def test_run_cli_accepts_nmpc(casadi: None, tmp_path: Path) -> None:
-    from msvctl.cli import main
+    from msvctl.cli.main import main
 
     text = Path(load_scenario("paper").source or "").read_text()
     text = text.replace("duration = 100.0", "duration = 0.5")
@@ -188,7 +189,7 @@ def test_nmpc_keeps_thrust_limits_and_faults(casadi: None) -> None:
     """With thrust limits the limits are constraints of the NLP: a 5 m position error asks
     for far more than the limits, the thrust stays inside them and the saturated ones are
     flagged; a failed thruster gives exactly zero."""
-    from msvctl.sim import controller_for
+    from msvctl.control.factory import controller_for
 
     sc = scenario_replace(load_scenario("current_step"), nmpc={"codegen": False})
     assert sc.thrust_limits

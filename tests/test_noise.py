@@ -12,9 +12,9 @@ import math
 
 import pytest
 
-from msvctl.controller import controller_defaults
-from msvctl.scenario import load_scenario, scenario_replace
-from msvctl.sim import simulate
+from msvctl.control.controller import controller_defaults
+from msvctl.scenario.scenario import load_scenario, scenario_replace
+from msvctl.sim.loop import simulate
 
 #: The [controller] keys of the recommended setting (noisy_sensors.toml).
 RECOMMENDED = {

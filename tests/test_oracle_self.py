@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import oracle
-from msvctl.vehicle import Vehicle, load_vehicle
+from msvctl.model.vehicle import Vehicle, load_vehicle
 
 EPS = np.finfo(np.float64).eps
 

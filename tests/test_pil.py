@@ -1,5 +1,5 @@
 """Processor-in-the-loop: the C controller on an emulated Cortex-M4F (QEMU mps2-an386,
-float), the plant on the host (python/msvctl/pil.py, firmware/pil/).
+float), the plant on the host (python/msvctl/target/pil.py, firmware/pil/).
 
 Tolerances (README, "Same numbers on host and target"): host and target build the same C
 with -ffp-contract=off and IEEE single precision (round to nearest, subnormals); what
@@ -27,9 +27,9 @@ import numpy as np
 import pytest
 
 import msvctl
-from msvctl import pil
-from msvctl.cli import main
+from msvctl.cli.main import main
 from msvctl.errors import ControllerError
+from msvctl.target import pil
 from toolcheck import require
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -166,7 +166,7 @@ def test_paper_table1_on_the_target_within_1_percent_of_the_host(elf: Path) -> N
 
 
 def _host_and_target(elf: Path, kind: str = "dob-mpc"):  # type: ignore[no-untyped-def]
-    from msvctl.sim import controller_for  # (msvctl.sim is not imported by msvctl itself)
+    from msvctl.control.factory import controller_for  # (not imported by msvctl itself)
 
     sc = msvctl.load_scenario("realistic_dive")
     host = controller_for(sc, kind, precision="float")
@@ -225,7 +225,7 @@ def test_fault_scenario_runs_on_the_target(elf: Path) -> None:
     """A scenario with a thruster fault (thruster_failure, the fault 1 s into a 3 s run and
     reported 0.5 s later) runs PIL: the simulation loop asks the controller for its lost
     directions after set_faults, and the thrust agrees with the host float build."""
-    from msvctl.scenario import scenario_replace
+    from msvctl.scenario.scenario import scenario_replace
 
     sc = msvctl.load_scenario("thruster_failure")
     ev = dict(sc.raw["events"][0], time=1.0)

@@ -8,7 +8,7 @@ from scipy.integrate import solve_ivp
 
 import msvctl
 import oracle
-from msvctl.disturbances import Harmonic
+from msvctl.scenario.disturbances import Harmonic
 
 
 @pytest.fixture(scope="module")

@@ -1,4 +1,5 @@
-"""Figures (python/msvctl/plots.py), reports (report.py) and the letter's data (letter.py)."""
+"""Figures (python/msvctl/studies/plots.py), reports (report.py) and the letter's data
+(letter.py)."""
 
 from __future__ import annotations
 
@@ -16,9 +17,10 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
 import msvctl
-from msvctl import letter, metrics, plots, report
-from msvctl.scenario import Scenario, load_scenario, scenario_replace
-from msvctl.sim import SimResult, simulate
+from msvctl.scenario.scenario import Scenario, load_scenario, scenario_replace
+from msvctl.sim import metrics
+from msvctl.sim.loop import SimResult, simulate
+from msvctl.studies import letter, plots, report
 
 SHORT_S = 4.0  # s of the paper scenario: enough for every figure, fast
 

@@ -4,7 +4,7 @@ How each fenced block is checked, by its language:
 
 - ``python``: all blocks executed in order in one namespace (in a temporary folder);
 - ``toml``: a scenario fragment, merged onto the bundled ``paper`` scenario and parsed
-  (``msvctl.scenario.parse_scenario``): every key and value must be accepted;
+  (``msvctl.scenario.scenario.parse_scenario``): every key and value must be accepted;
 - ``sh``: every command (lines joined at a trailing backslash, ``&&`` and ``;`` split,
   comments dropped) must be an ``msvctl`` command; each runs through the CLI
   (``python -m msvctl``) in a temporary folder and must exit 0, and every ``--out DIR`` it
@@ -44,8 +44,8 @@ from typing import Any
 import numpy as np
 import pytest
 
-from msvctl import letter
-from msvctl.scenario import load_scenario, parse_scenario
+from msvctl.scenario.scenario import load_scenario, parse_scenario
+from msvctl.studies import letter
 from toolcheck import in_ci, require_c_compiler
 
 ROOT = Path(__file__).resolve().parents[1]

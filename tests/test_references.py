@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from msvctl.errors import ConfigError
-from msvctl.references import (
+from msvctl.scenario.references import (
     LawnMower,
     Reference,
     Spiral,

@@ -14,17 +14,17 @@ from typing import Any
 import numpy as np
 import pytest
 
-from msvctl.disturbances import Harmonic
 from msvctl.errors import ConfigError
-from msvctl.references import LawnMower, Spiral, StationKeeping
-from msvctl.scenario import (
+from msvctl.model.vehicle import load_vehicle
+from msvctl.scenario.disturbances import Harmonic
+from msvctl.scenario.references import LawnMower, Spiral, StationKeeping
+from msvctl.scenario.scenario import (
     Scenario,
     list_scenarios,
     load_scenario,
     parse_scenario,
     scenario_replace,
 )
-from msvctl.vehicle import load_vehicle
 
 BUNDLED = ("paper", "realistic_dive", "station_keeping")
 

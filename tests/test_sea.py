@@ -16,13 +16,14 @@ from scipy import stats
 
 import msvctl
 import oracle
-from msvctl import metrics, model
+from msvctl import model
 from msvctl.errors import ConfigError
-from msvctl.plant import Plant
-from msvctl.scenario import load_scenario, scenario_replace
-from msvctl.sea import Current, parse_current
-from msvctl.sensors import FREEZE, NAN, SensorConfig, parse_sensors
-from msvctl.sim import simulate
+from msvctl.model.plant import Plant
+from msvctl.scenario.scenario import load_scenario, scenario_replace
+from msvctl.scenario.sea import Current, parse_current
+from msvctl.scenario.sensors import FREEZE, NAN, SensorConfig, parse_sensors
+from msvctl.sim import metrics
+from msvctl.sim.loop import simulate
 
 ALPHA = 1e-9  # false-alarm probability per statistical check
 Z = stats.norm.ppf(1.0 - ALPHA / 2.0)  # two-sided normal bound, about 6.1
@@ -438,7 +439,7 @@ def test_summarize_new_keys() -> None:
 
 
 def _two_thruster(duration: float, **changes: object) -> msvctl.Scenario:
-    from msvctl.seatable import shorten
+    from msvctl.studies.seatable import shorten
 
     sc = shorten(load_scenario("two_thruster_failure"), duration)
     return scenario_replace(sc, **changes) if changes else sc
@@ -449,7 +450,7 @@ def test_lost_axes_are_logged_per_step_and_in_meta(jiaolong: msvctl.Vehicle) -> 
     assert sc.events[0].time == pytest.approx(20.0)
     r = simulate(sc, "dob-mpc")
     k_known = round(20.5 / sc.dt)
-    sway_yaw = (1 << 1) | (1 << 5)  # bits of msvctl.allocation.AXES
+    sway_yaw = (1 << 1) | (1 << 5)  # bits of msvctl.control.allocation.AXES
     assert r.lost_axes is not None
     assert np.all(r.lost_axes[:k_known] == 0) and np.all(r.lost_axes[k_known:] == sway_yaw)
     assert np.all(r.lost_dof[k_known:] == 1) and np.all(r.lost_dof[:k_known] == 0)
@@ -469,7 +470,7 @@ def test_lost_axes_are_logged_per_step_and_in_meta(jiaolong: msvctl.Vehicle) -> 
 
 
 def test_lost_axes_saved_and_zero_without_loss(tmp_path: object) -> None:
-    from msvctl.seatable import shorten
+    from msvctl.studies.seatable import shorten
 
     r = simulate(shorten(load_scenario("thruster_failure"), 20.0), "dob-mpc")
     (f,) = r.meta["faults"]  # T1 alone: B keeps rank 6
@@ -510,7 +511,7 @@ def test_guidance_table_is_validated() -> None:
 
 
 def test_released_axes_map_body_axes_to_the_pose() -> None:
-    from msvctl.sea import released_axes
+    from msvctl.scenario.sea import released_axes
 
     assert released_axes(["sway", "yaw"]) == (0, 1, 5)
     assert released_axes(["heave", "pitch"]) == (2, 4)
@@ -520,7 +521,7 @@ def test_released_axes_map_body_axes_to_the_pose() -> None:
 
 
 def test_shorten_moves_the_mid_run_events() -> None:
-    from msvctl.seatable import shorten
+    from msvctl.studies.seatable import shorten
 
     cur = shorten(load_scenario("current_step"), 56.0)
     assert cur.duration == 56.0 and cur.current is not None

@@ -18,8 +18,8 @@ import pytest
 
 import msvctl
 from msvctl.errors import ControllerError
-from msvctl.scenario import Scenario
-from msvctl.sim import ENGINES, SimulationError, simulate
+from msvctl.scenario.scenario import Scenario
+from msvctl.sim.loop import ENGINES, SimulationError, simulate
 
 LOGS = (
     "t", "eta", "nu", "eta_r", "eta_dot_r", "thrust", "tau", "tau_achieved", "w_hat", "w_true",

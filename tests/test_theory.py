@@ -1,4 +1,4 @@
-"""Unit tests of msvctl.theory against hand-computed cases."""
+"""Unit tests of msvctl.sim.theory against hand-computed cases."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from msvctl import theory
+from msvctl.sim import theory
 
 
 def test_lyapunov_2x2_by_hand() -> None:

@@ -21,14 +21,16 @@ import numpy as np
 import pytest
 
 import msvctl
-from msvctl import harness, report
-from msvctl._output import MANIFEST
-from msvctl.cli import EXIT_INTERRUPTED, Progress, main
+from msvctl.cli.main import EXIT_INTERRUPTED, Progress, main
+from msvctl.cli.output import MANIFEST
 from msvctl.errors import ConfigError, MsvError
-from msvctl.scenario import load_scenario, run_memory, scenario_replace
-from msvctl.seatable import shorten
-from msvctl.sim import SimResult, load_run, simulate
-from msvctl.vehicle import load_vehicle
+from msvctl.model.vehicle import load_vehicle
+from msvctl.scenario.scenario import load_scenario, run_memory, scenario_replace
+from msvctl.sim.checks import lost_vehicle
+from msvctl.sim.loop import SimResult, load_run, simulate
+from msvctl.studies import paper as harness
+from msvctl.studies import report
+from msvctl.studies.seatable import shorten
 
 REPO = Path(__file__).resolve().parents[1]
 SCENARIOS = REPO / "python" / "msvctl" / "scenarios"
@@ -273,7 +275,7 @@ def test_out_pointing_at_a_file_is_refused_before_simulating(
     def no_sim(*args: object, **kwargs: object) -> None:
         raise AssertionError("simulated before checking --out")
 
-    from msvctl import seatable
+    from msvctl.studies import seatable
 
     monkeypatch.setattr(harness, "simulate", no_sim)
     monkeypatch.setattr(seatable, "simulate", no_sim)
@@ -382,7 +384,7 @@ def test_unrelated_unknown_key_gets_no_suggestion(tmp_path: Path) -> None:
 def test_vehicle_errors_share_the_scenario_wording(tmp_path: Path) -> None:
     """One TOML reader: vehicle files go through _config.ConfigTable (no own _Parser), so
     their errors read as the scenarios' do."""
-    import msvctl.vehicle as vehicle_module
+    import msvctl.model.vehicle as vehicle_module
 
     assert not hasattr(vehicle_module, "_Parser")
     text = (VEHICLES / "jiaolong.toml").read_text(encoding="utf-8")
@@ -426,13 +428,13 @@ def test_lost_vehicle_thresholds_come_from_the_scenario(tmp_path: Path) -> None:
     sc = shorten(load_scenario("realistic_dive"), 60.0)
     res = simulate(sc, "dob-smc")
     m = res.metrics()
-    assert harness.lost_vehicle(res, sc.checks) is not None
+    assert lost_vehicle(res, sc.checks) is not None
     pos, sat = float(m["position_error_rms"]), float(m["saturation_fraction"])
     loose = scenario_replace(sc, checks={"position_rms": 2.0 * pos, "saturation_fraction": 1.0})
-    assert harness.lost_vehicle(res, loose.checks) is None
+    assert lost_vehicle(res, loose.checks) is None
     only_pos = scenario_replace(sc, checks={"position_rms": 0.5 * pos,
                                             "saturation_fraction": 1.0})  # fmt: skip
-    why = harness.lost_vehicle(res, only_pos.checks)
+    why = lost_vehicle(res, only_pos.checks)
     assert why is not None and "position" in why and "limit" not in why
     assert sat > sc.checks.saturation_fraction
     with pytest.raises(ConfigError) as info:
@@ -534,7 +536,7 @@ def test_report_names_no_install_path_and_records_the_build(
 
 
 def test_report_module_only_renders() -> None:
-    """Running simulations lives in msvctl.harness; report.py renders what it is given."""
+    """Running simulations lives in msvctl.studies.paper; report.py renders what it is given."""
     assert not hasattr(report, "simulate") and not hasattr(report, "run_paper")
     assert not hasattr(report, "run_controllers")
     assert callable(harness.run_paper) and callable(harness.run_controllers)

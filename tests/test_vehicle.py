@@ -1,4 +1,4 @@
-"""Vehicle loading, validation and perturbation (python/msvctl/vehicle.py)."""
+"""Vehicle loading, validation and perturbation (python/msvctl/model/vehicle.py)."""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ import pytest
 
 import oracle
 from msvctl.errors import ConfigError, MsvError
-from msvctl.vehicle import (
+from msvctl.model.vehicle import (
     MAX_THRUSTERS,
     PERTURBATION_GROUPS,
     Vehicle,

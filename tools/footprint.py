@@ -15,7 +15,7 @@ Cross-builds the library with cmake/arm-none-eabi.cmake and reports:
   library; frames of libm/libc functions are not in the graph and count 0: the
   measurement below includes them);
 - the same measured on the target by stack painting (PIL firmware in QEMU, python/
-  msvctl/pil.py): init, and steps with thrusters free and saturated;
+  msvctl/target/pil.py): init, and steps with thrusters free and saturated;
 - the undefined symbols of the archive: no heap (malloc & co.), no stdio, and, in the
   float build, no soft-float double helper (__aeabi_d*: a double operation by mistake).
 
@@ -191,7 +191,7 @@ def _msvctl() -> Any:
 
 def _members(struct: str, use_float: bool) -> list[str]:
     _msvctl()
-    from msvctl import pil
+    from msvctl.target import pil
 
     ffi = pil._target_ffi(4 if use_float else 8, 8)
     return [name for name, _ in ffi.typeof(struct).fields]
@@ -315,8 +315,8 @@ def measured_on_target() -> dict[str, Any]:
     import numpy as np
 
     msvctl = _msvctl()
-    from msvctl import pil
-    from msvctl.sim import controller_for
+    from msvctl.control.factory import controller_for
+    from msvctl.target import pil
 
     out: dict[str, Any] = {}
     tools = pil.find_tools()

@@ -1,5 +1,5 @@
 # msvctl processor-in-the-loop firmware for QEMU's mps2-an386 (Cortex-M4 with FPU).
-# Built by python/msvctl/pil.py (cached per configuration), or by hand:
+# Built by python/msvctl/target/pil.py (cached per configuration), or by hand:
 #   cmake -S firmware/pil -B build-pil -DCMAKE_TOOLCHAIN_FILE=cmake/arm-none-eabi.cmake \
 #         -DMSVCTL_USE_FLOAT=ON -DMSVCTL_PIL_MAX_THRUSTERS=8 && cmake --build build-pil
 #   qemu-system-arm -M mps2-an386 -nodefaults -display none -icount shift=0 \

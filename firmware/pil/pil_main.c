@@ -1,7 +1,7 @@
 /*
  * msvctl processor-in-the-loop firmware for QEMU's mps2-an386 (Cortex-M4F).
  *
- * The controller runs here, the plant on the host (python/msvctl/pil.py): the host sends
+ * The controller runs here, the plant on the host (python/msvctl/target/pil.py): the host sends
  * the configuration once and then, every sample, the measurement and the reference; the
  * firmware runs msv_ctrl_step and sends back its output with the SysTick ticks and the
  * stack bytes the call took. Protocol: pil_proto.h. The controller object is this

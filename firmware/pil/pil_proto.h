@@ -1,6 +1,6 @@
 /*
- * msvctl PIL protocol: the records between the host (python/msvctl/pil.py) and the
- * firmware (pil_main.c). Version MSV_PIL_VERSION; python/msvctl/pil.py mirrors every
+ * msvctl PIL protocol: the records between the host (python/msvctl/target/pil.py) and the
+ * firmware (pil_main.c). Version MSV_PIL_VERSION; python/msvctl/target/pil.py mirrors every
  * number here (tests/test_pil.py checks that they agree).
  *
  * Transport: two host FIFOs opened by the firmware through semihosting (SYS_OPEN,

@@ -11,22 +11,12 @@ from importlib import import_module
 from typing import Any
 
 from msvctl import model
-from msvctl.allocation import Allocator
-from msvctl.controller import KINDS, Controller, StepOutput, mpc_gains
+from msvctl._version import __version__
+from msvctl.control.allocation import Allocator
+from msvctl.control.controller import KINDS, Controller, StepOutput, mpc_gains
 from msvctl.errors import ConfigError, ControllerError, MsvError
-from msvctl.plant import Plant
-from msvctl.vehicle import Vehicle, list_vehicles, load_vehicle
-
-
-def _version() -> str:
-    from msvctl._core import backend
-
-    be = backend("double")
-    return str(be.ffi.string(be.lib.msv_version()).decode())
-
-
-#: The C library's version (MSV_VERSION_* in include/msvctl/types.h, the one source of it).
-__version__ = _version()
+from msvctl.model.plant import Plant
+from msvctl.model.vehicle import Vehicle, list_vehicles, load_vehicle
 
 __all__ = [
     "KINDS",
@@ -50,21 +40,27 @@ __all__ = [
 ]
 
 # Ground-side modules load on first use, so that the core API imports fast.
-_LAZY: dict[str, tuple[str, str | None]] = {
-    "load_scenario": ("msvctl.scenario", "load_scenario"),
-    "list_scenarios": ("msvctl.scenario", "list_scenarios"),
-    "Scenario": ("msvctl.scenario", "Scenario"),
-    "simulate": ("msvctl.sim", "simulate"),
-    "SimResult": ("msvctl.sim", "SimResult"),
-    # the module, callable: msvctl.campaign(...) is msvctl.campaign.campaign(...)
-    "campaign": ("msvctl.campaign", None),
-    "load_run": ("msvctl.sim", "load_run"),
+_LAZY: dict[str, tuple[str, str]] = {
+    "load_scenario": ("msvctl.scenario.scenario", "load_scenario"),
+    "list_scenarios": ("msvctl.scenario.scenario", "list_scenarios"),
+    "Scenario": ("msvctl.scenario.scenario", "Scenario"),
+    "simulate": ("msvctl.sim.loop", "simulate"),
+    "SimResult": ("msvctl.sim.loop", "SimResult"),
+    # the function msvctl.campaign(...); its module's other names (replay, run_row,
+    # run_scenario, CampaignResult) are in msvctl.studies.campaign
+    "campaign": ("msvctl.studies.campaign", "campaign"),
+    "load_run": ("msvctl.sim.loop", "load_run"),
 }
 
 
 def __getattr__(name: str) -> Any:
     if name in _LAZY:
         mod, attr = _LAZY[name]
-        module = import_module(mod)
-        return module if attr is None else getattr(module, attr)
+        return getattr(import_module(mod), attr)
     raise AttributeError(f"module 'msvctl' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    """The module's names and the lazy ones (``dir(msvctl)`` lists ``simulate`` before its
+    first use)."""
+    return sorted({*globals(), *_LAZY})

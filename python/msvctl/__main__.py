@@ -1,10 +1,10 @@
-"""``python -m msvctl``: the command line (see :mod:`msvctl.cli`)."""
+"""``python -m msvctl``: the command line (see :mod:`msvctl.cli.main`)."""
 
 from __future__ import annotations
 
 import sys
 
-from msvctl.cli import main
+from msvctl.cli.main import main
 
 if __name__ == "__main__":
     sys.exit(main())

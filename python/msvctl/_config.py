@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .errors import ConfigError
+from msvctl.errors import ConfigError
 
 Array = NDArray[np.float64]
 

@@ -2,7 +2,9 @@
 
 Two extension modules are built from the same C sources: ``_msvctl_d`` (``msv_real`` =
 double) and ``_msvctl_f`` (float, ``MSV_USE_FLOAT``). Everything in this module is private;
-the public API is in :mod:`msvctl.model`, :mod:`msvctl.controller` and :mod:`msvctl.plant`.
+the public API is in :mod:`msvctl.model`, :mod:`msvctl.control.controller` and
+:mod:`msvctl.model.plant`. It imports no other module of the package but the errors: the
+vehicle's C struct is filled in :mod:`msvctl.model.vehicle`.
 """
 
 from __future__ import annotations
@@ -14,7 +16,6 @@ import numpy as np
 import numpy.typing as npt
 
 from msvctl.errors import ControllerError
-from msvctl.vehicle import Vehicle
 
 Precision = Literal["double", "float"]
 FloatArray = npt.NDArray[np.float64]
@@ -89,29 +90,3 @@ def get(be: Backend, src: Any, shape: tuple[int, ...]) -> FloatArray:
     count = int(np.prod(shape))
     raw = np.frombuffer(be.ffi.buffer(src), dtype=be.dtype, count=count)
     return raw.astype(np.float64).reshape(shape)
-
-
-def vehicle_struct(be: Backend, veh: Vehicle, use_limits: bool = False) -> Any:
-    """A new ``msv_vehicle *`` filled from ``veh``."""
-    v = be.ffi.new("msv_vehicle *")
-    v.mass = veh.mass
-    put(be, v.inertia_cg, veh.inertia_cg)
-    put(be, v.r_g, veh.r_g)
-    put(be, v.r_b, veh.r_b)
-    v.weight = veh.weight
-    v.buoyancy = veh.buoyancy
-    put(be, v.added_mass, veh.added_mass)
-    put(be, v.d_lin, veh.d_lin)
-    put(be, v.d_quad, veh.d_quad)
-    n = veh.n_thrusters
-    max_thr = int(be.lib.MSV_MAX_THRUSTERS)
-    if not 1 <= n <= max_thr:
-        raise ValueError(f"vehicle {veh.name!r} has {n} thrusters; the library holds 1..{max_thr}")
-    v.n_thrusters = n
-    for i in range(n):
-        put(be, v.thruster_pos[i], veh.thruster_pos[i])
-        put(be, v.thruster_dir[i], veh.thruster_dir[i])
-    v.use_limits = 1 if use_limits else 0
-    put(be, v.thrust_min, veh.thrust_min)
-    put(be, v.thrust_max, veh.thrust_max)
-    return v

@@ -50,7 +50,7 @@ def pytest_terminal_summary(terminalreporter, exitstatus, config):  # type: igno
     if not rows:
         return
     tr = terminalreporter
-    tr.write_sep("-", "observed error / theoretical bound (msvctl.theory)")
+    tr.write_sep("-", "observed error / theoretical bound (msvctl.sim.theory)")
     tr.write_line(f"{'bound':58s} {'examples':>8s} {'worst':>8s} {'median':>8s}")
     for name, n, worst, med in rows:
         tr.write_line(f"{name:58s} {n:8d} {worst:8.3f} {med:8.3f}")

@@ -1,7 +1,7 @@
 """Shared machinery of the property suite: strategies, a fine-grained SIL loop, batch model.
 
 The loop advances the C plant one RK4 sub-step at a time, so every quantity the bounds of
-``msvctl.theory`` need (the lumped disturbance W inside each sample, the nominal residual n and
+``msvctl.sim.theory`` need (the lumped disturbance W inside each sample, the nominal residual n and
 the law without W_hat along the trajectory) is available on the sub-step grid. The batch model
 functions are vectorised numpy re-implementations of tests/oracle.py (checked against it in
 test_prop_model.py), so the measured quantities never come from the C code under test.
@@ -17,9 +17,9 @@ import numpy.typing as npt
 from hypothesis import strategies as st
 
 import msvctl
-from msvctl.disturbances import Disturbance, Harmonic
-from msvctl.references import Reference
-from msvctl.vehicle import PERTURBATION_GROUPS, Vehicle
+from msvctl.model.vehicle import PERTURBATION_GROUPS, Vehicle
+from msvctl.scenario.disturbances import Disturbance, Harmonic
+from msvctl.scenario.references import Reference
 
 Array = npt.NDArray[np.float64]
 

@@ -20,7 +20,7 @@ from prop_harness import VEHICLE, n_examples
 from scipy.optimize import lsq_linear
 
 import msvctl
-from msvctl.allocation import AXES
+from msvctl.control.allocation import AXES
 
 N_THR = VEHICLE.n_thrusters
 B = msvctl.Allocator(VEHICLE).B

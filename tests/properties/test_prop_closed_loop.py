@@ -7,7 +7,7 @@ inside its bound (checked here as a precondition) and
 
     e_ddot + k1 e_dot + k0 e = omega,  omega = J M^-1 [(W(t) - W_hat_k) + (tau_0(t_k) - tau_0(t))]
 
-(msvctl.theory.sampled_loop_omega_bound), so with omega_bar from the observer bound, the W
+(msvctl.sim.theory.sampled_loop_omega_bound), so with omega_bar from the observer bound, the W
 step bound and the measured hold variation of the law, ||sigma(t)|| stays below the level-set
 envelope max(sqrt(V(sigma(t_k0)) / lmin(P)), sigma_bar) of Theorem 1 (eq. 25), and below the
 exact linear ISS estimate |e^{A t} sigma(t_k0)| + gamma omega_bar.
@@ -33,8 +33,8 @@ from prop_harness import (
 
 import msvctl
 import oracle
-from msvctl import theory
-from msvctl.disturbances import Harmonic
+from msvctl.scenario.disturbances import Harmonic
+from msvctl.sim import theory
 
 DT = PAPER.dt
 N_SUB = PAPER.plant_substeps

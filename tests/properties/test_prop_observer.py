@@ -1,4 +1,4 @@
-"""The implemented discrete NDOB stays inside the bound of msvctl.theory.
+"""The implemented discrete NDOB stays inside the bound of msvctl.sim.theory.
 
 W is drawn as a bounded harmonic sum; the bounds are computed from the drawn amplitudes and
 frequencies (no model uncertainty: W = d exactly) or measured on the RK4 sub-step grid
@@ -26,9 +26,9 @@ from prop_harness import (
 )
 
 import msvctl
-from msvctl import theory
-from msvctl.disturbances import Constant, Harmonic
-from msvctl.references import StationKeeping
+from msvctl.scenario.disturbances import Constant, Harmonic
+from msvctl.scenario.references import StationKeeping
+from msvctl.sim import theory
 
 DT = PAPER.dt
 N_SUB = PAPER.plant_substeps

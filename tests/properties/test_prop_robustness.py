@@ -16,7 +16,7 @@ from prop_harness import (
 )
 
 import msvctl
-from msvctl.disturbances import Harmonic
+from msvctl.scenario.disturbances import Harmonic
 
 FIELDS = ("eta", "nu", "eta_r", "eta_dot_r", "eta_ddot_r")
 kinds = st.sampled_from(sorted(msvctl.KINDS))

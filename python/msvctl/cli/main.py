@@ -4,14 +4,14 @@
 - ``run SCENARIO``: one scenario with one controller or all, report and saved runs;
 - ``sea``: the sea scenarios (current, noise, faults, drop-outs), the sea table;
 - ``campaign SCENARIO --runs N``: a Monte-Carlo campaign on local processes or Dask
-  (:mod:`msvctl.campaign`, docs/campaign.md); ``--replay INDEX`` reruns one of its runs;
+  (:mod:`msvctl.studies.campaign`, docs/campaign.md); ``--replay INDEX`` reruns one of its runs;
 - ``plot RUN.npz ...``: the figures of runs saved by ``run`` or ``paper``;
 - ``list``: the bundled vehicles and scenarios and the controller kinds.
 
 Exit codes: 0 success, 2 bad usage or a configuration/file/simulation error (reported on
 one line as ``msvctl: error: ...``, no traceback), 130 interrupted (Ctrl-C: one line
 ``msvctl: interrupted``). Output folders (``--out``) are checked before anything is
-simulated and written through :class:`msvctl._output.OutputDir`: a run that did not finish
+simulated and written through :class:`msvctl.cli.output.OutputDir`: a run that did not finish
 leaves no folder that looks finished (a finished one holds ``msvctl-run.json``); an earlier
 run's folder is replaced, a folder with other files refused without ``--force``.
 """
@@ -24,19 +24,21 @@ from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, NoReturn, TextIO
 
-from msvctl import __version__
-from msvctl._output import OutputDir, add_to_run
-from msvctl.controller import KINDS
+from msvctl._progress import Progress
+from msvctl._version import __version__
+from msvctl.cli.output import OutputDir, add_to_run
+from msvctl.control.controller import KINDS
 from msvctl.errors import MsvError
 
 if TYPE_CHECKING:
-    from msvctl.scenario import Checks
-    from msvctl.sim import SimResult
+    from msvctl.scenario.scenario import Checks
+    from msvctl.sim.loop import SimResult
 
 __all__ = ["Progress", "build_parser", "main"]
 
 _PROG = "msvctl"
-_CONTROLLER_CHOICES = (*KINDS, "nmpc", "dob-nmpc", "all")  # nmpc kinds: msvctl.sim.PYTHON_KINDS
+# the nmpc kinds: msvctl.control.factory.PYTHON_KINDS
+_CONTROLLER_CHOICES = (*KINDS, "nmpc", "dob-nmpc", "all")
 _LIST_CHOICES = ("vehicles", "scenarios", "controllers")
 #: Exit status of an interrupted command (128 + SIGINT, as a shell reports it).
 EXIT_INTERRUPTED = 130
@@ -77,52 +79,6 @@ def _int_at_least(minimum: int) -> Callable[[str], int]:
 _seed = _int_at_least(0)  # --seed: numpy's seeds
 _positive_int = _int_at_least(1)
 _nonnegative_int = _int_at_least(0)
-
-
-class Progress:
-    """One-line progress on a text stream: ``\\r[dob-mpc]  45%``, redrawn in place.
-
-    Redraws only when the whole percentage changes; :meth:`close` ends the line. A
-    disabled instance does nothing.
-    """
-
-    def __init__(self, stream: TextIO | None = None, enabled: bool = True) -> None:
-        self.stream = sys.stderr if stream is None else stream
-        self.enabled = enabled
-        self._last: tuple[str, int] | None = None
-        self._open = False
-
-    def __call__(self, label: str, fraction: float) -> None:
-        """Show ``fraction`` (0..1) done for ``label``."""
-        if not self.enabled:
-            return
-        pct = round(100.0 * min(max(fraction, 0.0), 1.0))
-        if self._last == (label, pct):
-            return
-        if not self._interactive():
-            # a log file gets one line per task (start and end), not hundreds of redraws
-            if pct not in (0, 100) and self._last is not None and self._last[0] == label:
-                return
-            self.stream.write(f"[{label}] {pct:3d}%\n")
-            self.stream.flush()
-            self._last = (label, pct)
-            return
-        self._last = (label, pct)
-        self.stream.write(f"\r[{label}] {pct:3d}%")
-        self.stream.flush()
-        self._open = True
-
-    def _interactive(self) -> bool:
-        isatty = getattr(self.stream, "isatty", None)
-        return bool(isatty and isatty())
-
-    def close(self) -> None:
-        """Finish the progress line (newline) if one was drawn."""
-        if self.enabled and self._open:
-            self.stream.write("\n")
-            self.stream.flush()
-        self._open = False
-        self._last = None
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -181,9 +137,9 @@ def build_parser() -> argparse.ArgumentParser:
                           "Cortex-M4F (QEMU mps2-an386), the plant here; reports the "
                           "target's instructions and stack per step (docs/firmware.md)")
 
-    _add_campaign_parser(sub)  # msvctl campaign (msvctl.campaign)
+    _add_campaign_parser(sub)  # msvctl campaign (msvctl.studies.campaign)
 
-    from msvctl.seatable import SEA_SCENARIOS
+    from msvctl.studies.seatable import SEA_SCENARIOS
 
     sea = sub.add_parser(
         "sea",
@@ -238,7 +194,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _add_bench_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    """``msvctl bench``: explicit against online MPC (msvctl.bench)."""
+    """``msvctl bench``: explicit against online MPC (msvctl.studies.bench)."""
     bench = sub.add_parser(
         "bench",
         help="explicit DOB-MPC and MPC against online NMPC: step time, RMS, ratio",
@@ -266,8 +222,8 @@ def _add_bench_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) 
 
 
 def _cmd_bench(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
-    from msvctl.bench import BENCH_KINDS, bench_json, bench_markdown, run_bench
-    from msvctl.scenario import load_scenario
+    from msvctl.scenario.scenario import load_scenario
+    from msvctl.studies.bench import BENCH_KINDS, bench_json, bench_markdown, run_bench
 
     sc = load_scenario(args.scenario)  # first, so that a bad file fails fast
     kinds = tuple(args.controllers) if args.controllers else BENCH_KINDS
@@ -311,8 +267,8 @@ _CONTROLLER_TEXT = {
 def _descriptions(what: str) -> list[tuple[str, str]]:
     """(name, description) of every bundled item of a ``msvctl list`` group."""
     from msvctl._config import read_toml
-    from msvctl.scenario import list_scenarios
-    from msvctl.vehicle import list_vehicles
+    from msvctl.model.vehicle import list_vehicles
+    from msvctl.scenario.scenario import list_scenarios
 
     if what == "controllers":
         return [(k, _CONTROLLER_TEXT.get(k, "")) for k in _CONTROLLER_CHOICES if k != "all"]
@@ -342,7 +298,7 @@ def _cmd_list(what: str | None, out: TextIO) -> int:
 def _warn_lost(results: Iterable[SimResult], checks_of: Callable[[SimResult], Checks],
                err: TextIO) -> None:
     """``msvctl: warning: ...`` for every run that lost the vehicle (scenario [checks])."""
-    from msvctl.harness import lost_vehicle
+    from msvctl.sim.checks import lost_vehicle
 
     for r in results:
         why = lost_vehicle(r, checks_of(r))
@@ -355,10 +311,10 @@ def _manifest(command: str, sc_names: Sequence[str]) -> dict[str, object]:
 
 
 def _cmd_paper(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
-    from msvctl.scenario import load_scenario
+    from msvctl.scenario.scenario import load_scenario
 
     sc = load_scenario(args.scenario)  # first, so that a bad file fails fast
-    from msvctl.harness import run_paper
+    from msvctl.studies.paper import run_paper
 
     with OutputDir(args.out, force=args.force) as folder:  # checked before simulating
         progress = Progress(err, enabled=not args.quiet)
@@ -377,10 +333,11 @@ def _cmd_paper(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
 
 
 def _cmd_run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
-    from msvctl.scenario import load_scenario
+    from msvctl.scenario.scenario import load_scenario
 
     sc = load_scenario(args.scenario)  # first, so that a bad file fails fast
-    from msvctl import harness, report
+    from msvctl.studies import paper as harness
+    from msvctl.studies import report
 
     outdir = args.out if args.out is not None else Path("results") / sc.name
     kinds = tuple(KINDS) if args.controller == "all" else (args.controller,)
@@ -388,7 +345,7 @@ def _cmd_run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
         progress = Progress(err, enabled=not args.quiet)
         try:
             if args.pil:
-                from msvctl import pil
+                from msvctl.target import pil
                 results = pil.run_controllers_pil(sc, kinds, progress, seed=args.seed)
             else:
                 results = harness.run_controllers(sc, kinds, progress, seed=args.seed)
@@ -413,8 +370,8 @@ def _cmd_run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
 
 
 def _cmd_plot(args: argparse.Namespace, out: TextIO) -> int:
-    from msvctl import plots
-    from msvctl.sim import load_run
+    from msvctl.sim.loop import load_run
+    from msvctl.studies import plots
 
     runs = [load_run(p) for p in args.runs]  # first: a bad file fails before any output
     results = {}
@@ -439,7 +396,7 @@ def _cmd_plot(args: argparse.Namespace, out: TextIO) -> int:
 
 def _metrics_line(res: SimResult) -> str:
     """The sea metrics of one run on one line (the columns of ``msvctl sea``)."""
-    from msvctl.seatable import sea_row
+    from msvctl.studies.seatable import sea_row
 
     r = sea_row(res)
     lost = "none" if r["lost_dof"] == 0 else f"{r['lost_dof']} ({r['lost_axes']})"
@@ -454,8 +411,8 @@ def _metrics_line(res: SimResult) -> str:
 
 
 def _cmd_sea(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
-    from msvctl.scenario import load_scenario
-    from msvctl.seatable import run_sea, sea_markdown, shorten, write_sea
+    from msvctl.scenario.scenario import load_scenario
+    from msvctl.studies.seatable import run_sea, sea_markdown, shorten, write_sea
 
     scenarios = [load_scenario(s) for s in args.scenarios]  # first: a bad file fails fast
     if args.duration is not None:
@@ -548,9 +505,9 @@ def _campaign_overrides(items: Sequence[str]) -> dict[str, object]:
 def _cmd_campaign(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     import numpy as np
 
-    from msvctl import campaign as cmp
     from msvctl.errors import ConfigError
-    from msvctl.scenario import load_scenario, parse_campaign
+    from msvctl.scenario.scenario import load_scenario, parse_campaign
+    from msvctl.studies import campaign as cmp
 
     sc = load_scenario(args.scenario)  # first, so that a bad file fails fast
     overrides = _campaign_overrides(args.overrides)

@@ -27,9 +27,8 @@ from msvctl._core import (
     get,
     put,
     vector,
-    vehicle_struct,
 )
-from msvctl.vehicle import Vehicle, load_vehicle
+from msvctl.model.vehicle import Vehicle, load_vehicle, vehicle_struct
 
 __all__ = [
     "AXES",

@@ -21,9 +21,8 @@ from msvctl._core import (
     get,
     put,
     vector,
-    vehicle_struct,
 )
-from msvctl.allocation import (
+from msvctl.control.allocation import (
     METHODS,
     LostDirections,
     PrioritySpec,
@@ -31,7 +30,7 @@ from msvctl.allocation import (
     priority_levels,
 )
 from msvctl.errors import ControllerError
-from msvctl.vehicle import Vehicle, load_vehicle
+from msvctl.model.vehicle import Vehicle, load_vehicle, vehicle_struct
 
 __all__ = ["KINDS", "Controller", "StepOutput", "controller_defaults", "mpc_gains"]
 
@@ -112,7 +111,7 @@ class Controller:
         thrust_limits: clip each thruster to the vehicle's thrust_min/thrust_max.
         alloc_weights: per-thruster allocation weights W (> 0), default all 1.
         wrench_weights: allocation wrench weighting S per axis (> 0), default all 1.
-        priorities: allocation axis priorities (:func:`msvctl.allocation.priority_levels`:
+        priorities: allocation axis priorities (:func:`msvctl.control.allocation.priority_levels`:
             groups of axis names, highest first, e.g. ``[["heave", "roll", "pitch"]]``).
         thrust_rate_limits: N/s per thruster (>= 0, 0 = none): |T_k - T_(k-1)| <= rate dt.
         alloc_method: "optimal" (default) or "clip" (the pseudo-inverse clipped to the box).

@@ -22,7 +22,8 @@ driven with the thrust the NMPC applied) as a constant over the horizon, so that
 ``dob-nmpc`` against ``dob-mpc`` isolates online optimisation from disturbance estimation.
 
 The settings (weights, scaling, solver) are the ``[nmpc]`` table of a scenario, each key
-defaulting to ``msvctl/nmpc_defaults.toml`` (see :class:`NmpcSettings`). The NLP's
+defaulting to ``msvctl/nmpc_defaults.toml`` (see
+:class:`~msvctl.scenario.nmpc_settings.NmpcSettings`). The NLP's
 functions are generated as C by CasADi and compiled once with gcc -O3 into a user cache
 directory (``$MSVCTL_CACHE_DIR``, else ``$XDG_CACHE_HOME/msvctl``, else ``~/.cache/msvctl``),
 keyed by a hash of the generated source; ``codegen = false`` uses CasADi's own virtual
@@ -32,7 +33,6 @@ machine instead. CasADi is imported only when a controller is built.
 from __future__ import annotations
 
 import dataclasses
-import functools
 import hashlib
 import os
 import shutil
@@ -41,44 +41,39 @@ import sys
 import tempfile
 import time
 import warnings
-from collections.abc import Mapping
-from importlib import resources
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import numpy.typing as npt
 
-from msvctl._config import ConfigTable
-from msvctl.allocation import LostDirections
-from msvctl.controller import Controller, StepOutput
+from msvctl.control.allocation import LostDirections
+from msvctl.control.configure import c_controller_for
+from msvctl.control.controller import Controller, StepOutput
+from msvctl.control.interface import ControllerLike
 from msvctl.errors import ConfigError, MsvError
-from msvctl.vehicle import Vehicle
+from msvctl.model.vehicle import Vehicle
+from msvctl.scenario.nmpc_settings import NmpcSettings
 
 if TYPE_CHECKING:
     from msvctl._core import Precision
-    from msvctl.scenario import Scenario
+    from msvctl.scenario.scenario import Scenario
 
 __all__ = [
     "NMPC_KINDS",
     "NmpcController",
-    "NmpcSettings",
     "NmpcUnavailable",
     "cache_dir",
     "casadi_available",
     "casadi_model",
     "make_nmpc",
     "nominal_matrices",
-    "parse_nmpc",
 ]
 
 FloatArray = npt.NDArray[np.float64]
 
 #: The controller kinds of this module.
 NMPC_KINDS = ("nmpc", "dob-nmpc")
-
-_HESSIANS = ("exact", "limited-memory")
-_MU_STRATEGIES = ("adaptive", "monotone")
 
 #: Length of the NLP's parameter vector: x_k, eta_r, eta_dot_r, eta_ddot_r, W, q, r.
 N_PARAMS = 43
@@ -105,86 +100,6 @@ def _casadi() -> Any:
             'the nmpc controllers need CasADi: pip install "msvctl[nmpc]" (casadi>=3.6)'
         ) from exc
     return casadi
-
-
-# ---------------------------------------------------------------------------------------
-# Settings: the [nmpc] table
-# ---------------------------------------------------------------------------------------
-
-
-@dataclasses.dataclass(frozen=True)
-class NmpcSettings:
-    """The ``[nmpc]`` table of a scenario (every key optional; defaults in
-    ``msvctl/nmpc_defaults.toml``).
-
-    Attributes:
-        q: weight Q = diag(q) on eta - eta_r (1/m^2 for x y z, 1/rad^2 for the angles),
-            6 values; ``None``: the letter's Q = q I of ``[controller] Q``.
-        thrust_weight: r, weight on |T / s|^2 (> 0), the regularisation the letter's
-            objective (9) lacks.
-        thrust_scale: s, N (> 0); ``None``: the vehicle's largest |thrust limit|.
-        rk4_substeps: RK4 steps per shooting interval (>= 1).
-        max_iter: IPOPT iteration limit per sample (>= 1).
-        tol: IPOPT convergence tolerance (> 0), on the scaled NLP.
-        hessian: "exact" or "limited-memory" (IPOPT's L-BFGS).
-        codegen: true: the NLP's functions as C compiled at -O3 (cached); false: CasADi's
-            virtual machine.
-        warm_start_duals: also warm-start IPOPT's multipliers from the shifted solution
-            (``warm_start_init_point``).
-        mu_strategy: IPOPT's barrier update, "adaptive" or "monotone" (IPOPT's default).
-    """
-
-    q: tuple[float, ...] | None
-    thrust_weight: float
-    thrust_scale: float | None
-    rk4_substeps: int
-    max_iter: int
-    tol: float
-    hessian: str
-    codegen: bool
-    warm_start_duals: bool
-    mu_strategy: str
-
-
-@functools.lru_cache(maxsize=1)
-def _defaults() -> dict[str, Any]:
-    import tomllib
-
-    text = resources.files("msvctl").joinpath("nmpc_defaults.toml").read_text("utf-8")
-    return dict(tomllib.loads(text)["nmpc"])
-
-
-def parse_nmpc(table: Any = None) -> NmpcSettings:
-    """Validate an ``[nmpc]`` table (``None``: absent) over the bundled defaults.
-
-    Raises :class:`~msvctl.errors.ConfigError` naming the field (``nmpc.<key>``).
-    """
-    merged: dict[str, Any] = dict(_defaults())
-    if table is not None:
-        if not isinstance(table, Mapping):
-            raise ConfigError("nmpc", f"must be a table, got {type(table).__name__}")
-        merged.update(table)
-    c = ConfigTable(merged, "nmpc")
-    q = None
-    if c.has("q"):
-        q = tuple(float(x) for x in c.array("q", (6,), positive=True, scalar_ok=True))
-    else:
-        c.raw("q", None)
-    scale = c.number("thrust_scale", positive=True) if c.has("thrust_scale") else None
-    out = NmpcSettings(
-        q=q,
-        thrust_weight=c.number("thrust_weight", positive=True),
-        thrust_scale=scale,
-        rk4_substeps=c.integer("rk4_substeps", minimum=1),
-        max_iter=c.integer("max_iter", minimum=1),
-        tol=c.number("tol", positive=True),
-        hessian=c.string("hessian", choices=_HESSIANS),
-        codegen=c.boolean("codegen"),
-        warm_start_duals=c.boolean("warm_start_duals"),
-        mu_strategy=c.string("mu_strategy", choices=_MU_STRATEGIES),
-    )
-    c.finish()
-    return out
 
 
 # ---------------------------------------------------------------------------------------
@@ -393,7 +308,7 @@ def _compiled(solver: Any) -> Path | None:
     fails: the caller then falls back to CasADi's virtual machine."""
     cc = os.environ.get("CC", "gcc")
     if shutil.which(cc) is None:
-        warnings.warn(f"msvctl.nmpc: no C compiler {cc!r}; using CasADi's VM", stacklevel=3)
+        warnings.warn(f"msvctl.control.nmpc: no C compiler {cc!r}; using CasADi's VM", stacklevel=3)
         return None
     with tempfile.TemporaryDirectory() as tmp:
         src = Path(tmp) / "msv_nmpc.c"
@@ -408,7 +323,8 @@ def _compiled(solver: Any) -> Path | None:
         if out.is_file():
             return out
         sys.stderr.write(
-            f"msvctl.nmpc: compiling the NLP with {cc} -O3 (once; minutes), cached as {out}\n"
+            f"msvctl.control.nmpc: compiling the NLP with {cc} -O3 (once; minutes), "
+            f"cached as {out}\n"
         )
         part = Path(tmp) / out.name
         try:
@@ -426,7 +342,7 @@ def _compiled(solver: Any) -> Path | None:
         except (OSError, subprocess.CalledProcessError) as exc:
             detail = getattr(exc, "stderr", b"") or b""
             warnings.warn(
-                f"msvctl.nmpc: compiling the generated NLP failed ({exc}; "
+                f"msvctl.control.nmpc: compiling the generated NLP failed ({exc}; "
                 f"{detail.decode(errors='replace')[:200]}); using CasADi's VM",
                 stacklevel=3,
             )
@@ -470,10 +386,10 @@ def _problem(veh: Vehicle, dt: float, N: int, settings: NmpcSettings, scale: flo
 # ---------------------------------------------------------------------------------------
 
 
-class NmpcController:
+class NmpcController(ControllerLike):
     """Online NMPC (``kind="nmpc"``) or NMPC with the NDOB's W_hat (``"dob-nmpc"``).
 
-    Same interface as :class:`msvctl.controller.Controller` as far as the SIL uses it
+    Same interface as :class:`msvctl.control.controller.Controller` as far as the SIL uses it
     (``step``, ``set_faults``, ``lost``, ``report_applied``, ``reset``). ``inner`` is a C
     DOB-MPC controller of the same configuration: its step checks the inputs (non-finite
     values, pitch limit: the same errors and safe output), gives the observer's W_hat (used
@@ -656,7 +572,7 @@ class NmpcController:
     def set_faults(self, failed: npt.ArrayLike) -> int:
         """Mark thrusters as failed (their thrust is held at 0); returns the DOF lost."""
         lost = self.inner.set_faults(failed)
-        from msvctl.allocation import fault_mask
+        from msvctl.control.allocation import fault_mask
 
         mask = fault_mask(failed, self.n_thrusters)
         self._failed = np.array([(mask >> i) & 1 for i in range(self.n_thrusters)], dtype=bool)
@@ -681,11 +597,10 @@ def make_nmpc(
     sc: Scenario, kind: str, vehicle: Vehicle | None = None, precision: Precision = "double"
 ) -> NmpcController:
     """The ``kind`` NMPC controller configured from the scenario's ``[controller]``,
-    ``[allocation]`` and ``[nmpc]`` tables (the factory :mod:`msvctl.sim` registers)."""
-    from msvctl.sim import controller_for
-
+    ``[allocation]`` and ``[nmpc]`` tables (the factory
+    :data:`msvctl.control.factory.PYTHON_KINDS` registers)."""
     _casadi()
-    inner = controller_for(sc, "dob-mpc", vehicle, precision)
+    inner = c_controller_for(sc, "dob-mpc", vehicle, precision)
     settings = sc.nmpc
     return NmpcController(
         inner,

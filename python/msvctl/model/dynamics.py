@@ -10,8 +10,8 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from msvctl._core import FloatArray, Precision, backend, check, get, put, vector, vehicle_struct
-from msvctl.vehicle import Vehicle
+from msvctl._core import FloatArray, Precision, backend, check, get, put, vector
+from msvctl.model.vehicle import Vehicle, vehicle_struct
 
 __all__ = [
     "J",

@@ -45,6 +45,7 @@ import numpy as np
 import numpy.typing as npt
 
 from msvctl._config import ConfigTable, bundled_names, read_toml
+from msvctl._core import Backend, put
 from msvctl.errors import ConfigError
 
 __all__ = [
@@ -53,6 +54,7 @@ __all__ = [
     "Vehicle",
     "list_vehicles",
     "load_vehicle",
+    "vehicle_struct",
 ]
 
 FloatArray = npt.NDArray[np.float64]
@@ -466,3 +468,29 @@ def load_vehicle(name_or_path: str | os.PathLike[str]) -> Vehicle:
     """
     data, source, _ = read_toml(name_or_path, "vehicles", "vehicle")
     return _vehicle_from_toml(data, source)
+
+
+def vehicle_struct(be: Backend, veh: Vehicle, use_limits: bool = False) -> Any:
+    """A new ``msv_vehicle *`` filled from ``veh``."""
+    v = be.ffi.new("msv_vehicle *")
+    v.mass = veh.mass
+    put(be, v.inertia_cg, veh.inertia_cg)
+    put(be, v.r_g, veh.r_g)
+    put(be, v.r_b, veh.r_b)
+    v.weight = veh.weight
+    v.buoyancy = veh.buoyancy
+    put(be, v.added_mass, veh.added_mass)
+    put(be, v.d_lin, veh.d_lin)
+    put(be, v.d_quad, veh.d_quad)
+    n = veh.n_thrusters
+    max_thr = int(be.lib.MSV_MAX_THRUSTERS)
+    if not 1 <= n <= max_thr:
+        raise ValueError(f"vehicle {veh.name!r} has {n} thrusters; the library holds 1..{max_thr}")
+    v.n_thrusters = n
+    for i in range(n):
+        put(be, v.thruster_pos[i], veh.thruster_pos[i])
+        put(be, v.thruster_dir[i], veh.thruster_dir[i])
+    v.use_limits = 1 if use_limits else 0
+    put(be, v.thrust_min, veh.thrust_min)
+    put(be, v.thrust_max, veh.thrust_max)
+    return v

@@ -38,8 +38,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._config import ConfigTable, as_times
-from .errors import ConfigError
+from msvctl._config import ConfigTable, as_times
+from msvctl.errors import ConfigError
 
 __all__ = [
     "DISTURBANCE_TYPES",

@@ -66,8 +66,8 @@ from numpy.typing import ArrayLike, NDArray
 if TYPE_CHECKING:  # scipy.interpolate is imported where it is used: it is slow to import
     from scipy.interpolate import BSpline
 
-from ._config import ConfigTable, as_number, as_times
-from .errors import ConfigError
+from msvctl._config import ConfigTable, as_number, as_times
+from msvctl.errors import ConfigError
 
 __all__ = [
     "REFERENCE_TYPES",

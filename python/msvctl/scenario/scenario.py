@@ -25,17 +25,23 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ._config import ConfigTable, bundled_names, is_path, read_toml
-from ._core import backend
-from .allocation import priority_levels
-from .controller import controller_defaults
-from .disturbances import Disturbance, make_disturbance
-from .errors import ConfigError
-from .metrics import STAY_RADIUS
-from .model import J_inv
-from .nmpc import NmpcSettings, parse_nmpc
-from .references import Reference, make_reference
-from .sea import (
+from msvctl._config import ConfigTable, bundled_names, is_path, read_toml
+from msvctl._core import backend
+from msvctl.control.allocation import priority_levels
+from msvctl.control.controller import controller_defaults
+from msvctl.errors import ConfigError
+from msvctl.model.dynamics import J_inv
+from msvctl.model.vehicle import (
+    MAX_THRUSTERS,
+    PERTURBATION_GROUPS,
+    Vehicle,
+    list_vehicles,
+    load_vehicle,
+)
+from msvctl.scenario.disturbances import Disturbance, make_disturbance
+from msvctl.scenario.nmpc_settings import NmpcSettings, parse_nmpc
+from msvctl.scenario.references import Reference, make_reference
+from msvctl.scenario.sea import (
     Current,
     FaultEvent,
     ThrusterDynamics,
@@ -44,8 +50,8 @@ from .sea import (
     parse_guidance,
     parse_thruster_dynamics,
 )
-from .sensors import SensorConfig, parse_sensors
-from .vehicle import MAX_THRUSTERS, PERTURBATION_GROUPS, Vehicle, list_vehicles, load_vehicle
+from msvctl.scenario.sensors import SensorConfig, parse_sensors
+from msvctl.sim.metrics import STAY_RADIUS
 
 __all__ = [
     "AllocationSettings",
@@ -142,7 +148,7 @@ class Uncertainty:
         """Scale factor per group for :meth:`Vehicle.perturbed`.
 
         Mode "random" draws ``1 + percent/100 * U(-1, 1)`` per group, in the fixed order of
-        :data:`~msvctl.vehicle.PERTURBATION_GROUPS`, from ``default_rng(seed)`` (``seed``
+        :data:`~msvctl.model.vehicle.PERTURBATION_GROUPS`, from ``default_rng(seed)`` (``seed``
         argument, else the table's ``seed``).
         """
         if self.mode == "none":
@@ -161,10 +167,11 @@ class Uncertainty:
 
 @dataclasses.dataclass(frozen=True)
 class CampaignSettings:
-    """The ``[campaign]`` table: what each Monte-Carlo run draws (see :mod:`msvctl.campaign`).
+    """The ``[campaign]`` table: what each Monte-Carlo run draws (see
+    :mod:`msvctl.studies.campaign`).
 
     The defaults below are the schema's (docs/scenarios.md lists them); a scenario file
-    sets its own in ``[campaign]``, and :func:`msvctl.campaign.campaign` takes overrides.
+    sets its own in ``[campaign]``, and :func:`msvctl.studies.campaign.campaign` takes overrides.
     """
 
     uncertainty: str = "random"
@@ -211,17 +218,17 @@ class Scenario:
     source: str | None = None
     base_dir: Path | None = None
     raw: Mapping[str, Any] = dataclasses.field(default_factory=dict, repr=False, compare=False)
-    # the sea (issue 8, msvctl.sea and msvctl.sensors): None / () = absent
+    # the sea (issue 8, msvctl.scenario.sea and msvctl.scenario.sensors): None / () = absent
     current: Current | None = None
     allocation: AllocationSettings = dataclasses.field(default_factory=AllocationSettings)
     thruster_dynamics: ThrusterDynamics | None = None
     events: tuple[FaultEvent, ...] = ()
     sensors: SensorConfig | None = None
-    guidance: str = "track"  #: [guidance] lost_dof: "track" or "release" (msvctl.sea)
+    guidance: str = "track"  #: [guidance] lost_dof: "track" or "release" (msvctl.scenario.sea)
     campaign: CampaignSettings = dataclasses.field(default_factory=CampaignSettings)
     log: LogSettings = dataclasses.field(default_factory=LogSettings)
     checks: Checks = dataclasses.field(default_factory=Checks)
-    #: [nmpc]: settings of the online NMPC kinds (msvctl.nmpc), defaults merged in
+    #: [nmpc]: settings of the online NMPC kinds (msvctl.control.nmpc), defaults merged in
     nmpc: NmpcSettings = dataclasses.field(default_factory=parse_nmpc)
 
     @property
@@ -369,7 +376,7 @@ def _parse(
     )
 
 
-# Memory of a run, per controller step, in 8-byte numbers (what msvctl.sim allocates): the
+# Memory of a run, per controller step, in 8-byte numbers (what msvctl.sim.loop allocates): the
 # logs (eta, nu + the reference and its two derivatives, tau, tau_achieved, w_hat, w_true,
 # the measurements, the disturbance, the current, two thrust logs and six integer logs) and,
 # per plant half-step, the time, the disturbance and the current (6 each) at the RK4 stage
@@ -379,7 +386,7 @@ _FINE_NUMBERS = 2 * (1 + 6 + 6)
 
 
 def run_memory(n_steps: int, plant_substeps: int, n_thrusters: int = MAX_THRUSTERS) -> int:
-    """Bytes a simulation of ``n_steps`` allocates (an upper estimate; see msvctl.sim)."""
+    """Bytes a simulation of ``n_steps`` allocates (an upper estimate; see msvctl.sim.loop)."""
     per_step = _LOG_NUMBERS + 2 * n_thrusters + 2 * plant_substeps * _FINE_NUMBERS
     return 8 * per_step * n_steps
 
@@ -478,7 +485,8 @@ def _parse_allocation(table: Any, vehicle: str) -> AllocationSettings:
 
 
 def _parse_sea(top: ConfigTable, vehicle: str, duration: float, dt: float, seed: int) -> Any:
-    """The optional tables of msvctl.sea and msvctl.sensors (absent: not in the result)."""
+    """The optional tables of msvctl.scenario.sea and msvctl.scenario.sensors (absent: not
+    in the result)."""
     out: dict[str, Any] = {}
     if top.has("current"):
         out["current"] = parse_current(top.raw("current"), duration, seed)

@@ -57,9 +57,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._config import ConfigTable, as_times
-from .disturbances import GaussMarkov
-from .errors import ConfigError
+from msvctl._config import ConfigTable, as_times
+from msvctl.errors import ConfigError
+from msvctl.scenario.disturbances import GaussMarkov
 
 __all__ = [
     "GUIDANCE_MODES",
@@ -312,8 +312,8 @@ def parse_guidance(table: Any) -> str:
 
 def released_axes(lost_axes: Sequence[str]) -> tuple[int, ...]:
     """NED pose axes (0..5 of eta) released by ``[guidance] lost_dof = "release"`` when the
-    body axes ``lost_axes`` (names of :data:`msvctl.allocation.AXES`) enter a lost direction:
-    surge or sway -> x and y, heave -> z, roll -> phi, pitch -> theta, yaw -> psi."""
+    body axes ``lost_axes`` (names of :data:`msvctl.control.allocation.AXES`) enter a lost
+    direction: surge or sway -> x and y, heave -> z, roll -> phi, pitch -> theta, yaw -> psi."""
     out: set[int] = set()
     for a in lost_axes:
         if a not in _RELEASE:

@@ -58,8 +58,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._config import ConfigTable
-from .errors import ConfigError
+from msvctl._config import ConfigTable
+from msvctl.errors import ConfigError
 
 __all__ = [
     "CHANNELS",

@@ -6,15 +6,15 @@ with the measured state and the reference at t_k, and advance the plant over
 [t_k, t_k + dt] with the commanded thrust held (zero-order hold) and the disturbance read at
 the RK4 stage times. Everything is logged at the controller's instants.
 
-The sea (issue 8; scenario tables of :mod:`msvctl.sea` and :mod:`msvctl.sensors`): with
-``[sensors]`` the controller gets the sensor output (:class:`msvctl.sensors.SensorRun`)
-instead of the truth; with ``[current]``, ``[thruster_dynamics]`` or ``[[events]]`` the
-plant is advanced by ``msv_plant_step_sea`` (current at the RK4 stage times, thrusters as
-a plant state, failed thrusters giving zero from their event on), the controller is told of
-a failure after its ``detection_delay`` (``Controller.set_faults``), and with
-``feedback = true`` it gets the mean applied thrust of each sample
-(``Controller.report_applied``). Without these tables a run is bit-identical to one before
-them.
+The sea (issue 8; scenario tables of :mod:`msvctl.scenario.sea` and
+:mod:`msvctl.scenario.sensors`): with ``[sensors]`` the controller gets the sensor output
+(:class:`msvctl.scenario.sensors.SensorRun`) instead of the truth; with ``[current]``,
+``[thruster_dynamics]`` or ``[[events]]`` the plant is advanced by ``msv_plant_step_sea``
+(current at the RK4 stage times, thrusters as a plant state, failed thrusters giving zero
+from their event on), the controller is told of a failure after its ``detection_delay``
+(``Controller.set_faults``), and with ``feedback = true`` it gets the mean applied thrust
+of each sample (``Controller.report_applied``). Without these tables a run is bit-identical
+to one before them.
 
 Two engines run this loop (``simulate(..., engine=...)``): "c", the whole loop in one C call
 (``msv_sil_run`` of c_src/ground/sil.c, ground-only code that firmware never links: about
@@ -42,25 +42,25 @@ from typing import Any, Literal
 import numpy as np
 import numpy.typing as npt
 
-from msvctl import metrics
 from msvctl._config import is_path
 from msvctl._core import Backend, Precision, backend, check
-from msvctl.allocation import AXES
-from msvctl.controller import KINDS, Controller
+from msvctl.control.allocation import AXES
+from msvctl.control.controller import KINDS, Controller
+from msvctl.control.factory import PYTHON_KINDS, controller_for
+from msvctl.control.interface import ControllerLike
 from msvctl.errors import ControllerError, MsvError
-from msvctl.model import J
-from msvctl.plant import Plant
-from msvctl.scenario import Scenario, load_scenario
-from msvctl.sea import fault_schedule, has_sea, released_axes
-from msvctl.sensors import SensorRun
-from msvctl.vehicle import Vehicle
+from msvctl.model.dynamics import J
+from msvctl.model.plant import Plant
+from msvctl.model.vehicle import Vehicle
+from msvctl.scenario.scenario import Scenario, load_scenario
+from msvctl.scenario.sea import fault_schedule, has_sea, released_axes
+from msvctl.scenario.sensors import SensorRun
+from msvctl.sim import metrics
 
 __all__ = [
     "ENGINES",
-    "PYTHON_KINDS",
     "SimResult",
     "SimulationError",
-    "controller_for",
     "load_run",
     "simulate",
 ]
@@ -95,7 +95,7 @@ class SimResult:
     ``current`` (N, 3) the current at t_k (NED, m/s), ``fault_mask`` (N,) the plant's failed
     thrusters, ``fault_known`` (N,) the controller's, ``lost_dof`` (N,) the DOF count
     ``set_faults`` returned, ``lost_axes`` (N,) the bit mask of the axes (bit j =
-    :data:`msvctl.allocation.AXES` [j]) that enter a lost wrench direction
+    :data:`msvctl.control.allocation.AXES` [j]) that enter a lost wrench direction
     (``Controller.lost()``). ``meta["faults"]`` lists every change of the controller's
     fault set: ``t`` (s), ``failed`` (thruster indices), ``lost_dof``, ``lost_axes``
     (names), ``lost_directions`` (rows of unit wrench directions, forces before
@@ -151,13 +151,13 @@ class SimResult:
         return np.asarray(metrics.rms(self.error(), self.t, self.settle_time), dtype=np.float64)
 
     def metrics(self, settle_time: float | None = None) -> dict[str, Any]:
-        """All metrics of :func:`msvctl.metrics.summarize` for this run, and the sea's.
+        """All metrics of :func:`msvctl.sim.metrics.summarize` for this run, and the sea's.
 
         Over the samples with ``t >= settle_time`` (default: the scenario's). Added keys:
         ``error_steps`` (steps at which the controller returned an error status and gave
         the safe output), ``lost_dof`` (largest number of wrench DOF lost to thruster
         faults) and ``lost_axes`` (names of the axes in a lost direction, in
-        :data:`msvctl.allocation.AXES` order), all over the same window.
+        :data:`msvctl.control.allocation.AXES` order), all over the same window.
         """
         st = self.settle_time if settle_time is None else settle_time
         out: dict[str, Any] = metrics.summarize(
@@ -335,62 +335,13 @@ def _fault_entry(
     }, release
 
 
-#: Controllers written in Python (run by the Python loop), by kind: "module:factory", the
-#: factory called as ``factory(scenario, kind, vehicle, precision)`` and returning an object
-#: with the interface of :class:`Controller` that the loop uses (``step``, ``set_faults``,
-#: ``lost``, ``report_applied``). Imported on first use (optional dependencies).
-PYTHON_KINDS: dict[str, str] = {
-    "nmpc": "msvctl.nmpc:make_nmpc",
-    "dob-nmpc": "msvctl.nmpc:make_nmpc",
-}
-
-
-def controller_for(
-    sc: Scenario, kind: str, vehicle: Vehicle | None = None, precision: Precision = "double"
-) -> Controller:
-    """The controller of ``kind`` configured from the scenario's [controller] and
-    [allocation] tables (a kind of :data:`PYTHON_KINDS`: built by its factory)."""
-    if kind in PYTHON_KINDS:
-        import importlib
-
-        module, name = PYTHON_KINDS[kind].split(":")
-        factory: Any = getattr(importlib.import_module(module), name)
-        return factory(sc, kind, vehicle, precision)  # type: ignore[no-any-return]
-    cs, al = sc.controller, sc.allocation
-    return Controller(
-        vehicle if vehicle is not None else sc.nominal_vehicle(),
-        kind,
-        dt=sc.dt,
-        Tp=cs.Tp,
-        rc=cs.rc,
-        observer_bandwidth=np.asarray(cs.observer_bandwidth),
-        k_i=cs.k_i,
-        integral_limit=cs.integral_limit,
-        c_s=cs.c_s,
-        k_s=cs.k_s,
-        boundary_layer=cs.boundary_layer,
-        pitch_limit=cs.pitch_limit,
-        observer_order=cs.observer_order,
-        pose_filter_gain=np.asarray(cs.pose_filter_gain),
-        velocity_filter_bandwidth=np.asarray(cs.velocity_filter_bandwidth),
-        thrust_limits=sc.thrust_limits,
-        alloc_weights=al.thrust_weights,
-        wrench_weights=al.wrench_weights,
-        priorities=al.priorities,
-        thrust_rate_limits=al.rate_limit,
-        alloc_method=al.method,
-        alloc_step_iterations=al.step_iterations,
-        precision=precision,
-    )
-
-
 @dataclass
 class _Run:
     """Everything one run needs, prepared the same way for both engines, and its logs."""
 
     sc: Scenario
     controller: str
-    ctrl: Any
+    ctrl: ControllerLike
     plant: Plant
     t: FloatArray
     eta_r: FloatArray
@@ -482,11 +433,11 @@ def _prepare(
     controller: str,
     seed: int | None,
     precision: Precision,
-    make_controller: Callable[[Controller], Any] | None,
+    make_controller: Callable[[Controller], ControllerLike] | None,
 ) -> _Run:
     """Vehicles, controller, plant, and every pre-sampled input of one run."""
     nominal, truth = _vehicles(sc, seed)
-    ctrl: Any = controller_for(sc, controller, nominal, precision)
+    ctrl: ControllerLike = controller_for(sc, controller, nominal, precision)
     if make_controller is not None:
         ctrl = make_controller(ctrl)
     plant = Plant(truth, nominal)
@@ -703,22 +654,23 @@ def simulate(
     seed: int | None = None,
     precision: Precision = "double",
     progress: Callable[[float], None] | None = None,
-    make_controller: Callable[[Controller], Any] | None = None,
+    make_controller: Callable[[Controller], ControllerLike] | None = None,
     engine: Engine = "auto",
 ) -> SimResult:
     """Run one closed-loop simulation of ``scenario`` with ``controller``.
 
     Args:
         scenario: a :class:`Scenario` or a name/path for :func:`load_scenario`.
-        controller: "dob-mpc", "i-mpc", "dob-smc", or a kind of :data:`PYTHON_KINDS`
-            ("nmpc", "dob-nmpc": :mod:`msvctl.nmpc`).
+        controller: "dob-mpc", "i-mpc", "dob-smc", or a kind of
+            :data:`~msvctl.control.factory.PYTHON_KINDS` ("nmpc", "dob-nmpc":
+            :mod:`msvctl.control.nmpc`).
         seed: overrides the seeds of the disturbance and of random parameter uncertainty
             (campaigns draw one per run); ``None`` keeps the scenario's.
         precision: "double" or "float" build of the controller (the plant is always double).
         progress: called with the fraction done (0..1) about every 2 % of the run.
         make_controller: given the configured host controller, returns the object the loop
-            calls instead (same ``step``/``set_faults``/``report_applied`` interface), e.g.
-            :class:`msvctl.pil.PilController`, the controller on a target (PIL).
+            calls instead (a :class:`~msvctl.control.interface.ControllerLike`), e.g.
+            :class:`msvctl.target.pil.PilController`, the controller on a target (PIL).
         engine: "c" runs the whole loop in C (``msv_sil_run``, c_src/ground/sil.c: about
             10x faster, the same numbers); "python" the loop in Python, one cffi call per
             controller and plant step; "auto" (default) is "c" whenever it can run the

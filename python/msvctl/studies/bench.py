@@ -6,7 +6,7 @@ Four controllers on the letter's scenario (``paper``):
 - ``mpc``: the explicit MPC law (13) without the observer (W_hat = 0). It is the C I-MPC
   kind with its integral gain K_I = 0 ([controller] k_i = 0), which is exactly law (13)
   with W_hat = 0: no C change, no separate code path;
-- ``nmpc``: the online NMPC of :mod:`msvctl.nmpc` (no disturbance estimate);
+- ``nmpc``: the online NMPC of :mod:`msvctl.control.nmpc` (no disturbance estimate);
 - ``dob-nmpc``: the same NMPC given the NDOB's W_hat.
 
 Per controller: compute time per step (median, p99, max), RMS tracking error per axis
@@ -35,9 +35,11 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from msvctl.controller import Controller, StepOutput
-from msvctl.scenario import Scenario, load_scenario, scenario_replace
-from msvctl.sim import SimResult, simulate
+from msvctl.control.allocation import LostDirections
+from msvctl.control.controller import Controller, StepOutput
+from msvctl.control.interface import ControllerLike
+from msvctl.scenario.scenario import Scenario, load_scenario, scenario_replace
+from msvctl.sim.loop import SimResult, simulate
 
 __all__ = ["BENCH_KINDS", "bench_markdown", "run_bench", "saturation_scenario"]
 
@@ -50,7 +52,7 @@ _PEERS = {"nmpc": "mpc", "dob-nmpc": "dob-mpc"}
 ProgressFn = Callable[[str, float], None]
 
 
-class _Timed:
+class _Timed(ControllerLike):
     """Proxy that times every ``step`` of the controller it wraps (same interface).
 
     ``c_times``: the C call ``msv_ctrl_step`` alone (C controllers); ``step_times``: the
@@ -58,7 +60,7 @@ class _Timed:
     (the C call, or the whole step), which a loaded machine inflates less than wall time.
     """
 
-    def __init__(self, ctrl: Any) -> None:
+    def __init__(self, ctrl: ControllerLike) -> None:
         self.ctrl = ctrl
         self.step_times: list[float] = []
         self.c_times: list[float] = []
@@ -104,7 +106,7 @@ class _Timed:
     def set_faults(self, failed: npt.ArrayLike) -> int:
         return int(self.ctrl.set_faults(failed))
 
-    def lost(self) -> Any:
+    def lost(self) -> LostDirections:
         return self.ctrl.lost()
 
     def report_applied(self, thrust: npt.ArrayLike) -> None:
@@ -132,7 +134,7 @@ def saturation_scenario(duration: float = 30.0) -> Scenario:
 def _kind_run(sc: Scenario, kind: str, progress: ProgressFn | None) -> tuple[SimResult, _Timed]:
     box: list[_Timed] = []
 
-    def wrap(ctrl: Any) -> _Timed:
+    def wrap(ctrl: ControllerLike) -> _Timed:
         box.append(_Timed(ctrl))
         return box[0]
 

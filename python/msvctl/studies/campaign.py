@@ -3,7 +3,7 @@
 Run ``i`` of a campaign with seed ``S`` gets its own seed, ``seed_i``: the first 64-bit word
 of ``numpy.random.SeedSequence(S).spawn(N)[i]`` (that child is
 ``SeedSequence(S, spawn_key=(i,))``, so it does not depend on ``N``). From ``seed_i`` alone,
-and the scenario's ``[campaign]`` table (:class:`msvctl.scenario.CampaignSettings`), the
+and the scenario's ``[campaign]`` table (:class:`msvctl.scenario.scenario.CampaignSettings`), the
 run's scenario is drawn (:func:`run_scenario`):
 
 - **parameter uncertainty** (``uncertainty = "random"``, the default): every group of
@@ -22,10 +22,10 @@ run's scenario is drawn (:func:`run_scenario`):
 
 The offsets, phases and fault times come from ``default_rng(SeedSequence(seed_i,
 spawn_key=(1,)))``, the parameter scales from ``default_rng(seed_i)`` (as
-:meth:`msvctl.scenario.Uncertainty.scales`), the seeds of disturbance entry ``j`` and of the
-sensors from ``SeedSequence(seed_i, spawn_key=(2, j))`` and ``(3,)``. Each run then goes
+:meth:`msvctl.scenario.scenario.Uncertainty.scales`), the seeds of disturbance entry ``j``
+and of the sensors from ``SeedSequence(seed_i, spawn_key=(2, j))`` and ``(3,)``. Each run then goes
 through :func:`msvctl.simulate` once per controller. A run whose plant diverges
-(:class:`~msvctl.sim.SimulationError`), whose controller cannot be built
+(:class:`~msvctl.sim.loop.SimulationError`), whose controller cannot be built
 (:class:`~msvctl.errors.ControllerError`) or whose metrics are not finite is a row with
 that status and the message; it never ends the campaign.
 
@@ -49,18 +49,17 @@ import os
 import pickle
 import sys
 import time
-import types
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any, TextIO
 
 import numpy as np
 
-from msvctl import sim as sim_module
-from msvctl.cli import Progress
-from msvctl.controller import KINDS
+from msvctl._progress import Progress
+from msvctl.control.controller import KINDS
 from msvctl.errors import ConfigError, ControllerError
-from msvctl.scenario import (
+from msvctl.model.vehicle import Vehicle
+from msvctl.scenario.scenario import (
     CampaignSettings,
     InitialCondition,
     Scenario,
@@ -68,8 +67,8 @@ from msvctl.scenario import (
     load_scenario,
     parse_campaign,
 )
-from msvctl.sim import SimResult, SimulationError, simulate
-from msvctl.vehicle import Vehicle
+from msvctl.sim import loop as sim_module
+from msvctl.sim.loop import SimResult, SimulationError, simulate
 
 __all__ = [
     "METRICS",
@@ -91,7 +90,7 @@ _AXES = ("x", "y", "z", "phi", "theta", "psi")
 
 #: Metric columns per controller (``<controller>_<metric>`` in ``runs.csv``), with units:
 #: RMS error per axis and the overall RMS / max of the position and attitude error norms
-#: (as in :meth:`msvctl.sim.SimResult.metrics`), thrust rate, saturated fraction and the
+#: (as in :meth:`msvctl.sim.loop.SimResult.metrics`), thrust rate, saturated fraction and the
 #: steps the controller refused.
 METRICS: dict[str, str] = {
     **{f"rms_{a}": ("m" if j < 3 else "rad") for j, a in enumerate(_AXES)},
@@ -316,7 +315,7 @@ def run_scenario(
 
     ``seed`` is the ``seed`` column of ``runs.csv`` (:func:`run_seed`); ``settings``
     overrides the scenario's ``[campaign]`` table (a mapping of its keys, validated, or a
-    :class:`~msvctl.scenario.CampaignSettings`). ``msvctl.simulate(run_scenario(...)[0],
+    :class:`~msvctl.scenario.scenario.CampaignSettings`). ``msvctl.simulate(run_scenario(...)[0],
     kind)`` replays the run.
     """
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
@@ -349,7 +348,7 @@ def replay(
 ) -> SimResult:
     """Simulate run ``index`` of the campaign with ``seed`` again, with every log.
 
-    Raises :class:`~msvctl.sim.SimulationError` if that run diverges.
+    Raises :class:`~msvctl.sim.loop.SimulationError` if that run diverges.
     """
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     (kind,) = _check_controllers([controller])
@@ -516,8 +515,8 @@ def campaign(
     """Run a Monte-Carlo campaign of ``runs`` runs of ``scenario`` (module docstring).
 
     Args:
-        scenario: a :class:`~msvctl.scenario.Scenario` or a name / path for
-            :func:`~msvctl.scenario.load_scenario`.
+        scenario: a :class:`~msvctl.scenario.scenario.Scenario` or a name / path for
+            :func:`~msvctl.scenario.scenario.load_scenario`.
         runs: number of runs N (>= 1).
         seed: the campaign seed (>= 0); it and N fix the whole table.
         controllers: the kinds simulated in every run (same draws for each).
@@ -636,7 +635,7 @@ def write_campaign(result: CampaignResult, out: str | os.PathLike[str]) -> dict[
 
     The worst run of each controller (largest position RMS among the runs that ran) is
     simulated again here and saved as ``worst_<controller>.npz``
-    (:meth:`~msvctl.sim.SimResult.save`); ``replay.json`` lists, per controller, its
+    (:meth:`~msvctl.sim.loop.SimResult.save`); ``replay.json`` lists, per controller, its
     index, run seed, campaign seed, scenario and the command that replays it.
     """
     d = Path(out)
@@ -704,7 +703,7 @@ def _toml_value(v: Any) -> str:
 
 def summary_markdown(result: CampaignResult, replays: Mapping[str, Any] | None = None) -> str:
     """``summary.md``: settings, statuses, percentiles per metric and controller, worst runs."""
-    from msvctl import __version__
+    from msvctl._version import __version__
 
     sc, cfg = result.scenario, result.settings
     lines = [
@@ -787,8 +786,8 @@ def _plots(result: CampaignResult, d: Path) -> dict[str, Path]:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    from msvctl.letter import CONTROLLER_LABELS
-    from msvctl.plots import DPI
+    from msvctl.studies.letter import CONTROLLER_LABELS
+    from msvctl.studies.plots import DPI
 
     files: dict[str, Path] = {}
     hist_metrics = ("position_rms", "attitude_rms", "position_max")
@@ -837,7 +836,7 @@ def _plots(result: CampaignResult, d: Path) -> dict[str, Path]:
 
 
 class EtaProgress(Progress):
-    """:class:`msvctl.cli.Progress` for counted work: ``[label]  45% 450/1000, ETA 12 s``.
+    """:class:`msvctl._progress.Progress` for counted work: ``[label]  45% 450/1000, ETA 12 s``.
 
     The ETA is the time so far times (runs left / runs done). Redraws at most every
     ``min_interval`` seconds of ``clock`` (and always at 0 and at the end); a stream that
@@ -886,14 +885,3 @@ class EtaProgress(Progress):
             self.stream.write("\r" + text + "\x1b[K")
             self._open = True
         self.stream.flush()
-
-
-class _CallableModule(types.ModuleType):
-    """This module's type: ``msvctl.campaign(...)`` calls :func:`campaign` (the name is
-    both the module and its main function)."""
-
-    def __call__(self, *args: Any, **kwargs: Any) -> CampaignResult:
-        return campaign(*args, **kwargs)
-
-
-sys.modules[__name__].__class__ = _CallableModule

@@ -2,8 +2,7 @@
 
 - :func:`run_controllers`: one :func:`msvctl.simulate` per controller kind;
 - :func:`run_paper`: the three controllers on the letter's scenario, rendered by
-  :func:`msvctl.report.write_paper`;
-- :func:`lost_vehicle`: whether a run lost the vehicle, by the scenario's ``[checks]``.
+  :func:`msvctl.studies.report.write_paper`;
 """
 
 from __future__ import annotations
@@ -13,11 +12,11 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from msvctl.controller import KINDS
-from msvctl.scenario import Checks, Scenario, load_scenario
-from msvctl.sim import SimResult, simulate
+from msvctl.control.controller import KINDS
+from msvctl.scenario.scenario import Scenario, load_scenario
+from msvctl.sim.loop import SimResult, simulate
 
-__all__ = ["ProgressFn", "lost_vehicle", "run_controllers", "run_paper"]
+__all__ = ["ProgressFn", "run_controllers", "run_paper"]
 
 #: Progress callback: ``(controller kind, fraction done 0..1)``.
 ProgressFn = Callable[[str, float], None]
@@ -57,10 +56,10 @@ def run_paper(
     """Run DOB-MPC, I-MPC and DOB-SMC on ``scenario`` and write the letter's reproduction.
 
     Returns a dict with ``scenario`` (the :class:`Scenario`), ``results`` (kind ->
-    :class:`SimResult`), ``files`` (from :func:`msvctl.report.write_paper`) and
+    :class:`SimResult`), ``files`` (from :func:`msvctl.studies.report.write_paper`) and
     ``table_md`` (the Markdown of Table 1).
     """
-    from msvctl.report import write_paper
+    from msvctl.studies.report import write_paper
 
     sc = _as_scenario(scenario)
     results = run_controllers(sc, tuple(KINDS), progress)
@@ -71,29 +70,3 @@ def run_paper(
         "files": files,
         "table_md": files["table1_md"].read_text(encoding="utf-8"),
     }
-
-
-def lost_vehicle(res: SimResult, checks: Checks) -> str | None:
-    """Why ``res`` lost the vehicle by ``checks`` (``[checks]`` of its scenario), else None.
-
-    Over the samples after ``res.settle_time``: the position error RMS (norm of x y z)
-    above ``checks.position_rms``, or a thruster at its limit in more than
-    ``checks.saturation_fraction`` of the samples (the commanded wrench mostly not
-    delivered). The text names both figures and the keys that set the thresholds.
-    """
-    m = res.metrics()
-    why = []
-    pos = float(m["position_error_rms"])
-    if pos > checks.position_rms:
-        why.append(
-            f"position error RMS {pos:.3g} m > {checks.position_rms:g} m (checks.position_rms)"
-        )
-    sat = float(m.get("saturation_fraction", 0.0))
-    if sat > checks.saturation_fraction:
-        why.append(
-            f"a thruster at its limit in {100.0 * sat:.0f} % of the samples > "
-            f"{100.0 * checks.saturation_fraction:g} % (checks.saturation_fraction)"
-        )
-    if not why:
-        return None
-    return f"{res.controller} lost the vehicle on {res.scenario}: " + "; ".join(why)

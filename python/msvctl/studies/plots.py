@@ -3,7 +3,7 @@
 Every figure has a builder that returns a :class:`matplotlib.figure.Figure` (rendered by the
 Agg backend: no pyplot, no global state, works without a display) and a ``fig_*`` function
 that builds it, writes a PNG and returns its path. ``results`` arguments map controller
-kinds ("dob-mpc", ...) to :class:`~msvctl.sim.SimResult`; controllers are drawn in that
+kinds ("dob-mpc", ...) to :class:`~msvctl.sim.loop.SimResult`; controllers are drawn in that
 order with fixed colours.
 
 What the figures show beyond the letter's:
@@ -38,9 +38,9 @@ from matplotlib.patches import Patch
 from matplotlib.ticker import NullLocator
 from numpy.typing import ArrayLike, NDArray
 
-from msvctl.letter import AXIS_LABELS, CONTROLLER_LABELS, UNITS
-from msvctl.sim import SimResult
-from msvctl.vehicle import list_vehicles, load_vehicle
+from msvctl.model.vehicle import list_vehicles, load_vehicle
+from msvctl.sim.loop import SimResult
+from msvctl.studies.letter import AXIS_LABELS, CONTROLLER_LABELS, UNITS
 
 __all__ = [
     "DPI",

@@ -1,6 +1,6 @@
 """Reports of simulated runs: the letter's Table 1 and Figs. 1-3, summaries, Markdown.
 
-This module only renders runs; :mod:`msvctl.harness` runs them (``run_paper`` there runs
+This module only renders runs; :mod:`msvctl.studies.paper` runs them (``run_paper`` there runs
 the three controllers and calls :func:`write_paper`). Entry points:
 
 - :func:`write_paper` writes ``table1.csv``, ``table1.md``, ``summary.csv``, the figures,
@@ -34,12 +34,14 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from msvctl import __version__, letter, metrics, plots
-from msvctl.controller import mpc_gains
-from msvctl.harness import lost_vehicle
-from msvctl.model import mass_matrix
-from msvctl.scenario import Scenario, load_scenario
-from msvctl.sim import SimResult
+from msvctl._version import __version__
+from msvctl.control.controller import mpc_gains
+from msvctl.model.dynamics import mass_matrix
+from msvctl.scenario.scenario import Scenario, load_scenario
+from msvctl.sim import metrics
+from msvctl.sim.checks import lost_vehicle
+from msvctl.sim.loop import SimResult
+from msvctl.studies import letter, plots
 
 __all__ = [
     "SUMMARY_COLUMNS",
@@ -289,7 +291,7 @@ def source_text(path: str | os.PathLike[str] | None) -> str:
     text, sep, note = os.fspath(path).partition(", ")  # "<file>, modified by ..."
     tail = sep + note
     p = Path(text)
-    package = Path(__file__).resolve().parent
+    package = Path(__file__).resolve().parents[1]  # the package folder (this is msvctl/studies)
     try:
         return (Path("msvctl") / p.resolve().relative_to(package)).as_posix() + tail
     except (ValueError, OSError):

@@ -2,7 +2,7 @@
 
 :func:`run_sea` simulates each scenario of :data:`SEA_SCENARIOS` (or those given) with each
 controller and :func:`write_sea` writes ``sea.md`` and ``sea.csv``; ``msvctl sea`` is the
-command line. Every figure is a value of :meth:`msvctl.sim.SimResult.metrics` (over the
+command line. Every figure is a value of :meth:`msvctl.sim.loop.SimResult.metrics` (over the
 samples with ``t >= settle_time``), so a row can be checked against the run it came from.
 
 ``sea.csv`` columns (:data:`SEA_COLUMNS`, units in the names): ``scenario``,
@@ -32,11 +32,11 @@ from typing import Any
 
 import numpy as np
 
-from msvctl import letter
 from msvctl._core import backend
-from msvctl.controller import KINDS
-from msvctl.scenario import Scenario, load_scenario, scenario_replace
-from msvctl.sim import SimResult, simulate
+from msvctl.control.controller import KINDS
+from msvctl.scenario.scenario import Scenario, load_scenario, scenario_replace
+from msvctl.sim.loop import SimResult, simulate
+from msvctl.studies import letter
 
 __all__ = [
     "SEA_COLUMNS",

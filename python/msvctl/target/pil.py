@@ -41,8 +41,9 @@ import numpy as np
 import numpy.typing as npt
 
 from msvctl._core import Precision, backend, check, vector
-from msvctl.allocation import LostDirections
-from msvctl.controller import KINDS, Controller, StepOutput
+from msvctl.control.allocation import LostDirections
+from msvctl.control.controller import KINDS, Controller, StepOutput
+from msvctl.control.interface import ControllerLike
 from msvctl.errors import ControllerError, MsvError
 
 __all__ = [
@@ -178,7 +179,7 @@ def source_dir() -> Path:
     Raises:
         PilError: no tree with ``firmware/pil`` was found.
     """
-    here = Path(__file__).resolve().parent
+    here = Path(__file__).resolve().parents[1]  # the package folder (this is msvctl/target)
     candidates = []
     env = os.environ.get("MSVCTL_SOURCE_DIR")
     if env:
@@ -583,9 +584,9 @@ class PilTarget:
 # ---- the controller on the target ----------------------------------------------------------
 
 
-class PilController:
+class PilController(ControllerLike):
     """A controller whose calls run on the target: the interface of
-    :class:`msvctl.Controller` that :func:`msvctl.sim.simulate` uses (``step``,
+    :class:`msvctl.Controller` that :func:`msvctl.sim.loop.simulate` uses (``step``,
     ``set_faults``, ``lost``, ``report_applied``, ``skip``, ``reset``).
 
     It is configured from a host :class:`Controller` (its ``msv_ctrl_config``, copied
@@ -685,7 +686,7 @@ class PilController:
         Raises:
             PilError: target and host disagree on the DOF lost.
         """
-        from msvctl.allocation import fault_mask
+        from msvctl.control.allocation import fault_mask
 
         mask = fault_mask(failed, self.n_thrusters)
         reply = self.target.request(SET_FAULTS, struct.pack("<I", mask))
@@ -790,7 +791,7 @@ def simulate_pil(
     """:func:`msvctl.simulate` with the controller on the emulated Cortex-M4F.
 
     The firmware is built (or reused) for the scenario's thruster count; QEMU runs for the
-    length of the simulation. The result is a :class:`msvctl.sim.SimResult` whose
+    length of the simulation. The result is a :class:`msvctl.sim.loop.SimResult` whose
     ``meta`` holds, besides the usual entries, per step: ``target_instructions`` (N,),
     ``target_stack`` (N,) bytes, ``target_alloc_instructions`` / ``target_alloc_stack``
     (N,) the allocator alone on the same wrench (with ``time_alloc``),
@@ -802,8 +803,8 @@ def simulate_pil(
         ToolchainError: a tool is missing. PilError: build, QEMU or protocol failure.
         SimulationError: the plant diverged (as in :func:`msvctl.simulate`).
     """
-    from msvctl.scenario import Scenario, load_scenario
-    from msvctl.sim import simulate
+    from msvctl.scenario.scenario import Scenario, load_scenario
+    from msvctl.sim.loop import simulate
 
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     if controller not in KINDS:

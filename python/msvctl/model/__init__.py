@@ -1,0 +1,35 @@
+"""The vehicle and its rigid-body model: what the controller is designed on and the plant is.
+
+- :mod:`msvctl.model.vehicle`: the vehicle description (``vehicles/*.toml``) and its C struct;
+- :mod:`msvctl.model.dynamics`: the 6-DOF model of letter eq. (1), evaluated by the C library;
+- :mod:`msvctl.model.plant`: the simulated vehicle (RK4 of the true model).
+
+``msvctl.model`` itself offers the functions of :mod:`msvctl.model.dynamics`
+(``msvctl.model.mass_matrix(...)``, ``msvctl.model.J(...)``, ...), as it always has.
+"""
+
+from __future__ import annotations
+
+from msvctl.model.dynamics import (
+    J,
+    J_dot,
+    J_inv,
+    coriolis,
+    damping,
+    mass_matrix,
+    residual,
+    restoring,
+    thruster_matrix,
+)
+
+__all__ = [
+    "J",
+    "J_dot",
+    "J_inv",
+    "coriolis",
+    "damping",
+    "mass_matrix",
+    "residual",
+    "restoring",
+    "thruster_matrix",
+]
