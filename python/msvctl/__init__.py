@@ -3,6 +3,19 @@
 The onboard controller is a fixed-size C99 library; this package binds the same C code
 (cffi) to simulate the vehicle in the loop, reproduce the letter's results and test the
 controller. See README.md for the equations and the fixes to the letter.
+
+The package, by responsibility (its module import graph has no cycle, even through
+imports inside functions: tests/test_layout.py):
+
+- ``errors``, ``_core`` (the cffi binding), ``_config`` (TOML tables), ``_version``,
+  ``_progress``: what everything stands on;
+- ``model/``: the vehicle, its rigid-body model and the simulated plant;
+- ``control/``: the controllers (C, NMPC), allocation, the interface the loop drives
+  (``control.interface.ControllerLike``) and the factories by kind;
+- ``scenario/``: the scenario file and its parts (references, disturbances, sea, sensors);
+- ``sim/``: the closed loop (``sim.loop.simulate``), its metrics, checks and theory;
+- ``target/``: the controller on a target (PIL); ``studies/``: paper, sea table,
+  campaigns, bench, reports and figures; ``cli/``: the command line.
 """
 
 from __future__ import annotations
