@@ -26,9 +26,9 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
-from msvctl.vehicle import Vehicle
 
-from msvctl.scenario import Scenario, load_scenario
+from msvctl.model.vehicle import Vehicle
+from msvctl.scenario.scenario import Scenario, load_scenario
 
 # Controller kinds (msv_ctrl_kind) and operation codes of the harness (fuzz/README.md).
 KIND = {"dob-mpc": 0, "i-mpc": 1, "dob-smc": 2}
