@@ -3,7 +3,7 @@
 
 The shipped scenarios show what their own trajectories cost; a firmware engineer needs a
 bound that holds for any input. This bench drives ``msv_ctrl_step`` on the PIL firmware
-(QEMU mps2-an386, float, -O2, ``msvctl.pil``) with inputs chosen to make the allocation
+(QEMU mps2-an386, float, -O2, ``msvctl.target.pil``) with inputs chosen to make the allocation
 work hard, and prints the instructions per step (exact to one SysTick tick, 40
 instructions):
 
@@ -50,7 +50,7 @@ import numpy as np
 import numpy.typing as npt
 
 import msvctl
-from msvctl import pil
+from msvctl.target import pil
 from msvctl.errors import ControllerError
 
 VEHICLE = "jiaolong"

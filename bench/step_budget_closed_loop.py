@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 import msvctl
-from msvctl.scenario import scenario_replace
+from msvctl.scenario.scenario import scenario_replace
 
 SCENARIOS = ("current_step", "dropouts", "noisy_sensors", "station_keeping", "realistic_dive")
 

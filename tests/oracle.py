@@ -21,7 +21,7 @@ anti-windup, pitch limit); the allocation is not modelled (the caller gives the 
 wrench and whether the last accepted step saturated). Each value comes with an a-priori
 rounding bound (the section "rounding bounds" below).
 
-Never imports the C binding; msvctl.vehicle provides only the Vehicle dataclass.
+Never imports the C binding; msvctl.model.vehicle provides only the Vehicle dataclass.
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ from typing import ClassVar
 import numpy as np
 import numpy.typing as npt
 
-from msvctl.vehicle import Vehicle
+from msvctl.model.vehicle import Vehicle
 
 Array = npt.NDArray[np.float64]
 

@@ -1,4 +1,5 @@
-"""Monte-Carlo campaigns (python/msvctl/campaign.py, ``msvctl campaign``): small N, short runs."""
+"""Monte-Carlo campaigns (python/msvctl/studies/campaign.py, ``msvctl campaign``): small N,
+short runs."""
 
 from __future__ import annotations
 
@@ -16,12 +17,12 @@ import numpy as np
 import pytest
 
 import msvctl
-from msvctl import campaign as cmp
-from msvctl import metrics
-from msvctl.cli import _campaign_overrides, main
+from msvctl.cli.main import _campaign_overrides, main
 from msvctl.errors import ConfigError
-from msvctl.scenario import CampaignSettings, load_scenario, scenario_replace
-from msvctl.sim import SimulationError, simulate
+from msvctl.scenario.scenario import CampaignSettings, load_scenario, scenario_replace
+from msvctl.sim import metrics
+from msvctl.sim.loop import SimulationError, simulate
+from msvctl.studies import campaign as cmp
 from toolcheck import require
 
 PAPER = Path(msvctl.__file__).parent / "scenarios" / "paper.toml"
@@ -696,8 +697,8 @@ def test_each_coefficient_is_drawn_on_its_own_in_the_plant(sc) -> None:
 
 
 def test_the_plant_applies_gain_and_tilt_in_its_thrust_matrix(sc) -> None:
-    from msvctl.plant import Plant
-    from msvctl.vehicle import _mass_matrix
+    from msvctl.model.plant import Plant
+    from msvctl.model.vehicle import _mass_matrix
 
     sc_i, _ = cmp.run_scenario(sc, 5, COEF)
     nominal = sc.nominal_vehicle()

@@ -51,6 +51,8 @@ def test_the_pattern_of_this_test() -> None:
 
 def test_no_design_note_outside_the_project() -> None:
     for path in tracked_texts():
+        if path == Path(__file__).resolve():
+            continue  # this test names the pattern it refuses
         text = path.read_text(encoding="utf-8", errors="replace")
         assert re.search(r"(?<![\w/])DESIGN\.md", text) is None, (
             f"{path.relative_to(ROOT)} cites DESIGN.md: the project's design is docs/design.md"

@@ -1,6 +1,6 @@
 /* msvctl -- the software-in-the-loop run in C (ground only, see msvctl/ground/sil.h).
  *
- * Every step does what msvctl.sim.simulate's Python loop does, in the same order and with
+ * Every step does what msvctl.sim.loop.simulate's Python loop does, in the same order and with
  * the same floating-point operations (the same library calls, the reference rate of a
  * released axis summed left to right), so that both engines give the same numbers. */
 #include <string.h>

@@ -1,7 +1,7 @@
 /*
  * msvctl -- the whole software-in-the-loop run in C (ground only: never linked by firmware).
  *
- * One call runs the closed loop of msvctl.sim.simulate (Python engine "python") over
+ * One call runs the closed loop of msvctl.sim.loop.simulate (Python engine "python") over
  * controller steps k = s->k .. k_end - 1, on caller-owned arrays only:
  *
  *   log eta_k, nu_k and W_true (the plant's W at t_k);
@@ -80,7 +80,7 @@ typedef struct msv_sil_setup {
     int release;                     /* 1: guidance lost_dof = "release" */
 } msv_sil_setup;
 
-/** Caller-owned outputs, every one required (the rows of msvctl.sim.SimResult). */
+/** Caller-owned outputs, every one required (the rows of msvctl.sim.loop.SimResult). */
 typedef struct msv_sil_log {
     msv_real *eta, *nu;              /* N + 1 rows of 6: the truth at t_k (row N: the end) */
     msv_real *eta_meas, *nu_meas;    /* N rows of 6: what the controller was given */
