@@ -50,8 +50,8 @@ import numpy as np
 import numpy.typing as npt
 
 import msvctl
-from msvctl.target import pil
 from msvctl.errors import ControllerError
+from msvctl.target import pil
 
 VEHICLE = "jiaolong"
 N_THRUSTERS = 8

@@ -805,7 +805,7 @@ def test_ordering_stats_rank_kept_before_lost_before_failed() -> None:
 
 
 # ---------------------------------------------------------------------------------------
-# docs/campaign.md's tables are the results files' (bench/campaign_ordering.py)
+# docs/campaign.md's results files are what their commands give (bench/campaign_ordering.py)
 # ---------------------------------------------------------------------------------------
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -826,10 +826,8 @@ def test_docs_tables_are_generated_from_the_results_file(name: str) -> None:
     summary = json.loads((ROOT / "bench" / "results" / f"campaign_{name}" / "summary.json")
                          .read_text())  # fmt: skip
     docs = (ROOT / "docs" / "campaign.md").read_text()
-    start, end = bench.marker(name)
-    assert docs.count(start) == 1 and docs.count(end) == 1
-    shown = docs[docs.index(start) + len(start) + 1 : docs.index(end)]
-    assert shown == bench.block(name, summary)
+    # the tables themselves: tests/test_docs_tables.py (tools/docs_tables.py renders them)
+    assert docs.count(f"<!-- generated: campaign-{name} ") == 1
     # the file is what that command gives: its settings, and numbers that agree
     argv = bench.CAMPAIGNS[name]
     sc = load_scenario(argv[0])

@@ -103,11 +103,30 @@ def campaign_speed(root: Path) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _campaign(name: str) -> Callable[[Path], str]:
+    """``python bench/campaign_ordering.py`` (campaign ``name`` of its ``CAMPAIGNS``): the
+    status table and the ordering tables of ``bench/results/campaign_<name>/summary.json``."""
+
+    def render(root: Path) -> str:
+        from msvctl.studies import campaign as cmp
+
+        summary = _load_json(root, f"campaign_{name}/summary.json")
+        return (
+            "\n".join(cmp.status_markdown(summary["statuses"]))
+            + "\n\n"
+            + cmp.ordering_markdown(summary["statistics"])
+        )
+
+    return render
+
+
 #: block name -> renderer (root -> Markdown)
 RENDERERS: dict[str, Callable[[Path], str]] = {
     "nmpc-bench": nmpc_bench,
     "sil-speed": sil_speed,
     "campaign-speed": campaign_speed,
+    "campaign-example_trim": _campaign("example_trim"),
+    "campaign-coefficients": _campaign("coefficients"),
 }
 
 
