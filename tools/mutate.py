@@ -9,17 +9,28 @@ touched), apply the mutation to the copy's C sources, rebuild the cffi extension
 without shrinking, unless HYPOTHESIS_PROFILE is set). A mutation is *caught* when at least
 one property fails. The unmutated copy is run first as the baseline (it must pass).
 
+Each mutation names its file (``path``, relative to the repository) and the exact text it
+replaces, with the number of times that text must occur there (``count``). A mutation that
+no longer applies stops the run before anything is built; ``tests/test_mutate.py`` checks
+every mutation against the current sources in well under a second, so a refactor that moves
+or rewrites a mutated line fails CI at once, naming the mutation and its file (and the
+other C files where the text is found, when it moved).
+
 Usage::
 
     python tools/mutate.py [--repo .] [--jobs 2] [--only NAME ...] [--markdown OUT.md]
+    python tools/mutate.py --check       # only check that every mutation applies
 
-Exit status 0 when the baseline passes and every mutation is caught, 1 otherwise.
+``--markdown`` writes the result table with the command, the commit, the date and the time
+taken (docs/mutation.md is this file: generated, never typed). Exit status 0 when the
+baseline passes and every mutation is caught, 1 otherwise.
 """
 
 from __future__ import annotations
 
 import argparse
 import concurrent.futures
+import datetime
 import os
 import shutil
 import subprocess
@@ -44,61 +55,14 @@ class Mutation:
 
 
 MUTATIONS: tuple[Mutation, ...] = (
+    # ---- the law, the model, the observer
     Mutation(
         "law-w_hat-sign",
-        "c_src/mpc.c",
+        "c_src/msv_internal.h",
         "tau[j] = v[j] + n_k[j] - w_hat[j];",
         "tau[j] = v[j] + n_k[j] + w_hat[j];",
         1,
-        "sign of W_hat flipped in the law (mpc.c)",
-    ),
-    Mutation(
-        "ndob-forward-euler",
-        "c_src/ndob.c",
-        "o->phi[j] = MSV_EXP(-bandwidth[j] * h);",
-        "o->phi[j] = MSV_R(1) - bandwidth[j] * h;",
-        1,
-        "observer pole by forward Euler, phi = 1 - lambda h (ndob.c)",
-    ),
-    Mutation(
-        "residual-no-coriolis",
-        "c_src/model.c",
-        "n[i] = Cn[i] + ",
-        "n[i] = MSV_R(0) * Cn[i] + ",
-        1,
-        "C(nu) nu dropped from the residual n (model.c: law, observer and plant)",
-    ),
-    Mutation(
-        "alloc-weights-ignored",
-        "c_src/alloc.c",
-        "(sc[j] * B[MSV_MAX_THRUSTERS * j + k]) / weight[k];",
-        "(sc[j] * B[MSV_MAX_THRUSTERS * j + k]) / (MSV_R(0) * weight[k] + MSV_R(1));",
-        1,
-        "allocation weights ignored in the Gram matrix (alloc.c)",
-    ),
-    Mutation(
-        "alloc-limits-not-clipped",
-        "c_src/alloc.c",
-        "    if ((lo_set | hi_set) != 0u) {",
-        "    if (0) {",
-        1,
-        "thrust limits never applied: the pseudo-inverse is returned as it is (alloc.c)",
-    ),
-    Mutation(
-        "alloc-faults-not-redistributed",
-        "c_src/alloc.c",
-        "lex_pinv(a, healthy, a->pinv);",
-        "lex_pinv(a, all_mask(a->n), a->pinv);",
-        1,
-        "set_faults keeps the healthy pseudo-inverse (failed thrusters' share lost) (alloc.c)",
-    ),
-    Mutation(
-        "alloc-never-release",
-        "c_src/alloc.c",
-        "            if (pick == NM) {\n                *its = it + 1u;\n                *unique",
-        "            if (1) {\n                *its = it + 1u;\n                *unique",
-        1,
-        "a thruster clamped at a limit is never released (the old heuristic) (alloc.c)",
+        "sign of W_hat flipped in the law (msv_mpc_tau)",
     ),
     Mutation(
         "mpc-gains-swapped",
@@ -106,7 +70,138 @@ MUTATIONS: tuple[Mutation, ...] = (
         "*k0 = MSV_R(10) / (MSV_R(3) * Tp * Tp);\n    *k1 = MSV_R(5) / (MSV_R(2) * Tp);",
         "*k1 = MSV_R(10) / (MSV_R(3) * Tp * Tp);\n    *k0 = MSV_R(5) / (MSV_R(2) * Tp);",
         1,
-        "k0 and k1 swapped, as in the letter's printed A_sigma (mpc.c)",
+        "k0 and k1 swapped, as in the letter's printed A_sigma (msv_mpc_gains)",
+    ),
+    Mutation(
+        "residual-no-coriolis",
+        "c_src/msv_internal.h",
+        "n[i] = cn[i] + ",
+        "n[i] = MSV_R(0) * cn[i] + ",
+        1,
+        "C(nu) nu dropped from the residual n (msv_residual_terms: law, observer and plant)",
+    ),
+    Mutation(
+        "ndob-forward-euler",
+        "c_src/ndob.c",
+        "o->phi[j] = MSV_EXP(-bandwidth[j] * h);",
+        "o->phi[j] = MSV_R(1) - bandwidth[j] * h;",
+        1,
+        "observer pole by forward Euler, phi = 1 - lambda h (msv_ndob_init_order)",
+    ),
+    Mutation(
+        "ndob-order2-skips-stage",
+        "c_src/msv_internal.h",
+        "w_hat[j] = phi * o->w_hat[j] + (MSV_R(1) - phi) * stage[j];",
+        "w_hat[j] = phi * o->w_hat[j] + (MSV_R(1) - phi) * r;",
+        1,
+        "order-2 observer: the second section filters the raw residual r, not the first "
+        "section's output (msv_ndob_filter)",
+    ),
+    # ---- the controller's pre-filters and pitch limit
+    Mutation(
+        "prefilter-pose-body-rate",
+        "c_src/ctrl.c",
+        "msv_real d = c->eta_f[j] + h * rate[j] - in->eta[j];",
+        "msv_real d = c->eta_f[j] + h * in->nu[j] - in->eta[j];",
+        1,
+        "pose pre-filter predicts with the body velocity nu instead of J(eta_f) nu (prefilter)",
+    ),
+    Mutation(
+        "prefilter-velocity-pole-as-gain",
+        "c_src/ctrl.c",
+        "nu_m[j] = in->nu[j] + c->vel_phi[j] * (c->ndob.nu_prev[j] - in->nu[j]);",
+        "nu_m[j] = in->nu[j] + (MSV_R(1) - c->vel_phi[j]) * (c->ndob.nu_prev[j] - in->nu[j]);",
+        1,
+        "velocity pre-filter weighs the old value by 1 - phi instead of phi (prefilter)",
+    ),
+    Mutation(
+        "pitch-limit-on-roll",
+        "c_src/ctrl.c",
+        "        msv_att_eval(in->eta, &att);\n        if (!pitch_ok(c, att.cth)) {",
+        "        msv_att_eval(in->eta, &att);\n        if (!pitch_ok(c, att.cph)) {",
+        1,
+        "the pitch limit tested on cos(roll) instead of cos(pitch) (step_law, no pose filter)",
+    ),
+    # ---- the allocator: set-up
+    Mutation(
+        "alloc-weights-ignored",
+        "c_src/alloc.c",
+        "(sc[j] * B[MSV_MAX_THRUSTERS * j + k]) / weight[k];",
+        "(sc[j] * B[MSV_MAX_THRUSTERS * j + k]) / (MSV_R(0) * weight[k] + MSV_R(1));",
+        1,
+        "allocation weights ignored in the Gram matrix (pinv_subset)",
+    ),
+    Mutation(
+        "alloc-faults-not-redistributed",
+        "c_src/alloc.c",
+        "lex_pinv(a, healthy, a->pinv);",
+        "lex_pinv(a, all_mask(a->n), a->pinv);",
+        1,
+        "set_faults keeps the all-thruster pseudo-inverse (failed thrusters' share lost) "
+        "(msv_alloc_set_faults)",
+    ),
+    Mutation(
+        "alloc-limits-not-clipped",
+        "c_src/alloc.c",
+        "    if ((lo_set | hi_set) != 0u) {\n        /* clip: the first working set",
+        "    if (0) {\n        /* clip: the first working set",
+        1,
+        "the pseudo-inverse is not clipped into the box: the solve starts (and its fixed "
+        "thrusters stay) beyond their limits (alloc_start)",
+    ),
+    # ---- the lean one-level solver
+    Mutation(
+        "alloc-never-release",
+        "c_src/alloc.c",
+        "            if (pick == NM) {\n                *its = it + 1u;",
+        "            if (1) {\n                *its = it + 1u;",
+        1,
+        "a thruster clamped at a limit is never released (the old heuristic) (lean_level)",
+    ),
+    Mutation(
+        "lean-vertex-interval-reversed",
+        "c_src/alloc.c",
+        "    return tlo <= thi;\n",
+        "    return thi <= tlo;\n",
+        1,
+        "the degenerate vertex's interval test reversed: an empty interval of t proves it "
+        "optimal (lean_vertex_ok)",
+    ),
+    Mutation(
+        "lean-lost-allowance-sign",
+        "c_src/alloc.c",
+        "del = MSV_R(256) * MSV_EPS * (w0 + w1);",
+        "del = MSV_R(256) * MSV_EPS * (w0 - w1);",
+        1,
+        "a least-norm step's lost-wrench allowance from w0 - w1 instead of w0 + w1 (negative "
+        "when the step grows the thrusts: steps that keep the wrench are undone) (lean_lost)",
+    ),
+    Mutation(
+        "lean-warm-start-worse",
+        "c_src/alloc.c",
+        "if (e <= lean_obj(q, T, r0)) {",
+        "if (e >= lean_obj(q, T, r0)) {",
+        1,
+        "the warm start replaces the clipped pseudo-inverse when it is worse, not when it is "
+        "not worse (lean_warm_pick)",
+    ),
+    Mutation(
+        "lean-exit-guard-half-weighted",
+        "c_src/alloc.c",
+        "const msv_real d = S[j] * out->tau_achieved[j] - S[j] * tau[j];",
+        "const msv_real d = S[j] * out->tau_achieved[j] - tau[j];",
+        1,
+        "the exit guard's objective drops the wrench weight of tau: it compares another "
+        "objective than the start's and replaces good ends by the clipped start (alloc_finish)",
+    ),
+    Mutation(
+        "lean-step-budget-off-by-one",
+        "c_src/alloc.c",
+        "    budget -= its;\n",
+        "    budget -= its - 1u;\n",
+        1,
+        "the step budget left to the least-norm level is one too many (lean_solve: "
+        "alloc_step_iter, msv_alloc_run_warm's max_iter)",
     ),
 )
 
@@ -132,14 +227,41 @@ def _copy(repo: Path, dst: Path) -> Path:
     return root
 
 
+def problems(root: Path, muts: tuple[Mutation, ...] = MUTATIONS) -> list[str]:
+    """Why mutations do not apply to the sources under ``root`` (empty: all apply).
+
+    A mutation applies when its file exists and holds its text exactly ``count`` times; when
+    it does not, the message names the mutation, its file, the count found and the other C
+    files (c_src/, include/) that hold the text, if any (the code moved: update ``path``)."""
+    out: list[str] = []
+    seen: set[str] = set()
+    for m in muts:
+        if m.name in seen:
+            out.append(f"{m.name}: the name is used twice")
+        seen.add(m.name)
+        if m.old == m.new:
+            out.append(f"{m.name}: the mutation changes nothing")
+        p = root / m.path
+        n = p.read_text().count(m.old) if p.is_file() else -1
+        if n == m.count:
+            continue
+        where = sorted(
+            str(q.relative_to(root)) for d in ("c_src", "include") if (root / d).is_dir()
+            for q in sorted((root / d).rglob("*.[ch]")) if q != p and m.old in q.read_text()
+        )
+        found = "the file does not exist" if n < 0 else f"found {n} time(s)"
+        moved = f"; the text is in {', '.join(where)} (update the path)" if where else ""
+        out.append(f"{m.name}: expected {m.count} occurrence(s) of {m.old!r} in {m.path}, "
+                   f"{found}{moved}: the source changed, update the mutation")
+    return out
+
+
 def _apply(root: Path, m: Mutation) -> None:
+    bad = problems(root, (m,))
+    if bad:
+        raise RuntimeError(bad[0])
     p = root / m.path
-    text = p.read_text()
-    n = text.count(m.old)
-    if n != m.count:
-        raise RuntimeError(f"{m.name}: expected {m.count} occurrence(s) of {m.old!r} in "
-                           f"{m.path}, found {n} (the source changed: update the mutation)")
-    p.write_text(text.replace(m.old, m.new))
+    p.write_text(p.read_text().replace(m.old, m.new))
 
 
 def _build(root: Path, jobs: int) -> tuple[bool, str]:
@@ -212,15 +334,65 @@ def run_one(repo: Path, m: Mutation | None, jobs: int, pytest_args: list[str],
             shutil.rmtree(tmp, ignore_errors=True)
 
 
-def markdown(outcomes: list[Outcome]) -> str:
+def _commit(repo: Path) -> str:
+    """The commit the run is on (with a note when the working tree differs from it)."""
+    def git(*args: str) -> str:
+        r = subprocess.run(["git", "-C", str(repo), *args], capture_output=True, text=True)
+        return r.stdout.strip() if r.returncode == 0 else ""
+    head = git("rev-parse", "--short=12", "HEAD") or "unknown (not a git checkout)"
+    dirty = git("status", "--porcelain", "--", "c_src", "include",
+                "tests/properties", "python", "cmake", "CMakeLists.txt")
+    return head + (" with uncommitted changes to the sources or properties" if dirty else "")
+
+
+STATUS_CAUGHT = "caught"
+
+
+def status_of(o: Outcome) -> str:
+    """caught / NOT CAUGHT / BUILD FAIL for a mutant; pass / FAIL for the baseline."""
+    if not o.built:
+        return "BUILD FAIL"
+    if o.name == "baseline":
+        return "pass" if not o.failed else "FAIL"
+    return STATUS_CAUGHT if o.failed else "NOT CAUGHT"
+
+
+def markdown(outcomes: list[Outcome], command: str = "", commit: str = "",
+             seconds: float | None = None, jobs: int = 1,
+             started: datetime.datetime | None = None) -> str:
+    """The result table (docs/mutation.md), with the run's command, commit, date and time."""
     by = {m.name: m for m in MUTATIONS}
-    lines = ["| mutation | what | properties that caught it |", "|---|---|---|"]
+    muts = [o for o in outcomes if o.name != "baseline"]
+    caught = sum(status_of(o) == STATUS_CAUGHT for o in muts)
+    base = [o for o in outcomes if o.name == "baseline"]
+    head = [
+        "# Mutation check",
+        "",
+        "Generated by `tools/mutate.py`: do not edit (run the command again). Each mutant is "
+        "a plausible bug planted in a copy of the C sources; it is *caught* when at least one "
+        "property of `tests/properties` fails on it. `tests/test_mutate.py` checks that this "
+        "table lists exactly the tool's current mutations, every one caught, and that every "
+        "mutation still applies to the sources.",
+        "",
+        f"- command: `{command}`" if command else "- command: (not recorded)",
+        f"- commit: {commit}" if commit else "- commit: (not recorded)",
+        f"- date: {started or datetime.datetime.now(datetime.UTC):%Y-%m-%d %H:%M} UTC (start)",
+    ]
+    if seconds is not None:
+        head.append(f"- time taken: {seconds:.0f} s ({seconds / 60:.1f} min) with {jobs} "
+                    f"mutant(s) at a time")
+    head.append(f"- result: baseline {status_of(base[0]) if base else 'not run'}, "
+                f"{caught} of {len(muts)} mutants caught")
+    lines = [*head, "", "| mutation | file | what | status | properties that caught it |",
+             "|---|---|---|---|---|"]
     for o in outcomes:
-        what = by[o.name].what if o.name in by else "none (must pass)"
-        caught = ", ".join(f"`{f}`" for f in o.failed) if o.failed else "**none**"
-        if o.name == "baseline":
-            caught = "none (all pass)" if not o.failed else f"**FAILS**: {caught}"
-        lines.append(f"| {o.name} | {what} | {caught} |")
+        m = by.get(o.name)
+        what = m.what if m is not None else "none (must pass)"
+        path = f"`{m.path}`" if m is not None else "-"
+        failed = ", ".join(f"`{f}`" for f in o.failed) if o.failed else "none"
+        if o.name == "baseline" and not o.failed:
+            failed = f"none ({o.passed} properties pass)"
+        lines.append(f"| {o.name} | {path} | {what} | {status_of(o)} | {failed} |")
     return "\n".join(lines) + "\n"
 
 
@@ -232,33 +404,44 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-baseline", action="store_true")
     ap.add_argument("--markdown", type=Path, help="write the result table here")
     ap.add_argument("--keep", action="store_true", help="keep the temporary copies")
+    ap.add_argument("--check", action="store_true",
+                    help="only check that every mutation applies to the sources")
     ap.add_argument("pytest_args", nargs="*", help="extra pytest arguments (after --)")
     a = ap.parse_args(argv)
     repo = a.repo.resolve()
+    bad = problems(repo)
+    if bad:
+        print("\n".join(bad), file=sys.stderr)
+        return 1
+    if a.check:
+        print(f"all {len(MUTATIONS)} mutations apply")
+        return 0
     muts: list[Mutation | None] = [] if a.no_baseline else [None]
     known = {m.name: m for m in MUTATIONS}
     for name in a.only or list(known):
         if name not in known:
             ap.error(f"unknown mutation {name!r}; known: {', '.join(known)}")
         muts.append(known[name])
+    commit = _commit(repo)
+    started = datetime.datetime.now(datetime.UTC)
     t0 = time.perf_counter()
     with concurrent.futures.ThreadPoolExecutor(max_workers=max(1, a.jobs)) as pool:
         futs = [pool.submit(run_one, repo, m, 1, a.pytest_args, a.keep) for m in muts]
         outcomes = [f.result() for f in futs]
+    seconds = time.perf_counter() - t0
     ok = True
     for o in outcomes:
-        status = ("pass" if not o.failed else "FAIL") if o.name == "baseline" else (
-            "caught" if o.failed else "NOT CAUGHT")
-        if not o.built:
-            status, ok = "BUILD FAIL", False
+        status = status_of(o)
         print(f"{o.name:32s} {status:10s} {o.seconds:6.1f} s  {', '.join(o.failed)}")
-        if (o.name == "baseline") == bool(o.failed):
+        if status not in ("pass", STATUS_CAUGHT):
             ok = False
             print(o.log)
-    table = markdown(outcomes)
+    args = sys.argv[1:] if argv is None else argv
+    command = " ".join(["python tools/mutate.py", *args])
+    table = markdown(outcomes, command, commit, seconds, a.jobs, started)
     print()
     print(table)
-    print(f"total {time.perf_counter() - t0:.0f} s")
+    print(f"total {seconds:.0f} s")
     if a.markdown:
         a.markdown.write_text(table)
     return 0 if ok else 1
