@@ -40,6 +40,13 @@ def test_mutation_names_unique_and_changing() -> None:
     assert all(m.old != m.new and m.count >= 1 for m in mutate.MUTATIONS)
 
 
+@pytest.mark.parametrize("m", mutate.MUTATIONS, ids=lambda m: m.name)
+def test_first_property_files_exist(m) -> None:  # type: ignore[no-untyped-def]
+    """The property files a mutation runs first exist (a renamed file fails here)."""
+    missing = [f for f in m.first if not (ROOT / "tests" / "properties" / f).is_file()]
+    assert not missing, f"{m.name}: no such property file {missing}"
+
+
 def test_problems_names_the_mutation_file_and_new_place(tmp_path: Path) -> None:
     """The check itself: a stale mutation is reported with its name, file and count, and
     a text that moved to another C file is found there."""

@@ -7,7 +7,10 @@ touched), apply the mutation to the copy's C sources, rebuild the cffi extension
 ``_msvctl_*.so`` into the copy's ``python/msvctl`` and run the property suite with
 ``PYTHONPATH=copy/python:copy/tests`` (hypothesis profile ``mutation``: the ci examples
 without shrinking, unless HYPOTHESIS_PROFILE is set). A mutation is *caught* when at least
-one property fails. The unmutated copy is run first as the baseline (it must pass).
+one property fails; a mutant stops at its first failing property (``-x``; the property
+files the mutation names in ``first`` run before the others), unless ``--every-property``
+asks for all of them. The unmutated copy is run as the baseline, every property (it must
+pass).
 
 Each mutation names its file (``path``, relative to the repository) and the exact text it
 replaces, with the number of times that text must occur there (``count``). A mutation that
@@ -44,7 +47,11 @@ from pathlib import Path
 
 @dataclass(frozen=True)
 class Mutation:
-    """Replace ``old`` by ``new`` in ``path`` (``count`` occurrences expected)."""
+    """Replace ``old`` by ``new`` in ``path`` (``count`` occurrences expected).
+
+    ``first``: property files (in tests/properties) to run before the others, the ones
+    expected to catch the mutant; only the order of the suite (the time to the first
+    failure), never which properties run."""
 
     name: str
     path: str
@@ -52,6 +59,7 @@ class Mutation:
     new: str
     count: int
     what: str
+    first: tuple[str, ...] = ()
 
 
 MUTATIONS: tuple[Mutation, ...] = (
@@ -63,6 +71,7 @@ MUTATIONS: tuple[Mutation, ...] = (
         "tau[j] = v[j] + n_k[j] + w_hat[j];",
         1,
         "sign of W_hat flipped in the law (msv_mpc_tau)",
+        first=("test_prop_closed_loop.py",),
     ),
     Mutation(
         "mpc-gains-swapped",
@@ -71,6 +80,7 @@ MUTATIONS: tuple[Mutation, ...] = (
         "*k1 = MSV_R(10) / (MSV_R(3) * Tp * Tp);\n    *k0 = MSV_R(5) / (MSV_R(2) * Tp);",
         1,
         "k0 and k1 swapped, as in the letter's printed A_sigma (msv_mpc_gains)",
+        first=("test_prop_closed_loop.py",),
     ),
     Mutation(
         "residual-no-coriolis",
@@ -79,6 +89,7 @@ MUTATIONS: tuple[Mutation, ...] = (
         "n[i] = MSV_R(0) * cn[i] + ",
         1,
         "C(nu) nu dropped from the residual n (msv_residual_terms: law, observer and plant)",
+        first=("test_prop_model.py",),
     ),
     Mutation(
         "ndob-forward-euler",
@@ -87,6 +98,7 @@ MUTATIONS: tuple[Mutation, ...] = (
         "o->phi[j] = MSV_R(1) - bandwidth[j] * h;",
         1,
         "observer pole by forward Euler, phi = 1 - lambda h (msv_ndob_init_order)",
+        first=("test_prop_observer_exact.py",),
     ),
     Mutation(
         "ndob-order2-skips-stage",
@@ -96,6 +108,7 @@ MUTATIONS: tuple[Mutation, ...] = (
         1,
         "order-2 observer: the second section filters the raw residual r, not the first "
         "section's output (msv_ndob_filter)",
+        first=("test_prop_observer_exact.py",),
     ),
     # ---- the controller's pre-filters and pitch limit
     Mutation(
@@ -105,6 +118,7 @@ MUTATIONS: tuple[Mutation, ...] = (
         "msv_real d = c->eta_f[j] + h * in->nu[j] - in->eta[j];",
         1,
         "pose pre-filter predicts with the body velocity nu instead of J(eta_f) nu (prefilter)",
+        first=("test_prop_prefilter_exact.py", "test_prop_filters.py"),
     ),
     Mutation(
         "prefilter-velocity-pole-as-gain",
@@ -113,6 +127,7 @@ MUTATIONS: tuple[Mutation, ...] = (
         "nu_m[j] = in->nu[j] + (MSV_R(1) - c->vel_phi[j]) * (c->ndob.nu_prev[j] - in->nu[j]);",
         1,
         "velocity pre-filter weighs the old value by 1 - phi instead of phi (prefilter)",
+        first=("test_prop_prefilter_exact.py",),
     ),
     Mutation(
         "pitch-limit-on-roll",
@@ -121,6 +136,7 @@ MUTATIONS: tuple[Mutation, ...] = (
         "        msv_att_eval(in->eta, &att);\n        if (!pitch_ok(c, att.cph)) {",
         1,
         "the pitch limit tested on cos(roll) instead of cos(pitch) (step_law, no pose filter)",
+        first=("test_prop_pitch_limit.py",),
     ),
     # ---- the allocator: set-up
     Mutation(
@@ -130,6 +146,7 @@ MUTATIONS: tuple[Mutation, ...] = (
         "(sc[j] * B[MSV_MAX_THRUSTERS * j + k]) / (MSV_R(0) * weight[k] + MSV_R(1));",
         1,
         "allocation weights ignored in the Gram matrix (pinv_subset)",
+        first=("test_prop_allocation.py",),
     ),
     Mutation(
         "alloc-faults-not-redistributed",
@@ -139,6 +156,7 @@ MUTATIONS: tuple[Mutation, ...] = (
         1,
         "set_faults keeps the all-thruster pseudo-inverse (failed thrusters' share lost) "
         "(msv_alloc_set_faults)",
+        first=("test_prop_allocation.py",),
     ),
     Mutation(
         "alloc-limits-not-clipped",
@@ -148,6 +166,7 @@ MUTATIONS: tuple[Mutation, ...] = (
         1,
         "the pseudo-inverse is not clipped into the box: the solve starts (and its fixed "
         "thrusters stay) beyond their limits (alloc_start)",
+        first=("test_prop_allocation.py",),
     ),
     # ---- the lean one-level solver
     Mutation(
@@ -157,6 +176,7 @@ MUTATIONS: tuple[Mutation, ...] = (
         "            if (1) {\n                *its = it + 1u;",
         1,
         "a thruster clamped at a limit is never released (the old heuristic) (lean_level)",
+        first=("test_prop_alloc_optimal.py",),
     ),
     Mutation(
         "lean-vertex-interval-reversed",
@@ -166,15 +186,17 @@ MUTATIONS: tuple[Mutation, ...] = (
         1,
         "the degenerate vertex's interval test reversed: an empty interval of t proves it "
         "optimal (lean_vertex_ok)",
+        first=("test_prop_alloc_optimal.py",),
     ),
     Mutation(
-        "lean-lost-allowance-sign",
+        "lean-lost-test-inverted",
         "c_src/alloc.c",
-        "del = MSV_R(256) * MSV_EPS * (w0 + w1);",
-        "del = MSV_R(256) * MSV_EPS * (w0 - w1);",
+        "if (e1 > rounding_limit(e0, del)) {",
+        "if (!(e1 > rounding_limit(e0, del))) {",
         1,
-        "a least-norm step's lost-wrench allowance from w0 - w1 instead of w0 + w1 (negative "
-        "when the step grows the thrusts: steps that keep the wrench are undone) (lean_lost)",
+        "a least-norm step's lost-wrench test inverted: a step that keeps the wrench within "
+        "its rounding allowance is undone, one that loses it is kept (lean_lost)",
+        first=("test_prop_alloc_optimal.py",),
     ),
     Mutation(
         "lean-warm-start-worse",
@@ -184,6 +206,7 @@ MUTATIONS: tuple[Mutation, ...] = (
         1,
         "the warm start replaces the clipped pseudo-inverse when it is worse, not when it is "
         "not worse (lean_warm_pick)",
+        first=("test_prop_alloc_budget.py",),
     ),
     Mutation(
         "lean-exit-guard-half-weighted",
@@ -193,6 +216,7 @@ MUTATIONS: tuple[Mutation, ...] = (
         1,
         "the exit guard's objective drops the wrench weight of tau: it compares another "
         "objective than the start's and replaces good ends by the clipped start (alloc_finish)",
+        first=("test_prop_alloc_optimal.py",),
     ),
     Mutation(
         "lean-step-budget-off-by-one",
@@ -202,6 +226,7 @@ MUTATIONS: tuple[Mutation, ...] = (
         1,
         "the step budget left to the least-norm level is one too many (lean_solve: "
         "alloc_step_iter, msv_alloc_run_warm's max_iter)",
+        first=("test_prop_alloc_budget.py",),
     ),
 )
 
@@ -289,14 +314,20 @@ def _build(root: Path, jobs: int) -> tuple[bool, str]:
     return True, "\n".join(log)
 
 
-def _run_suite(root: Path, pytest_args: list[str]) -> tuple[list[str], int, str]:
+def _run_suite(root: Path, pytest_args: list[str], first: tuple[str, ...] = (),
+               stop: bool = False) -> tuple[list[str], int, str]:
     xml = root / "props.xml"
+    props = root / "tests" / "properties"
     env = dict(os.environ)
     env["PYTHONPATH"] = f"{root / 'python'}:{root / 'tests'}"
     env.setdefault("HYPOTHESIS_PROFILE", "mutation")
     env.pop("MSVCTL_RATIOS_FILE", None)
+    # every property file once, the hinted ones first (pytest keeps the order of the files
+    # it is given)
+    files = [props / f for f in first]
+    files += [f for f in sorted(props.glob("test_*.py")) if f not in files]
     cmd = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-p", "no:randomly",
-           f"--junitxml={xml}", str(root / "tests" / "properties"), *pytest_args]
+           f"--junitxml={xml}", *(["-x"] if stop else []), *map(str, files), *pytest_args]
     r = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=root)
     failed: list[str] = []
     passed = 0
@@ -314,8 +345,9 @@ def _run_suite(root: Path, pytest_args: list[str]) -> tuple[list[str], int, str]
 
 
 def run_one(repo: Path, m: Mutation | None, jobs: int, pytest_args: list[str],
-            keep: bool) -> Outcome:
-    """Copy, mutate, build and test; returns the failing properties."""
+            keep: bool, every: bool = False) -> Outcome:
+    """Copy, mutate, build and test; returns the failing properties (a mutant stops at its
+    first failing property unless ``every``; the baseline always runs them all)."""
     t0 = time.perf_counter()
     tmp = Path(tempfile.mkdtemp(prefix="msvctl-mut-"))
     try:
@@ -326,7 +358,8 @@ def run_one(repo: Path, m: Mutation | None, jobs: int, pytest_args: list[str],
         if not ok:
             return Outcome(m.name if m else "baseline", False, ["<build failed>"], 0,
                            time.perf_counter() - t0, blog[-4000:])
-        failed, passed, log = _run_suite(root, pytest_args)
+        failed, passed, log = _run_suite(root, pytest_args, m.first if m else (),
+                                         stop=m is not None and not every)
         return Outcome(m.name if m else "baseline", True, failed, passed,
                        time.perf_counter() - t0, log)
     finally:
@@ -359,7 +392,7 @@ def status_of(o: Outcome) -> str:
 
 def markdown(outcomes: list[Outcome], command: str = "", commit: str = "",
              seconds: float | None = None, jobs: int = 1,
-             started: datetime.datetime | None = None) -> str:
+             started: datetime.datetime | None = None, every: bool = False) -> str:
     """The result table (docs/mutation.md), with the run's command, commit, date and time."""
     by = {m.name: m for m in MUTATIONS}
     muts = [o for o in outcomes if o.name != "baseline"]
@@ -383,8 +416,11 @@ def markdown(outcomes: list[Outcome], command: str = "", commit: str = "",
                     f"mutant(s) at a time")
     head.append(f"- result: baseline {status_of(base[0]) if base else 'not run'}, "
                 f"{caught} of {len(muts)} mutants caught")
-    lines = [*head, "", "| mutation | file | what | status | properties that caught it |",
-             "|---|---|---|---|---|"]
+    head.append("- mode: every property on every mutant (`--every-property`)" if every else
+                "- mode: a mutant stops at its first failing property (`--every-property` runs "
+                "them all); the baseline runs every property")
+    col = "properties that caught it" if every else "property that caught it first"
+    lines = [*head, "", f"| mutation | file | what | status | {col} |", "|---|---|---|---|---|"]
     for o in outcomes:
         m = by.get(o.name)
         what = m.what if m is not None else "none (must pass)"
@@ -404,6 +440,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-baseline", action="store_true")
     ap.add_argument("--markdown", type=Path, help="write the result table here")
     ap.add_argument("--keep", action="store_true", help="keep the temporary copies")
+    ap.add_argument("--every-property", action="store_true",
+                    help="run every property on every mutant (default: stop at the first "
+                         "failure; slower, but the table lists every property that fails)")
     ap.add_argument("--check", action="store_true",
                     help="only check that every mutation applies to the sources")
     ap.add_argument("pytest_args", nargs="*", help="extra pytest arguments (after --)")
@@ -426,7 +465,8 @@ def main(argv: list[str] | None = None) -> int:
     started = datetime.datetime.now(datetime.UTC)
     t0 = time.perf_counter()
     with concurrent.futures.ThreadPoolExecutor(max_workers=max(1, a.jobs)) as pool:
-        futs = [pool.submit(run_one, repo, m, 1, a.pytest_args, a.keep) for m in muts]
+        futs = [pool.submit(run_one, repo, m, 1, a.pytest_args, a.keep, a.every_property)
+                for m in muts]
         outcomes = [f.result() for f in futs]
     seconds = time.perf_counter() - t0
     ok = True
@@ -438,7 +478,7 @@ def main(argv: list[str] | None = None) -> int:
             print(o.log)
     args = sys.argv[1:] if argv is None else argv
     command = " ".join(["python tools/mutate.py", *args])
-    table = markdown(outcomes, command, commit, seconds, a.jobs, started)
+    table = markdown(outcomes, command, commit, seconds, a.jobs, started, a.every_property)
     print()
     print(table)
     print(f"total {seconds:.0f} s")
