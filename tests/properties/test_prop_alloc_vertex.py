@@ -7,9 +7,9 @@ almost always one that is optimal; one the test must refuse (no such t: a bound 
 released) came up once in 3,000 random problems and not at all in 14,000 more. Around that
 one (JIAOLONG geometry, thruster 5 failed, thruster 0 one-way at its zero bound, weights
 0.4 to 4.5, a 200 N wrench) about one draw in twelve is such a vertex when the wrench,
-limits and weights are perturbed by up to 5 %. The problem itself is checked here (the
-perturbed neighbourhood also reaches the rounding defect of issue 18's least-norm part, a
-vertex the test wrongly proves optimal, and joins this file with its fix).
+limits and weights are perturbed by up to 5 %. The problem itself is checked on its own,
+then its neighbourhood, which also reaches the rounding defect of issue 18's least-norm
+part (a vertex the test wrongly proves optimal; the second explicit example).
 
 The answer must be the least W-norm thrust among the wrench minimisers: a convex problem,
 so its KKT conditions are sufficient: W T + B' mu - lambda = 0 with lambda_i >= 0 at a lower
@@ -27,7 +27,9 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-from prop_harness import VEHICLE
+from hypothesis import example, given, settings
+from hypothesis import strategies as st
+from prop_harness import VEHICLE, n_examples
 from scipy.optimize import lsq_linear
 
 import msvctl
@@ -83,3 +85,20 @@ def test_least_norm_at_a_vertex_the_test_must_refuse() -> None:
     """The problem itself: the clipped start's path reaches the degenerate vertex with
     thruster 0 at its upper limit, which no t proves optimal; the least norm has it at 0."""
     _least_norm_checked(TAU, LO, HI, W)
+
+
+perturb = st.lists(st.floats(-0.05, 0.05), min_size=6 + 3 * N, max_size=6 + 3 * N)
+
+
+@settings(max_examples=n_examples(40))
+@given(p=perturb)
+@example(p=[0.0] * (6 + 3 * N))
+@example(p=[0.0] * (6 + 2 * N + 3) + [0.03125] + [0.0] * (N - 4))
+def test_least_norm_around_that_vertex(p) -> None:  # type: ignore[no-untyped-def]
+    """Wrench, limits and weights within 5 % of that problem (one draw in twelve reaches a
+    vertex the test must refuse). The second example (thruster 3's weight 3.125 % up) is
+    the rounding defect of issue 18: the vertex test took a rounding-level slope for a real
+    one and proved the vertex optimal, T'WT 72 % above the least (2.10e6 against 1.22e6)."""
+    f = np.array(p)
+    _least_norm_checked(TAU * (1 + f[:6]), LO * (1 + f[6:6 + N]), HI * (1 + f[6 + N:6 + 2 * N]),
+                        W * (1 + f[6 + 2 * N:]))
