@@ -103,6 +103,59 @@ def campaign_speed(root: Path) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _tool(name: str) -> Any:
+    """A module of tools/ by file name (the tools are scripts, not a package)."""
+    import importlib.util
+
+    path = Path(__file__).resolve().parent / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(f"_docs_tables_{name}", path)
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = mod
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def budgets(root: Path) -> str:
+    """``firmware/budgets.toml`` against the figures measured: ``python tools/footprint.py
+    --json bench/results/footprint.json`` (flash, stack, sizeof), ``python bench/pil_cost.py
+    --json bench/results/pil_cost_after.json`` (the free step on the paper scenario) and
+    ``python bench/pil_adversarial.py --json bench/results/pil_adversarial.json`` (the
+    worst saturated step on adversarial inputs, per step budget)."""
+    import tomllib
+
+    limits = tomllib.loads((root / "firmware" / "budgets.toml").read_text(encoding="utf-8"))
+    figures: dict[str, tuple[float, str]] = dict(
+        _tool("footprint").budget_figures(_load_json(root, "footprint.json"))
+    )
+    paper = next(r for r in _load_json(root, "pil_cost_after.json")["steps"]
+                 if r["scenario"] == "paper" and r["controller"] == "dob-mpc")  # fmt: skip
+    figures["instructions.step_free"] = (paper["free_max"], "paper, DOB-MPC, every step (PIL)")
+    runs = _load_json(root, "pil_adversarial.json")["runs"]
+    for name, arg in (("instructions.step_saturated_default", "default"),
+                      ("instructions.step_saturated_budget3", 3)):  # fmt: skip
+        run = next(r for r in runs if r["kind"] == "dob-mpc" and (
+            r["budget_arg"] == arg if arg == "default" else r["alloc_step_iter"] == arg))
+        figures[name] = (max(g["sat_max"] for g in run["generators"].values()),
+                         f"adversarial inputs, alloc_step_iter {run['alloc_step_iter']} (PIL)")
+    painted, where = figures["stack.step_painted"]
+    adversarial = max(r["stack_max"] for r in runs)
+    if adversarial > painted:
+        figures["stack.step_painted"] = (adversarial, "painted, adversarial inputs (PIL)")
+    unit = {"instructions": "", "stack": " B", "ram": " B", "flash": " B"}
+    lines = ["| budget | limit | measured | where measured |", "|---|---|---|---|"]
+    for table, entries in limits.items():
+        for key, limit in entries.items():
+            name = f"{table}.{key}"
+            if name not in figures:
+                raise KeyError(f"budgets.toml: {name} has no measured figure in bench/results")
+            value, where = figures[name]
+            mark = "" if value <= limit else " **(exceeded)**"
+            lines.append(f"| `{name}` | {limit:,}{unit[table]} | {value:,.0f}{unit[table]}{mark} "
+                         f"| {where} |")  # fmt: skip
+    return "\n".join(lines) + "\n"
+
+
 def _campaign(name: str) -> Callable[[Path], str]:
     """``python bench/campaign_ordering.py`` (campaign ``name`` of its ``CAMPAIGNS``): the
     status table and the ordering tables of ``bench/results/campaign_<name>/summary.json``."""
@@ -122,6 +175,7 @@ def _campaign(name: str) -> Callable[[Path], str]:
 
 #: block name -> renderer (root -> Markdown)
 RENDERERS: dict[str, Callable[[Path], str]] = {
+    "budgets": budgets,
     "nmpc-bench": nmpc_bench,
     "sil-speed": sil_speed,
     "campaign-speed": campaign_speed,
