@@ -2561,24 +2561,48 @@ static MSV_NOINLINE int lean_level(const lean_prob *q, msv_real *T, unsigned *lo
  * stationarity does not depend on t: S B_U' v = 0). Optimal when one t gives every one the
  * right sign (to tol_n): an interval test. Returns 1 when proved optimal, 0 otherwise
  * (then kkt_residual decides, and finds the descent direction).
+ *
+ * The test is a proof only where its slopes are not rounding (issue 18: a slope of 1e-13,
+ * rounding, taken for a real one gave t = 1e17 and "proved" a vertex 4 % above the least
+ * norm, found by the nightly property run). So:
+ *  - each h_i is known to within e_i = 8 EPS c_i sum_j |B_ji S_j v_j| (vertex_h: S_j v_j
+ *    rounded, six products summed, times c_i: 8 roundings of at most EPS / 2 each, 2x
+ *    margin; the certificate is for the computed v, so v's own error is no rounding of
+ *    h_i), and a multiplier must keep its sign for every slope in [h_i - e_i, h_i + e_i]:
+ *    b_i - t a_i - |t| e_i >= 0 (a concave function of t: an interval, the half lines of
+ *    t >= 0 and t <= 0 taking the slopes a_i + e_i and a_i - e_i). A slope within e_i of 0
+ *    then needs b_i >= 0, as a zero slope;
+ *  - t is bounded by the free thrusters: S B_U' v = 0 holds for the computed v only to its
+ *    rounding, and the certificate's stationarity residual of free thruster i is t h_i,
+ *    at most |t| (|h_i| + e_i); it must be within the multipliers' tolerance tol_n:
+ *    |t| <= tol_n / max_U (|h_i| + e_i). No sentinel bound on t is left.
+ * When the interval is empty, or a doubt remains, 0: the exact test (kkt_residual) decides.
  */
-/* (B' v)_i from column i of B (row stride NM), summed over the rows in order */
-static MSV_INLINE msv_real vertex_h(const msv_real *b, const msv_real v[6])
+/* (B' v)_i from column i of B (row stride NM), summed over the rows in order; *habs the sum
+ * of the terms' magnitudes (the rounding scale of the sum) */
+static MSV_INLINE msv_real vertex_h(const msv_real *b, const msv_real v[6], msv_real *habs)
 {
-    msv_real h = MSV_R(0);
+    msv_real h = MSV_R(0), s = MSV_R(0);
     h += b[0] * v[0];
+    s += MSV_FABS(b[0] * v[0]);
     h += b[NM] * v[1];
+    s += MSV_FABS(b[NM] * v[1]);
     h += b[2u * NM] * v[2];
+    s += MSV_FABS(b[2u * NM] * v[2]);
     h += b[3u * NM] * v[3];
+    s += MSV_FABS(b[3u * NM] * v[3]);
     h += b[4u * NM] * v[4];
+    s += MSV_FABS(b[4u * NM] * v[4]);
     h += b[5u * NM] * v[5];
+    s += MSV_FABS(b[5u * NM] * v[5]);
+    *habs = s;
     return h;
 }
 
 static MSV_NOINLINE int lean_vertex_ok(const lean_prob *q, lean_fac *fac, const msv_real *dlt,
                                        unsigned F, unsigned lo_set)
 {
-    msv_real v[6], tlo = -MSV_R(1e30), thi = MSV_R(1e30), hmax = MSV_R(0);
+    msv_real v[6], tlo, thi, hfree = MSV_R(0);
     unsigned k, m;
     if ((fac->dropped & (fac->dropped - 1u)) != 0u) {
         return 0; /* more than one null direction: the non-negative least squares */
@@ -2587,25 +2611,39 @@ static MSV_NOINLINE int lean_vertex_ok(const lean_prob *q, lean_fac *fac, const 
     for (k = 0; k < 6u; ++k) {
         v[k] *= q->r.a->wrench_weight[k];
     }
-    /* h_i over the fixed bounds only (the others are 0) */
-    for (m = F; m != 0u; m &= m - 1u) {
+    /* the bound on t: the free thrusters' |h_i| + e_i */
+    for (m = q->r.healthy & ~F; m != 0u; m &= m - 1u) {
+        msv_real habs, h;
         const unsigned i = LOW_BIT(m);
-        const msv_real h = q->c[i] * vertex_h(&q->r.a->B[0][i], v);
-        hmax = (MSV_FABS(h) > hmax) ? MSV_FABS(h) : hmax;
+        h = MSV_FABS(vertex_h(&q->r.a->B[0][i], v, &habs) * q->c[i]);
+        h += MSV_R(8) * MSV_EPS * q->c[i] * habs;
+        hfree = (h > hfree) ? h : hfree;
     }
+    /* |t| <= tol_n / hfree (no free thruster, or all exactly 0: t is not bounded by them) */
+    thi = (hfree > MSV_R(0)) ? q->t.tol_n / hfree : MSV_R(1e30);
+    tlo = -thi;
     for (m = F; m != 0u; m &= m - 1u) {
-        msv_real h, a, b;
+        msv_real h, e, a, b, habs;
         const unsigned i = LOW_BIT(m);
-        h = vertex_h(&q->r.a->B[0][i], v) * q->c[i];
-        /* signed multiplier b - t a >= 0 (its bound's side) */
+        h = vertex_h(&q->r.a->B[0][i], v, &habs) * q->c[i];
+        e = MSV_R(8) * MSV_EPS * q->c[i] * habs;
+        /* signed multiplier b - t a >= 0 (its bound's side), for every slope within e of a */
         a = (lo_set & (1u << i)) ? h : -h;
         b = ((lo_set & (1u << i)) ? -dlt[i] : dlt[i]) / q->c[i] + q->t.tol_n;
-        if (a > MSV_R(64) * MSV_EPS * hmax) {
-            thi = (b / a < thi) ? b / a : thi;
-        } else if (a < -MSV_R(64) * MSV_EPS * hmax) {
-            tlo = (b / a > tlo) ? b / a : tlo;
-        } else if (!(b >= MSV_R(0))) {
-            return 0;
+        if (b >= MSV_R(0)) {
+            /* 0 is in the interval: t <= b / (a + e) and t >= b / (a - e) */
+            if (a + e > MSV_R(0)) {
+                thi = (b / (a + e) < thi) ? b / (a + e) : thi;
+            }
+            if (a - e < MSV_R(0)) {
+                tlo = (b / (a - e) > tlo) ? b / (a - e) : tlo;
+            }
+        } else if (a + e < MSV_R(0)) {
+            tlo = (b / (a + e) > tlo) ? b / (a + e) : tlo; /* t >= b / (a + e) > 0 */
+        } else if (a - e > MSV_R(0)) {
+            thi = (b / (a - e) < thi) ? b / (a - e) : thi; /* t <= b / (a - e) < 0 */
+        } else {
+            return 0; /* a wrong sign that no slope of its rounding interval can fix */
         }
     }
     return tlo <= thi;

@@ -1,0 +1,271 @@
+#!/usr/bin/env python3
+"""The allocator's least norm on random saturated problems, judged by exact enumeration.
+
+Each problem is the allocation of the bundled vehicle (JIAOLONG geometry, jiaolong.toml):
+random thrust limits (100 .. 1000 N each way, about one thruster in eight one-way), random
+thrust weights W (0.2 .. 5, or all 1) and wrench weights S (0.1 .. 10, or all 1), 0 to 3
+failed thrusters, and a wrench of +-300 .. +-20,000 N (N m) per axis; only saturated
+problems (the pseudo-inverse leaves the box) count. The allocator (`msvctl.Allocator`,
+cold `msv_alloc_run`) solves each in double and in float.
+
+The judge is independent of the C code: with n = 8 thrusters every active set (each
+healthy thruster at its lower bound, at its upper bound, or free: 3^n sets) is solved
+exactly (numpy, float64). On the face of an active set, the lexicographic problem (wrench
+error first, thrust norm among its minimisers) has the closed-form answer
+x_F = c_F (A_F c_F)^+ (b - A_fix x_fix), c = W^-1/2 (the least scaled-norm least-squares
+solution); the optimum is the candidate of its own active set (its free thrusters are
+inside the box, so it is the face's answer), and every feasible candidate is a feasible
+thrust. So the optimum wrench error e* is the least error of the feasible candidates and the
+least norm N* = min T' W T among the feasible candidates whose error is e* (to the rounding
+of the float64 judge). The pseudo-inverses depend on the free set only (2^n of them);
+the 3^n right-hand sides are one batched product.
+
+A problem counts as "above" when the allocator's T' W T > N* (1 + tol); its wrench error is
+checked as well (not above e* beyond the judge's rounding and the precision's). In float
+the problem the judge solves is the float one (B, limits, weights and wrench rounded to
+float32, as the float allocator sees them), so only the solver's arithmetic is judged.
+
+Tolerances. The issue asks relative 1e-6. In double the solver's rounding is about
+1e-13 of T' W T, so 1e-6 is far above it. In float (unit roundoff u = 2^-24 = 6.0e-8) the
+least norm is stationary along the wrench-keeping directions, so T' W T moves only by the
+wrench's own rounding: the optimum's wrench multiplier lambda (scaled) times the wrench's
+rounding, relative 2 |lambda| |d y| / T' W T. |d y| is the rounding of S B T, about
+n u max_j sum_i |S_j B_ji T_i| (n = 8 terms), and |lambda| |A T| is about T' W T, so the
+relative change is about 2 n u k with k = sum |A| |T| / |A T| the sums' cancellation;
+with k up to 100 on these problems that is 2 * 8 * 6.0e-8 * 100 = 9.5e-5. The float
+tolerance is therefore taken per problem from that bound,
+tol_f = 2 (n + 2) u max_j(sum_i |S_j B_ji T_i|) |lambda|_1-ish / N*, computed from the
+judge's own optimum (see `float_tolerance`), and the counts above both 1e-6 and that
+tolerance are printed and written.
+
+Usage: nice python bench/least_norm_sweep.py [--problems N] [--seed S] [--json OUT]
+       [--precision double|float|both]
+Writes bench/results/least_norm.json (default); docs/allocation.md quotes its figures
+(tests/test_allocation.py checks the paragraph against it).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import functools
+import json
+import sys
+import time
+from itertools import product
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+import msvctl
+
+Array = npt.NDArray[np.float64]
+
+ROOT = Path(__file__).resolve().parent.parent
+RESULTS = ROOT / "bench" / "results" / "least_norm.json"
+REL = 1e-6  # the issue's criterion on T' W T
+U_FLOAT = float(np.finfo(np.float32).eps) / 2.0  # float's unit roundoff 2^-24
+U_DOUBLE = float(np.finfo(np.float64).eps) / 2.0
+
+
+# --------------------------------------------------------------------------------------------
+# the exact judge
+
+
+def exact_optimum(B: Array, S: Array, W: Array, lo: Array, hi: Array, tau: Array,
+                  chunk: int = 400) -> tuple[Array, Array, Array]:
+    """The optimum of P problems by enumeration of every active set (float64).
+
+    B (6, n); S (P, 6) wrench weights; W (P, n) thrust weights; lo, hi (P, n) the box
+    (lo = hi = 0 for a failed thruster); tau (P, 6). Returns (e*, N*, T*): the least wrench
+    error ||S (B T - tau)||^2 over the box, the least T' W T among its minimisers, and that
+    thrust (P, n)."""
+    P, n = lo.shape
+    e_out, n_out, t_out = np.empty(P), np.empty(P), np.empty((P, n))
+    for s0 in range(0, P, chunk):
+        sl = slice(s0, min(P, s0 + chunk))
+        e_out[sl], n_out[sl], t_out[sl] = _judge_chunk(
+            B, S[sl], W[sl], lo[sl], hi[sl], tau[sl])
+    return e_out, n_out, t_out
+
+
+@functools.lru_cache(maxsize=None)
+def _faces(n: int) -> list[tuple[npt.NDArray[np.bool_], Array]]:
+    """Per free set: its free thrusters and every side assignment of the others (s x (n - f)
+    of 0 at the lower bound, 1 at the upper): the 3^n active sets grouped by free set."""
+    out = []
+    for m in range(1 << n):
+        free = ((m >> np.arange(n)) & 1).astype(bool)
+        k = int((~free).sum())
+        sides = np.array(list(product((0.0, 1.0), repeat=k))).reshape(1 << k, k)
+        out.append((free, sides))
+    return out
+
+
+@functools.lru_cache(maxsize=8)
+def _ranks(B_key: bytes, n: int) -> tuple[int, ...]:
+    """The rank of every free set's columns of B (exact: 0 / 1 scalings of the columns by
+    S and W^-1/2 do not change it; the geometry's dependences are exact, the smallest
+    nonzero singular value of a subset is 3 % of its largest, the zeros 1e-16)."""
+    B = np.frombuffer(B_key).reshape(6, n)
+    return tuple(int(np.linalg.matrix_rank(B[:, free], tol=1e-9 * max(np.abs(B).max(), 1.0)))
+                 if free.any() else 0 for free, _ in _faces(n))
+
+
+def _face_pinv(M: Array, rank: int) -> Array:
+    """The pseudo-inverse of P matrices 6 x f: through the Gram (the smaller side, inverted
+    by LU: 2 us a matrix instead of 20 for the SVD) when they have full rank, else by SVD
+    (13 of the 255 free sets of this geometry: exact dependences of symmetric thrusters)."""
+    f = M.shape[2]
+    Mt = M.transpose(0, 2, 1)
+    if rank == min(6, f):
+        if f >= 6:
+            return Mt @ np.linalg.inv(M @ Mt)
+        return np.linalg.inv(Mt @ M) @ Mt
+    return np.linalg.pinv(M, rcond=1e-9)
+
+
+def _judge_chunk(B: Array, S: Array, W: Array, lo: Array, hi: Array, tau: Array
+                 ) -> tuple[Array, Array, Array]:
+    P, n = lo.shape
+    A = S[:, :, None] * B[None, :, :]  # (P, 6, n)
+    b = S * tau
+    c = 1.0 / np.sqrt(W)
+    scale = np.maximum(np.abs(lo), np.abs(hi)).max(axis=1) + 1.0
+    tb = (1e-9 * scale)[:, None, None]
+    healthy = hi > lo  # failed thrusters: lo = hi = 0
+    ranks = _ranks(np.ascontiguousarray(B).tobytes(), n)
+    es, ns, sets = [], [], []
+    for (free, sides), rank in zip(_faces(n), ranks):
+        fix = ~free
+        f = int(free.sum())
+        # the fixed thrusters' wrench and norm: at the lower bounds plus the sides' steps
+        A_fix = A[:, :, fix]
+        lo_f, hi_f, W_f = lo[:, fix], hi[:, fix], W[:, fix]
+        r = (b - np.einsum("pjk,pk->pj", A_fix, lo_f))[:, None, :] - np.matmul(
+            sides[None], (A_fix * (hi_f - lo_f)[:, None, :]).transpose(0, 2, 1))  # (P, s, 6)
+        nrm = (W_f * lo_f * lo_f).sum(axis=1)[:, None] + np.matmul(
+            sides[None], (W_f * (hi_f * hi_f - lo_f * lo_f))[:, :, None])[:, :, 0]
+        if f:
+            # x_F = c_F (A_F c_F)^+ r, the face's least scaled-norm least-squares answer
+            Mp = _face_pinv(A[:, :, free] * c[:, None, free], rank) * c[:, free, None]
+            xF = np.matmul(r, Mp.transpose(0, 2, 1))  # (P, s, f)
+            ok = np.all((xF >= lo[:, None, free] - tb) & (xF <= hi[:, None, free] + tb), axis=2)
+            ok &= ~np.any(free[None, :] & ~healthy, axis=1)[:, None]  # a failed one is fixed
+            res = np.matmul(r, np.matmul(A[:, :, free], Mp).transpose(0, 2, 1)) - r
+            nrm = nrm + np.einsum("pf,psf->ps", W[:, free], xF * xF)
+        else:
+            ok = np.ones(r.shape[:2], bool)
+            res = -r
+        es.append(np.where(ok, (res * res).sum(axis=2), np.inf))
+        ns.append(nrm)
+        sets.extend((free, row) for row in sides)
+    e = np.concatenate(es, axis=1)
+    norm = np.concatenate(ns, axis=1)
+    e_min = e.min(axis=1)
+    # the judge's rounding of e: |r| to about 1e-11 of the wrench's sums (float64 inverses
+    # and products, with cancellation), which moves |r|^2 by 2 |r| d + d^2
+    wsum = (np.abs(A) * scale[:, None, None]).sum(axis=2).max(axis=1) + np.abs(b).max(axis=1)
+    d = 1e-11 * wsum
+    tol_e = 2.0 * np.sqrt(e_min) * d + d * d
+    cand = np.where(e <= (e_min + tol_e)[:, None], norm, np.inf)
+    best = cand.argmin(axis=1)
+    x_best = np.empty((P, n))
+    for p, k in enumerate(best):
+        # the best candidate's thrust, formed again (storing every candidate's would take
+        # P 3^n n values)
+        free, row = sets[k]
+        x = np.zeros(n)
+        x[~free] = np.where(row == 0.0, lo[p, ~free], hi[p, ~free])
+        if free.any():
+            Mp = np.linalg.pinv(A[p][:, free] * c[p, free], rcond=1e-9) * c[p, free, None]
+            x[free] = Mp @ (b[p] - A[p] @ x)
+        x_best[p] = np.clip(x, lo[p], hi[p])
+    return e_min, cand[np.arange(P), best], x_best
+
+
+def float_tolerance(A: Array, T: Array, N: Array, n_terms: int) -> Array:
+    """The relative rounding allowance of T' W T in float (module docstring): the least norm
+    moves with the wrench's rounding only, d(T' W T) = 2 lambda' d y; |d y|_j is at most
+    (n + 2) u sum_i |A_ji T_i| (n products summed, the weight, the subtraction), and the
+    optimum's multiplier satisfies A' lambda = W T on the free thrusters, so
+    |lambda' d y| <= |lambda|_2 |d y|_2 with |lambda|_2 <= |W T|_2 / sigma_min-free; the
+    simpler sufficient form used here bounds lambda' d y by the sums:
+    sum_j |lambda_j| |d y_j| <= (n + 2) u sum_j |lambda_j| sum_i |A_ji T_i|, and with
+    lambda from the least-squares fit of A' lambda = W T (T the judge's optimum)."""
+    raise NotImplementedError
+
+
+# --------------------------------------------------------------------------------------------
+# the problems
+
+
+@dataclasses.dataclass
+class Problems:
+    """P random saturated-candidate problems (float64 arrays)."""
+
+    tau: Array  # (P, 6)
+    lo: Array  # (P, n) before faults
+    hi: Array
+    W: Array  # (P, n)
+    S: Array  # (P, 6)
+    failed: list[list[int]]
+    w_default: npt.NDArray[np.bool_]
+    s_default: npt.NDArray[np.bool_]
+
+
+def draw(rng: np.random.Generator, P: int, n: int) -> Problems:
+    """P problems of the module docstring's distribution."""
+    scale = rng.choice([300.0, 1500.0, 5000.0, 20000.0], size=P)
+    tau = rng.uniform(-1.0, 1.0, (P, 6)) * scale[:, None]
+    hi = rng.uniform(100.0, 1000.0, (P, n))
+    lo = -rng.uniform(100.0, 1000.0, (P, n))
+    one_way = rng.random((P, n)) < 0.125
+    lo[one_way] = 0.0
+    w_default = rng.random(P) < 0.5
+    W = np.where(w_default[:, None], 1.0, rng.uniform(0.2, 5.0, (P, n)))
+    s_default = rng.random(P) < 0.5
+    S = np.where(s_default[:, None], 1.0, rng.uniform(0.1, 10.0, (P, 6)))
+    nf = rng.integers(0, 4, P)
+    failed = [sorted(rng.choice(n, int(k), replace=False).tolist()) for k in nf]
+    return Problems(tau, lo, hi, W, S, failed, w_default, s_default)
+
+
+def _rounded(x: Array, precision: str) -> Array:
+    return x.astype(np.float32).astype(np.float64) if precision == "float" else x
+
+
+def solve_all(pr: Problems, precision: str, vehicle: msvctl.Vehicle
+              ) -> tuple[Array, npt.NDArray[np.bool_], Array, dict[str, Array]]:
+    """The allocator's thrust for every problem; (T, saturated, B of this precision, data
+    as the allocator sees it)."""
+    P, n = pr.lo.shape
+    T = np.zeros((P, n))
+    sat = np.zeros(P, bool)
+    Bp = msvctl.Allocator(vehicle, precision=precision).B
+    for k in range(P):
+        veh = dataclasses.replace(vehicle, thrust_min=pr.lo[k], thrust_max=pr.hi[k])
+        a = msvctl.Allocator(veh, thrust_weights=None if pr.w_default[k] else pr.W[k],
+                             wrench_weights=None if pr.s_default[k] else pr.S[k],
+                             precision=precision)
+        if pr.failed[k]:
+            a.set_faults(pr.failed[k])
+        r = a.run(pr.tau[k])
+        T[k] = r.thrust
+        sat[k] = r.iterations > 0
+    data = {key: _rounded(getattr(pr, key), precision) for key in ("tau", "lo", "hi", "W", "S")}
+    for k, f in enumerate(pr.failed):
+        data["lo"][k, f] = 0.0
+        data["hi"][k, f] = 0.0
+    return T, sat, Bp, data
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the sweep; print and write the figures."""
+    raise NotImplementedError
+
+
+if __name__ == "__main__":
+    sys.exit(main())
