@@ -66,8 +66,10 @@ Array = npt.NDArray[np.float64]
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = ROOT / "bench" / "results" / "least_norm.json"
 REL = 1e-6  # the issue's criterion on T' W T
-U_FLOAT = float(np.finfo(np.float32).eps) / 2.0  # float's unit roundoff 2^-24
-U_DOUBLE = float(np.finfo(np.float64).eps) / 2.0
+EPS = {"double": float(np.finfo(np.float64).eps), "float": float(np.finfo(np.float32).eps)}
+# the solver's allowance for the rounding of a wrench, in EPS of max_j sum_i |A_ji T_i|
+# (c_src/alloc.c: lean_lost's del and the exit guard's guard_del)
+WRENCH_ROUNDING = 256.0
 
 
 # --------------------------------------------------------------------------------------------
@@ -75,23 +77,31 @@ U_DOUBLE = float(np.finfo(np.float64).eps) / 2.0
 
 
 def exact_optimum(B: Array, S: Array, W: Array, lo: Array, hi: Array, tau: Array,
-                  chunk: int = 400) -> tuple[Array, Array, Array]:
+                  chunk: int = 400, B_exact: Array | None = None,
+                  band: Array | None = None) -> tuple[Array, Array, Array]:
     """The optimum of P problems by enumeration of every active set (float64).
 
     B (6, n); S (P, 6) wrench weights; W (P, n) thrust weights; lo, hi (P, n) the box
     (lo = hi = 0 for a failed thruster); tau (P, 6). Returns (e*, N*, T*): the least wrench
     error ||S (B T - tau)||^2 over the box, the least T' W T among its minimisers, and that
-    thrust (P, n)."""
+    thrust (P, n). B_exact: the geometry whose exact dependences give each free set's
+    rank (default B itself; the float problem's B is the exact one rounded). band (P,): the
+    wrench rounding d per axis of the solver judged (None: the float64 judge's own, 1e-11
+    of the wrench's sums): the least norm is taken over the candidates whose error is within
+    2 |r*| d + d^2 of e* (a wrench that close cannot be told from the optimum's)."""
     P, n = lo.shape
+    ranks = _ranks(np.ascontiguousarray(B if B_exact is None else B_exact,
+                                        dtype=np.float64).tobytes(), n)
     e_out, n_out, t_out = np.empty(P), np.empty(P), np.empty((P, n))
     for s0 in range(0, P, chunk):
         sl = slice(s0, min(P, s0 + chunk))
         e_out[sl], n_out[sl], t_out[sl] = _judge_chunk(
-            B, S[sl], W[sl], lo[sl], hi[sl], tau[sl])
+            B, S[sl], W[sl], lo[sl], hi[sl], tau[sl], ranks,
+            None if band is None else band[sl])
     return e_out, n_out, t_out
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _faces(n: int) -> list[tuple[npt.NDArray[np.bool_], Array]]:
     """Per free set: its free thrusters and every side assignment of the others (s x (n - f)
     of 0 at the lower bound, 1 at the upper): the 3^n active sets grouped by free set."""
@@ -106,29 +116,36 @@ def _faces(n: int) -> list[tuple[npt.NDArray[np.bool_], Array]]:
 
 @functools.lru_cache(maxsize=8)
 def _ranks(B_key: bytes, n: int) -> tuple[int, ...]:
-    """The rank of every free set's columns of B (exact: 0 / 1 scalings of the columns by
-    S and W^-1/2 do not change it; the geometry's dependences are exact, the smallest
-    nonzero singular value of a subset is 3 % of its largest, the zeros 1e-16)."""
+    """The rank of every free set's columns of the exact geometry's B (positive scalings of
+    rows and columns by S and W^-1/2 do not change it). Its dependences are exact: the
+    smallest nonzero singular value of a subset is 3 % of its largest, the zeros 3e-17 (in
+    B rounded to float32 they become 6e-9, and weights can raise that to 3e-6 of the
+    weighted matrix while lowering the real ones to 6e-5: no cut separates them safely
+    there, so the rank is taken from the exact geometry, and the float problem's
+    rounding-level singular values are dropped by it)."""
     B = np.frombuffer(B_key).reshape(6, n)
-    return tuple(int(np.linalg.matrix_rank(B[:, free], tol=1e-9 * max(np.abs(B).max(), 1.0)))
+    return tuple(int(np.linalg.matrix_rank(B[:, free], tol=1e-9 * np.linalg.norm(B[:, free], 2)))
                  if free.any() else 0 for free, _ in _faces(n))
 
 
 def _face_pinv(M: Array, rank: int) -> Array:
-    """The pseudo-inverse of P matrices 6 x f: through the Gram (the smaller side, inverted
-    by LU: 2 us a matrix instead of 20 for the SVD) when they have full rank, else by SVD
-    (13 of the 255 free sets of this geometry: exact dependences of symmetric thrusters)."""
-    f = M.shape[2]
-    Mt = M.transpose(0, 2, 1)
+    """The pseudo-inverse of P matrices 6 x f of the given rank: through the Gram (the
+    smaller side, inverted by LU: 2 us a matrix instead of 20 for the SVD) when the rank is
+    full, else by SVD truncated to the rank (13 of the 255 free sets of this geometry:
+    exact dependences of symmetric thrusters)."""
+    f = M.shape[-1]
+    Mt = np.swapaxes(M, -1, -2)
     if rank == min(6, f):
         if f >= 6:
             return Mt @ np.linalg.inv(M @ Mt)
         return np.linalg.inv(Mt @ M) @ Mt
-    return np.linalg.pinv(M, rcond=1e-9)
+    U, sv, Vt = np.linalg.svd(M, full_matrices=False)
+    Ur, Vr = U[..., :rank], np.swapaxes(Vt, -1, -2)[..., :rank]
+    return (Vr / sv[..., None, :rank]) @ np.swapaxes(Ur, -1, -2)
 
 
-def _judge_chunk(B: Array, S: Array, W: Array, lo: Array, hi: Array, tau: Array
-                 ) -> tuple[Array, Array, Array]:
+def _judge_chunk(B: Array, S: Array, W: Array, lo: Array, hi: Array, tau: Array,
+                 ranks: tuple[int, ...], band: Array | None) -> tuple[Array, Array, Array]:
     P, n = lo.shape
     A = S[:, :, None] * B[None, :, :]  # (P, 6, n)
     b = S * tau
@@ -136,9 +153,8 @@ def _judge_chunk(B: Array, S: Array, W: Array, lo: Array, hi: Array, tau: Array
     scale = np.maximum(np.abs(lo), np.abs(hi)).max(axis=1) + 1.0
     tb = (1e-9 * scale)[:, None, None]
     healthy = hi > lo  # failed thrusters: lo = hi = 0
-    ranks = _ranks(np.ascontiguousarray(B).tobytes(), n)
     es, ns, sets = [], [], []
-    for (free, sides), rank in zip(_faces(n), ranks):
+    for (free, sides), rank in zip(_faces(n), ranks, strict=True):
         fix = ~free
         f = int(free.sum())
         # the fixed thrusters' wrench and norm: at the lower bounds plus the sides' steps
@@ -168,34 +184,49 @@ def _judge_chunk(B: Array, S: Array, W: Array, lo: Array, hi: Array, tau: Array
     # the judge's rounding of e: |r| to about 1e-11 of the wrench's sums (float64 inverses
     # and products, with cancellation), which moves |r|^2 by 2 |r| d + d^2
     wsum = (np.abs(A) * scale[:, None, None]).sum(axis=2).max(axis=1) + np.abs(b).max(axis=1)
-    d = 1e-11 * wsum
+    d = 1e-11 * wsum if band is None else np.maximum(band, 1e-11 * wsum)
     tol_e = 2.0 * np.sqrt(e_min) * d + d * d
     cand = np.where(e <= (e_min + tol_e)[:, None], norm, np.inf)
     best = cand.argmin(axis=1)
     x_best = np.empty((P, n))
+    face_of = np.repeat(np.arange(1 << n), [len(sd) for _, sd in _faces(n)])
     for p, k in enumerate(best):
         # the best candidate's thrust, formed again (storing every candidate's would take
         # P 3^n n values)
         free, row = sets[k]
+        rank = ranks[face_of[k]]
         x = np.zeros(n)
         x[~free] = np.where(row == 0.0, lo[p, ~free], hi[p, ~free])
         if free.any():
-            Mp = np.linalg.pinv(A[p][:, free] * c[p, free], rcond=1e-9) * c[p, free, None]
+            Mp = _face_pinv(A[p][:, free] * c[p, free], rank) * c[p, free, None]
             x[free] = Mp @ (b[p] - A[p] @ x)
         x_best[p] = np.clip(x, lo[p], hi[p])
     return e_min, cand[np.arange(P), best], x_best
 
 
-def float_tolerance(A: Array, T: Array, N: Array, n_terms: int) -> Array:
-    """The relative rounding allowance of T' W T in float (module docstring): the least norm
-    moves with the wrench's rounding only, d(T' W T) = 2 lambda' d y; |d y|_j is at most
-    (n + 2) u sum_i |A_ji T_i| (n products summed, the weight, the subtraction), and the
-    optimum's multiplier satisfies A' lambda = W T on the free thrusters, so
-    |lambda' d y| <= |lambda|_2 |d y|_2 with |lambda|_2 <= |W T|_2 / sigma_min-free; the
-    simpler sufficient form used here bounds lambda' d y by the sums:
-    sum_j |lambda_j| |d y_j| <= (n + 2) u sum_j |lambda_j| sum_i |A_ji T_i|, and with
-    lambda from the least-squares fit of A' lambda = W T (T the judge's optimum)."""
-    raise NotImplementedError
+def multipliers(A: Array, W: Array, lo: Array, hi: Array, T: Array) -> Array:
+    """The wrench multipliers of the optimum T (P, 6): A_F' lambda = W_F T_F on its free
+    thrusters (strictly inside the box), least squares with the least norm (lambda is not
+    unique when fewer than six are free or they are dependent; any valid one gives the
+    sensitivity below)."""
+    P = T.shape[0]
+    out = np.zeros((P, 6))
+    tb = 1e-9 * (np.maximum(np.abs(lo), np.abs(hi)).max(axis=1) + 1.0)
+    inside = (T > lo + tb[:, None]) & (T < hi - tb[:, None])
+    for p in range(P):
+        f = inside[p]
+        if f.any():
+            out[p] = np.linalg.lstsq(A[p][:, f].T, W[p, f] * T[p, f], rcond=1e-9)[0]
+    return out
+
+
+def norm_tolerance(A: Array, lam: Array, T: Array, N: Array, eps: float) -> Array:
+    """The relative allowance of T' W T from the wrench's rounding (module docstring): the
+    least norm as a function of the wrench y held moves by d(T' W T) = 2 lambda' dy; the
+    solver keeps y to its own allowance d_j = 256 EPS sum_i |A_ji T_i| (lean_lost, the exit
+    guard), so 2 sum_j |lambda_j| d_j / N."""
+    d = WRENCH_ROUNDING * eps * np.abs(A * T[:, None, :]).sum(axis=2)
+    return 2.0 * (np.abs(lam) * d).sum(axis=1) / N
 
 
 # --------------------------------------------------------------------------------------------
@@ -234,7 +265,7 @@ def draw(rng: np.random.Generator, P: int, n: int) -> Problems:
 
 
 def _rounded(x: Array, precision: str) -> Array:
-    return x.astype(np.float32).astype(np.float64) if precision == "float" else x
+    return x.astype(np.float32).astype(np.float64) if precision == "float" else x.copy()
 
 
 def solve_all(pr: Problems, precision: str, vehicle: msvctl.Vehicle
@@ -262,9 +293,105 @@ def solve_all(pr: Problems, precision: str, vehicle: msvctl.Vehicle
     return T, sat, Bp, data
 
 
+def judge(pr: Problems, precision: str, vehicle: msvctl.Vehicle,
+          B_exact: Array) -> dict[str, Any]:
+    """Solve every problem in one precision and judge it; the figures of that precision."""
+    t0 = time.perf_counter()
+    T, sat, Bp, data = solve_all(pr, precision, vehicle)
+    t1 = time.perf_counter()
+    eps = EPS[precision]
+    A = data["S"][:, :, None] * Bp[None, :, :]
+    b = data["S"] * data["tau"]
+    # the wrench rounding of the allocator's answer (its own allowance): the band of errors
+    # that cannot be told from the optimum's
+    d = WRENCH_ROUNDING * eps * (np.abs(A * T[:, None, :]).sum(axis=2) + np.abs(b)).max(axis=1)
+    e_opt, n_opt, t_opt = exact_optimum(Bp, data["S"], data["W"], data["lo"], data["hi"],
+                                        data["tau"], B_exact=B_exact,
+                                        band=None if precision == "double" else d)
+    t2 = time.perf_counter()
+    e_al = ((np.einsum("pjn,pn->pj", A, T) - b) ** 2).sum(axis=1)
+    n_al = (data["W"] * T * T).sum(axis=1)
+    rel = (n_al - n_opt) / n_opt
+    wrench_bad = e_al > e_opt + 2.0 * np.sqrt(e_opt) * d + d * d
+    lam = multipliers(A, data["W"], data["lo"], data["hi"], t_opt)
+    tol = np.maximum(REL, norm_tolerance(A, lam, t_opt, n_opt, eps))
+    s = sat
+    above = s & (rel > REL)
+    above_tol = s & (rel > tol)
+    worst = int(np.argmax(np.where(s, rel, -np.inf)))
+    out = {
+        "problems_drawn": len(sat), "saturated": int(s.sum()),
+        "above_rel_1e-6": int(above.sum()), "above_derived_tolerance": int(above_tol.sum()),
+        "wrench_not_optimal": int((s & wrench_bad).sum()),
+        "worst_relative_excess": float(rel[worst]),
+        "median_derived_tolerance": float(np.median(tol[s])),
+        "max_derived_tolerance": float(tol[s].max()),
+        "solve_s": round(t1 - t0, 1), "judge_s": round(t2 - t1, 1),
+        "failing": [_case(pr, k, float(rel[k]), bool(wrench_bad[k]))
+                    for k in np.flatnonzero(above_tol | (s & wrench_bad))[:50]],
+    }  # fmt: skip
+    return out
+
+
+def _case(pr: Problems, k: int, rel: float, wrench_bad: bool) -> dict[str, Any]:
+    return {"index": int(k), "tau": pr.tau[k].tolist(), "thrust_min": pr.lo[k].tolist(),
+            "thrust_max": pr.hi[k].tolist(),
+            "thrust_weights": None if pr.w_default[k] else pr.W[k].tolist(),
+            "wrench_weights": None if pr.s_default[k] else pr.S[k].tolist(),
+            "failed": pr.failed[k], "relative_excess": rel, "wrench_not_optimal": wrench_bad}
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the sweep; print and write the figures."""
-    raise NotImplementedError
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--problems", type=int, default=100_000,
+                    help="problems drawn (only the saturated ones count)")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--precision", choices=("double", "float", "both"), default="both")
+    ap.add_argument("--json", type=Path, default=RESULTS)
+    ap.add_argument("--batch", type=int, default=10_000)
+    args = ap.parse_args(argv)
+    vehicle = msvctl.load_vehicle("jiaolong")
+    B_exact = msvctl.Allocator(vehicle).B
+    precs = ("double", "float") if args.precision == "both" else (args.precision,)
+    res: dict[str, Any] = {"problems": args.problems, "seed": args.seed, "rel": REL,
+                           "wrench_rounding_eps": WRENCH_ROUNDING}
+    rng = np.random.default_rng(args.seed)
+    batches = [draw(rng, min(args.batch, args.problems - s0), vehicle.n_thrusters)
+               for s0 in range(0, args.problems, args.batch)]
+    for prec in precs:
+        parts = [judge(pr, prec, vehicle, B_exact) for pr in batches]
+        tot: dict[str, Any] = {k: sum(p[k] for p in parts) for k in (
+            "problems_drawn", "saturated", "above_rel_1e-6", "above_derived_tolerance",
+            "wrench_not_optimal", "solve_s", "judge_s")}
+        tot["worst_relative_excess"] = max(p["worst_relative_excess"] for p in parts)
+        tot["max_derived_tolerance"] = max(p["max_derived_tolerance"] for p in parts)
+        tot["median_derived_tolerance"] = float(np.median([p["median_derived_tolerance"]
+                                                           for p in parts]))
+        off = 0
+        tot["failing"] = []
+        for pr, p in zip(batches, parts, strict=True):
+            for c in p["failing"]:
+                c["index"] += off
+            tot["failing"] += p["failing"]
+            off += len(pr.tau)
+        tot["failing"] = tot["failing"][:50]
+        res[prec] = tot
+        print(f"{prec}: {tot['saturated']} saturated of {tot['problems_drawn']}: "
+              f"{tot['above_rel_1e-6']} above the least norm by relative 1e-6, "
+              f"{tot['above_derived_tolerance']} above the derived tolerance (median "
+              f"{tot['median_derived_tolerance']:.1e}, max {tot['max_derived_tolerance']:.1e}), "
+              f"{tot['wrench_not_optimal']} with a wrench error above the optimum's band; "
+              f"worst relative excess {tot['worst_relative_excess']:.2e}; "
+              f"solve {tot['solve_s']:.0f} s, judge {tot['judge_s']:.0f} s", flush=True)
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        old = json.loads(args.json.read_text()) if args.json.is_file() else {}
+        if old.get("problems") == args.problems and old.get("seed") == args.seed:
+            old.update(res)
+            res = old
+        args.json.write_text(json.dumps(res, indent=1) + "\n")
+    return 0
 
 
 if __name__ == "__main__":
