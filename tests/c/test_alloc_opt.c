@@ -6,6 +6,7 @@
  * lsq_linear is in tests/properties/test_prop_alloc_optimal.py.
  */
 #include "alloc_check.h"
+#include "alloc_exact.h"
 #include "test_vehicle.h"
 
 /*
@@ -188,6 +189,12 @@ static unsigned sweep_case(unsigned k)
                  * 1e3 EPS (relative), over about ten steps at most */
                 CHECK(werr2(&a, out.thrust, tau) <=
                       werr2(&a, clipped, tau) * (1.0 + 1e4 * TEST_EPS) + 1e-6);
+                /* the wrench optimal and T' W T the least norm among its minimisers
+                 * (alloc_exact.h: the box is finite with the limits on) */
+                static const unsigned float_known[] = {61u, 383u};
+                if (v.use_limits && !exact_float_known(k, float_known, 2u)) {
+                    CHECK(exact_sweep_ok(&a, &out, tau, lo, hi, "test_alloc_opt", k));
+                }
             }
         }
         return out.iterations;

@@ -14,6 +14,7 @@
  * - Bad input, the fast path, priorities (cold always), and the controller's bookkeeping.
  */
 #include "alloc_check.h"
+#include "alloc_exact.h"
 #include "test_vehicle.h"
 
 /* the allocator of the test vehicle with its thrust limits (and rate limits when rate > 0) */
@@ -101,6 +102,21 @@ static void test_warm_sequence(double rate, unsigned seed_w)
         CHECK(!ow.capped && !oc.capped);
         check_feasible(&a, &ow, rate > 0.0 ? prev : NULL, rdt);
         check_same_optimum(&a, &ow, &oc, tau);
+        if (k % 10u == 0u) {
+            /* every tenth sample: the warm result is the exact least norm among the wrench
+             * minimisers (alloc_exact.h), for the box of the sample */
+            msv_real lo[MSV_MAX_THRUSTERS], hi[MSV_MAX_THRUSTERS];
+            unsigned i;
+            for (i = 0; i < a.n; ++i) {
+                lo[i] = a.t_min[i];
+                hi[i] = a.t_max[i];
+                if (rate > 0.0) {
+                    lo[i] = (prev[i] - R(rdt) > lo[i]) ? prev[i] - R(rdt) : lo[i];
+                    hi[i] = (prev[i] + R(rdt) < hi[i]) ? prev[i] + R(rdt) : hi[i];
+                }
+            }
+            CHECK(exact_sweep_ok(&a, &ow, tau, lo, hi, "test_alloc_warm", k));
+        }
         /* the working set it reports: thrusters on their bounds, one side each */
         CHECK((warm.lo_set & warm.hi_set) == 0u);
         warm_sets += (warm.lo_set | warm.hi_set) != 0u;
