@@ -202,8 +202,15 @@ static void test_limits(void)
     CHECK((out.sat_mask & 0x0Fu) == 0x0Fu);
     CHECK((out.axis_limited & 1u) != 0u);
     CHECK((double)out.tau_achieved[0] < 20000.0);
+    /* the stern thrusters at their upper limits exactly (the working set's bounds), the
+     * others without surge: tau_x = 4 B_0i T_max, exact but for B's rounding (cos 20 deg
+     * and the direction's normalisation, a few EPS) and the four-term sum's (3 EPS): 16 EPS
+     * relative, with a margin of two */
+    for (i = 0; i < 4; ++i) {
+        CHECK(out.thrust[i] == v.thrust_max[i]);
+    }
     CHECK_NEAR(out.tau_achieved[0], 4.0 * tv_thrust_max[0] * cos(20.0 * TEST_PI / 180.0),
-               1e-3 * 4.0 * tv_thrust_max[0]);
+               16.0 * TEST_EPS * 4.0 * tv_thrust_max[0]);
     /* and astern: the four stern thrusters at their lower limits, exactly */
     {
         const msv_real astern[6] = {R(-20000), 0, 0, 0, 0, 0};
@@ -213,7 +220,7 @@ static void test_limits(void)
             CHECK(out.thrust[i] == v.thrust_min[i]);
         }
         CHECK_NEAR(out.tau_achieved[0], 4.0 * tv_thrust_min[0] * cos(20.0 * TEST_PI / 180.0),
-                   1e-3 * 4.0 * tv_thrust_max[0]);
+                   16.0 * TEST_EPS * 4.0 * tv_thrust_max[0]);
     }
 }
 

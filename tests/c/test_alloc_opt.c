@@ -321,8 +321,22 @@ static void test_priorities_and_faults(void)
     tau[2] = R(1000);
     CHECK_STATUS(msv_alloc_run(&a, tau, &out), MSV_OK);
     CHECK(!out.capped);
-    CHECK_NEAR(out.tau_achieved[1], 0.0, 1e6 * TEST_EPS * 5000.0);
-    CHECK_NEAR(out.tau_achieved[2], 1000.0, 1e6 * TEST_EPS * 5000.0);
+    {
+        /* the first level (surge .. pitch: 0, 0, 1000, 0, 0) is attainable, so it is held to
+         * its rounding: each step of the solver may move a held wrench by its allowance,
+         * 256 EPS sum_i |B_ji T_i| per axis (alloc.c's held_lost), over its iterations, and
+         * the start (the priority pseudo-inverse, its rounding cond(B) EPS, about 10 EPS
+         * relative) by no more than one such allowance */
+        for (j = 0; j < 5u; ++j) {
+            double wsum = 0.0;
+            unsigned i;
+            for (i = 0; i < a.n; ++i) {
+                wsum += fabs((double)a.B[j][i] * (double)out.thrust[i]);
+            }
+            CHECK_NEAR(out.tau_achieved[j], j == 2u ? 1000.0 : 0.0,
+                       (double)(out.iterations + 1u) * 256.0 * TEST_EPS * wsum);
+        }
+    }
 }
 
 static void test_argument_errors(void)
