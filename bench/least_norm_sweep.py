@@ -78,27 +78,28 @@ WRENCH_ROUNDING = 256.0
 
 def exact_optimum(B: Array, S: Array, W: Array, lo: Array, hi: Array, tau: Array,
                   chunk: int = 400, B_exact: Array | None = None,
-                  band: Array | None = None) -> tuple[Array, Array, Array]:
+                  band: Array | None = None) -> tuple[Array, Array, Array, Array]:
     """The optimum of P problems by enumeration of every active set (float64).
 
     B (6, n); S (P, 6) wrench weights; W (P, n) thrust weights; lo, hi (P, n) the box
-    (lo = hi = 0 for a failed thruster); tau (P, 6). Returns (e*, N*, T*): the least wrench
-    error ||S (B T - tau)||^2 over the box, the least T' W T among its minimisers, and that
-    thrust (P, n). B_exact: the geometry whose exact dependences give each free set's
-    rank (default B itself; the float problem's B is the exact one rounded). band (P,): the
+    (lo = hi = 0 for a failed thruster); tau (P, 6). Returns (e*, N*, T*, y*): the least
+    wrench error ||S (B T - tau)||^2 over the box, the least T' W T among its minimisers,
+    that thrust (P, n) and the optimal wrench S B T* (P, 6; unique: the error is strictly
+    convex in it). B_exact: the geometry whose exact dependences give each free set's rank
+    (default B itself; the float problem's B is the exact one rounded). band (P,): the
     wrench rounding d per axis of the solver judged (None: the float64 judge's own, 1e-11
-    of the wrench's sums): the least norm is taken over the candidates whose error is within
-    2 |r*| d + d^2 of e* (a wrench that close cannot be told from the optimum's)."""
+    of the wrench's sums): the least norm is taken over the candidates whose wrench is
+    within d of y* on every axis (a wrench that close cannot be told from the optimum's)."""
     P, n = lo.shape
     ranks = _ranks(np.ascontiguousarray(B if B_exact is None else B_exact,
                                         dtype=np.float64).tobytes(), n)
-    e_out, n_out, t_out = np.empty(P), np.empty(P), np.empty((P, n))
+    e_out, n_out, t_out, y_out = np.empty(P), np.empty(P), np.empty((P, n)), np.empty((P, 6))
     for s0 in range(0, P, chunk):
         sl = slice(s0, min(P, s0 + chunk))
-        e_out[sl], n_out[sl], t_out[sl] = _judge_chunk(
+        e_out[sl], n_out[sl], t_out[sl], y_out[sl] = _judge_chunk(
             B, S[sl], W[sl], lo[sl], hi[sl], tau[sl], ranks,
             None if band is None else band[sl])
-    return e_out, n_out, t_out
+    return e_out, n_out, t_out, y_out
 
 
 @functools.cache
@@ -145,7 +146,8 @@ def _face_pinv(M: Array, rank: int) -> Array:
 
 
 def _judge_chunk(B: Array, S: Array, W: Array, lo: Array, hi: Array, tau: Array,
-                 ranks: tuple[int, ...], band: Array | None) -> tuple[Array, Array, Array]:
+                 ranks: tuple[int, ...], band: Array | None
+                 ) -> tuple[Array, Array, Array, Array]:
     P, n = lo.shape
     A = S[:, :, None] * B[None, :, :]  # (P, 6, n)
     b = S * tau
@@ -181,27 +183,42 @@ def _judge_chunk(B: Array, S: Array, W: Array, lo: Array, hi: Array, tau: Array,
     e = np.concatenate(es, axis=1)
     norm = np.concatenate(ns, axis=1)
     e_min = e.min(axis=1)
-    # the judge's rounding of e: |r| to about 1e-11 of the wrench's sums (float64 inverses
-    # and products, with cancellation), which moves |r|^2 by 2 |r| d + d^2
+    # the band: the wrench rounding d per axis of the solver judged (None: the float64
+    # judge's own, 1e-11 of the wrench's sums, with cancellation)
     wsum = (np.abs(A) * scale[:, None, None]).sum(axis=2).max(axis=1) + np.abs(b).max(axis=1)
     d = 1e-11 * wsum if band is None else np.maximum(band, 1e-11 * wsum)
-    tol_e = 2.0 * np.sqrt(e_min) * d + d * d
-    cand = np.where(e <= (e_min + tol_e)[:, None], norm, np.inf)
-    best = cand.argmin(axis=1)
-    x_best = np.empty((P, n))
+    # the candidates whose wrench may be within d of y* on every axis have an error within
+    # 6 (2 |r*| d + d^2) of e*; their wrench is formed again and compared with y* (a band on
+    # the error alone would admit wrenches sqrt(2 |r*| d) away)
+    pre = e <= (e_min + 6.0 * (2.0 * np.sqrt(e_min) * d + d * d))[:, None]
+    best = e.argmin(axis=1)
     face_of = np.repeat(np.arange(1 << n), [len(sd) for _, sd in _faces(n)])
-    for p, k in enumerate(best):
-        # the best candidate's thrust, formed again (storing every candidate's would take
-        # P 3^n n values)
+    n_opt, x_opt, y_opt = np.empty(P), np.empty((P, n)), np.empty((P, 6))
+
+    def thrust(p: int, k: int) -> Array:
+        # candidate k's thrust, formed again (storing every candidate's would take P 3^n n
+        # values)
         free, row = sets[k]
-        rank = ranks[face_of[k]]
         x = np.zeros(n)
         x[~free] = np.where(row == 0.0, lo[p, ~free], hi[p, ~free])
         if free.any():
-            Mp = _face_pinv(A[p][:, free] * c[p, free], rank) * c[p, free, None]
+            Mp = _face_pinv(A[p][:, free] * c[p, free], ranks[face_of[k]]) * c[p, free, None]
             x[free] = Mp @ (b[p] - A[p] @ x)
-        x_best[p] = np.clip(x, lo[p], hi[p])
-    return e_min, cand[np.arange(P), best], x_best
+        return np.clip(x, lo[p], hi[p])
+
+    for p in range(P):
+        xb = thrust(p, int(best[p]))
+        y_opt[p] = A[p] @ xb
+        n_opt[p], x_opt[p] = norm[p, best[p]], xb
+        ks = np.flatnonzero(pre[p])
+        for k in ks[np.argsort(norm[p, ks])]:
+            if norm[p, k] >= n_opt[p]:
+                break
+            x = thrust(p, int(k))
+            if np.all(np.abs(A[p] @ x - y_opt[p]) <= d[p]):
+                n_opt[p], x_opt[p] = norm[p, k], x
+                break
+    return e_min, n_opt, x_opt, y_opt
 
 
 def multipliers(A: Array, W: Array, lo: Array, hi: Array, T: Array) -> Array:
@@ -221,10 +238,13 @@ def multipliers(A: Array, W: Array, lo: Array, hi: Array, T: Array) -> Array:
 
 
 def norm_tolerance(A: Array, lam: Array, T: Array, N: Array, eps: float) -> Array:
-    """The relative allowance of T' W T from the wrench's rounding (module docstring): the
-    least norm as a function of the wrench y held moves by d(T' W T) = 2 lambda' dy; the
-    solver keeps y to its own allowance d_j = 256 EPS sum_i |A_ji T_i| (lean_lost, the exit
-    guard), so 2 sum_j |lambda_j| d_j / N."""
+    """The relative allowance of T' W T per step of the solver from the wrench's rounding:
+    for any feasible T, T' W T - N* >= |T - T*|_W^2 + 2 lambda*' (y - y*) (KKT at the
+    optimum: W T* = A' lambda* + mu, mu' (T - T*) >= 0), so a result whose wrench is within
+    d_j of y* on axis j can be below N* by 2 sum_j |lambda_j| d_j and is judged against that;
+    a step of the solver keeps y to its allowance d_j = 256 EPS sum_i |A_ji T_i|
+    (lean_lost, the exit guard). Returns 2 sum_j |lambda_j| d_j / N* (the caller multiplies
+    by the steps)."""
     d = WRENCH_ROUNDING * eps * np.abs(A * T[:, None, :]).sum(axis=2)
     return 2.0 * (np.abs(lam) * d).sum(axis=1) / N
 
@@ -269,12 +289,14 @@ def _rounded(x: Array, precision: str) -> Array:
 
 
 def solve_all(pr: Problems, precision: str, vehicle: msvctl.Vehicle
-              ) -> tuple[Array, npt.NDArray[np.bool_], Array, dict[str, Array]]:
-    """The allocator's thrust for every problem; (T, saturated, B of this precision, data
-    as the allocator sees it)."""
+              ) -> tuple[Array, npt.NDArray[np.bool_], npt.NDArray[np.int64], Array,
+                         dict[str, Array]]:
+    """The allocator's thrust for every problem; (T, saturated, iterations, B of this
+    precision, data as the allocator sees it)."""
     P, n = pr.lo.shape
     T = np.zeros((P, n))
     sat = np.zeros(P, bool)
+    iters = np.zeros(P, np.int64)
     Bp = msvctl.Allocator(vehicle, precision=precision).B
     for k in range(P):
         veh = dataclasses.replace(vehicle, thrust_min=pr.lo[k], thrust_max=pr.hi[k])
@@ -286,18 +308,19 @@ def solve_all(pr: Problems, precision: str, vehicle: msvctl.Vehicle
         r = a.run(pr.tau[k])
         T[k] = r.thrust
         sat[k] = r.iterations > 0
+        iters[k] = r.iterations
     data = {key: _rounded(getattr(pr, key), precision) for key in ("tau", "lo", "hi", "W", "S")}
     for k, f in enumerate(pr.failed):
         data["lo"][k, f] = 0.0
         data["hi"][k, f] = 0.0
-    return T, sat, Bp, data
+    return T, sat, iters, Bp, data
 
 
 def judge(pr: Problems, precision: str, vehicle: msvctl.Vehicle,
           B_exact: Array) -> dict[str, Any]:
     """Solve every problem in one precision and judge it; the figures of that precision."""
     t0 = time.perf_counter()
-    T, sat, Bp, data = solve_all(pr, precision, vehicle)
+    T, sat, iters, Bp, data = solve_all(pr, precision, vehicle)
     t1 = time.perf_counter()
     eps = EPS[precision]
     A = data["S"][:, :, None] * Bp[None, :, :]
@@ -305,16 +328,17 @@ def judge(pr: Problems, precision: str, vehicle: msvctl.Vehicle,
     # the wrench rounding of the allocator's answer (its own allowance): the band of errors
     # that cannot be told from the optimum's
     d = WRENCH_ROUNDING * eps * (np.abs(A * T[:, None, :]).sum(axis=2) + np.abs(b)).max(axis=1)
-    e_opt, n_opt, t_opt = exact_optimum(Bp, data["S"], data["W"], data["lo"], data["hi"],
-                                        data["tau"], B_exact=B_exact,
-                                        band=None if precision == "double" else d)
+    its = iters.astype(float)
+    _e_opt, n_opt, t_opt, y_opt = exact_optimum(
+        Bp, data["S"], data["W"], data["lo"], data["hi"], data["tau"], B_exact=B_exact, band=d)
     t2 = time.perf_counter()
-    e_al = ((np.einsum("pjn,pn->pj", A, T) - b) ** 2).sum(axis=1)
+    y_al = np.einsum("pjn,pn->pj", A, T)
     n_al = (data["W"] * T * T).sum(axis=1)
     rel = (n_al - n_opt) / n_opt
-    wrench_bad = e_al > e_opt + 2.0 * np.sqrt(e_opt) * d + d * d
+    # the wrench: within the solver's band of y* on every axis, for each of its steps
+    wrench_bad = np.any(np.abs(y_al - y_opt) > (its[:, None] + 1) * d[:, None], axis=1)
     lam = multipliers(A, data["W"], data["lo"], data["hi"], t_opt)
-    tol = np.maximum(REL, norm_tolerance(A, lam, t_opt, n_opt, eps))
+    tol = np.maximum(REL, (its + 1) * norm_tolerance(A, lam, t_opt, n_opt, eps))
     s = sat
     above = s & (rel > REL)
     above_tol = s & (rel > tol)
@@ -381,7 +405,7 @@ def main(argv: list[str] | None = None) -> int:
               f"{tot['above_rel_1e-6']} above the least norm by relative 1e-6, "
               f"{tot['above_derived_tolerance']} above the derived tolerance (median "
               f"{tot['median_derived_tolerance']:.1e}, max {tot['max_derived_tolerance']:.1e}), "
-              f"{tot['wrench_not_optimal']} with a wrench error above the optimum's band; "
+              f"{tot['wrench_not_optimal']} with a wrench beyond the band of y*; "
               f"worst relative excess {tot['worst_relative_excess']:.2e}; "
               f"solve {tot['solve_s']:.0f} s, judge {tot['judge_s']:.0f} s", flush=True)
     if args.json:
