@@ -6,9 +6,9 @@
  * above its cut of 64 EPS hmax) for a real one, bounded t by about 1e17 against sentinels
  * of 1e30 and "proved" a degenerate vertex optimal at once: T' W T 2.3 % to 38 % above
  * the least norm, the wrench optimal (the nightly property run, seed 3; a sweep of 24,000
- * problems). The regressions: that input, and the generator's cases below that ended
- * above the least norm before the fix (found with MSVCTL_LEASTNORM_SWEEP, below, on the
- * double build of the earlier alloc.c).
+ * problems). The regression: that input (the generator below, run on the double build of
+ * the earlier alloc.c, found no other: 0 of 30,000 continuous cases and of 3,000 with half
+ * of them round; the defect needs a degenerate vertex whose slope is rounding).
  *
  * Set MSVCTL_LEASTNORM_SWEEP=N to run N cases of the generator and print those that fail
  * (a search, not part of the default run); MSVCTL_LEASTNORM_CASE=K runs case K alone.
@@ -83,24 +83,33 @@ static int ln_check(const ln_case *c, double *rel, int quiet)
     return ok;
 }
 
+/* x rounded to a multiple of q when round is set (the round values hypothesis draws, which
+ * make degenerate vertices common: equal limits, wrench components in simple ratios) */
+static double ln_round(double x, double q, int round)
+{
+    return round ? q * floor(x / q + 0.5) : x;
+}
+
 /* the distribution of the property tests and bench/least_norm_sweep.py: a wrench of
  * +-300 .. +-20,000, limits 100 .. 1000 N (one in eight one-way), thrust weights
- * 0.2 .. 5 and wrench weights 0.1 .. 10 (or all 1, half of the time each), 0 to 3 failed */
+ * 0.2 .. 5 and wrench weights 0.1 .. 10 (or all 1, half of the time each), 0 to 3 failed;
+ * odd k with round values (limits in steps of 100 N, the wrench in sixteenths of its
+ * scale, weights in quarters) */
 static void ln_generate(unsigned k, ln_case *c)
 {
     static const double scales[4] = {300.0, 1500.0, 5000.0, 20000.0};
     unsigned seed = 90001u + 7919u * k, i, nf;
     const double sc = scales[(unsigned)(urand(&seed) * 4.0)];
-    const int wdef = urand(&seed) < 0.5, sdef = urand(&seed) < 0.5;
+    const int wdef = urand(&seed) < 0.5, sdef = urand(&seed) < 0.5, rd = (int)(k & 1u);
     for (i = 0; i < 6u; ++i) {
-        c->tau[i] = sc * (2.0 * urand(&seed) - 1.0);
-        c->s[i] = sdef ? 1.0 : 0.1 + 9.9 * urand(&seed);
+        c->tau[i] = sc * ln_round(2.0 * urand(&seed) - 1.0, 0.0625, rd);
+        c->s[i] = sdef ? 1.0 : fmax(ln_round(0.1 + 9.9 * urand(&seed), 0.25, rd), 0.25);
     }
     for (i = 0; i < 8u; ++i) {
-        c->hi[i] = 100.0 + 900.0 * urand(&seed);
-        c->lo[i] = -(100.0 + 900.0 * urand(&seed));
+        c->hi[i] = ln_round(100.0 + 900.0 * urand(&seed), 100.0, rd);
+        c->lo[i] = -ln_round(100.0 + 900.0 * urand(&seed), 100.0, rd);
         c->lo[i] = (urand(&seed) < 0.125) ? 0.0 : c->lo[i];
-        c->w[i] = wdef ? 1.0 : 0.2 + 4.8 * urand(&seed);
+        c->w[i] = wdef ? 1.0 : fmax(ln_round(0.2 + 4.8 * urand(&seed), 0.25, rd), 0.25);
     }
     c->faults = 0u;
     nf = (unsigned)(urand(&seed) * 4.0);
@@ -120,25 +129,9 @@ static void test_nightly_case(void)
         {2.0, 1.0, 1.75, 1.0, 0.5, 1.0},
         0u};
     double rel = 0.0;
-    CHECK(ln_check(&c, &rel, 0));
-    if (rel > 1e-6) {
+    if (!ln_check(&c, &rel, 0)) {
         fprintf(stderr, "nightly case: T'WT %.3g above the least norm\n", rel);
-    }
-}
-
-/* the generator's cases that ended above the least norm before the fix */
-static void test_regressions(void)
-{
-    static const unsigned ks[] = {0u};
-    unsigned k;
-    for (k = 0; k < sizeof ks / sizeof ks[0]; ++k) {
-        ln_case c;
-        double rel = 0.0;
-        ln_generate(ks[k], &c);
-        if (!ln_check(&c, &rel, 1)) {
-            fprintf(stderr, "regression case %u: T'WT %.3g above the least norm\n", ks[k], rel);
-            CHECK(0);
-        }
+        CHECK(0);
     }
 }
 
@@ -187,7 +180,6 @@ int main(void)
         return 0;
     }
     test_nightly_case();
-    test_regressions();
     test_sweep(200u, 0);
     return check_report("test_alloc_leastnorm");
 }
