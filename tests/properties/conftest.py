@@ -3,6 +3,11 @@
 - ``ci``: derandomized (the same examples on every run, so CI is reproducible), enough
   examples per property to matter, the whole suite in a few minutes on 2 cores.
 - ``nightly``: random, many more examples, no deadline.
+- ``random``: random (not derandomized: a new seed each run, printed by hypothesis on a
+  failure with ``--hypothesis-seed`` to replay it), the ci example counts, no example
+  database; opt in with ``HYPOTHESIS_PROFILE=random``. CI's ``ci`` profile draws the same
+  examples every run and so can never find what they miss (issue 18: the least-norm defect
+  that only the nightly seed 3 found); docs/hardening.md, "Random property runs".
 - ``dev``: a quick smoke run (a handful of examples).
 - ``mutation``: ``ci`` without shrinking, for tools/mutate.py.
 
@@ -27,6 +32,10 @@ settings.register_profile(
 )
 settings.register_profile(
     "nightly", max_examples=400, deadline=None, suppress_health_check=_SLOW, print_blob=True
+)
+settings.register_profile(
+    "random", max_examples=100, derandomize=False, database=None, deadline=None,
+    suppress_health_check=_SLOW, print_blob=True,
 )
 settings.register_profile(
     "dev", max_examples=5, derandomize=True, deadline=None, suppress_health_check=_SLOW
