@@ -37,6 +37,14 @@
 #include "check.h"
 
 #define EXACT_RANK_CUT 1e-12
+/* the sweeps certify every case in optimised builds, one in EXACT_STRIDE in unoptimised
+ * (sanitizer, coverage) builds, where the enumeration runs about 30 times slower and a
+ * sweep would pass ctest's 60 s */
+#ifdef NDEBUG
+#define EXACT_STRIDE 1u
+#else
+#define EXACT_STRIDE 8u
+#endif
 #define EXACT_MAX_SETS 6561u /* 3^8 */
 
 typedef struct exact_ln {
@@ -114,6 +122,22 @@ static inline void exact_pinv6(double G[6][6], double P[6][6])
     }
 }
 
+/* max_j sum_i |S_j B_ji| max(|lo_i|, |hi_i|): the scale of the wrench's sums over the box */
+static inline double exact_wsum(const msv_alloc *a, const double *lo, const double *hi)
+{
+    double w = 0.0;
+    unsigned i, j;
+    for (j = 0; j < 6u; ++j) {
+        double s = 0.0;
+        for (i = 0; i < a->n; ++i) {
+            s += fabs((double)a->wrench_weight[j] * (double)a->B[j][i]) *
+                 fmax(fabs(lo[i]), fabs(hi[i]));
+        }
+        w = fmax(w, s);
+    }
+    return w;
+}
+
 /*
  * The exact optimum of the allocator a's one-level problem (its B, S, W and fault set)
  * for the box lo, hi (per thruster; failed ones 0) and the wrench tau. The band: the
@@ -141,13 +165,9 @@ static inline void exact_least_norm(const msv_alloc *a, const double *lo, const 
     }
     memset(out, 0, sizeof *out);
     for (j = 0; j < 6u; ++j) {
-        double s = 0.0;
         b[j] = (double)a->wrench_weight[j] * (double)tau[j];
-        for (i = 0; i < n; ++i) {
-            s += fabs(A[j][i]) * fmax(fabs(lo[i]), fabs(hi[i]));
-        }
-        out->wsum = fmax(out->wsum, s);
     }
+    out->wsum = exact_wsum(a, lo, hi);
     d = EXACT_BAND_EPS * TEST_EPS * out->wsum;
     for (m = 0; m < (1u << n); ++m) {
         double G[6][6];

@@ -76,14 +76,21 @@ static void lean_case(unsigned k, double amp, sweep_stats *st)
             hi[i] = (faults & (1u << i)) ? 0.0 : (double)v.thrust_max[i];
             CHECK((double)o1.thrust[i] >= lo[i] && (double)o1.thrust[i] <= hi[i]);
         }
-        exact_least_norm(&one, lo, hi, tau, &x);
+        /* (every case in optimised builds, one in EXACT_STRIDE in unoptimised ones) */
+        const int cert = !known && k % EXACT_STRIDE == 0u;
+        const double d = 256.0 * TEST_EPS * exact_wsum(&one, lo, hi); /* exact_band */
+        if (cert) {
+            exact_least_norm(&one, lo, hi, tau, &x);
+        }
         /* the wrench optimal and T' W T the least norm among its minimisers */
-        if (!known && !exact_certify(&one, o1.thrust, tau, o1.iterations, &x, &rel1)) {
+        if (cert && !exact_certify(&one, o1.thrust, tau, o1.iterations, &x, &rel1)) {
             fprintf(stderr, "test_alloc_lean case %u: not the exact least norm (%.3g above)\n",
                     k, rel1);
             CHECK(0);
         }
-        if (x.e <= 6.0 * exact_band(&x) * exact_band(&x)) {
+        if (cert ? x.e <= 6.0 * d * d
+                 : werr2(&two, o2.thrust, tau) <= 6.0 * (o2.iterations + 1.0) *
+                                                      (o2.iterations + 1.0) * d * d) {
             /* attainable: the two-level split has the same minimisers, so the general path's
              * result is certified too, and both are T*: for any feasible T with its wrench
              * within s d of y* (s steps), T' W T - N* >= |T - T*|_W^2 - 2 s d |lambda*|_1
@@ -92,7 +99,7 @@ static void lean_case(unsigned k, double amp, sweep_stats *st)
              * 2 s d |lambda*|_1 / N*, plus the oracle's rounding), and thruster i is within
              * that over sqrt(w_i) */
             ++st->attained;
-            if (!known) {
+            if (cert) {
                 const double t1 = exact_norm_tol(&x, o1.iterations);
                 const double t2 = exact_norm_tol(&x, o2.iterations);
                 if (!exact_certify(&two, o2.thrust, tau, o2.iterations, &x, &rel2)) {
@@ -130,7 +137,7 @@ static void lean_case(unsigned k, double amp, sweep_stats *st)
                 /* alloc.c's exit guard: the end is never above the clipped start's objective
                  * ec beyond rounding_limit(ec, del), del = 256 EPS max_j sum_i |S_j B_ji T_i|
                  * (at most exact_band, its bound over the box) */
-                const double ec = werr2(&one, of.thrust, tau), d = exact_band(&x);
+                const double ec = werr2(&one, of.thrust, tau);
                 CHECK(werr2(&one, o1.thrust, tau) <=
                       ec + 2.0 * sqrt(ec) * d + d * d + 1e3 * TEST_EPS * ec);
             }

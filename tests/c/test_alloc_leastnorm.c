@@ -146,7 +146,7 @@ static void test_sweep(unsigned n, int report)
         ln_case c;
         double rel = 0.0;
         ln_generate(k, &c);
-        if (!report && exact_float_known(k, float_known, 1u)) {
+        if (!report && (exact_float_known(k, float_known, 1u) || k % EXACT_STRIDE != 0u)) {
             continue;
         }
         if (!ln_check(&c, &rel, 1)) {

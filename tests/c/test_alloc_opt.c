@@ -192,7 +192,7 @@ static unsigned sweep_case(unsigned k)
                 /* the wrench optimal and T' W T the least norm among its minimisers
                  * (alloc_exact.h: the box is finite with the limits on) */
                 static const unsigned float_known[] = {61u, 383u};
-                if (v.use_limits && !exact_float_known(k, float_known, 2u)) {
+                if (v.use_limits && k % EXACT_STRIDE == 0u && !exact_float_known(k, float_known, 2u)) {
                     CHECK(exact_sweep_ok(&a, &out, tau, lo, hi, "test_alloc_opt", k));
                 }
             }

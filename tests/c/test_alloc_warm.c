@@ -102,7 +102,7 @@ static void test_warm_sequence(double rate, unsigned seed_w)
         CHECK(!ow.capped && !oc.capped);
         check_feasible(&a, &ow, rate > 0.0 ? prev : NULL, rdt);
         check_same_optimum(&a, &ow, &oc, tau);
-        if (k % 10u == 0u) {
+        if (k % (10u * EXACT_STRIDE) == 0u) {
             /* every tenth sample: the warm result is the exact least norm among the wrench
              * minimisers (alloc_exact.h), for the box of the sample */
             msv_real lo[MSV_MAX_THRUSTERS], hi[MSV_MAX_THRUSTERS];
