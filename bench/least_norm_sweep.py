@@ -335,8 +335,14 @@ def judge(pr: Problems, precision: str, vehicle: msvctl.Vehicle,
     y_al = np.einsum("pjn,pn->pj", A, T)
     n_al = (data["W"] * T * T).sum(axis=1)
     rel = (n_al - n_opt) / n_opt
-    # the wrench: within the solver's band of y* on every axis, for each of its steps
-    wrench_bad = np.any(np.abs(y_al - y_opt) > (its[:, None] + 1) * d[:, None], axis=1)
+    # the wrench: within the solver's band of y* on every axis, for each of its steps, or
+    # within the judge's own rounding of y* (float64 Gram inverses: 1e-11 of the box's
+    # wrench sums, as in _judge_chunk), when that is larger (double)
+    box = np.maximum(np.abs(data["lo"]), np.abs(data["hi"])).max(axis=1) + 1.0
+    floor = 1e-11 * ((np.abs(A) * box[:, None, None]).sum(axis=2).max(axis=1)
+                     + np.abs(b).max(axis=1))
+    dw = np.maximum((its + 1) * d, floor)
+    wrench_bad = np.any(np.abs(y_al - y_opt) > dw[:, None], axis=1)
     lam = multipliers(A, data["W"], data["lo"], data["hi"], t_opt)
     tol = np.maximum(REL, (its + 1) * norm_tolerance(A, lam, t_opt, n_opt, eps))
     s = sat
@@ -368,7 +374,7 @@ def _case(pr: Problems, k: int, rel: float, wrench_bad: bool) -> dict[str, Any]:
 def main(argv: list[str] | None = None) -> int:
     """Run the sweep; print and write the figures."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--problems", type=int, default=100_000,
+    ap.add_argument("--problems", type=int, default=113_000,
                     help="problems drawn (only the saturated ones count)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--precision", choices=("double", "float", "both"), default="both")
