@@ -363,9 +363,8 @@ def n_examples(ci_count: int) -> int:
 
     ``ci_count`` is a weight, not the ci count: the ci profile (100 examples) runs
     4 x ci_count examples, nightly (400) 16 x, dev (5) ci_count / 5 (at least 1). The
-    callers' weights were chosen with this factor (e.g. the closed-loop properties pass 25:
-    100 examples under ci, the figure docs/theory.md's ratio table reports), so the
-    docstring, not the code, was wrong.
+    callers' weights are chosen with this factor (e.g. the closed-loop properties pass 25:
+    100 examples under ci, the figure docs/theory.md's ratio table reports).
     """
     from hypothesis import settings
 
