@@ -1,4 +1,4 @@
-"""Noise trade-off study (issue 8): DOB-MPC on ``noisy_sensors`` against the observer
+"""Noise trade-off study: DOB-MPC on ``noisy_sensors`` against the observer
 bandwidth Lambda, the horizon Tp, the observer order and the two pre-filters, each setting
 checked on the noise-free ``realistic_dive`` and on ``current_step``.
 

@@ -78,7 +78,7 @@ typedef struct msv_ctrl_config {
                                        * least squares at a degenerate vertex
                                        * (docs/allocation.md, "A step budget") */
 
-    /* ---- real sensors (issue 8); the defaults keep the letter's behaviour ---- */
+    /* ---- real sensors; the defaults keep the letter's behaviour ---- */
     msv_real pitch_limit;             /* rad, 0 < . <= pi/2: MSV_E_PITCH beyond it (default 80 deg) */
     unsigned observer_order;          /* residual filter: 1 (the letter's, default) or 2 (ndob.h) */
     msv_real pose_filter_gain[6];     /* complementary filter crossover K_c per axis, 1/s
@@ -104,7 +104,7 @@ typedef struct msv_ctrl {
     unsigned char initialised;
     unsigned char reprime;           /* 1: the next good sample re-primes observer and filters
                                       * (after init, reset, a failed or a skipped sample) */
-    unsigned char pose_on, vel_on;   /* bit j: that pre-filter is on for axis j (issue 8) */
+    unsigned char pose_on, vel_on;   /* bit j: that pre-filter is on for axis j */
     unsigned char alloc_step_iter;   /* msv_ctrl_config.alloc_step_iter */
     unsigned last_sat_mask;          /* saturation of the previous step (anti-windup) */
     msv_alloc_warm alloc_warm;       /* the allocator's working set at the previous step
@@ -123,7 +123,7 @@ typedef struct msv_ctrl {
     msv_real thrust_prev[MSV_MAX_THRUSTERS]; /* thrust of the last sample (rate limits) */
     msv_real integral[6];            /* I-MPC: integral of eta - eta_r */
 
-    /* ---- real sensors (issue 8) ---- */
+    /* ---- real sensors ---- */
     msv_real pose_alpha[6];          /* 1 - exp(-K_c h): weight of the measured pose */
     msv_real vel_phi[6];             /* exp(-bandwidth h) of the velocity low-pass */
     msv_real eta_f[6];               /* pose used by the law at the last accepted sample
@@ -153,7 +153,7 @@ typedef struct msv_ctrl_output {
                                          * feasible and no worse than clipping) */
     msv_status status;                  /* same as the return value */
 
-    /* ---- real sensors (issue 8) ---- */
+    /* ---- real sensors ---- */
     msv_real eta_used[6];               /* pose the law used: measured or pre-filtered */
     msv_real nu_used[6];                /* velocity the law used: measured or pre-filtered */
 } msv_ctrl_output;

@@ -10,7 +10,7 @@
  *   W = d + (B_t - B_n) T - (M_t - M_n) nu_dot - (n_t - n_n),
  * so that M_n nu_dot = -n_n + B_n T + W holds exactly.
  *
- * The sea (msv_plant_step_sea, issue 8): an ocean current v_c (NED, m/s) and
+ * The sea (msv_plant_step_sea): an ocean current v_c (NED, m/s) and
  * thruster dynamics. With the current, the hydrodynamic terms act on the
  * relative velocity nu_r = nu - nu_c, nu_c = [R(eta)' v_c; 0 0 0] (irrotational
  * current), and the rigid-body terms on nu (Fossen 2011, Sec. 10.3, ocean

@@ -111,7 +111,7 @@ class Plant:
         check(be, st, "plant accel")
         return get(be, self._acc, (6,)), get(be, self._w, (6,))
 
-    # ---- the sea (issue 8): current, thruster dynamics, failed thrusters -----------------
+    # ---- the sea: current, thruster dynamics, failed thrusters -----------------
 
     def set_thrusters(
         self,

@@ -245,7 +245,7 @@ class Scenario:
     source: str | None = None
     base_dir: Path | None = None
     raw: Mapping[str, Any] = dataclasses.field(default_factory=dict, repr=False, compare=False)
-    # the sea (issue 8, msvctl.scenario.sea and msvctl.scenario.sensors): None / () = absent
+    # the sea (msvctl.scenario.sea and msvctl.scenario.sensors): None / () = absent
     current: Current | None = None
     allocation: AllocationSettings = dataclasses.field(default_factory=AllocationSettings)
     thruster_dynamics: ThrusterDynamics | None = None

@@ -1,4 +1,4 @@
-"""The sea as it is (issue 8): ocean current, thruster dynamics and thruster failures.
+"""The sea as it is: ocean current, thruster dynamics and thruster failures.
 
 Scenario tables (all optional; without them a run is bit-identical to one without this
 module). Errors name the field (``current.step_velocity``, ``events[1].thrusters``)::

@@ -6,7 +6,7 @@ with the measured state and the reference at t_k, and advance the plant over
 [t_k, t_k + dt] with the commanded thrust held (zero-order hold) and the disturbance read at
 the RK4 stage times. Everything is logged at the controller's instants.
 
-The sea (issue 8; scenario tables of :mod:`msvctl.scenario.sea` and
+The sea ( scenario tables of :mod:`msvctl.scenario.sea` and
 :mod:`msvctl.scenario.sensors`): with ``[sensors]`` the controller gets the sensor output
 (:class:`msvctl.scenario.sensors.SensorRun`) instead of the truth; with ``[current]``,
 ``[thruster_dynamics]`` or ``[[events]]`` the plant is advanced by ``msv_plant_step_sea``

@@ -31,7 +31,7 @@ __all__ = [
 
 Array = NDArray[np.float64]
 
-#: Radius of the "stayed within" test of :func:`summarize` (issue 8: "within 1 m"), m.
+#: Radius of the "stayed within" test of :func:`summarize` ("within 1 m"), m.
 STAY_RADIUS = 1.0
 
 

@@ -1,4 +1,4 @@
-"""The sea table (issue 8): the shipped sea scenarios for every controller, one row each.
+"""The sea table: the shipped sea scenarios for every controller, one row each.
 
 :func:`run_sea` simulates each scenario of :data:`SEA_SCENARIOS` (or those given) with each
 controller and :func:`write_sea` writes ``sea.md`` and ``sea.csv``; ``msvctl sea`` is the
