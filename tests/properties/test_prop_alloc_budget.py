@@ -12,9 +12,9 @@ controller's ``alloc_step_iterations``), against what alloc.h promises:
 Tolerances. Wrench errors as in test_prop_alloc_optimal: 1e-9 of |S tau| + 1 N. "Never
 worse" compares objectives e = ||S (B T - tau)||^2 formed in numpy: the C's exit guard
 holds its end to rounding_limit(e0, del) = e0 + 2 sqrt(e0) del + del^2 + 1e3 EPS e0 with
-del = 256 EPS max_j sum_i |S_j B_ji T_i| (c_src/alloc/box.inc, wrench_rounding), and numpy's e differs from
-the C's by the wrench's rounding, below that del again: allowed e0 + 2 (2 sqrt(e0) D + D^2)
-+ 2e3 EPS e0, D the larger del of the end and the start.
+del = 256 EPS max_j sum_i |S_j B_ji T_i| (c_src/alloc/box.inc, wrench_rounding), and
+numpy's e differs from the C's by the wrench's rounding, below that del again: allowed
+e0 + 2 (2 sqrt(e0) D + D^2) + 2e3 EPS e0, D the larger del of the end and the start.
 """
 
 from __future__ import annotations
