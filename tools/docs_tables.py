@@ -156,6 +156,76 @@ def budgets(root: Path) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _mn(row: dict[str, Any], a: str, b: str) -> str:
+    """``median / max`` of a row, '-' where the row has none."""
+    if a not in row or row.get(a) is None:
+        return "-"
+    return f"{row[a]:,.0f} / {row[b]:,.0f}"
+
+
+def _pil_cost_table(now: dict[str, Any], before: dict[tuple[str, str], Any] | None) -> list[str]:
+    """The rows of a ``bench/pil_cost.py`` run: one per scenario and controller; the 0.1
+    column when ``before`` (the same command's run at msvctl 0.1) is given."""
+    old = "| 0.1: median / max " if before is not None else ""
+    lines = [
+        f"| scenario, controller {old}| median / max | free: median / max "
+        "| saturated: median / max (steps) | allocator alone, saturated: median / max "
+        "| max share of 50 ms |",
+        "|---|" + ("---|" if before is not None else "") + "---|---|---|---|---|",
+    ]
+    for r in now["steps"]:
+        sat = (f"{_mn(r, 'sat_median', 'sat_max')} ({r['saturated_steps']:,.0f})"
+               if r.get("saturated_steps") else "- (0)")  # fmt: skip
+        alloc = _mn(r, "alloc_sat_median", "alloc_sat_max") if r.get("saturated_steps") else "-"
+        share = 100.0 * r["max"] / (0.05 * 168e6)
+        b = "" if before is None else (
+            _mn(before.get((r["scenario"], r["controller"]), {}), "median", "max") + " | ")
+        lines.append(
+            f"| {r['scenario']}, {r['controller']} | {b}{_mn(r, 'median', 'max')} | "
+            f"{_mn(r, 'free_median', 'free_max')} | {sat} | {alloc} | {share:.2f} % |"
+        )
+    return lines
+
+
+def pil_cost(root: Path) -> str:
+    """``python bench/pil_cost.py --json bench/results/pil_cost_after.json`` against the
+    same command's run at msvctl 0.1 (``bench/results/pil_cost_before.json``)."""
+    now = _load_json(root, "pil_cost_after.json")
+    before = {(r["scenario"], r["controller"]): r
+              for r in _load_json(root, "pil_cost_before.json")["steps"]}  # fmt: skip
+    lines = _pil_cost_table(now, before)
+    lines += ["", "`msv_alloc_run` alone, cold, on saturated wrenches (+-4 x 872.8 N per axis):",
+              "", "| failed thrusters | wrenches | median | p90 | max | iterations: median / max |",
+              "|---|---|---|---|---|---|"]  # fmt: skip
+    for k, a in now["alloc_saturated"].items():
+        lines.append(f"| {k} | {a['count']} | {a['median']:,.0f} | {a['p90']:,.0f} | "
+                     f"{a['max']:,.0f} | {a['iterations_median']:g} / {a['iterations_max']} |")
+    return "\n".join(lines) + "\n"
+
+
+def pil_cost_sea(root: Path) -> str:
+    """``python bench/pil_cost.py --scenarios noisy_sensors station_keeping dropouts
+    thruster_failure two_thruster_failure --kinds dob-mpc --wrenches 0 --json
+    bench/results/pil_cost_sea.json``: DOB-MPC on the other sea scenarios."""
+    return "\n".join(_pil_cost_table(_load_json(root, "pil_cost_sea.json"), None)) + "\n"
+
+
+def pil_adversarial(root: Path) -> str:
+    """``python bench/pil_adversarial.py --json bench/results/pil_adversarial.json``: the
+    worst saturated DOB-MPC step per input generator and step budget."""
+    runs = _load_json(root, "pil_adversarial.json")["runs"]
+    gens = list(runs[0]["generators"])
+    lines = ["| `alloc_step_iter` | " + " | ".join(gens) + " | worst | stack (B) |",
+             "|---|" + "---|" * (len(gens) + 2)]  # fmt: skip
+    for r in runs:
+        label = {"default": f"{r['alloc_step_iter']} (the default)", 0: "0 (none)"}.get(
+            r["budget_arg"], f"{r['alloc_step_iter']} (set)")
+        worst = max(g["sat_max"] for g in r["generators"].values())
+        cells = " | ".join(f"{r['generators'][g]['sat_max']:,}" for g in gens)
+        lines.append(f"| {label} | {cells} | **{worst:,}** | {r['stack_max']:,} |")
+    return "\n".join(lines) + "\n"
+
+
 def _campaign(name: str) -> Callable[[Path], str]:
     """``python bench/campaign_ordering.py`` (campaign ``name`` of its ``CAMPAIGNS``): the
     status table and the ordering tables of ``bench/results/campaign_<name>/summary.json``."""
@@ -176,6 +246,9 @@ def _campaign(name: str) -> Callable[[Path], str]:
 #: block name -> renderer (root -> Markdown)
 RENDERERS: dict[str, Callable[[Path], str]] = {
     "budgets": budgets,
+    "pil-cost": pil_cost,
+    "pil-cost-sea": pil_cost_sea,
+    "pil-adversarial": pil_adversarial,
     "nmpc-bench": nmpc_bench,
     "sil-speed": sil_speed,
     "campaign-speed": campaign_speed,
