@@ -26,11 +26,14 @@ _TEXT = {".md", ".py", ".toml", ".c", ".h", ".inc", ".cmake", ".txt", ".cff", ".
 
 
 def tracked_texts() -> list[Path]:
-    """The tracked files whose text may cite others (sources, docs, data, build files)."""
+    """The tracked files whose text may cite others (sources, docs, data, build files); not
+    the Python test modules, whose fixtures name files they create (a file a test reads and
+    the project lacks fails that test anyway)."""
     git = require_tool("git")
     out = subprocess.run([git, "ls-files"], cwd=ROOT, capture_output=True, text=True,
                          check=True).stdout.split()  # fmt: skip
-    return [ROOT / f for f in out if Path(f).suffix in _TEXT and (ROOT / f).is_file()]
+    return [ROOT / f for f in out if Path(f).suffix in _TEXT and (ROOT / f).is_file()
+            and not (Path(f).name.startswith("test_") and f.endswith(".py"))]
 
 
 def cited_paths(text: str) -> list[str]:
@@ -51,8 +54,6 @@ def test_the_pattern_of_this_test() -> None:
 
 def test_no_design_note_outside_the_project() -> None:
     for path in tracked_texts():
-        if path == Path(__file__).resolve():
-            continue  # this test names the pattern it refuses
         text = path.read_text(encoding="utf-8", errors="replace")
         assert re.search(r"(?<![\w/])DESIGN\.md", text) is None, (
             f"{path.relative_to(ROOT)} cites DESIGN.md: the project's design is docs/design.md"
