@@ -226,6 +226,17 @@ def pil_adversarial(root: Path) -> str:
     return "\n".join(lines) + "\n"
 
 
+def property_ratios(root: Path) -> str:
+    """``MSVCTL_RATIOS_FILE=bench/results/property_ratios.json python -m pytest
+    tests/properties/test_prop_observer.py tests/properties/test_prop_closed_loop.py``: the
+    worst and median observed error / bound of each property (profile ci)."""
+    rows = _load_json(root, "property_ratios.json")
+    lines = ["| bound | examples | worst | median |", "|---|---|---|---|"]
+    lines += [f"| {r['bound']} | {r['examples']} | {r['worst']:.3g} | {r['median']:.3g} |"
+              for r in rows]  # fmt: skip
+    return "\n".join(lines) + "\n"
+
+
 def _campaign(name: str) -> Callable[[Path], str]:
     """``python bench/campaign_ordering.py`` (campaign ``name`` of its ``CAMPAIGNS``): the
     status table and the ordering tables of ``bench/results/campaign_<name>/summary.json``."""
@@ -249,6 +260,7 @@ RENDERERS: dict[str, Callable[[Path], str]] = {
     "pil-cost": pil_cost,
     "pil-cost-sea": pil_cost_sea,
     "pil-adversarial": pil_adversarial,
+    "property-ratios": property_ratios,
     "nmpc-bench": nmpc_bench,
     "sil-speed": sil_speed,
     "campaign-speed": campaign_speed,
