@@ -232,8 +232,8 @@ def property_ratios(root: Path) -> str:
     worst and median observed error / bound of each property (profile ci)."""
     rows = _load_json(root, "property_ratios.json")
     lines = ["| bound | examples | worst | median |", "|---|---|---|---|"]
-    lines += [f"| {r['bound']} | {r['examples']} | {r['worst']:.3g} | {r['median']:.3g} |"
-              for r in rows]  # fmt: skip
+    lines += [f"| {r['bound'].replace('|', chr(92) + '|')} | {r['examples']} | "
+              f"{r['worst']:.3g} | {r['median']:.3g} |" for r in rows]  # fmt: skip
     return "\n".join(lines) + "\n"
 
 
