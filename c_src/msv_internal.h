@@ -12,8 +12,8 @@
 
 /* -ffast-math (and -ffinite-math-only, -Ofast) let the compiler assume that no value is
  * NaN or Inf: every isfinite() check of the library would be deleted and a NaN input would
- * reach the thrusters. Build the library without them (README, "Same numbers on host and
- * target"); the CMake target adds -ffp-contract=off for the same reason of exactness. */
+ * reach the thrusters. Build the library without them (docs/firmware.md, "Same numbers on
+ * host and target"); the CMake target adds -ffp-contract=off for the same reason. */
 #if (defined(__FINITE_MATH_ONLY__) && __FINITE_MATH_ONLY__) || defined(__FAST_MATH__)
 #error "msvctl must not be compiled with -ffast-math / -ffinite-math-only / -Ofast: its NaN and Inf checks would be removed"
 #endif

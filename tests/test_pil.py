@@ -1,7 +1,7 @@
 """Processor-in-the-loop: the C controller on an emulated Cortex-M4F (QEMU mps2-an386,
 float), the plant on the host (python/msvctl/target/pil.py, firmware/pil/).
 
-Tolerances (README, "Same numbers on host and target"): host and target build the same C
+Tolerances (docs/firmware.md, "Same numbers on host and target"): host and target build the same C
 with -ffp-contract=off and IEEE single precision (round to nearest, subnormals); what
 differs is libm (glibc on the host, newlib on the target: sinf, cosf, expf may differ by
 one unit in the last place). A one-ulp change of a trigonometric value moves the wrench by

@@ -2,7 +2,7 @@
 
 The onboard controller is a fixed-size C99 library; this package binds the same C code
 (cffi) to simulate the vehicle in the loop, reproduce the letter's results and test the
-controller. See README.md for the equations and the fixes to the letter.
+controller. See docs/design.md for the equations and the fixes to the letter.
 
 The package, by responsibility (its module import graph has no cycle, even through
 imports inside functions: tests/test_layout.py):

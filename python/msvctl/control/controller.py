@@ -108,7 +108,8 @@ class Controller:
         vehicle: nominal model (a :class:`Vehicle` or a name/path for :func:`load_vehicle`).
         kind: "dob-mpc" (the letter), "i-mpc" or "dob-smc".
         dt: sample time, s. Tp: prediction horizon, s. rc: control order (0).
-        observer_bandwidth: Lambda, 1/s, scalar or 6 values (L = Lambda M, see README).
+        observer_bandwidth: Lambda, 1/s, scalar or 6 values (L = Lambda M, docs/design.md
+            section 1).
         k_i, integral_limit: I-MPC integral gain and clamp. c_s, k_s, boundary_layer: DOB-SMC
             surface slope, switching gain, and boundary layer (0 = sign()).
         thrust_limits: clip each thruster to the vehicle's thrust_min/thrust_max.
