@@ -11,9 +11,23 @@
 
 /* the rank decisions of every Gram (pchol's rel_own and rel_max): a row (column) is
  * independent of the earlier ones when the squared sine of its angle to them is above
- * MSV_RANK_RTOL and it is not rounding noise (a norm below EPS of the largest) */
+ * MSV_RANK_RTOL and above its own rounding, and it is not rounding noise (a norm below EPS
+ * of the largest) */
 #define RANK_OWN MSV_RANK_RTOL
 #define RANK_MAX (MSV_EPS * MSV_EPS)
+/* The rounding of a pivot: the computed pivot of column j is the Schur complement of the
+ * Gram perturbed by its rounding (about m EPS of the entries' scale, sqrt(own_j own_k)),
+ * and that perturbation reaches the pivot through the inverse of the earlier columns' Gram:
+ * |d d_j| <~ m EPS own_j kappa, with kappa the condition of the earlier columns' Gram
+ * scaled to a unit diagonal, at most about sum_k own_k / d_k over the columns kept (the
+ * inverse's trace in that scaling, d_k their pivots). So the squared sine is taken for a
+ * real one only above RANK_GROW sum_k own_k / d_k, RANK_GROW = 2 NM EPS (m <= NM, a 2x
+ * margin). An exact dependence in float meets this: four columns of the bundled geometry
+ * that are exactly dependent, after two nearly parallel ones (own / d = 103 under wrench
+ * weights of 0.4 to 7.4), left a pivot of 3.7e-5 own, above RANK_OWN (1e-5) and below
+ * RANK_GROW (1 + 103 + 1.9) = 2.0e-4 (tests/c/test_alloc_leastnorm.c). In double the
+ * growth term is below RANK_OWN unless the earlier columns are within 1e-5 of dependent. */
+#define RANK_GROW (MSV_R(2) * MSV_R(NM) * MSV_EPS)
 
 /*
  * In-place Cholesky of the packed symmetric m x m P (m <= NM) with rank detection: a
@@ -25,7 +39,9 @@
  */
 static MSV_NOINLINE unsigned pchol(msv_real *P, unsigned m, msv_real rel_own, msv_real rel_max)
 {
-    msv_real dmax = MSV_R(0);
+    /* (rel_own = 0: no rank decision, as for a matrix known to be positive definite) */
+    const msv_real kg = (rel_own > MSV_R(0)) ? RANK_GROW : MSV_R(0);
+    msv_real dmax = MSV_R(0), grow = MSV_R(0);
     unsigned i, j, k, dropped = 0u;
     for (i = 0; i < m; ++i) {
         dmax = (P[TRI(i) + i] > dmax) ? P[TRI(i) + i] : dmax;
@@ -37,13 +53,14 @@ static MSV_NOINLINE unsigned pchol(msv_real *P, unsigned m, msv_real rel_own, ms
         for (k = 0; k < j; ++k) {
             d -= Lj[k] * Lj[k];
         }
-        if (!(d > rel_own * own) || !(d > rel_max * dmax)) {
+        if (!(d > (rel_own + grow) * own) || !(d > rel_max * dmax)) {
             dropped |= 1u << j;
             for (i = j; i < m; ++i) {
                 P[TRI(i) + j] = MSV_R(0);
             }
             continue;
         }
+        grow += kg * (own / d);
         d = MSV_SQRT(d);
         Lj[j] = d;
         for (i = j + 1u; i < m; ++i) {
@@ -61,7 +78,8 @@ static MSV_NOINLINE unsigned pchol(msv_real *P, unsigned m, msv_real rel_own, ms
 /* pchol for m = 6 with the loops written out (the same operations in the same order) */
 static MSV_NOINLINE unsigned pchol6(msv_real *P, msv_real rel_own, msv_real rel_max)
 {
-    msv_real dmax = MSV_R(0), d, own, s;
+    const msv_real kg = (rel_own > MSV_R(0)) ? RANK_GROW : MSV_R(0);
+    msv_real dmax = MSV_R(0), grow = MSV_R(0), d, own, s;
     unsigned dropped = 0u;
     dmax = (P[0] > dmax) ? P[0] : dmax;
     dmax = (P[2] > dmax) ? P[2] : dmax;
@@ -72,7 +90,7 @@ static MSV_NOINLINE unsigned pchol6(msv_real *P, msv_real rel_own, msv_real rel_
     /* column 0 */
     own = P[0];
     d = own;
-    if (!(d > rel_own * own) || !(d > rel_max * dmax)) {
+    if (!(d > (rel_own + grow) * own) || !(d > rel_max * dmax)) {
         dropped |= 1u;
         P[0] = MSV_R(0);
         P[1] = MSV_R(0);
@@ -81,6 +99,7 @@ static MSV_NOINLINE unsigned pchol6(msv_real *P, msv_real rel_own, msv_real rel_
         P[10] = MSV_R(0);
         P[15] = MSV_R(0);
     } else {
+        grow += kg * (own / d);
         d = MSV_SQRT(d);
         P[0] = d;
         s = P[1];
@@ -98,7 +117,7 @@ static MSV_NOINLINE unsigned pchol6(msv_real *P, msv_real rel_own, msv_real rel_
     own = P[2];
     d = own;
     d -= P[1] * P[1];
-    if (!(d > rel_own * own) || !(d > rel_max * dmax)) {
+    if (!(d > (rel_own + grow) * own) || !(d > rel_max * dmax)) {
         dropped |= 2u;
         P[2] = MSV_R(0);
         P[4] = MSV_R(0);
@@ -106,6 +125,7 @@ static MSV_NOINLINE unsigned pchol6(msv_real *P, msv_real rel_own, msv_real rel_
         P[11] = MSV_R(0);
         P[16] = MSV_R(0);
     } else {
+        grow += kg * (own / d);
         d = MSV_SQRT(d);
         P[2] = d;
         s = P[4];
@@ -126,13 +146,14 @@ static MSV_NOINLINE unsigned pchol6(msv_real *P, msv_real rel_own, msv_real rel_
     d = own;
     d -= P[3] * P[3];
     d -= P[4] * P[4];
-    if (!(d > rel_own * own) || !(d > rel_max * dmax)) {
+    if (!(d > (rel_own + grow) * own) || !(d > rel_max * dmax)) {
         dropped |= 4u;
         P[5] = MSV_R(0);
         P[8] = MSV_R(0);
         P[12] = MSV_R(0);
         P[17] = MSV_R(0);
     } else {
+        grow += kg * (own / d);
         d = MSV_SQRT(d);
         P[5] = d;
         s = P[8];
@@ -154,12 +175,13 @@ static MSV_NOINLINE unsigned pchol6(msv_real *P, msv_real rel_own, msv_real rel_
     d -= P[6] * P[6];
     d -= P[7] * P[7];
     d -= P[8] * P[8];
-    if (!(d > rel_own * own) || !(d > rel_max * dmax)) {
+    if (!(d > (rel_own + grow) * own) || !(d > rel_max * dmax)) {
         dropped |= 8u;
         P[9] = MSV_R(0);
         P[13] = MSV_R(0);
         P[18] = MSV_R(0);
     } else {
+        grow += kg * (own / d);
         d = MSV_SQRT(d);
         P[9] = d;
         s = P[13];
@@ -180,11 +202,12 @@ static MSV_NOINLINE unsigned pchol6(msv_real *P, msv_real rel_own, msv_real rel_
     d -= P[11] * P[11];
     d -= P[12] * P[12];
     d -= P[13] * P[13];
-    if (!(d > rel_own * own) || !(d > rel_max * dmax)) {
+    if (!(d > (rel_own + grow) * own) || !(d > rel_max * dmax)) {
         dropped |= 16u;
         P[14] = MSV_R(0);
         P[19] = MSV_R(0);
     } else {
+        grow += kg * (own / d);
         d = MSV_SQRT(d);
         P[14] = d;
         s = P[19];
@@ -202,7 +225,7 @@ static MSV_NOINLINE unsigned pchol6(msv_real *P, msv_real rel_own, msv_real rel_
     d -= P[17] * P[17];
     d -= P[18] * P[18];
     d -= P[19] * P[19];
-    if (!(d > rel_own * own) || !(d > rel_max * dmax)) {
+    if (!(d > (rel_own + grow) * own) || !(d > rel_max * dmax)) {
         dropped |= 32u;
         P[20] = MSV_R(0);
     } else {

@@ -309,6 +309,74 @@ static MSV_NOINLINE msv_real *lean_colgram(const lean_prob *prob, lean_work *wor
 }
 
 /*
+ * The step that step_size took for rounding (at most tol_x of the thrust scale), taken
+ * once when the level ends there: T_U += dlt_U, within the box. Not taking it leaves T up
+ * to tol_x x from the face's minimiser (1024 EPS times the weights' spread, 0.2 N on a
+ * 700 N scale in float), which moves the wrench by second order only but the thrust norm
+ * by first order: when the minimiser is unique the least-norm level does not run, and
+ * T' W T was 4e-4 above the least norm (bench/least_norm_sweep.py, float). Taken once,
+ * the step cannot repeat (the loop that the rounding test guards against).
+ */
+static void lean_polish(const lean_prob *prob, msv_real *T, const msv_real *dlt, unsigned U)
+{
+    unsigned m;
+    for (m = U; m != 0u; m &= m - 1u) {
+        const unsigned i = LOW_BIT(m);
+        msv_real t = T[i] + dlt[i];
+        t = (t > prob->hi[i]) ? prob->hi[i] : t;
+        T[i] = (t < prob->lo[i]) ? prob->lo[i] : t;
+    }
+}
+
+/*
+ * The first level's multipliers when the coarse test leaves a doubt (lean_level: no bound
+ * released beyond tol_g, and some multiplier of a releasable bound negative within it).
+ * tol_g is an a priori bound of the rounding of any multiplier (its worst sums: every
+ * thruster at the thrust scale, the largest S_j B_ji); the rounding of the actual sums is
+ * often a hundred times smaller, and a real multiplier inside tol_g left the level at a
+ * wrong vertex. Here each multiplier m_i = c_i sum_j B_ji r_j (r_j = S_j^2 (s_j - tau_j),
+ * s_j = sum_k B_jk T_k, as lean_level formed them) gets its own bound, from the sums it
+ * was formed from: |d s_j| <= gamma_n a_j (a_j = sum_k |B_jk T_k|), then two products, a
+ * difference and a product by S_j, and six products summed: with gamma_k <= k EPS / 2,
+ * |d m_i| <= (n + 8) EPS / 2 c_i sum_j |B_ji| (S_j^2 (a_j + |tau_j|) + |r_j|), and
+ * e_i = 2 (NM + 8) EPS c_i sum_j |B_ji| q_j is twice that. The bound whose multiplier
+ * is most negative beyond its e_i is returned (NM: none; the level is then stationary).
+ * r: lean_level's residual, already multiplied by S.
+ */
+static MSV_NOINLINE unsigned lean_doubt(const lean_prob *prob, const msv_real *T,
+                                        const msv_real r[6], unsigned cand, unsigned lo_set)
+{
+    const msv_alloc *a = prob->r.a;
+    const msv_real *S = a->wrench_weight;
+    msv_real q[6], best = MSV_R(0);
+    unsigned i, j, m, pick = NM;
+    for (j = 0; j < 6u; ++j) {
+        msv_real s = MSV_R(0);
+        for (m = prob->r.healthy; m != 0u; m &= m - 1u) {
+            i = LOW_BIT(m);
+            s += MSV_FABS(a->B[j][i] * T[i]);
+        }
+        q[j] = S[j] * S[j] * (s + MSV_FABS(prob->tau[j])) + MSV_FABS(r[j]);
+    }
+    for (m = cand; m != 0u; m &= m - 1u) {
+        msv_real v = MSV_R(0), e = MSV_R(0);
+        i = LOW_BIT(m);
+        for (j = 0; j < 6u; ++j) {
+            v += a->B[j][i] * r[j];
+            e += MSV_FABS(a->B[j][i]) * q[j];
+        }
+        v *= prob->c[i];
+        v = (lo_set & (1u << i)) ? v : -v;
+        e *= MSV_R(2) * (MSV_R(NM) + MSV_R(8)) * MSV_EPS * prob->c[i];
+        if (v < -e && v < best) {
+            best = v;
+            pick = i;
+        }
+    }
+    return pick;
+}
+
+/*
  * The one level: minimise ||S (B T - tau)||^2 over the box from the feasible T with the
  * working set lo_set / hi_set. The step is the least-norm minimiser on the free set (row
  * Gram, at least six free thrusters of full rank), else a minimiser over its independent
@@ -326,7 +394,7 @@ static MSV_NOINLINE int lean_level(const lean_prob *prob, msv_real *T, unsigned 
     const msv_alloc *a = prob->r.a;
     msv_real *const r = work->u.l.r, *const dlt = work->u.l.dlt, *const hand = work->u.l.hand;
     unsigned it, i, j, m, no_release = 0u, released = 0u;
-    int free_step = 0, colrank = 0, first = 1, has_ew = 0;
+    int free_step = 0, colrank = 0, first = 1, has_ew = 0, tiny = 0;
     for (it = 0; it < prob->lim; ++it) {
         const unsigned F = *lo_set | *hi_set;
         const unsigned U = prob->r.healthy & ~F;
@@ -407,12 +475,13 @@ static MSV_NOINLINE int lean_level(const lean_prob *prob, msv_real *T, unsigned 
         } else if (U == 0u) {
             colrank = 1; /* (nU is counted only for a step) */
         }
+        tiny = !free_step && nU > 0u; /* dlt holds this iteration's step */
         free_step = 0;
         if (!(step > MSV_R(0))) {
             /* stationary on the working set: the multipliers of the fixed bounds are the
              * gradient c_i (B' S r)_i itself; release the most negative (signed) */
             msv_real best = MSV_R(0);
-            unsigned pick = NM, strict = 1u, wrong = 0u;
+            unsigned pick = NM, strict = 1u, wrong = 0u, doubt = 0u;
             *sat = 0u;
             for (j = 0; j < 6; ++j) {
                 r[j] *= a->wrench_weight[j];
@@ -439,9 +508,18 @@ static MSV_NOINLINE int lean_level(const lean_prob *prob, msv_real *T, unsigned 
                         best = v;
                         pick = i;
                     }
+                } else if (!(no_release & (1u << i)) && v < MSV_R(0)) {
+                    doubt |= 1u << i;
                 }
             }
+            if (pick == NM && doubt != 0u) {
+                pick = lean_doubt(prob, T, r, doubt, *lo_set);
+                wrong = (pick == NM) ? 0u : (1u << pick);
+            }
             if (pick == NM) {
+                if (tiny) {
+                    lean_polish(prob, T, dlt, U);
+                }
                 *its = it + 1u;
                 return LEAN_DONE | ((colrank && strict) ? LEAN_UNIQUE : 0) |
                        (has_ew ? LEAN_END_ERR : 0);
@@ -771,7 +849,7 @@ static MSV_NOINLINE int lean_norm_descent(const lean_prob *prob, msv_real *T,
     const msv_real *const g = work->u.n.z, *const r = dlt;
     const unsigned F = *lo_set | *hi_set;
     unsigned U = prob->r.healthy & ~F, block, i, released = 0u;
-    msv_real rmax = MSV_R(0), gmax = MSV_R(0), gd = MSV_R(0), curv = MSV_R(0), f = MSV_R(0);
+    msv_real rmax = MSV_R(0), gmax = MSV_R(0), gd = MSV_R(0), curv = MSV_R(0), gabs = MSV_R(0);
     msv_real step = MSV_R(0), xs = prob->t.scale, alpha, tmax;
     ns->it += 1u; /* this iteration counts, whatever its end */
     for (i = 0; i < prob->r.n; ++i) {
@@ -795,12 +873,14 @@ static MSV_NOINLINE int lean_norm_descent(const lean_prob *prob, msv_real *T,
             }
         }
         gd += g[i] * d;
+        gabs += MSV_FABS(g[i] * d);
         curv += d * d;
-        f += g[i] * g[i];
         dlt[i] = prob->c[i] * d; /* thrust units */
     }
+    /* a descent only when g'd is negative beyond its rounding (n products summed: at most
+     * n EPS / 2 of sum |g_i d_i|; 2 NM EPS with a margin) */
     if (!(gd < MSV_R(0)) || !(curv > MSV_R(0)) ||
-        !(gd * gd > MSV_R(2e3) * MSV_EPS * f * curv)) {
+        !(-gd > MSV_R(2) * MSV_R(NM) * MSV_EPS * gabs)) {
         return LEAN_DONE;
     }
     *lo_set &= ~released;

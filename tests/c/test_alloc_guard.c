@@ -140,25 +140,28 @@ static void capped_case(void)
     cfg.method = MSV_ALLOC_CLIP;
     CHECK_STATUS(msv_alloc_init(&c, &v, &cfg), MSV_OK);
     CHECK_STATUS(msv_alloc_run(&c, tau, &clip), MSV_OK);
-    /* the warm set names every thruster in both masks: dropped, the start is cold */
-    warm.lo_set = 0x66u;
-    warm.hi_set = 0x66u;
-    CHECK_STATUS(msv_alloc_run_warm(&a, tau, NULL, R(0), t0, 6u, &warm, &out), MSV_OK);
-    CHECK(out.capped == 1);
-    e_out = level_err2(&a, out.thrust, tau, 0x3Fu);
     e_clip = level_err2(&a, clip.thrust, tau, 0x3Fu);
-    /* without the guard the capped end was 1727 against clipping's 757.5 */
-    CHECK(e_out <= e_clip * (1.0 + 1e3 * TEST_EPS));
-    for (i = 0; i < 8u; ++i) {
-        CHECK(out.thrust[i] == clip.thrust[i]); /* the clipped pseudo-inverse itself */
+    /* every budget, from one iteration to an uncapped solve: the warm set names every
+     * thruster in both masks (dropped: the start is cold), and no capped end is worse than
+     * clipping (the guard), to the rounding of the objective (1e3 EPS, as alloc_finish) */
+    for (j = 1u; j <= 8u; ++j) {
+        warm.lo_set = 0x66u;
+        warm.hi_set = 0x66u;
+        CHECK_STATUS(msv_alloc_run_warm(&a, tau, NULL, R(0), t0, j, &warm, &out), MSV_OK);
+        e_out = level_err2(&a, out.thrust, tau, 0x3Fu);
+        CHECK(e_out <= e_clip * (1.0 + 1e3 * TEST_EPS));
+        CHECK(out.iterations <= j && (!out.capped || out.iterations == j));
     }
-    CHECK(warm.lo_set == 0u && warm.hi_set == 0x04u && out.sat_mask == 0x04u);
-    /* without a budget the level cycles at the edge of precision into its own bound of
-     * MSV_ALLOC_LEVEL_ITER iterations: capped too, and no worse than clipping either */
+    /* without a budget the level used to cycle at the edge of precision into its own bound
+     * of MSV_ALLOC_LEVEL_ITER iterations (the free set's dependent column kept: its pivot
+     * was rounding, above RANK_OWN); with the pivot's rounding in the rank test it ends,
+     * at an objective well below clipping's 757.5 (423.8: thruster 2's bound is 2^-943, and
+     * the clipped start holds five bounds that the solve releases) */
     CHECK_STATUS(msv_alloc_run(&a, tau, &full), MSV_OK);
     e_full = level_err2(&a, full.thrust, tau, 0x3Fu);
-    CHECK(full.capped == 1 && full.iterations > (unsigned)MSV_ALLOC_LEVEL_ITER);
-    CHECK(e_full <= e_clip * (1.0 + 1e3 * TEST_EPS));
+    CHECK(full.capped == 0 && full.iterations <= (unsigned)MSV_ALLOC_LEVEL_ITER);
+    CHECK(e_full <= 0.6 * e_clip);
+    CHECK(e_full <= e_out * (1.0 + 1e3 * TEST_EPS));
 }
 
 int main(void)
