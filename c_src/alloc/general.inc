@@ -195,6 +195,49 @@ static MSV_NOINLINE int step_worsens(const lsq_prob *p, unsigned lmask, unsigned
 }
 
 /*
+ * The first level's multipliers when the coarse test leaves a doubt (as lean_doubt for
+ * the one-level solver): no bound released beyond tol_g, and some releasable bound's
+ * multiplier negative within it. Multiplier i is g_i = sum_j Sb_ji res_j (the level's
+ * axes lmask, res_j = sum_k Sb_jk x_k - (S tau)_j in the scaled coordinates); its rounding
+ * from the sums it was formed from is at most (n + 8) EPS / 2 sum_j |Sb_ji| q_j,
+ * q_j = sum_k |Sb_jk x_k| + |(S tau)_j| + |res_j|, and e_i is twice that. Returns the bound
+ * whose multiplier is most negative beyond its e_i (NM: none).
+ */
+static MSV_NOINLINE unsigned level_doubt(const lsq_prob *p, unsigned lmask, const msv_real *x,
+                                         const msv_real res[6], const msv_real *g,
+                                         unsigned cand, unsigned lo_set)
+{
+    msv_real q[6], best = MSV_R(0);
+    unsigned i, j, pick = NM;
+    for (j = 0; j < 6u; ++j) {
+        msv_real s = MSV_R(0);
+        if (lmask & (1u << j)) {
+            for (i = 0; i < p->r.n; ++i) {
+                s += MSV_FABS(sb_at(&p->r, j, i) * x[i]);
+            }
+            s += MSV_FABS(p->st[j]) + MSV_FABS(res[j]);
+        }
+        q[j] = s;
+    }
+    for (i = 0; i < p->r.n; ++i) {
+        msv_real v, e = MSV_R(0);
+        if (!(cand & (1u << i))) {
+            continue;
+        }
+        for (j = 0; j < 6u; ++j) {
+            e += MSV_FABS(sb_at(&p->r, j, i)) * q[j];
+        }
+        e *= MSV_R(2) * (MSV_R(NM) + MSV_R(8)) * MSV_EPS;
+        v = (lo_set & (1u << i)) ? g[i] : -g[i];
+        if (v < -e && v < best) {
+            best = v;
+            pick = i;
+        }
+    }
+    return pick;
+}
+
+/*
  * One level of the primal active-set method. lmask != 0: minimise ||res_lmask||^2;
  * lmask == 0: minimise the thrust norm. Both keep the wrench on the axes in rmask (the
  * earlier levels) and stay in the box. x must be feasible with the thrusters in *lo_set
@@ -275,7 +318,8 @@ static MSV_INLINE unsigned solve_level(const lsq_prob *p, unsigned lmask, unsign
              * kkt_residual; its residual, if any, is a feasible descent direction */
             msv_real *r = dlt; /* the residual r, replaced by the direction -r below */
             msv_real rmax = MSV_R(0), gmax = MSV_R(0), gd = MSV_R(0);
-            msv_real curv = MSV_R(0), f = MSV_R(0);
+            msv_real curv = MSV_R(0), f = MSV_R(0), gabs = MSV_R(0);
+            int descent;
             const unsigned pos =
                 kkt_general(&p->r, rmask, *lo_set, *hi_set, p->tol_g, buf, r);
             for (i = 0; i < p->r.n; ++i) {
@@ -304,6 +348,7 @@ static MSV_INLINE unsigned solve_level(const lsq_prob *p, unsigned lmask, unsign
                     }
                 }
                 gd += g[i] * dlt[i];
+                gabs += MSV_FABS(g[i] * dlt[i]);
             }
             if (lmask != 0u) {
                 for (j = 0; j < 6; ++j) {
@@ -320,20 +365,22 @@ static MSV_INLINE unsigned solve_level(const lsq_prob *p, unsigned lmask, unsign
                     curv += dlt[i] * dlt[i];
                 }
             }
-            /* the level's objective, and the decrease the direction promises: below the
-             * objective's rounding it is noise, not a descent */
+            /* a descent only beyond rounding: on a wrench level, the decrease the direction
+             * promises against the objective's rounding (f: the level's objective and the
+             * wrench's own scale); on the least norm, g'd negative beyond its own rounding
+             * (n products summed: at most n EPS / 2 of sum |g_i d_i|, 2 NM EPS with a
+             * margin), where a floor on cos^2(g, d) of 2e3 EPS (2.4e-4 in float) left
+             * T' W T that much above the least norm */
             if (lmask != 0u) {
                 f = (p->wscale * xs) * (p->wscale * xs); /* the wrench's own scale */
                 for (j = 0; j < 6; ++j) {
                     f += res[j] * res[j] + ((lmask & (1u << j)) ? p->st[j] * p->st[j] : MSV_R(0));
                 }
+                descent = (gd * gd > MSV_R(2e3) * MSV_EPS * f * curv);
             } else {
-                for (i = 0; i < p->r.n; ++i) {
-                    f += g[i] * g[i];
-                }
+                descent = (-gd > MSV_R(2) * MSV_R(NM) * MSV_EPS * gabs);
             }
-            if (!(gd < MSV_R(0)) || !(curv > MSV_R(0)) ||
-                !(gd * gd > MSV_R(2e3) * MSV_EPS * f * curv)) {
+            if (!(gd < MSV_R(0)) || !(curv > MSV_R(0)) || !descent) {
                 *sat |= pos;
                 return it + 1u;
             }
@@ -347,7 +394,7 @@ static MSV_INLINE unsigned solve_level(const lsq_prob *p, unsigned lmask, unsign
             /* stationary on the working set of the first level: the multipliers of the
              * fixed bounds are the gradient itself; release the most negative (signed) */
             msv_real best = MSV_R(0);
-            unsigned pick = NM;
+            unsigned pick = NM, doubt = 0u;
             for (i = 0; i < p->r.n; ++i) {
                 msv_real v;
                 if (!(F & p->r.healthy & (1u << i))) {
@@ -360,7 +407,12 @@ static MSV_INLINE unsigned solve_level(const lsq_prob *p, unsigned lmask, unsign
                 if (!(no_release & (1u << i)) && v < -p->tol_g && v < best) {
                     best = v;
                     pick = i;
+                } else if (!(no_release & (1u << i)) && v < MSV_R(0)) {
+                    doubt |= 1u << i;
                 }
+            }
+            if (pick == NM && doubt != 0u) {
+                pick = level_doubt(p, lmask, x, res, g, doubt, *lo_set);
             }
             if (pick == NM) {
                 return it + 1u;
@@ -480,9 +532,9 @@ static MSV_NOINLINE void general_prob(const msv_alloc *a, const msv_real tau[6],
     solve_tolerances(a, healthy, tau, scale, p->c, &t);
     p->tol_x = t.tol_x;
     p->scale = t.scale;
-    p->wscale = t.wscale;
     p->tol_g = t.tol_g;
     p->tol_n = t.tol_n;
+    p->wscale = t.wscale;
     p->max_iter = a->max_iter;
 }
 

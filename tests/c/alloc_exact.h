@@ -348,13 +348,15 @@ static inline int exact_sweep_ok(const msv_alloc *a, const msv_alloc_out *o,
 }
 
 /*
- * The float build's known failures of the certificate (issue 18): cases whose first level
- * ends with the wrench beyond its band from the optimum (up to 44 N, and on an attainable
- * wrench 3.3 N where the optimum is exact), and so the least norm of another wrench; the
- * same in the earlier alloc.c, not the least-norm defect of lean_vertex_ok (the double
- * build passes every case). Their cause: the first level's multiplier tolerance tol_g
- * (256 EPS times a bound of the wrench's sums) is coarse in float, and a real multiplier
- * below it is taken for zero. Listed per sweep, skipped in float only, until that is fixed.
+ * The float build's known failure of the certificate (issue 18), now one case of the
+ * general (priority) path: a later priority level stops with its wrench off the optimum
+ * (test_alloc_lean case 24: 5.6 % below the least norm of the optimum), because its
+ * descent test keeps a floor on cos^2(g, d) of 2e3 EPS (2.4e-4 in float) against the
+ * level's objective; a rounding test of g'd there (as the least norm has) fixes the case
+ * but lets the priority exit guard's fuzz case (test_alloc_guard, a 1e30 N limit) end
+ * worse than clipping, so it is not taken yet. The one-level path's cases that were
+ * listed here pass (lean_doubt, the pivot's rounding in the rank test, lean_polish).
+ * Skipped in float only, until that is fixed.
  */
 static inline int exact_float_known(unsigned k, const unsigned *known, unsigned n_known)
 {

@@ -12,8 +12,9 @@
  * stopping the one-level solve after a step that raised its objective (thruster 3's
  * direction 1e262 long before normalisation, thruster 2's upper limit 2^-943: a free set at
  * the edge of double precision), so that the capped answer was worse than clipping (and
- * without a budget the level cycles into its own iteration bound); the allocator now
- * returns the clipped pseudo-inverse then (alloc_core, clipped_start).
+ * without a budget the level cycled into its own iteration bound); the allocator returns
+ * the clipped pseudo-inverse then (alloc_core, clipped_start). With the pivot's rounding in
+ * the rank test the level no longer cycles there and every budget ends below clipping.
  */
 #include "alloc_check.h"
 #include "test_vehicle.h"

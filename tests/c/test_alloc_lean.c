@@ -68,9 +68,9 @@ static void lean_case(unsigned k, double amp, sweep_stats *st)
         /* the exact optimum (alloc_exact.h): the wrench y* and the least norm N*, T* */
         double lo[MSV_MAX_THRUSTERS], hi[MSV_MAX_THRUSTERS], rel1 = 0.0, rel2 = 0.0;
         /* (case 24: the general path's two-level result in float, 5.6 % below N* with its
-         * wrench off the band: the same first-level tolerance, alloc_exact.h) */
-        static const unsigned float_known[] = {24u, 101u, 151u, 335u, 338u, 351u, 388u};
-        const int known = exact_float_known(k, float_known, 7u);
+         * wrench off the band: a later level's descent test, alloc_exact.h) */
+        static const unsigned float_known[] = {24u};
+        const int known = exact_float_known(k, float_known, 1u);
         for (i = 0; i < v.n_thrusters; ++i) {
             lo[i] = (faults & (1u << i)) ? 0.0 : (double)v.thrust_min[i];
             hi[i] = (faults & (1u << i)) ? 0.0 : (double)v.thrust_max[i];

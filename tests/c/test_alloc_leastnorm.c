@@ -139,14 +139,13 @@ static void test_nightly_case(void)
  * of alloc_exact.h) */
 static void test_sweep(unsigned n, int report)
 {
-    static const unsigned float_known[] = {81u};
     unsigned k, bad = 0u;
     double worst = 0.0;
     for (k = 0; k < n; ++k) {
         ln_case c;
         double rel = 0.0;
         ln_generate(k, &c);
-        if (!report && (exact_float_known(k, float_known, 1u) || k % EXACT_STRIDE != 0u)) {
+        if (!report && k % EXACT_STRIDE != 0u) {
             continue;
         }
         if (!ln_check(&c, &rel, 1)) {

@@ -191,8 +191,7 @@ static unsigned sweep_case(unsigned k)
                       werr2(&a, clipped, tau) * (1.0 + 1e4 * TEST_EPS) + 1e-6);
                 /* the wrench optimal and T' W T the least norm among its minimisers
                  * (alloc_exact.h: the box is finite with the limits on) */
-                static const unsigned float_known[] = {61u, 383u};
-                if (v.use_limits && k % EXACT_STRIDE == 0u && !exact_float_known(k, float_known, 2u)) {
+                if (v.use_limits && k % EXACT_STRIDE == 0u) {
                     CHECK(exact_sweep_ok(&a, &out, tau, lo, hi, "test_alloc_opt", k));
                 }
             }

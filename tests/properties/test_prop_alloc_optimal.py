@@ -205,7 +205,8 @@ def test_unsaturated_is_the_pseudo_inverse_bit_for_bit(p) -> None:  # type: igno
 # residual of 19 against 0.7): a defect of the general path in float, reported under
 # issue 18, not hidden; strict, so this marker fails once it is fixed
 FLOAT_PRIORITY = pytest.param("float", marks=pytest.mark.xfail(
-    strict=True, reason="issue 18: the float priority solver's later level is not optimal"))
+    strict=True, reason="issue 18: the float priority solver's later level is not optimal "
+    "(its descent test's cos^2 floor of 2e3 EPS; tests/c/alloc_exact.h)"))
 
 
 @pytest.mark.parametrize("precision", ["double", FLOAT_PRIORITY])
