@@ -202,6 +202,32 @@ def find_cycles(graph: dict[str, dict[str, tuple[int, str]]]) -> list[list[str]]
     return cycles
 
 
+def package_of(module: str) -> str:
+    """The subpackage a module belongs to (``msvctl.control.nmpc`` -> ``msvctl.control``);
+    a module at the top of the package is its own (``msvctl.errors``)."""
+    return ".".join(module.split(".")[:2])
+
+
+def package_graph(
+    graph: dict[str, dict[str, tuple[int, str]]],
+) -> dict[str, dict[str, list[str]]]:
+    """subpackage -> {subpackage it imports: ["module -> module", ...]}, the module graph
+    condensed onto subpackages (the root façade ``msvctl`` left out: it imports its
+    modules by design)."""
+    out: dict[str, dict[str, list[str]]] = {}
+    for a, targets in graph.items():
+        if a == PKG:
+            continue
+        pa = package_of(a)
+        out.setdefault(pa, {})
+        for b in targets:
+            pb = package_of(b)
+            if pb != pa and b != PKG:
+                out[pa].setdefault(pb, []).append(f"{a} -> {b}")
+                out.setdefault(pb, {})
+    return out
+
+
 def levels(graph: dict[str, dict[str, tuple[int, str]]]) -> dict[str, int]:
     """Level of each module: 0 imports no module of the package, else 1 + the highest
     level it imports (defined when the graph has no cycle)."""
@@ -259,6 +285,41 @@ def test_no_import_cycle() -> None:
     cycles = find_cycles(graph)
     report = "\n\n".join(" -> ".join(c) + "\n" + _describe(graph, c) for c in cycles)
     assert not cycles, f"{len(cycles)} import cycle(s) in {PKG}:\n{report}"
+
+
+def test_package_graph_sees_a_two_way_dependence() -> None:
+    # the condensation itself: a.x -> b.y and b.z -> a.w is one cycle a <-> b, whatever
+    # the modules; a module of the top and the root façade are handled as documented
+    g: dict[str, dict[str, tuple[int, str]]] = {
+        PKG: {f"{PKG}.a.x": (1, "")},
+        f"{PKG}.a.x": {f"{PKG}.b.y": (1, ""), f"{PKG}.errors": (2, "")},
+        f"{PKG}.b.y": {}, f"{PKG}.b.z": {f"{PKG}.a.w": (1, "")}, f"{PKG}.a.w": {},
+        f"{PKG}.errors": {},
+    }  # fmt: skip
+    pg = package_graph(g)
+    assert pg[f"{PKG}.a"] == {f"{PKG}.b": [f"{PKG}.a.x -> {PKG}.b.y"],
+                              f"{PKG}.errors": [f"{PKG}.a.x -> {PKG}.errors"]}  # fmt: skip
+    assert PKG not in pg
+    cond = {k: {t: (0, "") for t in v} for k, v in pg.items()}
+    assert components(cond) == [[f"{PKG}.a", f"{PKG}.b"]]
+
+
+def test_subpackages_depend_one_way() -> None:
+    # No module cycle is not enough: control.factory -> scenario.scenario and
+    # scenario.scenario -> control.allocation make no module cycle, yet neither package can
+    # be understood, tested or moved without the other. Condensed onto subpackages (every
+    # import counted, as above), the graph must have no cycle either.
+    pg = package_graph(import_graph())
+    cond = {k: {t: (0, "") for t in v} for k, v in pg.items()}
+    comps = components(cond)
+    report = []
+    for comp in comps:
+        members = set(comp)
+        for a in comp:
+            for b, edges in sorted(pg[a].items()):
+                if b in members:
+                    report.append(f"  {a} -> {b}: " + "; ".join(edges[:3]))
+    assert not comps, "subpackages that depend on each other:\n" + "\n".join(report)
 
 
 def test_subpackages_by_responsibility() -> None:

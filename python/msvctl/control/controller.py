@@ -31,6 +31,7 @@ from msvctl.control.allocation import (
 )
 from msvctl.errors import ControllerError
 from msvctl.model.vehicle import Vehicle, load_vehicle, vehicle_struct
+from msvctl.scenario.defaults import controller_defaults
 
 __all__ = ["KINDS", "Controller", "StepOutput", "controller_defaults", "mpc_gains"]
 
@@ -63,25 +64,6 @@ def _six(value: float | npt.ArrayLike, name: str) -> FloatArray:
     if a.shape not in ((), (6,)):
         raise ValueError(f"{name} must be one number or 6 values, got shape {a.shape}")
     return np.broadcast_to(a, (6,)).copy()
-
-
-def controller_defaults(precision: Precision = "double") -> dict[str, Any]:
-    """The C library's defaults (``msv_ctrl_config_default``) of the settings that scenario
-    files may leave out: pitch_limit (rad), observer_order, pose_filter_gain and
-    velocity_filter_bandwidth (6 values each, 0 = off), boundary_layer, and
-    step_iterations (``alloc_step_iter``, ``MSV_CTRL_STEP_ITER_DEFAULT``: the step budget
-    of a configuration without axis priorities; with them it is 0)."""
-    be = backend(precision)
-    cfg = be.ffi.new("msv_ctrl_config *")
-    check(be, be.lib.msv_ctrl_config_default(cfg), "msv_ctrl_config_default")
-    return {
-        "pitch_limit": float(cfg.pitch_limit),
-        "observer_order": int(cfg.observer_order),
-        "pose_filter_gain": tuple(float(x) for x in cfg.pose_filter_gain),
-        "velocity_filter_bandwidth": tuple(float(x) for x in cfg.velocity_filter_bandwidth),
-        "boundary_layer": float(cfg.boundary_layer),
-        "step_iterations": int(cfg.alloc_step_iter),
-    }
 
 
 @dataclass(frozen=True)

@@ -10,26 +10,7 @@
 
 from __future__ import annotations
 
-from msvctl.model.dynamics import (
-    J,
-    J_dot,
-    J_inv,
-    coriolis,
-    damping,
-    mass_matrix,
-    residual,
-    restoring,
-    thruster_matrix,
-)
+from msvctl.model import dynamics
+from msvctl.model.dynamics import *  # noqa: F403  (the names of dynamics.__all__)
 
-__all__ = [
-    "J",
-    "J_dot",
-    "J_inv",
-    "coriolis",
-    "damping",
-    "mass_matrix",
-    "residual",
-    "restoring",
-    "thruster_matrix",
-]
+__all__ = list(dynamics.__all__)

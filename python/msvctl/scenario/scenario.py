@@ -27,8 +27,6 @@ from numpy.typing import NDArray
 
 from msvctl._config import ConfigTable, bundled_names, is_path, read_toml
 from msvctl._core import backend
-from msvctl.control.allocation import priority_levels
-from msvctl.control.controller import controller_defaults
 from msvctl.errors import ConfigError
 from msvctl.model.dynamics import J_inv
 from msvctl.model.vehicle import (
@@ -38,6 +36,8 @@ from msvctl.model.vehicle import (
     list_vehicles,
     load_vehicle,
 )
+from msvctl.scenario.axes import priority_levels
+from msvctl.scenario.defaults import controller_defaults
 from msvctl.scenario.disturbances import Disturbance, make_disturbance
 from msvctl.scenario.nmpc_settings import NmpcSettings, parse_nmpc
 from msvctl.scenario.references import Reference, make_reference
@@ -51,7 +51,6 @@ from msvctl.scenario.sea import (
     parse_thruster_dynamics,
 )
 from msvctl.scenario.sensors import SensorConfig, parse_sensors
-from msvctl.sim.metrics import STAY_RADIUS
 
 __all__ = [
     "AllocationSettings",
@@ -85,6 +84,10 @@ _STEP_RTOL = 1e-9
 #: dynamics (which assume B T = tau) no longer describe the loop: the controller is not in
 #: control any more, whatever the error is at that moment.
 SATURATION_LOST = 0.5
+
+#: Radius of the "stayed within" test of :func:`msvctl.sim.metrics.summarize` ("within
+#: 1 m"), m; also the default of ``[checks] position_rms``.
+STAY_RADIUS = 1.0
 
 
 @dataclasses.dataclass(frozen=True)

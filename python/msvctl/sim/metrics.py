@@ -14,6 +14,8 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from msvctl.scenario.scenario import STAY_RADIUS
+
 __all__ = [
     "STAY_RADIUS",
     "chattering_index",
@@ -31,8 +33,6 @@ __all__ = [
 
 Array = NDArray[np.float64]
 
-#: Radius of the "stayed within" test of :func:`summarize` ("within 1 m"), m.
-STAY_RADIUS = 1.0
 
 
 def _signal(x: ArrayLike, name: str) -> Array:
