@@ -2,7 +2,11 @@
 bandwidth Lambda, the horizon Tp, the observer order and the two pre-filters, each setting
 checked on the noise-free ``realistic_dive`` and on ``current_step``.
 
-    python bench/noise_tradeoff.py [--duration S] [--csv PATH] [--no-checks]
+    python bench/noise_tradeoff.py [--duration S] [--csv PATH] [--json PATH] [--no-checks]
+
+``--json bench/results/noise_tradeoff.json`` keeps every run, the replay, the linear
+model's figures and the selection; tools/docs_tables.py renders docs/noise.md's tables
+from it.
 
 Design of experiments (not the full grid, 5 x 3 x 2 x 4 x 6 = 720 runs):
 
@@ -17,7 +21,7 @@ Design of experiments (not the full grid, 5 x 3 x 2 x 4 x 6 = 720 runs):
 Every run is the full scenario (560 s) unless ``--duration`` shortens it (``shorten``:
 mid-run events keep their fraction of the run); everything is seeded (the scenario files'
 seeds), so the tables are deterministic for a given build. 154 runs, about 3 min.
-docs/noise.md quotes the tables of a full run.
+docs/noise.md's tables are generated from the JSON of a full run.
 
 Beside the measured figures, a linear single-axis model of the sampled loop (plant
 ``m e_ddot = tau``, the pose and velocity pre-filters, the observer of order 1 or 2, the
@@ -38,11 +42,13 @@ from __future__ import annotations
 import argparse
 import csv
 import dataclasses
+import json
 import math
 import time
 import warnings
 from collections.abc import Iterable, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from scipy.linalg import LinAlgWarning, solve_discrete_lyapunov
@@ -293,7 +299,7 @@ def select(study: Study, settings: Iterable[Setting]) -> Setting | None:
     return min(tied, key=lambda s: study.run(NOISY, s)["rate"])
 
 
-def replay(study: Study, settings: Sequence[Setting]) -> None:
+def replay(study: Study, settings: Sequence[Setting]) -> list[dict[str, Any]]:
     """Open loop: the controller on the true states of the clean run, with and without the
     sensor noise (the same applied thrust reported to both), against the linear model.
 
@@ -311,6 +317,7 @@ def replay(study: Study, settings: Sequence[Setting]) -> None:
           " measured / linear model\n")
     print("| setting | W_hat noise | tau noise |")
     print("|---|---|---|")
+    out: list[dict[str, Any]] = []
     for s in settings:
         sc_s = scenario_replace(sc, **s.controller_keys())
         c_true, c_meas = controller_for(sc_s, "dob-mpc"), controller_for(sc_s, "dob-mpc")
@@ -330,6 +337,80 @@ def replay(study: Study, settings: Sequence[Setting]) -> None:
         w = " ".join(f"{a:.0f}/{b:.0f}" for a, b in zip(mw, p["W_std"], strict=True))
         t = " ".join(f"{a:.0f}/{b:.0f}" for a, b in zip(mt, p["tau_std"], strict=True))
         print(f"| {s.label()} | {w} | {t} |", flush=True)
+        out.append({"setting": setting_dict(s), "w_measured": mw.tolist(),
+                    "w_model": list(p["W_std"]), "tau_measured": mt.tolist(),
+                    "tau_model": list(p["tau_std"])})  # fmt: skip
+    return out
+
+
+def setting_dict(s: Setting) -> dict[str, Any]:
+    """A setting as JSON (the results file's key of a run)."""
+    return {"lam": s.lam, "Tp": s.Tp, "order": s.order, "pose": list(s.pose), "vel": s.vel}
+
+
+def derived(sc: Scenario) -> dict[str, Any]:
+    """The closed-form figures of docs/noise.md section 1 for the sensors of ``sc``: per axis
+    the diagonal of M, the velocity noise's one-step residual std sqrt(2) M sigma_v / h, the
+    law's k0 M sigma_p and k1 M sigma_v (Tp = 2 and 4); the surge observer's noise at
+    Lambda 70 and 1 by the white-input estimate and exactly (order 1 and 2)."""
+    assert sc.sensors is not None
+    veh = sc.nominal_vehicle()
+    M = np.diag(msvctl.model.mass_matrix(veh))
+    sig = np.asarray(sc.sensors.noise_std)
+    sp, sv, h = sig[:6], sig[6:], sc.dt
+    out: dict[str, Any] = {"h": h, "M": M.tolist(), "sigma_p": sp.tolist(),
+                           "sigma_v": sv.tolist(),
+                           "residual_std": (math.sqrt(2.0) * M * sv / h).tolist(),
+                           "thrust_max": float(np.max(veh.thrust_max))}  # fmt: skip
+    for tp in (2.0, 4.0):
+        k0, k1 = msvctl.mpc_gains(tp)
+        out[f"Tp{tp:g}"] = {"k0": k0, "k1": k1, "k0_M_sigma_p": (k0 * M * sp).tolist(),
+                            "k1_M_sigma_v": (k1 * M * sv).tolist()}  # fmt: skip
+    obs = []
+    for lam in (70.0, 1.0):
+        phi = math.exp(-lam * h)
+        base = M[0] * sv[0] / h
+        obs.append({"lam": lam, "phi": phi, "white_pass": (1 - phi) / (1 + phi),
+                    "white": math.sqrt(2.0) * base * math.sqrt((1 - phi) / (1 + phi)),
+                    "exact": base * (1 - phi) * math.sqrt(2.0 / (1 + phi)),
+                    "exact_order2": math.sqrt(2.0) * base * ((1 - phi) / (1 + phi)) ** 1.5})
+    out["observer_surge"] = obs
+    # the pose filter at the study's gains (x y 0.2, z 1): its output std, and the law's
+    # k0 M sigma_p term through it (Tp = 2)
+    k0, k1 = msvctl.mpc_gains(2.0)
+    gains = [0.2, 0.2, 1.0]
+    pstd = []
+    for j, kc in enumerate(gains):
+        a = 1.0 - math.exp(-kc * h)
+        var = (a**2 * sp[j] ** 2 + (1 - a) ** 2 * h**2 * sv[j] ** 2) / (1 - (1 - a) ** 2)
+        pstd.append(math.sqrt(var))
+    out["pose_filter"] = {"gains": gains, "std": pstd,
+                          "k0_M_std": [k0 * M[j] * pstd[j] for j in range(3)]}  # fmt: skip
+    # the velocity low-pass at w_v = 3: the share of the white variance it passes, its std
+    # and the law's k1 M sigma_v term through it (Tp = 2)
+    phv = math.exp(-3.0 * h)
+    share = (1 - phv) / (1 + phv)
+    out["velocity_filter"] = {"bandwidth": 3.0, "variance_share": share,
+                              "std": (sv * math.sqrt(share)).tolist(),
+                              "k1_M_std": (k1 * M * sv * math.sqrt(share)).tolist()}  # fmt: skip
+    # the stability limit of the velocity filter: the least w_v at which the sampled
+    # single-axis loop (surge, its pose gain 0.2) is stable, by bisection on the spectral
+    # radius of axis_model
+    limits = []
+    for lam, order, tp in ((1.0, 2, 2.0), (1.0, 1, 2.0), (70.0, 1, 2.0), (1.0, 2, 4.0)):
+        k0t, k1t = msvctl.mpc_gains(tp)
+
+        def stable(wv: float, lam: float = lam, order: int = order, k0t: float = k0t,
+                   k1t: float = k1t) -> bool:
+            return axis_model(1.0, k0t, k1t, h, lam, order, 0.2, wv, 1.0, 1.0)["rho"] < 1.0
+
+        lo, hi = 1e-3, 20.0
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (lo, mid) if stable(mid) else (mid, hi)
+        limits.append({"lam": lam, "order": order, "Tp": tp, "min_velocity_bandwidth": hi})
+    out["velocity_stability"] = limits
+    return out
 
 
 def _unique(settings: Iterable[Setting]) -> list[Setting]:
@@ -345,6 +426,8 @@ def main() -> None:
     ap.add_argument("--duration", type=float, default=None,
                     help="shorten every scenario to this many seconds (default: full 560 s)")
     ap.add_argument("--csv", type=Path, default=None, help="also write every run to this CSV")
+    ap.add_argument("--json", type=Path, default=None,
+                    help="also write the study to this JSON (bench/results/noise_tradeoff.json)")
     ap.add_argument("--no-checks", action="store_true",
                     help="only noisy_sensors (no realistic_dive / current_step checks)")
     args = ap.parse_args()
@@ -361,7 +444,7 @@ def main() -> None:
     pose_opt = (0.2, 1.0)
     r = dataclasses.replace
     centre = Setting(lam=1.0, Tp=2.0, order=2, pose=pose_opt, vel=2.0)
-    replay(study, [LETTER, r(LETTER, lam=1.0), r(LETTER, lam=1.0, order=2),
+    replayed = replay(study, [LETTER, r(LETTER, lam=1.0), r(LETTER, lam=1.0, order=2),
                    r(LETTER, lam=1.0, pose=pose_opt), r(centre, vel=3.0)])
 
     # 1. one knob at a time from the letter's setting
@@ -385,7 +468,15 @@ def main() -> None:
                     for tp in (2.0, 3.0) for lam in (0.3, 1.0, 3.0) for o in (1, 2)
                     for v in (2.0, 3.0, 5.0))
     print_noisy_table(study, "3. Grid near the best (pose filter 0.2/1)", step3)
+    res: dict[str, Any] = {
+        "duration": args.duration, "sensor_std": sig.tolist(), "pose_filter_optimum": opt,
+        "letter": setting_dict(LETTER), "centre": setting_dict(centre),
+        "replay": replayed, "derived": derived(sc),
+        "step1": [setting_dict(s) for s in step1], "step2": [setting_dict(s) for s in step2],
+        "step3": [setting_dict(s) for s in step3], "selected": None, "seeds": [],
+    }  # fmt: skip
     if args.no_checks:
+        _write(args.json, study, res)
         return
 
     # checks on the clean dive and the current step
@@ -399,13 +490,18 @@ def main() -> None:
           f"RMS <= {CURRENT_RATIO_MAX:g} x the letter's setting's, all within 1 m, Lambda >= "
           f"sqrt(k0); then, among those within {RMS_TIE:g} x the smallest noisy position RMS,"
           " the lowest thrust rate")
+    res["rule"] = {"sat_max": SAT_MAX, "rms_max": RMS_MAX, "clean_rms_max": CLEAN_RMS_MAX,
+                   "current_ratio_max": CURRENT_RATIO_MAX, "rms_tie": RMS_TIE}  # fmt: skip
     if best is None:
         print("\nno setting meets the rule")
+        _write(args.json, study, res)
         return
+    res["selected"] = setting_dict(best)
     print(f"\nselected: {best.label()}")
     print("\n| sensor seed | pos RMS | pos max | att RMS (deg) | sat % | rate N/s | 1 m |")
     print("|---|---|---|---|---|---|---|")
     seeds: list[int | None] = [None, 1, 2, 3, 4]
+    res["seeds"] = [sc.sensors.seed if seed is None else seed for seed in seeds]
     for seed in seeds:
         fig = study.run(NOISY, best, seed)
         name = f"{sc.sensors.seed} (scenario)" if seed is None else str(seed)
@@ -419,6 +515,7 @@ def main() -> None:
           + ", ".join(f"{w:.0f}" for w in pl["W_std"]) + "; tau noise std "
           + ", ".join(f"{w:.0f}" for w in pl["tau_std"]) + " (N, N m)")
     print(f"\n{study.runs} runs, {study.wall:.0f} s of simulation")
+    _write(args.json, study, res)
     if args.csv is not None:
         with args.csv.open("w", newline="") as f:
             w = csv.writer(f)
@@ -428,6 +525,20 @@ def main() -> None:
                 w.writerow([name, s.label(), "" if seed is None else seed, fig["pos_rms"],
                             fig["pos_max"], fig["att_deg"], fig["sat"], fig["rate"],
                             fig["within"], fig["errors"]])
+
+
+def _write(path: Path | None, study: Study, res: dict[str, Any]) -> None:
+    """``res`` and every run of ``study`` (scenario, setting, sensor seed, figures) as JSON."""
+    if path is None:
+        return
+    sc = study.base[NOISY]
+    res["models"] = [{"setting": setting_dict(s), **model_prediction(s, sc)}
+                     for s in _unique(s for _, s, _ in study.cache)]  # fmt: skip
+    res["runs"] = [{"scenario": name, "setting": setting_dict(s), "sensor_seed": seed, **fig}
+                   for (name, s, seed), fig in study.cache.items()]  # fmt: skip
+    res["run_count"], res["wall_s"] = study.runs, study.wall
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(res, indent=1) + "\n", encoding="utf-8")
 
 
 if __name__ == "__main__":

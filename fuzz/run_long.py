@@ -16,13 +16,18 @@ half of the run time, and the integer inputs that matter (thruster count, masks,
 priorities) are compared in the harness, which keeps it. tests/test_hardening.py builds
 everything with the full set for its short run.
 
-Usage: python fuzz/run_long.py [--runs N] [--workers W] [--work DIR] [--max-len B]
+``--json FILE`` also writes the run's figures (executions, wall time, rate, workers, corpus
+size, findings, the commit) to FILE: docs/hardening.md's figures are generated from
+``bench/results/fuzz_long.json``.
+
+Usage: python fuzz/run_long.py [--runs N] [--workers W] [--work DIR] [--max-len B] [--json F]
   e.g. MSVCTL_FUZZ_RUNS=10000000 python fuzz/run_long.py --workers 2
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import os
 import re
@@ -67,6 +72,7 @@ def main() -> int:
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--work", type=Path, default=Path("/tmp/msvctl-fuzz-long"))
     ap.add_argument("--max-len", type=int, default=MAX_LEN)
+    ap.add_argument("--json", type=Path, help="also write the run's figures to this file")
     args = ap.parse_args()
     if args.runs < 1 or args.workers < 1:
         ap.error("--runs and --workers must be >= 1")
@@ -104,6 +110,17 @@ def main() -> int:
     text = "\n".join(p.read_text(errors="replace") for p in logs)
     execs = sum(int(m) for m in re.findall(r"stat::number_of_executed_units:\s*(\d+)", text))
     crashes = sorted(p.name for p in artifacts.iterdir())
+    seeds = len(list((ROOT / "fuzz" / "corpus").iterdir()))
+    if args.json:
+        commit = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"],
+                                capture_output=True, text=True, check=False).stdout.strip()
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps({
+            "runs_asked": args.runs, "executions": execs, "wall_s": wall, "workers": args.workers,
+            "rate_per_s": execs / max(wall, 1e-9), "seeds": seeds,
+            "corpus": len(list(corpus.iterdir())), "findings": len(crashes),
+            "libfuzzer_exit": proc.returncode, "commit": commit, "max_len": args.max_len,
+        }, indent=1) + "\n")  # fmt: skip
     print(f"{execs} executions in {wall:.0f} s ({execs / max(wall, 1e-9):.0f}/s, "
           f"{args.workers} worker(s)), corpus {len(list(corpus.iterdir()))} inputs, "
           f"findings {len(crashes)}; logs {work}/fuzz*.log")  # fmt: skip

@@ -254,6 +254,303 @@ def _campaign(name: str) -> Callable[[Path], str]:
     return render
 
 
+def alloc_cost(root: Path) -> str:
+    """``python bench/alloc_cost.py --wrenches 300 --json bench/results/alloc_cost.json``:
+    ``msv_alloc_run`` alone, cold, on the target, per wrench set and fault count."""
+    d = _load_json(root, "alloc_cost.json")
+    lines = ["| wrenches | failed thrusters | calls | p50 | p90 | p99 | max "
+             "| iterations: median / max | stack (B) |", "|---|---|---|---|---|---|---|---|---|"]
+    for key, r in d.items():
+        name, failed = key.split("/")
+        lines.append(f"| {name} | {failed} | {r['count']} | {r['p50']:,.0f} | {r['p90']:,.0f} | "
+                     f"{r['p99']:,.0f} | {r['max']:,.0f} | {r['iterations_median']:g} / "
+                     f"{r['iterations_max']} | {r['stack_max']:,} |")  # fmt: skip
+    return "\n".join(lines) + "\n"
+
+
+#: footprint.json's static stack entries, in the order of the table, with what each is
+_STACK_ENTRIES = {
+    "msv_ctrl_step_one_level": "`msv_ctrl_step` without axis priorities",
+    "msv_ctrl_step": "`msv_ctrl_step` with axis priorities",
+    "msv_alloc_run": "`msv_alloc_run`",
+    "msv_ctrl_init": "`msv_ctrl_init`",
+    "msv_ctrl_set_faults": "`msv_ctrl_set_faults`",
+}
+
+
+def stack_static(root: Path) -> str:
+    """``python tools/footprint.py --json bench/results/footprint.json``: the deepest static
+    path of each entry point (``-fstack-usage`` along ``-fcallgraph-info``, M4F float -O2)
+    and the stack painted on the target."""
+    d = _load_json(root, "footprint.json")
+    st = d["builds"]["m4f_float_O2"]["stack_static"]
+    lines = ["| entry point | static (B) | deepest path (frames) |", "|---|---|---|"]
+    for key, what in _STACK_ENTRIES.items():
+        e = st[key]
+        lines.append(f"| {what} | {e['bytes']:,} | {' + '.join(e['path'])} |")
+    m = d["measured"]
+    sat = max(v["step_stack_max"] for k, v in m.items() if k in ("dob-mpc", "i-mpc", "dob-smc"))
+    n = m["dob-mpc"]["steps"]
+    lines += ["", f"Painted on the target: a saturated step {sat:,.0f} B (the three kinds, "
+              f"{n} saturated steps each), a free step {m['paper_dob_mpc']['step_stack_max']:,.0f}"
+              f" B (paper, DOB-MPC), `msv_ctrl_init` {m['dob-mpc']['init_stack']:,.0f} B."]
+    return "\n".join(lines) + "\n"
+
+
+# ------------------------------------------------------------------ docs/noise.md
+
+
+def _skey(s: dict[str, Any]) -> str:
+    return json.dumps(s, sort_keys=True)
+
+
+class _Noise:
+    """``bench/results/noise_tradeoff.json`` indexed: runs by (scenario, setting, seed)."""
+
+    def __init__(self, root: Path) -> None:
+        self.d = _load_json(root, "noise_tradeoff.json")
+        if self.d.get("selected") is None:
+            raise ValueError("noise_tradeoff.json: no selected setting (a run with --no-checks?)")
+        self.runs = {(r["scenario"], _skey(r["setting"]), r["sensor_seed"]): r
+                     for r in self.d["runs"]}  # fmt: skip
+        self.models = {_skey(m["setting"]): m for m in self.d["models"]}
+        self.replay = {_skey(r["setting"]): r for r in self.d["replay"]}
+        self.letter, self.centre, self.best = (self.d[k] for k in ("letter", "centre", "selected"))
+
+    def run(self, scenario: str, s: dict[str, Any], seed: int | None = None) -> dict[str, Any]:
+        return self.runs[(scenario, _skey(s), seed)]
+
+    def model(self, s: dict[str, Any]) -> dict[str, Any]:
+        return self.models[_skey(s)]
+
+
+def _pose(p: list[float]) -> str:
+    return "off" if p == [0.0, 0.0] else f"{p[0]:g}/{p[1]:g}"
+
+
+def _change(s: dict[str, Any], base: dict[str, Any]) -> str:
+    """A setting named by what it changes from ``base`` ("Lambda 10", "pose off", ...)."""
+    names = {"lam": ("Lambda", "{:g}"), "Tp": ("Tp", "{:g}"), "order": ("order", "{}"),
+             "vel": ("velocity", "{:g}")}  # fmt: skip
+    out = []
+    for k, (label, fmt) in names.items():
+        if s[k] != base[k]:
+            v = "off" if k == "vel" and s[k] == 0 else fmt.format(s[k])
+            out.append(f"{label} {v}")
+    if s["pose"] != base["pose"]:
+        out.append(f"pose {_pose(s['pose'])}")
+    return ", ".join(out)
+
+
+def _cm(x: float) -> str:
+    return f"{100 * x:#.3g} cm"
+
+
+def _nodot(text: str) -> str:
+    """``format(x, "#.3g")`` keeps trailing zeros (4.40) but leaves "100." for 100: drop
+    that point."""
+    return re.sub(r"(?<=\d)\.(?![\d])(?=[ |/;,)%^-]|$)", "", text, flags=re.M)
+
+
+def _span(xs: list[float], fmt: str) -> str:
+    lo, hi = fmt.format(min(xs)), fmt.format(max(xs))
+    return lo if lo == hi else f"{lo}-{hi}"
+
+
+def noise_summary(root: Path) -> str:
+    """``python bench/noise_tradeoff.py --json bench/results/noise_tradeoff.json``: the
+    letter's and the recommended setting on the full scenarios, and on the other seeds."""
+    n = _Noise(root)
+    L, R = n.letter, n.best
+    lines = ["| DOB-MPC, full scenarios | pos RMS | pos max | att RMS | saturated | thrust rate |",
+             "|---|---|---|---|---|---|"]  # fmt: skip
+
+    def row(label: str, r: dict[str, Any]) -> str:
+        return (f"| {label} | {_cm(r['pos_rms'])} | {_cm(r['pos_max'])} | {r['att_deg']:#.2g} deg"
+                f" | {r['sat']:.1f} % | {r['rate']:.0f} N/s |")
+
+    lines.append(row("`noisy_sensors`, letter's setting", n.run("noisy_sensors", L)))
+    lines.append(row("`noisy_sensors`, recommended", n.run("noisy_sensors", R)))
+    other = [n.run("noisy_sensors", R, s) for s in n.d["seeds"][1:]]
+    lines.append(
+        f"| same, {len(other)} other noise seeds | "
+        f"{_span([r['pos_rms'] * 100 for r in other], '{:#.3g}')} cm | "
+        f"{_span([r['pos_max'] * 100 for r in other], '{:#.2g}')} cm | "
+        f"{_span([r['att_deg'] for r in other], '{:#.2g}')} deg | "
+        f"{_span([r['sat'] for r in other], '{:.1f}')} % | "
+        f"{_span([r['rate'] for r in other], '{:.0f}')} N/s |")
+    lines.append(row("`realistic_dive` (no noise), letter's", n.run("realistic_dive", L)))
+    lines.append(row("`realistic_dive` (no noise), recommended", n.run("realistic_dive", R)))
+    a, b = n.run("current_step", L), n.run("current_step", R)
+    lines.append(f"| `current_step`, letter's / recommended | {100 * a['pos_rms']:#.3g} / "
+                 f"{_cm(b['pos_rms'])} | {100 * a['pos_max']:#.3g} / {_cm(b['pos_max'])} | "
+                 f"{a['att_deg']:#.2g} / {b['att_deg']:#.2g} deg | {a['sat']:.1f} / "
+                 f"{b['sat']:.1f} % | {a['rate']:.0f} / {b['rate']:.0f} N/s |")  # fmt: skip
+    return _nodot("\n".join(lines) + "\n")
+
+
+def noise_observer(root: Path) -> str:
+    """Surge: the observer's noise by the white-input estimate, exactly, and in the replay
+    (``bench/results/noise_tradeoff.json``)."""
+    n = _Noise(root)
+    obs = {o["lam"]: o for o in n.d["derived"]["observer_surge"]}
+    L = n.letter
+    l1 = dict(L, lam=1.0)
+    l1o2 = dict(L, lam=1.0, order=2)
+    lines = ["| Lambda (1/s) | white-input estimate | exact | replay, measured |",
+             "|---|---|---|---|"]  # fmt: skip
+    for label, s, white, exact in (
+        (f"{L['lam']:g}", L, obs[L["lam"]]["white"], obs[L["lam"]]["exact"]),
+        ("1", l1, obs[1.0]["white"], obs[1.0]["exact"]),
+        ("1, order 2", l1o2, None, obs[1.0]["exact_order2"]),
+    ):
+        w = "-" if white is None else f"{white:.0f} N"
+        lines.append(f"| {label} | {w} | {exact:.0f} N | "
+                     f"{n.replay[_skey(s)]['w_measured'][0]:.0f} N |")  # fmt: skip
+    return _nodot("\n".join(lines) + "\n")
+
+
+def noise_law(root: Path) -> str:
+    """The law's feedback of the measured noise, k0 M sigma_p and k1 M sigma_v per axis at
+    Tp = 2 s (closed form; ``bench/results/noise_tradeoff.json``, "derived")."""
+    t = _Noise(root).d["derived"]["Tp2"]
+    unit = ["N"] * 3 + ["N m"] * 3
+    lines = ["| Tp = 2 s | surge | sway | heave | roll | pitch | yaw |",
+             "|---|---|---|---|---|---|---|"]  # fmt: skip
+    for key, label in (("k0_M_sigma_p", "k0 M sigma_p"), ("k1_M_sigma_v", "k1 M sigma_v")):
+        lines.append(f"| {label} | " + " | ".join(f"{v:.0f} {u}" for v, u in zip(t[key], unit,
+                                                                                   strict=True))
+                     + " |")  # fmt: skip
+    return _nodot("\n".join(lines) + "\n")
+
+
+def noise_model(root: Path) -> str:
+    """The linear model against the measurements (``bench/results/noise_tradeoff.json``)."""
+    n = _Noise(root)
+    L, C, R = n.letter, n.centre, n.best
+    lim = n.d["derived"]["thrust_max"]
+
+    def three(v: list[float]) -> str:
+        return " / ".join(f"{x:.0f}" for x in v[:3])
+
+    rl, r1, rr = (n.replay[_skey(s)] for s in (L, dict(L, lam=1.0), R))
+    lines = ["| | model | measured |", "|---|---|---|",
+             f"| W_hat noise, letter's setting, surge / sway / heave (N) | {three(rl['w_model'])} "
+             f"| {three(rl['w_measured'])} (replay) |",
+             f"| tau noise, Lambda = 1, surge / sway / heave (N) | {three(r1['tau_model'])} | "
+             f"{three(r1['tau_measured'])} (replay) |",
+             f"| tau noise, recommended, surge / sway / heave (N) | {three(rr['tau_model'])} | "
+             f"{three(rr['tau_measured'])} (replay) |"]  # fmt: skip
+    for label, s in (("letter's setting", L), ("Lambda = 1", dict(L, lam=1.0)),
+                     ("recommended", R)):  # fmt: skip
+        t = n.model(s)["T_std"]
+        lines.append(f"| thrust noise std, {label} | {t:.0f} N, {t / lim:#.2g} x the limit | "
+                     f"saturated {n.run('noisy_sensors', s)['sat']:.1f} % |")
+    pairs = ((R, C), (dict(C, vel=5.0), dict(C, vel=10.0)))
+    for label, (a, b) in zip((f"recommended / centre (w_v = {C['vel']:g})",
+                              "Lambda = 1, order 2, w_v = 5 / 10"), pairs, strict=True):
+        lines.append(f"| thrust rate, {label} | {n.model(a)['rate']:.0f} / "
+                     f"{n.model(b)['rate']:.0f} N/s | {n.run('noisy_sensors', a)['rate']:.0f} / "
+                     f"{n.run('noisy_sensors', b)['rate']:.0f} N/s |")  # fmt: skip
+    noisy, clean = n.run("noisy_sensors", R)["pos_rms"], n.run("realistic_dive", R)["pos_rms"]
+    lines.append(f"| position RMS due to noise, recommended | {100 * n.model(R)['pos']:#.2g} cm | "
+                 f"sqrt({100 * noisy:#.3g}^2 - {100 * clean:#.2g}^2) = "
+                 f"{100 * (noisy**2 - clean**2) ** 0.5:#.2g} cm |")  # fmt: skip
+    return _nodot("\n".join(lines) + "\n")
+
+
+def _noise_sweep(root: Path, step: str, base_key: str, base_label: str) -> str:
+    n = _Noise(root)
+    base = n.d[base_key]
+    lines = ["| setting | pos RMS (m) | pos max (m) | att RMS (deg) | sat % | rate (N/s) "
+             "| model: pos | rate | T std (N) |", "|---|---|---|---|---|---|---|---|---|"]
+    for s in n.d[step]:
+        r, m = n.run("noisy_sensors", s), n.model(s)
+        label = _change(s, base) or base_label
+        model = ("unstable | - | -" if not m["stable"] else
+                 f"{m['pos']:.4f} | {m['rate']:.0f} | {m['T_std']:.0f}")  # fmt: skip
+        lines.append(f"| {label} | {r['pos_rms']:.4f} | {r['pos_max']:.3f} | {r['att_deg']:.3f} | "
+                     f"{r['sat']:.1f} | {r['rate']:.0f} | {model} |")  # fmt: skip
+    return _nodot("\n".join(lines) + "\n")
+
+
+def noise_step1(root: Path) -> str:
+    """Step 1 of ``bench/noise_tradeoff.py``: one knob at a time from the letter's setting."""
+    return _noise_sweep(root, "step1", "letter", "letter's")
+
+
+def noise_step2(root: Path) -> str:
+    """Step 2 of ``bench/noise_tradeoff.py``: one-factor sweeps around the centre."""
+    return _noise_sweep(root, "step2", "centre", "(centre)")
+
+
+def noise_grid(root: Path) -> str:
+    """Step 3 of ``bench/noise_tradeoff.py``: the grid near the best, one table per Tp."""
+    n = _Noise(root)
+    grid = n.d["step3"]
+    vels = sorted({s["vel"] for s in grid})
+    out: list[str] = []
+    for tp in sorted({s["Tp"] for s in grid}):
+        out += [f"Tp = {tp:g} s:", "", "| Lambda, order | " + " | ".join(
+            f"velocity {v:g}" for v in vels) + " |", "|---|" + "---|" * len(vels)]
+        rows = sorted({(s["lam"], s["order"]) for s in grid if s["Tp"] == tp})
+        for lam, order in rows:
+            cells = []
+            for v in vels:
+                s = next(g for g in grid if (g["Tp"], g["lam"], g["order"], g["vel"])
+                         == (tp, lam, order, v))  # fmt: skip
+                a, b = n.run("noisy_sensors", s), n.run("realistic_dive", s)
+                c = (f"{100 * a['pos_rms']:#.3g} / {a['sat']:.1f} / {a['rate']:.0f}; "
+                     f"{100 * b['pos_rms']:#.2g} / {100 * b['pos_max']:#.2g}")
+                cells.append(f"**{c}**" if s == n.best else c)
+            label = f"{lam:g}, {order}"
+            if (n.best["Tp"], n.best["lam"], n.best["order"]) == (tp, lam, order):
+                label = f"**{label}**"
+            out.append(f"| {label} | " + " | ".join(cells) + " |")
+        out.append("")
+    return _nodot("\n".join(out).rstrip("\n") + "\n")
+
+
+def noise_seeds(root: Path) -> str:
+    """The recommended setting on the other sensor-noise seeds (one sentence)."""
+    n = _Noise(root)
+    other = [n.run("noisy_sensors", n.best, s) for s in n.d["seeds"][1:]]
+    seeds = ", ".join(str(s) for s in n.d["seeds"][1:])
+    return _nodot(
+            f"On {len(other)} other sensor-noise seeds (`[sensors] seed` {seeds}): position RMS "
+            f"{_span([r['pos_rms'] * 100 for r in other], '{:#.3g}')} cm, max "
+            f"{_span([r['pos_max'] * 100 for r in other], '{:#.2g}')} cm, attitude "
+            f"{_span([r['att_deg'] for r in other], '{:#.2g}')} deg, saturated "
+            f"{_span([r['sat'] for r in other], '{:.1f}')} %, "
+            f"{_span([r['rate'] for r in other], '{:.0f}')} N/s.\n")
+
+
+def noise_current(root: Path) -> str:
+    """``current_step`` over the settings of the sweeps and the grid (one sentence)."""
+    n = _Noise(root)
+    settings = [s for s in n.d["step2"] + n.d["step3"]]
+    longest = max(s["Tp"] for s in settings)
+    rest = [n.run("current_step", s) for s in settings if s["Tp"] != longest]
+    far = [n.run("current_step", s)["pos_rms"] for s in settings if s["Tp"] == longest]
+    return _nodot(
+            f"On `current_step` every setting of the sweeps and the grid gives "
+            f"{_span([100 * r['pos_rms'] for r in rest], '{:#.3g}')} cm RMS (the letter's setting "
+            f"{100 * n.run('current_step', n.letter)['pos_rms']:#.3g} cm) and "
+            f"{_span([r['sat'] for r in rest], '{:.1f}')} % saturation, except Tp = {longest:g} "
+            f"({_span([100 * x for x in far], '{:#.3g}')} cm).\n")
+
+
+def fuzz_long(root: Path) -> str:
+    """``python fuzz/run_long.py --runs N --workers W --work DIR --json
+    bench/results/fuzz_long.json``: the last opt-in long run (one sentence)."""
+    d = _load_json(root, "fuzz_long.json")
+    verdict = "**zero findings**" if d["findings"] == 0 else f"**{d['findings']} findings**"
+    return (f"{d['executions']:,} executions in {d['wall_s']:,.0f} s ({d['rate_per_s']:,.0f}/s, "
+            f"{d['workers']} worker{'s' if d['workers'] != 1 else ''}) from the "
+            f"{d['seeds']} seeds of fuzz/corpus, corpus grown to {d['corpus']:,} inputs, ASan + "
+            f"UBSan, {verdict} (commit {d['commit']}).\n")
+
+
 #: block name -> renderer (root -> Markdown)
 RENDERERS: dict[str, Callable[[Path], str]] = {
     "budgets": budgets,
@@ -266,6 +563,18 @@ RENDERERS: dict[str, Callable[[Path], str]] = {
     "campaign-speed": campaign_speed,
     "campaign-example_trim": _campaign("example_trim"),
     "campaign-coefficients": _campaign("coefficients"),
+    "alloc-cost": alloc_cost,
+    "stack-static": stack_static,
+    "noise-summary": noise_summary,
+    "noise-observer": noise_observer,
+    "noise-law": noise_law,
+    "noise-model": noise_model,
+    "noise-step1": noise_step1,
+    "noise-step2": noise_step2,
+    "noise-grid": noise_grid,
+    "noise-seeds": noise_seeds,
+    "noise-current": noise_current,
+    "fuzz-long": fuzz_long,
 }
 
 
