@@ -3,9 +3,14 @@ firmware (QEMU mps2-an386, float): two_thruster_failure (priorities heave/roll/p
 DOB-MPC, states far from the reference (saturated), healthy then T7+T8 failed; then 200
 random wrenches through msv_alloc_run. Prints the figures (docs/allocation.md quotes them).
 
-Usage: python bench/pil_priorities_stack.py (needs qemu-system-arm and arm-none-eabi-gcc;
-MSVCTL_SOURCE_DIR selects the source tree the firmware is built from).
+Usage: python bench/pil_priorities_stack.py [--json bench/results/pil_priorities_stack.json]
+(needs qemu-system-arm and arm-none-eabi-gcc; MSVCTL_SOURCE_DIR selects the source tree the
+firmware is built from). docs/allocation.md's figures are generated from the JSON.
 """
+
+import argparse
+import json
+from pathlib import Path
 
 import numpy as np
 
@@ -13,6 +18,9 @@ import msvctl
 from msvctl.control.factory import controller_for
 from msvctl.target import pil
 
+ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+ap.add_argument("--json", type=Path, help="also write the figures to this file")
+args = ap.parse_args()
 tools = pil.find_tools()
 elf = pil.build_firmware(8, "float", tools=tools)
 sc = msvctl.load_scenario("two_thruster_failure")
@@ -37,3 +45,6 @@ with pil.PilTarget(elf, 8, qemu=tools.qemu) as target:
         amax = max(amax, m.stack)
     res["alloc_run_stack_max_200_wrenches"] = amax
 print(res)
+if args.json:
+    args.json.parent.mkdir(parents=True, exist_ok=True)
+    args.json.write_text(json.dumps(res, indent=1) + "\n")

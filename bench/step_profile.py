@@ -9,11 +9,14 @@ not SysTick ticks of 40 instructions. The allocator's functions are summed apart
 rest is the controller's own share (law, observer, kinematics, checks, copies).
 
 Usage: python bench/step_profile.py [--scenario paper|FILE.toml] [--kind dob-mpc]
-       [--steps 100] [--from-step 0] [--top 25]
+       [--steps 100] [--from-step 0] [--top 25] [--saturated] [--json OUT.json]
 --from-step K counts only the steps from K on (0-based; the earlier ones still run, and are
 traced). A saturated profile: a copy of current_step with the first leg due south (heading
 = pi, stemming the current) and the current at t = 1 s saturates T3 and T4 from step 265 on
-(``--scenario FILE --steps 400 --from-step 300``).
+(``--saturated`` builds that copy and sets ``--steps 400 --from-step 300``).
+``--json`` writes the profile (steps, per-step instructions, the allocator's share, every
+function's count per step): bench/results/step_profile_free.json (the defaults) and
+bench/results/step_profile_saturated.json (``--saturated``) feed docs/firmware.md.
 Set MSVCTL_SOURCE_DIR to profile a source tree. The trace of 100 steps is about 90 MB
 (in a temporary directory, removed afterwards).
 """
@@ -24,6 +27,8 @@ import argparse
 import bisect
 import collections
 import dataclasses
+import json
+import math
 import os
 import re
 import shutil
@@ -32,6 +37,7 @@ import tempfile
 from pathlib import Path
 
 import msvctl
+from msvctl.scenario.scenario import scenario_replace
 from msvctl.target import pil
 
 # functions of c_src/alloc.c and its parts c_src/alloc/*.inc (by prefix) and the helpers it
@@ -122,8 +128,17 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=100)
     ap.add_argument("--from-step", type=int, default=0)
     ap.add_argument("--top", type=int, default=25)
+    ap.add_argument("--saturated", action="store_true",
+                    help="current_step with its first leg stemming the current (heading pi) and "
+                    "the current from t = 1 s; --steps 400 --from-step 300")
+    ap.add_argument("--json", type=Path, help="also write the profile to this file")
     args = ap.parse_args()
-    sc = msvctl.load_scenario(args.scenario)
+    if args.saturated:
+        args.scenario, args.steps, args.from_step = "current_step", 400, 300
+        sc = scenario_replace(msvctl.load_scenario("current_step"),
+                              reference__heading=math.pi, current__step_time=1.0)
+    else:
+        sc = msvctl.load_scenario(args.scenario)
     sc = dataclasses.replace(sc, duration=args.steps * sc.dt, settle_time=0.0)
     qemu = pil.find_tools().qemu
     elf = pil.build_firmware(sc.nominal_vehicle().n_thrusters, "float")
@@ -150,6 +165,15 @@ def main() -> None:
     for fn, v in counts.most_common(args.top):
         tag = "  (allocator)" if is_alloc(fn) else ""
         print(f"{v / steps:9.1f}  {fn}{tag}")
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps({
+            "scenario": args.scenario, "saturated_preset": args.saturated, "kind": args.kind,
+            "steps": steps, "from_step": args.from_step, "per_step": total,
+            "allocator": alloc, "rest": total - alloc,
+            "functions": [{"name": fn, "per_step": v / steps, "allocator": is_alloc(fn)}
+                          for fn, v in counts.most_common()],
+        }, indent=1) + "\n")  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -551,6 +551,75 @@ def fuzz_long(root: Path) -> str:
             f"UBSan, {verdict} (commit {d['commit']}).\n")
 
 
+def set_faults_cost(root: Path) -> str:
+    """``python bench/set_faults_cost.py --json bench/results/set_faults_cost.json``: the
+    cost of ``msv_ctrl_set_faults`` and ``msv_ctrl_init`` on the target (one sentence)."""
+    d = _load_json(root, "set_faults_cost.json")
+    sf = d["set_faults"]
+    static = _load_json(root, "footprint.json")["builds"]["m4f_float_O2"]["stack_static"]
+    return (f"{sf['min']:,.0f} to {sf['max']:,.0f} instructions (median {sf['median']:,.0f}) "
+            f"and {sf['stack_max']:,} B of stack painted "
+            f"({static['msv_ctrl_set_faults']['bytes']:,} B static by `-fstack-usage`), over "
+            f"every set of 0, 1 or 2 failed thrusters of the {d['thrusters']} ({d['sets']} sets; "
+            f"DOB-MPC of `{d['scenario']}`, no priorities); `msv_ctrl_init` "
+            f"{d['init']['instructions']:,} instructions without priorities "
+            f"({d['init_priorities']['instructions']:,} with the priorities of "
+            f"`{d['init_priorities']['scenario']}`).\n")
+
+
+def step_budget(root: Path) -> str:
+    """``python bench/step_budget_closed_loop.py --json
+    bench/results/step_budget_closed_loop.json``: each sea scenario with a step budget
+    against none (host, DOB-MPC)."""
+    rows = _load_json(root, "step_budget_closed_loop.json")["rows"]
+    lines = ["| scenario | `alloc_step_iter` | samples whose thrust differs | largest difference "
+             "(N) | mean wrench error against none |", "|---|---|---|---|---|"]
+    for r in rows:
+        rel = 100.0 * (r["wrench_error_mean"] / r["wrench_error_mean_unbudgeted"] - 1.0)
+        lines.append(f"| {r['scenario']} | {r['alloc_step_iter']} | {r['samples_differ']:,} of "
+                     f"{r['steps']:,} | {_num(r['thrust_diff_max'])} | {rel:+.2f} % |")
+    return "\n".join(lines) + "\n"
+
+
+def _profile(root: Path, name: str, top: int) -> str:
+    d = _load_json(root, name)
+    fns = d["functions"]
+    alloc = [f for f in fns if f["allocator"]][:top]
+    rest = [f for f in fns if not f["allocator"]][:top]
+
+    def items(fs: list[dict[str, Any]]) -> str:
+        return ", ".join(f"`{f['name'].split('.')[0]}` {f['per_step']:,.0f}" for f in fs)
+
+    return (f"{d['per_step']:,.0f} instructions per step on average over {d['steps']} steps, "
+            f"of which the allocator {d['allocator']:,.0f} ({items(alloc)}, ...) and the rest "
+            f"{d['rest']:,.0f} ({items(rest)}, ...).\n")
+
+
+def step_profile_free(root: Path) -> str:
+    """``python bench/step_profile.py --json bench/results/step_profile_free.json``: the
+    first 100 steps of the paper scenario, DOB-MPC (one sentence)."""
+    return _profile(root, "step_profile_free.json", 4)
+
+
+def step_profile_saturated(root: Path) -> str:
+    """``python bench/step_profile.py --saturated --json
+    bench/results/step_profile_saturated.json``: saturated steps of current_step (one
+    sentence)."""
+    return _profile(root, "step_profile_saturated.json", 8)
+
+
+def pil_priorities_stack(root: Path) -> str:
+    """``python bench/pil_priorities_stack.py --json bench/results/pil_priorities_stack.json``:
+    painted stack and instructions with axis priorities on the target (one sentence)."""
+    d = _load_json(root, "pil_priorities_stack.json")
+    return (f"step {d['step_stack_max']:,} B, its allocation {d['alloc_stack_max']:,} B, "
+            f"`msv_alloc_run` {d['alloc_run_stack_max_200_wrenches']:,} B, "
+            f"init {d['init'][0]:,} B; "
+            f"instructions of the allocation in those {d['steps']} steps ({d['saturated']} "
+            f"saturated), median {d['alloc_instr_p50']:,}, the most of a step "
+            f"{d['step_instr_max']:,}, init {d['init'][1]:,}.\n")
+
+
 #: block name -> renderer (root -> Markdown)
 RENDERERS: dict[str, Callable[[Path], str]] = {
     "budgets": budgets,
@@ -575,6 +644,11 @@ RENDERERS: dict[str, Callable[[Path], str]] = {
     "noise-seeds": noise_seeds,
     "noise-current": noise_current,
     "fuzz-long": fuzz_long,
+    "set-faults-cost": set_faults_cost,
+    "step-budget": step_budget,
+    "step-profile-free": step_profile_free,
+    "step-profile-saturated": step_profile_saturated,
+    "pil-priorities-stack": pil_priorities_stack,
 }
 
 
