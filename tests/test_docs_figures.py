@@ -208,6 +208,43 @@ def test_campaign_refusal_is_the_command_s() -> None:
     assert f"is {m[1]} against {m[2]} of vertical thrust" in page
 
 
+# ------------------------------------------------------------------ docs/firmware.md
+
+
+def test_firmware_prose_figures_are_the_results_files() -> None:
+    page = _page("firmware.md")
+    fp = _results("footprint.json")
+    size = fp["sizeof_float_m4f"]["msv_ctrl"]
+    paper = next(r for r in _results("pil_cost_after.json")["steps"]
+                 if (r["scenario"], r["controller"]) == ("paper", "dob-mpc"))  # fmt: skip
+    period = 0.05 * 168e6  # instructions in a 50 ms period at 168 MHz, one per cycle
+    adv = _results("pil_adversarial.json")
+    default = next(r for r in adv["runs"] if r["budget_arg"] == "default")
+    # the worst budgeted step anywhere: the sea scenarios without priorities, adversarial
+    sea = [r["max"] for f in ("pil_cost_after.json", "pil_cost_sea.json")
+           for r in _results(f)["steps"] if r["scenario"] != "two_thruster_failure"]
+    worst = max([*sea, default["worst"]])
+    phrases = [
+        f"/* {size / 1024:.1f} kB in float:",
+        f"a step takes about {round(paper['free_median'], -2):,.0f} instructions when no "
+        f"thruster saturates ({100 * paper['free_max'] / period:.2f} % of a 50 ms period",
+        f"about {100 * worst / period:.2f} % of the period at most",
+        f"{default['calls']:,} steps per budget",
+        f"from the ten worst draws ({adv['meta']['search']:,} cases)",
+    ]
+    assert not _missing(page, phrases), _missing(page, phrases)
+
+
+def test_allocation_step_budget_binds_where_the_page_says() -> None:
+    """docs/allocation.md: on current_step (DOB-MPC) the default budget of 3 binds on one
+    sample (bench/results/step_budget_closed_loop.json)."""
+    rows = _results("step_budget_closed_loop.json")["rows"]
+    row = next(r for r in rows if (r["scenario"], r["alloc_step_iter"]) == ("current_step", 3))
+    words = {1: "one", 2: "two", 3: "three"}
+    phrase = f"the budget binds on {words[row['samples_differ']]} sample"
+    assert phrase in _page("allocation.md"), phrase
+
+
 # ------------------------------------------------------------------ docs/hardening.md
 
 

@@ -40,3 +40,17 @@ def test_least_norm_paragraph_matches_the_results() -> None:
     assert res["problems"] >= 100_000 and res["double"]["saturated"] >= 100_000
     drawn = re.search(r"draws ([\d,]+) problems", para)
     assert drawn and _int(drawn[1]) == res["problems"]
+
+
+def test_least_norm_paragraph_worst_cases_match_the_results() -> None:
+    """The worst excess of each build and the float build's per-problem tolerance."""
+    res = json.loads(RESULTS.read_text())
+    doc = DOC.read_text()
+    start = doc.index("### Least norm, judged by exact enumeration")
+    para = " ".join(doc[start:doc.index("\n#", start + 1)].split())
+    d, f = res["double"], res["float"]
+    for phrase in (f"(the worst {d['worst_relative_excess']:.2g} above)",
+                   f"(the worst {f['worst_relative_excess']:.0f} times the least norm)",
+                   f"tolerance of median {f['median_derived_tolerance']:.1e}, at most "
+                   f"{f['max_derived_tolerance']:.1e})".replace("e-0", "e-")):  # fmt: skip
+        assert phrase in para, phrase
