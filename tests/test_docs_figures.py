@@ -245,6 +245,32 @@ def test_allocation_step_budget_binds_where_the_page_says() -> None:
     assert phrase in _page("allocation.md"), phrase
 
 
+# ------------------------------------------------------------------ docs/theory.md
+
+
+def test_theory_figures_are_the_bounds_and_the_property_runs() -> None:
+    """docs/theory.md: Theorem 1's constants at Tp = 2 s (msvctl.sim.theory, closed form)
+    and the open-loop excess over the letter's eq. (8) (bench/results/property_ratios.json,
+    the property runs' ratios)."""
+    import msvctl
+    from msvctl.sim import theory
+
+    page = _page("theory.md")
+    k0, k1 = msvctl.mpc_gains(2.0)
+    b = theory.theorem1_bound(k0, k1)
+    iss = theory.linear_iss(k0, k1)
+    eq8 = next(r for r in _results("property_ratios.json") if "letter eq. 8" in r["bound"])
+    phrases = [
+        f"(k0 = {k0:.3f}, k1 = {k1:.2f}), Q = I: lmax(P) = {b.lam_max_P:.3f}, lmin(P) = "
+        f"{b.lam_min_P:.3f}, sigma_bar = {b.sigma_bar(1.0):.2f} omega_bar",
+        f"gamma = int |e^{{A2 s}} b| ds = {iss.gain:.2f} (`linear_iss`), is "
+        f"{b.sigma_bar(1.0) / iss.gain:.1f} times sharper",
+        f"(`kinematic_gain_bound`; {theory.kinematic_gain_bound(0.1):.2f} at theta = 0.1 rad)",
+        f"median factor {eq8['median']:.1f} (worst {eq8['worst']:.0f} when",
+    ]
+    assert not _missing(page, phrases), _missing(page, phrases)
+
+
 # ------------------------------------------------------------------ docs/hardening.md
 
 
