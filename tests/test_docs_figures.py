@@ -245,6 +245,23 @@ def test_allocation_step_budget_binds_where_the_page_says() -> None:
     assert phrase in _page("allocation.md"), phrase
 
 
+# ------------------------------------------------------------------ docs/sea.md
+
+
+def test_sea_lost_direction_is_the_allocator_s() -> None:
+    """docs/sea.md: the lost wrench direction of two_thruster_failure (T7, T8 failed) is the
+    one the allocator reports for that fault set, to the printed digits."""
+    import msvctl
+
+    sc = msvctl.load_scenario("two_thruster_failure")
+    lost = msvctl.Allocator(sc.nominal_vehicle()).set_faults([6, 7])
+    assert lost.lost_dof == 1
+    v = lost.directions[0] * np.sign(lost.directions[0][5])  # the sign is arbitrary
+    assert np.all(np.abs(v[[0, 2, 3, 4]]) < 1e-9), v  # only sway and yaw enter it
+    phrase = f"{v[1]:.3f} sway + {v[5]:.3f} yaw"
+    assert phrase in _page("sea.md"), phrase
+
+
 # ------------------------------------------------------------------ docs/theory.md
 
 
