@@ -172,8 +172,8 @@ MUTATIONS: tuple[Mutation, ...] = (
     Mutation(
         "alloc-never-release",
         "c_src/alloc/lean.inc",
-        "            if (pick == NM) {\n                *its = it + 1u;",
-        "            if (1) {\n                *its = it + 1u;",
+        "            if (pick == NM) {\n                if (tiny) {",
+        "            if (1) {\n                if (tiny) {",
         1,
         "a thruster clamped at a limit is never released (the old heuristic) (lean_level)",
         first=("test_prop_alloc_optimal.py",),
