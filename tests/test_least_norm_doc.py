@@ -50,7 +50,7 @@ def test_least_norm_paragraph_worst_cases_match_the_results() -> None:
     para = " ".join(doc[start:doc.index("\n#", start + 1)].split())
     d, f = res["double"], res["float"]
     for phrase in (f"(the worst {d['worst_relative_excess']:.2g} above)",
-                   f"(the worst {f['worst_relative_excess']:.0f} times the least norm)",
+                   f"(the worst {f['worst_relative_excess']:.1e} above)".replace("e-0", "e-"),
                    f"tolerance of median {f['median_derived_tolerance']:.1e}, at most "
                    f"{f['max_derived_tolerance']:.1e})".replace("e-0", "e-")):  # fmt: skip
         assert phrase in para, phrase
