@@ -346,6 +346,13 @@ def judge(pr: Problems, precision: str, vehicle: msvctl.Vehicle,
     lam = multipliers(A, data["W"], data["lo"], data["hi"], t_opt)
     tol = np.maximum(REL, (its + 1) * norm_tolerance(A, lam, t_opt, n_opt, eps))
     s = sat
+    # the wrench's error in EPS of its sums (the arithmetic's reach), and the excess of the
+    # optimum itself rounded to this precision (the representation's): float's limit is the
+    # first, not the second
+    sums = np.abs(A * T[:, None, :]).sum(axis=2).max(axis=1)
+    werr = np.abs(y_al - y_opt).max(axis=1) / (eps * np.maximum(sums, 1e-300))
+    t_round = np.clip(_rounded(t_opt, precision), data["lo"], data["hi"])
+    rel_round = ((data["W"] * t_round * t_round).sum(axis=1) - n_opt) / n_opt
     above = s & (rel > REL)
     above_tol = s & (rel > tol)
     worst = int(np.argmax(np.where(s, rel, -np.inf)))
@@ -356,6 +363,8 @@ def judge(pr: Problems, precision: str, vehicle: msvctl.Vehicle,
         "worst_relative_excess": float(rel[worst]),
         "median_derived_tolerance": float(np.median(tol[s])),
         "max_derived_tolerance": float(tol[s].max()),
+        "wrench_error_eps_sums": [float(v) for v in np.percentile(werr[s], [50, 99, 100])],
+        "rounded_optimum_worst_excess": float(rel_round[s].max()),
         "solve_s": round(t1 - t0, 1), "judge_s": round(t2 - t1, 1),
         "failing": [_case(pr, k, float(rel[k]), bool(wrench_bad[k]))
                     for k in np.flatnonzero(above_tol | (s & wrench_bad))[:50]],
@@ -395,6 +404,14 @@ def main(argv: list[str] | None = None) -> int:
             "problems_drawn", "saturated", "above_rel_1e-6", "above_derived_tolerance",
             "wrench_not_optimal", "solve_s", "judge_s")}
         tot["worst_relative_excess"] = max(p["worst_relative_excess"] for p in parts)
+        tot["rounded_optimum_worst_excess"] = max(p["rounded_optimum_worst_excess"]
+                                                  for p in parts)
+        # (percentiles of the batches: the median of their medians and 99th percentiles,
+        # the largest maximum)
+        we = np.array([p["wrench_error_eps_sums"] for p in parts])
+        tot["wrench_error_eps_sums"] = {"p50": float(np.median(we[:, 0])),
+                                        "p99": float(np.median(we[:, 1])),
+                                        "max": float(we[:, 2].max())}
         tot["max_derived_tolerance"] = max(p["max_derived_tolerance"] for p in parts)
         tot["median_derived_tolerance"] = float(np.median([p["median_derived_tolerance"]
                                                            for p in parts]))

@@ -339,7 +339,7 @@ static void lean_polish(const lean_prob *prob, msv_real *T, const msv_real *dlt,
  * was formed from: |d s_j| <= gamma_n a_j (a_j = sum_k |B_jk T_k|), then two products, a
  * difference and a product by S_j, and six products summed: with gamma_k <= k EPS / 2,
  * |d m_i| <= (n + 8) EPS / 2 c_i sum_j |B_ji| (S_j^2 (a_j + |tau_j|) + |r_j|), and
- * e_i = 2 (NM + 8) EPS c_i sum_j |B_ji| q_j is twice that. The bound whose multiplier
+ * e_i = (NM + 8) EPS c_i sum_j |B_ji| q_j is twice that. The bound whose multiplier
  * is most negative beyond its e_i is returned (NM: none; the level is then stationary).
  * r: lean_level's residual, already multiplied by S.
  */
@@ -367,7 +367,7 @@ static MSV_NOINLINE unsigned lean_doubt(const lean_prob *prob, const msv_real *T
         }
         v *= prob->c[i];
         v = (lo_set & (1u << i)) ? v : -v;
-        e *= MSV_R(2) * (MSV_R(NM) + MSV_R(8)) * MSV_EPS * prob->c[i];
+        e *= (MSV_R(NM) + MSV_R(8)) * MSV_EPS * prob->c[i];
         if (v < -e && v < best) {
             best = v;
             pick = i;
