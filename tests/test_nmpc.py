@@ -223,3 +223,18 @@ def test_nmpc_keeps_thrust_limits_and_faults(casadi: None) -> None:
     out = ctrl.step(eta, np.zeros(6), eta_r, eta_dot_r, eta_ddot_r)
     assert out.thrust[0] == 0.0 and not out.sat_mask & 1
     assert np.all(out.thrust <= veh.thrust_max) and np.all(out.thrust >= veh.thrust_min)
+
+
+def test_nlp_size_is_docs_nmpc_figure(casadi: None) -> None:
+    """docs/nmpc.md's "812 variables, 492 equality constraints" is the size of the NLP the
+    controller builds for `paper` (N = Tp / h shooting intervals: 12 (N + 1) states and
+    n N thrusts; 12 (N + 1) equalities: the initial state and N interval ends)."""
+    from msvctl.control.factory import controller_for
+
+    ctrl = controller_for(_paper(), "nmpc")
+    solver = ctrl._prob.solver  # type: ignore[attr-defined]
+    nx, ng = int(solver.size1_in("x0")), int(solver.size1_in("lbg"))
+    N, n = ctrl.N, ctrl.n_thrusters  # type: ignore[attr-defined]
+    assert (nx, ng) == (12 * (N + 1) + n * N, 12 * (N + 1))
+    doc = " ".join((Path(__file__).resolve().parents[1] / "docs" / "nmpc.md").read_text().split())
+    assert f"{nx} variables, {ng} equality constraints" in doc
