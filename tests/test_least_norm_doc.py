@@ -51,6 +51,10 @@ def test_least_norm_paragraph_worst_cases_match_the_results() -> None:
     d, f = res["double"], res["float"]
     for phrase in (f"(the worst {d['worst_relative_excess']:.2g} above)",
                    f"(the worst {f['worst_relative_excess']:.1e} above)".replace("e-0", "e-"),
+                   f"rounded to float32 is at most {f['rounded_optimum_worst_excess']:.1e} "
+                   "above the least norm".replace("e-0", "e-"),
+                   f"by a median {f['wrench_error_eps_sums']['p50']:.2f} and a 99th percentile "
+                   f"{f['wrench_error_eps_sums']['p99']:.1f} EPS of the wrench's sums",
                    f"tolerance of median {f['median_derived_tolerance']:.1e}, at most "
                    f"{f['max_derived_tolerance']:.1e})".replace("e-0", "e-")):  # fmt: skip
         assert phrase in para, phrase
