@@ -60,17 +60,16 @@ static MSV_NOINLINE unsigned pchol(msv_real *P, unsigned m, msv_real rel_own, ms
             }
             continue;
         }
+        grow += kg * (own / d);
         d = MSV_SQRT(d);
         Lj[j] = d;
-        d = MSV_R(1) / d; /* its inverse: one division for the column */
-        grow += kg * (own * d * d);
         for (i = j + 1u; i < m; ++i) {
             msv_real *Li = P + TRI(i);
             msv_real s = Li[j];
             for (k = 0; k < j; ++k) {
                 s -= Li[k] * Lj[k];
             }
-            Li[j] = s * d;
+            Li[j] = s / d;
         }
     }
     return dropped;
@@ -100,20 +99,19 @@ static MSV_NOINLINE unsigned pchol6(msv_real *P, msv_real rel_own, msv_real rel_
         P[10] = MSV_R(0);
         P[15] = MSV_R(0);
     } else {
+        grow += kg * (own / d);
         d = MSV_SQRT(d);
         P[0] = d;
-        d = MSV_R(1) / d; /* its inverse: one division for the column */
-        grow += kg * (own * d * d);
         s = P[1];
-        P[1] = s * d;
+        P[1] = s / d;
         s = P[3];
-        P[3] = s * d;
+        P[3] = s / d;
         s = P[6];
-        P[6] = s * d;
+        P[6] = s / d;
         s = P[10];
-        P[10] = s * d;
+        P[10] = s / d;
         s = P[15];
-        P[15] = s * d;
+        P[15] = s / d;
     }
     /* column 1 */
     own = P[2];
@@ -127,22 +125,21 @@ static MSV_NOINLINE unsigned pchol6(msv_real *P, msv_real rel_own, msv_real rel_
         P[11] = MSV_R(0);
         P[16] = MSV_R(0);
     } else {
+        grow += kg * (own / d);
         d = MSV_SQRT(d);
         P[2] = d;
-        d = MSV_R(1) / d; /* its inverse: one division for the column */
-        grow += kg * (own * d * d);
         s = P[4];
         s -= P[3] * P[1];
-        P[4] = s * d;
+        P[4] = s / d;
         s = P[7];
         s -= P[6] * P[1];
-        P[7] = s * d;
+        P[7] = s / d;
         s = P[11];
         s -= P[10] * P[1];
-        P[11] = s * d;
+        P[11] = s / d;
         s = P[16];
         s -= P[15] * P[1];
-        P[16] = s * d;
+        P[16] = s / d;
     }
     /* column 2 */
     own = P[5];
@@ -156,22 +153,21 @@ static MSV_NOINLINE unsigned pchol6(msv_real *P, msv_real rel_own, msv_real rel_
         P[12] = MSV_R(0);
         P[17] = MSV_R(0);
     } else {
+        grow += kg * (own / d);
         d = MSV_SQRT(d);
         P[5] = d;
-        d = MSV_R(1) / d; /* its inverse: one division for the column */
-        grow += kg * (own * d * d);
         s = P[8];
         s -= P[6] * P[3];
         s -= P[7] * P[4];
-        P[8] = s * d;
+        P[8] = s / d;
         s = P[12];
         s -= P[10] * P[3];
         s -= P[11] * P[4];
-        P[12] = s * d;
+        P[12] = s / d;
         s = P[17];
         s -= P[15] * P[3];
         s -= P[16] * P[4];
-        P[17] = s * d;
+        P[17] = s / d;
     }
     /* column 3 */
     own = P[9];
@@ -185,20 +181,19 @@ static MSV_NOINLINE unsigned pchol6(msv_real *P, msv_real rel_own, msv_real rel_
         P[13] = MSV_R(0);
         P[18] = MSV_R(0);
     } else {
+        grow += kg * (own / d);
         d = MSV_SQRT(d);
         P[9] = d;
-        d = MSV_R(1) / d; /* its inverse: one division for the column */
-        grow += kg * (own * d * d);
         s = P[13];
         s -= P[10] * P[6];
         s -= P[11] * P[7];
         s -= P[12] * P[8];
-        P[13] = s * d;
+        P[13] = s / d;
         s = P[18];
         s -= P[15] * P[6];
         s -= P[16] * P[7];
         s -= P[17] * P[8];
-        P[18] = s * d;
+        P[18] = s / d;
     }
     /* column 4 */
     own = P[14];
@@ -212,16 +207,15 @@ static MSV_NOINLINE unsigned pchol6(msv_real *P, msv_real rel_own, msv_real rel_
         P[14] = MSV_R(0);
         P[19] = MSV_R(0);
     } else {
+        grow += kg * (own / d);
         d = MSV_SQRT(d);
         P[14] = d;
-        d = MSV_R(1) / d; /* its inverse: one division for the column */
-        grow += kg * (own * d * d);
         s = P[19];
         s -= P[15] * P[10];
         s -= P[16] * P[11];
         s -= P[17] * P[12];
         s -= P[18] * P[13];
-        P[19] = s * d;
+        P[19] = s / d;
     }
     /* column 5 */
     own = P[20];

@@ -341,30 +341,43 @@ static void lean_polish(const lean_prob *prob, msv_real *T, const msv_real *dlt,
  * |d m_i| <= (n + 8) EPS / 2 c_i sum_j |B_ji| (S_j^2 (a_j + |tau_j|) + |r_j|), and
  * e_i = (NM + 8) EPS c_i sum_j |B_ji| q_j is twice that. The bound whose multiplier
  * is most negative beyond its e_i is returned (NM: none; the level is then stationary).
- * r: lean_level's residual, already multiplied by S.
+ * r: lean_level's residual, already multiplied by S. A call with a step budget does not
+ * take this test (lean_level): its cost (about 450 M4F instructions) would raise the
+ * budget's worst step above 10,000 (firmware/budgets.toml) on `noisy_sensors`, and a
+ * budgeted solve is the best point its iterations reach, not the optimum.
  */
 static MSV_NOINLINE unsigned lean_doubt(const lean_prob *prob, const msv_real *T,
                                         const msv_real r[6], unsigned cand, unsigned lo_set)
 {
     const msv_alloc *a = prob->r.a;
-    const msv_real *S = a->wrench_weight;
-    msv_real q[6], best = MSV_R(0);
-    unsigned i, j, m, pick = NM;
-    for (j = 0; j < 6u; ++j) {
-        msv_real s = MSV_R(0);
-        for (m = prob->r.healthy; m != 0u; m &= m - 1u) {
-            i = LOW_BIT(m);
-            s += MSV_FABS(a->B[j][i] * T[i]);
-        }
-        q[j] = S[j] * S[j] * (s + MSV_FABS(prob->tau[j])) + MSV_FABS(r[j]);
+    const msv_real *B = &a->B[0][0], *S = a->wrench_weight, *tau = prob->tau;
+    msv_real s0 = 0, s1 = 0, s2 = 0, s3 = 0, s4 = 0, s5 = 0, q0, q1, q2, q3, q4, q5;
+    msv_real best = MSV_R(0);
+    unsigned m, pick = NM;
+    /* a_j = sum_k |B_jk| |T_k| (|B_jk T_k| exactly), one pass over the thrusters */
+    for (m = prob->r.healthy; m != 0u; m &= m - 1u) {
+        const unsigned i = LOW_BIT(m);
+        const msv_real t = MSV_FABS(T[i]);
+        s0 += MSV_FABS(B[i]) * t;
+        s1 += MSV_FABS(B[NM + i]) * t;
+        s2 += MSV_FABS(B[2u * NM + i]) * t;
+        s3 += MSV_FABS(B[3u * NM + i]) * t;
+        s4 += MSV_FABS(B[4u * NM + i]) * t;
+        s5 += MSV_FABS(B[5u * NM + i]) * t;
     }
+    q0 = S[0] * S[0] * (s0 + MSV_FABS(tau[0])) + MSV_FABS(r[0]);
+    q1 = S[1] * S[1] * (s1 + MSV_FABS(tau[1])) + MSV_FABS(r[1]);
+    q2 = S[2] * S[2] * (s2 + MSV_FABS(tau[2])) + MSV_FABS(r[2]);
+    q3 = S[3] * S[3] * (s3 + MSV_FABS(tau[3])) + MSV_FABS(r[3]);
+    q4 = S[4] * S[4] * (s4 + MSV_FABS(tau[4])) + MSV_FABS(r[4]);
+    q5 = S[5] * S[5] * (s5 + MSV_FABS(tau[5])) + MSV_FABS(r[5]);
     for (m = cand; m != 0u; m &= m - 1u) {
-        msv_real v = MSV_R(0), e = MSV_R(0);
-        i = LOW_BIT(m);
-        for (j = 0; j < 6u; ++j) {
-            v += a->B[j][i] * r[j];
-            e += MSV_FABS(a->B[j][i]) * q[j];
-        }
+        const unsigned i = LOW_BIT(m);
+        const msv_real b0 = B[i], b1 = B[NM + i], b2 = B[2u * NM + i], b3 = B[3u * NM + i],
+                       b4 = B[4u * NM + i], b5 = B[5u * NM + i];
+        msv_real v = b0 * r[0] + b1 * r[1] + b2 * r[2] + b3 * r[3] + b4 * r[4] + b5 * r[5];
+        msv_real e = MSV_FABS(b0) * q0 + MSV_FABS(b1) * q1 + MSV_FABS(b2) * q2 +
+                     MSV_FABS(b3) * q3 + MSV_FABS(b4) * q4 + MSV_FABS(b5) * q5;
         v *= prob->c[i];
         v = (lo_set & (1u << i)) ? v : -v;
         e *= (MSV_R(NM) + MSV_R(8)) * MSV_EPS * prob->c[i];
@@ -512,7 +525,7 @@ static MSV_NOINLINE int lean_level(const lean_prob *prob, msv_real *T, unsigned 
                     doubt |= 1u << i;
                 }
             }
-            if (pick == NM && doubt != 0u) {
+            if (pick == NM && doubt != 0u && !(work->mode & LEAN_BUDGET)) {
                 pick = lean_doubt(prob, T, r, doubt, *lo_set);
                 wrong = (pick == NM) ? 0u : (1u << pick);
             }
