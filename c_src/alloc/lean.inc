@@ -342,9 +342,9 @@ static void lean_polish(const lean_prob *prob, msv_real *T, const msv_real *dlt,
  * e_i = (NM + 8) EPS c_i sum_j |B_ji| q_j is twice that. The bound whose multiplier
  * is most negative beyond its e_i is returned (NM: none; the level is then stationary).
  * r: lean_level's residual, already multiplied by S. A call with a step budget does not
- * take this test (lean_level): its cost (about 450 M4F instructions) would raise the
- * budget's worst step above 10,000 (firmware/budgets.toml) on `noisy_sensors`, and a
- * budgeted solve is the best point its iterations reach, not the optimum.
+ * take this test (lean_level): its cost would raise the budget's worst step on
+ * noisy_sensors above firmware/budgets.toml's bound, and a budgeted solve is the best
+ * point its iterations reach, not the optimum.
  */
 static MSV_NOINLINE unsigned lean_doubt(const lean_prob *prob, const msv_real *T,
                                         const msv_real r[6], unsigned cand, unsigned lo_set)
