@@ -55,7 +55,18 @@ GCOVR_OPTS = ["--exclude-unreachable-branches", "--exclude-throw-branches"]
 
 # Lines allowed to stay uncovered: (file, text on one of the 2 lines above, reason). None
 # now: the defensive re-checks that could never fail were turned into (void) calls.
-UNREACHABLE_LINES: tuple[tuple[str, str, str], ...] = ()
+# (file, anchor, why, span): the anchor's line and the span lines after it are excused
+_GUARD = ("the exit guard of a capped one-level solve that ends worse than its clipped "
+          "start: no known input reaches it since the rank test counts a pivot's own "
+          "rounding (its fuzz case, test_alloc_guard's capped_case, now converges); a guard "
+          "of what the solver's steps cannot lose in exact arithmetic")
+UNREACHABLE_LINES: tuple[tuple[str, str, str, int], ...] = (
+    ("c_src/alloc/box.inc", "static MSV_NOINLINE msv_real wrench_rounding(", _GUARD, 12),
+    ("c_src/alloc/box.inc", "e > rounding_limit(e0, wrench_rounding(a, T))) {", _GUARD, 8),
+    ("c_src/alloc/lean.inc", "if (v < -e && v < best) {",
+     "a doubted multiplier beyond its own rounding bound: float rounding only (the coverage "
+     "build is double; test_alloc_leastnorm's float cases 201 and 289 take it)", 2),
+)
 
 # Both analysers run once per precision (see docs/hardening.md for why not both at once).
 PRECISIONS = [("double", "-UMSV_USE_FLOAT"), ("float", "-DMSV_USE_FLOAT")]
@@ -159,8 +170,9 @@ def test_fuzzer_regression_inputs(fuzzer: Path, name: str) -> None:
 
 
 def _unreachable_reason(rel: str, line: int, src: list[str]) -> str | None:
-    for file, anchor, why in UNREACHABLE_LINES:
-        if file == rel and any(anchor in src[i] for i in range(max(0, line - 3), line - 1)):
+    # line is 1-based: src[line - 1] is the line itself, the anchor at most span above it
+    for file, anchor, why, span in UNREACHABLE_LINES:
+        if file == rel and any(anchor in src[i] for i in range(max(0, line - 1 - span), line)):
             return why
     return None
 

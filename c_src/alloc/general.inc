@@ -318,7 +318,7 @@ static MSV_INLINE unsigned solve_level(const lsq_prob *p, unsigned lmask, unsign
              * kkt_residual; its residual, if any, is a feasible descent direction */
             msv_real *r = dlt; /* the residual r, replaced by the direction -r below */
             msv_real rmax = MSV_R(0), gmax = MSV_R(0), gd = MSV_R(0);
-            msv_real curv = MSV_R(0), f = MSV_R(0), gabs = MSV_R(0);
+            msv_real curv = MSV_R(0), gabs = MSV_R(0);
             int descent;
             const unsigned pos =
                 kkt_general(&p->r, rmask, *lo_set, *hi_set, p->tol_g, buf, r);
@@ -372,7 +372,7 @@ static MSV_INLINE unsigned solve_level(const lsq_prob *p, unsigned lmask, unsign
              * margin), where a floor on cos^2(g, d) of 2e3 EPS (2.4e-4 in float) left
              * T' W T that much above the least norm */
             if (lmask != 0u) {
-                f = (p->wscale * xs) * (p->wscale * xs); /* the wrench's own scale */
+                msv_real f = (p->wscale * xs) * (p->wscale * xs); /* the wrench's own scale */
                 for (j = 0; j < 6; ++j) {
                     f += res[j] * res[j] + ((lmask & (1u << j)) ? p->st[j] * p->st[j] : MSV_R(0));
                 }

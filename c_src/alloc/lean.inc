@@ -407,7 +407,7 @@ static MSV_NOINLINE int lean_level(const lean_prob *prob, msv_real *T, unsigned 
     const msv_alloc *a = prob->r.a;
     msv_real *const r = work->u.l.r, *const dlt = work->u.l.dlt, *const hand = work->u.l.hand;
     unsigned it, i, j, m, no_release = 0u, released = 0u;
-    int free_step = 0, colrank = 0, first = 1, has_ew = 0, tiny = 0;
+    int free_step = 0, colrank = 0, first = 1, has_ew = 0;
     for (it = 0; it < prob->lim; ++it) {
         const unsigned F = *lo_set | *hi_set;
         const unsigned U = prob->r.healthy & ~F;
@@ -488,7 +488,7 @@ static MSV_NOINLINE int lean_level(const lean_prob *prob, msv_real *T, unsigned 
         } else if (U == 0u) {
             colrank = 1; /* (nU is counted only for a step) */
         }
-        tiny = !free_step && nU > 0u; /* dlt holds this iteration's step */
+        const int tiny = !free_step && nU > 0u; /* dlt holds this iteration's step */
         free_step = 0;
         if (!(step > MSV_R(0))) {
             /* stationary on the working set: the multipliers of the fixed bounds are the
