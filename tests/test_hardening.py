@@ -53,9 +53,9 @@ FUZZ_CFLAGS = [
 BRANCH_TARGET = 95.0
 GCOVR_OPTS = ["--exclude-unreachable-branches", "--exclude-throw-branches"]
 
-# Lines allowed to stay uncovered: (file, text on one of the 2 lines above, reason). None
-# now: the defensive re-checks that could never fail were turned into (void) calls.
-# (file, anchor, why, span): the anchor's line and the span lines after it are excused
+# Lines allowed to stay uncovered: (file, anchor, reason, span): the line holding the anchor
+# text and the span lines after it (the defensive re-checks that could never fail were
+# turned into (void) calls; what is left is below, each with its reason).
 _GUARD = ("the exit guard of a capped one-level solve that ends worse than its clipped "
           "start: no known input reaches it since the rank test counts a pivot's own "
           "rounding (its fuzz case, test_alloc_guard's capped_case, now converges); a guard "
