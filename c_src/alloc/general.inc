@@ -200,7 +200,8 @@ static MSV_NOINLINE int step_worsens(const lsq_prob *p, unsigned lmask, unsigned
  * multiplier negative within it. Multiplier i is g_i = sum_j Sb_ji res_j (the level's
  * axes lmask, res_j = sum_k Sb_jk x_k - (S tau)_j in the scaled coordinates); its rounding
  * from the sums it was formed from is at most (n + 8) EPS / 2 sum_j |Sb_ji| q_j,
- * q_j = sum_k |Sb_jk x_k| + |(S tau)_j| + |res_j|, and e_i is twice that. Returns the bound
+ * q_j = sum_k |Sb_jk x_k| + |(S tau)_j| + |res_j|, and e_i is four times that (lean_doubt
+ * takes twice). Returns the bound
  * whose multiplier is most negative beyond its e_i (NM: none).
  */
 static MSV_NOINLINE unsigned level_doubt(const lsq_prob *p, unsigned lmask, const msv_real *x,
@@ -532,9 +533,9 @@ static MSV_NOINLINE void general_prob(const msv_alloc *a, const msv_real tau[6],
     solve_tolerances(a, healthy, tau, scale, p->c, &t);
     p->tol_x = t.tol_x;
     p->scale = t.scale;
+    p->wscale = t.wscale;
     p->tol_g = t.tol_g;
     p->tol_n = t.tol_n;
-    p->wscale = t.wscale;
     p->max_iter = a->max_iter;
 }
 
