@@ -176,17 +176,30 @@ static MSV_NOINLINE int step_worsens(const lsq_prob *p, unsigned lmask, unsigned
     level_residual(p, x, ALL_AXES, r1);
     for (lev = 0; lev < p->r.a->n_levels; ++lev) {
         const unsigned lev_mask = p->r.a->level_mask[lev];
-        msv_real e0 = MSV_R(0), e1 = MSV_R(0), sc;
+        msv_real e0 = MSV_R(0), e1 = MSV_R(0), sc = MSV_R(0), dl;
         if ((lev_mask & rmask) != lev_mask && lev_mask != lmask) {
             continue; /* neither an earlier level nor this one */
         }
+        /* in units of the level's largest residual (a level of 1e20 N squares beyond
+         * float's range: inf > inf + sc would pass any step) */
         for (j = 0; j < 6; ++j) {
             if (lev_mask & (1u << j)) {
-                e0 += r0[j] * r0[j];
-                e1 += r1[j] * r1[j];
+                sc = (MSV_FABS(r0[j]) > sc) ? MSV_FABS(r0[j]) : sc;
+                sc = (MSV_FABS(r1[j]) > sc) ? MSV_FABS(r1[j]) : sc;
             }
         }
-        sc = MSV_R(2) * MSV_SQRT(e0) * del + del * del + MSV_R(1e3) * MSV_EPS * e0;
+        if (!(sc > MSV_R(0))) {
+            continue; /* the level exact at both points */
+        }
+        sc = MSV_R(1) / sc;
+        for (j = 0; j < 6; ++j) {
+            if (lev_mask & (1u << j)) {
+                e0 += (r0[j] * sc) * (r0[j] * sc);
+                e1 += (r1[j] * sc) * (r1[j] * sc);
+            }
+        }
+        dl = del * sc;
+        sc = MSV_R(2) * MSV_SQRT(e0) * dl + dl * dl + MSV_R(1e3) * MSV_EPS * e0;
         if (e1 > e0 + sc) {
             return 1;
         }
@@ -195,46 +208,90 @@ static MSV_NOINLINE int step_worsens(const lsq_prob *p, unsigned lmask, unsigned
 }
 
 /*
+ * The rounding of a wrench level's multipliers g_i = sum_j Sb_ji res_j (the level's axes
+ * lmask, res_j = sum_k Sb_jk d_k - (S tau)_j, d_k = x_k / c_k the scaled coordinates, as
+ * level_residual and solve_level form them): res_j is a sum of n products and a
+ * difference, |d res_j| <= gamma_(n+1) (a_j + |(S tau)_j|), a_j = sum_k |Sb_jk d_k|; then
+ * six products summed, so with gamma_k <= k EPS / 2,
+ * |d g_i| <= (n + 8) EPS / 2 sum_j |Sb_ji| q_j, q_j = a_j + |(S tau)_j| + |res_j|, and
+ * e_i = 2 (NM + 8) EPS sum_j |Sb_ji| q_j is twice that. q: q_j (0 off lmask).
+ */
+static void level_sums(const lsq_prob *p, unsigned lmask, const msv_real *x,
+                       const msv_real res[6], msv_real q[6])
+{
+    unsigned i, j;
+    for (j = 0; j < 6u; ++j) {
+        msv_real s = MSV_R(0);
+        if (lmask & (1u << j)) {
+            for (i = 0; i < p->r.n; ++i) {
+                s += MSV_FABS(sb_at(&p->r, j, i) * (x[i] / p->r.c[i]));
+            }
+            s += MSV_FABS(p->st[j]) + MSV_FABS(res[j]);
+        }
+        q[j] = s;
+    }
+}
+
+/* e_i of level_sums' bound, from its q */
+static msv_real grad_err(const lsq_prob *p, const msv_real q[6], unsigned i)
+{
+    msv_real e = MSV_R(0);
+    unsigned j;
+    for (j = 0; j < 6u; ++j) {
+        e += MSV_FABS(sb_at(&p->r, j, i)) * q[j];
+    }
+    return e * (MSV_R(2) * (MSV_R(NM) + MSV_R(8)) * MSV_EPS);
+}
+
+/*
  * The first level's multipliers when the coarse test leaves a doubt (as lean_doubt for
  * the one-level solver): no bound released beyond tol_g, and some releasable bound's
- * multiplier negative within it. Multiplier i is g_i = sum_j Sb_ji res_j (the level's
- * axes lmask, res_j = sum_k Sb_jk x_k - (S tau)_j in the scaled coordinates); its rounding
- * from the sums it was formed from is at most (n + 8) EPS / 2 sum_j |Sb_ji| q_j,
- * q_j = sum_k |Sb_jk x_k| + |(S tau)_j| + |res_j|, and e_i is twice that. Returns the bound
- * whose multiplier is most negative beyond its e_i (NM: none).
+ * multiplier negative within it. Each multiplier gets its own rounding bound e_i
+ * (level_sums). Returns the bound whose multiplier is most negative beyond its e_i (NM:
+ * none).
  */
 static MSV_NOINLINE unsigned level_doubt(const lsq_prob *p, unsigned lmask, const msv_real *x,
                                          const msv_real res[6], const msv_real *g,
                                          unsigned cand, unsigned lo_set)
 {
     msv_real q[6], best = MSV_R(0);
-    unsigned i, j, pick = NM;
-    for (j = 0; j < 6u; ++j) {
-        msv_real s = MSV_R(0);
-        if (lmask & (1u << j)) {
-            for (i = 0; i < p->r.n; ++i) {
-                s += MSV_FABS(sb_at(&p->r, j, i) * x[i]);
-            }
-            s += MSV_FABS(p->st[j]) + MSV_FABS(res[j]);
-        }
-        q[j] = s;
-    }
+    unsigned i, pick = NM;
+    level_sums(p, lmask, x, res, q);
     for (i = 0; i < p->r.n; ++i) {
-        msv_real v, e = MSV_R(0);
+        msv_real v;
         if (!(cand & (1u << i))) {
             continue;
         }
-        for (j = 0; j < 6u; ++j) {
-            e += MSV_FABS(sb_at(&p->r, j, i)) * q[j];
-        }
-        e *= MSV_R(2) * (MSV_R(NM) + MSV_R(8)) * MSV_EPS;
         v = (lo_set & (1u << i)) ? g[i] : -g[i];
-        if (v < -e && v < best) {
+        if (v < -grad_err(p, q, i) && v < best) {
             best = v;
             pick = i;
         }
     }
     return pick;
+}
+
+/*
+ * 1 when the direction d (scaled coordinates) descends a wrench level beyond rounding:
+ * the computed g'd = gd is within gamma_n sum_i |g_i d_i| (n products summed; gabs that
+ * sum) of the product of the computed g with d, and the computed g within e_i of the
+ * true one (level_sums), so g'd < 0 is proved when
+ * -gd > 2 NM EPS gabs + sum_i e_i |d_i| (a 2x margin on gamma_n). This replaces a floor on
+ * cos^2(g, d) of 2e3 EPS against the wrench's whole scale (2.4e-4 in float), which ended a
+ * later level 5.6 % off its optimum (a descent of g'd = -375 with every product of one
+ * sign, against a floor of 1,760 in gd's units).
+ */
+static MSV_NOINLINE int level_descends(const lsq_prob *p, unsigned lmask, const msv_real *x,
+                                       const msv_real res[6], const msv_real *d, msv_real gd,
+                                       msv_real gabs)
+{
+    msv_real q[6], err = MSV_R(2) * MSV_R(NM) * MSV_EPS * gabs;
+    unsigned i;
+    level_sums(p, lmask, x, res, q);
+    for (i = 0; i < p->r.n; ++i) {
+        err += grad_err(p, q, i) * MSV_FABS(d[i]);
+    }
+    return -gd > err;
 }
 
 /*
@@ -318,7 +375,7 @@ static MSV_INLINE unsigned solve_level(const lsq_prob *p, unsigned lmask, unsign
              * kkt_residual; its residual, if any, is a feasible descent direction */
             msv_real *r = dlt; /* the residual r, replaced by the direction -r below */
             msv_real rmax = MSV_R(0), gmax = MSV_R(0), gd = MSV_R(0);
-            msv_real curv = MSV_R(0), f = MSV_R(0), gabs = MSV_R(0);
+            msv_real curv = MSV_R(0), gabs = MSV_R(0);
             int descent;
             const unsigned pos =
                 kkt_general(&p->r, rmask, *lo_set, *hi_set, p->tol_g, buf, r);
@@ -365,21 +422,14 @@ static MSV_INLINE unsigned solve_level(const lsq_prob *p, unsigned lmask, unsign
                     curv += dlt[i] * dlt[i];
                 }
             }
-            /* a descent only beyond rounding: on a wrench level, the decrease the direction
-             * promises against the objective's rounding (f: the level's objective and the
-             * wrench's own scale); on the least norm, g'd negative beyond its own rounding
-             * (n products summed: at most n EPS / 2 of sum |g_i d_i|, 2 NM EPS with a
-             * margin), where a floor on cos^2(g, d) of 2e3 EPS (2.4e-4 in float) left
-             * T' W T that much above the least norm */
-            if (lmask != 0u) {
-                f = (p->wscale * xs) * (p->wscale * xs); /* the wrench's own scale */
-                for (j = 0; j < 6; ++j) {
-                    f += res[j] * res[j] + ((lmask & (1u << j)) ? p->st[j] * p->st[j] : MSV_R(0));
-                }
-                descent = (gd * gd > MSV_R(2e3) * MSV_EPS * f * curv);
-            } else {
-                descent = (-gd > MSV_R(2) * MSV_R(NM) * MSV_EPS * gabs);
-            }
+            /* a descent only beyond rounding: g'd negative beyond its own rounding (n
+             * products summed: at most n EPS / 2 of sum |g_i d_i|, 2 NM EPS with a margin)
+             * and, on a wrench level, beyond that of the multipliers g (level_descends);
+             * on the least norm g = W^1/2 T is exact to one rounding of each entry. A
+             * floor on cos^2(g, d) of 2e3 EPS (2.4e-4 in float) instead left T' W T that
+             * much above the least norm, and a wrench level 5.6 % off its optimum */
+            descent = (lmask != 0u) ? level_descends(p, lmask, x, res, dlt, gd, gabs)
+                                    : (-gd > MSV_R(2) * MSV_R(NM) * MSV_EPS * gabs);
             if (!(gd < MSV_R(0)) || !(curv > MSV_R(0)) || !descent) {
                 *sat |= pos;
                 return it + 1u;
@@ -455,14 +505,6 @@ static MSV_INLINE unsigned solve_level(const lsq_prob *p, unsigned lmask, unsign
                 }
             }
         }
-        if (step_worsens(p, lmask, rmask, x_old, x)) {
-            /* the earlier levels' wrench must hold and this level's objective may not
-             * grow: a step that fails came from a rank decision at the edge of working
-             * precision (near-singular free columns), and is undone; the level ends at
-             * the last good point */
-            msv_copy(x, x_old, p->r.n);
-            return it + 1u;
-        }
         if (block != NM) {
             if (p->r.c[block] * dlt[block] > MSV_R(0)) {
                 x[block] = p->hi[block];
@@ -489,6 +531,20 @@ static MSV_INLINE unsigned solve_level(const lsq_prob *p, unsigned lmask, unsign
                     }
                 }
             }
+        }
+        /* the point as it now stands, the bounds just fixed included (a tie is fixed
+         * within tol_x xs of its bound, and with a bound of 1e30 N that is 1.2e26 N in
+         * float: a thruster at 5e19 N was fixed at its other bound of -873 N, which lost
+         * the first level's wrench after the step had been judged) */
+        if (step_worsens(p, lmask, rmask, x_old, x)) {
+            /* the earlier levels' wrench must hold and this level's objective may not
+             * grow: a step that fails came from a rank decision at the edge of working
+             * precision (near-singular free columns), and is undone with the bounds it
+             * fixed (all in U); the level ends at the last good point */
+            msv_copy(x, x_old, p->r.n);
+            *lo_set &= ~U;
+            *hi_set &= ~U;
+            return it + 1u;
         }
         if (kkt_step && !(alpha * step > MSV_R(64) * p->tol_x * xs)) {
             return it + 1u; /* the descent direction is blocked at once: optimal to precision */

@@ -347,29 +347,4 @@ static inline int exact_sweep_ok(const msv_alloc *a, const msv_alloc_out *o,
     return 0;
 }
 
-/*
- * The float build's known failure of the certificate (issue 18), now one case of the
- * general (priority) path: a later priority level stops with its wrench off the optimum
- * (test_alloc_lean case 24: 5.6 % below the least norm of the optimum), because its
- * descent test keeps a floor on cos^2(g, d) of 2e3 EPS (2.4e-4 in float) against the
- * level's objective; a rounding test of g'd there (as the least norm has) fixes the case
- * but lets the priority exit guard's fuzz case (test_alloc_guard, a 1e30 N limit) end
- * worse than clipping, so it is not taken yet. The one-level path's cases that were
- * listed here pass (lean_doubt, the pivot's rounding in the rank test, lean_polish).
- * Skipped in float only, until that is fixed.
- */
-static inline int exact_float_known(unsigned k, const unsigned *known, unsigned n_known)
-{
-    unsigned i;
-    if (sizeof(msv_real) != sizeof(float)) {
-        return 0;
-    }
-    for (i = 0; i < n_known; ++i) {
-        if (known[i] == k) {
-            return 1;
-        }
-    }
-    return 0;
-}
-
 #endif /* MSVCTL_TEST_ALLOC_EXACT_H */

@@ -67,17 +67,13 @@ static void lean_case(unsigned k, double amp, sweep_stats *st)
     {
         /* the exact optimum (alloc_exact.h): the wrench y* and the least norm N*, T* */
         double lo[MSV_MAX_THRUSTERS], hi[MSV_MAX_THRUSTERS], rel1 = 0.0, rel2 = 0.0;
-        /* (case 24: the general path's two-level result in float, 5.6 % below N* with its
-         * wrench off the band: a later level's descent test, alloc_exact.h) */
-        static const unsigned float_known[] = {24u};
-        const int known = exact_float_known(k, float_known, 1u);
         for (i = 0; i < v.n_thrusters; ++i) {
             lo[i] = (faults & (1u << i)) ? 0.0 : (double)v.thrust_min[i];
             hi[i] = (faults & (1u << i)) ? 0.0 : (double)v.thrust_max[i];
             CHECK((double)o1.thrust[i] >= lo[i] && (double)o1.thrust[i] <= hi[i]);
         }
         /* (every case in optimised builds, one in EXACT_STRIDE in unoptimised ones) */
-        const int cert = !known && k % EXACT_STRIDE == 0u;
+        const int cert = k % EXACT_STRIDE == 0u;
         const double d = 256.0 * TEST_EPS * exact_wsum(&one, lo, hi); /* exact_band */
         if (cert) {
             exact_least_norm(&one, lo, hi, tau, &x);
