@@ -375,16 +375,27 @@ static MSV_INLINE unsigned solve_level(const lsq_prob *p, unsigned lmask, unsign
              * kkt_residual; its residual, if any, is a feasible descent direction */
             msv_real *r = dlt; /* the residual r, replaced by the direction -r below */
             msv_real rmax = MSV_R(0), gmax = MSV_R(0), gd = MSV_R(0);
-            msv_real curv = MSV_R(0), gabs = MSV_R(0);
+            msv_real curv = MSV_R(0), gabs = MSV_R(0), noise;
+            unsigned pos;
             int descent;
-            const unsigned pos =
-                kkt_general(&p->r, rmask, *lo_set, *hi_set, p->tol_g, buf, r);
             for (i = 0; i < p->r.n; ++i) {
-                rmax = (MSV_FABS(r[i]) > rmax) ? MSV_FABS(r[i]) : rmax;
                 gmax = (MSV_FABS(g[i]) > gmax) ? MSV_FABS(g[i]) : gmax;
             }
-            /* a residual at the rounding level of the projected gradient proves nothing */
-            if (!(rmax > MSV_R(64) * MSV_EPS * (MSV_R(1) + (msv_real)p->r.n) * gmax)) {
+            /* the rounding level of the projected gradient: a residual below it proves
+             * nothing. It is also the NNLS's tolerance (when below tol_g, the a priori
+             * bound of a multiplier's rounding over the whole box): a bound whose w is
+             * positive beyond it must join the passive set, or r keeps an outward part
+             * there that the direction below drops, and -r with it dropped need not descend
+             * (float: w = 0.44 under tol_g = 0.9 left a direction with g'd = +127, the
+             * level 1.2 % off its optimum). A smaller tolerance only brings the NNLS
+             * nearer its exact minimum, which proves optimality only when it is zero */
+            noise = MSV_R(64) * MSV_EPS * (MSV_R(1) + (msv_real)p->r.n) * gmax;
+            pos = kkt_general(&p->r, rmask, *lo_set, *hi_set,
+                              (noise < p->tol_g) ? noise : p->tol_g, buf, r);
+            for (i = 0; i < p->r.n; ++i) {
+                rmax = (MSV_FABS(r[i]) > rmax) ? MSV_FABS(r[i]) : rmax;
+            }
+            if (!(rmax > noise)) {
                 *sat |= pos;
                 return it + 1u;
             }
@@ -546,7 +557,7 @@ static MSV_INLINE unsigned solve_level(const lsq_prob *p, unsigned lmask, unsign
             *hi_set &= ~U;
             return it + 1u;
         }
-        if (kkt_step && !(alpha * step > MSV_R(64) * p->tol_x * xs)) {
+        if (kkt_step && !(alpha * step > p->tol_x * xs)) {
             return it + 1u; /* the descent direction is blocked at once: optimal to precision */
         }
         if (alpha * step > MSV_R(64) * p->tol_x * xs) {

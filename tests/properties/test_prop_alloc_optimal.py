@@ -200,16 +200,7 @@ def test_unsaturated_is_the_pseudo_inverse_bit_for_bit(p) -> None:  # type: igno
     assert np.array_equal(r.thrust, f.thrust)
 
 
-# the float build's priority solver: its second level is not optimal on simple inputs (the
-# first found: the surge level alone, tau = (0, 300, 0, 0, 300, 0), a box of +-100 N, a KKT
-# residual of 19 against 0.7): a defect of the general path in float, reported under
-# issue 18, not hidden; strict, so this marker fails once it is fixed
-FLOAT_PRIORITY = pytest.param("float", marks=pytest.mark.xfail(
-    strict=True, reason="issue 18: the float priority solver's later level is not optimal "
-    "(its descent test's cos^2 floor of 2e3 EPS; tests/c/alloc_exact.h)"))
-
-
-@pytest.mark.parametrize("precision", ["double", FLOAT_PRIORITY])
+@pytest.mark.parametrize("precision", PRECISIONS)
 @settings(max_examples=n_examples(40))
 @given(p=problems(), first=st.sets(st.integers(0, 5), min_size=1, max_size=4))
 def test_priority_axes_served_first(p, first, precision) -> None:  # type: ignore[no-untyped-def]
