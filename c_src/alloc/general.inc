@@ -401,20 +401,58 @@ static MSV_INLINE unsigned solve_level(const lsq_prob *p, unsigned lmask, unsign
             }
             released = 0u;
             for (i = 0; i < p->r.n; ++i) {
-                /* a fixed thruster moves with the direction when it points inwards by more
-                 * than sqrt(EPS) of the direction (exactly it never points out; below that
-                 * its share of the descent is nothing, and its rounding would only move the
-                 * earlier levels' wrench) */
+                /* a fixed thruster moves with the direction when it points inwards beyond
+                 * r's rounding level (exactly it never points out). A larger cut breaks the
+                 * direction: r keeps the earlier levels' wrench only with all its entries,
+                 * and one dropped moves that wrench by its share at first order (float: a
+                 * cut of sqrt(EPS) rmax = 14.78 dropped an inward 14.77 that balanced a
+                 * free thruster's surge, the step lost the first level and the second
+                 * ended there, 2.4 % off its optimum) */
                 const msv_real ri = r[i];
                 const msv_real inward = (*lo_set & (1u << i)) ? -ri : ri;
                 dlt[i] = -ri;
                 if (F & p->r.healthy & (1u << i)) {
-                    if (inward > MSV_SQRT(MSV_EPS) * rmax) {
+                    if (inward > noise) {
                         released |= 1u << i;
                     } else {
                         dlt[i] = MSV_R(0);
                     }
                 }
+            }
+            /* r = g - E nu - K' y is a small difference of large terms: its component
+             * along the earlier levels' rows K is rounding of |g| (EPS gmax |K|, 800 times
+             * |r| EPS |K| in a double case), and a long step along it moved their wrench
+             * by 1.0 of step_worsens' allowance (256 EPS of the point's sums), which ended
+             * the level off its optimum. Projected once more onto the directions that
+             * keep that wrench and move only the free and released thrusters (x_old:
+             * scratch until the step), that component is rounding of |d| instead (and the
+             * entries dropped above are accounted for); kept when no released thruster
+             * turns outwards */
+            null_apply(&p->r, U | released, rmask, dlt, x_old);
+            {
+                int flips = 0;
+                for (i = 0; i < p->r.n; ++i) {
+                    if (released & (1u << i)) {
+                        flips |= (*lo_set & (1u << i)) ? !(x_old[i] > MSV_R(0))
+                                                       : !(x_old[i] < MSV_R(0));
+                    }
+                }
+                if (!flips) {
+                    /* and a direction that the projection leaves at the rounding level
+                     * was rounding along K (r just above it, 3.3e-11 against 3.26e-11,
+                     * projected to 3e-14: steps of 1e-8 N then cycled to the bound) */
+                    msv_copy(dlt, x_old, p->r.n);
+                    rmax = MSV_R(0);
+                    for (i = 0; i < p->r.n; ++i) {
+                        rmax = (MSV_FABS(dlt[i]) > rmax) ? MSV_FABS(dlt[i]) : rmax;
+                    }
+                    if (!(rmax > noise)) {
+                        *sat |= pos;
+                        return it + 1u;
+                    }
+                }
+            }
+            for (i = 0; i < p->r.n; ++i) {
                 gd += g[i] * dlt[i];
                 gabs += MSV_FABS(g[i] * dlt[i]);
             }
@@ -530,16 +568,27 @@ static MSV_INLINE unsigned solve_level(const lsq_prob *p, unsigned lmask, unsign
                 no_release |= 1u << block;
             }
             /* thrusters that reached a bound in the same step (ties) are fixed with it, so
-             * that no free thruster sits on a bound */
+             * that no free thruster sits on a bound. A tie is a ratio equal to the block's
+             * to rounding: a_i = (b_i - x_i) / m_i (m_i the move per unit alpha) within
+             * EPS |a_i| of alpha leaves x_i + alpha m_i, itself formed to
+             * EPS / 2 (|x_i| + |alpha m_i|), within 2 EPS (|x_i| + |b_i|) of b_i; 8 EPS is a
+             * 4x margin. (The thrust scale's tol_x xs instead fixed a thruster 0.0375 N
+             * from its bound in float, which moved an earlier level's wrench by first
+             * order, and one at 5e19 N at -873 N under a 1e30 N limit) */
             for (i = 0; i < p->r.n; ++i) {
-                if ((U & (1u << i)) && i != block) {
-                    if (x[i] >= p->hi[i] - p->tol_x * xs && p->r.c[i] * dlt[i] > MSV_R(0)) {
-                        x[i] = p->hi[i];
-                        *hi_set |= 1u << i;
-                    } else if (x[i] <= p->lo[i] + p->tol_x * xs && p->r.c[i] * dlt[i] < MSV_R(0)) {
-                        x[i] = p->lo[i];
-                        *lo_set |= 1u << i;
-                    }
+                const msv_real m = p->r.c[i] * dlt[i];
+                if (!(U & (1u << i)) || i == block) {
+                    continue;
+                }
+                if (m > MSV_R(0) && x[i] >= p->hi[i] - MSV_R(8) * MSV_EPS *
+                                                  (MSV_FABS(x_old[i]) + MSV_FABS(p->hi[i]))) {
+                    x[i] = p->hi[i];
+                    *hi_set |= 1u << i;
+                } else if (m < MSV_R(0) && x[i] <= p->lo[i] + MSV_R(8) * MSV_EPS *
+                                                         (MSV_FABS(x_old[i]) +
+                                                          MSV_FABS(p->lo[i]))) {
+                    x[i] = p->lo[i];
+                    *lo_set |= 1u << i;
                 }
             }
         }
@@ -557,8 +606,13 @@ static MSV_INLINE unsigned solve_level(const lsq_prob *p, unsigned lmask, unsign
             *hi_set &= ~U;
             return it + 1u;
         }
-        if (kkt_step && !(alpha * step > p->tol_x * xs)) {
-            return it + 1u; /* the descent direction is blocked at once: optimal to precision */
+        /* a descent whose line minimum is a rounding away: optimal to precision. One
+         * blocked at once goes on: the bound that blocked it is fixed now and the next KKT
+         * test holds it (a free thruster at its bound, such as a one-way thruster at 0,
+         * blocks a direction whose entry there is rounding that points out; ending there
+         * left a level 2 % off its optimum in float) */
+        if (kkt_step && block == NM && !(alpha * step > p->tol_x * xs)) {
+            return it + 1u;
         }
         if (alpha * step > MSV_R(64) * p->tol_x * xs) {
             /* a real move (not the rounding drift of a degenerate vertex): released
