@@ -358,16 +358,19 @@ static MSV_INLINE unsigned solve_level(const lsq_prob *p, unsigned lmask, unsign
                 step = MSV_R(0);
             }
         }
+        /* Only those two make a step nothing. The first step on a new working set is a
+         * solve of its own, however short: it is not rounding of the last one, and the
+         * multipliers are the gradient at the face's minimiser only once it is taken (a
+         * floor of tol_x of the thrust scale, 0.12 N in float, left x 0.085 N from it,
+         * and the level released the wrong bound and ended with |res| 45 for 21.5). A
+         * short full step that is rounding after all is taken once: the next is stalled */
         if (stalled) {
             step = MSV_R(0);
         }
-        /* the step's rounding level grows with the thrusts themselves */
+        /* the thrust scale of the tests below grows with the thrusts themselves */
         xs = p->scale;
         for (i = 0; i < p->r.n; ++i) {
             xs = (MSV_FABS(x[i]) > xs) ? MSV_FABS(x[i]) : xs;
-        }
-        if (!(step > p->tol_x * xs)) {
-            step = MSV_R(0);
         }
         if (!(step > MSV_R(0)) && rmask != 0u) {
             /* stationary, with the earlier levels' wrench held: the multipliers may be
