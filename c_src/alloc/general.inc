@@ -156,10 +156,14 @@ static MSV_NOINLINE unsigned kkt_general(const lsq_rows *p, unsigned rmask, unsi
  * that does not descend). Each level is tested on its own (a level may not pay for a
  * later one). The wrench's rounding in a step along an exact null
  * direction is about del = 256 EPS max_j sum_i |Sb_ji d_i|, which moves |r|^2 by
- * 2 |r| del + del^2.
+ * 2 |r| del + del^2. steps: the steps from x_old to x (1 for one step; the exit guard
+ * judges a whole solve, whose steps may each move the wrench by their del: its allowance
+ * is steps del, where one del returned the clipped start for a yaw level 7.9e-10 N m
+ * off after twelve steps, each within its own).
  */
 static MSV_NOINLINE int step_worsens(const lsq_prob *p, unsigned lmask, unsigned rmask,
-                                     const msv_real *x_old, const msv_real *x)
+                                     const msv_real *x_old, const msv_real *x,
+                                     unsigned steps)
 {
     msv_real r0[6], r1[6], wabs = MSV_R(0), del;
     unsigned i, j, lev;
@@ -171,7 +175,7 @@ static MSV_NOINLINE int step_worsens(const lsq_prob *p, unsigned lmask, unsigned
         }
         wabs = (t > wabs) ? t : wabs;
     }
-    del = MSV_R(256) * MSV_EPS * wabs;
+    del = MSV_R(256) * MSV_EPS * wabs * (msv_real)steps;
     level_residual(p, x_old, ALL_AXES, r0);
     level_residual(p, x, ALL_AXES, r1);
     for (lev = 0; lev < p->r.a->n_levels; ++lev) {
@@ -599,7 +603,7 @@ static MSV_INLINE unsigned solve_level(const lsq_prob *p, unsigned lmask, unsign
          * within tol_x xs of its bound, and with a bound of 1e30 N that is 1.2e26 N in
          * float: a thruster at 5e19 N was fixed at its other bound of -873 N, which lost
          * the first level's wrench after the step had been judged) */
-        if (step_worsens(p, lmask, rmask, x_old, x)) {
+        if (step_worsens(p, lmask, rmask, x_old, x, 1u)) {
             /* the earlier levels' wrench must hold and this level's objective may not
              * grow: a step that fails came from a rank decision at the edge of working
              * precision (near-singular free columns), and is undone with the bounds it
@@ -668,15 +672,16 @@ static MSV_NOINLINE void general_prob(const msv_alloc *a, const msv_real tau[6],
  * objective, but rounding tests scaled by an absurd bound (a thrust limit of 1e157 N: its
  * steps look like rounding) can still let the first level end worse than it started; then
  * the clipped start is the answer. That start (the T this solve began from) is formed
- * again here.
+ * again here. steps: the solve's iterations and one, a bound of its steps.
  */
 static MSV_NOINLINE void general_guard(const msv_alloc *a, const msv_real tau[6],
-                                       const lsq_prob *p, alloc_box *box, msv_real *T)
+                                       const lsq_prob *p, alloc_box *box, msv_real *T,
+                                       unsigned steps)
 {
     msv_real T0[NM];
     unsigned lo0, hi0;
     clipped_start(a, tau, box, T0, &lo0, &hi0);
-    if (step_worsens(p, a->level_mask[0], 0u, T0, T)) {
+    if (step_worsens(p, a->level_mask[0], 0u, T0, T, steps)) {
         msv_copy(T, T0, a->n);
         box->lo_set = lo0;
         box->hi_set = hi0;
@@ -692,7 +697,7 @@ static MSV_NOINLINE void general_solve(const msv_alloc *a, const msv_real tau[6]
     unsigned *const lo_set = &box->lo_set, *const hi_set = &box->hi_set, *const sat = &box->sat;
     const msv_real scale = box->scale;
     lsq_prob p;
-    unsigned l, r = 0u;
+    unsigned l, r = 0u, its = 0u;
     int capped = 0;
     general_prob(a, tau, lo, hi, scale, &p);
     /* the priority levels, then the least norm (one call: solve_level is inlined here) */
@@ -703,11 +708,11 @@ static MSV_NOINLINE void general_solve(const msv_alloc *a, const msv_real tau[6]
         if (norm) {
             p.tol_g = p.tol_n;
         }
-        out->iterations += solve_level(&p, lm, norm ? ALL_AXES : r, T, lo_set, hi_set, &s,
-                                       &capped);
+        its += solve_level(&p, lm, norm ? ALL_AXES : r, T, lo_set, hi_set, &s, &capped);
         *sat |= norm ? 0u : s;
         r |= lm;
     }
+    out->iterations += its;
     out->capped |= capped;
-    general_guard(a, tau, &p, box, T);
+    general_guard(a, tau, &p, box, T, its + 1u);
 }
