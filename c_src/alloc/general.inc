@@ -388,38 +388,44 @@ static MSV_INLINE unsigned solve_level(const lsq_prob *p, unsigned lmask, unsign
             for (i = 0; i < p->r.n; ++i) {
                 gmax = (MSV_FABS(g[i]) > gmax) ? MSV_FABS(g[i]) : gmax;
             }
-            /* the rounding level of the projected gradient: a residual below it proves
-             * nothing. It is also the NNLS's tolerance (when below tol_g, the a priori
-             * bound of a multiplier's rounding over the whole box): a bound whose w is
-             * positive beyond it must join the passive set, or r keeps an outward part
-             * there that the direction below drops, and -r with it dropped need not descend
-             * (float: w = 0.44 under tol_g = 0.9 left a direction with g'd = +127, the
-             * level 1.2 % off its optimum). A smaller tolerance only brings the NNLS
-             * nearer its exact minimum, which proves optimality only when it is zero */
+            /* the rounding level of the projected gradient: a direction below it proves
+             * nothing (tested with the descent below). It is also the NNLS's tolerance
+             * when below tol_g (the a priori bound of a multiplier's rounding over the
+             * whole box): a bound whose w is positive beyond it must join the passive
+             * set, or r keeps an outward part there that the direction below drops, and
+             * -r with it dropped need not descend (float: w = 0.44 under tol_g = 0.9 left a
+             * direction with g'd = +127, and the level ended with a KKT residual of 4.6
+             * against the property's 4.0). A smaller tolerance only brings the NNLS nearer
+             * its exact minimum, which proves optimality only when it is zero */
             noise = MSV_R(64) * MSV_EPS * (MSV_R(1) + (msv_real)p->r.n) * gmax;
             pos = kkt_general(&p->r, rmask, *lo_set, *hi_set,
                               (noise < p->tol_g) ? noise : p->tol_g, buf, r);
+            /* r is 0 where nu > 0 (matched) and formed from g elsewhere: its rounding
+             * level is that of those entries of g only (a fixed thruster's multiplier of
+             * 5e5 against 3e4 elsewhere made the level 35 in float, above an inward 31.6
+             * that had to move) */
+            gmax = MSV_R(0);
             for (i = 0; i < p->r.n; ++i) {
-                rmax = (MSV_FABS(r[i]) > rmax) ? MSV_FABS(r[i]) : rmax;
+                if ((p->r.healthy & (1u << i)) && !(x_old[i] > MSV_R(0))) {
+                    gmax = (MSV_FABS(g[i]) > gmax) ? MSV_FABS(g[i]) : gmax;
+                }
             }
-            if (!(rmax > noise)) {
-                *sat |= pos;
-                return it + 1u;
-            }
+            noise = MSV_R(64) * MSV_EPS * (MSV_R(1) + (msv_real)p->r.n) * gmax;
             released = 0u;
             for (i = 0; i < p->r.n; ++i) {
                 /* a fixed thruster moves with the direction when it points inwards beyond
-                 * r's rounding level (exactly it never points out). A larger cut breaks the
-                 * direction: r keeps the earlier levels' wrench only with all its entries,
-                 * and one dropped moves that wrench by its share at first order (float: a
-                 * cut of sqrt(EPS) rmax = 14.78 dropped an inward 14.77 that balanced a
-                 * free thruster's surge, the step lost the first level and the second
-                 * ended there, 2.4 % off its optimum) */
+                 * r's rounding level (exactly it never points out; no_release: one that
+                 * blocked such a direction at once). A larger cut breaks the direction: r
+                 * keeps the earlier levels' wrench only with all its entries, and one
+                 * dropped moves that wrench by its share at first order (float: a cut of
+                 * sqrt(EPS) rmax = 14.78 dropped an inward 14.77 that balanced a free
+                 * thruster's surge; the step lost the first level and the second ended
+                 * there, 2.4 % off its optimum) */
                 const msv_real ri = r[i];
                 const msv_real inward = (*lo_set & (1u << i)) ? -ri : ri;
                 dlt[i] = -ri;
                 if (F & p->r.healthy & (1u << i)) {
-                    if (inward > noise) {
+                    if (inward > noise && !(no_release & (1u << i))) {
                         released |= 1u << i;
                     } else {
                         dlt[i] = MSV_R(0);
@@ -429,37 +435,18 @@ static MSV_INLINE unsigned solve_level(const lsq_prob *p, unsigned lmask, unsign
             /* r = g - E nu - K' y is a small difference of large terms: its component
              * along the earlier levels' rows K is rounding of |g| (EPS gmax |K|, 800 times
              * |r| EPS |K| in a double case), and a long step along it moved their wrench
-             * by 1.0 of step_worsens' allowance (256 EPS of the point's sums), which ended
-             * the level off its optimum. Projected once more onto the directions that
-             * keep that wrench and move only the free and released thrusters (x_old:
-             * scratch until the step), that component is rounding of |d| instead (and the
-             * entries dropped above are accounted for); kept when no released thruster
-             * turns outwards */
-            null_apply(&p->r, U | released, rmask, dlt, x_old);
-            {
-                int flips = 0;
-                for (i = 0; i < p->r.n; ++i) {
-                    if (released & (1u << i)) {
-                        flips |= (*lo_set & (1u << i)) ? !(x_old[i] > MSV_R(0))
-                                                       : !(x_old[i] < MSV_R(0));
-                    }
-                }
-                if (!flips) {
-                    /* and a direction that the projection leaves at the rounding level
-                     * was rounding along K (r just above it, 3.3e-11 against 3.26e-11,
-                     * projected to 3e-14: steps of 1e-8 N then cycled to the bound) */
-                    msv_copy(dlt, x_old, p->r.n);
-                    rmax = MSV_R(0);
-                    for (i = 0; i < p->r.n; ++i) {
-                        rmax = (MSV_FABS(dlt[i]) > rmax) ? MSV_FABS(dlt[i]) : rmax;
-                    }
-                    if (!(rmax > noise)) {
-                        *sat |= pos;
-                        return it + 1u;
-                    }
-                }
-            }
+             * by 1.03 times step_worsens' allowance (256 EPS of the point's sums), which
+             * ended the level off its optimum. Projected once more onto the directions
+             * that keep that wrench and move only the free and released thrusters, that
+             * component is rounding of |d| instead (and the entries dropped above are
+             * accounted for). A released thruster the projection turns outwards blocks
+             * the step at once and is kept fixed (no_release); a direction it leaves at
+             * the rounding level was rounding along K, and proves nothing (r 3.3e-11
+             * against a level of 3.26e-11, projected to 3e-14: steps of 1e-8 N then went
+             * on to the iteration bound) */
+            null_apply(&p->r, U | released, rmask, dlt, dlt);
             for (i = 0; i < p->r.n; ++i) {
+                rmax = (MSV_FABS(dlt[i]) > rmax) ? MSV_FABS(dlt[i]) : rmax;
                 gd += g[i] * dlt[i];
                 gabs += MSV_FABS(g[i] * dlt[i]);
             }
@@ -486,7 +473,7 @@ static MSV_INLINE unsigned solve_level(const lsq_prob *p, unsigned lmask, unsign
              * much above the least norm, and a wrench level 5.6 % off its optimum */
             descent = (lmask != 0u) ? level_descends(p, lmask, x, res, dlt, gd, gabs)
                                     : (-gd > MSV_R(2) * MSV_R(NM) * MSV_EPS * gabs);
-            if (!(gd < MSV_R(0)) || !(curv > MSV_R(0)) || !descent) {
+            if (!(rmax > noise) || !(gd < MSV_R(0)) || !(curv > MSV_R(0)) || !descent) {
                 *sat |= pos;
                 return it + 1u;
             }
