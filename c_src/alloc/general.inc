@@ -237,7 +237,7 @@ static void level_sums(const lsq_prob *p, unsigned lmask, const msv_real *x,
 }
 
 /* e_i of level_sums' bound, from its q */
-static msv_real grad_err(const lsq_prob *p, const msv_real q[6], unsigned i)
+static MSV_NOINLINE msv_real grad_err(const lsq_prob *p, const msv_real q[6], unsigned i)
 {
     msv_real e = MSV_R(0);
     unsigned j;
