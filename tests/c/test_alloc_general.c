@@ -4,10 +4,10 @@
  * failed thrusters at zero, the budget kept, and every level no worse than the clipped
  * lexicographic pseudo-inverse it starts from on the first level (the active set never
  * increases a level's objective and later levels hold the earlier ones' wrench). The extra
- * seeds take the rarer paths of the later levels (thrusters reaching a bound in the same
- * step; a degenerate-vertex descent blocked at once). The lean path is cross-checked
- * against this solver in test_alloc_lean.c; the oracle comparison (scipy) is in
- * tests/properties/test_prop_alloc_optimal.py.
+ * seeds take the rarer paths of the later levels (a thruster reaching its bound in the
+ * same step as the blocking one; a degenerate-vertex descent that ends at once). The lean
+ * path is cross-checked against this solver in test_alloc_lean.c; the oracle comparison
+ * (scipy) is in tests/properties/test_prop_alloc_optimal.py.
  */
 #include "alloc_check.h"
 #include "test_vehicle.h"
@@ -115,10 +115,11 @@ static unsigned general_case(unsigned k)
 
 static void test_general_sweep(void)
 {
-    /* 400 cases, and the seeds that take the rarer paths of the later levels: 558 (double:
-     * thrusters reaching their upper and lower bounds in the same step, and a
-     * degenerate-vertex descent blocked at once), 919 and 1086 (the same in float) */
-    static const unsigned extra[] = {558u, 919u, 1086u};
+    /* 400 cases, and the seeds that take the rarer paths of the later levels: 980 (a
+     * thruster reaching its upper bound in the same step as the blocking one, both
+     * builds) and 28584 (double: a degenerate-vertex descent whose line minimum is a
+     * rounding away) */
+    static const unsigned extra[] = {980u, 28584u};
     unsigned k, it, n_iter_max = 0u;
     for (k = 0; k < 400u; ++k) {
         it = general_case(k);

@@ -3,10 +3,13 @@
  * method, the first priority level never ends worse than the clipped pseudo-inverse it
  * starts from (alloc.h). The case is the one the long fuzz run found (fuzz/fuzz_ctrl.c,
  * msv_alloc_run_warm called directly): one thruster whose upper limit is astronomically
- * large makes the thrust scale of the solver's rounding tests that large, so its steps on
- * the first level (heave, roll) look like rounding and the levels after it undo that
- * level's wrench; the guard returns the clipped start instead. In float the bound and the
- * wrench are scaled into float's range.
+ * large (1e157 N) made the thrust scale of the solver's rounding tests that large, so its
+ * steps on the first level (heave, roll) looked like rounding and the levels after it
+ * undid that level's wrench (fixing ties within the thrust scale's tolerance, and in float
+ * squaring residuals beyond float's range); the guard returned the clipped start. Those
+ * causes are fixed (c_src/alloc/general.inc) and the case stays a check of the promise; in
+ * float the bound and the wrench are scaled into float's range. The guard itself is
+ * reached by lateral_case, in float.
  *
  * The lean path's guard of a capped solve (capped_case): a later fuzz run found a budget
  * stopping the one-level solve after a step that raised its objective (thruster 3's
@@ -47,39 +50,31 @@ static void layout(msv_vehicle *v, const double pos[8][3], const double dir[8][3
     }
 }
 
-static void guard_case(double big, double heave)
+/* the allocator of v with the axis priorities prio and the clipping one, on tau: the thrust
+ * in the box and the first level (its axes mask0) never worse than clipping */
+static void guard_run(const msv_vehicle *v, const unsigned prio[6], const msv_real tau[6],
+                      unsigned mask0)
 {
-    msv_vehicle v;
     msv_alloc a, c;
     msv_alloc_config cfg;
     msv_alloc_out out, clip;
-    const unsigned prio[6] = {1u, 1u, 0u, 0u, 2u, 1u};
-    msv_real tau[6];
     unsigned i, j;
     double e_out, e_clip, w = 0.0;
-    layout(&v, POS, DIR);
-    v.thrust_max[1] = R(big);
     (void)msv_alloc_config_default(&cfg);
     for (j = 0; j < 6u; ++j) {
         cfg.priority[j] = prio[j];
     }
-    tau[0] = R(0);
-    tau[1] = R(0);
-    tau[2] = R(heave);
-    tau[3] = R(-9.7657740138857107e-05);
-    tau[4] = R(4000);
-    tau[5] = R(2749.9809262226295);
-    CHECK_STATUS(msv_alloc_init(&a, &v, &cfg), MSV_OK);
-    CHECK(a.n_levels == 3u && a.level_mask[0] == 0x0Cu);
+    CHECK_STATUS(msv_alloc_init(&a, v, &cfg), MSV_OK);
+    CHECK(a.n_levels == 3u && a.level_mask[0] == mask0);
     cfg.method = MSV_ALLOC_CLIP;
-    CHECK_STATUS(msv_alloc_init(&c, &v, &cfg), MSV_OK);
+    CHECK_STATUS(msv_alloc_init(&c, v, &cfg), MSV_OK);
     CHECK_STATUS(msv_alloc_run(&a, tau, &out), MSV_OK);
     CHECK_STATUS(msv_alloc_run(&c, tau, &clip), MSV_OK);
     for (i = 0; i < 8u; ++i) {
-        CHECK(out.thrust[i] >= v.thrust_min[i] && out.thrust[i] <= v.thrust_max[i]);
+        CHECK(out.thrust[i] >= v->thrust_min[i] && out.thrust[i] <= v->thrust_max[i]);
     }
-    e_out = level_err2(&a, out.thrust, tau, a.level_mask[0]);
-    e_clip = level_err2(&a, clip.thrust, tau, a.level_mask[0]);
+    e_out = level_err2(&a, out.thrust, tau, mask0);
+    e_clip = level_err2(&a, clip.thrust, tau, mask0);
     for (j = 0; j < 6u; ++j) {
         double m = fabs((double)tau[j]);
         for (i = 0; i < 8u; ++i) {
@@ -90,9 +85,49 @@ static void guard_case(double big, double heave)
     /* never worse than clipping on the first level, to the rounding of the wrench */
     CHECK(e_out <= e_clip + 1e3 * TEST_EPS * w * (sqrt(e_clip) + w));
 #ifdef GUARD_DEBUG
-    printf("big %g heave %g: e_out %.6g e_clip %.6g its %u\n", big, heave, e_out, e_clip,
-           out.iterations);
+    printf("e_out %.6g e_clip %.6g its %u\n", e_out, e_clip, out.iterations);
 #endif
+}
+
+static void guard_case(double big, double heave)
+{
+    msv_vehicle v;
+    const unsigned prio[6] = {1u, 1u, 0u, 0u, 2u, 1u};
+    msv_real tau[6];
+    layout(&v, POS, DIR);
+    v.thrust_max[1] = R(big);
+    tau[0] = R(0);
+    tau[1] = R(0);
+    tau[2] = R(heave);
+    tau[3] = R(-9.7657740138857107e-05);
+    tau[4] = R(4000);
+    tau[5] = R(2749.9809262226295);
+    guard_run(&v, prio, tau, 0x0Cu);
+}
+
+/*
+ * The lateral pair T7, T8 with limits of 1.37e25 N (up for T7, down for T8): their roll
+ * arms differ by 8e-4 of themselves, so in float, with T6 free beside them, the roll row is
+ * a combination of the heave and sway rows to the rank test (a squared sine of about 1e-8,
+ * under RANK_OWN = 1e-5). The second level moves the pair 4.9e6 N apart and the third
+ * brings it back along that dropped direction, losing 1,203 N m of the first level's roll
+ * within that step's rounding allowance (256 EPS of sums of 2.75e7: 840 N m); the exit
+ * guard, whose allowance is the end's and the start's sums (6,561), returns the clipped
+ * start. In double the rows are independent and the solve ends below clipping. Found by a
+ * random search of guard_case's layout.
+ */
+static void lateral_case(void)
+{
+    msv_vehicle v;
+    const unsigned prio[6] = {1u, 1u, 0u, 0u, 0u, 2u};
+    msv_real tau[6] = {0};
+    layout(&v, POS, DIR);
+    v.thrust_max[6] = R(1.3698446083550433e+25);
+    v.thrust_min[7] = R(-1.3698446083550433e+25);
+    tau[2] = R(1777.1129150390625);
+    tau[3] = R(3350.45947265625);
+    tau[4] = R(2056.430908203125);
+    guard_run(&v, prio, tau, 0x1Cu);
 }
 
 /* the fuzz case, in double (its direction does not fit in float) */
@@ -175,5 +210,6 @@ int main(void)
     }
     guard_case(1e30, 1.4197686712037329e+20);
     guard_case(1e20, 1.4e12);
+    lateral_case();
     return check_report("test_alloc_guard");
 }
