@@ -282,8 +282,9 @@ static MSV_NOINLINE unsigned level_doubt(const lsq_prob *p, unsigned lmask, cons
  * true one (level_sums), so g'd < 0 is proved when
  * -gd > 2 NM EPS gabs + sum_i e_i |d_i| (a 2x margin on gamma_n). This replaces a floor on
  * cos^2(g, d) of 2e3 EPS against the wrench's whole scale (2.4e-4 in float), which ended a
- * later level 5.6 % off its optimum (a descent of g'd = -375 with every product of one
- * sign, against a floor of 1,760 in gd's units).
+ * later level off its optimum (a descent of g'd = -375 with every product of one sign,
+ * against a floor of 1,760 in gd's units; test_alloc_lean case 24 ended with T' W T 5.6 %
+ * below the least norm and its wrench off).
  */
 static MSV_NOINLINE int level_descends(const lsq_prob *p, unsigned lmask, const msv_real *x,
                                        const msv_real res[6], const msv_real *d, msv_real gd,
@@ -362,12 +363,13 @@ static MSV_INLINE unsigned solve_level(const lsq_prob *p, unsigned lmask, unsign
                 step = MSV_R(0);
             }
         }
-        /* Only those two make a step nothing. The first step on a new working set is a
-         * solve of its own, however short: it is not rounding of the last one, and the
-         * multipliers are the gradient at the face's minimiser only once it is taken (a
-         * floor of tol_x of the thrust scale, 0.12 N in float, left x 0.085 N from it,
-         * and the level released the wrong bound and ended with |res| 45 for 21.5). A
-         * short full step that is rounding after all is taken once: the next is stalled */
+        /* Only those two (no move, or the step after a full one) make a step nothing.
+         * The first step on a new working set is a solve of its own, however short: it is
+         * not rounding of the last one, and the multipliers are the gradient at the
+         * face's minimiser only once it is taken (a floor of tol_x of the thrust scale,
+         * 0.12 N in float, left x 0.085 N from it, and the level released the wrong bound
+         * and ended with |res| 45 for 21.5). A short full step that is rounding after all
+         * is taken once: the next is stalled */
         if (stalled) {
             step = MSV_R(0);
         }
@@ -420,7 +422,7 @@ static MSV_INLINE unsigned solve_level(const lsq_prob *p, unsigned lmask, unsign
                  * dropped moves that wrench by its share at first order (float: a cut of
                  * sqrt(EPS) rmax = 14.78 dropped an inward 14.77 that balanced a free
                  * thruster's surge; the step lost the first level and the second ended
-                 * there, 2.4 % off its optimum) */
+                 * there, its |res| 2.4 % above its optimum) */
                 const msv_real ri = r[i];
                 const msv_real inward = (*lo_set & (1u << i)) ? -ri : ri;
                 dlt[i] = -ri;
@@ -470,7 +472,7 @@ static MSV_INLINE unsigned solve_level(const lsq_prob *p, unsigned lmask, unsign
              * and, on a wrench level, beyond that of the multipliers g (level_descends);
              * on the least norm g = W^1/2 T is exact to one rounding of each entry. A
              * floor on cos^2(g, d) of 2e3 EPS (2.4e-4 in float) instead left T' W T that
-             * much above the least norm, and a wrench level 5.6 % off its optimum */
+             * much above the least norm, and a wrench level off its optimum */
             descent = (lmask != 0u) ? level_descends(p, lmask, x, res, dlt, gd, gabs)
                                     : (-gd > MSV_R(2) * MSV_R(NM) * MSV_EPS * gabs);
             if (!(rmax > noise) || !(gd < MSV_R(0)) || !(curv > MSV_R(0)) || !descent) {
@@ -586,10 +588,10 @@ static MSV_INLINE unsigned solve_level(const lsq_prob *p, unsigned lmask, unsign
                 }
             }
         }
-        /* the point as it now stands, the bounds just fixed included (a tie is fixed
-         * within tol_x xs of its bound, and with a bound of 1e30 N that is 1.2e26 N in
-         * float: a thruster at 5e19 N was fixed at its other bound of -873 N, which lost
-         * the first level's wrench after the step had been judged) */
+        /* the point as it now stands, the ties just fixed included (fixing one moves x:
+         * with the thrust scale's tie tolerance a thruster at 5e19 N under a 1e30 N limit
+         * was fixed at its other bound of -873 N after the step had been judged, and the
+         * first level's wrench was lost) */
         if (step_worsens(p, lmask, rmask, x_old, x, 1u)) {
             /* the earlier levels' wrench must hold and this level's objective may not
              * grow: a step that fails came from a rank decision at the edge of working
@@ -604,7 +606,7 @@ static MSV_INLINE unsigned solve_level(const lsq_prob *p, unsigned lmask, unsign
          * blocked at once goes on: the bound that blocked it is fixed now and the next KKT
          * test holds it (a free thruster at its bound, such as a one-way thruster at 0,
          * blocks a direction whose entry there is rounding that points out; ending there
-         * left a level 2 % off its optimum in float) */
+         * left a level's objective 2 % above its optimum in float) */
         if (kkt_step && block == NM && !(alpha * step > p->tol_x * xs)) {
             return it + 1u;
         }
@@ -656,9 +658,10 @@ static MSV_NOINLINE void general_prob(const msv_alloc *a, const msv_real tau[6],
 /*
  * The exit guard of "never worse than clipping" (general_solve's end, in a frame of its
  * own): every step is checked against the earlier levels' wrench and its own level's
- * objective, but rounding tests scaled by an absurd bound (a thrust limit of 1e157 N: its
- * steps look like rounding) can still let the first level end worse than it started; then
- * the clipped start is the answer. That start (the T this solve began from) is formed
+ * objective, each within the rounding of its own points, and steps through huge thrusts
+ * (limits of 1.37e25 N and a rank drop in float: test_alloc_guard's lateral_case) can
+ * still let the first level end worse than it started within allowances far above the
+ * end's; then the clipped start is the answer. That start (the T this solve began from) is formed
  * again here. steps: the solve's iterations and one, a bound of its steps.
  */
 static MSV_NOINLINE void general_guard(const msv_alloc *a, const msv_real tau[6],
