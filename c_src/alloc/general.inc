@@ -187,22 +187,21 @@ static MSV_NOINLINE int step_worsens(const lsq_prob *p, unsigned lmask, unsigned
         /* in units of the level's largest residual (a level of 1e20 N squares beyond
          * float's range: inf > inf + sc would pass any step) */
         for (j = 0; j < 6; ++j) {
-            if (lev_mask & (1u << j)) {
-                sc = (MSV_FABS(r0[j]) > sc) ? MSV_FABS(r0[j]) : sc;
-                sc = (MSV_FABS(r1[j]) > sc) ? MSV_FABS(r1[j]) : sc;
-            }
+            const msv_real a = MSV_FABS(r0[j]), b = MSV_FABS(r1[j]);
+            const msv_real t = (a > b) ? a : b;
+            sc = ((lev_mask & (1u << j)) && t > sc) ? t : sc;
         }
         if (!(sc > MSV_R(0))) {
             continue; /* the level exact at both points */
         }
-        sc = MSV_R(1) / sc;
         for (j = 0; j < 6; ++j) {
             if (lev_mask & (1u << j)) {
-                e0 += (r0[j] * sc) * (r0[j] * sc);
-                e1 += (r1[j] * sc) * (r1[j] * sc);
+                const msv_real a = r0[j] / sc, b = r1[j] / sc;
+                e0 += a * a;
+                e1 += b * b;
             }
         }
-        dl = del * sc;
+        dl = del / sc;
         sc = MSV_R(2) * MSV_SQRT(e0) * dl + dl * dl + MSV_R(1e3) * MSV_EPS * e0;
         if (e1 > e0 + sc) {
             return 1;
@@ -212,62 +211,57 @@ static MSV_NOINLINE int step_worsens(const lsq_prob *p, unsigned lmask, unsigned
 }
 
 /*
- * The rounding of a wrench level's multipliers g_i = sum_j Sb_ji res_j (the level's axes
- * lmask, res_j = sum_k Sb_jk d_k - (S tau)_j, d_k = x_k / c_k the scaled coordinates, as
- * level_residual and solve_level form them): res_j is a sum of n products and a
- * difference, |d res_j| <= gamma_(n+1) (a_j + |(S tau)_j|), a_j = sum_k |Sb_jk d_k|; then
- * six products summed, so with gamma_k <= k EPS / 2,
- * |d g_i| <= (n + 8) EPS / 2 sum_j |Sb_ji| q_j, q_j = a_j + |(S tau)_j| + |res_j|, and
- * e_i = 2 (NM + 8) EPS sum_j |Sb_ji| q_j is twice that. q: q_j (0 off lmask).
+ * The rounding bound e_i of a wrench level's multiplier g_i = sum_j Sb_ji res_j (the
+ * level's axes lmask, res_j = sum_k Sb_jk d_k - (S tau)_j, d_k = x_k / c_k the scaled
+ * coordinates, as level_residual and solve_level form them; Sb_jk d_k = S_j B_jk x_k):
+ * res_j is a sum of n products and a difference, |d res_j| <= gamma_(n+1) (a_j +
+ * |(S tau)_j|), a_j = |S_j| sum_k |B_jk x_k|; then six products summed, so with
+ * gamma_k <= k EPS / 2, |d g_i| <= (n + 8) EPS / 2 sum_j |Sb_ji| q_j,
+ * q_j = a_j + |(S tau)_j| + |res_j|, and e_i = 2 (NM + 8) EPS c_i sum_j |S_j B_ji| q_j is
+ * twice that (failed thrusters are at 0). The sums are formed again for each i (6 n^2
+ * terms, for the doubted multipliers and a later level's descent test only: flash, not
+ * time, is short on the M4F).
  */
-static void level_sums(const lsq_prob *p, unsigned lmask, const msv_real *x,
-                       const msv_real res[6], msv_real q[6])
+static MSV_NOINLINE msv_real grad_err(const lsq_prob *p, unsigned lmask, const msv_real *x,
+                                      const msv_real res[6], unsigned i)
 {
-    unsigned i, j;
-    for (j = 0; j < 6u; ++j) {
-        msv_real s = MSV_R(0);
-        if (lmask & (1u << j)) {
-            for (i = 0; i < p->r.n; ++i) {
-                s += MSV_FABS(sb_at(&p->r, j, i) * (x[i] / p->r.c[i]));
-            }
-            s += MSV_FABS(p->st[j]) + MSV_FABS(res[j]);
-        }
-        q[j] = s;
-    }
-}
-
-/* e_i of level_sums' bound, from its q */
-static MSV_NOINLINE msv_real grad_err(const lsq_prob *p, const msv_real q[6], unsigned i)
-{
+    const msv_real *const S = p->r.a->wrench_weight;
     msv_real e = MSV_R(0);
-    unsigned j;
+    unsigned j, k;
     for (j = 0; j < 6u; ++j) {
-        e += MSV_FABS(sb_at(&p->r, j, i)) * q[j];
+        msv_real q = MSV_R(0);
+        if (!(lmask & (1u << j))) {
+            continue;
+        }
+        for (k = 0; k < p->r.n; ++k) {
+            q += MSV_FABS(p->r.a->B[j][k] * x[k]);
+        }
+        q = MSV_FABS(S[j]) * q + MSV_FABS(p->st[j]) + MSV_FABS(res[j]);
+        e += MSV_FABS(S[j] * p->r.a->B[j][i]) * q;
     }
-    return e * (MSV_R(2) * (MSV_R(NM) + MSV_R(8)) * MSV_EPS);
+    return e * p->r.c[i] * (MSV_R(2) * (MSV_R(NM) + MSV_R(8)) * MSV_EPS);
 }
 
 /*
  * The first level's multipliers when the coarse test leaves a doubt (as lean_doubt for
  * the one-level solver): no bound released beyond tol_g, and some releasable bound's
  * multiplier negative within it. Each multiplier gets its own rounding bound e_i
- * (level_sums). Returns the bound whose multiplier is most negative beyond its e_i (NM:
+ * (grad_err). Returns the bound whose multiplier is most negative beyond its e_i (NM:
  * none).
  */
 static MSV_NOINLINE unsigned level_doubt(const lsq_prob *p, unsigned lmask, const msv_real *x,
                                          const msv_real res[6], const msv_real *g,
                                          unsigned cand, unsigned lo_set)
 {
-    msv_real q[6], best = MSV_R(0);
+    msv_real best = MSV_R(0);
     unsigned i, pick = NM;
-    level_sums(p, lmask, x, res, q);
     for (i = 0; i < p->r.n; ++i) {
         msv_real v;
         if (!(cand & (1u << i))) {
             continue;
         }
         v = (lo_set & (1u << i)) ? g[i] : -g[i];
-        if (v < -grad_err(p, q, i) && v < best) {
+        if (v < -grad_err(p, lmask, x, res, i) && v < best) {
             best = v;
             pick = i;
         }
@@ -279,7 +273,7 @@ static MSV_NOINLINE unsigned level_doubt(const lsq_prob *p, unsigned lmask, cons
  * 1 when the direction d (scaled coordinates) descends a wrench level beyond rounding:
  * the computed g'd = gd is within gamma_n sum_i |g_i d_i| (n products summed; gabs that
  * sum) of the product of the computed g with d, and the computed g within e_i of the
- * true one (level_sums), so g'd < 0 is proved when
+ * true one (grad_err), so g'd < 0 is proved when
  * -gd > 2 NM EPS gabs + sum_i e_i |d_i| (a 2x margin on gamma_n). This replaces a floor on
  * cos^2(g, d) of 2e3 EPS against the wrench's whole scale (2.4e-4 in float), which ended a
  * later level off its optimum (a descent of g'd = -375 with every product of one sign,
@@ -290,11 +284,10 @@ static MSV_NOINLINE int level_descends(const lsq_prob *p, unsigned lmask, const 
                                        const msv_real res[6], const msv_real *d, msv_real gd,
                                        msv_real gabs)
 {
-    msv_real q[6], err = MSV_R(2) * MSV_R(NM) * MSV_EPS * gabs;
+    msv_real err = MSV_R(2) * MSV_R(NM) * MSV_EPS * gabs;
     unsigned i;
-    level_sums(p, lmask, x, res, q);
     for (i = 0; i < p->r.n; ++i) {
-        err += grad_err(p, q, i) * MSV_FABS(d[i]);
+        err += grad_err(p, lmask, x, res, i) * MSV_FABS(d[i]);
     }
     return -gd > err;
 }
@@ -573,17 +566,16 @@ static MSV_INLINE unsigned solve_level(const lsq_prob *p, unsigned lmask, unsign
              * order, and one at 5e19 N at -873 N under a 1e30 N limit) */
             for (i = 0; i < p->r.n; ++i) {
                 const msv_real m = p->r.c[i] * dlt[i];
-                if (!(U & (1u << i)) || i == block) {
+                const msv_real b = (m > MSV_R(0)) ? p->hi[i] : p->lo[i];
+                if (!(U & (1u << i)) || i == block || m == MSV_R(0) ||
+                    !(MSV_FABS(x[i] - b) <=
+                      MSV_R(8) * MSV_EPS * (MSV_FABS(x_old[i]) + MSV_FABS(b)))) {
                     continue;
                 }
-                if (m > MSV_R(0) && x[i] >= p->hi[i] - MSV_R(8) * MSV_EPS *
-                                                  (MSV_FABS(x_old[i]) + MSV_FABS(p->hi[i]))) {
-                    x[i] = p->hi[i];
+                x[i] = b;
+                if (m > MSV_R(0)) {
                     *hi_set |= 1u << i;
-                } else if (m < MSV_R(0) && x[i] <= p->lo[i] + MSV_R(8) * MSV_EPS *
-                                                         (MSV_FABS(x_old[i]) +
-                                                          MSV_FABS(p->lo[i]))) {
-                    x[i] = p->lo[i];
+                } else {
                     *lo_set |= 1u << i;
                 }
             }
