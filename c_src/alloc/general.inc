@@ -156,10 +156,14 @@ static MSV_NOINLINE unsigned kkt_general(const lsq_rows *p, unsigned rmask, unsi
  * that does not descend). Each level is tested on its own (a level may not pay for a
  * later one). The wrench's rounding in a step along an exact null
  * direction is about del = 256 EPS max_j sum_i |Sb_ji d_i|, which moves |r|^2 by
- * 2 |r| del + del^2.
+ * 2 |r| del + del^2. steps: the steps from x_old to x (1 for one step; the exit guard
+ * judges a whole solve, whose steps may each move the wrench by their del: its allowance
+ * is steps del, where one del returned the clipped start for a yaw level 7.9e-10 N m
+ * off after twelve steps, each within its own).
  */
 static MSV_NOINLINE int step_worsens(const lsq_prob *p, unsigned lmask, unsigned rmask,
-                                     const msv_real *x_old, const msv_real *x)
+                                     const msv_real *x_old, const msv_real *x,
+                                     unsigned steps)
 {
     msv_real r0[6], r1[6], wabs = MSV_R(0), del;
     unsigned i, j, lev;
@@ -171,22 +175,34 @@ static MSV_NOINLINE int step_worsens(const lsq_prob *p, unsigned lmask, unsigned
         }
         wabs = (t > wabs) ? t : wabs;
     }
-    del = MSV_R(256) * MSV_EPS * wabs;
+    del = MSV_R(256) * MSV_EPS * wabs * (msv_real)steps;
     level_residual(p, x_old, ALL_AXES, r0);
     level_residual(p, x, ALL_AXES, r1);
     for (lev = 0; lev < p->r.a->n_levels; ++lev) {
         const unsigned lev_mask = p->r.a->level_mask[lev];
-        msv_real e0 = MSV_R(0), e1 = MSV_R(0), sc;
+        msv_real e0 = MSV_R(0), e1 = MSV_R(0), sc = MSV_R(0), dl;
         if ((lev_mask & rmask) != lev_mask && lev_mask != lmask) {
             continue; /* neither an earlier level nor this one */
         }
+        /* in units of the level's largest residual (a level of 1e20 N squares beyond
+         * float's range: inf > inf + sc would pass any step) */
+        for (j = 0; j < 6; ++j) {
+            const msv_real a = MSV_FABS(r0[j]), b = MSV_FABS(r1[j]);
+            const msv_real t = (a > b) ? a : b;
+            sc = ((lev_mask & (1u << j)) && t > sc) ? t : sc;
+        }
+        if (!(sc > MSV_R(0))) {
+            continue; /* the level exact at both points */
+        }
         for (j = 0; j < 6; ++j) {
             if (lev_mask & (1u << j)) {
-                e0 += r0[j] * r0[j];
-                e1 += r1[j] * r1[j];
+                const msv_real a = r0[j] / sc, b = r1[j] / sc;
+                e0 += a * a;
+                e1 += b * b;
             }
         }
-        sc = MSV_R(2) * MSV_SQRT(e0) * del + del * del + MSV_R(1e3) * MSV_EPS * e0;
+        dl = del / sc;
+        sc = MSV_R(2) * MSV_SQRT(e0) * dl + dl * dl + MSV_R(1e3) * MSV_EPS * e0;
         if (e1 > e0 + sc) {
             return 1;
         }
@@ -195,47 +211,85 @@ static MSV_NOINLINE int step_worsens(const lsq_prob *p, unsigned lmask, unsigned
 }
 
 /*
+ * The rounding bound e_i of a wrench level's multiplier g_i = sum_j Sb_ji res_j (the
+ * level's axes lmask, res_j = sum_k Sb_jk d_k - (S tau)_j, d_k = x_k / c_k the scaled
+ * coordinates, as level_residual and solve_level form them; Sb_jk d_k = S_j B_jk x_k):
+ * res_j is a sum of n products and a difference, |d res_j| <= gamma_(n+1) (a_j +
+ * |(S tau)_j|), a_j = |S_j| sum_k |B_jk x_k|; then six products summed, so with
+ * gamma_k <= k EPS / 2, |d g_i| <= (n + 8) EPS / 2 sum_j |Sb_ji| q_j,
+ * q_j = a_j + |(S tau)_j| + |res_j|, and e_i = 2 (NM + 8) EPS c_i sum_j |S_j B_ji| q_j is
+ * twice that (failed thrusters are at 0). The sums are formed again for each i (6 n^2
+ * terms, for the doubted multipliers and a later level's descent test only: flash, not
+ * time, is short on the M4F).
+ */
+static MSV_NOINLINE msv_real grad_err(const lsq_prob *p, unsigned lmask, const msv_real *x,
+                                      const msv_real res[6], unsigned i)
+{
+    const msv_real *const S = p->r.a->wrench_weight;
+    msv_real e = MSV_R(0);
+    unsigned j, k;
+    for (j = 0; j < 6u; ++j) {
+        msv_real q = MSV_R(0);
+        if (!(lmask & (1u << j))) {
+            continue;
+        }
+        for (k = 0; k < p->r.n; ++k) {
+            q += MSV_FABS(p->r.a->B[j][k] * x[k]);
+        }
+        q = MSV_FABS(S[j]) * q + MSV_FABS(p->st[j]) + MSV_FABS(res[j]);
+        e += MSV_FABS(S[j] * p->r.a->B[j][i]) * q;
+    }
+    return e * p->r.c[i] * (MSV_R(2) * (MSV_R(NM) + MSV_R(8)) * MSV_EPS);
+}
+
+/*
  * The first level's multipliers when the coarse test leaves a doubt (as lean_doubt for
  * the one-level solver): no bound released beyond tol_g, and some releasable bound's
- * multiplier negative within it. Multiplier i is g_i = sum_j Sb_ji res_j (the level's
- * axes lmask, res_j = sum_k Sb_jk x_k - (S tau)_j in the scaled coordinates); its rounding
- * from the sums it was formed from is at most (n + 8) EPS / 2 sum_j |Sb_ji| q_j,
- * q_j = sum_k |Sb_jk x_k| + |(S tau)_j| + |res_j|, and e_i is four times that (lean_doubt
- * takes twice). Returns the bound
- * whose multiplier is most negative beyond its e_i (NM: none).
+ * multiplier negative within it. Each multiplier gets its own rounding bound e_i
+ * (grad_err). Returns the bound whose multiplier is most negative beyond its e_i (NM:
+ * none).
  */
 static MSV_NOINLINE unsigned level_doubt(const lsq_prob *p, unsigned lmask, const msv_real *x,
                                          const msv_real res[6], const msv_real *g,
                                          unsigned cand, unsigned lo_set)
 {
-    msv_real q[6], best = MSV_R(0);
-    unsigned i, j, pick = NM;
-    for (j = 0; j < 6u; ++j) {
-        msv_real s = MSV_R(0);
-        if (lmask & (1u << j)) {
-            for (i = 0; i < p->r.n; ++i) {
-                s += MSV_FABS(sb_at(&p->r, j, i) * x[i]);
-            }
-            s += MSV_FABS(p->st[j]) + MSV_FABS(res[j]);
-        }
-        q[j] = s;
-    }
+    msv_real best = MSV_R(0);
+    unsigned i, pick = NM;
     for (i = 0; i < p->r.n; ++i) {
-        msv_real v, e = MSV_R(0);
+        msv_real v;
         if (!(cand & (1u << i))) {
             continue;
         }
-        for (j = 0; j < 6u; ++j) {
-            e += MSV_FABS(sb_at(&p->r, j, i)) * q[j];
-        }
-        e *= MSV_R(2) * (MSV_R(NM) + MSV_R(8)) * MSV_EPS;
         v = (lo_set & (1u << i)) ? g[i] : -g[i];
-        if (v < -e && v < best) {
+        if (v < -grad_err(p, lmask, x, res, i) && v < best) {
             best = v;
             pick = i;
         }
     }
     return pick;
+}
+
+/*
+ * 1 when the direction d (scaled coordinates) descends a wrench level beyond rounding:
+ * the computed g'd = gd is within gamma_n sum_i |g_i d_i| (n products summed; gabs that
+ * sum) of the product of the computed g with d, and the computed g within e_i of the
+ * true one (grad_err), so g'd < 0 is proved when
+ * -gd > 2 NM EPS gabs + sum_i e_i |d_i| (a 2x margin on gamma_n). This replaces a floor on
+ * cos^2(g, d) of 2e3 EPS against the wrench's whole scale (2.4e-4 in float), which ended a
+ * later level off its optimum (a descent of g'd = -375 with every product of one sign,
+ * against a floor of 1,760 in gd's units; test_alloc_lean case 24 ended with T' W T 5.6 %
+ * below the least norm and its wrench off).
+ */
+static MSV_NOINLINE int level_descends(const lsq_prob *p, unsigned lmask, const msv_real *x,
+                                       const msv_real res[6], const msv_real *d, msv_real gd,
+                                       msv_real gabs)
+{
+    msv_real err = MSV_R(2) * MSV_R(NM) * MSV_EPS * gabs;
+    unsigned i;
+    for (i = 0; i < p->r.n; ++i) {
+        err += grad_err(p, lmask, x, res, i) * MSV_FABS(d[i]);
+    }
+    return -gd > err;
 }
 
 /*
@@ -302,16 +356,20 @@ static MSV_INLINE unsigned solve_level(const lsq_prob *p, unsigned lmask, unsign
                 step = MSV_R(0);
             }
         }
+        /* Only those two (no move, or the step after a full one) make a step nothing.
+         * The first step on a new working set is a solve of its own, however short: it is
+         * not rounding of the last one, and the multipliers are the gradient at the
+         * face's minimiser only once it is taken (a floor of tol_x of the thrust scale,
+         * 0.12 N in float, left x 0.085 N from it, and the level released the wrong bound
+         * and ended with |res| 45 for 21.5). A short full step that is rounding after all
+         * is taken once: the next is stalled */
         if (stalled) {
             step = MSV_R(0);
         }
-        /* the step's rounding level grows with the thrusts themselves */
+        /* the thrust scale of the tests below grows with the thrusts themselves */
         xs = p->scale;
         for (i = 0; i < p->r.n; ++i) {
             xs = (MSV_FABS(x[i]) > xs) ? MSV_FABS(x[i]) : xs;
-        }
-        if (!(step > p->tol_x * xs)) {
-            step = MSV_R(0);
         }
         if (!(step > MSV_R(0)) && rmask != 0u) {
             /* stationary, with the earlier levels' wrench held: the multipliers may be
@@ -319,35 +377,71 @@ static MSV_INLINE unsigned solve_level(const lsq_prob *p, unsigned lmask, unsign
              * kkt_residual; its residual, if any, is a feasible descent direction */
             msv_real *r = dlt; /* the residual r, replaced by the direction -r below */
             msv_real rmax = MSV_R(0), gmax = MSV_R(0), gd = MSV_R(0);
-            msv_real curv = MSV_R(0), gabs = MSV_R(0);
+            msv_real curv = MSV_R(0), gabs = MSV_R(0), noise;
+            unsigned pos;
             int descent;
-            const unsigned pos =
-                kkt_general(&p->r, rmask, *lo_set, *hi_set, p->tol_g, buf, r);
             for (i = 0; i < p->r.n; ++i) {
-                rmax = (MSV_FABS(r[i]) > rmax) ? MSV_FABS(r[i]) : rmax;
                 gmax = (MSV_FABS(g[i]) > gmax) ? MSV_FABS(g[i]) : gmax;
             }
-            /* a residual at the rounding level of the projected gradient proves nothing */
-            if (!(rmax > MSV_R(64) * MSV_EPS * (MSV_R(1) + (msv_real)p->r.n) * gmax)) {
-                *sat |= pos;
-                return it + 1u;
+            /* the rounding level of the projected gradient: a direction below it proves
+             * nothing (tested with the descent below). It is also the NNLS's tolerance
+             * when below tol_g (the a priori bound of a multiplier's rounding over the
+             * whole box): a bound whose w is positive beyond it must join the passive
+             * set, or r keeps an outward part there that the direction below drops, and
+             * -r with it dropped need not descend (float: w = 0.44 under tol_g = 0.9 left a
+             * direction with g'd = +127, and the level ended with a KKT residual of 4.6
+             * against the property's 4.0). A smaller tolerance only brings the NNLS nearer
+             * its exact minimum, which proves optimality only when it is zero */
+            noise = MSV_R(64) * MSV_EPS * (MSV_R(1) + (msv_real)p->r.n) * gmax;
+            pos = kkt_general(&p->r, rmask, *lo_set, *hi_set,
+                              (noise < p->tol_g) ? noise : p->tol_g, buf, r);
+            /* r is 0 where nu > 0 (matched) and formed from g elsewhere: its rounding
+             * level is that of those entries of g only (a fixed thruster's multiplier of
+             * 5e5 against 3e4 elsewhere made the level 35 in float, above an inward 31.6
+             * that had to move) */
+            gmax = MSV_R(0);
+            for (i = 0; i < p->r.n; ++i) {
+                if ((p->r.healthy & (1u << i)) && !(x_old[i] > MSV_R(0))) {
+                    gmax = (MSV_FABS(g[i]) > gmax) ? MSV_FABS(g[i]) : gmax;
+                }
             }
+            noise = MSV_R(64) * MSV_EPS * (MSV_R(1) + (msv_real)p->r.n) * gmax;
             released = 0u;
             for (i = 0; i < p->r.n; ++i) {
-                /* a fixed thruster moves with the direction when it points inwards by more
-                 * than sqrt(EPS) of the direction (exactly it never points out; below that
-                 * its share of the descent is nothing, and its rounding would only move the
-                 * earlier levels' wrench) */
+                /* a fixed thruster moves with the direction when it points inwards beyond
+                 * r's rounding level (exactly it never points out; no_release: one that
+                 * blocked such a direction at once). A larger cut breaks the direction: r
+                 * keeps the earlier levels' wrench only with all its entries, and one
+                 * dropped moves that wrench by its share at first order (float: a cut of
+                 * sqrt(EPS) rmax = 14.78 dropped an inward 14.77 that balanced a free
+                 * thruster's surge; the step lost the first level and the second ended
+                 * there, its |res| 2.4 % above its optimum) */
                 const msv_real ri = r[i];
                 const msv_real inward = (*lo_set & (1u << i)) ? -ri : ri;
                 dlt[i] = -ri;
                 if (F & p->r.healthy & (1u << i)) {
-                    if (inward > MSV_SQRT(MSV_EPS) * rmax) {
+                    if (inward > noise && !(no_release & (1u << i))) {
                         released |= 1u << i;
                     } else {
                         dlt[i] = MSV_R(0);
                     }
                 }
+            }
+            /* r = g - E nu - K' y is a small difference of large terms: its component
+             * along the earlier levels' rows K is rounding of |g| (EPS gmax |K|, 800 times
+             * |r| EPS |K| in a double case), and a long step along it moved their wrench
+             * by 1.03 times step_worsens' allowance (256 EPS of the point's sums), which
+             * ended the level off its optimum. Projected once more onto the directions
+             * that keep that wrench and move only the free and released thrusters, that
+             * component is rounding of |d| instead (and the entries dropped above are
+             * accounted for). A released thruster the projection turns outwards blocks
+             * the step at once and is kept fixed (no_release); a direction it leaves at
+             * the rounding level was rounding along K, and proves nothing (r 3.3e-11
+             * against a level of 3.26e-11, projected to 3e-14: steps of 1e-8 N then went
+             * on to the iteration bound) */
+            null_apply(&p->r, U | released, rmask, dlt, dlt);
+            for (i = 0; i < p->r.n; ++i) {
+                rmax = (MSV_FABS(dlt[i]) > rmax) ? MSV_FABS(dlt[i]) : rmax;
                 gd += g[i] * dlt[i];
                 gabs += MSV_FABS(g[i] * dlt[i]);
             }
@@ -366,22 +460,15 @@ static MSV_INLINE unsigned solve_level(const lsq_prob *p, unsigned lmask, unsign
                     curv += dlt[i] * dlt[i];
                 }
             }
-            /* a descent only beyond rounding: on a wrench level, the decrease the direction
-             * promises against the objective's rounding (f: the level's objective and the
-             * wrench's own scale); on the least norm, g'd negative beyond its own rounding
-             * (n products summed: at most n EPS / 2 of sum |g_i d_i|, 2 NM EPS with a
-             * margin), where a floor on cos^2(g, d) of 2e3 EPS (2.4e-4 in float) left
-             * T' W T that much above the least norm */
-            if (lmask != 0u) {
-                msv_real f = (p->wscale * xs) * (p->wscale * xs); /* the wrench's own scale */
-                for (j = 0; j < 6; ++j) {
-                    f += res[j] * res[j] + ((lmask & (1u << j)) ? p->st[j] * p->st[j] : MSV_R(0));
-                }
-                descent = (gd * gd > MSV_R(2e3) * MSV_EPS * f * curv);
-            } else {
-                descent = (-gd > MSV_R(2) * MSV_R(NM) * MSV_EPS * gabs);
-            }
-            if (!(gd < MSV_R(0)) || !(curv > MSV_R(0)) || !descent) {
+            /* a descent only beyond rounding: g'd negative beyond its own rounding (n
+             * products summed: at most n EPS / 2 of sum |g_i d_i|, 2 NM EPS with a margin)
+             * and, on a wrench level, beyond that of the multipliers g (level_descends);
+             * on the least norm g = W^1/2 T is exact to one rounding of each entry. A
+             * floor on cos^2(g, d) of 2e3 EPS (2.4e-4 in float) instead left T' W T that
+             * much above the least norm, and a wrench level off its optimum */
+            descent = (lmask != 0u) ? level_descends(p, lmask, x, res, dlt, gd, gabs)
+                                    : (-gd > MSV_R(2) * MSV_R(NM) * MSV_EPS * gabs);
+            if (!(rmax > noise) || !(gd < MSV_R(0)) || !(curv > MSV_R(0)) || !descent) {
                 *sat |= pos;
                 return it + 1u;
             }
@@ -456,14 +543,6 @@ static MSV_INLINE unsigned solve_level(const lsq_prob *p, unsigned lmask, unsign
                 }
             }
         }
-        if (step_worsens(p, lmask, rmask, x_old, x)) {
-            /* the earlier levels' wrench must hold and this level's objective may not
-             * grow: a step that fails came from a rank decision at the edge of working
-             * precision (near-singular free columns), and is undone; the level ends at
-             * the last good point */
-            msv_copy(x, x_old, p->r.n);
-            return it + 1u;
-        }
         if (block != NM) {
             if (p->r.c[block] * dlt[block] > MSV_R(0)) {
                 x[block] = p->hi[block];
@@ -478,21 +557,50 @@ static MSV_INLINE unsigned solve_level(const lsq_prob *p, unsigned lmask, unsign
                 no_release |= 1u << block;
             }
             /* thrusters that reached a bound in the same step (ties) are fixed with it, so
-             * that no free thruster sits on a bound */
+             * that no free thruster sits on a bound. A tie is a ratio equal to the block's
+             * to rounding: a_i = (b_i - x_i) / m_i (m_i the move per unit alpha) within
+             * EPS |a_i| of alpha leaves x_i + alpha m_i, itself formed to
+             * EPS / 2 (|x_i| + |alpha m_i|), within 2 EPS (|x_i| + |b_i|) of b_i; 8 EPS is a
+             * 4x margin. (The thrust scale's tol_x xs instead fixed a thruster 0.0375 N
+             * from its bound in float, which moved an earlier level's wrench by first
+             * order, and one at 5e19 N at -873 N under a 1e30 N limit) */
             for (i = 0; i < p->r.n; ++i) {
-                if ((U & (1u << i)) && i != block) {
-                    if (x[i] >= p->hi[i] - p->tol_x * xs && p->r.c[i] * dlt[i] > MSV_R(0)) {
-                        x[i] = p->hi[i];
-                        *hi_set |= 1u << i;
-                    } else if (x[i] <= p->lo[i] + p->tol_x * xs && p->r.c[i] * dlt[i] < MSV_R(0)) {
-                        x[i] = p->lo[i];
-                        *lo_set |= 1u << i;
-                    }
+                const msv_real m = p->r.c[i] * dlt[i];
+                const msv_real b = (m > MSV_R(0)) ? p->hi[i] : p->lo[i];
+                if (!(U & (1u << i)) || i == block || m == MSV_R(0) ||
+                    !(MSV_FABS(x[i] - b) <=
+                      MSV_R(8) * MSV_EPS * (MSV_FABS(x_old[i]) + MSV_FABS(b)))) {
+                    continue;
+                }
+                x[i] = b;
+                if (m > MSV_R(0)) {
+                    *hi_set |= 1u << i;
+                } else {
+                    *lo_set |= 1u << i;
                 }
             }
         }
-        if (kkt_step && !(alpha * step > MSV_R(64) * p->tol_x * xs)) {
-            return it + 1u; /* the descent direction is blocked at once: optimal to precision */
+        /* the point as it now stands, the ties just fixed included (fixing one moves x:
+         * with the thrust scale's tie tolerance a thruster at 5e19 N under a 1e30 N limit
+         * was fixed at its other bound of -873 N after the step had been judged, and the
+         * first level's wrench was lost) */
+        if (step_worsens(p, lmask, rmask, x_old, x, 1u)) {
+            /* the earlier levels' wrench must hold and this level's objective may not
+             * grow: a step that fails came from a rank decision at the edge of working
+             * precision (near-singular free columns), and is undone with the bounds it
+             * fixed (all in U); the level ends at the last good point */
+            msv_copy(x, x_old, p->r.n);
+            *lo_set &= ~U;
+            *hi_set &= ~U;
+            return it + 1u;
+        }
+        /* a descent whose line minimum is a rounding away: optimal to precision. One
+         * blocked at once goes on: the bound that blocked it is fixed now and the next KKT
+         * test holds it (a free thruster at its bound, such as a one-way thruster at 0,
+         * blocks a direction whose entry there is rounding that points out; ending there
+         * left a level's objective 2 % above its optimum in float) */
+        if (kkt_step && block == NM && !(alpha * step > p->tol_x * xs)) {
+            return it + 1u;
         }
         if (alpha * step > MSV_R(64) * p->tol_x * xs) {
             /* a real move (not the rounding drift of a degenerate vertex): released
@@ -542,18 +650,20 @@ static MSV_NOINLINE void general_prob(const msv_alloc *a, const msv_real tau[6],
 /*
  * The exit guard of "never worse than clipping" (general_solve's end, in a frame of its
  * own): every step is checked against the earlier levels' wrench and its own level's
- * objective, but rounding tests scaled by an absurd bound (a thrust limit of 1e157 N: its
- * steps look like rounding) can still let the first level end worse than it started; then
- * the clipped start is the answer. That start (the T this solve began from) is formed
- * again here.
+ * objective, each within the rounding of its own points, and steps through huge thrusts
+ * (limits of 1.37e25 N and a rank drop in float: test_alloc_guard's lateral_case) can
+ * still let the first level end worse than it started within allowances far above the
+ * end's; then the clipped start is the answer. That start (the T this solve began from) is formed
+ * again here. steps: the solve's iterations and one, a bound of its steps.
  */
 static MSV_NOINLINE void general_guard(const msv_alloc *a, const msv_real tau[6],
-                                       const lsq_prob *p, alloc_box *box, msv_real *T)
+                                       const lsq_prob *p, alloc_box *box, msv_real *T,
+                                       unsigned steps)
 {
     msv_real T0[NM];
     unsigned lo0, hi0;
     clipped_start(a, tau, box, T0, &lo0, &hi0);
-    if (step_worsens(p, a->level_mask[0], 0u, T0, T)) {
+    if (step_worsens(p, a->level_mask[0], 0u, T0, T, steps)) {
         msv_copy(T, T0, a->n);
         box->lo_set = lo0;
         box->hi_set = hi0;
@@ -569,7 +679,7 @@ static MSV_NOINLINE void general_solve(const msv_alloc *a, const msv_real tau[6]
     unsigned *const lo_set = &box->lo_set, *const hi_set = &box->hi_set, *const sat = &box->sat;
     const msv_real scale = box->scale;
     lsq_prob p;
-    unsigned l, r = 0u;
+    unsigned l, r = 0u, its = 0u;
     int capped = 0;
     general_prob(a, tau, lo, hi, scale, &p);
     /* the priority levels, then the least norm (one call: solve_level is inlined here) */
@@ -580,11 +690,11 @@ static MSV_NOINLINE void general_solve(const msv_alloc *a, const msv_real tau[6]
         if (norm) {
             p.tol_g = p.tol_n;
         }
-        out->iterations += solve_level(&p, lm, norm ? ALL_AXES : r, T, lo_set, hi_set, &s,
-                                       &capped);
+        its += solve_level(&p, lm, norm ? ALL_AXES : r, T, lo_set, hi_set, &s, &capped);
         *sat |= norm ? 0u : s;
         r |= lm;
     }
+    out->iterations += its;
     out->capped |= capped;
-    general_guard(a, tau, &p, box, T);
+    general_guard(a, tau, &p, box, T, its + 1u);
 }
