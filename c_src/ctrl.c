@@ -185,7 +185,7 @@ msv_status msv_ctrl_reset(msv_ctrl *c)
     msv_zero(c->integral, 6);
     msv_zero(c->thrust_prev, MSV_MAX_THRUSTERS);
     msv_zero(c->eta_f, 6);
-    c->last_sat_mask = 0u;
+    c->last_axis_limited = 0u;
     (void)msv_alloc_warm_clear(&c->alloc_warm);
     c->steps = 0ul;
     c->reprime = 1u;
@@ -285,37 +285,69 @@ static void law(const msv_ctrl *c, const msv_ctrl_input *in, const msv_real eta_
     }
 }
 
-/* I-MPC: tau = M nu_dot + n - K_I J(eta)' integral (W_hat = 0), with the clamped integral */
+#if defined(__GNUC__)
+#define MSV_STEP_NOINLINE __attribute__((noinline))
+#else
+#define MSV_STEP_NOINLINE
+#endif
+
+/* y = J' x: one copy of the product for both of I-MPC's uses */
+static MSV_STEP_NOINLINE void impc_jt(const msv_att *a, const msv_real x[6], msv_real y[6])
+{
+    msv_att_Jt_mul(a, x, y);
+}
+
+/* y = J'^-1 x = blockdiag(R, T'^-1) x, T'^-1 = (T^-1)' = [[1, 0, 0], [0, c_ph, -s_ph],
+ * [-s_th, c_th s_ph, c_th c_ph]] (the transpose of msv_att_Jinv_mul's T^-1) */
+static void jt_inv_mul(const msv_att *a, const msv_real x[6], msv_real y[6])
+{
+    unsigned i;
+    for (i = 0; i < 3; ++i) {
+        y[i] = a->R[i][0] * x[0] + a->R[i][1] * x[1] + a->R[i][2] * x[2];
+    }
+    y[3] = x[3];
+    y[4] = a->cph * x[4] + -a->sph * x[5];
+    y[5] = -a->sth * x[3] + a->cth * a->sph * x[4] + a->cth * a->cph * x[5];
+}
+
+/* I-MPC: tau = M nu_dot + n - K_I J(eta)' integral (W_hat = 0), with the clamped integral.
+ * Conditional integration per axis (ctrl.h): the increment e h, less its part that would
+ * drive the body axes the last step's allocation fell short on; without such axes exactly
+ * e h */
 static void impc_tau(const msv_ctrl *c, const msv_att *att, const msv_real e[6],
                      const msv_real Mnud[6], const msv_real n_k[6], msv_real integ[6],
                      msv_real tau[6])
 {
     msv_real jt[6];
     const msv_real h = c->ndob.h, lim = c->law.impc.integral_limit, k_i = c->law.impc.k_i;
-    const int hold = c->last_sat_mask != 0u;
+    const unsigned held = c->last_axis_limited;
     unsigned j;
     for (j = 0; j < 6; ++j) {
-        msv_real s = c->integral[j];
-        /* conditional integration: no wind-up while a thruster is at its limit */
-        if (!hold) {
-            s += e[j] * h;
+        integ[j] = e[j] * h;
+    }
+    if (held != 0u) {
+        /* the increment's body-frame wrench direction J' (e h), its limited axes zeroed,
+         * back to the integral's frame: the wrench -K_I J' integral gains nothing on them */
+        impc_jt(att, integ, jt);
+        for (j = 0; j < 6; ++j) {
+            if ((held >> j) & 1u) {
+                jt[j] = MSV_R(0);
+            }
         }
+        jt_inv_mul(att, jt, integ);
+    }
+    for (j = 0; j < 6; ++j) {
+        msv_real s = c->integral[j] + integ[j];
         s = s > lim ? lim : s;
         integ[j] = s < -lim ? -lim : s;
     }
     /* Fossen's nonlinear PID: the NED / Euler-angle integral enters the body-frame wrench
      * through J(eta)'; the letter prints "+", positive feedback, "-" is the stabilising sign */
-    msv_att_Jt_mul(att, integ, jt);
+    impc_jt(att, integ, jt);
     for (j = 0; j < 6; ++j) {
         tau[j] = Mnud[j] + n_k[j] - k_i * jt[j];
     }
 }
-
-#if defined(__GNUC__)
-#define MSV_STEP_NOINLINE __attribute__((noinline))
-#else
-#define MSV_STEP_NOINLINE
-#endif
 
 /* what the law leaves to the allocation and the commit, in step_body's frame (the
  * allocation writes its thrust and wrench straight into the step's output) */
@@ -468,7 +500,7 @@ static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_outp
     }
     c->reprime = 0u;
     c->alloc_warm = ar.warm;
-    c->last_sat_mask = ar.sat_mask;
+    c->last_axis_limited = ar.axis_limited;
     memcpy(c->thrust_prev, out->thrust, sizeof c->thrust_prev);
     c->steps += 1ul;
     out->sat_mask = ar.sat_mask;

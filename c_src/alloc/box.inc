@@ -236,7 +236,7 @@ static MSV_NOINLINE msv_status alloc_finish(const msv_alloc *a, const msv_real t
 {
     msv_real *const T = out->thrust;
     const msv_real e0 = box->e_start;
-    msv_real tnorm = MSV_R(0), fin = MSV_R(0);
+    msv_real fin = MSV_R(0);
     unsigned i, j, lo_set, hi_set;
     {
         /* B T (msv_matB_vec's sums: each row in thruster order) with the finiteness of T in
@@ -294,14 +294,14 @@ static MSV_NOINLINE msv_status alloc_finish(const msv_alloc *a, const msv_real t
         out->sat_mask = 0u;
         return MSV_E_NONFINITE;
     }
+    /* the axes that fell short (alloc.h, MSV_ALLOC_SHORT_ULPS): |(B T)_j - tau_j| beyond
+     * the rounding of that axis, MSV_ALLOC_SHORT_ULPS EPS (|tau_j| + sum_i |B_ji T_i|) */
     for (j = 0; j < 6; ++j) {
-        if (MSV_FABS(tau[j]) > tnorm) {
-            tnorm = MSV_FABS(tau[j]);
+        msv_real m = MSV_FABS(tau[j]);
+        for (i = 0; i < a->n; ++i) {
+            m += MSV_FABS(a->B[j][i] * T[i]);
         }
-    }
-    tnorm = MSV_SQRT(MSV_EPS) * (tnorm + MSV_R(1));
-    for (j = 0; j < 6; ++j) {
-        if (MSV_FABS(out->tau_achieved[j] - tau[j]) > tnorm) {
+        if (MSV_FABS(out->tau_achieved[j] - tau[j]) > MSV_R(MSV_ALLOC_SHORT_ULPS) * MSV_EPS * m) {
             out->axis_limited |= 1u << j;
         }
     }

@@ -58,6 +58,24 @@ extern "C" {
 #define MSV_ALLOC_LEVEL_ITER 32
 #endif
 
+/** The limited axes (msv_alloc_out.axis_limited, msv_ctrl_output.axis_limited): axis j
+ *  fell short when the achieved wrench misses the command by more than the rounding of
+ *  the allocation on that axis,
+ *
+ *    |(B T)_j - tau_j| > MSV_ALLOC_SHORT_ULPS EPS (|tau_j| + sum_i |B_ji T_i|)
+ *
+ *  (EPS of msv_real). Why this bound: (B T)_j is a sum of n <= MSV_MAX_THRUSTERS
+ *  products, rounded within n EPS sum_i |B_ji T_i|; the thrust of a solve that meets the
+ *  command carries the relative error of a backward-stable solve, about kappa EPS
+ *  (kappa: the condition of B W^-1/2 over the healthy thrusters, 4.5 for JIAOLONG, 30 with
+ *  a thruster failed), which B maps into the same terms; and tau_j itself is rounded.
+ *  256 covers n + kappa with a margin of 4 or more: a wrench met up to rounding is never
+ *  reported short (measured on the sea scenarios, float and double: such axes stay below
+ *  3 EPS of that scale, real shortfalls start above 1,000 EPS), and a shortfall below
+ *  it is below what the float build can tell from rounding. The same 256 EPS is the
+ *  wrench rounding of the solver's exit guard (box.inc, wrench_rounding). */
+#define MSV_ALLOC_SHORT_ULPS 256
+
 /** Allocation methods (msv_alloc_config.method). */
 #define MSV_ALLOC_OPTIMAL 0
 #define MSV_ALLOC_CLIP 1
@@ -117,7 +135,8 @@ typedef struct msv_alloc_out {
     msv_real thrust[MSV_MAX_THRUSTERS];          /* T, within the box, 0 for failed thrusters */
     msv_real tau_achieved[6];                    /* B T */
     unsigned sat_mask;                           /* bit i: a bound of thruster i limits the wrench */
-    unsigned axis_limited;                       /* bit j: achieved wrench differs from command on axis j */
+    unsigned axis_limited;                       /* bit j: axis j fell short of the command
+                                                  * beyond rounding (MSV_ALLOC_SHORT_ULPS) */
     unsigned iterations;                         /* active-set iterations (0: the pseudo-inverse fitted) */
     int capped;                                  /* 1 when the iteration budget ran out */
 } msv_alloc_out;

@@ -106,7 +106,8 @@ typedef struct msv_ctrl {
                                       * (after init, reset, a failed or a skipped sample) */
     unsigned char pose_on, vel_on;   /* bit j: that pre-filter is on for axis j */
     unsigned char alloc_step_iter;   /* msv_ctrl_config.alloc_step_iter */
-    unsigned last_sat_mask;          /* saturation of the previous step (anti-windup) */
+    unsigned last_axis_limited;      /* axis_limited of the previous step (I-MPC's
+                                      * conditional integration) */
     msv_alloc_warm alloc_warm;       /* the allocator's working set at the previous step
                                       * (its warm start, msv_alloc_run_warm) */
     unsigned long steps;
@@ -146,7 +147,10 @@ typedef struct msv_ctrl_output {
     msv_real tau_achieved[6];           /* B T */
     msv_real w_hat[6];                  /* observer estimate used in this step (0 for I-MPC) */
     unsigned sat_mask;                  /* bit i: thruster i at a limit */
-    unsigned axis_limited;              /* bit j: achieved != commanded on axis j */
+    unsigned axis_limited;              /* bit j: the allocation fell short on axis j
+                                         * (body frame): |tau_achieved_j - tau_cmd_j|
+                                         * beyond the rounding of that axis, the bound
+                                         * MSV_ALLOC_SHORT_ULPS of alloc.h */
     unsigned alloc_iterations;          /* active-set iterations of the allocation (0: none) */
     unsigned alloc_capped;              /* 1: an iteration budget ended the allocation early
                                          * (alloc_step_iter or alloc_max_iter; the thrust is
@@ -173,6 +177,18 @@ typedef struct msv_ctrl_output {
  *   velocity (low-pass): nu_f_k = nu_k + phi (nu_f_{k-1} - nu_k), phi =
  *     exp(-bandwidth h). Observer, law and integral all use eta_f and nu_f. */
 msv_status msv_ctrl_config_default(msv_ctrl_config *cfg);
+
+/* I-MPC's conditional integration (anti-windup), per axis: the integral I (NED position
+ * and Euler angles) enters the wrench as -K_I J(eta)' I. With L the axes the previous
+ * accepted step's allocation fell short on (its axis_limited) and P the 6 x 6 diagonal
+ * with P_jj = 0 on L and 1 elsewhere, a step adds
+ *
+ *   dI = J(eta)'^-1 P J(eta)' e h    (e = eta - eta_r, wrapped; h = dt)
+ *
+ * before the clamp to +-integral_limit: the integral's wrench gains nothing on the body
+ * axes that were not delivered and integrates in full on the others. With L empty dI is
+ * e h exactly (no product is formed); with L every axis the integral is held. The letter's
+ * whole-vector rule (hold while any thruster saturates) is the case L = all axes. */
 
 /** Validates everything in cfg and precomputes gains, M, B and B^+. On any error nothing
  *  is written to *c. The vehicle is not kept: B, M (its upper triangle: M is symmetric,

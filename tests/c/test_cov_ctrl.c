@@ -1,7 +1,9 @@
 /* Coverage of the controller object: each configuration check, the DOB-SMC switching
  * function (sign and boundary layer) and the I-MPC integral (clamp, anti-windup) by hand,
  * every error path of a step (each leaves the controller untouched and the thrust zero),
- * and the fault / applied-thrust / reset calls. */
+ * and the fault / applied-thrust / reset calls; I-MPC's per-axis conditional integration
+ * and the limited axes it reads (axis_limited) against their definitions (ctrl.h,
+ * alloc.h). */
 #include "test_vehicle.h"
 
 /* Largest finite msv_real. */
@@ -242,13 +244,15 @@ static void test_impc_integral(void)
     }
     CHECK(test_maxabs(out.w_hat, 6) == 0.0); /* no observer in I-MPC */
 
-    /* anti-windup: with thrust limits of 1 N every step saturates, and the integral is
-     * frozen from the second step on (the first integrates: nothing saturated before) */
+    /* anti-windup: with thrust limits of 1 N every step saturates surge and sway, which
+     * the integral's only non-zero axes (x, y at zero attitude: J = I) drive, so it is
+     * frozen from the second step on (the first integrates: nothing limited before) */
     cross_config(&cfg, MSV_CTRL_I_MPC, 0.5, 1.0);
     cfg.vehicle.use_limits = 1;
     CHECK_STATUS(msv_ctrl_init(&c, &cfg), MSV_OK);
     CHECK_STATUS(msv_ctrl_step(&c, &in, &out), MSV_OK);
-    CHECK(out.sat_mask != 0u && c.last_sat_mask == out.sat_mask);
+    CHECK(out.sat_mask != 0u && out.axis_limited != 0u &&
+          c.last_axis_limited == out.axis_limited);
     memcpy(integ1, c.integral, sizeof integ1);
     CHECK_NEAR(integ1[0], 2.0 * dt, 4.0 * TEST_EPS * dt);
     CHECK_STATUS(msv_ctrl_step(&c, &in, &out), MSV_OK);
@@ -256,6 +260,116 @@ static void test_impc_integral(void)
     for (i = 0; i < 6u; ++i) {
         CHECK(fabs((double)out.thrust[i]) <= 1.0);
     }
+}
+
+/* y = J(eta)' x in double, from the definitions: J = blockdiag(R, T), R = Rz Ry Rx,
+ * T = [[1, s_ph t_th, c_ph t_th], [0, c_ph, -s_ph], [0, s_ph / c_th, c_ph / c_th]] */
+static void jt_ref(const double eta[6], const double x[6], double y[6], double yabs[6])
+{
+    const double sp = sin(eta[3]), cp = cos(eta[3]), st = sin(eta[4]), ct = cos(eta[4]);
+    const double ss = sin(eta[5]), cs = cos(eta[5]);
+    const double Rm[3][3] = {{cs * ct, -ss * cp + cs * st * sp, ss * sp + cs * cp * st},
+                             {ss * ct, cs * cp + sp * st * ss, -cs * sp + st * ss * cp},
+                             {-st, ct * sp, ct * cp}};
+    const double Tm[3][3] = {{1.0, sp * st / ct, cp * st / ct}, {0.0, cp, -sp},
+                             {0.0, sp / ct, cp / ct}};
+    unsigned i, k;
+    for (i = 0; i < 3; ++i) {
+        y[i] = y[i + 3] = yabs[i] = yabs[i + 3] = 0.0;
+        for (k = 0; k < 3; ++k) {
+            y[i] += Rm[k][i] * x[k];
+            yabs[i] += fabs(Rm[k][i] * x[k]);
+            y[i + 3] += Tm[k][i] * x[k + 3];
+            yabs[i + 3] += fabs(Tm[k][i] * x[k + 3]);
+        }
+    }
+}
+
+/* the limited axes of a step, from alloc.h's definition: |(B T)_j - tau_j| beyond
+ * MSV_ALLOC_SHORT_ULPS EPS (|tau_j| + sum_i |B_ji T_i|), B T formed here in double */
+static unsigned limited_ref(const msv_ctrl *c, const msv_ctrl_output *out)
+{
+    unsigned i, j, mask = 0u;
+    for (j = 0; j < 6; ++j) {
+        double bt = 0.0, m = fabs((double)out->tau_cmd[j]);
+        for (i = 0; i < c->alloc.n; ++i) {
+            bt += (double)c->alloc.B[j][i] * (double)out->thrust[i];
+            m += fabs((double)c->alloc.B[j][i] * (double)out->thrust[i]);
+        }
+        /* the C's B T is within n EPS m of this one: a miss that close to the bound would
+         * make the two disagree; the cases below stay far from it (checked) */
+        CHECK(fabs(fabs(bt - (double)out->tau_cmd[j]) - MSV_ALLOC_SHORT_ULPS * TEST_EPS * m) >
+              16.0 * TEST_EPS * m);
+        if (fabs(bt - (double)out->tau_cmd[j]) > MSV_ALLOC_SHORT_ULPS * TEST_EPS * m) {
+            mask |= 1u << j;
+        }
+    }
+    return mask;
+}
+
+/* Per-axis conditional integration (ctrl.h): at a tilted, turned attitude a surge error
+ * beyond the surge pair's 1 kN limits surge and yaw (the pair serves both), the other
+ * axes are met. The next step's increment dI
+ * of the integral then has a body-frame wrench J' dI of zero on the limited axes and
+ * J' e h on the others; the integral of a step after an unlimited one is e h exactly. */
+static void test_impc_per_axis(void)
+{
+    msv_ctrl_config cfg;
+    msv_ctrl c;
+    msv_ctrl_input in;
+    msv_ctrl_output out;
+    const double eta[6] = {1.0, -2.0, 3.0, 0.2, -0.3, 1.1};
+    const double e[6] = {0.5, 0.01, -0.004, 0.002, 0.001, -0.003};
+    double dt, d[6], y[6], yabs[6], ye[6], yeabs[6], eh[6];
+    msv_real integ1[6];
+    unsigned j, lim1, lim2;
+    cross_config(&cfg, MSV_CTRL_I_MPC, 0.5, 1e5);
+    cfg.vehicle.use_limits = 1;
+    for (j = 0; j < 2u; ++j) {
+        /* the surge pair (surge and yaw) at 1 kN, less than the 4.5 kN of surge asked;
+         * the other pairs free (their wrenches, up to 15 kN, need 12 kN at most) */
+        cfg.vehicle.thrust_min[j] = R(-1000);
+        cfg.vehicle.thrust_max[j] = R(1000);
+    }
+    cfg.k_i = R(0); /* the integral does not feed back into this step's wrench */
+    dt = (double)cfg.dt;
+    CHECK_STATUS(msv_ctrl_init(&c, &cfg), MSV_OK);
+    memset(&in, 0, sizeof in);
+    for (j = 0; j < 6; ++j) {
+        in.eta[j] = R(eta[j]);
+        in.eta_r[j] = R(eta[j] - e[j]);
+    }
+    CHECK_STATUS(msv_ctrl_step(&c, &in, &out), MSV_OK);
+    lim1 = out.axis_limited;
+    CHECK(lim1 == limited_ref(&c, &out));
+    CHECK(lim1 == ((1u << 0) | (1u << 5))); /* surge and yaw: the pair at its limits */
+    for (j = 0; j < 6; ++j) {
+        /* nothing was limited before the first step: I = fl(e) h, in the build's rounding */
+        eh[j] = (double)(in.eta[j] - in.eta_r[j]) * dt;
+        CHECK_NEAR(c.integral[j], eh[j], 4.0 * TEST_EPS * fabs(eh[j]));
+    }
+    memcpy(integ1, c.integral, sizeof integ1);
+    CHECK_STATUS(msv_ctrl_step(&c, &in, &out), MSV_OK);
+    lim2 = out.axis_limited;
+    CHECK(lim2 == limited_ref(&c, &out));
+    for (j = 0; j < 6; ++j) {
+        d[j] = (double)c.integral[j] - (double)integ1[j];
+    }
+    jt_ref(eta, d, y, yabs);
+    jt_ref(eta, eh, ye, yeabs);
+    for (j = 0; j < 6; ++j) {
+        /* rounding: the C's J' and J'^-1 products (3-term sums of products of up to three
+         * rounded trigonometric factors) and the sum I + dI, each a few EPS of |J'| |e h|;
+         * 64 EPS is a margin of more than 4 over their sum */
+        const double tol = 64.0 * TEST_EPS * (yeabs[j] + fabs(ye[j]) + yabs[j]);
+        if ((lim1 >> j) & 1u) {
+            CHECK_NEAR(y[j], 0.0, tol);
+        } else {
+            CHECK_NEAR(y[j], ye[j], tol);
+        }
+    }
+    /* the limited axis really loses its increment, and an unlimited one keeps it */
+    CHECK(fabs(ye[0]) > 1e3 * 64.0 * TEST_EPS * yeabs[0]);
 }
 
 static void test_step_error_paths(void)
@@ -326,6 +440,7 @@ int main(void)
     test_faults_applied_values();
     test_smc_switching();
     test_impc_integral();
+    test_impc_per_axis();
     test_step_error_paths();
     return check_report("test_cov_ctrl");
 }
