@@ -18,7 +18,8 @@ not share a mistake:
 The stateful :class:`OracleController` follows the controller contract of docs/theory.md
 and ctrl.h (re-prime, pre-filters, observer of order 1 or 2, I-MPC integral with clamp and
 anti-windup, pitch limit); the allocation is not modelled (the caller gives the applied
-wrench and whether the last accepted step saturated). Each value comes with an a-priori
+wrench and the axes the last accepted step's allocation fell short on). Each value comes
+with an a-priori
 rounding bound (the section "rounding bounds" below).
 
 Never imports the C binding; msvctl.model.vehicle provides only the Vehicle dataclass.
@@ -482,7 +483,8 @@ class OracleStep:
     integral_bound: Array
     wrapped: bool  #: an angle error was outside (-pi, pi] before wrapping
     clamped: bool  #: the integral hit its clamp on some axis
-    held: bool  #: anti-windup: the integral was held (the last accepted step saturated)
+    held: bool  #: anti-windup: the integral was held whole (every axis limited last step)
+    projected: bool  #: anti-windup on some axes only: the increment lost the limited axes
     primed: bool  #: the observer differenced against a stored sample (not a re-prime step)
     pose_filtered: bool  #: the pose pre-filter ran
     pose_wrapped: bool  #: an angle difference of the pose filter was outside (-pi, pi]
@@ -498,9 +500,12 @@ class OracleController:
     velocity: nu_f_k = nu_k + phi_v (nu_f_{k-1} - nu_k)); the pitch margin on the filtered
     pose; the law at the used pose and velocity, with e = eta - eta_r wrapped; for the DOB
     kinds the observer (held while re-priming); for I-MPC the integral
-    I_k = clamp(I_{k-1} + e_k h, +-integral_limit), held (no e_k h) when the last accepted
-    step saturated a thruster. A refused step changes nothing but sets re-prime; the
-    integral is held over it.
+    I_k = clamp(I_{k-1} + dI_k, +-integral_limit) with conditional integration per axis:
+    dI_k the solution of J(eta)' dI = P J(eta)' e_k h (P zero on the body axes the last
+    accepted step's allocation fell short on, one elsewhere; solved here with
+    numpy.linalg.solve, not with an explicit inverse), so e_k h when nothing was limited and
+    0 when every axis was. A refused step changes nothing but sets re-prime; the integral
+    is held over it.
 
     ``step(..., at=(eta_used, nu_used))`` evaluates the law and the observer at the pose and
     velocity the C reports it used (its filters are compared on their own: the pose filter
@@ -520,11 +525,13 @@ class OracleController:
     #:   ~30 -> 32.   filter update (phi S, (1 - phi) r, sum, 1 - phi): 4.
     #: error e: difference 1, wrap (sin, cos, atan2 of C, or ceil and 2 pi k here) 4 -> 6.
     #: integral update (e h, sum): 2.   K_I J' I: J entries 5, 3-term sum, x K_I: 10.
+    #: per-axis increment (C: J' (entries 5, 3-term sum 3), J'^-1 (entries 3, 3-term sum 3);
+    #:   numpy: J' 5 + 3 and an LU solve of a 6 x 6 block-diagonal system, ~ 8): 16.
     #: pose filter (J nu 8, x h, + eta_f, - eta, wrap 4, x (1 - alpha) with 1 - alpha
     #:   formed in two roundings, + eta): 20.   velocity filter: 4.
     ROUNDINGS: ClassVar[dict[str, int]] = {
         "law": 48, "residual": 32, "filter": 4, "error": 6, "integral": 2,
-        "integral_law": 10, "pose": 20, "velocity": 4,
+        "integral_law": 10, "project": 16, "pose": 20, "velocity": 4,
     }
 
     def __init__(
@@ -630,7 +637,7 @@ class OracleController:
         *,
         tau_applied: npt.ArrayLike,
         tau_applied_abs: npt.ArrayLike,
-        saturated: bool,
+        limited: int,
         eta_f_prev: npt.ArrayLike | None = None,
         at: tuple[npt.ArrayLike, npt.ArrayLike] | None = None,
     ) -> OracleStep | None:
@@ -638,7 +645,8 @@ class OracleController:
         changed).
 
         tau_applied: B T of the thrust applied since the last accepted step (its magnitude
-        |B| |T| in tau_applied_abs); saturated: whether that step's thrust was at a limit;
+        |B| |T| in tau_applied_abs); limited: the axes that step's allocation fell short on
+        (bit j: body axis j, its axis_limited);
         eta_f_prev: the pose the C used at the last accepted step (pose filter on);
         at: evaluate the law and the observer there (see the class docstring).
         """
@@ -668,17 +676,28 @@ class OracleController:
         ed_abs = eta_dot_magnitude(ev, nv) + np.abs(eta_dot_r)
         n_k = residual(self.veh, self.M, ev, nv)
         n_abs = residual_magnitude(self.veh, self.M_abs, ev, nv)
-        o.held = o.clamped = False
+        o.held = o.clamped = o.projected = False
         o.primed = False
         if self.kind == "i-mpc":
             w_hat, w_b = np.zeros(6), np.zeros(6)
             o.stage, o.stage_bound = np.zeros(6), np.zeros(6)
             integ, integ_b = self.integral.copy(), self.integral_b.copy()
-            o.held = bool(saturated)
-            if not o.held:
+            keep = np.array([not (limited >> j) & 1 for j in range(6)], dtype=float)
+            o.held = not keep.any()
+            o.projected = bool(keep.any() and not keep.all())
+            if keep.all():
                 integ_b += u["integral"] * (np.abs(integ) + 2.0 * np.abs(e) * self.h) + (
                     u["error"] * e_abs * self.h)
                 integ = integ + e * self.h
+            elif not o.held:
+                jt = J(ev).T
+                d = np.linalg.solve(jt, keep * (jt @ (e * self.h)))
+                # first order: the error of e and the roundings of both products pass
+                # |J'^-1| P |J'|; the sum adds its own
+                amp = np.abs(np.linalg.inv(jt)) @ (keep[:, None] * np.abs(jt))
+                integ_b += u["integral"] * (np.abs(integ) + 2.0 * np.abs(d)) + amp @ (
+                    (u["error"] * e_abs + u["project"] * np.abs(e)) * self.h)
+                integ = integ + d
             o.clamped = bool(np.any(np.abs(integ) > self.lim))
             integ = np.clip(integ, -self.lim, self.lim)  # 1-Lipschitz: the bound carries over
             o.integral, o.integral_bound = integ, integ_b

@@ -141,6 +141,7 @@ class Counts:
     wrapped: int = 0
     clamped: int = 0
     held: int = 0
+    projected: int = 0
     integrated: int = 0
     primed: int = 0
     reprimed: int = 0
@@ -163,19 +164,23 @@ def drive(ctrl: msvctl.Controller, orc: oracle.OracleController, veh: msvctl.Veh
     """Steps the C controller and the oracle on the same inputs and compares every step:
     refusals (MSV_E_PITCH, zero thrust), the pose and velocity used, the observer (W_hat and
     the order-2 section), the integral and the commanded wrench. The oracle gets what it
-    does not model from the C's last accepted step: the applied wrench B T and whether a
-    thruster was at a limit (read from the thrust itself, and checked against sat_mask)."""
+    does not model from the C's last accepted step: the applied wrench B T and the axes its
+    allocation fell short on, found here from their definition (alloc.h: |(B T)_j - tau_j|
+    beyond MSV_ALLOC_SHORT_ULPS EPS (|tau_j| + sum_i |B_ji T_i|)) and checked against
+    axis_limited, as whether a thruster was at a limit is checked against sat_mask."""
     c = Counts()
     B = oracle.thruster_matrix(veh)
     last_t = np.zeros(veh.n_thrusters)
-    saturated, eta_f_prev = False, None
+    limited, eta_f_prev = 0, None
+    eps = float(np.finfo(np.float32 if ctrl.precision == "float" else np.float64).eps)
+    short = float(ctrl.backend.lib.MSV_ALLOC_SHORT_ULPS) * eps
     for inp in inputs:
         try:
             out, err = ctrl.step(*inp), None
         except msvctl.ControllerError as e:
             out, err = None, e
         o = orc.step(*inp, tau_applied=B @ last_t, tau_applied_abs=np.abs(B) @ np.abs(last_t),
-                     saturated=saturated, eta_f_prev=eta_f_prev,
+                     limited=limited, eta_f_prev=eta_f_prev,
                      at=None if out is None else (out.eta_used, out.nu_used))
         if o is None:
             assert err is not None and err.status_name == "MSV_E_PITCH", err
@@ -191,13 +196,24 @@ def drive(ctrl: msvctl.Controller, orc: oracle.OracleController, veh: msvctl.Veh
         c.check("tau", out.tau, o.tau, o.tau_bound)
         at_limit = (out.thrust >= veh.thrust_max) | (out.thrust <= veh.thrust_min)
         saturated = bool(limits and at_limit.any())
-        assert saturated == (out.sat_mask != 0), (out.thrust, out.sat_mask)
+        # sat_mask: the bounds that limit the wrench; a thruster may end on a bound that
+        # does not (the wrench met, every axis delivered)
+        assert (out.sat_mask != 0) <= saturated, (out.thrust, out.sat_mask)
+        assert saturated == (out.sat_mask != 0) or out.axis_limited == 0, (
+            out.thrust, out.sat_mask, out.axis_limited)
+        # B T here in double: within n EPS of the C's, far below the margin between the
+        # roundings (a few EPS of the scale) and the shortfalls these inputs make
+        miss = np.abs(B @ out.thrust - out.tau)
+        scale = np.abs(out.tau) + np.abs(B) @ np.abs(out.thrust)
+        limited = int(sum(1 << j for j in range(6) if miss[j] > short * scale[j]))
+        assert limited == out.axis_limited, (miss / scale / eps, out.axis_limited)
         last_t, eta_f_prev = out.thrust, out.eta_used
         c.accepted += 1
         c.wrapped += o.wrapped
         c.clamped += o.clamped
         c.held += o.held
-        c.integrated += orc.kind == "i-mpc" and not o.held
+        c.projected += o.projected
+        c.integrated += orc.kind == "i-mpc" and not o.held and not o.projected
         c.primed += o.primed
         c.reprimed += orc.kind != "i-mpc" and not o.primed
         c.pose += o.pose_filtered
@@ -313,3 +329,38 @@ def test_impc_anti_windup_and_clamp_against_oracle(precision: str, veh: msvctl.V
     assert c.held >= 20 and c.integrated >= 20, c  # the anti-windup both ways
     assert c.clamped >= 20, c
     assert c.wrapped == c.accepted, c
+
+
+def one_axis_hard(rng: np.random.Generator, n: int, precision: str) -> list[tuple[np.ndarray, ...]]:
+    """Calm steps (millimetre errors, slow, tilted up to 0.05 rad, any heading); at every
+    other one, one axis in turn has an error of 0.05 .. 1 m (or 0.01 .. 0.2 rad): beyond
+    what its thrusters
+    give on that axis and the axes they share, within them on the others, so that the
+    allocation falls short on some axes and not on all."""
+    out = []
+    for k in range(n):
+        eta = np.concatenate([rng.uniform(-50, 50, 3), rng.uniform(-0.05, 0.05, 2),
+                              rng.uniform(-np.pi, np.pi, 1)])
+        nu = rng.normal(0, 0.01, 6)
+        e = rng.normal(0.004, 0.002, 6) * np.array([1, 1, 1, 0.2, 0.2, 1])
+        if k % 2:
+            j = (k // 2) % 6
+            e[j] = rng.choice([-1.0, 1.0]) * rng.uniform(0.05, 1.0) * (1.0 if j < 3 else 0.2)
+        eta_r = eta - e
+        z = np.zeros(6)
+        out.append(tuple(in_precision(x, precision) for x in (eta, nu, eta_r, z, z)))
+    return out
+
+
+@pytest.mark.parametrize("precision", PRECISIONS)
+def test_impc_per_axis_integration_against_oracle(precision: str, veh: msvctl.Vehicle) -> None:
+    """I-MPC with the thrust limits on and one axis at a time beyond them: the integral
+    integrates per axis (ctrl.h: dI = J'^-1 P J' e h, the body axes the last step fell
+    short on dropped), as the oracle's independent solve J' dI = P J' e h does, within the
+    rounding bounds; the limited axes agree with their definition at every step."""
+    rng = np.random.default_rng(7)
+    ctrl, orc = pair(veh, "i-mpc", precision, limits=True, k_i=50.0, integral_limit=10.0)
+    c = drive(ctrl, orc, vehicle_in(veh, precision), one_axis_hard(rng, 120, precision), True)
+    print(precision, c)
+    # some steps follow a partly limited one (the per-axis rule), some a free one
+    assert c.projected >= 20 and c.integrated >= 20, c

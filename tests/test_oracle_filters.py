@@ -94,7 +94,7 @@ def test_pose_filter_wraps_the_angle_difference() -> None:
     orc = oracle.OracleController(veh, "dob-mpc", 0.05, pose_filter_gain=1.0)
     eta = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 3.1])
     z = np.zeros(6)
-    kw = {"tau_applied": z, "tau_applied_abs": z, "saturated": False}
+    kw = {"tau_applied": z, "tau_applied_abs": z, "limited": 0}
     assert orc.step(eta, z, eta, z, z, **kw) is not None  # re-prime: the measurement
     prev = eta.copy()
     prev[5] = 3.1 - 2.0 * np.pi  # the same heading on the other branch
