@@ -299,5 +299,114 @@ def test_fuzz_long_run_ran_clean_and_is_the_page_s() -> None:
     assert f"--runs {d['runs_asked']} --workers {d['workers']}" in page
 
 
+# --------------------------------------------------------------------- docs/peers.md
+
+
+def _matched_peers() -> Any:
+    """bench/matched_peers.py as a module (the bench scripts are not a package)."""
+    import importlib.util
+
+    path = ROOT / "bench" / "matched_peers.py"
+    spec = importlib.util.spec_from_file_location("_matched_peers", path)
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = mod
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_peers_results_are_the_settings_file_s() -> None:
+    """Each row of matched_peers.json was run with the change that
+    bench/peers/matched_peers.toml gives now (a setting edited without running the bench
+    again fails here), and the matched Tp matches: T(DOB-MPC) / T(DOB-NMPC) within the
+    stated tolerance."""
+    mp = _matched_peers()
+    settings = mp.load_settings()
+    d = _results("matched_peers.json")
+    sc = mp.load_scenario(settings["scenario"])
+    assert [r["row"] for r in d["rows"]] == list(mp.ROWS)
+    for r in d["rows"]:
+        kind, changes = mp.row_changes(r["row"], sc, settings)
+        assert (r["controller"], r["changes"]) == (kind, changes), r["row"]
+        assert r["command"] == f"python bench/matched_peers.py --row {r['row']}"
+    bw = d["bandwidth"]
+    assert abs(bw["ratio"] - 1.0) <= settings["bandwidth"]["tolerance"], bw["ratio"]
+    # the explicit law's time constant scales with Tp (k0 ~ 1/Tp^2, k1 ~ 1/Tp): the matched
+    # Tp is 2 s x T(NMPC) / T(2 s), to the TOML's two digits (0.005 s of 0.33: 1.5 %) plus
+    # the sampling's departure from the continuous law (measured 0.2 %)
+    t = {k: v["geo_mean"] for k, v in bw["rows"].items()}
+    want_tp = sc.controller.Tp * t["dob-nmpc"] / t["dob-mpc-letter"]
+    assert abs(settings["dob_mpc"]["matched_Tp"] / want_tp - 1.0) < 0.02, want_tp
+    scale = t["dob-mpc-matched"] / t["dob-mpc-letter"]
+    assert abs(scale / (settings["dob_mpc"]["matched_Tp"] / sc.controller.Tp) - 1.0) < 0.01
+
+
+def test_peers_settings_follow_their_derivations() -> None:
+    """The boundary layer is K_s h (the thinnest that does not chatter: the discrete pole
+    1 - K_s h / layer >= 0), and it does not chatter while sign() does; I-MPC's scaled K_I
+    is k_a M_11 with k_a = k0 k1 / margin inside the Routh limit k0 k1."""
+    mp = _matched_peers()
+    settings = mp.load_settings()
+    sc = mp.load_scenario(settings["scenario"])
+    layer = settings["dob_smc"]["boundary_layer"]
+    assert math.isclose(layer, sc.controller.k_s * sc.dt, rel_tol=1e-12)
+    rows = {r["row"]: r for r in _results("matched_peers.json")["rows"]}
+    smooth = rows["dob-mpc-letter"]["chattering_index"]
+    # the layer's chattering is the loop's own (DOB-MPC's) within 1 %; sign()'s is 100x more
+    assert abs(rows["dob-smc-layer"]["chattering_index"] / smooth - 1.0) < 0.01
+    assert rows["dob-smc-letter"]["chattering_index"] > 100.0 * smooth
+    g = mp.impc_scaled_gain(sc, settings)
+    assert g["k_a"] < g["routh_limit"]
+    assert math.isclose(g["k_i"], rows["i-mpc-scaled"]["changes"]["k_i"], rel_tol=1e-12)
+
+
+def test_peers_c_rows_are_what_the_code_gives() -> None:
+    """The rows of the C controllers, run again (the C engine, a fraction of a second each),
+    give the results file's RMS: the table is the code's, not a stale measurement. The
+    runs are deterministic, so only the JSON's decimal round trip (17 digits) separates
+    them; 1e-9 relative leaves room for a compiler's different but correct rounding."""
+    mp = _matched_peers()
+    settings = mp.load_settings()
+    sc = mp.load_scenario(settings["scenario"])
+    d = _results("matched_peers.json")
+    for r in d["rows"]:
+        if r["controller"] == "dob-nmpc":
+            continue  # CasADi/IPOPT, about a minute: the bench's
+        again = mp.run_row(r["row"], settings, sc)
+        np.testing.assert_allclose(again["rms"], r["rms"], rtol=1e-9, err_msg=r["row"])
+    probe = mp.bandwidth(settings, ["dob-mpc-letter", "dob-mpc-matched"], lambda s: None)
+    for name, v in probe["rows"].items():
+        np.testing.assert_allclose(v["iae_time"], d["bandwidth"]["rows"][name]["iae_time"],
+                                   rtol=1e-9, err_msg=name)  # fmt: skip
+
+
+def test_peers_prose_figures_are_the_results_file_s() -> None:
+    """The figures docs/peers.md argues with, from matched_peers.json."""
+    d = _results("matched_peers.json")
+    rows = {r["row"]: r for r in d["rows"]}
+    bw = d["bandwidth"]["rows"]
+    g = d["impc_gain"]
+    nmpc_t = bw["dob-nmpc"]["iae_time"]
+    chat = rows["dob-smc-letter"]["chattering_index"] / rows["dob-smc-layer"]["chattering_index"]
+    rate = {round(rows[k]["thrust_rate"], 1) for k in ("dob-mpc-letter", "dob-mpc-matched",
+                                                         "dob-nmpc")}  # fmt: skip
+    assert len(rate) == 1  # the thrust rate does not tell them apart
+    page = _page("peers.md")
+    phrases = [
+        f"{min(nmpc_t):.2f} s to {max(nmpc_t):.2f} s",
+        f"rounded to {rows['dob-mpc-matched']['changes']['Tp']:g} s",
+        f"({rate.pop():.1f} N/s at Tp = 2 s and at "
+        f"{rows['dob-mpc-matched']['changes']['Tp']:g} s alike, and for DOB-NMPC)",
+        f"M_11 (surge with added mass, {g['m11']:,.0f} kg)",
+        f"(Routh; {g['routh_limit']:.2f} 1/s^3 at Tp = 2 s)",
+        f"k_a = {g['letter_k_a']:.4f} 1/s^3**, "
+        f"1/{round(g['routh_limit'] / g['letter_k_a'], -2):.0f}",
+        f"({1e3 * rows['i-mpc-letter']['rms'][2]:.0f} mm of e_z on the paper scenario against "
+        f"{1e3 * rows['i-mpc-scaled']['rms'][2]:.0f} mm scaled)",
+        f"{round(chat, -2):,.0f} times larger",
+    ]
+    assert not _missing(page, phrases), _missing(page, phrases)
+
+
 if __name__ == "__main__":  # pragma: no cover
     sys.exit(pytest.main([__file__, "-q"]))

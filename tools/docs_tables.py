@@ -620,6 +620,58 @@ def pil_priorities_stack(root: Path) -> str:
             f"{d['step_instr_max']:,}, init {d['init'][1]:,}.\n")
 
 
+#: the rows of docs/peers.md's table, by their name in matched_peers.json
+_PEER_LABELS = {
+    "dob-mpc-letter": "DOB-MPC, Tp = 2 s (letter)",
+    "dob-mpc-matched": "DOB-MPC, Tp = {Tp:g} s (NMPC's bandwidth)",
+    "dob-nmpc": "DOB-NMPC (docs/nmpc.md defaults)",
+    "i-mpc-letter": "I-MPC, K_I = 50 (letter)",
+    "i-mpc-scaled": "I-MPC, K_I = {k_i:,.0f} (k_a M_11)",
+    "dob-smc-letter": "DOB-SMC, sign() (letter)",
+    "dob-smc-layer": "DOB-SMC, boundary layer {boundary_layer:g}",
+}
+
+
+def matched_peers(root: Path) -> str:
+    """``python bench/matched_peers.py --json bench/results/matched_peers.json``: the
+    letter's controllers and their matched settings on the paper scenario, RMS per axis
+    after the settle time, each row with its own command."""
+    d = _load_json(root, "matched_peers.json")
+    bw = d["bandwidth"]["rows"]
+    nmpc = next(r for r in d["rows"] if r["row"] == "dob-nmpc")["rms"]
+    lines = [
+        f"Scenario `{d['scenario']}` (no thrust limits), RMS after {d['settle_time_s']:g} s; "
+        "e_x .. e_z in mm, e_phi .. e_psi in mrad; \"vs NMPC\": axes on which the row's RMS "
+        "is at most DOB-NMPC's; T: the closed-loop time constant of the bandwidth probe "
+        "(geometric mean of the six IAE times, s).",
+        "",
+        "| setting | e_x | e_y | e_z | e_phi | e_theta | e_psi | vs NMPC | T (s) "
+        "| thrust rate (N/s) | chattering | command |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in d["rows"]:
+        label = _PEER_LABELS[r["row"]].format(**r["changes"])
+        wins = sum(a <= b for a, b in zip(r["rms"], nmpc, strict=True))
+        vs = "-" if r["row"] == "dob-nmpc" else f"{wins} of 6"
+        t = f"{bw[r['row']]['geo_mean']:.3f}" if r["row"] in bw else "-"
+        lines.append(
+            f"| {label} | " + " | ".join(_num(1e3 * v) for v in r["rms"])
+            + f" | {vs} | {t} | {_num(r['thrust_rate'], 4)} | {_num(r['chattering_index'])} "
+            f"| `{r['command']}` |"
+        )
+    g = d["impc_gain"]
+    tp = next(r for r in d["rows"] if r["row"] == "dob-mpc-matched")["changes"]["Tp"]
+    lines += [
+        "",
+        f"Matched: T(DOB-MPC at Tp = {tp:g} s) / T(DOB-NMPC) = "
+        f"{d['bandwidth']['ratio']:.3f} (within 1 +- {d['bandwidth']['tolerance']:g}). "
+        f"I-MPC: k0 k1 = {g['routh_limit']:.3f} 1/s^3 (the Routh limit of k_a), k_a = "
+        f"{g['k_a']:.3f} 1/s^3, M_11 = {g['m11']:,.0f} kg, K_I = {g['k_i']:,.0f} N/(m s); "
+        f"the letter's 50 is k_a = {g['letter_k_a']:.5f} 1/s^3.",
+    ]
+    return "\n".join(lines) + "\n"
+
+
 #: block name -> renderer (root -> Markdown)
 RENDERERS: dict[str, Callable[[Path], str]] = {
     "budgets": budgets,
@@ -649,6 +701,7 @@ RENDERERS: dict[str, Callable[[Path], str]] = {
     "step-profile-free": step_profile_free,
     "step-profile-saturated": step_profile_saturated,
     "pil-priorities-stack": pil_priorities_stack,
+    "matched-peers": matched_peers,
 }
 
 
