@@ -41,8 +41,25 @@ msv_status msv_ctrl_config_default(msv_ctrl_config *cfg)
     cfg->observer_order = 1u;
     /* the bounded worst-case step (ctrl.h, docs/firmware.md) */
     cfg->alloc_step_iter = MSV_CTRL_STEP_ITER_DEFAULT;
+    /* the lag compensation's largest gain (ctrl.h); thrust_time_constant stays 0 (no lag) */
+    cfg->thrust_lag_gain = MSV_R(MSV_CTRL_LAG_GAIN_DEFAULT);
     /* pose_filter_gain and velocity_filter_bandwidth stay 0 (off) from the memset */
     return MSV_OK;
+}
+
+/* the mean's share b = 1 - (1 - exp(-x)) / x of a first-order lag's step over one sample,
+ * x = dt / tc, given a = 1 - exp(-x): below x = 0.2 its series x/2 - x^2/6 + x^3/24 - x^4/120
+ * + x^5/720 (truncation below x^5 / 2520 relative, 1.3e-7 at 0.2; the difference 1 - a / x
+ * would lose up to all the digits of b ~ x/2 to the rounding of a), above it 1 - a / x (its
+ * rounding about 10 eps relative at 0.2, less beyond) */
+static msv_real lag_mean_share(msv_real x, msv_real a)
+{
+    if (x < MSV_R(0.2)) {
+        return x * (MSV_R(0.5) -
+                    x * (MSV_R(1.0 / 6.0) -
+                         x * (MSV_R(1.0 / 24.0) - x * (MSV_R(1.0 / 120.0) - x * MSV_R(1.0 / 720.0)))));
+    }
+    return MSV_R(1) - a / x;
 }
 
 static msv_status check_config(const msv_ctrl_config *cfg)
@@ -64,7 +81,9 @@ static msv_status check_config(const msv_ctrl_config *cfg)
         !MSV_ISFINITE(cfg->c_s) || !MSV_ISFINITE(cfg->k_s) ||
         !MSV_ISFINITE(cfg->boundary_layer) || !MSV_ISFINITE(cfg->pitch_limit) ||
         !msv_all_finite(cfg->pose_filter_gain, 6) ||
-        !msv_all_finite(cfg->velocity_filter_bandwidth, 6)) {
+        !msv_all_finite(cfg->velocity_filter_bandwidth, 6) ||
+        !msv_all_finite(cfg->thrust_time_constant, cfg->vehicle.n_thrusters) ||
+        !MSV_ISFINITE(cfg->thrust_lag_gain)) {
         return MSV_E_NONFINITE;
     }
     if (!(cfg->dt > MSV_R(0))) {
@@ -84,6 +103,14 @@ static msv_status check_config(const msv_ctrl_config *cfg)
         if (cfg->pose_filter_gain[i] < MSV_R(0) || cfg->velocity_filter_bandwidth[i] < MSV_R(0)) {
             return MSV_E_PARAM;
         }
+    }
+    for (i = 0; i < cfg->vehicle.n_thrusters; ++i) {
+        if (cfg->thrust_time_constant[i] < MSV_R(0)) {
+            return MSV_E_PARAM;
+        }
+    }
+    if (!(cfg->thrust_lag_gain >= MSV_R(1))) {
+        return MSV_E_PARAM;
     }
     /* the observer's own rules (msv_ndob_init_order), checked here so that init can fill
      * the object in place once the allocator has accepted its part */
@@ -159,6 +186,19 @@ msv_status msv_ctrl_init(msv_ctrl *c, const msv_ctrl_config *cfg)
         c->law.smc.boundary_layer = cfg->boundary_layer;
     }
     c->cos_pitch_limit = MSV_COS(cfg->pitch_limit);
+    /* the lag model (ctrl.h): the end thrust's share a as msv_plant_set_thrusters' lag
+     * computes it over a sub-step of dt, the mean's b */
+    c->lag_gain = cfg->thrust_lag_gain;
+    for (i = 0; i < MSV_MAX_THRUSTERS; ++i) {
+        c->lag_a[i] = MSV_R(1);
+        c->lag_b[i] = MSV_R(1);
+        if (i < cfg->vehicle.n_thrusters && cfg->thrust_time_constant[i] > MSV_R(0)) {
+            const msv_real tc = cfg->thrust_time_constant[i];
+            c->lag_on = (unsigned char)(c->lag_on | 1u << i);
+            c->lag_a[i] = MSV_R(1) - MSV_EXP(-cfg->dt / tc);
+            c->lag_b[i] = lag_mean_share(cfg->dt / tc, c->lag_a[i]);
+        }
+    }
     for (j = 0; j < 6; ++j) {
         if (cfg->pose_filter_gain[j] > MSV_R(0)) {
             c->pose_on = (unsigned char)(c->pose_on | 1u << j);
@@ -184,6 +224,7 @@ msv_status msv_ctrl_reset(msv_ctrl *c)
     }
     msv_zero(c->integral, 6);
     msv_zero(c->thrust_prev, MSV_MAX_THRUSTERS);
+    msv_zero(c->lag_mean, MSV_MAX_THRUSTERS);
     msv_zero(c->eta_f, 6);
     c->last_sat_mask = 0u;
     (void)msv_alloc_warm_clear(&c->alloc_warm);
@@ -421,6 +462,69 @@ static int drive_term(msv_real n[6], const msv_real ta[6])
 }
 
 /*
+ * The thrusters' lag (lag_on != 0; ctrl.h, docs/thrusters.md), after the allocation: the
+ * wanted thrust in out->thrust becomes the command, the observer's drive term n_k - B T_mean
+ * (DOB kinds) is formed in place of n_k, and a command clipped to the limits adds its bit
+ * to *sat. All is checked before the lag model's state is written: on error nothing is
+ * (the caller then fails the step); on success nothing after it can fail.
+ */
+static MSV_STEP_NOINLINE msv_status lag_step(msv_ctrl *c, msv_ctrl_output *out, msv_real n_k[6],
+                                             unsigned *sat)
+{
+    const msv_alloc *const al = &c->alloc;
+    msv_real cmd[MSV_MAX_THRUSTERS], t1[MSV_MAX_THRUSTERS], tm[MSV_MAX_THRUSTERS], tau[6];
+    msv_real z = MSV_R(0);
+    const msv_real g = c->lag_gain;
+    unsigned i;
+    const unsigned n = al->n;
+    for (i = 0; i < n; ++i) {
+        const msv_real tw = out->thrust[i];
+        if (((c->lag_on >> i) & 1u) && !((al->fault_mask >> i) & 1u)) {
+            const msv_real a = c->lag_a[i];
+            /* the thrust now: after a failed or skipped sample, one sample of zero thrust on */
+            const msv_real t0 = c->reprime ? (MSV_R(1) - a) * c->thrust_prev[i] : c->thrust_prev[i];
+            /* the command whose predicted end thrust is T_w (a G >= 1: the lag inverted over
+             * one sample), or G times the step to it */
+            msv_real u = (a * g >= MSV_R(1)) ? (tw - t0) / a : g * (tw - t0);
+            msv_real ci = t0 + u;
+            if (al->use_limits) {
+                if (ci > al->t_max[i]) {
+                    ci = al->t_max[i];
+                    *sat |= 1u << i;
+                } else if (ci < al->t_min[i]) {
+                    ci = al->t_min[i];
+                    *sat |= 1u << i;
+                }
+            }
+            /* the plant's exact lag over dt (msv_plant_set_thrusters): its end and its mean */
+            u = ci - t0;
+            cmd[i] = ci;
+            t1[i] = t0 + u * a;
+            tm[i] = t0 + u * c->lag_b[i];
+        } else {
+            /* no lag (or failed, zero): the thrust jumps to its command */
+            cmd[i] = tw;
+            t1[i] = tw;
+            tm[i] = tw;
+        }
+        z += (cmd[i] - cmd[i]) + (t1[i] - t1[i]);
+    }
+    if (!(z == MSV_R(0))) {
+        return MSV_E_NONFINITE; /* an overflowing command (no thrust limits) */
+    }
+    if (c->kind != MSV_CTRL_I_MPC) {
+        msv_matB_vec(&al->B[0][0], n, tm, tau);
+        if (!drive_term(n_k, tau)) {
+            return MSV_E_NONFINITE;
+        }
+    }
+    msv_copy(out->thrust, cmd, n);
+    msv_copy(c->thrust_prev, t1, n);
+    msv_copy(c->lag_mean, tm, n);
+    return MSV_OK;
+}
+
+/*
  * Everything of a step: the law, the allocation, the commit. The results go straight into
  * *out; on error the caller clears *out, and *c has not been changed.
  */
@@ -449,7 +553,10 @@ static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_outp
     st = msv_alloc_call(&c->alloc, out->tau_cmd, c->reprime ? zero_thrust : c->thrust_prev,
                         c->ndob.h, c->reprime ? NULL : c->thrust_prev, c->alloc_step_iter,
                         &ar);
-    if (st == MSV_OK && c->kind != MSV_CTRL_I_MPC && !drive_term(k.n_k, out->tau_achieved)) {
+    if (st == MSV_OK && c->lag_on != 0u) {
+        st = lag_step(c, out, k.n_k, &ar.sat_mask); /* and the lag model's state */
+    } else if (st == MSV_OK && c->kind != MSV_CTRL_I_MPC &&
+               !drive_term(k.n_k, out->tau_achieved)) {
         st = MSV_E_NONFINITE;
     }
     if (st != MSV_OK) {
@@ -469,7 +576,9 @@ static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_outp
     c->reprime = 0u;
     c->alloc_warm = ar.warm;
     c->last_sat_mask = ar.sat_mask;
-    memcpy(c->thrust_prev, out->thrust, sizeof c->thrust_prev);
+    if (c->lag_on == 0u) {
+        memcpy(c->thrust_prev, out->thrust, sizeof c->thrust_prev);
+    }
     c->steps += 1ul;
     out->sat_mask = ar.sat_mask;
     out->axis_limited = ar.axis_limited;
@@ -547,13 +656,13 @@ msv_status msv_ctrl_report_applied(msv_ctrl *c, const msv_real *thrust)
     if (!c->initialised) {
         return MSV_E_NOT_INIT;
     }
-    /* the observer keeps n_{k-1} - B T_{k-1} (ndob.h) with T_{k-1} = thrust_prev: it becomes
-     * n_{k-1} - B T by adding B (T_{k-1} - T), which is 0 exactly where T is the thrust the
-     * step returned (a non-finite T makes the difference non-finite: msv_alloc_wrench
-     * refuses it) */
+    /* the observer keeps n_{k-1} - B T_{k-1} (ndob.h) with T_{k-1} = thrust_prev (with a lag:
+     * lag_mean, the mean the lag model predicted): it becomes n_{k-1} - B T by adding
+     * B (T_{k-1} - T), which is 0 exactly where T is that thrust (a non-finite T makes the
+     * difference non-finite: msv_alloc_wrench refuses it) */
     n = c->alloc.n;
     for (i = 0; i < n; ++i) {
-        d[i] = c->thrust_prev[i] - thrust[i];
+        d[i] = ((c->lag_on != 0u) ? c->lag_mean[i] : c->thrust_prev[i]) - thrust[i];
     }
     st = msv_alloc_wrench(&c->alloc, d, tau);
     if (st != MSV_OK) {
@@ -565,9 +674,21 @@ msv_status msv_ctrl_report_applied(msv_ctrl *c, const msv_real *thrust)
     if (!msv_all_finite(tau, 6)) {
         return MSV_E_NONFINITE;
     }
-    /* the observer's drive term over the last sample is the wrench really applied, and
-     * the rate limits count from the thrust really applied */
+    if (c->lag_on != 0u) {
+        /* the lag model's state moves by the measured error (ctrl.h): d becomes the new
+         * state, checked before anything is written */
+        for (i = 0; i < n; ++i) {
+            d[i] = ((c->lag_on >> i) & 1u) ? c->thrust_prev[i] - d[i] : thrust[i];
+        }
+        if (!msv_all_finite(d, n)) {
+            return MSV_E_NONFINITE;
+        }
+        msv_copy(c->thrust_prev, d, n);
+        msv_copy(c->lag_mean, thrust, n);
+    } else {
+        msv_copy(c->thrust_prev, thrust, n); /* the rate limits count from it */
+    }
+    /* the observer's drive term over the last sample is the wrench really applied */
     msv_copy(c->ndob.n_tau_prev, tau, 6);
-    msv_copy(c->thrust_prev, thrust, n);
     return MSV_OK;
 }

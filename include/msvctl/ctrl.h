@@ -43,6 +43,15 @@ extern "C" {
  * firmware/budgets.toml. Axis priorities refuse a step budget: with them set 0. */
 #define MSV_CTRL_STEP_ITER_DEFAULT 3u
 
+/* The default largest gain of the thruster lag compensation (msv_ctrl_config_default's
+ * thrust_lag_gain): the command is c = T_hat + G (T_w - T_hat), the wanted thrust T_w less the
+ * predicted one T_hat amplified by G, with G = min(thrust_lag_gain, 1 / (1 - exp(-dt / tc))):
+ * the predicted thrust then follows the wanted one with the lag tc / G instead of tc (a
+ * first-order lead-lag, (tc s + 1) / (tc / G s + 1)). G is also the gain of the command at the
+ * sample rate, and so about the factor on the thrust rate of a disturbance that changes
+ * from sample to sample: 1.5 keeps it within 2x (docs/thrusters.md). */
+#define MSV_CTRL_LAG_GAIN_DEFAULT 1.5
+
 typedef enum msv_ctrl_kind {
     MSV_CTRL_DOB_MPC = 0,  /* NDOB + explicit MPC (letter eq. 13) */
     MSV_CTRL_I_MPC = 1,    /* explicit MPC + integral of the error, with anti-windup */
@@ -85,6 +94,14 @@ typedef struct msv_ctrl_config {
                                        * (>= 0; 0 = off: the measured pose is used, default) */
     msv_real velocity_filter_bandwidth[6]; /* first-order low-pass of nu per axis, 1/s
                                             * (>= 0; 0 = off, default) */
+
+    /* ---- the thrusters as the controller knows them (docs/thrusters.md) ---- */
+    msv_real thrust_time_constant[MSV_MAX_THRUSTERS]; /* first-order lag per thruster, s
+                                            * (>= 0; 0 = none, the default: the step is
+                                            * bit for bit the lag-free one) */
+    msv_real thrust_lag_gain;         /* the largest gain G of the lag compensation (>= 1;
+                                       * default MSV_CTRL_LAG_GAIN_DEFAULT; 1 = the lag is
+                                       * only predicted, not compensated) */
 } msv_ctrl_config;
 
 /* the gains of the law that only one kind reads */
@@ -106,6 +123,8 @@ typedef struct msv_ctrl {
                                       * (after init, reset, a failed or a skipped sample) */
     unsigned char pose_on, vel_on;   /* bit j: that pre-filter is on for axis j */
     unsigned char alloc_step_iter;   /* msv_ctrl_config.alloc_step_iter */
+    unsigned char lag_on;            /* bit i: thruster i has a lag (thrust_time_constant > 0);
+                                      * 0: none, the lag-free step (in the padding: no bytes) */
     unsigned last_sat_mask;          /* saturation of the previous step (anti-windup) */
     msv_alloc_warm alloc_warm;       /* the allocator's working set at the previous step
                                       * (its warm start, msv_alloc_run_warm) */
@@ -120,7 +139,9 @@ typedef struct msv_ctrl {
     msv_real M[21];                  /* nominal M = M_RB + M_A, symmetric: its upper triangle
                                       * row by row (M00 M01 .. M05 M11 .. M15 .. M55) */
     msv_hydro hydro;                 /* damping and restoring of the nominal vehicle */
-    msv_real thrust_prev[MSV_MAX_THRUSTERS]; /* thrust of the last sample (rate limits) */
+    msv_real thrust_prev[MSV_MAX_THRUSTERS]; /* thrust of the last sample (rate limits, the
+                                      * warm start); with a lag (lag_on) the lag model's
+                                      * state: the thrust it predicts at this sample */
     msv_real integral[6];            /* I-MPC: integral of eta - eta_r */
 
     /* ---- real sensors ---- */
@@ -128,6 +149,14 @@ typedef struct msv_ctrl {
     msv_real vel_phi[6];             /* exp(-bandwidth h) of the velocity low-pass */
     msv_real eta_f[6];               /* pose used by the law at the last accepted sample
                                       * (kept while the pose filter is on) */
+
+    /* ---- the thrusters' lag (lag_on; docs/thrusters.md): 25 reals, 100 B in float ---- */
+    msv_real lag_mean[MSV_MAX_THRUSTERS]; /* the mean thrust over the last sample the lag model
+                                      * predicts (the observer's B T; report_applied) */
+    msv_real lag_a[MSV_MAX_THRUSTERS];    /* 1 - exp(-dt / tc): the end thrust's share of the
+                                      * step c - T_hat over one sample (1 without a lag) */
+    msv_real lag_b[MSV_MAX_THRUSTERS];    /* 1 - (tc / dt) (1 - exp(-dt / tc)): the mean's share */
+    msv_real lag_gain;               /* thrust_lag_gain */
 
     msv_alloc alloc;                 /* B, B^+, limits, faults (alloc.h) */
 } msv_ctrl;
@@ -161,8 +190,9 @@ typedef struct msv_ctrl_output {
 /** Fills cfg with the letter's settings (DOB-MPC, dt 0.05, Tp 2, Lambda 70,
  *  K_I 50, c_s 5, K_s 0.5, sign()), thrust and wrench weights 1, no axis priorities,
  *  no rate limits, the step budget MSV_CTRL_STEP_ITER_DEFAULT (set alloc_step_iter = 0
- *  with axis priorities); pitch_limit 80 deg, observer order 1, pre-filters off; the
- *  vehicle is zeroed and must be set.
+ *  with axis priorities); pitch_limit 80 deg, observer order 1, pre-filters off; no
+ *  thruster lag, thrust_lag_gain MSV_CTRL_LAG_GAIN_DEFAULT; the vehicle is zeroed and
+ *  must be set.
  *
  *  Pre-filters (opt-in, per axis, h = dt):
  *   pose (complementary): eta_p = eta_f_{k-1} + h J(eta_f_{k-1}) nu_k (the
@@ -184,7 +214,17 @@ msv_status msv_ctrl_init(msv_ctrl *c, const msv_ctrl_config *cfg);
 msv_status msv_ctrl_reset(msv_ctrl *c);
 
 /** One control step. On error: zero thrust, status set, state untouched except
- *  the re-prime flag (see the top of this file). MSV_E_PITCH beyond pitch_limit. */
+ *  the re-prime flag (see the top of this file). MSV_E_PITCH beyond pitch_limit.
+ *
+ *  Thruster lag (thrust_time_constant tc_i > 0; docs/thrusters.md): the allocation runs on
+ *  the commanded wrench as without a lag and gives the wanted thrust T_w (its rate limits
+ *  count from T_hat, the thrust the lag model predicts at this sample); the thrust returned
+ *  is the command c = T_hat + G (T_w - T_hat), G = min(thrust_lag_gain, 1 / a), a = 1 -
+ *  exp(-dt / tc), clipped to the thrust limits (a clipped command sets its sat_mask bit).
+ *  The model then predicts, as msv_plant_set_thrusters' lag does over dt, the thrust at the
+ *  next sample, T_hat + a (c - T_hat), and the mean over the sample, T_hat + b (c - T_hat),
+ *  b = 1 - (tc / dt) a, which enters the observer's n - B T. tau_achieved is B T_w. After a
+ *  failed or skipped sample T_hat starts from (1 - a) T_hat: one sample of zero thrust. */
 msv_status msv_ctrl_step(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_output *out);
 
 /** A sample was not delivered (no step this period): marks the observer and the
@@ -205,6 +245,11 @@ msv_status msv_ctrl_set_faults(msv_ctrl *c, unsigned fault_mask, unsigned *lost_
  * differs from what step() returned (e.g. an actuator driver clipped it): the
  * observer's n - B T becomes n - B thrust (by adding B (T - thrust), exactly nothing
  * for the thrust step() returned), and the rate limits count from thrust.
+ * With a thruster lag (thrust_time_constant > 0) T is the mean thrust over the step that
+ * the lag model predicted, and thrust the measured mean: the observer's term becomes
+ * n - B thrust in the same way, and the lag model's state (the thrust it predicts at the
+ * next sample) moves by the measured error, thrust - T (exact for an error that is steady
+ * over the step; nothing for thrust = T). Thrusters without a lag as above.
  * MSV_E_NONFINITE (nothing written) for a non-finite thrust or a result beyond the
  * largest value.
  */

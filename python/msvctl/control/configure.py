@@ -50,6 +50,8 @@ def c_controller_for(
         wrench_weights=al.wrench_weights,
         priorities=al.priorities,
         thrust_rate_limits=al.rate_limit,
+        thrust_time_constants=al.time_constant,
+        thrust_lag_gain=al.lag_gain,
         alloc_method=al.method,
         alloc_step_iterations=al.step_iterations,
         precision=precision,

@@ -100,6 +100,11 @@ class Controller:
         priorities: allocation axis priorities (:func:`msvctl.control.allocation.priority_levels`:
             groups of axis names, highest first, e.g. ``[["heave", "roll", "pitch"]]``).
         thrust_rate_limits: N/s per thruster (>= 0, 0 = none): |T_k - T_(k-1)| <= rate dt.
+        thrust_time_constants: the thrusters' first-order lag, s per thruster (>= 0, 0 =
+            none, the default): the observer uses the thrust the lag model predicts and the
+            command compensates the lag (ctrl.h, docs/thrusters.md).
+        thrust_lag_gain: the largest gain of that compensation (>= 1; None: the C default,
+            ``MSV_CTRL_LAG_GAIN_DEFAULT``; 1: the lag predicted, not compensated).
         alloc_method: "optimal" (default) or "clip" (the pseudo-inverse clipped to the box).
         alloc_step_iterations: active-set iterations per step over all allocation levels
             (0 .. 255; 0: no bound but the per-level one; not with priorities). None: the C
@@ -142,6 +147,8 @@ class Controller:
         wrench_weights: npt.ArrayLike | None = None,
         priorities: PrioritySpec = None,
         thrust_rate_limits: npt.ArrayLike | None = None,
+        thrust_time_constants: npt.ArrayLike | None = None,
+        thrust_lag_gain: float | None = None,
         alloc_method: str | None = None,
         alloc_step_iterations: int | None = None,
         pitch_limit: float | None = None,
@@ -194,6 +201,15 @@ class Controller:
             put(be, cfg.wrench_weight, vector(wrench_weights, 6, "wrench_weights"))
         if thrust_rate_limits is not None:
             put(be, cfg.thrust_rate_limit, vector(thrust_rate_limits, n, "thrust_rate_limits"))
+        if thrust_time_constants is not None:
+            tcs = vector(thrust_time_constants, n, "thrust_time_constants")
+            if not np.all(tcs >= 0.0):
+                raise ValueError(f"thrust_time_constants must be >= 0 s, got {tcs.tolist()}")
+            put(be, cfg.thrust_time_constant, tcs)
+        if thrust_lag_gain is not None:
+            if not float(thrust_lag_gain) >= 1.0:
+                raise ValueError(f"thrust_lag_gain must be >= 1, got {thrust_lag_gain}")
+            cfg.thrust_lag_gain = float(thrust_lag_gain)
         levels = priority_levels(priorities)
         for j, level in enumerate(levels):
             cfg.axis_priority[j] = level

@@ -133,6 +133,9 @@ class AllocationSettings:
     thrust_weights: tuple[float, ...] | None = None
     priorities: tuple[int, ...] | None = None  #: level per axis (0 served first)
     rate_limit: tuple[float, ...] | None = None  #: N/s per thruster
+    #: the thrusters' first-order lag the controller knows, s per thruster (0 = none)
+    time_constant: tuple[float, ...] | None = None
+    lag_gain: float | None = None  #: the largest gain of the lag compensation (>= 1)
     method: str | None = None  #: "optimal" or "clip"
     #: active-set iterations per step (0: unbounded); a scenario file without it gets the C
     #: default (MSV_CTRL_STEP_ITER_DEFAULT), or 0 with priorities
@@ -479,7 +482,8 @@ def _parse_checks(table: Any) -> Checks:
 def _parse_allocation(table: Any, vehicle: str) -> AllocationSettings:
     c = ConfigTable(table, "allocation")
     # the thruster count only for the per-thruster keys (most files have no such table)
-    n = load_vehicle(vehicle).n_thrusters if c.has("thrust_weights") or c.has("rate_limit") else 0
+    per_thruster = any(c.has(k) for k in ("thrust_weights", "rate_limit", "time_constant"))
+    n = load_vehicle(vehicle).n_thrusters if per_thruster else 0
     out = AllocationSettings()
     if c.has("wrench_weights"):
         ww = c.array("wrench_weights", (6,), positive=True, scalar_ok=True)
@@ -490,6 +494,14 @@ def _parse_allocation(table: Any, vehicle: str) -> AllocationSettings:
     if c.has("rate_limit"):
         rl = c.array("rate_limit", (n,), nonnegative=True, scalar_ok=True)
         out = dataclasses.replace(out, rate_limit=tuple(float(x) for x in rl))
+    if c.has("time_constant"):
+        tc = c.array("time_constant", (n,), nonnegative=True, scalar_ok=True)
+        out = dataclasses.replace(out, time_constant=tuple(float(x) for x in tc))
+    if c.has("lag_gain"):
+        g = c.number("lag_gain")
+        if not g >= 1.0:
+            raise ConfigError("allocation.lag_gain", f"must be >= 1, got {g}")
+        out = dataclasses.replace(out, lag_gain=g)
     if c.has("method"):
         out = dataclasses.replace(out, method=c.string("method", choices=("optimal", "clip")))
     if c.has("step_iterations"):
