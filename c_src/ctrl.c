@@ -479,7 +479,7 @@ static MSV_STEP_NOINLINE msv_status lag_step(msv_ctrl *c, msv_ctrl_output *out, 
     const unsigned n = al->n;
     for (i = 0; i < n; ++i) {
         const msv_real tw = out->thrust[i];
-        if (((c->lag_on >> i) & 1u) && !((al->fault_mask >> i) & 1u)) {
+        if ((((unsigned)c->lag_on >> i) & 1u) && !((al->fault_mask >> i) & 1u)) {
             const msv_real a = c->lag_a[i];
             /* the thrust now: after a failed or skipped sample, one sample of zero thrust on */
             const msv_real t0 = c->reprime ? (MSV_R(1) - a) * c->thrust_prev[i] : c->thrust_prev[i];
@@ -678,7 +678,7 @@ msv_status msv_ctrl_report_applied(msv_ctrl *c, const msv_real *thrust)
         /* the lag model's state moves by the measured error (ctrl.h): d becomes the new
          * state, checked before anything is written */
         for (i = 0; i < n; ++i) {
-            d[i] = ((c->lag_on >> i) & 1u) ? c->thrust_prev[i] - d[i] : thrust[i];
+            d[i] = (((unsigned)c->lag_on >> i) & 1u) ? c->thrust_prev[i] - d[i] : thrust[i];
         }
         if (!msv_all_finite(d, n)) {
             return MSV_E_NONFINITE;
