@@ -17,9 +17,10 @@ __all__ = ["controller_defaults"]
 def controller_defaults(precision: Precision = "double") -> dict[str, Any]:
     """The C library's defaults (``msv_ctrl_config_default``) of the settings that scenario
     files may leave out: pitch_limit (rad), observer_order, pose_filter_gain and
-    velocity_filter_bandwidth (6 values each, 0 = off), boundary_layer, and
+    velocity_filter_bandwidth (6 values each, 0 = off), boundary_layer,
     step_iterations (``alloc_step_iter``, ``MSV_CTRL_STEP_ITER_DEFAULT``: the step budget
-    of a configuration without axis priorities; with them it is 0)."""
+    of a configuration without axis priorities; with them it is 0), and thrust_lag_gain
+    (``MSV_CTRL_LAG_GAIN_DEFAULT``, the largest gain of the thruster lag compensation)."""
     be = backend(precision)
     cfg = be.ffi.new("msv_ctrl_config *")
     check(be, be.lib.msv_ctrl_config_default(cfg), "msv_ctrl_config_default")
@@ -30,4 +31,5 @@ def controller_defaults(precision: Precision = "double") -> dict[str, Any]:
         "velocity_filter_bandwidth": tuple(float(x) for x in cfg.velocity_filter_bandwidth),
         "boundary_layer": float(cfg.boundary_layer),
         "step_iterations": int(cfg.alloc_step_iter),
+        "thrust_lag_gain": float(cfg.thrust_lag_gain),
     }
