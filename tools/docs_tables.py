@@ -621,6 +621,35 @@ def pil_priorities_stack(root: Path) -> str:
 
 
 #: block name -> renderer (root -> Markdown)
+def thruster_lag(root: Path) -> str:
+    """``python bench/thruster_lag.py --json bench/results/thruster_lag.json``: DOB-MPC on
+    realistic_dive with the plant's thruster lag, the controller told or not, by gain."""
+    d = _load_json(root, "thruster_lag.json")
+    g0 = d["default_gain"]
+    lines = ["| plant lag (s) | controller told | gain G | pos RMS (mm) | pos max (mm) | "
+             "sat (%) | thrust rate (N/s) |", "|---|---|---|---|---|---|---|"]  # fmt: skip
+    for r in d["rows"]:
+        told = ("yes, feedback on" if r["feedback"] else "yes") if r["told"] else "no"
+        if not r["told"]:
+            gain = "-"
+        elif r["gain"] is None:
+            gain = f"{g0:g} (default)"
+        else:
+            gain = f"{r['gain']:g}" + (" (one-sample inverse)" if r["gain"] >= 100 else "")
+        tc = "none" if r["tc"] == 0 else f"{r['tc']:g}"
+        lines.append(f"| {tc} | {told} | {gain} | {1e3 * r['position_error_rms']:.3g} | "
+                     f"{1e3 * r['position_error_max']:.3g} | "
+                     f"{100 * r['saturation_fraction']:.2f} | {r['thrust_rate']:.1f} |")  # fmt: skip
+    m = d["must_show"]
+    lines.append("")
+    lines.append(f"`thruster_lag` (1 s, told): saturated {100 * m['thruster_lag_saturation_fraction']:.2f}"
+                 f" % of the time (aim under 5 %), position RMS "
+                 f"{1e3 * m['thruster_lag_position_rms']:.3g} mm (aim 5 mm); with 0.3 s, told, "
+                 f"the thrust rate is {m['lag03_thrust_rate_ratio']:.2f} times the lag-free "
+                 "run's (aim 2).")  # fmt: skip
+    return "\n".join(lines) + "\n"
+
+
 RENDERERS: dict[str, Callable[[Path], str]] = {
     "budgets": budgets,
     "pil-cost": pil_cost,
@@ -649,6 +678,7 @@ RENDERERS: dict[str, Callable[[Path], str]] = {
     "step-profile-free": step_profile_free,
     "step-profile-saturated": step_profile_saturated,
     "pil-priorities-stack": pil_priorities_stack,
+    "thruster-lag": thruster_lag,
 }
 
 
