@@ -70,7 +70,7 @@ def main(argv: list[str] | None = None) -> int:
           f"{'pos max (mm)':>12} {'sat (%)':>8} {'rate (N/s)':>10}")  # fmt: skip
     for r in rows:
         g = "-" if r["gain"] is None else f"{r['gain']:g}"
-        print(f"{r['tc']:>7g} {str(r['told']):>5} {g:>6} {'y' if r['feedback'] else 'n':>3} "
+        print(f"{r['tc']:>7g} {r['told']!s:>5} {g:>6} {'y' if r['feedback'] else 'n':>3} "
               f"{1e3 * r['position_error_rms']:>12.3f} {1e3 * r['position_error_max']:>12.3f} "
               f"{100 * r['saturation_fraction']:>8.2f} {r['thrust_rate']:>10.1f}")  # fmt: skip
     free = rows[0]
@@ -80,8 +80,9 @@ def main(argv: list[str] | None = None) -> int:
         "thruster_lag_position_rms": float(shipped["position_error_rms"]),
         "lag03_thrust_rate_ratio": told03["thrust_rate"] / free["thrust_rate"],
     }
-    print(f"thruster_lag (1 s, told): saturated {100 * must['thruster_lag_saturation_fraction']:.2f}"
-          f" % of the time (aim < 5 %), position RMS {1e3 * must['thruster_lag_position_rms']:.3f}"
+    sat, rms = must["thruster_lag_saturation_fraction"], must["thruster_lag_position_rms"]
+    print(f"thruster_lag (1 s, told): saturated {100 * sat:.2f}"
+          f" % of the time (aim < 5 %), position RMS {1e3 * rms:.3f}"
           f" mm (aim <= 5 mm); 0.3 s told: thrust rate {must['lag03_thrust_rate_ratio']:.2f} x "
           "the lag-free run (aim <= 2)")  # fmt: skip
     if args.json is not None:

@@ -59,7 +59,8 @@ def test_thruster_lag_figures() -> None:
     # between 1 (the smooth part) and 1.005 G (the white part) times it, G = 1.5 < 2
     g = controller_defaults()["thrust_lag_gain"]
     ratio = _metrics(_lag(0.3, told=True))["thrust_rate"] / free["thrust_rate"]
-    assert 1.0 < ratio <= 1.005 * g * 1.01 <= 2.0  # 1 %: the lagged loop's T_w is not the free one's
+    # (1 %: the lagged loop's wanted thrust is not quite the lag-free one's)
+    assert 1.0 < ratio <= 1.005 * g * 1.01 <= 2.0
 
 
 def test_lag_gain_one_predicts_only_and_larger_gains_track_better() -> None:

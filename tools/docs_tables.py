@@ -637,14 +637,16 @@ def thruster_lag(root: Path) -> str:
         else:
             gain = f"{r['gain']:g}" + (" (one-sample inverse)" if r["gain"] >= 100 else "")
         tc = "none" if r["tc"] == 0 else f"{r['tc']:g}"
-        lines.append(f"| {tc} | {told} | {gain} | {1e3 * r['position_error_rms']:.3g} | "
-                     f"{1e3 * r['position_error_max']:.3g} | "
-                     f"{100 * r['saturation_fraction']:.2f} | {r['thrust_rate']:.1f} |")  # fmt: skip
+        rms, mx = 1e3 * r["position_error_rms"], 1e3 * r["position_error_max"]
+        lines.append(f"| {tc} | {told} | {gain} | {rms:.3g} | {mx:.3g} | "
+                     f"{100 * r['saturation_fraction']:.2f} | "
+                     f"{r['thrust_rate']:.1f} |")  # fmt: skip
     m = d["must_show"]
     lines.append("")
-    lines.append(f"`thruster_lag` (1 s, told): saturated {100 * m['thruster_lag_saturation_fraction']:.2f}"
+    sat, rms = m["thruster_lag_saturation_fraction"], m["thruster_lag_position_rms"]
+    lines.append(f"`thruster_lag` (1 s, told): saturated {100 * sat:.2f}"
                  f" % of the time (aim under 5 %), position RMS "
-                 f"{1e3 * m['thruster_lag_position_rms']:.3g} mm (aim 5 mm); with 0.3 s, told, "
+                 f"{1e3 * rms:.3g} mm (aim 5 mm); with 0.3 s, told, "
                  f"the thrust rate is {m['lag03_thrust_rate_ratio']:.2f} times the lag-free "
                  "run's (aim 2).")  # fmt: skip
     return "\n".join(lines) + "\n"
