@@ -306,6 +306,51 @@ static void test_faults_and_impc(void)
     }
 }
 
+/* The guards of the lag's arithmetic, on states at the edge of the range (set by hand: no
+ * finite input reaches them from a clean state within the limits): a command that overflows
+ * (no thrust limits), a mean thrust whose wrench overflows in the observer's term, and a
+ * report that moves the model's state beyond the largest value. Each is refused with
+ * MSV_E_NONFINITE and changes nothing but the re-prime flag (step) or nothing (report). */
+static void test_overflow_guards(void)
+{
+    msv_ctrl_config cfg;
+    msv_ctrl c, before;
+    msv_ctrl_input in;
+    msv_ctrl_output out;
+    msv_real rep[NT];
+    const double big = (sizeof(msv_real) == sizeof(float)) ? (double)FLT_MAX : DBL_MAX;
+    unsigned i;
+    lag_config(&cfg, R(1), 0);
+    CHECK_STATUS(msv_ctrl_init(&c, &cfg), MSV_OK);
+    off_input(&in, 0u);
+    CHECK_STATUS(msv_ctrl_step(&c, &in, &out), MSV_OK);
+    /* T_hat near the largest value: G (T_w - T_hat) overflows */
+    c.thrust_prev[0] = R(0.95 * big);
+    before = c;
+    CHECK_STATUS(msv_ctrl_step(&c, &in, &out), MSV_E_NONFINITE);
+    c.reprime = before.reprime;
+    CHECK(memcmp(&c, &before, sizeof c) == 0);
+    /* every T_hat at half the largest value: the command (-T_hat / 4) and both predictions are
+     * finite, B T_mean (four stern thrusters in surge) is not */
+    for (i = 0; i < NT; ++i) {
+        c.thrust_prev[i] = R(0.5 * big);
+    }
+    before = c;
+    CHECK_STATUS(msv_ctrl_step(&c, &in, &out), MSV_E_NONFINITE);
+    c.reprime = before.reprime;
+    CHECK(memcmp(&c, &before, sizeof c) == 0);
+    /* a report whose error (big / 64 on one thruster: its wrench is finite) moves a state at
+     * -0.99 big beyond the largest value */
+    CHECK_STATUS(msv_ctrl_init(&c, &cfg), MSV_OK);
+    CHECK_STATUS(msv_ctrl_step(&c, &in, &out), MSV_OK);
+    c.thrust_prev[0] = R(-0.99 * big);
+    memcpy(rep, c.lag_mean, sizeof rep);
+    rep[0] = c.lag_mean[0] + R(-big / 64.0);
+    before = c;
+    CHECK_STATUS(msv_ctrl_report_applied(&c, rep), MSV_E_NONFINITE);
+    CHECK(memcmp(&c, &before, sizeof c) == 0);
+}
+
 int main(void)
 {
     test_config_checks();
@@ -314,5 +359,6 @@ int main(void)
     test_command_gain();
     test_report_applied_and_reprime();
     test_faults_and_impc();
+    test_overflow_guards();
     return check_report("test_ctrl_lag");
 }
