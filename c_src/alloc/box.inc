@@ -225,6 +225,25 @@ static MSV_NOINLINE msv_real wrench_rounding(const msv_alloc *a, const msv_real 
     return MSV_R(256) * MSV_EPS * m;
 }
 
+/* the axes whose achieved wrench differs from the command beyond sqrt(EPS) of its scale */
+static unsigned limited_axes(const msv_real tau[6], const msv_real ach[6])
+{
+    msv_real tnorm = MSV_R(0);
+    unsigned j, m = 0u;
+    for (j = 0; j < 6; ++j) {
+        if (MSV_FABS(tau[j]) > tnorm) {
+            tnorm = MSV_FABS(tau[j]);
+        }
+    }
+    tnorm = MSV_SQRT(MSV_EPS) * (tnorm + MSV_R(1));
+    for (j = 0; j < 6; ++j) {
+        if (MSV_FABS(ach[j] - tau[j]) > tnorm) {
+            m |= 1u << j;
+        }
+    }
+    return m;
+}
+
 /*
  * The end of every call, in a frame of its own: B T with the finiteness of T, the exit
  * guard of a lean solve (e_start >= 0: its first level's objective against its
@@ -236,7 +255,7 @@ static MSV_NOINLINE msv_status alloc_finish(const msv_alloc *a, const msv_real t
 {
     msv_real *const T = out->thrust;
     const msv_real e0 = box->e_start;
-    msv_real tnorm = MSV_R(0), fin = MSV_R(0);
+    msv_real fin = MSV_R(0);
     unsigned i, j, lo_set, hi_set;
     {
         /* B T (msv_matB_vec's sums: each row in thruster order) with the finiteness of T in
@@ -294,18 +313,61 @@ static MSV_NOINLINE msv_status alloc_finish(const msv_alloc *a, const msv_real t
         out->sat_mask = 0u;
         return MSV_E_NONFINITE;
     }
-    for (j = 0; j < 6; ++j) {
-        if (MSV_FABS(tau[j]) > tnorm) {
-            tnorm = MSV_FABS(tau[j]);
-        }
-    }
-    tnorm = MSV_SQRT(MSV_EPS) * (tnorm + MSV_R(1));
-    for (j = 0; j < 6; ++j) {
-        if (MSV_FABS(out->tau_achieved[j] - tau[j]) > tnorm) {
-            out->axis_limited |= 1u << j;
-        }
-    }
+    out->axis_limited = limited_axes(tau, out->tau_achieved);
     return MSV_OK;
+}
+
+/*
+ * MSV_ALLOC_SCALE (direction-preserving, as ArduSub's and PX4's desaturation): the
+ * pseudo-inverse thrust P of tau scaled by the largest s in [0, 1] with s P in the box of
+ * every bounded thruster (each thruster's feasible s is an interval: [lo / P_i, hi / P_i]
+ * for P_i > 0, [hi / P_i, lo / P_i] for P_i < 0, everything or nothing for P_i = 0). The
+ * thrusters whose bound sets s are put on it (sat_mask); when no s fits (a rate window
+ * that excludes 0), T stays the clipped pseudo-inverse of alloc_start.
+ */
+static MSV_NOINLINE void scale_solve(const msv_alloc *a, const msv_real tau[6],
+                                     const alloc_box *box, unsigned bounded, msv_alloc_res *out)
+{
+    msv_real *const T = out->thrust;
+    msv_real P[NM], s_lo = MSV_R(0), s_hi = MSV_R(1);
+    unsigned i, sat = 0u;
+    apply_pinv(&a->pinv[0][0], a->n, tau, P);
+    for (i = 0; i < a->n; ++i) {
+        const msv_real t = P[i], l = box->lo[i], h = box->hi[i];
+        if (!(bounded & (1u << i))) {
+            continue;
+        }
+        if (t > MSV_R(0)) {
+            s_lo = (l / t > s_lo) ? l / t : s_lo;
+            s_hi = (h / t < s_hi) ? h / t : s_hi;
+        } else if (t < MSV_R(0)) {
+            s_lo = (h / t > s_lo) ? h / t : s_lo;
+            s_hi = (l / t < s_hi) ? l / t : s_hi;
+        } else if (l > MSV_R(0) || h < MSV_R(0)) {
+            s_hi = -MSV_R(1);
+        }
+    }
+    if (!(s_lo <= s_hi)) {
+        return; /* no scale fits: the clipped start stays, with its sat_mask */
+    }
+    for (i = 0; i < a->n; ++i) {
+        const unsigned bit = 1u << i;
+        msv_real t = s_hi * P[i];
+        if (bounded & bit) {
+            const msv_real l = box->lo[i], h = box->hi[i], p = P[i];
+            /* the bound that sets s (its own ratio), or the box against rounding */
+            if ((p > MSV_R(0) && !(h / p > s_hi)) || (p < MSV_R(0) && !(l / p > s_hi)) ||
+                t >= h) {
+                t = (p > MSV_R(0) || t >= h) ? h : l;
+                sat |= bit;
+            } else if (t <= l) {
+                t = l;
+                sat |= bit;
+            }
+        }
+        T[i] = (a->fault_mask & bit) ? MSV_R(0) : t;
+    }
+    out->sat_mask = sat;
 }
 
 static MSV_INLINE msv_status alloc_core(const msv_alloc *a, const msv_real tau[6],
@@ -323,7 +385,9 @@ static MSV_INLINE msv_status alloc_core(const msv_alloc *a, const msv_real tau[6
     hi_set = box.hi_set;
     if ((lo_set | hi_set) != 0u) {
         out->sat_mask = lo_set | hi_set;
-        if (a->method != (unsigned)MSV_ALLOC_CLIP) {
+        if (a->method == (unsigned)MSV_ALLOC_SCALE) {
+            scale_solve(a, tau, &box, bounded, out);
+        } else if (a->method != (unsigned)MSV_ALLOC_CLIP) {
             if (a->n_levels <= 1u) {
                 start->bounded = bounded;
                 lean_solve(a, tau, &box, start, out);
@@ -424,6 +488,39 @@ static MSV_INLINE_ENTRY msv_status alloc_entry(const msv_alloc *a, const msv_rea
     return alloc_core(a, tau, t_prev, dt, start, out);
 }
 
+/* a full S: the wrench U tau the solve runs on (U packed, geometry.inc's WF_ROW) */
+static void wrench_weigh(const msv_real *U, const msv_real tau[6], msv_real tw[6])
+{
+    unsigned j, k;
+    for (j = 0; j < 6u; ++j) {
+        msv_real t = MSV_R(0);
+        for (k = j; k < 6u; ++k) {
+            t += U[WF_ROW(j) + (k - j)] * tau[k];
+        }
+        tw[j] = t;
+    }
+}
+
+/* and back: B T = U^-1 (U B T) by back substitution, and the limited axes of the wrench in
+ * its own units */
+static MSV_NOINLINE msv_status wrench_unweigh(const msv_real *U, const msv_real tau[6],
+                                              msv_alloc_res *out)
+{
+    msv_real *const y = out->tau_achieved;
+    msv_real fin = MSV_R(0);
+    unsigned j;
+    wrench_back(U, y);
+    for (j = 0; j < 6u; ++j) {
+        fin += y[j] - y[j];
+    }
+    if (!(fin == MSV_R(0))) {
+        (void)entry_fail(out, MSV_E_NONFINITE);
+        return MSV_E_NONFINITE;
+    }
+    out->axis_limited = limited_axes(tau, y);
+    return MSV_OK;
+}
+
 /*
  * Every entry point's call: the checks, the fast path and the solve's set-up in one frame
  * (alloc_entry and alloc_core inlined here only: one copy of their code), with the warm
@@ -437,12 +534,21 @@ msv_status msv_alloc_call(const msv_alloc *a, const msv_real tau[6], const msv_r
 {
     lean_start start;
     msv_status st;
+    msv_real tw[6];
+    const msv_real *tu = tau; /* the wrench the solve runs on: U tau with a full S */
     start.bounded = 0u;
     start.t_start = t_start;
     start.lo_set = out->warm.lo_set;
     start.hi_set = out->warm.hi_set;
     start.budget = max_iter;
-    st = alloc_entry(a, tau, t_prev, dt, &start, out);
+    if (a->wrench_full) {
+        wrench_weigh(a->wrench_factor, tau, tw);
+        tu = tw;
+    }
+    st = alloc_entry(a, tu, t_prev, dt, &start, out);
+    if (st == MSV_OK && a->wrench_full) {
+        st = wrench_unweigh(a->wrench_factor, tau, out);
+    }
     if (st == MSV_OK) {
         /* the set this call ends with (none: the pseudo-inverse fitted, or priorities) */
         out->warm.lo_set = (start.bounded != 0u) ? start.lo_set : 0u;
@@ -529,5 +635,8 @@ msv_status msv_alloc_wrench(const msv_alloc *a, const msv_real *thrust, msv_real
         return MSV_E_NONFINITE;
     }
     msv_matB_vec(&a->B[0][0], a->n, thrust, tau);
+    if (a->wrench_full) {
+        wrench_back(a->wrench_factor, tau); /* U B T back to B T (a full S) */
+    }
     return msv_all_finite(tau, 6) ? MSV_OK : MSV_E_NONFINITE;
 }

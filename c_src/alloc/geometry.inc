@@ -245,6 +245,77 @@ static unsigned lost_directions(const msv_real *B, const msv_real *weight, unsig
     return gram_rank(A, dirs, axes);
 }
 
+/* the offset of row j of a packed upper triangle (U00 .. U05 U11 .. U55) */
+#define WF_ROW(j) ((j) * (13u - (j)) / 2u)
+
+/* y = U^-1 y in place (back substitution, U packed): a full S's wrench U B T back to B T */
+static void wrench_back(const msv_real *U, msv_real y[6])
+{
+    unsigned j, k;
+    for (j = 6u; j-- > 0u;) {
+        msv_real t = y[j];
+        for (k = j + 1u; k < 6u; ++k) {
+            t -= U[WF_ROW(j) + (k - j)] * y[k];
+        }
+        y[j] = t / U[WF_ROW(j)];
+    }
+}
+
+/* the rank and lost directions of a fault set in wrench units (lost_directions' outputs):
+ * with a full S, B holds U B, whose left null vectors v are B's after U' v, orthonormalised
+ * again (Gram-Schmidt; U is regular, so the span is kept) */
+static unsigned lost_real(const msv_alloc *a, unsigned healthy, msv_real dirs[6][6],
+                          unsigned *axes)
+{
+    msv_real V[6][6];
+    const msv_real *U = a->wrench_factor;
+    unsigned c, i, j, k, mask = 0u, rank;
+    if (!a->wrench_full) {
+        return lost_directions(&a->B[0][0], a->weight, a->n, healthy, dirs, axes);
+    }
+    rank = lost_directions(&a->B[0][0], a->weight, a->n, healthy, V, NULL);
+    for (c = 0; c < 6u - rank; ++c) {
+        msv_real u[6], nrm = MSV_R(0);
+        for (k = 0; k < 6u; ++k) {
+            msv_real t = MSV_R(0);
+            for (j = 0; j <= k; ++j) {
+                t += U[WF_ROW(j) + (k - j)] * V[c][j];
+            }
+            u[k] = t;
+        }
+        for (i = 0; i < c; ++i) {
+            msv_real d = MSV_R(0);
+            for (k = 0; k < 6u; ++k) {
+                d += V[i][k] * u[k];
+            }
+            for (k = 0; k < 6u; ++k) {
+                u[k] -= d * V[i][k];
+            }
+        }
+        for (k = 0; k < 6u; ++k) {
+            nrm += u[k] * u[k];
+        }
+        nrm = MSV_SQRT(nrm);
+        for (k = 0; k < 6u; ++k) {
+            V[c][k] = u[k] / nrm;
+            /* as gram_rank: an axis whose share is above rounding enters the direction */
+            mask |= (MSV_FABS(V[c][k]) > MSV_R(1e3) * MSV_EPS) ? (1u << k) : 0u;
+        }
+    }
+    if (dirs != NULL) {
+        msv_zero(&dirs[0][0], 36);
+        for (c = 0; c < 6u - rank; ++c) {
+            for (k = 0; k < 6u; ++k) {
+                dirs[c][k] = V[c][k];
+            }
+        }
+    }
+    if (axes != NULL) {
+        *axes = mask;
+    }
+    return rank;
+}
+
 msv_status msv_alloc_config_default(msv_alloc_config *cfg)
 {
     unsigned i;
@@ -313,16 +384,85 @@ static unsigned cfg_priority(const msv_alloc_config *cfg, unsigned j)
 
 static void fault_tols(msv_alloc *a, unsigned healthy);
 
+/*
+ * A full wrench weighting (cfg->wrench_matrix not all zero): its checks in *st (finite,
+ * symmetric, positive definite, wrench_weight all 1, no priorities) and, when they pass,
+ * U (packed upper triangle) with U' U = S S, so that ||U r|| = ||S r|| for every wrench r.
+ * Returns 1 for a full S, 0 for none (nothing written). In its own frame (init's deepest
+ * path is the pseudo-inverse's).
+ */
+static MSV_NOINLINE int wrench_full_check(const msv_alloc_config *cfg, msv_real U[21],
+                                          msv_status *st)
+{
+    const msv_real *S = &cfg->wrench_matrix[0][0];
+    msv_real Q[36], L[6][6];
+    unsigned i, j, k;
+    int any = 0;
+    *st = MSV_OK;
+    for (i = 0; i < 36u; ++i) {
+        any |= !(S[i] == MSV_R(0));
+    }
+    if (!any) {
+        return 0;
+    }
+    if (!msv_all_finite(S, 36)) {
+        *st = MSV_E_NONFINITE;
+        return 1;
+    }
+    for (i = 0; i < 6u; ++i) {
+        if (!(cfg->wrench_weight[i] == MSV_R(1)) || cfg->priority[i] != cfg->priority[0]) {
+            *st = MSV_E_PARAM; /* priorities are per axis; a full S mixes the axes */
+            return 1;
+        }
+        for (j = i + 1u; j < 6u; ++j) {
+            if (!(S[6u * i + j] == S[6u * j + i])) {
+                *st = MSV_E_PARAM;
+                return 1;
+            }
+        }
+    }
+    /* positive definite: S itself (S S is definite for any regular S) */
+    if (msv_chol6(S, L) != 0) {
+        *st = MSV_E_PARAM;
+        return 1;
+    }
+    for (i = 0; i < 6u; ++i) {
+        for (j = 0; j < 6u; ++j) {
+            msv_real t = MSV_R(0);
+            for (k = 0; k < 6u; ++k) {
+                t += S[6u * i + k] * S[6u * k + j];
+            }
+            Q[6u * i + j] = t;
+        }
+    }
+    for (i = 0; i < 6u; ++i) {
+        for (j = i + 1u; j < 6u; ++j) {
+            Q[6u * j + i] = Q[6u * i + j]; /* symmetric to the bit */
+        }
+    }
+    if (msv_chol6(Q, L) != 0) {
+        *st = MSV_E_PARAM; /* S S beyond the working precision (S nearly singular) */
+        return 1;
+    }
+    for (j = 0; j < 6u; ++j) {
+        for (k = j; k < 6u; ++k) {
+            U[WF_ROW(j) + (k - j)] = L[k][j];
+        }
+    }
+    return 1;
+}
+
+
 static msv_status alloc_init_cfg(msv_alloc *a, const msv_vehicle *veh,
                                  const msv_alloc_config *cfg)
 {
     const unsigned method = (cfg != NULL) ? cfg->method : (unsigned)MSV_ALLOC_OPTIMAL;
     const unsigned max_iter = (cfg != NULL) ? cfg->max_iter : 0u;
-    msv_real weight[NM];
+    msv_real weight[NM], U[21];
     unsigned char masks[6];
     msv_status st;
     unsigned i, l, n, n_levels = 0u;
-    int use_rate = 0;
+    int use_rate = 0, full;
     /* everything is validated before *a is written */
     st = init_geometry(veh, NULL);
     if (st != MSV_OK) {
@@ -336,7 +476,7 @@ static msv_status alloc_init_cfg(msv_alloc *a, const msv_vehicle *veh,
     }
     for (i = 0; i < 6; ++i) {
         if (!(cfg_wrench(cfg, i) > MSV_R(0)) || cfg_priority(cfg, i) > 5u ||
-            method > (unsigned)MSV_ALLOC_CLIP || max_iter > (unsigned)MSV_ALLOC_LEVEL_ITER) {
+            method > (unsigned)MSV_ALLOC_SCALE || max_iter > (unsigned)MSV_ALLOC_LEVEL_ITER) {
             return MSV_E_PARAM;
         }
     }
@@ -359,6 +499,10 @@ static msv_status alloc_init_cfg(msv_alloc *a, const msv_vehicle *veh,
         }
     }
     st = init_geometry(veh, weight);
+    if (st != MSV_OK) {
+        return st;
+    }
+    full = (cfg != NULL) ? wrench_full_check(cfg, U, &st) : 0;
     if (st != MSV_OK) {
         return st;
     }
@@ -394,6 +538,23 @@ static msv_status alloc_init_cfg(msv_alloc *a, const msv_vehicle *veh,
         a->t_min[i] = (i < n) ? veh->thrust_min[i] : MSV_R(0);
         a->t_max[i] = (i < n) ? veh->thrust_max[i] : MSV_R(0);
     }
+    if (full) {
+        /* B holds U B (column by column), the solves run on U tau with S = 1 */
+        for (i = 0; i < n; ++i) {
+            unsigned j, k;
+            for (j = 0; j < 6u; ++j) {
+                msv_real t = MSV_R(0);
+                for (k = j; k < 6u; ++k) {
+                    t += U[WF_ROW(j) + (k - j)] * a->B[k][i];
+                }
+                a->B[j][i] = t;
+            }
+        }
+        for (i = 0; i < 21u; ++i) {
+            a->wrench_factor[i] = U[i];
+        }
+        a->wrench_full = 1u;
+    }
     a->rank = 6u;
     fault_tols(a, all_mask(n));
     lex_pinv(a, all_mask(n), a->pinv);
@@ -422,7 +583,7 @@ msv_status msv_alloc_set_faults(msv_alloc *a, unsigned fault_mask, unsigned *los
     }
     healthy = all_mask(a->n) & ~fault_mask;
     a->fault_mask = fault_mask;
-    a->rank = (unsigned char)lost_directions(&a->B[0][0], a->weight, a->n, healthy, NULL, &axes);
+    a->rank = (unsigned char)lost_real(a, healthy, NULL, &axes);
     a->lost_axis_mask = (unsigned char)axes;
     fault_tols(a, healthy);
     lex_pinv(a, healthy, a->pinv);
@@ -440,8 +601,7 @@ msv_status msv_alloc_lost_dirs(const msv_alloc *a, msv_real dirs[6][6], unsigned
     if (a->n == 0u) { /* not initialised */
         return MSV_E_NOT_INIT;
     }
-    *count = 6u - lost_directions(&a->B[0][0], a->weight, a->n,
-                                  all_mask(a->n) & ~a->fault_mask, dirs, NULL);
+    *count = 6u - lost_real(a, all_mask(a->n) & ~a->fault_mask, dirs, NULL);
     return MSV_OK;
 }
 

@@ -8,9 +8,10 @@
  *
  *   minimise ||S (B T - tau)||^2   subject to  lo <= T <= hi,  T_failed = 0,
  *
- * and among its minimisers takes the one of least thrust norm T' W T. S is a
- * diagonal wrench weighting (identity by default: SI units), W the thrust
- * weights. The box is the thrust limits (when the vehicle's use_limits is set)
+ * and among its minimisers takes the one of least thrust norm T' W T. S is the
+ * wrench weighting: diagonal (wrench_weight, identity by default: SI units) or a full
+ * symmetric positive-definite 6 x 6 (wrench_matrix; then no axis priorities), W the
+ * thrust weights. The box is the thrust limits (when the vehicle's use_limits is set)
  * intersected, when a rate limit is set, with |T - T_prev| <= rate dt.
  * Optional axis priorities make it lexicographic: the axes of priority 0 are
  * served first (as if the others did not exist), then those of priority 1
@@ -61,6 +62,8 @@ extern "C" {
 /** Allocation methods (msv_alloc_config.method). */
 #define MSV_ALLOC_OPTIMAL 0
 #define MSV_ALLOC_CLIP 1
+#define MSV_ALLOC_SCALE 2 /* direction-preserving: the pseudo-inverse of s tau, s the largest
+                           * in [0, 1] whose thrust fits the box (clipped when none does) */
 
 /** Effectiveness matrix B (6 x n, columns beyond n are zeroed). */
 msv_status msv_thruster_matrix(const msv_vehicle *veh, msv_real B[6][MSV_MAX_THRUSTERS]);
@@ -69,15 +72,22 @@ msv_status msv_thruster_matrix(const msv_vehicle *veh, msv_real B[6][MSV_MAX_THR
 typedef struct msv_alloc_config {
     msv_real weight[MSV_MAX_THRUSTERS];      /* thrust weights W (> 0); default 1 */
     msv_real wrench_weight[6];               /* S, per axis (> 0); default 1 (SI units) */
+    msv_real wrench_matrix[6][6];            /* a full S: symmetric (exactly) and positive
+                                              * definite, the objective ||S (B T - tau)||^2;
+                                              * all zero (default): S = diag(wrench_weight).
+                                              * When set, wrench_weight must stay all 1 and
+                                              * there must be no priorities (MSV_E_PARAM) */
     unsigned priority[6];                    /* level per axis, 0 served first (0..5);
                                               * default all 0: one level, no priorities */
     msv_real rate_limit[MSV_MAX_THRUSTERS];  /* N/s (>= 0); 0 = no rate limit */
     unsigned max_iter;                       /* iteration budget per level (1 ..
                                               * MSV_ALLOC_LEVEL_ITER; 0 = MSV_ALLOC_LEVEL_ITER):
                                               * a tighter bound on the run time */
-    unsigned method;                         /* MSV_ALLOC_OPTIMAL (default) or MSV_ALLOC_CLIP:
+    unsigned method;                         /* MSV_ALLOC_OPTIMAL (default), MSV_ALLOC_CLIP:
                                               * the pseudo-inverse clipped to the box (a
-                                              * baseline, and the cheapest bounded output) */
+                                              * baseline, and the cheapest bounded output),
+                                              * or MSV_ALLOC_SCALE: the whole wrench scaled
+                                              * down until its pseudo-inverse fits */
 } msv_alloc_config;
 
 /** Allocator state (caller-owned; fill with msv_alloc_init). Only what the run needs is
@@ -87,7 +97,7 @@ typedef struct msv_alloc {
     msv_real pinv[MSV_MAX_THRUSTERS][6];         /* unconstrained (lexicographic) least-norm
                                                   * allocation over the healthy thrusters */
     msv_real weight[MSV_MAX_THRUSTERS];          /* thrust weights W (> 0) */
-    msv_real wrench_weight[6];                   /* S */
+    msv_real wrench_weight[6];                   /* S (all 1 with a full S) */
     msv_real rate_limit[MSV_MAX_THRUSTERS];      /* N/s, 0 = none */
     msv_real t_min[MSV_MAX_THRUSTERS];
     msv_real t_max[MSV_MAX_THRUSTERS];
@@ -110,12 +120,16 @@ typedef struct msv_alloc {
     unsigned char method;                        /* MSV_ALLOC_OPTIMAL or MSV_ALLOC_CLIP */
     unsigned char use_limits;
     unsigned char use_rate;                      /* some rate_limit > 0 */
+    unsigned char wrench_full;                   /* 1: a full S (wrench_matrix); B above
+                                                  * holds U B and every solve runs on U tau */
+    msv_real wrench_factor[21];                  /* full S: U upper triangular, row by row
+                                                  * (U00 U01 .. U05 U11 .. U55), U' U = S S */
 } msv_alloc;                                     /* (initialised: n > 0; a zeroed one is not) */
 
 /** Allocation result of one call. */
 typedef struct msv_alloc_out {
     msv_real thrust[MSV_MAX_THRUSTERS];          /* T, within the box, 0 for failed thrusters */
-    msv_real tau_achieved[6];                    /* B T */
+    msv_real tau_achieved[6];                    /* B T (with a full S too: U^-1 (U B) T) */
     unsigned sat_mask;                           /* bit i: a bound of thruster i limits the wrench */
     unsigned axis_limited;                       /* bit j: achieved wrench differs from command on axis j */
     unsigned iterations;                         /* active-set iterations (0: the pseudo-inverse fitted) */
@@ -127,8 +141,11 @@ msv_status msv_alloc_config_default(msv_alloc_config *cfg);
 
 /**
  * Builds B, checks full row rank (MSV_E_RANK otherwise), validates cfg (NULL =
- * defaults; MSV_E_PARAM for a weight <= 0, a priority > 5 or a rate < 0) and
- * precomputes the pseudo-inverse. Everything is validated before *a is written: on
+ * defaults; MSV_E_PARAM for a weight <= 0, a priority > 5, a rate < 0, or a wrench_matrix
+ * that is not symmetric, not positive definite, or set beside priorities or wrench weights
+ * other than 1; MSV_E_NONFINITE for a value that is not finite) and precomputes the
+ * pseudo-inverse. With a full S it factors S S = U' U (Cholesky) and keeps U B in place of
+ * B: the solver's kernels stay diagonal-weighted (by 1), on the wrench U tau. Everything is validated before *a is written: on
  * error nothing is written.
  */
 msv_status msv_alloc_init(msv_alloc *a, const msv_vehicle *veh, const msv_alloc_config *cfg);

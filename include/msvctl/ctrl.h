@@ -64,9 +64,13 @@ typedef struct msv_ctrl_config {
     msv_real boundary_layer;          /* SMC: 0 = sign(), > 0 = sat(eps / boundary_layer) */
     /* allocation (alloc.h): wrench weighting S, axis priorities, thrust rate limits */
     msv_real wrench_weight[6];        /* S per axis (> 0), default 1 (SI units) */
+    msv_real wrench_matrix[6][6];     /* a full S (alloc.h: symmetric positive definite,
+                                       * no priorities, wrench_weight all 1); all zero
+                                       * (default): diag(wrench_weight) */
     unsigned axis_priority[6];        /* level per axis, 0 served first (0..5); all 0 = none */
     msv_real thrust_rate_limit[MSV_MAX_THRUSTERS]; /* N/s (>= 0), 0 = no rate limit */
-    unsigned alloc_method;            /* MSV_ALLOC_OPTIMAL (default) or MSV_ALLOC_CLIP */
+    unsigned alloc_method;            /* MSV_ALLOC_OPTIMAL (default), MSV_ALLOC_CLIP or
+                                       * MSV_ALLOC_SCALE (alloc.h) */
     unsigned alloc_max_iter;          /* allocation iterations per level, 0 = MSV_ALLOC_LEVEL_ITER */
     unsigned alloc_step_iter;         /* allocation iterations per step, over all its levels
                                        * (default MSV_CTRL_STEP_ITER_DEFAULT; 0: no bound

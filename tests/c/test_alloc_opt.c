@@ -355,7 +355,7 @@ static void test_argument_errors(void)
     cfg.priority[4] = 6u;
     CHECK_STATUS(msv_alloc_init(&a, &v, &cfg), MSV_E_PARAM);
     (void)msv_alloc_config_default(&cfg);
-    cfg.method = 2u;
+    cfg.method = (unsigned)MSV_ALLOC_SCALE + 1u;
     CHECK_STATUS(msv_alloc_init(&a, &v, &cfg), MSV_E_PARAM);
     (void)msv_alloc_config_default(&cfg);
     cfg.max_iter = (unsigned)MSV_ALLOC_LEVEL_ITER + 1u;
