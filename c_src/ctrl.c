@@ -129,7 +129,7 @@ msv_status msv_ctrl_init(msv_ctrl *c, const msv_ctrl_config *cfg)
         ac.wrench_weight[i] = cfg->wrench_weight[i];
         ac.priority[i] = cfg->axis_priority[i];
     }
-    memcpy(ac.wrench_matrix, cfg->wrench_matrix, sizeof ac.wrench_matrix);
+    ac.wrench_matrix = &cfg->wrench_matrix[0][0];
     ac.method = cfg->alloc_method;
     ac.max_iter = cfg->alloc_max_iter;
     /* the allocator checks its part and writes c->alloc only when it succeeds */

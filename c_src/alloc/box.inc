@@ -255,7 +255,8 @@ static MSV_NOINLINE msv_status alloc_finish(const msv_alloc *a, const msv_real t
 {
     msv_real *const T = out->thrust;
     const msv_real e0 = box->e_start;
-    msv_real fin = MSV_R(0);
+    msv_real fin = MSV_R(0), y[6]; /* B T, stored last: with a full S, tau is the
+                                    * caller's tau_achieved (msv_alloc_call) */
     unsigned i, j, lo_set, hi_set;
     {
         /* B T (msv_matB_vec's sums: each row in thruster order) with the finiteness of T in
@@ -274,19 +275,19 @@ static MSV_NOINLINE msv_status alloc_finish(const msv_alloc *a, const msv_real t
             out->sat_mask = 0u;
             return MSV_E_NONFINITE;
         }
-        out->tau_achieved[0] = s0;
-        out->tau_achieved[1] = s1;
-        out->tau_achieved[2] = s2;
-        out->tau_achieved[3] = s3;
-        out->tau_achieved[4] = s4;
-        out->tau_achieved[5] = s5;
+        y[0] = s0;
+        y[1] = s1;
+        y[2] = s2;
+        y[3] = s3;
+        y[4] = s4;
+        y[5] = s5;
         fin = (s0 - s0) + (s1 - s1) + (s2 - s2) + (s3 - s3) + (s4 - s4) + (s5 - s5);
         if (e0 >= MSV_R(0) && fin == MSV_R(0)) {
             /* a lean solve: its first level's objective against its limit */
             const msv_real *S = a->wrench_weight;
             msv_real e = MSV_R(0);
             for (j = 0; j < 6; ++j) {
-                const msv_real d = S[j] * out->tau_achieved[j] - S[j] * tau[j];
+                const msv_real d = S[j] * y[j] - S[j] * tau[j];
                 e += d * d;
             }
             /* above the start beyond its relative rounding, then beyond the rounding of the
@@ -298,10 +299,10 @@ static MSV_NOINLINE msv_status alloc_finish(const msv_alloc *a, const msv_real t
                 out->sat_mask = lo_set | hi_set;
                 start->lo_set = lo_set;
                 start->hi_set = hi_set;
-                msv_matB_vec(B, a->n, T, out->tau_achieved);
+                msv_matB_vec(B, a->n, T, y);
                 fin = MSV_R(0);
                 for (j = 0; j < 6; ++j) {
-                    fin += out->tau_achieved[j] - out->tau_achieved[j];
+                    fin += y[j] - y[j];
                 }
             }
         }
@@ -312,6 +313,9 @@ static MSV_NOINLINE msv_status alloc_finish(const msv_alloc *a, const msv_real t
         msv_zero(out->tau_achieved, 6);
         out->sat_mask = 0u;
         return MSV_E_NONFINITE;
+    }
+    for (j = 0; j < 6; ++j) {
+        out->tau_achieved[j] = y[j];
     }
     out->axis_limited = limited_axes(tau, out->tau_achieved);
     return MSV_OK;
@@ -534,16 +538,17 @@ msv_status msv_alloc_call(const msv_alloc *a, const msv_real tau[6], const msv_r
 {
     lean_start start;
     msv_status st;
-    msv_real tw[6];
-    const msv_real *tu = tau; /* the wrench the solve runs on: U tau with a full S */
+    const msv_real *tu = tau; /* the wrench the solve runs on */
     start.bounded = 0u;
     start.t_start = t_start;
     start.lo_set = out->warm.lo_set;
     start.hi_set = out->warm.hi_set;
     start.budget = max_iter;
     if (a->wrench_full) {
-        wrench_weigh(a->wrench_factor, tau, tw);
-        tu = tw;
+        /* U tau, held in out->tau_achieved (written only at the end, by alloc_finish, after
+         * its last read of the wrench): no buffer on the step's deepest path */
+        wrench_weigh(a->wrench_factor, tau, out->tau_achieved);
+        tu = out->tau_achieved;
     }
     st = alloc_entry(a, tu, t_prev, dt, &start, out);
     if (st == MSV_OK && a->wrench_full) {

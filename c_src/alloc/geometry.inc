@@ -385,21 +385,18 @@ static unsigned cfg_priority(const msv_alloc_config *cfg, unsigned j)
 static void fault_tols(msv_alloc *a, unsigned healthy);
 
 /*
- * A full wrench weighting (cfg->wrench_matrix not all zero): its checks in *st (finite,
- * symmetric, positive definite, wrench_weight all 1, no priorities) and, when they pass,
- * U (packed upper triangle) with U' U = S S, so that ||U r|| = ||S r|| for every wrench r.
- * Returns 1 for a full S, 0 for none (nothing written). In its own frame (init's deepest
- * path is the pseudo-inverse's).
+ * A full wrench weighting (cfg->wrench_matrix set, not all zero): its checks in *st
+ * (finite, symmetric, positive definite, wrench_weight all 1, no priorities). Returns 1
+ * for a full S, 0 for none. In its own frame (init's deepest path is the pseudo-inverse's).
  */
-static MSV_NOINLINE int wrench_full_check(const msv_alloc_config *cfg, msv_real U[21],
-                                          msv_status *st)
+static MSV_NOINLINE int wrench_full_check(const msv_alloc_config *cfg, msv_status *st)
 {
-    const msv_real *S = &cfg->wrench_matrix[0][0];
-    msv_real Q[36], L[6][6];
-    unsigned i, j, k;
+    const msv_real *S = cfg->wrench_matrix;
+    msv_real L[6][6];
+    unsigned i, j;
     int any = 0;
     *st = MSV_OK;
-    for (i = 0; i < 36u; ++i) {
+    for (i = 0; i < 36u && S != NULL; ++i) {
         any |= !(S[i] == MSV_R(0));
     }
     if (!any) {
@@ -421,44 +418,56 @@ static MSV_NOINLINE int wrench_full_check(const msv_alloc_config *cfg, msv_real 
             }
         }
     }
-    /* positive definite: S itself (S S is definite for any regular S) */
+    /* positive definite: a pivot above the rounding of the largest diagonal */
     if (msv_chol6(S, L) != 0) {
         *st = MSV_E_PARAM;
-        return 1;
-    }
-    for (i = 0; i < 6u; ++i) {
-        for (j = 0; j < 6u; ++j) {
-            msv_real t = MSV_R(0);
-            for (k = 0; k < 6u; ++k) {
-                t += S[6u * i + k] * S[6u * k + j];
-            }
-            Q[6u * i + j] = t;
-        }
-    }
-    for (i = 0; i < 6u; ++i) {
-        for (j = i + 1u; j < 6u; ++j) {
-            Q[6u * j + i] = Q[6u * i + j]; /* symmetric to the bit */
-        }
-    }
-    if (msv_chol6(Q, L) != 0) {
-        *st = MSV_E_PARAM; /* S S beyond the working precision (S nearly singular) */
-        return 1;
-    }
-    for (j = 0; j < 6u; ++j) {
-        for (k = j; k < 6u; ++k) {
-            U[WF_ROW(j) + (k - j)] = L[k][j];
-        }
     }
     return 1;
 }
 
+/*
+ * U (packed upper triangle, positive diagonal) with U' U = S' S = S S: the R of S = Q R,
+ * by modified Gram-Schmidt on the columns of S (regular: wrench_full_check), so that
+ * ||U r|| = ||S r|| for every wrench r. S S is never formed (its condition is S's squared).
+ */
+static MSV_NOINLINE void wrench_factor(const msv_real *S, msv_real *U)
+{
+    msv_real V[6][6]; /* V[k]: column k of S, made orthogonal to the earlier q_j */
+    unsigned i, j, k;
+    for (k = 0; k < 6u; ++k) {
+        for (i = 0; i < 6u; ++i) {
+            V[k][i] = S[6u * i + k];
+        }
+    }
+    for (j = 0; j < 6u; ++j) {
+        msv_real nrm = MSV_R(0);
+        for (i = 0; i < 6u; ++i) {
+            nrm += V[j][i] * V[j][i];
+        }
+        nrm = MSV_SQRT(nrm);
+        U[WF_ROW(j)] = nrm;
+        for (i = 0; i < 6u; ++i) {
+            V[j][i] /= nrm;
+        }
+        for (k = j + 1u; k < 6u; ++k) {
+            msv_real r = MSV_R(0);
+            for (i = 0; i < 6u; ++i) {
+                r += V[j][i] * V[k][i];
+            }
+            U[WF_ROW(j) + (k - j)] = r;
+            for (i = 0; i < 6u; ++i) {
+                V[k][i] -= r * V[j][i];
+            }
+        }
+    }
+}
 
 static msv_status alloc_init_cfg(msv_alloc *a, const msv_vehicle *veh,
                                  const msv_alloc_config *cfg)
 {
     const unsigned method = (cfg != NULL) ? cfg->method : (unsigned)MSV_ALLOC_OPTIMAL;
     const unsigned max_iter = (cfg != NULL) ? cfg->max_iter : 0u;
-    msv_real weight[NM], U[21];
+    msv_real weight[NM];
     unsigned char masks[6];
     msv_status st;
     unsigned i, l, n, n_levels = 0u;
@@ -502,7 +511,7 @@ static msv_status alloc_init_cfg(msv_alloc *a, const msv_vehicle *veh,
     if (st != MSV_OK) {
         return st;
     }
-    full = (cfg != NULL) ? wrench_full_check(cfg, U, &st) : 0;
+    full = (cfg != NULL) ? wrench_full_check(cfg, &st) : 0;
     if (st != MSV_OK) {
         return st;
     }
@@ -540,6 +549,8 @@ static msv_status alloc_init_cfg(msv_alloc *a, const msv_vehicle *veh,
     }
     if (full) {
         /* B holds U B (column by column), the solves run on U tau with S = 1 */
+        const msv_real *U = a->wrench_factor;
+        wrench_factor(cfg->wrench_matrix, a->wrench_factor);
         for (i = 0; i < n; ++i) {
             unsigned j, k;
             for (j = 0; j < 6u; ++j) {
@@ -549,9 +560,6 @@ static msv_status alloc_init_cfg(msv_alloc *a, const msv_vehicle *veh,
                 }
                 a->B[j][i] = t;
             }
-        }
-        for (i = 0; i < 21u; ++i) {
-            a->wrench_factor[i] = U[i];
         }
         a->wrench_full = 1u;
     }

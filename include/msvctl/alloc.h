@@ -72,11 +72,14 @@ msv_status msv_thruster_matrix(const msv_vehicle *veh, msv_real B[6][MSV_MAX_THR
 typedef struct msv_alloc_config {
     msv_real weight[MSV_MAX_THRUSTERS];      /* thrust weights W (> 0); default 1 */
     msv_real wrench_weight[6];               /* S, per axis (> 0); default 1 (SI units) */
-    msv_real wrench_matrix[6][6];            /* a full S: symmetric (exactly) and positive
-                                              * definite, the objective ||S (B T - tau)||^2;
-                                              * all zero (default): S = diag(wrench_weight).
-                                              * When set, wrench_weight must stay all 1 and
-                                              * there must be no priorities (MSV_E_PARAM) */
+    const msv_real *wrench_matrix;           /* a full S: 36 values, row by row, symmetric
+                                              * (exactly) and positive definite, the
+                                              * objective ||S (B T - tau)||^2; NULL (default)
+                                              * or all zero: S = diag(wrench_weight). When
+                                              * set, wrench_weight must stay all 1 and there
+                                              * must be no priorities (MSV_E_PARAM). Read by
+                                              * init only (a pointer: msv_ctrl_init's frame
+                                              * holds no copy) */
     unsigned priority[6];                    /* level per axis, 0 served first (0..5);
                                               * default all 0: one level, no priorities */
     msv_real rate_limit[MSV_MAX_THRUSTERS];  /* N/s (>= 0); 0 = no rate limit */

@@ -91,9 +91,12 @@ static void random_spd(test_rng *g, msv_real S[6][6])
     }
 }
 
+/* cfg's full S: a copy of S kept here (the config holds a pointer, read by init only) */
+static msv_real cfg_S[36];
 static void set_matrix(msv_alloc_config *cfg, msv_real S[6][6])
 {
-    memcpy(cfg->wrench_matrix, S, sizeof cfg->wrench_matrix);
+    memcpy(cfg_S, S, sizeof cfg_S);
+    cfg->wrench_matrix = cfg_S;
 }
 
 /* y = U x, U the allocator's packed factor (the wrench the solve runs on) */
@@ -126,21 +129,21 @@ static void test_checks(void)
     memcpy(&a0, &a, sizeof a);
     (void)msv_alloc_config_default(&cfg);
     set_matrix(&cfg, S);
-    cfg.wrench_matrix[1][4] = S[1][4] + R(1e-3); /* not symmetric */
+    cfg_S[6 * 1 + 4] = S[1][4] + R(1e-3); /* not symmetric */
     CHECK_STATUS(msv_alloc_init(&a, &v, &cfg), MSV_E_PARAM);
     set_matrix(&cfg, S);
-    cfg.wrench_matrix[2][2] = R(NAN);
+    cfg_S[6 * 2 + 2] = R(NAN);
     CHECK_STATUS(msv_alloc_init(&a, &v, &cfg), MSV_E_NONFINITE);
     set_matrix(&cfg, S);
-    cfg.wrench_matrix[0][5] = R(INFINITY);
-    cfg.wrench_matrix[5][0] = R(INFINITY);
+    cfg_S[5] = R(INFINITY);
+    cfg_S[30] = R(INFINITY);
     CHECK_STATUS(msv_alloc_init(&a, &v, &cfg), MSV_E_NONFINITE);
     set_matrix(&cfg, S);
-    cfg.wrench_matrix[3][3] = -S[3][3]; /* symmetric, regular, not definite */
+    cfg_S[6 * 3 + 3] = -S[3][3]; /* symmetric, regular, not definite */
     CHECK_STATUS(msv_alloc_init(&a, &v, &cfg), MSV_E_PARAM);
     set_matrix(&cfg, S);
-    cfg.wrench_matrix[0][4] = S[0][0]; /* |S04| = sqrt(S00 S44) or more: singular or worse */
-    cfg.wrench_matrix[4][0] = S[0][0];
+    cfg_S[4] = S[0][0]; /* |S04| = sqrt(S00 S44) or more: singular or worse */
+    cfg_S[24] = S[0][0];
     CHECK_STATUS(msv_alloc_init(&a, &v, &cfg), MSV_E_PARAM);
     set_matrix(&cfg, S);
     cfg.wrench_weight[2] = R(2); /* a diagonal S beside the full one */

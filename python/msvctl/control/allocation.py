@@ -27,21 +27,47 @@ from msvctl._core import (
     put,
     vector,
 )
+from msvctl.model.dynamics import mass_matrix
 from msvctl.model.vehicle import Vehicle, load_vehicle, vehicle_struct
-from msvctl.scenario.axes import AXES, PrioritySpec, priority_levels
+from msvctl.scenario.axes import (
+    AXES,
+    PrioritySpec,
+    WrenchWeightSpec,
+    priority_levels,
+    wrench_weight_matrix,
+)
 
 __all__ = [
     "AXES",
     "METHODS",
+    "WrenchWeightSpec",
     "AllocationResult",
     "Allocator",
     "LostDirections",
     "priority_levels",
+    "set_wrench_weights",
+    "wrench_weight_matrix",
 ]
 
-#: Allocation methods by name: the bounded least-squares optimum, or the clipped
-#: pseudo-inverse (a baseline).
-METHODS: dict[str, str] = {"optimal": "MSV_ALLOC_OPTIMAL", "clip": "MSV_ALLOC_CLIP"}
+#: Allocation methods by name: the bounded least-squares optimum, the clipped
+#: pseudo-inverse (a baseline), or the direction-preserving scaled pseudo-inverse (the
+#: whole wrench scaled down until its thrust fits, as ArduSub and PX4 desaturate).
+METHODS: dict[str, str] = {
+    "optimal": "MSV_ALLOC_OPTIMAL",
+    "clip": "MSV_ALLOC_CLIP",
+    "scale": "MSV_ALLOC_SCALE",
+}
+
+
+def set_wrench_weights(be: Backend, diag: Any, S: npt.ArrayLike) -> npt.NDArray[Any] | None:
+    """Write the wrench weighting ``S`` (6 x 6, from :func:`wrench_weight_matrix`) into a C
+    config: a diagonal S into ``diag`` (its ``wrench_weight``); a full one as the returned
+    row-major (6, 6) array for the config's ``wrench_matrix`` (``None`` for a diagonal S)."""
+    a = np.asarray(S, dtype=np.float64)
+    if np.count_nonzero(a - np.diag(np.diag(a))) == 0:
+        put(be, diag, np.diag(a))
+        return None
+    return a
 
 @dataclass(frozen=True)
 class AllocationResult:
@@ -88,10 +114,13 @@ class Allocator:
         vehicle: a :class:`Vehicle` or a name/path for :func:`load_vehicle`.
         thrust_limits: apply the vehicle's thrust_min/thrust_max.
         thrust_weights: W, per thruster (> 0), default 1.
-        wrench_weights: S, per axis (> 0), default 1 (SI units: N against N m).
+        wrench_weights: S (:func:`wrench_weight_matrix`): one number or 6 per axis (> 0),
+            a symmetric positive-definite 6 x 6 (not with priorities), "identity" (the
+            default: SI units, N against N m) or "acceleration" (M^-1 of the vehicle).
         priorities: see :func:`priority_levels`; default none.
         rate_limits: N/s per thruster (>= 0, 0 = none), used by :meth:`run` with ``t_prev``.
-        method: "optimal" (default) or "clip" (the pseudo-inverse clipped to the box).
+        method: "optimal" (default), "clip" (the pseudo-inverse clipped to the box) or
+            "scale" (the pseudo-inverse of the largest s tau, s <= 1, that fits the box).
         max_iterations: active-set iterations per level (1 .. MSV_ALLOC_LEVEL_ITER);
             default the library's bound.
         precision: "double" or "float".
@@ -107,7 +136,7 @@ class Allocator:
         *,
         thrust_limits: bool = True,
         thrust_weights: npt.ArrayLike | None = None,
-        wrench_weights: npt.ArrayLike | None = None,
+        wrench_weights: WrenchWeightSpec = None,
         priorities: PrioritySpec = None,
         rate_limits: npt.ArrayLike | None = None,
         method: str = "optimal",
@@ -123,8 +152,17 @@ class Allocator:
         check(be, be.lib.msv_alloc_config_default(cfg), "msv_alloc_config_default")
         if thrust_weights is not None:
             put(be, cfg.weight, vector(thrust_weights, n, "thrust_weights"))
+        self._S: Any = None  # a full S: the buffer cfg.wrench_matrix points to (init reads it)
         if wrench_weights is not None:
-            put(be, cfg.wrench_weight, vector(wrench_weights, 6, "wrench_weights"))
+            S = wrench_weight_matrix(
+                wrench_weights,
+                mass_matrix(self.vehicle) if isinstance(wrench_weights, str) else None,
+            )
+            full = set_wrench_weights(be, cfg.wrench_weight, S)
+            if full is not None:
+                self._S = be.ffi.new("msv_real[36]")
+                put(be, self._S, full)
+                cfg.wrench_matrix = self._S
         if rate_limits is not None:
             put(be, cfg.rate_limit, vector(rate_limits, n, "rate_limits"))
         cfg.method = getattr(be.lib, METHODS[method])
@@ -145,10 +183,16 @@ class Allocator:
 
     @property
     def B(self) -> FloatArray:
-        """The effectiveness matrix (6, n)."""
-        return get(self._be, self._a.B, (6, int(self._be.lib.MSV_MAX_THRUSTERS)))[
+        """The effectiveness matrix (6, n) (with a full S the C object holds U B: U^-1 of it)."""
+        b = get(self._be, self._a.B, (6, int(self._be.lib.MSV_MAX_THRUSTERS)))[
             :, : self.n_thrusters
         ].copy()
+        if self._a.wrench_full:
+            f = get(self._be, self._a.wrench_factor, (21,))
+            U = np.zeros((6, 6))
+            U[np.triu_indices(6)] = f
+            b = np.linalg.solve(U, b)
+        return b
 
     @property
     def level_iteration_limit(self) -> int:

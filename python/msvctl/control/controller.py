@@ -26,14 +26,25 @@ from msvctl.control.allocation import (
     METHODS,
     LostDirections,
     PrioritySpec,
+    WrenchWeightSpec,
     fault_mask,
     priority_levels,
+    set_wrench_weights,
+    wrench_weight_matrix,
 )
 from msvctl.errors import ControllerError
+from msvctl.model.dynamics import mass_matrix
 from msvctl.model.vehicle import Vehicle, load_vehicle, vehicle_struct
 from msvctl.scenario.defaults import controller_defaults
 
-__all__ = ["KINDS", "Controller", "StepOutput", "controller_defaults", "mpc_gains"]
+__all__ = [
+    "KINDS",
+    "LIMITED_WRENCH_WEIGHTS",
+    "Controller",
+    "StepOutput",
+    "controller_defaults",
+    "mpc_gains",
+]
 
 #: Controller kinds by their names in files and on the command line.
 KINDS: dict[str, str] = {
@@ -41,6 +52,13 @@ KINDS: dict[str, str] = {
     "i-mpc": "MSV_CTRL_I_MPC",
     "dob-smc": "MSV_CTRL_DOB_SMC",
 }
+
+
+#: The wrench weighting of a controller with thrust limits and no ``wrench_weights`` given:
+#: the wrench error weighed by the acceleration error it causes, S = M^-1 of the nominal
+#: vehicle (docs/allocation.md, "The wrench weighting"). Without limits the allocation is
+#: exact and S does not enter it: the C default (S = I, the letter's) stays, bit for bit.
+LIMITED_WRENCH_WEIGHTS = "acceleration"
 
 
 def mpc_gains(Tp: float, rc: int = 0, precision: Precision = "double") -> tuple[float, float]:
@@ -96,11 +114,18 @@ class Controller:
             surface slope, switching gain, and boundary layer (0 = sign()).
         thrust_limits: clip each thruster to the vehicle's thrust_min/thrust_max.
         alloc_weights: per-thruster allocation weights W (> 0), default all 1.
-        wrench_weights: allocation wrench weighting S per axis (> 0), default all 1.
+        wrench_weights: allocation wrench weighting S
+            (:func:`msvctl.control.allocation.wrench_weight_matrix`): "acceleration"
+            (M^-1 of the nominal vehicle), "identity" (the letter's S = I), one number or 6
+            per axis (> 0), or a symmetric positive-definite 6 x 6 (not with priorities).
+            None: :data:`LIMITED_WRENCH_WEIGHTS` with thrust limits (with priorities its
+            diagonal), the C default S = I without.
         priorities: allocation axis priorities (:func:`msvctl.control.allocation.priority_levels`:
             groups of axis names, highest first, e.g. ``[["heave", "roll", "pitch"]]``).
         thrust_rate_limits: N/s per thruster (>= 0, 0 = none): |T_k - T_(k-1)| <= rate dt.
-        alloc_method: "optimal" (default) or "clip" (the pseudo-inverse clipped to the box).
+        alloc_method: "optimal" (default), "clip" (the pseudo-inverse clipped to the box) or
+            "scale" (direction-preserving: the pseudo-inverse of the largest s tau, s <= 1,
+            whose thrust fits the box).
         alloc_step_iterations: active-set iterations per step over all allocation levels
             (0 .. 255; 0: no bound but the per-level one; not with priorities). None: the C
             default, ``MSV_CTRL_STEP_ITER_DEFAULT`` (3: the bounded worst-case step of
@@ -139,7 +164,7 @@ class Controller:
         boundary_layer: float | None = None,
         thrust_limits: bool = False,
         alloc_weights: npt.ArrayLike | None = None,
-        wrench_weights: npt.ArrayLike | None = None,
+        wrench_weights: WrenchWeightSpec = None,
         priorities: PrioritySpec = None,
         thrust_rate_limits: npt.ArrayLike | None = None,
         alloc_method: str | None = None,
@@ -190,11 +215,28 @@ class Controller:
         n = self.vehicle.n_thrusters
         if alloc_weights is not None:
             put(be, cfg.alloc_weight, vector(alloc_weights, n, "alloc_weights"))
-        if wrench_weights is not None:
-            put(be, cfg.wrench_weight, vector(wrench_weights, 6, "wrench_weights"))
         if thrust_rate_limits is not None:
             put(be, cfg.thrust_rate_limit, vector(thrust_rate_limits, n, "thrust_rate_limits"))
         levels = priority_levels(priorities)
+        default_s = wrench_weights is None and thrust_limits
+        if default_s:
+            wrench_weights = LIMITED_WRENCH_WEIGHTS
+        if wrench_weights is not None:
+            S = wrench_weight_matrix(
+                wrench_weights,
+                mass_matrix(self.vehicle) if isinstance(wrench_weights, str) else None,
+            )
+            if len(set(levels)) > 1 and np.count_nonzero(S - np.diag(np.diag(S))):
+                if default_s:
+                    S = np.diag(np.diag(S))  # the default with priorities: its diagonal
+                else:
+                    raise ValueError(
+                        "wrench_weights: a full (non-diagonal) S mixes the axes and cannot be "
+                        "combined with axis priorities (they are per axis)"
+                    )
+            full = set_wrench_weights(be, cfg.wrench_weight, S)
+            if full is not None:
+                put(be, cfg.wrench_matrix, full)
         for j, level in enumerate(levels):
             cfg.axis_priority[j] = level
         if alloc_step_iterations is None and len(set(levels)) > 1:

@@ -1,5 +1,6 @@
-"""The wrench axes by name and the axis-priority specification (``[allocation] priorities``
-of a scenario file, ``Allocator(priorities=)``, ``Controller(priorities=)``).
+"""The wrench axes by name, the axis-priority specification (``[allocation] priorities``
+of a scenario file, ``Allocator(priorities=)``, ``Controller(priorities=)``) and the
+wrench weighting S (``[allocation] wrench_weights``, ``wrench_weights=`` of both).
 
 Below both the scenario files that parse it (:mod:`msvctl.scenario.scenario`) and the
 allocator that uses it (:mod:`msvctl.control.allocation`, which re-exports these names).
@@ -11,12 +12,75 @@ from collections.abc import Sequence
 
 import numpy as np
 
-__all__ = ["AXES", "PrioritySpec", "priority_levels"]
+__all__ = [
+    "AXES",
+    "WRENCH_WEIGHT_NAMES",
+    "PrioritySpec",
+    "WrenchWeightSpec",
+    "priority_levels",
+    "wrench_weight_matrix",
+]
 
 #: Wrench axes in order (forces X Y Z, moments K M N).
 AXES: tuple[str, ...] = ("surge", "sway", "heave", "roll", "pitch", "yaw")
 
 PrioritySpec = Sequence[Sequence[str | int]] | Sequence[int] | None
+
+#: Named wrench weightings: "identity" (S = I, the letter's SI units: newtons against
+#: newton-metres) and "acceleration" (S = M^-1 of the nominal vehicle divided by its largest
+#: diagonal entry: the wrench error weighed by the acceleration error it causes, which the
+#: letter's law turns into the same tracking error on every axis; docs/allocation.md).
+WRENCH_WEIGHT_NAMES: tuple[str, ...] = ("identity", "acceleration")
+
+#: A wrench weighting: a name of :data:`WRENCH_WEIGHT_NAMES`, one number or 6 (diagonal S),
+#: or a symmetric positive-definite 6 x 6 matrix; ``None``: the caller's default.
+WrenchWeightSpec = str | float | Sequence[float] | Sequence[Sequence[float]] | np.ndarray | None
+
+
+def wrench_weight_matrix(
+    spec: WrenchWeightSpec, mass: np.ndarray | None = None, field: str = "wrench_weights"
+) -> np.ndarray:
+    """The wrench weighting S as a (6, 6) float array, validated.
+
+    ``spec``: "identity", "acceleration" (needs ``mass``, the nominal M = M_RB + M_A, 6 x 6:
+    S = M^-1 / max_j (M^-1)_jj, symmetrised to the bit), one positive number or 6 (a
+    diagonal S), or a 6 x 6 matrix that must be finite, symmetric (exactly: the C library
+    checks it so) and positive definite. Raises ValueError naming ``field``.
+    """
+    if isinstance(spec, str):
+        if spec == "identity":
+            return np.eye(6)
+        if spec == "acceleration":
+            if mass is None:
+                raise ValueError(f"{field}: 'acceleration' needs the vehicle's mass matrix")
+            inv = np.linalg.inv(np.asarray(mass, dtype=np.float64))
+            inv = 0.5 * (inv + inv.T)
+            return inv / float(np.max(np.diag(inv)))
+        raise ValueError(f"{field}: must be one of {list(WRENCH_WEIGHT_NAMES)}, 6 numbers or "
+                         f"a 6 x 6 matrix, got {spec!r}")
+    try:
+        a = np.asarray(spec, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"{field}: must be numbers, got {spec!r}") from None
+    if a.shape in ((), (6,)):
+        d = np.broadcast_to(a, (6,))
+        if not np.all(np.isfinite(d)) or np.any(d <= 0.0):
+            raise ValueError(f"{field}: per-axis weights must be finite and > 0, got "
+                             f"{d.tolist()}")
+        return np.diag(d)
+    if a.shape != (6, 6):
+        raise ValueError(f"{field}: must be one number, 6 numbers or a 6 x 6 matrix, got "
+                         f"shape {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{field}: the matrix must be finite")
+    if not np.array_equal(a, a.T):
+        i, j = (int(x[0]) for x in np.nonzero(a != a.T))
+        raise ValueError(f"{field}: the matrix must be symmetric, but [{i}][{j}] = {a[i, j]!r} "
+                         f"and [{j}][{i}] = {a[j, i]!r}")
+    if np.linalg.eigvalsh(a)[0] <= 0.0:
+        raise ValueError(f"{field}: the matrix must be positive definite (smallest "
+                         f"eigenvalue {np.linalg.eigvalsh(a)[0]:.3g})")
+    return a
 
 
 def priority_levels(spec: PrioritySpec, field: str = "priorities") -> tuple[int, ...]:

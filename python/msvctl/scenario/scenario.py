@@ -36,7 +36,7 @@ from msvctl.model.vehicle import (
     list_vehicles,
     load_vehicle,
 )
-from msvctl.scenario.axes import priority_levels
+from msvctl.scenario.axes import WRENCH_WEIGHT_NAMES, priority_levels, wrench_weight_matrix
 from msvctl.scenario.defaults import controller_defaults
 from msvctl.scenario.disturbances import Disturbance, make_disturbance
 from msvctl.scenario.nmpc_settings import NmpcSettings, parse_nmpc
@@ -129,11 +129,13 @@ class ControllerSettings:
 class AllocationSettings:
     """The ``[allocation]`` table (``None``: the C library's default)."""
 
-    wrench_weights: tuple[float, ...] | None = None
+    #: S: a name ("identity", "acceleration"), 6 per-axis values or a 6 x 6 matrix (rows);
+    #: None: "acceleration" with thrust limits, S = I without (Controller's default)
+    wrench_weights: str | tuple[float, ...] | tuple[tuple[float, ...], ...] | None = None
     thrust_weights: tuple[float, ...] | None = None
     priorities: tuple[int, ...] | None = None  #: level per axis (0 served first)
     rate_limit: tuple[float, ...] | None = None  #: N/s per thruster
-    method: str | None = None  #: "optimal" or "clip"
+    method: str | None = None  #: "optimal", "clip" or "scale"
     #: active-set iterations per step (0: unbounded); a scenario file without it gets the C
     #: default (MSV_CTRL_STEP_ITER_DEFAULT), or 0 with priorities
     step_iterations: int | None = None
@@ -476,14 +478,34 @@ def _parse_checks(table: Any) -> Checks:
     return out
 
 
+def _wrench_weights(v: Any) -> str | tuple[float, ...] | tuple[tuple[float, ...], ...]:
+    """``[allocation] wrench_weights``: a name, one number or 6 (per axis, > 0), or a 6 x 6
+    symmetric positive-definite matrix (a list of 6 rows), validated as the C library
+    does (ConfigError naming the key)."""
+    field = "allocation.wrench_weights"
+    if isinstance(v, str):
+        if v not in WRENCH_WEIGHT_NAMES:
+            raise ConfigError(field, f"must be one of {list(WRENCH_WEIGHT_NAMES)}, 6 numbers "
+                              f"or a 6 x 6 matrix, got {v!r}")
+        return v
+    if isinstance(v, bool) or (isinstance(v, list) and any(isinstance(x, bool) for x in v)):
+        raise ConfigError(field, f"must be numbers, got {v!r}")
+    try:
+        S = wrench_weight_matrix(v, field=field)
+    except ValueError as exc:
+        raise ConfigError(field, str(exc).removeprefix(field).lstrip(": ")) from None
+    if isinstance(v, list) and v and isinstance(v[0], list):
+        return tuple(tuple(float(x) for x in row) for row in S)
+    return tuple(float(x) for x in np.diag(S))
+
+
 def _parse_allocation(table: Any, vehicle: str) -> AllocationSettings:
     c = ConfigTable(table, "allocation")
     # the thruster count only for the per-thruster keys (most files have no such table)
     n = load_vehicle(vehicle).n_thrusters if c.has("thrust_weights") or c.has("rate_limit") else 0
     out = AllocationSettings()
     if c.has("wrench_weights"):
-        ww = c.array("wrench_weights", (6,), positive=True, scalar_ok=True)
-        out = dataclasses.replace(out, wrench_weights=tuple(float(x) for x in ww))
+        out = dataclasses.replace(out, wrench_weights=_wrench_weights(c.raw("wrench_weights")))
     if c.has("thrust_weights"):
         tw = c.array("thrust_weights", (n,), positive=True, scalar_ok=True)
         out = dataclasses.replace(out, thrust_weights=tuple(float(x) for x in tw))
@@ -491,7 +513,9 @@ def _parse_allocation(table: Any, vehicle: str) -> AllocationSettings:
         rl = c.array("rate_limit", (n,), nonnegative=True, scalar_ok=True)
         out = dataclasses.replace(out, rate_limit=tuple(float(x) for x in rl))
     if c.has("method"):
-        out = dataclasses.replace(out, method=c.string("method", choices=("optimal", "clip")))
+        out = dataclasses.replace(
+            out, method=c.string("method", choices=("optimal", "clip", "scale"))
+        )
     if c.has("step_iterations"):
         si = c.integer("step_iterations", minimum=0, maximum=255)
         out = dataclasses.replace(out, step_iterations=si)
@@ -506,6 +530,13 @@ def _parse_allocation(table: Any, vehicle: str) -> AllocationSettings:
             raise ConfigError("allocation.priorities", msg) from None
         out = dataclasses.replace(out, priorities=levels)
     levels = out.priorities is not None and len(set(out.priorities)) > 1
+    full = isinstance(out.wrench_weights, tuple) and isinstance(out.wrench_weights[0], tuple)
+    if levels and (out.wrench_weights == "acceleration" or full):
+        raise ConfigError(
+            "allocation.wrench_weights",
+            "a full (non-diagonal) S mixes the axes and cannot be combined with priorities "
+            "(they are per axis): give 6 per-axis weights",
+        )
     if out.step_iterations and levels:
         raise ConfigError(
             "allocation.step_iterations",
