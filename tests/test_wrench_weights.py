@@ -50,7 +50,7 @@ def test_acceleration_weighting_is_the_normalised_inverse_mass_matrix() -> None:
     ],
 )
 def test_bad_wrench_weights_are_refused_naming_the_field(spec: object, words: str) -> None:
-    with pytest.raises(ValueError, match="^wrench_weights") as exc:
+    with pytest.raises(ValueError, match=r"^wrench_weights") as exc:
         wrench_weight_matrix(spec)  # type: ignore[arg-type]
     assert words in str(exc.value)
 

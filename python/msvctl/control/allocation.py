@@ -40,10 +40,10 @@ from msvctl.scenario.axes import (
 __all__ = [
     "AXES",
     "METHODS",
-    "WrenchWeightSpec",
     "AllocationResult",
     "Allocator",
     "LostDirections",
+    "WrenchWeightSpec",
     "priority_levels",
     "set_wrench_weights",
     "wrench_weight_matrix",
@@ -157,6 +157,7 @@ class Allocator:
             S = wrench_weight_matrix(
                 wrench_weights,
                 mass_matrix(self.vehicle) if isinstance(wrench_weights, str) else None,
+                check_diagonal=False,
             )
             full = set_wrench_weights(be, cfg.wrench_weight, S)
             if full is not None:

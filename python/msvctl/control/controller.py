@@ -225,6 +225,7 @@ class Controller:
             S = wrench_weight_matrix(
                 wrench_weights,
                 mass_matrix(self.vehicle) if isinstance(wrench_weights, str) else None,
+                check_diagonal=False,
             )
             if len(set(levels)) > 1 and np.count_nonzero(S - np.diag(np.diag(S))):
                 if default_s:

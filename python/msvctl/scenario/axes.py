@@ -38,14 +38,20 @@ WrenchWeightSpec = str | float | Sequence[float] | Sequence[Sequence[float]] | n
 
 
 def wrench_weight_matrix(
-    spec: WrenchWeightSpec, mass: np.ndarray | None = None, field: str = "wrench_weights"
+    spec: WrenchWeightSpec,
+    mass: np.ndarray | None = None,
+    field: str = "wrench_weights",
+    *,
+    check_diagonal: bool = True,
 ) -> np.ndarray:
     """The wrench weighting S as a (6, 6) float array, validated.
 
     ``spec``: "identity", "acceleration" (needs ``mass``, the nominal M = M_RB + M_A, 6 x 6:
     S = M^-1 / max_j (M^-1)_jj, symmetrised to the bit), one positive number or 6 (a
     diagonal S), or a 6 x 6 matrix that must be finite, symmetric (exactly: the C library
-    checks it so) and positive definite. Raises ValueError naming ``field``.
+    checks it so) and positive definite. Raises ValueError naming ``field``. With
+    ``check_diagonal`` False per-axis values are left to the C library's check
+    (``MSV_E_PARAM`` for a weight <= 0), as the Allocator and Controller always did.
     """
     if isinstance(spec, str):
         if spec == "identity":
@@ -64,7 +70,7 @@ def wrench_weight_matrix(
         raise ValueError(f"{field}: must be numbers, got {spec!r}") from None
     if a.shape in ((), (6,)):
         d = np.broadcast_to(a, (6,))
-        if not np.all(np.isfinite(d)) or np.any(d <= 0.0):
+        if check_diagonal and (not np.all(np.isfinite(d)) or np.any(d <= 0.0)):
             raise ValueError(f"{field}: per-axis weights must be finite and > 0, got "
                              f"{d.tolist()}")
         return np.diag(d)
