@@ -317,7 +317,8 @@ static MSV_NOINLINE msv_status alloc_finish(const msv_alloc *a, const msv_real t
     for (j = 0; j < 6; ++j) {
         out->tau_achieved[j] = y[j];
     }
-    out->axis_limited = limited_axes(tau, out->tau_achieved);
+    /* (with a full S, tau is U tau: wrench_unweigh judges the axes in the vehicle's units) */
+    out->axis_limited = a->wrench_full ? 0u : limited_axes(tau, out->tau_achieved);
     return MSV_OK;
 }
 
@@ -492,17 +493,18 @@ static MSV_INLINE_ENTRY msv_status alloc_entry(const msv_alloc *a, const msv_rea
     return alloc_core(a, tau, t_prev, dt, start, out);
 }
 
-/* a full S: the wrench U tau the solve runs on (U packed, geometry.inc's WF_ROW) */
+/* a full S: the wrench U tau the solve runs on (U packed row by row, geometry.inc's
+ * WF_ROW; written out, each row summed in column order) */
 static void wrench_weigh(const msv_real *U, const msv_real tau[6], msv_real tw[6])
 {
-    unsigned j, k;
-    for (j = 0; j < 6u; ++j) {
-        msv_real t = MSV_R(0);
-        for (k = j; k < 6u; ++k) {
-            t += U[WF_ROW(j) + (k - j)] * tau[k];
-        }
-        tw[j] = t;
-    }
+    const msv_real t0 = tau[0], t1 = tau[1], t2 = tau[2], t3 = tau[3], t4 = tau[4],
+                   t5 = tau[5];
+    tw[0] = U[0] * t0 + U[1] * t1 + U[2] * t2 + U[3] * t3 + U[4] * t4 + U[5] * t5;
+    tw[1] = U[6] * t1 + U[7] * t2 + U[8] * t3 + U[9] * t4 + U[10] * t5;
+    tw[2] = U[11] * t2 + U[12] * t3 + U[13] * t4 + U[14] * t5;
+    tw[3] = U[15] * t3 + U[16] * t4 + U[17] * t5;
+    tw[4] = U[18] * t4 + U[19] * t5;
+    tw[5] = U[20] * t5;
 }
 
 /* and back: B T = U^-1 (U B T) by back substitution, and the limited axes of the wrench in

@@ -248,17 +248,23 @@ static unsigned lost_directions(const msv_real *B, const msv_real *weight, unsig
 /* the offset of row j of a packed upper triangle (U00 .. U05 U11 .. U55) */
 #define WF_ROW(j) ((j) * (13u - (j)) / 2u)
 
-/* y = U^-1 y in place (back substitution, U packed): a full S's wrench U B T back to B T */
+/* y = U^-1 y in place (back substitution, U packed, written out: each row's terms in
+ * column order): a full S's wrench U B T back to B T */
 static void wrench_back(const msv_real *U, msv_real y[6])
 {
-    unsigned j, k;
-    for (j = 6u; j-- > 0u;) {
-        msv_real t = y[j];
-        for (k = j + 1u; k < 6u; ++k) {
-            t -= U[WF_ROW(j) + (k - j)] * y[k];
-        }
-        y[j] = t / U[WF_ROW(j)];
-    }
+    const msv_real y5 = y[5] / U[20];
+    const msv_real y4 = (y[4] - U[19] * y5) / U[18];
+    const msv_real y3 = (y[3] - U[16] * y4 - U[17] * y5) / U[15];
+    const msv_real y2 = (y[2] - U[12] * y3 - U[13] * y4 - U[14] * y5) / U[11];
+    const msv_real y1 = (y[1] - U[7] * y2 - U[8] * y3 - U[9] * y4 - U[10] * y5) / U[6];
+    const msv_real y0 = (y[0] - U[1] * y1 - U[2] * y2 - U[3] * y3 - U[4] * y4 - U[5] * y5) /
+                        U[0];
+    y[0] = y0;
+    y[1] = y1;
+    y[2] = y2;
+    y[3] = y3;
+    y[4] = y4;
+    y[5] = y5;
 }
 
 /* the rank and lost directions of a fault set in wrench units (lost_directions' outputs):
