@@ -620,6 +620,20 @@ def pil_priorities_stack(root: Path) -> str:
             f"{d['step_instr_max']:,}, init {d['init'][1]:,}.\n")
 
 
+def alloc_weights(root: Path) -> str:
+    """``python bench/alloc_weights.py --json bench/results/alloc_weights.json``: DOB-MPC's
+    position error on current_step and the saturated cut per wrench weighting and method."""
+    d = _load_json(root, "alloc_weights.json")
+    lines = ["| allocation | current_step RMS | current_step max | saturated cut RMS | "
+             "saturated cut max |", "|---|---|---|---|---|"]
+    for r in d["rows"]:
+        a, b = r["current_step"], r["saturated cut"]
+        lines.append(f"| {r['allocation']} | {1e3 * a['position_rms_m']:.2f} mm | "
+                     f"{1e3 * a['position_max_m']:.1f} mm | {1e3 * b['position_rms_m']:.2f} mm | "
+                     f"{1e3 * b['position_max_m']:.1f} mm |")
+    return "\n".join(lines) + "\n"
+
+
 #: block name -> renderer (root -> Markdown)
 RENDERERS: dict[str, Callable[[Path], str]] = {
     "budgets": budgets,
@@ -649,6 +663,7 @@ RENDERERS: dict[str, Callable[[Path], str]] = {
     "step-profile-free": step_profile_free,
     "step-profile-saturated": step_profile_saturated,
     "pil-priorities-stack": pil_priorities_stack,
+    "alloc-weights": alloc_weights,
 }
 
 
