@@ -66,6 +66,11 @@ UNREACHABLE_LINES: tuple[tuple[str, str, str, int], ...] = (
     ("c_src/alloc/lean.inc", "if (v < -e && v < best) {",
      "a doubted multiplier beyond its own rounding bound: float rounding only (the coverage "
      "build is double; test_alloc_leastnorm's float cases 201 and 289 take it)", 2),
+    ("c_src/alloc/box.inc", "(void)entry_fail(out, MSV_E_NONFINITE);",
+     "a full S's wrench finite in U's units and not in the vehicle's (B T = U^-1 (U B T) "
+     "overflows while U B T does not): only a tiny S with thrusts and lever arms near the "
+     "range of msv_real, where the rank test refuses the geometry first in every case tried; "
+     "the same guard as the diagonal path's overflow of B T", 1),
     ("c_src/alloc/general.inc", "if (step_worsens(p, a->level_mask[0], 0u, T0, T, steps)) {",
      "the priority exit guard's fallback: reached in float only since the priority solver's "
      "float fixes (the coverage build is double; test_alloc_guard's float lateral_case takes "

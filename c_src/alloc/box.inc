@@ -360,15 +360,14 @@ static MSV_NOINLINE void scale_solve(const msv_alloc *a, const msv_real tau[6],
         msv_real t = s_hi * P[i];
         if (bounded & bit) {
             const msv_real l = box->lo[i], h = box->hi[i], p = P[i];
-            /* the bound that sets s (its own ratio), or the box against rounding */
-            if ((p > MSV_R(0) && !(h / p > s_hi)) || (p < MSV_R(0) && !(l / p > s_hi)) ||
-                t >= h) {
-                t = (p > MSV_R(0) || t >= h) ? h : l;
-                sat |= bit;
-            } else if (t <= l) {
-                t = l;
+            /* the bound that sets s (its own ratio) */
+            if ((p > MSV_R(0) && !(h / p > s_hi)) || (p < MSV_R(0) && !(l / p > s_hi))) {
+                t = (p > MSV_R(0)) ? h : l;
                 sat |= bit;
             }
+            /* the box against the rounding of s p */
+            t = (t > h) ? h : t;
+            t = (t < l) ? l : t;
         }
         T[i] = (a->fault_mask & bit) ? MSV_R(0) : t;
     }

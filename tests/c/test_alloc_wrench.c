@@ -405,8 +405,56 @@ static void test_scale(void)
     }
 }
 
+/* every fault set of two or three thrusters: the same rank, lost axes and lost directions
+ * (as projectors) with a full S as with S = I (two lost directions take the
+ * re-orthonormalisation of lost_real) */
+static void test_lost_directions_every_fault_set(void)
+{
+    msv_vehicle v;
+    msv_alloc a, ai;
+    msv_alloc_config cfg;
+    msv_real S[6][6], d[6][6], di[6][6];
+    unsigned m, i, j, c, count, counti, two = 0u;
+    test_vehicle(&v);
+    accel_weight(S);
+    (void)msv_alloc_config_default(&cfg);
+    set_matrix(&cfg, S);
+    CHECK_STATUS(msv_alloc_init(&a, &v, &cfg), MSV_OK);
+    CHECK_STATUS(msv_alloc_init(&ai, &v, NULL), MSV_OK);
+    for (m = 0; m < (1u << v.n_thrusters); ++m) {
+        unsigned bits = 0u, t;
+        for (t = m; t != 0u; t &= t - 1u) {
+            ++bits;
+        }
+        if (bits < 2u || bits > 3u) {
+            continue;
+        }
+        CHECK_STATUS(msv_alloc_set_faults(&a, m, NULL), MSV_OK);
+        CHECK_STATUS(msv_alloc_set_faults(&ai, m, NULL), MSV_OK);
+        CHECK(a.rank == ai.rank && a.lost_axis_mask == ai.lost_axis_mask);
+        CHECK_STATUS(msv_alloc_lost_dirs(&a, d, &count), MSV_OK);
+        CHECK_STATUS(msv_alloc_lost_dirs(&ai, di, &counti), MSV_OK);
+        CHECK(count == counti);
+        two += count >= 2u;
+        for (i = 0; i < 6u; ++i) {
+            for (j = 0; j < 6u; ++j) {
+                double p = 0.0, pi = 0.0;
+                for (c = 0; c < count && c < counti; ++c) {
+                    p += (double)d[c][i] * (double)d[c][j];
+                    pi += (double)di[c][i] * (double)di[c][j];
+                }
+                /* the null space of a rank-deficient Gram: its eigenvectors' rounding, the
+                 * eigen-gap (at least 3 % squared of the largest) times EPS: 1e4 EPS */
+                CHECK_NEAR(p, pi, 1e4 * TEST_EPS);
+            }
+        }
+    }
+    CHECK(two > 0u);
+}
+
 int main(void)
 {
+    test_lost_directions_every_fault_set();
     test_checks();
     test_full_optimum();
     test_what_s_does_not_change();
