@@ -36,6 +36,7 @@ import pytest
 
 import msvctl
 from msvctl.cli.main import main
+from msvctl.control.controller import LIMITED_WRENCH_WEIGHTS
 from msvctl.errors import ControllerError
 from msvctl.target import pil
 from toolcheck import require
@@ -309,7 +310,9 @@ def test_saturated_allocation_is_timed_on_the_target(elf: Path) -> None:
     sc, _, tgt, target = _host_and_target(elf)
     try:
         veh = sc.nominal_vehicle()
-        alloc = msvctl.Allocator(veh, thrust_limits=True, precision="float")
+        # the controller's allocator: with thrust limits its default wrench weighting
+        alloc = msvctl.Allocator(veh, thrust_limits=True, precision="float",
+                                 wrench_weights=LIMITED_WRENCH_WEIGHTS)
         # the same C, no contraction, and the solver uses + - * / and sqrt only (correctly
         # rounded on both): the target's thrust is the host's, bit for bit
         rng = np.random.default_rng(3)
