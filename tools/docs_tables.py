@@ -669,6 +669,19 @@ def matched_peers(root: Path) -> str:
         f"{g['k_a']:.3f} 1/s^3, M_11 = {g['m11']:,.0f} kg, K_I = {g['k_i']:,.0f} N/(m s); "
         f"the letter's 50 is k_a = {g['letter_k_a']:.5f} 1/s^3.",
     ]
+
+
+def alloc_weights(root: Path) -> str:
+    """``python bench/alloc_weights.py --json bench/results/alloc_weights.json``: DOB-MPC's
+    position error on current_step and the saturated cut per wrench weighting and method."""
+    d = _load_json(root, "alloc_weights.json")
+    lines = ["| allocation | current_step RMS | current_step max | saturated cut RMS | "
+             "saturated cut max |", "|---|---|---|---|---|"]
+    for r in d["rows"]:
+        a, b = r["current_step"], r["saturated cut"]
+        lines.append(f"| {r['allocation']} | {1e3 * a['position_rms_m']:.2f} mm | "
+                     f"{1e3 * a['position_max_m']:.1f} mm | {1e3 * b['position_rms_m']:.2f} mm | "
+                     f"{1e3 * b['position_max_m']:.1f} mm |")
     return "\n".join(lines) + "\n"
 
 
@@ -734,6 +747,7 @@ RENDERERS: dict[str, Callable[[Path], str]] = {
     "pil-priorities-stack": pil_priorities_stack,
     "matched-peers": matched_peers,
     "thruster-lag": thruster_lag,
+    "alloc-weights": alloc_weights,
 }
 
 

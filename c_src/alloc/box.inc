@@ -225,6 +225,21 @@ static MSV_NOINLINE msv_real wrench_rounding(const msv_alloc *a, const msv_real 
     return MSV_R(256) * MSV_EPS * m;
 }
 
+/* the axes that fell short (alloc.h, MSV_ALLOC_SHORT_ULPS): |ach_j - tau_j| beyond the
+ * rounding of that axis, MSV_ALLOC_SHORT_ULPS EPS (|tau_j| + m_j), m_j a bound of the sums
+ * ach_j was formed from (sum_i |B_ji T_i|) */
+static unsigned limited_axes(const msv_real tau[6], const msv_real ach[6], const msv_real m[6])
+{
+    unsigned j, lim = 0u;
+    for (j = 0; j < 6; ++j) {
+        if (MSV_FABS(ach[j] - tau[j]) >
+            MSV_R(MSV_ALLOC_SHORT_ULPS) * MSV_EPS * (MSV_FABS(tau[j]) + m[j])) {
+            lim |= 1u << j;
+        }
+    }
+    return lim;
+}
+
 /*
  * The end of every call, in a frame of its own: B T with the finiteness of T, the exit
  * guard of a lean solve (e_start >= 0: its first level's objective against its
@@ -236,7 +251,8 @@ static MSV_NOINLINE msv_status alloc_finish(const msv_alloc *a, const msv_real t
 {
     msv_real *const T = out->thrust;
     const msv_real e0 = box->e_start;
-    msv_real fin = MSV_R(0);
+    msv_real fin = MSV_R(0), y[6]; /* B T, stored last: with a full S, tau is the
+                                    * caller's tau_achieved (msv_alloc_call) */
     unsigned i, j, lo_set, hi_set;
     {
         /* B T (msv_matB_vec's sums: each row in thruster order) with the finiteness of T in
@@ -255,19 +271,19 @@ static MSV_NOINLINE msv_status alloc_finish(const msv_alloc *a, const msv_real t
             out->sat_mask = 0u;
             return MSV_E_NONFINITE;
         }
-        out->tau_achieved[0] = s0;
-        out->tau_achieved[1] = s1;
-        out->tau_achieved[2] = s2;
-        out->tau_achieved[3] = s3;
-        out->tau_achieved[4] = s4;
-        out->tau_achieved[5] = s5;
+        y[0] = s0;
+        y[1] = s1;
+        y[2] = s2;
+        y[3] = s3;
+        y[4] = s4;
+        y[5] = s5;
         fin = (s0 - s0) + (s1 - s1) + (s2 - s2) + (s3 - s3) + (s4 - s4) + (s5 - s5);
         if (e0 >= MSV_R(0) && fin == MSV_R(0)) {
             /* a lean solve: its first level's objective against its limit */
             const msv_real *S = a->wrench_weight;
             msv_real e = MSV_R(0);
             for (j = 0; j < 6; ++j) {
-                const msv_real d = S[j] * out->tau_achieved[j] - S[j] * tau[j];
+                const msv_real d = S[j] * y[j] - S[j] * tau[j];
                 e += d * d;
             }
             /* above the start beyond its relative rounding, then beyond the rounding of the
@@ -279,10 +295,10 @@ static MSV_NOINLINE msv_status alloc_finish(const msv_alloc *a, const msv_real t
                 out->sat_mask = lo_set | hi_set;
                 start->lo_set = lo_set;
                 start->hi_set = hi_set;
-                msv_matB_vec(B, a->n, T, out->tau_achieved);
+                msv_matB_vec(B, a->n, T, y);
                 fin = MSV_R(0);
                 for (j = 0; j < 6; ++j) {
-                    fin += out->tau_achieved[j] - out->tau_achieved[j];
+                    fin += y[j] - y[j];
                 }
             }
         }
@@ -294,18 +310,74 @@ static MSV_NOINLINE msv_status alloc_finish(const msv_alloc *a, const msv_real t
         out->sat_mask = 0u;
         return MSV_E_NONFINITE;
     }
-    /* the axes that fell short (alloc.h, MSV_ALLOC_SHORT_ULPS): |(B T)_j - tau_j| beyond
-     * the rounding of that axis, MSV_ALLOC_SHORT_ULPS EPS (|tau_j| + sum_i |B_ji T_i|) */
     for (j = 0; j < 6; ++j) {
-        msv_real m = MSV_FABS(tau[j]);
-        for (i = 0; i < a->n; ++i) {
-            m += MSV_FABS(a->B[j][i] * T[i]);
+        out->tau_achieved[j] = y[j];
+    }
+    /* the axes that fell short (with a full S, tau is U tau: wrench_unweigh judges the axes
+     * in the vehicle's units) */
+    if (!a->wrench_full) {
+        msv_real m[6];
+        for (j = 0; j < 6; ++j) {
+            m[j] = MSV_R(0);
+            for (i = 0; i < a->n; ++i) {
+                m[j] += MSV_FABS(a->B[j][i] * T[i]);
+            }
         }
-        if (MSV_FABS(out->tau_achieved[j] - tau[j]) > MSV_R(MSV_ALLOC_SHORT_ULPS) * MSV_EPS * m) {
-            out->axis_limited |= 1u << j;
-        }
+        out->axis_limited = limited_axes(tau, y, m);
     }
     return MSV_OK;
+}
+
+/*
+ * MSV_ALLOC_SCALE (direction-preserving, as ArduSub's and PX4's desaturation): the
+ * pseudo-inverse thrust P of tau scaled by the largest s in [0, 1] with s P in the box of
+ * every bounded thruster (each thruster's feasible s is an interval: [lo / P_i, hi / P_i]
+ * for P_i > 0, [hi / P_i, lo / P_i] for P_i < 0, everything or nothing for P_i = 0). The
+ * thrusters whose bound sets s are put on it (sat_mask); when no s fits (a rate window
+ * that excludes 0), T stays the clipped pseudo-inverse of alloc_start.
+ */
+static MSV_NOINLINE void scale_solve(const msv_alloc *a, const msv_real tau[6],
+                                     const alloc_box *box, unsigned bounded, msv_alloc_res *out)
+{
+    msv_real *const T = out->thrust;
+    msv_real P[NM], s_lo = MSV_R(0), s_hi = MSV_R(1);
+    unsigned i, sat = 0u;
+    apply_pinv(&a->pinv[0][0], a->n, tau, P);
+    for (i = 0; i < a->n; ++i) {
+        const msv_real t = P[i], l = box->lo[i], h = box->hi[i];
+        if (!(bounded & (1u << i))) {
+            continue;
+        }
+        if (t > MSV_R(0)) {
+            s_lo = (l / t > s_lo) ? l / t : s_lo;
+            s_hi = (h / t < s_hi) ? h / t : s_hi;
+        } else if (t < MSV_R(0)) {
+            s_lo = (h / t > s_lo) ? h / t : s_lo;
+            s_hi = (l / t < s_hi) ? l / t : s_hi;
+        } else if (l > MSV_R(0) || h < MSV_R(0)) {
+            s_hi = -MSV_R(1);
+        }
+    }
+    if (!(s_lo <= s_hi)) {
+        return; /* no scale fits: the clipped start stays, with its sat_mask */
+    }
+    for (i = 0; i < a->n; ++i) {
+        const unsigned bit = 1u << i;
+        msv_real t = s_hi * P[i];
+        if (bounded & bit) {
+            const msv_real l = box->lo[i], h = box->hi[i], p = P[i];
+            /* the bound that sets s (its own ratio) */
+            if ((p > MSV_R(0) && !(h / p > s_hi)) || (p < MSV_R(0) && !(l / p > s_hi))) {
+                t = (p > MSV_R(0)) ? h : l;
+                sat |= bit;
+            }
+            /* the box against the rounding of s p */
+            t = (t > h) ? h : t;
+            t = (t < l) ? l : t;
+        }
+        T[i] = (a->fault_mask & bit) ? MSV_R(0) : t;
+    }
+    out->sat_mask = sat;
 }
 
 static MSV_INLINE msv_status alloc_core(const msv_alloc *a, const msv_real tau[6],
@@ -323,7 +395,9 @@ static MSV_INLINE msv_status alloc_core(const msv_alloc *a, const msv_real tau[6
     hi_set = box.hi_set;
     if ((lo_set | hi_set) != 0u) {
         out->sat_mask = lo_set | hi_set;
-        if (a->method != (unsigned)MSV_ALLOC_CLIP) {
+        if (a->method == (unsigned)MSV_ALLOC_SCALE) {
+            scale_solve(a, tau, &box, bounded, out);
+        } else if (a->method != (unsigned)MSV_ALLOC_CLIP) {
             if (a->n_levels <= 1u) {
                 start->bounded = bounded;
                 lean_solve(a, tau, &box, start, out);
@@ -424,6 +498,56 @@ static MSV_INLINE_ENTRY msv_status alloc_entry(const msv_alloc *a, const msv_rea
     return alloc_core(a, tau, t_prev, dt, start, out);
 }
 
+/* a full S: the wrench U tau the solve runs on (U packed row by row, geometry.inc's
+ * WF_ROW; written out, each row summed in column order) */
+static void wrench_weigh(const msv_real *U, const msv_real tau[6], msv_real tw[6])
+{
+    const msv_real t0 = tau[0], t1 = tau[1], t2 = tau[2], t3 = tau[3], t4 = tau[4],
+                   t5 = tau[5];
+    tw[0] = U[0] * t0 + U[1] * t1 + U[2] * t2 + U[3] * t3 + U[4] * t4 + U[5] * t5;
+    tw[1] = U[6] * t1 + U[7] * t2 + U[8] * t3 + U[9] * t4 + U[10] * t5;
+    tw[2] = U[11] * t2 + U[12] * t3 + U[13] * t4 + U[14] * t5;
+    tw[3] = U[15] * t3 + U[16] * t4 + U[17] * t5;
+    tw[4] = U[18] * t4 + U[19] * t5;
+    tw[5] = U[20] * t5;
+}
+
+/* and back: B T = U^-1 (U B T) by back substitution, and the limited axes of the wrench in
+ * its own units. Their rounding scale: (U B T)_k is rounded within its sums
+ * s_k = sum_i |(U B)_ki T_i|, and the back substitution carries that through U^-1, which
+ * |U^-1| s bounds; z = <U>^-1 s, <U> U's comparison matrix (|U_jj| on the diagonal,
+ * -|U_jk| above it), is at least |U^-1| s entry by entry (a triangular M-matrix's inverse
+ * dominates |U^-1|) and costs one more back substitution */
+static MSV_NOINLINE msv_status wrench_unweigh(const msv_alloc *a, const msv_real tau[6],
+                                              msv_alloc_res *out)
+{
+    static const unsigned char row[6] = {0u, 6u, 11u, 15u, 18u, 20u}; /* U_jj in U[] */
+    const msv_real *const U = a->wrench_factor;
+    msv_real *const y = out->tau_achieved;
+    msv_real fin = MSV_R(0), z[6];
+    unsigned i, j, k;
+    wrench_back(U, y);
+    for (j = 0; j < 6u; ++j) {
+        fin += y[j] - y[j];
+    }
+    if (!(fin == MSV_R(0))) {
+        (void)entry_fail(out, MSV_E_NONFINITE);
+        return MSV_E_NONFINITE;
+    }
+    for (j = 6u; j-- > 0u;) {
+        msv_real t = MSV_R(0);
+        for (i = 0; i < a->n; ++i) {
+            t += MSV_FABS(a->B[j][i] * out->thrust[i]);
+        }
+        for (k = j + 1u; k < 6u; ++k) {
+            t += MSV_FABS(U[row[j] + k - j]) * z[k];
+        }
+        z[j] = t / MSV_FABS(U[row[j]]);
+    }
+    out->axis_limited = limited_axes(tau, y, z);
+    return MSV_OK;
+}
+
 /*
  * Every entry point's call: the checks, the fast path and the solve's set-up in one frame
  * (alloc_entry and alloc_core inlined here only: one copy of their code), with the warm
@@ -437,12 +561,22 @@ msv_status msv_alloc_call(const msv_alloc *a, const msv_real tau[6], const msv_r
 {
     lean_start start;
     msv_status st;
+    const msv_real *tu = tau; /* the wrench the solve runs on */
     start.bounded = 0u;
     start.t_start = t_start;
     start.lo_set = out->warm.lo_set;
     start.hi_set = out->warm.hi_set;
     start.budget = max_iter;
-    st = alloc_entry(a, tau, t_prev, dt, &start, out);
+    if (a->wrench_full) {
+        /* U tau, held in out->tau_achieved (written only at the end, by alloc_finish, after
+         * its last read of the wrench): no buffer on the step's deepest path */
+        wrench_weigh(a->wrench_factor, tau, out->tau_achieved);
+        tu = out->tau_achieved;
+    }
+    st = alloc_entry(a, tu, t_prev, dt, &start, out);
+    if (st == MSV_OK && a->wrench_full) {
+        st = wrench_unweigh(a, tau, out);
+    }
     if (st == MSV_OK) {
         /* the set this call ends with (none: the pseudo-inverse fitted, or priorities) */
         out->warm.lo_set = (start.bounded != 0u) ? start.lo_set : 0u;
@@ -529,5 +663,8 @@ msv_status msv_alloc_wrench(const msv_alloc *a, const msv_real *thrust, msv_real
         return MSV_E_NONFINITE;
     }
     msv_matB_vec(&a->B[0][0], a->n, thrust, tau);
+    if (a->wrench_full) {
+        wrench_back(a->wrench_factor, tau); /* U B T back to B T (a full S) */
+    }
     return msv_all_finite(tau, 6) ? MSV_OK : MSV_E_NONFINITE;
 }
