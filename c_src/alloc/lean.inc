@@ -4,6 +4,12 @@
  * T' W T among its minimisers, in thrust units, from the clipped start or a warm start.
  */
 
+#ifdef LN32_TRACE
+#include <stdio.h>
+#define LNT(...) fprintf(stderr, __VA_ARGS__)
+#else
+#define LNT(...) ((void)0)
+#endif
 #define LEAN_DONE 0
 #define LEAN_CAPPED 1
 #define LEAN_UNIQUE 2 /* lean_level: the minimiser proved unique */
@@ -488,6 +494,7 @@ static MSV_NOINLINE int lean_level(const lean_prob *prob, msv_real *T, unsigned 
         } else if (U == 0u) {
             colrank = 1; /* (nU is counted only for a step) */
         }
+        LNT("L it %u U %02x lo %02x hi %02x step %g free %d\n", it, U, *lo_set, *hi_set, (double)step, free_step);
         const int tiny = !free_step && nU > 0u; /* dlt holds this iteration's step */
         free_step = 0;
         if (!(step > MSV_R(0))) {
@@ -529,6 +536,7 @@ static MSV_NOINLINE int lean_level(const lean_prob *prob, msv_real *T, unsigned 
                 pick = lean_doubt(prob, T, r, doubt, *lo_set);
                 wrong = (pick == NM) ? 0u : (1u << pick);
             }
+            LNT("L stat pick %u wrong %02x doubt %02x strict %u colrank %d\n", pick, wrong, doubt, strict, colrank);
             if (pick == NM) {
                 if (tiny) {
                     lean_polish(prob, T, dlt, U);
@@ -734,6 +742,7 @@ static int lean_lost(const lean_prob *prob, msv_real *T, const msv_real *T_old, 
     /* the wrench's rounding in a step along an exact null direction is about
      * del = 256 EPS max_j sum_i |S_j B_ji T_i|, which moves |r|^2 by 2 |r| del + del^2 */
     del = MSV_R(256) * MSV_EPS * (w0 + w1);
+    LNT("lost? e0 %.9g e1 %.9g lim %.9g\n", (double)e0, (double)e1, (double)rounding_limit(e0, del));
     if (e1 > rounding_limit(e0, del)) {
         msv_copy(T, T_old, prob->r.n);
         return 1;
@@ -793,6 +802,7 @@ static MSV_NOINLINE int lean_norm(const lean_prob *prob, msv_real *T, unsigned *
             /* dlt = W^-1 B' S z - T; over F: -c_i times the bound's multiplier */
             step = lean_back_norm(prob, z, T, U, dlt, &xs);
         }
+        LNT("N it %u U %02x lo %02x hi %02x step %g dropped %02x\n", it, U, *lo_set, *hi_set, (double)step, work->dropped);
         /* after a full step (no bound reached) the multipliers of the fixed bounds are those
          * of the step: it lands in the range of W^-1 B_U' S and keeps the wrench, so its
          * G^+ S B_U T_U is the same z; dlt over F is still theirs */
@@ -810,6 +820,7 @@ static MSV_NOINLINE int lean_norm(const lean_prob *prob, msv_real *T, unsigned *
                     pick = i;
                 }
             }
+            LNT("N stat pick %u best %g tol_n %g\n", pick, (double)best, (double)prob->t.tol_n);
             if (pick == NM) {
                 ns->it = it + 1u;
                 return LEAN_DONE;
@@ -870,6 +881,7 @@ static MSV_NOINLINE int lean_norm_descent(const lean_prob *prob, msv_real *T,
         gmax = (MSV_FABS(g[i]) > gmax) ? MSV_FABS(g[i]) : gmax;
     }
     /* a residual at the rounding level of the projected gradient proves nothing */
+    LNT("D rmax %g gmax %g\n", (double)rmax, (double)gmax);
     if (!(rmax > MSV_R(64) * MSV_EPS * (MSV_R(1) + (msv_real)prob->r.n) * gmax)) {
         return LEAN_DONE;
     }
@@ -896,6 +908,7 @@ static MSV_NOINLINE int lean_norm_descent(const lean_prob *prob, msv_real *T,
         !(-gd > MSV_R(2) * MSV_R(NM) * MSV_EPS * gabs)) {
         return LEAN_DONE;
     }
+    LNT("D gd %g gabs %g curv %g released %02x\n", (double)gd, (double)gabs, (double)curv, released);
     *lo_set &= ~released;
     *hi_set &= ~released;
     U |= released;
@@ -908,6 +921,7 @@ static MSV_NOINLINE int lean_norm_descent(const lean_prob *prob, msv_real *T,
     block = lean_move(prob, T, dlt, U, tmax, xs, lo_set, hi_set, &alpha);
     /* a step that loses the wrench ends the level at the last good point; a descent
      * direction blocked at once is optimal to precision */
+    LNT("D move block %u alpha %g step %g tmax %g lim %g\n", block, (double)alpha, (double)step, (double)tmax, (double)(MSV_R(64) * prob->t.tol_x * xs));
     if (lean_lost(prob, T, T_old, &ns->e0, &ns->w0) ||
         !(alpha * step > MSV_R(64) * prob->t.tol_x * xs)) {
         return LEAN_DONE;
@@ -981,6 +995,185 @@ static MSV_NOINLINE int lean_warm_pick(const lean_prob *prob, const lean_start *
     return 1;
 }
 
+
+/* ---- the final refinement of an unbudgeted solve ---------------------------------------
+ * The stationarity of a saturated face, S B_U' S (B T - tau) = 0, cancels terms of size
+ * |S B| |r|, and the level's last steps are formed from that residual in working precision:
+ * their rounding reaches T through the free columns' conditioning (in float T' W T ended
+ * 1e-6 above the least norm in about one saturated problem in a hundred, and the wrench a few
+ * EPS of its sums off the face's). lean_refine takes the solve's end (its working set) and
+ * refines its free thrusters to the face's exact answer, the least W-norm least-squares point
+ * x_U = W_U^-1 B_U' S G^+ S (tau - B_F T_F): a residual formed with error-free
+ * transformations (TwoProduct by a fused multiply-add, TwoSum: Ogita, Rump and Oishi's
+ * Dot2, about EPS^2 of the sums' terms before its one rounding), then the existing factors
+ * solve the correction. Iterative refinement with an accurate residual converges while
+ * kappa EPS < 1 (the factors' own rounding only slows it), to about EPS of T per iteration. */
+#ifdef MSV_USE_FLOAT
+#define MSV_FMA fmaf
+#else
+#define MSV_FMA fma
+#endif
+
+/* the compensated sum of x_k y_k (k < 6, stride sx, sy) plus c: Dot2 (TwoProduct, TwoSum) */
+static msv_real dot2(const msv_real *x, unsigned sx, const msv_real *y, unsigned sy, unsigned n,
+                     msv_real c)
+{
+    msv_real p = c, e = MSV_R(0);
+    unsigned k;
+    for (k = 0; k < n; ++k) {
+        const msv_real a = x[k * sx], b = y[k * sy];
+        const msv_real h = a * b, q = MSV_FMA(a, b, -h);
+        const msv_real t = p + h, bb = t - p;
+        e += ((p - (t - bb)) + (h - bb)) + q;
+        p = t;
+    }
+    return p + e;
+}
+
+/* r_j = S_j (sum_k B_jk T_k - tau_j), the sum compensated (dot2, over every thruster: a failed
+ * one is at 0); one rounding of the sum, one of the product by S_j */
+static void lean_resid2(const lean_prob *prob, const msv_real *T, msv_real r[6])
+{
+    const msv_alloc *a = prob->r.a;
+    unsigned j;
+    for (j = 0; j < 6u; ++j) {
+        r[j] = a->wrench_weight[j] * dot2(a->B[j], 1u, T, 1u, prob->r.n, -prob->tau[j]);
+    }
+}
+
+/* one refinement on the column Gram (at most six free thrusters, independent): the gradient
+ * g_u = c_u sum_j B_ju S_j r_j of the compensated residual, compensated itself (the
+ * cancellation of the stationarity is in this sum: rounding r_j S_j is a perturbation of
+ * the residual, which the correction projects back, not one the conditioning amplifies),
+ * and T_U -= c H^-1 g. 0 when a column is dependent (nothing changed) */
+static int refine_cols(const lean_prob *prob, msv_real *T, const unsigned char *idx, unsigned nU,
+                       lean_work *work)
+{
+    const msv_alloc *a = prob->r.a;
+    msv_real *const r = work->u.l.r, *const z = work->u.l.dlt, *Pc, sr[6];
+    unsigned u, j;
+    lean_resid2(prob, T, r);
+    Pc = lean_colgram(prob, work, idx, nU);
+    for (j = 0; j < 6u; ++j) {
+        sr[j] = a->wrench_weight[j] * r[j];
+    }
+    for (u = 0; u < nU; ++u) {
+        z[u] = prob->c[idx[u]] * dot2(&a->B[0][idx[u]], NM, sr, 1u, 6u, MSV_R(0));
+    }
+    if (lean_col_solve(Pc, nU, z) != 0u) {
+        return 0;
+    }
+    for (u = 0; u < nU; ++u) {
+        T[idx[u]] -= prob->c[idx[u]] * z[u];
+    }
+    return 1;
+}
+
+/* the refinements on the row Gram (six free thrusters or more, at most one dependent row):
+ * T_U = W^-1 B_U' S z is the least-norm point of the face when S B_U T_U is the part of
+ * S (tau - B_F T_F) in G's range. From z = 0, each iteration forms s = T_U - W^-1 B_U' S z
+ * (the least norm's stationarity; its rounding moves T' W T by second order only), the
+ * compensated residual r and q = S B_U s - r projected onto G's range, and takes
+ * mu = G^+ q: T_U += W^-1 B_U' S mu - s, z += mu (then S B_U T_U = P S (tau - B_F T_F) and
+ * T_U is in the range of W^-1 B_U' S). 0 when the rows do not allow it (nothing changed) */
+static int refine_rows(const lean_prob *prob, msv_real *T, unsigned U, unsigned iters,
+                       lean_work *work)
+{
+    msv_real *const G = work->u.n.G, *const z = work->u.n.z, *const s = work->u.n.T_old,
+                    *const d = work->u.n.dlt;
+    msv_real r[6], q[6], xs;
+    unsigned j, m, k;
+    work->dropped = (unsigned char)row_factor(prob, U, G);
+    work->U = U;
+    work->have = 1;
+    work->have_v = 0;
+    if ((work->dropped & (work->dropped - 1u)) != 0u) {
+        return 0;
+    }
+    for (j = 0; j < 6u; ++j) {
+        z[j] = MSV_R(0);
+    }
+    for (k = 0; k < iters; ++k) {
+        (void)lean_back_level(prob, z, T, U, d, &xs); /* d = -W^-1 B' S z over U */
+        for (m = U; m != 0u; m &= m - 1u) {
+            const unsigned i = LOW_BIT(m);
+            s[i] = T[i] + d[i];
+        }
+        lean_resid2(prob, T, r);
+        lean_wrench(prob, s, U, q);
+        for (j = 0; j < 6u; ++j) {
+            q[j] -= r[j];
+        }
+        if (work->dropped != 0u) {
+            const msv_real *v = row_null_vector(work);
+            msv_real vq = MSV_R(0), vv = MSV_R(0);
+            for (j = 0; j < 6u; ++j) {
+                vq += v[j] * q[j];
+                vv += v[j] * v[j];
+            }
+            vq /= vv;
+            for (j = 0; j < 6u; ++j) {
+                q[j] -= vq * v[j];
+            }
+        }
+        pchol_solve6(G, work->dropped, q);
+        (void)lean_back_level(prob, q, T, U, d, &xs); /* d = -W^-1 B' S mu */
+        for (m = U; m != 0u; m &= m - 1u) {
+            const unsigned i = LOW_BIT(m);
+            T[i] = T[i] - s[i] - d[i];
+        }
+        for (j = 0; j < 6u; ++j) {
+            z[j] += q[j];
+        }
+    }
+    return 1;
+}
+
+/* the refinement of the solve's end on its working set (lean_solve, unbudgeted): kept when
+ * every free thruster stays in its box and the wrench error is not above the end's beyond
+ * its rounding (lean_lost), else the end is restored */
+static MSV_NOINLINE void lean_refine(const lean_prob *prob, msv_real *T, unsigned lo_set,
+                                     unsigned hi_set, lean_work *work)
+{
+    msv_real T0[NM], e, w;
+    unsigned char idx[NM];
+    unsigned U = 0u, nU = 0u, m, k;
+    int ok = 1;
+    /* the free thrusters strictly inside their box (one the level left on a bound, lean_move's
+     * clip or lean_polish's, is fixed there) */
+    for (m = prob->r.healthy & ~(lo_set | hi_set); m != 0u; m &= m - 1u) {
+        const unsigned i = LOW_BIT(m);
+        if (T[i] > prob->lo[i] && T[i] < prob->hi[i]) {
+            idx[nU++] = (unsigned char)i;
+            U |= 1u << i;
+        }
+    }
+    if (nU == 0u) {
+        return;
+    }
+    msv_copy(T0, T, prob->r.n);
+    e = lean_err(prob, T, &w);
+    if (nU >= 6u) {
+        ok = refine_rows(prob, T, U, 3u, work);
+    }
+    if (nU < 6u || !ok) {
+        for (k = 0; k < 2u && ok; ++k) {
+            ok = (nU <= 6u) && refine_cols(prob, T, idx, nU, work);
+        }
+    }
+    work->have = 0;
+    work->have_v = 0;
+    for (k = 0; k < nU && ok; ++k) {
+        const unsigned i = idx[k];
+        ok = (T[i] >= prob->lo[i] && T[i] <= prob->hi[i]);
+    }
+    if (!ok) {
+        msv_copy(T, T0, prob->r.n);
+        return;
+    }
+    (void)lean_lost(prob, T, T0, &e, &w);
+}
+
 /*
  * The one-level solve (no priorities), from the clipped pseudo-inverse T with its working
  * set, or from the warm start when that is not worse.
@@ -1021,6 +1214,7 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], a
     if (start->t_start != NULL) {
         work.mode |= lean_warm_pick(&prob, start, T, lo_set, hi_set, hand) ? LEAN_R0 : 0u;
     }
+    LNT("SOLVE lo %02x hi %02x tol_x %g tol_g %g tol_n %g scale %g\n", *lo_set, *hi_set, (double)prob.t.tol_x, (double)prob.t.tol_g, (double)prob.t.tol_n, (double)scale);
     lv = lean_level(&prob, T, lo_set, hi_set, &its, sat, &work);
     if (lv & LEAN_CAPPED) {
         out->capped = 1;
@@ -1060,6 +1254,9 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], a
             out->capped = 1;
         }
         out->iterations += ns.it;
+    }
+    if (!out->capped && !(work.mode & LEAN_BUDGET)) {
+        lean_refine(&prob, T, *lo_set, *hi_set, &work);
     }
     box->e_start = work.e0; /* (alloc_finish's exit guard) */
 }
