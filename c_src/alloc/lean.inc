@@ -4,12 +4,6 @@
  * T' W T among its minimisers, in thrust units, from the clipped start or a warm start.
  */
 
-#ifdef LN32_TRACE
-#include <stdio.h>
-#define LNT(...) fprintf(stderr, __VA_ARGS__)
-#else
-#define LNT(...) ((void)0)
-#endif
 #define LEAN_DONE 0
 #define LEAN_CAPPED 1
 #define LEAN_UNIQUE 2 /* lean_level: the minimiser proved unique */
@@ -494,7 +488,6 @@ static MSV_NOINLINE int lean_level(const lean_prob *prob, msv_real *T, unsigned 
         } else if (U == 0u) {
             colrank = 1; /* (nU is counted only for a step) */
         }
-        LNT("L it %u U %02x lo %02x hi %02x step %g free %d\n", it, U, *lo_set, *hi_set, (double)step, free_step);
         const int tiny = !free_step && nU > 0u; /* dlt holds this iteration's step */
         free_step = 0;
         if (!(step > MSV_R(0))) {
@@ -536,7 +529,6 @@ static MSV_NOINLINE int lean_level(const lean_prob *prob, msv_real *T, unsigned 
                 pick = lean_doubt(prob, T, r, doubt, *lo_set);
                 wrong = (pick == NM) ? 0u : (1u << pick);
             }
-            LNT("L stat pick %u wrong %02x doubt %02x strict %u colrank %d\n", pick, wrong, doubt, strict, colrank);
             if (pick == NM) {
                 if (tiny) {
                     lean_polish(prob, T, dlt, U);
@@ -742,7 +734,6 @@ static int lean_lost(const lean_prob *prob, msv_real *T, const msv_real *T_old, 
     /* the wrench's rounding in a step along an exact null direction is about
      * del = 256 EPS max_j sum_i |S_j B_ji T_i|, which moves |r|^2 by 2 |r| del + del^2 */
     del = MSV_R(256) * MSV_EPS * (w0 + w1);
-    LNT("lost? e0 %.9g e1 %.9g lim %.9g\n", (double)e0, (double)e1, (double)rounding_limit(e0, del));
     if (e1 > rounding_limit(e0, del)) {
         msv_copy(T, T_old, prob->r.n);
         return 1;
@@ -802,7 +793,6 @@ static MSV_NOINLINE int lean_norm(const lean_prob *prob, msv_real *T, unsigned *
             /* dlt = W^-1 B' S z - T; over F: -c_i times the bound's multiplier */
             step = lean_back_norm(prob, z, T, U, dlt, &xs);
         }
-        LNT("N it %u U %02x lo %02x hi %02x step %g dropped %02x\n", it, U, *lo_set, *hi_set, (double)step, work->dropped);
         /* after a full step (no bound reached) the multipliers of the fixed bounds are those
          * of the step: it lands in the range of W^-1 B_U' S and keeps the wrench, so its
          * G^+ S B_U T_U is the same z; dlt over F is still theirs */
@@ -820,7 +810,6 @@ static MSV_NOINLINE int lean_norm(const lean_prob *prob, msv_real *T, unsigned *
                     pick = i;
                 }
             }
-            LNT("N stat pick %u best %g tol_n %g\n", pick, (double)best, (double)prob->t.tol_n);
             if (pick == NM) {
                 ns->it = it + 1u;
                 return LEAN_DONE;
@@ -881,7 +870,6 @@ static MSV_NOINLINE int lean_norm_descent(const lean_prob *prob, msv_real *T,
         gmax = (MSV_FABS(g[i]) > gmax) ? MSV_FABS(g[i]) : gmax;
     }
     /* a residual at the rounding level of the projected gradient proves nothing */
-    LNT("D rmax %g gmax %g\n", (double)rmax, (double)gmax);
     if (!(rmax > MSV_R(64) * MSV_EPS * (MSV_R(1) + (msv_real)prob->r.n) * gmax)) {
         return LEAN_DONE;
     }
@@ -908,7 +896,6 @@ static MSV_NOINLINE int lean_norm_descent(const lean_prob *prob, msv_real *T,
         !(-gd > MSV_R(2) * MSV_R(NM) * MSV_EPS * gabs)) {
         return LEAN_DONE;
     }
-    LNT("D gd %g gabs %g curv %g released %02x\n", (double)gd, (double)gabs, (double)curv, released);
     *lo_set &= ~released;
     *hi_set &= ~released;
     U |= released;
@@ -921,7 +908,6 @@ static MSV_NOINLINE int lean_norm_descent(const lean_prob *prob, msv_real *T,
     block = lean_move(prob, T, dlt, U, tmax, xs, lo_set, hi_set, &alpha);
     /* a step that loses the wrench ends the level at the last good point; a descent
      * direction blocked at once is optimal to precision */
-    LNT("D move block %u alpha %g step %g tmax %g lim %g\n", block, (double)alpha, (double)step, (double)tmax, (double)(MSV_R(64) * prob->t.tol_x * xs));
     if (lean_lost(prob, T, T_old, &ns->e0, &ns->w0) ||
         !(alpha * step > MSV_R(64) * prob->t.tol_x * xs)) {
         return LEAN_DONE;
@@ -1041,17 +1027,18 @@ static void lean_resid2(const lean_prob *prob, const msv_real *T, msv_real r[6])
     }
 }
 
-/* one refinement on the column Gram (at most six free thrusters, independent): the gradient
+/* one refinement on the column Gram of the free set (idx, nU): the gradient
  * g_u = c_u sum_j B_ju S_j r_j of the compensated residual, compensated itself (the
- * cancellation of the stationarity is in this sum: rounding r_j S_j is a perturbation of
- * the residual, which the correction projects back, not one the conditioning amplifies),
- * and T_U -= c H^-1 g. 0 when a column is dependent (nothing changed) */
-static int refine_cols(const lean_prob *prob, msv_real *T, const unsigned char *idx, unsigned nU,
-                       lean_work *work)
+ * cancellation of the stationarity is in this sum; rounding S_j r_j perturbs the residual,
+ * which the correction projects back, not a term the conditioning amplifies), and
+ * T_U -= c H^-1 g over the independent columns (H's rank decisions: a dependent column keeps
+ * its value). Returns the dependent columns (bits of u) */
+static unsigned refine_cols(const lean_prob *prob, msv_real *T, const unsigned char *idx,
+                            unsigned nU, lean_work *work)
 {
     const msv_alloc *a = prob->r.a;
     msv_real *const r = work->u.l.r, *const z = work->u.l.dlt, *Pc, sr[6];
-    unsigned u, j;
+    unsigned u, j, dropped;
     lean_resid2(prob, T, r);
     Pc = lean_colgram(prob, work, idx, nU);
     for (j = 0; j < 6u; ++j) {
@@ -1060,63 +1047,37 @@ static int refine_cols(const lean_prob *prob, msv_real *T, const unsigned char *
     for (u = 0; u < nU; ++u) {
         z[u] = prob->c[idx[u]] * dot2(&a->B[0][idx[u]], NM, sr, 1u, 6u, MSV_R(0));
     }
-    if (lean_col_solve(Pc, nU, z) != 0u) {
-        return 0;
-    }
+    dropped = lean_col_solve(Pc, nU, z);
     for (u = 0; u < nU; ++u) {
         T[idx[u]] -= prob->c[idx[u]] * z[u];
     }
-    return 1;
+    return dropped;
 }
 
-/* the refinements on the row Gram (six free thrusters or more, at most one dependent row):
- * T_U = W^-1 B_U' S z is the least-norm point of the face when S B_U T_U is the part of
- * S (tau - B_F T_F) in G's range. From z = 0, each iteration forms s = T_U - W^-1 B_U' S z
- * (the least norm's stationarity; its rounding moves T' W T by second order only), the
- * compensated residual r and q = S B_U s - r projected onto G's range, and takes
- * mu = G^+ q: T_U += W^-1 B_U' S mu - s, z += mu (then S B_U T_U = P S (tau - B_F T_F) and
- * T_U is in the range of W^-1 B_U' S). 0 when the rows do not allow it (nothing changed) */
-static int refine_rows(const lean_prob *prob, msv_real *T, unsigned U, unsigned iters,
-                       lean_work *work)
+/* the refinement of the least norm on a free set U with dependent columns: T_U is the
+ * least W-norm point of its wrench S B_U T_U when it is W^-1 B_U' S z for some z. From
+ * z = 0, each iteration forms s = T_U - W^-1 B_U' S z (the stationarity), solves
+ * G mu = S B_U s (G the row Gram; the right-hand side is in G's range, so the factor of its
+ * independent rows solves it) and takes T_U += W^-1 B_U' S mu - s, z += mu: the wrench is
+ * kept (to the rounding of the right-hand side's consistency, which refine_cols then takes
+ * back) and s goes to its rounding, which moves T' W T by second order only */
+static void refine_norm(const lean_prob *prob, msv_real *T, unsigned U, lean_work *work)
 {
     msv_real *const G = work->u.n.G, *const z = work->u.n.z, *const s = work->u.n.T_old,
                     *const d = work->u.n.dlt;
-    msv_real r[6], q[6], xs;
-    unsigned j, m, k;
-    work->dropped = (unsigned char)row_factor(prob, U, G);
-    work->U = U;
-    work->have = 1;
-    work->have_v = 0;
-    if ((work->dropped & (work->dropped - 1u)) != 0u) {
-        return 0;
-    }
+    msv_real q[6], xs;
+    unsigned j, m, k, dropped = row_factor(prob, U, G);
     for (j = 0; j < 6u; ++j) {
         z[j] = MSV_R(0);
     }
-    for (k = 0; k < iters; ++k) {
+    for (k = 0; k < 2u; ++k) {
         (void)lean_back_level(prob, z, T, U, d, &xs); /* d = -W^-1 B' S z over U */
         for (m = U; m != 0u; m &= m - 1u) {
             const unsigned i = LOW_BIT(m);
             s[i] = T[i] + d[i];
         }
-        lean_resid2(prob, T, r);
         lean_wrench(prob, s, U, q);
-        for (j = 0; j < 6u; ++j) {
-            q[j] -= r[j];
-        }
-        if (work->dropped != 0u) {
-            const msv_real *v = row_null_vector(work);
-            msv_real vq = MSV_R(0), vv = MSV_R(0);
-            for (j = 0; j < 6u; ++j) {
-                vq += v[j] * q[j];
-                vv += v[j] * v[j];
-            }
-            vq /= vv;
-            for (j = 0; j < 6u; ++j) {
-                q[j] -= vq * v[j];
-            }
-        }
-        pchol_solve6(G, work->dropped, q);
+        pchol_solve6(G, dropped, q);
         (void)lean_back_level(prob, q, T, U, d, &xs); /* d = -W^-1 B' S mu */
         for (m = U; m != 0u; m &= m - 1u) {
             const unsigned i = LOW_BIT(m);
@@ -1126,24 +1087,25 @@ static int refine_rows(const lean_prob *prob, msv_real *T, unsigned U, unsigned 
             z[j] += q[j];
         }
     }
-    return 1;
 }
 
-/* the refinement of the solve's end on its working set (lean_solve, unbudgeted): kept when
- * every free thruster stays in its box and the wrench error is not above the end's beyond
- * its rounding (lean_lost), else the end is restored */
+/* the refinement of the solve's end on its working set (lean_solve, unbudgeted): the free
+ * thrusters strictly inside their box (one the level left on a bound, by lean_move's clip or
+ * lean_polish's, is fixed there; those of force, released by lean_recheck, are free) refined
+ * to the face's answer: once on the column Gram (the wrench); with dependent columns, the
+ * least norm (refine_norm); once more the wrench. Kept when every one stays in its box and
+ * the wrench error is not above the end's beyond its rounding (lean_lost), else the end is
+ * restored */
 static MSV_NOINLINE void lean_refine(const lean_prob *prob, msv_real *T, unsigned lo_set,
-                                     unsigned hi_set, lean_work *work)
+                                     unsigned hi_set, unsigned force, lean_work *work)
 {
     msv_real T0[NM], e, w;
     unsigned char idx[NM];
     unsigned U = 0u, nU = 0u, m, k;
     int ok = 1;
-    /* the free thrusters strictly inside their box (one the level left on a bound, lean_move's
-     * clip or lean_polish's, is fixed there) */
     for (m = prob->r.healthy & ~(lo_set | hi_set); m != 0u; m &= m - 1u) {
         const unsigned i = LOW_BIT(m);
-        if (T[i] > prob->lo[i] && T[i] < prob->hi[i]) {
+        if ((T[i] > prob->lo[i] && T[i] < prob->hi[i]) || (force & (1u << i))) {
             idx[nU++] = (unsigned char)i;
             U |= 1u << i;
         }
@@ -1153,14 +1115,10 @@ static MSV_NOINLINE void lean_refine(const lean_prob *prob, msv_real *T, unsigne
     }
     msv_copy(T0, T, prob->r.n);
     e = lean_err(prob, T, &w);
-    if (nU >= 6u) {
-        ok = refine_rows(prob, T, U, 3u, work);
+    if (refine_cols(prob, T, idx, nU, work) != 0u) {
+        refine_norm(prob, T, U, work);
     }
-    if (nU < 6u || !ok) {
-        for (k = 0; k < 2u && ok; ++k) {
-            ok = (nU <= 6u) && refine_cols(prob, T, idx, nU, work);
-        }
-    }
+    (void)refine_cols(prob, T, idx, nU, work);
     work->have = 0;
     work->have_v = 0;
     for (k = 0; k < nU && ok; ++k) {
@@ -1172,6 +1130,48 @@ static MSV_NOINLINE void lean_refine(const lean_prob *prob, msv_real *T, unsigne
         return;
     }
     (void)lean_lost(prob, T, T0, &e, &w);
+}
+
+
+/* the first level's multipliers of the fixed bounds at the refined end, from its
+ * compensated residual: m_i = c_i sum_j B_ji S_j r_j (lo_set's sign). Each is known to
+ * within its own rounding: the residual's two roundings and the sum's six products,
+ * (NM + 8) EPS c_i sum_j |B_ji S_j r_j| (lean_doubt's factor), and T's own, a half unit
+ * of each T_k, which moves r_j by EPS / 2 S_j a_j (a_j = sum_k |B_jk T_k|) and m_i by
+ * EPS / 2 c_i sum_j |B_ji S_j| S_j a_j, taken four times (T is refined to a few units).
+ * lean_level's test took a multiplier inside tol_g (a bound of the working precision
+ * residual's rounding, every thruster at the thrust scale) for zero; beyond this bound it is
+ * real: the bound with the most negative one is returned (a bit; 0: none) */
+static MSV_NOINLINE unsigned lean_recheck(const lean_prob *prob, const msv_real *T,
+                                          unsigned lo_set, unsigned hi_set)
+{
+    const msv_alloc *a = prob->r.a;
+    const msv_real *S = a->wrench_weight;
+    msv_real r[6], q[6], best = MSV_R(0);
+    unsigned j, m, pick = 0u;
+    lean_resid2(prob, T, r);
+    for (j = 0; j < 6u; ++j) {
+        msv_real aj = MSV_R(0);
+        for (m = prob->r.healthy; m != 0u; m &= m - 1u) {
+            const unsigned k = LOW_BIT(m);
+            aj += MSV_FABS(a->B[j][k] * T[k]);
+        }
+        r[j] *= S[j];
+        q[j] = MSV_R(2) * S[j] * S[j] * aj + (MSV_R(NM) + MSV_R(8)) * MSV_FABS(r[j]);
+    }
+    for (m = prob->r.healthy & (lo_set | hi_set); m != 0u; m &= m - 1u) {
+        const unsigned i = LOW_BIT(m);
+        msv_real v = dot2(&a->B[0][i], NM, r, 1u, 6u, MSV_R(0)), e = MSV_R(0);
+        for (j = 0; j < 6u; ++j) {
+            e += MSV_FABS(a->B[j][i]) * q[j];
+        }
+        v = (lo_set & (1u << i)) ? v : -v;
+        if (v < -MSV_EPS * e && v * prob->c[i] < best) {
+            best = v * prob->c[i];
+            pick = 1u << i;
+        }
+    }
+    return pick;
 }
 
 /*
@@ -1198,6 +1198,8 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], a
      * lean_err of its end (e, wabs), when its last iteration had them */
     msv_real *const hand = work.u.l.hand;
     unsigned its = 0u, budget = (start->budget != 0u) ? start->budget : 0xFFFFu;
+    unsigned pass = 0u, force = 0u;
+    msv_real e_first = MSV_R(0);
     int lv;
     work.have = 0;
     work.e0 = MSV_R(0); /* (lean_level sets it at its first iteration: lim >= 1) */
@@ -1214,49 +1216,64 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], a
     if (start->t_start != NULL) {
         work.mode |= lean_warm_pick(&prob, start, T, lo_set, hi_set, hand) ? LEAN_R0 : 0u;
     }
-    LNT("SOLVE lo %02x hi %02x tol_x %g tol_g %g tol_n %g scale %g\n", *lo_set, *hi_set, (double)prob.t.tol_x, (double)prob.t.tol_g, (double)prob.t.tol_n, (double)scale);
-    lv = lean_level(&prob, T, lo_set, hi_set, &its, sat, &work);
-    if (lv & LEAN_CAPPED) {
-        out->capped = 1;
-    }
-    out->iterations += its;
-    budget -= its;
-    if (lv & LEAN_UNIQUE) {
-        /* the least-norm level: optimal at once, one iteration when the budget has one */
-        out->iterations += (budget != 0u) ? 1u : 0u;
-    } else if (budget == 0u) {
-        out->capped = 1; /* the least-norm level is left to the next sample */
-    } else {
-        lean_nstate ns;
-        int k;
-        prob.lim = (a->max_iter < budget) ? a->max_iter : budget;
-        ns.it = 0u;
-        ns.no_release = 0u;
-        ns.released = 0u;
-        if (lv & LEAN_END_ERR) {
-            ns.e0 = hand[0]; /* lean_err of this T, from lean_level's last iteration */
-            ns.w0 = hand[1];
-        } else {
-            ns.e0 = lean_err(&prob, T, &ns.w0);
-        }
-        do {
-            k = lean_norm(&prob, T, lo_set, hi_set, &ns, &work);
-            if (k == LEAN_KKT) {
-                /* work.u.n.G: kkt_residual's scratch (the factor is formed again) */
-                (void)kkt_residual(&prob.r, ALL_AXES, *lo_set, *hi_set, prob.t.tol_n, work.u.n.z,
-                                   work.u.n.dlt, work.u.n.G);
-                work.have = 0;
-                work.have_v = 0;
-                k = lean_norm_descent(&prob, T, lo_set, hi_set, &ns, &work);
-            }
-        } while (k == LEAN_MORE);
-        if (k == LEAN_CAPPED) {
+    /* at most two passes: the second from the first's refined end, when lean_recheck finds a
+     * bound the first kept with a real multiplier of the wrong sign */
+    for (;;) {
+        lv = lean_level(&prob, T, lo_set, hi_set, &its, sat, &work);
+        e_first = (pass == 0u) ? work.e0 : e_first;
+        if (lv & LEAN_CAPPED) {
             out->capped = 1;
         }
-        out->iterations += ns.it;
+        out->iterations += its;
+        budget -= its;
+        if (lv & LEAN_UNIQUE) {
+            /* the least-norm level: optimal at once, one iteration when the budget has one */
+            out->iterations += (budget != 0u) ? 1u : 0u;
+        } else if (budget == 0u) {
+            out->capped = 1; /* the least-norm level is left to the next sample */
+        } else {
+            lean_nstate ns;
+            int k;
+            prob.lim = (a->max_iter < budget) ? a->max_iter : budget;
+            ns.it = 0u;
+            ns.no_release = 0u;
+            ns.released = 0u;
+            if (lv & LEAN_END_ERR) {
+                ns.e0 = hand[0]; /* lean_err of this T, from lean_level's last iteration */
+                ns.w0 = hand[1];
+            } else {
+                ns.e0 = lean_err(&prob, T, &ns.w0);
+            }
+            do {
+                k = lean_norm(&prob, T, lo_set, hi_set, &ns, &work);
+                if (k == LEAN_KKT) {
+                    /* work.u.n.G: kkt_residual's scratch (the factor is formed again) */
+                    (void)kkt_residual(&prob.r, ALL_AXES, *lo_set, *hi_set, prob.t.tol_n,
+                                       work.u.n.z, work.u.n.dlt, work.u.n.G);
+                    work.have = 0;
+                    work.have_v = 0;
+                    k = lean_norm_descent(&prob, T, lo_set, hi_set, &ns, &work);
+                }
+            } while (k == LEAN_MORE);
+            if (k == LEAN_CAPPED) {
+                out->capped = 1;
+            }
+            out->iterations += ns.it;
+        }
+        if (out->capped || (work.mode & LEAN_BUDGET)) {
+            break;
+        }
+        lean_refine(&prob, T, *lo_set, *hi_set, force, &work);
+        if (pass++ != 0u || (force = lean_recheck(&prob, T, *lo_set, *hi_set)) == 0u) {
+            break;
+        }
+        *lo_set &= ~force;
+        *hi_set &= ~force;
+        work.mode = 0u;
+        work.have = 0;
+        work.have_v = 0;
+        its = 0u;
+        prob.lim = (a->max_iter < budget) ? a->max_iter : budget;
     }
-    if (!out->capped && !(work.mode & LEAN_BUDGET)) {
-        lean_refine(&prob, T, *lo_set, *hi_set, &work);
-    }
-    box->e_start = work.e0; /* (alloc_finish's exit guard) */
+    box->e_start = e_first; /* (alloc_finish's exit guard: the first pass's start) */
 }
