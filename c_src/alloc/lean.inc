@@ -1027,29 +1027,42 @@ static void lean_resid2(const lean_prob *prob, const msv_real *T, msv_real r[6])
     }
 }
 
-/* one refinement on the column Gram of the free set (idx, nU): the gradient
+/* one refinement on the column Gram of the free set U: the gradient
  * g_u = c_u sum_j B_ju S_j r_j of the compensated residual, compensated itself (the
  * cancellation of the stationarity is in this sum; rounding S_j r_j perturbs the residual,
  * which the correction projects back, not a term the conditioning amplifies), and
  * T_U -= c H^-1 g over the independent columns (H's rank decisions: a dependent column keeps
- * its value). Returns the dependent columns (bits of u) */
-static unsigned refine_cols(const lean_prob *prob, msv_real *T, const unsigned char *idx,
-                            unsigned nU, lean_work *work)
+ * its value), taken only when every one stays in its box. Returns the dependent columns
+ * (bits of u), REFINE_OUT when the step leaves the box (T unchanged) */
+#define REFINE_OUT 0x80000000u
+static MSV_NOINLINE unsigned refine_cols(const lean_prob *prob, msv_real *T, unsigned U, lean_work *work)
 {
     const msv_alloc *a = prob->r.a;
-    msv_real *const r = work->u.l.r, *const z = work->u.l.dlt, *Pc, sr[6];
-    unsigned u, j, dropped;
+    msv_real *const r = work->u.l.r, *const z = work->u.l.dlt;
+    msv_real *Pc;
+    unsigned char idx[NM];
+    unsigned u, j, dropped, nU = 0u;
+    for (u = U; u != 0u; u &= u - 1u) {
+        idx[nU++] = (unsigned char)LOW_BIT(u);
+    }
     lean_resid2(prob, T, r);
     Pc = lean_colgram(prob, work, idx, nU);
     for (j = 0; j < 6u; ++j) {
-        sr[j] = a->wrench_weight[j] * r[j];
+        r[j] *= a->wrench_weight[j];
     }
     for (u = 0; u < nU; ++u) {
-        z[u] = prob->c[idx[u]] * dot2(&a->B[0][idx[u]], NM, sr, 1u, 6u, MSV_R(0));
+        z[u] = prob->c[idx[u]] * dot2(&a->B[0][idx[u]], NM, r, 1u, 6u, MSV_R(0));
     }
     dropped = lean_col_solve(Pc, nU, z);
     for (u = 0; u < nU; ++u) {
-        T[idx[u]] -= prob->c[idx[u]] * z[u];
+        const unsigned i = idx[u];
+        z[u] = T[i] - prob->c[i] * z[u];
+        if (!(z[u] >= prob->lo[i] && z[u] <= prob->hi[i])) {
+            return REFINE_OUT;
+        }
+    }
+    for (u = 0; u < nU; ++u) {
+        T[idx[u]] = z[u];
     }
     return dropped;
 }
@@ -1058,10 +1071,11 @@ static unsigned refine_cols(const lean_prob *prob, msv_real *T, const unsigned c
  * least W-norm point of its wrench S B_U T_U when it is W^-1 B_U' S z for some z. From
  * z = 0, each iteration forms s = T_U - W^-1 B_U' S z (the stationarity), solves
  * G mu = S B_U s (G the row Gram; the right-hand side is in G's range, so the factor of its
- * independent rows solves it) and takes T_U += W^-1 B_U' S mu - s, z += mu: the wrench is
- * kept (to the rounding of the right-hand side's consistency, which refine_cols then takes
- * back) and s goes to its rounding, which moves T' W T by second order only */
-static void refine_norm(const lean_prob *prob, msv_real *T, unsigned U, lean_work *work)
+ * independent rows solves it) and takes T_U += W^-1 B_U' S mu - s, z += mu, when every one
+ * stays in its box (else it stops): the wrench is kept (to the rounding of the right-hand
+ * side's consistency, which refine_cols then takes back) and s goes to its rounding, which
+ * moves T' W T by second order only */
+static MSV_NOINLINE void refine_norm(const lean_prob *prob, msv_real *T, unsigned U, lean_work *work)
 {
     msv_real *const G = work->u.n.G, *const z = work->u.n.z, *const s = work->u.n.T_old,
                     *const d = work->u.n.dlt;
@@ -1081,57 +1095,20 @@ static void refine_norm(const lean_prob *prob, msv_real *T, unsigned U, lean_wor
         (void)lean_back_level(prob, q, T, U, d, &xs); /* d = -W^-1 B' S mu */
         for (m = U; m != 0u; m &= m - 1u) {
             const unsigned i = LOW_BIT(m);
-            T[i] = T[i] - s[i] - d[i];
+            d[i] = T[i] - s[i] - d[i];
+            if (!(d[i] >= prob->lo[i] && d[i] <= prob->hi[i])) {
+                return;
+            }
+        }
+        for (m = U; m != 0u; m &= m - 1u) {
+            const unsigned i = LOW_BIT(m);
+            T[i] = d[i];
         }
         for (j = 0; j < 6u; ++j) {
             z[j] += q[j];
         }
     }
 }
-
-/* the refinement of the solve's end on its working set (lean_solve, unbudgeted): the free
- * thrusters strictly inside their box (one the level left on a bound, by lean_move's clip or
- * lean_polish's, is fixed there; those of force, released by lean_recheck, are free) refined
- * to the face's answer: once on the column Gram (the wrench); with dependent columns, the
- * least norm (refine_norm); once more the wrench. Kept when every one stays in its box and
- * the wrench error is not above the end's beyond its rounding (lean_lost), else the end is
- * restored */
-static MSV_NOINLINE void lean_refine(const lean_prob *prob, msv_real *T, unsigned lo_set,
-                                     unsigned hi_set, unsigned force, lean_work *work)
-{
-    msv_real T0[NM], e, w;
-    unsigned char idx[NM];
-    unsigned U = 0u, nU = 0u, m, k;
-    int ok = 1;
-    for (m = prob->r.healthy & ~(lo_set | hi_set); m != 0u; m &= m - 1u) {
-        const unsigned i = LOW_BIT(m);
-        if ((T[i] > prob->lo[i] && T[i] < prob->hi[i]) || (force & (1u << i))) {
-            idx[nU++] = (unsigned char)i;
-            U |= 1u << i;
-        }
-    }
-    if (nU == 0u) {
-        return;
-    }
-    msv_copy(T0, T, prob->r.n);
-    e = lean_err(prob, T, &w);
-    if (refine_cols(prob, T, idx, nU, work) != 0u) {
-        refine_norm(prob, T, U, work);
-    }
-    (void)refine_cols(prob, T, idx, nU, work);
-    work->have = 0;
-    work->have_v = 0;
-    for (k = 0; k < nU && ok; ++k) {
-        const unsigned i = idx[k];
-        ok = (T[i] >= prob->lo[i] && T[i] <= prob->hi[i]);
-    }
-    if (!ok) {
-        msv_copy(T, T0, prob->r.n);
-        return;
-    }
-    (void)lean_lost(prob, T, T0, &e, &w);
-}
-
 
 /* the first level's multipliers of the fixed bounds at the refined end, from its
  * compensated residual: m_i = c_i sum_j B_ji S_j r_j (lo_set's sign). Each is known to
@@ -1174,6 +1151,43 @@ static MSV_NOINLINE unsigned lean_recheck(const lean_prob *prob, const msv_real 
     return pick;
 }
 
+/* the refinement of the solve's end on its working set (lean_solve, unbudgeted): the free
+ * thrusters strictly inside their box (one the level left on a bound, by lean_move's clip or
+ * lean_polish's, is fixed there) refined to the face's answer: once on the column Gram (the
+ * wrench); with dependent columns, the least norm (refine_norm) and once more the wrench. A
+ * step that would leave the box is not taken (the working set is then not the optimum's;
+ * the end stays the level's). Then lean_recheck: a bound kept with a real multiplier of the
+ * wrong sign is released and the face with it free refined the same way (its answer taken
+ * when it stays in the box: the active-set step the level's tol_g had not taken) */
+static MSV_NOINLINE void lean_refine(const lean_prob *prob, msv_real *T, unsigned *lo_set,
+                                     unsigned *hi_set, lean_work *work)
+{
+    unsigned U = 0u, m, k, rel = 0u;
+    for (m = prob->r.healthy & ~(*lo_set | *hi_set); m != 0u; m &= m - 1u) {
+        const unsigned i = LOW_BIT(m);
+        if (T[i] > prob->lo[i] && T[i] < prob->hi[i]) {
+            U |= 1u << i;
+        }
+    }
+    for (k = 0; k < 2u && (U | rel) != 0u; ++k) {
+        unsigned dropped;
+        U |= rel;
+        dropped = refine_cols(prob, T, U, work);
+        if (dropped == REFINE_OUT) {
+            break;
+        }
+        if (dropped != 0u) {
+            refine_norm(prob, T, U, work);
+            (void)refine_cols(prob, T, U, work);
+        }
+        *lo_set &= ~rel;
+        *hi_set &= ~rel;
+        rel = (k == 0u) ? lean_recheck(prob, T, *lo_set, *hi_set) : 0u;
+    }
+    work->have = 0;
+    work->have_v = 0;
+}
+
 /*
  * The one-level solve (no priorities), from the clipped pseudo-inverse T with its working
  * set, or from the warm start when that is not worse.
@@ -1198,8 +1212,6 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], a
      * lean_err of its end (e, wabs), when its last iteration had them */
     msv_real *const hand = work.u.l.hand;
     unsigned its = 0u, budget = (start->budget != 0u) ? start->budget : 0xFFFFu;
-    unsigned pass = 0u, force = 0u;
-    msv_real e_first = MSV_R(0);
     int lv;
     work.have = 0;
     work.e0 = MSV_R(0); /* (lean_level sets it at its first iteration: lim >= 1) */
@@ -1216,64 +1228,48 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], a
     if (start->t_start != NULL) {
         work.mode |= lean_warm_pick(&prob, start, T, lo_set, hi_set, hand) ? LEAN_R0 : 0u;
     }
-    /* at most two passes: the second from the first's refined end, when lean_recheck finds a
-     * bound the first kept with a real multiplier of the wrong sign */
-    for (;;) {
-        lv = lean_level(&prob, T, lo_set, hi_set, &its, sat, &work);
-        e_first = (pass == 0u) ? work.e0 : e_first;
-        if (lv & LEAN_CAPPED) {
+    lv = lean_level(&prob, T, lo_set, hi_set, &its, sat, &work);
+    if (lv & LEAN_CAPPED) {
+        out->capped = 1;
+    }
+    out->iterations += its;
+    budget -= its;
+    if (lv & LEAN_UNIQUE) {
+        /* the least-norm level: optimal at once, one iteration when the budget has one */
+        out->iterations += (budget != 0u) ? 1u : 0u;
+    } else if (budget == 0u) {
+        out->capped = 1; /* the least-norm level is left to the next sample */
+    } else {
+        lean_nstate ns;
+        int k;
+        prob.lim = (a->max_iter < budget) ? a->max_iter : budget;
+        ns.it = 0u;
+        ns.no_release = 0u;
+        ns.released = 0u;
+        if (lv & LEAN_END_ERR) {
+            ns.e0 = hand[0]; /* lean_err of this T, from lean_level's last iteration */
+            ns.w0 = hand[1];
+        } else {
+            ns.e0 = lean_err(&prob, T, &ns.w0);
+        }
+        do {
+            k = lean_norm(&prob, T, lo_set, hi_set, &ns, &work);
+            if (k == LEAN_KKT) {
+                /* work.u.n.G: kkt_residual's scratch (the factor is formed again) */
+                (void)kkt_residual(&prob.r, ALL_AXES, *lo_set, *hi_set, prob.t.tol_n,
+                                   work.u.n.z, work.u.n.dlt, work.u.n.G);
+                work.have = 0;
+                work.have_v = 0;
+                k = lean_norm_descent(&prob, T, lo_set, hi_set, &ns, &work);
+            }
+        } while (k == LEAN_MORE);
+        if (k == LEAN_CAPPED) {
             out->capped = 1;
         }
-        out->iterations += its;
-        budget -= its;
-        if (lv & LEAN_UNIQUE) {
-            /* the least-norm level: optimal at once, one iteration when the budget has one */
-            out->iterations += (budget != 0u) ? 1u : 0u;
-        } else if (budget == 0u) {
-            out->capped = 1; /* the least-norm level is left to the next sample */
-        } else {
-            lean_nstate ns;
-            int k;
-            prob.lim = (a->max_iter < budget) ? a->max_iter : budget;
-            ns.it = 0u;
-            ns.no_release = 0u;
-            ns.released = 0u;
-            if (lv & LEAN_END_ERR) {
-                ns.e0 = hand[0]; /* lean_err of this T, from lean_level's last iteration */
-                ns.w0 = hand[1];
-            } else {
-                ns.e0 = lean_err(&prob, T, &ns.w0);
-            }
-            do {
-                k = lean_norm(&prob, T, lo_set, hi_set, &ns, &work);
-                if (k == LEAN_KKT) {
-                    /* work.u.n.G: kkt_residual's scratch (the factor is formed again) */
-                    (void)kkt_residual(&prob.r, ALL_AXES, *lo_set, *hi_set, prob.t.tol_n,
-                                       work.u.n.z, work.u.n.dlt, work.u.n.G);
-                    work.have = 0;
-                    work.have_v = 0;
-                    k = lean_norm_descent(&prob, T, lo_set, hi_set, &ns, &work);
-                }
-            } while (k == LEAN_MORE);
-            if (k == LEAN_CAPPED) {
-                out->capped = 1;
-            }
-            out->iterations += ns.it;
-        }
-        if (out->capped || (work.mode & LEAN_BUDGET)) {
-            break;
-        }
-        lean_refine(&prob, T, *lo_set, *hi_set, force, &work);
-        if (pass++ != 0u || (force = lean_recheck(&prob, T, *lo_set, *hi_set)) == 0u) {
-            break;
-        }
-        *lo_set &= ~force;
-        *hi_set &= ~force;
-        work.mode = 0u;
-        work.have = 0;
-        work.have_v = 0;
-        its = 0u;
-        prob.lim = (a->max_iter < budget) ? a->max_iter : budget;
+        out->iterations += ns.it;
     }
-    box->e_start = e_first; /* (alloc_finish's exit guard: the first pass's start) */
+    if (!out->capped && !(work.mode & LEAN_BUDGET)) {
+        lean_refine(&prob, T, lo_set, hi_set, &work);
+    }
+    box->e_start = work.e0; /* (alloc_finish's exit guard) */
 }
