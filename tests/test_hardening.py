@@ -66,6 +66,10 @@ UNREACHABLE_LINES: tuple[tuple[str, str, str, int], ...] = (
     ("c_src/alloc/lean.inc", "if (v < -e && v < best) {",
      "a doubted multiplier beyond its own rounding bound: float rounding only (the coverage "
      "build is double; test_alloc_leastnorm's float cases 201 and 289 take it)", 2),
+    ("c_src/alloc/lean.inc", "if (v < -MSV_EPS * e && v * prob->c[i] < best) {",
+     "lean_recheck's release: a first-level multiplier that lean_level's tol_g took for zero, "
+     "real beyond its own rounding: float rounding only (the coverage build is double; "
+     "test_alloc_leastnorm's float cases 84363 and 97091 take it)", 2),
     ("c_src/alloc/general.inc", "if (step_worsens(p, a->level_mask[0], 0u, T0, T, steps)) {",
      "the priority exit guard's fallback: reached in float only since the priority solver's "
      "float fixes (the coverage build is double; test_alloc_guard's float lateral_case takes "

@@ -1054,17 +1054,15 @@ static MSV_NOINLINE unsigned refine_cols(const lean_prob *prob, msv_real *T, uns
         z[u] = prob->c[idx[u]] * dot2(&a->B[0][idx[u]], NM, r, 1u, 6u, MSV_R(0));
     }
     dropped = lean_col_solve(Pc, nU, z);
-    for (u = 0; u < nU; ++u) {
+    for (u = 0, j = 1u; u < nU; ++u) {
         const unsigned i = idx[u];
         z[u] = T[i] - prob->c[i] * z[u];
-        if (!(z[u] >= prob->lo[i] && z[u] <= prob->hi[i])) {
-            return REFINE_OUT;
-        }
+        j &= (z[u] >= prob->lo[i] && z[u] <= prob->hi[i]) ? 1u : 0u;
     }
-    for (u = 0; u < nU; ++u) {
+    for (u = 0; u < nU && j; ++u) {
         T[idx[u]] = z[u];
     }
-    return dropped;
+    return j ? dropped : REFINE_OUT;
 }
 
 /* the refinement of the least norm on a free set U with dependent columns: T_U is the
@@ -1080,11 +1078,11 @@ static MSV_NOINLINE void refine_norm(const lean_prob *prob, msv_real *T, unsigne
     msv_real *const G = work->u.n.G, *const z = work->u.n.z, *const s = work->u.n.T_old,
                     *const d = work->u.n.dlt;
     msv_real q[6], xs;
-    unsigned j, m, k, dropped = row_factor(prob, U, G);
+    unsigned j, m, k, ok = 1u, dropped = row_factor(prob, U, G);
     for (j = 0; j < 6u; ++j) {
         z[j] = MSV_R(0);
     }
-    for (k = 0; k < 2u; ++k) {
+    for (k = 0; k < 2u && ok; ++k) {
         (void)lean_back_level(prob, z, T, U, d, &xs); /* d = -W^-1 B' S z over U */
         for (m = U; m != 0u; m &= m - 1u) {
             const unsigned i = LOW_BIT(m);
@@ -1096,11 +1094,9 @@ static MSV_NOINLINE void refine_norm(const lean_prob *prob, msv_real *T, unsigne
         for (m = U; m != 0u; m &= m - 1u) {
             const unsigned i = LOW_BIT(m);
             d[i] = T[i] - s[i] - d[i];
-            if (!(d[i] >= prob->lo[i] && d[i] <= prob->hi[i])) {
-                return;
-            }
+            ok &= (d[i] >= prob->lo[i] && d[i] <= prob->hi[i]) ? 1u : 0u;
         }
-        for (m = U; m != 0u; m &= m - 1u) {
+        for (m = U; m != 0u && ok; m &= m - 1u) {
             const unsigned i = LOW_BIT(m);
             T[i] = d[i];
         }
@@ -1162,21 +1158,19 @@ static MSV_NOINLINE unsigned lean_recheck(const lean_prob *prob, const msv_real 
 static MSV_NOINLINE void lean_refine(const lean_prob *prob, msv_real *T, unsigned *lo_set,
                                      unsigned *hi_set, lean_work *work)
 {
-    unsigned U = 0u, m, k, rel = 0u;
+    unsigned U = 0u, m, k, rel = 0u, dropped = 0u;
     for (m = prob->r.healthy & ~(*lo_set | *hi_set); m != 0u; m &= m - 1u) {
         const unsigned i = LOW_BIT(m);
         if (T[i] > prob->lo[i] && T[i] < prob->hi[i]) {
             U |= 1u << i;
         }
     }
-    for (k = 0; k < 2u && (U | rel) != 0u; ++k) {
-        unsigned dropped;
+    /* (a face whose answer leaves the box ends it: REFINE_OUT) */
+    for (k = 0; k < 2u && (U | rel) != 0u && dropped != REFINE_OUT; ++k) {
         U |= rel;
         dropped = refine_cols(prob, T, U, work);
-        if (dropped == REFINE_OUT) {
-            break;
-        }
-        if (dropped != 0u) {
+        rel = (dropped == REFINE_OUT) ? 0u : rel;
+        if (dropped != 0u && dropped != REFINE_OUT) {
             refine_norm(prob, T, U, work);
             (void)refine_cols(prob, T, U, work);
         }
