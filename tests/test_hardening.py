@@ -71,6 +71,10 @@ UNREACHABLE_LINES: tuple[tuple[str, str, str, int], ...] = (
      "overflows while U B T does not): only a tiny S with thrusts and lever arms near the "
      "range of msv_real, where the rank test refuses the geometry first in every case tried; "
      "the same guard as the diagonal path's overflow of B T", 1),
+    ("c_src/alloc/lean.inc", "if (v < -MSV_EPS * e && v * prob->c[i] < best) {",
+     "lean_recheck's release: a first-level multiplier that lean_level's tol_g took for zero, "
+     "real beyond its own rounding: float rounding only (the coverage build is double; "
+     "test_alloc_leastnorm's float cases 84363 and 97091 take it)", 2),
     ("c_src/alloc/general.inc", "if (step_worsens(p, a->level_mask[0], 0u, T0, T, steps)) {",
      "the priority exit guard's fallback: reached in float only since the priority solver's "
      "float fixes (the coverage build is double; test_alloc_guard's float lateral_case takes "

@@ -981,6 +981,207 @@ static MSV_NOINLINE int lean_warm_pick(const lean_prob *prob, const lean_start *
     return 1;
 }
 
+
+/* ---- the final refinement of an unbudgeted solve ---------------------------------------
+ * The stationarity of a saturated face, S B_U' S (B T - tau) = 0, cancels terms of size
+ * |S B| |r|, and the level's last steps are formed from that residual in working precision:
+ * their rounding reaches T through the free columns' conditioning (in float T' W T ended
+ * 1e-6 above the least norm in about one saturated problem in a hundred, and the wrench a few
+ * EPS of its sums off the face's). lean_refine takes the solve's end (its working set) and
+ * refines its free thrusters to the face's exact answer, the least W-norm least-squares point
+ * x_U = W_U^-1 B_U' S G^+ S (tau - B_F T_F): a residual formed with error-free
+ * transformations (TwoProduct by a fused multiply-add, TwoSum: Ogita, Rump and Oishi's
+ * Dot2, about EPS^2 of the sums' terms before its one rounding), then the existing factors
+ * solve the correction. Iterative refinement with an accurate residual converges while
+ * kappa EPS < 1 (the factors' own rounding only slows it), to about EPS of T per iteration. */
+#ifdef MSV_USE_FLOAT
+#define MSV_FMA fmaf
+#else
+#define MSV_FMA fma
+#endif
+
+/* the compensated sum of x_k y_k (k < 6, stride sx, sy) plus c: Dot2 (TwoProduct, TwoSum) */
+static msv_real dot2(const msv_real *x, unsigned sx, const msv_real *y, unsigned sy, unsigned n,
+                     msv_real c)
+{
+    msv_real p = c, e = MSV_R(0);
+    unsigned k;
+    for (k = 0; k < n; ++k) {
+        const msv_real a = x[k * sx], b = y[k * sy];
+        const msv_real h = a * b, q = MSV_FMA(a, b, -h);
+        const msv_real t = p + h, bb = t - p;
+        e += ((p - (t - bb)) + (h - bb)) + q;
+        p = t;
+    }
+    return p + e;
+}
+
+/* r_j = S_j (sum_k B_jk T_k - tau_j), the sum compensated (dot2, over every thruster: a failed
+ * one is at 0); one rounding of the sum, one of the product by S_j */
+static void lean_resid2(const lean_prob *prob, const msv_real *T, msv_real r[6])
+{
+    const msv_alloc *a = prob->r.a;
+    unsigned j;
+    for (j = 0; j < 6u; ++j) {
+        r[j] = a->wrench_weight[j] * dot2(a->B[j], 1u, T, 1u, prob->r.n, -prob->tau[j]);
+    }
+}
+
+/* one refinement on the column Gram of the free set U: the gradient
+ * g_u = c_u sum_j B_ju S_j r_j of the compensated residual, compensated itself (the
+ * cancellation of the stationarity is in this sum; rounding S_j r_j perturbs the residual,
+ * which the correction projects back, not a term the conditioning amplifies), and
+ * T_U -= c H^-1 g over the independent columns (H's rank decisions: a dependent column keeps
+ * its value), taken only when every one stays in its box. Returns the dependent columns
+ * (bits of u), REFINE_OUT when the step leaves the box (T unchanged) */
+#define REFINE_OUT 0x80000000u
+static MSV_NOINLINE unsigned refine_cols(const lean_prob *prob, msv_real *T, unsigned U, lean_work *work)
+{
+    const msv_alloc *a = prob->r.a;
+    msv_real *const r = work->u.l.r, *const z = work->u.l.dlt;
+    msv_real *Pc;
+    unsigned char idx[NM];
+    unsigned u, j, dropped, nU = 0u;
+    for (u = U; u != 0u; u &= u - 1u) {
+        idx[nU++] = (unsigned char)LOW_BIT(u);
+    }
+    lean_resid2(prob, T, r);
+    Pc = lean_colgram(prob, work, idx, nU);
+    for (j = 0; j < 6u; ++j) {
+        r[j] *= a->wrench_weight[j];
+    }
+    for (u = 0; u < nU; ++u) {
+        z[u] = prob->c[idx[u]] * dot2(&a->B[0][idx[u]], NM, r, 1u, 6u, MSV_R(0));
+    }
+    dropped = lean_col_solve(Pc, nU, z);
+    for (u = 0, j = 1u; u < nU; ++u) {
+        const unsigned i = idx[u];
+        z[u] = T[i] - prob->c[i] * z[u];
+        j &= (z[u] >= prob->lo[i] && z[u] <= prob->hi[i]) ? 1u : 0u;
+    }
+    for (u = 0; u < nU && j; ++u) {
+        T[idx[u]] = z[u];
+    }
+    return j ? dropped : REFINE_OUT;
+}
+
+/* the refinement of the least norm on a free set U with dependent columns: T_U is the
+ * least W-norm point of its wrench S B_U T_U when it is W^-1 B_U' S z for some z. From
+ * z = 0, each iteration forms s = T_U - W^-1 B_U' S z (the stationarity), solves
+ * G mu = S B_U s (G the row Gram; the right-hand side is in G's range, so the factor of its
+ * independent rows solves it) and takes T_U += W^-1 B_U' S mu - s, z += mu, when every one
+ * stays in its box (else it stops): the wrench is kept (to the rounding of the right-hand
+ * side's consistency, which refine_cols then takes back) and s goes to its rounding, which
+ * moves T' W T by second order only */
+static MSV_NOINLINE void refine_norm(const lean_prob *prob, msv_real *T, unsigned U, lean_work *work)
+{
+    msv_real *const G = work->u.n.G, *const z = work->u.n.z, *const s = work->u.n.T_old,
+                    *const d = work->u.n.dlt;
+    msv_real q[6], xs;
+    unsigned j, m, k, ok = 1u, dropped = row_factor(prob, U, G);
+    for (j = 0; j < 6u; ++j) {
+        z[j] = MSV_R(0);
+    }
+    for (k = 0; k < 2u && ok; ++k) {
+        (void)lean_back_level(prob, z, T, U, d, &xs); /* d = -W^-1 B' S z over U */
+        for (m = U; m != 0u; m &= m - 1u) {
+            const unsigned i = LOW_BIT(m);
+            s[i] = T[i] + d[i];
+        }
+        lean_wrench(prob, s, U, q);
+        pchol_solve6(G, dropped, q);
+        (void)lean_back_level(prob, q, T, U, d, &xs); /* d = -W^-1 B' S mu */
+        for (m = U; m != 0u; m &= m - 1u) {
+            const unsigned i = LOW_BIT(m);
+            d[i] = T[i] - s[i] - d[i];
+            ok &= (d[i] >= prob->lo[i] && d[i] <= prob->hi[i]) ? 1u : 0u;
+        }
+        for (m = U; m != 0u && ok; m &= m - 1u) {
+            const unsigned i = LOW_BIT(m);
+            T[i] = d[i];
+        }
+        for (j = 0; j < 6u; ++j) {
+            z[j] += q[j];
+        }
+    }
+}
+
+/* the first level's multipliers of the fixed bounds at the refined end, from its
+ * compensated residual: m_i = c_i sum_j B_ji S_j r_j (lo_set's sign). Each is known to
+ * within its own rounding: the residual's two roundings and the sum's six products,
+ * (NM + 8) EPS c_i sum_j |B_ji S_j r_j| (lean_doubt's factor), and T's own, a half unit
+ * of each T_k, which moves r_j by EPS / 2 S_j a_j (a_j = sum_k |B_jk T_k|) and m_i by
+ * EPS / 2 c_i sum_j |B_ji S_j| S_j a_j, taken four times (T is refined to a few units).
+ * lean_level's test took a multiplier inside tol_g (a bound of the working precision
+ * residual's rounding, every thruster at the thrust scale) for zero; beyond this bound it is
+ * real: the bound with the most negative one is returned (a bit; 0: none) */
+static MSV_NOINLINE unsigned lean_recheck(const lean_prob *prob, const msv_real *T,
+                                          unsigned lo_set, unsigned hi_set)
+{
+    const msv_alloc *a = prob->r.a;
+    const msv_real *S = a->wrench_weight;
+    msv_real r[6], q[6], best = MSV_R(0);
+    unsigned j, m, pick = 0u;
+    lean_resid2(prob, T, r);
+    for (j = 0; j < 6u; ++j) {
+        msv_real aj = MSV_R(0);
+        for (m = prob->r.healthy; m != 0u; m &= m - 1u) {
+            const unsigned k = LOW_BIT(m);
+            aj += MSV_FABS(a->B[j][k] * T[k]);
+        }
+        r[j] *= S[j];
+        q[j] = MSV_R(2) * S[j] * S[j] * aj + (MSV_R(NM) + MSV_R(8)) * MSV_FABS(r[j]);
+    }
+    for (m = prob->r.healthy & (lo_set | hi_set); m != 0u; m &= m - 1u) {
+        const unsigned i = LOW_BIT(m);
+        msv_real v = dot2(&a->B[0][i], NM, r, 1u, 6u, MSV_R(0)), e = MSV_R(0);
+        for (j = 0; j < 6u; ++j) {
+            e += MSV_FABS(a->B[j][i]) * q[j];
+        }
+        v = (lo_set & (1u << i)) ? v : -v;
+        if (v < -MSV_EPS * e && v * prob->c[i] < best) {
+            best = v * prob->c[i];
+            pick = 1u << i;
+        }
+    }
+    return pick;
+}
+
+/* the refinement of the solve's end on its working set (lean_solve, unbudgeted): the free
+ * thrusters strictly inside their box (one the level left on a bound, by lean_move's clip or
+ * lean_polish's, is fixed there) refined to the face's answer: once on the column Gram (the
+ * wrench); with dependent columns, the least norm (refine_norm) and once more the wrench. A
+ * step that would leave the box is not taken (the working set is then not the optimum's;
+ * the end stays the level's). Then lean_recheck: a bound kept with a real multiplier of the
+ * wrong sign is released and the face with it free refined the same way (its answer taken
+ * when it stays in the box: the active-set step the level's tol_g had not taken) */
+static MSV_NOINLINE void lean_refine(const lean_prob *prob, msv_real *T, unsigned *lo_set,
+                                     unsigned *hi_set, lean_work *work)
+{
+    unsigned U = 0u, m, k, rel = 0u, dropped = 0u;
+    for (m = prob->r.healthy & ~(*lo_set | *hi_set); m != 0u; m &= m - 1u) {
+        const unsigned i = LOW_BIT(m);
+        if (T[i] > prob->lo[i] && T[i] < prob->hi[i]) {
+            U |= 1u << i;
+        }
+    }
+    /* (a face whose answer leaves the box ends it: REFINE_OUT) */
+    for (k = 0; k < 2u && (U | rel) != 0u && dropped != REFINE_OUT; ++k) {
+        U |= rel;
+        dropped = refine_cols(prob, T, U, work);
+        rel = (dropped == REFINE_OUT) ? 0u : rel;
+        if (dropped != 0u && dropped != REFINE_OUT) {
+            refine_norm(prob, T, U, work);
+            (void)refine_cols(prob, T, U, work);
+        }
+        *lo_set &= ~rel;
+        *hi_set &= ~rel;
+        rel = (k == 0u) ? lean_recheck(prob, T, *lo_set, *hi_set) : 0u;
+    }
+    work->have = 0;
+    work->have_v = 0;
+}
+
 /*
  * The one-level solve (no priorities), from the clipped pseudo-inverse T with its working
  * set, or from the warm start when that is not worse.
@@ -1049,8 +1250,8 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], a
             k = lean_norm(&prob, T, lo_set, hi_set, &ns, &work);
             if (k == LEAN_KKT) {
                 /* work.u.n.G: kkt_residual's scratch (the factor is formed again) */
-                (void)kkt_residual(&prob.r, ALL_AXES, *lo_set, *hi_set, prob.t.tol_n, work.u.n.z,
-                                   work.u.n.dlt, work.u.n.G);
+                (void)kkt_residual(&prob.r, ALL_AXES, *lo_set, *hi_set, prob.t.tol_n,
+                                   work.u.n.z, work.u.n.dlt, work.u.n.G);
                 work.have = 0;
                 work.have_v = 0;
                 k = lean_norm_descent(&prob, T, lo_set, hi_set, &ns, &work);
@@ -1060,6 +1261,9 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], a
             out->capped = 1;
         }
         out->iterations += ns.it;
+    }
+    if (!out->capped && !(work.mode & LEAN_BUDGET)) {
+        lean_refine(&prob, T, lo_set, hi_set, &work);
     }
     box->e_start = work.e0; /* (alloc_finish's exit guard) */
 }
