@@ -546,8 +546,8 @@ static MSV_STEP_NOINLINE msv_status lag_step(msv_ctrl *c, msv_ctrl_output *out, 
         return MSV_E_NONFINITE; /* an overflowing command (no thrust limits) */
     }
     if (c->kind != MSV_CTRL_I_MPC) {
-        msv_matB_vec(&al->B[0][0], n, tm, tau);
-        if (!drive_term(n_k, tau)) {
+        /* B T_mean in the vehicle's units (with a full S the allocator holds U B) */
+        if (msv_alloc_wrench(al, tm, tau) != MSV_OK || !drive_term(n_k, tau)) {
             return MSV_E_NONFINITE;
         }
     }
