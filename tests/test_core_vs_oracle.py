@@ -20,6 +20,8 @@ import pytest
 import msvctl
 import oracle
 from msvctl import model
+from msvctl.control.allocation import wrench_weight_matrix
+from msvctl.control.controller import LIMITED_WRENCH_WEIGHTS
 
 RTOL = {"double": 1e-12, "float": 1e-4}
 PRECISIONS = ["double", "float"]
@@ -166,10 +168,20 @@ def drive(ctrl: msvctl.Controller, orc: oracle.OracleController, veh: msvctl.Veh
     the order-2 section), the integral and the commanded wrench. The oracle gets what it
     does not model from the C's last accepted step: the applied wrench B T and the axes its
     allocation fell short on, found here from their definition (alloc.h: |(B T)_j - tau_j|
-    beyond MSV_ALLOC_SHORT_ULPS EPS (|tau_j| + sum_i |B_ji T_i|)) and checked against
-    axis_limited, as whether a thruster was at a limit is checked against sat_mask."""
+    beyond MSV_ALLOC_SHORT_ULPS EPS (|tau_j| + max_i |T_i| z_j), z = sum_i |B_ji|, or with
+    a full S the bound <U>^-1 r of what U^-1 carries, r_k = sum_i |(U B)_ki|, U'U = S S) and
+    checked against axis_limited, as whether a thruster was at a limit is checked against
+    sat_mask. With limits the controller's S is the default one (``"acceleration"``)."""
     c = Counts()
     B = oracle.thruster_matrix(veh)
+    S = (wrench_weight_matrix(LIMITED_WRENCH_WEIGHTS, oracle.mass_matrix(veh),
+                              check_diagonal=False)
+         if limits else np.eye(6))
+    U = np.abs(np.linalg.qr(S)[1])  # |U|, U upper triangular with U'U = S'S = S S
+    r = np.abs(U @ B).sum(axis=1) if limits else np.abs(B).sum(axis=1)
+    z = np.zeros(6)
+    for j in range(5, -1, -1):  # <U>^-1 r by back substitution (<U>: U's comparison matrix)
+        z[j] = (r[j] + U[j, j + 1:] @ z[j + 1:]) / U[j, j] if limits else r[j]
     last_t = np.zeros(veh.n_thrusters)
     limited, eta_f_prev = 0, None
     eps = float(np.finfo(np.float32 if ctrl.precision == "float" else np.float64).eps)
@@ -204,7 +216,7 @@ def drive(ctrl: msvctl.Controller, orc: oracle.OracleController, veh: msvctl.Veh
         # B T here in double: within n EPS of the C's, far below the margin between the
         # roundings (a few EPS of the scale) and the shortfalls these inputs make
         miss = np.abs(B @ out.thrust - out.tau)
-        scale = np.abs(out.tau) + np.abs(B) @ np.abs(out.thrust)
+        scale = np.abs(out.tau) + np.max(np.abs(out.thrust)) * z
         limited = int(sum(1 << j for j in range(6) if miss[j] > short * scale[j]))
         assert limited == out.axis_limited, (miss / scale / eps, out.axis_limited)
         last_t, eta_f_prev = out.thrust, out.eta_used

@@ -226,14 +226,18 @@ static MSV_NOINLINE msv_real wrench_rounding(const msv_alloc *a, const msv_real 
 }
 
 /* the axes that fell short (alloc.h, MSV_ALLOC_SHORT_ULPS): |ach_j - tau_j| beyond the
- * rounding of that axis, MSV_ALLOC_SHORT_ULPS EPS (|tau_j| + m_j), m_j a bound of the sums
- * ach_j was formed from (sum_i |B_ji T_i|) */
-static unsigned limited_axes(const msv_real tau[6], const msv_real ach[6], const msv_real m[6])
+ * rounding of that axis, MSV_ALLOC_SHORT_ULPS EPS (|tau_j| + max_i |T_i| short_scale_j) */
+static unsigned limited_axes(const msv_alloc *a, const msv_real tau[6], const msv_real ach[6],
+                             const msv_real *T)
 {
-    unsigned j, lim = 0u;
+    msv_real tmax = MSV_R(0);
+    unsigned i, j, lim = 0u;
+    for (i = 0; i < a->n; ++i) {
+        tmax = (MSV_FABS(T[i]) > tmax) ? MSV_FABS(T[i]) : tmax;
+    }
     for (j = 0; j < 6; ++j) {
-        if (MSV_FABS(ach[j] - tau[j]) >
-            MSV_R(MSV_ALLOC_SHORT_ULPS) * MSV_EPS * (MSV_FABS(tau[j]) + m[j])) {
+        if (MSV_FABS(ach[j] - tau[j]) > MSV_R(MSV_ALLOC_SHORT_ULPS) * MSV_EPS *
+                                            (MSV_FABS(tau[j]) + tmax * a->short_scale[j])) {
             lim |= 1u << j;
         }
     }
@@ -316,14 +320,7 @@ static MSV_NOINLINE msv_status alloc_finish(const msv_alloc *a, const msv_real t
     /* the axes that fell short (with a full S, tau is U tau: wrench_unweigh judges the axes
      * in the vehicle's units) */
     if (!a->wrench_full) {
-        msv_real m[6];
-        for (j = 0; j < 6; ++j) {
-            m[j] = MSV_R(0);
-            for (i = 0; i < a->n; ++i) {
-                m[j] += MSV_FABS(a->B[j][i] * T[i]);
-            }
-        }
-        out->axis_limited = limited_axes(tau, y, m);
+        out->axis_limited = limited_axes(a, tau, y, T);
     }
     return MSV_OK;
 }
@@ -513,20 +510,14 @@ static void wrench_weigh(const msv_real *U, const msv_real tau[6], msv_real tw[6
 }
 
 /* and back: B T = U^-1 (U B T) by back substitution, and the limited axes of the wrench in
- * its own units. Their rounding scale: (U B T)_k is rounded within its sums
- * s_k = sum_i |(U B)_ki T_i|, and the back substitution carries that through U^-1, which
- * |U^-1| s bounds; z = <U>^-1 s, <U> U's comparison matrix (|U_jj| on the diagonal,
- * -|U_jk| above it), is at least |U^-1| s entry by entry (a triangular M-matrix's inverse
- * dominates |U^-1|) and costs one more back substitution */
+ * its own units (msv_alloc.short_scale bounds the rounding U^-1 carries) */
 static MSV_NOINLINE msv_status wrench_unweigh(const msv_alloc *a, const msv_real tau[6],
                                               msv_alloc_res *out)
 {
-    static const unsigned char row[6] = {0u, 6u, 11u, 15u, 18u, 20u}; /* U_jj in U[] */
-    const msv_real *const U = a->wrench_factor;
     msv_real *const y = out->tau_achieved;
-    msv_real fin = MSV_R(0), z[6];
-    unsigned i, j, k;
-    wrench_back(U, y);
+    msv_real fin = MSV_R(0);
+    unsigned j;
+    wrench_back(a->wrench_factor, y);
     for (j = 0; j < 6u; ++j) {
         fin += y[j] - y[j];
     }
@@ -534,17 +525,7 @@ static MSV_NOINLINE msv_status wrench_unweigh(const msv_alloc *a, const msv_real
         (void)entry_fail(out, MSV_E_NONFINITE);
         return MSV_E_NONFINITE;
     }
-    for (j = 6u; j-- > 0u;) {
-        msv_real t = MSV_R(0);
-        for (i = 0; i < a->n; ++i) {
-            t += MSV_FABS(a->B[j][i] * out->thrust[i]);
-        }
-        for (k = j + 1u; k < 6u; ++k) {
-            t += MSV_FABS(U[row[j] + k - j]) * z[k];
-        }
-        z[j] = t / MSV_FABS(U[row[j]]);
-    }
-    out->axis_limited = limited_axes(tau, y, z);
+    out->axis_limited = limited_axes(a, tau, y, out->thrust);
     return MSV_OK;
 }
 

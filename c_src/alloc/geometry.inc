@@ -468,6 +468,31 @@ static MSV_NOINLINE void wrench_factor(const msv_real *S, msv_real *U)
     }
 }
 
+
+/* msv_alloc.short_scale: per axis the bound of the sums (B T)_j is formed from, per unit of
+ * the largest thrust, r_j = sum_i |B_ji|; with a full S (B holding U B) the wrench is
+ * U^-1 (U B T), whose rounding |U^-1| r bounds, and z = <U>^-1 r (<U> U's comparison
+ * matrix, |U_jj| on the diagonal and -|U_jk| above it: a triangular M-matrix, whose inverse
+ * dominates |U^-1| entry by entry) bounds that at the cost of one back substitution */
+static void short_scales(msv_alloc *a)
+{
+    const msv_real *const U = a->wrench_factor;
+    unsigned i, j, k;
+    for (j = 6u; j-- > 0u;) {
+        msv_real t = MSV_R(0);
+        for (i = 0; i < a->n; ++i) {
+            t += MSV_FABS(a->B[j][i]);
+        }
+        if (a->wrench_full) {
+            for (k = j + 1u; k < 6u; ++k) {
+                t += MSV_FABS(U[WF_ROW(j) + (k - j)]) * a->short_scale[k];
+            }
+            t /= MSV_FABS(U[WF_ROW(j)]);
+        }
+        a->short_scale[j] = t;
+    }
+}
+
 static msv_status alloc_init_cfg(msv_alloc *a, const msv_vehicle *veh,
                                  const msv_alloc_config *cfg)
 {
@@ -569,6 +594,7 @@ static msv_status alloc_init_cfg(msv_alloc *a, const msv_vehicle *veh,
         }
         a->wrench_full = 1u;
     }
+    short_scales(a);
     a->rank = 6u;
     fault_tols(a, all_mask(n));
     lex_pinv(a, all_mask(n), a->pinv);

@@ -63,8 +63,12 @@ extern "C" {
  *  fell short when the achieved wrench misses the command by more than the rounding of
  *  the allocation on that axis,
  *
- *    |(B T)_j - tau_j| > MSV_ALLOC_SHORT_ULPS EPS (|tau_j| + sum_i |B_ji T_i|)
+ *    |(B T)_j - tau_j| > MSV_ALLOC_SHORT_ULPS EPS (|tau_j| + max_i |T_i| sum_i |B_ji|)
  *
+ *  (max_i |T_i| sum_i |B_ji| bounds sum_i |B_ji T_i|, the sums (B T)_j is formed from, and
+ *  costs one pass over T instead of 6 n products: msv_alloc.short_scale; with a full S the
+ *  back substitution B T = U^-1 (U B T) carries the rounding of U B T through U^-1, and
+ *  short_scale bounds that too)
  *  (EPS of msv_real). Why this bound: (B T)_j is a sum of n <= MSV_MAX_THRUSTERS
  *  products, rounded within n EPS sum_i |B_ji T_i|; the thrust of a solve that meets the
  *  command carries the relative error of a backward-stable solve, about kappa EPS
@@ -145,6 +149,11 @@ typedef struct msv_alloc {
                                                   * holds U B and every solve runs on U tau */
     msv_real wrench_factor[21];                  /* full S: U upper triangular, row by row
                                                   * (U00 U01 .. U05 U11 .. U55), U' U = S S */
+    msv_real short_scale[6];                     /* per axis, sum_i |B_ji| (with a full S the
+                                                  * bound <U>^-1 r of |U^-1| r, r_k = sum_i
+                                                  * |(U B)_ki|): max_i |T_i| short_scale_j
+                                                  * bounds the sums (B T)_j is formed from
+                                                  * (axis_limited, MSV_ALLOC_SHORT_ULPS) */
 } msv_alloc;                                     /* (initialised: n > 0; a zeroed one is not) */
 
 /** Allocation result of one call. */

@@ -286,16 +286,22 @@ static void jt_ref(const double eta[6], const double x[6], double y[6], double y
 }
 
 /* the limited axes of a step, from alloc.h's definition: |(B T)_j - tau_j| beyond
- * MSV_ALLOC_SHORT_ULPS EPS (|tau_j| + sum_i |B_ji T_i|), B T formed here in double */
+ * MSV_ALLOC_SHORT_ULPS EPS (|tau_j| + max_i |T_i| sum_i |B_ji|) (a diagonal S here), B T
+ * formed here in double */
 static unsigned limited_ref(const msv_ctrl *c, const msv_ctrl_output *out)
 {
     unsigned i, j, mask = 0u;
+    double tmax = 0.0;
+    for (i = 0; i < c->alloc.n; ++i) {
+        tmax = (fabs((double)out->thrust[i]) > tmax) ? fabs((double)out->thrust[i]) : tmax;
+    }
     for (j = 0; j < 6; ++j) {
-        double bt = 0.0, m = fabs((double)out->tau_cmd[j]);
+        double bt = 0.0, m = 0.0;
         for (i = 0; i < c->alloc.n; ++i) {
             bt += (double)c->alloc.B[j][i] * (double)out->thrust[i];
-            m += fabs((double)c->alloc.B[j][i] * (double)out->thrust[i]);
+            m += fabs((double)c->alloc.B[j][i]);
         }
+        m = fabs((double)out->tau_cmd[j]) + tmax * m;
         /* the C's B T is within n EPS m of this one: a miss that close to the bound would
          * make the two disagree; the cases below stay far from it (checked) */
         CHECK(fabs(fabs(bt - (double)out->tau_cmd[j]) - MSV_ALLOC_SHORT_ULPS * TEST_EPS * m) >
