@@ -269,24 +269,26 @@ def print_check_table(study: Study, title: str, settings: Sequence[Setting]) -> 
 
 
 # Selection (stated in docs/noise.md): the aim with a factor 2 margin on noisy_sensors,
-# the clean case kept at the centimetre level, the current step no worse than 10 % above the
-# letter's setting, and an observer at least as fast as the tracking loop it serves
+# the clean case and the current step kept at the centimetre level (a bound relative to the
+# letter's setting, 10 % above it, held while the allocation's S = I left 44 mm there; with
+# the acceleration-space allocation the letter's unfiltered setting reaches 3.3 mm and any
+# pre-filter's own lag adds millimetres), and an observer at least as fast as the tracking
+# loop it serves
 # (Lambda >= omega_n = sqrt(k0), the usual separation of a disturbance observer from its
 # loop); among those, the RMS is flat (the sensor-seed spread is about +-10 %), so every
 # setting within 5 % of the smallest noisy position RMS ties, and the lowest thrust rate wins.
 SAT_MAX, RMS_MAX = 5.0, 0.025  # % and m: half the 10 % and 5 cm
 CLEAN_RMS_MAX = 0.01  # m
-CURRENT_RATIO_MAX = 1.10
+CURRENT_RMS_MAX = 0.01  # m
 RMS_TIE = 1.05
 
 
 def feasible(study: Study, s: Setting) -> bool:
     a, b, c = (study.run(n, s) for n in (NOISY, CLEAN, CURRENT))
-    c0 = study.run(CURRENT, LETTER)
     k0, _ = msvctl.mpc_gains(s.Tp)
     return (a["sat"] < SAT_MAX and a["pos_rms"] < RMS_MAX and a["within"]
             and b["pos_rms"] < CLEAN_RMS_MAX and b["within"]
-            and c["pos_rms"] <= CURRENT_RATIO_MAX * c0["pos_rms"] and c["within"]
+            and c["pos_rms"] < CURRENT_RMS_MAX and c["within"]
             and s.lam >= math.sqrt(k0))
 
 
@@ -487,11 +489,11 @@ def main() -> None:
     best = select(study, _unique([*step2, *step3]))
     print(f"\n### 4. Selection\n\nrule: noisy sat < {SAT_MAX:g} %, noisy pos RMS < "
           f"{RMS_MAX:g} m, realistic_dive pos RMS < {CLEAN_RMS_MAX:g} m, current_step pos "
-          f"RMS <= {CURRENT_RATIO_MAX:g} x the letter's setting's, all within 1 m, Lambda >= "
+          f"RMS < {CURRENT_RMS_MAX:g} m, all within 1 m, Lambda >= "
           f"sqrt(k0); then, among those within {RMS_TIE:g} x the smallest noisy position RMS,"
           " the lowest thrust rate")
     res["rule"] = {"sat_max": SAT_MAX, "rms_max": RMS_MAX, "clean_rms_max": CLEAN_RMS_MAX,
-                   "current_ratio_max": CURRENT_RATIO_MAX, "rms_tie": RMS_TIE}  # fmt: skip
+                   "current_rms_max": CURRENT_RMS_MAX, "rms_tie": RMS_TIE}  # fmt: skip
     if best is None:
         print("\nno setting meets the rule")
         _write(args.json, study, res)

@@ -669,6 +669,7 @@ def matched_peers(root: Path) -> str:
         f"{g['k_a']:.3f} 1/s^3, M_11 = {g['m11']:,.0f} kg, K_I = {g['k_i']:,.0f} N/(m s); "
         f"the letter's 50 is k_a = {g['letter_k_a']:.5f} 1/s^3.",
     ]
+    return "\n".join(lines)
 
 
 def alloc_weights(root: Path) -> str:
