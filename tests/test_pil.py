@@ -45,6 +45,8 @@ ROOT = Path(__file__).resolve().parents[1]
 PROTO = ROOT / "firmware" / "pil" / "pil_proto.h"
 BUDGETS = ROOT / "firmware" / "budgets.toml"
 ADVERSARIAL = ROOT / "bench" / "results" / "pil_adversarial.json"
+ADVERSARIAL_SEARCHES = [ROOT / "bench" / "results" / f"pil_adversarial_{s}.json"
+                        for s in ("seed5", "history3")]  # fmt: skip
 THRUST_RTOL = 1e-4
 TABLE_RTOL = 0.01
 #: the budgets these tests assert (the others: tests/test_firmware_build.py via footprint)
@@ -338,8 +340,9 @@ def test_worst_saturated_step_on_adversarial_inputs_is_within_its_budget(
     """The worst-case step (docs/firmware.md, "A bounded worst-case step"): DOB-MPC with
     thrust limits, in the default configuration (alloc_step_iter not set: the C default)
     and with the sea scenarios' budget of 3, on adversarial inputs: the worst ones
-    bench/pil_adversarial.py's search found (bench/results/pil_adversarial.json, replayed
-    from a reset with their fault sets) and a fresh seeded sample of each of its generators
+    bench/pil_adversarial.py's searches found (bench/results/pil_adversarial.json and the
+    longer searches' _seed5 and _history3 files, replayed from a reset with their fault
+    sets) and a fresh seeded sample of each of its generators
     (far-off random states, cold starts, reversals, sweeps, 1 and 2 failed thrusters). The
     counts are exact to 40 instructions: the worst saturated step is held to its budget,
     the stack of every step to the painted-stack budget."""
@@ -348,11 +351,14 @@ def test_worst_saturated_step_on_adversarial_inputs_is_within_its_budget(
     rig = adv.Rig(elf, tools.qemu, "dob-mpc", step_iter)
     runs = json.loads(ADVERSARIAL.read_text())["runs"]
     run = [r for r in runs if r["kind"] == "dob-mpc" and r["alloc_step_iter"] == rig.step_iter]
+    # the longer searches' worst inputs too (budget 3 and 2 only)
+    longer = [r for f in ADVERSARIAL_SEARCHES for r in json.loads(f.read_text())["runs"]
+              if r["kind"] == "dob-mpc" and r["alloc_step_iter"] == rig.step_iter]  # fmt: skip
     try:
         assert run, (f"{ADVERSARIAL} has no run with alloc_step_iter = {rig.step_iter}: rerun "
                      "python bench/pil_adversarial.py (its docstring has the command)")  # fmt: skip
         steps = []
-        for case in run[0]["worst_cases"]:
+        for case in [c for r in run + longer for c in r["worst_cases"]]:
             got = rig.case(case["faults"], [np.asarray(x) for x in case["inputs"]])
             assert got.status == 0 and got.sat_mask != 0, case
             steps.append(got)
@@ -366,7 +372,7 @@ def test_worst_saturated_step_on_adversarial_inputs_is_within_its_budget(
     worst = max(s.instructions for s in sat)
     print(f"\nalloc_step_iter {rig.step_iter}: {len(sat)} saturated steps, worst {worst} "
           f"(the search's worst replayed: {replayed}, in the results file "
-          f"{run[0]['worst']}); stack {max(s.stack for s in steps)} B")  # fmt: skip
+          f"{max(r['worst'] for r in run + longer)}); stack {max(s.stack for s in steps)} B")  # fmt: skip
     assert len(sat) >= 200  # the sample saturates (it is meant to)
     assert all(s.iterations <= rig.step_iter for s in sat) or rig.step_iter == 0
     what = f"DOB-MPC, alloc_step_iter {rig.step_iter}, adversarial sample"

@@ -116,12 +116,16 @@ def _tool(name: str) -> Any:
     return mod
 
 
+# the longer worst-case searches of bench/pil_adversarial.py (docs/firmware.md)
+ADVERSARIAL_SEARCHES = ("pil_adversarial_seed5.json", "pil_adversarial_history3.json")
+
+
 def budgets(root: Path) -> str:
     """``firmware/budgets.toml`` against the figures measured: ``python tools/footprint.py
     --json bench/results/footprint.json`` (flash, stack, sizeof), ``python bench/pil_cost.py
     --json bench/results/pil_cost_after.json`` (the free step on the paper scenario) and
-    ``python bench/pil_adversarial.py --json bench/results/pil_adversarial.json`` (the
-    worst saturated step on adversarial inputs, per step budget)."""
+    ``python bench/pil_adversarial.py --json bench/results/pil_adversarial.json`` and its
+    two longer searches (the worst saturated step on adversarial inputs, per step budget)."""
     import tomllib
 
     limits = tomllib.loads((root / "firmware" / "budgets.toml").read_text(encoding="utf-8"))
@@ -132,12 +136,17 @@ def budgets(root: Path) -> str:
                  if r["scenario"] == "paper" and r["controller"] == "dob-mpc")  # fmt: skip
     figures["instructions.step_free"] = (paper["free_max"], "paper, DOB-MPC, every step (PIL)")
     runs = _load_json(root, "pil_adversarial.json")["runs"]
+    # the longer searches (seed 5, three inputs of history) hold the default's budget of 3
+    searches = [r for f in ADVERSARIAL_SEARCHES for r in _load_json(root, f)["runs"]]
     for name, arg in (("instructions.step_saturated_default", "default"),
                       ("instructions.step_saturated_budget3", 3)):  # fmt: skip
         run = next(r for r in runs if r["kind"] == "dob-mpc" and (
             r["budget_arg"] == arg if arg == "default" else r["alloc_step_iter"] == arg))
-        figures[name] = (max(g["sat_max"] for g in run["generators"].values()),
-                         f"adversarial inputs, alloc_step_iter {run['alloc_step_iter']} (PIL)")
+        worst = max([max(g["sat_max"] for g in run["generators"].values())]
+                    + [r["worst"] for r in searches if r["kind"] == "dob-mpc"
+                       and r["alloc_step_iter"] == run["alloc_step_iter"]])  # fmt: skip
+        figures[name] = (worst, f"adversarial inputs, alloc_step_iter {run['alloc_step_iter']}, "
+                         "worst of three searches (PIL)")  # fmt: skip
     painted, where = figures["stack.step_painted"]
     adversarial = max(r["stack_max"] for r in runs)
     if adversarial > painted:
