@@ -371,8 +371,9 @@ def test_worst_saturated_step_on_adversarial_inputs_is_within_its_budget(
     sat = [s for s in steps if s.sat_mask != 0 and s.status == 0]
     worst = max(s.instructions for s in sat)
     print(f"\nalloc_step_iter {rig.step_iter}: {len(sat)} saturated steps, worst {worst} "
-          f"(the search's worst replayed: {replayed}, in the results file "
-          f"{max(r['worst'] for r in run + longer)}); stack {max(s.stack for s in steps)} B")  # fmt: skip
+          f"(the searches' worst replayed: {replayed}, in the results files "
+          f"{max(r['worst'] for r in run + longer)}); "
+          f"stack {max(s.stack for s in steps)} B")  # fmt: skip
     assert len(sat) >= 200  # the sample saturates (it is meant to)
     assert all(s.iterations <= rig.step_iter for s in sat) or rig.step_iter == 0
     what = f"DOB-MPC, alloc_step_iter {rig.step_iter}, adversarial sample"
