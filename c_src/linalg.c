@@ -211,6 +211,51 @@ msv_real msv_wrap_turns(msv_real a)
     return MSV_ATAN2(MSV_SIN(a), MSV_COS(a));
 }
 
+void msv_sincos(msv_real x, msv_real *s, msv_real *c)
+{
+#ifdef MSV_USE_FLOAT
+    /* x = k pi/2 + r, |r| <= pi/4 (a little more: q's rounding): pi/2 in four parts of
+     * 8, 11, 11 and 24 bits (Cody and Waite), so that k P1, k P2 and k P3 are exact for
+     * |k| < 2^13 and the first three subtractions nearly so; then sin r and cos r by
+     * polynomials in r^2 fitted to the relative error on |r| <= 1.0003 pi/4 (sin 0.7,
+     * cos 1.2 ulp) and the quadrant k mod 4. Float libm's sinf and cosf each reduce the
+     * argument again (three angles a step: about 400 M4F instructions; these 120). */
+    if (MSV_FABS(x) <= MSV_R(1024)) {
+        const float q = x * 0.636619772f; /* 2 / pi */
+        const int k = (int)(q + ((q >= 0.0f) ? 0.5f : -0.5f));
+        const float kf = (float)k;
+        const float r = (((x - kf * 0x1.92p0f) - kf * 0x1.fb4p-12f) - kf * 0x1.444p-24f) -
+                        kf * 0x1.68c234p-39f;
+        const float z = r * r;
+        const float sr =
+            r + r * z * (-0x1.555546p-3f + z * (0x1.110738p-7f + z * -0x1.9942d2p-13f));
+        const float cr = (1.0f - 0.5f * z) +
+                         z * z * (0x1.55554ap-5f + z * (-0x1.6c0c30p-10f + z * 0x1.99eaa4p-16f));
+        switch ((unsigned)k & 3u) {
+        case 0u:
+            *s = sr;
+            *c = cr;
+            break;
+        case 1u:
+            *s = cr;
+            *c = -sr;
+            break;
+        case 2u:
+            *s = -sr;
+            *c = -cr;
+            break;
+        default:
+            *s = -cr;
+            *c = sr;
+            break;
+        }
+        return;
+    }
+#endif
+    *s = MSV_SIN(x);
+    *c = MSV_COS(x);
+}
+
 void msv_sym6_pack(const msv_real *A, msv_real P[MSV_SYM6])
 {
     unsigned i, j, k = 0;

@@ -94,6 +94,10 @@ void msv_cross(const msv_real a[3], const msv_real b[3], msv_real c[3]);
 void msv_sym6_pack(const msv_real *A, msv_real P[MSV_SYM6]);
 /* an angle outside (-pi, pi] wrapped into it (libm's exact argument reduction) */
 msv_real msv_wrap_turns(msv_real a);
+/* *s = sin(x), *c = cos(x): libm's in double builds; in float builds one argument reduction
+ * and two polynomials for |x| <= 1024 (within 1.7 ulp of the exact values; libm beyond,
+ * and for NaN and infinities) */
+void msv_sincos(msv_real x, msv_real *s, msv_real *c);
 
 /* ---- inner layers of a step, on checked data -------------------------------------------
  * The public functions (msv_model_*, msv_mpc_wrench, msv_ndob_*) check their arguments and
@@ -143,9 +147,10 @@ typedef struct msv_att {
 
 static inline void msv_att_eval(const msv_real eta[6], msv_att *a)
 {
-    const msv_real cph = MSV_COS(eta[3]), sph = MSV_SIN(eta[3]);
-    const msv_real cth = MSV_COS(eta[4]), sth = MSV_SIN(eta[4]);
-    const msv_real cps = MSV_COS(eta[5]), sps = MSV_SIN(eta[5]);
+    msv_real cph, sph, cth, sth, cps, sps;
+    msv_sincos(eta[3], &sph, &cph);
+    msv_sincos(eta[4], &sth, &cth);
+    msv_sincos(eta[5], &sps, &cps);
     a->cph = cph;
     a->sph = sph;
     a->cth = cth;

@@ -101,11 +101,15 @@ def test_fast_math_is_refused_at_compile_time(tmp_path: Path) -> None:
 
 def test_no_contraction_in_the_arm_library(arm_lib: Path) -> None:
     """-ffp-contract=off comes with the library target: no fused multiply-add in the M4F
-    build (the same rounding as the host, which has no FMA without -march)."""
-    objdump = require_tool("arm-none-eabi-objdump")
-    out = _run([objdump, "-d", arm_lib])
-    fused = re.findall(r"\tv?f(n)?m[as]\.f(32|64)\b", out)
-    assert not fused, f"{len(fused)} fused multiply-adds"
+    build (the same rounding as the host, which has no FMA without -march), but for the
+    explicit fma() of dot2 (tools/footprint.py, EXPLICIT_FMA), which every C99 libm rounds
+    the same way."""
+    require_tool("arm-none-eabi-objdump")
+    import footprint as fp  # tools/footprint.py
+
+    fused = fp.fused_by_function(arm_lib)
+    contracted = {f: n for f, n in fused.items() if f not in fp.EXPLICIT_FMA}
+    assert not contracted, f"fused multiply-adds the C does not ask for: {contracted}"
 
 
 # ---- footprint report (tools/footprint.py) and the Cortex-M7 double build ------------------

@@ -159,10 +159,30 @@ def linked_sizes(lib: Path, cpu: str, use_float: bool, opt: str, work: Path) -> 
     return groups
 
 
-def fused_ops(lib: Path) -> int:
-    """Fused multiply-add instructions in the archive (0 under -ffp-contract=off)."""
+# the fused multiply-adds the C asks for: dot2's TwoProduct (c_src/alloc/lean.inc: the exact
+# error of a product through fma(), rounded once on every target); a function's clones
+# (dot2.constprop.0, ...) count as the function
+EXPLICIT_FMA = frozenset(("dot2",))
+
+
+def fused_by_function(lib: Path) -> dict[str, int]:
+    """Fused multiply-add instructions in the archive, per function (its clones merged)."""
     out = _run([_tool("arm-none-eabi-objdump"), "-d", lib])
-    return len(re.findall(r"\tv?f(n)?m[as]\.f(32|64)\b", out))
+    fused: dict[str, int] = {}
+    fn = "?"
+    for line in out.splitlines():
+        head = re.match(r"^[0-9a-f]+ <([^>.]+)[^>]*>:", line)
+        if head:
+            fn = head.group(1)
+        elif re.search(r"\tv?f(n)?m[as]\.f(32|64)\b", line):
+            fused[fn] = fused.get(fn, 0) + 1
+    return fused
+
+
+def fused_ops(lib: Path) -> int:
+    """Fused multiply-add instructions in the archive that the C does not ask for (0 under
+    -ffp-contract=off): those outside EXPLICIT_FMA."""
+    return sum(n for fn, n in fused_by_function(lib).items() if fn not in EXPLICIT_FMA)
 
 
 def undefined_symbols(lib: Path) -> list[str]:

@@ -1000,8 +1000,10 @@ static MSV_NOINLINE int lean_warm_pick(const lean_prob *prob, const lean_start *
 #define MSV_FMA fma
 #endif
 
-/* the compensated sum of x_k y_k (k < 6, stride sx, sy) plus c: Dot2 (TwoProduct, TwoSum) */
-static msv_real dot2(const msv_real *x, unsigned sx, const msv_real *y, unsigned sy, unsigned n,
+/* the compensated sum of x_k y_k (k < 6, stride sx, sy) plus c: Dot2 (TwoProduct, TwoSum).
+ * Not inlined: the library's one fused multiply-add stays in one function, where
+ * tools/footprint.py (EXPLICIT_FMA) finds it */
+static MSV_NOINLINE msv_real dot2(const msv_real *x, unsigned sx, const msv_real *y, unsigned sy, unsigned n,
                      msv_real c)
 {
     msv_real p = c, e = MSV_R(0);
