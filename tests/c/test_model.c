@@ -339,6 +339,51 @@ static void test_damping_restoring_residual(void)
     }
 }
 
+/* the unit in the last place of msv_real at |v| (the spacing above it) */
+static double ulp_at(double v)
+{
+    if (sizeof(msv_real) == sizeof(float)) {
+        const float f = (float)fabs(v);
+        return (double)(nextafterf(f, INFINITY) - f);
+    }
+    return nextafter(fabs(v), (double)INFINITY) - fabs(v);
+}
+
+/* The attitude's sines and cosines (msv_att_eval, msv_sincos: the library's own reduction
+ * and polynomials in float, |x| <= 1024 rad; libm beyond) against double-precision libm,
+ * through J(eta) at pitch 0 (J[2][1] = cos(theta) sin(phi) = sin(phi), J[2][2] = cos(phi)
+ * exactly): within 2 units in the last place of msv_real, on angles near every multiple of
+ * pi/2 up to 1024 rad (where the reduction cancels most), at random, and beyond 1024 rad. */
+static void test_attitude_sines_within_two_ulp(void)
+{
+    test_rng g = {99u};
+    double worst = 0.0;
+    unsigned n = 0u;
+    int k;
+    for (k = -660; k <= 660; ++k) {
+        int j;
+        for (j = 0; j < 24; ++j) {
+            const double off = (j < 8) ? (double)(j - 4) * 1e-7 : test_uniform(&g, -0.8, 0.8);
+            msv_real eta[6] = {0, 0, 0, 0, 0, 0};
+            msv_real J[6][6];
+            double x, es, ec;
+            eta[3] = (msv_real)((double)k * (TEST_PI / 2.0) + off);
+            if (k == 660 && j == 23) {
+                eta[3] = R(5000.25); /* beyond the polynomials' range: libm */
+            }
+            x = (double)eta[3];
+            CHECK_STATUS(msv_model_J(eta, J), MSV_OK);
+            es = fabs((double)J[2][1] - sin(x)) / ulp_at(sin(x));
+            ec = fabs((double)J[2][2] - cos(x)) / ulp_at(cos(x));
+            worst = (es > worst) ? es : worst;
+            worst = (ec > worst) ? ec : worst;
+            ++n;
+        }
+    }
+    printf("attitude sines: %u angles, worst %.2f ulp\n", n, worst);
+    CHECK(worst <= 2.0);
+}
+
 int main(void)
 {
     test_J_identity_at_zero();
@@ -350,5 +395,6 @@ int main(void)
     test_vehicle_check();
     test_coriolis_skew();
     test_damping_restoring_residual();
+    test_attitude_sines_within_two_ulp();
     return check_report("test_model");
 }
