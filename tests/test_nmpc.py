@@ -187,6 +187,9 @@ def test_bench_cli_runs_briefly(
         assert 0.0 < v["median_us"] <= v["p99_us"] <= v["max_us"]
     # one IPOPT solve is many C steps (each ratio of medians > 1)
     assert all(r > 1.0 for r in data["ratios"].values())
+    # the markdown beside the JSON is what was printed (docs/nmpc.md takes it)
+    md = out.with_suffix(".md").read_text()
+    assert md.strip() and md.strip() in text
 
 
 def test_run_cli_accepts_nmpc(casadi: None, tmp_path: Path) -> None:

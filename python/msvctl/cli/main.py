@@ -217,7 +217,8 @@ def _add_bench_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) 
     bench.add_argument("--no-codegen", action="store_true",
                        help="NMPC in CasADi's virtual machine instead of generated C")
     bench.add_argument("--json", default=None, type=Path, metavar="FILE",
-                       help="also write the figures as JSON to FILE ('-': stdout only)")
+                       help="also write the figures as JSON to FILE and the markdown beside "
+                            "it (FILE with .md; '-': JSON on stdout only)")
     bench.add_argument("--quiet", action="store_true", help="no progress line on stderr")
 
 
@@ -250,7 +251,10 @@ def _cmd_bench(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     if args.json is not None:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(bench_json(res) + "\n", encoding="utf-8")
-        out.write(f"\nJSON: {args.json}\n")
+        # the markdown beside it: what docs/nmpc.md and README show (tools/docs_tables.py)
+        md = args.json.with_suffix(".md")
+        md.write_text(bench_markdown(res), encoding="utf-8")
+        out.write(f"\nJSON: {args.json}; markdown: {md}\n")
     return 0
 
 
