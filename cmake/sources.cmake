@@ -10,6 +10,7 @@ set(MSVCTL_SOURCES
     c_src/mpc.c
     c_src/ctrl.c
     c_src/plant.c
+    c_src/nav.c
 )
 # Public headers, in dependency order (the cffi cdef is generated from them in this order).
 set(MSVCTL_PUBLIC_HEADERS
@@ -20,5 +21,6 @@ set(MSVCTL_PUBLIC_HEADERS
     include/msvctl/mpc.h
     include/msvctl/ctrl.h
     include/msvctl/plant.h
+    include/msvctl/nav.h
     include/msvctl/msvctl.h
 )

@@ -9,5 +9,6 @@
 #include "msvctl/mpc.h"
 #include "msvctl/ctrl.h"
 #include "msvctl/plant.h"
+#include "msvctl/nav.h"
 
 #endif /* MSVCTL_MSVCTL_H */

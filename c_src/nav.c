@@ -1,0 +1,961 @@
+/* msvctl -- onboard navigator: per-axis linear Kalman filter with replay (see nav.h and
+ * docs/navigation.md, which gives every equation this file implements). */
+#include <string.h>
+
+#include "msvctl/nav.h"
+#include "msv_internal.h"
+
+#define NAV_MAGIC 0x4e415631u /* "NAV1" */
+#define NAV_H MSV_NAV_HISTORY
+
+/* slot record flags (msv_nav_slot.flags) */
+#define SL_FIX(a) (1u << (a))         /* fix record on axis a (0 x, 1 y, 2 z) */
+#define SL_FRST(a) (1u << (3u + (a))) /* ... and it is a forced accept (position reset) */
+#define SL_DEPTH 0x40u                /* depth record */
+#define SL_DVL 0x80u                  /* DVL record (three NED components) */
+#define SL_DRST 0x100u                /* ... and it is a forced accept (velocity reset) */
+#define SL_AHRS 0x200u                /* the AHRS was not stale at this sample */
+
+/* msv_nav.have / msv_nav.seen bits */
+#define HV_FIX 1u
+#define HV_DVL 2u
+#define HV_DEPTH 4u
+#define HV_AHRS 8u
+
+/* packed covariance offsets: x and y: pp pv vv at 3a; z: pp pv vv pb vb bb at 6 */
+#define ZPP 6
+#define ZPV 7
+#define ZVV 8
+#define ZPB 9
+#define ZVB 10
+#define ZBB 11
+
+static msv_real sq(msv_real a)
+{
+    return a * a;
+}
+
+/* |x| <= bound, false for NaN and infinities */
+static int in_range(const msv_real *x, unsigned n, msv_real bound)
+{
+    unsigned i;
+    for (i = 0; i < n; ++i) {
+        if (!(MSV_FABS(x[i]) <= bound)) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
+static int age_ok(msv_real age)
+{
+    return age >= MSV_R(0) && age <= MSV_R(MSV_NAV_MAX_AGE);
+}
+
+msv_status msv_nav_config_default(msv_nav_config *cfg)
+{
+    unsigned i;
+    if (cfg == NULL) {
+        return MSV_E_NULL;
+    }
+    memset(cfg, 0, sizeof(*cfg));
+    cfg->dt = MSV_R(0.05);
+    cfg->accel_psd = MSV_R(1e-3);      /* velocity walk 0.03 m/s per sqrt(s) */
+    cfg->bias_walk_psd = MSV_R(1e-6);  /* 1 mm/sqrt(s): 6 cm over an hour */
+    for (i = 0; i < 3; ++i) {
+        cfg->fix_std[i] = MSV_R(0.5);
+    }
+    cfg->fix_range_std = MSV_R(0.003); /* 0.3 % of slant range */
+    cfg->dvl_std = MSV_R(0.01);
+    cfg->dvl_speed_std = MSV_R(0.005);
+    cfg->depth_std = MSV_R(0.1);
+    cfg->depth_bias_std = MSV_R(1);
+    cfg->init_pos_std = MSV_R(0);      /* the first fix's own std */
+    cfg->init_vel_std = MSV_R(0.5);
+    cfg->gate = MSV_R(3.5);
+    cfg->gate_reset = 5u;
+    cfg->fix_timeout = MSV_R(5);
+    cfg->dvl_timeout = MSV_R(2);
+    cfg->depth_timeout = MSV_R(1);
+    cfg->ahrs_timeout = MSV_R(0.5);
+    cfg->degraded_std = MSV_R(5);
+    cfg->invalid_std = MSV_R(25);
+    return MSV_OK;
+}
+
+static msv_status check_config(const msv_nav_config *c)
+{
+    const msv_real all[] = {c->dt, c->accel_psd, c->bias_walk_psd, c->fix_std[0],
+                            c->fix_std[1], c->fix_std[2], c->fix_range_std, c->dvl_std,
+                            c->dvl_speed_std, c->depth_std, c->depth_bias_std,
+                            c->init_pos_std, c->init_vel_std, c->gate, c->fix_timeout,
+                            c->dvl_timeout, c->depth_timeout, c->ahrs_timeout,
+                            c->degraded_std, c->invalid_std};
+    unsigned i;
+    if (!msv_all_finite(all, (unsigned)(sizeof(all) / sizeof(all[0])))) {
+        return MSV_E_NONFINITE;
+    }
+    if (!(c->dt > MSV_R(0))) {
+        return MSV_E_DT;
+    }
+    for (i = 0; i < 3; ++i) {
+        if (!(c->fix_std[i] > MSV_R(0))) {
+            return MSV_E_PARAM;
+        }
+    }
+    if (!(c->accel_psd > MSV_R(0)) || c->bias_walk_psd < MSV_R(0) ||
+        c->fix_range_std < MSV_R(0) || !(c->dvl_std > MSV_R(0)) ||
+        c->dvl_speed_std < MSV_R(0) || !(c->depth_std > MSV_R(0)) ||
+        c->depth_bias_std < MSV_R(0) || c->init_pos_std < MSV_R(0) ||
+        !(c->init_vel_std > MSV_R(0)) || !(c->gate > MSV_R(0)) || c->gate_reset < 1u ||
+        !(c->fix_timeout > MSV_R(0)) || !(c->dvl_timeout > MSV_R(0)) ||
+        !(c->depth_timeout > MSV_R(0)) || !(c->ahrs_timeout > MSV_R(0)) ||
+        !(c->degraded_std > MSV_R(0)) || !(c->invalid_std > c->degraded_std)) {
+        return MSV_E_PARAM;
+    }
+    /* the squares and the discretisation must stay finite (float: stds below ~1e19) */
+    {
+        const msv_real dt = c->dt;
+        const msv_real der[] = {c->accel_psd * dt * dt * dt, sq(c->gate),
+                                sq(c->depth_bias_std), sq(c->init_vel_std),
+                                sq(c->init_pos_std), sq(c->depth_std),
+                                sq(c->fix_std[0] + c->fix_range_std * MSV_R(MSV_NAV_MAX_POS)),
+                                sq(c->fix_std[1] + c->fix_range_std * MSV_R(MSV_NAV_MAX_POS)),
+                                sq(c->fix_std[2] + c->fix_range_std * MSV_R(MSV_NAV_MAX_POS)),
+                                sq(c->dvl_std + c->dvl_speed_std * MSV_R(2.0 * MSV_NAV_MAX_VEL)),
+                                c->bias_walk_psd * dt, MSV_R(1) / dt};
+        if (!msv_all_finite(der, (unsigned)(sizeof(der) / sizeof(der[0])))) {
+            return MSV_E_PARAM;
+        }
+    }
+    return MSV_OK;
+}
+
+msv_status msv_nav_init(msv_nav *nav, const msv_nav_config *cfg)
+{
+    msv_status st;
+    msv_real dt;
+    if (nav == NULL || cfg == NULL) {
+        return MSV_E_NULL;
+    }
+    st = check_config(cfg);
+    if (st != MSV_OK) {
+        return st;
+    }
+    memset(nav, 0, sizeof(*nav));
+    nav->cfg = *cfg;
+    dt = cfg->dt;
+    nav->q_pp = cfg->accel_psd * dt * dt * dt / MSV_R(3);
+    nav->q_pv = cfg->accel_psd * dt * dt / MSV_R(2);
+    nav->q_vv = cfg->accel_psd * dt;
+    /* no bias state (depth_bias_std = 0): the bias stays 0 with zero variance */
+    nav->q_bb = cfg->depth_bias_std > MSV_R(0) ? cfg->bias_walk_psd * dt : MSV_R(0);
+    nav->dt2h = dt * dt / MSV_R(2);
+    nav->inv_dt = MSV_R(1) / dt;
+    nav->gate2 = cfg->gate * cfg->gate;
+    nav->bias_var = cfg->depth_bias_std * cfg->depth_bias_std;
+    nav->magic = NAV_MAGIC;
+    return msv_nav_reset(nav);
+}
+
+msv_status msv_nav_reset(msv_nav *nav)
+{
+    msv_nav_config cfg;
+    msv_real c[8];
+    unsigned magic;
+    if (nav == NULL) {
+        return MSV_E_NULL;
+    }
+    if (nav->magic != NAV_MAGIC) {
+        return MSV_E_NOT_INIT;
+    }
+    cfg = nav->cfg;
+    c[0] = nav->q_pp;
+    c[1] = nav->q_pv;
+    c[2] = nav->q_vv;
+    c[3] = nav->q_bb;
+    c[4] = nav->dt2h;
+    c[5] = nav->inv_dt;
+    c[6] = nav->gate2;
+    c[7] = nav->bias_var;
+    magic = nav->magic;
+    memset(nav, 0, sizeof(*nav));
+    nav->cfg = cfg;
+    nav->q_pp = c[0];
+    nav->q_pv = c[1];
+    nav->q_vv = c[2];
+    nav->q_bb = c[3];
+    nav->dt2h = c[4];
+    nav->inv_dt = c[5];
+    nav->gate2 = c[6];
+    nav->bias_var = c[7];
+    nav->Rb[0] = nav->Rb[4] = nav->Rb[8] = MSV_R(1);
+    nav->magic = magic;
+    return MSV_OK;
+}
+
+/* ---- the per-axis filters ------------------------------------------------------------
+ * x/y axis: s = [p v], P = [pp pv vv]; z axis: s = [p v b], P = [pp pv vv pb vb bb]. */
+
+static void predict_xy(const msv_nav *nav, msv_real *s, msv_real *P, msv_real a)
+{
+    const msv_real dt = nav->cfg.dt;
+    const msv_real pv = P[1], vv = P[2];
+    s[0] = s[0] + dt * s[1] + nav->dt2h * a;
+    s[1] = s[1] + dt * a;
+    P[0] = P[0] + dt * (pv + pv + dt * vv) + nav->q_pp;
+    P[1] = pv + dt * vv + nav->q_pv;
+    P[2] = vv + nav->q_vv;
+}
+
+static void predict_z(const msv_nav *nav, msv_real *s, msv_real *P, msv_real a)
+{
+    const msv_real dt = nav->cfg.dt;
+    const msv_real pv = P[1], vv = P[2], vb = P[4];
+    s[0] = s[0] + dt * s[1] + nav->dt2h * a;
+    s[1] = s[1] + dt * a;
+    P[0] = P[0] + dt * (pv + pv + dt * vv) + nav->q_pp;
+    P[1] = pv + dt * vv + nav->q_pv;
+    P[2] = vv + nav->q_vv;
+    P[3] = P[3] + dt * vb;
+    P[5] = P[5] + nav->q_bb;
+}
+
+/* measurement of state m (0 position, 1 velocity) with variance r: the measured row and
+ * column are scaled by r / S (exact, and positive for any S > r > 0), the other entries
+ * lose Ph_i Ph_j / S */
+static void update_xy(msv_real *s, msv_real *P, unsigned m, msv_real z, msv_real r)
+{
+    if (m == 0u) {
+        const msv_real pp = P[0], pv = P[1];
+        const msv_real w = MSV_R(1) / (pp + r);
+        const msv_real nu = z - s[0];
+        const msv_real f = r * w;
+        s[0] = s[0] + pp * w * nu;
+        s[1] = s[1] + pv * w * nu;
+        P[2] = P[2] - pv * pv * w;
+        P[1] = pv * f;
+        P[0] = pp * f;
+    } else {
+        const msv_real pv = P[1], vv = P[2];
+        const msv_real w = MSV_R(1) / (vv + r);
+        const msv_real nu = z - s[1];
+        const msv_real f = r * w;
+        s[0] = s[0] + pv * w * nu;
+        s[1] = s[1] + vv * w * nu;
+        P[0] = P[0] - pv * pv * w;
+        P[1] = pv * f;
+        P[2] = vv * f;
+    }
+}
+
+/* z axis: m = 0 position, 1 velocity, 2 depth sensor (position + bias) */
+static void update_z(msv_real *s, msv_real *P, unsigned m, msv_real z, msv_real r)
+{
+    const msv_real pp = P[0], pv = P[1], vv = P[2], pb = P[3], vb = P[4], bb = P[5];
+    msv_real w, nu, h0, h1, h2;
+    if (m == 0u) {
+        const msv_real f = r / (pp + r);
+        w = MSV_R(1) / (pp + r);
+        nu = z - s[0];
+        s[0] = s[0] + pp * w * nu;
+        s[1] = s[1] + pv * w * nu;
+        s[2] = s[2] + pb * w * nu;
+        P[2] = vv - pv * pv * w;
+        P[4] = vb - pv * pb * w;
+        P[5] = bb - pb * pb * w;
+        P[0] = pp * f;
+        P[1] = pv * f;
+        P[3] = pb * f;
+        return;
+    }
+    if (m == 1u) {
+        const msv_real f = r / (vv + r);
+        w = MSV_R(1) / (vv + r);
+        nu = z - s[1];
+        s[0] = s[0] + pv * w * nu;
+        s[1] = s[1] + vv * w * nu;
+        s[2] = s[2] + vb * w * nu;
+        P[0] = pp - pv * pv * w;
+        P[3] = pb - pv * vb * w;
+        P[5] = bb - vb * vb * w;
+        P[1] = pv * f;
+        P[2] = vv * f;
+        P[4] = vb * f;
+        return;
+    }
+    h0 = pp + pb;
+    h1 = pv + vb;
+    h2 = pb + bb;
+    w = MSV_R(1) / (h0 + h2 + r);
+    nu = z - (s[0] + s[2]);
+    s[0] = s[0] + h0 * w * nu;
+    s[1] = s[1] + h1 * w * nu;
+    s[2] = s[2] + h2 * w * nu;
+    P[0] = pp - h0 * h0 * w;
+    P[1] = pv - h0 * h1 * w;
+    P[2] = vv - h1 * h1 * w;
+    P[3] = pb - h0 * h2 * w;
+    P[4] = vb - h1 * h2 * w;
+    P[5] = bb - h2 * h2 * w;
+}
+
+/* the records of one slot on axis a, in the fixed order: position reset, fix, depth,
+ * velocity reset, DVL */
+static void apply_slot(const msv_nav_slot *sl, unsigned a, msv_real *s, msv_real *P)
+{
+    const unsigned f = sl->flags;
+    if (a < 2u) {
+        if (f & SL_FIX(a)) {
+            if (f & SL_FRST(a)) {
+                s[0] = sl->fix[a];
+                P[0] = sl->fix_var[a];
+                P[1] = MSV_R(0);
+            } else {
+                update_xy(s, P, 0u, sl->fix[a], sl->fix_var[a]);
+            }
+        }
+        if (f & SL_DVL) {
+            if (f & SL_DRST) {
+                s[1] = sl->dvl[a];
+                P[2] = sl->dvl_var;
+                P[1] = MSV_R(0);
+            } else {
+                update_xy(s, P, 1u, sl->dvl[a], sl->dvl_var);
+            }
+        }
+        return;
+    }
+    if (f & SL_FIX(2u)) {
+        if (f & SL_FRST(2u)) {
+            s[0] = sl->fix[2];
+            P[0] = sl->fix_var[2];
+            P[1] = P[3] = MSV_R(0);
+        } else {
+            update_z(s, P, 0u, sl->fix[2], sl->fix_var[2]);
+        }
+    }
+    if (f & SL_DEPTH) {
+        update_z(s, P, 2u, sl->depth, sl->depth_var);
+    }
+    if (f & SL_DVL) {
+        if (f & SL_DRST) {
+            s[1] = sl->dvl[2];
+            P[2] = sl->dvl_var;
+            P[1] = P[4] = MSV_R(0);
+        } else {
+            update_z(s, P, 1u, sl->dvl[2], sl->dvl_var);
+        }
+    }
+}
+
+/* state / covariance offsets of axis a in x[7] and P[12] */
+static const unsigned xoff[3] = {0u, 2u, 4u};
+static const unsigned poff[3] = {0u, 3u, 6u};
+static const unsigned nxs[3] = {2u, 2u, 3u};
+static const unsigned nps[3] = {3u, 3u, 6u};
+
+/* The filter from sample j0 (its stored prior) to the current sample k: at each sample the
+ * stored records are applied; between samples the prediction with the stored input, whose
+ * result replaces the stored prior. The posterior at k becomes the estimate. */
+static void replay(msv_nav *nav, unsigned long j0)
+{
+    const unsigned long k = nav->k;
+    msv_real s[7], P[12];
+    unsigned long start[3], i;
+    unsigned a;
+    for (a = 0; a < 3u; ++a) {
+        start[a] = nav->init_k[a] > j0 ? nav->init_k[a] : j0;
+    }
+    for (i = j0; i <= k; ++i) {
+        msv_nav_slot *sl = &nav->hist[i % NAV_H];
+        for (a = 0; a < 3u; ++a) {
+            msv_real *sa = s + xoff[a], *Pa = P + poff[a];
+            if (!(nav->init_mask & (1u << a)) || i < start[a]) {
+                continue;
+            }
+            if (i == start[a]) {
+                msv_copy(sa, sl->x + xoff[a], nxs[a]);
+                msv_copy(Pa, sl->P + poff[a], nps[a]);
+            } else {
+                if (a < 2u) {
+                    predict_xy(nav, sa, Pa, sl->acc[a]);
+                } else {
+                    predict_z(nav, sa, Pa, sl->acc[2]);
+                }
+                msv_copy(sl->x + xoff[a], sa, nxs[a]);
+                msv_copy(sl->P + poff[a], Pa, nps[a]);
+            }
+            apply_slot(sl, a, sa, Pa);
+        }
+    }
+    for (a = 0; a < 3u; ++a) {
+        if (nav->init_mask & (1u << a)) {
+            msv_copy(nav->x + xoff[a], s + xoff[a], nxs[a]);
+            msv_copy(nav->P + poff[a], P + poff[a], nps[a]);
+        }
+    }
+    if (j0 < k) {
+        ++nav->replays;
+        nav->replay_samples += k - j0;
+    }
+}
+
+/* R = Rz(psi) Ry(theta) Rx(phi), row-major (body to NED) */
+static void rot(const msv_real att[3], msv_real R[9])
+{
+    msv_real sph, cph, sth, cth, sps, cps;
+    msv_sincos(att[0], &sph, &cph);
+    msv_sincos(att[1], &sth, &cth);
+    msv_sincos(att[2], &sps, &cps);
+    R[0] = cps * cth;
+    R[1] = -sps * cph + cps * sth * sph;
+    R[2] = sps * sph + cps * cph * sth;
+    R[3] = sps * cth;
+    R[4] = cps * cph + sph * sth * sps;
+    R[5] = -cps * sph + sth * sps * cph;
+    R[6] = -sth;
+    R[7] = cth * sph;
+    R[8] = cth * cph;
+}
+
+/* sample offset n = floor(age / dt + 1/2) of a measurement, or -1 when it falls outside
+ * the history (n > MSV_NAV_HISTORY - 1, or before the first sample) */
+static long sample_back(const msv_nav *nav, msv_real age)
+{
+    const msv_real x = age * nav->inv_dt + MSV_R(0.5);
+    unsigned long n;
+    if (!(x < MSV_R(NAV_H))) {
+        return -1;
+    }
+    n = (unsigned long)x;
+    if (n > nav->k) {
+        return -1;
+    }
+    return (long)n;
+}
+
+/* combines a record (z1, r1) with a new measurement (z2, r2) of the same quantity: the one
+ * measurement equivalent to the two in sequence (information form) */
+static void combine(msv_real *z1, msv_real *r1, msv_real z2, msv_real r2)
+{
+    const msv_real w = MSV_R(1) / (*r1 + r2);
+    *z1 = (*z1 * r2 + z2 * *r1) * w;
+    *r1 = *r1 * r2 * w;
+}
+
+/* the prior of axis a at slot sl, its initialisation at sample j */
+static void init_axis(msv_nav *nav, unsigned a, unsigned long j, msv_real p, msv_real ppp,
+                      msv_real ppb, msv_real pbb)
+{
+    msv_nav_slot *sl = &nav->hist[j % NAV_H];
+    msv_real v = MSV_R(0);
+    unsigned long i;
+    /* velocity prior: the newest DVL record at or before j within dvl_timeout */
+    for (i = j + 1u; i-- > 0u && nav->k - i < NAV_H;) {
+        const msv_nav_slot *si = &nav->hist[i % NAV_H];
+        if ((msv_real)(j - i) * nav->cfg.dt > nav->cfg.dvl_timeout) {
+            break;
+        }
+        if (si->flags & SL_DVL) {
+            v = si->dvl[a];
+            break;
+        }
+    }
+    if (a < 2u) {
+        sl->x[2u * a] = p;
+        sl->x[2u * a + 1u] = v;
+        sl->P[3u * a] = ppp;
+        sl->P[3u * a + 1u] = MSV_R(0);
+        sl->P[3u * a + 2u] = nav->cfg.init_vel_std * nav->cfg.init_vel_std;
+    } else {
+        sl->x[4] = p;
+        sl->x[5] = v;
+        sl->x[6] = MSV_R(0);
+        sl->P[ZPP] = ppp;
+        sl->P[ZPV] = MSV_R(0);
+        sl->P[ZVV] = nav->cfg.init_vel_std * nav->cfg.init_vel_std;
+        sl->P[ZPB] = ppb;
+        sl->P[ZVB] = MSV_R(0);
+        sl->P[ZBB] = pbb;
+    }
+    nav->init_k[a] = j;
+    nav->init_mask |= 1u << a;
+}
+
+/* work of one step shared by the sensor functions */
+typedef struct step_ctx {
+    unsigned long jmin;   /* earliest sample with a new record (or initialisation) */
+    unsigned fresh;       /* axes initialised in this step (not gated this step) */
+    unsigned health;
+} step_ctx;
+
+static void touch(step_ctx *c, unsigned long j)
+{
+    if (j < c->jmin) {
+        c->jmin = j;
+    }
+}
+
+static void fused_since(msv_real *since, unsigned *have, unsigned bit, msv_real age)
+{
+    if (!(*have & bit) || age < *since) {
+        *since = age;
+    }
+    *have |= bit;
+}
+
+/* axis a can take a record at sample j: initialised at or before j */
+static int axis_at(const msv_nav *nav, unsigned a, unsigned long j)
+{
+    return (nav->init_mask & (1u << a)) && nav->init_k[a] <= j;
+}
+
+static void do_dvl(msv_nav *nav, const msv_nav_meas *m, step_ctx *c)
+{
+    const msv_nav_config *cfg = &nav->cfg;
+    msv_real R[9], v[3], var, spd;
+    msv_nav_slot *sl;
+    unsigned long j;
+    unsigned a, gated = 0u, pass = 1u, forced;
+    long n;
+    if (!m->dvl_valid) {
+        return;
+    }
+    if (!in_range(m->dvl, 3u, MSV_R(MSV_NAV_MAX_VEL)) || !age_ok(m->dvl_age)) {
+        ++nav->dvl_rejected;
+        c->health |= MSV_NAV_H_INPUT | MSV_NAV_H_DVL_REJECTED;
+        return;
+    }
+    if ((nav->seen & HV_DVL) && memcmp(m->dvl, nav->last_dvl, sizeof(nav->last_dvl)) == 0) {
+        ++nav->dvl_stale;
+        c->health |= MSV_NAV_H_DVL_FROZEN;
+        return;
+    }
+    memcpy(nav->last_dvl, m->dvl, sizeof(nav->last_dvl));
+    nav->seen |= HV_DVL;
+    n = sample_back(nav, m->dvl_age);
+    if (n < 0) {
+        ++nav->dvl_too_old;
+        c->health |= MSV_NAV_H_TOO_OLD;
+        return;
+    }
+    j = nav->k - (unsigned long)n;
+    sl = &nav->hist[j % NAV_H];
+    if (!(sl->flags & SL_AHRS)) {
+        ++nav->dvl_rejected; /* no attitude to rotate it with */
+        c->health |= MSV_NAV_H_DVL_REJECTED;
+        return;
+    }
+    if (n == 0) {
+        memcpy(R, nav->Rb, sizeof(R));
+    } else {
+        rot(sl->att, R);
+    }
+    for (a = 0; a < 3u; ++a) {
+        v[a] = R[3u * a] * m->dvl[0] + R[3u * a + 1u] * m->dvl[1] + R[3u * a + 2u] * m->dvl[2];
+    }
+    spd = MSV_SQRT(m->dvl[0] * m->dvl[0] + m->dvl[1] * m->dvl[1] + m->dvl[2] * m->dvl[2]);
+    var = sq(cfg->dvl_std + cfg->dvl_speed_std * spd);
+    /* gate against the stored prior at j, on the axes running there (not fresh ones) */
+    for (a = 0; a < 3u; ++a) {
+        if (axis_at(nav, a, j) && !(c->fresh & (1u << a))) {
+            const msv_real nu = v[a] - sl->x[xoff[a] + 1u];
+            const msv_real S = sl->P[poff[a] + 2u] + var;
+            gated = 1u;
+            if (!(nu * nu <= nav->gate2 * S)) {
+                pass = 0u;
+            }
+        }
+    }
+    forced = gated && nav->dvl_run >= cfg->gate_reset;
+    if (gated && !pass && !forced) {
+        ++nav->dvl_rejected;
+        ++nav->dvl_run;
+        c->health |= MSV_NAV_H_DVL_REJECTED;
+        return;
+    }
+    if (gated) {
+        nav->dvl_run = 0u;
+    }
+    if (forced) {
+        ++nav->dvl_forced;
+        c->health |= MSV_NAV_H_DVL_RESET;
+        sl->flags |= SL_DVL | SL_DRST;
+        msv_copy(sl->dvl, v, 3u);
+        sl->dvl_var = var;
+    } else if (sl->flags & SL_DVL) {
+        /* a second DVL sample at the same history sample: one equivalent record (the
+         * three components share the variance, so the combined ones do too) */
+        const msv_real w = MSV_R(1) / (sl->dvl_var + var);
+        for (a = 0; a < 3u; ++a) {
+            sl->dvl[a] = (sl->dvl[a] * var + v[a] * sl->dvl_var) * w;
+        }
+        sl->dvl_var = sl->dvl_var * var * w;
+    } else {
+        sl->flags |= SL_DVL;
+        msv_copy(sl->dvl, v, 3u);
+        sl->dvl_var = var;
+    }
+    ++nav->dvl_fused;
+    fused_since(&nav->dvl_since, &nav->have, HV_DVL, m->dvl_age);
+    touch(c, j);
+}
+
+static void do_depth(msv_nav *nav, const msv_nav_meas *m, step_ctx *c)
+{
+    const msv_real var = nav->cfg.depth_std * nav->cfg.depth_std;
+    msv_nav_slot *sl;
+    unsigned long j;
+    long n;
+    if (!m->depth_valid) {
+        return;
+    }
+    if (!(MSV_FABS(m->depth) <= MSV_R(MSV_NAV_MAX_POS)) || !age_ok(m->depth_age)) {
+        ++nav->depth_rejected;
+        c->health |= MSV_NAV_H_INPUT;
+        return;
+    }
+    if ((nav->seen & HV_DEPTH) && memcmp(&m->depth, &nav->last_depth, sizeof(msv_real)) == 0) {
+        ++nav->depth_stale;
+        c->health |= MSV_NAV_H_DEPTH_FROZEN;
+        return;
+    }
+    nav->last_depth = m->depth;
+    nav->seen |= HV_DEPTH;
+    n = sample_back(nav, m->depth_age);
+    if (n < 0) {
+        ++nav->depth_too_old;
+        c->health |= MSV_NAV_H_TOO_OLD;
+        return;
+    }
+    j = nav->k - (unsigned long)n;
+    sl = &nav->hist[j % NAV_H];
+    if (!(nav->init_mask & 4u)) {
+        /* z from the first depth: z = d - b with b ~ N(0, bias_var) */
+        init_axis(nav, 2u, j, m->depth, var + nav->bias_var, -nav->bias_var, nav->bias_var);
+        c->fresh |= 4u;
+    } else if (nav->init_k[2] > j) {
+        ++nav->depth_too_old; /* before the z axis started */
+        c->health |= MSV_NAV_H_TOO_OLD;
+        return;
+    } else if (sl->flags & SL_DEPTH) {
+        combine(&sl->depth, &sl->depth_var, m->depth, var);
+    } else {
+        sl->flags |= SL_DEPTH;
+        sl->depth = m->depth;
+        sl->depth_var = var;
+    }
+    ++nav->depth_fused;
+    fused_since(&nav->depth_since, &nav->have, HV_DEPTH, m->depth_age);
+    touch(c, j);
+}
+
+static void do_fix(msv_nav *nav, const msv_nav_meas *m, step_ctx *c)
+{
+    const msv_nav_config *cfg = &nav->cfg;
+    const unsigned given = (unsigned)m->fix_valid & 7u;
+    msv_real var[3];
+    msv_nav_slot *sl;
+    unsigned long j;
+    unsigned a, use = 0u, gate_mask = 0u, pass = 1u, forced;
+    long n;
+    if (given == 0u) {
+        return;
+    }
+    for (a = 0; a < 3u; ++a) {
+        if ((given & (1u << a)) && !(MSV_FABS(m->fix[a]) <= MSV_R(MSV_NAV_MAX_POS))) {
+            pass = 0u;
+        }
+    }
+    if (!pass || !(m->fix_range >= MSV_R(0) && m->fix_range <= MSV_R(MSV_NAV_MAX_POS)) ||
+        !age_ok(m->fix_age)) {
+        ++nav->fix_rejected;
+        c->health |= MSV_NAV_H_INPUT;
+        return;
+    }
+    {
+        unsigned same = (nav->seen & HV_FIX) && given == nav->last_fix_mask;
+        for (a = 0; a < 3u && same; ++a) {
+            if ((given & (1u << a)) &&
+                memcmp(&m->fix[a], &nav->last_fix[a], sizeof(msv_real)) != 0) {
+                same = 0u;
+            }
+        }
+        if (same) {
+            ++nav->fix_stale;
+            c->health |= MSV_NAV_H_FIX_FROZEN;
+            return;
+        }
+    }
+    memcpy(nav->last_fix, m->fix, sizeof(nav->last_fix));
+    nav->last_fix_mask = given;
+    nav->seen |= HV_FIX;
+    n = sample_back(nav, m->fix_age);
+    if (n < 0) {
+        ++nav->fix_too_old;
+        c->health |= MSV_NAV_H_TOO_OLD;
+        return;
+    }
+    j = nav->k - (unsigned long)n;
+    sl = &nav->hist[j % NAV_H];
+    for (a = 0; a < 3u; ++a) {
+        var[a] = sq(cfg->fix_std[a] + cfg->fix_range_std * m->fix_range);
+    }
+    /* initialisation: x and y together from a fix giving both, z from its z */
+    if (!(nav->init_mask & 3u) && (given & 3u) == 3u) {
+        for (a = 0; a < 2u; ++a) {
+            const msv_real p0 = cfg->init_pos_std > MSV_R(0) ? sq(cfg->init_pos_std) : var[a];
+            init_axis(nav, a, j, m->fix[a], p0, MSV_R(0), MSV_R(0));
+        }
+        c->fresh |= 3u;
+        use |= 3u;
+    }
+    if (!(nav->init_mask & 4u) && (given & 4u)) {
+        const msv_real p0 = cfg->init_pos_std > MSV_R(0) ? sq(cfg->init_pos_std) : var[2];
+        init_axis(nav, 2u, j, m->fix[2], p0, MSV_R(0), nav->bias_var);
+        c->fresh |= 4u;
+        use |= 4u;
+    }
+    /* the components left: records on the axes running at j */
+    for (a = 0; a < 3u; ++a) {
+        const unsigned b = 1u << a;
+        if ((given & b) && !(use & b) && axis_at(nav, a, j)) {
+            gate_mask |= b;
+        }
+    }
+    pass = 1u;
+    for (a = 0; a < 3u; ++a) {
+        if ((gate_mask & (1u << a)) && !(c->fresh & (1u << a))) {
+            const msv_real nu = m->fix[a] - sl->x[xoff[a]];
+            const msv_real S = sl->P[poff[a]] + var[a];
+            if (!(nu * nu <= nav->gate2 * S)) {
+                pass = 0u;
+            }
+        }
+    }
+    forced = (gate_mask & ~c->fresh) != 0u && nav->fix_run >= cfg->gate_reset;
+    if (!pass && !forced) {
+        ++nav->fix_rejected;
+        ++nav->fix_run;
+        c->health |= MSV_NAV_H_FIX_REJECTED;
+        if (use != 0u) {
+            /* the initialising components were used */
+            ++nav->fix_fused;
+            fused_since(&nav->fix_since, &nav->have, HV_FIX, m->fix_age);
+            touch(c, j);
+        }
+        return;
+    }
+    if ((gate_mask & ~c->fresh) != 0u) {
+        nav->fix_run = 0u;
+    }
+    if (forced) {
+        ++nav->fix_forced;
+        c->health |= MSV_NAV_H_FIX_RESET;
+    }
+    for (a = 0; a < 3u; ++a) {
+        const unsigned b = 1u << a;
+        if (!(gate_mask & b)) {
+            continue;
+        }
+        if (forced) {
+            sl->flags |= SL_FIX(a) | SL_FRST(a); /* supersedes a record already there */
+            sl->fix[a] = m->fix[a];
+            sl->fix_var[a] = var[a];
+        } else if (sl->flags & SL_FIX(a)) {
+            combine(&sl->fix[a], &sl->fix_var[a], m->fix[a], var[a]);
+        } else {
+            sl->flags |= SL_FIX(a);
+            sl->fix[a] = m->fix[a];
+            sl->fix_var[a] = var[a];
+        }
+    }
+    if ((gate_mask | use) == 0u) {
+        ++nav->fix_too_old; /* every component before its axis started (or x alone) */
+        c->health |= MSV_NAV_H_TOO_OLD;
+        return;
+    }
+    ++nav->fix_fused;
+    fused_since(&nav->fix_since, &nav->have, HV_FIX, m->fix_age);
+    touch(c, j);
+}
+
+static void do_ahrs(msv_nav *nav, const msv_nav_meas *m, step_ctx *c)
+{
+    msv_real v[6];
+    if (!m->ahrs_valid) {
+        return;
+    }
+    if (!in_range(m->att, 3u, MSV_R(MSV_NAV_MAX_ANGLE)) ||
+        !in_range(m->rates, 3u, MSV_R(MSV_NAV_MAX_RATE)) || !age_ok(m->ahrs_age)) {
+        ++nav->ahrs_rejected;
+        c->health |= MSV_NAV_H_INPUT;
+        return;
+    }
+    msv_copy(v, m->att, 3u);
+    msv_copy(v + 3, m->rates, 3u);
+    if ((nav->seen & HV_AHRS) && memcmp(v, nav->last_ahrs, sizeof(v)) == 0) {
+        ++nav->ahrs_stale;
+        c->health |= MSV_NAV_H_AHRS_FROZEN;
+        return;
+    }
+    memcpy(nav->last_ahrs, v, sizeof(v));
+    nav->seen |= HV_AHRS;
+    msv_copy(nav->att, m->att, 3u);
+    msv_copy(nav->rates, m->rates, 3u);
+    nav->ahrs_age = m->ahrs_age;
+    nav->have |= HV_AHRS;
+    rot(nav->att, nav->Rb);
+}
+
+/* a corrupted object: non-finite state or a variance <= 0 on a running axis */
+static msv_status check_state(const msv_nav *nav)
+{
+    unsigned a;
+    if (nav->init_mask > 7u) {
+        return MSV_E_PARAM;
+    }
+    for (a = 0; a < 3u; ++a) {
+        if (nav->init_mask & (1u << a)) {
+            const msv_real *P = nav->P + poff[a];
+            if (!msv_all_finite(nav->x + xoff[a], nxs[a]) || !msv_all_finite(P, nps[a])) {
+                return MSV_E_NONFINITE;
+            }
+            if (!(P[0] > MSV_R(0)) || !(P[2] > MSV_R(0)) || (a == 2u && P[5] < MSV_R(0))) {
+                return MSV_E_NOT_SPD;
+            }
+        }
+    }
+    if (!MSV_ISFINITE(nav->fix_since) || !MSV_ISFINITE(nav->dvl_since) ||
+        !MSV_ISFINITE(nav->depth_since) || !MSV_ISFINITE(nav->ahrs_age)) {
+        return MSV_E_NONFINITE;
+    }
+    return MSV_OK;
+}
+
+static void safe_out(msv_nav_out *out)
+{
+    if (out != NULL) {
+        memset(out, 0, sizeof(*out));
+        out->health = MSV_NAV_H_NO_INIT;
+        out->mode = (unsigned)MSV_NAV_MODE_INVALID;
+    }
+}
+
+msv_status msv_nav_step(msv_nav *nav, const msv_nav_meas *m, msv_nav_out *out)
+{
+    const msv_real dt = nav != NULL ? nav->cfg.dt : MSV_R(0);
+    const msv_real none = MSV_R(MSV_NAV_STD_NONE);
+    msv_nav_slot *sl;
+    step_ctx c;
+    unsigned long k;
+    unsigned a, health, ahrs_stale;
+    msv_status st;
+    if (nav == NULL || m == NULL || out == NULL) {
+        safe_out(out);
+        return MSV_E_NULL;
+    }
+    if (nav->magic != NAV_MAGIC) {
+        safe_out(out);
+        return MSV_E_NOT_INIT;
+    }
+    st = check_state(nav);
+    if (st != MSV_OK) {
+        safe_out(out);
+        return st;
+    }
+    k = nav->k;
+    sl = &nav->hist[k % NAV_H];
+    sl->flags = 0u;
+    c.jmin = k;
+    c.fresh = 0u;
+    c.health = 0u;
+    nav->fix_since += dt;
+    nav->dvl_since += dt;
+    nav->depth_since += dt;
+    nav->ahrs_age += dt;
+
+    /* attitude held at this sample (the step's own AHRS sample included) */
+    do_ahrs(nav, m, &c);
+    ahrs_stale = !(nav->have & HV_AHRS) || nav->ahrs_age > nav->cfg.ahrs_timeout;
+    msv_copy(sl->att, nav->att, 3u);
+    if (!ahrs_stale) {
+        sl->flags |= SL_AHRS;
+    }
+    /* the input of the interval ending here */
+    sl->acc[0] = sl->acc[1] = sl->acc[2] = MSV_R(0);
+    if (m->accel_valid) {
+        if (in_range(m->accel, 3u, MSV_R(MSV_NAV_MAX_ACC))) {
+            msv_copy(sl->acc, m->accel, 3u);
+        } else {
+            ++nav->accel_rejected;
+            c.health |= MSV_NAV_H_INPUT;
+        }
+    }
+    /* the prior at k of every running axis */
+    for (a = 0; a < 3u; ++a) {
+        if (nav->init_mask & (1u << a)) {
+            msv_real *sa = sl->x + xoff[a], *Pa = sl->P + poff[a];
+            msv_copy(sa, nav->x + xoff[a], nxs[a]);
+            msv_copy(Pa, nav->P + poff[a], nps[a]);
+            if (a < 2u) {
+                predict_xy(nav, sa, Pa, sl->acc[a]);
+            } else {
+                predict_z(nav, sa, Pa, sl->acc[2]);
+            }
+        }
+    }
+    do_dvl(nav, m, &c);
+    do_depth(nav, m, &c);
+    do_fix(nav, m, &c);
+    if (nav->init_mask != 0u) {
+        replay(nav, c.jmin);
+    }
+    nav->k = k + 1u;
+
+    /* the output */
+    health = c.health;
+    if (!(nav->have & HV_FIX) || nav->fix_since > nav->cfg.fix_timeout) {
+        health |= MSV_NAV_H_FIX_STALE;
+    }
+    if (!(nav->have & HV_DVL) || nav->dvl_since > nav->cfg.dvl_timeout) {
+        health |= MSV_NAV_H_DVL_STALE;
+    }
+    if (!(nav->have & HV_DEPTH) || nav->depth_since > nav->cfg.depth_timeout) {
+        health |= MSV_NAV_H_DEPTH_STALE;
+    }
+    if (ahrs_stale) {
+        health |= MSV_NAV_H_AHRS_STALE;
+    }
+    if (nav->init_mask != 7u) {
+        health |= MSV_NAV_H_NO_INIT;
+    }
+    {
+        msv_real vn[3];
+        for (a = 0; a < 3u; ++a) {
+            const int run = (nav->init_mask & (1u << a)) != 0;
+            out->eta[a] = run ? nav->x[xoff[a]] : MSV_R(0);
+            vn[a] = run ? nav->x[xoff[a] + 1u] : MSV_R(0);
+            out->pos_std[a] = run ? MSV_SQRT(nav->P[poff[a]]) : none;
+            out->vel_std[a] = run ? MSV_SQRT(nav->P[poff[a] + 2u]) : none;
+            out->eta[3u + a] = nav->att[a];
+            out->nu[3u + a] = nav->rates[a];
+        }
+        /* body velocity: R' v_NED */
+        for (a = 0; a < 3u; ++a) {
+            out->nu[a] = nav->Rb[a] * vn[0] + nav->Rb[3u + a] * vn[1] + nav->Rb[6u + a] * vn[2];
+        }
+    }
+    out->depth_bias = (nav->init_mask & 4u) ? nav->x[6] : MSV_R(0);
+    out->health = health;
+    if ((health & (MSV_NAV_H_NO_INIT | MSV_NAV_H_AHRS_STALE)) != 0u) {
+        out->mode = (unsigned)MSV_NAV_MODE_INVALID;
+    } else {
+        const msv_real sh = MSV_SQRT(nav->P[0] + nav->P[3]);
+        out->mode = sh > nav->cfg.invalid_std    ? (unsigned)MSV_NAV_MODE_INVALID
+                    : sh > nav->cfg.degraded_std ? (unsigned)MSV_NAV_MODE_DEGRADED
+                                                 : (unsigned)MSV_NAV_MODE_OK;
+    }
+    return MSV_OK;
+}
