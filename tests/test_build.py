@@ -276,7 +276,7 @@ def test_package_data_installed() -> None:
     import msvctl
 
     pkg = Path(msvctl.__file__).parent
-    for sub in ("vehicles", "scenarios"):
+    for sub in ("vehicles", "scenarios", "sensor_suites"):
         src = sorted(p.name for p in (ROOT / "python" / "msvctl" / sub).glob("*.toml"))
         assert src, f"no {sub}/*.toml in the source tree"
         got = sorted(p.name for p in (pkg / sub).glob("*.toml"))

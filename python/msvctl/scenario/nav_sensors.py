@@ -581,7 +581,9 @@ class NavSensorStream:
         self._k += 1
         if k == 0:
             self._transducer = [_transducer(p.spec, self._eta[0]) for p in self._plans]
-        rec = NavMeasRun.zeros(1).record(0)
+        rec: dict[str, Any] = {
+            f: np.zeros(3) if f in _VECTORS else (0 if f in _VALID else 0.0) for f in MEAS_FIELDS
+        }
         for j, p in enumerate(self._plans):
             vfield, fields, afield = _FIELDS_OF[p.kind]
             i0 = self._next[j]
