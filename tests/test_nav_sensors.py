@@ -6,7 +6,9 @@ from __future__ import annotations
 import dataclasses
 import math
 import re
+import tomllib
 from importlib import resources
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -592,3 +594,25 @@ def test_every_figure_of_a_suite_has_its_source(name: str) -> None:
             assert "#" in line, line
             comment = line.split("#", 1)[1]
             assert re.search(r"datasheet|issue 21|assumed|control rate", comment), line
+
+
+# ------------------------------------------------------------------ the reference page
+
+DOC = Path(__file__).resolve().parents[1] / "docs" / "nav_sensors.md"
+
+
+def test_the_page_documents_every_key() -> None:
+    text = DOC.read_text(encoding="utf-8")
+    rows = set(re.findall(r"^\| `(\w+)` \|", text, re.M))
+    keys = {"suite", "seed", "enabled"}
+    for cls in (UsblSpec, DvlSpec, DepthSpec, AhrsSpec):
+        keys |= {f.name for f in dataclasses.fields(cls)}
+    assert keys <= rows, sorted(keys - rows)
+    # every documented default of a timing key is the dataclass's
+    assert (UsblSpec().rate, DvlSpec().rate, DepthSpec().rate, AhrsSpec().rate) == (
+        1.0, 5.0, 10.0, 20.0)  # fmt: skip
+    # the page's TOML example parses
+    blocks = re.findall(r"```toml\n(.*?)```", text, re.S)
+    assert blocks
+    for b in blocks:
+        parse_nav_sensors(tomllib.loads(b)["nav_sensors"])

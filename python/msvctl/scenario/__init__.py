@@ -5,5 +5,7 @@
   trajectory and the disturbance;
 - :mod:`msvctl.scenario.sea`, :mod:`msvctl.scenario.sensors`: current, thruster dynamics,
   fault events, and the sensors;
+- :mod:`msvctl.scenario.nav_sensors`: the navigator's sensors (``[nav_sensors]``, suites in
+  ``msvctl/sensor_suites/``);
 - :mod:`msvctl.scenario.nmpc_settings`: the ``[nmpc]`` table.
 """

@@ -1,11 +1,12 @@
 """Navigation sensors for software-in-the-loop runs: what the onboard navigator is fed.
 
 Four sensor kinds, each sampling the truth on its own clock and delivering its
-measurements late, event by event, in the record of the C struct ``msv_nav_meas``
-(include/msvctl/nav.h; /work/wt/NAV_SPEC.md, "SIL sensors"): ``usbl`` (acoustic position
-fixes, NED m), ``dvl`` (body velocity u v w, m/s), ``depth`` (pressure depth, m, down +)
-and ``ahrs`` (attitude phi theta psi, rad, and body rates p q r, rad/s). The ``accel``
-input of the record is not a sensor: it is always zeros with ``accel_valid = 0``.
+measurements late, event by event, in the record of the C struct ``msv_nav_meas`` (the
+navigator's C header ``msvctl/nav.h``; issue 21's NAV_SPEC.md, "SIL sensors"): ``usbl``
+(acoustic position fixes, NED m), ``dvl`` (body velocity u v w, m/s), ``depth`` (pressure
+depth, m, down +) and ``ahrs`` (attitude phi theta psi, rad, and body rates p q r, rad/s).
+The ``accel`` input of the record is not a sensor: always zeros with ``accel_valid = 0``.
+Reference: docs/nav_sensors.md.
 
 Scenario table (optional), or a named suite file ``msvctl/sensor_suites/<name>.toml``
 holding the same keys (without ``suite``)::
