@@ -616,3 +616,26 @@ def test_the_page_documents_every_key() -> None:
     assert blocks
     for b in blocks:
         parse_nav_sensors(tomllib.loads(b)["nav_sensors"])
+
+
+def test_suite_files_by_path(tmp_path: Path) -> None:
+    good = tmp_path / "mine.toml"
+    good.write_text("seed = 4\n[depth]\nstd = 0.05 # m\n")
+    s = parse_nav_sensors({"suite": str(good), "depth": {"rate": 2.0}})
+    assert s.depth == DepthSpec(rate=2.0, std=0.05) and s.seed == 4 and s.usbl is None
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[dvl]\nstd = -1.0\n")
+    with pytest.raises(ConfigError) as exc:
+        parse_nav_sensors({"suite": str(bad)})
+    assert exc.value.field == "nav_sensors.dvl.std" and exc.value.source == str(bad)
+    nested = tmp_path / "nested.toml"
+    nested.write_text('suite = "usbl_dvl_ahrs"\n')
+    with pytest.raises(ConfigError) as exc:
+        parse_nav_sensors({"suite": str(nested)})
+    assert "another suite" in str(exc.value)
+
+
+def test_stream_checks_the_truth_shape() -> None:
+    st_ = NavSensors(ahrs=AhrsSpec()).start(0.05, 5, seed=1)
+    with pytest.raises(ValueError, match=r"shape \(6,\)"):
+        st_.measure(0, 0.0, np.zeros(6))

@@ -577,8 +577,12 @@ class NavSensorStream:
             raise ValueError(f"measure: samples must come in order, expected k = {self._k}")
         if k >= self.n:
             raise ValueError(f"measure: k = {k} is past the run's {self.n} samples")
-        self._eta[k] = eta_true_k
-        self._nu[k] = nu_true_k
+        eta = np.asarray(eta_true_k, dtype=float)
+        nu = np.asarray(nu_true_k, dtype=float)
+        if eta.shape != (6,) or nu.shape != (6,):
+            raise ValueError(f"measure: need eta, nu of shape (6,), got {eta.shape}, {nu.shape}")
+        self._eta[k] = eta
+        self._nu[k] = nu
         self._k += 1
         if k == 0:
             self._transducer = [_transducer(p.spec, self._eta[0]) for p in self._plans]
