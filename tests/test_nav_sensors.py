@@ -639,3 +639,41 @@ def test_stream_checks_the_truth_shape() -> None:
     st_ = NavSensors(ahrs=AhrsSpec()).start(0.05, 5, seed=1)
     with pytest.raises(ValueError, match=r"shape \(6,\)"):
         st_.measure(0, 0.0, np.zeros(6))
+
+
+@settings(max_examples=40, deadline=None, derandomize=True, database=None)
+@given(
+    hold=st.booleans(),
+    windows=st.lists(st.tuples(st.floats(0.0, 14.0), st.floats(0.05, 4.0)), max_size=3),
+    rate=st.floats(0.3, 30.0),
+    latency=st.floats(0.0, 1.5),
+)
+def test_drivers_property(hold: bool, windows: list[tuple[float, float]], rate: float,
+                          latency: float) -> None:  # fmt: skip
+    # The drivers against the spec's words, on the records of the same sensor without them:
+    # a delivery outside a frozen window is the sensor's; inside one it repeats the last
+    # record given (none yet: nothing); with hold, a sample without a delivery repeats it.
+    dt, n = 0.05, 300
+    frozen = tuple((a, a + d) for a, d in windows)
+    spec = UsblSpec(rate=rate, latency=latency, std=0.3, range_std=0.01,
+                    outlier_probability=0.2, outlier_magnitude=3.0)  # fmt: skip
+    eta, nu = line_truth(n, dt)
+    ref = NavSensors(usbl=spec).realise(eta, nu, dt, seed=13)
+    run = NavSensors(usbl=dataclasses.replace(spec, hold=hold, frozen=frozen)).realise(
+        eta, nu, dt, seed=13
+    )
+    fields = ("fix_valid", "fix", "fix_age", "fix_range")
+    last: int | None = None  # the ref sample whose record was last given
+    for k in range(n):
+        tk = k * dt
+        in_window = any(a <= tk < b for a, b in frozen)
+        if ref.fix_valid[k]:
+            src = last if in_window else k
+        else:
+            src = last if hold else None
+        if src is None:
+            assert run.fix_valid[k] == 0 and not run.fix[k].any() and run.fix_age[k] == 0.0
+        else:
+            for f in fields:
+                assert np.array_equal(getattr(run, f)[k], getattr(ref, f)[src]), (k, f)
+            last = src
