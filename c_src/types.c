@@ -25,6 +25,9 @@ const char *msv_status_str(msv_status status)
     case MSV_E_DIRECTION: return "thruster direction has (near) zero length";
     case MSV_E_PITCH:
         return "pitch beyond the controller's pitch_limit: attitude too close to +-90 deg";
+    case MSV_E_NAV:
+        return "navigation estimate not valid (no position, AHRS stale, or uncertainty beyond "
+               "invalid_std): the safe output";
     case MSV_STATUS_COUNT: break;
     }
     return "unknown status code";

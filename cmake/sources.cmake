@@ -11,6 +11,7 @@ set(MSVCTL_SOURCES
     c_src/ctrl.c
     c_src/plant.c
     c_src/nav.c
+    c_src/navctl.c
 )
 # Public headers, in dependency order (the cffi cdef is generated from them in this order).
 set(MSVCTL_PUBLIC_HEADERS
@@ -22,5 +23,6 @@ set(MSVCTL_PUBLIC_HEADERS
     include/msvctl/ctrl.h
     include/msvctl/plant.h
     include/msvctl/nav.h
+    include/msvctl/navctl.h
     include/msvctl/msvctl.h
 )

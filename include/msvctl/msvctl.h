@@ -10,5 +10,6 @@
 #include "msvctl/ctrl.h"
 #include "msvctl/plant.h"
 #include "msvctl/nav.h"
+#include "msvctl/navctl.h"
 
 #endif /* MSVCTL_MSVCTL_H */

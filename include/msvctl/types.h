@@ -58,7 +58,9 @@ typedef enum msv_status {
     MSV_E_LIMITS = 13,     /* thrust limits invalid (min > max, or min > 0 or max < 0) */
     MSV_E_DIRECTION = 14,  /* thruster direction of (near) zero length */
     MSV_E_PITCH = 15,      /* |pitch| beyond the controller's pitch_limit (msv_ctrl_config) */
-    MSV_STATUS_COUNT = 16
+    MSV_E_NAV = 16,        /* the navigator's estimate is not valid (nav.h: no position yet,
+                            * the AHRS stale, or the position std beyond invalid_std) */
+    MSV_STATUS_COUNT = 17
 } msv_status;
 
 /** Human-readable text of a status; never NULL (unknown codes give a fixed text). */

@@ -6,6 +6,7 @@ letter's settings), so the values have one home; scenario files set them explici
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -32,6 +33,7 @@ from msvctl.control.allocation import (
     set_wrench_weights,
     wrench_weight_matrix,
 )
+from msvctl.control.navigator import Navigator, NavOutput
 from msvctl.errors import ControllerError
 from msvctl.model.dynamics import mass_matrix
 from msvctl.model.vehicle import Vehicle, load_vehicle, vehicle_struct
@@ -322,6 +324,46 @@ class Controller:
                 err.output = out  # type: ignore[attr-defined]
                 raise
         return out
+
+    def step_nav(
+        self,
+        nav: Navigator,
+        meas: Mapping[str, Any],
+        eta_r: npt.ArrayLike,
+        eta_dot_r: npt.ArrayLike,
+        eta_ddot_r: npt.ArrayLike,
+    ) -> tuple[StepOutput, NavOutput]:
+        """One sample with the onboard navigator (C ``msv_navctl_step``, navctl.h): the
+        navigator fuses ``meas`` (:meth:`Navigator.step`), then the controller steps on its
+        estimate. In the navigator's ``degraded`` mode the horizontal reference is released
+        (x, y follow the estimate: depth and attitude are held); in ``invalid`` mode the
+        step gives the safe output with MSV_E_NAV.
+
+        Raises:
+            ControllerError: any error status (MSV_E_NAV included): ``err.output`` holds
+                the safe output and ``err.nav_output`` the navigator's output.
+            ValueError: the navigator is of another precision.
+        """
+        be, inp = self._be, self._in
+        if nav.backend is not be:
+            raise ValueError(
+                f"the navigator is {nav.precision}, the controller {self.precision}: "
+                "they must share the C build"
+            )
+        put(be, inp.eta_r, vector(eta_r, 6, "eta_r"))
+        put(be, inp.eta_dot_r, vector(eta_dot_r, 6, "eta_dot_r"))
+        put(be, inp.eta_ddot_r, vector(eta_ddot_r, 6, "eta_ddot_r"))
+        status = be.lib.msv_navctl_step(self._c, nav.cdata, nav._load(meas), inp, self._out,
+                                        nav._o)  # fmt: skip
+        out, nout = self._output(status), nav._output()
+        if status != 0:
+            try:
+                check(be, status, f"{self.kind} step on the navigator ({nout.mode_name})")
+            except ControllerError as err:
+                err.output = out  # type: ignore[attr-defined]
+                err.nav_output = nout  # type: ignore[attr-defined]
+                raise
+        return out, nout
 
     def _output(self, status: int) -> StepOutput:
         be, o, n = self._be, self._out, self.n_thrusters

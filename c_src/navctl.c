@@ -1,0 +1,60 @@
+/* msvctl -- the controller on the navigator's estimate (navctl.h). */
+#include "msvctl/navctl.h"
+#include "msv_internal.h"
+
+#include <string.h>
+
+msv_status msv_nav_ctrl_input(const msv_nav_out *nav_out, msv_ctrl_input *in)
+{
+    unsigned j;
+    if (nav_out == NULL || in == NULL) {
+        return MSV_E_NULL;
+    }
+    if (nav_out->mode == (unsigned)MSV_NAV_MODE_INVALID) {
+        return MSV_E_NAV;
+    }
+    if (nav_out->mode != (unsigned)MSV_NAV_MODE_OK &&
+        nav_out->mode != (unsigned)MSV_NAV_MODE_DEGRADED) {
+        return MSV_E_PARAM;
+    }
+    for (j = 0; j < 6u; ++j) {
+        in->eta[j] = nav_out->eta[j];
+        in->nu[j] = nav_out->nu[j];
+    }
+    if (nav_out->mode == (unsigned)MSV_NAV_MODE_DEGRADED) {
+        /* the estimated NED velocity R(Theta) v of the horizontal axes, from the
+         * estimate's attitude (rows 0 and 1 of J) */
+        msv_att a;
+        const msv_real *const v = nav_out->nu;
+        msv_att_eval(nav_out->eta, &a);
+        const msv_real xd = a.R[0][0] * v[0] + a.R[0][1] * v[1] + a.R[0][2] * v[2];
+        const msv_real yd = a.R[1][0] * v[0] + a.R[1][1] * v[1] + a.R[1][2] * v[2];
+        in->eta_r[0] = nav_out->eta[0];
+        in->eta_r[1] = nav_out->eta[1];
+        in->eta_dot_r[0] = xd;
+        in->eta_dot_r[1] = yd;
+        in->eta_ddot_r[0] = (msv_real)0;
+        in->eta_ddot_r[1] = (msv_real)0;
+    }
+    return MSV_OK;
+}
+
+msv_status msv_navctl_step(msv_ctrl *c, msv_nav *nav, const msv_nav_meas *meas,
+                           msv_ctrl_input *in, msv_ctrl_output *out, msv_nav_out *nav_out)
+{
+    msv_status st;
+    if (c == NULL || out == NULL) {
+        return MSV_E_NULL;
+    }
+    st = msv_nav_step(nav, meas, nav_out);
+    if (st == MSV_OK) {
+        st = msv_nav_ctrl_input(nav_out, in);
+    }
+    if (st == MSV_OK) {
+        return msv_ctrl_step(c, in, out);
+    }
+    (void)msv_ctrl_skip(c); /* the safe output is applied over this sample: re-prime */
+    memset(out, 0, sizeof(*out));
+    out->status = st;
+    return st;
+}
