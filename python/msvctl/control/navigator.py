@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from msvctl._core import Backend, FloatArray, Precision, backend, check, get, put
+from msvctl.scenario.defaults import NAV_SETTINGS, nav_config_struct, navigator_defaults
 
 __all__ = [
     "HEALTH_BITS",
@@ -50,29 +51,6 @@ HEALTH_BITS = {
     "input": 0x1000,
     "depth_frozen": 0x2000,
     "ahrs_frozen": 0x4000,
-}
-
-#: Settings of ``msv_nav_config`` (all but ``dt``, which is the controller's sample time):
-#: name -> number of values.
-NAV_SETTINGS: dict[str, int] = {
-    "accel_psd": 1,
-    "bias_walk_psd": 1,
-    "fix_std": 3,
-    "fix_range_std": 1,
-    "dvl_std": 1,
-    "dvl_speed_std": 1,
-    "depth_std": 1,
-    "depth_bias_std": 1,
-    "init_pos_std": 1,
-    "init_vel_std": 1,
-    "gate": 1,
-    "gate_reset": 1,
-    "fix_timeout": 1,
-    "dvl_timeout": 1,
-    "depth_timeout": 1,
-    "ahrs_timeout": 1,
-    "degraded_std": 1,
-    "invalid_std": 1,
 }
 
 #: Fields of ``msv_nav_meas``: name -> number of values (0: a flag, unsigned char).
@@ -127,44 +105,6 @@ class NavOutput:
         return [name for name, bit in HEALTH_BITS.items() if self.health & bit]
 
 
-def _config_struct(be: Backend, dt: float | None, settings: Mapping[str, Any]) -> Any:
-    """``msv_nav_config`` with the C defaults, ``dt`` and ``settings`` over them."""
-    cfg = be.ffi.new("msv_nav_config *")
-    check(be, be.lib.msv_nav_config_default(cfg), "nav_config_default")
-    if dt is not None:
-        cfg.dt = float(dt)
-    for name, value in settings.items():
-        if name not in NAV_SETTINGS:
-            raise ValueError(
-                f"unknown navigator setting {name!r} (known: {', '.join(NAV_SETTINGS)})"
-            )
-        if value is None:
-            continue
-        if NAV_SETTINGS[name] == 3:
-            a = np.broadcast_to(np.asarray(value, dtype=np.float64), (3,))
-            put(be, getattr(cfg, name), a)
-        elif name == "gate_reset":
-            if isinstance(value, bool) or int(value) != value or value < 0:
-                raise ValueError(f"gate_reset must be a whole number >= 1, got {value!r}")
-            cfg.gate_reset = int(value)
-        else:
-            setattr(cfg, name, float(value))
-    return cfg
-
-
-def navigator_defaults(precision: Precision = "double") -> dict[str, Any]:
-    """The C library's navigator defaults (``msv_nav_config_default``), by setting name,
-    with ``dt``."""
-    be = backend(precision)
-    cfg = _config_struct(be, None, {})
-    out: dict[str, Any] = {"dt": float(cfg.dt)}
-    for name, n in NAV_SETTINGS.items():
-        v = getattr(cfg, name)
-        out[name] = [float(v[i]) for i in range(3)] if n == 3 else (
-            int(v) if name == "gate_reset" else float(v))  # fmt: skip
-    return out
-
-
 class Navigator:
     """One onboard navigator (caller-owned C struct ``msv_nav``).
 
@@ -183,7 +123,7 @@ class Navigator:
     def __init__(self, dt: float | None = None, precision: Precision = "double",
                  **settings: Any) -> None:  # fmt: skip
         self._be = be = backend(precision)
-        cfg = _config_struct(be, dt, settings)
+        cfg = nav_config_struct(be, dt, settings)
         self._n = be.ffi.new("msv_nav *")
         check(be, be.lib.msv_nav_init(self._n, cfg), "nav_init")
         self._m = be.ffi.new("msv_nav_meas *")

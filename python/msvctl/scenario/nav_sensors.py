@@ -503,6 +503,23 @@ class NavSensors:
             plans.append(_plan(kind, spec, n, dt, rng))
         return plans
 
+    def shifted(self, offset: float) -> NavSensors:
+        """The suite with every explicit window (``frozen``, ``lock_loss``) ``offset`` s
+        later: the suite of a stream that starts ``offset`` s before the run (the
+        navigator's pre-roll, :mod:`msvctl.scenario.navigation`), whose windows stay at
+        their times of the run."""
+        def move(ws: tuple[Window, ...]) -> tuple[Window, ...]:
+            return tuple((a + offset, b + offset) for a, b in ws)
+
+        out: dict[str, Any] = {}
+        for kind in KINDS:
+            spec = getattr(self, kind)
+            if spec is None:
+                continue
+            extra = {"lock_loss": move(spec.lock_loss)} if kind == "dvl" else {}
+            out[kind] = dataclasses.replace(spec, frozen=move(spec.frozen), **extra)
+        return dataclasses.replace(self, **out)
+
     def start(self, dt: float, n_steps: int, seed: int | None = None) -> NavSensorStream:
         """Draw everything random for ``n_steps`` control samples at ``dt`` and return the
         per-sample stream of a closed loop (``seed``: used when the table has none)."""

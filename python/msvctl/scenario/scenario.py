@@ -39,6 +39,8 @@ from msvctl.model.vehicle import (
 from msvctl.scenario.axes import WRENCH_WEIGHT_NAMES, priority_levels, wrench_weight_matrix
 from msvctl.scenario.defaults import controller_defaults
 from msvctl.scenario.disturbances import Disturbance, make_disturbance
+from msvctl.scenario.nav_sensors import NavSensors, parse_nav_sensors
+from msvctl.scenario.navigation import NavigatorSettings, parse_navigator
 from msvctl.scenario.nmpc_settings import NmpcSettings, parse_nmpc
 from msvctl.scenario.references import Reference, make_reference
 from msvctl.scenario.sea import (
@@ -259,6 +261,10 @@ class Scenario:
     thruster_dynamics: ThrusterDynamics | None = None
     events: tuple[FaultEvent, ...] = ()
     sensors: SensorConfig | None = None
+    #: [nav_sensors] and [navigator] (msvctl.scenario.nav_sensors, .navigation): the
+    #: onboard navigator's sensors and settings; the controller steps on its estimate
+    nav_sensors: NavSensors | None = None
+    navigator: NavigatorSettings | None = None
     guidance: str = "track"  #: [guidance] lost_dof: "track" or "release" (msvctl.scenario.sea)
     campaign: CampaignSettings = dataclasses.field(default_factory=CampaignSettings)
     log: LogSettings = dataclasses.field(default_factory=LogSettings)
@@ -571,6 +577,18 @@ def _parse_sea(top: ConfigTable, vehicle: str, duration: float, dt: float, seed:
         out["current"] = parse_current(top.raw("current"), duration, seed)
     if top.has("sensors"):
         out["sensors"] = parse_sensors(top.raw("sensors"), dt)
+    if top.has("nav_sensors") or top.has("navigator"):
+        if top.has("sensors"):
+            raise ConfigError(
+                "sensors", "[sensors] feeds the controller directly; with the onboard "
+                "navigator ([navigator]) the sensors are [nav_sensors]")  # fmt: skip
+        if not top.has("navigator"):
+            raise ConfigError(
+                "nav_sensors", "needs a [navigator] table (the onboard navigator they feed; "
+                "[navigator] with no keys takes the defaults)")  # fmt: skip
+        ns = parse_nav_sensors(top.raw("nav_sensors")) if top.has("nav_sensors") else None
+        out["nav_sensors"] = ns
+        out["navigator"] = parse_navigator(top.raw("navigator"), ns, dt)
     if top.has("thruster_dynamics") or top.has("events"):
         veh = load_vehicle(vehicle)
         if top.has("thruster_dynamics"):

@@ -48,10 +48,12 @@ from msvctl.control.allocation import AXES
 from msvctl.control.controller import KINDS, Controller
 from msvctl.control.factory import PYTHON_KINDS, controller_for
 from msvctl.control.interface import ControllerLike
+from msvctl.control.navigator import Navigator
 from msvctl.errors import ControllerError, MsvError
 from msvctl.model.dynamics import J
 from msvctl.model.plant import Plant
 from msvctl.model.vehicle import Vehicle
+from msvctl.scenario.nav_sensors import NavSensorStream
 from msvctl.scenario.scenario import Scenario, load_scenario
 from msvctl.scenario.sea import fault_schedule, has_sea, released_axes
 from msvctl.scenario.sensors import SensorRun
@@ -136,6 +138,9 @@ class SimResult:
     fault_known: npt.NDArray[np.int64] | None = None
     lost_dof: npt.NDArray[np.int64] | None = None
     lost_axes: npt.NDArray[np.int64] | None = None
+    nav_pos_std: FloatArray | None = None
+    nav_mode: npt.NDArray[np.int64] | None = None
+    nav_health: npt.NDArray[np.int64] | None = None
 
     @property
     def t_steps(self) -> FloatArray:
@@ -239,7 +244,7 @@ _RUN_LOGS = (
 
 _SEA_LOGS = (
     "eta_meas", "nu_meas", "thrust_applied", "current", "fault_mask", "fault_known", "lost_dof",
-    "lost_axes",
+    "lost_axes", "nav_pos_std", "nav_mode", "nav_health",
 )
 
 
@@ -358,6 +363,10 @@ class _Run:
     feedback: bool
     n_thr: int
     vehicle: str
+    nav: Navigator | None = None
+    nav_stream: NavSensorStream | None = None
+    nav_aid: bool = False
+    nav_offset: int = 0  # the stream's samples before the run (the navigator's pre-roll)
     # the logs (filled by the engine)
     log_eta: FloatArray = field(init=False)
     log_nu: FloatArray = field(init=False)
@@ -373,6 +382,9 @@ class _Run:
     thrust_applied: FloatArray = field(init=False)
     lost: npt.NDArray[np.int64] = field(init=False)
     lost_axes: npt.NDArray[np.int64] = field(init=False)
+    nav_pos_std: FloatArray = field(init=False)
+    nav_mode: npt.NDArray[np.int64] = field(init=False)
+    nav_health: npt.NDArray[np.int64] = field(init=False)
     faults: list[dict[str, Any]] = field(default_factory=list)
 
     def __post_init__(self) -> None:
@@ -384,6 +396,8 @@ class _Run:
         self.sat, self.status = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
         self.eta_meas, self.nu_meas = np.empty((n, 6)), np.empty((n, 6))
         self.lost, self.lost_axes = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
+        self.nav_pos_std = np.zeros((n, 3))
+        self.nav_mode, self.nav_health = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
 
     def plant_error(self, k: int, err: ControllerError) -> SimulationError:
         """The error a plant failure at step ``k`` raises (the same for both engines)."""
@@ -459,6 +473,20 @@ def _prepare(
     if sc.sensors is not None:
         cfg = sc.sensors if seed is None else dataclasses.replace(sc.sensors, seed=seed)
         sens = cfg.realise(n_steps, dt, sc.seed)
+    nav, nav_stream = None, None
+    if sc.navigator is not None:
+        if make_controller is not None or not isinstance(ctrl, Controller):
+            raise ValueError(
+                "the onboard navigator ([navigator]) runs with the library's controller "
+                f"kinds {', '.join(KINDS)} on the host, not with {controller!r} or "
+                "make_controller (PIL)"
+            )
+        nav = Navigator(dt=dt, precision=precision, **sc.navigator.config(sc.nav_sensors))
+        if sc.nav_sensors is not None:
+            ns = sc.nav_sensors if seed is None else dataclasses.replace(sc.nav_sensors, seed=seed)
+            pre = round(sc.navigator.pre_roll / dt)
+            # the sensors' stream starts pre_roll before the run (its windows stay put)
+            nav_stream = ns.shifted(pre * dt).start(dt, pre + n_steps, sc.seed)
     return _Run(
         sc=sc, controller=controller, ctrl=ctrl, plant=plant, t=t, eta_r=eta_r,
         eta_dot_r=eta_dot_r, eta_ddot_r=eta_ddot_r, d_fine=d_fine, c_fine=c_fine,
@@ -466,7 +494,8 @@ def _prepare(
         nu0=np.asarray(nu, dtype=np.float64),
         sea=has_sea(sc.current, sc.thruster_dynamics, sc.events),
         feedback=td is not None and td.feedback, n_thr=nominal.n_thrusters,
-        vehicle=nominal.name,
+        vehicle=nominal.name, nav=nav, nav_stream=nav_stream,
+        nav_aid=sc.navigator is not None and sc.navigator.aid == "reference",
     )  # fmt: skip
 
 
@@ -490,10 +519,24 @@ def _loop_python(run: _Run, progress: Callable[[float], None] | None) -> None:
     _, w_now = plant.accel(eta, nu, applied, d_fine[0], row0)
     every = max(1, n_steps // 50)
     stride = 2 * n_sub
+    nav, nav_stream = run.nav, run.nav_stream
+    nav_mode = 2  # the navigator's mode at the last sample (2: invalid, none yet)
+    pre = 0
+    if nav is not None and nav_stream is not None:
+        # the pre-roll: the navigator alone, the vehicle at rest at its initial state
+        pre = round(run.sc.navigator.pre_roll / run.sc.dt) if run.sc.navigator else 0
+        for j in range(pre):
+            nav_mode = nav.step(nav_stream.measure(j, eta, nu)).mode
+    run.nav_offset = pre
     for k in range(n_steps):
         log_eta[k], log_nu[k], w_true[k] = eta, nu, w_now
-        eta_m, nu_m = (eta, nu) if sens is None else sens.measure(k, eta, nu)
-        eta_meas[k], nu_meas[k] = eta_m, nu_m
+        if nav is not None:
+            # what the controller is given is the navigator's estimate (below); the
+            # released reference of a fault takes the last one
+            eta_m, nu_m = (eta_meas[k - 1], nu_meas[k - 1]) if k else (eta, nu)
+        else:
+            eta_m, nu_m = (eta, nu) if sens is None else sens.measure(k, eta, nu)
+            eta_meas[k], nu_meas[k] = eta_m, nu_m
         if f_ctrl[k] != known:
             known = int(f_ctrl[k])
             lost_now = ctrl.set_faults(np.array([(known >> i) & 1 for i in range(n_thr)]) != 0)
@@ -506,13 +549,20 @@ def _loop_python(run: _Run, progress: Callable[[float], None] | None) -> None:
         if release:
             ref = _released_reference(ref, release, eta_m, nu_m)
         try:
-            out = ctrl.step(eta_m, nu_m, *ref)
+            if nav is None:
+                out = ctrl.step(eta_m, nu_m, *ref)
+            else:
+                out = _nav_step(run, k, nav, nav_stream, eta, nu, ref, nav_mode)
+                nav_mode = int(run.nav_mode[k])
             thrust[k], tau[k], tau_ach[k], w_hat[k] = (
                 out.thrust, out.tau, out.tau_achieved, out.w_hat
             )
             sat[k] = out.sat_mask
         except ControllerError as err:
             status[k] = err.status  # thrust[k] stays zero: the safe output
+            if nav is not None:
+                _nav_log(run, k, err.nav_output)  # type: ignore[attr-defined]
+                nav_mode = int(run.nav_mode[k])
         sl = slice(stride * k, stride * (k + 1) + 1)
         try:
             if sea:
@@ -532,9 +582,34 @@ def _loop_python(run: _Run, progress: Callable[[float], None] | None) -> None:
     log_eta[n_steps], log_nu[n_steps] = eta, nu
 
 
+def _nav_log(run: _Run, k: int, nout: Any) -> None:
+    """Log the navigator's output of step ``k``: the estimate the controller was given."""
+    run.eta_meas[k], run.nu_meas[k] = nout.eta, nout.nu
+    run.nav_pos_std[k] = nout.pos_std
+    run.nav_mode[k], run.nav_health[k] = nout.mode, nout.health
+
+
+def _nav_step(run: _Run, k: int, nav: Navigator, stream: NavSensorStream | None,
+              eta: FloatArray, nu: FloatArray, ref: tuple[FloatArray, FloatArray, FloatArray],
+              last_mode: int) -> Any:  # fmt: skip
+    """One sample with the onboard navigator: the sensors' record of step ``k`` (the truth
+    up to now), the reference's NED acceleration as the prediction's aid (``aid =
+    "reference"``, while the last mode was ok: a released reference is not followed), then
+    the controller on the estimate (``Controller.step_nav``)."""
+    rec: dict[str, Any] = {} if stream is None else stream.measure(k + run.nav_offset, eta, nu)
+    if run.nav_aid and last_mode == 0:
+        rec["accel"] = ref[2][:3]
+        rec["accel_valid"] = 1
+    assert isinstance(run.ctrl, Controller)
+    out, nout = run.ctrl.step_nav(nav, rec, *ref)
+    _nav_log(run, k, nout)
+    return out
+
+
 def _c_engine_ok(run: _Run, precision: Precision) -> bool:
-    """Whether the C loop can run this controller: the library's own double build."""
-    return precision == "double" and type(run.ctrl) is Controller
+    """Whether the C loop can run this controller: the library's own double build, without
+    the onboard navigator (the Python loop runs it)."""
+    return precision == "double" and type(run.ctrl) is Controller and run.nav is None
 
 
 def _loop_c(run: _Run, progress: Callable[[float], None] | None) -> None:
@@ -690,11 +765,12 @@ def simulate(
         raise ValueError(f"engine must be one of {list(ENGINES)}, not {engine!r}")
     if engine == "c" and (
         make_controller is not None or precision != "double" or controller in PYTHON_KINDS
+        or sc.navigator is not None
     ):
         raise ValueError(
-            'engine="c" runs the library\'s double-precision controller only; use '
-            'engine="python" (or "auto") with make_controller, precision="float" or a '
-            "controller written in Python (PYTHON_KINDS)"
+            'engine="c" runs the library\'s double-precision controller only, without the '
+            'onboard navigator; use engine="python" (or "auto") with make_controller, '
+            'precision="float", [navigator] or a controller written in Python (PYTHON_KINDS)'
         )
     t_start = time.perf_counter()
     run = _prepare(sc, controller, seed, precision, make_controller)
@@ -741,5 +817,10 @@ def simulate(
         fault_known=run.f_ctrl,
         lost_dof=run.lost,
         lost_axes=run.lost_axes,
+        nav_pos_std=None if run.nav is None else run.nav_pos_std,
+        nav_mode=None if run.nav is None else run.nav_mode,
+        nav_health=None if run.nav is None else run.nav_health,
     )
+    if run.nav is not None:
+        res.meta["navigator"] = run.nav.counters
     return res.decimated(sc.log.every)  # [log] every (a post-step on the whole-run logs)
