@@ -367,6 +367,7 @@ class _Run:
     nav_stream: NavSensorStream | None = None
     nav_aid: bool = False
     nav_offset: int = 0  # the stream's samples before the run (the navigator's pre-roll)
+    nav_accel: Any = None  # the aid of the next sample
     # the logs (filled by the engine)
     log_eta: FloatArray = field(init=False)
     log_nu: FloatArray = field(init=False)
@@ -597,12 +598,17 @@ def _nav_step(run: _Run, k: int, nav: Navigator, stream: NavSensorStream | None,
     "reference"``, while the last mode was ok: a released reference is not followed), then
     the controller on the estimate (``Controller.step_nav``)."""
     rec: dict[str, Any] = {} if stream is None else stream.measure(k + run.nav_offset, eta, nu)
-    if run.nav_aid and last_mode == 0:
-        rec["accel"] = ref[2][:3]
+    if run.nav_aid and last_mode == 0 and run.nav_accel is not None:
+        rec["accel"] = run.nav_accel
         rec["accel_valid"] = 1
     assert isinstance(run.ctrl, Controller)
+    run.nav_accel = None
     out, nout = run.ctrl.step_nav(nav, rec, *ref)
     _nav_log(run, k, nout)
+    # the law's commanded NED acceleration of the position over the next interval
+    k0, k1 = run.ctrl.gains
+    R = J(nout.eta)[:3, :3]
+    run.nav_accel = ref[2][:3] - k0 * (nout.eta[:3] - ref[0][:3]) - k1 * (R @ nout.nu[:3] - ref[1][:3])
     return out
 
 
