@@ -15,6 +15,9 @@
 #define SL_DVL 0x80u                  /* DVL record (three NED components) */
 #define SL_DRST 0x100u                /* ... and it is a forced accept (velocity reset) */
 #define SL_AHRS 0x200u                /* the AHRS was not stale at this sample */
+#define SL_ACC 0x400u                 /* a nonzero acceleration input (else acc is 0) */
+#define SL_INIT(a) (0x800u << (a))    /* axis a was initialised here: its prior is set */
+#define SL_REC (SL_FIX(0u) | SL_FIX(1u) | SL_FIX(2u) | SL_DEPTH | SL_DVL)
 
 /* msv_nav.have / msv_nav.seen bits */
 #define HV_FIX 1u
@@ -29,6 +32,16 @@
 #define ZPB 9
 #define ZVB 10
 #define ZBB 11
+
+/* the replay keeps the filter's 19 numbers in registers: its helpers are inlined into it,
+ * and it is a function of its own (GCC and clang; elsewhere plain functions, same results) */
+#if defined(__GNUC__)
+#define NAV_INLINE __inline__ __attribute__((always_inline))
+#define NAV_NOINLINE __attribute__((noinline))
+#else
+#define NAV_INLINE
+#define NAV_NOINLINE
+#endif
 
 static msv_real sq(msv_real a)
 {
@@ -45,6 +58,18 @@ static int in_range(const msv_real *x, unsigned n, msv_real bound)
         }
     }
     return 1;
+}
+
+/* a[0..n) and b[0..n) bit for bit; the float compare first (almost always unequal) */
+static int same_bits(const msv_real *a, const msv_real *b, unsigned n)
+{
+    unsigned i;
+    for (i = 0; i < n; ++i) {
+        if (a[i] != b[i]) {
+            return 0;
+        }
+    }
+    return memcmp(a, b, n * sizeof(msv_real)) == 0;
 }
 
 static int age_ok(msv_real age)
@@ -190,59 +215,70 @@ msv_status msv_nav_reset(msv_nav *nav)
     nav->gate2 = c[6];
     nav->bias_var = c[7];
     nav->Rb[0] = nav->Rb[4] = nav->Rb[8] = MSV_R(1);
+    nav->sc[1] = nav->sc[3] = nav->sc[5] = MSV_R(1);
     nav->magic = magic;
     return MSV_OK;
 }
 
 /* ---- the per-axis filters ------------------------------------------------------------
- * x/y axis: s = [p v], P = [pp pv vv]; z axis: s = [p v b], P = [pp pv vv pb vb bb]. */
+ * x/y axis: s = [p v], P = [pp pv vv]; z axis: s = [p v b], P = [pp pv vv pb vb bb].
+ * The whole filter state is s[7] = [px vx py vy pz vz bz] and P[12] (nav.h); the functions
+ * are static inline on local arrays so that the replay keeps the state in registers. */
 
-static void predict_xy(const msv_nav *nav, msv_real *s, msv_real *P, msv_real a)
+/* x' = F x + G a, P' = F P F' + Q on the three axes at once (an axis not running yet is
+ * predicted too: its values are finite and replaced when it starts) */
+static NAV_INLINE void predict_axis(msv_real *sa, msv_real *Pa, msv_real dt, msv_real qpp,
+                                    msv_real qpv, msv_real qvv)
 {
-    const msv_real dt = nav->cfg.dt;
-    const msv_real pv = P[1], vv = P[2];
-    s[0] = s[0] + dt * s[1] + nav->dt2h * a;
-    s[1] = s[1] + dt * a;
-    P[0] = P[0] + dt * (pv + pv + dt * vv) + nav->q_pp;
-    P[1] = pv + dt * vv + nav->q_pv;
-    P[2] = vv + nav->q_vv;
+    const msv_real pv = Pa[1], vv = Pa[2];
+    sa[0] = sa[0] + dt * sa[1];
+    Pa[0] = Pa[0] + dt * (pv + pv + dt * vv) + qpp;
+    Pa[1] = pv + dt * vv + qpv;
+    Pa[2] = vv + qvv;
 }
 
-static void predict_z(const msv_nav *nav, msv_real *s, msv_real *P, msv_real a)
+static NAV_INLINE void predict_all(const msv_nav *nav, msv_real *s, msv_real *P,
+                                   const msv_nav_slot *sl)
 {
-    const msv_real dt = nav->cfg.dt;
-    const msv_real pv = P[1], vv = P[2], vb = P[4];
-    s[0] = s[0] + dt * s[1] + nav->dt2h * a;
-    s[1] = s[1] + dt * a;
-    P[0] = P[0] + dt * (pv + pv + dt * vv) + nav->q_pp;
-    P[1] = pv + dt * vv + nav->q_pv;
-    P[2] = vv + nav->q_vv;
-    P[3] = P[3] + dt * vb;
-    P[5] = P[5] + nav->q_bb;
+    const msv_real dt = nav->cfg.dt, qpp = nav->q_pp, qpv = nav->q_pv, qvv = nav->q_vv;
+    predict_axis(s, P, dt, qpp, qpv, qvv);
+    predict_axis(s + 2, P + 3, dt, qpp, qpv, qvv);
+    predict_axis(s + 4, P + 6, dt, qpp, qpv, qvv);
+    P[ZPB] = P[ZPB] + dt * P[ZVB];
+    P[ZBB] = P[ZBB] + nav->q_bb;
+    if (sl->flags & SL_ACC) {
+        const msv_real h = nav->dt2h;
+        s[0] = s[0] + h * sl->acc[0];
+        s[1] = s[1] + dt * sl->acc[0];
+        s[2] = s[2] + h * sl->acc[1];
+        s[3] = s[3] + dt * sl->acc[1];
+        s[4] = s[4] + h * sl->acc[2];
+        s[5] = s[5] + dt * sl->acc[2];
+    }
 }
 
 /* measurement of state m (0 position, 1 velocity) with variance r: the measured row and
  * column are scaled by r / S (exact, and positive for any S > r > 0), the other entries
  * lose Ph_i Ph_j / S */
-static void update_xy(msv_real *s, msv_real *P, unsigned m, msv_real z, msv_real r)
+static NAV_INLINE void update_xy(msv_real *s, msv_real *P, unsigned m, msv_real z, msv_real r)
 {
     if (m == 0u) {
         const msv_real pp = P[0], pv = P[1];
         const msv_real w = MSV_R(1) / (pp + r);
-        const msv_real nu = z - s[0];
+        const msv_real nu = (z - s[0]) * w;
         const msv_real f = r * w;
-        s[0] = s[0] + pp * w * nu;
-        s[1] = s[1] + pv * w * nu;
+        s[0] = s[0] + pp * nu;
+        s[1] = s[1] + pv * nu;
         P[2] = P[2] - pv * pv * w;
         P[1] = pv * f;
         P[0] = pp * f;
     } else {
         const msv_real pv = P[1], vv = P[2];
         const msv_real w = MSV_R(1) / (vv + r);
-        const msv_real nu = z - s[1];
+        const msv_real nu = (z - s[1]) * w;
         const msv_real f = r * w;
-        s[0] = s[0] + pv * w * nu;
-        s[1] = s[1] + vv * w * nu;
+        s[0] = s[0] + pv * nu;
+        s[1] = s[1] + vv * nu;
         P[0] = P[0] - pv * pv * w;
         P[1] = pv * f;
         P[2] = vv * f;
@@ -250,48 +286,52 @@ static void update_xy(msv_real *s, msv_real *P, unsigned m, msv_real z, msv_real
 }
 
 /* z axis: m = 0 position, 1 velocity, 2 depth sensor (position + bias) */
-static void update_z(msv_real *s, msv_real *P, unsigned m, msv_real z, msv_real r)
+static NAV_INLINE void update_z(msv_real *s, msv_real *P, unsigned m, msv_real z, msv_real r)
 {
     const msv_real pp = P[0], pv = P[1], vv = P[2], pb = P[3], vb = P[4], bb = P[5];
     msv_real w, nu, h0, h1, h2;
     if (m == 0u) {
-        const msv_real f = r / (pp + r);
         w = MSV_R(1) / (pp + r);
-        nu = z - s[0];
-        s[0] = s[0] + pp * w * nu;
-        s[1] = s[1] + pv * w * nu;
-        s[2] = s[2] + pb * w * nu;
-        P[2] = vv - pv * pv * w;
-        P[4] = vb - pv * pb * w;
-        P[5] = bb - pb * pb * w;
-        P[0] = pp * f;
-        P[1] = pv * f;
-        P[3] = pb * f;
+        {
+            const msv_real f = r * w;
+            nu = (z - s[0]) * w;
+            s[0] = s[0] + pp * nu;
+            s[1] = s[1] + pv * nu;
+            s[2] = s[2] + pb * nu;
+            P[2] = vv - pv * pv * w;
+            P[4] = vb - pv * pb * w;
+            P[5] = bb - pb * pb * w;
+            P[0] = pp * f;
+            P[1] = pv * f;
+            P[3] = pb * f;
+        }
         return;
     }
     if (m == 1u) {
-        const msv_real f = r / (vv + r);
         w = MSV_R(1) / (vv + r);
-        nu = z - s[1];
-        s[0] = s[0] + pv * w * nu;
-        s[1] = s[1] + vv * w * nu;
-        s[2] = s[2] + vb * w * nu;
-        P[0] = pp - pv * pv * w;
-        P[3] = pb - pv * vb * w;
-        P[5] = bb - vb * vb * w;
-        P[1] = pv * f;
-        P[2] = vv * f;
-        P[4] = vb * f;
+        {
+            const msv_real f = r * w;
+            nu = (z - s[1]) * w;
+            s[0] = s[0] + pv * nu;
+            s[1] = s[1] + vv * nu;
+            s[2] = s[2] + vb * nu;
+            P[0] = pp - pv * pv * w;
+            P[3] = pb - pv * vb * w;
+            P[5] = bb - vb * vb * w;
+            P[1] = pv * f;
+            P[2] = vv * f;
+            P[4] = vb * f;
+        }
         return;
     }
     h0 = pp + pb;
     h1 = pv + vb;
     h2 = pb + bb;
     w = MSV_R(1) / (h0 + h2 + r);
-    nu = z - (s[0] + s[2]);
-    s[0] = s[0] + h0 * w * nu;
-    s[1] = s[1] + h1 * w * nu;
-    s[2] = s[2] + h2 * w * nu;
+    nu = (z - (s[0] + s[2])) * w;
+    s[0] = s[0] + h0 * nu;
+    s[1] = s[1] + h1 * nu;
+    s[2] = s[2] + h2 * nu;
     P[0] = pp - h0 * h0 * w;
     P[1] = pv - h0 * h1 * w;
     P[2] = vv - h1 * h1 * w;
@@ -300,51 +340,54 @@ static void update_z(msv_real *s, msv_real *P, unsigned m, msv_real z, msv_real 
     P[5] = bb - h2 * h2 * w;
 }
 
-/* the records of one slot on axis a, in the fixed order: position reset, fix, depth,
- * velocity reset, DVL */
-static void apply_slot(const msv_nav_slot *sl, unsigned a, msv_real *s, msv_real *P)
+/* the records of one slot, in the fixed order per axis: position reset or fix, depth,
+ * velocity reset or DVL. Axes not running at this sample take them too (harmless: they
+ * are replaced when they start, and nothing reads them before). */
+static NAV_INLINE void apply_fix_xy(const msv_nav_slot *sl, unsigned a, msv_real *s,
+                                    msv_real *P)
+{
+    if (sl->flags & SL_FRST(a)) {
+        s[0] = sl->fix[a];
+        P[0] = sl->fix_var[a];
+        P[1] = MSV_R(0);
+    } else {
+        update_xy(s, P, 0u, sl->fix[a], sl->fix_var[a]);
+    }
+}
+
+static NAV_INLINE void apply_slot(const msv_nav_slot *sl, msv_real *s, msv_real *P)
 {
     const unsigned f = sl->flags;
-    if (a < 2u) {
-        if (f & SL_FIX(a)) {
-            if (f & SL_FRST(a)) {
-                s[0] = sl->fix[a];
-                P[0] = sl->fix_var[a];
-                P[1] = MSV_R(0);
-            } else {
-                update_xy(s, P, 0u, sl->fix[a], sl->fix_var[a]);
-            }
-        }
-        if (f & SL_DVL) {
-            if (f & SL_DRST) {
-                s[1] = sl->dvl[a];
-                P[2] = sl->dvl_var;
-                P[1] = MSV_R(0);
-            } else {
-                update_xy(s, P, 1u, sl->dvl[a], sl->dvl_var);
-            }
-        }
-        return;
+    if (f & SL_FIX(0u)) {
+        apply_fix_xy(sl, 0u, s, P);
+    }
+    if (f & SL_FIX(1u)) {
+        apply_fix_xy(sl, 1u, s + 2, P + 3);
     }
     if (f & SL_FIX(2u)) {
         if (f & SL_FRST(2u)) {
-            s[0] = sl->fix[2];
-            P[0] = sl->fix_var[2];
-            P[1] = P[3] = MSV_R(0);
+            s[4] = sl->fix[2];
+            P[ZPP] = sl->fix_var[2];
+            P[ZPV] = P[ZPB] = MSV_R(0);
         } else {
-            update_z(s, P, 0u, sl->fix[2], sl->fix_var[2]);
+            update_z(s + 4, P + 6, 0u, sl->fix[2], sl->fix_var[2]);
         }
     }
     if (f & SL_DEPTH) {
-        update_z(s, P, 2u, sl->depth, sl->depth_var);
+        update_z(s + 4, P + 6, 2u, sl->depth, sl->depth_var);
     }
     if (f & SL_DVL) {
         if (f & SL_DRST) {
-            s[1] = sl->dvl[2];
-            P[2] = sl->dvl_var;
-            P[1] = P[4] = MSV_R(0);
+            const msv_real r = sl->dvl_var;
+            s[1] = sl->dvl[0];
+            s[3] = sl->dvl[1];
+            s[5] = sl->dvl[2];
+            P[2] = P[5] = P[ZVV] = r;
+            P[1] = P[4] = P[ZPV] = P[ZVB] = MSV_R(0);
         } else {
-            update_z(s, P, 1u, sl->dvl[2], sl->dvl_var);
+            update_xy(s, P, 1u, sl->dvl[0], sl->dvl_var);
+            update_xy(s + 2, P + 3, 1u, sl->dvl[1], sl->dvl_var);
+            update_z(s + 4, P + 6, 1u, sl->dvl[2], sl->dvl_var);
         }
     }
 }
@@ -352,49 +395,59 @@ static void apply_slot(const msv_nav_slot *sl, unsigned a, msv_real *s, msv_real
 /* state / covariance offsets of axis a in x[7] and P[12] */
 static const unsigned xoff[3] = {0u, 2u, 4u};
 static const unsigned poff[3] = {0u, 3u, 6u};
-static const unsigned nxs[3] = {2u, 2u, 3u};
-static const unsigned nps[3] = {3u, 3u, 6u};
+
+static NAV_INLINE void load7_12(msv_real *s, msv_real *P, const msv_real *xs,
+                                const msv_real *Ps)
+{
+    s[0] = xs[0], s[1] = xs[1], s[2] = xs[2], s[3] = xs[3], s[4] = xs[4], s[5] = xs[5];
+    s[6] = xs[6];
+    P[0] = Ps[0], P[1] = Ps[1], P[2] = Ps[2], P[3] = Ps[3], P[4] = Ps[4], P[5] = Ps[5];
+    P[6] = Ps[6], P[7] = Ps[7], P[8] = Ps[8], P[9] = Ps[9], P[10] = Ps[10], P[11] = Ps[11];
+}
 
 /* The filter from sample j0 (its stored prior) to the current sample k: at each sample the
  * stored records are applied; between samples the prediction with the stored input, whose
- * result replaces the stored prior. The posterior at k becomes the estimate. */
-static void replay(msv_nav *nav, unsigned long j0)
+ * result replaces the stored prior (at an axis's initialisation sample the stored prior of
+ * that axis is taken instead). The posterior at k becomes the estimate. */
+static NAV_NOINLINE void replay(msv_nav *nav, unsigned long j0)
 {
     const unsigned long k = nav->k;
     msv_real s[7], P[12];
-    unsigned long start[3], i;
-    unsigned a;
-    for (a = 0; a < 3u; ++a) {
-        start[a] = nav->init_k[a] > j0 ? nav->init_k[a] : j0;
-    }
-    for (i = j0; i <= k; ++i) {
-        msv_nav_slot *sl = &nav->hist[i % NAV_H];
-        for (a = 0; a < 3u; ++a) {
-            msv_real *sa = s + xoff[a], *Pa = P + poff[a];
-            if (!(nav->init_mask & (1u << a)) || i < start[a]) {
-                continue;
-            }
-            if (i == start[a]) {
-                msv_copy(sa, sl->x + xoff[a], nxs[a]);
-                msv_copy(Pa, sl->P + poff[a], nps[a]);
-            } else {
-                if (a < 2u) {
-                    predict_xy(nav, sa, Pa, sl->acc[a]);
-                } else {
-                    predict_z(nav, sa, Pa, sl->acc[2]);
-                }
-                msv_copy(sl->x + xoff[a], sa, nxs[a]);
-                msv_copy(sl->P + poff[a], Pa, nps[a]);
-            }
-            apply_slot(sl, a, sa, Pa);
+    unsigned long i = j0;
+    const msv_nav_slot *sl = &nav->hist[j0 % NAV_H];
+    load7_12(s, P, sl->x, sl->P);
+    for (;;) {
+        msv_nav_slot *si;
+        unsigned f;
+        if (sl->flags & SL_REC) {
+            apply_slot(sl, s, P);
         }
-    }
-    for (a = 0; a < 3u; ++a) {
-        if (nav->init_mask & (1u << a)) {
-            msv_copy(nav->x + xoff[a], s + xoff[a], nxs[a]);
-            msv_copy(nav->P + poff[a], P + poff[a], nps[a]);
+        if (i == k) {
+            break;
         }
+        ++i;
+        si = &nav->hist[i % NAV_H];
+        predict_all(nav, s, P, si);
+        f = si->flags;
+        if (f & (SL_INIT(0u) | SL_INIT(1u) | SL_INIT(2u))) {
+            if (f & SL_INIT(0u)) {
+                s[0] = si->x[0], s[1] = si->x[1];
+                P[0] = si->P[0], P[1] = si->P[1], P[2] = si->P[2];
+            }
+            if (f & SL_INIT(1u)) {
+                s[2] = si->x[2], s[3] = si->x[3];
+                P[3] = si->P[3], P[4] = si->P[4], P[5] = si->P[5];
+            }
+            if (f & SL_INIT(2u)) {
+                s[4] = si->x[4], s[5] = si->x[5], s[6] = si->x[6];
+                P[6] = si->P[6], P[7] = si->P[7], P[8] = si->P[8];
+                P[9] = si->P[9], P[10] = si->P[10], P[11] = si->P[11];
+            }
+        }
+        load7_12(si->x, si->P, s, P);
+        sl = si;
     }
+    load7_12(nav->x, nav->P, s, P);
     if (j0 < k) {
         ++nav->replays;
         nav->replay_samples += k - j0;
@@ -402,12 +455,9 @@ static void replay(msv_nav *nav, unsigned long j0)
 }
 
 /* R = Rz(psi) Ry(theta) Rx(phi), row-major (body to NED) */
-static void rot(const msv_real att[3], msv_real R[9])
+static void rot(const msv_real sc[6], msv_real R[9])
 {
-    msv_real sph, cph, sth, cth, sps, cps;
-    msv_sincos(att[0], &sph, &cph);
-    msv_sincos(att[1], &sth, &cth);
-    msv_sincos(att[2], &sps, &cps);
+    const msv_real sph = sc[0], cph = sc[1], sth = sc[2], cth = sc[3], sps = sc[4], cps = sc[5];
     R[0] = cps * cth;
     R[1] = -sps * cph + cps * sth * sph;
     R[2] = sps * sph + cps * cph * sth;
@@ -479,6 +529,7 @@ static void init_axis(msv_nav *nav, unsigned a, unsigned long j, msv_real p, msv
         sl->P[ZVB] = MSV_R(0);
         sl->P[ZBB] = pbb;
     }
+    sl->flags |= SL_INIT(a);
     nav->init_k[a] = j;
     nav->init_mask |= 1u << a;
 }
@@ -527,7 +578,7 @@ static void do_dvl(msv_nav *nav, const msv_nav_meas *m, step_ctx *c)
         c->health |= MSV_NAV_H_INPUT | MSV_NAV_H_DVL_REJECTED;
         return;
     }
-    if ((nav->seen & HV_DVL) && memcmp(m->dvl, nav->last_dvl, sizeof(nav->last_dvl)) == 0) {
+    if ((nav->seen & HV_DVL) && same_bits(m->dvl, nav->last_dvl, 3u)) {
         ++nav->dvl_stale;
         c->health |= MSV_NAV_H_DVL_FROZEN;
         return;
@@ -550,7 +601,7 @@ static void do_dvl(msv_nav *nav, const msv_nav_meas *m, step_ctx *c)
     if (n == 0) {
         memcpy(R, nav->Rb, sizeof(R));
     } else {
-        rot(sl->att, R);
+        rot(sl->sc, R);
     }
     for (a = 0; a < 3u; ++a) {
         v[a] = R[3u * a] * m->dvl[0] + R[3u * a + 1u] * m->dvl[1] + R[3u * a + 2u] * m->dvl[2];
@@ -616,7 +667,7 @@ static void do_depth(msv_nav *nav, const msv_nav_meas *m, step_ctx *c)
         c->health |= MSV_NAV_H_INPUT;
         return;
     }
-    if ((nav->seen & HV_DEPTH) && memcmp(&m->depth, &nav->last_depth, sizeof(msv_real)) == 0) {
+    if ((nav->seen & HV_DEPTH) && same_bits(&m->depth, &nav->last_depth, 1u)) {
         ++nav->depth_stale;
         c->health |= MSV_NAV_H_DEPTH_FROZEN;
         return;
@@ -677,8 +728,7 @@ static void do_fix(msv_nav *nav, const msv_nav_meas *m, step_ctx *c)
     {
         unsigned same = (nav->seen & HV_FIX) && given == nav->last_fix_mask;
         for (a = 0; a < 3u && same; ++a) {
-            if ((given & (1u << a)) &&
-                memcmp(&m->fix[a], &nav->last_fix[a], sizeof(msv_real)) != 0) {
+            if ((given & (1u << a)) && !same_bits(&m->fix[a], &nav->last_fix[a], 1u)) {
                 same = 0u;
             }
         }
@@ -793,43 +843,51 @@ static void do_ahrs(msv_nav *nav, const msv_nav_meas *m, step_ctx *c)
         c->health |= MSV_NAV_H_INPUT;
         return;
     }
-    msv_copy(v, m->att, 3u);
-    msv_copy(v + 3, m->rates, 3u);
-    if ((nav->seen & HV_AHRS) && memcmp(v, nav->last_ahrs, sizeof(v)) == 0) {
+    v[0] = m->att[0], v[1] = m->att[1], v[2] = m->att[2];
+    v[3] = m->rates[0], v[4] = m->rates[1], v[5] = m->rates[2];
+    if ((nav->seen & HV_AHRS) && same_bits(v, nav->last_ahrs, 6u)) {
         ++nav->ahrs_stale;
         c->health |= MSV_NAV_H_AHRS_FROZEN;
         return;
     }
-    memcpy(nav->last_ahrs, v, sizeof(v));
+    msv_copy6(nav->last_ahrs, v);
     nav->seen |= HV_AHRS;
     msv_copy(nav->att, m->att, 3u);
     msv_copy(nav->rates, m->rates, 3u);
     nav->ahrs_age = m->ahrs_age;
     nav->have |= HV_AHRS;
-    rot(nav->att, nav->Rb);
+    msv_sincos(nav->att[0], &nav->sc[0], &nav->sc[1]);
+    msv_sincos(nav->att[1], &nav->sc[2], &nav->sc[3]);
+    msv_sincos(nav->att[2], &nav->sc[4], &nav->sc[5]);
+    rot(nav->sc, nav->Rb);
 }
 
-/* a corrupted object: non-finite state or a variance <= 0 on a running axis */
+/* a corrupted object: non-finite state or a variance <= 0 on a running axis. x * 0 is 0
+ * for every finite x and NaN for NaN and the infinities: one sum tells them all apart
+ * without an overflow (a sum of the values themselves could overflow) */
 static msv_status check_state(const msv_nav *nav)
 {
-    unsigned a;
-    if (nav->init_mask > 7u) {
+    const msv_real *x = nav->x, *P = nav->P;
+    const unsigned im = nav->init_mask;
+    msv_real z = MSV_R(0);
+    unsigned i;
+    if (im > 7u) {
         return MSV_E_PARAM;
     }
-    for (a = 0; a < 3u; ++a) {
-        if (nav->init_mask & (1u << a)) {
-            const msv_real *P = nav->P + poff[a];
-            if (!msv_all_finite(nav->x + xoff[a], nxs[a]) || !msv_all_finite(P, nps[a])) {
-                return MSV_E_NONFINITE;
-            }
-            if (!(P[0] > MSV_R(0)) || !(P[2] > MSV_R(0)) || (a == 2u && P[5] < MSV_R(0))) {
-                return MSV_E_NOT_SPD;
-            }
-        }
+    for (i = 0; i < 7u; ++i) {
+        z += x[i] * MSV_R(0);
     }
-    if (!MSV_ISFINITE(nav->fix_since) || !MSV_ISFINITE(nav->dvl_since) ||
-        !MSV_ISFINITE(nav->depth_since) || !MSV_ISFINITE(nav->ahrs_age)) {
+    for (i = 0; i < 12u; ++i) {
+        z += P[i] * MSV_R(0);
+    }
+    z += (nav->fix_since + nav->dvl_since + nav->depth_since + nav->ahrs_age) * MSV_R(0);
+    if (z != MSV_R(0)) {
         return MSV_E_NONFINITE;
+    }
+    if (((im & 1u) && !(P[0] > MSV_R(0) && P[2] > MSV_R(0))) ||
+        ((im & 2u) && !(P[3] > MSV_R(0) && P[5] > MSV_R(0))) ||
+        ((im & 4u) && !(P[ZPP] > MSV_R(0) && P[ZVV] > MSV_R(0) && P[ZBB] >= MSV_R(0)))) {
+        return MSV_E_NOT_SPD;
     }
     return MSV_OK;
 }
@@ -879,39 +937,34 @@ msv_status msv_nav_step(msv_nav *nav, const msv_nav_meas *m, msv_nav_out *out)
     /* attitude held at this sample (the step's own AHRS sample included) */
     do_ahrs(nav, m, &c);
     ahrs_stale = !(nav->have & HV_AHRS) || nav->ahrs_age > nav->cfg.ahrs_timeout;
-    msv_copy(sl->att, nav->att, 3u);
+    msv_copy6(sl->sc, nav->sc);
     if (!ahrs_stale) {
         sl->flags |= SL_AHRS;
     }
     /* the input of the interval ending here */
-    sl->acc[0] = sl->acc[1] = sl->acc[2] = MSV_R(0);
     if (m->accel_valid) {
         if (in_range(m->accel, 3u, MSV_R(MSV_NAV_MAX_ACC))) {
             msv_copy(sl->acc, m->accel, 3u);
+            sl->flags |= SL_ACC;
         } else {
             ++nav->accel_rejected;
             c.health |= MSV_NAV_H_INPUT;
         }
     }
-    /* the prior at k of every running axis */
-    for (a = 0; a < 3u; ++a) {
-        if (nav->init_mask & (1u << a)) {
-            msv_real *sa = sl->x + xoff[a], *Pa = sl->P + poff[a];
-            msv_copy(sa, nav->x + xoff[a], nxs[a]);
-            msv_copy(Pa, nav->P + poff[a], nps[a]);
-            if (a < 2u) {
-                predict_xy(nav, sa, Pa, sl->acc[a]);
-            } else {
-                predict_z(nav, sa, Pa, sl->acc[2]);
-            }
-        }
+    if (!(sl->flags & SL_ACC)) {
+        sl->acc[0] = sl->acc[1] = sl->acc[2] = MSV_R(0);
+    }
+    /* the prior at k (all three axes; one not running is replaced when it starts) */
+    {
+        msv_real s[7], P[12];
+        load7_12(s, P, nav->x, nav->P);
+        predict_all(nav, s, P, sl);
+        load7_12(sl->x, sl->P, s, P);
     }
     do_dvl(nav, m, &c);
     do_depth(nav, m, &c);
     do_fix(nav, m, &c);
-    if (nav->init_mask != 0u) {
-        replay(nav, c.jmin);
-    }
+    replay(nav, c.jmin);
     nav->k = k + 1u;
 
     /* the output */

@@ -18,30 +18,51 @@ static msv_nav nav;
 static uint32_t ticks[N];
 static unsigned char had_fix[N];
 
+/* the truth: NED velocity (0.47 + 0.009 cos 3t, 0.15 + 0.01 cos 5t, 0.05), a slowly turning
+ * and rocking attitude; measurements of it with a few centimetres to decimetres of
+ * deterministic "noise" */
+static void pos_at(double t, double p[3])
+{
+    p[0] = 0.47 * t + 0.003 * sin(3.0 * t);
+    p[1] = 0.15 * t + 0.002 * sin(5.0 * t);
+    p[2] = 100.0 + 0.05 * t;
+}
+
 static void meas_at(unsigned k, unsigned lag, msv_nav_meas *m)
 {
     const double t = 0.05 * k, tv = 0.05 * (double)(k - lag);
-    const double psi = 0.3 + 0.02 * t, u = 0.5;
+    const double phi = 0.01 * sin(t), th = 0.02 * cos(t), psi = 0.3 + 0.02 * t;
+    const double vn[3] = {0.47 + 0.009 * cos(3.0 * t), 0.15 + 0.01 * cos(5.0 * t), 0.05};
+    const double sph = sin(phi), cph = cos(phi), sth = sin(th), cth = cos(th);
+    const double sps = sin(psi), cps = cos(psi);
+    const double R[3][3] = {{cps * cth, -sps * cph + cps * sth * sph, sps * sph + cps * cph * sth},
+                            {sps * cth, cps * cph + sph * sth * sps, -cps * sph + sth * sps * cph},
+                            {-sth, cth * sph, cth * cph}};
+    double p[3];
+    unsigned i;
     memset(m, 0, sizeof(*m));
     m->ahrs_valid = 1;
-    m->att[0] = (float)(0.01 * sin(t));
-    m->att[1] = (float)(0.02 * cos(t));
+    m->att[0] = (float)phi;
+    m->att[1] = (float)th;
     m->att[2] = (float)psi;
     m->rates[2] = 0.02f;
     m->depth_valid = 1;
-    m->depth = (float)(100.0 + 0.05 * t + 0.01 * sin(7.0 * t));
+    pos_at(t, p);
+    m->depth = (float)(p[2] + 0.01 * sin(7.0 * t));
     if (k % 4u == 0u) {
         m->dvl_valid = 1;
-        m->dvl[0] = (float)(u + 0.003 * sin(3.0 * t));
-        m->dvl[1] = (float)(0.002 * cos(5.0 * t));
-        m->dvl[2] = 0.05f;
+        for (i = 0; i < 3; ++i) {
+            m->dvl[i] = (float)(R[0][i] * vn[0] + R[1][i] * vn[1] + R[2][i] * vn[2] +
+                                0.003 * sin(11.0 * t + i));
+        }
         m->dvl_age = 0.1f;
     }
     if (k >= lag && (k - lag) % 20u == 0u) {
+        pos_at(tv, p);
         m->fix_valid = 7;
-        m->fix[0] = (float)(u * 0.05 * (double)(k - lag) * cos(0.3) + 0.3 * sin(tv));
-        m->fix[1] = (float)(u * 0.05 * (double)(k - lag) * sin(0.3) + 0.3 * cos(tv));
-        m->fix[2] = (float)(100.0 + 0.05 * tv);
+        for (i = 0; i < 3; ++i) {
+            m->fix[i] = (float)(p[i] + 0.3 * sin(17.0 * tv + 2.0 * i));
+        }
         m->fix_range = 200.0f;
         m->fix_age = (float)(0.05 * lag);
     }
@@ -89,6 +110,26 @@ static void run(unsigned lag)
         ticks[k] = (t0 - t1) & SYST_MASK;
         had_fix[k] = m.fix_valid != 0;
     }
+    {
+        uint32_t fx[N], dv[N];
+        unsigned nf = 0, nd = 0;
+        char line2[200], *p = line2;
+        for (k = 100u; k < N; ++k) {
+            if (had_fix[k]) fx[nf++] = ticks[k];
+            else if (k % 4u == 0u) dv[nd++] = ticks[k];
+        }
+        for (i = 1; i < nf; ++i) { uint32_t v = fx[i]; for (j = i; j > 0 && fx[j-1] > v; --j) fx[j] = fx[j-1]; fx[j] = v; }
+        for (i = 1; i < nd; ++i) { uint32_t v = dv[i]; for (j = i; j > 0 && dv[j-1] > v; --j) dv[j] = dv[j-1]; dv[j] = v; }
+        p = put_s(p, "  fix steps: min ");
+        p = put_u(p, (unsigned long)fx[0] * 40ul);
+        p = put_s(p, " median ");
+        p = put_u(p, (unsigned long)fx[nf / 2u] * 40ul);
+        p = put_s(p, "; DVL steps (no fix): median ");
+        p = put_u(p, (unsigned long)dv[nd / 2u] * 40ul);
+        p = put_s(p, "\n");
+        *p = 0;
+        sh_write0(line2);
+    }
     for (k = 100u; k < N; ++k) {
         sorted[k - 100u] = ticks[k];
         if (ticks[k] > worst) worst = ticks[k];
@@ -131,6 +172,9 @@ int main(void)
     SYST_RVR = SYST_MASK;
     SYST_CVR = 0u;
     SYST_CSR = 5u;
+    run(0u);
+    run(1u);
+    run(10u);
     run(20u);
     run(31u);
     sh_exit(0u);

@@ -132,7 +132,8 @@ typedef struct msv_nav_slot {
     msv_real x[7];            /* prior state */
     msv_real P[12];           /* prior covariance, packed per axis */
     msv_real acc[3];          /* acceleration input of the interval ending here */
-    msv_real att[3];          /* attitude held at this sample (for delayed DVL samples) */
+    msv_real sc[6];           /* sin, cos of phi, theta, psi held at this sample (delayed
+                               * DVL samples are rotated with them) */
     msv_real fix[3], fix_var[3];  /* fix record: position (or reset value) and variance */
     msv_real dvl[3], dvl_var;     /* DVL record: NED velocity and its variance */
     msv_real depth, depth_var;    /* depth record */
@@ -156,6 +157,7 @@ typedef struct msv_nav {
     /* AHRS held */
     msv_real att[3], rates[3];
     msv_real ahrs_age;               /* age of the held sample, s */
+    msv_real sc[6];                  /* sin, cos of the held phi, theta, psi */
     msv_real Rb[9];                  /* R(att) row-major, of the held attitude */
     /* time since the newest fused sample's validity, s */
     msv_real fix_since, dvl_since, depth_since;
