@@ -69,7 +69,20 @@ static int same_bits(const msv_real *a, const msv_real *b, unsigned n)
             return 0;
         }
     }
-    return memcmp(a, b, n * sizeof(msv_real)) == 0;
+    {
+        /* equal as numbers: compare the bytes (+0 and -0, the one pair of finite values
+         * equal as numbers but not bit for bit; no memcmp, the library's outside symbols
+         * are libm, memcpy and memset) */
+        const unsigned char *x = (const unsigned char *)a, *y = (const unsigned char *)b;
+        const size_t nb = (size_t)n * sizeof(msv_real);
+        size_t i2;
+        for (i2 = 0; i2 < nb; ++i2) {
+            if (x[i2] != y[i2]) {
+                return 0;
+            }
+        }
+    }
+    return 1;
 }
 
 static int age_ok(msv_real age)
