@@ -250,17 +250,35 @@ static NAV_INLINE void predict_axis(msv_real *sa, msv_real *Pa, msv_real dt, msv
     Pa[2] = vv + qvv;
 }
 
-static NAV_INLINE void predict_all(const msv_nav *nav, msv_real *s, msv_real *P,
+/* the constants of the prediction, copied out of the object: the replay's stores into the
+ * history could alias the object's own numbers, so the compiler would reload them */
+typedef struct nav_q {
+    msv_real dt, qpp, qpv, qvv, qbb, dt2h;
+} nav_q;
+
+static NAV_INLINE nav_q nav_consts(const msv_nav *nav)
+{
+    nav_q c;
+    c.dt = nav->cfg.dt;
+    c.qpp = nav->q_pp;
+    c.qpv = nav->q_pv;
+    c.qvv = nav->q_vv;
+    c.qbb = nav->q_bb;
+    c.dt2h = nav->dt2h;
+    return c;
+}
+
+static NAV_INLINE void predict_all(const nav_q *c, msv_real *s, msv_real *P,
                                    const msv_nav_slot *sl)
 {
-    const msv_real dt = nav->cfg.dt, qpp = nav->q_pp, qpv = nav->q_pv, qvv = nav->q_vv;
+    const msv_real dt = c->dt, qpp = c->qpp, qpv = c->qpv, qvv = c->qvv;
     predict_axis(s, P, dt, qpp, qpv, qvv);
     predict_axis(s + 2, P + 3, dt, qpp, qpv, qvv);
     predict_axis(s + 4, P + 6, dt, qpp, qpv, qvv);
     P[ZPB] = P[ZPB] + dt * P[ZVB];
-    P[ZBB] = P[ZBB] + nav->q_bb;
+    P[ZBB] = P[ZBB] + c->qbb;
     if (sl->flags & SL_ACC) {
-        const msv_real h = nav->dt2h;
+        const msv_real h = c->dt2h;
         s[0] = s[0] + h * sl->acc[0];
         s[1] = s[1] + dt * sl->acc[0];
         s[2] = s[2] + h * sl->acc[1];
@@ -425,6 +443,7 @@ static NAV_INLINE void load7_12(msv_real *s, msv_real *P, const msv_real *xs,
 static NAV_NOINLINE void replay(msv_nav *nav, unsigned long j0)
 {
     const unsigned long k = nav->k;
+    const nav_q cq = nav_consts(nav);
     msv_real s[7], P[12];
     unsigned long i = j0;
     const msv_nav_slot *sl = &nav->hist[j0 % NAV_H];
@@ -440,7 +459,7 @@ static NAV_NOINLINE void replay(msv_nav *nav, unsigned long j0)
         }
         ++i;
         si = &nav->hist[i % NAV_H];
-        predict_all(nav, s, P, si);
+        predict_all(&cq, s, P, si);
         f = si->flags;
         if (f & (SL_INIT(0u) | SL_INIT(1u) | SL_INIT(2u))) {
             if (f & SL_INIT(0u)) {
@@ -970,8 +989,9 @@ msv_status msv_nav_step(msv_nav *nav, const msv_nav_meas *m, msv_nav_out *out)
     /* the prior at k (all three axes; one not running is replaced when it starts) */
     {
         msv_real s[7], P[12];
+        const nav_q cq = nav_consts(nav);
         load7_12(s, P, nav->x, nav->P);
-        predict_all(nav, s, P, sl);
+        predict_all(&cq, s, P, sl);
         load7_12(sl->x, sl->P, s, P);
     }
     do_dvl(nav, m, &c);
