@@ -144,7 +144,8 @@ def test_dead_reckoning_degrades_then_recovers() -> None:
     degraded = r.nav_mode == 1
     assert degraded.any() and np.all(r.status == 0)
     # the mode follows the documented rule, sample by sample
-    assert np.array_equal(degraded, (sigma_h > cfg["degraded_std"]) & (sigma_h <= cfg["invalid_std"]))
+    rule = (sigma_h > cfg["degraded_std"]) & (sigma_h <= cfg["invalid_std"])
+    assert np.array_equal(degraded, rule)
     w = (r.t_steps >= 200.0) & (r.t_steps < 260.0)
     err = np.abs(r.eta_meas[w, :3] - r.eta[:-1][w, :3])
     assert np.all(np.mean(err <= 2.0 * r.nav_pos_std[w], axis=0) >= 0.95)
@@ -162,7 +163,7 @@ def test_navigator_binding_contract() -> None:
     assert d["dt"] == 0.05 and d["invalid_std"] > d["degraded_std"] > 0.0
     with pytest.raises(ValueError, match="unknown navigator setting"):
         Navigator(gatee=3.0)
-    with pytest.raises(ControllerError, match="MSV_E_PARAM|MSV_E_NONFINITE"):
+    with pytest.raises(ControllerError, match=r"MSV_E_PARAM|MSV_E_NONFINITE"):
         Navigator(gate=-1.0)
     nav = Navigator()
     ctrl = msvctl.Controller("jiaolong")
@@ -172,7 +173,7 @@ def test_navigator_binding_contract() -> None:
     assert np.all(exc.value.output.thrust == 0.0)  # type: ignore[attr-defined]
     assert "no_init" in exc.value.nav_output.flags  # type: ignore[attr-defined]
     good = {**ahrs, "fix_valid": 7, "fix": [1.0, 2.0, 3.0], "depth_valid": 1, "depth": 3.0}
-    out, nout = ctrl.step_nav(nav, good, Z6, Z6, Z6)
+    _, nout = ctrl.step_nav(nav, good, Z6, Z6, Z6)
     assert nout.mode_name == "ok" and np.allclose(nout.eta[:3], [1.0, 2.0, 3.0], atol=0.5)
     bad = {**good, "fix": [math.nan, 2.0, 3.0], "dvl_valid": 1, "dvl": [math.inf, 0, 0]}
     nout = nav.step(bad)

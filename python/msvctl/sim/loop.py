@@ -605,10 +605,13 @@ def _nav_step(run: _Run, k: int, nav: Navigator, stream: NavSensorStream | None,
     run.nav_accel = None
     out, nout = run.ctrl.step_nav(nav, rec, *ref)
     _nav_log(run, k, nout)
-    # the law's commanded NED acceleration of the position over the next interval
+    # the aid of the next interval: the MPC law's commanded NED acceleration of the
+    # position, eta_ddot_r - k0 e - k1 e_dot on the estimate (law (13); for DOB-SMC the
+    # same form, an approximation of its own law)
     k0, k1 = run.ctrl.gains
-    R = J(nout.eta)[:3, :3]
-    run.nav_accel = ref[2][:3] - k0 * (nout.eta[:3] - ref[0][:3]) - k1 * (R @ nout.nu[:3] - ref[1][:3])
+    e = nout.eta[:3] - ref[0][:3]
+    e_dot = J(nout.eta)[:3, :3] @ nout.nu[:3] - ref[1][:3]
+    run.nav_accel = ref[2][:3] - k0 * e - k1 * e_dot
     return out
 
 
