@@ -200,3 +200,29 @@ def test_navigator_table_is_validated() -> None:
         scenario_replace(base, sensors={"seed": 1})
     with pytest.raises(ValueError, match="navigator"):
         msvctl.simulate(base, "dob-mpc", engine="c")
+
+
+def test_tuning_from_a_sensor_suite() -> None:
+    """msvctl tune: from usbl_dvl_ahrs, the navigator's settings (the suite's figures), a
+    controller setting whose closed-loop check meets real_sensors' aims, and predictions of
+    the position RMS and the thrust rate within 40 % of that run's; the shipped
+    real_sensors scenario has the chosen setting."""
+    from msvctl.studies.tuning import tune
+
+    res = tune("usbl_dvl_ahrs")
+    assert res.navigator["fix_std"] == [0.3, 0.3, 0.3] and res.navigator["dvl_std"] == 0.002
+    ch = res.check
+    assert ch is not None and ch["saturation"] < 0.05 and ch["error_steps"] == 0
+    assert ch["pos_rms"] <= 0.10
+    assert abs(res.choice["pos"] - ch["pos_rms"]) <= 0.4 * ch["pos_rms"]
+    assert abs(res.choice["rate"] - ch["thrust_rate"]) <= 0.4 * ch["thrust_rate"]
+    cs = msvctl.load_scenario("real_sensors").controller
+    keys = res.choice["keys"]
+    assert (cs.observer_bandwidth[0], cs.observer_order, cs.velocity_filter_bandwidth[0]) == (
+        keys["controller__observer_bandwidth"], keys["controller__observer_order"],
+        keys["controller__velocity_filter_bandwidth"])
+    with pytest.raises(ConfigError, match=r"usbl\.latency"):
+        from msvctl.scenario.nav_sensors import parse_nav_sensors
+        from msvctl.scenario.navigation import check_latencies
+
+        check_latencies(parse_nav_sensors({"usbl": {"latency": 2.0}}), 0.05)

@@ -168,6 +168,26 @@ def build_parser() -> argparse.ArgumentParser:
 
     _add_bench_parser(sub)
 
+    tune = sub.add_parser(
+        "tune",
+        help="navigator and controller settings for a navigation sensor suite",
+        description=(
+            "From a sensor suite (python/msvctl/sensor_suites/<SUITE>.toml or a suite file): "
+            "the navigator's settings, the estimate's noise, every candidate controller "
+            "setting through the linear noise model (predicted position RMS, thrust rate "
+            "and thrust noise), and closed-loop checks of the best predicted on SCENARIO "
+            "until one saturates under 5 %% of the time (docs/navigation.md, 'Tuning from a "
+            "sensor suite')."
+        ),
+    )
+    tune.add_argument("suite", metavar="SUITE", help="bundled suite name or suite TOML file")
+    tune.add_argument("--scenario", default="real_sensors", metavar="SCENARIO",
+                      help="scenario of the checks (default: %(default)s)")
+    tune.add_argument("--no-check", action="store_true",
+                      help="the prediction only, no closed-loop run")
+    tune.add_argument("--json", default=None, type=Path, metavar="FILE",
+                      help="also write the result as JSON to FILE")
+
     lst = sub.add_parser(
         "list",
         help="list bundled vehicles, scenarios and controllers",
@@ -220,6 +240,21 @@ def _add_bench_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) 
                        help="also write the figures as JSON to FILE and the markdown beside "
                             "it (FILE with .md; '-': JSON on stdout only)")
     bench.add_argument("--quiet", action="store_true", help="no progress line on stderr")
+
+
+def _cmd_tune(args: argparse.Namespace, out: TextIO) -> int:
+    import json
+
+    from msvctl.studies.tuning import tune
+
+    res = tune(args.suite, args.scenario, check=not args.no_check)
+    out.write(res.markdown())
+    if args.json is not None:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(res.as_dict(), indent=1, default=float) + "\n",
+                             encoding="utf-8")  # fmt: skip
+        out.write(f"\nJSON: {args.json}\n")
+    return 0
 
 
 def _cmd_bench(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
@@ -621,6 +656,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _cmd_plot(args, out)
         if args.command == "bench":
             return _cmd_bench(args, out, err)
+        if args.command == "tune":
+            return _cmd_tune(args, out)
         return _cmd_run(args, out, err)
     except (MsvError, OSError) as exc:
         err.write(f"{_PROG}: error: {_error_text(exc)}\n")

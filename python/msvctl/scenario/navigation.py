@@ -127,7 +127,28 @@ def parse_navigator(table: Any, sensors: NavSensors | None, dt: float) -> Naviga
     out = NavigatorSettings(explicit=explicit, from_sensors=from_sensors, aid=aid,
                             pre_roll=pre_roll)  # fmt: skip
     _check(out.config(sensors), dt)
+    check_latencies(sensors, dt)
     return out
+
+
+def history_span(dt: float) -> float:
+    """The oldest age the navigator fuses, s: (MSV_NAV_HISTORY - 1) dt."""
+    return (int(backend("double").lib.MSV_NAV_HISTORY) - 1) * dt
+
+
+def check_latencies(sensors: NavSensors, dt: float) -> None:
+    """Refuse a sensor whose measurements arrive older than the navigator's history (it
+    would drop every one as too old), naming the field."""
+    span = history_span(dt)
+    for kind in ("usbl", "dvl", "depth", "ahrs"):
+        spec = getattr(sensors, kind)
+        # the age at arrival is the latency rounded up to the control grid
+        if spec is not None and math.ceil(spec.latency / dt - 1e-9) * dt > span + 1e-12:
+            raise ConfigError(
+                f"nav_sensors.{kind}.latency",
+                f"{spec.latency} s is beyond the navigator's history, {span:g} s "
+                "(MSV_NAV_HISTORY - 1 samples at this dt): every measurement would be "
+                "dropped as too old")  # fmt: skip
 
 
 def _check(settings: Mapping[str, Any], dt: float) -> None:
