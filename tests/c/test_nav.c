@@ -60,6 +60,74 @@ static void truth_meas(const truth *t, unsigned long k, unsigned fix_every, msv_
     }
 }
 
+static void nav_cfg(msv_nav_config *c);
+
+/* as truth_meas, with the DVL dvl_lag samples late and the fixes fix_lag samples late (each
+ * with its age), the AHRS and the depth on time */
+static void truth_meas_late(const truth *t, unsigned long k, unsigned fix_every,
+                            unsigned dvl_lag, unsigned fix_lag, msv_nav_meas *m)
+{
+    msv_nav_meas d, f;
+    truth_meas(t, k, 0u, m);
+    m->dvl_valid = 0;
+    if (k >= dvl_lag) {
+        truth_meas(t, k - dvl_lag, 0u, &d);
+        m->dvl_valid = 1;
+        memcpy(m->dvl, d.dvl, sizeof m->dvl);
+        m->dvl_age = R((double)dvl_lag * DT);
+    }
+    if (k >= fix_lag && (k - fix_lag) % fix_every == 0u) {
+        truth_meas(t, k - fix_lag, 1u, &f);
+        m->fix_valid = f.fix_valid;
+        memcpy(m->fix, f.fix, sizeof m->fix);
+        m->fix_range = f.fix_range;
+        m->fix_age = R((double)fix_lag * DT);
+    }
+}
+
+/* Noise-free data with the DVL 2 samples late (rotated with the attitude of its own sample,
+ * while the vehicle turns) and the fixes 20 samples late: the truth to rounding, the same
+ * bound as on time (test_noise_free). */
+static void test_noise_free_late(void)
+{
+    truth t = {{12.0, -7.0, 30.0}, {0.6, -0.35, 0.12}, {0.05, -0.08, 0.3}, {0.01, -0.004, 0.05}};
+    msv_nav_config c;
+    msv_nav nav;
+    msv_nav_meas m;
+    msv_nav_out o;
+    unsigned long k;
+    unsigned i;
+    double worst_p = 0.0, worst_v = 0.0;
+    const double vmax = 0.7;
+    nav_cfg(&c);
+    CHECK_STATUS(msv_nav_init(&nav, &c), MSV_OK);
+    for (k = 0; k < 2000u; ++k) {
+        double p[3], att[3];
+        truth_meas_late(&t, k, 20u, 2u, 20u, &m);
+        /* z starts with the first depth: not before the first DVL sample has arrived, so
+         * that its velocity starts at the truth too */
+        m.depth_valid = (unsigned char)(k >= 2u);
+        CHECK_STATUS(msv_nav_step(&nav, &m, &o), MSV_OK);
+        if (k < 40u) {
+            continue; /* x and y start with the first fix, at sample 0, known at 20 */
+        }
+        truth_at(&t, (double)k * DT, p, att);
+        for (i = 0; i < 3; ++i) {
+            const double ep = fabs((double)o.eta[i] - p[i]) / (fabs(p[i]) + vmax);
+            const double ev = fabs((double)nav.x[2u * i + 1u] - t.v[i]) / vmax;
+            worst_p = ep > worst_p ? ep : worst_p;
+            worst_v = ev > worst_v ? ev : worst_v;
+        }
+        CHECK(o.mode == MSV_NAV_MODE_OK);
+    }
+    CHECK(worst_p <= (64.0 + 8.0 * 2000.0 * DT) * TEST_EPS);
+    CHECK(worst_v <= 64.0 * TEST_EPS);
+    printf("noise-free, DVL 2 and fixes 20 samples late: worst position error %.2f eps "
+           "(|p| + |v|), velocity %.2f eps |v|\n", worst_p / TEST_EPS, worst_v / TEST_EPS);
+    CHECK(nav.fix_fused == 99u && nav.fix_rejected == 0u && nav.dvl_rejected == 0u);
+    CHECK(nav.fix_too_old == 0u && nav.replays >= 1998u);
+}
+
 static void test_config(void)
 {
     msv_nav_config c, d;
@@ -444,6 +512,29 @@ static void test_gating(void)
     CHECK(rejected_bits == c.gate_reset - 1u); /* the outlier above was the first */
     CHECK(nav.fix_rejected == c.gate_reset);
     CHECK_NEAR(o.eta[1], (double)t.p0[1] + t.v[1] * (double)(k - 1u) * DT, 1e-3);
+    /* the DVL: a velocity 0.5 m/s off in surge is rejected gate_reset times, then forced in
+     * with the velocity covariance reset to the DVL's */
+    {
+        unsigned n, dvl_rej = 0u, reset_at = 0u;
+        const unsigned long rej0 = nav.dvl_rejected;
+        for (n = 0; n < 20u; ++n, ++k) {
+            truth_meas(&t, k, 0u, &m);
+            m.dvl[0] = R((double)m.dvl[0] + 0.5);
+            CHECK_STATUS(msv_nav_step(&nav, &m, &o), MSV_OK);
+            if (o.health & MSV_NAV_H_DVL_REJECTED) {
+                ++dvl_rej;
+            }
+            if ((o.health & MSV_NAV_H_DVL_RESET) && reset_at == 0u) {
+                const double s = 0.01 + 0.005 * sqrt((double)m.dvl[0] * (double)m.dvl[0] +
+                                                     (double)m.dvl[1] * (double)m.dvl[1] +
+                                                     (double)m.dvl[2] * (double)m.dvl[2]);
+                reset_at = n + 1u;
+                CHECK_NEAR(o.vel_std[1], s, 1e-5 * s + 4.0 * TEST_EPS);
+            }
+        }
+        CHECK(dvl_rej == c.gate_reset && reset_at == c.gate_reset + 1u);
+        CHECK(nav.dvl_forced == 1u && nav.dvl_rejected == rej0 + c.gate_reset);
+    }
 }
 
 /* a sample-and-hold driver: the repeats are stale, counted, not fused */
@@ -730,6 +821,7 @@ int main(void)
            (unsigned)sizeof(msv_nav_slot));
     test_config();
     test_noise_free();
+    test_noise_free_late();
     test_delayed_fix();
     test_random_runs();
     test_gating();
