@@ -815,6 +815,112 @@ static void test_depth_bias(void)
     CHECK_NEAR(o.eta[2], 100.0 + 0.05 * (double)(k - 1u) * DT, 0.05);
 }
 
+/* the less common paths: a velocity prior older than dvl_timeout, z started by a fix, a
+ * depth before z started, a rejected fix that started an axis, an initialisation passed
+ * by a later replay, +0 / -0, a corrupted axis mask, a config whose squares overflow */
+static void test_rare_paths(void)
+{
+    truth t = {{1.0, 2.0, 10.0}, {0.2, 0.1, 0.02}, {0.01, 0.02, 0.5}, {0.001, -0.002, 0.01}};
+    msv_nav_config c;
+    msv_nav nav;
+    msv_nav_meas m;
+    msv_nav_out o;
+    unsigned long k;
+    nav_cfg(&c);
+    c.dvl_timeout = R(0.5);
+    c.init_pos_std = R(3);
+    CHECK_STATUS(msv_nav_init(&nav, &c), MSV_OK);
+    /* a DVL at sample 0 only; the first fix (x, y only) at sample 20: its DVL is 1 s old,
+     * beyond dvl_timeout, so the velocity starts at 0 */
+    for (k = 0; k < 21u; ++k) {
+        truth_meas(&t, k, 0u, &m);
+        m.depth_valid = 0;
+        m.dvl_valid = (unsigned char)(k == 0u);
+        if (k == 20u) {
+            truth_meas(&t, k, 1u, &m);
+            m.depth_valid = 0;
+            m.dvl_valid = 0;
+            m.fix_valid = 3;
+        }
+        CHECK_STATUS(msv_nav_step(&nav, &m, &o), MSV_OK);
+    }
+    CHECK(nav.init_mask == 3u && nav.x[1] == R(0) && nav.x[3] == R(0));
+    CHECK_NEAR(o.pos_std[0], 3.0, 1e-5); /* init_pos_std */
+    /* a fix giving z starts z (no depth yet); a depth from before that is too old for z;
+     * the fix's x is a 20 m outlier: the fix is rejected, yet z started */
+    truth_meas(&t, k, 1u, &m);
+    m.depth_valid = 0;
+    m.fix[0] = R((double)m.fix[0] + 20.0);
+    CHECK_STATUS(msv_nav_step(&nav, &m, &o), MSV_OK);
+    ++k;
+    CHECK(nav.init_mask == 7u && nav.init_k[2] == k - 1u);
+    CHECK(nav.fix_rejected == 1u && nav.fix_fused == 2u && (o.health & MSV_NAV_H_FIX_REJECTED));
+    CHECK_NEAR(o.pos_std[2], 3.0, 1e-5);
+    truth_meas(&t, k, 0u, &m);
+    m.depth_age = R(6.0 * DT);
+    CHECK_STATUS(msv_nav_step(&nav, &m, &o), MSV_OK);
+    ++k;
+    CHECK(nav.depth_too_old == 1u && (o.health & MSV_NAV_H_TOO_OLD));
+    /* +0 and -0: equal numbers, not the same bits: not a repeat */
+    truth_meas(&t, k, 0u, &m);
+    m.dvl[0] = R(0.0);
+    CHECK_STATUS(msv_nav_step(&nav, &m, &o), MSV_OK);
+    ++k;
+    m.dvl[0] = R(-0.0);
+    m.att[2] = R((double)m.att[2] + 1e-3);
+    CHECK_STATUS(msv_nav_step(&nav, &m, &o), MSV_OK);
+    ++k;
+    CHECK(!(o.health & MSV_NAV_H_DVL_FROZEN));
+    /* a replay that passes an initialisation: x and y start 5 samples late at sample j,
+     * then a depth from before j arrives; the result is the one with that depth on time */
+    {
+        msv_nav a, b;
+        msv_nav_meas ma, mb;
+        unsigned long i;
+        unsigned pass = 1u;
+        nav_cfg(&c);
+        CHECK_STATUS(msv_nav_init(&a, &c), MSV_OK);
+        b = a;
+        for (i = 0; i < 40u; ++i) {
+            truth_meas(&t, i, 0u, &ma);
+            mb = ma;
+            ma.depth_valid = mb.depth_valid = (unsigned char)(i < 2u || i > 12u);
+            if (i == 8u) { /* the depth of sample 4: late for a (on time for b, below) */
+                msv_nav_meas d4;
+                truth_meas(&t, 4u, 0u, &d4);
+                ma.depth = d4.depth;
+                ma.depth_valid = 1;
+                ma.depth_age = R(4.0 * DT);
+            }
+            if (i == 4u) {
+                mb.depth_valid = 1;
+            }
+            if (i == 6u) { /* the fix of sample 5, one sample late, to both */
+                msv_nav_meas f;
+                truth_meas(&t, 5u, 1u, &f);
+                ma.fix_valid = mb.fix_valid = 3;
+                memcpy(ma.fix, f.fix, sizeof f.fix);
+                memcpy(mb.fix, f.fix, sizeof f.fix);
+                ma.fix_range = mb.fix_range = f.fix_range;
+                ma.fix_age = mb.fix_age = R(DT);
+            }
+            CHECK_STATUS(msv_nav_step(&a, &ma, &o), MSV_OK);
+            CHECK_STATUS(msv_nav_step(&b, &mb, &o), MSV_OK);
+            if (i >= 8u &&
+                (memcmp(a.x, b.x, sizeof a.x) != 0 || memcmp(a.P, b.P, sizeof a.P) != 0)) {
+                pass = 0u;
+            }
+        }
+        CHECK(pass && a.replays > 0u && a.init_k[0] == 5u);
+    }
+    /* a corrupted axis mask; a configuration whose squares overflow msv_real */
+    nav.init_mask = 9u;
+    CHECK_STATUS(msv_nav_step(&nav, &m, &o), MSV_E_PARAM);
+    nav_cfg(&c);
+    c.fix_std[2] = R(sizeof(msv_real) == sizeof(float) ? 1e30 : 1e200);
+    CHECK_STATUS(msv_nav_init(&nav, &c), MSV_E_PARAM);
+}
+
 int main(void)
 {
     printf("sizeof(msv_nav) = %u bytes, msv_nav_slot %u\n", (unsigned)sizeof(msv_nav),
@@ -831,5 +937,6 @@ int main(void)
     test_dead_reckoning();
     test_modes();
     test_depth_bias();
+    test_rare_paths();
     return check_report("test_nav");
 }
