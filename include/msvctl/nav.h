@@ -28,8 +28,9 @@
  * initialised (MSV_E_NOT_INIT) or a corrupted state (MSV_E_NONFINITE: a non-finite value in
  * the state; MSV_E_NOT_SPD: a variance <= 0; MSV_E_PARAM: an axis mask beyond 7); then
  * the object is unchanged and out (when not NULL) holds zeros with mode
- * MSV_NAV_MODE_INVALID and health MSV_NAV_H_NO_INIT. A bad measurement (non-finite or out of range value, negative or non-finite age) is that
- * sensor's rejection only: counted, never fused, the step returns MSV_OK.
+ * MSV_NAV_MODE_INVALID and health MSV_NAV_H_NO_INIT. A bad measurement (non-finite or
+ * out of range value, negative or non-finite age) is that sensor's rejection only:
+ * counted, never fused, the step returns MSV_OK.
  */
 #ifndef MSVCTL_NAV_H
 #define MSVCTL_NAV_H
