@@ -60,6 +60,74 @@ static void truth_meas(const truth *t, unsigned long k, unsigned fix_every, msv_
     }
 }
 
+static void nav_cfg(msv_nav_config *c);
+
+/* as truth_meas, with the DVL dvl_lag samples late and the fixes fix_lag samples late (each
+ * with its age), the AHRS and the depth on time */
+static void truth_meas_late(const truth *t, unsigned long k, unsigned fix_every,
+                            unsigned dvl_lag, unsigned fix_lag, msv_nav_meas *m)
+{
+    msv_nav_meas d, f;
+    truth_meas(t, k, 0u, m);
+    m->dvl_valid = 0;
+    if (k >= dvl_lag) {
+        truth_meas(t, k - dvl_lag, 0u, &d);
+        m->dvl_valid = 1;
+        memcpy(m->dvl, d.dvl, sizeof m->dvl);
+        m->dvl_age = R((double)dvl_lag * DT);
+    }
+    if (k >= fix_lag && (k - fix_lag) % fix_every == 0u) {
+        truth_meas(t, k - fix_lag, 1u, &f);
+        m->fix_valid = f.fix_valid;
+        memcpy(m->fix, f.fix, sizeof m->fix);
+        m->fix_range = f.fix_range;
+        m->fix_age = R((double)fix_lag * DT);
+    }
+}
+
+/* Noise-free data with the DVL 2 samples late (rotated with the attitude of its own sample,
+ * while the vehicle turns) and the fixes 20 samples late: the truth to rounding, the same
+ * bound as on time (test_noise_free). */
+static void test_noise_free_late(void)
+{
+    truth t = {{12.0, -7.0, 30.0}, {0.6, -0.35, 0.12}, {0.05, -0.08, 0.3}, {0.01, -0.004, 0.05}};
+    msv_nav_config c;
+    msv_nav nav;
+    msv_nav_meas m;
+    msv_nav_out o;
+    unsigned long k;
+    unsigned i;
+    double worst_p = 0.0, worst_v = 0.0;
+    const double vmax = 0.7;
+    nav_cfg(&c);
+    CHECK_STATUS(msv_nav_init(&nav, &c), MSV_OK);
+    for (k = 0; k < 2000u; ++k) {
+        double p[3], att[3];
+        truth_meas_late(&t, k, 20u, 2u, 20u, &m);
+        /* z starts with the first depth: not before the first DVL sample has arrived, so
+         * that its velocity starts at the truth too */
+        m.depth_valid = (unsigned char)(k >= 2u);
+        CHECK_STATUS(msv_nav_step(&nav, &m, &o), MSV_OK);
+        if (k < 40u) {
+            continue; /* x and y start with the first fix, at sample 0, known at 20 */
+        }
+        truth_at(&t, (double)k * DT, p, att);
+        for (i = 0; i < 3; ++i) {
+            const double ep = fabs((double)o.eta[i] - p[i]) / (fabs(p[i]) + vmax);
+            const double ev = fabs((double)nav.x[2u * i + 1u] - t.v[i]) / vmax;
+            worst_p = ep > worst_p ? ep : worst_p;
+            worst_v = ev > worst_v ? ev : worst_v;
+        }
+        CHECK(o.mode == MSV_NAV_MODE_OK);
+    }
+    CHECK(worst_p <= (64.0 + 8.0 * 2000.0 * DT) * TEST_EPS);
+    CHECK(worst_v <= 64.0 * TEST_EPS);
+    printf("noise-free, DVL 2 and fixes 20 samples late: worst position error %.2f eps "
+           "(|p| + |v|), velocity %.2f eps |v|\n", worst_p / TEST_EPS, worst_v / TEST_EPS);
+    CHECK(nav.fix_fused == 99u && nav.fix_rejected == 0u && nav.dvl_rejected == 0u);
+    CHECK(nav.fix_too_old == 0u && nav.replays >= 1998u);
+}
+
 static void test_config(void)
 {
     msv_nav_config c, d;
@@ -444,6 +512,29 @@ static void test_gating(void)
     CHECK(rejected_bits == c.gate_reset - 1u); /* the outlier above was the first */
     CHECK(nav.fix_rejected == c.gate_reset);
     CHECK_NEAR(o.eta[1], (double)t.p0[1] + t.v[1] * (double)(k - 1u) * DT, 1e-3);
+    /* the DVL: a velocity 0.5 m/s off in surge is rejected gate_reset times, then forced in
+     * with the velocity covariance reset to the DVL's */
+    {
+        unsigned n, dvl_rej = 0u, reset_at = 0u;
+        const unsigned long rej0 = nav.dvl_rejected;
+        for (n = 0; n < 20u; ++n, ++k) {
+            truth_meas(&t, k, 0u, &m);
+            m.dvl[0] = R((double)m.dvl[0] + 0.5);
+            CHECK_STATUS(msv_nav_step(&nav, &m, &o), MSV_OK);
+            if (o.health & MSV_NAV_H_DVL_REJECTED) {
+                ++dvl_rej;
+            }
+            if ((o.health & MSV_NAV_H_DVL_RESET) && reset_at == 0u) {
+                const double s = 0.01 + 0.005 * sqrt((double)m.dvl[0] * (double)m.dvl[0] +
+                                                     (double)m.dvl[1] * (double)m.dvl[1] +
+                                                     (double)m.dvl[2] * (double)m.dvl[2]);
+                reset_at = n + 1u;
+                CHECK_NEAR(o.vel_std[1], s, 1e-5 * s + 4.0 * TEST_EPS);
+            }
+        }
+        CHECK(dvl_rej == c.gate_reset && reset_at == c.gate_reset + 1u);
+        CHECK(nav.dvl_forced == 1u && nav.dvl_rejected == rej0 + c.gate_reset);
+    }
 }
 
 /* a sample-and-hold driver: the repeats are stale, counted, not fused */
@@ -724,12 +815,119 @@ static void test_depth_bias(void)
     CHECK_NEAR(o.eta[2], 100.0 + 0.05 * (double)(k - 1u) * DT, 0.05);
 }
 
+/* the less common paths: a velocity prior older than dvl_timeout, z started by a fix, a
+ * depth before z started, a rejected fix that started an axis, an initialisation passed
+ * by a later replay, +0 / -0, a corrupted axis mask, a config whose squares overflow */
+static void test_rare_paths(void)
+{
+    truth t = {{1.0, 2.0, 10.0}, {0.2, 0.1, 0.02}, {0.01, 0.02, 0.5}, {0.001, -0.002, 0.01}};
+    msv_nav_config c;
+    msv_nav nav;
+    msv_nav_meas m;
+    msv_nav_out o;
+    unsigned long k;
+    nav_cfg(&c);
+    c.dvl_timeout = R(0.5);
+    c.init_pos_std = R(3);
+    CHECK_STATUS(msv_nav_init(&nav, &c), MSV_OK);
+    /* a DVL at sample 0 only; the first fix (x, y only) at sample 20: its DVL is 1 s old,
+     * beyond dvl_timeout, so the velocity starts at 0 */
+    for (k = 0; k < 21u; ++k) {
+        truth_meas(&t, k, 0u, &m);
+        m.depth_valid = 0;
+        m.dvl_valid = (unsigned char)(k == 0u);
+        if (k == 20u) {
+            truth_meas(&t, k, 1u, &m);
+            m.depth_valid = 0;
+            m.dvl_valid = 0;
+            m.fix_valid = 3;
+        }
+        CHECK_STATUS(msv_nav_step(&nav, &m, &o), MSV_OK);
+    }
+    CHECK(nav.init_mask == 3u && nav.x[1] == R(0) && nav.x[3] == R(0));
+    CHECK_NEAR(o.pos_std[0], 3.0, 1e-5); /* init_pos_std */
+    /* a fix giving z starts z (no depth yet); a depth from before that is too old for z;
+     * the fix's x is a 20 m outlier: the fix is rejected, yet z started */
+    truth_meas(&t, k, 1u, &m);
+    m.depth_valid = 0;
+    m.fix[0] = R((double)m.fix[0] + 20.0);
+    CHECK_STATUS(msv_nav_step(&nav, &m, &o), MSV_OK);
+    ++k;
+    CHECK(nav.init_mask == 7u && nav.init_k[2] == k - 1u);
+    CHECK(nav.fix_rejected == 1u && nav.fix_fused == 2u && (o.health & MSV_NAV_H_FIX_REJECTED));
+    CHECK_NEAR(o.pos_std[2], 3.0, 1e-5);
+    truth_meas(&t, k, 0u, &m);
+    m.depth_age = R(6.0 * DT);
+    CHECK_STATUS(msv_nav_step(&nav, &m, &o), MSV_OK);
+    ++k;
+    CHECK(nav.depth_too_old == 1u && (o.health & MSV_NAV_H_TOO_OLD));
+    /* +0 and -0: equal numbers, not the same bits: not a repeat */
+    truth_meas(&t, k, 0u, &m);
+    m.dvl[0] = R(0.0);
+    CHECK_STATUS(msv_nav_step(&nav, &m, &o), MSV_OK);
+    ++k;
+    m.dvl[0] = R(-0.0);
+    m.att[2] = R((double)m.att[2] + 1e-3);
+    CHECK_STATUS(msv_nav_step(&nav, &m, &o), MSV_OK);
+    ++k;
+    CHECK(!(o.health & MSV_NAV_H_DVL_FROZEN));
+    /* a replay that passes an initialisation: x and y start 5 samples late at sample j,
+     * then a depth from before j arrives; the result is the one with that depth on time */
+    {
+        msv_nav a, b;
+        msv_nav_meas ma, mb;
+        unsigned long i;
+        unsigned pass = 1u;
+        nav_cfg(&c);
+        CHECK_STATUS(msv_nav_init(&a, &c), MSV_OK);
+        b = a;
+        for (i = 0; i < 40u; ++i) {
+            truth_meas(&t, i, 0u, &ma);
+            mb = ma;
+            ma.depth_valid = mb.depth_valid = (unsigned char)(i < 2u || i > 12u);
+            if (i == 8u) { /* the depth of sample 4: late for a (on time for b, below) */
+                msv_nav_meas d4;
+                truth_meas(&t, 4u, 0u, &d4);
+                ma.depth = d4.depth;
+                ma.depth_valid = 1;
+                ma.depth_age = R(4.0 * DT);
+            }
+            if (i == 4u) {
+                mb.depth_valid = 1;
+            }
+            if (i == 6u) { /* the fix of sample 5, one sample late, to both */
+                msv_nav_meas f;
+                truth_meas(&t, 5u, 1u, &f);
+                ma.fix_valid = mb.fix_valid = 3;
+                memcpy(ma.fix, f.fix, sizeof f.fix);
+                memcpy(mb.fix, f.fix, sizeof f.fix);
+                ma.fix_range = mb.fix_range = f.fix_range;
+                ma.fix_age = mb.fix_age = R(DT);
+            }
+            CHECK_STATUS(msv_nav_step(&a, &ma, &o), MSV_OK);
+            CHECK_STATUS(msv_nav_step(&b, &mb, &o), MSV_OK);
+            if (i >= 8u &&
+                (memcmp(a.x, b.x, sizeof a.x) != 0 || memcmp(a.P, b.P, sizeof a.P) != 0)) {
+                pass = 0u;
+            }
+        }
+        CHECK(pass && a.replays > 0u && a.init_k[0] == 5u);
+    }
+    /* a corrupted axis mask; a configuration whose squares overflow msv_real */
+    nav.init_mask = 9u;
+    CHECK_STATUS(msv_nav_step(&nav, &m, &o), MSV_E_PARAM);
+    nav_cfg(&c);
+    c.fix_std[2] = R(sizeof(msv_real) == sizeof(float) ? 1e30 : 1e200);
+    CHECK_STATUS(msv_nav_init(&nav, &c), MSV_E_PARAM);
+}
+
 int main(void)
 {
     printf("sizeof(msv_nav) = %u bytes, msv_nav_slot %u\n", (unsigned)sizeof(msv_nav),
            (unsigned)sizeof(msv_nav_slot));
     test_config();
     test_noise_free();
+    test_noise_free_late();
     test_delayed_fix();
     test_random_runs();
     test_gating();
@@ -739,5 +937,6 @@ int main(void)
     test_dead_reckoning();
     test_modes();
     test_depth_bias();
+    test_rare_paths();
     return check_report("test_nav");
 }
