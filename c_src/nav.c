@@ -118,6 +118,7 @@ msv_status msv_nav_config_default(msv_nav_config *cfg)
     cfg->ahrs_timeout = MSV_R(0.5);
     cfg->degraded_std = MSV_R(5);
     cfg->invalid_std = MSV_R(25);
+    cfg->degraded_vel_std = MSV_R(0.05);
     return MSV_OK;
 }
 
@@ -128,7 +129,7 @@ static msv_status check_config(const msv_nav_config *c)
                             c->dvl_speed_std, c->depth_std, c->depth_bias_std,
                             c->init_pos_std, c->init_vel_std, c->gate, c->fix_timeout,
                             c->dvl_timeout, c->depth_timeout, c->ahrs_timeout,
-                            c->degraded_std, c->invalid_std};
+                            c->degraded_std, c->invalid_std, c->degraded_vel_std};
     unsigned i;
     if (!msv_all_finite(all, (unsigned)(sizeof(all) / sizeof(all[0])))) {
         return MSV_E_NONFINITE;
@@ -148,7 +149,8 @@ static msv_status check_config(const msv_nav_config *c)
         !(c->init_vel_std > MSV_R(0)) || !(c->gate > MSV_R(0)) || c->gate_reset < 1u ||
         !(c->fix_timeout > MSV_R(0)) || !(c->dvl_timeout > MSV_R(0)) ||
         !(c->depth_timeout > MSV_R(0)) || !(c->ahrs_timeout > MSV_R(0)) ||
-        !(c->degraded_std > MSV_R(0)) || !(c->invalid_std > c->degraded_std)) {
+        !(c->degraded_std > MSV_R(0)) || !(c->invalid_std > c->degraded_std) ||
+        !(c->degraded_vel_std > MSV_R(0))) {
         return MSV_E_PARAM;
     }
     /* the squares and the discretisation must stay finite (float: stds below ~1e19) */
@@ -1039,9 +1041,11 @@ msv_status msv_nav_step(msv_nav *nav, const msv_nav_meas *m, msv_nav_out *out)
         out->mode = (unsigned)MSV_NAV_MODE_INVALID;
     } else {
         const msv_real sh = MSV_SQRT(nav->P[0] + nav->P[3]);
-        out->mode = sh > nav->cfg.invalid_std    ? (unsigned)MSV_NAV_MODE_INVALID
-                    : sh > nav->cfg.degraded_std ? (unsigned)MSV_NAV_MODE_DEGRADED
-                                                 : (unsigned)MSV_NAV_MODE_OK;
+        const msv_real svh = MSV_SQRT(nav->P[2] + nav->P[5]);
+        out->mode = sh > nav->cfg.invalid_std ? (unsigned)MSV_NAV_MODE_INVALID
+                    : (sh > nav->cfg.degraded_std || svh > nav->cfg.degraded_vel_std)
+                        ? (unsigned)MSV_NAV_MODE_DEGRADED
+                        : (unsigned)MSV_NAV_MODE_OK;
     }
     return MSV_OK;
 }

@@ -4,11 +4,15 @@
 
 #include <string.h>
 
-msv_status msv_nav_ctrl_input(const msv_nav_out *nav_out, msv_ctrl_input *in)
+msv_status msv_nav_ctrl_input(const msv_nav_out *nav_out, msv_real rejoin_limit,
+                              msv_ctrl_input *in)
 {
     unsigned j;
     if (nav_out == NULL || in == NULL) {
         return MSV_E_NULL;
+    }
+    if (!MSV_ISFINITE(rejoin_limit) || rejoin_limit < (msv_real)0) {
+        return MSV_E_PARAM;
     }
     if (nav_out->mode == (unsigned)MSV_NAV_MODE_INVALID) {
         return MSV_E_NAV;
@@ -33,14 +37,26 @@ msv_status msv_nav_ctrl_input(const msv_nav_out *nav_out, msv_ctrl_input *in)
         in->eta_r[1] = nav_out->eta[1];
         in->eta_dot_r[0] = xd;
         in->eta_dot_r[1] = yd;
-        in->eta_ddot_r[0] = (msv_real)0;
-        in->eta_ddot_r[1] = (msv_real)0;
+        /* the plan's acceleration stays: a feedforward the vehicle follows without any
+         * feedback of the uncertain horizontal estimate (its turns are flown open loop) */
+    } else if (rejoin_limit > (msv_real)0) {
+        /* the horizontal reference at most rejoin_limit from the estimate (towards the
+         * plan): after a degraded spell, or any large error, the law is pulled back with a
+         * bounded error instead of a step that saturates every thruster */
+        const msv_real ex = in->eta_r[0] - in->eta[0], ey = in->eta_r[1] - in->eta[1];
+        const msv_real d = MSV_SQRT(ex * ex + ey * ey);
+        if (d > rejoin_limit) {
+            const msv_real f = rejoin_limit / d;
+            in->eta_r[0] = in->eta[0] + f * ex;
+            in->eta_r[1] = in->eta[1] + f * ey;
+        }
     }
     return MSV_OK;
 }
 
 msv_status msv_navctl_step(msv_ctrl *c, msv_nav *nav, const msv_nav_meas *meas,
-                           msv_ctrl_input *in, msv_ctrl_output *out, msv_nav_out *nav_out)
+                           msv_real rejoin_limit, msv_ctrl_input *in, msv_ctrl_output *out,
+                           msv_nav_out *nav_out)
 {
     msv_status st;
     if (c == NULL || out == NULL) {
@@ -48,7 +64,7 @@ msv_status msv_navctl_step(msv_ctrl *c, msv_nav *nav, const msv_nav_meas *meas,
     }
     st = msv_nav_step(nav, meas, nav_out);
     if (st == MSV_OK) {
-        st = msv_nav_ctrl_input(nav_out, in);
+        st = msv_nav_ctrl_input(nav_out, rejoin_limit, in);
     }
     if (st == MSV_OK) {
         return msv_ctrl_step(c, in, out);

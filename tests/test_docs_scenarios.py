@@ -51,6 +51,8 @@ from msvctl.scenario.scenario import list_scenarios, load_scenario, parse_scenar
 
 ROOT = Path(__file__).resolve().parents[1]
 PAGE = ROOT / "docs" / "scenarios.md"
+# pages whose key tables document a table of their own (their examples are not scenarios)
+KEY_PAGES = (ROOT / "docs" / "nav_sensors.md",)
 FRAGMENT_BASE = "realistic_dive"  # long enough (560 s) for the examples' event times
 _READERS = ("raw", "has", "number", "integer", "boolean", "string", "array")
 _HEADING = re.compile(r"^(#{2,3})\s+(.*)$")
@@ -83,7 +85,20 @@ class Page:
 
 
 def read_page(text: str | None = None) -> Page:
-    text = PAGE.read_text(encoding="utf-8") if text is None else text
+    """docs/scenarios.md (or ``text``) and, with the page itself, the key tables of
+    KEY_PAGES (``[nav_sensors]``'s, docs/nav_sensors.md; their code blocks are not read)."""
+    if text is not None:
+        return _read(text)
+    page = _read(PAGE.read_text(encoding="utf-8"))
+    for extra in KEY_PAGES:
+        more = _read(extra.read_text(encoding="utf-8"))
+        page.tables |= more.tables
+        for sec, keys in more.keys.items():
+            page.keys.setdefault(sec, set()).update(keys)
+    return page
+
+
+def _read(text: str) -> Page:
     page = Page()
     current: list[tuple[str, str | None]] = []
     in_fence = False

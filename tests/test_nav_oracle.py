@@ -440,7 +440,9 @@ class Oracle:
             mode = 2
         else:
             sh = math.sqrt(self.post[0][1][0, 0] + self.post[1][1][0, 0])
-            mode = 2 if sh > c["invalid_std"] else 1 if sh > c["degraded_std"] else 0
+            svh = math.sqrt(self.post[0][1][1, 1] + self.post[1][1][1, 1])
+            slow = sh > c["degraded_std"] or svh > c["degraded_vel_std"]
+            mode = 2 if sh > c["invalid_std"] else 1 if slow else 0
         return {
             "eta": np.concatenate([eta, self.att]),
             "nu": np.concatenate([self.R.T @ vn, self.rates]),
@@ -470,6 +472,7 @@ CFG_FIELDS = [
     "ahrs_timeout",
     "degraded_std",
     "invalid_std",
+    "degraded_vel_std",
 ]
 
 

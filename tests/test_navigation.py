@@ -41,7 +41,11 @@ def test_real_sensors_meets_the_aims(real: msvctl.SimResult) -> None:
           f"{100 * m['saturation_fraction']:.2f} %, {real.meta['navigator']}")  # fmt: skip
     assert rms <= 0.10 and peak <= 0.30
     assert m["saturation_fraction"] < 0.05
-    assert np.all(real.status == 0) and np.all(real.nav_mode == 0)
+    assert np.all(real.status == 0) and np.all(real.nav_mode < 2)
+    # degraded only while the DVL has lost bottom lock (the suite's random losses)
+    degraded = real.nav_mode == 1
+    lost = (real.nav_health & HEALTH_BITS["dvl_stale"]) != 0
+    assert np.all(lost[degraded]) and degraded.mean() < 0.01
     # the fixes arrive 1 s late: every one is fused by a replay of about 20 samples
     nav = real.meta["navigator"]
     assert nav["fix_fused"] >= 0.95 * real.t[-1] and nav["replays"] >= nav["fix_fused"]
@@ -113,46 +117,74 @@ def test_acoustic_outliers_are_rejected(real: msvctl.SimResult) -> None:
     assert abs(rms - rms0) <= 0.10 * rms0
 
 
-def test_a_60_s_dvl_loss_is_bounded_by_the_reported_uncertainty() -> None:
+DVL_LOSS = {"nav_sensors__dvl__lock_loss": [[200.0, 260.0]],
+            "nav_sensors__dvl__lock_loss_rate": 0.0}
+
+
+@pytest.fixture(scope="module")
+def dvl_loss() -> tuple[msvctl.Scenario, msvctl.SimResult]:
+    sc = scenario_replace(msvctl.load_scenario("real_sensors"), **DVL_LOSS)
+    return sc, msvctl.simulate(sc, "dob-mpc")
+
+
+def _mode_rule(sc: msvctl.Scenario, r: msvctl.SimResult) -> np.ndarray:
+    """docs/navigation.md's mode rule on the logged stds: 2 invalid, 1 degraded, 0 ok."""
+    cfg = {**navigator_defaults(), **sc.navigator.config(sc.nav_sensors)}
+    sh = np.hypot(r.nav_pos_std[:, 0], r.nav_pos_std[:, 1])
+    svh = np.hypot(r.nav_vel_std[:, 0], r.nav_vel_std[:, 1])
+    slow = (sh > cfg["degraded_std"]) | (svh > cfg["degraded_vel_std"])
+    return np.where(sh > cfg["invalid_std"], 2, np.where(slow, 1, 0))
+
+
+def test_a_60_s_dvl_loss_is_bounded_and_degrades(
+    dvl_loss: tuple[msvctl.Scenario, msvctl.SimResult],
+) -> None:
     """The DVL loses bottom lock for 60 s (200-260 s), the fixes go on: the 2-sigma of the
-    estimate bounds its error on at least 95 % of the samples of the loss, and the mode
-    stays ok (the 1 Hz fixes hold the uncertainty far below degraded_std)."""
-    sc = scenario_replace(msvctl.load_scenario("real_sensors"),
-                          nav_sensors__dvl__lock_loss=[[200.0, 260.0]],
-                          nav_sensors__dvl__lock_loss_rate=0.0)  # fmt: skip
-    r = msvctl.simulate(sc, "dob-mpc")
+    estimate bounds its error on at least 95 % of the samples of the loss; the mode turns
+    degraded as documented (the horizontal velocity std past degraded_vel_std: the
+    velocity from 1 Hz fixes a second late is not one to track on) within 5 s, stays so
+    through the loss, follows the rule sample by sample, and no step is refused."""
+    sc, r = dvl_loss
     w = (r.t_steps >= 200.0) & (r.t_steps < 260.0)
     err = np.abs(r.eta_meas[w, :3] - r.eta[:-1][w, :3])
     inside = np.mean(err <= 2.0 * r.nav_pos_std[w], axis=0)
     assert np.all(inside >= 0.95), inside
     assert np.all((r.nav_health[w][20:] & HEALTH_BITS["dvl_stale"]) != 0)
-    assert np.all(r.nav_mode == 0) and np.all(r.status == 0)
+    late = w & (r.t_steps >= 205.0)
+    assert np.all(r.nav_mode[late] == 1)
+    assert np.array_equal(r.nav_mode, _mode_rule(sc, r))
+    assert np.all(r.status == 0)
+
+
+@pytest.mark.xfail(strict=True, reason="open defect: after the DVL loss the vehicle is about "
+                   "7 m off the plan, the saturated allocation gives up yaw (1.4 rad held, "
+                   "136 kN m commanded) and the run does not return to the plan")  # fmt: skip
+def test_the_vehicle_returns_to_the_plan_after_the_dvl_loss(
+    dvl_loss: tuple[msvctl.Scenario, msvctl.SimResult],
+) -> None:
+    """Within 60 s of the DVL's return the true position is back within 30 cm of the plan
+    (the real_sensors aim) and stays there."""
+    _, r = dvl_loss
+    assert _pos_error(r)[r.t_steps >= 320.0].max() <= 0.30
 
 
 def test_dead_reckoning_degrades_then_recovers() -> None:
     """DVL and fixes lost together for 60 s (200-260 s): the navigator dead-reckons, its
-    horizontal std grows past degraded_std and the mode turns degraded (the horizontal
-    reference released, thrust on: no refused step), the 2-sigma bounding the error on at
-    least 95 % of the samples; the fixes back, it returns to ok."""
-    sc = scenario_replace(msvctl.load_scenario("real_sensors"),
-                          nav_sensors__dvl__lock_loss=[[200.0, 260.0]],
-                          nav_sensors__dvl__lock_loss_rate=0.0,
+    stds grow and the mode turns degraded (the horizontal reference released, thrust on:
+    no refused step), the mode following the documented rule sample by sample and the
+    2-sigma bounding the error on at least 95 % of the samples; the fixes back, it returns
+    to ok."""
+    sc = scenario_replace(msvctl.load_scenario("real_sensors"), **DVL_LOSS,
                           nav_sensors__usbl__frozen=[[200.0, 260.0]])  # fmt: skip
     r = msvctl.simulate(sc, "dob-mpc")
-    cfg = {**navigator_defaults(), **sc.navigator.config(sc.nav_sensors)}
-    sigma_h = np.hypot(r.nav_pos_std[:, 0], r.nav_pos_std[:, 1])
-    degraded = r.nav_mode == 1
-    assert degraded.any() and np.all(r.status == 0)
-    # the mode follows the documented rule, sample by sample
-    rule = (sigma_h > cfg["degraded_std"]) & (sigma_h <= cfg["invalid_std"])
-    assert np.array_equal(degraded, rule)
+    assert np.any(r.nav_mode == 1) and np.all(r.status == 0)
+    assert np.array_equal(r.nav_mode, _mode_rule(sc, r))
     w = (r.t_steps >= 200.0) & (r.t_steps < 260.0)
     err = np.abs(r.eta_meas[w, :3] - r.eta[:-1][w, :3])
     assert np.all(np.mean(err <= 2.0 * r.nav_pos_std[w], axis=0) >= 0.95)
     assert np.all(r.nav_mode[r.t_steps > 275.0] == 0)
     # degraded: x and y are not tracked, depth still is
-    dz = np.abs(r.error()[:-1, 2])[degraded]
-    assert dz.max() <= 0.30
+    assert np.abs(r.error()[:-1, 2])[r.nav_mode == 1].max() <= 0.30
 
 
 def test_navigator_binding_contract() -> None:
@@ -174,7 +206,9 @@ def test_navigator_binding_contract() -> None:
     assert "no_init" in exc.value.nav_output.flags  # type: ignore[attr-defined]
     good = {**ahrs, "fix_valid": 7, "fix": [1.0, 2.0, 3.0], "depth_valid": 1, "depth": 3.0}
     _, nout = ctrl.step_nav(nav, good, Z6, Z6, Z6)
-    assert nout.mode_name == "ok" and np.allclose(nout.eta[:3], [1.0, 2.0, 3.0], atol=0.5)
+    # a position, but the velocity known only to init_vel_std: degraded, thrust on
+    assert nout.mode_name == "degraded"
+    assert np.allclose(nout.eta[:3], [1.0, 2.0, 3.0], atol=0.5)
     bad = {**good, "fix": [math.nan, 2.0, 3.0], "dvl_valid": 1, "dvl": [math.inf, 0, 0]}
     nout = nav.step(bad)
     assert "input" in nout.flags and np.all(np.isfinite(nout.eta))

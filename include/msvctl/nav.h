@@ -103,6 +103,9 @@ typedef struct msv_nav_config {
     msv_real fix_timeout, dvl_timeout, depth_timeout, ahrs_timeout;  /* s (> 0) */
     msv_real degraded_std;    /* m (> 0): horizontal std above it: DEGRADED */
     msv_real invalid_std;     /* m (> degraded_std): INVALID */
+    msv_real degraded_vel_std; /* m/s (> 0): horizontal velocity std above it: DEGRADED
+                               * (the DVL lost: a velocity known from the fixes alone is
+                               * not one to track on) */
 } msv_nav_config;
 
 typedef struct msv_nav_meas {  /* one control sample's measurements; age = now - validity */

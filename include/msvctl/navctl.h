@@ -31,19 +31,26 @@ extern "C" {
 
 /** The controller's input from the navigator's output: in->eta and in->nu become the
  *  estimate; in DEGRADED mode the horizontal reference is released (in->eta_r[0..1] =
- *  the estimate, in->eta_dot_r[0..1] = the estimated NED velocity, in->eta_ddot_r[0..1] =
- *  0). MSV_E_NAV in INVALID mode (in untouched), MSV_E_PARAM for an unknown mode,
- *  MSV_E_NULL for NULL pointers. */
-msv_status msv_nav_ctrl_input(const msv_nav_out *nav_out, msv_ctrl_input *in);
+ *  the estimate, in->eta_dot_r[0..1] = the estimated NED velocity; in->eta_ddot_r, the
+ *  plan's acceleration, stays: a feedforward without feedback of the horizontal estimate);
+ *  otherwise, with rejoin_limit > 0, the horizontal reference is moved to at most
+ *  rejoin_limit (m) from the estimate, towards the plan (a bounded pull back after a
+ *  degraded spell or any large error; no change within it; 0 = off). MSV_E_NAV in
+ *  INVALID mode (in untouched), MSV_E_PARAM for an unknown mode or a rejoin_limit < 0 or
+ *  not finite, MSV_E_NULL for NULL pointers. */
+msv_status msv_nav_ctrl_input(const msv_nav_out *nav_out, msv_real rejoin_limit,
+                              msv_ctrl_input *in);
 
-/** One sample: msv_nav_step(nav, meas, nav_out), msv_nav_ctrl_input(nav_out, in) and then
+/** One sample: msv_nav_step(nav, meas, nav_out), msv_nav_ctrl_input(nav_out, rejoin_limit,
+ *  in) and then
  *  msv_ctrl_step(c, in, out); on MSV_E_NAV msv_ctrl_skip(c) and the safe output (out
  *  zeroed, zero thrust, out->status = MSV_E_NAV). in holds the reference on entry (eta,
  *  nu are overwritten; in DEGRADED mode its horizontal reference too). An error of
  *  msv_nav_step itself (NULL, not initialised, a corrupted state) is returned with the
  *  safe output as well. */
 msv_status msv_navctl_step(msv_ctrl *c, msv_nav *nav, const msv_nav_meas *meas,
-                           msv_ctrl_input *in, msv_ctrl_output *out, msv_nav_out *nav_out);
+                           msv_real rejoin_limit, msv_ctrl_input *in, msv_ctrl_output *out,
+                           msv_nav_out *nav_out);
 
 #ifdef __cplusplus
 }

@@ -136,9 +136,10 @@ static void test_config(void)
                           &d.fix_std[2], &d.fix_range_std, &d.dvl_std, &d.dvl_speed_std,
                           &d.depth_std, &d.depth_bias_std, &d.init_pos_std, &d.init_vel_std,
                           &d.gate, &d.fix_timeout, &d.dvl_timeout, &d.depth_timeout,
-                          &d.ahrs_timeout, &d.degraded_std, &d.invalid_std};
+                          &d.ahrs_timeout, &d.degraded_std, &d.invalid_std,
+                          &d.degraded_vel_std};
     /* 1: must be > 0; 0: must be >= 0 */
-    const int positive[] = {1, 1, 0, 1, 1, 1, 0, 1, 0, 1, 0, 0, 1, 1, 1, 1, 1, 1, 1, 1};
+    const int positive[] = {1, 1, 0, 1, 1, 1, 0, 1, 0, 1, 0, 0, 1, 1, 1, 1, 1, 1, 1, 1, 1};
     const unsigned nf = (unsigned)(sizeof(fields) / sizeof(fields[0]));
     unsigned i;
     CHECK_STATUS(msv_nav_config_default(NULL), MSV_E_NULL);
@@ -760,7 +761,7 @@ static void test_modes(void)
     CHECK_STATUS(msv_nav_init(&nav, &c), MSV_OK);
     for (k = 0; k < 6000u; ++k) {
         const int lost = k >= 200u && k < 4000u;
-        double sh;
+        double sh, svh;
         truth_meas(&t, k, 20u, &m);
         if (lost) {
             m.dvl_valid = 0;
@@ -768,12 +769,16 @@ static void test_modes(void)
         }
         CHECK_STATUS(msv_nav_step(&nav, &m, &o), MSV_OK);
         sh = sqrt((double)nav.P[0] + (double)nav.P[3]);
+        svh = sqrt((double)nav.P[2] + (double)nav.P[5]);
         if (k > 0u) {
-            const unsigned want = sh > (double)c.invalid_std    ? 2u
-                                  : sh > (double)c.degraded_std ? 1u
-                                                                : 0u;
+            const unsigned want = sh > (double)c.invalid_std ? 2u
+                                  : (sh > (double)c.degraded_std ||
+                                     svh > (double)c.degraded_vel_std)
+                                      ? 1u
+                                      : 0u;
             /* sqrt of the sum in double vs msv_real: the same side unless within rounding */
-            if (fabs(sh - (double)c.degraded_std) > 1e-5 && fabs(sh - (double)c.invalid_std) > 1e-5) {
+            if (fabs(sh - (double)c.degraded_std) > 1e-5 && fabs(sh - (double)c.invalid_std) > 1e-5 &&
+                fabs(svh - (double)c.degraded_vel_std) > 1e-7) {
                 CHECK(o.mode == want);
             }
         }

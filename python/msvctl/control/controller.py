@@ -332,12 +332,15 @@ class Controller:
         eta_r: npt.ArrayLike,
         eta_dot_r: npt.ArrayLike,
         eta_ddot_r: npt.ArrayLike,
+        rejoin_limit: float = 0.0,
     ) -> tuple[StepOutput, NavOutput]:
         """One sample with the onboard navigator (C ``msv_navctl_step``, navctl.h): the
         navigator fuses ``meas`` (:meth:`Navigator.step`), then the controller steps on its
         estimate. In the navigator's ``degraded`` mode the horizontal reference is released
         (x, y follow the estimate: depth and attitude are held); in ``invalid`` mode the
-        step gives the safe output with MSV_E_NAV.
+        step gives the safe output with MSV_E_NAV. ``rejoin_limit`` (m, 0 = off): in the
+        other modes the horizontal reference is moved to at most this far from the
+        estimate, towards the plan (``msv_nav_ctrl_input``).
 
         Raises:
             ControllerError: any error status (MSV_E_NAV included): ``err.output`` holds
@@ -353,8 +356,8 @@ class Controller:
         put(be, inp.eta_r, vector(eta_r, 6, "eta_r"))
         put(be, inp.eta_dot_r, vector(eta_dot_r, 6, "eta_dot_r"))
         put(be, inp.eta_ddot_r, vector(eta_ddot_r, 6, "eta_ddot_r"))
-        status = be.lib.msv_navctl_step(self._c, nav.cdata, nav._load(meas), inp, self._out,
-                                        nav._o)  # fmt: skip
+        status = be.lib.msv_navctl_step(self._c, nav.cdata, nav._load(meas), float(rejoin_limit),
+                                        inp, self._out, nav._o)  # fmt: skip
         out, nout = self._output(status), nav._output()
         if status != 0:
             try:

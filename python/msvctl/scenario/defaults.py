@@ -62,6 +62,7 @@ NAV_SETTINGS: dict[str, int] = {
     "ahrs_timeout": 1,
     "degraded_std": 1,
     "invalid_std": 1,
+    "degraded_vel_std": 1,
 }
 
 

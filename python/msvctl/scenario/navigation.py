@@ -16,6 +16,9 @@ thrust while the estimate is valid::
                           #   before the run starts, the vehicle at rest at its initial
                           #   state, as it would have on its way there (the first fix is
                           #   latency late: without it the first samples have no position)
+    rejoin_limit = 1.0    # m (>= 0; default 1, 0 = off): the horizontal reference at most
+                          #   this far from the estimate (a bounded pull back to the plan
+                          #   after a degraded spell; msv_nav_ctrl_input)
     accel_psd = 1e-3      # any setting of msv_nav_config (docs/navigation.md,
     gate = 3.5            #   "Settings"): given keys win over the derived ones
     degraded_std = 5.0
@@ -62,6 +65,7 @@ class NavigatorSettings:
     from_sensors: bool = True
     aid: str = "reference"
     pre_roll: float = 5.0  #: s, the navigator's run before the scenario's start
+    rejoin_limit: float = 1.0  #: m, the largest horizontal error the law is given (0: off)
 
     def config(self, sensors: NavSensors | None) -> dict[str, Any]:
         """The navigator's settings (``msv_nav_config`` names, without ``dt``): derived
@@ -107,6 +111,7 @@ def parse_navigator(table: Any, sensors: NavSensors | None, dt: float) -> Naviga
     if aid not in AIDS:
         raise ConfigError(c.field("aid"), f"must be one of {', '.join(AIDS)}, got {aid!r}")
     pre_roll = c.number("pre_roll", 5.0, nonnegative=True)
+    rejoin_limit = c.number("rejoin_limit", 1.0, nonnegative=True)
     steps = pre_roll / dt
     if abs(steps - round(steps)) > 1e-9 * max(steps, 1.0):
         raise ConfigError(c.field("pre_roll"), f"must be a whole number of dt = {dt} s, "
@@ -125,7 +130,7 @@ def parse_navigator(table: Any, sensors: NavSensors | None, dt: float) -> Naviga
     if sensors is None:
         raise ConfigError("navigator", "needs a [nav_sensors] table: what the navigator is fed")
     out = NavigatorSettings(explicit=explicit, from_sensors=from_sensors, aid=aid,
-                            pre_roll=pre_roll)  # fmt: skip
+                            pre_roll=pre_roll, rejoin_limit=rejoin_limit)  # fmt: skip
     _check(out.config(sensors), dt)
     check_latencies(sensors, dt)
     return out

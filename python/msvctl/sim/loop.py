@@ -109,6 +109,12 @@ class SimResult:
     = k``, rows t_0, t_k, t_2k ...; ``dt`` stays the controller's sample time): metrics are
     those of the kept samples (a thrust rate over k dt, not dt). :meth:`save` writes a run
     and :func:`load_run` reads it back.
+
+    With the onboard navigator (``[navigator]``): ``eta_meas``/``nu_meas`` are its estimate
+    (what the controller was given), ``nav_pos_std`` and ``nav_vel_std`` (N, 3) its 1-sigma
+    position (m) and NED velocity (m/s) uncertainty, ``nav_mode`` (N,) its mode (0 ok, 1
+    degraded, 2 invalid) and ``nav_health`` (N,) its health word (``MSV_NAV_H_*``,
+    :data:`msvctl.control.navigator.HEALTH_BITS`); None without it.
     """
 
     scenario: str
@@ -139,6 +145,7 @@ class SimResult:
     lost_dof: npt.NDArray[np.int64] | None = None
     lost_axes: npt.NDArray[np.int64] | None = None
     nav_pos_std: FloatArray | None = None
+    nav_vel_std: FloatArray | None = None
     nav_mode: npt.NDArray[np.int64] | None = None
     nav_health: npt.NDArray[np.int64] | None = None
 
@@ -244,7 +251,7 @@ _RUN_LOGS = (
 
 _SEA_LOGS = (
     "eta_meas", "nu_meas", "thrust_applied", "current", "fault_mask", "fault_known", "lost_dof",
-    "lost_axes", "nav_pos_std", "nav_mode", "nav_health",
+    "lost_axes", "nav_pos_std", "nav_vel_std", "nav_mode", "nav_health",
 )
 
 
@@ -384,6 +391,7 @@ class _Run:
     lost: npt.NDArray[np.int64] = field(init=False)
     lost_axes: npt.NDArray[np.int64] = field(init=False)
     nav_pos_std: FloatArray = field(init=False)
+    nav_vel_std: FloatArray = field(init=False)
     nav_mode: npt.NDArray[np.int64] = field(init=False)
     nav_health: npt.NDArray[np.int64] = field(init=False)
     faults: list[dict[str, Any]] = field(default_factory=list)
@@ -397,7 +405,7 @@ class _Run:
         self.sat, self.status = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
         self.eta_meas, self.nu_meas = np.empty((n, 6)), np.empty((n, 6))
         self.lost, self.lost_axes = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
-        self.nav_pos_std = np.zeros((n, 3))
+        self.nav_pos_std, self.nav_vel_std = np.zeros((n, 3)), np.zeros((n, 3))
         self.nav_mode, self.nav_health = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
 
     def plant_error(self, k: int, err: ControllerError) -> SimulationError:
@@ -586,7 +594,7 @@ def _loop_python(run: _Run, progress: Callable[[float], None] | None) -> None:
 def _nav_log(run: _Run, k: int, nout: Any) -> None:
     """Log the navigator's output of step ``k``: the estimate the controller was given."""
     run.eta_meas[k], run.nu_meas[k] = nout.eta, nout.nu
-    run.nav_pos_std[k] = nout.pos_std
+    run.nav_pos_std[k], run.nav_vel_std[k] = nout.pos_std, nout.vel_std
     run.nav_mode[k], run.nav_health[k] = nout.mode, nout.health
 
 
@@ -594,23 +602,30 @@ def _nav_step(run: _Run, k: int, nav: Navigator, stream: NavSensorStream | None,
               eta: FloatArray, nu: FloatArray, ref: tuple[FloatArray, FloatArray, FloatArray],
               last_mode: int) -> Any:  # fmt: skip
     """One sample with the onboard navigator: the sensors' record of step ``k`` (the truth
-    up to now), the reference's NED acceleration as the prediction's aid (``aid =
-    "reference"``, while the last mode was ok: a released reference is not followed), then
-    the controller on the estimate (``Controller.step_nav``)."""
+    up to now) with the prediction's aid (``aid = "reference"``, while the estimate is
+    valid), then the controller on the estimate (``Controller.step_nav``). The aid: the law's commanded
+    NED acceleration (in degraded mode, the plan's own horizontally: the released x and y
+    get no feedback), when the last step's allocation delivered it."""
     rec: dict[str, Any] = {} if stream is None else stream.measure(k + run.nav_offset, eta, nu)
-    if run.nav_aid and last_mode == 0 and run.nav_accel is not None:
+    if run.nav_aid and last_mode < 2 and run.nav_accel is not None:
         rec["accel"] = run.nav_accel
         rec["accel_valid"] = 1
     assert isinstance(run.ctrl, Controller)
     run.nav_accel = None
-    out, nout = run.ctrl.step_nav(nav, rec, *ref)
+    assert run.sc.navigator is not None
+    out, nout = run.ctrl.step_nav(nav, rec, *ref, rejoin_limit=run.sc.navigator.rejoin_limit)
     _nav_log(run, k, nout)
     # the aid of the next interval: the MPC law's commanded NED acceleration of the
     # position, eta_ddot_r - k0 e - k1 e_dot on the estimate (law (13); for DOB-SMC the
-    # same form, an approximation of its own law)
+    # same form, an approximation of its own law), when the allocation delivered the
+    # command (no axis limited): a saturated command is not the vehicle's acceleration
+    if out.axis_limited:
+        return out
     k0, k1 = run.ctrl.gains
     e = nout.eta[:3] - ref[0][:3]
     e_dot = J(nout.eta)[:3, :3] @ nout.nu[:3] - ref[1][:3]
+    if nout.mode == 1:
+        e[:2] = e_dot[:2] = 0.0  # degraded: x and y released, the plan's feedforward flown
     run.nav_accel = ref[2][:3] - k0 * e - k1 * e_dot
     return out
 
@@ -827,6 +842,7 @@ def simulate(
         lost_dof=run.lost,
         lost_axes=run.lost_axes,
         nav_pos_std=None if run.nav is None else run.nav_pos_std,
+        nav_vel_std=None if run.nav is None else run.nav_vel_std,
         nav_mode=None if run.nav is None else run.nav_mode,
         nav_health=None if run.nav is None else run.nav_health,
     )
