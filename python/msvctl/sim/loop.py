@@ -603,8 +603,8 @@ def _nav_step(run: _Run, k: int, nav: Navigator, stream: NavSensorStream | None,
               last_mode: int) -> Any:  # fmt: skip
     """One sample with the onboard navigator: the sensors' record of step ``k`` (the truth
     up to now) with the prediction's aid (``aid = "reference"``, while the estimate is
-    valid), then the controller on the estimate (``Controller.step_nav``). The aid: the law's commanded
-    NED acceleration (in degraded mode, the plan's own horizontally: the released x and y
+    valid), then the controller on the estimate (``Controller.step_nav``). The aid: the
+    law's commanded NED acceleration (in degraded mode, the plan's own horizontally: the released x and y
     get no feedback), when the last step's allocation delivered it."""
     rec: dict[str, Any] = {} if stream is None else stream.measure(k + run.nav_offset, eta, nu)
     if run.nav_aid and last_mode < 2 and run.nav_accel is not None:
