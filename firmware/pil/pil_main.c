@@ -7,6 +7,11 @@
  * stack bytes the call took. Protocol: pil_proto.h. The controller object is this
  * program's (.bss), as in flight firmware; the library has no state of its own.
  *
+ * Beside the controller, a navigator (msv_nav, .bss too): NAVSTEP runs msv_nav_step, then
+ * msv_nav_ctrl_input and msv_ctrl_step on its estimate, in sequence from this loop (what
+ * msv_navctl_step does, but each call's stack measured on its own: the pair's peak is the
+ * larger of the two, not their sum).
+ *
  * Measurement: SysTick counts the processor clock (25 MHz on mps2); under QEMU -icount
  * shift=0 one tick is 40 instructions, so a count is exact to one tick. The stack below
  * the caller's SP is painted with MSV_PIL_PAINT before each measured call; the lowest
@@ -50,6 +55,12 @@ typedef union rx_payload {
     uint32_t mask;
     msv_real thrust[MSV_MAX_THRUSTERS];
     msv_real tau[6];
+    msv_nav_config nav_cfg;
+    struct {
+        uint32_t flags, zero;
+        msv_nav_meas meas;
+        msv_real eta_r[6], eta_dot_r[6], eta_ddot_r[6];
+    } navstep;
 } rx_payload;
 
 /* every reply, header first so that one write sends it */
@@ -70,6 +81,12 @@ typedef struct tx_record {
             msv_alloc_out out;
         } alloc;
         struct {
+            measure m, nav, ctrl;
+            uint32_t replays, replay_samples, k, zero;
+            msv_ctrl_output out;
+            msv_nav_out nav_out;
+        } navstep;
+        struct {
             uint32_t code;
             char text[120];
         } error;
@@ -77,6 +94,8 @@ typedef struct tx_record {
 } tx_record;
 
 static msv_ctrl ctrl;
+static msv_nav nav;
+static msv_ctrl_input nav_in; /* NAVSTEP: the controller's input (reference, then estimate) */
 static rx_payload rx;
 static tx_record tx;
 static msv_alloc_out alloc_out;
@@ -233,8 +252,57 @@ static uint32_t expected_length(uint32_t type)
     case MSV_PIL_SET_FAULTS: return 4u;
     case MSV_PIL_REPORT_APPLIED: return (uint32_t)sizeof rx.thrust;
     case MSV_PIL_ALLOC: return (uint32_t)sizeof rx.tau;
+    case MSV_PIL_NAV_INIT: return (uint32_t)sizeof(msv_nav_config);
+    case MSV_PIL_NAVSTEP: return (uint32_t)sizeof rx.navstep;
     default: return 0u; /* SKIP, RESET, QUIT */
     }
+}
+
+/* NAVSTEP: the navigator, then the controller on its estimate (msv_navctl_step's sequence,
+ * navctl.c), each call painted and timed on its own from the same SP */
+static void navstep(uint32_t flags)
+{
+    msv_nav_out *const nout = &tx.p.navstep.nav_out;
+    msv_ctrl_output *const out = &tx.p.navstep.out;
+    uint32_t t0, t1, sp;
+    msv_status st;
+    memcpy(nav_in.eta_r, rx.navstep.eta_r, sizeof nav_in.eta_r);
+    memcpy(nav_in.eta_dot_r, rx.navstep.eta_dot_r, sizeof nav_in.eta_dot_r);
+    memcpy(nav_in.eta_ddot_r, rx.navstep.eta_ddot_r, sizeof nav_in.eta_ddot_r);
+    paint();
+    sp = sp_now();
+    t0 = SYST_CVR;
+    st = msv_nav_step(&nav, &rx.navstep.meas, nout);
+    t1 = SYST_CVR;
+    tx.p.navstep.nav.status = (uint32_t)st;
+    tx.p.navstep.nav.ticks = (t0 - t1) & SYST_MASK;
+    tx.p.navstep.nav.stack = stack_used(sp);
+    if (!(flags & MSV_PIL_NAVSTEP_NAV_ONLY)) {
+        paint();
+        t0 = SYST_CVR;
+        if (st == MSV_OK) {
+            st = msv_nav_ctrl_input(nout, &nav_in);
+        }
+        if (st == MSV_OK) {
+            st = msv_ctrl_step(&ctrl, &nav_in, out);
+        } else {
+            (void)msv_ctrl_skip(&ctrl); /* the safe output over this sample: re-prime */
+            memset(out, 0, sizeof *out);
+            out->status = st;
+        }
+        t1 = SYST_CVR;
+        tx.p.navstep.ctrl.status = (uint32_t)st;
+        tx.p.navstep.ctrl.ticks = (t0 - t1) & SYST_MASK;
+        tx.p.navstep.ctrl.stack = stack_used(sp);
+    }
+    tx.p.navstep.m.status = (uint32_t)st;
+    tx.p.navstep.m.ticks = tx.p.navstep.nav.ticks + tx.p.navstep.ctrl.ticks;
+    /* the larger of the two (MSV_PIL_STACK_OVERFLOW, the largest word, wins) */
+    tx.p.navstep.m.stack = tx.p.navstep.nav.stack > tx.p.navstep.ctrl.stack
+                               ? tx.p.navstep.nav.stack : tx.p.navstep.ctrl.stack;
+    tx.p.navstep.replays = (uint32_t)nav.replays;
+    tx.p.navstep.replay_samples = (uint32_t)nav.replay_samples;
+    tx.p.navstep.k = (uint32_t)nav.k;
 }
 
 /* one request: runs it and sends the reply; 1 after QUIT, -1 when the reply failed */
@@ -290,6 +358,15 @@ static int serve(uint32_t type, uint32_t seq)
         MEASURE(tx.p.alloc.m, msv_alloc_run(&ctrl.alloc, rx.tau, &tx.p.alloc.out));
         length = (uint32_t)sizeof tx.p.alloc;
         break;
+    case MSV_PIL_NAV_INIT:
+        MEASURE(tx.p.simple.m, msv_nav_init(&nav, &rx.nav_cfg));
+        tx.p.simple.value = (uint32_t)sizeof(msv_nav);
+        length = (uint32_t)sizeof tx.p.simple;
+        break;
+    case MSV_PIL_NAVSTEP:
+        navstep(rx.navstep.flags);
+        length = (uint32_t)sizeof tx.p.navstep;
+        break;
     default: /* MSV_PIL_QUIT */
         return send(type | MSV_PIL_REPLY, seq, length) == 0 ? 1 : -1;
     }
@@ -331,7 +408,7 @@ int main(void)
             return fail(MSV_PIL_E_VERSION, h.seq, "protocol version differs from the "
                                                   "firmware's (rebuild the firmware)");
         }
-        if (type < MSV_PIL_INIT || type > MSV_PIL_QUIT) {
+        if (type < MSV_PIL_INIT || type > MSV_PIL_LAST) {
             return fail(MSV_PIL_E_TYPE, h.seq, "unknown request type");
         }
         if (h.length != expected_length(type)) {

@@ -16,12 +16,15 @@
  *
  * The structs travel as their raw bytes in the target's layout (msv_real, the
  * firmware's MSV_MAX_THRUSTERS): msv_ctrl_config, msv_ctrl_input, msv_ctrl_output,
- * msv_alloc_out. The HELLO record states sizes and offsets (MSV_PIL_OFFSETS) so that the
- * host can refuse a layout it does not reproduce.
+ * msv_alloc_out, msv_nav_config, msv_nav_meas, msv_nav_out. The HELLO record states
+ * sizes and offsets (MSV_PIL_OFFSETS) so that the host can refuse a layout it does not
+ * reproduce.
  *
  * Sequence: the firmware sends HELLO first; the host sends INIT, then any of STEP,
  * SKIP, RESET, SET_FAULTS, REPORT_APPLIED, ALLOC (before a successful INIT they get the
- * library's MSV_E_NOT_INIT); QUIT ends the program (exit code 0).
+ * library's MSV_E_NOT_INIT); NAV_INIT configures the navigator beside the controller and
+ * NAVSTEP runs both on one sample (before a successful NAV_INIT: MSV_E_NOT_INIT and the
+ * safe output); QUIT ends the program (exit code 0).
  * A malformed record gets an ERROR record (uint32 code, then a NUL-terminated text) and
  * the firmware exits with code 1.
  *
@@ -41,7 +44,7 @@
 
 #define MSV_PIL_MAGIC_HOST 0x4856534Du   /* "MSVH" in memory order */
 #define MSV_PIL_MAGIC_TARGET 0x5456534Du /* "MSVT" */
-#define MSV_PIL_VERSION 1u
+#define MSV_PIL_VERSION 2u /* 2: NAV_INIT, NAVSTEP (the navigator beside the controller) */
 
 #define MSV_PIL_IN_NAME "msvctl-pil.in"
 #define MSV_PIL_OUT_NAME "msvctl-pil.out"
@@ -58,11 +61,28 @@
 #define MSV_PIL_REPORT_APPLIED 6u /* msv_real thrust[MSV_MAX_THRUSTERS] -> MEASURE */
 #define MSV_PIL_ALLOC 7u          /* msv_real tau[6]                  -> MEASURE, msv_alloc_out */
 #define MSV_PIL_QUIT 8u           /* (none)                           -> MEASURE (zeros), then exit 0 */
+#define MSV_PIL_NAV_INIT 9u       /* msv_nav_config                   -> MEASURE, u32 sizeof(msv_nav) */
+#define MSV_PIL_NAVSTEP 10u       /* u32 flags, u32 0, msv_nav_meas, msv_real eta_r[6],
+                                   * eta_dot_r[6], eta_ddot_r[6]     -> MEASURE (pair),
+                                   * MEASURE (navigator), MEASURE (controller), u32 replays,
+                                   * u32 replay_samples, u32 k, u32 0 (the navigator's
+                                   * counters after the step), msv_ctrl_output, msv_nav_out */
+#define MSV_PIL_LAST 10u          /* the highest request type */
 /* records the firmware sends on its own */
 #define MSV_PIL_HELLO 0x1F0u
 #define MSV_PIL_ERROR 0x1FFu
 
 #define MSV_PIL_STACK_OVERFLOW 0xFFFFFFFFu
+
+/* NAVSTEP: msv_nav_step, then msv_nav_ctrl_input and msv_ctrl_step (msv_ctrl_skip and the
+ * safe output, status MSV_E_NAV or the navigator's error, when either fails): what
+ * msv_navctl_step does, called in sequence from the firmware's loop so that the stack is
+ * the larger of the two calls, not their sum. The stack is painted before each of the two
+ * calls and the ticks are counted around each; the pair's MEASURE has the sum of the
+ * ticks, the larger of the two stacks and the status msv_navctl_step would return. With
+ * MSV_PIL_NAVSTEP_NAV_ONLY only msv_nav_step runs (a pre-roll: the navigator alone; the
+ * controller's MEASURE and output are zeros, the pair's is the navigator's). */
+#define MSV_PIL_NAVSTEP_NAV_ONLY 1u
 
 /* STEP flags: also time msv_alloc_run_rate on the step's commanded wrench, alone, with
  * the controller's allocator and the previous thrust (the allocator's share of the step) */
@@ -83,7 +103,7 @@
  * available for painting, MSV_PIL_N_OFFSETS, FPSCR at start (rounding mode, flush-to-zero
  * and default-NaN bits: all 0 is IEEE round-to-nearest with subnormals, as on the host),
  * then the MSV_PIL_N_OFFSETS offsets below. */
-#define MSV_PIL_N_OFFSETS 12u
+#define MSV_PIL_N_OFFSETS 17u
 /* the offsets the host checks against its own layout of the same structs */
 #define MSV_PIL_OFFSETS(X)                                 \
     X(msv_ctrl_config, vehicle)                            \
@@ -97,6 +117,11 @@
     X(msv_ctrl_output, status)                             \
     X(msv_ctrl_output, nu_used)                            \
     X(msv_alloc_out, iterations)                           \
-    X(msv_alloc_out, capped)
+    X(msv_alloc_out, capped)                               \
+    X(msv_nav_config, gate_reset)                          \
+    X(msv_nav_config, invalid_std)                         \
+    X(msv_nav_meas, fix)                                   \
+    X(msv_nav_meas, accel)                                 \
+    X(msv_nav_out, health)
 
 #endif /* MSV_PIL_PROTO_H */
