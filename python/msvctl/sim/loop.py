@@ -476,11 +476,11 @@ def _prepare(
         sens = cfg.realise(n_steps, dt, sc.seed)
     nav, nav_stream = None, None
     if sc.navigator is not None:
-        if make_controller is not None or not isinstance(ctrl, Controller):
+        if not callable(getattr(ctrl, "step_nav", None)):
             raise ValueError(
-                "the onboard navigator ([navigator]) runs with the library's controller "
-                f"kinds {', '.join(KINDS)} on the host, not with {controller!r} or "
-                "make_controller (PIL)"
+                "the onboard navigator ([navigator]) runs with a controller that has "
+                f"step_nav: the library's kinds {', '.join(KINDS)} (on the host, or on the "
+                f"target with make_controller=PilController), not {controller!r}"
             )
         nav = Navigator(dt=dt, precision=precision, **sc.navigator.config(sc.nav_sensors))
         if sc.nav_sensors is not None:
@@ -526,8 +526,11 @@ def _loop_python(run: _Run, progress: Callable[[float], None] | None) -> None:
     if nav is not None and nav_stream is not None:
         # the pre-roll: the navigator alone, the vehicle at rest at its initial state
         pre = round(run.sc.navigator.pre_roll / run.sc.dt) if run.sc.navigator else 0
+        # (on a target, PilController.step_nav_alone: its navigator runs the pre-roll too)
+        alone = getattr(run.ctrl, "step_nav_alone", None)
         for j in range(pre):
-            nav_mode = nav.step(nav_stream.measure(j, eta, nu)).mode
+            rec = nav_stream.measure(j, eta, nu)
+            nav_mode = (nav.step(rec) if alone is None else alone(nav, rec)).mode
     run.nav_offset = pre
     for k in range(n_steps):
         log_eta[k], log_nu[k], w_true[k] = eta, nu, w_now
@@ -601,12 +604,11 @@ def _nav_step(run: _Run, k: int, nav: Navigator, stream: NavSensorStream | None,
     if run.nav_aid and last_mode == 0 and run.nav_accel is not None:
         rec["accel"] = run.nav_accel
         rec["accel_valid"] = 1
-    assert isinstance(run.ctrl, Controller)
     run.nav_accel = None
-    out, nout = run.ctrl.step_nav(nav, rec, *ref)
+    out, nout = run.ctrl.step_nav(nav, rec, *ref)  # type: ignore[attr-defined]
     _nav_log(run, k, nout)
     # the law's commanded NED acceleration of the position over the next interval
-    k0, k1 = run.ctrl.gains
+    k0, k1 = run.ctrl.gains  # type: ignore[attr-defined]
     R = J(nout.eta)[:3, :3]
     run.nav_accel = ref[2][:3] - k0 * (nout.eta[:3] - ref[0][:3]) - k1 * (R @ nout.nu[:3] - ref[1][:3])
     return out

@@ -49,6 +49,7 @@ from msvctl._core import Precision, backend, check, vector
 from msvctl.control.allocation import LostDirections
 from msvctl.control.controller import KINDS, Controller, StepOutput
 from msvctl.control.interface import ControllerLike
+from msvctl.control.navigator import Navigator, NavOutput
 from msvctl.errors import ControllerError, MsvError
 
 __all__ = [
@@ -74,16 +75,18 @@ __all__ = [
 # ---- pil_proto.h, mirrored (tests/test_pil.py checks the two agree) --------------------
 MAGIC_HOST = 0x4856534D
 MAGIC_TARGET = 0x5456534D
-VERSION = 1
+VERSION = 2
 IN_NAME = "msvctl-pil.in"
 OUT_NAME = "msvctl-pil.out"
 HEADER_BYTES = 16
 REPLY = 0x100
-INIT, STEP, SKIP, RESET, SET_FAULTS, REPORT_APPLIED, ALLOC, QUIT = range(1, 9)
+INIT, STEP, SKIP, RESET, SET_FAULTS, REPORT_APPLIED, ALLOC, QUIT, NAV_INIT, NAVSTEP = range(1, 11)
+LAST = NAVSTEP
 HELLO = 0x1F0
 ERROR = 0x1FF
 STACK_OVERFLOW = 0xFFFFFFFF
 STEP_TIME_ALLOC = 1
+NAVSTEP_NAV_ONLY = 1
 HELLO_WORDS = 16
 #: the offsets HELLO reports, in the order of MSV_PIL_OFFSETS (struct, member path)
 OFFSETS: tuple[tuple[str, tuple[str, ...]], ...] = (
@@ -99,6 +102,11 @@ OFFSETS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("msv_ctrl_output", ("nu_used",)),
     ("msv_alloc_out", ("iterations",)),
     ("msv_alloc_out", ("capped",)),
+    ("msv_nav_config", ("gate_reset",)),
+    ("msv_nav_config", ("invalid_std",)),
+    ("msv_nav_meas", ("fix",)),
+    ("msv_nav_meas", ("accel",)),
+    ("msv_nav_out", ("health",)),
 )
 MEASURE_BYTES = 16
 
@@ -379,7 +387,7 @@ def _target_ffi(real_size: int, max_thrusters: int) -> Any:
     gen = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(gen)
     order = [
-        "types.h", "model.h", "alloc.h", "ndob.h", "mpc.h", "ctrl.h", "plant.h",
+        "types.h", "model.h", "alloc.h", "ndob.h", "mpc.h", "ctrl.h", "plant.h", "nav.h",
     ]  # fmt: skip
     texts = [(h, (src / "include" / "msvctl" / h).read_text(encoding="utf-8")) for h in order]
     defines = {"MSV_MAX_THRUSTERS": str(max_thrusters)}
@@ -709,6 +717,18 @@ class PilController(ControllerLike):
         #: alloc iterations, sat_mask)
         self.steps: list[tuple[int, int, int, int, int, int, int]] = []
         self._inp = ffi.new("msv_ctrl_input *")
+        self.gains = host.gains  # the law's (k0, k1): the loop's navigator aid reads them
+        #: the navigator on the target (NAV_INIT from the first step_nav's Navigator)
+        self._nav: Navigator | None = None
+        self.nav_init: Measure | None = None
+        self.sizeof_nav = 0
+        #: per NAVSTEP: (status, instructions, stack of the pair, navigator instructions,
+        #: stack, controller instructions, stack, alloc iterations, sat_mask, the target
+        #: navigator's replay_samples after the step, its mode, nav only 1/0)
+        self.nav_steps: list[tuple[int, ...]] = []
+        #: per NAVSTEP: max |eta| difference, target navigator - the host Navigator (the
+        #: reference instance, stepped on the same measurements)
+        self.nav_host_diff: list[float] = []
         self._check(self.init.status, f"Controller({self.kind!r}) init on the target")
 
     def _check(self, status: int, context: str) -> None:
@@ -745,6 +765,129 @@ class PilController(ControllerLike):
                 err.output = res  # type: ignore[attr-defined]
                 raise
         return res
+
+    # -- the navigator beside the controller (NAV_INIT, NAVSTEP)
+
+    def _nav_ready(self, nav: Navigator) -> None:
+        """NAV_INIT with ``nav``'s C configuration the first time ``nav`` is given."""
+        if self._nav is nav:
+            return
+        if nav.precision != self.precision:
+            raise ValueError(
+                f"the navigator is {nav.precision}, the controller {self.precision}: "
+                "they must share the C build"
+            )
+        if self._nav is not None:
+            raise PilError("this PilController's target already runs another Navigator")
+        if int(nav.cdata.k) != 0:
+            raise PilError(
+                f"the navigator has run {int(nav.cdata.k)} samples on the host: the target's "
+                "starts from the configuration; give it to the PilController before stepping "
+                "it (step_nav_alone runs a pre-roll on the target)"
+            )
+        ffi = self._ffi
+        cfg = ffi.new("msv_nav_config *")
+        _copy_cdata(ffi.typeof("msv_nav_config"), nav.cdata.cfg, cfg)
+        reply = self.target.request(NAV_INIT, bytes(ffi.buffer(cfg)))
+        self.nav_init = self.target.measure(reply)
+        self._check(self.nav_init.status, "Navigator init on the target")
+        self.sizeof_nav = int(struct.unpack_from("<I", reply, MEASURE_BYTES)[0])
+        self._nav = nav
+        self._meas = ffi.new("msv_nav_meas *")
+
+    def _navstep(self, nav: Navigator, meas: Any, ref: tuple[npt.ArrayLike, ...],
+                 flags: int) -> tuple[Any, Any, NavOutput, tuple[Measure, ...]]:  # fmt: skip
+        self._nav_ready(nav)
+        ffi = self._ffi
+        host_meas = nav._load(meas)  # the host layout, filled and checked as Navigator.step
+        _copy_cdata(ffi.typeof("msv_nav_meas"), host_meas, self._meas)
+        payload = struct.pack("<II", flags, 0) + bytes(ffi.buffer(self._meas))
+        for name, value in zip(("eta_r", "eta_dot_r", "eta_ddot_r"), ref, strict=True):
+            payload += self._reals(value, 6, name)
+        reply = self.target.request(NAVSTEP, payload)
+        tm = self.target.measure
+        pair, mnav, mctrl = tm(reply), tm(reply, MEASURE_BYTES), tm(reply, 2 * MEASURE_BYTES)
+        replays, replay_samples, k = struct.unpack_from("<III", reply, 3 * MEASURE_BYTES)
+        off = 4 * MEASURE_BYTES
+        nav_off = off + ffi.sizeof("msv_ctrl_output")
+        align = ffi.alignof("msv_nav_out")
+        nav_off = (nav_off + align - 1) // align * align
+        if len(reply) != nav_off + ffi.sizeof("msv_nav_out"):
+            raise PilError(f"NAVSTEP reply of {len(reply)} bytes, expected "
+                           f"{nav_off + ffi.sizeof('msv_nav_out')}")  # fmt: skip
+        # copies (a cast of a temporary buffer would not keep its bytes alive)
+        out = ffi.new("msv_ctrl_output *")
+        ffi.memmove(out, reply[off:], ffi.sizeof("msv_ctrl_output"))
+        o = ffi.new("msv_nav_out *")
+        ffi.memmove(o, reply[nav_off:], ffi.sizeof("msv_nav_out"))
+        nout = NavOutput(
+            eta=self._get(o.eta, 6), nu=self._get(o.nu, 6), pos_std=self._get(o.pos_std, 3),
+            vel_std=self._get(o.vel_std, 3), depth_bias=float(o.depth_bias),
+            health=int(o.health), mode=int(o.mode),
+        )  # fmt: skip
+        # the reference instance: the host's navigator on the same measurements (its
+        # counters are the run's meta["navigator"]; its estimate is compared)
+        try:
+            href = nav.step(meas)
+            self.nav_host_diff.append(float(np.abs(href.eta - nout.eta).max()))
+        except ControllerError:
+            self.nav_host_diff.append(float("nan"))
+        if int(k) != int(nav.cdata.k):
+            raise PilError(f"the target's navigator is at sample {k}, the host's at "
+                           f"{int(nav.cdata.k)}")  # fmt: skip
+        return out, reply, nout, (pair, mnav, mctrl, replay_samples)
+
+    def step_nav(
+        self,
+        nav: Navigator,
+        meas: Any,
+        eta_r: npt.ArrayLike,
+        eta_dot_r: npt.ArrayLike,
+        eta_ddot_r: npt.ArrayLike,
+    ) -> tuple[StepOutput, NavOutput]:
+        """One sample with the navigator on the target (see
+        :meth:`msvctl.Controller.step_nav`): NAVSTEP runs ``msv_nav_step``, then
+        ``msv_nav_ctrl_input`` and ``msv_ctrl_step`` on the estimate (``msv_ctrl_skip`` and
+        the safe output when the navigator is invalid), each call measured. The first call
+        configures the target's navigator from ``nav``'s C configuration (NAV_INIT); ``nav``
+        itself, the reference instance, steps on the same measurements on the host.
+
+        Raises:
+            ControllerError: any error status (MSV_E_NAV included): ``err.output`` holds
+                the safe output and ``err.nav_output`` the navigator's output.
+            ValueError: the navigator is of another precision. PilError: protocol failure.
+        """
+        out, _, nout, (pair, mnav, mctrl, rs) = self._navstep(
+            nav, meas, (eta_r, eta_dot_r, eta_ddot_r), 0)
+        res = self._output(out, pair.status)
+        self.nav_steps.append((pair.status, pair.instructions, pair.stack, mnav.instructions,
+                               mnav.stack, mctrl.instructions, mctrl.stack,
+                               res.alloc_iterations, res.sat_mask, int(rs), nout.mode, 0))  # fmt: skip
+        if pair.status != 0:
+            try:
+                self._check(pair.status, f"{self.kind} step on the navigator "
+                                         f"({nout.mode_name}) on the target")  # fmt: skip
+            except ControllerError as err:
+                err.output = res  # type: ignore[attr-defined]
+                err.nav_output = nout  # type: ignore[attr-defined]
+                raise
+        return res, nout
+
+    def step_nav_alone(self, nav: Navigator, meas: Any) -> NavOutput:
+        """The navigator alone on the target (NAVSTEP with NAVSTEP_NAV_ONLY: a pre-roll,
+        the controller not stepped), as :meth:`Navigator.step` on the host; ``nav`` steps
+        too. Logged in :attr:`nav_steps` with the last field 1.
+
+        Raises:
+            ControllerError: the navigator's error status (NULL, not initialised, corrupted).
+        """
+        zero = np.zeros(6)
+        _, _, nout, (pair, mnav, _, rs) = self._navstep(nav, meas, (zero, zero, zero),
+                                                        NAVSTEP_NAV_ONLY)  # fmt: skip
+        self.nav_steps.append((mnav.status, pair.instructions, pair.stack, mnav.instructions,
+                               mnav.stack, 0, 0, 0, 0, int(rs), nout.mode, 1))  # fmt: skip
+        self._check(mnav.status, "nav_step on the target")
+        return nout
 
     def _get(self, arr: Any, n: int) -> npt.NDArray[np.float64]:
         raw = np.frombuffer(self._ffi.buffer(arr), dtype=self._dtype, count=n)
@@ -818,8 +961,10 @@ class PilController(ControllerLike):
 
     def meta(self) -> dict[str, Any]:
         """The logged measurements as arrays, for :attr:`SimResult.meta`."""
-        s = np.asarray(self.steps, dtype=np.int64).reshape(-1, 7)
         info = self.target.info
+        if self.nav_steps:
+            return self._nav_meta()
+        s = np.asarray(self.steps, dtype=np.int64).reshape(-1, 7)
         return {
             "target": f"{info.cpu}, QEMU {info.machine}, -icount shift=0",
             "target_instructions": s[:, 1].copy(),
@@ -831,6 +976,51 @@ class PilController(ControllerLike):
             "target_init_stack": self.init.stack,
             "target_sizeof_ctrl": int(self.sizeof_ctrl),
             "target_status": s[:, 0].copy(),
+        }
+
+
+    def nav_figures(self) -> dict[str, npt.NDArray[np.int64]]:
+        """The NAVSTEP log as arrays (the control samples, pre-roll left out): ``status``,
+        ``instructions`` and ``stack`` of the pair, ``nav_instructions``, ``nav_stack``,
+        ``ctrl_instructions``, ``ctrl_stack``, ``alloc_iterations``, ``sat_mask``,
+        ``replayed`` (history samples the navigator replayed in the step), ``mode``."""
+        every = np.asarray(self.nav_steps, dtype=np.int64).reshape(-1, 12)
+        control = every[:, 11] == 0
+        replayed = np.diff(every[:, 9], prepend=0)[control]
+        a = every[control]
+        names = ("status", "instructions", "stack", "nav_instructions", "nav_stack",
+                 "ctrl_instructions", "ctrl_stack", "alloc_iterations", "sat_mask")  # fmt: skip
+        out = {n: a[:, i].copy() for i, n in enumerate(names)}
+        out["replayed"] = replayed
+        out["mode"] = a[:, 10].copy()
+        return out
+
+    def _nav_meta(self) -> dict[str, Any]:
+        f = self.nav_figures()
+        info = self.target.info
+        assert self.nav_init is not None
+        return {
+            "target": f"{info.cpu}, QEMU {info.machine}, -icount shift=0",
+            # a sample's figures: the navigator and the controller together (NAVSTEP)
+            "target_instructions": f["instructions"],
+            "target_stack": f["stack"],
+            "target_alloc_instructions": None,
+            "target_alloc_stack": None,
+            "target_alloc_iterations": f["alloc_iterations"],
+            "target_init_instructions": self.init.instructions,
+            "target_init_stack": self.init.stack,
+            "target_sizeof_ctrl": int(self.sizeof_ctrl),
+            "target_status": f["status"],
+            "target_nav_instructions": f["nav_instructions"],
+            "target_nav_stack": f["nav_stack"],
+            "target_ctrl_instructions": f["ctrl_instructions"],
+            "target_ctrl_stack": f["ctrl_stack"],
+            "target_nav_replayed": f["replayed"],
+            "target_nav_mode": f["mode"],
+            "target_nav_init_instructions": self.nav_init.instructions,
+            "target_nav_init_stack": self.nav_init.stack,
+            "target_sizeof_nav": int(self.sizeof_nav),
+            "target_nav_host_diff": float(np.nanmax(self.nav_host_diff)),
         }
 
 
