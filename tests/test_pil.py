@@ -51,7 +51,9 @@ THRUST_RTOL = 1e-4
 TABLE_RTOL = 0.01
 #: the budgets these tests assert (the others: tests/test_firmware_build.py via footprint)
 PIL_BUDGETS = {"instructions.step_free", "instructions.step_saturated_default",
-               "instructions.step_saturated_budget3"}  # fmt: skip
+               "instructions.step_saturated_budget3", "instructions.navstep_median",
+               "instructions.navstep_worst", "stack.navstep_painted",
+               "ram.sizeof_nav_float"}  # fmt: skip
 
 
 def _budgets() -> dict[str, pil.Budget]:
@@ -88,7 +90,7 @@ def test_protocol_constants_match_the_firmware_header() -> None:
     assert num["MSV_PIL_REPLY"] == pil.REPLY
     for name in ("INIT", "STEP", "SKIP", "RESET", "SET_FAULTS", "REPORT_APPLIED", "ALLOC",
                  "QUIT", "HELLO", "ERROR", "STACK_OVERFLOW", "STEP_TIME_ALLOC",
-                 "HELLO_WORDS"):  # fmt: skip
+                 "HELLO_WORDS", "NAV_INIT", "NAVSTEP", "NAVSTEP_NAV_ONLY", "LAST"):  # fmt: skip
         assert num[f"MSV_PIL_{name}"] == getattr(pil, name), name
     assert num["MSV_PIL_N_OFFSETS"] == len(pil.OFFSETS)
     assert d["MSV_PIL_IN_NAME"].strip('"') == pil.IN_NAME
@@ -379,6 +381,92 @@ def test_worst_saturated_step_on_adversarial_inputs_is_within_its_budget(
     what = f"DOB-MPC, alloc_step_iter {rig.step_iter}, adversarial sample"
     pil.check_budget(budget, worst, what, budgets)
     pil.check_budget("stack.step_painted", max(s.stack for s in steps), what, budgets)
+
+
+def test_real_sensors_through_the_navigator_on_the_target_matches_the_host(elf: Path) -> None:
+    """The first 60 s of real_sensors (issue 21) with navigator and controller on the target
+    (NAVSTEP per sample, the pre-roll too): the thrust is the host float build's within
+    THRUST_RTOL of the run's largest thrust, the estimate the controller was given and the
+    pose within the paper test's tolerance, the navigator's modes and health words the
+    same; delayed fixes were replayed; the pair's figures are within their budgets
+    (median, worst, painted stack) and sizeof(msv_nav) within its RAM budget."""
+    sc = dataclasses.replace(msvctl.load_scenario("real_sensors"), duration=60.0)
+    res = pil.simulate_pil(sc, "dob-mpc")
+    host = msvctl.simulate(sc, "dob-mpc", precision="float")
+    n = sc.n_steps
+    assert res.thrust.shape == host.thrust.shape == (n, 8)
+    assert (res.status == host.status).all()
+    scale = np.abs(host.thrust).max()
+    err = np.abs(res.thrust - host.thrust).max()
+    atol = 1e-6 * (1 + np.abs(host.eta)).max()
+    np.testing.assert_allclose(res.eta, host.eta, rtol=0, atol=atol)
+    np.testing.assert_allclose(res.eta_meas, host.eta_meas, rtol=0, atol=atol)
+    assert (res.nav_mode == host.nav_mode).all() and (res.nav_health == host.nav_health).all()
+    assert res.meta["navigator"] == host.meta["navigator"]
+    m = res.meta
+    ins, stack, replayed = m["target_instructions"], m["target_stack"], m["target_nav_replayed"]
+    assert ins.shape == stack.shape == replayed.shape == (n,)
+    assert (m["target_nav_instructions"] + m["target_ctrl_instructions"] == ins).all()
+    assert (np.maximum(m["target_nav_stack"], m["target_ctrl_stack"]) == stack).all()
+    assert m["target_nav_host_diff"] <= atol
+    print(f"\nreal_sensors 60 s PIL vs host float: max |dT| = {err:.3g} N of {scale:.4g} N; "
+          f"navigator+controller instructions median {np.median(ins):.0f}, worst "
+          f"{ins.max()} (replaying {replayed[ins.argmax()]} samples); stack {stack.max()} B; "
+          f"sizeof(msv_nav) {m['target_sizeof_nav']} B")  # fmt: skip
+    assert err <= THRUST_RTOL * scale
+    assert replayed.max() >= 10  # delayed fixes replayed (the acoustic fix's latency)
+    budgets = _budgets()
+    what = "real_sensors, first 60 s, navigator and controller"
+    pil.check_budget("instructions.navstep_median", float(np.median(ins)), what, budgets)
+    pil.check_budget("instructions.navstep_worst", ins.max(), what, budgets)
+    pil.check_budget("stack.navstep_painted", stack.max(), what, budgets)
+    pil.check_budget("ram.sizeof_nav_float", m["target_sizeof_nav"], "NAV_INIT reply", budgets)
+
+
+def test_navstep_errors_mirror_the_host(elf: Path) -> None:
+    """step_nav on the target raises as Controller.step_nav does: MSV_E_NAV before the
+    navigator has a position (err.output the safe output, err.nav_output its invalid
+    output); a navigator of another precision is a ValueError, one already stepped on the
+    host a PilError (the target's would start from its configuration)."""
+    from msvctl.control.navigator import Navigator
+
+    sc, host, tgt, target = _host_and_target(elf)
+    try:
+        zero = np.zeros(6)
+        errs = []
+        for c in (host, tgt):
+            nav = Navigator(dt=sc.dt, precision="float")
+            with pytest.raises(ControllerError, match="MSV_E_NAV") as ei:
+                c.step_nav(nav, {}, zero, zero, zero)
+            errs.append(ei.value)
+        for e in errs:
+            assert not e.output.thrust.any()  # type: ignore[attr-defined]
+            assert e.nav_output.mode == 2  # type: ignore[attr-defined]
+        assert errs[0].nav_output.health == errs[1].nav_output.health  # type: ignore[attr-defined]
+        assert tgt.nav_steps[-1][0] == errs[0].status
+        # the old requests still work beside the navigator (both re-prime after the skip)
+        ref = sc.reference()
+        eta, nu = sc.initial_state(ref)
+        r = ref.evaluate(np.zeros(1))
+        a = host.step(eta, nu, r[0][0], r[1][0], r[2][0])
+        b = tgt.step(eta, nu, r[0][0], r[1][0], r[2][0])
+        assert np.abs(a.thrust - b.thrust).max() <= THRUST_RTOL * (1 + np.abs(a.thrust).max())
+        with pytest.raises(ValueError, match="must share the C build"):
+            pil.PilController(controller_for_float(sc), target).step_nav(
+                Navigator(dt=sc.dt), {}, zero, zero, zero)
+        stepped = Navigator(dt=sc.dt, precision="float")
+        stepped.step({})
+        with pytest.raises(pil.PilError, match="run 1 samples on the host"):
+            pil.PilController(controller_for_float(sc), target).step_nav(
+                stepped, {}, zero, zero, zero)
+    finally:
+        target.close()
+
+
+def controller_for_float(sc: msvctl.Scenario) -> msvctl.Controller:
+    from msvctl.control.factory import controller_for
+
+    return controller_for(sc, "dob-mpc", precision="float")
 
 
 def test_bad_records_get_a_clear_error(elf: Path) -> None:
