@@ -151,6 +151,16 @@ def budgets(root: Path) -> str:
     adversarial = max(r["stack_max"] for r in runs)
     if adversarial > painted:
         figures["stack.step_painted"] = (adversarial, "painted, adversarial inputs (PIL)")
+    # the navigator and the controller per sample (bench/pil_nav_cost.py)
+    nav = _load_json(root, "pil_nav_cost.json")["runs"]
+    for name, key in (("instructions.navstep_median", "median"),
+                      ("instructions.navstep_worst", "worst"), ("stack.navstep_painted", "stack"),
+                      ("ram.sizeof_nav_float", "sizeof_nav")):  # fmt: skip
+        r = max(nav, key=lambda r, k=key: r[k])  # type: ignore[misc]
+        what = {"median": "median over the samples", "worst": "worst sample",
+                "stack": "painted, the larger of the two calls",
+                "sizeof_nav": "NAV_INIT reply, M4F float"}[key]  # fmt: skip
+        figures[name] = (r[key], f"navigator and controller, {r['scenario']}, {what} (PIL)")
     unit = {"instructions": "", "stack": " B", "ram": " B", "flash": " B"}
     lines = ["| budget | limit | measured | where measured |", "|---|---|---|---|"]
     for table, entries in limits.items():
@@ -232,6 +242,38 @@ def pil_adversarial(root: Path) -> str:
         worst = max(g["sat_max"] for g in r["generators"].values())
         cells = " | ".join(f"{r['generators'][g]['sat_max']:,}" for g in gens)
         lines.append(f"| {label} | {cells} | **{worst:,}** | {r['stack_max']:,} |")
+    return "\n".join(lines) + "\n"
+
+
+def pil_nav_cost(root: Path) -> str:
+    """``python bench/pil_nav_cost.py --json bench/results/pil_nav_cost.json``: the onboard
+    navigator and the controller on its estimate per sample (NAVSTEP), DOB-MPC."""
+    runs = _load_json(root, "pil_nav_cost.json")["runs"]
+    lines = ["| scenario | samples | median | p99 | worst (replayed samples) | navigator alone: "
+             "median / worst | controller alone: median / worst | samples replaying a fix: "
+             "count, median / worst | stack: pair (navigator / controller) |",
+             "|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+
+    def n(x: float | None) -> str:
+        return "-" if x is None else f"{x:,.0f}"
+
+    for r in runs:
+        lines.append(
+            f"| {r['scenario']} | {r['samples']:,} | {n(r['median'])} | {n(r['p99'])} | "
+            f"{n(r['worst'])} ({r['worst_replay_depth']}) | {n(r['nav_median'])} / "
+            f"{n(r['nav_worst'])} | {n(r['ctrl_median'])} / {n(r['ctrl_worst'])} | "
+            f"{r['fix_replays']:,}, {n(r['fix_replay_median'])} / {n(r['fix_replay_worst'])} | "
+            f"{r['stack']:,} B ({r['nav_stack']:,} / {r['ctrl_stack']:,}) |"
+        )
+    sizes = sorted({r["sizeof_nav"] for r in runs})
+    lines.append("")
+    lines.append(f"sizeof(msv_nav) {' / '.join(f'{x:,}' for x in sizes)} B in float (the RAM "
+                 f"of one navigator, beside sizeof(msv_ctrl) {runs[0]['sizeof_ctrl']:,} B); "
+                 f"msv_nav_init {runs[0]['nav_init_instructions']:,} instructions, "
+                 f"{runs[0]['nav_init_stack']:,} B of stack. The thrust differs from the host "
+                 "float build's run by at most "
+                 + ", ".join(f"{r['thrust_max_diff_vs_host_float']:.3g} N ({r['scenario']})"
+                             for r in runs) + ".")  # fmt: skip
     return "\n".join(lines) + "\n"
 
 
@@ -732,6 +774,7 @@ RENDERERS: dict[str, Callable[[Path], str]] = {
     "pil-cost": pil_cost,
     "pil-cost-sea": pil_cost_sea,
     "pil-adversarial": pil_adversarial,
+    "pil-nav-cost": pil_nav_cost,
     "property-ratios": property_ratios,
     "nmpc-bench": nmpc_bench,
     "sil-speed": sil_speed,
