@@ -64,6 +64,7 @@ def run(name: str, kind: str, duration: float | None) -> dict[str, Any]:
         "median": float(np.median(ins)), "p99": float(np.percentile(ins, 99)),
         "worst": int(ins.max()), "worst_t_s": float(res.t_steps[worst]),
         "worst_replay_depth": int(depth[worst]), "worst_saturated": bool(sat[worst]),
+        "worst_nav": int(nav[worst]), "worst_ctrl": int(ctrl[worst]),
         "nav_median": float(np.median(nav)), "nav_worst": int(nav.max()),
         "ctrl_median": float(np.median(ctrl)), "ctrl_worst": int(ctrl.max()),
         "fix_replays": int(fix.sum()),
@@ -96,7 +97,8 @@ def run(name: str, kind: str, duration: float | None) -> dict[str, Any]:
     print(f"{name:13s} {kind:8s} {row['samples']} samples: navigator+controller median "
           f"{row['median']:.0f} p99 {row['p99']:.0f} worst {row['worst']} (t = "
           f"{row['worst_t_s']:.2f} s, replay of {row['worst_replay_depth']} samples, "
-          f"{'saturated' if row['worst_saturated'] else 'free'}); navigator alone "
+          f"{'saturated' if row['worst_saturated'] else 'free'}: navigator "
+          f"{row['worst_nav']} + controller {row['worst_ctrl']}); navigator alone "
           f"{row['nav_median']:.0f}/{row['nav_worst']}, controller {row['ctrl_median']:.0f}/"
           f"{row['ctrl_worst']}; fix replays {row['fix_replays']} (median "
           f"{_f(row['fix_replay_median'])}, worst {_f(row['fix_replay_worst'])}); stack "

@@ -249,7 +249,8 @@ def pil_nav_cost(root: Path) -> str:
     """``python bench/pil_nav_cost.py --json bench/results/pil_nav_cost.json``: the onboard
     navigator and the controller on its estimate per sample (NAVSTEP), DOB-MPC."""
     runs = _load_json(root, "pil_nav_cost.json")["runs"]
-    lines = ["| scenario | samples | median | p99 | worst (replayed samples) | navigator alone: "
+    lines = ["| scenario | samples | median | p99 | worst = navigator + controller (replayed "
+             "samples) | navigator alone: "
              "median / worst | controller alone: median / worst | samples replaying a fix: "
              "count, median / worst | stack: pair (navigator / controller) |",
              "|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
@@ -260,7 +261,8 @@ def pil_nav_cost(root: Path) -> str:
     for r in runs:
         lines.append(
             f"| {r['scenario']} | {r['samples']:,} | {n(r['median'])} | {n(r['p99'])} | "
-            f"{n(r['worst'])} ({r['worst_replay_depth']}) | {n(r['nav_median'])} / "
+            f"{n(r['worst'])} = {n(r['worst_nav'])} + {n(r['worst_ctrl'])} "
+            f"({r['worst_replay_depth']}) | {n(r['nav_median'])} / "
             f"{n(r['nav_worst'])} | {n(r['ctrl_median'])} / {n(r['ctrl_worst'])} | "
             f"{r['fix_replays']:,}, {n(r['fix_replay_median'])} / {n(r['fix_replay_worst'])} | "
             f"{r['stack']:,} B ({r['nav_stack']:,} / {r['ctrl_stack']:,}) |"
