@@ -58,6 +58,7 @@ def run(name: str, kind: str, duration: float | None) -> dict[str, Any]:
     sat = np.asarray(res.sat_mask) != 0
     worst = int(ins.argmax())
     scale = float(np.abs(host.thrust).max())
+    modes = zip(*np.unique(res.nav_mode, return_counts=True), strict=True)
     row: dict[str, Any] = {
         "scenario": name, "controller": kind, "samples": int(ins.size),
         "duration_s": float(sc.duration),
@@ -80,8 +81,7 @@ def run(name: str, kind: str, duration: float | None) -> dict[str, Any]:
         "sizeof_nav": int(m["target_sizeof_nav"]),
         "sizeof_ctrl": int(m["target_sizeof_ctrl"]),
         "errors": int(np.count_nonzero(res.status)),
-        "modes": {str(k): int(v) for k, v in zip(*np.unique(res.nav_mode, return_counts=True),
-                                                 strict=True)},  # fmt: skip
+        "modes": {str(k): int(v) for k, v in modes},
         "thrust_max_diff_vs_host_float": float(np.abs(res.thrust - host.thrust).max()),
         "thrust_scale": scale,
         "wall_s": wall,

@@ -807,7 +807,7 @@ class PilController(ControllerLike):
         reply = self.target.request(NAVSTEP, payload)
         tm = self.target.measure
         pair, mnav, mctrl = tm(reply), tm(reply, MEASURE_BYTES), tm(reply, 2 * MEASURE_BYTES)
-        replays, replay_samples, k = struct.unpack_from("<III", reply, 3 * MEASURE_BYTES)
+        _, replay_samples, k = struct.unpack_from("<III", reply, 3 * MEASURE_BYTES)
         off = 4 * MEASURE_BYTES
         nav_off = off + ffi.sizeof("msv_ctrl_output")
         align = ffi.alignof("msv_nav_out")
@@ -862,7 +862,8 @@ class PilController(ControllerLike):
         res = self._output(out, pair.status)
         self.nav_steps.append((pair.status, pair.instructions, pair.stack, mnav.instructions,
                                mnav.stack, mctrl.instructions, mctrl.stack,
-                               res.alloc_iterations, res.sat_mask, int(rs), nout.mode, 0))  # fmt: skip
+                               res.alloc_iterations, res.sat_mask, int(rs), nout.mode,
+                               0))  # fmt: skip
         if pair.status != 0:
             try:
                 self._check(pair.status, f"{self.kind} step on the navigator "
