@@ -7,7 +7,8 @@ controller call goes to the firmware in ``firmware/pil/`` running in QEMU's
 measurement and the reference, the firmware runs ``msv_ctrl_step`` and sends back the
 thrust the plant then applies, with the instructions and the stack bytes the step took on
 the target. Set-faults and applied-thrust reports of the scenario's events go to the
-target too.
+target too. With a ``[navigator]`` the onboard navigator runs on the target beside the
+controller (NAVSTEP: navigator, then the controller on its estimate, per sample).
 
 The firmware is built with CMake for the scenario's thruster count (``MSV_MAX_THRUSTERS``)
 and cached in a build folder (``build_dir``, ``$MSVCTL_PIL_BUILD_DIR``, or the user's
@@ -682,7 +683,8 @@ class PilTarget:
 class PilController(ControllerLike):
     """A controller whose calls run on the target: the interface of
     :class:`msvctl.Controller` that :func:`msvctl.sim.loop.simulate` uses (``step``,
-    ``set_faults``, ``lost``, ``report_applied``, ``skip``, ``reset``).
+    ``set_faults``, ``lost``, ``report_applied``, ``skip``, ``reset``, and ``step_nav``
+    with the onboard navigator on the target beside the controller).
 
     It is configured from a host :class:`Controller` (its ``msv_ctrl_config``, copied
     into the target's layout) so that both validate and use the same settings. Every
@@ -1075,7 +1077,12 @@ def simulate_pil(
     (N,) the allocator alone on the same wrench (with ``time_alloc``),
     ``target_alloc_iterations`` (N,) the step's active-set iterations, and
     ``target_status``; and ``target_init_instructions``, ``target_init_stack``,
-    ``target_sizeof_ctrl``, ``target``.
+    ``target_sizeof_ctrl``, ``target``. A scenario with ``[navigator]`` runs the navigator
+    on the target too (:meth:`PilController.step_nav`, the firmware's NAVSTEP): then
+    ``target_instructions`` and ``target_stack`` are the sample's (navigator and controller
+    together: the sum of the instructions, the larger stack), ``target_nav_*`` and
+    ``target_ctrl_*`` each call's, ``target_nav_replayed`` the history samples replayed,
+    ``target_sizeof_nav`` sizeof(msv_nav), and no allocator timing.
 
     Raises:
         ToolchainError: a tool is missing. PilError: build, QEMU or protocol failure.
