@@ -1182,11 +1182,16 @@ def report_target(res: Any, outdir: str | Path) -> str:
                header="t,status,instructions,stack,alloc_instructions,alloc_stack,sat_mask",
                comments="")  # fmt: skip
     s = target_summary(res)
-    text = (f"{res.controller} on {m['target']}: instructions per step median "
+    nav = "target_nav_instructions" in m
+    what = "per sample, navigator and controller," if nav else "per step"
+    text = (f"{res.controller} on {m['target']}: instructions {what} median "
             f"{s['median']:.0f}, max {s['max']:.0f}")
     if "sat_median" in s:
         text += (f" (saturated steps: {s['saturated_steps']:.0f}, median {s['sat_median']:.0f}, "
                  f"max {s['sat_max']:.0f})")
     text += (f"; stack step {s['stack_step']:.0f} B, init {s['stack_init']:.0f} B; "
-             f"sizeof(msv_ctrl) {s['sizeof_ctrl']:.0f} B; per step: {path}")
+             f"sizeof(msv_ctrl) {s['sizeof_ctrl']:.0f} B")
+    if nav:
+        text += f", sizeof(msv_nav) {m['target_sizeof_nav']} B"
+    text += f"; per step: {path}"
     return text
