@@ -218,15 +218,22 @@ void msv_sincos(msv_real x, msv_real *s, msv_real *c)
      * 8, 11, 11 and 24 bits (Cody and Waite), so that k P1, k P2 and k P3 are exact for
      * |k| < 2^13 and the first three subtractions nearly so; then sin r and cos r by
      * polynomials in r^2 fitted to the relative error on |r| <= 1.0003 pi/4 (sin 0.7,
-     * cos 1.2 ulp) and the quadrant k mod 4. Float libm's sinf and cosf each reduce the
-     * argument again (three angles a step: about 400 M4F instructions; these 120). */
-    if (MSV_FABS(x) <= MSV_R(1024)) {
-        const float q = x * 0.636619772f; /* 2 / pi */
-        const int k = (int)(q + ((q >= 0.0f) ? 0.5f : -0.5f));
-        const float kf = (float)k;
-        const float r = (((x - kf * 0x1.92p0f) - kf * 0x1.fb4p-12f) - kf * 0x1.444p-24f) -
-                        kf * 0x1.68c234p-39f;
-        const float z = r * r;
+     * cos 1.2 ulp) and the quadrant k mod 4; within pi/4, r = x (k = 0, the same result
+     * as reducing). Float libm's sinf and cosf each reduce the argument again (three
+     * angles beyond pi/4: about 400 M4F instructions, these about 210). */
+    const float ax = MSV_FABS(x);
+    if (ax <= MSV_R(1024)) {
+        int k = 0;
+        float r = x, z;
+        if (ax > 0x1.921fb4p-1f) { /* beyond pi/4 (rounded down): reduce */
+            const float q = x * 0.636619772f; /* 2 / pi */
+            float kf;
+            k = (int)(q + ((q >= 0.0f) ? 0.5f : -0.5f));
+            kf = (float)k;
+            r = (((x - kf * 0x1.92p0f) - kf * 0x1.fb4p-12f) - kf * 0x1.444p-24f) -
+                kf * 0x1.68c234p-39f;
+        }
+        z = r * r;
         const float sr =
             r + r * z * (-0x1.555546p-3f + z * (0x1.110738p-7f + z * -0x1.9942d2p-13f));
         const float cr = (1.0f - 0.5f * z) +
