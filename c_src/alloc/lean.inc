@@ -1158,7 +1158,7 @@ static MSV_NOINLINE unsigned lean_recheck(const lean_prob *prob, const msv_real 
 static MSV_NOINLINE void lean_refine(const lean_prob *prob, msv_real *T, unsigned *lo_set,
                                      unsigned *hi_set, lean_work *work)
 {
-    unsigned U = 0u, m, k, rel = 0u, dropped = 0u;
+    unsigned U = 0u, m, k, j, rel = 0u, dropped = 0u;
     for (m = prob->r.healthy & ~(*lo_set | *hi_set); m != 0u; m &= m - 1u) {
         const unsigned i = LOW_BIT(m);
         if (T[i] > prob->lo[i] && T[i] < prob->hi[i]) {
@@ -1166,17 +1166,24 @@ static MSV_NOINLINE void lean_refine(const lean_prob *prob, msv_real *T, unsigne
         }
     }
     /* (a face whose answer leaves the box ends it: REFINE_OUT) */
-    for (k = 0; k < 2u && (U | rel) != 0u && dropped != REFINE_OUT; ++k) {
+    for (k = 0; k < 3u && (U | rel) != 0u && dropped != REFINE_OUT; ++k) {
         U |= rel;
         dropped = refine_cols(prob, T, U, work);
         rel = (dropped == REFINE_OUT) ? 0u : rel;
+        /* further refinements of the face: each one's error is about kappa EPS of the last
+         * one's (kappa the Gram's condition number, up to 1e6 on these faces in float) */
+        for (j = 0; j < 2u && dropped != REFINE_OUT; ++j) {
+            m = refine_cols(prob, T, U, work);
+            dropped = (m == REFINE_OUT) ? dropped : m;
+            j = (m == REFINE_OUT) ? 2u : j;
+        }
         if (dropped != 0u && dropped != REFINE_OUT) {
             refine_norm(prob, T, U, work);
             (void)refine_cols(prob, T, U, work);
         }
         *lo_set &= ~rel;
         *hi_set &= ~rel;
-        rel = (k == 0u) ? lean_recheck(prob, T, *lo_set, *hi_set) : 0u;
+        rel = (k < 2u) ? lean_recheck(prob, T, *lo_set, *hi_set) : 0u;
     }
     work->have = 0;
     work->have_v = 0;
