@@ -1000,20 +1000,28 @@ static MSV_NOINLINE int lean_warm_pick(const lean_prob *prob, const lean_start *
 #define MSV_FMA fma
 #endif
 
-/* the compensated sum of x_k y_k (k < 6, stride sx, sy) plus c: Dot2 (TwoProduct, TwoSum) */
+/* the compensated sum of x_k y_k (k < 6, stride sx, sy) plus c: Dot2 (TwoProduct, TwoSum);
+ * lo (when not NULL): the rounding of the result (TwoSum), the sum being the double word
+ * result + *lo to about EPS^2 of its terms */
 static msv_real dot2(const msv_real *x, unsigned sx, const msv_real *y, unsigned sy, unsigned n,
-                     msv_real c)
+                     msv_real c, msv_real *lo)
 {
-    msv_real p = c, e = MSV_R(0);
+    msv_real p = c, e = MSV_R(0), t, bb;
     unsigned k;
     for (k = 0; k < n; ++k) {
         const msv_real a = x[k * sx], b = y[k * sy];
         const msv_real h = a * b, q = MSV_FMA(a, b, -h);
-        const msv_real t = p + h, bb = t - p;
+        t = p + h;
+        bb = t - p;
         e += ((p - (t - bb)) + (h - bb)) + q;
         p = t;
     }
-    return p + e;
+    t = p + e;
+    if (lo != NULL) {
+        bb = t - p;
+        *lo = (p - (t - bb)) + (e - bb);
+    }
+    return t;
 }
 
 /* r_j = S_j (sum_k B_jk T_k - tau_j), the sum compensated (dot2, over every thruster: a failed
@@ -1023,19 +1031,46 @@ static void lean_resid2(const lean_prob *prob, const msv_real *T, msv_real r[6])
     const msv_alloc *a = prob->r.a;
     unsigned j;
     for (j = 0; j < 6u; ++j) {
-        r[j] = a->wrench_weight[j] * dot2(a->B[j], 1u, T, 1u, prob->r.n, -prob->tau[j]);
+        r[j] = a->wrench_weight[j] * dot2(a->B[j], 1u, T, 1u, prob->r.n, -prob->tau[j], NULL);
+    }
+}
+
+/* S_j^2 (sum_k B_jk T_k - tau_j) as the double word r_j + rl_j: the compensated sum's
+ * rounding kept, and each product by S_j a TwoProduct (its rounding in rl_j). At a saturated
+ * optimum the residual is the wrench the box cannot give, up to 100 times the free columns'
+ * share |S B_U T_U| on these problems, and the stationarity B_U' S^2 rho = 0 cancels it:
+ * a residual rounded once to working precision (EPS |S^2 rho|) moves the face's answer by
+ * EPS |rho| / |S B_U|, 14 units of T in float (sweep case 112363), which no refinement
+ * removes */
+static void lean_resid_w(const lean_prob *prob, const msv_real *T, msv_real r[6],
+                         msv_real rl[6])
+{
+    const msv_alloc *a = prob->r.a;
+    unsigned j;
+    for (j = 0; j < 6u; ++j) {
+        const msv_real s = a->wrench_weight[j];
+        msv_real l, h = dot2(a->B[j], 1u, T, 1u, prob->r.n, -prob->tau[j], &l), p;
+        p = s * h;
+        l = MSV_FMA(s, h, -p) + s * l;
+        h = s * p;
+        rl[j] = MSV_FMA(s, p, -h) + s * l;
+        r[j] = h;
     }
 }
 
 /* one refinement on the column Gram of the free set U: the gradient
- * g_u = c_u sum_j B_ju S_j r_j of the compensated residual, compensated itself (the
- * cancellation of the stationarity is in this sum; rounding S_j r_j perturbs the residual,
- * which the correction projects back, not a term the conditioning amplifies), and
+ * g_u = c_u sum_j B_ju S_j^2 rho_j of the compensated residual rho kept as a double word
+ * through its weighting (lean_resid_w), compensated itself (the cancellation of the
+ * stationarity is in this sum), and
  * T_U -= c H^-1 g over the independent columns (H's rank decisions: a dependent column keeps
  * its value), taken only when every one stays in its box. Returns the dependent columns
- * (bits of u), REFINE_OUT when the step leaves the box (T unchanged) */
+ * (bits of u), or REFINE_OUT when the step leaves the box: T unchanged, or with part, the
+ * active-set step: T_U moved along the step to the first bound it crosses (the face's
+ * wrench error does not rise along it: the face's answer is its end), that thruster exactly
+ * at that bound, REFINE_OUT with its bit */
 #define REFINE_OUT 0x80000000u
-static MSV_NOINLINE unsigned refine_cols(const lean_prob *prob, msv_real *T, unsigned U, lean_work *work)
+static MSV_NOINLINE unsigned refine_cols(const lean_prob *prob, msv_real *T, unsigned U, lean_work *work,
+                                         unsigned part)
 {
     const msv_alloc *a = prob->r.a;
     msv_real *const r = work->u.l.r, *const z = work->u.l.dlt;
@@ -1045,24 +1080,46 @@ static MSV_NOINLINE unsigned refine_cols(const lean_prob *prob, msv_real *T, uns
     for (u = U; u != 0u; u &= u - 1u) {
         idx[nU++] = (unsigned char)LOW_BIT(u);
     }
-    lean_resid2(prob, T, r);
-    Pc = lean_colgram(prob, work, idx, nU);
-    for (j = 0; j < 6u; ++j) {
-        r[j] *= a->wrench_weight[j];
-    }
+    msv_real rl[6];
+    lean_resid_w(prob, T, r, rl);
+    Pc = lean_colgram(prob, work, idx, nU); /* (its z, from r, is not used) */
     for (u = 0; u < nU; ++u) {
-        z[u] = prob->c[idx[u]] * dot2(&a->B[0][idx[u]], NM, r, 1u, 6u, MSV_R(0));
+        const msv_real *bu = &a->B[0][idx[u]];
+        msv_real t = MSV_R(0);
+        for (j = 0; j < 6u; ++j) {
+            t += bu[j * NM] * rl[j];
+        }
+        z[u] = prob->c[idx[u]] * dot2(bu, NM, r, 1u, 6u, t, NULL);
     }
     dropped = lean_col_solve(Pc, nU, z);
-    for (u = 0, j = 1u; u < nU; ++u) {
+    for (u = 0, j = 0u; u < nU; ++u) {
         const unsigned i = idx[u];
         z[u] = T[i] - prob->c[i] * z[u];
-        j &= (z[u] >= prob->lo[i] && z[u] <= prob->hi[i]) ? 1u : 0u;
+        j |= (z[u] >= prob->lo[i] && z[u] <= prob->hi[i]) ? 0u : 1u << i;
     }
-    for (u = 0; u < nU && j; ++u) {
+    if (j != 0u && part) {
+        msv_real al = MSV_R(1);
+        unsigned b = 0u;
+        for (u = 0; u < nU; ++u) {
+            const unsigned i = idx[u];
+            const msv_real lim = (z[u] > prob->hi[i]) ? prob->hi[i] : prob->lo[i];
+            const msv_real t = (j & (1u << i)) ? (lim - T[i]) / (z[u] - T[i]) : MSV_R(1);
+            b = (t < al) ? u : b;
+            al = (t < al) ? t : al;
+        }
+        al = (al > MSV_R(0)) ? al : MSV_R(0);
+        for (u = 0; u < nU; ++u) {
+            const unsigned i = idx[u];
+            const msv_real t = T[i] + al * (z[u] - T[i]);
+            T[i] = (t < prob->lo[i]) ? prob->lo[i] : ((t > prob->hi[i]) ? prob->hi[i] : t);
+        }
+        T[idx[b]] = (z[b] > prob->hi[idx[b]]) ? prob->hi[idx[b]] : prob->lo[idx[b]];
+        return REFINE_OUT | (1u << idx[b]);
+    }
+    for (u = 0; u < nU && j == 0u; ++u) {
         T[idx[u]] = z[u];
     }
-    return j ? dropped : REFINE_OUT;
+    return (j == 0u) ? dropped : REFINE_OUT;
 }
 
 /* the refinement of the least norm on a free set U with dependent columns: T_U is the
@@ -1134,7 +1191,7 @@ static MSV_NOINLINE unsigned lean_recheck(const lean_prob *prob, const msv_real 
     }
     for (m = prob->r.healthy & (lo_set | hi_set); m != 0u; m &= m - 1u) {
         const unsigned i = LOW_BIT(m);
-        msv_real v = dot2(&a->B[0][i], NM, r, 1u, 6u, MSV_R(0)), e = MSV_R(0);
+        msv_real v = dot2(&a->B[0][i], NM, r, 1u, 6u, MSV_R(0), NULL), e = MSV_R(0);
         for (j = 0; j < 6u; ++j) {
             e += MSV_FABS(a->B[j][i]) * q[j];
         }
@@ -1151,39 +1208,53 @@ static MSV_NOINLINE unsigned lean_recheck(const lean_prob *prob, const msv_real 
  * thrusters strictly inside their box (one the level left on a bound, by lean_move's clip or
  * lean_polish's, is fixed there) refined to the face's answer: once on the column Gram (the
  * wrench); with dependent columns, the least norm (refine_norm) and once more the wrench. A
- * step that would leave the box is not taken (the working set is then not the optimum's;
- * the end stays the level's). Then lean_recheck: a bound kept with a real multiplier of the
- * wrong sign is released and the face with it free refined the same way (its answer taken
- * when it stays in the box: the active-set step the level's tol_g had not taken) */
+ * first step that would leave the box (the working set is then not the optimum's: the
+ * level's last, rounding-sized move ended a thruster just inside a bound its answer is on)
+ * is the active-set step instead: to the first bound crossed, that thruster fixed there,
+ * and the smaller face refined. Then lean_recheck: a bound kept with a real multiplier of
+ * the wrong sign is released and the face with it free refined the same way (the active-set
+ * step the level's tol_g had not taken). At most four faces */
 static MSV_NOINLINE void lean_refine(const lean_prob *prob, msv_real *T, unsigned *lo_set,
                                      unsigned *hi_set, lean_work *work)
 {
-    unsigned U = 0u, m, k, j, rel = 0u, dropped = 0u;
+    unsigned U = 0u, m, k, j, rel = 0u, next = 1u, dropped;
     for (m = prob->r.healthy & ~(*lo_set | *hi_set); m != 0u; m &= m - 1u) {
         const unsigned i = LOW_BIT(m);
         if (T[i] > prob->lo[i] && T[i] < prob->hi[i]) {
             U |= 1u << i;
         }
     }
-    /* (a face whose answer leaves the box ends it: REFINE_OUT) */
-    for (k = 0; k < 3u && (U | rel) != 0u && dropped != REFINE_OUT; ++k) {
+    /* (a face whose answer leaves the box takes the active-set step: T to the first bound
+     * the step crosses, that thruster fixed there, and the smaller face refined; a release
+     * whose step that thruster blocks at once ends it) */
+    for (k = 0; k < 4u && next != 0u; ++k) {
         U |= rel;
-        dropped = refine_cols(prob, T, U, work);
-        rel = (dropped == REFINE_OUT) ? 0u : rel;
-        /* further refinements of the face: each one's error is about kappa EPS of the last
-         * one's (kappa the Gram's condition number, up to 1e6 on these faces in float) */
-        for (j = 0; j < 2u && dropped != REFINE_OUT; ++j) {
-            m = refine_cols(prob, T, U, work);
-            dropped = (m == REFINE_OUT) ? dropped : m;
-            j = (m == REFINE_OUT) ? 2u : j;
-        }
-        if (dropped != 0u && dropped != REFINE_OUT) {
-            refine_norm(prob, T, U, work);
-            (void)refine_cols(prob, T, U, work);
-        }
         *lo_set &= ~rel;
         *hi_set &= ~rel;
-        rel = (k < 2u) ? lean_recheck(prob, T, *lo_set, *hi_set) : 0u;
+        dropped = (U != 0u) ? refine_cols(prob, T, U, work, 1u) : 0u;
+        if (dropped & REFINE_OUT) {
+            m = dropped & ~REFINE_OUT;
+            j = (T[LOW_BIT(m)] == prob->hi[LOW_BIT(m)]) ? 1u : 0u;
+            *hi_set |= j ? m : 0u;
+            *lo_set |= j ? 0u : m;
+            U &= ~m;
+            next = (m != rel) ? 1u : 0u;
+            rel = 0u;
+            continue;
+        }
+        /* further refinements of the face: each one's error is about kappa EPS of the last
+         * one's (kappa the Gram's condition number, up to 1e6 on these faces in float) */
+        for (j = 0; j < 2u && U != 0u; ++j) {
+            m = refine_cols(prob, T, U, work, 0u);
+            dropped = (m & REFINE_OUT) ? dropped : m;
+            j = (m & REFINE_OUT) ? 2u : j;
+        }
+        if (dropped != 0u) {
+            refine_norm(prob, T, U, work);
+            (void)refine_cols(prob, T, U, work, 0u);
+        }
+        rel = (k < 3u) ? lean_recheck(prob, T, *lo_set, *hi_set) : 0u;
+        next = rel;
     }
     work->have = 0;
     work->have_v = 0;
