@@ -1060,27 +1060,24 @@ static void lean_resid_w(const lean_prob *prob, const msv_real *T, msv_real r[6]
 
 /* one refinement on the column Gram of the free set U: the gradient
  * g_u = c_u sum_j B_ju S_j^2 rho_j of the compensated residual rho kept as a double word
- * through its weighting (lean_resid_w), compensated itself (the cancellation of the
- * stationarity is in this sum), and
- * T_U -= c H^-1 g over the independent columns (H's rank decisions: a dependent column keeps
- * its value), taken only when every one stays in its box. Returns the dependent columns
- * (bits of u), or REFINE_OUT when the step leaves the box: T unchanged, or with part, the
- * active-set step: T_U moved along the step to the first bound it crosses (the face's
- * wrench error does not rise along it: the face's answer is its end), that thruster exactly
- * at that bound, REFINE_OUT with its bit */
+ * through its weighting (lean_resid_w, its low words in work's hand: lean_solve has read
+ * the hand-over by then), compensated itself (the cancellation of the stationarity is in
+ * this sum), and T_U -= c H^-1 g over the independent columns (H's rank decisions: a
+ * dependent column keeps its value), taken only when every one stays in its box. Returns
+ * the dependent columns (bits of u), or REFINE_OUT with the bits of the thrusters the step
+ * would take out of their box (T unchanged; the step's ends T_U - c H^-1 g in work's dlt,
+ * for refine_block) */
 #define REFINE_OUT 0x80000000u
-static MSV_NOINLINE unsigned refine_cols(const lean_prob *prob, msv_real *T, unsigned U, lean_work *work,
-                                         unsigned part)
+static MSV_NOINLINE unsigned refine_cols(const lean_prob *prob, msv_real *T, unsigned U, lean_work *work)
 {
     const msv_alloc *a = prob->r.a;
-    msv_real *const r = work->u.l.r, *const z = work->u.l.dlt;
+    msv_real *const r = work->u.l.r, *const z = work->u.l.dlt, *const rl = work->u.l.hand;
     msv_real *Pc;
     unsigned char idx[NM];
     unsigned u, j, dropped, nU = 0u;
     for (u = U; u != 0u; u &= u - 1u) {
         idx[nU++] = (unsigned char)LOW_BIT(u);
     }
-    msv_real rl[6];
     lean_resid_w(prob, T, r, rl);
     Pc = lean_colgram(prob, work, idx, nU); /* (its z, from r, is not used) */
     for (u = 0; u < nU; ++u) {
@@ -1097,29 +1094,37 @@ static MSV_NOINLINE unsigned refine_cols(const lean_prob *prob, msv_real *T, uns
         z[u] = T[i] - prob->c[i] * z[u];
         j |= (z[u] >= prob->lo[i] && z[u] <= prob->hi[i]) ? 0u : 1u << i;
     }
-    if (j != 0u && part) {
-        msv_real al = MSV_R(1);
-        unsigned b = 0u;
-        for (u = 0; u < nU; ++u) {
-            const unsigned i = idx[u];
-            const msv_real lim = (z[u] > prob->hi[i]) ? prob->hi[i] : prob->lo[i];
-            const msv_real t = (j & (1u << i)) ? (lim - T[i]) / (z[u] - T[i]) : MSV_R(1);
-            b = (t < al) ? u : b;
-            al = (t < al) ? t : al;
-        }
-        al = (al > MSV_R(0)) ? al : MSV_R(0);
-        for (u = 0; u < nU; ++u) {
-            const unsigned i = idx[u];
-            const msv_real t = T[i] + al * (z[u] - T[i]);
-            T[i] = (t < prob->lo[i]) ? prob->lo[i] : ((t > prob->hi[i]) ? prob->hi[i] : t);
-        }
-        T[idx[b]] = (z[b] > prob->hi[idx[b]]) ? prob->hi[idx[b]] : prob->lo[idx[b]];
-        return REFINE_OUT | (1u << idx[b]);
-    }
     for (u = 0; u < nU && j == 0u; ++u) {
         T[idx[u]] = z[u];
     }
-    return (j == 0u) ? dropped : REFINE_OUT;
+    return (j == 0u) ? dropped : (REFINE_OUT | j);
+}
+
+/* the active-set step of a refinement that leaves the box (out: refine_cols' bits, its ends
+ * in work's dlt, in U's order): T_U moved along it to the first bound it crosses (the
+ * face's wrench error does not rise along it: the face's answer is its end), that thruster
+ * exactly at that bound; returns its bit */
+static MSV_NOINLINE unsigned refine_block(const lean_prob *prob, msv_real *T, unsigned U,
+                                          unsigned out, const lean_work *work)
+{
+    const msv_real *const z = work->u.l.dlt;
+    msv_real al = MSV_R(1);
+    unsigned m, u, b = LOW_BIT(out & ~REFINE_OUT);
+    for (m = U, u = 0u; m != 0u; m &= m - 1u, ++u) {
+        const unsigned i = LOW_BIT(m);
+        const msv_real lim = (z[u] > prob->hi[i]) ? prob->hi[i] : prob->lo[i];
+        const msv_real t = (out & (1u << i)) ? (lim - T[i]) / (z[u] - T[i]) : MSV_R(1);
+        b = (t < al) ? i : b;
+        al = (t < al) ? t : al;
+    }
+    al = (al > MSV_R(0)) ? al : MSV_R(0);
+    for (m = U, u = 0u; m != 0u; m &= m - 1u, ++u) {
+        const unsigned i = LOW_BIT(m);
+        const msv_real t = (i == b) ? ((z[u] > prob->hi[i]) ? prob->hi[i] : prob->lo[i])
+                                    : T[i] + al * (z[u] - T[i]);
+        T[i] = (t < prob->lo[i]) ? prob->lo[i] : ((t > prob->hi[i]) ? prob->hi[i] : t);
+    }
+    return 1u << b;
 }
 
 /* the refinement of the least norm on a free set U with dependent columns: T_U is the
@@ -1231,9 +1236,9 @@ static MSV_NOINLINE void lean_refine(const lean_prob *prob, msv_real *T, unsigne
         U |= rel;
         *lo_set &= ~rel;
         *hi_set &= ~rel;
-        dropped = (U != 0u) ? refine_cols(prob, T, U, work, 1u) : 0u;
+        dropped = (U != 0u) ? refine_cols(prob, T, U, work) : 0u;
         if (dropped & REFINE_OUT) {
-            m = dropped & ~REFINE_OUT;
+            m = refine_block(prob, T, U, dropped, work);
             j = (T[LOW_BIT(m)] == prob->hi[LOW_BIT(m)]) ? 1u : 0u;
             *hi_set |= j ? m : 0u;
             *lo_set |= j ? 0u : m;
@@ -1245,13 +1250,13 @@ static MSV_NOINLINE void lean_refine(const lean_prob *prob, msv_real *T, unsigne
         /* further refinements of the face: each one's error is about kappa EPS of the last
          * one's (kappa the Gram's condition number, up to 1e6 on these faces in float) */
         for (j = 0; j < 2u && U != 0u; ++j) {
-            m = refine_cols(prob, T, U, work, 0u);
+            m = refine_cols(prob, T, U, work);
             dropped = (m & REFINE_OUT) ? dropped : m;
             j = (m & REFINE_OUT) ? 2u : j;
         }
         if (dropped != 0u) {
             refine_norm(prob, T, U, work);
-            (void)refine_cols(prob, T, U, work, 0u);
+            (void)refine_cols(prob, T, U, work);
         }
         rel = (k < 3u) ? lean_recheck(prob, T, *lo_set, *hi_set) : 0u;
         next = rel;
