@@ -356,11 +356,25 @@ def judge(pr: Problems, precision: str, vehicle: msvctl.Vehicle,
     above = s & (rel > REL)
     above_tol = s & (rel > tol)
     worst = int(np.argmax(np.where(s, rel, -np.inf)))
+    # the problems above 1e-6 judged again at the wrench they delivered: the least norm among
+    # the box's thrusts with exactly the allocator's wrench A T (the same enumeration, its
+    # wrench error 0), so what remains is not the wrench's rounding but the norm's own excess
+    ab = np.flatnonzero(above)
+    rel_at = np.empty(0)
+    if ab.size:
+        tau_at = np.einsum("jn,pn->pj", Bp, T[ab])
+        _e, n_at, _t, _y = exact_optimum(Bp, data["S"][ab], data["W"][ab], data["lo"][ab],
+                                         data["hi"][ab], tau_at, B_exact=B_exact)
+        rel_at = (n_al[ab] - n_at) / n_at
     out = {
         "problems_drawn": len(sat), "saturated": int(s.sum()),
         "above_rel_1e-6": int(above.sum()), "above_derived_tolerance": int(above_tol.sum()),
         "wrench_not_optimal": int((s & wrench_bad).sum()),
-        "worst_relative_excess": float(rel[worst]),
+        "above_rel_1e-6_at_delivered_wrench": int((rel_at > REL).sum()),
+        "worst_relative_excess": float(rel[worst]), "worst_case": worst,
+        "above_rel_cases": [{"index": int(k), "relative_excess": float(rel[k]),
+                             "at_delivered_wrench": float(v), "iterations": int(iters[k])}
+                            for k, v in zip(ab, rel_at, strict=True)][:50],
         "median_derived_tolerance": float(np.median(tol[s])),
         "max_derived_tolerance": float(tol[s].max()),
         "wrench_error_eps_sums": [float(v) for v in np.percentile(werr[s], [50, 99, 100])],
@@ -402,8 +416,10 @@ def main(argv: list[str] | None = None) -> int:
         parts = [judge(pr, prec, vehicle, B_exact) for pr in batches]
         tot: dict[str, Any] = {k: sum(p[k] for p in parts) for k in (
             "problems_drawn", "saturated", "above_rel_1e-6", "above_derived_tolerance",
-            "wrench_not_optimal", "solve_s", "judge_s")}
+            "wrench_not_optimal", "above_rel_1e-6_at_delivered_wrench", "solve_s", "judge_s")}
         tot["worst_relative_excess"] = max(p["worst_relative_excess"] for p in parts)
+        w = int(np.argmax([p["worst_relative_excess"] for p in parts]))
+        tot["worst_case"] = parts[w]["worst_case"] + sum(len(pr.tau) for pr in batches[:w])
         tot["rounded_optimum_worst_excess"] = max(p["rounded_optimum_worst_excess"]
                                                   for p in parts)
         # (percentiles of the batches: the median of their medians and 99th percentiles,
@@ -418,18 +434,22 @@ def main(argv: list[str] | None = None) -> int:
         off = 0
         tot["failing"] = []
         for pr, p in zip(batches, parts, strict=True):
-            for c in p["failing"]:
+            for c in p["failing"] + p["above_rel_cases"]:
                 c["index"] += off
             tot["failing"] += p["failing"]
+            tot.setdefault("above_rel_cases", []).extend(p["above_rel_cases"])
             off += len(pr.tau)
         tot["failing"] = tot["failing"][:50]
+        tot["above_rel_cases"] = tot["above_rel_cases"][:50]
         res[prec] = tot
         print(f"{prec}: {tot['saturated']} saturated of {tot['problems_drawn']}: "
               f"{tot['above_rel_1e-6']} above the least norm by relative 1e-6, "
               f"{tot['above_derived_tolerance']} above the derived tolerance (median "
               f"{tot['median_derived_tolerance']:.1e}, max {tot['max_derived_tolerance']:.1e}), "
               f"{tot['wrench_not_optimal']} with a wrench beyond the band of y*; "
-              f"worst relative excess {tot['worst_relative_excess']:.2e}; "
+              f"{tot['above_rel_1e-6_at_delivered_wrench']} above 1e-6 at the wrench "
+              f"delivered; worst relative excess {tot['worst_relative_excess']:.2e} (case "
+              f"{tot['worst_case']}); "
               f"solve {tot['solve_s']:.0f} s, judge {tot['judge_s']:.0f} s", flush=True)
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)

@@ -263,6 +263,50 @@ static void test_float_sweep_failing(void)
     }
 }
 
+/* the float sweep's cases the single-rounded weighted residual had left above relative
+ * 1e-6 of the least norm (the issue's criterion, not the derived tolerance): at a
+ * saturated optimum |S^2 rho| is many times the free columns' share, and its rounding had
+ * moved the face's answer (case 112363: 14 units of T in float, 1.5e-6 above); lean_resid_w
+ * keeps it as a double word */
+static void test_float_sweep_literal(void)
+{
+    static const ln_case cases[] = {
+        /* sweep case 112363 */
+        {{-7177.965070961867, -8682.031322335959, -10701.596564160276, -13126.388999105397,
+          -10863.072080861832, -19460.364663875374},
+         {-444.3981499177022, -370.0210755506658, -986.5025051897774, -658.0447464410247, 0.0,
+          0.0, -403.63608643347743, -457.4382925933974},
+         {426.35222932184814, 327.18123515664115, 668.7518187829912, 805.5218557536434,
+          116.43966075529346, 494.4314987075777, 728.4863610037007, 658.884293060504},
+         {4.855656675725703, 2.1818178368717565, 4.165270861729258, 3.287438997793458,
+          2.3998452658096685, 1.984558688710028, 3.34117378051753, 4.857085918934324},
+         {4.786067368132365, 3.6991221784461805, 6.141927158674423, 6.127106397659048,
+          0.9642183541417292, 1.622751425860387},
+         137u},
+        /* sweep case 9010 */
+        {{-16192.455561673378, -14744.901379750952, -15241.602473089824, -5207.055121220785,
+          3175.377464705309, 9628.149129734935},
+         {-200.81252992424027, -499.5688676880993, 0.0, -548.3091508535235, -504.75177424018636,
+          -108.26654985633826, -157.5398948954603, -683.3886224746478},
+         {744.9001780272941, 582.690884441844, 934.1307148268216, 827.5281275623138,
+          694.596831197772, 600.7855987140206, 513.9836723503345, 180.8952226242633},
+         {1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0},
+         {5.2723944957252415, 6.125095532366949, 8.53708511044257, 3.391976005615148,
+          3.498439986604477, 7.410039721355226},
+         16u},
+    };
+    unsigned k;
+    for (k = 0; k < sizeof cases / sizeof cases[0]; ++k) {
+        double rel = 0.0;
+        CHECK(ln_check(&cases[k], &rel, 0));
+        if (!(rel <= 1e-6)) {
+            fprintf(stderr, "float sweep literal case %u: T'WT %.3g above the least norm\n", k,
+                    rel);
+            CHECK(0);
+        }
+    }
+}
+
 /* a seeded sweep of the generator: every case certified (in float, but the known failures
  * of alloc_exact.h) */
 static void test_sweep(unsigned n, int report)
@@ -309,6 +353,7 @@ int main(void)
     test_nightly_case();
     test_float_sweep_cases();
     test_float_sweep_failing();
+    test_float_sweep_literal();
     test_sweep(200u, 0);
     return check_report("test_alloc_leastnorm");
 }
