@@ -38,10 +38,19 @@ tol_f = 2 (n + 2) u max_j(sum_i |S_j B_ji T_i|) |lambda|_1-ish / N*, computed fr
 judge's own optimum (see `float_tolerance`), and the counts above both 1e-6 and that
 tolerance are printed and written.
 
+Beside the literal count (never instead of it), each problem above 1e-6 is judged again at
+the wrench it delivered: the least norm among the box's thrusts whose wrench is exactly the
+allocator's A T (the same enumeration with tau = B T; the judge's own rounding band), in
+`above_rel_cases` (its excess both ways) and `above_rel_1e-6_at_delivered_wrench`. A
+problem above 1e-6 only there is the least norm of its own wrench, and above N* through the
+wrench: a move the band cannot tell from rounding (on a face whose rank the exact geometry
+lowers, the float B's rounding-level singular value may keep the face's candidate out of
+that band, so this judge can miss a lower norm there; it is a diagnosis, not a certificate).
+
 Usage: nice python bench/least_norm_sweep.py [--problems N] [--seed S] [--json OUT]
        [--precision double|float|both]
 Writes bench/results/least_norm.json (default); docs/allocation.md quotes its figures
-(tests/test_allocation.py checks the paragraph against it).
+(tests/test_least_norm_doc.py checks the paragraph against it).
 """
 
 from __future__ import annotations
