@@ -159,10 +159,10 @@ def linked_sizes(lib: Path, cpu: str, use_float: bool, opt: str, work: Path) -> 
     return groups
 
 
-# the fused multiply-adds the C asks for: dot2's TwoProduct (c_src/alloc/lean.inc: the exact
-# error of a product through fma(), rounded once on every target); a function's clones
-# (dot2.constprop.0, ...) count as the function
-EXPLICIT_FMA = frozenset(("dot2",))
+# the fused multiply-adds the C asks for: the TwoProducts of dot2 and lean_resid_w
+# (c_src/alloc/lean.inc: the exact error of a product through fma(), rounded once on every
+# target); a function's clones (dot2.constprop.0, ...) count as the function
+EXPLICIT_FMA = frozenset(("dot2", "lean_resid_w"))
 
 
 def fused_by_function(lib: Path) -> dict[str, int]:
