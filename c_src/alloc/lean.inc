@@ -1074,7 +1074,8 @@ static MSV_NOINLINE unsigned refine_cols(const lean_prob *prob, msv_real *T, uns
     const msv_alloc *a = prob->r.a;
     msv_real *const r = work->u.l.r, *const z = work->u.l.dlt, *const rl = work->u.l.hand;
     msv_real *Pc;
-    unsigned char idx[NM];
+    unsigned char idx[NM] = {0}; /* (the first nU are read; zeroed for -O3's
+                                  * maybe-uninitialized, which cannot see it) */
     unsigned u, j, dropped, nU = 0u;
     for (u = U; u != 0u; u &= u - 1u) {
         idx[nU++] = (unsigned char)LOW_BIT(u);
