@@ -740,6 +740,57 @@ def alloc_weights(root: Path) -> str:
 
 
 #: block name -> renderer (root -> Markdown)
+def navigation(root: Path) -> str:
+    """``python bench/navigation.py --json bench/results/navigation.json``: DOB-MPC on the
+    real-sensor runs through the onboard navigator (docs/navigation.md)."""
+    d = _load_json(root, "navigation.json")["runs"]
+    names = {
+        "real_sensors": "`real_sensors`",
+        "dropouts": "`dropouts`",
+        "outliers": "`real_sensors`, jumps of 10 m in 1 % of the fixes",
+        "no_outliers": "`real_sensors`, no jumps",
+        "dvl_loss": "`real_sensors`, DVL lost 200-260 s",
+        "dvl_fix_loss": "`real_sensors`, DVL and fixes lost 200-260 s",
+    }
+    lines = ["| run | position RMS (cm) | max (cm) | saturated | refused steps | degraded "
+             "samples (in the loss) | estimate within 2-sigma in the loss (x y z) |",
+             "|---|---|---|---|---|---|---|"]  # fmt: skip
+    for key, label in names.items():
+        f = d[key]
+        loss = "-" if key not in ("dvl_loss", "dvl_fix_loss") else (
+            " ".join(f"{100 * v:.1f}" for v in f["inside_2sigma_loss"]) + " %")
+        deg = f"{f['degraded']:,}" + (f" ({f['degraded_in_loss']:,} of {f['loss_samples']:,})"
+                                     if key in ("dvl_loss", "dvl_fix_loss") else "")
+        lines.append(f"| {label} | {100 * f['pos_rms']:.2f} | {100 * f['pos_max']:.1f} | "
+                     f"{100 * f['saturation']:.1f} % | {f['refused']} | {deg} | "
+                     f"{loss} |")  # fmt: skip
+    ol = d["outliers"]["open_loop"]
+    ratio = d["outliers"]["pos_rms"] / d["no_outliers"]["pos_rms"]
+    lines += ["", f"The navigator alone on {ol['draws']} draws of the sensors with the jumps, "
+              f"over `real_sensors`' truth: {ol['rejected']} of {ol['jumps']} jumps rejected "
+              f"by the gate; the closed loop's RMS with them is {ratio:.3f} times the run's "
+              "without."]  # fmt: skip
+    return "\n".join(lines) + "\n"
+
+
+def tuning(root: Path) -> str:
+    """``msvctl tune SUITE --json bench/results/tune_SUITE.json`` for the two shipped suites:
+    the checked candidates against their predictions (docs/navigation.md)."""
+    lines = ["| suite | candidate (in the order checked) | predicted position RMS (cm) | "
+             "measured (cm) | predicted thrust rate (N/s) | measured (N/s) | saturated |",
+             "|---|---|---|---|---|---|---|"]  # fmt: skip
+    for suite in ("usbl_dvl_ahrs", "inertial_grade"):
+        d = _load_json(root, f"tune_{suite}.json")
+        pred = {c["label"]: c for c in d["candidates"]}
+        for ch in d["checks"]:
+            p = pred[ch["label"]]
+            mark = " **(chosen)**" if ch["label"] == d["choice"]["label"] else ""
+            lines.append(f"| `{suite}` | {ch['label']}{mark} | {100 * p['pos']:.2f} | "
+                         f"{100 * ch['pos_rms']:.2f} | {p['rate']:.0f} | "
+                         f"{ch['thrust_rate']:.0f} | {100 * ch['saturation']:.1f} % |")  # fmt: skip
+    return "\n".join(lines) + "\n"
+
+
 def thruster_lag(root: Path) -> str:
     """``python bench/thruster_lag.py --json bench/results/thruster_lag.json``: DOB-MPC on
     realistic_dive with the plant's thruster lag, the controller told or not, by gain."""
@@ -802,6 +853,8 @@ RENDERERS: dict[str, Callable[[Path], str]] = {
     "pil-priorities-stack": pil_priorities_stack,
     "matched-peers": matched_peers,
     "thruster-lag": thruster_lag,
+    "navigation": navigation,
+    "tuning": tuning,
     "alloc-weights": alloc_weights,
 }
 

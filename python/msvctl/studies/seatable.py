@@ -53,6 +53,7 @@ SEA_SCENARIOS: tuple[str, ...] = (
     "realistic_dive",
     "current_step",
     "noisy_sensors",
+    "real_sensors",
     "thruster_failure",
     "two_thruster_failure",
     "dropouts",

@@ -23,7 +23,8 @@ The procedure:
    the stable candidates whose thrust noise std is within :data:`T_SHARE_MAX` of the
    smallest thrust limit and whose predicted position RMS is within 5 % of the best of
    them, the one of least thrust rate (the noise study's rule, docs/noise.md).
-4. **The check**: the scenario (default ``real_sensors``) with the suite, one closed-loop
+4. **The check**: the scenario (default ``real_sensors``; its ``[navigator]`` table kept,
+   the defaults without one) with the suite, one closed-loop
    run per candidate in the order of step 3 (least predicted thrust rate first), until one
    is saturated less than :data:`SAT_MAX` of the time with no refused step: its position
    RMS, thrust rate and saturation beside the prediction. The linear model knows neither
@@ -253,7 +254,9 @@ def tune(
 
     res.checks = []
     for r in ranked[:max_checks]:
-        run_sc = scenario_replace(sc, nav_sensors={"suite": suite, "seed": 21}, navigator={},
+        # the suite's sensors, the scenario's [navigator] (or the defaults without one)
+        extra: dict[str, Any] = {} if sc.navigator is not None else {"navigator": {}}
+        run_sc = scenario_replace(sc, nav_sensors={"suite": suite, "seed": 21}, **extra,
                                   **r["keys"])  # fmt: skip
         run = simulate(run_sc, "dob-mpc")
         pe = np.linalg.norm(run.error()[:-1, :3], axis=1)
