@@ -213,7 +213,9 @@ static void decode_extension(fz_reader *r, msv_ctrl_config *cfg, unsigned nw)
     }
     if (ext & 8u) {
         const unsigned m = fz_u8(r), it = fz_u8(r);
-        cfg->alloc_method = m % 3u; /* 2: unknown */
+        /* 0 optimal, 1 clip, 2 scale (MSV_ALLOC_SCALE, once the unknown value); 255: an
+         * unknown method (refused) */
+        cfg->alloc_method = (m == 255u) ? 3u : m % 3u;
         /* one in four: a step budget of 1..4 iterations (refused with priorities) */
         cfg->alloc_step_iter = ((m / 3u) % 4u == 1u) ? 1u + (m / 12u) % 4u : 0u;
         cfg->alloc_max_iter = it % (unsigned)(MSV_ALLOC_LEVEL_ITER + 4); /* beyond: refused */
@@ -549,7 +551,11 @@ static void do_warm(fz_reader *r, const msv_ctrl *c, const msv_ctrl_config *cfg,
 #ifdef FZ_VERBOSE
     fprintf(stderr, "warm: e %.9g clip %.9g scale %.3g max_iter %u start %d set %x/%x -> %x/%x capped %d its %u faults %x levels %u\n", e_warm, e_clip, scale, max_iter, use_start, w_before.lo_set, w_before.hi_set, w.lo_set, w.hi_set, ao.capped, ao.iterations, a->fault_mask, (unsigned)a->n_levels);
 #endif
-    FZ_ASSERT(e_warm <= e_clip + 1e3 * FZ_EPS * scale * (sqrt(e_clip) + scale));
+    /* (the direction-preserving method gives up every axis in proportion: it may be worse
+     * than clipping by design, docs/allocation.md) */
+    if (a->method != (unsigned char)MSV_ALLOC_SCALE) {
+        FZ_ASSERT(e_warm <= e_clip + 1e3 * FZ_EPS * scale * (sqrt(e_clip) + scale));
+    }
 }
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);

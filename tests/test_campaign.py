@@ -854,6 +854,7 @@ def test_docs_tables_are_generated_from_the_results_file(name: str) -> None:
         assert "it loses the vehicle in every run" in docs
     else:
         assert "DOB-SMC loses the vehicle again in every run" in docs
-        assert "on z I-MPC is best in most draws" in docs
-        assert st["best"]["z"]["i-mpc"]["low"] > 0.5  # most draws, at the Wilson level
+        assert "on z I-MPC is best in a quarter of the draws" in docs
+        z = st["best"]["z"]["i-mpc"]
+        assert z["low"] <= 0.25 <= z["high"]  # "a quarter", at the Wilson level
         assert any(v["dob-mpc"]["count"] < n for v in st["best"].values())  # "not in every"

@@ -519,9 +519,9 @@ def test_sea_writes_the_table_from_the_metrics(tmp_path: Path) -> None:
     two, drop = rows
     # the faults (T7 + T8 at 280 / 560 x 30 = 15 s) cost the sway/yaw direction, and say so
     assert (two["lost_dof"], two["lost_axes"]) == ("1", "sway yaw")
-    # the first NaN burst (100-100.5 s of 560 -> 5.36 s, 10 samples) is refused step by step
-    assert int(drop["error_steps"]) >= 10
-    assert drop["error_kinds"] == f"MSV_E_NONFINITE x {drop['error_steps']}"
+    # through the navigator the drop-outs refuse no step (the DVL loss at 100 s of 560 ->
+    # 5.36 s is dead-reckoned through)
+    assert int(drop["error_steps"]) == 0 and drop["error_kinds"] == ""
     assert (drop["lost_dof"], drop["lost_axes"]) == ("0", "")
     md = (out / "sea.md").read_text(encoding="utf-8")
     assert "| two_thruster_failure | dob-mpc |" in md and "1 (sway yaw)" in md

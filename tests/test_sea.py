@@ -379,7 +379,9 @@ def test_controller_sees_the_sensor_output() -> None:
 
 
 def test_nan_dropout_gives_zero_thrust_and_the_run_goes_on() -> None:
-    sc = scenario_replace(load_scenario("dropouts"), duration=110.0)
+    from legacy_scenarios import sensor_dropouts
+
+    sc = sensor_dropouts(duration=110.0)  # the direct mode: a NaN sample is refused
     r = simulate(sc, "dob-mpc")
     bad = np.isnan(r.nu_meas).any(axis=1)
     assert np.count_nonzero(bad) >= 10
@@ -526,9 +528,15 @@ def test_shorten_moves_the_mid_run_events() -> None:
     cur = shorten(load_scenario("current_step"), 56.0)
     assert cur.duration == 56.0 and cur.current is not None
     assert cur.current.step_time == pytest.approx(28.0)
-    drop = shorten(load_scenario("dropouts"), 112.0)
+    from legacy_scenarios import sensor_dropouts
+
+    drop = shorten(sensor_dropouts(), 112.0)
     assert drop.sensors is not None
     windows = drop.sensors.dropouts[0].windows
     assert windows[0] == pytest.approx((20.0, 20.5))  # 100 s of 560 -> 20 s, length kept
     with pytest.raises(ValueError, match="duration"):
         shorten(drop, 0.0)
+    nav = shorten(load_scenario("dropouts"), 112.0).nav_sensors  # the navigator's windows
+    assert nav is not None and nav.usbl is not None and nav.dvl is not None
+    assert nav.usbl.frozen[0] == pytest.approx((40.0, 45.0))
+    assert nav.dvl.lock_loss[1] == pytest.approx((60.0, 62.0))

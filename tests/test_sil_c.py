@@ -52,7 +52,7 @@ SCENARIOS = {
     "paper": None,  # whole run
     "current_step": 60.0,
     "noisy_sensors": 40.0,
-    "dropouts": 70.0,
+    "sensor_dropouts": 70.0,  # the direct mode's drop-outs (dropouts runs the navigator)
     "thruster_failure": 40.0,
     "two_thruster_failure": 40.0,  # [guidance] lost_dof = "release"
     "realistic_dive": 40.0,
@@ -61,7 +61,9 @@ SCENARIOS = {
 
 
 def _scenario(name: str) -> Scenario:
-    sc = msvctl.load_scenario(name)
+    from legacy_scenarios import sensor_dropouts
+
+    sc = sensor_dropouts() if name == "sensor_dropouts" else msvctl.load_scenario(name)
     d = SCENARIOS[name]
     return sc if d is None else _short(sc, d)
 
@@ -97,11 +99,19 @@ def test_the_sea_is_exercised() -> None:
     fail = simulate(_scenario("two_thruster_failure"), "dob-mpc")
     assert fail.meta["faults"] and fail.meta["faults"][0]["released"]
     assert fail.lost_dof is not None and fail.lost_dof.max() >= 1
-    drops = simulate(_scenario("dropouts"), "dob-mpc")
+    drops = simulate(_scenario("sensor_dropouts"), "dob-mpc")
     assert np.isnan(drops.nu_meas).any() and np.count_nonzero(drops.status) > 0
     cur = simulate(_scenario("current_step"), "dob-mpc")
     assert cur.current is not None and np.ptp(cur.current[:, 0]) > 0.1
     assert np.count_nonzero(simulate(_scenario("realistic_dive"), "dob-smc").sat_mask) > 0
+
+
+def test_the_navigator_runs_the_python_loop() -> None:
+    """A [navigator] scenario runs the Python loop (its engine says so), "c" is refused."""
+    sc = _short(msvctl.load_scenario("dropouts"), 2.0)
+    assert simulate(sc).meta["engine"] == "python"
+    with pytest.raises(ValueError, match="navigator"):
+        simulate(sc, engine="c")
 
 
 def test_default_engine_is_c_and_python_where_it_must_be() -> None:

@@ -409,7 +409,7 @@ def test_vehicle_errors_share_the_scenario_wording(tmp_path: Path) -> None:
 
 def test_lost_vehicle_warns_on_the_console_and_in_the_report(tmp_path: Path) -> None:
     """DOB-SMC with the letter's sign() under real limits (realistic_dive): saturated all
-    the time and metres off the path. Today: no word of it."""
+    the time. The warning says so on the console and in the report, naming the checks."""
     sc = _short(tmp_path, "realistic_dive", 60.0)
     out = tmp_path / "o"
     rc, _, stderr = run_cli(["run", str(sc), "--controller", "all", "--out", str(out),
@@ -418,7 +418,13 @@ def test_lost_vehicle_warns_on_the_console_and_in_the_report(tmp_path: Path) -> 
     warnings = [x for x in stderr.splitlines() if x.startswith("msvctl: warning: ")]
     assert len(warnings) == 1, stderr
     assert "dob-smc lost the vehicle" in warnings[0]
-    assert "checks.position_rms" in warnings[0] and "checks.saturation_fraction" in warnings[0]
+    # the checks the run fails are named: saturated all the time; metres off the path no
+    # longer since the acceleration-space allocation (issue 20), so position only if so
+    m = simulate(load_scenario(sc), "dob-smc").metrics()
+    checks = load_scenario(sc).checks
+    assert "checks.saturation_fraction" in warnings[0]
+    assert ("checks.position_rms" in warnings[0]) == (
+        float(m["position_error_rms"]) > checks.position_rms)
     text = (out / "report.md").read_text(encoding="utf-8")
     assert "## Warnings" in text and "dob-smc lost the vehicle" in text
     assert "dob-mpc lost" not in text and "i-mpc lost" not in text

@@ -774,7 +774,8 @@ def navigation(root: Path) -> str:
 
 
 def tuning(root: Path) -> str:
-    """``msvctl tune SUITE --json bench/results/tune_SUITE.json`` for the two shipped suites:
+    """``msvctl tune SUITE --json FILE`` for the two shipped suites (tune_usbl_dvl_ahrs.json,
+    tune_inertial_grade.json):
     the checked candidates against their predictions (docs/navigation.md)."""
     lines = ["| suite | candidate (in the order checked) | predicted position RMS (cm) | "
              "measured (cm) | predicted thrust rate (N/s) | measured (N/s) | saturated |",

@@ -211,8 +211,8 @@ MUTATIONS: tuple[Mutation, ...] = (
     Mutation(
         "lean-exit-guard-half-weighted",
         "c_src/alloc/box.inc",
-        "const msv_real d = S[j] * out->tau_achieved[j] - S[j] * tau[j];",
-        "const msv_real d = S[j] * out->tau_achieved[j] - tau[j];",
+        "const msv_real d = S[j] * y[j] - S[j] * tau[j];",
+        "const msv_real d = S[j] * y[j] - tau[j];",
         1,
         "the exit guard's objective drops the wrench weight of tau: it compares another "
         "objective than the start's and replaces good ends by the clipped start (alloc_finish)",

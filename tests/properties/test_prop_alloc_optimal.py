@@ -97,8 +97,11 @@ def _box(lo, hi, failed):  # type: ignore[no-untyped-def]
 
 def _lsq(A, b, bounds, tol):  # type: ignore[no-untyped-def]
     """lsq_linear (bvls) with its status checked: a reference that did not converge
-    (status 0: the iteration limit; negative: failure) fails the test."""
-    r = lsq_linear(A, b, bounds=bounds, method="bvls", tol=tol)
+    (status 0: the iteration limit; negative: failure) fails the test. The limit is 100
+    times scipy's default (the variable count), which a degenerate problem of 8 variables
+    reached: an active-set method ends in finitely many steps, so only a cycling reference
+    stops there."""
+    r = lsq_linear(A, b, bounds=bounds, method="bvls", tol=tol, max_iter=100 * A.shape[1])
     assert r.success and r.status > 0, f"reference lsq_linear failed: {r.status} {r.message}"
     return r
 

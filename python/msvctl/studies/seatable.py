@@ -88,8 +88,9 @@ def shorten(sc: Scenario, duration: float) -> Scenario:
     """``sc`` cut to ``duration`` s (a whole number of dt, <= the scenario's).
 
     Mid-run times move to the same fraction of the run: ``[current].step_time``, every
-    ``[[events]].time`` and the start of every ``[[sensors.dropouts]]`` window (each window
-    keeps its length, clipped to the run). Raises :class:`msvctl.ConfigError` naming the
+    ``[[events]].time`` and the start of every ``[[sensors.dropouts]]`` window and of every
+    ``frozen`` and ``lock_loss`` window of ``[nav_sensors]`` (each window keeps its length,
+    clipped to the run). Raises :class:`msvctl.ConfigError` naming the
     field for a duration the scenario cannot take.
     """
     if not (math.isfinite(duration) and 0.0 < duration <= sc.duration):
@@ -116,6 +117,14 @@ def shorten(sc: Scenario, duration: float) -> Scenario:
                     [a * f, min(a * f + (b - a), duration)] for a, b in d["windows"]
                 ]
         changes["sensors"] = sens
+    nav = raw.get("nav_sensors")
+    if isinstance(nav, dict):
+        # the navigator's sensors: their frozen and lock-loss windows likewise
+        for spec in nav.values():
+            for key in ("frozen", "lock_loss"):
+                if isinstance(spec, dict) and isinstance(spec.get(key), list):
+                    spec[key] = [[a * f, min(a * f + (b - a), duration)] for a, b in spec[key]]
+        changes["nav_sensors"] = nav
     return scenario_replace(sc, **changes)
 
 
