@@ -51,7 +51,7 @@ def run_scenarios(scenarios: list[str], kinds: list[str]) -> list[dict[str, Any]
                   f"free {s.get('free_median', nan):7.0f}/{s.get('free_max', nan):7.0f}  "
                   f"sat {s.get('sat_median', nan):7.0f}/{s.get('sat_max', nan):7.0f} "
                   f"({s['saturated_steps']:.0f} steps)  "
-                  f"alloc {s['alloc_median']:6.0f}/{s['alloc_max']:6.0f}  "
+                  f"alloc {s.get('alloc_median', nan):6.0f}/{s.get('alloc_max', nan):6.0f}  "
                   f"stack {s['stack_step']:.0f}/{s['stack_init']:.0f} B  [{s['wall_s']:.0f} s]",
                   flush=True)  # fmt: skip
     return rows

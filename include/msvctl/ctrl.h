@@ -38,8 +38,8 @@ extern "C" {
 /* The default step budget (msv_ctrl_config_default's alloc_step_iter): 3 active-set
  * iterations of the allocation per step, what a steady saturated sample needs from its warm
  * start. It bounds the worst DOB-MPC step of the default configuration on the Cortex-M4F
- * (float, -O2) to 10,000 instructions on adversarial saturated wrenches (9,840 the worst
- * found; 18,480 and more without it): docs/firmware.md, "A bounded worst-case step", and
+ * (float, -O2) to 10,000 instructions on adversarial saturated wrenches (the worst found,
+ * and the far higher steps without it: docs/firmware.md, "A bounded worst-case step"), and
  * firmware/budgets.toml. Axis priorities refuse a step budget: with them set 0. */
 #define MSV_CTRL_STEP_ITER_DEFAULT 3u
 
