@@ -54,14 +54,25 @@ msv_status msv_thruster_matrix(const msv_vehicle *veh, msv_real B[6][MSV_MAX_THR
 
 /*
  * Weighted minimum-norm pseudo-inverse of S B over the thrusters in `use`, times S:
- * pinv = W^-1 B' S (S B W^-1 B' S)^+ S (B_W^+ itself for S = I). Returns the rank.
+ * pinv = W^-1 B' S A^+ S, A = S B W^-1 B' S (B_W^+ itself for S = I). Returns the rank.
+ *
+ * The rank is decided on the equilibrated Gram A' = D A D (D = diag(A)^-1/2: a unit
+ * diagonal, the same for every S, since the S_j cancel), not on A: the spread of the wrench
+ * weights is not a loss of rank (S from 0.125 to 9 spreads A's eigenvalues by 1e5, beyond
+ * float's MSV_RANK_RTOL, and the pitch column was dropped: a pseudo-inverse that gave 2 of
+ * 300 N m asked, tests/properties/test_prop_alloc_optimal.py). Full rank: A^-1 = D A'^-1 D.
+ * Directions u_k of A' below MSV_RANK_RTOL of its largest eigenvalue are dropped: A' is
+ * taken without them (A'_r), so A_r = D^-1 A'_r D^-1 has the null space spanned by the
+ * D u_k, Q orthonormal over it, and A_r^+ = (A_r + c Q Q')^-1 - Q Q' / c (any c > 0; the
+ * ranges of A_r and Q Q' are orthogonal), the inverse taken as D (A'_r + c D Q Q' D)^-1 D
+ * with c scaled to A'_r's eigenvalues.
  */
 static unsigned pinv_subset(const msv_real *B, const msv_real *sc, const msv_real *weight,
                             unsigned n, unsigned use, msv_real pinv[MSV_MAX_THRUSTERS][6])
 {
-    msv_real A[6][6], V[6][6], w[6];
-    msv_real wmax = MSV_R(0);
-    unsigned i, j, k, rank = 0;
+    msv_real A[6][6], V[6][6], Q[6][6], w[6], d[6];
+    msv_real wmax = MSV_R(0), c = MSV_R(0);
+    unsigned i, j, k, rank = 0, nq = 0;
     for (i = 0; i < 6; ++i) {
         for (j = 0; j < 6; ++j) {
             msv_real s = MSV_R(0);
@@ -74,28 +85,89 @@ static unsigned pinv_subset(const msv_real *B, const msv_real *sc, const msv_rea
             A[i][j] = s;
         }
     }
-    msv_sym6_eig(A, w, V);
-    for (i = 0; i < 6; ++i) {
-        if (w[i] > wmax) {
-            wmax = w[i];
-        }
+    for (i = 0; i < 6; ++i) { /* (an axis no thruster in use reaches keeps D_ii = 1) */
+        d[i] = (A[i][i] > MSV_R(0)) ? MSV_R(1) / MSV_SQRT(A[i][i]) : MSV_R(1);
     }
-    for (k = 0; k < 6; ++k) {
-        if (wmax > MSV_R(0) && w[k] > MSV_RANK_RTOL * wmax) {
-            ++rank;
-            w[k] = MSV_R(1) / w[k];
-        } else {
-            w[k] = MSV_R(0);
-        }
-    }
-    /* A = V w V' (the Gram's pseudo-inverse), in place */
     for (i = 0; i < 6; ++i) {
         for (j = 0; j < 6; ++j) {
+            A[i][j] *= d[i] * d[j];
+        }
+    }
+    msv_sym6_eig(A, w, V);
+    for (i = 0; i < 6; ++i) {
+        wmax = (w[i] > wmax) ? w[i] : wmax;
+    }
+    for (k = 0; k < 6; ++k) {
+        msv_real nrm = MSV_R(0);
+        if (wmax > MSV_R(0) && w[k] > MSV_RANK_RTOL * wmax) {
+            ++rank;
+            continue;
+        }
+        w[k] = MSV_R(0); /* dropped: A's null vector D u_k, orthonormalised into Q */
+        for (i = 0; i < 6; ++i) {
+            Q[i][nq] = d[i] * V[i][k];
+        }
+        for (j = 0; j < nq; ++j) {
+            msv_real p = MSV_R(0);
+            for (i = 0; i < 6; ++i) {
+                p += Q[i][j] * Q[i][nq];
+            }
+            for (i = 0; i < 6; ++i) {
+                Q[i][nq] -= p * Q[i][j];
+            }
+        }
+        for (i = 0; i < 6; ++i) {
+            nrm += Q[i][nq] * Q[i][nq];
+        }
+        if (nrm > MSV_R(0)) { /* (always: the D u_k are independent) */
+            nrm = MSV_R(1) / MSV_SQRT(nrm);
+            for (i = 0; i < 6; ++i) {
+                Q[i][nq] *= nrm;
+            }
+            ++nq;
+        }
+    }
+    if (nq != 0u) {
+        /* c: the largest |D q|^2 taken to A'_r's largest eigenvalue (wmax: 1 when nothing
+         * is in use, and then A_r^+ = 0 exactly) */
+        msv_real dq = MSV_R(0);
+        wmax = (wmax > MSV_R(0)) ? wmax : MSV_R(1);
+        for (k = 0; k < nq; ++k) {
             msv_real s = MSV_R(0);
+            for (i = 0; i < 6; ++i) {
+                s += d[i] * d[i] * Q[i][k] * Q[i][k];
+            }
+            dq = (s > dq) ? s : dq;
+        }
+        c = wmax / dq;
+        for (i = 0; i < 6; ++i) { /* A'_r + c D Q Q' D */
+            for (j = 0; j < 6; ++j) {
+                msv_real s = MSV_R(0), t = MSV_R(0);
+                for (k = 0; k < 6; ++k) {
+                    s += V[i][k] * w[k] * V[j][k];
+                }
+                for (k = 0; k < nq; ++k) {
+                    t += Q[i][k] * Q[j][k];
+                }
+                A[i][j] = s + c * d[i] * d[j] * t;
+            }
+        }
+        msv_sym6_eig(A, w, V);
+    }
+    for (k = 0; k < 6; ++k) {
+        w[k] = (w[k] > MSV_R(0)) ? MSV_R(1) / w[k] : MSV_R(0);
+    }
+    /* A = D V w V' D (- Q Q' / c), A's pseudo-inverse, in place */
+    for (i = 0; i < 6; ++i) {
+        for (j = 0; j < 6; ++j) {
+            msv_real s = MSV_R(0), t = MSV_R(0);
             for (k = 0; k < 6; ++k) {
                 s += V[i][k] * w[k] * V[j][k];
             }
-            A[i][j] = s;
+            for (k = 0; k < nq; ++k) {
+                t += Q[i][k] * Q[j][k];
+            }
+            A[i][j] = d[i] * d[j] * s - ((nq != 0u) ? t / c : MSV_R(0));
         }
     }
     for (k = 0; k < MSV_MAX_THRUSTERS; ++k) {
