@@ -56,23 +56,24 @@ msv_status msv_thruster_matrix(const msv_vehicle *veh, msv_real B[6][MSV_MAX_THR
  * Weighted minimum-norm pseudo-inverse of S B over the thrusters in `use`, times S:
  * pinv = W^-1 B' S A^+ S, A = S B W^-1 B' S (B_W^+ itself for S = I). Returns the rank.
  *
- * The rank is decided on the equilibrated Gram A' = D A D (D = diag(A)^-1/2: a unit
- * diagonal, the same for every S, since the S_j cancel), not on A: the spread of the wrench
+ * The rank is decided on the equilibrated Gram E = D A D (D = diag(A)^-1/2: a unit
+ * diagonal, the same for every S, since the S_j cancel), not on A: a spread of the wrench
  * weights is not a loss of rank (S from 0.125 to 9 spreads A's eigenvalues by 1e5, beyond
- * float's MSV_RANK_RTOL, and the pitch column was dropped: a pseudo-inverse that gave 2 of
- * 300 N m asked, tests/properties/test_prop_alloc_optimal.py). Full rank: A^-1 = D A'^-1 D.
- * Directions u_k of A' below MSV_RANK_RTOL of its largest eigenvalue are dropped: A' is
- * taken without them (A'_r), so A_r = D^-1 A'_r D^-1 has the null space spanned by the
- * D u_k, Q orthonormal over it, and A_r^+ = (A_r + c Q Q')^-1 - Q Q' / c (any c > 0; the
- * ranges of A_r and Q Q' are orthogonal), the inverse taken as D (A'_r + c D Q Q' D)^-1 D
- * with c scaled to A'_r's eigenvalues.
+ * float's MSV_RANK_RTOL, and the pitch column was dropped: a pseudo-inverse that met 2 of
+ * 300 N m, tests/test_allocation.py). E's directions u_k below MSV_RANK_RTOL of its largest
+ * eigenvalue are dropped (E_r^+ without them). At full rank A^-1 = D E^-1 D. With lost
+ * directions G = D E_r^+ D is a generalised inverse of A (A G A = A) whose least squares
+ * are weighted by D; A's null space is spanned by the D u_k, Q orthonormal over it, and
+ * with the wrench first projected onto A's range, A^+ is replaced by G (I - Q Q'): for
+ * M = S B W^-1/2, M' G (I - Q Q') y is the least-norm solution of M x = (I - Q Q') y, that
+ * is M^+ y, the S-weighted least squares (the D weighting acts on a consistent system only).
  */
 static unsigned pinv_subset(const msv_real *B, const msv_real *sc, const msv_real *weight,
                             unsigned n, unsigned use, msv_real pinv[MSV_MAX_THRUSTERS][6])
 {
-    msv_real A[6][6], V[6][6], Q[6][6], w[6], d[6];
-    msv_real wmax = MSV_R(0), c = MSV_R(0);
-    unsigned i, j, k, rank = 0, nq = 0;
+    msv_real A[6][6], V[6][6], w[6], d[6];
+    msv_real wmax = MSV_R(0);
+    unsigned i, j, k, m, rank = 0, drop = 0u;
     for (i = 0; i < 6; ++i) {
         for (j = 0; j < 6; ++j) {
             msv_real s = MSV_R(0);
@@ -94,80 +95,62 @@ static unsigned pinv_subset(const msv_real *B, const msv_real *sc, const msv_rea
         }
     }
     msv_sym6_eig(A, w, V);
-    for (i = 0; i < 6; ++i) {
-        wmax = (w[i] > wmax) ? w[i] : wmax;
+    for (k = 0; k < 6; ++k) {
+        wmax = (w[k] > wmax) ? w[k] : wmax;
     }
+    /* a dropped u_k's column of V becomes Q's q_k: D u_k orthonormalised against the earlier
+     * dropped ones (its w_k is 0, so G does not read it) */
     for (k = 0; k < 6; ++k) {
         msv_real nrm = MSV_R(0);
         if (wmax > MSV_R(0) && w[k] > MSV_RANK_RTOL * wmax) {
             ++rank;
+            w[k] = MSV_R(1) / w[k];
             continue;
         }
-        w[k] = MSV_R(0); /* dropped: A's null vector D u_k, orthonormalised into Q */
+        w[k] = MSV_R(0);
         for (i = 0; i < 6; ++i) {
-            Q[i][nq] = d[i] * V[i][k];
+            V[i][k] *= d[i];
         }
-        for (j = 0; j < nq; ++j) {
+        for (m = drop; m != 0u; m &= m - 1u) {
+            const unsigned q = LOW_BIT(m);
             msv_real p = MSV_R(0);
             for (i = 0; i < 6; ++i) {
-                p += Q[i][j] * Q[i][nq];
+                p += V[i][q] * V[i][k];
             }
             for (i = 0; i < 6; ++i) {
-                Q[i][nq] -= p * Q[i][j];
+                V[i][k] -= p * V[i][q];
             }
         }
         for (i = 0; i < 6; ++i) {
-            nrm += Q[i][nq] * Q[i][nq];
+            nrm += V[i][k] * V[i][k];
         }
-        if (nrm > MSV_R(0)) { /* (always: the D u_k are independent) */
-            nrm = MSV_R(1) / MSV_SQRT(nrm);
-            for (i = 0; i < 6; ++i) {
-                Q[i][nq] *= nrm;
-            }
-            ++nq;
+        nrm = (nrm > MSV_R(0)) ? MSV_R(1) / MSV_SQRT(nrm) : MSV_R(0); /* (> 0: the D u_k are
+                                                                         * independent) */
+        for (i = 0; i < 6; ++i) {
+            V[i][k] *= nrm;
         }
+        drop |= 1u << k;
     }
-    if (nq != 0u) {
-        /* c: the largest |D q|^2 taken to A'_r's largest eigenvalue (wmax: 1 when nothing
-         * is in use, and then A_r^+ = 0 exactly) */
-        msv_real dq = MSV_R(0);
-        wmax = (wmax > MSV_R(0)) ? wmax : MSV_R(1);
-        for (k = 0; k < nq; ++k) {
-            msv_real s = MSV_R(0);
-            for (i = 0; i < 6; ++i) {
-                s += d[i] * d[i] * Q[i][k] * Q[i][k];
-            }
-            dq = (s > dq) ? s : dq;
-        }
-        c = wmax / dq;
-        for (i = 0; i < 6; ++i) { /* A'_r + c D Q Q' D */
-            for (j = 0; j < 6; ++j) {
-                msv_real s = MSV_R(0), t = MSV_R(0);
-                for (k = 0; k < 6; ++k) {
-                    s += V[i][k] * w[k] * V[j][k];
-                }
-                for (k = 0; k < nq; ++k) {
-                    t += Q[i][k] * Q[j][k];
-                }
-                A[i][j] = s + c * d[i] * d[j] * t;
-            }
-        }
-        msv_sym6_eig(A, w, V);
-    }
-    for (k = 0; k < 6; ++k) {
-        w[k] = (w[k] > MSV_R(0)) ? MSV_R(1) / w[k] : MSV_R(0);
-    }
-    /* A = D V w V' D (- Q Q' / c), A's pseudo-inverse, in place */
+    /* A = D V w V' D (G), then G (I - Q Q') */
     for (i = 0; i < 6; ++i) {
         for (j = 0; j < 6; ++j) {
-            msv_real s = MSV_R(0), t = MSV_R(0);
+            msv_real s = MSV_R(0);
             for (k = 0; k < 6; ++k) {
                 s += V[i][k] * w[k] * V[j][k];
             }
-            for (k = 0; k < nq; ++k) {
-                t += Q[i][k] * Q[j][k];
+            A[i][j] = s * d[i] * d[j];
+        }
+    }
+    for (m = drop; m != 0u; m &= m - 1u) {
+        const unsigned q = LOW_BIT(m);
+        for (i = 0; i < 6; ++i) {
+            msv_real g = MSV_R(0);
+            for (j = 0; j < 6; ++j) {
+                g += A[i][j] * V[j][q];
             }
-            A[i][j] = d[i] * d[j] * s - ((nq != 0u) ? t / c : MSV_R(0));
+            for (j = 0; j < 6; ++j) {
+                A[i][j] -= g * V[j][q];
+            }
         }
     }
     for (k = 0; k < MSV_MAX_THRUSTERS; ++k) {

@@ -777,7 +777,7 @@ static MSV_NOINLINE int lean_norm(const lean_prob *prob, msv_real *T, unsigned *
     for (it = ns->it; it < prob->lim; ++it) {
         const unsigned F = *lo_set | *hi_set;
         const unsigned U = prob->r.healthy & ~F;
-        unsigned block;
+        unsigned block, lo0, hi0;
         msv_real step = MSV_R(0), xs = prob->t.scale, alpha;
         if (!free_step) {
             if (!work->have || U != work->U) {
@@ -838,9 +838,14 @@ static MSV_NOINLINE int lean_norm(const lean_prob *prob, msv_real *T, unsigned *
             return LEAN_KKT;
         }
         msv_copy(T_old, T, prob->r.n);
+        lo0 = *lo_set;
+        hi0 = *hi_set;
         block = lean_move(prob, T, dlt, U, MSV_R(1), xs, lo_set, hi_set, &alpha);
-        /* a step that loses the wrench ends the level at the last good point */
+        /* a step that loses the wrench ends the level at the last good point, its working
+         * set with it (the thruster the step fixed at a bound is back inside its box) */
         if (lean_lost(prob, T, T_old, &ns->e0, &ns->w0)) {
+            *lo_set = lo0;
+            *hi_set = hi0;
             ns->it = it + 1u;
             return LEAN_DONE;
         }
@@ -860,8 +865,9 @@ static MSV_NOINLINE int lean_norm_descent(const lean_prob *prob, msv_real *T,
 {
     msv_real *const T_old = work->u.n.T_old, *const dlt = work->u.n.dlt;
     const msv_real *const g = work->u.n.z, *const r = dlt;
-    const unsigned F = *lo_set | *hi_set;
+    const unsigned F = *lo_set | *hi_set, lo0 = *lo_set, hi0 = *hi_set;
     unsigned U = prob->r.healthy & ~F, block, i, released = 0u;
+    int lost;
     msv_real rmax = MSV_R(0), gmax = MSV_R(0), gd = MSV_R(0), curv = MSV_R(0), gabs = MSV_R(0);
     msv_real step = MSV_R(0), xs = prob->t.scale, alpha, tmax;
     ns->it += 1u; /* this iteration counts, whatever its end */
@@ -906,10 +912,13 @@ static MSV_NOINLINE int lean_norm_descent(const lean_prob *prob, msv_real *T,
     }
     msv_copy(T_old, T, prob->r.n);
     block = lean_move(prob, T, dlt, U, tmax, xs, lo_set, hi_set, &alpha);
-    /* a step that loses the wrench ends the level at the last good point; a descent
-     * direction blocked at once is optimal to precision */
-    if (lean_lost(prob, T, T_old, &ns->e0, &ns->w0) ||
-        !(alpha * step > MSV_R(64) * prob->t.tol_x * xs)) {
+    /* a step that loses the wrench ends the level at the last good point, with the working
+     * set it had there (the released bounds fixed again, the step's blocking one free); a
+     * descent direction blocked at once is optimal to precision */
+    lost = lean_lost(prob, T, T_old, &ns->e0, &ns->w0);
+    *lo_set = lost ? lo0 : *lo_set;
+    *hi_set = lost ? hi0 : *hi_set;
+    if (lost || !(alpha * step > MSV_R(64) * prob->t.tol_x * xs)) {
         return LEAN_DONE;
     }
     ns->released = released;

@@ -307,6 +307,118 @@ static void test_float_sweep_literal(void)
     }
 }
 
+/*
+ * lean_refine's active-set step (refine_block, c_src/alloc/lean.inc): a refinement whose
+ * answer leaves the box moves to the first bound it crosses and fixes that thruster there.
+ * Double problems that take it are rare: searches of 17 to 18 million problems of
+ * ln_generate's distribution (its seeds offset by 1000003 per million, the offset noted with
+ * each case), on private builds of the library that counted refine_block's calls, found
+ * about 20 each (none in ln_generate's own first million), of two kinds. Which problems
+ * reach it depends on the rounding of the whole solve (the pseudo-inverse's start
+ * included): of the first kind, each of the three below reaches it with some of the
+ * versions of geometry.inc tried and not with others, at least one with each; the second
+ * kind reached it with every version. All are round values (exact in float too).
+ *   - The first face (cases 0 to 2): a one-way thruster whose answer is exactly its lower
+ *     bound 0 ends the level a few units of the thrust scale inside it (about 1e-14 to
+ *     1e-13), and the refinement's answer is a rounding outside it (about -1e-29): the step
+ *     to it is blocked a few EPS short of its length and that thruster fixed at 0, the
+ *     smaller face refined. Case 1 is saturated (its wrench error is 1.2e7), 0 and 2 give
+ *     their wrench to rounding.
+ *   - A release blocked at once (cases 3, 4): a one-way thruster at its upper bound ended
+ *     the least-norm level held at its lower bound by the working set (a step of
+ *     lean_norm_descent that lost the wrench was taken back in T, not in the working set);
+ *     lean_recheck released it, the face with it free had its answer far outside the box,
+ *     and the active-set step was blocked by that thruster itself at length 0. That gap is
+ *     closed (a step taken back restores its working set too): these two no longer reach
+ *     refine_block and stay as regressions of it, with case 5, which it left 1.9 % above
+ *     the least norm (T' W T 481,716 against 472,567) with one build of geometry.inc.
+ * Each result: the limits, the certificate of ln_check against the exact enumeration
+ * (alloc_exact.h), and, both ways, the wrench error and T' W T against the exact optimum's.
+ * The wrench S B T is within steps d of y* on every axis (d = exact_band, 256 EPS of the
+ * wrench's sums over the box), plus one d for the two evaluations in double (werr2 and the
+ * oracle's, each within 8 DBL_EPSILON of the sums): with D = (steps + 1) d,
+ * |e - e*| = |dy' (y + y* - 2 S tau)| <= sqrt(6) D (2 sqrt(e*) + sqrt(6) D). T' W T with the
+ * wrench held moves by 2 lambda' dy either way: |N - N*| <= exact_norm_tol N*.
+ */
+static void test_refine_block_cases(void)
+{
+    static const ln_case cases[] = {
+        /* sweep case 364759 (seed offset 3): thruster 5 failed; thruster 4 blocks */
+        {{-131.25, -131.25, 0.0, 0.0, 0.0, 18.75},
+         {-400.0, -1000.0, -300.0, -500.0, 0.0, -200.0, 0.0, -700.0},
+         {300.0, 600.0, 900.0, 300.0, 500.0, 900.0, 100.0, 400.0},
+         {1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0},
+         {1.0, 1.0, 1.0, 1.0, 1.0, 1.0},
+         32u},
+        /* sweep case 482577 (seed offset 15): thrusters 1 and 7 failed; thruster 6 blocks */
+        {{1875.0, 0.0, 625.0, 937.5, 3437.5, 0.0},
+         {-1000.0, -400.0, -300.0, -500.0, -600.0, -1000.0, 0.0, -700.0},
+         {100.0, 200.0, 200.0, 200.0, 200.0, 900.0, 900.0, 800.0},
+         {3.25, 0.25, 0.5, 0.75, 3.25, 4.25, 2.75, 2.25},
+         {1.0, 1.0, 1.0, 1.0, 1.0, 1.0},
+         130u},
+        /* sweep case 983753 (seed offset 4): thruster 1 failed; thruster 3 blocks */
+        {{0.0, 281.25, 0.0, 206.25, 0.0, 243.75},
+         {-500.0, -100.0, 0.0, 0.0, -600.0, -800.0, -700.0, 0.0},
+         {900.0, 800.0, 900.0, 300.0, 700.0, 300.0, 800.0, 200.0},
+         {1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0},
+         {1.0, 1.0, 1.0, 1.0, 1.0, 1.0},
+         2u},
+        /* sweep case 91539 (seed offset 1): thruster 5 failed; thruster 2 (0 .. 500) released
+         * at 500, blocks */
+        {{-168.75, 206.25, 187.5, -300.0, -225.0, 281.25},
+         {-300.0, -800.0, 0.0, -800.0, -600.0, -600.0, -600.0, -700.0},
+         {900.0, 900.0, 500.0, 800.0, 600.0, 1000.0, 800.0, 900.0},
+         {4.5, 2.5, 4.25, 1.75, 0.25, 2.25, 3.25, 2.75},
+         {3.0, 4.25, 9.0, 0.5, 3.75, 3.0},
+         32u},
+        /* sweep case 374643 (seed offset 1): thruster 3 (0 .. 400) released at 400, blocks */
+        {{562.5, -93.75, -1031.25, 1406.25, 1312.5, 1406.25},
+         {-100.0, 0.0, -800.0, 0.0, -900.0, -700.0, -900.0, -600.0},
+         {700.0, 700.0, 800.0, 400.0, 300.0, 100.0, 300.0, 200.0},
+         {4.75, 4.0, 1.0, 3.25, 0.25, 1.25, 3.0, 0.75},
+         {1.0, 1.0, 1.0, 1.0, 1.0, 1.0},
+         0u},
+        /* the working-set gap's least-norm failure (case 5) */
+        {{-262.5, -168.75, -225.0, -206.25, 206.25, 56.25},
+         {-800.0, -800.0, 0.0, -500.0, 0.0, -600.0, 0.0, -500.0},
+         {600.0, 700.0, 100.0, 500.0, 900.0, 400.0, 100.0, 300.0},
+         {5.0, 3.0, 2.5, 3.75, 1.75, 1.25, 4.25, 3.25},
+         {1.0, 1.0, 1.0, 1.0, 1.0, 1.0},
+         0u},
+    };
+    unsigned k;
+    for (k = 0; k < sizeof cases / sizeof cases[0]; ++k) {
+        const ln_case *c = &cases[k];
+        msv_alloc a;
+        msv_alloc_out out;
+        exact_ln x;
+        msv_real tau[6];
+        double lo[MSV_MAX_THRUSTERS], hi[MSV_MAX_THRUSTERS], rel = 0.0, D, e, N;
+        unsigned i;
+        if (!ln_check(c, &rel, 0)) {
+            fprintf(stderr, "refine_block case %u: T'WT %.3g above the least norm\n", k, rel);
+            CHECK(0);
+        }
+        /* the same solve (ln_check's), against the exact optimum both ways */
+        ln_alloc(c, &a);
+        for (i = 0; i < 6u; ++i) {
+            tau[i] = R(c->tau[i]);
+        }
+        for (i = 0; i < a.n; ++i) {
+            lo[i] = (c->faults & (1u << i)) ? 0.0 : (double)R(c->lo[i]);
+            hi[i] = (c->faults & (1u << i)) ? 0.0 : (double)R(c->hi[i]);
+        }
+        CHECK_STATUS(msv_alloc_run(&a, tau, &out), MSV_OK);
+        exact_least_norm(&a, lo, hi, tau, &x);
+        D = (double)(out.iterations + 1u) * exact_band(&x);
+        e = werr2(&a, out.thrust, tau);
+        N = tnorm2(&a, out.thrust);
+        CHECK_NEAR(e, x.e, sqrt(6.0) * D * (2.0 * sqrt(x.e) + sqrt(6.0) * D));
+        CHECK_NEAR(N, x.N, exact_norm_tol(&x, out.iterations) * x.N);
+    }
+}
+
 /* a seeded sweep of the generator: every case certified (in float, but the known failures
  * of alloc_exact.h) */
 static void test_sweep(unsigned n, int report)
@@ -354,6 +466,7 @@ int main(void)
     test_float_sweep_cases();
     test_float_sweep_failing();
     test_float_sweep_literal();
+    test_refine_block_cases();
     test_sweep(200u, 0);
     return check_report("test_alloc_leastnorm");
 }
