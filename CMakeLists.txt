@@ -7,6 +7,19 @@
 #    plus the ground-only SIL loop (cmake/ground.cmake), which firmware never links.
 cmake_minimum_required(VERSION 3.20)
 
+# A release build by default: a single-config generator (Ninja, Makefiles) given no build
+# type (no -DCMAKE_BUILD_TYPE, no CMAKE_BUILD_TYPE in the environment) would compile with no
+# -O at all, that is -O0 (a step then costs four times its budget on the Cortex-M4F).
+# Only the top-level project decides: before project() the variable is defined only if the
+# user gave one, and a parent project (firmware/pil, bench/nav_cost) has already made its
+# own choice. An explicit type, the empty one included (-DCMAKE_BUILD_TYPE=, flags given
+# in CMAKE_C_FLAGS alone, as tools/footprint.py does), is kept as given.
+get_property(_msv_multi_config GLOBAL PROPERTY GENERATOR_IS_MULTI_CONFIG)
+if(NOT _msv_multi_config AND NOT DEFINED CMAKE_BUILD_TYPE AND NOT DEFINED ENV{CMAKE_BUILD_TYPE})
+    set(CMAKE_BUILD_TYPE Release CACHE STRING
+        "Choose the type of build: Release (the default here), Debug, RelWithDebInfo, MinSizeRel, or empty")
+endif()
+
 # The version has one source of truth: MSV_VERSION_* in include/msvctl/types.h
 # (pyproject.toml reads it from there too).
 file(STRINGS "${CMAKE_CURRENT_SOURCE_DIR}/include/msvctl/types.h" _msv_version_lines

@@ -1,6 +1,7 @@
 # Cross toolchain for the firmware library on Cortex-M (Debian: gcc-arm-none-eabi).
 #   cmake -S . -B build-arm -DCMAKE_TOOLCHAIN_FILE=cmake/arm-none-eabi.cmake \
 #         -DMSVCTL_USE_FLOAT=ON -DMSVCTL_BUILD_TESTS=OFF
+# (Release, -O3, unless -DCMAKE_BUILD_TYPE says otherwise: the top-level CMakeLists.txt.)
 # MSVCTL_ARM_FLAGS selects the core; the default is a Cortex-M4F with a single-precision
 # FPU (use MSVCTL_USE_FLOAT=ON there; a Cortex-M7 with -mfpu=fpv5-d16 runs double too).
 set(CMAKE_SYSTEM_NAME Generic)

@@ -11,8 +11,10 @@ from __future__ import annotations
 import importlib
 import importlib.metadata
 import importlib.util
+import json
 import os
 import re
+import shlex
 import shutil
 import subprocess
 from collections.abc import Callable, Sequence
@@ -166,6 +168,83 @@ def test_static_library_exports_every_header_function(c_build: BuildFactory) -> 
     defined = {n for t, n in _nm(_static_lib(c_build("-DCMAKE_BUILD_TYPE=Release"))) if t == "T"}
     assert declared, "no msv_* prototypes found in the headers"
     assert declared <= defined, sorted(declared - defined)
+
+
+def _readme_configures() -> dict[str, list[str]]:
+    """The ``cmake -S . -B DIR ...`` configure commands of the README's C build block, by
+    DIR, with the comment that says what each builds as the command's last item."""
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    m = re.search(r"<!-- readme-test: skip=C builds;[^>]*-->\n```sh\n(.*?)```", text, re.DOTALL)
+    assert m is not None, "README.md: no C build block"
+    cmds: dict[str, list[str]] = {}
+    for line in m.group(1).replace("\\\n", " ").splitlines():
+        code, _, comment = line.partition("#")
+        for part in code.split("&&"):
+            words = shlex.split(part)
+            if words[:2] == ["cmake", "-S"]:
+                build = words[words.index("-B") + 1]
+                cmds[build] = [*words[1:], comment.strip()]
+    return cmds
+
+
+def _configure_only(defs: Sequence[str], build: Path) -> tuple[str, list[str]]:
+    """Configure ROOT in ``build`` with ``defs``: (CMAKE_BUILD_TYPE of the cache, the
+    compile command of every c_src file)."""
+    cmake = require_tool("cmake")
+    gen = ["-G", "Ninja"] if shutil.which("ninja") else []
+    _run([cmake, "-S", ROOT, "-B", build, *gen, "-DCMAKE_EXPORT_COMPILE_COMMANDS=ON", *defs])
+    cache = (build / "CMakeCache.txt").read_text(encoding="utf-8")
+    bt = re.search(r"^CMAKE_BUILD_TYPE:\w+=(.*)$", cache, re.MULTILINE)
+    assert bt is not None, "no CMAKE_BUILD_TYPE in the cache"
+    entries = json.loads((build / "compile_commands.json").read_text(encoding="utf-8"))
+    commands = [e["command"] for e in entries if "/c_src/" in e["file"].replace("\\", "/")]
+    assert commands, "no c_src file in compile_commands.json"
+    return bt.group(1), commands
+
+
+def _last_opt(command: str) -> str:
+    """The -O flag that takes effect (GCC and Clang: the last one), "" for none (-O0)."""
+    opts = [w for w in shlex.split(command) if re.fullmatch(r"-O[0-3sgz]?|-Ofast", w)]
+    return opts[-1] if opts else ""
+
+
+@pytest.mark.parametrize("target", ["host", "arm"])
+def test_readme_build_is_release_by_default(tmp_path: Path, target: str) -> None:
+    """The README's configure lines give no build type, and build Release (-O3), as their
+    comments say, on the host and for the Cortex-M4F (a -O0 step costs 4 times its budget)."""
+    cmds = _readme_configures()
+    assert set(cmds) == {"build", "build-arm"}, cmds
+    args = cmds["build-arm" if target == "arm" else "build"]
+    *words, comment = args
+    assert "Release" in comment, comment
+    assert not any(w.startswith("-DCMAKE_BUILD_TYPE") for w in words), words
+    defs = [w for w in words if w.startswith("-D")]
+    if target == "arm":
+        require_tool("arm-none-eabi-gcc")
+        defs = [d.replace("=cmake/", f"={ROOT / 'cmake'}/") for d in defs]
+        assert any(d.startswith("-DCMAKE_TOOLCHAIN_FILE=/") for d in defs), defs
+    else:
+        require_c_compiler()
+    env_build_type = os.environ.pop("CMAKE_BUILD_TYPE", None)  # the README's way: none
+    try:
+        build_type, commands = _configure_only(defs, tmp_path / "b")
+    finally:
+        if env_build_type is not None:
+            os.environ["CMAKE_BUILD_TYPE"] = env_build_type
+    assert build_type == "Release"
+    assert {_last_opt(c) for c in commands} == {"-O3"}, commands[0]
+    if target == "arm":
+        assert all("arm-none-eabi-gcc" in c and "-mcpu=cortex-m4" in c for c in commands)
+
+
+@pytest.mark.parametrize(("given", "opt"), [("Debug", ""), ("MinSizeRel", "-Os"), ("", "")])
+def test_explicit_build_type_is_kept(tmp_path: Path, given: str, opt: str) -> None:
+    """-DCMAKE_BUILD_TYPE=X stays X; the empty type too (tools/footprint.py passes its own
+    -O in CMAKE_C_FLAGS with it)."""
+    require_c_compiler()
+    build_type, commands = _configure_only([f"-DCMAKE_BUILD_TYPE={given}"], tmp_path / "b")
+    assert build_type == given
+    assert {_last_opt(c) for c in commands} == {opt}, commands[0]
 
 
 def _consumer_expected() -> tuple[float, float]:
