@@ -62,8 +62,59 @@ static msv_real lag_mean_share(msv_real x, msv_real a)
     return MSV_R(1) - a / x;
 }
 
+/* a discrete pole exp(-x) in ctrl.h's range: MSV_CTRL_POLE_DT_MIN <= x <= x_max, and the pole
+ * as init computes it 0 <= exp(-x) < 1 (checked before anything is written) */
+static int pole_ok(msv_real x, msv_real x_max)
+{
+    const msv_real p = MSV_EXP(-x);
+    return x >= MSV_R(MSV_CTRL_POLE_DT_MIN) && x <= x_max && p >= MSV_R(0) && p < MSV_R(1);
+}
+
+/* the smallest diagonal entry of M = M_RB + M_A (msv_model_mass_matrix): m + M_A,jj in
+ * translation, I_g,jj + m (|r_g|^2 - r_g,j^2) + M_A,jj in rotation */
+static msv_real mass_diag_min(const msv_vehicle *v)
+{
+    const msv_real r2 = v->r_g[0] * v->r_g[0] + v->r_g[1] * v->r_g[1] + v->r_g[2] * v->r_g[2];
+    msv_real lo = v->mass + v->added_mass[0][0];
+    unsigned j;
+    for (j = 0; j < 6; ++j) {
+        const msv_real d = j < 3u ? v->mass + v->added_mass[j][j]
+                                  : v->inertia_cg[j - 3u][j - 3u] +
+                                        v->mass * (r2 - v->r_g[j - 3u] * v->r_g[j - 3u]) +
+                                        v->added_mass[j][j];
+        lo = d < lo ? d : lo;
+    }
+    return lo;
+}
+
+/* the gains of the law of cfg's kind (ctrl.h): DOB-SMC's relative to dt, I-MPC's integral
+ * gain by the nominal loop's stability and its clamp; the other kinds' gains are not kept
+ * (their signs are checked by the caller) */
+static msv_status check_law(const msv_ctrl_config *cfg, msv_real k0, msv_real k1)
+{
+    const msv_real g_max = MSV_R(MSV_CTRL_GAIN_DT_MAX);
+    if (cfg->kind == MSV_CTRL_DOB_SMC) {
+        msv_real g = cfg->c_s;
+        if (cfg->boundary_layer > MSV_R(0)) {
+            g += cfg->k_s / cfg->boundary_layer; /* the layer's linear gain on eps */
+        }
+        if (!(cfg->c_s * cfg->dt < g_max) || !(g * cfg->dt < g_max) ||
+            cfg->k_s > MSV_R(MSV_CTRL_K_S_MAX)) {
+            return MSV_E_PARAM;
+        }
+    } else if (cfg->kind == MSV_CTRL_I_MPC) {
+        if (!(cfg->k_i < k0 * k1 * mass_diag_min(&cfg->vehicle)) ||
+            cfg->integral_limit > MSV_R(MSV_CTRL_INTEGRAL_LIMIT_MAX)) {
+            return MSV_E_PARAM;
+        }
+    }
+    return MSV_OK;
+}
+
 static msv_status check_config(const msv_ctrl_config *cfg)
 {
+    const msv_real dt = cfg->dt, x_max = MSV_R(MSV_CTRL_POLE_DT_MAX);
+    msv_real k0, k1;
     msv_status st;
     unsigned i;
     if (cfg->kind != MSV_CTRL_DOB_MPC && cfg->kind != MSV_CTRL_I_MPC &&
@@ -86,36 +137,50 @@ static msv_status check_config(const msv_ctrl_config *cfg)
         !MSV_ISFINITE(cfg->thrust_lag_gain)) {
         return MSV_E_NONFINITE;
     }
-    if (!(cfg->dt > MSV_R(0))) {
+    if (!(dt >= MSV_R(MSV_CTRL_DT_MIN)) || !(dt <= MSV_R(MSV_CTRL_DT_MAX))) {
         return MSV_E_DT;
     }
-    if (!(cfg->Tp > MSV_R(0))) {
+    /* the horizon by its gains as init computes them: finite, and k1 dt below the sampled
+     * loop's limit (Tp > 1.25 dt) */
+    if (!(cfg->Tp <= MSV_R(MSV_CTRL_TP_MAX)) || msv_mpc_gains(cfg->Tp, 0u, &k0, &k1) != MSV_OK ||
+        !MSV_ISFINITE(k0) || !(k1 * dt < MSV_R(MSV_CTRL_GAIN_DT_MAX))) {
         return MSV_E_HORIZON;
     }
     if (cfg->rc != 0u || cfg->k_i < MSV_R(0) || !(cfg->integral_limit > MSV_R(0)) ||
         !(cfg->c_s > MSV_R(0)) || cfg->k_s < MSV_R(0) || cfg->boundary_layer < MSV_R(0)) {
         return MSV_E_PARAM;
     }
+    st = check_law(cfg, k0, k1);
+    if (st != MSV_OK) {
+        return st;
+    }
     if (!(cfg->pitch_limit > MSV_R(0)) || cfg->pitch_limit > MSV_R(MSV_CTRL_PI / 2.0)) {
         return MSV_E_PARAM;
     }
     for (i = 0; i < 6; ++i) {
-        if (cfg->pose_filter_gain[i] < MSV_R(0) || cfg->velocity_filter_bandwidth[i] < MSV_R(0)) {
+        const msv_real kc = cfg->pose_filter_gain[i], bv = cfg->velocity_filter_bandwidth[i];
+        if (kc < MSV_R(0) || bv < MSV_R(0) || (kc > MSV_R(0) && !pole_ok(kc * dt, x_max)) ||
+            (bv > MSV_R(0) && !pole_ok(bv * dt, x_max))) {
             return MSV_E_PARAM;
         }
     }
     for (i = 0; i < cfg->vehicle.n_thrusters; ++i) {
-        if (cfg->thrust_time_constant[i] < MSV_R(0)) {
+        /* a lag's pole exp(-dt / tc) has no upper bound on dt / tc: a lag far shorter than
+         * the sample is the lag-free step (a = 1) */
+        const msv_real tc = cfg->thrust_time_constant[i];
+        if (tc < MSV_R(0) || (tc > MSV_R(0) && (!(tc <= MSV_R(MSV_CTRL_LAG_TC_MAX)) ||
+                                                  !pole_ok(dt / tc, dt / tc)))) {
             return MSV_E_PARAM;
         }
     }
     if (!(cfg->thrust_lag_gain >= MSV_R(1))) {
         return MSV_E_PARAM;
     }
-    /* the observer's own rules (msv_ndob_init_order), checked here so that init can fill
-     * the object in place once the allocator has accepted its part */
+    /* the observer's own rules (msv_ndob_init_order) and ctrl.h's range of its poles, checked
+     * here so that init can fill the object in place once the allocator has accepted its
+     * part */
     for (i = 0; i < 6; ++i) {
-        if (!(cfg->observer_bandwidth[i] > MSV_R(0))) {
+        if (!pole_ok(cfg->observer_bandwidth[i] * dt, x_max)) {
             return MSV_E_BANDWIDTH;
         }
     }
@@ -172,7 +237,7 @@ msv_status msv_ctrl_init(msv_ctrl *c, const msv_ctrl_config *cfg)
     memset((char *)c + a_end, 0, sizeof(*c) - a_end);
     /* cannot fail: bandwidth, dt and order were validated by check_config */
     (void)msv_ndob_init_order(&c->ndob, cfg->observer_bandwidth, cfg->dt, cfg->observer_order);
-    /* cannot fail: Tp and rc were validated by check_config */
+    /* cannot fail: Tp and rc were validated by check_config (and these gains with it) */
     (void)msv_mpc_gains(cfg->Tp, cfg->rc, &c->k0, &c->k1);
     c->kind = (unsigned char)cfg->kind;
     c->alloc_step_iter = (unsigned char)cfg->alloc_step_iter;

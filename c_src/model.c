@@ -206,10 +206,27 @@ void msv_mass_packed(const msv_vehicle *veh, msv_real P[MSV_SYM6])
     msv_sym6_pack(&M[0][0], P);
 }
 
+/* every x[i] within [lo, hi] (one copy of the range test for every field; the values are
+ * finite: vehicle_finite) */
+#if defined(__GNUC__)
+__attribute__((noinline))
+#endif
+static int all_in(const msv_real *x, unsigned n, msv_real lo, msv_real hi)
+{
+    unsigned i;
+    for (i = 0; i < n; ++i) {
+        if (!(x[i] >= lo && x[i] <= hi)) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
 msv_status msv_vehicle_check(const msv_vehicle *veh)
 {
+    const msv_real lmax = MSV_R(MSV_VEHICLE_LENGTH_MAX), imax = MSV_R(MSV_VEHICLE_INERTIA_MAX);
     msv_real M[6][6], L[6][6];
-    msv_real scale = MSV_R(0);
+    msv_real scale = MSV_R(0), fmax;
     unsigned i, j;
     if (veh == NULL) {
         return MSV_E_NULL;
@@ -220,7 +237,12 @@ msv_status msv_vehicle_check(const msv_vehicle *veh)
     if (!vehicle_finite(veh)) {
         return MSV_E_NONFINITE;
     }
-    if (!(veh->mass > MSV_R(0)) || veh->weight < MSV_R(0) || veh->buoyancy < MSV_R(0)) {
+    fmax = MSV_R(MSV_VEHICLE_FORCE_PER_MASS_MAX) * veh->mass;
+    /* the ranges of model.h (and the signs of weight and buoyancy) */
+    if (!all_in(&veh->mass, 1u, MSV_R(MSV_VEHICLE_MASS_MIN), MSV_R(MSV_VEHICLE_MASS_MAX)) ||
+        !all_in(&veh->weight, 1u, MSV_R(0), fmax) || !all_in(&veh->buoyancy, 1u, MSV_R(0), fmax) ||
+        !all_in(veh->r_g, 3u, -lmax, lmax) || !all_in(veh->r_b, 3u, -lmax, lmax) ||
+        !all_in(&veh->added_mass[0][0], 36u, -imax, imax)) {
         return MSV_E_PARAM;
     }
     for (i = 0; i < 6; ++i) {
@@ -228,8 +250,16 @@ msv_status msv_vehicle_check(const msv_vehicle *veh)
             return MSV_E_PARAM;
         }
     }
+    for (i = 0; i < 3; ++i) {
+        if (!all_in(&veh->inertia_cg[i][i], 1u, MSV_R(MSV_VEHICLE_INERTIA_MIN), imax)) {
+            return MSV_E_PARAM;
+        }
+    }
     for (i = 0; i < veh->n_thrusters; ++i) {
         const msv_real *u = veh->thruster_dir[i];
+        if (!all_in(veh->thruster_pos[i], 3u, -lmax, lmax)) {
+            return MSV_E_PARAM;
+        }
         if (!(MSV_SQRT(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]) > MSV_R(1e-6))) {
             return MSV_E_DIRECTION;
         }

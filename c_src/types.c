@@ -14,9 +14,9 @@ const char *msv_status_str(msv_status status)
     case MSV_E_DIM: return "thruster count out of range (1 .. MSV_MAX_THRUSTERS)";
     case MSV_E_NOT_SPD: return "mass matrix is not symmetric positive definite";
     case MSV_E_RANK: return "thruster matrix is not of full row rank (some DOF cannot be actuated)";
-    case MSV_E_DT: return "sample time must be > 0";
-    case MSV_E_HORIZON: return "prediction horizon Tp must be > 0";
-    case MSV_E_BANDWIDTH: return "observer bandwidth must be > 0 on every axis";
+    case MSV_E_DT: return "sample time out of range (ctrl.h: MSV_CTRL_DT_MIN .. _MAX)";
+    case MSV_E_HORIZON: return "prediction horizon Tp out of range (ctrl.h: > 1.25 dt)";
+    case MSV_E_BANDWIDTH: return "observer bandwidth out of range (ctrl.h: MSV_CTRL_POLE_DT_*)";
     case MSV_E_PARAM: return "a parameter is out of its valid range";
     case MSV_E_KIND: return "unknown controller kind";
     case MSV_E_GIMBAL: return "pitch at +-90 deg: Euler-angle kinematics J(eta) undefined";

@@ -52,6 +52,65 @@ extern "C" {
  * from sample to sample: 1.5 keeps it within 2x (docs/thrusters.md). */
 #define MSV_CTRL_LAG_GAIN_DEFAULT 1.5
 
+/* ---- the ranges msv_ctrl_init accepts (docs/c_api.md, "Ranges checked at init") ----
+ * Every setting and every gain derived from it is checked before anything is written, so
+ * that no configuration init accepts fails a zero-input step (eta = eta_r, nu = 0, the
+ * reference still) in double or float. A limit relative to dt bounds a setting where the
+ * controller discretises it. The status is the setting's: MSV_E_DT, MSV_E_HORIZON,
+ * MSV_E_BANDWIDTH (the observer), MSV_E_PARAM (the rest). */
+
+/* dt, s: MSV_E_DT outside [MSV_CTRL_DT_MIN, MSV_CTRL_DT_MAX]. 0.1 ms (10 kHz) is beyond any
+ * sensor or thruster rate of an underwater vehicle, and there the observer's
+ * (M nu_k - M nu_k-1) / dt turns float's rounding of M nu into 10 N of force noise (ndob.h:
+ * 0.02 N at 50 ms). 1 s keeps 6 samples in a period of JIAOLONG's roll pendulum (5.8 s, the
+ * fastest of its passive motions); a slower loop cannot shape it, and a larger dt is
+ * likely ms given for s. */
+#define MSV_CTRL_DT_MIN 1e-4
+#define MSV_CTRL_DT_MAX 1.0
+
+/* The largest velocity-error gain times dt (k1 dt of the MPC kinds, c_s dt and, with a
+ * boundary layer, (c_s + k_s / boundary_layer) dt of DOB-SMC), exclusive. The law's
+ * velocity error, held over a sample, decays by 1 - g dt per sample on the nominal model:
+ * beyond g dt = 2 it grows (the double integrator under e_ddot = -k0 e - k1 e_dot with a
+ * zero-order hold is stable iff k1 dt < 2 and k0 dt^2 < 2 k1 dt). For the MPC gains
+ * k1 = 5 / (2 Tp), k0 = 10 / (3 Tp^2) it is Tp > 1.25 dt (MSV_E_HORIZON): a horizon of about
+ * a sample, or less, cannot be sampled stably. */
+#define MSV_CTRL_GAIN_DT_MAX 2.0
+
+/* Tp, s: MSV_E_HORIZON beyond it (and below 1.25 dt, above). The nominal loop's natural
+ * frequency is sqrt(k0) = 1.83 / Tp: at 1000 s it settles in a quarter of an hour, slower
+ * than any manoeuvre a dive asks for; a larger Tp is a units mistake (ms for s). */
+#define MSV_CTRL_TP_MAX 1000.0
+
+/* The discrete poles exp(-x) of the observer (x = observer_bandwidth dt, MSV_E_BANDWIDTH), of
+ * the pre-filters (x = pose_filter_gain dt and velocity_filter_bandwidth dt where on) and of
+ * the thrusters' lag model (x = dt / thrust_time_constant where on; lower bound only),
+ * MSV_E_PARAM for the last two: x within [MSV_CTRL_POLE_DT_MIN, MSV_CTRL_POLE_DT_MAX].
+ * Below 1e-5 the pole is within 1e-5 of 1: float's spacing there (6e-8) is 0.6 % of 1 - exp(-x),
+ * the rate the filter moves at (1e-30 does not move it at all). Above 20 the pole is 2e-9,
+ * below float's rounding of 1: the filter is its input of this sample, whatever the rate, and
+ * a larger rate is a units mistake (the letter's Lambda dt is 3.5). The poles computed are
+ * checked too: 0 <= exp(-x) < 1. */
+#define MSV_CTRL_POLE_DT_MIN 1e-5
+#define MSV_CTRL_POLE_DT_MAX 20.0
+
+/* thrust_time_constant, s (where > 0): MSV_E_PARAM beyond it. A thruster's lag is its
+ * propeller's spin-up, 0.05 to 2 s; 100 s is no thruster (or ms given for s). */
+#define MSV_CTRL_LAG_TC_MAX 100.0
+
+/* k_s, m/s^2 (rad/s^2): MSV_E_PARAM beyond it. The switching term asks +-k_s of acceleration
+ * on every axis; JIAOLONG's thrusters give 0.3 m/s^2 in surge, and 10 m/s^2 (1 g) is beyond
+ * any underwater vehicle (with sign() the chattering it drives is k_s dt per sample). */
+#define MSV_CTRL_K_S_MAX 10.0
+
+/* integral_limit, m s (rad s): MSV_E_PARAM beyond it. A 1 km error held for 1000 s; a clamp
+ * beyond it clamps nothing a mission meets. k_i itself (I-MPC) is bounded by the nominal
+ * loop's stability: per axis s^3 + k1 s^2 + k0 s + k_i / m_j is Hurwitz only for
+ * k_i < k0 k1 m_j (Routh), m_j the axis's mass or inertia; init refuses
+ * k_i >= k0 k1 min_j M_jj (M = M_RB + M_A; M_jj bounds M's smallest eigenvalue from above, so
+ * every loop refused is unstable at a level attitude). */
+#define MSV_CTRL_INTEGRAL_LIMIT_MAX 1e6
+
 typedef enum msv_ctrl_kind {
     MSV_CTRL_DOB_MPC = 0,  /* NDOB + explicit MPC (letter eq. 13) */
     MSV_CTRL_I_MPC = 1,    /* explicit MPC + integral of the error, with anti-windup */
@@ -61,16 +120,23 @@ typedef enum msv_ctrl_kind {
 typedef struct msv_ctrl_config {
     msv_ctrl_kind kind;
     msv_vehicle vehicle;              /* nominal model used by the controller */
-    msv_real dt;                      /* sample time, s (> 0) */
-    msv_real Tp;                      /* prediction horizon, s (> 0) */
+    msv_real dt;                      /* sample time, s (MSV_CTRL_DT_MIN .. MSV_CTRL_DT_MAX) */
+    msv_real Tp;                      /* prediction horizon, s (1.25 dt < Tp <= MSV_CTRL_TP_MAX:
+                                       * k1 dt < MSV_CTRL_GAIN_DT_MAX) */
     unsigned rc;                      /* control order (only 0) */
-    msv_real observer_bandwidth[6];   /* Lambda, 1/s (> 0) */
+    msv_real observer_bandwidth[6];   /* Lambda, 1/s (Lambda dt within MSV_CTRL_POLE_DT_MIN ..
+                                       * MSV_CTRL_POLE_DT_MAX) */
     msv_real alloc_weight[MSV_MAX_THRUSTERS];      /* allocation weights (> 0), per thruster */
-    msv_real k_i;                     /* I-MPC integral gain K_I (>= 0), N/(m s) */
-    msv_real integral_limit;          /* I-MPC |integral| clamp per axis (> 0) */
-    msv_real c_s;                     /* SMC surface slope (> 0), 1/s */
-    msv_real k_s;                     /* SMC switching gain (>= 0), m/s^2 */
-    msv_real boundary_layer;          /* SMC: 0 = sign(), > 0 = sat(eps / boundary_layer) */
+    msv_real k_i;                     /* I-MPC integral gain K_I (>= 0), N/(m s); for I-MPC
+                                       * < k0 k1 min_j M_jj (MSV_CTRL_INTEGRAL_LIMIT_MAX's note) */
+    msv_real integral_limit;          /* I-MPC |integral| clamp per axis (> 0,
+                                       * <= MSV_CTRL_INTEGRAL_LIMIT_MAX), m s */
+    msv_real c_s;                     /* SMC surface slope (> 0, c_s dt < MSV_CTRL_GAIN_DT_MAX),
+                                       * 1/s */
+    msv_real k_s;                     /* SMC switching gain (0 .. MSV_CTRL_K_S_MAX), m/s^2 */
+    msv_real boundary_layer;          /* SMC: 0 = sign(), > 0 = sat(eps / boundary_layer) with
+                                       * (c_s + k_s / boundary_layer) dt < MSV_CTRL_GAIN_DT_MAX
+                                       * (the layer's linear gain), m/s */
     /* allocation (alloc.h): wrench weighting S, axis priorities, thrust rate limits */
     msv_real wrench_weight[6];        /* S per axis (> 0), default 1 (SI units) */
     msv_real wrench_matrix[6][6];     /* a full S (alloc.h: symmetric positive definite,
@@ -95,14 +161,17 @@ typedef struct msv_ctrl_config {
     msv_real pitch_limit;             /* rad, 0 < . <= pi/2: MSV_E_PITCH beyond it (default 80 deg) */
     unsigned observer_order;          /* residual filter: 1 (the letter's, default) or 2 (ndob.h) */
     msv_real pose_filter_gain[6];     /* complementary filter crossover K_c per axis, 1/s
-                                       * (>= 0; 0 = off: the measured pose is used, default) */
+                                       * (>= 0; 0 = off: the measured pose is used, default;
+                                       * on, K_c dt within the MSV_CTRL_POLE_DT_* range) */
     msv_real velocity_filter_bandwidth[6]; /* first-order low-pass of nu per axis, 1/s
-                                            * (>= 0; 0 = off, default) */
+                                            * (>= 0; 0 = off, default; on, as K_c) */
 
     /* ---- the thrusters as the controller knows them (docs/thrusters.md) ---- */
     msv_real thrust_time_constant[MSV_MAX_THRUSTERS]; /* first-order lag per thruster, s
                                             * (>= 0; 0 = none, the default: the step is
-                                            * bit for bit the lag-free one) */
+                                            * bit for bit the lag-free one; > 0: at most
+                                            * MSV_CTRL_LAG_TC_MAX and dt / tc >=
+                                            * MSV_CTRL_POLE_DT_MIN) */
     msv_real thrust_lag_gain;         /* the largest gain G of the lag compensation (>= 1;
                                        * default MSV_CTRL_LAG_GAIN_DEFAULT; 1 = the lag is
                                        * only predicted, not compensated) */
@@ -224,8 +293,10 @@ msv_status msv_ctrl_config_default(msv_ctrl_config *cfg);
  * e h exactly (no product is formed); with L every axis the integral is held. The letter's
  * whole-vector rule (hold while any thruster saturates) is the case L = all axes. */
 
-/** Validates everything in cfg and precomputes gains, M, B and B^+. On any error nothing
- *  is written to *c. The vehicle is not kept: B, M (its upper triangle: M is symmetric,
+/** Validates everything in cfg (the ranges above, the vehicle's of model.h, the
+ *  allocator's of alloc.h) and precomputes gains, M, B and B^+; the derived gains (k0, k1,
+ *  the observer's, pre-filters' and lag model's poles) are checked finite and in range
+ *  before anything is written. On any error nothing is written to *c. The vehicle is not kept: B, M (its upper triangle: M is symmetric,
  *  msv_vehicle_check) and the damping and restoring data are (msv_ctrl.alloc, .M,
  *  .hydro). */
 msv_status msv_ctrl_init(msv_ctrl *c, const msv_ctrl_config *cfg);

@@ -48,10 +48,14 @@ typedef enum msv_status {
     MSV_E_DIM = 3,         /* thruster count out of range (0 or > MSV_MAX_THRUSTERS) */
     MSV_E_NOT_SPD = 4,     /* mass matrix not symmetric positive definite */
     MSV_E_RANK = 5,        /* thruster matrix not of full row rank */
-    MSV_E_DT = 6,          /* sample time <= 0 */
-    MSV_E_HORIZON = 7,     /* prediction horizon Tp <= 0 */
-    MSV_E_BANDWIDTH = 8,   /* observer bandwidth <= 0 */
-    MSV_E_PARAM = 9,       /* another parameter out of range (see docs of the field) */
+    MSV_E_DT = 6,          /* sample time <= 0; a controller's outside MSV_CTRL_DT_MIN ..
+                            * MSV_CTRL_DT_MAX (ctrl.h) */
+    MSV_E_HORIZON = 7,     /* prediction horizon Tp <= 0; a controller's beyond MSV_CTRL_TP_MAX
+                            * or its gains out of range (Tp <= 1.25 dt, ctrl.h) */
+    MSV_E_BANDWIDTH = 8,   /* observer bandwidth <= 0; a controller's with bandwidth dt outside
+                            * MSV_CTRL_POLE_DT_MIN .. MSV_CTRL_POLE_DT_MAX (ctrl.h) */
+    MSV_E_PARAM = 9,       /* another parameter out of range (see docs of the field; the
+                            * ranges of ctrl.h and model.h) */
     MSV_E_KIND = 10,       /* unknown controller kind */
     MSV_E_GIMBAL = 11,     /* |cos(theta)| below the gimbal threshold: J undefined */
     MSV_E_NOT_INIT = 12,   /* object used before a successful init */

@@ -43,13 +43,17 @@ class ControllerError(MsvError):
         status: the numeric ``msv_status`` code.
         status_name: its enumerator name, e.g. ``"MSV_E_NONFINITE"``.
         message: human-readable text (``msv_status_str`` plus context).
+        field: the setting an init refused, when known: a :class:`~msvctl.Controller`
+            argument (``"Tp"``, ``"observer_bandwidth"``) or ``"vehicle.<field>"``
+            (``"vehicle.mass"``); ``""`` otherwise.
     """
 
-    def __init__(self, status: int, status_name: str, message: str = "") -> None:
-        super().__init__(status, status_name, message)
+    def __init__(self, status: int, status_name: str, message: str = "", field: str = "") -> None:
+        super().__init__(status, status_name, message, field)
         self.status = status
         self.status_name = status_name
         self.message = message
+        self.field = field
 
     def __str__(self) -> str:
         text = f"{self.status_name} ({self.status})"

@@ -36,7 +36,7 @@ from msvctl.control.allocation import (
 from msvctl.control.navigator import Navigator, NavOutput
 from msvctl.errors import ControllerError
 from msvctl.model.dynamics import mass_matrix
-from msvctl.model.vehicle import Vehicle, load_vehicle, vehicle_struct
+from msvctl.model.vehicle import Vehicle, load_vehicle, vehicle_range_field, vehicle_struct
 from msvctl.scenario.defaults import controller_defaults
 
 __all__ = [
@@ -76,6 +76,76 @@ def mpc_gains(Tp: float, rc: int = 0, precision: Precision = "double") -> tuple[
     k1 = be.ffi.new("msv_real *")
     check(be, be.lib.msv_mpc_gains(float(Tp), int(rc), k0, k1), f"mpc_gains(Tp={Tp}, rc={rc})")
     return float(k0[0]), float(k1[0])
+
+
+#: The ``msv_ctrl_config`` fields a :class:`Controller` sets, each with the argument that
+#: sets it: the names a refused init gives (:attr:`ControllerError.field`).
+_SETTINGS: tuple[tuple[str, str], ...] = (
+    ("dt", "dt"),
+    ("Tp", "Tp"),
+    ("rc", "rc"),
+    ("observer_bandwidth", "observer_bandwidth"),
+    ("k_i", "k_i"),
+    ("integral_limit", "integral_limit"),
+    ("c_s", "c_s"),
+    ("k_s", "k_s"),
+    ("boundary_layer", "boundary_layer"),
+    ("pitch_limit", "pitch_limit"),
+    ("observer_order", "observer_order"),
+    ("pose_filter_gain", "pose_filter_gain"),
+    ("velocity_filter_bandwidth", "velocity_filter_bandwidth"),
+    ("thrust_time_constant", "thrust_time_constants"),
+    ("thrust_lag_gain", "thrust_lag_gain"),
+    ("alloc_weight", "alloc_weights"),
+    ("thrust_rate_limit", "thrust_rate_limits"),
+    ("wrench_weight", "wrench_weights"),
+    ("wrench_matrix", "wrench_weights"),
+    ("axis_priority", "priorities"),
+    ("alloc_method", "alloc_method"),
+    ("alloc_step_iter", "alloc_step_iterations"),
+)
+
+
+def refused_settings(be: Backend, cfg: Any, status: int) -> list[str]:
+    """The settings of the ``msv_ctrl_config *`` ``cfg`` that ``msv_ctrl_init`` refused with
+    ``status``: ``["vehicle.<field>"]`` when ``msv_vehicle_check`` refuses the vehicle, else
+    every setting (by its :class:`Controller` argument) whose C default
+    (``msv_ctrl_config_default``), put in alone, changes the status init returns. The limits
+    stay the C library's: nothing is compared here but statuses.
+    """
+    lib, ffi = be.lib, be.ffi
+    vehicle = ffi.addressof(cfg[0], "vehicle")
+    if lib.msv_vehicle_check(vehicle) != 0:
+        return [vehicle_range_field(be, vehicle) or "vehicle"]
+    default = ffi.new("msv_ctrl_config *")
+    check(be, lib.msv_ctrl_config_default(default), "msv_ctrl_config_default")
+    scratch = ffi.new("msv_ctrl *")
+    names: list[str] = []
+    for field, name in _SETTINGS:
+        trial = ffi.new("msv_ctrl_config *", cfg[0])
+        dst = ffi.addressof(trial[0], field)
+        ffi.memmove(dst, ffi.addressof(default[0], field), ffi.sizeof(ffi.typeof(dst).item))
+        if lib.msv_ctrl_init(scratch, trial) != status and name not in names:
+            names.append(name)
+    return names
+
+
+def _refuse(be: Backend, cfg: Any, status: int, context: str) -> None:
+    """Raise the :class:`ControllerError` of a refused init, naming the setting at fault
+    (:func:`refused_settings`) with its value in the message."""
+    names = refused_settings(be, cfg, status)
+    try:
+        check(be, status, context)
+    except ControllerError as err:
+        shown = []
+        for name in names:
+            field = next((f for f, n in _SETTINGS if n == name), "")
+            value = getattr(cfg, field) if field else None
+            scalar = isinstance(value, float)  # a real setting: its value too
+            shown.append(f"{name} = {value:g}" if scalar else name)
+        text = f"{err.message} (refused: {', '.join(shown)})" if shown else err.message
+        field = names[0] if names else ""
+        raise ControllerError(err.status, err.status_name, text, field) from None
 
 
 def _six(value: float | npt.ArrayLike, name: str) -> FloatArray:
@@ -151,8 +221,14 @@ class Controller:
             (>= 0, 0 = off, the default). See ctrl.h for both pre-filters.
         precision: "double" or "float" (the single-precision build of the same C code).
 
+    Every number is checked by the C init against the ranges of ``ctrl.h`` and ``model.h``
+    (docs/c_api.md, "Ranges checked at init": e.g. dt within 1e-4 .. 1 s, 1.25 dt < Tp,
+    observer_bandwidth dt within 1e-5 .. 20).
+
     Raises:
-        ControllerError: the C init rejected the configuration (its status and message).
+        ControllerError: the C init rejected the configuration (its status and message);
+            ``field`` names the setting refused (the argument, or ``vehicle.<field>``;
+            :func:`refused_settings`).
     """
 
     def __init__(
@@ -275,7 +351,9 @@ class Controller:
             cfg.alloc_step_iter = int(alloc_step_iterations)
         self._cfg = cfg
         self._c = be.ffi.new("msv_ctrl *")
-        check(be, be.lib.msv_ctrl_init(self._c, cfg), f"Controller({kind!r}) init")
+        status = be.lib.msv_ctrl_init(self._c, cfg)
+        if status != 0:
+            _refuse(be, cfg, status, f"Controller({kind!r}) init")
         self._in = be.ffi.new("msv_ctrl_input *")
         self._out = be.ffi.new("msv_ctrl_output *")
         self.n_thrusters = n

@@ -31,6 +31,11 @@ unless marked optional, and unknown keys are errors::
 
 Errors are :class:`~msvctl.errors.ConfigError` with ``field`` set to the dotted path of the
 entry at fault, e.g. ``"thrusters[3].direction"`` (thruster indices 0-based, in file order).
+
+The C library adds ranges (``include/msvctl/model.h``, ``MSV_VEHICLE_*``: mass, inertias,
+lengths, weight and buoyancy per kg) when a controller or plant is initialised; a vehicle
+beyond them raises :class:`~msvctl.errors.ControllerError` there, whose ``field`` names it
+(:func:`vehicle_range_field`).
 """
 
 from __future__ import annotations
@@ -54,6 +59,7 @@ __all__ = [
     "Vehicle",
     "list_vehicles",
     "load_vehicle",
+    "vehicle_range_field",
     "vehicle_struct",
 ]
 
@@ -505,3 +511,30 @@ def vehicle_struct(be: Backend, veh: Vehicle, use_limits: bool = False) -> Any:
     put(be, v.thrust_min, veh.thrust_min)
     put(be, v.thrust_max, veh.thrust_max)
     return v
+
+
+def vehicle_range_field(be: Backend, v: Any) -> str:
+    """The field of the C vehicle ``v`` (an ``msv_vehicle`` cdata) outside a range of
+    ``include/msvctl/model.h`` (``MSV_VEHICLE_*``, read from the build), as
+    ``"vehicle.<field>"``, in the order ``msv_vehicle_check`` tests them; ``""`` if none
+    (the C check then refused something this module's own checks name)."""
+    lib = be.lib
+    n = int(v.n_thrusters)
+    force = float(lib.MSV_VEHICLE_FORCE_PER_MASS_MAX) * float(v.mass)
+    length, inertia_max = float(lib.MSV_VEHICLE_LENGTH_MAX), float(lib.MSV_VEHICLE_INERTIA_MAX)
+
+    def biggest(values: Any) -> float:
+        return float(np.max(np.abs(np.array(values, dtype=np.float64))))
+
+    diag = [float(v.inertia_cg[i][i]) for i in range(3)]
+    checks = (
+        ("mass", lib.MSV_VEHICLE_MASS_MIN <= v.mass <= lib.MSV_VEHICLE_MASS_MAX),
+        ("weight", 0.0 <= v.weight <= force),
+        ("buoyancy", 0.0 <= v.buoyancy <= force),
+        ("r_g", biggest(list(v.r_g)) <= length),
+        ("r_b", biggest(list(v.r_b)) <= length),
+        ("added_mass", biggest([list(row) for row in v.added_mass]) <= inertia_max),
+        ("inertia_cg", all(lib.MSV_VEHICLE_INERTIA_MIN <= d <= inertia_max for d in diag)),
+        ("thruster_pos", biggest([list(v.thruster_pos[i]) for i in range(n)]) <= length),
+    )
+    return next((f"vehicle.{name}" for name, ok in checks if not ok), "")
