@@ -541,6 +541,11 @@ static MSV_STEP_NOINLINE msv_status step_law(const msv_ctrl *c, const msv_ctrl_i
             return MSV_E_NONFINITE;
         }
     }
+    /* every thruster failed (set_faults): no wrench can be commanded, after the input's own
+     * refusals (ctrl.h) */
+    if (c->alloc.fault_mask == (1u << c->alloc.n) - 1u) {
+        return MSV_E_NO_THRUST;
+    }
     return MSV_OK;
 }
 
@@ -735,9 +740,10 @@ msv_status msv_ctrl_set_faults(msv_ctrl *c, unsigned fault_mask, unsigned *lost_
         return MSV_E_NOT_INIT;
     }
     st = msv_alloc_set_faults(&c->alloc, fault_mask, lost_dof);
-    if (st == MSV_OK) {
+    if (st == MSV_OK || st == MSV_E_NO_THRUST) {
         /* the working set of the old fault set is dropped (the next step starts cold); a
-         * refused mask changes nothing */
+         * mask with no healthy thruster is applied too (ctrl.h), a refused mask changes
+         * nothing */
         (void)msv_alloc_warm_clear(&c->alloc_warm);
     }
     return st;

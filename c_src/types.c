@@ -28,6 +28,7 @@ const char *msv_status_str(msv_status status)
     case MSV_E_NAV:
         return "navigation estimate not valid (no position, AHRS stale, or uncertainty beyond "
                "invalid_std): the safe output";
+    case MSV_E_NO_THRUST: return "no healthy thruster: every thruster is marked failed";
     case MSV_STATUS_COUNT: break;
     }
     return "unknown status code";

@@ -9,7 +9,8 @@
  *     tau_achieved = B T (B recomputed with msv_thruster_matrix, relative tolerance);
  *   - a step that fails returns zero thrust and leaves the controller byte-identical;
  *   - any failing call (init, step, set_faults, report_applied, reset, plant step)
- *     leaves its object (and the plant state) unchanged;
+ *     leaves its object (and the plant state) unchanged, but set_faults with every
+ *     thruster failed (MSV_E_NO_THRUST), which applies the mask (ctrl.h);
  *   - msv_status_str never returns NULL; every status is a known code;
  *   - calls that return MSV_OK leave no non-finite value behind (report_applied's stored
  *     wrench, plant_accel's outputs, the controller state after a step);
@@ -644,7 +645,11 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             if (!inited) {
                 FZ_ASSERT(st == MSV_E_NOT_INIT);
             }
-            if (st != MSV_OK) {
+            if (st == MSV_E_NO_THRUST) {
+                /* every thruster failed: an error, and the mask applied all the same */
+                FZ_ASSERT(inited && c.alloc.fault_mask == mask && mask != 0u);
+                FZ_ASSERT(lost == 6u && c.alloc.rank == 0u);
+            } else if (st != MSV_OK) {
                 FZ_ASSERT(memcmp(&before, &c, sizeof c) == 0);
             } else {
                 FZ_ASSERT(c.alloc.fault_mask == mask);

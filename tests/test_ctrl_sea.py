@@ -166,12 +166,14 @@ def test_pitch_limit_kwarg_and_validation() -> None:
         msvctl.Controller(VEHICLE, pitch_limit=math.nan)
 
 
-def test_status_table_covers_pitch_and_nav() -> None:
+def test_status_table_covers_pitch_nav_and_no_thrust() -> None:
     lib = msvctl.Controller(VEHICLE).backend.lib
-    assert lib.MSV_E_PITCH == lib.MSV_E_NAV - 1 == lib.MSV_STATUS_COUNT - 2
+    last = lib.MSV_STATUS_COUNT - 1
+    assert lib.MSV_E_PITCH + 2 == lib.MSV_E_NAV + 1 == lib.MSV_E_NO_THRUST == last
     ffi = msvctl.Controller(VEHICLE).backend.ffi
     assert b"pitch_limit" in ffi.string(lib.msv_status_str(lib.MSV_E_PITCH))
     assert b"invalid_std" in ffi.string(lib.msv_status_str(lib.MSV_E_NAV))
+    assert b"no healthy thruster" in ffi.string(lib.msv_status_str(lib.MSV_E_NO_THRUST))
 
 
 def test_scenario_controller_keys_default_to_c() -> None:

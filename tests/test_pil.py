@@ -308,6 +308,26 @@ def test_fault_scenario_runs_on_the_target(elf: Path) -> None:
     assert not res.thrust[failed, 0].any()  # T1 (index 0) at zero once the fault is known
 
 
+def test_every_thruster_failed_on_the_target(elf: Path) -> None:
+    """Every thruster failing 1 s into a 3 s run: set_faults is MSV_E_NO_THRUST on the
+    target and the host alike (the mask applied on both, 6 DOF lost), and every later step
+    an error step with zero thrust, as in the host float build's run."""
+    from msvctl.scenario.scenario import scenario_replace
+
+    sc = msvctl.load_scenario("thruster_failure")
+    names = list(sc.nominal_vehicle().thruster_names)
+    ev = dict(sc.raw["events"][0], time=1.0, thrusters=names)
+    short = scenario_replace(sc, duration=3.0, events=[ev])
+    res = pil.simulate_pil(short, "dob-mpc")
+    host = msvctl.simulate(short, "dob-mpc", precision="float")
+    known = res.fault_known != 0
+    assert known.any() and (res.fault_known == host.fault_known).all()
+    assert (res.status == host.status).all() and res.status[known].all()
+    assert not res.thrust[known].any() and (res.lost_dof[known] == 6).all()
+    scale = np.abs(host.thrust).max()
+    assert np.abs(res.thrust - host.thrust).max() <= THRUST_RTOL * scale
+
+
 def test_saturated_allocation_is_timed_on_the_target(elf: Path) -> None:
     """ALLOC: msv_alloc_run of the controller's allocator on wrenches beyond the thrust
     limits; the thrust is within the limits and equals the host allocator's."""

@@ -587,7 +587,14 @@ static MSV_NOINLINE msv_status alloc_public(const msv_alloc *a, const msv_real t
     r.axis_limited = 0u;
     r.iterations = 0u;
     r.capped = 0;
-    st = msv_alloc_call(a, tau, t_prev, dt, t_start, max_iter, &r);
+    if (a->n != 0u && a->fault_mask == all_mask(a->n)) {
+        /* no healthy thruster (msv_alloc_set_faults): refused, every result zero (the
+         * controller's step refuses it in step_law: msv_alloc_call's frame, on the step's
+         * deepest path, stays as it is) */
+        st = entry_fail(&r, MSV_E_NO_THRUST);
+    } else {
+        st = msv_alloc_call(a, tau, t_prev, dt, t_start, max_iter, &r);
+    }
     if (st == MSV_OK && warm != NULL) {
         *warm = r.warm;
     }

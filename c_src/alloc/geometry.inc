@@ -685,7 +685,9 @@ msv_status msv_alloc_set_faults(msv_alloc *a, unsigned fault_mask, unsigned *los
     if (lost_dof != NULL) {
         *lost_dof = 6u - a->rank;
     }
-    return MSV_OK;
+    /* every thruster failed: the mask is applied (those thrusters are gone; rank 0, all 6
+     * DOF lost) and the call says no wrench can be commanded (alloc.h) */
+    return healthy == 0u ? MSV_E_NO_THRUST : MSV_OK;
 }
 
 msv_status msv_alloc_lost_dirs(const msv_alloc *a, msv_real dirs[6][6], unsigned *count)

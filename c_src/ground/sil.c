@@ -222,7 +222,9 @@ msv_status msv_sil_run(msv_sil_state *s, msv_ctrl *c, const msv_plant *p,
                 return fail(s, MSV_SIL_STAGE_FAULTS, k, MSV_E_PARAM);
             }
             st = msv_ctrl_set_faults(c, mask, &lost);
-            if (st != MSV_OK) {
+            /* every thruster failed: applied, and the steps give the safe output with
+             * MSV_E_NO_THRUST (error steps, as in the Python loop) */
+            if (st != MSV_OK && st != MSV_E_NO_THRUST) {
                 return fail(s, MSV_SIL_STAGE_FAULTS, k, st);
             }
             s->known = mask;

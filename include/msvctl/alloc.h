@@ -185,7 +185,11 @@ msv_status msv_alloc_init(msv_alloc *a, const msv_vehicle *veh, const msv_alloc_
  * Sets the failed-thruster mask and recomputes the pseudo-inverse over the
  * healthy ones. A set that loses rank is accepted (least squares); a->rank,
  * a->lost_axis_mask and *lost_dof (may be NULL) say what is lost, and
- * msv_alloc_lost_dirs which wrench directions.
+ * msv_alloc_lost_dirs which wrench directions. MSV_E_DIM (nothing written) for a bit
+ * beyond the thruster count. Every thruster failed: the mask is applied all the same
+ * (those thrusters are gone: rank 0, *lost_dof 6) and MSV_E_NO_THRUST is returned; every
+ * allocation then returns MSV_E_NO_THRUST with zero thrust and zero wrench, until a mask
+ * with a healthy thruster is set.
  */
 msv_status msv_alloc_set_faults(msv_alloc *a, unsigned fault_mask, unsigned *lost_dof);
 

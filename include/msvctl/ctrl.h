@@ -327,7 +327,16 @@ msv_status msv_ctrl_skip(msv_ctrl *c);
  * Marks failed thrusters (bit i). lost_dof may be NULL. The wrench directions
  * lost are then msv_alloc_lost_dirs(&c->alloc, ...) (6 - c->alloc.rank of them) and
  * the axes they involve c->alloc.lost_axis_mask. Rewrites the allocator's
- * pseudo-inverse: never call it concurrently with msv_ctrl_step.
+ * pseudo-inverse: never call it concurrently with msv_ctrl_step. MSV_E_DIM (nothing
+ * written) for a bit beyond the thruster count.
+ *
+ * Every thruster failed is an error, MSV_E_NO_THRUST, and the mask is applied all the same
+ * (msv_alloc_set_faults: those thrusters are gone, *lost_dof = 6): every msv_ctrl_step from
+ * then on returns MSV_E_NO_THRUST with the safe output (zero thrust; the re-prime flag set,
+ * as for any failed step; an input the step refuses first, non-finite or beyond the pitch
+ * limit, reports its own status) until a mask with a healthy thruster is set, which returns
+ * MSV_OK; the next step then re-primes. It is the one error of this file that changes the
+ * object.
  */
 msv_status msv_ctrl_set_faults(msv_ctrl *c, unsigned fault_mask, unsigned *lost_dof);
 

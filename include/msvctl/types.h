@@ -64,7 +64,10 @@ typedef enum msv_status {
     MSV_E_PITCH = 15,      /* |pitch| beyond the controller's pitch_limit (msv_ctrl_config) */
     MSV_E_NAV = 16,        /* the navigator's estimate is not valid (nav.h: no position yet,
                             * the AHRS stale, or the position std beyond invalid_std) */
-    MSV_STATUS_COUNT = 17
+    MSV_E_NO_THRUST = 17,  /* no healthy thruster: every one is marked failed (set_faults
+                            * applied the mask; each step until a thruster is back gives the
+                            * safe output, zero thrust, with this status) */
+    MSV_STATUS_COUNT = 18
 } msv_status;
 
 /** Human-readable text of a status; never NULL (unknown codes give a fixed text). */

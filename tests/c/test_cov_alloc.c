@@ -172,13 +172,16 @@ static void test_faults_and_errors(void)
     CHECK_NEAR(out.thrust[4], (10.0 - 0.5 * 2.0) / 1.25, 64.0 * TEST_EPS * 10.0);
     CHECK(out.thrust[5] == R(0));
     CHECK(out.axis_limited == ((1u << 2) | (1u << 4)));
-    /* every thruster failed: rank 0, all DOF lost, zero thrust, every commanded axis limited */
-    CHECK_STATUS(msv_alloc_set_faults(&a, 0x3Fu, &lost), MSV_OK);
-    CHECK(lost == 6u && a.rank == 0u);
-    CHECK_STATUS(msv_alloc_run(&a, tau, &out), MSV_OK);
+    /* every thruster failed: an error, the mask applied all the same (rank 0, all DOF
+     * lost), and every allocation refused with every result zero (alloc.h) */
+    CHECK_STATUS(msv_alloc_set_faults(&a, 0x3Fu, &lost), MSV_E_NO_THRUST);
+    CHECK(lost == 6u && a.rank == 0u && a.fault_mask == 0x3Fu && a.lost_axis_mask == 0x3Fu);
+    memset(&out, 0x55, sizeof out);
+    CHECK_STATUS(msv_alloc_run(&a, tau, &out), MSV_E_NO_THRUST);
     CHECK(test_maxabs(out.thrust, MSV_MAX_THRUSTERS) == 0.0);
     CHECK(test_maxabs(out.tau_achieved, 6) == 0.0);
-    CHECK(out.axis_limited == ((1u << 2) | (1u << 4)));
+    CHECK(out.sat_mask == 0u && out.axis_limited == 0u && out.iterations == 0u &&
+          out.capped == 0);
     /* clearing the mask restores rank 6 */
     CHECK_STATUS(msv_alloc_set_faults(&a, 0u, &lost), MSV_OK);
     CHECK(lost == 0u && a.rank == 6u);

@@ -1,7 +1,8 @@
 /* The SIL loop in C (msvctl/ground/sil.h): a run equals the same loop written out by hand
  * with msv_ctrl_step and msv_plant_step (bit for bit), a run in pieces equals one call,
  * the sensor model (latency, additive error, quantisation, NaN and freeze drop-outs), the
- * fault schedule with the DOF and axes lost, released-reference guidance (and its NaN rate
+ * fault schedule with the DOF and axes lost (every thruster failed: error steps, the run
+ * goes on), released-reference guidance (and its NaN rate
  * at a drop-out or at the gimbal pose), and every error with the stage and step it names. */
 #include <limits.h>
 
@@ -310,6 +311,29 @@ static void test_faults_and_release(void)
     CHECK(msv_sil_release_mask(0x38u) == 0x38u);            /* roll pitch yaw -> the angles */
 }
 
+/* every thruster failed (k = 10 .. 15): the run goes on with the safe output, each step's
+ * status MSV_E_NO_THRUST and all 6 DOF lost; the laterals back at k = 16: steps again */
+static void test_all_thrusters_failed(void)
+{
+    msv_sil_state s;
+    unsigned k, i;
+    setup_sea(&A);
+    for (k = 10u; k < N; ++k) {
+        A.f_ctrl[k] = (k < 16u) ? 0xFF : LATERALS;
+    }
+    CHECK_STATUS(run_all(&A, &s), MSV_OK);
+    CHECK(s.known == (unsigned)LATERALS);
+    for (k = 10u; k < N; ++k) { /* (the NaN drop-out of setup_sea is at k = 3) */
+        const int none = k < 16u;
+        CHECK(A.status[k] == (none ? MSV_E_NO_THRUST : MSV_OK));
+        CHECK(!none || A.lost[k] == 6);
+        for (i = 0; i < NT && none; ++i) {
+            CHECK(A.thrust[NT * k + i] == R(0));
+        }
+    }
+    CHECK(A.lost[N - 1] == (int64_t)(6u - A.ctrl.alloc.rank) && A.lost[N - 1] < 6);
+}
+
 /* released axes whose rate cannot be formed: a drop-out, or the gimbal pose */
 static void test_release_nan_rate(void)
 {
@@ -489,5 +513,6 @@ int main(void)
     test_release_nan_rate();
     test_errors();
     test_failures_in_the_loop();
+    test_all_thrusters_failed();
     return check_report("test_sil");
 }

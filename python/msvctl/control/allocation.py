@@ -206,7 +206,13 @@ class Allocator:
         return int(self._a.max_iter) * (int(self._a.n_levels) + 1)
 
     def set_faults(self, failed: npt.ArrayLike) -> LostDirections:
-        """Mark thrusters failed (indices or a boolean mask); returns what is lost."""
+        """Mark thrusters failed (indices or a boolean mask); returns what is lost.
+
+        Raises:
+            ControllerError: ``MSV_E_NO_THRUST`` when every thruster is failed; the mask is
+                applied all the same (alloc.h) and every :meth:`run` raises it too, with
+                zero thrust, until a thruster is back.
+        """
         mask = fault_mask(failed, self.n_thrusters)
         lost = self._be.ffi.new("unsigned *")
         check(self._be, self._be.lib.msv_alloc_set_faults(self._a, mask, lost), "set_faults")

@@ -476,6 +476,12 @@ class Controller:
         """Mark thrusters as failed (indices or a boolean mask); returns the DOF lost.
 
         :meth:`lost` then says which wrench directions are lost.
+
+        Raises:
+            ControllerError: ``MSV_E_NO_THRUST`` when every thruster is failed. The mask is
+                applied all the same (ctrl.h: those thrusters are gone; :meth:`lost` gives
+                all 6 DOF), and every :meth:`step` raises ``MSV_E_NO_THRUST`` with the safe
+                output (zero thrust) until a mask with a healthy thruster is set.
         """
         mask = fault_mask(failed, self.n_thrusters)
         lost = self._be.ffi.new("unsigned *")

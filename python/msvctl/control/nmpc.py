@@ -570,14 +570,18 @@ class NmpcController(ControllerLike):
         )
 
     def set_faults(self, failed: npt.ArrayLike) -> int:
-        """Mark thrusters as failed (their thrust is held at 0); returns the DOF lost."""
-        lost = self.inner.set_faults(failed)
+        """Mark thrusters as failed (their thrust is held at 0); returns the DOF lost.
+
+        Raises:
+            ControllerError: ``MSV_E_NO_THRUST`` when every thruster is failed (the inner C
+                controller's; the mask is applied here and there all the same).
+        """
         from msvctl.control.allocation import fault_mask
 
         mask = fault_mask(failed, self.n_thrusters)
         self._failed = np.array([(mask >> i) & 1 for i in range(self.n_thrusters)], dtype=bool)
         self._set_bounds()
-        return lost
+        return self.inner.set_faults(failed)
 
     def lost(self) -> LostDirections:
         """The wrench directions that the current fault set makes unreachable."""

@@ -551,7 +551,7 @@ def _loop_python(run: _Run, progress: Callable[[float], None] | None) -> None:
             eta_meas[k], nu_meas[k] = eta_m, nu_m
         if f_ctrl[k] != known:
             known = int(f_ctrl[k])
-            lost_now = ctrl.set_faults(np.array([(known >> i) & 1 for i in range(n_thr)]) != 0)
+            lost_now = _set_faults(ctrl, np.array([(known >> i) & 1 for i in range(n_thr)]) != 0)
             ld = ctrl.lost()
             axes_now = sum(1 << AXES.index(a) for a in ld.axes)
             entry, release = _fault_entry(float(t[k]), known, n_thr, lost_now, ld, sc.guidance)
@@ -592,6 +592,18 @@ def _loop_python(run: _Run, progress: Callable[[float], None] | None) -> None:
         if progress is not None and (k % every == 0):
             progress(k / n_steps)
     log_eta[n_steps], log_nu[n_steps] = eta, nu
+
+
+def _set_faults(ctrl: ControllerLike, failed: npt.ArrayLike) -> int:
+    """``ctrl.set_faults(failed)``, the DOF lost. Every thruster failed is applied with
+    ``MSV_E_NO_THRUST`` (ctrl.h): the run goes on, each step then an error step with the safe
+    output (as the C loop, msv_sil_run, does), all 6 DOF lost."""
+    try:
+        return ctrl.set_faults(failed)
+    except ControllerError as err:
+        if err.status_name != "MSV_E_NO_THRUST":
+            raise
+        return 6
 
 
 def _nav_log(run: _Run, k: int, nout: Any) -> None:
@@ -738,7 +750,7 @@ def _fault_log(run: _Run) -> list[dict[str, Any]]:
     scratch = controller_for(run.sc, run.controller, run.ctrl.vehicle)
     for k in changes:
         known = int(f_ctrl[k])
-        lost_now = scratch.set_faults([i for i in range(run.n_thr) if (known >> i) & 1])
+        lost_now = _set_faults(scratch, [i for i in range(run.n_thr) if (known >> i) & 1])
         entry, _ = _fault_entry(float(run.t[k]), known, run.n_thr, lost_now, scratch.lost(),
                                 run.sc.guidance)  # fmt: skip
         out.append(entry)

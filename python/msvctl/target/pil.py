@@ -920,16 +920,27 @@ class PilController(ControllerLike):
 
         Raises:
             PilError: target and host disagree on the DOF lost.
+            ControllerError: ``MSV_E_NO_THRUST`` when every thruster is failed, as
+                :meth:`msvctl.Controller.set_faults` (the mask applied on both, checked).
         """
         from msvctl.control.allocation import fault_mask
 
         mask = fault_mask(failed, self.n_thrusters)
         reply = self.target.request(SET_FAULTS, struct.pack("<I", mask))
-        self._check(self.target.measure(reply).status, "set_faults on the target")
+        status = self.target.measure(reply).status
+        no_thrust = int(self._be.lib.MSV_E_NO_THRUST)
+        if status != no_thrust:
+            self._check(status, "set_faults on the target")
         lost = int(struct.unpack_from("<I", reply, MEASURE_BYTES)[0])
-        host = self._host.set_faults(failed)
+        try:
+            host = self._host.set_faults(failed)
+        except ControllerError as err:
+            if err.status != no_thrust:
+                raise
+            host = 6
         if host != lost:
             raise PilError(f"set_faults: the target lost {lost} DOF, the host build {host}")
+        self._check(status, "set_faults on the target")  # MSV_E_NO_THRUST: applied, raised
         return lost
 
     def lost(self) -> LostDirections:
