@@ -20,6 +20,7 @@ from prop_harness import PAPER, VEHICLE, n_examples, vectors6
 
 import msvctl
 from msvctl import model
+from msvctl.errors import ControllerError
 
 B = model.thruster_matrix(VEHICLE)
 N_THR = VEHICLE.n_thrusters
@@ -111,11 +112,18 @@ def test_limits_never_exceeded(err, w, precision) -> None:  # type: ignore[no-un
 @given(err=errors, failed=fault_masks, limits=st.booleans())
 def test_failed_thrusters_exactly_zero(err, failed, limits: bool, precision) -> None:  # type: ignore[no-untyped-def]
     """Failed thrusters output exactly 0.0; if the healthy ones keep rank 6 (and no limit is
-    hit), B T = tau with the minimum norm over the healthy thrusters."""
+    hit), B T = tau with the minimum norm over the healthy thrusters. Every thruster failed
+    is MSV_E_NO_THRUST, at set_faults and at every step (ctrl.h)."""
     assume(failed.any())
     ctrl = msvctl.Controller(VEHICLE, thrust_limits=limits, precision=precision)
-    lost = ctrl.set_faults(failed)
     healthy = ~failed
+    if not healthy.any():
+        with pytest.raises(ControllerError, match="MSV_E_NO_THRUST"):
+            ctrl.set_faults(failed)
+        with pytest.raises(ControllerError, match="MSV_E_NO_THRUST"):
+            _step(ctrl, err)
+        return
+    lost = ctrl.set_faults(failed)
     assert lost == 6 - (np.linalg.matrix_rank(B[:, healthy]) if healthy.any() else 0)
     out = _step(ctrl, err)
     assert np.all(out.thrust[failed] == 0.0)
