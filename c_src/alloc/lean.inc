@@ -743,6 +743,35 @@ static int lean_lost(const lean_prob *prob, msv_real *T, const msv_real *T_old, 
     return 0;
 }
 
+/*
+ * One refinement of the least-norm step's wrench (lean_norm, after a step that lost it):
+ * z -= G^+ q with q = S B_U dlt_U (in the range of G) on the row factor of the step (in
+ * work->u.n.G; z = G^+ S B_U T_U, still in work->u.n.z), and the step formed again from z:
+ * dlt_U -= W^-1 B_U' S G^+ q, the multipliers over F refined with it. The step keeps
+ * the wrench only as well as the row Gram's solve: its residual q is up to about
+ * kappa(G) EPS |S B_U T_U|, which in float under spread wrench weights (kappa 1e3 to 1e4)
+ * exceeds lean_lost's rounding allowance (bench/least_norm_sweep.py's case 43346: the level
+ * ended 21 % above the least norm). The refined residual is about kappa EPS of q, plus
+ * q's own rounding. Only on that rare path: the common step's cost is unchanged. T: the
+ * last good point (T_old's copy, which serves as scratch and is written back).
+ */
+static MSV_NOINLINE void lean_step_refine(const lean_prob *prob, const msv_real *T,
+                                          msv_real *dlt, unsigned U, lean_work *work)
+{
+    msv_real *const z = work->u.n.z, *const q = work->u.n.T_old;
+    msv_real xs;
+    unsigned j;
+    /* q = G^+ S B_U dlt_U (T_old as scratch: lean_lost left T there), z -= q, the step formed
+     * again from z (its multipliers over F with it), then T_old again */
+    lean_wrench(prob, dlt, U, q);
+    pchol_solve6(work->u.n.G, work->dropped, q);
+    for (j = 0; j < 6u; ++j) {
+        z[j] -= q[j];
+    }
+    (void)lean_back_norm(prob, z, T, U, dlt, &xs);
+    msv_copy(q, T, prob->r.n);
+}
+
 /* lean_norm's loop state between its calls: lean_solve runs it, and kkt_residual at a
  * degenerate vertex from its own frame (lean_norm returns LEAN_KKT; lean_norm_descent goes on
  * with the residual): the deepest call is then not below lean_norm's frame */
@@ -840,14 +869,21 @@ static MSV_NOINLINE int lean_norm(const lean_prob *prob, msv_real *T, unsigned *
         msv_copy(T_old, T, prob->r.n);
         lo0 = *lo_set;
         hi0 = *hi_set;
-        block = lean_move(prob, T, dlt, U, MSV_R(1), xs, lo_set, hi_set, &alpha);
-        /* a step that loses the wrench ends the level at the last good point, its working
-         * set with it (the thruster the step fixed at a bound is back inside its box) */
-        if (lean_lost(prob, T, T_old, &ns->e0, &ns->w0)) {
+        /* a step that loses the wrench is taken back with its working set (the thruster it
+         * fixed at a bound is back inside its box), its wrench refined once and taken again
+         * (lean_step_refine); lost again, the level ends at the last good point */
+        for (m = 0u;; ++m) {
+            block = lean_move(prob, T, dlt, U, MSV_R(1), xs, lo_set, hi_set, &alpha);
+            if (!lean_lost(prob, T, T_old, &ns->e0, &ns->w0)) {
+                break;
+            }
             *lo_set = lo0;
             *hi_set = hi0;
-            ns->it = it + 1u;
-            return LEAN_DONE;
+            if (m != 0u) {
+                ns->it = it + 1u;
+                return LEAN_DONE;
+            }
+            lean_step_refine(prob, T, dlt, U, work);
         }
         lean_after_move(prob, block, alpha, step, xs, &ns->released, &ns->no_release);
         free_step = (block == NM);
