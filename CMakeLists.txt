@@ -54,6 +54,15 @@ else()
 endif()
 
 option(MSVCTL_USE_FLOAT "msv_real = float (exported with the target as MSV_USE_FLOAT)" OFF)
+# The largest thruster count of the static arrays (types.h), exported with the target as
+# MSV_MAX_THRUSTERS=<n>: a consumer sees the library's layout, and one that asks for another
+# (MSVCTL_MAX_THRUSTERS before find_package) fails to configure (cmake/msvctlConfig.cmake.in).
+# 1..31: masks of n bits are formed as (1u << n) - 1 in an unsigned of 32 bits.
+set(MSVCTL_MAX_THRUSTERS 8 CACHE STRING "Largest thruster count (1..31; the tests use 8)")
+if(NOT MSVCTL_MAX_THRUSTERS MATCHES "^[0-9]+$" OR MSVCTL_MAX_THRUSTERS LESS 1 OR
+   MSVCTL_MAX_THRUSTERS GREATER 31)
+    message(FATAL_ERROR "MSVCTL_MAX_THRUSTERS must be an integer 1..31, not '${MSVCTL_MAX_THRUSTERS}'")
+endif()
 option(MSVCTL_WERROR "Treat compiler warnings as errors" ON)
 option(MSVCTL_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 option(MSVCTL_COVERAGE "Build with --coverage (gcov)" OFF)

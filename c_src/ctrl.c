@@ -6,13 +6,27 @@
 
 #define MSV_CTRL_PI 3.14159265358979323846
 
-msv_status msv_ctrl_config_default(msv_ctrl_config *cfg)
+/* (a function of the step kept out of its callers' frames: the deepest stack path of a step
+ * is its caller's frame plus the allocator's, docs/firmware.md) */
+#if defined(__GNUC__)
+#define MSV_STEP_NOINLINE __attribute__((noinline))
+#else
+#define MSV_STEP_NOINLINE
+#endif
+
+msv_status msv_ctrl_config_default_abi(msv_ctrl_config *cfg, unsigned long abi,
+                                       unsigned abi_version)
 {
     unsigned i;
     if (cfg == NULL) {
         return MSV_E_NULL;
     }
+    if (abi != MSV_CTRL_ABI || abi_version != MSV_CTRL_ABI_VERSION) {
+        return MSV_E_ABI; /* the caller's struct is not this one: nothing is written */
+    }
     memset(cfg, 0, sizeof(*cfg));
+    cfg->abi = abi;
+    cfg->abi_version = abi_version;
     /* the letter's settings ("Simulation tests"); Lambda = 70/s is the letter's L = 70 read as a
      * bandwidth (docs/design.md section 1) */
     cfg->kind = MSV_CTRL_DOB_MPC;
@@ -43,8 +57,17 @@ msv_status msv_ctrl_config_default(msv_ctrl_config *cfg)
     cfg->alloc_step_iter = MSV_CTRL_STEP_ITER_DEFAULT;
     /* the lag compensation's largest gain (ctrl.h); thrust_time_constant stays 0 (no lag) */
     cfg->thrust_lag_gain = MSV_R(MSV_CTRL_LAG_GAIN_DEFAULT);
-    /* pose_filter_gain and velocity_filter_bandwidth stay 0 (off) from the memset */
+    /* pose_filter_gain and velocity_filter_bandwidth stay 0 (off) from the memset, and so do
+     * safe_mode (MSV_SAFE_ZERO) and the health thresholds (off) */
+    cfg->safe_hold_time = MSV_R(1);
     return MSV_OK;
+}
+
+/* round(x / dt) of a time already checked in (0, its maximum]: at least 1 */
+static unsigned samples_of(msv_real t, msv_real dt)
+{
+    const msv_real k = t / dt + MSV_R(0.5);
+    return (k >= MSV_R(1)) ? (unsigned)k : 1u;
 }
 
 /* the mean's share b = 1 - (1 - exp(-x)) / x of a first-order lag's step over one sample,
@@ -117,6 +140,9 @@ static msv_status check_config(const msv_ctrl_config *cfg)
     msv_real k0, k1;
     msv_status st;
     unsigned i;
+    if (cfg->abi != MSV_CTRL_ABI || cfg->abi_version != MSV_CTRL_ABI_VERSION) {
+        return MSV_E_ABI; /* not from this build's msv_ctrl_config_default */
+    }
     if (cfg->kind != MSV_CTRL_DOB_MPC && cfg->kind != MSV_CTRL_I_MPC &&
         cfg->kind != MSV_CTRL_DOB_SMC) {
         return MSV_E_KIND;
@@ -134,7 +160,10 @@ static msv_status check_config(const msv_ctrl_config *cfg)
         !msv_all_finite(cfg->pose_filter_gain, 6) ||
         !msv_all_finite(cfg->velocity_filter_bandwidth, 6) ||
         !msv_all_finite(cfg->thrust_time_constant, cfg->vehicle.n_thrusters) ||
-        !MSV_ISFINITE(cfg->thrust_lag_gain)) {
+        !MSV_ISFINITE(cfg->thrust_lag_gain) || !MSV_ISFINITE(cfg->safe_hold_time) ||
+        !MSV_ISFINITE(cfg->health_position_error) ||
+        !MSV_ISFINITE(cfg->health_attitude_error) ||
+        !MSV_ISFINITE(cfg->health_saturation_time)) {
         return MSV_E_NONFINITE;
     }
     if (!(dt >= MSV_R(MSV_CTRL_DT_MIN)) || !(dt <= MSV_R(MSV_CTRL_DT_MAX))) {
@@ -174,6 +203,19 @@ static msv_status check_config(const msv_ctrl_config *cfg)
         }
     }
     if (!(cfg->thrust_lag_gain >= MSV_R(1))) {
+        return MSV_E_PARAM;
+    }
+    /* the safe output and the health thresholds (ctrl.h) */
+    if (cfg->safe_mode > (unsigned)MSV_SAFE_RAMP ||
+        (cfg->safe_mode == (unsigned)MSV_SAFE_HOLD &&
+         (!(cfg->safe_hold_time > MSV_R(0)) ||
+          cfg->safe_hold_time > MSV_R(MSV_CTRL_SAFE_HOLD_MAX))) ||
+        cfg->health_position_error < MSV_R(0) ||
+        cfg->health_position_error > MSV_R(MSV_CTRL_HEALTH_POSITION_MAX) ||
+        cfg->health_attitude_error < MSV_R(0) ||
+        cfg->health_attitude_error > MSV_R(MSV_CTRL_HEALTH_ATTITUDE_MAX) ||
+        cfg->health_saturation_time < MSV_R(0) ||
+        cfg->health_saturation_time > MSV_R(MSV_CTRL_HEALTH_TIME_MAX)) {
         return MSV_E_PARAM;
     }
     /* the observer's own rules (msv_ndob_init_order) and ctrl.h's range of its poles, checked
@@ -275,6 +317,15 @@ msv_status msv_ctrl_init(msv_ctrl *c, const msv_ctrl_config *cfg)
             c->vel_phi[j] = MSV_EXP(-cfg->velocity_filter_bandwidth[j] * cfg->dt);
         }
     }
+    c->safe_mode = (unsigned char)cfg->safe_mode;
+    c->safe_hold_steps =
+        (cfg->safe_mode == (unsigned)MSV_SAFE_HOLD) ? samples_of(cfg->safe_hold_time, cfg->dt) : 0u;
+    c->health_pos2 = cfg->health_position_error * cfg->health_position_error;
+    c->health_att = cfg->health_attitude_error;
+    c->health_sat_steps = (cfg->health_saturation_time > MSV_R(0))
+                              ? samples_of(cfg->health_saturation_time, cfg->dt)
+                              : 0u;
+    c->abi = MSV_CTRL_ABI;
     c->reprime = 1u;
     c->initialised = 1u;
     return MSV_OK;
@@ -291,8 +342,11 @@ msv_status msv_ctrl_reset(msv_ctrl *c)
     msv_zero(c->integral, 6);
     msv_zero(c->thrust_prev, MSV_MAX_THRUSTERS);
     msv_zero(c->lag_mean, MSV_MAX_THRUSTERS);
-    msv_zero(c->eta_f, 6);
+    msv_zero(c->pose_off, 6);
+    msv_zero(c->eta_prev, 6);
     c->last_axis_limited = 0u;
+    c->safe_count = 0u;
+    c->sat_count = 0u;
     (void)msv_alloc_warm_clear(&c->alloc_warm);
     c->steps = 0ul;
     c->reprime = 1u;
@@ -318,6 +372,19 @@ static int input_finite(const msv_ctrl_input *in)
            msv_all_finite(in->eta_ddot_r, 6);
 }
 
+/* the input's poses within ctrl.h's plausible range (after input_finite) */
+static msv_status input_range(const msv_ctrl_input *in)
+{
+    const msv_real p = MSV_R(MSV_CTRL_POSITION_MAX), a = MSV_R(MSV_CTRL_ANGLE_MAX);
+    unsigned j;
+    int pos = 1, ang = 1;
+    for (j = 0; j < 3; ++j) {
+        pos = pos && MSV_FABS(in->eta[j]) <= p && MSV_FABS(in->eta_r[j]) <= p;
+        ang = ang && MSV_FABS(in->eta[j + 3u]) <= a && MSV_FABS(in->eta_r[j + 3u]) <= a;
+    }
+    return !pos ? MSV_E_POSITION : (!ang ? MSV_E_ANGLE : MSV_OK);
+}
+
 static msv_real switching(msv_real eps, msv_real layer)
 {
     if (layer > MSV_R(0)) {
@@ -332,21 +399,27 @@ static msv_real switching(msv_real eps, msv_real layer)
  * scratch space of the caller's (its attitude, recomputed from eta_m when the pose filter
  * is on, and a vector not yet in use): the step's frame stays small */
 static void prefilter(const msv_ctrl *c, const msv_ctrl_input *in, msv_real eta_m[6],
-                      msv_real nu_m[6], msv_att *af, msv_real rate[6])
+                      msv_real nu_m[6], msv_real off[6], msv_att *af, msv_real rate[6])
 {
     const msv_real h = c->ndob.h;
     unsigned j;
     if (c->pose_on != 0u) {
-        /* eta_f was accepted by a step, which refused the gimbal pose: J(eta_f) exists */
-        msv_att_eval_ext(c->eta_f, af);
+        /* the attitude of eta_f = eta_prev + o, which a step accepted (it refused the gimbal
+         * pose): J(eta_f) exists (rate is scratch until J nu is written into it) */
+        for (j = 0; j < 6; ++j) {
+            rate[j] = c->eta_prev[j] + c->pose_off[j];
+        }
+        msv_att_eval_ext(rate, af);
         msv_att_J_mul(af, in->nu, rate);
         for (j = 0; j < 6; ++j) {
             if ((c->pose_on >> j) & 1u) {
-                msv_real d = c->eta_f[j] + h * rate[j] - in->eta[j];
+                /* eta_p - eta_k = o + (eta_prev - eta_k) + h J nu: small terms only */
+                msv_real d = (c->pose_off[j] + (c->eta_prev[j] - in->eta[j])) + h * rate[j];
                 if (j >= 3u) {
                     d = msv_wrap_pi(d);
                 }
-                eta_m[j] = in->eta[j] + (MSV_R(1) - c->pose_alpha[j]) * d;
+                off[j] = (MSV_R(1) - c->pose_alpha[j]) * d;
+                eta_m[j] = in->eta[j] + off[j];
             }
         }
     }
@@ -392,11 +465,6 @@ static void law(const msv_ctrl *c, const msv_ctrl_input *in, const msv_real eta_
     }
 }
 
-#if defined(__GNUC__)
-#define MSV_STEP_NOINLINE __attribute__((noinline))
-#else
-#define MSV_STEP_NOINLINE
-#endif
 
 /* y = J' x: one copy of the product for both of I-MPC's uses */
 static MSV_STEP_NOINLINE void impc_jt(const msv_att *a, const msv_real x[6], msv_real y[6])
@@ -483,8 +551,13 @@ static MSV_STEP_NOINLINE msv_status step_law(const msv_ctrl *c, const msv_ctrl_i
     msv_real *const eta_m = out->eta_used, *const nu_m = out->nu_used;
     msv_real *const w_hat = out->w_hat, *const tau = out->tau_cmd;
     msv_real *const s = &k->s[0];
+    msv_status st;
     if (!input_finite(in)) {
         return MSV_E_NONFINITE;
+    }
+    st = input_range(in);
+    if (st != MSV_OK) {
+        return st;
     }
     if (c->pose_on != 0u && !c->reprime) {
         /* the law runs on the filtered pose's attitude (below): of the measured one only
@@ -500,8 +573,9 @@ static MSV_STEP_NOINLINE msv_status step_law(const msv_ctrl *c, const msv_ctrl_i
     }
     msv_copy6(eta_m, in->eta);
     msv_copy6(nu_m, in->nu);
+    msv_zero6(out->pose_offset);
     if (!c->reprime && (c->pose_on | c->vel_on) != 0u) {
-        prefilter(c, in, eta_m, nu_m, &att, eta_dot);
+        prefilter(c, in, eta_m, nu_m, out->pose_offset, &att, eta_dot);
         if (!msv_all_finite(eta_m, 6) || !msv_all_finite(nu_m, 6)) {
             return MSV_E_NONFINITE; /* overflow of the prediction */
         }
@@ -585,7 +659,9 @@ static MSV_STEP_NOINLINE msv_status lag_step(msv_ctrl *c, msv_ctrl_output *out, 
         if ((((unsigned)c->lag_on >> i) & 1u) && !((al->fault_mask >> i) & 1u)) {
             const msv_real a = c->lag_a[i];
             /* the thrust now: after a failed or skipped sample, one sample of zero thrust on */
-            const msv_real t0 = c->reprime ? (MSV_R(1) - a) * c->thrust_prev[i] : c->thrust_prev[i];
+            const msv_real t0 = (c->reprime && c->safe_mode == (unsigned char)MSV_SAFE_ZERO)
+                                    ? (MSV_R(1) - a) * c->thrust_prev[i]
+                                    : c->thrust_prev[i];
             /* the command whose predicted end thrust is T_w (a G >= 1: the lag inverted over
              * one sample), or G times the step to it */
             msv_real u = (a * g >= MSV_R(1)) ? (tw - t0) / a : g * (tw - t0);
@@ -627,6 +703,102 @@ static MSV_STEP_NOINLINE msv_status lag_step(msv_ctrl *c, msv_ctrl_output *out, 
     return MSV_OK;
 }
 
+/* the health flags of a computed step (ctrl.h), and the saturation count (the commit's) */
+static MSV_STEP_NOINLINE unsigned health(msv_ctrl *c, const msv_ctrl_input *in, const msv_ctrl_output *out,
+                       unsigned sat_mask)
+{
+    unsigned f = 0u, j;
+    if (sat_mask == 0u) {
+        c->sat_count = 0u;
+    } else if (c->sat_count < 0xFFFFFFFFu) {
+        c->sat_count += 1u;
+    }
+    if (c->health_sat_steps != 0u && c->sat_count > c->health_sat_steps) {
+        f |= MSV_HEALTH_SATURATED;
+    }
+    if (c->health_pos2 > MSV_R(0)) {
+        msv_real e2 = MSV_R(0);
+        for (j = 0; j < 3; ++j) {
+            const msv_real e = out->eta_used[j] - in->eta_r[j];
+            e2 += e * e;
+        }
+        f |= (e2 > c->health_pos2) ? MSV_HEALTH_TRACKING : 0u;
+    }
+    if (c->health_att > MSV_R(0)) {
+        for (j = 3; j < 6; ++j) {
+            const msv_real e = msv_wrap_pi(out->eta_used[j] - in->eta_r[j]);
+            f |= (MSV_FABS(e) > c->health_att) ? MSV_HEALTH_TRACKING : 0u;
+        }
+    }
+    return f;
+}
+
+/*
+ * The safe output of a sample the controller does not compute (ctrl.h), in thrust (zero on
+ * entry), counted as applied: with MSV_SAFE_HOLD and MSV_SAFE_RAMP the thrust it gives
+ * becomes the last sample's (thrust_prev: the rate limits of the next step count from it;
+ * with a lag, the lag model's answer to it as command). Returns MSV_SAFE_OUT_*.
+ */
+static MSV_STEP_NOINLINE unsigned safe_output(msv_ctrl *c, msv_real *thrust)
+{
+    const msv_alloc *const al = &c->alloc;
+    const unsigned n = al->n;
+    unsigned mode = c->safe_mode, i;
+    if (mode == (unsigned)MSV_SAFE_HOLD && c->safe_count >= c->safe_hold_steps) {
+        mode = (unsigned)MSV_SAFE_RAMP; /* held long enough: down within the rate limits */
+    }
+    if (mode == (unsigned)MSV_SAFE_ZERO) {
+        return MSV_SAFE_OUT_ZERO; /* (the object as it was: the state counts from zero) */
+    }
+    if (c->safe_count < 0xFFFFFFFFu) {
+        c->safe_count += 1u;
+    }
+    for (i = 0; i < n; ++i) {
+        /* the thrust now (with a lag: predicted); one that is not finite (a state the failed
+         * step could not use) is taken as 0 */
+        const msv_real r = (c->thrust_prev[i] - c->thrust_prev[i] == MSV_R(0)) ? c->thrust_prev[i]
+                                                                                : MSV_R(0);
+        msv_real t = r;
+        if ((al->fault_mask >> i) & 1u) {
+            t = MSV_R(0);
+        } else if (mode == (unsigned)MSV_SAFE_RAMP) {
+            const msv_real step = al->rate_limit[i] * c->ndob.h;
+            t = (!(step > MSV_R(0)) || MSV_FABS(r) <= step) ? MSV_R(0)
+                                                             : (r > MSV_R(0) ? r - step : r + step);
+        }
+        thrust[i] = t;
+        if (((unsigned)c->lag_on >> i) & 1u) {
+            /* the lag model's answer to the command t over the sample (lag_step's) */
+            c->thrust_prev[i] = r + (t - r) * c->lag_a[i];
+            c->lag_mean[i] = r + (t - r) * c->lag_b[i];
+        } else {
+            c->thrust_prev[i] = t;
+        }
+    }
+    return (mode == (unsigned)MSV_SAFE_HOLD) ? MSV_SAFE_OUT_HOLD : MSV_SAFE_OUT_RAMP;
+}
+
+/* the object's invariants (ctrl.h, MSV_E_CORRUPT): the stamp of init, and every field a
+ * step uses as an index, a mask over indices or a selector in range */
+static MSV_STEP_NOINLINE int ctrl_intact(const msv_ctrl *c)
+{
+    const msv_alloc *const al = &c->alloc;
+    const unsigned n = al->n, all = (n >= 1u && n <= MSV_MAX_THRUSTERS) ? (1u << n) - 1u : 0u;
+    unsigned j, lv = 0u;
+    for (j = 0; j < 6u; ++j) {
+        lv |= al->level_mask[j];
+        lv |= (al->priority[j] >= al->n_levels) ? 0x80u : 0u;
+    }
+    return c->abi == MSV_CTRL_ABI && all != 0u && c->kind <= (unsigned char)MSV_CTRL_DOB_SMC &&
+           c->safe_mode <= (unsigned char)MSV_SAFE_RAMP && c->pose_on <= 63u &&
+           c->vel_on <= 63u && (c->lag_on & ~all) == 0u && (al->fault_mask & ~all) == 0u &&
+           ((c->alloc_warm.lo_set | c->alloc_warm.hi_set) & ~all) == 0u &&
+           c->last_axis_limited <= 63u && al->n_levels >= 1u && al->n_levels <= 6u &&
+           lv <= 63u && al->rank <= 6u && al->lost_axis_mask <= 63u &&
+           al->method <= (unsigned char)MSV_ALLOC_SCALE && c->ndob.order >= 1u &&
+           c->ndob.order <= 2u;
+}
+
 /*
  * Everything of a step: the law, the allocation, the commit. The results go straight into
  * *out; on error the caller clears *out, and *c has not been changed.
@@ -634,7 +806,7 @@ static MSV_STEP_NOINLINE msv_status lag_step(msv_ctrl *c, msv_ctrl_output *out, 
 static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_output *out)
 {
     /* rate limits count from the thrust of the last sample; after a failed or skipped step
-     * (re-prime) that was the safe output, zero thrust */
+     * (re-prime) that was the safe output: zero thrust, or (HOLD, RAMP) thrust_prev */
     static const msv_real zero_thrust[MSV_MAX_THRUSTERS] = {MSV_R(0)};
     step_keep k;
     msv_alloc_res ar;
@@ -653,7 +825,10 @@ static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_outp
     ar.warm = c->alloc_warm;
     ar.thrust = out->thrust;
     ar.tau_achieved = out->tau_achieved;
-    st = msv_alloc_call(&c->alloc, out->tau_cmd, c->reprime ? zero_thrust : c->thrust_prev,
+    st = msv_alloc_call(&c->alloc, out->tau_cmd,
+                        (c->reprime && c->safe_mode == (unsigned char)MSV_SAFE_ZERO)
+                            ? zero_thrust
+                            : c->thrust_prev,
                         c->ndob.h, c->reprime ? NULL : c->thrust_prev, c->alloc_step_iter,
                         &ar);
     if (st == MSV_OK && c->lag_on != 0u) {
@@ -674,8 +849,13 @@ static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_outp
         msv_copy6(c->ndob.nu_prev, out->nu_used); /* the velocity pre-filter's state */
     }
     if (c->pose_on != 0u) {
-        msv_copy6(c->eta_f, out->eta_used); /* what the pose pre-filter starts from */
+        /* what the pose pre-filter starts from: its correction unrounded, the measurement */
+        msv_copy6(c->pose_off, out->pose_offset);
+        msv_copy6(c->eta_prev, in->eta);
     }
+    out->health = health(c, in, out, ar.sat_mask);
+    out->safe = MSV_SAFE_OUT_NONE;
+    c->safe_count = 0u;
     c->reprime = 0u;
     c->alloc_warm = ar.warm;
     c->last_axis_limited = ar.axis_limited;
@@ -704,29 +884,53 @@ msv_status msv_ctrl_step(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_output 
         st = MSV_E_NULL;
     } else if (!c->initialised) {
         st = MSV_E_NOT_INIT;
+    } else if (!ctrl_intact(c)) {
+        st = MSV_E_CORRUPT; /* nothing of it is read further, nor written */
     } else {
         st = step_body(c, in, out);
         if (st == MSV_OK) {
             return MSV_OK;
         }
-        /* the safe output (zero thrust) was applied over this sample: difference again
-         * from the next good one */
+        /* the safe output was applied over this sample: difference again from the next
+         * good one */
         c->reprime = 1u;
+        memset(out, 0, sizeof(*out)); /* nothing half-computed */
+        out->safe = safe_output(c, out->thrust);
+        out->status = st;
+        return st;
     }
     memset(out, 0, sizeof(*out)); /* zero thrust, and nothing half-computed */
+    out->safe = MSV_SAFE_OUT_ZERO;
     out->status = st;
     return st;
 }
 
 msv_status msv_ctrl_skip(msv_ctrl *c)
 {
+    return msv_ctrl_safe_output(c, NULL, NULL);
+}
+
+msv_status msv_ctrl_safe_output(msv_ctrl *c, msv_real *thrust, unsigned *safe)
+{
+    msv_real t[MSV_MAX_THRUSTERS] = {MSV_R(0)};
+    unsigned which;
     if (c == NULL) {
         return MSV_E_NULL;
     }
     if (!c->initialised) {
         return MSV_E_NOT_INIT;
     }
+    if (!ctrl_intact(c)) {
+        return MSV_E_CORRUPT;
+    }
     c->reprime = 1u;
+    which = safe_output(c, t);
+    if (thrust != NULL) {
+        msv_copy(thrust, t, c->alloc.n);
+    }
+    if (safe != NULL) {
+        *safe = which;
+    }
     return MSV_OK;
 }
 
@@ -738,6 +942,9 @@ msv_status msv_ctrl_set_faults(msv_ctrl *c, unsigned fault_mask, unsigned *lost_
     }
     if (!c->initialised) {
         return MSV_E_NOT_INIT;
+    }
+    if (!ctrl_intact(c)) {
+        return MSV_E_CORRUPT;
     }
     st = msv_alloc_set_faults(&c->alloc, fault_mask, lost_dof);
     if (st == MSV_OK || st == MSV_E_NO_THRUST) {
@@ -760,11 +967,26 @@ msv_status msv_ctrl_report_applied(msv_ctrl *c, const msv_real *thrust)
     if (!c->initialised) {
         return MSV_E_NOT_INIT;
     }
+    if (!ctrl_intact(c)) {
+        return MSV_E_CORRUPT;
+    }
+    n = c->alloc.n;
+    if (!msv_all_finite(thrust, n)) {
+        return MSV_E_NONFINITE;
+    }
+    for (i = 0; i < n && c->alloc.use_limits; ++i) {
+        /* a measured thrust may pass its limit by the driver's error, not by 10 % of the
+         * range (ctrl.h) */
+        const msv_real lo = c->alloc.t_min[i], hi = c->alloc.t_max[i];
+        const msv_real m = MSV_R(MSV_CTRL_REPORT_MARGIN) * (-lo > hi ? -lo : hi);
+        if (!(thrust[i] >= lo - m) || !(thrust[i] <= hi + m)) {
+            return MSV_E_THRUST;
+        }
+    }
     /* the observer keeps n_{k-1} - B T_{k-1} (ndob.h) with T_{k-1} = thrust_prev (with a lag:
      * lag_mean, the mean the lag model predicted): it becomes n_{k-1} - B T by adding
      * B (T_{k-1} - T), which is 0 exactly where T is that thrust (a non-finite T makes the
      * difference non-finite: msv_alloc_wrench refuses it) */
-    n = c->alloc.n;
     for (i = 0; i < n; ++i) {
         d[i] = ((c->lag_on != 0u) ? c->lag_mean[i] : c->thrust_prev[i]) - thrust[i];
     }

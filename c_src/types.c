@@ -29,6 +29,15 @@ const char *msv_status_str(msv_status status)
         return "navigation estimate not valid (no position, AHRS stale, or uncertainty beyond "
                "invalid_std): the safe output";
     case MSV_E_NO_THRUST: return "no healthy thruster: every thruster is marked failed";
+    case MSV_E_POSITION:
+        return "input position beyond MSV_CTRL_POSITION_MAX (ctrl.h): the safe output";
+    case MSV_E_ANGLE: return "input angle beyond MSV_CTRL_ANGLE_MAX (ctrl.h): the safe output";
+    case MSV_E_THRUST:
+        return "reported thrust beyond the thruster's limits (ctrl.h: MSV_CTRL_REPORT_MARGIN)";
+    case MSV_E_ABI:
+        return "compiled against another layout of the library (thruster count, precision or "
+               "version: MSV_CTRL_ABI)";
+    case MSV_E_CORRUPT: return "object invariants broken (corrupted object): refused";
     case MSV_STATUS_COUNT: break;
     }
     return "unknown status code";

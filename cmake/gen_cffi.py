@@ -90,6 +90,11 @@ def preprocess(texts: list[tuple[str, str]], defines: dict[str, str]) -> tuple[s
                 if active:
                     parts = rest.split(None, 1)
                     if "(" in parts[0]:
+                        if parts[0].startswith("msv_"):
+                            # an API wrapper of a declared function (msv_ctrl_config_default
+                            # passes the caller's MSV_CTRL_ABI): C only, the binding calls
+                            # the function it wraps
+                            continue
                         raise HeaderError(f"{name}:{lineno}: function-like macro {parts[0]}")
                     macros[parts[0]] = parts[1] if len(parts) > 1 else ""
             elif word == "include":

@@ -1,7 +1,8 @@
 # msvctl_add_library(<name> FLOAT <ON|OFF> [PIC])
 #   A static library from MSVCTL_SOURCES (cmake/sources.cmake) with the public include
 #   dir, libm, C99 and the project's warnings. FLOAT ON adds the PUBLIC definition
-#   MSV_USE_FLOAT, so that every consumer sees the same msv_real as the library.
+#   MSV_USE_FLOAT, so that every consumer sees the same msv_real as the library, and
+#   MSV_MAX_THRUSTERS=${MSVCTL_MAX_THRUSTERS} is PUBLIC too (the same layout).
 #   Floating-point policy (docs/firmware.md, "Same numbers on host and target"): no contraction
 #   (-ffp-contract=off, PUBLIC: exported with the target), so that a * b + c is rounded
 #   twice on every compiler and core, with or without an FMA unit (the Cortex-M4F has
@@ -42,6 +43,9 @@ function(msvctl_add_library name)
     if(ARG_FLOAT)
         target_compile_definitions(${name} PUBLIC MSV_USE_FLOAT)
     endif()
+    # the static arrays' size, as the library was built (types.h; MSV_CTRL_ABI checks it at
+    # run time too)
+    target_compile_definitions(${name} PUBLIC MSV_MAX_THRUSTERS=${MSVCTL_MAX_THRUSTERS})
     # libm: part of libc on MSVC; newlib and glibc ship it as libm.
     if(NOT MSVC)
         target_link_libraries(${name} PUBLIC m)

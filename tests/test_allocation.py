@@ -158,7 +158,7 @@ def test_step_budget_settings() -> None:
     c = be.ffi.new("msv_ctrl *")
     for step_iter, prio, status in ((255, 0, 0), (256, 0, be.lib.MSV_E_PARAM),
                                     (3, 1, be.lib.MSV_E_PARAM), (0, 1, 0)):
-        assert be.lib.msv_ctrl_config_default(cfg) == 0
+        assert be.ctrl_config_default(cfg) == 0
         cfg.vehicle = msvctl.Controller(VEH)._cfg.vehicle
         cfg.alloc_step_iter = step_iter
         cfg.axis_priority[2] = prio

@@ -296,6 +296,29 @@ def test_installed_package_consumer(tmp_path: Path, flavour: str) -> None:
     assert thrust[:2] == pytest.approx([each, each], rel=rel)
     assert thrust[2:] == pytest.approx([0.0] * 4, abs=rel * force)
 
+    # another thruster count (issue 22, docs/c_api.md "The object's integrity and the ABI"):
+    # asked for in CMake, the package is not found (configure fails, naming both counts) ...
+    gen = ["-G", "Ninja"] if shutil.which("ninja") else []
+    proc = subprocess.run(
+        [cmake, "-S", str(CONSUMER), "-B", str(tmp_path / "six"), *gen,
+         f"-DCMAKE_PREFIX_PATH={prefix}", "-DMSVCTL_MAX_THRUSTERS=6"],
+        check=False, capture_output=True, text=True, timeout=TIMEOUT_S,
+    )  # fmt: skip
+    assert proc.returncode != 0, proc.stdout
+    assert "built with MSV_MAX_THRUSTERS = 8" in proc.stderr, proc.stderr
+    assert "MSVCTL_MAX_THRUSTERS = 6" in proc.stderr, proc.stderr
+    # ... and defined in the consumer's own compile flags (after the package's definition:
+    # it wins, with a redefinition warning), msv_ctrl_config_default refuses the layout
+    # with MSV_E_ABI and writes nothing, before init could be given the wrong struct
+    sbuild = _configure_and_build(
+        CONSUMER, tmp_path / "six_flags",
+        [f"-DCMAKE_PREFIX_PATH={prefix}", "-DCMAKE_C_FLAGS=-DMSV_MAX_THRUSTERS=6"],
+    )  # fmt: skip
+    proc = subprocess.run([str(sbuild / "msvctl_consumer")], check=False, capture_output=True,
+                          text=True, timeout=TIMEOUT_S)  # fmt: skip
+    assert proc.returncode == 1, proc.stdout + proc.stderr
+    assert "config_default: compiled against another layout" in proc.stderr, proc.stderr
+
 
 def test_cdef_is_generated_per_precision() -> None:
     gen = _load_gen_cffi()

@@ -169,7 +169,9 @@ def test_pitch_limit_kwarg_and_validation() -> None:
 def test_status_table_covers_pitch_nav_and_no_thrust() -> None:
     lib = msvctl.Controller(VEHICLE).backend.lib
     last = lib.MSV_STATUS_COUNT - 1
-    assert lib.MSV_E_PITCH + 2 == lib.MSV_E_NAV + 1 == lib.MSV_E_NO_THRUST == last
+    assert lib.MSV_E_PITCH + 2 == lib.MSV_E_NAV + 1 == lib.MSV_E_NO_THRUST == 17
+    assert (lib.MSV_E_POSITION, lib.MSV_E_ANGLE, lib.MSV_E_THRUST, lib.MSV_E_ABI,
+            lib.MSV_E_CORRUPT) == (18, 19, 20, 21, last)
     ffi = msvctl.Controller(VEHICLE).backend.ffi
     assert b"pitch_limit" in ffi.string(lib.msv_status_str(lib.MSV_E_PITCH))
     assert b"invalid_std" in ffi.string(lib.msv_status_str(lib.MSV_E_NAV))

@@ -114,9 +114,11 @@ def test_the_ranges_table_quotes_the_headers() -> None:
     header defines (and the build exports to Python)."""
     macros = _header_floats("ctrl.h", "model.h")
     ranges = {k: v for k, v in macros.items() if not k.endswith("_DEFAULT") and "GIMBAL" not in k}
-    assert len(ranges) == 15, sorted(ranges)  # 9 of ctrl.h, 6 of model.h
+    # 13 of ctrl.h checked at init, 3 by a step; 6 of model.h
+    assert len(ranges) == 22, sorted(ranges)
     doc = (ROOT / "docs" / "c_api.md").read_text(encoding="utf-8")
     section = doc.split("## Ranges checked at init", 1)[1].split("\n## ", 1)[0]
+    section += doc.split("## Inputs refused by a step", 1)[1].split("\n## ", 1)[0]
     quoted = {m.group(1): float(m.group(2))
               for m in re.finditer(r"`(MSV_\w+)` = ([0-9.e+-]+)", section)}  # fmt: skip
     assert set(quoted) == set(ranges), sorted(set(ranges) ^ set(quoted))

@@ -7,10 +7,15 @@
  * controllers never share state.
  *
  * Errors and missing samples: on any error of an initialised controller, step()
- * writes zero thrust (the safe output), sets the status, and leaves the state
- * untouched except the re-prime flag (msv_ctrl.reprime = 1). A sample that is
- * not delivered at all is reported with msv_ctrl_skip(), which sets the same
- * flag. The next good sample then only re-primes: the observer stores nu and n less
+ * writes the safe output (safe_mode: zero thrust by default; out.safe says which),
+ * sets the status, and leaves the state untouched except the re-prime flag
+ * (msv_ctrl.reprime = 1) and, for MSV_SAFE_HOLD and MSV_SAFE_RAMP, the thrust the
+ * safe output applied (the next sample's rate limits, and a lag model's state, count
+ * from it; with MSV_SAFE_ZERO they count from 0). A sample that is not delivered at
+ * all is reported with msv_ctrl_skip(), which sets the same flag and counts as a
+ * sample of the safe output (msv_ctrl_safe_output gives its thrust). Other errors
+ * (NULL arguments, an object not initialised, MSV_E_CORRUPT) write zero thrust. The
+ * next good sample then only re-primes: the observer stores nu and n less
  * the applied wrench and holds W_hat (the difference M (nu_k - nu_{k-1}) / h
  * starts again from that sample; the wrench applied over the failed or skipped
  * interval - zero, or whatever the driver did - never enters a residual), and
@@ -111,6 +116,64 @@ extern "C" {
  * every loop refused is unstable at a level attitude). */
 #define MSV_CTRL_INTEGRAL_LIMIT_MAX 1e6
 
+/* ---- the inputs msv_ctrl_step accepts (docs/c_api.md, "Inputs refused by a step") ---- */
+
+/* |x|, |y|, |z| of eta and eta_r, m: MSV_E_POSITION beyond it (the safe output). The NED
+ * origin is the dive site; a 7000 m dive's excursion is a few km, and 100 km is beyond any
+ * (a position of 1e6 m is a units or origin mistake). Float resolves 7.8 mm at 100 km. */
+#define MSV_CTRL_POSITION_MAX 1e5
+
+/* |phi|, |theta|, |psi| of eta and eta_r, rad: MSV_E_ANGLE beyond it (the safe output). An
+ * unwrapped heading may count turns: 1,024 rad is 163 of them. The law wraps every angle
+ * error to (-pi, pi] and evaluates its trigonometry on the angles as given, which float's
+ * msv_sincos keeps within 1.7 ulp up to 1,024 rad (float's spacing there is 6e-5 rad); at
+ * 1e7 rad the spacing is 1 rad. */
+#define MSV_CTRL_ANGLE_MAX 1024.0
+
+/* msv_ctrl_report_applied with thrust limits on: MSV_E_THRUST for a thrust beyond
+ * [t_min - m, t_max + m], m = MSV_CTRL_REPORT_MARGIN max(|t_min|, |t_max|) of that thruster:
+ * a driver's measurement may pass a limit by its own error (a few %), not by 10 % of the
+ * thruster's range (1e6 N reported for an 873 N thruster is a units or wiring error, and it
+ * would enter the observer as a 1e6 N wrench). Without thrust limits only finite values are
+ * checked. */
+#define MSV_CTRL_REPORT_MARGIN 0.1
+
+/* ---- the safe output and the health flags (docs/c_api.md, "Safe output and health") ---- */
+
+/* The safe output: the thrust of every sample the controller does not compute (a step that
+ * fails, a skipped sample). Failed thrusters are always 0. */
+typedef enum msv_safe_mode {
+    MSV_SAFE_ZERO = 0, /* zero thrust at once (the default: the letter's behaviour) */
+    MSV_SAFE_HOLD = 1, /* the last thrust held for safe_hold_time, then ramped down */
+    MSV_SAFE_RAMP = 2  /* ramped down towards 0 by at most thrust_rate_limit dt per sample (a
+                        * thruster without a rate limit goes to 0 at once) */
+} msv_safe_mode;
+
+/* msv_ctrl_output.safe: the output is the step's own (0) or a safe output, and which */
+#define MSV_SAFE_OUT_NONE 0u
+#define MSV_SAFE_OUT_ZERO 1u /* zero thrust */
+#define MSV_SAFE_OUT_HOLD 2u /* the last thrust, held */
+#define MSV_SAFE_OUT_RAMP 3u /* the last thrust moved towards 0 within the rate limits */
+
+/* safe_hold_time, s (MSV_SAFE_HOLD): MSV_E_PARAM outside (0, MSV_CTRL_SAFE_HOLD_MAX]. Holding
+ * the last thrust bridges a short gap of the sensors (a few samples); for longer the thrust
+ * no longer fits the vehicle's state, and after a minute it is a drift, not a hold. */
+#define MSV_CTRL_SAFE_HOLD_MAX 60.0
+
+/* msv_ctrl_output.health: flags of a computed step (MSV_OK); 0 when the thresholds are 0 */
+#define MSV_HEALTH_TRACKING 1u  /* the position error (2-norm of x y z) beyond
+                                 * health_position_error, or an angle error (wrapped) beyond
+                                 * health_attitude_error */
+#define MSV_HEALTH_SATURATED 2u /* a thruster at a limit for longer than
+                                 * health_saturation_time without a sample free of saturation */
+
+/* health_position_error (m), health_attitude_error (rad) and health_saturation_time (s):
+ * MSV_E_PARAM below 0 or beyond these (0 = the flag is off). A tracking error of 1 km, an
+ * angle error of pi, or a saturation of an hour flag nothing a controller needs flagged. */
+#define MSV_CTRL_HEALTH_POSITION_MAX 1000.0
+#define MSV_CTRL_HEALTH_ATTITUDE_MAX 3.14159265358979323846
+#define MSV_CTRL_HEALTH_TIME_MAX 3600.0
+
 typedef enum msv_ctrl_kind {
     MSV_CTRL_DOB_MPC = 0,  /* NDOB + explicit MPC (letter eq. 13) */
     MSV_CTRL_I_MPC = 1,    /* explicit MPC + integral of the error, with anti-windup */
@@ -175,6 +238,18 @@ typedef struct msv_ctrl_config {
     msv_real thrust_lag_gain;         /* the largest gain G of the lag compensation (>= 1;
                                        * default MSV_CTRL_LAG_GAIN_DEFAULT; 1 = the lag is
                                        * only predicted, not compensated) */
+
+    /* ---- flight: the safe output and the health flags (above) ---- */
+    unsigned safe_mode;               /* msv_safe_mode (default MSV_SAFE_ZERO) */
+    msv_real safe_hold_time;          /* s, MSV_SAFE_HOLD: how long the last thrust is held
+                                       * (0 < . <= MSV_CTRL_SAFE_HOLD_MAX; default 1 s) */
+    msv_real health_position_error;   /* m, MSV_HEALTH_TRACKING beyond it (0 = off, default) */
+    msv_real health_attitude_error;   /* rad, MSV_HEALTH_TRACKING beyond it (0 = off, default) */
+    msv_real health_saturation_time;  /* s, MSV_HEALTH_SATURATED beyond it (0 = off, default) */
+
+    unsigned long abi;                /* MSV_CTRL_ABI and MSV_CTRL_ABI_VERSION (below) of the */
+    unsigned abi_version;             /* caller's build, written by msv_ctrl_config_default:
+                                       * init refuses others (MSV_E_ABI) */
 } msv_ctrl_config;
 
 /* the gains of the law that only one kind reads */
@@ -198,6 +273,7 @@ typedef struct msv_ctrl {
     unsigned char alloc_step_iter;   /* msv_ctrl_config.alloc_step_iter */
     unsigned char lag_on;            /* bit i: thruster i has a lag (thrust_time_constant > 0);
                                       * 0: none, the lag-free step (in the padding: no bytes) */
+    unsigned char safe_mode;         /* msv_ctrl_config.safe_mode (in the padding) */
     unsigned last_axis_limited;      /* axis_limited of the previous step (I-MPC's
                                       * conditional integration) */
     msv_alloc_warm alloc_warm;       /* the allocator's working set at the previous step
@@ -221,8 +297,11 @@ typedef struct msv_ctrl {
     /* ---- real sensors ---- */
     msv_real pose_alpha[6];          /* 1 - exp(-K_c h): weight of the measured pose */
     msv_real vel_phi[6];             /* exp(-bandwidth h) of the velocity low-pass */
-    msv_real eta_f[6];               /* pose used by the law at the last accepted sample
-                                      * (kept while the pose filter is on) */
+    msv_real pose_off[6];            /* the pose filter's state relative to the measurement:
+                                      * eta_f - eta at the last accepted sample (kept while
+                                      * the pose filter is on; small wherever the vehicle is,
+                                      * so float keeps its digits 10 km from the origin) */
+    msv_real eta_prev[6];            /* the measured pose of that sample */
 
     /* ---- the thrusters' lag (lag_on; docs/thrusters.md): 25 reals, 100 B in float ---- */
     msv_real lag_mean[MSV_MAX_THRUSTERS]; /* the mean thrust over the last sample the lag model
@@ -232,8 +311,26 @@ typedef struct msv_ctrl {
     msv_real lag_b[MSV_MAX_THRUSTERS];    /* 1 - (tc / dt) (1 - exp(-dt / tc)): the mean's share */
     msv_real lag_gain;               /* thrust_lag_gain */
 
+    /* ---- the safe output and the health flags ---- */
+    unsigned safe_hold_steps;        /* safe_hold_time / dt, rounded (MSV_SAFE_HOLD) */
+    unsigned safe_count;             /* consecutive samples of the safe output */
+    unsigned health_sat_steps;       /* health_saturation_time / dt, rounded (0: off) */
+    unsigned sat_count;              /* consecutive steps with a thruster at a limit */
+    msv_real health_pos2;            /* health_position_error squared (0: off) */
+    msv_real health_att;             /* health_attitude_error (0: off) */
+
+    unsigned long abi;               /* MSV_CTRL_ABI of the library, written by init: a step
+                                      * refuses an object without it (MSV_E_CORRUPT) */
     msv_alloc alloc;                 /* B, B^+, limits, faults (alloc.h) */
 } msv_ctrl;
+
+/* The layout a translation unit sees, compared by msv_ctrl_config_default and init with the
+ * library's own: the sizes of msv_ctrl_config (low 16 bits) and msv_ctrl (high 16 bits),
+ * which carry MSV_MAX_THRUSTERS and the precision, and the version (major, minor). A caller
+ * built with another MSV_MAX_THRUSTERS, msv_real or version gets MSV_E_ABI, nothing
+ * written. */
+#define MSV_CTRL_ABI ((unsigned long)sizeof(msv_ctrl_config) | ((unsigned long)sizeof(msv_ctrl) << 16))
+#define MSV_CTRL_ABI_VERSION ((unsigned)MSV_VERSION_MAJOR * 256u + (unsigned)MSV_VERSION_MINOR)
 
 typedef struct msv_ctrl_input {
     msv_real eta[6];        /* measured pose */
@@ -262,24 +359,47 @@ typedef struct msv_ctrl_output {
     /* ---- real sensors ---- */
     msv_real eta_used[6];               /* pose the law used: measured or pre-filtered */
     msv_real nu_used[6];                /* velocity the law used: measured or pre-filtered */
+    msv_real pose_offset[6];            /* the pose pre-filter's correction eta_f - eta, before
+                                         * eta_used = eta + it is rounded (its state; 0 where
+                                         * the filter is off or re-primes) */
+
+    /* ---- flight ---- */
+    unsigned health;                    /* MSV_HEALTH_* flags of this step (MSV_OK only) */
+    unsigned safe;                      /* MSV_SAFE_OUT_NONE: the step's own thrust; else the
+                                         * safe output in thrust (MSV_SAFE_OUT_ZERO, _HOLD,
+                                         * _RAMP) */
 } msv_ctrl_output;
 
 /** Fills cfg with the letter's settings (DOB-MPC, dt 0.05, Tp 2, Lambda 70,
  *  K_I 50, c_s 5, K_s 0.5, sign()), thrust and wrench weights 1, no axis priorities,
  *  no rate limits, the step budget MSV_CTRL_STEP_ITER_DEFAULT (set alloc_step_iter = 0
  *  with axis priorities); pitch_limit 80 deg, observer order 1, pre-filters off; no
- *  thruster lag, thrust_lag_gain MSV_CTRL_LAG_GAIN_DEFAULT; the vehicle is zeroed and
- *  must be set.
+ *  thruster lag, thrust_lag_gain MSV_CTRL_LAG_GAIN_DEFAULT; the safe output MSV_SAFE_ZERO
+ *  (safe_hold_time 1 s for MSV_SAFE_HOLD), the health flags off; abi and abi_version the
+ *  caller's (MSV_CTRL_ABI, MSV_CTRL_ABI_VERSION); the vehicle is zeroed and must be set.
+ *
+ *  msv_ctrl_config_default(cfg) is a macro: it passes the caller's MSV_CTRL_ABI and
+ *  MSV_CTRL_ABI_VERSION to msv_ctrl_config_default_abi, which returns MSV_E_ABI and writes
+ *  nothing when they are not the library's (a caller built with another MSV_MAX_THRUSTERS
+ *  would otherwise be written past its struct). Bindings call msv_ctrl_config_default_abi
+ *  with their own view of the sizes.
  *
  *  Pre-filters (opt-in, per axis, h = dt):
  *   pose (complementary): eta_p = eta_f_{k-1} + h J(eta_f_{k-1}) nu_k (the
  *     measured nu), eta_f_k = eta_k + (1 - alpha) (eta_p - eta_k), alpha =
  *     1 - exp(-K_c h), angle differences wrapped to (-pi, pi] (eta_f stays
  *     within pi of the measurement). Position noise passes the first-order
- *     section with pole 1 - alpha; consistent eta and nu pass without lag.
+ *     section with pole 1 - alpha; consistent eta and nu pass without lag. The
+ *     state is o = eta_f - eta: eta_p - eta_k = o_{k-1} + (eta_{k-1} - eta_k) +
+ *     h J nu_k, all small (the measurements' difference is exact in floating point
+ *     while they are within a factor 2), so the recursion does not round at the
+ *     scale of the position: the same in float 10 km from the origin as at it.
  *   velocity (low-pass): nu_f_k = nu_k + phi (nu_f_{k-1} - nu_k), phi =
  *     exp(-bandwidth h). Observer, law and integral all use eta_f and nu_f. */
-msv_status msv_ctrl_config_default(msv_ctrl_config *cfg);
+msv_status msv_ctrl_config_default_abi(msv_ctrl_config *cfg, unsigned long abi,
+                                       unsigned abi_version);
+#define msv_ctrl_config_default(cfg)                                                           \
+    msv_ctrl_config_default_abi((cfg), MSV_CTRL_ABI, MSV_CTRL_ABI_VERSION)
 
 /* I-MPC's conditional integration (anti-windup), per axis: the integral I (NED position
  * and Euler angles) enters the wrench as -K_I J(eta)' I. With L the axes the previous
@@ -304,8 +424,19 @@ msv_status msv_ctrl_init(msv_ctrl *c, const msv_ctrl_config *cfg);
 /** Clears observer, integral and counters; keeps the configuration. */
 msv_status msv_ctrl_reset(msv_ctrl *c);
 
-/** One control step. On error: zero thrust, status set, state untouched except
- *  the re-prime flag (see the top of this file). MSV_E_PITCH beyond pitch_limit.
+/** One control step. On error: the safe output, status set, state untouched except
+ *  the re-prime flag and the safe output's thrust (see the top of this file).
+ *  MSV_E_PITCH beyond pitch_limit; MSV_E_POSITION and MSV_E_ANGLE for an input beyond
+ *  MSV_CTRL_POSITION_MAX or MSV_CTRL_ANGLE_MAX (after the finiteness check); MSV_E_CORRUPT,
+ *  zero thrust and nothing else read or written, when the object's invariants do not hold
+ *  (its MSV_CTRL_ABI stamp, kind, thruster count, masks and counts in range: a corrupted
+ *  object is refused before an index from it is used).
+ *
+ *  Health (MSV_OK steps): MSV_HEALTH_TRACKING when the error of the pose the law used is
+ *  beyond health_position_error (2-norm of x y z) or health_attitude_error (the largest
+ *  wrapped angle error); MSV_HEALTH_SATURATED when the last steps, for longer than
+ *  health_saturation_time, all had a thruster at a limit (sat_mask != 0). A failed step
+ *  leaves the saturation count as it was.
  *
  *  Thruster lag (thrust_time_constant tc_i > 0; docs/thrusters.md): the allocation runs on
  *  the commanded wrench as without a lag and gives the wanted thrust T_w (its rate limits
@@ -315,13 +446,20 @@ msv_status msv_ctrl_reset(msv_ctrl *c);
  *  The model then predicts, as msv_plant_set_thrusters' lag does over dt, the thrust at the
  *  next sample, T_hat + a (c - T_hat), and the mean over the sample, T_hat + b (c - T_hat),
  *  b = 1 - (tc / dt) a, which enters the observer's n - B T. tau_achieved is B T_w. After a
- *  failed or skipped sample T_hat starts from (1 - a) T_hat: one sample of zero thrust. */
+ *  failed or skipped sample T_hat starts from (1 - a) T_hat (MSV_SAFE_ZERO: one sample of
+ *  zero thrust), or from the lag model's answer to the safe output's command (HOLD, RAMP). */
 msv_status msv_ctrl_step(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_output *out);
 
 /** A sample was not delivered (no step this period): marks the observer and the
  *  pre-filters for re-prime, as a failed step does. Apply the safe output (zero
  *  thrust) or whatever the actuators do; it is never used by the observer. */
 msv_status msv_ctrl_skip(msv_ctrl *c);
+
+/** The safe output of a sample the controller does not compute (safe_mode), in thrust
+ *  (n_thrusters values; *safe, when not NULL, MSV_SAFE_OUT_*), counted as applied: the same
+ *  as msv_ctrl_skip plus the thrust. A firmware that misses a sample calls this instead of
+ *  msv_ctrl_skip to get what to apply. */
+msv_status msv_ctrl_safe_output(msv_ctrl *c, msv_real *thrust, unsigned *safe);
 
 /**
  * Marks failed thrusters (bit i). lost_dof may be NULL. The wrench directions
@@ -351,7 +489,8 @@ msv_status msv_ctrl_set_faults(msv_ctrl *c, unsigned fault_mask, unsigned *lost_
  * next sample) moves by the measured error, thrust - T (exact for an error that is steady
  * over the step; nothing for thrust = T). Thrusters without a lag as above.
  * MSV_E_NONFINITE (nothing written) for a non-finite thrust or a result beyond the
- * largest value.
+ * largest value; MSV_E_THRUST (nothing written) with thrust limits on for a thrust beyond a
+ * thruster's limits by more than MSV_CTRL_REPORT_MARGIN.
  */
 msv_status msv_ctrl_report_applied(msv_ctrl *c, const msv_real *thrust);
 

@@ -67,7 +67,18 @@ typedef enum msv_status {
     MSV_E_NO_THRUST = 17,  /* no healthy thruster: every one is marked failed (set_faults
                             * applied the mask; each step until a thruster is back gives the
                             * safe output, zero thrust, with this status) */
-    MSV_STATUS_COUNT = 18
+    MSV_E_POSITION = 18,   /* a position of the input (eta or eta_r, x y z) beyond
+                            * MSV_CTRL_POSITION_MAX (ctrl.h): the safe output */
+    MSV_E_ANGLE = 19,      /* an angle of the input (eta or eta_r, phi theta psi) beyond
+                            * MSV_CTRL_ANGLE_MAX (ctrl.h): the safe output */
+    MSV_E_THRUST = 20,     /* a reported applied thrust beyond the thruster's limits by more
+                            * than MSV_CTRL_REPORT_MARGIN (ctrl.h: msv_ctrl_report_applied) */
+    MSV_E_ABI = 21,        /* the caller was compiled against another layout of the object
+                            * or configuration (thruster count, precision, version:
+                            * MSV_CTRL_ABI, ctrl.h) */
+    MSV_E_CORRUPT = 22,    /* the object's invariants do not hold (a corrupted object): the
+                            * step refuses it before reading it (ctrl.h) */
+    MSV_STATUS_COUNT = 23
 } msv_status;
 
 /** Human-readable text of a status; never NULL (unknown codes give a fixed text). */

@@ -35,6 +35,14 @@ class Backend:
         """Bytes of one ``msv_real``."""
         return int(np.dtype(self.dtype).itemsize)
 
+    def ctrl_config_default(self, cfg: Any) -> int:
+        """``msv_ctrl_config_default(cfg)``: in C a macro that passes the caller's
+        ``MSV_CTRL_ABI`` (ctrl.h); here the sizes of the structs as cffi sees them, so a
+        binding built against other headers gets ``MSV_E_ABI`` (status returned)."""
+        abi = self.ffi.sizeof("msv_ctrl_config") | (self.ffi.sizeof("msv_ctrl") << 16)
+        version = int(self.lib.MSV_VERSION_MAJOR) * 256 + int(self.lib.MSV_VERSION_MINOR)
+        return int(self.lib.msv_ctrl_config_default_abi(cfg, abi, version))
+
 
 _BACKENDS: dict[str, Backend] = {}
 

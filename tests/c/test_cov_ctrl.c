@@ -387,15 +387,16 @@ static void test_step_error_paths(void)
     for (kind = 0; kind < 3u; ++kind) {
         base_config(&cfg, (msv_ctrl_kind)kind);
         CHECK_STATUS(msv_ctrl_init(&c, &cfg), MSV_OK);
-        /* finite inputs whose error overflows: eta - eta_r = 1.5 MAX -> a_cmd = inf for
-         * the MPC kinds, rejected by msv_mpc_wrench. (DOB-SMC only sees sign(e) there,
-         * a bounded command: it steps normally.) */
+        /* a finite pose beyond the plausible range (ctrl.h): its own status */
         memset(&in, 0, sizeof in);
         in.eta[0] = R(0.75 * MAX_REAL);
         in.eta_r[0] = R(-0.75 * MAX_REAL);
-        if (kind != (unsigned)MSV_CTRL_DOB_SMC) {
-            check_step_fails(&c, &in, MSV_E_NONFINITE, __LINE__);
-        }
+        check_step_fails(&c, &in, MSV_E_POSITION, __LINE__);
+        /* finite inputs whose error overflows: eta_dot - eta_dot_r = 0.75 MAX, times k1 = 1.25
+         * (c_s = 5 for DOB-SMC) -> a_cmd = -inf, rejected by msv_mpc_wrench */
+        memset(&in, 0, sizeof in);
+        in.eta_dot_r[0] = R(-0.75 * MAX_REAL);
+        check_step_fails(&c, &in, MSV_E_NONFINITE, __LINE__);
         /* a finite a_cmd whose wrench overflows: M eta_ddot_r with eta_ddot_r = MAX / 2 */
         memset(&in, 0, sizeof in);
         in.eta_ddot_r[0] = R(0.5 * MAX_REAL);

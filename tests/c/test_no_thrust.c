@@ -139,7 +139,7 @@ int main(void)
     }
     test_six_thrusters();
     test_alloc();
-    CHECK(MSV_E_NO_THRUST == MSV_STATUS_COUNT - 1);
+    CHECK(MSV_E_NO_THRUST == 17);
     CHECK(strstr(msv_status_str(MSV_E_NO_THRUST), "no healthy thruster") != NULL);
     return check_report("test_no_thrust");
 }

@@ -92,10 +92,11 @@ static void test_each_input_checked_once(void)
         }
         CHECK(test_maxabs(out.tau_cmd, 6) == 0.0 && out.status == MSV_E_NONFINITE);
     }
-    /* finite values whose sum overflows are finite: the reference at +-0.6 MAX on two
-     * arrays is accepted by the input check (the law then overflows: NONFINITE later) */
+    /* finite values whose sum overflows are finite: the reference's rate and acceleration at
+     * 0.6 MAX (not range-checked, unlike the poses) are accepted by the input check (the law
+     * then overflows: NONFINITE later) */
     memset(&in, 0, sizeof in);
-    in.eta_r[0] = R(0.6 * MAX_REAL);
+    in.eta_ddot_r[0] = R(0.6 * MAX_REAL);
     in.eta_dot_r[0] = R(0.6 * MAX_REAL);
     in.eta[1] = R(1);
     CHECK_STATUS(msv_ctrl_step(&c, &in, &out), MSV_E_NONFINITE);

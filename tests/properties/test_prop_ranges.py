@@ -77,7 +77,7 @@ def _fill(be: Any, c: dict[str, Any]) -> Any:
     """The msv_ctrl_config of the drawn configuration."""
     lib, ffi = be.lib, be.ffi
     cfg = ffi.new("msv_ctrl_config *")
-    assert lib.msv_ctrl_config_default(cfg) == 0
+    assert be.ctrl_config_default(cfg) == 0
     cfg.kind = getattr(lib, msvctl.KINDS[c["kind"]])
     v = vehicle_struct(be, VEHICLE, c["limits"])
     m, k = c["mass"], c["size"]

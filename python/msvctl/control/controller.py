@@ -42,6 +42,7 @@ from msvctl.scenario.defaults import controller_defaults
 __all__ = [
     "KINDS",
     "LIMITED_WRENCH_WEIGHTS",
+    "SAFE_MODES",
     "Controller",
     "StepOutput",
     "controller_defaults",
@@ -54,6 +55,15 @@ KINDS: dict[str, str] = {
     "i-mpc": "MSV_CTRL_I_MPC",
     "dob-smc": "MSV_CTRL_DOB_SMC",
 }
+
+#: Controller(safe_mode=...) -> the C enumerator (ctrl.h, msv_safe_mode)
+SAFE_MODES: dict[str, str] = {
+    "zero": "MSV_SAFE_ZERO",
+    "hold": "MSV_SAFE_HOLD",
+    "ramp": "MSV_SAFE_RAMP",
+}
+#: msv_ctrl_output.safe (MSV_SAFE_OUT_*) -> StepOutput.safe
+_SAFE_OUT: dict[int, str] = {0: "", 1: "zero", 2: "hold", 3: "ramp"}
 
 
 #: The wrench weighting of a controller with thrust limits and no ``wrench_weights`` given:
@@ -103,6 +113,11 @@ _SETTINGS: tuple[tuple[str, str], ...] = (
     ("axis_priority", "priorities"),
     ("alloc_method", "alloc_method"),
     ("alloc_step_iter", "alloc_step_iterations"),
+    ("safe_hold_time", "safe_hold_time"),  # (before safe_mode: the value, not the mode)
+    ("safe_mode", "safe_mode"),
+    ("health_position_error", "health_position_error"),
+    ("health_attitude_error", "health_attitude_error"),
+    ("health_saturation_time", "health_saturation_time"),
 )
 
 
@@ -118,7 +133,7 @@ def refused_settings(be: Backend, cfg: Any, status: int) -> list[str]:
     if lib.msv_vehicle_check(vehicle) != 0:
         return [vehicle_range_field(be, vehicle) or "vehicle"]
     default = ffi.new("msv_ctrl_config *")
-    check(be, lib.msv_ctrl_config_default(default), "msv_ctrl_config_default")
+    check(be, be.ctrl_config_default(default), "msv_ctrl_config_default")
     scratch = ffi.new("msv_ctrl *")
     names: list[str] = []
     for field, name in _SETTINGS:
@@ -171,6 +186,13 @@ class StepOutput:
     nu_used: FloatArray  #: (6,) velocity the law used (the measurement, or its pre-filtered value)
     alloc_iterations: int = 0  #: active-set iterations of the allocation (0: none needed)
     alloc_capped: bool = False  #: an iteration budget ended the allocation early (feasible)
+    #: health flags of a computed step: "tracking" (error beyond health_position_error or
+    #: health_attitude_error), "saturated" (a thruster at a limit for longer than
+    #: health_saturation_time); empty when none is raised or the thresholds are off
+    health: frozenset[str] = frozenset()
+    #: "" for the step's own thrust; else the safe output in ``thrust``: "zero", "hold" or
+    #: "ramp" (ctrl.h, safe_mode)
+    safe: str = ""
 
 
 class Controller:
@@ -219,6 +241,15 @@ class Controller:
             (>= 0, 0 = off on that axis, the default).
         velocity_filter_bandwidth: first-order low-pass of nu, 1/s, scalar or 6 values
             (>= 0, 0 = off, the default). See ctrl.h for both pre-filters.
+        safe_mode: the thrust of a sample the controller does not compute (a failed step,
+            :meth:`skip`): "zero" (the C default), "hold" (the last thrust for
+            ``safe_hold_time`` s, then "ramp") or "ramp" (towards 0 by at most
+            ``thrust_rate_limits`` dt per sample; a thruster without a rate limit goes to 0).
+        safe_hold_time: s, "hold" only (0 < . <= 60; C default 1 s).
+        health_position_error: m, :attr:`StepOutput.health` "tracking" beyond it (0 = off,
+            the C default). health_attitude_error: rad, the same for the largest angle error.
+        health_saturation_time: s, "saturated" when a thruster stays at a limit longer than
+            this (0 = off, the C default).
         precision: "double" or "float" (the single-precision build of the same C code).
 
     Every number is checked by the C init against the ranges of ``ctrl.h`` and ``model.h``
@@ -258,6 +289,11 @@ class Controller:
         observer_order: int | None = None,
         pose_filter_gain: float | npt.ArrayLike | None = None,
         velocity_filter_bandwidth: float | npt.ArrayLike | None = None,
+        safe_mode: str | None = None,
+        safe_hold_time: float | None = None,
+        health_position_error: float | None = None,
+        health_attitude_error: float | None = None,
+        health_saturation_time: float | None = None,
         precision: Precision = "double",
     ) -> None:
         if kind not in KINDS:
@@ -267,7 +303,7 @@ class Controller:
         self.precision: Precision = precision
         be = self._be = backend(precision)
         cfg = be.ffi.new("msv_ctrl_config *")
-        check(be, be.lib.msv_ctrl_config_default(cfg), "msv_ctrl_config_default")
+        check(be, be.ctrl_config_default(cfg), "msv_ctrl_config_default")
         cfg.kind = getattr(be.lib, KINDS[kind])
         cfg.vehicle = vehicle_struct(be, self.vehicle, thrust_limits)[0]
         for name, value in (
@@ -279,9 +315,17 @@ class Controller:
             ("k_s", k_s),
             ("boundary_layer", boundary_layer),
             ("pitch_limit", pitch_limit),
+            ("safe_hold_time", safe_hold_time),
+            ("health_position_error", health_position_error),
+            ("health_attitude_error", health_attitude_error),
+            ("health_saturation_time", health_saturation_time),
         ):
             if value is not None:
                 setattr(cfg, name, float(value))
+        if safe_mode is not None:
+            if safe_mode not in SAFE_MODES:
+                raise ValueError(f"safe_mode must be one of {list(SAFE_MODES)}, not {safe_mode!r}")
+            cfg.safe_mode = getattr(be.lib, SAFE_MODES[safe_mode])
         if rc is not None:
             if rc < 0:
                 raise ValueError(f"rc must be >= 0, got {rc}")
@@ -460,13 +504,21 @@ class Controller:
             nu_used=get(be, o.nu_used, (6,)),
             alloc_iterations=int(o.alloc_iterations),
             alloc_capped=bool(o.alloc_capped),
+            health=frozenset(
+                name for name, bit in (("tracking", 1), ("saturated", 2)) if int(o.health) & bit
+            ),
+            safe=_SAFE_OUT[int(o.safe)],
         )
 
-    def skip(self) -> None:
+    def skip(self) -> FloatArray:
         """No sample this period (e.g. the sensors dropped out and no step is run): the
         observer and the pre-filters re-prime from the next good sample, as after a failed
-        step. Apply zero thrust (the safe output) or whatever the actuators do meanwhile."""
-        check(self._be, self._be.lib.msv_ctrl_skip(self._c), "skip")
+        step. Returns the safe output to apply meanwhile (``safe_mode``: zero thrust by
+        default; C ``msv_ctrl_safe_output``), which counts as applied."""
+        be = self._be
+        thrust = be.ffi.new("msv_real[]", self.n_thrusters)
+        check(be, be.lib.msv_ctrl_safe_output(self._c, thrust, be.ffi.NULL), "skip")
+        return get(be, thrust, (self.n_thrusters,))
 
     def reset(self) -> None:
         """Clear observer, integral, pre-filters and counters (configuration kept)."""

@@ -26,10 +26,11 @@ def controller_defaults(precision: Precision = "double") -> dict[str, Any]:
     velocity_filter_bandwidth (6 values each, 0 = off), boundary_layer,
     step_iterations (``alloc_step_iter``, ``MSV_CTRL_STEP_ITER_DEFAULT``: the step budget
     of a configuration without axis priorities; with them it is 0), and thrust_lag_gain
-    (``MSV_CTRL_LAG_GAIN_DEFAULT``, the largest gain of the thruster lag compensation)."""
+    (``MSV_CTRL_LAG_GAIN_DEFAULT``, the largest gain of the thruster lag compensation),
+    safe_mode ("zero"), safe_hold_time (s) and the health thresholds (0: off)."""
     be = backend(precision)
     cfg = be.ffi.new("msv_ctrl_config *")
-    check(be, be.lib.msv_ctrl_config_default(cfg), "msv_ctrl_config_default")
+    check(be, be.ctrl_config_default(cfg), "msv_ctrl_config_default")
     return {
         "pitch_limit": float(cfg.pitch_limit),
         "observer_order": int(cfg.observer_order),
@@ -38,6 +39,11 @@ def controller_defaults(precision: Precision = "double") -> dict[str, Any]:
         "boundary_layer": float(cfg.boundary_layer),
         "step_iterations": int(cfg.alloc_step_iter),
         "thrust_lag_gain": float(cfg.thrust_lag_gain),
+        "safe_mode": ("zero", "hold", "ramp")[int(cfg.safe_mode)],
+        "safe_hold_time": float(cfg.safe_hold_time),
+        "health_position_error": float(cfg.health_position_error),
+        "health_attitude_error": float(cfg.health_attitude_error),
+        "health_saturation_time": float(cfg.health_saturation_time),
     }
 
 

@@ -125,6 +125,11 @@ class ControllerSettings:
     observer_order: int
     pose_filter_gain: tuple[float, float, float, float, float, float]
     velocity_filter_bandwidth: tuple[float, float, float, float, float, float]
+    safe_mode: str = "zero"  #: "zero", "hold" or "ramp" (ctrl.h: the safe output)
+    safe_hold_time: float = 1.0  #: s, "hold" only
+    health_position_error: float = 0.0  #: m, the tracking flag (0 = off)
+    health_attitude_error: float = 0.0  #: rad, the tracking flag (0 = off)
+    health_saturation_time: float = 0.0  #: s, the saturation flag (0 = off)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -639,6 +644,14 @@ def _parse_controller(table: Any) -> ControllerSettings:
         observer_order=order,
         pose_filter_gain=tuple(float(x) for x in pose_gain),  # type: ignore[arg-type]
         velocity_filter_bandwidth=tuple(float(x) for x in vel_bw),  # type: ignore[arg-type]
+        safe_mode=c.string("safe_mode", dflt["safe_mode"], choices=("zero", "hold", "ramp")),
+        safe_hold_time=c.number("safe_hold_time", dflt["safe_hold_time"], positive=True),
+        health_position_error=c.number(
+            "health_position_error", dflt["health_position_error"], nonnegative=True),
+        health_attitude_error=c.number(
+            "health_attitude_error", dflt["health_attitude_error"], nonnegative=True),
+        health_saturation_time=c.number(
+            "health_saturation_time", dflt["health_saturation_time"], nonnegative=True),
     )
     c.finish()
     return out

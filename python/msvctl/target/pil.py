@@ -332,8 +332,9 @@ def build_firmware(
     """
     if precision not in ("float", "double"):
         raise ValueError(f"precision must be 'float' or 'double', not {precision!r}")
-    if not 1 <= int(max_thrusters) <= 32:
-        raise ValueError(f"max_thrusters must be 1..32, got {max_thrusters}")
+    if not 1 <= int(max_thrusters) <= 31:
+        # (the library's MSVCTL_MAX_THRUSTERS range: n-bit masks in a 32-bit unsigned)
+        raise ValueError(f"max_thrusters must be 1..31, got {max_thrusters}")
     tools = tools or find_tools(need_qemu=False)
     src = source_dir()
     if build_dir is None:
