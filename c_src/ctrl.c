@@ -14,7 +14,7 @@
 #define MSV_STEP_NOINLINE
 #endif
 
-msv_status msv_ctrl_config_default_abi(msv_ctrl_config *cfg, unsigned long abi,
+msv_status msv_ctrl_config_default_abi(msv_ctrl_config *cfg, unsigned abi,
                                        unsigned abi_version)
 {
     unsigned i;
@@ -376,13 +376,28 @@ static int input_finite(const msv_ctrl_input *in)
 static msv_status input_range(const msv_ctrl_input *in)
 {
     const msv_real p = MSV_R(MSV_CTRL_POSITION_MAX), a = MSV_R(MSV_CTRL_ANGLE_MAX);
+    const msv_real *const e = in->eta, *const r = in->eta_r;
+    /* one comparison per kind when the sum of the magnitudes is within the limit (each term
+     * is then too), the terms one by one only when it is not */
+    const msv_real sp = ((MSV_FABS(e[0]) + MSV_FABS(e[1])) + MSV_FABS(e[2])) +
+                        ((MSV_FABS(r[0]) + MSV_FABS(r[1])) + MSV_FABS(r[2]));
+    const msv_real sa = ((MSV_FABS(e[3]) + MSV_FABS(e[4])) + MSV_FABS(e[5])) +
+                        ((MSV_FABS(r[3]) + MSV_FABS(r[4])) + MSV_FABS(r[5]));
     unsigned j;
-    int pos = 1, ang = 1;
-    for (j = 0; j < 3; ++j) {
-        pos = pos && MSV_FABS(in->eta[j]) <= p && MSV_FABS(in->eta_r[j]) <= p;
-        ang = ang && MSV_FABS(in->eta[j + 3u]) <= a && MSV_FABS(in->eta_r[j + 3u]) <= a;
+    if (sp <= p && sa <= a) {
+        return MSV_OK;
     }
-    return !pos ? MSV_E_POSITION : (!ang ? MSV_E_ANGLE : MSV_OK);
+    for (j = 0; j < 3u; ++j) {
+        if (!(MSV_FABS(e[j]) <= p) || !(MSV_FABS(r[j]) <= p)) {
+            return MSV_E_POSITION;
+        }
+    }
+    for (j = 3; j < 6u; ++j) {
+        if (!(MSV_FABS(e[j]) <= a) || !(MSV_FABS(r[j]) <= a)) {
+            return MSV_E_ANGLE;
+        }
+    }
+    return MSV_OK;
 }
 
 static msv_real switching(msv_real eps, msv_real layer)
@@ -778,25 +793,21 @@ static MSV_STEP_NOINLINE unsigned safe_output(msv_ctrl *c, msv_real *thrust)
     return (mode == (unsigned)MSV_SAFE_HOLD) ? MSV_SAFE_OUT_HOLD : MSV_SAFE_OUT_RAMP;
 }
 
-/* the object's invariants (ctrl.h, MSV_E_CORRUPT): the stamp of init, and every field a
- * step uses as an index, a mask over indices or a selector in range */
-static MSV_STEP_NOINLINE int ctrl_intact(const msv_ctrl *c)
+/* the object's invariants (ctrl.h, MSV_E_CORRUPT): init's stamp, and every field a call
+ * uses as a count or as a mask whose bits index an array: the thruster count, the warm
+ * start's working set, the priority levels' count and axis masks, the rank and the lost
+ * axes. (The other small fields - kind, modes, filter and lag bits, the fault mask - are
+ * read by comparisons and by bit tests within loops of 6 or n: a corrupted one changes
+ * what a step computes, not where it reads; tests/c/test_corrupt.c.) */
+static int ctrl_intact(const msv_ctrl *c)
 {
     const msv_alloc *const al = &c->alloc;
-    const unsigned n = al->n, all = (n >= 1u && n <= MSV_MAX_THRUSTERS) ? (1u << n) - 1u : 0u;
-    unsigned j, lv = 0u;
-    for (j = 0; j < 6u; ++j) {
-        lv |= al->level_mask[j];
-        lv |= (al->priority[j] >= al->n_levels) ? 0x80u : 0u;
-    }
-    return c->abi == MSV_CTRL_ABI && all != 0u && c->kind <= (unsigned char)MSV_CTRL_DOB_SMC &&
-           c->safe_mode <= (unsigned char)MSV_SAFE_RAMP && c->pose_on <= 63u &&
-           c->vel_on <= 63u && (c->lag_on & ~all) == 0u && (al->fault_mask & ~all) == 0u &&
-           ((c->alloc_warm.lo_set | c->alloc_warm.hi_set) & ~all) == 0u &&
-           c->last_axis_limited <= 63u && al->n_levels >= 1u && al->n_levels <= 6u &&
-           lv <= 63u && al->rank <= 6u && al->lost_axis_mask <= 63u &&
-           al->method <= (unsigned char)MSV_ALLOC_SCALE && c->ndob.order >= 1u &&
-           c->ndob.order <= 2u;
+    const unsigned n = al->n;
+    const unsigned lv = (unsigned)al->level_mask[0] | al->level_mask[1] | al->level_mask[2] |
+                        al->level_mask[3] | al->level_mask[4] | al->level_mask[5];
+    return c->abi == MSV_CTRL_ABI && n >= 1u && n <= MSV_MAX_THRUSTERS &&
+           ((c->alloc_warm.lo_set | c->alloc_warm.hi_set) >> n) == 0u && al->n_levels <= 6u &&
+           (lv | al->lost_axis_mask) <= 63u && al->rank <= 6u;
 }
 
 /*
@@ -853,7 +864,11 @@ static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_outp
         msv_copy6(c->pose_off, out->pose_offset);
         msv_copy6(c->eta_prev, in->eta);
     }
-    out->health = health(c, in, out, ar.sat_mask);
+    /* (no threshold set, the default: no flag, no count) */
+    out->health = (c->health_pos2 > MSV_R(0) || c->health_att > MSV_R(0) ||
+                   c->health_sat_steps != 0u)
+                      ? health(c, in, out, ar.sat_mask)
+                      : 0u;
     out->safe = MSV_SAFE_OUT_NONE;
     c->safe_count = 0u;
     c->reprime = 0u;

@@ -247,7 +247,7 @@ typedef struct msv_ctrl_config {
     msv_real health_attitude_error;   /* rad, MSV_HEALTH_TRACKING beyond it (0 = off, default) */
     msv_real health_saturation_time;  /* s, MSV_HEALTH_SATURATED beyond it (0 = off, default) */
 
-    unsigned long abi;                /* MSV_CTRL_ABI and MSV_CTRL_ABI_VERSION (below) of the */
+    unsigned abi;                     /* MSV_CTRL_ABI and MSV_CTRL_ABI_VERSION (below) of the */
     unsigned abi_version;             /* caller's build, written by msv_ctrl_config_default:
                                        * init refuses others (MSV_E_ABI) */
 } msv_ctrl_config;
@@ -319,17 +319,18 @@ typedef struct msv_ctrl {
     msv_real health_pos2;            /* health_position_error squared (0: off) */
     msv_real health_att;             /* health_attitude_error (0: off) */
 
-    unsigned long abi;               /* MSV_CTRL_ABI of the library, written by init: a step
+    unsigned abi;                    /* MSV_CTRL_ABI of the library, written by init: a step
                                       * refuses an object without it (MSV_E_CORRUPT) */
     msv_alloc alloc;                 /* B, B^+, limits, faults (alloc.h) */
 } msv_ctrl;
 
 /* The layout a translation unit sees, compared by msv_ctrl_config_default and init with the
  * library's own: the sizes of msv_ctrl_config (low 16 bits) and msv_ctrl (high 16 bits),
- * which carry MSV_MAX_THRUSTERS and the precision, and the version (major, minor). A caller
+ * which carry MSV_MAX_THRUSTERS and the precision (an unsigned of 32 bits: both sizes are
+ * below 64 KiB), and the version (major, minor). A caller
  * built with another MSV_MAX_THRUSTERS, msv_real or version gets MSV_E_ABI, nothing
  * written. */
-#define MSV_CTRL_ABI ((unsigned long)sizeof(msv_ctrl_config) | ((unsigned long)sizeof(msv_ctrl) << 16))
+#define MSV_CTRL_ABI ((unsigned)sizeof(msv_ctrl_config) | ((unsigned)sizeof(msv_ctrl) << 16))
 #define MSV_CTRL_ABI_VERSION ((unsigned)MSV_VERSION_MAJOR * 256u + (unsigned)MSV_VERSION_MINOR)
 
 typedef struct msv_ctrl_input {
@@ -396,7 +397,7 @@ typedef struct msv_ctrl_output {
  *     scale of the position: the same in float 10 km from the origin as at it.
  *   velocity (low-pass): nu_f_k = nu_k + phi (nu_f_{k-1} - nu_k), phi =
  *     exp(-bandwidth h). Observer, law and integral all use eta_f and nu_f. */
-msv_status msv_ctrl_config_default_abi(msv_ctrl_config *cfg, unsigned long abi,
+msv_status msv_ctrl_config_default_abi(msv_ctrl_config *cfg, unsigned abi,
                                        unsigned abi_version);
 #define msv_ctrl_config_default(cfg)                                                           \
     msv_ctrl_config_default_abi((cfg), MSV_CTRL_ABI, MSV_CTRL_ABI_VERSION)

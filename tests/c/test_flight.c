@@ -320,7 +320,7 @@ static void test_abi(void)
     memset(&cfg, 0xA5, sizeof cfg);
     pattern = cfg;
     /* a caller built with 6 thrusters sees smaller structs: 2 thrusters' arrays fewer */
-    CHECK_STATUS(msv_ctrl_config_default_abi(&cfg, MSV_CTRL_ABI - 64ul, MSV_CTRL_ABI_VERSION),
+    CHECK_STATUS(msv_ctrl_config_default_abi(&cfg, MSV_CTRL_ABI - 64u, MSV_CTRL_ABI_VERSION),
                  MSV_E_ABI);
     CHECK_STATUS(msv_ctrl_config_default_abi(&cfg, MSV_CTRL_ABI, MSV_CTRL_ABI_VERSION + 1u),
                  MSV_E_ABI);
@@ -329,7 +329,7 @@ static void test_abi(void)
                  MSV_E_NULL);
     base(&cfg, MSV_SAFE_ZERO);
     CHECK(cfg.abi == MSV_CTRL_ABI && cfg.abi_version == MSV_CTRL_ABI_VERSION);
-    cfg.abi = 0ul; /* a configuration not from msv_ctrl_config_default */
+    cfg.abi = 0u; /* a configuration not from msv_ctrl_config_default */
     CHECK_STATUS(msv_ctrl_init(&c, &cfg), MSV_E_ABI);
     cfg.abi = MSV_CTRL_ABI;
     cfg.abi_version = 0u;
@@ -337,7 +337,7 @@ static void test_abi(void)
     cfg.abi_version = MSV_CTRL_ABI_VERSION;
     CHECK_STATUS(msv_ctrl_init(&c, &cfg), MSV_OK);
     memset(&in, 0, sizeof in);
-    c.abi ^= 1ul;
+    c.abi ^= 1u;
     before = c;
     memset(&out, 0x55, sizeof out);
     CHECK_STATUS(msv_ctrl_step(&c, &in, &out), MSV_E_CORRUPT);
@@ -346,7 +346,7 @@ static void test_abi(void)
     CHECK_STATUS(msv_ctrl_skip(&c), MSV_E_CORRUPT);
     CHECK_STATUS(msv_ctrl_set_faults(&c, 1u, NULL), MSV_E_CORRUPT);
     CHECK_STATUS(msv_ctrl_report_applied(&c, out.thrust), MSV_E_CORRUPT);
-    c.abi ^= 1ul;
+    c.abi ^= 1u;
     CHECK_STATUS(msv_ctrl_step(&c, &in, &out), MSV_OK);
     c.alloc.n = 200u;
     CHECK_STATUS(msv_ctrl_step(&c, &in, &out), MSV_E_CORRUPT);

@@ -445,6 +445,9 @@ class TargetInfo:
     stack_available: int  #: bytes of stack the firmware paints for measurements
     fpscr: int  #: FPSCR at start (0: round to nearest, subnormals, no default NaN)
     elf: str  #: the firmware image
+    #: MSV_CTRL_ABI on the target (sizeof(msv_ctrl_config) | sizeof(msv_ctrl) << 16) and
+    #: MSV_CTRL_ABI_VERSION: the stamp its init checks (ctrl.h)
+    ctrl_abi: tuple[int, int] = (0, 0)
     machine: str = MACHINE
     cpu: str = CPU
 
@@ -620,6 +623,7 @@ class PilTarget:
                            "with subnormals (the host's arithmetic)")
         return TargetInfo(
             real_size=w[1], max_thrusters=w[2], version=version, sizeof_ctrl=w[6],
+            ctrl_abi=(w[7] | (w[6] << 16), w[3] * 256 + w[4]),
             insns_per_tick=float(INSNS_PER_TICK), stack_available=w[13], fpscr=w[15],
             elf=str(self.elf),
         )  # fmt: skip
@@ -713,6 +717,8 @@ class PilController(ControllerLike):
         self._dtype = target._dtype
         cfg = ffi.new("msv_ctrl_config *")
         _copy_cdata(ffi.typeof("msv_ctrl_config"), host._cfg, cfg)
+        # the host's stamp is its own layout's: the target's init checks the target's
+        cfg.abi, cfg.abi_version = target.info.ctrl_abi
         reply = target.request(INIT, bytes(ffi.buffer(cfg)))
         self.init = target.measure(reply)
         self.sizeof_ctrl = struct.unpack_from("<I", reply, MEASURE_BYTES)[0]
