@@ -106,3 +106,17 @@ def test_docs_point_to_the_generated_table(doc: str) -> None:
     typed = [line for line in text.splitlines()
              if line.lstrip().startswith("|") and line.strip("| ").split(" ")[0] in names]
     assert not typed, f"{doc} types rows of the mutation table: {typed}"
+
+
+def test_the_copy_imports_its_own_package(tmp_path: Path) -> None:
+    """The suite of a mutant runs the copy's msvctl, not the working tree's: with the
+    project installed editable (pip install -e ., the suite's own setup), PYTHONPATH alone
+    loses to the editable finder, and every mutant would be tested against the unmutated
+    library (a run at 7503471 reported 5 of 17 mutants not caught and 12 "caught" by an
+    unrelated failure for that reason)."""
+    pkg = tmp_path / "python" / "msvctl"
+    pkg.mkdir(parents=True)
+    (pkg / "__init__.py").write_text("")
+    (tmp_path / "tests").mkdir()
+    origin = mutate.imported_package(tmp_path)
+    assert origin == str(pkg / "__init__.py"), origin

@@ -5,7 +5,9 @@ For each mutation: copy the repository to a temporary directory (the working tre
 touched), apply the mutation to the copy's C sources, rebuild the cffi extension there
 (``cmake -S copy -B copy/build -DMSVCTL_PYTHON=ON -DMSVCTL_BUILD_TESTS=OFF``), copy the two
 ``_msvctl_*.so`` into the copy's ``python/msvctl`` and run the property suite with
-``PYTHONPATH=copy/python:copy/tests`` (hypothesis profile ``mutation``: the ci examples
+``PYTHONPATH=copy/python:copy/tests`` under ``python -S`` (:func:`suite_env`: an editable
+install would otherwise import the working tree; the run checks that the copy's package is
+the one imported) (hypothesis profile ``mutation``: the ci examples
 without shrinking, unless HYPOTHESIS_PROFILE is set). A mutation is *caught* when at least
 one property fails; a mutant stops at its first failing property (``-x``; the property
 files the mutation names in ``first`` run before the others), unless ``--every-property``
@@ -38,6 +40,7 @@ import os
 import shutil
 import subprocess
 import sys
+import sysconfig
 import tempfile
 import time
 import xml.etree.ElementTree as ET
@@ -114,8 +117,8 @@ MUTATIONS: tuple[Mutation, ...] = (
     Mutation(
         "prefilter-pose-body-rate",
         "c_src/ctrl.c",
-        "msv_real d = c->eta_f[j] + h * rate[j] - in->eta[j];",
-        "msv_real d = c->eta_f[j] + h * in->nu[j] - in->eta[j];",
+        "msv_real d = (c->pose_off[j] + (c->eta_prev[j] - in->eta[j])) + h * rate[j];",
+        "msv_real d = (c->pose_off[j] + (c->eta_prev[j] - in->eta[j])) + h * in->nu[j];",
         1,
         "pose pre-filter predicts with the body velocity nu instead of J(eta_f) nu (prefilter)",
         first=("test_prop_prefilter_exact.py", "test_prop_filters.py"),
@@ -314,19 +317,48 @@ def _build(root: Path, jobs: int) -> tuple[bool, str]:
     return True, "\n".join(log)
 
 
+def suite_env(root: Path) -> tuple[list[str], dict[str, str]]:
+    """The interpreter command and environment that run the copy at ``root``: its
+    ``python`` and ``tests`` folders first on the path, then the interpreter's own
+    site-packages, under ``python -S``. Without -S an editable install of msvctl (pip
+    install -e ., a meta-path finder that a .pth file of site-packages installs) takes
+    ``import msvctl`` to the working tree whatever PYTHONPATH says: every mutant would then
+    be tested against the unmutated library (and a working tree edited during the run).
+    -S leaves the .pth files out; the site-packages folders are on the path explicitly."""
+    paths = sysconfig.get_paths()
+    site = [paths["purelib"]] + ([paths["platlib"]] if paths["platlib"] != paths["purelib"] else [])
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(root / "python"), str(root / "tests"), *site])
+    env.pop("PYTHONHOME", None)
+    return [sys.executable, "-S"], env
+
+
+def imported_package(root: Path) -> str:
+    """The folder ``import msvctl`` resolves to under :func:`suite_env` (without importing
+    it: its extension modules may not be built yet)."""
+    py, env = suite_env(root)
+    code = ("import importlib.util; s = importlib.util.find_spec('msvctl'); "
+            "print(s.origin if s else '')")  # fmt: skip
+    r = subprocess.run([*py, "-c", code], capture_output=True, text=True, env=env, cwd=root)
+    return r.stdout.strip()
+
+
 def _run_suite(root: Path, pytest_args: list[str], first: tuple[str, ...] = (),
                stop: bool = False) -> tuple[list[str], int, str]:
     xml = root / "props.xml"
     props = root / "tests" / "properties"
-    env = dict(os.environ)
-    env["PYTHONPATH"] = f"{root / 'python'}:{root / 'tests'}"
+    py, env = suite_env(root)
+    origin = imported_package(root)
+    if not origin.startswith(str(root / "python" / "msvctl")):
+        raise RuntimeError(f"the copy at {root} imports msvctl from {origin!r}, not its own "
+                           "python/msvctl: the mutants would not be what is tested")
     env.setdefault("HYPOTHESIS_PROFILE", "mutation")
     env.pop("MSVCTL_RATIOS_FILE", None)
     # every property file once, the hinted ones first (pytest keeps the order of the files
     # it is given)
     files = [props / f for f in first]
     files += [f for f in sorted(props.glob("test_*.py")) if f not in files]
-    cmd = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-p", "no:randomly",
+    cmd = [*py, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-p", "no:randomly",
            f"--junitxml={xml}", *(["-x"] if stop else []), *map(str, files), *pytest_args]
     r = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=root)
     failed: list[str] = []
