@@ -69,8 +69,9 @@ msv_status msv_navctl_step(msv_ctrl *c, msv_nav *nav, const msv_nav_meas *meas,
     if (st == MSV_OK) {
         return msv_ctrl_step(c, in, out);
     }
-    (void)msv_ctrl_skip(c); /* the safe output is applied over this sample: re-prime */
+    /* the safe output (safe_mode) over this sample, counted as applied: re-prime */
     memset(out, 0, sizeof(*out));
+    (void)msv_ctrl_safe_output(c, out->thrust, &out->safe);
     out->status = st;
     return st;
 }

@@ -155,7 +155,7 @@ static int mask_of(int64_t v, unsigned *mask)
     return 1;
 }
 
-/* the controller's output of step k into the logs (zero on an error status) */
+/* the controller's output of step k into the logs (on an error status its safe output) */
 static void log_output(const msv_sil_log *log, unsigned long k, unsigned n, msv_status st,
                        const msv_ctrl_output *out)
 {
@@ -167,8 +167,8 @@ static void log_output(const msv_sil_log *log, unsigned long k, unsigned n, msv_
         msv_copy6(&log->tau_achieved[6u * k], out->tau_achieved);
         msv_copy6(&log->w_hat[6u * k], out->w_hat);
         log->sat_mask[k] = (int64_t)out->sat_mask;
-    } else { /* the safe output: zero thrust, and nothing else logged */
-        msv_zero(thr, n);
+    } else { /* the safe output (zero thrust unless safe_mode), nothing else logged */
+        msv_copy(thr, out->thrust, n);
         msv_zero(&log->tau[6u * k], 6u);
         msv_zero(&log->tau_achieved[6u * k], 6u);
         msv_zero(&log->w_hat[6u * k], 6u);

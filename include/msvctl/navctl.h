@@ -16,7 +16,7 @@
  * Stack: msv_navctl_step calls msv_nav_step and then msv_ctrl_step in sequence, so its
  * stack is its own small frame plus the larger of the two. A firmware that must hold the
  * pair to the controller's own bound calls msv_nav_step, msv_nav_ctrl_input and
- * msv_ctrl_step (or msv_ctrl_skip on MSV_E_NAV) itself, from its loop: that is all
+ * msv_ctrl_step (or msv_ctrl_safe_output on MSV_E_NAV) itself, from its loop: that is all
  * msv_navctl_step does.
  */
 #ifndef MSVCTL_NAVCTL_H
@@ -43,8 +43,9 @@ msv_status msv_nav_ctrl_input(const msv_nav_out *nav_out, msv_real rejoin_limit,
 
 /** One sample: msv_nav_step(nav, meas, nav_out), msv_nav_ctrl_input(nav_out, rejoin_limit,
  *  in) and then
- *  msv_ctrl_step(c, in, out); on MSV_E_NAV msv_ctrl_skip(c) and the safe output (out
- *  zeroed, zero thrust, out->status = MSV_E_NAV). in holds the reference on entry (eta,
+ *  msv_ctrl_step(c, in, out); on MSV_E_NAV the safe output (out zeroed, then
+ *  msv_ctrl_safe_output(c, out->thrust, &out->safe): zero thrust by default, the
+ *  controller's safe_mode; out->status = MSV_E_NAV). in holds the reference on entry (eta,
  *  nu are overwritten; in DEGRADED mode its horizontal reference too). An error of
  *  msv_nav_step itself (NULL, not initialised, a corrupted state) is returned with the
  *  safe output as well. */

@@ -571,7 +571,10 @@ def _loop_python(run: _Run, progress: Callable[[float], None] | None) -> None:
             )
             sat[k] = out.sat_mask
         except ControllerError as err:
-            status[k] = err.status  # thrust[k] stays zero: the safe output
+            status[k] = err.status
+            safe = getattr(err, "output", None)
+            if safe is not None:  # the safe output (zero thrust unless safe_mode)
+                thrust[k] = safe.thrust
             if nav is not None:
                 _nav_log(run, k, err.nav_output)  # type: ignore[attr-defined]
                 nav_mode = int(run.nav_mode[k])
@@ -790,7 +793,8 @@ def simulate(
             controller and the double plant are two builds of the library).
 
     A controller error at a step (e.g. MSV_E_GIMBAL) is logged in ``status`` and the plant
-    gets the controller's safe output, zero thrust, for that step.
+    gets the controller's safe output for that step (zero thrust unless the scenario's
+    ``[controller] safe_mode`` is "hold" or "ramp").
 
     Raises:
         SimulationError: the plant diverged (non-finite state) or hit the Euler singularity.
