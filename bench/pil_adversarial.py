@@ -18,6 +18,10 @@ instructions):
 - ``sweep``: a large error whose direction turns a little every step (the saturation set
   changes every few samples);
 - ``faults``: ``random`` with 1 or 2 failed thrusters (every set of them, in turn);
+- ``angles``: ``random`` over the whole angle range a step accepts: roll and heading of the
+  pose and of the reference anywhere within +-``MSV_CTRL_ANGLE_MAX`` (1,024 rad: an
+  unwrapped heading of 163 turns; the law wraps the errors, the trigonometry runs on the
+  angles as given), pitch within the draw's +-1.35 rad;
 - ``search``: a worst case searched for: a (1+1) evolution strategy over two consecutive
   inputs from a reset (the first one gives the second its warm start and its observer
   difference) and a fault set, maximising the second step's instructions, restarted
@@ -29,9 +33,15 @@ Every configuration is the library's defaults but for the thrust limits (on), th
 written with the figures (``--json``) so that ``tests/test_pil.py`` replays them on every
 CI run against ``firmware/budgets.toml``.
 
+``--opt`` builds the firmware and the library with other optimisation flags (-Os, -O3;
+default -O2, the level of firmware/budgets.toml's aims; give it as ``--opt=-Os``). The
+published bound per level (docs/firmware.md, "The worst case per optimisation level") is the
+run of ``--steps 14000 --search 20000`` at each (about 124,000 steps: 6 x 14,000 drawn,
+2 x 20,000 searched), ``bench/results/pil_adversarial_<level>.json``.
+
 Usage: python bench/pil_adversarial.py [--json bench/results/pil_adversarial.json]
        [--steps N] [--search N] [--budgets default 0 1 2 3 4 5 6] [--kinds dob-mpc ...]
-       [--seed S] [--keep K]
+       [--seed S] [--keep K] [--opt=-O2]
 """
 
 from __future__ import annotations
@@ -210,6 +220,24 @@ def gen_sweep(rig: Rig, rng: np.random.Generator, n: int) -> Iterator[Found]:
             prev = y
 
 
+#: MSV_CTRL_ANGLE_MAX (ctrl.h): the largest angle a step accepts, rad
+ANGLE_MAX = 1024.0
+
+
+def gen_angles(rig: Rig, rng: np.random.Generator, n: int) -> Iterator[Found]:
+    rig.set_faults(0)
+    rig.reset()
+    prev = None
+    for _ in range(n):
+        x = draw(rng)
+        for j in (3, 5):  # roll and heading, pose and reference, anywhere in the range
+            x[12 + j] = rng.uniform(-ANGLE_MAX, ANGLE_MAX)
+            x[j] = float(np.clip(x[12 + j] + rng.uniform(-np.pi, np.pi), -ANGLE_MAX, ANGLE_MAX))
+        got = rig.step(x)
+        yield 0, [x] if prev is None else [prev, x], got
+        prev = x
+
+
 def gen_faults(rig: Rig, rng: np.random.Generator, n: int) -> Iterator[Found]:
     sets = [1 << i for i in range(N_THRUSTERS)]
     sets += [(1 << i) | (1 << j) for i, j in combinations(range(N_THRUSTERS), 2)]
@@ -219,7 +247,7 @@ def gen_faults(rig: Rig, rng: np.random.Generator, n: int) -> Iterator[Found]:
 
 
 GENERATORS = {"random": gen_random, "cold": gen_cold, "reversal": gen_reversal,
-              "sweep": gen_sweep, "faults": gen_faults}  # fmt: skip
+              "sweep": gen_sweep, "faults": gen_faults, "angles": gen_angles}  # fmt: skip
 
 
 def search(rig: Rig, rng: np.random.Generator, starts: list[Found], evals: int,
@@ -324,9 +352,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--history", type=int, default=1,
                     help="searched inputs before the measured step (from a reset)")
     ap.add_argument("--keep", type=int, default=12, help="worst inputs kept in the JSON")
+    ap.add_argument("--opt", default="-O2", help="optimisation flags of firmware and library")
     args = ap.parse_args(argv)
     tools = pil.find_tools()
-    elf = pil.build_firmware(N_THRUSTERS, "float", tools=tools)
+    elf = pil.build_firmware(N_THRUSTERS, "float", tools=tools, opt=args.opt)
     runs = []
     for kind in args.kinds:
         for b in args.budgets:
@@ -347,7 +376,9 @@ def main(argv: list[str] | None = None) -> int:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         meta = {"command": "python bench/pil_adversarial.py " + " ".join(argv or sys.argv[1:]),
                 "steps": args.steps, "search": args.search, "seed": args.seed,
-                "target": f"{pil.CPU}, QEMU {pil.MACHINE}, -icount shift=0, -O2"}  # fmt: skip
+                "opt": args.opt,
+                "target": f"{pil.CPU}, QEMU {pil.MACHINE}, -icount shift=0, {args.opt}",
+                }  # fmt: skip
         args.json.write_text(json.dumps({"meta": meta, "runs": runs}, indent=1) + "\n")
     return 0
 

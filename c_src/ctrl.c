@@ -358,12 +358,22 @@ static msv_real sum6(const msv_real x[6])
     return ((x[0] + x[1]) + (x[2] + x[3])) + (x[4] + x[5]);
 }
 
-/* every input finite: a finite sum of all 30 has only finite terms (msv_all_finite); the
- * arrays one by one only when the sum is not finite */
-static int input_finite(const msv_ctrl_input *in)
+/* the sums of |x| over the positions and over the angles of eta and eta_r (input_range) */
+static void pose_sums(const msv_ctrl_input *in, msv_real *sp, msv_real *sa)
 {
-    const msv_real s = (sum6(in->eta) + sum6(in->nu)) + (sum6(in->eta_r) + sum6(in->eta_dot_r)) +
-                       sum6(in->eta_ddot_r);
+    const msv_real *const e = in->eta, *const r = in->eta_r;
+    *sp = ((MSV_FABS(e[0]) + MSV_FABS(e[1])) + MSV_FABS(e[2])) +
+          ((MSV_FABS(r[0]) + MSV_FABS(r[1])) + MSV_FABS(r[2]));
+    *sa = ((MSV_FABS(e[3]) + MSV_FABS(e[4])) + MSV_FABS(e[5])) +
+          ((MSV_FABS(r[3]) + MSV_FABS(r[4])) + MSV_FABS(r[5]));
+}
+
+/* every input finite: a finite sum of all 30 (the poses' as magnitudes, which input_range
+ * reuses) has only finite terms (msv_all_finite); the arrays one by one only when the sum
+ * is not finite */
+static int input_finite(const msv_ctrl_input *in, msv_real sp, msv_real sa)
+{
+    const msv_real s = (sp + sa) + (sum6(in->nu) + sum6(in->eta_dot_r)) + sum6(in->eta_ddot_r);
     if (MSV_ISFINITE(s)) {
         return 1;
     }
@@ -373,17 +383,13 @@ static int input_finite(const msv_ctrl_input *in)
 }
 
 /* the input's poses within ctrl.h's plausible range (after input_finite) */
-static msv_status input_range(const msv_ctrl_input *in)
+static msv_status input_range(const msv_ctrl_input *in, msv_real sp, msv_real sa)
 {
     const msv_real p = MSV_R(MSV_CTRL_POSITION_MAX), a = MSV_R(MSV_CTRL_ANGLE_MAX);
     const msv_real *const e = in->eta, *const r = in->eta_r;
-    /* one comparison per kind when the sum of the magnitudes is within the limit (each term
-     * is then too), the terms one by one only when it is not */
-    const msv_real sp = ((MSV_FABS(e[0]) + MSV_FABS(e[1])) + MSV_FABS(e[2])) +
-                        ((MSV_FABS(r[0]) + MSV_FABS(r[1])) + MSV_FABS(r[2]));
-    const msv_real sa = ((MSV_FABS(e[3]) + MSV_FABS(e[4])) + MSV_FABS(e[5])) +
-                        ((MSV_FABS(r[3]) + MSV_FABS(r[4])) + MSV_FABS(r[5]));
     unsigned j;
+    /* one comparison per kind when the sum of the magnitudes (pose_sums) is within the
+     * limit (each term is then too), the terms one by one only when it is not */
     if (sp <= p && sa <= a) {
         return MSV_OK;
     }
@@ -567,10 +573,12 @@ static MSV_STEP_NOINLINE msv_status step_law(const msv_ctrl *c, const msv_ctrl_i
     msv_real *const w_hat = out->w_hat, *const tau = out->tau_cmd;
     msv_real *const s = &k->s[0];
     msv_status st;
-    if (!input_finite(in)) {
+    msv_real sp, sa;
+    pose_sums(in, &sp, &sa);
+    if (!input_finite(in, sp, sa)) {
         return MSV_E_NONFINITE;
     }
-    st = input_range(in);
+    st = input_range(in, sp, sa);
     if (st != MSV_OK) {
         return st;
     }

@@ -40,6 +40,13 @@ function(msvctl_add_library name)
     target_compile_features(${name} PUBLIC c_std_99)
     target_compile_options(${name} PUBLIC
         $<$<OR:$<C_COMPILER_ID:GNU>,$<C_COMPILER_ID:Clang>,$<C_COMPILER_ID:AppleClang>>:-ffp-contract=off>)
+    # sqrt without errno: the library never reads errno, and the square roots it takes are of
+    # non-negative values it has checked (pivots, norms); without the flag every sqrtf is an
+    # inline vsqrt plus a libm call for the errno of a negative argument, whose frame the
+    # static stack analysis counts on the step's deepest path (docs/firmware.md). IEEE sqrt
+    # is correctly rounded either way: the same numbers.
+    target_compile_options(${name} PRIVATE
+        $<$<OR:$<C_COMPILER_ID:GNU>,$<C_COMPILER_ID:Clang>,$<C_COMPILER_ID:AppleClang>>:-fno-math-errno>)
     if(ARG_FLOAT)
         target_compile_definitions(${name} PUBLIC MSV_USE_FLOAT)
     endif()

@@ -166,25 +166,92 @@ def test_cortex_m7_double_builds_and_links(footprint: dict[str, Any]) -> None:
 
 def test_footprint_stack_static_bounds_the_measured(footprint: dict[str, Any]) -> None:
     """Worst stack from -fstack-usage along the call graph (every frame static: no VLA, no
-    alloca) bounds what painting measured on the target, up to the libm frames the graph
-    does not see (LIBM_FRAMES); the far-off steps run the one-level allocation (no
+    alloca), with the frames of the libm/libc functions it calls read from the linked image
+    (objdump -d: every one counted, none left at 0), bounds what painting measured on the
+    target, at -O2, -Os and -O3; the far-off steps run the one-level allocation (no
     priorities), so the worst path without the priority solver bounds them too, and it is
     a path of the whole graph (no larger than its worst)."""
-    libm_frames = 256
-    st = footprint["builds"]["m4f_float_O2"]["stack_static"]
-    assert st["non_static_frames"] == []
-    assert set(st["external_callees"]) <= {"sinf", "cosf", "expf", "atan2f", "sqrtf", "memcpy",
-                                           "memset"}  # fmt: skip
-    one = st["msv_ctrl_step_one_level"]
-    assert one["bytes"] <= st["msv_ctrl_step"]["bytes"]
-    assert not any(f.startswith("general_") for f in one["path"]), one["path"]
+    outside = {"sinf", "cosf", "expf", "atan2f", "sqrtf", "memcpy", "memset"}
+    for tag, m in (("m4f_float_O2", footprint["measured"]),
+                   ("m4f_float_Os", footprint["measured_Os"]),
+                   ("m4f_float_O3", footprint["measured_O3"])):  # fmt: skip
+        st = footprint["builds"][tag]["stack_static"]
+        assert st["non_static_frames"] == [], tag
+        assert set(st["external_callees"]) <= outside, (tag, st["external_callees"])
+        assert set(st["external_callees"]) <= set(st["libm_paths"]), tag  # each counted
+        # sinf/cosf of a large argument: newlib's reduction, the deepest of libm
+        for fn in ("sinf", "cosf"):
+            path = st["libm_paths"][fn]["path"]
+            assert any(f.startswith("__kernel_rem_pio2f (") for f in path), (tag, path)
+        assert st["libm_deepest"]["bytes"] >= st["libm_frames"]["__kernel_rem_pio2f"] > 0
+        one = st["msv_ctrl_step_one_level"]
+        assert one["bytes"] <= st["msv_ctrl_step"]["bytes"], tag
+        assert not any(f.startswith("general_") for f in one["path"]), (tag, one["path"])
+        for kind in ("dob-mpc", "i-mpc", "dob-smc"):
+            assert 0 < m[kind]["init_stack"] <= st["msv_ctrl_init"]["bytes"], (tag, kind)
+            assert 0 < m[kind]["step_stack_max"] <= one["bytes"], (tag, kind)
+            assert m[kind]["saturated_steps"] > 0, (tag, kind)  # the far-off steps saturate
     m = footprint["measured"]
-    for kind in ("dob-mpc", "i-mpc", "dob-smc"):
-        assert 0 < m[kind]["init_stack"] <= st["msv_ctrl_init"]["bytes"] + libm_frames, kind
-        assert 0 < m[kind]["step_stack_max"] <= st["msv_ctrl_step"]["bytes"] + libm_frames, kind
-        assert m[kind]["step_stack_max"] <= one["bytes"] + libm_frames, kind
-        assert m[kind]["saturated_steps"] > 0, kind  # the far-off steps saturate
     assert 0 < m["paper_dob_mpc"]["step_stack_max"] <= m["dob-mpc"]["step_stack_max"]
+
+
+def _listing(funcs: dict[str, list[str]]) -> str:
+    """An objdump -d listing (Thumb) of ``funcs``: name -> 'mnemonic\toperands' lines,
+    laid out from 0x1000, 4 bytes each; '<name+0xN>' in an operand is resolved."""
+    addr, starts, body = 0x1000, {}, []
+    for name, insns in funcs.items():
+        starts[name] = addr
+        addr += 4 * len(insns) + 0x10
+
+    def sym(mt: re.Match[str]) -> str:
+        name, off = mt.group(1), mt.group(2) or ""
+        return f"{starts[name] + int(off or '0', 16):x} <{name}{'+' * bool(off)}{off}>"
+
+    for name, insns in funcs.items():
+        body.append(f"\n{starts[name]:08x} <{name}>:")
+        for k, ins in enumerate(insns):
+            ins = re.sub(r"<(\w+)(?:\+(0x[0-9a-f]+))?>", sym, ins)
+            body.append(f"    {starts[name] + 4 * k:x}:\tf000 f000 \t{ins}")
+    return "\n".join(body) + "\n"
+
+
+def test_disassembly_stack_frames_calls_and_failures() -> None:
+    """tools/footprint.py's reading of libm/libc frames from a disassembly: push, vpush,
+    stmdb sp!, sub sp (every form) add up along each path (the deepest point, not only the
+    prologue; an epilogue in the middle and a conditional pop in an IT block followed); a
+    tail call counts from within the frame; the worst path sums the frames; recursion, an
+    indirect call and an sp change it cannot follow fail naming the function."""
+    import footprint as fp  # tools/footprint.py
+
+    funcs = {
+        "outer": ["push\t{r4, lr}", "sub\tsp, #16", "bl\t<mid>", "add\tsp, #16",
+                  "cmp\tr0, #0", "it\teq", "popeq\t{r4, pc}", "cmp\tr0, #1",
+                  "beq.n\t<outer+0x2c>", "pop\t{r4, pc}", ".word\t0x12345678",
+                  "ldmia.w\tsp!, {r4, lr}", "b.w\t<leaf>", ".word\t0x12345678"],
+        "mid": ["stmdb\tsp!, {r4, r5, r6, r7, r8, r9, sl, fp, lr}", "vpush\t{d8-d9}",
+                "sub.w\tsp, sp, #364", "bl\t<leaf>", "addw\tsp, sp, #364",
+                "vpop\t{d8-d9}", "ldmia.w\tsp!, {r4, r5, r6, r7, r8, r9, sl, fp, pc}"],
+        "leaf": ["cbz\tr0, <leaf+0x1c>", "str.w\tlr, [sp, #-4]!", "vpush\t{s16-s17}",
+                 "subw\tsp, sp, #4", "add\tsp, #4", "vpop\t{s16-s17}",
+                 "ldr.w\tpc, [sp], #4", "bx\tlr"],
+    }  # fmt: skip
+    out = fp.disassembly_stack(_listing(funcs), ["outer", "leaf"])
+    assert out["frames"] == {"leaf": 16, "mid": 416, "outer": 24}, out["frames"]
+    path = ["outer (24 B)", "mid (416 B)", "leaf (16 B)"]
+    assert out["paths"]["outer"] == {"bytes": 24 + 416 + 16, "path": path}, out["paths"]
+    assert out["paths"]["leaf"]["bytes"] == 16
+    bad = {
+        "recursion": {"a": ["push\t{lr}", "bl\t<b>", "pop\t{pc}"],
+                      "b": ["b.w\t<a>"]},
+        "a: indirect call": {"a": ["push\t{lr}", "blx\tr3", "pop\t{pc}"]},
+        "a: 'mov sp, r7' moves sp": {"a": ["push\t{r7, lr}", "mov\tr7, sp",
+                                           "mov\tsp, r7", "pop\t{r7, pc}"]},
+        "a: 'sub sp, sp, r3' moves sp": {"a": ["sub\tsp, sp, r3", "bx\tlr"]},
+        "a: jump table": {"a": ["tbb\t[pc, r3]", "bx\tlr"]},
+    }  # fmt: skip
+    for msg, f in bad.items():
+        with pytest.raises(RuntimeError, match=re.escape(msg)):
+            fp.disassembly_stack(_listing(f), ["a"])
 
 
 def test_footprint_within_budgets(footprint: dict[str, Any]) -> None:

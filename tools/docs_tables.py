@@ -125,7 +125,9 @@ def budgets(root: Path) -> str:
     --json bench/results/footprint.json`` (flash, stack, sizeof), ``python bench/pil_cost.py
     --json bench/results/pil_cost_after.json`` (the free step on the paper scenario) and
     ``python bench/pil_adversarial.py --json bench/results/pil_adversarial.json`` and its
-    two longer searches (the worst saturated step on adversarial inputs, per step budget)."""
+    two longer searches (the worst saturated step on adversarial inputs, per step budget),
+    and its runs per optimisation level (``--opt=-Os``, ``--opt=-O3``:
+    ``bench/results/pil_adversarial_<level>.json``)."""
     import tomllib
 
     limits = tomllib.loads((root / "firmware" / "budgets.toml").read_text(encoding="utf-8"))
@@ -147,6 +149,13 @@ def budgets(root: Path) -> str:
                        and r["alloc_step_iter"] == run["alloc_step_iter"]])  # fmt: skip
         figures[name] = (worst, f"adversarial inputs, alloc_step_iter {run['alloc_step_iter']}, "
                          "worst of three searches (PIL)")  # fmt: skip
+    # the worst case per optimisation level (bench/pil_adversarial.py --opt=<level>)
+    for level in ("Os", "O3"):
+        run = next(r for r in _load_json(root, f"pil_adversarial_{level}.json")["runs"]
+                   if r["kind"] == "dob-mpc")  # fmt: skip
+        figures[f"instructions.step_saturated_default_{level}"] = (
+            run["worst"], f"adversarial inputs, default configuration, -{level} ({run['calls']:,} "
+            "steps, PIL)")
     painted, where = figures["stack.step_painted"]
     adversarial = max(r["stack_max"] for r in runs)
     if adversarial > painted:

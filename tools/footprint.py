@@ -4,16 +4,18 @@
 Cross-builds the library with cmake/arm-none-eabi.cmake and reports:
 
 - flash (.text + .rodata) and RAM (.data + .bss) of the library for Cortex-M4F, float,
-  at -O2 and -Os: the whole archive, and what a firmware that calls init and step pays
-  after --gc-sections (firmware/link_check.c linked with a map file; libm and libc
-  listed apart);
+  at -O2, -Os and -O3 (flash budgets at -O2 and -Os): the whole archive, and what a
+  firmware that calls init and step pays after --gc-sections (firmware/link_check.c
+  linked with a map file; libm and libc listed apart);
 - sizeof(msv_ctrl) and of its members for float (M4F) and double (Cortex-M7,
   -mfpu=fpv5-d16), from a probe object (nm -S);
 - the worst stack of msv_ctrl_step, msv_ctrl_init (and the allocator) from
   -fstack-usage with the call graph of -fcallgraph-info=su: the largest sum of frames
   along a call path from the function (no recursion and no indirect calls in the
-  library; frames of libm/libc functions are not in the graph and count 0: the
-  measurement below includes them);
+  library); the libm/libc functions it calls are not in that graph: their frames and
+  calls come from the linked image (link_check.c with each of them kept, objdump -d: the
+  deepest sp of each function's body, its calls and tail calls), and each one's worst
+  path is added where the library calls it (the deepest libm path is reported);
 - the same measured on the target by stack painting (PIL firmware in QEMU, python/
   msvctl/target/pil.py): init, and steps with thrusters free and saturated;
 - the undefined symbols of the archive: no heap (malloc & co.), no stdio, and, in the
@@ -249,6 +251,241 @@ def sizeof_probe(cpu: str, use_float: bool, work: Path) -> dict[str, Any]:
 # ---- static stack ----------------------------------------------------------------------------
 
 
+def stack_link(
+    lib: Path, cpu: str, use_float: bool, opt: str, work: Path, symbols: list[str]
+) -> Path:
+    """firmware/link_check.c linked as linked_sizes does, every symbol of ``symbols`` kept
+    (``-u``: the libm/libc functions the library calls but init + step do not reach, e.g.
+    memcpy of msv_ctrl_set_faults): the image whose libm/libc code libm_stack reads."""
+    elf = work / "link_stack.elf"
+    _run([_tool("arm-none-eabi-gcc"), *cpu.split(), "-std=c99", opt, "-ffunction-sections",
+          "-fdata-sections", *(["-DMSV_USE_FLOAT"] if use_float else []), "-I",
+          ROOT / "include", ROOT / "firmware" / "link_check.c", lib, "-lm",
+          "--specs=nosys.specs", "-Wl,--gc-sections", *(f"-Wl,-u,{s}" for s in symbols),
+          "-o", elf])  # fmt: skip
+    return elf
+
+
+_CONDS = "eq|ne|cs|hs|cc|lo|mi|pl|vs|vc|hi|ls|ge|lt|gt|le|al"
+_INSN_RE = re.compile(r"^\s*([0-9a-f]+):\t[0-9a-f]{4}(?: [0-9a-f]{4})?\s*\t(\S+)(?:\t(.*))?$")
+_DATA_RE = re.compile(r"^\s*[0-9a-f]+:\t[0-9a-f]+\s*\t\.(word|short|byte)\b")
+_REGS_RE = re.compile(r"\{([^}]*)\}")
+#: mnemonics whose first operand is not a destination (sp there is read, not written)
+_READS_FIRST = re.compile(r"^(str|stm|vstr|vstm|cmp|cmn|tst|teq|push|vpush|pld|pli)")
+
+
+def _reg_bytes(ops: str) -> tuple[int, bool]:
+    """Bytes of a register list ({r4-r7, lr}, {d8-d9}, {s16}: 4 per r/s, 8 per d) and
+    whether it holds pc."""
+    m = _REGS_RE.search(ops)
+    if m is None:
+        raise ValueError(ops)
+    total, pc = 0, False
+    for item in (x.strip() for x in m.group(1).split(",")):
+        r = re.fullmatch(r"([rsd])(\d+)-[rsd](\d+)", item)
+        n, kind = (int(r.group(3)) - int(r.group(2)) + 1, r.group(1)) if r else (1, item[0])
+        total += n * (8 if kind == "d" else 4)
+        pc = pc or item == "pc"
+    return total, pc
+
+
+def _parse_disassembly(text: str) -> dict[str, list[tuple[int, str, str]]]:
+    """objdump -d: the instructions (address, mnemonic, operands; data words as '.word')
+    of every function symbol, in address order."""
+    funcs: dict[str, list[tuple[int, str, str]]] = {}
+    cur: list[tuple[int, str, str]] | None = None
+    for line in text.splitlines():
+        head = re.match(r"^([0-9a-f]+) <([^>]+)>:$", line)
+        if head:
+            name = head.group(2)
+            if name in funcs:  # two local symbols of one name: the second by its address
+                name = f"{name}@{head.group(1)}"
+            cur = funcs[name] = []
+            continue
+        if cur is None or not re.match(r"^\s*[0-9a-f]+:\t", line):
+            continue
+        if _DATA_RE.match(line):
+            cur.append((int(line.split(":")[0], 16), ".word", ""))
+            continue
+        m = _INSN_RE.match(line)
+        if m is None:
+            raise RuntimeError(f"objdump line not understood (not Thumb?): {line!r}")
+        ops = (m.group(3) or "").split("@")[0].split(";")[0].strip()
+        cur.append((int(m.group(1), 16), m.group(2), ops))
+    return funcs
+
+
+def _sp_effect(fn: str, mn: str, ops: str) -> tuple[int, bool]:
+    """(bytes the instruction pushes on the stack: > 0 grows it, < 0 releases; whether it
+    returns) of a non-branch instruction; RuntimeError naming ``fn`` when it moves sp in a
+    way this does not know."""
+    base = mn.split(".")[0]
+    if base in ("push", "vpush"):
+        return _reg_bytes(ops)[0], False
+    if base in ("pop", "vpop"):
+        n, pc = _reg_bytes(ops)
+        return -n, pc
+    if ops.startswith("sp!"):
+        n, pc = _reg_bytes(ops)
+        if re.match(r"^v?stm(db|fd)$", base):
+            return n, False
+        if re.match(r"^v?ldm(ia|fd)?$", base):
+            return -n, pc
+    elif re.search(r"\[sp(, #-?\d+)?\]!|\[sp\], #-?\d+", ops):  # ldr/str with writeback
+        pre = re.search(r"\[sp, #(-?\d+)\]!", ops)
+        post = re.search(r"\[sp\], #(-?\d+)", ops)
+        imm = int((pre or post).group(1)) if (pre or post) else 0
+        if base.startswith(("ldr", "str", "vldr", "vstr")):
+            return -imm, base.startswith("ldr") and ops.startswith("pc,")
+    elif re.match(r"^sp,", ops) and not _READS_FIRST.match(base):
+        m = re.fullmatch(r"sp, (?:sp, )?#(\d+)", ops)
+        if m and base in ("sub", "subw"):
+            return int(m.group(1)), False
+        if m and base in ("add", "addw"):
+            return -int(m.group(1)), False
+    elif ops.startswith("pc,") and not _READS_FIRST.match(base):
+        raise RuntimeError(f"{fn}: indirect jump '{mn} {ops}': no static stack bound")
+    else:
+        return 0, False
+    raise RuntimeError(f"{fn}: '{mn} {ops}' moves sp in a way tools/footprint.py does not "
+                       "follow: no static stack bound")  # fmt: skip
+
+
+def _function_stack(fn: str, insns: list[tuple[int, str, str]], owner: Any) -> tuple[int, set[str]]:
+    """The largest sp depth a function reaches (its frame, bytes: every path of its body
+    followed from the entry, branches within it included) and the functions it calls or
+    tail-calls. ``owner(address)`` names the function holding an address."""
+    index = {a: i for i, (a, _, _) in enumerate(insns)}
+    # the instructions of IT blocks (executed or skipped: both successors)
+    cond = [False] * len(insns)
+    i = 0
+    while i < len(insns):
+        m = re.fullmatch(r"it([te]{0,3})", insns[i][1])
+        if m:
+            for k in range(1, 2 + len(m.group(1))):
+                if i + k < len(insns):
+                    cond[i + k] = True
+        i += 1
+    calls: set[str] = set()
+    depth_at: dict[int, int] = {}
+    frame = 0
+    work = [(0, 0)]
+    while work:
+        i, d = work.pop()
+        if i >= len(insns):
+            raise RuntimeError(f"{fn}: runs past its end: no static stack bound")
+        if i in depth_at:
+            if depth_at[i] != d:
+                raise RuntimeError(f"{fn}: sp depth {depth_at[i]} and {d} B at "
+                                   f"{insns[i][0]:#x}: no static stack bound")  # fmt: skip
+            continue
+        depth_at[i] = d
+        addr, mn, ops = insns[i]
+        if mn == ".word" or mn.startswith("udf"):
+            continue  # data after a call that does not return
+        base = mn.split(".")[0]
+        if cond[i]:
+            base = re.sub(f"({_CONDS})$", "", base)
+        succ: list[tuple[int, int]] = []
+        target = re.match(r"^(?:r\d+, )?([0-9a-f]+) <", ops)
+        br = re.fullmatch(f"b({_CONDS})?|cbn?z", base)
+        if base in ("bl", "blx") or br:
+            if target is None:
+                raise RuntimeError(f"{fn}: indirect call or jump '{mn} {ops}': no static "
+                                   "stack bound")  # fmt: skip
+            t = int(target.group(1), 16)
+            # (a branch to its own entry with a frame on the stack: a call of itself)
+            inside = owner(t) == fn and (t != insns[0][0] or d == 0)
+            if base in ("bl", "blx") or not inside:
+                calls.add(owner(t))  # a call, or a tail call counted as one from the frame
+            elif t in index:
+                succ.append((index[t], d))
+            else:
+                raise RuntimeError(f"{fn}: branch into an instruction at {t:#x}")
+            unconditional = base == "b" and not cond[i]
+            if not unconditional:
+                succ.append((i + 1, d))
+        elif base == "bx" or (base == "mov" and ops.startswith("pc,")):
+            if ops not in ("lr", "pc, lr"):
+                raise RuntimeError(f"{fn}: indirect jump '{mn} {ops}': no static stack bound")
+            if cond[i]:
+                succ.append((i + 1, d))
+        elif base in ("tbb", "tbh"):
+            raise RuntimeError(f"{fn}: jump table '{mn} {ops}': no static stack bound")
+        else:
+            delta, returns = _sp_effect(fn, base, ops)
+            if d + delta < 0:
+                raise RuntimeError(f"{fn}: sp above its entry at {addr:#x}")
+            frame = max(frame, d + delta)
+            if not returns:
+                succ.append((i + 1, d + delta))
+            if cond[i]:
+                succ.append((i + 1, d))
+        work.extend(succ)
+    return frame, calls
+
+
+def libm_stack(elf: Path, entries: list[str]) -> dict[str, Any]:
+    """Stack of the libm/libc functions ``entries`` (the library's calls out of its call
+    graph) in a linked image (objdump -d): see disassembly_stack."""
+    return disassembly_stack(_run([_tool("arm-none-eabi-objdump"), "-d", elf]), entries,
+                             elf.name)  # fmt: skip
+
+
+def disassembly_stack(text: str, entries: list[str], image: str = "the image") -> dict[str, Any]:
+    """Each function reachable from ``entries`` in an objdump -d listing (Thumb): its frame,
+    the largest sp depth of its body (push, vpush, stmdb sp!, sub sp, ... along every path
+    from its entry), and its calls and tail calls (a tail call counted as a call from
+    within the frame); the worst path from each entry, the sum of frames along it.
+
+    Returns {"frames": {function: bytes}, "paths": {entry: {"bytes", "path"}}}.
+    RuntimeError (naming the function) on recursion, an indirect call or jump, or an sp
+    change it does not follow."""
+    funcs = _parse_disassembly(text)
+    starts = sorted((ins[0][0], name) for name, ins in funcs.items() if ins)
+    addrs = [a for a, _ in starts]
+
+    def owner(addr: int) -> str:
+        import bisect
+
+        k = bisect.bisect_right(addrs, addr) - 1
+        if k < 0:
+            raise RuntimeError(f"no function at {addr:#x} in {image}")
+        return starts[k][1]
+
+    frames: dict[str, int] = {}
+    calls: dict[str, set[str]] = {}
+    todo = list(entries)
+    while todo:
+        fn = todo.pop()
+        if fn in frames:
+            continue
+        if not funcs.get(fn):
+            raise RuntimeError(f"{fn} is not in {image}")
+        frames[fn], calls[fn] = _function_stack(fn, funcs[fn], owner)
+        todo.extend(calls[fn])
+    memo: dict[str, tuple[int, list[str]]] = {}
+
+    def worst(fn: str, stack: tuple[str, ...]) -> tuple[int, list[str]]:
+        if fn in stack:
+            raise RuntimeError(f"recursion through {fn} ({' -> '.join(stack)}): no static "
+                               "bound")  # fmt: skip
+        if fn not in memo:
+            best, path = 0, []
+            for c in sorted(calls[fn]):
+                d, p = worst(c, (*stack, fn))
+                if d > best:
+                    best, path = d, p
+            memo[fn] = (frames[fn] + best, [f"{fn} ({frames[fn]} B)", *path])
+        return memo[fn]
+
+    paths = {}
+    for fn in entries:
+        total, path = worst(fn, ())
+        paths[fn] = {"bytes": total, "path": path}
+    return {"frames": dict(sorted(frames.items())), "paths": paths}
+
+
 Key = tuple[str, str]
 
 
@@ -270,9 +507,12 @@ def _parse_callgraph(build: Path) -> tuple[dict[Key, int], dict[Key, set[str]], 
     return frames, edges, qualifiers
 
 
-def static_stack(build: Path) -> dict[str, Any]:
-    """Worst stack (bytes) and the deepest call path of each entry point."""
+def static_stack(build: Path, libm: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Worst stack (bytes) and the deepest call path of each entry point. ``libm`` (from
+    libm_stack): the worst path of each function outside the graph (libm, libc), added
+    where the library calls it; without it those count 0."""
     frames, edges, qualifiers = _parse_callgraph(build)
+    outside = libm["paths"] if libm is not None else {}
     by_name: dict[str, list[tuple[str, str]]] = {}
     for key in frames:
         by_name.setdefault(key[1], []).append(key)
@@ -300,8 +540,16 @@ def static_stack(build: Path) -> dict[str, Any]:
                 ck = resolve(key[0], callee)
                 if ck is None:
                     external.add(callee)
-                    continue
-                d, p = worst(ck, (*stack, key))
+                    if libm is None:
+                        continue
+                    if callee not in outside:
+                        raise RuntimeError(
+                            f"{key[1]} calls {callee}: neither in the call "
+                            "graph nor in the linked image's libm/libc"
+                        )
+                    d, p = outside[callee]["bytes"], outside[callee]["path"]
+                else:
+                    d, p = worst(ck, (*stack, key))
                 if d > best:
                     best, path = d, p
             label = f"{key[1].rsplit(':', 1)[-1]} ({frames[key]} B)"
@@ -325,6 +573,12 @@ def static_stack(build: Path) -> dict[str, Any]:
         total, path = worst_of(PRIORITY_SOLVER)(key, ())
         out["msv_ctrl_step_one_level"] = {"bytes": total, "path": path}
     out["external_callees"] = sorted(external)
+    if libm is not None and external:
+        out["libm_frames"] = libm["frames"]
+        out["libm_paths"] = libm["paths"]
+        # the deepest path of what the library calls outside its graph
+        deepest = max(sorted(external), key=lambda f: outside[f]["bytes"])
+        out["libm_deepest"] = {"entry": deepest, **outside[deepest]}
     out["non_static_frames"] = sorted(k for k, v in qualifiers.items() if v != "static")
     return out
 
@@ -332,10 +586,10 @@ def static_stack(build: Path) -> dict[str, Any]:
 # ---- measured on the target ----------------------------------------------------------------
 
 
-def measured_on_target() -> dict[str, Any]:
-    """Stack and instructions of init and step by painting, on the PIL firmware (QEMU):
-    the paper scenario (thrusters free) and steps far from the reference on the
-    realistic_dive configuration (limits on: saturated allocations)."""
+def measured_on_target(opt: str = "-O2") -> dict[str, Any]:
+    """Stack and instructions of init and step by painting, on the PIL firmware (QEMU)
+    built with ``opt``: steps far from the reference on the realistic_dive configuration
+    (limits on: saturated allocations) and, at -O2, the paper scenario (thrusters free)."""
     import numpy as np
 
     msvctl = _msvctl()
@@ -344,7 +598,7 @@ def measured_on_target() -> dict[str, Any]:
 
     out: dict[str, Any] = {}
     tools = pil.find_tools()
-    elf = pil.build_firmware(8, "float", tools=tools)
+    elf = pil.build_firmware(8, "float", opt=opt, tools=tools)
     for kind in msvctl.KINDS:
         sc = msvctl.load_scenario("realistic_dive")
         with pil.PilTarget(elf, 8, qemu=tools.qemu) as target:
@@ -360,6 +614,8 @@ def measured_on_target() -> dict[str, Any]:
                 "alloc_stack_max": int(st[:, 4].max()),
                 "sizeof_ctrl": int(c.sizeof_ctrl),
             }  # fmt: skip
+    if opt != "-O2":
+        return out
     res = pil.simulate_pil("paper", "dob-mpc")
     s = pil.target_summary(res)
     out["paper_dob_mpc"] = {"step_stack_max": s["stack_step"], "median": s["median"],
@@ -373,6 +629,7 @@ BUDGETS = ROOT / "firmware" / "budgets.toml"
 #: the budgets this report measures (the instruction budgets: tests/test_pil.py)
 FOOTPRINT_BUDGETS = frozenset({
     "flash.init_step_O2", "flash.init_step_Os", "stack.step_static",
+    "stack.step_static_Os", "stack.step_static_O3",
     "stack.step_static_priorities", "stack.init_static", "ram.sizeof_ctrl_float",
     "stack.step_painted", "stack.init_painted",
 })  # fmt: skip
@@ -389,6 +646,12 @@ def budget_figures(rep: dict[str, Any]) -> dict[str, tuple[float, str]]:
                                "link_check.c, M4F float -Os, --gc-sections"),
         "stack.step_static": (st["msv_ctrl_step_one_level"]["bytes"],
                               "msv_ctrl_step without priorities, -fstack-usage, M4F -O2"),
+        "stack.step_static_Os": (
+            os_["stack_static"]["msv_ctrl_step_one_level"]["bytes"],
+            "msv_ctrl_step without priorities, -fstack-usage, M4F -Os"),
+        "stack.step_static_O3": (
+            rep["builds"]["m4f_float_O3"]["stack_static"]["msv_ctrl_step_one_level"]["bytes"],
+            "msv_ctrl_step without priorities, -fstack-usage, M4F -O3"),
         "stack.step_static_priorities": (st["msv_ctrl_step"]["bytes"],
                                          "msv_ctrl_step, -fstack-usage, M4F -O2"),
         "stack.init_static": (st["msv_ctrl_init"]["bytes"],
@@ -441,6 +704,7 @@ def collect(build_root: Path, pil_run: bool = True) -> dict[str, Any]:
     rep: dict[str, Any] = {"builds": {}}
     for tag, cpu, use_float, opt in (("m4f_float_O2", M4F, True, "-O2"),
                                      ("m4f_float_Os", M4F, True, "-Os"),
+                                     ("m4f_float_O3", M4F, True, "-O3"),
                                      ("m7_double_O2", M7D, False, "-O2")):  # fmt: skip
         build = build_root / tag
         lib = build_library(build, cpu, use_float, opt)
@@ -462,13 +726,17 @@ def collect(build_root: Path, pil_run: bool = True) -> dict[str, Any]:
             "stdio": sorted(s for s in undefined if STDIO_RE.match(s)),
             "soft_double": sorted(s for s in undefined if SOFT_DOUBLE_RE.match(s)),
             "fused_ops": fused_ops(lib),
-            "stack_static": static_stack(build),
+            "stack_static": static_stack(build, libm_stack(
+                stack_link(lib, cpu, use_float, opt, work, undefined), undefined)),
         }  # fmt: skip
     probe = build_root / "probe"
     probe.mkdir(exist_ok=True)
     rep["sizeof_float_m4f"] = sizeof_probe(M4F, True, probe)
     rep["sizeof_double_m7"] = sizeof_probe(M7D, False, probe)
     rep["measured"] = measured_on_target() if pil_run else None
+    # the far-off steps at -Os and -O3 too: the static figures bound them at every level
+    rep["measured_Os"] = measured_on_target("-Os") if pil_run else None
+    rep["measured_O3"] = measured_on_target("-O3") if pil_run else None
     return rep
 
 
@@ -510,8 +778,22 @@ def markdown(rep: dict[str, Any]) -> str:
         ("msv_ctrl_init", "msv_ctrl_init"),
     ):
         lines.append(f"deepest static path of {what} (M4F -O2): " + " -> ".join(st[fn]["path"]))
-    lines.append("not in the call graph (libm, libc; 0 B counted): "
+    lines.append("not in the call graph (libm, libc; their frames from the linked image, "
+                 "objdump -d, counted on the paths above): "
                  + ", ".join(st["external_callees"]))  # fmt: skip
+    if "libm_frames" in st:
+        lines.append(
+            "libm/libc frames (M4F -O2, B): "
+            + ", ".join(f"{k} {v}" for k, v in st["libm_frames"].items())
+        )
+    for tag, d in b.items():
+        lm = d["stack_static"].get("libm_deepest")
+        if lm:
+            lines.append(
+                f"deepest libm/libc path ({tag}): "
+                + " -> ".join(lm["path"])
+                + f" = {lm['bytes']} B"
+            )
     for tag, d in b.items():
         lines.append(
             f"{tag}: undefined symbols {', '.join(d['undefined'])}; heap {d['heap'] or 'none'}, "
@@ -536,6 +818,13 @@ def markdown(rep: dict[str, Any]) -> str:
         p = m["paper_dob_mpc"]
         lines.append(f"| dob-mpc, paper (free) | {p['init_stack']:.0f} | "
                      f"{p['step_stack_max']:.0f} | - | 0 |")  # fmt: skip
+        for level in ("Os", "O3"):
+            for kind, d in (rep.get(f"measured_{level}") or {}).items():
+                lines.append(
+                    f"| {kind}, -{level} firmware, far from the reference | {d['init_stack']} | "
+                    f"{d['step_stack_max']} | {d['alloc_stack_max']} | "
+                    f"{d['saturated_steps']} / {d['steps']} |"
+                )
     return "\n".join(lines) + "\n"
 
 

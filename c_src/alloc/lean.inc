@@ -871,7 +871,8 @@ static MSV_NOINLINE int lean_norm(const lean_prob *prob, msv_real *T, unsigned *
         hi0 = *hi_set;
         /* a step that loses the wrench is taken back with its working set (the thruster it
          * fixed at a bound is back inside its box), its wrench refined once and taken again
-         * (lean_step_refine); lost again, the level ends at the last good point */
+         * (lean_step_refine, unbudgeted solves); lost again, the level ends at the last good
+         * point */
         for (m = 0u;; ++m) {
             block = lean_move(prob, T, dlt, U, MSV_R(1), xs, lo_set, hi_set, &alpha);
             if (!lean_lost(prob, T, T_old, &ns->e0, &ns->w0)) {
@@ -879,7 +880,9 @@ static MSV_NOINLINE int lean_norm(const lean_prob *prob, msv_real *T, unsigned *
             }
             *lo_set = lo0;
             *hi_set = hi0;
-            if (m != 0u) {
+            if (m != 0u || (work->mode & LEAN_BUDGET)) {
+                /* (a budgeted solve ends there, as it does not refine its end either: its
+                 * worst step stays the bound of docs/firmware.md) */
                 ns->it = it + 1u;
                 return LEAN_DONE;
             }
