@@ -134,7 +134,7 @@ static msv_status check_config(const msv_nav_config *c)
     if (!msv_all_finite(all, (unsigned)(sizeof(all) / sizeof(all[0])))) {
         return MSV_E_NONFINITE;
     }
-    if (!(c->dt > MSV_R(0))) {
+    if (!(c->dt >= MSV_R(MSV_NAV_DT_MIN)) || !(c->dt <= MSV_R(MSV_NAV_DT_MAX))) {
         return MSV_E_DT;
     }
     for (i = 0; i < 3; ++i) {

@@ -106,16 +106,20 @@ def _header_floats(*names: str) -> dict[str, float]:
         text = (ROOT / "include" / "msvctl" / header).read_text(encoding="utf-8")
         for m in re.finditer(r"^#define (MSV_(?:CTRL|VEHICLE)_\w+) ([0-9.eE+-]+)$", text, re.M):
             macros[m.group(1)] = float(m.group(2))
+        # the allocator's and the navigator's ranges (their other macros are not ranges)
+        for m in re.finditer(r"^#define (MSV_(?:ALLOC|NAV)_\w+_(?:MIN|MAX)) ([0-9.eE+-]+)$",
+                             text, re.M):  # fmt: skip
+            macros[m.group(1)] = float(m.group(2))
     return macros
 
 
 def test_the_ranges_table_quotes_the_headers() -> None:
     """docs/c_api.md's table gives every range macro of ctrl.h and model.h with the value the
     header defines (and the build exports to Python)."""
-    macros = _header_floats("ctrl.h", "model.h")
+    macros = _header_floats("ctrl.h", "model.h", "alloc.h", "nav.h")
     ranges = {k: v for k, v in macros.items() if not k.endswith("_DEFAULT") and "GIMBAL" not in k}
-    # 13 of ctrl.h checked at init, 3 by a step; 6 of model.h
-    assert len(ranges) == 22, sorted(ranges)
+    # 13 of ctrl.h checked at init, 3 by a step; 6 of model.h; 3 of alloc.h, 2 of nav.h
+    assert len(ranges) == 27, sorted(ranges)
     doc = (ROOT / "docs" / "c_api.md").read_text(encoding="utf-8")
     section = doc.split("## Ranges checked at init", 1)[1].split("\n## ", 1)[0]
     section += doc.split("## Inputs refused by a step", 1)[1].split("\n## ", 1)[0]

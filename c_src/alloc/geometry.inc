@@ -578,7 +578,9 @@ static msv_status alloc_init_cfg(msv_alloc *a, const msv_vehicle *veh,
     for (i = 0; i < NM; ++i) {
         weight[i] = (i < n) ? cfg_weight(cfg, i) : MSV_R(1);
         if (i < n) {
-            if (!(weight[i] > MSV_R(0)) || cfg_rate(cfg, i) < MSV_R(0)) {
+            if (!(weight[i] >= MSV_R(MSV_ALLOC_WEIGHT_MIN)) ||
+                !(weight[i] <= MSV_R(MSV_ALLOC_WEIGHT_MAX)) || cfg_rate(cfg, i) < MSV_R(0) ||
+                cfg_rate(cfg, i) > MSV_R(MSV_ALLOC_RATE_MAX)) {
                 return MSV_E_PARAM;
             }
             use_rate |= cfg_rate(cfg, i) > MSV_R(0);

@@ -59,6 +59,17 @@ extern "C" {
 #define MSV_ALLOC_LEVEL_ITER 32
 #endif
 
+/** The ranges msv_alloc_init accepts beyond the signs (MSV_E_PARAM; docs/c_api.md, "Ranges
+ *  checked at init"). Thrust weights W within [MSV_ALLOC_WEIGHT_MIN, MSV_ALLOC_WEIGHT_MAX]:
+ *  only their ratios matter (a common factor cancels), and a spread of 1e6 (W^1/2 of 1e3)
+ *  already makes one thruster a thousand times dearer per newton; beyond it a weight is a
+ *  units mistake or a thruster that should be marked failed. A rate limit of at most
+ *  MSV_ALLOC_RATE_MAX N/s (0 = none): a thruster from zero to 1 kN in 0.1 ms; a larger one
+ *  limits nothing at any sample time init accepts (1e-4 s and up), and is a units mistake. */
+#define MSV_ALLOC_WEIGHT_MIN 1e-3
+#define MSV_ALLOC_WEIGHT_MAX 1e3
+#define MSV_ALLOC_RATE_MAX 1e7
+
 /** The limited axes (msv_alloc_out.axis_limited, msv_ctrl_output.axis_limited): axis j
  *  fell short when the achieved wrench misses the command by more than the rounding of
  *  the allocation on that axis,
@@ -92,7 +103,8 @@ msv_status msv_thruster_matrix(const msv_vehicle *veh, msv_real B[6][MSV_MAX_THR
 
 /** Allocation settings (user-filled; msv_alloc_config_default gives the defaults). */
 typedef struct msv_alloc_config {
-    msv_real weight[MSV_MAX_THRUSTERS];      /* thrust weights W (> 0); default 1 */
+    msv_real weight[MSV_MAX_THRUSTERS];      /* thrust weights W (MSV_ALLOC_WEIGHT_MIN ..
+                                              * MSV_ALLOC_WEIGHT_MAX); default 1 */
     msv_real wrench_weight[6];               /* S, per axis (> 0); default 1 (SI units) */
     const msv_real *wrench_matrix;           /* a full S: 36 values, row by row, symmetric
                                               * (exactly) and positive definite, the
@@ -104,7 +116,8 @@ typedef struct msv_alloc_config {
                                               * holds no copy) */
     unsigned priority[6];                    /* level per axis, 0 served first (0..5);
                                               * default all 0: one level, no priorities */
-    msv_real rate_limit[MSV_MAX_THRUSTERS];  /* N/s (>= 0); 0 = no rate limit */
+    msv_real rate_limit[MSV_MAX_THRUSTERS];  /* N/s (0 .. MSV_ALLOC_RATE_MAX); 0 = no rate
+                                              * limit */
     unsigned max_iter;                       /* iteration budget per level (1 ..
                                               * MSV_ALLOC_LEVEL_ITER; 0 = MSV_ALLOC_LEVEL_ITER):
                                               * a tighter bound on the run time */

@@ -41,6 +41,12 @@
 extern "C" {
 #endif
 
+/* dt, s: MSV_E_DT outside [MSV_NAV_DT_MIN, MSV_NAV_DT_MAX], the controller's range
+ * (ctrl.h, MSV_CTRL_DT_MIN and _MAX: the navigator runs at the control sample; beyond it its
+ * 1 / dt and the process noise's dt^3 lose float's digits, or dt is ms given for s) */
+#define MSV_NAV_DT_MIN 1e-4
+#define MSV_NAV_DT_MAX 1.0
+
 /* samples of history: fixes up to 31 dt old (1.55 s at 20 Hz) */
 #define MSV_NAV_HISTORY 32u
 
@@ -85,7 +91,7 @@ typedef enum msv_nav_mode {
 } msv_nav_mode;
 
 typedef struct msv_nav_config {
-    msv_real dt;              /* control sample, s (> 0) */
+    msv_real dt;              /* control sample, s (MSV_NAV_DT_MIN .. MSV_NAV_DT_MAX) */
     msv_real accel_psd;       /* white acceleration noise PSD, m^2/s^3 (> 0) */
     msv_real bias_walk_psd;   /* depth bias random walk PSD, m^2/s (>= 0) */
     msv_real fix_std[3];      /* acoustic fix std x y z at zero range, m (> 0) */

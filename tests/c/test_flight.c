@@ -355,8 +355,47 @@ static void test_abi(void)
     CHECK_STATUS(msv_ctrl_step(&c, &in, &out), MSV_E_CORRUPT);
 }
 
+/* the allocator's weight and rate ranges and the navigator's dt (alloc.h, nav.h), each
+ * limit just in and just out, through msv_ctrl_init and msv_nav_init */
+static void test_more_ranges(void)
+{
+    static msv_ctrl c;
+    static msv_nav nav;
+    msv_ctrl_config cfg;
+    msv_nav_config ncfg;
+    const double in_out[3][2][2] = {
+        {{MSV_ALLOC_WEIGHT_MIN, MSV_ALLOC_WEIGHT_MIN * 0.999},
+         {MSV_ALLOC_WEIGHT_MAX, MSV_ALLOC_WEIGHT_MAX * 1.001}},
+        {{0.0, -1.0}, {MSV_ALLOC_RATE_MAX, MSV_ALLOC_RATE_MAX * 1.001}},
+        {{MSV_NAV_DT_MIN, MSV_NAV_DT_MIN * 0.999}, {MSV_NAV_DT_MAX, MSV_NAV_DT_MAX * 1.001}},
+    };
+    unsigned k, side;
+    for (k = 0; k < 2u; ++k) {
+        for (side = 0; side < 2u; ++side) {
+            unsigned j;
+            for (j = 0; j < 2u; ++j) {
+                base(&cfg, MSV_SAFE_ZERO);
+                if (k == 0u) {
+                    cfg.alloc_weight[3] = R(in_out[k][side][j]);
+                } else {
+                    cfg.thrust_rate_limit[5] = R(in_out[k][side][j]);
+                }
+                CHECK_STATUS(msv_ctrl_init(&c, &cfg), j == 0u ? MSV_OK : MSV_E_PARAM);
+            }
+        }
+    }
+    for (side = 0; side < 2u; ++side) {
+        CHECK_STATUS(msv_nav_config_default(&ncfg), MSV_OK);
+        ncfg.dt = R(in_out[2][side][0]);
+        CHECK_STATUS(msv_nav_init(&nav, &ncfg), MSV_OK);
+        ncfg.dt = R(in_out[2][side][1]);
+        CHECK_STATUS(msv_nav_init(&nav, &ncfg), MSV_E_DT);
+    }
+}
+
 int main(void)
 {
+    test_more_ranges();
     test_safe_modes();
     test_health();
     test_inputs();
