@@ -63,6 +63,12 @@ _GUARD = ("the exit guard of a capped one-level solve that ends worse than its c
 UNREACHABLE_LINES: tuple[tuple[str, str, str, int], ...] = (
     ("c_src/alloc/box.inc", "static MSV_NOINLINE msv_real wrench_rounding(", _GUARD, 12),
     ("c_src/alloc/box.inc", "e > rounding_limit(e0, wrench_rounding(a, T))) {", _GUARD, 8),
+    ("c_src/alloc/lean.inc", "static MSV_NOINLINE void lean_step_refine(",
+     "a least-norm step that loses its wrench beyond the rounding allowance: float rounding "
+     "only (none in double over 20,000 generated cases, nor with their wrench weights cubed; "
+     "test_alloc_leastnorm's float sweep case 43346 takes it)", 16),
+    ("c_src/alloc/lean.inc", "lean_step_refine(prob, T, dlt, U, work);",
+     "the call of the float-only refinement above", 0),
     ("c_src/alloc/lean.inc", "if (v < -e && v < best) {",
      "a doubted multiplier beyond its own rounding bound: float rounding only (the coverage "
      "build is double; test_alloc_leastnorm's float cases 201 and 289 take it)", 2),

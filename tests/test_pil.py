@@ -53,7 +53,10 @@ TABLE_RTOL = 0.01
 PIL_BUDGETS = {"instructions.step_free", "instructions.step_saturated_default",
                "instructions.step_saturated_budget3", "instructions.navstep_median",
                "instructions.navstep_worst", "stack.navstep_painted",
-               "ram.sizeof_nav_float"}  # fmt: skip
+               "ram.sizeof_nav_float",
+               # the worst case per optimisation level: its results files, tests/test_worst_case.py
+               "instructions.step_saturated_default_Os",
+               "instructions.step_saturated_default_O3"}  # fmt: skip
 
 
 def _budgets() -> dict[str, pil.Budget]:
