@@ -486,7 +486,6 @@ static void law(const msv_ctrl *c, const msv_ctrl_input *in, const msv_real eta_
     }
 }
 
-
 /* y = J' x: one copy of the product for both of I-MPC's uses */
 static MSV_STEP_NOINLINE void impc_jt(const msv_att *a, const msv_real x[6], msv_real y[6])
 {
@@ -681,7 +680,8 @@ static MSV_STEP_NOINLINE msv_status lag_step(msv_ctrl *c, msv_ctrl_output *out, 
         const msv_real tw = out->thrust[i];
         if ((((unsigned)c->lag_on >> i) & 1u) && !((al->fault_mask >> i) & 1u)) {
             const msv_real a = c->lag_a[i];
-            /* the thrust now: after a failed or skipped sample, one sample of zero thrust on */
+            /* the thrust now: after a failed or skipped sample with MSV_SAFE_ZERO, one sample
+             * of zero thrust on (HOLD, RAMP: safe_output left the lag's answer in it) */
             const msv_real t0 = (c->reprime && c->safe_mode == (unsigned char)MSV_SAFE_ZERO)
                                     ? (MSV_R(1) - a) * c->thrust_prev[i]
                                     : c->thrust_prev[i];
@@ -727,8 +727,8 @@ static MSV_STEP_NOINLINE msv_status lag_step(msv_ctrl *c, msv_ctrl_output *out, 
 }
 
 /* the health flags of a computed step (ctrl.h), and the saturation count (the commit's) */
-static MSV_STEP_NOINLINE unsigned health(msv_ctrl *c, const msv_ctrl_input *in, const msv_ctrl_output *out,
-                       unsigned sat_mask)
+static MSV_STEP_NOINLINE unsigned health(msv_ctrl *c, const msv_ctrl_input *in,
+                                         const msv_ctrl_output *out, unsigned sat_mask)
 {
     unsigned f = 0u, j;
     if (sat_mask == 0u) {

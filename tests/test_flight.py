@@ -128,3 +128,22 @@ def test_float_pose_prefilter_far_from_the_origin() -> None:
         sc = scenario_replace(base, **{"reference.start": [x0, 0.0, 50.0]})
         rms.append(simulate(sc, "dob-mpc", precision="float").metrics()["position_error_rms"])
     assert abs(rms[1] - rms[0]) <= 0.05 * rms[0], rms
+
+
+def test_the_simulation_applies_the_ramp_and_both_loops_agree() -> None:
+    """sensor_dropouts (71 samples the controller refuses: a NaN measurement) with
+    ``safe_mode = "ramp"`` and 200 N/s rate limits: every refused sample's thrust is the
+    ramp (not zero), within 10 N of the sample before, and the C loop and the Python loop
+    give the same run bit for bit (both apply the step's safe output to the plant)."""
+    from legacy_scenarios import sensor_dropouts
+
+    sc = scenario_replace(sensor_dropouts(), **{"controller.safe_mode": "ramp",
+                                                "allocation.rate_limit": [200.0] * 8})  # fmt: skip
+    runs = {e: simulate(sc, "dob-mpc", engine=e) for e in ("python", "c")}  # type: ignore[arg-type]
+    for name in ("thrust", "status", "eta", "nu"):
+        assert np.array_equal(getattr(runs["python"], name), getattr(runs["c"], name)), name
+    status, thrust = np.asarray(runs["c"].status), np.asarray(runs["c"].thrust)
+    err = np.flatnonzero(status != 0)
+    assert err.size > 10 and err.min() > 0
+    assert np.all(np.abs(thrust[err]).max(axis=1) > 0.0)  # the ramp, not zero
+    assert np.abs(thrust[err] - thrust[err - 1]).max() <= 200.0 * sc.dt * (1.0 + 1e-9)
