@@ -24,7 +24,7 @@ msv_status msv_ctrl_config_default_abi(msv_ctrl_config *cfg, unsigned abi,
     if (abi != MSV_CTRL_ABI || abi_version != MSV_CTRL_ABI_VERSION) {
         return MSV_E_ABI; /* the caller's struct is not this one: nothing is written */
     }
-    memset(cfg, 0, sizeof(*cfg));
+    (void)memset(cfg, 0, sizeof(*cfg));
     cfg->abi = abi;
     cfg->abi_version = abi_version;
     /* the letter's settings ("Simulation tests"); Lambda = 70/s is the letter's L = 70 read as a
@@ -275,8 +275,8 @@ msv_status msv_ctrl_init(msv_ctrl *c, const msv_ctrl_config *cfg)
      * copy of the whole controller on the stack), padding included */
     a_begin = offsetof(msv_ctrl, alloc);
     a_end = a_begin + sizeof(c->alloc);
-    memset(c, 0, a_begin);
-    memset((char *)c + a_end, 0, sizeof(*c) - a_end);
+    (void)memset(c, 0, a_begin);
+    (void)memset((char *)c + a_end, 0, sizeof(*c) - a_end);
     /* cannot fail: bandwidth, dt and order were validated by check_config */
     (void)msv_ndob_init_order(&c->ndob, cfg->observer_bandwidth, cfg->dt, cfg->observer_order);
     /* cannot fail: Tp and rc were validated by check_config (and these gains with it) */
@@ -883,7 +883,7 @@ static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_outp
     c->alloc_warm = ar.warm;
     c->last_axis_limited = ar.axis_limited;
     if (c->lag_on == 0u) {
-        memcpy(c->thrust_prev, out->thrust, sizeof c->thrust_prev);
+        (void)memcpy(c->thrust_prev, out->thrust, sizeof c->thrust_prev);
     }
     c->steps += 1ul;
     out->sat_mask = ar.sat_mask;
@@ -917,12 +917,12 @@ msv_status msv_ctrl_step(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_output 
         /* the safe output was applied over this sample: difference again from the next
          * good one */
         c->reprime = 1u;
-        memset(out, 0, sizeof(*out)); /* nothing half-computed */
+        (void)memset(out, 0, sizeof(*out)); /* nothing half-computed */
         out->safe = safe_output(c, out->thrust);
         out->status = st;
         return st;
     }
-    memset(out, 0, sizeof(*out)); /* zero thrust, and nothing half-computed */
+    (void)memset(out, 0, sizeof(*out)); /* zero thrust, and nothing half-computed */
     out->safe = MSV_SAFE_OUT_ZERO;
     out->status = st;
     return st;

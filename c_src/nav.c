@@ -96,7 +96,7 @@ msv_status msv_nav_config_default(msv_nav_config *cfg)
     if (cfg == NULL) {
         return MSV_E_NULL;
     }
-    memset(cfg, 0, sizeof(*cfg));
+    (void)memset(cfg, 0, sizeof(*cfg));
     cfg->dt = MSV_R(0.05);
     cfg->accel_psd = MSV_R(1e-3);      /* velocity walk 0.03 m/s per sqrt(s) */
     cfg->bias_walk_psd = MSV_R(1e-6);  /* 1 mm/sqrt(s): 6 cm over an hour */
@@ -182,7 +182,7 @@ msv_status msv_nav_init(msv_nav *nav, const msv_nav_config *cfg)
     if (st != MSV_OK) {
         return st;
     }
-    memset(nav, 0, sizeof(*nav));
+    (void)memset(nav, 0, sizeof(*nav));
     nav->cfg = *cfg;
     dt = cfg->dt;
     nav->q_pp = cfg->accel_psd * dt * dt * dt / MSV_R(3);
@@ -219,7 +219,7 @@ msv_status msv_nav_reset(msv_nav *nav)
     c[6] = nav->gate2;
     c[7] = nav->bias_var;
     magic = nav->magic;
-    memset(nav, 0, sizeof(*nav));
+    (void)memset(nav, 0, sizeof(*nav));
     nav->cfg = cfg;
     nav->q_pp = c[0];
     nav->q_pv = c[1];
@@ -617,7 +617,7 @@ static void do_dvl(msv_nav *nav, const msv_nav_meas *m, step_ctx *c)
         c->health |= MSV_NAV_H_DVL_FROZEN;
         return;
     }
-    memcpy(nav->last_dvl, m->dvl, sizeof(nav->last_dvl));
+    (void)memcpy(nav->last_dvl, m->dvl, sizeof(nav->last_dvl));
     nav->seen |= HV_DVL;
     n = sample_back(nav, m->dvl_age);
     if (n < 0) {
@@ -633,7 +633,7 @@ static void do_dvl(msv_nav *nav, const msv_nav_meas *m, step_ctx *c)
         return;
     }
     if (n == 0) {
-        memcpy(R, nav->Rb, sizeof(R));
+        (void)memcpy(R, nav->Rb, sizeof(R));
     } else {
         rot(sl->sc, R);
     }
@@ -772,7 +772,7 @@ static void do_fix(msv_nav *nav, const msv_nav_meas *m, step_ctx *c)
             return;
         }
     }
-    memcpy(nav->last_fix, m->fix, sizeof(nav->last_fix));
+    (void)memcpy(nav->last_fix, m->fix, sizeof(nav->last_fix));
     nav->last_fix_mask = given;
     nav->seen |= HV_FIX;
     n = sample_back(nav, m->fix_age);
@@ -929,7 +929,7 @@ static msv_status check_state(const msv_nav *nav)
 static void safe_out(msv_nav_out *out)
 {
     if (out != NULL) {
-        memset(out, 0, sizeof(*out));
+        (void)memset(out, 0, sizeof(*out));
         out->health = MSV_NAV_H_NO_INIT;
         out->mode = (unsigned)MSV_NAV_MODE_INVALID;
     }

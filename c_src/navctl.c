@@ -70,7 +70,7 @@ msv_status msv_navctl_step(msv_ctrl *c, msv_nav *nav, const msv_nav_meas *meas,
         return msv_ctrl_step(c, in, out);
     }
     /* the safe output (safe_mode) over this sample, counted as applied: re-prime */
-    memset(out, 0, sizeof(*out));
+    (void)memset(out, 0, sizeof(*out));
     (void)msv_ctrl_safe_output(c, out->thrust, &out->safe);
     out->status = st;
     return st;

@@ -11,7 +11,7 @@ msv_status msv_plant_init(msv_plant *p, const msv_vehicle *truth, const msv_vehi
     if (p == NULL || truth == NULL || nominal == NULL) {
         return MSV_E_NULL;
     }
-    memset(&tmp, 0, sizeof tmp); /* padding too: deterministic bytes */
+    (void)memset(&tmp, 0, sizeof tmp); /* padding too: deterministic bytes */
     st = msv_vehicle_check(truth);
     if (st != MSV_OK) {
         return st;
@@ -47,9 +47,9 @@ msv_status msv_plant_init(msv_plant *p, const msv_vehicle *truth, const msv_vehi
     (void)msv_thruster_matrix(nominal, tmp.B_n);
     {   /* M_RB of the truth: its mass matrix without added mass (M_RB + M_A = M_t) */
         msv_vehicle rb = *truth;
-        memset(rb.added_mass, 0, sizeof rb.added_mass);
+        (void)memset(rb.added_mass, 0, sizeof rb.added_mass);
         (void)msv_model_mass_matrix(&rb, tmp.M_RB_t);
-        memcpy(tmp.M_A_t, truth->added_mass, sizeof tmp.M_A_t);
+        (void)memcpy(tmp.M_A_t, truth->added_mass, sizeof tmp.M_A_t);
     }
     msv_hydro_of(truth, &tmp.hydro_t);
     msv_hydro_of(nominal, &tmp.hydro_n);

@@ -43,11 +43,11 @@ _spec.loader.exec_module(misra)
 # The open required findings when the mark was set (python tools/misra.py, cppcheck 2.10,
 # both precisions merged; no mandatory finding). Lower them as findings are fixed.
 OPEN_REQUIRED = {
-    "10.4": 250, "14.4": 88, "10.3": 31, "17.7": 21, "15.7": 19, "14.2": 7, "2.2": 5,
-    "5.7": 2, "7.3": 2, "9.3": 2, "10.6": 2, "11.8": 2, "10.8": 1, "12.2": 1, "16.4": 1,
-    "20.7": 1, "20.9": 1,
+    "10.4": 248, "14.4": 88, "10.3": 29, "15.7": 19, "14.2": 7, "2.2": 5, "5.7": 2,
+    "7.3": 2, "9.3": 2, "10.6": 2, "11.8": 2, "10.8": 1, "12.2": 1, "16.4": 1, "20.7": 1,
+    "20.9": 1,
 }  # fmt: skip
-OPEN_DOUBLE, OPEN_FLOAT = 436, 436
+OPEN_DOUBLE, OPEN_FLOAT = 411, 411
 _OPEN_REASON = (
     f"{sum(OPEN_REQUIRED.values())} open required-rule findings (double {OPEN_DOUBLE}, "
     f"float {OPEN_FLOAT}; "

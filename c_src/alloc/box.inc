@@ -622,7 +622,7 @@ msv_status msv_alloc_run_warm(const msv_alloc *a, const msv_real tau[6], const m
 {
     if (warm == NULL) {
         if (out != NULL) {
-            memset(out, 0, sizeof *out);
+            (void)memset(out, 0, sizeof *out);
         }
         return MSV_E_NULL;
     }

@@ -193,7 +193,7 @@ static MSV_NOINLINE void lex_pinv_levels(const msv_alloc *a, unsigned healthy,
     lsq_rows p;
     msv_real scratch[12], res[6], c[NM];
     unsigned i, j, k, l;
-    memset(&p, 0, sizeof p);
+    (void)memset(&p, 0, sizeof p);
     p.a = a;
     p.n = a->n;
     p.healthy = healthy;
@@ -383,7 +383,7 @@ msv_status msv_alloc_config_default(msv_alloc_config *cfg)
     if (cfg == NULL) {
         return MSV_E_NULL;
     }
-    memset(cfg, 0, sizeof *cfg);
+    (void)memset(cfg, 0, sizeof *cfg);
     for (i = 0; i < NM; ++i) {
         cfg->weight[i] = MSV_R(1);
         cfg->rate_limit[i] = MSV_R(0);
@@ -616,7 +616,7 @@ static msv_status alloc_init_cfg(msv_alloc *a, const msv_vehicle *veh,
         }
     }
     /* valid: written in place */
-    memset(a, 0, sizeof *a); /* padding too: copies of the object compare bytewise */
+    (void)memset(a, 0, sizeof *a); /* padding too: copies of the object compare bytewise */
     (void)msv_thruster_matrix(veh, a->B);
     a->n = (unsigned char)n;
     a->use_limits = veh->use_limits ? 1u : 0u;
