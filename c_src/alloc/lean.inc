@@ -1218,6 +1218,53 @@ static MSV_NOINLINE void refine_norm(const lean_prob *prob, msv_real *T, unsigne
     }
 }
 
+/* the least-norm multipliers of the fixed bounds in tie (those whose first-level multiplier
+ * lean_recheck found zero within its rounding: their thrust can move at no cost in the
+ * wrench when the free columns U make up for it). At the least norm of the face,
+ * T_U = -W_U^-1 B_U' S z with S B_U T_U = -G z (G the row Gram over U): z = -G^+ S B_U T_U
+ * (the factor's solve on its independent rows: for a column in G's range its product
+ * b_i' S z does not depend on the choice). The bound's multiplier W_i T_i + b_i' S z, scaled
+ * by c_i^2, is -dlt_i of the least-norm level's step (lean_back_norm from G^+ S B_U T_U):
+ * at a lower bound dlt_i > 0, at an upper one dlt_i < 0, is a norm the release lowers. Its
+ * rounding is taken as 64 EPS of the terms |T_i| + c_i^2 sum_j |B_ji S_j z_j| (T refined to
+ * a few units, z from a solve of the refined wrench); a release inside it would only move
+ * T_i by that rounding (refine_cols then keeps the face's wrench). Returns the bound with
+ * the largest scaled step (dlt_i / c_i; 0: none); lean_recheck marks it RECHECK_NORM: the
+ * face's wrench is kept, so lean_refine takes refine_norm over U and it at once (the wrench's
+ * refinement over those columns, dependent, could take any of them out of the box). Case 7633 of bench/least_norm_sweep.py:
+ * a one-way thruster kept at 0 with dlt_i / T's scale of 3e-3 ended 6.6e-6 above the least
+ * norm in float */
+#define RECHECK_NORM 0x40000000u
+static MSV_NOINLINE unsigned lean_recheck_norm(const lean_prob *prob, const msv_real *T,
+                                               unsigned U, unsigned lo_set, unsigned tie,
+                                               lean_work *work)
+{
+    const msv_alloc *a = prob->r.a;
+    const msv_real *S = a->wrench_weight;
+    msv_real *const G = work->u.n.G, *const d = work->u.n.dlt;
+    msv_real z[6], xs, best = MSV_R(0);
+    unsigned j, m, pick = 0u;
+    const unsigned dropped = row_factor(prob, U, G);
+    work->have = 0; /* (G is this factor now, not the first level's) */
+    work->have_v = 0;
+    lean_wrench(prob, T, U, z);
+    pchol_solve6(G, dropped, z);
+    (void)lean_back_norm(prob, z, T, U, d, &xs);
+    for (m = tie; m != 0u; m &= m - 1u) {
+        const unsigned i = LOW_BIT(m);
+        const msv_real c2 = prob->c[i] * prob->c[i];
+        msv_real e = MSV_FABS(T[i]), v = (lo_set & (1u << i)) ? d[i] : -d[i];
+        for (j = 0; j < 6u; ++j) {
+            e += c2 * MSV_FABS(a->B[j][i] * S[j] * z[j]);
+        }
+        if (v > MSV_R(64) * MSV_EPS * e && v / prob->c[i] > best) {
+            best = v / prob->c[i];
+            pick = 1u << i;
+        }
+    }
+    return pick;
+}
+
 /* the first level's multipliers of the fixed bounds at the refined end, from its
  * compensated residual: m_i = c_i sum_j B_ji S_j r_j (lo_set's sign). Each is known to
  * within its own rounding: the residual's two roundings and the sum's six products,
@@ -1227,13 +1274,13 @@ static MSV_NOINLINE void refine_norm(const lean_prob *prob, msv_real *T, unsigne
  * lean_level's test took a multiplier inside tol_g (a bound of the working precision
  * residual's rounding, every thruster at the thrust scale) for zero; beyond this bound it is
  * real: the bound with the most negative one is returned (a bit; 0: none) */
-static MSV_NOINLINE unsigned lean_recheck(const lean_prob *prob, const msv_real *T,
-                                          unsigned lo_set, unsigned hi_set)
+static MSV_NOINLINE unsigned lean_recheck(const lean_prob *prob, const msv_real *T, unsigned U,
+                                          unsigned lo_set, unsigned hi_set, lean_work *work)
 {
     const msv_alloc *a = prob->r.a;
     const msv_real *S = a->wrench_weight;
     msv_real r[6], q[6], best = MSV_R(0);
-    unsigned j, m, pick = 0u;
+    unsigned j, m, pick = 0u, tie = 0u;
     lean_resid2(prob, T, r);
     for (j = 0; j < 6u; ++j) {
         msv_real aj = MSV_R(0);
@@ -1255,6 +1302,11 @@ static MSV_NOINLINE unsigned lean_recheck(const lean_prob *prob, const msv_real 
             best = v * prob->c[i];
             pick = 1u << i;
         }
+        tie |= (MSV_FABS(v) <= MSV_EPS * e) ? 1u << i : 0u;
+    }
+    if (pick == 0u && tie != 0u) {
+        pick = lean_recheck_norm(prob, T, U, lo_set, tie, work);
+        pick |= (pick != 0u) ? RECHECK_NORM : 0u;
     }
     return pick;
 }
@@ -1283,9 +1335,20 @@ static MSV_NOINLINE void lean_refine(const lean_prob *prob, msv_real *T, unsigne
      * the step crosses, that thruster fixed there, and the smaller face refined; a release
      * whose step that thruster blocks at once ends it) */
     for (k = 0; k < 4u && next != 0u; ++k) {
+        const unsigned nrm = rel & RECHECK_NORM;
+        rel &= ~RECHECK_NORM;
         U |= rel;
         *lo_set &= ~rel;
         *hi_set &= ~rel;
+        if (nrm != 0u) {
+            /* the release of a least-norm multiplier: the wrench kept, the norm refined (a
+             * wrench refinement that would leave the box is not taken) */
+            refine_norm(prob, T, U, work);
+            (void)refine_cols(prob, T, U, work);
+            rel = (k < 3u) ? lean_recheck(prob, T, U, *lo_set, *hi_set, work) : 0u;
+            next = rel;
+            continue;
+        }
         dropped = (U != 0u) ? refine_cols(prob, T, U, work) : 0u;
         if (dropped & REFINE_OUT) {
             m = refine_block(prob, T, U, dropped, work);
@@ -1308,7 +1371,7 @@ static MSV_NOINLINE void lean_refine(const lean_prob *prob, msv_real *T, unsigne
             refine_norm(prob, T, U, work);
             (void)refine_cols(prob, T, U, work);
         }
-        rel = (k < 3u) ? lean_recheck(prob, T, *lo_set, *hi_set) : 0u;
+        rel = (k < 3u) ? lean_recheck(prob, T, U, *lo_set, *hi_set, work) : 0u;
         next = rel;
     }
     work->have = 0;

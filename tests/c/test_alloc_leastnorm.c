@@ -272,11 +272,11 @@ static void test_float_sweep_failing(void)
     }
 }
 
-/* the float sweep's cases the single-rounded weighted residual had left above relative
- * 1e-6 of the least norm (the issue's criterion, not the derived tolerance): at a
- * saturated optimum |S^2 rho| is many times the free columns' share, and its rounding had
- * moved the face's answer (case 112363: 14 units of T in float, 1.5e-6 above); lean_resid_w
- * keeps it as a double word */
+/* the float sweep's cases the single-rounded weighted residual (and case 7633: the
+ * least-norm multipliers' test) had left above relative 1e-6 of the least norm (the
+ * issue's criterion, not the derived tolerance): at a saturated optimum |S^2 rho| is many
+ * times the free columns' share, and its rounding had moved the face's answer (case
+ * 112363: 14 units of T in float, 1.5e-6 above); lean_resid_w keeps it as a double word */
 static void test_float_sweep_literal(void)
 {
     static const ln_case cases[] = {
@@ -292,6 +292,20 @@ static void test_float_sweep_literal(void)
          {4.786067368132365, 3.6991221784461805, 6.141927158674423, 6.127106397659048,
           0.9642183541417292, 1.622751425860387},
          137u},
+        /* sweep case 7633: a one-way thruster kept at 0 whose first-level multiplier is 0
+         * (its column in the free columns' span) and whose least-norm multiplier has the
+         * wrong sign (the free columns make up for it): 6.6e-6 above until lean_recheck
+         * tested the least-norm multipliers too (lean_recheck_norm) */
+        {{-192.2179678459391, 198.1190876207331, -137.58180300481834, -110.01188899646905,
+          33.343215965214654, 83.49313690387352},
+         {-587.6734082771986, 0.0, -554.4393116459584, -727.7557174023193, 0.0,
+          -655.6735920901447, -884.6120437862808, -592.0170796695711},
+         {609.2958279722543, 468.2998042420785, 372.4601633442129, 507.3504862728258,
+          508.0064373375739, 686.2067973632471, 986.7699243567497, 775.678111876908},
+         {0.6413523180439883, 4.566949342045171, 1.4043819654441556, 4.105009630911731,
+          2.7824831699272687, 2.221079981235184, 0.8136987384356731, 1.4640500431348726},
+         {1.0, 1.0, 1.0, 1.0, 1.0, 1.0},
+         0u},
         /* sweep case 9010 */
         {{-16192.455561673378, -14744.901379750952, -15241.602473089824, -5207.055121220785,
           3175.377464705309, 9628.149129734935},
