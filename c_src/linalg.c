@@ -15,7 +15,7 @@ int msv_all_finite(const msv_real *x, unsigned n)
     for (; i < n; ++i) {
         s += x[i];
     }
-    if (MSV_ISFINITE(s)) {
+    if (MSV_ISFINITE(s) != 0) {
         return 1;
     }
     for (i = 0; i < n; ++i) {
@@ -48,7 +48,7 @@ void msv_mat6_vec(const msv_real *A, const msv_real x[6], msv_real y[6])
      * left to right as the loop sum_j A_ij x_j would */
     const msv_real x0 = x[0], x1 = x[1], x2 = x[2], x3 = x[3], x4 = x[4], x5 = x[5];
     unsigned i;
-    for (i = 0; i < 6; ++i) {
+    for (i = 0; i < 6u; ++i) {
         const msv_real *a = &A[6u * i];
         y[i] = a[0] * x0 + a[1] * x1 + a[2] * x2 + a[3] * x3 + a[4] * x4 + a[5] * x5;
     }
@@ -76,7 +76,7 @@ int msv_chol6(const msv_real *A, msv_real L[6][6])
 {
     unsigned i, j, k;
     msv_real dmax = MSV_R(0);
-    for (i = 0; i < 6; ++i) {
+    for (i = 0; i < 6u; ++i) {
         if (A[7u * i] > dmax) {
             dmax = A[7u * i];
         }
@@ -84,12 +84,12 @@ int msv_chol6(const msv_real *A, msv_real L[6][6])
     if (!(dmax > MSV_R(0))) {
         return -1;
     }
-    for (i = 0; i < 6; ++i) {
-        for (j = 0; j < 6; ++j) {
+    for (i = 0; i < 6u; ++i) {
+        for (j = 0; j < 6u; ++j) {
             L[i][j] = MSV_R(0);
         }
     }
-    for (j = 0; j < 6; ++j) {
+    for (j = 0; j < 6u; ++j) {
         msv_real d = A[7u * j];
         for (k = 0; k < j; ++k) {
             d -= L[j][k] * L[j][k];
@@ -99,7 +99,7 @@ int msv_chol6(const msv_real *A, msv_real L[6][6])
             return -1;
         }
         L[j][j] = MSV_SQRT(d);
-        for (i = j + 1; i < 6; ++i) {
+        for (i = j + 1u; i < 6u; ++i) {
             msv_real s = A[6u * i + j];
             for (k = 0; k < j; ++k) {
                 s -= L[i][k] * L[j][k];
@@ -136,15 +136,15 @@ void msv_sym6_eig(msv_real A[6][6], msv_real w[6], msv_real V[6][6])
     msv_real (*a)[6] = A;
     unsigned i, j, p, q, sweep;
     msv_real norm = MSV_R(0);
-    for (i = 0; i < 6; ++i) {
-        for (j = i; j < 6; ++j) {
+    for (i = 0; i < 6u; ++i) {
+        for (j = i; j < 6u; ++j) {
             const msv_real s = MSV_R(0.5) * (a[i][j] + a[j][i]);
             a[i][j] = s;
             a[j][i] = s;
         }
     }
-    for (i = 0; i < 6; ++i) {
-        for (j = 0; j < 6; ++j) {
+    for (i = 0; i < 6u; ++i) {
+        for (j = 0; j < 6u; ++j) {
             V[i][j] = (i == j) ? MSV_R(1) : MSV_R(0);
             norm += a[i][j] * a[i][j];
         }
@@ -152,16 +152,16 @@ void msv_sym6_eig(msv_real A[6][6], msv_real w[6], msv_real V[6][6])
     /* cyclic Jacobi: converges quadratically; 30 sweeps bound the run time */
     for (sweep = 0; sweep < 30u; ++sweep) {
         msv_real off = MSV_R(0);
-        for (p = 0; p < 6; ++p) {
-            for (q = p + 1; q < 6; ++q) {
+        for (p = 0; p < 6u; ++p) {
+            for (q = p + 1u; q < 6u; ++q) {
                 off += a[p][q] * a[p][q];
             }
         }
         if (!(off > MSV_EPS * MSV_EPS * norm)) {
             break;
         }
-        for (p = 0; p < 5; ++p) {
-            for (q = p + 1; q < 6; ++q) {
+        for (p = 0; p < 5u; ++p) {
+            for (q = p + 1u; q < 6u; ++q) {
                 msv_real apq = a[p][q];
                 msv_real theta, t, c, s;
                 unsigned k;
@@ -175,17 +175,17 @@ void msv_sym6_eig(msv_real A[6][6], msv_real w[6], msv_real V[6][6])
                 }
                 c = MSV_R(1) / MSV_SQRT(t * t + MSV_R(1));
                 s = t * c;
-                for (k = 0; k < 6; ++k) {
+                for (k = 0; k < 6u; ++k) {
                     msv_real akp = a[k][p], akq = a[k][q];
                     a[k][p] = c * akp - s * akq;
                     a[k][q] = s * akp + c * akq;
                 }
-                for (k = 0; k < 6; ++k) {
+                for (k = 0; k < 6u; ++k) {
                     msv_real apk = a[p][k], aqk = a[q][k];
                     a[p][k] = c * apk - s * aqk;
                     a[q][k] = s * apk + c * aqk;
                 }
-                for (k = 0; k < 6; ++k) {
+                for (k = 0; k < 6u; ++k) {
                     msv_real vkp = V[k][p], vkq = V[k][q];
                     V[k][p] = c * vkp - s * vkq;
                     V[k][q] = s * vkp + c * vkq;
@@ -193,7 +193,7 @@ void msv_sym6_eig(msv_real A[6][6], msv_real w[6], msv_real V[6][6])
             }
         }
     }
-    for (i = 0; i < 6; ++i) {
+    for (i = 0; i < 6u; ++i) {
         w[i] = a[i][i];
     }
 }
@@ -266,8 +266,8 @@ void msv_sincos(msv_real x, msv_real *s, msv_real *c)
 void msv_sym6_pack(const msv_real *A, msv_real P[MSV_SYM6])
 {
     unsigned i, j, k = 0;
-    for (i = 0; i < 6; ++i) {
-        for (j = i; j < 6; ++j) {
+    for (i = 0; i < 6u; ++i) {
+        for (j = i; j < 6u; ++j) {
             P[k++] = A[6u * i + j];
         }
     }

@@ -34,11 +34,11 @@ msv_status msv_plant_init(msv_plant *p, const msv_vehicle *truth, const msv_vehi
          * independent terms instead of the 12 chained divisions of a Cholesky solve) */
         msv_real e[6], col[6];
         unsigned i, j;
-        for (j = 0; j < 6; ++j) {
+        for (j = 0; j < 6u; ++j) {
             msv_zero(e, 6);
             e[j] = MSV_R(1);
             msv_chol6_solve(&tmp.M_t_chol[0][0], e, col);
-            for (i = 0; i < 6; ++i) {
+            for (i = 0; i < 6u; ++i) {
                 tmp.M_t_inv[i][j] = col[i];
             }
         }
@@ -67,20 +67,20 @@ static msv_status sea_residual(const msv_plant *p, const msv_att *att, const msv
 {
     msv_real C[6][6], vcb[3], rvd[3], wxv[3], ncd[6], nu_r[6], a[6], b[6], g[6], m[6];
     unsigned i, j;
-    for (i = 0; i < 3; ++i) { /* R' v_c and R' v_c_dot, summed as J^-1 x would be */
+    for (i = 0; i < 3u; ++i) { /* R' v_c and R' v_c_dot, summed as J^-1 x would be */
         vcb[i] = MSV_R(0);
         rvd[i] = MSV_R(0);
-        for (j = 0; j < 3; ++j) {
+        for (j = 0; j < 3u; ++j) {
             vcb[i] += att->R[j][i] * cur[j];
-            rvd[i] += att->R[j][i] * cur[3 + j];
+            rvd[i] += att->R[j][i] * cur[3u + j];
         }
     }
     msv_cross(&nu[3], vcb, wxv);
-    for (i = 0; i < 3; ++i) {
+    for (i = 0; i < 3u; ++i) {
         ncd[i] = rvd[i] - wxv[i];
-        ncd[3 + i] = MSV_R(0);
+        ncd[3u + i] = MSV_R(0);
         nu_r[i] = nu[i] - vcb[i];
-        nu_r[3 + i] = nu[3 + i];
+        nu_r[3u + i] = nu[3u + i];
     }
     /* a non-finite nu makes nu_r non-finite too */
     if (!msv_all_finite(nu_r, 6)) {
@@ -92,7 +92,7 @@ static msv_status sea_residual(const msv_plant *p, const msv_att *att, const msv
     msv_mat6_vec(&C[0][0], nu_r, b);
     msv_restoring_att(&p->hydro_t, att, g);
     msv_mat6_vec(&p->M_A_t[0][0], ncd, m);
-    for (i = 0; i < 6; ++i) {
+    for (i = 0; i < 6u; ++i) {
         const msv_real dr = p->truth.d_lin[i] + p->truth.d_quad[i] * MSV_FABS(nu_r[i]);
         n_t[i] = a[i] + b[i] + dr * nu_r[i] + g[i] - m[i];
     }
@@ -128,7 +128,7 @@ static msv_status accel(const msv_plant *p, const msv_att *att, const msv_real n
         return st;
     }
     msv_matB_vec(&p->B_t[0][0], p->truth.n_thrusters, T, bt);
-    for (j = 0; j < 6; ++j) {
+    for (j = 0; j < 6u; ++j) {
         rhs[j] = bt[j] + d[j] - n_t[j];
     }
     msv_mat6_vec(&p->M_t_inv[0][0], rhs, nu_dot); /* M_t nu_dot = rhs */
@@ -137,13 +137,13 @@ static msv_status accel(const msv_plant *p, const msv_att *att, const msv_real n
         unsigned i;
         (void)residual(&p->M_n[0][0], &p->hydro_n, att, nu, n_n); /* nu finite here */
         msv_matB_vec(&p->B_n[0][0], p->truth.n_thrusters, T, bn);
-        for (i = 0; i < 6; ++i) {
-            for (j = 0; j < 6; ++j) {
+        for (i = 0; i < 6u; ++i) {
+            for (j = 0; j < 6u; ++j) {
                 dM[i][j] = p->M_t[i][j] - p->M_n[i][j];
             }
         }
         msv_mat6_vec(&dM[0][0], nu_dot, dMa);
-        for (j = 0; j < 6; ++j) {
+        for (j = 0; j < 6u; ++j) {
             w_true[j] = d[j] + (bt[j] - bn[j]) - dMa[j] - (n_t[j] - n_n[j]);
         }
         if (!msv_all_finite(w_true, 6)) {
@@ -198,7 +198,7 @@ static msv_status deriv(const msv_plant *p, const msv_real x[12], const msv_real
         return MSV_E_NONFINITE;
     }
     msv_att_eval(x, &att);
-    if (att.gimbal) {
+    if (att.gimbal != 0) {
         return MSV_E_GIMBAL;
     }
     msv_att_J_mul(&att, &x[6], dx);
@@ -219,28 +219,28 @@ static msv_status rk4_substep(const msv_plant *p, msv_real x[12], const msv_real
     if (st != MSV_OK) {
         return st;
     }
-    for (j = 0; j < 12; ++j) {
+    for (j = 0; j < 12u; ++j) {
         xt[j] = x[j] + MSV_R(0.5) * h * k1[j];
     }
     st = deriv(p, xt, Tm, dm, cm, k2, NULL);
     if (st != MSV_OK) {
         return st;
     }
-    for (j = 0; j < 12; ++j) {
+    for (j = 0; j < 12u; ++j) {
         xt[j] = x[j] + MSV_R(0.5) * h * k2[j];
     }
     st = deriv(p, xt, Tm, dm, cm, k3, NULL);
     if (st != MSV_OK) {
         return st;
     }
-    for (j = 0; j < 12; ++j) {
+    for (j = 0; j < 12u; ++j) {
         xt[j] = x[j] + h * k3[j];
     }
     st = deriv(p, xt, T1, d1, c1, k4, NULL);
     if (st != MSV_OK) {
         return st;
     }
-    for (j = 0; j < 12; ++j) {
+    for (j = 0; j < 12u; ++j) {
         x[j] += h / MSV_R(6) * (k1[j] + MSV_R(2) * k2[j] + MSV_R(2) * k3[j] + k4[j]);
     }
     return MSV_OK;
@@ -328,7 +328,7 @@ msv_status msv_plant_set_thrusters(msv_plant *p, const msv_real *time_constant,
     dst[0] = p->thr_time_constant;
     dst[1] = p->thr_rate_limit;
     dst[2] = p->thr_dead_band;
-    for (k = 0; k < 3; ++k) {
+    for (k = 0; k < 3u; ++k) {
         if (src[k] != NULL) {
             if (!msv_all_finite(src[k], n)) {
                 return MSV_E_NONFINITE;
@@ -340,7 +340,7 @@ msv_status msv_plant_set_thrusters(msv_plant *p, const msv_real *time_constant,
             }
         }
     }
-    for (k = 0; k < 3; ++k) {
+    for (k = 0; k < 3u; ++k) {
         for (i = 0; i < n; ++i) {
             dst[k][i] = (src[k] != NULL) ? src[k][i] : MSV_R(0);
         }
@@ -403,11 +403,12 @@ msv_status msv_plant_step_sea(const msv_plant *p, msv_real eta[6], msv_real nu[6
     }
     failed = failed_in;
     for (i = 0; i < n; ++i) {
-        const int off = ((failed >> i) & 1u) != 0u;
+        const unsigned off = (failed >> i) & 1u;
         const msv_real db = p->thr_dead_band[i];
-        c[i] = (off || (db > MSV_R(0) && MSV_FABS(cmd[i]) <= db)) ? MSV_R(0) : cmd[i];
+        c[i] = ((off != 0u) || (db > MSV_R(0) && MSV_FABS(cmd[i]) <= db)) ? MSV_R(0) : cmd[i];
         /* no dynamics (or failed): the thrust jumps to its command at t0 */
-        T0[i] = (off || (p->thr_time_constant[i] <= MSV_R(0) && p->thr_rate_limit[i] <= MSV_R(0)))
+        T0[i] = ((off != 0u) ||
+                 (p->thr_time_constant[i] <= MSV_R(0) && p->thr_rate_limit[i] <= MSV_R(0)))
                     ? c[i]
                     : thrust[i];
         sum[i] = MSV_R(0);
