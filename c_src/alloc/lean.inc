@@ -16,7 +16,8 @@ static msv_real lean_resid(const lean_prob *prob, const msv_real *T, msv_real r[
 static void lean_wrench(const lean_prob *prob, const msv_real *T, unsigned U, msv_real y[6])
 {
     const msv_real *B = &prob->r.a->B[0][0], *S = prob->r.a->wrench_weight;
-    msv_real s0 = 0, s1 = 0, s2 = 0, s3 = 0, s4 = 0, s5 = 0;
+    msv_real s0 = MSV_R(0), s1 = MSV_R(0), s2 = MSV_R(0), s3 = MSV_R(0), s4 = MSV_R(0),
+             s5 = MSV_R(0);
     unsigned m;
     for (m = U; m != 0u; m &= m - 1u) {
         const unsigned i = LOW_BIT(m);
@@ -43,9 +44,9 @@ static msv_real step_size(const lean_prob *prob, const msv_real *T, const msv_re
     int moves = 0;
     for (i = 0; i < prob->r.n; ++i) {
         x = (MSV_FABS(T[i]) > x) ? MSV_FABS(T[i]) : x;
-        if (U & (1u << i)) {
+        if ((U & (1u << i)) != 0u) {
             step = (MSV_FABS(dlt[i]) > step) ? MSV_FABS(dlt[i]) : step;
-            moves |= (T[i] + dlt[i] != T[i]);
+            moves |= (T[i] + dlt[i] != T[i]) ? 1 : 0;
         }
     }
     *xs = x;
@@ -70,21 +71,21 @@ static MSV_INLINE msv_real back_step(const lean_prob *prob, const msv_real z[6],
     for (i = 0; i < prob->r.n; ++i) {
         const msv_real t = T[i];
         msv_real s = MSV_R(0);
-        if (V & (1u << i)) {
+        if ((V & (1u << i)) != 0u) {
             s += B[i] * z0;
-            s += B[NM + i] * z1;
-            s += B[2u * NM + i] * z2;
-            s += B[3u * NM + i] * z3;
-            s += B[4u * NM + i] * z4;
-            s += B[5u * NM + i] * z5;
+            s += B[(unsigned)NM + i] * z1;
+            s += B[2u * (unsigned)NM + i] * z2;
+            s += B[3u * (unsigned)NM + i] * z3;
+            s += B[4u * (unsigned)NM + i] * z4;
+            s += B[5u * (unsigned)NM + i] * z5;
             s *= prob->c[i] * prob->c[i];
         }
         s = norm ? s - t : -s;
         dlt[i] = s;
         x = (MSV_FABS(t) > x) ? MSV_FABS(t) : x;
-        if (U & (1u << i)) {
+        if ((U & (1u << i)) != 0u) {
             step = (MSV_FABS(s) > step) ? MSV_FABS(s) : step;
-            moves |= (t + s != t);
+            moves |= (t + s != t) ? 1 : 0;
         }
     }
     *xs = x;
@@ -140,7 +141,7 @@ static unsigned lean_move(const lean_prob *prob, msv_real *T, const msv_real *dl
         x = (x > hi[i]) ? hi[i] : ((x < lo[i]) ? lo[i] : x);
         T[i] = x;
     }
-    if (block != NM) {
+    if (block != (unsigned)NM) {
         for (m = U; m != 0u; m &= m - 1u) {
             i = LOW_BIT(m);
             if (i == block ? dlt[i] > MSV_R(0)
@@ -150,6 +151,8 @@ static unsigned lean_move(const lean_prob *prob, msv_real *T, const msv_real *dl
             } else if (i == block || (T[i] <= lo[i] + tol && dlt[i] < MSV_R(0))) {
                 T[i] = lo[i];
                 *lo_set |= 1u << i;
+            } else {
+                /* nothing: not at a bound it moves towards, it stays free */
             }
         }
     }
@@ -162,7 +165,7 @@ static unsigned lean_move(const lean_prob *prob, msv_real *T, const msv_real *dl
 static void lean_after_move(const lean_prob *prob, unsigned block, msv_real alpha, msv_real step,
                             msv_real xs, unsigned *released, unsigned *no_release)
 {
-    if (block != NM && (*released & (1u << block)) && alpha == MSV_R(0)) {
+    if (block != (unsigned)NM && (*released & (1u << block)) != 0u && alpha == MSV_R(0)) {
         *no_release |= 1u << block;
     }
     if (alpha * step > MSV_R(64) * prob->t.tol_x * xs) {
@@ -176,7 +179,7 @@ static void lean_after_move(const lean_prob *prob, unsigned block, msv_real alph
  * padding when NM >= 6). Row u of the Gram, formed after rows above it, starts at
  * o + TRI(u) >= 6 u (6 u - TRI(u) = 15 - (u - 5)(u - 6) / 2 <= 15): above the columns
  * 0 .. u - 1 it still reads; and 6 m <= COLW ((m - 5)(m - 6) >= 0) */
-#define COLW (TRI(NM) + 15u)
+#define COLW (TRI((unsigned)NM) + 15u)
 /* the level's share of lean_work before its r: the column Gram, and at least the row
  * factor and its null vector (which it must not overwrite while they are kept) */
 #define LEAN_LW ((COLW > 27u) ? COLW : 27u)
@@ -266,20 +269,21 @@ static MSV_NOINLINE msv_real *lean_colgram(const lean_prob *prob, lean_work *wor
      * in one buffer (COLW): the columns at its start, the packed Gram at offset 15,
      * its rows formed last to first; row u overwrites only columns above u (dead
      * by then), each entry the six products in order, column u in registers */
-    msv_real *const W = work->u.l.W, *const Pc = W + (COLW - TRI(NM));
+    msv_real *const W = work->u.l.W, *const Pc = W + (COLW - TRI((unsigned)NM));
     unsigned u, v;
     work->have = 0; /* W is over the row factor and its null vector */
     work->have_v = 0;
     for (u = 0; u < nU; ++u) {
         const unsigned iu = idx[u];
         msv_real *cu = W + 6u * u, t = MSV_R(0);
-        for (j = 0; j < 6; ++j) {
+        for (j = 0; j < 6u; ++j) {
             cu[j] = prob->c[iu] * (a->wrench_weight[j] * a->B[j][iu]);
             t += cu[j] * r[j];
         }
         z[u] = t;
     }
-    for (u = nU; u-- > 0u;) {
+    u = nU;
+    while (u-- > 0u) {
         const msv_real *cu = W + 6u * u;
         const msv_real u0 = cu[0], u1 = cu[1], u2 = cu[2], u3 = cu[3], u4 = cu[4],
                        u5 = cu[5];
@@ -351,7 +355,8 @@ static MSV_NOINLINE unsigned lean_doubt(const lean_prob *prob, const msv_real *T
 {
     const msv_alloc *a = prob->r.a;
     const msv_real *B = &a->B[0][0], *S = a->wrench_weight, *tau = prob->tau;
-    msv_real s0 = 0, s1 = 0, s2 = 0, s3 = 0, s4 = 0, s5 = 0, q0, q1, q2, q3, q4, q5;
+    msv_real s0 = MSV_R(0), s1 = MSV_R(0), s2 = MSV_R(0), s3 = MSV_R(0), s4 = MSV_R(0),
+             s5 = MSV_R(0), q0, q1, q2, q3, q4, q5;
     msv_real best = MSV_R(0);
     unsigned m, pick = NM;
     /* a_j = sum_k |B_jk| |T_k| (|B_jk T_k| exactly), one pass over the thrusters */
@@ -359,11 +364,11 @@ static MSV_NOINLINE unsigned lean_doubt(const lean_prob *prob, const msv_real *T
         const unsigned i = LOW_BIT(m);
         const msv_real t = MSV_FABS(T[i]);
         s0 += MSV_FABS(B[i]) * t;
-        s1 += MSV_FABS(B[NM + i]) * t;
-        s2 += MSV_FABS(B[2u * NM + i]) * t;
-        s3 += MSV_FABS(B[3u * NM + i]) * t;
-        s4 += MSV_FABS(B[4u * NM + i]) * t;
-        s5 += MSV_FABS(B[5u * NM + i]) * t;
+        s1 += MSV_FABS(B[(unsigned)NM + i]) * t;
+        s2 += MSV_FABS(B[2u * (unsigned)NM + i]) * t;
+        s3 += MSV_FABS(B[3u * (unsigned)NM + i]) * t;
+        s4 += MSV_FABS(B[4u * (unsigned)NM + i]) * t;
+        s5 += MSV_FABS(B[5u * (unsigned)NM + i]) * t;
     }
     q0 = S[0] * S[0] * (s0 + MSV_FABS(tau[0])) + MSV_FABS(r[0]);
     q1 = S[1] * S[1] * (s1 + MSV_FABS(tau[1])) + MSV_FABS(r[1]);
@@ -373,8 +378,9 @@ static MSV_NOINLINE unsigned lean_doubt(const lean_prob *prob, const msv_real *T
     q5 = S[5] * S[5] * (s5 + MSV_FABS(tau[5])) + MSV_FABS(r[5]);
     for (m = cand; m != 0u; m &= m - 1u) {
         const unsigned i = LOW_BIT(m);
-        const msv_real b0 = B[i], b1 = B[NM + i], b2 = B[2u * NM + i], b3 = B[3u * NM + i],
-                       b4 = B[4u * NM + i], b5 = B[5u * NM + i];
+        const msv_real b0 = B[i], b1 = B[(unsigned)NM + i], b2 = B[2u * (unsigned)NM + i],
+                       b3 = B[3u * (unsigned)NM + i], b4 = B[4u * (unsigned)NM + i],
+                       b5 = B[5u * (unsigned)NM + i];
         msv_real v = b0 * r[0] + b1 * r[1] + b2 * r[2] + b3 * r[3] + b4 * r[4] + b5 * r[5];
         msv_real e = MSV_FABS(b0) * q0 + MSV_FABS(b1) * q1 + MSV_FABS(b2) * q2 +
                      MSV_FABS(b3) * q3 + MSV_FABS(b4) * q4 + MSV_FABS(b5) * q5;
@@ -417,21 +423,21 @@ static MSV_NOINLINE int lean_level(const lean_prob *prob, msv_real *T, unsigned 
         has_ew = 0;
         if (it == 0u && (work->mode & LEAN_R0)) {
             msv_copy6(r, hand); /* the residual of the warm start's choice (the same sums) */
-        } else if (free_step) {
+        } else if (free_step != 0) {
             /* a stationarity test after a full step, often the last iteration: the residual
              * with its rounding scale, lean_norm's start (lean_err) when the level ends here */
             hand[1] = lean_resid(prob, T, r); /* (hand, read at iteration 0 only, is free) */
             has_ew = 1;
         } else {
             lean_wrench(prob, T, prob->r.healthy, r);
-            for (j = 0; j < 6; ++j) {
+            for (j = 0; j < 6u; ++j) {
                 r[j] -= a->wrench_weight[j] * prob->tau[j];
             }
         }
         if (it == 0u || has_ew) {
             /* the start's objective (lean_solve's exit guard), or lean_err's e */
             msv_real e = MSV_R(0);
-            for (j = 0; j < 6; ++j) {
+            for (j = 0; j < 6u; ++j) {
                 e += r[j] * r[j];
             }
             hand[0] = has_ew ? e : hand[0];
@@ -443,7 +449,7 @@ static MSV_NOINLINE int lean_level(const lean_prob *prob, msv_real *T, unsigned 
         if (!free_step && nU > 0u) {
             /* the solves' right-hand side and solution, in dlt (written from it last) */
             msv_real *const z = dlt;
-            if (lean_rows(prob, U, nU, work)) {
+            if (lean_rows(prob, U, nU, work) != 0) {
                 const unsigned rd = work->dropped;
                 /* the least-norm minimiser of ||r + S B_U dlt||: -W^-1 B_U' S G^+ r; with one
                  * dependent row, r is first projected onto the range of G (orthogonal to its
@@ -465,7 +471,7 @@ static MSV_NOINLINE int lean_level(const lean_prob *prob, msv_real *T, unsigned 
                 }
                 pchol_solve6(work->u.n.G, rd, z);
                 step = lean_back_level(prob, z, T, U, dlt, &xs); /* (z is read before dlt) */
-                colrank = (nU == 6u && rd == 0u); /* six independent columns */
+                colrank = (nU == 6u && rd == 0u) ? 1 : 0; /* six independent columns */
             } else {
                 /* the column Gram (lean_colgram), dependent columns dropped */
                 msv_real *const Pc = lean_colgram(prob, work, idx, nU);
@@ -474,7 +480,8 @@ static MSV_NOINLINE int lean_level(const lean_prob *prob, msv_real *T, unsigned 
                 const unsigned dropped = lean_col_solve(Pc, nU, z);
                 /* dlt_(idx u) = -c z_u in place, last to first (idx[u] >= u: z_u is read
                  * before its place is written), then 0 outside U */
-                for (u = nU; u-- > 0u;) {
+                u = nU;
+                while (u-- > 0u) {
                     dlt[idx[u]] = -prob->c[idx[u]] * z[u];
                 }
                 for (i = 0; i < prob->r.n; ++i) {
@@ -482,13 +489,15 @@ static MSV_NOINLINE int lean_level(const lean_prob *prob, msv_real *T, unsigned 
                         dlt[i] = MSV_R(0);
                     }
                 }
-                colrank = (nU <= 6u && dropped == 0u);
+                colrank = (nU <= 6u && dropped == 0u) ? 1 : 0;
                 step = step_size(prob, T, dlt, U, &xs);
             }
         } else if (U == 0u) {
             colrank = 1; /* (nU is counted only for a step) */
+        } else {
+            /* nothing: after a full step, colrank stays that step's */
         }
-        const int tiny = !free_step && nU > 0u; /* dlt holds this iteration's step */
+        const int tiny = (free_step == 0 && nU > 0u) ? 1 : 0; /* dlt holds this iteration's step */
         free_step = 0;
         if (!(step > MSV_R(0))) {
             /* stationary on the working set: the multipliers of the fixed bounds are the
@@ -496,7 +505,7 @@ static MSV_NOINLINE int lean_level(const lean_prob *prob, msv_real *T, unsigned 
             msv_real best = MSV_R(0);
             unsigned pick = NM, strict = 1u, wrong = 0u, doubt = 0u;
             *sat = 0u;
-            for (j = 0; j < 6; ++j) {
+            for (j = 0; j < 6u; ++j) {
                 r[j] *= a->wrench_weight[j];
             }
             for (m = F & prob->r.healthy; m != 0u; m &= m - 1u) {
@@ -523,14 +532,16 @@ static MSV_NOINLINE int lean_level(const lean_prob *prob, msv_real *T, unsigned 
                     }
                 } else if (!(no_release & (1u << i)) && v < MSV_R(0)) {
                     doubt |= 1u << i;
+                } else {
+                    /* nothing: of the right sign, or kept fixed (no_release) */
                 }
             }
-            if (pick == NM && doubt != 0u && !(work->mode & LEAN_BUDGET)) {
+            if (pick == (unsigned)NM && doubt != 0u && !(work->mode & LEAN_BUDGET)) {
                 pick = lean_doubt(prob, T, r, doubt, *lo_set);
-                wrong = (pick == NM) ? 0u : (1u << pick);
+                wrong = (pick == (unsigned)NM) ? 0u : (1u << pick);
             }
-            if (pick == NM) {
-                if (tiny) {
+            if (pick == (unsigned)NM) {
+                if (tiny != 0) {
                     lean_polish(prob, T, dlt, U);
                 }
                 *its = it + 1u;
@@ -548,7 +559,7 @@ static MSV_NOINLINE int lean_level(const lean_prob *prob, msv_real *T, unsigned 
         }
         block = lean_move(prob, T, dlt, U, MSV_R(1), xs, lo_set, hi_set, &alpha);
         lean_after_move(prob, block, alpha, step, xs, &released, &no_release);
-        free_step = (block == NM);
+        free_step = (block == (unsigned)NM) ? 1 : 0;
     }
     *its = prob->lim;
     *sat = *lo_set | *hi_set;
@@ -590,14 +601,14 @@ static MSV_INLINE msv_real vertex_h(const msv_real *b, const msv_real v[6], msv_
     s += MSV_FABS(b[0] * v[0]);
     h += b[NM] * v[1];
     s += MSV_FABS(b[NM] * v[1]);
-    h += b[2u * NM] * v[2];
-    s += MSV_FABS(b[2u * NM] * v[2]);
-    h += b[3u * NM] * v[3];
-    s += MSV_FABS(b[3u * NM] * v[3]);
-    h += b[4u * NM] * v[4];
-    s += MSV_FABS(b[4u * NM] * v[4]);
-    h += b[5u * NM] * v[5];
-    s += MSV_FABS(b[5u * NM] * v[5]);
+    h += b[2u * (unsigned)NM] * v[2];
+    s += MSV_FABS(b[2u * (unsigned)NM] * v[2]);
+    h += b[3u * (unsigned)NM] * v[3];
+    s += MSV_FABS(b[3u * (unsigned)NM] * v[3]);
+    h += b[4u * (unsigned)NM] * v[4];
+    s += MSV_FABS(b[4u * (unsigned)NM] * v[4]);
+    h += b[5u * (unsigned)NM] * v[5];
+    s += MSV_FABS(b[5u * (unsigned)NM] * v[5]);
     *habs = s;
     return h;
 }
@@ -658,14 +669,16 @@ static msv_real lean_resid(const lean_prob *prob, const msv_real *T, msv_real r[
 {
     const msv_real *B = &prob->r.a->B[0][0], *S = prob->r.a->wrench_weight, *tau = prob->tau;
     msv_real w = MSV_R(0);
-    msv_real s0 = 0, s1 = 0, s2 = 0, s3 = 0, s4 = 0, s5 = 0;
-    msv_real a0 = 0, a1 = 0, a2 = 0, a3 = 0, a4 = 0, a5 = 0;
+    msv_real s0 = MSV_R(0), s1 = MSV_R(0), s2 = MSV_R(0), s3 = MSV_R(0), s4 = MSV_R(0),
+             s5 = MSV_R(0);
+    msv_real a0 = MSV_R(0), a1 = MSV_R(0), a2 = MSV_R(0), a3 = MSV_R(0), a4 = MSV_R(0),
+             a5 = MSV_R(0);
     unsigned i;
     for (i = 0; i < prob->r.n; ++i) {
         const msv_real t = T[i];
-        const msv_real v0 = B[i] * t, v1 = B[NM + i] * t, v2 = B[2u * NM + i] * t,
-                       v3 = B[3u * NM + i] * t, v4 = B[4u * NM + i] * t,
-                       v5 = B[5u * NM + i] * t;
+        const msv_real v0 = B[i] * t, v1 = B[(unsigned)NM + i] * t,
+                       v2 = B[2u * (unsigned)NM + i] * t, v3 = B[3u * (unsigned)NM + i] * t,
+                       v4 = B[4u * (unsigned)NM + i] * t, v5 = B[5u * (unsigned)NM + i] * t;
         s0 += v0;
         a0 += MSV_FABS(v0);
         s1 += v1;
@@ -708,7 +721,7 @@ static msv_real lean_err(const lean_prob *prob, const msv_real *T, msv_real *wab
     msv_real r[6], e = MSV_R(0);
     unsigned j;
     *wabs = lean_resid(prob, T, r);
-    for (j = 0; j < 6; ++j) {
+    for (j = 0; j < 6u; ++j) {
         e += r[j] * r[j];
     }
     return e;
@@ -839,7 +852,7 @@ static MSV_NOINLINE int lean_norm(const lean_prob *prob, msv_real *T, unsigned *
                     pick = i;
                 }
             }
-            if (pick == NM) {
+            if (pick == (unsigned)NM) {
                 ns->it = it + 1u;
                 return LEAN_DONE;
             }
@@ -873,7 +886,8 @@ static MSV_NOINLINE int lean_norm(const lean_prob *prob, msv_real *T, unsigned *
          * fixed at a bound is back inside its box), its wrench refined once and taken again
          * (lean_step_refine, unbudgeted solves); lost again, the level ends at the last good
          * point */
-        for (m = 0u;; ++m) {
+        m = 0u;
+        for (;;) {
             block = lean_move(prob, T, dlt, U, MSV_R(1), xs, lo_set, hi_set, &alpha);
             if (!lean_lost(prob, T, T_old, &ns->e0, &ns->w0)) {
                 break;
@@ -887,9 +901,10 @@ static MSV_NOINLINE int lean_norm(const lean_prob *prob, msv_real *T, unsigned *
                 return LEAN_DONE;
             }
             lean_step_refine(prob, T, dlt, U, work);
+            ++m;
         }
         lean_after_move(prob, block, alpha, step, xs, &ns->released, &ns->no_release);
-        free_step = (block == NM);
+        free_step = (block == (unsigned)NM) ? 1 : 0;
     }
     ns->it = prob->lim;
     return LEAN_CAPPED;
@@ -923,7 +938,7 @@ static MSV_NOINLINE int lean_norm_descent(const lean_prob *prob, msv_real *T,
          * sqrt(EPS) of the direction */
         const msv_real inward = (*lo_set & (1u << i)) ? -r[i] : r[i];
         msv_real d = -r[i];
-        if (F & prob->r.healthy & (1u << i)) {
+        if ((F & prob->r.healthy & (1u << i)) != 0u) {
             if (inward > MSV_SQRT(MSV_EPS) * rmax) {
                 released |= 1u << i;
             } else {
@@ -991,7 +1006,8 @@ static MSV_NOINLINE int lean_warm_pick(const lean_prob *prob, const lean_start *
     const unsigned wh = start->hi_set & start->bounded & prob->r.healthy & ~both;
     const msv_real *B = &prob->r.a->B[0][0], *S = prob->r.a->wrench_weight, *ts = start->t_start;
     const msv_real *const lo = prob->lo, *const hi = prob->hi;
-    msv_real Tw[NM], rw[6], s0 = 0, s1 = 0, s2 = 0, s3 = 0, s4 = 0, s5 = 0, e = MSV_R(0);
+    msv_real Tw[NM], rw[6], s0 = MSV_R(0), s1 = MSV_R(0), s2 = MSV_R(0), s3 = MSV_R(0),
+             s4 = MSV_R(0), s5 = MSV_R(0), e = MSV_R(0);
     unsigned i;
     if ((wl | wh) == 0u) {
         return 0;
@@ -1000,8 +1016,8 @@ static MSV_NOINLINE int lean_warm_pick(const lean_prob *prob, const lean_start *
         const msv_real l = lo[i], h = hi[i];
         msv_real x = ts[i];
         x = (x > h) ? h : ((x < l) ? l : x);
-        x = (wl & (1u << i)) ? l : ((wh & (1u << i)) ? h : x);
-        if (prob->r.healthy & (1u << i)) {
+        x = ((wl & (1u << i)) != 0u) ? l : (((wh & (1u << i)) != 0u) ? h : x);
+        if ((prob->r.healthy & (1u << i)) != 0u) {
             /* its wrench in the same pass (lean_obj's sums) */
             Tw[i] = x;
             MSV_BT_ADD(B, i, x);
@@ -1134,7 +1150,7 @@ static MSV_NOINLINE unsigned refine_cols(const lean_prob *prob, msv_real *T, uns
         const msv_real *bu = &a->B[0][idx[u]];
         msv_real t = MSV_R(0);
         for (j = 0; j < 6u; ++j) {
-            t += bu[j * NM] * rl[j];
+            t += bu[j * (unsigned)NM] * rl[j];
         }
         z[u] = prob->c[idx[u]] * dot2(bu, NM, r, 1u, 6u, t, NULL);
     }
@@ -1287,7 +1303,7 @@ static MSV_NOINLINE void lean_refine(const lean_prob *prob, msv_real *T, unsigne
         *lo_set &= ~rel;
         *hi_set &= ~rel;
         dropped = (U != 0u) ? refine_cols(prob, T, U, work) : 0u;
-        if (dropped & REFINE_OUT) {
+        if ((dropped & REFINE_OUT) != 0u) {
             m = refine_block(prob, T, U, dropped, work);
             j = (T[LOW_BIT(m)] == prob->hi[LOW_BIT(m)]) ? 1u : 0u;
             *hi_set |= j ? m : 0u;
@@ -1299,10 +1315,11 @@ static MSV_NOINLINE void lean_refine(const lean_prob *prob, msv_real *T, unsigne
         }
         /* further refinements of the face: each one's error is about kappa EPS of the last
          * one's (kappa the Gram's condition number, up to 1e6 on these faces in float) */
-        for (j = 0; j < 2u && U != 0u; ++j) {
+        j = 0u;
+        while (j < 2u && U != 0u) {
             m = refine_cols(prob, T, U, work);
-            dropped = (m & REFINE_OUT) ? dropped : m;
-            j = (m & REFINE_OUT) ? 2u : j;
+            dropped = ((m & REFINE_OUT) != 0u) ? dropped : m;
+            j = ((m & REFINE_OUT) != 0u) ? 2u : (j + 1u); /* (a step out of the box ends them) */
         }
         if (dropped != 0u) {
             refine_norm(prob, T, U, work);
@@ -1356,12 +1373,12 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], a
         work.mode |= lean_warm_pick(&prob, start, T, lo_set, hi_set, hand) ? LEAN_R0 : 0u;
     }
     lv = lean_level(&prob, T, lo_set, hi_set, &its, sat, &work);
-    if (lv & LEAN_CAPPED) {
+    if ((lv & LEAN_CAPPED) != 0) {
         out->capped = 1;
     }
     out->iterations += its;
     budget -= its;
-    if (lv & LEAN_UNIQUE) {
+    if ((lv & LEAN_UNIQUE) != 0) {
         /* the least-norm level: optimal at once, one iteration when the budget has one */
         out->iterations += (budget != 0u) ? 1u : 0u;
     } else if (budget == 0u) {
@@ -1373,7 +1390,7 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], a
         ns.it = 0u;
         ns.no_release = 0u;
         ns.released = 0u;
-        if (lv & LEAN_END_ERR) {
+        if ((lv & LEAN_END_ERR) != 0) {
             ns.e0 = hand[0]; /* lean_err of this T, from lean_level's last iteration */
             ns.w0 = hand[1];
         } else {
