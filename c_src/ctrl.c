@@ -33,14 +33,14 @@ msv_status msv_ctrl_config_default_abi(msv_ctrl_config *cfg, unsigned abi,
     cfg->dt = MSV_R(0.05);
     cfg->Tp = MSV_R(2);
     cfg->rc = 0u;
-    for (i = 0; i < 6; ++i) {
+    for (i = 0; i < 6u; ++i) {
         cfg->observer_bandwidth[i] = MSV_R(70);
     }
-    for (i = 0; i < MSV_MAX_THRUSTERS; ++i) {
+    for (i = 0; i < (unsigned)MSV_MAX_THRUSTERS; ++i) {
         cfg->alloc_weight[i] = MSV_R(1);
         cfg->thrust_rate_limit[i] = MSV_R(0);
     }
-    for (i = 0; i < 6; ++i) {
+    for (i = 0; i < 6u; ++i) {
         cfg->wrench_weight[i] = MSV_R(1);
         cfg->axis_priority[i] = 0u;
     }
@@ -100,7 +100,7 @@ static msv_real mass_diag_min(const msv_vehicle *v)
     const msv_real r2 = v->r_g[0] * v->r_g[0] + v->r_g[1] * v->r_g[1] + v->r_g[2] * v->r_g[2];
     msv_real lo = v->mass + v->added_mass[0][0];
     unsigned j;
-    for (j = 0; j < 6; ++j) {
+    for (j = 0; j < 6u; ++j) {
         const msv_real d = j < 3u ? v->mass + v->added_mass[j][j]
                                   : v->inertia_cg[j - 3u][j - 3u] +
                                         v->mass * (r2 - v->r_g[j - 3u] * v->r_g[j - 3u]) +
@@ -130,6 +130,8 @@ static msv_status check_law(const msv_ctrl_config *cfg, msv_real k0, msv_real k1
             cfg->integral_limit > MSV_R(MSV_CTRL_INTEGRAL_LIMIT_MAX)) {
             return MSV_E_PARAM;
         }
+    } else {
+        /* DOB-MPC: no gains of its own beyond the poles (checked by the caller) */
     }
     return MSV_OK;
 }
@@ -186,7 +188,7 @@ static msv_status check_config(const msv_ctrl_config *cfg)
     if (!(cfg->pitch_limit > MSV_R(0)) || cfg->pitch_limit > MSV_R(MSV_CTRL_PI / 2.0)) {
         return MSV_E_PARAM;
     }
-    for (i = 0; i < 6; ++i) {
+    for (i = 0; i < 6u; ++i) {
         const msv_real kc = cfg->pose_filter_gain[i], bv = cfg->velocity_filter_bandwidth[i];
         if (kc < MSV_R(0) || bv < MSV_R(0) || (kc > MSV_R(0) && !pole_ok(kc * dt, x_max)) ||
             (bv > MSV_R(0) && !pole_ok(bv * dt, x_max))) {
@@ -221,7 +223,7 @@ static msv_status check_config(const msv_ctrl_config *cfg)
     /* the observer's own rules (msv_ndob_init_order) and ctrl.h's range of its poles, checked
      * here so that init can fill the object in place once the allocator has accepted its
      * part */
-    for (i = 0; i < 6; ++i) {
+    for (i = 0; i < 6u; ++i) {
         if (!pole_ok(cfg->observer_bandwidth[i] * dt, x_max)) {
             return MSV_E_BANDWIDTH;
         }
@@ -233,7 +235,7 @@ static msv_status check_config(const msv_ctrl_config *cfg)
     if (cfg->alloc_step_iter > 255u) {
         return MSV_E_PARAM;
     }
-    for (i = 1; i < 6 && cfg->alloc_step_iter != 0u; ++i) {
+    for (i = 1; i < 6u && cfg->alloc_step_iter != 0u; ++i) {
         if (cfg->axis_priority[i] != cfg->axis_priority[0]) {
             return MSV_E_PARAM;
         }
@@ -255,11 +257,11 @@ msv_status msv_ctrl_init(msv_ctrl *c, const msv_ctrl_config *cfg)
         return st;
     }
     (void)msv_alloc_config_default(&ac);
-    for (i = 0; i < MSV_MAX_THRUSTERS; ++i) {
+    for (i = 0; i < (unsigned)MSV_MAX_THRUSTERS; ++i) {
         ac.weight[i] = cfg->alloc_weight[i];
         ac.rate_limit[i] = cfg->thrust_rate_limit[i];
     }
-    for (i = 0; i < 6; ++i) {
+    for (i = 0; i < 6u; ++i) {
         ac.wrench_weight[i] = cfg->wrench_weight[i];
         ac.priority[i] = cfg->axis_priority[i];
     }
@@ -292,12 +294,14 @@ msv_status msv_ctrl_init(msv_ctrl *c, const msv_ctrl_config *cfg)
         c->law.smc.c_s = cfg->c_s;
         c->law.smc.k_s = cfg->k_s;
         c->law.smc.boundary_layer = cfg->boundary_layer;
+    } else {
+        /* DOB-MPC: the law has no gains of its own (c->law is not read) */
     }
     c->cos_pitch_limit = MSV_COS(cfg->pitch_limit);
     /* the lag model (ctrl.h): the end thrust's share a as msv_plant_set_thrusters' lag
      * computes it over a sub-step of dt, the mean's b */
     c->lag_gain = cfg->thrust_lag_gain;
-    for (i = 0; i < MSV_MAX_THRUSTERS; ++i) {
+    for (i = 0; i < (unsigned)MSV_MAX_THRUSTERS; ++i) {
         c->lag_a[i] = MSV_R(1);
         c->lag_b[i] = MSV_R(1);
         if (i < cfg->vehicle.n_thrusters && cfg->thrust_time_constant[i] > MSV_R(0)) {
@@ -307,7 +311,7 @@ msv_status msv_ctrl_init(msv_ctrl *c, const msv_ctrl_config *cfg)
             c->lag_b[i] = lag_mean_share(cfg->dt / tc, c->lag_a[i]);
         }
     }
-    for (j = 0; j < 6; ++j) {
+    for (j = 0; j < 6u; ++j) {
         if (cfg->pose_filter_gain[j] > MSV_R(0)) {
             c->pose_on = (unsigned char)(c->pose_on | 1u << j);
             c->pose_alpha[j] = MSV_R(1) - MSV_EXP(-cfg->pose_filter_gain[j] * cfg->dt);
@@ -348,7 +352,7 @@ msv_status msv_ctrl_reset(msv_ctrl *c)
     c->safe_count = 0u;
     c->sat_count = 0u;
     (void)msv_alloc_warm_clear(&c->alloc_warm);
-    c->steps = 0ul;
+    c->steps = 0UL;
     c->reprime = 1u;
     return msv_ndob_reset(&c->ndob); /* and the velocity pre-filter's state, ndob.nu_prev */
 }
@@ -374,7 +378,7 @@ static void pose_sums(const msv_ctrl_input *in, msv_real *sp, msv_real *sa)
 static int input_finite(const msv_ctrl_input *in, msv_real sp, msv_real sa)
 {
     const msv_real s = (sp + sa) + (sum6(in->nu) + sum6(in->eta_dot_r)) + sum6(in->eta_ddot_r);
-    if (MSV_ISFINITE(s)) {
+    if (MSV_ISFINITE(s) != 0) {
         return 1;
     }
     return msv_all_finite(in->eta, 6) && msv_all_finite(in->nu, 6) &&
@@ -427,13 +431,13 @@ static void prefilter(const msv_ctrl *c, const msv_ctrl_input *in, msv_real eta_
     if (c->pose_on != 0u) {
         /* the attitude of eta_f = eta_prev + o, which a step accepted (it refused the gimbal
          * pose): J(eta_f) exists (rate is scratch until J nu is written into it) */
-        for (j = 0; j < 6; ++j) {
+        for (j = 0; j < 6u; ++j) {
             rate[j] = c->eta_prev[j] + c->pose_off[j];
         }
         msv_att_eval_ext(rate, af);
         msv_att_J_mul(af, in->nu, rate);
-        for (j = 0; j < 6; ++j) {
-            if ((c->pose_on >> j) & 1u) {
+        for (j = 0; j < 6u; ++j) {
+            if (((c->pose_on >> j) & 1u) != 0u) {
                 /* eta_p - eta_k = o + (eta_prev - eta_k) + h J nu: small terms only */
                 msv_real d = (c->pose_off[j] + (c->eta_prev[j] - in->eta[j])) + h * rate[j];
                 if (j >= 3u) {
@@ -444,8 +448,8 @@ static void prefilter(const msv_ctrl *c, const msv_ctrl_input *in, msv_real eta_
             }
         }
     }
-    for (j = 0; j < 6; ++j) {
-        if ((c->vel_on >> j) & 1u) {
+    for (j = 0; j < 6u; ++j) {
+        if (((c->vel_on >> j) & 1u) != 0u) {
             nu_m[j] = in->nu[j] + c->vel_phi[j] * (c->ndob.nu_prev[j] - in->nu[j]);
         }
     }
@@ -461,16 +465,16 @@ static void law(const msv_ctrl *c, const msv_ctrl_input *in, const msv_real eta_
                 const msv_real eta_dot[6], msv_real e[6], msv_real v[6])
 {
     unsigned j;
-    for (j = 0; j < 6; ++j) {
+    for (j = 0; j < 6u; ++j) {
         e[j] = eta_m[j] - in->eta_r[j];
     }
-    for (j = 3; j < 6; ++j) {
+    for (j = 3; j < 6u; ++j) {
         e[j] = msv_wrap_pi(e[j]); /* shortest way round for the angles */
     }
-    if (c->kind == MSV_CTRL_DOB_SMC) {
+    if (c->kind == (unsigned char)MSV_CTRL_DOB_SMC) {
         const msv_real c_s = c->law.smc.c_s, k_s = c->law.smc.k_s;
         const msv_real layer = c->law.smc.boundary_layer;
-        for (j = 0; j < 6; ++j) {
+        for (j = 0; j < 6u; ++j) {
             /* eps = e_dot + c_s e driven by eps_dot = -K_s sign(eps) */
             const msv_real edot = eta_dot[j] - in->eta_dot_r[j];
             const msv_real eps = edot + c_s * e[j];
@@ -478,7 +482,7 @@ static void law(const msv_ctrl *c, const msv_ctrl_input *in, const msv_real eta_
         }
     } else {
         const msv_real k0 = c->k0, k1 = c->k1;
-        for (j = 0; j < 6; ++j) {
+        for (j = 0; j < 6u; ++j) {
             /* law (13) with r_c = 0: e_ddot = -k0 e - k1 e_dot */
             const msv_real edot = eta_dot[j] - in->eta_dot_r[j];
             v[j] = in->eta_ddot_r[j] - k0 * e[j] - k1 * edot - v[j];
@@ -497,7 +501,7 @@ static MSV_STEP_NOINLINE void impc_jt(const msv_att *a, const msv_real x[6], msv
 static void jt_inv_mul(const msv_att *a, const msv_real x[6], msv_real y[6])
 {
     unsigned i;
-    for (i = 0; i < 3; ++i) {
+    for (i = 0; i < 3u; ++i) {
         y[i] = a->R[i][0] * x[0] + a->R[i][1] * x[1] + a->R[i][2] * x[2];
     }
     y[3] = x[3];
@@ -517,21 +521,21 @@ static void impc_tau(const msv_ctrl *c, const msv_att *att, const msv_real e[6],
     const msv_real h = c->ndob.h, lim = c->law.impc.integral_limit, k_i = c->law.impc.k_i;
     const unsigned held = c->last_axis_limited;
     unsigned j;
-    for (j = 0; j < 6; ++j) {
+    for (j = 0; j < 6u; ++j) {
         integ[j] = e[j] * h;
     }
     if (held != 0u) {
         /* the increment's body-frame wrench direction J' (e h), its limited axes zeroed,
          * back to the integral's frame: the wrench -K_I J' integral gains nothing on them */
         impc_jt(att, integ, jt);
-        for (j = 0; j < 6; ++j) {
-            if ((held >> j) & 1u) {
+        for (j = 0; j < 6u; ++j) {
+            if (((held >> j) & 1u) != 0u) {
                 jt[j] = MSV_R(0);
             }
         }
         jt_inv_mul(att, jt, integ);
     }
-    for (j = 0; j < 6; ++j) {
+    for (j = 0; j < 6u; ++j) {
         msv_real s = c->integral[j] + integ[j];
         s = s > lim ? lim : s;
         integ[j] = s < -lim ? -lim : s;
@@ -539,7 +543,7 @@ static void impc_tau(const msv_ctrl *c, const msv_att *att, const msv_real e[6],
     /* Fossen's nonlinear PID: the NED / Euler-angle integral enters the body-frame wrench
      * through J(eta)'; the letter prints "+", positive feedback, "-" is the stabilising sign */
     impc_jt(att, integ, jt);
-    for (j = 0; j < 6; ++j) {
+    for (j = 0; j < 6u; ++j) {
         tau[j] = Mnud[j] + n_k[j] - k_i * jt[j];
     }
 }
@@ -608,13 +612,13 @@ static MSV_STEP_NOINLINE msv_status step_law(const msv_ctrl *c, const msv_ctrl_i
             }
         }
     }
-    if (att.gimbal) {
+    if (att.gimbal != 0) {
         return MSV_E_GIMBAL; /* only with pitch_limit = 90 deg */
     }
     msv_att_rates(&att, nu_m, eta_dot, v);
     law(c, in, eta_m, eta_dot, e, v);
     msv_att_Jinv_mul(&att, v, nud);
-    if (c->kind != MSV_CTRL_I_MPC && !c->ndob.initialised) {
+    if (c->kind != (unsigned char)MSV_CTRL_I_MPC && !c->ndob.initialised) {
         return MSV_E_NOT_INIT; /* a corrupted observer */
     }
     /* the products with M of a step in one pass: C(nu) and the observer from M nu, the
@@ -622,9 +626,9 @@ static MSV_STEP_NOINLINE msv_status step_law(const msv_ctrl *c, const msv_ctrl_i
      * observer is not primed, nor by I-MPC: one copy of the code for every kind) */
     msv_sym6_vec3(c->M, nu_m, nud, c->ndob.nu_prev, Mnu, Mnud, Mnu_prev);
     msv_residual_ab(&c->hydro, &att, nu_m, Mnu, k->n_k);
-    if (c->kind != MSV_CTRL_I_MPC) {
+    if (c->kind != (unsigned char)MSV_CTRL_I_MPC) {
         /* after a failed or skipped sample: hold W_hat, difference again from this one */
-        msv_ndob_filter(&c->ndob, c->reprime ? 0 : c->ndob.primed, Mnu, Mnu_prev, s, w_hat);
+        msv_ndob_filter(&c->ndob, c->reprime ? 0 : (int)c->ndob.primed, Mnu, Mnu_prev, s, w_hat);
         msv_mpc_tau(Mnud, k->n_k, w_hat, tau);
         if (!MSV_ISFINITE(sum6(tau) + sum6(w_hat)) &&
             (!msv_all_finite(tau, 6) || !msv_all_finite(w_hat, 6))) {
@@ -689,13 +693,15 @@ static MSV_STEP_NOINLINE msv_status lag_step(msv_ctrl *c, msv_ctrl_output *out, 
              * one sample), or G times the step to it */
             msv_real u = (a * g >= MSV_R(1)) ? (tw - t0) / a : g * (tw - t0);
             msv_real ci = t0 + u;
-            if (al->use_limits) {
+            if (al->use_limits != 0u) {
                 if (ci > al->t_max[i]) {
                     ci = al->t_max[i];
                     *sat |= 1u << i;
                 } else if (ci < al->t_min[i]) {
                     ci = al->t_min[i];
                     *sat |= 1u << i;
+                } else {
+                    /* within the limits: the command stands */
                 }
             }
             /* the plant's exact lag over dt (msv_plant_set_thrusters): its end and its mean */
@@ -714,7 +720,7 @@ static MSV_STEP_NOINLINE msv_status lag_step(msv_ctrl *c, msv_ctrl_output *out, 
     if (!(z == MSV_R(0))) {
         return MSV_E_NONFINITE; /* an overflowing command (no thrust limits) */
     }
-    if (c->kind != MSV_CTRL_I_MPC) {
+    if (c->kind != (unsigned char)MSV_CTRL_I_MPC) {
         /* B T_mean in the vehicle's units (with a full S the allocator holds U B) */
         if (msv_alloc_wrench(al, tm, tau) != MSV_OK || !drive_term(n_k, tau)) {
             return MSV_E_NONFINITE;
@@ -735,20 +741,22 @@ static MSV_STEP_NOINLINE unsigned health(msv_ctrl *c, const msv_ctrl_input *in,
         c->sat_count = 0u;
     } else if (c->sat_count < 0xFFFFFFFFu) {
         c->sat_count += 1u;
+    } else {
+        /* the count stays at its maximum */
     }
     if (c->health_sat_steps != 0u && c->sat_count > c->health_sat_steps) {
         f |= MSV_HEALTH_SATURATED;
     }
     if (c->health_pos2 > MSV_R(0)) {
         msv_real e2 = MSV_R(0);
-        for (j = 0; j < 3; ++j) {
+        for (j = 0; j < 3u; ++j) {
             const msv_real e = out->eta_used[j] - in->eta_r[j];
             e2 += e * e;
         }
         f |= (e2 > c->health_pos2) ? MSV_HEALTH_TRACKING : 0u;
     }
     if (c->health_att > MSV_R(0)) {
-        for (j = 3; j < 6; ++j) {
+        for (j = 3; j < 6u; ++j) {
             const msv_real e = msv_wrap_pi(out->eta_used[j] - in->eta_r[j]);
             f |= (MSV_FABS(e) > c->health_att) ? MSV_HEALTH_TRACKING : 0u;
         }
@@ -782,15 +790,17 @@ static MSV_STEP_NOINLINE unsigned safe_output(msv_ctrl *c, msv_real *thrust)
         const msv_real r = (c->thrust_prev[i] - c->thrust_prev[i] == MSV_R(0)) ? c->thrust_prev[i]
                                                                                 : MSV_R(0);
         msv_real t = r;
-        if ((al->fault_mask >> i) & 1u) {
+        if (((al->fault_mask >> i) & 1u) != 0u) {
             t = MSV_R(0);
         } else if (mode == (unsigned)MSV_SAFE_RAMP) {
             const msv_real step = al->rate_limit[i] * c->ndob.h;
             t = (!(step > MSV_R(0)) || MSV_FABS(r) <= step) ? MSV_R(0)
                                                              : (r > MSV_R(0) ? r - step : r + step);
+        } else {
+            /* MSV_SAFE_HOLD: the thrust now is held */
         }
         thrust[i] = t;
-        if (((unsigned)c->lag_on >> i) & 1u) {
+        if ((((unsigned)c->lag_on >> i) & 1u) != 0u) {
             /* the lag model's answer to the command t over the sample (lag_step's) */
             c->thrust_prev[i] = r + (t - r) * c->lag_a[i];
             c->lag_mean[i] = r + (t - r) * c->lag_b[i];
@@ -813,7 +823,7 @@ static int ctrl_intact(const msv_ctrl *c)
     const unsigned n = al->n;
     const unsigned lv = (unsigned)al->level_mask[0] | al->level_mask[1] | al->level_mask[2] |
                         al->level_mask[3] | al->level_mask[4] | al->level_mask[5];
-    return c->abi == MSV_CTRL_ABI && n >= 1u && n <= MSV_MAX_THRUSTERS &&
+    return c->abi == MSV_CTRL_ABI && n >= 1u && n <= (unsigned)MSV_MAX_THRUSTERS &&
            ((c->alloc_warm.lo_set | c->alloc_warm.hi_set) >> n) == 0u && al->n_levels <= 6u &&
            (lv | al->lost_axis_mask) <= 63u && al->rank <= 6u;
 }
@@ -826,7 +836,7 @@ static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_outp
 {
     /* rate limits count from the thrust of the last sample; after a failed or skipped step
      * (re-prime) that was the safe output: zero thrust, or (HOLD, RAMP) thrust_prev */
-    static const msv_real zero_thrust[MSV_MAX_THRUSTERS] = {MSV_R(0)};
+    static const msv_real zero_thrust[MSV_MAX_THRUSTERS] = {0};
     step_keep k;
     msv_alloc_res ar;
     msv_status st;
@@ -852,15 +862,17 @@ static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_outp
                         &ar);
     if (st == MSV_OK && c->lag_on != 0u) {
         st = lag_step(c, out, k.n_k, &ar.sat_mask); /* and the lag model's state */
-    } else if (st == MSV_OK && c->kind != MSV_CTRL_I_MPC &&
+    } else if (st == MSV_OK && c->kind != (unsigned char)MSV_CTRL_I_MPC &&
                !drive_term(k.n_k, out->tau_achieved)) {
         st = MSV_E_NONFINITE;
+    } else {
+        /* st stands: an error of the allocation, or a good step */
     }
     if (st != MSV_OK) {
         return st;
     }
     /* commit: nothing above changed *c */
-    if (c->kind != MSV_CTRL_I_MPC) {
+    if (c->kind != (unsigned char)MSV_CTRL_I_MPC) {
         /* W_hat and n_k - tau_achieved were checked finite, nu_k and (inside tau) n_k too */
         msv_ndob_store(&c->ndob, k.s, out->w_hat, out->nu_used, k.n_k);
     } else {
@@ -885,7 +897,7 @@ static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_outp
     if (c->lag_on == 0u) {
         (void)memcpy(c->thrust_prev, out->thrust, sizeof c->thrust_prev);
     }
-    c->steps += 1ul;
+    c->steps += 1UL;
     out->sat_mask = ar.sat_mask;
     out->axis_limited = ar.axis_limited;
     out->alloc_iterations = ar.iterations;
@@ -935,7 +947,7 @@ msv_status msv_ctrl_skip(msv_ctrl *c)
 
 msv_status msv_ctrl_safe_output(msv_ctrl *c, msv_real *thrust, unsigned *safe)
 {
-    msv_real t[MSV_MAX_THRUSTERS] = {MSV_R(0)};
+    msv_real t[MSV_MAX_THRUSTERS] = {0};
     unsigned which;
     if (c == NULL) {
         return MSV_E_NULL;
@@ -1017,7 +1029,7 @@ msv_status msv_ctrl_report_applied(msv_ctrl *c, const msv_real *thrust)
     if (st != MSV_OK) {
         return st;
     }
-    for (i = 0; i < 6; ++i) {
+    for (i = 0; i < 6u; ++i) {
         tau[i] += c->ndob.n_tau_prev[i];
     }
     if (!msv_all_finite(tau, 6)) {

@@ -5,8 +5,8 @@
 static void zero66(msv_real A[6][6])
 {
     unsigned i, j;
-    for (i = 0; i < 6; ++i) {
-        for (j = 0; j < 6; ++j) {
+    for (i = 0; i < 6u; ++i) {
+        for (j = 0; j < 6u; ++j) {
             A[i][j] = MSV_R(0);
         }
     }
@@ -15,15 +15,15 @@ static void zero66(msv_real A[6][6])
 /* S(a) placed into A at (r, c): S(a) b = a x b */
 static void put_skew(msv_real A[6][6], unsigned r, unsigned c, const msv_real a[3], msv_real sign)
 {
-    A[r + 0][c + 0] = MSV_R(0);
-    A[r + 0][c + 1] = -sign * a[2];
-    A[r + 0][c + 2] = sign * a[1];
-    A[r + 1][c + 0] = sign * a[2];
-    A[r + 1][c + 1] = MSV_R(0);
-    A[r + 1][c + 2] = -sign * a[0];
-    A[r + 2][c + 0] = -sign * a[1];
-    A[r + 2][c + 1] = sign * a[0];
-    A[r + 2][c + 2] = MSV_R(0);
+    A[r][c] = MSV_R(0);
+    A[r][c + 1u] = -sign * a[2];
+    A[r][c + 2u] = sign * a[1];
+    A[r + 1u][c] = sign * a[2];
+    A[r + 1u][c + 1u] = MSV_R(0);
+    A[r + 1u][c + 2u] = -sign * a[0];
+    A[r + 2u][c] = -sign * a[1];
+    A[r + 2u][c + 1u] = sign * a[0];
+    A[r + 2u][c + 2u] = MSV_R(0);
 }
 
 void msv_att_eval_ext(const msv_real eta[6], msv_att *a)
@@ -42,7 +42,7 @@ static void jdot_entries(const msv_att *a, const msv_real nu[6], msv_real Rd[3][
     msv_real phid, thd;
     unsigned i;
     /* R_dot = R S(omega) */
-    for (i = 0; i < 3; ++i) {
+    for (i = 0; i < 3u; ++i) {
         const msv_real r0 = a->R[i][0], r1 = a->R[i][1], r2 = a->R[i][2];
         Rd[i][0] = r1 * w[2] - r2 * w[1];
         Rd[i][1] = -r0 * w[2] + r2 * w[0];
@@ -71,12 +71,12 @@ msv_status msv_model_J(const msv_real eta[6], msv_real J[6][6])
         return MSV_E_NONFINITE;
     }
     msv_att_eval(eta, &a);
-    if (a.gimbal) {
+    if (a.gimbal != 0) {
         return MSV_E_GIMBAL;
     }
     zero66(J);
-    for (i = 0; i < 3; ++i) {
-        for (j = 0; j < 3; ++j) {
+    for (i = 0; i < 3u; ++i) {
+        for (j = 0; j < 3u; ++j) {
             J[i][j] = a.R[i][j];
         }
     }
@@ -102,8 +102,8 @@ msv_status msv_model_J_inv(const msv_real eta[6], msv_real Jinv[6][6])
     }
     msv_att_eval(eta, &a);
     zero66(Jinv);
-    for (i = 0; i < 3; ++i) {
-        for (j = 0; j < 3; ++j) {
+    for (i = 0; i < 3u; ++i) {
+        for (j = 0; j < 3u; ++j) {
             Jinv[i][j] = a.R[j][i];
         }
     }
@@ -129,17 +129,17 @@ msv_status msv_model_J_dot(const msv_real eta[6], const msv_real nu[6], msv_real
         return MSV_E_NONFINITE;
     }
     msv_att_eval(eta, &a);
-    if (a.gimbal) {
+    if (a.gimbal != 0) {
         return MSV_E_GIMBAL;
     }
     jdot_entries(&a, nu, Rd, Td);
     zero66(Jdot);
-    for (i = 0; i < 3; ++i) {
-        for (j = 0; j < 3; ++j) {
+    for (i = 0; i < 3u; ++i) {
+        for (j = 0; j < 3u; ++j) {
             Jdot[i][j] = Rd[i][j];
         }
-        Jdot[3 + i][4] = Td[i][0];
-        Jdot[3 + i][5] = Td[i][1];
+        Jdot[3u + i][4] = Td[i][0];
+        Jdot[3u + i][5] = Td[i][1];
     }
     return MSV_OK;
 }
@@ -155,7 +155,7 @@ static int vehicle_finite(const msv_vehicle *v)
         !msv_all_finite(v->d_lin, 6) || !msv_all_finite(v->d_quad, 6)) {
         return 0;
     }
-    for (i = 0; i < v->n_thrusters && i < MSV_MAX_THRUSTERS; ++i) {
+    for (i = 0; i < v->n_thrusters && i < (unsigned)MSV_MAX_THRUSTERS; ++i) {
         if (!msv_all_finite(v->thruster_pos[i], 3) || !msv_all_finite(v->thruster_dir[i], 3)) {
             return 0;
         }
@@ -178,21 +178,21 @@ msv_status msv_model_mass_matrix(const msv_vehicle *veh, msv_real M[6][6])
     zero66(M);
     zero66(mS);
     put_skew(mS, 0, 0, veh->r_g, m); /* m S(r_g) in the top-left block */
-    for (i = 0; i < 3; ++i) {
+    for (i = 0; i < 3u; ++i) {
         M[i][i] = m;
-        for (j = 0; j < 3; ++j) {
+        for (j = 0; j < 3u; ++j) {
             msv_real s2 = MSV_R(0);
-            M[i][3 + j] = -mS[i][j];
-            M[3 + i][j] = mS[i][j];
+            M[i][3u + j] = -mS[i][j];
+            M[3u + i][j] = mS[i][j];
             /* I_o = I_g - m S(r_g)^2 (parallel axes) */
-            for (k = 0; k < 3; ++k) {
+            for (k = 0; k < 3u; ++k) {
                 s2 += mS[i][k] * mS[k][j];
             }
-            M[3 + i][3 + j] = veh->inertia_cg[i][j] - s2 / m;
+            M[3u + i][3u + j] = veh->inertia_cg[i][j] - s2 / m;
         }
     }
-    for (i = 0; i < 6; ++i) {
-        for (j = 0; j < 6; ++j) {
+    for (i = 0; i < 6u; ++i) {
+        for (j = 0; j < 6u; ++j) {
             M[i][j] += veh->added_mass[i][j];
         }
     }
@@ -245,12 +245,12 @@ msv_status msv_vehicle_check(const msv_vehicle *veh)
         !all_in(&veh->added_mass[0][0], 36u, -imax, imax)) {
         return MSV_E_PARAM;
     }
-    for (i = 0; i < 6; ++i) {
+    for (i = 0; i < 6u; ++i) {
         if (veh->d_lin[i] < MSV_R(0) || veh->d_quad[i] < MSV_R(0)) {
             return MSV_E_PARAM;
         }
     }
-    for (i = 0; i < 3; ++i) {
+    for (i = 0; i < 3u; ++i) {
         if (!all_in(&veh->inertia_cg[i][i], 1u, MSV_R(MSV_VEHICLE_INERTIA_MIN), imax)) {
             return MSV_E_PARAM;
         }
@@ -269,15 +269,15 @@ msv_status msv_vehicle_check(const msv_vehicle *veh)
         }
     }
     (void)msv_model_mass_matrix(veh, M);
-    for (i = 0; i < 6; ++i) {
-        for (j = 0; j < 6; ++j) {
+    for (i = 0; i < 6u; ++i) {
+        for (j = 0; j < 6u; ++j) {
             if (MSV_FABS(M[i][j]) > scale) {
                 scale = MSV_FABS(M[i][j]);
             }
         }
     }
-    for (i = 0; i < 6; ++i) {
-        for (j = i + 1; j < 6; ++j) {
+    for (i = 0; i < 6u; ++i) {
+        for (j = i + 1u; j < 6u; ++j) {
             if (MSV_FABS(M[i][j] - M[j][i]) > MSV_R(16) * MSV_EPS * scale) {
                 return MSV_E_NOT_SPD;
             }
@@ -319,7 +319,7 @@ msv_status msv_model_damping(const msv_vehicle *veh, const msv_real nu[6], msv_r
         return MSV_E_NONFINITE;
     }
     zero66(D);
-    for (i = 0; i < 6; ++i) {
+    for (i = 0; i < 6u; ++i) {
         D[i][i] = veh->d_lin[i] + veh->d_quad[i] * MSV_FABS(nu[i]);
     }
     return MSV_OK;
@@ -329,12 +329,12 @@ void msv_hydro_of(const msv_vehicle *veh, msv_hydro *h)
 {
     const msv_real W = veh->weight, B = veh->buoyancy;
     unsigned i;
-    for (i = 0; i < 6; ++i) {
+    for (i = 0; i < 6u; ++i) {
         h->d_lin[i] = veh->d_lin[i];
         h->d_quad[i] = veh->d_quad[i];
     }
     h->w_minus_b = W - B;
-    for (i = 0; i < 3; ++i) {
+    for (i = 0; i < 3u; ++i) {
         h->moment[i] = veh->r_g[i] * W - veh->r_b[i] * B;
     }
 }

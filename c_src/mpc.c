@@ -38,11 +38,11 @@ msv_status msv_mpc_wrench(msv_real M[6][6], const msv_real eta[6], const msv_rea
         return MSV_E_NONFINITE;
     }
     msv_att_eval(eta, &att);
-    if (att.gimbal) {
+    if (att.gimbal != 0) {
         return MSV_E_GIMBAL;
     }
     msv_att_rates(&att, nu, eta_dot, jdn);
-    for (j = 0; j < 6; ++j) {
+    for (j = 0; j < 6u; ++j) {
         jdn[j] = a_cmd[j] - jdn[j]; /* v = a_cmd - J_dot nu */
     }
     msv_att_Jinv_mul(&att, jdn, nud);

@@ -165,7 +165,7 @@ static inline void msv_att_eval(const msv_real eta[6], msv_att *a)
     a->R[2][1] = cth * sph;
     a->R[2][2] = cth * cph;
     a->gimbal = MSV_FABS(cth) < MSV_R(MSV_GIMBAL_COS_MIN);
-    if (a->gimbal) {
+    if (a->gimbal != 0) {
         /* T(theta) undefined: the entries that divide by cos(theta) are not used */
         a->tth = a->t34 = a->t35 = a->t54 = a->t55 = MSV_R(0);
     } else {
@@ -190,7 +190,7 @@ void msv_att_eval_ext(const msv_real eta[6], msv_att *a);
 static inline void msv_att_J_mul(const msv_att *a, const msv_real x[6], msv_real y[6])
 {
     unsigned i;
-    for (i = 0; i < 3; ++i) {
+    for (i = 0; i < 3u; ++i) {
         y[i] = a->R[i][0] * x[0] + a->R[i][1] * x[1] + a->R[i][2] * x[2];
     }
     /* T = [[1, s_ph t_th, c_ph t_th], [0, c_ph, -s_ph], [0, s_ph / c_th, c_ph / c_th]] */
@@ -202,7 +202,7 @@ static inline void msv_att_J_mul(const msv_att *a, const msv_real x[6], msv_real
 static inline void msv_att_Jt_mul(const msv_att *a, const msv_real x[6], msv_real y[6])
 {
     unsigned i;
-    for (i = 0; i < 3; ++i) {
+    for (i = 0; i < 3u; ++i) {
         y[i] = a->R[0][i] * x[0] + a->R[1][i] * x[1] + a->R[2][i] * x[2];
     }
     y[3] = x[3];
@@ -229,7 +229,7 @@ static inline void msv_att_rates(const msv_att *a, const msv_real nu[6], msv_rea
     const msv_real q = a->cph * w1 + -a->sph * w2;
     const msv_real u = a->sph * w1 + a->cph * w2;
     unsigned i;
-    for (i = 0; i < 3; ++i) {
+    for (i = 0; i < 3u; ++i) {
         const msv_real *r = a->R[i];
         eta_dot[i] = r[0] * v0 + r[1] * v1 + r[2] * v2;
         jdn[i] = r[0] * c0 + r[1] * c1 + r[2] * c2;
@@ -316,7 +316,7 @@ static inline void msv_residual_terms(const msv_hydro *h, const msv_real ab[6],
     cn[3] = a2 * v1 + -a1 * v2 + b2 * w1 + -b1 * w2;
     cn[4] = -a2 * v0 + a0 * v2 + -b2 * w0 + b0 * w2;
     cn[5] = a1 * v0 + -a0 * v1 + b1 * w0 + -b0 * w1;
-    for (i = 0; i < 6; ++i) {
+    for (i = 0; i < 6u; ++i) {
         n[i] = cn[i] + (h->d_lin[i] + h->d_quad[i] * MSV_FABS(nu[i])) * nu[i] + n[i];
     }
 }
@@ -343,7 +343,7 @@ static inline void msv_att_Jinv_mul(const msv_att *att, const msv_real v[6], msv
      * [0, -s_ph, c_th c_ph]] */
     const msv_real v0 = v[0], v1 = v[1], v2 = v[2], v3 = v[3], v4 = v[4], v5 = v[5];
     unsigned i;
-    for (i = 0; i < 3; ++i) {
+    for (i = 0; i < 3u; ++i) {
         nud[i] = att->R[0][i] * v0 + att->R[1][i] * v1 + att->R[2][i] * v2;
     }
     nud[3] = v3 + -att->sth * v5;
@@ -356,7 +356,7 @@ static inline void msv_mpc_tau(const msv_real v[6], const msv_real n_k[6],
 {
     unsigned j;
     /* tau = M nu_dot + n - W_hat, v = M nu_dot */
-    for (j = 0; j < 6; ++j) {
+    for (j = 0; j < 6u; ++j) {
         tau[j] = v[j] + n_k[j] - w_hat[j];
     }
 }
@@ -380,14 +380,14 @@ static inline void msv_ndob_filter(const msv_ndob *o, int primed, const msv_real
     }
     /* one-step model residual r_k = M dnu/h + n_{k-1} - B T_{k-1}, filtered */
     if (o->order == 2u) {
-        for (j = 0; j < 6; ++j) {
+        for (j = 0; j < 6u; ++j) {
             const msv_real r = (Mnu[j] - Mnu_prev[j]) / h + o->n_tau_prev[j];
             const msv_real phi = o->phi[j];
             stage[j] = phi * o->stage[j] + (MSV_R(1) - phi) * r;
             w_hat[j] = phi * o->w_hat[j] + (MSV_R(1) - phi) * stage[j];
         }
     } else {
-        for (j = 0; j < 6; ++j) {
+        for (j = 0; j < 6u; ++j) {
             const msv_real r = (Mnu[j] - Mnu_prev[j]) / h + o->n_tau_prev[j];
             const msv_real phi = o->phi[j];
             stage[j] = MSV_R(0);

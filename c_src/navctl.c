@@ -50,6 +50,8 @@ msv_status msv_nav_ctrl_input(const msv_nav_out *nav_out, msv_real rejoin_limit,
             in->eta_r[0] = in->eta[0] + f * ex;
             in->eta_r[1] = in->eta[1] + f * ey;
         }
+    } else {
+        /* MSV_NAV_MODE_OK without a rejoin limit (0): the reference stays as given */
     }
     return MSV_OK;
 }

@@ -15,7 +15,7 @@ msv_status msv_ndob_init_order(msv_ndob *o, const msv_real bandwidth[6], msv_rea
     if (!(h > MSV_R(0))) {
         return MSV_E_DT;
     }
-    for (j = 0; j < 6; ++j) {
+    for (j = 0; j < 6u; ++j) {
         if (!(bandwidth[j] > MSV_R(0))) {
             return MSV_E_BANDWIDTH;
         }
@@ -23,7 +23,7 @@ msv_status msv_ndob_init_order(msv_ndob *o, const msv_real bandwidth[6], msv_rea
     if (order != 1u && order != 2u) {
         return MSV_E_PARAM;
     }
-    for (j = 0; j < 6; ++j) {
+    for (j = 0; j < 6u; ++j) {
         /* exact decay of e_dot = -lambda e over one sample: 0 < phi < 1 for lambda h > 0 */
         o->phi[j] = MSV_EXP(-bandwidth[j] * h);
     }
@@ -101,7 +101,7 @@ msv_status msv_ndob_commit(msv_ndob *o, msv_real M[6][6], const msv_real nu[6],
      * of n_k - tau_applied; a finite W_hat implies a finite stage (1 - phi > 0 multiplies
      * it, and 0 * inf would be NaN) but not a finite M nu when the observer was not primed
      * (W_hat held) */
-    for (j = 0; j < 6; ++j) {
+    for (j = 0; j < 6u; ++j) {
         n_tau[j] = n_k[j] - tau_applied[j];
     }
     if (!msv_all_finite(w_hat, 6) || !msv_all_finite(Mnu, 6) || !msv_all_finite(n_tau, 6)) {

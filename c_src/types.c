@@ -38,7 +38,8 @@ const char *msv_status_str(msv_status status)
         return "compiled against another layout of the library (thruster count, precision or "
                "version: MSV_CTRL_ABI)";
     case MSV_E_CORRUPT: return "object invariants broken (corrupted object): refused";
-    case MSV_STATUS_COUNT: break;
+    case MSV_STATUS_COUNT:
+    default: break; /* not a status: a value outside 0 .. MSV_STATUS_COUNT - 1 */
     }
     return "unknown status code";
 }
