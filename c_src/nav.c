@@ -100,7 +100,7 @@ msv_status msv_nav_config_default(msv_nav_config *cfg)
     cfg->dt = MSV_R(0.05);
     cfg->accel_psd = MSV_R(1e-3);      /* velocity walk 0.03 m/s per sqrt(s) */
     cfg->bias_walk_psd = MSV_R(1e-6);  /* 1 mm/sqrt(s): 6 cm over an hour */
-    for (i = 0; i < 3; ++i) {
+    for (i = 0; i < 3u; ++i) {
         cfg->fix_std[i] = MSV_R(0.5);
     }
     cfg->fix_range_std = MSV_R(0.003); /* 0.3 % of slant range */
@@ -137,7 +137,7 @@ static msv_status check_config(const msv_nav_config *c)
     if (!(c->dt >= MSV_R(MSV_NAV_DT_MIN)) || !(c->dt <= MSV_R(MSV_NAV_DT_MAX))) {
         return MSV_E_DT;
     }
-    for (i = 0; i < 3; ++i) {
+    for (i = 0; i < 3u; ++i) {
         if (!(c->fix_std[i] > MSV_R(0))) {
             return MSV_E_PARAM;
         }
@@ -279,7 +279,7 @@ static NAV_INLINE void predict_all(const nav_q *c, msv_real *s, msv_real *P,
     predict_axis(s + 4, P + 6, dt, qpp, qpv, qvv);
     P[ZPB] = P[ZPB] + dt * P[ZVB];
     P[ZBB] = P[ZBB] + c->qbb;
-    if (sl->flags & SL_ACC) {
+    if ((sl->flags & SL_ACC) != 0u) {
         const msv_real h = c->dt2h;
         s[0] = s[0] + h * sl->acc[0];
         s[1] = s[1] + dt * sl->acc[0];
@@ -379,7 +379,7 @@ static NAV_INLINE void update_z(msv_real *s, msv_real *P, unsigned m, msv_real z
 static NAV_INLINE void apply_fix_xy(const msv_nav_slot *sl, unsigned a, msv_real *s,
                                     msv_real *P)
 {
-    if (sl->flags & SL_FRST(a)) {
+    if ((sl->flags & SL_FRST(a)) != 0u) {
         s[0] = sl->fix[a];
         P[0] = sl->fix_var[a];
         P[1] = MSV_R(0);
@@ -391,14 +391,14 @@ static NAV_INLINE void apply_fix_xy(const msv_nav_slot *sl, unsigned a, msv_real
 static NAV_INLINE void apply_slot(const msv_nav_slot *sl, msv_real *s, msv_real *P)
 {
     const unsigned f = sl->flags;
-    if (f & SL_FIX(0u)) {
+    if ((f & SL_FIX(0u)) != 0u) {
         apply_fix_xy(sl, 0u, s, P);
     }
-    if (f & SL_FIX(1u)) {
+    if ((f & SL_FIX(1u)) != 0u) {
         apply_fix_xy(sl, 1u, s + 2, P + 3);
     }
-    if (f & SL_FIX(2u)) {
-        if (f & SL_FRST(2u)) {
+    if ((f & SL_FIX(2u)) != 0u) {
+        if ((f & SL_FRST(2u)) != 0u) {
             s[4] = sl->fix[2];
             P[ZPP] = sl->fix_var[2];
             P[ZPV] = P[ZPB] = MSV_R(0);
@@ -406,11 +406,11 @@ static NAV_INLINE void apply_slot(const msv_nav_slot *sl, msv_real *s, msv_real 
             update_z(s + 4, P + 6, 0u, sl->fix[2], sl->fix_var[2]);
         }
     }
-    if (f & SL_DEPTH) {
+    if ((f & SL_DEPTH) != 0u) {
         update_z(s + 4, P + 6, 2u, sl->depth, sl->depth_var);
     }
-    if (f & SL_DVL) {
-        if (f & SL_DRST) {
+    if ((f & SL_DVL) != 0u) {
+        if ((f & SL_DRST) != 0u) {
             const msv_real r = sl->dvl_var;
             s[1] = sl->dvl[0];
             s[3] = sl->dvl[1];
@@ -453,7 +453,7 @@ static NAV_NOINLINE void replay(msv_nav *nav, unsigned long j0)
     for (;;) {
         msv_nav_slot *si;
         unsigned f;
-        if (sl->flags & SL_REC) {
+        if ((sl->flags & SL_REC) != 0u) {
             apply_slot(sl, s, P);
         }
         if (i == k) {
@@ -463,16 +463,16 @@ static NAV_NOINLINE void replay(msv_nav *nav, unsigned long j0)
         si = &nav->hist[i % NAV_H];
         predict_all(&cq, s, P, si);
         f = si->flags;
-        if (f & (SL_INIT(0u) | SL_INIT(1u) | SL_INIT(2u))) {
-            if (f & SL_INIT(0u)) {
+        if ((f & (SL_INIT(0u) | SL_INIT(1u) | SL_INIT(2u))) != 0u) {
+            if ((f & SL_INIT(0u)) != 0u) {
                 s[0] = si->x[0], s[1] = si->x[1];
                 P[0] = si->P[0], P[1] = si->P[1], P[2] = si->P[2];
             }
-            if (f & SL_INIT(1u)) {
+            if ((f & SL_INIT(1u)) != 0u) {
                 s[2] = si->x[2], s[3] = si->x[3];
                 P[3] = si->P[3], P[4] = si->P[4], P[5] = si->P[5];
             }
-            if (f & SL_INIT(2u)) {
+            if ((f & SL_INIT(2u)) != 0u) {
                 s[4] = si->x[4], s[5] = si->x[5], s[6] = si->x[6];
                 P[6] = si->P[6], P[7] = si->P[7], P[8] = si->P[8];
                 P[9] = si->P[9], P[10] = si->P[10], P[11] = si->P[11];
@@ -538,10 +538,11 @@ static void init_axis(msv_nav *nav, unsigned a, unsigned long j, msv_real p, msv
     /* velocity prior: the newest DVL record at or before j within dvl_timeout */
     for (i = j + 1u; i-- > 0u && nav->k - i < NAV_H;) {
         const msv_nav_slot *si = &nav->hist[i % NAV_H];
-        if ((msv_real)(j - i) * nav->cfg.dt > nav->cfg.dvl_timeout) {
+        const unsigned long age = j - i; /* samples before j */
+        if ((msv_real)age * nav->cfg.dt > nav->cfg.dvl_timeout) {
             break;
         }
-        if (si->flags & SL_DVL) {
+        if ((si->flags & SL_DVL) != 0u) {
             v = si->dvl[a];
             break;
         }
@@ -653,23 +654,26 @@ static void do_dvl(msv_nav *nav, const msv_nav_meas *m, step_ctx *c)
             }
         }
     }
-    forced = gated && nav->dvl_run >= cfg->gate_reset;
+    forced = 0u;
+    if (gated != 0u && nav->dvl_run >= cfg->gate_reset) {
+        forced = 1u;
+    }
     if (gated && !pass && !forced) {
         ++nav->dvl_rejected;
         ++nav->dvl_run;
         c->health |= MSV_NAV_H_DVL_REJECTED;
         return;
     }
-    if (gated) {
+    if (gated != 0u) {
         nav->dvl_run = 0u;
     }
-    if (forced) {
+    if (forced != 0u) {
         ++nav->dvl_forced;
         c->health |= MSV_NAV_H_DVL_RESET;
         sl->flags |= SL_DVL | SL_DRST;
         msv_copy(sl->dvl, v, 3u);
         sl->dvl_var = var;
-    } else if (sl->flags & SL_DVL) {
+    } else if ((sl->flags & SL_DVL) != 0u) {
         /* a second DVL sample at the same history sample: one equivalent record (the
          * three components share the variance, so the combined ones do too) */
         const msv_real w = MSV_R(1) / (sl->dvl_var + var);
@@ -724,7 +728,7 @@ static void do_depth(msv_nav *nav, const msv_nav_meas *m, step_ctx *c)
         ++nav->depth_too_old; /* before the z axis started */
         c->health |= MSV_NAV_H_TOO_OLD;
         return;
-    } else if (sl->flags & SL_DEPTH) {
+    } else if ((sl->flags & SL_DEPTH) != 0u) {
         combine(&sl->depth, &sl->depth_var, m->depth, var);
     } else {
         sl->flags |= SL_DEPTH;
@@ -760,13 +764,16 @@ static void do_fix(msv_nav *nav, const msv_nav_meas *m, step_ctx *c)
         return;
     }
     {
-        unsigned same = (nav->seen & HV_FIX) && given == nav->last_fix_mask;
+        unsigned same = 0u;
+        if ((nav->seen & HV_FIX) != 0u && given == nav->last_fix_mask) {
+            same = 1u;
+        }
         for (a = 0; a < 3u && same; ++a) {
             if ((given & (1u << a)) && !same_bits(&m->fix[a], &nav->last_fix[a], 1u)) {
                 same = 0u;
             }
         }
-        if (same) {
+        if (same != 0u) {
             ++nav->fix_stale;
             c->health |= MSV_NAV_H_FIX_FROZEN;
             return;
@@ -818,7 +825,10 @@ static void do_fix(msv_nav *nav, const msv_nav_meas *m, step_ctx *c)
             }
         }
     }
-    forced = (gate_mask & ~c->fresh) != 0u && nav->fix_run >= cfg->gate_reset;
+    forced = 0u;
+    if ((gate_mask & ~c->fresh) != 0u && nav->fix_run >= cfg->gate_reset) {
+        forced = 1u;
+    }
     if (!pass && !forced) {
         ++nav->fix_rejected;
         ++nav->fix_run;
@@ -834,7 +844,7 @@ static void do_fix(msv_nav *nav, const msv_nav_meas *m, step_ctx *c)
     if ((gate_mask & ~c->fresh) != 0u) {
         nav->fix_run = 0u;
     }
-    if (forced) {
+    if (forced != 0u) {
         ++nav->fix_forced;
         c->health |= MSV_NAV_H_FIX_RESET;
     }
@@ -843,11 +853,11 @@ static void do_fix(msv_nav *nav, const msv_nav_meas *m, step_ctx *c)
         if (!(gate_mask & b)) {
             continue;
         }
-        if (forced) {
+        if (forced != 0u) {
             sl->flags |= SL_FIX(a) | SL_FRST(a); /* supersedes a record already there */
             sl->fix[a] = m->fix[a];
             sl->fix_var[a] = var[a];
-        } else if (sl->flags & SL_FIX(a)) {
+        } else if ((sl->flags & SL_FIX(a)) != 0u) {
             combine(&sl->fix[a], &sl->fix_var[a], m->fix[a], var[a]);
         } else {
             sl->flags |= SL_FIX(a);
@@ -970,14 +980,17 @@ msv_status msv_nav_step(msv_nav *nav, const msv_nav_meas *m, msv_nav_out *out)
 
     /* attitude held at this sample (the step's own AHRS sample included) */
     do_ahrs(nav, m, &c);
-    ahrs_stale = !(nav->have & HV_AHRS) || nav->ahrs_age > nav->cfg.ahrs_timeout;
+    ahrs_stale = 0u;
+    if ((nav->have & HV_AHRS) == 0u || nav->ahrs_age > nav->cfg.ahrs_timeout) {
+        ahrs_stale = 1u;
+    }
     msv_copy6(sl->sc, nav->sc);
     if (!ahrs_stale) {
         sl->flags |= SL_AHRS;
     }
     /* the input of the interval ending here */
-    if (m->accel_valid) {
-        if (in_range(m->accel, 3u, MSV_R(MSV_NAV_MAX_ACC))) {
+    if (m->accel_valid != 0u) {
+        if (in_range(m->accel, 3u, MSV_R(MSV_NAV_MAX_ACC)) != 0) {
             msv_copy(sl->acc, m->accel, 3u);
             sl->flags |= SL_ACC;
         } else {
@@ -1013,7 +1026,7 @@ msv_status msv_nav_step(msv_nav *nav, const msv_nav_meas *m, msv_nav_out *out)
     if (!(nav->have & HV_DEPTH) || nav->depth_since > nav->cfg.depth_timeout) {
         health |= MSV_NAV_H_DEPTH_STALE;
     }
-    if (ahrs_stale) {
+    if (ahrs_stale != 0u) {
         health |= MSV_NAV_H_AHRS_STALE;
     }
     if (nav->init_mask != 7u) {
@@ -1022,11 +1035,11 @@ msv_status msv_nav_step(msv_nav *nav, const msv_nav_meas *m, msv_nav_out *out)
     {
         msv_real vn[3];
         for (a = 0; a < 3u; ++a) {
-            const int run = (nav->init_mask & (1u << a)) != 0;
-            out->eta[a] = run ? nav->x[xoff[a]] : MSV_R(0);
-            vn[a] = run ? nav->x[xoff[a] + 1u] : MSV_R(0);
-            out->pos_std[a] = run ? MSV_SQRT(nav->P[poff[a]]) : none;
-            out->vel_std[a] = run ? MSV_SQRT(nav->P[poff[a] + 2u]) : none;
+            const unsigned run = (nav->init_mask >> a) & 1u;
+            out->eta[a] = (run != 0u) ? nav->x[xoff[a]] : MSV_R(0);
+            vn[a] = (run != 0u) ? nav->x[xoff[a] + 1u] : MSV_R(0);
+            out->pos_std[a] = (run != 0u) ? MSV_SQRT(nav->P[poff[a]]) : none;
+            out->vel_std[a] = (run != 0u) ? MSV_SQRT(nav->P[poff[a] + 2u]) : none;
             out->eta[3u + a] = nav->att[a];
             out->nu[3u + a] = nav->rates[a];
         }
