@@ -654,10 +654,7 @@ static void do_dvl(msv_nav *nav, const msv_nav_meas *m, step_ctx *c)
             }
         }
     }
-    forced = 0u;
-    if (gated != 0u && nav->dvl_run >= cfg->gate_reset) {
-        forced = 1u;
-    }
+    forced = (unsigned)(gated != 0u && nav->dvl_run >= cfg->gate_reset);
     if (gated && !pass && !forced) {
         ++nav->dvl_rejected;
         ++nav->dvl_run;
@@ -764,10 +761,7 @@ static void do_fix(msv_nav *nav, const msv_nav_meas *m, step_ctx *c)
         return;
     }
     {
-        unsigned same = 0u;
-        if ((nav->seen & HV_FIX) != 0u && given == nav->last_fix_mask) {
-            same = 1u;
-        }
+        unsigned same = (unsigned)((nav->seen & HV_FIX) != 0u && given == nav->last_fix_mask);
         for (a = 0; a < 3u && same; ++a) {
             if ((given & (1u << a)) && !same_bits(&m->fix[a], &nav->last_fix[a], 1u)) {
                 same = 0u;
@@ -825,10 +819,7 @@ static void do_fix(msv_nav *nav, const msv_nav_meas *m, step_ctx *c)
             }
         }
     }
-    forced = 0u;
-    if ((gate_mask & ~c->fresh) != 0u && nav->fix_run >= cfg->gate_reset) {
-        forced = 1u;
-    }
+    forced = (unsigned)((gate_mask & ~c->fresh) != 0u && nav->fix_run >= cfg->gate_reset);
     if (!pass && !forced) {
         ++nav->fix_rejected;
         ++nav->fix_run;
