@@ -10,7 +10,7 @@
 #include "msvctl/alloc.h"
 #include "../msv_internal.h"
 
-#define NM MSV_MAX_THRUSTERS
+#define NM ((unsigned)MSV_MAX_THRUSTERS)
 
 #if MSV_ALLOC_LEVEL_ITER < 2 * MSV_MAX_THRUSTERS
 #error "MSV_ALLOC_LEVEL_ITER must be at least 2 x MSV_MAX_THRUSTERS"

@@ -18,7 +18,7 @@ static msv_status thruster_column(const msv_vehicle *veh, unsigned i, msv_real c
     if (!(len > MSV_R(1e-6))) {
         return MSV_E_DIRECTION;
     }
-    for (j = 0; j < 3; ++j) {
+    for (j = 0; j < 3u; ++j) {
         col[j] = d[j] / len;
     }
     msv_cross(veh->thruster_pos[i], col, &col[3]);
@@ -34,8 +34,8 @@ msv_status msv_thruster_matrix(const msv_vehicle *veh, msv_real B[6][MSV_MAX_THR
     if (veh->n_thrusters < 1u || veh->n_thrusters > (unsigned)MSV_MAX_THRUSTERS) {
         return MSV_E_DIM;
     }
-    for (j = 0; j < 6; ++j) {
-        for (i = 0; i < MSV_MAX_THRUSTERS; ++i) {
+    for (j = 0; j < 6u; ++j) {
+        for (i = 0; i < (unsigned)MSV_MAX_THRUSTERS; ++i) {
             B[j][i] = MSV_R(0);
         }
     }
@@ -45,7 +45,7 @@ msv_status msv_thruster_matrix(const msv_vehicle *veh, msv_real B[6][MSV_MAX_THR
         if (st != MSV_OK) {
             return st;
         }
-        for (j = 0; j < 6; ++j) {
+        for (j = 0; j < 6u; ++j) {
             B[j][i] = col[j];
         }
     }
@@ -74,33 +74,33 @@ static unsigned pinv_subset(const msv_real *B, const msv_real *sc, const msv_rea
     msv_real A[6][6], V[6][6], w[6], d[6];
     msv_real wmax = MSV_R(0);
     unsigned i, j, k, m, rank = 0, drop = 0u;
-    for (i = 0; i < 6; ++i) {
-        for (j = 0; j < 6; ++j) {
+    for (i = 0; i < 6u; ++i) {
+        for (j = 0; j < 6u; ++j) {
             msv_real s = MSV_R(0);
             for (k = 0; k < n; ++k) {
-                if (use & (1u << k)) {
-                    s += (sc[i] * B[MSV_MAX_THRUSTERS * i + k]) *
-                         (sc[j] * B[MSV_MAX_THRUSTERS * j + k]) / weight[k];
+                if ((use & (1u << k)) != 0u) {
+                    s += (sc[i] * B[NM * i + k]) *
+                         (sc[j] * B[NM * j + k]) / weight[k];
                 }
             }
             A[i][j] = s;
         }
     }
-    for (i = 0; i < 6; ++i) { /* (an axis no thruster in use reaches keeps D_ii = 1) */
+    for (i = 0; i < 6u; ++i) { /* (an axis no thruster in use reaches keeps D_ii = 1) */
         d[i] = (A[i][i] > MSV_R(0)) ? MSV_R(1) / MSV_SQRT(A[i][i]) : MSV_R(1);
     }
-    for (i = 0; i < 6; ++i) {
-        for (j = 0; j < 6; ++j) {
+    for (i = 0; i < 6u; ++i) {
+        for (j = 0; j < 6u; ++j) {
             A[i][j] *= d[i] * d[j];
         }
     }
     msv_sym6_eig(A, w, V);
-    for (k = 0; k < 6; ++k) {
+    for (k = 0; k < 6u; ++k) {
         wmax = (w[k] > wmax) ? w[k] : wmax;
     }
     /* a dropped u_k's column of V becomes Q's q_k: D u_k orthonormalised against the earlier
      * dropped ones (its w_k is 0, so G does not read it) */
-    for (k = 0; k < 6; ++k) {
+    for (k = 0; k < 6u; ++k) {
         msv_real nrm = MSV_R(0);
         if (wmax > MSV_R(0) && w[k] > MSV_RANK_RTOL * wmax) {
             ++rank;
@@ -108,34 +108,34 @@ static unsigned pinv_subset(const msv_real *B, const msv_real *sc, const msv_rea
             continue;
         }
         w[k] = MSV_R(0);
-        for (i = 0; i < 6; ++i) {
+        for (i = 0; i < 6u; ++i) {
             V[i][k] *= d[i];
         }
         for (m = drop; m != 0u; m &= m - 1u) {
             const unsigned q = LOW_BIT(m);
             msv_real p = MSV_R(0);
-            for (i = 0; i < 6; ++i) {
+            for (i = 0; i < 6u; ++i) {
                 p += V[i][q] * V[i][k];
             }
-            for (i = 0; i < 6; ++i) {
+            for (i = 0; i < 6u; ++i) {
                 V[i][k] -= p * V[i][q];
             }
         }
-        for (i = 0; i < 6; ++i) {
+        for (i = 0; i < 6u; ++i) {
             nrm += V[i][k] * V[i][k];
         }
         nrm = (nrm > MSV_R(0)) ? MSV_R(1) / MSV_SQRT(nrm) : MSV_R(0); /* (> 0: the D u_k are
                                                                          * independent) */
-        for (i = 0; i < 6; ++i) {
+        for (i = 0; i < 6u; ++i) {
             V[i][k] *= nrm;
         }
         drop |= 1u << k;
     }
     /* A = D V w V' D (G), then G (I - Q Q') */
-    for (i = 0; i < 6; ++i) {
-        for (j = 0; j < 6; ++j) {
+    for (i = 0; i < 6u; ++i) {
+        for (j = 0; j < 6u; ++j) {
             msv_real s = MSV_R(0);
-            for (k = 0; k < 6; ++k) {
+            for (k = 0; k < 6u; ++k) {
                 s += V[i][k] * w[k] * V[j][k];
             }
             A[i][j] = s * d[i] * d[j];
@@ -143,22 +143,22 @@ static unsigned pinv_subset(const msv_real *B, const msv_real *sc, const msv_rea
     }
     for (m = drop; m != 0u; m &= m - 1u) {
         const unsigned q = LOW_BIT(m);
-        for (i = 0; i < 6; ++i) {
+        for (i = 0; i < 6u; ++i) {
             msv_real g = MSV_R(0);
-            for (j = 0; j < 6; ++j) {
+            for (j = 0; j < 6u; ++j) {
                 g += A[i][j] * V[j][q];
             }
-            for (j = 0; j < 6; ++j) {
+            for (j = 0; j < 6u; ++j) {
                 A[i][j] -= g * V[j][q];
             }
         }
     }
-    for (k = 0; k < MSV_MAX_THRUSTERS; ++k) {
-        for (j = 0; j < 6; ++j) {
+    for (k = 0; k < NM; ++k) {
+        for (j = 0; j < 6u; ++j) {
             msv_real s = MSV_R(0);
             if (k < n && (use & (1u << k))) {
-                for (i = 0; i < 6; ++i) {
-                    s += (sc[i] * B[MSV_MAX_THRUSTERS * i + k]) * A[i][j];
+                for (i = 0; i < 6u; ++i) {
+                    s += (sc[i] * B[NM * i + k]) * A[i][j];
                 }
                 s /= weight[k];
             }
@@ -211,7 +211,7 @@ static MSV_NOINLINE void lex_pinv_levels(const msv_alloc *a, unsigned healthy,
             const unsigned lm = a->level_mask[l];
             for (j = 0; j < 6u; ++j) {
                 msv_real s = MSV_R(0);
-                if (lm & (1u << j)) {
+                if ((lm & (1u << j)) != 0u) {
                     for (i = 0; i < p.n; ++i) {
                         s += sb_at(&p, j, i) * H[i][k];
                     }
@@ -240,18 +240,18 @@ static unsigned gram_rank(msv_real A[6][6], msv_real dirs[6][6], unsigned *axes)
     msv_real V[6][6], w[6], wmax = MSV_R(0);
     unsigned i, j, rank = 0u, count = 0u, mask = 0u;
     msv_sym6_eig(A, w, V);
-    for (j = 0; j < 6; ++j) {
+    for (j = 0; j < 6u; ++j) {
         wmax = (w[j] > wmax) ? w[j] : wmax;
     }
     if (dirs != NULL) {
         msv_zero(&dirs[0][0], 36);
     }
-    for (j = 0; j < 6; ++j) {
+    for (j = 0; j < 6u; ++j) {
         if (wmax > MSV_R(0) && w[j] > MSV_RANK_RTOL * wmax) {
             ++rank;
             continue;
         }
-        for (i = 0; i < 6; ++i) {
+        for (i = 0; i < 6u; ++i) {
             if (dirs != NULL) {
                 dirs[count][i] = V[i][j];
             }
@@ -273,8 +273,8 @@ static void gram_add(msv_real A[6][6], const msv_real b[6], msv_real weight)
 {
     const msv_real r = MSV_SQRT(weight);
     unsigned j, k;
-    for (j = 0; j < 6; ++j) {
-        for (k = j; k < 6; ++k) {
+    for (j = 0; j < 6u; ++j) {
+        for (k = j; k < 6u; ++k) {
             A[j][k] += (b[j] / r) * (b[k] / r);
             A[k][j] = A[j][k];
         }
@@ -289,9 +289,9 @@ static unsigned lost_directions(const msv_real *B, const msv_real *weight, unsig
     unsigned i, j;
     msv_zero(&A[0][0], 36);
     for (i = 0; i < n; ++i) {
-        if (healthy & (1u << i)) {
+        if ((healthy & (1u << i)) != 0u) {
             msv_real b[6];
-            for (j = 0; j < 6; ++j) {
+            for (j = 0; j < 6u; ++j) {
                 b[j] = B[NM * j + i];
             }
             gram_add(A, b, weight[i]);
@@ -388,7 +388,7 @@ msv_status msv_alloc_config_default(msv_alloc_config *cfg)
         cfg->weight[i] = MSV_R(1);
         cfg->rate_limit[i] = MSV_R(0);
     }
-    for (i = 0; i < 6; ++i) {
+    for (i = 0; i < 6u; ++i) {
         cfg->wrench_weight[i] = MSV_R(1);
         cfg->priority[i] = 0u;
     }
@@ -458,7 +458,7 @@ static MSV_NOINLINE int wrench_full_check(const msv_alloc_config *cfg, msv_statu
     int any = 0;
     *st = MSV_OK;
     for (i = 0; i < 36u && S != NULL; ++i) {
-        any |= !(S[i] == MSV_R(0));
+        any |= (S[i] == MSV_R(0)) ? 0 : 1;
     }
     if (!any) {
         return 0;
@@ -532,13 +532,13 @@ static MSV_NOINLINE void wrench_factor(const msv_real *S, msv_real *U)
 static void short_scales(msv_alloc *a)
 {
     const msv_real *const U = a->wrench_factor;
-    unsigned i, j, k;
-    for (j = 6u; j-- > 0u;) {
+    unsigned i, j = 6u, k;
+    while (j-- > 0u) {
         msv_real t = MSV_R(0);
         for (i = 0; i < a->n; ++i) {
             t += MSV_FABS(a->B[j][i]);
         }
-        if (a->wrench_full) {
+        if (a->wrench_full != 0u) {
             for (k = j + 1u; k < 6u; ++k) {
                 t += MSV_FABS(U[WF_ROW(j) + (k - j)]) * a->short_scale[k];
             }
@@ -569,7 +569,7 @@ static msv_status alloc_init_cfg(msv_alloc *a, const msv_vehicle *veh,
                         !msv_all_finite(cfg->rate_limit, n))) {
         return MSV_E_NONFINITE;
     }
-    for (i = 0; i < 6; ++i) {
+    for (i = 0; i < 6u; ++i) {
         if (!(cfg_wrench(cfg, i) > MSV_R(0)) || cfg_priority(cfg, i) > 5u ||
             method > (unsigned)MSV_ALLOC_SCALE || max_iter > (unsigned)MSV_ALLOC_LEVEL_ITER) {
             return MSV_E_PARAM;
@@ -583,8 +583,8 @@ static msv_status alloc_init_cfg(msv_alloc *a, const msv_vehicle *veh,
                 cfg_rate(cfg, i) > MSV_R(MSV_ALLOC_RATE_MAX)) {
                 return MSV_E_PARAM;
             }
-            use_rate |= cfg_rate(cfg, i) > MSV_R(0);
-            if (veh->use_limits) {
+            use_rate |= (cfg_rate(cfg, i) > MSV_R(0)) ? 1 : 0;
+            if (veh->use_limits != 0) {
                 if (!MSV_ISFINITE(veh->thrust_min[i]) || !MSV_ISFINITE(veh->thrust_max[i])) {
                     return MSV_E_NONFINITE;
                 }
@@ -606,7 +606,7 @@ static msv_status alloc_init_cfg(msv_alloc *a, const msv_vehicle *veh,
     /* the distinct priorities in ascending order, each with its axes */
     for (l = 0; l < 6u; ++l) {
         unsigned m = 0u;
-        for (i = 0; i < 6; ++i) {
+        for (i = 0; i < 6u; ++i) {
             if (cfg_priority(cfg, i) == l) {
                 m |= 1u << i;
             }
@@ -623,7 +623,7 @@ static msv_status alloc_init_cfg(msv_alloc *a, const msv_vehicle *veh,
     a->use_rate = use_rate ? 1u : 0u;
     a->method = (unsigned char)method;
     a->max_iter = (unsigned char)((max_iter == 0u) ? (unsigned)MSV_ALLOC_LEVEL_ITER : max_iter);
-    for (i = 0; i < 6; ++i) {
+    for (i = 0; i < 6u; ++i) {
         a->wrench_weight[i] = cfg_wrench(cfg, i);
         a->priority[i] = (unsigned char)cfg_priority(cfg, i);
         a->level_mask[i] = (i < n_levels) ? masks[i] : 0u;
@@ -635,7 +635,7 @@ static msv_status alloc_init_cfg(msv_alloc *a, const msv_vehicle *veh,
         a->t_min[i] = (i < n) ? veh->thrust_min[i] : MSV_R(0);
         a->t_max[i] = (i < n) ? veh->thrust_max[i] : MSV_R(0);
     }
-    if (full) {
+    if (full != 0) {
         /* B holds U B (column by column), the solves run on U tau with S = 1 */
         const msv_real *U = a->wrench_factor;
         wrench_factor(cfg->wrench_matrix, a->wrench_factor);
@@ -715,7 +715,7 @@ static void fault_tols(msv_alloc *a, unsigned healthy)
     msv_real cmax = MSV_R(0), sqwmax = MSV_R(0), sqwmin = MSV_R(1e30);
     unsigned i;
     for (i = 0; i < a->n; ++i) {
-        if (healthy & (1u << i)) {
+        if ((healthy & (1u << i)) != 0u) {
             /* max_j |S_j B_ji| (|S_j B_ji| = |S_j| |B_ji| exactly) */
             const msv_real c = MSV_R(1) / MSV_SQRT(a->weight[i]);
             const msv_real sw = MSV_R(1) / c;

@@ -97,7 +97,7 @@ static MSV_NOINLINE unsigned kkt_residual(const lsq_rows *p, unsigned rmask, uns
     kkt_project(p, ax, nr, g, lo_set, F, nu, Gh, hdrop, y, r);
     for (it = 0; it < 3u * NM; ++it) {
         msv_real wbest = tol;
-        unsigned jb = NM, inner;
+        unsigned jb = NM, inner = 0u;
         /* w = E' Nh (g - E nu) */
         for (i = 0; i < p->n; ++i) {
             const msv_real w = (lo_set & (1u << i)) ? r[i] : -r[i];
@@ -110,7 +110,7 @@ static MSV_NOINLINE unsigned kkt_residual(const lsq_rows *p, unsigned rmask, uns
             break;
         }
         passive |= 1u << jb;
-        for (inner = 0; inner < NM; ++inner) {
+        while (inner < NM) {
             msv_real alpha = MSV_R(1);
             const unsigned C = p->healthy & ~passive;
             unsigned dropped, k;
@@ -121,7 +121,7 @@ static MSV_NOINLINE unsigned kkt_residual(const lsq_rows *p, unsigned rmask, uns
                 passive &= ~(1u << jb);
                 excluded |= 1u << jb;
                 inner = NM; /* r again below (nu may have moved) */
-                break;
+                continue;
             }
             rows_mul(p, ax, nr, C, g, y);
             kkt_solve(G, nr, dropped, y);
@@ -142,7 +142,7 @@ static MSV_NOINLINE unsigned kkt_residual(const lsq_rows *p, unsigned rmask, uns
                     }
                 }
             }
-            if (all_pos) {
+            if (all_pos != 0) {
                 for (i = 0; i < p->n; ++i) {
                     nu[i] = (passive & (1u << i)) ? z[i] : nu[i];
                 }
@@ -153,7 +153,7 @@ static MSV_NOINLINE unsigned kkt_residual(const lsq_rows *p, unsigned rmask, uns
                 break;
             }
             for (i = 0; i < p->n; ++i) {
-                if (passive & (1u << i)) {
+                if ((passive & (1u << i)) != 0u) {
                     nu[i] += alpha * (z[i] - nu[i]);
                     if (!(nu[i] > MSV_R(0))) {
                         nu[i] = MSV_R(0);
@@ -161,6 +161,7 @@ static MSV_NOINLINE unsigned kkt_residual(const lsq_rows *p, unsigned rmask, uns
                     }
                 }
             }
+            ++inner;
         }
         if (inner == NM) {
             kkt_project(p, ax, nr, g, lo_set, F, nu, Gh, hdrop, y, r);
