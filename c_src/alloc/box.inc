@@ -32,7 +32,7 @@ static void thruster_box(const msv_alloc *a, unsigned i, const msv_real *t_prev,
 {
     msv_real l = -MSV_R(1), h = MSV_R(1);
     int b = 0;
-    if (a->use_limits) {
+    if (a->use_limits != 0u) {
         l = a->t_min[i];
         h = a->t_max[i];
         b = 1;
@@ -40,7 +40,7 @@ static void thruster_box(const msv_alloc *a, unsigned i, const msv_real *t_prev,
     if (t_prev != NULL && a->rate_limit[i] > MSV_R(0)) {
         const msv_real r = a->rate_limit[i] * dt;
         msv_real rl = t_prev[i] - r, rh = t_prev[i] + r;
-        if (b) {
+        if (b != 0) {
             /* an empty intersection (t_prev outside the limits) keeps the limit nearest
              * to the rate window: the thruster moves back as fast as it may */
             if (rl > h) {
@@ -73,12 +73,12 @@ static void solve_tolerances(const msv_alloc *a, unsigned healthy, const msv_rea
     unsigned i, j;
     for (i = 0; i < NM; ++i) {
         c[i] = (i < a->n) ? MSV_R(1) / MSV_SQRT(a->weight[i]) : MSV_R(1);
-        if (healthy & (1u << i)) {
+        if ((healthy & (1u << i)) != 0u) {
             const msv_real sw = MSV_R(1) / c[i];
             sqwmax = (sw > sqwmax) ? sw : sqwmax;
         }
     }
-    for (j = 0; j < 6; ++j) {
+    for (j = 0; j < 6u; ++j) {
         const msv_real st = MSV_FABS(a->wrench_weight[j] * tau[j]);
         smax = (st > smax) ? st : smax;
     }
@@ -113,6 +113,8 @@ static MSV_NOINLINE void clipped_start(const msv_alloc *a, const msv_real tau[6]
         } else if (t < l) {
             T[i] = l;
             l0 |= bit;
+        } else {
+            /* nothing: inside its box, T_i stays */
         }
     }
     *lo0 = l0;
@@ -139,7 +141,7 @@ static MSV_NOINLINE unsigned alloc_start(const msv_alloc *a, const msv_real tau[
         /* the common case: the thrust limits are the box */
         for (i = 0; i < a->n; ++i) {
             const unsigned bit = 1u << i;
-            if (healthy & bit) {
+            if ((healthy & bit) != 0u) {
                 const msv_real t = T[i], l = a->t_min[i], h = a->t_max[i];
                 lo[i] = l;
                 hi[i] = h;
@@ -155,14 +157,16 @@ static MSV_NOINLINE unsigned alloc_start(const msv_alloc *a, const msv_real tau[
     }
     for (i = 0; i < a->n && !(t_prev == NULL && a->use_limits); ++i) {
         int b = 0;
-        if (healthy & (1u << i)) {
+        if ((healthy & (1u << i)) != 0u) {
             thruster_box(a, i, t_prev, dt, &b, &lo[i], &hi[i]);
-            if (b) {
+            if (b != 0) {
                 bounded |= 1u << i;
                 if (T[i] > hi[i]) {
                     hi_set |= 1u << i;
                 } else if (T[i] < lo[i]) {
                     lo_set |= 1u << i;
+                } else {
+                    /* nothing: inside its box */
                 }
             } else {
                 /* unbounded (a rate limit on others only): a box far beyond the thrust
@@ -192,11 +196,13 @@ static MSV_NOINLINE unsigned alloc_start(const msv_alloc *a, const msv_real tau[
             for (i = 0; i < a->n; ++i) {
                 const unsigned bit = 1u << i;
                 T[i] = (hi_set & bit) ? hi[i] : ((lo_set & bit) ? lo[i] : T[i]);
-                if (bounded & bit) {
+                if ((bounded & bit) != 0u) {
                     scale = (MSV_FABS(lo[i]) > scale) ? MSV_FABS(lo[i]) : scale;
                     scale = (MSV_FABS(hi[i]) > scale) ? MSV_FABS(hi[i]) : scale;
-                } else if (healthy & bit) {
+                } else if ((healthy & bit) != 0u) {
                     scale = (MSV_FABS(T[i]) > scale) ? MSV_FABS(T[i]) : scale;
+                } else {
+                    /* nothing: a failed thruster does not enter the scale */
                 }
             }
         }
@@ -235,7 +241,7 @@ static unsigned limited_axes(const msv_alloc *a, const msv_real tau[6], const ms
     for (i = 0; i < a->n; ++i) {
         tmax = (MSV_FABS(T[i]) > tmax) ? MSV_FABS(T[i]) : tmax;
     }
-    for (j = 0; j < 6; ++j) {
+    for (j = 0; j < 6u; ++j) {
         if (MSV_FABS(ach[j] - tau[j]) > MSV_R(MSV_ALLOC_SHORT_ULPS) * MSV_EPS *
                                             (MSV_FABS(tau[j]) + tmax * a->short_scale[j])) {
             lim |= 1u << j;
@@ -286,7 +292,7 @@ static MSV_NOINLINE msv_status alloc_finish(const msv_alloc *a, const msv_real t
             /* a lean solve: its first level's objective against its limit */
             const msv_real *S = a->wrench_weight;
             msv_real e = MSV_R(0);
-            for (j = 0; j < 6; ++j) {
+            for (j = 0; j < 6u; ++j) {
                 const msv_real d = S[j] * y[j] - S[j] * tau[j];
                 e += d * d;
             }
@@ -301,7 +307,7 @@ static MSV_NOINLINE msv_status alloc_finish(const msv_alloc *a, const msv_real t
                 start->hi_set = hi_set;
                 msv_matB_vec(B, a->n, T, y);
                 fin = MSV_R(0);
-                for (j = 0; j < 6; ++j) {
+                for (j = 0; j < 6u; ++j) {
                     fin += y[j] - y[j];
                 }
             }
@@ -314,7 +320,7 @@ static MSV_NOINLINE msv_status alloc_finish(const msv_alloc *a, const msv_real t
         out->sat_mask = 0u;
         return MSV_E_NONFINITE;
     }
-    for (j = 0; j < 6; ++j) {
+    for (j = 0; j < 6u; ++j) {
         out->tau_achieved[j] = y[j];
     }
     /* the axes that fell short (with a full S, tau is U tau: wrench_unweigh judges the axes
@@ -353,6 +359,8 @@ static MSV_NOINLINE void scale_solve(const msv_alloc *a, const msv_real tau[6],
             s_hi = (l / t < s_hi) ? l / t : s_hi;
         } else if (l > MSV_R(0) || h < MSV_R(0)) {
             s_hi = -MSV_R(1);
+        } else {
+            /* nothing: P_i = 0 inside the box limits no s */
         }
     }
     if (!(s_lo <= s_hi)) {
@@ -361,7 +369,7 @@ static MSV_NOINLINE void scale_solve(const msv_alloc *a, const msv_real tau[6],
     for (i = 0; i < a->n; ++i) {
         const unsigned bit = 1u << i;
         msv_real t = s_hi * P[i];
-        if (bounded & bit) {
+        if ((bounded & bit) != 0u) {
             const msv_real l = box->lo[i], h = box->hi[i], p = P[i];
             /* the bound that sets s (its own ratio) */
             if ((p > MSV_R(0) && !(h / p > s_hi)) || (p < MSV_R(0) && !(l / p > s_hi))) {
@@ -411,6 +419,8 @@ static MSV_INLINE msv_status alloc_core(const msv_alloc *a, const msv_real tau[6
                     T[i] = MSV_R(0);
                 }
             }
+        } else {
+            /* nothing: MSV_ALLOC_CLIP, the clipped start is the answer */
         }
     }
     return alloc_finish(a, tau, &box, start, out);
@@ -464,6 +474,8 @@ static MSV_INLINE_ENTRY msv_status alloc_entry(const msv_alloc *a, const msv_rea
             for (i = 0; i < a->n; ++i) {
                 z += t_prev[i] - t_prev[i];
             }
+        } else {
+            /* nothing: neither a warm start nor a previous thrust to check */
         }
         if (t_prev != NULL) {
             z += dt - dt;
@@ -548,7 +560,7 @@ msv_status msv_alloc_call(const msv_alloc *a, const msv_real tau[6], const msv_r
     start.lo_set = out->warm.lo_set;
     start.hi_set = out->warm.hi_set;
     start.budget = max_iter;
-    if (a->wrench_full) {
+    if (a->wrench_full != 0u) {
         /* U tau, held in out->tau_achieved (written only at the end, by alloc_finish, after
          * its last read of the wrench): no buffer on the step's deepest path */
         wrench_weigh(a->wrench_factor, tau, out->tau_achieved);
@@ -651,7 +663,7 @@ msv_status msv_alloc_wrench(const msv_alloc *a, const msv_real *thrust, msv_real
         return MSV_E_NONFINITE;
     }
     msv_matB_vec(&a->B[0][0], a->n, thrust, tau);
-    if (a->wrench_full) {
+    if (a->wrench_full != 0u) {
         wrench_back(a->wrench_factor, tau); /* U B T back to B T (a full S) */
     }
     return msv_all_finite(tau, 6) ? MSV_OK : MSV_E_NONFINITE;

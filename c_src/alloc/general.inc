@@ -71,7 +71,7 @@ static MSV_NOINLINE void level_step(const lsq_rows *p, unsigned U, unsigned rmas
         for (r = 0; r < m; ++r) {
             t += sb_at(p, ax[r], i) * z[r];
         }
-        t = (U & (1u << i)) ? t : MSV_R(0);
+        t = ((U & (1u << i)) != 0u) ? t : MSV_R(0);
         dlt[stride * i] = add ? dlt[stride * i] + t : t;
     }
 }
@@ -99,7 +99,7 @@ static MSV_NOINLINE void level_dep(const lsq_rows *p, const unsigned char *ax, u
         for (r = 0; r < m; ++r) {
             msv_real t = MSV_R(0);
             for (i = 0; i < p->n; ++i) {
-                if (U & (1u << i)) {
+                if ((U & (1u << i)) != 0u) {
                     t += sb_at(p, ax[r], i) * sb_at(p, ax[j], i);
                 }
             }
@@ -127,9 +127,9 @@ static MSV_NOINLINE void level_dep(const lsq_rows *p, const unsigned char *ax, u
 static void level_residual(const lsq_prob *p, const msv_real *x, unsigned lmask, msv_real res[6])
 {
     unsigned i, j;
-    for (j = 0; j < 6; ++j) {
+    for (j = 0; j < 6u; ++j) {
         msv_real s = MSV_R(0);
-        if (lmask & (1u << j)) {
+        if ((lmask & (1u << j)) != 0u) {
             for (i = 0; i < p->r.n; ++i) {
                 s += sb_at(&p->r, j, i) * (x[i] / p->r.c[i]);
             }
@@ -167,7 +167,7 @@ static MSV_NOINLINE int step_worsens(const lsq_prob *p, unsigned lmask, unsigned
 {
     msv_real r0[6], r1[6], wabs = MSV_R(0), del;
     unsigned i, j, lev;
-    for (j = 0; j < 6; ++j) {
+    for (j = 0; j < 6u; ++j) {
         msv_real t = MSV_R(0);
         for (i = 0; i < p->r.n; ++i) {
             const msv_real sji = sb_at(&p->r, j, i);
@@ -186,7 +186,7 @@ static MSV_NOINLINE int step_worsens(const lsq_prob *p, unsigned lmask, unsigned
         }
         /* in units of the level's largest residual (a level of 1e20 N squares beyond
          * float's range: inf > inf + sc would pass any step) */
-        for (j = 0; j < 6; ++j) {
+        for (j = 0; j < 6u; ++j) {
             const msv_real a = MSV_FABS(r0[j]), b = MSV_FABS(r1[j]);
             const msv_real t = (a > b) ? a : b;
             sc = ((lev_mask & (1u << j)) && t > sc) ? t : sc;
@@ -194,8 +194,8 @@ static MSV_NOINLINE int step_worsens(const lsq_prob *p, unsigned lmask, unsigned
         if (!(sc > MSV_R(0))) {
             continue; /* the level exact at both points */
         }
-        for (j = 0; j < 6; ++j) {
-            if (lev_mask & (1u << j)) {
+        for (j = 0; j < 6u; ++j) {
+            if ((lev_mask & (1u << j)) != 0u) {
                 const msv_real a = r0[j] / sc, b = r1[j] / sc;
                 e0 += a * a;
                 e1 += b * b;
@@ -322,7 +322,7 @@ static MSV_INLINE unsigned solve_level(const lsq_prob *p, unsigned lmask, unsign
             level_step(&p->r, U, rmask, lmask, res, buf, dlt, 1u, 0);
             for (i = 0; i < p->r.n; ++i) {
                 g[i] = MSV_R(0);
-                for (j = 0; j < 6; ++j) {
+                for (j = 0; j < 6u; ++j) {
                     g[i] += sb_at(&p->r, j, i) * res[j];
                 }
             }
@@ -363,7 +363,7 @@ static MSV_INLINE unsigned solve_level(const lsq_prob *p, unsigned lmask, unsign
          * 0.12 N in float, left x 0.085 N from it, and the level released the wrong bound
          * and ended with |res| 45 for 21.5). A short full step that is rounding after all
          * is taken once: the next is stalled */
-        if (stalled) {
+        if (stalled != 0) {
             step = MSV_R(0);
         }
         /* the thrust scale of the tests below grows with the thrusts themselves */
@@ -419,7 +419,7 @@ static MSV_INLINE unsigned solve_level(const lsq_prob *p, unsigned lmask, unsign
                 const msv_real ri = r[i];
                 const msv_real inward = (*lo_set & (1u << i)) ? -ri : ri;
                 dlt[i] = -ri;
-                if (F & p->r.healthy & (1u << i)) {
+                if ((F & p->r.healthy & (1u << i)) != 0u) {
                     if (inward > noise && !(no_release & (1u << i))) {
                         released |= 1u << i;
                     } else {
@@ -446,9 +446,9 @@ static MSV_INLINE unsigned solve_level(const lsq_prob *p, unsigned lmask, unsign
                 gabs += MSV_FABS(g[i] * dlt[i]);
             }
             if (lmask != 0u) {
-                for (j = 0; j < 6; ++j) {
+                for (j = 0; j < 6u; ++j) {
                     msv_real t = MSV_R(0);
-                    if (lmask & (1u << j)) {
+                    if ((lmask & (1u << j)) != 0u) {
                         for (i = 0; i < p->r.n; ++i) {
                             t += sb_at(&p->r, j, i) * dlt[i];
                         }
@@ -497,6 +497,8 @@ static MSV_INLINE unsigned solve_level(const lsq_prob *p, unsigned lmask, unsign
                     pick = i;
                 } else if (!(no_release & (1u << i)) && v < MSV_R(0)) {
                     doubt |= 1u << i;
+                } else {
+                    /* nothing: held (no_release), or its multiplier keeps the bound */
                 }
             }
             if (pick == NM && doubt != 0u) {
@@ -510,6 +512,8 @@ static MSV_INLINE unsigned solve_level(const lsq_prob *p, unsigned lmask, unsign
             *hi_set &= ~released;
             *sat = 0u;
             continue;
+        } else {
+            /* nothing: a step to take (the ratio test below) */
         }
         /* ratio test: the longest feasible fraction of the step */
         alpha = tmax;
@@ -534,12 +538,14 @@ static MSV_INLINE unsigned solve_level(const lsq_prob *p, unsigned lmask, unsign
         }
         for (i = 0; i < p->r.n; ++i) {
             x_old[i] = x[i];
-            if (U & (1u << i)) {
+            if ((U & (1u << i)) != 0u) {
                 x[i] += alpha * p->r.c[i] * dlt[i];
                 if (x[i] > p->hi[i]) {
                     x[i] = p->hi[i];
                 } else if (x[i] < p->lo[i]) {
                     x[i] = p->lo[i];
+                } else {
+                    /* nothing: inside its bounds */
                 }
             }
         }
@@ -584,7 +590,7 @@ static MSV_INLINE unsigned solve_level(const lsq_prob *p, unsigned lmask, unsign
          * with the thrust scale's tie tolerance a thruster at 5e19 N under a 1e30 N limit
          * was fixed at its other bound of -873 N after the step had been judged, and the
          * first level's wrench was lost) */
-        if (step_worsens(p, lmask, rmask, x_old, x, 1u)) {
+        if (step_worsens(p, lmask, rmask, x_old, x, 1u) != 0) {
             /* the earlier levels' wrench must hold and this level's objective may not
              * grow: a step that fails came from a rank decision at the edge of working
              * precision (near-singular free columns), and is undone with the bounds it
@@ -608,7 +614,11 @@ static MSV_INLINE unsigned solve_level(const lsq_prob *p, unsigned lmask, unsign
             no_release = 0u;
             released = 0u;
         }
-        free_step = (block == NM) && !kkt_step;
+        if ((block == NM) && (kkt_step == 0)) {
+            free_step = 1;
+        } else {
+            free_step = 0;
+        }
     }
     *capped = 1;
     *sat = *lo_set | *hi_set;
@@ -635,7 +645,7 @@ static MSV_NOINLINE void general_prob(const msv_alloc *a, const msv_real tau[6],
     p->r.n = a->n;
     p->r.healthy = healthy;
     p->r.c = p->c;
-    for (j = 0; j < 6; ++j) {
+    for (j = 0; j < 6u; ++j) {
         p->st[j] = a->wrench_weight[j] * tau[j];
     }
     solve_tolerances(a, healthy, tau, scale, p->c, &t);
@@ -663,7 +673,7 @@ static MSV_NOINLINE void general_guard(const msv_alloc *a, const msv_real tau[6]
     msv_real T0[NM];
     unsigned lo0, hi0;
     clipped_start(a, tau, box, T0, &lo0, &hi0);
-    if (step_worsens(p, a->level_mask[0], 0u, T0, T, steps)) {
+    if (step_worsens(p, a->level_mask[0], 0u, T0, T, steps) != 0) {
         msv_copy(T, T0, a->n);
         box->lo_set = lo0;
         box->hi_set = hi0;
@@ -684,10 +694,10 @@ static MSV_NOINLINE void general_solve(const msv_alloc *a, const msv_real tau[6]
     general_prob(a, tau, lo, hi, scale, &p);
     /* the priority levels, then the least norm (one call: solve_level is inlined here) */
     for (l = 0; l <= a->n_levels; ++l) {
-        const int norm = l == a->n_levels;
+        const int norm = (l == a->n_levels) ? (int)1 : (int)0; /* 1: the least norm */
         const unsigned lm = norm ? 0u : a->level_mask[l];
         unsigned s = 0u;
-        if (norm) {
+        if (norm != 0) {
             p.tol_g = p.tol_n;
         }
         its += solve_level(&p, lm, norm ? ALL_AXES : r, T, lo_set, hi_set, &s, &capped);
