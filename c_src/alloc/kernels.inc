@@ -240,20 +240,21 @@ static void pchol_solve(const msv_real *L, unsigned m, unsigned dropped, msv_rea
 {
     unsigned i, k;
     const msv_real *Li = L;
-    for (i = 0; i < m; ++i, Li += i) {
+    for (i = 0; i < m; ++i, Li = &Li[i]) {
         msv_real s = z[i];
         for (k = 0; k < i; ++k) {
             s -= Li[k] * z[k];
         }
         z[i] = (dropped & (1u << i)) ? MSV_R(0) : s / Li[i];
     }
-    for (i = m; i-- > 0u;) {
+    i = m;
+    while (i-- > 0u) {
         /* column i of L below the diagonal: L[TRI(k) + i], TRI(k + 1) = TRI(k) + k + 1 */
         const msv_real *Lk = L + TRI(i + 1u);
         msv_real s = z[i];
         for (k = i + 1u; k < m; ++k) {
             s -= Lk[i] * z[k];
-            Lk += k + 1u;
+            Lk = &Lk[k + 1u];
         }
         z[i] = (dropped & (1u << i)) ? MSV_R(0) : s / L[TRI(i) + i];
     }
@@ -372,7 +373,7 @@ static unsigned level_rows(unsigned rmask, unsigned lmask, unsigned char ax[6], 
 {
     unsigned j, m = 0u;
     for (j = 0; j < 6u; ++j) {
-        if (rmask & (1u << j)) {
+        if ((rmask & (1u << j)) != 0u) {
             ax[m++] = (unsigned char)j;
         }
     }
@@ -380,7 +381,7 @@ static unsigned level_rows(unsigned rmask, unsigned lmask, unsigned char ax[6], 
         *nh = m;
     }
     for (j = 0; j < 6u; ++j) {
-        if ((lmask & ~rmask) & (1u << j)) {
+        if (((lmask & ~rmask) & (1u << j)) != 0u) {
             ax[m++] = (unsigned char)j;
         }
     }
@@ -388,35 +389,39 @@ static unsigned level_rows(unsigned rmask, unsigned lmask, unsigned char ax[6], 
 }
 
 /* the 21 running sums of a packed 6 x 6 Gram, written out once for its two kernels
- * (rows_gram6, row_gram): GRAM6_SUMS(X, Y) adds X(r) Y(s) to g_rs (s <= r) row by row, the
- * order of the generic rows_gram's sums over six rows; GRAM6_STORE writes them packed */
+ * (rows_gram6, row_gram): GRAM6_SUMS adds GRAM6_X(r) GRAM6_Y(s) to g_rs (s <= r) row by row,
+ * the order of the generic rows_gram's sums over six rows (each kernel defines GRAM6_X and
+ * GRAM6_Y, its columns, before it and #undef's them after it); GRAM6_STORE writes them packed */
 #define GRAM6_DECL                                                                         \
-    msv_real g00 = 0, g10 = 0, g11 = 0, g20 = 0, g21 = 0, g22 = 0, g30 = 0, g31 = 0,       \
-             g32 = 0, g33 = 0, g40 = 0, g41 = 0, g42 = 0, g43 = 0, g44 = 0, g50 = 0,       \
-             g51 = 0, g52 = 0, g53 = 0, g54 = 0, g55 = 0
-#define GRAM6_SUMS(X, Y)                                                                   \
+    msv_real g00 = MSV_R(0), g10 = MSV_R(0), g11 = MSV_R(0), g20 = MSV_R(0),               \
+             g21 = MSV_R(0), g22 = MSV_R(0), g30 = MSV_R(0), g31 = MSV_R(0),               \
+             g32 = MSV_R(0), g33 = MSV_R(0), g40 = MSV_R(0), g41 = MSV_R(0),               \
+             g42 = MSV_R(0), g43 = MSV_R(0), g44 = MSV_R(0), g50 = MSV_R(0),               \
+             g51 = MSV_R(0), g52 = MSV_R(0), g53 = MSV_R(0), g54 = MSV_R(0),               \
+             g55 = MSV_R(0)
+#define GRAM6_SUMS                                                                         \
     do {                                                                                   \
-        g00 += X(0) * Y(0);                                                                \
-        g10 += X(1) * Y(0);                                                                \
-        g11 += X(1) * Y(1);                                                                \
-        g20 += X(2) * Y(0);                                                                \
-        g21 += X(2) * Y(1);                                                                \
-        g22 += X(2) * Y(2);                                                                \
-        g30 += X(3) * Y(0);                                                                \
-        g31 += X(3) * Y(1);                                                                \
-        g32 += X(3) * Y(2);                                                                \
-        g33 += X(3) * Y(3);                                                                \
-        g40 += X(4) * Y(0);                                                                \
-        g41 += X(4) * Y(1);                                                                \
-        g42 += X(4) * Y(2);                                                                \
-        g43 += X(4) * Y(3);                                                                \
-        g44 += X(4) * Y(4);                                                                \
-        g50 += X(5) * Y(0);                                                                \
-        g51 += X(5) * Y(1);                                                                \
-        g52 += X(5) * Y(2);                                                                \
-        g53 += X(5) * Y(3);                                                                \
-        g54 += X(5) * Y(4);                                                                \
-        g55 += X(5) * Y(5);                                                                \
+        g00 += GRAM6_X(0) * GRAM6_Y(0);                                                    \
+        g10 += GRAM6_X(1) * GRAM6_Y(0);                                                    \
+        g11 += GRAM6_X(1) * GRAM6_Y(1);                                                    \
+        g20 += GRAM6_X(2) * GRAM6_Y(0);                                                    \
+        g21 += GRAM6_X(2) * GRAM6_Y(1);                                                    \
+        g22 += GRAM6_X(2) * GRAM6_Y(2);                                                    \
+        g30 += GRAM6_X(3) * GRAM6_Y(0);                                                    \
+        g31 += GRAM6_X(3) * GRAM6_Y(1);                                                    \
+        g32 += GRAM6_X(3) * GRAM6_Y(2);                                                    \
+        g33 += GRAM6_X(3) * GRAM6_Y(3);                                                    \
+        g40 += GRAM6_X(4) * GRAM6_Y(0);                                                    \
+        g41 += GRAM6_X(4) * GRAM6_Y(1);                                                    \
+        g42 += GRAM6_X(4) * GRAM6_Y(2);                                                    \
+        g43 += GRAM6_X(4) * GRAM6_Y(3);                                                    \
+        g44 += GRAM6_X(4) * GRAM6_Y(4);                                                    \
+        g50 += GRAM6_X(5) * GRAM6_Y(0);                                                    \
+        g51 += GRAM6_X(5) * GRAM6_Y(1);                                                    \
+        g52 += GRAM6_X(5) * GRAM6_Y(2);                                                    \
+        g53 += GRAM6_X(5) * GRAM6_Y(3);                                                    \
+        g54 += GRAM6_X(5) * GRAM6_Y(4);                                                    \
+        g55 += GRAM6_X(5) * GRAM6_Y(5);                                                    \
     } while (0)
 #define GRAM6_STORE(G)                                                                     \
     do {                                                                                   \
@@ -447,24 +452,26 @@ static unsigned level_rows(unsigned rmask, unsigned lmask, unsigned char ax[6], 
  * by the written-out pchol6): the same operations in the same order (a failed thruster's
  * column, 0, only adds zeros there), for the rows of the least-norm levels and of the
  * lean path's KKT test */
-#define SB_COL(r) v##r
+#define GRAM6_X(r) v##r
+#define GRAM6_Y(r) v##r
 static MSV_NOINLINE void rows_gram6(const lsq_rows *p, unsigned U, msv_real G[21])
 {
     const msv_real *B = &p->a->B[0][0], *S = p->a->wrench_weight;
     GRAM6_DECL;
     unsigned i;
     for (i = 0; i < p->n; ++i) {
-        if (U & p->healthy & (1u << i)) {
+        if ((U & p->healthy & (1u << i)) != 0u) {
             const msv_real c = p->c[i];
             const msv_real v0 = S[0] * B[i] * c, v1 = S[1] * B[NM + i] * c,
                            v2 = S[2] * B[2u * NM + i] * c, v3 = S[3] * B[3u * NM + i] * c,
                            v4 = S[4] * B[4u * NM + i] * c, v5 = S[5] * B[5u * NM + i] * c;
-            GRAM6_SUMS(SB_COL, SB_COL);
+            GRAM6_SUMS;
         }
     }
     GRAM6_STORE(G);
 }
-#undef SB_COL
+#undef GRAM6_X
+#undef GRAM6_Y
 
 /* the Gram and its factor in two calls from the caller's frame: the stack holds one of the
  * two frames at a time, not both */
@@ -527,7 +534,8 @@ static MSV_NOINLINE void rows_mul6(const lsq_rows *p, unsigned U, const msv_real
                                    msv_real y[6])
 {
     const msv_real *B = &p->a->B[0][0], *S = p->a->wrench_weight;
-    msv_real y0 = 0, y1 = 0, y2 = 0, y3 = 0, y4 = 0, y5 = 0;
+    msv_real y0 = MSV_R(0), y1 = MSV_R(0), y2 = MSV_R(0), y3 = MSV_R(0), y4 = MSV_R(0),
+             y5 = MSV_R(0);
     unsigned i;
     for (i = 0; i < p->n; ++i) {
         msv_real vi, c;
@@ -561,7 +569,7 @@ static MSV_INLINE void rows_mul_any(const lsq_rows *p, const unsigned char *ax, 
     }
     /* column by column (each y_r still sums over i in ascending order) */
     for (i = 0; i < p->n; ++i) {
-        if (U & (1u << i)) {
+        if ((U & (1u << i)) != 0u) {
             const msv_real vi = v[i];
             for (r = 0; r < m; ++r) {
                 y[r] += sb_at(p, ax[r], i) * vi;
@@ -574,7 +582,7 @@ static MSV_INLINE void rows_mul_any(const lsq_rows *p, const unsigned char *ax, 
 static void rows_mul(const lsq_rows *p, const unsigned char *ax, unsigned m, unsigned U,
                      const msv_real *v, msv_real y[6])
 {
-    if (rows_all(ax, m)) {
+    if (rows_all(ax, m) != 0) {
         rows_mul6(p, U, v, y);
         return;
     }
@@ -630,7 +638,7 @@ static MSV_INLINE void rows_back_any(const lsq_rows *p, const unsigned char *ax,
 static void rows_back(const lsq_rows *p, const unsigned char *ax, unsigned m, unsigned U,
                       const msv_real *v, const msv_real z[6], msv_real *out)
 {
-    if (rows_all(ax, m)) {
+    if (rows_all(ax, m) != 0) {
         rows_back6(p, U, v, z, out);
         return;
     }
@@ -640,8 +648,8 @@ static void rows_back(const lsq_rows *p, const unsigned char *ax, unsigned m, un
 /* G = S B_U W_U^-1 B_U' S (packed; row_factor factors it): G_rs = sum_i (w_i b_ri) b_si,
  * b_i = S B_i and w_i = c_i^2, the sums in registers over the columns (each in the order of
  * the columns, as a loop over the packed entries would add them) */
-#define WB_COL(r) (w * c##r)
-#define B_COL(r) c##r
+#define GRAM6_X(r) (w * c##r)
+#define GRAM6_Y(r) c##r
 static MSV_NOINLINE void row_gram(const lean_prob *prob, unsigned U, msv_real G[21])
 {
     const msv_real *B = &prob->r.a->B[0][0], *S = prob->r.a->wrench_weight;
@@ -653,12 +661,12 @@ static MSV_NOINLINE void row_gram(const lean_prob *prob, unsigned U, msv_real G[
         const msv_real c0 = s0 * B[i], c1 = s1 * B[NM + i], c2 = s2 * B[2u * NM + i],
                        c3 = s3 * B[3u * NM + i], c4 = s4 * B[4u * NM + i],
                        c5 = s5 * B[5u * NM + i], w = prob->c[i] * prob->c[i];
-        GRAM6_SUMS(WB_COL, B_COL);
+        GRAM6_SUMS;
     }
     GRAM6_STORE(G);
 }
-#undef WB_COL
-#undef B_COL
+#undef GRAM6_X
+#undef GRAM6_Y
 
 /* row_gram and its factor (two calls from the caller's frame) */
 static MSV_INLINE unsigned row_factor(const lean_prob *prob, unsigned U, msv_real G[21])
