@@ -71,11 +71,11 @@ void msv_matB_vec(const msv_real *B, unsigned n, const msv_real *T, msv_real y[6
 #define MSV_BT_ADD(B, i, t)                                                                \
     do {                                                                                   \
         s0 += (B)[(i)] * (t);                                                              \
-        s1 += (B)[MSV_MAX_THRUSTERS + (i)] * (t);                                          \
-        s2 += (B)[2u * MSV_MAX_THRUSTERS + (i)] * (t);                                     \
-        s3 += (B)[3u * MSV_MAX_THRUSTERS + (i)] * (t);                                     \
-        s4 += (B)[4u * MSV_MAX_THRUSTERS + (i)] * (t);                                     \
-        s5 += (B)[5u * MSV_MAX_THRUSTERS + (i)] * (t);                                     \
+        s1 += (B)[(unsigned)MSV_MAX_THRUSTERS + (i)] * (t);                                \
+        s2 += (B)[2u * (unsigned)MSV_MAX_THRUSTERS + (i)] * (t);                           \
+        s3 += (B)[3u * (unsigned)MSV_MAX_THRUSTERS + (i)] * (t);                           \
+        s4 += (B)[4u * (unsigned)MSV_MAX_THRUSTERS + (i)] * (t);                           \
+        s5 += (B)[5u * (unsigned)MSV_MAX_THRUSTERS + (i)] * (t);                           \
     } while (0)
 /* Cholesky A = L L' of a symmetric 6x6; 0 on success, -1 when not positive definite */
 int msv_chol6(const msv_real *A, msv_real L[6][6]);
