@@ -1,18 +1,15 @@
 """MISRA C:2012 check of the C library: tools/misra.py against the deviation record of
 docs/misra.md (cppcheck's misra addon, double and float builds).
 
-- The record parses, deviates no mandatory and no required rule (docs/misra.md's policy:
-  required findings are open until fixed), and each scope names files that exist (no
-  cppcheck needed).
+- The record parses, deviates no mandatory rule and, of the required rules, only the
+  reviewed ones of :data:`REQUIRED_DEVIATIONS` (docs/misra.md's policy: a required finding
+  is fixed, or deviated after a review; a new required row must be added here on purpose),
+  and each scope names files (and functions) that exist (no cppcheck needed).
 - tools/misra.py exits 2 with a clear message when cppcheck is missing.
 - With cppcheck (tests/toolcheck.py: missing, the tests skip locally and fail under
   CI=true): no mandatory finding, every advisory finding inside a deviation row, the record
-  valid -- these must hold now.
-- The full check (exit status 0) is expected to fail while required findings are open: an
-  ``xfail(strict=True)`` whose reason gives their counts (docs/misra.md, "Open required-rule
-  findings"). Once they are fixed it passes, strict xfail reports XPASS as a failure, and the
-  mark has to go. ``raises=AssertionError``: a missing tool under CI is a failure, not an
-  expected one.
+  valid, and the full check clean (exit status 0: no required finding outside a row; the
+  411 open when the check was set up were fixed in the code, four reviewed ones deviated).
 """
 
 from __future__ import annotations
@@ -40,20 +37,15 @@ misra = importlib.util.module_from_spec(_spec)
 sys.modules[_spec.name] = misra  # dataclasses look the module up by name
 _spec.loader.exec_module(misra)
 
-# The open required findings when the mark was set (python tools/misra.py, cppcheck 2.10,
-# both precisions merged; no mandatory finding). Lower them as findings are fixed.
-OPEN_REQUIRED = {
-    "10.4": 248, "14.4": 88, "10.3": 29, "15.7": 19, "14.2": 7, "2.2": 5, "5.7": 2,
-    "7.3": 2, "9.3": 2, "10.6": 2, "11.8": 2, "10.8": 1, "12.2": 1, "16.4": 1, "20.7": 1,
-    "20.9": 1,
-}  # fmt: skip
-OPEN_DOUBLE, OPEN_FLOAT = 411, 411
-_OPEN_REASON = (
-    f"{sum(OPEN_REQUIRED.values())} open required-rule findings (double {OPEN_DOUBLE}, "
-    f"float {OPEN_FLOAT}; "
-    + ", ".join(f"{r}: {n}" for r, n in OPEN_REQUIRED.items())
-    + "), to be fixed in c_src/ (docs/misra.md, 'Open required-rule findings')"
-)
+#: The required rules docs/misra.md deviates, each after a review (rows 12.2, 5.7 and 20.9:
+#: false positives of the addon; 11.8: the const cast of the C99 API), with the files their
+#: rows may name.
+REQUIRED_DEVIATIONS: dict[str, tuple[str, ...]] = {
+    "12.2": ("c_src/alloc.c:all_mask",),
+    "5.7": ("include/msvctl/ctrl.h", "c_src/alloc/lean.inc"),
+    "20.9": ("c_src/msv_internal.h",),
+    "11.8": ("c_src/plant.c:sea_residual",),
+}
 
 
 def _run_tool(*args: object) -> subprocess.CompletedProcess[str]:
@@ -77,14 +69,18 @@ def misra_run(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
     return report
 
 
-def test_record_deviates_advisory_rules_only() -> None:
+def test_record_deviates_no_mandatory_and_only_reviewed_required_rules() -> None:
     rows, problems = misra.parse_record(RECORD.read_text(encoding="utf-8"))
     files = [p.relative_to(ROOT).as_posix() for top in ("c_src", "include")
              for p in (ROOT / top).rglob("*") if p.is_file()]  # fmt: skip
     assert not problems, problems
     assert rows, "docs/misra.md has no deviation table"
-    not_advisory = [(d.rule, d.category) for d in rows if misra.category_of(d.rule) != "advisory"]
-    assert not not_advisory, f"required or mandatory rules in the deviation table: {not_advisory}"
+    mandatory = [d.rule for d in rows if misra.category_of(d.rule) == "mandatory"]
+    assert not mandatory, f"mandatory rules in the deviation table: {mandatory}"
+    required = {d.rule: tuple(d.scope) for d in rows if misra.category_of(d.rule) == "required"}
+    assert required == REQUIRED_DEVIATIONS, (
+        f"required-rule rows {required} differ from the reviewed set {REQUIRED_DEVIATIONS}"
+    )
     for d in rows:
         for entry in d.scope:
             path = entry.split(":", 1)[0]
@@ -124,7 +120,9 @@ def test_no_mandatory_and_every_advisory_finding_deviated(misra_run: dict[str, A
     assert "unknown" not in cats, "a rule id the table of tools/misra.py does not know"
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason=_OPEN_REASON)
 def test_misra_clean(misra_run: dict[str, Any]) -> None:
-    print(misra_run["stdout"][-3000:])
+    """Exit status 0: no required finding outside a row (and the rest as above)."""
+    open_req = [f"{f['file']}:{f['line']}: {f['rule']}" for f in misra_run["findings"]
+                if f["category"] == "required" and f["deviation"] is None]  # fmt: skip
+    assert not open_req, "required findings open:\n" + "\n".join(open_req[:50])
     assert misra_run["status"] == 0, misra_run["stdout"][-4000:]

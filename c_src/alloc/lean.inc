@@ -471,7 +471,7 @@ static MSV_NOINLINE int lean_level(const lean_prob *prob, msv_real *T, unsigned 
                 }
                 pchol_solve6(work->u.n.G, rd, z);
                 step = lean_back_level(prob, z, T, U, dlt, &xs); /* (z is read before dlt) */
-                colrank = (nU == 6u && rd == 0u) ? 1 : 0; /* six independent columns */
+                colrank = (nU == 6u && rd == 0u) ? (int)1 : (int)0; /* six independent columns */
             } else {
                 /* the column Gram (lean_colgram), dependent columns dropped */
                 msv_real *const Pc = lean_colgram(prob, work, idx, nU);
@@ -489,7 +489,7 @@ static MSV_NOINLINE int lean_level(const lean_prob *prob, msv_real *T, unsigned 
                         dlt[i] = MSV_R(0);
                     }
                 }
-                colrank = (nU <= 6u && dropped == 0u) ? 1 : 0;
+                colrank = (nU <= 6u && dropped == 0u) ? (int)1 : (int)0;
                 step = step_size(prob, T, dlt, U, &xs);
             }
         } else if (U == 0u) {
@@ -497,7 +497,8 @@ static MSV_NOINLINE int lean_level(const lean_prob *prob, msv_real *T, unsigned 
         } else {
             /* nothing: after a full step, colrank stays that step's */
         }
-        const int tiny = (free_step == 0 && nU > 0u) ? 1 : 0; /* dlt holds this iteration's step */
+        /* dlt holds this iteration's step */
+        const int tiny = (free_step == 0 && nU > 0u) ? (int)1 : (int)0;
         free_step = 0;
         if (!(step > MSV_R(0))) {
             /* stationary on the working set: the multipliers of the fixed bounds are the
@@ -559,7 +560,7 @@ static MSV_NOINLINE int lean_level(const lean_prob *prob, msv_real *T, unsigned 
         }
         block = lean_move(prob, T, dlt, U, MSV_R(1), xs, lo_set, hi_set, &alpha);
         lean_after_move(prob, block, alpha, step, xs, &released, &no_release);
-        free_step = (block == (unsigned)NM) ? 1 : 0;
+        free_step = (block == (unsigned)NM) ? (int)1 : (int)0;
     }
     *its = prob->lim;
     *sat = *lo_set | *hi_set;
@@ -904,7 +905,7 @@ static MSV_NOINLINE int lean_norm(const lean_prob *prob, msv_real *T, unsigned *
             ++m;
         }
         lean_after_move(prob, block, alpha, step, xs, &ns->released, &ns->no_release);
-        free_step = (block == (unsigned)NM) ? 1 : 0;
+        free_step = (block == (unsigned)NM) ? (int)1 : (int)0;
     }
     ns->it = prob->lim;
     return LEAN_CAPPED;
@@ -1247,9 +1248,9 @@ static MSV_NOINLINE void refine_norm(const lean_prob *prob, msv_real *T, unsigne
  * T_i by that rounding (refine_cols then keeps the face's wrench). Returns the bound with
  * the largest scaled step (dlt_i / c_i; 0: none); lean_recheck marks it RECHECK_NORM: the
  * face's wrench is kept, so lean_refine takes refine_norm over U and it at once (the wrench's
- * refinement over those columns, dependent, could take any of them out of the box). Case 7633 of bench/least_norm_sweep.py:
- * a one-way thruster kept at 0 with dlt_i / T's scale of 3e-3 ended 6.6e-6 above the least
- * norm in float */
+ * refinement over those columns, dependent, could take any of them out of the box). Case
+ * 7633 of bench/least_norm_sweep.py: a one-way thruster kept at 0 with dlt_i / T's scale of
+ * 3e-3 ended 6.6e-6 above the least norm in float */
 #define RECHECK_NORM 0x40000000u
 static MSV_NOINLINE unsigned lean_recheck_norm(const lean_prob *prob, const msv_real *T,
                                                unsigned U, unsigned lo_set, unsigned tie,
@@ -1368,11 +1369,11 @@ static MSV_NOINLINE void lean_refine(const lean_prob *prob, msv_real *T, unsigne
         dropped = (U != 0u) ? refine_cols(prob, T, U, work) : 0u;
         if ((dropped & REFINE_OUT) != 0u) {
             m = refine_block(prob, T, U, dropped, work);
-            j = (T[LOW_BIT(m)] == prob->hi[LOW_BIT(m)]) ? 1u : 0u;
+            j = (T[LOW_BIT(m)] == prob->hi[LOW_BIT(m)]) ? (unsigned)1 : (unsigned)0;
             *hi_set |= j ? m : 0u;
             *lo_set |= j ? 0u : m;
             U &= ~m;
-            next = (m != rel) ? 1u : 0u;
+            next = (m != rel) ? (unsigned)1 : (unsigned)0;
             rel = 0u;
             continue;
         }
