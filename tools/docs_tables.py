@@ -736,15 +736,22 @@ def matched_peers(root: Path) -> str:
 
 def alloc_weights(root: Path) -> str:
     """``python bench/alloc_weights.py --json bench/results/alloc_weights.json``: DOB-MPC's
-    position error on current_step and the saturated cut per wrench weighting and method."""
+    position RMS and max and attitude RMS on current_step, the saturated cut and the
+    cross-current cut per wrench weighting, attitude lengths and method; the minimax rule's
+    ratio (largest position RMS over the best row's) of each "acceleration" row."""
     d = _load_json(root, "alloc_weights.json")
-    lines = ["| allocation | current_step RMS | current_step max | saturated cut RMS | "
-             "saturated cut max |", "|---|---|---|---|---|"]
+    runs = ("current_step", "saturated cut", "cross-current cut")
+    ratios = d["minimax"]["ratios"]
+    lines = ["| allocation | " + " | ".join(f"{r} RMS / max / attitude RMS" for r in runs)
+             + " | worst ratio |", "|---|" + "---|" * (len(runs) + 1)]
     for r in d["rows"]:
-        a, b = r["current_step"], r["saturated cut"]
-        lines.append(f"| {r['allocation']} | {1e3 * a['position_rms_m']:.2f} mm | "
-                     f"{1e3 * a['position_max_m']:.1f} mm | {1e3 * b['position_rms_m']:.2f} mm | "
-                     f"{1e3 * b['position_max_m']:.1f} mm |")
+        cells = [f"{1e3 * r[k]['position_rms_m']:.2f} / {1e3 * r[k]['position_max_m']:.1f} mm / "
+                 f"{1e3 * r[k]['attitude_rms_rad']:.1f} mrad" for k in runs]
+        ratio = ratios.get(r["allocation"])
+        name = f"**{r['allocation']}**" if r["allocation"] == d["minimax"]["allocation"] \
+            else r["allocation"]
+        lines.append(f"| {name} | " + " | ".join(cells) + " | "
+                     + ("-" if ratio is None else f"{ratio:.2f}") + " |")
     return "\n".join(lines) + "\n"
 
 

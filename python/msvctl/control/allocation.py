@@ -157,6 +157,7 @@ class Allocator:
             S = wrench_weight_matrix(
                 wrench_weights,
                 mass_matrix(self.vehicle) if isinstance(wrench_weights, str) else None,
+                attitude_length=self.vehicle.attitude_length,
                 check_diagonal=False,
             )
             full = set_wrench_weights(be, cfg.wrench_weight, S)

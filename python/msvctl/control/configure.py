@@ -8,6 +8,7 @@ a DOB-MPC controller).
 
 from __future__ import annotations
 
+import dataclasses
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -27,10 +28,13 @@ def c_controller_for(
 ) -> Controller:
     """The C controller of ``kind`` (:data:`msvctl.KINDS`) configured from the scenario's
     [controller] and [allocation] tables, on ``vehicle`` (default: the scenario's nominal
-    vehicle)."""
+    vehicle; ``[allocation] attitude_length``, when given, replaces the vehicle's)."""
     cs, al = sc.controller, sc.allocation
+    veh = vehicle if vehicle is not None else sc.nominal_vehicle()
+    if al.attitude_length is not None:
+        veh = dataclasses.replace(veh, attitude_length=al.attitude_length)
     return Controller(
-        vehicle if vehicle is not None else sc.nominal_vehicle(),
+        veh,
         kind,
         dt=sc.dt,
         Tp=cs.Tp,

@@ -363,6 +363,7 @@ class Controller:
             S = wrench_weight_matrix(
                 wrench_weights,
                 mass_matrix(self.vehicle) if isinstance(wrench_weights, str) else None,
+                attitude_length=self.vehicle.attitude_length,
                 check_diagonal=False,
             )
             if len(set(levels)) > 1 and np.count_nonzero(S - np.diag(np.diag(S))):

@@ -28,6 +28,11 @@ unless marked optional, and unknown keys are errors::
     direction = [3]              # thrust axis, nonzero (normalised by the model)
     thrust_min = ...             # N (<= 0)
     thrust_max = ...             # N (>= 0)
+    [allocation]                 # optional
+    attitude_length = [3]        # m per rad, roll, pitch, yaw (or one number for all
+                                 # three; each > 0, <= 100; default 1): the "acceleration"
+                                 # wrench weighting counts an angular acceleration error
+                                 # as a linear one at this lever arm (docs/allocation.md)
 
 Errors are :class:`~msvctl.errors.ConfigError` with ``field`` set to the dotted path of the
 entry at fault, e.g. ``"thrusters[3].direction"`` (thruster indices 0-based, in file order).
@@ -54,9 +59,11 @@ from msvctl._core import Backend, put
 from msvctl.errors import ConfigError
 
 __all__ = [
+    "ATTITUDE_LENGTH_MAX",
     "MAX_THRUSTERS",
     "PERTURBATION_GROUPS",
     "Vehicle",
+    "attitude_lengths",
     "list_vehicles",
     "load_vehicle",
     "vehicle_range_field",
@@ -68,6 +75,27 @@ FloatArray = npt.NDArray[np.float64]
 #: Largest thruster count; mirrors MSV_MAX_THRUSTERS in include/msvctl/types.h (a build test
 #: compares the two).
 MAX_THRUSTERS = 8
+
+#: Largest ``attitude_length`` (m per rad): 100 m, above any vehicle's lever arms.
+ATTITUDE_LENGTH_MAX = 100.0
+
+def attitude_lengths(value: Any, field: str) -> tuple[float, float, float]:
+    """``attitude_length`` as three floats (roll, pitch, yaw), validated: one number or
+    three, each finite in (0, :data:`ATTITUDE_LENGTH_MAX`] m per rad; ConfigError naming
+    ``field`` otherwise."""
+    vals = list(value) if isinstance(value, (list, tuple, np.ndarray)) else [value]
+    if len(vals) == 1:
+        vals = vals * 3
+    ok = len(vals) == 3 and all(
+        not isinstance(v, bool) and isinstance(v, (int, float, np.integer, np.floating))
+        and math.isfinite(float(v)) and 0.0 < float(v) <= ATTITUDE_LENGTH_MAX
+        for v in vals
+    )  # fmt: skip
+    if not ok:
+        raise ConfigError(field, f"must be one number or 3 (roll, pitch, yaw), each in "
+                                 f"(0, {ATTITUDE_LENGTH_MAX:g}] m per rad, got {value!r}")
+    return (float(vals[0]), float(vals[1]), float(vals[2]))
+
 
 #: Parameter groups that :meth:`Vehicle.perturbed` scales.
 PERTURBATION_GROUPS = ("mass", "added_mass", "damping", "restoring")
@@ -119,6 +147,7 @@ _TOML_PATHS = {
     "d_lin": "hydrodynamics.d_lin",
     "d_quad": "hydrodynamics.d_quad",
     "thrusters": "thrusters",
+    "attitude_length": "allocation.attitude_length",
 }
 _TOML_THRUSTER_KEYS = {
     "thruster_names": "name",
@@ -165,6 +194,12 @@ class Vehicle:
         thrust_min: lower thrust limits (n,), N (<= 0).
         thrust_max: upper thrust limits (n,), N (>= 0).
         source: where the parameters came from (file path, or a note).
+        attitude_length: the lever arms (m per rad, > 0; roll, pitch, yaw) at which the
+            "acceleration" wrench weighting
+            (:func:`msvctl.control.allocation.wrench_weight_matrix`) counts an angular
+            acceleration error as a linear one: S = L M^-1 L with
+            L = diag(1, 1, 1, l_roll, l_pitch, l_yaw). Ones (the default; one number is
+            taken for all three) are S = M^-1 itself.
         thruster_gain: delivered / commanded thrust per thruster (n,), > 0, of a *plant*
             (:class:`msvctl.plant.Plant` scales column i of the true B by it; campaigns
             draw it). ``None`` = ones. The controller's model (``msv_vehicle``) has no
@@ -188,6 +223,7 @@ class Vehicle:
     thrust_max: FloatArray
     source: str = "<code>"
     thruster_gain: FloatArray | None = None
+    attitude_length: float | tuple[float, float, float] = (1.0, 1.0, 1.0)
 
     def __post_init__(self) -> None:
         _coerce_and_check(self, _attr_where)
@@ -351,6 +387,9 @@ def _check_physics(veh: Vehicle, where: _Where) -> None:
                 f"thruster_gain[{i}]", f"must be finite and > 0, got {veh.thruster_gain[i]}"
             )
 
+    _set(veh, "attitude_length", attitude_lengths(veh.attitude_length,
+                                                  where("attitude_length", None)))
+
     rank = int(np.linalg.matrix_rank(_thruster_matrix(veh)))
     if rank < 6:
         raise ConfigError(
@@ -442,6 +481,12 @@ def _read_fields(top: ConfigTable, source: str) -> dict[str, Any]:
         t_min.append(t.number("thrust_min"))
         t_max.append(t.number("thrust_max"))
         t.finish()
+    attitude_length: Any = 1.0
+    if top.has("allocation"):
+        al = top.table("allocation")
+        attitude_length = attitude_lengths(al.raw("attitude_length", 1.0),
+                                           al.field("attitude_length"))
+        al.finish()
     top.finish()
 
     weight = mass * gravity
@@ -462,6 +507,7 @@ def _read_fields(top: ConfigTable, source: str) -> dict[str, Any]:
         "thrust_min": np.array(t_min),
         "thrust_max": np.array(t_max),
         "source": source,
+        "attitude_length": attitude_length,
     }
 
 

@@ -27,9 +27,10 @@ AXES: tuple[str, ...] = ("surge", "sway", "heave", "roll", "pitch", "yaw")
 PrioritySpec = Sequence[Sequence[str | int]] | Sequence[int] | None
 
 #: Named wrench weightings: "identity" (S = I, the letter's SI units: newtons against
-#: newton-metres) and "acceleration" (S = M^-1 of the nominal vehicle divided by its largest
-#: diagonal entry: the wrench error weighed by the acceleration error it causes, which the
-#: letter's law turns into the same tracking error on every axis; docs/allocation.md).
+#: newton-metres) and "acceleration" (S = L M^-1 L of the nominal vehicle divided by its
+#: largest diagonal entry, L = diag(1, 1, 1, l_roll, l_pitch, l_yaw) its attitude lengths:
+#: the wrench error weighed by the acceleration error it causes, which the letter's law
+#: turns into the same tracking error on every axis; docs/allocation.md).
 WRENCH_WEIGHT_NAMES: tuple[str, ...] = ("identity", "acceleration")
 
 #: A wrench weighting: a name of :data:`WRENCH_WEIGHT_NAMES`, one number or 6 (diagonal S),
@@ -43,11 +44,15 @@ def wrench_weight_matrix(
     field: str = "wrench_weights",
     *,
     check_diagonal: bool = True,
+    attitude_length: float | Sequence[float] = 1.0,
 ) -> np.ndarray:
     """The wrench weighting S as a (6, 6) float array, validated.
 
     ``spec``: "identity", "acceleration" (needs ``mass``, the nominal M = M_RB + M_A, 6 x 6:
-    S = M^-1 / max_j (M^-1)_jj, symmetrised to the bit), one positive number or 6 (a
+    S = L M^-1 L / max_j (L M^-1 L)_jj with L = diag(1, 1, 1, l_roll, l_pitch, l_yaw),
+    ``attitude_length`` in m per rad (one number or three; the vehicle's,
+    :class:`msvctl.Vehicle`; ones: S = M^-1 scaled), symmetrised to the bit), one positive
+    number or 6 (a
     diagonal S), or a 6 x 6 matrix that must be finite, symmetric (exactly: the C library
     checks it so) and positive definite. Raises ValueError naming ``field``. With
     ``check_diagonal`` False per-axis values are left to the C library's check
@@ -59,7 +64,12 @@ def wrench_weight_matrix(
         if spec == "acceleration":
             if mass is None:
                 raise ValueError(f"{field}: 'acceleration' needs the vehicle's mass matrix")
-            inv = np.linalg.inv(np.asarray(mass, dtype=np.float64))
+            ell = np.broadcast_to(np.asarray(attitude_length, dtype=np.float64), (3,))
+            if not (np.all(np.isfinite(ell)) and np.all(ell > 0.0)):
+                raise ValueError(f"{field}: attitude_length must be finite and > 0, got "
+                                 f"{ell.tolist()}")
+            lev = np.concatenate([np.ones(3), ell])
+            inv = np.linalg.inv(np.asarray(mass, dtype=np.float64)) * np.outer(lev, lev)
             inv = 0.5 * (inv + inv.T)
             return inv / float(np.max(np.diag(inv)))
         raise ValueError(f"{field}: must be one of {list(WRENCH_WEIGHT_NAMES)}, 6 numbers or "

@@ -33,6 +33,7 @@ from msvctl.model.vehicle import (
     MAX_THRUSTERS,
     PERTURBATION_GROUPS,
     Vehicle,
+    attitude_lengths,
     list_vehicles,
     load_vehicle,
 )
@@ -139,6 +140,9 @@ class AllocationSettings:
     #: S: a name ("identity", "acceleration"), 6 per-axis values or a 6 x 6 matrix (rows);
     #: None: "acceleration" with thrust limits, S = I without (Controller's default)
     wrench_weights: str | tuple[float, ...] | tuple[tuple[float, ...], ...] | None = None
+    #: m per rad (roll, pitch, yaw): the "acceleration" weighting's lever arms for this
+    #: scenario (None: the vehicle file's ``[allocation] attitude_length``)
+    attitude_length: tuple[float, float, float] | None = None
     thrust_weights: tuple[float, ...] | None = None
     priorities: tuple[int, ...] | None = None  #: level per axis (0 served first)
     rate_limit: tuple[float, ...] | None = None  #: N/s per thruster
@@ -521,6 +525,9 @@ def _parse_allocation(table: Any, vehicle: str) -> AllocationSettings:
     out = AllocationSettings()
     if c.has("wrench_weights"):
         out = dataclasses.replace(out, wrench_weights=_wrench_weights(c.raw("wrench_weights")))
+    if c.has("attitude_length"):
+        ell = attitude_lengths(c.raw("attitude_length"), "allocation.attitude_length")
+        out = dataclasses.replace(out, attitude_length=ell)
     if c.has("thrust_weights"):
         tw = c.array("thrust_weights", (n,), positive=True, scalar_ok=True)
         out = dataclasses.replace(out, thrust_weights=tuple(float(x) for x in tw))
