@@ -12,11 +12,14 @@ msv_status msv_ndob_init_order(msv_ndob *o, const msv_real bandwidth[6], msv_rea
     if (!MSV_ISFINITE(h) || !msv_all_finite(bandwidth, 6)) {
         return MSV_E_NONFINITE;
     }
-    if (!(h > MSV_R(0))) {
+    if (!(h >= MSV_R(MSV_NDOB_H_MIN)) || !(h <= MSV_R(MSV_NDOB_H_MAX))) {
         return MSV_E_DT;
     }
     for (j = 0; j < 6u; ++j) {
-        if (!(bandwidth[j] > MSV_R(0))) {
+        const msv_real x = bandwidth[j] * h;
+        const msv_real p = MSV_EXP(-x);
+        if (!(x >= MSV_R(MSV_NDOB_POLE_MIN)) || !(x <= MSV_R(MSV_NDOB_POLE_MAX)) ||
+            !(p >= MSV_R(0)) || !(p < MSV_R(1))) {
             return MSV_E_BANDWIDTH;
         }
     }

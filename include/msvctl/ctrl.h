@@ -70,8 +70,8 @@ extern "C" {
  * 0.02 N at 50 ms). 1 s keeps 6 samples in a period of JIAOLONG's roll pendulum (5.8 s, the
  * fastest of its passive motions); a slower loop cannot shape it, and a larger dt is
  * likely ms given for s. */
-#define MSV_CTRL_DT_MIN 1e-4
-#define MSV_CTRL_DT_MAX 1.0
+#define MSV_CTRL_DT_MIN MSV_NDOB_H_MIN /* 1e-4 (ndob.h) */
+#define MSV_CTRL_DT_MAX MSV_NDOB_H_MAX /* 1.0 */
 
 /* The largest velocity-error gain times dt (k1 dt of the MPC kinds, c_s dt and, with a
  * boundary layer, (c_s + k_s / boundary_layer) dt of DOB-SMC), exclusive. The law's
@@ -85,7 +85,7 @@ extern "C" {
 /* Tp, s: MSV_E_HORIZON beyond it (and below 1.25 dt, above). The nominal loop's natural
  * frequency is sqrt(k0) = 1.83 / Tp: at 1000 s it settles in a quarter of an hour, slower
  * than any manoeuvre a dive asks for; a larger Tp is a units mistake (ms for s). */
-#define MSV_CTRL_TP_MAX 1000.0
+#define MSV_CTRL_TP_MAX MSV_MPC_TP_MAX /* 1000 (mpc.h) */
 
 /* The discrete poles exp(-x) of the observer (x = observer_bandwidth dt, MSV_E_BANDWIDTH), of
  * the pre-filters (x = pose_filter_gain dt and velocity_filter_bandwidth dt where on) and of
@@ -96,8 +96,8 @@ extern "C" {
  * below float's rounding of 1: the filter is its input of this sample, whatever the rate, and
  * a larger rate is a units mistake (the letter's Lambda dt is 3.5). The poles computed are
  * checked too: 0 <= exp(-x) < 1. */
-#define MSV_CTRL_POLE_DT_MIN 1e-5
-#define MSV_CTRL_POLE_DT_MAX 20.0
+#define MSV_CTRL_POLE_DT_MIN MSV_NDOB_POLE_MIN /* 1e-5 (ndob.h) */
+#define MSV_CTRL_POLE_DT_MAX MSV_NDOB_POLE_MAX /* 20 */
 
 /* thrust_time_constant, s (where > 0): MSV_E_PARAM beyond it. A thruster's lag is its
  * propeller's spin-up, 0.05 to 2 s; 100 s is no thruster (or ms given for s). */

@@ -14,7 +14,17 @@
 extern "C" {
 #endif
 
-/** k0 = 10/(3 Tp^2), k1 = 5/(2 Tp). Only r_c = 0 is supported (MSV_E_PARAM otherwise). */
+/* Tp, s: MSV_E_HORIZON outside [MSV_MPC_TP_MIN, MSV_MPC_TP_MAX]. The largest is the
+ * controller's (ctrl.h: MSV_CTRL_TP_MAX is this, its reason there). The smallest is the
+ * shortest horizon any controller sample can use stably: Tp > 1.25 dt (ctrl.h,
+ * MSV_CTRL_GAIN_DT_MAX) with dt >= MSV_CTRL_DT_MIN = 1e-4 s (msv_ctrl_init checks the
+ * dt-relative bound itself) */
+#define MSV_MPC_TP_MIN 1.25e-4
+#define MSV_MPC_TP_MAX 1000.0
+
+/** k0 = 10/(3 Tp^2), k1 = 5/(2 Tp). Only r_c = 0 is supported (MSV_E_PARAM otherwise).
+ * MSV_E_HORIZON for Tp outside [MSV_MPC_TP_MIN, MSV_MPC_TP_MAX] (or gains that are not
+ * finite); nothing is written then. */
 msv_status msv_mpc_gains(msv_real Tp, unsigned rc, msv_real *k0, msv_real *k1);
 
 /**

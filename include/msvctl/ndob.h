@@ -49,6 +49,16 @@
 extern "C" {
 #endif
 
+/* The ranges msv_ndob_init accepts, the controller's (ctrl.h: MSV_CTRL_DT_MIN / _MAX and
+ * MSV_CTRL_POLE_DT_MIN / _MAX are these, with their reasons there): the sample time h within
+ * [MSV_NDOB_H_MIN, MSV_NDOB_H_MAX] s (else MSV_E_DT) and every lambda_j h within
+ * [MSV_NDOB_POLE_MIN, MSV_NDOB_POLE_MAX], its pole 0 <= exp(-lambda_j h) < 1 (else
+ * MSV_E_BANDWIDTH) */
+#define MSV_NDOB_H_MIN 1e-4
+#define MSV_NDOB_H_MAX 1.0
+#define MSV_NDOB_POLE_MIN 1e-5
+#define MSV_NDOB_POLE_MAX 20.0
+
 typedef struct msv_ndob {
     msv_real phi[6];          /* exp(-lambda h) per axis */
     msv_real h;               /* sample time, s */
@@ -66,7 +76,8 @@ typedef struct msv_ndob {
     unsigned char order;      /* 1 (the letter's) or 2 (two cascaded sections) */
 } msv_ndob;
 
-/** bandwidth: 6 values (1/s, > 0); h > 0. Order 1. Starts with W_hat = 0. */
+/** bandwidth: 6 values (1/s, > 0); h > 0; both within the ranges above. Order 1. Starts
+ * with W_hat = 0. */
 msv_status msv_ndob_init(msv_ndob *o, const msv_real bandwidth[6], msv_real h);
 
 /** As msv_ndob_init with the residual filter order, 1 or 2 (else MSV_E_PARAM). */

@@ -273,8 +273,81 @@ static void test_vehicle_limits(void)
     VCASE(V.thruster_pos[7][1] = R(MSV_VEHICLE_LENGTH_MAX), MSV_OK);
 }
 
+/* the standalone observer and MPC gains (ndob.h, mpc.h): the controller's ranges, each
+ * limit just inside and just beyond (1 % either way, far above float's rounding of the
+ * products), nothing written on refusal, and the gains finite when accepted */
+static void test_standalone_limits(void)
+{
+    static const struct {
+        double h, bw, other; /* bandwidth: axis 3's; other: the other axes' */
+        msv_status want;
+    } nd[] = {
+        {MSV_NDOB_H_MIN, 1.0, 1.0, MSV_OK},
+        {0.99 * MSV_NDOB_H_MIN, 1.0, 1.0, MSV_E_DT},
+        {MSV_NDOB_H_MAX, 1.0, 1.0, MSV_OK},
+        {1.01 * MSV_NDOB_H_MAX, 1.0, 1.0, MSV_E_DT},
+        {1e-30, 70.0, 70.0, MSV_E_DT},
+        {1e30, 70.0, 70.0, MSV_E_DT},
+        {0.05, 1.01 * MSV_NDOB_POLE_MIN / 0.05, 70.0, MSV_OK},
+        {0.05, 0.99 * MSV_NDOB_POLE_MIN / 0.05, 70.0, MSV_E_BANDWIDTH},
+        {0.05, 0.99 * MSV_NDOB_POLE_MAX / 0.05, 70.0, MSV_OK},
+        {0.05, 1.01 * MSV_NDOB_POLE_MAX / 0.05, 70.0, MSV_E_BANDWIDTH},
+        {0.05, 1e-30, 70.0, MSV_E_BANDWIDTH},
+        {0.05, 1e30, 70.0, MSV_E_BANDWIDTH},
+        {0.05, 70.0, 70.0, MSV_OK}, /* the letter's Lambda dt = 3.5 */
+    };
+    static const struct {
+        double Tp;
+        msv_status want;
+    } tp[] = {
+        {2.0, MSV_OK}, {MSV_MPC_TP_MAX, MSV_OK}, {1.01 * MSV_MPC_TP_MAX, MSV_E_HORIZON},
+        {MSV_MPC_TP_MIN, MSV_OK}, {0.99 * MSV_MPC_TP_MIN, MSV_E_HORIZON},
+        {0.0, MSV_E_HORIZON}, {-1.0, MSV_E_HORIZON}, {1e-20, MSV_E_HORIZON},
+        {1e-30, MSV_E_HORIZON}, /* the issue's Tp = 1e-20 (k0 = inf in float) */
+    };
+    unsigned k, j;
+    for (k = 0; k < sizeof nd / sizeof nd[0]; ++k) {
+        msv_ndob o;
+        msv_real bw[6];
+        msv_status st;
+        memset(&o, 0xA5, sizeof o);
+        for (j = 0; j < 6u; ++j) {
+            bw[j] = R(j == 3u ? nd[k].bw : nd[k].other);
+        }
+        st = msv_ndob_init(&o, bw, R(nd[k].h));
+        if (st != nd[k].want) {
+            fprintf(stderr, "ndob case %u: h %g, bandwidth %g: status %d, want %d\n", k, nd[k].h,
+                    nd[k].bw, (int)st, (int)nd[k].want);
+        }
+        CHECK(st == nd[k].want);
+        if (st == MSV_OK) {
+            for (j = 0; j < 6u; ++j) {
+                CHECK(o.phi[j] >= R(0) && o.phi[j] < R(1));
+            }
+        } else {
+            CHECK(o.initialised == 0xA5u); /* nothing written */
+        }
+    }
+    for (k = 0; k < sizeof tp / sizeof tp[0]; ++k) {
+        msv_real k0 = R(-7), k1 = R(-7);
+        const msv_status st = msv_mpc_gains(R(tp[k].Tp), 0u, &k0, &k1);
+        CHECK(st == tp[k].want);
+        if (st == MSV_OK) {
+            CHECK(isfinite((double)k0) && isfinite((double)k1) && k0 > R(0) && k1 > R(0));
+        } else {
+            CHECK(k0 == R(-7) && k1 == R(-7));
+        }
+    }
+    /* the controller's limits are these (one home: ndob.h, mpc.h) */
+    CHECK(MSV_CTRL_DT_MIN == MSV_NDOB_H_MIN && MSV_CTRL_DT_MAX == MSV_NDOB_H_MAX);
+    CHECK(MSV_CTRL_POLE_DT_MIN == MSV_NDOB_POLE_MIN && MSV_CTRL_POLE_DT_MAX == MSV_NDOB_POLE_MAX);
+    CHECK(MSV_CTRL_TP_MAX == MSV_MPC_TP_MAX);
+    CHECK(MSV_MPC_TP_MIN == 1.25 * MSV_CTRL_DT_MIN);
+}
+
 int main(void)
 {
+    test_standalone_limits();
     test_issue_settings_are_refused();
     test_timing_limits();
     test_filter_and_lag_limits();
