@@ -1020,8 +1020,8 @@ msv_status msv_ctrl_report_applied(msv_ctrl *c, const msv_real *thrust)
     }
     /* the observer keeps n_{k-1} - B T_{k-1} (ndob.h) with T_{k-1} = thrust_prev (with a lag:
      * lag_mean, the mean the lag model predicted): it becomes n_{k-1} - B T by adding
-     * B (T_{k-1} - T), which is 0 exactly where T is that thrust (a non-finite T makes the
-     * difference non-finite: msv_alloc_wrench refuses it) */
+     * B (T_{k-1} - T), which is 0 exactly where T is that thrust (T is finite, refused
+     * above otherwise; a wrench of the difference that overflows is not: checked below) */
     for (i = 0; i < n; ++i) {
         d[i] = ((c->lag_on != 0u) ? c->lag_mean[i] : c->thrust_prev[i]) - thrust[i];
     }
