@@ -664,6 +664,14 @@ static int drive_term(msv_real n[6], const msv_real ta[6])
     return MSV_ISFINITE(((d0 + d1) + (d2 + d3)) + (d4 + d5)) || msv_all_finite(n, 6);
 }
 
+/* whether this step starts from zero thrust: the first after a failed or skipped sample
+ * with MSV_SAFE_ZERO (safe_output wrote zero; HOLD and RAMP leave their thrust, which
+ * thrust_prev holds) -- the rate limits' reference and the lag model's start */
+static int restarts_from_zero(const msv_ctrl *c)
+{
+    return (c->reprime != 0u && c->safe_mode == (unsigned char)MSV_SAFE_ZERO) ? (int)1 : (int)0;
+}
+
 /*
  * The thrusters' lag (lag_on != 0; ctrl.h, docs/thrusters.md), after the allocation: the
  * wanted thrust in out->thrust becomes the command, the observer's drive term n_k - B T_mean
@@ -686,9 +694,8 @@ static MSV_STEP_NOINLINE msv_status lag_step(msv_ctrl *c, msv_ctrl_output *out, 
             const msv_real a = c->lag_a[i];
             /* the thrust now: after a failed or skipped sample with MSV_SAFE_ZERO, one sample
              * of zero thrust on (HOLD, RAMP: safe_output left the lag's answer in it) */
-            const msv_real t0 = (c->reprime && c->safe_mode == (unsigned char)MSV_SAFE_ZERO)
-                                    ? (MSV_R(1) - a) * c->thrust_prev[i]
-                                    : c->thrust_prev[i];
+            const msv_real t0 = restarts_from_zero(c) ? (MSV_R(1) - a) * c->thrust_prev[i]
+                                                      : c->thrust_prev[i];
             /* the command whose predicted end thrust is T_w (a G >= 1: the lag inverted over
              * one sample), or G times the step to it */
             msv_real u = (a * g >= MSV_R(1)) ? (tw - t0) / a : g * (tw - t0);
@@ -855,9 +862,7 @@ static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_outp
     ar.thrust = out->thrust;
     ar.tau_achieved = out->tau_achieved;
     st = msv_alloc_call(&c->alloc, out->tau_cmd,
-                        (c->reprime && c->safe_mode == (unsigned char)MSV_SAFE_ZERO)
-                            ? zero_thrust
-                            : c->thrust_prev,
+                        restarts_from_zero(c) ? zero_thrust : c->thrust_prev,
                         c->ndob.h, c->reprime ? NULL : c->thrust_prev, c->alloc_step_iter,
                         &ar);
     if (st == MSV_OK && c->lag_on != 0u) {
