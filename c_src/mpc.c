@@ -10,21 +10,16 @@ msv_status msv_mpc_gains(msv_real Tp, unsigned rc, msv_real *k0, msv_real *k1)
     if (!MSV_ISFINITE(Tp)) {
         return MSV_E_NONFINITE;
     }
-    msv_real g0, g1;
     if (!(Tp >= MSV_R(MSV_MPC_TP_MIN)) || !(Tp <= MSV_R(MSV_MPC_TP_MAX))) {
         return MSV_E_HORIZON;
     }
     if (rc != 0u) {
         return MSV_E_PARAM;
     }
-    /* Gamma2 = [Tp^3/6, Tp^4/8] Q, Gamma3 = Tp^5/20 Q; K = Gamma3^-1 Gamma2' */
-    g0 = MSV_R(10) / (MSV_R(3) * Tp * Tp);
-    g1 = MSV_R(5) / (MSV_R(2) * Tp);
-    if (!MSV_ISFINITE(g0) || !MSV_ISFINITE(g1)) {
-        return MSV_E_HORIZON;
-    }
-    *k0 = g0;
-    *k1 = g1;
+    /* Gamma2 = [Tp^3/6, Tp^4/8] Q, Gamma3 = Tp^5/20 Q; K = Gamma3^-1 Gamma2' (finite: at
+     * MSV_MPC_TP_MIN, k0 = 2.1e8, far inside float's range) */
+    *k0 = MSV_R(10) / (MSV_R(3) * Tp * Tp);
+    *k1 = MSV_R(5) / (MSV_R(2) * Tp);
     return MSV_OK;
 }
 

@@ -1246,12 +1246,13 @@ static MSV_NOINLINE void refine_norm(const lean_prob *prob, msv_real *T, unsigne
  * rounding is taken as 64 EPS of the terms |T_i| + c_i^2 sum_j |B_ji S_j z_j| (T refined to
  * a few units, z from a solve of the refined wrench); a release inside it would only move
  * T_i by that rounding (refine_cols then keeps the face's wrench). Returns the bound with
- * the largest scaled step (dlt_i / c_i; 0: none); lean_recheck marks it RECHECK_NORM: the
+ * the largest scaled step (dlt_i / c_i; 0: none); lean_recheck_all marks it RECHECK_NORM: the
  * face's wrench is kept, so lean_refine takes refine_norm over U and it at once (the wrench's
  * refinement over those columns, dependent, could take any of them out of the box). Case
  * 7633 of bench/least_norm_sweep.py: a one-way thruster kept at 0 with dlt_i / T's scale of
  * 3e-3 ended 6.6e-6 above the least norm in float */
 #define RECHECK_NORM 0x40000000u
+#define RECHECK_TIE 0x20000000u /* lean_recheck: no release, these bits' multipliers are 0 */
 static MSV_NOINLINE unsigned lean_recheck_norm(const lean_prob *prob, const msv_real *T,
                                                unsigned U, unsigned lo_set, unsigned tie,
                                                lean_work *work)
@@ -1290,9 +1291,10 @@ static MSV_NOINLINE unsigned lean_recheck_norm(const lean_prob *prob, const msv_
  * EPS / 2 c_i sum_j |B_ji S_j| S_j a_j, taken four times (T is refined to a few units).
  * lean_level's test took a multiplier inside tol_g (a bound of the working precision
  * residual's rounding, every thruster at the thrust scale) for zero; beyond this bound it is
- * real: the bound with the most negative one is returned (a bit; 0: none) */
-static MSV_NOINLINE unsigned lean_recheck(const lean_prob *prob, const msv_real *T, unsigned U,
-                                          unsigned lo_set, unsigned hi_set, lean_work *work)
+ * real: the bound with the most negative one is returned (a bit); with none, the bounds
+ * whose multiplier is zero within it (RECHECK_TIE and their bits; 0: none of either) */
+static MSV_NOINLINE unsigned lean_recheck(const lean_prob *prob, const msv_real *T,
+                                          unsigned lo_set, unsigned hi_set)
 {
     const msv_alloc *a = prob->r.a;
     const msv_real *S = a->wrench_weight;
@@ -1321,8 +1323,22 @@ static MSV_NOINLINE unsigned lean_recheck(const lean_prob *prob, const msv_real 
         }
         tie |= (MSV_FABS(v) <= MSV_EPS * e) ? 1u << i : 0u;
     }
-    if (pick == 0u && tie != 0u) {
-        pick = lean_recheck_norm(prob, T, U, lo_set, tie, work);
+    /* (no first-level release: the bounds of a zero multiplier, for lean_recheck_norm,
+     * which lean_refine calls itself so that the two frames are not nested) */
+    return (pick != 0u) ? pick : ((tie != 0u) ? (RECHECK_TIE | tie) : 0u);
+}
+
+/* the bound lean_refine releases (0: none): lean_recheck's first-level one, or else
+ * lean_recheck_norm's among the bounds of a zero first-level multiplier (marked
+ * RECHECK_NORM); the two called one after the other, not nested, and this one inlined
+ * into lean_refine (the static stack of msv_ctrl_step, firmware/budgets.toml) */
+static MSV_INLINE unsigned lean_recheck_all(const lean_prob *prob, const msv_real *T,
+                                            unsigned U, unsigned lo_set, unsigned hi_set,
+                                            lean_work *work)
+{
+    unsigned pick = lean_recheck(prob, T, lo_set, hi_set);
+    if ((pick & RECHECK_TIE) != 0u) {
+        pick = lean_recheck_norm(prob, T, U, lo_set, pick & ~RECHECK_TIE, work);
         pick |= (pick != 0u) ? RECHECK_NORM : 0u;
     }
     return pick;
@@ -1362,7 +1378,7 @@ static MSV_NOINLINE void lean_refine(const lean_prob *prob, msv_real *T, unsigne
              * wrench refinement that would leave the box is not taken) */
             refine_norm(prob, T, U, work);
             (void)refine_cols(prob, T, U, work);
-            rel = (k < 3u) ? lean_recheck(prob, T, U, *lo_set, *hi_set, work) : 0u;
+            rel = (k < 3u) ? lean_recheck_all(prob, T, U, *lo_set, *hi_set, work) : 0u;
             next = rel;
             continue;
         }
@@ -1389,7 +1405,7 @@ static MSV_NOINLINE void lean_refine(const lean_prob *prob, msv_real *T, unsigne
             refine_norm(prob, T, U, work);
             (void)refine_cols(prob, T, U, work);
         }
-        rel = (k < 3u) ? lean_recheck(prob, T, U, *lo_set, *hi_set, work) : 0u;
+        rel = (k < 3u) ? lean_recheck_all(prob, T, U, *lo_set, *hi_set, work) : 0u;
         next = rel;
     }
     work->have = 0;

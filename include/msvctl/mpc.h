@@ -23,8 +23,8 @@ extern "C" {
 #define MSV_MPC_TP_MAX 1000.0
 
 /** k0 = 10/(3 Tp^2), k1 = 5/(2 Tp). Only r_c = 0 is supported (MSV_E_PARAM otherwise).
- * MSV_E_HORIZON for Tp outside [MSV_MPC_TP_MIN, MSV_MPC_TP_MAX] (or gains that are not
- * finite); nothing is written then. */
+ * MSV_E_HORIZON for Tp outside [MSV_MPC_TP_MIN, MSV_MPC_TP_MAX] (the gains are finite
+ * inside it); nothing is written then. */
 msv_status msv_mpc_gains(msv_real Tp, unsigned rc, msv_real *k0, msv_real *k1);
 
 /**
