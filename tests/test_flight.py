@@ -98,15 +98,17 @@ def _flagged(sc: msvctl.Scenario, kind: str) -> tuple[msvctl.SimResult, list[fro
 
 
 def test_a_drifting_loop_is_flagged_within_10_s() -> None:
-    """DOB-SMC with the letter's sign() on noisy_sensors drifts off the path (22 m at the end,
-    every step MSV_OK); with health_position_error = 1 m the flag is raised within 10 s of the
-    true error passing 1 m, and DOB-MPC on the same run never raises it."""
+    """DOB-SMC with the letter's sign() on noisy_sensors drifts off the path (9 m at the end
+    with the vehicle's attitude lengths, 22 m with S = M^-1 alone; every step MSV_OK); with
+    health_position_error = 1 m the flag is raised within 10 s of the true error passing
+    1 m, and DOB-MPC on the same run never raises it."""
     sc = scenario_replace(msvctl.load_scenario("noisy_sensors"),
                           **{"controller.health_position_error": 1.0})  # fmt: skip
     res, flags = _flagged(sc, "dob-smc")
     t = np.asarray(res.t)[1:]
     err = np.linalg.norm((np.asarray(res.eta) - np.asarray(res.eta_r))[1:, :3], axis=1)
-    assert err.max() > 10.0 and np.all(np.asarray(res.status) == 0)  # the drift, all "ok"
+    # the drift (five times the threshold: not a brush with it), every step "ok"
+    assert err.max() > 5.0 and np.all(np.asarray(res.status) == 0)
     drift = t[np.argmax(err > 1.0)]
     raised = [tk for tk, f in zip(t, flags, strict=True) if "tracking" in f]
     assert raised and raised[0] <= drift + 10.0, (drift, raised[:1])

@@ -100,26 +100,38 @@ def test_every_bundled_scenario_initialises(name: str, precision: str) -> None:
         assert out.status == 0 and np.all(np.isfinite(out.thrust)), (name, kind)
 
 
-def _header_floats(*names: str) -> dict[str, float]:
+def _header_floats(*names: str) -> tuple[dict[str, float], dict[str, str]]:
+    """The range macros of the headers with their values, and the aliases among them (a
+    macro defined as another one, e.g. ``MSV_CTRL_DT_MIN`` as ndob.h's ``MSV_NDOB_H_MIN``:
+    one home for the number) with the name they stand for."""
     macros: dict[str, float] = {}
+    aliases: dict[str, str] = {}
     for header in names:
         text = (ROOT / "include" / "msvctl" / header).read_text(encoding="utf-8")
         for m in re.finditer(r"^#define (MSV_(?:CTRL|VEHICLE)_\w+) ([0-9.eE+-]+)$", text, re.M):
             macros[m.group(1)] = float(m.group(2))
-        # the allocator's and the navigator's ranges (their other macros are not ranges)
-        for m in re.finditer(r"^#define (MSV_(?:ALLOC|NAV)_\w+_(?:MIN|MAX)) ([0-9.eE+-]+)$",
-                             text, re.M):  # fmt: skip
+        for m in re.finditer(r"^#define (MSV_CTRL_\w+) (MSV_\w+)(?: /\*.*\*/)?$", text, re.M):
+            aliases[m.group(1)] = m.group(2)
+        # the allocator's, the navigator's, the observer's and the gains' ranges (their other
+        # macros are not ranges)
+        for m in re.finditer(r"^#define (MSV_(?:ALLOC|NAV|NDOB|MPC)_\w+_(?:MIN|MAX)) "
+                             r"([0-9.eE+-]+)$", text, re.M):  # fmt: skip
             macros[m.group(1)] = float(m.group(2))
-    return macros
+    for alias, target in aliases.items():
+        macros[alias] = macros[target]
+    return macros, aliases
 
 
 def test_the_ranges_table_quotes_the_headers() -> None:
-    """docs/c_api.md's table gives every range macro of ctrl.h and model.h with the value the
-    header defines (and the build exports to Python)."""
-    macros = _header_floats("ctrl.h", "model.h", "alloc.h", "nav.h")
+    """docs/c_api.md's table gives every range macro of the headers (ctrl.h, model.h,
+    alloc.h, nav.h, ndob.h, mpc.h) with the value the header defines (and the build exports
+    to Python)."""
+    macros, aliases = _header_floats("ctrl.h", "model.h", "alloc.h", "nav.h", "ndob.h", "mpc.h")
     ranges = {k: v for k, v in macros.items() if not k.endswith("_DEFAULT") and "GIMBAL" not in k}
-    # 13 of ctrl.h checked at init, 3 by a step; 6 of model.h; 3 of alloc.h, 2 of nav.h
-    assert len(ranges) == 27, sorted(ranges)
+    # 13 of ctrl.h checked at init (5 of them ndob.h's and mpc.h's, by name), 3 by a step;
+    # 6 of model.h; 3 of alloc.h, 2 of nav.h; 4 of ndob.h, 2 of mpc.h
+    assert len(ranges) == 33, sorted(ranges)
+    assert len(aliases) == 5, aliases
     doc = (ROOT / "docs" / "c_api.md").read_text(encoding="utf-8")
     section = doc.split("## Ranges checked at init", 1)[1].split("\n## ", 1)[0]
     section += doc.split("## Inputs refused by a step", 1)[1].split("\n## ", 1)[0]
@@ -129,4 +141,6 @@ def test_the_ranges_table_quotes_the_headers() -> None:
     lib = backend("double").lib
     for name, value in ranges.items():
         assert quoted[name] == value, name
-        assert math.isclose(float(getattr(lib, name)), value, rel_tol=1e-15), name
+        # (an alias is a C macro of a macro, which the bindings do not export: its target is)
+        exported = aliases.get(name, name)
+        assert math.isclose(float(getattr(lib, exported)), value, rel_tol=1e-15), name

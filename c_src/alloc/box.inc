@@ -232,9 +232,12 @@ static MSV_NOINLINE msv_real wrench_rounding(const msv_alloc *a, const msv_real 
 }
 
 /* the axes that fell short (alloc.h, MSV_ALLOC_SHORT_ULPS): |ach_j - tau_j| beyond the
- * rounding of that axis, MSV_ALLOC_SHORT_ULPS EPS (|tau_j| + max_i |T_i| short_scale_j) */
+ * rounding of that axis, MSV_ALLOC_SHORT_ULPS EPS (|tau_j| + max_i |T_i| short_scale_j).
+ * With an axis short and *sat empty (a solve whose fixed bounds' multipliers all ended inside
+ * its tolerance tol_g, or that its budget stopped before they were known), *sat becomes the
+ * healthy thrusters on a thrust limit: sat_mask is not 0 while the wrench falls short */
 static unsigned limited_axes(const msv_alloc *a, const msv_real tau[6], const msv_real ach[6],
-                             const msv_real *T)
+                             const msv_real *T, unsigned *sat)
 {
     msv_real tmax = MSV_R(0);
     unsigned i, j, lim = 0u;
@@ -246,6 +249,11 @@ static unsigned limited_axes(const msv_alloc *a, const msv_real tau[6], const ms
                                             (MSV_FABS(tau[j]) + tmax * a->short_scale[j])) {
             lim |= 1u << j;
         }
+    }
+    for (i = 0; i < a->n && lim != 0u && *sat == 0u; ++i) {
+        j = ((a->fault_mask & (1u << i)) == 0u &&
+             (T[i] <= a->t_min[i] || T[i] >= a->t_max[i])) ? (1u << i) : 0u;
+        *sat |= j;
     }
     return lim;
 }
@@ -326,7 +334,7 @@ static MSV_NOINLINE msv_status alloc_finish(const msv_alloc *a, const msv_real t
     /* the axes that fell short (with a full S, tau is U tau: wrench_unweigh judges the axes
      * in the vehicle's units) */
     if (!a->wrench_full) {
-        out->axis_limited = limited_axes(a, tau, y, T);
+        out->axis_limited = limited_axes(a, tau, y, T, &out->sat_mask);
     }
     return MSV_OK;
 }
@@ -537,7 +545,7 @@ static MSV_NOINLINE msv_status wrench_unweigh(const msv_alloc *a, const msv_real
         (void)entry_fail(out, MSV_E_NONFINITE);
         return MSV_E_NONFINITE;
     }
-    out->axis_limited = limited_axes(a, tau, y, out->thrust);
+    out->axis_limited = limited_axes(a, tau, y, out->thrust, &out->sat_mask);
     return MSV_OK;
 }
 
