@@ -68,7 +68,7 @@ UNREACHABLE_LINES: tuple[tuple[str, str, str, int], ...] = (
      "only (none in double over 20,000 generated cases, nor with their wrench weights cubed; "
      "test_alloc_leastnorm's float sweep case 43346 takes it)", 16),
     ("c_src/alloc/lean.inc", "lean_step_refine(prob, T, dlt, U, work);",
-     "the call of the float-only refinement above", 0),
+     "the call of the float-only refinement above and its count", 1),
     ("c_src/alloc/lean.inc", "if (v < -e && v < best) {",
      "a doubted multiplier beyond its own rounding bound: float rounding only (the coverage "
      "build is double; test_alloc_leastnorm's float cases 201 and 289 take it)", 2),
@@ -81,11 +81,20 @@ UNREACHABLE_LINES: tuple[tuple[str, str, str, int], ...] = (
      "lean_recheck's release: a first-level multiplier that lean_level's tol_g took for zero, "
      "real beyond its own rounding: float rounding only (the coverage build is double; "
      "test_alloc_leastnorm's float cases 84363 and 97091 take it)", 2),
-    ("c_src/alloc/general.inc", "if (step_worsens(p, a->level_mask[0], 0u, T0, T, steps)) {",
+    ("c_src/alloc/general.inc",
+     "if (step_worsens(p, a->level_mask[0], 0u, T0, T, steps) != 0) {",
      "the priority exit guard's fallback: reached in float only since the priority solver's "
      "float fixes (the coverage build is double; test_alloc_guard's float lateral_case takes "
      "it)", 4),
 )
+
+def test_every_unreachable_anchor_is_in_its_file() -> None:
+    """Each allowed-uncovered entry names text that is in its file once: an anchor the code
+    no longer has would allow nothing and hide that its reason went stale."""
+    for file, anchor, _why, _span in UNREACHABLE_LINES:
+        n = (ROOT / file).read_text(encoding="utf-8").count(anchor)
+        assert n == 1, f"{file}: anchor {anchor!r} found {n} times"
+
 
 # Both analysers run once per precision (see docs/hardening.md for why not both at once).
 PRECISIONS = [("double", "-UMSV_USE_FLOAT"), ("float", "-DMSV_USE_FLOAT")]

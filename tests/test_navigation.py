@@ -156,14 +156,12 @@ def test_a_60_s_dvl_loss_is_bounded_and_degrades(
     assert np.all(r.status == 0)
 
 
-@pytest.mark.xfail(strict=True, reason="open defect: after the DVL loss the vehicle is about "
-                   "7 m off the plan, the saturated allocation gives up yaw (1.4 rad held, "
-                   "136 kN m commanded) and the run does not return to the plan")  # fmt: skip
 def test_the_vehicle_returns_to_the_plan_after_the_dvl_loss(
     dvl_loss: tuple[msvctl.Scenario, msvctl.SimResult],
 ) -> None:
     """Within 60 s of the DVL's return the true position is back within 30 cm of the plan
-    (the real_sensors aim) and stays there."""
+    (the real_sensors aim) and stays there (with S = M^-1 alone the saturated allocation
+    gave up yaw and the run stayed metres off: the vehicle's attitude lengths hold it)."""
     _, r = dvl_loss
     assert _pos_error(r)[r.t_steps >= 320.0].max() <= 0.30
 

@@ -184,7 +184,7 @@ def test_bad_attitude_lengths_are_refused_naming_the_field(bad: object) -> None:
 def test_vehicle_file_lengths_are_read_and_checked(tmp_path: Path) -> None:
     src = Path(VEH.source).read_text(encoding="utf-8")
     assert "attitude_length" in src
-    bad = src.replace("    3.0,  # yaw, m per rad", "    -3.0,  # yaw, m per rad")
+    bad = src.replace("    2.0,  # yaw, m per rad", "    -2.0,  # yaw, m per rad")
     assert bad != src
     f = tmp_path / "bad.toml"
     f.write_text(bad, encoding="utf-8")
@@ -198,8 +198,8 @@ def test_vehicle_file_lengths_are_read_and_checked(tmp_path: Path) -> None:
 def test_vehicle_lengths_are_the_trade_study_pick() -> None:
     """jiaolong.toml's attitude lengths are the minimax row of bench/alloc_weights.py's
     results (the rule its docstring states: least worst ratio to the best row, ties broken
-    by the mean), run with this vehicle file; the study's own rows back the pick
-    (recomputed here from the rows, not read from its summary)."""
+    by the least departure from l = 1), run with this vehicle file; the study's own rows
+    back the pick (recomputed here from the rows, not read from its summary)."""
     d = json.loads((RESULTS / "alloc_weights.json").read_text(encoding="utf-8"))
     assert tuple(d["vehicle_attitude_length"]) == VEH.attitude_length
     assert tuple(d["minimax"]["attitude_length"]) == VEH.attitude_length
@@ -207,7 +207,9 @@ def test_vehicle_lengths_are_the_trade_study_pick() -> None:
     best = {r: min(row[r]["position_rms_m"] for row in d["rows"]) for r in runs}
     q = {row["allocation"]: [row[r]["position_rms_m"] / best[r] for r in runs]
          for row in d["rows"] if "attitude_length" in row and "method" not in row["keys"]}
-    pick = min(q, key=lambda k: (round(max(q[k]), 6), sum(q[k]) / len(q[k])))
+    dep = {row["allocation"]: float(np.sum(np.abs(np.log(row["attitude_length"]))))
+           for row in d["rows"] if row["allocation"] in q}
+    pick = min(q, key=lambda k: (round(max(q[k]), 6), dep[k]))
     assert pick == d["minimax"]["allocation"]
     assert "(default)" in pick
 

@@ -145,8 +145,8 @@ MUTATIONS: tuple[Mutation, ...] = (
     Mutation(
         "alloc-weights-ignored",
         "c_src/alloc/geometry.inc",
-        "(sc[j] * B[MSV_MAX_THRUSTERS * j + k]) / weight[k];",
-        "(sc[j] * B[MSV_MAX_THRUSTERS * j + k]) / (MSV_R(0) * weight[k] + MSV_R(1));",
+        "(sc[j] * B[NM * j + k]) / weight[k];",
+        "(sc[j] * B[NM * j + k]) / (MSV_R(0) * weight[k] + MSV_R(1));",
         1,
         "allocation weights ignored in the Gram matrix (pinv_subset)",
         first=("test_prop_allocation.py",),
@@ -175,8 +175,8 @@ MUTATIONS: tuple[Mutation, ...] = (
     Mutation(
         "alloc-never-release",
         "c_src/alloc/lean.inc",
-        "            if (pick == NM) {\n                if (tiny) {",
-        "            if (1) {\n                if (tiny) {",
+        "            if (pick == (unsigned)NM) {\n                if (tiny != 0) {",
+        "            if (1) {\n                if (tiny != 0) {",
         1,
         "a thruster clamped at a limit is never released (the old heuristic) (lean_level)",
         first=("test_prop_alloc_optimal.py",),
