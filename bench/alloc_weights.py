@@ -83,8 +83,9 @@ def measure(sc: Scenario, keys: dict[str, Any]) -> dict[str, float]:
 def minimax(rows: list[dict[str, Any]], runs: list[str]) -> dict[str, Any]:
     """The choice rule of the vehicle's attitude lengths: among the "acceleration" rows
     without another method, the one whose largest ratio of position RMS to the best row's
-    (over all rows, per run) is least, ties (to 1e-6) broken by the mean ratio: the
-    weighting that is never far from the best on any of the runs. Returns its label,
+    (over all rows, per run) is least, ties (to 1e-6) broken by the least departure from
+    S = M^-1 (sum |ln l|): the weighting that is never far from the best on any of the runs,
+    and no further from the law's own than that needs. Returns its label,
     attitude lengths and that ratio (and each row's)."""
     best = {r: min(row[r]["position_rms_m"] for row in rows) for r in runs}
     ratios, means = {}, {}
@@ -94,11 +95,14 @@ def minimax(rows: list[dict[str, Any]], runs: list[str]) -> dict[str, Any]:
             ratios[row["allocation"]] = max(q)
             means[row["allocation"]] = sum(q) / len(q)
     # ties of the worst ratio (rows that differ only on an axis the worst run does not use,
-    # equal to rounding) are broken by the mean ratio
-    pick = min(ratios, key=lambda k: (round(ratios[k], 6), means[k]))
+    # equal to rounding) are broken by the least departure from the law's own weighting
+    # (l = 1, S = M^-1): sum |ln l|
+    dep = {row["allocation"]: float(np.sum(np.abs(np.log(row["attitude_length"]))))
+           for row in rows if row["allocation"] in ratios}
+    pick = min(ratios, key=lambda k: (round(ratios[k], 6), dep[k]))
     row = next(r for r in rows if r["allocation"] == pick)
     return {"allocation": pick, "attitude_length": row.get("attitude_length"),
-            "worst_ratio": ratios[pick], "ratios": ratios}
+            "worst_ratio": ratios[pick], "ratios": ratios, "means": means}
 
 
 def main(argv: list[str] | None = None) -> int:
