@@ -231,14 +231,10 @@ static msv_status check_config(const msv_ctrl_config *cfg)
     if (cfg->observer_order != 1u && cfg->observer_order != 2u) {
         return MSV_E_PARAM;
     }
-    /* a step budget bounds the one-level solve only: with axis priorities it is refused */
+    /* a step budget (over every level of the allocation, with axis priorities too) fits
+     * msv_ctrl.alloc_step_iter */
     if (cfg->alloc_step_iter > 255u) {
         return MSV_E_PARAM;
-    }
-    for (i = 1; i < 6u && cfg->alloc_step_iter != 0u; ++i) {
-        if (cfg->axis_priority[i] != cfg->axis_priority[0]) {
-            return MSV_E_PARAM;
-        }
     }
     return MSV_OK;
 }
@@ -825,6 +821,7 @@ static int ctrl_intact(const msv_ctrl *c)
                         al->level_mask[3] | al->level_mask[4] | al->level_mask[5];
     return c->abi == MSV_CTRL_ABI && n >= 1u && n <= (unsigned)MSV_MAX_THRUSTERS &&
            ((c->alloc_warm.lo_set | c->alloc_warm.hi_set) >> n) == 0u && al->n_levels <= 6u &&
+           c->alloc_warm.level <= (unsigned)al->n_levels &&
            (lv | al->lost_axis_mask) <= 63u && al->rank <= 6u;
 }
 

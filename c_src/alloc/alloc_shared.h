@@ -96,12 +96,16 @@ typedef struct lean_prob {
 } lean_prob;
 
 
-/* the warm start and its guarantee: what the solve starts from, and with which working set */
+/* the warm start and its guarantee: what the solve starts from, and with which working set
+ * (both solvers: lean_warm_pick, general_warm_pick) */
 typedef struct lean_start {
     const msv_real *t_start;  /* NULL: cold */
-    unsigned lo_set, hi_set;  /* the warm working set (sanitised by lean_solve) */
+    unsigned lo_set, hi_set;  /* the warm working set (sanitised by the pick) */
+    unsigned level;           /* priorities: in, the level a capped solve stopped in (a
+                               * hint: out of range is 0); out, the level to go on from */
     unsigned bounded;         /* thrusters with a finite box in this sample */
-    unsigned budget;          /* iterations of this call (0: the allocator's own bound) */
+    unsigned budget;          /* iterations of this call over all its levels (0: the
+                               * allocator's own bound per level) */
 } lean_start;
 
 #endif /* MSVCTL_ALLOC_SHARED_H */

@@ -403,11 +403,12 @@ static MSV_INLINE msv_status alloc_core(const msv_alloc *a, const msv_real tau[6
         if (a->method == (unsigned)MSV_ALLOC_SCALE) {
             scale_solve(a, tau, &box, bounded, out);
         } else if (a->method != (unsigned)MSV_ALLOC_CLIP) {
+            start->bounded = bounded;
             if (a->n_levels <= 1u) {
-                start->bounded = bounded;
                 lean_solve(a, tau, &box, start, out);
+                start->level = 0u;
             } else {
-                general_solve(a, tau, &box, out);
+                general_solve(a, tau, &box, start, out);
             }
             lo_set = box.lo_set;
             hi_set = box.hi_set;
@@ -559,6 +560,7 @@ msv_status msv_alloc_call(const msv_alloc *a, const msv_real tau[6], const msv_r
     start.t_start = t_start;
     start.lo_set = out->warm.lo_set;
     start.hi_set = out->warm.hi_set;
+    start.level = out->warm.level;
     start.budget = max_iter;
     if (a->wrench_full != 0u) {
         /* U tau, held in out->tau_achieved (written only at the end, by alloc_finish, after
@@ -571,9 +573,11 @@ msv_status msv_alloc_call(const msv_alloc *a, const msv_real tau[6], const msv_r
         st = wrench_unweigh(a, tau, out);
     }
     if (st == MSV_OK) {
-        /* the set this call ends with (none: the pseudo-inverse fitted, or priorities) */
+        /* the set this call ends with (none: the pseudo-inverse fitted, or a method that
+         * does not solve) */
         out->warm.lo_set = (start.bounded != 0u) ? start.lo_set : 0u;
         out->warm.hi_set = (start.bounded != 0u) ? start.hi_set : 0u;
+        out->warm.level = (start.bounded != 0u) ? start.level : 0u;
     }
     return st;
 }
@@ -595,6 +599,7 @@ static MSV_NOINLINE msv_status alloc_public(const msv_alloc *a, const msv_real t
     /* without a warm start (warm NULL): a cold start with no budget, its set not kept */
     r.warm.lo_set = (warm != NULL) ? warm->lo_set : 0u;
     r.warm.hi_set = (warm != NULL) ? warm->hi_set : 0u;
+    r.warm.level = (warm != NULL) ? warm->level : 0u;
     r.sat_mask = 0u; /* (msv_alloc_call sets these four; r is passed whole) */
     r.axis_limited = 0u;
     r.iterations = 0u;
@@ -648,6 +653,7 @@ msv_status msv_alloc_warm_clear(msv_alloc_warm *warm)
     }
     warm->lo_set = 0u;
     warm->hi_set = 0u;
+    warm->level = 0u;
     return MSV_OK;
 }
 

@@ -626,11 +626,6 @@ static MSV_INLINE unsigned solve_level(const lsq_prob *p, unsigned lmask, unsign
 }
 
 
-/*
- * The general solve (priorities): the scaled problem and solve_level for each level, then
- * the least norm. Adds to out->iterations and out->capped; *sat receives the bounds that
- * limit the priority levels.
- */
 /* the scaled problem of the general solve (its tolerances in this frame only) */
 static MSV_NOINLINE void general_prob(const msv_alloc *a, const msv_real tau[6],
                                       const msv_real *lo, const msv_real *hi, msv_real scale,
@@ -666,45 +661,135 @@ static MSV_NOINLINE void general_prob(const msv_alloc *a, const msv_real tau[6],
  * end's; then the clipped start is the answer. That start (the T this solve began from) is formed
  * again here. steps: the solve's iterations and one, a bound of its steps.
  */
-static MSV_NOINLINE void general_guard(const msv_alloc *a, const msv_real tau[6],
-                                       const lsq_prob *p, alloc_box *box, msv_real *T,
-                                       unsigned steps)
+static MSV_NOINLINE int general_guard(const msv_alloc *a, const msv_real tau[6],
+                                      const lsq_prob *p, alloc_box *box, msv_real *T,
+                                      unsigned steps)
 {
     msv_real T0[NM];
     unsigned lo0, hi0;
+    int back = 0;
     clipped_start(a, tau, box, T0, &lo0, &hi0);
     if (step_worsens(p, a->level_mask[0], 0u, T0, T, steps) != 0) {
         msv_copy(T, T0, a->n);
         box->lo_set = lo0;
         box->hi_set = hi0;
         box->sat = lo0 | hi0;
+        back = 1;
     }
+    return back; /* 1: the clipped start is the answer */
 }
 
+/*
+ * The warm start of a priority solve (in its own frame, gone before the solve), as
+ * lean_warm_pick's: the warm set made safe (healthy thrusters with a bound in this sample,
+ * on one side only), its thrusters on their bounds and the others at t_start clipped into
+ * this sample's box; that point replaces the clipped pseudo-inverse T (and its working
+ * set) when the first level's objective there is not larger, so the solve still starts no
+ * worse than clipping (general_guard judges its end against the clipped start). An empty
+ * set starts cold.
+ */
+static MSV_NOINLINE int general_warm_pick(const lsq_prob *p, const lean_start *start,
+                                          msv_real *T, unsigned *lo_set, unsigned *hi_set)
+{
+    const unsigned ok = start->bounded & p->r.healthy & ~(start->lo_set & start->hi_set);
+    const unsigned wl = start->lo_set & ok, wh = start->hi_set & ok;
+    const unsigned l0 = p->r.a->level_mask[0];
+    const msv_real *const ts = start->t_start;
+    msv_real Tw[NM], r[6], ew = MSV_R(0), ec = MSV_R(0);
+    unsigned i;
+    int take = 0;
+    if ((wl | wh) == 0u) {
+        return 0;
+    }
+    for (i = 0; i < p->r.n; ++i) {
+        const unsigned bit = 1u << i;
+        const msv_real l = p->lo[i], h = p->hi[i];
+        msv_real x = ts[i];
+        x = (x > h) ? h : ((x < l) ? l : x);
+        x = ((wl & bit) != 0u) ? l : (((wh & bit) != 0u) ? h : x);
+        Tw[i] = ((p->r.healthy & bit) != 0u) ? x : MSV_R(0);
+    }
+    level_residual(p, Tw, l0, r);
+    for (i = 0; i < 6u; ++i) {
+        ew += r[i] * r[i];
+    }
+    level_residual(p, T, l0, r);
+    for (i = 0; i < 6u; ++i) {
+        ec += r[i] * r[i];
+    }
+    if (ew <= ec) {
+        msv_copy(T, Tw, p->r.n);
+        *lo_set = wl;
+        *hi_set = wh;
+        take = 1;
+    }
+    return take; /* 1: the solve starts from the warm point */
+}
+
+/*
+ * The general solve (priorities): the scaled problem, the warm start when start has one
+ * (general_warm_pick), and solve_level for each priority level and then the least norm.
+ * The step budget start->budget (0: none) bounds the iterations of the whole call, over
+ * every level: each level may take what the earlier ones left (and at most a->max_iter).
+ * When it runs out, the iterate is returned as it stands (feasible, each step checked by
+ * step_worsens, the first level no worse than the clipped start: general_guard),
+ * out->capped is set, and start->level says where the solve stopped: the level the budget
+ * ended, or the next one when it ended with a level. A warm-started call goes on from
+ * there (the earlier levels' wrench held as the warm point has it), so that a steady
+ * sample finishes over a few calls even when one pass over all the levels needs more than
+ * the budget (each level's stationarity check is an iteration); a finished solve, a cold
+ * start or the exit guard's clipped start begin again at the first level. The KKT test of
+ * the later levels and of the least norm (kkt_general's non-negative least squares) runs
+ * in a budgeted call too: it is the only multiplier test these levels have (their
+ * multipliers are not the gradient), it ends the iteration it belongs to, and its own work
+ * is bounded (kkt_residual: at most 3 n outer passes). Adds to out->iterations and
+ * out->capped; box->sat receives the bounds that limit the priority levels (a call that
+ * goes on from a later level: every bound of the warm set).
+ */
 static MSV_NOINLINE void general_solve(const msv_alloc *a, const msv_real tau[6],
-                                       alloc_box *box, msv_alloc_res *out)
+                                       alloc_box *box, lean_start *start, msv_alloc_res *out)
 {
     const msv_real *const lo = box->lo, *const hi = box->hi;
     msv_real *const T = out->thrust;
     unsigned *const lo_set = &box->lo_set, *const hi_set = &box->hi_set, *const sat = &box->sat;
     const msv_real scale = box->scale;
     lsq_prob p;
-    unsigned l, r = 0u, its = 0u;
+    unsigned l = 0u, r = 0u, its = 0u, resume;
+    unsigned budget = (start->budget != 0u) ? start->budget : 0xFFFFu;
     int capped = 0;
     general_prob(a, tau, lo, hi, scale, &p);
+    if (start->t_start != NULL && general_warm_pick(&p, start, T, lo_set, hi_set) != 0 &&
+        start->level <= (unsigned)a->n_levels) {
+        /* go on where the last call stopped: the levels before it held */
+        for (; l < start->level; ++l) {
+            r |= a->level_mask[l];
+        }
+        *sat = *lo_set | *hi_set;
+    }
+    resume = (unsigned)a->n_levels + 1u;
     /* the priority levels, then the least norm (one call: solve_level is inlined here) */
-    for (l = 0; l <= a->n_levels; ++l) {
+    for (; l <= a->n_levels && budget != 0u; ++l) {
         const int norm = (l == a->n_levels) ? (int)1 : (int)0; /* 1: the least norm */
         const unsigned lm = norm ? 0u : a->level_mask[l];
-        unsigned s = 0u;
+        unsigned s = 0u, k;
+        int lc = 0;
         if (norm != 0) {
             p.tol_g = p.tol_n;
         }
-        its += solve_level(&p, lm, norm ? ALL_AXES : r, T, lo_set, hi_set, &s, &capped);
+        p.max_iter = (a->max_iter < budget) ? a->max_iter : budget;
+        k = solve_level(&p, lm, norm ? ALL_AXES : r, T, lo_set, hi_set, &s, &lc);
+        its += k;
+        budget -= k;
+        capped |= lc;
+        if (budget == 0u) {
+            resume = (lc != 0) ? l : l + 1u; /* where the next call goes on */
+        }
         *sat |= norm ? 0u : s;
         r |= lm;
     }
+    capped |= (resume <= a->n_levels) ? (int)1 : (int)0;
     out->iterations += its;
     out->capped |= capped;
-    general_guard(a, tau, &p, box, T, its + 1u);
+    resume = (resume <= a->n_levels) ? resume : 0u;
+    start->level = (general_guard(a, tau, &p, box, T, its + 1u) != 0) ? 0u : resume;
 }

@@ -216,12 +216,15 @@ msv_status msv_alloc_lost_dirs(const msv_alloc *a, msv_real dirs[6][6], unsigned
 /**
  * Warm start of msv_alloc_run_warm (caller-owned, a few bytes): the working set that the
  * last solve ended with, bit i of lo_set (hi_set) set when thruster i was held at its lower
- * (upper) bound. Zero it to start cold (msv_alloc_warm_clear); msv_alloc_run_warm writes
+ * (upper) bound, and with axis priorities the level a budget stopped the solve in. Zero it to start cold (msv_alloc_warm_clear); msv_alloc_run_warm writes
  * the set it ends with (zero when the pseudo-inverse fitted the box), and leaves it
  * unchanged when it fails.
  */
 typedef struct msv_alloc_warm {
     unsigned lo_set, hi_set;
+    unsigned level;           /* with axis priorities: the level a capped solve stopped in,
+                               * where the next warm-started call goes on (0: from the first
+                               * level; always 0 without priorities) */
 } msv_alloc_warm;
 
 /** Allocates a wrench within the thrust limits (no rate limit). */
@@ -237,25 +240,27 @@ msv_status msv_alloc_run_rate(const msv_alloc *a, const msv_real tau[6], const m
 
 /**
  * msv_alloc_run_rate with a warm start across samples (the real-time practice for active-set
- * allocation): when the pseudo-inverse does not fit the box and there are no axis
- * priorities, the solve starts from t_start (a->n finite values, typically the thrust of
- * the last sample) clipped into this sample's box, with warm's working set (its thrusters
- * moved onto their bounds), instead of the clipped pseudo-inverse, when that point's
- * objective ||S (B T - tau)||^2 is not larger (so the result is never worse than clipping).
- * The answer is the same optimum as msv_alloc_run_rate's (to the solver's tolerances); it
- * is usually found in one or two iterations instead of five or more.
+ * allocation): when the pseudo-inverse does not fit the box, the solve starts from t_start
+ * (a->n finite values, typically the thrust of the last sample) clipped into this sample's
+ * box, with warm's working set (its thrusters moved onto their bounds), instead of the
+ * clipped pseudo-inverse, when that point's objective ||S (B T - tau)||^2 (with axis
+ * priorities: the first level's, on its axes) is not larger (so the result is never worse
+ * than clipping). The answer is the same optimum as msv_alloc_run_rate's (to the solver's
+ * tolerances); it is usually found in one or two iterations instead of five or more.
  *
  * The warm set is only a hint and is made safe here: bits of failed thrusters, of
  * thrusters without a bound in this sample and of thrusters in both sets are dropped. With
  * t_start NULL (or an empty warm set) the start is cold. *warm (not NULL) is read and, when
  * the call succeeds, overwritten with the working set at the end. max_iter (0: none) bounds
- * the iterations of
- * this call below the allocator's own budget (out->capped when it is reached): the last
- * feasible iterate, no worse than clipping, is returned, and the warm set carries the
- * unfinished solve to the next sample. With max_iter > 0 the least-norm level runs no
+ * the iterations of this call, over all its levels (with priorities too), below the
+ * allocator's own budget (out->capped when it is reached): the last feasible iterate, no
+ * worse than clipping, is returned, and the warm set carries the unfinished solve to the
+ * next sample. Without priorities, with max_iter > 0 the least-norm level runs no
  * non-negative least squares at a degenerate vertex (work the iteration count does not
  * bound): it releases the most negative multiplier as at an ordinary vertex, so the thrust
- * norm may stay above the least there (the wrench is the optimum's).
+ * norm may stay above the least there (the wrench is the optimum's). With priorities the
+ * later levels' and the least norm's KKT test is that non-negative least squares (their
+ * only multiplier test; at most 3 n passes), and each test is one of the max_iter.
  */
 msv_status msv_alloc_run_warm(const msv_alloc *a, const msv_real tau[6], const msv_real *t_prev,
                               msv_real dt, const msv_real *t_start, unsigned max_iter,

@@ -45,7 +45,8 @@ extern "C" {
  * start. It bounds the worst DOB-MPC step of the default configuration on the Cortex-M4F
  * (float, -O2) to 10,000 instructions on adversarial saturated wrenches (the worst found,
  * and the far higher steps without it: docs/firmware.md, "A bounded worst-case step"), and
- * firmware/budgets.toml. Axis priorities refuse a step budget: with them set 0. */
+ * firmware/budgets.toml. With axis priorities it bounds the priority solve too, over all its
+ * levels (its worst step: docs/firmware.md, "A bounded worst-case step"). */
 #define MSV_CTRL_STEP_ITER_DEFAULT 3u
 
 /* The default largest gain of the thruster lag compensation (msv_ctrl_config_default's
@@ -212,12 +213,13 @@ typedef struct msv_ctrl_config {
     unsigned alloc_max_iter;          /* allocation iterations per level, 0 = MSV_ALLOC_LEVEL_ITER */
     unsigned alloc_step_iter;         /* allocation iterations per step, over all its levels
                                        * (default MSV_CTRL_STEP_ITER_DEFAULT; 0: no bound
-                                       * but alloc_max_iter per level; at most 255;
-                                       * MSV_E_PARAM with axis priorities, which must set
-                                       * 0): a capped allocation (feasible, never worse
-                                       * than clipping) goes on from its warm start at the
-                                       * next sample; a budgeted step runs no non-negative
-                                       * least squares at a degenerate vertex
+                                       * but alloc_max_iter per level; at most 255; with
+                                       * axis priorities too): a capped allocation
+                                       * (feasible, never worse than clipping) goes on from
+                                       * its warm start at the next sample; without
+                                       * priorities a budgeted step runs no non-negative
+                                       * least squares at a degenerate vertex, with them
+                                       * each such test is one of its iterations
                                        * (docs/allocation.md, "A step budget") */
 
     /* ---- real sensors; the defaults keep the letter's behaviour ---- */
@@ -373,8 +375,8 @@ typedef struct msv_ctrl_output {
 
 /** Fills cfg with the letter's settings (DOB-MPC, dt 0.05, Tp 2, Lambda 70,
  *  K_I 50, c_s 5, K_s 0.5, sign()), thrust and wrench weights 1, no axis priorities,
- *  no rate limits, the step budget MSV_CTRL_STEP_ITER_DEFAULT (set alloc_step_iter = 0
- *  with axis priorities); pitch_limit 80 deg, observer order 1, pre-filters off; no
+ *  no rate limits, the step budget MSV_CTRL_STEP_ITER_DEFAULT (with or without axis
+ *  priorities); pitch_limit 80 deg, observer order 1, pre-filters off; no
  *  thruster lag, thrust_lag_gain MSV_CTRL_LAG_GAIN_DEFAULT; the safe output MSV_SAFE_ZERO
  *  (safe_hold_time 1 s for MSV_SAFE_HOLD), the health flags off; abi and abi_version the
  *  caller's (MSV_CTRL_ABI, MSV_CTRL_ABI_VERSION); the vehicle is zeroed and must be set.

@@ -47,7 +47,7 @@ static void test_fixed_point(void)
     make_alloc(&a);
     for (k = 0; k < 300u; ++k) {
         msv_alloc_out oc, ow;
-        msv_alloc_warm warm = {0u, 0u};
+        msv_alloc_warm warm = {0u, 0u, 0u};
         msv_real tau[6];
         for (j = 0; j < 6; ++j) {
             tau[j] = R(4.0 * 872.8 * (2.0 * urand(&seed) - 1.0));
@@ -74,7 +74,7 @@ static void test_fixed_point(void)
 static void test_steady_saturated(void)
 {
     msv_alloc a;
-    msv_alloc_warm warm = {0u, 0u};
+    msv_alloc_warm warm = {0u, 0u, 0u};
     msv_real tau[6] = {R(4000), R(100), R(-300), R(0), R(-200), R(50)};
     msv_real prev[MSV_MAX_THRUSTERS] = {0};
     unsigned seed = 11u, k, j, its_w = 0u, its_c = 0u;

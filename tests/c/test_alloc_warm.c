@@ -11,7 +11,8 @@
  *   made safe: the result is feasible, never worse than clipping, and the cold optimum.
  * - A per-call iteration budget: capped, feasible, never worse than clipping, and the warm
  *   set carries the unfinished solve, so repeated calls reach the cold optimum.
- * - Bad input, the fast path, priorities (cold always), and the controller's bookkeeping.
+ * - Bad input, the fast path, priorities (the warm set kept), and the controller's
+ *   bookkeeping.
  */
 #include "alloc_check.h"
 #include "alloc_exact.h"
@@ -82,7 +83,7 @@ static void walk(msv_real tau[6], unsigned *seed, double amp)
 static void test_warm_sequence(double rate, unsigned seed_w)
 {
     msv_alloc a;
-    msv_alloc_warm warm = {0u, 0u};
+    msv_alloc_warm warm = {0u, 0u, 0u};
     msv_alloc_out ow, oc;
     msv_real tau[6] = {R(4000), R(-300), R(-1800), R(0), R(-4000), R(-200)};
     msv_real prev[MSV_MAX_THRUSTERS] = {0};
@@ -187,7 +188,7 @@ static void test_warm_budget(void)
     make_alloc(&a, 0.0, 0u);
     for (k = 0; k < 40u; ++k) {
         msv_real tau[6], prev[MSV_MAX_THRUSTERS];
-        msv_alloc_warm warm = {0u, 0u};
+        msv_alloc_warm warm = {0u, 0u, 0u};
         const unsigned budget = 2u + (k % 2u);
         unsigned call;
         double e_last = 1e300;
@@ -235,11 +236,11 @@ static void test_warm_api(void)
     msv_alloc_config cfg;
     msv_vehicle v;
     msv_alloc_out o1, o2;
-    msv_alloc_warm warm = {3u, 12u};
+    msv_alloc_warm warm = {3u, 12u, 0u};
     msv_real tau[6] = {R(4000), R(0), R(-2000), R(0), R(-4000), R(0)};
     msv_real small[6] = {R(10), R(0), R(0), R(0), R(0), R(0)};
     msv_real start[MSV_MAX_THRUSTERS] = {0};
-    unsigned i;
+    unsigned i, k;
     make_alloc(&a, 0.0, 0u);
     CHECK_STATUS(msv_alloc_warm_clear(NULL), MSV_E_NULL);
     CHECK_STATUS(msv_alloc_warm_clear(&warm), MSV_OK);
@@ -265,7 +266,10 @@ static void test_warm_api(void)
     /* the pseudo-inverse fits: no working set */
     CHECK_STATUS(msv_alloc_run_warm(&a, small, NULL, R(0.05), start, 0u, &warm, &o1), MSV_OK);
     CHECK(o1.iterations == 0u && warm.lo_set == 0u && warm.hi_set == 0u);
-    /* with priorities the start is cold (the general solver) and no set is kept */
+    /* with priorities (the general solver) the warm start is taken too (here: 800 N on
+     * every thruster, the warm set {2, 3} at their upper bounds) and the set is kept; the
+     * same optimum as the cold solve on each level, to the rounding of a solve (1e3 EPS of
+     * the wrench's sums, as check_same_optimum) */
     test_vehicle(&v);
     v.use_limits = 1;
     (void)msv_alloc_config_default(&cfg);
@@ -276,10 +280,19 @@ static void test_warm_api(void)
     for (i = 0; i < MSV_MAX_THRUSTERS; ++i) {
         start[i] = R(800);
     }
-    CHECK_STATUS(msv_alloc_run_warm(&p, tau, NULL, R(0.05), start, 0u, &warm, &o1), MSV_OK);
     CHECK_STATUS(msv_alloc_run(&p, tau, &o2), MSV_OK);
-    CHECK(memcmp(o1.thrust, o2.thrust, sizeof o1.thrust) == 0 && o1.iterations > 0u);
-    CHECK(warm.lo_set == 0u && warm.hi_set == 0u);
+    for (k = 0; k < 2u; ++k) {
+        unsigned l;
+        CHECK_STATUS(msv_alloc_run_warm(&p, tau, NULL, R(0.05), start, 0u, &warm, &o1), MSV_OK);
+        CHECK(!o1.capped && o1.iterations > 0u && warm.level == 0u);
+        CHECK((warm.lo_set | warm.hi_set) != 0u);
+        for (l = 0; l < p.n_levels; ++l) {
+            CHECK(fabs(sqrt(level_err2(&p, o1.thrust, tau, p.level_mask[l])) -
+                       sqrt(level_err2(&p, o2.thrust, tau, p.level_mask[l]))) <=
+                  1e3 * TEST_EPS * (8.0 * 872.8 + 6.0 * 4000.0));
+        }
+        memcpy(start, o1.thrust, sizeof start); /* then from its own end */
+    }
 }
 
 /* t_prev and t_start apart (the controller passes one array as both): each is checked, a
@@ -290,7 +303,7 @@ static void test_warm_two_arrays(void)
 {
     msv_alloc a;
     msv_alloc_out o1, o2, zero;
-    msv_alloc_warm w1 = {0u, 0u}, w2 = {0u, 0u};
+    msv_alloc_warm w1 = {0u, 0u, 0u}, w2 = {0u, 0u, 0u};
     msv_real tau[6] = {R(4000), R(-300), R(-1800), R(0), R(-4000), R(-200)};
     msv_real small[6] = {R(10), R(0), R(0), R(0), R(0), R(0)};
     msv_real prev[MSV_MAX_THRUSTERS] = {0}, start[MSV_MAX_THRUSTERS] = {0};

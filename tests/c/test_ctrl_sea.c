@@ -48,11 +48,14 @@ static void test_defaults_and_checks(void)
     CFG_CASE(cfg.pitch_limit = R(TEST_PI / 2.0), MSV_OK);
     CFG_CASE(cfg.observer_order = 2u, MSV_OK);
     CHECK(c.ndob.order == 2u);
-    /* the step budget: at most 255, and not with axis priorities (one level only) */
+    /* the step budget: at most 255, with axis priorities too (over all their levels) */
     CFG_CASE(cfg.alloc_step_iter = 256u, MSV_E_PARAM);
-    CFG_CASE((cfg.alloc_step_iter = 3u, cfg.axis_priority[4] = 1u), MSV_E_PARAM);
+    CFG_CASE((cfg.alloc_step_iter = 256u, cfg.axis_priority[4] = 1u), MSV_E_PARAM);
+    CFG_CASE((cfg.alloc_step_iter = 3u, cfg.axis_priority[4] = 1u), MSV_OK);
+    CHECK(c.alloc_step_iter == 3u && c.alloc.n_levels == 2u);
     CFG_CASE((cfg.alloc_step_iter = 0u, cfg.axis_priority[4] = 1u), MSV_OK);
-    CFG_CASE(cfg.axis_priority[4] = 1u, MSV_E_PARAM); /* the default budget: set 0 with them */
+    CFG_CASE(cfg.axis_priority[4] = 1u, MSV_OK); /* the default budget applies with them */
+    CHECK(c.alloc_step_iter == MSV_CTRL_STEP_ITER_DEFAULT);
     CFG_CASE((cfg.alloc_step_iter = 3u, memset(cfg.axis_priority, 0, sizeof cfg.axis_priority),
               cfg.axis_priority[0] = 2u, cfg.axis_priority[1] = 2u, cfg.axis_priority[2] = 2u,
               cfg.axis_priority[3] = 2u, cfg.axis_priority[4] = 2u, cfg.axis_priority[5] = 2u),
@@ -447,6 +450,84 @@ static void test_step_budget(void)
     CHECK(b.alloc_step_iter == 0u);
 }
 
+/* The default step budget with axis priorities (heave, roll and pitch first, as
+ * two_thruster_failure; the general solver): every saturated step within the budget, its
+ * thrust in the box and its first level no further from the command than clipping's; a
+ * capped step goes on from the level it stopped in (msv_ctrl.alloc_warm.level); and a
+ * held command's finished allocation is the unbudgeted one's (test_alloc_prio_budget.c
+ * holds the convergence of a steady sample on random wrenches). */
+static void test_step_budget_priorities(void)
+{
+    msv_ctrl_config cfg;
+    msv_ctrl a, b;
+    msv_ctrl_input in;
+    msv_ctrl_output oa, ob;
+    msv_alloc_out clip, full;
+    unsigned k, i, j, capped = 0u, resumed = 0u, done = 0u;
+    base_config(&cfg, MSV_CTRL_DOB_MPC);
+    cfg.vehicle.use_limits = 1;
+    cfg.axis_priority[0] = 1u;
+    cfg.axis_priority[1] = 1u;
+    cfg.axis_priority[5] = 1u;
+    CHECK_STATUS(msv_ctrl_init(&a, &cfg), MSV_OK); /* the default budget */
+    CHECK(a.alloc_step_iter == MSV_CTRL_STEP_ITER_DEFAULT && a.alloc.n_levels == 2u);
+    cfg.alloc_step_iter = 0u;
+    CHECK_STATUS(msv_ctrl_init(&b, &cfg), MSV_OK);
+    level_input(&in);
+    for (k = 0; k < 40u; ++k) {
+        double ea = 0.0, ec = 0.0;
+        const unsigned m0 = a.alloc.level_mask[0];
+        /* a pose error past what the thrusters can give, growing for 8 steps, then held */
+        const double s = (double)((k < 8u ? k : 7u) + 1u);
+        for (j = 0; j < 6u; ++j) {
+            in.eta_r[j] = R((j < 3u ? 0.004 : 0.0002) * s * (j % 2u ? -1.0 : 1.0));
+        }
+        resumed += (a.alloc_warm.level != 0u);
+        CHECK_STATUS(msv_ctrl_step(&a, &in, &oa), MSV_OK);
+        CHECK_STATUS(msv_ctrl_step(&b, &in, &ob), MSV_OK);
+        CHECK(oa.alloc_iterations <= MSV_CTRL_STEP_ITER_DEFAULT);
+        CHECK(a.alloc_warm.level <= a.alloc.n_levels);
+        CHECK(oa.alloc_capped || a.alloc_warm.level == 0u);
+        capped += (oa.alloc_capped != 0u);
+        for (i = 0; i < (unsigned)TV_N_THRUSTERS; ++i) {
+            CHECK(oa.thrust[i] >= a.alloc.t_min[i] && oa.thrust[i] <= a.alloc.t_max[i]);
+        }
+        {
+            msv_alloc ac = a.alloc;
+            ac.method = (unsigned char)MSV_ALLOC_CLIP;
+            CHECK_STATUS(msv_alloc_run(&ac, oa.tau_cmd, &clip), MSV_OK);
+            CHECK_STATUS(msv_alloc_run(&a.alloc, oa.tau_cmd, &full), MSV_OK);
+        }
+        for (j = 0; j < 6u; ++j) {
+            if ((m0 & (1u << j)) != 0u) {
+                ea += ((double)oa.tau_achieved[j] - (double)oa.tau_cmd[j]) *
+                      ((double)oa.tau_achieved[j] - (double)oa.tau_cmd[j]);
+                ec += ((double)clip.tau_achieved[j] - (double)oa.tau_cmd[j]) *
+                      ((double)clip.tau_achieved[j] - (double)oa.tau_cmd[j]);
+            }
+        }
+        /* no worse than clipping on the first level (general_guard's rounding allowance) */
+        CHECK(ea <= ec * (1.0 + 1e5 * TEST_EPS) + 1e3 * TEST_EPS * 1e9);
+        if (k >= 20u && !oa.alloc_capped) {
+            /* the held command (the observer has wound up to the box's vertex by step 17),
+             * finished: the unbudgeted solve's wrench on each level (the achieved wrench of
+             * a level is unique; 1e3 EPS of the wrench's sums, about 3e4 N and N m here).
+             * While the command moves (steps 3 to 16) a call that goes on from a later
+             * level holds the earlier levels at the wrench of the last sample's point, so
+             * it need not be this sample's optimum: docs/allocation.md, "A step budget" */
+            const double tol = 1e3 * TEST_EPS * 3e4;
+            ++done;
+            for (j = 0; j < 6u; ++j) {
+                CHECK_NEAR(oa.tau_achieved[j], full.tau_achieved[j], tol);
+            }
+        }
+    }
+    printf("priorities: %u capped steps of 40, %u went on from a later level, %u held and "
+           "finished\n",
+           capped, resumed, done);
+    CHECK(capped > 0u && resumed > 0u && done > 0u);
+}
+
 int main(void)
 {
     test_defaults_and_checks();
@@ -456,5 +537,6 @@ int main(void)
     test_order2_exact();
     test_prefilters();
     test_step_budget();
+    test_step_budget_priorities();
     return check_report("test_ctrl_sea");
 }
