@@ -28,8 +28,11 @@ instructions):
   from the worst draws of the streams above.
 
 Every configuration is the library's defaults but for the thrust limits (on), the kind
-(DOB-MPC unless ``--kinds``) and the step budget ``alloc_step_iter`` (``--budgets``;
-``default`` is the C default, ``MSV_CTRL_STEP_ITER_DEFAULT``). The worst inputs found are
+(DOB-MPC unless ``--kinds``), the step budget ``alloc_step_iter`` (``--budgets``;
+``default`` is the C default, ``MSV_CTRL_STEP_ITER_DEFAULT``) and, with ``--priorities``,
+axis priorities (the general solver; e.g. ``--priorities heave,roll,pitch``, the setting of
+``two_thruster_failure``; its runs go to files of their own,
+``bench/results/pil_adversarial_priorities*.json``). The worst inputs found are
 written with the figures (``--json``) so that ``tests/test_pil.py`` replays them on every
 CI run against ``firmware/budgets.toml``.
 
@@ -41,7 +44,7 @@ run of ``--steps 14000 --search 20000`` at each (about 124,000 steps: 6 x 14,000
 
 Usage: python bench/pil_adversarial.py [--json bench/results/pil_adversarial.json]
        [--steps N] [--search N] [--budgets default 0 1 2 3 4 5 6] [--kinds dob-mpc ...]
-       [--seed S] [--keep K] [--opt=-O2]
+       [--seed S] [--keep K] [--opt=-O2] [--priorities heave,roll,pitch]
 """
 
 from __future__ import annotations
@@ -76,10 +79,12 @@ INPUT_LEN = 30
 PITCH = 4  # index of theta in eta
 
 
-def controller(kind: str, budget: int | None) -> msvctl.Controller:
-    """The library's default configuration with thrust limits on, for the PIL twin."""
+def controller(kind: str, budget: int | None,
+               priorities: list[list[str]] | None = None) -> msvctl.Controller:
+    """The library's default configuration with thrust limits on, for the PIL twin (with
+    axis priorities when given: the general solver)."""
     return msvctl.Controller(VEHICLE, kind, thrust_limits=True, precision="float",
-                             alloc_step_iterations=budget)  # fmt: skip
+                             alloc_step_iterations=budget, priorities=priorities)  # fmt: skip
 
 
 def _signed_log(rng: np.random.Generator, span: npt.NDArray[np.float64]) -> Any:
@@ -123,9 +128,11 @@ class Step:
 class Rig:
     """A PIL controller with the calls the generators need; counts every step it makes."""
 
-    def __init__(self, elf: Path, qemu: str, kind: str, budget: int | None) -> None:
+    def __init__(self, elf: Path, qemu: str, kind: str, budget: int | None,
+                 priorities: list[list[str]] | None = None) -> None:
         self.target = pil.PilTarget(elf, N_THRUSTERS, qemu=qemu)
-        self.ctrl = pil.PilController(controller(kind, budget), self.target, time_alloc=False)
+        self.ctrl = pil.PilController(controller(kind, budget, priorities), self.target,
+                                      time_alloc=False)  # fmt: skip
         self.step_iter = int(self.ctrl._host.cdata.alloc_step_iter)
         self.faults = 0
         self.calls = 0
@@ -303,13 +310,16 @@ def summary(found: list[Found]) -> dict[str, Any]:
 
 
 def run(elf: Path, qemu: str, kind: str, budget: int | None, steps: int, evals: int,
-        seed: int, keep: int, restarts: int = 10, history: int = 1) -> dict[str, Any]:  # fmt: skip
+        seed: int, keep: int, restarts: int = 10, history: int = 1,
+        priorities: list[list[str]] | None = None) -> dict[str, Any]:  # fmt: skip
     rng = np.random.default_rng(seed)
-    rig = Rig(elf, qemu, kind, budget)
+    rig = Rig(elf, qemu, kind, budget, priorities)
     t0 = time.perf_counter()
     res: dict[str, Any] = {"kind": kind, "alloc_step_iter": rig.step_iter,
                            "budget_arg": "default" if budget is None else budget,
                            "generators": {}}  # fmt: skip
+    if priorities:
+        res["priorities"] = priorities
     pool: list[Found] = []
     try:
         for name, gen in GENERATORS.items():
@@ -353,7 +363,12 @@ def main(argv: list[str] | None = None) -> int:
                     help="searched inputs before the measured step (from a reset)")
     ap.add_argument("--keep", type=int, default=12, help="worst inputs kept in the JSON")
     ap.add_argument("--opt", default="-O2", help="optimisation flags of firmware and library")
+    ap.add_argument("--priorities", nargs="+", metavar="GROUP",
+                    help="axis priorities, one comma-separated group of axes per level, "
+                         "served first (e.g. heave,roll,pitch: two_thruster_failure's; the "
+                         "other axes last); default none (the one-level allocation)")
     args = ap.parse_args(argv)
+    prio = [g.split(",") for g in args.priorities] if args.priorities else None
     tools = pil.find_tools()
     elf = pil.build_firmware(N_THRUSTERS, "float", tools=tools, opt=args.opt)
     runs = []
@@ -361,7 +376,7 @@ def main(argv: list[str] | None = None) -> int:
         for b in args.budgets:
             budget = None if b == "default" else int(b)
             r = run(elf, tools.qemu, kind, budget, args.steps, args.search, args.seed, args.keep,
-                    args.restarts, args.history)
+                    args.restarts, args.history, prio)
             runs.append(r)
             print(f"{kind} alloc_step_iter {r['alloc_step_iter']} ({r['budget_arg']}): worst "
                   f"saturated step {r['worst']}, worst free {r['worst_free']}, stack "
@@ -376,7 +391,7 @@ def main(argv: list[str] | None = None) -> int:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         meta = {"command": "python bench/pil_adversarial.py " + " ".join(argv or sys.argv[1:]),
                 "steps": args.steps, "search": args.search, "seed": args.seed,
-                "opt": args.opt,
+                "opt": args.opt, "priorities": prio,
                 "target": f"{pil.CPU}, QEMU {pil.MACHINE}, -icount shift=0, {args.opt}",
                 }  # fmt: skip
         args.json.write_text(json.dumps({"meta": meta, "runs": runs}, indent=1) + "\n")

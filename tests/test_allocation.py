@@ -8,6 +8,7 @@ import pytest
 import msvctl
 from msvctl.control.allocation import AXES, priority_levels
 from msvctl.errors import ConfigError, ControllerError
+from msvctl.scenario.defaults import controller_defaults
 from msvctl.scenario.scenario import scenario_replace
 
 VEH = msvctl.load_vehicle("jiaolong")
@@ -119,12 +120,17 @@ def test_scenario_allocation_table() -> None:
         ({"step_iterations": -1}, "allocation.step_iterations", ">= 0"),
         ({"step_iterations": 256}, "allocation.step_iterations", "<= 255"),
         ({"step_iterations": 2.5}, "allocation.step_iterations", "integer"),
-        ({"step_iterations": 3, "priorities": [["heave"]]}, "allocation.step_iterations",
-         "priorities"),
     ):
         with pytest.raises(ConfigError) as exc:
             scenario_replace(sc, allocation=bad)
         assert field in str(exc.value) and msg in str(exc.value)
+    # a step budget with priorities is accepted (it bounds the priority solve too), and the
+    # default budget applies with them
+    s3 = scenario_replace(sc, allocation={"step_iterations": 2, "priorities": [["heave"]]})
+    assert s3.allocation.step_iterations == 2
+    assert controller_for(s3, "dob-mpc").cdata.alloc_step_iter == 2
+    s4 = scenario_replace(sc, allocation={"priorities": [["heave"]]})
+    assert s4.allocation.step_iterations == controller_defaults()["step_iterations"] == 3
 
 
 def test_optimal_allocation_beats_clipping_in_the_loop() -> None:
@@ -145,19 +151,21 @@ def test_optimal_allocation_beats_clipping_in_the_loop() -> None:
 
 
 def test_step_budget_settings() -> None:
-    """alloc_step_iterations reaches the C struct; out of range, or with priorities (the
-    budget bounds the one-level solve only), it is refused in Python and in C."""
+    """alloc_step_iterations reaches the C struct, with priorities too (the budget bounds
+    the priority solve over all its levels; the C default applies with them); out of range
+    it is refused in Python and in C."""
     assert msvctl.Controller(VEH, alloc_step_iterations=3).cdata.alloc_step_iter == 3
     for bad in (-1, 256, 2.5, True):
         with pytest.raises(ValueError, match=r"alloc_step_iterations must be an integer 0\.\.255"):
             msvctl.Controller(VEH, alloc_step_iterations=bad)
-    with pytest.raises(ValueError, match="cannot be combined with priorities"):
-        msvctl.Controller(VEH, alloc_step_iterations=3, priorities=[["heave"]])
+    prio = msvctl.Controller(VEH, alloc_step_iterations=2, priorities=[["heave"]])
+    assert prio.cdata.alloc_step_iter == 2 and prio.cdata.alloc.n_levels == 2
+    assert msvctl.Controller(VEH, priorities=[["heave"]]).cdata.alloc_step_iter == 3
     be = msvctl.Controller(VEH)._be
     cfg = be.ffi.new("msv_ctrl_config *")
     c = be.ffi.new("msv_ctrl *")
     for step_iter, prio, status in ((255, 0, 0), (256, 0, be.lib.MSV_E_PARAM),
-                                    (3, 1, be.lib.MSV_E_PARAM), (0, 1, 0)):
+                                    (3, 1, 0), (256, 1, be.lib.MSV_E_PARAM), (0, 1, 0)):
         assert be.ctrl_config_default(cfg) == 0
         cfg.vehicle = msvctl.Controller(VEH)._cfg.vehicle
         cfg.alloc_step_iter = step_iter

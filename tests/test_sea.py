@@ -488,7 +488,8 @@ def test_release_guidance_holds_depth_and_attitude() -> None:
     """After the sway/yaw loss, "release" stops the law asking for x, y and psi; depth and
     attitude stay at the level of the healthy vehicle, while "track" lets the unreachable
     horizontal demand leak into them (measured over the full scenario: depth RMS after the
-    failure 0.02 mm with release and priorities, 0.27 m with track)."""
+    failure 0.03 mm with release and priorities under the default step budget, 0.02 mm
+    without it, 0.27 m with track)."""
     after = {}
     for mode in ("release", "track"):
         r = simulate(_two_thruster(120.0, guidance={"lost_dof": mode}), "dob-mpc")

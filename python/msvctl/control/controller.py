@@ -226,13 +226,15 @@ class Controller:
             "scale" (direction-preserving: the pseudo-inverse of the largest s tau, s <= 1,
             whose thrust fits the box).
         alloc_step_iterations: active-set iterations per step over all allocation levels
-            (0 .. 255; 0: no bound but the per-level one; not with priorities). None: the C
+            (0 .. 255; 0: no bound but the per-level one; with priorities too). None: the C
             default, ``MSV_CTRL_STEP_ITER_DEFAULT`` (3: the bounded worst-case step of
-            docs/firmware.md), or 0 with priorities (they refuse a budget). A capped
-            allocation (:attr:`StepOutput.alloc_capped`) is feasible, no worse than
-            clipping, and goes on from its warm start at the next sample. A budgeted step
-            leaves out the non-negative least squares of a degenerate vertex (its wrench is
-            the optimum's; the thrust norm may stay above the least while the vertex lasts).
+            docs/firmware.md), priorities or not. A capped allocation
+            (:attr:`StepOutput.alloc_capped`) is feasible, no worse than clipping, and goes
+            on from its warm start at the next sample (with priorities from the level it
+            stopped in). Without priorities a budgeted step leaves out the non-negative
+            least squares of a degenerate vertex (its wrench is the optimum's; the thrust
+            norm may stay above the least while the vertex lasts); with them that test is
+            the later levels' only multiplier test and counts as one of the iterations.
         pitch_limit: rad (0 < . <= pi/2); a step whose measured (or pre-filtered) pitch is
             beyond it raises ControllerError MSV_E_PITCH with zero thrust. C default 80 deg.
         observer_order: NDOB residual filter order, 1 (the letter's) or 2 (two cascaded
@@ -378,8 +380,6 @@ class Controller:
                 put(be, cfg.wrench_matrix, full)
         for j, level in enumerate(levels):
             cfg.axis_priority[j] = level
-        if alloc_step_iterations is None and len(set(levels)) > 1:
-            cfg.alloc_step_iter = 0  # the priority solver refuses a budget: none by default
         if alloc_method is not None:
             if alloc_method not in METHODS:
                 raise ValueError(f"alloc_method must be one of {sorted(METHODS)}, "
@@ -389,9 +389,6 @@ class Controller:
             n_it = alloc_step_iterations
             if isinstance(n_it, bool) or int(n_it) != n_it or not 0 <= int(n_it) <= 255:
                 raise ValueError(f"alloc_step_iterations must be an integer 0..255, got {n_it!r}")
-            if alloc_step_iterations and len(set(levels)) > 1:
-                raise ValueError("alloc_step_iterations bounds the one-level allocation only: "
-                                 "it cannot be combined with priorities")
             cfg.alloc_step_iter = int(alloc_step_iterations)
         self._cfg = cfg
         self._c = be.ffi.new("msv_ctrl *")

@@ -24,8 +24,8 @@ def controller_defaults(precision: Precision = "double") -> dict[str, Any]:
     """The C library's defaults (``msv_ctrl_config_default``) of the settings that scenario
     files may leave out: pitch_limit (rad), observer_order, pose_filter_gain and
     velocity_filter_bandwidth (6 values each, 0 = off), boundary_layer,
-    step_iterations (``alloc_step_iter``, ``MSV_CTRL_STEP_ITER_DEFAULT``: the step budget
-    of a configuration without axis priorities; with them it is 0), and thrust_lag_gain
+    step_iterations (``alloc_step_iter``, ``MSV_CTRL_STEP_ITER_DEFAULT``: the step budget,
+    with or without axis priorities), and thrust_lag_gain
     (``MSV_CTRL_LAG_GAIN_DEFAULT``, the largest gain of the thruster lag compensation),
     safe_mode ("zero"), safe_hold_time (s) and the health thresholds (0: off)."""
     be = backend(precision)

@@ -146,8 +146,8 @@ class AllocationSettings:
     time_constant: tuple[float, ...] | None = None
     lag_gain: float | None = None  #: the largest gain of the lag compensation (>= 1)
     method: str | None = None  #: "optimal", "clip" or "scale"
-    #: active-set iterations per step (0: unbounded); a scenario file without it gets the C
-    #: default (MSV_CTRL_STEP_ITER_DEFAULT), or 0 with priorities
+    #: active-set iterations per step over all allocation levels (0: unbounded); a scenario
+    #: file without it gets the C default (MSV_CTRL_STEP_ITER_DEFAULT), priorities or not
     step_iterations: int | None = None
 
 
@@ -560,15 +560,10 @@ def _parse_allocation(table: Any, vehicle: str) -> AllocationSettings:
             "a full (non-diagonal) S mixes the axes and cannot be combined with priorities "
             "(they are per axis): give 6 per-axis weights",
         )
-    if out.step_iterations and levels:
-        raise ConfigError(
-            "allocation.step_iterations",
-            "bounds the one-level allocation only: it cannot be combined with priorities",
-        )
     if out.step_iterations is None:
         # the C library's default step budget (MSV_CTRL_STEP_ITER_DEFAULT, the bounded
-        # worst-case step of docs/firmware.md); none with priorities, which refuse one
-        si = 0 if levels else int(controller_defaults()["step_iterations"])
+        # worst-case step of docs/firmware.md), with or without priorities
+        si = int(controller_defaults()["step_iterations"])
         out = dataclasses.replace(out, step_iterations=si)
     c.finish()
     return out
