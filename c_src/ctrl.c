@@ -903,7 +903,7 @@ static msv_status step_body(msv_ctrl *c, const msv_ctrl_input *in, msv_ctrl_outp
     out->sat_mask = ar.sat_mask;
     out->axis_limited = ar.axis_limited;
     out->alloc_iterations = ar.iterations;
-    out->alloc_capped = (unsigned)(ar.capped != 0);
+    out->alloc_capped = (unsigned)(ar.capped != 0u);
     out->status = MSV_OK;
     return MSV_OK;
 }

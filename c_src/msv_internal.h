@@ -421,8 +421,10 @@ typedef struct msv_alloc_res {
     msv_real *thrust;       /* out: NM values */
     msv_real *tau_achieved; /* out: B T */
     msv_alloc_warm warm;    /* in and out: the working set of the warm start */
-    unsigned sat_mask, axis_limited, iterations;
-    int capped;
+    unsigned sat_mask, iterations;
+    unsigned char axis_limited; /* (6 bits; narrow with capped: the struct is in
+                                 * msv_ctrl_step's frame, on its deepest stack path) */
+    unsigned char capped;
 } msv_alloc_res;
 
 msv_status msv_alloc_call(const msv_alloc *a, const msv_real tau[6], const msv_real *t_prev,

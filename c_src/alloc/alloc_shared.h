@@ -101,11 +101,14 @@ typedef struct lean_prob {
 typedef struct lean_start {
     const msv_real *t_start;  /* NULL: cold */
     unsigned lo_set, hi_set;  /* the warm working set (sanitised by the pick) */
-    unsigned level;           /* priorities: in, the level a capped solve stopped in (a
-                               * hint: out of range is 0); out, the level to go on from */
     unsigned bounded;         /* thrusters with a finite box in this sample */
-    unsigned budget;          /* iterations of this call over all its levels (0: the
-                               * allocator's own bound per level) */
+    unsigned short budget;    /* iterations of this call over all its levels (0: the
+                               * allocator's own bound per level; a larger max_iter is
+                               * 0xFFFF, beyond any level count's need) */
+    unsigned char level;      /* priorities: in, the level a capped solve stopped in (a
+                               * hint: out of range is 0); out, the level to go on from
+                               * (narrow with budget: the struct is in msv_alloc_call's
+                               * frame, on the step's deepest stack path) */
 } lean_start;
 
 #endif /* MSVCTL_ALLOC_SHARED_H */

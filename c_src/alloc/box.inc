@@ -334,7 +334,7 @@ static MSV_NOINLINE msv_status alloc_finish(const msv_alloc *a, const msv_real t
     /* the axes that fell short (with a full S, tau is U tau: wrench_unweigh judges the axes
      * in the vehicle's units) */
     if (!a->wrench_full) {
-        out->axis_limited = limited_axes(a, tau, y, T, &out->sat_mask);
+        out->axis_limited = (unsigned char)limited_axes(a, tau, y, T, &out->sat_mask);
     }
     return MSV_OK;
 }
@@ -414,7 +414,7 @@ static MSV_INLINE msv_status alloc_core(const msv_alloc *a, const msv_real tau[6
             start->bounded = bounded;
             if (a->n_levels <= 1u) {
                 lean_solve(a, tau, &box, start, out);
-                start->level = 0u;
+                start->level = (unsigned char)0;
             } else {
                 general_solve(a, tau, &box, start, out);
             }
@@ -447,9 +447,9 @@ static msv_status entry_fail(msv_alloc_res *out, msv_status st)
     msv_zero(out->thrust, MSV_MAX_THRUSTERS);
     msv_zero(out->tau_achieved, 6);
     out->sat_mask = 0u;
-    out->axis_limited = 0u;
+    out->axis_limited = (unsigned char)0;
     out->iterations = 0u;
-    out->capped = 0;
+    out->capped = (unsigned char)0;
     return st;
 }
 
@@ -510,9 +510,9 @@ static MSV_INLINE_ENTRY msv_status alloc_entry(const msv_alloc *a, const msv_rea
         }
     }
     out->sat_mask = 0u;
-    out->axis_limited = 0u;
+    out->axis_limited = (unsigned char)0;
     out->iterations = 0u;
-    out->capped = 0;
+    out->capped = (unsigned char)0;
     return alloc_core(a, tau, t_prev, dt, start, out);
 }
 
@@ -546,7 +546,7 @@ static MSV_NOINLINE msv_status wrench_unweigh(const msv_alloc *a, const msv_real
         (void)entry_fail(out, MSV_E_NONFINITE);
         return MSV_E_NONFINITE;
     }
-    out->axis_limited = limited_axes(a, tau, y, out->thrust, &out->sat_mask);
+    out->axis_limited = (unsigned char)limited_axes(a, tau, y, out->thrust, &out->sat_mask);
     return MSV_OK;
 }
 
@@ -568,8 +568,8 @@ msv_status msv_alloc_call(const msv_alloc *a, const msv_real tau[6], const msv_r
     start.t_start = t_start;
     start.lo_set = out->warm.lo_set;
     start.hi_set = out->warm.hi_set;
-    start.level = out->warm.level;
-    start.budget = max_iter;
+    start.level = (out->warm.level <= 255u) ? (unsigned char)out->warm.level : (unsigned char)0;
+    start.budget = (max_iter <= 0xFFFFu) ? (unsigned short)max_iter : (unsigned short)0xFFFFu;
     if (a->wrench_full != 0u) {
         /* U tau, held in out->tau_achieved (written only at the end, by alloc_finish, after
          * its last read of the wrench): no buffer on the step's deepest path */
@@ -609,9 +609,9 @@ static MSV_NOINLINE msv_status alloc_public(const msv_alloc *a, const msv_real t
     r.warm.hi_set = (warm != NULL) ? warm->hi_set : 0u;
     r.warm.level = (warm != NULL) ? warm->level : 0u;
     r.sat_mask = 0u; /* (msv_alloc_call sets these four; r is passed whole) */
-    r.axis_limited = 0u;
+    r.axis_limited = (unsigned char)0;
     r.iterations = 0u;
-    r.capped = 0;
+    r.capped = (unsigned char)0;
     if (a->n != 0u && a->fault_mask == all_mask(a->n)) {
         /* no healthy thruster (msv_alloc_set_faults): refused, every result zero (the
          * controller's step refuses it in step_law: msv_alloc_call's frame, on the step's

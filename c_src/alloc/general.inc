@@ -789,7 +789,8 @@ static MSV_NOINLINE void general_solve(const msv_alloc *a, const msv_real tau[6]
     }
     capped |= (resume <= a->n_levels) ? (int)1 : (int)0;
     out->iterations += its;
-    out->capped |= capped;
+    out->capped = (capped != 0) ? (unsigned char)1 : out->capped;
     resume = (resume <= a->n_levels) ? resume : 0u;
-    start->level = (general_guard(a, tau, &p, box, T, its + 1u) != 0) ? 0u : resume;
+    start->level = (general_guard(a, tau, &p, box, T, its + 1u) != 0) ? (unsigned char)0
+                                                                       : (unsigned char)resume;
 }

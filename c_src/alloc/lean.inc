@@ -1454,7 +1454,7 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], a
     }
     lv = lean_level(&prob, T, lo_set, hi_set, &its, sat, &work);
     if ((lv & LEAN_CAPPED) != 0) {
-        out->capped = 1;
+        out->capped = (unsigned char)1;
     }
     out->iterations += its;
     budget -= its;
@@ -1462,7 +1462,7 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], a
         /* the least-norm level: optimal at once, one iteration when the budget has one */
         out->iterations += (budget != 0u) ? 1u : 0u;
     } else if (budget == 0u) {
-        out->capped = 1; /* the least-norm level is left to the next sample */
+        out->capped = (unsigned char)1; /* the least-norm level is left to the next sample */
     } else {
         lean_nstate ns;
         int k;
@@ -1488,11 +1488,11 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], a
             }
         } while (k == LEAN_MORE);
         if (k == LEAN_CAPPED) {
-            out->capped = 1;
+            out->capped = (unsigned char)1;
         }
         out->iterations += ns.it;
     }
-    if (!out->capped && !(work.mode & LEAN_BUDGET)) {
+    if (out->capped == 0u && !(work.mode & LEAN_BUDGET)) {
         lean_refine(&prob, T, lo_set, hi_set, &work);
     }
     box->e_start = work.e0; /* (alloc_finish's exit guard) */
