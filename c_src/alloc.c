@@ -24,8 +24,8 @@ static unsigned all_mask(unsigned n)
 }
 
 /* defined in box.inc, used by the solvers before it */
-static void solve_tolerances(const msv_alloc *a, unsigned healthy, const msv_real tau[6],
-                             msv_real scale, msv_real *c, solve_tols *t);
+static void solve_tolerances(const msv_alloc *a, const msv_real tau[6], msv_real scale,
+                             solve_tols *t);
 static MSV_NOINLINE void clipped_start(const msv_alloc *a, const msv_real tau[6],
                                        const alloc_box *box, msv_real *T, unsigned *lo0,
                                        unsigned *hi0);

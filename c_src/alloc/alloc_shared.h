@@ -89,7 +89,7 @@ typedef struct alloc_box {
 typedef struct lean_prob {
     lsq_rows r;             /* a, n, healthy and c (this c): the rows of kkt_residual */
     const msv_real *lo, *hi;
-    msv_real c[NM];         /* W^-1/2 (W^-1 is c^2) */
+    const msv_real *c;      /* W^-1/2 (W^-1 is c^2): a->weight_c */
     const msv_real *tau;    /* the wrench (S tau is formed where it is needed) */
     solve_tols t;
     unsigned lim;           /* iterations allowed to the level being solved */

@@ -63,21 +63,14 @@ static void thruster_box(const msv_alloc *a, unsigned i, const msv_real *t_prev,
     *hi = h;
 }
 
-/* the tolerances of one solve, and c = W^-1/2 (NM values: 1 beyond n) in the same pass;
- * a->tol_x and a->tol_cmax are the fault set's */
-static void solve_tolerances(const msv_alloc *a, unsigned healthy, const msv_real tau[6],
-                             msv_real scale, msv_real *c, solve_tols *t)
+/* the tolerances of one solve (c = W^-1/2 is a->weight_c, formed at init; a->tol_x,
+ * a->tol_cmax and a->tol_sqw are the fault set's) */
+static void solve_tolerances(const msv_alloc *a, const msv_real tau[6], msv_real scale,
+                             solve_tols *t)
 {
-    const msv_real cmax = a->tol_cmax;
-    msv_real smax = MSV_R(0), sqwmax = MSV_R(0);
-    unsigned i, j;
-    for (i = 0; i < NM; ++i) {
-        c[i] = (i < a->n) ? MSV_R(1) / MSV_SQRT(a->weight[i]) : MSV_R(1);
-        if ((healthy & (1u << i)) != 0u) {
-            const msv_real sw = MSV_R(1) / c[i];
-            sqwmax = (sw > sqwmax) ? sw : sqwmax;
-        }
-    }
+    const msv_real cmax = a->tol_cmax, sqwmax = a->tol_sqw;
+    msv_real smax = MSV_R(0);
+    unsigned j;
     for (j = 0; j < 6u; ++j) {
         const msv_real st = MSV_FABS(a->wrench_weight[j] * tau[j]);
         smax = (st > smax) ? st : smax;

@@ -6,7 +6,7 @@
 
 typedef struct lsq_prob {
     lsq_rows r;
-    msv_real c[NM];               /* r.c */
+    const msv_real *c;            /* r.c: a->weight_c */
     const msv_real *lo, *hi;      /* the box (a->n values) */
     msv_real st[6];               /* S tau */
     msv_real tol_x, tol_g;        /* step (relative to the thrust scale) and multiplier
@@ -639,11 +639,12 @@ static MSV_NOINLINE void general_prob(const msv_alloc *a, const msv_real tau[6],
     p->hi = hi;
     p->r.n = a->n;
     p->r.healthy = healthy;
+    p->c = a->weight_c;
     p->r.c = p->c;
     for (j = 0; j < 6u; ++j) {
         p->st[j] = a->wrench_weight[j] * tau[j];
     }
-    solve_tolerances(a, healthy, tau, scale, p->c, &t);
+    solve_tolerances(a, tau, scale, &t);
     p->tol_x = t.tol_x;
     p->scale = t.scale;
     p->wscale = t.wscale;

@@ -631,6 +631,7 @@ static msv_status alloc_init_cfg(msv_alloc *a, const msv_vehicle *veh,
     a->n_levels = (unsigned char)n_levels;
     for (i = 0; i < NM; ++i) {
         a->weight[i] = weight[i];
+        a->weight_c[i] = MSV_R(1) / MSV_SQRT(weight[i]); /* (solve_tolerances' c, once) */
         a->rate_limit[i] = (i < n) ? cfg_rate(cfg, i) : MSV_R(0);
         a->t_min[i] = (i < n) ? veh->thrust_min[i] : MSV_R(0);
         a->t_max[i] = (i < n) ? veh->thrust_max[i] : MSV_R(0);
@@ -732,6 +733,7 @@ static void fault_tols(msv_alloc *a, unsigned healthy)
         }
     }
     a->tol_cmax = cmax;
+    a->tol_sqw = sqwmax;
     /* the thrust scale of a solve whose box is the limits (alloc_start) */
     a->lim_scale = MSV_R(0);
     for (i = 0; i < a->n; ++i) {

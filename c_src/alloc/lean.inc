@@ -1441,13 +1441,14 @@ static MSV_NOINLINE void lean_solve(const msv_alloc *a, const msv_real tau[6], a
     work.e0 = MSV_R(0); /* (lean_level sets it at its first iteration: lim >= 1) */
     work.mode = (start->budget != 0u) ? LEAN_BUDGET : 0u;
     prob.r.a = a;
+    prob.c = a->weight_c;
     prob.r.c = prob.c;
     prob.r.n = a->n;
     prob.r.healthy = all_mask(a->n) & ~a->fault_mask;
     prob.lo = lo;
     prob.hi = hi;
     prob.tau = tau;
-    solve_tolerances(a, prob.r.healthy, tau, scale, prob.c, &prob.t);
+    solve_tolerances(a, tau, scale, &prob.t);
     prob.lim = (a->max_iter < budget) ? a->max_iter : budget;
     if (start->t_start != NULL) {
         work.mode |= lean_warm_pick(&prob, start, T, lo_set, hi_set, hand) ? LEAN_R0 : 0u;

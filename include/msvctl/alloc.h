@@ -135,6 +135,7 @@ typedef struct msv_alloc {
     msv_real pinv[MSV_MAX_THRUSTERS][6];         /* unconstrained (lexicographic) least-norm
                                                   * allocation over the healthy thrusters */
     msv_real weight[MSV_MAX_THRUSTERS];          /* thrust weights W (> 0) */
+    msv_real weight_c[MSV_MAX_THRUSTERS];        /* W_i^-1/2 (init): the solves' scaling c */
     msv_real wrench_weight[6];                   /* S (all 1 with a full S) */
     msv_real rate_limit[MSV_MAX_THRUSTERS];      /* N/s, 0 = none */
     msv_real t_min[MSV_MAX_THRUSTERS];
@@ -144,6 +145,8 @@ typedef struct msv_alloc {
                                                   * thrusters, and the step tolerance 1024 EPS
                                                   * max / min W_i^1/2 (the solve's tolerances) */
     msv_real tol_x;
+    msv_real tol_sqw;                            /* of the fault set: the largest W_i^1/2
+                                                  * over the healthy thrusters */
     msv_real lim_scale;                          /* of the fault set: the largest |t_min_i|,
                                                   * |t_max_i| over the healthy thrusters (the
                                                   * thrust scale of a solve within the limits) */

@@ -200,7 +200,7 @@ static void check_row_gram(unsigned *s)
     random_rows(s, &a, c, &p);
     memset(&q, 0, sizeof q);
     q.r = p;
-    memcpy(q.c, c, sizeof c);
+    q.c = c;
     q.r.c = q.c;
     U = bits(s, NM);
     row_gram(&q, U, G);
