@@ -3,8 +3,9 @@ case per optimisation level"): bench/results/pil_adversarial_{O2,Os,O3}.json, ea
 run of at least 100,000 adversarial steps of the default configuration, within the
 instruction and stack bounds of firmware/budgets.toml, the static stack of each level
 (bench/results/footprint.json, libm's frames counted) at least the stack painted in its run,
-and the page's table the files' figures. The runs themselves are benches (about a minute
-each): tests/test_pil.py replays the -O2 run's worst inputs on every CI run."""
+and the page's table the files' figures; with axis priorities the same (their own ceiling).
+The runs themselves are benches (about a minute each): tests/test_pil.py replays the -O2
+run's worst inputs on every CI run."""
 
 from __future__ import annotations
 
@@ -63,3 +64,21 @@ def test_the_table_is_the_runs() -> None:
                 budgets[f"instructions.step_saturated_default{suffix}"].limit,
                 run["stack_max"], static["msv_ctrl_step_one_level"]["bytes"]]  # fmt: skip
         assert got == want, (level, got, want)
+
+
+def test_priorities_within_their_published_bound() -> None:
+    """With axis priorities (heave, roll, pitch first) and the default step budget:
+    bench/results/pil_adversarial_priorities.json is a run of at least 100,000 adversarial
+    steps within firmware/budgets.toml's instruction ceiling for the priority solver and
+    its static stack (which bounds the stack painted in the run)."""
+    budgets = pil.load_budgets()
+    data = json.loads((RESULTS / "pil_adversarial_priorities.json").read_text())
+    (run,) = [r for r in data["runs"] if r["kind"] == "dob-mpc" and r["budget_arg"] == "default"]
+    assert run["calls"] >= 100_000 and run["alloc_step_iter"] == 3
+    assert run["priorities"] and "angles" in run["generators"]
+    what = "DOB-MPC, default configuration with priorities, adversarial run"
+    pil.check_budget("instructions.step_saturated_priorities", run["worst"], what, budgets)
+    pil.check_budget("stack.step_static_priorities", run["stack_max"], what, budgets)
+    footprint = json.loads((RESULTS / "footprint.json").read_text())
+    static = footprint["builds"]["m4f_float_O2"]["stack_static"]["msv_ctrl_step"]["bytes"]
+    assert static >= run["stack_max"]

@@ -156,6 +156,12 @@ def budgets(root: Path) -> str:
         figures[f"instructions.step_saturated_default_{level}"] = (
             run["worst"], f"adversarial inputs, default configuration, -{level} ({run['calls']:,} "
             "steps, PIL)")
+    # with axis priorities (bench/pil_adversarial.py --priorities heave,roll,pitch)
+    prio = next(r for r in _load_json(root, "pil_adversarial_priorities.json")["runs"]
+                if r["kind"] == "dob-mpc" and r["budget_arg"] == "default")  # fmt: skip
+    figures["instructions.step_saturated_priorities"] = (
+        prio["worst"], f"adversarial inputs, priorities heave/roll/pitch, default budget "
+        f"({prio['calls']:,} steps, PIL)")
     painted, where = figures["stack.step_painted"]
     adversarial = max(r["stack_max"] for r in runs)
     if adversarial > painted:
@@ -251,6 +257,28 @@ def pil_adversarial(root: Path) -> str:
         worst = max(g["sat_max"] for g in r["generators"].values())
         cells = " | ".join(f"{r['generators'][g]['sat_max']:,}" for g in gens)
         lines.append(f"| {label} | {cells} | **{worst:,}** | {r['stack_max']:,} |")
+    return "\n".join(lines) + "\n"
+
+
+def pil_adversarial_priorities(root: Path) -> str:
+    """``python bench/pil_adversarial.py --steps 14000 --search 20000 --json
+    bench/results/pil_adversarial_priorities.json --budgets default --priorities
+    heave,roll,pitch``: the worst saturated DOB-MPC step per generator with axis
+    priorities, its steps, the random generator's median and the painted stack."""
+    runs = _load_json(root, "pil_adversarial_priorities.json")["runs"]
+    gens = list(runs[0]["generators"])
+    lines = ["| `alloc_step_iter`, priorities heave/roll/pitch | steps | " + " | ".join(gens)
+             + " | worst | median (random) | stack (B) |",
+             "|---|---|" + "---|" * (len(gens) + 3)]  # fmt: skip
+    for r in runs:
+        label = {"default": f"{r['alloc_step_iter']} (the default)", 0: "0 (none)"}.get(
+            r["budget_arg"], f"{r['alloc_step_iter']} (set)")
+        worst = max(g["sat_max"] for g in r["generators"].values())
+        steps = r["calls"]
+        cells = " | ".join(f"{r['generators'][g]['sat_max']:,}" for g in gens)
+        med = r["generators"].get("random", {}).get("sat_median")
+        lines.append(f"| {label} | {steps:,} | {cells} | **{worst:,}** | "
+                     f"{'-' if med is None else f'{med:,.0f}'} | {r['stack_max']:,} |")
     return "\n".join(lines) + "\n"
 
 
@@ -873,6 +901,7 @@ RENDERERS: dict[str, Callable[[Path], str]] = {
     "navigation": navigation,
     "tuning": tuning,
     "alloc-weights": alloc_weights,
+    "pil-adversarial-priorities": pil_adversarial_priorities,
 }
 
 
