@@ -85,8 +85,9 @@ UNREACHABLE_LINES: tuple[tuple[str, str, str, int], ...] = (
      "if (step_worsens(p, a->level_mask[0], 0u, T0, T, steps) != 0) {",
      "the priority exit guard's fallback: reached in float only since the priority solver's "
      "float fixes (the coverage build is double; test_alloc_guard's float lateral_case takes "
-     "it)", 4),
+     "it)", 5),
 )
+
 
 def test_every_unreachable_anchor_is_in_its_file() -> None:
     """Each allowed-uncovered entry names text that is in its file once: an anchor the code

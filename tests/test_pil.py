@@ -56,7 +56,9 @@ PIL_BUDGETS = {"instructions.step_free", "instructions.step_saturated_default",
                "ram.sizeof_nav_float",
                # the worst case per optimisation level: its results files, tests/test_worst_case.py
                "instructions.step_saturated_default_Os",
-               "instructions.step_saturated_default_O3"}  # fmt: skip
+               "instructions.step_saturated_default_O3",
+               # with axis priorities: its results file, tests/test_worst_case.py
+               "instructions.step_saturated_priorities"}  # fmt: skip
 
 
 def _budgets() -> dict[str, pil.Budget]:
