@@ -228,7 +228,8 @@ static MSV_NOINLINE msv_real wrench_rounding(const msv_alloc *a, const msv_real 
  * rounding of that axis, MSV_ALLOC_SHORT_ULPS EPS (|tau_j| + max_i |T_i| short_scale_j).
  * With an axis short and *sat empty (a solve whose fixed bounds' multipliers all ended inside
  * its tolerance tol_g, or that its budget stopped before they were known), *sat becomes the
- * healthy thrusters on a thrust limit: sat_mask is not 0 while the wrench falls short */
+ * healthy thrusters on a thrust limit: sat_mask is not 0 while the wrench falls short
+ * within limits (without limits an axis falls short only in a lost direction, no bound) */
 static unsigned limited_axes(const msv_alloc *a, const msv_real tau[6], const msv_real ach[6],
                              const msv_real *T, unsigned *sat)
 {
@@ -243,7 +244,7 @@ static unsigned limited_axes(const msv_alloc *a, const msv_real tau[6], const ms
             lim |= 1u << j;
         }
     }
-    for (i = 0; i < a->n && lim != 0u && *sat == 0u; ++i) {
+    for (i = 0; i < a->n && lim != 0u && *sat == 0u && a->use_limits != 0u; ++i) {
         j = ((a->fault_mask & (1u << i)) == 0u &&
              (T[i] <= a->t_min[i] || T[i] >= a->t_max[i])) ? (1u << i) : 0u;
         *sat |= j;
