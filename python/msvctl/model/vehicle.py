@@ -79,6 +79,7 @@ MAX_THRUSTERS = 8
 #: Largest ``attitude_length`` (m per rad): 100 m, above any vehicle's lever arms.
 ATTITUDE_LENGTH_MAX = 100.0
 
+
 def attitude_lengths(value: Any, field: str) -> tuple[float, float, float]:
     """``attitude_length`` as three floats (roll, pitch, yaw), validated: one number or
     three, each finite in (0, :data:`ATTITUDE_LENGTH_MAX`] m per rad; ConfigError naming
