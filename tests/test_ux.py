@@ -600,3 +600,13 @@ def test_generator_refuses_what_the_c_references_cannot_handle(tmp_path: Path) -
         rc = _gen_module().main([str(bad), str(tmp_path / "x.h")])
     assert rc == 1 and "inertia_cg is not diagonal" in err.getvalue()
     assert not (tmp_path / "x.h").exists()
+
+
+def test_simresult_repr_is_one_short_line() -> None:
+    """repr(SimResult) says what ran and how long in one line (it printed every array:
+    about 10,000 characters for the paper run), not the arrays."""
+    res = msvctl.simulate("paper", "dob-mpc")
+    text = repr(res)
+    assert "\n" not in text and len(text) < 200, text
+    assert "scenario='paper'" in text and "controller='dob-mpc'" in text
+    assert f"steps={res.thrust.shape[0]}" in text and "refused_steps=0" in text

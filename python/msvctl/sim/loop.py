@@ -154,6 +154,16 @@ class SimResult:
         """Controller instants t_0 .. t_{N-1} (the rows of the per-step logs)."""
         return self.t[:-1]
 
+    def __repr__(self) -> str:
+        """One line: what was run, its length and whether any step was refused (the arrays
+        are attributes; ``metrics()`` gives the figures)."""
+        n = int(np.asarray(self.status).size)
+        refused = int(np.count_nonzero(np.asarray(self.status)))
+        t_end = float(self.t[-1]) if np.asarray(self.t).size else 0.0
+        return (f"SimResult(scenario={self.scenario!r}, controller={self.controller!r}, "
+                f"steps={n}, t=0..{t_end:g} s, thrusters={np.asarray(self.thrust).shape[-1]}, "
+                f"refused_steps={refused})")
+
     def error(self) -> FloatArray:
         """Tracking error eta - eta_r, angles wrapped to (-pi, pi], (N + 1, 6)."""
         return metrics.tracking_error(self.eta, self.eta_r)
