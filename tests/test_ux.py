@@ -610,3 +610,15 @@ def test_simresult_repr_is_one_short_line() -> None:
     assert "\n" not in text and len(text) < 200, text
     assert "scenario='paper'" in text and "controller='dob-mpc'" in text
     assert f"steps={res.thrust.shape[0]}" in text and "refused_steps=0" in text
+
+
+def test_a_changed_scenario_s_error_names_the_change_not_an_internal_function() -> None:
+    """``msvctl sea --duration 0.01``: the error says which file and which setting given
+    beside it (it said "modified by scenario_replace", the name of an internal function)."""
+    from msvctl.errors import ConfigError
+    from msvctl.scenario.scenario import load_scenario, scenario_replace
+
+    with pytest.raises(ConfigError) as exc:
+        scenario_replace(load_scenario("realistic_dive"), duration=0.01)
+    msg = str(exc.value)
+    assert "scenario_replace" not in msg and "realistic_dive.toml, with duration set" in msg, msg

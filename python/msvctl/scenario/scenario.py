@@ -802,5 +802,8 @@ def scenario_replace(sc: Scenario, **changes: Any) -> Scenario:
             node = node[p]
         node[parts[-1]] = copy.deepcopy(value)
     data.setdefault("name", sc.name)
-    source = None if sc.source is None else f"{sc.source}, modified by scenario_replace"
+    # (the user's words: the file and that settings were given beside it, e.g. on the
+    # command line; not the name of this function)
+    changed = ", ".join(k.replace("__", ".") for k in changes)
+    source = None if sc.source is None else f"{sc.source}, with {changed} set"
     return parse_scenario(data, name=sc.name, base_dir=sc.base_dir, source=source)
