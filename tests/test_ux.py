@@ -622,3 +622,24 @@ def test_a_changed_scenario_s_error_names_the_change_not_an_internal_function() 
         scenario_replace(load_scenario("realistic_dive"), duration=0.01)
     msg = str(exc.value)
     assert "scenario_replace" not in msg and "realistic_dive.toml, with duration set" in msg, msg
+
+
+def test_a_file_that_is_not_a_run_is_one_clear_error(tmp_path: Path) -> None:
+    """``msvctl plot`` / ``load_run`` on an empty file, a text file and a single .npy array
+    named .npz: one MsvError naming the file and what it is (an empty file gave a traceback
+    of EOFError, a text file numpy's advice to allow pickles)."""
+    import numpy as np
+
+    from msvctl.errors import MsvError
+
+    empty, text, arr = tmp_path / "empty.npz", tmp_path / "text.npz", tmp_path / "arr.npz"
+    empty.write_bytes(b"")
+    text.write_text("hello\n")
+    with arr.open("wb") as f:
+        np.save(f, np.zeros(3))
+    for path, words in ((empty, "the file is empty"), (text, "not an .npz archive"),
+                        (arr, "a single array, not an archive")):  # fmt: skip
+        with pytest.raises(MsvError) as exc:
+            msvctl.load_run(path)
+        msg = str(exc.value)
+        assert str(path) in msg and words in msg and "pickle" not in msg, msg

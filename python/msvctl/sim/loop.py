@@ -285,8 +285,14 @@ def load_run(path: str | Path) -> SimResult:
         z = np.load(p, allow_pickle=False)
     except FileNotFoundError:
         raise
+    except EOFError:
+        raise MsvError(f"{p}: not a saved run (.npz): the file is empty") from None
     except (OSError, ValueError) as exc:
-        raise MsvError(f"{p}: not a saved run (.npz): {exc}") from None
+        # (numpy's text for a non-.npz file advises allow_pickle: not a user's remedy here)
+        why = "not an .npz archive" if "pickle" in str(exc) else str(exc)
+        raise MsvError(f"{p}: not a saved run (.npz): {why}") from None
+    if not hasattr(z, "files"):  # a plain .npy array, not an archive of a run's logs
+        raise MsvError(f"{p}: not a saved run (.npz): a single array, not an archive")
     with z:
         missing = [k for k in (*_RUN_LOGS, "scenario", "controller", "dt", "settle_time")
                    if k not in z.files]  # fmt: skip
