@@ -643,3 +643,32 @@ def test_a_file_that_is_not_a_run_is_one_clear_error(tmp_path: Path) -> None:
             msvctl.load_run(path)
         msg = str(exc.value)
         assert str(path) in msg and words in msg and "pickle" not in msg, msg
+
+
+def test_sigterm_to_msvctl_paper_cleans_up_like_ctrl_c(tmp_path: Path) -> None:
+    """SIGTERM in the middle of ``msvctl paper``: exit 143 (128 + SIGTERM), one line, and
+    nothing left behind (it left an empty hidden .partial folder)."""
+    out = tmp_path / "paper"
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "msvctl", "paper", "--out", str(out)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path, env=env,
+    )
+    lines = []
+    try:
+        assert proc.stderr is not None
+        for line in proc.stderr:
+            lines.append(line)
+            if line.startswith("[i-mpc]"):
+                break
+        proc.send_signal(signal.SIGTERM)
+        _, rest = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert any(x.startswith("[i-mpc]") for x in lines), lines  # it was running
+    assert proc.returncode == 143, rest
+    assert rest.endswith("msvctl: terminated\n") and "Traceback" not in rest
+    assert not out.exists()
+    _no_partial_left(tmp_path)

@@ -10,7 +10,8 @@
 
 Exit codes: 0 success, 2 bad usage or a configuration/file/simulation error (reported on
 one line as ``msvctl: error: ...``, no traceback), 130 interrupted (Ctrl-C: one line
-``msvctl: interrupted``). Output folders (``--out``) are checked before anything is
+``msvctl: interrupted``), 143 terminated (SIGTERM: the same clean-up, one line
+``msvctl: terminated``). Output folders (``--out``) are checked before anything is
 simulated and written through :class:`msvctl.cli.output.OutputDir`: a run that did not finish
 leaves no folder that looks finished (a finished one holds ``msvctl-run.json``); an earlier
 run's folder is replaced, a folder with other files refused without ``--force``.
@@ -19,10 +20,12 @@ run's folder is replaced, a folder with other files refused without ``--force``.
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
+import threading
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, NoReturn, TextIO
+from typing import TYPE_CHECKING, Any, NoReturn, TextIO
 
 from msvctl._progress import Progress
 from msvctl._version import __version__
@@ -42,6 +45,17 @@ _CONTROLLER_CHOICES = (*KINDS, "nmpc", "dob-nmpc", "all")
 _LIST_CHOICES = ("vehicles", "scenarios", "controllers")
 #: Exit status of an interrupted command (128 + SIGINT, as a shell reports it).
 EXIT_INTERRUPTED = 130
+#: Exit status of a terminated command (128 + SIGTERM).
+EXIT_TERMINATED = 143
+
+
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where Ctrl-C's KeyboardInterrupt is: the same clean-up on the way out
+    (no partial output folder left), then its own exit status."""
+
+
+def _on_sigterm(signum: int, frame: Any) -> None:
+    raise _Terminated()
 _FORCE_HELP = (
     "write into an --out folder that holds other files (they are kept; an earlier run's "
     "files are replaced); without it such a folder is refused. The folder of an earlier "
@@ -632,7 +646,7 @@ def _error_text(exc: BaseException) -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the ``msvctl`` command line; returns the exit code (0 ok, 2 error, 130
-    interrupted).
+    interrupted, 143 terminated: SIGTERM, cleaned up as for Ctrl-C).
 
     Args:
         argv: arguments without the program name (default: ``sys.argv[1:]``).
@@ -643,6 +657,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SystemExit as exc:  # --help, --version (0) or a usage error (2)
         return int(exc.code) if isinstance(exc.code, int) else 2
     out, err = sys.stdout, sys.stderr
+    previous = None
+    if threading.current_thread() is threading.main_thread():
+        previous = signal.signal(signal.SIGTERM, _on_sigterm)
     try:
         if args.command == "list":
             return _cmd_list(args.what, out)
@@ -665,9 +682,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     except MemoryError:
         err.write(f"{_PROG}: error: out of memory (a shorter run, or [log] every = k)\n")
         return 2
+    except _Terminated:  # SIGTERM: cleaned up as for Ctrl-C
+        err.write(f"{_PROG}: terminated\n")
+        return EXIT_TERMINATED
     except KeyboardInterrupt:  # Ctrl-C: the output folders were removed on the way out
         err.write(f"{_PROG}: interrupted\n")
         return EXIT_INTERRUPTED
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":  # pragma: no cover
