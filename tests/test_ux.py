@@ -234,9 +234,9 @@ def test_ctrl_c_keeps_an_earlier_run_intact(
     _no_partial_left(tmp_path)
 
 
-def test_sigint_to_msvctl_paper_subprocess(tmp_path: Path) -> None:
-    """A real Ctrl-C (SIGINT) in the middle of ``msvctl paper``: exit 130, one line, and no
-    folder that looks finished (no --out at all; the temporary one removed)."""
+def _signal_paper(tmp_path: Path, sig: signal.Signals) -> tuple[int, str, Path]:
+    """``msvctl paper --out DIR`` in a subprocess, ``sig`` sent once its I-MPC run has
+    started; (exit status, the stderr after the signal, DIR)."""
     out = tmp_path / "paper"
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     proc = subprocess.Popen(
@@ -250,14 +250,21 @@ def test_sigint_to_msvctl_paper_subprocess(tmp_path: Path) -> None:
             lines.append(line)
             if line.startswith("[i-mpc]"):
                 break
-        proc.send_signal(signal.SIGINT)
+        proc.send_signal(sig)
         _, rest = proc.communicate(timeout=120)
     finally:
         if proc.poll() is None:
             proc.kill()
             proc.wait()
     assert any(x.startswith("[i-mpc]") for x in lines), lines  # it was running
-    assert proc.returncode == 130, rest
+    return proc.returncode, rest, out
+
+
+def test_sigint_to_msvctl_paper_subprocess(tmp_path: Path) -> None:
+    """A real Ctrl-C (SIGINT) in the middle of ``msvctl paper``: exit 130, one line, and no
+    folder that looks finished (no --out at all; the temporary one removed)."""
+    code, rest, out = _signal_paper(tmp_path, signal.SIGINT)
+    assert code == 130, rest
     assert rest.endswith("msvctl: interrupted\n") and "Traceback" not in rest
     assert rest.count("\n") <= 2  # at most the progress line's end and the message
     assert not out.exists()
@@ -648,27 +655,8 @@ def test_a_file_that_is_not_a_run_is_one_clear_error(tmp_path: Path) -> None:
 def test_sigterm_to_msvctl_paper_cleans_up_like_ctrl_c(tmp_path: Path) -> None:
     """SIGTERM in the middle of ``msvctl paper``: exit 143 (128 + SIGTERM), one line, and
     nothing left behind (it left an empty hidden .partial folder)."""
-    out = tmp_path / "paper"
-    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "msvctl", "paper", "--out", str(out)],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path, env=env,
-    )
-    lines = []
-    try:
-        assert proc.stderr is not None
-        for line in proc.stderr:
-            lines.append(line)
-            if line.startswith("[i-mpc]"):
-                break
-        proc.send_signal(signal.SIGTERM)
-        _, rest = proc.communicate(timeout=120)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-    assert any(x.startswith("[i-mpc]") for x in lines), lines  # it was running
-    assert proc.returncode == 143, rest
+    code, rest, out = _signal_paper(tmp_path, signal.SIGTERM)
+    assert code == 143, rest
     assert rest.endswith("msvctl: terminated\n") and "Traceback" not in rest
     assert not out.exists()
     _no_partial_left(tmp_path)
